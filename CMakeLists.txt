@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.16)
+project(rtrt C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_C_FLAGS_RELEASE "-O3 -DNDEBUG")
+set(CMAKE_C_FLAGS_RELWITHDEBINFO "-O2 -g")
+
+set(RTRT_SANITIZE "" CACHE STRING "sanitizers: address,undefined or thread")
+add_compile_options(-Wall -Wextra -fno-math-errno)
+add_compile_definitions(_GNU_SOURCE)
+if(RTRT_SANITIZE)
+  add_compile_options(-fsanitize=${RTRT_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${RTRT_SANITIZE})
+endif()
+
+find_package(Threads REQUIRED)
+find_package(PNG REQUIRED)
+find_package(ZLIB REQUIRED)
+find_library(NIFTI_LIB niftiio REQUIRED)
+find_path(NIFTI_INCLUDE nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
+find_library(TEEM_LIB teem PATHS /usr/lib REQUIRED)
+find_library(MATH_LIB m REQUIRED)
+
+add_library(rtrt_core STATIC
+  src/core/context.c src/core/memory.c
+  src/par/barrier.c src/par/jobqueue.c src/par/pool.c src/par/parallel_for.c
+  src/accel/bvh_build.c
+  src/scene/scene.c src/scene/scene_trace.c src/scene/default_scene.c
+  src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/renderer.c
+  src/volume/volume.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c
+  src/io/image_write.c src/io/volume_load.c)
+target_include_directories(rtrt_core PUBLIC include)
+target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE})
+target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI_LIB} ${TEEM_LIB}
+  Threads::Threads ${MATH_LIB})
+
+add_executable(rtrt app/main.c app/cli.c app/setup.c app/cmd_render.c app/cmd_bench.c
+  app/cmd_bench_barrier.c app/cmd_info.c)
+target_link_libraries(rtrt PRIVATE rtrt_core)
+
+enable_testing()
+include(tests/tests.cmake)

@@ -1,0 +1,117 @@
+/* cmd_bench_barrier.c — `rtrt bench barrier`: the latency of rtrt's frame
+ * barrier against pthread_barrier_wait, measured in the same run. */
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../src/core/clock.h"
+#include "../src/par/barrier.h"
+#include "cli.h"
+
+typedef struct bar_run {
+    int use_pthread;
+    barrier *rb;
+    pthread_barrier_t *pb;
+    int episodes;
+    uint64_t *lat; /* per episode, measured by thread 0 */
+} bar_run;
+
+typedef struct bar_arg {
+    bar_run *run;
+    int index;
+} bar_arg;
+
+static void *bar_thread(void *arg)
+{
+    bar_arg *a = arg;
+    bar_run *r = a->run;
+    for (int e = 0; e < r->episodes; e++) {
+        uint64_t t0 = a->index == 0 ? clock_now_ns() : 0;
+        if (r->use_pthread)
+            pthread_barrier_wait(r->pb);
+        else
+            barrier_wait(r->rb);
+        if (a->index == 0) r->lat[e] = clock_now_ns() - t0;
+    }
+    return NULL;
+}
+
+static int cmp_u64(const void *a, const void *b)
+{
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Times episodes; returns mean and median per-episode latency in ns. */
+static int time_barrier(int threads, int episodes, int use_pthread, double *mean, double *median, double *total_s)
+{
+    barrier rb;
+    pthread_barrier_t pb;
+    barrier_init(&rb, (unsigned)threads, 0);
+    pthread_barrier_init(&pb, NULL, (unsigned)threads);
+    bar_run run = {use_pthread, &rb, &pb, episodes, malloc(sizeof(uint64_t) * (size_t)episodes)};
+    pthread_t *tid = malloc(sizeof *tid * (size_t)threads);
+    bar_arg *args = malloc(sizeof *args * (size_t)threads);
+    if (!run.lat || !tid || !args) {
+        free(run.lat);
+        free(tid);
+        free(args);
+        return -1;
+    }
+    uint64_t t0 = clock_now_ns();
+    int started = 0;
+    for (int i = 1; i < threads; i++) {
+        args[i] = (bar_arg){&run, i};
+        if (pthread_create(&tid[i], NULL, bar_thread, &args[i]) != 0) break;
+        started++;
+    }
+    int ok = started == threads - 1;
+    if (ok) {
+        args[0] = (bar_arg){&run, 0};
+        bar_thread(&args[0]);
+    } else {
+        /* cannot happen short of resource exhaustion; let the started ones go */
+        run.episodes = 0;
+    }
+    for (int i = 1; i <= started; i++) pthread_join(tid[i], NULL);
+    *total_s = (clock_now_ns() - t0) / 1e9;
+    if (ok) {
+        double sum = 0;
+        for (int e = 0; e < episodes; e++) sum += (double)run.lat[e];
+        qsort(run.lat, (size_t)episodes, sizeof *run.lat, cmp_u64);
+        *mean = sum / episodes;
+        *median = (double)run.lat[episodes / 2];
+    }
+    pthread_barrier_destroy(&pb);
+    free(run.lat);
+    free(tid);
+    free(args);
+    return ok ? 0 : -1;
+}
+
+int cmd_bench_barrier(cli_options *o)
+{
+    int threads = o->threads ? o->threads : 2;
+    if (threads < 2) {
+        cli_error(o, "a barrier needs at least 2 threads");
+        return EXIT_USAGE;
+    }
+    double rm, rmed, rt, pm, pmed, pt;
+    if (time_barrier(threads, o->episodes, 0, &rm, &rmed, &rt) ||
+        time_barrier(threads, o->episodes, 1, &pm, &pmed, &pt)) {
+        cli_error(o, "cannot start %d threads", threads);
+        return EXIT_RUNTIME;
+    }
+    if (o->json) {
+        printf("{\"threads\": %d, \"episodes\": %d, \"rtrt\": {\"mean_ns\": %.1f, \"median_ns\": %.1f}, "
+               "\"pthread\": {\"mean_ns\": %.1f, \"median_ns\": %.1f}, \"speedup_median\": %.2f, "
+               "\"speedup_mean\": %.2f}\n",
+               threads, o->episodes, rm, rmed, pm, pmed, pmed / rmed, pm / rm);
+    } else {
+        printf("rtrt bench barrier: %d threads, %d episodes\n", threads, o->episodes);
+        printf("  rtrt barrier          mean %10.1f ns  median %10.1f ns\n", rm, rmed);
+        printf("  pthread_barrier_wait  mean %10.1f ns  median %10.1f ns\n", pm, pmed);
+        printf("  rtrt is %.1fx faster (median), %.1fx (mean)\n", pmed / rmed, pm / rm);
+    }
+    return EXIT_OK;
+}

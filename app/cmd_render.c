@@ -1,0 +1,112 @@
+/* cmd_render.c — `rtrt render`: one image, with a progress line for long
+ * renders and optional depth/normal AOVs. */
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "../src/core/clock.h"
+#include "cli.h"
+
+static int has_suffix(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), m = strlen(suffix);
+    return n >= m && strcasecmp(s + n - m, suffix) == 0;
+}
+
+/* OUT.png -> OUT-depth.pfm */
+static void aov_path(const char *out, const char *what, char *buf, size_t size)
+{
+    const char *dot = strrchr(out, '.');
+    const char *slash = strrchr(out, '/');
+    int stem = dot && (!slash || dot > slash) ? (int)(dot - out) : (int)strlen(out);
+    snprintf(buf, size, "%.*s-%s.pfm", stem, out, what);
+}
+
+int cmd_render(int argc, char **argv)
+{
+    cli_options o;
+    int rc = cli_parse(argc, argv, 2, CMD_RENDER, "render", &o);
+    if (rc) return rc < 0 ? EXIT_OK : rc;
+    if (!has_suffix(o.output, ".png") && !has_suffix(o.output, ".ppm")) {
+        cli_error(&o, "output '%s' must end in .png or .ppm", o.output);
+        return EXIT_USAGE;
+    }
+    cli_setup s;
+    if ((rc = cli_setup_create(&o, &s))) return rc;
+    rtrt_renderer *r;
+    if (rtrt_renderer_create(s.ctx, s.scene, o.width, o.height, &r)) {
+        cli_error(&o, "%s", rtrt_context_last_error(s.ctx));
+        cli_setup_destroy(&s);
+        return EXIT_RUNTIME;
+    }
+    int passes = o.spp > 0 ? o.spp : 1;
+    rtrt_frame_desc f = s.frame;
+    f.spp = 1;
+    uint64_t t0 = clock_now_ns(), frame_ns = 0, rays = 0, last_print = 0;
+    int tty = isatty(2), printed = 0;
+    for (int pass = 0; pass < passes && rc == 0; pass++) {
+        /* one sample a pass: the same samples as --spp in one frame, and a
+         * place to report progress */
+        f.accumulate = pass > 0;
+        f.aovs = pass == 0 ? o.aovs : 0;
+        if (rtrt_renderer_submit(r, &f)) {
+            cli_error(&o, "%s", rtrt_context_last_error(s.ctx));
+            rc = EXIT_RUNTIME;
+            break;
+        }
+        for (;;) {
+            float p = rtrt_renderer_progress(r);
+            uint64_t now = clock_now_ns();
+            if (!o.quiet && now - t0 > 1000000000ull && now - last_print > (tty ? 200000000ull : 5000000000ull)) {
+                float done = 100.0f * ((float)pass + p) / (float)passes;
+                fprintf(stderr, tty ? "\rrtrt render: %5.1f %% (pass %d/%d)" : "rtrt render: %.1f %% (pass %d/%d)\n",
+                        done, pass + 1, passes);
+                last_print = now;
+                printed = 1;
+            }
+            if (p >= 1.0f) break;
+            struct timespec ts = {0, 20000000};
+            nanosleep(&ts, NULL);
+        }
+        rtrt_renderer_finish(r);
+        rtrt_frame_stats st;
+        rtrt_renderer_stats(r, &st);
+        frame_ns += st.frame_ns;
+        rays += st.rays;
+    }
+    if (printed && tty) fputc('\n', stderr);
+    if (rc == 0) {
+        uint8_t *rgba = malloc(4 * (size_t)o.width * o.height);
+        if (!rgba || rtrt_image_write(s.ctx, o.output, (rtrt_renderer_read_rgba(r, rgba), rgba), o.width, o.height)) {
+            cli_error(&o, "%s", rgba ? rtrt_context_last_error(s.ctx) : "out of memory");
+            rc = EXIT_RUNTIME;
+        }
+        free(rgba);
+    }
+    for (int k = 0; rc == 0 && k < 2; k++) {
+        int aov = k == 0 ? RTRT_AOV_DEPTH : RTRT_AOV_NORMAL;
+        if (!(o.aovs & aov)) continue;
+        /* the AOVs come from the first pass; re-render it alone when passes followed */
+        int ch = aov == RTRT_AOV_DEPTH ? 1 : 3;
+        float *px = malloc(sizeof(float) * (size_t)ch * o.width * o.height);
+        char path[4096];
+        aov_path(o.output, k == 0 ? "depth" : "normal", path, sizeof path);
+        rtrt_frame_desc fa = f;
+        fa.accumulate = 0;
+        fa.aovs = o.aovs;
+        if (!px || (passes > 1 && rtrt_render_frame(r, &fa)) || rtrt_renderer_read_aov(r, aov, px) ||
+            rtrt_image_write_pfm(s.ctx, path, px, o.width, o.height, ch)) {
+            cli_error(&o, "%s", px ? rtrt_context_last_error(s.ctx) : "out of memory");
+            rc = EXIT_RUNTIME;
+        }
+        free(px);
+    }
+    if (rc == 0 && !o.quiet)
+        printf("rtrt render: %dx%d, %d threads, %d spp: frame %.2f ms, %.2f Mrays/s -> %s\n", o.width, o.height,
+               rtrt_context_threads(s.ctx), passes, frame_ns / 1e6 / passes,
+               frame_ns ? rays / (frame_ns / 1e9) / 1e6 : 0.0, o.output);
+    rtrt_renderer_destroy(r);
+    cli_setup_destroy(&s);
+    return rc;
+}

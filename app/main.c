@@ -1,0 +1,34 @@
+/* main.c — the rtrt command: dispatch to render, bench, info. */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: rtrt COMMAND [options]\n\n"
+               "commands:\n"
+               "  render [SCENE|VOLUME]   ray trace one image (default: the built-in room)\n"
+               "  bench [SCENE|VOLUME]    time frames: ms, fps, Mrays/s, per-thread load\n"
+               "  bench barrier           rtrt's frame barrier against pthread_barrier_wait\n"
+               "  info VOLUME             describe a volume file\n"
+               "  help                    this text; 'rtrt COMMAND --help' for each command\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return EXIT_USAGE;
+    }
+    const char *cmd = argv[1];
+    if (strcmp(cmd, "render") == 0) return cmd_render(argc, argv);
+    if (strcmp(cmd, "bench") == 0) return cmd_bench(argc, argv);
+    if (strcmp(cmd, "info") == 0) return cmd_info(argc, argv);
+    if (strcmp(cmd, "help") == 0 || strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0) {
+        usage(stdout);
+        return EXIT_OK;
+    }
+    fprintf(stderr, "rtrt: unknown command '%s' (see rtrt help)\n", cmd);
+    return EXIT_USAGE;
+}

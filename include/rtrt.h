@@ -1,0 +1,279 @@
+/* rtrt.h — the one public header of rtrt, an interactive CPU ray tracer.
+ *
+ * Life cycle: create a context (it owns the worker threads), build a scene
+ * (materials, lights, primitives, volumes), commit it (the BVH is built
+ * there), then create a renderer for an image size and submit frames.
+ *
+ * Every fallible call returns an rtrt_status; results go through
+ * out-pointers; the last error message lives in the context
+ * (rtrt_context_last_error), so several contexts can be used from several
+ * threads. Descriptor structs treat zero as "default".
+ */
+#ifndef RTRT_H
+#define RTRT_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- status codes: one list, used for the enum and for the strings ---- */
+#define RTRT_STATUS_LIST(X)                                   \
+    X(RTRT_OK, "ok")                                          \
+    X(RTRT_ERR_INVALID_ARGUMENT, "invalid argument")          \
+    X(RTRT_ERR_OUT_OF_MEMORY, "out of memory")                \
+    X(RTRT_ERR_IO, "input/output error")                      \
+    X(RTRT_ERR_UNSUPPORTED, "unsupported")                    \
+    X(RTRT_ERR_PARSE, "parse error")                          \
+    X(RTRT_ERR_CANCELLED, "cancelled")
+
+typedef enum rtrt_status {
+#define RTRT_STATUS_ENUM_(name, text) name,
+    RTRT_STATUS_LIST(RTRT_STATUS_ENUM_)
+#undef RTRT_STATUS_ENUM_
+    RTRT_STATUS_COUNT
+} rtrt_status;
+
+const char *rtrt_status_string(rtrt_status status);
+
+typedef struct rtrt_vec3 {
+    float x, y, z;
+} rtrt_vec3;
+
+/* ---- context: worker threads and error reporting ---- */
+typedef struct rtrt_context rtrt_context;
+
+typedef struct rtrt_context_desc {
+    int threads;      /* worker threads, 1..1024; 0 = all online cores */
+    int barrier_spin; /* spin iterations before yielding; 0 = automatic */
+} rtrt_context_desc;
+
+rtrt_status rtrt_context_create(const rtrt_context_desc *desc, rtrt_context **out);
+void rtrt_context_destroy(rtrt_context *ctx);
+/* Message of the last failed call on this context ("" if none). */
+const char *rtrt_context_last_error(const rtrt_context *ctx);
+int rtrt_context_threads(const rtrt_context *ctx);
+/* Replace the worker pool by one of a new size (no renderer may be mid-frame). */
+rtrt_status rtrt_context_set_threads(rtrt_context *ctx, int threads);
+
+/* ---- scene ---- */
+typedef struct rtrt_scene rtrt_scene;
+
+typedef enum rtrt_material_kind {
+    RTRT_MATERIAL_DIFFUSE = 0, /* Lambert */
+    RTRT_MATERIAL_PHONG,       /* Lambert + Phong highlight */
+    RTRT_MATERIAL_METAL        /* Schlick-Fresnel mirror with coloured R0 = specular */
+} rtrt_material_kind;
+
+typedef struct rtrt_material {
+    rtrt_material_kind kind;
+    rtrt_vec3 color;    /* diffuse albedo */
+    rtrt_vec3 specular; /* highlight colour; for metal the reflectance at normal incidence (R0) */
+    float shininess;    /* Phong exponent; 0 = 32 */
+} rtrt_material;
+
+typedef enum rtrt_light_kind {
+    RTRT_LIGHT_POINT = 0,
+    RTRT_LIGHT_DIRECTIONAL
+} rtrt_light_kind;
+
+typedef struct rtrt_light {
+    rtrt_light_kind kind;
+    rtrt_vec3 position;  /* point light */
+    rtrt_vec3 direction; /* directional light: direction the light travels */
+    rtrt_vec3 color;     /* radiant intensity, RGB */
+} rtrt_light;
+
+/* Two-hemisphere ambient: sky colour for normals along up, ground colour
+ * for normals against it, blended by the angle. */
+typedef struct rtrt_ambient {
+    rtrt_vec3 sky, ground, up;
+} rtrt_ambient;
+
+rtrt_status rtrt_scene_create(rtrt_context *ctx, rtrt_scene **out);
+void rtrt_scene_destroy(rtrt_scene *scene);
+/* The built-in room: floor, walls, table, mirror sphere, coloured spheres,
+ * a triangle-mesh object, two lights. Already committed. */
+rtrt_status rtrt_scene_create_default(rtrt_context *ctx, rtrt_scene **out);
+
+rtrt_status rtrt_scene_add_material(rtrt_scene *s, const rtrt_material *m, uint32_t *id);
+rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *light);
+void rtrt_scene_set_ambient(rtrt_scene *s, const rtrt_ambient *ambient);
+void rtrt_scene_set_background(rtrt_scene *s, rtrt_vec3 color);
+
+rtrt_status rtrt_scene_add_sphere(rtrt_scene *s, rtrt_vec3 center, float radius, uint32_t mat);
+/* An infinite plane through point with the given normal (kept outside the BVH). */
+rtrt_status rtrt_scene_add_plane(rtrt_scene *s, rtrt_vec3 point, rtrt_vec3 normal, uint32_t mat);
+/* A parallelogram: corner, corner+edge1, corner+edge1+edge2, corner+edge2. */
+rtrt_status rtrt_scene_add_quad(rtrt_scene *s, rtrt_vec3 corner, rtrt_vec3 edge1, rtrt_vec3 edge2,
+                                uint32_t mat);
+rtrt_status rtrt_scene_add_box(rtrt_scene *s, rtrt_vec3 lo, rtrt_vec3 hi, uint32_t mat);
+rtrt_status rtrt_scene_add_disc(rtrt_scene *s, rtrt_vec3 center, rtrt_vec3 normal, float radius,
+                                uint32_t mat);
+/* A cylinder from base to top with flat caps. */
+rtrt_status rtrt_scene_add_cylinder(rtrt_scene *s, rtrt_vec3 base, rtrt_vec3 top, float radius,
+                                    uint32_t mat);
+/* A triangle mesh: vertex positions (3 floats each) and index triples.
+ * Copied. normals may be NULL (face normals are used then). */
+rtrt_status rtrt_scene_add_mesh(rtrt_scene *s, const float *positions, const float *normals,
+                                size_t vertex_count, const uint32_t *indices, size_t triangle_count,
+                                uint32_t mat);
+
+/* Builds the acceleration structure (binned SAH BVH, in parallel on the
+ * context's workers). Must be called after the last add and before rendering. */
+rtrt_status rtrt_scene_commit(rtrt_scene *s);
+/* Bounds of all bounded geometry (planes excluded). */
+void rtrt_scene_bounds(const rtrt_scene *s, rtrt_vec3 *lo, rtrt_vec3 *hi);
+
+/* ---- volumes ---- */
+typedef struct rtrt_volume rtrt_volume;
+
+typedef enum rtrt_voxel_type {
+    RTRT_VOXEL_U8 = 0,
+    RTRT_VOXEL_I8,
+    RTRT_VOXEL_U16,
+    RTRT_VOXEL_I16,
+    RTRT_VOXEL_F32
+} rtrt_voxel_type;
+
+typedef struct rtrt_volume_desc {
+    int dims[3];            /* voxels along x, y, z (x fastest in memory) */
+    rtrt_voxel_type type;
+    float spacing[3];       /* world size of one voxel step; 0 = 1 */
+    int big_endian;         /* raw data byte order */
+    int no_bricking;        /* store x-fastest instead of 4x4x4 bricks (for measuring) */
+    size_t header_bytes;    /* raw: bytes to skip before the voxels */
+} rtrt_volume_desc;
+
+/* Raw voxels from a file (memory-mapped, then bricked). */
+rtrt_status rtrt_volume_load_raw(rtrt_context *ctx, const char *path, const rtrt_volume_desc *desc,
+                                 rtrt_volume **out);
+/* NRRD (.nrrd, .nhdr) or NIfTI-1 (.nii, .nii.gz), chosen by the file name. */
+rtrt_status rtrt_volume_load(rtrt_context *ctx, const char *path, int no_bricking,
+                             rtrt_volume **out);
+/* Voxels from memory in desc->type, x fastest, native byte order. Copied. */
+rtrt_status rtrt_volume_create(rtrt_context *ctx, const rtrt_volume_desc *desc, const void *voxels,
+                               rtrt_volume **out);
+void rtrt_volume_destroy(rtrt_volume *v);
+void rtrt_volume_info(const rtrt_volume *v, rtrt_volume_desc *desc, float *min_value,
+                      float *max_value, size_t *bytes);
+
+#define RTRT_MAX_ISOVALUES 4
+
+typedef enum rtrt_volume_mode {
+    RTRT_VOLUME_ISOSURFACE = 0,
+    RTRT_VOLUME_MIP
+} rtrt_volume_mode;
+
+/* How a volume is shown. Read at the start of every frame: changing it
+ * rebuilds nothing. */
+typedef struct rtrt_volume_style {
+    rtrt_volume_mode mode;
+    int iso_count;                         /* isosurfaces shown, 1..RTRT_MAX_ISOVALUES */
+    float iso[RTRT_MAX_ISOVALUES];
+    rtrt_vec3 iso_color[RTRT_MAX_ISOVALUES];
+    float iso_opacity[RTRT_MAX_ISOVALUES]; /* 0 = 1 (opaque) */
+    float window_lo, window_hi;            /* MIP: value mapped to black and to white */
+    int clip_enabled;
+    rtrt_vec3 clip_lo, clip_hi;            /* world-space axis-aligned keep box */
+    int no_macrocells;                     /* brute-force every cell (for measuring) */
+} rtrt_volume_style;
+
+/* Place a volume with its first voxel centre at origin. Not owned by the scene. */
+rtrt_status rtrt_scene_add_volume(rtrt_scene *s, const rtrt_volume *v, rtrt_vec3 origin,
+                                  const rtrt_volume_style *style, uint32_t *id);
+rtrt_status rtrt_scene_set_volume_style(rtrt_scene *s, uint32_t id, const rtrt_volume_style *style);
+
+/* ---- rendering ---- */
+typedef struct rtrt_camera {
+    rtrt_vec3 eye, look, up;
+    float fov_deg; /* vertical field of view in degrees */
+} rtrt_camera;
+
+typedef enum rtrt_schedule_kind {
+    RTRT_SCHEDULE_LINEAR = 0, /* job sizes decreasing linearly to one tile */
+    RTRT_SCHEDULE_FIXED,      /* jobs of param tiles each */
+    RTRT_SCHEDULE_STATIC      /* tiles dealt round-robin over workers, no queue */
+} rtrt_schedule_kind;
+
+typedef struct rtrt_schedule {
+    rtrt_schedule_kind kind;
+    int param; /* linear: rounds (granularity), 0 = default; fixed: tiles per job */
+} rtrt_schedule;
+
+enum {
+    RTRT_AOV_DEPTH = 1,  /* distance along the ray from the eye, world units; +inf on a miss */
+    RTRT_AOV_NORMAL = 2  /* world-space unit normal of the first hit; 0 on a miss */
+};
+
+typedef struct rtrt_frame_desc {
+    rtrt_camera camera;
+    rtrt_schedule schedule;
+    int max_depth;      /* reflection depth; 0 = 4 */
+    int no_shadows;
+    int spp;            /* samples per pixel in this frame; 0 = 1 */
+    int accumulate;     /* add to the previous frame's samples (progressive) */
+    int aovs;           /* RTRT_AOV_* bits */
+} rtrt_frame_desc;
+
+typedef struct rtrt_job_record {
+    uint32_t worker, first_tile, tile_count, stride;
+    uint64_t start_ns, end_ns; /* monotonic clock */
+} rtrt_job_record;
+
+typedef struct rtrt_frame_stats {
+    uint64_t frame_ns;       /* barrier to barrier, as the caller saw it */
+    uint64_t rays;           /* primary + secondary + shadow */
+    int threads;
+    int job_count;
+    int tile_count;
+    const uint64_t *busy_ns;            /* per worker: time inside jobs */
+    const uint64_t *barrier_wait_ns;    /* per worker: from arrival to release */
+    const rtrt_job_record *jobs;        /* job_count records, valid until the next frame */
+} rtrt_frame_stats;
+
+typedef struct rtrt_renderer rtrt_renderer;
+
+rtrt_status rtrt_renderer_create(rtrt_context *ctx, const rtrt_scene *scene, int width, int height,
+                                 rtrt_renderer **out);
+void rtrt_renderer_destroy(rtrt_renderer *r);
+/* Changes the image size; waits for frames in flight first. */
+rtrt_status rtrt_renderer_resize(rtrt_renderer *r, int width, int height);
+
+/* Double-buffered frame loop. submit() queues a frame and returns once the
+ * previous one is complete (one barrier per frame); the previous frame's
+ * image can then be read while the workers render the new one. finish()
+ * waits for the frame in flight. */
+rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *frame);
+void rtrt_renderer_finish(rtrt_renderer *r);
+/* Fraction of the in-flight frame's jobs already claimed (0..1), for
+ * progress lines; 1 when nothing is in flight. */
+float rtrt_renderer_progress(const rtrt_renderer *r);
+/* Renders one frame synchronously (submit + finish). */
+rtrt_status rtrt_render_frame(rtrt_renderer *r, const rtrt_frame_desc *frame);
+/* Figures and pixels of the last completed frame. */
+void rtrt_renderer_stats(const rtrt_renderer *r, rtrt_frame_stats *stats);
+/* Row-major RGBA8, width*height*4 bytes, sRGB. */
+void rtrt_renderer_read_rgba(const rtrt_renderer *r, uint8_t *rgba);
+/* Row-major float AOV (depth: 1 float, normal: 3 floats a pixel). */
+rtrt_status rtrt_renderer_read_aov(const rtrt_renderer *r, int aov, float *out);
+/* The 32x4-pixel tile grid of the current image size. */
+void rtrt_renderer_tile_grid(const rtrt_renderer *r, int *tiles_x, int *tiles_y);
+
+/* Image files: PNG or PPM chosen by extension; written to a temporary
+ * file and renamed, so no partial output is ever left. */
+rtrt_status rtrt_image_write(rtrt_context *ctx, const char *path, const uint8_t *rgba, int width,
+                             int height);
+/* Portable float map (.pfm), channels 1 or 3. */
+rtrt_status rtrt_image_write_pfm(rtrt_context *ctx, const char *path, const float *pixels,
+                                 int width, int height, int channels);
+
+/* A camera that frames the box [lo, hi] from a pleasant direction. */
+rtrt_camera rtrt_camera_frame_bounds(rtrt_vec3 lo, rtrt_vec3 hi, float fov_deg);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,45 @@
+/* bvh.h — bounding volume hierarchy over primitive boxes: binned SAH build
+ * (parallel below the top levels), flattened depth-first into 32-byte nodes.
+ * The node array is the only thing traversal touches besides the
+ * primitives; a later 4/8-wide layout can be collapsed from it. */
+#ifndef RTRT_BVH_H
+#define RTRT_BVH_H
+
+#include <stdint.h>
+
+#include "../core/vec.h"
+
+struct pool;
+
+/* Interior: count == 0, left child is the next node, right child at offset,
+ * axis the split axis (traverse the near side first). Leaf: count primitives
+ * from prims[offset]. */
+typedef struct bvh_node {
+    float lo[3];
+    uint32_t offset;
+    float hi[3];
+    uint16_t count;
+    uint16_t axis;
+} bvh_node;
+
+typedef struct bvh {
+    bvh_node *nodes;
+    uint32_t node_count;
+    uint32_t *prims; /* primitive indices in leaf order */
+    uint32_t prim_count;
+    int depth;
+} bvh;
+
+/* SAH splits stop at this depth; median halving below it keeps any tree
+ * under BVH_STACK levels (64 + log2(2^32 / 8) < 96). */
+#define BVH_MAX_DEPTH 64
+#define BVH_STACK 128
+#define BVH_MAX_LEAF 8
+
+/* Builds over n boxes. pool may be NULL. 0 on success, -1 out of memory. */
+int bvh_build(bvh *b, const aabb *bounds, uint32_t n, struct pool *p);
+void bvh_free(bvh *b);
+/* SAH cost of the tree (traversal 1, intersection 1), for tests and info. */
+double bvh_sah_cost(const bvh *b);
+
+#endif

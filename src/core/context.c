@@ -1,0 +1,93 @@
+/* context.c — context life cycle, status strings and error messages. */
+#include "context.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <unistd.h>
+
+#include "../par/pool.h"
+
+const char *rtrt_status_string(rtrt_status status)
+{
+    static const char *const names[] = {
+#define RTRT_STATUS_TEXT_(name, text) text,
+        RTRT_STATUS_LIST(RTRT_STATUS_TEXT_)
+#undef RTRT_STATUS_TEXT_
+    };
+    if ((int)status < 0 || status >= RTRT_STATUS_COUNT) return "unknown status";
+    return names[status];
+}
+
+rtrt_status ctx_fail(rtrt_context *ctx, rtrt_status code, const char *fmt, ...)
+{
+    if (ctx) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(ctx->error, sizeof ctx->error, fmt, ap);
+        va_end(ap);
+    }
+    return code;
+}
+
+int ctx_online_cores(void)
+{
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n < 1 ? 1 : (int)n;
+}
+
+static rtrt_status ctx_start_pool(rtrt_context *ctx, int threads)
+{
+    if (threads == 0) threads = ctx_online_cores();
+    if (threads < 1 || threads > RTRT_MAX_THREADS)
+        return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "thread count %d is outside 1..%d", threads,
+                        RTRT_MAX_THREADS);
+    struct pool *p = pool_create(threads, ctx->barrier_spin);
+    if (!p) return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "cannot start %d worker threads", threads);
+    ctx->pool = p;
+    ctx->threads = threads;
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_context_create(const rtrt_context_desc *desc, rtrt_context **out)
+{
+    rtrt_context_desc d = desc ? *desc : (rtrt_context_desc){0};
+    *out = NULL;
+    rtrt_context *ctx = calloc(1, sizeof *ctx);
+    if (!ctx) return RTRT_ERR_OUT_OF_MEMORY;
+    ctx->barrier_spin = d.barrier_spin;
+    rtrt_status st = ctx_start_pool(ctx, d.threads);
+    if (st != RTRT_OK) {
+        /* no context survives to carry the message: print nothing, return code */
+        free(ctx);
+        return st;
+    }
+    *out = ctx;
+    return RTRT_OK;
+}
+
+void rtrt_context_destroy(rtrt_context *ctx)
+{
+    if (!ctx) return;
+    pool_destroy(ctx->pool);
+    free(ctx);
+}
+
+const char *rtrt_context_last_error(const rtrt_context *ctx) { return ctx ? ctx->error : ""; }
+
+int rtrt_context_threads(const rtrt_context *ctx) { return ctx->threads; }
+
+rtrt_status rtrt_context_set_threads(rtrt_context *ctx, int threads)
+{
+    if (threads == ctx->threads) return RTRT_OK;
+    struct pool *old = ctx->pool;
+    int old_threads = ctx->threads;
+    rtrt_status st = ctx_start_pool(ctx, threads);
+    if (st != RTRT_OK) {
+        ctx->pool = old;
+        ctx->threads = old_threads;
+        return st;
+    }
+    pool_destroy(old);
+    return RTRT_OK;
+}

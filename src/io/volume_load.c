@@ -1,0 +1,272 @@
+/* volume_load.c — reading volumes: raw (memory-mapped), NIfTI-1 through the
+ * NIfTI C library (header; the voxels are memory-mapped, or streamed slice
+ * by slice from .nii.gz through zlib), NRRD through teem. Voxels go straight
+ * into bricks: the file's layout is never held twice. */
+#include <errno.h>
+#include <fcntl.h>
+#include <nifti1_io.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <teem/nrrd.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include "../volume/volume.h"
+
+static int host_big_endian(void)
+{
+    const uint16_t one = 1;
+    return *(const uint8_t *)&one == 0;
+}
+
+static int has_suffix(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), m = strlen(suffix);
+    return n >= m && strcasecmp(s + n - m, suffix) == 0;
+}
+
+static uint64_t voxel_bytes(const rtrt_volume_desc *d)
+{
+    return (uint64_t)d->dims[0] * (uint64_t)d->dims[1] * (uint64_t)d->dims[2] * volume_type_size(d->type);
+}
+
+/* Maps [offset, offset + bytes) of path, bricks it into a new volume. */
+static rtrt_status load_mapped(rtrt_context *ctx, const char *path, const rtrt_volume_desc *desc, uint64_t offset,
+                               int exact_size, int swap, rtrt_volume **out)
+{
+    uint64_t need = voxel_bytes(desc);
+    int fd = open(path, O_RDONLY);
+    if (fd < 0) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    struct stat sb;
+    if (fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode)) {
+        close(fd);
+        return ctx_fail(ctx, RTRT_ERR_IO, "%s: not a regular file", path);
+    }
+    uint64_t size = (uint64_t)sb.st_size;
+    if (exact_size ? size != offset + need : size < offset + need) {
+        close(fd);
+        return ctx_fail(ctx, RTRT_ERR_PARSE,
+                        "%s: file has %llu bytes, but %dx%dx%d %s voxels%s need %s%llu", path,
+                        (unsigned long long)size, desc->dims[0], desc->dims[1], desc->dims[2],
+                        volume_type_name(desc->type), offset ? " after the header" : "", exact_size ? "" : "at least ",
+                        (unsigned long long)(offset + need));
+    }
+    rtrt_volume *v;
+    rtrt_status st = volume_alloc(ctx, desc, &v);
+    if (st) {
+        close(fd);
+        return st;
+    }
+    /* map from the page holding the first voxel */
+    long page = sysconf(_SC_PAGESIZE);
+    uint64_t start = offset / (uint64_t)page * (uint64_t)page;
+    size_t len = (size_t)(offset + need - start);
+    void *map = mmap(NULL, len, PROT_READ, MAP_PRIVATE, fd, (off_t)start);
+    close(fd);
+    if (map == MAP_FAILED) {
+        rtrt_volume_destroy(v);
+        return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot map: %s", path, strerror(errno));
+    }
+    madvise(map, len, MADV_SEQUENTIAL);
+    st = volume_store_all(ctx, v, (const uint8_t *)map + (offset - start), swap);
+    munmap(map, len);
+    if (!st) st = volume_finish(ctx, v);
+    if (st) {
+        rtrt_volume_destroy(v);
+        return st;
+    }
+    *out = v;
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_volume_load_raw(rtrt_context *ctx, const char *path, const rtrt_volume_desc *desc, rtrt_volume **out)
+{
+    *out = NULL;
+    for (int a = 0; a < 3; a++)
+        if (desc->dims[a] < 2 || desc->dims[a] > 65536)
+            return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "%s: dimensions %dx%dx%d: each must be 2..65536", path,
+                            desc->dims[0], desc->dims[1], desc->dims[2]);
+    if (volume_type_size(desc->type) == 0) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "%s: unknown voxel type", path);
+    int swap = volume_type_size(desc->type) > 1 && (desc->big_endian != 0) != host_big_endian();
+    return load_mapped(ctx, path, desc, desc->header_bytes, 1, swap, out);
+}
+
+/* ---- NIfTI-1 ---- */
+
+static int nifti_type(int dt, rtrt_voxel_type *t)
+{
+    switch (dt) {
+    case DT_UINT8: *t = RTRT_VOXEL_U8; return 0;
+    case DT_INT8: *t = RTRT_VOXEL_I8; return 0;
+    case DT_UINT16: *t = RTRT_VOXEL_U16; return 0;
+    case DT_INT16: *t = RTRT_VOXEL_I16; return 0;
+    case DT_FLOAT32: *t = RTRT_VOXEL_F32; return 0;
+    }
+    return -1;
+}
+
+static rtrt_status load_gz_slices(rtrt_context *ctx, const char *path, const char *data_path, uint64_t offset,
+                                  const rtrt_volume_desc *desc, int swap, rtrt_volume **out)
+{
+    gzFile gz = gzopen(data_path, "rb");
+    if (!gz) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", data_path, strerror(errno));
+    gzbuffer(gz, 1u << 18);
+    rtrt_volume *v = NULL;
+    size_t slice = (size_t)desc->dims[0] * desc->dims[1] * volume_type_size(desc->type);
+    uint8_t *buf = malloc(slice);
+    rtrt_status st = RTRT_OK;
+    if (!buf) {
+        st = ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+        goto done;
+    }
+    if (gzseek(gz, (z_off_t)offset, SEEK_SET) != (z_off_t)offset) {
+        st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: truncated before the voxel data (offset %llu)", path,
+                      (unsigned long long)offset);
+        goto done;
+    }
+    if ((st = volume_alloc(ctx, desc, &v))) goto done;
+    for (int z = 0; z < desc->dims[2]; z++) {
+        size_t got = 0;
+        while (got < slice) {
+            int n = gzread(gz, buf + got, (unsigned)(slice - got > (1u << 30) ? (1u << 30) : slice - got));
+            if (n <= 0) break;
+            got += (size_t)n;
+        }
+        if (got < slice) {
+            int zerr;
+            const char *msg = gzerror(gz, &zerr);
+            st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: truncated or corrupt at slice %d of %d%s%s", path, z, desc->dims[2],
+                          zerr < 0 ? ": " : "", zerr < 0 ? msg : "");
+            goto done;
+        }
+        volume_store_slice(v, z, buf, swap);
+    }
+    st = volume_finish(ctx, v);
+done:
+    free(buf);
+    gzclose(gz);
+    if (st) {
+        rtrt_volume_destroy(v);
+        v = NULL;
+    }
+    *out = v;
+    return st;
+}
+
+static rtrt_status load_nifti(rtrt_context *ctx, const char *path, int no_bricking, rtrt_volume **out)
+{
+    if (access(path, R_OK) != 0) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    nifti_set_debug_level(0);
+    nifti_image *nim = nifti_image_read(path, 0);
+    if (!nim) return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: not a readable NIfTI-1 header", path);
+    rtrt_volume_desc d = {{nim->nx, nim->ny, nim->nz}, RTRT_VOXEL_U8, {fabsf(nim->dx), fabsf(nim->dy), fabsf(nim->dz)},
+                          0, no_bricking, 0};
+    rtrt_status st;
+    if (nifti_type(nim->datatype, &d.type)) {
+        st = ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "%s: NIfTI datatype %s is not supported (u8, i8, u16, i16, f32 are)",
+                      path, nifti_datatype_string(nim->datatype));
+    } else if (nim->ndim < 3 || nim->nx < 2 || nim->ny < 2 || nim->nz < 2 || nim->nx > 65536 || nim->ny > 65536 ||
+               nim->nz > 65536) {
+        st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: dimensions %dx%dx%d are not a 3D volume (each 2..65536)", path, nim->nx,
+                      nim->ny, nim->nz);
+    } else {
+        for (int a = 0; a < 3; a++)
+            if (!(d.spacing[a] > 0.0f) || !isfinite(d.spacing[a])) d.spacing[a] = 1.0f;
+        int swap = nim->byteorder != nifti_short_order();
+        uint64_t offset = (uint64_t)nim->iname_offset;
+        if (has_suffix(nim->iname, ".gz"))
+            st = load_gz_slices(ctx, path, nim->iname, offset, &d, swap, out);
+        else
+            st = load_mapped(ctx, nim->iname, &d, offset, 0, swap, out);
+    }
+    nifti_image_free(nim);
+    return st;
+}
+
+/* ---- NRRD ---- */
+
+static rtrt_status load_nrrd(rtrt_context *ctx, const char *path, int no_bricking, rtrt_volume **out)
+{
+    if (access(path, R_OK) != 0) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    Nrrd *n = nrrdNew();
+    if (nrrdLoad(n, path, NULL)) {
+        char *err = biffGetDone(NRRD);
+        /* teem's messages are multi-line; keep the first */
+        char *nl = err ? strchr(err, '\n') : NULL;
+        if (nl) *nl = '\0';
+        rtrt_status st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: cannot read NRRD: %s", path, err ? err : "unknown error");
+        free(err);
+        nrrdNuke(n);
+        return st;
+    }
+    rtrt_status st = RTRT_OK;
+    rtrt_volume_desc d = {{0, 0, 0}, RTRT_VOXEL_U8, {1, 1, 1}, 0, no_bricking, 0};
+    int convert = 0;
+    switch (n->type) {
+    case nrrdTypeUChar: d.type = RTRT_VOXEL_U8; break;
+    case nrrdTypeChar: d.type = RTRT_VOXEL_I8; break;
+    case nrrdTypeUShort: d.type = RTRT_VOXEL_U16; break;
+    case nrrdTypeShort: d.type = RTRT_VOXEL_I16; break;
+    case nrrdTypeFloat: d.type = RTRT_VOXEL_F32; break;
+    case nrrdTypeInt:
+    case nrrdTypeUInt:
+    case nrrdTypeDouble:
+        d.type = RTRT_VOXEL_F32;
+        convert = 1;
+        break;
+    default:
+        st = ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "%s: NRRD type %s is not supported", path,
+                      airEnumStr(nrrdType, n->type));
+    }
+    if (!st && n->dim != 3)
+        st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: NRRD has %u dimensions; a volume needs 3", path, n->dim);
+    for (int a = 0; !st && a < 3; a++) {
+        size_t sz = n->axis[a].size;
+        if (sz < 2 || sz > 65536) {
+            st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: axis %d has %zu samples (2..65536 allowed)", path, a, sz);
+            break;
+        }
+        d.dims[a] = (int)sz;
+        double sp = n->axis[a].spacing;
+        if (!(sp > 0.0) || !isfinite(sp)) {
+            sp = n->spaceDim > 0 ? nrrdSpaceVecNorm(n->spaceDim, n->axis[a].spaceDirection) : 1.0;
+            if (!(sp > 0.0) || !isfinite(sp)) sp = 1.0;
+        }
+        d.spacing[a] = (float)sp;
+    }
+    const void *data = n->data;
+    float *conv = NULL;
+    if (!st && convert) {
+        size_t count = (size_t)d.dims[0] * d.dims[1] * d.dims[2];
+        conv = malloc(count * sizeof(float));
+        if (!conv)
+            st = ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+        else
+            for (size_t i = 0; i < count; i++) conv[i] = (float)nrrdDLookup[n->type](n->data, i);
+        data = conv;
+    }
+    if (!st) {
+        rtrt_volume *v;
+        st = volume_alloc(ctx, &d, &v);
+        if (!st && (st = volume_store_all(ctx, v, data, 0)) == RTRT_OK) st = volume_finish(ctx, v);
+        if (st)
+            rtrt_volume_destroy(v);
+        else
+            *out = v;
+    }
+    free(conv);
+    nrrdNuke(n);
+    return st;
+}
+
+rtrt_status rtrt_volume_load(rtrt_context *ctx, const char *path, int no_bricking, rtrt_volume **out)
+{
+    *out = NULL;
+    if (has_suffix(path, ".nii") || has_suffix(path, ".nii.gz") || has_suffix(path, ".hdr"))
+        return load_nifti(ctx, path, no_bricking, out);
+    if (has_suffix(path, ".nrrd") || has_suffix(path, ".nhdr")) return load_nrrd(ctx, path, no_bricking, out);
+    return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED,
+                    "%s: unknown volume format (.nrrd, .nhdr, .nii, .nii.gz; raw files need --dims and --type)", path);
+}

@@ -1,0 +1,25 @@
+/* barrier.h — the frame barrier: one atomic arrival counter, a generation
+ * word on its own cache line that the last arrival bumps; waiters spin
+ * briefly, then yield, then sleep on a futex, so runs with more threads than
+ * cores do not collapse. */
+#ifndef RTRT_BARRIER_H
+#define RTRT_BARRIER_H
+
+#include <stdatomic.h>
+
+typedef struct barrier {
+    _Alignas(64) atomic_uint arrived;
+    _Alignas(64) atomic_uint generation; /* futex word; waiters spin on this line alone */
+    _Alignas(64) atomic_uint sleepers;   /* waiters inside futex_wait */
+    unsigned count;
+    int spin;   /* pause iterations before yielding */
+    int yields; /* sched_yield calls before sleeping */
+} barrier;
+
+/* spin <= 0 picks a default from count against the online cores. */
+void barrier_init(barrier *b, unsigned count, int spin);
+void barrier_wait(barrier *b);
+/* Counts one arrival without waiting; 1 if it was the last (released the others). */
+int barrier_arrive(barrier *b);
+
+#endif

@@ -1,0 +1,346 @@
+/* renderer.c — the frame: camera and settings frozen into one of two slots,
+ * a job queue of whole tiles per slot, workers claiming jobs by one atomic
+ * fetch-and-add, one barrier per frame. The master prepares frame k+1 while
+ * the workers render frame k, and shows frame k while they render k+1. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "../core/clock.h"
+#include "../core/memory.h"
+#include "../core/rng.h"
+#include "../par/jobqueue.h"
+#include "../par/pool.h"
+#include "camera.h"
+#include "framebuffer.h"
+#include "shade.h"
+
+typedef struct worker_stats {
+    _Alignas(64) uint64_t busy_ns;
+    uint64_t rays;
+    uint64_t finish_ns;
+} worker_stats;
+
+typedef struct frame_slot {
+    struct rtrt_renderer *r;
+    rtrt_frame_desc desc;
+    camera_basis cam;
+    shade_settings shade;
+    jobq queue;
+    uint8_t *rgba; /* this slot's tile-major RGBA8 */
+    uint32_t sample_base; /* samples accumulated before this frame */
+    rtrt_volume_style *styles;
+    worker_stats *ws;
+    rtrt_job_record *records;
+    uint32_t records_cap;
+    uint64_t busy[RTRT_MAX_THREADS];
+    uint64_t wait[RTRT_MAX_THREADS];
+    uint64_t start_ns, frame_ns, rays;
+    int threads;
+} frame_slot;
+
+struct rtrt_renderer {
+    rtrt_context *ctx;
+    const rtrt_scene *scene;
+    framebuffer fb; /* accum and AOVs; RGBA8 lives per slot */
+    uint8_t *slot_rgba[2];
+    frame_slot slot[2];
+    unsigned submitted;
+    int in_flight;     /* slot being rendered, or -1 */
+    int done;          /* slot of the last completed frame, or -1 */
+    uint32_t samples;  /* samples in the accumulation buffer */
+};
+
+/* sRGB transfer of a linear value in [0,1], through a table. */
+static uint8_t srgb_lut[4097];
+
+static void srgb_init(void)
+{
+    if (srgb_lut[4096]) return;
+    for (int i = 0; i <= 4096; i++) {
+        float c = (float)i / 4096.0f;
+        float s = c <= 0.0031308f ? 12.92f * c : 1.055f * powf(c, 1.0f / 2.4f) - 0.055f;
+        srgb_lut[i] = (uint8_t)(s * 255.0f + 0.5f);
+    }
+}
+
+static inline uint8_t to_srgb(float c)
+{
+    c = c < 0.0f ? 0.0f : c > 1.0f ? 1.0f : c;
+    return srgb_lut[(int)(c * 4096.0f + 0.5f)];
+}
+
+static void render_tile(frame_slot *fs, trace_ctx *tc, uint32_t tile)
+{
+    struct rtrt_renderer *r = fs->r;
+    framebuffer *fb = &r->fb;
+    int tx = (int)(tile % (uint32_t)fb->tiles_x), ty = (int)(tile / (uint32_t)fb->tiles_x);
+    int spp = fs->desc.spp;
+    uint32_t base = fs->sample_base;
+    float inv_total = 1.0f / (float)(base + (uint32_t)spp);
+    int want_aov = fs->desc.aovs != 0;
+    for (int py = 0; py < TILE_H; py++) {
+        int y = ty * TILE_H + py;
+        if (y >= fb->height) break;
+        for (int px = 0; px < TILE_W; px++) {
+            int x = tx * TILE_W + px;
+            if (x >= fb->width) break;
+            uint32_t idx = tile * TILE_PIXELS + (uint32_t)(py * TILE_W + px);
+            vec3 sum = v3s(0.0f);
+            for (int s = 0; s < spp; s++) {
+                uint32_t sample = base + (uint32_t)s;
+                float jx = 0.5f, jy = 0.5f;
+                if (sample > 0) {
+                    /* jitter depends on pixel and sample only: any thread, any schedule, same image */
+                    uint32_t h = rng_hash3((uint32_t)x, (uint32_t)y, sample);
+                    jx = rng_float(h);
+                    jy = rng_float(rng_hash(h));
+                }
+                vec3 d = camera_dir(&fs->cam, (float)x + jx, (float)y + jy);
+                ray ray = ray_make(fs->cam.eye, d, 0.0f, INFINITY);
+                shade_aov aov;
+                vec3 c = shade_trace(tc, &fs->shade, &ray, 0, 1.0f, 0, want_aov && sample == 0 ? &aov : NULL);
+                if (want_aov && sample == 0) {
+                    fb->depth[idx] = aov.depth;
+                    fb->normal[3 * idx] = aov.normal.x;
+                    fb->normal[3 * idx + 1] = aov.normal.y;
+                    fb->normal[3 * idx + 2] = aov.normal.z;
+                }
+                sum = v3_add(sum, c);
+            }
+            float *acc = fb->accum + 4 * (size_t)idx;
+            if (base == 0) {
+                acc[0] = sum.x;
+                acc[1] = sum.y;
+                acc[2] = sum.z;
+            } else {
+                acc[0] += sum.x;
+                acc[1] += sum.y;
+                acc[2] += sum.z;
+            }
+            uint8_t *out = fs->rgba + 4 * (size_t)idx;
+            out[0] = to_srgb(acc[0] * inv_total);
+            out[1] = to_srgb(acc[1] * inv_total);
+            out[2] = to_srgb(acc[2] * inv_total);
+            out[3] = 255;
+        }
+    }
+}
+
+static void render_task(void *arg, int worker)
+{
+    frame_slot *fs = arg;
+    trace_ctx tc = {fs->r->scene, fs->styles, 0};
+    uint64_t busy = 0;
+    uint32_t claimed = 0;
+    for (int j; (j = jobq_claim(&fs->queue, worker, &claimed)) >= 0;) {
+        const jobq_job *job = &fs->queue.jobs[j];
+        uint64_t t0 = clock_now_ns();
+        for (uint32_t k = 0; k < job->count; k++) render_tile(fs, &tc, job->first + k * job->stride);
+        uint64_t t1 = clock_now_ns();
+        fs->records[j] = (rtrt_job_record){(uint32_t)worker, job->first, job->count, job->stride, t0, t1};
+        busy += t1 - t0;
+    }
+    worker_stats *w = &fs->ws[worker];
+    w->busy_ns = busy;
+    w->rays = tc.rays;
+    w->finish_ns = clock_now_ns();
+}
+
+rtrt_status rtrt_renderer_create(rtrt_context *ctx, const rtrt_scene *scene, int width, int height,
+                                 rtrt_renderer **out)
+{
+    *out = NULL;
+    if (!scene->committed) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "scene is not committed");
+    srgb_init();
+    rtrt_renderer *r = calloc(1, sizeof *r);
+    if (!r) return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+    r->ctx = ctx;
+    r->scene = scene;
+    r->in_flight = r->done = -1;
+    for (int i = 0; i < 2; i++) {
+        frame_slot *fs = &r->slot[i];
+        fs->r = r;
+        jobq_init(&fs->queue);
+        fs->ws = mem_alloc_aligned(RTRT_MAX_THREADS, sizeof(worker_stats), 64);
+        fs->styles = calloc(scene->volumes_count + 1, sizeof *fs->styles);
+        if (!fs->ws || !fs->styles) {
+            rtrt_renderer_destroy(r);
+            return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+        }
+    }
+    rtrt_status st = rtrt_renderer_resize(r, width, height);
+    if (st) {
+        rtrt_renderer_destroy(r);
+        return st;
+    }
+    *out = r;
+    return RTRT_OK;
+}
+
+void rtrt_renderer_destroy(rtrt_renderer *r)
+{
+    if (!r) return;
+    rtrt_renderer_finish(r);
+    for (int i = 0; i < 2; i++) {
+        jobq_free(&r->slot[i].queue);
+        mem_free_aligned(r->slot[i].ws);
+        free(r->slot[i].styles);
+        free(r->slot[i].records);
+        mem_free_aligned(r->slot_rgba[i]);
+    }
+    fb_free(&r->fb);
+    free(r);
+}
+
+rtrt_status rtrt_renderer_resize(rtrt_renderer *r, int width, int height)
+{
+    if (width < 1 || height < 1 || width > 32768 || height > 32768)
+        return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "image size %dx%d is outside 1x1..32768x32768", width,
+                        height);
+    rtrt_renderer_finish(r);
+    framebuffer fb;
+    if (fb_init(&fb, width, height))
+        return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "cannot allocate a %dx%d framebuffer", width, height);
+    uint8_t *rgba[2];
+    for (int i = 0; i < 2; i++) rgba[i] = mem_alloc_aligned((size_t)fb.tile_count * TILE_PIXELS, 4, 128);
+    if (!rgba[0] || !rgba[1]) {
+        mem_free_aligned(rgba[0]);
+        mem_free_aligned(rgba[1]);
+        fb_free(&fb);
+        return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "cannot allocate a %dx%d framebuffer", width, height);
+    }
+    fb_free(&r->fb);
+    r->fb = fb;
+    for (int i = 0; i < 2; i++) {
+        mem_free_aligned(r->slot_rgba[i]);
+        r->slot_rgba[i] = rgba[i];
+        r->slot[i].rgba = rgba[i];
+    }
+    r->samples = 0;
+    r->done = -1;
+    return RTRT_OK;
+}
+
+/* Closes the books on the frame that the barrier just ended. */
+static void frame_completed(rtrt_renderer *r, uint64_t now)
+{
+    if (r->in_flight < 0) return;
+    frame_slot *fs = &r->slot[r->in_flight];
+    fs->frame_ns = now - fs->start_ns;
+    fs->rays = 0;
+    uint64_t last = 0;
+    for (int w = 0; w < fs->threads; w++) last = fs->ws[w].finish_ns > last ? fs->ws[w].finish_ns : last;
+    for (int w = 0; w < fs->threads; w++) {
+        fs->busy[w] = fs->ws[w].busy_ns;
+        fs->wait[w] = last - fs->ws[w].finish_ns;
+        fs->rays += fs->ws[w].rays;
+    }
+    r->done = r->in_flight;
+    r->in_flight = -1;
+}
+
+rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
+{
+    struct pool *p = r->ctx->pool;
+    /* the slot the workers are not using: theirs is the other one */
+    int si = (int)(r->submitted & 1u);
+    frame_slot *fs = &r->slot[si];
+    fs->desc = *desc;
+    if (fs->desc.max_depth <= 0) fs->desc.max_depth = 4;
+    if (fs->desc.spp <= 0) fs->desc.spp = 1;
+    if (fs->desc.spp > 65536) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "spp %d is too large", desc->spp);
+    if (camera_setup(&desc->camera, r->fb.width, r->fb.height, &fs->cam))
+        return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT,
+                        "degenerate camera: eye equals look, up is parallel to the view, or fov is outside (0,180)");
+    if ((desc->aovs & ~(RTRT_AOV_DEPTH | RTRT_AOV_NORMAL)) != 0)
+        return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "unknown AOV bits 0x%x", desc->aovs);
+    if (desc->aovs && fb_ensure_aovs(&r->fb)) return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory for AOVs");
+    fs->shade = (shade_settings){fs->desc.max_depth, !desc->no_shadows};
+    fs->threads = p->threads;
+    if (jobq_build(&fs->queue, r->fb.tile_count, p->threads, desc->schedule))
+        return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid schedule");
+    if (fs->queue.job_count > fs->records_cap) {
+        rtrt_job_record *rec = realloc(fs->records, fs->queue.job_count * sizeof *rec);
+        if (!rec) return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+        fs->records = rec;
+        fs->records_cap = fs->queue.job_count;
+    }
+    for (uint32_t v = 0; v < r->scene->volumes_count; v++) fs->styles[v] = r->scene->volumes[v].style;
+    /* accumulation is sequential across frames (the barrier orders them), so
+     * one float buffer serves both slots */
+    fs->sample_base = desc->accumulate ? r->samples : 0;
+    r->samples = fs->sample_base + (uint32_t)fs->desc.spp;
+    r->submitted++;
+    pool_submit(p, render_task, fs);
+    uint64_t now = clock_now_ns();
+    frame_completed(r, now);
+    r->in_flight = si;
+    fs->start_ns = now;
+    return RTRT_OK;
+}
+
+void rtrt_renderer_finish(rtrt_renderer *r)
+{
+    if (r->in_flight < 0) return;
+    pool_sync(r->ctx->pool);
+    frame_completed(r, clock_now_ns());
+}
+
+float rtrt_renderer_progress(const rtrt_renderer *r)
+{
+    if (r->in_flight < 0) return 1.0f;
+    const jobq *q = &r->slot[r->in_flight].queue;
+    if (q->kind == RTRT_SCHEDULE_STATIC || q->job_count == 0) return 0.0f;
+    uint32_t next = atomic_load_explicit(&((jobq *)q)->next, memory_order_relaxed);
+    return next >= q->job_count ? 1.0f : (float)next / (float)q->job_count;
+}
+
+rtrt_status rtrt_render_frame(rtrt_renderer *r, const rtrt_frame_desc *frame)
+{
+    rtrt_status st = rtrt_renderer_submit(r, frame);
+    if (st == RTRT_OK) rtrt_renderer_finish(r);
+    return st;
+}
+
+void rtrt_renderer_stats(const rtrt_renderer *r, rtrt_frame_stats *stats)
+{
+    memset(stats, 0, sizeof *stats);
+    if (r->done < 0) return;
+    const frame_slot *fs = &r->slot[r->done];
+    stats->frame_ns = fs->frame_ns;
+    stats->rays = fs->rays;
+    stats->threads = fs->threads;
+    stats->job_count = (int)fs->queue.job_count;
+    stats->tile_count = (int)fs->queue.tile_count;
+    stats->busy_ns = fs->busy;
+    stats->barrier_wait_ns = fs->wait;
+    stats->jobs = fs->records;
+}
+
+void rtrt_renderer_read_rgba(const rtrt_renderer *r, uint8_t *rgba)
+{
+    if (r->done < 0) {
+        memset(rgba, 0, 4 * (size_t)r->fb.width * r->fb.height);
+        return;
+    }
+    fb_read_rgba(&r->fb, r->slot[r->done].rgba, rgba);
+}
+
+rtrt_status rtrt_renderer_read_aov(const rtrt_renderer *r, int aov, float *out)
+{
+    if (!r->fb.depth || r->done < 0 || !(r->slot[r->done].desc.aovs & aov))
+        return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "AOV %d was not rendered in the last frame", aov);
+    if (aov == RTRT_AOV_DEPTH)
+        fb_read_float(&r->fb, r->fb.depth, 1, out);
+    else if (aov == RTRT_AOV_NORMAL)
+        fb_read_float(&r->fb, r->fb.normal, 3, out);
+    else
+        return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "unknown AOV %d", aov);
+    return RTRT_OK;
+}
+
+void rtrt_renderer_tile_grid(const rtrt_renderer *r, int *tiles_x, int *tiles_y)
+{
+    *tiles_x = r->fb.tiles_x;
+    *tiles_y = r->fb.tiles_y;
+}

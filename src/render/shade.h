@@ -1,0 +1,37 @@
+/* shade.h — Whitted-style shading: two-hemisphere ambient, Lambert and
+ * Phong per light with hard shadows, Schlick-Fresnel metal reflection,
+ * compositing through semi-transparent isosurfaces. */
+#ifndef RTRT_SHADE_H
+#define RTRT_SHADE_H
+
+#include "../scene/scene.h"
+
+typedef struct shade_settings {
+    int max_depth;
+    int shadows;
+} shade_settings;
+
+/* Branches whose weight falls below this are pruned (the seed's ~2 %). */
+#define SHADE_MIN_WEIGHT 0.02f
+/* Semi-transparent layers followed along one ray at most. */
+#define SHADE_MAX_LAYERS 16
+
+typedef struct shade_aov {
+    float depth;
+    vec3 normal;
+} shade_aov;
+
+/* Colour (linear RGB) seen along r. aov, if not NULL, receives the first hit. */
+vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, float weight, int layers,
+                 shade_aov *aov);
+
+/* Schlick's approximation of Fresnel reflectance with reflectance r0 at normal incidence. */
+static inline vec3 shade_schlick(vec3 r0, float cos_theta)
+{
+    float m = 1.0f - cos_theta;
+    m = m < 0.0f ? 0.0f : m;
+    float m5 = m * m * m * m * m;
+    return v3_add(r0, v3_scale(v3_sub(v3s(1.0f), r0), m5));
+}
+
+#endif

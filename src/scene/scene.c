@@ -1,0 +1,343 @@
+/* scene.c — building a scene and committing it (the BVH build). */
+#include "scene.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "../core/memory.h"
+#include "../volume/volume.h"
+
+/* Grows an array to hold one more element. 0 on success. */
+static int grow(void **items, uint32_t *count, uint32_t *cap, size_t elem, uint32_t more)
+{
+    if ((uint64_t)*count + more > PRIM_MAX_INDEX) return -1;
+    if (*count + more <= *cap) return 0;
+    uint32_t c = *cap ? *cap : 16;
+    while (c < *count + more) c = c > PRIM_MAX_INDEX / 2 ? PRIM_MAX_INDEX : c * 2;
+    void *p = realloc(*items, (size_t)c * elem);
+    if (!p) return -1;
+    *items = p;
+    *cap = c;
+    return 0;
+}
+
+#define SCENE_RESERVE(s, name, more) \
+    grow((void **)&(s)->name, &(s)->name##_count, &(s)->name##_cap, sizeof *(s)->name, (more))
+
+static vec3 from_api(rtrt_vec3 v) { return v3(v.x, v.y, v.z); }
+
+static int finite3(rtrt_vec3 v) { return isfinite(v.x) && isfinite(v.y) && isfinite(v.z); }
+
+static rtrt_status scene_editable(rtrt_scene *s)
+{
+    if (s->committed)
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "scene is committed; geometry cannot be added");
+    return RTRT_OK;
+}
+
+static rtrt_status check_mat(rtrt_scene *s, uint32_t mat)
+{
+    rtrt_status st = scene_editable(s);
+    if (st) return st;
+    if (mat >= s->materials_count)
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "material %u does not exist (%u defined)", mat,
+                        s->materials_count);
+    return RTRT_OK;
+}
+
+static rtrt_status no_memory(rtrt_scene *s) { return ctx_fail(s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory"); }
+
+rtrt_status rtrt_scene_create(rtrt_context *ctx, rtrt_scene **out)
+{
+    *out = NULL;
+    rtrt_scene *s = calloc(1, sizeof *s);
+    if (!s) return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+    s->ctx = ctx;
+    s->ambient = (rtrt_ambient){{0.16f, 0.18f, 0.22f}, {0.06f, 0.05f, 0.04f}, {0, 1, 0}};
+    s->background = v3(0.05f, 0.05f, 0.07f);
+    s->bounds = aabb_empty();
+    *out = s;
+    return RTRT_OK;
+}
+
+void rtrt_scene_destroy(rtrt_scene *s)
+{
+    if (!s) return;
+    free(s->materials);
+    free(s->lights);
+    free(s->spheres);
+    free(s->triangles);
+    free(s->tri_shading);
+    free(s->normals);
+    free(s->quads);
+    free(s->boxes);
+    free(s->discs);
+    free(s->cylinders);
+    free(s->planes);
+    free(s->volumes);
+    free(s->leaf_refs);
+    bvh_free(&s->tree);
+    free(s);
+}
+
+rtrt_status rtrt_scene_add_material(rtrt_scene *s, const rtrt_material *m, uint32_t *id)
+{
+    if (m->kind > RTRT_MATERIAL_METAL || !finite3(m->color) || !finite3(m->specular) || !(m->shininess >= 0))
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid material");
+    if (SCENE_RESERVE(s, materials, 1)) return no_memory(s);
+    rtrt_material mm = *m;
+    if (mm.shininess == 0.0f) mm.shininess = 32.0f;
+    s->materials[s->materials_count] = mm;
+    *id = s->materials_count++;
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *l)
+{
+    if (l->kind > RTRT_LIGHT_DIRECTIONAL || !finite3(l->position) || !finite3(l->color) ||
+        (l->kind == RTRT_LIGHT_DIRECTIONAL && v3_len(from_api(l->direction)) == 0.0f))
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid light");
+    if (SCENE_RESERVE(s, lights, 1)) return no_memory(s);
+    rtrt_light ll = *l;
+    if (ll.kind == RTRT_LIGHT_DIRECTIONAL) {
+        vec3 d = v3_norm(from_api(l->direction));
+        ll.direction = (rtrt_vec3){d.x, d.y, d.z};
+    }
+    s->lights[s->lights_count++] = ll;
+    return RTRT_OK;
+}
+
+void rtrt_scene_set_ambient(rtrt_scene *s, const rtrt_ambient *a)
+{
+    s->ambient = *a;
+    vec3 up = v3_norm(from_api(a->up));
+    if (v3_len(up) == 0.0f) up = v3(0, 1, 0);
+    s->ambient.up = (rtrt_vec3){up.x, up.y, up.z};
+}
+
+void rtrt_scene_set_background(rtrt_scene *s, rtrt_vec3 c) { s->background = from_api(c); }
+
+rtrt_status rtrt_scene_add_sphere(rtrt_scene *s, rtrt_vec3 c, float r, uint32_t mat)
+{
+    rtrt_status st = check_mat(s, mat);
+    if (st) return st;
+    if (!finite3(c) || !(r > 0.0f) || !isfinite(r))
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "sphere radius must be positive and finite");
+    if (SCENE_RESERVE(s, spheres, 1)) return no_memory(s);
+    s->spheres[s->spheres_count++] = (sphere){from_api(c), r, mat};
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_scene_add_plane(rtrt_scene *s, rtrt_vec3 p, rtrt_vec3 n, uint32_t mat)
+{
+    rtrt_status st = check_mat(s, mat);
+    if (st) return st;
+    vec3 nn = v3_norm(from_api(n));
+    if (!finite3(p) || !(v3_len(nn) > 0.5f))
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "plane normal must be non-zero");
+    if (SCENE_RESERVE(s, planes, 1)) return no_memory(s);
+    s->planes[s->planes_count++] = (plane){nn, v3_dot(nn, from_api(p)), mat};
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_scene_add_quad(rtrt_scene *s, rtrt_vec3 p, rtrt_vec3 e1, rtrt_vec3 e2, uint32_t mat)
+{
+    rtrt_status st = check_mat(s, mat);
+    if (st) return st;
+    if (!finite3(p) || !finite3(e1) || !finite3(e2) || v3_len(v3_cross(from_api(e1), from_api(e2))) == 0.0f)
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "quad edges must span an area");
+    if (SCENE_RESERVE(s, quads, 1)) return no_memory(s);
+    s->quads[s->quads_count++] = quad_make(from_api(p), from_api(e1), from_api(e2), mat);
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_scene_add_box(rtrt_scene *s, rtrt_vec3 lo, rtrt_vec3 hi, uint32_t mat)
+{
+    rtrt_status st = check_mat(s, mat);
+    if (st) return st;
+    if (!finite3(lo) || !finite3(hi) || !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z))
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "box needs lo < hi on every axis");
+    if (SCENE_RESERVE(s, boxes, 1)) return no_memory(s);
+    s->boxes[s->boxes_count++] = (box){{lo.x, lo.y, lo.z}, {hi.x, hi.y, hi.z}, mat};
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_scene_add_disc(rtrt_scene *s, rtrt_vec3 c, rtrt_vec3 n, float r, uint32_t mat)
+{
+    rtrt_status st = check_mat(s, mat);
+    if (st) return st;
+    vec3 nn = v3_norm(from_api(n));
+    if (!finite3(c) || !(v3_len(nn) > 0.5f) || !(r > 0.0f) || !isfinite(r))
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "disc needs a normal and a positive radius");
+    if (SCENE_RESERVE(s, discs, 1)) return no_memory(s);
+    s->discs[s->discs_count++] = (disc){from_api(c), nn, r, mat};
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_scene_add_cylinder(rtrt_scene *s, rtrt_vec3 base, rtrt_vec3 top, float r, uint32_t mat)
+{
+    rtrt_status st = check_mat(s, mat);
+    if (st) return st;
+    vec3 axis = v3_sub(from_api(top), from_api(base));
+    float h = v3_len(axis);
+    if (!finite3(base) || !finite3(top) || !(h > 0.0f) || !(r > 0.0f) || !isfinite(r))
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "cylinder needs distinct ends and a positive radius");
+    if (SCENE_RESERVE(s, cylinders, 1)) return no_memory(s);
+    s->cylinders[s->cylinders_count++] = (cylinder){from_api(base), v3_scale(axis, 1.0f / h), h, r, mat};
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_scene_add_mesh(rtrt_scene *s, const float *pos, const float *nrm, size_t nv, const uint32_t *idx,
+                                size_t nt, uint32_t mat)
+{
+    rtrt_status st = check_mat(s, mat);
+    if (st) return st;
+    if (nt > PRIM_MAX_INDEX || nv > PRIM_MAX_INDEX)
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "mesh too large (%zu triangles)", nt);
+    for (size_t i = 0; i < 3 * nt; i++)
+        if (idx[i] >= nv)
+            return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT,
+                            "mesh index %u at position %zu is out of range (%zu vertices)", idx[i], i, nv);
+    for (size_t i = 0; i < 3 * nv; i++)
+        if (!isfinite(pos[i])) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "mesh vertex %zu is not finite", i / 3);
+    if (SCENE_RESERVE(s, triangles, (uint32_t)nt) || SCENE_RESERVE(s, tri_shading, (uint32_t)nt) ||
+        (nrm && SCENE_RESERVE(s, normals, (uint32_t)(3 * nt))))
+        return no_memory(s);
+    for (size_t t = 0; t < nt; t++) {
+        const uint32_t *k = idx + 3 * t;
+        triangle tr = {v3(pos[3 * k[0]], pos[3 * k[0] + 1], pos[3 * k[0] + 2]),
+                       v3(pos[3 * k[1]], pos[3 * k[1] + 1], pos[3 * k[1] + 2]),
+                       v3(pos[3 * k[2]], pos[3 * k[2] + 1], pos[3 * k[2] + 2])};
+        triangle_shading sh = {mat, UINT32_MAX};
+        if (nrm) {
+            sh.normals = s->normals_count;
+            for (int c = 0; c < 3; c++)
+                s->normals[s->normals_count++] =
+                    v3_norm(v3(nrm[3 * k[c]], nrm[3 * k[c] + 1], nrm[3 * k[c] + 2]));
+        }
+        s->triangles[s->triangles_count++] = tr;
+        s->tri_shading[s->tri_shading_count++] = sh;
+    }
+    return RTRT_OK;
+}
+
+/* Checks a style and fills its defaults. */
+static rtrt_status style_validate(rtrt_scene *s, const rtrt_volume_style *in, rtrt_volume_style *out)
+{
+    rtrt_volume_style st = *in;
+    if (st.mode > RTRT_VOLUME_MIP) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "unknown volume mode");
+    if (st.mode == RTRT_VOLUME_ISOSURFACE && (st.iso_count < 1 || st.iso_count > RTRT_MAX_ISOVALUES))
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "between 1 and %d isovalues are needed",
+                        RTRT_MAX_ISOVALUES);
+    if (st.iso_count < 0 || st.iso_count > RTRT_MAX_ISOVALUES) st.iso_count = 0;
+    for (int i = 0; i < st.iso_count; i++) {
+        if (!isfinite(st.iso[i])) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "isovalue is not finite");
+        if (!(st.iso_opacity[i] > 0.0f) || st.iso_opacity[i] > 1.0f) st.iso_opacity[i] = 1.0f;
+    }
+    if (st.mode == RTRT_VOLUME_MIP && !(st.window_hi > st.window_lo))
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "MIP window needs lo < hi");
+    if (st.clip_enabled && !(finite3(st.clip_lo) && finite3(st.clip_hi)))
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "clip box is not finite");
+    *out = st;
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_scene_add_volume(rtrt_scene *s, const rtrt_volume *v, rtrt_vec3 origin,
+                                  const rtrt_volume_style *style, uint32_t *id)
+{
+    rtrt_status st = scene_editable(s);
+    if (st) return st;
+    if (!finite3(origin)) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "volume origin is not finite");
+    volume_instance vi = {v, from_api(origin), volume_world_box(v, from_api(origin)), {0}};
+    st = style_validate(s, style, &vi.style);
+    if (st) return st;
+    if (SCENE_RESERVE(s, volumes, 1)) return no_memory(s);
+    s->volumes[s->volumes_count] = vi;
+    *id = s->volumes_count++;
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_scene_set_volume_style(rtrt_scene *s, uint32_t id, const rtrt_volume_style *style)
+{
+    if (id >= s->volumes_count) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "volume %u does not exist", id);
+    return style_validate(s, style, &s->volumes[id].style);
+}
+
+static aabb prim_bounds(const rtrt_scene *s, uint32_t ref)
+{
+    uint32_t i = PRIM_INDEX(ref);
+    switch (PRIM_TYPE(ref)) {
+    case PRIM_SPHERE: return sphere_bounds(&s->spheres[i]);
+    case PRIM_TRIANGLE: return triangle_bounds(&s->triangles[i]);
+    case PRIM_QUAD: return quad_bounds(&s->quads[i]);
+    case PRIM_BOX: return box_bounds(&s->boxes[i]);
+    case PRIM_DISC: return disc_bounds(&s->discs[i]);
+    case PRIM_CYLINDER: return cylinder_bounds(&s->cylinders[i]);
+    case PRIM_VOLUME: return s->volumes[i].box;
+    }
+    return aabb_empty();
+}
+
+rtrt_status rtrt_scene_commit(rtrt_scene *s)
+{
+    if (s->committed) return RTRT_OK;
+    if (s->materials_count == 0) {
+        uint32_t id;
+        rtrt_material m = {RTRT_MATERIAL_DIFFUSE, {0.7f, 0.7f, 0.7f}, {0, 0, 0}, 0};
+        if (rtrt_scene_add_material(s, &m, &id)) return no_memory(s);
+    }
+    uint64_t n64 = (uint64_t)s->spheres_count + s->triangles_count + s->quads_count + s->boxes_count +
+                   s->discs_count + s->cylinders_count + s->volumes_count;
+    if (n64 > PRIM_MAX_INDEX) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "too many primitives");
+    uint32_t n = (uint32_t)n64;
+    uint32_t *refs = malloc((size_t)n * sizeof *refs + 1);
+    aabb *bounds = malloc((size_t)n * sizeof *bounds + 1);
+    if (!refs || !bounds) {
+        free(refs);
+        free(bounds);
+        return no_memory(s);
+    }
+    uint32_t k = 0;
+#define ADD_REFS(type, name) \
+    for (uint32_t i = 0; i < s->name##_count; i++) refs[k++] = PRIM_REF(type, i)
+    ADD_REFS(PRIM_SPHERE, spheres);
+    ADD_REFS(PRIM_TRIANGLE, triangles);
+    ADD_REFS(PRIM_QUAD, quads);
+    ADD_REFS(PRIM_BOX, boxes);
+    ADD_REFS(PRIM_DISC, discs);
+    ADD_REFS(PRIM_CYLINDER, cylinders);
+    ADD_REFS(PRIM_VOLUME, volumes);
+#undef ADD_REFS
+    aabb all = aabb_empty();
+    for (uint32_t i = 0; i < n; i++) {
+        bounds[i] = prim_bounds(s, refs[i]);
+        all = aabb_union(all, bounds[i]);
+    }
+    int rc = bvh_build(&s->tree, bounds, n, s->ctx->pool);
+    free(bounds);
+    if (rc) {
+        free(refs);
+        return no_memory(s);
+    }
+    s->leaf_refs = malloc((size_t)n * sizeof *s->leaf_refs + 1);
+    if (!s->leaf_refs) {
+        free(refs);
+        bvh_free(&s->tree);
+        return no_memory(s);
+    }
+    for (uint32_t i = 0; i < n; i++) s->leaf_refs[i] = refs[s->tree.prims[i]];
+    free(refs);
+    s->bounds = all;
+    float extent = n ? v3_max_comp(v3_sub(all.hi, all.lo)) : 1.0f;
+    s->epsilon = fmaxf(1e-4f * (isfinite(extent) ? extent : 1.0f), 1e-6f);
+    s->committed = 1;
+    return RTRT_OK;
+}
+
+void rtrt_scene_bounds(const rtrt_scene *s, rtrt_vec3 *lo, rtrt_vec3 *hi)
+{
+    aabb b = s->bounds;
+    if (!(b.lo.x <= b.hi.x)) b = (aabb){v3s(-1.0f), v3s(1.0f)};
+    *lo = (rtrt_vec3){b.lo.x, b.lo.y, b.lo.z};
+    *hi = (rtrt_vec3){b.hi.x, b.hi.y, b.hi.z};
+}

@@ -1,0 +1,95 @@
+/* scene.h — the rtrt_scene internals: primitive arrays, the BVH over the
+ * bounded ones, and the closest-hit / any-hit queries the shader uses. */
+#ifndef RTRT_SCENE_H
+#define RTRT_SCENE_H
+
+#include "../accel/bvh.h"
+#include "../core/context.h"
+#include "../geom/box.h"
+#include "../geom/cylinder.h"
+#include "../geom/disc.h"
+#include "../geom/plane.h"
+#include "../geom/quad.h"
+#include "../geom/sphere.h"
+#include "../geom/triangle.h"
+#include "rtrt.h"
+
+enum prim_type {
+    PRIM_SPHERE,
+    PRIM_TRIANGLE,
+    PRIM_QUAD,
+    PRIM_BOX,
+    PRIM_DISC,
+    PRIM_CYLINDER,
+    PRIM_VOLUME,
+    PRIM_PLANE /* never in the BVH */
+};
+
+#define PRIM_REF(type, index) (((uint32_t)(type) << 28) | (uint32_t)(index))
+#define PRIM_TYPE(ref) ((ref) >> 28)
+#define PRIM_INDEX(ref) ((ref) & 0x0fffffffu)
+#define PRIM_MAX_INDEX 0x0fffffffu
+
+typedef struct volume_instance {
+    const rtrt_volume *vol;
+    vec3 origin;
+    aabb box;
+    rtrt_volume_style style; /* the caller's; copied into each frame */
+} volume_instance;
+
+/* Per-triangle shading data beside the compact intersection data. */
+typedef struct triangle_shading {
+    uint32_t mat;
+    uint32_t normals; /* index of the first of 3 vertex normals, or UINT32_MAX */
+} triangle_shading;
+
+#define SCENE_ARRAY(type, name) \
+    type *name;                 \
+    uint32_t name##_count, name##_cap
+
+struct rtrt_scene {
+    rtrt_context *ctx;
+    SCENE_ARRAY(rtrt_material, materials);
+    SCENE_ARRAY(rtrt_light, lights);
+    rtrt_ambient ambient;
+    vec3 background;
+    SCENE_ARRAY(sphere, spheres);
+    SCENE_ARRAY(triangle, triangles);
+    SCENE_ARRAY(triangle_shading, tri_shading);
+    SCENE_ARRAY(vec3, normals);
+    SCENE_ARRAY(quad, quads);
+    SCENE_ARRAY(box, boxes);
+    SCENE_ARRAY(disc, discs);
+    SCENE_ARRAY(cylinder, cylinders);
+    SCENE_ARRAY(plane, planes);
+    SCENE_ARRAY(volume_instance, volumes);
+    uint32_t *leaf_refs; /* primitive references in BVH leaf order */
+    bvh tree;
+    aabb bounds;
+    float epsilon; /* secondary-ray offset, scaled to the scene */
+    int committed;
+};
+
+/* What a frame's rays see: the scene and the volume styles frozen for it. */
+typedef struct trace_ctx {
+    const rtrt_scene *scene;
+    const rtrt_volume_style *styles; /* one per volume */
+    uint64_t rays;
+} trace_ctx;
+
+/* The shading view of a hit. */
+typedef struct surface {
+    vec3 p;
+    vec3 n; /* unit shading normal, facing the incoming ray */
+    rtrt_material m;
+    float opacity;
+    int emissive; /* MIP: m.color is the final colour */
+} surface;
+
+/* Closest hit in (r->tmin, r->tmax); shrinks r->tmax. */
+int scene_intersect(trace_ctx *tc, ray *r, hit *h);
+/* Any opaque hit in (r->tmin, r->tmax). */
+int scene_occluded(trace_ctx *tc, const ray *r);
+void scene_surface(const trace_ctx *tc, const ray *r, const hit *h, surface *sf);
+
+#endif

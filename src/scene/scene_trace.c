@@ -1,0 +1,215 @@
+/* scene_trace.c — the hot path: BVH traversal for closest and any hit, and
+ * turning a hit into a shading surface. Allocates nothing. */
+#include "../volume/volume.h"
+#include "scene.h"
+
+/* Tests one primitive; on a closer hit fills h and shrinks r->tmax. */
+static inline int prim_hit(trace_ctx *tc, uint32_t ref, ray *r, hit *h)
+{
+    const rtrt_scene *s = tc->scene;
+    uint32_t i = PRIM_INDEX(ref);
+    float t, a = 0.0f, b = 0.0f;
+    int part = 0;
+    switch (PRIM_TYPE(ref)) {
+    case PRIM_TRIANGLE:
+        if (!triangle_intersect(&s->triangles[i], r, &t, &a, &b)) return 0;
+        break;
+    case PRIM_SPHERE:
+        if (!sphere_intersect(&s->spheres[i], r, &t)) return 0;
+        break;
+    case PRIM_QUAD:
+        if (!quad_intersect(&s->quads[i], r, &t, &a, &b)) return 0;
+        break;
+    case PRIM_BOX:
+        if (!box_intersect(&s->boxes[i], r, &t)) return 0;
+        break;
+    case PRIM_DISC:
+        if (!disc_intersect(&s->discs[i], r, &t)) return 0;
+        break;
+    case PRIM_CYLINDER:
+        if (!cylinder_intersect(&s->cylinders[i], r, &t, &part)) return 0;
+        break;
+    case PRIM_VOLUME:
+        return volume_intersect(&s->volumes[i], &tc->styles[i], r, h, ref);
+    default:
+        return 0;
+    }
+    h->t = t;
+    h->u = a;
+    h->v = b;
+    h->prim = ref;
+    h->sub = part;
+    r->tmax = t;
+    return 1;
+}
+
+int scene_intersect(trace_ctx *tc, ray *r, hit *h)
+{
+    const rtrt_scene *s = tc->scene;
+    tc->rays++;
+    int found = 0;
+    for (uint32_t i = 0; i < s->planes_count; i++) {
+        float t;
+        if (plane_intersect(&s->planes[i], r, &t)) {
+            h->t = t;
+            h->u = h->v = 0.0f;
+            h->prim = PRIM_REF(PRIM_PLANE, i);
+            h->sub = 0;
+            r->tmax = t;
+            found = 1;
+        }
+    }
+    const bvh_node *nodes = s->tree.nodes;
+    if (s->tree.prim_count == 0) return found;
+    uint32_t stack[BVH_STACK];
+    int sp = 0;
+    uint32_t n = 0;
+    int neg[3] = {r->d.x < 0.0f, r->d.y < 0.0f, r->d.z < 0.0f};
+    float t0, t1;
+    if (!ray_box(r, nodes[0].lo, nodes[0].hi, &t0, &t1)) return found;
+    for (;;) {
+        const bvh_node *nd = &nodes[n];
+        if (nd->count) {
+            const uint32_t *refs = s->leaf_refs + nd->offset;
+            for (uint32_t k = 0; k < nd->count; k++) found |= prim_hit(tc, refs[k], r, h);
+        } else {
+            uint32_t first = n + 1, second = nd->offset;
+            if (neg[nd->axis]) {
+                first = nd->offset;
+                second = n + 1;
+            }
+            float a0, a1, b0, b1;
+            int hf = ray_box(r, nodes[first].lo, nodes[first].hi, &a0, &a1);
+            int hs = ray_box(r, nodes[second].lo, nodes[second].hi, &b0, &b1);
+            if (hf && hs) {
+                if (b0 < a0) {
+                    uint32_t t = first;
+                    first = second;
+                    second = t;
+                }
+                stack[sp++] = second;
+                n = first;
+                continue;
+            }
+            if (hf) {
+                n = first;
+                continue;
+            }
+            if (hs) {
+                n = second;
+                continue;
+            }
+        }
+        /* pop, skipping nodes the shrunken interval no longer reaches */
+        for (;;) {
+            if (sp == 0) return found;
+            n = stack[--sp];
+            if (ray_box(r, nodes[n].lo, nodes[n].hi, &t0, &t1)) break;
+        }
+    }
+}
+
+static inline int prim_occludes(trace_ctx *tc, uint32_t ref, const ray *r)
+{
+    const rtrt_scene *s = tc->scene;
+    uint32_t i = PRIM_INDEX(ref);
+    float t, a, b;
+    int part;
+    switch (PRIM_TYPE(ref)) {
+    case PRIM_TRIANGLE: return triangle_intersect(&s->triangles[i], r, &t, &a, &b);
+    case PRIM_SPHERE: return sphere_intersect(&s->spheres[i], r, &t);
+    case PRIM_QUAD: return quad_intersect(&s->quads[i], r, &t, &a, &b);
+    case PRIM_BOX: return box_intersect(&s->boxes[i], r, &t);
+    case PRIM_DISC: return disc_intersect(&s->discs[i], r, &t);
+    case PRIM_CYLINDER: return cylinder_intersect(&s->cylinders[i], r, &t, &part);
+    case PRIM_VOLUME: return volume_occluded(&s->volumes[i], &tc->styles[i], r);
+    }
+    return 0;
+}
+
+int scene_occluded(trace_ctx *tc, const ray *r)
+{
+    const rtrt_scene *s = tc->scene;
+    tc->rays++;
+    for (uint32_t i = 0; i < s->planes_count; i++) {
+        float t;
+        if (plane_intersect(&s->planes[i], r, &t)) return 1;
+    }
+    if (s->tree.prim_count == 0) return 0;
+    const bvh_node *nodes = s->tree.nodes;
+    uint32_t stack[BVH_STACK];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp) {
+        const bvh_node *nd = &nodes[stack[--sp]];
+        float t0, t1;
+        if (!ray_box(r, nd->lo, nd->hi, &t0, &t1)) continue;
+        if (nd->count) {
+            const uint32_t *refs = s->leaf_refs + nd->offset;
+            for (uint32_t k = 0; k < nd->count; k++)
+                if (prim_occludes(tc, refs[k], r)) return 1;
+        } else {
+            stack[sp++] = nd->offset;
+            stack[sp++] = (uint32_t)(nd - nodes) + 1;
+        }
+    }
+    return 0;
+}
+
+void scene_surface(const trace_ctx *tc, const ray *r, const hit *h, surface *sf)
+{
+    const rtrt_scene *s = tc->scene;
+    uint32_t i = PRIM_INDEX(h->prim);
+    vec3 p = ray_at(r, h->t);
+    vec3 n = v3(0, 1, 0);
+    uint32_t mat = 0;
+    sf->opacity = 1.0f;
+    sf->emissive = 0;
+    switch (PRIM_TYPE(h->prim)) {
+    case PRIM_PLANE:
+        n = s->planes[i].n;
+        mat = s->planes[i].mat;
+        break;
+    case PRIM_SPHERE:
+        n = sphere_normal(&s->spheres[i], p);
+        mat = s->spheres[i].mat;
+        break;
+    case PRIM_TRIANGLE: {
+        const triangle_shading *sh = &s->tri_shading[i];
+        mat = sh->mat;
+        if (sh->normals != UINT32_MAX) {
+            const vec3 *vn = s->normals + sh->normals;
+            n = v3_norm(v3_add(v3_add(v3_scale(vn[0], 1.0f - h->u - h->v), v3_scale(vn[1], h->u)),
+                               v3_scale(vn[2], h->v)));
+        } else {
+            n = triangle_normal(&s->triangles[i]);
+        }
+        break;
+    }
+    case PRIM_QUAD:
+        n = s->quads[i].n;
+        mat = s->quads[i].mat;
+        break;
+    case PRIM_BOX:
+        n = box_normal(&s->boxes[i], p);
+        mat = s->boxes[i].mat;
+        break;
+    case PRIM_DISC:
+        n = s->discs[i].n;
+        mat = s->discs[i].mat;
+        break;
+    case PRIM_CYLINDER:
+        n = cylinder_normal(&s->cylinders[i], p, h->sub);
+        mat = s->cylinders[i].mat;
+        break;
+    case PRIM_VOLUME:
+        volume_surface(&s->volumes[i], &tc->styles[i], h, sf);
+        sf->p = p;
+        if (v3_dot(sf->n, r->d) > 0.0f) sf->n = v3_neg(sf->n);
+        return;
+    }
+    if (v3_dot(n, r->d) > 0.0f) n = v3_neg(n);
+    sf->p = p;
+    sf->n = n;
+    sf->m = s->materials[mat];
+}

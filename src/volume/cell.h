@@ -1,0 +1,23 @@
+/* cell.h — exact ray/trilinear-cell math. Along a ray the trilinear
+ * interpolant of a cell is a cubic in the ray parameter; isosurface hits are
+ * its roots and the MIP value is its maximum. */
+#ifndef RTRT_CELL_H
+#define RTRT_CELL_H
+
+/* Corners c[8] (bit 0 = +x, bit 1 = +y, bit 2 = +z); the ray enters at local
+ * point a (cell coordinates in [0,1]^3) with direction b per unit of s.
+ * coef receives f(s) = coef[0] s^3 + coef[1] s^2 + coef[2] s + coef[3]. */
+void cell_cubic(const float c[8], const double a[3], const double b[3], double coef[4]);
+
+static inline double cell_cubic_eval(const double k[4], double s) { return ((k[0] * s + k[1]) * s + k[2]) * s + k[3]; }
+
+/* First s in [s0, s1] with f(s) = iso (including tangent touches), or -1. */
+double cell_first_root(const double coef[4], double iso, double s0, double s1);
+/* Maximum of f over [s0, s1]; *at receives where it is reached. */
+double cell_max(const double coef[4], double s0, double s1, double *at);
+
+float cell_trilinear(const float c[8], float u, float v, float w);
+/* Gradient of the interpolant in cell coordinates at (u, v, w). */
+void cell_gradient(const float c[8], float u, float v, float w, float g[3]);
+
+#endif

@@ -1,0 +1,246 @@
+/* volume.c — voxel storage: bricking through per-axis offset tables.
+ *
+ * Address of voxel (x,y,z) = offset[0][x] + offset[1][y] + offset[2][z].
+ * Bricked, the tables interleave brick and in-brick coordinates so a 4x4x4
+ * block is contiguous (64 bytes for 8-bit data, one cache line); linear, they
+ * are x, y*nx and z*nx*ny. The traversal code is the same for both. */
+#include "volume.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "../core/memory.h"
+#include "../par/parallel_for.h"
+
+size_t volume_type_size(rtrt_voxel_type t)
+{
+    switch (t) {
+    case RTRT_VOXEL_U8:
+    case RTRT_VOXEL_I8: return 1;
+    case RTRT_VOXEL_U16:
+    case RTRT_VOXEL_I16: return 2;
+    case RTRT_VOXEL_F32: return 4;
+    }
+    return 0;
+}
+
+static const char *const type_names[] = {"u8", "i8", "u16", "i16", "f32"};
+
+const char *volume_type_name(rtrt_voxel_type t) { return (unsigned)t < 5 ? type_names[t] : "?"; }
+
+int volume_parse_type(const char *name, rtrt_voxel_type *t)
+{
+    for (int i = 0; i < 5; i++)
+        if (strcmp(name, type_names[i]) == 0) {
+            *t = (rtrt_voxel_type)i;
+            return 0;
+        }
+    if (strcmp(name, "float") == 0) {
+        *t = RTRT_VOXEL_F32;
+        return 0;
+    }
+    return -1;
+}
+
+rtrt_status volume_alloc(rtrt_context *ctx, const rtrt_volume_desc *desc, rtrt_volume **out)
+{
+    *out = NULL;
+    size_t es = volume_type_size(desc->type);
+    if (es == 0) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "unknown voxel type %d", (int)desc->type);
+    for (int a = 0; a < 3; a++) {
+        if (desc->dims[a] < 2 || desc->dims[a] > 65536)
+            return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT,
+                            "volume dimensions %dx%dx%d: each must be between 2 and 65536", desc->dims[0],
+                            desc->dims[1], desc->dims[2]);
+        float sp = desc->spacing[a];
+        if (!(sp >= 0.0f) || !isfinite(sp) || (sp != 0.0f && sp < 1e-12f))
+            return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "voxel spacing must be positive and finite");
+    }
+    rtrt_volume *v = calloc(1, sizeof *v);
+    if (!v) return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+    memcpy(v->dims, desc->dims, sizeof v->dims);
+    v->type = desc->type;
+    v->spacing = v3(desc->spacing[0] > 0 ? desc->spacing[0] : 1.0f, desc->spacing[1] > 0 ? desc->spacing[1] : 1.0f,
+                    desc->spacing[2] > 0 ? desc->spacing[2] : 1.0f);
+    v->bricked = !desc->no_bricking;
+    size_t pd[3], total = 1;
+    for (int a = 0; a < 3; a++) {
+        pd[a] = v->bricked ? ((size_t)desc->dims[a] + BRICK - 1) / BRICK * BRICK : (size_t)desc->dims[a];
+        total = mem_mul(total, pd[a]);
+    }
+    size_t bytes = mem_mul(total, es);
+    v->data = bytes == SIZE_MAX ? NULL : mem_alloc_aligned(total, es, 4096);
+    for (int a = 0; a < 3; a++) v->offset[a] = malloc((size_t)desc->dims[a] * sizeof(size_t));
+    if (!v->data || !v->offset[0] || !v->offset[1] || !v->offset[2]) {
+        rtrt_volume_destroy(v);
+        return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "cannot allocate %zu bytes for a %dx%dx%d volume",
+                        bytes, desc->dims[0], desc->dims[1], desc->dims[2]);
+    }
+    v->data_bytes = bytes;
+    size_t bx = pd[0] / BRICK, by = pd[1] / BRICK;
+    const size_t bvox = BRICK * BRICK * BRICK;
+    for (int i = 0; i < v->dims[0]; i++)
+        v->offset[0][i] = v->bricked ? (size_t)(i / BRICK) * bvox + (size_t)(i % BRICK) : (size_t)i;
+    for (int i = 0; i < v->dims[1]; i++)
+        v->offset[1][i] = v->bricked ? (size_t)(i / BRICK) * bvox * bx + (size_t)(i % BRICK) * BRICK
+                                     : (size_t)i * pd[0];
+    for (int i = 0; i < v->dims[2]; i++)
+        v->offset[2][i] = v->bricked ? (size_t)(i / BRICK) * bvox * bx * by + (size_t)(i % BRICK) * BRICK * BRICK
+                                     : (size_t)i * pd[0] * pd[1];
+    *out = v;
+    return RTRT_OK;
+}
+
+static inline uint16_t bswap16(uint16_t x) { return (uint16_t)((x >> 8) | (x << 8)); }
+
+void volume_store_slice(rtrt_volume *v, int z, const void *src, int swap)
+{
+    const size_t *ox = v->offset[0], *oy = v->offset[1];
+    size_t oz = v->offset[2][z];
+    int nx = v->dims[0], ny = v->dims[1];
+    switch (v->type) {
+    case RTRT_VOXEL_U8:
+    case RTRT_VOXEL_I8: {
+        const uint8_t *s = src;
+        uint8_t *d = v->data;
+        for (int y = 0; y < ny; y++)
+            for (int x = 0; x < nx; x++) d[ox[x] + oy[y] + oz] = s[(size_t)y * nx + x];
+        break;
+    }
+    case RTRT_VOXEL_U16:
+    case RTRT_VOXEL_I16: {
+        const uint8_t *s = src;
+        uint16_t *d = v->data;
+        for (int y = 0; y < ny; y++)
+            for (int x = 0; x < nx; x++) {
+                uint16_t w;
+                memcpy(&w, s + 2 * ((size_t)y * nx + x), 2);
+                d[ox[x] + oy[y] + oz] = swap ? bswap16(w) : w;
+            }
+        break;
+    }
+    case RTRT_VOXEL_F32: {
+        const uint8_t *s = src;
+        float *d = v->data;
+        for (int y = 0; y < ny; y++)
+            for (int x = 0; x < nx; x++) {
+                uint32_t w;
+                memcpy(&w, s + 4 * ((size_t)y * nx + x), 4);
+                if (swap) w = __builtin_bswap32(w);
+                float f;
+                memcpy(&f, &w, 4);
+                d[ox[x] + oy[y] + oz] = f;
+            }
+        break;
+    }
+    }
+}
+
+typedef struct store_task {
+    rtrt_volume *v;
+    const uint8_t *src;
+    size_t slice_bytes;
+    int swap;
+} store_task;
+
+static void store_item(void *arg, uint32_t z, int worker)
+{
+    (void)worker;
+    store_task *t = arg;
+    volume_store_slice(t->v, (int)z, t->src + z * t->slice_bytes, t->swap);
+}
+
+rtrt_status volume_store_all(rtrt_context *ctx, rtrt_volume *v, const void *src, int swap)
+{
+    store_task t = {v, src, (size_t)v->dims[0] * v->dims[1] * volume_type_size(v->type), swap};
+    if (parallel_for(ctx->pool, (uint32_t)v->dims[2], store_item, &t))
+        return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+    return RTRT_OK;
+}
+
+float volume_voxel(const rtrt_volume *v, int x, int y, int z)
+{
+    size_t o = v->offset[0][x] + v->offset[1][y] + v->offset[2][z];
+    switch (v->type) {
+    case RTRT_VOXEL_U8: return ((const uint8_t *)v->data)[o];
+    case RTRT_VOXEL_I8: return ((const int8_t *)v->data)[o];
+    case RTRT_VOXEL_U16: return ((const uint16_t *)v->data)[o];
+    case RTRT_VOXEL_I16: return ((const int16_t *)v->data)[o];
+    case RTRT_VOXEL_F32: return ((const float *)v->data)[o];
+    }
+    return 0.0f;
+}
+
+#define CORNERS(T)                                                                    \
+    do {                                                                              \
+        const T *d = (const T *)v->data;                                              \
+        c[0] = (float)d[x0 + y0 + z0], c[1] = (float)d[x1 + y0 + z0];                 \
+        c[2] = (float)d[x0 + y1 + z0], c[3] = (float)d[x1 + y1 + z0];                 \
+        c[4] = (float)d[x0 + y0 + z1], c[5] = (float)d[x1 + y0 + z1];                 \
+        c[6] = (float)d[x0 + y1 + z1], c[7] = (float)d[x1 + y1 + z1];                 \
+    } while (0)
+
+void volume_cell_corners(const rtrt_volume *v, int x, int y, int z, float c[8])
+{
+    size_t x0 = v->offset[0][x], x1 = v->offset[0][x + 1];
+    size_t y0 = v->offset[1][y], y1 = v->offset[1][y + 1];
+    size_t z0 = v->offset[2][z], z1 = v->offset[2][z + 1];
+    switch (v->type) {
+    case RTRT_VOXEL_U8: CORNERS(uint8_t); break;
+    case RTRT_VOXEL_I8: CORNERS(int8_t); break;
+    case RTRT_VOXEL_U16: CORNERS(uint16_t); break;
+    case RTRT_VOXEL_I16: CORNERS(int16_t); break;
+    case RTRT_VOXEL_F32: CORNERS(float); break;
+    }
+}
+
+aabb volume_world_box(const rtrt_volume *v, vec3 origin)
+{
+    vec3 ext = v3_mul(v3((float)(v->dims[0] - 1), (float)(v->dims[1] - 1), (float)(v->dims[2] - 1)), v->spacing);
+    aabb b = {origin, v3_add(origin, ext)};
+    return b;
+}
+
+rtrt_status rtrt_volume_create(rtrt_context *ctx, const rtrt_volume_desc *desc, const void *voxels, rtrt_volume **out)
+{
+    rtrt_volume *v;
+    rtrt_status st = volume_alloc(ctx, desc, &v);
+    if (st) return st;
+    if ((st = volume_store_all(ctx, v, voxels, 0)) || (st = volume_finish(ctx, v))) {
+        rtrt_volume_destroy(v);
+        return st;
+    }
+    *out = v;
+    return RTRT_OK;
+}
+
+void rtrt_volume_destroy(rtrt_volume *v)
+{
+    if (!v) return;
+    mem_free_aligned(v->data);
+    for (int a = 0; a < 3; a++) free(v->offset[a]);
+    for (int l = 0; l < MACRO_LEVELS; l++) free(v->macro[l].minmax);
+    free(v);
+}
+
+void rtrt_volume_info(const rtrt_volume *v, rtrt_volume_desc *desc, float *mn, float *mx, size_t *bytes)
+{
+    if (desc) {
+        memset(desc, 0, sizeof *desc);
+        memcpy(desc->dims, v->dims, sizeof v->dims);
+        desc->type = v->type;
+        desc->spacing[0] = v->spacing.x;
+        desc->spacing[1] = v->spacing.y;
+        desc->spacing[2] = v->spacing.z;
+        desc->no_bricking = !v->bricked;
+    }
+    if (mn) *mn = v->vmin;
+    if (mx) *mx = v->vmax;
+    if (bytes) {
+        size_t b = sizeof *v + v->data_bytes;
+        for (int a = 0; a < 3; a++) b += (size_t)v->dims[a] * sizeof(size_t);
+        for (int l = 0; l < MACRO_LEVELS; l++)
+            b += (size_t)v->macro[l].dims[0] * v->macro[l].dims[1] * v->macro[l].dims[2] * 2 * sizeof(float);
+        *bytes = b;
+    }
+}

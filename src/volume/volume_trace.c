@@ -1,0 +1,291 @@
+/* volume_trace.c — rays through a volume: nested 3D-DDA over the macrocell
+ * levels, skipping blocks whose [min, max] excludes every isovalue (or, for
+ * MIP, whose max cannot beat the best value so far), down to the cells,
+ * where the cubic is solved exactly. Nothing here depends on data built for
+ * a particular isovalue, so the isovalue may change every frame. */
+#include <float.h>
+
+#include "cell.h"
+#include "volume.h"
+
+enum { TRACE_FIRST_HIT, TRACE_OCCLUSION, TRACE_MIP };
+
+#define LEVELS (MACRO_LEVELS + 1) /* level 0: cells; level l+1: macrocell level l */
+
+typedef struct vtrace {
+    const rtrt_volume *v;
+    float o[3], d[3];          /* ray in voxel coordinates (voxel i at i) */
+    int cells_per_block[LEVELS];
+    int lo[LEVELS][3], hi[LEVELS][3]; /* blocks inside the clip box, per level */
+    int mode;
+    int iso_n;
+    float iso[RTRT_MAX_ISOVALUES];
+    int iso_id[RTRT_MAX_ISOVALUES];
+    /* first-hit result */
+    float t;
+    int which;
+    int cell[3];
+    float local[3];
+    /* MIP state */
+    double best, best_t, stop;
+} vtrace;
+
+static int iso_in_range(const vtrace *vt, float mn, float mx)
+{
+    for (int k = 0; k < vt->iso_n; k++)
+        if (vt->iso[k] >= mn && vt->iso[k] <= mx) return 1;
+    return 0;
+}
+
+static int visit_cell(vtrace *vt, const int c[3], float t0, float t1)
+{
+    float v[8];
+    volume_cell_corners(vt->v, c[0], c[1], c[2], v);
+    float mn = v[0], mx = v[0];
+    for (int k = 1; k < 8; k++) {
+        mn = v[k] < mn ? v[k] : mn;
+        mx = v[k] > mx ? v[k] : mx;
+    }
+    if (vt->mode == TRACE_MIP) {
+        if (mx <= vt->best) return 0;
+    } else if (!iso_in_range(vt, mn, mx)) {
+        return 0;
+    }
+    double a[3], b[3], coef[4];
+    for (int k = 0; k < 3; k++) {
+        a[k] = (double)vt->o[k] + (double)vt->d[k] * t0 - c[k];
+        b[k] = vt->d[k];
+    }
+    cell_cubic(v, a, b, coef);
+    double span = (double)t1 - t0;
+    if (vt->mode == TRACE_MIP) {
+        double at, m = cell_max(coef, 0.0, span, &at);
+        if (m > vt->best) {
+            vt->best = m;
+            vt->best_t = t0 + at;
+        }
+        return vt->best >= vt->stop;
+    }
+    double best_s = DBL_MAX;
+    int which = -1;
+    for (int k = 0; k < vt->iso_n; k++) {
+        if (!(vt->iso[k] >= mn && vt->iso[k] <= mx)) continue;
+        double s = cell_first_root(coef, vt->iso[k], 0.0, span < best_s ? span : best_s);
+        if (s >= 0.0 && s < best_s) {
+            best_s = s;
+            which = k;
+        }
+    }
+    if (which < 0) return 0;
+    vt->t = (float)(t0 + best_s);
+    vt->which = vt->iso_id[which];
+    for (int k = 0; k < 3; k++) {
+        vt->cell[k] = c[k];
+        double l = a[k] + b[k] * best_s;
+        vt->local[k] = (float)(l < 0.0 ? 0.0 : l > 1.0 ? 1.0 : l);
+    }
+    return 1;
+}
+
+static int block_wanted(const vtrace *vt, int level, const int i[3])
+{
+    const macro_level *L = &vt->v->macro[level - 1];
+    const float *mm = L->minmax + 2 * ((size_t)i[0] + (size_t)L->dims[0] * ((size_t)i[1] + (size_t)L->dims[1] * i[2]));
+    if (vt->mode == TRACE_MIP) return mm[1] > vt->best;
+    return iso_in_range(vt, mm[0], mm[1]);
+}
+
+/* 3D-DDA over the blocks [lo, hi] of one level between t0 and t1. Returns 1
+ * to stop (a hit, or MIP can do no better). */
+static int walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1)
+{
+    float bs = (float)vt->cells_per_block[level];
+    int i[3], step[3];
+    float tnext[3], tdelta[3];
+    for (int a = 0; a < 3; a++) {
+        /* nudge along the ray so a start exactly on a face picks the block ahead */
+        float p = vt->o[a] + vt->d[a] * t0 + copysignf(1e-4f, vt->d[a]);
+        int k = (int)floorf(p / bs);
+        k = k < lo[a] ? lo[a] : k > hi[a] ? hi[a] : k;
+        i[a] = k;
+        if (vt->d[a] > 0.0f) {
+            step[a] = 1;
+            tnext[a] = ((float)(k + 1) * bs - vt->o[a]) / vt->d[a];
+            tdelta[a] = bs / vt->d[a];
+        } else if (vt->d[a] < 0.0f) {
+            step[a] = -1;
+            tnext[a] = ((float)k * bs - vt->o[a]) / vt->d[a];
+            tdelta[a] = -bs / vt->d[a];
+        } else {
+            step[a] = 0;
+            tnext[a] = INFINITY;
+            tdelta[a] = INFINITY;
+        }
+    }
+    float tm = t0;
+    for (;;) {
+        int axis = tnext[0] < tnext[1] ? (tnext[0] < tnext[2] ? 0 : 2) : (tnext[1] < tnext[2] ? 1 : 2);
+        float texit = tnext[axis] < t1 ? tnext[axis] : t1;
+        if (texit >= tm) {
+            if (level == 0) {
+                if (visit_cell(vt, i, tm, texit)) return 1;
+            } else if (block_wanted(vt, level, i)) {
+                int clo[3], chi[3];
+                int ratio = vt->cells_per_block[level] / vt->cells_per_block[level - 1];
+                for (int a = 0; a < 3; a++) {
+                    clo[a] = i[a] * ratio;
+                    chi[a] = clo[a] + ratio - 1;
+                    if (clo[a] < vt->lo[level - 1][a]) clo[a] = vt->lo[level - 1][a];
+                    if (chi[a] > vt->hi[level - 1][a]) chi[a] = vt->hi[level - 1][a];
+                }
+                if (walk(vt, level - 1, clo, chi, tm, texit)) return 1;
+            }
+        }
+        if (tnext[axis] >= t1) return 0;
+        i[axis] += step[axis];
+        if (i[axis] < lo[axis] || i[axis] > hi[axis]) return 0;
+        tm = tnext[axis];
+        tnext[axis] += tdelta[axis];
+    }
+}
+
+/* Sets up the voxel-space ray and clip ranges; returns 0 if the ray misses. */
+static int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style *st, const ray *r, int mode,
+                        float *t0, float *t1)
+{
+    const rtrt_volume *v = vi->vol;
+    vt->v = v;
+    vt->mode = mode;
+    vt->iso_n = 0;
+    if (mode != TRACE_MIP)
+        for (int k = 0; k < st->iso_count; k++) {
+            if (mode == TRACE_OCCLUSION && st->iso_opacity[k] < 1.0f) continue;
+            vt->iso[vt->iso_n] = st->iso[k];
+            vt->iso_id[vt->iso_n++] = k;
+        }
+    if (mode != TRACE_MIP && vt->iso_n == 0) return 0;
+    float sp[3] = {v->spacing.x, v->spacing.y, v->spacing.z};
+    float org[3] = {vi->origin.x, vi->origin.y, vi->origin.z};
+    float ro[3] = {r->o.x, r->o.y, r->o.z}, rd[3] = {r->d.x, r->d.y, r->d.z};
+    float clo[3], chi[3];
+    float lo_w[3] = {st->clip_lo.x, st->clip_lo.y, st->clip_lo.z}, hi_w[3] = {st->clip_hi.x, st->clip_hi.y, st->clip_hi.z};
+    float tn = r->tmin, tf = r->tmax;
+    for (int a = 0; a < 3; a++) {
+        vt->o[a] = (ro[a] - org[a]) / sp[a];
+        vt->d[a] = rd[a] / sp[a];
+        clo[a] = 0.0f;
+        chi[a] = (float)(v->dims[a] - 1);
+        if (st->clip_enabled) {
+            float l = (lo_w[a] - org[a]) / sp[a], h = (hi_w[a] - org[a]) / sp[a];
+            clo[a] = l > clo[a] ? l : clo[a];
+            chi[a] = h < chi[a] ? h : chi[a];
+            if (!(clo[a] < chi[a])) return 0;
+        }
+        float inv = 1.0f / vt->d[a];
+        float ta = (clo[a] - vt->o[a]) * inv, tb = (chi[a] - vt->o[a]) * inv;
+        if (ta > tb) {
+            float t = ta;
+            ta = tb;
+            tb = t;
+        }
+        if (vt->d[a] == 0.0f) {
+            if (vt->o[a] < clo[a] || vt->o[a] > chi[a]) return 0;
+            continue;
+        }
+        tn = ta > tn ? ta : tn;
+        tf = tb < tf ? tb : tf;
+    }
+    if (!(tn <= tf)) return 0;
+    int no_macro = st->no_macrocells;
+    vt->cells_per_block[0] = 1;
+    for (int l = 0; l < MACRO_LEVELS; l++) vt->cells_per_block[l + 1] = v->macro[l].cells_per_block;
+    for (int a = 0; a < 3; a++) {
+        int cl = (int)floorf(clo[a]), ch = (int)ceilf(chi[a]) - 1;
+        if (cl < 0) cl = 0;
+        if (ch > v->dims[a] - 2) ch = v->dims[a] - 2;
+        if (ch < cl) ch = cl;
+        for (int l = 0; l < LEVELS; l++) {
+            vt->lo[l][a] = cl / vt->cells_per_block[l];
+            vt->hi[l][a] = ch / vt->cells_per_block[l];
+        }
+    }
+    (void)no_macro;
+    *t0 = tn;
+    *t1 = tf;
+    return 1;
+}
+
+static int vtrace_run(vtrace *vt, const rtrt_volume_style *st, float t0, float t1)
+{
+    int top = st->no_macrocells ? 0 : LEVELS - 1;
+    return walk(vt, top, vt->lo[top], vt->hi[top], t0, t1);
+}
+
+int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref)
+{
+    vtrace vt;
+    float t0, t1;
+    int mode = st->mode == RTRT_VOLUME_MIP ? TRACE_MIP : TRACE_FIRST_HIT;
+    if (!vtrace_begin(&vt, vi, st, r, mode, &t0, &t1)) return 0;
+    const rtrt_volume *v = vi->vol;
+    if (mode == TRACE_MIP) {
+        vt.best = -INFINITY;
+        vt.best_t = t0;
+        vt.stop = v->vmax;
+        vtrace_run(&vt, st, t0, t1);
+        if (!(vt.best > -INFINITY)) return 0;
+        float t = (float)vt.best_t;
+        if (!(t > r->tmin && t < r->tmax)) t = t0 > r->tmin ? t0 : r->tmin;
+        h->t = t;
+        h->u = (float)vt.best;
+        h->v = 0.0f;
+        h->prim = ref;
+        h->sub = -1;
+        h->n = v3_neg(r->d);
+        r->tmax = t;
+        return 1;
+    }
+    if (!vtrace_run(&vt, st, t0, t1)) return 0;
+    if (!(vt.t > r->tmin && vt.t < r->tmax)) return 0;
+    float c[8], g[3];
+    volume_cell_corners(v, vt.cell[0], vt.cell[1], vt.cell[2], c);
+    cell_gradient(c, vt.local[0], vt.local[1], vt.local[2], g);
+    /* chain rule to world space: voxel coordinate = world / spacing */
+    vec3 n = v3_norm(v3(g[0] / v->spacing.x, g[1] / v->spacing.y, g[2] / v->spacing.z));
+    if (!(v3_dot(n, n) > 0.5f)) n = v3_neg(r->d);
+    h->t = vt.t;
+    h->u = h->v = 0.0f;
+    h->prim = ref;
+    h->sub = vt.which;
+    h->n = n;
+    r->tmax = vt.t;
+    return 1;
+}
+
+int volume_occluded(const volume_instance *vi, const rtrt_volume_style *st, const ray *r)
+{
+    if (st->mode == RTRT_VOLUME_MIP) return 0; /* a projection casts no shadow */
+    vtrace vt;
+    float t0, t1;
+    if (!vtrace_begin(&vt, vi, st, r, TRACE_OCCLUSION, &t0, &t1)) return 0;
+    return vtrace_run(&vt, st, t0, t1) && vt.t > r->tmin && vt.t < r->tmax;
+}
+
+void volume_surface(const volume_instance *vi, const rtrt_volume_style *st, const hit *h, surface *sf)
+{
+    (void)vi;
+    sf->n = h->n;
+    if (h->sub < 0) {
+        float g = (h->u - st->window_lo) / (st->window_hi - st->window_lo);
+        g = g < 0.0f ? 0.0f : g > 1.0f ? 1.0f : g;
+        sf->m = (rtrt_material){RTRT_MATERIAL_DIFFUSE, {g, g, g}, {0, 0, 0}, 1.0f};
+        sf->emissive = 1;
+        sf->opacity = 1.0f;
+        return;
+    }
+    rtrt_vec3 col = st->iso_color[h->sub];
+    if (col.x == 0.0f && col.y == 0.0f && col.z == 0.0f) col = (rtrt_vec3){0.85f, 0.8f, 0.72f};
+    sf->m = (rtrt_material){RTRT_MATERIAL_PHONG, col, {0.25f, 0.25f, 0.25f}, 24.0f};
+    sf->emissive = 0;
+    sf->opacity = st->iso_opacity[h->sub];
+}

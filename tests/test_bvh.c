@@ -1,0 +1,155 @@
+/* test_bvh.c — BVH closest and any hit equal brute force over every
+ * primitive, on random rays against random triangles and spheres; the
+ * parallel build equals the serial one. */
+#include "../src/scene/scene.h"
+#include "check.h"
+
+static rtrt_vec3 rv(unsigned *s, float lo, float hi)
+{
+    return (rtrt_vec3){lo + (hi - lo) * (float)test_rand(s), lo + (hi - lo) * (float)test_rand(s),
+                       lo + (hi - lo) * (float)test_rand(s)};
+}
+
+static rtrt_scene *random_scene(rtrt_context *ctx, int tris, int spheres, unsigned seed, int degenerate)
+{
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    uint32_t m;
+    rtrt_material mat = {RTRT_MATERIAL_DIFFUSE, {0.5f, 0.5f, 0.5f}, {0, 0, 0}, 0};
+    rtrt_scene_add_material(s, &mat, &m);
+    float *pos = malloc(sizeof(float) * 9 * (size_t)tris);
+    uint32_t *idx = malloc(sizeof(uint32_t) * 3 * (size_t)tris);
+    for (int t = 0; t < tris; t++) {
+        rtrt_vec3 c = degenerate ? (rtrt_vec3){0.1f, 0.2f, 0.3f} : rv(&seed, -10, 10);
+        for (int k = 0; k < 3; k++) {
+            rtrt_vec3 o = rv(&seed, -0.8f, 0.8f);
+            pos[9 * t + 3 * k] = c.x + o.x;
+            pos[9 * t + 3 * k + 1] = c.y + o.y;
+            pos[9 * t + 3 * k + 2] = c.z + o.z;
+            idx[3 * t + k] = (uint32_t)(3 * t + k);
+        }
+    }
+    if (tris) rtrt_scene_add_mesh(s, pos, NULL, 3 * (size_t)tris, idx, (size_t)tris, m);
+    for (int i = 0; i < spheres; i++)
+        rtrt_scene_add_sphere(s, rv(&seed, -10, 10), 0.1f + (float)test_rand(&seed), m);
+    free(pos);
+    free(idx);
+    return s;
+}
+
+/* Brute force over the scene's primitive arrays with the same tests. */
+static int brute_closest(const rtrt_scene *s, ray *r, hit *h)
+{
+    int found = 0;
+    for (uint32_t i = 0; i < s->triangles_count; i++) {
+        float t, u, v;
+        if (triangle_intersect(&s->triangles[i], r, &t, &u, &v)) {
+            r->tmax = t;
+            h->t = t;
+            h->prim = PRIM_REF(PRIM_TRIANGLE, i);
+            found = 1;
+        }
+    }
+    for (uint32_t i = 0; i < s->spheres_count; i++) {
+        float t;
+        if (sphere_intersect(&s->spheres[i], r, &t)) {
+            r->tmax = t;
+            h->t = t;
+            h->prim = PRIM_REF(PRIM_SPHERE, i);
+            found = 1;
+        }
+    }
+    return found;
+}
+
+static void compare(rtrt_scene *s, int rays, unsigned seed, const char *what)
+{
+    trace_ctx tc = {s, NULL, 0};
+    int mismatches = 0, any_mismatch = 0, hits = 0;
+    for (int i = 0; i < rays; i++) {
+        rtrt_vec3 o = rv(&seed, -14, 14), target = rv(&seed, -8, 8);
+        vec3 d = v3_norm(v3(target.x - o.x, target.y - o.y, target.z - o.z));
+        float tmax = i % 4 == 0 ? 5.0f + 20.0f * (float)test_rand(&seed) : INFINITY;
+        ray a = ray_make(v3(o.x, o.y, o.z), d, 0.0f, tmax), b = a, c = a;
+        hit ha, hb;
+        int fa = scene_intersect(&tc, &a, &ha), fb = brute_closest(s, &b, &hb);
+        hits += fb;
+        if (fa != fb || (fa && (ha.t != hb.t || ha.prim != hb.prim))) mismatches++;
+        if (scene_occluded(&tc, &c) != fb) any_mismatch++;
+    }
+    CHECK(mismatches == 0, "%s: %d of %d closest hits differ from brute force", what, mismatches, rays);
+    CHECK(any_mismatch == 0, "%s: %d of %d any-hit answers differ", what, any_mismatch, rays);
+    CHECK(hits > rays / 10, "%s: only %d of %d rays hit anything: the test would prove little", what, hits, rays);
+}
+
+static void test_random(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    rtrt_scene *s = random_scene(ctx, 3000, 400, 7u, 0);
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    CHECK(s->tree.depth < BVH_STACK, "depth %d", s->tree.depth);
+    compare(s, 12000, 99u, "3000 triangles + 400 spheres");
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+}
+
+static void test_degenerate(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    /* every centroid nearly the same: the builder must fall back to halving */
+    rtrt_scene *s = random_scene(ctx, 500, 0, 3u, 1);
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    trace_ctx tc = {s, NULL, 0};
+    unsigned seed = 5;
+    int mismatches = 0;
+    for (int i = 0; i < 2000; i++) {
+        rtrt_vec3 o = rv(&seed, -5, 5);
+        vec3 d = v3_norm(v3(0.1f - o.x, 0.2f - o.y, 0.3f - o.z));
+        ray a = ray_make(v3(o.x, o.y, o.z), d, 0.0f, INFINITY), b = a;
+        hit ha, hb;
+        int fa = scene_intersect(&tc, &a, &ha), fb = brute_closest(s, &b, &hb);
+        if (fa != fb || (fa && ha.t != hb.t)) mismatches++;
+    }
+    CHECK(mismatches == 0, "degenerate: %d mismatches", mismatches);
+    for (uint32_t i = 0; i < s->tree.node_count; i++)
+        CHECK(s->tree.nodes[i].count <= 500, "leaf size");
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+}
+
+static void test_parallel_build(void)
+{
+    /* big enough for several parallel subtrees (4096 primitives each at least) */
+    rtrt_context *c1, *c4;
+    rtrt_context_create(&(rtrt_context_desc){1, 0}, &c1);
+    rtrt_context_create(&(rtrt_context_desc){4, 0}, &c4);
+    rtrt_scene *a = random_scene(c1, 60000, 0, 11u, 0), *b = random_scene(c4, 60000, 0, 11u, 0);
+    CHECK(rtrt_scene_commit(a) == RTRT_OK && rtrt_scene_commit(b) == RTRT_OK, "commit");
+    double ca = bvh_sah_cost(&a->tree), cb = bvh_sah_cost(&b->tree);
+    CHECK(fabs(ca - cb) < 0.05 * ca, "parallel SAH cost %.2f vs serial %.2f", cb, ca);
+    compare(b, 4000, 21u, "parallel-built 60000 triangles");
+    rtrt_scene_destroy(a);
+    rtrt_scene_destroy(b);
+    rtrt_context_destroy(c1);
+    rtrt_context_destroy(c4);
+}
+
+static void test_empty(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "empty scene commits");
+    trace_ctx tc = {s, NULL, 0};
+    ray r = ray_make(v3(0, 0, 0), v3(0, 0, 1), 0, INFINITY);
+    hit h;
+    CHECK(!scene_intersect(&tc, &r, &h) && !scene_occluded(&tc, &r), "nothing to hit");
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+}
+
+TEST_MAIN({"random", test_random}, {"degenerate", test_degenerate}, {"parallel_build", test_parallel_build},
+          {"empty", test_empty})

@@ -1,0 +1,101 @@
+#!/bin/sh
+# test_cli.sh — the command line as a script sees it: exit statuses, one-line
+# messages, outputs that exist only when complete. Usage: test_cli.sh RTRT CASE
+set -u
+RTRT=$1
+CASE=$2
+DATA=${RTRT_DATA:-$(dirname "$0")/../../shared/data}
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+fail=0
+pass=0
+check() { # check "what" STATUS EXPECTED
+    if [ "$2" = "$3" ]; then pass=$((pass + 1)); else echo "FAIL: $1 (status $2, expected $3)"; fail=$((fail + 1)); fi
+}
+expect_status() { # expect_status STATUS "message part" args...
+    want=$1; msg=$2; shift 2
+    "$RTRT" "$@" >"$T/out" 2>"$T/err"
+    st=$?
+    check "rtrt $*" "$st" "$want"
+    if [ -n "$msg" ] && ! grep -q -- "$msg" "$T/err"; then
+        echo "FAIL: rtrt $*: stderr lacks '$msg':"; cat "$T/err"; fail=$((fail + 1))
+    fi
+    if [ "$want" != 0 ] && [ "$(wc -l <"$T/err")" -gt 1 ]; then
+        echo "FAIL: rtrt $*: message is more than one line:"; cat "$T/err"; fail=$((fail + 1))
+    fi
+}
+png_size() { # prints "W H" of a PNG from its IHDR
+    od -An -tu1 -j16 -N8 "$1" | awk '{print $1*16777216+$2*65536+$3*256+$4, $5*16777216+$6*65536+$7*256+$8}'
+}
+
+case $CASE in
+usage)
+    expect_status 2 "unknown option '--bogus'" render --bogus
+    expect_status 2 "invalid value '0x5'" render --size 0x5
+    expect_status 2 "invalid value 'abc'" render --size abc
+    expect_status 2 "invalid value '0'" render --threads 0
+    expect_status 2 "invalid value '2000'" render --threads 2000
+    expect_status 2 "invalid value 'fixed:0'" render --schedule fixed:0
+    expect_status 2 "invalid value 'sometimes'" bench --schedule sometimes
+    expect_status 2 "invalid value '200'" render --fov 200
+    expect_status 2 "invalid value '1,2'" render --eye 1,2
+    expect_status 2 "needs a value" render --size
+    expect_status 2 "unknown command" frobnicate
+    "$RTRT" >"$T/out" 2>"$T/err"; check "rtrt with no command" $? 2
+    grep -q "usage: rtrt COMMAND" "$T/err" || { echo "FAIL: no usage text"; fail=$((fail + 1)); }
+    expect_status 2 "must end in .png or .ppm" render -o out.jpg
+    expect_status 2 "unknown option '--frames'" render --frames 3
+    expect_status 2 "need --dims" render x.raw --type u16
+    expect_status 2 "exclude each other" render --iso 3 --mip
+    expect_status 2 "invalid value 'u12'" render x.raw --dims 2x2x2 --type u12
+    expect_status 2 "unexpected argument" render a.nrrd b.nrrd
+    expect_status 0 "" render --help
+    grep -q -- "--schedule" "$T/out" || { echo "FAIL: render --help lists no --schedule"; fail=$((fail + 1)); }
+    expect_status 0 "" bench --help
+    expect_status 0 "" bench barrier --help
+    expect_status 0 "" help
+    ;;
+render)
+    expect_status 0 "" render -o "$T/a.png" --size 64x48 --threads 2
+    [ "$(png_size "$T/a.png")" = "64 48" ] || { echo "FAIL: a.png is not 64x48: $(png_size "$T/a.png")"; fail=$((fail + 1)); }
+    grep -q "Mrays/s" "$T/out" && grep -q "2 threads" "$T/out" || { echo "FAIL: summary line"; cat "$T/out"; fail=$((fail + 1)); }
+    expect_status 0 "" render -o "$T/b.ppm" --size 33x7 --quiet
+    [ "$(head -c 2 "$T/b.ppm")" = "P6" ] || { echo "FAIL: ppm"; fail=$((fail + 1)); }
+    [ ! -s "$T/out" ] || { echo "FAIL: --quiet printed"; fail=$((fail + 1)); }
+    # failures leave nothing behind
+    expect_status 1 "cannot create" render -o "$T/missing/dir/c.png" --size 16x16
+    [ -z "$(ls "$T" | grep -v -e '^a.png$' -e '^b.ppm$' -e '^out$' -e '^err$')" ] || { echo "FAIL: stray files: $(ls "$T")"; fail=$((fail + 1)); }
+    printf 'garbage' >"$T/bad.raw"
+    expect_status 1 "bad.raw: file has 7 bytes" render "$T/bad.raw" --dims 4x4x4 -o "$T/bad.png"
+    [ ! -e "$T/bad.png" ] || { echo "FAIL: bad.png written after a failed load"; fail=$((fail + 1)); }
+    expect_status 1 "unknown input type" render "$T/bad.raw" -o "$T/bad.png"
+    expect_status 1 "cannot open" render "$T/none.nii" -o "$T/bad.png"
+    ;;
+bench)
+    expect_status 0 "" bench --size 64x64 --frames 3 --warmup 1 --json --threads 2
+    for k in '"frame_ms"' '"median"' '"fps"' '"mrays_per_s"' '"imbalance_median"' '"busy_ms_mean"'; do
+        grep -q "$k" "$T/out" || { echo "FAIL: bench --json lacks $k"; cat "$T/out"; fail=$((fail + 1)); }
+    done
+    expect_status 0 "" bench barrier --threads 3 --episodes 500 --json
+    grep -q '"rtrt"' "$T/out" && grep -q '"pthread"' "$T/out" || { echo "FAIL: barrier json"; cat "$T/out"; fail=$((fail + 1)); }
+    expect_status 0 "" bench --size 64x32 --frames 2 --warmup 0 --trace "$T/t.json" --tile-costs "$T/c.json"
+    grep -q '"jobs"' "$T/t.json" && grep -q '"costs_ns"' "$T/c.json" || { echo "FAIL: trace files"; fail=$((fail + 1)); }
+    ;;
+volume)
+    B="$DATA/brain.256x256x109"
+    expect_status 0 "" render "$B" --dims 256x256x109 --iso 50.5 --size 64x64 -o "$T/v.png" --aov depth,normal
+    [ -s "$T/v-depth.pfm" ] && [ -s "$T/v-normal.pfm" ] || { echo "FAIL: AOV files missing"; fail=$((fail + 1)); }
+    expect_status 0 "" render "$B" --dims 256x256x109 --mip --window 0,200 --size 48x32 -o "$T/m.png"
+    expect_status 0 "" render "$DATA/ch2.nii.gz" --iso 60.5,100.5 --iso-opacity 0.4,1 --size 48x32 -o "$T/c.png"
+    expect_status 0 "" info "$DATA/ch2.nii.gz" --json
+    grep -q '"dims": \[181, 217, 181\]' "$T/out" || { echo "FAIL: info dims"; cat "$T/out"; fail=$((fail + 1)); }
+    expect_status 2 "describes a raw volume" render "$DATA/ch2.nii.gz" --spacing 1,1,1
+    expect_status 1 "need 7143425" render "$B" --dims 256x256x109 --header 1
+    expect_status 0 "" bench "$B" --dims 256x256x109 --iso-sweep 30:60 --frames 3 --warmup 0 --size 48x48
+    grep -q "iso sweep" "$T/out" || { echo "FAIL: sweep line"; fail=$((fail + 1)); }
+    ;;
+*)
+    echo "unknown case $CASE"; exit 2 ;;
+esac
+echo "cli $CASE: $pass passed, $fail failed"
+[ "$fail" = 0 ]

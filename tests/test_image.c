@@ -1,0 +1,96 @@
+/* test_image.c — PNG/PPM/PFM round trips; failed writes leave no file. */
+#include <png.h>
+#include <unistd.h>
+
+#include "check.h"
+#include "rtrt.h"
+
+static uint8_t *read_png(const char *path, int *w, int *h)
+{
+    png_image img;
+    memset(&img, 0, sizeof img);
+    img.version = PNG_IMAGE_VERSION;
+    if (!png_image_begin_read_from_file(&img, path)) return NULL;
+    img.format = PNG_FORMAT_RGBA;
+    uint8_t *buf = malloc(PNG_IMAGE_SIZE(img));
+    if (!png_image_finish_read(&img, NULL, buf, 0, NULL)) {
+        free(buf);
+        return NULL;
+    }
+    *w = (int)img.width;
+    *h = (int)img.height;
+    return buf;
+}
+
+static void test_png(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){1, 0}, &ctx);
+    const int w = 37, h = 11;
+    uint8_t px[4 * 37 * 11];
+    for (int i = 0; i < 4 * w * h; i++) px[i] = (uint8_t)(i * 7 + (i % 4 == 3 ? 255 : 0));
+    for (int i = 3; i < 4 * w * h; i += 4) px[i] = 255;
+    const char *path = "test_image_out.png";
+    CHECK(rtrt_image_write(ctx, path, px, w, h) == RTRT_OK, "write: %s", rtrt_context_last_error(ctx));
+    int rw = 0, rh = 0;
+    uint8_t *back = read_png(path, &rw, &rh);
+    CHECK(back && rw == w && rh == h && memcmp(back, px, sizeof px) == 0, "PNG round trip");
+    free(back);
+    remove(path);
+    /* PPM: header and RGB bytes */
+    CHECK(rtrt_image_write(ctx, "test_image_out.ppm", px, w, h) == RTRT_OK, "ppm");
+    FILE *f = fopen("test_image_out.ppm", "rb");
+    int pw = 0, ph = 0, mx = 0;
+    CHECK(f && fscanf(f, "P6 %d %d %d", &pw, &ph, &mx) == 3 && pw == w && ph == h && mx == 255, "ppm header");
+    if (f) {
+        fgetc(f);
+        uint8_t rgb[3];
+        int same = 1;
+        for (int i = 0; i < w * h && fread(rgb, 1, 3, f) == 3; i++) same &= memcmp(rgb, px + 4 * i, 3) == 0;
+        CHECK(same, "ppm pixels");
+        fclose(f);
+    }
+    remove("test_image_out.ppm");
+    rtrt_context_destroy(ctx);
+}
+
+static void test_pfm(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){1, 0}, &ctx);
+    float px[3 * 4 * 2];
+    for (int i = 0; i < 24; i++) px[i] = (float)i * 0.5f;
+    CHECK(rtrt_image_write_pfm(ctx, "test_out.pfm", px, 4, 2, 3) == RTRT_OK, "pfm");
+    FILE *f = fopen("test_out.pfm", "rb");
+    char tag[3] = {0};
+    int w, h;
+    float scale;
+    CHECK(f && fscanf(f, "%2s %d %d %f", tag, &w, &h, &scale) == 4 && strcmp(tag, "PF") == 0 && w == 4 && h == 2 &&
+              scale < 0,
+          "pfm header");
+    if (f) {
+        fgetc(f);
+        float row[12];
+        /* bottom row first */
+        CHECK(fread(row, sizeof(float), 12, f) == 12 && row[0] == px[12] && row[11] == px[23], "pfm row order");
+        fclose(f);
+    }
+    remove("test_out.pfm");
+    CHECK(rtrt_image_write_pfm(ctx, "x.pfm", px, 4, 2, 2) == RTRT_ERR_INVALID_ARGUMENT, "2 channels refused");
+    rtrt_context_destroy(ctx);
+}
+
+static void test_failures(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){1, 0}, &ctx);
+    uint8_t px[16] = {0};
+    CHECK(rtrt_image_write(ctx, "no/such/dir/out.png", px, 2, 2) == RTRT_ERR_IO &&
+              strstr(rtrt_context_last_error(ctx), "no/such/dir/out.png"),
+          "missing directory: '%s'", rtrt_context_last_error(ctx));
+    CHECK(rtrt_image_write(ctx, "out.jpg", px, 2, 2) == RTRT_ERR_UNSUPPORTED && access("out.jpg", F_OK) != 0,
+          "unknown extension");
+    rtrt_context_destroy(ctx);
+}
+
+TEST_MAIN({"png", test_png}, {"pfm", test_pfm}, {"failures", test_failures})

@@ -1,0 +1,207 @@
+/* test_render.c — the frame engine end to end: identical images for any
+ * thread count and schedule, every tile rendered exactly once, the double
+ * buffer returns each frame's own image, accumulation equals spp. */
+#include "check.h"
+#include "rtrt.h"
+
+#define W 100 /* not a multiple of 32 or 4: partial tiles on both edges */
+#define H 70
+
+static const rtrt_camera cam0 = {{3.9f, 2.2f, 4.5f}, {-0.5f, 1.1f, -1.0f}, {0, 1, 0}, 50.0f};
+static const rtrt_camera cam1 = {{-3.0f, 3.0f, 3.0f}, {0.5f, 1.0f, -0.5f}, {0, 1, 0}, 60.0f};
+
+static uint8_t *render(int threads, rtrt_schedule sched, rtrt_camera cam, int spp)
+{
+    rtrt_context *ctx;
+    rtrt_scene *s;
+    rtrt_renderer *r;
+    if (rtrt_context_create(&(rtrt_context_desc){threads, 0}, &ctx)) return NULL;
+    rtrt_scene_create_default(ctx, &s);
+    rtrt_renderer_create(ctx, s, W, H, &r);
+    rtrt_frame_desc f = {cam, sched, 0, 0, spp, 0, 0};
+    uint8_t *img = malloc(4 * W * H);
+    if (rtrt_render_frame(r, &f) == RTRT_OK)
+        rtrt_renderer_read_rgba(r, img);
+    else {
+        free(img);
+        img = NULL;
+    }
+    rtrt_renderer_destroy(r);
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+    return img;
+}
+
+/* An image with real content: many distinct colours, no pixel left unset. */
+static void check_content(const uint8_t *img, const char *what)
+{
+    int colours = 0, unset = 0;
+    static unsigned char seen[1 << 15];
+    memset(seen, 0, sizeof seen);
+    for (int i = 0; i < W * H; i++) {
+        const uint8_t *p = img + 4 * i;
+        unsigned key = (unsigned)(p[0] >> 3) << 10 | (unsigned)(p[1] >> 3) << 5 | (unsigned)(p[2] >> 3);
+        colours += !seen[key];
+        seen[key] = 1;
+        unset += p[3] != 255;
+    }
+    CHECK(unset == 0, "%s: %d pixels never written", what, unset);
+    CHECK(colours > 60, "%s: only %d distinct colours: an empty or flat image", what, colours);
+}
+
+static void test_determinism(void)
+{
+    uint8_t *ref = render(1, (rtrt_schedule){RTRT_SCHEDULE_LINEAR, 0}, cam0, 1);
+    CHECK(ref != NULL, "render");
+    if (!ref) return;
+    check_content(ref, "1 thread");
+    const int threads[] = {2, 5};
+    const rtrt_schedule scheds[] = {{RTRT_SCHEDULE_LINEAR, 0}, {RTRT_SCHEDULE_LINEAR, 2}, {RTRT_SCHEDULE_FIXED, 3},
+                                    {RTRT_SCHEDULE_STATIC, 0}};
+    for (int t = 0; t < 2; t++)
+        for (int k = 0; k < 4; k++) {
+            uint8_t *img = render(threads[t], scheds[k], cam0, 1);
+            CHECK(img && memcmp(img, ref, 4 * W * H) == 0, "%d threads, schedule %d: image differs from 1 thread",
+                  threads[t], k);
+            free(img);
+        }
+    /* a different camera must give a different image: the comparison above can fail */
+    uint8_t *other = render(2, scheds[0], cam1, 1);
+    CHECK(other && memcmp(other, ref, 4 * W * H) != 0, "another camera gave the same image");
+    free(other);
+    free(ref);
+}
+
+static void test_tiles_once(void)
+{
+    rtrt_context *ctx;
+    rtrt_scene *s;
+    rtrt_renderer *r;
+    rtrt_context_create(&(rtrt_context_desc){3, 0}, &ctx);
+    rtrt_scene_create_default(ctx, &s);
+    rtrt_renderer_create(ctx, s, W, H, &r);
+    int tx, ty;
+    rtrt_renderer_tile_grid(r, &tx, &ty);
+    CHECK(tx == 4 && ty == 18, "tile grid %dx%d", tx, ty);
+    const rtrt_schedule scheds[] = {{RTRT_SCHEDULE_LINEAR, 0}, {RTRT_SCHEDULE_FIXED, 5}, {RTRT_SCHEDULE_STATIC, 0}};
+    for (int k = 0; k < 3; k++) {
+        rtrt_frame_desc f = {cam0, scheds[k], 0, 0, 1, 0, 0};
+        CHECK(rtrt_render_frame(r, &f) == RTRT_OK, "frame");
+        rtrt_frame_stats st;
+        rtrt_renderer_stats(r, &st);
+        int *count = calloc((size_t)(tx * ty), sizeof *count);
+        for (int j = 0; j < st.job_count; j++)
+            for (uint32_t i = 0; i < st.jobs[j].tile_count; i++) count[st.jobs[j].first_tile + i * st.jobs[j].stride]++;
+        int bad = 0;
+        for (int i = 0; i < tx * ty; i++) bad += count[i] != 1;
+        CHECK(bad == 0, "schedule %d: %d tiles not rendered exactly once", k, bad);
+        /* one worker's jobs never overlap in time */
+        int overlap = 0;
+        for (int a = 0; a < st.job_count; a++)
+            for (int b = a + 1; b < st.job_count; b++)
+                if (st.jobs[a].worker == st.jobs[b].worker && st.jobs[a].start_ns < st.jobs[b].end_ns &&
+                    st.jobs[b].start_ns < st.jobs[a].end_ns)
+                    overlap++;
+        CHECK(overlap == 0, "schedule %d: %d overlapping job pairs", k, overlap);
+        uint64_t busy = 0;
+        for (int w = 0; w < st.threads; w++) busy += st.busy_ns[w];
+        CHECK(st.rays >= (uint64_t)(W * H) && busy > 0 && st.frame_ns > 0, "figures: rays %llu",
+              (unsigned long long)st.rays);
+        free(count);
+    }
+    rtrt_renderer_destroy(r);
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+}
+
+static void test_double_buffer(void)
+{
+    uint8_t *a = render(2, (rtrt_schedule){RTRT_SCHEDULE_LINEAR, 0}, cam0, 1);
+    uint8_t *b = render(2, (rtrt_schedule){RTRT_SCHEDULE_LINEAR, 0}, cam1, 1);
+    rtrt_context *ctx;
+    rtrt_scene *s;
+    rtrt_renderer *r;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    rtrt_scene_create_default(ctx, &s);
+    rtrt_renderer_create(ctx, s, W, H, &r);
+    uint8_t *img = malloc(4 * W * H);
+    rtrt_frame_desc f = {cam0, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0};
+    /* pipelined: frame k is read while frame k+1 renders */
+    for (int k = 0; k < 6; k++) {
+        f.camera = k % 2 ? cam1 : cam0;
+        rtrt_renderer_submit(r, &f);
+        if (k > 0) {
+            rtrt_renderer_read_rgba(r, img);
+            CHECK(memcmp(img, (k - 1) % 2 ? b : a, 4 * W * H) == 0, "frame %d read while %d renders differs", k - 1, k);
+        }
+    }
+    rtrt_renderer_finish(r);
+    rtrt_renderer_read_rgba(r, img);
+    CHECK(memcmp(img, b, 4 * W * H) == 0, "last frame differs");
+    /* resizing keeps going */
+    CHECK(rtrt_renderer_resize(r, 37, 9) == RTRT_OK && rtrt_render_frame(r, &f) == RTRT_OK, "resize");
+    free(img);
+    free(a);
+    free(b);
+    rtrt_renderer_destroy(r);
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+}
+
+static void test_accumulate(void)
+{
+    uint8_t *one = render(2, (rtrt_schedule){RTRT_SCHEDULE_LINEAR, 0}, cam0, 4);
+    rtrt_context *ctx;
+    rtrt_scene *s;
+    rtrt_renderer *r;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    rtrt_scene_create_default(ctx, &s);
+    rtrt_renderer_create(ctx, s, W, H, &r);
+    rtrt_frame_desc f = {cam0, {RTRT_SCHEDULE_FIXED, 2}, 0, 0, 1, 0, 0};
+    for (int k = 0; k < 4; k++) {
+        f.accumulate = k > 0;
+        rtrt_render_frame(r, &f);
+    }
+    uint8_t *img = malloc(4 * W * H);
+    rtrt_renderer_read_rgba(r, img);
+    CHECK(one && memcmp(img, one, 4 * W * H) == 0, "4 accumulated frames differ from --spp 4");
+    uint8_t *single = render(2, (rtrt_schedule){RTRT_SCHEDULE_LINEAR, 0}, cam0, 1);
+    int differ = 0;
+    for (int i = 0; i < 4 * W * H; i++) differ += img[i] != single[i];
+    CHECK(differ > 100, "jittered samples changed only %d bytes: anti-aliasing did nothing", differ);
+    free(single);
+    free(img);
+    free(one);
+    rtrt_renderer_destroy(r);
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+}
+
+static void test_errors(void)
+{
+    rtrt_context *ctx;
+    CHECK(rtrt_context_create(&(rtrt_context_desc){2000, 0}, &ctx) == RTRT_ERR_INVALID_ARGUMENT, "2000 threads");
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    rtrt_renderer *r;
+    CHECK(rtrt_renderer_create(ctx, s, 10, 10, &r) == RTRT_ERR_INVALID_ARGUMENT, "uncommitted scene");
+    CHECK(rtrt_scene_add_sphere(s, (rtrt_vec3){0, 0, 0}, 1, 7) == RTRT_ERR_INVALID_ARGUMENT &&
+              strstr(rtrt_context_last_error(ctx), "material 7"),
+          "bad material: '%s'", rtrt_context_last_error(ctx));
+    rtrt_scene_commit(s);
+    CHECK(rtrt_renderer_create(ctx, s, 0, 10, &r) == RTRT_ERR_INVALID_ARGUMENT, "zero width");
+    CHECK(rtrt_renderer_create(ctx, s, 10, 10, &r) == RTRT_OK, "create");
+    rtrt_frame_desc f = {{{0, 0, 0}, {0, 0, 0}, {0, 1, 0}, 50}, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0};
+    CHECK(rtrt_render_frame(r, &f) == RTRT_ERR_INVALID_ARGUMENT && strstr(rtrt_context_last_error(ctx), "camera"),
+          "degenerate camera");
+    CHECK(rtrt_context_set_threads(ctx, 3) == RTRT_OK && rtrt_context_threads(ctx) == 3, "set threads");
+    f.camera = cam0;
+    CHECK(rtrt_render_frame(r, &f) == RTRT_OK, "render after changing threads");
+    rtrt_renderer_destroy(r);
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+}
+
+TEST_MAIN({"determinism", test_determinism}, {"tiles_once", test_tiles_once}, {"double_buffer", test_double_buffer},
+          {"accumulate", test_accumulate}, {"errors", test_errors})

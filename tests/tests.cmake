@@ -1,0 +1,32 @@
+# tests.cmake — one ctest entry per test case. Label "threads": the threaded
+# core, also run under ThreadSanitizer. Label "data": reads ../shared/data.
+set(RTRT_DATA "${CMAKE_SOURCE_DIR}/../shared/data")
+
+function(rtrt_test exe)
+  cmake_parse_arguments(T "" "LABELS" "CASES" ${ARGN})
+  add_executable(${exe} tests/${exe}.c)
+  target_link_libraries(${exe} PRIVATE rtrt_core)
+  target_include_directories(${exe} PRIVATE ${NIFTI_INCLUDE})
+  target_compile_definitions(${exe} PRIVATE RTRT_DATA="${RTRT_DATA}")
+  foreach(c ${T_CASES})
+    string(REPLACE "test_" "" short ${exe})
+    add_test(NAME ${short}.${c} COMMAND ${exe} ${c})
+    set_tests_properties(${short}.${c} PROPERTIES TIMEOUT 300 LABELS "${T_LABELS}")
+  endforeach()
+endfunction()
+
+rtrt_test(test_jobqueue CASES linear fixed static parse claims LABELS threads)
+rtrt_test(test_barrier CASES episodes oversubscribed pool LABELS threads)
+rtrt_test(test_bvh CASES random degenerate parallel_build empty LABELS threads)
+rtrt_test(test_geom CASES sphere triangle quad_disc_plane box cylinder)
+rtrt_test(test_render CASES determinism tiles_once double_buffer accumulate errors LABELS threads)
+rtrt_test(test_image CASES png pfm failures)
+
+add_test(NAME header.c11_pedantic
+  COMMAND ${CMAKE_C_COMPILER} -std=c11 -pedantic -Werror -Wall -Wextra -fsyntax-only
+          -I${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/tests/header_check.c)
+
+foreach(c usage render bench volume)
+  add_test(NAME cli.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_cli.sh $<TARGET_FILE:rtrt> ${c})
+  set_tests_properties(cli.${c} PROPERTIES TIMEOUT 300 ENVIRONMENT "RTRT_DATA=${RTRT_DATA}")
+endforeach()
