@@ -155,9 +155,38 @@ done:
     return st;
 }
 
+/* The NIfTI library prints to stderr on a bad header; check the fixed
+ * fields first (zlib reads plain files too) so the user gets one clear line. */
+static rtrt_status nifti_precheck(rtrt_context *ctx, const char *path)
+{
+    gzFile gz = gzopen(path, "rb");
+    if (!gz) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    uint8_t h[348];
+    int n = gzread(gz, h, sizeof h);
+    gzclose(gz);
+    if (n != (int)sizeof h) return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: too short for a NIfTI-1 header", path);
+    int32_t size;
+    int16_t dim0;
+    memcpy(&size, h, 4);
+    memcpy(&dim0, h + 40, 2);
+    int swapped = size != 348;
+    if (swapped) {
+        size = (int32_t)__builtin_bswap32((uint32_t)size);
+        dim0 = (int16_t)__builtin_bswap16((uint16_t)dim0);
+    }
+    int magic = memcmp(h + 344, "n+1", 4) == 0 || memcmp(h + 344, "ni1", 4) == 0;
+    if (size != 348 || (!magic && !has_suffix(path, ".hdr")))
+        return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: not a NIfTI-1 file (no 348-byte header with magic n+1)", path);
+    if (dim0 < 3 || dim0 > 7)
+        return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: header declares %d dimensions, not a 3D volume", path, dim0);
+    return RTRT_OK;
+}
+
 static rtrt_status load_nifti(rtrt_context *ctx, const char *path, int no_bricking, rtrt_volume **out)
 {
     if (access(path, R_OK) != 0) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    rtrt_status pre = nifti_precheck(ctx, path);
+    if (pre) return pre;
     nifti_set_debug_level(0);
     nifti_image *nim = nifti_image_read(path, 0);
     if (!nim) return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: not a readable NIfTI-1 header", path);
@@ -193,10 +222,18 @@ static rtrt_status load_nrrd(rtrt_context *ctx, const char *path, int no_brickin
     Nrrd *n = nrrdNew();
     if (nrrdLoad(n, path, NULL)) {
         char *err = biffGetDone(NRRD);
-        /* teem's messages are multi-line; keep the first */
-        char *nl = err ? strchr(err, '\n') : NULL;
-        if (nl) *nl = '\0';
-        rtrt_status st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: cannot read NRRD: %s", path, err ? err : "unknown error");
+        /* teem's messages run from the outermost call inward; the last line
+         * says what was wrong. Drop its "[nrrd] function: " prefix. */
+        const char *why = "unknown error";
+        if (err) {
+            size_t len = strlen(err);
+            while (len && err[len - 1] == '\n') err[--len] = '\0';
+            char *last = strrchr(err, '\n');
+            why = last ? last + 1 : err;
+            const char *colon = strstr(why, ": ");
+            if (colon && colon[2]) why = colon + 2;
+        }
+        rtrt_status st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: cannot read NRRD: %s", path, why);
         free(err);
         nrrdNuke(n);
         return st;

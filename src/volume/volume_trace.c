@@ -15,6 +15,7 @@ enum { TRACE_FIRST_HIT, TRACE_OCCLUSION, TRACE_MIP };
 typedef struct vtrace {
     const rtrt_volume *v;
     float o[3], d[3];          /* ray in voxel coordinates (voxel i at i) */
+    float inv_d[3];
     int cells_per_block[LEVELS];
     int lo[LEVELS][3], hi[LEVELS][3]; /* blocks inside the clip box, per level */
     int mode;
@@ -101,25 +102,25 @@ static int walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t
 {
     float bs = (float)vt->cells_per_block[level];
     int i[3], step[3];
-    float tnext[3], tdelta[3];
+    float tnext[3];
+    /* locate the start a little way along the ray (never past the middle of
+     * the interval), so a start exactly on a face picks the block ahead */
+    float dmax = fmaxf(fabsf(vt->d[0]), fmaxf(fabsf(vt->d[1]), fabsf(vt->d[2])));
+    float ts = t0 + fminf(1e-3f * bs / dmax, 0.5f * (t1 - t0));
     for (int a = 0; a < 3; a++) {
-        /* nudge along the ray so a start exactly on a face picks the block ahead */
-        float p = vt->o[a] + vt->d[a] * t0 + copysignf(1e-4f, vt->d[a]);
+        float p = vt->o[a] + vt->d[a] * ts;
         int k = (int)floorf(p / bs);
         k = k < lo[a] ? lo[a] : k > hi[a] ? hi[a] : k;
         i[a] = k;
         if (vt->d[a] > 0.0f) {
             step[a] = 1;
-            tnext[a] = ((float)(k + 1) * bs - vt->o[a]) / vt->d[a];
-            tdelta[a] = bs / vt->d[a];
+            tnext[a] = ((float)(k + 1) * bs - vt->o[a]) * vt->inv_d[a];
         } else if (vt->d[a] < 0.0f) {
             step[a] = -1;
-            tnext[a] = ((float)k * bs - vt->o[a]) / vt->d[a];
-            tdelta[a] = -bs / vt->d[a];
+            tnext[a] = ((float)k * bs - vt->o[a]) * vt->inv_d[a];
         } else {
             step[a] = 0;
             tnext[a] = INFINITY;
-            tdelta[a] = INFINITY;
         }
     }
     float tm = t0;
@@ -145,7 +146,8 @@ static int walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t
         i[axis] += step[axis];
         if (i[axis] < lo[axis] || i[axis] > hi[axis]) return 0;
         tm = tnext[axis];
-        tnext[axis] += tdelta[axis];
+        /* from the plane itself, not by adding tdelta: no drift on long walks */
+        tnext[axis] = ((float)(i[axis] + (step[axis] > 0)) * bs - vt->o[axis]) * vt->inv_d[axis];
     }
 }
 
@@ -173,6 +175,7 @@ static int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume
     for (int a = 0; a < 3; a++) {
         vt->o[a] = (ro[a] - org[a]) / sp[a];
         vt->d[a] = rd[a] / sp[a];
+        vt->inv_d[a] = 1.0f / vt->d[a];
         clo[a] = 0.0f;
         chi[a] = (float)(v->dims[a] - 1);
         if (st->clip_enabled) {

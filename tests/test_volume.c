@@ -1,0 +1,420 @@
+/* test_volume.c — isosurfaces and MIP against analytic answers and brute
+ * force: a sampled sphere, a linear ramp, macrocells against every cell,
+ * bricked against linear storage, clipping, the real MRI. */
+#include "../src/volume/cell.h"
+#include "../src/volume/volume.h"
+#include "check.h"
+
+typedef struct vol_scene {
+    rtrt_context *ctx;
+    rtrt_volume *vol;
+    rtrt_scene *scene;
+} vol_scene;
+
+static vol_scene make_scene(const rtrt_volume_desc *d, const void *voxels, const rtrt_volume_style *style)
+{
+    vol_scene vs = {0};
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &vs.ctx);
+    CHECK(rtrt_volume_create(vs.ctx, d, voxels, &vs.vol) == RTRT_OK, "create: %s", rtrt_context_last_error(vs.ctx));
+    rtrt_scene_create(vs.ctx, &vs.scene);
+    uint32_t id;
+    CHECK(rtrt_scene_add_volume(vs.scene, vs.vol, (rtrt_vec3){0, 0, 0}, style, &id) == RTRT_OK, "add volume");
+    rtrt_scene_commit(vs.scene);
+    return vs;
+}
+
+static void free_scene(vol_scene *vs)
+{
+    rtrt_scene_destroy(vs->scene);
+    rtrt_volume_destroy(vs->vol);
+    rtrt_context_destroy(vs->ctx);
+}
+
+static int trace(const vol_scene *vs, const rtrt_volume_style *st, vec3 o, vec3 d, hit *h)
+{
+    trace_ctx tc = {vs->scene, st, 0};
+    ray r = ray_make(o, v3_norm(d), 0.0f, INFINITY);
+    return scene_intersect(&tc, &r, h);
+}
+
+static rtrt_volume_style iso_style(int n, const float *iso)
+{
+    rtrt_volume_style st;
+    memset(&st, 0, sizeof st);
+    st.iso_count = n;
+    for (int i = 0; i < n; i++) {
+        st.iso[i] = iso[i];
+        st.iso_opacity[i] = 1.0f;
+    }
+    return st;
+}
+
+static vec3 rand_dir(unsigned *s)
+{
+    for (;;) {
+        vec3 v = v3((float)test_rand(s) * 2 - 1, (float)test_rand(s) * 2 - 1, (float)test_rand(s) * 2 - 1);
+        float l = v3_len(v);
+        if (l > 0.1f && l <= 1.0f) return v3_scale(v, 1.0f / l);
+    }
+}
+
+/* Signed distance to a sphere, sampled in world space with the given spacing. */
+static void sphere_case(const float spacing[3], double pos_tol, double angle_tol_deg)
+{
+    enum { N = 48 };
+    float *f = malloc(sizeof(float) * N * N * N);
+    vec3 c = v3(23.3f * spacing[0], 24.1f * spacing[1], 22.7f * spacing[2]);
+    float R = 15.5f * fminf(spacing[0], fminf(spacing[1], spacing[2]));
+    for (int z = 0; z < N; z++)
+        for (int y = 0; y < N; y++)
+            for (int x = 0; x < N; x++)
+                f[(z * N + y) * N + x] = v3_len(v3_sub(v3(x * spacing[0], y * spacing[1], z * spacing[2]), c));
+    rtrt_volume_desc d = {{N, N, N}, RTRT_VOXEL_F32, {spacing[0], spacing[1], spacing[2]}, 0, 0, 0};
+    rtrt_volume_style st = iso_style(1, &R);
+    vol_scene vs = make_scene(&d, f, &st);
+    unsigned seed = 4;
+    double worst_pos = 0, worst_angle = 0;
+    int hits = 0, misses = 0;
+    for (int i = 0; i < 4000; i++) {
+        vec3 dir = rand_dir(&seed);
+        vec3 target = v3_add(c, v3_scale(rand_dir(&seed), R * 0.8f * (float)test_rand(&seed)));
+        vec3 o = v3_madd(target, dir, -3.0f * R);
+        hit h;
+        if (!trace(&vs, &st, o, v3_sub(target, o), &h)) {
+            misses++;
+            continue;
+        }
+        hits++;
+        vec3 p = v3_madd(o, v3_norm(v3_sub(target, o)), h.t);
+        double err = fabs(v3_len(v3_sub(p, c)) - R);
+        /* in voxel units of the finest axis */
+        err /= fminf(spacing[0], fminf(spacing[1], spacing[2]));
+        worst_pos = err > worst_pos ? err : worst_pos;
+        vec3 n = v3_norm(v3_sub(p, c));
+        double ang = acos(fmin(1.0, fabs(v3_dot(n, h.n)))) * 180.0 / 3.14159265358979;
+        worst_angle = ang > worst_angle ? ang : worst_angle;
+    }
+    CHECK(misses == 0, "%d rays aimed inside the sphere missed it", misses);
+    CHECK(worst_pos < pos_tol, "hit off the analytic sphere by %.4f voxel (tolerance %.3f)", worst_pos, pos_tol);
+    CHECK(worst_angle < angle_tol_deg, "normal off by %.2f degrees (tolerance %.1f)", worst_angle, angle_tol_deg);
+    printf("  sphere, spacing %g,%g,%g: %d hits, worst %.4f voxel, %.2f deg\n", spacing[0], spacing[1], spacing[2],
+           hits, worst_pos, worst_angle);
+    free_scene(&vs);
+    free(f);
+}
+
+static void test_sphere(void)
+{
+    /* trilinear interpolation of a distance field bulges by about h^2 / (8R) */
+    sphere_case((float[]){1, 1, 1}, 0.02, 3.0);
+    sphere_case((float[]){1, 1, 1.5f}, 0.03, 4.0);
+}
+
+static void test_ramp(void)
+{
+    enum { NX = 20, NY = 17, NZ = 15 };
+    float *f = malloc(sizeof(float) * NX * NY * NZ);
+    for (int z = 0; z < NZ; z++)
+        for (int y = 0; y < NY; y++)
+            for (int x = 0; x < NX; x++) f[(z * NY + y) * NX + x] = 0.7f * x + 0.2f * y + 0.1f * z;
+    rtrt_volume_desc d = {{NX, NY, NZ}, RTRT_VOXEL_F32, {1, 1, 1}, 0, 0, 0};
+    float iso = 7.3f;
+    rtrt_volume_style st = iso_style(1, &iso);
+    vol_scene vs = make_scene(&d, f, &st);
+    vec3 g = v3_norm(v3(0.7f, 0.2f, 0.1f));
+    unsigned seed = 9;
+    double worst = 0, worst_n = 0;
+    int hits = 0;
+    for (int i = 0; i < 3000; i++) {
+        vec3 o = v3(-5.0f, (float)test_rand(&seed) * NY, (float)test_rand(&seed) * NZ);
+        vec3 target = v3((float)test_rand(&seed) * NX, (float)test_rand(&seed) * NY, (float)test_rand(&seed) * NZ);
+        hit h;
+        if (!trace(&vs, &st, o, v3_sub(target, o), &h)) continue;
+        hits++;
+        vec3 p = v3_madd(o, v3_norm(v3_sub(target, o)), h.t);
+        double e = fabs(0.7 * p.x + 0.2 * p.y + 0.1 * p.z - iso);
+        worst = e > worst ? e : worst;
+        double en = v3_len(v3_sub(h.n, v3_dot(h.n, g) > 0 ? g : v3_neg(g)));
+        worst_n = en > worst_n ? en : worst_n;
+    }
+    CHECK(hits > 1500, "only %d hits", hits);
+    CHECK(worst < 2e-4, "ramp: plane missed by %g (float tolerance 2e-4)", worst);
+    CHECK(worst_n < 1e-4, "ramp: normal off by %g", worst_n);
+    free_scene(&vs);
+    free(f);
+}
+
+/* Exhaustive: every cell the ray's box test passes, the cubic solved in each. */
+static int brute_first(const rtrt_volume *v, const rtrt_volume_style *st, vec3 o, vec3 d, float *t, int *which)
+{
+    float best = INFINITY;
+    int found = 0;
+    for (int z = 0; z < v->dims[2] - 1; z++)
+        for (int y = 0; y < v->dims[1] - 1; y++)
+            for (int x = 0; x < v->dims[0] - 1; x++) {
+                float lo[3] = {(float)x, (float)y, (float)z}, hi[3] = {x + 1.0f, y + 1.0f, z + 1.0f};
+                ray r = ray_make(o, d, 0.0f, best);
+                float t0, t1;
+                if (!ray_box(&r, lo, hi, &t0, &t1)) continue;
+                t1 /= 1.0000004f;
+                float c[8];
+                volume_cell_corners(v, x, y, z, c);
+                double a[3] = {o.x + d.x * (double)t0 - x, o.y + d.y * (double)t0 - y, o.z + d.z * (double)t0 - z};
+                double b[3] = {d.x, d.y, d.z}, k[4];
+                cell_cubic(c, a, b, k);
+                for (int i = 0; i < st->iso_count; i++) {
+                    double s = cell_first_root(k, st->iso[i], 0.0, (double)t1 - t0);
+                    if (s >= 0 && t0 + s < best) {
+                        best = (float)(t0 + s);
+                        *which = i;
+                        found = 1;
+                    }
+                }
+            }
+    *t = best;
+    return found;
+}
+
+static void smooth_field(uint16_t *f, int nx, int ny, int nz)
+{
+    for (int z = 0; z < nz; z++)
+        for (int y = 0; y < ny; y++)
+            for (int x = 0; x < nx; x++)
+                f[(z * ny + y) * nx + x] = (uint16_t)(30000 + 12000 * sin(x * 0.31 + 0.5) * cos(y * 0.23) +
+                                                      9000 * sin(z * 0.41 + y * 0.07) + 3000 * cos(x * 0.9 * z * 0.05));
+}
+
+static void test_macrocells(void)
+{
+    enum { NX = 37, NY = 29, NZ = 23 };
+    uint16_t *f = malloc(sizeof(uint16_t) * NX * NY * NZ);
+    smooth_field(f, NX, NY, NZ);
+    rtrt_volume_desc d = {{NX, NY, NZ}, RTRT_VOXEL_U16, {1, 1, 1}, 0, 0, 0};
+    float isos[2] = {41000.5f, 22000.5f};
+    rtrt_volume_style st = iso_style(2, isos);
+    vol_scene vs = make_scene(&d, f, &st);
+    rtrt_volume_style brute = st;
+    brute.no_macrocells = 1;
+    unsigned seed = 31;
+    int mism_cells = 0, mism_brute = 0, hits = 0;
+    for (int i = 0; i < 1500; i++) {
+        st.iso[0] = brute.iso[0] = 15000.5f + 30000.0f * (float)test_rand(&seed); /* a new isovalue every ray */
+        vec3 o = v3_add(v3(NX / 2.0f, NY / 2.0f, NZ / 2.0f), v3_scale(rand_dir(&seed), 45.0f));
+        vec3 target = v3((float)test_rand(&seed) * NX, (float)test_rand(&seed) * NY, (float)test_rand(&seed) * NZ);
+        vec3 dir = v3_norm(v3_sub(target, o));
+        hit a, b;
+        int fa = trace(&vs, &st, o, dir, &a), fb = trace(&vs, &brute, o, dir, &b);
+        float tb;
+        int wb = -1;
+        int fc = brute_first(vs.vol, &st, o, dir, &tb, &wb);
+        hits += fa;
+        if (fa != fb || (fa && (fabsf(a.t - b.t) > 1e-4f * (1 + a.t) || a.sub != b.sub))) mism_cells++;
+        if (fa != fc || (fa && (fabsf(a.t - tb) > 1e-3f || a.sub != wb))) mism_brute++;
+    }
+    CHECK(hits > 300, "only %d hits", hits);
+    CHECK(mism_cells == 0, "macrocells vs every-cell DDA: %d of 1500 rays differ", mism_cells);
+    CHECK(mism_brute == 0, "macrocells vs exhaustive cells: %d of 1500 rays differ", mism_brute);
+    free_scene(&vs);
+    free(f);
+}
+
+static void test_mri(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    rtrt_volume_desc d = {{256, 256, 109}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
+    rtrt_volume *v;
+    if (rtrt_volume_load_raw(ctx, RTRT_DATA "/brain.256x256x109", &d, &v) != RTRT_OK) {
+        CHECK(0, "cannot load the shared MRI: %s", rtrt_context_last_error(ctx));
+        rtrt_context_destroy(ctx);
+        return;
+    }
+    const float isos[3] = {20.5f, 50.5f, 90.5f};
+    rtrt_volume_style st = iso_style(1, isos);
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    uint32_t id;
+    rtrt_scene_add_volume(s, v, (rtrt_vec3){0, 0, 0}, &st, &id);
+    rtrt_scene_commit(s);
+    vol_scene vs = {ctx, v, s};
+    unsigned seed = 8;
+    for (int k = 0; k < 3; k++) {
+        st.iso[0] = isos[k];
+        rtrt_volume_style brute = st;
+        brute.no_macrocells = 1;
+        int mism = 0, hits = 0;
+        for (int i = 0; i < 1000; i++) {
+            vec3 o = v3_add(v3(128, 128, 54), v3_scale(rand_dir(&seed), 250.0f));
+            vec3 target = v3(60 + 136 * (float)test_rand(&seed), 60 + 136 * (float)test_rand(&seed),
+                             20 + 70 * (float)test_rand(&seed));
+            hit a, b;
+            int fa = trace(&vs, &st, o, v3_sub(target, o), &a), fb = trace(&vs, &brute, o, v3_sub(target, o), &b);
+            hits += fa;
+            if (fa != fb || (fa && fabsf(a.t - b.t) > 1e-4f * a.t)) {
+                mism++;
+                printf("  iso %.1f ray %d: macro %d t=%.6f, cells %d t=%.6f\n", isos[k], i, fa, fa ? a.t : 0, fb, fb ? b.t : 0);
+            }
+        }
+        CHECK(mism == 0, "MRI iso %.1f: %d of 1000 rays differ between macrocells and every cell", isos[k], mism);
+        CHECK(hits > 200, "MRI iso %.1f: only %d hits", isos[k], hits);
+    }
+    free_scene(&vs);
+}
+
+static void test_mip(void)
+{
+    enum { NX = 21, NY = 18, NZ = 16 };
+    uint16_t *f = malloc(sizeof(uint16_t) * NX * NY * NZ);
+    smooth_field(f, NX, NY, NZ);
+    rtrt_volume_desc d = {{NX, NY, NZ}, RTRT_VOXEL_U16, {1, 1, 1}, 0, 0, 0};
+    rtrt_volume_style st;
+    memset(&st, 0, sizeof st);
+    st.mode = RTRT_VOLUME_MIP;
+    st.window_lo = 0;
+    st.window_hi = 65535;
+    vol_scene vs = make_scene(&d, f, &st);
+    rtrt_volume_style nomc = st;
+    nomc.no_macrocells = 1;
+    unsigned seed = 17;
+    int bad_exact = 0, bad_sampled = 0, hits = 0;
+    for (int i = 0; i < 800; i++) {
+        vec3 o = v3_add(v3(NX / 2.0f, NY / 2.0f, NZ / 2.0f), v3_scale(rand_dir(&seed), 30.0f));
+        vec3 target = v3((float)test_rand(&seed) * NX, (float)test_rand(&seed) * NY, (float)test_rand(&seed) * NZ);
+        vec3 dir = v3_norm(v3_sub(target, o));
+        hit a, b;
+        if (!trace(&vs, &st, o, dir, &a)) continue;
+        hits++;
+        CHECK(trace(&vs, &nomc, o, dir, &b), "every-cell MIP missed");
+        /* exhaustive exact maximum over every cell the ray crosses */
+        double best = -INFINITY, sampled = -INFINITY;
+        for (int z = 0; z < NZ - 1; z++)
+            for (int y = 0; y < NY - 1; y++)
+                for (int x = 0; x < NX - 1; x++) {
+                    float lo[3] = {(float)x, (float)y, (float)z}, hi[3] = {x + 1.0f, y + 1.0f, z + 1.0f};
+                    ray r = ray_make(o, dir, 0.0f, INFINITY);
+                    float t0, t1;
+                    if (!ray_box(&r, lo, hi, &t0, &t1)) continue;
+                    t1 /= 1.0000004f;
+                    float c[8];
+                    volume_cell_corners(vs.vol, x, y, z, c);
+                    double aa[3] = {o.x + dir.x * (double)t0 - x, o.y + dir.y * (double)t0 - y, o.z + dir.z * (double)t0 - z};
+                    double bb[3] = {dir.x, dir.y, dir.z}, k[4], at;
+                    cell_cubic(c, aa, bb, k);
+                    double m = cell_max(k, 0, (double)t1 - t0, &at);
+                    best = m > best ? m : best;
+                    for (int j = 0; j <= 8; j++) {
+                        double sv = cell_cubic_eval(k, ((double)t1 - t0) * j / 8.0);
+                        sampled = sv > sampled ? sv : sampled;
+                    }
+                }
+        if (fabs(a.u - best) > 1e-6 * fabs(best) || fabs(b.u - best) > 1e-6 * fabs(best)) bad_exact++;
+        if (sampled > a.u * (1 + 1e-6)) { /* float precision of the result */
+            bad_sampled++;
+            if (bad_sampled < 4) printf("  mip: value %.4f exact %.4f sampled %.4f\n", a.u, best, sampled);
+        }
+    }
+    CHECK(hits > 400, "only %d MIP rays hit", hits);
+    CHECK(bad_exact == 0, "MIP differs from the exhaustive maximum by more than 1e-6 (relative) on %d rays", bad_exact);
+    CHECK(bad_sampled == 0, "a sample along the ray beat the MIP value on %d rays", bad_sampled);
+    free_scene(&vs);
+    free(f);
+}
+
+static void test_bricking_and_clip(void)
+{
+    enum { NX = 30, NY = 26, NZ = 19 };
+    uint16_t *f = malloc(sizeof(uint16_t) * NX * NY * NZ);
+    smooth_field(f, NX, NY, NZ);
+    float iso = 33000.5f;
+    rtrt_volume_style st = iso_style(1, &iso);
+    rtrt_volume_desc d = {{NX, NY, NZ}, RTRT_VOXEL_U16, {1, 1, 1}, 0, 0, 0};
+    vol_scene a = make_scene(&d, f, &st);
+    d.no_bricking = 1;
+    vol_scene b = make_scene(&d, f, &st);
+    CHECK(a.vol->bricked && !b.vol->bricked, "storage modes");
+    for (int z = 0; z < NZ; z += 5)
+        for (int y = 0; y < NY; y += 3)
+            for (int x = 0; x < NX; x += 2)
+                CHECK(volume_voxel(a.vol, x, y, z) == f[(z * NY + y) * NX + x] &&
+                          volume_voxel(b.vol, x, y, z) == f[(z * NY + y) * NX + x],
+                      "voxel %d,%d,%d", x, y, z);
+    rtrt_volume_style clip = st;
+    clip.clip_enabled = 1;
+    clip.clip_lo = (rtrt_vec3){5, 4, 3};
+    clip.clip_hi = (rtrt_vec3){20, 18, 12};
+    unsigned seed = 23;
+    int differ = 0, outside = 0, hits = 0;
+    for (int i = 0; i < 2000; i++) {
+        vec3 o = v3_add(v3(15, 13, 9), v3_scale(rand_dir(&seed), 40.0f));
+        vec3 dir = v3_norm(v3_sub(v3((float)test_rand(&seed) * NX, (float)test_rand(&seed) * NY, (float)test_rand(&seed) * NZ), o));
+        hit ha, hb, hc;
+        int fa = trace(&a, &st, o, dir, &ha), fb = trace(&b, &st, o, dir, &hb);
+        if (fa != fb || (fa && (ha.t != hb.t))) differ++;
+        if (trace(&a, &clip, o, dir, &hc)) {
+            hits++;
+            vec3 p = v3_madd(o, dir, hc.t);
+            if (p.x < 5 - 1e-3f || p.x > 20 + 1e-3f || p.y < 4 - 1e-3f || p.y > 18 + 1e-3f || p.z < 3 - 1e-3f ||
+                p.z > 12 + 1e-3f)
+                outside++;
+        }
+    }
+    CHECK(differ == 0, "bricked and linear storage disagree on %d rays", differ);
+    CHECK(hits > 100 && outside == 0, "clip: %d of %d hits outside the keep box", outside, hits);
+    free_scene(&a);
+    free_scene(&b);
+    free(f);
+}
+
+static void test_render_volume(void)
+{
+    /* the MRI renders identically on 1 and 3 threads; an isovalue change is a
+     * new image, and changing back restores the first exactly */
+    uint8_t *img[4] = {0};
+    for (int k = 0; k < 4; k++) {
+        rtrt_context *ctx;
+        rtrt_context_create(&(rtrt_context_desc){k == 0 ? 1 : 3, 0}, &ctx);
+        rtrt_volume_desc d = {{256, 256, 109}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
+        rtrt_volume *v;
+        if (rtrt_volume_load_raw(ctx, RTRT_DATA "/brain.256x256x109", &d, &v)) {
+            CHECK(0, "load: %s", rtrt_context_last_error(ctx));
+            rtrt_context_destroy(ctx);
+            return;
+        }
+        float iso = 50.5f;
+        rtrt_volume_style st = iso_style(1, &iso);
+        rtrt_scene *s;
+        rtrt_scene_create(ctx, &s);
+        uint32_t id;
+        rtrt_scene_add_volume(s, v, (rtrt_vec3){0, 0, 0}, &st, &id);
+        rtrt_light l = {RTRT_LIGHT_DIRECTIONAL, {0, 0, 0}, {-0.3f, 0.5f, -1.0f}, {0.8f, 0.8f, 0.8f}};
+        rtrt_scene_add_light(s, &l);
+        rtrt_scene_commit(s);
+        rtrt_renderer *r;
+        rtrt_renderer_create(ctx, s, 64, 64, &r);
+        rtrt_frame_desc f = {{{128, 128, 400}, {128, 128, 54}, {0, -1, 0}, 45}, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0};
+        if (k >= 2) {
+            st.iso[0] = 90.5f;
+            rtrt_scene_set_volume_style(s, id, &st);
+            rtrt_render_frame(r, &f);
+            st.iso[0] = k == 3 ? 50.5f : 90.5f;
+            rtrt_scene_set_volume_style(s, id, &st);
+        }
+        rtrt_render_frame(r, &f);
+        img[k] = malloc(64 * 64 * 4);
+        rtrt_renderer_read_rgba(r, img[k]);
+        rtrt_renderer_destroy(r);
+        rtrt_scene_destroy(s);
+        rtrt_volume_destroy(v);
+        rtrt_context_destroy(ctx);
+    }
+    int lit = 0;
+    for (int i = 0; i < 64 * 64; i++) lit += img[0][4 * i] > 40;
+    CHECK(lit > 400, "only %d bright pixels: the head is missing", lit);
+    CHECK(memcmp(img[0], img[1], 64 * 64 * 4) == 0, "1 and 3 threads differ");
+    CHECK(memcmp(img[0], img[2], 64 * 64 * 4) != 0, "isovalue 90.5 gave the same image as 50.5");
+    CHECK(memcmp(img[0], img[3], 64 * 64 * 4) == 0, "returning to isovalue 50.5 changed the image");
+    for (int k = 0; k < 4; k++) free(img[k]);
+}
+
+TEST_MAIN({"sphere", test_sphere}, {"ramp", test_ramp}, {"macrocells", test_macrocells}, {"mri", test_mri},
+          {"mip", test_mip}, {"bricking_clip", test_bricking_and_clip}, {"render", test_render_volume})
