@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../src/core/clock.h"
 #include "../src/par/jobqueue.h"
 #include "cli.h"
 
@@ -19,7 +20,7 @@ static int cmp_double(const void *a, const void *b)
 }
 
 typedef struct frame_record {
-    uint64_t frame_ns, rays;
+    uint64_t frame_ns, span_ns, rays;
     double imbalance, efficiency;
     int job_count;
     rtrt_job_record *jobs;
@@ -157,7 +158,10 @@ int cmd_bench(int argc, char **argv)
             set_iso(&s, o.frames > 1 ? o.sweep_from + (o.sweep_to - o.sweep_from) * (float)k / (float)(o.frames - 1)
                                      : o.sweep_from);
         }
-        if (rtrt_render_frame(r, &s.frame)) {
+        uint64_t t0 = clock_now_ns();
+        rtrt_status fst = rtrt_render_frame(r, &s.frame);
+        uint64_t wall = clock_now_ns() - t0;
+        if (fst) {
             cli_error(&o, "%s", rtrt_context_last_error(s.ctx));
             rc = EXIT_RUNTIME;
             goto done;
@@ -166,7 +170,9 @@ int cmd_bench(int argc, char **argv)
         rtrt_frame_stats st;
         rtrt_renderer_stats(r, &st);
         frame_record *f = &fr[i];
-        f->frame_ns = st.frame_ns;
+        /* what a caller waits for: submit to finish, barriers and wake-ups included */
+        f->frame_ns = wall;
+        f->span_ns = st.frame_ns;
         f->rays = st.rays;
         uint64_t mx = 0, sum = 0;
         for (int w = 0; w < threads; w++) {
@@ -176,7 +182,7 @@ int cmd_bench(int argc, char **argv)
         }
         double mean = (double)sum / threads;
         f->imbalance = mean > 0 ? mx / mean - 1.0 : 0.0;
-        f->efficiency = st.frame_ns ? (double)sum / ((double)threads * st.frame_ns) : 0.0;
+        f->efficiency = wall ? (double)sum / ((double)threads * wall) : 0.0;
         if (o.trace) {
             f->job_count = st.job_count;
             f->jobs = malloc(sizeof *f->jobs * (size_t)st.job_count + 1);

@@ -91,7 +91,12 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
         rtrt_vec3 lo, hi;
         if (rtrt_scene_commit(s->scene)) return fail(o, s, "cannot commit the scene");
         rtrt_scene_bounds(s->scene, &lo, &hi);
-        cam = rtrt_camera_frame_bounds(lo, hi, 40.0f);
+        /* NIfTI is RAS (z up, y to the face); a raw or NRRD slice stack most
+         * often has image rows running down (y down) and slices along z */
+        int nifti = !o->have_dims && (has_suffix(o->input, ".nii") || has_suffix(o->input, ".nii.gz") ||
+                                      has_suffix(o->input, ".hdr"));
+        cam = nifti ? rtrt_camera_frame_bounds_from(lo, hi, 40.0f, (rtrt_vec3){0.55f, 0.8f, 0.25f}, (rtrt_vec3){0, 0, 1})
+                    : rtrt_camera_frame_bounds_from(lo, hi, 40.0f, (rtrt_vec3){-0.55f, -0.25f, 0.8f}, (rtrt_vec3){0, -1, 0});
     } else {
         cli_error(o, "%s: unknown input type (volumes: .nrrd, .nhdr, .nii, .nii.gz, or raw with --dims)", o->input);
         cli_setup_destroy(s);

@@ -224,7 +224,7 @@ typedef struct rtrt_job_record {
 } rtrt_job_record;
 
 typedef struct rtrt_frame_stats {
-    uint64_t frame_ns;       /* barrier to barrier, as the caller saw it */
+    uint64_t frame_ns;       /* first worker start to last worker finish */
     uint64_t rays;           /* primary + secondary + shadow */
     int threads;
     int job_count;
@@ -272,6 +272,8 @@ rtrt_status rtrt_image_write_pfm(rtrt_context *ctx, const char *path, const floa
 
 /* A camera that frames the box [lo, hi] from a pleasant direction. */
 rtrt_camera rtrt_camera_frame_bounds(rtrt_vec3 lo, rtrt_vec3 hi, float fov_deg);
+/* The same, looking from direction `from` (centre to eye) with `up` kept vertical. */
+rtrt_camera rtrt_camera_frame_bounds_from(rtrt_vec3 lo, rtrt_vec3 hi, float fov_deg, rtrt_vec3 from, rtrt_vec3 up);
 
 #ifdef __cplusplus
 }

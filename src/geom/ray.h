@@ -66,8 +66,8 @@ static inline int ray_box(const ray *r, const float lo[3], const float hi[3], fl
     float tx0 = (lo[0] - r->o.x) * r->inv_d.x, tx1 = (hi[0] - r->o.x) * r->inv_d.x;
     float ty0 = (lo[1] - r->o.y) * r->inv_d.y, ty1 = (hi[1] - r->o.y) * r->inv_d.y;
     float tz0 = (lo[2] - r->o.z) * r->inv_d.z, tz1 = (hi[2] - r->o.z) * r->inv_d.z;
-    float near = fmaxf(fmaxf(fminf(tx0, tx1), fminf(ty0, ty1)), fmaxf(fminf(tz0, tz1), r->tmin));
-    float far = fminf(fminf(fmaxf(tx0, tx1), fmaxf(ty0, ty1)), fminf(fmaxf(tz0, tz1), r->tmax));
+    float near = maxf(maxf(minf(tx0, tx1), minf(ty0, ty1)), maxf(minf(tz0, tz1), r->tmin));
+    float far = minf(minf(maxf(tx0, tx1), maxf(ty0, ty1)), minf(maxf(tz0, tz1), r->tmax));
     far *= 1.0000004f;
     *t0 = near;
     *t1 = far;

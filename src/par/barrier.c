@@ -53,11 +53,13 @@ int barrier_arrive(barrier *b)
     return 1;
 }
 
-void barrier_wait(barrier *b)
+void barrier_wait(barrier *b) { barrier_wait_spin(b, b->spin); }
+
+void barrier_wait_spin(barrier *b, int spin)
 {
     unsigned gen = atomic_load_explicit(&b->generation, memory_order_acquire);
     if (barrier_arrive(b)) return;
-    for (int i = 0; i < b->spin; i++) {
+    for (int i = 0; i < spin; i++) {
         if (atomic_load_explicit(&b->generation, memory_order_acquire) != gen) return;
         cpu_relax();
     }

@@ -19,6 +19,9 @@ typedef struct barrier {
 /* spin <= 0 picks a default from count against the online cores. */
 void barrier_init(barrier *b, unsigned count, int spin);
 void barrier_wait(barrier *b);
+/* The same with an explicit spin count: the pool's master passes 0, so it
+ * never spins on a core that a worker needs. */
+void barrier_wait_spin(barrier *b, int spin);
 /* Counts one arrival without waiting; 1 if it was the last (released the others). */
 int barrier_arrive(barrier *b);
 

@@ -63,7 +63,8 @@ void pool_submit(pool *p, pool_task_fn fn, void *arg)
     s->quit = 0;
     p->submitted++;
     p->busy = fn != NULL;
-    barrier_wait(&p->bar);
+    /* the workers own the cores; the master sleeps rather than spins */
+    barrier_wait_spin(&p->bar, 0);
 }
 
 void pool_sync(pool *p)

@@ -25,15 +25,36 @@ int camera_setup(const rtrt_camera *c, int width, int height, camera_basis *out)
 
 rtrt_camera rtrt_camera_frame_bounds(rtrt_vec3 lo, rtrt_vec3 hi, float fov_deg)
 {
+    return rtrt_camera_frame_bounds_from(lo, hi, fov_deg, (rtrt_vec3){0.55f, 0.35f, 0.76f}, (rtrt_vec3){0, 1, 0});
+}
+
+rtrt_camera rtrt_camera_frame_bounds_from(rtrt_vec3 lo, rtrt_vec3 hi, float fov_deg, rtrt_vec3 from, rtrt_vec3 up)
+{
     if (!(fov_deg > 0.0f && fov_deg < 180.0f)) fov_deg = 40.0f;
     vec3 l = v3(lo.x, lo.y, lo.z), h = v3(hi.x, hi.y, hi.z);
+    if (!(l.x <= h.x && l.y <= h.y && l.z <= h.z) || !isfinite(l.x + l.y + l.z + h.x + h.y + h.z)) {
+        l = v3s(-1.0f);
+        h = v3s(1.0f);
+    }
     vec3 c = v3_scale(v3_add(l, h), 0.5f);
-    float radius = 0.5f * v3_len(v3_sub(h, l));
-    if (!(radius > 0.0f) || !isfinite(radius)) radius = 1.0f;
-    /* distance at which the bounding sphere fits the vertical field of view */
-    float dist = radius / sinf(fov_deg * 0.5f * 3.14159265358979f / 180.0f) * 1.05f;
-    vec3 dir = v3_norm(v3(0.55f, 0.35f, 0.76f));
+    vec3 dir = v3_norm(v3(from.x, from.y, from.z));
+    vec3 u = v3_norm(v3(up.x, up.y, up.z));
+    if (!(v3_len(v3_cross(dir, u)) > 1e-3f)) u = fabsf(dir.y) < 0.9f ? v3(0, 1, 0) : v3(0, 0, 1);
+    vec3 right = v3_norm(v3_cross(v3_neg(dir), u));
+    vec3 vup = v3_cross(right, v3_neg(dir));
+    /* the nearest distance at which every corner of the box is inside the
+     * vertical field of view (and so the horizontal one, for aspect >= 1) */
+    float t = tanf(fov_deg * 0.5f * 3.14159265358979f / 180.0f) * 0.92f;
+    float dist = 0.0f;
+    for (int k = 0; k < 8; k++) {
+        vec3 p = v3_sub(v3(k & 1 ? h.x : l.x, k & 2 ? h.y : l.y, k & 4 ? h.z : l.z), c);
+        float depth = v3_dot(p, dir); /* towards the camera */
+        float lat = maxf(fabsf(v3_dot(p, right)), fabsf(v3_dot(p, vup)));
+        float need = depth + lat / t;
+        dist = need > dist ? need : dist;
+    }
+    if (!(dist > 0.0f)) dist = 1.0f;
     vec3 eye = v3_madd(c, dir, dist);
-    rtrt_camera cam = {{eye.x, eye.y, eye.z}, {c.x, c.y, c.z}, {0, 1, 0}, fov_deg};
+    rtrt_camera cam = {{eye.x, eye.y, eye.z}, {c.x, c.y, c.z}, {vup.x, vup.y, vup.z}, fov_deg};
     return cam;
 }

@@ -17,7 +17,7 @@
 typedef struct worker_stats {
     _Alignas(64) uint64_t busy_ns;
     uint64_t rays;
-    uint64_t finish_ns;
+    uint64_t start_ns, finish_ns;
 } worker_stats;
 
 typedef struct frame_slot {
@@ -34,7 +34,7 @@ typedef struct frame_slot {
     uint32_t records_cap;
     uint64_t busy[RTRT_MAX_THREADS];
     uint64_t wait[RTRT_MAX_THREADS];
-    uint64_t start_ns, frame_ns, rays;
+    uint64_t frame_ns, rays;
     int threads;
 } frame_slot;
 
@@ -129,6 +129,7 @@ static void render_tile(frame_slot *fs, trace_ctx *tc, uint32_t tile)
 static void render_task(void *arg, int worker)
 {
     frame_slot *fs = arg;
+    uint64_t start = clock_now_ns();
     trace_ctx tc = {fs->r->scene, fs->styles, 0};
     uint64_t busy = 0;
     uint32_t claimed = 0;
@@ -143,6 +144,7 @@ static void render_task(void *arg, int worker)
     worker_stats *w = &fs->ws[worker];
     w->busy_ns = busy;
     w->rays = tc.rays;
+    w->start_ns = start;
     w->finish_ns = clock_now_ns();
 }
 
@@ -222,14 +224,19 @@ rtrt_status rtrt_renderer_resize(rtrt_renderer *r, int width, int height)
 }
 
 /* Closes the books on the frame that the barrier just ended. */
-static void frame_completed(rtrt_renderer *r, uint64_t now)
+static void frame_completed(rtrt_renderer *r)
 {
     if (r->in_flight < 0) return;
     frame_slot *fs = &r->slot[r->in_flight];
-    fs->frame_ns = now - fs->start_ns;
     fs->rays = 0;
-    uint64_t last = 0;
-    for (int w = 0; w < fs->threads; w++) last = fs->ws[w].finish_ns > last ? fs->ws[w].finish_ns : last;
+    /* the frame as the workers saw it: first start to last finish. The
+     * master's own clock would be late whenever the workers fill every core. */
+    uint64_t last = 0, first = UINT64_MAX;
+    for (int w = 0; w < fs->threads; w++) {
+        last = fs->ws[w].finish_ns > last ? fs->ws[w].finish_ns : last;
+        first = fs->ws[w].start_ns < first ? fs->ws[w].start_ns : first;
+    }
+    fs->frame_ns = last - first;
     for (int w = 0; w < fs->threads; w++) {
         fs->busy[w] = fs->ws[w].busy_ns;
         fs->wait[w] = last - fs->ws[w].finish_ns;
@@ -272,10 +279,8 @@ rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
     r->samples = fs->sample_base + (uint32_t)fs->desc.spp;
     r->submitted++;
     pool_submit(p, render_task, fs);
-    uint64_t now = clock_now_ns();
-    frame_completed(r, now);
+    frame_completed(r);
     r->in_flight = si;
-    fs->start_ns = now;
     return RTRT_OK;
 }
 
@@ -283,7 +288,7 @@ void rtrt_renderer_finish(rtrt_renderer *r)
 {
     if (r->in_flight < 0) return;
     pool_sync(r->ctx->pool);
-    frame_completed(r, clock_now_ns());
+    frame_completed(r);
 }
 
 float rtrt_renderer_progress(const rtrt_renderer *r)

@@ -44,6 +44,7 @@ rtrt_status volume_finish(rtrt_context *ctx, rtrt_volume *v)
     for (int l = 0; l < MACRO_LEVELS; l++) {
         macro_level *L = &v->macro[l];
         L->cells_per_block = cells;
+        L->shift = __builtin_ctz((unsigned)cells);
         for (int a = 0; a < 3; a++) L->dims[a] = (v->dims[a] - 1 + cells - 1) / cells;
         L->minmax = malloc(2 * sizeof(float) * (size_t)L->dims[0] * L->dims[1] * L->dims[2]);
         if (!L->minmax) return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory for macrocells");

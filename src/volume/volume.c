@@ -171,29 +171,6 @@ float volume_voxel(const rtrt_volume *v, int x, int y, int z)
     return 0.0f;
 }
 
-#define CORNERS(T)                                                                    \
-    do {                                                                              \
-        const T *d = (const T *)v->data;                                              \
-        c[0] = (float)d[x0 + y0 + z0], c[1] = (float)d[x1 + y0 + z0];                 \
-        c[2] = (float)d[x0 + y1 + z0], c[3] = (float)d[x1 + y1 + z0];                 \
-        c[4] = (float)d[x0 + y0 + z1], c[5] = (float)d[x1 + y0 + z1];                 \
-        c[6] = (float)d[x0 + y1 + z1], c[7] = (float)d[x1 + y1 + z1];                 \
-    } while (0)
-
-void volume_cell_corners(const rtrt_volume *v, int x, int y, int z, float c[8])
-{
-    size_t x0 = v->offset[0][x], x1 = v->offset[0][x + 1];
-    size_t y0 = v->offset[1][y], y1 = v->offset[1][y + 1];
-    size_t z0 = v->offset[2][z], z1 = v->offset[2][z + 1];
-    switch (v->type) {
-    case RTRT_VOXEL_U8: CORNERS(uint8_t); break;
-    case RTRT_VOXEL_I8: CORNERS(int8_t); break;
-    case RTRT_VOXEL_U16: CORNERS(uint16_t); break;
-    case RTRT_VOXEL_I16: CORNERS(int16_t); break;
-    case RTRT_VOXEL_F32: CORNERS(float); break;
-    }
-}
-
 aabb volume_world_box(const rtrt_volume *v, vec3 origin)
 {
     vec3 ext = v3_mul(v3((float)(v->dims[0] - 1), (float)(v->dims[1] - 1), (float)(v->dims[2] - 1)), v->spacing);

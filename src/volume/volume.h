@@ -11,11 +11,14 @@
 
 #define BRICK 4          /* voxels per brick edge: 64 u8 = one cache line */
 #define MACRO_LEVELS 2
-#define MACRO_RATIO 8    /* level 0 blocks are 8^3 cells; each level above groups 4^3 */
-#define MACRO_RATIO_UP 4
+#define MACRO_RATIO 4 /* level 0 blocks are 4^3 cells; each level above groups MACRO_RATIO_UP^3 */
+#define MACRO_RATIO_UP 8
+_Static_assert((MACRO_RATIO & (MACRO_RATIO - 1)) == 0 && (MACRO_RATIO_UP & (MACRO_RATIO_UP - 1)) == 0,
+               "macrocell edges must be powers of two");
 
 typedef struct macro_level {
-    int cells_per_block;  /* edge of one block, in cells */
+    int cells_per_block;  /* edge of one block, in cells: a power of two */
+    int shift;            /* log2(cells_per_block) */
     int dims[3];          /* blocks along each axis */
     float *minmax;        /* 2 floats per block, x fastest */
 } macro_level;
@@ -47,8 +50,30 @@ rtrt_status volume_finish(rtrt_context *ctx, rtrt_volume *v);
 
 /* Value of voxel (x, y, z). */
 float volume_voxel(const rtrt_volume *v, int x, int y, int z);
-/* The 8 corners of cell (x, y, z), bit 0 = +x, bit 1 = +y, bit 2 = +z. */
-void volume_cell_corners(const rtrt_volume *v, int x, int y, int z, float c[8]);
+#define VOLUME_CORNERS_(T)                                                  \
+    do {                                                                    \
+        const T *d = (const T *)v->data;                                    \
+        c[0] = (float)d[x0 + y0 + z0], c[1] = (float)d[x1 + y0 + z0];       \
+        c[2] = (float)d[x0 + y1 + z0], c[3] = (float)d[x1 + y1 + z0];       \
+        c[4] = (float)d[x0 + y0 + z1], c[5] = (float)d[x1 + y0 + z1];       \
+        c[6] = (float)d[x0 + y1 + z1], c[7] = (float)d[x1 + y1 + z1];       \
+    } while (0)
+
+/* The 8 corners of cell (x, y, z), bit 0 = +x, bit 1 = +y, bit 2 = +z.
+ * Inline: the traversal calls it for every cell it visits. */
+__attribute__((always_inline)) static inline void volume_cell_corners(const rtrt_volume *v, int x, int y, int z, float c[8])
+{
+    size_t x0 = v->offset[0][x], x1 = v->offset[0][x + 1];
+    size_t y0 = v->offset[1][y], y1 = v->offset[1][y + 1];
+    size_t z0 = v->offset[2][z], z1 = v->offset[2][z + 1];
+    switch (v->type) {
+    case RTRT_VOXEL_U8: VOLUME_CORNERS_(uint8_t); break;
+    case RTRT_VOXEL_I8: VOLUME_CORNERS_(int8_t); break;
+    case RTRT_VOXEL_U16: VOLUME_CORNERS_(uint16_t); break;
+    case RTRT_VOXEL_I16: VOLUME_CORNERS_(int16_t); break;
+    case RTRT_VOXEL_F32: VOLUME_CORNERS_(float); break;
+    }
+}
 
 aabb volume_world_box(const rtrt_volume *v, vec3 origin);
 

@@ -17,6 +17,7 @@ typedef struct vtrace {
     float o[3], d[3];          /* ray in voxel coordinates (voxel i at i) */
     float inv_d[3];
     int cells_per_block[LEVELS];
+    int shift[LEVELS];          /* log2 of cells_per_block */
     int lo[LEVELS][3], hi[LEVELS][3]; /* blocks inside the clip box, per level */
     int mode;
     int iso_n;
@@ -100,16 +101,16 @@ static int block_wanted(const vtrace *vt, int level, const int i[3])
  * to stop (a hit, or MIP can do no better). */
 static int walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1)
 {
-    float bs = (float)vt->cells_per_block[level];
+    float bs = (float)vt->cells_per_block[level], inv_bs = 1.0f / bs;
     int i[3], step[3];
     float tnext[3];
     /* locate the start a little way along the ray (never past the middle of
      * the interval), so a start exactly on a face picks the block ahead */
-    float dmax = fmaxf(fabsf(vt->d[0]), fmaxf(fabsf(vt->d[1]), fabsf(vt->d[2])));
-    float ts = t0 + fminf(1e-3f * bs / dmax, 0.5f * (t1 - t0));
+    float dmax = maxf(fabsf(vt->d[0]), maxf(fabsf(vt->d[1]), fabsf(vt->d[2])));
+    float ts = t0 + minf(1e-3f * bs / dmax, 0.5f * (t1 - t0));
     for (int a = 0; a < 3; a++) {
         float p = vt->o[a] + vt->d[a] * ts;
-        int k = (int)floorf(p / bs);
+        int k = (int)floorf(p * inv_bs);
         k = k < lo[a] ? lo[a] : k > hi[a] ? hi[a] : k;
         i[a] = k;
         if (vt->d[a] > 0.0f) {
@@ -125,14 +126,17 @@ static int walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t
     }
     float tm = t0;
     for (;;) {
-        int axis = tnext[0] < tnext[1] ? (tnext[0] < tnext[2] ? 0 : 2) : (tnext[1] < tnext[2] ? 1 : 2);
+        /* branch-free choice of the nearest plane: the compares are data
+         * dependent and mispredict often as nested branches */
+        int a01 = tnext[1] < tnext[0];
+        int axis = tnext[2] < tnext[a01] ? 2 : a01;
         float texit = tnext[axis] < t1 ? tnext[axis] : t1;
         if (texit >= tm) {
             if (level == 0) {
                 if (visit_cell(vt, i, tm, texit)) return 1;
             } else if (block_wanted(vt, level, i)) {
                 int clo[3], chi[3];
-                int ratio = vt->cells_per_block[level] / vt->cells_per_block[level - 1];
+                int ratio = 1 << (vt->shift[level] - vt->shift[level - 1]);
                 for (int a = 0; a < 3; a++) {
                     clo[a] = i[a] * ratio;
                     chi[a] = clo[a] + ratio - 1;
@@ -201,15 +205,20 @@ static int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume
     if (!(tn <= tf)) return 0;
     int no_macro = st->no_macrocells;
     vt->cells_per_block[0] = 1;
-    for (int l = 0; l < MACRO_LEVELS; l++) vt->cells_per_block[l + 1] = v->macro[l].cells_per_block;
+    vt->shift[0] = 0;
+    for (int l = 0; l < MACRO_LEVELS; l++) {
+        vt->cells_per_block[l + 1] = v->macro[l].cells_per_block;
+        vt->shift[l + 1] = v->macro[l].shift;
+    }
     for (int a = 0; a < 3; a++) {
         int cl = (int)floorf(clo[a]), ch = (int)ceilf(chi[a]) - 1;
         if (cl < 0) cl = 0;
         if (ch > v->dims[a] - 2) ch = v->dims[a] - 2;
         if (ch < cl) ch = cl;
         for (int l = 0; l < LEVELS; l++) {
-            vt->lo[l][a] = cl / vt->cells_per_block[l];
-            vt->hi[l][a] = ch / vt->cells_per_block[l];
+            /* block edges are powers of two: shifts, not divisions, per ray */
+            vt->lo[l][a] = cl >> vt->shift[l];
+            vt->hi[l][a] = ch >> vt->shift[l];
         }
     }
     (void)no_macro;
