@@ -65,7 +65,7 @@ static void test_raw(void)
                     size_t bytes = header + es * NX * NY * NZ;
                     uint8_t *buf = calloc(1, bytes);
                     for (int i = 0; i < NX * NY * NZ; i++) encode((rtrt_voxel_type)t, i, big, buf + header + es * i);
-                    FILE *f = fopen("vol_test.raw", "wb");
+                    FILE *f = fopen("raw_case.raw", "wb");
                     fwrite(buf, 1, bytes, f);
                     fclose(f);
                     rtrt_volume_desc d = {{NX, NY, NZ}, (rtrt_voxel_type)t, {1, 2, 3}, big, nb, header};
@@ -73,7 +73,7 @@ static void test_raw(void)
                     char what[64];
                     snprintf(what, sizeof what, "raw %s %s header %zu%s", volume_type_name((rtrt_voxel_type)t),
                              big ? "big" : "little", header, nb ? " linear" : "");
-                    CHECK(rtrt_volume_load_raw(ctx, "vol_test.raw", &d, &v) == RTRT_OK, "%s: %s", what,
+                    CHECK(rtrt_volume_load_raw(ctx, "raw_case.raw", &d, &v) == RTRT_OK, "%s: %s", what,
                           rtrt_context_last_error(ctx));
                     if (v) {
                         check_values(v, (rtrt_voxel_type)t, what);
@@ -83,7 +83,7 @@ static void test_raw(void)
                     rtrt_volume_destroy(v);
                     free(buf);
                 }
-    remove("vol_test.raw");
+    remove("raw_case.raw");
     rtrt_context_destroy(ctx);
 }
 
@@ -139,7 +139,7 @@ static void test_nrrd(void)
             nrrdAxisInfoSet_va(n, nrrdAxisInfoSpacing, 1.5, 1.0, 0.25);
             NrrdIoState *nio = nrrdIoStateNew();
             nio->encoding = form == 1 ? nrrdEncodingGzip : nrrdEncodingRaw;
-            const char *path = form == 2 ? "vol_test.nhdr" : "vol_test.nrrd";
+            const char *path = form == 2 ? "nrrd_case.nhdr" : "nrrd_case.nrrd";
             CHECK(nrrdSave(path, n, nio) == 0, "teem could not write %s", path);
             nrrdIoStateNix(nio);
             nrrdNix(n);
@@ -152,7 +152,7 @@ static void test_nrrd(void)
             check_values(v, ts[k], path);
             rtrt_volume_destroy(v);
             remove(path);
-            remove("vol_test.raw");
+            remove("nrrd_case.raw");
         }
     rtrt_context_destroy(ctx);
 }
