@@ -25,6 +25,8 @@ find_library(NIFTI_LIB niftiio REQUIRED)
 find_path(NIFTI_INCLUDE nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
 find_library(TEEM_LIB teem PATHS /usr/lib REQUIRED)
 find_library(MATH_LIB m REQUIRED)
+find_library(CJSON_LIB cjson REQUIRED)
+find_path(CJSON_INCLUDE cjson/cJSON.h REQUIRED)
 
 add_library(rtrt_core STATIC
   src/core/context.c src/core/memory.c
@@ -33,15 +35,17 @@ add_library(rtrt_core STATIC
   src/scene/scene.c src/scene/scene_trace.c src/scene/default_scene.c
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/renderer.c
   src/volume/volume.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c
-  src/io/image_write.c src/io/volume_load.c)
+  src/io/image_write.c src/io/volume_load.c
+  src/sim/schedule_sim.c)
 target_include_directories(rtrt_core PUBLIC include)
 target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE})
 target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI_LIB} ${TEEM_LIB}
   Threads::Threads ${MATH_LIB})
 
 add_executable(rtrt app/main.c app/cli.c app/setup.c app/cmd_render.c app/cmd_bench.c
-  app/cmd_bench_barrier.c app/cmd_info.c)
-target_link_libraries(rtrt PRIVATE rtrt_core)
+  app/cmd_bench_barrier.c app/cmd_info.c app/cmd_simulate.c app/cmd_plot.c app/json_file.c)
+target_include_directories(rtrt PRIVATE ${CJSON_INCLUDE})
+target_link_libraries(rtrt PRIVATE rtrt_core ${CJSON_LIB})
 
 enable_testing()
 include(tests/tests.cmake)

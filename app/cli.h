@@ -81,5 +81,7 @@ int cmd_render(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
 int cmd_bench_barrier(cli_options *o);
 int cmd_info(int argc, char **argv);
+int cmd_simulate(int argc, char **argv);
+int cmd_plot(int argc, char **argv);
 
 #endif

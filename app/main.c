@@ -12,6 +12,8 @@ static void usage(FILE *f)
                "  bench [SCENE|VOLUME]    time frames: ms, fps, Mrays/s, per-thread load\n"
                "  bench barrier           rtrt's frame barrier against pthread_barrier_wait\n"
                "  info VOLUME             describe a volume file\n"
+               "  simulate COSTS.json     predicted scaling to many processors from measured tile costs\n"
+               "  plot FILE -o OUT.png    Gantt chart of a trace, or speedup curves of a simulation\n"
                "  help                    this text; 'rtrt COMMAND --help' for each command\n");
 }
 
@@ -25,6 +27,8 @@ int main(int argc, char **argv)
     if (strcmp(cmd, "render") == 0) return cmd_render(argc, argv);
     if (strcmp(cmd, "bench") == 0) return cmd_bench(argc, argv);
     if (strcmp(cmd, "info") == 0) return cmd_info(argc, argv);
+    if (strcmp(cmd, "simulate") == 0) return cmd_simulate(argc, argv);
+    if (strcmp(cmd, "plot") == 0) return cmd_plot(argc, argv);
     if (strcmp(cmd, "help") == 0 || strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0) {
         usage(stdout);
         return EXIT_OK;

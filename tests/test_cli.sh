@@ -81,6 +81,27 @@ bench)
     expect_status 0 "" bench --size 64x32 --frames 2 --warmup 0 --trace "$T/t.json" --tile-costs "$T/c.json"
     grep -q '"jobs"' "$T/t.json" && grep -q '"costs_ns"' "$T/c.json" || { echo "FAIL: trace files"; fail=$((fail + 1)); }
     ;;
+scaling)
+    expect_status 0 "" bench --size 96x64 --frames 2 --warmup 0 --threads 3 --trace "$T/t.json" --tile-costs "$T/c.json"
+    expect_status 0 "" plot "$T/t.json" -o "$T/gantt.png"
+    [ "$(png_size "$T/gantt.png")" = "1000 228" ] || { echo "FAIL: gantt.png size $(png_size "$T/gantt.png")"; fail=$((fail + 1)); }
+    expect_status 0 "" plot "$T/t.json" -o "$T/gantt.svg" --frame 0
+    grep -q "worker 2" "$T/gantt.svg" || { echo "FAIL: no row for worker 2"; fail=$((fail + 1)); }
+    expect_status 1 "--frame 5 does not exist" plot "$T/t.json" -o "$T/x.svg" --frame 5
+    # a trace where one tile is rendered twice must be refused
+    sed 's/"jobs": \[\[\([0-9]*\),\([0-9]*\),\([0-9]*\),/"jobs": [[\1,\2,\3,/; s/\],\[\([0-9]*\),[0-9]*,/],[\1,0,/' "$T/t.json" >"$T/bad.json"
+    expect_status 1 "exactly once" plot "$T/bad.json" -o "$T/bad.svg"
+    [ ! -e "$T/bad.svg" ] || { echo "FAIL: bad.svg written"; fail=$((fail + 1)); }
+    expect_status 0 "" simulate "$T/c.json" --procs 1,2,8 --tune --measured 1:5,2:3 -o "$T/s.json"
+    grep -q "validation P=2" "$T/out" || { echo "FAIL: validation line"; cat "$T/out"; fail=$((fail + 1)); }
+    expect_status 0 "" plot "$T/s.json" -o "$T/speedup.png"
+    expect_status 0 "" simulate "$T/c.json" --procs 4 --json
+    grep -q '"rtrt-scaling"' "$T/out" || { echo "FAIL: simulate --json"; fail=$((fail + 1)); }
+    expect_status 2 "invalid value '0'" simulate "$T/c.json" --procs 0
+    expect_status 1 "not a tile-cost file" simulate "$T/t.json"
+    printf '{"kind": "rtrt-tile-costs",\n "costs_ns": [1, 2,\n' >"$T/broken.json"
+    expect_status 1 "broken.json:3: invalid JSON" simulate "$T/broken.json"
+    ;;
 volume)
     B="$DATA/brain.256x256x109"
     expect_status 0 "" render "$B" --dims 256x256x109 --iso 50.5 --size 64x64 -o "$T/v.png" --aov depth,normal

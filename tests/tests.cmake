@@ -26,10 +26,11 @@ add_test(NAME header.c11_pedantic
   COMMAND ${CMAKE_C_COMPILER} -std=c11 -pedantic -Werror -Wall -Wextra -fsyntax-only
           -I${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/tests/header_check.c)
 
-foreach(c usage render bench volume)
+foreach(c usage render bench scaling volume)
   add_test(NAME cli.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_cli.sh $<TARGET_FILE:rtrt> ${c})
   set_tests_properties(cli.${c} PROPERTIES TIMEOUT 300 ENVIRONMENT "RTRT_DATA=${RTRT_DATA}")
 endforeach()
 rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient)
 rtrt_test(test_volume CASES sphere ramp macrocells mri mip bricking_clip render LABELS data)
 rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed LABELS data)
+rtrt_test(test_sim CASES uniform one_expensive ramp overheads)

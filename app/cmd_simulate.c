@@ -1,0 +1,377 @@
+/* cmd_simulate.c — `rtrt simulate`: predicted frame time, speedup and
+ * efficiency from 1 to many processors, replaying measured tile costs
+ * through each schedule with queue and barrier costs measured here. */
+#include <errno.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../src/core/clock.h"
+#include "../src/par/barrier.h"
+#include "../src/par/jobqueue.h"
+#include "../src/sim/schedule_sim.h"
+#include "cli.h"
+#include "json_file.h"
+
+#define MAX_PROCS 64
+#define MAX_SCHEDS 16
+
+static const int tune_rounds[] = {1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64};
+
+/* ---- measuring the costs the model needs, on this machine ---- */
+
+typedef struct hammer {
+    atomic_uint *counter;
+    int ops;
+} hammer;
+
+static void *hammer_thread(void *arg)
+{
+    hammer *h = arg;
+    for (int i = 0; i < h->ops; i++) atomic_fetch_add_explicit(h->counter, 1, memory_order_relaxed);
+    return NULL;
+}
+
+typedef struct bar_arg {
+    barrier *b;
+    int episodes;
+    uint64_t *lat;
+} bar_arg;
+
+static void *bar_thread(void *arg)
+{
+    bar_arg *a = arg;
+    for (int e = 0; e < a->episodes; e++) {
+        uint64_t t0 = a->lat ? clock_now_ns() : 0;
+        barrier_wait(a->b);
+        if (a->lat) a->lat[e] = clock_now_ns() - t0;
+    }
+    return NULL;
+}
+
+static int cmp_u64(const void *a, const void *b)
+{
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+static void measure_costs(sim_params *p, int have_claim, int have_serial, int have_barrier)
+{
+    _Alignas(64) static atomic_uint counter;
+    enum { OPS = 4000000 };
+    if (!have_claim) {
+        hammer h = {&counter, OPS};
+        uint64_t t0 = clock_now_ns();
+        hammer_thread(&h);
+        p->claim_ns = (double)(clock_now_ns() - t0) / OPS;
+    }
+    if (!have_serial) {
+        /* two threads fighting over one line: the interval between claims it serves */
+        hammer h = {&counter, OPS};
+        pthread_t a, b;
+        uint64_t t0 = clock_now_ns();
+        pthread_create(&a, NULL, hammer_thread, &h);
+        pthread_create(&b, NULL, hammer_thread, &h);
+        pthread_join(a, NULL);
+        pthread_join(b, NULL);
+        p->serial_ns = (double)(clock_now_ns() - t0) / (2.0 * OPS);
+    }
+    if (!have_barrier) {
+        enum { EP = 20000 };
+        barrier bar;
+        barrier_init(&bar, 2, 0);
+        uint64_t *lat = malloc(sizeof(uint64_t) * EP);
+        bar_arg x = {&bar, EP, lat}, y = {&bar, EP, NULL};
+        pthread_t t;
+        pthread_create(&t, NULL, bar_thread, &y);
+        bar_thread(&x);
+        pthread_join(t, NULL);
+        qsort(lat, EP, sizeof *lat, cmp_u64);
+        p->barrier_per_proc_ns = (double)lat[EP / 2] / 2.0;
+        free(lat);
+    }
+}
+
+/* ---- options ---- */
+
+typedef struct sim_options {
+    const char *input, *output;
+    int procs[MAX_PROCS], nprocs;
+    rtrt_schedule scheds[MAX_SCHEDS];
+    int nscheds;
+    int tune, json;
+    int have_claim, have_serial, have_barrier;
+    sim_params params;
+    int measured_p[8];
+    double measured_ms[8];
+    int nmeasured;
+} sim_options;
+
+static const char *help_text =
+    "usage: rtrt simulate COSTS.json [options]\n"
+    "  Replays per-tile costs (from rtrt bench --tile-costs) through each schedule on P\n"
+    "  virtual processors and prints predicted frame time, speedup and efficiency.\n\n"
+    "options:\n"
+    "  --procs P[,P...]            processor counts (default 1,2,4,8,16,32,48,64,96,128)\n"
+    "  --schedule S[,S...]         schedules (default linear,static,fixed:1,fixed:4,fixed:16,fixed:64)\n"
+    "  --tune                      also choose the linear schedule's rounds per P\n"
+    "  --claim-ns X                cost of one job claim (default: measured here)\n"
+    "  --serial-ns X               interval between claims the shared counter can serve (default: measured)\n"
+    "  --barrier-ns X              barrier cost per processor (default: measured, 2 threads)\n"
+    "  --measured P:MS[,P:MS...]   measured frame times to compare the prediction with\n"
+    "  -o FILE                     write the curves as JSON for rtrt plot\n"
+    "  --json                      print the figures as one JSON object\n"
+    "  --help                      show this help\n";
+
+static int bad(const char *opt, const char *v)
+{
+    fprintf(stderr, "rtrt simulate: invalid value '%s' for %s (see rtrt simulate --help)\n", v, opt);
+    return EXIT_USAGE;
+}
+
+static int parse_sim(int argc, char **argv, sim_options *o)
+{
+    memset(o, 0, sizeof *o);
+    const int dp[] = {1, 2, 4, 8, 16, 32, 48, 64, 96, 128};
+    memcpy(o->procs, dp, sizeof dp);
+    o->nprocs = 10;
+    const char *ds[] = {"linear", "static", "fixed:1", "fixed:4", "fixed:16", "fixed:64"};
+    for (int i = 0; i < 6; i++) jobq_parse_schedule(ds[i], &o->scheds[i]);
+    o->nscheds = 6;
+    for (int i = 2; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--help") == 0) {
+            fputs(help_text, stdout);
+            return -1;
+        }
+        if (a[0] != '-') {
+            if (o->input) {
+                fprintf(stderr, "rtrt simulate: unexpected argument '%s'\n", a);
+                return EXIT_USAGE;
+            }
+            o->input = a;
+            continue;
+        }
+        if (strcmp(a, "--tune") == 0) {
+            o->tune = 1;
+            continue;
+        }
+        if (strcmp(a, "--json") == 0) {
+            o->json = 1;
+            continue;
+        }
+        int known = !strcmp(a, "--procs") || !strcmp(a, "--schedule") || !strcmp(a, "--claim-ns") ||
+                    !strcmp(a, "--serial-ns") || !strcmp(a, "--barrier-ns") || !strcmp(a, "--measured") ||
+                    !strcmp(a, "-o");
+        if (!known) {
+            fprintf(stderr, "rtrt simulate: unknown option '%s' (see rtrt simulate --help)\n", a);
+            return EXIT_USAGE;
+        }
+        if (i + 1 >= argc) {
+            fprintf(stderr, "rtrt simulate: option %s needs a value\n", a);
+            return EXIT_USAGE;
+        }
+        const char *v = argv[++i];
+        char buf[512];
+        snprintf(buf, sizeof buf, "%s", v);
+        if (!strcmp(a, "-o")) {
+            o->output = v;
+        } else if (!strcmp(a, "--procs")) {
+            o->nprocs = 0;
+            for (char *s = NULL, *t = strtok_r(buf, ",", &s); t; t = strtok_r(NULL, ",", &s)) {
+                char *end;
+                long p = strtol(t, &end, 10);
+                if (*end || p < 1 || p > 4096 || o->nprocs == MAX_PROCS) return bad(a, v);
+                o->procs[o->nprocs++] = (int)p;
+            }
+            if (!o->nprocs) return bad(a, v);
+        } else if (!strcmp(a, "--schedule")) {
+            o->nscheds = 0;
+            for (char *s = NULL, *t = strtok_r(buf, ",", &s); t; t = strtok_r(NULL, ",", &s))
+                if (o->nscheds == MAX_SCHEDS || jobq_parse_schedule(t, &o->scheds[o->nscheds++])) return bad(a, v);
+            if (!o->nscheds) return bad(a, v);
+        } else if (!strcmp(a, "--measured")) {
+            for (char *s = NULL, *t = strtok_r(buf, ",", &s); t; t = strtok_r(NULL, ",", &s)) {
+                int p;
+                double ms;
+                if (o->nmeasured == 8 || sscanf(t, "%d:%lf", &p, &ms) != 2 || p < 1 || !(ms > 0)) return bad(a, v);
+                o->measured_p[o->nmeasured] = p;
+                o->measured_ms[o->nmeasured++] = ms;
+            }
+        } else {
+            char *end;
+            errno = 0;
+            double x = strtod(v, &end);
+            if (*end || errno || !(x >= 0) || x > 1e9) return bad(a, v);
+            if (!strcmp(a, "--claim-ns")) o->params.claim_ns = x, o->have_claim = 1;
+            if (!strcmp(a, "--serial-ns")) o->params.serial_ns = x, o->have_serial = 1;
+            if (!strcmp(a, "--barrier-ns")) o->params.barrier_per_proc_ns = x, o->have_barrier = 1;
+        }
+    }
+    if (!o->input) {
+        fprintf(stderr, "rtrt simulate: needs a tile-cost file (rtrt bench --tile-costs FILE)\n");
+        return EXIT_USAGE;
+    }
+    return 0;
+}
+
+int cmd_simulate(int argc, char **argv)
+{
+    sim_options o;
+    int rc = parse_sim(argc, argv, &o);
+    if (rc) return rc < 0 ? EXIT_OK : rc;
+    char err[512];
+    cJSON *j = json_file_load(o.input, err, sizeof err);
+    if (!j) {
+        fprintf(stderr, "rtrt simulate: %s\n", err);
+        return EXIT_RUNTIME;
+    }
+    double *costs = NULL;
+    int n = 0;
+    const cJSON *kind = cJSON_GetObjectItemCaseSensitive(j, "kind");
+    if (!cJSON_IsString(kind) || strcmp(kind->valuestring, "rtrt-tile-costs") != 0 ||
+        json_numbers(cJSON_GetObjectItemCaseSensitive(j, "costs_ns"), &costs, &n) || n < 1) {
+        fprintf(stderr, "rtrt simulate: %s: not a tile-cost file (needs \"kind\": \"rtrt-tile-costs\" and a "
+                        "\"costs_ns\" array of numbers)\n", o.input);
+        cJSON_Delete(j);
+        free(costs);
+        return EXIT_RUNTIME;
+    }
+    for (int i = 0; i < n; i++)
+        if (!(costs[i] >= 0)) {
+            fprintf(stderr, "rtrt simulate: %s: tile %d has a negative cost\n", o.input, i);
+            cJSON_Delete(j);
+            free(costs);
+            return EXIT_RUNTIME;
+        }
+    const cJSON *scene = cJSON_GetObjectItemCaseSensitive(j, "scene");
+    char scene_name[256];
+    snprintf(scene_name, sizeof scene_name, "%s", cJSON_IsString(scene) ? scene->valuestring : "?");
+    cJSON_Delete(j);
+    measure_costs(&o.params, o.have_claim, o.have_serial, o.have_barrier);
+    int ns = o.nscheds + (o.tune ? 1 : 0);
+    sim_result *res = calloc((size_t)(ns * o.nprocs), sizeof *res);
+    int *best_rounds = calloc((size_t)o.nprocs, sizeof *best_rounds);
+    if (!res || !best_rounds) {
+        fprintf(stderr, "rtrt simulate: out of memory\n");
+        free(costs);
+        return EXIT_RUNTIME;
+    }
+    for (int pi = 0; pi < o.nprocs; pi++) {
+        for (int si = 0; si < o.nscheds; si++)
+            sim_run(costs, (uint32_t)n, o.procs[pi], o.scheds[si], &o.params, &res[si * o.nprocs + pi]);
+        if (o.tune) {
+            sim_result best = {0};
+            for (size_t k = 0; k < sizeof tune_rounds / sizeof tune_rounds[0]; k++) {
+                sim_result r;
+                sim_run(costs, (uint32_t)n, o.procs[pi], (rtrt_schedule){RTRT_SCHEDULE_LINEAR, tune_rounds[k]},
+                        &o.params, &r);
+                if (k == 0 || r.makespan_ns < best.makespan_ns) {
+                    best = r;
+                    best_rounds[pi] = tune_rounds[k];
+                }
+            }
+            res[o.nscheds * o.nprocs + pi] = best;
+        }
+    }
+    double work = res[0].work_ns;
+    char names[MAX_SCHEDS + 1][32];
+    for (int si = 0; si < o.nscheds; si++) jobq_schedule_name(o.scheds[si], names[si], sizeof names[si]);
+    if (o.tune) snprintf(names[o.nscheds], sizeof names[0], "linear:tuned");
+    /* the JSON document: printed with --json, written with -o */
+    cJSON *out = cJSON_CreateObject();
+    cJSON_AddStringToObject(out, "kind", "rtrt-scaling");
+    cJSON_AddStringToObject(out, "scene", scene_name);
+    cJSON_AddNumberToObject(out, "tiles", n);
+    cJSON_AddNumberToObject(out, "work_ms", work / 1e6);
+    cJSON *params = cJSON_AddObjectToObject(out, "model");
+    cJSON_AddNumberToObject(params, "claim_ns", o.params.claim_ns);
+    cJSON_AddNumberToObject(params, "serial_ns", o.params.serial_ns);
+    cJSON_AddNumberToObject(params, "barrier_per_proc_ns", o.params.barrier_per_proc_ns);
+    cJSON_AddItemToObject(out, "procs", cJSON_CreateIntArray(o.procs, o.nprocs));
+    cJSON *series = cJSON_AddArrayToObject(out, "series");
+    for (int si = 0; si < ns; si++) {
+        cJSON *s = cJSON_CreateObject();
+        cJSON_AddStringToObject(s, "schedule", names[si]);
+        cJSON *fm = cJSON_AddArrayToObject(s, "frame_ms"), *sp = cJSON_AddArrayToObject(s, "speedup"),
+              *ef = cJSON_AddArrayToObject(s, "efficiency"), *ov = cJSON_AddArrayToObject(s, "overhead_fraction"),
+              *jb = cJSON_AddArrayToObject(s, "jobs");
+        for (int pi = 0; pi < o.nprocs; pi++) {
+            const sim_result *r = &res[si * o.nprocs + pi];
+            cJSON_AddItemToArray(fm, cJSON_CreateNumber(r->makespan_ns / 1e6));
+            cJSON_AddItemToArray(sp, cJSON_CreateNumber(work / r->makespan_ns));
+            cJSON_AddItemToArray(ef, cJSON_CreateNumber(work / r->makespan_ns / o.procs[pi]));
+            cJSON_AddItemToArray(ov, cJSON_CreateNumber(r->overhead_ns / r->makespan_ns));
+            cJSON_AddItemToArray(jb, cJSON_CreateNumber(r->jobs));
+        }
+        if (si == o.nscheds) cJSON_AddItemToObject(s, "rounds", cJSON_CreateIntArray(best_rounds, o.nprocs));
+        cJSON_AddItemToArray(series, s);
+    }
+    /* where queue + barrier overhead would reach 5 % of the frame, per P (linear) */
+    cJSON *five = cJSON_AddArrayToObject(out, "frame_ms_at_5pct_overhead");
+    for (int pi = 0; pi < o.nprocs; pi++)
+        cJSON_AddItemToArray(five, cJSON_CreateNumber(res[pi].overhead_ns / 0.05 / 1e6));
+    if (o.nmeasured) {
+        cJSON *val = cJSON_AddArrayToObject(out, "validation");
+        for (int k = 0; k < o.nmeasured; k++) {
+            sim_result r;
+            sim_run(costs, (uint32_t)n, o.measured_p[k], o.scheds[0], &o.params, &r);
+            cJSON *v = cJSON_CreateObject();
+            cJSON_AddNumberToObject(v, "procs", o.measured_p[k]);
+            cJSON_AddNumberToObject(v, "measured_ms", o.measured_ms[k]);
+            cJSON_AddNumberToObject(v, "predicted_ms", r.makespan_ns / 1e6);
+            cJSON_AddNumberToObject(v, "error", r.makespan_ns / 1e6 / o.measured_ms[k] - 1.0);
+            cJSON_AddItemToArray(val, v);
+        }
+    }
+    if (o.json) {
+        char *txt = cJSON_PrintUnformatted(out);
+        puts(txt);
+        free(txt);
+    } else {
+        printf("rtrt simulate: %s, %d tiles, %.3f ms of work; claim %.1f ns, counter %.1f ns/claim, barrier %.1f ns x P\n",
+               scene_name, n, work / 1e6, o.params.claim_ns, o.params.serial_ns, o.params.barrier_per_proc_ns);
+        printf("  %6s", "P");
+        for (int si = 0; si < ns; si++) printf("  %18s", names[si]);
+        printf("\n  %6s", "");
+        for (int si = 0; si < ns; si++) printf("  %18s", "ms  speedup  eff");
+        printf("\n");
+        for (int pi = 0; pi < o.nprocs; pi++) {
+            printf("  %6d", o.procs[pi]);
+            for (int si = 0; si < ns; si++) {
+                const sim_result *r = &res[si * o.nprocs + pi];
+                printf("  %7.3f %5.1f %3.0f%%", r->makespan_ns / 1e6, work / r->makespan_ns,
+                       100.0 * work / r->makespan_ns / o.procs[pi]);
+            }
+            if (o.tune) printf("   (rounds %d)", best_rounds[pi]);
+            printf("\n");
+        }
+        for (int k = 0; k < o.nmeasured; k++) {
+            sim_result r;
+            sim_run(costs, (uint32_t)n, o.measured_p[k], o.scheds[0], &o.params, &r);
+            printf("  validation P=%d: measured %.3f ms, predicted %.3f ms, error %+.1f %%\n", o.measured_p[k],
+                   o.measured_ms[k], r.makespan_ns / 1e6, 100.0 * (r.makespan_ns / 1e6 / o.measured_ms[k] - 1.0));
+        }
+    }
+    rc = EXIT_OK;
+    if (o.output) {
+        char tmp[4096];
+        snprintf(tmp, sizeof tmp, "%s.tmp", o.output);
+        char *txt = cJSON_Print(out);
+        FILE *f = fopen(tmp, "w");
+        int ok = f && txt && fputs(txt, f) >= 0;
+        if (f && fclose(f)) ok = 0;
+        if (!ok || rename(tmp, o.output)) {
+            remove(tmp);
+            fprintf(stderr, "rtrt simulate: %s: cannot write\n", o.output);
+            rc = EXIT_RUNTIME;
+        }
+        free(txt);
+    }
+    cJSON_Delete(out);
+    free(res);
+    free(best_rounds);
+    free(costs);
+    return rc;
+}

@@ -1,0 +1,34 @@
+#!/bin/sh
+# run_all.sh — the benchmark figures quoted in the README, as JSON lines
+# (one `rtrt bench` run each). Usage: sh bench/run_all.sh [BUILD_DIR]
+# Compare ratios within one run: absolute times depend on the machine.
+set -eu
+B=${1:-build}
+R="$B/rtrt"
+DATA=${RTRT_DATA:-../shared/data}
+MRI="$DATA/brain.256x256x109 --dims 256x256x109"
+run() { printf '%s\t' "$*"; "$R" "$@" --json; }
+
+echo "# core engine: default room"
+for size in 512x512 1024x1024; do
+    for t in 1 2; do run bench --size $size --threads $t --frames 10; done
+done
+echo "# schedules, 2 threads, 1024x1024"
+for s in linear static fixed:1 fixed:4 fixed:16 fixed:64 fixed:256; do
+    run bench --size 1024x1024 --threads 2 --schedule $s --frames 10
+done
+echo "# barrier"
+for t in 2 4 16; do printf 'barrier %s\t' $t; "$R" bench barrier --threads $t --episodes 20000 --json; done
+
+echo "# volumes: shared MRI, 512x512"
+for t in 1 2; do
+    for iso in 20.5 50.5 90.5; do run bench $MRI --iso $iso --threads $t --frames 10; done
+    run bench $MRI --mip --window 0,255 --threads $t --frames 4
+done
+run bench $MRI --iso 50.5 --threads 2 --frames 4 --no-macrocells
+run bench $MRI --iso 50.5 --threads 2 --frames 10 --no-bricking
+run bench $MRI --iso-sweep 20.5:90.5 --threads 2 --frames 30
+run bench $MRI --iso 50.5 --threads 2 --frames 30
+run bench "$DATA/ch2.nii.gz" --iso 60.5 --threads 2 --frames 10
+"$R" info $MRI --json
+"$R" info "$DATA/ch2.nii.gz" --json
