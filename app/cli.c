@@ -14,7 +14,7 @@ enum opt_id {
     O_HELP, O_OUT, O_SIZE, O_THREADS, O_SCHEDULE, O_SPP, O_DEPTH, O_NO_SHADOWS, O_EYE, O_LOOK, O_UP, O_FOV,
     O_DIMS, O_TYPE, O_SPACING, O_ENDIAN, O_HEADER, O_ISO, O_ISO_COLOR, O_ISO_OPACITY, O_MIP, O_WINDOW, O_CLIP,
     O_NO_MACROCELLS, O_NO_BRICKING, O_AOV, O_FRAMES, O_WARMUP, O_JSON, O_TRACE, O_TILE_COSTS, O_ISO_SWEEP,
-    O_EPISODES, O_QUIET
+    O_EPISODES, O_QUIET, O_NO_JOB_TIMING
 };
 
 #define ALL (CMD_RENDER | CMD_BENCH)
@@ -62,6 +62,7 @@ static const opt options[] = {
     {"--iso-sweep", O_ISO_SWEEP, CMD_BENCH, "A:B", "change the isovalue every frame from A to B"},
     {"--episodes", O_EPISODES, CMD_BARRIER, "N", "barrier episodes to time (default 20000)"},
     {"--quiet", O_QUIET, CMD_RENDER, NULL, "no progress or summary lines"},
+    {"--no-job-timing", O_NO_JOB_TIMING, CMD_BENCH, NULL, "skip per-job clock reads (measures the cost of tracing)"},
 };
 
 static const char *const command_usage[] = {
@@ -305,6 +306,7 @@ int cli_parse(int argc, char **argv, int first, int command, const char *name, c
         }
         case O_EPISODES: bad = parse_int(v, 1, 100000000, &o->episodes); break;
         case O_QUIET: o->quiet = 1; break;
+        case O_NO_JOB_TIMING: o->no_job_timing = 1; break;
         }
         if (bad) {
             cli_error(o, "invalid value '%s' for %s (expected %s)", v, a, p->value);

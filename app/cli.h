@@ -53,6 +53,7 @@ typedef struct cli_options {
     float sweep_from, sweep_to;
     int episodes;
     int quiet;
+    int no_job_timing;
 } cli_options;
 
 /* Parses argv[first..]; on error prints one line and returns EXIT_USAGE.

@@ -233,7 +233,7 @@ int cmd_bench(int argc, char **argv)
                scene, o.width, o.height, threads, sched, o.frames, mn, med, mxv, 1000.0 / med, mrays,
                (double)rays_total / o.frames, imb[o.frames / 2], eff[o.frames / 2]);
         for (int w = 0; w < threads; w++) printf("%s%.4f", w ? ", " : "", busy_sum[w] / 1e6 / o.frames);
-        printf("]");
+        printf("], \"scene_bytes\": %zu", rtrt_scene_bytes(s.scene));
         if (s.volume) {
             printf(", \"volume_mode\": \"%s\", \"iso\": %.4f, \"iso_sweep\": %s", o.mip ? "mip" : "isosurface",
                    s.style.iso[0], o.sweep ? "true" : "false");
@@ -252,6 +252,7 @@ int cmd_bench(int argc, char **argv)
         printf("  (mean per thread)\n");
         printf("  imbalance   %.2f %%  (max busy / mean busy - 1, median frame)\n", 100.0 * imb[o.frames / 2]);
         printf("  efficiency  %.2f %%  (busy / (threads x frame time), median frame)\n", 100.0 * eff[o.frames / 2]);
+        printf("  working set %.2f MB  (primitives, BVH, volumes)\n", rtrt_scene_bytes(s.scene) / 1e6);
     }
     free(ft);
     free(imb);

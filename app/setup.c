@@ -117,7 +117,7 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
         /* the scene is committed; lights are not part of the BVH */
         if (rtrt_scene_add_light(s->scene, &key)) return fail(o, s, "cannot add the light");
     }
-    s->frame = (rtrt_frame_desc){cam, o->schedule, o->max_depth, o->no_shadows, o->spp, 0, o->aovs};
+    s->frame = (rtrt_frame_desc){cam, o->schedule, o->max_depth, o->no_shadows, o->spp, 0, o->aovs, o->no_job_timing};
     return EXIT_OK;
 }
 

@@ -124,6 +124,8 @@ rtrt_status rtrt_scene_add_mesh(rtrt_scene *s, const float *positions, const flo
 /* Builds the acceleration structure (binned SAH BVH, in parallel on the
  * context's workers). Must be called after the last add and before rendering. */
 rtrt_status rtrt_scene_commit(rtrt_scene *s);
+/* Bytes the renderer reads: primitives, BVH, volumes (the working set). */
+size_t rtrt_scene_bytes(const rtrt_scene *s);
 /* Bounds of all bounded geometry (planes excluded). */
 void rtrt_scene_bounds(const rtrt_scene *s, rtrt_vec3 *lo, rtrt_vec3 *hi);
 
@@ -216,6 +218,7 @@ typedef struct rtrt_frame_desc {
     int spp;            /* samples per pixel in this frame; 0 = 1 */
     int accumulate;     /* add to the previous frame's samples (progressive) */
     int aovs;           /* RTRT_AOV_* bits */
+    int no_job_timing;  /* skip the two clock reads per job (to measure what tracing costs) */
 } rtrt_frame_desc;
 
 typedef struct rtrt_job_record {

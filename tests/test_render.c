@@ -18,7 +18,7 @@ static uint8_t *render(int threads, rtrt_schedule sched, rtrt_camera cam, int sp
     if (rtrt_context_create(&(rtrt_context_desc){threads, 0}, &ctx)) return NULL;
     rtrt_scene_create_default(ctx, &s);
     rtrt_renderer_create(ctx, s, W, H, &r);
-    rtrt_frame_desc f = {cam, sched, 0, 0, spp, 0, 0};
+    rtrt_frame_desc f = {cam, sched, 0, 0, spp, 0, 0, 0};
     uint8_t *img = malloc(4 * W * H);
     if (rtrt_render_frame(r, &f) == RTRT_OK)
         rtrt_renderer_read_rgba(r, img);
@@ -85,7 +85,7 @@ static void test_tiles_once(void)
     CHECK(tx == 4 && ty == 18, "tile grid %dx%d", tx, ty);
     const rtrt_schedule scheds[] = {{RTRT_SCHEDULE_LINEAR, 0}, {RTRT_SCHEDULE_FIXED, 5}, {RTRT_SCHEDULE_STATIC, 0}};
     for (int k = 0; k < 3; k++) {
-        rtrt_frame_desc f = {cam0, scheds[k], 0, 0, 1, 0, 0};
+        rtrt_frame_desc f = {cam0, scheds[k], 0, 0, 1, 0, 0, 0};
         CHECK(rtrt_render_frame(r, &f) == RTRT_OK, "frame");
         rtrt_frame_stats st;
         rtrt_renderer_stats(r, &st);
@@ -125,7 +125,7 @@ static void test_double_buffer(void)
     rtrt_scene_create_default(ctx, &s);
     rtrt_renderer_create(ctx, s, W, H, &r);
     uint8_t *img = malloc(4 * W * H);
-    rtrt_frame_desc f = {cam0, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0};
+    rtrt_frame_desc f = {cam0, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0, 0};
     /* pipelined: frame k is read while frame k+1 renders */
     for (int k = 0; k < 6; k++) {
         f.camera = k % 2 ? cam1 : cam0;
@@ -157,7 +157,7 @@ static void test_accumulate(void)
     rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
     rtrt_scene_create_default(ctx, &s);
     rtrt_renderer_create(ctx, s, W, H, &r);
-    rtrt_frame_desc f = {cam0, {RTRT_SCHEDULE_FIXED, 2}, 0, 0, 1, 0, 0};
+    rtrt_frame_desc f = {cam0, {RTRT_SCHEDULE_FIXED, 2}, 0, 0, 1, 0, 0, 0};
     for (int k = 0; k < 4; k++) {
         f.accumulate = k > 0;
         rtrt_render_frame(r, &f);
@@ -192,7 +192,7 @@ static void test_errors(void)
     rtrt_scene_commit(s);
     CHECK(rtrt_renderer_create(ctx, s, 0, 10, &r) == RTRT_ERR_INVALID_ARGUMENT, "zero width");
     CHECK(rtrt_renderer_create(ctx, s, 10, 10, &r) == RTRT_OK, "create");
-    rtrt_frame_desc f = {{{0, 0, 0}, {0, 0, 0}, {0, 1, 0}, 50}, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0};
+    rtrt_frame_desc f = {{{0, 0, 0}, {0, 0, 0}, {0, 1, 0}, 50}, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0, 0};
     CHECK(rtrt_render_frame(r, &f) == RTRT_ERR_INVALID_ARGUMENT && strstr(rtrt_context_last_error(ctx), "camera"),
           "degenerate camera");
     CHECK(rtrt_context_set_threads(ctx, 3) == RTRT_OK && rtrt_context_threads(ctx) == 3, "set threads");

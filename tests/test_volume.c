@@ -391,7 +391,7 @@ static void test_render_volume(void)
         rtrt_scene_commit(s);
         rtrt_renderer *r;
         rtrt_renderer_create(ctx, s, 64, 64, &r);
-        rtrt_frame_desc f = {{{128, 128, 400}, {128, 128, 54}, {0, -1, 0}, 45}, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0};
+        rtrt_frame_desc f = {{{128, 128, 400}, {128, 128, 54}, {0, -1, 0}, 45}, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0, 0};
         if (k >= 2) {
             st.iso[0] = 90.5f;
             rtrt_scene_set_volume_style(s, id, &st);

@@ -133,14 +133,16 @@ static void render_task(void *arg, int worker)
     trace_ctx tc = {fs->r->scene, fs->styles, 0};
     uint64_t busy = 0;
     uint32_t claimed = 0;
+    int timed = !fs->desc.no_job_timing;
     for (int j; (j = jobq_claim(&fs->queue, worker, &claimed)) >= 0;) {
         const jobq_job *job = &fs->queue.jobs[j];
-        uint64_t t0 = clock_now_ns();
+        uint64_t t0 = timed ? clock_now_ns() : 0;
         for (uint32_t k = 0; k < job->count; k++) render_tile(fs, &tc, job->first + k * job->stride);
-        uint64_t t1 = clock_now_ns();
+        uint64_t t1 = timed ? clock_now_ns() : 0;
         fs->records[j] = (rtrt_job_record){(uint32_t)worker, job->first, job->count, job->stride, t0, t1};
         busy += t1 - t0;
     }
+    if (!timed) busy = clock_now_ns() - start; /* claims included: an upper bound */
     worker_stats *w = &fs->ws[worker];
     w->busy_ns = busy;
     w->rays = tc.rays;

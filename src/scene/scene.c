@@ -341,3 +341,19 @@ void rtrt_scene_bounds(const rtrt_scene *s, rtrt_vec3 *lo, rtrt_vec3 *hi)
     *lo = (rtrt_vec3){b.lo.x, b.lo.y, b.lo.z};
     *hi = (rtrt_vec3){b.hi.x, b.hi.y, b.hi.z};
 }
+
+size_t rtrt_scene_bytes(const rtrt_scene *s)
+{
+    size_t b = (size_t)s->spheres_count * sizeof *s->spheres + (size_t)s->triangles_count * sizeof *s->triangles +
+               (size_t)s->tri_shading_count * sizeof *s->tri_shading + (size_t)s->normals_count * sizeof *s->normals +
+               (size_t)s->quads_count * sizeof *s->quads + (size_t)s->boxes_count * sizeof *s->boxes +
+               (size_t)s->discs_count * sizeof *s->discs + (size_t)s->cylinders_count * sizeof *s->cylinders +
+               (size_t)s->planes_count * sizeof *s->planes + (size_t)s->materials_count * sizeof *s->materials +
+               (size_t)s->tree.node_count * sizeof(bvh_node) + (size_t)s->tree.prim_count * sizeof(uint32_t);
+    for (uint32_t i = 0; i < s->volumes_count; i++) {
+        size_t vb;
+        rtrt_volume_info(s->volumes[i].vol, NULL, NULL, NULL, &vb);
+        b += vb;
+    }
+    return b;
+}
