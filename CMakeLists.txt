@@ -34,18 +34,29 @@ add_library(rtrt_core STATIC
   src/accel/bvh_build.c
   src/scene/scene.c src/scene/scene_trace.c src/scene/default_scene.c
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/renderer.c
+  src/render/frameless.c
   src/volume/volume.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c
   src/io/image_write.c src/io/volume_load.c
   src/sim/schedule_sim.c)
+set_target_properties(rtrt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(rtrt_core PUBLIC include)
 target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE})
 target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI_LIB} ${TEEM_LIB}
   Threads::Threads ${MATH_LIB})
 
 add_executable(rtrt app/main.c app/cli.c app/setup.c app/cmd_render.c app/cmd_bench.c
-  app/cmd_bench_barrier.c app/cmd_info.c app/cmd_simulate.c app/cmd_plot.c app/json_file.c)
+  app/cmd_bench_barrier.c app/cmd_info.c app/cmd_simulate.c app/cmd_plot.c app/json_file.c app/cmd_view.c)
 target_include_directories(rtrt PRIVATE ${CJSON_INCLUDE})
-target_link_libraries(rtrt PRIVATE rtrt_core ${CJSON_LIB})
+target_link_libraries(rtrt PRIVATE rtrt_core ${CJSON_LIB} ${CMAKE_DL_LIBS})
+
+# The viewer: a module that rtrt loads on `rtrt view`, the only code that
+# links SDL. It carries its own copy of the option and set-up code.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SDL2 REQUIRED IMPORTED_TARGET sdl2 SDL2_ttf)
+add_library(rtrt_view MODULE app/view/viewer.c app/cli.c app/setup.c)
+set_target_properties(rtrt_view PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden)
+target_link_libraries(rtrt_view PRIVATE rtrt_core PkgConfig::SDL2)
+target_link_options(rtrt_view PRIVATE -Wl,-Bsymbolic)
 
 enable_testing()
 include(tests/tests.cmake)

@@ -14,11 +14,11 @@ enum opt_id {
     O_HELP, O_OUT, O_SIZE, O_THREADS, O_SCHEDULE, O_SPP, O_DEPTH, O_NO_SHADOWS, O_EYE, O_LOOK, O_UP, O_FOV,
     O_DIMS, O_TYPE, O_SPACING, O_ENDIAN, O_HEADER, O_ISO, O_ISO_COLOR, O_ISO_OPACITY, O_MIP, O_WINDOW, O_CLIP,
     O_NO_MACROCELLS, O_NO_BRICKING, O_AOV, O_FRAMES, O_WARMUP, O_JSON, O_TRACE, O_TILE_COSTS, O_ISO_SWEEP,
-    O_EPISODES, O_QUIET, O_NO_JOB_TIMING
+    O_EPISODES, O_QUIET, O_NO_JOB_TIMING, O_SCREENSHOT, O_FRAMELESS, O_BLEND, O_BENCH_CAMERA, O_LOWRES
 };
 
-#define ALL (CMD_RENDER | CMD_BENCH)
-#define VOL (CMD_RENDER | CMD_BENCH | CMD_INFO)
+#define ALL (CMD_RENDER | CMD_BENCH | CMD_VIEW)
+#define VOL (CMD_RENDER | CMD_BENCH | CMD_INFO | CMD_VIEW)
 
 typedef struct opt {
     const char *name;
@@ -54,14 +54,19 @@ static const opt options[] = {
     {"--no-macrocells", O_NO_MACROCELLS, ALL, NULL, "visit every cell along the ray (for measuring)"},
     {"--no-bricking", O_NO_BRICKING, VOL, NULL, "store voxels x-fastest instead of 4x4x4 bricks"},
     {"--aov", O_AOV, CMD_RENDER, "depth,normal", "also write float images OUT-depth.pfm / OUT-normal.pfm"},
-    {"--frames", O_FRAMES, CMD_BENCH, "N", "frames to time (default 20)"},
+    {"--frames", O_FRAMES, CMD_BENCH | CMD_VIEW, "N", "bench: frames to time (default 20); view: quit after N frames"},
     {"--warmup", O_WARMUP, CMD_BENCH, "N", "untimed frames first (default 2)"},
-    {"--json", O_JSON, CMD_BENCH | CMD_BARRIER | CMD_INFO, NULL, "print the figures as one JSON object"},
+    {"--json", O_JSON, CMD_BENCH | CMD_BARRIER | CMD_INFO | CMD_VIEW, NULL, "print the figures as one JSON object"},
     {"--trace", O_TRACE, CMD_BENCH, "FILE", "write every job of every timed frame as JSON"},
     {"--tile-costs", O_TILE_COSTS, CMD_BENCH, "FILE", "write the cost of each tile rendered alone as JSON"},
     {"--iso-sweep", O_ISO_SWEEP, CMD_BENCH, "A:B", "change the isovalue every frame from A to B"},
     {"--episodes", O_EPISODES, CMD_BARRIER, "N", "barrier episodes to time (default 20000)"},
     {"--quiet", O_QUIET, CMD_RENDER, NULL, "no progress or summary lines"},
+    {"--screenshot", O_SCREENSHOT, CMD_VIEW, "FILE", "write the last shown image to FILE (PNG) when quitting"},
+    {"--frameless", O_FRAMELESS, CMD_VIEW, NULL, "start in frameless mode (no frame barrier)"},
+    {"--blend", O_BLEND, CMD_VIEW, "A", "frameless: weight of the old pixel, [0,1) (default 0)"},
+    {"--benchmark-camera", O_BENCH_CAMERA, CMD_VIEW, NULL, "replay a fixed orbit, print per-frame ms and input latency"},
+    {"--lowres", O_LOWRES, CMD_VIEW, NULL, "render at half resolution while the camera moves"},
     {"--no-job-timing", O_NO_JOB_TIMING, CMD_BENCH, NULL, "skip per-job clock reads (measures the cost of tracing)"},
 };
 
@@ -75,7 +80,27 @@ static const char *const command_usage[] = {
                     "  Times rtrt's frame barrier against pthread_barrier_wait.",
     [CMD_INFO] = "rtrt info VOLUME [options]\n"
                  "  Prints what a volume holds: dimensions, type, spacing, range, memory.",
+    [CMD_VIEW] = "rtrt view [SCENE|VOLUME] [options]\n"
+                 "  Opens a window and ray traces every frame live (SDL2). Press h or F1 for the controls.",
 };
+
+const char *const cli_view_controls[] = {
+    "left drag          orbit around the centre",
+    "right drag, wheel  zoom",
+    "middle drag, shift+left drag  pan",
+    "W A S D  Q E       fly forward/left/back/right, down/up",
+    "+ - (= and keypad), ctrl+wheel  isovalue up/down (shift: finer)",
+    "m                  MIP / isosurface",
+    "x                  shadows on/off",
+    "f                  frameless mode on/off",
+    "c                  next schedule (linear, static, fixed:4)",
+    "[ ]                one thread less / more",
+    "b                  half resolution while moving",
+    "p                  screenshot (rtrt-screenshot-N.png)",
+    "r                  reset the view",
+    "h, F1              this help",
+    "Esc, close         quit",
+    NULL};
 
 void cli_print_help(int command, FILE *f)
 {
@@ -87,7 +112,11 @@ void cli_print_help(int command, FILE *f)
         snprintf(left, sizeof left, "%s%s%s", p->name, p->value ? " " : "", p->value ? p->value : "");
         fprintf(f, "  %-30s %s\n", left, p->help);
     }
-    if (command & (CMD_RENDER | CMD_BENCH))
+    if (command == CMD_VIEW) {
+        fprintf(f, "\ncontrols:\n");
+        for (int i = 0; cli_view_controls[i]; i++) fprintf(f, "  %s\n", cli_view_controls[i]);
+    }
+    if (command & (CMD_RENDER | CMD_BENCH | CMD_VIEW))
         fprintf(f, "\nVOLUME is .nrrd/.nhdr, .nii/.nii.gz, or a raw file with --dims and --type.\n"
                    "Exit status: 0 success, 1 failure (bad file, I/O), 2 bad command line.\n");
 }
@@ -176,6 +205,7 @@ int cli_parse(int argc, char **argv, int first, int command, const char *name, c
     o->frames = 20;
     o->warmup = 2;
     o->episodes = 20000;
+    if (command == CMD_VIEW) o->frames = 0;
     o->type = RTRT_VOXEL_U8;
     for (int i = first; i < argc; i++) {
         const char *a = argv[i];
@@ -307,6 +337,15 @@ int cli_parse(int argc, char **argv, int first, int command, const char *name, c
         case O_EPISODES: bad = parse_int(v, 1, 100000000, &o->episodes); break;
         case O_QUIET: o->quiet = 1; break;
         case O_NO_JOB_TIMING: o->no_job_timing = 1; break;
+        case O_SCREENSHOT: o->screenshot = v; break;
+        case O_FRAMELESS: o->frameless = 1; break;
+        case O_BLEND: {
+            int used = parse_float(v, &o->blend);
+            bad = used < 0 || v[used] || !(o->blend >= 0 && o->blend < 1);
+            break;
+        }
+        case O_BENCH_CAMERA: o->benchmark_camera = 1; break;
+        case O_LOWRES: o->lowres = 1; break;
         }
         if (bad) {
             cli_error(o, "invalid value '%s' for %s (expected %s)", v, a, p->value);

@@ -10,7 +10,7 @@
 enum { EXIT_OK = 0, EXIT_RUNTIME = 1, EXIT_USAGE = 2 };
 
 /* Which commands take an option. */
-enum { CMD_RENDER = 1, CMD_BENCH = 2, CMD_BARRIER = 4, CMD_INFO = 8 };
+enum { CMD_RENDER = 1, CMD_BENCH = 2, CMD_BARRIER = 4, CMD_INFO = 8, CMD_VIEW = 16 };
 
 typedef struct cli_options {
     int command;
@@ -54,12 +54,20 @@ typedef struct cli_options {
     int episodes;
     int quiet;
     int no_job_timing;
+    /* view */
+    const char *screenshot;
+    int frameless;
+    float blend;
+    int benchmark_camera;
+    int lowres;
 } cli_options;
 
 /* Parses argv[first..]; on error prints one line and returns EXIT_USAGE.
  * Returns -1 when --help was printed (exit 0). */
 int cli_parse(int argc, char **argv, int first, int command, const char *name, cli_options *o);
 void cli_print_help(int command, FILE *f);
+/* The viewer's key and mouse bindings, one line each, NULL-terminated. */
+extern const char *const cli_view_controls[];
 
 /* What a command renders: context, scene (the default room, or a volume in
  * an otherwise empty scene), the default camera. */
@@ -84,5 +92,6 @@ int cmd_bench_barrier(cli_options *o);
 int cmd_info(int argc, char **argv);
 int cmd_simulate(int argc, char **argv);
 int cmd_plot(int argc, char **argv);
+int cmd_view(int argc, char **argv);
 
 #endif

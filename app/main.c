@@ -9,6 +9,7 @@ static void usage(FILE *f)
     fprintf(f, "usage: rtrt COMMAND [options]\n\n"
                "commands:\n"
                "  render [SCENE|VOLUME]   ray trace one image (default: the built-in room)\n"
+               "  view [SCENE|VOLUME]     interactive window: fly, orbit, drag the isovalue\n"
                "  bench [SCENE|VOLUME]    time frames: ms, fps, Mrays/s, per-thread load\n"
                "  bench barrier           rtrt's frame barrier against pthread_barrier_wait\n"
                "  info VOLUME             describe a volume file\n"
@@ -29,6 +30,7 @@ int main(int argc, char **argv)
     if (strcmp(cmd, "info") == 0) return cmd_info(argc, argv);
     if (strcmp(cmd, "simulate") == 0) return cmd_simulate(argc, argv);
     if (strcmp(cmd, "plot") == 0) return cmd_plot(argc, argv);
+    if (strcmp(cmd, "view") == 0) return cmd_view(argc, argv);
     if (strcmp(cmd, "help") == 0 || strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0) {
         usage(stdout);
         return EXIT_OK;

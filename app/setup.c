@@ -39,7 +39,7 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
         cli_error(o, "cannot start %d worker threads: %s", o->threads, rtrt_status_string(st));
         return EXIT_RUNTIME;
     }
-    rtrt_camera cam = {{3.9f, 2.2f, 4.5f}, {-0.5f, 1.1f, -1.0f}, {0, 1, 0}, 50.0f};
+    rtrt_camera cam = {{2.9f, 2.3f, 3.3f}, {-0.1f, 1.0f, -0.2f}, {0, 1, 0}, 55.0f};
     if (!o->input) {
         if (rtrt_scene_create_default(s->ctx, &s->scene)) return fail(o, s, "cannot build the default scene");
     } else if (is_volume_file(o)) {

@@ -265,6 +265,25 @@ rtrt_status rtrt_renderer_read_aov(const rtrt_renderer *r, int aov, float *out);
 /* The 32x4-pixel tile grid of the current image size. */
 void rtrt_renderer_tile_grid(const rtrt_renderer *r, int *tiles_x, int *tiles_y);
 
+/* Frameless rendering (no frame barrier): each worker owns a fixed,
+ * scattered set of pixels (chunks of a Hilbert curve dealt round-robin, then
+ * shuffled per worker), re-reads the camera before every chunk and writes
+ * straight into the displayed image, blended with the old value by `blend`
+ * (0 = replace). Framed submits are refused until rtrt_frameless_stop. */
+rtrt_status rtrt_frameless_start(rtrt_renderer *r, const rtrt_frame_desc *frame, float blend);
+/* Publishes a camera (and the scene's current volume styles); returns its version. */
+uint64_t rtrt_frameless_update(rtrt_renderer *r, const rtrt_camera *camera);
+/* When a worker first finished pixels with camera version >= v (rtrt_now_ns clock); 0 if none yet. */
+uint64_t rtrt_frameless_seen_ns(const rtrt_renderer *r, uint64_t version);
+/* Pixels written since the start (all workers). */
+uint64_t rtrt_frameless_pixels(const rtrt_renderer *r);
+/* Row-major RGBA8 of the live image. */
+void rtrt_frameless_read_rgba(const rtrt_renderer *r, uint8_t *rgba);
+void rtrt_frameless_stop(rtrt_renderer *r);
+
+/* The monotonic clock rtrt's figures use, in nanoseconds. */
+uint64_t rtrt_now_ns(void);
+
 /* Image files: PNG or PPM chosen by extension; written to a temporary
  * file and renamed, so no partial output is ever left. */
 rtrt_status rtrt_image_write(rtrt_context *ctx, const char *path, const uint8_t *rgba, int width,

@@ -1,6 +1,8 @@
 /* test_render.c — the frame engine end to end: identical images for any
  * thread count and schedule, every tile rendered exactly once, the double
  * buffer returns each frame's own image, accumulation equals spp. */
+#include <time.h>
+
 #include "check.h"
 #include "rtrt.h"
 
@@ -203,5 +205,48 @@ static void test_errors(void)
     rtrt_context_destroy(ctx);
 }
 
+static void test_frameless(void)
+{
+    rtrt_context *ctx;
+    rtrt_scene *s;
+    rtrt_renderer *r;
+    rtrt_context_create(&(rtrt_context_desc){3, 0}, &ctx);
+    rtrt_scene_create_default(ctx, &s);
+    rtrt_renderer_create(ctx, s, W, H, &r);
+    rtrt_frame_desc f = {cam0, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0, 0};
+    CHECK(rtrt_frameless_start(r, &f, 0.0f) == RTRT_OK, "start");
+    CHECK(rtrt_render_frame(r, &f) == RTRT_ERR_INVALID_ARGUMENT, "framed submit refused while frameless runs");
+    uint64_t t_in = rtrt_now_ns();
+    uint64_t v = rtrt_frameless_update(r, &cam1);
+    uint64_t seen = 0;
+    for (int i = 0; i < 20000 && (seen = rtrt_frameless_seen_ns(r, v)) == 0; i++) {
+        struct timespec ts = {0, 100000};
+        nanosleep(&ts, NULL);
+    }
+    CHECK(seen >= t_in, "new camera never reached the pixels");
+    /* wait until every pixel has been rendered at least twice more */
+    uint64_t start = rtrt_frameless_pixels(r);
+    for (int i = 0; i < 50000 && rtrt_frameless_pixels(r) < start + 2 * W * H; i++) {
+        struct timespec ts = {0, 100000};
+        nanosleep(&ts, NULL);
+    }
+    uint8_t *img = malloc(4 * W * H);
+    rtrt_frameless_read_rgba(r, img);
+    check_content(img, "frameless");
+    rtrt_frameless_stop(r);
+    uint8_t *ref = render(1, (rtrt_schedule){RTRT_SCHEDULE_LINEAR, 0}, cam1, 1);
+    int close = 0;
+    for (int i = 0; i < 4 * W * H; i++) close += abs(img[i] - ref[i]) <= 40;
+    /* later passes are jittered: most pixels near the framed image, not all equal */
+    CHECK(close > 4 * W * H * 8 / 10, "frameless image far from the framed one (%d of %d bytes close)", close, 4 * W * H);
+    CHECK(rtrt_render_frame(r, &f) == RTRT_OK, "framed rendering after stop");
+    free(img);
+    free(ref);
+    rtrt_renderer_destroy(r);
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+}
+
 TEST_MAIN({"determinism", test_determinism}, {"tiles_once", test_tiles_once}, {"double_buffer", test_double_buffer},
-          {"accumulate", test_accumulate}, {"errors", test_errors})
+          {"accumulate", test_accumulate}, {"errors", test_errors},
+          {"frameless", test_frameless})

@@ -19,7 +19,7 @@ rtrt_test(test_jobqueue CASES linear fixed static parse claims LABELS threads)
 rtrt_test(test_barrier CASES episodes oversubscribed pool LABELS threads)
 rtrt_test(test_bvh CASES random degenerate parallel_build empty LABELS threads)
 rtrt_test(test_geom CASES sphere triangle quad_disc_plane box cylinder)
-rtrt_test(test_render CASES determinism tiles_once double_buffer accumulate errors LABELS threads)
+rtrt_test(test_render CASES determinism tiles_once double_buffer accumulate errors frameless LABELS threads)
 rtrt_test(test_image CASES png pfm failures)
 
 add_test(NAME header.c11_pedantic
@@ -34,3 +34,11 @@ rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient)
 rtrt_test(test_volume CASES sphere ramp macrocells mri mip bricking_clip render LABELS data)
 rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed LABELS data)
 rtrt_test(test_sim CASES uniform one_expensive ramp overheads)
+
+# The viewer under a virtual X server (Xvfb), driven with xdotool.
+add_executable(png_diff tests/png_diff.c)
+target_link_libraries(png_diff PRIVATE PNG::PNG)
+foreach(c room volume frameless scripted)
+  add_test(NAME view.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_view.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff> ${c})
+  set_tests_properties(view.${c} PROPERTIES TIMEOUT 120 LABELS "view" ENVIRONMENT "RTRT_DATA=${RTRT_DATA}" RUN_SERIAL TRUE)
+endforeach()

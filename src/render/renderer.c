@@ -12,48 +12,13 @@
 #include "../par/pool.h"
 #include "camera.h"
 #include "framebuffer.h"
+#include "renderer.h"
 #include "shade.h"
 
-typedef struct worker_stats {
-    _Alignas(64) uint64_t busy_ns;
-    uint64_t rays;
-    uint64_t start_ns, finish_ns;
-} worker_stats;
-
-typedef struct frame_slot {
-    struct rtrt_renderer *r;
-    rtrt_frame_desc desc;
-    camera_basis cam;
-    shade_settings shade;
-    jobq queue;
-    uint8_t *rgba; /* this slot's tile-major RGBA8 */
-    uint32_t sample_base; /* samples accumulated before this frame */
-    rtrt_volume_style *styles;
-    worker_stats *ws;
-    rtrt_job_record *records;
-    uint32_t records_cap;
-    uint64_t busy[RTRT_MAX_THREADS];
-    uint64_t wait[RTRT_MAX_THREADS];
-    uint64_t frame_ns, rays;
-    int threads;
-} frame_slot;
-
-struct rtrt_renderer {
-    rtrt_context *ctx;
-    const rtrt_scene *scene;
-    framebuffer fb; /* accum and AOVs; RGBA8 lives per slot */
-    uint8_t *slot_rgba[2];
-    frame_slot slot[2];
-    unsigned submitted;
-    int in_flight;     /* slot being rendered, or -1 */
-    int done;          /* slot of the last completed frame, or -1 */
-    uint32_t samples;  /* samples in the accumulation buffer */
-};
-
 /* sRGB transfer of a linear value in [0,1], through a table. */
-static uint8_t srgb_lut[4097];
+uint8_t srgb_lut[4097];
 
-static void srgb_init(void)
+void srgb_init(void)
 {
     if (srgb_lut[4096]) return;
     for (int i = 0; i <= 4096; i++) {
@@ -63,13 +28,22 @@ static void srgb_init(void)
     }
 }
 
-static inline uint8_t to_srgb(float c)
+vec3 render_pixel(const camera_basis *cam, const shade_settings *ss, trace_ctx *tc, int x, int y, uint32_t sample,
+                  shade_aov *aov)
 {
-    c = c < 0.0f ? 0.0f : c > 1.0f ? 1.0f : c;
-    return srgb_lut[(int)(c * 4096.0f + 0.5f)];
+    float jx = 0.5f, jy = 0.5f;
+    if (sample > 0) {
+        /* jitter depends on pixel and sample only: any thread, any schedule, same image */
+        uint32_t h = rng_hash3((uint32_t)x, (uint32_t)y, sample);
+        jx = rng_float(h);
+        jy = rng_float(rng_hash(h));
+    }
+    vec3 d = camera_dir(cam, (float)x + jx, (float)y + jy);
+    ray ray = ray_make(cam->eye, d, 0.0f, INFINITY);
+    return shade_trace(tc, ss, &ray, 0, 1.0f, 0, aov);
 }
 
-static void render_tile(frame_slot *fs, trace_ctx *tc, uint32_t tile)
+void render_tile(frame_slot *fs, trace_ctx *tc, uint32_t tile)
 {
     struct rtrt_renderer *r = fs->r;
     framebuffer *fb = &r->fb;
@@ -88,17 +62,8 @@ static void render_tile(frame_slot *fs, trace_ctx *tc, uint32_t tile)
             vec3 sum = v3s(0.0f);
             for (int s = 0; s < spp; s++) {
                 uint32_t sample = base + (uint32_t)s;
-                float jx = 0.5f, jy = 0.5f;
-                if (sample > 0) {
-                    /* jitter depends on pixel and sample only: any thread, any schedule, same image */
-                    uint32_t h = rng_hash3((uint32_t)x, (uint32_t)y, sample);
-                    jx = rng_float(h);
-                    jy = rng_float(rng_hash(h));
-                }
-                vec3 d = camera_dir(&fs->cam, (float)x + jx, (float)y + jy);
-                ray ray = ray_make(fs->cam.eye, d, 0.0f, INFINITY);
                 shade_aov aov;
-                vec3 c = shade_trace(tc, &fs->shade, &ray, 0, 1.0f, 0, want_aov && sample == 0 ? &aov : NULL);
+                vec3 c = render_pixel(&fs->cam, &fs->shade, tc, x, y, sample, want_aov && sample == 0 ? &aov : NULL);
                 if (want_aov && sample == 0) {
                     fb->depth[idx] = aov.depth;
                     fb->normal[3 * idx] = aov.normal.x;
@@ -184,6 +149,7 @@ rtrt_status rtrt_renderer_create(rtrt_context *ctx, const rtrt_scene *scene, int
 void rtrt_renderer_destroy(rtrt_renderer *r)
 {
     if (!r) return;
+    rtrt_frameless_stop(r);
     rtrt_renderer_finish(r);
     for (int i = 0; i < 2; i++) {
         jobq_free(&r->slot[i].queue);
@@ -201,6 +167,7 @@ rtrt_status rtrt_renderer_resize(rtrt_renderer *r, int width, int height)
     if (width < 1 || height < 1 || width > 32768 || height > 32768)
         return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "image size %dx%d is outside 1x1..32768x32768", width,
                         height);
+    if (r->fl) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "frameless rendering is running; stop it first");
     rtrt_renderer_finish(r);
     framebuffer fb;
     if (fb_init(&fb, width, height))
@@ -251,6 +218,7 @@ static void frame_completed(rtrt_renderer *r)
 rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
 {
     struct pool *p = r->ctx->pool;
+    if (r->fl) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "frameless rendering is running; stop it first");
     /* the slot the workers are not using: theirs is the other one */
     int si = (int)(r->submitted & 1u);
     frame_slot *fs = &r->slot[si];

@@ -102,10 +102,10 @@ rtrt_status rtrt_scene_create_default(rtrt_context *ctx, rtrt_scene **out)
         (st = rtrt_scene_add_sphere(s, V(1.05f, 1.2f, 0.45f), 0.2f, m[6])))
         goto fail;
     /* on the floor */
-    if ((st = add_knot(s, v3(-2.6f, 1.05f, -1.6f), 0.32f, m[8])) ||
+    if ((st = add_knot(s, v3(-1.7f, 0.9f, 1.8f), 0.26f, m[8])) ||
         (st = rtrt_scene_add_box(s, V(2.0f, 0.0f, -2.9f), V(3.1f, 1.1f, -1.8f), m[9])) ||
         (st = rtrt_scene_add_cylinder(s, V(3.2f, 0, 1.2f), V(3.2f, 1.8f, 1.2f), 0.28f, m[7])) ||
-        (st = rtrt_scene_add_sphere(s, V(-1.2f, 0.35f, 2.2f), 0.35f, m[7])))
+        (st = rtrt_scene_add_sphere(s, V(1.25f, 0.35f, 1.45f), 0.35f, m[7])))
         goto fail;
     if ((st = rtrt_scene_commit(s))) goto fail;
     *out = s;

@@ -1,0 +1,574 @@
+/* viewer.c — `rtrt view`: the interactive window. The only file that
+ * includes SDL. Built as a loadable module (rtrt_view.so) so the rest of
+ * rtrt runs where SDL is not installed.
+ *
+ * Frame loop: submit frame k+1 (returns when frame k is done), show frame k
+ * while the workers render k+1. When the camera stops, jittered samples
+ * accumulate until 256 are in; any change restarts. */
+#include <SDL2/SDL.h>
+#include <SDL2/SDL_ttf.h>
+#include <dirent.h>
+#include <unistd.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../../src/core/vec.h"
+#include "../../src/par/jobqueue.h"
+#include "../cli.h"
+
+#define MAX_SAMPLES 256
+#define MOVE_SETTLE_NS 150000000ull /* still this long after the last input: refine */
+
+typedef struct orbit {
+    vec3 center, up, e1, e2; /* e1, e2, up: orthonormal */
+    float dist, yaw, pitch, fov;
+} orbit;
+
+static vec3 v(rtrt_vec3 a) { return v3(a.x, a.y, a.z); }
+static rtrt_vec3 rv(vec3 a) { return (rtrt_vec3){a.x, a.y, a.z}; }
+
+static orbit orbit_from(rtrt_camera c)
+{
+    orbit o;
+    o.center = v(c.look);
+    o.up = v3_norm(v(c.up));
+    vec3 off = v3_sub(v(c.eye), o.center);
+    o.dist = v3_len(off);
+    if (!(o.dist > 0)) o.dist = 1;
+    vec3 t, b;
+    v3_basis(o.up, &t, &b);
+    o.e1 = t;
+    o.e2 = b;
+    float h = v3_dot(off, o.up) / o.dist;
+    o.pitch = asinf(h < -1 ? -1 : h > 1 ? 1 : h);
+    o.yaw = atan2f(v3_dot(off, o.e2), v3_dot(off, o.e1));
+    o.fov = c.fov_deg;
+    return o;
+}
+
+static rtrt_camera orbit_camera(const orbit *o)
+{
+    vec3 dir = v3_add(v3_scale(v3_add(v3_scale(o->e1, cosf(o->yaw)), v3_scale(o->e2, sinf(o->yaw))), cosf(o->pitch)),
+                      v3_scale(o->up, sinf(o->pitch)));
+    vec3 eye = v3_madd(o->center, dir, o->dist);
+    rtrt_camera c = {rv(eye), rv(o->center), rv(o->up), o->fov};
+    return c;
+}
+
+static void orbit_axes(const orbit *o, vec3 *fwd, vec3 *right, vec3 *up)
+{
+    rtrt_camera c = orbit_camera(o);
+    *fwd = v3_norm(v3_sub(o->center, v(c.eye)));
+    *right = v3_norm(v3_cross(*fwd, o->up));
+    *up = v3_cross(*right, *fwd);
+}
+
+typedef struct viewer {
+    cli_options *opt;
+    cli_setup *setup;
+    SDL_Window *win;
+    SDL_Renderer *sdl;
+    SDL_Texture *tex;
+    int tex_w, tex_h;
+    TTF_Font *font;
+    rtrt_renderer *hi, *lo, *last;
+    int w, h;
+    uint8_t *rgba;
+    orbit cam, home;
+    int changed;          /* the view changed since the last submit */
+    uint64_t last_input_ns;
+    int samples;          /* accumulated in the hi renderer */
+    int help;
+    int frameless;
+    int lowres;
+    int mip;
+    int shadows;
+    int sched_index;
+    rtrt_schedule sched;
+    float iso_step;
+    int shots;
+    /* figures */
+    uint64_t frames_shown, rays_window, window_start_ns;
+    double fps, mrays;
+    double *frame_ms;
+    int frame_ms_n, frame_ms_cap;
+} viewer;
+
+static const rtrt_schedule schedules[] = {{RTRT_SCHEDULE_LINEAR, 0}, {RTRT_SCHEDULE_STATIC, 0}, {RTRT_SCHEDULE_FIXED, 4}};
+
+static void touch(viewer *vw)
+{
+    vw->changed = 1;
+    vw->last_input_ns = rtrt_now_ns();
+}
+
+static const char *font_path(void)
+{
+    static const char *candidates[] = {"/usr/share/fonts/truetype/dejavu/DejaVuSansMono.ttf",
+                                       "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"};
+    for (size_t i = 0; i < sizeof candidates / sizeof candidates[0]; i++)
+        if (access(candidates[i], R_OK) == 0) return candidates[i];
+    return NULL;
+}
+
+static int make_texture(viewer *vw, int w, int h)
+{
+    if (vw->tex && vw->tex_w == w && vw->tex_h == h) return 0;
+    if (vw->tex) SDL_DestroyTexture(vw->tex);
+    vw->tex = SDL_CreateTexture(vw->sdl, SDL_PIXELFORMAT_ABGR8888, SDL_TEXTUREACCESS_STREAMING, w, h);
+    vw->tex_w = w;
+    vw->tex_h = h;
+    return vw->tex ? 0 : -1;
+}
+
+static void draw_overlay(viewer *vw)
+{
+    if (!vw->help || !vw->font) return;
+    int y = 10;
+    SDL_SetRenderDrawBlendMode(vw->sdl, SDL_BLENDMODE_BLEND);
+    SDL_SetRenderDrawColor(vw->sdl, 0, 0, 0, 170);
+    int n = 0;
+    while (cli_view_controls[n]) n++;
+    SDL_Rect bg = {6, 6, 560 < vw->w - 12 ? 560 : vw->w - 12, 18 * n + 10};
+    SDL_RenderFillRect(vw->sdl, &bg);
+    SDL_Color white = {255, 255, 255, 255};
+    for (int i = 0; cli_view_controls[i]; i++, y += 18) {
+        SDL_Surface *s = TTF_RenderUTF8_Blended(vw->font, cli_view_controls[i], white);
+        if (!s) continue;
+        SDL_Texture *t = SDL_CreateTextureFromSurface(vw->sdl, s);
+        SDL_Rect dst = {14, y, s->w, s->h};
+        if (t) SDL_RenderCopy(vw->sdl, t, NULL, &dst);
+        SDL_DestroyTexture(t);
+        SDL_FreeSurface(s);
+    }
+}
+
+static void show(viewer *vw, const uint8_t *rgba, int w, int h)
+{
+    if (make_texture(vw, w, h)) return;
+    SDL_UpdateTexture(vw->tex, NULL, rgba, w * 4);
+    SDL_RenderClear(vw->sdl);
+    SDL_RenderCopy(vw->sdl, vw->tex, NULL, NULL); /* a half-size frame is stretched */
+    draw_overlay(vw);
+    SDL_RenderPresent(vw->sdl);
+}
+
+static void update_title(viewer *vw, int w, int h)
+{
+    char title[256], sched[32];
+    jobq_schedule_name(vw->sched, sched, sizeof sched);
+    int n = snprintf(title, sizeof title, "rtrt  %.1f fps  %.1f Mrays/s  %d threads  %dx%d  %s%s", vw->fps, vw->mrays,
+                     rtrt_context_threads(vw->setup->ctx), w, h, vw->frameless ? "frameless" : sched,
+                     vw->samples > 1 && !vw->frameless ? "" : "");
+    if (vw->setup->volume)
+        snprintf(title + n, sizeof title - (size_t)n, vw->mip ? "  MIP" : "  iso %.2f", vw->setup->style.iso[0]);
+    if (vw->samples > 1 && !vw->frameless)
+        snprintf(title + strlen(title), sizeof title - strlen(title), "  %d spp", vw->samples);
+    SDL_SetWindowTitle(vw->win, title);
+}
+
+static void apply_style(viewer *vw)
+{
+    if (!vw->setup->volume) return;
+    vw->setup->style.mode = vw->mip ? RTRT_VOLUME_MIP : RTRT_VOLUME_ISOSURFACE;
+    rtrt_scene_set_volume_style(vw->setup->scene, vw->setup->volume_id, &vw->setup->style);
+    rtrt_scene_set_background(vw->setup->scene, vw->mip ? (rtrt_vec3){0, 0, 0} : (rtrt_vec3){0.06f, 0.07f, 0.09f});
+    touch(vw);
+}
+
+static void change_iso(viewer *vw, float steps)
+{
+    if (!vw->setup->volume || vw->mip) return;
+    vw->setup->style.iso[0] += steps * vw->iso_step;
+    apply_style(vw);
+}
+
+static void screenshot(viewer *vw, const char *path)
+{
+    char name[64];
+    if (!path) {
+        snprintf(name, sizeof name, "rtrt-screenshot-%03d.png", vw->shots++);
+        path = name;
+    }
+    int w = vw->w, h = vw->h;
+    if (vw->frameless) {
+        rtrt_frameless_read_rgba(vw->hi, vw->rgba);
+    } else {
+        rtrt_renderer *r = vw->last ? vw->last : vw->hi;
+        rtrt_renderer_finish(r);
+        if (r == vw->lo) {
+            w = vw->w / 2 > 0 ? vw->w / 2 : 1;
+            h = vw->h / 2 > 0 ? vw->h / 2 : 1;
+        }
+        rtrt_renderer_read_rgba(r, vw->rgba);
+    }
+    if (rtrt_image_write(vw->setup->ctx, path, vw->rgba, w, h))
+        fprintf(stderr, "rtrt view: %s\n", rtrt_context_last_error(vw->setup->ctx));
+    else
+        printf("rtrt view: screenshot %s (%dx%d)\n", path, w, h);
+    fflush(stdout);
+}
+
+static void set_frameless(viewer *vw, int on)
+{
+    if (on == vw->frameless) return;
+    if (on) {
+        if (vw->last) rtrt_renderer_finish(vw->last);
+        rtrt_frame_desc f = vw->setup->frame;
+        f.camera = orbit_camera(&vw->cam);
+        f.no_shadows = !vw->shadows;
+        if (rtrt_frameless_start(vw->hi, &f, vw->opt->blend) != RTRT_OK) {
+            fprintf(stderr, "rtrt view: %s\n", rtrt_context_last_error(vw->setup->ctx));
+            return;
+        }
+        vw->last = NULL;
+    } else {
+        rtrt_frameless_stop(vw->hi);
+    }
+    vw->frameless = on;
+    touch(vw);
+}
+
+static int resize(viewer *vw, int w, int h)
+{
+    int fl = vw->frameless;
+    set_frameless(vw, 0);
+    if (vw->last) rtrt_renderer_finish(vw->last);
+    vw->last = NULL;
+    uint8_t *rgba = realloc(vw->rgba, 4 * (size_t)w * h);
+    if (!rgba) return -1;
+    vw->rgba = rgba;
+    if (rtrt_renderer_resize(vw->hi, w, h) || rtrt_renderer_resize(vw->lo, w / 2 > 0 ? w / 2 : 1, h / 2 > 0 ? h / 2 : 1))
+        return -1;
+    vw->w = w;
+    vw->h = h;
+    touch(vw);
+    set_frameless(vw, fl);
+    return 0;
+}
+
+static void set_threads(viewer *vw, int n)
+{
+    if (n < 1 || n > 1024) return;
+    int fl = vw->frameless;
+    set_frameless(vw, 0);
+    if (vw->last) rtrt_renderer_finish(vw->last);
+    vw->last = NULL;
+    if (rtrt_context_set_threads(vw->setup->ctx, n)) fprintf(stderr, "rtrt view: %s\n", rtrt_context_last_error(vw->setup->ctx));
+    set_frameless(vw, fl);
+    touch(vw);
+}
+
+/* Returns 0 to quit. */
+static int handle_event(viewer *vw, const SDL_Event *e)
+{
+    SDL_Keymod mod = SDL_GetModState();
+    float fine = (mod & KMOD_SHIFT) ? 0.1f : 1.0f;
+    switch (e->type) {
+    case SDL_QUIT: return 0;
+    case SDL_WINDOWEVENT:
+        if (e->window.event == SDL_WINDOWEVENT_SIZE_CHANGED && (e->window.data1 != vw->w || e->window.data2 != vw->h))
+            if (resize(vw, e->window.data1 > 0 ? e->window.data1 : 1, e->window.data2 > 0 ? e->window.data2 : 1))
+                fprintf(stderr, "rtrt view: cannot resize to %dx%d\n", e->window.data1, e->window.data2);
+        if (e->window.event == SDL_WINDOWEVENT_CLOSE) return 0;
+        break;
+    case SDL_MOUSEMOTION: {
+        int dx = e->motion.xrel, dy = e->motion.yrel;
+        Uint32 b = e->motion.state;
+        if ((b & SDL_BUTTON_MMASK) || ((b & SDL_BUTTON_LMASK) && (mod & KMOD_SHIFT))) {
+            vec3 f, r, u;
+            orbit_axes(&vw->cam, &f, &r, &u);
+            float scale = 2.0f * vw->cam.dist * tanf(vw->cam.fov * 0.5f * 3.14159265f / 180.0f) / (float)vw->h;
+            vw->cam.center = v3_add(vw->cam.center, v3_add(v3_scale(r, -dx * scale), v3_scale(u, dy * scale)));
+            touch(vw);
+        } else if (b & SDL_BUTTON_LMASK) {
+            vw->cam.yaw -= dx * 0.008f;
+            vw->cam.pitch += dy * 0.008f;
+            if (vw->cam.pitch > 1.55f) vw->cam.pitch = 1.55f;
+            if (vw->cam.pitch < -1.55f) vw->cam.pitch = -1.55f;
+            touch(vw);
+        } else if (b & SDL_BUTTON_RMASK) {
+            vw->cam.dist *= expf(dy * 0.01f);
+            touch(vw);
+        }
+        break;
+    }
+    case SDL_MOUSEWHEEL:
+        if (mod & (KMOD_CTRL | KMOD_ALT)) {
+            change_iso(vw, (float)e->wheel.y * fine);
+        } else {
+            vw->cam.dist *= expf(-0.1f * (float)e->wheel.y);
+            touch(vw);
+        }
+        break;
+    case SDL_KEYDOWN: {
+        SDL_Keycode k = e->key.keysym.sym;
+        vec3 f, r, u;
+        orbit_axes(&vw->cam, &f, &r, &u);
+        float step = vw->cam.dist * 0.05f;
+        switch (k) {
+        case SDLK_ESCAPE: return 0;
+        case SDLK_h:
+        case SDLK_F1: vw->help = !vw->help; break;
+        case SDLK_w: vw->cam.center = v3_madd(vw->cam.center, f, step), touch(vw); break;
+        case SDLK_s: vw->cam.center = v3_madd(vw->cam.center, f, -step), touch(vw); break;
+        case SDLK_a: vw->cam.center = v3_madd(vw->cam.center, r, -step), touch(vw); break;
+        case SDLK_d: vw->cam.center = v3_madd(vw->cam.center, r, step), touch(vw); break;
+        case SDLK_q: vw->cam.center = v3_madd(vw->cam.center, u, -step), touch(vw); break;
+        case SDLK_e: vw->cam.center = v3_madd(vw->cam.center, u, step), touch(vw); break;
+        case SDLK_PLUS:
+        case SDLK_EQUALS:
+        case SDLK_KP_PLUS: change_iso(vw, fine); break;
+        case SDLK_MINUS:
+        case SDLK_KP_MINUS: change_iso(vw, -fine); break;
+        case SDLK_m:
+            if (vw->setup->volume) {
+                vw->mip = !vw->mip;
+                apply_style(vw);
+            }
+            break;
+        case SDLK_x:
+            vw->shadows = !vw->shadows;
+            if (vw->frameless) { /* frameless reads settings at start */
+                set_frameless(vw, 0);
+                set_frameless(vw, 1);
+            }
+            touch(vw);
+            break;
+        case SDLK_f: set_frameless(vw, !vw->frameless); break;
+        case SDLK_c:
+            vw->sched_index = (vw->sched_index + 1) % 3;
+            vw->sched = schedules[vw->sched_index];
+            touch(vw);
+            break;
+        case SDLK_LEFTBRACKET: set_threads(vw, rtrt_context_threads(vw->setup->ctx) - 1); break;
+        case SDLK_RIGHTBRACKET: set_threads(vw, rtrt_context_threads(vw->setup->ctx) + 1); break;
+        case SDLK_b: vw->lowres = !vw->lowres, touch(vw); break;
+        case SDLK_p: screenshot(vw, NULL); break;
+        case SDLK_r: vw->cam = vw->home, touch(vw); break;
+        default: break;
+        }
+        break;
+    }
+    }
+    return 1;
+}
+
+static void record_frame(viewer *vw, rtrt_renderer *r)
+{
+    rtrt_frame_stats st;
+    rtrt_renderer_stats(r, &st);
+    vw->rays_window += st.rays;
+    if (vw->frame_ms_n == vw->frame_ms_cap) {
+        int cap = vw->frame_ms_cap ? 2 * vw->frame_ms_cap : 256;
+        double *p = realloc(vw->frame_ms, sizeof *p * (size_t)cap);
+        if (!p) return;
+        vw->frame_ms = p;
+        vw->frame_ms_cap = cap;
+    }
+    vw->frame_ms[vw->frame_ms_n++] = st.frame_ns / 1e6;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static int count_threads(void)
+{
+    DIR *d = opendir("/proc/self/task");
+    if (!d) return -1;
+    int n = 0;
+    for (struct dirent *e; (e = readdir(d));) n += e->d_name[0] != '.';
+    closedir(d);
+    return n;
+}
+
+__attribute__((visibility("default"))) int rtrt_view_main(int argc, char **argv);
+
+int rtrt_view_main(int argc, char **argv)
+{
+    cli_options o;
+    int rc = cli_parse(argc, argv, 2, CMD_VIEW, "view", &o);
+    if (rc) return rc < 0 ? EXIT_OK : rc;
+    const char *disp = getenv("DISPLAY"), *wl = getenv("WAYLAND_DISPLAY");
+    if ((!disp || !*disp) && (!wl || !*wl)) {
+        fprintf(stderr, "rtrt view: no display (DISPLAY is not set); use rtrt render for images\n");
+        return EXIT_RUNTIME;
+    }
+    if (SDL_Init(SDL_INIT_VIDEO) != 0) {
+        fprintf(stderr, "rtrt view: cannot open the display: %s\n", SDL_GetError());
+        return EXIT_RUNTIME;
+    }
+    cli_setup s;
+    if ((rc = cli_setup_create(&o, &s))) {
+        SDL_Quit();
+        return rc;
+    }
+    viewer vw;
+    memset(&vw, 0, sizeof vw);
+    vw.opt = &o;
+    vw.setup = &s;
+    vw.w = o.width;
+    vw.h = o.height;
+    vw.cam = vw.home = orbit_from(s.camera);
+    vw.shadows = !o.no_shadows;
+    vw.lowres = o.lowres;
+    vw.mip = o.mip;
+    vw.sched = o.schedule;
+    if (s.volume) {
+        float mn, mx;
+        rtrt_volume_info(s.volume, NULL, &mn, &mx, NULL);
+        vw.iso_step = (mx - mn) / 200.0f > 0 ? (mx - mn) / 200.0f : 1.0f;
+    }
+    vw.win = SDL_CreateWindow("rtrt", SDL_WINDOWPOS_UNDEFINED, SDL_WINDOWPOS_UNDEFINED, vw.w, vw.h, SDL_WINDOW_RESIZABLE);
+    vw.sdl = vw.win ? SDL_CreateRenderer(vw.win, -1, 0) : NULL;
+    vw.rgba = malloc(4 * (size_t)vw.w * vw.h);
+    if (!vw.win || !vw.sdl || !vw.rgba || rtrt_renderer_create(s.ctx, s.scene, vw.w, vw.h, &vw.hi) ||
+        rtrt_renderer_create(s.ctx, s.scene, vw.w / 2 > 0 ? vw.w / 2 : 1, vw.h / 2 > 0 ? vw.h / 2 : 1, &vw.lo)) {
+        fprintf(stderr, "rtrt view: cannot create the window or renderer: %s%s\n", SDL_GetError(),
+                rtrt_context_last_error(s.ctx));
+        rc = EXIT_RUNTIME;
+        goto done;
+    }
+    const char *fp = font_path();
+    if (TTF_Init() == 0 && fp) vw.font = TTF_OpenFont(fp, 13);
+    if (o.frameless) set_frameless(&vw, 1);
+    vw.window_start_ns = rtrt_now_ns();
+    vw.changed = 1;
+    uint64_t frames_done = 0, title_ns = 0;
+    double lat_sum = 0;
+    int lat_n = 0;
+    int bench_step = 0;
+    uint64_t pending_input_ns = 0; /* benchmark: when the camera of the frame in flight was set */
+    int pending = 0;
+    for (int running = 1; running;) {
+        SDL_Event e;
+        int idle = !vw.frameless && !vw.changed && vw.samples >= MAX_SAMPLES && !o.benchmark_camera;
+        if (idle ? SDL_WaitEventTimeout(&e, 50) : SDL_PollEvent(&e)) {
+            do {
+                if (!handle_event(&vw, &e)) running = 0;
+            } while (running && SDL_PollEvent(&e));
+        }
+        if (!running) break;
+        if (o.benchmark_camera) {
+            /* a fixed path: swing 20 degrees either way, as if dragged */
+            vw.cam.yaw = vw.home.yaw + 0.35f * sinf(0.06f * (float)bench_step++);
+            vw.changed = 1;
+            vw.last_input_ns = rtrt_now_ns();
+        }
+        uint64_t now = rtrt_now_ns();
+        if (vw.frameless) {
+            if (vw.changed) {
+                uint64_t t_in = now;
+                rtrt_camera c = orbit_camera(&vw.cam);
+                uint64_t version = rtrt_frameless_update(vw.hi, &c);
+                vw.changed = 0;
+                if (o.benchmark_camera) {
+                    uint64_t seen = 0;
+                    for (int i = 0; i < 100000 && !(seen = rtrt_frameless_seen_ns(vw.hi, version)); i++) SDL_Delay(0);
+                    if (seen) {
+                        lat_sum += (seen - t_in) / 1e6;
+                        lat_n++;
+                        printf("frame %d: first pixels of the new view after %.3f ms\n", bench_step - 1, (seen - t_in) / 1e6);
+                    }
+                }
+            }
+            rtrt_frameless_read_rgba(vw.hi, vw.rgba);
+            show(&vw, vw.rgba, vw.w, vw.h);
+            frames_done++;
+            SDL_Delay(8); /* the display refreshes at its own rate */
+        } else if (!idle) {
+            int moving = now - vw.last_input_ns < MOVE_SETTLE_NS;
+            rtrt_renderer *cur = vw.lowres && moving ? vw.lo : vw.hi;
+            rtrt_frame_desc f = s.frame;
+            f.camera = orbit_camera(&vw.cam);
+            f.schedule = vw.sched;
+            f.no_shadows = !vw.shadows;
+            f.spp = 1;
+            f.aovs = 0;
+            f.accumulate = cur == vw.hi && !vw.changed && vw.samples > 0 && vw.samples < MAX_SAMPLES;
+            if (vw.last && vw.last != cur) rtrt_renderer_finish(vw.last);
+            rtrt_renderer *shown = vw.last;
+            uint64_t shown_input_ns = pending_input_ns;
+            int shown_pending = pending;
+            if (rtrt_renderer_submit(cur, &f) != RTRT_OK) {
+                fprintf(stderr, "rtrt view: %s\n", rtrt_context_last_error(s.ctx));
+                rc = EXIT_RUNTIME;
+                break;
+            }
+            vw.samples = cur == vw.hi ? (f.accumulate ? vw.samples + 1 : 1) : 0;
+            pending = vw.changed;
+            pending_input_ns = vw.last_input_ns;
+            vw.changed = 0;
+            vw.last = cur;
+            if (shown) {
+                /* the previous frame is complete: show it while this one renders */
+                int w = shown == vw.lo ? (vw.w / 2 > 0 ? vw.w / 2 : 1) : vw.w;
+                int h = shown == vw.lo ? (vw.h / 2 > 0 ? vw.h / 2 : 1) : vw.h;
+                rtrt_renderer_read_rgba(shown, vw.rgba);
+                show(&vw, vw.rgba, w, h);
+                record_frame(&vw, shown);
+                frames_done++;
+                if (o.benchmark_camera && shown_pending) {
+                    double lat = (rtrt_now_ns() - shown_input_ns) / 1e6;
+                    lat_sum += lat;
+                    lat_n++;
+                    printf("frame %llu: %.3f ms render, input to display %.3f ms\n", (unsigned long long)frames_done,
+                           vw.frame_ms[vw.frame_ms_n - 1], lat);
+                }
+            }
+        }
+        now = rtrt_now_ns();
+        if (now - title_ns > 500000000ull) {
+            double dt = (now - vw.window_start_ns) / 1e9;
+            vw.fps = (frames_done - vw.frames_shown) / dt;
+            vw.mrays = vw.frameless ? 0 : vw.rays_window / dt / 1e6;
+            vw.frames_shown = frames_done;
+            vw.rays_window = 0;
+            vw.window_start_ns = now;
+            title_ns = now;
+            update_title(&vw, vw.w, vw.h);
+        }
+        if (o.frames > 0 && frames_done >= (uint64_t)o.frames) running = 0;
+    }
+    if (o.screenshot) screenshot(&vw, o.screenshot);
+    if (o.frames > 0 || o.benchmark_camera) {
+        double med = 0;
+        if (vw.frame_ms_n) {
+            qsort(vw.frame_ms, (size_t)vw.frame_ms_n, sizeof *vw.frame_ms, cmp_double);
+            med = vw.frame_ms[vw.frame_ms_n / 2];
+        }
+        if (o.json)
+            printf("{\"frames\": %llu, \"mode\": \"%s\", \"frame_ms_median\": %.4f, \"fps_median\": %.3f, "
+                   "\"latency_ms_mean\": %.4f, \"threads\": %d, \"width\": %d, \"height\": %d}\n",
+                   (unsigned long long)frames_done, vw.frameless ? "frameless" : "framed", med, med > 0 ? 1000.0 / med : 0,
+                   lat_n ? lat_sum / lat_n : 0, rtrt_context_threads(s.ctx), vw.w, vw.h);
+        else
+            printf("rtrt view: %llu frames %s, median render %.3f ms (%.1f fps), mean input latency %.3f ms\n",
+                   (unsigned long long)frames_done, vw.frameless ? "frameless" : "framed", med, med > 0 ? 1000.0 / med : 0,
+                   lat_n ? lat_sum / lat_n : 0);
+    }
+done:
+    set_frameless(&vw, 0);
+    rtrt_renderer_destroy(vw.hi);
+    rtrt_renderer_destroy(vw.lo);
+    free(vw.rgba);
+    free(vw.frame_ms);
+    if (vw.font) TTF_CloseFont(vw.font);
+    if (TTF_WasInit()) TTF_Quit();
+    if (vw.tex) SDL_DestroyTexture(vw.tex);
+    if (vw.sdl) SDL_DestroyRenderer(vw.sdl);
+    if (vw.win) SDL_DestroyWindow(vw.win);
+    cli_setup_destroy(&s);
+    SDL_Quit();
+    /* every worker must be gone: the pool joins them in cli_setup_destroy */
+    int left = count_threads();
+    if (left > 1) {
+        fprintf(stderr, "rtrt view: %d threads still running at exit\n", left - 1);
+        if (rc == EXIT_OK) rc = EXIT_RUNTIME;
+    }
+    return rc;
+}

@@ -1,0 +1,180 @@
+#!/bin/sh
+# test_view.sh — the viewer driven like a person would: a real window on a
+# virtual X display (Xvfb), real key presses and mouse drags (xdotool),
+# screenshots through rtrt's own `p` key, assertions on the pictures.
+# Usage: test_view.sh RTRT PNG_DIFF CASE
+set -u
+abspath() { (cd "$(dirname "$1")" && echo "$(pwd)/$(basename "$1")"); }
+RTRT=$(abspath "$1")
+PNGDIFF=$(abspath "$2")
+CASE=$3
+DATA=$(cd "${RTRT_DATA:-$(dirname "$0")/../../shared/data}" && pwd)
+T=$(mktemp -d)
+fail=0
+pass=0
+XPID=""
+VPID=""
+cleanup() {
+    [ -n "$VPID" ] && kill "$VPID" 2>/dev/null
+    [ -n "$XPID" ] && kill "$XPID" 2>/dev/null
+    rm -rf "$T"
+}
+trap cleanup EXIT
+ok() { pass=$((pass + 1)); }
+bad() { echo "FAIL: $*"; fail=$((fail + 1)); }
+
+for tool in Xvfb xdotool; do
+    command -v $tool >/dev/null || { echo "FAIL: $tool is not installed (make deps installs it)"; exit 1; }
+done
+
+# a private display: the first free number from 90
+for n in $(seq 90 140); do
+    [ -e /tmp/.X11-unix/X$n ] || [ -e /tmp/.X$n-lock ] && continue
+    Xvfb :$n -screen 0 1024x768x24 -nolisten tcp >"$T/xvfb.log" 2>&1 &
+    XPID=$!
+    export DISPLAY=:$n
+    i=0
+    while [ $i -lt 50 ] && ! xdotool getmouselocation >/dev/null 2>&1; do sleep 0.1; i=$((i + 1)); done
+    xdotool getmouselocation >/dev/null 2>&1 && break
+    kill $XPID 2>/dev/null; XPID=""
+done
+[ -n "$XPID" ] || { echo "FAIL: cannot start Xvfb"; exit 1; }
+
+start_view() { # start_view args...: runs rtrt view in $T, sets VPID and WID
+    (cd "$T" && exec "$RTRT" view "$@" >"$T/view.out" 2>"$T/view.err") &
+    VPID=$!
+    WID=""
+    i=0
+    while [ $i -lt 100 ] && [ -z "$WID" ]; do
+        WID=$(xdotool search --pid $VPID --name '^rtrt' 2>/dev/null | head -1)
+        [ -z "$WID" ] && sleep 0.1
+        i=$((i + 1))
+    done
+    [ -n "$WID" ] || { bad "no window for rtrt view $*"; cat "$T/view.err"; }
+    sleep 0.8
+}
+key() { xdotool key --window "$WID" "$@"; sleep 0.3; }
+shot() { # shot NAME: presses p and renames the newest screenshot to NAME
+    before=$(ls "$T" | grep -c '^rtrt-screenshot-' || true)
+    key p
+    i=0
+    while [ $i -lt 50 ] && [ "$(ls "$T" | grep -c '^rtrt-screenshot-' || true)" = "$before" ]; do sleep 0.1; i=$((i + 1)); done
+    last=$(ls "$T" | grep '^rtrt-screenshot-' | sort | tail -1)
+    if [ -n "$last" ]; then mv "$T/$last" "$T/$1"; else bad "no screenshot for $1"; fi
+}
+drag() { # drag BUTTON DX DY
+    xdotool mousemove --window "$WID" 150 120 mousedown "$1" mousemove --window "$WID" $((150 + $2)) $((120 + $3)) mouseup "$1"
+    sleep 0.8
+}
+colours() { "$PNGDIFF" "$1" | sed 's/.*colours \([0-9]*\).*/\1/'; }
+differs() { # differs A B: mean difference above 0.5 per channel
+    d=$("$PNGDIFF" "$1" "$2" | sed 's/.*diff \([0-9.]*\).*/\1/')
+    awk -v d="$d" 'BEGIN { exit !(d > 0.5) }'
+}
+finish_view() { # finish_view: Escape, then the process must end with status 0
+    key Escape
+    i=0
+    while [ $i -lt 100 ] && kill -0 $VPID 2>/dev/null; do sleep 0.1; i=$((i + 1)); done
+    if kill -0 $VPID 2>/dev/null; then bad "rtrt view did not quit on Escape"; kill $VPID; fi
+    wait $VPID
+    st=$?
+    VPID=""
+    [ "$st" = 0 ] && ok || { bad "rtrt view exited with $st"; cat "$T/view.err"; }
+}
+
+case $CASE in
+room)
+    start_view --size 320x240 --threads 2
+    shot a.png
+    [ "$(colours "$T/a.png")" -gt 50 ] && ok || bad "first view is blank ($(colours "$T/a.png") colours)"
+    drag 1 25 6
+    shot b.png
+    differs "$T/a.png" "$T/b.png" && ok || bad "the image did not change after an orbit"
+    drag 3 0 -30
+    shot c.png
+    differs "$T/b.png" "$T/c.png" && ok || bad "the image did not change after a zoom"
+    key w w
+    shot d.png
+    differs "$T/c.png" "$T/d.png" && ok || bad "W did not fly"
+    key r
+    sleep 1.5
+    shot e.png
+    # back home: the accumulated image of the first view
+    [ "$(colours "$T/e.png")" -gt 50 ] && ok || bad "reset view is blank"
+    key h
+    shot f.png
+    differs "$T/e.png" "$T/f.png" || ok # the overlay is drawn on the window, not into the screenshot
+    xdotool windowsize "$WID" 300 200
+    sleep 1
+    shot g.png
+    "$PNGDIFF" "$T/g.png" | grep -q "size 300x200" && ok || bad "resize: $("$PNGDIFF" "$T/g.png")"
+    key bracketleft
+    key c
+    shot h.png
+    [ "$(colours "$T/h.png")" -gt 50 ] && ok || bad "blank after changing threads and schedule"
+    finish_view
+    ;;
+volume)
+    start_view "$DATA/brain.256x256x109" --dims 256x256x109 --iso 50.5 --size 256x256
+    shot a.png
+    [ "$(colours "$T/a.png")" -gt 30 ] && ok || bad "volume view is blank"
+    key plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus
+    sleep 0.8
+    shot b.png
+    differs "$T/a.png" "$T/b.png" && ok || bad "the image did not change after raising the isovalue"
+    grep -q "iso" "$T/view.err" && bad "errors: $(cat "$T/view.err")" || ok
+    key minus minus minus minus minus minus minus minus minus minus KP_Subtract KP_Subtract
+    key equal
+    shot c.png
+    differs "$T/b.png" "$T/c.png" && ok || bad "minus keys did nothing"
+    key m
+    sleep 0.8
+    shot d.png
+    differs "$T/c.png" "$T/d.png" && ok || bad "m (MIP) did not change the image"
+    key m x
+    shot e.png
+    [ "$(colours "$T/e.png")" -gt 30 ] && ok || bad "blank after toggling shadows"
+    finish_view
+    ;;
+frameless)
+    start_view --size 256x192 --frameless
+    shot a.png
+    [ "$(colours "$T/a.png")" -gt 50 ] && ok || bad "frameless view is blank"
+    drag 1 25 6
+    shot b.png
+    differs "$T/a.png" "$T/b.png" && ok || bad "frameless image did not follow the orbit"
+    key f
+    shot c.png
+    [ "$(colours "$T/c.png")" -gt 50 ] && ok || bad "framed after frameless is blank"
+    key f
+    finish_view
+    ;;
+scripted)
+    (cd "$T" && "$RTRT" view --size 200x150 --frames 5 --screenshot "$T/s.png" >"$T/out" 2>"$T/err")
+    st=$?
+    [ "$st" = 0 ] && ok || bad "--frames 5 exited $st: $(cat "$T/err")"
+    [ "$(colours "$T/s.png")" -gt 50 ] && ok || bad "--screenshot image blank"
+    grep -q "5 frames" "$T/out" && ok || bad "no frame count: $(cat "$T/out")"
+    (cd "$T" && "$RTRT" view --size 160x120 --benchmark-camera --frames 12 --json >"$T/out" 2>"$T/err")
+    grep -q '"latency_ms_mean"' "$T/out" && grep -q '"fps_median"' "$T/out" && ok || bad "benchmark camera: $(cat "$T/out" "$T/err")"
+    (cd "$T" && "$RTRT" view --size 160x120 --benchmark-camera --frames 40 --frameless >"$T/out" 2>"$T/err")
+    grep -q "first pixels" "$T/out" && ok || bad "frameless latency lines missing"
+    # quitting at once, frames still in flight
+    start_view --size 640x480 --spp 1
+    xdotool key --window "$WID" Escape
+    i=0
+    while [ $i -lt 100 ] && kill -0 $VPID 2>/dev/null; do sleep 0.1; i=$((i + 1)); done
+    kill -0 $VPID 2>/dev/null && { bad "did not quit mid-frame"; kill $VPID; }
+    wait $VPID; st=$?; VPID=""
+    [ "$st" = 0 ] && ok || bad "quit mid-frame: status $st"
+    # no display at all
+    env -u DISPLAY -u WAYLAND_DISPLAY "$RTRT" view >"$T/out" 2>"$T/err"
+    st=$?
+    [ "$st" = 1 ] && [ "$(wc -l <"$T/err")" = 1 ] && grep -q "no display" "$T/err" && ok || bad "no display: status $st: $(cat "$T/err")"
+    "$RTRT" view --bogus >"$T/out" 2>"$T/err"
+    [ $? = 2 ] && ok || bad "bad flag must exit 2"
+    ;;
+*) echo "unknown case"; exit 2 ;;
+esac
+echo "view $CASE: $pass passed, $fail failed"
+[ "$fail" = 0 ]
