@@ -13,9 +13,11 @@ echo "# core engine: default room"
 for size in 512x512 1024x1024; do
     for t in 1 2; do run bench --size $size --threads $t --frames 10; done
 done
-echo "# schedules, 2 threads, 1024x1024"
-for s in linear static fixed:1 fixed:4 fixed:16 fixed:64 fixed:256; do
-    run bench --size 1024x1024 --threads 2 --schedule $s --frames 10
+echo "# schedules, 2 threads, 1024x1024 (three interleaved rounds: the machine is shared)"
+for round in 1 2 3; do
+    for s in linear static fixed:1 fixed:4 fixed:16 fixed:64 fixed:256; do
+        run bench --size 1024x1024 --threads 2 --schedule $s --frames 6
+    done
 done
 echo "# barrier"
 for t in 2 4 16; do printf 'barrier %s\t' $t; "$R" bench barrier --threads $t --episodes 20000 --json; done
@@ -27,8 +29,11 @@ for t in 1 2; do
 done
 run bench $MRI --iso 50.5 --threads 2 --frames 4 --no-macrocells
 run bench $MRI --iso 50.5 --threads 2 --frames 10 --no-bricking
-run bench $MRI --iso-sweep 20.5:90.5 --threads 2 --frames 30
-run bench $MRI --iso 50.5 --threads 2 --frames 30
+for round in 1 2; do
+    run bench $MRI --iso-sweep 45.5:55.5 --threads 2 --frames 30
+    run bench $MRI --iso 50.5 --threads 2 --frames 30
+done
+run bench $MRI --iso-sweep 20.5:90.5 --threads 2 --frames 36
 run bench "$DATA/ch2.nii.gz" --iso 60.5 --threads 2 --frames 10
 "$R" info $MRI --json
 "$R" info "$DATA/ch2.nii.gz" --json

@@ -40,5 +40,9 @@ add_executable(png_diff tests/png_diff.c)
 target_link_libraries(png_diff PRIVATE PNG::PNG)
 foreach(c room volume frameless scripted)
   add_test(NAME view.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_view.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff> ${c})
-  set_tests_properties(view.${c} PROPERTIES TIMEOUT 120 LABELS "view" ENVIRONMENT "RTRT_DATA=${RTRT_DATA}" RUN_SERIAL TRUE)
+  # SDL, X11 and D-Bus keep allocations until exit (and unload libraries, so
+  # LeakSanitizer cannot name them): leak checks are off for the viewer runs
+  # only; address and undefined-behaviour checks stay on.
+  set_tests_properties(view.${c} PROPERTIES TIMEOUT 120 LABELS "view" RUN_SERIAL TRUE
+    ENVIRONMENT "RTRT_DATA=${RTRT_DATA};ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
 endforeach()

@@ -24,7 +24,7 @@ typedef struct jobq {
 } jobq;
 
 /* Default rounds of the linear schedule (chosen with `rtrt simulate`). */
-#define JOBQ_DEFAULT_ROUNDS 16
+#define JOBQ_DEFAULT_ROUNDS 32
 
 void jobq_init(jobq *q);
 void jobq_free(jobq *q);
