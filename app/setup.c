@@ -76,7 +76,8 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
             vs->iso_color[i] = i < o->iso_color_n ? o->iso_color[i] : iso_palette[i];
             vs->iso_opacity[i] = i < o->iso_opacity_n ? o->iso_opacity[i] : 1.0f;
         }
-        vs->window_lo = o->have_window ? o->window[0] : vmin;
+        /* default window: the bottom 5 % of the range (air and noise) shows black */
+        vs->window_lo = o->have_window ? o->window[0] : vmin + 0.05f * (vmax - vmin);
         vs->window_hi = o->have_window ? o->window[1] : (vmax > vmin ? vmax : vmin + 1.0f);
         vs->clip_enabled = o->clip_enabled;
         vs->clip_lo = (rtrt_vec3){o->clip[0], o->clip[1], o->clip[2]};

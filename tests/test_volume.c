@@ -275,8 +275,13 @@ static void test_mip(void)
     vol_scene vs = make_scene(&d, f, &st);
     rtrt_volume_style nomc = st;
     nomc.no_macrocells = 1;
+    /* a narrow window: the bound starts at window_lo and stops at window_hi,
+     * which must not change any displayed (clamped) value */
+    rtrt_volume_style win = st;
+    win.window_lo = 34000;
+    win.window_hi = 38000;
     unsigned seed = 17;
-    int bad_exact = 0, bad_sampled = 0, hits = 0;
+    int bad_exact = 0, bad_sampled = 0, bad_window = 0, hits = 0;
     for (int i = 0; i < 800; i++) {
         vec3 o = v3_add(v3(NX / 2.0f, NY / 2.0f, NZ / 2.0f), v3_scale(rand_dir(&seed), 30.0f));
         vec3 target = v3((float)test_rand(&seed) * NX, (float)test_rand(&seed) * NY, (float)test_rand(&seed) * NZ);
@@ -308,6 +313,15 @@ static void test_mip(void)
                     }
                 }
         if (fabs(a.u - best) > 1e-6 * fabs(best) || fabs(b.u - best) > 1e-6 * fabs(best)) bad_exact++;
+        hit wh;
+        if (trace(&vs, &win, o, dir, &wh)) {
+            double g = (wh.u - 34000.0) / 4000.0, ge = (best - 34000.0) / 4000.0;
+            g = g < 0 ? 0 : g > 1 ? 1 : g;
+            ge = ge < 0 ? 0 : ge > 1 ? 1 : ge;
+            if (fabs(g - ge) > 1e-5) bad_window++;
+        } else {
+            bad_window++;
+        }
         if (sampled > a.u * (1 + 1e-6)) { /* float precision of the result */
             bad_sampled++;
             if (bad_sampled < 4) printf("  mip: value %.4f exact %.4f sampled %.4f\n", a.u, best, sampled);
@@ -316,6 +330,7 @@ static void test_mip(void)
     CHECK(hits > 400, "only %d MIP rays hit", hits);
     CHECK(bad_exact == 0, "MIP differs from the exhaustive maximum by more than 1e-6 (relative) on %d rays", bad_exact);
     CHECK(bad_sampled == 0, "a sample along the ray beat the MIP value on %d rays", bad_sampled);
+    CHECK(bad_window == 0, "windowed MIP shows a different grey from the exhaustive maximum on %d rays", bad_window);
     free_scene(&vs);
     free(f);
 }

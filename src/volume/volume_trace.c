@@ -241,11 +241,14 @@ int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray
     if (!vtrace_begin(&vt, vi, st, r, mode, &t0, &t1)) return 0;
     const rtrt_volume *v = vi->vol;
     if (mode == TRACE_MIP) {
-        vt.best = -INFINITY;
+        /* Only the windowed value is shown: anything at or below window_lo is
+         * black and anything at or above window_hi is white. Starting the
+         * bound at window_lo and stopping at window_hi changes no pixel, and
+         * lets branch-and-bound skip every block that would show black. */
+        vt.best = st->window_lo;
         vt.best_t = t0;
-        vt.stop = v->vmax;
+        vt.stop = v->vmax < st->window_hi ? v->vmax : st->window_hi;
         vtrace_run(&vt, st, t0, t1);
-        if (!(vt.best > -INFINITY)) return 0;
         float t = (float)vt.best_t;
         if (!(t > r->tmin && t < r->tmax)) t = t0 > r->tmin ? t0 : r->tmin;
         h->t = t;
