@@ -1,6 +1,7 @@
 /* test_volume.c — isosurfaces and MIP against analytic answers and brute
  * force: a sampled sphere, a linear ramp, macrocells against every cell,
  * bricked against linear storage, clipping, the real MRI. */
+#include "../src/render/camera.h"
 #include "../src/volume/cell.h"
 #include "../src/volume/volume.h"
 #include "check.h"
@@ -431,5 +432,94 @@ static void test_render_volume(void)
     for (int k = 0; k < 4; k++) free(img[k]);
 }
 
+/* A volume among other objects: it casts shadows on the floor, shows in a
+ * mirror sphere, and receives the shadow of a sphere above it. */
+static void test_in_scene(void)
+{
+    enum { N = 32, W = 96, H = 72 };
+    float *f = malloc(sizeof(float) * N * N * N);
+    for (int z = 0; z < N; z++)
+        for (int y = 0; y < N; y++)
+            for (int x = 0; x < N; x++) f[(z * N + y) * N + x] = v3_len(v3(x - 15.5f, y - 15.5f, z - 15.5f));
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    rtrt_volume_desc d = {{N, N, N}, RTRT_VOXEL_F32, {0.05f, 0.05f, 0.05f}, 0, 0, 0};
+    rtrt_volume *v;
+    rtrt_volume_create(ctx, &d, f, &v);
+    uint8_t *img[3];
+    rtrt_scene *scenes[3];
+    float iso = 12.5f; /* a ball of radius 0.625 in world units */
+    rtrt_volume_style st = iso_style(1, &iso);
+    rtrt_camera cam = {{0, 1.6f, 4.5f}, {0, 0.7f, 0}, {0, 1, 0}, 45};
+    for (int k = 0; k < 3; k++) {
+        /* 0: no volume; 1: volume; 2: volume with an occluder above it */
+        rtrt_scene *s;
+        rtrt_scene_create(ctx, &s);
+        uint32_t diffuse, mirror;
+        rtrt_material md = {RTRT_MATERIAL_DIFFUSE, {0.7f, 0.7f, 0.7f}, {0, 0, 0}, 0};
+        rtrt_material mm = {RTRT_MATERIAL_METAL, {0, 0, 0}, {0.9f, 0.9f, 0.9f}, 0};
+        rtrt_scene_add_material(s, &md, &diffuse);
+        rtrt_scene_add_material(s, &mm, &mirror);
+        rtrt_scene_add_plane(s, (rtrt_vec3){0, 0, 0}, (rtrt_vec3){0, 1, 0}, diffuse);
+        rtrt_scene_add_sphere(s, (rtrt_vec3){1.5f, 0.5f, 0.3f}, 0.5f, mirror);
+        uint32_t id;
+        if (k > 0) rtrt_scene_add_volume(s, v, (rtrt_vec3){-0.775f, 0.2f, -0.775f}, &st, &id);
+        if (k == 2) rtrt_scene_add_sphere(s, (rtrt_vec3){0, 2.0f, 0.15f}, 0.4f, diffuse);
+        rtrt_light l = {RTRT_LIGHT_POINT, {0.0f, 5.0f, 0.3f}, {0, 0, 0}, {0.9f, 0.9f, 0.9f}};
+        rtrt_scene_add_light(s, &l);
+        rtrt_scene_commit(s);
+        rtrt_renderer *r;
+        rtrt_renderer_create(ctx, s, W, H, &r);
+        rtrt_frame_desc fd = {cam, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0, 0};
+        rtrt_render_frame(r, &fd);
+        img[k] = malloc(4 * W * H);
+        rtrt_renderer_read_rgba(r, img[k]);
+        rtrt_renderer_destroy(r);
+        scenes[k] = s;
+    }
+    /* classify each pixel by what its primary ray hits in scene 1 */
+    camera_basis cb;
+    camera_setup(&cam, W, H, &cb);
+    trace_ctx t0 = {scenes[0], NULL, 0}, t1 = {scenes[1], &scenes[1]->volumes[0].style, 0};
+    int shadowed = 0, darker = 0, mirror_px = 0, mirror_changed = 0, ball_px = 0, ball_darker = 0;
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            vec3 dir = camera_dir(&cb, x + 0.5f, y + 0.5f);
+            ray r = ray_make(cb.eye, dir, 0, INFINITY);
+            hit h;
+            if (!scene_intersect(&t1, &r, &h)) continue;
+            int i = 4 * (y * W + x);
+            uint32_t type = PRIM_TYPE(h.prim);
+            vec3 p = v3_madd(cb.eye, dir, h.t);
+            if (type == PRIM_PLANE) {
+                vec3 L = v3_sub(v3(0, 5, 0.3f), p);
+                float dist = v3_len(L);
+                ray sr = ray_make(v3_madd(p, v3(0, 1, 0), 1e-3f), v3_scale(L, 1 / dist), 0, dist - 2e-3f);
+                if (scene_occluded(&t1, &sr) && !scene_occluded(&t0, &sr)) {
+                    shadowed++;
+                    darker += img[1][i] + 20 < img[0][i];
+                }
+            } else if (type == PRIM_SPHERE) {
+                mirror_px++;
+                mirror_changed += abs(img[1][i] - img[0][i]) + abs(img[1][i + 1] - img[0][i + 1]) > 6;
+            } else if (type == PRIM_VOLUME) {
+                ball_px++;
+                ball_darker += img[2][i] + 10 < img[1][i];
+            }
+        }
+    CHECK(shadowed > 20 && darker == shadowed, "volume shadow: %d of %d floor pixels in its shadow are darker", darker,
+          shadowed);
+    CHECK(mirror_px > 50 && mirror_changed > 10, "mirror: %d of %d pixels show the volume", mirror_changed, mirror_px);
+    CHECK(ball_px > 100 && ball_darker > 10, "occluder: %d of %d volume pixels darkened", ball_darker, ball_px);
+    for (int k = 0; k < 3; k++) {
+        rtrt_scene_destroy(scenes[k]);
+        free(img[k]);
+    }
+    rtrt_volume_destroy(v);
+    rtrt_context_destroy(ctx);
+    free(f);
+}
+
 TEST_MAIN({"sphere", test_sphere}, {"ramp", test_ramp}, {"macrocells", test_macrocells}, {"mri", test_mri},
-          {"mip", test_mip}, {"bricking_clip", test_bricking_and_clip}, {"render", test_render_volume})
+          {"mip", test_mip}, {"bricking_clip", test_bricking_and_clip}, {"render", test_render_volume},
+          {"in_scene", test_in_scene})

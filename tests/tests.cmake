@@ -31,7 +31,7 @@ foreach(c usage render bench scaling volume)
   set_tests_properties(cli.${c} PROPERTIES TIMEOUT 300 ENVIRONMENT "RTRT_DATA=${RTRT_DATA}")
 endforeach()
 rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient)
-rtrt_test(test_volume CASES sphere ramp macrocells mri mip bricking_clip render LABELS data)
+rtrt_test(test_volume CASES sphere ramp macrocells mri mip bricking_clip render in_scene LABELS data)
 rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed LABELS data)
 rtrt_test(test_sim CASES uniform one_expensive ramp overheads)
 

@@ -70,7 +70,20 @@ static rtrt_status load_mapped(rtrt_context *ctx, const char *path, const rtrt_v
         return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot map: %s", path, strerror(errno));
     }
     madvise(map, len, MADV_SEQUENTIAL);
-    st = volume_store_all(ctx, v, (const uint8_t *)map + (offset - start), swap);
+    /* brick about 64 MB of slices at a time, then drop those file pages from
+     * this process, so the file and the bricks are never both resident */
+    const uint8_t *voxels = (const uint8_t *)map + (offset - start);
+    size_t slice = (size_t)desc->dims[0] * desc->dims[1] * volume_type_size(desc->type);
+    int step = (int)((64u << 20) / slice);
+    if (step < 1) step = 1;
+    st = RTRT_OK;
+    for (int z = 0; z < desc->dims[2] && !st; z += step) {
+        int z1 = z + step < desc->dims[2] ? z + step : desc->dims[2];
+        st = volume_store_slices(ctx, v, voxels + (size_t)z * slice, z, z1, swap);
+        uintptr_t a = ((uintptr_t)(voxels + (size_t)z * slice)) / (uintptr_t)page * (uintptr_t)page;
+        uintptr_t b = ((uintptr_t)(voxels + (size_t)z1 * slice)) / (uintptr_t)page * (uintptr_t)page;
+        if (b > a) madvise((void *)a, b - a, MADV_DONTNEED);
+    }
     munmap(map, len);
     if (!st) st = volume_finish(ctx, v);
     if (st) {

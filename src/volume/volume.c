@@ -138,24 +138,30 @@ void volume_store_slice(rtrt_volume *v, int z, const void *src, int swap)
 
 typedef struct store_task {
     rtrt_volume *v;
-    const uint8_t *src;
+    const uint8_t *src; /* slice z0 */
+    int z0;
     size_t slice_bytes;
     int swap;
 } store_task;
 
-static void store_item(void *arg, uint32_t z, int worker)
+static void store_item(void *arg, uint32_t k, int worker)
 {
     (void)worker;
     store_task *t = arg;
-    volume_store_slice(t->v, (int)z, t->src + z * t->slice_bytes, t->swap);
+    volume_store_slice(t->v, t->z0 + (int)k, t->src + k * t->slice_bytes, t->swap);
+}
+
+rtrt_status volume_store_slices(rtrt_context *ctx, rtrt_volume *v, const void *src, int z0, int z1, int swap)
+{
+    store_task t = {v, src, z0, (size_t)v->dims[0] * v->dims[1] * volume_type_size(v->type), swap};
+    if (z1 > z0 && parallel_for(ctx->pool, (uint32_t)(z1 - z0), store_item, &t))
+        return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+    return RTRT_OK;
 }
 
 rtrt_status volume_store_all(rtrt_context *ctx, rtrt_volume *v, const void *src, int swap)
 {
-    store_task t = {v, src, (size_t)v->dims[0] * v->dims[1] * volume_type_size(v->type), swap};
-    if (parallel_for(ctx->pool, (uint32_t)v->dims[2], store_item, &t))
-        return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
-    return RTRT_OK;
+    return volume_store_slices(ctx, v, src, 0, v->dims[2], swap);
 }
 
 float volume_voxel(const rtrt_volume *v, int x, int y, int z)

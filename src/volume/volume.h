@@ -43,6 +43,8 @@ int volume_parse_type(const char *name, rtrt_voxel_type *t);
 rtrt_status volume_alloc(rtrt_context *ctx, const rtrt_volume_desc *desc, rtrt_volume **out);
 /* Stores z-slice z from src (desc type, x fastest; byte-swapped when swap). */
 void volume_store_slice(rtrt_volume *v, int z, const void *src, int swap);
+/* Slices [z0, z1) from src (slice z0 first), in parallel on the context's workers. */
+rtrt_status volume_store_slices(rtrt_context *ctx, rtrt_volume *v, const void *src, int z0, int z1, int swap);
 /* Slices [0, nz) from one contiguous block, in parallel on the context's workers. */
 rtrt_status volume_store_all(rtrt_context *ctx, rtrt_volume *v, const void *src, int swap);
 /* Value range and macrocells; call once after the voxels are stored. */
