@@ -131,14 +131,18 @@ static void test_nrrd(void)
     const int types[] = {nrrdTypeUChar, nrrdTypeShort, nrrdTypeUShort, nrrdTypeFloat};
     const rtrt_voxel_type ts[] = {RTRT_VOXEL_U8, RTRT_VOXEL_I16, RTRT_VOXEL_U16, RTRT_VOXEL_F32};
     for (int k = 0; k < 4; k++)
-        for (int form = 0; form < 3; form++) {
+        for (int form = 0; form < 5; form++) {
+            /* 0 raw, 1 gzip, 2 detached header, 3 ascii (teem reads it), 4 raw big-endian */
             uint8_t *data = malloc(4 * NX * NY * NZ);
-            for (int i = 0; i < NX * NY * NZ; i++) encode(ts[k], i, 0, data + volume_type_size(ts[k]) * i);
+            /* teem writes the array's bytes as they are and only labels their
+             * order, so big-endian data is made big-endian here */
+            for (int i = 0; i < NX * NY * NZ; i++) encode(ts[k], i, form == 4, data + volume_type_size(ts[k]) * i);
             Nrrd *n = nrrdNew();
             nrrdWrap_va(n, data, types[k], 3, (size_t)NX, (size_t)NY, (size_t)NZ);
             nrrdAxisInfoSet_va(n, nrrdAxisInfoSpacing, 1.5, 1.0, 0.25);
             NrrdIoState *nio = nrrdIoStateNew();
-            nio->encoding = form == 1 ? nrrdEncodingGzip : nrrdEncodingRaw;
+            nio->encoding = form == 1 ? nrrdEncodingGzip : form == 3 ? nrrdEncodingAscii : nrrdEncodingRaw;
+            if (form == 4) nio->endian = airEndianBig;
             const char *path = form == 2 ? "nrrd_case.nhdr" : "nrrd_case.nrrd";
             CHECK(nrrdSave(path, n, nio) == 0, "teem could not write %s", path);
             nrrdIoStateNix(nio);
@@ -256,7 +260,7 @@ static void test_malformed(void)
     WRITE_TEXT("flat.nrrd", "NRRD0004\ntype: uchar\ndimension: 2\nsizes: 2 2\nencoding: raw\n\nabcd");
     expect_error(ctx, rtrt_volume_load(ctx, "flat.nrrd", 0, &v), RTRT_ERR_PARSE, "flat.nrrd", "2 dimensions");
     WRITE_TEXT("short.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\nabcd");
-    expect_error(ctx, rtrt_volume_load(ctx, "short.nrrd", 0, &v), RTRT_ERR_PARSE, "short.nrrd", "not 64");
+    expect_error(ctx, rtrt_volume_load(ctx, "short.nrrd", 0, &v), RTRT_ERR_PARSE, "short.nrrd", "need at least");
     expect_error(ctx, rtrt_volume_load(ctx, "scan.dcm", 0, &v), RTRT_ERR_UNSUPPORTED, "scan.dcm", "unknown volume format");
     CHECK(v == NULL, "no volume after failures");
     const char *files[] = {"bad.raw", "trunc.nii.gz", "junk.nii", "junk.nii.gz", "flat.nii", "tiny.nii", "f64.nii", "short.nii",

@@ -438,7 +438,7 @@ int rtrt_view_main(int argc, char **argv)
     if (o.frameless) set_frameless(&vw, 1);
     vw.window_start_ns = rtrt_now_ns();
     vw.changed = 1;
-    uint64_t frames_done = 0, title_ns = 0;
+    uint64_t frames_done = 0, title_ns = 0, loop_start_ns = rtrt_now_ns();
     double lat_sum = 0;
     int lat_n = 0;
     int bench_step = 0;
@@ -541,15 +541,19 @@ int rtrt_view_main(int argc, char **argv)
             qsort(vw.frame_ms, (size_t)vw.frame_ms_n, sizeof *vw.frame_ms, cmp_double);
             med = vw.frame_ms[vw.frame_ms_n / 2];
         }
+        /* shown frames per second of wall clock, start-up excluded: what a person sees */
+        double wall = (rtrt_now_ns() - loop_start_ns) / 1e9;
+        double fps_wall = wall > 0 ? frames_done / wall : 0;
         if (o.json)
             printf("{\"frames\": %llu, \"mode\": \"%s\", \"frame_ms_median\": %.4f, \"fps_median\": %.3f, "
-                   "\"latency_ms_mean\": %.4f, \"threads\": %d, \"width\": %d, \"height\": %d}\n",
+                   "\"fps_wall\": %.3f, \"latency_ms_mean\": %.4f, \"threads\": %d, \"width\": %d, \"height\": %d}\n",
                    (unsigned long long)frames_done, vw.frameless ? "frameless" : "framed", med, med > 0 ? 1000.0 / med : 0,
-                   lat_n ? lat_sum / lat_n : 0, rtrt_context_threads(s.ctx), vw.w, vw.h);
+                   fps_wall, lat_n ? lat_sum / lat_n : 0, rtrt_context_threads(s.ctx), vw.w, vw.h);
         else
-            printf("rtrt view: %llu frames %s, median render %.3f ms (%.1f fps), mean input latency %.3f ms\n",
+            printf("rtrt view: %llu frames %s, median render %.3f ms (%.1f fps), %.1f frames shown per second, "
+                   "mean input latency %.3f ms\n",
                    (unsigned long long)frames_done, vw.frameless ? "frameless" : "framed", med, med > 0 ? 1000.0 / med : 0,
-                   lat_n ? lat_sum / lat_n : 0);
+                   fps_wall, lat_n ? lat_sum / lat_n : 0);
     }
 done:
     set_frameless(&vw, 0);

@@ -32,39 +32,29 @@ static uint64_t voxel_bytes(const rtrt_volume_desc *d)
     return (uint64_t)d->dims[0] * (uint64_t)d->dims[1] * (uint64_t)d->dims[2] * volume_type_size(d->type);
 }
 
-/* Maps [offset, offset + bytes) of path, bricks it into a new volume. */
-static rtrt_status load_mapped(rtrt_context *ctx, const char *path, const rtrt_volume_desc *desc, uint64_t offset,
-                               int exact_size, int swap, rtrt_volume **out)
+/* Maps [offset, offset + bytes) of the open file fd (named path in
+ * messages) and bricks it into a new volume. fd stays open. */
+static rtrt_status load_mapped_fd(rtrt_context *ctx, const char *path, int fd, const rtrt_volume_desc *desc,
+                                  uint64_t offset, int exact_size, int swap, rtrt_volume **out)
 {
     uint64_t need = voxel_bytes(desc);
-    int fd = open(path, O_RDONLY);
-    if (fd < 0) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
     struct stat sb;
-    if (fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode)) {
-        close(fd);
-        return ctx_fail(ctx, RTRT_ERR_IO, "%s: not a regular file", path);
-    }
+    if (fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode)) return ctx_fail(ctx, RTRT_ERR_IO, "%s: not a regular file", path);
     uint64_t size = (uint64_t)sb.st_size;
-    if (exact_size ? size != offset + need : size < offset + need) {
-        close(fd);
+    if (exact_size ? size != offset + need : size < offset + need)
         return ctx_fail(ctx, RTRT_ERR_PARSE,
                         "%s: file has %llu bytes, but %dx%dx%d %s voxels%s need %s%llu", path,
                         (unsigned long long)size, desc->dims[0], desc->dims[1], desc->dims[2],
                         volume_type_name(desc->type), offset ? " after the header" : "", exact_size ? "" : "at least ",
                         (unsigned long long)(offset + need));
-    }
     rtrt_volume *v;
     rtrt_status st = volume_alloc(ctx, desc, &v);
-    if (st) {
-        close(fd);
-        return st;
-    }
+    if (st) return st;
     /* map from the page holding the first voxel */
     long page = sysconf(_SC_PAGESIZE);
     uint64_t start = offset / (uint64_t)page * (uint64_t)page;
     size_t len = (size_t)(offset + need - start);
     void *map = mmap(NULL, len, PROT_READ, MAP_PRIVATE, fd, (off_t)start);
-    close(fd);
     if (map == MAP_FAILED) {
         rtrt_volume_destroy(v);
         return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot map: %s", path, strerror(errno));
@@ -76,7 +66,6 @@ static rtrt_status load_mapped(rtrt_context *ctx, const char *path, const rtrt_v
     size_t slice = (size_t)desc->dims[0] * desc->dims[1] * volume_type_size(desc->type);
     int step = (int)((64u << 20) / slice);
     if (step < 1) step = 1;
-    st = RTRT_OK;
     for (int z = 0; z < desc->dims[2] && !st; z += step) {
         int z1 = z + step < desc->dims[2] ? z + step : desc->dims[2];
         st = volume_store_slices(ctx, v, voxels + (size_t)z * slice, z, z1, swap);
@@ -92,6 +81,16 @@ static rtrt_status load_mapped(rtrt_context *ctx, const char *path, const rtrt_v
     }
     *out = v;
     return RTRT_OK;
+}
+
+static rtrt_status load_mapped(rtrt_context *ctx, const char *path, const rtrt_volume_desc *desc, uint64_t offset,
+                               int exact_size, int swap, rtrt_volume **out)
+{
+    int fd = open(path, O_RDONLY);
+    if (fd < 0) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    rtrt_status st = load_mapped_fd(ctx, path, fd, desc, offset, exact_size, swap, out);
+    close(fd);
+    return st;
 }
 
 rtrt_status rtrt_volume_load_raw(rtrt_context *ctx, const char *path, const rtrt_volume_desc *desc, rtrt_volume **out)
@@ -120,11 +119,11 @@ static int nifti_type(int dt, rtrt_voxel_type *t)
     return -1;
 }
 
-static rtrt_status load_gz_slices(rtrt_context *ctx, const char *path, const char *data_path, uint64_t offset,
-                                  const rtrt_volume_desc *desc, int swap, rtrt_volume **out)
+/* Streams slices from gz (positioned at the first voxel) into bricks: one
+ * slice buffer, never the whole decoded array. Closes gz. */
+static rtrt_status load_gz_stream(rtrt_context *ctx, const char *path, gzFile gz, const rtrt_volume_desc *desc, int swap,
+                                  rtrt_volume **out)
 {
-    gzFile gz = gzopen(data_path, "rb");
-    if (!gz) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", data_path, strerror(errno));
     gzbuffer(gz, 1u << 18);
     rtrt_volume *v = NULL;
     size_t slice = (size_t)desc->dims[0] * desc->dims[1] * volume_type_size(desc->type);
@@ -132,11 +131,6 @@ static rtrt_status load_gz_slices(rtrt_context *ctx, const char *path, const cha
     rtrt_status st = RTRT_OK;
     if (!buf) {
         st = ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
-        goto done;
-    }
-    if (gzseek(gz, (z_off_t)offset, SEEK_SET) != (z_off_t)offset) {
-        st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: truncated before the voxel data (offset %llu)", path,
-                      (unsigned long long)offset);
         goto done;
     }
     if ((st = volume_alloc(ctx, desc, &v))) goto done;
@@ -166,6 +160,19 @@ done:
     }
     *out = v;
     return st;
+}
+
+static rtrt_status load_gz_slices(rtrt_context *ctx, const char *path, const char *data_path, uint64_t offset,
+                                  const rtrt_volume_desc *desc, int swap, rtrt_volume **out)
+{
+    gzFile gz = gzopen(data_path, "rb");
+    if (!gz) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", data_path, strerror(errno));
+    if (gzseek(gz, (z_off_t)offset, SEEK_SET) != (z_off_t)offset) {
+        gzclose(gz);
+        return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: truncated before the voxel data (offset %llu)", path,
+                        (unsigned long long)offset);
+    }
+    return load_gz_stream(ctx, path, gz, desc, swap, out);
 }
 
 /* The NIfTI library prints to stderr on a bad header; check the fixed
@@ -233,7 +240,15 @@ static rtrt_status load_nrrd(rtrt_context *ctx, const char *path, int no_brickin
 {
     if (access(path, R_OK) != 0) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
     Nrrd *n = nrrdNew();
-    if (nrrdLoad(n, path, NULL)) {
+    /* teem reads the header and leaves the data file open at the voxels; raw
+     * and gzip data are then mapped or streamed into bricks by us, so the
+     * array is never held twice. Other encodings take teem's full read. */
+    NrrdIoState *nio = nrrdIoStateNew();
+    nio->skipData = 1;
+    nio->keepNrrdDataFileOpen = 1;
+    int full_read = 0;
+reload:
+    if (nrrdLoad(n, path, full_read ? NULL : nio)) {
         char *err = biffGetDone(NRRD);
         /* teem's messages run from the outermost call inward; the last line
          * says what was wrong. Drop its "[nrrd] function: " prefix. */
@@ -249,6 +264,7 @@ static rtrt_status load_nrrd(rtrt_context *ctx, const char *path, int no_brickin
         rtrt_status st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: cannot read NRRD: %s", path, why);
         free(err);
         nrrdNuke(n);
+        nrrdIoStateNix(nio);
         return st;
     }
     rtrt_status st = RTRT_OK;
@@ -286,6 +302,45 @@ static rtrt_status load_nrrd(rtrt_context *ctx, const char *path, int no_brickin
         }
         d.spacing[a] = (float)sp;
     }
+    if (!st && !full_read) {
+        int streamable = !convert && nio->dataFile && nio->lineSkip == 0 && nio->byteSkip == 0 &&
+                         (!nio->dataFNArr || nio->dataFNArr->len <= 1) &&
+                         (nio->encoding == nrrdEncodingRaw || nio->encoding == nrrdEncodingGzip);
+        if (!streamable) {
+            /* let teem read everything (ascii, hex, bzip2, skips, odd types) */
+            if (nio->dataFile) fclose(nio->dataFile);
+            nio->dataFile = NULL;
+            nrrdNuke(n);
+            n = nrrdNew();
+            full_read = 1;
+            goto reload;
+        }
+        int fd = fileno(nio->dataFile);
+        long off = ftell(nio->dataFile);
+        int swap = volume_type_size(d.type) > 1 && nio->endian != airMyEndian();
+        rtrt_volume *v = NULL;
+        if (nio->encoding == nrrdEncodingRaw) {
+            st = load_mapped_fd(ctx, path, fd, &d, (uint64_t)off, 0, swap, &v);
+        } else {
+            int gfd = dup(fd);
+            gzFile gz = gfd >= 0 && lseek(gfd, off, SEEK_SET) == off ? gzdopen(gfd, "rb") : NULL;
+            if (!gz) {
+                if (gfd >= 0) close(gfd);
+                st = ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot read the gzip data", path);
+            } else {
+                st = load_gz_stream(ctx, path, gz, &d, swap, &v);
+            }
+        }
+        fclose(nio->dataFile);
+        nio->dataFile = NULL;
+        nrrdNuke(n);
+        nrrdIoStateNix(nio);
+        if (!st) *out = v;
+        return st;
+    }
+    if (nio->dataFile) fclose(nio->dataFile);
+    nio->dataFile = NULL;
+    nrrdIoStateNix(nio);
     const void *data = n->data;
     float *conv = NULL;
     if (!st && convert) {
