@@ -167,6 +167,19 @@ scripted)
     kill -0 $VPID 2>/dev/null && { bad "did not quit mid-frame"; kill $VPID; }
     wait $VPID; st=$?; VPID=""
     [ "$st" = 0 ] && ok || bad "quit mid-frame: status $st"
+    # half resolution while moving: the benchmark camera never stops
+    (cd "$T" && "$RTRT" view --size 200x150 --lowres --benchmark-camera --frames 6 --screenshot "$T/lo.png" >"$T/out" 2>"$T/err")
+    "$PNGDIFF" "$T/lo.png" | grep -q "size 100x75" && ok || bad "--lowres while moving: $("$PNGDIFF" "$T/lo.png")"
+    # the rest of rtrt does not need SDL: without the viewer module, view fails
+    # in one line and render still works; rtrt itself does not link SDL
+    mkdir "$T/nosdl" && cp "$RTRT" "$T/nosdl/rtrt"
+    "$T/nosdl/rtrt" view >"$T/out" 2>"$T/err"
+    st=$?
+    [ "$st" = 1 ] && [ "$(wc -l <"$T/err")" = 1 ] && grep -q "viewer is unavailable" "$T/err" && ok || bad "no module: status $st: $(cat "$T/err")"
+    "$T/nosdl/rtrt" render --size 32x32 -o "$T/nosdl/x.png" --quiet && [ -s "$T/nosdl/x.png" ] && ok || bad "render without the module"
+    if command -v readelf >/dev/null; then
+        readelf -d "$RTRT" | grep -qi sdl && bad "rtrt links SDL" || ok
+    fi
     # no display at all
     env -u DISPLAY -u WAYLAND_DISPLAY "$RTRT" view >"$T/out" 2>"$T/err"
     st=$?
