@@ -144,11 +144,27 @@ static void draw_overlay(viewer *vw)
     }
 }
 
-static void show(viewer *vw, const uint8_t *rgba, int w, int h)
+/* Shows a frame: the renderer's pixels go straight into the locked texture
+ * (one copy, not two: the display thread shares the cores with the workers). */
+static void show(viewer *vw, rtrt_renderer *r, int w, int h)
 {
     if (make_texture(vw, w, h)) return;
-    SDL_UpdateTexture(vw->tex, NULL, rgba, w * 4);
-    SDL_RenderClear(vw->sdl);
+    void *px = NULL;
+    int pitch = 0;
+    if (SDL_LockTexture(vw->tex, NULL, &px, &pitch) == 0 && pitch == w * 4) {
+        if (vw->frameless)
+            rtrt_frameless_read_rgba(r, px);
+        else
+            rtrt_renderer_read_rgba(r, px);
+        SDL_UnlockTexture(vw->tex);
+    } else {
+        if (px) SDL_UnlockTexture(vw->tex);
+        if (vw->frameless)
+            rtrt_frameless_read_rgba(r, vw->rgba);
+        else
+            rtrt_renderer_read_rgba(r, vw->rgba);
+        SDL_UpdateTexture(vw->tex, NULL, vw->rgba, w * 4);
+    }
     SDL_RenderCopy(vw->sdl, vw->tex, NULL, NULL); /* a half-size frame is stretched */
     draw_overlay(vw);
     SDL_RenderPresent(vw->sdl);
@@ -398,6 +414,13 @@ int rtrt_view_main(int argc, char **argv)
         fprintf(stderr, "rtrt view: no display (DISPLAY is not set); use rtrt render for images\n");
         return EXIT_RUNTIME;
     }
+    /* The frame is ready-made pixels: a plain copy to the window is all the
+     * display needs. A GL renderer can be a software rasteriser (llvmpipe
+     * under Xvfb or without a GPU) that takes the workers' cores away.
+     * RTRT_VIEW_RENDERER=opengl (or any SDL driver name) overrides. */
+    const char *drv = getenv("RTRT_VIEW_RENDERER");
+    SDL_SetHint(SDL_HINT_RENDER_DRIVER, drv && *drv ? drv : "software");
+    SDL_SetHint(SDL_HINT_FRAMEBUFFER_ACCELERATION, "0");
     if (SDL_Init(SDL_INIT_VIDEO) != 0) {
         fprintf(stderr, "rtrt view: cannot open the display: %s\n", SDL_GetError());
         return EXIT_RUNTIME;
@@ -424,6 +447,8 @@ int rtrt_view_main(int argc, char **argv)
         vw.iso_step = (mx - mn) / 200.0f > 0 ? (mx - mn) / 200.0f : 1.0f;
     }
     vw.win = SDL_CreateWindow("rtrt", SDL_WINDOWPOS_UNDEFINED, SDL_WINDOWPOS_UNDEFINED, vw.w, vw.h, SDL_WINDOW_RESIZABLE);
+    /* no scaling filter work for the display thread: nearest is enough for half-size frames */
+    SDL_SetHint(SDL_HINT_RENDER_SCALE_QUALITY, "0");
     vw.sdl = vw.win ? SDL_CreateRenderer(vw.win, -1, 0) : NULL;
     vw.rgba = malloc(4 * (size_t)vw.w * vw.h);
     if (!vw.win || !vw.sdl || !vw.rgba || rtrt_renderer_create(s.ctx, s.scene, vw.w, vw.h, &vw.hi) ||
@@ -476,8 +501,7 @@ int rtrt_view_main(int argc, char **argv)
                     }
                 }
             }
-            rtrt_frameless_read_rgba(vw.hi, vw.rgba);
-            show(&vw, vw.rgba, vw.w, vw.h);
+            show(&vw, vw.hi, vw.w, vw.h);
             frames_done++;
             SDL_Delay(8); /* the display refreshes at its own rate */
         } else if (!idle) {
@@ -508,8 +532,7 @@ int rtrt_view_main(int argc, char **argv)
                 /* the previous frame is complete: show it while this one renders */
                 int w = shown == vw.lo ? (vw.w / 2 > 0 ? vw.w / 2 : 1) : vw.w;
                 int h = shown == vw.lo ? (vw.h / 2 > 0 ? vw.h / 2 : 1) : vw.h;
-                rtrt_renderer_read_rgba(shown, vw.rgba);
-                show(&vw, vw.rgba, w, h);
+                show(&vw, shown, w, h);
                 record_frame(&vw, shown);
                 frames_done++;
                 if (o.benchmark_camera && shown_pending) {
