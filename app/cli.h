@@ -89,6 +89,9 @@ void cli_error(const cli_options *o, const char *fmt, ...) __attribute__((format
 int cmd_render(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
 int cmd_bench_barrier(cli_options *o);
+/* Times `episodes` barrier episodes on `threads` threads (rtrt's barrier, or
+ * pthread_barrier_wait): mean and median per-episode latency in ns. */
+int bench_barrier_time(int threads, int episodes, int use_pthread, double *mean, double *median, double *total_s);
 int cmd_info(int argc, char **argv);
 int cmd_simulate(int argc, char **argv);
 int cmd_plot(int argc, char **argv);

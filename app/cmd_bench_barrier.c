@@ -42,8 +42,7 @@ static int cmp_u64(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
-/* Times episodes; returns mean and median per-episode latency in ns. */
-static int time_barrier(int threads, int episodes, int use_pthread, double *mean, double *median, double *total_s)
+int bench_barrier_time(int threads, int episodes, int use_pthread, double *mean, double *median, double *total_s)
 {
     barrier rb;
     pthread_barrier_t pb;
@@ -97,8 +96,8 @@ int cmd_bench_barrier(cli_options *o)
         return EXIT_USAGE;
     }
     double rm, rmed, rt, pm, pmed, pt;
-    if (time_barrier(threads, o->episodes, 0, &rm, &rmed, &rt) ||
-        time_barrier(threads, o->episodes, 1, &pm, &pmed, &pt)) {
+    if (bench_barrier_time(threads, o->episodes, 0, &rm, &rmed, &rt) ||
+        bench_barrier_time(threads, o->episodes, 1, &pm, &pmed, &pt)) {
         cli_error(o, "cannot start %d threads", threads);
         return EXIT_RUNTIME;
     }

@@ -11,14 +11,9 @@
 
 #include "cli.h"
 #include "json_file.h"
+#include "../src/core/text.h"
 
 extern char **environ;
-
-static int has_suffix(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), m = strlen(suffix);
-    return n >= m && strcasecmp(s + n - m, suffix) == 0;
-}
 
 /* A colour ramp from dark blue (small) to yellow (large), t in [0,1]. */
 static void ramp(double t, char *out)
@@ -264,8 +259,8 @@ int cmd_plot(int argc, char **argv)
         fprintf(stderr, "rtrt plot: needs FILE and -o OUT.png|OUT.svg\n");
         return EXIT_USAGE;
     }
-    int png = has_suffix(out, ".png");
-    if (!png && !has_suffix(out, ".svg")) {
+    int png = text_has_suffix(out, ".png");
+    if (!png && !text_has_suffix(out, ".svg")) {
         fprintf(stderr, "rtrt plot: output '%s' must end in .png or .svg\n", out);
         return EXIT_USAGE;
     }

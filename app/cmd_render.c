@@ -7,12 +7,7 @@
 
 #include "../src/core/clock.h"
 #include "cli.h"
-
-static int has_suffix(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), m = strlen(suffix);
-    return n >= m && strcasecmp(s + n - m, suffix) == 0;
-}
+#include "../src/core/text.h"
 
 /* OUT.png -> OUT-depth.pfm */
 static void aov_path(const char *out, const char *what, char *buf, size_t size)
@@ -28,7 +23,7 @@ int cmd_render(int argc, char **argv)
     cli_options o;
     int rc = cli_parse(argc, argv, 2, CMD_RENDER, "render", &o);
     if (rc) return rc < 0 ? EXIT_OK : rc;
-    if (!has_suffix(o.output, ".png") && !has_suffix(o.output, ".ppm")) {
+    if (!text_has_suffix(o.output, ".png") && !text_has_suffix(o.output, ".ppm")) {
         cli_error(&o, "output '%s' must end in .png or .ppm", o.output);
         return EXIT_USAGE;
     }

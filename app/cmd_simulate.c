@@ -8,7 +8,6 @@
 #include <string.h>
 
 #include "../src/core/clock.h"
-#include "../src/par/barrier.h"
 #include "../src/par/jobqueue.h"
 #include "../src/sim/schedule_sim.h"
 #include "cli.h"
@@ -33,29 +32,6 @@ static void *hammer_thread(void *arg)
     return NULL;
 }
 
-typedef struct bar_arg {
-    barrier *b;
-    int episodes;
-    uint64_t *lat;
-} bar_arg;
-
-static void *bar_thread(void *arg)
-{
-    bar_arg *a = arg;
-    for (int e = 0; e < a->episodes; e++) {
-        uint64_t t0 = a->lat ? clock_now_ns() : 0;
-        barrier_wait(a->b);
-        if (a->lat) a->lat[e] = clock_now_ns() - t0;
-    }
-    return NULL;
-}
-
-static int cmp_u64(const void *a, const void *b)
-{
-    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
-    return x < y ? -1 : x > y;
-}
-
 static void measure_costs(sim_params *p, int have_claim, int have_serial, int have_barrier)
 {
     _Alignas(64) static atomic_uint counter;
@@ -78,18 +54,9 @@ static void measure_costs(sim_params *p, int have_claim, int have_serial, int ha
         p->serial_ns = (double)(clock_now_ns() - t0) / (2.0 * OPS);
     }
     if (!have_barrier) {
-        enum { EP = 20000 };
-        barrier bar;
-        barrier_init(&bar, 2, 0);
-        uint64_t *lat = malloc(sizeof(uint64_t) * EP);
-        bar_arg x = {&bar, EP, lat}, y = {&bar, EP, NULL};
-        pthread_t t;
-        pthread_create(&t, NULL, bar_thread, &y);
-        bar_thread(&x);
-        pthread_join(t, NULL);
-        qsort(lat, EP, sizeof *lat, cmp_u64);
-        p->barrier_per_proc_ns = (double)lat[EP / 2] / 2.0;
-        free(lat);
+        /* the same measurement as `rtrt bench barrier`, 2 threads: half of it per arrival */
+        double mean, median, total;
+        p->barrier_per_proc_ns = bench_barrier_time(2, 20000, 0, &mean, &median, &total) ? 100.0 : median / 2.0;
     }
 }
 

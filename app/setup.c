@@ -5,18 +5,13 @@
 
 #include "../src/core/vec.h"
 #include "cli.h"
-
-static int has_suffix(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), m = strlen(suffix);
-    return n >= m && strcasecmp(s + n - m, suffix) == 0;
-}
+#include "../src/core/text.h"
 
 static int is_volume_file(const cli_options *o)
 {
     const char *p = o->input;
-    return o->have_dims || has_suffix(p, ".nii") || has_suffix(p, ".nii.gz") || has_suffix(p, ".hdr") ||
-           has_suffix(p, ".nrrd") || has_suffix(p, ".nhdr");
+    return o->have_dims || text_has_suffix(p, ".nii") || text_has_suffix(p, ".nii.gz") || text_has_suffix(p, ".hdr") ||
+           text_has_suffix(p, ".nrrd") || text_has_suffix(p, ".nhdr");
 }
 
 /* The palette for isosurfaces without --iso-color: skin, bone, then two accents. */
@@ -94,8 +89,8 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
         rtrt_scene_bounds(s->scene, &lo, &hi);
         /* NIfTI is RAS (z up, y to the face); a raw or NRRD slice stack most
          * often has image rows running down (y down) and slices along z */
-        int nifti = !o->have_dims && (has_suffix(o->input, ".nii") || has_suffix(o->input, ".nii.gz") ||
-                                      has_suffix(o->input, ".hdr"));
+        int nifti = !o->have_dims && (text_has_suffix(o->input, ".nii") || text_has_suffix(o->input, ".nii.gz") ||
+                                      text_has_suffix(o->input, ".hdr"));
         cam = nifti ? rtrt_camera_frame_bounds_from(lo, hi, 40.0f, (rtrt_vec3){0.55f, 0.8f, 0.25f}, (rtrt_vec3){0, 0, 1})
                     : rtrt_camera_frame_bounds_from(lo, hi, 40.0f, (rtrt_vec3){-0.55f, -0.25f, 0.8f}, (rtrt_vec3){0, -1, 0});
     } else {

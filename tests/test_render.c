@@ -12,25 +12,41 @@
 static const rtrt_camera cam0 = {{3.9f, 2.2f, 4.5f}, {-0.5f, 1.1f, -1.0f}, {0, 1, 0}, 50.0f};
 static const rtrt_camera cam1 = {{-3.0f, 3.0f, 3.0f}, {0.5f, 1.0f, -0.5f}, {0, 1, 0}, 60.0f};
 
-static uint8_t *render(int threads, rtrt_schedule sched, rtrt_camera cam, int spp)
-{
+/* The default room with a renderer of W x H on `threads` workers. */
+typedef struct room {
     rtrt_context *ctx;
     rtrt_scene *s;
     rtrt_renderer *r;
-    if (rtrt_context_create(&(rtrt_context_desc){threads, 0}, &ctx)) return NULL;
-    rtrt_scene_create_default(ctx, &s);
-    rtrt_renderer_create(ctx, s, W, H, &r);
+} room;
+
+static room room_open(int threads)
+{
+    room m;
+    rtrt_context_create(&(rtrt_context_desc){threads, 0}, &m.ctx);
+    rtrt_scene_create_default(m.ctx, &m.s);
+    rtrt_renderer_create(m.ctx, m.s, W, H, &m.r);
+    return m;
+}
+
+static void room_close(room *m)
+{
+    rtrt_renderer_destroy(m->r);
+    rtrt_scene_destroy(m->s);
+    rtrt_context_destroy(m->ctx);
+}
+
+static uint8_t *render(int threads, rtrt_schedule sched, rtrt_camera cam, int spp)
+{
+    room m = room_open(threads);
     rtrt_frame_desc f = {cam, sched, 0, 0, spp, 0, 0, 0};
     uint8_t *img = malloc(4 * W * H);
-    if (rtrt_render_frame(r, &f) == RTRT_OK)
-        rtrt_renderer_read_rgba(r, img);
+    if (rtrt_render_frame(m.r, &f) == RTRT_OK)
+        rtrt_renderer_read_rgba(m.r, img);
     else {
         free(img);
         img = NULL;
     }
-    rtrt_renderer_destroy(r);
-    rtrt_scene_destroy(s);
-    rtrt_context_destroy(ctx);
+    room_close(&m);
     return img;
 }
 
@@ -76,12 +92,10 @@ static void test_determinism(void)
 
 static void test_tiles_once(void)
 {
-    rtrt_context *ctx;
-    rtrt_scene *s;
-    rtrt_renderer *r;
-    rtrt_context_create(&(rtrt_context_desc){3, 0}, &ctx);
-    rtrt_scene_create_default(ctx, &s);
-    rtrt_renderer_create(ctx, s, W, H, &r);
+    room m = room_open(3);
+    rtrt_context *ctx = m.ctx;
+    (void)ctx;
+    rtrt_renderer *r = m.r;
     int tx, ty;
     rtrt_renderer_tile_grid(r, &tx, &ty);
     CHECK(tx == 4 && ty == 18, "tile grid %dx%d", tx, ty);
@@ -111,21 +125,17 @@ static void test_tiles_once(void)
               (unsigned long long)st.rays);
         free(count);
     }
-    rtrt_renderer_destroy(r);
-    rtrt_scene_destroy(s);
-    rtrt_context_destroy(ctx);
+    room_close(&m);
 }
 
 static void test_double_buffer(void)
 {
     uint8_t *a = render(2, (rtrt_schedule){RTRT_SCHEDULE_LINEAR, 0}, cam0, 1);
     uint8_t *b = render(2, (rtrt_schedule){RTRT_SCHEDULE_LINEAR, 0}, cam1, 1);
-    rtrt_context *ctx;
-    rtrt_scene *s;
-    rtrt_renderer *r;
-    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
-    rtrt_scene_create_default(ctx, &s);
-    rtrt_renderer_create(ctx, s, W, H, &r);
+    room m = room_open(2);
+    rtrt_context *ctx = m.ctx;
+    (void)ctx;
+    rtrt_renderer *r = m.r;
     uint8_t *img = malloc(4 * W * H);
     rtrt_frame_desc f = {cam0, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0, 0};
     /* pipelined: frame k is read while frame k+1 renders */
@@ -145,20 +155,16 @@ static void test_double_buffer(void)
     free(img);
     free(a);
     free(b);
-    rtrt_renderer_destroy(r);
-    rtrt_scene_destroy(s);
-    rtrt_context_destroy(ctx);
+    room_close(&m);
 }
 
 static void test_accumulate(void)
 {
     uint8_t *one = render(2, (rtrt_schedule){RTRT_SCHEDULE_LINEAR, 0}, cam0, 4);
-    rtrt_context *ctx;
-    rtrt_scene *s;
-    rtrt_renderer *r;
-    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
-    rtrt_scene_create_default(ctx, &s);
-    rtrt_renderer_create(ctx, s, W, H, &r);
+    room m = room_open(2);
+    rtrt_context *ctx = m.ctx;
+    (void)ctx;
+    rtrt_renderer *r = m.r;
     rtrt_frame_desc f = {cam0, {RTRT_SCHEDULE_FIXED, 2}, 0, 0, 1, 0, 0, 0};
     for (int k = 0; k < 4; k++) {
         f.accumulate = k > 0;
@@ -174,9 +180,7 @@ static void test_accumulate(void)
     free(single);
     free(img);
     free(one);
-    rtrt_renderer_destroy(r);
-    rtrt_scene_destroy(s);
-    rtrt_context_destroy(ctx);
+    room_close(&m);
 }
 
 static void test_errors(void)
@@ -207,12 +211,10 @@ static void test_errors(void)
 
 static void test_frameless(void)
 {
-    rtrt_context *ctx;
-    rtrt_scene *s;
-    rtrt_renderer *r;
-    rtrt_context_create(&(rtrt_context_desc){3, 0}, &ctx);
-    rtrt_scene_create_default(ctx, &s);
-    rtrt_renderer_create(ctx, s, W, H, &r);
+    room m = room_open(3);
+    rtrt_context *ctx = m.ctx;
+    (void)ctx;
+    rtrt_renderer *r = m.r;
     rtrt_frame_desc f = {cam0, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0, 0};
     CHECK(rtrt_frameless_start(r, &f, 0.0f) == RTRT_OK, "start");
     CHECK(rtrt_render_frame(r, &f) == RTRT_ERR_INVALID_ARGUMENT, "framed submit refused while frameless runs");
@@ -224,12 +226,15 @@ static void test_frameless(void)
         nanosleep(&ts, NULL);
     }
     CHECK(seen >= t_in, "new camera never reached the pixels");
-    /* wait until every pixel has been rendered at least twice more */
-    uint64_t start = rtrt_frameless_pixels(r);
-    for (int i = 0; i < 50000 && rtrt_frameless_pixels(r) < start + 2 * W * H; i++) {
+    /* wait until every worker has gone over all its pixels twice more (a
+     * starved worker leaves its pixels stale: that is frameless) */
+    uint64_t start = rtrt_frameless_passes(r);
+    for (int i = 0; i < 200000 && rtrt_frameless_passes(r) < start + 2; i++) {
         struct timespec ts = {0, 100000};
         nanosleep(&ts, NULL);
     }
+    CHECK(rtrt_frameless_passes(r) >= start + 2 && rtrt_frameless_pixels(r) >= 2 * (uint64_t)(W * H),
+          "frameless workers stalled");
     uint8_t *img = malloc(4 * W * H);
     rtrt_frameless_read_rgba(r, img);
     check_content(img, "frameless");
@@ -242,9 +247,7 @@ static void test_frameless(void)
     CHECK(rtrt_render_frame(r, &f) == RTRT_OK, "framed rendering after stop");
     free(img);
     free(ref);
-    rtrt_renderer_destroy(r);
-    rtrt_scene_destroy(s);
-    rtrt_context_destroy(ctx);
+    room_close(&m);
 }
 
 TEST_MAIN({"determinism", test_determinism}, {"tiles_once", test_tiles_once}, {"double_buffer", test_double_buffer},

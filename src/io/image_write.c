@@ -9,18 +9,7 @@
 #include <unistd.h>
 
 #include "../core/context.h"
-
-static int ends_with(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), m = strlen(suffix);
-    if (n < m) return 0;
-    for (size_t i = 0; i < m; i++) {
-        char a = s[n - m + i], b = suffix[i];
-        if (a >= 'A' && a <= 'Z') a = (char)(a - 'A' + 'a');
-        if (a != b) return 0;
-    }
-    return 1;
-}
+#include "../core/text.h"
 
 typedef struct tmpfile_out {
     char tmp[4096];
@@ -91,7 +80,7 @@ static int write_ppm(FILE *f, const uint8_t *rgba, int w, int h)
 
 rtrt_status rtrt_image_write(rtrt_context *ctx, const char *path, const uint8_t *rgba, int w, int h)
 {
-    int png = ends_with(path, ".png"), ppm = ends_with(path, ".ppm");
+    int png = text_has_suffix(path, ".png"), ppm = text_has_suffix(path, ".ppm");
     if (!png && !ppm)
         return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "%s: unknown image type (use .png or .ppm)", path);
     if (w < 1 || h < 1) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "%s: empty image", path);

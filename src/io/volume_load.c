@@ -14,17 +14,12 @@
 #include <zlib.h>
 
 #include "../volume/volume.h"
+#include "../core/text.h"
 
 static int host_big_endian(void)
 {
     const uint16_t one = 1;
     return *(const uint8_t *)&one == 0;
-}
-
-static int has_suffix(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), m = strlen(suffix);
-    return n >= m && strcasecmp(s + n - m, suffix) == 0;
 }
 
 static uint64_t voxel_bytes(const rtrt_volume_desc *d)
@@ -195,7 +190,7 @@ static rtrt_status nifti_precheck(rtrt_context *ctx, const char *path)
         dim0 = (int16_t)__builtin_bswap16((uint16_t)dim0);
     }
     int magic = memcmp(h + 344, "n+1", 4) == 0 || memcmp(h + 344, "ni1", 4) == 0;
-    if (size != 348 || (!magic && !has_suffix(path, ".hdr")))
+    if (size != 348 || (!magic && !text_has_suffix(path, ".hdr")))
         return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: not a NIfTI-1 file (no 348-byte header with magic n+1)", path);
     if (dim0 < 3 || dim0 > 7)
         return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: header declares %d dimensions, not a 3D volume", path, dim0);
@@ -225,7 +220,7 @@ static rtrt_status load_nifti(rtrt_context *ctx, const char *path, int no_bricki
             if (!(d.spacing[a] > 0.0f) || !isfinite(d.spacing[a])) d.spacing[a] = 1.0f;
         int swap = nim->byteorder != nifti_short_order();
         uint64_t offset = (uint64_t)nim->iname_offset;
-        if (has_suffix(nim->iname, ".gz"))
+        if (text_has_suffix(nim->iname, ".gz"))
             st = load_gz_slices(ctx, path, nim->iname, offset, &d, swap, out);
         else
             st = load_mapped(ctx, nim->iname, &d, offset, 0, swap, out);
@@ -369,9 +364,9 @@ reload:
 rtrt_status rtrt_volume_load(rtrt_context *ctx, const char *path, int no_bricking, rtrt_volume **out)
 {
     *out = NULL;
-    if (has_suffix(path, ".nii") || has_suffix(path, ".nii.gz") || has_suffix(path, ".hdr"))
+    if (text_has_suffix(path, ".nii") || text_has_suffix(path, ".nii.gz") || text_has_suffix(path, ".hdr"))
         return load_nifti(ctx, path, no_bricking, out);
-    if (has_suffix(path, ".nrrd") || has_suffix(path, ".nhdr")) return load_nrrd(ctx, path, no_bricking, out);
+    if (text_has_suffix(path, ".nrrd") || text_has_suffix(path, ".nhdr")) return load_nrrd(ctx, path, no_bricking, out);
     return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED,
                     "%s: unknown volume format (.nrrd, .nhdr, .nii, .nii.gz; raw files need --dims and --type)", path);
 }

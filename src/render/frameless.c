@@ -16,6 +16,7 @@ typedef struct fl_worker {
     _Alignas(64) atomic_uint_least64_t seen_version; /* newest camera this worker has finished pixels with */
     atomic_uint_least64_t seen_ns;
     atomic_uint_least64_t pixels;
+    atomic_uint_least64_t passes; /* complete passes over this worker's pixels */
     uint32_t *chunks;
     uint32_t chunk_count;
 } fl_worker;
@@ -113,6 +114,8 @@ static void fl_task(void *arg, int worker)
             }
         }
         pass++; /* later passes jitter: the image refines while still */
+        if (!atomic_load_explicit(&fl->stop, memory_order_relaxed))
+            atomic_fetch_add_explicit(&me->passes, 1, memory_order_relaxed);
     }
     free(styles);
 }
@@ -172,6 +175,7 @@ rtrt_status rtrt_frameless_start(rtrt_renderer *r, const rtrt_frame_desc *f, flo
         atomic_init(&wk->seen_version, UINT64_MAX);
         atomic_init(&wk->seen_ns, 0);
         atomic_init(&wk->pixels, 0);
+        atomic_init(&wk->passes, 0);
         wk->chunks = malloc(sizeof(uint32_t) * (chunks / (uint32_t)fl->threads + 1));
         if (!wk->chunks) {
             fl_free(fl);
@@ -228,6 +232,18 @@ uint64_t rtrt_frameless_pixels(const rtrt_renderer *r)
     if (fl)
         for (int w = 0; w < fl->threads; w++) n += atomic_load_explicit(&fl->w[w].pixels, memory_order_relaxed);
     return n;
+}
+
+uint64_t rtrt_frameless_passes(const rtrt_renderer *r)
+{
+    const struct frameless *fl = r->fl;
+    if (!fl) return 0;
+    uint64_t least = UINT64_MAX;
+    for (int w = 0; w < fl->threads; w++) {
+        uint64_t p = atomic_load_explicit(&fl->w[w].passes, memory_order_relaxed);
+        least = p < least ? p : least;
+    }
+    return least;
 }
 
 void rtrt_frameless_read_rgba(const rtrt_renderer *r, uint8_t *rgba)
