@@ -26,6 +26,8 @@ find_path(NIFTI_INCLUDE nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
 find_library(TEEM_LIB teem PATHS /usr/lib REQUIRED)
 find_library(MATH_LIB m REQUIRED)
 find_library(CJSON_LIB cjson REQUIRED)
+find_library(ASSIMP_LIB assimp REQUIRED)
+find_library(YAML_LIB yaml REQUIRED)
 find_path(CJSON_INCLUDE cjson/cJSON.h REQUIRED)
 
 add_library(rtrt_core STATIC
@@ -36,12 +38,12 @@ add_library(rtrt_core STATIC
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/renderer.c
   src/render/frameless.c
   src/volume/volume.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c
-  src/io/image_write.c src/io/volume_load.c
+  src/io/image_write.c src/io/volume_load.c src/io/mesh_load.c src/io/scene_load.c
   src/sim/schedule_sim.c)
 set_target_properties(rtrt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(rtrt_core PUBLIC include)
 target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE})
-target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI_LIB} ${TEEM_LIB}
+target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI_LIB} ${TEEM_LIB} ${ASSIMP_LIB} ${YAML_LIB}
   Threads::Threads ${MATH_LIB})
 
 add_executable(rtrt app/main.c app/cli.c app/setup.c app/cmd_render.c app/cmd_bench.c

@@ -38,7 +38,11 @@ test-tsan: deps
 	@cmake --build $(BUILD)-tsan -j $(JOBS)
 	cd $(BUILD)-tsan && TSAN_OPTIONS=halt_on_error=1 ctest --output-on-failure -j $(JOBS) -L threads
 
-bench: all
+# The large-mesh scene's 1,048,576-triangle knot is generated, not shipped.
+scenes/meshes/knot-1m.ply: scripts/trefoil_mesh.py
+	python3 scripts/trefoil_mesh.py $@ 4096 128
+
+bench: all scenes/meshes/knot-1m.ply
 	sh bench/run_all.sh
 
 clean:

@@ -78,8 +78,8 @@ static const char *const command_usage[] = {
                   "  per-thread busy time and load imbalance.",
     [CMD_BARRIER] = "rtrt bench barrier [options]\n"
                     "  Times rtrt's frame barrier against pthread_barrier_wait.",
-    [CMD_INFO] = "rtrt info VOLUME [options]\n"
-                 "  Prints what a volume holds: dimensions, type, spacing, range, memory.",
+    [CMD_INFO] = "rtrt info FILE [options]\n"
+                 "  Prints what a scene, mesh or volume holds: counts, bounds, materials, memory.",
     [CMD_VIEW] = "rtrt view [SCENE|VOLUME] [options]\n"
                  "  Opens a window and ray traces every frame live (SDL2). Press h or F1 for the controls.",
 };
@@ -241,6 +241,7 @@ int cli_parse(int argc, char **argv, int first, int command, const char *name, c
             bad = parse_dims(v, d, 2, 1, 32768);
             o->width = d[0];
             o->height = d[1];
+            o->have_size = 1;
             break;
         }
         case O_THREADS: bad = parse_int(v, 1, 1024, &o->threads); break;

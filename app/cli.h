@@ -18,6 +18,7 @@ typedef struct cli_options {
     const char *input;
     const char *output;
     int width, height;
+    int have_size;
     int threads;
     rtrt_schedule schedule;
     int spp, max_depth, no_shadows;
@@ -79,6 +80,8 @@ typedef struct cli_setup {
     rtrt_volume_style style;
     rtrt_camera camera;
     rtrt_frame_desc frame;
+    int width, height;          /* image size: the command line's, else the scene file's */
+    int spp, max_depth, no_shadows; /* the scene file's render settings */
 } cli_setup;
 
 int cli_setup_create(const cli_options *o, cli_setup *s);

@@ -133,6 +133,8 @@ int cmd_bench(int argc, char **argv)
     if (rc) return rc < 0 ? EXIT_OK : rc;
     cli_setup s;
     if ((rc = cli_setup_create(&o, &s))) return rc;
+    o.width = s.width; /* a scene file may set the size */
+    o.height = s.height;
     if (o.sweep && !s.volume) {
         cli_error(&o, "--iso-sweep needs a volume");
         cli_setup_destroy(&s);

@@ -29,13 +29,15 @@ int cmd_render(int argc, char **argv)
     }
     cli_setup s;
     if ((rc = cli_setup_create(&o, &s))) return rc;
+    o.width = s.width; /* a scene file may set the size */
+    o.height = s.height;
     rtrt_renderer *r;
     if (rtrt_renderer_create(s.ctx, s.scene, o.width, o.height, &r)) {
         cli_error(&o, "%s", rtrt_context_last_error(s.ctx));
         cli_setup_destroy(&s);
         return EXIT_RUNTIME;
     }
-    int passes = o.spp > 0 ? o.spp : 1;
+    int passes = s.frame.spp > 0 ? s.frame.spp : 1;
     rtrt_frame_desc f = s.frame;
     f.spp = 1;
     uint64_t t0 = clock_now_ns(), frame_ns = 0, rays = 0, last_print = 0;

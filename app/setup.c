@@ -35,6 +35,9 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
         return EXIT_RUNTIME;
     }
     rtrt_camera cam = {{2.9f, 2.3f, 3.3f}, {-0.1f, 1.0f, -0.2f}, {0, 1, 0}, 55.0f};
+    int key_light = 0;
+    s->width = o->width;
+    s->height = o->height;
     if (!o->input) {
         if (rtrt_scene_create_default(s->ctx, &s->scene)) return fail(o, s, "cannot build the default scene");
     } else if (is_volume_file(o)) {
@@ -93,8 +96,42 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
                                       text_has_suffix(o->input, ".hdr"));
         cam = nifti ? rtrt_camera_frame_bounds_from(lo, hi, 40.0f, (rtrt_vec3){0.55f, 0.8f, 0.25f}, (rtrt_vec3){0, 0, 1})
                     : rtrt_camera_frame_bounds_from(lo, hi, 40.0f, (rtrt_vec3){-0.55f, -0.25f, 0.8f}, (rtrt_vec3){0, -1, 0});
+    } else if (text_has_suffix(o->input, ".json") || text_has_suffix(o->input, ".yaml") ||
+               text_has_suffix(o->input, ".yml")) {
+        rtrt_scene_settings set;
+        if (rtrt_scene_load(s->ctx, o->input, &s->scene, &set)) {
+            cli_error(o, "%s", rtrt_context_last_error(s->ctx));
+            cli_setup_destroy(s);
+            return EXIT_RUNTIME;
+        }
+        rtrt_vec3 lo, hi;
+        rtrt_scene_bounds(s->scene, &lo, &hi);
+        cam = set.have_camera ? set.camera : rtrt_camera_frame_bounds(lo, hi, 40.0f);
+        /* the file's render settings, where the command line says nothing */
+        if (!o->have_size && set.width) s->width = set.width, s->height = set.height;
+        s->spp = set.spp;
+        s->max_depth = set.max_depth;
+        s->no_shadows = set.shadows == 0;
+    } else if (rtrt_mesh_format_supported(o->input)) {
+        /* a mesh alone: its own materials, a key light, a camera that frames it */
+        if (rtrt_scene_create(s->ctx, &s->scene)) return fail(o, s, "cannot create a scene");
+        if (rtrt_scene_add_mesh_file(s->scene, o->input, NULL, UINT32_MAX) || rtrt_scene_commit(s->scene)) {
+            cli_error(o, "%s", rtrt_context_last_error(s->ctx));
+            cli_setup_destroy(s);
+            return EXIT_RUNTIME;
+        }
+        rtrt_scene_set_background(s->scene, (rtrt_vec3){0.06f, 0.07f, 0.09f});
+        rtrt_ambient amb = {{0.30f, 0.30f, 0.33f}, {0.10f, 0.09f, 0.08f}, {0, 1, 0}};
+        rtrt_scene_set_ambient(s->scene, &amb);
+        rtrt_vec3 lo, hi;
+        rtrt_scene_bounds(s->scene, &lo, &hi);
+        cam = rtrt_camera_frame_bounds(lo, hi, 40.0f);
+        key_light = 1;
     } else {
-        cli_error(o, "%s: unknown input type (volumes: .nrrd, .nhdr, .nii, .nii.gz, or raw with --dims)", o->input);
+        cli_error(o,
+                  "%s: unknown input type (scenes: .json; meshes: .obj, .ply, .gltf, .glb, .stl, ...; volumes: .nrrd, "
+                  ".nhdr, .nii, .nii.gz, or raw with --dims)",
+                  o->input);
         cli_setup_destroy(s);
         return EXIT_RUNTIME;
     }
@@ -103,7 +140,7 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
     if (o->have_up) cam.up = o->up;
     if (o->have_fov) cam.fov_deg = o->fov;
     s->camera = cam;
-    if (s->volume && !o->mip) {
+    if ((s->volume && !o->mip) || key_light) {
         /* key light from above and to the left of the viewer */
         vec3 eye = v3(cam.eye.x, cam.eye.y, cam.eye.z), look = v3(cam.look.x, cam.look.y, cam.look.z);
         vec3 fwd = v3_norm(v3_sub(look, eye)), up = v3_norm(v3(cam.up.x, cam.up.y, cam.up.z));
@@ -113,7 +150,14 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
         /* the scene is committed; lights are not part of the BVH */
         if (rtrt_scene_add_light(s->scene, &key)) return fail(o, s, "cannot add the light");
     }
-    s->frame = (rtrt_frame_desc){cam, o->schedule, o->max_depth, o->no_shadows, o->spp, 0, o->aovs, o->no_job_timing};
+    s->frame = (rtrt_frame_desc){cam,
+                                 o->schedule,
+                                 o->max_depth ? o->max_depth : s->max_depth,
+                                 o->no_shadows || s->no_shadows,
+                                 o->spp ? o->spp : s->spp,
+                                 0,
+                                 o->aovs,
+                                 o->no_job_timing};
     return EXIT_OK;
 }
 

@@ -37,3 +37,11 @@ run bench $MRI --iso-sweep 20.5:90.5 --threads 2 --frames 36
 run bench "$DATA/ch2.nii.gz" --iso 60.5 --threads 2 --frames 10
 "$R" info $MRI --json
 "$R" info "$DATA/ch2.nii.gz" --json
+
+echo "# scene files, 512x512, 2 threads"
+for f in room still-life mri-on-table; do run bench scenes/$f.json --size 512x512 --threads 2 --frames 5; done
+if [ -f scenes/meshes/knot-1m.ply ]; then
+    echo "# 1M-triangle mesh: load + BVH build, memory"
+    "$R" info scenes/large-mesh.json --json
+    run bench scenes/large-mesh.json --threads 2 --frames 5
+fi

@@ -42,6 +42,13 @@ typedef struct rtrt_vec3 {
     float x, y, z;
 } rtrt_vec3;
 
+/* Right-handed; looks from eye toward look; up is projected to the image's
+ * vertical; pixel (0,0) is the top-left corner. */
+typedef struct rtrt_camera {
+    rtrt_vec3 eye, look, up;
+    float fov_deg; /* vertical field of view in degrees */
+} rtrt_camera;
+
 /* ---- context: worker threads and error reporting ---- */
 typedef struct rtrt_context rtrt_context;
 
@@ -116,10 +123,42 @@ rtrt_status rtrt_scene_add_disc(rtrt_scene *s, rtrt_vec3 center, rtrt_vec3 norma
 rtrt_status rtrt_scene_add_cylinder(rtrt_scene *s, rtrt_vec3 base, rtrt_vec3 top, float radius,
                                     uint32_t mat);
 /* A triangle mesh: vertex positions (3 floats each) and index triples.
- * Copied. normals may be NULL (face normals are used then). */
-rtrt_status rtrt_scene_add_mesh(rtrt_scene *s, const float *positions, const float *normals,
+ * Copied. normals (3 floats a vertex) and uvs (2 floats a vertex) may be
+ * NULL (face normals are used then). */
+rtrt_status rtrt_scene_add_mesh(rtrt_scene *s, const float *positions, const float *normals, const float *uvs,
                                 size_t vertex_count, const uint32_t *indices, size_t triangle_count,
                                 uint32_t mat);
+
+/* Counts of what a scene holds (for `rtrt info` and tests). */
+typedef struct rtrt_scene_counts {
+    size_t spheres, triangles, planes, quads, boxes, discs, cylinders, volumes;
+    size_t materials, lights;
+    size_t with_normals, with_uvs; /* triangles carrying vertex normals / UVs */
+} rtrt_scene_counts;
+void rtrt_scene_count(const rtrt_scene *s, rtrt_scene_counts *out);
+
+/* Meshes from files through assimp (OBJ with MTL, PLY, glTF 2.0, STL, and
+ * the other formats assimp reads). Materials in the file become rtrt
+ * materials (diffuse/Phong), unless mat_override is not UINT32_MAX. The
+ * 4x4 row-major transform (NULL: identity) is applied to the vertices. */
+rtrt_status rtrt_scene_add_mesh_file(rtrt_scene *s, const char *path, const float *transform, uint32_t mat_override);
+/* Whether the file name's extension is a mesh format rtrt can read. */
+int rtrt_mesh_format_supported(const char *path);
+
+/* What a scene file says about rendering it; zero / -1 where it says nothing. */
+typedef struct rtrt_scene_settings {
+    int have_camera;
+    rtrt_camera camera;
+    int width, height;
+    int spp, max_depth;
+    int shadows; /* -1: not given */
+} rtrt_scene_settings;
+
+/* A scene description file (JSON; YAML also reads): camera, render settings,
+ * ambient, materials, lights, objects (primitives, meshes by file, volumes by
+ * file). Paths are relative to the file. Errors name file:line and the key.
+ * The scene comes back committed and owns the volumes it loaded. */
+rtrt_status rtrt_scene_load(rtrt_context *ctx, const char *path, rtrt_scene **out, rtrt_scene_settings *settings);
 
 /* Builds the acceleration structure (binned SAH BVH, in parallel on the
  * context's workers). Must be called after the last add and before rendering. */
@@ -189,11 +228,6 @@ rtrt_status rtrt_scene_add_volume(rtrt_scene *s, const rtrt_volume *v, rtrt_vec3
 rtrt_status rtrt_scene_set_volume_style(rtrt_scene *s, uint32_t id, const rtrt_volume_style *style);
 
 /* ---- rendering ---- */
-typedef struct rtrt_camera {
-    rtrt_vec3 eye, look, up;
-    float fov_deg; /* vertical field of view in degrees */
-} rtrt_camera;
-
 typedef enum rtrt_schedule_kind {
     RTRT_SCHEDULE_LINEAR = 0, /* job sizes decreasing linearly to one tile */
     RTRT_SCHEDULE_FIXED,      /* jobs of param tiles each */

@@ -29,7 +29,7 @@ static rtrt_scene *random_scene(rtrt_context *ctx, int tris, int spheres, unsign
             idx[3 * t + k] = (uint32_t)(3 * t + k);
         }
     }
-    if (tris) rtrt_scene_add_mesh(s, pos, NULL, 3 * (size_t)tris, idx, (size_t)tris, m);
+    if (tris) rtrt_scene_add_mesh(s, pos, NULL, NULL, 3 * (size_t)tris, idx, (size_t)tris, m);
     for (int i = 0; i < spheres; i++)
         rtrt_scene_add_sphere(s, rv(&seed, -10, 10), 0.1f + (float)test_rand(&seed), m);
     free(pos);

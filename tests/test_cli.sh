@@ -102,6 +102,33 @@ scaling)
     printf '{"kind": "rtrt-tile-costs",\n "costs_ns": [1, 2,\n' >"$T/broken.json"
     expect_status 1 "broken.json:3: invalid JSON" simulate "$T/broken.json"
     ;;
+scenes)
+    S=$(dirname "$0")/../scenes
+    # the room as a file renders as the built-in room (the knot's OBJ keeps 6 digits)
+    expect_status 0 "" render "$S/room.json" --size 160x120 --spp 1 -o "$T/file.png"
+    expect_status 0 "" render --size 160x120 -o "$T/builtin.png"
+    d=$("$PNG_DIFF" "$T/file.png" "$T/builtin.png" | sed 's/.*diff \([0-9.]*\).*/\1/')
+    awk -v d="$d" 'BEGIN { exit !(d < 0.5) }' || { echo "FAIL: room.json differs from the built-in room by $d"; fail=$((fail + 1)); }
+    expect_status 0 "" render "$S/still-life.json" --size 96x72 --spp 1 -o "$T/still.png"
+    expect_status 0 "" render "$S/mri-on-table.json" --size 96x72 --spp 1 -o "$T/mri.png"
+    for f in still mri; do
+        c=$("$PNG_DIFF" "$T/$f.png" | sed 's/.*colours \([0-9]*\).*/\1/')
+        [ "$c" -gt 40 ] || { echo "FAIL: $f.png has only $c colours"; fail=$((fail + 1)); }
+    done
+    expect_status 0 "" info "$S/room.json" --json
+    grep -q '"triangles": 6144' "$T/out" && grep -q '"spheres": 4' "$T/out" && grep -q '"cylinders": 5' "$T/out" || { echo "FAIL: info room.json: $(cat "$T/out")"; fail=$((fail + 1)); }
+    # the scene's own size is used unless --size is given
+    expect_status 0 "" render "$S/still-life.json" --spp 1 -o "$T/own.png" --quiet
+    "$PNG_DIFF" "$T/own.png" | grep -q "size 800x600" || { echo "FAIL: scene size not used"; fail=$((fail + 1)); }
+    # a mesh alone, and errors with file:line
+    printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n' >"$T/tri.obj"
+    expect_status 0 "" render "$T/tri.obj" --size 64x64 -o "$T/tri.png"
+    printf '{"objects": [\n  {"type": "sphere", "center": [0, 0, 0], "radius": 1, "colour": [1, 0, 0]}\n]}\n' >"$T/bad.json"
+    expect_status 1 "bad.json:2: unknown key 'colour'" render "$T/bad.json" -o "$T/bad.png"
+    [ ! -e "$T/bad.png" ] || { echo "FAIL: bad.png written"; fail=$((fail + 1)); }
+    printf 'this is not a mesh\n' >"$T/broken.obj"
+    expect_status 1 "broken.obj" render "$T/broken.obj" -o "$T/x.png"
+    ;;
 volume)
     B="$DATA/brain.256x256x109"
     expect_status 0 "" render "$B" --dims 256x256x109 --iso 50.5 --size 64x64 -o "$T/v.png" --aov depth,normal

@@ -26,9 +26,12 @@ add_test(NAME header.c11_pedantic
   COMMAND ${CMAKE_C_COMPILER} -std=c11 -pedantic -Werror -Wall -Wextra -fsyntax-only
           -I${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/tests/header_check.c)
 
-foreach(c usage render bench scaling volume)
+add_executable(png_diff tests/png_diff.c)
+target_link_libraries(png_diff PRIVATE PNG::PNG)
+foreach(c usage render bench scaling scenes volume)
   add_test(NAME cli.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_cli.sh $<TARGET_FILE:rtrt> ${c})
-  set_tests_properties(cli.${c} PROPERTIES TIMEOUT 300 ENVIRONMENT "RTRT_DATA=${RTRT_DATA}")
+  set_tests_properties(cli.${c} PROPERTIES TIMEOUT 300
+    ENVIRONMENT "RTRT_DATA=${RTRT_DATA};PNG_DIFF=$<TARGET_FILE:png_diff>")
 endforeach()
 rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient)
 rtrt_test(test_volume CASES sphere ramp macrocells mri mip bricking_clip render in_scene LABELS data)
@@ -36,8 +39,6 @@ rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed LABELS data)
 rtrt_test(test_sim CASES uniform one_expensive ramp overheads)
 
 # The viewer under a virtual X server (Xvfb), driven with xdotool.
-add_executable(png_diff tests/png_diff.c)
-target_link_libraries(png_diff PRIVATE PNG::PNG)
 foreach(c room volume frameless scripted)
   add_test(NAME view.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_view.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff> ${c})
   # SDL, X11 and D-Bus keep allocations until exit (and unload libraries, so
@@ -46,3 +47,4 @@ foreach(c room volume frameless scripted)
   set_tests_properties(view.${c} PROPERTIES TIMEOUT 120 LABELS "view" RUN_SERIAL TRUE
     ENVIRONMENT "RTRT_DATA=${RTRT_DATA};ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
 endforeach()
+rtrt_test(test_scene_file CASES full_scene errors mesh_formats)

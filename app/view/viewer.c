@@ -434,8 +434,8 @@ int rtrt_view_main(int argc, char **argv)
     memset(&vw, 0, sizeof vw);
     vw.opt = &o;
     vw.setup = &s;
-    vw.w = o.width;
-    vw.h = o.height;
+    vw.w = s.width;
+    vw.h = s.height;
     vw.cam = vw.home = orbit_from(s.camera);
     vw.shadows = !o.no_shadows;
     vw.lowres = o.lowres;

@@ -40,7 +40,7 @@ static rtrt_status add_knot(rtrt_scene *s, vec3 center, float scale, uint32_t ma
             uint32_t *o = idx + 6 * ((size_t)i * SIDES + k);
             o[0] = a, o[1] = c, o[2] = b, o[3] = b, o[4] = c, o[5] = d;
         }
-    st = rtrt_scene_add_mesh(s, pos, nrm, nv, idx, nt, mat);
+    st = rtrt_scene_add_mesh(s, pos, nrm, NULL, nv, idx, nt, mat);
 done:
     free(pos);
     free(nrm);

@@ -21,8 +21,13 @@ static int grow(void **items, uint32_t *count, uint32_t *cap, size_t elem, uint3
     return 0;
 }
 
-#define SCENE_RESERVE(s, name, more) \
+#define SCENE_RESERVE_(s, name, more) \
     grow((void **)&(s)->name, &(s)->name##_count, &(s)->name##_cap, sizeof *(s)->name, (more))
+
+int scene_reserve_owned(rtrt_scene *s)
+{
+    return SCENE_RESERVE_(s, owned_volumes, 1);
+}
 
 static vec3 from_api(rtrt_vec3 v) { return v3(v.x, v.y, v.z); }
 
@@ -69,12 +74,15 @@ void rtrt_scene_destroy(rtrt_scene *s)
     free(s->triangles);
     free(s->tri_shading);
     free(s->normals);
+    free(s->uvs);
     free(s->quads);
     free(s->boxes);
     free(s->discs);
     free(s->cylinders);
     free(s->planes);
     free(s->volumes);
+    for (uint32_t i = 0; i < s->owned_volumes_count; i++) rtrt_volume_destroy(s->owned_volumes[i]);
+    free(s->owned_volumes);
     free(s->leaf_refs);
     bvh_free(&s->tree);
     free(s);
@@ -84,7 +92,7 @@ rtrt_status rtrt_scene_add_material(rtrt_scene *s, const rtrt_material *m, uint3
 {
     if (m->kind > RTRT_MATERIAL_METAL || !finite3(m->color) || !finite3(m->specular) || !(m->shininess >= 0))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid material");
-    if (SCENE_RESERVE(s, materials, 1)) return no_memory(s);
+    if (SCENE_RESERVE_(s, materials, 1)) return no_memory(s);
     rtrt_material mm = *m;
     if (mm.shininess == 0.0f) mm.shininess = 32.0f;
     s->materials[s->materials_count] = mm;
@@ -97,7 +105,7 @@ rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *l)
     if (l->kind > RTRT_LIGHT_DIRECTIONAL || !finite3(l->position) || !finite3(l->color) ||
         (l->kind == RTRT_LIGHT_DIRECTIONAL && v3_len(from_api(l->direction)) == 0.0f))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid light");
-    if (SCENE_RESERVE(s, lights, 1)) return no_memory(s);
+    if (SCENE_RESERVE_(s, lights, 1)) return no_memory(s);
     rtrt_light ll = *l;
     if (ll.kind == RTRT_LIGHT_DIRECTIONAL) {
         vec3 d = v3_norm(from_api(l->direction));
@@ -123,7 +131,7 @@ rtrt_status rtrt_scene_add_sphere(rtrt_scene *s, rtrt_vec3 c, float r, uint32_t 
     if (st) return st;
     if (!finite3(c) || !(r > 0.0f) || !isfinite(r))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "sphere radius must be positive and finite");
-    if (SCENE_RESERVE(s, spheres, 1)) return no_memory(s);
+    if (SCENE_RESERVE_(s, spheres, 1)) return no_memory(s);
     s->spheres[s->spheres_count++] = (sphere){from_api(c), r, mat};
     return RTRT_OK;
 }
@@ -135,7 +143,7 @@ rtrt_status rtrt_scene_add_plane(rtrt_scene *s, rtrt_vec3 p, rtrt_vec3 n, uint32
     vec3 nn = v3_norm(from_api(n));
     if (!finite3(p) || !(v3_len(nn) > 0.5f))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "plane normal must be non-zero");
-    if (SCENE_RESERVE(s, planes, 1)) return no_memory(s);
+    if (SCENE_RESERVE_(s, planes, 1)) return no_memory(s);
     s->planes[s->planes_count++] = (plane){nn, v3_dot(nn, from_api(p)), mat};
     return RTRT_OK;
 }
@@ -146,7 +154,7 @@ rtrt_status rtrt_scene_add_quad(rtrt_scene *s, rtrt_vec3 p, rtrt_vec3 e1, rtrt_v
     if (st) return st;
     if (!finite3(p) || !finite3(e1) || !finite3(e2) || v3_len(v3_cross(from_api(e1), from_api(e2))) == 0.0f)
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "quad edges must span an area");
-    if (SCENE_RESERVE(s, quads, 1)) return no_memory(s);
+    if (SCENE_RESERVE_(s, quads, 1)) return no_memory(s);
     s->quads[s->quads_count++] = quad_make(from_api(p), from_api(e1), from_api(e2), mat);
     return RTRT_OK;
 }
@@ -157,7 +165,7 @@ rtrt_status rtrt_scene_add_box(rtrt_scene *s, rtrt_vec3 lo, rtrt_vec3 hi, uint32
     if (st) return st;
     if (!finite3(lo) || !finite3(hi) || !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "box needs lo < hi on every axis");
-    if (SCENE_RESERVE(s, boxes, 1)) return no_memory(s);
+    if (SCENE_RESERVE_(s, boxes, 1)) return no_memory(s);
     s->boxes[s->boxes_count++] = (box){{lo.x, lo.y, lo.z}, {hi.x, hi.y, hi.z}, mat};
     return RTRT_OK;
 }
@@ -169,7 +177,7 @@ rtrt_status rtrt_scene_add_disc(rtrt_scene *s, rtrt_vec3 c, rtrt_vec3 n, float r
     vec3 nn = v3_norm(from_api(n));
     if (!finite3(c) || !(v3_len(nn) > 0.5f) || !(r > 0.0f) || !isfinite(r))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "disc needs a normal and a positive radius");
-    if (SCENE_RESERVE(s, discs, 1)) return no_memory(s);
+    if (SCENE_RESERVE_(s, discs, 1)) return no_memory(s);
     s->discs[s->discs_count++] = (disc){from_api(c), nn, r, mat};
     return RTRT_OK;
 }
@@ -182,13 +190,13 @@ rtrt_status rtrt_scene_add_cylinder(rtrt_scene *s, rtrt_vec3 base, rtrt_vec3 top
     float h = v3_len(axis);
     if (!finite3(base) || !finite3(top) || !(h > 0.0f) || !(r > 0.0f) || !isfinite(r))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "cylinder needs distinct ends and a positive radius");
-    if (SCENE_RESERVE(s, cylinders, 1)) return no_memory(s);
+    if (SCENE_RESERVE_(s, cylinders, 1)) return no_memory(s);
     s->cylinders[s->cylinders_count++] = (cylinder){from_api(base), v3_scale(axis, 1.0f / h), h, r, mat};
     return RTRT_OK;
 }
 
-rtrt_status rtrt_scene_add_mesh(rtrt_scene *s, const float *pos, const float *nrm, size_t nv, const uint32_t *idx,
-                                size_t nt, uint32_t mat)
+rtrt_status rtrt_scene_add_mesh(rtrt_scene *s, const float *pos, const float *nrm, const float *uvs, size_t nv,
+                                const uint32_t *idx, size_t nt, uint32_t mat)
 {
     rtrt_status st = check_mat(s, mat);
     if (st) return st;
@@ -200,15 +208,19 @@ rtrt_status rtrt_scene_add_mesh(rtrt_scene *s, const float *pos, const float *nr
                             "mesh index %u at position %zu is out of range (%zu vertices)", idx[i], i, nv);
     for (size_t i = 0; i < 3 * nv; i++)
         if (!isfinite(pos[i])) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "mesh vertex %zu is not finite", i / 3);
-    if (SCENE_RESERVE(s, triangles, (uint32_t)nt) || SCENE_RESERVE(s, tri_shading, (uint32_t)nt) ||
-        (nrm && SCENE_RESERVE(s, normals, (uint32_t)(3 * nt))))
+    if (SCENE_RESERVE_(s, triangles, (uint32_t)nt) || SCENE_RESERVE_(s, tri_shading, (uint32_t)nt) ||
+        (nrm && SCENE_RESERVE_(s, normals, (uint32_t)(3 * nt))) || (uvs && SCENE_RESERVE_(s, uvs, (uint32_t)(3 * nt))))
         return no_memory(s);
     for (size_t t = 0; t < nt; t++) {
         const uint32_t *k = idx + 3 * t;
         triangle tr = {v3(pos[3 * k[0]], pos[3 * k[0] + 1], pos[3 * k[0] + 2]),
                        v3(pos[3 * k[1]], pos[3 * k[1] + 1], pos[3 * k[1] + 2]),
                        v3(pos[3 * k[2]], pos[3 * k[2] + 1], pos[3 * k[2] + 2])};
-        triangle_shading sh = {mat, UINT32_MAX};
+        triangle_shading sh = {mat, UINT32_MAX, UINT32_MAX};
+        if (uvs) {
+            sh.uvs = s->uvs_count;
+            for (int c = 0; c < 3; c++) s->uvs[s->uvs_count++] = (uv2){uvs[2 * k[c]], uvs[2 * k[c] + 1]};
+        }
         if (nrm) {
             sh.normals = s->normals_count;
             for (int c = 0; c < 3; c++)
@@ -251,7 +263,7 @@ rtrt_status rtrt_scene_add_volume(rtrt_scene *s, const rtrt_volume *v, rtrt_vec3
     volume_instance vi = {v, from_api(origin), volume_world_box(v, from_api(origin)), {0}};
     st = style_validate(s, style, &vi.style);
     if (st) return st;
-    if (SCENE_RESERVE(s, volumes, 1)) return no_memory(s);
+    if (SCENE_RESERVE_(s, volumes, 1)) return no_memory(s);
     s->volumes[s->volumes_count] = vi;
     *id = s->volumes_count++;
     return RTRT_OK;
@@ -356,4 +368,23 @@ size_t rtrt_scene_bytes(const rtrt_scene *s)
         b += vb;
     }
     return b;
+}
+
+void rtrt_scene_count(const rtrt_scene *s, rtrt_scene_counts *c)
+{
+    memset(c, 0, sizeof *c);
+    c->spheres = s->spheres_count;
+    c->triangles = s->triangles_count;
+    c->planes = s->planes_count;
+    c->quads = s->quads_count;
+    c->boxes = s->boxes_count;
+    c->discs = s->discs_count;
+    c->cylinders = s->cylinders_count;
+    c->volumes = s->volumes_count;
+    c->materials = s->materials_count;
+    c->lights = s->lights_count;
+    for (uint32_t i = 0; i < s->tri_shading_count; i++) {
+        c->with_normals += s->tri_shading[i].normals != UINT32_MAX;
+        c->with_uvs += s->tri_shading[i].uvs != UINT32_MAX;
+    }
 }

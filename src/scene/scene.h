@@ -41,7 +41,12 @@ typedef struct volume_instance {
 typedef struct triangle_shading {
     uint32_t mat;
     uint32_t normals; /* index of the first of 3 vertex normals, or UINT32_MAX */
+    uint32_t uvs;     /* index of the first of 3 vertex UVs, or UINT32_MAX */
 } triangle_shading;
+
+typedef struct uv2 {
+    float u, v;
+} uv2;
 
 #define SCENE_ARRAY(type, name) \
     type *name;                 \
@@ -57,12 +62,14 @@ struct rtrt_scene {
     SCENE_ARRAY(triangle, triangles);
     SCENE_ARRAY(triangle_shading, tri_shading);
     SCENE_ARRAY(vec3, normals);
+    SCENE_ARRAY(uv2, uvs);
     SCENE_ARRAY(quad, quads);
     SCENE_ARRAY(box, boxes);
     SCENE_ARRAY(disc, discs);
     SCENE_ARRAY(cylinder, cylinders);
     SCENE_ARRAY(plane, planes);
     SCENE_ARRAY(volume_instance, volumes);
+    SCENE_ARRAY(rtrt_volume *, owned_volumes); /* loaded by rtrt_scene_load */
     uint32_t *leaf_refs; /* primitive references in BVH leaf order */
     bvh tree;
     aabb bounds;
@@ -85,6 +92,9 @@ typedef struct surface {
     float opacity;
     int emissive; /* MIP: m.color is the final colour */
 } surface;
+
+/* Room for one more owned volume; 0 on success. */
+int scene_reserve_owned(rtrt_scene *s);
 
 /* Closest hit in (r->tmin, r->tmax); shrinks r->tmax. */
 int scene_intersect(trace_ctx *tc, ray *r, hit *h);

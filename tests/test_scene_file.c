@@ -1,0 +1,256 @@
+/* test_scene_file.c — scene files and mesh files: every object kind parses
+ * into the expected objects; every error names file:line and the key; OBJ,
+ * PLY, STL and glTF written here load with the right counts, bounds,
+ * normals and UVs. */
+#include <sys/stat.h>
+
+#include "../src/scene/scene.h"
+#include "check.h"
+
+static void write_text(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    fputs(text, f);
+    fclose(f);
+}
+
+static rtrt_context *ctx_new(void)
+{
+    rtrt_context *c;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &c);
+    return c;
+}
+
+static const char *obj_text = "v 0 0 0\nv 2 0 0\nv 2 3 0\nv 0 3 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+                              "vn 0 0 1\nf 1/1/1 2/2/1 3/3/1 4/4/1\n";
+
+static void test_full_scene(void)
+{
+    mkdir("scene_case", 0755);
+    write_text("scene_case/quad.obj", obj_text);
+    FILE *f = fopen("scene_case/vol.raw", "wb");
+    for (int i = 0; i < 4 * 4 * 4; i++) fputc(i, f);
+    fclose(f);
+    write_text("scene_case/all.json",
+               "{\n"
+               "  \"camera\": {\"eye\": [1, 2, 10], \"look\": [0, 1, 0], \"up\": [0, 1, 0], \"fov\": 35},\n"
+               "  \"render\": {\"size\": [64, 48], \"spp\": 3, \"max_depth\": 2, \"shadows\": false,\n"
+               "             \"background\": [0.1, 0.2, 0.3]},\n"
+               "  \"ambient\": {\"sky\": [0.3, 0.3, 0.3], \"ground\": [0.1, 0.1, 0.1]},\n"
+               "  \"materials\": {\"m\": {\"type\": \"metal\", \"specular\": [0.9, 0.9, 0.9]},\n"
+               "                 \"p\": {\"type\": \"phong\", \"color\": [1, 0, 0], \"shininess\": 80}},\n"
+               "  \"lights\": [{\"type\": \"point\", \"position\": [0, 5, 0]},\n"
+               "             {\"type\": \"directional\", \"direction\": [0, -1, 0], \"color\": [0.5, 0.5, 0.5]}],\n"
+               "  \"objects\": [\n"
+               "    {\"type\": \"sphere\", \"center\": [0, 1, 0], \"radius\": 1, \"material\": \"m\"},\n"
+               "    {\"type\": \"plane\", \"point\": [0, 0, 0], \"normal\": [0, 1, 0]},\n"
+               "    {\"type\": \"quad\", \"corner\": [0, 0, 0], \"edge1\": [1, 0, 0], \"edge2\": [0, 1, 0], \"material\": \"p\"},\n"
+               "    {\"type\": \"box\", \"min\": [1, 1, 1], \"max\": [2, 2, 2]},\n"
+               "    {\"type\": \"disc\", \"center\": [0, 0.1, 0], \"normal\": [0, 1, 0], \"radius\": 0.5},\n"
+               "    {\"type\": \"cylinder\", \"base\": [3, 0, 0], \"top\": [3, 1, 0], \"radius\": 0.2},\n"
+               "    {\"type\": \"mesh\", \"file\": \"quad.obj\", \"material\": \"p\",\n"
+               "     \"transform\": {\"translate\": [10, 0, 0], \"scale\": 2}},\n"
+               "    {\"type\": \"mesh\", \"file\": \"quad.obj\", \"transform\": {\"rotate\": [0, 0, 90]}},\n"
+               "    {\"type\": \"volume\", \"file\": \"vol.raw\", \"dims\": [4, 4, 4], \"voxel_type\": \"u8\",\n"
+               "     \"origin\": [-5, 0, 0], \"iso\": [20.5, 40.5], \"iso_opacity\": [0.5, 1],\n"
+               "     \"iso_color\": [[1, 0, 0], [0, 1, 0]], \"clip\": [-5, 0, 0, -4, 3, 3]}\n"
+               "  ]\n"
+               "}\n");
+    rtrt_context *ctx = ctx_new();
+    rtrt_scene *s;
+    rtrt_scene_settings set;
+    rtrt_status st = rtrt_scene_load(ctx, "scene_case/all.json", &s, &set);
+    CHECK(st == RTRT_OK, "load: %s", rtrt_context_last_error(ctx));
+    if (st) {
+        rtrt_context_destroy(ctx);
+        return;
+    }
+    rtrt_scene_counts c;
+    rtrt_scene_count(s, &c);
+    CHECK(c.spheres == 1 && c.planes == 1 && c.quads == 1 && c.boxes == 1 && c.discs == 1 && c.cylinders == 1 &&
+              c.volumes == 1 && c.lights == 2,
+          "object counts");
+    CHECK(c.triangles == 4 && c.with_normals == 4 && c.with_uvs == 4, "two quads of two triangles with normals and UVs");
+    CHECK(set.have_camera && set.camera.fov_deg == 35 && set.camera.eye.z == 10, "camera");
+    CHECK(set.width == 64 && set.height == 48 && set.spp == 3 && set.max_depth == 2 && set.shadows == 0, "render");
+    CHECK(s->background.z == 0.3f && s->ambient.sky.x == 0.3f, "background and ambient");
+    /* the translated, scaled quad spans x 10..14, y 0..6; the rotated one x -3..0 */
+    int found_scaled = 0, found_rotated = 0;
+    for (uint32_t i = 0; i < s->triangles_count; i++) {
+        aabb b = triangle_bounds(&s->triangles[i]);
+        if (b.lo.x >= 9.99f && b.hi.x <= 14.01f && b.hi.y <= 6.01f && b.hi.x >= 13.99f) found_scaled++;
+        if (b.lo.x >= -3.01f && b.hi.x <= 0.01f && b.hi.y <= 2.01f && b.lo.x <= -2.99f) found_rotated++;
+    }
+    CHECK(found_scaled >= 1 && found_rotated >= 1, "transforms: scaled %d rotated %d", found_scaled, found_rotated);
+    const volume_instance *vi = &s->volumes[0];
+    CHECK(vi->style.iso_count == 2 && vi->style.iso_opacity[0] == 0.5f && vi->style.iso_color[1].y == 1 &&
+              vi->style.clip_enabled && vi->origin.x == -5,
+          "volume style");
+    int metal = 0;
+    for (uint32_t i = 0; i < s->materials_count; i++) metal += s->materials[i].kind == RTRT_MATERIAL_METAL;
+    CHECK(metal == 1, "one metal material");
+    rtrt_scene_destroy(s); /* frees the volume it loaded */
+    rtrt_context_destroy(ctx);
+}
+
+typedef struct bad_case {
+    const char *text;
+    int line;
+    const char *part;
+} bad_case;
+
+static void test_errors(void)
+{
+    const bad_case cases[] = {
+        {"{\"objects\": [\n  {\"type\": \"sphere\", \"center\": [0,0,0], \"radius\": 1}\n", 3, "syntax error"},
+        {"{\"objects\": [\n {\"type\": \"sphere\",\n  \"centre\": [0,0,0], \"radius\": 1}]}", 3, "unknown key 'centre'"},
+        {"{\"objects\": [\n {\"type\": \"sphere\", \"center\": [0,0,0],\n  \"radius\": \"1\"}]}", 3, "'radius': expected a number"},
+        {"{\"objects\": [\n {\"type\": \"sphere\", \"center\": [0,0,0], \"radius\": -2}]}", 2, "out of range"},
+        {"{\"camera\": {\"eye\": [0,0,5], \"look\": [0,0,0],\n  \"fov\": 200}, \"objects\": []}", 2, "'fov' = 200"},
+        {"{\"objects\": [\n {\"type\": \"sphere\", \"center\": [0,0], \"radius\": 1}]}", 2, "expected 3 numbers, got 2"},
+        {"{\"objects\": [\n {\"type\": \"sphere\", \"center\": [0,0,0], \"radius\": 1,\n  \"material\": \"gold\"}]}", 3,
+         "unknown material 'gold'"},
+        {"{\"objects\": [\n {\"type\": \"teapot\"}]}", 2, "unknown object type 'teapot'"},
+        {"{\"camera\": {\"eye\": [0,0,5], \"look\": [0,0,0]}}", 1, "missing 'objects'"},
+        {"{\"objects\": [\n {\"type\": \"mesh\", \"file\": \"missing.obj\"}]}", 2, "missing.obj"},
+        {"{\"objects\": [\n {\"type\": \"sphere\", \"radius\": 1}]}", 2, "missing 'center'"},
+        {"{\"materials\": {\"a\": {\"type\": \"glass\"}}, \"objects\": []}", 1, "unknown type 'glass'"},
+        {"{\"materials\": {\"a\": {},\n \"a\": {}}, \"objects\": []}", 2, "defined twice"},
+        {"{\"render\": {\"shadows\": \"yes\"}, \"objects\": []}", 1, "expected true or false"},
+        {"{\"objects\": [],\n \"lights\": [{\"type\": \"spot\", \"position\": [0,0,0]}]}", 2, "unknown type 'spot'"},
+        {"{\"objects\": [\n {\"type\": \"volume\", \"file\": \"v.raw\", \"dims\": [4,4,4]}]}", 2, "needs 'iso'"},
+        {"{\"objects\": [\n {\"type\": \"volume\", \"file\": \"absent.raw\", \"dims\": [4,4,4], \"iso\": [1]}]}", 2,
+         "absent.raw"},
+        {"{\"size\": 3, \"objects\": []}", 1, "unknown key 'size' in the scene"},
+        {"[1, 2, 3]", 1, "one JSON object"},
+    };
+    rtrt_context *ctx = ctx_new();
+    mkdir("scene_case", 0755);
+    FILE *f = fopen("scene_case/v.raw", "wb");
+    for (int i = 0; i < 64; i++) fputc(i, f);
+    fclose(f);
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        write_text("scene_case/bad.json", cases[i].text);
+        rtrt_scene *s = NULL;
+        rtrt_status st = rtrt_scene_load(ctx, "scene_case/bad.json", &s, NULL);
+        const char *msg = rtrt_context_last_error(ctx);
+        char where[64];
+        snprintf(where, sizeof where, "scene_case/bad.json:%d:", cases[i].line);
+        CHECK(st != RTRT_OK && s == NULL && strncmp(msg, where, strlen(where)) == 0 && strstr(msg, cases[i].part),
+              "case %zu: got '%s', wanted '%s...%s'", i, msg, where, cases[i].part);
+    }
+    rtrt_scene *s = NULL;
+    CHECK(rtrt_scene_load(ctx, "scene_case/nothing.json", &s, NULL) == RTRT_ERR_IO &&
+              strstr(rtrt_context_last_error(ctx), "nothing.json: cannot open"),
+          "missing scene file: %s", rtrt_context_last_error(ctx));
+    rtrt_context_destroy(ctx);
+}
+
+/* Loads one mesh file and checks it. */
+static void check_mesh(const char *path, size_t tris, int normals, int uvs, aabb want)
+{
+    rtrt_context *ctx = ctx_new();
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    rtrt_status st = rtrt_scene_add_mesh_file(s, path, NULL, UINT32_MAX);
+    CHECK(st == RTRT_OK, "%s: %s", path, rtrt_context_last_error(ctx));
+    if (st == RTRT_OK) {
+        rtrt_scene_commit(s);
+        rtrt_scene_counts c;
+        rtrt_scene_count(s, &c);
+        CHECK(c.triangles == tris, "%s: %zu triangles, expected %zu", path, c.triangles, tris);
+        CHECK(c.with_normals == (normals ? tris : 0) || (normals && c.with_normals == tris), "%s: normals", path);
+        CHECK(c.with_uvs == (uvs ? tris : 0), "%s: %zu with UVs", path, c.with_uvs);
+        aabb b = s->bounds;
+        CHECK(fabsf(b.lo.x - want.lo.x) < 1e-5f && fabsf(b.hi.x - want.hi.x) < 1e-5f && fabsf(b.lo.y - want.lo.y) < 1e-5f &&
+                  fabsf(b.hi.y - want.hi.y) < 1e-5f && fabsf(b.hi.z - want.hi.z) < 1e-5f,
+              "%s: bounds %g,%g,%g..%g,%g,%g", path, b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y, b.hi.z);
+        if (normals && c.with_normals) {
+            vec3 n = s->normals[0];
+            CHECK(fabsf(fabsf(n.z) - 1) < 1e-4f, "%s: normal %g,%g,%g", path, n.x, n.y, n.z);
+        }
+        if (uvs && c.with_uvs) {
+            int in_range = 1;
+            for (uint32_t i = 0; i < s->uvs_count; i++) in_range &= s->uvs[i].u >= 0 && s->uvs[i].u <= 1;
+            CHECK(in_range, "%s: UVs", path);
+        }
+    }
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+}
+
+static const char b64chars[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+
+static void base64(const unsigned char *in, size_t n, char *out)
+{
+    size_t o = 0;
+    for (size_t i = 0; i < n; i += 3) {
+        unsigned v = (unsigned)in[i] << 16 | (i + 1 < n ? (unsigned)in[i + 1] << 8 : 0) | (i + 2 < n ? in[i + 2] : 0);
+        out[o++] = b64chars[(v >> 18) & 63];
+        out[o++] = b64chars[(v >> 12) & 63];
+        out[o++] = i + 1 < n ? b64chars[(v >> 6) & 63] : '=';
+        out[o++] = i + 2 < n ? b64chars[v & 63] : '=';
+    }
+    out[o] = '\0';
+}
+
+static void test_mesh_formats(void)
+{
+    mkdir("scene_case", 0755);
+    aabb quad = {v3(0, 0, 0), v3(2, 3, 0)};
+    write_text("scene_case/m.obj", obj_text);
+    check_mesh("scene_case/m.obj", 2, 1, 1, quad);
+    write_text("scene_case/m.ply", "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                                   "property float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
+                                   "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                                   "0 0 0 0 0 1\n2 0 0 0 0 1\n2 3 0 0 0 1\n0 3 0 0 0 1\n4 0 1 2 3\n");
+    check_mesh("scene_case/m.ply", 2, 1, 0, quad);
+    write_text("scene_case/m.stl", "solid q\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 2 0 0\nvertex 2 3 0\n"
+                                   "endloop\nendfacet\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 2 3 0\n"
+                                   "vertex 0 3 0\nendloop\nendfacet\nendsolid q\n");
+    check_mesh("scene_case/m.stl", 2, 1, 0, quad);
+    /* glTF 2.0 with an embedded buffer: 4 positions, 4 normals, 4 UVs, 6 indices */
+    unsigned char buf[48 + 48 + 32 + 12];
+    float pos[12] = {0, 0, 0, 2, 0, 0, 2, 3, 0, 0, 3, 0}, nrm[12] = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1},
+          uv[8] = {0, 0, 1, 0, 1, 1, 0, 1};
+    unsigned short idx[6] = {0, 1, 2, 0, 2, 3};
+    memcpy(buf, pos, 48);
+    memcpy(buf + 48, nrm, 48);
+    memcpy(buf + 96, uv, 32);
+    memcpy(buf + 128, idx, 12);
+    char b64[256], gltf[2048];
+    base64(buf, sizeof buf, b64);
+    snprintf(gltf, sizeof gltf,
+             "{\"asset\": {\"version\": \"2.0\"}, \"scene\": 0, \"scenes\": [{\"nodes\": [0]}], \"nodes\": [{\"mesh\": 0}],"
+             "\"meshes\": [{\"primitives\": [{\"attributes\": {\"POSITION\": 0, \"NORMAL\": 1, \"TEXCOORD_0\": 2},"
+             "\"indices\": 3}]}],"
+             "\"buffers\": [{\"byteLength\": %zu, \"uri\": \"data:application/octet-stream;base64,%s\"}],"
+             "\"bufferViews\": [{\"buffer\": 0, \"byteOffset\": 0, \"byteLength\": 48},"
+             "{\"buffer\": 0, \"byteOffset\": 48, \"byteLength\": 48}, {\"buffer\": 0, \"byteOffset\": 96, \"byteLength\": 32},"
+             "{\"buffer\": 0, \"byteOffset\": 128, \"byteLength\": 12}],"
+             "\"accessors\": [{\"bufferView\": 0, \"componentType\": 5126, \"count\": 4, \"type\": \"VEC3\","
+             "\"min\": [0, 0, 0], \"max\": [2, 3, 0]},"
+             "{\"bufferView\": 1, \"componentType\": 5126, \"count\": 4, \"type\": \"VEC3\"},"
+             "{\"bufferView\": 2, \"componentType\": 5126, \"count\": 4, \"type\": \"VEC2\"},"
+             "{\"bufferView\": 3, \"componentType\": 5123, \"count\": 6, \"type\": \"SCALAR\"}]}",
+             sizeof buf, b64);
+    write_text("scene_case/m.gltf", gltf);
+    check_mesh("scene_case/m.gltf", 2, 1, 1, quad);
+    /* unreadable meshes are errors naming the file */
+    write_text("scene_case/broken.obj", "this is not a mesh\n");
+    rtrt_context *ctx = ctx_new();
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    rtrt_status st = rtrt_scene_add_mesh_file(s, "scene_case/broken.obj", NULL, UINT32_MAX);
+    CHECK(st != RTRT_OK && strstr(rtrt_context_last_error(ctx), "broken.obj"), "broken mesh: %s",
+          rtrt_context_last_error(ctx));
+    st = rtrt_scene_add_mesh_file(s, "scene_case/none.ply", NULL, UINT32_MAX);
+    CHECK(st == RTRT_ERR_IO && strstr(rtrt_context_last_error(ctx), "none.ply"), "missing mesh");
+    CHECK(rtrt_mesh_format_supported("a.obj") && rtrt_mesh_format_supported("a.PLY") && rtrt_mesh_format_supported("a.glb") &&
+              rtrt_mesh_format_supported("a.stl") && !rtrt_mesh_format_supported("a.nii"),
+          "extensions");
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+}
+
+TEST_MAIN({"full_scene", test_full_scene}, {"errors", test_errors}, {"mesh_formats", test_mesh_formats})
