@@ -112,6 +112,11 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
         s->spp = set.spp;
         s->max_depth = set.max_depth;
         s->no_shadows = set.shadows == 0;
+    } else if (text_has_suffix(o->input, ".raw")) {
+        /* assimp claims .raw for triangle lists; here it is what volumes are called */
+        cli_error(o, "%s: a raw volume needs --dims XxYxZ (and --type)", o->input);
+        cli_setup_destroy(s);
+        return EXIT_USAGE;
     } else if (rtrt_mesh_format_supported(o->input)) {
         /* a mesh alone: its own materials, a key light, a camera that frames it */
         if (rtrt_scene_create(s->ctx, &s->scene)) return fail(o, s, "cannot create a scene");

@@ -68,7 +68,9 @@ render)
     printf 'garbage' >"$T/bad.raw"
     expect_status 1 "bad.raw: file has 7 bytes" render "$T/bad.raw" --dims 4x4x4 -o "$T/bad.png"
     [ ! -e "$T/bad.png" ] || { echo "FAIL: bad.png written after a failed load"; fail=$((fail + 1)); }
-    expect_status 1 "unknown input type" render "$T/bad.raw" -o "$T/bad.png"
+    expect_status 2 "needs --dims" render "$T/bad.raw" -o "$T/bad.png"
+    printf 'x' >"$T/what.xyz123"
+    expect_status 1 "unknown input type" render "$T/what.xyz123" -o "$T/bad.png"
     expect_status 1 "cannot open" render "$T/none.nii" -o "$T/bad.png"
     ;;
 bench)
