@@ -11,7 +11,8 @@ set(CMAKE_C_FLAGS_RELEASE "-O3 -g -DNDEBUG")
 set(CMAKE_C_FLAGS_RELWITHDEBINFO "-O2 -g")
 
 set(RTRT_SANITIZE "" CACHE STRING "sanitizers: address,undefined or thread")
-add_compile_options(-Wall -Wextra -fno-math-errno)
+# zero means "default" in rtrt's descriptors: leaving trailing fields out is the style
+add_compile_options(-Wall -Wextra -Wno-missing-field-initializers -fno-math-errno)
 add_compile_definitions(_GNU_SOURCE)
 if(RTRT_SANITIZE)
   add_compile_options(-fsanitize=${RTRT_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)

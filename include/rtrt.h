@@ -71,26 +71,34 @@ typedef struct rtrt_scene rtrt_scene;
 typedef enum rtrt_material_kind {
     RTRT_MATERIAL_DIFFUSE = 0, /* Lambert */
     RTRT_MATERIAL_PHONG,       /* Lambert + Phong highlight */
-    RTRT_MATERIAL_METAL        /* Schlick-Fresnel mirror with coloured R0 = specular */
+    RTRT_MATERIAL_METAL,       /* Schlick-Fresnel mirror with coloured R0 = specular */
+    RTRT_MATERIAL_DIELECTRIC,  /* glass: refraction, Schlick Fresnel, total internal reflection, Beer absorption */
+    RTRT_MATERIAL_POLISHED,    /* diffuse under a clear coat (Schlick reflection with R0 from ior) */
+    RTRT_MATERIAL_EMISSIVE     /* shows color, unlit */
 } rtrt_material_kind;
 
 typedef struct rtrt_material {
     rtrt_material_kind kind;
-    rtrt_vec3 color;    /* diffuse albedo */
+    rtrt_vec3 color;    /* diffuse albedo; emissive: the emitted colour */
     rtrt_vec3 specular; /* highlight colour; for metal the reflectance at normal incidence (R0) */
     float shininess;    /* Phong exponent; 0 = 32 */
+    float ior;          /* dielectric and polished coat: index of refraction; 0 = 1.5 */
+    rtrt_vec3 absorb;   /* dielectric: Beer-law absorption per world unit travelled inside */
 } rtrt_material;
 
 typedef enum rtrt_light_kind {
     RTRT_LIGHT_POINT = 0,
-    RTRT_LIGHT_DIRECTIONAL
+    RTRT_LIGHT_DIRECTIONAL,
+    RTRT_LIGHT_SPOT
 } rtrt_light_kind;
 
 typedef struct rtrt_light {
     rtrt_light_kind kind;
-    rtrt_vec3 position;  /* point light */
-    rtrt_vec3 direction; /* directional light: direction the light travels */
+    rtrt_vec3 position;  /* point and spot light */
+    rtrt_vec3 direction; /* directional and spot light: direction the light travels */
     rtrt_vec3 color;     /* radiant intensity, RGB */
+    float spot_angle;    /* spot: half-angle of the cone in degrees; 0 = 30 */
+    float spot_soft;     /* spot: degrees over which the edge fades; 0 = 5 */
 } rtrt_light;
 
 /* Two-hemisphere ambient: sky colour for normals along up, ground colour

@@ -233,7 +233,7 @@ static rtrt_status load_ambient(loader *L, yaml_node_t *m)
 
 static rtrt_status load_materials(loader *L, yaml_node_t *m)
 {
-    static const char *const keys[] = {"type", "color", "specular", "shininess", NULL};
+    static const char *const keys[] = {"type", "color", "specular", "shininess", "ior", "absorb", NULL};
     if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'materials': expected an object of named materials");
     for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
         yaml_node_t *k = node(L, p->key), *v = node(L, p->value);
@@ -246,21 +246,33 @@ static rtrt_status load_materials(loader *L, yaml_node_t *m)
         rtrt_status st;
         const char *type = "diffuse";
         rtrt_material mat = {RTRT_MATERIAL_DIFFUSE, {0.7f, 0.7f, 0.7f}, {0, 0, 0}, 32};
-        double shin = 32;
+        double shin = 32, ior = 1.5;
         char what[96];
         snprintf(what, sizeof what, "material '%s'", name);
         if ((st = only_keys(L, v, what, keys)) || (st = string(L, v, "type", 0, &type)) ||
             (st = vec(L, v, "color", 0, &mat.color)) || (st = vec(L, v, "specular", 0, &mat.specular)) ||
-            (st = number(L, v, "shininess", 1, 100000, 0, &shin)))
+            (st = number(L, v, "shininess", 1, 100000, 0, &shin)) || (st = number(L, v, "ior", 1, 10, 0, &ior)) ||
+            (st = vec(L, v, "absorb", 0, &mat.absorb)))
             return st;
+        mat.ior = (float)ior;
+        if (mat.absorb.x < 0 || mat.absorb.y < 0 || mat.absorb.z < 0)
+            return fail(L, get(L, v, "absorb", NULL), "material '%s': 'absorb' must not be negative", name);
         if (strcmp(type, "diffuse") == 0)
             mat.kind = RTRT_MATERIAL_DIFFUSE;
         else if (strcmp(type, "phong") == 0)
             mat.kind = RTRT_MATERIAL_PHONG;
         else if (strcmp(type, "metal") == 0)
             mat.kind = RTRT_MATERIAL_METAL;
+        else if (strcmp(type, "dielectric") == 0 || strcmp(type, "glass") == 0)
+            mat.kind = RTRT_MATERIAL_DIELECTRIC;
+        else if (strcmp(type, "polished") == 0)
+            mat.kind = RTRT_MATERIAL_POLISHED;
+        else if (strcmp(type, "emissive") == 0)
+            mat.kind = RTRT_MATERIAL_EMISSIVE;
         else
-            return fail(L, get(L, v, "type", NULL), "material '%s': unknown type '%s' (diffuse, phong, metal)", name, type);
+            return fail(L, get(L, v, "type", NULL),
+                        "material '%s': unknown type '%s' (diffuse, phong, metal, dielectric, polished, emissive)", name,
+                        type);
         mat.shininess = (float)shin;
         if ((st = api(L, v, rtrt_scene_add_material(L->scene, &mat, &L->ids[L->named])))) return st;
         snprintf(L->names[L->named++], sizeof L->names[0], "%s", name);
@@ -296,7 +308,7 @@ static rtrt_status material_of(loader *L, yaml_node_t *obj, uint32_t *out, int o
 
 static rtrt_status load_lights(loader *L, yaml_node_t *seq)
 {
-    static const char *const keys[] = {"type", "position", "direction", "color", NULL};
+    static const char *const keys[] = {"type", "position", "direction", "color", "angle", "soft", NULL};
     if (seq->type != YAML_SEQUENCE_NODE) return fail(L, seq, "'lights': expected an array");
     for (yaml_node_item_t *it = seq->data.sequence.items.start; it < seq->data.sequence.items.top; it++) {
         yaml_node_t *m = node(L, *it);
@@ -312,8 +324,16 @@ static rtrt_status load_lights(loader *L, yaml_node_t *seq)
         } else if (strcmp(type, "directional") == 0) {
             l.kind = RTRT_LIGHT_DIRECTIONAL;
             if ((st = vec(L, m, "direction", 1, &l.direction))) return st;
+        } else if (strcmp(type, "spot") == 0) {
+            double angle = 30, soft = 5;
+            l.kind = RTRT_LIGHT_SPOT;
+            if ((st = vec(L, m, "position", 1, &l.position)) || (st = vec(L, m, "direction", 1, &l.direction)) ||
+                (st = number(L, m, "angle", 0.1, 89.9, 0, &angle)) || (st = number(L, m, "soft", 0.01, 89.9, 0, &soft)))
+                return st;
+            l.spot_angle = (float)angle;
+            l.spot_soft = (float)soft;
         } else {
-            return fail(L, get(L, m, "type", NULL), "light: unknown type '%s' (point, directional)", type);
+            return fail(L, get(L, m, "type", NULL), "light: unknown type '%s' (point, directional, spot)", type);
         }
         if ((st = api(L, m, rtrt_scene_add_light(L->scene, &l)))) return st;
     }

@@ -5,6 +5,7 @@ static vec3 from_api(rtrt_vec3 v) { return v3(v.x, v.y, v.z); }
 
 static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *sf, vec3 view_dir)
 {
+    /* the polished base is diffuse; its coat is handled by the caller */
     const rtrt_scene *s = tc->scene;
     vec3 kd = from_api(sf->m.color), ks = from_api(sf->m.specular);
     vec3 n = sf->n;
@@ -24,19 +25,92 @@ static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *
             L = v3_neg(from_api(l->direction));
             dist = INFINITY;
         }
+        float spot = 1.0f;
+        if (l->kind == RTRT_LIGHT_SPOT) {
+            L = v3_sub(from_api(l->position), sf->p);
+            dist = v3_len(L);
+            if (!(dist > 0.0f)) continue;
+            L = v3_scale(L, 1.0f / dist);
+            /* full inside angle - soft, nothing outside angle, smoothstep between */
+            float c = -v3_dot(L, from_api(l->direction));
+            float c_out = cosf(l->spot_angle * 0.0174532925f);
+            float c_in = cosf(maxf(l->spot_angle - l->spot_soft, 0.0f) * 0.0174532925f);
+            float x = (c - c_out) / maxf(c_in - c_out, 1e-6f);
+            x = x < 0.0f ? 0.0f : x > 1.0f ? 1.0f : x;
+            spot = x * x * (3.0f - 2.0f * x);
+            if (spot <= 0.0f) continue;
+        }
         float ndl = v3_dot(n, L);
         if (ndl <= 0.0f) continue;
         if (ss->shadows) {
             ray sr = ray_make(origin, L, 0.0f, dist - 2.0f * s->epsilon);
             if (scene_occluded(tc, &sr)) continue;
         }
-        vec3 lc = from_api(l->color);
+        vec3 lc = v3_scale(from_api(l->color), spot);
         col = v3_add(col, v3_scale(v3_mul(kd, lc), ndl));
-        if (sf->m.kind != RTRT_MATERIAL_DIFFUSE) {
+        if (sf->m.kind != RTRT_MATERIAL_DIFFUSE && sf->m.kind != RTRT_MATERIAL_POLISHED) {
             /* mirror of L about n, against the direction to the eye: (R . V) */
             float rv = v3_dot(v3_reflect(L, n), view_dir);
             if (rv > 0.0f) col = v3_add(col, v3_scale(v3_mul(ks, lc), powf(rv, sf->m.shininess)));
         }
+    }
+    return col;
+}
+
+float shade_dielectric_reflectance(float cos_i, float eta, float *cos_t)
+{
+    float sin2_t = eta * eta * (1.0f - cos_i * cos_i);
+    if (sin2_t >= 1.0f) {
+        *cos_t = 0.0f;
+        return 1.0f; /* total internal reflection */
+    }
+    *cos_t = sqrtf(1.0f - sin2_t);
+    float r0 = (eta - 1.0f) / (eta + 1.0f);
+    r0 *= r0;
+    /* Schlick in terms of the angle on the optically thinner side */
+    float c = eta > 1.0f ? *cos_t : cos_i;
+    float m = 1.0f - c;
+    return r0 + (1.0f - r0) * m * m * m * m * m;
+}
+
+float shade_fresnel_exact(float cos_i, float eta)
+{
+    float sin2_t = eta * eta * (1.0f - cos_i * cos_i);
+    if (sin2_t >= 1.0f) return 1.0f;
+    float cos_t = sqrtf(1.0f - sin2_t);
+    float rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    float rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    return 0.5f * (rs * rs + rp * rp);
+}
+
+/* Glass: reflect R, refract 1 - R, and on the way out attenuate by Beer's
+ * law over the distance travelled inside (the ray began at the entry). */
+static vec3 shade_dielectric(trace_ctx *tc, const shade_settings *ss, const ray *r, const hit *h, const surface *sf,
+                             int depth, float weight, int layers)
+{
+    const rtrt_scene *s = tc->scene;
+    float eta = sf->inside ? sf->m.ior : 1.0f / sf->m.ior;
+    float cos_i = -v3_dot(r->d, sf->n), cos_t;
+    float R = shade_dielectric_reflectance(cos_i, eta, &cos_t), T = 1.0f - R;
+    /* highlights of the lights on the glass */
+    surface hl = *sf;
+    hl.m.color = (rtrt_vec3){0, 0, 0};
+    hl.m.kind = RTRT_MATERIAL_PHONG;
+    vec3 col = sf->inside ? v3s(0.0f) : shade_local(tc, ss, &hl, r->d);
+    if (depth < ss->max_depth) {
+        if (weight * R > SHADE_MIN_WEIGHT) {
+            ray rr = ray_make(v3_madd(sf->p, sf->n, s->epsilon), v3_norm(v3_reflect(r->d, sf->n)), 0.0f, INFINITY);
+            col = v3_add(col, v3_scale(shade_trace(tc, ss, &rr, depth + 1, weight * R, layers, NULL), R));
+        }
+        if (T > 0.0f && weight * T > SHADE_MIN_WEIGHT) {
+            vec3 t = v3_norm(v3_add(v3_scale(r->d, eta), v3_scale(sf->n, eta * cos_i - cos_t)));
+            ray rt = ray_make(v3_madd(sf->p, sf->n, -s->epsilon), t, 0.0f, INFINITY);
+            col = v3_add(col, v3_scale(shade_trace(tc, ss, &rt, depth + 1, weight * T, layers, NULL), T));
+        }
+    }
+    if (sf->inside) {
+        vec3 a = from_api(sf->m.absorb);
+        col = v3_mul(col, v3(expf(-a.x * h->t), expf(-a.y * h->t), expf(-a.z * h->t)));
     }
     return col;
 }
@@ -59,8 +133,19 @@ vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, flo
         aov->depth = h.t; /* camera rays are unit length: t is the distance */
         aov->normal = sf.n;
     }
-    if (sf.emissive) return from_api(sf.m.color);
+    if (sf.emissive || sf.m.kind == RTRT_MATERIAL_EMISSIVE) return from_api(sf.m.color);
+    if (sf.m.kind == RTRT_MATERIAL_DIELECTRIC) return shade_dielectric(tc, ss, r, &h, &sf, depth, weight, layers);
     vec3 col = shade_local(tc, ss, &sf, r->d);
+    if (sf.m.kind == RTRT_MATERIAL_POLISHED && depth < ss->max_depth) {
+        /* the clear coat reflects F, the diffuse base shows through the rest */
+        float r0 = (sf.m.ior - 1.0f) / (sf.m.ior + 1.0f);
+        float F = shade_schlick(v3s(r0 * r0), -v3_dot(r->d, sf.n)).x;
+        col = v3_scale(col, 1.0f - F);
+        if (weight * F > SHADE_MIN_WEIGHT) {
+            ray rr = ray_make(v3_madd(sf.p, sf.n, s->epsilon), v3_norm(v3_reflect(r->d, sf.n)), 0.0f, INFINITY);
+            col = v3_add(col, v3_scale(shade_trace(tc, ss, &rr, depth + 1, weight * F, layers, NULL), F));
+        }
+    }
     if (sf.m.kind == RTRT_MATERIAL_METAL && depth < ss->max_depth) {
         float cos_theta = -v3_dot(r->d, sf.n);
         vec3 F = shade_schlick(from_api(sf.m.specular), cos_theta);

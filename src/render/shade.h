@@ -34,4 +34,13 @@ static inline vec3 shade_schlick(vec3 r0, float cos_theta)
     return v3_add(r0, v3_scale(v3_sub(v3s(1.0f), r0), m5));
 }
 
+/* A dielectric boundary seen from the side the ray comes from: cos_i is the
+ * cosine to the normal facing the ray, eta = n(from) / n(to). Returns the
+ * reflected fraction R (Schlick; 1 under total internal reflection); the
+ * transmitted fraction is 1 - R, so the two always sum to one. *cos_t gets
+ * the cosine of the refracted ray. */
+float shade_dielectric_reflectance(float cos_i, float eta, float *cos_t);
+/* The exact unpolarised Fresnel reflectance, for comparison in tests. */
+float shade_fresnel_exact(float cos_i, float eta);
+
 #endif

@@ -90,11 +90,14 @@ void rtrt_scene_destroy(rtrt_scene *s)
 
 rtrt_status rtrt_scene_add_material(rtrt_scene *s, const rtrt_material *m, uint32_t *id)
 {
-    if (m->kind > RTRT_MATERIAL_METAL || !finite3(m->color) || !finite3(m->specular) || !(m->shininess >= 0))
-        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid material");
+    if (m->kind > RTRT_MATERIAL_EMISSIVE || !finite3(m->color) || !finite3(m->specular) || !(m->shininess >= 0) ||
+        !finite3(m->absorb) || !(m->ior == 0.0f || (m->ior >= 1.0f && m->ior <= 10.0f)) || m->absorb.x < 0 ||
+        m->absorb.y < 0 || m->absorb.z < 0)
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid material (ior must be in [1, 10], absorb >= 0)");
     if (SCENE_RESERVE_(s, materials, 1)) return no_memory(s);
     rtrt_material mm = *m;
     if (mm.shininess == 0.0f) mm.shininess = 32.0f;
+    if (mm.ior == 0.0f) mm.ior = 1.5f;
     s->materials[s->materials_count] = mm;
     *id = s->materials_count++;
     return RTRT_OK;
@@ -102,12 +105,17 @@ rtrt_status rtrt_scene_add_material(rtrt_scene *s, const rtrt_material *m, uint3
 
 rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *l)
 {
-    if (l->kind > RTRT_LIGHT_DIRECTIONAL || !finite3(l->position) || !finite3(l->color) ||
-        (l->kind == RTRT_LIGHT_DIRECTIONAL && v3_len(from_api(l->direction)) == 0.0f))
-        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid light");
+    if (l->kind > RTRT_LIGHT_SPOT || !finite3(l->position) || !finite3(l->color) ||
+        (l->kind != RTRT_LIGHT_POINT && v3_len(from_api(l->direction)) == 0.0f) ||
+        !(l->spot_angle >= 0.0f && l->spot_angle < 90.0f) || !(l->spot_soft >= 0.0f && l->spot_soft < 90.0f))
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid light (spot angles in [0, 90) degrees)");
     if (SCENE_RESERVE_(s, lights, 1)) return no_memory(s);
     rtrt_light ll = *l;
-    if (ll.kind == RTRT_LIGHT_DIRECTIONAL) {
+    if (ll.kind == RTRT_LIGHT_SPOT) {
+        if (ll.spot_angle == 0.0f) ll.spot_angle = 30.0f;
+        if (ll.spot_soft == 0.0f) ll.spot_soft = 5.0f;
+    }
+    if (ll.kind != RTRT_LIGHT_POINT) {
         vec3 d = v3_norm(from_api(l->direction));
         ll.direction = (rtrt_vec3){d.x, d.y, d.z};
     }

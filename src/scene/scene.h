@@ -91,6 +91,7 @@ typedef struct surface {
     rtrt_material m;
     float opacity;
     int emissive; /* MIP: m.color is the final colour */
+    int inside;   /* the ray hit the back of the surface (leaving a closed object) */
 } surface;
 
 /* Room for one more owned volume; 0 on success. */

@@ -205,10 +205,12 @@ void scene_surface(const trace_ctx *tc, const ray *r, const hit *h, surface *sf)
     case PRIM_VOLUME:
         volume_surface(&s->volumes[i], &tc->styles[i], h, sf);
         sf->p = p;
-        if (v3_dot(sf->n, r->d) > 0.0f) sf->n = v3_neg(sf->n);
+        sf->inside = v3_dot(sf->n, r->d) > 0.0f;
+        if (sf->inside) sf->n = v3_neg(sf->n);
         return;
     }
-    if (v3_dot(n, r->d) > 0.0f) n = v3_neg(n);
+    sf->inside = v3_dot(n, r->d) > 0.0f;
+    if (sf->inside) n = v3_neg(n);
     sf->p = p;
     sf->n = n;
     sf->m = s->materials[mat];

@@ -1,0 +1,184 @@
+/* test_shade.c — the materials against physics: dielectric weights sum to
+ * one, Schlick against exact Fresnel, a white furnace, a clear glass sphere
+ * passing its background through, a spot light's cone. */
+#include "../src/render/shade.h"
+#include "check.h"
+
+static void test_dielectric_energy(void)
+{
+    const float etas[] = {1.0f / 1.5f, 1.5f, 1.0f / 1.33f, 1.33f, 1.0f / 2.4f};
+    int tir = 0;
+    for (int e = 0; e < 5; e++)
+        for (int k = 0; k <= 100; k++) {
+            float cos_i = k / 100.0f, cos_t;
+            float R = shade_dielectric_reflectance(cos_i, etas[e], &cos_t), T = 1.0f - R;
+            CHECK(R >= 0 && R <= 1 && fabsf(R + T - 1) < 1e-6f, "eta %g cos %g: R %g T %g", etas[e], cos_i, R, T);
+            float sin2_t = etas[e] * etas[e] * (1 - cos_i * cos_i);
+            if (sin2_t >= 1) {
+                tir++;
+                CHECK(R == 1.0f, "total internal reflection must reflect everything");
+            } else {
+                /* Snell: n1 sin i = n2 sin t */
+                CHECK(fabsf(sqrtf(1 - cos_t * cos_t) - etas[e] * sqrtf(1 - cos_i * cos_i)) < 1e-5f, "Snell's law");
+            }
+        }
+    CHECK(tir > 10, "leaving glass at grazing angles must reflect totally (%d cases)", tir);
+}
+
+static void test_schlick_vs_exact(void)
+{
+    /* Schlick's approximation stays within 0.04 of the exact unpolarised
+     * Fresnel reflectance for glass (n = 1.5) at every angle, either way */
+    double worst = 0;
+    const float etas[] = {1.0f / 1.5f, 1.5f};
+    for (int e = 0; e < 2; e++)
+        for (int k = 0; k <= 1000; k++) {
+            float cos_i = k / 1000.0f, cos_t;
+            float s = shade_dielectric_reflectance(cos_i, etas[e], &cos_t), x = shade_fresnel_exact(cos_i, etas[e]);
+            double d = fabs((double)s - x);
+            worst = d > worst ? d : worst;
+        }
+    CHECK(worst < 0.04, "Schlick differs from exact Fresnel by %.4f (measured 0.0357)", worst);
+    float ct;
+    CHECK(fabsf(shade_dielectric_reflectance(1.0f, 1.0f / 1.5f, &ct) - 0.04f) < 1e-6f, "R0 of glass is 0.04");
+    printf("  worst |Schlick - Fresnel| for n = 1.5: %.4f\n", worst);
+}
+
+/* Renders one scene and returns the image. */
+static uint8_t *render_scene(rtrt_scene *s, rtrt_context *ctx, int w, int h, rtrt_camera cam, int depth)
+{
+    rtrt_scene_commit(s);
+    rtrt_renderer *r;
+    rtrt_renderer_create(ctx, s, w, h, &r);
+    rtrt_frame_desc f = {cam, {RTRT_SCHEDULE_LINEAR, 0}, depth, 0, 1, 0, 0, 0};
+    rtrt_render_frame(r, &f);
+    uint8_t *img = malloc(4 * (size_t)w * h);
+    rtrt_renderer_read_rgba(r, img);
+    rtrt_renderer_destroy(r);
+    return img;
+}
+
+static uint8_t srgb(float c)
+{
+    float s = c <= 0.0031308f ? 12.92f * c : 1.055f * powf(c, 1.0f / 2.4f) - 0.055f;
+    return (uint8_t)(s * 255.0f + 0.5f);
+}
+
+static void test_furnace(void)
+{
+    /* a diffuse sphere of albedo 0.5 under uniform white ambient and no
+     * lights shows exactly 0.5 wherever it is seen */
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    uint32_t m;
+    rtrt_material mat = {RTRT_MATERIAL_DIFFUSE, {0.5f, 0.5f, 0.5f}, {0, 0, 0}, 0};
+    rtrt_scene_add_material(s, &mat, &m);
+    rtrt_scene_add_sphere(s, (rtrt_vec3){0, 0, 0}, 1, m);
+    rtrt_ambient white = {{1, 1, 1}, {1, 1, 1}, {0, 1, 0}};
+    rtrt_scene_set_ambient(s, &white);
+    rtrt_scene_set_background(s, (rtrt_vec3){0, 0, 0});
+    uint8_t *img = render_scene(s, ctx, 64, 64, (rtrt_camera){{0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 40}, 4);
+    int sphere = 0, off = 0;
+    for (int i = 0; i < 64 * 64; i++) {
+        if (img[4 * i] == 0) continue; /* background */
+        sphere++;
+        off += abs(img[4 * i] - srgb(0.5f)) > 0 || img[4 * i + 1] != img[4 * i] || img[4 * i + 2] != img[4 * i];
+    }
+    CHECK(sphere > 1000 && off == 0, "furnace: %d of %d sphere pixels not %d", off, sphere, srgb(0.5f));
+    free(img);
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+}
+
+static void test_glass(void)
+{
+    /* a clear glass sphere in a uniform world: every path through it ends in
+     * the same background, so what is seen through it is that background,
+     * less only what the depth limit cuts off; with absorption, darker */
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    uint8_t *img[2];
+    for (int k = 0; k < 2; k++) {
+        rtrt_scene *s;
+        rtrt_scene_create(ctx, &s);
+        uint32_t m;
+        rtrt_material glass = {RTRT_MATERIAL_DIELECTRIC, {1, 1, 1}, {0, 0, 0}, 0, 1.5f, {k ? 0.8f : 0, 0, 0}};
+        rtrt_scene_add_material(s, &glass, &m);
+        rtrt_scene_add_sphere(s, (rtrt_vec3){0, 0, 0}, 1, m);
+        rtrt_ambient none = {{0, 0, 0}, {0, 0, 0}, {0, 1, 0}};
+        rtrt_scene_set_ambient(s, &none);
+        rtrt_scene_set_background(s, (rtrt_vec3){0.5f, 0.5f, 0.5f});
+        img[k] = render_scene(s, ctx, 64, 64, (rtrt_camera){{0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 40}, 12);
+        rtrt_scene_destroy(s);
+    }
+    /* the centre pixels: almost all light goes straight through */
+    int worst = 0;
+    for (int y = 28; y < 36; y++)
+        for (int x = 28; x < 36; x++) {
+            int d = abs(img[0][4 * (y * 64 + x)] - srgb(0.5f));
+            worst = d > worst ? d : worst;
+        }
+    CHECK(worst <= 2, "clear glass changed the background by %d / 255 at the centre", worst);
+    int c = 4 * (32 * 64 + 32);
+    CHECK(img[1][c] + 20 < img[0][c] && abs(img[1][c + 1] - img[0][c + 1]) <= 3, "Beer absorption in red only: %d,%d vs %d,%d",
+          img[1][c], img[1][c + 1], img[0][c], img[0][c + 1]);
+    free(img[0]);
+    free(img[1]);
+    rtrt_context_destroy(ctx);
+}
+
+static void test_spot_and_polished(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    uint32_t m, p, e;
+    rtrt_material floor = {RTRT_MATERIAL_DIFFUSE, {0.8f, 0.8f, 0.8f}, {0, 0, 0}, 0};
+    rtrt_material pol = {RTRT_MATERIAL_POLISHED, {0.2f, 0.2f, 0.8f}, {0, 0, 0}, 0, 1.5f, {0, 0, 0}};
+    rtrt_material em = {RTRT_MATERIAL_EMISSIVE, {1.0f, 0.5f, 0.25f}, {0, 0, 0}, 0};
+    rtrt_scene_add_material(s, &floor, &m);
+    rtrt_scene_add_material(s, &pol, &p);
+    rtrt_scene_add_material(s, &em, &e);
+    rtrt_scene_add_plane(s, (rtrt_vec3){0, 0, 0}, (rtrt_vec3){0, 1, 0}, m);
+    rtrt_scene_add_sphere(s, (rtrt_vec3){2.5f, 0.5f, 0}, 0.5f, e);
+    /* a spot straight down with a 20 degree cone from height 3: lit disc of radius 3 tan 20 = 1.09 */
+    rtrt_light spot = {RTRT_LIGHT_SPOT, {0, 3, 0}, {0, -1, 0}, {1, 1, 1}, 20, 2};
+    rtrt_scene_add_light(s, &spot);
+    rtrt_ambient none = {{0, 0, 0}, {0, 0, 0}, {0, 1, 0}};
+    rtrt_scene_set_ambient(s, &none);
+    rtrt_scene_commit(s);
+    trace_ctx tc = {s, NULL, 0};
+    shade_settings ss = {4, 1};
+    /* straight down onto the floor at distance d from the spot's axis */
+    float inside = 0, outside = 0;
+    for (int k = 0; k < 2; k++) {
+        ray r = ray_make(v3(k ? 1.3f : 0.5f, 1, 0), v3(0, -1, 0), 0, INFINITY);
+        vec3 c = shade_trace(&tc, &ss, &r, 0, 1, 0, NULL);
+        *(k ? &outside : &inside) = c.x;
+    }
+    CHECK(inside > 0.7f && outside == 0.0f, "spot: %g inside the cone, %g outside", inside, outside);
+    ray re = ray_make(v3(2.5f, 3, 0), v3(0, -1, 0), 0, INFINITY);
+    vec3 ce = shade_trace(&tc, &ss, &re, 0, 1, 0, NULL);
+    CHECK(ce.x == 1.0f && ce.y == 0.5f && ce.z == 0.25f, "emissive shows its colour unlit");
+    rtrt_scene_destroy(s);
+    /* polished: at grazing angles the coat mirrors the white background */
+    rtrt_scene_create(ctx, &s);
+    rtrt_scene_add_material(s, &pol, &p);
+    rtrt_scene_add_plane(s, (rtrt_vec3){0, 0, 0}, (rtrt_vec3){0, 1, 0}, p);
+    rtrt_scene_set_ambient(s, &none);
+    rtrt_scene_set_background(s, (rtrt_vec3){1, 1, 1});
+    rtrt_scene_commit(s);
+    tc.scene = s;
+    ray steep = ray_make(v3(0, 1, 0), v3(0, -1, 0), 0, INFINITY);
+    ray graze = ray_make(v3(0, 0.05f, 0), v3_norm(v3(1, -0.02f, 0)), 0, INFINITY);
+    vec3 a = shade_trace(&tc, &ss, &steep, 0, 1, 0, NULL), b = shade_trace(&tc, &ss, &graze, 0, 1, 0, NULL);
+    CHECK(fabsf(a.x - 0.04f) < 1e-3f && b.x > 0.5f, "clear coat: %g head-on (R0 0.04), %g grazing", a.x, b.x);
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+}
+
+TEST_MAIN({"dielectric_energy", test_dielectric_energy}, {"schlick_vs_exact", test_schlick_vs_exact},
+          {"furnace", test_furnace}, {"glass", test_glass}, {"spot_polished", test_spot_and_polished})
