@@ -84,12 +84,15 @@ typedef struct rtrt_material {
     float shininess;    /* Phong exponent; 0 = 32 */
     float ior;          /* dielectric and polished coat: index of refraction; 0 = 1.5 */
     rtrt_vec3 absorb;   /* dielectric: Beer-law absorption per world unit travelled inside */
+    float roughness;    /* metal: 0 mirror .. 1 very blurred (jittered, converges over samples) */
 } rtrt_material;
 
 typedef enum rtrt_light_kind {
     RTRT_LIGHT_POINT = 0,
     RTRT_LIGHT_DIRECTIONAL,
-    RTRT_LIGHT_SPOT
+    RTRT_LIGHT_SPOT,
+    RTRT_LIGHT_SPHERE, /* area light: a ball of radius `radius` at position */
+    RTRT_LIGHT_RECT    /* area light: position + a*edge1 + b*edge2, a, b in [0,1] */
 } rtrt_light_kind;
 
 typedef struct rtrt_light {
@@ -99,6 +102,9 @@ typedef struct rtrt_light {
     rtrt_vec3 color;     /* radiant intensity, RGB */
     float spot_angle;    /* spot: half-angle of the cone in degrees; 0 = 30 */
     float spot_soft;     /* spot: degrees over which the edge fades; 0 = 5 */
+    float radius;        /* sphere light */
+    rtrt_vec3 edge1, edge2; /* rect light */
+    int samples;         /* area lights: jittered shadow rays per shading point and sample; 0 = 4 */
 } rtrt_light;
 
 /* Two-hemisphere ambient: sky colour for normals along up, ground colour

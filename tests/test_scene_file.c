@@ -119,6 +119,7 @@ static void test_errors(void)
         {"{\"materials\": {\"a\": {},\n \"a\": {}}, \"objects\": []}", 2, "defined twice"},
         {"{\"render\": {\"shadows\": \"yes\"}, \"objects\": []}", 1, "expected true or false"},
         {"{\"objects\": [],\n \"lights\": [{\"type\": \"area\", \"position\": [0,0,0]}]}", 2, "unknown type 'area'"},
+        {"{\"objects\": [],\n \"lights\": [{\"type\": \"sphere\", \"position\": [0,0,0]}]}", 2, "missing 'radius'"},
         {"{\"objects\": [],\n \"lights\": [{\"type\": \"spot\", \"position\": [0,0,0]}]}", 2, "missing 'direction'"},
         {"{\"objects\": [\n {\"type\": \"volume\", \"file\": \"v.raw\", \"dims\": [4,4,4]}]}", 2, "needs 'iso'"},
         {"{\"objects\": [\n {\"type\": \"volume\", \"file\": \"absent.raw\", \"dims\": [4,4,4], \"iso\": [1]}]}", 2,

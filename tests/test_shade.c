@@ -180,5 +180,54 @@ static void test_spot_and_polished(void)
     rtrt_context_destroy(ctx);
 }
 
+static uint8_t *shadow_scene(int threads, rtrt_light_kind kind, int occluder)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){threads, 0}, &ctx);
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    uint32_t m;
+    rtrt_material d = {RTRT_MATERIAL_DIFFUSE, {0.8f, 0.8f, 0.8f}, {0, 0, 0}, 0};
+    rtrt_scene_add_material(s, &d, &m);
+    rtrt_scene_add_plane(s, (rtrt_vec3){0, 0, 0}, (rtrt_vec3){0, 1, 0}, m);
+    if (occluder) rtrt_scene_add_sphere(s, (rtrt_vec3){0, 1, 0}, 0.5f, m);
+    rtrt_light l = {kind, {1.5f, 3, 0}, {0, 0, 0}, {1, 1, 1}, 0, 0, 0.8f, {0, 0, 0}, {0, 0, 0}, 16};
+    rtrt_scene_add_light(s, &l);
+    rtrt_ambient none = {{0, 0, 0}, {0, 0, 0}, {0, 1, 0}};
+    rtrt_scene_set_ambient(s, &none);
+    uint8_t *img = render_scene(s, ctx, 96, 96, (rtrt_camera){{0.01f, 6, 0}, {0, 0, 0}, {0, 0, -1}, 50}, 4);
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+    return img;
+}
+
+static void test_soft_shadows(void)
+{
+    /* floor pixels that the sphere neither fully shadows nor leaves lit: a
+     * ball light gives a penumbra, a point light none */
+    uint8_t *area = shadow_scene(1, RTRT_LIGHT_SPHERE, 1), *area3 = shadow_scene(3, RTRT_LIGHT_SPHERE, 1);
+    uint8_t *open_area = shadow_scene(1, RTRT_LIGHT_SPHERE, 0);
+    uint8_t *point = shadow_scene(1, RTRT_LIGHT_POINT, 1), *open_point = shadow_scene(1, RTRT_LIGHT_POINT, 0);
+    CHECK(memcmp(area, area3, 96 * 96 * 4) == 0, "area-light image differs between 1 and 3 threads");
+    int pen_area = 0, pen_point = 0, umbra = 0;
+    for (int y = 0; y < 96; y++)
+        for (int x = 0; x < 96; x++) {
+            int i = 4 * (y * 96 + x), dx = x - 48, dy = y - 48;
+            if (dx * dx + dy * dy < 11 * 11) continue; /* the sphere itself is seen there */
+            pen_area += area[i] > 2 && area[i] + 3 < open_area[i];
+            pen_point += point[i] > 2 && point[i] + 3 < open_point[i];
+            umbra += point[i] <= 2 && open_point[i] > 20;
+        }
+    CHECK(umbra > 50, "the point light casts no shadow (%d pixels): the scene is wrong", umbra);
+    CHECK(pen_area > 100 && pen_point == 0, "penumbra pixels: %d with the ball light, %d with the point light",
+          pen_area, pen_point);
+    free(area);
+    free(area3);
+    free(open_area);
+    free(point);
+    free(open_point);
+}
+
 TEST_MAIN({"dielectric_energy", test_dielectric_energy}, {"schlick_vs_exact", test_schlick_vs_exact},
-          {"furnace", test_furnace}, {"glass", test_glass}, {"spot_polished", test_spot_and_polished})
+          {"furnace", test_furnace}, {"glass", test_glass}, {"spot_polished", test_spot_and_polished},
+          {"soft_shadows", test_soft_shadows})

@@ -233,7 +233,7 @@ static rtrt_status load_ambient(loader *L, yaml_node_t *m)
 
 static rtrt_status load_materials(loader *L, yaml_node_t *m)
 {
-    static const char *const keys[] = {"type", "color", "specular", "shininess", "ior", "absorb", NULL};
+    static const char *const keys[] = {"type", "color", "specular", "shininess", "ior", "absorb", "roughness", NULL};
     if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'materials': expected an object of named materials");
     for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
         yaml_node_t *k = node(L, p->key), *v = node(L, p->value);
@@ -246,15 +246,16 @@ static rtrt_status load_materials(loader *L, yaml_node_t *m)
         rtrt_status st;
         const char *type = "diffuse";
         rtrt_material mat = {RTRT_MATERIAL_DIFFUSE, {0.7f, 0.7f, 0.7f}, {0, 0, 0}, 32};
-        double shin = 32, ior = 1.5;
+        double shin = 32, ior = 1.5, rough = 0;
         char what[96];
         snprintf(what, sizeof what, "material '%s'", name);
         if ((st = only_keys(L, v, what, keys)) || (st = string(L, v, "type", 0, &type)) ||
             (st = vec(L, v, "color", 0, &mat.color)) || (st = vec(L, v, "specular", 0, &mat.specular)) ||
             (st = number(L, v, "shininess", 1, 100000, 0, &shin)) || (st = number(L, v, "ior", 1, 10, 0, &ior)) ||
-            (st = vec(L, v, "absorb", 0, &mat.absorb)))
+            (st = vec(L, v, "absorb", 0, &mat.absorb)) || (st = number(L, v, "roughness", 0, 1, 0, &rough)))
             return st;
         mat.ior = (float)ior;
+        mat.roughness = (float)rough;
         if (mat.absorb.x < 0 || mat.absorb.y < 0 || mat.absorb.z < 0)
             return fail(L, get(L, v, "absorb", NULL), "material '%s': 'absorb' must not be negative", name);
         if (strcmp(type, "diffuse") == 0)
@@ -308,7 +309,8 @@ static rtrt_status material_of(loader *L, yaml_node_t *obj, uint32_t *out, int o
 
 static rtrt_status load_lights(loader *L, yaml_node_t *seq)
 {
-    static const char *const keys[] = {"type", "position", "direction", "color", "angle", "soft", NULL};
+    static const char *const keys[] = {"type", "position", "direction", "color", "angle", "soft",
+                                       "radius", "edge1", "edge2", "samples", NULL};
     if (seq->type != YAML_SEQUENCE_NODE) return fail(L, seq, "'lights': expected an array");
     for (yaml_node_item_t *it = seq->data.sequence.items.start; it < seq->data.sequence.items.top; it++) {
         yaml_node_t *m = node(L, *it);
@@ -332,8 +334,19 @@ static rtrt_status load_lights(loader *L, yaml_node_t *seq)
                 return st;
             l.spot_angle = (float)angle;
             l.spot_soft = (float)soft;
+        } else if (strcmp(type, "sphere") == 0 || strcmp(type, "rect") == 0) {
+            double radius = 0, samples = 4;
+            l.kind = type[0] == 's' ? RTRT_LIGHT_SPHERE : RTRT_LIGHT_RECT;
+            if ((st = vec(L, m, "position", 1, &l.position)) || (st = number(L, m, "samples", 1, 1024, 0, &samples)))
+                return st;
+            if (l.kind == RTRT_LIGHT_SPHERE && (st = number(L, m, "radius", 1e-6, 1e6, 1, &radius))) return st;
+            if (l.kind == RTRT_LIGHT_RECT && ((st = vec(L, m, "edge1", 1, &l.edge1)) || (st = vec(L, m, "edge2", 1, &l.edge2))))
+                return st;
+            l.radius = (float)radius;
+            l.samples = (int)samples;
         } else {
-            return fail(L, get(L, m, "type", NULL), "light: unknown type '%s' (point, directional, spot)", type);
+            return fail(L, get(L, m, "type", NULL), "light: unknown type '%s' (point, directional, spot, sphere, rect)",
+                        type);
         }
         if ((st = api(L, m, rtrt_scene_add_light(L->scene, &l)))) return st;
     }

@@ -40,6 +40,7 @@ vec3 render_pixel(const camera_basis *cam, const shade_settings *ss, trace_ctx *
     }
     vec3 d = camera_dir(cam, (float)x + jx, (float)y + jy);
     ray ray = ray_make(cam->eye, d, 0.0f, INFINITY);
+    tc->rng = rng_hash3((uint32_t)x ^ 0x9e3779b9u, (uint32_t)y, sample * 0x85ebca6bu + 1u);
     return shade_trace(tc, ss, &ray, 0, 1.0f, 0, aov);
 }
 

@@ -1,7 +1,57 @@
 /* shade.c — local illumination and the recursive ray tree. */
 #include "shade.h"
 
+#include "../core/rng.h"
+
 static vec3 from_api(rtrt_vec3 v) { return v3(v.x, v.y, v.z); }
+
+static inline float next_float(trace_ctx *tc)
+{
+    tc->rng = rng_hash(tc->rng + 0x9e3779b9u);
+    return rng_float(tc->rng);
+}
+
+/* A point uniformly inside the unit ball. */
+static vec3 in_unit_ball(trace_ctx *tc)
+{
+    for (int i = 0; i < 16; i++) {
+        vec3 p = v3(2 * next_float(tc) - 1, 2 * next_float(tc) - 1, 2 * next_float(tc) - 1);
+        if (v3_dot(p, p) <= 1.0f) return p;
+    }
+    return v3s(0.0f);
+}
+
+/* Unshadowed light arriving at sf from one light through direction L over
+ * distance dist (both set here); 0 when the light cannot reach. For area
+ * lights this is one jittered sample of the light's surface. */
+static float light_sample(trace_ctx *tc, const rtrt_light *l, vec3 p, vec3 *L, float *dist)
+{
+    vec3 target;
+    switch (l->kind) {
+    case RTRT_LIGHT_DIRECTIONAL:
+        *L = v3_neg(from_api(l->direction));
+        *dist = INFINITY;
+        return 1.0f;
+    case RTRT_LIGHT_SPHERE: target = v3_madd(from_api(l->position), in_unit_ball(tc), l->radius); break;
+    case RTRT_LIGHT_RECT:
+        target = v3_add(from_api(l->position), v3_add(v3_scale(from_api(l->edge1), next_float(tc)),
+                                                      v3_scale(from_api(l->edge2), next_float(tc))));
+        break;
+    default: target = from_api(l->position); break;
+    }
+    vec3 d = v3_sub(target, p);
+    *dist = v3_len(d);
+    if (!(*dist > 0.0f)) return 0.0f;
+    *L = v3_scale(d, 1.0f / *dist);
+    if (l->kind != RTRT_LIGHT_SPOT) return 1.0f;
+    /* full inside angle - soft, nothing outside angle, smoothstep between */
+    float c = -v3_dot(*L, from_api(l->direction));
+    float c_out = cosf(l->spot_angle * 0.0174532925f);
+    float c_in = cosf(maxf(l->spot_angle - l->spot_soft, 0.0f) * 0.0174532925f);
+    float x = (c - c_out) / maxf(c_in - c_out, 1e-6f);
+    x = x < 0.0f ? 0.0f : x > 1.0f ? 1.0f : x;
+    return x * x * (3.0f - 2.0f * x);
+}
 
 static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *sf, vec3 view_dir)
 {
@@ -14,44 +64,27 @@ static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *
     vec3 origin = v3_madd(sf->p, n, s->epsilon);
     for (uint32_t i = 0; i < s->lights_count; i++) {
         const rtrt_light *l = &s->lights[i];
-        vec3 L;
-        float dist;
-        if (l->kind == RTRT_LIGHT_POINT) {
-            L = v3_sub(from_api(l->position), sf->p);
-            dist = v3_len(L);
-            if (!(dist > 0.0f)) continue;
-            L = v3_scale(L, 1.0f / dist);
-        } else {
-            L = v3_neg(from_api(l->direction));
-            dist = INFINITY;
-        }
-        float spot = 1.0f;
-        if (l->kind == RTRT_LIGHT_SPOT) {
-            L = v3_sub(from_api(l->position), sf->p);
-            dist = v3_len(L);
-            if (!(dist > 0.0f)) continue;
-            L = v3_scale(L, 1.0f / dist);
-            /* full inside angle - soft, nothing outside angle, smoothstep between */
-            float c = -v3_dot(L, from_api(l->direction));
-            float c_out = cosf(l->spot_angle * 0.0174532925f);
-            float c_in = cosf(maxf(l->spot_angle - l->spot_soft, 0.0f) * 0.0174532925f);
-            float x = (c - c_out) / maxf(c_in - c_out, 1e-6f);
-            x = x < 0.0f ? 0.0f : x > 1.0f ? 1.0f : x;
-            spot = x * x * (3.0f - 2.0f * x);
-            if (spot <= 0.0f) continue;
-        }
-        float ndl = v3_dot(n, L);
-        if (ndl <= 0.0f) continue;
-        if (ss->shadows) {
-            ray sr = ray_make(origin, L, 0.0f, dist - 2.0f * s->epsilon);
-            if (scene_occluded(tc, &sr)) continue;
-        }
-        vec3 lc = v3_scale(from_api(l->color), spot);
-        col = v3_add(col, v3_scale(v3_mul(kd, lc), ndl));
-        if (sf->m.kind != RTRT_MATERIAL_DIFFUSE && sf->m.kind != RTRT_MATERIAL_POLISHED) {
-            /* mirror of L about n, against the direction to the eye: (R . V) */
-            float rv = v3_dot(v3_reflect(L, n), view_dir);
-            if (rv > 0.0f) col = v3_add(col, v3_scale(v3_mul(ks, lc), powf(rv, sf->m.shininess)));
+        int area = l->kind == RTRT_LIGHT_SPHERE || l->kind == RTRT_LIGHT_RECT;
+        int n_samples = area ? l->samples : 1;
+        float share = 1.0f / (float)n_samples;
+        for (int k = 0; k < n_samples; k++) {
+            vec3 L;
+            float dist;
+            float w = light_sample(tc, l, sf->p, &L, &dist);
+            if (w <= 0.0f) continue;
+            float ndl = v3_dot(n, L);
+            if (ndl <= 0.0f) continue;
+            if (ss->shadows) {
+                ray sr = ray_make(origin, L, 0.0f, dist - 2.0f * s->epsilon);
+                if (scene_occluded(tc, &sr)) continue;
+            }
+            vec3 lc = v3_scale(from_api(l->color), w * share);
+            col = v3_add(col, v3_scale(v3_mul(kd, lc), ndl));
+            if (sf->m.kind != RTRT_MATERIAL_DIFFUSE && sf->m.kind != RTRT_MATERIAL_POLISHED) {
+                /* mirror of L about n, against the direction to the eye: (R . V) */
+                float rv = v3_dot(v3_reflect(L, n), view_dir);
+                if (rv > 0.0f) col = v3_add(col, v3_scale(v3_mul(ks, lc), powf(rv, sf->m.shininess)));
+            }
         }
     }
     return col;
@@ -151,7 +184,13 @@ vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, flo
         vec3 F = shade_schlick(from_api(sf.m.specular), cos_theta);
         float w = weight * v3_max_comp(F);
         if (w > SHADE_MIN_WEIGHT) {
-            ray rr = ray_make(v3_madd(sf.p, sf.n, s->epsilon), v3_norm(v3_reflect(r->d, sf.n)), 0.0f, INFINITY);
+            vec3 dir = v3_norm(v3_reflect(r->d, sf.n));
+            if (sf.m.roughness > 0.0f) {
+                /* a jittered lobe around the mirror direction; samples average it out */
+                vec3 j = v3_norm(v3_madd(dir, in_unit_ball(tc), sf.m.roughness));
+                if (v3_dot(j, sf.n) > 0.0f) dir = j;
+            }
+            ray rr = ray_make(v3_madd(sf.p, sf.n, s->epsilon), dir, 0.0f, INFINITY);
             col = v3_add(col, v3_mul(F, shade_trace(tc, ss, &rr, depth + 1, w, layers, NULL)));
         }
     }

@@ -92,7 +92,7 @@ rtrt_status rtrt_scene_add_material(rtrt_scene *s, const rtrt_material *m, uint3
 {
     if (m->kind > RTRT_MATERIAL_EMISSIVE || !finite3(m->color) || !finite3(m->specular) || !(m->shininess >= 0) ||
         !finite3(m->absorb) || !(m->ior == 0.0f || (m->ior >= 1.0f && m->ior <= 10.0f)) || m->absorb.x < 0 ||
-        m->absorb.y < 0 || m->absorb.z < 0)
+        m->absorb.y < 0 || m->absorb.z < 0 || !(m->roughness >= 0.0f && m->roughness <= 1.0f))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid material (ior must be in [1, 10], absorb >= 0)");
     if (SCENE_RESERVE_(s, materials, 1)) return no_memory(s);
     rtrt_material mm = *m;
@@ -105,8 +105,12 @@ rtrt_status rtrt_scene_add_material(rtrt_scene *s, const rtrt_material *m, uint3
 
 rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *l)
 {
-    if (l->kind > RTRT_LIGHT_SPOT || !finite3(l->position) || !finite3(l->color) ||
-        (l->kind != RTRT_LIGHT_POINT && v3_len(from_api(l->direction)) == 0.0f) ||
+    int directed = l->kind == RTRT_LIGHT_DIRECTIONAL || l->kind == RTRT_LIGHT_SPOT;
+    if (l->kind > RTRT_LIGHT_RECT || !finite3(l->position) || !finite3(l->color) ||
+        (directed && v3_len(from_api(l->direction)) == 0.0f) ||
+        (l->kind == RTRT_LIGHT_SPHERE && !(l->radius > 0.0f && isfinite(l->radius))) ||
+        (l->kind == RTRT_LIGHT_RECT && !(v3_len(v3_cross(from_api(l->edge1), from_api(l->edge2))) > 0.0f)) ||
+        l->samples < 0 || l->samples > 1024 ||
         !(l->spot_angle >= 0.0f && l->spot_angle < 90.0f) || !(l->spot_soft >= 0.0f && l->spot_soft < 90.0f))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid light (spot angles in [0, 90) degrees)");
     if (SCENE_RESERVE_(s, lights, 1)) return no_memory(s);
@@ -115,7 +119,8 @@ rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *l)
         if (ll.spot_angle == 0.0f) ll.spot_angle = 30.0f;
         if (ll.spot_soft == 0.0f) ll.spot_soft = 5.0f;
     }
-    if (ll.kind != RTRT_LIGHT_POINT) {
+    if (ll.samples == 0) ll.samples = 4;
+    if (directed) {
         vec3 d = v3_norm(from_api(l->direction));
         ll.direction = (rtrt_vec3){d.x, d.y, d.z};
     }

@@ -82,6 +82,7 @@ typedef struct trace_ctx {
     const rtrt_scene *scene;
     const rtrt_volume_style *styles; /* one per volume */
     uint64_t rays;
+    uint32_t rng;                    /* seeded per pixel and sample: jitter never depends on the thread */
 } trace_ctx;
 
 /* The shading view of a hit. */
