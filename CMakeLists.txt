@@ -29,6 +29,7 @@ find_library(MATH_LIB m REQUIRED)
 find_library(CJSON_LIB cjson REQUIRED)
 find_library(ASSIMP_LIB assimp REQUIRED)
 find_library(YAML_LIB yaml REQUIRED)
+find_library(STB_LIB stb REQUIRED)
 find_path(CJSON_INCLUDE cjson/cJSON.h REQUIRED)
 
 add_library(rtrt_core STATIC
@@ -37,14 +38,14 @@ add_library(rtrt_core STATIC
   src/accel/bvh_build.c
   src/scene/scene.c src/scene/scene_trace.c src/scene/default_scene.c
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/renderer.c
-  src/render/frameless.c
+  src/render/frameless.c src/render/texture.c
   src/volume/volume.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c
   src/io/image_write.c src/io/volume_load.c src/io/mesh_load.c src/io/scene_load.c
   src/sim/schedule_sim.c)
 set_target_properties(rtrt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(rtrt_core PUBLIC include)
 target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE})
-target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI_LIB} ${TEEM_LIB} ${ASSIMP_LIB} ${YAML_LIB}
+target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI_LIB} ${TEEM_LIB} ${ASSIMP_LIB} ${YAML_LIB} ${STB_LIB}
   Threads::Threads ${MATH_LIB})
 
 add_executable(rtrt app/main.c app/cli.c app/setup.c app/cmd_render.c app/cmd_bench.c

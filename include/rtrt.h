@@ -85,7 +85,31 @@ typedef struct rtrt_material {
     float ior;          /* dielectric and polished coat: index of refraction; 0 = 1.5 */
     rtrt_vec3 absorb;   /* dielectric: Beer-law absorption per world unit travelled inside */
     float roughness;    /* metal: 0 mirror .. 1 very blurred (jittered, converges over samples) */
+    uint32_t texture;   /* a texture id from rtrt_scene_add_texture multiplying color; 0 = none */
+    uint32_t bump;      /* a texture id used as a height field that tilts the normal; 0 = none */
+    float bump_scale;   /* how far the bump texture tilts it; 0 = 1 */
 } rtrt_material;
+
+typedef enum rtrt_texture_kind {
+    RTRT_TEXTURE_IMAGE = 0, /* PNG, JPEG, TGA, BMP, HDR through stb_image; bilinear, by UV */
+    RTRT_TEXTURE_CHECKER,   /* solid 3D checker of colors a and b, `scale` cells per world unit */
+    RTRT_TEXTURE_NOISE,     /* solid value noise (turbulence) blending a and b */
+    RTRT_TEXTURE_MARBLE     /* solid marble veins: a sine distorted by turbulence */
+} rtrt_texture_kind;
+
+typedef struct rtrt_texture_desc {
+    rtrt_texture_kind kind;
+    const char *path;       /* image */
+    int clamp;              /* image: clamp UVs to the edge instead of repeating */
+    rtrt_vec3 a, b;         /* procedural colours */
+    float scale;            /* procedural: frequency per world unit; 0 = 1 */
+} rtrt_texture_desc;
+
+/* Adds a texture; ids start at 1. An image that cannot be read is an error naming it. */
+rtrt_status rtrt_scene_add_texture(rtrt_scene *s, const rtrt_texture_desc *desc, uint32_t *id);
+/* An equirectangular environment image (HDR or LDR): the background of rays
+ * that miss, and the ambient light (a blurred copy, by the normal). */
+rtrt_status rtrt_scene_set_environment(rtrt_scene *s, const char *path);
 
 typedef enum rtrt_light_kind {
     RTRT_LIGHT_POINT = 0,

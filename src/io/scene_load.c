@@ -27,6 +27,9 @@ typedef struct loader {
     int named;
     uint32_t default_mat;
     int have_default_mat;
+    char tex_names[MAX_NAMED][64];
+    uint32_t tex_ids[MAX_NAMED];
+    int tex_named;
 } loader;
 
 static rtrt_status fail(loader *L, const yaml_node_t *n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
@@ -192,7 +195,7 @@ static rtrt_status load_camera(loader *L, yaml_node_t *m)
 
 static rtrt_status load_render(loader *L, yaml_node_t *m)
 {
-    static const char *const keys[] = {"size", "spp", "max_depth", "background", "shadows", NULL};
+    static const char *const keys[] = {"size", "spp", "max_depth", "background", "shadows", "environment", NULL};
     rtrt_status st;
     if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'render': expected an object");
     if ((st = only_keys(L, m, "render", keys))) return st;
@@ -211,6 +214,13 @@ static rtrt_status load_render(loader *L, yaml_node_t *m)
     if (get(L, m, "background", NULL)) {
         if ((st = vec(L, m, "background", 1, &bg))) return st;
         rtrt_scene_set_background(L->scene, bg);
+    }
+    const char *env = NULL;
+    if ((st = string(L, m, "environment", 0, &env))) return st;
+    if (env) {
+        char path[2 * PATH_MAX];
+        resolve(L, env, path, sizeof path);
+        if ((st = api(L, get(L, m, "environment", NULL), rtrt_scene_set_environment(L->scene, path)))) return st;
     }
     int shadows = -1;
     if ((st = boolean(L, m, "shadows", &shadows))) return st;
@@ -231,9 +241,86 @@ static rtrt_status load_ambient(loader *L, yaml_node_t *m)
     return RTRT_OK;
 }
 
+static rtrt_status texture_of(loader *L, yaml_node_t *m, const char *key, uint32_t *out)
+{
+    const char *name = NULL;
+    rtrt_status st = string(L, m, key, 0, &name);
+    if (st || !name) return st;
+    for (int i = 0; i < L->tex_named; i++)
+        if (strcmp(L->tex_names[i], name) == 0) {
+            *out = L->tex_ids[i];
+            return RTRT_OK;
+        }
+    return fail(L, get(L, m, key, NULL), "unknown texture '%s'", name);
+}
+
+static rtrt_status load_textures(loader *L, yaml_node_t *m)
+{
+    static const char *const keys[] = {"type", "file", "wrap", "colors", "scale", NULL};
+    if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'textures': expected an object of named textures");
+    for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
+        yaml_node_t *k = node(L, p->key), *v = node(L, p->value);
+        const char *name = (const char *)k->data.scalar.value;
+        if (v->type != YAML_MAPPING_NODE) return fail(L, v, "texture '%s': expected an object", name);
+        if (L->tex_named == MAX_NAMED || strlen(name) >= sizeof L->tex_names[0])
+            return fail(L, k, "too many textures, or name '%s' too long", name);
+        char what[96];
+        snprintf(what, sizeof what, "texture '%s'", name);
+        const char *type = NULL, *file = NULL, *wrap = "repeat";
+        double scale = 1, colors[2][3] = {{0.9, 0.9, 0.9}, {0.1, 0.1, 0.1}};
+        rtrt_status st;
+        if ((st = only_keys(L, v, what, keys)) || (st = string(L, v, "type", 1, &type)) ||
+            (st = string(L, v, "file", 0, &file)) || (st = string(L, v, "wrap", 0, &wrap)) ||
+            (st = number(L, v, "scale", 1e-6, 1e6, 0, &scale)))
+            return st;
+        yaml_node_t *cols = get(L, v, "colors", NULL);
+        if (cols) {
+            if (cols->type != YAML_SEQUENCE_NODE || cols->data.sequence.items.top - cols->data.sequence.items.start != 2)
+                return fail(L, cols, "'colors': expected two [r, g, b]");
+            for (int c = 0; c < 2; c++) {
+                yaml_node_t *cn = node(L, cols->data.sequence.items.start[c]);
+                if (cn->type != YAML_SEQUENCE_NODE || cn->data.sequence.items.top - cn->data.sequence.items.start != 3)
+                    return fail(L, cn, "'colors': expected two [r, g, b]");
+                for (int j = 0; j < 3; j++)
+                    if ((st = to_number(L, node(L, cn->data.sequence.items.start[j]), "colors", &colors[c][j]))) return st;
+            }
+        }
+        rtrt_texture_desc d;
+        memset(&d, 0, sizeof d);
+        char path[2 * PATH_MAX];
+        if (strcmp(type, "image") == 0) {
+            if (!file) return fail(L, v, "texture '%s': an image needs 'file'", name);
+            resolve(L, file, path, sizeof path);
+            d.kind = RTRT_TEXTURE_IMAGE;
+            d.path = path;
+        } else if (strcmp(type, "checker") == 0) {
+            d.kind = RTRT_TEXTURE_CHECKER;
+        } else if (strcmp(type, "noise") == 0) {
+            d.kind = RTRT_TEXTURE_NOISE;
+        } else if (strcmp(type, "marble") == 0) {
+            d.kind = RTRT_TEXTURE_MARBLE;
+        } else {
+            return fail(L, get(L, v, "type", NULL), "texture '%s': unknown type '%s' (image, checker, noise, marble)", name,
+                        type);
+        }
+        if (strcmp(wrap, "repeat") != 0 && strcmp(wrap, "clamp") != 0)
+            return fail(L, get(L, v, "wrap", NULL), "'wrap': repeat or clamp");
+        d.clamp = strcmp(wrap, "clamp") == 0;
+        d.scale = (float)scale;
+        d.a = (rtrt_vec3){(float)colors[0][0], (float)colors[0][1], (float)colors[0][2]};
+        d.b = (rtrt_vec3){(float)colors[1][0], (float)colors[1][1], (float)colors[1][2]};
+        if ((st = api(L, get(L, v, "file", NULL) ? get(L, v, "file", NULL) : v,
+                      rtrt_scene_add_texture(L->scene, &d, &L->tex_ids[L->tex_named]))))
+            return st;
+        snprintf(L->tex_names[L->tex_named++], sizeof L->tex_names[0], "%s", name);
+    }
+    return RTRT_OK;
+}
+
 static rtrt_status load_materials(loader *L, yaml_node_t *m)
 {
-    static const char *const keys[] = {"type", "color", "specular", "shininess", "ior", "absorb", "roughness", NULL};
+    static const char *const keys[] = {"type",      "color", "specular", "shininess",  "ior",
+                                       "absorb",    "roughness", "texture", "bump", "bump_scale", NULL};
     if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'materials': expected an object of named materials");
     for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
         yaml_node_t *k = node(L, p->key), *v = node(L, p->value);
@@ -256,6 +343,11 @@ static rtrt_status load_materials(loader *L, yaml_node_t *m)
             return st;
         mat.ior = (float)ior;
         mat.roughness = (float)rough;
+        double bump_scale = 1;
+        if ((st = texture_of(L, v, "texture", &mat.texture)) || (st = texture_of(L, v, "bump", &mat.bump)) ||
+            (st = number(L, v, "bump_scale", -100, 100, 0, &bump_scale)))
+            return st;
+        mat.bump_scale = (float)bump_scale;
         if (mat.absorb.x < 0 || mat.absorb.y < 0 || mat.absorb.z < 0)
             return fail(L, get(L, v, "absorb", NULL), "material '%s': 'absorb' must not be negative", name);
         if (strcmp(type, "diffuse") == 0)
@@ -603,10 +695,11 @@ rtrt_status rtrt_scene_load(rtrt_context *ctx, const char *path, rtrt_scene **ou
         goto done;
     }
     if ((st = rtrt_scene_create(ctx, &L.scene))) goto done;
-    static const char *const keys[] = {"camera", "render", "ambient", "materials", "lights", "objects", NULL};
+    static const char *const keys[] = {"camera", "render", "ambient", "textures", "materials", "lights", "objects", NULL};
     if ((st = only_keys(&L, root, "the scene", keys))) goto done;
     yaml_node_t *n;
-    /* materials first: objects refer to them by name, wherever they stand */
+    /* textures, then materials: later sections refer to them by name, wherever they stand */
+    if ((n = get(&L, root, "textures", NULL)) && (st = load_textures(&L, n))) goto done;
     if ((n = get(&L, root, "materials", NULL)) && (st = load_materials(&L, n))) goto done;
     if ((n = get(&L, root, "camera", NULL)) && (st = load_camera(&L, n))) goto done;
     if ((n = get(&L, root, "render", NULL)) && (st = load_render(&L, n))) goto done;

@@ -59,8 +59,14 @@ static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *
     const rtrt_scene *s = tc->scene;
     vec3 kd = from_api(sf->m.color), ks = from_api(sf->m.specular);
     vec3 n = sf->n;
-    float f = 0.5f * (1.0f + v3_dot(n, from_api(s->ambient.up)));
-    vec3 col = v3_mul(kd, v3_lerp(from_api(s->ambient.ground), from_api(s->ambient.sky), f));
+    vec3 amb;
+    if (s->env_ambient.rgb) {
+        amb = texture_env(&s->env_ambient, n);
+    } else {
+        float f = 0.5f * (1.0f + v3_dot(n, from_api(s->ambient.up)));
+        amb = v3_lerp(from_api(s->ambient.ground), from_api(s->ambient.sky), f);
+    }
+    vec3 col = v3_mul(kd, amb);
     vec3 origin = v3_madd(sf->p, n, s->epsilon);
     for (uint32_t i = 0; i < s->lights_count; i++) {
         const rtrt_light *l = &s->lights[i];
@@ -158,7 +164,7 @@ vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, flo
             aov->depth = INFINITY;
             aov->normal = v3s(0.0f);
         }
-        return s->background;
+        return s->env.rgb ? texture_env(&s->env, r->d) : s->background;
     }
     surface sf;
     scene_surface(tc, r, &h, &sf);

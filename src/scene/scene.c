@@ -82,6 +82,10 @@ void rtrt_scene_destroy(rtrt_scene *s)
     free(s->planes);
     free(s->volumes);
     for (uint32_t i = 0; i < s->owned_volumes_count; i++) rtrt_volume_destroy(s->owned_volumes[i]);
+    for (uint32_t i = 0; i < s->textures_count; i++) texture_free(&s->textures[i]);
+    free(s->textures);
+    texture_free(&s->env);
+    texture_free(&s->env_ambient);
     free(s->owned_volumes);
     free(s->leaf_refs);
     bvh_free(&s->tree);
@@ -92,12 +96,14 @@ rtrt_status rtrt_scene_add_material(rtrt_scene *s, const rtrt_material *m, uint3
 {
     if (m->kind > RTRT_MATERIAL_EMISSIVE || !finite3(m->color) || !finite3(m->specular) || !(m->shininess >= 0) ||
         !finite3(m->absorb) || !(m->ior == 0.0f || (m->ior >= 1.0f && m->ior <= 10.0f)) || m->absorb.x < 0 ||
-        m->absorb.y < 0 || m->absorb.z < 0 || !(m->roughness >= 0.0f && m->roughness <= 1.0f))
+        m->absorb.y < 0 || m->absorb.z < 0 || !(m->roughness >= 0.0f && m->roughness <= 1.0f) ||
+        m->texture > s->textures_count || m->bump > s->textures_count || !isfinite(m->bump_scale))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid material (ior must be in [1, 10], absorb >= 0)");
     if (SCENE_RESERVE_(s, materials, 1)) return no_memory(s);
     rtrt_material mm = *m;
     if (mm.shininess == 0.0f) mm.shininess = 32.0f;
     if (mm.ior == 0.0f) mm.ior = 1.5f;
+    if (mm.bump_scale == 0.0f) mm.bump_scale = 1.0f;
     s->materials[s->materials_count] = mm;
     *id = s->materials_count++;
     return RTRT_OK;
@@ -400,4 +406,48 @@ void rtrt_scene_count(const rtrt_scene *s, rtrt_scene_counts *c)
         c->with_normals += s->tri_shading[i].normals != UINT32_MAX;
         c->with_uvs += s->tri_shading[i].uvs != UINT32_MAX;
     }
+}
+
+rtrt_status rtrt_scene_add_texture(rtrt_scene *s, const rtrt_texture_desc *d, uint32_t *id)
+{
+    if (d->kind > RTRT_TEXTURE_MARBLE || !finite3(d->a) || !finite3(d->b) || !(d->scale >= 0.0f) || !isfinite(d->scale))
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid texture");
+    texture t;
+    memset(&t, 0, sizeof t);
+    if (d->kind == RTRT_TEXTURE_IMAGE) {
+        const char *why = "unreadable";
+        if (!d->path) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "an image texture needs a file");
+        if (texture_load_image(&t, d->path, &why))
+            return ctx_fail(s->ctx, RTRT_ERR_IO, "%s: cannot read texture: %s", d->path, why);
+    }
+    t.kind = d->kind;
+    t.clamp = d->clamp;
+    t.a = from_api(d->a);
+    t.b = from_api(d->b);
+    t.scale = d->scale > 0.0f ? d->scale : 1.0f;
+    if (SCENE_RESERVE_(s, textures, 1)) {
+        texture_free(&t);
+        return no_memory(s);
+    }
+    s->textures[s->textures_count++] = t;
+    *id = s->textures_count;
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_scene_set_environment(rtrt_scene *s, const char *path)
+{
+    texture t;
+    const char *why = "unreadable";
+    if (texture_load_image(&t, path, &why)) return ctx_fail(s->ctx, RTRT_ERR_IO, "%s: cannot read environment: %s", path, why);
+    texture amb;
+    /* a 32 x 16 box-filtered copy: ambient light by the normal, without speckle */
+    if (texture_downsample(&t, 32, 16, &amb)) {
+        texture_free(&t);
+        return no_memory(s);
+    }
+    texture_free(&s->env);
+    texture_free(&s->env_ambient);
+    s->env = t;
+    s->env_ambient = amb;
+    return RTRT_OK;
 }

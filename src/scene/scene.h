@@ -12,6 +12,7 @@
 #include "../geom/quad.h"
 #include "../geom/sphere.h"
 #include "../geom/triangle.h"
+#include "../render/texture.h"
 #include "rtrt.h"
 
 enum prim_type {
@@ -70,6 +71,8 @@ struct rtrt_scene {
     SCENE_ARRAY(plane, planes);
     SCENE_ARRAY(volume_instance, volumes);
     SCENE_ARRAY(rtrt_volume *, owned_volumes); /* loaded by rtrt_scene_load */
+    SCENE_ARRAY(texture, textures);            /* id k is textures[k - 1] */
+    texture env, env_ambient;                  /* environment map and its blurred copy; rgb NULL if none */
     uint32_t *leaf_refs; /* primitive references in BVH leaf order */
     bvh tree;
     aabb bounds;
@@ -103,5 +106,7 @@ int scene_intersect(trace_ctx *tc, ray *r, hit *h);
 /* Any opaque hit in (r->tmin, r->tmax). */
 int scene_occluded(trace_ctx *tc, const ray *r);
 void scene_surface(const trace_ctx *tc, const ray *r, const hit *h, surface *sf);
+/* Applies the material's texture and bump map to a surface. */
+void surface_texture(const rtrt_scene *s, const hit *h, surface *sf);
 
 #endif

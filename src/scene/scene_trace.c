@@ -156,6 +156,78 @@ int scene_occluded(trace_ctx *tc, const ray *r)
     return 0;
 }
 
+/* Texture coordinates of a hit: the mesh's UVs, the sphere's longitude and
+ * latitude, the quad's own parameters, else a planar projection. */
+static void surface_uv(const rtrt_scene *s, const hit *h, const surface *sf, float *u, float *v)
+{
+    uint32_t i = PRIM_INDEX(h->prim);
+    switch (PRIM_TYPE(h->prim)) {
+    case PRIM_TRIANGLE: {
+        const triangle_shading *sh = &s->tri_shading[i];
+        if (sh->uvs != UINT32_MAX) {
+            const uv2 *t = s->uvs + sh->uvs;
+            float w = 1.0f - h->u - h->v;
+            *u = t[0].u * w + t[1].u * h->u + t[2].u * h->v;
+            *v = t[0].v * w + t[1].v * h->u + t[2].v * h->v;
+        } else {
+            *u = h->u;
+            *v = h->v;
+        }
+        return;
+    }
+    case PRIM_SPHERE: {
+        vec3 n = sphere_normal(&s->spheres[i], sf->p);
+        *u = 0.5f + atan2f(n.z, n.x) * (0.5f / 3.14159265f);
+        *v = 0.5f + asinf(n.y < -1 ? -1 : n.y > 1 ? 1 : n.y) * (1.0f / 3.14159265f);
+        return;
+    }
+    case PRIM_QUAD:
+        *u = h->u;
+        *v = h->v;
+        return;
+    default: {
+        vec3 t, b;
+        v3_basis(sf->n, &t, &b);
+        *u = v3_dot(sf->p, t);
+        *v = v3_dot(sf->p, b);
+        return;
+    }
+    }
+}
+
+void surface_texture(const rtrt_scene *s, const hit *h, surface *sf)
+{
+    float u, v;
+    surface_uv(s, h, sf, &u, &v);
+    if (sf->m.texture) {
+        vec3 c = texture_sample(&s->textures[sf->m.texture - 1], u, v, sf->p);
+        sf->m.color = (rtrt_vec3){sf->m.color.x * c.x, sf->m.color.y * c.y, sf->m.color.z * c.z};
+    }
+    if (sf->m.bump) {
+        /* the height field's gradient, by central differences, tilts the normal */
+        const texture *t = &s->textures[sf->m.bump - 1];
+        vec3 g;
+        if (t->kind == RTRT_TEXTURE_IMAGE) {
+            vec3 tu, tv;
+            v3_basis(sf->n, &tu, &tv);
+            float eu = 1.0f / (float)t->width, ev = 1.0f / (float)t->height;
+            float du = (texture_height(t, u + eu, v, sf->p) - texture_height(t, u - eu, v, sf->p)) / (2 * eu);
+            float dv = (texture_height(t, u, v + ev, sf->p) - texture_height(t, u, v - ev, sf->p)) / (2 * ev);
+            g = v3_add(v3_scale(tu, du * 0.01f), v3_scale(tv, dv * 0.01f));
+        } else {
+            float e = 0.05f / t->scale;
+            vec3 p = sf->p;
+            g = v3((texture_height(t, 0, 0, v3_add(p, v3(e, 0, 0))) - texture_height(t, 0, 0, v3_sub(p, v3(e, 0, 0)))),
+                   (texture_height(t, 0, 0, v3_add(p, v3(0, e, 0))) - texture_height(t, 0, 0, v3_sub(p, v3(0, e, 0)))),
+                   (texture_height(t, 0, 0, v3_add(p, v3(0, 0, e))) - texture_height(t, 0, 0, v3_sub(p, v3(0, 0, e)))));
+            g = v3_scale(g, 1.0f / (2 * e * t->scale));
+        }
+        g = v3_madd(g, sf->n, -v3_dot(g, sf->n)); /* only the part along the surface tilts it */
+        vec3 n = v3_norm(v3_madd(sf->n, g, -sf->m.bump_scale));
+        if (v3_dot(n, n) > 0.5f) sf->n = n;
+    }
+}
+
 void scene_surface(const trace_ctx *tc, const ray *r, const hit *h, surface *sf)
 {
     const rtrt_scene *s = tc->scene;
@@ -214,4 +286,5 @@ void scene_surface(const trace_ctx *tc, const ray *r, const hit *h, surface *sf)
     sf->p = p;
     sf->n = n;
     sf->m = s->materials[mat];
+    if (sf->m.texture || sf->m.bump) surface_texture(s, h, sf);
 }

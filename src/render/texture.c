@@ -1,0 +1,163 @@
+/* texture.c — texture sampling. Solid textures need no UVs, so they work
+ * on every primitive; image textures follow the UVs the surface provides. */
+#include "texture.h"
+
+#include <stb/stb_image.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../core/rng.h"
+
+static float srgb_to_linear(float c)
+{
+    return c <= 0.04045f ? c / 12.92f : powf((c + 0.055f) / 1.055f, 2.4f);
+}
+
+int texture_load_image(texture *t, const char *path, const char **why)
+{
+    memset(t, 0, sizeof *t);
+    t->kind = RTRT_TEXTURE_IMAGE;
+    int w, h, n;
+    if (stbi_is_hdr(path)) {
+        float *px = stbi_loadf(path, &w, &h, &n, 3);
+        if (!px) {
+            *why = stbi_failure_reason();
+            return -1;
+        }
+        t->rgb = px; /* stb_image's allocation is plain malloc */
+    } else {
+        unsigned char *px = stbi_load(path, &w, &h, &n, 3);
+        if (!px) {
+            *why = stbi_failure_reason();
+            return -1;
+        }
+        t->rgb = malloc(sizeof(float) * 3 * (size_t)w * h);
+        if (!t->rgb) {
+            stbi_image_free(px);
+            *why = "out of memory";
+            return -1;
+        }
+        float lut[256];
+        for (int i = 0; i < 256; i++) lut[i] = srgb_to_linear(i / 255.0f);
+        for (size_t i = 0; i < 3 * (size_t)w * h; i++) t->rgb[i] = lut[px[i]];
+        stbi_image_free(px);
+    }
+    t->width = w;
+    t->height = h;
+    return 0;
+}
+
+void texture_free(texture *t)
+{
+    free(t->rgb);
+    t->rgb = NULL;
+}
+
+static inline vec3 texel(const texture *t, int x, int y)
+{
+    if (t->clamp) {
+        x = x < 0 ? 0 : x >= t->width ? t->width - 1 : x;
+        y = y < 0 ? 0 : y >= t->height ? t->height - 1 : y;
+    } else {
+        x %= t->width;
+        y %= t->height;
+        if (x < 0) x += t->width;
+        if (y < 0) y += t->height;
+    }
+    const float *p = t->rgb + 3 * ((size_t)y * t->width + x);
+    return v3(p[0], p[1], p[2]);
+}
+
+/* Bilinear at UV; v = 0 is the bottom row (the usual UV convention). */
+static vec3 bilinear(const texture *t, float u, float v)
+{
+    float x = u * t->width - 0.5f, y = (1.0f - v) * t->height - 0.5f;
+    float fx = floorf(x), fy = floorf(y);
+    int x0 = (int)fx, y0 = (int)fy;
+    float ax = x - fx, ay = y - fy;
+    vec3 c00 = texel(t, x0, y0), c10 = texel(t, x0 + 1, y0), c01 = texel(t, x0, y0 + 1), c11 = texel(t, x0 + 1, y0 + 1);
+    return v3_lerp(v3_lerp(c00, c10, ax), v3_lerp(c01, c11, ax), ay);
+}
+
+static float lattice(int x, int y, int z) { return rng_float(rng_hash3((uint32_t)x, (uint32_t)y, (uint32_t)z)); }
+
+float texture_noise(vec3 p)
+{
+    float fx = floorf(p.x), fy = floorf(p.y), fz = floorf(p.z);
+    int x = (int)fx, y = (int)fy, z = (int)fz;
+    float u = p.x - fx, v = p.y - fy, w = p.z - fz;
+    u = u * u * (3 - 2 * u);
+    v = v * v * (3 - 2 * v);
+    w = w * w * (3 - 2 * w);
+    float c[8];
+    for (int i = 0; i < 8; i++) c[i] = lattice(x + (i & 1), y + ((i >> 1) & 1), z + ((i >> 2) & 1));
+    float x00 = c[0] + (c[1] - c[0]) * u, x10 = c[2] + (c[3] - c[2]) * u;
+    float x01 = c[4] + (c[5] - c[4]) * u, x11 = c[6] + (c[7] - c[6]) * u;
+    float y0 = x00 + (x10 - x00) * v, y1 = x01 + (x11 - x01) * v;
+    return y0 + (y1 - y0) * w;
+}
+
+float texture_turbulence(vec3 p, int octaves)
+{
+    float sum = 0, amp = 0.5f, norm = 0;
+    for (int i = 0; i < octaves; i++) {
+        sum += amp * texture_noise(p);
+        norm += amp;
+        p = v3_scale(p, 2.0f);
+        amp *= 0.5f;
+    }
+    return sum / norm;
+}
+
+vec3 texture_sample(const texture *t, float u, float v, vec3 p)
+{
+    vec3 q = v3_scale(p, t->scale);
+    switch (t->kind) {
+    case RTRT_TEXTURE_IMAGE: return bilinear(t, u, v);
+    case RTRT_TEXTURE_CHECKER: {
+        /* a small offset keeps the cells off exact integer planes like a floor at 0 */
+        int k = (int)floorf(q.x + 1e-4f) + (int)floorf(q.y + 1e-4f) + (int)floorf(q.z + 1e-4f);
+        return (k & 1) ? t->b : t->a;
+    }
+    case RTRT_TEXTURE_NOISE: return v3_lerp(t->a, t->b, texture_turbulence(q, 5));
+    case RTRT_TEXTURE_MARBLE: {
+        float s = 0.5f + 0.5f * sinf(q.x * 3.14159265f + 8.0f * texture_turbulence(q, 5));
+        return v3_lerp(t->a, t->b, s * s * s);
+    }
+    }
+    return t->a;
+}
+
+vec3 texture_env(const texture *t, vec3 d)
+{
+    float u = 0.5f + atan2f(d.x, -d.z) * (0.5f / 3.14159265f);
+    float v = 0.5f + asinf(d.y < -1 ? -1 : d.y > 1 ? 1 : d.y) * (1.0f / 3.14159265f);
+    /* around in u, but never across a pole in v */
+    float half = 0.5f / (float)t->height;
+    v = v < half ? half : v > 1.0f - half ? 1.0f - half : v;
+    return bilinear(t, u, v);
+}
+
+int texture_downsample(const texture *src, int w, int h, texture *dst)
+{
+    memset(dst, 0, sizeof *dst);
+    dst->kind = RTRT_TEXTURE_IMAGE;
+    dst->width = w;
+    dst->height = h;
+    dst->rgb = calloc(3 * (size_t)w * h, sizeof(float));
+    if (!dst->rgb) return -1;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            int x0 = x * src->width / w, x1 = (x + 1) * src->width / w, y0 = y * src->height / h,
+                y1 = (y + 1) * src->height / h;
+            if (x1 <= x0) x1 = x0 + 1;
+            if (y1 <= y0) y1 = y0 + 1;
+            vec3 sum = v3s(0);
+            for (int yy = y0; yy < y1; yy++)
+                for (int xx = x0; xx < x1; xx++) sum = v3_add(sum, texel(src, xx, yy));
+            sum = v3_scale(sum, 1.0f / (float)((x1 - x0) * (y1 - y0)));
+            float *o = dst->rgb + 3 * ((size_t)y * w + x);
+            o[0] = sum.x, o[1] = sum.y, o[2] = sum.z;
+        }
+    return 0;
+}
