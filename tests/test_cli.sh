@@ -131,6 +131,28 @@ scenes)
     printf 'this is not a mesh\n' >"$T/broken.obj"
     expect_status 1 "broken.obj" render "$T/broken.obj" -o "$T/x.png"
     ;;
+reference)
+    # renders against stored references (scripts/update_references.sh); the
+    # stated tolerance: mean absolute difference below 0.5 / 255 per channel
+    R=$(dirname "$0")/ref
+    S=$(dirname "$0")/../scenes
+    B="$DATA/brain.256x256x109"
+    expect_status 0 "" render --size 96x72 -o "$T/room.png" --quiet
+    expect_status 0 "" render "$S/still-life.json" --size 96x72 --spp 1 -o "$T/still-life.png" --quiet
+    expect_status 0 "" render "$B" --dims 256x256x109 --iso 50.5 --size 64x64 -o "$T/mri-iso.png" --quiet
+    expect_status 0 "" render "$B" --dims 256x256x109 --mip --window 12,200 --size 64x64 -o "$T/mri-mip.png" --quiet
+    for f in room still-life mri-iso mri-mip; do
+        out=$("$PNG_DIFF" "$T/$f.png" "$R/$f.png")
+        d=$(echo "$out" | sed 's/.*diff \([0-9.]*\).*/\1/')
+        awk -v d="$d" 'BEGIN { exit !(d < 0.5) }' || { echo "FAIL: $f differs from its reference: $out"; fail=$((fail + 1)); }
+        c=$(echo "$out" | sed 's/.*colours \([0-9]*\).*/\1/')
+        [ "$c" -gt 20 ] || { echo "FAIL: $f is nearly blank ($c colours)"; fail=$((fail + 1)); }
+    done
+    # and the comparison can fail: another view is far from the reference
+    expect_status 0 "" render --size 96x72 --eye 0,3,4 --look 0,1,0 -o "$T/other.png" --quiet
+    d=$("$PNG_DIFF" "$T/other.png" "$R/room.png" | sed 's/.*diff \([0-9.]*\).*/\1/')
+    awk -v d="$d" 'BEGIN { exit !(d > 5) }' || { echo "FAIL: a different view matched the reference ($d)"; fail=$((fail + 1)); }
+    ;;
 volume)
     B="$DATA/brain.256x256x109"
     expect_status 0 "" render "$B" --dims 256x256x109 --iso 50.5 --size 64x64 -o "$T/v.png" --aov depth,normal

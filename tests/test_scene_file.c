@@ -239,6 +239,37 @@ static void test_mesh_formats(void)
              sizeof buf, b64);
     write_text("scene_case/m.gltf", gltf);
     check_mesh("scene_case/m.gltf", 2, 1, 1, quad);
+    /* an MTL diffuse map becomes the texture; a missing one is an error naming it */
+    {
+        rtrt_context *c2 = ctx_new();
+        uint8_t px[16] = {10, 200, 30, 255, 10, 200, 30, 255, 10, 200, 30, 255, 10, 200, 30, 255};
+        rtrt_image_write(c2, "scene_case/green.png", px, 2, 2);
+        write_text("scene_case/t.mtl", "newmtl g\nKd 1 1 1\nmap_Kd green.png\n");
+        write_text("scene_case/t.obj", "mtllib t.mtl\nusemtl g\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
+        rtrt_scene *ts;
+        rtrt_scene_create(c2, &ts);
+        rtrt_status tst = rtrt_scene_add_mesh_file(ts, "scene_case/t.obj", NULL, UINT32_MAX);
+        CHECK(tst == RTRT_OK && ts->textures_count == 1, "map_Kd: %s", rtrt_context_last_error(c2));
+        if (tst == RTRT_OK) {
+            rtrt_scene_commit(ts);
+            trace_ctx tc = {ts, NULL, 0, 0};
+            ray r = ray_make(v3(0.2f, 0.2f, 1), v3(0, 0, -1), 0, INFINITY);
+            hit h;
+            surface sf;
+            CHECK(scene_intersect(&tc, &r, &h), "hit the textured triangle");
+            scene_surface(&tc, &r, &h, &sf);
+            CHECK(sf.m.color.y > 0.5f && sf.m.color.x < 0.05f, "texture colour %g %g %g", sf.m.color.x, sf.m.color.y,
+                  sf.m.color.z);
+        }
+        rtrt_scene_destroy(ts);
+        write_text("scene_case/t.mtl", "newmtl g\nKd 1 1 1\nmap_Kd lost.png\n");
+        rtrt_scene_create(c2, &ts);
+        tst = rtrt_scene_add_mesh_file(ts, "scene_case/t.obj", NULL, UINT32_MAX);
+        CHECK(tst == RTRT_ERR_IO && strstr(rtrt_context_last_error(c2), "lost.png"), "missing map_Kd: %s",
+              rtrt_context_last_error(c2));
+        rtrt_scene_destroy(ts);
+        rtrt_context_destroy(c2);
+    }
     /* unreadable meshes are errors naming the file */
     write_text("scene_case/broken.obj", "this is not a mesh\n");
     rtrt_context *ctx = ctx_new();

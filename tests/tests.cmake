@@ -28,7 +28,7 @@ add_test(NAME header.c11_pedantic
 
 add_executable(png_diff tests/png_diff.c)
 target_link_libraries(png_diff PRIVATE PNG::PNG)
-foreach(c usage render bench scaling scenes volume)
+foreach(c usage render bench scaling scenes reference volume)
   add_test(NAME cli.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_cli.sh $<TARGET_FILE:rtrt> ${c})
   set_tests_properties(cli.${c} PROPERTIES TIMEOUT 300
     ENVIRONMENT "RTRT_DATA=${RTRT_DATA};PNG_DIFF=$<TARGET_FILE:png_diff>")

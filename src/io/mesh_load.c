@@ -55,9 +55,30 @@ rtrt_status rtrt_scene_add_mesh_file(rtrt_scene *s, const char *path, const floa
     rtrt_status st = RTRT_OK;
     uint32_t *mats = calloc(sc->mNumMaterials + 1, sizeof *mats);
     if (!mats) st = ctx_fail(s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
-    for (unsigned i = 0; !st && i < sc->mNumMaterials; i++) {
+    for (unsigned i = 0; !st && i < sc->mNumMaterials && mat_override == UINT32_MAX; i++) {
         rtrt_material m = convert_material(sc->mMaterials[i]);
-        if (mat_override == UINT32_MAX) st = rtrt_scene_add_material(s, &m, &mats[i]);
+        /* a diffuse texture map (MTL map_Kd, glTF baseColor) becomes an image
+         * texture, found relative to the mesh file; missing is an error */
+        struct aiString tp;
+        if (aiGetMaterialTexture(sc->mMaterials[i], aiTextureType_DIFFUSE, 0, &tp, NULL, NULL, NULL, NULL, NULL, NULL) ==
+                AI_SUCCESS &&
+            tp.length > 0 && tp.data[0] != '*') {
+            char full[8192];
+            const char *slash = strrchr(path, '/');
+            if (tp.data[0] == '/' || !slash)
+                snprintf(full, sizeof full, "%s", tp.data);
+            else
+                snprintf(full, sizeof full, "%.*s/%s", (int)(slash - path), path, tp.data);
+            rtrt_texture_desc td = {RTRT_TEXTURE_IMAGE, full, 0, {0, 0, 0}, {0, 0, 0}, 0};
+            if ((st = rtrt_scene_add_texture(s, &td, &m.texture))) {
+                char why[1024];
+                snprintf(why, sizeof why, "%s", rtrt_context_last_error(s->ctx));
+                st = ctx_fail(s->ctx, RTRT_ERR_IO, "%s: material %u: %s", path, i, why);
+                break;
+            }
+            m.color = (rtrt_vec3){1, 1, 1}; /* the map is the colour */
+        }
+        st = rtrt_scene_add_material(s, &m, &mats[i]);
     }
     size_t triangles = 0;
     for (unsigned mi = 0; !st && mi < sc->mNumMeshes; mi++) {
