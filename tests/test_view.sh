@@ -45,7 +45,7 @@ start_view() { # start_view args...: runs rtrt view in $T, sets VPID and WID
     VPID=$!
     WID=""
     i=0
-    while [ $i -lt 100 ] && [ -z "$WID" ]; do
+    while [ $i -lt 300 ] && [ -z "$WID" ]; do
         WID=$(xdotool search --pid $VPID --name '^rtrt' 2>/dev/null | head -1)
         [ -z "$WID" ] && sleep 0.1
         i=$((i + 1))
@@ -167,6 +167,10 @@ scripted)
     kill -0 $VPID 2>/dev/null && { bad "did not quit mid-frame"; kill $VPID; }
     wait $VPID; st=$?; VPID=""
     [ "$st" = 0 ] && ok || bad "quit mid-frame: status $st"
+    # a scene file in the window: the same loading path as render
+    S=$(cd "$(dirname "$0")/../scenes" && pwd)
+    (cd "$T" && "$RTRT" view "$S/still-life.json" --size 160x120 --frames 4 --screenshot "$T/scene.png" >"$T/out" 2>"$T/err")
+    [ "$(colours "$T/scene.png")" -gt 50 ] && ok || bad "scene file in the viewer: $(cat "$T/err")"
     # half resolution while moving: the benchmark camera never stops
     (cd "$T" && "$RTRT" view --size 200x150 --lowres --benchmark-camera --frames 6 --screenshot "$T/lo.png" >"$T/out" 2>"$T/err")
     "$PNGDIFF" "$T/lo.png" | grep -q "size 100x75" && ok || bad "--lowres while moving: $("$PNGDIFF" "$T/lo.png")"

@@ -79,7 +79,11 @@ static vec3 bilinear(const texture *t, float u, float v)
     return v3_lerp(v3_lerp(c00, c10, ax), v3_lerp(c01, c11, ax), ay);
 }
 
-static float lattice(int x, int y, int z) { return rng_float(rng_hash3((uint32_t)x, (uint32_t)y, (uint32_t)z)); }
+/* One hash a lattice point (primes spread the axes; the hash mixes them). */
+static float lattice(int x, int y, int z)
+{
+    return rng_float(rng_hash((uint32_t)x * 73856093u ^ (uint32_t)y * 19349663u ^ (uint32_t)z * 83492791u));
+}
 
 float texture_noise(vec3 p)
 {

@@ -215,12 +215,13 @@ void surface_texture(const rtrt_scene *s, const hit *h, surface *sf)
             float dv = (texture_height(t, u, v + ev, sf->p) - texture_height(t, u, v - ev, sf->p)) / (2 * ev);
             g = v3_add(v3_scale(tu, du * 0.01f), v3_scale(tv, dv * 0.01f));
         } else {
+            /* forward differences: four evaluations of a costly solid texture, not six */
             float e = 0.05f / t->scale;
             vec3 p = sf->p;
-            g = v3((texture_height(t, 0, 0, v3_add(p, v3(e, 0, 0))) - texture_height(t, 0, 0, v3_sub(p, v3(e, 0, 0)))),
-                   (texture_height(t, 0, 0, v3_add(p, v3(0, e, 0))) - texture_height(t, 0, 0, v3_sub(p, v3(0, e, 0)))),
-                   (texture_height(t, 0, 0, v3_add(p, v3(0, 0, e))) - texture_height(t, 0, 0, v3_sub(p, v3(0, 0, e)))));
-            g = v3_scale(g, 1.0f / (2 * e * t->scale));
+            float h0 = texture_height(t, 0, 0, p);
+            g = v3(texture_height(t, 0, 0, v3_add(p, v3(e, 0, 0))) - h0, texture_height(t, 0, 0, v3_add(p, v3(0, e, 0))) - h0,
+                   texture_height(t, 0, 0, v3_add(p, v3(0, 0, e))) - h0);
+            g = v3_scale(g, 1.0f / (e * t->scale));
         }
         g = v3_madd(g, sf->n, -v3_dot(g, sf->n)); /* only the part along the surface tilts it */
         vec3 n = v3_norm(v3_madd(sf->n, g, -sf->m.bump_scale));
