@@ -23,6 +23,12 @@ trap cleanup EXIT
 ok() { pass=$((pass + 1)); }
 bad() { echo "FAIL: $*"; fail=$((fail + 1)); }
 
+# No session bus here: without this, D-Bus (used by SDL) may try to
+# autolaunch one on the new display, which can stall the first window for
+# tens of seconds.
+export DBUS_SESSION_BUS_ADDRESS=disabled:
+unset XDG_RUNTIME_DIR
+
 for tool in Xvfb xdotool; do
     command -v $tool >/dev/null || { echo "FAIL: $tool is not installed (make deps installs it)"; exit 1; }
 done
