@@ -45,3 +45,10 @@ if [ -f scenes/meshes/knot-1m.ply ]; then
     "$R" info scenes/large-mesh.json --json
     run bench scenes/large-mesh.json --threads 2 --frames 5
 fi
+
+echo "# bricking on a volume that does not fit the caches: synthetic 768^3 u8 (453 MB)"
+if cc -O2 -o "$B/make_volume" bench/make_volume.c -lm 2>/dev/null; then
+    "$B/make_volume" 768 "$B/big768.raw"
+    for nb in "" --no-bricking; do run bench "$B/big768.raw" --dims 768x768x768 --iso 128.5 --threads 2 --frames 5 $nb; done
+    rm -f "$B/big768.raw"
+fi
