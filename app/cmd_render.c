@@ -81,19 +81,25 @@ int cmd_render(int argc, char **argv)
         }
         free(rgba);
     }
+    if (rc == 0 && o.aovs && passes > 1) {
+        /* the AOVs belong to the first sample; the later passes replaced the
+         * frame, so render that first pass again, once, for them */
+        rtrt_frame_desc fa = f;
+        fa.accumulate = 0;
+        fa.aovs = o.aovs;
+        if (rtrt_render_frame(r, &fa)) {
+            cli_error(&o, "%s", rtrt_context_last_error(s.ctx));
+            rc = EXIT_RUNTIME;
+        }
+    }
     for (int k = 0; rc == 0 && k < 2; k++) {
         int aov = k == 0 ? RTRT_AOV_DEPTH : RTRT_AOV_NORMAL;
         if (!(o.aovs & aov)) continue;
-        /* the AOVs come from the first pass; re-render it alone when passes followed */
         int ch = aov == RTRT_AOV_DEPTH ? 1 : 3;
         float *px = malloc(sizeof(float) * (size_t)ch * o.width * o.height);
         char path[4096];
         aov_path(o.output, k == 0 ? "depth" : "normal", path, sizeof path);
-        rtrt_frame_desc fa = f;
-        fa.accumulate = 0;
-        fa.aovs = o.aovs;
-        if (!px || (passes > 1 && rtrt_render_frame(r, &fa)) || rtrt_renderer_read_aov(r, aov, px) ||
-            rtrt_image_write_pfm(s.ctx, path, px, o.width, o.height, ch)) {
+        if (!px || rtrt_renderer_read_aov(r, aov, px) || rtrt_image_write_pfm(s.ctx, path, px, o.width, o.height, ch)) {
             cli_error(&o, "%s", px ? rtrt_context_last_error(s.ctx) : "out of memory");
             rc = EXIT_RUNTIME;
         }

@@ -88,6 +88,30 @@ static void test_furnace(void)
     }
     CHECK(sphere > 1000 && off == 0, "furnace: %d of %d sphere pixels not %d", off, sphere, srgb(0.5f));
     free(img);
+    /* the AOVs of the same view: distance along the ray to the unit sphere
+     * from z = 4, the normal facing the eye, +inf and 0 where nothing is hit */
+    rtrt_renderer *r;
+    rtrt_renderer_create(ctx, s, 64, 64, &r);
+    rtrt_frame_desc f = {{{0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 40}, {RTRT_SCHEDULE_LINEAR, 0}, 4, 0, 1, 0,
+                         RTRT_AOV_DEPTH | RTRT_AOV_NORMAL, 0};
+    CHECK(rtrt_render_frame(r, &f) == RTRT_OK, "AOV frame");
+    float depth[64 * 64], normal[3 * 64 * 64];
+    CHECK(rtrt_renderer_read_aov(r, RTRT_AOV_DEPTH, depth) == RTRT_OK &&
+              rtrt_renderer_read_aov(r, RTRT_AOV_NORMAL, normal) == RTRT_OK,
+          "read AOVs");
+    int c = 32 * 64 + 32;
+    /* the centre pixel's ray is 0.5 pixel off the axis: t = 3 to within 1e-3 */
+    CHECK(fabsf(depth[c] - 3.0f) < 1e-3f && normal[3 * c + 2] > 0.999f, "centre depth %g normal z %g", depth[c],
+          normal[3 * c + 2]);
+    CHECK(isinf(depth[0]) && normal[0] == 0 && normal[1] == 0 && normal[2] == 0, "corner misses");
+    int bad = 0;
+    for (int i = 0; i < 64 * 64; i++) {
+        if (isinf(depth[i])) continue;
+        /* every hit lies on the unit sphere: |eye + t d| = 1 with |d| = 1 is checked through t >= 3 */
+        bad += !(depth[i] >= 3.0f - 1e-4f && depth[i] < 4.0f);
+    }
+    CHECK(bad == 0, "%d hit depths outside [3, 4)", bad);
+    rtrt_renderer_destroy(r);
     rtrt_scene_destroy(s);
     rtrt_context_destroy(ctx);
 }

@@ -203,7 +203,6 @@ static int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume
         tf = tb < tf ? tb : tf;
     }
     if (!(tn <= tf)) return 0;
-    int no_macro = st->no_macrocells;
     vt->cells_per_block[0] = 1;
     vt->shift[0] = 0;
     for (int l = 0; l < MACRO_LEVELS; l++) {
@@ -221,7 +220,6 @@ static int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume
             vt->hi[l][a] = ch >> vt->shift[l];
         }
     }
-    (void)no_macro;
     *t0 = tn;
     *t1 = tf;
     return 1;
