@@ -349,9 +349,9 @@ uint64_t rtrt_frameless_update(rtrt_renderer *r, const rtrt_camera *camera);
 uint64_t rtrt_frameless_seen_ns(const rtrt_renderer *r, uint64_t version);
 /* Pixels written since the start (all workers). */
 uint64_t rtrt_frameless_pixels(const rtrt_renderer *r);
-/* Complete passes over its pixels of the slowest worker: every pixel has
- * been written at least this many times. */
-uint64_t rtrt_frameless_passes(const rtrt_renderer *r);
+/* Complete passes of each worker over its own pixels: the slowest worker's
+ * count (every pixel has been written at least that often) and the fastest's. */
+void rtrt_frameless_passes(const rtrt_renderer *r, uint64_t *least, uint64_t *most);
 /* Row-major RGBA8 of the live image. */
 void rtrt_frameless_read_rgba(const rtrt_renderer *r, uint8_t *rgba);
 void rtrt_frameless_stop(rtrt_renderer *r);

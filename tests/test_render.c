@@ -226,15 +226,19 @@ static void test_frameless(void)
         nanosleep(&ts, NULL);
     }
     CHECK(seen >= t_in, "new camera never reached the pixels");
-    /* wait until every worker has gone over all its pixels twice more (a
-     * starved worker leaves its pixels stale: that is frameless) */
-    uint64_t start = rtrt_frameless_passes(r);
-    for (int i = 0; i < 200000 && rtrt_frameless_passes(r) < start + 2; i++) {
+    /* wait until every worker has begun and finished a whole pass after the
+     * update: the slowest must pass the fastest's count at the update by 2
+     * (a starved worker leaves its pixels stale: that is frameless) */
+    uint64_t least, start;
+    rtrt_frameless_passes(r, &least, &start);
+    for (int i = 0; i < 200000; i++) {
+        uint64_t most;
+        rtrt_frameless_passes(r, &least, &most);
+        if (least >= start + 2) break;
         struct timespec ts = {0, 100000};
         nanosleep(&ts, NULL);
     }
-    CHECK(rtrt_frameless_passes(r) >= start + 2 && rtrt_frameless_pixels(r) >= 2 * (uint64_t)(W * H),
-          "frameless workers stalled");
+    CHECK(least >= start + 2 && rtrt_frameless_pixels(r) >= 2 * (uint64_t)(W * H), "frameless workers stalled");
     uint8_t *img = malloc(4 * W * H);
     rtrt_frameless_read_rgba(r, img);
     check_content(img, "frameless");

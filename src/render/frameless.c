@@ -234,16 +234,17 @@ uint64_t rtrt_frameless_pixels(const rtrt_renderer *r)
     return n;
 }
 
-uint64_t rtrt_frameless_passes(const rtrt_renderer *r)
+void rtrt_frameless_passes(const rtrt_renderer *r, uint64_t *least, uint64_t *most)
 {
     const struct frameless *fl = r->fl;
-    if (!fl) return 0;
-    uint64_t least = UINT64_MAX;
+    *least = fl ? UINT64_MAX : 0;
+    *most = 0;
+    if (!fl) return;
     for (int w = 0; w < fl->threads; w++) {
         uint64_t p = atomic_load_explicit(&fl->w[w].passes, memory_order_relaxed);
-        least = p < least ? p : least;
+        *least = p < *least ? p : *least;
+        *most = p > *most ? p : *most;
     }
-    return least;
 }
 
 void rtrt_frameless_read_rgba(const rtrt_renderer *r, uint8_t *rgba)
