@@ -145,6 +145,23 @@ static void test_ramp(void)
     free(f);
 }
 
+/* The segment of ray (o, d) inside cell (x, y, z) before tmax, and the
+ * cubic of the interpolant along it; 0 if the ray misses the cell. */
+static int cell_segment(const rtrt_volume *v, vec3 o, vec3 d, int x, int y, int z, float tmax, float *t0, float *t1,
+                        double k[4])
+{
+    float lo[3] = {(float)x, (float)y, (float)z}, hi[3] = {x + 1.0f, y + 1.0f, z + 1.0f};
+    ray r = ray_make(o, d, 0.0f, tmax);
+    if (!ray_box(&r, lo, hi, t0, t1)) return 0;
+    *t1 /= 1.0000004f; /* undo the slab test's conservative widening */
+    float c[8];
+    volume_cell_corners(v, x, y, z, c);
+    double a[3] = {o.x + d.x * (double)*t0 - x, o.y + d.y * (double)*t0 - y, o.z + d.z * (double)*t0 - z};
+    double b[3] = {d.x, d.y, d.z};
+    cell_cubic(c, a, b, k);
+    return 1;
+}
+
 /* Exhaustive: every cell the ray's box test passes, the cubic solved in each. */
 static int brute_first(const rtrt_volume *v, const rtrt_volume_style *st, vec3 o, vec3 d, float *t, int *which)
 {
@@ -153,16 +170,9 @@ static int brute_first(const rtrt_volume *v, const rtrt_volume_style *st, vec3 o
     for (int z = 0; z < v->dims[2] - 1; z++)
         for (int y = 0; y < v->dims[1] - 1; y++)
             for (int x = 0; x < v->dims[0] - 1; x++) {
-                float lo[3] = {(float)x, (float)y, (float)z}, hi[3] = {x + 1.0f, y + 1.0f, z + 1.0f};
-                ray r = ray_make(o, d, 0.0f, best);
                 float t0, t1;
-                if (!ray_box(&r, lo, hi, &t0, &t1)) continue;
-                t1 /= 1.0000004f;
-                float c[8];
-                volume_cell_corners(v, x, y, z, c);
-                double a[3] = {o.x + d.x * (double)t0 - x, o.y + d.y * (double)t0 - y, o.z + d.z * (double)t0 - z};
-                double b[3] = {d.x, d.y, d.z}, k[4];
-                cell_cubic(c, a, b, k);
+                double k[4];
+                if (!cell_segment(v, o, d, x, y, z, best, &t0, &t1, k)) continue;
                 for (int i = 0; i < st->iso_count; i++) {
                     double s = cell_first_root(k, st->iso[i], 0.0, (double)t1 - t0);
                     if (s >= 0 && t0 + s < best) {
@@ -296,16 +306,9 @@ static void test_mip(void)
         for (int z = 0; z < NZ - 1; z++)
             for (int y = 0; y < NY - 1; y++)
                 for (int x = 0; x < NX - 1; x++) {
-                    float lo[3] = {(float)x, (float)y, (float)z}, hi[3] = {x + 1.0f, y + 1.0f, z + 1.0f};
-                    ray r = ray_make(o, dir, 0.0f, INFINITY);
                     float t0, t1;
-                    if (!ray_box(&r, lo, hi, &t0, &t1)) continue;
-                    t1 /= 1.0000004f;
-                    float c[8];
-                    volume_cell_corners(vs.vol, x, y, z, c);
-                    double aa[3] = {o.x + dir.x * (double)t0 - x, o.y + dir.y * (double)t0 - y, o.z + dir.z * (double)t0 - z};
-                    double bb[3] = {dir.x, dir.y, dir.z}, k[4], at;
-                    cell_cubic(c, aa, bb, k);
+                    double k[4], at;
+                    if (!cell_segment(vs.vol, o, dir, x, y, z, INFINITY, &t0, &t1, k)) continue;
                     double m = cell_max(k, 0, (double)t1 - t0, &at);
                     best = m > best ? m : best;
                     for (int j = 0; j <= 8; j++) {
