@@ -281,6 +281,7 @@ int cmd_plot(int argc, char **argv)
         return EXIT_RUNTIME;
     }
     int rc = -1;
+    const char *about = in; /* the file an error concerns: the input until the writing starts */
     err[0] = '\0';
     if (cJSON_IsString(kind) && !strcmp(kind->valuestring, "rtrt-trace"))
         rc = plot_trace(f, j, frame, err, sizeof err);
@@ -289,7 +290,11 @@ int cmd_plot(int argc, char **argv)
     else
         snprintf(err, sizeof err, "unknown file kind (expected an rtrt trace or scaling file)");
     cJSON_Delete(j);
-    if (fclose(f)) rc = -1;
+    if (rc == 0) about = out;
+    if (fclose(f) && rc == 0) {
+        snprintf(err, sizeof err, "cannot write");
+        rc = -1;
+    }
     if (rc == 0 && png) {
         /* rasterising is librsvg's job, not ours */
         char *args[] = {"rsvg-convert", "-f", "png", "-o", tmp_out, svg, NULL};
@@ -314,7 +319,7 @@ int cmd_plot(int argc, char **argv)
         remove(svg);
     }
     if (rc) {
-        fprintf(stderr, "rtrt plot: %s: %s\n", rc == -1 && strstr(err, "rsvg") == NULL && strstr(err, "cannot write") == NULL ? in : out, err);
+        fprintf(stderr, "rtrt plot: %s: %s\n", about, err);
         return EXIT_RUNTIME;
     }
     return EXIT_OK;

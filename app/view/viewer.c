@@ -174,9 +174,8 @@ static void update_title(viewer *vw, int w, int h)
 {
     char title[256], sched[32];
     jobq_schedule_name(vw->sched, sched, sizeof sched);
-    int n = snprintf(title, sizeof title, "rtrt  %.1f fps  %.1f Mrays/s  %d threads  %dx%d  %s%s", vw->fps, vw->mrays,
-                     rtrt_context_threads(vw->setup->ctx), w, h, vw->frameless ? "frameless" : sched,
-                     vw->samples > 1 && !vw->frameless ? "" : "");
+    int n = snprintf(title, sizeof title, "rtrt  %.1f fps  %.1f Mrays/s  %d threads  %dx%d  %s", vw->fps, vw->mrays,
+                     rtrt_context_threads(vw->setup->ctx), w, h, vw->frameless ? "frameless" : sched);
     if (vw->setup->volume)
         snprintf(title + n, sizeof title - (size_t)n, vw->mip ? "  MIP" : "  iso %.2f", vw->setup->style.iso[0]);
     if (vw->samples > 1 && !vw->frameless)
