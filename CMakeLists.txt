@@ -55,12 +55,20 @@ target_link_libraries(rtrt PRIVATE rtrt_core ${CJSON_LIB} ${CMAKE_DL_LIBS})
 
 # The viewer: a module that rtrt loads on `rtrt view`, the only code that
 # links SDL. It carries its own copy of the option and set-up code.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(SDL2 REQUIRED IMPORTED_TARGET sdl2 SDL2_ttf)
-add_library(rtrt_view MODULE app/view/viewer.c app/cli.c app/setup.c)
-set_target_properties(rtrt_view PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden)
-target_link_libraries(rtrt_view PRIVATE rtrt_core PkgConfig::SDL2)
-target_link_options(rtrt_view PRIVATE -Wl,-Bsymbolic)
+# SDL2 is optional: without it there is no viewer module, and `rtrt view`
+# says so (the other commands never load it).
+find_package(PkgConfig)
+if(PkgConfig_FOUND)
+  pkg_check_modules(SDL2 IMPORTED_TARGET sdl2 SDL2_ttf)
+endif()
+if(SDL2_FOUND)
+  add_library(rtrt_view MODULE app/view/viewer.c app/cli.c app/setup.c)
+  set_target_properties(rtrt_view PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden)
+  target_link_libraries(rtrt_view PRIVATE rtrt_core PkgConfig::SDL2)
+  target_link_options(rtrt_view PRIVATE -Wl,-Bsymbolic)
+else()
+  message(WARNING "SDL2 or SDL2_ttf not found (Debian: libsdl2-dev libsdl2-ttf-dev): building without the viewer module")
+endif()
 
 enable_testing()
 include(tests/tests.cmake)

@@ -5,8 +5,8 @@
 set -eu
 B=${1:-build}
 R="$B/rtrt"
-DATA=${RTRT_DATA:-../shared/data}
-MRI="$DATA/brain.256x256x109 --dims 256x256x109"
+. "$(dirname "$0")/../scripts/data_paths.sh"
+MRI="$MRI --dims 256x256x109"
 run() { printf '%s\t' "$*"; "$R" "$@" --json; }
 
 echo "# core engine: default room"
@@ -34,9 +34,9 @@ for round in 1 2; do
     run bench $MRI --iso 50.5 --threads 2 --frames 30
 done
 run bench $MRI --iso-sweep 20.5:90.5 --threads 2 --frames 36
-run bench "$DATA/ch2.nii.gz" --iso 60.5 --threads 2 --frames 10
+run bench "$CH2" --iso 60.5 --threads 2 --frames 10
 "$R" info $MRI --json
-"$R" info "$DATA/ch2.nii.gz" --json
+"$R" info "$CH2" --json
 
 echo "# scene files, 512x512, 2 threads"
 for f in room still-life mri-on-table; do run bench scenes/$f.json --size 512x512 --threads 2 --frames 5; done

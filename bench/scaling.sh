@@ -6,7 +6,7 @@
 set -eu
 B=${1:-build}
 R="$B/rtrt"
-DATA=${RTRT_DATA:-../shared/data}
+. "$(dirname "$0")/../scripts/data_paths.sh"
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 median() { sed 's/.*"median": \([0-9.]*\).*/\1/'; }
@@ -28,4 +28,4 @@ study() { # study NAME SIZE ARGS...
 }
 
 study room 1024x1024
-study mri 512x512 "$DATA/brain.256x256x109" --dims 256x256x109 --iso 50.5
+study mri 512x512 "$MRI" --dims 256x256x109 --iso 50.5

@@ -5,8 +5,8 @@
 set -eu
 B=${1:-build}
 R="$B/rtrt"
-DATA=${RTRT_DATA:-../shared/data}
-MRI="$DATA/brain.256x256x109 --dims 256x256x109 --iso 50.5"
+. "$(dirname "$0")/../scripts/data_paths.sh"
+MRI="$MRI --dims 256x256x109 --iso 50.5"
 if [ -z "${DISPLAY:-}" ]; then
     Xvfb :93 -screen 0 1280x1024x24 -nolisten tcp >/dev/null 2>&1 &
     XPID=$!

@@ -1,17 +1,34 @@
 #!/bin/sh
 # deps.sh — installs the Debian packages rtrt needs, when missing.
-# As root it runs apt-get itself; otherwise it prints the command and stops.
+# Usage: deps.sh [build|test]
+#   build: what compiling needs (libraries and tools; SDL2 is optional: without
+#          it no viewer module is built).
+#   test:  build's packages plus what the suite uses: the virtual X server and
+#          xdotool for the viewer tests, rsvg for plots, clang for the fuzzers,
+#          and the data packages the tests read (tachyon-doc: the MRI,
+#          mricron-data: ch2.nii.gz, assimp-testmodels: broken and odd models).
+# As root it runs apt-get itself. Otherwise it prints the install line and
+# goes on: the build then says what it could not find.
 set -eu
-need="gcc make cmake pkg-config python3 libpng-dev zlib1g-dev libnifti2-dev libteem-dev libcjson-dev libyaml-dev libassimp-dev libstb-dev librsvg2-bin libsdl2-dev libsdl2-ttf-dev fonts-dejavu-core xvfb xdotool"
+what=${1:-build}
+need="gcc make cmake pkg-config python3 libpng-dev zlib1g-dev libnifti2-dev libteem-dev libcjson-dev libyaml-dev libassimp-dev libstb-dev libsdl2-dev libsdl2-ttf-dev fonts-dejavu-core"
+if [ "$what" = test ]; then
+    need="$need librsvg2-bin xvfb xdotool clang tachyon-doc mricron-data assimp-testmodels"
+fi
+if ! command -v dpkg-query >/dev/null 2>&1; then
+    echo "deps.sh: not a Debian system; make sure these (or their equivalents) are installed: $need" >&2
+    exit 0
+fi
 missing=""
 for p in $need; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
 done
 [ -z "$missing" ] && exit 0
 if [ "$(id -u)" != 0 ]; then
-    echo "rtrt needs these Debian packages:$missing" >&2
-    echo "run:  sudo apt-get install -y$missing" >&2
-    exit 1
+    echo "rtrt: missing Debian packages:$missing" >&2
+    echo "      install them with:  sudo apt-get install -y$missing" >&2
+    [ "$what" = test ] && exit 1
+    exit 0
 fi
 echo "installing:$missing" >&2
 export DEBIAN_FRONTEND=noninteractive

@@ -5,8 +5,8 @@
 # Usage: sh scripts/update_references.sh [BUILD_DIR]
 set -eu
 B=${1:-build}
-DATA=${RTRT_DATA:-../shared/data}
+. "$(dirname "$0")/../scripts/data_paths.sh"
 "$B/rtrt" render --size 96x72 -o tests/ref/room.png --quiet
 "$B/rtrt" render scenes/still-life.json --size 96x72 --spp 1 -o tests/ref/still-life.png --quiet
-"$B/rtrt" render "$DATA/brain.256x256x109" --dims 256x256x109 --iso 50.5 --size 64x64 -o tests/ref/mri-iso.png --quiet
-"$B/rtrt" render "$DATA/brain.256x256x109" --dims 256x256x109 --mip --window 12,200 --size 64x64 -o tests/ref/mri-mip.png --quiet
+"$B/rtrt" render "$MRI" --dims 256x256x109 --iso 50.5 --size 64x64 -o tests/ref/mri-iso.png --quiet
+"$B/rtrt" render "$MRI" --dims 256x256x109 --mip --window 12,200 --size 64x64 -o tests/ref/mri-mip.png --quiet

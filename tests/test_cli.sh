@@ -4,7 +4,7 @@
 set -u
 RTRT=$1
 CASE=$2
-DATA=${RTRT_DATA:-$(dirname "$0")/../../shared/data}
+. "$(dirname "$0")/../scripts/data_paths.sh"
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
 fail=0
@@ -136,7 +136,7 @@ reference)
     # stated tolerance: mean absolute difference below 0.5 / 255 per channel
     R=$(dirname "$0")/ref
     S=$(dirname "$0")/../scenes
-    B="$DATA/brain.256x256x109"
+    B="$MRI"
     expect_status 0 "" render --size 96x72 -o "$T/room.png" --quiet
     expect_status 0 "" render "$S/still-life.json" --size 96x72 --spp 1 -o "$T/still-life.png" --quiet
     expect_status 0 "" render "$B" --dims 256x256x109 --iso 50.5 --size 64x64 -o "$T/mri-iso.png" --quiet
@@ -154,14 +154,14 @@ reference)
     awk -v d="$d" 'BEGIN { exit !(d > 5) }' || { echo "FAIL: a different view matched the reference ($d)"; fail=$((fail + 1)); }
     ;;
 volume)
-    B="$DATA/brain.256x256x109"
+    B="$MRI"
     expect_status 0 "" render "$B" --dims 256x256x109 --iso 50.5 --size 64x64 -o "$T/v.png" --aov depth,normal
     [ -s "$T/v-depth.pfm" ] && [ -s "$T/v-normal.pfm" ] || { echo "FAIL: AOV files missing"; fail=$((fail + 1)); }
     expect_status 0 "" render "$B" --dims 256x256x109 --mip --window 0,200 --size 48x32 -o "$T/m.png"
-    expect_status 0 "" render "$DATA/ch2.nii.gz" --iso 60.5,100.5 --iso-opacity 0.4,1 --size 48x32 -o "$T/c.png"
-    expect_status 0 "" info "$DATA/ch2.nii.gz" --json
+    expect_status 0 "" render "$CH2" --iso 60.5,100.5 --iso-opacity 0.4,1 --size 48x32 -o "$T/c.png"
+    expect_status 0 "" info "$CH2" --json
     grep -q '"dims": \[181, 217, 181\]' "$T/out" || { echo "FAIL: info dims"; cat "$T/out"; fail=$((fail + 1)); }
-    expect_status 2 "describes a raw volume" render "$DATA/ch2.nii.gz" --spacing 1,1,1
+    expect_status 2 "describes a raw volume" render "$CH2" --spacing 1,1,1
     expect_status 1 "need 7143425" render "$B" --dims 256x256x109 --header 1
     expect_status 0 "" bench "$B" --dims 256x256x109 --iso-sweep 30:60 --frames 3 --warmup 0 --size 48x48
     grep -q "iso sweep" "$T/out" || { echo "FAIL: sweep line"; fail=$((fail + 1)); }

@@ -8,7 +8,7 @@ abspath() { (cd "$(dirname "$1")" && echo "$(pwd)/$(basename "$1")"); }
 RTRT=$(abspath "$1")
 PNGDIFF=$(abspath "$2")
 CASE=$3
-DATA=$(cd "${RTRT_DATA:-$(dirname "$0")/../../shared/data}" && pwd)
+. "$(dirname "$0")/../scripts/data_paths.sh"
 T=$(mktemp -d)
 fail=0
 pass=0
@@ -121,7 +121,7 @@ room)
     finish_view
     ;;
 volume)
-    start_view "$DATA/brain.256x256x109" --dims 256x256x109 --iso 50.5 --size 256x256
+    start_view "$MRI" --dims 256x256x109 --iso 50.5 --size 256x256
     shot a.png
     [ "$(colours "$T/a.png")" -gt 30 ] && ok || bad "volume view is blank"
     key plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus

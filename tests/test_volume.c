@@ -235,7 +235,7 @@ static void test_mri(void)
     rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
     rtrt_volume_desc d = {{256, 256, 109}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
     rtrt_volume *v;
-    if (rtrt_volume_load_raw(ctx, RTRT_DATA "/brain.256x256x109", &d, &v) != RTRT_OK) {
+    if (rtrt_volume_load_raw(ctx, RTRT_MRI_FILE, &d, &v) != RTRT_OK) {
         CHECK(0, "cannot load the shared MRI: %s", rtrt_context_last_error(ctx));
         rtrt_context_destroy(ctx);
         return;
@@ -394,7 +394,7 @@ static void test_render_volume(void)
         rtrt_context_create(&(rtrt_context_desc){k == 0 ? 1 : 3, 0}, &ctx);
         rtrt_volume_desc d = {{256, 256, 109}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
         rtrt_volume *v;
-        if (rtrt_volume_load_raw(ctx, RTRT_DATA "/brain.256x256x109", &d, &v)) {
+        if (rtrt_volume_load_raw(ctx, RTRT_MRI_FILE, &d, &v)) {
             CHECK(0, "load: %s", rtrt_context_last_error(ctx));
             rtrt_context_destroy(ctx);
             return;

@@ -166,7 +166,7 @@ static void test_real_data(void)
     rtrt_context *ctx;
     rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
     rtrt_volume *v = NULL;
-    CHECK(rtrt_volume_load(ctx, RTRT_DATA "/ch2.nii.gz", 0, &v) == RTRT_OK, "ch2: %s", rtrt_context_last_error(ctx));
+    CHECK(rtrt_volume_load(ctx, RTRT_CH2_FILE, 0, &v) == RTRT_OK, "ch2: %s", rtrt_context_last_error(ctx));
     if (v) {
         CHECK(v->dims[0] == 181 && v->dims[1] == 217 && v->dims[2] == 181 && v->type == RTRT_VOXEL_U8, "ch2 dims");
         CHECK(v->spacing.x == 1.0f && v->vmax > 100 && v->vmin >= 0, "ch2 spacing %g range %g..%g", v->spacing.x,
@@ -178,7 +178,7 @@ static void test_real_data(void)
     }
     rtrt_volume_destroy(v);
     rtrt_volume_desc d = {{256, 256, 109}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
-    CHECK(rtrt_volume_load_raw(ctx, RTRT_DATA "/brain.256x256x109", &d, &v) == RTRT_OK, "brain");
+    CHECK(rtrt_volume_load_raw(ctx, RTRT_MRI_FILE, &d, &v) == RTRT_OK, "brain");
     if (v) {
         double sum = 0;
         for (int z = 0; z < 109; z++)
@@ -228,7 +228,7 @@ static void test_malformed(void)
     d = (rtrt_volume_desc){{10, 10, 10}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
     expect_error(ctx, rtrt_volume_load_raw(ctx, "missing.raw", &d, &v), RTRT_ERR_IO, "missing.raw", "cannot open");
     /* NIfTI: truncated gzip, garbage, 2D, unsupported type, short data */
-    FILE *f = fopen(RTRT_DATA "/ch2.nii.gz", "rb");
+    FILE *f = fopen(RTRT_CH2_FILE, "rb");
     static uint8_t half[1 << 20];
     size_t n = f ? fread(half, 1, sizeof half, f) : 0;
     if (f) fclose(f);

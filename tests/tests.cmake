@@ -1,13 +1,22 @@
 # tests.cmake — one ctest entry per test case. Label "threads": the threaded
-# core, also run under ThreadSanitizer. Label "data": reads ../shared/data.
-set(RTRT_DATA "${CMAKE_SOURCE_DIR}/../shared/data")
+# core, also run under ThreadSanitizer. Label "data": reads the two real data
+# sets, installed by scripts/deps.sh from Debian's tachyon-doc and mricron-data
+# (or found in the folder $RTRT_DATA names, as scripts/data_paths.sh does).
+if(DEFINED ENV{RTRT_DATA})
+  set(RTRT_MRI_FILE "$ENV{RTRT_DATA}/brain.256x256x109")
+  set(RTRT_CH2_FILE "$ENV{RTRT_DATA}/ch2.nii.gz")
+else()
+  set(RTRT_MRI_FILE "/usr/share/doc/tachyon/examples/scenes/vol/brain.256x256x109")
+  set(RTRT_CH2_FILE "/usr/share/mricron/templates/ch2.nii.gz")
+endif()
+set(RTRT_TEST_ENV "RTRT_DATA=$ENV{RTRT_DATA}")
 
 function(rtrt_test exe)
   cmake_parse_arguments(T "" "LABELS" "CASES" ${ARGN})
   add_executable(${exe} tests/${exe}.c)
   target_link_libraries(${exe} PRIVATE rtrt_core)
   target_include_directories(${exe} PRIVATE ${NIFTI_INCLUDE})
-  target_compile_definitions(${exe} PRIVATE RTRT_DATA="${RTRT_DATA}")
+  target_compile_definitions(${exe} PRIVATE RTRT_MRI_FILE="${RTRT_MRI_FILE}" RTRT_CH2_FILE="${RTRT_CH2_FILE}")
   foreach(c ${T_CASES})
     string(REPLACE "test_" "" short ${exe})
     add_test(NAME ${short}.${c} COMMAND ${exe} ${c})
@@ -31,13 +40,14 @@ target_link_libraries(png_diff PRIVATE PNG::PNG)
 foreach(c usage render bench scaling scenes reference volume)
   add_test(NAME cli.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_cli.sh $<TARGET_FILE:rtrt> ${c})
   set_tests_properties(cli.${c} PROPERTIES TIMEOUT 300
-    ENVIRONMENT "RTRT_DATA=${RTRT_DATA};PNG_DIFF=$<TARGET_FILE:png_diff>")
+    ENVIRONMENT "${RTRT_TEST_ENV};PNG_DIFF=$<TARGET_FILE:png_diff>")
 endforeach()
 rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient)
 rtrt_test(test_volume CASES sphere ramp macrocells mri mip bricking_clip render in_scene LABELS data)
 rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed LABELS data)
 rtrt_test(test_sim CASES uniform one_expensive ramp overheads)
 
+if(TARGET rtrt_view)
 # The viewer under a virtual X server (Xvfb), driven with xdotool.
 foreach(c room volume frameless scripted)
   add_test(NAME view.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_view.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff> ${c})
@@ -45,8 +55,9 @@ foreach(c room volume frameless scripted)
   # LeakSanitizer cannot name them): leak checks are off for the viewer runs
   # only; address and undefined-behaviour checks stay on.
   set_tests_properties(view.${c} PROPERTIES TIMEOUT 120 LABELS "view" RUN_SERIAL TRUE
-    ENVIRONMENT "RTRT_DATA=${RTRT_DATA};ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+    ENVIRONMENT "${RTRT_TEST_ENV};ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
 endforeach()
+endif()
 rtrt_test(test_scene_file CASES full_scene errors mesh_formats)
 rtrt_test(test_shade CASES dielectric_energy schlick_vs_exact furnace glass spot_polished soft_shadows LABELS threads)
 rtrt_test(test_texture CASES image_sampling procedural scene)
