@@ -10,16 +10,35 @@
 
 enum { NX = 7, NY = 5, NZ = 4 };
 
+/* Voxel i of the test volumes: scrambled (the extremes sit neither at the
+ * first nor at the last voxel) and inside the type's limits (a range taken
+ * from the type instead of the data would be caught). */
 static double expected(rtrt_voxel_type t, int i)
 {
     switch (t) {
-    case RTRT_VOXEL_U8: return (i * 37) % 256;
-    case RTRT_VOXEL_I8: return (i * 37) % 256 - 128;
-    case RTRT_VOXEL_U16: return (i * 2741) % 65536;
-    case RTRT_VOXEL_I16: return (i * 2741) % 65536 - 32768;
-    case RTRT_VOXEL_F32: return i * 0.37 - 5.5;
+    case RTRT_VOXEL_U8: return 3 + (i * 37 + 100) % 241;
+    case RTRT_VOXEL_I8: return (i * 37 + 100) % 241 - 117;
+    case RTRT_VOXEL_U16: return (i * 2741 + 40000) % 65536;
+    case RTRT_VOXEL_I16: return (i * 2741 + 40000) % 65536 - 32768;
+    case RTRT_VOXEL_F32: return ((i * 53 + 17) % 140) * 0.37 - 5.5;
     }
     return 0;
+}
+
+/* The value range of those 7 x 5 x 4 voxels, worked out by hand (not from
+ * expected() above): U8 3..243 (at voxels 95 and 108), I8 -117..123 (same
+ * voxels), U16 125..65413 (voxels 105, 81), I16 -32643..32645, F32 -5.5 ..
+ * 139 * 0.37 - 5.5 = 45.93 (voxels 71, 34). */
+static const float range_lo[5] = {3, -117, 125, -32643, -5.5f};
+static const float range_hi[5] = {243, 123, 65413, 32645, (float)(139 * 0.37 - 5.5)};
+
+static void check_range(const rtrt_volume *v, rtrt_voxel_type t, const char *what)
+{
+    float lo, hi;
+    rtrt_volume_info(v, NULL, &lo, &hi, NULL);
+    CHECK(lo == range_lo[t] && hi == range_hi[t], "%s: range %.9g..%.9g, expected %.9g..%.9g", what, lo, hi,
+          range_lo[t], range_hi[t]);
+    CHECK(v->vmin == lo && v->vmax == hi, "%s: rtrt_volume_info disagrees with the volume's own range", what);
 }
 
 /* Encodes voxel i of type t at p, in the byte order asked for. */
@@ -78,7 +97,7 @@ static void test_raw(void)
                     if (v) {
                         check_values(v, (rtrt_voxel_type)t, what);
                         CHECK(v->spacing.y == 2 && v->spacing.z == 3, "%s: spacing", what);
-                        CHECK(v->vmin == (t == RTRT_VOXEL_F32 ? -5.5f : v->vmin), "range");
+                        check_range(v, (rtrt_voxel_type)t, what);
                     }
                     rtrt_volume_destroy(v);
                     free(buf);
@@ -118,6 +137,7 @@ static void test_nifti(void)
             CHECK(v->spacing.x == 0.5f && v->spacing.y == 0.75f && v->spacing.z == 2.0f, "%s spacing %g %g %g", paths[p],
                   v->spacing.x, v->spacing.y, v->spacing.z);
             check_values(v, ts[k], paths[p]);
+            check_range(v, ts[k], paths[p]);
             rtrt_volume_destroy(v);
             remove(paths[p]);
         }
@@ -154,6 +174,7 @@ static void test_nrrd(void)
             CHECK(v->type == ts[k] && v->dims[0] == NX && v->dims[2] == NZ, "nrrd type/dims");
             CHECK(v->spacing.x == 1.5f && v->spacing.z == 0.25f, "nrrd spacing %g %g", v->spacing.x, v->spacing.z);
             check_values(v, ts[k], path);
+            check_range(v, ts[k], path);
             rtrt_volume_destroy(v);
             remove(path);
             remove("nrrd_case.raw");
