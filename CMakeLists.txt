@@ -49,7 +49,7 @@ target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI_LIB} ${TEEM_L
   Threads::Threads ${MATH_LIB})
 
 add_executable(rtrt app/main.c app/cli.c app/setup.c app/cmd_render.c app/cmd_bench.c
-  app/cmd_bench_barrier.c app/cmd_info.c app/cmd_simulate.c app/cmd_plot.c app/json_file.c app/cmd_view.c)
+  app/cmd_bench_barrier.c app/cmd_info.c app/cmd_simulate.c app/cmd_plot.c app/json_file.c app/cmd_view.c app/interrupt.c)
 target_include_directories(rtrt PRIVATE ${CJSON_INCLUDE})
 target_link_libraries(rtrt PRIVATE rtrt_core ${CJSON_LIB} ${CMAKE_DL_LIBS})
 
@@ -62,7 +62,7 @@ if(PkgConfig_FOUND)
   pkg_check_modules(SDL2 IMPORTED_TARGET sdl2 SDL2_ttf)
 endif()
 if(SDL2_FOUND)
-  add_library(rtrt_view MODULE app/view/viewer.c app/cli.c app/setup.c)
+  add_library(rtrt_view MODULE app/view/viewer.c app/cli.c app/setup.c app/interrupt.c)
   set_target_properties(rtrt_view PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden)
   target_link_libraries(rtrt_view PRIVATE rtrt_core PkgConfig::SDL2)
   target_link_options(rtrt_view PRIVATE -Wl,-Bsymbolic)

@@ -7,6 +7,7 @@
 
 #include "../src/core/clock.h"
 #include "cli.h"
+#include "interrupt.h"
 #include "../src/core/text.h"
 
 /* OUT.png -> OUT-depth.pfm */
@@ -16,6 +17,17 @@ static void aov_path(const char *out, const char *what, char *buf, size_t size)
     const char *slash = strrchr(out, '/');
     int stem = dot && (!slash || dot > slash) ? (int)(dot - out) : (int)strlen(out);
     snprintf(buf, size, "%.*s-%s.pfm", stem, out, what);
+}
+
+/* One line for a failed frame; an interrupt is said as such. */
+static int render_failed(const cli_options *o, rtrt_context *ctx)
+{
+    if (interrupt_signal()) {
+        cli_error(o, "interrupted by signal %d; no output written", interrupt_signal());
+        return interrupt_exit_code();
+    }
+    cli_error(o, "%s", rtrt_context_last_error(ctx));
+    return EXIT_RUNTIME;
 }
 
 int cmd_render(int argc, char **argv)
@@ -48,8 +60,7 @@ int cmd_render(int argc, char **argv)
         f.accumulate = pass > 0;
         f.aovs = pass == 0 ? o.aovs : 0;
         if (rtrt_renderer_submit(r, &f)) {
-            cli_error(&o, "%s", rtrt_context_last_error(s.ctx));
-            rc = EXIT_RUNTIME;
+            rc = render_failed(&o, s.ctx);
             break;
         }
         for (;;) {
@@ -62,17 +73,21 @@ int cmd_render(int argc, char **argv)
                 last_print = now;
                 printed = 1;
             }
-            if (p >= 1.0f) break;
+            if (p >= 1.0f || interrupt_signal()) break;
             struct timespec ts = {0, 20000000};
             nanosleep(&ts, NULL);
         }
-        rtrt_renderer_finish(r);
+        if (rtrt_renderer_finish(r)) {
+            rc = render_failed(&o, s.ctx);
+            break;
+        }
         rtrt_frame_stats st;
         rtrt_renderer_stats(r, &st);
         frame_ns += st.frame_ns;
         rays += st.rays;
     }
     if (printed && tty) fputc('\n', stderr);
+    if (rc == 0 && interrupt_signal()) rc = render_failed(&o, s.ctx); /* no image from a cut-short run */
     if (rc == 0) {
         uint8_t *rgba = malloc(4 * (size_t)o.width * o.height);
         if (!rgba || rtrt_image_write(s.ctx, o.output, (rtrt_renderer_read_rgba(r, rgba), rgba), o.width, o.height)) {

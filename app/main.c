@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "interrupt.h"
 
 static void usage(FILE *f)
 {
@@ -18,7 +19,7 @@ static void usage(FILE *f)
                "  help                    this text; 'rtrt COMMAND --help' for each command\n");
 }
 
-int main(int argc, char **argv)
+static int dispatch(int argc, char **argv)
 {
     if (argc < 2) {
         usage(stderr);
@@ -37,4 +38,13 @@ int main(int argc, char **argv)
     }
     fprintf(stderr, "rtrt: unknown command '%s' (see rtrt help)\n", cmd);
     return EXIT_USAGE;
+}
+
+int main(int argc, char **argv)
+{
+    interrupt_install();
+    int rc = dispatch(argc, argv);
+    /* interrupted: the command has unwound and removed what it was writing
+     * (a command that had already finished its work keeps its status) */
+    return rc != EXIT_OK && interrupt_signal() ? interrupt_exit_code() : rc;
 }

@@ -5,6 +5,7 @@
 
 #include "../src/core/vec.h"
 #include "cli.h"
+#include "interrupt.h"
 #include "../src/core/text.h"
 
 static int is_volume_file(const cli_options *o)
@@ -34,6 +35,7 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
         cli_error(o, "cannot start %d worker threads: %s", o->threads, rtrt_status_string(st));
         return EXIT_RUNTIME;
     }
+    interrupt_watch(s->ctx); /* SIGINT/SIGTERM cancel loads and frames from here on */
     rtrt_camera cam = {{2.9f, 2.3f, 3.3f}, {-0.1f, 1.0f, -0.2f}, {0, 1, 0}, 55.0f};
     int key_light = 0;
     s->width = o->width;
@@ -170,6 +172,7 @@ void cli_setup_destroy(cli_setup *s)
 {
     rtrt_scene_destroy(s->scene);
     rtrt_volume_destroy(s->volume);
+    interrupt_watch(NULL);
     rtrt_context_destroy(s->ctx);
     memset(s, 0, sizeof *s);
 }

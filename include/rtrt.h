@@ -64,6 +64,14 @@ const char *rtrt_context_last_error(const rtrt_context *ctx);
 int rtrt_context_threads(const rtrt_context *ctx);
 /* Replace the worker pool by one of a new size (no renderer may be mid-frame). */
 rtrt_status rtrt_context_set_threads(rtrt_context *ctx, int threads);
+/* Asks everything running on this context to stop soon: the frame in flight
+ * ends early (workers claim no further job), volume loads stop between
+ * bricks, and each such call returns RTRT_ERR_CANCELLED, as does every later
+ * one until rtrt_context_resume. Safe to call from a signal handler or from
+ * any thread (one lock-free atomic store). */
+void rtrt_context_cancel(rtrt_context *ctx);
+void rtrt_context_resume(rtrt_context *ctx);
+int rtrt_context_cancelled(const rtrt_context *ctx);
 
 /* ---- scene ---- */
 typedef struct rtrt_scene rtrt_scene;
@@ -320,11 +328,13 @@ rtrt_status rtrt_renderer_resize(rtrt_renderer *r, int width, int height);
 /* Double-buffered frame loop. submit() queues a frame and returns once the
  * previous one is complete (one barrier per frame); the previous frame's
  * image can then be read while the workers render the new one. finish()
- * waits for the frame in flight. */
+ * waits for the frame in flight. A frame cut short by rtrt_context_cancel
+ * never becomes the "last completed frame": submit and finish then return
+ * RTRT_ERR_CANCELLED and the previous image stays readable. */
 rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *frame);
-void rtrt_renderer_finish(rtrt_renderer *r);
-/* Fraction of the in-flight frame's jobs already claimed (0..1), for
- * progress lines; 1 when nothing is in flight. */
+rtrt_status rtrt_renderer_finish(rtrt_renderer *r);
+/* Fraction of the in-flight frame's tiles already rendered (0..1, any
+ * schedule), for progress lines; 1 when nothing is in flight. */
 float rtrt_renderer_progress(const rtrt_renderer *r);
 /* Renders one frame synchronously (submit + finish). */
 rtrt_status rtrt_render_frame(rtrt_renderer *r, const rtrt_frame_desc *frame);

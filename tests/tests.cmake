@@ -61,3 +61,9 @@ endif()
 rtrt_test(test_scene_file CASES full_scene errors mesh_formats)
 rtrt_test(test_shade CASES dielectric_energy schlick_vs_exact furnace glass spot_polished soft_shadows LABELS threads)
 rtrt_test(test_texture CASES image_sampling procedural scene)
+
+# Interrupts: SIGINT/SIGTERM cancel the frame, exit 130/143, no partial file.
+foreach(c render bench kill)
+  add_test(NAME signals.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_signals.sh $<TARGET_FILE:rtrt> ${c})
+  set_tests_properties(signals.${c} PROPERTIES TIMEOUT 120 LABELS "threads" RUN_SERIAL TRUE ENVIRONMENT "${RTRT_TEST_ENV}")
+endforeach()

@@ -91,3 +91,11 @@ rtrt_status rtrt_context_set_threads(rtrt_context *ctx, int threads)
     pool_destroy(old);
     return RTRT_OK;
 }
+
+_Static_assert(ATOMIC_INT_LOCK_FREE == 2, "rtrt_context_cancel must be async-signal-safe");
+
+void rtrt_context_cancel(rtrt_context *ctx) { atomic_store_explicit(&ctx->cancel, 1, memory_order_relaxed); }
+
+void rtrt_context_resume(rtrt_context *ctx) { atomic_store_explicit(&ctx->cancel, 0, memory_order_relaxed); }
+
+int rtrt_context_cancelled(const rtrt_context *ctx) { return ctx_cancel_requested(ctx); }

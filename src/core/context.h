@@ -2,6 +2,8 @@
 #ifndef RTRT_CONTEXT_H
 #define RTRT_CONTEXT_H
 
+#include <stdatomic.h>
+
 #include "rtrt.h"
 
 struct pool;
@@ -10,8 +12,15 @@ struct rtrt_context {
     struct pool *pool;
     int threads;
     int barrier_spin;
+    atomic_int cancel; /* set by rtrt_context_cancel, maybe from a signal handler */
     char error[1024];
 };
+
+/* 1 when a cancel was requested: long loops poll this between units of work. */
+static inline int ctx_cancel_requested(const rtrt_context *ctx)
+{
+    return ctx && atomic_load_explicit(&((rtrt_context *)ctx)->cancel, memory_order_relaxed);
+}
 
 /* Records a formatted message as the context's last error and returns code. */
 rtrt_status ctx_fail(rtrt_context *ctx, rtrt_status code, const char *fmt, ...)

@@ -77,6 +77,11 @@ static void fl_task(void *arg, int worker)
     while (!atomic_load_explicit(&fl->stop, memory_order_relaxed)) {
         for (uint32_t c = 0; c < me->chunk_count; c++) {
             if (atomic_load_explicit(&fl->stop, memory_order_relaxed)) break;
+            if (ctx_cancel_requested(fl->r->ctx)) {
+                /* stop as rtrt_frameless_stop would; the pool still joins us there */
+                atomic_store_explicit(&fl->stop, 1, memory_order_relaxed);
+                break;
+            }
             pthread_mutex_lock(&fl->lock);
             if (fl->version != version) {
                 cam = fl->cam;

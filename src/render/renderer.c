@@ -100,13 +100,29 @@ static void render_task(void *arg, int worker)
     uint64_t busy = 0;
     uint32_t claimed = 0;
     int timed = !fs->desc.no_job_timing;
+    const rtrt_context *ctx = fs->r->ctx;
     for (int j; (j = jobq_claim(&fs->queue, worker, &claimed)) >= 0;) {
         const jobq_job *job = &fs->queue.jobs[j];
         uint64_t t0 = timed ? clock_now_ns() : 0;
-        for (uint32_t k = 0; k < job->count; k++) render_tile(fs, &tc, job->first + k * job->stride);
+        /* a static job is a whole share of the frame: report and honour a
+         * cancel every few tiles there, once a job elsewhere */
+        uint32_t step = job->count > 64 ? 16 : job->count, pending = 0;
+        for (uint32_t k = 0; k < job->count; k++) {
+            render_tile(fs, &tc, job->first + k * job->stride);
+            if (++pending == step) {
+                atomic_fetch_add_explicit(&fs->tiles_done, pending, memory_order_relaxed);
+                pending = 0;
+                if (ctx_cancel_requested(ctx)) break;
+            }
+        }
+        if (pending) atomic_fetch_add_explicit(&fs->tiles_done, pending, memory_order_relaxed);
         uint64_t t1 = timed ? clock_now_ns() : 0;
         fs->records[j] = (rtrt_job_record){(uint32_t)worker, job->first, job->count, job->stride, t0, t1};
         busy += t1 - t0;
+        if (ctx_cancel_requested(ctx)) {
+            fs->ws[worker].cancelled = 1;
+            break;
+        }
     }
     if (!timed) busy = clock_now_ns() - start; /* claims included: an upper bound */
     worker_stats *w = &fs->ws[worker];
@@ -193,10 +209,11 @@ rtrt_status rtrt_renderer_resize(rtrt_renderer *r, int width, int height)
     return RTRT_OK;
 }
 
-/* Closes the books on the frame that the barrier just ended. */
-static void frame_completed(rtrt_renderer *r)
+/* Closes the books on the frame that the barrier just ended; 1 when that
+ * frame was cancelled. */
+static int frame_completed(rtrt_renderer *r)
 {
-    if (r->in_flight < 0) return;
+    if (r->in_flight < 0) return 0;
     frame_slot *fs = &r->slot[r->in_flight];
     fs->rays = 0;
     /* the frame as the workers saw it: first start to last finish. The
@@ -207,19 +224,27 @@ static void frame_completed(rtrt_renderer *r)
         first = fs->ws[w].start_ns < first ? fs->ws[w].start_ns : first;
     }
     fs->frame_ns = last - first;
+    fs->cancelled = 0;
     for (int w = 0; w < fs->threads; w++) {
         fs->busy[w] = fs->ws[w].busy_ns;
         fs->wait[w] = last - fs->ws[w].finish_ns;
         fs->rays += fs->ws[w].rays;
+        fs->cancelled |= fs->ws[w].cancelled;
     }
-    r->done = r->in_flight;
+    /* a frame cut short is not an image: the last whole one stays readable */
+    if (!fs->cancelled) r->done = r->in_flight;
     r->in_flight = -1;
+    return fs->cancelled;
 }
 
 rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
 {
     struct pool *p = r->ctx->pool;
     if (r->fl) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "frameless rendering is running; stop it first");
+    if (ctx_cancel_requested(r->ctx)) {
+        if (rtrt_renderer_finish(r) == RTRT_OK) r->samples = 0;
+        return ctx_fail(r->ctx, RTRT_ERR_CANCELLED, "rendering was cancelled");
+    }
     /* the slot the workers are not using: theirs is the other one */
     int si = (int)(r->submitted & 1u);
     frame_slot *fs = &r->slot[si];
@@ -248,34 +273,37 @@ rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
      * one float buffer serves both slots */
     fs->sample_base = desc->accumulate ? r->samples : 0;
     r->samples = fs->sample_base + (uint32_t)fs->desc.spp;
+    for (int w = 0; w < fs->threads; w++) fs->ws[w].cancelled = 0;
+    atomic_store_explicit(&fs->tiles_done, 0, memory_order_relaxed);
     r->submitted++;
     pool_submit(p, render_task, fs);
-    frame_completed(r);
+    int was_cancelled = frame_completed(r);
     r->in_flight = si;
-    return RTRT_OK;
+    return was_cancelled ? ctx_fail(r->ctx, RTRT_ERR_CANCELLED, "rendering was cancelled") : RTRT_OK;
 }
 
-void rtrt_renderer_finish(rtrt_renderer *r)
+rtrt_status rtrt_renderer_finish(rtrt_renderer *r)
 {
-    if (r->in_flight < 0) return;
+    if (r->in_flight < 0) return RTRT_OK;
     pool_sync(r->ctx->pool);
-    frame_completed(r);
+    if (!frame_completed(r)) return RTRT_OK;
+    r->samples = 0; /* the accumulation buffer holds part of a pass: start again */
+    return ctx_fail(r->ctx, RTRT_ERR_CANCELLED, "rendering was cancelled");
 }
 
 float rtrt_renderer_progress(const rtrt_renderer *r)
 {
     if (r->in_flight < 0) return 1.0f;
-    const jobq *q = &r->slot[r->in_flight].queue;
-    if (q->kind == RTRT_SCHEDULE_STATIC || q->job_count == 0) return 0.0f;
-    uint32_t next = atomic_load_explicit(&((jobq *)q)->next, memory_order_relaxed);
-    return next >= q->job_count ? 1.0f : (float)next / (float)q->job_count;
+    const frame_slot *fs = &r->slot[r->in_flight];
+    if (fs->queue.tile_count == 0) return 1.0f;
+    uint32_t done = atomic_load_explicit(&((frame_slot *)fs)->tiles_done, memory_order_relaxed);
+    return done >= fs->queue.tile_count ? 1.0f : (float)done / (float)fs->queue.tile_count;
 }
 
 rtrt_status rtrt_render_frame(rtrt_renderer *r, const rtrt_frame_desc *frame)
 {
     rtrt_status st = rtrt_renderer_submit(r, frame);
-    if (st == RTRT_OK) rtrt_renderer_finish(r);
-    return st;
+    return st == RTRT_OK ? rtrt_renderer_finish(r) : st;
 }
 
 void rtrt_renderer_stats(const rtrt_renderer *r, rtrt_frame_stats *stats)

@@ -16,6 +16,7 @@ typedef struct worker_stats {
     _Alignas(64) uint64_t busy_ns;
     uint64_t rays;
     uint64_t start_ns, finish_ns;
+    int cancelled; /* this worker stopped claiming on a cancel request */
 } worker_stats;
 
 typedef struct frame_slot {
@@ -34,6 +35,11 @@ typedef struct frame_slot {
     uint64_t wait[RTRT_MAX_THREADS];
     uint64_t frame_ns, rays;
     int threads;
+    int cancelled; /* some worker saw a cancel request and stopped claiming */
+    /* tiles rendered so far, for progress: workers add a job's count when
+     * it is done, so the counter costs one atomic per job, like the claim */
+    _Alignas(64) atomic_uint tiles_done;
+    char pad_[64 - sizeof(atomic_uint)];
 } frame_slot;
 
 struct rtrt_renderer {
@@ -57,7 +63,9 @@ extern uint8_t srgb_lut[4097];
 void srgb_init(void);
 static inline uint8_t to_srgb(float c)
 {
-    c = c < 0.0f ? 0.0f : c > 1.0f ? 1.0f : c;
+    /* written so that NaN fails both comparisons and lands on 0 */
+    c = c > 0.0f ? c : 0.0f;
+    c = c < 1.0f ? c : 1.0f;
     return srgb_lut[(int)(c * 4096.0f + 0.5f)];
 }
 

@@ -1,0 +1,84 @@
+#!/bin/sh
+# test_signals.sh — SIGINT and SIGTERM as a user sends them (Ctrl-C, kill):
+# the frame is cancelled within a second, exit 130 / 143, nothing partial is
+# left; SIGKILL leaves at most a *.tmp-PID file that the next run neither
+# reads nor trips over. Usage: test_signals.sh RTRT CASE
+set -u
+RTRT=$1
+CASE=$2
+. "$(dirname "$0")/../scripts/data_paths.sh"
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+fail=0
+pass=0
+check() { # check "what" CONDITION-STATUS
+    if [ "$2" = 0 ]; then pass=$((pass + 1)); else echo "FAIL: $1"; fail=$((fail + 1)); fi
+}
+now_ms() { date +%s%3N; }
+
+# interrupt SIG WANT_STATUS args... : starts rtrt, waits until it is busy
+# rendering (1 s), sends SIG, expects the status within 2 s and no output.
+interrupt() {
+    sig=$1; want=$2; shift 2
+    rm -f "$T"/out* "$T/err"
+    "$RTRT" "$@" 2>"$T/err" >/dev/null &
+    pid=$!
+    sleep 1
+    if ! kill -0 $pid 2>/dev/null; then
+        check "rtrt $* was still running after 1 s (make the job bigger)" 1
+        return
+    fi
+    t0=$(now_ms)
+    kill -"$sig" $pid
+    # wait, but never past 10 s: a hang is a failure, not a stuck test
+    n=0
+    while kill -0 $pid 2>/dev/null && [ $n -lt 100 ]; do sleep 0.1; n=$((n + 1)); done
+    if kill -0 $pid 2>/dev/null; then
+        kill -9 $pid
+        check "rtrt $* still running 10 s after SIG$sig" 1
+        return
+    fi
+    wait $pid
+    st=$?
+    t1=$(now_ms)
+    check "rtrt $* after SIG$sig: status $st, expected $want" $([ "$st" = "$want" ]; echo $?)
+    check "rtrt $* took $((t1 - t0)) ms to stop after SIG$sig (limit 2000)" $([ $((t1 - t0)) -lt 2000 ]; echo $?)
+    left=$(ls "$T" | grep '^out' || true)
+    check "rtrt $* after SIG$sig left files: $left" $([ -z "$left" ]; echo $?)
+    check "rtrt $* after SIG$sig said so on stderr" $(grep -Eq "interrupted|cancelled" "$T/err"; echo $?)
+}
+
+BIG="--size 2048x2048 --spp 16 --threads 2"
+case $CASE in
+render)
+    for s in linear fixed:8 static; do
+        interrupt INT 130 render $BIG --schedule $s -o "$T/out.png"
+        interrupt TERM 143 render $BIG --schedule $s -o "$T/out.png"
+    done
+    interrupt INT 130 render "$MRI" --dims 256x256x109 --mip --window 0,255 $BIG -o "$T/out.png"
+    ;;
+bench)
+    interrupt INT 130 bench $BIG --frames 50 --json
+    interrupt TERM 143 bench $BIG --frames 50 --trace "$T/out-trace.json"
+    ;;
+kill)
+    # SIGKILL cannot be caught: at most the temporary file remains, never
+    # the output name, and the next run writes its output regardless
+    "$RTRT" render $BIG -o "$T/out.png" >/dev/null 2>&1 &
+    pid=$!
+    sleep 1
+    kill -9 $pid
+    wait $pid 2>/dev/null
+    check "SIGKILL left out.png" $([ ! -e "$T/out.png" ]; echo $?)
+    others=$(ls "$T" | grep -v '^out\.png\.tmp-[0-9]*$' || true)
+    check "SIGKILL left files other than out.png.tmp-PID: $others" $([ -z "$others" ]; echo $?)
+    "$RTRT" render --size 64x48 -o "$T/out.png" >/dev/null 2>&1
+    check "the next run after SIGKILL wrote out.png" $([ -s "$T/out.png" ]; echo $?)
+    ;;
+*)
+    echo "unknown case $CASE"
+    exit 2
+    ;;
+esac
+echo "$pass passed, $fail failed"
+[ $fail -eq 0 ]
