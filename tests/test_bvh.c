@@ -94,27 +94,104 @@ static void test_random(void)
     rtrt_context_destroy(ctx);
 }
 
+/* 500 triangles whose bounding boxes are all centred exactly on the origin
+ * (each spans [-a, a] on every axis through three corners of that box):
+ * every centroid coincides, so no SAH split can separate them and the
+ * builder must fall back to halving. */
+static rtrt_scene *coincident_scene(rtrt_context *ctx, int tris, unsigned seed)
+{
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    uint32_t m;
+    rtrt_material mat = {RTRT_MATERIAL_DIFFUSE, {0.5f, 0.5f, 0.5f}, {0, 0, 0}, 0};
+    rtrt_scene_add_material(s, &mat, &m);
+    float *pos = malloc(sizeof(float) * 9 * (size_t)tris);
+    uint32_t *idx = malloc(sizeof(uint32_t) * 3 * (size_t)tris);
+    /* corner signs: each triple has a -1 and a +1 on every axis */
+    static const int corners[4][3][3] = {{{-1, -1, -1}, {1, 1, -1}, {1, -1, 1}},
+                                         {{-1, -1, 1}, {1, 1, 1}, {-1, 1, -1}},
+                                         {{1, -1, -1}, {-1, 1, 1}, {-1, -1, 1}},
+                                         {{-1, 1, -1}, {1, -1, 1}, {1, 1, -1}}};
+    for (int t = 0; t < tris; t++) {
+        rtrt_vec3 a = rv(&seed, 0.2f, 1.5f);
+        const int(*c)[3] = corners[t % 4];
+        for (int k = 0; k < 3; k++) {
+            pos[9 * t + 3 * k] = (float)c[k][0] * a.x;
+            pos[9 * t + 3 * k + 1] = (float)c[k][1] * a.y;
+            pos[9 * t + 3 * k + 2] = (float)c[k][2] * a.z;
+            idx[3 * t + k] = (uint32_t)(3 * t + k);
+        }
+    }
+    rtrt_scene_add_mesh(s, pos, NULL, NULL, 3 * (size_t)tris, idx, (size_t)tris, m);
+    free(pos);
+    free(idx);
+    return s;
+}
+
 static void test_degenerate(void)
 {
+    enum { N = 500, RAYS = 4000 };
     rtrt_context *ctx;
     rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
-    /* every centroid nearly the same: the builder must fall back to halving */
-    rtrt_scene *s = random_scene(ctx, 500, 0, 3u, 1);
+    rtrt_scene *s = coincident_scene(ctx, N, 3u);
     CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    CHECK(s->triangles_count == N && s->tree.prim_count == N, "%u triangles, %u in the tree", s->triangles_count,
+          s->tree.prim_count);
+    /* the tree itself: every triangle in exactly one small leaf whose box holds it */
+    int seen[N] = {0}, big_leaves = 0, outside = 0;
+    for (uint32_t i = 0; i < s->tree.node_count; i++) {
+        const bvh_node *nd = &s->tree.nodes[i];
+        if (nd->count == 0) continue;
+        big_leaves += nd->count > BVH_MAX_LEAF;
+        for (uint32_t k = 0; k < nd->count && nd->offset + k < s->tree.prim_count; k++) {
+            uint32_t ref = s->leaf_refs[nd->offset + k];
+            if (PRIM_TYPE(ref) != PRIM_TRIANGLE || PRIM_INDEX(ref) >= N) continue;
+            seen[PRIM_INDEX(ref)]++;
+            aabb b = triangle_bounds(&s->triangles[PRIM_INDEX(ref)]);
+            outside += b.lo.x < nd->lo[0] || b.lo.y < nd->lo[1] || b.lo.z < nd->lo[2] || b.hi.x > nd->hi[0] ||
+                       b.hi.y > nd->hi[1] || b.hi.z > nd->hi[2];
+        }
+    }
+    int not_once = 0;
+    for (int i = 0; i < N; i++) not_once += seen[i] != 1;
+    CHECK(not_once == 0, "%d of %d triangles not in exactly one leaf", not_once, N);
+    CHECK(big_leaves == 0, "%d leaves hold more than %d triangles: halving did not happen", big_leaves, BVH_MAX_LEAF);
+    CHECK(outside == 0, "%d triangles stick out of their leaf's box", outside);
+    CHECK(s->tree.depth < BVH_STACK, "depth %d", s->tree.depth);
+    /* every answer against brute force: rays aimed into the cluster from all
+     * around (most hit), and rays passing it by (most miss) */
     trace_ctx tc = {s, NULL, 0};
     unsigned seed = 5;
-    int mismatches = 0;
-    for (int i = 0; i < 2000; i++) {
-        rtrt_vec3 o = rv(&seed, -5, 5);
-        vec3 d = v3_norm(v3(0.1f - o.x, 0.2f - o.y, 0.3f - o.z));
-        ray a = ray_make(v3(o.x, o.y, o.z), d, 0.0f, INFINITY), b = a;
+    int wrong_t = 0, wrong_prim = 0, wrong_any = 0, hits = 0, misses = 0;
+    for (int i = 0; i < RAYS; i++) {
+        rtrt_vec3 o = rv(&seed, -5, 5), aim = rv(&seed, i % 2 ? -1.2f : -4.0f, i % 2 ? 1.2f : 4.0f);
+        vec3 d = v3_norm(v3(aim.x - o.x, aim.y - o.y, aim.z - o.z));
+        float tmax = i % 5 == 0 ? 2.0f + 6.0f * (float)test_rand(&seed) : INFINITY;
+        ray a = ray_make(v3(o.x, o.y, o.z), d, 0.0f, tmax), b = a, c = a;
         hit ha, hb;
         int fa = scene_intersect(&tc, &a, &ha), fb = brute_closest(s, &b, &hb);
-        if (fa != fb || (fa && ha.t != hb.t)) mismatches++;
+        hits += fb;
+        misses += !fb;
+        if (fa != fb || (fa && ha.t != hb.t)) {
+            wrong_t++;
+            continue;
+        }
+        if (fa && ha.prim != hb.prim) {
+            /* coincident triangles may tie: the BVH's triangle must then be
+             * hit at exactly the same distance */
+            float t2, u, v;
+            ray r2 = ray_make(v3(o.x, o.y, o.z), d, 0.0f, tmax);
+            if (PRIM_TYPE(ha.prim) != PRIM_TRIANGLE || !triangle_intersect(&s->triangles[PRIM_INDEX(ha.prim)], &r2, &t2, &u, &v) ||
+                t2 != hb.t)
+                wrong_prim++;
+        }
+        if (scene_occluded(&tc, &c) != fb) wrong_any++;
     }
-    CHECK(mismatches == 0, "degenerate: %d mismatches", mismatches);
-    for (uint32_t i = 0; i < s->tree.node_count; i++)
-        CHECK(s->tree.nodes[i].count <= 500, "leaf size");
+    CHECK(wrong_t == 0, "degenerate: %d of %d closest-hit distances differ from brute force", wrong_t, RAYS);
+    CHECK(wrong_prim == 0, "degenerate: %d of %d rays name a triangle that is not hit there", wrong_prim, RAYS);
+    CHECK(wrong_any == 0, "degenerate: %d of %d any-hit answers differ", wrong_any, RAYS);
+    CHECK(hits > RAYS / 3 && misses > RAYS / 10, "only %d hits and %d misses of %d rays: the test would prove little",
+          hits, misses, RAYS);
     rtrt_scene_destroy(s);
     rtrt_context_destroy(ctx);
 }

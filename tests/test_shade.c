@@ -4,25 +4,86 @@
 #include "../src/render/shade.h"
 #include "check.h"
 
+/* The exact unpolarised Fresnel reflectance in double precision, written
+ * out here from the textbook formulas (s and p polarisation) rather than
+ * taken from shade.c. */
+static double fresnel_reference(double cos_i, double eta)
+{
+    double sin2_t = eta * eta * (1.0 - cos_i * cos_i);
+    if (sin2_t >= 1.0) return 1.0;
+    double cos_t = sqrt(1.0 - sin2_t);
+    double rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t), rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    return 0.5 * (rs * rs + rp * rp);
+}
+
+/* A dielectric plane y = 0 (glass, n = ior) between two lit worlds: above
+ * it the background is pure red, below it an emissive floor y = -10 of pure
+ * green. Shading a ray that meets the plane gives red = the energy that
+ * went up and green = the energy that went down, each measured along its
+ * own traced ray, so reflected and transmitted energy are observed
+ * separately (nothing in the scene adds light: no lights, no ambient). */
 static void test_dielectric_energy(void)
 {
-    const float etas[] = {1.0f / 1.5f, 1.5f, 1.0f / 1.33f, 1.33f, 1.0f / 2.4f};
-    int tir = 0;
-    for (int e = 0; e < 5; e++)
-        for (int k = 0; k <= 100; k++) {
-            float cos_i = k / 100.0f, cos_t;
-            float R = shade_dielectric_reflectance(cos_i, etas[e], &cos_t), T = 1.0f - R;
-            CHECK(R >= 0 && R <= 1 && fabsf(R + T - 1) < 1e-6f, "eta %g cos %g: R %g T %g", etas[e], cos_i, R, T);
-            float sin2_t = etas[e] * etas[e] * (1 - cos_i * cos_i);
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){1, 0}, &ctx);
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    uint32_t glass, green;
+    rtrt_material g = {RTRT_MATERIAL_DIELECTRIC, {1, 1, 1}, {0, 0, 0}, 0, 1.5f, {0, 0, 0}};
+    rtrt_material e = {RTRT_MATERIAL_EMISSIVE, {0, 1, 0}, {0, 0, 0}, 0};
+    rtrt_scene_add_material(s, &g, &glass);
+    rtrt_scene_add_material(s, &e, &green);
+    rtrt_scene_add_plane(s, (rtrt_vec3){0, 0, 0}, (rtrt_vec3){0, 1, 0}, glass);
+    rtrt_scene_add_plane(s, (rtrt_vec3){0, -10, 0}, (rtrt_vec3){0, 1, 0}, green);
+    rtrt_ambient none = {{0, 0, 0}, {0, 0, 0}, {0, 1, 0}};
+    rtrt_scene_set_ambient(s, &none);
+    rtrt_scene_set_background(s, (rtrt_vec3){1, 0, 0});
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    trace_ctx tc = {s, NULL, 0};
+    shade_settings ss = {2, 1};
+    int tir = 0, cases = 0;
+    double worst_sum = 0, worst_fresnel = 0;
+    for (int side = 0; side < 2; side++) /* 0: from the air above, 1: from inside the glass below */
+        for (int k = 1; k <= 100; k++) {
+            double cos_i = k / 100.0, sin_i = sqrt(1 - cos_i * cos_i);
+            double eta = side ? 1.5 : 1 / 1.5;
+            /* downward from y = 1, or upward from y = -1 (inside the glass) */
+            vec3 o = v3(0, side ? -1.0f : 1.0f, 0), d = v3((float)sin_i, (float)(side ? cos_i : -cos_i), 0);
+            ray r = ray_make(o, v3_norm(d), 0, INFINITY);
+            vec3 c = shade_trace(&tc, &ss, &r, 0, 1, 0, NULL);
+            double R = side ? c.y : c.x, T = side ? c.x : c.y; /* reflected stays on the ray's side */
+            double sin2_t = eta * eta * sin_i * sin_i;
+            cases++;
             if (sin2_t >= 1) {
                 tir++;
-                CHECK(R == 1.0f, "total internal reflection must reflect everything");
-            } else {
-                /* Snell: n1 sin i = n2 sin t */
-                CHECK(fabsf(sqrtf(1 - cos_t * cos_t) - etas[e] * sqrtf(1 - cos_i * cos_i)) < 1e-5f, "Snell's law");
+                CHECK(R == 1.0 && T == 0.0, "total internal reflection at cos %g: R %g T %g", cos_i, R, T);
+                continue;
             }
+            /* energy: what went up plus what went down is what came in,
+             * less at most the branch the renderer prunes (weight below
+             * SHADE_MIN_WEIGHT) */
+            double sum = R + T;
+            worst_sum = fabs(sum - 1) > worst_sum ? fabs(sum - 1) : worst_sum;
+            CHECK(sum <= 1 + 1e-5 && sum >= 1 - SHADE_MIN_WEIGHT - 1e-5 && c.z == 0,
+                  "eta %g cos %g: reflected %g + transmitted %g = %g", eta, cos_i, R, T, sum);
+            /* each part against exact Fresnel (Schlick is within 0.04 of it,
+             * see schlick_vs_exact) */
+            double F = fresnel_reference(cos_i, eta);
+            double dr = fabs(R - F), dt = T > 0 ? fabs(T - (1 - F)) : 0;
+            worst_fresnel = dr > worst_fresnel ? dr : worst_fresnel;
+            worst_fresnel = dt > worst_fresnel ? dt : worst_fresnel;
+            CHECK(dr < 0.04 && (T == 0 ? 1 - F < SHADE_MIN_WEIGHT + 0.04 : dt < 0.04),
+                  "eta %g cos %g: reflected %g transmitted %g, exact Fresnel R %g T %g", eta, cos_i, R, T, F, 1 - F);
+            /* Snell, through the refraction cosine the shader reports */
+            float cos_t;
+            shade_dielectric_reflectance((float)cos_i, (float)eta, &cos_t);
+            CHECK(fabs(sqrt(1.0 - (double)cos_t * cos_t) - eta * sin_i) < 1e-5, "Snell's law at eta %g cos %g", eta, cos_i);
         }
-    CHECK(tir > 10, "leaving glass at grazing angles must reflect totally (%d cases)", tir);
+    /* leaving glass of n = 1.5: total reflection below cos = sqrt(1 - 1/2.25) = 0.745, so 74 of 100 angles */
+    CHECK(tir == 74, "total internal reflection at %d of %d angles, expected 74", tir, cases);
+    printf("  worst |R + T - 1| %.4f, worst distance from exact Fresnel %.4f\n", worst_sum, worst_fresnel);
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
 }
 
 static void test_schlick_vs_exact(void)
