@@ -12,32 +12,98 @@ static float lin(int byte)
     return c <= 0.04045f ? c / 12.92f : powf((c + 0.055f) / 1.055f, 2.4f);
 }
 
+/* Linear values of the sRGB bytes used below, from the sRGB standard's
+ * decoding curve (IEC 61966-2-1) worked out to 9 digits by hand, not by
+ * rtrt: 10 -> 0.00303527 (on the linear toe), 128 -> 0.2158605, ... */
+static float srgb_ref(int byte)
+{
+    switch (byte) {
+    case 0: return 0.0f;
+    case 10: return 0.003035270f;
+    case 30: return 0.012983032f;
+    case 64: return 0.051269458f;
+    case 128: return 0.215860500f;
+    case 188: return 0.502886458f;
+    case 200: return 0.577580440f;
+    case 255: return 1.0f;
+    }
+    return -1.0f;
+}
+
+/* 3 x 2 texels, top row first; the RGB bytes of texel (x, y) */
+static const uint8_t tex_bytes[2][3][3] = {{{128, 64, 0}, {255, 0, 188}, {10, 200, 30}},
+                                           {{0, 255, 128}, {64, 128, 255}, {188, 10, 200}}};
+
+/* The expected colour: sum of weight * texel over the listed texels. */
+typedef struct tap {
+    int x, y;
+    float w;
+} tap;
+
+static int sample_is(const texture *t, float u, float v, const tap *taps, int n, const char *what)
+{
+    vec3 got = texture_sample(t, u, v, v3s(0));
+    float want[3] = {0, 0, 0};
+    for (int k = 0; k < n; k++)
+        for (int c = 0; c < 3; c++) want[c] += taps[k].w * srgb_ref(tex_bytes[taps[k].y][taps[k].x][c]);
+    int ok = fabsf(got.x - want[0]) < 1e-5f && fabsf(got.y - want[1]) < 1e-5f && fabsf(got.z - want[2]) < 1e-5f;
+    CHECK(ok, "%s: (u, v) = (%g, %g) gave %.6f %.6f %.6f, expected %.6f %.6f %.6f", what, u, v, got.x, got.y, got.z, want[0],
+          want[1], want[2]);
+    return ok;
+}
+
 static void test_image_sampling(void)
 {
     rtrt_context *ctx;
     rtrt_context_create(&(rtrt_context_desc){1, 0}, &ctx);
-    /* 2 x 2: red, green / blue, white (top row first) */
-    uint8_t px[16] = {255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 255, 255, 255, 255};
-    CHECK(rtrt_image_write(ctx, "tex_case.png", px, 2, 2) == RTRT_OK, "write");
+    uint8_t px[2 * 3 * 4];
+    for (int y = 0; y < 2; y++)
+        for (int x = 0; x < 3; x++) {
+            uint8_t *p = px + 4 * (y * 3 + x);
+            p[0] = tex_bytes[y][x][0], p[1] = tex_bytes[y][x][1], p[2] = tex_bytes[y][x][2], p[3] = 255;
+        }
+    CHECK(rtrt_image_write(ctx, "tex_case.png", px, 3, 2) == RTRT_OK, "write");
     texture t;
     const char *why = "";
-    CHECK(texture_load_image(&t, "tex_case.png", &why) == 0 && t.width == 2 && t.height == 2, "load: %s", why);
-    /* texel centres: u = 0.25, 0.75; v = 0.75 is the top row */
-    vec3 red = texture_sample(&t, 0.25f, 0.75f, v3s(0)), white = texture_sample(&t, 0.75f, 0.25f, v3s(0));
-    CHECK(red.x == 1.0f && red.y == 0.0f && white.y == 1.0f && white.z == 1.0f, "texel centres");
-    /* halfway between red and green: the average of the linear values */
-    vec3 mid = texture_sample(&t, 0.5f, 0.75f, v3s(0));
-    CHECK(fabsf(mid.x - 0.5f) < 1e-5f && fabsf(mid.y - 0.5f) < 1e-5f && mid.z == 0.0f, "bilinear %g %g %g", mid.x, mid.y,
-          mid.z);
-    /* repeat: u + 1 is the same; clamp: beyond the edge is the edge */
-    vec3 rep = texture_sample(&t, 1.25f, 0.75f, v3s(0));
-    CHECK(rep.x == red.x && rep.y == red.y, "repeat");
-    t.clamp = 1;
-    vec3 cl = texture_sample(&t, 1.6f, 0.75f, v3s(0)), edge = texture_sample(&t, 0.75f, 0.75f, v3s(0));
-    CHECK(cl.x == edge.x && cl.y == edge.y && cl.y == 1.0f, "clamp");
-    CHECK(fabsf(lin(128) - 0.2158605f) < 1e-5f, "sRGB decoding reference");
-    texture_free(&t);
+    int rc = texture_load_image(&t, "tex_case.png", &why);
+    CHECK(rc == 0 && t.width == 3 && t.height == 2, "load: %s", why);
     remove("tex_case.png");
+    if (rc != 0) {
+        rtrt_context_destroy(ctx);
+        return;
+    }
+    /* UV convention: texel (x, y) covers u in [x/3, (x+1)/3] and, as v = 0 is
+     * the bottom, v in [1 - (y+1)/2, 1 - y/2]; its centre is its exact value */
+    for (int y = 0; y < 2; y++)
+        for (int x = 0; x < 3; x++)
+            sample_is(&t, (x + 0.5f) / 3, 1 - (y + 0.5f) / 2, (tap[]){{x, y, 1}}, 1, "texel centre");
+    /* between centres: u = 0.25 is a quarter of the way from column 0's
+     * centre (u = 1/6) to column 1's (u = 1/2); v = 0.5 halfway between rows */
+    sample_is(&t, 0.25f, 0.5f, (tap[]){{0, 0, 0.375f}, {1, 0, 0.125f}, {0, 1, 0.375f}, {1, 1, 0.125f}}, 4, "bilinear");
+    /* u = 0.75: 3/4 of the way from column 1 to 2; v = 0.625: 1/4 of the way from the top row to the bottom one */
+    sample_is(&t, 0.75f, 0.625f, (tap[]){{1, 0, 0.1875f}, {2, 0, 0.5625f}, {1, 1, 0.0625f}, {2, 1, 0.1875f}}, 4,
+              "bilinear");
+    /* repeat: across the left edge column 2 wraps in beside column 0; across
+     * the top the bottom row wraps in; whole periods change nothing */
+    sample_is(&t, 0.0f, 0.75f, (tap[]){{2, 0, 0.5f}, {0, 0, 0.5f}}, 2, "repeat across u = 0");
+    sample_is(&t, 0.5f, 1.0f, (tap[]){{1, 1, 0.5f}, {1, 0, 0.5f}}, 2, "repeat across v = 1");
+    sample_is(&t, 2.25f, -2.5f, (tap[]){{0, 0, 0.375f}, {1, 0, 0.125f}, {0, 1, 0.375f}, {1, 1, 0.125f}}, 4,
+              "repeat, whole periods away");
+    sample_is(&t, -0.75f, 0.5f, (tap[]){{0, 0, 0.375f}, {1, 0, 0.125f}, {0, 1, 0.375f}, {1, 1, 0.125f}}, 4,
+              "repeat, negative u");
+    /* clamp: beyond an edge is that edge's texel, no wrapping */
+    t.clamp = 1;
+    sample_is(&t, 0.0f, 0.75f, (tap[]){{0, 0, 1}}, 1, "clamp at u = 0");
+    sample_is(&t, 0.5f, 1.0f, (tap[]){{1, 0, 1}}, 1, "clamp at v = 1");
+    sample_is(&t, 1.6f, -0.3f, (tap[]){{2, 1, 1}}, 1, "clamp far outside");
+    sample_is(&t, 0.75f, 0.625f, (tap[]){{1, 0, 0.1875f}, {2, 0, 0.5625f}, {1, 1, 0.0625f}, {2, 1, 0.1875f}}, 4,
+              "clamp leaves the inside alone");
+    /* the table above is the sRGB curve (the test's own formula agrees with it) */
+    int table_ok = 1;
+    const int bytes[] = {0, 10, 30, 64, 128, 188, 200, 255};
+    for (int k = 0; k < 8; k++) table_ok &= fabsf(lin(bytes[k]) - srgb_ref(bytes[k])) < 2e-6f;
+    CHECK(table_ok, "sRGB reference table");
+    texture_free(&t);
     rtrt_context_destroy(ctx);
 }
 
