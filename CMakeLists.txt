@@ -52,6 +52,7 @@ add_executable(rtrt app/main.c app/cli.c app/setup.c app/cmd_render.c app/cmd_be
   app/cmd_bench_barrier.c app/cmd_info.c app/cmd_simulate.c app/cmd_plot.c app/json_file.c app/cmd_view.c app/interrupt.c)
 target_include_directories(rtrt PRIVATE ${CJSON_INCLUDE})
 target_link_libraries(rtrt PRIVATE rtrt_core ${CJSON_LIB} ${CMAKE_DL_LIBS})
+target_sources(rtrt PRIVATE app/json_out.c)
 
 # The viewer: a module that rtrt loads on `rtrt view`, the only code that
 # links SDL. It carries its own copy of the option and set-up code.
@@ -66,6 +67,10 @@ if(SDL2_FOUND)
   set_target_properties(rtrt_view PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden)
   target_link_libraries(rtrt_view PRIVATE rtrt_core PkgConfig::SDL2)
   target_link_options(rtrt_view PRIVATE -Wl,-Bsymbolic)
+  # its --json output is built with cJSON, as the tool's is
+  target_sources(rtrt_view PRIVATE app/json_out.c)
+  target_include_directories(rtrt_view PRIVATE ${CJSON_INCLUDE})
+  target_link_libraries(rtrt_view PRIVATE ${CJSON_LIB})
 else()
   message(WARNING "SDL2 or SDL2_ttf not found (Debian: libsdl2-dev libsdl2-ttf-dev): building without the viewer module")
 endif()

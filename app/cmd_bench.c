@@ -2,10 +2,12 @@
  * traces and per-tile costs for the scaling study. */
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "../src/core/clock.h"
 #include "../src/par/jobqueue.h"
 #include "cli.h"
+#include "json_out.h"
 
 static int cmp_u64(const void *a, const void *b)
 {
@@ -35,86 +37,234 @@ static void set_iso(cli_setup *s, float iso)
     rtrt_scene_set_volume_style(s->scene, s->volume_id, &st);
 }
 
+/* A file written whole or not at all: into NAME.tmp-PID, renamed at the end
+ * (the same naming as render's images, so a run killed with SIGKILL leaves
+ * only a file that no later run reads). */
+typedef struct out_file {
+    FILE *f;
+    char tmp[4096];
+} out_file;
+
+static int out_open(out_file *o, const char *path)
+{
+    snprintf(o->tmp, sizeof o->tmp, "%s.tmp-%d", path, (int)getpid());
+    o->f = fopen(o->tmp, "w");
+    return o->f ? 0 : -1;
+}
+
+/* ok: everything was written; otherwise the temporary file goes. */
+static int out_close(out_file *o, const char *path, int ok)
+{
+    if (!o->f) return -1;
+    int bad = ferror(o->f);
+    if (fclose(o->f) || bad || !ok || rename(o->tmp, path)) {
+        remove(o->tmp);
+        return -1;
+    }
+    return 0;
+}
+
+/* The fields a trace and a tile-cost file share. job_timing: false marks a
+ * file whose times were not measured (plot and simulate refuse it). */
+static cJSON *file_header(const cli_options *o, cli_setup *s, const char *kind, int tx, int ty)
+{
+    cJSON *h = cJSON_CreateObject();
+    int bad = !h;
+    bad |= json_put(h, "kind", cJSON_CreateString(kind));
+    bad |= json_put(h, "scene", cJSON_CreateString(o->input ? o->input : "default"));
+    bad |= json_put(h, "width", cJSON_CreateNumber(o->width));
+    bad |= json_put(h, "height", cJSON_CreateNumber(o->height));
+    bad |= json_put(h, "tiles_x", cJSON_CreateNumber(tx));
+    bad |= json_put(h, "tiles_y", cJSON_CreateNumber(ty));
+    bad |= json_put(h, "job_timing", cJSON_CreateBool(!s->frame.no_job_timing));
+    if (bad) {
+        cJSON_Delete(h);
+        return NULL;
+    }
+    return h;
+}
+
+/* Prints one value built by the caller and frees it: long arrays (a tile
+ * per entry) are written an entry at a time, never held as a whole tree. */
+static int put_item(FILE *f, cJSON *item)
+{
+    int rc = item ? json_out_value(f, item, JSON_OUT_TIGHT) : -1;
+    cJSON_Delete(item);
+    return rc;
+}
+
 /* Renders with fixed:1 jobs so each job times exactly one tile; keeps the
- * least of three frames per tile against noise. */
-static int write_tile_costs(const cli_options *o, cli_setup *s, rtrt_renderer *r, const char *path)
+ * least of three frames per tile against noise. Every tile must have been
+ * measured: a missing or impossible time is an error, never a made-up cost. */
+static int write_tile_costs(const cli_options *o, cli_setup *s, rtrt_renderer *r, const char *path, char *err,
+                            size_t esz)
 {
     int tx, ty;
     rtrt_renderer_tile_grid(r, &tx, &ty);
     size_t n = (size_t)tx * ty;
     uint64_t *cost = malloc(n * sizeof *cost);
-    if (!cost) return -1;
+    if (!cost) {
+        snprintf(err, esz, "out of memory");
+        return -1;
+    }
     for (size_t i = 0; i < n; i++) cost[i] = UINT64_MAX;
     rtrt_frame_desc f = s->frame;
     f.schedule = (rtrt_schedule){RTRT_SCHEDULE_FIXED, 1};
     for (int rep = 0; rep < 3; rep++) {
         if (rtrt_render_frame(r, &f)) {
+            snprintf(err, esz, "%s", rtrt_context_last_error(s->ctx));
             free(cost);
             return -1;
         }
         rtrt_frame_stats st;
         rtrt_renderer_stats(r, &st);
         for (int j = 0; j < st.job_count; j++) {
-            uint64_t c = st.jobs[j].end_ns - st.jobs[j].start_ns;
-            if (c < cost[st.jobs[j].first_tile]) cost[st.jobs[j].first_tile] = c;
+            const rtrt_job_record *jr = &st.jobs[j];
+            if (jr->first_tile >= n || jr->tile_count != 1 || jr->end_ns < jr->start_ns) {
+                snprintf(err, esz, "tile %u: no valid time measured", jr->first_tile);
+                free(cost);
+                return -1;
+            }
+            uint64_t c = jr->end_ns - jr->start_ns;
+            if (c < cost[jr->first_tile]) cost[jr->first_tile] = c;
         }
     }
-    char tmp[4096];
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    FILE *fp = fopen(tmp, "w");
-    if (!fp) {
+    uint64_t total = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (cost[i] == UINT64_MAX) {
+            snprintf(err, esz, "tile %zu was never measured", i);
+            free(cost);
+            return -1;
+        }
+        total += cost[i];
+    }
+    cJSON *h = file_header(o, s, "rtrt-tile-costs", tx, ty);
+    int bad = !h;
+    bad |= json_put(h, "tile_w", cJSON_CreateNumber(32));
+    bad |= json_put(h, "tile_h", cJSON_CreateNumber(4));
+    bad |= json_put(h, "measured_threads", cJSON_CreateNumber(rtrt_context_threads(s->ctx)));
+    bad |= json_put(h, "total_ns", json_u64(total));
+    out_file of;
+    if (bad || out_open(&of, path)) {
+        snprintf(err, esz, bad ? "out of memory" : "cannot create");
+        cJSON_Delete(h);
         free(cost);
         return -1;
     }
-    uint64_t total = 0;
-    for (size_t i = 0; i < n; i++) total += cost[i];
-    fprintf(fp, "{\"kind\": \"rtrt-tile-costs\", \"scene\": \"%s\", \"width\": %d, \"height\": %d, \"tiles_x\": %d, "
-                "\"tiles_y\": %d, \"tile_w\": 32, \"tile_h\": 4, \"measured_threads\": %d, \"total_ns\": %llu,\n"
-                "\"costs_ns\": [",
-            o->input ? o->input : "default", o->width, o->height, tx, ty, rtrt_context_threads(s->ctx),
-            (unsigned long long)total);
-    for (size_t i = 0; i < n; i++) fprintf(fp, "%s%llu", i ? "," : "", (unsigned long long)cost[i]);
-    fprintf(fp, "]}\n");
+    bad = fputc('{', of.f) == EOF || json_out_members(of.f, h, JSON_OUT_TIGHT) ||
+          fputs(",\n\"costs_ns\": [", of.f) < 0;
+    for (size_t i = 0; i < n && !bad; i++) bad = (i && fputc(',', of.f) == EOF) || put_item(of.f, json_u64(cost[i]));
+    bad = bad || fputs("]}\n", of.f) < 0;
+    cJSON_Delete(h);
     free(cost);
-    int bad = ferror(fp);
-    if (fclose(fp) || bad || rename(tmp, path)) {
-        remove(tmp);
+    if (out_close(&of, path, !bad)) {
+        snprintf(err, esz, "cannot write");
         return -1;
     }
     return 0;
 }
 
-static int write_trace(const cli_options *o, cli_setup *s, const frame_record *fr, int frames, int tx, int ty,
-                       const char *path)
+static cJSON *job_item(const rtrt_job_record *jr)
 {
-    char tmp[4096], sched[64];
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    FILE *fp = fopen(tmp, "w");
-    if (!fp) return -1;
+    cJSON *a = cJSON_CreateArray();
+    int bad = !a;
+    bad |= json_push(a, cJSON_CreateNumber(jr->worker));
+    bad |= json_push(a, json_u64(jr->first_tile));
+    bad |= json_push(a, json_u64(jr->tile_count));
+    bad |= json_push(a, json_u64(jr->stride));
+    bad |= json_push(a, json_u64(jr->start_ns));
+    bad |= json_push(a, json_u64(jr->end_ns));
+    if (bad) {
+        cJSON_Delete(a);
+        return NULL;
+    }
+    return a;
+}
+
+/* One frame, its jobs an entry at a time (a fixed:1 frame of a large image
+ * has millions). */
+static int write_trace_frame(FILE *f, const frame_record *fr, int index, int threads)
+{
+    cJSON *h = cJSON_CreateObject(), *wait = cJSON_CreateArray();
+    int bad = !h;
+    bad |= json_put(h, "frame", cJSON_CreateNumber(index));
+    bad |= json_put(h, "start_ns", json_u64(fr->start_ns));
+    bad |= json_put(h, "frame_ns", json_u64(fr->frame_ns));
+    for (int w = 0; w < threads && !bad; w++) bad = json_push(wait, json_u64(fr->wait[w]));
+    bad |= json_put(h, "barrier_wait_ns", wait);
+    bad = bad || fputs(" {", f) < 0 || json_out_members(f, h, JSON_OUT_TIGHT) || fputs(",\n  \"jobs\": [", f) < 0;
+    cJSON_Delete(h);
+    for (int j = 0; j < fr->job_count && !bad; j++)
+        bad = (j && fputc(',', f) == EOF) || put_item(f, job_item(&fr->jobs[j]));
+    return bad || fputs("]}", f) < 0 ? -1 : 0;
+}
+
+static int write_trace(const cli_options *o, cli_setup *s, const frame_record *fr, int frames, int tx, int ty,
+                       const char *path, char *err, size_t esz)
+{
+    char sched[64];
     int threads = rtrt_context_threads(s->ctx);
     jobq_schedule_name(o->schedule, sched, sizeof sched);
-    fprintf(fp, "{\"kind\": \"rtrt-trace\", \"scene\": \"%s\", \"width\": %d, \"height\": %d, \"tiles_x\": %d, "
-                "\"tiles_y\": %d, \"threads\": %d, \"schedule\": \"%s\",\n\"frames\": [\n",
-            o->input ? o->input : "default", o->width, o->height, tx, ty, threads, sched);
-    for (int i = 0; i < frames; i++) {
-        fprintf(fp, " {\"frame\": %d, \"start_ns\": %llu, \"frame_ns\": %llu, \"barrier_wait_ns\": [", i,
-                (unsigned long long)fr[i].start_ns, (unsigned long long)fr[i].frame_ns);
-        for (int w = 0; w < threads; w++) fprintf(fp, "%s%llu", w ? "," : "", (unsigned long long)fr[i].wait[w]);
-        fprintf(fp, "],\n  \"jobs\": [");
-        for (int j = 0; j < fr[i].job_count; j++) {
-            const rtrt_job_record *jr = &fr[i].jobs[j];
-            fprintf(fp, "%s[%u,%u,%u,%u,%llu,%llu]", j ? "," : "", jr->worker, jr->first_tile, jr->tile_count,
-                    jr->stride, (unsigned long long)jr->start_ns, (unsigned long long)jr->end_ns);
-        }
-        fprintf(fp, "]}%s\n", i + 1 < frames ? "," : "");
+    cJSON *h = file_header(o, s, "rtrt-trace", tx, ty), *tail = cJSON_CreateObject(), *fields = cJSON_CreateArray();
+    int bad = !h;
+    bad |= json_put(h, "threads", cJSON_CreateNumber(threads));
+    bad |= json_put(h, "schedule", cJSON_CreateString(sched));
+    static const char *const names[] = {"worker", "first_tile", "tile_count", "stride", "start_ns", "end_ns"};
+    for (int k = 0; k < 6; k++) bad |= json_push(fields, cJSON_CreateString(names[k]));
+    bad |= json_put(tail, "job_fields", fields);
+    out_file of;
+    if (bad || out_open(&of, path)) {
+        snprintf(err, esz, bad ? "out of memory" : "cannot create");
+        cJSON_Delete(h);
+        cJSON_Delete(tail);
+        return -1;
     }
-    fprintf(fp, "],\n\"job_fields\": [\"worker\", \"first_tile\", \"tile_count\", \"stride\", \"start_ns\", \"end_ns\"]}\n");
-    int bad = ferror(fp);
-    if (fclose(fp) || bad || rename(tmp, path)) {
-        remove(tmp);
+    bad = fputc('{', of.f) == EOF || json_out_members(of.f, h, JSON_OUT_TIGHT) || fputs(",\n\"frames\": [\n", of.f) < 0;
+    for (int i = 0; i < frames && !bad; i++)
+        bad = write_trace_frame(of.f, &fr[i], i, threads) || fputs(i + 1 < frames ? ",\n" : "\n", of.f) < 0;
+    bad = bad || fputs("],\n", of.f) < 0 || json_out_members(of.f, tail, JSON_OUT_TIGHT) || fputs("}\n", of.f) < 0;
+    cJSON_Delete(h);
+    cJSON_Delete(tail);
+    if (out_close(&of, path, !bad)) {
+        snprintf(err, esz, "cannot write");
         return -1;
     }
     return 0;
+}
+
+/* `rtrt bench --json`: one line, the keys the bench scripts read. */
+static int print_bench_json(const cli_options *o, cli_setup *s, int threads, const char *sched, double mn, double med,
+                            double mxv, double mrays, double rays_per_frame, double imb, double eff,
+                            const uint64_t *busy_sum)
+{
+    cJSON *j = cJSON_CreateObject(), *ms = cJSON_CreateObject(), *busy = cJSON_CreateArray();
+    int bad = !j;
+    bad |= json_put(j, "scene", cJSON_CreateString(o->input ? o->input : "default room"));
+    bad |= json_put(j, "width", cJSON_CreateNumber(o->width));
+    bad |= json_put(j, "height", cJSON_CreateNumber(o->height));
+    bad |= json_put(j, "threads", cJSON_CreateNumber(threads));
+    bad |= json_put(j, "schedule", cJSON_CreateString(sched));
+    bad |= json_put(j, "frames", cJSON_CreateNumber(o->frames));
+    bad |= json_put(ms, "min", json_fixed(mn, 4));
+    bad |= json_put(ms, "median", json_fixed(med, 4));
+    bad |= json_put(ms, "max", json_fixed(mxv, 4));
+    bad |= json_put(j, "frame_ms", ms);
+    bad |= json_put(j, "fps", json_fixed(1000.0 / med, 3)); /* null if no time passed */
+    bad |= json_put(j, "mrays_per_s", json_fixed(mrays, 3));
+    bad |= json_put(j, "rays_per_frame", json_fixed(rays_per_frame, 0));
+    bad |= json_put(j, "imbalance_median", json_fixed(imb, 5));
+    bad |= json_put(j, "efficiency_median", json_fixed(eff, 5));
+    for (int w = 0; w < threads; w++) bad |= json_push(busy, json_fixed(busy_sum[w] / 1e6 / o->frames, 4));
+    bad |= json_put(j, "busy_ms_mean", busy);
+    bad |= json_put(j, "scene_bytes", json_u64(rtrt_scene_bytes(s->scene)));
+    if (s->volume) {
+        bad |= json_put(j, "volume_mode", cJSON_CreateString(o->mip ? "mip" : "isosurface"));
+        bad |= json_put(j, "iso", json_fixed(s->style.iso[0], 4));
+        bad |= json_put(j, "iso_sweep", cJSON_CreateBool(o->sweep));
+    }
+    bad = bad || json_out_print(stdout, j, 0);
+    cJSON_Delete(j);
+    return bad ? -1 : 0;
 }
 
 int cmd_bench(int argc, char **argv)
@@ -131,6 +281,13 @@ int cmd_bench(int argc, char **argv)
     }
     int rc = cli_parse(argc, argv, 2, CMD_BENCH, "bench", &o);
     if (rc) return rc < 0 ? EXIT_OK : rc;
+    if (o.no_job_timing && (o.trace || o.tile_costs)) {
+        /* without the clock reads every job time is zero: a trace or tile
+         * costs from them would be made-up data */
+        cli_error(&o, "--no-job-timing cannot be combined with %s (its job times would all be zero)",
+                  o.trace ? "--trace" : "--tile-costs");
+        return EXIT_USAGE;
+    }
     cli_setup s;
     if ((rc = cli_setup_create(&o, &s))) return rc;
     o.width = s.width; /* a scene file may set the size */
@@ -228,19 +385,11 @@ int cmd_bench(int argc, char **argv)
     jobq_schedule_name(o.schedule, sched, sizeof sched);
     const char *scene = o.input ? o.input : "default room";
     if (o.json) {
-        printf("{\"scene\": \"%s\", \"width\": %d, \"height\": %d, \"threads\": %d, \"schedule\": \"%s\", "
-               "\"frames\": %d, \"frame_ms\": {\"min\": %.4f, \"median\": %.4f, \"max\": %.4f}, \"fps\": %.3f, "
-               "\"mrays_per_s\": %.3f, \"rays_per_frame\": %.0f, \"imbalance_median\": %.5f, "
-               "\"efficiency_median\": %.5f, \"busy_ms_mean\": [",
-               scene, o.width, o.height, threads, sched, o.frames, mn, med, mxv, 1000.0 / med, mrays,
-               (double)rays_total / o.frames, imb[o.frames / 2], eff[o.frames / 2]);
-        for (int w = 0; w < threads; w++) printf("%s%.4f", w ? ", " : "", busy_sum[w] / 1e6 / o.frames);
-        printf("], \"scene_bytes\": %zu", rtrt_scene_bytes(s.scene));
-        if (s.volume) {
-            printf(", \"volume_mode\": \"%s\", \"iso\": %.4f, \"iso_sweep\": %s", o.mip ? "mip" : "isosurface",
-                   s.style.iso[0], o.sweep ? "true" : "false");
+        if (print_bench_json(&o, &s, threads, sched, mn, med, mxv, mrays, (double)rays_total / o.frames,
+                             imb[o.frames / 2], eff[o.frames / 2], busy_sum)) {
+            cli_error(&o, "cannot print the figures (out of memory or a write error)");
+            rc = EXIT_RUNTIME;
         }
-        printf("}\n");
     } else {
         printf("rtrt bench: %s, %dx%d, %d threads, schedule %s, %d frames (%d warm-up)\n", scene, o.width, o.height,
                threads, sched, o.frames, o.warmup);
@@ -261,12 +410,13 @@ int cmd_bench(int argc, char **argv)
     free(eff);
     int tx, ty;
     rtrt_renderer_tile_grid(r, &tx, &ty);
-    if (o.trace && write_trace(&o, &s, fr, o.frames, tx, ty, o.trace)) {
-        cli_error(&o, "%s: cannot write the trace", o.trace);
+    char err[512];
+    if (rc == 0 && o.trace && write_trace(&o, &s, fr, o.frames, tx, ty, o.trace, err, sizeof err)) {
+        cli_error(&o, "%s: cannot write the trace: %s", o.trace, err);
         rc = EXIT_RUNTIME;
     }
-    if (rc == 0 && o.tile_costs && write_tile_costs(&o, &s, r, o.tile_costs)) {
-        cli_error(&o, "%s: cannot write the tile costs", o.tile_costs);
+    if (rc == 0 && o.tile_costs && write_tile_costs(&o, &s, r, o.tile_costs, err, sizeof err)) {
+        cli_error(&o, "%s: cannot write the tile costs: %s", o.tile_costs, err);
         rc = EXIT_RUNTIME;
     }
 done:

@@ -1,9 +1,77 @@
-/* cmd_info.c — `rtrt info`: what a volume file holds, without rendering. */
+/* cmd_info.c — `rtrt info`: what a scene, mesh or volume file holds, without
+ * rendering; --json prints it as one JSON line (through cJSON). */
 #include <string.h>
 #include <sys/resource.h>
 
 #include "../src/volume/volume.h"
 #include "cli.h"
+#include "json_out.h"
+
+static cJSON *vec3_item(double x, double y, double z)
+{
+    double v[3] = {x, y, z};
+    cJSON *a = cJSON_CreateArray();
+    int bad = !a;
+    for (int i = 0; i < 3; i++) bad |= json_push(a, json_sig(v[i], 6));
+    if (bad) {
+        cJSON_Delete(a);
+        return NULL;
+    }
+    return a;
+}
+
+static int print_json(const cli_options *o, cJSON *j, int bad)
+{
+    bad = bad || json_out_print(stdout, j, 0);
+    cJSON_Delete(j);
+    if (bad) cli_error(o, "cannot print the figures (out of memory or a write error)");
+    return bad ? EXIT_RUNTIME : EXIT_OK;
+}
+
+static int print_scene_json(const cli_options *o, const rtrt_scene_counts *c, rtrt_vec3 lo, rtrt_vec3 hi, size_t bytes,
+                            size_t peak, double load_s)
+{
+    cJSON *j = cJSON_CreateObject(), *bounds = cJSON_CreateArray();
+    int bad = !j;
+    bad |= json_put(j, "file", cJSON_CreateString(o->input));
+    bad |= json_put(j, "kind", cJSON_CreateString("scene"));
+    const struct {
+        const char *key;
+        size_t n;
+    } counts[] = {{"triangles", c->triangles}, {"spheres", c->spheres},     {"planes", c->planes},
+                  {"quads", c->quads},         {"boxes", c->boxes},         {"discs", c->discs},
+                  {"cylinders", c->cylinders}, {"volumes", c->volumes},     {"materials", c->materials},
+                  {"lights", c->lights},       {"with_normals", c->with_normals}, {"with_uvs", c->with_uvs}};
+    for (size_t k = 0; k < sizeof counts / sizeof counts[0]; k++) bad |= json_put(j, counts[k].key, json_u64(counts[k].n));
+    bad |= json_push(bounds, vec3_item(lo.x, lo.y, lo.z));
+    bad |= json_push(bounds, vec3_item(hi.x, hi.y, hi.z));
+    bad |= json_put(j, "bounds", bounds);
+    bad |= json_put(j, "memory_bytes", json_u64(bytes));
+    bad |= json_put(j, "bytes_per_triangle", json_fixed(c->triangles ? (double)bytes / c->triangles : 0.0, 1));
+    bad |= json_put(j, "peak_rss_bytes", json_u64(peak));
+    bad |= json_put(j, "load_seconds", json_fixed(load_s, 3));
+    return print_json(o, j, bad);
+}
+
+static int print_volume_json(const cli_options *o, const rtrt_volume_desc *d, float mn, float mx, size_t raw,
+                             size_t bytes, size_t peak, double load_s)
+{
+    cJSON *j = cJSON_CreateObject();
+    int bad = !j;
+    bad |= json_put(j, "file", cJSON_CreateString(o->input));
+    bad |= json_put(j, "kind", cJSON_CreateString("volume"));
+    bad |= json_put(j, "dims", cJSON_CreateIntArray(d->dims, 3));
+    bad |= json_put(j, "type", cJSON_CreateString(volume_type_name(d->type)));
+    bad |= json_put(j, "spacing", vec3_item(d->spacing[0], d->spacing[1], d->spacing[2]));
+    bad |= json_put(j, "min", json_sig(mn, 6));
+    bad |= json_put(j, "max", json_sig(mx, 6));
+    bad |= json_put(j, "raw_bytes", json_u64(raw));
+    bad |= json_put(j, "memory_bytes", json_u64(bytes));
+    bad |= json_put(j, "peak_rss_bytes", json_u64(peak));
+    bad |= json_put(j, "load_seconds", json_fixed(load_s, 3));
+    bad |= json_put(j, "bricked", cJSON_CreateBool(!d->no_bricking));
+    return print_json(o, j, bad);
+}
 
 int cmd_info(int argc, char **argv)
 {
@@ -29,14 +97,7 @@ int cmd_info(int argc, char **argv)
         size_t bytes = rtrt_scene_bytes(s.scene);
         getrusage(RUSAGE_SELF, &ru);
         if (o.json)
-            printf("{\"file\": \"%s\", \"kind\": \"scene\", \"triangles\": %zu, \"spheres\": %zu, \"planes\": %zu, "
-                   "\"quads\": %zu, \"boxes\": %zu, \"discs\": %zu, \"cylinders\": %zu, \"volumes\": %zu, "
-                   "\"materials\": %zu, \"lights\": %zu, \"with_normals\": %zu, \"with_uvs\": %zu, "
-                   "\"bounds\": [[%g, %g, %g], [%g, %g, %g]], \"memory_bytes\": %zu, \"bytes_per_triangle\": %.1f, "
-                   "\"peak_rss_bytes\": %zu, \"load_seconds\": %.3f}\n",
-                   o.input, c.triangles, c.spheres, c.planes, c.quads, c.boxes, c.discs, c.cylinders, c.volumes,
-                   c.materials, c.lights, c.with_normals, c.with_uvs, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, bytes,
-                   c.triangles ? (double)bytes / c.triangles : 0.0, (size_t)ru.ru_maxrss * 1024, load_s);
+            rc = print_scene_json(&o, &c, lo, hi, bytes, (size_t)ru.ru_maxrss * 1024, load_s);
         else
             printf("%s: scene\n  %zu triangles (%zu with vertex normals, %zu with UVs), %zu spheres, %zu planes, "
                    "%zu quads, %zu boxes, %zu discs, %zu cylinders, %zu volumes\n  %zu materials, %zu lights\n"
@@ -44,7 +105,7 @@ int cmd_info(int argc, char **argv)
                    o.input, c.triangles, c.with_normals, c.with_uvs, c.spheres, c.planes, c.quads, c.boxes, c.discs,
                    c.cylinders, c.volumes, c.materials, c.lights, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, bytes / 1e6, load_s);
         cli_setup_destroy(&s);
-        return EXIT_OK;
+        return rc;
     }
     rtrt_volume_desc d;
     float mn, mx;
@@ -54,10 +115,7 @@ int cmd_info(int argc, char **argv)
     getrusage(RUSAGE_SELF, &ru);
     size_t peak = (size_t)ru.ru_maxrss * 1024; /* the whole process, file pages included */
     if (o.json)
-        printf("{\"file\": \"%s\", \"kind\": \"volume\", \"dims\": [%d, %d, %d], \"type\": \"%s\", \"spacing\": [%g, %g, "
-               "%g], \"min\": %g, \"max\": %g, \"raw_bytes\": %zu, \"memory_bytes\": %zu, \"peak_rss_bytes\": %zu, \"load_seconds\": %.3f, \"bricked\": %s}\n",
-               o.input, d.dims[0], d.dims[1], d.dims[2], volume_type_name(d.type), d.spacing[0], d.spacing[1],
-               d.spacing[2], mn, mx, raw, bytes, peak, load_s, d.no_bricking ? "false" : "true");
+        rc = print_volume_json(&o, &d, mn, mx, raw, bytes, peak, load_s);
     else
         printf("%s: volume %dx%dx%d %s, spacing %g,%g,%g, values %g..%g\n  memory %.2f MB (%.3fx the %.2f MB of raw "
                "voxels; %s), peak resident %.2f MB while loading\n",
@@ -65,5 +123,5 @@ int cmd_info(int argc, char **argv)
                d.spacing[2], mn, mx, bytes / 1e6, (double)bytes / raw, raw / 1e6,
                d.no_bricking ? "x-fastest" : "4x4x4 bricks", peak / 1e6);
     cli_setup_destroy(&s);
-    return EXIT_OK;
+    return rc;
 }

@@ -16,6 +16,7 @@
 #include "../../src/core/vec.h"
 #include "../../src/par/jobqueue.h"
 #include "../cli.h"
+#include "../json_out.h"
 
 #define MAX_SAMPLES 256
 #define MOVE_SETTLE_NS 150000000ull /* still this long after the last input: refine */
@@ -566,12 +567,24 @@ int rtrt_view_main(int argc, char **argv)
         /* shown frames per second of wall clock, start-up excluded: what a person sees */
         double wall = (rtrt_now_ns() - loop_start_ns) / 1e9;
         double fps_wall = wall > 0 ? frames_done / wall : 0;
-        if (o.json)
-            printf("{\"frames\": %llu, \"mode\": \"%s\", \"frame_ms_median\": %.4f, \"fps_median\": %.3f, "
-                   "\"fps_wall\": %.3f, \"latency_ms_mean\": %.4f, \"threads\": %d, \"width\": %d, \"height\": %d}\n",
-                   (unsigned long long)frames_done, vw.frameless ? "frameless" : "framed", med, med > 0 ? 1000.0 / med : 0,
-                   fps_wall, lat_n ? lat_sum / lat_n : 0, rtrt_context_threads(s.ctx), vw.w, vw.h);
-        else
+        if (o.json) {
+            cJSON *j = cJSON_CreateObject();
+            int bad = !j;
+            bad |= json_put(j, "frames", json_u64(frames_done));
+            bad |= json_put(j, "mode", cJSON_CreateString(vw.frameless ? "frameless" : "framed"));
+            bad |= json_put(j, "frame_ms_median", json_fixed(med, 4));
+            bad |= json_put(j, "fps_median", json_fixed(med > 0 ? 1000.0 / med : 0, 3));
+            bad |= json_put(j, "fps_wall", json_fixed(fps_wall, 3));
+            bad |= json_put(j, "latency_ms_mean", json_fixed(lat_n ? lat_sum / lat_n : 0, 4));
+            bad |= json_put(j, "threads", cJSON_CreateNumber(rtrt_context_threads(s.ctx)));
+            bad |= json_put(j, "width", cJSON_CreateNumber(vw.w));
+            bad |= json_put(j, "height", cJSON_CreateNumber(vw.h));
+            if (bad || json_out_print(stdout, j, 0)) {
+                fprintf(stderr, "rtrt view: cannot print the figures (out of memory or a write error)\n");
+                if (rc == EXIT_OK) rc = EXIT_RUNTIME;
+            }
+            cJSON_Delete(j);
+        } else
             printf("rtrt view: %llu frames %s, median render %.3f ms (%.1f fps), %.1f frames shown per second, "
                    "mean input latency %.3f ms\n",
                    (unsigned long long)frames_done, vw.frameless ? "frameless" : "framed", med, med > 0 ? 1000.0 / med : 0,

@@ -1,0 +1,100 @@
+/* json_out.c — cJSON trees printed in rtrt's one-line layout. cJSON prints
+ * every leaf (escaping strings, `null` for non-finite numbers); only the
+ * separators are ours, because cJSON's own layouts are either `{"a":1}`
+ * (which the scripts' `"key": value` greps miss) or tabs and newlines. */
+#include "json_out.h"
+
+#include <inttypes.h>
+#include <math.h>
+#include <stdlib.h>
+
+cJSON *json_u64(uint64_t v)
+{
+    /* cJSON keeps numbers as doubles: nanosecond clocks and byte counts
+     * pass 2^53, so they go in as the exact digits */
+    char buf[32];
+    snprintf(buf, sizeof buf, "%" PRIu64, v);
+    return cJSON_CreateRaw(buf);
+}
+
+/* The decimal text printf would show, read back: cJSON then prints the
+ * shortest form of that value (12.5, not 12.500000000000002). */
+static cJSON *rounded(double x, const char *fmt, int n)
+{
+    if (!isfinite(x) || fabs(x) > 1e300) return cJSON_CreateNumber(x);
+    char buf[400];
+    snprintf(buf, sizeof buf, fmt, n, x);
+    return cJSON_CreateNumber(strtod(buf, NULL));
+}
+
+cJSON *json_fixed(double x, int decimals) { return rounded(x, "%.*f", decimals); }
+cJSON *json_sig(double x, int digits) { return rounded(x, "%.*g", digits); }
+
+int json_put(cJSON *obj, const char *key, cJSON *item)
+{
+    if (!item) return -1;
+    if (!obj || !cJSON_AddItemToObject(obj, key, item)) {
+        cJSON_Delete(item);
+        return -1;
+    }
+    return 0;
+}
+
+int json_push(cJSON *array, cJSON *item)
+{
+    if (!item) return -1;
+    if (!array || !cJSON_AddItemToArray(array, item)) {
+        cJSON_Delete(item);
+        return -1;
+    }
+    return 0;
+}
+
+static int put_string(FILE *f, const char *s)
+{
+    cJSON *tmp = cJSON_CreateString(s);
+    char *txt = tmp ? cJSON_PrintUnformatted(tmp) : NULL;
+    int rc = txt && fputs(txt, f) >= 0 ? 0 : -1;
+    free(txt);
+    cJSON_Delete(tmp);
+    return rc;
+}
+
+int json_out_members(FILE *f, const cJSON *obj, unsigned flags)
+{
+    int rc = 0;
+    for (const cJSON *m = obj->child; m && !rc; m = m->next) {
+        if (m != obj->child && fputs(", ", f) < 0) return -1;
+        rc = put_string(f, m->string ? m->string : "");
+        if (!rc) rc = fputs(": ", f) < 0 ? -1 : json_out_value(f, m, flags);
+    }
+    return rc;
+}
+
+int json_out_value(FILE *f, const cJSON *j, unsigned flags)
+{
+    if (cJSON_IsObject(j)) {
+        if (fputc('{', f) == EOF || json_out_members(f, j, flags)) return -1;
+        return fputc('}', f) == EOF ? -1 : 0;
+    }
+    if (cJSON_IsArray(j)) {
+        if (fputc('[', f) == EOF) return -1;
+        for (const cJSON *e = j->child; e; e = e->next) {
+            if (e != j->child && fputs(flags & JSON_OUT_TIGHT ? "," : ", ", f) < 0) return -1;
+            if (json_out_value(f, e, flags)) return -1;
+        }
+        return fputc(']', f) == EOF ? -1 : 0;
+    }
+    if (cJSON_IsString(j)) return put_string(f, j->valuestring);
+    if (cJSON_IsRaw(j)) return fputs(j->valuestring, f) < 0 ? -1 : 0;
+    /* numbers, booleans, null: short, printed into a buffer by cJSON */
+    char buf[64];
+    if (!cJSON_PrintPreallocated((cJSON *)j, buf, sizeof buf, 0)) return -1;
+    return fputs(buf, f) < 0 ? -1 : 0;
+}
+
+int json_out_print(FILE *f, const cJSON *j, unsigned flags)
+{
+    if (!j || json_out_value(f, j, flags) || fputc('\n', f) == EOF) return -1;
+    return 0;
+}
