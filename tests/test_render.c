@@ -1,6 +1,7 @@
 /* test_render.c — the frame engine end to end: identical images for any
- * thread count and schedule, every tile rendered exactly once, the double
- * buffer returns each frame's own image, accumulation equals spp. */
+ * thread count and schedule (in a scene that draws random numbers), every
+ * tile rendered exactly once, the double buffer returns each frame's own
+ * image, accumulation equals spp. */
 #include <time.h>
 
 #include "check.h"
@@ -67,20 +68,109 @@ static void check_content(const uint8_t *img, const char *what)
     CHECK(colours > 60, "%s: only %d distinct colours: an empty or flat image", what, colours);
 }
 
+/* A scene that draws per-pixel random numbers everywhere: a ball light
+ * and a rectangle light (jittered shadow rays), rough metal (a jittered
+ * reflection lobe) and 4 jittered samples a pixel. */
+static rtrt_renderer *noisy_open(rtrt_context **ctx, rtrt_scene **s, int threads, float roughness)
+{
+    rtrt_context_create(&(rtrt_context_desc){threads, 0}, ctx);
+    rtrt_scene_create(*ctx, s);
+    uint32_t floor, metal, red;
+    rtrt_material mf = {RTRT_MATERIAL_DIFFUSE, {0.7f, 0.7f, 0.6f}, {0, 0, 0}, 0};
+    rtrt_material mm = {RTRT_MATERIAL_METAL, {0, 0, 0}, {0.9f, 0.8f, 0.6f}, 0, 0, {0, 0, 0}, roughness};
+    rtrt_material mr = {RTRT_MATERIAL_PHONG, {0.8f, 0.2f, 0.1f}, {0.5f, 0.5f, 0.5f}, 40};
+    rtrt_scene_add_material(*s, &mf, &floor);
+    rtrt_scene_add_material(*s, &mm, &metal);
+    rtrt_scene_add_material(*s, &mr, &red);
+    rtrt_scene_add_plane(*s, (rtrt_vec3){0, 0, 0}, (rtrt_vec3){0, 1, 0}, floor);
+    rtrt_scene_add_sphere(*s, (rtrt_vec3){0, 1, 0}, 1, metal);
+    rtrt_scene_add_sphere(*s, (rtrt_vec3){-1.8f, 0.6f, 0.8f}, 0.6f, red);
+    rtrt_scene_add_box(*s, (rtrt_vec3){1.2f, 0, -1.2f}, (rtrt_vec3){2.2f, 1.4f, -0.2f}, red);
+    rtrt_light ball = {RTRT_LIGHT_SPHERE, {2, 4, 2}, {0, 0, 0}, {0.8f, 0.8f, 0.7f}, 0, 0, 0.7f, {0, 0, 0}, {0, 0, 0}, 3};
+    rtrt_light rect = {RTRT_LIGHT_RECT,  {-3, 3.5f, -2}, {0, 0, 0}, {0.5f, 0.6f, 0.8f}, 0, 0, 0,
+                       {1.5f, 0, 0},     {0, 0, 1.5f},   2};
+    rtrt_scene_add_light(*s, &ball);
+    rtrt_scene_add_light(*s, &rect);
+    rtrt_ambient amb = {{0.15f, 0.15f, 0.2f}, {0.05f, 0.05f, 0.05f}, {0, 1, 0}};
+    rtrt_scene_set_ambient(*s, &amb);
+    rtrt_scene_set_background(*s, (rtrt_vec3){0.3f, 0.4f, 0.6f});
+    rtrt_scene_commit(*s);
+    rtrt_renderer *r = NULL;
+    rtrt_renderer_create(*ctx, *s, W, H, &r);
+    return r;
+}
+
+static uint8_t *render_noisy(int threads, rtrt_schedule sched, int spp, float roughness)
+{
+    rtrt_context *ctx;
+    rtrt_scene *s;
+    rtrt_renderer *r = noisy_open(&ctx, &s, threads, roughness);
+    static const rtrt_camera cam = {{0.4f, 2.0f, 4.2f}, {0, 0.8f, 0}, {0, 1, 0}, 50.0f};
+    rtrt_frame_desc f = {cam, sched, 0, 0, spp, 0, 0, 0};
+    uint8_t *img = malloc(4 * W * H);
+    if (!r || rtrt_render_frame(r, &f) != RTRT_OK) {
+        free(img);
+        img = NULL;
+    } else {
+        rtrt_renderer_read_rgba(r, img);
+    }
+    rtrt_renderer_destroy(r);
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+    return img;
+}
+
+static int distinct_rgb(const uint8_t *img)
+{
+    /* exact 24-bit colours: noise gives many */
+    static unsigned char seen[1 << 21];
+    memset(seen, 0, sizeof seen);
+    int n = 0;
+    for (int i = 0; i < W * H; i++) {
+        unsigned key = (unsigned)img[4 * i] << 16 | (unsigned)img[4 * i + 1] << 8 | img[4 * i + 2];
+        n += !(seen[key >> 3] & (1u << (key & 7)));
+        seen[key >> 3] |= (unsigned char)(1u << (key & 7));
+    }
+    return n;
+}
+
 static void test_determinism(void)
 {
-    uint8_t *ref = render(1, (rtrt_schedule){RTRT_SCHEDULE_LINEAR, 0}, cam0, 1);
+    const rtrt_schedule linear = {RTRT_SCHEDULE_LINEAR, 0};
+    uint8_t *ref = render_noisy(1, linear, 4, 0.35f);
     CHECK(ref != NULL, "render");
     if (!ref) return;
     check_content(ref, "1 thread");
-    const int threads[] = {2, 5};
-    const rtrt_schedule scheds[] = {{RTRT_SCHEDULE_LINEAR, 0}, {RTRT_SCHEDULE_LINEAR, 2}, {RTRT_SCHEDULE_FIXED, 3},
-                                    {RTRT_SCHEDULE_STATIC, 0}};
-    for (int t = 0; t < 2; t++)
-        for (int k = 0; k < 4; k++) {
-            uint8_t *img = render(threads[t], scheds[k], cam0, 1);
-            CHECK(img && memcmp(img, ref, 4 * W * H) == 0, "%d threads, schedule %d: image differs from 1 thread",
-                  threads[t], k);
+    int distinct = distinct_rgb(ref);
+    CHECK(distinct > 1500, "only %d distinct colours in %d pixels: the noisy scene is not noisy", distinct, W * H);
+    /* the scene really consumes random numbers: fewer samples, or a smooth
+     * mirror, change many pixels */
+    uint8_t *one = render_noisy(1, linear, 1, 0.35f), *mirror = render_noisy(1, linear, 4, 0.0f);
+    int d_spp = 0, d_rough = 0;
+    for (int i = 0; i < W * H; i++) {
+        d_spp += memcmp(one + 4 * i, ref + 4 * i, 3) != 0;
+        d_rough += memcmp(mirror + 4 * i, ref + 4 * i, 3) != 0;
+    }
+    CHECK(d_spp > W * H / 4, "spp 1 and spp 4 differ in only %d pixels", d_spp);
+    CHECK(d_rough > W * H / 20, "rough and mirror metal differ in only %d pixels", d_rough);
+    printf("  %d distinct colours; spp 1 changes %d pixels, a mirror %d\n", distinct, d_spp, d_rough);
+    free(one);
+    free(mirror);
+    /* every thread count with every schedule: bit-identical */
+    const int threads[] = {1, 2, 5};
+    const rtrt_schedule scheds[] = {{RTRT_SCHEDULE_LINEAR, 0}, {RTRT_SCHEDULE_LINEAR, 2}, {RTRT_SCHEDULE_FIXED, 1},
+                                    {RTRT_SCHEDULE_FIXED, 3},  {RTRT_SCHEDULE_FIXED, 8},  {RTRT_SCHEDULE_STATIC, 0}};
+    const char *names[] = {"linear", "linear:2", "fixed:1", "fixed:3", "fixed:8", "static"};
+    int nsched = (int)(sizeof scheds / sizeof scheds[0]);
+    for (int t = 0; t < 3; t++)
+        for (int k = 0; k < nsched; k++) {
+            if (t == 0 && k == 0) continue; /* the reference itself */
+            uint8_t *img = render_noisy(threads[t], scheds[k], 4, 0.35f);
+            int differ = 0;
+            if (img)
+                for (int i = 0; i < 4 * W * H; i++) differ += img[i] != ref[i];
+            CHECK(img && differ == 0, "%d threads, schedule %s: %d bytes differ from 1 thread, linear", threads[t],
+                  names[k], img ? differ : -1);
             free(img);
         }
     /* a different camera must give a different image: the comparison above can fail */
