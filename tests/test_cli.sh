@@ -24,6 +24,66 @@ expect_status() { # expect_status STATUS "message part" args...
         echo "FAIL: rtrt $*: message is more than one line:"; cat "$T/err"; fail=$((fail + 1))
     fi
 }
+# The reference tolerance, used for every "same picture" comparison here: a
+# render matches when the mean absolute RGB difference (tests/png_diff.c,
+# alpha apart) is below 0.5 of 255 and at most 0.5 % of its pixels differ by
+# more than 16 in some channel. That leaves room for last-bit float
+# differences of another compiler or CPU (an edge pixel flipping), none for a
+# changed view: a 0.1 nudge of the eye moves thousands of pixels.
+matches() { # matches A.png B.png
+    "$PNG_DIFF" "$1" "$2" >"$T/pngdiff" || return 2
+    awk '{ for (i = 1; i < NF; i++) v[$i] = $(i + 1); split(v["size"], wh, "x")
+           exit !(v["diff"] + 0 < 0.5 && v["over16"] + 0 <= wh[1] * wh[2] / 200) }' "$T/pngdiff"
+}
+# bench_json WHAT W H THREADS FRAMES RAYS: checks the values of the
+# `bench --json` object in $T/out; RAYS empty means at least W*H rays a frame
+bench_json() {
+    if ! python3 - "$@" "$T/out" >"$T/bj" 2>&1 <<'PY'
+import json, math, sys
+what, w, h, threads, frames, rays = sys.argv[1], *map(int, sys.argv[2:6]), sys.argv[6]
+try:
+    with open(sys.argv[7]) as f:
+        j = json.load(f)
+except ValueError as e:
+    sys.exit(f"not valid JSON: {e}")
+bad = []
+def num(x):
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+for k, want in (("width", w), ("height", h), ("threads", threads), ("frames", frames)):
+    if j.get(k) != want:
+        bad.append(f"{k} is {j.get(k)!r}, asked for {want}")
+fm = j.get("frame_ms", {})
+ms = [fm.get(k) for k in ("min", "median", "max")] if isinstance(fm, dict) else [None]
+if not all(num(x) and x > 0 for x in ms):
+    bad.append(f"frame_ms not finite and positive: {fm!r}")
+elif not ms[0] <= ms[1] <= ms[2]:
+    bad.append(f"frame_ms not min <= median <= max: {fm!r}")
+for k in ("fps", "mrays_per_s"):
+    if not (num(j.get(k)) and j[k] > 0):
+        bad.append(f"{k} is {j.get(k)!r}, not a positive number")
+if num(j.get("fps")) and all(num(x) and x > 0 for x in ms) and not 1000 / ms[2] * 0.999 <= j["fps"] <= 1000 / ms[0] * 1.001:
+    bad.append(f"fps {j['fps']} outside 1000/max..1000/min frame_ms")
+r = j.get("rays_per_frame")
+if rays:
+    if r != int(rays):
+        bad.append(f"rays_per_frame is {r!r}, expected exactly {rays} (one primary ray a sample)")
+elif not (isinstance(r, int) and r >= w * h):
+    bad.append(f"rays_per_frame is {r!r}, fewer than the {w * h} pixels")
+busy = j.get("busy_ms_mean")
+if not (isinstance(busy, list) and len(busy) == threads and all(num(x) and x >= 0 for x in busy) and sum(busy) > 0):
+    bad.append(f"busy_ms_mean is {busy!r}, not {threads} non-negative figures")
+if not (num(j.get("imbalance_median")) and j["imbalance_median"] >= 0):
+    bad.append(f"imbalance_median is {j.get('imbalance_median')!r}")
+if bad:
+    sys.exit("; ".join(bad))
+PY
+    then
+        echo "FAIL: $1: bench --json: $(cat "$T/bj")"
+        fail=$((fail + 1))
+    else
+        pass=$((pass + 1))
+    fi
+}
 png_size() { # prints "W H" of a PNG from its IHDR
     od -An -tu1 -j16 -N8 "$1" | awk '{print $1*16777216+$2*65536+$3*256+$4, $5*16777216+$6*65536+$7*256+$8}'
 }
@@ -74,9 +134,24 @@ render)
     expect_status 1 "cannot open" render "$T/none.nii" -o "$T/bad.png"
     ;;
 bench)
-    expect_status 0 "" bench --size 64x64 --frames 3 --warmup 1 --json --threads 2
-    for k in '"frame_ms"' '"median"' '"fps"' '"mrays_per_s"' '"imbalance_median"' '"busy_ms_mean"'; do
-        grep -q "$k" "$T/out" || { echo "FAIL: bench --json lacks $k"; cat "$T/out"; fail=$((fail + 1)); }
+    # the --json figures checked for their values, not only their names
+    expect_status 0 "" bench --size 64x48 --frames 3 --warmup 1 --json --threads 2
+    bench_json "default room, 64x48, 2 threads, 3 frames" 64 48 2 3 ""
+    # a scene whose every ray is a primary one (an emitter and the
+    # background: no lights, no mirrors): exactly width * height * spp rays
+    printf '{"camera": {"eye": [0, 0, 4], "look": [0, 0, 0], "fov": 40},\n "materials": {"e": {"type": "emissive", "color": [1, 0.5, 0.2]}},\n "objects": [{"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": "e"}]}\n' >"$T/primary.json"
+    expect_status 0 "" bench "$T/primary.json" --size 40x30 --spp 3 --frames 4 --warmup 0 --json --threads 3 --schedule fixed:2
+    bench_json "primary-only scene, 40x30, spp 3" 40 30 3 4 3600
+    grep -q '"schedule": "fixed:2"' "$T/out" || { echo "FAIL: bench --json does not name the schedule fixed:2: $(cat "$T/out")"; fail=$((fail + 1)); }
+    # every schedule finishes (a hang fails here through timeout, not through ctest's limit)
+    for sch in linear linear:3 fixed:1 fixed:8 static; do
+        for th in 1 3; do
+            timeout -k 5 60 "$RTRT" bench --size 48x40 --frames 2 --warmup 1 --json --threads $th --schedule $sch >"$T/out" 2>"$T/err"
+            st=$?
+            [ "$st" = 124 ] || [ "$st" = 137 ] && { echo "FAIL: bench --schedule $sch --threads $th did not finish in 60 s"; fail=$((fail + 1)); continue; }
+            check "bench --schedule $sch --threads $th" "$st" 0
+            bench_json "bench --schedule $sch --threads $th" 48 40 $th 2 ""
+        done
     done
     expect_status 0 "" bench barrier --threads 3 --episodes 500 --json
     grep -q '"rtrt"' "$T/out" && grep -q '"pthread"' "$T/out" || { echo "FAIL: barrier json"; cat "$T/out"; fail=$((fail + 1)); }
@@ -109,8 +184,9 @@ scenes)
     # the room as a file renders as the built-in room (the knot's OBJ keeps 6 digits)
     expect_status 0 "" render "$S/room.json" --size 160x120 --spp 1 -o "$T/file.png"
     expect_status 0 "" render --size 160x120 -o "$T/builtin.png"
-    d=$("$PNG_DIFF" "$T/file.png" "$T/builtin.png" | sed 's/.*diff \([0-9.]*\).*/\1/')
-    awk -v d="$d" 'BEGIN { exit !(d < 0.5) }' || { echo "FAIL: room.json differs from the built-in room by $d"; fail=$((fail + 1)); }
+    matches "$T/file.png" "$T/builtin.png" || { echo "FAIL: room.json differs from the built-in room: $("$PNG_DIFF" "$T/file.png" "$T/builtin.png")"; fail=$((fail + 1)); }
+    expect_status 0 "" render "$S/room.json" --size 160x120 --spp 1 --fov 54 -o "$T/file-fov.png"
+    matches "$T/file-fov.png" "$T/builtin.png" && { echo "FAIL: room.json at another field of view matched the built-in room"; fail=$((fail + 1)); }
     expect_status 0 "" render "$S/still-life.json" --size 96x72 --spp 1 -o "$T/still.png"
     expect_status 0 "" render "$S/mri-on-table.json" --size 96x72 --spp 1 -o "$T/mri.png"
     for f in still mri; do
@@ -132,26 +208,49 @@ scenes)
     expect_status 1 "broken.obj" render "$T/broken.obj" -o "$T/x.png"
     ;;
 reference)
-    # renders against stored references (scripts/update_references.sh); the
-    # stated tolerance: mean absolute difference below 0.5 / 255 per channel
+    # renders against stored references (scripts/update_references.sh), and
+    # each reference against a slightly different view of the same thing,
+    # which must NOT match: the comparison can fail for every reference
     R=$(dirname "$0")/ref
     S=$(dirname "$0")/../scenes
     B="$MRI"
-    expect_status 0 "" render --size 96x72 -o "$T/room.png" --quiet
-    expect_status 0 "" render "$S/still-life.json" --size 96x72 --spp 1 -o "$T/still-life.png" --quiet
-    expect_status 0 "" render "$B" --dims 256x256x109 --iso 50.5 --size 64x64 -o "$T/mri-iso.png" --quiet
-    expect_status 0 "" render "$B" --dims 256x256x109 --mip --window 12,200 --size 64x64 -o "$T/mri-mip.png" --quiet
+    render_ref() { # render_ref NAME extra-args...: the reference's own command plus the extra arguments
+        name=$1; shift
+        case $name in
+        room) expect_status 0 "" render --size 96x72 --quiet "$@" ;;
+        still-life) expect_status 0 "" render "$S/still-life.json" --size 96x72 --spp 1 --quiet "$@" ;;
+        mri-iso) expect_status 0 "" render "$B" --dims 256x256x109 --iso 50.5 --size 64x64 --quiet "$@" ;;
+        mri-mip) expect_status 0 "" render "$B" --dims 256x256x109 --mip --window 12,200 --size 64x64 --quiet "$@" ;;
+        esac
+    }
     for f in room still-life mri-iso mri-mip; do
+        render_ref $f -o "$T/$f.png"
         out=$("$PNG_DIFF" "$T/$f.png" "$R/$f.png")
-        d=$(echo "$out" | sed 's/.*diff \([0-9.]*\).*/\1/')
-        awk -v d="$d" 'BEGIN { exit !(d < 0.5) }' || { echo "FAIL: $f differs from its reference: $out"; fail=$((fail + 1)); }
+        matches "$T/$f.png" "$R/$f.png" || { echo "FAIL: $f differs from its reference: $out"; fail=$((fail + 1)); }
         c=$(echo "$out" | sed 's/.*colours \([0-9]*\).*/\1/')
         [ "$c" -gt 20 ] || { echo "FAIL: $f is nearly blank ($c colours)"; fail=$((fail + 1)); }
     done
-    # and the comparison can fail: another view is far from the reference
-    expect_status 0 "" render --size 96x72 --eye 0,3,4 --look 0,1,0 -o "$T/other.png" --quiet
-    d=$("$PNG_DIFF" "$T/other.png" "$R/room.png" | sed 's/.*diff \([0-9.]*\).*/\1/')
-    awk -v d="$d" 'BEGIN { exit !(d > 5) }' || { echo "FAIL: a different view matched the reference ($d)"; fail=$((fail + 1)); }
+    # a nudged view of each: eye 0.1 to the side, 1 degree of field of
+    # view, another isovalue, another MIP window
+    near_miss() { # near_miss NAME WHAT extra-args...
+        name=$1; what=$2; shift 2
+        render_ref "$name" -o "$T/near.png" "$@"
+        if matches "$T/near.png" "$R/$name.png"; then
+            echo "FAIL: $name with $what matched the reference: $("$PNG_DIFF" "$T/near.png" "$R/$name.png")"; fail=$((fail + 1))
+        fi
+    }
+    near_miss room "the eye moved 0.1" --eye 3.0,2.3,3.3
+    near_miss room "the field of view 2 degrees narrower" --fov 53
+    near_miss still-life "the field of view 1 degree narrower" --fov 39
+    near_miss still-life "the eye moved 0.1" --eye 0.1,1.6,4.2
+    near_miss mri-iso "isovalue 55.5" --iso 55.5
+    near_miss mri-iso "the field of view 1 degree wider" --fov 41
+    near_miss mri-mip "the field of view 1 degree wider" --fov 41
+    near_miss mri-mip "window 12,180" --window 12,180
+    # the tolerance itself: an image matches itself, not a blank image of its size
+    matches "$R/room.png" "$R/room.png" || { echo "FAIL: a reference does not match itself"; fail=$((fail + 1)); }
+    expect_status 0 "" render --size 96x72 --quiet --eye 0,50,0 --look 5,60,0 -o "$T/sky.png"
+    matches "$T/sky.png" "$R/room.png" && { echo "FAIL: a view of the sky matched the room"; fail=$((fail + 1)); }
     ;;
 volume)
     B="$MRI"
