@@ -2,8 +2,15 @@
  * through libyaml (JSON documents are YAML flow documents), because libyaml
  * records the line and column of every node: every error below names
  * file:line and the key, where a JSON library would only know the offset of
- * a syntax error. Unknown keys are errors, never ignored. */
+ * a syntax error. Unknown keys are errors, never ignored.
+ *
+ * Hostile input: the file must be a regular file of at most SCENE_MAX_BYTES
+ * and nest at most SCENE_MAX_DEPTH brackets deep, both checked before libyaml
+ * sees a byte (its time grows with the square of the nesting depth); every
+ * number must be finite as a float (one helper, to_number, reads them all);
+ * every mapping key must be a string. */
 #include <errno.h>
+#include <float.h>
 #include <limits.h>
 #include <stdarg.h>
 #include <stdlib.h>
@@ -12,8 +19,13 @@
 
 #include "../core/text.h"
 #include "../volume/volume.h"
+#include "open_regular.h"
 
 #define MAX_NAMED 256
+/* A scene is a page of text; meshes and volumes live in their own files. */
+#define SCENE_MAX_BYTES (16u << 20)
+/* The deepest real scene nests 4 levels (iso_color in a volume in objects). */
+#define SCENE_MAX_DEPTH 64
 
 typedef struct loader {
     rtrt_context *ctx;
@@ -46,12 +58,44 @@ static rtrt_status fail(loader *L, const yaml_node_t *n, const char *fmt, ...)
 
 static yaml_node_t *node(loader *L, int id) { return yaml_document_get_node(&L->doc, id); }
 
+/* A mapping key's text, or NULL when the key is not a string (a number, an
+ * array or an object as a key: reading those as text reads past the node). */
+static const char *key_text(const yaml_node_t *k)
+{
+    if (!k || k->type != YAML_SCALAR_NODE || k->data.scalar.style == YAML_PLAIN_SCALAR_STYLE) return NULL;
+    return (const char *)k->data.scalar.value;
+}
+
+/* Refuses any mapping whose keys are not all strings, at any depth the loader
+ * reads; called once on the whole document before anything is read. Iterative
+ * (an explicit stack bounded by the checked nesting depth), and every node is
+ * visited once: anchors and aliases cannot make it loop. */
+static rtrt_status check_keys(loader *L)
+{
+    size_t count = (size_t)(L->doc.nodes.top - L->doc.nodes.start);
+    for (size_t i = 0; i < count; i++) {
+        yaml_node_t *m = L->doc.nodes.start + i;
+        if (m->type != YAML_MAPPING_NODE) continue;
+        for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
+            yaml_node_t *k = node(L, p->key);
+            if (!key_text(k)) {
+                char msg[768];
+                snprintf(msg, sizeof msg, "%s:%zu: a key must be a quoted string", L->path,
+                         (k ? k : m)->start_mark.line + 1);
+                return ctx_fail(L->ctx, RTRT_ERR_PARSE, "%s", msg);
+            }
+        }
+    }
+    return RTRT_OK;
+}
+
 /* The value of key in mapping m, or NULL; *key_node receives the key. */
 static yaml_node_t *get(loader *L, yaml_node_t *m, const char *key, yaml_node_t **key_node)
 {
     for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
         yaml_node_t *k = node(L, p->key);
-        if (k->type == YAML_SCALAR_NODE && strcmp((const char *)k->data.scalar.value, key) == 0) {
+        const char *name = key_text(k);
+        if (name && strcmp(name, key) == 0) {
             if (key_node) *key_node = k;
             return node(L, p->value);
         }
@@ -64,7 +108,7 @@ static rtrt_status only_keys(loader *L, yaml_node_t *m, const char *what, const 
 {
     for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
         yaml_node_t *k = node(L, p->key);
-        const char *name = k->type == YAML_SCALAR_NODE ? (const char *)k->data.scalar.value : "?";
+        const char *name = key_text(k) ? key_text(k) : "?";
         int ok = 0;
         for (int i = 0; allowed[i] && !ok; i++) ok = strcmp(name, allowed[i]) == 0;
         if (!ok) {
@@ -82,12 +126,22 @@ static int is_plain(const yaml_node_t *n)
     return n->type == YAML_SCALAR_NODE && n->data.scalar.style == YAML_PLAIN_SCALAR_STYLE;
 }
 
+/* Every number of a scene file is read here. The values end up as floats, so
+ * a double beyond FLT_MAX (1e39 passes isfinite()) would become inf after the
+ * cast and NaN after the first product: finite means finite as a float. */
 static rtrt_status to_number(loader *L, yaml_node_t *n, const char *key, double *out)
 {
-    char *end;
+    char *end = NULL;
     errno = 0;
     double v = is_plain(n) ? strtod((const char *)n->data.scalar.value, &end) : 0;
-    if (!is_plain(n) || *end || errno || !isfinite(v)) return fail(L, n, "'%s': expected a number", key);
+    if (!is_plain(n) || !end || end == (char *)n->data.scalar.value || *end)
+        return fail(L, n, "'%s': expected a number", key);
+    if (!isfinite(v) || (errno == ERANGE && v != 0))
+        return fail(L, n, "'%s': %s is not a finite number", key, (const char *)n->data.scalar.value);
+    if (v > FLT_MAX || v < -FLT_MAX)
+        return fail(L, n, "'%s': %s is beyond the float range (+-%g)", key, (const char *)n->data.scalar.value,
+                    (double)FLT_MAX);
+    /* an underflow (1e-400) reads as zero or a denormal: harmless */
     *out = v;
     return RTRT_OK;
 }
@@ -260,7 +314,8 @@ static rtrt_status load_textures(loader *L, yaml_node_t *m)
     if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'textures': expected an object of named textures");
     for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
         yaml_node_t *k = node(L, p->key), *v = node(L, p->value);
-        const char *name = (const char *)k->data.scalar.value;
+        const char *name = key_text(k);
+        if (!name) return fail(L, k ? k : m, "a key must be a quoted string");
         if (v->type != YAML_MAPPING_NODE) return fail(L, v, "texture '%s': expected an object", name);
         if (L->tex_named == MAX_NAMED || strlen(name) >= sizeof L->tex_names[0])
             return fail(L, k, "too many textures, or name '%s' too long", name);
@@ -324,7 +379,8 @@ static rtrt_status load_materials(loader *L, yaml_node_t *m)
     if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'materials': expected an object of named materials");
     for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
         yaml_node_t *k = node(L, p->key), *v = node(L, p->value);
-        const char *name = (const char *)k->data.scalar.value;
+        const char *name = key_text(k);
+        if (!name) return fail(L, k ? k : m, "a key must be a quoted string");
         if (v->type != YAML_MAPPING_NODE) return fail(L, v, "material '%s': expected an object", name);
         if (L->named == MAX_NAMED) return fail(L, k, "more than %d materials", MAX_NAMED);
         if (strlen(name) >= sizeof L->names[0]) return fail(L, k, "material name '%s' is too long", name);
@@ -661,6 +717,83 @@ static rtrt_status load_object(loader *L, yaml_node_t *m)
                 "unknown object type '%s' (sphere, plane, quad, box, disc, cylinder, mesh, volume)", type);
 }
 
+/* libyaml's scanner keeps a stack of possible simple keys that it walks on
+ * every token, so its time grows with the square of the nesting depth (10^5
+ * nested arrays take minutes). Its events come one at a time, so a first pass
+ * over them stops at SCENE_MAX_DEPTH after a few hundred tokens, long before
+ * that cost; flow brackets and block indentation count alike. A syntax error
+ * here is left for the real load, which reports it with its place. */
+static rtrt_status check_depth(loader *L, const char *text, size_t len)
+{
+    yaml_parser_t p;
+    if (!yaml_parser_initialize(&p)) return ctx_fail(L->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+    yaml_parser_set_input_string(&p, (const unsigned char *)text, len);
+    rtrt_status st = RTRT_OK;
+    int depth = 0, done = 0;
+    while (!done && !st) {
+        yaml_event_t e;
+        if (!yaml_parser_parse(&p, &e)) break;
+        switch (e.type) {
+        case YAML_SEQUENCE_START_EVENT:
+        case YAML_MAPPING_START_EVENT:
+            if (++depth > SCENE_MAX_DEPTH)
+                st = ctx_fail(L->ctx, RTRT_ERR_PARSE, "%s:%zu: nested more than %d levels deep", L->path,
+                              e.start_mark.line + 1, SCENE_MAX_DEPTH);
+            break;
+        case YAML_SEQUENCE_END_EVENT:
+        case YAML_MAPPING_END_EVENT: depth--; break;
+        case YAML_DOCUMENT_END_EVENT: /* only the first document is loaded */
+        case YAML_STREAM_END_EVENT: done = 1; break;
+        default: break;
+        }
+        yaml_event_delete(&e);
+    }
+    yaml_parser_delete(&p);
+    return st;
+}
+
+/* Reads the whole file, a regular file of at most SCENE_MAX_BYTES, and checks
+ * its nesting before libyaml builds a document of it. */
+static rtrt_status read_scene_text(loader *L, char **out, size_t *len)
+{
+    const char *why = NULL;
+    unsigned long long size = 0;
+    int fd = io_open_regular(L->path, &why, &size);
+    if (fd < 0) return ctx_fail(L->ctx, RTRT_ERR_IO, "%s: cannot open: %s", L->path, why);
+    if (size > SCENE_MAX_BYTES) {
+        close(fd);
+        return ctx_fail(L->ctx, RTRT_ERR_PARSE, "%s: %llu bytes is too large for a scene file (at most %u)", L->path,
+                        size, SCENE_MAX_BYTES);
+    }
+    char *buf = malloc((size_t)size + 1);
+    if (!buf) {
+        close(fd);
+        return ctx_fail(L->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+    }
+    size_t got = 0;
+    while (got < size) {
+        ssize_t n = read(fd, buf + got, (size_t)size - got);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) break;
+        got += (size_t)n;
+    }
+    int err = errno;
+    close(fd);
+    if (got < size) {
+        free(buf);
+        return ctx_fail(L->ctx, RTRT_ERR_IO, "%s: read error: %s", L->path, got ? "file shrank" : strerror(err));
+    }
+    buf[got] = '\0';
+    rtrt_status st = check_depth(L, buf, got);
+    if (st) {
+        free(buf);
+        return st;
+    }
+    *out = buf;
+    *len = got;
+    return RTRT_OK;
+}
+
 rtrt_status rtrt_scene_load(rtrt_context *ctx, const char *path, rtrt_scene **out, rtrt_scene_settings *settings)
 {
     *out = NULL;
@@ -674,22 +807,28 @@ rtrt_status rtrt_scene_load(rtrt_context *ctx, const char *path, rtrt_scene **ou
     L.set->shadows = -1;
     const char *slash = strrchr(path, '/');
     if (slash) snprintf(L.dir, sizeof L.dir, "%.*s", (int)(slash - path), path);
-    FILE *f = fopen(path, "rb");
-    if (!f) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    char *text = NULL;
+    size_t text_len = 0;
+    rtrt_status st = read_scene_text(&L, &text, &text_len);
+    if (st) return st;
     yaml_parser_t parser;
-    yaml_parser_initialize(&parser);
-    yaml_parser_set_input_file(&parser, f);
+    if (!yaml_parser_initialize(&parser)) {
+        free(text);
+        return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+    }
+    yaml_parser_set_input_string(&parser, (const unsigned char *)text, text_len);
     int ok = yaml_parser_load(&parser, &L.doc);
-    fclose(f);
     if (!ok) {
-        rtrt_status st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s:%zu:%zu: syntax error: %s", path, parser.problem_mark.line + 1,
+        st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s:%zu:%zu: syntax error: %s", path, parser.problem_mark.line + 1,
                                   parser.problem_mark.column + 1, parser.problem ? parser.problem : "unreadable");
         yaml_parser_delete(&parser);
+        free(text);
         return st;
     }
     yaml_parser_delete(&parser);
-    rtrt_status st = RTRT_OK;
+    free(text);
     yaml_node_t *root = yaml_document_get_root_node(&L.doc);
+    if (root && (st = check_keys(&L))) goto done;
     if (!root || root->type != YAML_MAPPING_NODE) {
         st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s:1: a scene file is one JSON object", path);
         goto done;

@@ -1,7 +1,13 @@
 /* volume_load.c — reading volumes: raw (memory-mapped), NIfTI-1 through the
  * NIfTI C library (header; the voxels are memory-mapped, or streamed slice
  * by slice from .nii.gz through zlib), NRRD through teem. Voxels go straight
- * into bricks: the file's layout is never held twice. */
+ * into bricks: the file's layout is never held twice.
+ *
+ * Hostile files: every input and data file must be a regular file (not a
+ * directory, /dev/zero or a FIFO); a volume is allocated only once the file
+ * is known to hold its voxels: mapped data by the file's size, gzip data by
+ * decompressing it once to count (a 53-byte file claiming gigabytes fails at
+ * its end of stream, having allocated nothing). */
 #include <errno.h>
 #include <fcntl.h>
 #include <nifti1_io.h>
@@ -15,6 +21,7 @@
 
 #include "../volume/volume.h"
 #include "../core/text.h"
+#include "open_regular.h"
 
 static int host_big_endian(void)
 {
@@ -36,7 +43,8 @@ static rtrt_status load_mapped_fd(rtrt_context *ctx, const char *path, int fd, c
     struct stat sb;
     if (fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode)) return ctx_fail(ctx, RTRT_ERR_IO, "%s: not a regular file", path);
     uint64_t size = (uint64_t)sb.st_size;
-    if (exact_size ? size != offset + need : size < offset + need)
+    /* offset past the end is short data too (and offset + need must not wrap) */
+    if (offset > size || (exact_size ? size - offset != need : size - offset < need))
         return ctx_fail(ctx, RTRT_ERR_PARSE,
                         "%s: file has %llu bytes, but %dx%dx%d %s voxels%s need %s%llu", path,
                         (unsigned long long)size, desc->dims[0], desc->dims[1], desc->dims[2],
@@ -81,8 +89,9 @@ static rtrt_status load_mapped_fd(rtrt_context *ctx, const char *path, int fd, c
 static rtrt_status load_mapped(rtrt_context *ctx, const char *path, const rtrt_volume_desc *desc, uint64_t offset,
                                int exact_size, int swap, rtrt_volume **out)
 {
-    int fd = open(path, O_RDONLY);
-    if (fd < 0) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    const char *why = NULL;
+    int fd = io_open_regular(path, &why, NULL);
+    if (fd < 0) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, why);
     rtrt_status st = load_mapped_fd(ctx, path, fd, desc, offset, exact_size, swap, out);
     close(fd);
     return st;
@@ -114,16 +123,55 @@ static int nifti_type(int dt, rtrt_voxel_type *t)
     return -1;
 }
 
-/* Streams slices from gz (positioned at the first voxel) into bricks: one
- * slice buffer, never the whole decoded array. Closes gz. */
-static rtrt_status load_gz_stream(rtrt_context *ctx, const char *path, gzFile gz, const rtrt_volume_desc *desc, int swap,
-                                  rtrt_volume **out)
+/* Reads and discards up to want bytes of gz; the count it got. */
+static uint64_t gz_skim(gzFile gz, uint64_t want)
+{
+    static _Thread_local uint8_t scratch[1u << 16];
+    uint64_t got = 0;
+    while (got < want) {
+        uint64_t left = want - got;
+        int n = gzread(gz, scratch, (unsigned)(left < sizeof scratch ? left : sizeof scratch));
+        if (n <= 0) break;
+        got += (uint64_t)n;
+    }
+    return got;
+}
+
+/* Streams slices from gz (positioned at the first voxel, `skip` bytes into
+ * its decompressed stream) into bricks: one slice buffer, never the whole
+ * decoded array. The stream is first decompressed once to count that it
+ * holds every voxel, then rewound: the volume (zeroed, so it is touched) is
+ * allocated only for data that exists. Closes gz. */
+static rtrt_status load_gz_stream(rtrt_context *ctx, const char *path, gzFile gz, uint64_t skip,
+                                  const rtrt_volume_desc *desc, int swap, rtrt_volume **out)
 {
     gzbuffer(gz, 1u << 18);
     rtrt_volume *v = NULL;
-    size_t slice = (size_t)desc->dims[0] * desc->dims[1] * volume_type_size(desc->type);
-    uint8_t *buf = malloc(slice);
+    uint8_t *buf = NULL;
     rtrt_status st = RTRT_OK;
+    uint64_t need = voxel_bytes(desc);
+    if (gz_skim(gz, skip) != skip) {
+        st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: truncated before the voxel data (offset %llu)", path,
+                      (unsigned long long)skip);
+        goto done;
+    }
+    uint64_t have = gz_skim(gz, need);
+    if (have < need) {
+        int zerr;
+        const char *msg = gzerror(gz, &zerr);
+        /* zlib names a gzdopen'ed stream "<fd:N>": the path is already first */
+        if (msg && strncmp(msg, "<fd:", 4) == 0 && strstr(msg, ": ")) msg = strstr(msg, ": ") + 2;
+        st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: truncated: %dx%dx%d %s voxels need %llu bytes, the gzip data holds %llu%s%s", path,
+                      desc->dims[0], desc->dims[1], desc->dims[2], volume_type_name(desc->type),
+                      (unsigned long long)need, (unsigned long long)have, zerr < 0 ? ": " : "", zerr < 0 ? msg : "");
+        goto done;
+    }
+    if (gzrewind(gz) != 0 || gz_skim(gz, skip) != skip) {
+        st = ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot rewind the gzip data", path);
+        goto done;
+    }
+    size_t slice = (size_t)desc->dims[0] * desc->dims[1] * volume_type_size(desc->type);
+    buf = malloc(slice);
     if (!buf) {
         st = ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
         goto done;
@@ -157,25 +205,39 @@ done:
     return st;
 }
 
+/* A gzFile of a regular file (zlib reads plain files as they are, too). */
+static gzFile gz_open_regular(rtrt_context *ctx, const char *path, rtrt_status *st)
+{
+    const char *why = NULL;
+    int fd = io_open_regular(path, &why, NULL);
+    if (fd < 0) {
+        *st = ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, why);
+        return NULL;
+    }
+    gzFile gz = gzdopen(fd, "rb");
+    if (!gz) {
+        close(fd);
+        *st = ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "%s: cannot start zlib", path);
+    }
+    return gz;
+}
+
 static rtrt_status load_gz_slices(rtrt_context *ctx, const char *path, const char *data_path, uint64_t offset,
                                   const rtrt_volume_desc *desc, int swap, rtrt_volume **out)
 {
-    gzFile gz = gzopen(data_path, "rb");
-    if (!gz) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", data_path, strerror(errno));
-    if (gzseek(gz, (z_off_t)offset, SEEK_SET) != (z_off_t)offset) {
-        gzclose(gz);
-        return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: truncated before the voxel data (offset %llu)", path,
-                        (unsigned long long)offset);
-    }
-    return load_gz_stream(ctx, path, gz, desc, swap, out);
+    rtrt_status st = RTRT_OK;
+    gzFile gz = gz_open_regular(ctx, data_path, &st);
+    if (!gz) return st;
+    return load_gz_stream(ctx, path, gz, offset, desc, swap, out);
 }
 
 /* The NIfTI library prints to stderr on a bad header; check the fixed
  * fields first (zlib reads plain files too) so the user gets one clear line. */
 static rtrt_status nifti_precheck(rtrt_context *ctx, const char *path)
 {
-    gzFile gz = gzopen(path, "rb");
-    if (!gz) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    rtrt_status st = RTRT_OK;
+    gzFile gz = gz_open_regular(ctx, path, &st);
+    if (!gz) return st;
     uint8_t h[348];
     int n = gzread(gz, h, sizeof h);
     gzclose(gz);
@@ -194,12 +256,33 @@ static rtrt_status nifti_precheck(rtrt_context *ctx, const char *path)
         return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: not a NIfTI-1 file (no 348-byte header with magic n+1)", path);
     if (dim0 < 3 || dim0 > 7)
         return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: header declares %d dimensions, not a 3D volume", path, dim0);
+    /* the library multiplies every dimension (and the voxel size) into one
+     * count: refuse what it cannot hold before it does */
+    uint64_t count = 1;
+    for (int i = 1; i <= dim0; i++) {
+        int16_t di;
+        memcpy(&di, h + 40 + 2 * i, 2);
+        if (swapped) di = (int16_t)__builtin_bswap16((uint16_t)di);
+        if (di < 1) return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: dimension %d is %d (must be at least 1)", path, i, di);
+        count *= (uint64_t)di; /* at most 2^48 * 2^15: cannot wrap */
+        if (count > (1ull << 48))
+            return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: the dimensions multiply to more than 2^48 voxels", path);
+    }
+    float vox_offset;
+    memcpy(&vox_offset, h + 108, 4);
+    if (swapped) {
+        uint32_t u;
+        memcpy(&u, &vox_offset, 4);
+        u = __builtin_bswap32(u);
+        memcpy(&vox_offset, &u, 4);
+    }
+    if (!(vox_offset >= 0.0f && vox_offset < 2147483647.0f))
+        return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: voxel offset %g is not a file position", path, (double)vox_offset);
     return RTRT_OK;
 }
 
 static rtrt_status load_nifti(rtrt_context *ctx, const char *path, int no_bricking, rtrt_volume **out)
 {
-    if (access(path, R_OK) != 0) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
     rtrt_status pre = nifti_precheck(ctx, path);
     if (pre) return pre;
     nifti_set_debug_level(0);
@@ -231,9 +314,35 @@ static rtrt_status load_nifti(rtrt_context *ctx, const char *path, int no_bricki
 
 /* ---- NRRD ---- */
 
+/* Whether the data file teem opened (fd, at off) can hold `need` bytes in
+ * `encoding`; text encodings take at least a byte a value (ascii) or two a
+ * byte (hex), so a tiny file cannot make teem allocate a huge array. */
+static rtrt_status nrrd_check_data(rtrt_context *ctx, const char *path, int fd, long off, const NrrdEncoding *enc, uint64_t count,
+                                   uint64_t need)
+{
+    struct stat sb;
+    if (fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode))
+        return ctx_fail(ctx, RTRT_ERR_IO, "%s: the NRRD data file is not a regular file", path);
+    uint64_t avail = off >= 0 && (uint64_t)off <= (uint64_t)sb.st_size ? (uint64_t)sb.st_size - (uint64_t)off : 0;
+    uint64_t least = enc == nrrdEncodingAscii ? count : enc == nrrdEncodingHex ? 2 * need : 0;
+    if (avail < least)
+        return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: %llu voxels cannot fit in the %llu bytes of %s data", path,
+                        (unsigned long long)count, (unsigned long long)avail, enc->name);
+    if (enc == nrrdEncodingGzip) {
+        /* zlib would read a plain file as it is: gzip data must say so */
+        uint8_t magic[2];
+        if (pread(fd, magic, 2, off) != 2 || magic[0] != 0x1f || magic[1] != 0x8b)
+            return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: the NRRD's data is not gzip data (encoding: gzip)", path);
+    }
+    return RTRT_OK;
+}
+
 static rtrt_status load_nrrd(rtrt_context *ctx, const char *path, int no_bricking, rtrt_volume **out)
 {
-    if (access(path, R_OK) != 0) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    const char *why = NULL;
+    int pfd = io_open_regular(path, &why, NULL);
+    if (pfd < 0) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, why);
+    close(pfd);
     Nrrd *n = nrrdNew();
     /* teem reads the header and leaves the data file open at the voxels; raw
      * and gzip data are then mapped or streamed into bricks by us, so the
@@ -297,6 +406,10 @@ reload:
         }
         d.spacing[a] = (float)sp;
     }
+    if (!st && !full_read && nio->dataFile)
+        st = nrrd_check_data(ctx, path, fileno(nio->dataFile), ftell(nio->dataFile), nio->encoding,
+                             (uint64_t)d.dims[0] * d.dims[1] * d.dims[2],
+                             (uint64_t)d.dims[0] * d.dims[1] * d.dims[2] * nrrdTypeSize[n->type]);
     if (!st && !full_read) {
         int streamable = !convert && nio->dataFile && nio->lineSkip == 0 && nio->byteSkip == 0 &&
                          (!nio->dataFNArr || nio->dataFNArr->len <= 1) &&
@@ -323,7 +436,7 @@ reload:
                 if (gfd >= 0) close(gfd);
                 st = ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot read the gzip data", path);
             } else {
-                st = load_gz_stream(ctx, path, gz, &d, swap, &v);
+                st = load_gz_stream(ctx, path, gz, 0, &d, swap, &v);
             }
         }
         fclose(nio->dataFile);

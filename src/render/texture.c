@@ -2,31 +2,71 @@
  * on every primitive; image textures follow the UVs the surface provides. */
 #include "texture.h"
 
+#include <math.h>
 #include <stb/stb_image.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "../core/rng.h"
+#include "../io/open_regular.h"
 
 static float srgb_to_linear(float c)
 {
     return c <= 0.04045f ? c / 12.92f : powf((c + 0.055f) / 1.055f, 2.4f);
 }
 
+/* The file must be a regular file, and its header's size within the caps
+ * before a pixel is decoded: stb_image would allocate what a 60-byte header
+ * claims (100000 x 100000), and a width of 0 divides by zero in lookups. */
+static FILE *open_image(const char *path, const char **why)
+{
+    int fd = io_open_regular(path, why, NULL);
+    if (fd < 0) return NULL;
+    FILE *f = fdopen(fd, "rb");
+    if (!f) {
+        close(fd);
+        *why = "out of memory";
+        return NULL;
+    }
+    int w = 0, h = 0, n = 0;
+    if (!stbi_info_from_file(f, &w, &h, &n)) {
+        *why = stbi_failure_reason() ? stbi_failure_reason() : "unknown image format";
+        fclose(f);
+        return NULL;
+    }
+    /* *why must outlive this call (the caller formats it at once) */
+    static _Thread_local char msg[96];
+    if (w < 1 || h < 1 || w > TEXTURE_MAX_SIDE || h > TEXTURE_MAX_SIDE ||
+        (long long)w * h > TEXTURE_MAX_PIXELS) {
+        snprintf(msg, sizeof msg, "image is %dx%d (each side 1..%d, at most %d pixels)", w, h, TEXTURE_MAX_SIDE,
+                 TEXTURE_MAX_PIXELS);
+        *why = msg;
+        fclose(f);
+        return NULL;
+    }
+    return f;
+}
+
 int texture_load_image(texture *t, const char *path, const char **why)
 {
     memset(t, 0, sizeof *t);
     t->kind = RTRT_TEXTURE_IMAGE;
-    int w, h, n;
-    if (stbi_is_hdr(path)) {
-        float *px = stbi_loadf(path, &w, &h, &n, 3);
+    int w = 0, h = 0, n;
+    FILE *f = open_image(path, why);
+    if (!f) return -1;
+    if (stbi_is_hdr_from_file(f)) {
+        float *px = stbi_loadf_from_file(f, &w, &h, &n, 3);
+        fclose(f);
         if (!px) {
             *why = stbi_failure_reason();
             return -1;
         }
         t->rgb = px; /* stb_image's allocation is plain malloc */
     } else {
-        unsigned char *px = stbi_load(path, &w, &h, &n, 3);
+        unsigned char *px = stbi_load_from_file(f, &w, &h, &n, 3);
+        fclose(f);
         if (!px) {
             *why = stbi_failure_reason();
             return -1;
@@ -44,6 +84,11 @@ int texture_load_image(texture *t, const char *path, const char **why)
     }
     t->width = w;
     t->height = h;
+    if (w < 1 || h < 1) { /* the header said otherwise; never index a 0-wide image */
+        texture_free(t);
+        *why = "image has no pixels";
+        return -1;
+    }
     return 0;
 }
 
@@ -68,9 +113,31 @@ static inline vec3 texel(const texture *t, int x, int y)
     return v3(p[0], p[1], p[2]);
 }
 
+/* A texture coordinate made safe to turn into an index: NaN and +-inf become
+ * 0, and repeat wraps into [0, 1) (so u * width stays far inside int);
+ * clamp limits to [0, 1] (texel clamps the neighbours). */
+static inline float safe_coord(float u, int clamp)
+{
+    if (!isfinite(u)) return 0.0f;
+    if (clamp) return u < 0.0f ? 0.0f : u > 1.0f ? 1.0f : u;
+    u -= floorf(u);
+    return u >= 0.0f && u < 1.0f ? u : 0.0f; /* u - floor(u) rounds to 1 for tiny negative u */
+}
+
+/* A world coordinate for the lattice of the solid textures: (int)floorf of a
+ * value beyond int, or of NaN, is undefined; past 2^24 a float has no
+ * fraction left, so the pattern has long stopped meaning anything there. */
+static inline float safe_world(float x)
+{
+    const float lim = 16777216.0f;
+    return x > -lim && x < lim ? x : x >= lim ? lim : x <= -lim ? -lim : 0.0f;
+}
+
 /* Bilinear at UV; v = 0 is the bottom row (the usual UV convention). */
 static vec3 bilinear(const texture *t, float u, float v)
 {
+    u = safe_coord(u, t->clamp);
+    v = safe_coord(v, t->clamp);
     float x = u * t->width - 0.5f, y = (1.0f - v) * t->height - 0.5f;
     float fx = floorf(x), fy = floorf(y);
     int x0 = (int)fx, y0 = (int)fy;
@@ -87,6 +154,7 @@ static float lattice(int x, int y, int z)
 
 float texture_noise(vec3 p)
 {
+    p = v3(safe_world(p.x), safe_world(p.y), safe_world(p.z));
     float fx = floorf(p.x), fy = floorf(p.y), fz = floorf(p.z);
     int x = (int)fx, y = (int)fy, z = (int)fz;
     float u = p.x - fx, v = p.y - fy, w = p.z - fz;
@@ -120,12 +188,13 @@ vec3 texture_sample(const texture *t, float u, float v, vec3 p)
     case RTRT_TEXTURE_IMAGE: return bilinear(t, u, v);
     case RTRT_TEXTURE_CHECKER: {
         /* a small offset keeps the cells off exact integer planes like a floor at 0 */
-        int k = (int)floorf(q.x + 1e-4f) + (int)floorf(q.y + 1e-4f) + (int)floorf(q.z + 1e-4f);
+        int k = (int)floorf(safe_world(q.x + 1e-4f)) + (int)floorf(safe_world(q.y + 1e-4f)) +
+                (int)floorf(safe_world(q.z + 1e-4f));
         return (k & 1) ? t->b : t->a;
     }
     case RTRT_TEXTURE_NOISE: return v3_lerp(t->a, t->b, texture_turbulence(q, 5));
     case RTRT_TEXTURE_MARBLE: {
-        float s = 0.5f + 0.5f * sinf(q.x * 3.14159265f + 8.0f * texture_turbulence(q, 5));
+        float s = 0.5f + 0.5f * sinf(safe_world(q.x) * 3.14159265f + 8.0f * texture_turbulence(q, 5));
         return v3_lerp(t->a, t->b, s * s * s);
     }
     }
@@ -134,6 +203,7 @@ vec3 texture_sample(const texture *t, float u, float v, vec3 p)
 
 vec3 texture_env(const texture *t, vec3 d)
 {
+    if (!isfinite(d.x) || !isfinite(d.y) || !isfinite(d.z)) d = v3(0, 1, 0);
     float u = 0.5f + atan2f(d.x, -d.z) * (0.5f / 3.14159265f);
     float v = 0.5f + asinf(d.y < -1 ? -1 : d.y > 1 ? 1 : d.y) * (1.0f / 3.14159265f);
     /* around in u, but never across a pole in v */

@@ -15,7 +15,13 @@ typedef struct texture {
     float scale;
 } texture;
 
-/* Loads an image into linear RGB (sRGB decoded for 8-bit files). 0 on success. */
+/* Image sizes refused before decoding: a side and the pixel count (3 floats
+ * a pixel: 768 MB at the cap). */
+#define TEXTURE_MAX_SIDE 32768
+#define TEXTURE_MAX_PIXELS (1 << 26)
+
+/* Loads an image into linear RGB (sRGB decoded for 8-bit files). 0 on success;
+ * otherwise *why says why (a regular file, sides 1..TEXTURE_MAX_SIDE). */
 int texture_load_image(texture *t, const char *path, const char **why);
 void texture_free(texture *t);
 /* Colour at UV (images) or at world point p (solid textures). */
