@@ -46,7 +46,7 @@ int bench_barrier_time(int threads, int episodes, int use_pthread, double *mean,
 {
     barrier rb;
     pthread_barrier_t pb;
-    barrier_init(&rb, (unsigned)threads, 0);
+    barrier_init(&rb, (unsigned)threads, (unsigned)threads, 0);
     pthread_barrier_init(&pb, NULL, (unsigned)threads);
     bar_run run = {use_pthread, &rb, &pb, episodes, malloc(sizeof(uint64_t) * (size_t)episodes)};
     pthread_t *tid = malloc(sizeof *tid * (size_t)threads);

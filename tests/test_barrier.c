@@ -30,7 +30,7 @@ static void *episode_thread(void *arg)
 static void run_episodes(int threads, int episodes, int spin)
 {
     episode_run r;
-    barrier_init(&r.b, (unsigned)threads, spin);
+    barrier_init(&r.b, (unsigned)threads, (unsigned)threads, spin);
     r.threads = threads;
     r.episodes = episodes;
     r.arrived = calloc((size_t)episodes, sizeof *r.arrived);

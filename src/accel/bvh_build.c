@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../core/memory.h"
 #include "../par/parallel_for.h"
 #include "../par/pool.h"
 #include "bvh.h"
@@ -27,7 +28,7 @@ static int node_vec_push(node_vec *nv, uint32_t *at)
 {
     if (nv->n == nv->cap) {
         uint32_t cap = nv->cap ? nv->cap * 2 : 64;
-        bvh_node *v = realloc(nv->v, (size_t)cap * sizeof *v);
+        bvh_node *v = mem_realloc(nv->v, (size_t)cap * sizeof *v);
         if (!v) return -1;
         nv->v = v;
         nv->cap = cap;
@@ -185,8 +186,8 @@ static int32_t top_rec(top_build *tb, uint32_t begin, uint32_t end, int depth)
 {
     if (tb->n == tb->cap) {
         uint32_t cap = tb->cap ? tb->cap * 2 : 64;
-        top_node *v = realloc(tb->nodes, (size_t)cap * sizeof *v);
-        uint32_t *t = realloc(tb->tasks, (size_t)cap * sizeof *t);
+        top_node *v = mem_realloc(tb->nodes, (size_t)cap * sizeof *v);
+        uint32_t *t = mem_realloc(tb->tasks, (size_t)cap * sizeof *t);
         if (v) tb->nodes = v;
         if (t) tb->tasks = t;
         if (!v || !t) return -1;
@@ -253,7 +254,7 @@ static int64_t splice(top_build *tb, node_vec *out, int32_t t, int depth)
 int bvh_build(bvh *b, const aabb *bounds, uint32_t n, struct pool *p)
 {
     memset(b, 0, sizeof *b);
-    builder bd = {bounds, malloc((size_t)n * sizeof(vec3) + 1), malloc((size_t)n * sizeof(uint32_t) + 1)};
+    builder bd = {bounds, mem_malloc((size_t)n * sizeof(vec3) + 1), mem_malloc((size_t)n * sizeof(uint32_t) + 1)};
     int rc = -1;
     node_vec out = {0};
     top_build tb = {0};
@@ -274,7 +275,7 @@ int bvh_build(bvh *b, const aabb *bounds, uint32_t n, struct pool *p)
         tb.grain = workers > 1 ? n / (uint32_t)(4 * workers) : n;
         if (tb.grain < 4096) tb.grain = 4096;
         if (top_rec(&tb, 0, n, 0) < 0) goto done;
-        tb.sub = calloc(tb.task_count, sizeof *tb.sub);
+        tb.sub = mem_calloc(tb.task_count, sizeof *tb.sub);
         if (!tb.sub) goto done;
         if (parallel_for(p, tb.task_count, top_task, &tb) || tb.failed) goto done;
         if (splice(&tb, &out, 0, 0) < 0) goto done;
@@ -289,20 +290,20 @@ int bvh_build(bvh *b, const aabb *bounds, uint32_t n, struct pool *p)
     rc = 0;
 done:
     if (tb.sub)
-        for (uint32_t i = 0; i < tb.task_count; i++) free(tb.sub[i].v);
-    free(tb.sub);
-    free(tb.nodes);
-    free(tb.tasks);
-    free(out.v);
-    free(bd.centroids);
-    free(bd.index);
+        for (uint32_t i = 0; i < tb.task_count; i++) mem_free(tb.sub[i].v);
+    mem_free(tb.sub);
+    mem_free(tb.nodes);
+    mem_free(tb.tasks);
+    mem_free(out.v);
+    mem_free(bd.centroids);
+    mem_free(bd.index);
     return rc;
 }
 
 void bvh_free(bvh *b)
 {
-    free(b->nodes);
-    free(b->prims);
+    mem_free(b->nodes);
+    mem_free(b->prims);
     memset(b, 0, sizeof *b);
 }
 

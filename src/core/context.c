@@ -7,6 +7,8 @@
 #include <unistd.h>
 
 #include "../par/pool.h"
+#include "cpu.h"
+#include "memory.h"
 
 const char *rtrt_status_string(rtrt_status status)
 {
@@ -30,15 +32,9 @@ rtrt_status ctx_fail(rtrt_context *ctx, rtrt_status code, const char *fmt, ...)
     return code;
 }
 
-int ctx_online_cores(void)
-{
-    long n = sysconf(_SC_NPROCESSORS_ONLN);
-    return n < 1 ? 1 : (int)n;
-}
-
 static rtrt_status ctx_start_pool(rtrt_context *ctx, int threads)
 {
-    if (threads == 0) threads = ctx_online_cores();
+    if (threads == 0) threads = cpu_online_cores();
     if (threads < 1 || threads > RTRT_MAX_THREADS)
         return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "thread count %d is outside 1..%d", threads,
                         RTRT_MAX_THREADS);
@@ -53,13 +49,13 @@ rtrt_status rtrt_context_create(const rtrt_context_desc *desc, rtrt_context **ou
 {
     rtrt_context_desc d = desc ? *desc : (rtrt_context_desc){0};
     *out = NULL;
-    rtrt_context *ctx = calloc(1, sizeof *ctx);
+    rtrt_context *ctx = mem_calloc(1, sizeof *ctx);
     if (!ctx) return RTRT_ERR_OUT_OF_MEMORY;
     ctx->barrier_spin = d.barrier_spin;
     rtrt_status st = ctx_start_pool(ctx, d.threads);
     if (st != RTRT_OK) {
         /* no context survives to carry the message: print nothing, return code */
-        free(ctx);
+        mem_free(ctx);
         return st;
     }
     *out = ctx;
@@ -70,7 +66,7 @@ void rtrt_context_destroy(rtrt_context *ctx)
 {
     if (!ctx) return;
     pool_destroy(ctx->pool);
-    free(ctx);
+    mem_free(ctx);
 }
 
 const char *rtrt_context_last_error(const rtrt_context *ctx) { return ctx ? ctx->error : ""; }

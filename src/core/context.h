@@ -26,7 +26,4 @@ static inline int ctx_cancel_requested(const rtrt_context *ctx)
 rtrt_status ctx_fail(rtrt_context *ctx, rtrt_status code, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 
-/* Number of online processors (at least 1). */
-int ctx_online_cores(void);
-
 #endif

@@ -1,9 +1,45 @@
-/* memory.c — aligned, overflow-checked allocation. */
+/* memory.c — aligned, overflow-checked allocation with a failure hook. */
 #include "memory.h"
 
+#include <stdatomic.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+
+/* The hook costs one relaxed load per allocation when unset; allocations
+ * are rare next to rays (none per frame in the steady state). */
+static atomic_long fail_from; /* 0: never fail */
+static atomic_long made;
+
+static int injected_failure(void)
+{
+    long n = atomic_fetch_add_explicit(&made, 1, memory_order_relaxed) + 1;
+    long f = atomic_load_explicit(&fail_from, memory_order_relaxed);
+    return f > 0 && n >= f;
+}
+
+void mem_debug_fail_from(long n)
+{
+    atomic_store(&made, 0);
+    atomic_store(&fail_from, n);
+}
+
+long mem_debug_count(void) { return atomic_load(&made); }
+
+void *mem_malloc(size_t size) { return injected_failure() ? NULL : malloc(size); }
+
+void *mem_calloc(size_t count, size_t size) { return injected_failure() ? NULL : calloc(count, size); }
+
+void *mem_realloc(void *p, size_t size) { return injected_failure() ? NULL : realloc(p, size); }
+
+char *mem_strdup(const char *s)
+{
+    size_t n = strlen(s) + 1;
+    char *d = mem_malloc(n);
+    return d ? memcpy(d, s, n) : NULL;
+}
+
+void mem_free(void *p) { free(p); }
 
 size_t mem_mul(size_t count, size_t size)
 {
@@ -19,6 +55,7 @@ void *mem_alloc_aligned(size_t count, size_t size, size_t align)
     /* aligned_alloc wants a size that is a multiple of the alignment */
     size_t rounded = (bytes + align - 1) & ~(align - 1);
     if (rounded < bytes) return NULL;
+    if (injected_failure()) return NULL;
     void *p = aligned_alloc(align, rounded);
     if (p) memset(p, 0, rounded);
     return p;

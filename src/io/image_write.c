@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "../core/context.h"
+#include "../core/memory.h"
 #include "../core/text.h"
 
 typedef struct tmpfile_out {
@@ -68,13 +69,13 @@ static int write_png(FILE *f, const uint8_t *rgba, int w, int h)
 static int write_ppm(FILE *f, const uint8_t *rgba, int w, int h)
 {
     fprintf(f, "P6\n%d %d\n255\n", w, h);
-    uint8_t *row = malloc(3 * (size_t)w);
+    uint8_t *row = mem_malloc(3 * (size_t)w);
     if (!row) return 0;
     for (int y = 0; y < h; y++) {
         for (int x = 0; x < w; x++) memcpy(row + 3 * x, rgba + 4 * ((size_t)y * w + x), 3);
         fwrite(row, 3, (size_t)w, f);
     }
-    free(row);
+    mem_free(row);
     return 1;
 }
 

@@ -7,7 +7,7 @@
 #include <sys/syscall.h>
 #include <unistd.h>
 
-#include "../core/context.h"
+#include "../core/cpu.h"
 
 static inline void cpu_relax(void)
 {
@@ -28,13 +28,13 @@ static void futex_wake_all(atomic_uint *word)
     syscall(SYS_futex, (unsigned *)word, FUTEX_WAKE_PRIVATE, INT_MAX, NULL, NULL, 0);
 }
 
-void barrier_init(barrier *b, unsigned count, int spin)
+void barrier_init(barrier *b, unsigned count, unsigned spinners, int spin)
 {
     atomic_init(&b->arrived, 0);
     atomic_init(&b->generation, 0);
     atomic_init(&b->sleepers, 0);
     b->count = count;
-    int oversubscribed = (int)count > ctx_online_cores();
+    int oversubscribed = (int)spinners > cpu_online_cores();
     /* Spinning only pays when every waiter has a core of its own: then the
      * release is seen within nanoseconds. Oversubscribed, a spinning waiter
      * steals the core from the thread everyone waits for. */

@@ -16,8 +16,12 @@ typedef struct barrier {
     int yields; /* sched_yield calls before sleeping */
 } barrier;
 
-/* spin <= 0 picks a default from count against the online cores. */
-void barrier_init(barrier *b, unsigned count, int spin);
+/* count parties, of which `spinners` wait by spinning (the others pass spin
+ * 0 to barrier_wait_spin and sleep at once, as the pool's master does).
+ * spin <= 0 picks a default from the spinners against the online cores:
+ * the master's sleeping arrival takes no core, so P workers on P cores
+ * still spin. */
+void barrier_init(barrier *b, unsigned count, unsigned spinners, int spin);
 void barrier_wait(barrier *b);
 /* The same with an explicit spin count: the pool's master passes 0, so it
  * never spins on a core that a worker needs. */

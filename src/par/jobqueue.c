@@ -1,6 +1,8 @@
 /* jobqueue.c — building the frame's job array for each schedule. */
 #include "jobqueue.h"
 
+#include "../core/memory.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,7 +16,7 @@ void jobq_init(jobq *q)
 
 void jobq_free(jobq *q)
 {
-    free(q->jobs);
+    mem_free(q->jobs);
     q->jobs = NULL;
     q->job_count = q->capacity = 0;
 }
@@ -23,7 +25,7 @@ static int jobq_push(jobq *q, uint32_t first, uint32_t count, uint32_t stride)
 {
     if (q->job_count == q->capacity) {
         uint32_t cap = q->capacity ? q->capacity * 2 : 256;
-        jobq_job *j = realloc(q->jobs, (size_t)cap * sizeof *j);
+        jobq_job *j = mem_realloc(q->jobs, (size_t)cap * sizeof *j);
         if (!j) return -1;
         q->jobs = j;
         q->capacity = cap;

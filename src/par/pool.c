@@ -3,6 +3,8 @@
 
 #include <stdlib.h>
 
+#include "../core/memory.h"
+
 typedef struct worker_start {
     pool *p;
     int index;
@@ -11,7 +13,7 @@ typedef struct worker_start {
 static void *worker_main(void *arg)
 {
     worker_start ws = *(worker_start *)arg;
-    free(arg);
+    mem_free(arg);
     pool *p = ws.p;
     for (unsigned k = 0;; k++) {
         barrier_wait(&p->bar);
@@ -25,22 +27,25 @@ static void *worker_main(void *arg)
 pool *pool_create(int threads, int barrier_spin)
 {
     if (threads < 1 || threads > RTRT_MAX_THREADS) return NULL;
-    pool *p = calloc(1, sizeof *p);
+    /* the barrier inside keeps its counters on their own cache lines */
+    pool *p = mem_alloc_aligned(1, sizeof *p, _Alignof(pool));
     if (!p) return NULL;
-    p->tids = calloc((size_t)threads, sizeof *p->tids);
+    p->tids = mem_calloc((size_t)threads, sizeof *p->tids);
     if (!p->tids) {
-        free(p);
+        mem_free_aligned(p);
         return NULL;
     }
-    barrier_init(&p->bar, (unsigned)threads + 1, barrier_spin);
+    /* the workers and the master; only the workers spin (the master passes
+     * spin 0: it never holds a core that a worker needs) */
+    barrier_init(&p->bar, (unsigned)threads + 1, (unsigned)threads, barrier_spin);
     pthread_attr_t attr;
     pthread_attr_init(&attr);
     pthread_attr_setstacksize(&attr, 1u << 20);
     for (int i = 0; i < threads; i++) {
-        worker_start *ws = malloc(sizeof *ws);
+        worker_start *ws = mem_malloc(sizeof *ws);
         if (ws) *ws = (worker_start){p, i};
         if (!ws || pthread_create(&p->tids[i], &attr, worker_main, ws) != 0) {
-            free(ws);
+            mem_free(ws);
             /* arrive in place of the workers that never started, so the
              * quit episode in pool_destroy can complete */
             for (int k = i; k < threads; k++) barrier_arrive(&p->bar);
@@ -89,6 +94,6 @@ void pool_destroy(pool *p)
         barrier_wait(&p->bar);
         for (int i = 0; i < p->threads; i++) pthread_join(p->tids[i], NULL);
     }
-    free(p->tids);
-    free(p);
+    mem_free(p->tids);
+    mem_free_aligned(p);
 }

@@ -68,7 +68,7 @@ static void fl_task(void *arg, int worker)
     fl_worker *me = &fl->w[worker];
     const rtrt_scene *scene = fl->r->scene;
     uint32_t nvol = scene->volumes_count;
-    rtrt_volume_style *styles = calloc(nvol + 1, sizeof *styles);
+    rtrt_volume_style *styles = mem_calloc(nvol + 1, sizeof *styles);
     if (!styles) return;
     camera_basis cam;
     uint64_t version = UINT64_MAX;
@@ -122,20 +122,20 @@ static void fl_task(void *arg, int worker)
         if (!atomic_load_explicit(&fl->stop, memory_order_relaxed))
             atomic_fetch_add_explicit(&me->passes, 1, memory_order_relaxed);
     }
-    free(styles);
+    mem_free(styles);
 }
 
 static void fl_free(struct frameless *fl)
 {
     if (!fl) return;
     if (fl->w)
-        for (int i = 0; i < fl->threads; i++) free(fl->w[i].chunks);
+        for (int i = 0; i < fl->threads; i++) mem_free(fl->w[i].chunks);
     mem_free_aligned(fl->w);
-    free(fl->order);
-    free((void *)fl->pixels);
-    free(fl->styles);
+    mem_free(fl->order);
+    mem_free((void *)fl->pixels);
+    mem_free(fl->styles);
     pthread_mutex_destroy(&fl->lock);
-    free(fl);
+    mem_free(fl);
 }
 
 rtrt_status rtrt_frameless_start(rtrt_renderer *r, const rtrt_frame_desc *f, float blend)
@@ -143,7 +143,7 @@ rtrt_status rtrt_frameless_start(rtrt_renderer *r, const rtrt_frame_desc *f, flo
     if (r->fl) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "frameless rendering is already running");
     if (!(blend >= 0.0f && blend < 1.0f)) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "blend must be in [0, 1)");
     rtrt_renderer_finish(r);
-    struct frameless *fl = calloc(1, sizeof *fl);
+    struct frameless *fl = mem_calloc(1, sizeof *fl);
     if (!fl) return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     pthread_mutex_init(&fl->lock, NULL);
     fl->r = r;
@@ -158,9 +158,9 @@ rtrt_status rtrt_frameless_start(rtrt_renderer *r, const rtrt_frame_desc *f, flo
         return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "degenerate camera");
     }
     size_t npx = (size_t)fl->width * fl->height;
-    fl->pixels = calloc(npx, sizeof *fl->pixels);
-    fl->order = malloc(npx * sizeof *fl->order);
-    fl->styles = calloc(r->scene->volumes_count + 1, sizeof *fl->styles);
+    fl->pixels = mem_calloc(npx, sizeof *fl->pixels);
+    fl->order = mem_malloc(npx * sizeof *fl->order);
+    fl->styles = mem_calloc(r->scene->volumes_count + 1, sizeof *fl->styles);
     fl->w = mem_alloc_aligned((size_t)fl->threads, sizeof *fl->w, 64);
     if (!fl->pixels || !fl->order || !fl->styles || !fl->w) {
         fl_free(fl);
@@ -181,7 +181,7 @@ rtrt_status rtrt_frameless_start(rtrt_renderer *r, const rtrt_frame_desc *f, flo
         atomic_init(&wk->seen_ns, 0);
         atomic_init(&wk->pixels, 0);
         atomic_init(&wk->passes, 0);
-        wk->chunks = malloc(sizeof(uint32_t) * (chunks / (uint32_t)fl->threads + 1));
+        wk->chunks = mem_malloc(sizeof(uint32_t) * (chunks / (uint32_t)fl->threads + 1));
         if (!wk->chunks) {
             fl_free(fl);
             return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");

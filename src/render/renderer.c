@@ -138,7 +138,8 @@ rtrt_status rtrt_renderer_create(rtrt_context *ctx, const rtrt_scene *scene, int
     *out = NULL;
     if (!scene->committed) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "scene is not committed");
     srgb_init();
-    rtrt_renderer *r = calloc(1, sizeof *r);
+    /* the job queues and progress counters inside sit on their own cache lines */
+    rtrt_renderer *r = mem_alloc_aligned(1, sizeof *r, _Alignof(rtrt_renderer));
     if (!r) return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     r->ctx = ctx;
     r->scene = scene;
@@ -148,7 +149,7 @@ rtrt_status rtrt_renderer_create(rtrt_context *ctx, const rtrt_scene *scene, int
         fs->r = r;
         jobq_init(&fs->queue);
         fs->ws = mem_alloc_aligned(RTRT_MAX_THREADS, sizeof(worker_stats), 64);
-        fs->styles = calloc(scene->volumes_count + 1, sizeof *fs->styles);
+        fs->styles = mem_calloc(scene->volumes_count + 1, sizeof *fs->styles);
         if (!fs->ws || !fs->styles) {
             rtrt_renderer_destroy(r);
             return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
@@ -171,12 +172,12 @@ void rtrt_renderer_destroy(rtrt_renderer *r)
     for (int i = 0; i < 2; i++) {
         jobq_free(&r->slot[i].queue);
         mem_free_aligned(r->slot[i].ws);
-        free(r->slot[i].styles);
-        free(r->slot[i].records);
+        mem_free(r->slot[i].styles);
+        mem_free(r->slot[i].records);
         mem_free_aligned(r->slot_rgba[i]);
     }
     fb_free(&r->fb);
-    free(r);
+    mem_free_aligned(r);
 }
 
 rtrt_status rtrt_renderer_resize(rtrt_renderer *r, int width, int height)
@@ -263,7 +264,7 @@ rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
     if (jobq_build(&fs->queue, r->fb.tile_count, p->threads, desc->schedule))
         return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid schedule");
     if (fs->queue.job_count > fs->records_cap) {
-        rtrt_job_record *rec = realloc(fs->records, fs->queue.job_count * sizeof *rec);
+        rtrt_job_record *rec = mem_realloc(fs->records, fs->queue.job_count * sizeof *rec);
         if (!rec) return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
         fs->records = rec;
         fs->records_cap = fs->queue.job_count;

@@ -3,6 +3,7 @@
  * metal column, two point lights and the two-hemisphere ambient. */
 #include <stdlib.h>
 
+#include "../core/memory.h"
 #include "scene.h"
 
 /* A tube around the trefoil knot, smooth-shaded. */
@@ -11,10 +12,13 @@ static rtrt_status add_knot(rtrt_scene *s, vec3 center, float scale, uint32_t ma
     enum { SEGS = 192, SIDES = 16 };
     const float tube = 0.42f;
     size_t nv = (size_t)SEGS * SIDES, nt = 2 * nv;
-    float *pos = malloc(nv * 3 * sizeof(float)), *nrm = malloc(nv * 3 * sizeof(float));
-    uint32_t *idx = malloc(nt * 3 * sizeof(uint32_t));
-    rtrt_status st = RTRT_ERR_OUT_OF_MEMORY;
-    if (!pos || !nrm || !idx) goto done;
+    float *pos = mem_malloc(nv * 3 * sizeof(float)), *nrm = mem_malloc(nv * 3 * sizeof(float));
+    uint32_t *idx = mem_malloc(nt * 3 * sizeof(uint32_t));
+    rtrt_status st = RTRT_OK;
+    if (!pos || !nrm || !idx) {
+        st = ctx_fail(s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory for the knot mesh");
+        goto done;
+    }
     for (int i = 0; i < SEGS; i++) {
         float t = 2.0f * 3.14159265f * (float)i / SEGS, h = 1e-3f;
 #define KNOT(u) v3(sinf(u) + 2.0f * sinf(2.0f * (u)), cosf(u) - 2.0f * cosf(2.0f * (u)), -sinf(3.0f * (u)))
@@ -42,9 +46,9 @@ static rtrt_status add_knot(rtrt_scene *s, vec3 center, float scale, uint32_t ma
         }
     st = rtrt_scene_add_mesh(s, pos, nrm, NULL, nv, idx, nt, mat);
 done:
-    free(pos);
-    free(nrm);
-    free(idx);
+    mem_free(pos);
+    mem_free(nrm);
+    mem_free(idx);
     return st;
 }
 

@@ -14,7 +14,7 @@ static int grow(void **items, uint32_t *count, uint32_t *cap, size_t elem, uint3
     if (*count + more <= *cap) return 0;
     uint32_t c = *cap ? *cap : 16;
     while (c < *count + more) c = c > PRIM_MAX_INDEX / 2 ? PRIM_MAX_INDEX : c * 2;
-    void *p = realloc(*items, (size_t)c * elem);
+    void *p = mem_realloc(*items, (size_t)c * elem);
     if (!p) return -1;
     *items = p;
     *cap = c;
@@ -55,7 +55,7 @@ static rtrt_status no_memory(rtrt_scene *s) { return ctx_fail(s->ctx, RTRT_ERR_O
 rtrt_status rtrt_scene_create(rtrt_context *ctx, rtrt_scene **out)
 {
     *out = NULL;
-    rtrt_scene *s = calloc(1, sizeof *s);
+    rtrt_scene *s = mem_calloc(1, sizeof *s);
     if (!s) return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     s->ctx = ctx;
     s->ambient = (rtrt_ambient){{0.16f, 0.18f, 0.22f}, {0.06f, 0.05f, 0.04f}, {0, 1, 0}};
@@ -68,28 +68,28 @@ rtrt_status rtrt_scene_create(rtrt_context *ctx, rtrt_scene **out)
 void rtrt_scene_destroy(rtrt_scene *s)
 {
     if (!s) return;
-    free(s->materials);
-    free(s->lights);
-    free(s->spheres);
-    free(s->triangles);
-    free(s->tri_shading);
-    free(s->normals);
-    free(s->uvs);
-    free(s->quads);
-    free(s->boxes);
-    free(s->discs);
-    free(s->cylinders);
-    free(s->planes);
-    free(s->volumes);
+    mem_free(s->materials);
+    mem_free(s->lights);
+    mem_free(s->spheres);
+    mem_free(s->triangles);
+    mem_free(s->tri_shading);
+    mem_free(s->normals);
+    mem_free(s->uvs);
+    mem_free(s->quads);
+    mem_free(s->boxes);
+    mem_free(s->discs);
+    mem_free(s->cylinders);
+    mem_free(s->planes);
+    mem_free(s->volumes);
     for (uint32_t i = 0; i < s->owned_volumes_count; i++) rtrt_volume_destroy(s->owned_volumes[i]);
     for (uint32_t i = 0; i < s->textures_count; i++) texture_free(&s->textures[i]);
-    free(s->textures);
+    mem_free(s->textures);
     texture_free(&s->env);
     texture_free(&s->env_ambient);
-    free(s->owned_volumes);
-    free(s->leaf_refs);
+    mem_free(s->owned_volumes);
+    mem_free(s->leaf_refs);
     bvh_free(&s->tree);
-    free(s);
+    mem_free(s);
 }
 
 rtrt_status rtrt_scene_add_material(rtrt_scene *s, const rtrt_material *m, uint32_t *id)
@@ -321,11 +321,11 @@ rtrt_status rtrt_scene_commit(rtrt_scene *s)
                    s->discs_count + s->cylinders_count + s->volumes_count;
     if (n64 > PRIM_MAX_INDEX) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "too many primitives");
     uint32_t n = (uint32_t)n64;
-    uint32_t *refs = malloc((size_t)n * sizeof *refs + 1);
-    aabb *bounds = malloc((size_t)n * sizeof *bounds + 1);
+    uint32_t *refs = mem_malloc((size_t)n * sizeof *refs + 1);
+    aabb *bounds = mem_malloc((size_t)n * sizeof *bounds + 1);
     if (!refs || !bounds) {
-        free(refs);
-        free(bounds);
+        mem_free(refs);
+        mem_free(bounds);
         return no_memory(s);
     }
     uint32_t k = 0;
@@ -345,19 +345,19 @@ rtrt_status rtrt_scene_commit(rtrt_scene *s)
         all = aabb_union(all, bounds[i]);
     }
     int rc = bvh_build(&s->tree, bounds, n, s->ctx->pool);
-    free(bounds);
+    mem_free(bounds);
     if (rc) {
-        free(refs);
+        mem_free(refs);
         return no_memory(s);
     }
-    s->leaf_refs = malloc((size_t)n * sizeof *s->leaf_refs + 1);
+    s->leaf_refs = mem_malloc((size_t)n * sizeof *s->leaf_refs + 1);
     if (!s->leaf_refs) {
-        free(refs);
+        mem_free(refs);
         bvh_free(&s->tree);
         return no_memory(s);
     }
     for (uint32_t i = 0; i < n; i++) s->leaf_refs[i] = refs[s->tree.prims[i]];
-    free(refs);
+    mem_free(refs);
     s->bounds = all;
     float extent = n ? v3_max_comp(v3_sub(all.hi, all.lo)) : 1.0f;
     s->epsilon = fmaxf(1e-4f * (isfinite(extent) ? extent : 1.0f), 1e-6f);

@@ -3,6 +3,7 @@
  * serves every isovalue and every MIP window without a rebuild. */
 #include <stdlib.h>
 
+#include "../core/memory.h"
 #include "../par/parallel_for.h"
 #include "volume.h"
 
@@ -46,7 +47,7 @@ rtrt_status volume_finish(rtrt_context *ctx, rtrt_volume *v)
         L->cells_per_block = cells;
         L->shift = __builtin_ctz((unsigned)cells);
         for (int a = 0; a < 3; a++) L->dims[a] = (v->dims[a] - 1 + cells - 1) / cells;
-        L->minmax = malloc(2 * sizeof(float) * (size_t)L->dims[0] * L->dims[1] * L->dims[2]);
+        L->minmax = mem_malloc(2 * sizeof(float) * (size_t)L->dims[0] * L->dims[1] * L->dims[2]);
         if (!L->minmax) return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory for macrocells");
         cells *= MACRO_RATIO_UP;
     }

@@ -56,7 +56,7 @@ rtrt_status volume_alloc(rtrt_context *ctx, const rtrt_volume_desc *desc, rtrt_v
         if (!(sp >= 0.0f) || !isfinite(sp) || (sp != 0.0f && sp < 1e-12f))
             return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "voxel spacing must be positive and finite");
     }
-    rtrt_volume *v = calloc(1, sizeof *v);
+    rtrt_volume *v = mem_calloc(1, sizeof *v);
     if (!v) return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     memcpy(v->dims, desc->dims, sizeof v->dims);
     v->type = desc->type;
@@ -70,7 +70,7 @@ rtrt_status volume_alloc(rtrt_context *ctx, const rtrt_volume_desc *desc, rtrt_v
     }
     size_t bytes = mem_mul(total, es);
     v->data = bytes == SIZE_MAX ? NULL : mem_alloc_aligned(total, es, 4096);
-    for (int a = 0; a < 3; a++) v->offset[a] = malloc((size_t)desc->dims[a] * sizeof(size_t));
+    for (int a = 0; a < 3; a++) v->offset[a] = mem_malloc((size_t)desc->dims[a] * sizeof(size_t));
     if (!v->data || !v->offset[0] || !v->offset[1] || !v->offset[2]) {
         rtrt_volume_destroy(v);
         return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "cannot allocate %zu bytes for a %dx%dx%d volume",
@@ -201,9 +201,9 @@ void rtrt_volume_destroy(rtrt_volume *v)
 {
     if (!v) return;
     mem_free_aligned(v->data);
-    for (int a = 0; a < 3; a++) free(v->offset[a]);
-    for (int l = 0; l < MACRO_LEVELS; l++) free(v->macro[l].minmax);
-    free(v);
+    for (int a = 0; a < 3; a++) mem_free(v->offset[a]);
+    for (int l = 0; l < MACRO_LEVELS; l++) mem_free(v->macro[l].minmax);
+    mem_free(v);
 }
 
 void rtrt_volume_info(const rtrt_volume *v, rtrt_volume_desc *desc, float *mn, float *mx, size_t *bytes)

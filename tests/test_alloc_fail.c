@@ -1,0 +1,128 @@
+/* test_alloc_fail.c — allocation-failure injection: for N = 1, 2, ... the
+ * N-th of rtrt's own allocations (and every later one) fails while a scene
+ * or a volume is loaded, committed and rendered, until a run needs fewer
+ * than N. Every run must end with an error status and a message, or with
+ * success; never a crash. Run under AddressSanitizer, the leak check at exit
+ * covers every failed run. (Allocations inside libraries — assimp, teem,
+ * libpng — are not counted: only the memory.h layer is hooked.) */
+#include <math.h>
+#include <unistd.h>
+
+#include "../src/core/memory.h"
+#include "check.h"
+#include "rtrt.h"
+
+typedef rtrt_status (*build_fn)(rtrt_context *ctx, rtrt_scene **s, rtrt_volume **v);
+
+static rtrt_status build_room(rtrt_context *ctx, rtrt_scene **s, rtrt_volume **v)
+{
+    (void)v;
+    return rtrt_scene_create_default(ctx, s);
+}
+
+static rtrt_status build_file(rtrt_context *ctx, rtrt_scene **s, rtrt_volume **v)
+{
+    (void)v;
+    rtrt_scene_settings set;
+    return rtrt_scene_load(ctx, RTRT_SOURCE_DIR "/scenes/still-life.json", s, &set);
+}
+
+/* A 24^3 ball of value 100 in a field of 0: a real isosurface. */
+static rtrt_status build_volume(rtrt_context *ctx, rtrt_scene **s, rtrt_volume **v)
+{
+    enum { N = 24 };
+    static uint8_t vox[N * N * N];
+    for (int z = 0; z < N; z++)
+        for (int y = 0; y < N; y++)
+            for (int x = 0; x < N; x++) {
+                float dx = x - 11.5f, dy = y - 11.5f, dz = z - 11.5f;
+                vox[(z * N + y) * N + x] = (uint8_t)(sqrtf(dx * dx + dy * dy + dz * dz) < 8.0f ? 100 : 0);
+            }
+    rtrt_volume_desc d = {{N, N, N}, RTRT_VOXEL_U8, {0.1f, 0.1f, 0.1f}};
+    rtrt_status st = rtrt_volume_create(ctx, &d, vox, v);
+    if (st) return st;
+    if ((st = rtrt_scene_create(ctx, s))) return st;
+    rtrt_volume_style style = {RTRT_VOLUME_ISOSURFACE, 1, {50.0f}, {{0.8f, 0.7f, 0.6f}}};
+    uint32_t id;
+    if ((st = rtrt_scene_add_volume(*s, *v, (rtrt_vec3){-1.2f, -1.2f, -1.2f}, &style, &id))) return st;
+    return rtrt_scene_add_light(*s, &(rtrt_light){RTRT_LIGHT_POINT, {3, 4, 5}, {0}, {1, 1, 1}});
+}
+
+/* One whole run: context, scene, commit, renderer, two frames, PNG. */
+static rtrt_status run_once(build_fn build, const char *png, char *msg, size_t msz)
+{
+    rtrt_context *ctx = NULL;
+    rtrt_scene *s = NULL;
+    rtrt_volume *v = NULL;
+    rtrt_renderer *r = NULL;
+    uint8_t *rgba = NULL;
+    msg[0] = 0;
+    rtrt_status st = rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    if (st) {
+        snprintf(msg, msz, "context: %s", rtrt_status_string(st)); /* no context to carry more */
+        return st;
+    }
+    rtrt_camera cam = {{0.3f, 1.5f, 5.0f}, {0, 0.5f, 0}, {0, 1, 0}, 50.0f};
+    rtrt_frame_desc f = {cam, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 2, 0, RTRT_AOV_DEPTH, 0};
+    if ((st = build(ctx, &s, &v))) goto done;
+    if ((st = rtrt_scene_commit(s))) goto done;
+    if ((st = rtrt_renderer_create(ctx, s, 40, 30, &r))) goto done;
+    if ((st = rtrt_render_frame(r, &f))) goto done;
+    f.accumulate = 1;
+    if ((st = rtrt_render_frame(r, &f))) goto done;
+    rgba = mem_malloc(4 * 40 * 30);
+    if (!rgba) {
+        st = RTRT_ERR_OUT_OF_MEMORY;
+        snprintf(msg, msz, "test buffer");
+        goto done;
+    }
+    rtrt_renderer_read_rgba(r, rgba);
+    st = rtrt_image_write(ctx, png, rgba, 40, 30);
+done:
+    if (st && !msg[0]) snprintf(msg, msz, "%s", rtrt_context_last_error(ctx));
+    mem_free(rgba);
+    rtrt_renderer_destroy(r);
+    rtrt_scene_destroy(s);
+    rtrt_volume_destroy(v);
+    rtrt_context_destroy(ctx);
+    return st;
+}
+
+static void inject(build_fn build, const char *what)
+{
+    char png[] = "/tmp/rtrt-alloc-XXXXXX.png";
+    int fd = mkstemps(png, 4);
+    CHECK(fd >= 0, "temp file");
+    close(fd);
+    char msg[1100];
+    mem_debug_fail_from(0);
+    CHECK(run_once(build, png, msg, sizeof msg) == RTRT_OK, "%s without injection: %s", what, msg);
+    long total = mem_debug_count();
+    CHECK(total > 10, "%s: only %ld allocations counted: is the hook wired?", what, total);
+    int failed = 0;
+    long n;
+    for (n = 1; n <= total + 1; n++) {
+        mem_debug_fail_from(n);
+        rtrt_status st = run_once(build, png, msg, sizeof msg);
+        long made = mem_debug_count();
+        if (made < n) {
+            /* no allocation failed in this run: it must have succeeded */
+            CHECK(st == RTRT_OK, "%s N=%ld: failed with nothing injected: %s", what, n, msg);
+            break;
+        }
+        failed++;
+        CHECK(st != RTRT_OK, "%s N=%ld of %ld: allocation failed but the run reported success", what, n, total);
+        CHECK(msg[0] != 0, "%s N=%ld: failure with no message", what, n);
+        if (st == RTRT_OK) break;
+    }
+    mem_debug_fail_from(0);
+    CHECK(failed >= total, "%s: %d failing runs for %ld allocations", what, failed, total);
+    printf("%s: %ld allocations, %d injected failures, each a clean error\n", what, total, failed);
+    unlink(png);
+}
+
+static void room(void) { inject(build_room, "default room"); }
+static void scene_file(void) { inject(build_file, "still-life scene file"); }
+static void volume(void) { inject(build_volume, "volume"); }
+
+TEST_MAIN({"room", room}, {"scene_file", scene_file}, {"volume", volume})
