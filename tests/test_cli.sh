@@ -132,6 +132,23 @@ render)
     printf 'x' >"$T/what.xyz123"
     expect_status 1 "unknown input type" render "$T/what.xyz123" -o "$T/bad.png"
     expect_status 1 "cannot open" render "$T/none.nii" -o "$T/bad.png"
+    # every schedule on 1 and 3 threads finishes and writes the same complete
+    # image (a hang fails here through timeout, not through ctest's limit)
+    expect_status 0 "" render -o "$T/sched-ref.png" --size 64x48 --threads 1 --quiet
+    for sch in linear linear:3 fixed:1 fixed:8 static; do
+        for th in 1 3; do
+            rm -f "$T/sched.png"
+            timeout -k 5 60 "$RTRT" render -o "$T/sched.png" --size 64x48 --threads $th --schedule $sch >"$T/out" 2>"$T/err"
+            st=$?
+            if [ "$st" = 124 ] || [ "$st" = 137 ]; then
+                echo "FAIL: render --schedule $sch --threads $th did not finish in 60 s"; fail=$((fail + 1)); continue
+            fi
+            check "render --schedule $sch --threads $th: $(cat "$T/err")" "$st" 0
+            [ "$(png_size "$T/sched.png")" = "64 48" ] && cmp -s "$T/sched.png" "$T/sched-ref.png" ||
+                { echo "FAIL: render --schedule $sch --threads $th: image missing or not the 1-thread image"; fail=$((fail + 1)); }
+            grep -q "$th threads\|$th thread" "$T/out" || { echo "FAIL: render --schedule $sch: summary line: $(cat "$T/out")"; fail=$((fail + 1)); }
+        done
+    done
     ;;
 bench)
     # the --json figures checked for their values, not only their names
