@@ -77,6 +77,47 @@ differs() { # differs A B: mean difference above 0.5 per channel
     d=$("$PNGDIFF" "$1" "$2" | sed 's/.*diff \([0-9.]*\).*/\1/')
     awk -v d="$d" 'BEGIN { exit !(d > 0.5) }'
 }
+# grab WID OUT.png: what the window shows on the X server (XGetImage
+# through libX11 with python3's ctypes; no X tool needed), written as PNG
+cat >"$T/grab.py" <<'PY'
+import ctypes, ctypes.util, struct, sys, zlib
+x = ctypes.CDLL(ctypes.util.find_library("X11") or "libX11.so.6")
+x.XOpenDisplay.restype = ctypes.c_void_p
+x.XOpenDisplay.argtypes = [ctypes.c_char_p]
+d = x.XOpenDisplay(None)
+if not d:
+    sys.exit("grab: cannot open the display")
+class Attr(ctypes.Structure):  # the start of XWindowAttributes, room for the rest
+    _fields_ = [("x", ctypes.c_int), ("y", ctypes.c_int), ("width", ctypes.c_int), ("height", ctypes.c_int),
+                ("border", ctypes.c_int), ("depth", ctypes.c_int), ("rest", ctypes.c_char * 512)]
+class Img(ctypes.Structure):  # the start of XImage
+    _fields_ = [("width", ctypes.c_int), ("height", ctypes.c_int), ("xoffset", ctypes.c_int), ("format", ctypes.c_int),
+                ("data", ctypes.POINTER(ctypes.c_ubyte)), ("byte_order", ctypes.c_int), ("unit", ctypes.c_int),
+                ("bit_order", ctypes.c_int), ("pad", ctypes.c_int), ("depth", ctypes.c_int), ("bpl", ctypes.c_int),
+                ("bpp", ctypes.c_int), ("rmask", ctypes.c_ulong), ("gmask", ctypes.c_ulong), ("bmask", ctypes.c_ulong)]
+x.XGetWindowAttributes.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.POINTER(Attr)]
+x.XGetImage.restype = ctypes.POINTER(Img)
+x.XGetImage.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.c_int, ctypes.c_int, ctypes.c_uint, ctypes.c_uint,
+                        ctypes.c_ulong, ctypes.c_int]
+a = Attr()
+if not x.XGetWindowAttributes(d, int(sys.argv[1]), ctypes.byref(a)):
+    sys.exit("grab: no such window")
+ip = x.XGetImage(d, int(sys.argv[1]), 0, 0, a.width, a.height, 0xFFFFFFFF, 2)  # ZPixmap
+if not ip:
+    sys.exit("grab: XGetImage failed")
+im = ip.contents
+if im.bpp != 32 or im.byte_order != 0 or (im.rmask, im.gmask, im.bmask) != (0xFF0000, 0xFF00, 0xFF):
+    sys.exit("grab: unexpected pixel layout (%d bpp, order %d)" % (im.bpp, im.byte_order))
+raw = ctypes.string_at(im.data, im.bpl * im.height)
+rows = b"".join(b"\0" + bytes(v for px in range(im.width) for v in (raw[y * im.bpl + 4 * px + 2],
+                raw[y * im.bpl + 4 * px + 1], raw[y * im.bpl + 4 * px])) for y in range(im.height))
+def chunk(kind, data):
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+with open(sys.argv[2], "wb") as f:
+    f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", im.width, im.height, 8, 2, 0, 0, 0)) +
+            chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b""))
+PY
+grab() { python3 "$T/grab.py" "$WID" "$T/$1" 2>"$T/grab.err" || bad "cannot grab the window: $(cat "$T/grab.err")"; }
 finish_view() { # finish_view: Escape, then the process must end with status 0
     key Escape
     i=0
@@ -107,9 +148,17 @@ room)
     shot e.png
     # back home: the accumulated image of the first view
     [ "$(colours "$T/e.png")" -gt 50 ] && ok || bad "reset view is blank"
+    # h shows the key overlay: drawn on the window, never into a screenshot
+    grab we.png
     key h
+    sleep 0.5
+    grab wf.png
     shot f.png
-    differs "$T/e.png" "$T/f.png" || ok # the overlay is drawn on the window, not into the screenshot
+    differs "$T/we.png" "$T/wf.png" && ok || bad "h drew no overlay on the window: $("$PNGDIFF" "$T/we.png" "$T/wf.png")"
+    differs "$T/e.png" "$T/f.png" && bad "the overlay got into the screenshot: $("$PNGDIFF" "$T/e.png" "$T/f.png")" || ok
+    # the window shows the rendered image itself (1:1 at this size) when the overlay is off
+    differs "$T/e.png" "$T/we.png" && bad "the window is not the screenshot's image: $("$PNGDIFF" "$T/e.png" "$T/we.png")" || ok
+    key h
     xdotool windowsize "$WID" 300 200
     sleep 1
     shot g.png
@@ -161,6 +210,17 @@ scripted)
     [ "$st" = 0 ] && ok || bad "--frames 5 exited $st: $(cat "$T/err")"
     [ "$(colours "$T/s.png")" -gt 50 ] && ok || bad "--screenshot image blank"
     grep -q "5 frames" "$T/out" && ok || bad "no frame count: $(cat "$T/out")"
+    # every schedule finishes its frames (a hang fails through timeout)
+    for sch in linear linear:3 fixed:1 fixed:8 static; do
+        rm -f "$T/sch.png"
+        (cd "$T" && timeout -k 5 30 "$RTRT" view --size 160x120 --threads 3 --schedule $sch --frames 4 --screenshot "$T/sch.png" >"$T/out" 2>"$T/err")
+        st=$?
+        if [ "$st" = 124 ] || [ "$st" = 137 ]; then
+            bad "view --schedule $sch did not finish 4 frames in 30 s"
+        else
+            [ "$st" = 0 ] && [ "$(colours "$T/sch.png")" -gt 50 ] && ok || bad "view --schedule $sch: status $st, $(cat "$T/err")"
+        fi
+    done
     (cd "$T" && "$RTRT" view --size 160x120 --benchmark-camera --frames 12 --json >"$T/out" 2>"$T/err")
     grep -q '"latency_ms_mean"' "$T/out" && grep -q '"fps_median"' "$T/out" && ok || bad "benchmark camera: $(cat "$T/out" "$T/err")"
     (cd "$T" && "$RTRT" view --size 160x120 --benchmark-camera --frames 40 --frameless >"$T/out" 2>"$T/err")
