@@ -14,7 +14,7 @@ enum opt_id {
     O_HELP, O_OUT, O_SIZE, O_THREADS, O_SCHEDULE, O_SPP, O_DEPTH, O_NO_SHADOWS, O_EYE, O_LOOK, O_UP, O_FOV,
     O_DIMS, O_TYPE, O_SPACING, O_ENDIAN, O_HEADER, O_ISO, O_ISO_COLOR, O_ISO_OPACITY, O_MIP, O_WINDOW, O_CLIP,
     O_NO_MACROCELLS, O_NO_BRICKING, O_AOV, O_FRAMES, O_WARMUP, O_JSON, O_TRACE, O_TILE_COSTS, O_ISO_SWEEP,
-    O_EPISODES, O_QUIET, O_NO_JOB_TIMING, O_SCREENSHOT, O_FRAMELESS, O_BLEND, O_BENCH_CAMERA, O_LOWRES
+    O_EPISODES, O_QUIET, O_NO_JOB_TIMING, O_SCREENSHOT, O_FRAMELESS, O_BLEND, O_BENCH_CAMERA, O_LOWRES, O_STRICT
 };
 
 #define ALL (CMD_RENDER | CMD_BENCH | CMD_VIEW)
@@ -68,6 +68,7 @@ static const opt options[] = {
     {"--benchmark-camera", O_BENCH_CAMERA, CMD_VIEW, NULL, "replay a fixed orbit, print per-frame ms and input latency"},
     {"--lowres", O_LOWRES, CMD_VIEW, NULL, "render at half resolution while the camera moves"},
     {"--no-job-timing", O_NO_JOB_TIMING, CMD_BENCH, NULL, "skip per-job clock reads (measures the cost of tracing)"},
+    {"--strict", O_STRICT, ALL | CMD_INFO, NULL, "a mesh file's texture that cannot be used is an error, not a warning"},
 };
 
 static const char *const command_usage[] = {
@@ -347,6 +348,7 @@ int cli_parse(int argc, char **argv, int first, int command, const char *name, c
         }
         case O_BENCH_CAMERA: o->benchmark_camera = 1; break;
         case O_LOWRES: o->lowres = 1; break;
+        case O_STRICT: o->strict = 1; break;
         }
         if (bad) {
             cli_error(o, "invalid value '%s' for %s (expected %s)", v, a, p->value);

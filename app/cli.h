@@ -55,6 +55,7 @@ typedef struct cli_options {
     int episodes;
     int quiet;
     int no_job_timing;
+    int strict; /* a mesh file's unusable texture is an error, not a warning */
     /* view */
     const char *screenshot;
     int frameless;

@@ -1,5 +1,6 @@
 /* setup.c — from parsed options to a context, a scene and a first frame. */
 #include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -18,6 +19,13 @@ static int is_volume_file(const cli_options *o)
 /* The palette for isosurfaces without --iso-color: skin, bone, then two accents. */
 static const rtrt_vec3 iso_palette[RTRT_MAX_ISOVALUES] = {
     {0.90f, 0.70f, 0.58f}, {0.95f, 0.93f, 0.86f}, {0.85f, 0.35f, 0.30f}, {0.35f, 0.55f, 0.90f}};
+
+/* A loader's warning, as the command's own line on stderr. */
+static void warn_line(void *user, const char *message)
+{
+    const cli_options *o = user;
+    fprintf(stderr, "rtrt %s: warning: %s\n", o->command_name, message);
+}
 
 static int fail(const cli_options *o, cli_setup *s, const char *what)
 {
@@ -122,7 +130,8 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
     } else if (rtrt_mesh_format_supported(o->input)) {
         /* a mesh alone: its own materials, a key light, a camera that frames it */
         if (rtrt_scene_create(s->ctx, &s->scene)) return fail(o, s, "cannot create a scene");
-        if (rtrt_scene_add_mesh_file(s->scene, o->input, NULL, UINT32_MAX) || rtrt_scene_commit(s->scene)) {
+        rtrt_mesh_load_desc md = {.strict = o->strict, .warn = warn_line, .warn_user = (void *)o};
+        if (rtrt_scene_load_mesh(s->scene, o->input, &md) || rtrt_scene_commit(s->scene)) {
             cli_error(o, "%s", rtrt_context_last_error(s->ctx));
             cli_setup_destroy(s);
             return EXIT_RUNTIME;

@@ -186,8 +186,29 @@ void rtrt_scene_count(const rtrt_scene *s, rtrt_scene_counts *out);
 /* Meshes from files through assimp (OBJ with MTL, PLY, glTF 2.0, STL, and
  * the other formats assimp reads). Materials in the file become rtrt
  * materials (diffuse/Phong), unless mat_override is not UINT32_MAX. The
- * 4x4 row-major transform (NULL: identity) is applied to the vertices. */
+ * 4x4 row-major transform (NULL: identity) is applied to the vertices, after
+ * the file's own node transforms. A texture the file names that cannot be
+ * read is left out with a warning on stderr (rtrt_scene_load_mesh: strict). */
 rtrt_status rtrt_scene_add_mesh_file(rtrt_scene *s, const char *path, const float *transform, uint32_t mat_override);
+
+/* The most triangles one mesh file may bring (after triangulation, over all
+ * node instances); a file claiming more is refused before rtrt allocates. */
+#define RTRT_MESH_MAX_TRIANGLES (1u << 25)
+
+/* How rtrt_scene_load_mesh reads a file; zero = defaults. */
+typedef struct rtrt_mesh_load_desc {
+    const float *transform;  /* 4x4 row-major applied after the file's node transforms; NULL = identity */
+    int override_material;   /* nonzero: every triangle gets `material` instead of the file's materials */
+    uint32_t material;
+    int strict;              /* nonzero: a texture the model names but rtrt cannot use (missing, unreadable,
+                              * embedded) is an error; 0 = render without it and warn */
+    void (*warn)(void *user, const char *message); /* one line, no newline; NULL = printed on stderr */
+    void *warn_user;
+} rtrt_mesh_load_desc;
+
+/* A mesh file as rtrt_scene_add_mesh_file reads it (which is this with the
+ * defaults and mat_override), with the descriptor's choices. */
+rtrt_status rtrt_scene_load_mesh(rtrt_scene *s, const char *path, const rtrt_mesh_load_desc *desc);
 /* Whether the file name's extension is a mesh format rtrt can read. */
 int rtrt_mesh_format_supported(const char *path);
 

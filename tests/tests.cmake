@@ -63,10 +63,27 @@ rtrt_test(test_shade CASES dielectric_energy schlick_vs_exact furnace glass spot
 rtrt_test(test_texture CASES image_sampling procedural scene)
 
 # Interrupts: SIGINT/SIGTERM cancel the frame, exit 130/143, no partial file.
+# The release build must stop within 2 s; sanitizers slow each tile 5-20x.
+if(RTRT_SANITIZE)
+  set(RTRT_STOP_LIMIT 15000)
+else()
+  set(RTRT_STOP_LIMIT 2000)
+endif()
 foreach(c render bench kill)
   add_test(NAME signals.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_signals.sh $<TARGET_FILE:rtrt> ${c})
-  set_tests_properties(signals.${c} PROPERTIES TIMEOUT 120 LABELS "threads" RUN_SERIAL TRUE ENVIRONMENT "${RTRT_TEST_ENV}")
+  set_tests_properties(signals.${c} PROPERTIES TIMEOUT 300 LABELS "threads" RUN_SERIAL TRUE
+    ENVIRONMENT "${RTRT_TEST_ENV};RTRT_STOP_LIMIT_MS=${RTRT_STOP_LIMIT}")
 endforeach()
 rtrt_test(test_cancel CASES mid_frame progress LABELS threads)
 rtrt_test(test_alloc_fail CASES room scene_file volume)
 target_compile_definitions(test_alloc_fail PRIVATE RTRT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# The mesh path: a missing texture (warning; --strict: error), node
+# transforms composed by rtrt, and (label slow: minutes, not in the
+# sanitizer suite) every model of Debian's assimp-testmodels rendered under
+# a timeout: none may crash, hang, or be refused without a one-line message.
+foreach(c missing_texture transforms suite)
+  add_test(NAME models.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_models.sh $<TARGET_FILE:rtrt> ${c})
+  set_tests_properties(models.${c} PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77 ENVIRONMENT "${RTRT_TEST_ENV}")
+endforeach()
+set_tests_properties(models.suite PROPERTIES TIMEOUT 900 LABELS "slow")

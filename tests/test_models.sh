@@ -1,0 +1,235 @@
+#!/bin/sh
+# test_models.sh — the mesh path against models from the wild.
+#
+#   test_models.sh RTRT suite             every model of Debian's assimp-testmodels
+#   test_models.sh RTRT missing_texture   a model whose texture is missing; --strict
+#   test_models.sh RTRT transforms        node transforms applied by rtrt itself
+#
+# suite: renders every model file the package ships (many malformed on
+# purpose) as a user would, tiny, one thread each, two at a time, each under
+# `timeout`. A model either renders (exit 0, an image written) or is refused
+# (exit 1 or 2 with exactly one line on stderr, "rtrt render: ..."). Anything
+# else fails the test: a signal (abort, crash), a timeout, a sanitizer report,
+# a refusal without a message or with more than one line. The counts are
+# printed; MODELS_TIMEOUT (seconds, default 20) and MODELS_JOBS (default 2)
+# may be set, e.g. for a sanitizer build. Skipped (77) without the package.
+set -u
+RTRT=$1
+CASE=$2
+T=${MODELS_TIMEOUT:-20}
+fail() { printf 'FAIL: %s\n' "$*" >&2; exit 1; }
+
+# One model: prints "STATUS<TAB>FILE<TAB>seconds<TAB>detail". Run by xargs.
+if [ "$CASE" = one ]; then
+    dir=$3
+    f=$4
+    n=$(printf '%s' "$f" | cksum | cut -d' ' -f1)
+    out=$dir/m$n.png
+    err=$dir/m$n.err
+    t0=$(date +%s.%N)
+    timeout -k 5 "$T" "$RTRT" render "$f" -o "$out" --size 16x12 --threads 1 --quiet 2>"$err" >/dev/null
+    rc=$?
+    t1=$(date +%s.%N)
+    secs=$(echo "$t0 $t1" | awk '{printf "%.2f", $2 - $1}')
+    lines=$(wc -l <"$err")
+    first=$(head -n 1 "$err" | cut -c1-300)
+    if grep -q -e 'Sanitizer' -e 'runtime error:' "$err"; then
+        st=SANITIZER
+        first=$(grep -m1 -e 'Sanitizer' -e 'runtime error:' "$err" | cut -c1-300)
+    elif [ $rc -eq 124 ] || [ $rc -eq 137 ]; then
+        st=TIMEOUT
+    elif [ $rc -ge 128 ]; then
+        st=SIGNAL$((rc - 128))
+    elif [ $rc -eq 0 ]; then
+        if [ -s "$out" ]; then st=RENDERED; else st=NOIMAGE; fi
+    elif [ $rc -eq 1 ] || [ $rc -eq 2 ]; then
+        # one line naming the problem, the last; a refusal never leaves an
+        # image behind. Lines a library prints itself before it (assimp's
+        # OpenDDL parser does) are tolerated and counted as NOISE.
+        ours=$(grep -c '^rtrt render: .' "$err")
+        if [ "$ours" -ne 1 ] || ! tail -n 1 "$err" | grep -q '^rtrt render: .'; then
+            st=BADMESSAGE
+            first="$lines lines: $(tr '\n' '|' <"$err" | cut -c1-300)"
+        elif [ -e "$out" ]; then
+            st=LEFTIMAGE
+        else
+            st=REFUSED
+            first=$(tail -n 1 "$err" | cut -c1-300)
+            [ "$lines" -eq 1 ] || first="NOISE $((lines - 1)) lines; $first"
+        fi
+    else
+        st=EXIT$rc
+    fi
+    rm -f "$out" "$err"
+    printf '%s\t%s\t%s\t%s\n' "$st" "$f" "$secs" "$first"
+    exit 0
+fi
+
+work=$(mktemp -d "${TMPDIR:-/tmp}/rtrt-models.XXXXXX") || fail "cannot make a scratch folder"
+trap 'rm -rf "$work"' EXIT
+trap 'exit 130' INT
+trap 'exit 143' TERM
+
+case "$CASE" in
+suite)
+    command -v dpkg >/dev/null 2>&1 && dpkg -L assimp-testmodels >/dev/null 2>&1 || {
+        echo "assimp-testmodels is not installed (apt-get install assimp-testmodels); skipped"
+        exit 77
+    }
+    # model files: everything the package ships except the textures, shaders,
+    # notes and side files the models refer to (MTL, glTF buffers); files of
+    # a type rtrt does not know are kept: refusing them is part of the test
+    dpkg -L assimp-testmodels | while IFS= read -r f; do [ -f "$f" ] && printf '%s\n' "$f"; done |
+        grep -v -i -E '\.(png|jpe?g|tga|bmp|dds|gif|tif|txt|md|mtl|bin|glsl|vert|frag|material|gz|skeleton)$' |
+        grep -v -i -E '/(readme|license|copying)[^/]*$' | grep -E '/[^/]+\.[^/.]+$' | sort >"$work/list"
+    total=$(wc -l <"$work/list")
+    [ "$total" -gt 300 ] || fail "only $total model files found in assimp-testmodels"
+    # file names with spaces are passed whole (one a line)
+    tr '\n' '\0' <"$work/list" | xargs -0 -n 1 -P "${MODELS_JOBS:-2}" sh "$0" "$RTRT" one "$work" >"$work/results"
+    [ "$(wc -l <"$work/results")" -eq "$total" ] || fail "$(wc -l <"$work/results") results for $total models"
+    rendered=$(grep -c '^RENDERED' "$work/results")
+    refused=$(grep -c '^REFUSED' "$work/results")
+    slow=$(sort -t "$(printf '\t')" -k3,3 -g -r "$work/results" | head -n 3 | awk -F '\t' '{printf "%s %ss; ", $2, $3}')
+    noisy=$(grep -c '	NOISE ' "$work/results")
+    echo "$total models: $rendered rendered, $refused refused ($noisy with library output before the message; slowest: $slow)"
+    if [ -n "${MODELS_RESULTS:-}" ]; then cp "$work/results" "$MODELS_RESULTS"; fi
+    bad=$(grep -v -e '^RENDERED' -e '^REFUSED' "$work/results")
+    if [ -n "$bad" ]; then
+        printf '%s\n' "$bad" >&2
+        fail "$(printf '%s\n' "$bad" | wc -l) models crashed, hung, or were refused without a one-line message"
+    fi
+    # the package's well-formed staples must render, or the counts mean little
+    for good in OBJ/box.obj PLY/cube.ply STL/Spider_ascii.stl glTF2/BoxTextured-glTF/BoxTextured.gltf; do
+        grep -q "^RENDERED	.*/$good	" "$work/results" || fail "$good did not render"
+    done
+    [ "$rendered" -ge 200 ] || fail "only $rendered models rendered"
+    ;;
+missing_texture)
+    cd "$work" || fail "cd"
+    # a 2x2 red texture, an uncompressed 24-bit TGA (stb_image reads it),
+    # written byte by byte so that the test needs no image tool
+    printf '\000\000\002\000\000\000\000\000\000\000\000\000\002\000\002\000\030\000' >red.tga
+    printf '\000\000\377\000\000\377\000\000\377\000\000\377' >>red.tga
+    quad='v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\n'
+    quad="${quad}usemtl m\nf 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n"
+    printf "mtllib lost.mtl\n$quad" >lost.obj
+    printf 'newmtl m\nKd 1 1 1\nmap_Kd C:\\Users\\artist\\textures\\wood.png\n' >lost.mtl
+    printf "mtllib found.mtl\n$quad" >found.obj
+    printf 'newmtl m\nKd 1 1 1\nmap_Kd red.tga\n' >found.mtl
+    # lenient (default): renders, one line on stderr naming the model and the file
+    "$RTRT" render lost.obj -o lost.png --size 32x32 --quiet 2>lost.err >/dev/null || fail "lost.obj: exit $?: $(cat lost.err)"
+    [ -s lost.png ] || fail "lost.obj: no image"
+    [ "$(wc -l <lost.err)" -eq 1 ] || fail "lost.obj: expected one warning line, got: $(cat lost.err)"
+    grep -q 'lost.obj' lost.err && grep -q 'wood.png' lost.err && grep -q -i 'texture' lost.err ||
+        fail "lost.obj: the warning names neither the model nor the texture: $(cat lost.err)"
+    # strict: an error naming both, no image
+    "$RTRT" render lost.obj -o strict.png --size 32x32 --quiet --strict 2>strict.err >/dev/null
+    rc=$?
+    [ $rc -eq 1 ] || fail "lost.obj --strict: exit $rc, expected 1: $(cat strict.err)"
+    [ ! -e strict.png ] || fail "lost.obj --strict: an image was written"
+    [ "$(wc -l <strict.err)" -eq 1 ] && grep -q 'lost.obj' strict.err && grep -q 'wood.png' strict.err ||
+        fail "lost.obj --strict: $(cat strict.err)"
+    # a texture that is there: no warning, strict or not, and it is used
+    "$RTRT" render found.obj -o found.png --size 32x32 --quiet --strict 2>found.err >/dev/null ||
+        fail "found.obj --strict: $(cat found.err)"
+    [ ! -s found.err ] || fail "found.obj: unexpected output on stderr: $(cat found.err)"
+    # the lost texture renders as the material's white, the found one red:
+    # the centre pixel of rtrt's PPM output, header "P6\n32 32\n255\n" (13 bytes)
+    "$RTRT" render found.obj -o found.ppm --size 32x32 --quiet 2>/dev/null || fail "found.obj: ppm"
+    "$RTRT" render lost.obj -o lost.ppm --size 32x32 --quiet 2>/dev/null || fail "lost.obj: ppm"
+    px() { od -A n -t u1 -j $((13 + (16 * 32 + 16) * 3)) -N 3 "$1" | tr -s ' ' | sed 's/^ //'; }
+    [ "$(head -c 13 found.ppm | tr '\n' ' ')" = "P6 32 32 255 " ] || fail "unexpected PPM header: $(head -c 13 found.ppm | od -c)"
+    set -- $(px found.ppm)
+    [ "$1" -gt 60 ] && [ "$2" -lt 20 ] && [ "$3" -lt 20 ] || fail "found.obj centre pixel $* is not red"
+    set -- $(px lost.ppm)
+    [ "$1" -gt 60 ] && [ "$2" -gt 60 ] && [ "$3" -gt 60 ] && [ $(($1 - $2)) -lt 20 ] ||
+        fail "lost.obj centre pixel $* is not the untextured grey-white"
+    ;;
+transforms)
+    cd "$work" || fail "cd"
+    # a COLLADA file whose one triangle sits under two nested nodes: the outer
+    # moves by (10, 0, 0), the inner scales by 2 along x; rtrt (not assimp's
+    # PreTransformVertices) composes them: outer * inner, so x = 10 + 2 * x0
+    cat >nested.dae <<'EOF'
+<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="meter" meter="1"/><up_axis>Y_UP</up_axis></asset>
+  <library_geometries>
+    <geometry id="tri" name="tri"><mesh>
+      <source id="tri-pos"><float_array id="tri-pos-a" count="9">0 0 0 1 0 0 0 1 0</float_array>
+        <technique_common><accessor source="#tri-pos-a" count="3" stride="3">
+          <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+        </accessor></technique_common></source>
+      <vertices id="tri-v"><input semantic="POSITION" source="#tri-pos"/></vertices>
+      <triangles count="1"><input semantic="VERTEX" source="#tri-v" offset="0"/><p>0 1 2</p></triangles>
+    </mesh></geometry>
+  </library_geometries>
+  <library_visual_scenes>
+    <visual_scene id="s">
+      <node id="outer"><translate>10 0 0</translate>
+        <node id="inner"><scale>2 1 1</scale><instance_geometry url="#tri"/></node>
+        <node id="twin"><translate>0 5 0</translate><instance_geometry url="#tri"/></node>
+      </node>
+    </visual_scene>
+  </library_visual_scenes>
+  <scene><instance_visual_scene url="#s"/></scene>
+</COLLADA>
+EOF
+    "$RTRT" info nested.dae --json >info.json 2>info.err || fail "info nested.dae: $(cat info.err)"
+    python3 - info.json <<'EOF' || fail "nested node transforms: $(cat info.json)"
+import json, sys
+d = json.load(open(sys.argv[1]))
+# the scaled triangle spans x 10..12, y 0..1; its translated twin x 10..11, y 5..6
+lo, hi = d["bounds"]
+want_lo, want_hi = [10, 0, 0], [12, 6, 0]
+ok = d["triangles"] == 2 and all(abs(a - b) < 1e-4 for a, b in zip(lo + hi, want_lo + want_hi))
+print("triangles", d["triangles"], "bounds", lo, hi)
+sys.exit(0 if ok else 1)
+EOF
+    # normals by the inverse transpose: a normal (1,1,1)/sqrt3 under a scale of
+    # (2,1,1) becomes (1,2,2)/3, not the (2,1,1)/sqrt6 the plain matrix gives;
+    # the normal AOV of a pixel inside the triangle tells which
+    cat >scaled.dae <<'EOF'
+<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="meter" meter="1"/><up_axis>Y_UP</up_axis></asset>
+  <library_geometries>
+    <geometry id="tri" name="tri"><mesh>
+      <source id="p"><float_array id="pa" count="9">0 0 0 1 0 0 0 1 0</float_array>
+        <technique_common><accessor source="#pa" count="3" stride="3">
+          <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+        </accessor></technique_common></source>
+      <source id="n"><float_array id="na" count="3">0.57735 0.57735 0.57735</float_array>
+        <technique_common><accessor source="#na" count="1" stride="3">
+          <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+        </accessor></technique_common></source>
+      <vertices id="v"><input semantic="POSITION" source="#p"/></vertices>
+      <triangles count="1"><input semantic="VERTEX" source="#v" offset="0"/>
+        <input semantic="NORMAL" source="#n" offset="1"/><p>0 0 1 0 2 0</p></triangles>
+    </mesh></geometry>
+  </library_geometries>
+  <library_visual_scenes>
+    <visual_scene id="s"><node id="scaled"><scale>2 1 1</scale><instance_geometry url="#tri"/></node></visual_scene>
+  </library_visual_scenes>
+  <scene><instance_visual_scene url="#s"/></scene>
+</COLLADA>
+EOF
+    "$RTRT" render scaled.dae -o scaled.png --size 16x16 --eye 0.6,0.3,5 --look 0.6,0.3,0 --aov normal --quiet \
+        2>scaled.err || fail "render scaled.dae: $(cat scaled.err)"
+    python3 - scaled-normal.pfm <<'EOF' || fail "normal under a non-uniform scale"
+import struct, sys
+d = open(sys.argv[1], "rb").read()
+magic, size, scale, data = d.split(b"\n", 3)
+w, h = map(int, size.split())
+px = struct.unpack("<%df" % (w * h * 3), data[: w * h * 12])
+i = (h // 2 * w + w // 2) * 3
+n = px[i : i + 3]
+print("normal", n)
+sys.exit(0 if all(abs(a - b) < 1e-3 for a, b in zip(n, (1 / 3, 2 / 3, 2 / 3))) else 1)
+EOF
+    ;;
+*)
+    fail "unknown case $CASE"
+    ;;
+esac
+echo "ok: $CASE"
