@@ -63,16 +63,9 @@ rtrt_test(test_shade CASES dielectric_energy schlick_vs_exact furnace glass spot
 rtrt_test(test_texture CASES image_sampling procedural scene)
 
 # Interrupts: SIGINT/SIGTERM cancel the frame, exit 130/143, no partial file.
-# The release build must stop within 2 s; sanitizers slow each tile 5-20x.
-if(RTRT_SANITIZE)
-  set(RTRT_STOP_LIMIT 15000)
-else()
-  set(RTRT_STOP_LIMIT 2000)
-endif()
 foreach(c render bench kill)
   add_test(NAME signals.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_signals.sh $<TARGET_FILE:rtrt> ${c})
-  set_tests_properties(signals.${c} PROPERTIES TIMEOUT 300 LABELS "threads" RUN_SERIAL TRUE
-    ENVIRONMENT "${RTRT_TEST_ENV};RTRT_STOP_LIMIT_MS=${RTRT_STOP_LIMIT}")
+  set_tests_properties(signals.${c} PROPERTIES TIMEOUT 120 LABELS "threads" RUN_SERIAL TRUE ENVIRONMENT "${RTRT_TEST_ENV}")
 endforeach()
 rtrt_test(test_cancel CASES mid_frame progress LABELS threads)
 rtrt_test(test_alloc_fail CASES room scene_file volume)
