@@ -197,6 +197,19 @@ static void base64(const unsigned char *in, size_t n, char *out)
     out[o] = '\0';
 }
 
+/* Warnings of a mesh load, collected instead of printed. */
+typedef struct warnings {
+    int count;
+    char last[256];
+} warnings;
+
+static void collect_warning(void *user, const char *message)
+{
+    warnings *w = user;
+    w->count++;
+    snprintf(w->last, sizeof w->last, "%s", message);
+}
+
 static void test_mesh_formats(void)
 {
     mkdir("scene_case", 0755);
@@ -262,11 +275,30 @@ static void test_mesh_formats(void)
                   sf.m.color.z);
         }
         rtrt_scene_destroy(ts);
-        write_text("scene_case/t.mtl", "newmtl g\nKd 1 1 1\nmap_Kd lost.png\n");
+        /* a texture the model names but that is missing: rendered without
+         * it and said once; strict makes it an error naming the file */
+        write_text("scene_case/t.mtl", "newmtl g\nKd 0.75 0.5 0.25\nmap_Kd lost.png\n");
         rtrt_scene_create(c2, &ts);
-        tst = rtrt_scene_add_mesh_file(ts, "scene_case/t.obj", NULL, UINT32_MAX);
-        CHECK(tst == RTRT_ERR_IO && strstr(rtrt_context_last_error(c2), "lost.png"), "missing map_Kd: %s",
-              rtrt_context_last_error(c2));
+        warnings w = {0, ""};
+        rtrt_mesh_load_desc md = {NULL, 0, 0, 0, collect_warning, &w};
+        tst = rtrt_scene_load_mesh(ts, "scene_case/t.obj", &md);
+        CHECK(tst == RTRT_OK && ts->textures_count == 0 && ts->triangles_count == 1, "missing map_Kd, lenient: %s (%u textures)",
+              rtrt_context_last_error(c2), ts->textures_count);
+        CHECK(w.count == 1 && strstr(w.last, "lost.png") && !strchr(w.last, '\n'), "missing map_Kd: %d warnings, '%s'",
+              w.count, w.last);
+        if (tst == RTRT_OK && ts->tri_shading_count == 1) {
+            const rtrt_material *mm = &ts->materials[ts->tri_shading[0].mat];
+            CHECK(mm->texture == 0 && mm->color.x == 0.75f && mm->color.y == 0.5f && mm->color.z == 0.25f,
+                  "without its map the material keeps Kd: texture %u colour %g %g %g", mm->texture, mm->color.x,
+                  mm->color.y, mm->color.z);
+        }
+        rtrt_scene_destroy(ts);
+        rtrt_scene_create(c2, &ts);
+        md.strict = 1;
+        w.count = 0;
+        tst = rtrt_scene_load_mesh(ts, "scene_case/t.obj", &md);
+        CHECK(tst == RTRT_ERR_IO && strstr(rtrt_context_last_error(c2), "lost.png") && w.count == 0,
+              "missing map_Kd, strict: %s, '%s', %d warnings", rtrt_status_string(tst), rtrt_context_last_error(c2), w.count);
         rtrt_scene_destroy(ts);
         rtrt_context_destroy(c2);
     }
