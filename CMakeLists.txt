@@ -77,3 +77,4 @@ endif()
 
 enable_testing()
 include(tests/tests.cmake)
+include(tests/fuzz/fuzz.cmake)

@@ -4,7 +4,7 @@ BUILD    ?= build
 JOBS     ?= $(shell nproc 2>/dev/null || echo 2)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps deps-test run test test-release test-asan test-tsan bench clean
+.PHONY: all deps deps-test run test test-release test-asan test-tsan bench clean fuzz fuzz-build test-fuzz
 
 # Builds the release tool and the large-mesh scene's generated knot.
 all: deps scenes/meshes/knot-1m.ply
@@ -23,7 +23,7 @@ run: all
 
 # The whole suite: release build, then AddressSanitizer + UBSan over every
 # test, then ThreadSanitizer over the threaded core (queue, barrier, renderer).
-test: deps-test test-release test-asan test-tsan
+test: deps-test test-release test-asan test-tsan test-fuzz
 	@echo "make test: all suites passed"
 
 test-release: deps-test scenes/meshes/knot-1m.ply
@@ -42,6 +42,32 @@ test-tsan: deps-test
 	@cmake --build $(BUILD)-tsan -j $(JOBS)
 	cd $(BUILD)-tsan && TSAN_OPTIONS=halt_on_error=1 ctest --output-on-failure -j $(JOBS) -L threads
 
+# libFuzzer harnesses for every parser (tests/fuzz, clang only; skipped with
+# a message without clang's libFuzzer). test-fuzz: each harness over its
+# checked-in corpus plus 10 s of fresh inputs (ctest label "fuzz"); fuzz:
+# each for FUZZ_SECONDS (default 60), one after another, new inputs kept in
+# $(BUILD)-fuzz/corpus-NAME.
+FUZZ_SECONDS ?= 60
+FUZZ_HARNESSES = scene nrrd nifti raw mesh texture plot simulate cli
+
+fuzz-build:
+	@if ! command -v clang >/dev/null 2>&1; then echo "fuzz: no clang (Debian: clang), harnesses skipped"; exit 0; fi; \
+	CC=clang cmake -S . -B $(BUILD)-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRTRT_SANITIZE=address,undefined \
+		-DRTRT_FUZZ=ON >/dev/null && \
+	if grep -q '^RTRT_HAVE_LIBFUZZER:INTERNAL=1' $(BUILD)-fuzz/CMakeCache.txt; then \
+		cmake --build $(BUILD)-fuzz -j $(JOBS) --target $(addprefix fuzz_,$(FUZZ_HARNESSES)); \
+	else echo "fuzz: clang cannot link -fsanitize=fuzzer, harnesses skipped"; fi
+
+test-fuzz: fuzz-build
+	@if [ -x $(BUILD)-fuzz/fuzz_scene ]; then cd $(BUILD)-fuzz && ctest --output-on-failure -j $(JOBS) -L fuzz; fi
+
+fuzz: fuzz-build
+	@for h in $(FUZZ_HARNESSES); do \
+		mkdir -p $(BUILD)-fuzz/corpus-$$h && \
+		(cd $(BUILD)-fuzz && FUZZ_WORK=corpus-$$h nice sh ../tests/fuzz/run_fuzz.sh ./fuzz_$$h \
+			../tests/fuzz/corpus/$$h $(FUZZ_SECONDS)) || exit 1; \
+	done
+
 # The large-mesh scene's 1,048,576-triangle knot is generated, not shipped.
 scenes/meshes/knot-1m.ply: scripts/trefoil_mesh.py
 	python3 scripts/trefoil_mesh.py $@.tmp 4096 128 && mv $@.tmp $@
@@ -50,4 +76,4 @@ bench: all
 	sh bench/run_all.sh
 
 clean:
-	rm -rf $(BUILD) $(BUILD)-asan $(BUILD)-tsan
+	rm -rf $(BUILD) $(BUILD)-asan $(BUILD)-tsan $(BUILD)-fuzz

@@ -342,7 +342,14 @@ static rtrt_status load_nrrd(rtrt_context *ctx, const char *path, int no_brickin
     const char *why = NULL;
     int pfd = io_open_regular(path, &why, NULL);
     if (pfd < 0) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open: %s", path, why);
+    /* teem leaks its parse state on some malformed magic lines (found by
+     * fuzzing: "NRRD000nan4"); the magic is one fixed line, checked here */
+    char magic[10] = {0};
+    ssize_t got = read(pfd, magic, 9);
     close(pfd);
+    if (got < 9 || memcmp(magic, "NRRD000", 7) != 0 || magic[7] < '1' || magic[7] > '5' ||
+        (magic[8] != '\n' && magic[8] != '\r'))
+        return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: not a NRRD file (no NRRD0001..NRRD0005 magic line)", path);
     Nrrd *n = nrrdNew();
     /* teem reads the header and leaves the data file open at the voxels; raw
      * and gzip data are then mapped or streamed into bricks by us, so the

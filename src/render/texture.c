@@ -17,6 +17,13 @@ static float srgb_to_linear(float c)
     return c <= 0.04045f ? c / 12.92f : powf((c + 0.055f) / 1.055f, 2.4f);
 }
 
+/* stb_image's reason for a failure: Debian's build sometimes leaves it empty. */
+static const char *stb_why(void)
+{
+    const char *r = stbi_failure_reason();
+    return r && *r ? r : "corrupt or unsupported image";
+}
+
 /* The file must be a regular file, and its header's size within the caps
  * before a pixel is decoded: stb_image would allocate what a 60-byte header
  * claims (100000 x 100000), and a width of 0 divides by zero in lookups. */
@@ -32,7 +39,7 @@ static FILE *open_image(const char *path, const char **why)
     }
     int w = 0, h = 0, n = 0;
     if (!stbi_info_from_file(f, &w, &h, &n)) {
-        *why = stbi_failure_reason() ? stbi_failure_reason() : "unknown image format";
+        *why = stb_why();
         fclose(f);
         return NULL;
     }
@@ -60,7 +67,7 @@ int texture_load_image(texture *t, const char *path, const char **why)
         float *px = stbi_loadf_from_file(f, &w, &h, &n, 3);
         fclose(f);
         if (!px) {
-            *why = stbi_failure_reason();
+            *why = stb_why();
             return -1;
         }
         t->rgb = px; /* stb_image's allocation is plain malloc */
@@ -68,7 +75,7 @@ int texture_load_image(texture *t, const char *path, const char **why)
         unsigned char *px = stbi_load_from_file(f, &w, &h, &n, 3);
         fclose(f);
         if (!px) {
-            *why = stbi_failure_reason();
+            *why = stb_why();
             return -1;
         }
         t->rgb = malloc(sizeof(float) * 3 * (size_t)w * h);
