@@ -40,7 +40,7 @@ static void test_dielectric_energy(void)
     rtrt_scene_set_background(s, (rtrt_vec3){1, 0, 0});
     CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
     trace_ctx tc = {s, NULL, 0};
-    shade_settings ss = {2, 1};
+    shade_settings ss = {2, 1, s->background}; /* the frame's snapshot of it */
     int tir = 0, cases = 0;
     double worst_sum = 0, worst_fresnel = 0;
     for (int side = 0; side < 2; side++) /* 0: from the air above, 1: from inside the glass below */
@@ -257,6 +257,7 @@ static void test_spot_and_polished(void)
     rtrt_scene_set_background(s, (rtrt_vec3){1, 1, 1});
     rtrt_scene_commit(s);
     tc.scene = s;
+    ss.background = s->background;
     ray steep = ray_make(v3(0, 1, 0), v3(0, -1, 0), 0, INFINITY);
     ray graze = ray_make(v3(0, 0.05f, 0), v3_norm(v3(1, -0.02f, 0)), 0, INFINITY);
     vec3 a = shade_trace(&tc, &ss, &steep, 0, 1, 0, NULL), b = shade_trace(&tc, &ss, &graze, 0, 1, 0, NULL);

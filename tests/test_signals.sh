@@ -15,6 +15,9 @@ check() { # check "what" CONDITION-STATUS
     if [ "$2" = 0 ]; then pass=$((pass + 1)); else echo "FAIL: $1"; fail=$((fail + 1)); fi
 }
 now_ms() { date +%s%3N; }
+# how soon a cancelled run must be gone; sanitizer builds run a tile many
+# times slower, so their ctest entries allow more
+LIMIT=${RTRT_STOP_LIMIT_MS:-2000}
 
 # interrupt SIG WANT_STATUS args... : starts rtrt, waits until it is busy
 # rendering (1 s), sends SIG, expects the status within 2 s and no output.
@@ -30,19 +33,19 @@ interrupt() {
     fi
     t0=$(now_ms)
     kill -"$sig" $pid
-    # wait, but never past 10 s: a hang is a failure, not a stuck test
+    # wait, but not for ever: a hang is a failure, not a stuck test
     n=0
-    while kill -0 $pid 2>/dev/null && [ $n -lt 100 ]; do sleep 0.1; n=$((n + 1)); done
+    while kill -0 $pid 2>/dev/null && [ $n -lt $((LIMIT / 100 + 50)) ]; do sleep 0.1; n=$((n + 1)); done
     if kill -0 $pid 2>/dev/null; then
         kill -9 $pid
-        check "rtrt $* still running 10 s after SIG$sig" 1
+        check "rtrt $* still running $((LIMIT / 1000 + 5)) s after SIG$sig" 1
         return
     fi
     wait $pid
     st=$?
     t1=$(now_ms)
     check "rtrt $* after SIG$sig: status $st, expected $want" $([ "$st" = "$want" ]; echo $?)
-    check "rtrt $* took $((t1 - t0)) ms to stop after SIG$sig (limit 2000)" $([ $((t1 - t0)) -lt 2000 ]; echo $?)
+    check "rtrt $* took $((t1 - t0)) ms to stop after SIG$sig (limit $LIMIT)" $([ $((t1 - t0)) -lt "$LIMIT" ]; echo $?)
     left=$(ls "$T" | grep '^out' || true)
     check "rtrt $* after SIG$sig left files: $left" $([ -z "$left" ]; echo $?)
     check "rtrt $* after SIG$sig said so on stderr" $(grep -Eq "interrupted|cancelled" "$T/err"; echo $?)

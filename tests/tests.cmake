@@ -80,3 +80,9 @@ foreach(c missing_texture transforms suite)
   set_tests_properties(models.${c} PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77 ENVIRONMENT "${RTRT_TEST_ENV}")
 endforeach()
 set_tests_properties(models.suite PROPERTIES TIMEOUT 900 LABELS "slow")
+
+# Hostile inputs to the tool (huge claims in tiny files, 64-bit overflowing
+# dims, a 100000x100000 PNG header, 10^5 nested arrays, /dev/zero, a
+# directory): each a one-line refusal within a time and memory bound.
+add_test(NAME hostile.inputs COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_hostile.sh $<TARGET_FILE:rtrt>)
+set_tests_properties(hostile.inputs PROPERTIES TIMEOUT 300)

@@ -16,6 +16,7 @@
 #include "../../src/core/vec.h"
 #include "../../src/par/jobqueue.h"
 #include "../cli.h"
+#include "../interrupt.h"
 #include "../json_out.h"
 
 #define MAX_SAMPLES 256
@@ -399,6 +400,9 @@ static int count_threads(void)
     int n = 0;
     for (struct dirent *e; (e = readdir(d));) n += e->d_name[0] != '.';
     closedir(d);
+#ifdef __SANITIZE_THREAD__
+    n -= 1; /* ThreadSanitizer's own background thread lives to the end */
+#endif
     return n;
 }
 
@@ -421,6 +425,10 @@ int rtrt_view_main(int argc, char **argv)
     const char *drv = getenv("RTRT_VIEW_RENDERER");
     SDL_SetHint(SDL_HINT_RENDER_DRIVER, drv && *drv ? drv : "software");
     SDL_SetHint(SDL_HINT_FRAMEBUFFER_ACCELERATION, "0");
+    /* our SIGINT/SIGTERM handlers, not SDL's quit event: an interrupted
+     * viewer cancels its frame and exits 130/143 like every other command */
+    SDL_SetHint(SDL_HINT_NO_SIGNAL_HANDLERS, "1");
+    interrupt_install();
     if (SDL_Init(SDL_INIT_VIDEO) != 0) {
         fprintf(stderr, "rtrt view: cannot open the display: %s\n", SDL_GetError());
         return EXIT_RUNTIME;
@@ -477,7 +485,7 @@ int rtrt_view_main(int argc, char **argv)
                 if (!handle_event(&vw, &e)) running = 0;
             } while (running && SDL_PollEvent(&e));
         }
-        if (!running) break;
+        if (!running || interrupt_signal()) break;
         if (o.benchmark_camera) {
             /* a fixed path: swing 20 degrees either way, as if dragged */
             vw.cam.yaw = vw.home.yaw + 0.35f * sinf(0.06f * (float)bench_step++);
@@ -603,6 +611,10 @@ done:
     if (vw.win) SDL_DestroyWindow(vw.win);
     cli_setup_destroy(&s);
     SDL_Quit();
+    if (interrupt_signal()) {
+        fprintf(stderr, "rtrt view: interrupted by signal %d\n", interrupt_signal());
+        rc = interrupt_exit_code();
+    }
     /* every worker must be gone: the pool joins them in cli_setup_destroy */
     int left = count_threads();
     if (left > 1) {

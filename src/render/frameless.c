@@ -26,7 +26,7 @@ struct frameless {
     int width, height, threads;
     float blend;
     shade_settings shade;
-    pthread_mutex_t lock; /* guards cam, styles, version */
+    pthread_mutex_t lock; /* guards cam, shade, styles, version */
     camera_basis cam;
     rtrt_volume_style *styles;
     uint64_t version;
@@ -71,6 +71,7 @@ static void fl_task(void *arg, int worker)
     rtrt_volume_style *styles = mem_calloc(nvol + 1, sizeof *styles);
     if (!styles) return;
     camera_basis cam;
+    shade_settings shade = {0};
     uint64_t version = UINT64_MAX;
     trace_ctx tc = {scene, styles, 0};
     uint32_t pass = 0;
@@ -85,6 +86,7 @@ static void fl_task(void *arg, int worker)
             pthread_mutex_lock(&fl->lock);
             if (fl->version != version) {
                 cam = fl->cam;
+                shade = fl->shade;
                 memcpy(styles, fl->styles, nvol * sizeof *styles);
                 version = fl->version;
             }
@@ -94,7 +96,7 @@ static void fl_task(void *arg, int worker)
             for (uint32_t k = first; k < last; k++) {
                 uint32_t idx = fl->order[k];
                 int x = (int)(idx % (uint32_t)fl->width), y = (int)(idx / (uint32_t)fl->width);
-                vec3 col = render_pixel(&cam, &fl->shade, &tc, x, y, pass, NULL);
+                vec3 col = render_pixel(&cam, &shade, &tc, x, y, pass, NULL);
                 if (fl->blend > 0.0f) {
                     uint32_t old = atomic_load_explicit(&fl->pixels[idx], memory_order_relaxed);
                     float a = 1.0f - fl->blend;
@@ -151,7 +153,7 @@ rtrt_status rtrt_frameless_start(rtrt_renderer *r, const rtrt_frame_desc *f, flo
     fl->height = r->fb.height;
     fl->threads = r->ctx->pool->threads;
     fl->blend = blend;
-    fl->shade = (shade_settings){f->max_depth > 0 ? f->max_depth : 4, !f->no_shadows};
+    fl->shade = (shade_settings){f->max_depth > 0 ? f->max_depth : 4, !f->no_shadows, r->scene->background};
     atomic_init(&fl->stop, 0);
     if (camera_setup(&f->camera, fl->width, fl->height, &fl->cam)) {
         fl_free(fl);
@@ -210,6 +212,7 @@ uint64_t rtrt_frameless_update(rtrt_renderer *r, const rtrt_camera *camera)
     if (camera_setup(camera, fl->width, fl->height, &cb)) return fl->version;
     pthread_mutex_lock(&fl->lock);
     fl->cam = cb;
+    fl->shade.background = r->scene->background;
     for (uint32_t v = 0; v < r->scene->volumes_count; v++) fl->styles[v] = r->scene->volumes[v].style;
     uint64_t v = ++fl->version;
     pthread_mutex_unlock(&fl->lock);

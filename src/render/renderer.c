@@ -104,16 +104,17 @@ static void render_task(void *arg, int worker)
     for (int j; (j = jobq_claim(&fs->queue, worker, &claimed)) >= 0;) {
         const jobq_job *job = &fs->queue.jobs[j];
         uint64_t t0 = timed ? clock_now_ns() : 0;
-        /* a static job is a whole share of the frame: report and honour a
-         * cancel every few tiles there, once a job elsewhere */
-        uint32_t step = job->count > 64 ? 16 : job->count, pending = 0;
+        /* progress is added every 16 tiles (a static job is a whole share of
+         * the frame); a cancel is honoured after any tile: a relaxed load of
+         * a line nobody writes until then costs nothing next to a tile */
+        uint32_t pending = 0;
         for (uint32_t k = 0; k < job->count; k++) {
             render_tile(fs, &tc, job->first + k * job->stride);
-            if (++pending == step) {
+            if (++pending == 16) {
                 atomic_fetch_add_explicit(&fs->tiles_done, pending, memory_order_relaxed);
                 pending = 0;
-                if (ctx_cancel_requested(ctx)) break;
             }
+            if (ctx_cancel_requested(ctx)) break;
         }
         if (pending) atomic_fetch_add_explicit(&fs->tiles_done, pending, memory_order_relaxed);
         uint64_t t1 = timed ? clock_now_ns() : 0;
@@ -259,7 +260,7 @@ rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
     if ((desc->aovs & ~(RTRT_AOV_DEPTH | RTRT_AOV_NORMAL)) != 0)
         return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "unknown AOV bits 0x%x", desc->aovs);
     if (desc->aovs && fb_ensure_aovs(&r->fb)) return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory for AOVs");
-    fs->shade = (shade_settings){fs->desc.max_depth, !desc->no_shadows};
+    fs->shade = (shade_settings){fs->desc.max_depth, !desc->no_shadows, r->scene->background};
     fs->threads = p->threads;
     if (jobq_build(&fs->queue, r->fb.tile_count, p->threads, desc->schedule))
         return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid schedule");

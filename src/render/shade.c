@@ -164,7 +164,7 @@ vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, flo
             aov->depth = INFINITY;
             aov->normal = v3s(0.0f);
         }
-        return s->env.rgb ? texture_env(&s->env, r->d) : s->background;
+        return s->env.rgb ? texture_env(&s->env, r->d) : ss->background;
     }
     surface sf;
     scene_surface(tc, r, &h, &sf);

@@ -6,9 +6,12 @@
 
 #include "../scene/scene.h"
 
+/* Per-frame shading state: a snapshot taken when the frame is submitted, so
+ * nothing a user changes on the scene mid-frame is read by the workers. */
 typedef struct shade_settings {
     int max_depth;
     int shadows;
+    vec3 background; /* colour of rays that leave the scene (without an environment map) */
 } shade_settings;
 
 /* Branches whose weight falls below this are pruned (the seed's ~2 %). */

@@ -2,6 +2,7 @@
  * on every primitive; image textures follow the UVs the surface provides. */
 #include "texture.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stb/stb_image.h>
 #include <stdio.h>
@@ -38,7 +39,19 @@ static FILE *open_image(const char *path, const char **why)
         return NULL;
     }
     int w = 0, h = 0, n = 0;
-    if (!stbi_info_from_file(f, &w, &h, &n)) {
+    /* stb_image refuses a huge PNG header in stbi_info, but then tries every
+     * other format and reports the last one's "unknown image type": read
+     * the PNG's own size so the message says what is wrong */
+    unsigned char sig[24];
+    if (fread(sig, 1, sizeof sig, f) == sizeof sig && memcmp(sig, "\x89PNG\r\n\x1a\n", 8) == 0 &&
+        memcmp(sig + 12, "IHDR", 4) == 0) {
+        unsigned long pw = (unsigned long)sig[16] << 24 | (unsigned long)sig[17] << 16 | (unsigned long)sig[18] << 8 | sig[19];
+        unsigned long ph = (unsigned long)sig[20] << 24 | (unsigned long)sig[21] << 16 | (unsigned long)sig[22] << 8 | sig[23];
+        w = pw > INT_MAX ? INT_MAX : (int)pw;
+        h = ph > INT_MAX ? INT_MAX : (int)ph;
+    }
+    rewind(f);
+    if ((w == 0 && h == 0) && !stbi_info_from_file(f, &w, &h, &n)) {
         *why = stb_why();
         fclose(f);
         return NULL;
