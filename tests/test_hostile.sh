@@ -146,6 +146,21 @@ expect json-nested-100000 "nested more than" render "$T/deep.json" --size 4x4 -o
 } > "$T/deep-trace.json"
 expect json-nested-100000-plot "deep-trace.json" plot "$T/deep-trace.json" -o "$T/o.svg"
 
+# ---- numbers beyond float range, non-finite numbers, non-string keys ----
+# (each names file:line; 1e39 passes isfinite() as a double, is inf as a float)
+scene_case() { # NAME WANT LINE2 — a scene whose second line is LINE2
+    printf '{"objects": [{"type": "sphere", "center": [0, 0, 0], "radius": 1}],\n%s}\n' "$3" > "$T/$1.json"
+    expect "$1" "$2" render "$T/$1.json" --size 4x4 -o "$T/o.png"
+}
+scene_case scene-ambient-1e39 "$T/scene-ambient-1e39.json:2: 'sky': 1e39 is beyond the float range" '"ambient": {"sky": [1e39, 0, 0]}'
+scene_case scene-color-neg-1e300 ":2: 'color': -1e300 is beyond" '"materials": {"m": {"color": [-1e300, 0, 0]}}'
+scene_case scene-background-nan ":2: 'background': nan is not a finite number" '"render": {"background": [nan, 0, 0]}'
+scene_case scene-fov-inf ":2: 'fov': inf is not a finite number" '"camera": {"eye": [0, 0, 5], "look": [0, 0, 0], "fov": inf}'
+scene_case scene-number-key ":2: a key must be a quoted string" '1: 2'
+scene_case scene-array-key ":2: a key must be a quoted string" '"materials": {[1, 2]: {}}'
+head -c 17000000 /dev/zero | tr '\0' ' ' > "$T/big.json"
+expect scene-17MB "too large for a scene file" render "$T/big.json" -o "$T/o.png"
+
 # ---- /dev/zero as a volume ----
 expect dev-zero-raw "/dev/zero" render /dev/zero --dims 64x64x64 -o "$T/o.png"
 expect dev-zero-raw-info "/dev/zero" info /dev/zero --dims 65536x65536x65536

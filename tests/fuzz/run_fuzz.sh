@@ -21,6 +21,9 @@ export LSAN_OPTIONS="suppressions=$here/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}
 # through libstdc++ (assimp's): only the mesh harness needs it
 case $name in fuzz_mesh*) export ASAN_OPTIONS="fast_unwind_on_malloc=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}" ;; esac
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}"
+# the format's words, where a dictionary exists (tests/fuzz/NAME.dict)
+dict=$here/${name#fuzz_}.dict
+[ -f "$dict" ] && set -- -dict="$dict" "$@"
 # one job; inputs up to 16 KB; stdout/stderr of the code under test closed
 # (close_fd_mask=3) so the log holds libFuzzer's lines and any report
 "$h" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=1024 -max_len=16384 \
