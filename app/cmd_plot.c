@@ -2,7 +2,9 @@
  * trace becomes a Gantt chart (one row per worker, one box per job coloured
  * by its size, barrier waits hatched); a scaling file becomes speedup curves
  * with the ideal line. Written as SVG; PNG through rsvg-convert (librsvg). */
+#include <limits.h>
 #include <math.h>
+#include <stdint.h>
 #include <spawn.h>
 #include <stdlib.h>
 #include <string.h>
@@ -27,114 +29,255 @@ static void ramp(double t, char *out)
              (int)(c[i][1] + (c[i + 1][1] - c[i][1]) * f), (int)(c[i][2] + (c[i + 1][2] - c[i][2]) * f));
 }
 
+/* A round tick step giving about `ticks` ticks over range (> 0, finite).
+ * The loops are bounded: a double spans 10^-308 .. 10^308. */
 static double nice_step(double range, int ticks)
 {
     double raw = range / ticks, p = 1;
-    while (p * 10 <= raw) p *= 10;
-    while (p > raw) p /= 10;
+    for (int i = 0; i < 700 && p * 10 <= raw; i++) p *= 10;
+    for (int i = 0; i < 700 && p > raw; i++) p /= 10;
     return raw / p < 2 ? 2 * p : raw / p < 5 ? 5 * p : 10 * p;
 }
 
+/* Text from the file (scene, schedule) inside the SVG: XML-escaped, control
+ * characters replaced, so a scene path with '<' or '&' cannot break it. */
+static void put_xml_text(FILE *f, const char *s)
+{
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '<') fputs("&lt;", f);
+        else if (c == '>') fputs("&gt;", f);
+        else if (c == '&') fputs("&amp;", f);
+        else if (c == '\'') fputs("&apos;", f);
+        else if (c == '"') fputs("&quot;", f);
+        else if (c < 0x20 || c == 0x7f) fputc('?', f);
+        else fputc(c, f);
+    }
+}
+
+static void put_string_field(FILE *f, const cJSON *j, const char *key)
+{
+    const cJSON *v = cJSON_GetObjectItemCaseSensitive(j, key);
+    put_xml_text(f, cJSON_IsString(v) ? v->valuestring : "?");
+}
+
+/* What a trace may claim. A 32768x32768 image (the largest rtrt renders)
+ * has 8.4 million 32x4 tiles; job times are nanoseconds on a 64-bit clock. */
+#define PLOT_MAX_TILES ((size_t)1 << 24)
+#define PLOT_MAX_NS 9223372036854775807.0
+
 typedef struct plot_job {
-    int worker, first, count, stride;
+    int worker;
+    uint32_t first, count, stride;
     double t0, t1;
 } plot_job;
 
+static int cmp_job(const void *a, const void *b)
+{
+    const plot_job *x = a, *y = b;
+    if (x->worker != y->worker) return x->worker < y->worker ? -1 : 1;
+    if (x->t0 != y->t0) return x->t0 < y->t0 ? -1 : 1;
+    return x->t1 < y->t1 ? -1 : x->t1 > y->t1;
+}
+
+/* One job entry: [worker, first_tile, tile_count, stride, start_ns, end_ns]. */
+static int read_job(const cJSON *jb, const char *what, int threads, size_t ntiles, plot_job *out, char *err, int esz)
+{
+    static const char *const field[6] = {"worker", "first_tile", "tile_count", "stride", "start_ns", "end_ns"};
+    const double hi[6] = {threads - 1, (double)ntiles - 1, (double)ntiles, (double)ntiles, PLOT_MAX_NS, PLOT_MAX_NS};
+    const double lo[6] = {0, 0, 1, 1, 0, 0};
+    if (!cJSON_IsArray(jb) || cJSON_GetArraySize(jb) != 6) {
+        snprintf(err, (size_t)esz, "%s must be an array of 6 numbers (worker, first_tile, tile_count, stride, start_ns, end_ns)",
+                 what);
+        return -1;
+    }
+    double v[6];
+    const cJSON *e = jb->child;
+    for (int m = 0; m < 6; m++, e = e->next) {
+        char name[160];
+        snprintf(name, sizeof name, "%s[%d] (%s)", what, m, field[m]);
+        if (json_number_in(e, name, lo[m], hi[m], 1, &v[m], err, esz)) return -1;
+    }
+    if (v[5] < v[4]) {
+        snprintf(err, (size_t)esz, "%s: end_ns %.17g is before start_ns %.17g", what, v[5], v[4]);
+        return -1;
+    }
+    /* the last tile, in 64 bits: (2^24 - 1) * 2^24 cannot overflow */
+    uint64_t last = (uint64_t)v[1] + ((uint64_t)v[2] - 1) * (uint64_t)v[3];
+    if (last >= ntiles) {
+        snprintf(err, (size_t)esz, "%s covers tile %llu of a %zu-tile grid", what, (unsigned long long)last, ntiles);
+        return -1;
+    }
+    *out = (plot_job){(int)v[0], (uint32_t)v[1], (uint32_t)v[2], (uint32_t)v[3], v[4], v[5]};
+    return 0;
+}
+
+/* Checks one frame: each tile exactly once, no worker running two jobs at
+ * once, times measured. On success *jobs_out holds its nj jobs sorted by
+ * worker and start (free it). seen: ntiles bytes of scratch. */
+static int check_frame(const cJSON *fr, int fi, int threads, size_t ntiles, unsigned char *seen, plot_job **jobs_out,
+                       size_t *nj_out, char *err, int esz)
+{
+    const cJSON *jobs = cJSON_GetObjectItemCaseSensitive(fr, "jobs");
+    if (!cJSON_IsObject(fr) || !cJSON_IsArray(jobs)) {
+        snprintf(err, (size_t)esz, "frames[%d]%s", fi,
+                 !cJSON_IsObject(fr) ? " must be an object" : jobs ? ".jobs must be an array" : ".jobs is missing");
+        return -1;
+    }
+    size_t nj = 0;
+    for (const cJSON *jb = jobs->child; jb; jb = jb->next) nj++;
+    /* every job renders at least one tile of its own */
+    if (nj < 1 || nj > ntiles) {
+        snprintf(err, (size_t)esz, "frames[%d].jobs has %zu jobs for %zu tiles", fi, nj, ntiles);
+        return -1;
+    }
+    plot_job *pj = malloc(sizeof *pj * nj);
+    if (!pj) {
+        snprintf(err, (size_t)esz, "frames[%d]: out of memory", fi);
+        return -1;
+    }
+    memset(seen, 0, ntiles);
+    size_t k = 0, covered = 0;
+    int timed = 0;
+    for (const cJSON *jb = jobs->child; jb; jb = jb->next, k++) {
+        char what[96];
+        snprintf(what, sizeof what, "frames[%d].jobs[%zu]", fi, k);
+        if (read_job(jb, what, threads, ntiles, &pj[k], err, esz)) goto bad;
+        /* the tiles checked are bounded by the grid, whatever the counts claim */
+        covered += pj[k].count;
+        if (covered > ntiles) {
+            snprintf(err, (size_t)esz, "frames[%d]: the jobs cover more than the %zu tiles (each tile must be covered exactly once)",
+                     fi, ntiles);
+            goto bad;
+        }
+        for (uint32_t t = 0; t < pj[k].count; t++) {
+            size_t tile = pj[k].first + (size_t)t * pj[k].stride;
+            if (seen[tile]++) {
+                snprintf(err, (size_t)esz, "frames[%d]: tile %zu is rendered twice (each tile must be covered exactly once)",
+                         fi, tile);
+                goto bad;
+            }
+        }
+        timed |= pj[k].t0 != 0 || pj[k].t1 != 0;
+    }
+    for (size_t t = 0; t < ntiles; t++)
+        if (!seen[t]) {
+            snprintf(err, (size_t)esz, "frames[%d]: tile %zu is never rendered (each tile must be covered exactly once)", fi, t);
+            goto bad;
+        }
+    if (!timed) {
+        snprintf(err, (size_t)esz, "frames[%d]: every job time is zero (a trace written without job timing)", fi);
+        goto bad;
+    }
+    /* sorted by worker and start, a job overlaps an earlier one of its worker
+     * exactly when it starts before the latest end so far */
+    qsort(pj, nj, sizeof *pj, cmp_job);
+    double end = 0;
+    for (size_t a = 0; a < nj; a++) {
+        if (a && pj[a].worker == pj[a - 1].worker && pj[a].t0 < end) {
+            snprintf(err, (size_t)esz, "frames[%d]: worker %d runs two jobs at once", fi, pj[a].worker);
+            goto bad;
+        }
+        end = a && pj[a].worker == pj[a - 1].worker && end > pj[a].t1 ? end : pj[a].t1;
+    }
+    *jobs_out = pj;
+    *nj_out = nj;
+    return 0;
+bad:
+    free(pj);
+    return -1;
+}
+
 static int plot_trace(FILE *f, const cJSON *j, int frame_arg, char *err, int esz)
 {
+    if (json_check_job_timing(j, err, esz)) return -1;
     const cJSON *frames = cJSON_GetObjectItemCaseSensitive(j, "frames");
-    int nf = cJSON_GetArraySize(frames);
-    if (!cJSON_IsArray(frames) || nf < 1) {
-        snprintf(err, (size_t)esz, "trace has no frames");
+    if (!cJSON_IsArray(frames) || !frames->child) {
+        snprintf(err, (size_t)esz, "frames %s", frames ? "must be a non-empty array" : "is missing");
         return -1;
     }
-    int threads = cJSON_GetObjectItemCaseSensitive(j, "threads") ? cJSON_GetObjectItemCaseSensitive(j, "threads")->valueint : 0;
-    int tx = cJSON_GetObjectItemCaseSensitive(j, "tiles_x") ? cJSON_GetObjectItemCaseSensitive(j, "tiles_x")->valueint : 0;
-    int ty = cJSON_GetObjectItemCaseSensitive(j, "tiles_y") ? cJSON_GetObjectItemCaseSensitive(j, "tiles_y")->valueint : 0;
-    if (threads < 1 || threads > 1024 || tx < 1 || ty < 1) {
-        snprintf(err, (size_t)esz, "trace lacks threads, tiles_x or tiles_y");
+    double th, tx, ty;
+    if (json_member_in(j, "threads", 1, 1024, 1, &th, err, esz) ||
+        json_member_in(j, "tiles_x", 1, (double)PLOT_MAX_TILES, 1, &tx, err, esz) ||
+        json_member_in(j, "tiles_y", 1, (double)PLOT_MAX_TILES, 1, &ty, err, esz))
+        return -1;
+    int threads = (int)th;
+    size_t ntiles = (size_t)tx * (size_t)ty; /* each at most 2^24: no overflow */
+    if (ntiles > PLOT_MAX_TILES) {
+        snprintf(err, (size_t)esz, "tiles_x x tiles_y is %zu tiles, more than %zu", ntiles, PLOT_MAX_TILES);
         return -1;
     }
-    int ntiles = tx * ty;
-    /* every frame: each tile exactly once, no worker running two jobs at once */
-    const cJSON *show = NULL;
-    int fi = 0;
+    unsigned char *seen = malloc(ntiles);
+    if (!seen) {
+        snprintf(err, (size_t)esz, "out of memory");
+        return -1;
+    }
+    /* every frame is checked, the one drawn is kept */
+    plot_job *show = NULL;
+    size_t nshow = 0;
+    int fi = 0, shown = -1;
     for (const cJSON *fr = frames->child; fr; fr = fr->next, fi++) {
-        const cJSON *jobs = cJSON_GetObjectItemCaseSensitive(fr, "jobs");
-        int nj = cJSON_GetArraySize(jobs);
-        int *seen = calloc((size_t)ntiles, sizeof *seen);
-        plot_job *pj = calloc((size_t)(nj > 0 ? nj : 1), sizeof *pj);
-        int k = 0, bad = !seen || !pj || !cJSON_IsArray(jobs);
-        for (const cJSON *jb = jobs ? jobs->child : NULL; jb && !bad; jb = jb->next, k++) {
-            double v[6];
-            int m = 0;
-            for (const cJSON *e = jb->child; e && m < 6; e = e->next) v[m++] = e->valuedouble;
-            if (m != 6 || v[0] < 0 || v[0] >= threads || v[2] < 1 || v[4] > v[5]) {
-                bad = 1;
-                break;
-            }
-            pj[k] = (plot_job){(int)v[0], (int)v[1], (int)v[2], (int)v[3], v[4], v[5]};
-            for (int t = 0; t < pj[k].count; t++) {
-                long tile = (long)pj[k].first + (long)t * pj[k].stride;
-                if (tile < 0 || tile >= ntiles || seen[tile]++) bad = 1;
-            }
+        plot_job *pj;
+        size_t nj;
+        if (fi == INT_MAX || check_frame(fr, fi, threads, ntiles, seen, &pj, &nj, err, esz)) {
+            if (fi == INT_MAX) snprintf(err, (size_t)esz, "too many frames");
+            free(show);
+            free(seen);
+            return -1;
         }
-        for (int t = 0; t < ntiles && !bad; t++) bad = seen[t] != 1;
-        if (bad) {
-            snprintf(err, (size_t)esz, "frame %d: tiles not covered exactly once (or a malformed job)", fi);
+        if (fi == frame_arg || (frame_arg < 0 && !fr->next)) {
+            show = pj;
+            nshow = nj;
+            shown = fi;
         } else {
-            for (int a = 0; a < nj && !bad; a++)
-                for (int b = a + 1; b < nj; b++)
-                    if (pj[a].worker == pj[b].worker && pj[a].t0 < pj[b].t1 && pj[b].t0 < pj[a].t1) {
-                        snprintf(err, (size_t)esz, "frame %d: worker %d runs two jobs at once", fi, pj[a].worker);
-                        bad = 1;
-                        break;
-                    }
+            free(pj);
         }
-        free(seen);
-        free(pj);
-        if (bad) return -1;
-        if (fi == (frame_arg < 0 ? nf - 1 : frame_arg)) show = fr;
     }
+    free(seen);
+    int nf = fi;
     if (!show) {
         snprintf(err, (size_t)esz, "trace has %d frames; --frame %d does not exist", nf, frame_arg);
         return -1;
     }
-    const cJSON *jobs = cJSON_GetObjectItemCaseSensitive(show, "jobs");
     double t0 = INFINITY, t1 = 0, maxsize = 1;
-    for (const cJSON *jb = jobs->child; jb; jb = jb->next) {
-        double s = cJSON_GetArrayItem(jb, 4)->valuedouble, e = cJSON_GetArrayItem(jb, 5)->valuedouble;
-        double c = cJSON_GetArrayItem(jb, 2)->valuedouble;
-        t0 = s < t0 ? s : t0;
-        t1 = e > t1 ? e : t1;
-        maxsize = c > maxsize ? c : maxsize;
+    for (size_t k = 0; k < nshow; k++) {
+        t0 = show[k].t0 < t0 ? show[k].t0 : t0;
+        t1 = show[k].t1 > t1 ? show[k].t1 : t1;
+        maxsize = show[k].count > maxsize ? show[k].count : maxsize;
     }
+    /* times are whole nanoseconds below 2^63: the span is finite, and at
+     * least 1 ns unless every job is empty */
     double span = (t1 - t0) / 1e6;
     if (!(span > 0)) span = 1e-3;
     const int left = 90, right = 30, top = 60, row = 26, W = 1000;
     int H = top + row * threads + 90;
     double sx = (W - left - right) / span;
-    const cJSON *sc = cJSON_GetObjectItemCaseSensitive(j, "schedule"), *scn = cJSON_GetObjectItemCaseSensitive(j, "scene");
     fprintf(f, "<svg xmlns='http://www.w3.org/2000/svg' width='%d' height='%d' font-family='sans-serif' font-size='12'>\n", W, H);
     fprintf(f, "<defs><pattern id='hatch' width='6' height='6' patternUnits='userSpaceOnUse' patternTransform='rotate(45)'>"
                "<rect width='6' height='6' fill='#eee'/><line x1='0' y1='0' x2='0' y2='6' stroke='#999' stroke-width='2'/></pattern></defs>\n");
     fprintf(f, "<rect width='%d' height='%d' fill='white'/>\n", W, H);
-    fprintf(f, "<text x='%d' y='24' font-size='15'>%s: %d threads, schedule %s, frame %d, %.3f ms</text>\n", left,
-            cJSON_IsString(scn) ? scn->valuestring : "?", threads, cJSON_IsString(sc) ? sc->valuestring : "?",
-            frame_arg < 0 ? nf - 1 : frame_arg, span);
+    fprintf(f, "<text x='%d' y='24' font-size='15'>", left);
+    put_string_field(f, j, "scene");
+    fprintf(f, ": %d threads, schedule ", threads);
+    put_string_field(f, j, "schedule");
+    fprintf(f, ", frame %d, %.3f ms</text>\n", shown, span);
     double *last = calloc((size_t)threads, sizeof *last);
-    for (int w = 0; w < threads; w++) last[w] = t0;
-    for (const cJSON *jb = jobs->child; jb; jb = jb->next) {
-        int w = cJSON_GetArrayItem(jb, 0)->valueint;
-        double c = cJSON_GetArrayItem(jb, 2)->valuedouble;
-        double s = cJSON_GetArrayItem(jb, 4)->valuedouble, e = cJSON_GetArrayItem(jb, 5)->valuedouble;
-        char col[16];
-        ramp(maxsize > 1 ? log(c) / log(maxsize) : 1.0, col);
-        double x = left + (s - t0) / 1e6 * sx, wd = (e - s) / 1e6 * sx;
-        fprintf(f, "<rect x='%.2f' y='%d' width='%.2f' height='%d' fill='%s' stroke='white' stroke-width='0.3'/>\n", x,
-                top + row * w + 3, wd < 0.3 ? 0.3 : wd, row - 6, col);
-        if (e > last[w]) last[w] = e;
+    if (!last) {
+        free(show);
+        snprintf(err, (size_t)esz, "out of memory");
+        return -1;
     }
+    for (int w = 0; w < threads; w++) last[w] = t0;
+    for (size_t k = 0; k < nshow; k++) {
+        const plot_job *p = &show[k];
+        char col[16];
+        ramp(maxsize > 1 ? log(p->count) / log(maxsize) : 1.0, col);
+        double x = left + (p->t0 - t0) / 1e6 * sx, wd = (p->t1 - p->t0) / 1e6 * sx;
+        fprintf(f, "<rect x='%.2f' y='%d' width='%.2f' height='%d' fill='%s' stroke='white' stroke-width='0.3'/>\n", x,
+                top + row * p->worker + 3, wd < 0.3 ? 0.3 : wd, row - 6, col);
+        if (p->t1 > last[p->worker]) last[p->worker] = p->t1;
+    }
+    free(show);
     for (int w = 0; w < threads; w++) {
         fprintf(f, "<text x='%d' y='%d' text-anchor='end'>worker %d</text>\n", left - 8, top + row * w + row / 2 + 4, w);
         double x = left + (last[w] - t0) / 1e6 * sx, wd = (t1 - last[w]) / 1e6 * sx;
@@ -145,8 +288,9 @@ static int plot_trace(FILE *f, const cJSON *j, int frame_arg, char *err, int esz
     int axis_y = top + row * threads + 6;
     fprintf(f, "<line x1='%d' y1='%d' x2='%d' y2='%d' stroke='black'/>\n", left, axis_y, W - right, axis_y);
     double step = nice_step(span, 8);
-    for (double t = 0; t <= span + 1e-9; t += step) {
-        double x = left + t * sx;
+    /* about 8 ticks; the bound is for a step that rounding made tiny */
+    for (int k = 0; k <= 100 && k * step <= span + 1e-9; k++) {
+        double t = k * step, x = left + t * sx;
         fprintf(f, "<line x1='%.1f' y1='%d' x2='%.1f' y2='%d' stroke='black'/><text x='%.1f' y='%d' text-anchor='middle'>%g</text>\n",
                 x, axis_y, x, axis_y + 5, x, axis_y + 18, t);
     }
@@ -165,27 +309,39 @@ static int plot_trace(FILE *f, const cJSON *j, int frame_arg, char *err, int esz
     return 0;
 }
 
+/* What a scaling file may claim: simulate takes up to 64 processor counts
+ * of at most 4096, and 17 series. */
+#define PLOT_MAX_PROCS 4096
+#define PLOT_MAX_POINTS 64
+#define PLOT_MAX_SERIES 64
+
 static int plot_scaling(FILE *f, const cJSON *j, char *err, int esz)
 {
     double *procs = NULL;
-    int np = 0;
+    size_t np = 0;
     const cJSON *series = cJSON_GetObjectItemCaseSensitive(j, "series");
-    if (json_numbers(cJSON_GetObjectItemCaseSensitive(j, "procs"), &procs, &np) || np < 1 || !cJSON_IsArray(series)) {
-        snprintf(err, (size_t)esz, "scaling file lacks procs or series");
+    if (json_numbers_in(cJSON_GetObjectItemCaseSensitive(j, "procs"), "procs", 1, PLOT_MAX_PROCS, 1, PLOT_MAX_POINTS,
+                        &procs, &np, err, esz))
+        return -1;
+    size_t ns = 0;
+    for (const cJSON *s = cJSON_IsArray(series) ? series->child : NULL; s; s = s->next) ns++;
+    if (!cJSON_IsArray(series) || ns < 1 || ns > PLOT_MAX_SERIES) {
+        snprintf(err, (size_t)esz, "series must be an array of 1 to %d objects", PLOT_MAX_SERIES);
         free(procs);
         return -1;
     }
     double pmax = 1;
-    for (int i = 0; i < np; i++) pmax = procs[i] > pmax ? procs[i] : pmax;
+    for (size_t i = 0; i < np; i++) pmax = procs[i] > pmax ? procs[i] : pmax;
     const int left = 70, right = 190, top = 50, bottom = 60, W = 900, H = 620;
     double sx = (W - left - right) / pmax, sy = (H - top - bottom) / pmax;
-    const cJSON *scn = cJSON_GetObjectItemCaseSensitive(j, "scene");
     fprintf(f, "<svg xmlns='http://www.w3.org/2000/svg' width='%d' height='%d' font-family='sans-serif' font-size='12'>\n", W, H);
     fprintf(f, "<rect width='%d' height='%d' fill='white'/>\n", W, H);
-    fprintf(f, "<text x='%d' y='28' font-size='15'>predicted speedup, %s (simulated from measured tile costs)</text>\n", left,
-            cJSON_IsString(scn) ? scn->valuestring : "?");
+    fprintf(f, "<text x='%d' y='28' font-size='15'>predicted speedup, ", left);
+    put_string_field(f, j, "scene");
+    fprintf(f, " (simulated from measured tile costs)</text>\n");
     double step = nice_step(pmax, 8);
-    for (double v = 0; v <= pmax + 1e-9; v += step) {
+    for (int k = 0; k <= 100 && k * step <= pmax + 1e-9; k++) {
+        double v = k * step;
         fprintf(f, "<line x1='%.1f' y1='%d' x2='%.1f' y2='%d' stroke='#ddd'/><text x='%.1f' y='%d' text-anchor='middle'>%g</text>\n",
                 left + v * sx, top, left + v * sx, H - bottom, left + v * sx, H - bottom + 16, v);
         fprintf(f, "<line x1='%d' y1='%.1f' x2='%d' y2='%.1f' stroke='#ddd'/><text x='%d' y='%.1f' text-anchor='end'>%g</text>\n",
@@ -201,22 +357,29 @@ static int plot_scaling(FILE *f, const cJSON *j, char *err, int esz)
     int si = 0;
     for (const cJSON *s = series->child; s; s = s->next, si++) {
         double *sp = NULL;
-        int n = 0;
-        const cJSON *name = cJSON_GetObjectItemCaseSensitive(s, "schedule");
-        if (json_numbers(cJSON_GetObjectItemCaseSensitive(s, "speedup"), &sp, &n) || n != np) {
-            snprintf(err, (size_t)esz, "series %d has no speedup array of %d numbers", si, np);
+        size_t n = 0;
+        char what[64];
+        snprintf(what, sizeof what, "series[%d].speedup", si);
+        /* a speedup beyond the processors is drawn off the chart, not refused;
+         * one beyond a million is not a speedup */
+        if (json_numbers_in(cJSON_GetObjectItemCaseSensitive(s, "speedup"), what, 0, 1e6, 0, PLOT_MAX_POINTS, &sp, &n,
+                            err, esz) ||
+            n != np) {
+            if (sp) snprintf(err, (size_t)esz, "%s has %zu numbers, procs has %zu", what, n, np);
             free(sp);
             free(procs);
             return -1;
         }
         const char *col = colours[si % 8];
         fprintf(f, "<polyline fill='none' stroke='%s' stroke-width='2' points='", col);
-        for (int i = 0; i < np; i++) fprintf(f, "%.1f,%.1f ", left + procs[i] * sx, H - bottom - sp[i] * sy);
+        for (size_t i = 0; i < np; i++) fprintf(f, "%.1f,%.1f ", left + procs[i] * sx, H - bottom - sp[i] * sy);
         fprintf(f, "'/>\n");
-        for (int i = 0; i < np; i++)
+        for (size_t i = 0; i < np; i++)
             fprintf(f, "<circle cx='%.1f' cy='%.1f' r='3' fill='%s'/>\n", left + procs[i] * sx, H - bottom - sp[i] * sy, col);
-        fprintf(f, "<rect x='%d' y='%d' width='10' height='10' fill='%s'/><text x='%d' y='%d'>%s</text>\n", W - right + 14,
-                top + 24 + 18 * si, col, W - right + 30, top + 33 + 18 * si, cJSON_IsString(name) ? name->valuestring : "?");
+        fprintf(f, "<rect x='%d' y='%d' width='10' height='10' fill='%s'/><text x='%d' y='%d'>", W - right + 14,
+                top + 24 + 18 * si, col, W - right + 30, top + 33 + 18 * si);
+        put_string_field(f, s, "schedule");
+        fprintf(f, "</text>\n");
         free(sp);
     }
     fprintf(f, "</svg>\n");

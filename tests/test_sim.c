@@ -1,6 +1,8 @@
 /* test_sim.c — the schedule simulator on cost sets whose makespan is known
  * exactly: uniform costs, one expensive tile, a cost ramp, claim costs, a
  * saturated counter, the barrier. */
+#include <math.h>
+
 #include "../src/sim/schedule_sim.h"
 #include "check.h"
 
@@ -73,5 +75,31 @@ static void test_overheads(void)
     CHECK(lin < f1, "linear %g should beat fixed:1 %g when claims are dear", lin, f1);
 }
 
+/* costs that are not measured times are refused, never replayed */
+static void test_refuses(void)
+{
+    double c[8];
+    for (int i = 0; i < 8; i++) c[i] = 10;
+    sim_params zero = {0, 0, 0};
+    sim_result r = {0};
+    CHECK(sim_run(c, 8, 2, FIXED(1), &zero, &r) == 0 && r.makespan_ns == 40, "finite costs replay: %g", r.makespan_ns);
+    const double badv[] = {INFINITY, -INFINITY, NAN, -1};
+    for (int k = 0; k < 4; k++) {
+        c[5] = badv[k];
+        r.makespan_ns = -7;
+        CHECK(sim_run(c, 8, 2, FIXED(1), &zero, &r) == -1, "tile cost %g accepted", badv[k]);
+        CHECK(sim_run(c, 8, 2, STATIC, &zero, &r) == -1, "static: tile cost %g accepted", badv[k]);
+        CHECK(r.makespan_ns == -7, "a refused run wrote a result");
+    }
+    c[5] = 10;
+    for (int k = 0; k < 4; k++) {
+        sim_params p1 = {badv[k], 0, 0}, p2 = {0, badv[k], 0}, p3 = {0, 0, badv[k]};
+        CHECK(sim_run(c, 8, 2, FIXED(1), &p1, &r) == -1, "claim_ns %g accepted", badv[k]);
+        CHECK(sim_run(c, 8, 2, FIXED(1), &p2, &r) == -1, "serial_ns %g accepted", badv[k]);
+        CHECK(sim_run(c, 8, 2, FIXED(1), &p3, &r) == -1, "barrier_per_proc_ns %g accepted", badv[k]);
+    }
+    CHECK(sim_run(c, 8, 0, FIXED(1), &zero, &r) == -1, "0 processors accepted");
+}
+
 TEST_MAIN({"uniform", test_uniform}, {"one_expensive", test_one_expensive}, {"ramp", test_ramp},
-          {"overheads", test_overheads})
+          {"overheads", test_overheads}, {"refuses", test_refuses})

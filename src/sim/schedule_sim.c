@@ -43,6 +43,13 @@ static void heap_down(proc_heap *h, int i)
 
 int sim_run(const double *tile_ns, uint32_t tiles, int procs, rtrt_schedule s, const sim_params *p, sim_result *out)
 {
+    /* a cost that is not a measured time (inf, NaN, negative) would make
+     * every figure derived from it meaningless: refused, not replayed */
+    if (!(isfinite(p->claim_ns) && p->claim_ns >= 0 && isfinite(p->serial_ns) && p->serial_ns >= 0 &&
+          isfinite(p->barrier_per_proc_ns) && p->barrier_per_proc_ns >= 0))
+        return -1;
+    for (uint32_t i = 0; i < tiles; i++)
+        if (!(isfinite(tile_ns[i]) && tile_ns[i] >= 0)) return -1;
     jobq q;
     jobq_init(&q);
     if (procs < 1 || jobq_build(&q, tiles, procs, s)) {

@@ -23,7 +23,8 @@ typedef struct sim_result {
     uint32_t jobs;
 } sim_result;
 
-/* 0 on success, -1 on a bad schedule or no memory. */
+/* 0 on success; -1 on a bad schedule, a cost that is not finite and
+ * non-negative (tile or parameter), or no memory. */
 int sim_run(const double *tile_ns, uint32_t tiles, int procs, rtrt_schedule s, const sim_params *p, sim_result *out);
 
 #endif
