@@ -158,6 +158,11 @@ scene_case scene-background-nan ":2: 'background': nan is not a finite number" '
 scene_case scene-fov-inf ":2: 'fov': inf is not a finite number" '"camera": {"eye": [0, 0, 5], "look": [0, 0, 0], "fov": inf}'
 scene_case scene-number-key ":2: a key must be a quoted string" '1: 2'
 scene_case scene-array-key ":2: a key must be a quoted string" '"materials": {[1, 2]: {}}'
+# YAML anchors and aliases (libyaml resolves each alias by a linear search:
+# 10^5 of each took two minutes before they were refused)
+awk 'BEGIN { printf "{\"objects\": [], \"x\": ["; for (i = 0; i < 100000; i++) printf "&a%d 1, ", i;
+             for (i = 0; i < 100000; i++) printf "*a99999, "; printf "1]}\n" }' > "$T/alias.json"
+expect scene-100000-aliases "anchors, aliases and tags are not JSON" render "$T/alias.json" -o "$T/o.png"
 head -c 17000000 /dev/zero | tr '\0' ' ' > "$T/big.json"
 expect scene-17MB "too large for a scene file" render "$T/big.json" -o "$T/o.png"
 

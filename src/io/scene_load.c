@@ -725,6 +725,13 @@ static rtrt_status load_object(loader *L, yaml_node_t *m)
  * here is left for the real load, which reports it with its place. */
 static rtrt_status check_depth(loader *L, const char *text, size_t len)
 {
+    /* JSON: one object first. This also keeps out YAML directives, whose
+     * duplicate check in libyaml is quadratic in their number. */
+    size_t i = 0, line = 1;
+    if (len >= 3 && memcmp(text, "\xef\xbb\xbf", 3) == 0) i = 3;
+    for (; i < len && (text[i] == ' ' || text[i] == '\t' || text[i] == '\r' || text[i] == '\n'); i++) line += text[i] == '\n';
+    if (i == len || text[i] != '{')
+        return ctx_fail(L->ctx, RTRT_ERR_PARSE, "%s:%zu: a scene file is one JSON object", L->path, line);
     yaml_parser_t p;
     if (!yaml_parser_initialize(&p)) return ctx_fail(L->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     yaml_parser_set_input_string(&p, (const unsigned char *)text, len);
@@ -733,6 +740,19 @@ static rtrt_status check_depth(loader *L, const char *text, size_t len)
     while (!done && !st) {
         yaml_event_t e;
         if (!yaml_parser_parse(&p, &e)) break;
+        /* anchors, aliases and tags are YAML, not JSON; libyaml resolves
+         * each alias by a linear search of the anchors (10^5 of each take
+         * a minute), so they are refused before it builds the document */
+        const yaml_char_t *anchor = NULL, *tag = NULL;
+        if (e.type == YAML_SCALAR_EVENT) anchor = e.data.scalar.anchor, tag = e.data.scalar.tag;
+        if (e.type == YAML_SEQUENCE_START_EVENT) anchor = e.data.sequence_start.anchor, tag = e.data.sequence_start.tag;
+        if (e.type == YAML_MAPPING_START_EVENT) anchor = e.data.mapping_start.anchor, tag = e.data.mapping_start.tag;
+        if (e.type == YAML_ALIAS_EVENT || anchor || tag) {
+            st = ctx_fail(L->ctx, RTRT_ERR_PARSE, "%s:%zu: YAML anchors, aliases and tags are not JSON", L->path,
+                          e.start_mark.line + 1);
+            yaml_event_delete(&e);
+            break;
+        }
         switch (e.type) {
         case YAML_SEQUENCE_START_EVENT:
         case YAML_MAPPING_START_EVENT:
