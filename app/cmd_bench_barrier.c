@@ -7,6 +7,7 @@
 #include "../src/core/clock.h"
 #include "../src/par/barrier.h"
 #include "cli.h"
+#include "json_out.h"
 
 typedef struct bar_run {
     int use_pthread;
@@ -102,10 +103,25 @@ int cmd_bench_barrier(cli_options *o)
         return EXIT_RUNTIME;
     }
     if (o->json) {
-        printf("{\"threads\": %d, \"episodes\": %d, \"rtrt\": {\"mean_ns\": %.1f, \"median_ns\": %.1f}, "
-               "\"pthread\": {\"mean_ns\": %.1f, \"median_ns\": %.1f}, \"speedup_median\": %.2f, "
-               "\"speedup_mean\": %.2f}\n",
-               threads, o->episodes, rm, rmed, pm, pmed, pmed / rmed, pm / rm);
+        /* through cJSON (json_out.h): a zero median gives null, not inf */
+        cJSON *j = cJSON_CreateObject(), *r = cJSON_CreateObject(), *p = cJSON_CreateObject();
+        int bad = !j;
+        bad |= json_put(j, "threads", cJSON_CreateNumber(threads));
+        bad |= json_put(j, "episodes", cJSON_CreateNumber(o->episodes));
+        bad |= json_put(r, "mean_ns", json_fixed(rm, 1));
+        bad |= json_put(r, "median_ns", json_fixed(rmed, 1));
+        bad |= json_put(j, "rtrt", r);
+        bad |= json_put(p, "mean_ns", json_fixed(pm, 1));
+        bad |= json_put(p, "median_ns", json_fixed(pmed, 1));
+        bad |= json_put(j, "pthread", p);
+        bad |= json_put(j, "speedup_median", json_fixed(pmed / rmed, 2));
+        bad |= json_put(j, "speedup_mean", json_fixed(pm / rm, 2));
+        bad = bad || json_out_print(stdout, j, 0);
+        cJSON_Delete(j);
+        if (bad) {
+            cli_error(o, "cannot print the figures (out of memory or a write error)");
+            return EXIT_RUNTIME;
+        }
     } else {
         printf("rtrt bench barrier: %d threads, %d episodes\n", threads, o->episodes);
         printf("  rtrt barrier          mean %10.1f ns  median %10.1f ns\n", rm, rmed);

@@ -121,6 +121,7 @@ plot)
         [ ! -e "$T/bad$n.svg" ] && ok || bad "plot wrote bad$n.svg"
     }
     # an infinite range (1e999 parses as inf): it used to loop forever
+    mutate 's/5000,7000/5000,1e999/' 'frames[1].jobs[1][5] (end_ns)'
     mutate 's/1000,2000\]/1000,1e999]/' 'frames[0].jobs[0][5] (end_ns)'
     mutate 's/\[0,0,1,1,1000/[0,0,1,1,-1e999/' 'frames[0].jobs[0][4] (start_ns)'
     # huge grids: tiles_x * tiles_y overflowed int
