@@ -12,13 +12,14 @@
  *   the like are refused, not followed;
  * - the node hierarchy is walked here, transforms composed by us, instead of
  *   assimp's PreTransformVertices step, which asserts (aborts) on some files;
+ * - polygons are triangulated and missing normals generated here too, in
+ *   bounded time (assimp's steps for them are quadratic on hostile files);
  * - the triangles a file brings over all its node instances are counted
  *   before anything is copied and capped at RTRT_MESH_MAX_TRIANGLES;
  * - a texture the model names that cannot be used is left out with a
  *   warning (or, strict, is an error).
  * Triangulated, smooth normals generated where the file has none. */
 #include <assimp/cimport.h>
-#include <assimp/config.h>
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -489,8 +490,145 @@ static size_t mesh_triangles(const struct aiMesh *me)
     return nt;
 }
 
+/* ---- polygons and normals ----
+ * Done here rather than by assimp's Triangulate and GenSmoothNormals steps:
+ * both are quadratic on inputs a small file can hold. Ear clipping one
+ * 32000-corner star polygon (900 KB of OBJ) took assimp 50 s, and smoothing
+ * with an angle limit compares every vertex with every other at the same
+ * position (60000 triangles on two points: minutes). Here both are bounded:
+ * ears are clipped from polygons of up to EAR_MAX corners (larger ones are
+ * fans), and smoothing looks across at most SMOOTH_MAX_GROUP corners at one
+ * position (a larger pile is shaded flat). */
+enum { EAR_MAX = 32, SMOOTH_MAX_GROUP = 64 };
+
+/* Writes the n - 2 triangles of polygon c[0..n) (vertex indices into pos,
+ * already checked) to out, in the polygon's winding. */
+static size_t triangulate(const float *pos, const unsigned *c, unsigned n, uint32_t *out)
+{
+    size_t k = 0;
+    unsigned rem[EAR_MAX];
+    unsigned m = 0;
+    double px[EAR_MAX], py[EAR_MAX], sign = 0;
+    if (n > 3 && n <= EAR_MAX) {
+        /* Newell's normal: its largest axis is the plane to project on, and
+         * its sign there the polygon's orientation in that plane */
+        double N[3] = {0, 0, 0};
+        for (unsigned i = 0; i < n; i++) {
+            const float *a = pos + 3 * (size_t)c[i], *b = pos + 3 * (size_t)c[(i + 1) % n];
+            N[0] += ((double)a[1] - b[1]) * ((double)a[2] + b[2]);
+            N[1] += ((double)a[2] - b[2]) * ((double)a[0] + b[0]);
+            N[2] += ((double)a[0] - b[0]) * ((double)a[1] + b[1]);
+        }
+        int ax = fabs(N[0]) >= fabs(N[1]) && fabs(N[0]) >= fabs(N[2]) ? 0 : fabs(N[1]) >= fabs(N[2]) ? 1 : 2;
+        int u = (ax + 1) % 3, v = (ax + 2) % 3;
+        sign = N[ax] > 0 ? 1 : N[ax] < 0 ? -1 : 0;
+        for (unsigned i = 0; i < n; i++) {
+            px[i] = pos[3 * (size_t)c[i] + u];
+            py[i] = pos[3 * (size_t)c[i] + v];
+            rem[i] = i;
+        }
+        m = sign != 0 ? n : 0;
+    }
+    /* clip ears: a convex corner whose triangle holds no other corner */
+    while (m > 3) {
+        unsigned j = 0;
+        for (; j < m; j++) {
+            unsigned ia = rem[(j + m - 1) % m], ib = rem[j], ic = rem[(j + 1) % m];
+            double cr = (px[ib] - px[ia]) * (py[ic] - py[ia]) - (py[ib] - py[ia]) * (px[ic] - px[ia]);
+            if (cr * sign <= 0) continue;
+            int inside = 0;
+            for (unsigned q = 0; q < m && !inside; q++) {
+                unsigned iq = rem[q];
+                if (iq == ia || iq == ib || iq == ic) continue;
+                double d1 = (px[ib] - px[ia]) * (py[iq] - py[ia]) - (py[ib] - py[ia]) * (px[iq] - px[ia]);
+                double d2 = (px[ic] - px[ib]) * (py[iq] - py[ib]) - (py[ic] - py[ib]) * (px[iq] - px[ib]);
+                double d3 = (px[ia] - px[ic]) * (py[iq] - py[ic]) - (py[ia] - py[ic]) * (px[iq] - px[ic]);
+                inside = d1 * sign >= 0 && d2 * sign >= 0 && d3 * sign >= 0;
+            }
+            if (inside) continue;
+            out[k++] = c[ia], out[k++] = c[ib], out[k++] = c[ic];
+            memmove(rem + j, rem + j + 1, (m - j - 1) * sizeof *rem);
+            m--;
+            break;
+        }
+        if (j == m) break; /* no ear (a self-crossing polygon): the rest as a fan */
+    }
+    if (m == 0) {
+        for (unsigned i = 2; i < n; i++) out[k++] = c[0], out[k++] = c[i - 1], out[k++] = c[i];
+    } else {
+        for (unsigned i = 2; i < m; i++) out[k++] = c[rem[0]], out[k++] = c[rem[i - 1]], out[k++] = c[rem[i]];
+    }
+    return k;
+}
+
+typedef struct corner_key {
+    float p[3];
+    uint32_t corner;
+} corner_key;
+
+static int corner_cmp(const void *a, const void *b)
+{
+    const corner_key *x = a, *y = b;
+    for (int i = 0; i < 3; i++)
+        if (x->p[i] != y->p[i]) return x->p[i] < y->p[i] ? -1 : 1;
+    return x->corner < y->corner ? -1 : x->corner > y->corner;
+}
+
+/* Smooth normals for triangles given corner by corner (cpos: 9 floats a
+ * triangle): a corner's normal is the mean of the face normals at its
+ * position that lie within 80 degrees of its own face's, so a cube keeps
+ * its faces and a sphere stays round. */
+static int smooth_normals(const float *cpos, size_t nt, float *cnrm)
+{
+    size_t nc = 3 * nt;
+    float *fn = malloc(nt * 3 * sizeof(float) + 1);
+    corner_key *keys = malloc(nc * sizeof *keys + 1);
+    if (!fn || !keys) {
+        free(fn);
+        free(keys);
+        return -1;
+    }
+    for (size_t t = 0; t < nt; t++) {
+        const float *a = cpos + 9 * t, *b = a + 3, *c = a + 6;
+        double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+        double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        for (int i = 0; i < 3; i++) fn[3 * t + i] = len > 0 && isfinite(len) ? (float)(n[i] / len) : 0.0f;
+    }
+    for (size_t c = 0; c < nc; c++) {
+        memcpy(keys[c].p, cpos + 3 * c, sizeof keys[c].p);
+        keys[c].corner = (uint32_t)c;
+    }
+    qsort(keys, nc, sizeof *keys, corner_cmp);
+    const float cos_limit = 0.17364818f; /* cos 80 degrees */
+    for (size_t g0 = 0, g1; g0 < nc; g0 = g1) {
+        for (g1 = g0 + 1; g1 < nc && memcmp(keys[g1].p, keys[g0].p, sizeof keys[g0].p) == 0; g1++) {
+        }
+        for (size_t i = g0; i < g1; i++) {
+            uint32_t c = keys[i].corner;
+            const float *f = fn + 3 * (c / 3);
+            double sum[3] = {f[0], f[1], f[2]};
+            if (g1 - g0 <= SMOOTH_MAX_GROUP) {
+                sum[0] = sum[1] = sum[2] = 0;
+                for (size_t j = g0; j < g1; j++) {
+                    const float *h = fn + 3 * (keys[j].corner / 3);
+                    if (f[0] * h[0] + f[1] * h[1] + f[2] * h[2] >= cos_limit)
+                        sum[0] += h[0], sum[1] += h[1], sum[2] += h[2];
+                }
+            }
+            double len = sqrt(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]);
+            /* a degenerate triangle (never hit) gets any unit normal */
+            for (int k = 0; k < 3; k++) cnrm[3 * c + k] = len > 0 ? (float)(sum[k] / len) : (k == 2 ? 1.0f : 0.0f);
+        }
+    }
+    free(fn);
+    free(keys);
+    return 0;
+}
+
 /* One instance into the scene: vertices through the world transform,
- * normals through its normal matrix. */
+ * normals through its normal matrix, or generated from the transformed
+ * triangles where the file has none. */
 static rtrt_status add_instance(mesh_loader *L, const struct aiMesh *me, const mat4 *xf, uint32_t mat, size_t nt)
 {
     rtrt_scene *s = L->s;
@@ -546,10 +684,34 @@ static rtrt_status add_instance(mesh_loader *L, const struct aiMesh *me, const m
                               me->mName.data, f, fc->mIndices[c], nv);
                 break;
             }
-        for (unsigned c = 2; !st && c < fc->mNumIndices; c++) {
-            idx[k++] = fc->mIndices[0];
-            idx[k++] = fc->mIndices[c - 1];
-            idx[k++] = fc->mIndices[c];
+        if (!st) k += triangulate(pos, fc->mIndices, fc->mNumIndices, idx + k);
+    }
+    if (!st && !with_n) {
+        /* generated normals differ per corner: the triangles go in corner by
+         * corner, each corner its own vertex */
+        float *cpos = malloc(nt * 9 * sizeof(float)), *cnrm = malloc(nt * 9 * sizeof(float));
+        float *cuv = uv ? malloc(nt * 6 * sizeof(float)) : NULL;
+        uint32_t *cidx = malloc(nt * 3 * sizeof(uint32_t));
+        if (!cpos || !cnrm || !cidx || (uv && !cuv)) {
+            st = ctx_fail(s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+        } else {
+            for (size_t c = 0; c < 3 * nt; c++) {
+                memcpy(cpos + 3 * c, pos + 3 * (size_t)idx[c], 3 * sizeof(float));
+                if (cuv) memcpy(cuv + 2 * c, uv + 2 * (size_t)idx[c], 2 * sizeof(float));
+                cidx[c] = (uint32_t)c;
+            }
+            if (smooth_normals(cpos, nt, cnrm)) st = ctx_fail(s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+        }
+        if (!st) {
+            free(pos);
+            free(uv);
+            free(idx);
+            pos = cpos, nrm = cnrm, uv = cuv, idx = cidx, nv = 3 * nt;
+        } else {
+            free(cpos);
+            free(cnrm);
+            free(cuv);
+            free(cidx);
         }
     }
     if (!st && nt && (st = rtrt_scene_add_mesh(s, pos, nrm, uv, nv, idx, nt, mat)) != RTRT_OK &&
@@ -584,18 +746,9 @@ rtrt_status rtrt_scene_load_mesh(rtrt_scene *s, const char *path, const rtrt_mes
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "material %u does not exist", L.d.material);
     rtrt_status st = mesh_precheck(s->ctx, path);
     if (st) return st;
-    /* generated normals are smooth only across edges under 80 degrees: a
-     * cube keeps its faces, a sphere stays round */
-    struct aiPropertyStore *props = aiCreatePropertyStore();
-    if (!props) return ctx_fail(s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
-    aiSetImportPropertyFloat(props, AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 80.0f);
     /* validation first (assimp runs it before the other steps): a file with
      * out-of-range indices is refused instead of read out of bounds */
-    const struct aiScene *sc = aiImportFileExWithProperties(
-        path,
-        aiProcess_ValidateDataStructure | aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-            aiProcess_GenSmoothNormals | aiProcess_SortByPType,
-        NULL, props);
+    const struct aiScene *sc = aiImportFile(path, aiProcess_ValidateDataStructure);
     /* assimp's message may end in a newline; one line is enough */
     char why[256];
     int raw = 0;
@@ -603,14 +756,12 @@ rtrt_status rtrt_scene_load_mesh(rtrt_scene *s, const char *path, const rtrt_mes
     why[strcspn(why, "\r\n")] = '\0';
     if (!sc && strncmp(why, "Validation failed", 17) == 0 && !L.d.strict) {
         /* validation also refuses what rtrt never reads (a light without a
-         * node, an empty mesh beside good ones). The file's own data, with
-         * no post-processing step to trust it, is safe to read: every index
-         * and array is checked below. Polygons become fans, and normals
-         * only what the file gives. */
-        sc = aiImportFileExWithProperties(path, 0, NULL, props);
+         * node, an empty mesh beside good ones). With no assimp step after
+         * it to trust the data, the file's own data is safe to read: every
+         * index and array is checked here. */
+        sc = aiImportFile(path, 0);
         raw = sc != NULL;
     }
-    aiReleasePropertyStore(props);
     if (!sc) return ctx_fail(s->ctx, RTRT_ERR_PARSE, "%s: cannot read mesh: %s", path, *why ? why : "unknown error");
     if (!sc->mMeshes || !sc->mMaterials) {
         aiReleaseImport(sc);
@@ -662,9 +813,7 @@ rtrt_status rtrt_scene_load_mesh(rtrt_scene *s, const char *path, const rtrt_mes
     if (!st && raw) {
         const char *detail = why + 17;
         while (*detail == ':' || *detail == ' ') detail++;
-        mesh_warn(&L, "%s: assimp's validation refused it (%s); read as the file has it (polygons as fans, no "
-                      "generated normals)",
-                  path, detail);
+        mesh_warn(&L, "%s: assimp's validation refused it (%s); read with rtrt's own checks", path, detail);
     }
     for (int i = 0; !st && i < L.warnings; i++) warn_line(&L, L.pending[i]);
     if (!st && L.warnings_dropped) {
