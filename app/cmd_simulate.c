@@ -250,13 +250,19 @@ int cmd_simulate(int argc, char **argv)
         free(costs);
         return EXIT_RUNTIME;
     }
+    /* the scene's name whole (a cut could split a UTF-8 sequence) */
     const cJSON *scene = cJSON_GetObjectItemCaseSensitive(j, "scene");
-    char scene_name[256];
-    snprintf(scene_name, sizeof scene_name, "%s", cJSON_IsString(scene) ? scene->valuestring : "?");
+    char *scene_name = strdup(cJSON_IsString(scene) ? scene->valuestring : "?");
     cJSON_Delete(j);
+    if (!scene_name) {
+        fprintf(stderr, "rtrt simulate: out of memory\n");
+        free(costs);
+        return EXIT_RUNTIME;
+    }
     if (measure_costs(&o.params, o.have_claim, o.have_serial, o.have_barrier, err, sizeof err)) {
         fprintf(stderr, "rtrt simulate: %s\n", err);
         free(costs);
+        free(scene_name);
         return EXIT_RUNTIME;
     }
     int ns = o.nscheds + (o.tune ? 1 : 0);
@@ -267,6 +273,7 @@ int cmd_simulate(int argc, char **argv)
         free(res);
         free(best_rounds);
         free(costs);
+        free(scene_name);
         return EXIT_RUNTIME;
     }
     /* every replay must succeed: a failed one is an error, never a zero row */
@@ -297,6 +304,7 @@ int cmd_simulate(int argc, char **argv)
         free(res);
         free(best_rounds);
         free(costs);
+        free(scene_name);
         return EXIT_RUNTIME;
     }
     double work = res[0].work_ns;
@@ -307,7 +315,7 @@ int cmd_simulate(int argc, char **argv)
     cJSON *out = cJSON_CreateObject(), *params = cJSON_CreateObject(), *series = cJSON_CreateArray();
     int bad = !out;
     bad |= json_put(out, "kind", cJSON_CreateString("rtrt-scaling"));
-    bad |= json_put(out, "scene", cJSON_CreateString(scene_name));
+    bad |= json_put(out, "scene", json_str(scene_name));
     bad |= json_put(out, "tiles", cJSON_CreateNumber(n));
     bad |= json_put(out, "work_ms", cJSON_CreateNumber(work / 1e6));
     bad |= json_put(params, "claim_ns", cJSON_CreateNumber(o.params.claim_ns));
@@ -360,6 +368,7 @@ int cmd_simulate(int argc, char **argv)
         free(res);
         free(best_rounds);
         free(costs);
+        free(scene_name);
         return EXIT_RUNTIME;
     }
     rc = EXIT_OK;
@@ -410,5 +419,6 @@ int cmd_simulate(int argc, char **argv)
     free(res);
     free(best_rounds);
     free(costs);
+    free(scene_name);
     return rc;
 }

@@ -7,6 +7,54 @@
 #include <inttypes.h>
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
+
+/* Length of the well-formed UTF-8 sequence at s (RFC 3629: no overlong
+ * forms, no surrogates, nothing past U+10FFFF), or 0. */
+static size_t utf8_len(const unsigned char *s)
+{
+    unsigned c = s[0];
+    if (c < 0x80) return 1;
+    size_t n = c >= 0xc2 && c <= 0xdf ? 2 : c >= 0xe0 && c <= 0xef ? 3 : c >= 0xf0 && c <= 0xf4 ? 4 : 0;
+    if (!n) return 0;
+    for (size_t i = 1; i < n; i++)
+        if ((s[i] & 0xc0) != 0x80) return 0;
+    if (c == 0xe0 && s[1] < 0xa0) return 0; /* overlong */
+    if (c == 0xed && s[1] > 0x9f) return 0; /* surrogates */
+    if (c == 0xf0 && s[1] < 0x90) return 0; /* overlong */
+    if (c == 0xf4 && s[1] > 0x8f) return 0; /* past U+10FFFF */
+    return n;
+}
+
+cJSON *json_str(const char *s)
+{
+    /* JSON text is UTF-8, and cJSON copies bytes as they are: a file name
+     * in another encoding would make the whole document unreadable */
+    const unsigned char *u = (const unsigned char *)s;
+    size_t bad = 0;
+    for (size_t i = 0, n; u[i]; i += n ? n : 1) {
+        n = utf8_len(u + i);
+        bad += !n;
+    }
+    if (!bad) return cJSON_CreateString(s);
+    size_t cap = strlen(s) + 2 * bad + 1; /* each bad byte: 1 -> 3 bytes */
+    char *t = malloc(cap), *o = t;
+    if (!t) return NULL;
+    for (size_t i = 0, n; u[i]; i += n ? n : 1) {
+        n = utf8_len(u + i);
+        if (n) {
+            memcpy(o, s + i, n);
+            o += n;
+        } else {
+            memcpy(o, "\xef\xbf\xbd", 3); /* U+FFFD REPLACEMENT CHARACTER */
+            o += 3;
+        }
+    }
+    *o = '\0';
+    cJSON *j = cJSON_CreateString(t);
+    free(t);
+    return j;
+}
 
 cJSON *json_u64(uint64_t v)
 {
@@ -52,7 +100,7 @@ int json_push(cJSON *array, cJSON *item)
 
 static int put_string(FILE *f, const char *s)
 {
-    cJSON *tmp = cJSON_CreateString(s);
+    cJSON *tmp = json_str(s);
     char *txt = tmp ? cJSON_PrintUnformatted(tmp) : NULL;
     int rc = txt && fputs(txt, f) >= 0 ? 0 : -1;
     free(txt);

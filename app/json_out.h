@@ -21,6 +21,7 @@ enum {
 };
 
 /* Leaves. Each returns NULL when out of memory (json_put then fails). */
+cJSON *json_str(const char *s);              /* a path is any bytes: invalid UTF-8 becomes U+FFFD */
 cJSON *json_u64(uint64_t v);                 /* exact at any size (a double is not past 2^53) */
 cJSON *json_fixed(double x, int decimals);   /* the value printf's %.Nf shows */
 cJSON *json_sig(double x, int digits);       /* the value printf's %.Ng shows */

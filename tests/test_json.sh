@@ -97,6 +97,14 @@ y"
     cp "$T/out" "$T/vol.json"
     pycheck "$T/vol.json" "d['file'] == P and d['kind'] == 'volume' and d['dims'] == [4, 3, 2] and d['min'] == 0 and d['max'] == 23 and d['raw_bytes'] == 24 and d['bricked'] in (True, False)" \
         "info --json of a volume: file, dims, range or size wrong"
+    # a name that is not UTF-8 (a Latin-1 file name): still valid JSON, the
+    # byte shown as U+FFFD
+    V2="$D/b$(printf '\377')d.raw"
+    cp "$V" "$V2"
+    expect 0 "" info "$V2" --dims 4x3x2 --json
+    cp "$T/out" "$T/vol2.json"
+    pycheck "$T/vol2.json" "d['file'].endswith('/b\\ufffdd.raw') and d['dims'] == [4, 3, 2]" \
+        "info --json of a non-UTF-8 name: not replaced by U+FFFD"
     expect 0 "" bench barrier --threads 3 --episodes 300 --json
     cp "$T/out" "$T/bar.json"
     pycheck "$T/bar.json" "d['threads'] == 3 and d['episodes'] == 300 and d['rtrt']['median_ns'] > 0 and d['pthread']['median_ns'] > 0" \
