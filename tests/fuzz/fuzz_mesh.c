@@ -22,7 +22,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         fuzz_check_message(ctx, st);
     }
     rtrt_scene_destroy(scene);
-    rtrt_context_destroy(ctx);
     fuzz_dir_close(&d);
     return 0;
 }

@@ -40,7 +40,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         fuzz_check_volume(v);
     else if (v)
         abort();
-    rtrt_context_destroy(ctx);
     fuzz_dir_close(&d);
     return 0;
 }

@@ -43,7 +43,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     } else if (v) {
         abort();
     }
-    rtrt_context_destroy(ctx);
     fuzz_dir_close(&d);
     return 0;
 }

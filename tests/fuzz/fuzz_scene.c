@@ -28,7 +28,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     } else if (scene) {
         abort(); /* a failed load returns no scene */
     }
-    rtrt_context_destroy(ctx);
     fuzz_dir_close(&d);
     return 0;
 }

@@ -53,8 +53,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         uint32_t id;
         fuzz_check_message(ctx, rtrt_scene_add_texture(scene, &td, &id));
         rtrt_scene_destroy(scene);
-        rtrt_context_destroy(ctx);
-    }
+        }
     /* solid textures at the same coordinates */
     texture p;
     memset(&p, 0, sizeof p);

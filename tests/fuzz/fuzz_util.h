@@ -110,12 +110,14 @@ static inline void fuzz_check_volume(rtrt_volume *v)
     rtrt_volume_destroy(v);
 }
 
-/* One worker thread: inputs are tiny, and the fuzzer is the parallelism. */
+/* One worker thread: inputs are tiny, and the fuzzer is the parallelism.
+ * One context for the whole run (starting a pool per input halved the
+ * executions a second); each call's status and message are its own. */
 static inline rtrt_context *fuzz_context(void)
 {
+    static rtrt_context *ctx;
     rtrt_context_desc cd = {1, 0};
-    rtrt_context *ctx = NULL;
-    if (rtrt_context_create(&cd, &ctx) != RTRT_OK) abort();
+    if (!ctx && rtrt_context_create(&cd, &ctx) != RTRT_OK) abort();
     return ctx;
 }
 

@@ -21,6 +21,8 @@ export LSAN_OPTIONS="suppressions=$here/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}
 # through libstdc++ (assimp's): only the mesh harness needs it
 case $name in fuzz_mesh*) export ASAN_OPTIONS="fast_unwind_on_malloc=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}" ;; esac
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}"
+# the harnesses write each input to a file: in memory where there is room
+[ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ] && export TMPDIR=/dev/shm
 # the format's words, where a dictionary exists (tests/fuzz/NAME.dict)
 dict=$here/${name#fuzz_}.dict
 [ -f "$dict" ] && set -- -dict="$dict" "$@"
