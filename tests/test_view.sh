@@ -118,11 +118,21 @@ with open(sys.argv[2], "wb") as f:
             chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b""))
 PY
 grab() { python3 "$T/grab.py" "$WID" "$T/$1" 2>"$T/grab.err" || bad "cannot grab the window: $(cat "$T/grab.err")"; }
+# run_view SECONDS args...: rtrt view in $T, output in $T/out and $T/err,
+# killed after SECONDS (a hang is reported as one, naming the command, and
+# does not run into ctest's limit); returns rtrt's status, 124 on a hang
+run_view() {
+    limit=$1; shift
+    (cd "$T" && exec timeout -k 5 "$limit" "$RTRT" view "$@" >"$T/out" 2>"$T/err")
+    st=$?
+    if [ "$st" = 124 ] || [ "$st" = 137 ]; then bad "rtrt view $* did not finish in $limit s"; st=124; fi
+    return $st
+}
 finish_view() { # finish_view: Escape, then the process must end with status 0
     key Escape
     i=0
     while [ $i -lt 100 ] && kill -0 $VPID 2>/dev/null; do sleep 0.1; i=$((i + 1)); done
-    if kill -0 $VPID 2>/dev/null; then bad "rtrt view did not quit on Escape"; kill $VPID; fi
+    if kill -0 $VPID 2>/dev/null; then bad "rtrt view did not quit on Escape"; kill -9 $VPID; fi
     wait $VPID
     st=$?
     VPID=""
@@ -205,7 +215,7 @@ frameless)
     finish_view
     ;;
 scripted)
-    (cd "$T" && "$RTRT" view --size 200x150 --frames 5 --screenshot "$T/s.png" >"$T/out" 2>"$T/err")
+    run_view 60 --size 200x150 --frames 5 --screenshot "$T/s.png"
     st=$?
     [ "$st" = 0 ] && ok || bad "--frames 5 exited $st: $(cat "$T/err")"
     [ "$(colours "$T/s.png")" -gt 50 ] && ok || bad "--screenshot image blank"
@@ -213,32 +223,30 @@ scripted)
     # every schedule finishes its frames (a hang fails through timeout)
     for sch in linear linear:3 fixed:1 fixed:8 static; do
         rm -f "$T/sch.png"
-        (cd "$T" && timeout -k 5 30 "$RTRT" view --size 160x120 --threads 3 --schedule $sch --frames 4 --screenshot "$T/sch.png" >"$T/out" 2>"$T/err")
+        run_view 30 --size 160x120 --threads 3 --schedule $sch --frames 4 --screenshot "$T/sch.png"
         st=$?
-        if [ "$st" = 124 ] || [ "$st" = 137 ]; then
-            bad "view --schedule $sch did not finish 4 frames in 30 s"
-        else
+        if [ "$st" != 124 ]; then
             [ "$st" = 0 ] && [ "$(colours "$T/sch.png")" -gt 50 ] && ok || bad "view --schedule $sch: status $st, $(cat "$T/err")"
         fi
     done
-    (cd "$T" && "$RTRT" view --size 160x120 --benchmark-camera --frames 12 --json >"$T/out" 2>"$T/err")
+    run_view 60 --size 160x120 --benchmark-camera --frames 12 --json
     grep -q '"latency_ms_mean"' "$T/out" && grep -q '"fps_median"' "$T/out" && ok || bad "benchmark camera: $(cat "$T/out" "$T/err")"
-    (cd "$T" && "$RTRT" view --size 160x120 --benchmark-camera --frames 40 --frameless >"$T/out" 2>"$T/err")
+    run_view 60 --size 160x120 --benchmark-camera --frames 40 --frameless
     grep -q "first pixels" "$T/out" && ok || bad "frameless latency lines missing"
     # quitting at once, frames still in flight
     start_view --size 640x480 --spp 1
     xdotool key --window "$WID" Escape
     i=0
     while [ $i -lt 100 ] && kill -0 $VPID 2>/dev/null; do sleep 0.1; i=$((i + 1)); done
-    kill -0 $VPID 2>/dev/null && { bad "did not quit mid-frame"; kill $VPID; }
+    kill -0 $VPID 2>/dev/null && { bad "did not quit mid-frame"; kill -9 $VPID; }
     wait $VPID; st=$?; VPID=""
     [ "$st" = 0 ] && ok || bad "quit mid-frame: status $st"
     # a scene file in the window: the same loading path as render
     S=$(cd "$(dirname "$0")/../scenes" && pwd)
-    (cd "$T" && "$RTRT" view "$S/still-life.json" --size 160x120 --frames 4 --screenshot "$T/scene.png" >"$T/out" 2>"$T/err")
+    run_view 60 "$S/still-life.json" --size 160x120 --frames 4 --screenshot "$T/scene.png"
     [ "$(colours "$T/scene.png")" -gt 50 ] && ok || bad "scene file in the viewer: $(cat "$T/err")"
     # half resolution while moving: the benchmark camera never stops
-    (cd "$T" && "$RTRT" view --size 200x150 --lowres --benchmark-camera --frames 6 --screenshot "$T/lo.png" >"$T/out" 2>"$T/err")
+    run_view 60 --size 200x150 --lowres --benchmark-camera --frames 6 --screenshot "$T/lo.png"
     "$PNGDIFF" "$T/lo.png" | grep -q "size 100x75" && ok || bad "--lowres while moving: $("$PNGDIFF" "$T/lo.png")"
     # the rest of rtrt does not need SDL: without the viewer module, view fails
     # in one line and render still works; rtrt itself does not link SDL
