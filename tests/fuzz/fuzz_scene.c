@@ -1,7 +1,10 @@
 /* fuzz_scene.c — scene files (JSON read through libyaml): the input is the
  * scene; the folder beside it holds a small raw volume, image and mesh that
  * a scene may name (v.raw 4x4x4 u8, t.ppm 2x2, m.obj one triangle), so the
- * paths that load them are reached too. */
+ * paths that load them are reached too. A scene that loads is rendered at
+ * 4x3 pixels with its own camera and settings (depth at most 4), so values
+ * the loader let through meet the renderer: a NaN colour must not index
+ * the sRGB table, and every pixel must be opaque. */
 #include "fuzz_util.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -24,6 +27,26 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (st == RTRT_OK) {
         if (!scene) abort();
         if (set.width < 0 || set.width > 32768 || set.height < 0 || set.height > 32768) abort();
+        rtrt_renderer *r = NULL;
+        st = rtrt_renderer_create(ctx, scene, 4, 3, &r);
+        fuzz_check_message(ctx, st);
+        if (st == RTRT_OK) {
+            rtrt_frame_desc f;
+            memset(&f, 0, sizeof f);
+            f.camera = set.have_camera ? set.camera : (rtrt_camera){{0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 50};
+            f.spp = set.spp > 0 && set.spp < 2 ? set.spp : 1;
+            f.max_depth = set.max_depth > 0 && set.max_depth < 4 ? set.max_depth : 4;
+            f.no_shadows = set.shadows == 0;
+            st = rtrt_render_frame(r, &f);
+            fuzz_check_message(ctx, st);
+            if (st == RTRT_OK) {
+                uint8_t rgba[4 * 4 * 3];
+                rtrt_renderer_read_rgba(r, rgba);
+                for (int i = 3; i < (int)sizeof rgba; i += 4)
+                    if (rgba[i] != 255) abort();
+            }
+            rtrt_renderer_destroy(r);
+        }
         rtrt_scene_destroy(scene);
     } else if (scene) {
         abort(); /* a failed load returns no scene */
