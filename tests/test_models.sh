@@ -4,6 +4,8 @@
 #   test_models.sh RTRT suite             every model of Debian's assimp-testmodels
 #   test_models.sh RTRT missing_texture   a model whose texture is missing; --strict
 #   test_models.sh RTRT transforms        node transforms applied by rtrt itself
+#   test_models.sh RTRT hostile           files that crashed, hung or ate memory
+#   test_models.sh RTRT polygons          concave polygons triangulated by rtrt
 #
 # suite: renders every model file the package ships (many malformed on
 # purpose) as a user would, tiny, one thread each, two at a time, each under
@@ -226,6 +228,73 @@ i = (h // 2 * w + w // 2) * 3
 n = px[i : i + 3]
 print("normal", n)
 sys.exit(0 if all(abs(a - b) < 1e-3 for a, b in zip(n, (1 / 3, 2 / 3, 2 / 3))) else 1)
+EOF
+    ;;
+hostile)
+    cd "$work" || fail "cd"
+    # files that once crashed, hung or ate memory; each must end within
+    # HOSTILE_TIMEOUT seconds (default 30) with a one-line refusal or an image
+    HT=${HOSTILE_TIMEOUT:-30}
+    printf 'OFF\n353535235358 6 0\n0 0 0\n1 0 0\n' >claims.off
+    printf 'ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n' >claims.ply
+    printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n' >index.ply
+    printf 'v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n' >nan.obj
+    mkdir dir.obj
+    ln -s /dev/zero zero.ply
+    # quadratic in assimp's own steps: one 32000-corner star polygon (assimp's
+    # ear clipping: 50 s), 60000 triangles on two points (its angle-limited
+    # smoothing: minutes)
+    python3 -c "
+import math
+with open('star.obj', 'w') as f:
+    n = 32000
+    for i in range(n):
+        r = 1.0 if i % 2 == 0 else 0.5
+        f.write('v %f %f 0\n' % (r * math.cos(2 * math.pi * i / n), r * math.sin(2 * math.pi * i / n)))
+    f.write('f ' + ' '.join(str(i + 1) for i in range(n)) + '\n')
+with open('pile.obj', 'w') as f:
+    n = 60000
+    for i in range(3 * n): f.write('v 0 0 %d\n' % (i % 2))
+    for i in range(n): f.write('f %d %d %d\n' % (3 * i + 1, 3 * i + 2, 3 * i + 3))
+" || fail "python3"
+    for f in claims.off:claims claims.ply:claims index.ply:vertex nan.obj:finite dir.obj:regular zero.ply:regular \
+        star.obj: pile.obj:; do
+        file=${f%%:*}
+        want=${f#*:}
+        timeout -k 5 "$HT" "$RTRT" render "$file" -o "$file.png" --size 16x12 --threads 1 --quiet 2>"$file.err" >/dev/null
+        rc=$?
+        [ $rc -lt 124 ] || fail "$file: exit $rc (timeout or signal): $(cat "$file.err")"
+        ! grep -q -e Sanitizer -e 'runtime error:' "$file.err" || fail "$file: $(cat "$file.err")"
+        if [ -n "$want" ]; then
+            [ $rc -eq 1 ] && [ "$(wc -l <"$file.err")" -eq 1 ] && grep -q "$want" "$file.err" && grep -q "$file" "$file.err" ||
+                fail "$file: exit $rc, expected a one-line refusal naming it and '$want': $(cat "$file.err")"
+        else
+            [ $rc -eq 0 ] && [ -s "$file.png" ] || fail "$file: exit $rc: $(cat "$file.err")"
+        fi
+    done
+    # all of the star, n - 2 triangles (its shape: the polygons case)
+    "$RTRT" info star.obj --json >star.json 2>/dev/null || fail "info star.obj"
+    python3 -c "import json,sys; d=json.load(open('star.json')); sys.exit(0 if d['triangles'] == 31998 else 1)" ||
+        fail "star.obj: $(cat star.json)"
+    ;;
+polygons)
+    cd "$work" || fail "cd"
+    # a concave C-shaped octagon: cut into ears, its notch (around x 2, y 1.5)
+    # stays empty; a fan from the first corner would cover it
+    printf 'v 0 0 0\nv 3 0 0\nv 3 1 0\nv 1 1 0\nv 1 2 0\nv 3 2 0\nv 3 3 0\nv 0 3 0\nf 1 2 3 4 5 6 7 8\n' >c.obj
+    "$RTRT" render c.obj -o c.png --size 64x64 --eye 1.5,1.5,5 --look 1.5,1.5,0 --fov 40 --aov depth --quiet 2>c.err ||
+        fail "render c.obj: $(cat c.err)"
+    # 40 degrees from 5 away: 64 pixels span 3.64 units; the centre is (1.5, 1.5)
+    python3 - c-depth.pfm <<'EOF' || fail "concave polygon triangulated wrongly"
+import struct, sys
+d = open(sys.argv[1], "rb").read()
+magic, size, scale, data = d.split(b"\n", 3)
+w, h = map(int, size.split())
+px = struct.unpack("<%df" % (w * h), data[: w * h * 4])
+at = lambda x, y: px[y * w + x]
+notch, left, lower, upper = at(41, 32), at(14, 32), at(41, 10), at(41, 54)
+print("notch", notch, "solid", left, lower, upper)
+sys.exit(0 if notch == float("inf") and all(4.9 < v < 5.3 for v in (left, lower, upper)) else 1)
 EOF
     ;;
 *)

@@ -81,7 +81,7 @@ target_compile_definitions(test_alloc_fail PRIVATE RTRT_SOURCE_DIR="${CMAKE_SOUR
 # transforms composed by rtrt, and (label slow: minutes, not in the
 # sanitizer suite) every model of Debian's assimp-testmodels rendered under
 # a timeout: none may crash, hang, or be refused without a one-line message.
-foreach(c missing_texture transforms suite)
+foreach(c missing_texture transforms polygons hostile suite)
   add_test(NAME models.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_models.sh $<TARGET_FILE:rtrt> ${c})
   set_tests_properties(models.${c} PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77 ENVIRONMENT "${RTRT_TEST_ENV}")
 endforeach()

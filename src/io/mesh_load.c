@@ -629,9 +629,16 @@ static int smooth_normals(const float *cpos, size_t nt, float *cnrm)
 /* One instance into the scene: vertices through the world transform,
  * normals through its normal matrix, or generated from the transformed
  * triangles where the file has none. */
-static rtrt_status add_instance(mesh_loader *L, const struct aiMesh *me, const mat4 *xf, uint32_t mat, size_t nt)
+static rtrt_status add_instance(mesh_loader *L, const struct aiMesh *me, unsigned mi, const mat4 *xf, uint32_t mat,
+                                size_t nt)
 {
     rtrt_scene *s = L->s;
+    /* how messages name the mesh: its index, and its name if it has one */
+    char name[128];
+    if (me->mName.length)
+        snprintf(name, sizeof name, "%u (%.100s)", mi, me->mName.data);
+    else
+        snprintf(name, sizeof name, "%u", mi);
     size_t nv = me->mNumVertices;
     if (nv == 0 || !me->mVertices) return RTRT_OK;
     int with_n = me->mNormals != NULL, with_uv = me->mTextureCoords[0] != NULL;
@@ -650,7 +657,7 @@ static rtrt_status add_instance(mesh_loader *L, const struct aiMesh *me, const m
             /* a vertex beyond float range would become inf in the scene */
             if (!(fabs(q) <= 1e30)) {
                 st = ctx_fail(s->ctx, RTRT_ERR_PARSE, "%s: mesh %s: vertex %zu is not finite (or beyond float range)",
-                              L->path, me->mName.data, v);
+                              L->path, name, v);
                 break;
             }
             pos[3 * v + r] = (float)q;
@@ -681,7 +688,7 @@ static rtrt_status add_instance(mesh_loader *L, const struct aiMesh *me, const m
         for (unsigned c = 0; c < fc->mNumIndices; c++)
             if (fc->mIndices[c] >= nv) {
                 st = ctx_fail(s->ctx, RTRT_ERR_PARSE, "%s: mesh %s: face %u names vertex %u of %zu", L->path,
-                              me->mName.data, f, fc->mIndices[c], nv);
+                              name, f, fc->mIndices[c], nv);
                 break;
             }
         if (!st) k += triangulate(pos, fc->mIndices, fc->mNumIndices, idx + k);
@@ -719,7 +726,7 @@ static rtrt_status add_instance(mesh_loader *L, const struct aiMesh *me, const m
         /* the scene's message does not know the file */
         char why[1024];
         snprintf(why, sizeof why, "%s", rtrt_context_last_error(s->ctx));
-        st = ctx_fail(s->ctx, st, "%s: mesh %s: %s", L->path, me->mName.data, why);
+        st = ctx_fail(s->ctx, st, "%s: mesh %s: %s", L->path, name, why);
     }
     free(pos);
     free(nrm);
@@ -808,7 +815,7 @@ rtrt_status rtrt_scene_load_mesh(rtrt_scene *s, const char *path, const rtrt_mes
                        : me->mMaterialIndex < sc->mNumMaterials ? mats[me->mMaterialIndex]
                        : sc->mNumMaterials                      ? mats[0]
                                                                 : fallback;
-        st = add_instance(&L, me, &inst[i].xf, mat, nt);
+        st = add_instance(&L, me, inst[i].mesh, &inst[i].xf, mat, nt);
     }
     if (!st && raw) {
         const char *detail = why + 17;
