@@ -207,6 +207,21 @@ simulate)
     expect 2 "invalid value 'inf'" simulate "$T/good.json" --claim-ns inf
     expect 0 "" simulate "$T/good.json" $M --measured 1:0.01 --json
     ;;
+view)
+    # the viewer's --json line, on a private virtual display (xvfb-run)
+    command -v xvfb-run >/dev/null || { echo "FAIL: xvfb-run is not installed (make deps-test installs xvfb)"; exit 1; }
+    export DBUS_SESSION_BUS_ADDRESS=disabled:
+    for mode in framed frameless; do
+        flag=""; [ $mode = frameless ] && flag=--frameless
+        (cd "$T" && timeout -k 2 120 xvfb-run -a "$RTRT" view --size 160x120 --threads 2 --benchmark-camera --frames 6 $flag --json \
+            >"$T/out" 2>"$T/err")
+        st=$?
+        [ "$st" = 0 ] && ok || bad "view --json $flag: status $st: $(head -c 300 "$T/err")"
+        tail -1 "$T/out" >"$T/view.json"
+        pycheck "$T/view.json" "d['frames'] >= 6 and d['mode'] == '$mode' and d['width'] == 160 and d['height'] == 120 and d['threads'] == 2 and d['frame_ms_median'] >= 0" \
+            "view --json $flag: frames, mode, size or threads wrong"
+    done
+    ;;
 no_job_timing)
     # bench refuses to write times it does not measure
     expect 2 "--no-job-timing cannot be combined with --trace" bench --size 32x8 --frames 1 --no-job-timing --trace "$T/t.json"

@@ -63,6 +63,10 @@ foreach(c room volume frameless scripted)
   set_tests_properties(view.${c} PROPERTIES TIMEOUT 120 LABELS "view" RUN_SERIAL TRUE
     ENVIRONMENT "${RTRT_TEST_ENV};ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
 endforeach()
+# the viewer's --json line parsed and checked (framed and frameless)
+add_test(NAME json.view COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_json.sh $<TARGET_FILE:rtrt> view)
+set_tests_properties(json.view PROPERTIES TIMEOUT 240 LABELS "view" RUN_SERIAL TRUE
+  ENVIRONMENT "${RTRT_TEST_ENV};ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
 endif()
 rtrt_test(test_scene_file CASES full_scene errors mesh_formats)
 rtrt_test(test_shade CASES dielectric_energy schlick_vs_exact furnace glass spot_polished soft_shadows LABELS threads)
