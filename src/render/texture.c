@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include "../core/rng.h"
 #include "../io/open_regular.h"
@@ -25,12 +26,73 @@ static const char *stb_why(void)
     return r && *r ? r : "corrupt or unsupported image";
 }
 
+/* PNG data checked with zlib before stb_image sees it: stb's own inflate
+ * grows its output without bound on some corrupt streams (fuzzing found a
+ * 98-byte 3x2 PNG that made it allocate 2 GB). The IDAT stream must inflate
+ * without error to no more than the rows the header's size needs. f is at
+ * the start; 0 when fine, else *why. */
+static int png_check(FILE *f, const char **why)
+{
+    static _Thread_local unsigned char buf[1 << 15], out[1 << 15];
+    unsigned char h[8];
+    if (fread(h, 1, 8, f) != 8) return 0; /* not ours to judge: stb will refuse it */
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    if (inflateInit(&z) != Z_OK) {
+        *why = "out of memory";
+        return -1;
+    }
+    unsigned long long limit = 0;
+    int done = 0, rc = 0;
+    while (!done && !rc) {
+        if (fread(h, 1, 8, f) != 8) break;
+        unsigned long len = (unsigned long)h[0] << 24 | (unsigned long)h[1] << 16 | (unsigned long)h[2] << 8 | h[3];
+        if (memcmp(h + 4, "IHDR", 4) == 0 && len == 13) {
+            unsigned char d[13];
+            if (fread(d, 1, 13, f) != 13) break;
+            unsigned long long w = (unsigned long long)d[0] << 24 | d[1] << 16 | d[2] << 8 | d[3];
+            unsigned long long ht = (unsigned long long)d[4] << 24 | d[5] << 16 | d[6] << 8 | d[7];
+            int ch = d[9] == 2 ? 3 : d[9] == 4 ? 2 : d[9] == 6 ? 4 : 1;
+            /* filter byte a row, bits rounded up; Adam7 adds at most a row a pass */
+            limit = (ht + 7) * (1 + (w * (unsigned long long)ch * d[8] + 7) / 8) + 1024;
+            len = 0;
+        } else if (memcmp(h + 4, "IDAT", 4) == 0) {
+            while (len && !rc) {
+                size_t n = fread(buf, 1, len < sizeof buf ? len : sizeof buf, f);
+                if (n == 0) break;
+                len -= (unsigned long)n;
+                z.next_in = buf;
+                z.avail_in = (uInt)n;
+                while (z.avail_in && !rc) {
+                    z.next_out = out;
+                    z.avail_out = sizeof out;
+                    int zr = inflate(&z, Z_NO_FLUSH);
+                    if (zr == Z_STREAM_END) {
+                        done = 1;
+                        break;
+                    }
+                    if (zr != Z_OK && zr != Z_BUF_ERROR) rc = -1, *why = "corrupt PNG image data";
+                    if (z.total_out > limit) rc = -1, *why = "PNG image data larger than its size says";
+                    if (zr == Z_BUF_ERROR && z.avail_out) break;
+                }
+            }
+        } else if (memcmp(h + 4, "IEND", 4) == 0) {
+            break;
+        }
+        if (len && fseek(f, (long)len, SEEK_CUR) != 0) break;
+        if (fseek(f, 4, SEEK_CUR) != 0) break; /* CRC */
+    }
+    inflateEnd(&z);
+    return rc;
+}
+
 /* The file must be a regular file, and its header's size within the caps
  * before a pixel is decoded: stb_image would allocate what a 60-byte header
  * claims (100000 x 100000), and a width of 0 divides by zero in lookups. */
 static FILE *open_image(const char *path, const char **why)
 {
-    int fd = io_open_regular(path, why, NULL);
+    unsigned long long file_size = 0;
+    int fd = io_open_regular(path, why, &file_size);
     if (fd < 0) return NULL;
     FILE *f = fdopen(fd, "rb");
     if (!f) {
@@ -51,6 +113,11 @@ static FILE *open_image(const char *path, const char **why)
         h = ph > INT_MAX ? INT_MAX : (int)ph;
     }
     rewind(f);
+    if (w && h && png_check(f, why)) {
+        fclose(f);
+        return NULL;
+    }
+    rewind(f);
     if ((w == 0 && h == 0) && !stbi_info_from_file(f, &w, &h, &n)) {
         *why = stb_why();
         fclose(f);
@@ -62,6 +129,16 @@ static FILE *open_image(const char *path, const char **why)
         (long long)w * h > TEXTURE_MAX_PIXELS) {
         snprintf(msg, sizeof msg, "image is %dx%d (each side 1..%d, at most %d pixels)", w, h, TEXTURE_MAX_SIDE,
                  TEXTURE_MAX_PIXELS);
+        *why = msg;
+        fclose(f);
+        return NULL;
+    }
+    /* stb_image fills what a truncated file lacks (a 34-byte TGA claiming
+     * 8000x8000 decodes to 800 MB of floats): no format packs more than
+     * about a thousand pixels a byte (deflate's limit), so a header that
+     * claims more than TEXTURE_MAX_RATIO pixels a byte of file is refused */
+    if ((unsigned long long)w * (unsigned long long)h > TEXTURE_MAX_RATIO * file_size + 4096) {
+        snprintf(msg, sizeof msg, "image claims %dx%d pixels, more than its %llu bytes can hold", w, h, file_size);
         *why = msg;
         fclose(f);
         return NULL;

@@ -19,6 +19,9 @@ typedef struct texture {
  * a pixel: 768 MB at the cap). */
 #define TEXTURE_MAX_SIDE 32768
 #define TEXTURE_MAX_PIXELS (1 << 26)
+/* Pixels a byte of file may decode to: deflate's limit is about 1032 bytes
+ * a byte, so twice that is generous for every format stb_image reads. */
+#define TEXTURE_MAX_RATIO 2048ull
 
 /* Loads an image into linear RGB (sRGB decoded for 8-bit files). 0 on success;
  * otherwise *why says why (a regular file, sides 1..TEXTURE_MAX_SIDE). */
