@@ -62,7 +62,8 @@ test-fuzz: fuzz-build
 	@if [ -x $(BUILD)-fuzz/fuzz_scene ]; then cd $(BUILD)-fuzz && ctest --output-on-failure -j $(JOBS) -L fuzz; fi
 
 fuzz: fuzz-build
-	@for h in $(FUZZ_HARNESSES); do \
+	@[ -x $(BUILD)-fuzz/fuzz_scene ] || exit 0; \
+	for h in $(FUZZ_HARNESSES); do \
 		mkdir -p $(BUILD)-fuzz/corpus-$$h && \
 		(cd $(BUILD)-fuzz && FUZZ_WORK=corpus-$$h nice sh ../tests/fuzz/run_fuzz.sh ./fuzz_$$h \
 			../tests/fuzz/corpus/$$h $(FUZZ_SECONDS)) || exit 1; \
