@@ -6,10 +6,10 @@
  *   elements than their size can hold: assimp allocates (and zeroes) the
  *   claimed counts before it reads a single element (invalid/OutOfMemory.off
  *   of assimp's test models claims 353535235358 vertices in 309 bytes, which
- *   wraps to 1.35e9: 16 GB zeroed, then every post-processing step walks
- *   them, minutes);
- * - assimp's own validation step runs first, so out-of-range indices and
- *   the like are refused, not followed;
+ *   wraps to 1.35e9: 16 GB zeroed, then walked, minutes);
+ * - assimp's validation step is the only one asked for; a file it refuses
+ *   for what rtrt never reads (a light without a node) is read again without
+ *   it, and every index and array rtrt follows is checked here either way;
  * - the node hierarchy is walked here, transforms composed by us, instead of
  *   assimp's PreTransformVertices step, which asserts (aborts) on some files;
  * - polygons are triangulated and missing normals generated here too, in
@@ -17,8 +17,7 @@
  * - the triangles a file brings over all its node instances are counted
  *   before anything is copied and capped at RTRT_MESH_MAX_TRIANGLES;
  * - a texture the model names that cannot be used is left out with a
- *   warning (or, strict, is an error).
- * Triangulated, smooth normals generated where the file has none. */
+ *   warning (or, strict, is an error). */
 #include <assimp/cimport.h>
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
@@ -261,14 +260,31 @@ typedef struct mesh_loader {
     /* warnings wait until the file is read: a refused file says one line */
     int warnings, warnings_dropped;
     char pending[MESH_MAX_WARNINGS][1024];
-    /* texture files already resolved for this model: one texture each,
-     * one warning each */
+    /* texture names already resolved for this model: one texture each, one
+     * warning each; hashed, as a file may hold any number of materials */
     struct tex_seen {
         char *name;
         uint32_t id; /* 0: unusable */
     } *seen;
     size_t seen_count, seen_cap;
+    uint32_t *slots; /* open addressing: index + 1 into seen, 0 = empty */
+    size_t slot_cap; /* a power of two, at least twice seen_count */
 } mesh_loader;
+
+static uint64_t name_hash(const char *s)
+{
+    uint64_t h = 1469598103934665603ull; /* FNV-1a */
+    for (; *s; s++) h = (h ^ (unsigned char)*s) * 1099511628211ull;
+    return h;
+}
+
+/* The slot holding name, or the empty slot where it would go. */
+static uint32_t *seen_slot(const mesh_loader *L, const char *name)
+{
+    size_t mask = L->slot_cap - 1, i = (size_t)name_hash(name) & mask;
+    while (L->slots[i] && strcmp(L->seen[L->slots[i] - 1].name, name) != 0) i = (i + 1) & mask;
+    return &L->slots[i];
+}
 
 static void warn_line(mesh_loader *L, const char *msg)
 {
@@ -327,11 +343,13 @@ static int find_texture(const char *model, const char *name, char *out, size_t c
 static rtrt_status material_texture(mesh_loader *L, const char *name, uint32_t *id)
 {
     *id = 0;
-    for (size_t i = 0; i < L->seen_count; i++)
-        if (strcmp(L->seen[i].name, name) == 0) {
-            *id = L->seen[i].id;
+    if (L->slot_cap) {
+        uint32_t *slot = seen_slot(L, name);
+        if (*slot) {
+            *id = L->seen[*slot - 1].id;
             return RTRT_OK;
         }
+    }
     char full[8192], why[1200];
     why[0] = '\0';
     if (name[0] == '*') {
@@ -354,13 +372,23 @@ static rtrt_status material_texture(mesh_loader *L, const char *name, uint32_t *
     if (L->seen_count == L->seen_cap) {
         size_t cap = L->seen_cap ? 2 * L->seen_cap : 16;
         void *p = realloc(L->seen, cap * sizeof *L->seen);
-        if (!p) return ctx_fail(L->s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+        uint32_t *slots = calloc(2 * cap, sizeof *slots);
+        if (!p || !slots) {
+            if (p) L->seen = p;
+            free(slots);
+            return ctx_fail(L->s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+        }
         L->seen = p;
         L->seen_cap = cap;
+        free(L->slots);
+        L->slots = slots;
+        L->slot_cap = 2 * cap;
+        for (size_t i = 0; i < L->seen_count; i++) *seen_slot(L, L->seen[i].name) = (uint32_t)i + 1;
     }
     char *copy = strdup(name);
     if (!copy) return ctx_fail(L->s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     L->seen[L->seen_count++] = (struct tex_seen){copy, *id};
+    *seen_slot(L, copy) = (uint32_t)L->seen_count;
     return RTRT_OK;
 }
 
@@ -739,6 +767,7 @@ static void release_loader(mesh_loader *L)
 {
     for (size_t i = 0; i < L->seen_count; i++) free(L->seen[i].name);
     free(L->seen);
+    free(L->slots);
 }
 
 rtrt_status rtrt_scene_load_mesh(rtrt_scene *s, const char *path, const rtrt_mesh_load_desc *desc)
