@@ -75,6 +75,23 @@ else()
   message(WARNING "SDL2 or SDL2_ttf not found (Debian: libsdl2-dev libsdl2-ttf-dev): building without the viewer module")
 endif()
 
+# The large-mesh scene's 1,048,576-triangle knot is generated, not shipped
+# (26 MB): every build makes it, so the shipped scenes work right after it.
+set(RTRT_KNOT ${CMAKE_SOURCE_DIR}/scenes/meshes/knot-1m.ply)
+string(MD5 RTRT_BUILD_TAG "${CMAKE_BINARY_DIR}") # build trees side by side never share a temporary
+set(RTRT_KNOT_TMP ${RTRT_KNOT}.tmp-${RTRT_BUILD_TAG})
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_FOUND)
+  add_custom_command(OUTPUT ${RTRT_KNOT}
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/trefoil_mesh.py ${RTRT_KNOT_TMP} 4096 128
+    COMMAND ${CMAKE_COMMAND} -E rename ${RTRT_KNOT_TMP} ${RTRT_KNOT}
+    DEPENDS ${CMAKE_SOURCE_DIR}/scripts/trefoil_mesh.py
+    COMMENT "Generating scenes/meshes/knot-1m.ply (the large-mesh scene's 1M triangles)")
+  add_custom_target(knot_mesh ALL DEPENDS ${RTRT_KNOT})
+else()
+  message(WARNING "python3 not found: scenes/large-mesh.json needs scenes/meshes/knot-1m.ply (python3 scripts/trefoil_mesh.py scenes/meshes/knot-1m.ply 4096 128)")
+endif()
+
 enable_testing()
 include(tests/tests.cmake)
 include(tests/fuzz/fuzz.cmake)

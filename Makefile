@@ -6,8 +6,8 @@ CMAKE_FLAGS ?=
 
 .PHONY: all deps deps-test run test test-release test-asan test-tsan bench clean fuzz fuzz-build test-fuzz
 
-# Builds the release tool and the large-mesh scene's generated knot.
-all: deps scenes/meshes/knot-1m.ply
+# Builds the release tool (and the large-mesh scene's generated knot).
+all: deps
 	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) >/dev/null
 	@cmake --build $(BUILD) -j $(JOBS)
 
@@ -26,7 +26,7 @@ run: all
 test: deps-test test-release test-asan test-tsan test-fuzz
 	@echo "make test: all suites passed"
 
-test-release: deps-test scenes/meshes/knot-1m.ply
+test-release: deps-test
 	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release >/dev/null
 	@cmake --build $(BUILD) -j $(JOBS)
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
@@ -68,10 +68,6 @@ fuzz: fuzz-build
 		(cd $(BUILD)-fuzz && FUZZ_WORK=corpus-$$h nice sh ../tests/fuzz/run_fuzz.sh ./fuzz_$$h \
 			../tests/fuzz/corpus/$$h $(FUZZ_SECONDS)) || exit 1; \
 	done
-
-# The large-mesh scene's 1,048,576-triangle knot is generated, not shipped.
-scenes/meshes/knot-1m.ply: scripts/trefoil_mesh.py
-	python3 scripts/trefoil_mesh.py $@.tmp 4096 128 && mv $@.tmp $@
 
 bench: all
 	sh bench/run_all.sh

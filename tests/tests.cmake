@@ -12,7 +12,7 @@ endif()
 set(RTRT_TEST_ENV "RTRT_DATA=$ENV{RTRT_DATA}")
 
 function(rtrt_test exe)
-  cmake_parse_arguments(T "" "LABELS" "CASES" ${ARGN})
+  cmake_parse_arguments(T "" "" "LABELS;CASES" ${ARGN})
   add_executable(${exe} tests/${exe}.c)
   target_link_libraries(${exe} PRIVATE rtrt_core)
   target_include_directories(${exe} PRIVATE ${NIFTI_INCLUDE})
@@ -43,7 +43,8 @@ foreach(c usage render bench scaling scenes reference volume)
     ENVIRONMENT "${RTRT_TEST_ENV};PNG_DIFF=$<TARGET_FILE:png_diff>")
 endforeach()
 rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient)
-rtrt_test(test_volume CASES sphere ramp macrocells mri mip bricking_clip render in_scene LABELS data)
+# volumes render through the pool: ThreadSanitizer runs them too
+rtrt_test(test_volume CASES sphere ramp macrocells mri mip bricking_clip render in_scene LABELS data threads)
 rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed LABELS data)
 rtrt_test(test_sim CASES uniform one_expensive ramp overheads refuses)
 # The JSON rtrt writes (valid for any path, values as asked) and reads back
@@ -60,7 +61,7 @@ foreach(c room volume frameless scripted)
   # SDL, X11 and D-Bus keep allocations until exit (and unload libraries, so
   # LeakSanitizer cannot name them): leak checks are off for the viewer runs
   # only; address and undefined-behaviour checks stay on.
-  set_tests_properties(view.${c} PROPERTIES TIMEOUT 120 LABELS "view" RUN_SERIAL TRUE
+  set_tests_properties(view.${c} PROPERTIES TIMEOUT 240 LABELS "view;threads" RUN_SERIAL TRUE
     ENVIRONMENT "${RTRT_TEST_ENV};ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
 endforeach()
 # the viewer's --json line parsed and checked (framed and frameless)
@@ -73,9 +74,16 @@ rtrt_test(test_shade CASES dielectric_energy schlick_vs_exact furnace glass spot
 rtrt_test(test_texture CASES image_sampling procedural scene)
 
 # Interrupts: SIGINT/SIGTERM cancel the frame, exit 130/143, no partial file.
+# The release build must stop within 2 s; sanitizers slow each tile 5-20x.
+if(RTRT_SANITIZE)
+  set(RTRT_STOP_LIMIT 15000)
+else()
+  set(RTRT_STOP_LIMIT 2000)
+endif()
 foreach(c render bench kill)
   add_test(NAME signals.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_signals.sh $<TARGET_FILE:rtrt> ${c})
-  set_tests_properties(signals.${c} PROPERTIES TIMEOUT 120 LABELS "threads" RUN_SERIAL TRUE ENVIRONMENT "${RTRT_TEST_ENV}")
+  set_tests_properties(signals.${c} PROPERTIES TIMEOUT 300 LABELS "threads" RUN_SERIAL TRUE
+    ENVIRONMENT "${RTRT_TEST_ENV};RTRT_STOP_LIMIT_MS=${RTRT_STOP_LIMIT}")
 endforeach()
 rtrt_test(test_cancel CASES mid_frame progress LABELS threads)
 rtrt_test(test_alloc_fail CASES room scene_file volume)
@@ -96,3 +104,6 @@ set_tests_properties(models.suite PROPERTIES TIMEOUT 900 LABELS "slow")
 # directory): each a one-line refusal within a time and memory bound.
 add_test(NAME hostile.inputs COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_hostile.sh $<TARGET_FILE:rtrt>)
 set_tests_properties(hostile.inputs PROPERTIES TIMEOUT 300)
+# Every shipped scene renders right after the build.
+add_test(NAME scenes.all COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_scenes.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff> ${CMAKE_SOURCE_DIR}/scenes)
+set_tests_properties(scenes.all PROPERTIES TIMEOUT 600 ENVIRONMENT "${RTRT_TEST_ENV}")
