@@ -66,10 +66,9 @@ static const char *key_text(const yaml_node_t *k)
     return (const char *)k->data.scalar.value;
 }
 
-/* Refuses any mapping whose keys are not all strings, at any depth the loader
- * reads; called once on the whole document before anything is read. Iterative
- * (an explicit stack bounded by the checked nesting depth), and every node is
- * visited once: anchors and aliases cannot make it loop. */
+/* Refuses any mapping whose keys are not all strings, anywhere in the
+ * document; called once before anything is read. A linear pass over the
+ * document's node table: no recursion, every node seen once. */
 static rtrt_status check_keys(loader *L)
 {
     size_t count = (size_t)(L->doc.nodes.top - L->doc.nodes.start);
