@@ -269,6 +269,40 @@ reference)
     expect_status 0 "" render --size 96x72 --quiet --eye 0,50,0 --look 5,60,0 -o "$T/sky.png"
     matches "$T/sky.png" "$R/room.png" && { echo "FAIL: a view of the sky matched the room"; fail=$((fail + 1)); }
     ;;
+compare)
+    # png_diff itself, on images made here with known pixels (RGBA, 4x2):
+    # B = A with one pixel's red 30 higher and every alpha changed; C is 3x2
+    python3 - "$T" <<'PY'
+import struct, sys, zlib
+def png(path, w, h, px):
+    raw = b"".join(b"\0" + bytes(px[y * w * 4:(y + 1) * w * 4]) for y in range(h))
+    def chunk(k, d):
+        return struct.pack(">I", len(d)) + k + d + struct.pack(">I", zlib.crc32(k + d) & 0xFFFFFFFF)
+    with open(path, "wb") as f:
+        f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0)) +
+                chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+a = [v for i in range(8) for v in (10 * i, 200 - 10 * i, 7, 255)]
+b = list(a)
+b[4 * 5] += 30
+for i in range(8):
+    b[4 * i + 3] = 40
+png(sys.argv[1] + "/a.png", 4, 2, a)
+png(sys.argv[1] + "/b.png", 4, 2, b)
+png(sys.argv[1] + "/c.png", 3, 2, a[:24])
+PY
+    # mean over the 24 R, G, B values: 30 / 24 = 1.25; alpha apart, not diluting it
+    out=$("$PNG_DIFF" "$T/a.png" "$T/b.png")
+    [ "$out" = "size 4x2 colours 8 diff 1.250 max 30 over16 1 alpha 215" ] || { echo "FAIL: png_diff a b: $out"; fail=$((fail + 1)); }
+    out=$("$PNG_DIFF" "$T/a.png" "$T/a.png")
+    [ "$out" = "size 4x2 colours 8 diff 0.000 max 0 over16 0 alpha 0" ] || { echo "FAIL: png_diff a a: $out"; fail=$((fail + 1)); }
+    matches "$T/a.png" "$T/a.png" || { echo "FAIL: an image does not match itself"; fail=$((fail + 1)); }
+    matches "$T/a.png" "$T/b.png" && { echo "FAIL: a changed pixel in 8 matched (over16 1 > 8/200)"; fail=$((fail + 1)); }
+    out=$("$PNG_DIFF" "$T/a.png" "$T/c.png")
+    case $out in *"diff 255.000 max 255"*) ;; *) echo "FAIL: sizes 4x2 and 3x2 compared: $out"; fail=$((fail + 1)) ;; esac
+    matches "$T/a.png" "$T/c.png" && { echo "FAIL: different sizes matched"; fail=$((fail + 1)); }
+    "$PNG_DIFF" "$T/a.png" "$T/none.png" >/dev/null 2>&1; check "png_diff of a missing file" $? 1
+    "$PNG_DIFF" >/dev/null 2>&1; check "png_diff without arguments" $? 2
+    ;;
 volume)
     B="$MRI"
     expect_status 0 "" render "$B" --dims 256x256x109 --iso 50.5 --size 64x64 -o "$T/v.png" --aov depth,normal
