@@ -88,13 +88,15 @@ suite)
     [ "$total" -gt 300 ] || fail "only $total model files found in assimp-testmodels"
     # file names with spaces are passed whole (one a line)
     tr '\n' '\0' <"$work/list" | xargs -0 -n 1 -P "${MODELS_JOBS:-2}" sh "$0" "$RTRT" one "$work" >"$work/results"
-    [ "$(wc -l <"$work/results")" -eq "$total" ] || fail "$(wc -l <"$work/results") results for $total models"
+    if [ -n "${MODELS_RESULTS:-}" ]; then cp "$work/results" "$MODELS_RESULTS"; fi
+    cut -f2 "$work/results" | sort >"$work/done"
+    missing=$(sort "$work/list" | comm -23 - "$work/done" | tr '\n' ' ')
+    [ -z "$missing" ] || fail "no result (the per-model run itself died) for: $missing"
     rendered=$(grep -c '^RENDERED' "$work/results")
     refused=$(grep -c '^REFUSED' "$work/results")
     slow=$(sort -t "$(printf '\t')" -k3,3 -g -r "$work/results" | head -n 3 | awk -F '\t' '{printf "%s %ss; ", $2, $3}')
     noisy=$(grep -c '	NOISE ' "$work/results")
     echo "$total models: $rendered rendered, $refused refused ($noisy with library output before the message; slowest: $slow)"
-    if [ -n "${MODELS_RESULTS:-}" ]; then cp "$work/results" "$MODELS_RESULTS"; fi
     bad=$(grep -v -e '^RENDERED' -e '^REFUSED' "$work/results")
     if [ -n "$bad" ]; then
         printf '%s\n' "$bad" >&2
