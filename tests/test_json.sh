@@ -107,7 +107,7 @@ y"
         "info --json of a non-UTF-8 name: not replaced by U+FFFD"
     expect 0 "" bench barrier --threads 3 --episodes 300 --json
     cp "$T/out" "$T/bar.json"
-    pycheck "$T/bar.json" "d['threads'] == 3 and d['episodes'] == 300 and d['rtrt']['median_ns'] > 0 and d['pthread']['median_ns'] > 0" \
+    pycheck "$T/bar.json" "d['threads'] == 3 and d['episodes'] == 300 and d['rtrt']['median_ns'] > 0 and d['pthread']['median_ns'] > 0 and d['frame']['workers'] == 3 and d['frame']['median_ns'] > 0" \
         "bench barrier --json: threads, episodes or times wrong"
     ;;
 plot)
