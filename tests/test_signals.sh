@@ -64,6 +64,29 @@ bench)
     interrupt INT 130 bench $BIG --frames 50 --json
     interrupt TERM 143 bench $BIG --frames 50 --trace "$T/out-trace.json"
     ;;
+view)
+    # the viewer on a virtual display: SIGINT/SIGTERM end its loop, cancel
+    # the frame in flight and exit 130/143 (SDL's own handler would turn
+    # them into a quiet exit 0)
+    export DBUS_SESSION_BUS_ADDRESS=disabled:
+    for sig in INT TERM; do
+        want=130; [ $sig = TERM ] && want=143
+        xvfb-run -a sh -c '
+            "$1" view --size 320x240 --threads 2 >/dev/null 2>"$2/err" &
+            pid=$!
+            sleep 3
+            kill -0 $pid || exit 97
+            kill -'$sig' $pid
+            n=0
+            while kill -0 $pid 2>/dev/null && [ $n -lt 100 ]; do sleep 0.1; n=$((n + 1)); done
+            kill -0 $pid 2>/dev/null && { kill -9 $pid; exit 98; }
+            wait $pid' sh "$RTRT" "$T"
+        st=$?
+        check "rtrt view after SIG$sig: status $st, expected $want (97: not running, 98: did not stop)" \
+            $([ $st = $want ]; echo $?)
+        check "rtrt view after SIG$sig said so" $(grep -q "interrupted" "$T/err"; echo $?)
+    done
+    ;;
 kill)
     # SIGKILL cannot be caught: at most the temporary file remains, never
     # the output name, and the next run writes its output regardless
