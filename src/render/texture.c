@@ -28,10 +28,12 @@ static const char *stb_why(void)
 
 /* PNG data checked with zlib before stb_image sees it: stb's own inflate
  * grows its output without bound on some corrupt streams (fuzzing found a
- * 98-byte 3x2 PNG that made it allocate 2 GB). The IDAT stream must inflate
+ * 98-byte 3x2 PNG that made it allocate 2 GB), and it allocates what a
+ * chunk's length field claims before reading it (1.1 GB for a 140-byte
+ * file). Every chunk must fit in the file, and the IDAT stream must inflate
  * without error to no more than the rows the header's size needs. f is at
  * the start; 0 when fine, else *why. */
-static int png_check(FILE *f, const char **why)
+static int png_check(FILE *f, unsigned long long file_size, const char **why)
 {
     static _Thread_local unsigned char buf[1 << 15], out[1 << 15];
     unsigned char h[8];
@@ -47,6 +49,11 @@ static int png_check(FILE *f, const char **why)
     while (!done && !rc) {
         if (fread(h, 1, 8, f) != 8) break;
         unsigned long len = (unsigned long)h[0] << 24 | (unsigned long)h[1] << 16 | (unsigned long)h[2] << 8 | h[3];
+        long pos = ftell(f);
+        if (pos < 0 || (unsigned long long)pos + len + 4 > file_size) {
+            rc = -1, *why = "PNG chunk longer than the file";
+            break;
+        }
         if (memcmp(h + 4, "IHDR", 4) == 0 && len == 13) {
             unsigned char d[13];
             if (fread(d, 1, 13, f) != 13) break;
@@ -113,7 +120,7 @@ static FILE *open_image(const char *path, const char **why)
         h = ph > INT_MAX ? INT_MAX : (int)ph;
     }
     rewind(f);
-    if (w && h && png_check(f, why)) {
+    if (w && h && png_check(f, file_size, why)) {
         fclose(f);
         return NULL;
     }
