@@ -19,11 +19,18 @@ static float srgb_to_linear(float c)
     return c <= 0.04045f ? c / 12.92f : powf((c + 0.055f) / 1.055f, 2.4f);
 }
 
-/* stb_image's reason for a failure: Debian's build sometimes leaves it empty. */
+/* stb_image's reason for a failure, copied if it is a short line of
+ * printable text: Debian's build sometimes leaves it empty, and fuzzing
+ * found it pointing at bytes of the file ("\x1a\n\x82" from a PNG). */
 static const char *stb_why(void)
 {
+    static _Thread_local char copy[64];
     const char *r = stbi_failure_reason();
-    return r && *r ? r : "corrupt or unsupported image";
+    size_t n = 0;
+    while (r && n < sizeof copy - 1 && r[n] >= 0x20 && r[n] < 0x7f) n++;
+    if (!r || n == 0 || r[n] != '\0') return "corrupt or unsupported image";
+    memcpy(copy, r, n + 1);
+    return copy;
 }
 
 /* PNG data checked with zlib before stb_image sees it: stb's own inflate
