@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "interrupt.h"
 #include "json_file.h"
 #include "../src/core/text.h"
 
@@ -219,8 +220,10 @@ static int plot_trace(FILE *f, const cJSON *j, int frame_arg, char *err, int esz
     for (const cJSON *fr = frames->child; fr; fr = fr->next, fi++) {
         plot_job *pj;
         size_t nj;
-        if (fi == INT_MAX || check_frame(fr, fi, threads, ntiles, seen, &pj, &nj, err, esz)) {
-            if (fi == INT_MAX) snprintf(err, (size_t)esz, "too many frames");
+        /* a long trace takes seconds to check: Ctrl-C is answered between frames */
+        int stop = fi == INT_MAX || interrupt_signal();
+        if (stop || check_frame(fr, fi, threads, ntiles, seen, &pj, &nj, err, esz)) {
+            if (stop) snprintf(err, (size_t)esz, fi == INT_MAX ? "too many frames" : "interrupted");
             free(show);
             free(seen);
             return -1;

@@ -13,6 +13,7 @@
 #include "../src/par/jobqueue.h"
 #include "../src/sim/schedule_sim.h"
 #include "cli.h"
+#include "interrupt.h"
 #include "json_file.h"
 #include "json_out.h"
 
@@ -277,14 +278,17 @@ int cmd_simulate(int argc, char **argv)
         return EXIT_RUNTIME;
     }
     /* every replay must succeed: a failed one is an error, never a zero row */
-    int failed_p = 0;
-    for (int pi = 0; pi < o.nprocs && !failed_p; pi++) {
-        for (int si = 0; si < o.nscheds && !failed_p; si++)
+    int failed_p = 0, stopped = 0;
+    /* a large grid replays for a second each: Ctrl-C is answered between
+     * replays (main turns the failure into exit 130/143) */
+#define SIM_GO() (!failed_p && !(stopped = interrupt_signal() != 0))
+    for (int pi = 0; pi < o.nprocs && SIM_GO(); pi++) {
+        for (int si = 0; si < o.nscheds && SIM_GO(); si++)
             if (sim_run(costs, (uint32_t)n, o.procs[pi], o.scheds[si], &o.params, &res[si * o.nprocs + pi]))
                 failed_p = o.procs[pi];
-        if (o.tune && !failed_p) {
+        if (o.tune) {
             sim_result best = {0};
-            for (size_t k = 0; k < sizeof tune_rounds / sizeof tune_rounds[0] && !failed_p; k++) {
+            for (size_t k = 0; k < sizeof tune_rounds / sizeof tune_rounds[0] && SIM_GO(); k++) {
                 sim_result r;
                 if (sim_run(costs, (uint32_t)n, o.procs[pi], (rtrt_schedule){RTRT_SCHEDULE_LINEAR, tune_rounds[k]},
                             &o.params, &r))
@@ -297,10 +301,14 @@ int cmd_simulate(int argc, char **argv)
             res[o.nscheds * o.nprocs + pi] = best;
         }
     }
-    for (int k = 0; k < o.nmeasured && !failed_p; k++)
+    for (int k = 0; k < o.nmeasured && SIM_GO(); k++)
         if (sim_run(costs, (uint32_t)n, o.measured_p[k], o.scheds[0], &o.params, &checks[k])) failed_p = o.measured_p[k];
-    if (failed_p) {
-        fprintf(stderr, "rtrt simulate: cannot replay %d tiles on %d processors (out of memory)\n", n, failed_p);
+#undef SIM_GO
+    if (failed_p || stopped) {
+        if (stopped)
+            fprintf(stderr, "rtrt simulate: interrupted\n");
+        else
+            fprintf(stderr, "rtrt simulate: cannot replay %d tiles on %d processors (out of memory)\n", n, failed_p);
         free(res);
         free(best_rounds);
         free(costs);

@@ -222,6 +222,27 @@ view)
             "view --json $flag: frames, mode, size or threads wrong"
     done
     ;;
+interrupt)
+    # Ctrl-C during a long replay: answered between replays, exit 130, said so
+    python3 -c 'import json, sys; json.dump({"kind": "rtrt-tile-costs", "scene": "big", "job_timing": True,
+        "costs_ns": [1000 + i % 97 for i in range(1 << 20)]}, open(sys.argv[1], "w"))' "$T/big.json"
+    "$RTRT" simulate "$T/big.json" --tune -o "$T/out.json" >/dev/null 2>"$T/err" &
+    pid=$!
+    sleep 1.5
+    if kill -0 $pid 2>/dev/null; then
+        kill -INT $pid
+        n=0
+        while kill -0 $pid 2>/dev/null && [ $n -lt 50 ]; do sleep 0.1; n=$((n + 1)); done
+        kill -0 $pid 2>/dev/null && { bad "simulate still running 5 s after SIGINT"; kill -9 $pid; }
+        wait $pid
+        st=$?
+        [ "$st" = 130 ] && ok || bad "simulate after SIGINT: status $st, expected 130"
+        grep -q "interrupted" "$T/err" && ok || bad "simulate after SIGINT did not say so: $(cat "$T/err")"
+        [ ! -e "$T/out.json" ] && ok || bad "simulate after SIGINT wrote its output"
+    else
+        bad "simulate of 2^20 tiles finished within 1.5 s (make the job bigger)"
+    fi
+    ;;
 no_job_timing)
     # bench refuses to write times it does not measure
     expect 2 "--no-job-timing cannot be combined with --trace" bench --size 32x8 --frames 1 --no-job-timing --trace "$T/t.json"

@@ -49,7 +49,7 @@ rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed LABELS data)
 rtrt_test(test_sim CASES uniform one_expensive ramp overheads refuses)
 # The JSON rtrt writes (valid for any path, values as asked) and reads back
 # (plot and simulate refuse hostile or unmeasured files).
-foreach(c paths plot simulate no_job_timing)
+foreach(c paths plot simulate no_job_timing interrupt)
   add_test(NAME json.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_json.sh $<TARGET_FILE:rtrt> ${c})
   set_tests_properties(json.${c} PROPERTIES TIMEOUT 300 ENVIRONMENT "${RTRT_TEST_ENV}")
 endforeach()
