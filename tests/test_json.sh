@@ -226,7 +226,8 @@ interrupt)
     # Ctrl-C during a long replay: answered between replays, exit 130, said so
     python3 -c 'import json, sys; json.dump({"kind": "rtrt-tile-costs", "scene": "big", "job_timing": True,
         "costs_ns": [1000 + i % 97 for i in range(1 << 20)]}, open(sys.argv[1], "w"))' "$T/big.json"
-    "$RTRT" simulate "$T/big.json" --tune -o "$T/out.json" >/dev/null 2>"$T/err" &
+    # overheads given: the replays alone run (the measurements take a while on a loaded machine)
+    "$RTRT" simulate "$T/big.json" --tune --claim-ns 40 --serial-ns 100 --barrier-ns 20 -o "$T/out.json" >/dev/null 2>"$T/err" &
     pid=$!
     sleep 1.5
     if kill -0 $pid 2>/dev/null; then
