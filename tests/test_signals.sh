@@ -47,6 +47,7 @@ interrupt() {
     check "rtrt $* after SIG$sig: status $st, expected $want" $([ "$st" = "$want" ]; echo $?)
     check "rtrt $* took $((t1 - t0)) ms to stop after SIG$sig (limit $LIMIT)" $([ $((t1 - t0)) -lt "$LIMIT" ]; echo $?)
     left=$(ls "$T" | grep '^out' || true)
+    # (the inputs a case made itself are not outputs)
     check "rtrt $* after SIG$sig left files: $left" $([ -z "$left" ]; echo $?)
     check "rtrt $* after SIG$sig said so on stderr" $(grep -Eq "interrupted|cancelled" "$T/err"; echo $?)
 }
@@ -59,6 +60,14 @@ render)
         interrupt TERM 143 render $BIG --schedule $s -o "$T/out.png"
     done
     interrupt INT 130 render "$MRI" --dims 256x256x109 --mip --window 0,255 $BIG -o "$T/out.png"
+    ;;
+load)
+    # a 1 GiB raw volume (sparse: no disk, but every voxel is bricked) takes
+    # seconds to load; the load stops between runs of slices
+    truncate -s 1G "$T/big.raw"
+    interrupt INT 130 render "$T/big.raw" --dims 1024x1024x1024 --size 64x64 -o "$T/out.png"
+    interrupt TERM 143 info "$T/big.raw" --dims 1024x1024x1024
+    rm -f "$T/big.raw"
     ;;
 bench)
     interrupt INT 130 bench $BIG --frames 50 --json

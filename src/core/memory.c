@@ -5,6 +5,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 
 /* The hook costs one relaxed load per allocation when unset; allocations
  * are rare next to rays (none per frame in the steady state). */
@@ -62,3 +63,15 @@ void *mem_alloc_aligned(size_t count, size_t size, size_t align)
 }
 
 void mem_free_aligned(void *p) { free(p); }
+
+void *mem_alloc_pages(size_t bytes)
+{
+    if (bytes == 0 || bytes == SIZE_MAX || injected_failure()) return NULL;
+    void *p = mmap(NULL, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    return p == MAP_FAILED ? NULL : p;
+}
+
+void mem_free_pages(void *p, size_t bytes)
+{
+    if (p) munmap(p, bytes);
+}

@@ -20,6 +20,11 @@ void mem_free(void *p);
 /* Zeroed memory aligned to align (a power of two); NULL on failure or overflow. */
 void *mem_alloc_aligned(size_t count, size_t size, size_t align);
 void mem_free_aligned(void *p);
+/* Zeroed, page-aligned memory for big buffers (voxels): the kernel's zero
+ * pages, touched lazily, instead of a memset of gigabytes before the first
+ * byte is stored. Freed with the same size. */
+void *mem_alloc_pages(size_t bytes);
+void mem_free_pages(void *p, size_t bytes);
 /* count*size without overflow, or SIZE_MAX. */
 size_t mem_mul(size_t count, size_t size);
 

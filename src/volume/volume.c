@@ -69,14 +69,16 @@ rtrt_status volume_alloc(rtrt_context *ctx, const rtrt_volume_desc *desc, rtrt_v
         total = mem_mul(total, pd[a]);
     }
     size_t bytes = mem_mul(total, es);
-    v->data = bytes == SIZE_MAX ? NULL : mem_alloc_aligned(total, es, 4096);
+    /* every voxel is stored right after, slice by slice (where a cancel can
+     * land): untouched pages cost nothing until then */
+    v->data = mem_alloc_pages(bytes);
+    v->data_bytes = v->data ? bytes : 0;
     for (int a = 0; a < 3; a++) v->offset[a] = mem_malloc((size_t)desc->dims[a] * sizeof(size_t));
     if (!v->data || !v->offset[0] || !v->offset[1] || !v->offset[2]) {
         rtrt_volume_destroy(v);
         return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "cannot allocate %zu bytes for a %dx%dx%d volume",
                         bytes, desc->dims[0], desc->dims[1], desc->dims[2]);
     }
-    v->data_bytes = bytes;
     size_t bx = pd[0] / BRICK, by = pd[1] / BRICK;
     const size_t bvox = BRICK * BRICK * BRICK;
     for (int i = 0; i < v->dims[0]; i++)
@@ -137,6 +139,7 @@ void volume_store_slice(rtrt_volume *v, int z, const void *src, int swap)
 }
 
 typedef struct store_task {
+    const rtrt_context *ctx;
     rtrt_volume *v;
     const uint8_t *src; /* slice z0 */
     int z0;
@@ -148,14 +151,19 @@ static void store_item(void *arg, uint32_t k, int worker)
 {
     (void)worker;
     store_task *t = arg;
+    if (ctx_cancel_requested(t->ctx)) return; /* the caller reports it */
     volume_store_slice(t->v, t->z0 + (int)k, t->src + k * t->slice_bytes, t->swap);
 }
 
 rtrt_status volume_store_slices(rtrt_context *ctx, rtrt_volume *v, const void *src, int z0, int z1, int swap)
 {
-    store_task t = {v, src, z0, (size_t)v->dims[0] * v->dims[1] * volume_type_size(v->type), swap};
-    if (z1 > z0 && parallel_for(ctx->pool, (uint32_t)(z1 - z0), store_item, &t))
+    /* loaders store a file in runs of slices: between runs is where a
+     * long load of a big volume listens for rtrt_context_cancel */
+    store_task t = {ctx, v, src, z0, (size_t)v->dims[0] * v->dims[1] * volume_type_size(v->type), swap};
+    if (!ctx_cancel_requested(ctx) && z1 > z0 && parallel_for(ctx->pool, (uint32_t)(z1 - z0), store_item, &t))
         return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+    /* each slice checks too, so a cancel lands within one slice's work */
+    if (ctx_cancel_requested(ctx)) return ctx_fail(ctx, RTRT_ERR_CANCELLED, "loading the volume was cancelled");
     return RTRT_OK;
 }
 
@@ -200,7 +208,7 @@ rtrt_status rtrt_volume_create(rtrt_context *ctx, const rtrt_volume_desc *desc, 
 void rtrt_volume_destroy(rtrt_volume *v)
 {
     if (!v) return;
-    mem_free_aligned(v->data);
+    mem_free_pages(v->data, v->data_bytes);
     for (int a = 0; a < 3; a++) mem_free(v->offset[a]);
     for (int l = 0; l < MACRO_LEVELS; l++) mem_free(v->macro[l].minmax);
     mem_free(v);
