@@ -50,13 +50,21 @@ start_view() { # start_view args...: runs rtrt view in $T, sets VPID and WID
     (cd "$T" && exec "$RTRT" view "$@" >"$T/view.out" 2>"$T/view.err") &
     VPID=$!
     WID=""
-    i=0
-    while [ $i -lt 300 ] && [ -z "$WID" ]; do
+    t0=$(date +%s)
+    # a wall-clock limit: on a loaded machine each xdotool search is slow
+    while [ $(($(date +%s) - t0)) -lt 60 ] && [ -z "$WID" ]; do
         WID=$(xdotool search --pid $VPID --name '^rtrt' 2>/dev/null | head -1)
         [ -z "$WID" ] && sleep 0.1
-        i=$((i + 1))
     done
-    [ -n "$WID" ] || { bad "no window for rtrt view $*"; cat "$T/view.err"; }
+    if [ -z "$WID" ]; then
+        # nothing below can work without the window: stop here rather than
+        # drive an absent one (xdotool waits on it) into ctest's limit
+        bad "no window for rtrt view $* within 60 s (the viewer has $(kill -0 $VPID 2>/dev/null && echo "not exited" || echo exited)): $(cat "$T/view.err")"
+        kill -9 $VPID 2>/dev/null
+        VPID=""
+        echo "view $CASE: $pass passed, $fail failed"
+        exit 1
+    fi
     sleep 0.8
 }
 key() { xdotool key --window "$WID" "$@"; sleep 0.3; }
