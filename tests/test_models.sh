@@ -241,6 +241,9 @@ hostile)
     printf 'ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n' >claims.ply
     printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n' >index.ply
     printf 'v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n' >nan.obj
+    # assimp's PLY header parser loops forever on these two
+    printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header2 3\n0 0 0\n' >endless.ply
+    printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n0 0 0\n1 0 0\n' >unended.ply
     mkdir dir.obj
     ln -s /dev/zero zero.ply
     # quadratic in assimp's own steps: one 32000-corner star polygon (assimp's
@@ -260,7 +263,7 @@ with open('pile.obj', 'w') as f:
     for i in range(n): f.write('f %d %d %d\n' % (3 * i + 1, 3 * i + 2, 3 * i + 3))
 " || fail "python3"
     for f in claims.off:claims claims.ply:claims index.ply:vertex nan.obj:finite dir.obj:regular zero.ply:regular \
-        star.obj: pile.obj:; do
+        endless.ply:header unended.ply:header star.obj: pile.obj:; do
         file=${f%%:*}
         want=${f#*:}
         timeout -k 5 "$HT" "$RTRT" render "$file" -o "$file.png" --size 16x12 --threads 1 --quiet 2>"$file.err" >/dev/null

@@ -113,13 +113,22 @@ static unsigned ply_type_bytes(const char *t, size_t len)
     return 0;
 }
 
-/* PLY: every "element NAME COUNT" needs COUNT times the least bytes one
- * element can take: in ASCII two a value (a digit and a separator), in
- * binary the sizes of its scalar properties (a list at least its count). */
+static int starts_word(const char *line, size_t len, const char *word)
+{
+    size_t n = strlen(word);
+    return len >= n && memcmp(line, word, n) == 0 && (len == n || isspace((unsigned char)line[n]));
+}
+
+/* PLY: the header must end in an end_header line (assimp's parser loops
+ * forever on a header that never ends, "end_header2" included); every
+ * "element NAME COUNT" needs COUNT times the
+ * least bytes one element can take: in ASCII two a value (a digit and a
+ * separator), in binary the sizes of its scalar properties (a list at least
+ * its count). */
 static rtrt_status check_ply(rtrt_context *ctx, const char *path, const char *head, size_t n, uint64_t size)
 {
     const char *p = head, *end = head + n;
-    int binary = 0;
+    int binary = 0, line_no = 0, ended = 0;
     uint64_t need = 0, count = 0, per = 0;
     const char *elem = "";
     int elem_len = 0;
@@ -128,9 +137,14 @@ static rtrt_status check_ply(rtrt_context *ctx, const char *path, const char *he
         while (p < end && *p != '\n') p++;
         size_t len = (size_t)(p - line);
         if (p < end) p++;
+        line_no++;
+        while (len > 0 && isspace((unsigned char)line[len - 1])) len--;
+        if (line_no == 1 || len == 0) continue; /* "ply", checked by the caller */
+        /* other lines are free text to assimp (Blender writes some) */
+        ended = starts_word(line, len, "end_header");
         if (len >= 6 && memcmp(line, "format", 6) == 0) binary = !memmem(line, len, "ascii", 5);
         int is_elem = len > 8 && memcmp(line, "element ", 8) == 0;
-        int is_end = len >= 10 && memcmp(line, "end_header", 10) == 0;
+        int is_end = ended;
         if (is_elem || is_end) {
             /* close the previous element: an element needs at least one byte */
             if (count && (per == 0 ? count : count > UINT64_MAX / per ? UINT64_MAX : count * per) > size)
@@ -162,6 +176,9 @@ static rtrt_status check_ply(rtrt_context *ctx, const char *path, const char *he
             per += binary ? (b ? b : 1) : 2;
         }
     }
+    if (!ended)
+        return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: the PLY header has no end_header line%s", path,
+                        (uint64_t)n < size ? " in its first 64 KB" : "");
     if (need > size)
         return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: the PLY header claims %llu bytes of elements; the file has %llu", path,
                         (unsigned long long)need, (unsigned long long)size);
@@ -183,8 +200,8 @@ static rtrt_status mesh_precheck(rtrt_context *ctx, const char *path)
     if (sb.st_size == 0) return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: cannot read mesh: the file is empty", path);
     FILE *f = fopen(path, "rb");
     if (!f) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open mesh file", path);
-    /* both headers fit in a few KB; a longer one is not checked, only read */
-    static const size_t head_cap = 16384;
+    /* headers fit in a few KB; a PLY header must end within this much */
+    static const size_t head_cap = 65536;
     char *head = malloc(head_cap + 1);
     if (!head) {
         fclose(f);
