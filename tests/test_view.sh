@@ -60,6 +60,10 @@ start_view() { # start_view args...: runs rtrt view in $T, sets VPID and WID
         # nothing below can work without the window: stop here rather than
         # drive an absent one (xdotool waits on it) into ctest's limit
         bad "no window for rtrt view $* within 60 s (the viewer has $(kill -0 $VPID 2>/dev/null && echo "not exited" || echo exited)): $(cat "$T/view.err")"
+        if kill -0 $VPID 2>/dev/null && command -v gdb >/dev/null; then
+            echo "where the viewer is (gdb):"
+            timeout 60 gdb -p $VPID -batch -ex "thread apply all bt 12" 2>/dev/null | grep -E '^(#|Thread)' | head -80
+        fi
         kill -9 $VPID 2>/dev/null
         VPID=""
         echo "view $CASE: $pass passed, $fail failed"
