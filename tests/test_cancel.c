@@ -22,14 +22,34 @@ static void sleep_ms(int ms)
     nanosleep(&ts, NULL);
 }
 
-static void cancel_mid_frame(void)
-{
+/* The default room on `threads` workers, rendered at w x h. */
+typedef struct room {
     rtrt_context *ctx;
     rtrt_scene *s;
     rtrt_renderer *r;
-    CHECK(rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx) == RTRT_OK, "context");
-    CHECK(rtrt_scene_create_default(ctx, &s) == RTRT_OK, "scene");
-    CHECK(rtrt_renderer_create(ctx, s, W, H, &r) == RTRT_OK, "renderer");
+} room;
+
+static room room_open(int threads, int w, int h)
+{
+    room m = {0};
+    CHECK(rtrt_context_create(&(rtrt_context_desc){threads, 0}, &m.ctx) == RTRT_OK, "context");
+    CHECK(rtrt_scene_create_default(m.ctx, &m.s) == RTRT_OK, "scene");
+    CHECK(rtrt_renderer_create(m.ctx, m.s, w, h, &m.r) == RTRT_OK, "renderer");
+    return m;
+}
+
+static void room_close(room *m)
+{
+    rtrt_renderer_destroy(m->r);
+    rtrt_scene_destroy(m->s);
+    rtrt_context_destroy(m->ctx);
+}
+
+static void cancel_mid_frame(void)
+{
+    room m = room_open(2, W, H);
+    rtrt_context *ctx = m.ctx;
+    rtrt_renderer *r = m.r;
     uint8_t *first = malloc(4 * W * H), *after = malloc(4 * W * H), *again = malloc(4 * W * H);
     for (size_t k = 0; k < sizeof schedules / sizeof schedules[0]; k++) {
         rtrt_frame_desc quick = {cam, schedules[k], 0, 0, 1, 0, 0, 0};
@@ -63,20 +83,14 @@ static void cancel_mid_frame(void)
     free(first);
     free(after);
     free(again);
-    rtrt_renderer_destroy(r);
-    rtrt_scene_destroy(s);
-    rtrt_context_destroy(ctx);
+    room_close(&m);
 }
 
 /* Progress reaches 1 for every schedule, and only when the frame is done. */
 static void progress_every_schedule(void)
 {
-    rtrt_context *ctx;
-    rtrt_scene *s;
-    rtrt_renderer *r;
-    CHECK(rtrt_context_create(&(rtrt_context_desc){3, 0}, &ctx) == RTRT_OK, "context");
-    CHECK(rtrt_scene_create_default(ctx, &s) == RTRT_OK, "scene");
-    CHECK(rtrt_renderer_create(ctx, s, 200, 100, &r) == RTRT_OK, "renderer");
+    room m = room_open(3, 200, 100);
+    rtrt_renderer *r = m.r;
     for (size_t k = 0; k < sizeof schedules / sizeof schedules[0]; k++) {
         rtrt_frame_desc f = {cam, schedules[k], 0, 0, 4, 0, 0, 0};
         CHECK(rtrt_renderer_submit(r, &f) == RTRT_OK, "submit");
@@ -92,9 +106,7 @@ static void progress_every_schedule(void)
         CHECK(st.rays >= 200u * 100u * 4u, "schedule %zu: %llu rays for a finished frame", k, (unsigned long long)st.rays);
         CHECK(rtrt_renderer_progress(r) == 1.0f, "nothing in flight is progress 1");
     }
-    rtrt_renderer_destroy(r);
-    rtrt_scene_destroy(s);
-    rtrt_context_destroy(ctx);
+    room_close(&m);
 }
 
 TEST_MAIN({"mid_frame", cancel_mid_frame}, {"progress", progress_every_schedule})
