@@ -140,6 +140,12 @@ static rtrt_status check_ply(rtrt_context *ctx, const char *path, const char *he
         line_no++;
         while (len > 0 && isspace((unsigned char)line[len - 1])) len--;
         if (line_no == 1 || len == 0) continue; /* "ply", checked by the caller */
+        /* a header is text: assimp's PLY parser corrupts its heap on an
+         * element line holding binary bytes (found by fuzzing) */
+        for (size_t i = 0; i < len; i++)
+            if (!isprint((unsigned char)line[i]) && line[i] != '\t' && line[i] != '\r')
+                return ctx_fail(ctx, RTRT_ERR_PARSE, "%s:%d: the PLY header holds a byte that is not text (0x%02x)", path,
+                                line_no, (unsigned char)line[i]);
         /* other lines are free text to assimp (Blender writes some) */
         ended = starts_word(line, len, "end_header");
         if (len >= 6 && memcmp(line, "format", 6) == 0) binary = !memmem(line, len, "ascii", 5);
