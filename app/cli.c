@@ -68,7 +68,7 @@ static const opt options[] = {
     {"--benchmark-camera", O_BENCH_CAMERA, CMD_VIEW, NULL, "replay a fixed orbit, print per-frame ms and input latency"},
     {"--lowres", O_LOWRES, CMD_VIEW, NULL, "render at half resolution while the camera moves"},
     {"--no-job-timing", O_NO_JOB_TIMING, CMD_BENCH, NULL, "skip per-job clock reads (measures the cost of tracing)"},
-    {"--strict", O_STRICT, ALL | CMD_INFO, NULL, "a mesh file's texture that cannot be used is an error, not a warning"},
+    {"--strict", O_STRICT, ALL | CMD_INFO, NULL, "a mesh file's unusable texture (or invalid data) is an error, not a warning"},
 };
 
 static const char *const command_usage[] = {

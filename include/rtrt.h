@@ -201,7 +201,8 @@ typedef struct rtrt_mesh_load_desc {
     int override_material;   /* nonzero: every triangle gets `material` instead of the file's materials */
     uint32_t material;
     int strict;              /* nonzero: a texture the model names but rtrt cannot use (missing, unreadable,
-                              * embedded) is an error; 0 = render without it and warn */
+                              * embedded), or a file assimp's validation refuses, is an error; 0 = render
+                              * without the texture / read the file with rtrt's own checks, and warn */
     void (*warn)(void *user, const char *message); /* one line, no newline; NULL = printed on stderr */
     void *warn_user;
 } rtrt_mesh_load_desc;
