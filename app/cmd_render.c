@@ -121,8 +121,8 @@ int cmd_render(int argc, char **argv)
         free(px);
     }
     if (rc == 0 && !o.quiet)
-        printf("rtrt render: %dx%d, %d threads, %d spp: frame %.2f ms, %.2f Mrays/s -> %s\n", o.width, o.height,
-               rtrt_context_threads(s.ctx), passes, frame_ns / 1e6 / passes,
+        printf("rtrt render: %dx%d, %d thread%s, %d spp: frame %.2f ms, %.2f Mrays/s -> %s\n", o.width, o.height,
+               rtrt_context_threads(s.ctx), rtrt_context_threads(s.ctx) == 1 ? "" : "s", passes, frame_ns / 1e6 / passes,
                frame_ns ? rays / (frame_ns / 1e9) / 1e6 : 0.0, o.output);
     rtrt_renderer_destroy(r);
     cli_setup_destroy(&s);

@@ -73,11 +73,12 @@ start_view() { # start_view args...: runs rtrt view in $T, sets VPID and WID
 }
 key() { xdotool key --window "$WID" "$@"; sleep 0.3; }
 shot() { # shot NAME: presses p and renames the newest screenshot to NAME
-    before=$(ls "$T" | grep -c '^rtrt-screenshot-' || true)
+    # whole screenshots only: a NAME.png.tmp-PID is one still being written
+    before=$(ls "$T" | grep -c '^rtrt-screenshot-[0-9]*\.png$' || true)
     key p
     i=0
-    while [ $i -lt 50 ] && [ "$(ls "$T" | grep -c '^rtrt-screenshot-' || true)" = "$before" ]; do sleep 0.1; i=$((i + 1)); done
-    last=$(ls "$T" | grep '^rtrt-screenshot-' | sort | tail -1)
+    while [ $i -lt 300 ] && [ "$(ls "$T" | grep -c '^rtrt-screenshot-[0-9]*\.png$' || true)" = "$before" ]; do sleep 0.1; i=$((i + 1)); done
+    last=$(ls "$T" | grep '^rtrt-screenshot-[0-9]*\.png$' | sort | tail -1)
     if [ -n "$last" ]; then mv "$T/$last" "$T/$1"; else bad "no screenshot for $1"; fi
 }
 drag() { # drag BUTTON DX DY
