@@ -1,27 +1,43 @@
 /* interrupt.c — the first SIGINT/SIGTERM cancels the watched context's work
  * (an atomic store: async-signal-safe) and the command unwinds by its normal
- * error path, removing temporary files; a second one, for a user whose
- * first was not answered quickly (a long library call that cannot be cut
- * short), ends the process at once with the default action. */
+ * error path, removing temporary files. Work that cannot listen — an
+ * assimp import, a BVH build — gets a grace period: if the process is still
+ * there GRACE_S seconds later it ends with the same status, as it does at
+ * once on a second signal (a user who presses Ctrl-C twice means it). */
 #include "interrupt.h"
 
 #include <signal.h>
 #include <stdatomic.h>
 #include <string.h>
+#include <unistd.h>
+
+enum { GRACE_S = 3 };
 
 static _Atomic(rtrt_context *) watched;
 static volatile sig_atomic_t received;
 
+/* Only async-signal-safe calls here and below: write, _exit, alarm. */
+static void give_up(void)
+{
+    static const char msg[] = "rtrt: interrupted\n";
+    ssize_t n = write(2, msg, sizeof msg - 1);
+    (void)n;
+    _exit(128 + received);
+}
+
+static void on_alarm(int sig)
+{
+    (void)sig;
+    give_up();
+}
+
 static void on_signal(int sig)
 {
-    if (received) {
-        signal(sig, SIG_DFL);
-        raise(sig);
-        return;
-    }
+    if (received) give_up();
     received = sig;
     rtrt_context *ctx = atomic_load(&watched);
     if (ctx) rtrt_context_cancel(ctx);
+    alarm(GRACE_S);
 }
 
 void interrupt_install(void)
@@ -32,6 +48,8 @@ void interrupt_install(void)
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
+    sa.sa_handler = on_alarm;
+    sigaction(SIGALRM, &sa, NULL);
 }
 
 void interrupt_watch(rtrt_context *ctx)

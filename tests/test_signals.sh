@@ -26,7 +26,7 @@ interrupt() {
     rm -f "$T"/out* "$T/err"
     "$RTRT" "$@" 2>"$T/err" >/dev/null &
     pid=$!
-    sleep 1
+    sleep ${SIGNAL_AFTER:-1}
     if ! kill -0 $pid 2>/dev/null; then
         check "rtrt $* was still running after 1 s (make the job bigger)" 1
         return
@@ -68,6 +68,17 @@ load)
     interrupt INT 130 render "$T/big.raw" --dims 1024x1024x1024 --size 64x64 -o "$T/out.png"
     interrupt TERM 143 info "$T/big.raw" --dims 1024x1024x1024
     rm -f "$T/big.raw"
+    # a mesh import cannot listen (assimp): the process ends by itself after
+    # the 3 s grace, or sooner when the first frame sees the cancel
+    KNOT="$(dirname "$0")/../scenes/large-mesh.json"
+    if [ -e "$(dirname "$0")/../scenes/meshes/knot-1m.ply" ]; then
+        saved=$LIMIT
+        LIMIT=$((LIMIT + 3000))
+        interrupt INT 130 render "$KNOT" --size 64x64 -o "$T/out.png"
+        LIMIT=$saved
+    else
+        check "scenes/meshes/knot-1m.ply missing: the build makes it" 1
+    fi
     ;;
 bench)
     interrupt INT 130 bench $BIG --frames 50 --json
