@@ -32,6 +32,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "../core/memory.h"
 #include "../scene/scene.h"
 
 /* ---- counts claimed by a file's header, checked against its size ---- */
@@ -208,7 +209,7 @@ static rtrt_status mesh_precheck(rtrt_context *ctx, const char *path)
     if (!f) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot open mesh file", path);
     /* headers fit in a few KB; a PLY header must end within this much */
     static const size_t head_cap = 65536;
-    char *head = malloc(head_cap + 1);
+    char *head = mem_malloc(head_cap + 1);
     if (!head) {
         fclose(f);
         return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
@@ -222,7 +223,7 @@ static rtrt_status mesh_precheck(rtrt_context *ctx, const char *path)
         st = check_ply(ctx, path, head, n, size);
     else
         st = check_off(ctx, path, head, n, size, has_suffix_ci(path, ".off"));
-    free(head);
+    mem_free(head);
     return st;
 }
 
@@ -394,21 +395,21 @@ static rtrt_status material_texture(mesh_loader *L, const char *name, uint32_t *
     }
     if (L->seen_count == L->seen_cap) {
         size_t cap = L->seen_cap ? 2 * L->seen_cap : 16;
-        void *p = realloc(L->seen, cap * sizeof *L->seen);
-        uint32_t *slots = calloc(2 * cap, sizeof *slots);
+        void *p = mem_realloc(L->seen, cap * sizeof *L->seen);
+        uint32_t *slots = mem_calloc(2 * cap, sizeof *slots);
         if (!p || !slots) {
             if (p) L->seen = p;
-            free(slots);
+            mem_free(slots);
             return ctx_fail(L->s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
         }
         L->seen = p;
         L->seen_cap = cap;
-        free(L->slots);
+        mem_free(L->slots);
         L->slots = slots;
         L->slot_cap = 2 * cap;
         for (size_t i = 0; i < L->seen_count; i++) *seen_slot(L, L->seen[i].name) = (uint32_t)i + 1;
     }
-    char *copy = strdup(name);
+    char *copy = mem_strdup(name);
     if (!copy) return ctx_fail(L->s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     L->seen[L->seen_count++] = (struct tex_seen){copy, *id};
     *seen_slot(L, copy) = (uint32_t)L->seen_count;
@@ -473,8 +474,8 @@ static rtrt_status collect_instances(mesh_loader *L, const struct aiScene *sc, c
                                      size_t *count)
 {
     size_t cap = 16, n = 0, sp = 0, scap = 16, visited = 0;
-    instance *inst = malloc(cap * sizeof *inst);
-    walk_item *stack = malloc(scap * sizeof *stack);
+    instance *inst = mem_malloc(cap * sizeof *inst);
+    walk_item *stack = mem_malloc(scap * sizeof *stack);
     rtrt_status st = RTRT_OK;
     if (!inst || !stack) st = ctx_fail(L->s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     if (!st && sc->mRootNode) stack[sp++] = (walk_item){sc->mRootNode, *top};
@@ -495,7 +496,7 @@ static rtrt_status collect_instances(mesh_loader *L, const struct aiScene *sc, c
                 break;
             }
             if (n == cap) {
-                void *p = realloc(inst, 2 * cap * sizeof *inst);
+                void *p = mem_realloc(inst, 2 * cap * sizeof *inst);
                 if (!p) {
                     st = ctx_fail(L->s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
                     break;
@@ -508,7 +509,7 @@ static rtrt_status collect_instances(mesh_loader *L, const struct aiScene *sc, c
         for (unsigned c = it.node->mChildren ? it.node->mNumChildren : 0; c-- > 0 && !st;) {
             if (!it.node->mChildren[c]) continue;
             if (sp == scap) {
-                void *p = realloc(stack, 2 * scap * sizeof *stack);
+                void *p = mem_realloc(stack, 2 * scap * sizeof *stack);
                 if (!p) {
                     st = ctx_fail(L->s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
                     break;
@@ -519,9 +520,9 @@ static rtrt_status collect_instances(mesh_loader *L, const struct aiScene *sc, c
             stack[sp++] = (walk_item){it.node->mChildren[c], world};
         }
     }
-    free(stack);
+    mem_free(stack);
     if (st) {
-        free(inst);
+        mem_free(inst);
         return st;
     }
     *out = inst;
@@ -632,11 +633,11 @@ static int corner_cmp(const void *a, const void *b)
 static int smooth_normals(const float *cpos, size_t nt, float *cnrm)
 {
     size_t nc = 3 * nt;
-    float *fn = malloc(nt * 3 * sizeof(float) + 1);
-    corner_key *keys = malloc(nc * sizeof *keys + 1);
+    float *fn = mem_malloc(nt * 3 * sizeof(float) + 1);
+    corner_key *keys = mem_malloc(nc * sizeof *keys + 1);
     if (!fn || !keys) {
-        free(fn);
-        free(keys);
+        mem_free(fn);
+        mem_free(keys);
         return -1;
     }
     for (size_t t = 0; t < nt; t++) {
@@ -672,8 +673,8 @@ static int smooth_normals(const float *cpos, size_t nt, float *cnrm)
             for (int k = 0; k < 3; k++) cnrm[3 * c + k] = len > 0 ? (float)(sum[k] / len) : (k == 2 ? 1.0f : 0.0f);
         }
     }
-    free(fn);
-    free(keys);
+    mem_free(fn);
+    mem_free(keys);
     return 0;
 }
 
@@ -693,9 +694,9 @@ static rtrt_status add_instance(mesh_loader *L, const struct aiMesh *me, unsigne
     size_t nv = me->mNumVertices;
     if (nv == 0 || !me->mVertices) return RTRT_OK;
     int with_n = me->mNormals != NULL, with_uv = me->mTextureCoords[0] != NULL;
-    float *pos = malloc(nv * 3 * sizeof(float)), *nrm = with_n ? malloc(nv * 3 * sizeof(float)) : NULL;
-    float *uv = with_uv ? malloc(nv * 2 * sizeof(float)) : NULL;
-    uint32_t *idx = malloc(nt * 3 * sizeof(uint32_t) + 1);
+    float *pos = mem_malloc(nv * 3 * sizeof(float)), *nrm = with_n ? mem_malloc(nv * 3 * sizeof(float)) : NULL;
+    float *uv = with_uv ? mem_malloc(nv * 2 * sizeof(float)) : NULL;
+    uint32_t *idx = mem_malloc(nt * 3 * sizeof(uint32_t) + 1);
     rtrt_status st = RTRT_OK;
     if (!pos || !idx || (with_n && !nrm) || (with_uv && !uv)) st = ctx_fail(s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     double nm[3][3];
@@ -722,7 +723,7 @@ static rtrt_status add_instance(mesh_loader *L, const struct aiMesh *me, unsigne
             }
             /* a broken normal anywhere: this instance shades by face normals */
             if (!(len2 > 1e-30 && len2 < 1e60)) {
-                free(nrm);
+                mem_free(nrm);
                 nrm = NULL;
             }
         }
@@ -747,9 +748,9 @@ static rtrt_status add_instance(mesh_loader *L, const struct aiMesh *me, unsigne
     if (!st && !with_n) {
         /* generated normals differ per corner: the triangles go in corner by
          * corner, each corner its own vertex */
-        float *cpos = malloc(nt * 9 * sizeof(float)), *cnrm = malloc(nt * 9 * sizeof(float));
-        float *cuv = uv ? malloc(nt * 6 * sizeof(float)) : NULL;
-        uint32_t *cidx = malloc(nt * 3 * sizeof(uint32_t));
+        float *cpos = mem_malloc(nt * 9 * sizeof(float)), *cnrm = mem_malloc(nt * 9 * sizeof(float));
+        float *cuv = uv ? mem_malloc(nt * 6 * sizeof(float)) : NULL;
+        uint32_t *cidx = mem_malloc(nt * 3 * sizeof(uint32_t));
         if (!cpos || !cnrm || !cidx || (uv && !cuv)) {
             st = ctx_fail(s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
         } else {
@@ -761,15 +762,15 @@ static rtrt_status add_instance(mesh_loader *L, const struct aiMesh *me, unsigne
             if (smooth_normals(cpos, nt, cnrm)) st = ctx_fail(s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
         }
         if (!st) {
-            free(pos);
-            free(uv);
-            free(idx);
+            mem_free(pos);
+            mem_free(uv);
+            mem_free(idx);
             pos = cpos, nrm = cnrm, uv = cuv, idx = cidx, nv = 3 * nt;
         } else {
-            free(cpos);
-            free(cnrm);
-            free(cuv);
-            free(cidx);
+            mem_free(cpos);
+            mem_free(cnrm);
+            mem_free(cuv);
+            mem_free(cidx);
         }
     }
     if (!st && nt && (st = rtrt_scene_add_mesh(s, pos, nrm, uv, nv, idx, nt, mat)) != RTRT_OK &&
@@ -779,18 +780,18 @@ static rtrt_status add_instance(mesh_loader *L, const struct aiMesh *me, unsigne
         snprintf(why, sizeof why, "%s", rtrt_context_last_error(s->ctx));
         st = ctx_fail(s->ctx, st, "%s: mesh %s: %s", L->path, name, why);
     }
-    free(pos);
-    free(nrm);
-    free(uv);
-    free(idx);
+    mem_free(pos);
+    mem_free(nrm);
+    mem_free(uv);
+    mem_free(idx);
     return st;
 }
 
 static void release_loader(mesh_loader *L)
 {
-    for (size_t i = 0; i < L->seen_count; i++) free(L->seen[i].name);
-    free(L->seen);
-    free(L->slots);
+    for (size_t i = 0; i < L->seen_count; i++) mem_free(L->seen[i].name);
+    mem_free(L->seen);
+    mem_free(L->slots);
 }
 
 rtrt_status rtrt_scene_load_mesh(rtrt_scene *s, const char *path, const rtrt_mesh_load_desc *desc)
@@ -836,7 +837,7 @@ rtrt_status rtrt_scene_load_mesh(rtrt_scene *s, const char *path, const rtrt_mes
     st = collect_instances(&L, sc, &top, &inst, &ninst);
     /* count before copying anything: instancing multiplies triangles */
     size_t triangles = 0, *tri_of = NULL;
-    if (!st && !(tri_of = calloc(sc->mNumMeshes + 1, sizeof *tri_of)))
+    if (!st && !(tri_of = mem_calloc(sc->mNumMeshes + 1, sizeof *tri_of)))
         st = ctx_fail(s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     for (unsigned i = 0; !st && i < sc->mNumMeshes; i++) tri_of[i] = sc->mMeshes[i] ? mesh_triangles(sc->mMeshes[i]) : 0;
     for (size_t i = 0; !st && i < ninst; i++) {
@@ -847,7 +848,7 @@ rtrt_status rtrt_scene_load_mesh(rtrt_scene *s, const char *path, const rtrt_mes
     }
     if (!st && triangles == 0) st = ctx_fail(s->ctx, RTRT_ERR_PARSE, "%s: the file holds no triangles", path);
     uint32_t *mats = NULL;
-    if (!st && !(mats = calloc(sc->mNumMaterials + 1, sizeof *mats)))
+    if (!st && !(mats = mem_calloc(sc->mNumMaterials + 1, sizeof *mats)))
         st = ctx_fail(s->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     for (unsigned i = 0; !st && i < sc->mNumMaterials && !L.d.override_material; i++) {
         rtrt_material m = {RTRT_MATERIAL_DIFFUSE, {0.7f, 0.7f, 0.7f}, {0, 0, 0}, 0};
@@ -880,9 +881,9 @@ rtrt_status rtrt_scene_load_mesh(rtrt_scene *s, const char *path, const rtrt_mes
         snprintf(msg, sizeof msg, "%s: %d more texture warnings", path, L.warnings_dropped);
         warn_line(&L, msg);
     }
-    free(mats);
-    free(tri_of);
-    free(inst);
+    mem_free(mats);
+    mem_free(tri_of);
+    mem_free(inst);
     release_loader(&L);
     aiReleaseImport(sc);
     return st;
