@@ -21,6 +21,9 @@ static int cmp_double(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
+/* What a trace may hold in memory while the frames run. */
+#define TRACE_MAX_BYTES 4e9
+
 typedef struct frame_record {
     uint64_t frame_ns, span_ns, rays;
     double imbalance, efficiency;
@@ -304,6 +307,20 @@ int cmd_bench(int argc, char **argv)
         return EXIT_RUNTIME;
     }
     int threads = rtrt_context_threads(s.ctx);
+    if (o.trace) {
+        /* a trace keeps every timed frame's jobs until the end: at most one
+         * a tile, so the worst case is known before the first frame */
+        int gx, gy;
+        rtrt_renderer_tile_grid(r, &gx, &gy);
+        double bytes = (double)o.frames * ((double)gx * gy * sizeof(rtrt_job_record) + threads * sizeof(uint64_t));
+        if (bytes > TRACE_MAX_BYTES) {
+            cli_error(&o, "--trace of %d frames of %d tiles could take %.1f GB (at most %.0f GB): use fewer --frames",
+                      o.frames, gx * gy, bytes / 1e9, TRACE_MAX_BYTES / 1e9);
+            rtrt_renderer_destroy(r);
+            cli_setup_destroy(&s);
+            return EXIT_USAGE;
+        }
+    }
     frame_record *fr = calloc((size_t)o.frames, sizeof *fr);
     uint64_t *busy_sum = calloc((size_t)threads, sizeof *busy_sum);
     if (!fr || !busy_sum) {

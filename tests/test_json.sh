@@ -250,6 +250,9 @@ no_job_timing)
     expect 2 "--no-job-timing cannot be combined with --tile-costs" bench --size 32x8 --frames 1 --no-job-timing --tile-costs "$T/c.json"
     [ ! -e "$T/t.json" ] && [ ! -e "$T/c.json" ] && ok || bad "a file was written"
     expect 0 "" bench --size 32x8 --frames 1 --warmup 0 --no-job-timing --json
+    # a trace is held in memory until the end: a size it cannot hold is refused first
+    expect 2 "use fewer --frames" bench --size 2048x2048 --frames 100000 --trace "$T/t.json"
+    [ ! -e "$T/t.json" ] && ok || bad "a refused trace was written"
     ;;
 *)
     echo "unknown case $CASE"
