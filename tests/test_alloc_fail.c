@@ -48,6 +48,18 @@ static rtrt_status build_volume(rtrt_context *ctx, rtrt_scene **s, rtrt_volume *
     return rtrt_scene_add_light(*s, &(rtrt_light){RTRT_LIGHT_POINT, {3, 4, 5}, {0}, {1, 1, 1}});
 }
 
+/* The NIfTI head from mricron-data, gzip-streamed, as an isosurface. */
+static rtrt_status build_volume_file(rtrt_context *ctx, rtrt_scene **s, rtrt_volume **v)
+{
+    rtrt_status st = rtrt_volume_load(ctx, RTRT_CH2_FILE, 0, v);
+    if (st) return st;
+    if ((st = rtrt_scene_create(ctx, s))) return st;
+    rtrt_volume_style style = {RTRT_VOLUME_ISOSURFACE, 1, {60.5f}, {{0.9f, 0.8f, 0.7f}}};
+    uint32_t id;
+    if ((st = rtrt_scene_add_volume(*s, *v, (rtrt_vec3){-1, -1, -1}, &style, &id))) return st;
+    return rtrt_scene_add_light(*s, &(rtrt_light){RTRT_LIGHT_POINT, {3, 4, 5}, {0}, {1, 1, 1}});
+}
+
 /* One whole run: context, scene, commit, renderer, two frames, PNG. */
 static rtrt_status run_once(build_fn build, const char *png, char *msg, size_t msz)
 {
@@ -124,5 +136,6 @@ static void inject(build_fn build, const char *what)
 static void room(void) { inject(build_room, "default room"); }
 static void scene_file(void) { inject(build_file, "still-life scene file"); }
 static void volume(void) { inject(build_volume, "volume"); }
+static void volume_file(void) { inject(build_volume_file, "NIfTI volume file"); }
 
-TEST_MAIN({"room", room}, {"scene_file", scene_file}, {"volume", volume})
+TEST_MAIN({"room", room}, {"scene_file", scene_file}, {"volume", volume}, {"volume_file", volume_file})

@@ -90,7 +90,7 @@ foreach(c ${RTRT_SIGNAL_CASES})
     ENVIRONMENT "${RTRT_TEST_ENV};RTRT_STOP_LIMIT_MS=${RTRT_STOP_LIMIT}")
 endforeach()
 rtrt_test(test_cancel CASES mid_frame progress LABELS threads)
-rtrt_test(test_alloc_fail CASES room scene_file volume)
+rtrt_test(test_alloc_fail CASES room scene_file volume volume_file LABELS data)
 target_compile_definitions(test_alloc_fail PRIVATE RTRT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 # The mesh path: a missing texture (warning; --strict: error), node

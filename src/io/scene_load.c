@@ -17,6 +17,7 @@
 #include <string.h>
 #include <yaml.h>
 
+#include "../core/memory.h"
 #include "../core/text.h"
 #include "../volume/volume.h"
 #include "open_regular.h"
@@ -784,7 +785,7 @@ static rtrt_status read_scene_text(loader *L, char **out, size_t *len)
         return ctx_fail(L->ctx, RTRT_ERR_PARSE, "%s: %llu bytes is too large for a scene file (at most %u)", L->path,
                         size, SCENE_MAX_BYTES);
     }
-    char *buf = malloc((size_t)size + 1);
+    char *buf = mem_malloc((size_t)size + 1);
     if (!buf) {
         close(fd);
         return ctx_fail(L->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
@@ -799,13 +800,13 @@ static rtrt_status read_scene_text(loader *L, char **out, size_t *len)
     int err = errno;
     close(fd);
     if (got < size) {
-        free(buf);
+        mem_free(buf);
         return ctx_fail(L->ctx, RTRT_ERR_IO, "%s: read error: %s", L->path, got ? "file shrank" : strerror(err));
     }
     buf[got] = '\0';
     rtrt_status st = check_depth(L, buf, got);
     if (st) {
-        free(buf);
+        mem_free(buf);
         return st;
     }
     *out = buf;
@@ -832,7 +833,7 @@ rtrt_status rtrt_scene_load(rtrt_context *ctx, const char *path, rtrt_scene **ou
     if (st) return st;
     yaml_parser_t parser;
     if (!yaml_parser_initialize(&parser)) {
-        free(text);
+        mem_free(text);
         return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     }
     yaml_parser_set_input_string(&parser, (const unsigned char *)text, text_len);
@@ -841,11 +842,11 @@ rtrt_status rtrt_scene_load(rtrt_context *ctx, const char *path, rtrt_scene **ou
         st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s:%zu:%zu: syntax error: %s", path, parser.problem_mark.line + 1,
                                   parser.problem_mark.column + 1, parser.problem ? parser.problem : "unreadable");
         yaml_parser_delete(&parser);
-        free(text);
+        mem_free(text);
         return st;
     }
     yaml_parser_delete(&parser);
-    free(text);
+    mem_free(text);
     yaml_node_t *root = yaml_document_get_root_node(&L.doc);
     if (root && (st = check_keys(&L))) goto done;
     if (!root || root->type != YAML_MAPPING_NODE) {

@@ -20,6 +20,7 @@
 #include <zlib.h>
 
 #include "../volume/volume.h"
+#include "../core/memory.h"
 #include "../core/text.h"
 #include "open_regular.h"
 
@@ -171,7 +172,7 @@ static rtrt_status load_gz_stream(rtrt_context *ctx, const char *path, gzFile gz
         goto done;
     }
     size_t slice = (size_t)desc->dims[0] * desc->dims[1] * volume_type_size(desc->type);
-    buf = malloc(slice);
+    buf = mem_malloc(slice);
     if (!buf) {
         st = ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
         goto done;
@@ -195,7 +196,7 @@ static rtrt_status load_gz_stream(rtrt_context *ctx, const char *path, gzFile gz
     }
     st = volume_finish(ctx, v);
 done:
-    free(buf);
+    mem_free(buf);
     gzclose(gz);
     if (st) {
         rtrt_volume_destroy(v);
@@ -373,7 +374,7 @@ reload:
             if (colon && colon[2]) why = colon + 2;
         }
         rtrt_status st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: cannot read NRRD: %s", path, why);
-        free(err);
+        mem_free(err);
         nrrdNuke(n);
         nrrdIoStateNix(nio);
         return st;
@@ -460,7 +461,7 @@ reload:
     float *conv = NULL;
     if (!st && convert) {
         size_t count = (size_t)d.dims[0] * d.dims[1] * d.dims[2];
-        conv = malloc(count * sizeof(float));
+        conv = mem_malloc(count * sizeof(float));
         if (!conv)
             st = ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
         else
@@ -476,7 +477,7 @@ reload:
         else
             *out = v;
     }
-    free(conv);
+    mem_free(conv);
     nrrdNuke(n);
     return st;
 }

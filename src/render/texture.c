@@ -11,6 +11,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include "../core/memory.h"
 #include "../core/rng.h"
 #include "../io/open_regular.h"
 
@@ -182,7 +183,7 @@ int texture_load_image(texture *t, const char *path, const char **why)
             *why = stb_why();
             return -1;
         }
-        t->rgb = malloc(sizeof(float) * 3 * (size_t)w * h);
+        t->rgb = mem_malloc(sizeof(float) * 3 * (size_t)w * h);
         if (!t->rgb) {
             stbi_image_free(px);
             *why = "out of memory";
@@ -205,7 +206,7 @@ int texture_load_image(texture *t, const char *path, const char **why)
 
 void texture_free(texture *t)
 {
-    free(t->rgb);
+    mem_free(t->rgb);
     t->rgb = NULL;
 }
 
@@ -329,7 +330,7 @@ int texture_downsample(const texture *src, int w, int h, texture *dst)
     dst->kind = RTRT_TEXTURE_IMAGE;
     dst->width = w;
     dst->height = h;
-    dst->rgb = calloc(3 * (size_t)w * h, sizeof(float));
+    dst->rgb = mem_calloc(3 * (size_t)w * h, sizeof(float));
     if (!dst->rgb) return -1;
     for (int y = 0; y < h; y++)
         for (int x = 0; x < w; x++) {
