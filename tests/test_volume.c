@@ -523,6 +523,52 @@ static void test_in_scene(void)
     free(f);
 }
 
+/* Non-finite f32 voxels (NaN, +inf, -inf: "no data" in processed scans) are
+ * passed over: the value range is that of the finite voxels, and where they
+ * lie away from the surface the isosurface is hit exactly where it is hit
+ * in the same volume without them. */
+static void test_non_finite(void)
+{
+    enum { N = 28 };
+    float *clean = malloc(sizeof(float) * N * N * N), *holes = malloc(sizeof(float) * N * N * N);
+    unsigned seed = 5;
+    int nonfinite = 0;
+    for (int z = 0; z < N; z++)
+        for (int y = 0; y < N; y++)
+            for (int x = 0; x < N; x++) {
+                size_t i = ((size_t)z * N + y) * N + x;
+                float dx = x - 13.5f, dy = y - 13.5f, dz = z - 13.5f, r = sqrtf(dx * dx + dy * dy + dz * dz);
+                clean[i] = holes[i] = r < 7.0f ? 100.0f : 0.0f;
+                double k = test_rand(&seed);
+                if (r > 10.0f && k < 0.15) {
+                    holes[i] = k < 0.05 ? NAN : k < 0.10 ? INFINITY : -INFINITY;
+                    nonfinite++;
+                }
+            }
+    rtrt_volume_desc d = {{N, N, N}, RTRT_VOXEL_F32, {1, 1, 1}, 0, 0, 0};
+    float iso = 50.0f;
+    rtrt_volume_style st = iso_style(1, &iso);
+    vol_scene a = make_scene(&d, clean, &st), b = make_scene(&d, holes, &st);
+    float mn, mx;
+    rtrt_volume_info(b.vol, NULL, &mn, &mx, NULL);
+    CHECK(mn == 0.0f && mx == 100.0f, "range with %d non-finite voxels: %g..%g, expected 0..100", nonfinite, mn, mx);
+    int hits = 0, differ = 0;
+    for (int i = 0; i < 400; i++) {
+        vec3 o = v3_add(v3(13.5f, 13.5f, 13.5f), v3_scale(rand_dir(&seed), 40.0f));
+        vec3 target = v3(13.5f + 3.0f * ((float)test_rand(&seed) - 0.5f), 13.5f, 13.5f);
+        hit ha, hb;
+        int ga = trace(&a, &st, o, v3_sub(target, o), &ha), gb = trace(&b, &st, o, v3_sub(target, o), &hb);
+        hits += ga;
+        differ += ga != gb || (ga && ha.t != hb.t);
+    }
+    CHECK(hits == 400, "only %d of 400 rays at the ball hit it", hits);
+    CHECK(differ == 0, "%d of 400 rays hit differently with non-finite voxels away from the surface", differ);
+    free_scene(&a);
+    free_scene(&b);
+    free(clean);
+    free(holes);
+}
+
 TEST_MAIN({"sphere", test_sphere}, {"ramp", test_ramp}, {"macrocells", test_macrocells}, {"mri", test_mri},
           {"mip", test_mip}, {"bricking_clip", test_bricking_and_clip}, {"render", test_render_volume},
-          {"in_scene", test_in_scene})
+          {"in_scene", test_in_scene}, {"non_finite", test_non_finite})

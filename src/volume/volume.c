@@ -6,6 +6,7 @@
  * are x, y*nx and z*nx*ny. The traversal code is the same for both. */
 #include "volume.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -131,7 +132,11 @@ void volume_store_slice(rtrt_volume *v, int z, const void *src, int swap)
                 if (swap) w = __builtin_bswap32(w);
                 float f;
                 memcpy(&f, &w, 4);
-                d[ox[x] + oy[y] + oz] = f;
+                /* non-finite voxels are "no data": stored as NaN, which every
+                 * range, isosurface and MIP comparison passes over (an inf
+                 * would make the value range, and so the default isovalue
+                 * and window, infinite) */
+                d[ox[x] + oy[y] + oz] = isfinite(f) ? f : NAN;
             }
         break;
     }
