@@ -66,6 +66,10 @@ expect() {
     fi
 }
 
+# an image size the machine cannot hold is refused before any buffer is zeroed
+expect image-32768-squared "needs" render --size 32768x32768 -o "$T/o.png"
+expect image-32768-squared-bench "needs" bench --size 32768x32768 --frames 1
+
 # ---- volumes claiming 100000^3 voxels in a tiny file ----
 printf 'NRRD0004\ntype: uchar\ndimension: 3\nsizes: 100000 100000 100000\nencoding: raw\n\nabcd' > "$T/huge.nrrd"
 expect nrrd-100000-cubed "huge.nrrd" info "$T/huge.nrrd"

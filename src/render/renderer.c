@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "../core/clock.h"
+#include "../core/cpu.h"
 #include "../core/memory.h"
 #include "../core/rng.h"
 #include "../par/jobqueue.h"
@@ -188,6 +189,15 @@ rtrt_status rtrt_renderer_resize(rtrt_renderer *r, int width, int height)
                         height);
     if (r->fl) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "frameless rendering is running; stop it first");
     rtrt_renderer_finish(r);
+    /* accumulation (16 B), the framebuffer's and the two slots' RGBA8 (12 B)
+     * a pixel: refuse what the machine cannot hold, rather than be killed
+     * for it while the buffers are zeroed */
+    unsigned long long need = 28ull * (unsigned long long)width * (unsigned long long)height;
+    unsigned long long have = cpu_physical_memory();
+    if (have && need > have / 4 * 3)
+        return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY,
+                        "image size %dx%d needs %.1f GB of frame buffers; this machine has %.1f GB of memory", width,
+                        height, (double)need / 1e9, (double)have / 1e9);
     framebuffer fb;
     if (fb_init(&fb, width, height))
         return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "cannot allocate a %dx%d framebuffer", width, height);
