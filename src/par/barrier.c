@@ -63,7 +63,10 @@ void barrier_wait_spin(barrier *b, int spin)
         if (atomic_load_explicit(&b->generation, memory_order_acquire) != gen) return;
         cpu_relax();
     }
-    for (int i = 0; i < b->yields; i++) {
+    /* a caller that does not spin (the pool's master) does not yield
+     * either: each sched_yield would hand it a core a worker needs */
+    int yields = spin > 0 ? b->yields : 0;
+    for (int i = 0; i < yields; i++) {
         if (atomic_load_explicit(&b->generation, memory_order_acquire) != gen) return;
         sched_yield();
     }
