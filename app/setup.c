@@ -109,7 +109,8 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
     } else if (text_has_suffix(o->input, ".json") || text_has_suffix(o->input, ".yaml") ||
                text_has_suffix(o->input, ".yml")) {
         rtrt_scene_settings set;
-        if (rtrt_scene_load(s->ctx, o->input, &s->scene, &set)) {
+        rtrt_scene_load_desc sd = {o->strict, warn_line, (void *)o};
+        if (rtrt_scene_load_with(s->ctx, o->input, &sd, &s->scene, &set)) {
             cli_error(o, "%s", rtrt_context_last_error(s->ctx));
             cli_setup_destroy(s);
             return EXIT_RUNTIME;

@@ -227,6 +227,15 @@ typedef struct rtrt_scene_settings {
  * file). Paths are relative to the file. Errors name file:line and the key.
  * The scene comes back committed and owns the volumes it loaded. */
 rtrt_status rtrt_scene_load(rtrt_context *ctx, const char *path, rtrt_scene **out, rtrt_scene_settings *settings);
+/* The same with options for the meshes the file names (zero = defaults):
+ * strict and warn as in rtrt_mesh_load_desc. */
+typedef struct rtrt_scene_load_desc {
+    int strict;
+    void (*warn)(void *user, const char *message);
+    void *warn_user;
+} rtrt_scene_load_desc;
+rtrt_status rtrt_scene_load_with(rtrt_context *ctx, const char *path, const rtrt_scene_load_desc *desc,
+                                 rtrt_scene **out, rtrt_scene_settings *settings);
 
 /* Builds the acceleration structure (binned SAH BVH, in parallel on the
  * context's workers). Must be called after the last add and before rendering. */

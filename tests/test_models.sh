@@ -148,6 +148,16 @@ missing_texture)
     set -- $(px lost.ppm)
     [ "$1" -gt 60 ] && [ "$2" -gt 60 ] && [ "$3" -gt 60 ] && [ $(($1 - $2)) -lt 20 ] ||
         fail "lost.obj centre pixel $* is not the untextured grey-white"
+    # the same model named by a scene file: the same warning as the
+    # command's own line, and --strict reaches it too
+    printf '{"camera": {"eye": [0, 0, 4], "look": [0, 0, 0]},\n "objects": [{"type": "mesh", "file": "lost.obj"}]}\n' >lost.json
+    "$RTRT" render lost.json -o scene.png --size 32x32 --quiet 2>scene.err >/dev/null || fail "lost.json: exit $?: $(cat scene.err)"
+    [ "$(wc -l <scene.err)" -eq 1 ] && grep -q '^rtrt render: warning: .*wood.png' scene.err ||
+        fail "lost.json: expected one 'rtrt render: warning:' line naming wood.png, got: $(cat scene.err)"
+    "$RTRT" render lost.json -o scene-strict.png --size 32x32 --quiet --strict 2>scene-strict.err >/dev/null
+    rc=$?
+    [ $rc -eq 1 ] && [ ! -e scene-strict.png ] && grep -q 'wood.png' scene-strict.err ||
+        fail "lost.json --strict: exit $rc, $(cat scene-strict.err)"
     ;;
 transforms)
     cd "$work" || fail "cd"

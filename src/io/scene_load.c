@@ -35,6 +35,7 @@ typedef struct loader {
     yaml_document_t doc;
     rtrt_scene *scene;
     rtrt_scene_settings *set;
+    rtrt_scene_load_desc opt; /* strict and warnings for the meshes */
     char names[MAX_NAMED][64];
     uint32_t ids[MAX_NAMED];
     int named;
@@ -710,7 +711,10 @@ static rtrt_status load_object(loader *L, yaml_node_t *m)
         if (t && (st = load_transform(L, t, xf))) return st;
         char path[2 * PATH_MAX];
         resolve(L, file, path, sizeof path);
-        return api(L, get(L, m, "file", NULL), rtrt_scene_add_mesh_file(L->scene, path, t ? xf : NULL, mat));
+        /* mat is UINT32_MAX when the object names no material: the file's own then */
+        rtrt_mesh_load_desc md = {t ? xf : NULL, mat != UINT32_MAX, mat == UINT32_MAX ? 0 : mat, L->opt.strict,
+                                  L->opt.warn, L->opt.warn_user};
+        return api(L, get(L, m, "file", NULL), rtrt_scene_load_mesh(L->scene, path, &md));
     }
 #undef KEYS
     return fail(L, get(L, m, "type", NULL),
@@ -816,10 +820,17 @@ static rtrt_status read_scene_text(loader *L, char **out, size_t *len)
 
 rtrt_status rtrt_scene_load(rtrt_context *ctx, const char *path, rtrt_scene **out, rtrt_scene_settings *settings)
 {
+    return rtrt_scene_load_with(ctx, path, NULL, out, settings);
+}
+
+rtrt_status rtrt_scene_load_with(rtrt_context *ctx, const char *path, const rtrt_scene_load_desc *desc,
+                                 rtrt_scene **out, rtrt_scene_settings *settings)
+{
     *out = NULL;
     rtrt_scene_settings dummy;
     loader L;
     memset(&L, 0, sizeof L);
+    if (desc) L.opt = *desc;
     L.ctx = ctx;
     L.path = path;
     L.set = settings ? settings : &dummy;
