@@ -50,7 +50,10 @@ if(RTRT_FUZZ AND RTRT_HAVE_LIBFUZZER)
     endif()
     add_test(NAME fuzz.${h}
       COMMAND sh ${CMAKE_SOURCE_DIR}/tests/fuzz/run_fuzz.sh $<TARGET_FILE:fuzz_${h}>
-              ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/${h} ${RTRT_FUZZ_TEST_SECONDS})
+              ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/${h} ${RTRT_FUZZ_TEST_SECONDS} -seed=1)
+    # a fixed seed: the fresh inputs of `make test` are the same each run, so
+    # CI fails on a regression, not on a new library bug found by chance
+    # (`make fuzz` explores with random seeds)
     set_tests_properties(fuzz.${h} PROPERTIES LABELS "fuzz" TIMEOUT 300)
   endforeach()
 endif()
