@@ -45,6 +45,10 @@ void interrupt_install(void)
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
+    /* reads and writes in progress go on (stdio, zlib, teem would otherwise
+     * fail with EINTR and print misleading errors): the cancel flag stops
+     * the work */
+    sa.sa_flags = SA_RESTART;
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
@@ -57,6 +61,15 @@ void interrupt_watch(rtrt_context *ctx)
     atomic_store(&watched, ctx);
     /* a signal that came before there was anything to cancel still counts */
     if (ctx && received) rtrt_context_cancel(ctx);
+}
+
+void interrupt_uninstall(void)
+{
+    alarm(0);
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
+    signal(SIGALRM, SIG_DFL);
+    atomic_store(&watched, NULL);
 }
 
 int interrupt_signal(void) { return received; }

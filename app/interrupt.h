@@ -7,6 +7,9 @@
 
 /* Installs the handlers (once, at start-up). */
 void interrupt_install(void);
+/* Back to the default actions, no grace alarm pending: for a module (the
+ * viewer) whose handlers must not outlive its unloading. */
+void interrupt_uninstall(void);
 /* The context whose work a signal cancels (NULL: none). */
 void interrupt_watch(rtrt_context *ctx);
 /* The signal received so far, or 0. */

@@ -107,7 +107,7 @@ static void inject(build_fn build, const char *what)
     CHECK(fd >= 0, "temp file");
     close(fd);
     char msg[1100];
-    mem_debug_fail_from(0);
+    mem_debug_fail_from(-1); /* count only */
     CHECK(run_once(build, png, msg, sizeof msg) == RTRT_OK, "%s without injection: %s", what, msg);
     long total = mem_debug_count();
     CHECK(total > 10, "%s: only %ld allocations counted: is the hook wired?", what, total);

@@ -225,7 +225,7 @@ view)
 interrupt)
     # Ctrl-C during a long replay: answered between replays, exit 130, said so
     python3 -c 'import json, sys; json.dump({"kind": "rtrt-tile-costs", "scene": "big", "job_timing": True,
-        "costs_ns": [1000 + i % 97 for i in range(1 << 20)]}, open(sys.argv[1], "w"))' "$T/big.json"
+        "costs_ns": [1000 + i % 97 for i in range(1 << 22)]}, open(sys.argv[1], "w"))' "$T/big.json"
     # overheads given: the replays alone run (the measurements take a while on a loaded machine)
     "$RTRT" simulate "$T/big.json" --tune --claim-ns 40 --serial-ns 100 --barrier-ns 20 -o "$T/out.json" >/dev/null 2>"$T/err" &
     pid=$!
@@ -241,7 +241,7 @@ interrupt)
         grep -q "interrupted" "$T/err" && ok || bad "simulate after SIGINT did not say so: $(cat "$T/err")"
         [ ! -e "$T/out.json" ] && ok || bad "simulate after SIGINT wrote its output"
     else
-        bad "simulate of 2^20 tiles finished within 1.5 s (make the job bigger)"
+        bad "simulate of 2^22 tiles finished within 1.5 s (make the job bigger)"
     fi
     ;;
 no_job_timing)

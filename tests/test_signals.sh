@@ -88,24 +88,36 @@ view)
     # the viewer on a virtual display: SIGINT/SIGTERM end its loop, cancel
     # the frame in flight and exit 130/143 (SDL's own handler would turn
     # them into a quiet exit 0)
-    export DBUS_SESSION_BUS_ADDRESS=disabled:
+    . "$(dirname "$0")/xvfb.sh"
+    xvfb_start || exit 1
     for sig in INT TERM; do
         want=130; [ $sig = TERM ] && want=143
-        xvfb-run -a sh -c '
-            "$1" view --size 320x240 --threads 2 >/dev/null 2>"$2/err" &
-            pid=$!
-            sleep 3
-            kill -0 $pid || exit 97
-            kill -'$sig' $pid
-            n=0
-            while kill -0 $pid 2>/dev/null && [ $n -lt 100 ]; do sleep 0.1; n=$((n + 1)); done
-            kill -0 $pid 2>/dev/null && { kill -9 $pid; exit 98; }
-            wait $pid' sh "$RTRT" "$T"
+        "$RTRT" view --size 320x240 --threads 2 >/dev/null 2>"$T/err" &
+        pid=$!
+        # signal it once its window is up (a loaded machine starts it slowly)
+        n=0
+        while [ $n -lt 300 ] && ! xdotool search --pid $pid --name "^rtrt" >/dev/null 2>&1; do
+            sleep 0.1; n=$((n + 1))
+        done
+        sleep 1
+        if ! kill -0 $pid 2>/dev/null; then
+            check "rtrt view was not running when signalled: $(cat "$T/err")" 1
+            continue
+        fi
+        kill -$sig $pid
+        n=0
+        while kill -0 $pid 2>/dev/null && [ $n -lt 100 ]; do sleep 0.1; n=$((n + 1)); done
+        if kill -0 $pid 2>/dev/null; then
+            kill -9 $pid
+            check "rtrt view still running 10 s after SIG$sig" 1
+            continue
+        fi
+        wait $pid
         st=$?
-        check "rtrt view after SIG$sig: status $st, expected $want (97: not running, 98: did not stop)" \
-            $([ $st = $want ]; echo $?)
+        check "rtrt view after SIG$sig: status $st, expected $want" $([ $st = $want ]; echo $?)
         check "rtrt view after SIG$sig said so" $(grep -q "interrupted" "$T/err"; echo $?)
     done
+    kill $XPID 2>/dev/null
     ;;
 kill)
     # SIGKILL cannot be caught: at most the temporary file remains, never

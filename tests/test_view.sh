@@ -23,28 +23,8 @@ trap cleanup EXIT
 ok() { pass=$((pass + 1)); }
 bad() { echo "FAIL: $*"; fail=$((fail + 1)); }
 
-# No session bus here: without this, D-Bus (used by SDL) may try to
-# autolaunch one on the new display, which can stall the first window for
-# tens of seconds.
-export DBUS_SESSION_BUS_ADDRESS=disabled:
-unset XDG_RUNTIME_DIR
-
-for tool in Xvfb xdotool; do
-    command -v $tool >/dev/null || { echo "FAIL: $tool is not installed (make deps installs it)"; exit 1; }
-done
-
-# a private display: the first free number from 90
-for n in $(seq 90 140); do
-    [ -e /tmp/.X11-unix/X$n ] || [ -e /tmp/.X$n-lock ] && continue
-    Xvfb :$n -screen 0 1024x768x24 -nolisten tcp >"$T/xvfb.log" 2>&1 &
-    XPID=$!
-    export DISPLAY=:$n
-    i=0
-    while [ $i -lt 50 ] && ! xdotool getmouselocation >/dev/null 2>&1; do sleep 0.1; i=$((i + 1)); done
-    xdotool getmouselocation >/dev/null 2>&1 && break
-    kill $XPID 2>/dev/null; XPID=""
-done
-[ -n "$XPID" ] || { echo "FAIL: cannot start Xvfb"; exit 1; }
+. "$(dirname "$0")/xvfb.sh"
+xvfb_start || exit 1
 
 start_view() { # start_view args...: runs rtrt view in $T, sets VPID and WID
     (cd "$T" && exec "$RTRT" view "$@" >"$T/view.out" 2>"$T/view.err") &

@@ -431,11 +431,14 @@ int rtrt_view_main(int argc, char **argv)
     interrupt_install();
     if (SDL_Init(SDL_INIT_VIDEO) != 0) {
         fprintf(stderr, "rtrt view: cannot open the display: %s\n", SDL_GetError());
+        interrupt_uninstall();
         return EXIT_RUNTIME;
     }
     cli_setup s;
     if ((rc = cli_setup_create(&o, &s))) {
         SDL_Quit();
+        if (interrupt_signal()) rc = interrupt_exit_code(); /* a load cut short */
+        interrupt_uninstall();
         return rc;
     }
     viewer vw;
@@ -615,6 +618,8 @@ done:
         fprintf(stderr, "rtrt view: interrupted by signal %d\n", interrupt_signal());
         rc = interrupt_exit_code();
     }
+    /* the handlers live in this module, which rtrt unloads after we return */
+    interrupt_uninstall();
     /* every worker must be gone: the pool joins them in cli_setup_destroy */
     int left = count_threads();
     if (left > 1) {

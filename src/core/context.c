@@ -28,6 +28,10 @@ rtrt_status ctx_fail(rtrt_context *ctx, rtrt_status code, const char *fmt, ...)
         va_start(ap, fmt);
         vsnprintf(ctx->error, sizeof ctx->error, fmt, ap);
         va_end(ap);
+        /* one line, whatever a file name or a key from a file held: control
+         * characters (a newline in a scene's material name) become '?' */
+        for (char *c = ctx->error; *c; c++)
+            if ((unsigned char)*c < 0x20 || *c == 0x7f) *c = '?';
     }
     return code;
 }

@@ -7,15 +7,16 @@
 #include <string.h>
 #include <sys/mman.h>
 
-/* The hook costs one relaxed load per allocation when unset; allocations
- * are rare next to rays (none per frame in the steady state). */
-static atomic_long fail_from; /* 0: never fail */
+/* Off (the default), the hook costs one relaxed load per allocation; on,
+ * a shared counter as well (tests only). */
+static atomic_long fail_from; /* 0: off; < 0: count, never fail; n > 0: fail from the n-th */
 static atomic_long made;
 
 static int injected_failure(void)
 {
-    long n = atomic_fetch_add_explicit(&made, 1, memory_order_relaxed) + 1;
     long f = atomic_load_explicit(&fail_from, memory_order_relaxed);
+    if (f == 0) return 0;
+    long n = atomic_fetch_add_explicit(&made, 1, memory_order_relaxed) + 1;
     return f > 0 && n >= f;
 }
 

@@ -28,10 +28,11 @@ void mem_free_pages(void *p, size_t bytes);
 /* count*size without overflow, or SIZE_MAX. */
 size_t mem_mul(size_t count, size_t size);
 
-/* Test hook: the n-th allocation from now (1 = the next) and every one
- * after it fail until the hook is reset with 0. Counts from all threads. */
+/* Test hook: n > 0: the n-th allocation from now (1 = the next) and every
+ * one after it fail; n < 0: allocations are only counted; 0: off (the
+ * default). Counts from all threads. */
 void mem_debug_fail_from(long n);
-/* Allocations made since the last mem_debug_fail_from call. */
+/* Allocations made since the last mem_debug_fail_from call (with the hook on). */
 long mem_debug_count(void);
 
 #endif

@@ -1,6 +1,7 @@
 /* pool.c — worker threads looping on the frame barrier. */
 #include "pool.h"
 
+#include <signal.h>
 #include <stdlib.h>
 
 #include "../core/memory.h"
@@ -38,6 +39,12 @@ pool *pool_create(int threads, int barrier_spin)
     /* the workers and the master; only the workers spin (the master passes
      * spin 0: it never holds a core that a worker needs) */
     barrier_init(&p->bar, (unsigned)threads + 1, (unsigned)threads, barrier_spin);
+    /* workers take no asynchronous signals: a handler (SIGINT -> cancel)
+     * runs on the application's own threads, never on one the pool joins
+     * and frees under it */
+    sigset_t all, old;
+    sigfillset(&all);
+    pthread_sigmask(SIG_BLOCK, &all, &old);
     pthread_attr_t attr;
     pthread_attr_init(&attr);
     pthread_attr_setstacksize(&attr, 1u << 20);
@@ -50,6 +57,7 @@ pool *pool_create(int threads, int barrier_spin)
              * quit episode in pool_destroy can complete */
             for (int k = i; k < threads; k++) barrier_arrive(&p->bar);
             p->threads = i;
+            pthread_sigmask(SIG_SETMASK, &old, NULL);
             pool_destroy(p);
             pthread_attr_destroy(&attr);
             return NULL;
@@ -57,6 +65,7 @@ pool *pool_create(int threads, int barrier_spin)
         p->threads = i + 1;
     }
     pthread_attr_destroy(&attr);
+    pthread_sigmask(SIG_SETMASK, &old, NULL);
     return p;
 }
 

@@ -243,10 +243,15 @@ static int frame_completed(rtrt_renderer *r)
         fs->rays += fs->ws[w].rays;
         fs->cancelled |= fs->ws[w].cancelled;
     }
-    /* a frame cut short is not an image: the last whole one stays readable */
-    if (!fs->cancelled) r->done = r->in_flight;
+    /* a frame cut short is not an image: the last whole one stays readable
+     * (its AOVs do not: the buffers are shared and were partly overwritten) */
+    int bad = fs->cancelled || fs->tainted;
+    if (!bad)
+        r->done = r->in_flight;
+    else if (fs->desc.aovs && r->done >= 0)
+        r->slot[r->done].desc.aovs = 0;
     r->in_flight = -1;
-    return fs->cancelled;
+    return bad;
 }
 
 rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
@@ -286,10 +291,19 @@ rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
     fs->sample_base = desc->accumulate ? r->samples : 0;
     r->samples = fs->sample_base + (uint32_t)fs->desc.spp;
     for (int w = 0; w < fs->threads; w++) fs->ws[w].cancelled = 0;
+    fs->tainted = 0;
     atomic_store_explicit(&fs->tiles_done, 0, memory_order_relaxed);
     r->submitted++;
     pool_submit(p, render_task, fs);
     int was_cancelled = frame_completed(r);
+    if (was_cancelled) {
+        /* the frame just launched follows a cancelled one: its accumulation
+         * base counts samples some tiles never got, and its slot may be the
+         * one `done` named: it can never be the last whole image */
+        if (r->done == si) r->done = -1;
+        fs->tainted = 1;
+        r->samples = 0;
+    }
     r->in_flight = si;
     return was_cancelled ? ctx_fail(r->ctx, RTRT_ERR_CANCELLED, "rendering was cancelled") : RTRT_OK;
 }

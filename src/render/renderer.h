@@ -36,8 +36,9 @@ typedef struct frame_slot {
     uint64_t frame_ns, rays;
     int threads;
     int cancelled; /* some worker saw a cancel request and stopped claiming */
-    /* tiles rendered so far, for progress: workers add a job's count when
-     * it is done, so the counter costs one atomic per job, like the claim */
+    int tainted;   /* launched on top of a cancelled frame: never a whole image (master only) */
+    /* tiles rendered so far, for progress: workers add every 16 tiles and
+     * at a job's end, so the counter costs about one atomic per job */
     _Alignas(64) atomic_uint tiles_done;
     char pad_[64 - sizeof(atomic_uint)];
 } frame_slot;
