@@ -208,12 +208,13 @@ simulate)
     expect 0 "" simulate "$T/good.json" $M --measured 1:0.01 --json
     ;;
 view)
-    # the viewer's --json line, on a private virtual display (xvfb-run)
-    command -v xvfb-run >/dev/null || { echo "FAIL: xvfb-run is not installed (make deps-test installs xvfb)"; exit 1; }
-    export DBUS_SESSION_BUS_ADDRESS=disabled:
+    # the viewer's --json line, on a private virtual display (not xvfb-run:
+    # its clean-up can fail under load and replace the status with 5)
+    . "$(dirname "$0")/xvfb.sh"
+    xvfb_start || exit 1
     for mode in framed frameless; do
         flag=""; [ $mode = frameless ] && flag=--frameless
-        (cd "$T" && timeout -k 2 120 xvfb-run -a "$RTRT" view --size 160x120 --threads 2 --benchmark-camera --frames 6 $flag --json \
+        (cd "$T" && timeout -k 2 120 "$RTRT" view --size 160x120 --threads 2 --benchmark-camera --frames 6 $flag --json \
             >"$T/out" 2>"$T/err")
         st=$?
         [ "$st" = 0 ] && ok || bad "view --json $flag: status $st: $(head -c 300 "$T/err")"
@@ -221,6 +222,7 @@ view)
         pycheck "$T/view.json" "d['frames'] >= 6 and d['mode'] == '$mode' and d['width'] == 160 and d['height'] == 120 and d['threads'] == 2 and d['frame_ms_median'] >= 0" \
             "view --json $flag: frames, mode, size or threads wrong"
     done
+    kill $XPID 2>/dev/null
     ;;
 interrupt)
     # Ctrl-C during a long replay: answered between replays, exit 130, said so
