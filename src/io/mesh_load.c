@@ -219,8 +219,9 @@ static rtrt_status mesh_precheck(rtrt_context *ctx, const char *path)
     head[n] = '\0';
     rtrt_status st = RTRT_OK;
     uint64_t size = (uint64_t)sb.st_size;
-    /* assimp takes the magic in any case ("pLy" too: fuzz_mesh found it looping) */
-    if (n >= 4 && strncasecmp(head, "ply", 3) == 0 && (head[3] == '\n' || head[3] == '\r'))
+    /* assimp takes the magic in any case and with anything after it ("pLy",
+     * "ply\x01": fuzz_mesh found both looping in its parser) */
+    if (n >= 4 && strncasecmp(head, "ply", 3) == 0)
         st = check_ply(ctx, path, head, n, size);
     else
         st = check_off(ctx, path, head, n, size, has_suffix_ci(path, ".off"));

@@ -54,7 +54,10 @@ static int png_check(FILE *f, unsigned long long file_size, const char **why)
     }
     unsigned long long limit = 0;
     int done = 0, rc = 0;
-    while (!done && !rc) {
+    /* every chunk is walked, also past the end of the image data: stb
+     * allocates each chunk's claimed length (fuzz_texture: an IDAT after
+     * the stream's end claiming 905 MB in a 102-byte file) */
+    while (!rc) {
         if (fread(h, 1, 8, f) != 8) break;
         unsigned long len = (unsigned long)h[0] << 24 | (unsigned long)h[1] << 16 | (unsigned long)h[2] << 8 | h[3];
         long pos = ftell(f);
@@ -72,7 +75,7 @@ static int png_check(FILE *f, unsigned long long file_size, const char **why)
             limit = (ht + 7) * (1 + (w * (unsigned long long)ch * d[8] + 7) / 8) + 1024;
             len = 0;
         } else if (memcmp(h + 4, "IDAT", 4) == 0) {
-            while (len && !rc) {
+            while (len && !rc && !done) {
                 size_t n = fread(buf, 1, len < sizeof buf ? len : sizeof buf, f);
                 if (n == 0) break;
                 len -= (unsigned long)n;
