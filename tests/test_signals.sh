@@ -26,7 +26,14 @@ interrupt() {
     rm -f "$T"/out* "$T/err"
     "$RTRT" "$@" 2>"$T/err" >/dev/null &
     pid=$!
-    sleep ${SIGNAL_AFTER:-1}
+    if [ -n "${WAIT_FOR_WINDOW:-}" ]; then
+        # a window: signal it once it is up (a loaded machine starts it slowly)
+        n=0
+        while [ $n -lt 300 ] && ! xdotool search --pid $pid --name "^rtrt" >/dev/null 2>&1; do
+            sleep 0.1; n=$((n + 1))
+        done
+    fi
+    sleep 1
     if ! kill -0 $pid 2>/dev/null; then
         check "rtrt $* was still running after 1 s (make the job bigger)" 1
         return
@@ -90,33 +97,8 @@ view)
     # them into a quiet exit 0)
     . "$(dirname "$0")/xvfb.sh"
     xvfb_start || exit 1
-    for sig in INT TERM; do
-        want=130; [ $sig = TERM ] && want=143
-        "$RTRT" view --size 320x240 --threads 2 >/dev/null 2>"$T/err" &
-        pid=$!
-        # signal it once its window is up (a loaded machine starts it slowly)
-        n=0
-        while [ $n -lt 300 ] && ! xdotool search --pid $pid --name "^rtrt" >/dev/null 2>&1; do
-            sleep 0.1; n=$((n + 1))
-        done
-        sleep 1
-        if ! kill -0 $pid 2>/dev/null; then
-            check "rtrt view was not running when signalled: $(cat "$T/err")" 1
-            continue
-        fi
-        kill -$sig $pid
-        n=0
-        while kill -0 $pid 2>/dev/null && [ $n -lt 100 ]; do sleep 0.1; n=$((n + 1)); done
-        if kill -0 $pid 2>/dev/null; then
-            kill -9 $pid
-            check "rtrt view still running 10 s after SIG$sig" 1
-            continue
-        fi
-        wait $pid
-        st=$?
-        check "rtrt view after SIG$sig: status $st, expected $want" $([ $st = $want ]; echo $?)
-        check "rtrt view after SIG$sig said so" $(grep -q "interrupted" "$T/err"; echo $?)
-    done
+    WAIT_FOR_WINDOW=1 interrupt INT 130 view --size 320x240 --threads 2
+    WAIT_FOR_WINDOW=1 interrupt TERM 143 view --size 320x240 --threads 2
     kill $XPID 2>/dev/null
     ;;
 kill)
