@@ -38,7 +38,7 @@ add_library(rtrt_core STATIC
   src/accel/bvh_build.c
   src/scene/scene.c src/scene/scene_trace.c src/scene/default_scene.c
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/renderer.c
-  src/render/frameless.c src/render/texture.c
+  src/render/frameless.c src/scene/texture.c
   src/volume/volume.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c
   src/io/image_write.c src/io/volume_load.c src/io/mesh_load.c src/io/scene_load.c
   src/sim/schedule_sim.c)

@@ -38,6 +38,22 @@ typedef enum rtrt_status {
 
 const char *rtrt_status_string(rtrt_status status);
 
+/* ---- limits: every check, error message and help text uses these ---- */
+#define RTRT_MAX_THREADS 1024        /* worker threads of one context */
+#define RTRT_MAX_IMAGE_SIDE 32768    /* image width and height, pixels */
+#define RTRT_MAX_SPP 65536           /* samples per pixel in one frame */
+#define RTRT_MAX_DEPTH 64            /* reflection / refraction depth */
+#define RTRT_MIN_VOLUME_SIDE 2       /* voxels along each axis of a volume */
+#define RTRT_MAX_VOLUME_SIDE 65536
+#define RTRT_MAX_LIGHT_SAMPLES 1024  /* shadow rays per area light and shading point */
+#define RTRT_MAX_TEXTURE_SIDE 32768  /* texture image width and height, pixels */
+
+/* ---- defaults: what a zero field of a descriptor means ---- */
+#define RTRT_DEFAULT_MAX_DEPTH 4
+#define RTRT_DEFAULT_SPP 1
+#define RTRT_DEFAULT_FOV_DEG 40.0f   /* the framing camera's vertical field of view */
+#define RTRT_DEFAULT_IMAGE_SIDE 512  /* the tool's image size when neither command line nor scene names one */
+
 typedef struct rtrt_vec3 {
     float x, y, z;
 } rtrt_vec3;

@@ -20,7 +20,7 @@
 #include "../core/memory.h"
 #include "../core/text.h"
 #include "../volume/volume.h"
-#include "open_regular.h"
+#include "../core/open_regular.h"
 
 #define MAX_NAMED 256
 /* A scene is a page of text; meshes and volumes live in their own files. */

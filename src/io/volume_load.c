@@ -22,7 +22,7 @@
 #include "../volume/volume.h"
 #include "../core/memory.h"
 #include "../core/text.h"
-#include "open_regular.h"
+#include "../core/open_regular.h"
 
 static int host_big_endian(void)
 {

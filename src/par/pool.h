@@ -8,8 +8,7 @@
 #include <pthread.h>
 
 #include "barrier.h"
-
-#define RTRT_MAX_THREADS 1024
+#include "rtrt.h" /* RTRT_MAX_THREADS */
 
 typedef void (*pool_task_fn)(void *arg, int worker);
 

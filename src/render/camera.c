@@ -30,7 +30,7 @@ rtrt_camera rtrt_camera_frame_bounds(rtrt_vec3 lo, rtrt_vec3 hi, float fov_deg)
 
 rtrt_camera rtrt_camera_frame_bounds_from(rtrt_vec3 lo, rtrt_vec3 hi, float fov_deg, rtrt_vec3 from, rtrt_vec3 up)
 {
-    if (!(fov_deg > 0.0f && fov_deg < 180.0f)) fov_deg = 40.0f;
+    if (!(fov_deg > 0.0f && fov_deg < 180.0f)) fov_deg = RTRT_DEFAULT_FOV_DEG;
     vec3 l = v3(lo.x, lo.y, lo.z), h = v3(hi.x, hi.y, hi.z);
     if (!(l.x <= h.x && l.y <= h.y && l.z <= h.z) || !isfinite(l.x + l.y + l.z + h.x + h.y + h.z)) {
         l = v3s(-1.0f);

@@ -184,9 +184,9 @@ void rtrt_renderer_destroy(rtrt_renderer *r)
 
 rtrt_status rtrt_renderer_resize(rtrt_renderer *r, int width, int height)
 {
-    if (width < 1 || height < 1 || width > 32768 || height > 32768)
-        return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "image size %dx%d is outside 1x1..32768x32768", width,
-                        height);
+    if (width < 1 || height < 1 || width > RTRT_MAX_IMAGE_SIDE || height > RTRT_MAX_IMAGE_SIDE)
+        return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "image size %dx%d is outside 1x1..%dx%d", width,
+                        height, RTRT_MAX_IMAGE_SIDE, RTRT_MAX_IMAGE_SIDE);
     if (r->fl) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "frameless rendering is running; stop it first");
     rtrt_renderer_finish(r);
     /* accumulation (16 B), the framebuffer's and the two slots' RGBA8 (12 B)
@@ -268,7 +268,7 @@ rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
     fs->desc = *desc;
     if (fs->desc.max_depth <= 0) fs->desc.max_depth = 4;
     if (fs->desc.spp <= 0) fs->desc.spp = 1;
-    if (fs->desc.spp > 65536) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "spp %d is too large", desc->spp);
+    if (fs->desc.spp > RTRT_MAX_SPP) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "spp %d is too large", desc->spp);
     if (camera_setup(&desc->camera, r->fb.width, r->fb.height, &fs->cam))
         return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT,
                         "degenerate camera: eye equals look, up is parallel to the view, or fov is outside (0,180)");

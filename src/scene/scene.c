@@ -116,7 +116,7 @@ rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *l)
         (directed && v3_len(from_api(l->direction)) == 0.0f) ||
         (l->kind == RTRT_LIGHT_SPHERE && !(l->radius > 0.0f && isfinite(l->radius))) ||
         (l->kind == RTRT_LIGHT_RECT && !(v3_len(v3_cross(from_api(l->edge1), from_api(l->edge2))) > 0.0f)) ||
-        l->samples < 0 || l->samples > 1024 ||
+        l->samples < 0 || l->samples > RTRT_MAX_LIGHT_SAMPLES ||
         !(l->spot_angle >= 0.0f && l->spot_angle < 90.0f) || !(l->spot_soft >= 0.0f && l->spot_soft < 90.0f))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid light (spot angles in [0, 90) degrees)");
     if (SCENE_RESERVE_(s, lights, 1)) return no_memory(s);

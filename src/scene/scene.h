@@ -12,7 +12,7 @@
 #include "../geom/quad.h"
 #include "../geom/sphere.h"
 #include "../geom/triangle.h"
-#include "../render/texture.h"
+#include "texture.h"
 #include "rtrt.h"
 
 enum prim_type {

@@ -49,10 +49,10 @@ rtrt_status volume_alloc(rtrt_context *ctx, const rtrt_volume_desc *desc, rtrt_v
     size_t es = volume_type_size(desc->type);
     if (es == 0) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "unknown voxel type %d", (int)desc->type);
     for (int a = 0; a < 3; a++) {
-        if (desc->dims[a] < 2 || desc->dims[a] > 65536)
+        if (desc->dims[a] < RTRT_MIN_VOLUME_SIDE || desc->dims[a] > RTRT_MAX_VOLUME_SIDE)
             return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT,
-                            "volume dimensions %dx%dx%d: each must be between 2 and 65536", desc->dims[0],
-                            desc->dims[1], desc->dims[2]);
+                            "volume dimensions %dx%dx%d: each must be between %d and %d", desc->dims[0],
+                            desc->dims[1], desc->dims[2], RTRT_MIN_VOLUME_SIDE, RTRT_MAX_VOLUME_SIDE);
         float sp = desc->spacing[a];
         if (!(sp >= 0.0f) || !isfinite(sp) || (sp != 0.0f && sp < 1e-12f))
             return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "voxel spacing must be positive and finite");

@@ -5,7 +5,7 @@
  * is the file. */
 #include <math.h>
 
-#include "../../src/render/texture.h"
+#include "../../src/scene/texture.h"
 #include "fuzz_util.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)

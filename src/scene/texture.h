@@ -17,14 +17,13 @@ typedef struct texture {
 
 /* Image sizes refused before decoding: a side and the pixel count (3 floats
  * a pixel: 768 MB at the cap). */
-#define TEXTURE_MAX_SIDE 32768
 #define TEXTURE_MAX_PIXELS (1 << 26)
 /* Pixels a byte of file may decode to: deflate's limit is about 1032 bytes
  * a byte, so twice that is generous for every format stb_image reads. */
 #define TEXTURE_MAX_RATIO 2048ull
 
 /* Loads an image into linear RGB (sRGB decoded for 8-bit files). 0 on success;
- * otherwise *why says why (a regular file, sides 1..TEXTURE_MAX_SIDE). */
+ * otherwise *why says why (a regular file, sides 1..RTRT_MAX_TEXTURE_SIDE). */
 int texture_load_image(texture *t, const char *path, const char **why);
 void texture_free(texture *t);
 /* Colour at UV (images) or at world point p (solid textures). */

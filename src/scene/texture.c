@@ -13,7 +13,7 @@
 
 #include "../core/memory.h"
 #include "../core/rng.h"
-#include "../io/open_regular.h"
+#include "../core/open_regular.h"
 
 static float srgb_to_linear(float c)
 {
@@ -143,9 +143,9 @@ static FILE *open_image(const char *path, const char **why)
     }
     /* *why must outlive this call (the caller formats it at once) */
     static _Thread_local char msg[96];
-    if (w < 1 || h < 1 || w > TEXTURE_MAX_SIDE || h > TEXTURE_MAX_SIDE ||
+    if (w < 1 || h < 1 || w > RTRT_MAX_TEXTURE_SIDE || h > RTRT_MAX_TEXTURE_SIDE ||
         (long long)w * h > TEXTURE_MAX_PIXELS) {
-        snprintf(msg, sizeof msg, "image is %dx%d (each side 1..%d, at most %d pixels)", w, h, TEXTURE_MAX_SIDE,
+        snprintf(msg, sizeof msg, "image is %dx%d (each side 1..%d, at most %d pixels)", w, h, RTRT_MAX_TEXTURE_SIDE,
                  TEXTURE_MAX_PIXELS);
         *why = msg;
         fclose(f);
