@@ -246,7 +246,7 @@ int cli_parse(int argc, char **argv, int first, int command, const char *name, c
             break;
         }
         case O_THREADS: bad = parse_int(v, 1, 1024, &o->threads); break;
-        case O_SCHEDULE: bad = jobq_parse_schedule(v, &o->schedule); break;
+        case O_SCHEDULE: bad = rtrt_schedule_parse(v, &o->schedule); break;
         case O_SPP: bad = parse_int(v, 1, 65536, &o->spp); break;
         case O_DEPTH: bad = parse_int(v, 1, 64, &o->max_depth); break;
         case O_NO_SHADOWS: o->no_shadows = 1; break;
@@ -260,7 +260,7 @@ int cli_parse(int argc, char **argv, int first, int command, const char *name, c
             break;
         }
         case O_DIMS: bad = parse_dims(v, o->dims, 3, 2, 65536), o->have_dims = 1; break;
-        case O_TYPE: bad = volume_parse_type(v, &o->type), o->have_type = 1; break;
+        case O_TYPE: bad = rtrt_voxel_type_parse(v, &o->type), o->have_type = 1; break;
         case O_SPACING:
             bad = parse_floats(v, o->spacing, 3, 0, ',') < 0 || !(o->spacing[0] > 0 && o->spacing[1] > 0 && o->spacing[2] > 0);
             break;

@@ -207,7 +207,7 @@ static int write_trace(const cli_options *o, cli_setup *s, const frame_record *f
 {
     char sched[64];
     int threads = rtrt_context_threads(s->ctx);
-    jobq_schedule_name(o->schedule, sched, sizeof sched);
+    rtrt_schedule_name(o->schedule, sched, sizeof sched);
     cJSON *h = file_header(o, s, "rtrt-trace", tx, ty), *tail = cJSON_CreateObject(), *fields = cJSON_CreateArray();
     int bad = !h;
     bad |= json_put(h, "threads", cJSON_CreateNumber(threads));
@@ -399,7 +399,7 @@ int cmd_bench(int argc, char **argv)
     double med = ft[o.frames / 2] / 1e6, mn = ft[0] / 1e6, mxv = ft[o.frames - 1] / 1e6;
     double mrays = ns_total ? rays_total / (ns_total / 1e9) / 1e6 : 0.0;
     char sched[64];
-    jobq_schedule_name(o.schedule, sched, sizeof sched);
+    rtrt_schedule_name(o.schedule, sched, sizeof sched);
     const char *scene = o.input ? o.input : "default room";
     if (o.json) {
         if (print_bench_json(&o, &s, threads, sched, mn, med, mxv, mrays, (double)rays_total / o.frames,

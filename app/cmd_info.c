@@ -61,7 +61,7 @@ static int print_volume_json(const cli_options *o, const rtrt_volume_desc *d, fl
     bad |= json_put(j, "file", cJSON_CreateString(o->input));
     bad |= json_put(j, "kind", cJSON_CreateString("volume"));
     bad |= json_put(j, "dims", cJSON_CreateIntArray(d->dims, 3));
-    bad |= json_put(j, "type", cJSON_CreateString(volume_type_name(d->type)));
+    bad |= json_put(j, "type", cJSON_CreateString(rtrt_voxel_type_name(d->type)));
     bad |= json_put(j, "spacing", vec3_item(d->spacing[0], d->spacing[1], d->spacing[2]));
     bad |= json_put(j, "min", json_sig(mn, 6));
     bad |= json_put(j, "max", json_sig(mx, 6));
@@ -111,7 +111,7 @@ int cmd_info(int argc, char **argv)
     float mn, mx;
     size_t bytes;
     rtrt_volume_info(s.volume, &d, &mn, &mx, &bytes);
-    size_t raw = (size_t)d.dims[0] * d.dims[1] * d.dims[2] * volume_type_size(d.type);
+    size_t raw = (size_t)d.dims[0] * d.dims[1] * d.dims[2] * rtrt_voxel_type_size(d.type);
     getrusage(RUSAGE_SELF, &ru);
     size_t peak = (size_t)ru.ru_maxrss * 1024; /* the whole process, file pages included */
     if (o.json)
@@ -119,7 +119,7 @@ int cmd_info(int argc, char **argv)
     else
         printf("%s: volume %dx%dx%d %s, spacing %g,%g,%g, values %g..%g\n  memory %.2f MB (%.3fx the %.2f MB of raw "
                "voxels; %s), peak resident %.2f MB while loading\n",
-               o.input, d.dims[0], d.dims[1], d.dims[2], volume_type_name(d.type), d.spacing[0], d.spacing[1],
+               o.input, d.dims[0], d.dims[1], d.dims[2], rtrt_voxel_type_name(d.type), d.spacing[0], d.spacing[1],
                d.spacing[2], mn, mx, bytes / 1e6, (double)bytes / raw, raw / 1e6,
                d.no_bricking ? "x-fastest" : "4x4x4 bricks", peak / 1e6);
     cli_setup_destroy(&s);

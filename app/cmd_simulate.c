@@ -130,7 +130,7 @@ static int parse_sim(int argc, char **argv, sim_options *o)
     memcpy(o->procs, dp, sizeof dp);
     o->nprocs = 10;
     const char *ds[] = {"linear", "static", "fixed:1", "fixed:4", "fixed:16", "fixed:64"};
-    for (int i = 0; i < 6; i++) jobq_parse_schedule(ds[i], &o->scheds[i]);
+    for (int i = 0; i < 6; i++) rtrt_schedule_parse(ds[i], &o->scheds[i]);
     o->nscheds = 6;
     for (int i = 2; i < argc; i++) {
         const char *a = argv[i];
@@ -183,7 +183,7 @@ static int parse_sim(int argc, char **argv, sim_options *o)
         } else if (!strcmp(a, "--schedule")) {
             o->nscheds = 0;
             for (char *s = NULL, *t = strtok_r(buf, ",", &s); t; t = strtok_r(NULL, ",", &s))
-                if (o->nscheds == MAX_SCHEDS || jobq_parse_schedule(t, &o->scheds[o->nscheds++])) return bad(a, v);
+                if (o->nscheds == MAX_SCHEDS || rtrt_schedule_parse(t, &o->scheds[o->nscheds++])) return bad(a, v);
             if (!o->nscheds) return bad(a, v);
         } else if (!strcmp(a, "--measured")) {
             for (char *s = NULL, *t = strtok_r(buf, ",", &s); t; t = strtok_r(NULL, ",", &s)) {
@@ -317,7 +317,7 @@ int cmd_simulate(int argc, char **argv)
     }
     double work = res[0].work_ns;
     char names[MAX_SCHEDS + 1][32];
-    for (int si = 0; si < o.nscheds; si++) jobq_schedule_name(o.scheds[si], names[si], sizeof names[si]);
+    for (int si = 0; si < o.nscheds; si++) rtrt_schedule_name(o.scheds[si], names[si], sizeof names[si]);
     if (o.tune) snprintf(names[o.nscheds], sizeof names[0], "linear:tuned");
     /* the JSON document: printed with --json, written with -o */
     cJSON *out = cJSON_CreateObject(), *params = cJSON_CreateObject(), *series = cJSON_CreateArray();

@@ -253,6 +253,18 @@ typedef struct rtrt_scene_load_desc {
 rtrt_status rtrt_scene_load_with(rtrt_context *ctx, const char *path, const rtrt_scene_load_desc *desc,
                                  rtrt_scene **out, rtrt_scene_settings *settings);
 
+/* What a file is, from its name (extension, any case): the one place the
+ * tool, scene files and the volume loader decide which reader to use. */
+typedef enum rtrt_file_kind {
+    RTRT_FILE_UNKNOWN = 0,
+    RTRT_FILE_SCENE,      /* .json, .yaml, .yml: rtrt_scene_load */
+    RTRT_FILE_MESH,       /* a format assimp reads: rtrt_scene_load_mesh */
+    RTRT_FILE_NIFTI,      /* .nii, .nii.gz, .hdr: rtrt_volume_load */
+    RTRT_FILE_NRRD,       /* .nrrd, .nhdr: rtrt_volume_load */
+    RTRT_FILE_RAW_VOLUME  /* .raw: rtrt_volume_load_raw (needs dims and type) */
+} rtrt_file_kind;
+rtrt_file_kind rtrt_file_kind_of(const char *path);
+
 /* Builds the acceleration structure (binned SAH BVH, in parallel on the
  * context's workers). Must be called after the last add and before rendering. */
 rtrt_status rtrt_scene_commit(rtrt_scene *s);
@@ -288,9 +300,18 @@ rtrt_status rtrt_volume_load_raw(rtrt_context *ctx, const char *path, const rtrt
 rtrt_status rtrt_volume_load(rtrt_context *ctx, const char *path, int no_bricking,
                              rtrt_volume **out);
 /* Voxels from memory in desc->type, x fastest, native byte order. Copied. */
+/* Voxel types by name: "u8", "i8", "u16", "i16", "f32" (also "float");
+ * name gives NULL and size 0 for a value outside the enum. */
+rtrt_status rtrt_voxel_type_parse(const char *name, rtrt_voxel_type *out);
+const char *rtrt_voxel_type_name(rtrt_voxel_type type);
+size_t rtrt_voxel_type_size(rtrt_voxel_type type);
+
 rtrt_status rtrt_volume_create(rtrt_context *ctx, const rtrt_volume_desc *desc, const void *voxels,
                                rtrt_volume **out);
 void rtrt_volume_destroy(rtrt_volume *v);
+/* Sets the world size of one voxel step (each > 0), e.g. from a scene file;
+ * before the volume is placed in a scene. */
+rtrt_status rtrt_volume_set_spacing(rtrt_context *ctx, rtrt_volume *v, const float spacing[3]);
 void rtrt_volume_info(const rtrt_volume *v, rtrt_volume_desc *desc, float *min_value,
                       float *max_value, size_t *bytes);
 
@@ -318,7 +339,21 @@ typedef struct rtrt_volume_style {
 /* Place a volume with its first voxel centre at origin. Not owned by the scene. */
 rtrt_status rtrt_scene_add_volume(rtrt_scene *s, const rtrt_volume *v, rtrt_vec3 origin,
                                   const rtrt_volume_style *style, uint32_t *id);
+/* The same, and the scene owns v from then on (destroyed with the scene);
+ * on failure v stays the caller's. */
+rtrt_status rtrt_scene_adopt_volume(rtrt_scene *s, rtrt_volume *v, rtrt_vec3 origin,
+                                    const rtrt_volume_style *style, uint32_t *id);
 rtrt_status rtrt_scene_set_volume_style(rtrt_scene *s, uint32_t id, const rtrt_volume_style *style);
+/* Volumes placed in the scene (ids 0..count-1, in the order added) and each one's style. */
+uint32_t rtrt_scene_volume_count(const rtrt_scene *s);
+rtrt_status rtrt_scene_get_volume(const rtrt_scene *s, uint32_t id, const rtrt_volume **volume,
+                                  rtrt_volume_style *style);
+/* The style rtrt shows a volume with when told nothing else: one isosurface
+ * a fifth of the way up the value range (on a half-integer, between the
+ * integer values of stored data), the default palette, and a MIP window
+ * whose bottom 5 % of the range (air and noise) shows black. */
+#define RTRT_DEFAULT_ISO_COLORS {{0.90f, 0.70f, 0.58f}, {0.95f, 0.93f, 0.86f}, {0.85f, 0.35f, 0.30f}, {0.35f, 0.55f, 0.90f}}
+rtrt_volume_style rtrt_volume_style_default(const rtrt_volume *v);
 
 /* ---- rendering ---- */
 typedef enum rtrt_schedule_kind {
@@ -331,6 +366,12 @@ typedef struct rtrt_schedule {
     rtrt_schedule_kind kind;
     int param; /* linear: rounds (granularity), 0 = default; fixed: tiles per job */
 } rtrt_schedule;
+
+/* Schedules by name: "linear", "linear:ROUNDS", "fixed:K", "static". */
+rtrt_status rtrt_schedule_parse(const char *text, rtrt_schedule *out);
+/* The name rtrt_schedule_parse reads back ("linear:32" for the default
+ * linear schedule); returns buf. */
+const char *rtrt_schedule_name(rtrt_schedule schedule, char *buf, size_t size);
 
 enum {
     RTRT_AOV_DEPTH = 1,  /* distance along the ray from the eye, world units; +inf on a miss */

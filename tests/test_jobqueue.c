@@ -105,13 +105,13 @@ static void test_static(void)
 static void test_parse(void)
 {
     rtrt_schedule s;
-    CHECK(jobq_parse_schedule("linear", &s) == 0 && s.kind == RTRT_SCHEDULE_LINEAR, "linear");
-    CHECK(jobq_parse_schedule("linear:5", &s) == 0 && s.param == 5, "linear:5");
-    CHECK(jobq_parse_schedule("fixed:7", &s) == 0 && s.kind == RTRT_SCHEDULE_FIXED && s.param == 7, "fixed:7");
-    CHECK(jobq_parse_schedule("static", &s) == 0 && s.kind == RTRT_SCHEDULE_STATIC, "static");
+    CHECK(rtrt_schedule_parse("linear", &s) == 0 && s.kind == RTRT_SCHEDULE_LINEAR, "linear");
+    CHECK(rtrt_schedule_parse("linear:5", &s) == 0 && s.param == 5, "linear:5");
+    CHECK(rtrt_schedule_parse("fixed:7", &s) == 0 && s.kind == RTRT_SCHEDULE_FIXED && s.param == 7, "fixed:7");
+    CHECK(rtrt_schedule_parse("static", &s) == 0 && s.kind == RTRT_SCHEDULE_STATIC, "static");
     const char *bad[] = {"", "fixed", "fixed:", "fixed:0", "fixed:-3", "fixed:2x", "dynamic", "linear:0", "static:2"};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
-        CHECK(jobq_parse_schedule(bad[i], &s) != 0, "'%s' must be refused", bad[i]);
+        CHECK(rtrt_schedule_parse(bad[i], &s) != 0, "'%s' must be refused", bad[i]);
 }
 
 /* ---- concurrent claims through the real pool ---- */

@@ -46,7 +46,7 @@ static void encode(rtrt_voxel_type t, int i, int big, uint8_t *p)
 {
     double v = expected(t, i);
     uint8_t b[4];
-    size_t n = volume_type_size(t);
+    size_t n = rtrt_voxel_type_size(t);
     if (t == RTRT_VOXEL_F32) {
         float f = (float)v;
         memcpy(b, &f, 4);
@@ -80,7 +80,7 @@ static void test_raw(void)
         for (int big = 0; big < 2; big++)
             for (int hdr = 0; hdr < 2; hdr++)
                 for (int nb = 0; nb < 2; nb++) {
-                    size_t es = volume_type_size((rtrt_voxel_type)t), header = hdr ? 7 : 0;
+                    size_t es = rtrt_voxel_type_size((rtrt_voxel_type)t), header = hdr ? 7 : 0;
                     size_t bytes = header + es * NX * NY * NZ;
                     uint8_t *buf = calloc(1, bytes);
                     for (int i = 0; i < NX * NY * NZ; i++) encode((rtrt_voxel_type)t, i, big, buf + header + es * i);
@@ -90,7 +90,7 @@ static void test_raw(void)
                     rtrt_volume_desc d = {{NX, NY, NZ}, (rtrt_voxel_type)t, {1, 2, 3}, big, nb, header};
                     rtrt_volume *v = NULL;
                     char what[64];
-                    snprintf(what, sizeof what, "raw %s %s header %zu%s", volume_type_name((rtrt_voxel_type)t),
+                    snprintf(what, sizeof what, "raw %s %s header %zu%s", rtrt_voxel_type_name((rtrt_voxel_type)t),
                              big ? "big" : "little", header, nb ? " linear" : "");
                     CHECK(rtrt_volume_load_raw(ctx, "raw_case.raw", &d, &v) == RTRT_OK, "%s: %s", what,
                           rtrt_context_last_error(ctx));
@@ -114,7 +114,7 @@ static void write_nifti(const char *path, int dt, int nz)
     nim->dy = nim->pixdim[2] = 0.75f;
     nim->dz = nim->pixdim[3] = 2.0f;
     rtrt_voxel_type t = dt == DT_UINT8 ? RTRT_VOXEL_U8 : dt == DT_INT16 ? RTRT_VOXEL_I16 : RTRT_VOXEL_F32;
-    for (int i = 0; i < NX * NY * nz; i++) encode(t, i, 0, (uint8_t *)nim->data + volume_type_size(t) * i);
+    for (int i = 0; i < NX * NY * nz; i++) encode(t, i, 0, (uint8_t *)nim->data + rtrt_voxel_type_size(t) * i);
     nifti_set_filenames(nim, path, 0, 1);
     nifti_image_write(nim);
     nifti_image_free(nim);
@@ -156,7 +156,7 @@ static void test_nrrd(void)
             uint8_t *data = malloc(4 * NX * NY * NZ);
             /* teem writes the array's bytes as they are and only labels their
              * order, so big-endian data is made big-endian here */
-            for (int i = 0; i < NX * NY * NZ; i++) encode(ts[k], i, form == 4, data + volume_type_size(ts[k]) * i);
+            for (int i = 0; i < NX * NY * NZ; i++) encode(ts[k], i, form == 4, data + rtrt_voxel_type_size(ts[k]) * i);
             Nrrd *n = nrrdNew();
             nrrdWrap_va(n, data, types[k], 3, (size_t)NX, (size_t)NY, (size_t)NZ);
             nrrdAxisInfoSet_va(n, nrrdAxisInfoSpacing, 1.5, 1.0, 0.25);

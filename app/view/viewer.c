@@ -175,7 +175,7 @@ static void show(viewer *vw, rtrt_renderer *r, int w, int h)
 static void update_title(viewer *vw, int w, int h)
 {
     char title[256], sched[32];
-    jobq_schedule_name(vw->sched, sched, sizeof sched);
+    rtrt_schedule_name(vw->sched, sched, sizeof sched);
     int n = snprintf(title, sizeof title, "rtrt  %.1f fps  %.1f Mrays/s  %d threads  %dx%d  %s", vw->fps, vw->mrays,
                      rtrt_context_threads(vw->setup->ctx), w, h, vw->frameless ? "frameless" : sched);
     if (vw->setup->volume)

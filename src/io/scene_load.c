@@ -565,7 +565,7 @@ static rtrt_status load_volume(loader *L, yaml_node_t *m)
         if ((st = numbers(L, m, "dims", 3, 0, 1, dims, NULL)) || (st = numbers(L, m, "spacing", 3, 0, 0, sp, NULL)) ||
             (st = number(L, m, "header", 0, 1e15, 0, &header)))
             return st;
-        if (volume_parse_type(vtype, &d.type))
+        if (rtrt_voxel_type_parse(vtype, &d.type))
             return fail(L, get(L, m, "voxel_type", NULL), "unknown voxel_type '%s' (u8, i8, u16, i16, f32)", vtype);
         if (strcmp(endian, "little") != 0 && strcmp(endian, "big") != 0)
             return fail(L, get(L, m, "endian", NULL), "'endian': little or big");

@@ -32,7 +32,7 @@ static int host_big_endian(void)
 
 static uint64_t voxel_bytes(const rtrt_volume_desc *d)
 {
-    return (uint64_t)d->dims[0] * (uint64_t)d->dims[1] * (uint64_t)d->dims[2] * volume_type_size(d->type);
+    return (uint64_t)d->dims[0] * (uint64_t)d->dims[1] * (uint64_t)d->dims[2] * rtrt_voxel_type_size(d->type);
 }
 
 /* Maps [offset, offset + bytes) of the open file fd (named path in
@@ -49,7 +49,7 @@ static rtrt_status load_mapped_fd(rtrt_context *ctx, const char *path, int fd, c
         return ctx_fail(ctx, RTRT_ERR_PARSE,
                         "%s: file has %llu bytes, but %dx%dx%d %s voxels%s need %s%llu", path,
                         (unsigned long long)size, desc->dims[0], desc->dims[1], desc->dims[2],
-                        volume_type_name(desc->type), offset ? " after the header" : "", exact_size ? "" : "at least ",
+                        rtrt_voxel_type_name(desc->type), offset ? " after the header" : "", exact_size ? "" : "at least ",
                         (unsigned long long)(offset + need));
     rtrt_volume *v;
     rtrt_status st = volume_alloc(ctx, desc, &v);
@@ -67,7 +67,7 @@ static rtrt_status load_mapped_fd(rtrt_context *ctx, const char *path, int fd, c
     /* brick about 64 MB of slices at a time, then drop those file pages from
      * this process, so the file and the bricks are never both resident */
     const uint8_t *voxels = (const uint8_t *)map + (offset - start);
-    size_t slice = (size_t)desc->dims[0] * desc->dims[1] * volume_type_size(desc->type);
+    size_t slice = (size_t)desc->dims[0] * desc->dims[1] * rtrt_voxel_type_size(desc->type);
     int step = (int)((64u << 20) / slice);
     if (step < 1) step = 1;
     for (int z = 0; z < desc->dims[2] && !st; z += step) {
@@ -105,8 +105,8 @@ rtrt_status rtrt_volume_load_raw(rtrt_context *ctx, const char *path, const rtrt
         if (desc->dims[a] < 2 || desc->dims[a] > 65536)
             return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "%s: dimensions %dx%dx%d: each must be 2..65536", path,
                             desc->dims[0], desc->dims[1], desc->dims[2]);
-    if (volume_type_size(desc->type) == 0) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "%s: unknown voxel type", path);
-    int swap = volume_type_size(desc->type) > 1 && (desc->big_endian != 0) != host_big_endian();
+    if (rtrt_voxel_type_size(desc->type) == 0) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "%s: unknown voxel type", path);
+    int swap = rtrt_voxel_type_size(desc->type) > 1 && (desc->big_endian != 0) != host_big_endian();
     return load_mapped(ctx, path, desc, desc->header_bytes, 1, swap, out);
 }
 
@@ -163,7 +163,7 @@ static rtrt_status load_gz_stream(rtrt_context *ctx, const char *path, gzFile gz
         /* zlib names a gzdopen'ed stream "<fd:N>": the path is already first */
         if (msg && strncmp(msg, "<fd:", 4) == 0 && strstr(msg, ": ")) msg = strstr(msg, ": ") + 2;
         st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: truncated: %dx%dx%d %s voxels need %llu bytes, the gzip data holds %llu%s%s", path,
-                      desc->dims[0], desc->dims[1], desc->dims[2], volume_type_name(desc->type),
+                      desc->dims[0], desc->dims[1], desc->dims[2], rtrt_voxel_type_name(desc->type),
                       (unsigned long long)need, (unsigned long long)have, zerr < 0 ? ": " : "", zerr < 0 ? msg : "");
         goto done;
     }
@@ -171,7 +171,7 @@ static rtrt_status load_gz_stream(rtrt_context *ctx, const char *path, gzFile gz
         st = ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot rewind the gzip data", path);
         goto done;
     }
-    size_t slice = (size_t)desc->dims[0] * desc->dims[1] * volume_type_size(desc->type);
+    size_t slice = (size_t)desc->dims[0] * desc->dims[1] * rtrt_voxel_type_size(desc->type);
     buf = mem_malloc(slice);
     if (!buf) {
         st = ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
@@ -433,7 +433,7 @@ reload:
         }
         int fd = fileno(nio->dataFile);
         long off = ftell(nio->dataFile);
-        int swap = volume_type_size(d.type) > 1 && nio->endian != airMyEndian();
+        int swap = rtrt_voxel_type_size(d.type) > 1 && nio->endian != airMyEndian();
         rtrt_volume *v = NULL;
         if (nio->encoding == nrrdEncodingRaw) {
             st = load_mapped_fd(ctx, path, fd, &d, (uint64_t)off, 0, swap, &v);

@@ -97,31 +97,33 @@ static int parse_positive(const char *s, int *out)
     return 0;
 }
 
-int jobq_parse_schedule(const char *text, rtrt_schedule *out)
+rtrt_status rtrt_schedule_parse(const char *text, rtrt_schedule *out)
 {
     rtrt_schedule s = {RTRT_SCHEDULE_LINEAR, 0};
     if (strcmp(text, "linear") == 0) {
     } else if (strncmp(text, "linear:", 7) == 0) {
-        if (parse_positive(text + 7, &s.param)) return -1;
+        if (parse_positive(text + 7, &s.param)) return RTRT_ERR_INVALID_ARGUMENT;
     } else if (strncmp(text, "fixed:", 6) == 0) {
         s.kind = RTRT_SCHEDULE_FIXED;
-        if (parse_positive(text + 6, &s.param)) return -1;
+        if (parse_positive(text + 6, &s.param)) return RTRT_ERR_INVALID_ARGUMENT;
     } else if (strcmp(text, "static") == 0) {
         s.kind = RTRT_SCHEDULE_STATIC;
     } else {
-        return -1;
+        return RTRT_ERR_INVALID_ARGUMENT;
     }
     *out = s;
-    return 0;
+    return RTRT_OK;
 }
 
-void jobq_schedule_name(rtrt_schedule s, char *buf, int size)
+const char *rtrt_schedule_name(rtrt_schedule s, char *buf, size_t size)
 {
     switch (s.kind) {
     case RTRT_SCHEDULE_LINEAR:
-        snprintf(buf, (size_t)size, "linear:%d", s.param > 0 ? s.param : JOBQ_DEFAULT_ROUNDS);
+        snprintf(buf, size, "linear:%d", s.param > 0 ? s.param : JOBQ_DEFAULT_ROUNDS);
         break;
-    case RTRT_SCHEDULE_FIXED: snprintf(buf, (size_t)size, "fixed:%d", s.param); break;
-    case RTRT_SCHEDULE_STATIC: snprintf(buf, (size_t)size, "static"); break;
+    case RTRT_SCHEDULE_FIXED: snprintf(buf, size, "fixed:%d", s.param); break;
+    case RTRT_SCHEDULE_STATIC: snprintf(buf, size, "static"); break;
+    default: snprintf(buf, size, "?"); break;
     }
+    return buf;
 }

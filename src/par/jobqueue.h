@@ -47,9 +47,5 @@ static inline int jobq_claim(jobq *q, int worker, uint32_t *claimed)
     return i < q->job_count ? (int)i : -1;
 }
 
-/* Parse "linear", "linear:G", "fixed:K", "static"; 0 on success. */
-int jobq_parse_schedule(const char *text, rtrt_schedule *out);
-/* Writes the schedule's canonical name into buf. */
-void jobq_schedule_name(rtrt_schedule s, char *buf, int size);
 
 #endif

@@ -288,6 +288,27 @@ rtrt_status rtrt_scene_add_volume(rtrt_scene *s, const rtrt_volume *v, rtrt_vec3
     return RTRT_OK;
 }
 
+rtrt_status rtrt_scene_adopt_volume(rtrt_scene *s, rtrt_volume *v, rtrt_vec3 origin,
+                                    const rtrt_volume_style *style, uint32_t *id)
+{
+    if (scene_reserve_owned(s)) return no_memory(s);
+    rtrt_status st = rtrt_scene_add_volume(s, v, origin, style, id);
+    if (st) return st;
+    s->owned_volumes[s->owned_volumes_count++] = v;
+    return RTRT_OK;
+}
+
+uint32_t rtrt_scene_volume_count(const rtrt_scene *s) { return s->volumes_count; }
+
+rtrt_status rtrt_scene_get_volume(const rtrt_scene *s, uint32_t id, const rtrt_volume **volume,
+                                  rtrt_volume_style *style)
+{
+    if (id >= s->volumes_count) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "volume %u does not exist", id);
+    if (volume) *volume = s->volumes[id].vol;
+    if (style) *style = s->volumes[id].style;
+    return RTRT_OK;
+}
+
 rtrt_status rtrt_scene_set_volume_style(rtrt_scene *s, uint32_t id, const rtrt_volume_style *style)
 {
     if (id >= s->volumes_count) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "volume %u does not exist", id);

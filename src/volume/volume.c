@@ -13,7 +13,7 @@
 #include "../core/memory.h"
 #include "../par/parallel_for.h"
 
-size_t volume_type_size(rtrt_voxel_type t)
+size_t rtrt_voxel_type_size(rtrt_voxel_type t)
 {
     switch (t) {
     case RTRT_VOXEL_U8:
@@ -27,26 +27,26 @@ size_t volume_type_size(rtrt_voxel_type t)
 
 static const char *const type_names[] = {"u8", "i8", "u16", "i16", "f32"};
 
-const char *volume_type_name(rtrt_voxel_type t) { return (unsigned)t < 5 ? type_names[t] : "?"; }
+const char *rtrt_voxel_type_name(rtrt_voxel_type t) { return (unsigned)t < 5 ? type_names[t] : NULL; }
 
-int volume_parse_type(const char *name, rtrt_voxel_type *t)
+rtrt_status rtrt_voxel_type_parse(const char *name, rtrt_voxel_type *t)
 {
     for (int i = 0; i < 5; i++)
         if (strcmp(name, type_names[i]) == 0) {
             *t = (rtrt_voxel_type)i;
-            return 0;
+            return RTRT_OK;
         }
     if (strcmp(name, "float") == 0) {
         *t = RTRT_VOXEL_F32;
-        return 0;
+        return RTRT_OK;
     }
-    return -1;
+    return RTRT_ERR_INVALID_ARGUMENT;
 }
 
 rtrt_status volume_alloc(rtrt_context *ctx, const rtrt_volume_desc *desc, rtrt_volume **out)
 {
     *out = NULL;
-    size_t es = volume_type_size(desc->type);
+    size_t es = rtrt_voxel_type_size(desc->type);
     if (es == 0) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "unknown voxel type %d", (int)desc->type);
     for (int a = 0; a < 3; a++) {
         if (desc->dims[a] < RTRT_MIN_VOLUME_SIDE || desc->dims[a] > RTRT_MAX_VOLUME_SIDE)
@@ -164,7 +164,7 @@ rtrt_status volume_store_slices(rtrt_context *ctx, rtrt_volume *v, const void *s
 {
     /* loaders store a file in runs of slices: between runs is where a
      * long load of a big volume listens for rtrt_context_cancel */
-    store_task t = {ctx, v, src, z0, (size_t)v->dims[0] * v->dims[1] * volume_type_size(v->type), swap};
+    store_task t = {ctx, v, src, z0, (size_t)v->dims[0] * v->dims[1] * rtrt_voxel_type_size(v->type), swap};
     if (!ctx_cancel_requested(ctx) && z1 > z0 && parallel_for(ctx->pool, (uint32_t)(z1 - z0), store_item, &t))
         return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     /* each slice checks too, so a cancel lands within one slice's work */
@@ -239,4 +239,30 @@ void rtrt_volume_info(const rtrt_volume *v, rtrt_volume_desc *desc, float *mn, f
             b += (size_t)v->macro[l].dims[0] * v->macro[l].dims[1] * v->macro[l].dims[2] * 2 * sizeof(float);
         *bytes = b;
     }
+}
+
+rtrt_status rtrt_volume_set_spacing(rtrt_context *ctx, rtrt_volume *v, const float spacing[3])
+{
+    for (int a = 0; a < 3; a++)
+        if (!(spacing[a] >= 1e-12f) || !isfinite(spacing[a]))
+            return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "voxel spacing must be positive and finite");
+    v->spacing = v3(spacing[0], spacing[1], spacing[2]);
+    return RTRT_OK;
+}
+
+rtrt_volume_style rtrt_volume_style_default(const rtrt_volume *v)
+{
+    static const rtrt_vec3 palette[RTRT_MAX_ISOVALUES] = RTRT_DEFAULT_ISO_COLORS;
+    rtrt_volume_style st;
+    memset(&st, 0, sizeof st);
+    st.mode = RTRT_VOLUME_ISOSURFACE;
+    st.iso_count = 1;
+    st.iso[0] = floorf(v->vmin + 0.2f * (v->vmax - v->vmin)) + 0.5f;
+    for (int i = 0; i < RTRT_MAX_ISOVALUES; i++) {
+        st.iso_color[i] = palette[i];
+        st.iso_opacity[i] = 1.0f;
+    }
+    st.window_lo = v->vmin + 0.05f * (v->vmax - v->vmin);
+    st.window_hi = v->vmax > v->vmin ? v->vmax : v->vmin + 1.0f;
+    return st;
 }

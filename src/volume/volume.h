@@ -35,9 +35,6 @@ struct rtrt_volume {
     macro_level macro[MACRO_LEVELS];
 };
 
-size_t volume_type_size(rtrt_voxel_type t);
-const char *volume_type_name(rtrt_voxel_type t);
-int volume_parse_type(const char *name, rtrt_voxel_type *t);
 
 /* Allocates storage and offset tables for desc (no voxels yet). */
 rtrt_status volume_alloc(rtrt_context *ctx, const rtrt_volume_desc *desc, rtrt_volume **out);
