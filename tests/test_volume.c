@@ -4,6 +4,7 @@
 #include "../src/render/camera.h"
 #include "../src/volume/cell.h"
 #include "../src/volume/volume.h"
+#include "../src/scene/scene.h"
 #include "check.h"
 
 typedef struct vol_scene {

@@ -8,7 +8,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "../core/context.h"
+#include "../par/context.h"
 #include "../core/memory.h"
 #include "../core/text.h"
 

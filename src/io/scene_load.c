@@ -20,6 +20,7 @@
 #include "../core/memory.h"
 #include "../core/text.h"
 #include "../volume/volume.h"
+#include "../scene/scene.h" /* owned_volumes: until io uses the public adoption call */
 #include "../core/open_regular.h"
 
 #define MAX_NAMED 256

@@ -1,103 +1,70 @@
-/* renderer.c — the frame: camera and settings frozen into one of two slots,
- * a job queue of whole tiles per slot, workers claiming jobs by one atomic
- * fetch-and-add, one barrier per frame. The master prepares frame k+1 while
- * the workers render frame k, and shows frame k while they render k+1. */
+/* renderer.c — the framed driver: each frame's state frozen into one of two
+ * slots, a job queue of whole tiles per slot, workers claiming jobs by one
+ * atomic fetch-and-add and rendering them with the tile kernel, one barrier
+ * per frame. The master prepares frame k+1 while the workers render frame
+ * k, and shows frame k while they render k+1. Frameless rendering is the
+ * other driver (frameless.c); the renderer holds one while it runs. */
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "../core/clock.h"
 #include "../core/cpu.h"
 #include "../core/memory.h"
-#include "../core/rng.h"
 #include "../par/jobqueue.h"
 #include "../par/pool.h"
-#include "camera.h"
+#include "frame_state.h"
+#include "frameless.h"
 #include "framebuffer.h"
-#include "renderer.h"
-#include "shade.h"
+#include "srgb.h"
+#include "tile_kernel.h"
 
-/* sRGB transfer of a linear value in [0,1], through a table. */
-uint8_t srgb_lut[4097];
+typedef struct worker_stats {
+    _Alignas(64) uint64_t busy_ns;
+    uint64_t rays;
+    uint64_t start_ns, finish_ns;
+    int cancelled; /* this worker stopped claiming on a cancel request */
+} worker_stats;
 
-void srgb_init(void)
-{
-    if (srgb_lut[4096]) return;
-    for (int i = 0; i <= 4096; i++) {
-        float c = (float)i / 4096.0f;
-        float s = c <= 0.0031308f ? 12.92f * c : 1.055f * powf(c, 1.0f / 2.4f) - 0.055f;
-        srgb_lut[i] = (uint8_t)(s * 255.0f + 0.5f);
-    }
-}
+typedef struct frame_slot {
+    struct rtrt_renderer *r;
+    rtrt_frame_desc desc;  /* as submitted, defaults filled */
+    frame_state state;     /* what the workers read */
+    tile_target target;    /* where they write: this slot's RGBA8, the shared accumulation and AOVs */
+    jobq queue;
+    worker_stats *ws;
+    rtrt_job_record *records;
+    uint32_t records_cap;
+    uint64_t busy[RTRT_MAX_THREADS];
+    uint64_t wait[RTRT_MAX_THREADS];
+    uint64_t frame_ns, rays;
+    int threads;
+    int cancelled; /* some worker saw a cancel request and stopped claiming */
+    int tainted;   /* launched on top of a cancelled frame: never a whole image (master only) */
+    /* tiles rendered so far, for progress: workers add every 16 tiles and
+     * at a job's end, so the counter costs about one atomic per job */
+    _Alignas(64) atomic_uint tiles_done;
+    char pad_[64 - sizeof(atomic_uint)];
+} frame_slot;
 
-vec3 render_pixel(const camera_basis *cam, const shade_settings *ss, trace_ctx *tc, int x, int y, uint32_t sample,
-                  shade_aov *aov)
-{
-    float jx = 0.5f, jy = 0.5f;
-    if (sample > 0) {
-        /* jitter depends on pixel and sample only: any thread, any schedule, same image */
-        uint32_t h = rng_hash3((uint32_t)x, (uint32_t)y, sample);
-        jx = rng_float(h);
-        jy = rng_float(rng_hash(h));
-    }
-    vec3 d = camera_dir(cam, (float)x + jx, (float)y + jy);
-    ray ray = ray_make(cam->eye, d, 0.0f, INFINITY);
-    tc->rng = rng_hash3((uint32_t)x ^ 0x9e3779b9u, (uint32_t)y, sample * 0x85ebca6bu + 1u);
-    return shade_trace(tc, ss, &ray, 0, 1.0f, 0, aov);
-}
-
-void render_tile(frame_slot *fs, trace_ctx *tc, uint32_t tile)
-{
-    struct rtrt_renderer *r = fs->r;
-    framebuffer *fb = &r->fb;
-    int tx = (int)(tile % (uint32_t)fb->tiles_x), ty = (int)(tile / (uint32_t)fb->tiles_x);
-    int spp = fs->desc.spp;
-    uint32_t base = fs->sample_base;
-    float inv_total = 1.0f / (float)(base + (uint32_t)spp);
-    int want_aov = fs->desc.aovs != 0;
-    for (int py = 0; py < TILE_H; py++) {
-        int y = ty * TILE_H + py;
-        if (y >= fb->height) break;
-        for (int px = 0; px < TILE_W; px++) {
-            int x = tx * TILE_W + px;
-            if (x >= fb->width) break;
-            uint32_t idx = tile * TILE_PIXELS + (uint32_t)(py * TILE_W + px);
-            vec3 sum = v3s(0.0f);
-            for (int s = 0; s < spp; s++) {
-                uint32_t sample = base + (uint32_t)s;
-                shade_aov aov;
-                vec3 c = render_pixel(&fs->cam, &fs->shade, tc, x, y, sample, want_aov && sample == 0 ? &aov : NULL);
-                if (want_aov && sample == 0) {
-                    fb->depth[idx] = aov.depth;
-                    fb->normal[3 * idx] = aov.normal.x;
-                    fb->normal[3 * idx + 1] = aov.normal.y;
-                    fb->normal[3 * idx + 2] = aov.normal.z;
-                }
-                sum = v3_add(sum, c);
-            }
-            float *acc = fb->accum + 4 * (size_t)idx;
-            if (base == 0) {
-                acc[0] = sum.x;
-                acc[1] = sum.y;
-                acc[2] = sum.z;
-            } else {
-                acc[0] += sum.x;
-                acc[1] += sum.y;
-                acc[2] += sum.z;
-            }
-            uint8_t *out = fs->rgba + 4 * (size_t)idx;
-            out[0] = to_srgb(acc[0] * inv_total);
-            out[1] = to_srgb(acc[1] * inv_total);
-            out[2] = to_srgb(acc[2] * inv_total);
-            out[3] = 255;
-        }
-    }
-}
+struct rtrt_renderer {
+    rtrt_context *ctx;
+    const rtrt_scene *scene;
+    framebuffer fb; /* accum and AOVs; RGBA8 lives per slot */
+    uint8_t *slot_rgba[2];
+    frame_slot slot[2];
+    unsigned submitted;
+    int in_flight;    /* slot being rendered, or -1 */
+    int done;         /* slot of the last completed frame, or -1 */
+    uint32_t samples; /* samples in the accumulation buffer */
+    frameless *fl;    /* frameless rendering in progress, or NULL */
+};
 
 static void render_task(void *arg, int worker)
 {
     frame_slot *fs = arg;
     uint64_t start = clock_now_ns();
-    trace_ctx tc = {fs->r->scene, fs->styles, 0};
+    trace_ctx tc = {fs->r->scene, fs->state.styles, 0};
     uint64_t busy = 0;
     uint32_t claimed = 0;
     int timed = !fs->desc.no_job_timing;
@@ -110,7 +77,7 @@ static void render_task(void *arg, int worker)
          * a line nobody writes until then costs nothing next to a tile */
         uint32_t pending = 0;
         for (uint32_t k = 0; k < job->count; k++) {
-            render_tile(fs, &tc, job->first + k * job->stride);
+            tile_kernel_render(&fs->state, &tc, &fs->target, job->first + k * job->stride);
             if (++pending == 16) {
                 atomic_fetch_add_explicit(&fs->tiles_done, pending, memory_order_relaxed);
                 pending = 0;
@@ -151,8 +118,7 @@ rtrt_status rtrt_renderer_create(rtrt_context *ctx, const rtrt_scene *scene, int
         fs->r = r;
         jobq_init(&fs->queue);
         fs->ws = mem_alloc_aligned(RTRT_MAX_THREADS, sizeof(worker_stats), 64);
-        fs->styles = mem_calloc(scene->volumes_count + 1, sizeof *fs->styles);
-        if (!fs->ws || !fs->styles) {
+        if (!fs->ws || frame_state_init(&fs->state, scene->volumes_count)) {
             rtrt_renderer_destroy(r);
             return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
         }
@@ -174,7 +140,7 @@ void rtrt_renderer_destroy(rtrt_renderer *r)
     for (int i = 0; i < 2; i++) {
         jobq_free(&r->slot[i].queue);
         mem_free_aligned(r->slot[i].ws);
-        mem_free(r->slot[i].styles);
+        frame_state_free(&r->slot[i].state);
         mem_free(r->slot[i].records);
         mem_free_aligned(r->slot_rgba[i]);
     }
@@ -214,7 +180,7 @@ rtrt_status rtrt_renderer_resize(rtrt_renderer *r, int width, int height)
     for (int i = 0; i < 2; i++) {
         mem_free_aligned(r->slot_rgba[i]);
         r->slot_rgba[i] = rgba[i];
-        r->slot[i].rgba = rgba[i];
+        r->slot[i].target = tile_target_of(&r->fb, rgba[i]);
     }
     r->samples = 0;
     r->done = -1;
@@ -254,28 +220,18 @@ static int frame_completed(rtrt_renderer *r)
     return bad;
 }
 
-rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
+/* Freezes frame `desc` into slot fs (one the workers are not reading):
+ * the frame state, the job list, room for the job records. */
+static rtrt_status slot_prepare(rtrt_renderer *r, frame_slot *fs, const rtrt_frame_desc *desc)
 {
     struct pool *p = r->ctx->pool;
-    if (r->fl) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "frameless rendering is running; stop it first");
-    if (ctx_cancel_requested(r->ctx)) {
-        if (rtrt_renderer_finish(r) == RTRT_OK) r->samples = 0;
-        return ctx_fail(r->ctx, RTRT_ERR_CANCELLED, "rendering was cancelled");
-    }
-    /* the slot the workers are not using: theirs is the other one */
-    int si = (int)(r->submitted & 1u);
-    frame_slot *fs = &r->slot[si];
-    fs->desc = *desc;
-    if (fs->desc.max_depth <= 0) fs->desc.max_depth = 4;
-    if (fs->desc.spp <= 0) fs->desc.spp = 1;
-    if (fs->desc.spp > RTRT_MAX_SPP) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "spp %d is too large", desc->spp);
-    if (camera_setup(&desc->camera, r->fb.width, r->fb.height, &fs->cam))
-        return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT,
-                        "degenerate camera: eye equals look, up is parallel to the view, or fov is outside (0,180)");
-    if ((desc->aovs & ~(RTRT_AOV_DEPTH | RTRT_AOV_NORMAL)) != 0)
-        return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "unknown AOV bits 0x%x", desc->aovs);
+    rtrt_status st = frame_state_build(&fs->state, r->ctx, r->scene, desc, r->fb.width, r->fb.height);
+    if (st) return st;
     if (desc->aovs && fb_ensure_aovs(&r->fb)) return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory for AOVs");
-    fs->shade = (shade_settings){fs->desc.max_depth, !desc->no_shadows, r->scene->background};
+    fs->target = tile_target_of(&r->fb, r->slot_rgba[fs - r->slot]);
+    fs->desc = *desc;
+    fs->desc.max_depth = fs->state.shade.max_depth;
+    fs->desc.spp = fs->state.spp;
     fs->threads = p->threads;
     if (jobq_build(&fs->queue, r->fb.tile_count, p->threads, desc->schedule))
         return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid schedule");
@@ -285,16 +241,30 @@ rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
         fs->records = rec;
         fs->records_cap = fs->queue.job_count;
     }
-    for (uint32_t v = 0; v < r->scene->volumes_count; v++) fs->styles[v] = r->scene->volumes[v].style;
     /* accumulation is sequential across frames (the barrier orders them), so
      * one float buffer serves both slots */
-    fs->sample_base = desc->accumulate ? r->samples : 0;
-    r->samples = fs->sample_base + (uint32_t)fs->desc.spp;
+    fs->state.sample_base = desc->accumulate ? r->samples : 0;
     for (int w = 0; w < fs->threads; w++) fs->ws[w].cancelled = 0;
     fs->tainted = 0;
     atomic_store_explicit(&fs->tiles_done, 0, memory_order_relaxed);
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
+{
+    if (r->fl) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "frameless rendering is running; stop it first");
+    if (ctx_cancel_requested(r->ctx)) {
+        if (rtrt_renderer_finish(r) == RTRT_OK) r->samples = 0;
+        return ctx_fail(r->ctx, RTRT_ERR_CANCELLED, "rendering was cancelled");
+    }
+    /* the slot the workers are not using: theirs is the other one */
+    int si = (int)(r->submitted & 1u);
+    frame_slot *fs = &r->slot[si];
+    rtrt_status st = slot_prepare(r, fs, desc);
+    if (st) return st;
+    r->samples = fs->state.sample_base + (uint32_t)fs->state.spp;
     r->submitted++;
-    pool_submit(p, render_task, fs);
+    pool_submit(r->ctx->pool, render_task, fs);
     int was_cancelled = frame_completed(r);
     if (was_cancelled) {
         /* the frame just launched follows a cancelled one: its accumulation
@@ -353,7 +323,7 @@ void rtrt_renderer_read_rgba(const rtrt_renderer *r, uint8_t *rgba)
         memset(rgba, 0, 4 * (size_t)r->fb.width * r->fb.height);
         return;
     }
-    fb_read_rgba(&r->fb, r->slot[r->done].rgba, rgba);
+    fb_read_rgba(&r->fb, r->slot[r->done].target.rgba, rgba);
 }
 
 rtrt_status rtrt_renderer_read_aov(const rtrt_renderer *r, int aov, float *out)
@@ -373,4 +343,51 @@ void rtrt_renderer_tile_grid(const rtrt_renderer *r, int *tiles_x, int *tiles_y)
 {
     *tiles_x = r->fb.tiles_x;
     *tiles_y = r->fb.tiles_y;
+}
+
+/* ---- frameless rendering: the public calls, over frameless.c ---- */
+
+uint64_t rtrt_now_ns(void) { return clock_now_ns(); }
+
+rtrt_status rtrt_frameless_start(rtrt_renderer *r, const rtrt_frame_desc *f, float blend)
+{
+    if (r->fl) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "frameless rendering is already running");
+    if (!(blend >= 0.0f && blend < 1.0f)) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "blend must be in [0, 1)");
+    rtrt_renderer_finish(r);
+    frame_state first;
+    if (frame_state_init(&first, r->scene->volumes_count)) return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+    rtrt_status st = frame_state_build(&first, r->ctx, r->scene, f, r->fb.width, r->fb.height);
+    if (!st) st = frameless_start(r->ctx, r->scene, &first, blend, &r->fl);
+    frame_state_free(&first);
+    return st;
+}
+
+uint64_t rtrt_frameless_update(rtrt_renderer *r, const rtrt_camera *camera)
+{
+    return r->fl ? frameless_update(r->fl, camera) : 0;
+}
+
+uint64_t rtrt_frameless_seen_ns(const rtrt_renderer *r, uint64_t version)
+{
+    return r->fl ? frameless_seen_ns(r->fl, version) : 0;
+}
+
+uint64_t rtrt_frameless_pixels(const rtrt_renderer *r) { return r->fl ? frameless_pixels(r->fl) : 0; }
+
+void rtrt_frameless_passes(const rtrt_renderer *r, uint64_t *least, uint64_t *most)
+{
+    *least = *most = 0;
+    if (r->fl) frameless_passes(r->fl, least, most);
+}
+
+void rtrt_frameless_read_rgba(const rtrt_renderer *r, uint8_t *rgba)
+{
+    if (r->fl) frameless_read_rgba(r->fl, rgba);
+}
+
+void rtrt_frameless_stop(rtrt_renderer *r)
+{
+    if (!r->fl) return;
+    frameless_stop(r->fl);
+    r->fl = NULL;
 }

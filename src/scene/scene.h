@@ -4,14 +4,16 @@
 #define RTRT_SCENE_H
 
 #include "../accel/bvh.h"
-#include "../core/context.h"
+#include "../par/context.h"
 #include "../geom/box.h"
 #include "../geom/cylinder.h"
 #include "../geom/disc.h"
 #include "../geom/plane.h"
 #include "../geom/quad.h"
 #include "../geom/sphere.h"
+#include "../geom/surface.h"
 #include "../geom/triangle.h"
+#include "../volume/volume.h"
 #include "texture.h"
 #include "rtrt.h"
 
@@ -30,13 +32,6 @@ enum prim_type {
 #define PRIM_TYPE(ref) ((ref) >> 28)
 #define PRIM_INDEX(ref) ((ref) & 0x0fffffffu)
 #define PRIM_MAX_INDEX 0x0fffffffu
-
-typedef struct volume_instance {
-    const rtrt_volume *vol;
-    vec3 origin;
-    aabb box;
-    rtrt_volume_style style; /* the caller's; copied into each frame */
-} volume_instance;
 
 /* Per-triangle shading data beside the compact intersection data. */
 typedef struct triangle_shading {
@@ -87,16 +82,6 @@ typedef struct trace_ctx {
     uint64_t rays;
     uint32_t rng;                    /* seeded per pixel and sample: jitter never depends on the thread */
 } trace_ctx;
-
-/* The shading view of a hit. */
-typedef struct surface {
-    vec3 p;
-    vec3 n; /* unit shading normal, facing the incoming ray */
-    rtrt_material m;
-    float opacity;
-    int emissive; /* MIP: m.color is the final colour */
-    int inside;   /* the ray hit the back of the surface (leaving a closed object) */
-} surface;
 
 /* Room for one more owned volume; 0 on success. */
 int scene_reserve_owned(rtrt_scene *s);

@@ -197,19 +197,6 @@ aabb volume_world_box(const rtrt_volume *v, vec3 origin)
     return b;
 }
 
-rtrt_status rtrt_volume_create(rtrt_context *ctx, const rtrt_volume_desc *desc, const void *voxels, rtrt_volume **out)
-{
-    rtrt_volume *v;
-    rtrt_status st = volume_alloc(ctx, desc, &v);
-    if (st) return st;
-    if ((st = volume_store_all(ctx, v, voxels, 0)) || (st = volume_finish(ctx, v))) {
-        rtrt_volume_destroy(v);
-        return st;
-    }
-    *out = v;
-    return RTRT_OK;
-}
-
 void rtrt_volume_destroy(rtrt_volume *v)
 {
     if (!v) return;

@@ -7,7 +7,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "../scene/scene.h"
+#include "../geom/ray.h"
+#include "../geom/surface.h"
+#include "../par/context.h"
 
 #define BRICK 4          /* voxels per brick edge: 64 u8 = one cache line */
 #define MACRO_LEVELS 2
@@ -75,6 +77,14 @@ __attribute__((always_inline)) static inline void volume_cell_corners(const rtrt
 }
 
 aabb volume_world_box(const rtrt_volume *v, vec3 origin);
+
+/* A volume placed in a scene. */
+typedef struct volume_instance {
+    const rtrt_volume *vol;
+    vec3 origin;
+    aabb box;
+    rtrt_volume_style style; /* the caller's; copied into each frame */
+} volume_instance;
 
 /* Scene hooks (volume_trace.c). */
 int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref);

@@ -1,4 +1,4 @@
-/* context.h — the rtrt_context internals: worker pool and last error. */
+/* context.h — the rtrt_context internals: worker pool, cancel flag, last error. */
 #ifndef RTRT_CONTEXT_H
 #define RTRT_CONTEXT_H
 

@@ -1,4 +1,6 @@
-/* context.c — context life cycle, status strings and error messages. */
+/* context.c — the context: the worker pool it owns, the cancel flag, the
+ * last error, and the status strings. It sits in par/ because it starts
+ * the pool; everything above reports errors through it. */
 #include "context.h"
 
 #include <stdarg.h>
@@ -6,9 +8,9 @@
 #include <stdlib.h>
 #include <unistd.h>
 
-#include "../par/pool.h"
-#include "cpu.h"
-#include "memory.h"
+#include "pool.h"
+#include "../core/cpu.h"
+#include "../core/memory.h"
 
 const char *rtrt_status_string(rtrt_status status)
 {

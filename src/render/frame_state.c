@@ -1,0 +1,68 @@
+/* frame_state.c — the per-frame snapshot: defaults, validation, camera
+ * basis and volume styles, in one place for every driver. */
+#include "frame_state.h"
+
+#include <string.h>
+
+#include "../core/memory.h"
+
+int frame_state_init(frame_state *fs, uint32_t volume_count)
+{
+    memset(fs, 0, sizeof *fs);
+    /* one spare entry: a scene without volumes still gets a valid pointer */
+    fs->styles = mem_calloc(volume_count + 1, sizeof *fs->styles);
+    fs->volume_count = volume_count;
+    return fs->styles ? 0 : -1;
+}
+
+void frame_state_free(frame_state *fs)
+{
+    mem_free(fs->styles);
+    fs->styles = NULL;
+}
+
+void frame_state_snapshot_scene(frame_state *fs, const rtrt_scene *scene)
+{
+    fs->shade.background = scene->background;
+    for (uint32_t v = 0; v < fs->volume_count && v < scene->volumes_count; v++) fs->styles[v] = scene->volumes[v].style;
+}
+
+int frame_state_set_camera(frame_state *fs, const rtrt_camera *camera)
+{
+    camera_basis cb;
+    if (camera_setup(camera, fs->width, fs->height, &cb)) return -1;
+    fs->cam = cb;
+    return 0;
+}
+
+rtrt_status frame_state_build(frame_state *fs, rtrt_context *ctx, const rtrt_scene *scene, const rtrt_frame_desc *desc,
+                              int width, int height)
+{
+    int spp = desc->spp > 0 ? desc->spp : RTRT_DEFAULT_SPP;
+    if (spp > RTRT_MAX_SPP)
+        return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "spp %d is too large (at most %d)", desc->spp, RTRT_MAX_SPP);
+    if ((desc->aovs & ~(RTRT_AOV_DEPTH | RTRT_AOV_NORMAL)) != 0)
+        return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "unknown AOV bits 0x%x", desc->aovs);
+    fs->width = width;
+    fs->height = height;
+    if (frame_state_set_camera(fs, &desc->camera))
+        return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT,
+                        "degenerate camera: eye equals look, up is parallel to the view, or fov is outside (0,180)");
+    fs->shade.max_depth = desc->max_depth > 0 ? desc->max_depth : RTRT_DEFAULT_MAX_DEPTH;
+    fs->shade.shadows = !desc->no_shadows;
+    fs->spp = spp;
+    fs->sample_base = 0;
+    fs->aovs = desc->aovs;
+    frame_state_snapshot_scene(fs, scene);
+    return RTRT_OK;
+}
+
+void frame_state_copy(frame_state *dst, const frame_state *src)
+{
+    rtrt_volume_style *styles = dst->styles;
+    uint32_t n = dst->volume_count < src->volume_count ? dst->volume_count : src->volume_count;
+    *dst = *src;
+    dst->styles = styles;
+    dst->volume_count = n;
+    memcpy(styles, src->styles, n * sizeof *styles);
+}

@@ -1,0 +1,42 @@
+/* frame_state.h — everything the workers read while rendering one frame,
+ * built once when the frame is submitted: the camera basis, the shading
+ * settings, a copy of every volume's style, the image size and the sample
+ * numbering. A snapshot: what a user changes on the scene mid-frame is
+ * seen by the next frame, never by half of this one. Every driver (the
+ * framed loop, frameless rendering, and future ones: MPI ranks, packets)
+ * builds one of these and hands it to the tile kernel. */
+#ifndef RTRT_FRAME_STATE_H
+#define RTRT_FRAME_STATE_H
+
+#include "camera.h"
+#include "shade.h"
+
+typedef struct frame_state {
+    int width, height;
+    camera_basis cam;
+    shade_settings shade;
+    rtrt_volume_style *styles; /* volume_count entries, owned */
+    uint32_t volume_count;
+    int spp;                   /* samples this frame adds to each pixel */
+    uint32_t sample_base;      /* samples accumulated before this frame (progressive) */
+    int aovs;                  /* RTRT_AOV_* bits */
+} frame_state;
+
+/* Room for the styles of a scene with volume_count volumes; 0 or -1 (no memory). */
+int frame_state_init(frame_state *fs, uint32_t volume_count);
+void frame_state_free(frame_state *fs);
+
+/* Fills fs for one frame of `scene` at width x height from desc, its zero
+ * fields replaced by the defaults (RTRT_DEFAULT_*): validates the camera,
+ * spp and AOV bits (an error on ctx names what is wrong) and copies the
+ * scene's background and volume styles. sample_base is set to 0. */
+rtrt_status frame_state_build(frame_state *fs, rtrt_context *ctx, const rtrt_scene *scene, const rtrt_frame_desc *desc,
+                              int width, int height);
+/* Replaces the camera only (frameless updates); -1 if it is degenerate. */
+int frame_state_set_camera(frame_state *fs, const rtrt_camera *camera);
+/* Re-reads the scene's background and volume styles. */
+void frame_state_snapshot_scene(frame_state *fs, const rtrt_scene *scene);
+/* Copies src into dst (dst initialised for the same volume count). */
+void frame_state_copy(frame_state *dst, const frame_state *src);
+
+#endif

@@ -1,0 +1,76 @@
+/* tile_kernel.c — primary rays of a pixel, and a tile of them into the
+ * driver's buffers. */
+#include "tile_kernel.h"
+
+#include "../core/rng.h"
+#include "srgb.h"
+
+tile_target tile_target_of(const framebuffer *fb, uint8_t *rgba)
+{
+    return (tile_target){fb->width, fb->height, fb->tiles_x, rgba, fb->accum, fb->depth, fb->normal};
+}
+
+vec3 tile_kernel_pixel(const frame_state *fs, trace_ctx *tc, int x, int y, uint32_t sample, shade_aov *aov)
+{
+    float jx = 0.5f, jy = 0.5f;
+    if (sample > 0) {
+        uint32_t h = rng_hash3((uint32_t)x, (uint32_t)y, sample);
+        jx = rng_float(h);
+        jy = rng_float(rng_hash(h));
+    }
+    vec3 d = camera_dir(&fs->cam, (float)x + jx, (float)y + jy);
+    ray ray = ray_make(fs->cam.eye, d, 0.0f, INFINITY);
+    tc->rng = rng_hash3((uint32_t)x ^ 0x9e3779b9u, (uint32_t)y, sample * 0x85ebca6bu + 1u);
+    return shade_trace(tc, &fs->shade, &ray, 0, 1.0f, 0, aov);
+}
+
+/* The samples of one pixel, summed; the first-hit AOVs where sample 0 is among them. */
+static vec3 pixel_samples(const frame_state *fs, trace_ctx *tc, const tile_target *t, int x, int y, uint32_t idx)
+{
+    vec3 sum = v3s(0.0f);
+    for (int s = 0; s < fs->spp; s++) {
+        uint32_t sample = fs->sample_base + (uint32_t)s;
+        int want_aov = fs->aovs != 0 && sample == 0;
+        shade_aov aov;
+        vec3 c = tile_kernel_pixel(fs, tc, x, y, sample, want_aov ? &aov : NULL);
+        if (want_aov) {
+            t->depth[idx] = aov.depth;
+            t->normal[3 * idx] = aov.normal.x;
+            t->normal[3 * idx + 1] = aov.normal.y;
+            t->normal[3 * idx + 2] = aov.normal.z;
+        }
+        sum = v3_add(sum, c);
+    }
+    return sum;
+}
+
+void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target *t, uint32_t tile)
+{
+    int tx = (int)(tile % (uint32_t)t->tiles_x), ty = (int)(tile / (uint32_t)t->tiles_x);
+    float inv_total = 1.0f / (float)(fs->sample_base + (uint32_t)fs->spp);
+    for (int py = 0; py < TILE_H; py++) {
+        int y = ty * TILE_H + py;
+        if (y >= t->height) break;
+        for (int px = 0; px < TILE_W; px++) {
+            int x = tx * TILE_W + px;
+            if (x >= t->width) break;
+            uint32_t idx = tile * TILE_PIXELS + (uint32_t)(py * TILE_W + px);
+            vec3 sum = pixel_samples(fs, tc, t, x, y, idx);
+            float *acc = t->accum + 4 * (size_t)idx;
+            if (fs->sample_base == 0) {
+                acc[0] = sum.x;
+                acc[1] = sum.y;
+                acc[2] = sum.z;
+            } else {
+                acc[0] += sum.x;
+                acc[1] += sum.y;
+                acc[2] += sum.z;
+            }
+            uint8_t *out = t->rgba + 4 * (size_t)idx;
+            out[0] = to_srgb(acc[0] * inv_total);
+            out[1] = to_srgb(acc[1] * inv_total);
+            out[2] = to_srgb(acc[2] * inv_total);
+            out[3] = 255;
+        }
+    }
+}
