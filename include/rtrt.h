@@ -172,7 +172,64 @@ rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *light);
 void rtrt_scene_set_ambient(rtrt_scene *s, const rtrt_ambient *ambient);
 void rtrt_scene_set_background(rtrt_scene *s, rtrt_vec3 color);
 
+/* ---- shapes: one list ----
+ * Every analytic primitive once: X(KIND, name, plural, SHADING, PARAMS).
+ * PARAMS are its parameters in the order rtrt_scene_add_<name> takes them,
+ * each P(VEC, key) (a point or vector) or P(NUM, key) (a positive number);
+ * the keys are the scene file's. SHADING says where a hit's material and
+ * normal come from: OWN (the shape carries them) or MESH (beside the
+ * triangles: material, vertex normals and UVs of the mesh). From this list
+ * come rtrt_shape_kind and rtrt_shape, rtrt_scene_add_shape, the scene
+ * file's object types and keys, the scene's arrays, the BVH's references,
+ * bounds and intersection dispatch, and the counts below. A new shape is a
+ * header in src/geom/ (its struct, bounds, hit and normal), one line here,
+ * and its rtrt_scene_add_<name>. The order is the BVH's reference order
+ * (it fixes the tree): append. */
+#define RTRT_SHAPE_LIST(X, P)                                                        \
+    X(SPHERE, sphere, spheres, OWN, P(VEC, center) P(NUM, radius))                   \
+    X(TRIANGLE, triangle, triangles, MESH, P(VEC, v0) P(VEC, v1) P(VEC, v2))         \
+    X(QUAD, quad, quads, OWN, P(VEC, corner) P(VEC, edge1) P(VEC, edge2))            \
+    X(BOX, box, boxes, OWN, P(VEC, min) P(VEC, max))                                 \
+    X(DISC, disc, discs, OWN, P(VEC, center) P(VEC, normal) P(NUM, radius))          \
+    X(CYLINDER, cylinder, cylinders, OWN, P(VEC, base) P(VEC, top) P(NUM, radius))   \
+    X(PLANE, plane, planes, OWN, P(VEC, point) P(VEC, normal))
+
+#define RTRT_SHAPE_NO_PARAMS_(type, key)
+#define RTRT_SHAPE_TYPE_VEC rtrt_vec3
+#define RTRT_SHAPE_TYPE_NUM float
+#define RTRT_SHAPE_FIELD_(type, key) RTRT_SHAPE_TYPE_##type key;
+
+typedef enum rtrt_shape_kind {
+#define RTRT_SHAPE_ENUM_(KIND, name, plural, shading, params) RTRT_SHAPE_##KIND,
+    RTRT_SHAPE_LIST(RTRT_SHAPE_ENUM_, RTRT_SHAPE_NO_PARAMS_)
+#undef RTRT_SHAPE_ENUM_
+    RTRT_SHAPE_COUNT
+} rtrt_shape_kind;
+
+/* The parameters of each kind: rtrt_shape_sphere {center, radius}, ... */
+#define RTRT_SHAPE_STRUCT_(KIND, name, plural, shading, params) typedef struct rtrt_shape_##name { params } rtrt_shape_##name;
+RTRT_SHAPE_LIST(RTRT_SHAPE_STRUCT_, RTRT_SHAPE_FIELD_)
+#undef RTRT_SHAPE_STRUCT_
+
+/* One shape of any kind: set kind and the member of that name, e.g.
+ * {.kind = RTRT_SHAPE_SPHERE, .sphere = {{0, 1, 0}, 0.5f}}. */
+typedef struct rtrt_shape {
+    rtrt_shape_kind kind;
+    union {
+#define RTRT_SHAPE_MEMBER_(KIND, name, plural, shading, params) rtrt_shape_##name name;
+        RTRT_SHAPE_LIST(RTRT_SHAPE_MEMBER_, RTRT_SHAPE_NO_PARAMS_)
+#undef RTRT_SHAPE_MEMBER_
+    };
+} rtrt_shape;
+
+/* Adds a shape of any kind (what the rtrt_scene_add_<name> of its kind does). */
+rtrt_status rtrt_scene_add_shape(rtrt_scene *s, const rtrt_shape *shape, uint32_t mat);
+/* "sphere", "triangle", ...: the scene file's object type; NULL outside the enum. */
+const char *rtrt_shape_name(rtrt_shape_kind kind);
+
 rtrt_status rtrt_scene_add_sphere(rtrt_scene *s, rtrt_vec3 center, float radius, uint32_t mat);
+/* One triangle (a mesh of one, with the face normal). */
+rtrt_status rtrt_scene_add_triangle(rtrt_scene *s, rtrt_vec3 v0, rtrt_vec3 v1, rtrt_vec3 v2, uint32_t mat);
 /* An infinite plane through point with the given normal (kept outside the BVH). */
 rtrt_status rtrt_scene_add_plane(rtrt_scene *s, rtrt_vec3 point, rtrt_vec3 normal, uint32_t mat);
 /* A parallelogram: corner, corner+edge1, corner+edge1+edge2, corner+edge2. */
@@ -193,7 +250,10 @@ rtrt_status rtrt_scene_add_mesh(rtrt_scene *s, const float *positions, const flo
 
 /* Counts of what a scene holds (for `rtrt info` and tests). */
 typedef struct rtrt_scene_counts {
-    size_t spheres, triangles, planes, quads, boxes, discs, cylinders, volumes;
+#define RTRT_SHAPE_COUNT_FIELD_(KIND, name, plural, shading, params) size_t plural;
+    RTRT_SHAPE_LIST(RTRT_SHAPE_COUNT_FIELD_, RTRT_SHAPE_NO_PARAMS_)
+#undef RTRT_SHAPE_COUNT_FIELD_
+    size_t volumes;
     size_t materials, lights;
     size_t with_normals, with_uvs; /* triangles carrying vertex normals / UVs */
 } rtrt_scene_counts;

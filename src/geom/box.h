@@ -54,4 +54,13 @@ static inline vec3 box_normal(const box *b, vec3 p)
     return n;
 }
 
+/* The uniform face (see RTRT_SHAPE_LIST): in the BVH or beside it, hit, normal. */
+#define BOX_IN_BVH 1
+static inline int box_hit(const box *b, const ray *r, prim_hit *h) { return box_intersect(b, r, &h->t); }
+static inline vec3 box_surface_normal(const box *b, vec3 p, const hit *h)
+{
+    (void)h;
+    return box_normal(b, p);
+}
+
 #endif

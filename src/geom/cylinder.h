@@ -50,13 +50,13 @@ static inline int cylinder_intersect(const cylinder *c, const ray *r, float *t, 
     float tt;
     ray sub = *r;
     sub.tmax = best;
-    if (disc_hit(c->base, c->axis, c->r, &sub, &tt)) {
+    if (disc_hit_at(c->base, c->axis, c->r, &sub, &tt)) {
         best = tt;
         sub.tmax = tt;
         *part = 1;
         found = 1;
     }
-    if (disc_hit(v3_madd(c->base, c->axis, c->height), c->axis, c->r, &sub, &tt)) {
+    if (disc_hit_at(v3_madd(c->base, c->axis, c->height), c->axis, c->r, &sub, &tt)) {
         best = tt;
         *part = 2;
         found = 1;
@@ -72,5 +72,13 @@ static inline vec3 cylinder_normal(const cylinder *c, vec3 p, int part)
     vec3 q = v3_sub(p, c->base);
     return v3_norm(v3_madd(q, c->axis, -v3_dot(q, c->axis)));
 }
+
+/* The uniform face (see RTRT_SHAPE_LIST): in the BVH or beside it, hit, normal. */
+#define CYLINDER_IN_BVH 1
+static inline int cylinder_hit(const cylinder *c, const ray *r, prim_hit *h)
+{
+    return cylinder_intersect(c, r, &h->t, &h->part);
+}
+static inline vec3 cylinder_surface_normal(const cylinder *c, vec3 p, const hit *h) { return cylinder_normal(c, p, h->sub); }
 
 #endif

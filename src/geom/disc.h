@@ -20,7 +20,7 @@ static inline aabb disc_bounds(const disc *d)
     return b;
 }
 
-static inline int disc_hit(vec3 c, vec3 n, float radius, const ray *r, float *t)
+static inline int disc_hit_at(vec3 c, vec3 n, float radius, const ray *r, float *t)
 {
     float den = v3_dot(n, r->d);
     if (den == 0.0f) return 0;
@@ -32,6 +32,15 @@ static inline int disc_hit(vec3 c, vec3 n, float radius, const ray *r, float *t)
     return 1;
 }
 
-static inline int disc_intersect(const disc *d, const ray *r, float *t) { return disc_hit(d->c, d->n, d->r, r, t); }
+static inline int disc_intersect(const disc *d, const ray *r, float *t) { return disc_hit_at(d->c, d->n, d->r, r, t); }
+
+/* The uniform face (see RTRT_SHAPE_LIST): in the BVH or beside it, hit, normal. */
+#define DISC_IN_BVH 1
+static inline int disc_hit(const disc *d, const ray *r, prim_hit *h) { return disc_intersect(d, r, &h->t); }
+static inline vec3 disc_surface_normal(const disc *d, vec3 p, const hit *h)
+{
+    (void)p, (void)h;
+    return d->n;
+}
 
 #endif

@@ -20,4 +20,19 @@ static inline int plane_intersect(const plane *pl, const ray *r, float *t)
     return 1;
 }
 
+/* The uniform face (see RTRT_SHAPE_LIST): in the BVH or beside it, hit, normal. */
+/* unbounded: tested before the BVH, by every ray */
+#define PLANE_IN_BVH 0
+static inline aabb plane_bounds(const plane *pl)
+{
+    (void)pl;
+    return aabb_empty();
+}
+static inline int plane_hit(const plane *pl, const ray *r, prim_hit *h) { return plane_intersect(pl, r, &h->t); }
+static inline vec3 plane_surface_normal(const plane *pl, vec3 p, const hit *h)
+{
+    (void)p, (void)h;
+    return pl->n;
+}
+
 #endif

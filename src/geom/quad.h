@@ -51,4 +51,13 @@ static inline int quad_intersect(const quad *q, const ray *r, float *t, float *a
     return 1;
 }
 
+/* The uniform face (see RTRT_SHAPE_LIST): in the BVH or beside it, hit, normal. */
+#define QUAD_IN_BVH 1
+static inline int quad_hit(const quad *q, const ray *r, prim_hit *h) { return quad_intersect(q, r, &h->t, &h->u, &h->v); }
+static inline vec3 quad_surface_normal(const quad *q, vec3 p, const hit *h)
+{
+    (void)p, (void)h;
+    return q->n;
+}
+
 #endif

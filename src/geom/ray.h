@@ -24,6 +24,14 @@ typedef struct hit {
     vec3 n;          /* geometric normal when the primitive computed it (volumes) */
 } hit;
 
+/* What a shape's hit test reports, the same for every kind (the uniform
+ * face the scene's generated dispatch calls): the distance, two surface
+ * parameters (barycentrics, plane coordinates) and which part was hit. */
+typedef struct prim_hit {
+    float t, u, v;
+    int part;
+} prim_hit;
+
 static inline void ray_prepare(ray *r)
 {
     r->inv_d = v3(1.0f / r->d.x, 1.0f / r->d.y, 1.0f / r->d.z);

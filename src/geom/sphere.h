@@ -48,4 +48,13 @@ static inline int sphere_intersect(const sphere *s, const ray *r, float *t)
 
 static inline vec3 sphere_normal(const sphere *s, vec3 p) { return v3_scale(v3_sub(p, s->c), 1.0f / s->r); }
 
+/* The uniform face (see RTRT_SHAPE_LIST): in the BVH or beside it, hit, normal. */
+#define SPHERE_IN_BVH 1
+static inline int sphere_hit(const sphere *s, const ray *r, prim_hit *h) { return sphere_intersect(s, r, &h->t); }
+static inline vec3 sphere_surface_normal(const sphere *s, vec3 p, const hit *h)
+{
+    (void)h;
+    return sphere_normal(s, p);
+}
+
 #endif

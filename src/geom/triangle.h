@@ -50,4 +50,11 @@ static inline vec3 triangle_normal(const triangle *tr)
     return v3_norm(v3_cross(v3_sub(tr->v1, tr->v0), v3_sub(tr->v2, tr->v0)));
 }
 
+/* The uniform face (see RTRT_SHAPE_LIST): in the BVH or beside it, hit, normal. */
+#define TRIANGLE_IN_BVH 1
+static inline int triangle_hit(const triangle *t, const ray *r, prim_hit *h)
+{
+    return triangle_intersect(t, r, &h->t, &h->u, &h->v);
+}
+
 #endif

@@ -70,16 +70,12 @@ void rtrt_scene_destroy(rtrt_scene *s)
     if (!s) return;
     mem_free(s->materials);
     mem_free(s->lights);
-    mem_free(s->spheres);
-    mem_free(s->triangles);
+#define FREE_SHAPES_(KIND, name, plural, shading, params) mem_free(s->plural);
+    RTRT_SHAPE_LIST(FREE_SHAPES_, RTRT_SHAPE_NO_PARAMS_)
+#undef FREE_SHAPES_
     mem_free(s->tri_shading);
     mem_free(s->normals);
     mem_free(s->uvs);
-    mem_free(s->quads);
-    mem_free(s->boxes);
-    mem_free(s->discs);
-    mem_free(s->cylinders);
-    mem_free(s->planes);
     mem_free(s->volumes);
     for (uint32_t i = 0; i < s->owned_volumes_count; i++) rtrt_volume_destroy(s->owned_volumes[i]);
     for (uint32_t i = 0; i < s->textures_count; i++) texture_free(&s->textures[i]);
@@ -252,6 +248,40 @@ rtrt_status rtrt_scene_add_mesh(rtrt_scene *s, const float *pos, const float *nr
     return RTRT_OK;
 }
 
+rtrt_status rtrt_scene_add_triangle(rtrt_scene *s, rtrt_vec3 v0, rtrt_vec3 v1, rtrt_vec3 v2, uint32_t mat)
+{
+    const float pos[9] = {v0.x, v0.y, v0.z, v1.x, v1.y, v1.z, v2.x, v2.y, v2.z};
+    static const uint32_t idx[3] = {0, 1, 2};
+    return rtrt_scene_add_mesh(s, pos, NULL, NULL, 3, idx, 1, mat);
+}
+
+rtrt_status rtrt_scene_add_shape(rtrt_scene *s, const rtrt_shape *sh, uint32_t mat)
+{
+    switch (sh->kind) {
+#define SHAPE_ARG_(type, key) p->key,
+#define ADD_CASE_(KIND, name, plural, shading, params) \
+    case RTRT_SHAPE_##KIND: {                          \
+        const rtrt_shape_##name *p = &sh->name;        \
+        return rtrt_scene_add_##name(s, params mat);   \
+    }
+        RTRT_SHAPE_LIST(ADD_CASE_, SHAPE_ARG_)
+#undef ADD_CASE_
+#undef SHAPE_ARG_
+    default: break;
+    }
+    return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "unknown shape kind %d", (int)sh->kind);
+}
+
+const char *rtrt_shape_name(rtrt_shape_kind kind)
+{
+    static const char *const names[] = {
+#define SHAPE_NAME_(KIND, name, plural, shading, params) #name,
+        RTRT_SHAPE_LIST(SHAPE_NAME_, RTRT_SHAPE_NO_PARAMS_)
+#undef SHAPE_NAME_
+    };
+    return (unsigned)kind < RTRT_SHAPE_COUNT ? names[kind] : NULL;
+}
+
 /* Checks a style and fills its defaults. */
 static rtrt_status style_validate(rtrt_scene *s, const rtrt_volume_style *in, rtrt_volume_style *out)
 {
@@ -319,12 +349,10 @@ static aabb prim_bounds(const rtrt_scene *s, uint32_t ref)
 {
     uint32_t i = PRIM_INDEX(ref);
     switch (PRIM_TYPE(ref)) {
-    case PRIM_SPHERE: return sphere_bounds(&s->spheres[i]);
-    case PRIM_TRIANGLE: return triangle_bounds(&s->triangles[i]);
-    case PRIM_QUAD: return quad_bounds(&s->quads[i]);
-    case PRIM_BOX: return box_bounds(&s->boxes[i]);
-    case PRIM_DISC: return disc_bounds(&s->discs[i]);
-    case PRIM_CYLINDER: return cylinder_bounds(&s->cylinders[i]);
+#define BOUNDS_CASE_(KIND, name, plural, shading, params) \
+    case PRIM_##KIND: return name##_bounds(&s->plural[i]);
+        RTRT_SHAPE_LIST(BOUNDS_CASE_, RTRT_SHAPE_NO_PARAMS_)
+#undef BOUNDS_CASE_
     case PRIM_VOLUME: return s->volumes[i].box;
     }
     return aabb_empty();
@@ -338,8 +366,10 @@ rtrt_status rtrt_scene_commit(rtrt_scene *s)
         rtrt_material m = {RTRT_MATERIAL_DIFFUSE, {0.7f, 0.7f, 0.7f}, {0, 0, 0}, 0};
         if (rtrt_scene_add_material(s, &m, &id)) return no_memory(s);
     }
-    uint64_t n64 = (uint64_t)s->spheres_count + s->triangles_count + s->quads_count + s->boxes_count +
-                   s->discs_count + s->cylinders_count + s->volumes_count;
+    uint64_t n64 = s->volumes_count;
+#define COUNT_BOUNDED_(KIND, name, plural, shading, params) n64 += KIND##_IN_BVH ? s->plural##_count : 0;
+    RTRT_SHAPE_LIST(COUNT_BOUNDED_, RTRT_SHAPE_NO_PARAMS_)
+#undef COUNT_BOUNDED_
     if (n64 > PRIM_MAX_INDEX) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "too many primitives");
     uint32_t n = (uint32_t)n64;
     uint32_t *refs = mem_malloc((size_t)n * sizeof *refs + 1);
@@ -350,16 +380,12 @@ rtrt_status rtrt_scene_commit(rtrt_scene *s)
         return no_memory(s);
     }
     uint32_t k = 0;
-#define ADD_REFS(type, name) \
-    for (uint32_t i = 0; i < s->name##_count; i++) refs[k++] = PRIM_REF(type, i)
-    ADD_REFS(PRIM_SPHERE, spheres);
-    ADD_REFS(PRIM_TRIANGLE, triangles);
-    ADD_REFS(PRIM_QUAD, quads);
-    ADD_REFS(PRIM_BOX, boxes);
-    ADD_REFS(PRIM_DISC, discs);
-    ADD_REFS(PRIM_CYLINDER, cylinders);
-    ADD_REFS(PRIM_VOLUME, volumes);
-#undef ADD_REFS
+    /* in list order, then the volumes: the order fixes the tree */
+#define ADD_REFS_(KIND, name, plural, shading, params) \
+    for (uint32_t i = 0; KIND##_IN_BVH && i < s->plural##_count; i++) refs[k++] = PRIM_REF(PRIM_##KIND, i);
+    RTRT_SHAPE_LIST(ADD_REFS_, RTRT_SHAPE_NO_PARAMS_)
+    ADD_REFS_(VOLUME, volume, volumes, OWN, )
+#undef ADD_REFS_
     aabb all = aabb_empty();
     for (uint32_t i = 0; i < n; i++) {
         bounds[i] = prim_bounds(s, refs[i]);
@@ -396,12 +422,12 @@ void rtrt_scene_bounds(const rtrt_scene *s, rtrt_vec3 *lo, rtrt_vec3 *hi)
 
 size_t rtrt_scene_bytes(const rtrt_scene *s)
 {
-    size_t b = (size_t)s->spheres_count * sizeof *s->spheres + (size_t)s->triangles_count * sizeof *s->triangles +
-               (size_t)s->tri_shading_count * sizeof *s->tri_shading + (size_t)s->normals_count * sizeof *s->normals +
-               (size_t)s->quads_count * sizeof *s->quads + (size_t)s->boxes_count * sizeof *s->boxes +
-               (size_t)s->discs_count * sizeof *s->discs + (size_t)s->cylinders_count * sizeof *s->cylinders +
-               (size_t)s->planes_count * sizeof *s->planes + (size_t)s->materials_count * sizeof *s->materials +
-               (size_t)s->tree.node_count * sizeof(bvh_node) + (size_t)s->tree.prim_count * sizeof(uint32_t);
+    size_t b = (size_t)s->tri_shading_count * sizeof *s->tri_shading + (size_t)s->normals_count * sizeof *s->normals +
+               (size_t)s->materials_count * sizeof *s->materials + (size_t)s->tree.node_count * sizeof(bvh_node) +
+               (size_t)s->tree.prim_count * sizeof(uint32_t);
+#define SHAPE_BYTES_(KIND, name, plural, shading, params) b += (size_t)s->plural##_count * sizeof *s->plural;
+    RTRT_SHAPE_LIST(SHAPE_BYTES_, RTRT_SHAPE_NO_PARAMS_)
+#undef SHAPE_BYTES_
     for (uint32_t i = 0; i < s->volumes_count; i++) {
         size_t vb;
         rtrt_volume_info(s->volumes[i].vol, NULL, NULL, NULL, &vb);
@@ -413,13 +439,9 @@ size_t rtrt_scene_bytes(const rtrt_scene *s)
 void rtrt_scene_count(const rtrt_scene *s, rtrt_scene_counts *c)
 {
     memset(c, 0, sizeof *c);
-    c->spheres = s->spheres_count;
-    c->triangles = s->triangles_count;
-    c->planes = s->planes_count;
-    c->quads = s->quads_count;
-    c->boxes = s->boxes_count;
-    c->discs = s->discs_count;
-    c->cylinders = s->cylinders_count;
+#define SHAPE_COUNT_(KIND, name, plural, shading, params) c->plural = s->plural##_count;
+    RTRT_SHAPE_LIST(SHAPE_COUNT_, RTRT_SHAPE_NO_PARAMS_)
+#undef SHAPE_COUNT_
     c->volumes = s->volumes_count;
     c->materials = s->materials_count;
     c->lights = s->lights_count;

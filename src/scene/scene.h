@@ -17,16 +17,17 @@
 #include "texture.h"
 #include "rtrt.h"
 
+/* A primitive reference: the kind in the top 4 bits, the index below. The
+ * kinds are the shapes of RTRT_SHAPE_LIST, then volumes. */
 enum prim_type {
-    PRIM_SPHERE,
-    PRIM_TRIANGLE,
-    PRIM_QUAD,
-    PRIM_BOX,
-    PRIM_DISC,
-    PRIM_CYLINDER,
+#define PRIM_ENUM_(KIND, name, plural, shading, params) PRIM_##KIND,
+    RTRT_SHAPE_LIST(PRIM_ENUM_, RTRT_SHAPE_NO_PARAMS_)
+#undef PRIM_ENUM_
     PRIM_VOLUME,
-    PRIM_PLANE /* never in the BVH */
+    PRIM_KIND_COUNT
 };
+_Static_assert(PRIM_KIND_COUNT <= 16, "a primitive reference holds the kind in 4 bits");
+#define VOLUME_IN_BVH 1
 
 #define PRIM_REF(type, index) (((uint32_t)(type) << 28) | (uint32_t)(index))
 #define PRIM_TYPE(ref) ((ref) >> 28)
@@ -54,16 +55,13 @@ struct rtrt_scene {
     SCENE_ARRAY(rtrt_light, lights);
     rtrt_ambient ambient;
     vec3 background;
-    SCENE_ARRAY(sphere, spheres);
-    SCENE_ARRAY(triangle, triangles);
-    SCENE_ARRAY(triangle_shading, tri_shading);
+    /* one array per shape kind: spheres, triangles, quads, ... */
+#define SCENE_SHAPE_ARRAY_(KIND, name, plural, shading, params) SCENE_ARRAY(name, plural);
+    RTRT_SHAPE_LIST(SCENE_SHAPE_ARRAY_, RTRT_SHAPE_NO_PARAMS_)
+#undef SCENE_SHAPE_ARRAY_
+    SCENE_ARRAY(triangle_shading, tri_shading); /* beside triangles: material, normals, UVs */
     SCENE_ARRAY(vec3, normals);
     SCENE_ARRAY(uv2, uvs);
-    SCENE_ARRAY(quad, quads);
-    SCENE_ARRAY(box, boxes);
-    SCENE_ARRAY(disc, discs);
-    SCENE_ARRAY(cylinder, cylinders);
-    SCENE_ARRAY(plane, planes);
     SCENE_ARRAY(volume_instance, volumes);
     SCENE_ARRAY(rtrt_volume *, owned_volumes); /* loaded by rtrt_scene_load */
     SCENE_ARRAY(texture, textures);            /* id k is textures[k - 1] */

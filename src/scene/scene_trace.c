@@ -3,62 +3,73 @@
 #include "../volume/volume.h"
 #include "scene.h"
 
-/* Tests one primitive; on a closer hit fills h and shrinks r->tmax. */
-static inline int prim_hit(trace_ctx *tc, uint32_t ref, ray *r, hit *h)
+/* A shape's hit as the scene records it; shrinks r->tmax. */
+static inline void record_hit(const prim_hit *ph, uint32_t ref, ray *r, hit *h)
+{
+    h->t = ph->t;
+    h->u = ph->u;
+    h->v = ph->v;
+    h->prim = ref;
+    h->sub = ph->part;
+    r->tmax = ph->t;
+}
+
+/* Tests one primitive of the BVH; on a closer hit fills h and shrinks r->tmax. */
+static inline int prim_closest(trace_ctx *tc, uint32_t ref, ray *r, hit *h)
 {
     const rtrt_scene *s = tc->scene;
     uint32_t i = PRIM_INDEX(ref);
-    float t, a = 0.0f, b = 0.0f;
-    int part = 0;
+    prim_hit ph = {0};
     switch (PRIM_TYPE(ref)) {
-    case PRIM_TRIANGLE:
-        if (!triangle_intersect(&s->triangles[i], r, &t, &a, &b)) return 0;
+#define CLOSEST_CASE_(KIND, name, plural, shading, params)                   \
+    case PRIM_##KIND:                                                       \
+        if (!KIND##_IN_BVH || !name##_hit(&s->plural[i], r, &ph)) return 0; \
         break;
-    case PRIM_SPHERE:
-        if (!sphere_intersect(&s->spheres[i], r, &t)) return 0;
-        break;
-    case PRIM_QUAD:
-        if (!quad_intersect(&s->quads[i], r, &t, &a, &b)) return 0;
-        break;
-    case PRIM_BOX:
-        if (!box_intersect(&s->boxes[i], r, &t)) return 0;
-        break;
-    case PRIM_DISC:
-        if (!disc_intersect(&s->discs[i], r, &t)) return 0;
-        break;
-    case PRIM_CYLINDER:
-        if (!cylinder_intersect(&s->cylinders[i], r, &t, &part)) return 0;
-        break;
+        RTRT_SHAPE_LIST(CLOSEST_CASE_, RTRT_SHAPE_NO_PARAMS_)
+#undef CLOSEST_CASE_
     case PRIM_VOLUME:
         return volume_intersect(&s->volumes[i], &tc->styles[i], r, h, ref);
     default:
         return 0;
     }
-    h->t = t;
-    h->u = a;
-    h->v = b;
-    h->prim = ref;
-    h->sub = part;
-    r->tmax = t;
+    record_hit(&ph, ref, r, h);
     return 1;
+}
+
+/* The shapes kept beside the BVH (planes): every ray tests them all. */
+static inline int unbounded_closest(const rtrt_scene *s, ray *r, hit *h)
+{
+    int found = 0;
+#define UNBOUNDED_CLOSEST_(KIND, name, plural, shading, params)                \
+    for (uint32_t i = 0; !KIND##_IN_BVH && i < s->plural##_count; i++) {      \
+        prim_hit ph = {0};                                                    \
+        if (name##_hit(&s->plural[i], r, &ph)) {                              \
+            record_hit(&ph, PRIM_REF(PRIM_##KIND, i), r, h);                  \
+            found = 1;                                                        \
+        }                                                                     \
+    }
+    RTRT_SHAPE_LIST(UNBOUNDED_CLOSEST_, RTRT_SHAPE_NO_PARAMS_)
+#undef UNBOUNDED_CLOSEST_
+    return found;
+}
+
+static inline int unbounded_occluded(const rtrt_scene *s, const ray *r)
+{
+#define UNBOUNDED_ANY_(KIND, name, plural, shading, params)               \
+    for (uint32_t i = 0; !KIND##_IN_BVH && i < s->plural##_count; i++) { \
+        prim_hit ph;                                                     \
+        if (name##_hit(&s->plural[i], r, &ph)) return 1;                 \
+    }
+    RTRT_SHAPE_LIST(UNBOUNDED_ANY_, RTRT_SHAPE_NO_PARAMS_)
+#undef UNBOUNDED_ANY_
+    return 0;
 }
 
 int scene_intersect(trace_ctx *tc, ray *r, hit *h)
 {
     const rtrt_scene *s = tc->scene;
     tc->rays++;
-    int found = 0;
-    for (uint32_t i = 0; i < s->planes_count; i++) {
-        float t;
-        if (plane_intersect(&s->planes[i], r, &t)) {
-            h->t = t;
-            h->u = h->v = 0.0f;
-            h->prim = PRIM_REF(PRIM_PLANE, i);
-            h->sub = 0;
-            r->tmax = t;
-            found = 1;
-        }
-    }
+    int found = unbounded_closest(s, r, h);
     const bvh_node *nodes = s->tree.nodes;
     if (s->tree.prim_count == 0) return found;
     uint32_t stack[BVH_STACK];
@@ -71,7 +82,7 @@ int scene_intersect(trace_ctx *tc, ray *r, hit *h)
         const bvh_node *nd = &nodes[n];
         if (nd->count) {
             const uint32_t *refs = s->leaf_refs + nd->offset;
-            for (uint32_t k = 0; k < nd->count; k++) found |= prim_hit(tc, refs[k], r, h);
+            for (uint32_t k = 0; k < nd->count; k++) found |= prim_closest(tc, refs[k], r, h);
         } else {
             uint32_t first = n + 1, second = nd->offset;
             if (neg[nd->axis]) {
@@ -113,15 +124,12 @@ static inline int prim_occludes(trace_ctx *tc, uint32_t ref, const ray *r)
 {
     const rtrt_scene *s = tc->scene;
     uint32_t i = PRIM_INDEX(ref);
-    float t, a, b;
-    int part;
+    prim_hit ph;
     switch (PRIM_TYPE(ref)) {
-    case PRIM_TRIANGLE: return triangle_intersect(&s->triangles[i], r, &t, &a, &b);
-    case PRIM_SPHERE: return sphere_intersect(&s->spheres[i], r, &t);
-    case PRIM_QUAD: return quad_intersect(&s->quads[i], r, &t, &a, &b);
-    case PRIM_BOX: return box_intersect(&s->boxes[i], r, &t);
-    case PRIM_DISC: return disc_intersect(&s->discs[i], r, &t);
-    case PRIM_CYLINDER: return cylinder_intersect(&s->cylinders[i], r, &t, &part);
+#define ANY_CASE_(KIND, name, plural, shading, params) \
+    case PRIM_##KIND: return KIND##_IN_BVH && name##_hit(&s->plural[i], r, &ph);
+        RTRT_SHAPE_LIST(ANY_CASE_, RTRT_SHAPE_NO_PARAMS_)
+#undef ANY_CASE_
     case PRIM_VOLUME: return volume_occluded(&s->volumes[i], &tc->styles[i], r);
     }
     return 0;
@@ -131,10 +139,7 @@ int scene_occluded(trace_ctx *tc, const ray *r)
 {
     const rtrt_scene *s = tc->scene;
     tc->rays++;
-    for (uint32_t i = 0; i < s->planes_count; i++) {
-        float t;
-        if (plane_intersect(&s->planes[i], r, &t)) return 1;
-    }
+    if (unbounded_occluded(s, r)) return 1;
     if (s->tree.prim_count == 0) return 0;
     const bvh_node *nodes = s->tree.nodes;
     uint32_t stack[BVH_STACK];
@@ -229,6 +234,20 @@ void surface_texture(const rtrt_scene *s, const hit *h, surface *sf)
     }
 }
 
+/* A triangle's material and shading normal: the mesh's vertex normals
+ * interpolated where it has them, else the face normal. */
+static inline uint32_t mesh_surface(const rtrt_scene *s, uint32_t i, const hit *h, vec3 *n)
+{
+    const triangle_shading *sh = &s->tri_shading[i];
+    if (sh->normals != UINT32_MAX) {
+        const vec3 *vn = s->normals + sh->normals;
+        *n = v3_norm(v3_add(v3_add(v3_scale(vn[0], 1.0f - h->u - h->v), v3_scale(vn[1], h->u)), v3_scale(vn[2], h->v)));
+    } else {
+        *n = triangle_normal(&s->triangles[i]);
+    }
+    return sh->mat;
+}
+
 void scene_surface(const trace_ctx *tc, const ray *r, const hit *h, surface *sf)
 {
     const rtrt_scene *s = tc->scene;
@@ -239,42 +258,14 @@ void scene_surface(const trace_ctx *tc, const ray *r, const hit *h, surface *sf)
     sf->opacity = 1.0f;
     sf->emissive = 0;
     switch (PRIM_TYPE(h->prim)) {
-    case PRIM_PLANE:
-        n = s->planes[i].n;
-        mat = s->planes[i].mat;
-        break;
-    case PRIM_SPHERE:
-        n = sphere_normal(&s->spheres[i], p);
-        mat = s->spheres[i].mat;
-        break;
-    case PRIM_TRIANGLE: {
-        const triangle_shading *sh = &s->tri_shading[i];
-        mat = sh->mat;
-        if (sh->normals != UINT32_MAX) {
-            const vec3 *vn = s->normals + sh->normals;
-            n = v3_norm(v3_add(v3_add(v3_scale(vn[0], 1.0f - h->u - h->v), v3_scale(vn[1], h->u)),
-                               v3_scale(vn[2], h->v)));
-        } else {
-            n = triangle_normal(&s->triangles[i]);
-        }
-        break;
-    }
-    case PRIM_QUAD:
-        n = s->quads[i].n;
-        mat = s->quads[i].mat;
-        break;
-    case PRIM_BOX:
-        n = box_normal(&s->boxes[i], p);
-        mat = s->boxes[i].mat;
-        break;
-    case PRIM_DISC:
-        n = s->discs[i].n;
-        mat = s->discs[i].mat;
-        break;
-    case PRIM_CYLINDER:
-        n = cylinder_normal(&s->cylinders[i], p, h->sub);
-        mat = s->cylinders[i].mat;
-        break;
+#define SURFACE_OWN(name, plural) (n = name##_surface_normal(&s->plural[i], p, h), s->plural[i].mat)
+#define SURFACE_MESH(name, plural) mesh_surface(s, i, h, &n)
+#define SURFACE_CASE_(KIND, name, plural, shading, params) \
+    case PRIM_##KIND: mat = SURFACE_##shading(name, plural); break;
+        RTRT_SHAPE_LIST(SURFACE_CASE_, RTRT_SHAPE_NO_PARAMS_)
+#undef SURFACE_CASE_
+#undef SURFACE_MESH
+#undef SURFACE_OWN
     case PRIM_VOLUME:
         volume_surface(&s->volumes[i], &tc->styles[i], h, sf);
         sf->p = p;
