@@ -53,6 +53,15 @@ const char *rtrt_status_string(rtrt_status status);
 #define RTRT_DEFAULT_SPP 1
 #define RTRT_DEFAULT_FOV_DEG 40.0f   /* the framing camera's vertical field of view */
 #define RTRT_DEFAULT_IMAGE_SIDE 512  /* the tool's image size when neither command line nor scene names one */
+#define RTRT_DEFAULT_SHININESS 32.0f /* rtrt_material.shininess */
+#define RTRT_DEFAULT_IOR 1.5f        /* rtrt_material.ior */
+#define RTRT_DEFAULT_SPOT_ANGLE 30.0f /* rtrt_light.spot_angle, degrees */
+#define RTRT_DEFAULT_SPOT_SOFT 5.0f  /* rtrt_light.spot_soft, degrees */
+#define RTRT_DEFAULT_LIGHT_SAMPLES 4 /* rtrt_light.samples */
+/* The ambient light of a new scene: a cool sky over a warm ground, y up. */
+#define RTRT_DEFAULT_AMBIENT {{0.16f, 0.18f, 0.22f}, {0.06f, 0.05f, 0.04f}, {0, 1, 0}}
+/* The material of geometry that names none: grey Lambert. */
+#define RTRT_DEFAULT_MATERIAL {RTRT_MATERIAL_DIFFUSE, {0.7f, 0.7f, 0.7f}, {0, 0, 0}, 0}
 
 typedef struct rtrt_vec3 {
     float x, y, z;

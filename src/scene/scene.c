@@ -58,7 +58,7 @@ rtrt_status rtrt_scene_create(rtrt_context *ctx, rtrt_scene **out)
     rtrt_scene *s = mem_calloc(1, sizeof *s);
     if (!s) return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     s->ctx = ctx;
-    s->ambient = (rtrt_ambient){{0.16f, 0.18f, 0.22f}, {0.06f, 0.05f, 0.04f}, {0, 1, 0}};
+    s->ambient = (rtrt_ambient)RTRT_DEFAULT_AMBIENT;
     s->background = v3(0.05f, 0.05f, 0.07f);
     s->bounds = aabb_empty();
     *out = s;
@@ -97,8 +97,8 @@ rtrt_status rtrt_scene_add_material(rtrt_scene *s, const rtrt_material *m, uint3
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid material (ior must be in [1, 10], absorb >= 0)");
     if (SCENE_RESERVE_(s, materials, 1)) return no_memory(s);
     rtrt_material mm = *m;
-    if (mm.shininess == 0.0f) mm.shininess = 32.0f;
-    if (mm.ior == 0.0f) mm.ior = 1.5f;
+    if (mm.shininess == 0.0f) mm.shininess = RTRT_DEFAULT_SHININESS;
+    if (mm.ior == 0.0f) mm.ior = RTRT_DEFAULT_IOR;
     if (mm.bump_scale == 0.0f) mm.bump_scale = 1.0f;
     s->materials[s->materials_count] = mm;
     *id = s->materials_count++;
@@ -118,10 +118,10 @@ rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *l)
     if (SCENE_RESERVE_(s, lights, 1)) return no_memory(s);
     rtrt_light ll = *l;
     if (ll.kind == RTRT_LIGHT_SPOT) {
-        if (ll.spot_angle == 0.0f) ll.spot_angle = 30.0f;
-        if (ll.spot_soft == 0.0f) ll.spot_soft = 5.0f;
+        if (ll.spot_angle == 0.0f) ll.spot_angle = RTRT_DEFAULT_SPOT_ANGLE;
+        if (ll.spot_soft == 0.0f) ll.spot_soft = RTRT_DEFAULT_SPOT_SOFT;
     }
-    if (ll.samples == 0) ll.samples = 4;
+    if (ll.samples == 0) ll.samples = RTRT_DEFAULT_LIGHT_SAMPLES;
     if (directed) {
         vec3 d = v3_norm(from_api(l->direction));
         ll.direction = (rtrt_vec3){d.x, d.y, d.z};
@@ -363,7 +363,7 @@ rtrt_status rtrt_scene_commit(rtrt_scene *s)
     if (s->committed) return RTRT_OK;
     if (s->materials_count == 0) {
         uint32_t id;
-        rtrt_material m = {RTRT_MATERIAL_DIFFUSE, {0.7f, 0.7f, 0.7f}, {0, 0, 0}, 0};
+        rtrt_material m = RTRT_DEFAULT_MATERIAL;
         if (rtrt_scene_add_material(s, &m, &id)) return no_memory(s);
     }
     uint64_t n64 = s->volumes_count;
