@@ -170,6 +170,11 @@ rtrt_status rtrt_scene_create_default(rtrt_context *ctx, rtrt_scene **out);
 rtrt_status rtrt_scene_add_material(rtrt_scene *s, const rtrt_material *m, uint32_t *id);
 rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *light);
 void rtrt_scene_set_ambient(rtrt_scene *s, const rtrt_ambient *ambient);
+/* The ambient light in effect: the library's default until set (a scene
+ * file's ambient section starts from it for the keys it leaves out). */
+void rtrt_scene_get_ambient(const rtrt_scene *s, rtrt_ambient *out);
+/* The context the scene was created on, where its calls record their errors. */
+rtrt_context *rtrt_scene_context(const rtrt_scene *s);
 void rtrt_scene_set_background(rtrt_scene *s, rtrt_vec3 color);
 
 rtrt_status rtrt_scene_add_sphere(rtrt_scene *s, rtrt_vec3 center, float radius, uint32_t mat);

@@ -1,38 +1,27 @@
-/* scene_load.c — scene description files. The format is JSON; it is read
- * through libyaml (JSON documents are YAML flow documents), because libyaml
- * records the line and column of every node: every error below names
- * file:line and the key, where a JSON library would only know the offset of
- * a syntax error. Unknown keys are errors, never ignored.
- *
- * Hostile input: the file must be a regular file of at most SCENE_MAX_BYTES
- * and nest at most SCENE_MAX_DEPTH brackets deep, both checked before libyaml
- * sees a byte (its time grows with the square of the nesting depth); every
- * number must be finite as a float (one helper, to_number, reads them all);
- * every mapping key must be a string. */
-#include <errno.h>
-#include <float.h>
+/* scene_load.c — scene description files: the sections of a scene file
+ * (camera, render, ambient, textures, materials, lights, objects) into a
+ * scene, through the public API. The format is JSON, read through libyaml
+ * (yaml_read.h: the document, its hostile-input checks and the typed value
+ * readers, every error with file:line and the key). Unknown keys are errors,
+ * never ignored. What a file leaves out takes the library's defaults (the
+ * scene's ambient light, rtrt_volume_style_default), so a scene file and the
+ * tool show the same thing for the same data. */
 #include <limits.h>
+#include <math.h>
 #include <stdarg.h>
-#include <stdlib.h>
+#include <stdio.h>
 #include <string.h>
-#include <yaml.h>
 
-#include "../core/memory.h"
-#include "../core/text.h"
-#include "../volume/volume.h"
-#include "../core/open_regular.h"
+#include "../core/context.h"
+#include "yaml_read.h"
 
 #define MAX_NAMED 256
-/* A scene is a page of text; meshes and volumes live in their own files. */
-#define SCENE_MAX_BYTES (16u << 20)
-/* The deepest real scene nests 4 levels (iso_color in a volume in objects). */
-#define SCENE_MAX_DEPTH 64
 
 typedef struct loader {
+    yr_doc y; /* the document: every reader below goes through it */
     rtrt_context *ctx;
     const char *path;
     char dir[PATH_MAX];
-    yaml_document_t doc;
     rtrt_scene *scene;
     rtrt_scene_settings *set;
     rtrt_scene_load_desc opt; /* strict and warnings for the meshes */
@@ -46,169 +35,52 @@ typedef struct loader {
     int tex_named;
 } loader;
 
+/* The yaml_read.h readers over the loader's document, under the short names
+ * every section (and the primitive branches of load_object) is written in. */
 static rtrt_status fail(loader *L, const yaml_node_t *n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-
 static rtrt_status fail(loader *L, const yaml_node_t *n, const char *fmt, ...)
 {
-    char msg[768];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
+    rtrt_status st = yr_vfail(&L->y, n, fmt, ap);
     va_end(ap);
-    return ctx_fail(L->ctx, RTRT_ERR_PARSE, "%s:%zu: %s", L->path, n ? n->start_mark.line + 1 : 0, msg);
-}
-
-static yaml_node_t *node(loader *L, int id) { return yaml_document_get_node(&L->doc, id); }
-
-/* A mapping key's text, or NULL when the key is not a string (a number, an
- * array or an object as a key: reading those as text reads past the node). */
-static const char *key_text(const yaml_node_t *k)
-{
-    if (!k || k->type != YAML_SCALAR_NODE || k->data.scalar.style == YAML_PLAIN_SCALAR_STYLE) return NULL;
-    return (const char *)k->data.scalar.value;
-}
-
-/* Refuses any mapping whose keys are not all strings, anywhere in the
- * document; called once before anything is read. A linear pass over the
- * document's node table: no recursion, every node seen once. */
-static rtrt_status check_keys(loader *L)
-{
-    size_t count = (size_t)(L->doc.nodes.top - L->doc.nodes.start);
-    for (size_t i = 0; i < count; i++) {
-        yaml_node_t *m = L->doc.nodes.start + i;
-        if (m->type != YAML_MAPPING_NODE) continue;
-        for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
-            yaml_node_t *k = node(L, p->key);
-            if (!key_text(k)) {
-                char msg[768];
-                snprintf(msg, sizeof msg, "%s:%zu: a key must be a quoted string", L->path,
-                         (k ? k : m)->start_mark.line + 1);
-                return ctx_fail(L->ctx, RTRT_ERR_PARSE, "%s", msg);
-            }
-        }
-    }
-    return RTRT_OK;
-}
-
-/* The value of key in mapping m, or NULL; *key_node receives the key. */
-static yaml_node_t *get(loader *L, yaml_node_t *m, const char *key, yaml_node_t **key_node)
-{
-    for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
-        yaml_node_t *k = node(L, p->key);
-        const char *name = key_text(k);
-        if (name && strcmp(name, key) == 0) {
-            if (key_node) *key_node = k;
-            return node(L, p->value);
-        }
-    }
-    return NULL;
-}
-
-/* Refuses keys not in allowed (NULL-terminated). */
-static rtrt_status only_keys(loader *L, yaml_node_t *m, const char *what, const char *const *allowed)
-{
-    for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
-        yaml_node_t *k = node(L, p->key);
-        const char *name = key_text(k) ? key_text(k) : "?";
-        int ok = 0;
-        for (int i = 0; allowed[i] && !ok; i++) ok = strcmp(name, allowed[i]) == 0;
-        if (!ok) {
-            char list[512] = "";
-            for (int i = 0; allowed[i]; i++)
-                snprintf(list + strlen(list), sizeof list - strlen(list), "%s%s", i ? ", " : "", allowed[i]);
-            return fail(L, k, "unknown key '%s' in %s (expected one of: %s)", name, what, list);
-        }
-    }
-    return RTRT_OK;
-}
-
-static int is_plain(const yaml_node_t *n)
-{
-    return n->type == YAML_SCALAR_NODE && n->data.scalar.style == YAML_PLAIN_SCALAR_STYLE;
-}
-
-/* Every number of a scene file is read here. The values end up as floats, so
- * a double beyond FLT_MAX (1e39 passes isfinite()) would become inf after the
- * cast and NaN after the first product: finite means finite as a float. */
-static rtrt_status to_number(loader *L, yaml_node_t *n, const char *key, double *out)
-{
-    char *end = NULL;
-    errno = 0;
-    double v = is_plain(n) ? strtod((const char *)n->data.scalar.value, &end) : 0;
-    if (!is_plain(n) || !end || end == (char *)n->data.scalar.value || *end)
-        return fail(L, n, "'%s': expected a number", key);
-    if (!isfinite(v) || (errno == ERANGE && v != 0))
-        return fail(L, n, "'%s': %s is not a finite number", key, (const char *)n->data.scalar.value);
-    if (v > FLT_MAX || v < -FLT_MAX)
-        return fail(L, n, "'%s': %s is beyond the float range (+-%g)", key, (const char *)n->data.scalar.value,
-                    (double)FLT_MAX);
-    /* an underflow (1e-400) reads as zero or a denormal: harmless */
-    *out = v;
-    return RTRT_OK;
-}
-
-/* A number in [lo, hi]; missing is fine when not required (out untouched). */
-static rtrt_status number(loader *L, yaml_node_t *m, const char *key, double lo, double hi, int required, double *out)
-{
-    yaml_node_t *kn = NULL, *v = get(L, m, key, &kn);
-    if (!v) return required ? fail(L, m, "missing '%s'", key) : RTRT_OK;
-    double x = 0;
-    rtrt_status st = to_number(L, v, key, &x);
-    if (st) return st;
-    if (x < lo || x > hi) return fail(L, v, "'%s' = %g is out of range [%g, %g]", key, x, lo, hi);
-    *out = x;
-    return RTRT_OK;
-}
-
-/* An array of exactly n numbers (n_max > n: between n and n_max; *count gets it). */
-static rtrt_status numbers(loader *L, yaml_node_t *m, const char *key, int n, int n_max, int required, double *out,
-                           int *count)
-{
-    yaml_node_t *v = get(L, m, key, NULL);
-    if (!v) return required ? fail(L, m, "missing '%s'", key) : RTRT_OK;
-    if (v->type != YAML_SEQUENCE_NODE) return fail(L, v, "'%s': expected an array of %d numbers", key, n);
-    int k = 0;
-    for (yaml_node_item_t *it = v->data.sequence.items.start; it < v->data.sequence.items.top; it++, k++) {
-        if (k >= (n_max > n ? n_max : n)) return fail(L, v, "'%s': expected %d numbers, got more", key, n_max > n ? n_max : n);
-        rtrt_status st = to_number(L, node(L, *it), key, &out[k]);
-        if (st) return st;
-    }
-    if (k < n) return fail(L, v, "'%s': expected %d numbers, got %d", key, n, k);
-    if (count) *count = k;
-    return RTRT_OK;
-}
-
-static rtrt_status vec(loader *L, yaml_node_t *m, const char *key, int required, rtrt_vec3 *out)
-{
-    double d[3];
-    yaml_node_t *v = get(L, m, key, NULL);
-    if (!v) return required ? fail(L, m, "missing '%s'", key) : RTRT_OK;
-    rtrt_status st = numbers(L, m, key, 3, 0, 1, d, NULL);
-    if (!st) *out = (rtrt_vec3){(float)d[0], (float)d[1], (float)d[2]};
     return st;
 }
-
-static rtrt_status string(loader *L, yaml_node_t *m, const char *key, int required, const char **out)
+static inline yaml_node_t *node(loader *L, int id) { return yr_node(&L->y, id); }
+static inline const char *key_text(const yaml_node_t *k) { return yr_key_text(k); }
+static inline yaml_node_t *get(loader *L, yaml_node_t *m, const char *key, yaml_node_t **key_node)
 {
-    yaml_node_t *v = get(L, m, key, NULL);
-    if (!v) return required ? fail(L, m, "missing '%s'", key) : RTRT_OK;
-    if (v->type != YAML_SCALAR_NODE || is_plain(v)) return fail(L, v, "'%s': expected a string", key);
-    *out = (const char *)v->data.scalar.value;
-    return RTRT_OK;
+    return yr_get(&L->y, m, key, key_node);
 }
-
-static rtrt_status boolean(loader *L, yaml_node_t *m, const char *key, int *out)
+static inline rtrt_status only_keys(loader *L, yaml_node_t *m, const char *what, const char *const *allowed)
 {
-    yaml_node_t *v = get(L, m, key, NULL);
-    if (!v) return RTRT_OK;
-    const char *t = v->type == YAML_SCALAR_NODE ? (const char *)v->data.scalar.value : "";
-    if (is_plain(v) && strcmp(t, "true") == 0)
-        *out = 1;
-    else if (is_plain(v) && strcmp(t, "false") == 0)
-        *out = 0;
-    else
-        return fail(L, v, "'%s': expected true or false", key);
-    return RTRT_OK;
+    return yr_only_keys(&L->y, m, what, allowed);
+}
+static inline rtrt_status to_number(loader *L, yaml_node_t *n, const char *key, double *out)
+{
+    return yr_to_number(&L->y, n, key, out);
+}
+static inline rtrt_status number(loader *L, yaml_node_t *m, const char *key, double lo, double hi, int required,
+                                 double *out)
+{
+    return yr_number(&L->y, m, key, lo, hi, required, out);
+}
+static inline rtrt_status numbers(loader *L, yaml_node_t *m, const char *key, int n, int n_max, int required,
+                                  double *out, int *count)
+{
+    return yr_numbers(&L->y, m, key, n, n_max, required, out, count);
+}
+static inline rtrt_status vec(loader *L, yaml_node_t *m, const char *key, int required, rtrt_vec3 *out)
+{
+    return yr_vec(&L->y, m, key, required, out);
+}
+static inline rtrt_status string(loader *L, yaml_node_t *m, const char *key, int required, const char **out)
+{
+    return yr_string(&L->y, m, key, required, out);
+}
+static inline rtrt_status boolean(loader *L, yaml_node_t *m, const char *key, int *out)
+{
+    return yr_boolean(&L->y, m, key, out);
 }
 
 /* A path relative to the scene file's folder. */
@@ -255,12 +127,13 @@ static rtrt_status load_render(loader *L, yaml_node_t *m)
     if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'render': expected an object");
     if ((st = only_keys(L, m, "render", keys))) return st;
     double size[2] = {0, 0}, spp = 0, depth = 0;
-    if ((st = numbers(L, m, "size", 2, 0, 0, size, NULL)) || (st = number(L, m, "spp", 1, 65536, 0, &spp)) ||
-        (st = number(L, m, "max_depth", 1, 64, 0, &depth)))
+    if ((st = numbers(L, m, "size", 2, 0, 0, size, NULL)) || (st = number(L, m, "spp", 1, RTRT_MAX_SPP, 0, &spp)) ||
+        (st = number(L, m, "max_depth", 1, RTRT_MAX_DEPTH, 0, &depth)))
         return st;
-    if (get(L, m, "size", NULL) && !(size[0] >= 1 && size[0] <= 32768 && size[1] >= 1 && size[1] <= 32768 &&
-                                     size[0] == floor(size[0]) && size[1] == floor(size[1])))
-        return fail(L, get(L, m, "size", NULL), "'size': expected two whole numbers in 1..32768");
+    if (get(L, m, "size", NULL) &&
+        !(size[0] >= 1 && size[0] <= RTRT_MAX_IMAGE_SIDE && size[1] >= 1 && size[1] <= RTRT_MAX_IMAGE_SIDE &&
+          size[0] == floor(size[0]) && size[1] == floor(size[1])))
+        return fail(L, get(L, m, "size", NULL), "'size': expected two whole numbers in 1..%d", RTRT_MAX_IMAGE_SIDE);
     L->set->width = (int)size[0];
     L->set->height = (int)size[1];
     L->set->spp = (int)spp;
@@ -287,7 +160,9 @@ static rtrt_status load_ambient(loader *L, yaml_node_t *m)
 {
     static const char *const keys[] = {"sky", "ground", "up", NULL};
     if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'ambient': expected an object");
-    rtrt_ambient a = {{0.2f, 0.2f, 0.22f}, {0.06f, 0.05f, 0.04f}, {0, 1, 0}};
+    /* a key the file leaves out keeps the library's value */
+    rtrt_ambient a;
+    rtrt_scene_get_ambient(L->scene, &a);
     rtrt_status st;
     if ((st = only_keys(L, m, "ambient", keys)) || (st = vec(L, m, "sky", 0, &a.sky)) ||
         (st = vec(L, m, "ground", 0, &a.ground)) || (st = vec(L, m, "up", 0, &a.up)))
@@ -309,127 +184,164 @@ static rtrt_status texture_of(loader *L, yaml_node_t *m, const char *key, uint32
     return fail(L, get(L, m, key, NULL), "unknown texture '%s'", name);
 }
 
-static rtrt_status load_textures(loader *L, yaml_node_t *m)
+/* One [r, g, b] array node; `shape` is the message when n is not one. */
+static rtrt_status rgb_node(loader *L, yaml_node_t *n, const char *key, const char *shape, rtrt_vec3 *out)
+{
+    if (n->type != YAML_SEQUENCE_NODE || n->data.sequence.items.top - n->data.sequence.items.start != 3)
+        return fail(L, n, "%s", shape);
+    double c[3];
+    for (int j = 0; j < 3; j++) {
+        rtrt_status st = to_number(L, node(L, n->data.sequence.items.start[j]), key, &c[j]);
+        if (st) return st;
+    }
+    *out = (rtrt_vec3){(float)c[0], (float)c[1], (float)c[2]};
+    return RTRT_OK;
+}
+
+/* A procedural texture's two colours, "colors": [[r, g, b], [r, g, b]]. */
+static rtrt_status texture_colors(loader *L, yaml_node_t *v, rtrt_texture_desc *d)
+{
+    static const char shape[] = "'colors': expected two [r, g, b]";
+    yaml_node_t *cols = get(L, v, "colors", NULL);
+    if (!cols) return RTRT_OK;
+    if (cols->type != YAML_SEQUENCE_NODE || cols->data.sequence.items.top - cols->data.sequence.items.start != 2)
+        return fail(L, cols, shape);
+    rtrt_status st = rgb_node(L, node(L, cols->data.sequence.items.start[0]), "colors", shape, &d->a);
+    if (!st) st = rgb_node(L, node(L, cols->data.sequence.items.start[1]), "colors", shape, &d->b);
+    return st;
+}
+
+/* The kind a texture's "type" names; an image's file is resolved into path. */
+static rtrt_status texture_kind(loader *L, yaml_node_t *v, const char *name, const char *type, const char *file,
+                                char *path, size_t size, rtrt_texture_desc *d)
+{
+    if (strcmp(type, "image") == 0) {
+        if (!file) return fail(L, v, "texture '%s': an image needs 'file'", name);
+        resolve(L, file, path, size);
+        d->kind = RTRT_TEXTURE_IMAGE;
+        d->path = path;
+    } else if (strcmp(type, "checker") == 0) {
+        d->kind = RTRT_TEXTURE_CHECKER;
+    } else if (strcmp(type, "noise") == 0) {
+        d->kind = RTRT_TEXTURE_NOISE;
+    } else if (strcmp(type, "marble") == 0) {
+        d->kind = RTRT_TEXTURE_MARBLE;
+    } else {
+        return fail(L, get(L, v, "type", NULL), "texture '%s': unknown type '%s' (image, checker, noise, marble)", name,
+                    type);
+    }
+    return RTRT_OK;
+}
+
+/* Texture `name` (key node k) described by object v. */
+static rtrt_status load_texture(loader *L, yaml_node_t *k, yaml_node_t *v, const char *name)
 {
     static const char *const keys[] = {"type", "file", "wrap", "colors", "scale", NULL};
+    if (v->type != YAML_MAPPING_NODE) return fail(L, v, "texture '%s': expected an object", name);
+    if (L->tex_named == MAX_NAMED || strlen(name) >= sizeof L->tex_names[0])
+        return fail(L, k, "too many textures, or name '%s' too long", name);
+    char what[96];
+    snprintf(what, sizeof what, "texture '%s'", name);
+    const char *type = NULL, *file = NULL, *wrap = "repeat";
+    double scale = 1;
+    rtrt_texture_desc d = {RTRT_TEXTURE_IMAGE, NULL, 0, {0.9f, 0.9f, 0.9f}, {0.1f, 0.1f, 0.1f}, 0};
+    char path[2 * PATH_MAX];
+    rtrt_status st;
+    if ((st = only_keys(L, v, what, keys)) || (st = string(L, v, "type", 1, &type)) ||
+        (st = string(L, v, "file", 0, &file)) || (st = string(L, v, "wrap", 0, &wrap)) ||
+        (st = number(L, v, "scale", 1e-6, 1e6, 0, &scale)) || (st = texture_colors(L, v, &d)) ||
+        (st = texture_kind(L, v, name, type, file, path, sizeof path, &d)))
+        return st;
+    if (strcmp(wrap, "repeat") != 0 && strcmp(wrap, "clamp") != 0)
+        return fail(L, get(L, v, "wrap", NULL), "'wrap': repeat or clamp");
+    d.clamp = strcmp(wrap, "clamp") == 0;
+    d.scale = (float)scale;
+    if ((st = api(L, get(L, v, "file", NULL) ? get(L, v, "file", NULL) : v,
+                  rtrt_scene_add_texture(L->scene, &d, &L->tex_ids[L->tex_named]))))
+        return st;
+    snprintf(L->tex_names[L->tex_named++], sizeof L->tex_names[0], "%s", name);
+    return RTRT_OK;
+}
+
+static rtrt_status load_textures(loader *L, yaml_node_t *m)
+{
     if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'textures': expected an object of named textures");
     for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
-        yaml_node_t *k = node(L, p->key), *v = node(L, p->value);
+        yaml_node_t *k = node(L, p->key);
         const char *name = key_text(k);
         if (!name) return fail(L, k ? k : m, "a key must be a quoted string");
-        if (v->type != YAML_MAPPING_NODE) return fail(L, v, "texture '%s': expected an object", name);
-        if (L->tex_named == MAX_NAMED || strlen(name) >= sizeof L->tex_names[0])
-            return fail(L, k, "too many textures, or name '%s' too long", name);
-        char what[96];
-        snprintf(what, sizeof what, "texture '%s'", name);
-        const char *type = NULL, *file = NULL, *wrap = "repeat";
-        double scale = 1, colors[2][3] = {{0.9, 0.9, 0.9}, {0.1, 0.1, 0.1}};
-        rtrt_status st;
-        if ((st = only_keys(L, v, what, keys)) || (st = string(L, v, "type", 1, &type)) ||
-            (st = string(L, v, "file", 0, &file)) || (st = string(L, v, "wrap", 0, &wrap)) ||
-            (st = number(L, v, "scale", 1e-6, 1e6, 0, &scale)))
-            return st;
-        yaml_node_t *cols = get(L, v, "colors", NULL);
-        if (cols) {
-            if (cols->type != YAML_SEQUENCE_NODE || cols->data.sequence.items.top - cols->data.sequence.items.start != 2)
-                return fail(L, cols, "'colors': expected two [r, g, b]");
-            for (int c = 0; c < 2; c++) {
-                yaml_node_t *cn = node(L, cols->data.sequence.items.start[c]);
-                if (cn->type != YAML_SEQUENCE_NODE || cn->data.sequence.items.top - cn->data.sequence.items.start != 3)
-                    return fail(L, cn, "'colors': expected two [r, g, b]");
-                for (int j = 0; j < 3; j++)
-                    if ((st = to_number(L, node(L, cn->data.sequence.items.start[j]), "colors", &colors[c][j]))) return st;
-            }
-        }
-        rtrt_texture_desc d;
-        memset(&d, 0, sizeof d);
-        char path[2 * PATH_MAX];
-        if (strcmp(type, "image") == 0) {
-            if (!file) return fail(L, v, "texture '%s': an image needs 'file'", name);
-            resolve(L, file, path, sizeof path);
-            d.kind = RTRT_TEXTURE_IMAGE;
-            d.path = path;
-        } else if (strcmp(type, "checker") == 0) {
-            d.kind = RTRT_TEXTURE_CHECKER;
-        } else if (strcmp(type, "noise") == 0) {
-            d.kind = RTRT_TEXTURE_NOISE;
-        } else if (strcmp(type, "marble") == 0) {
-            d.kind = RTRT_TEXTURE_MARBLE;
-        } else {
-            return fail(L, get(L, v, "type", NULL), "texture '%s': unknown type '%s' (image, checker, noise, marble)", name,
-                        type);
-        }
-        if (strcmp(wrap, "repeat") != 0 && strcmp(wrap, "clamp") != 0)
-            return fail(L, get(L, v, "wrap", NULL), "'wrap': repeat or clamp");
-        d.clamp = strcmp(wrap, "clamp") == 0;
-        d.scale = (float)scale;
-        d.a = (rtrt_vec3){(float)colors[0][0], (float)colors[0][1], (float)colors[0][2]};
-        d.b = (rtrt_vec3){(float)colors[1][0], (float)colors[1][1], (float)colors[1][2]};
-        if ((st = api(L, get(L, v, "file", NULL) ? get(L, v, "file", NULL) : v,
-                      rtrt_scene_add_texture(L->scene, &d, &L->tex_ids[L->tex_named]))))
-            return st;
-        snprintf(L->tex_names[L->tex_named++], sizeof L->tex_names[0], "%s", name);
+        rtrt_status st = load_texture(L, k, node(L, p->value), name);
+        if (st) return st;
     }
+    return RTRT_OK;
+}
+/* The material kind a "type" names ("glass" is another name for dielectric). */
+static rtrt_status material_kind(loader *L, yaml_node_t *v, const char *name, const char *type,
+                                 rtrt_material_kind *kind)
+{
+    static const struct {
+        const char *type;
+        rtrt_material_kind kind;
+    } kinds[] = {{"diffuse", RTRT_MATERIAL_DIFFUSE},       {"phong", RTRT_MATERIAL_PHONG},
+                 {"metal", RTRT_MATERIAL_METAL},           {"dielectric", RTRT_MATERIAL_DIELECTRIC},
+                 {"glass", RTRT_MATERIAL_DIELECTRIC},      {"polished", RTRT_MATERIAL_POLISHED},
+                 {"emissive", RTRT_MATERIAL_EMISSIVE}};
+    for (size_t i = 0; i < sizeof kinds / sizeof kinds[0]; i++)
+        if (strcmp(type, kinds[i].type) == 0) {
+            *kind = kinds[i].kind;
+            return RTRT_OK;
+        }
+    return fail(L, get(L, v, "type", NULL),
+                "material '%s': unknown type '%s' (diffuse, phong, metal, dielectric, polished, emissive)", name, type);
+}
+
+/* Material `name` (key node k) described by object v. */
+static rtrt_status load_material(loader *L, yaml_node_t *k, yaml_node_t *v, const char *name)
+{
+    static const char *const keys[] = {"type",      "color", "specular", "shininess",  "ior",
+                                       "absorb",    "roughness", "texture", "bump", "bump_scale", NULL};
+    if (v->type != YAML_MAPPING_NODE) return fail(L, v, "material '%s': expected an object", name);
+    if (L->named == MAX_NAMED) return fail(L, k, "more than %d materials", MAX_NAMED);
+    if (strlen(name) >= sizeof L->names[0]) return fail(L, k, "material name '%s' is too long", name);
+    for (int i = 0; i < L->named; i++)
+        if (strcmp(L->names[i], name) == 0) return fail(L, k, "material '%s' is defined twice", name);
+    rtrt_status st;
+    const char *type = "diffuse";
+    rtrt_material mat = {RTRT_MATERIAL_DIFFUSE, {0.7f, 0.7f, 0.7f}, {0, 0, 0}, 32};
+    double shin = 32, ior = 1.5, rough = 0, bump_scale = 1;
+    char what[96];
+    snprintf(what, sizeof what, "material '%s'", name);
+    if ((st = only_keys(L, v, what, keys)) || (st = string(L, v, "type", 0, &type)) ||
+        (st = vec(L, v, "color", 0, &mat.color)) || (st = vec(L, v, "specular", 0, &mat.specular)) ||
+        (st = number(L, v, "shininess", 1, 100000, 0, &shin)) || (st = number(L, v, "ior", 1, 10, 0, &ior)) ||
+        (st = vec(L, v, "absorb", 0, &mat.absorb)) || (st = number(L, v, "roughness", 0, 1, 0, &rough)) ||
+        (st = texture_of(L, v, "texture", &mat.texture)) || (st = texture_of(L, v, "bump", &mat.bump)) ||
+        (st = number(L, v, "bump_scale", -100, 100, 0, &bump_scale)))
+        return st;
+    mat.ior = (float)ior;
+    mat.roughness = (float)rough;
+    mat.bump_scale = (float)bump_scale;
+    if (mat.absorb.x < 0 || mat.absorb.y < 0 || mat.absorb.z < 0)
+        return fail(L, get(L, v, "absorb", NULL), "material '%s': 'absorb' must not be negative", name);
+    if ((st = material_kind(L, v, name, type, &mat.kind))) return st;
+    mat.shininess = (float)shin;
+    if ((st = api(L, v, rtrt_scene_add_material(L->scene, &mat, &L->ids[L->named])))) return st;
+    snprintf(L->names[L->named++], sizeof L->names[0], "%s", name);
     return RTRT_OK;
 }
 
 static rtrt_status load_materials(loader *L, yaml_node_t *m)
 {
-    static const char *const keys[] = {"type",      "color", "specular", "shininess",  "ior",
-                                       "absorb",    "roughness", "texture", "bump", "bump_scale", NULL};
     if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'materials': expected an object of named materials");
     for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
-        yaml_node_t *k = node(L, p->key), *v = node(L, p->value);
+        yaml_node_t *k = node(L, p->key);
         const char *name = key_text(k);
         if (!name) return fail(L, k ? k : m, "a key must be a quoted string");
-        if (v->type != YAML_MAPPING_NODE) return fail(L, v, "material '%s': expected an object", name);
-        if (L->named == MAX_NAMED) return fail(L, k, "more than %d materials", MAX_NAMED);
-        if (strlen(name) >= sizeof L->names[0]) return fail(L, k, "material name '%s' is too long", name);
-        for (int i = 0; i < L->named; i++)
-            if (strcmp(L->names[i], name) == 0) return fail(L, k, "material '%s' is defined twice", name);
-        rtrt_status st;
-        const char *type = "diffuse";
-        rtrt_material mat = {RTRT_MATERIAL_DIFFUSE, {0.7f, 0.7f, 0.7f}, {0, 0, 0}, 32};
-        double shin = 32, ior = 1.5, rough = 0;
-        char what[96];
-        snprintf(what, sizeof what, "material '%s'", name);
-        if ((st = only_keys(L, v, what, keys)) || (st = string(L, v, "type", 0, &type)) ||
-            (st = vec(L, v, "color", 0, &mat.color)) || (st = vec(L, v, "specular", 0, &mat.specular)) ||
-            (st = number(L, v, "shininess", 1, 100000, 0, &shin)) || (st = number(L, v, "ior", 1, 10, 0, &ior)) ||
-            (st = vec(L, v, "absorb", 0, &mat.absorb)) || (st = number(L, v, "roughness", 0, 1, 0, &rough)))
-            return st;
-        mat.ior = (float)ior;
-        mat.roughness = (float)rough;
-        double bump_scale = 1;
-        if ((st = texture_of(L, v, "texture", &mat.texture)) || (st = texture_of(L, v, "bump", &mat.bump)) ||
-            (st = number(L, v, "bump_scale", -100, 100, 0, &bump_scale)))
-            return st;
-        mat.bump_scale = (float)bump_scale;
-        if (mat.absorb.x < 0 || mat.absorb.y < 0 || mat.absorb.z < 0)
-            return fail(L, get(L, v, "absorb", NULL), "material '%s': 'absorb' must not be negative", name);
-        if (strcmp(type, "diffuse") == 0)
-            mat.kind = RTRT_MATERIAL_DIFFUSE;
-        else if (strcmp(type, "phong") == 0)
-            mat.kind = RTRT_MATERIAL_PHONG;
-        else if (strcmp(type, "metal") == 0)
-            mat.kind = RTRT_MATERIAL_METAL;
-        else if (strcmp(type, "dielectric") == 0 || strcmp(type, "glass") == 0)
-            mat.kind = RTRT_MATERIAL_DIELECTRIC;
-        else if (strcmp(type, "polished") == 0)
-            mat.kind = RTRT_MATERIAL_POLISHED;
-        else if (strcmp(type, "emissive") == 0)
-            mat.kind = RTRT_MATERIAL_EMISSIVE;
-        else
-            return fail(L, get(L, v, "type", NULL),
-                        "material '%s': unknown type '%s' (diffuse, phong, metal, dielectric, polished, emissive)", name,
-                        type);
-        mat.shininess = (float)shin;
-        if ((st = api(L, v, rtrt_scene_add_material(L->scene, &mat, &L->ids[L->named])))) return st;
-        snprintf(L->names[L->named++], sizeof L->names[0], "%s", name);
+        rtrt_status st = load_material(L, k, node(L, p->value), name);
+        if (st) return st;
     }
     return RTRT_OK;
 }
-
 static rtrt_status material_of(loader *L, yaml_node_t *obj, uint32_t *out, int optional)
 {
     const char *name = NULL;
@@ -456,52 +368,73 @@ static rtrt_status material_of(loader *L, yaml_node_t *obj, uint32_t *out, int o
     return fail(L, get(L, obj, "material", NULL), "unknown material '%s'", name);
 }
 
-static rtrt_status load_lights(loader *L, yaml_node_t *seq)
+/* A spot light's cone: position, direction, half-angle and soft edge. */
+static rtrt_status light_spot(loader *L, yaml_node_t *m, rtrt_light *l)
 {
-    static const char *const keys[] = {"type", "position", "direction", "color", "angle", "soft",
-                                       "radius", "edge1", "edge2", "samples", NULL};
-    if (seq->type != YAML_SEQUENCE_NODE) return fail(L, seq, "'lights': expected an array");
-    for (yaml_node_item_t *it = seq->data.sequence.items.start; it < seq->data.sequence.items.top; it++) {
-        yaml_node_t *m = node(L, *it);
-        if (m->type != YAML_MAPPING_NODE) return fail(L, m, "light: expected an object");
-        rtrt_status st;
-        const char *type = NULL;
-        rtrt_light l = {RTRT_LIGHT_POINT, {0, 0, 0}, {0, -1, 0}, {1, 1, 1}};
-        if ((st = only_keys(L, m, "light", keys)) || (st = string(L, m, "type", 1, &type)) ||
-            (st = vec(L, m, "color", 0, &l.color)))
-            return st;
-        if (strcmp(type, "point") == 0) {
-            if ((st = vec(L, m, "position", 1, &l.position))) return st;
-        } else if (strcmp(type, "directional") == 0) {
-            l.kind = RTRT_LIGHT_DIRECTIONAL;
-            if ((st = vec(L, m, "direction", 1, &l.direction))) return st;
-        } else if (strcmp(type, "spot") == 0) {
-            double angle = 30, soft = 5;
-            l.kind = RTRT_LIGHT_SPOT;
-            if ((st = vec(L, m, "position", 1, &l.position)) || (st = vec(L, m, "direction", 1, &l.direction)) ||
-                (st = number(L, m, "angle", 0.1, 89.9, 0, &angle)) || (st = number(L, m, "soft", 0.01, 89.9, 0, &soft)))
-                return st;
-            l.spot_angle = (float)angle;
-            l.spot_soft = (float)soft;
-        } else if (strcmp(type, "sphere") == 0 || strcmp(type, "rect") == 0) {
-            double radius = 0, samples = 4;
-            l.kind = type[0] == 's' ? RTRT_LIGHT_SPHERE : RTRT_LIGHT_RECT;
-            if ((st = vec(L, m, "position", 1, &l.position)) || (st = number(L, m, "samples", 1, 1024, 0, &samples)))
-                return st;
-            if (l.kind == RTRT_LIGHT_SPHERE && (st = number(L, m, "radius", 1e-6, 1e6, 1, &radius))) return st;
-            if (l.kind == RTRT_LIGHT_RECT && ((st = vec(L, m, "edge1", 1, &l.edge1)) || (st = vec(L, m, "edge2", 1, &l.edge2))))
-                return st;
-            l.radius = (float)radius;
-            l.samples = (int)samples;
-        } else {
-            return fail(L, get(L, m, "type", NULL), "light: unknown type '%s' (point, directional, spot, sphere, rect)",
-                        type);
-        }
-        if ((st = api(L, m, rtrt_scene_add_light(L->scene, &l)))) return st;
-    }
+    double angle = 30, soft = 5;
+    rtrt_status st;
+    l->kind = RTRT_LIGHT_SPOT;
+    if ((st = vec(L, m, "position", 1, &l->position)) || (st = vec(L, m, "direction", 1, &l->direction)) ||
+        (st = number(L, m, "angle", 0.1, 89.9, 0, &angle)) || (st = number(L, m, "soft", 0.01, 89.9, 0, &soft)))
+        return st;
+    l->spot_angle = (float)angle;
+    l->spot_soft = (float)soft;
     return RTRT_OK;
 }
 
+/* An area light (kind sphere or rect): its shape and shadow rays. */
+static rtrt_status light_area(loader *L, yaml_node_t *m, rtrt_light_kind kind, rtrt_light *l)
+{
+    double radius = 0, samples = 4;
+    rtrt_status st;
+    l->kind = kind;
+    if ((st = vec(L, m, "position", 1, &l->position)) ||
+        (st = number(L, m, "samples", 1, RTRT_MAX_LIGHT_SAMPLES, 0, &samples)))
+        return st;
+    if (kind == RTRT_LIGHT_SPHERE && (st = number(L, m, "radius", 1e-6, 1e6, 1, &radius))) return st;
+    if (kind == RTRT_LIGHT_RECT && ((st = vec(L, m, "edge1", 1, &l->edge1)) || (st = vec(L, m, "edge2", 1, &l->edge2))))
+        return st;
+    l->radius = (float)radius;
+    l->samples = (int)samples;
+    return RTRT_OK;
+}
+
+static rtrt_status load_light(loader *L, yaml_node_t *m)
+{
+    static const char *const keys[] = {"type", "position", "direction", "color", "angle", "soft",
+                                       "radius", "edge1", "edge2", "samples", NULL};
+    if (m->type != YAML_MAPPING_NODE) return fail(L, m, "light: expected an object");
+    rtrt_status st;
+    const char *type = NULL;
+    rtrt_light l = {RTRT_LIGHT_POINT, {0, 0, 0}, {0, -1, 0}, {1, 1, 1}};
+    if ((st = only_keys(L, m, "light", keys)) || (st = string(L, m, "type", 1, &type)) ||
+        (st = vec(L, m, "color", 0, &l.color)))
+        return st;
+    if (strcmp(type, "point") == 0) {
+        st = vec(L, m, "position", 1, &l.position);
+    } else if (strcmp(type, "directional") == 0) {
+        l.kind = RTRT_LIGHT_DIRECTIONAL;
+        st = vec(L, m, "direction", 1, &l.direction);
+    } else if (strcmp(type, "spot") == 0) {
+        st = light_spot(L, m, &l);
+    } else if (strcmp(type, "sphere") == 0 || strcmp(type, "rect") == 0) {
+        st = light_area(L, m, type[0] == 's' ? RTRT_LIGHT_SPHERE : RTRT_LIGHT_RECT, &l);
+    } else {
+        return fail(L, get(L, m, "type", NULL), "light: unknown type '%s' (point, directional, spot, sphere, rect)",
+                    type);
+    }
+    return st ? st : api(L, m, rtrt_scene_add_light(L->scene, &l));
+}
+
+static rtrt_status load_lights(loader *L, yaml_node_t *seq)
+{
+    if (seq->type != YAML_SEQUENCE_NODE) return fail(L, seq, "'lights': expected an array");
+    for (yaml_node_item_t *it = seq->data.sequence.items.start; it < seq->data.sequence.items.top; it++) {
+        rtrt_status st = load_light(L, node(L, *it));
+        if (st) return st;
+    }
+    return RTRT_OK;
+}
 /* translate, rotate (degrees about x, then y, then z), scale, or matrix. */
 static rtrt_status load_transform(loader *L, yaml_node_t *m, float out[16])
 {
@@ -544,107 +477,136 @@ static rtrt_status load_transform(loader *L, yaml_node_t *m, float out[16])
     return RTRT_OK;
 }
 
-static rtrt_status load_volume(loader *L, yaml_node_t *m)
+/* A raw volume: the object gives dims, voxel type, byte order, header size. */
+static rtrt_status volume_raw(loader *L, yaml_node_t *m, const char *path, const char *vtype, const char *endian,
+                              int no_bricking, rtrt_volume **v)
 {
-    static const char *const keys[] = {"type", "file", "dims", "voxel_type", "spacing", "endian", "header", "origin",
-                                       "iso", "iso_color", "iso_opacity", "mip", "window", "clip", "no_bricking", NULL};
+    double dims[3], sp[3] = {1, 1, 1}, header = 0;
+    rtrt_volume_desc d;
+    memset(&d, 0, sizeof d);
     rtrt_status st;
-    const char *file = NULL, *vtype = "u8", *endian = "little";
-    if ((st = only_keys(L, m, "volume", keys)) || (st = string(L, m, "file", 1, &file)) ||
-        (st = string(L, m, "voxel_type", 0, &vtype)) || (st = string(L, m, "endian", 0, &endian)))
+    if ((st = numbers(L, m, "dims", 3, 0, 1, dims, NULL)) || (st = numbers(L, m, "spacing", 3, 0, 0, sp, NULL)) ||
+        (st = number(L, m, "header", 0, 1e15, 0, &header)))
         return st;
-    char path[2 * PATH_MAX];
-    resolve(L, file, path, sizeof path);
-    int no_bricking = 0, mip = 0;
-    if ((st = boolean(L, m, "no_bricking", &no_bricking)) || (st = boolean(L, m, "mip", &mip))) return st;
-    rtrt_volume *v = NULL;
-    if (get(L, m, "dims", NULL)) {
-        double dims[3], sp[3] = {1, 1, 1}, header = 0;
-        rtrt_volume_desc d;
-        memset(&d, 0, sizeof d);
-        if ((st = numbers(L, m, "dims", 3, 0, 1, dims, NULL)) || (st = numbers(L, m, "spacing", 3, 0, 0, sp, NULL)) ||
-            (st = number(L, m, "header", 0, 1e15, 0, &header)))
-            return st;
-        if (rtrt_voxel_type_parse(vtype, &d.type))
-            return fail(L, get(L, m, "voxel_type", NULL), "unknown voxel_type '%s' (u8, i8, u16, i16, f32)", vtype);
-        if (strcmp(endian, "little") != 0 && strcmp(endian, "big") != 0)
-            return fail(L, get(L, m, "endian", NULL), "'endian': little or big");
-        for (int a = 0; a < 3; a++) {
-            if (!(dims[a] >= 2 && dims[a] <= 65536 && dims[a] == floor(dims[a])))
-                return fail(L, get(L, m, "dims", NULL), "'dims': whole numbers in 2..65536");
-            if (!(sp[a] > 0)) return fail(L, get(L, m, "spacing", NULL), "'spacing' must be positive");
-            d.dims[a] = (int)dims[a];
-            d.spacing[a] = (float)sp[a];
-        }
-        d.big_endian = strcmp(endian, "big") == 0;
-        d.no_bricking = no_bricking;
-        d.header_bytes = (size_t)header;
-        st = rtrt_volume_load_raw(L->ctx, path, &d, &v);
-    } else {
-        if (get(L, m, "voxel_type", NULL) || get(L, m, "endian", NULL) || get(L, m, "header", NULL))
-            return fail(L, m, "'voxel_type', 'endian' and 'header' describe raw volumes (with 'dims'); %s has its own", file);
-        double sp[3] = {0, 0, 0};
-        if ((st = numbers(L, m, "spacing", 3, 0, 0, sp, NULL))) return st;
-        if (get(L, m, "spacing", NULL) && !(sp[0] > 0 && sp[1] > 0 && sp[2] > 0))
-            return fail(L, get(L, m, "spacing", NULL), "'spacing' must be positive");
-        st = rtrt_volume_load(L->ctx, path, no_bricking, &v);
-        /* the scene owns this volume: its world size may be set here (a head in metres, say) */
-        if (!st && sp[0] > 0) v->spacing = v3((float)sp[0], (float)sp[1], (float)sp[2]);
+    if (rtrt_voxel_type_parse(vtype, &d.type))
+        return fail(L, get(L, m, "voxel_type", NULL), "unknown voxel_type '%s' (u8, i8, u16, i16, f32)", vtype);
+    if (strcmp(endian, "little") != 0 && strcmp(endian, "big") != 0)
+        return fail(L, get(L, m, "endian", NULL), "'endian': little or big");
+    for (int a = 0; a < 3; a++) {
+        if (!(dims[a] >= RTRT_MIN_VOLUME_SIDE && dims[a] <= RTRT_MAX_VOLUME_SIDE && dims[a] == floor(dims[a])))
+            return fail(L, get(L, m, "dims", NULL), "'dims': whole numbers in %d..%d", RTRT_MIN_VOLUME_SIDE,
+                        RTRT_MAX_VOLUME_SIDE);
+        if (!(sp[a] > 0)) return fail(L, get(L, m, "spacing", NULL), "'spacing' must be positive");
+        d.dims[a] = (int)dims[a];
+        d.spacing[a] = (float)sp[a];
     }
-    if (st) return api(L, get(L, m, "file", NULL), st);
-    if (scene_reserve_owned(L->scene)) {
-        rtrt_volume_destroy(v);
-        return ctx_fail(L->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+    d.big_endian = strcmp(endian, "big") == 0;
+    d.no_bricking = no_bricking;
+    d.header_bytes = (size_t)header;
+    return api(L, get(L, m, "file", NULL), rtrt_volume_load_raw(L->ctx, path, &d, v));
+}
+
+/* A NIfTI or NRRD file, which knows its own layout; "spacing" (a head in
+ * metres, say) replaces the file's. */
+static rtrt_status volume_file(loader *L, yaml_node_t *m, const char *file, const char *path, int no_bricking,
+                               rtrt_volume **v)
+{
+    if (get(L, m, "voxel_type", NULL) || get(L, m, "endian", NULL) || get(L, m, "header", NULL))
+        return fail(L, m, "'voxel_type', 'endian' and 'header' describe raw volumes (with 'dims'); %s has its own", file);
+    double sp[3] = {0, 0, 0};
+    rtrt_status st = numbers(L, m, "spacing", 3, 0, 0, sp, NULL);
+    if (st) return st;
+    if (get(L, m, "spacing", NULL) && !(sp[0] > 0 && sp[1] > 0 && sp[2] > 0))
+        return fail(L, get(L, m, "spacing", NULL), "'spacing' must be positive");
+    /* the reader is chosen where the tool and rtrt_volume_load choose it; a
+     * raw file is told what a scene file needs (rtrt_volume_load would name
+     * the tool's options) */
+    if (rtrt_file_kind_of(path) == RTRT_FILE_RAW_VOLUME)
+        return fail(L, get(L, m, "file", NULL), "%s: a raw volume needs 'dims' (and 'voxel_type' unless u8)", file);
+    if ((st = api(L, get(L, m, "file", NULL), rtrt_volume_load(L->ctx, path, no_bricking, v)))) return st;
+    const float spacing[3] = {(float)sp[0], (float)sp[1], (float)sp[2]};
+    if (sp[0] > 0 && (st = api(L, get(L, m, "spacing", NULL), rtrt_volume_set_spacing(L->ctx, *v, spacing)))) {
+        rtrt_volume_destroy(*v);
+        *v = NULL;
     }
-    L->scene->owned_volumes[L->scene->owned_volumes_count++] = v;
-    float vmin, vmax;
-    rtrt_volume_info(v, NULL, &vmin, &vmax, NULL);
-    rtrt_volume_style vs;
-    memset(&vs, 0, sizeof vs);
-    vs.mode = mip ? RTRT_VOLUME_MIP : RTRT_VOLUME_ISOSURFACE;
-    double iso[RTRT_MAX_ISOVALUES], op[RTRT_MAX_ISOVALUES], win[2] = {vmin, vmax}, clip[6];
+    return st;
+}
+
+/* "iso_color": one [r, g, b] for each of the first isovalues. */
+static rtrt_status volume_iso_colors(loader *L, yaml_node_t *m, int n_iso, rtrt_volume_style *vs)
+{
+    static const char shape[] = "'iso_color': one [r, g, b] per isovalue";
+    yaml_node_t *cols = get(L, m, "iso_color", NULL);
+    if (!cols) return RTRT_OK;
+    if (cols->type != YAML_SEQUENCE_NODE) return fail(L, cols, "'iso_color': expected an array of [r, g, b]");
+    int k = 0;
+    for (yaml_node_item_t *it = cols->data.sequence.items.start; it < cols->data.sequence.items.top; it++, k++) {
+        yaml_node_t *c = node(L, *it);
+        if (k >= n_iso) return fail(L, c, shape);
+        rtrt_status st = rgb_node(L, c, "iso_color", shape, &vs->iso_color[k]);
+        if (st) return st;
+    }
+    return RTRT_OK;
+}
+
+/* How volume v is shown: rtrt_volume_style_default(v) (the palette, the MIP
+ * window the tool uses), with what the object gives in place of it. */
+static rtrt_status volume_style(loader *L, yaml_node_t *m, const rtrt_volume *v, int mip, rtrt_volume_style *vs)
+{
+    *vs = rtrt_volume_style_default(v);
+    if (mip) vs->mode = RTRT_VOLUME_MIP;
+    double iso[RTRT_MAX_ISOVALUES], op[RTRT_MAX_ISOVALUES], win[2] = {vs->window_lo, vs->window_hi}, clip[6];
     int n_iso = 0, n_op = 0;
+    rtrt_status st;
     if ((st = numbers(L, m, "iso", 1, RTRT_MAX_ISOVALUES, 0, iso, &n_iso)) ||
         (st = numbers(L, m, "iso_opacity", 1, RTRT_MAX_ISOVALUES, 0, op, &n_op)) ||
         (st = numbers(L, m, "window", 2, 0, 0, win, NULL)))
         return st;
     if (mip && n_iso) return fail(L, get(L, m, "iso", NULL), "'iso' and 'mip' exclude each other");
     if (!mip && !n_iso) return fail(L, m, "a volume needs 'iso' (or \"mip\": true)");
-    vs.iso_count = n_iso;
-    for (int i = 0; i < n_iso; i++) {
-        vs.iso[i] = (float)iso[i];
-        vs.iso_opacity[i] = i < n_op ? (float)op[i] : 1.0f;
-        vs.iso_color[i] = (rtrt_vec3){0.9f, 0.72f, 0.6f};
-    }
-    yaml_node_t *cols = get(L, m, "iso_color", NULL);
-    if (cols) {
-        if (cols->type != YAML_SEQUENCE_NODE) return fail(L, cols, "'iso_color': expected an array of [r, g, b]");
-        int k = 0;
-        for (yaml_node_item_t *it = cols->data.sequence.items.start; it < cols->data.sequence.items.top; it++, k++) {
-            yaml_node_t *c = node(L, *it);
-            if (k >= n_iso || c->type != YAML_SEQUENCE_NODE || c->data.sequence.items.top - c->data.sequence.items.start != 3)
-                return fail(L, c, "'iso_color': one [r, g, b] per isovalue");
-            double rgb[3];
-            for (int j = 0; j < 3; j++)
-                if ((st = to_number(L, node(L, c->data.sequence.items.start[j]), "iso_color", &rgb[j]))) return st;
-            vs.iso_color[k] = (rtrt_vec3){(float)rgb[0], (float)rgb[1], (float)rgb[2]};
-        }
-    }
-    vs.window_lo = (float)win[0];
-    vs.window_hi = (float)win[1];
-    if (!(vs.window_hi > vs.window_lo)) vs.window_hi = vs.window_lo + 1.0f;
+    if (n_iso) vs->iso_count = n_iso;
+    for (int i = 0; i < n_iso; i++) vs->iso[i] = (float)iso[i];
+    for (int i = 0; i < n_op && i < n_iso; i++) vs->iso_opacity[i] = (float)op[i];
+    if ((st = volume_iso_colors(L, m, n_iso, vs))) return st;
+    vs->window_lo = (float)win[0];
+    vs->window_hi = (float)win[1];
+    if (!(vs->window_hi > vs->window_lo)) vs->window_hi = vs->window_lo + 1.0f;
     if (get(L, m, "clip", NULL)) {
         if ((st = numbers(L, m, "clip", 6, 0, 1, clip, NULL))) return st;
-        vs.clip_enabled = 1;
-        vs.clip_lo = (rtrt_vec3){(float)clip[0], (float)clip[1], (float)clip[2]};
-        vs.clip_hi = (rtrt_vec3){(float)clip[3], (float)clip[4], (float)clip[5]};
+        vs->clip_enabled = 1;
+        vs->clip_lo = (rtrt_vec3){(float)clip[0], (float)clip[1], (float)clip[2]};
+        vs->clip_hi = (rtrt_vec3){(float)clip[3], (float)clip[4], (float)clip[5]};
     }
-    rtrt_vec3 origin = {0, 0, 0};
-    if ((st = vec(L, m, "origin", 0, &origin))) return st;
-    uint32_t id;
-    return api(L, m, rtrt_scene_add_volume(L->scene, v, origin, &vs, &id));
+    return RTRT_OK;
 }
 
+/* A volume object: raw when it gives "dims", else a file that knows its own
+ * layout. The scene adopts the volume (destroyed with it). */
+static rtrt_status load_volume(loader *L, yaml_node_t *m)
+{
+    static const char *const keys[] = {"type", "file", "dims", "voxel_type", "spacing", "endian", "header", "origin",
+                                       "iso", "iso_color", "iso_opacity", "mip", "window", "clip", "no_bricking", NULL};
+    rtrt_status st;
+    const char *file = NULL, *vtype = "u8", *endian = "little";
+    int no_bricking = 0, mip = 0;
+    if ((st = only_keys(L, m, "volume", keys)) || (st = string(L, m, "file", 1, &file)) ||
+        (st = string(L, m, "voxel_type", 0, &vtype)) || (st = string(L, m, "endian", 0, &endian)) ||
+        (st = boolean(L, m, "no_bricking", &no_bricking)) || (st = boolean(L, m, "mip", &mip)))
+        return st;
+    char path[2 * PATH_MAX];
+    resolve(L, file, path, sizeof path);
+    rtrt_volume *v = NULL;
+    st = get(L, m, "dims", NULL) ? volume_raw(L, m, path, vtype, endian, no_bricking, &v)
+                                 : volume_file(L, m, file, path, no_bricking, &v);
+    if (st) return st;
+    rtrt_volume_style vs;
+    rtrt_vec3 origin = {0, 0, 0};
+    uint32_t id;
+    if (!(st = volume_style(L, m, v, mip, &vs)) && !(st = vec(L, m, "origin", 0, &origin)))
+        st = api(L, m, rtrt_scene_adopt_volume(L->scene, v, origin, &vs, &id));
+    if (st) rtrt_volume_destroy(v); /* not adopted: still ours */
+    return st;
+}
 static rtrt_status load_object(loader *L, yaml_node_t *m)
 {
     if (m->type != YAML_MAPPING_NODE) return fail(L, m, "object: expected an object");
@@ -720,102 +682,27 @@ static rtrt_status load_object(loader *L, yaml_node_t *m)
     return fail(L, get(L, m, "type", NULL),
                 "unknown object type '%s' (sphere, plane, quad, box, disc, cylinder, mesh, volume)", type);
 }
-
-/* libyaml's scanner keeps a stack of possible simple keys that it walks on
- * every token, so its time grows with the square of the nesting depth (10^5
- * nested arrays take minutes). Its events come one at a time, so a first pass
- * over them stops at SCENE_MAX_DEPTH after a few hundred tokens, long before
- * that cost; flow brackets and block indentation count alike. A syntax error
- * here is left for the real load, which reports it with its place. */
-static rtrt_status check_depth(loader *L, const char *text, size_t len)
+/* The sections of the root object. Textures, then materials: later
+ * sections refer to them by name, wherever they stand in the file. */
+static rtrt_status load_sections(loader *L, yaml_node_t *root)
 {
-    /* JSON: one object first. This also keeps out YAML directives, whose
-     * duplicate check in libyaml is quadratic in their number. */
-    size_t i = 0, line = 1;
-    if (len >= 3 && memcmp(text, "\xef\xbb\xbf", 3) == 0) i = 3;
-    for (; i < len && (text[i] == ' ' || text[i] == '\t' || text[i] == '\r' || text[i] == '\n'); i++) line += text[i] == '\n';
-    if (i == len || text[i] != '{')
-        return ctx_fail(L->ctx, RTRT_ERR_PARSE, "%s:%zu: a scene file is one JSON object", L->path, line);
-    yaml_parser_t p;
-    if (!yaml_parser_initialize(&p)) return ctx_fail(L->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
-    yaml_parser_set_input_string(&p, (const unsigned char *)text, len);
-    rtrt_status st = RTRT_OK;
-    int depth = 0, done = 0;
-    while (!done && !st) {
-        yaml_event_t e;
-        if (!yaml_parser_parse(&p, &e)) break;
-        /* anchors, aliases and tags are YAML, not JSON; libyaml resolves
-         * each alias by a linear search of the anchors (10^5 of each take
-         * a minute), so they are refused before it builds the document */
-        const yaml_char_t *anchor = NULL, *tag = NULL;
-        if (e.type == YAML_SCALAR_EVENT) anchor = e.data.scalar.anchor, tag = e.data.scalar.tag;
-        if (e.type == YAML_SEQUENCE_START_EVENT) anchor = e.data.sequence_start.anchor, tag = e.data.sequence_start.tag;
-        if (e.type == YAML_MAPPING_START_EVENT) anchor = e.data.mapping_start.anchor, tag = e.data.mapping_start.tag;
-        if (e.type == YAML_ALIAS_EVENT || anchor || tag) {
-            st = ctx_fail(L->ctx, RTRT_ERR_PARSE, "%s:%zu: YAML anchors, aliases and tags are not JSON", L->path,
-                          e.start_mark.line + 1);
-            yaml_event_delete(&e);
-            break;
-        }
-        switch (e.type) {
-        case YAML_SEQUENCE_START_EVENT:
-        case YAML_MAPPING_START_EVENT:
-            if (++depth > SCENE_MAX_DEPTH)
-                st = ctx_fail(L->ctx, RTRT_ERR_PARSE, "%s:%zu: nested more than %d levels deep", L->path,
-                              e.start_mark.line + 1, SCENE_MAX_DEPTH);
-            break;
-        case YAML_SEQUENCE_END_EVENT:
-        case YAML_MAPPING_END_EVENT: depth--; break;
-        case YAML_DOCUMENT_END_EVENT: /* only the first document is loaded */
-        case YAML_STREAM_END_EVENT: done = 1; break;
-        default: break;
-        }
-        yaml_event_delete(&e);
-    }
-    yaml_parser_delete(&p);
+    static const char *const keys[] = {"camera", "render", "ambient", "textures", "materials", "lights", "objects", NULL};
+    static const struct {
+        const char *key;
+        rtrt_status (*load)(loader *L, yaml_node_t *n);
+    } sections[] = {{"textures", load_textures}, {"materials", load_materials}, {"camera", load_camera},
+                    {"render", load_render},     {"ambient", load_ambient},     {"lights", load_lights}};
+    rtrt_status st = only_keys(L, root, "the scene", keys);
+    yaml_node_t *n;
+    for (size_t i = 0; !st && i < sizeof sections / sizeof sections[0]; i++)
+        if ((n = get(L, root, sections[i].key, NULL))) st = sections[i].load(L, n);
+    if (st) return st;
+    n = get(L, root, "objects", NULL);
+    if (!n) return fail(L, root, "missing 'objects'");
+    if (n->type != YAML_SEQUENCE_NODE) return fail(L, n, "'objects': expected an array");
+    for (yaml_node_item_t *it = n->data.sequence.items.start; it < n->data.sequence.items.top && !st; it++)
+        st = load_object(L, node(L, *it));
     return st;
-}
-
-/* Reads the whole file, a regular file of at most SCENE_MAX_BYTES, and checks
- * its nesting before libyaml builds a document of it. */
-static rtrt_status read_scene_text(loader *L, char **out, size_t *len)
-{
-    const char *why = NULL;
-    unsigned long long size = 0;
-    int fd = io_open_regular(L->path, &why, &size);
-    if (fd < 0) return ctx_fail(L->ctx, RTRT_ERR_IO, "%s: cannot open: %s", L->path, why);
-    if (size > SCENE_MAX_BYTES) {
-        close(fd);
-        return ctx_fail(L->ctx, RTRT_ERR_PARSE, "%s: %llu bytes is too large for a scene file (at most %u)", L->path,
-                        size, SCENE_MAX_BYTES);
-    }
-    char *buf = mem_malloc((size_t)size + 1);
-    if (!buf) {
-        close(fd);
-        return ctx_fail(L->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
-    }
-    size_t got = 0;
-    while (got < size) {
-        ssize_t n = read(fd, buf + got, (size_t)size - got);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) break;
-        got += (size_t)n;
-    }
-    int err = errno;
-    close(fd);
-    if (got < size) {
-        mem_free(buf);
-        return ctx_fail(L->ctx, RTRT_ERR_IO, "%s: read error: %s", L->path, got ? "file shrank" : strerror(err));
-    }
-    buf[got] = '\0';
-    rtrt_status st = check_depth(L, buf, got);
-    if (st) {
-        mem_free(buf);
-        return st;
-    }
-    *out = buf;
-    *len = got;
-    return RTRT_OK;
 }
 
 rtrt_status rtrt_scene_load(rtrt_context *ctx, const char *path, rtrt_scene **out, rtrt_scene_settings *settings)
@@ -838,57 +725,12 @@ rtrt_status rtrt_scene_load_with(rtrt_context *ctx, const char *path, const rtrt
     L.set->shadows = -1;
     const char *slash = strrchr(path, '/');
     if (slash) snprintf(L.dir, sizeof L.dir, "%.*s", (int)(slash - path), path);
-    char *text = NULL;
-    size_t text_len = 0;
-    rtrt_status st = read_scene_text(&L, &text, &text_len);
+    yaml_node_t *root = NULL;
+    rtrt_status st = yr_load(&L.y, ctx, path, &root);
     if (st) return st;
-    yaml_parser_t parser;
-    if (!yaml_parser_initialize(&parser)) {
-        mem_free(text);
-        return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
-    }
-    yaml_parser_set_input_string(&parser, (const unsigned char *)text, text_len);
-    int ok = yaml_parser_load(&parser, &L.doc);
-    if (!ok) {
-        st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s:%zu:%zu: syntax error: %s", path, parser.problem_mark.line + 1,
-                                  parser.problem_mark.column + 1, parser.problem ? parser.problem : "unreadable");
-        yaml_parser_delete(&parser);
-        mem_free(text);
-        return st;
-    }
-    yaml_parser_delete(&parser);
-    mem_free(text);
-    yaml_node_t *root = yaml_document_get_root_node(&L.doc);
-    if (root && (st = check_keys(&L))) goto done;
-    if (!root || root->type != YAML_MAPPING_NODE) {
-        st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s:1: a scene file is one JSON object", path);
-        goto done;
-    }
-    if ((st = rtrt_scene_create(ctx, &L.scene))) goto done;
-    static const char *const keys[] = {"camera", "render", "ambient", "textures", "materials", "lights", "objects", NULL};
-    if ((st = only_keys(&L, root, "the scene", keys))) goto done;
-    yaml_node_t *n;
-    /* textures, then materials: later sections refer to them by name, wherever they stand */
-    if ((n = get(&L, root, "textures", NULL)) && (st = load_textures(&L, n))) goto done;
-    if ((n = get(&L, root, "materials", NULL)) && (st = load_materials(&L, n))) goto done;
-    if ((n = get(&L, root, "camera", NULL)) && (st = load_camera(&L, n))) goto done;
-    if ((n = get(&L, root, "render", NULL)) && (st = load_render(&L, n))) goto done;
-    if ((n = get(&L, root, "ambient", NULL)) && (st = load_ambient(&L, n))) goto done;
-    if ((n = get(&L, root, "lights", NULL)) && (st = load_lights(&L, n))) goto done;
-    n = get(&L, root, "objects", NULL);
-    if (!n) {
-        st = fail(&L, root, "missing 'objects'");
-        goto done;
-    }
-    if (n->type != YAML_SEQUENCE_NODE) {
-        st = fail(&L, n, "'objects': expected an array");
-        goto done;
-    }
-    for (yaml_node_item_t *it = n->data.sequence.items.start; it < n->data.sequence.items.top && !st; it++)
-        st = load_object(&L, node(&L, *it));
-    if (!st) st = api(&L, root, rtrt_scene_commit(L.scene));
-done:
-    yaml_document_delete(&L.doc);
+    if (!(st = rtrt_scene_create(ctx, &L.scene)) && !(st = load_sections(&L, root)))
+        st = api(&L, root, rtrt_scene_commit(L.scene));
+    yr_free(&L.y);
     if (st) {
         rtrt_scene_destroy(L.scene);
         return st;
