@@ -319,4 +319,99 @@ static void test_mesh_formats(void)
     rtrt_context_destroy(ctx);
 }
 
-TEST_MAIN({"full_scene", test_full_scene}, {"errors", test_errors}, {"mesh_formats", test_mesh_formats})
+/* Renders scene file `path` at 32 x 24 with its own camera into rgba;
+ * the scene's first volume style into *vs (when it has one). */
+static int render_file(rtrt_context *ctx, const char *path, uint8_t *rgba, rtrt_volume_style *vs)
+{
+    rtrt_scene *s = NULL;
+    rtrt_scene_settings set;
+    rtrt_status st = rtrt_scene_load(ctx, path, &s, &set);
+    CHECK(st == RTRT_OK, "%s: %s", path, rtrt_context_last_error(ctx));
+    if (st) return -1;
+    if (vs && rtrt_scene_volume_count(s) > 0) rtrt_scene_get_volume(s, 0, NULL, vs);
+    rtrt_renderer *r = NULL;
+    if ((st = rtrt_renderer_create(ctx, s, 32, 24, &r)) == RTRT_OK) {
+        rtrt_frame_desc f;
+        memset(&f, 0, sizeof f);
+        f.camera = set.camera;
+        st = rtrt_render_frame(r, &f);
+        if (!st) rtrt_renderer_read_rgba(r, rgba);
+        rtrt_renderer_destroy(r);
+    }
+    rtrt_scene_destroy(s);
+    CHECK(st == RTRT_OK, "%s: render: %s", path, rtrt_context_last_error(ctx));
+    return st ? -1 : 0;
+}
+
+/* What a scene file leaves out takes the library's defaults: a volume
+ * without iso_color shows the default palette (pixel for pixel the image of
+ * the same file giving the palette's colour, and not the image of the old
+ * scene-file colour), a MIP volume without a window gets the default
+ * window, and ambient keys left out keep the scene's default ambient. */
+static void test_library_defaults(void)
+{
+    static const rtrt_vec3 palette[RTRT_MAX_ISOVALUES] = RTRT_DEFAULT_ISO_COLORS;
+    mkdir("scene_case", 0755);
+    enum { N = 8 };
+    FILE *f = fopen("scene_case/ball.raw", "wb");
+    for (int z = 0; z < N; z++)
+        for (int y = 0; y < N; y++)
+            for (int x = 0; x < N; x++) {
+                float dx = x - 3.5f, dy = y - 3.5f, dz = z - 3.5f;
+                fputc(dx * dx + dy * dy + dz * dz < 9.0f ? 200 : 0, f);
+            }
+    fclose(f);
+    const char *head = "{\"camera\": {\"eye\": [3.5, 3.5, 16], \"look\": [3.5, 3.5, 3.5], \"fov\": 40},\n"
+                       " \"lights\": [{\"type\": \"point\", \"position\": [3.5, 12, 16]}],\n"
+                       " \"objects\": [{\"type\": \"volume\", \"file\": \"ball.raw\", \"dims\": [8, 8, 8], ";
+    const char *tails[] = {"\"iso\": [100.5, 150.5]}]}\n",
+                           "\"iso\": [100.5, 150.5], \"iso_color\": [[0.90, 0.70, 0.58]]}]}\n",
+                           "\"iso\": [100.5, 150.5], \"iso_color\": [[0.9, 0.72, 0.6]]}]}\n",
+                           "\"mip\": true}]}\n"};
+    rtrt_context *ctx = ctx_new();
+    uint8_t img[4][32 * 24 * 4];
+    rtrt_volume_style vs[4];
+    memset(vs, 0, sizeof vs);
+    int ok = 1;
+    for (int i = 0; i < 4; i++) {
+        char text[1024];
+        snprintf(text, sizeof text, "%s%s", head, tails[i]);
+        write_text("scene_case/defaults.json", text);
+        ok &= render_file(ctx, "scene_case/defaults.json", img[i], &vs[i]) == 0;
+    }
+    if (ok) {
+        CHECK(vs[0].iso_color[0].x == palette[0].x && vs[0].iso_color[0].y == palette[0].y &&
+                  vs[0].iso_color[0].z == palette[0].z && vs[0].iso_color[1].y == palette[1].y,
+              "no iso_color: %g %g %g, %g %g %g", vs[0].iso_color[0].x, vs[0].iso_color[0].y, vs[0].iso_color[0].z,
+              vs[0].iso_color[1].x, vs[0].iso_color[1].y, vs[0].iso_color[1].z);
+        CHECK(memcmp(img[0], img[1], sizeof img[0]) == 0, "no iso_color renders as the palette's first colour");
+        CHECK(memcmp(img[0], img[2], sizeof img[0]) != 0, "no iso_color is not the old scene-file colour");
+        /* the ball's middle: lit, warm, the palette's order of channels */
+        const uint8_t *c = img[0] + 4 * (12 * 32 + 16);
+        CHECK(c[0] > 60 && c[0] > c[1] && c[1] > c[2], "centre pixel %d %d %d", c[0], c[1], c[2]);
+        /* the default window shows the bottom 5 % of the range (0..200) black */
+        CHECK(vs[3].mode == RTRT_VOLUME_MIP && vs[3].window_lo == 10.0f && vs[3].window_hi == 200.0f,
+              "MIP window %g..%g", vs[3].window_lo, vs[3].window_hi);
+    }
+    /* ambient: only ground given */
+    rtrt_scene *fresh, *s = NULL;
+    rtrt_ambient lib, got;
+    rtrt_scene_create(ctx, &fresh);
+    rtrt_scene_get_ambient(fresh, &lib);
+    rtrt_scene_destroy(fresh);
+    write_text("scene_case/ambient.json", "{\"ambient\": {\"ground\": [0.1, 0.05, 0.02]},\n"
+                                          " \"objects\": [{\"type\": \"sphere\", \"center\": [0, 0, 0], \"radius\": 1}]}\n");
+    CHECK(rtrt_scene_load(ctx, "scene_case/ambient.json", &s, NULL) == RTRT_OK, "ambient: %s", rtrt_context_last_error(ctx));
+    if (s) {
+        rtrt_scene_get_ambient(s, &got);
+        CHECK(got.sky.x == lib.sky.x && got.sky.y == lib.sky.y && got.sky.z == lib.sky.z && got.up.y == lib.up.y &&
+                  got.ground.x == 0.1f && got.ground.z == 0.02f,
+              "ambient sky %g %g %g (library %g %g %g), ground %g", got.sky.x, got.sky.y, got.sky.z, lib.sky.x, lib.sky.y,
+              lib.sky.z, got.ground.x);
+        rtrt_scene_destroy(s);
+    }
+    rtrt_context_destroy(ctx);
+}
+
+TEST_MAIN({"full_scene", test_full_scene}, {"errors", test_errors}, {"mesh_formats", test_mesh_formats},
+          {"library_defaults", test_library_defaults})

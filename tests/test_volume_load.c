@@ -290,5 +290,69 @@ static void test_malformed(void)
     rtrt_context_destroy(ctx);
 }
 
+/* rtrt_file_kind_of decides the reader, ignoring case: a NIfTI and a NRRD
+ * named in capitals load, as does a scene file's volume of that name (with
+ * the spacing the scene gives); a raw file there without dims is told what
+ * a scene file needs. */
+static void test_file_kinds(void)
+{
+    static const struct {
+        const char *name;
+        rtrt_file_kind kind;
+    } names[] = {{"a.NII", RTRT_FILE_NIFTI}, {"a.Nii.Gz", RTRT_FILE_NIFTI}, {"a.HDR", RTRT_FILE_NIFTI},
+                 {"a.NRRD", RTRT_FILE_NRRD}, {"a.nHdr", RTRT_FILE_NRRD},     {"a.RAW", RTRT_FILE_RAW_VOLUME},
+                 {"a.JSON", RTRT_FILE_SCENE}, {"a.Yml", RTRT_FILE_SCENE},    {"a.OBJ", RTRT_FILE_MESH},
+                 {"a.dcm", RTRT_FILE_UNKNOWN}, {"nii", RTRT_FILE_UNKNOWN}};
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+        CHECK(rtrt_file_kind_of(names[i].name) == names[i].kind, "%s: kind %d, expected %d", names[i].name,
+              (int)rtrt_file_kind_of(names[i].name), (int)names[i].kind);
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    /* written under a lower-case name (the NIfTI library's writer wants
+     * one), then renamed */
+    write_nifti("kind_case.nii", DT_UINT8, NZ);
+    rename("kind_case.nii", "KIND_CASE.NII");
+    uint8_t data[NX * NY * NZ];
+    for (int i = 0; i < NX * NY * NZ; i++) encode(RTRT_VOXEL_U8, i, 0, data + i);
+    Nrrd *n = nrrdNew();
+    nrrdWrap_va(n, data, nrrdTypeUChar, 3, (size_t)NX, (size_t)NY, (size_t)NZ);
+    CHECK(nrrdSave("KIND_CASE.NRRD", n, NULL) == 0, "teem could not write KIND_CASE.NRRD");
+    nrrdNix(n);
+    const char *files[] = {"KIND_CASE.NII", "KIND_CASE.NRRD"};
+    for (int f = 0; f < 2; f++) {
+        rtrt_volume *v = NULL;
+        CHECK(rtrt_volume_load(ctx, files[f], 0, &v) == RTRT_OK, "%s: %s", files[f], rtrt_context_last_error(ctx));
+        if (v) check_values(v, RTRT_VOXEL_U8, files[f]);
+        rtrt_volume_destroy(v);
+    }
+    FILE *sf = fopen("kind_case.json", "w");
+    fputs("{\"objects\": [{\"type\": \"volume\", \"file\": \"KIND_CASE.NRRD\", \"spacing\": [0.5, 2, 3], \"iso\": [100.5]}]}\n",
+          sf);
+    fclose(sf);
+    rtrt_scene *s = NULL;
+    CHECK(rtrt_scene_load(ctx, "kind_case.json", &s, NULL) == RTRT_OK, "scene with KIND_CASE.NRRD: %s",
+          rtrt_context_last_error(ctx));
+    const rtrt_volume *sv = NULL;
+    if (s && rtrt_scene_get_volume(s, 0, &sv, NULL) == RTRT_OK) {
+        rtrt_volume_desc d;
+        rtrt_volume_info(sv, &d, NULL, NULL, NULL);
+        CHECK(d.dims[0] == NX && d.spacing[0] == 0.5f && d.spacing[1] == 2.0f && d.spacing[2] == 3.0f,
+              "scene volume: dims %d, spacing %g %g %g", d.dims[0], d.spacing[0], d.spacing[1], d.spacing[2]);
+    }
+    rtrt_scene_destroy(s);
+    sf = fopen("kind_case.json", "w");
+    fputs("{\"objects\": [\n {\"type\": \"volume\", \"file\": \"KIND_CASE.RAW\", \"iso\": [1]}]}\n", sf);
+    fclose(sf);
+    s = NULL;
+    rtrt_status st = rtrt_scene_load(ctx, "kind_case.json", &s, NULL);
+    CHECK(st == RTRT_ERR_PARSE && s == NULL && strstr(rtrt_context_last_error(ctx), "kind_case.json:2: KIND_CASE.RAW") &&
+              strstr(rtrt_context_last_error(ctx), "needs 'dims'"),
+          "raw volume without dims in a scene: %s", rtrt_context_last_error(ctx));
+    remove("KIND_CASE.NII");
+    remove("KIND_CASE.NRRD");
+    remove("kind_case.json");
+    rtrt_context_destroy(ctx);
+}
+
 TEST_MAIN({"raw", test_raw}, {"nifti", test_nifti}, {"nrrd", test_nrrd}, {"real_data", test_real_data},
-          {"malformed", test_malformed})
+          {"malformed", test_malformed}, {"file_kinds", test_file_kinds})

@@ -45,7 +45,7 @@ endforeach()
 rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient)
 # volumes render through the pool: ThreadSanitizer runs them too
 rtrt_test(test_volume CASES sphere ramp macrocells mri mip bricking_clip render in_scene non_finite LABELS data threads)
-rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed LABELS data)
+rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed file_kinds LABELS data)
 rtrt_test(test_sim CASES uniform one_expensive ramp overheads refuses)
 # The JSON rtrt writes (valid for any path, values as asked) and reads back
 # (plot and simulate refuse hostile or unmeasured files).
@@ -69,7 +69,7 @@ add_test(NAME json.view COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_json.sh $<TARG
 set_tests_properties(json.view PROPERTIES TIMEOUT 240 LABELS "view" RUN_SERIAL TRUE
   ENVIRONMENT "${RTRT_TEST_ENV};ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
 endif()
-rtrt_test(test_scene_file CASES full_scene errors mesh_formats)
+rtrt_test(test_scene_file CASES full_scene errors mesh_formats library_defaults)
 rtrt_test(test_shade CASES dielectric_energy schlick_vs_exact furnace glass spot_polished soft_shadows LABELS threads)
 rtrt_test(test_texture CASES image_sampling procedural scene)
 
