@@ -23,6 +23,7 @@
  * volume_finish): a loader fills bricks as it reads, which the public
  * rtrt_volume_create (one contiguous copy) cannot */
 #include "../volume/volume.h"
+#include "../core/context.h"
 #include "../core/memory.h"
 #include "../core/open_regular.h"
 #include "volume_load.h"

@@ -18,6 +18,7 @@
 /* the volume-building entry points: a fully read NRRD goes into bricks from
  * teem's array, without the public create's extra copy */
 #include "../volume/volume.h"
+#include "../core/context.h"
 #include "../core/memory.h"
 #include "../core/open_regular.h"
 #include "volume_load.h"
