@@ -263,18 +263,23 @@ static rtrt_status load_texture(loader *L, yaml_node_t *k, yaml_node_t *v, const
     return RTRT_OK;
 }
 
-static rtrt_status load_textures(loader *L, yaml_node_t *m)
+/* A section of named things ("textures", "materials"): each entry, in file
+ * order, through load_one(L, key node, value, name). */
+static rtrt_status load_named(loader *L, yaml_node_t *m, const char *section,
+                              rtrt_status (*load_one)(loader *L, yaml_node_t *k, yaml_node_t *v, const char *name))
 {
-    if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'textures': expected an object of named textures");
+    if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'%s': expected an object of named %s", section, section);
     for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
         yaml_node_t *k = node(L, p->key);
         const char *name = key_text(k);
         if (!name) return fail(L, k ? k : m, "a key must be a quoted string");
-        rtrt_status st = load_texture(L, k, node(L, p->value), name);
+        rtrt_status st = load_one(L, k, node(L, p->value), name);
         if (st) return st;
     }
     return RTRT_OK;
 }
+
+static rtrt_status load_textures(loader *L, yaml_node_t *m) { return load_named(L, m, "textures", load_texture); }
 /* The material kind a "type" names ("glass" is another name for dielectric). */
 static rtrt_status material_kind(loader *L, yaml_node_t *v, const char *name, const char *type,
                                  rtrt_material_kind *kind)
@@ -330,18 +335,7 @@ static rtrt_status load_material(loader *L, yaml_node_t *k, yaml_node_t *v, cons
     return RTRT_OK;
 }
 
-static rtrt_status load_materials(loader *L, yaml_node_t *m)
-{
-    if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'materials': expected an object of named materials");
-    for (yaml_node_pair_t *p = m->data.mapping.pairs.start; p < m->data.mapping.pairs.top; p++) {
-        yaml_node_t *k = node(L, p->key);
-        const char *name = key_text(k);
-        if (!name) return fail(L, k ? k : m, "a key must be a quoted string");
-        rtrt_status st = load_material(L, k, node(L, p->value), name);
-        if (st) return st;
-    }
-    return RTRT_OK;
-}
+static rtrt_status load_materials(loader *L, yaml_node_t *m) { return load_named(L, m, "materials", load_material); }
 static rtrt_status material_of(loader *L, yaml_node_t *obj, uint32_t *out, int optional)
 {
     const char *name = NULL;
