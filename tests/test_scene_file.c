@@ -48,6 +48,7 @@ static void test_full_scene(void)
                "    {\"type\": \"box\", \"min\": [1, 1, 1], \"max\": [2, 2, 2]},\n"
                "    {\"type\": \"disc\", \"center\": [0, 0.1, 0], \"normal\": [0, 1, 0], \"radius\": 0.5},\n"
                "    {\"type\": \"cylinder\", \"base\": [3, 0, 0], \"top\": [3, 1, 0], \"radius\": 0.2},\n"
+               "    {\"type\": \"triangle\", \"v0\": [5, 0, 0], \"v1\": [6, 0, 0], \"v2\": [5, 1, 0], \"material\": \"p\"},\n"
                "    {\"type\": \"mesh\", \"file\": \"quad.obj\", \"material\": \"p\",\n"
                "     \"transform\": {\"translate\": [10, 0, 0], \"scale\": 2}},\n"
                "    {\"type\": \"mesh\", \"file\": \"quad.obj\", \"transform\": {\"rotate\": [0, 0, 90]}},\n"
@@ -70,7 +71,13 @@ static void test_full_scene(void)
     CHECK(c.spheres == 1 && c.planes == 1 && c.quads == 1 && c.boxes == 1 && c.discs == 1 && c.cylinders == 1 &&
               c.volumes == 1 && c.lights == 2,
           "object counts");
-    CHECK(c.triangles == 4 && c.with_normals == 4 && c.with_uvs == 4, "two quads of two triangles with normals and UVs");
+    CHECK(c.triangles == 5 && c.with_normals == 4 && c.with_uvs == 4,
+          "two quads of two triangles with normals and UVs, and one triangle object without");
+    /* the triangle object: the fifth triangle, where the file put it, with its material */
+    int tri = -1;
+    for (uint32_t i = 0; i < s->triangles_count; i++)
+        if (s->triangles[i].v0.x == 5 && s->triangles[i].v1.x == 6 && s->triangles[i].v2.y == 1) tri = (int)i;
+    CHECK(tri >= 0 && s->materials[s->tri_shading[tri].mat].kind == RTRT_MATERIAL_PHONG, "triangle object");
     CHECK(set.have_camera && set.camera.fov_deg == 35 && set.camera.eye.z == 10, "camera");
     CHECK(set.width == 64 && set.height == 48 && set.spp == 3 && set.max_depth == 2 && set.shadows == 0, "render");
     CHECK(s->background.z == 0.3f && s->ambient.sky.x == 0.3f, "background and ambient");
@@ -110,7 +117,11 @@ static void test_errors(void)
         {"{\"objects\": [\n {\"type\": \"sphere\", \"center\": [0,0], \"radius\": 1}]}", 2, "expected 3 numbers, got 2"},
         {"{\"objects\": [\n {\"type\": \"sphere\", \"center\": [0,0,0], \"radius\": 1,\n  \"material\": \"gold\"}]}", 3,
          "unknown material 'gold'"},
-        {"{\"objects\": [\n {\"type\": \"teapot\"}]}", 2, "unknown object type 'teapot'"},
+        {"{\"objects\": [\n {\"type\": \"teapot\"}]}", 2,
+         "unknown object type 'teapot' (sphere, triangle, quad, box, disc, cylinder, plane, mesh, volume)"},
+        {"{\"objects\": [\n {\"type\": \"triangle\", \"v0\": [0,0,0],\n \"v1\": [1,0,0]}]}", 2, "missing 'v2'"},
+        {"{\"objects\": [\n {\"type\": \"triangle\", \"v0\": [0,0,0], \"v1\": [1,0,0], \"v2\": [2,0,0],\n \"radius\": 1}]}",
+         3, "unknown key 'radius'"},
         {"{\"camera\": {\"eye\": [0,0,5], \"look\": [0,0,0]}}", 1, "missing 'objects'"},
         {"{\"objects\": [\n {\"type\": \"mesh\", \"file\": \"missing.obj\"}]}", 2, "missing.obj"},
         {"{\"objects\": [\n {\"type\": \"sphere\", \"radius\": 1}]}", 2, "missing 'center'"},

@@ -601,6 +601,84 @@ static rtrt_status load_volume(loader *L, yaml_node_t *m)
     if (st) rtrt_volume_destroy(v); /* not adopted: still ours */
     return st;
 }
+/* Shape parameters from the scene file, by kind (VEC or NUM, as
+ * RTRT_SHAPE_LIST names them): every one required; a number is positive. */
+static inline rtrt_status shape_param_VEC(loader *L, yaml_node_t *m, const char *key, rtrt_vec3 *out)
+{
+    return vec(L, m, key, 1, out);
+}
+
+static inline rtrt_status shape_param_NUM(loader *L, yaml_node_t *m, const char *key, float *out)
+{
+    double d = 0;
+    rtrt_status st = number(L, m, key, 1e-30, 1e30, 1, &d);
+    *out = (float)d;
+    return st;
+}
+
+/* One reader per shape kind, generated from the list: its keys (besides
+ * "type" and "material"), then each parameter in the list's order. */
+#define SHAPE_KEY_(type, key) #key,
+#define SHAPE_READ_(type, key) (st = shape_param_##type(L, m, #key, &p->key)) ||
+#define SHAPE_READER_(KIND, name, plural, shading, params)                                   \
+    static rtrt_status read_##name(loader *L, yaml_node_t *m, rtrt_shape_##name *p)         \
+    {                                                                                        \
+        rtrt_status st = RTRT_OK;                                                            \
+        if (params 0) return st;                                                             \
+        return RTRT_OK;                                                                      \
+    }
+RTRT_SHAPE_LIST(SHAPE_READER_, SHAPE_READ_)
+#undef SHAPE_READER_
+#define SHAPE_KEYS_(KIND, name, plural, shading, params) \
+    static const char *const name##_keys[] = {"type", "material", params NULL};
+RTRT_SHAPE_LIST(SHAPE_KEYS_, SHAPE_KEY_)
+#undef SHAPE_KEYS_
+#undef SHAPE_KEY_
+#undef SHAPE_READ_
+
+/* A shape object: 1 in *matched when `type` names a shape kind. */
+static rtrt_status load_shape(loader *L, yaml_node_t *m, const char *type, int *matched)
+{
+    rtrt_status st;
+    uint32_t mat;
+    rtrt_shape sh;
+    memset(&sh, 0, sizeof sh);
+    *matched = 1;
+#define SHAPE_CASE_(KIND, name, plural, shading, params)                                             \
+    if (strcmp(type, #name) == 0) {                                                                  \
+        sh.kind = RTRT_SHAPE_##KIND;                                                                 \
+        if ((st = only_keys(L, m, #name, name##_keys)) || (st = material_of(L, m, &mat, 0)) ||       \
+            (st = read_##name(L, m, &sh.name)))                                                      \
+            return st;                                                                               \
+        return api(L, m, rtrt_scene_add_shape(L->scene, &sh, mat));                                  \
+    }
+    RTRT_SHAPE_LIST(SHAPE_CASE_, RTRT_SHAPE_NO_PARAMS_)
+#undef SHAPE_CASE_
+    *matched = 0;
+    return RTRT_OK;
+}
+
+/* A mesh object: a file read through rtrt_scene_load_mesh, with its own
+ * materials unless the object names one. */
+static rtrt_status load_mesh_object(loader *L, yaml_node_t *m)
+{
+    static const char *const keys[] = {"type", "material", "file", "transform", NULL};
+    uint32_t mat;
+    const char *file = NULL;
+    rtrt_status st;
+    if ((st = only_keys(L, m, "mesh", keys)) || (st = material_of(L, m, &mat, 1)) || (st = string(L, m, "file", 1, &file)))
+        return st;
+    float xf[16];
+    yaml_node_t *t = get(L, m, "transform", NULL);
+    if (t && (st = load_transform(L, t, xf))) return st;
+    char path[2 * PATH_MAX];
+    resolve(L, file, path, sizeof path);
+    /* mat is UINT32_MAX when the object names no material: the file's own then */
+    rtrt_mesh_load_desc md = {t ? xf : NULL, mat != UINT32_MAX, mat == UINT32_MAX ? 0 : mat, L->opt.strict,
+                              L->opt.warn, L->opt.warn_user};
+    return api(L, get(L, m, "file", NULL), rtrt_scene_load_mesh(L->scene, path, &md));
+}
+
 static rtrt_status load_object(loader *L, yaml_node_t *m)
 {
     if (m->type != YAML_MAPPING_NODE) return fail(L, m, "object: expected an object");
@@ -608,74 +686,16 @@ static rtrt_status load_object(loader *L, yaml_node_t *m)
     rtrt_status st = string(L, m, "type", 1, &type);
     if (st) return st;
     if (strcmp(type, "volume") == 0) return load_volume(L, m);
-    uint32_t mat;
-    rtrt_vec3 a = {0, 0, 0}, b = {0, 0, 0}, c = {0, 0, 0};
-    double r = 0;
-#define KEYS(...) static const char *const keys_[] = {"type", "material", __VA_ARGS__, NULL}
-    if (strcmp(type, "sphere") == 0) {
-        KEYS("center", "radius");
-        if ((st = only_keys(L, m, "sphere", keys_)) || (st = material_of(L, m, &mat, 0)) ||
-            (st = vec(L, m, "center", 1, &a)) || (st = number(L, m, "radius", 1e-30, 1e30, 1, &r)))
-            return st;
-        return api(L, m, rtrt_scene_add_sphere(L->scene, a, (float)r, mat));
-    }
-    if (strcmp(type, "plane") == 0) {
-        KEYS("point", "normal");
-        if ((st = only_keys(L, m, "plane", keys_)) || (st = material_of(L, m, &mat, 0)) ||
-            (st = vec(L, m, "point", 1, &a)) || (st = vec(L, m, "normal", 1, &b)))
-            return st;
-        return api(L, m, rtrt_scene_add_plane(L->scene, a, b, mat));
-    }
-    if (strcmp(type, "quad") == 0) {
-        KEYS("corner", "edge1", "edge2");
-        if ((st = only_keys(L, m, "quad", keys_)) || (st = material_of(L, m, &mat, 0)) ||
-            (st = vec(L, m, "corner", 1, &a)) || (st = vec(L, m, "edge1", 1, &b)) || (st = vec(L, m, "edge2", 1, &c)))
-            return st;
-        return api(L, m, rtrt_scene_add_quad(L->scene, a, b, c, mat));
-    }
-    if (strcmp(type, "box") == 0) {
-        KEYS("min", "max");
-        if ((st = only_keys(L, m, "box", keys_)) || (st = material_of(L, m, &mat, 0)) || (st = vec(L, m, "min", 1, &a)) ||
-            (st = vec(L, m, "max", 1, &b)))
-            return st;
-        return api(L, m, rtrt_scene_add_box(L->scene, a, b, mat));
-    }
-    if (strcmp(type, "disc") == 0) {
-        KEYS("center", "normal", "radius");
-        if ((st = only_keys(L, m, "disc", keys_)) || (st = material_of(L, m, &mat, 0)) ||
-            (st = vec(L, m, "center", 1, &a)) || (st = vec(L, m, "normal", 1, &b)) ||
-            (st = number(L, m, "radius", 1e-30, 1e30, 1, &r)))
-            return st;
-        return api(L, m, rtrt_scene_add_disc(L->scene, a, b, (float)r, mat));
-    }
-    if (strcmp(type, "cylinder") == 0) {
-        KEYS("base", "top", "radius");
-        if ((st = only_keys(L, m, "cylinder", keys_)) || (st = material_of(L, m, &mat, 0)) ||
-            (st = vec(L, m, "base", 1, &a)) || (st = vec(L, m, "top", 1, &b)) ||
-            (st = number(L, m, "radius", 1e-30, 1e30, 1, &r)))
-            return st;
-        return api(L, m, rtrt_scene_add_cylinder(L->scene, a, b, (float)r, mat));
-    }
-    if (strcmp(type, "mesh") == 0) {
-        KEYS("file", "transform");
-        const char *file = NULL;
-        if ((st = only_keys(L, m, "mesh", keys_)) || (st = material_of(L, m, &mat, 1)) ||
-            (st = string(L, m, "file", 1, &file)))
-            return st;
-        float xf[16];
-        yaml_node_t *t = get(L, m, "transform", NULL);
-        if (t && (st = load_transform(L, t, xf))) return st;
-        char path[2 * PATH_MAX];
-        resolve(L, file, path, sizeof path);
-        /* mat is UINT32_MAX when the object names no material: the file's own then */
-        rtrt_mesh_load_desc md = {t ? xf : NULL, mat != UINT32_MAX, mat == UINT32_MAX ? 0 : mat, L->opt.strict,
-                                  L->opt.warn, L->opt.warn_user};
-        return api(L, get(L, m, "file", NULL), rtrt_scene_load_mesh(L->scene, path, &md));
-    }
-#undef KEYS
-    return fail(L, get(L, m, "type", NULL),
-                "unknown object type '%s' (sphere, plane, quad, box, disc, cylinder, mesh, volume)", type);
+    if (strcmp(type, "mesh") == 0) return load_mesh_object(L, m);
+    int matched;
+    st = load_shape(L, m, type, &matched);
+    if (matched) return st;
+#define SHAPE_NAME_(KIND, name, plural, shading, params) #name ", "
+    return fail(L, get(L, m, "type", NULL), "unknown object type '%s' (%smesh, volume)", type,
+                RTRT_SHAPE_LIST(SHAPE_NAME_, RTRT_SHAPE_NO_PARAMS_));
+#undef SHAPE_NAME_
 }
+
 /* The sections of the root object. Textures, then materials: later
  * sections refer to them by name, wherever they stand in the file. */
 static rtrt_status load_sections(loader *L, yaml_node_t *root)
