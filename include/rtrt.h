@@ -176,6 +176,11 @@ void rtrt_scene_destroy(rtrt_scene *scene);
  * a triangle-mesh object, two lights. Already committed. */
 rtrt_status rtrt_scene_create_default(rtrt_context *ctx, rtrt_scene **out);
 
+/* What may change when: geometry (shapes, meshes, volumes) only before
+ * rtrt_scene_commit; materials, lights, textures and the environment also
+ * after it, but not while a frame of this scene is in flight; the
+ * background, the ambient light and volume styles at any time: each frame
+ * takes a snapshot of them when it is submitted. */
 rtrt_status rtrt_scene_add_material(rtrt_scene *s, const rtrt_material *m, uint32_t *id);
 rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *light);
 void rtrt_scene_set_ambient(rtrt_scene *s, const rtrt_ambient *ambient);

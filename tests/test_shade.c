@@ -40,7 +40,7 @@ static void test_dielectric_energy(void)
     rtrt_scene_set_background(s, (rtrt_vec3){1, 0, 0});
     CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
     trace_ctx tc = {s, NULL, 0};
-    shade_settings ss = {2, 1, s->background}; /* the frame's snapshot of it */
+    shade_settings ss = shade_settings_for(s, 2, 1); /* the frame's snapshot of it */
     int tir = 0, cases = 0;
     double worst_sum = 0, worst_fresnel = 0;
     for (int side = 0; side < 2; side++) /* 0: from the air above, 1: from inside the glass below */
@@ -236,7 +236,7 @@ static void test_spot_and_polished(void)
     rtrt_scene_set_ambient(s, &none);
     rtrt_scene_commit(s);
     trace_ctx tc = {s, NULL, 0};
-    shade_settings ss = {4, 1};
+    shade_settings ss = shade_settings_for(s, 4, 1);
     /* straight down onto the floor at distance d from the spot's axis */
     float inside = 0, outside = 0;
     for (int k = 0; k < 2; k++) {

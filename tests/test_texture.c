@@ -189,7 +189,7 @@ static void test_scene_textures(void)
         }
         CHECK(tilted > 50, "bump map tilted %d of 100 normals", tilted);
         /* a ray that misses everything sees the environment */
-        shade_settings ss = {4, 1};
+        shade_settings ss = shade_settings_for(s, 4, 1);
         ray up = ray_make(v3(0, 10, 0), v3(0, 1, 0), 0, INFINITY);
         vec3 c = shade_trace(&tc, &ss, &up, 0, 1, 0, NULL);
         CHECK(fabsf(c.x - texture_env(&s->env, v3(0, 1, 0)).x) < 1e-6f && c.x < lin(10) && c.z > 0.1f,

@@ -24,6 +24,7 @@ void frame_state_free(frame_state *fs)
 void frame_state_snapshot_scene(frame_state *fs, const rtrt_scene *scene)
 {
     fs->shade.background = scene->background;
+    fs->shade.ambient = scene->ambient;
     for (uint32_t v = 0; v < fs->volume_count && v < scene->volumes_count; v++) fs->styles[v] = scene->volumes[v].style;
 }
 

@@ -63,8 +63,8 @@ static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *
     if (s->env_ambient.rgb) {
         amb = texture_env(&s->env_ambient, n);
     } else {
-        float f = 0.5f * (1.0f + v3_dot(n, from_api(s->ambient.up)));
-        amb = v3_lerp(from_api(s->ambient.ground), from_api(s->ambient.sky), f);
+        float f = 0.5f * (1.0f + v3_dot(n, from_api(ss->ambient.up)));
+        amb = v3_lerp(from_api(ss->ambient.ground), from_api(ss->ambient.sky), f);
     }
     vec3 col = v3_mul(kd, amb);
     vec3 origin = v3_madd(sf->p, n, s->epsilon);
@@ -152,6 +152,11 @@ static vec3 shade_dielectric(trace_ctx *tc, const shade_settings *ss, const ray 
         col = v3_mul(col, v3(expf(-a.x * h->t), expf(-a.y * h->t), expf(-a.z * h->t)));
     }
     return col;
+}
+
+shade_settings shade_settings_for(const rtrt_scene *s, int max_depth, int shadows)
+{
+    return (shade_settings){max_depth, shadows, s->background, s->ambient};
 }
 
 vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, float weight, int layers,

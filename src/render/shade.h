@@ -12,7 +12,11 @@ typedef struct shade_settings {
     int max_depth;
     int shadows;
     vec3 background; /* colour of rays that leave the scene (without an environment map) */
+    rtrt_ambient ambient; /* the two-hemisphere ambient (without an environment map) */
 } shade_settings;
+
+/* The settings of a frame of scene s: its background and ambient as they are now. */
+shade_settings shade_settings_for(const rtrt_scene *s, int max_depth, int shadows);
 
 /* Branches whose weight falls below this are pruned (the seed's ~2 %). */
 #define SHADE_MIN_WEIGHT 0.02f
