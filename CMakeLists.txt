@@ -34,21 +34,21 @@ find_path(CJSON_INCLUDE cjson/cJSON.h REQUIRED)
 
 add_library(rtrt_core STATIC
   src/core/context.c src/core/memory.c
-  src/par/barrier.c src/par/jobqueue.c src/par/pool.c src/par/parallel_for.c
+  src/par/barrier.c src/par/barrier_bench.c src/par/jobqueue.c src/par/pool.c src/par/parallel_for.c
   src/accel/bvh_build.c
   src/scene/scene.c src/scene/scene_trace.c src/scene/default_scene.c
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/renderer.c
   src/render/frameless.c src/scene/texture.c
   src/volume/volume.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c
   src/io/image_write.c src/io/file_kind.c src/io/volume_load.c src/io/mesh_load.c src/io/scene_load.c
-  src/sim/schedule_sim.c)
+  src/sim/schedule_sim.c src/sim/sim_measure.c)
 set_target_properties(rtrt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(rtrt_core PUBLIC include)
 target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE})
 target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI_LIB} ${TEEM_LIB} ${ASSIMP_LIB} ${YAML_LIB} ${STB_LIB}
   Threads::Threads ${MATH_LIB})
 
-add_executable(rtrt app/main.c app/cli.c app/setup.c app/cmd_render.c app/cmd_bench.c
+add_executable(rtrt app/main.c app/options.c app/setup.c app/cmd_render.c app/cmd_bench.c
   app/cmd_bench_barrier.c app/cmd_info.c app/cmd_simulate.c app/cmd_plot.c app/json_file.c app/cmd_view.c app/interrupt.c)
 target_include_directories(rtrt PRIVATE ${CJSON_INCLUDE})
 target_link_libraries(rtrt PRIVATE rtrt_core ${CJSON_LIB} ${CMAKE_DL_LIBS})
@@ -63,7 +63,7 @@ if(PkgConfig_FOUND)
   pkg_check_modules(SDL2 IMPORTED_TARGET sdl2 SDL2_ttf)
 endif()
 if(SDL2_FOUND)
-  add_library(rtrt_view MODULE app/view/viewer.c app/cli.c app/setup.c app/interrupt.c)
+  add_library(rtrt_view MODULE app/view/viewer.c app/options.c app/setup.c app/interrupt.c)
   set_target_properties(rtrt_view PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden)
   target_link_libraries(rtrt_view PRIVATE rtrt_core PkgConfig::SDL2)
   target_link_options(rtrt_view PRIVATE -Wl,-Bsymbolic)

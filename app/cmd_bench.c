@@ -4,8 +4,6 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "../src/core/clock.h"
-#include "../src/par/jobqueue.h"
 #include "cli.h"
 #include "json_out.h"
 
@@ -33,11 +31,11 @@ typedef struct frame_record {
     uint64_t start_ns;
 } frame_record;
 
-static void set_iso(cli_setup *s, float iso)
+/* --iso-sweep: the first isovalue of every volume */
+static void set_first_iso(rtrt_volume_style *st, const rtrt_volume *v, void *user)
 {
-    rtrt_volume_style st = s->style;
-    st.iso[0] = iso;
-    rtrt_scene_set_volume_style(s->scene, s->volume_id, &st);
+    (void)v;
+    st->iso[0] = *(const float *)user;
 }
 
 /* A file written whole or not at all: into NAME.tmp-PID, renamed at the end
@@ -235,39 +233,228 @@ static int write_trace(const cli_options *o, cli_setup *s, const frame_record *f
     return 0;
 }
 
+/* What the timed frames come to (medians over frames, ms). */
+typedef struct bench_summary {
+    int threads;
+    char sched[64];
+    double mn, med, mxv, mrays, rays_per_frame, imb, eff;
+    const uint64_t *busy_sum;
+    int have_style;
+    rtrt_volume_style style; /* the first volume's, as the frames began */
+} bench_summary;
+
 /* `rtrt bench --json`: one line, the keys the bench scripts read. */
-static int print_bench_json(const cli_options *o, cli_setup *s, int threads, const char *sched, double mn, double med,
-                            double mxv, double mrays, double rays_per_frame, double imb, double eff,
-                            const uint64_t *busy_sum)
+static int print_bench_json(const cli_options *o, cli_setup *s, const bench_summary *b)
 {
     cJSON *j = cJSON_CreateObject(), *ms = cJSON_CreateObject(), *busy = cJSON_CreateArray();
     int bad = !j;
     bad |= json_put(j, "scene", cJSON_CreateString(o->input ? o->input : "default room"));
     bad |= json_put(j, "width", cJSON_CreateNumber(o->width));
     bad |= json_put(j, "height", cJSON_CreateNumber(o->height));
-    bad |= json_put(j, "threads", cJSON_CreateNumber(threads));
-    bad |= json_put(j, "schedule", cJSON_CreateString(sched));
+    bad |= json_put(j, "threads", cJSON_CreateNumber(b->threads));
+    bad |= json_put(j, "schedule", cJSON_CreateString(b->sched));
     bad |= json_put(j, "frames", cJSON_CreateNumber(o->frames));
-    bad |= json_put(ms, "min", json_fixed(mn, 4));
-    bad |= json_put(ms, "median", json_fixed(med, 4));
-    bad |= json_put(ms, "max", json_fixed(mxv, 4));
+    bad |= json_put(ms, "min", json_fixed(b->mn, 4));
+    bad |= json_put(ms, "median", json_fixed(b->med, 4));
+    bad |= json_put(ms, "max", json_fixed(b->mxv, 4));
     bad |= json_put(j, "frame_ms", ms);
-    bad |= json_put(j, "fps", json_fixed(1000.0 / med, 3)); /* null if no time passed */
-    bad |= json_put(j, "mrays_per_s", json_fixed(mrays, 3));
-    bad |= json_put(j, "rays_per_frame", json_fixed(rays_per_frame, 0));
-    bad |= json_put(j, "imbalance_median", json_fixed(imb, 5));
-    bad |= json_put(j, "efficiency_median", json_fixed(eff, 5));
-    for (int w = 0; w < threads; w++) bad |= json_push(busy, json_fixed(busy_sum[w] / 1e6 / o->frames, 4));
+    bad |= json_put(j, "fps", json_fixed(1000.0 / b->med, 3)); /* null if no time passed */
+    bad |= json_put(j, "mrays_per_s", json_fixed(b->mrays, 3));
+    bad |= json_put(j, "rays_per_frame", json_fixed(b->rays_per_frame, 0));
+    bad |= json_put(j, "imbalance_median", json_fixed(b->imb, 5));
+    bad |= json_put(j, "efficiency_median", json_fixed(b->eff, 5));
+    for (int w = 0; w < b->threads; w++) bad |= json_push(busy, json_fixed(b->busy_sum[w] / 1e6 / o->frames, 4));
     bad |= json_put(j, "busy_ms_mean", busy);
     bad |= json_put(j, "scene_bytes", json_u64(rtrt_scene_bytes(s->scene)));
-    if (s->volume) {
-        bad |= json_put(j, "volume_mode", cJSON_CreateString(o->mip ? "mip" : "isosurface"));
-        bad |= json_put(j, "iso", json_fixed(s->style.iso[0], 4));
+    if (b->have_style) {
+        /* a volume alone or a scene file's volumes: the first one's style */
+        bad |= json_put(j, "volume_mode", cJSON_CreateString(b->style.mode == RTRT_VOLUME_MIP ? "mip" : "isosurface"));
+        bad |= json_put(j, "iso", json_fixed(b->style.iso[0], 4));
         bad |= json_put(j, "iso_sweep", cJSON_CreateBool(o->sweep));
     }
     bad = bad || json_out_print(stdout, j, 0);
     cJSON_Delete(j);
     return bad ? -1 : 0;
+}
+
+static void print_bench_text(const cli_options *o, cli_setup *s, const bench_summary *b)
+{
+    printf("rtrt bench: %s, %dx%d, %d threads, schedule %s, %d frames (%d warm-up)\n",
+           o->input ? o->input : "default room", o->width, o->height, b->threads, b->sched, o->frames, o->warmup);
+    if (o->sweep) printf("  iso sweep   %.2f -> %.2f\n", o->sweep_from, o->sweep_to);
+    printf("  frame ms    min %.3f  median %.3f  max %.3f\n", b->mn, b->med, b->mxv);
+    printf("  fps         %.2f\n", 1000.0 / b->med);
+    printf("  Mrays/s     %.2f  (%.0f rays a frame)\n", b->mrays, b->rays_per_frame);
+    printf("  busy ms     ");
+    for (int w = 0; w < b->threads && w < 16; w++) printf("%s%.3f", w ? " " : "", b->busy_sum[w] / 1e6 / o->frames);
+    if (b->threads > 16) printf(" ...");
+    printf("  (mean per thread)\n");
+    printf("  imbalance   %.2f %%  (max busy / mean busy - 1, median frame)\n", 100.0 * b->imb);
+    printf("  efficiency  %.2f %%  (busy / (threads x frame time), median frame)\n", 100.0 * b->eff);
+    printf("  working set %.2f MB  (primitives, BVH, volumes)\n", rtrt_scene_bytes(s->scene) / 1e6);
+}
+
+/* Sorts the per-frame figures for min, median and max. */
+static int summarise(const cli_options *o, const frame_record *fr, bench_summary *b)
+{
+    uint64_t *ft = malloc(sizeof *ft * (size_t)o->frames);
+    double *imb = malloc(sizeof *imb * (size_t)o->frames), *eff = malloc(sizeof *eff * (size_t)o->frames);
+    int ok = ft && imb && eff;
+    uint64_t rays_total = 0, ns_total = 0;
+    for (int i = 0; ok && i < o->frames; i++) {
+        ft[i] = fr[i].frame_ns;
+        imb[i] = fr[i].imbalance;
+        eff[i] = fr[i].efficiency;
+        rays_total += fr[i].rays;
+        ns_total += fr[i].frame_ns;
+    }
+    if (ok) {
+        qsort(ft, (size_t)o->frames, sizeof *ft, cmp_u64);
+        qsort(imb, (size_t)o->frames, sizeof *imb, cmp_double);
+        qsort(eff, (size_t)o->frames, sizeof *eff, cmp_double);
+        b->med = ft[o->frames / 2] / 1e6, b->mn = ft[0] / 1e6, b->mxv = ft[o->frames - 1] / 1e6;
+        b->mrays = ns_total ? rays_total / (ns_total / 1e9) / 1e6 : 0.0;
+        b->rays_per_frame = (double)rays_total / o->frames;
+        b->imb = imb[o->frames / 2];
+        b->eff = eff[o->frames / 2];
+    }
+    free(ft);
+    free(imb);
+    free(eff);
+    return ok ? 0 : -1;
+}
+
+/* One timed frame's figures, and with --trace a copy of its jobs. */
+static int record_frame(const cli_options *o, const rtrt_frame_stats *st, uint64_t wall, int threads,
+                        uint64_t *busy_sum, frame_record *f)
+{
+    /* what a caller waits for: submit to finish, barriers and wake-ups included */
+    f->frame_ns = wall;
+    f->span_ns = st->frame_ns;
+    f->rays = st->rays;
+    uint64_t mx = 0, sum = 0;
+    for (int w = 0; w < threads; w++) {
+        mx = st->busy_ns[w] > mx ? st->busy_ns[w] : mx;
+        sum += st->busy_ns[w];
+        busy_sum[w] += st->busy_ns[w];
+    }
+    double mean = (double)sum / threads;
+    f->imbalance = mean > 0 ? mx / mean - 1.0 : 0.0;
+    f->efficiency = wall ? (double)sum / ((double)threads * wall) : 0.0;
+    if (!o->trace) return 0;
+    f->job_count = st->job_count;
+    f->jobs = malloc(sizeof *f->jobs * (size_t)st->job_count + 1);
+    f->wait = malloc(sizeof *f->wait * (size_t)threads);
+    if (!f->jobs || !f->wait) return -1;
+    memcpy(f->jobs, st->jobs, sizeof *f->jobs * (size_t)st->job_count);
+    memcpy(f->wait, st->barrier_wait_ns, sizeof *f->wait * (size_t)threads);
+    uint64_t first = UINT64_MAX;
+    for (int j = 0; j < st->job_count; j++) first = st->jobs[j].start_ns < first ? st->jobs[j].start_ns : first;
+    f->start_ns = first;
+    return 0;
+}
+
+/* The warm-up and timed frames, the iso sweep moving with them. */
+static int run_frames(const cli_options *o, cli_setup *s, rtrt_renderer *r, frame_record *fr, uint64_t *busy_sum,
+                      int threads)
+{
+    for (int i = -o->warmup; i < o->frames; i++) {
+        if (o->sweep) {
+            int k = i < 0 ? 0 : i;
+            float iso = o->frames > 1 ? o->sweep_from + (o->sweep_to - o->sweep_from) * (float)k / (float)(o->frames - 1)
+                                      : o->sweep_from;
+            if (cli_setup_restyle(o, s, set_first_iso, &iso)) return EXIT_RUNTIME;
+        }
+        uint64_t t0 = rtrt_now_ns();
+        rtrt_status fst = rtrt_render_frame(r, &s->frame);
+        uint64_t wall = rtrt_now_ns() - t0;
+        if (fst) {
+            cli_error(o, "%s", rtrt_context_last_error(s->ctx));
+            return EXIT_RUNTIME;
+        }
+        if (i < 0) continue;
+        rtrt_frame_stats st;
+        rtrt_renderer_stats(r, &st);
+        if (record_frame(o, &st, wall, threads, busy_sum, &fr[i])) {
+            cli_error(o, "out of memory");
+            return EXIT_RUNTIME;
+        }
+    }
+    return 0;
+}
+
+/* A trace keeps every timed frame's jobs until the end: at most one a tile,
+ * so the worst case is known before the first frame. */
+static int check_trace_size(const cli_options *o, rtrt_renderer *r, int threads)
+{
+    int gx, gy;
+    rtrt_renderer_tile_grid(r, &gx, &gy);
+    double bytes = (double)o->frames * ((double)gx * gy * sizeof(rtrt_job_record) + threads * sizeof(uint64_t));
+    if (bytes > TRACE_MAX_BYTES) {
+        cli_error(o, "--trace of %d frames of %d tiles could take %.1f GB (at most %.0f GB): use fewer --frames",
+                  o->frames, gx * gy, bytes / 1e9, TRACE_MAX_BYTES / 1e9);
+        return EXIT_USAGE;
+    }
+    return 0;
+}
+
+/* The figures, then the trace and tile-cost files asked for. */
+static int report(const cli_options *o, cli_setup *s, rtrt_renderer *r, const frame_record *fr, bench_summary *b)
+{
+    if (summarise(o, fr, b)) {
+        cli_error(o, "out of memory");
+        return EXIT_RUNTIME;
+    }
+    rtrt_schedule_name(o->schedule, b->sched, sizeof b->sched);
+    if (!o->json)
+        print_bench_text(o, s, b);
+    else if (print_bench_json(o, s, b)) {
+        cli_error(o, "cannot print the figures (out of memory or a write error)");
+        return EXIT_RUNTIME;
+    }
+    int tx, ty;
+    rtrt_renderer_tile_grid(r, &tx, &ty);
+    char err[512];
+    if (o->trace && write_trace(o, s, fr, o->frames, tx, ty, o->trace, err, sizeof err)) {
+        cli_error(o, "%s: cannot write the trace: %s", o->trace, err);
+        return EXIT_RUNTIME;
+    }
+    if (o->tile_costs && write_tile_costs(o, s, r, o->tile_costs, err, sizeof err)) {
+        cli_error(o, "%s: cannot write the tile costs: %s", o->tile_costs, err);
+        return EXIT_RUNTIME;
+    }
+    return 0;
+}
+
+/* The timed frames on a renderer of the set-up's scene. */
+static int bench_scene(cli_options *o, cli_setup *s)
+{
+    rtrt_renderer *r;
+    if (rtrt_renderer_create(s->ctx, s->scene, o->width, o->height, &r)) {
+        cli_error(o, "%s", rtrt_context_last_error(s->ctx));
+        return EXIT_RUNTIME;
+    }
+    int threads = rtrt_context_threads(s->ctx);
+    bench_summary b = {.threads = threads};
+    b.have_style = cli_setup_first_style(s, &b.style) == 0;
+    int rc = o->trace ? check_trace_size(o, r, threads) : 0;
+    frame_record *fr = calloc((size_t)o->frames, sizeof *fr);
+    uint64_t *busy_sum = calloc((size_t)threads, sizeof *busy_sum);
+    b.busy_sum = busy_sum;
+    if (rc == 0 && (!fr || !busy_sum)) {
+        cli_error(o, "out of memory");
+        rc = EXIT_RUNTIME;
+    }
+    if (rc == 0) rc = run_frames(o, s, r, fr, busy_sum, threads);
+    if (rc == 0) rc = report(o, s, r, fr, &b);
+    for (int i = 0; fr && i < o->frames; i++) {
+        free(fr[i].jobs);
+        free(fr[i].wait);
+    }
+    free(fr);
+    free(busy_sum);
+    rtrt_renderer_destroy(r);
+    return rc;
 }
 
 int cmd_bench(int argc, char **argv)
@@ -295,156 +482,11 @@ int cmd_bench(int argc, char **argv)
     if ((rc = cli_setup_create(&o, &s))) return rc;
     o.width = s.width; /* a scene file may set the size */
     o.height = s.height;
-    if (o.sweep && !s.volume) {
+    if (o.sweep && rtrt_scene_volume_count(s.scene) == 0) {
         cli_error(&o, "--iso-sweep needs a volume");
-        cli_setup_destroy(&s);
-        return EXIT_USAGE;
+        rc = EXIT_USAGE;
     }
-    rtrt_renderer *r;
-    if (rtrt_renderer_create(s.ctx, s.scene, o.width, o.height, &r)) {
-        cli_error(&o, "%s", rtrt_context_last_error(s.ctx));
-        cli_setup_destroy(&s);
-        return EXIT_RUNTIME;
-    }
-    int threads = rtrt_context_threads(s.ctx);
-    if (o.trace) {
-        /* a trace keeps every timed frame's jobs until the end: at most one
-         * a tile, so the worst case is known before the first frame */
-        int gx, gy;
-        rtrt_renderer_tile_grid(r, &gx, &gy);
-        double bytes = (double)o.frames * ((double)gx * gy * sizeof(rtrt_job_record) + threads * sizeof(uint64_t));
-        if (bytes > TRACE_MAX_BYTES) {
-            cli_error(&o, "--trace of %d frames of %d tiles could take %.1f GB (at most %.0f GB): use fewer --frames",
-                      o.frames, gx * gy, bytes / 1e9, TRACE_MAX_BYTES / 1e9);
-            rtrt_renderer_destroy(r);
-            cli_setup_destroy(&s);
-            return EXIT_USAGE;
-        }
-    }
-    frame_record *fr = calloc((size_t)o.frames, sizeof *fr);
-    uint64_t *busy_sum = calloc((size_t)threads, sizeof *busy_sum);
-    if (!fr || !busy_sum) {
-        cli_error(&o, "out of memory");
-        rc = EXIT_RUNTIME;
-        goto done;
-    }
-    for (int i = -o.warmup; i < o.frames; i++) {
-        if (o.sweep) {
-            int k = i < 0 ? 0 : i;
-            set_iso(&s, o.frames > 1 ? o.sweep_from + (o.sweep_to - o.sweep_from) * (float)k / (float)(o.frames - 1)
-                                     : o.sweep_from);
-        }
-        uint64_t t0 = clock_now_ns();
-        rtrt_status fst = rtrt_render_frame(r, &s.frame);
-        uint64_t wall = clock_now_ns() - t0;
-        if (fst) {
-            cli_error(&o, "%s", rtrt_context_last_error(s.ctx));
-            rc = EXIT_RUNTIME;
-            goto done;
-        }
-        if (i < 0) continue;
-        rtrt_frame_stats st;
-        rtrt_renderer_stats(r, &st);
-        frame_record *f = &fr[i];
-        /* what a caller waits for: submit to finish, barriers and wake-ups included */
-        f->frame_ns = wall;
-        f->span_ns = st.frame_ns;
-        f->rays = st.rays;
-        uint64_t mx = 0, sum = 0;
-        for (int w = 0; w < threads; w++) {
-            mx = st.busy_ns[w] > mx ? st.busy_ns[w] : mx;
-            sum += st.busy_ns[w];
-            busy_sum[w] += st.busy_ns[w];
-        }
-        double mean = (double)sum / threads;
-        f->imbalance = mean > 0 ? mx / mean - 1.0 : 0.0;
-        f->efficiency = wall ? (double)sum / ((double)threads * wall) : 0.0;
-        if (o.trace) {
-            f->job_count = st.job_count;
-            f->jobs = malloc(sizeof *f->jobs * (size_t)st.job_count + 1);
-            f->wait = malloc(sizeof *f->wait * (size_t)threads);
-            if (!f->jobs || !f->wait) {
-                cli_error(&o, "out of memory");
-                rc = EXIT_RUNTIME;
-                goto done;
-            }
-            memcpy(f->jobs, st.jobs, sizeof *f->jobs * (size_t)st.job_count);
-            memcpy(f->wait, st.barrier_wait_ns, sizeof *f->wait * (size_t)threads);
-            uint64_t first = UINT64_MAX;
-            for (int j = 0; j < st.job_count; j++) first = st.jobs[j].start_ns < first ? st.jobs[j].start_ns : first;
-            f->start_ns = first;
-        }
-    }
-    uint64_t *ft = malloc(sizeof *ft * (size_t)o.frames);
-    double *imb = malloc(sizeof *imb * (size_t)o.frames), *eff = malloc(sizeof *eff * (size_t)o.frames);
-    if (!ft || !imb || !eff) {
-        free(ft);
-        free(imb);
-        free(eff);
-        cli_error(&o, "out of memory");
-        rc = EXIT_RUNTIME;
-        goto done;
-    }
-    uint64_t rays_total = 0, ns_total = 0;
-    for (int i = 0; i < o.frames; i++) {
-        ft[i] = fr[i].frame_ns;
-        imb[i] = fr[i].imbalance;
-        eff[i] = fr[i].efficiency;
-        rays_total += fr[i].rays;
-        ns_total += fr[i].frame_ns;
-    }
-    qsort(ft, (size_t)o.frames, sizeof *ft, cmp_u64);
-    qsort(imb, (size_t)o.frames, sizeof *imb, cmp_double);
-    qsort(eff, (size_t)o.frames, sizeof *eff, cmp_double);
-    double med = ft[o.frames / 2] / 1e6, mn = ft[0] / 1e6, mxv = ft[o.frames - 1] / 1e6;
-    double mrays = ns_total ? rays_total / (ns_total / 1e9) / 1e6 : 0.0;
-    char sched[64];
-    rtrt_schedule_name(o.schedule, sched, sizeof sched);
-    const char *scene = o.input ? o.input : "default room";
-    if (o.json) {
-        if (print_bench_json(&o, &s, threads, sched, mn, med, mxv, mrays, (double)rays_total / o.frames,
-                             imb[o.frames / 2], eff[o.frames / 2], busy_sum)) {
-            cli_error(&o, "cannot print the figures (out of memory or a write error)");
-            rc = EXIT_RUNTIME;
-        }
-    } else {
-        printf("rtrt bench: %s, %dx%d, %d threads, schedule %s, %d frames (%d warm-up)\n", scene, o.width, o.height,
-               threads, sched, o.frames, o.warmup);
-        if (s.volume && o.sweep) printf("  iso sweep   %.2f -> %.2f\n", o.sweep_from, o.sweep_to);
-        printf("  frame ms    min %.3f  median %.3f  max %.3f\n", mn, med, mxv);
-        printf("  fps         %.2f\n", 1000.0 / med);
-        printf("  Mrays/s     %.2f  (%.0f rays a frame)\n", mrays, (double)rays_total / o.frames);
-        printf("  busy ms     ");
-        for (int w = 0; w < threads && w < 16; w++) printf("%s%.3f", w ? " " : "", busy_sum[w] / 1e6 / o.frames);
-        if (threads > 16) printf(" ...");
-        printf("  (mean per thread)\n");
-        printf("  imbalance   %.2f %%  (max busy / mean busy - 1, median frame)\n", 100.0 * imb[o.frames / 2]);
-        printf("  efficiency  %.2f %%  (busy / (threads x frame time), median frame)\n", 100.0 * eff[o.frames / 2]);
-        printf("  working set %.2f MB  (primitives, BVH, volumes)\n", rtrt_scene_bytes(s.scene) / 1e6);
-    }
-    free(ft);
-    free(imb);
-    free(eff);
-    int tx, ty;
-    rtrt_renderer_tile_grid(r, &tx, &ty);
-    char err[512];
-    if (rc == 0 && o.trace && write_trace(&o, &s, fr, o.frames, tx, ty, o.trace, err, sizeof err)) {
-        cli_error(&o, "%s: cannot write the trace: %s", o.trace, err);
-        rc = EXIT_RUNTIME;
-    }
-    if (rc == 0 && o.tile_costs && write_tile_costs(&o, &s, r, o.tile_costs, err, sizeof err)) {
-        cli_error(&o, "%s: cannot write the tile costs: %s", o.tile_costs, err);
-        rc = EXIT_RUNTIME;
-    }
-done:
-    if (fr)
-        for (int i = 0; i < o.frames; i++) {
-            free(fr[i].jobs);
-            free(fr[i].wait);
-        }
-    free(fr);
-    free(busy_sum);
-    rtrt_renderer_destroy(r);
+    if (rc == 0) rc = bench_scene(&o, &s);
     cli_setup_destroy(&s);
     return rc;
 }

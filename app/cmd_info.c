@@ -1,9 +1,9 @@
 /* cmd_info.c — `rtrt info`: what a scene, mesh or volume file holds, without
- * rendering; --json prints it as one JSON line (through cJSON). */
+ * rendering, and how its volumes are shown (the volume options applied, as
+ * render would); --json prints it as one JSON line (through cJSON). */
 #include <string.h>
 #include <sys/resource.h>
 
-#include "../src/volume/volume.h"
 #include "cli.h"
 #include "json_out.h"
 
@@ -20,6 +20,41 @@ static cJSON *vec3_item(double x, double y, double z)
     return a;
 }
 
+/* How each volume of the scene is shown, with the command line's volume
+ * options applied: [{"mode": "isosurface", "iso": [80.5]}, ...]. */
+static cJSON *styles_item(const rtrt_scene *scene)
+{
+    cJSON *a = cJSON_CreateArray();
+    int bad = !a;
+    for (uint32_t id = 0; id < rtrt_scene_volume_count(scene) && !bad; id++) {
+        rtrt_volume_style st;
+        cJSON *v = cJSON_CreateObject(), *iso = cJSON_CreateArray();
+        bad = rtrt_scene_get_volume(scene, id, NULL, &st) != RTRT_OK || !v;
+        bad |= json_put(v, "mode", cJSON_CreateString(st.mode == RTRT_VOLUME_MIP ? "mip" : "isosurface"));
+        for (int k = 0; k < st.iso_count && !bad; k++) bad |= json_push(iso, json_sig(st.iso[k], 6));
+        bad |= json_put(v, "iso", iso);
+        bad |= json_push(a, v);
+    }
+    if (bad) {
+        cJSON_Delete(a);
+        return NULL;
+    }
+    return a;
+}
+
+/* The same as text lines: "  volume 0: isosurface at 80.5". */
+static void print_styles(const rtrt_scene *scene)
+{
+    for (uint32_t id = 0; id < rtrt_scene_volume_count(scene); id++) {
+        rtrt_volume_style st;
+        if (rtrt_scene_get_volume(scene, id, NULL, &st)) continue;
+        printf("  volume %u: %s", id, st.mode == RTRT_VOLUME_MIP ? "MIP" : "isosurface at");
+        for (int k = 0; st.mode != RTRT_VOLUME_MIP && k < st.iso_count; k++) printf("%s%g", k ? ", " : " ", st.iso[k]);
+        if (st.mode == RTRT_VOLUME_MIP) printf(", window %g..%g", st.window_lo, st.window_hi);
+        printf("\n");
+    }
+}
+
 static int print_json(const cli_options *o, cJSON *j, int bad)
 {
     bad = bad || json_out_print(stdout, j, 0);
@@ -28,8 +63,8 @@ static int print_json(const cli_options *o, cJSON *j, int bad)
     return bad ? EXIT_RUNTIME : EXIT_OK;
 }
 
-static int print_scene_json(const cli_options *o, const rtrt_scene_counts *c, rtrt_vec3 lo, rtrt_vec3 hi, size_t bytes,
-                            size_t peak, double load_s)
+static int print_scene_json(const cli_options *o, const rtrt_scene *scene, const rtrt_scene_counts *c, rtrt_vec3 lo,
+                            rtrt_vec3 hi, size_t bytes, size_t peak, double load_s)
 {
     cJSON *j = cJSON_CreateObject(), *bounds = cJSON_CreateArray();
     int bad = !j;
@@ -50,10 +85,11 @@ static int print_scene_json(const cli_options *o, const rtrt_scene_counts *c, rt
     bad |= json_put(j, "bytes_per_triangle", json_fixed(c->triangles ? (double)bytes / c->triangles : 0.0, 1));
     bad |= json_put(j, "peak_rss_bytes", json_u64(peak));
     bad |= json_put(j, "load_seconds", json_fixed(load_s, 3));
+    bad |= json_put(j, "volume_styles", styles_item(scene));
     return print_json(o, j, bad);
 }
 
-static int print_volume_json(const cli_options *o, const rtrt_volume_desc *d, float mn, float mx, size_t raw,
+static int print_volume_json(const cli_options *o, const rtrt_scene *scene, const rtrt_volume_desc *d, float mn, float mx, size_t raw,
                              size_t bytes, size_t peak, double load_s)
 {
     cJSON *j = cJSON_CreateObject();
@@ -70,6 +106,7 @@ static int print_volume_json(const cli_options *o, const rtrt_volume_desc *d, fl
     bad |= json_put(j, "peak_rss_bytes", json_u64(peak));
     bad |= json_put(j, "load_seconds", json_fixed(load_s, 3));
     bad |= json_put(j, "bricked", cJSON_CreateBool(!d->no_bricking));
+    bad |= json_put(j, "volume_styles", styles_item(scene));
     return print_json(o, j, bad);
 }
 
@@ -97,13 +134,15 @@ int cmd_info(int argc, char **argv)
         size_t bytes = rtrt_scene_bytes(s.scene);
         getrusage(RUSAGE_SELF, &ru);
         if (o.json)
-            rc = print_scene_json(&o, &c, lo, hi, bytes, (size_t)ru.ru_maxrss * 1024, load_s);
-        else
+            rc = print_scene_json(&o, s.scene, &c, lo, hi, bytes, (size_t)ru.ru_maxrss * 1024, load_s);
+        else {
             printf("%s: scene\n  %zu triangles (%zu with vertex normals, %zu with UVs), %zu spheres, %zu planes, "
                    "%zu quads, %zu boxes, %zu discs, %zu cylinders, %zu volumes\n  %zu materials, %zu lights\n"
                    "  bounds %g,%g,%g .. %g,%g,%g\n  memory %.2f MB (primitives, BVH, volumes); loaded and built in %.2f s\n",
                    o.input, c.triangles, c.with_normals, c.with_uvs, c.spheres, c.planes, c.quads, c.boxes, c.discs,
                    c.cylinders, c.volumes, c.materials, c.lights, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, bytes / 1e6, load_s);
+            print_styles(s.scene);
+        }
         cli_setup_destroy(&s);
         return rc;
     }
@@ -115,13 +154,15 @@ int cmd_info(int argc, char **argv)
     getrusage(RUSAGE_SELF, &ru);
     size_t peak = (size_t)ru.ru_maxrss * 1024; /* the whole process, file pages included */
     if (o.json)
-        rc = print_volume_json(&o, &d, mn, mx, raw, bytes, peak, load_s);
-    else
+        rc = print_volume_json(&o, s.scene, &d, mn, mx, raw, bytes, peak, load_s);
+    else {
         printf("%s: volume %dx%dx%d %s, spacing %g,%g,%g, values %g..%g\n  memory %.2f MB (%.3fx the %.2f MB of raw "
                "voxels; %s), peak resident %.2f MB while loading\n",
                o.input, d.dims[0], d.dims[1], d.dims[2], rtrt_voxel_type_name(d.type), d.spacing[0], d.spacing[1],
                d.spacing[2], mn, mx, bytes / 1e6, (double)bytes / raw, raw / 1e6,
                d.no_bricking ? "x-fastest" : "4x4x4 bricks", peak / 1e6);
+        print_styles(s.scene);
+    }
     cli_setup_destroy(&s);
     return rc;
 }

@@ -1,7 +1,8 @@
 /* cmd_plot.c — `rtrt plot`: the seed's pictures from rtrt's own data. A job
  * trace becomes a Gantt chart (one row per worker, one box per job coloured
  * by its size, barrier waits hatched); a scaling file becomes speedup curves
- * with the ideal line. Written as SVG; PNG through rsvg-convert (librsvg). */
+ * with the ideal line. Written as SVG (-o -: on standard output); PNG
+ * through rsvg-convert (librsvg). */
 #include <limits.h>
 #include <math.h>
 #include <stdint.h>
@@ -14,7 +15,6 @@
 #include "cli.h"
 #include "interrupt.h"
 #include "json_file.h"
-#include "../src/core/text.h"
 
 extern char **environ;
 
@@ -189,6 +189,151 @@ bad:
     return -1;
 }
 
+/* The trace's grid: threads and tiles, each checked. */
+static int trace_grid(const cJSON *j, int *threads, size_t *ntiles, char *err, int esz)
+{
+    double th, tx, ty;
+    if (json_member_in(j, "threads", 1, 1024, 1, &th, err, esz) ||
+        json_member_in(j, "tiles_x", 1, (double)PLOT_MAX_TILES, 1, &tx, err, esz) ||
+        json_member_in(j, "tiles_y", 1, (double)PLOT_MAX_TILES, 1, &ty, err, esz))
+        return -1;
+    *threads = (int)th;
+    *ntiles = (size_t)tx * (size_t)ty; /* each at most 2^24: no overflow */
+    if (*ntiles > PLOT_MAX_TILES) {
+        snprintf(err, (size_t)esz, "tiles_x x tiles_y is %zu tiles, more than %zu", *ntiles, PLOT_MAX_TILES);
+        return -1;
+    }
+    return 0;
+}
+
+/* Every frame is checked, the one drawn is kept: frame_arg, or the last
+ * when it is negative. On success *show holds its jobs (free it). */
+static int pick_frame(const cJSON *frames, int frame_arg, int threads, size_t ntiles, plot_job **show, size_t *nshow,
+                      int *shown, char *err, int esz)
+{
+    unsigned char *seen = malloc(ntiles);
+    if (!seen) {
+        snprintf(err, (size_t)esz, "out of memory");
+        return -1;
+    }
+    *show = NULL;
+    int fi = 0;
+    for (const cJSON *fr = frames->child; fr; fr = fr->next, fi++) {
+        plot_job *pj;
+        size_t nj;
+        /* a long trace takes seconds to check: Ctrl-C is answered between frames */
+        int stop = fi == INT_MAX || interrupt_signal();
+        if (stop || check_frame(fr, fi, threads, ntiles, seen, &pj, &nj, err, esz)) {
+            if (stop) snprintf(err, (size_t)esz, fi == INT_MAX ? "too many frames" : "interrupted");
+            free(*show);
+            free(seen);
+            return -1;
+        }
+        if (fi == frame_arg || (frame_arg < 0 && !fr->next)) {
+            *show = pj;
+            *nshow = nj;
+            *shown = fi;
+        } else {
+            free(pj);
+        }
+    }
+    free(seen);
+    if (!*show) {
+        snprintf(err, (size_t)esz, "trace has %d frames; --frame %d does not exist", fi, frame_arg);
+        return -1;
+    }
+    return 0;
+}
+
+/* The Gantt chart's geometry: where time t (ns) and worker w land. */
+typedef struct gantt {
+    int left, right, top, row, W, H, threads;
+    double t0, t1, span_ms, sx, maxsize;
+} gantt;
+
+static void gantt_boxes(FILE *f, const gantt *g, const plot_job *show, size_t nshow, double *last)
+{
+    for (int w = 0; w < g->threads; w++) last[w] = g->t0;
+    for (size_t k = 0; k < nshow; k++) {
+        const plot_job *p = &show[k];
+        char col[16];
+        ramp(g->maxsize > 1 ? log(p->count) / log(g->maxsize) : 1.0, col);
+        double x = g->left + (p->t0 - g->t0) / 1e6 * g->sx, wd = (p->t1 - p->t0) / 1e6 * g->sx;
+        fprintf(f, "<rect x='%.2f' y='%d' width='%.2f' height='%d' fill='%s' stroke='white' stroke-width='0.3'/>\n", x,
+                g->top + g->row * p->worker + 3, wd < 0.3 ? 0.3 : wd, g->row - 6, col);
+        if (p->t1 > last[p->worker]) last[p->worker] = p->t1;
+    }
+    for (int w = 0; w < g->threads; w++) {
+        fprintf(f, "<text x='%d' y='%d' text-anchor='end'>worker %d</text>\n", g->left - 8,
+                g->top + g->row * w + g->row / 2 + 4, w);
+        double x = g->left + (last[w] - g->t0) / 1e6 * g->sx, wd = (g->t1 - last[w]) / 1e6 * g->sx;
+        if (wd > 0.2)
+            fprintf(f, "<rect x='%.2f' y='%d' width='%.2f' height='%d' fill='url(#hatch)'/>\n", x,
+                    g->top + g->row * w + 3, wd, g->row - 6);
+    }
+}
+
+/* The time axis and the legend: job size ramp and barrier wait. */
+static void gantt_axis(FILE *f, const gantt *g)
+{
+    int left = g->left, W = g->W, right = g->right;
+    int axis_y = g->top + g->row * g->threads + 6;
+    fprintf(f, "<line x1='%d' y1='%d' x2='%d' y2='%d' stroke='black'/>\n", left, axis_y, W - right, axis_y);
+    double step = nice_step(g->span_ms, 8);
+    /* about 8 ticks; the bound is for a step that rounding made tiny */
+    for (int k = 0; k <= 100 && k * step <= g->span_ms + 1e-9; k++) {
+        double t = k * step, x = left + t * g->sx;
+        fprintf(f, "<line x1='%.1f' y1='%d' x2='%.1f' y2='%d' stroke='black'/><text x='%.1f' y='%d' text-anchor='middle'>%g</text>\n",
+                x, axis_y, x, axis_y + 5, x, axis_y + 18, t);
+    }
+    fprintf(f, "<text x='%d' y='%d' text-anchor='middle'>time since the frame's first job (ms)</text>\n", (left + W - right) / 2, axis_y + 36);
+    int ly = axis_y + 52;
+    for (int k = 0; k <= 10; k++) {
+        char col[16];
+        ramp(k / 10.0, col);
+        fprintf(f, "<rect x='%d' y='%d' width='14' height='12' fill='%s'/>\n", left + 14 * k, ly, col);
+    }
+    fprintf(f, "<text x='%d' y='%d'>job size: 1 .. %g tiles (log)</text>\n", left + 160, ly + 10, g->maxsize);
+    fprintf(f, "<rect x='%d' y='%d' width='28' height='12' fill='url(#hatch)'/><text x='%d' y='%d'>barrier wait</text>\n",
+            left + 420, ly, left + 454, ly + 10);
+}
+
+static int draw_gantt(FILE *f, const cJSON *j, int threads, const plot_job *show, size_t nshow, int shown, char *err,
+                      int esz)
+{
+    gantt g = {.left = 90, .right = 30, .top = 60, .row = 26, .W = 1000, .threads = threads, .t0 = INFINITY, .maxsize = 1};
+    for (size_t k = 0; k < nshow; k++) {
+        g.t0 = show[k].t0 < g.t0 ? show[k].t0 : g.t0;
+        g.t1 = show[k].t1 > g.t1 ? show[k].t1 : g.t1;
+        g.maxsize = show[k].count > g.maxsize ? show[k].count : g.maxsize;
+    }
+    /* times are whole nanoseconds below 2^63: the span is finite, and at
+     * least 1 ns unless every job is empty */
+    g.span_ms = (g.t1 - g.t0) / 1e6;
+    if (!(g.span_ms > 0)) g.span_ms = 1e-3;
+    g.H = g.top + g.row * threads + 90;
+    g.sx = (g.W - g.left - g.right) / g.span_ms;
+    double *last = calloc((size_t)threads, sizeof *last);
+    if (!last) {
+        snprintf(err, (size_t)esz, "out of memory");
+        return -1;
+    }
+    fprintf(f, "<svg xmlns='http://www.w3.org/2000/svg' width='%d' height='%d' font-family='sans-serif' font-size='12'>\n", g.W, g.H);
+    fprintf(f, "<defs><pattern id='hatch' width='6' height='6' patternUnits='userSpaceOnUse' patternTransform='rotate(45)'>"
+               "<rect width='6' height='6' fill='#eee'/><line x1='0' y1='0' x2='0' y2='6' stroke='#999' stroke-width='2'/></pattern></defs>\n");
+    fprintf(f, "<rect width='%d' height='%d' fill='white'/>\n", g.W, g.H);
+    fprintf(f, "<text x='%d' y='24' font-size='15'>", g.left);
+    put_string_field(f, j, "scene");
+    fprintf(f, ": %d threads, schedule ", threads);
+    put_string_field(f, j, "schedule");
+    fprintf(f, ", frame %d, %.3f ms</text>\n", shown, g.span_ms);
+    gantt_boxes(f, &g, show, nshow, last);
+    free(last);
+    gantt_axis(f, &g);
+    fprintf(f, "</svg>\n");
+    return 0;
+}
+
 static int plot_trace(FILE *f, const cJSON *j, int frame_arg, char *err, int esz)
 {
     if (json_check_job_timing(j, err, esz)) return -1;
@@ -197,119 +342,15 @@ static int plot_trace(FILE *f, const cJSON *j, int frame_arg, char *err, int esz
         snprintf(err, (size_t)esz, "frames %s", frames ? "must be a non-empty array" : "is missing");
         return -1;
     }
-    double th, tx, ty;
-    if (json_member_in(j, "threads", 1, 1024, 1, &th, err, esz) ||
-        json_member_in(j, "tiles_x", 1, (double)PLOT_MAX_TILES, 1, &tx, err, esz) ||
-        json_member_in(j, "tiles_y", 1, (double)PLOT_MAX_TILES, 1, &ty, err, esz))
+    int threads, shown = -1;
+    size_t ntiles, nshow = 0;
+    plot_job *show;
+    if (trace_grid(j, &threads, &ntiles, err, esz) ||
+        pick_frame(frames, frame_arg, threads, ntiles, &show, &nshow, &shown, err, esz))
         return -1;
-    int threads = (int)th;
-    size_t ntiles = (size_t)tx * (size_t)ty; /* each at most 2^24: no overflow */
-    if (ntiles > PLOT_MAX_TILES) {
-        snprintf(err, (size_t)esz, "tiles_x x tiles_y is %zu tiles, more than %zu", ntiles, PLOT_MAX_TILES);
-        return -1;
-    }
-    unsigned char *seen = malloc(ntiles);
-    if (!seen) {
-        snprintf(err, (size_t)esz, "out of memory");
-        return -1;
-    }
-    /* every frame is checked, the one drawn is kept */
-    plot_job *show = NULL;
-    size_t nshow = 0;
-    int fi = 0, shown = -1;
-    for (const cJSON *fr = frames->child; fr; fr = fr->next, fi++) {
-        plot_job *pj;
-        size_t nj;
-        /* a long trace takes seconds to check: Ctrl-C is answered between frames */
-        int stop = fi == INT_MAX || interrupt_signal();
-        if (stop || check_frame(fr, fi, threads, ntiles, seen, &pj, &nj, err, esz)) {
-            if (stop) snprintf(err, (size_t)esz, fi == INT_MAX ? "too many frames" : "interrupted");
-            free(show);
-            free(seen);
-            return -1;
-        }
-        if (fi == frame_arg || (frame_arg < 0 && !fr->next)) {
-            show = pj;
-            nshow = nj;
-            shown = fi;
-        } else {
-            free(pj);
-        }
-    }
-    free(seen);
-    int nf = fi;
-    if (!show) {
-        snprintf(err, (size_t)esz, "trace has %d frames; --frame %d does not exist", nf, frame_arg);
-        return -1;
-    }
-    double t0 = INFINITY, t1 = 0, maxsize = 1;
-    for (size_t k = 0; k < nshow; k++) {
-        t0 = show[k].t0 < t0 ? show[k].t0 : t0;
-        t1 = show[k].t1 > t1 ? show[k].t1 : t1;
-        maxsize = show[k].count > maxsize ? show[k].count : maxsize;
-    }
-    /* times are whole nanoseconds below 2^63: the span is finite, and at
-     * least 1 ns unless every job is empty */
-    double span = (t1 - t0) / 1e6;
-    if (!(span > 0)) span = 1e-3;
-    const int left = 90, right = 30, top = 60, row = 26, W = 1000;
-    int H = top + row * threads + 90;
-    double sx = (W - left - right) / span;
-    fprintf(f, "<svg xmlns='http://www.w3.org/2000/svg' width='%d' height='%d' font-family='sans-serif' font-size='12'>\n", W, H);
-    fprintf(f, "<defs><pattern id='hatch' width='6' height='6' patternUnits='userSpaceOnUse' patternTransform='rotate(45)'>"
-               "<rect width='6' height='6' fill='#eee'/><line x1='0' y1='0' x2='0' y2='6' stroke='#999' stroke-width='2'/></pattern></defs>\n");
-    fprintf(f, "<rect width='%d' height='%d' fill='white'/>\n", W, H);
-    fprintf(f, "<text x='%d' y='24' font-size='15'>", left);
-    put_string_field(f, j, "scene");
-    fprintf(f, ": %d threads, schedule ", threads);
-    put_string_field(f, j, "schedule");
-    fprintf(f, ", frame %d, %.3f ms</text>\n", shown, span);
-    double *last = calloc((size_t)threads, sizeof *last);
-    if (!last) {
-        free(show);
-        snprintf(err, (size_t)esz, "out of memory");
-        return -1;
-    }
-    for (int w = 0; w < threads; w++) last[w] = t0;
-    for (size_t k = 0; k < nshow; k++) {
-        const plot_job *p = &show[k];
-        char col[16];
-        ramp(maxsize > 1 ? log(p->count) / log(maxsize) : 1.0, col);
-        double x = left + (p->t0 - t0) / 1e6 * sx, wd = (p->t1 - p->t0) / 1e6 * sx;
-        fprintf(f, "<rect x='%.2f' y='%d' width='%.2f' height='%d' fill='%s' stroke='white' stroke-width='0.3'/>\n", x,
-                top + row * p->worker + 3, wd < 0.3 ? 0.3 : wd, row - 6, col);
-        if (p->t1 > last[p->worker]) last[p->worker] = p->t1;
-    }
+    int rc = draw_gantt(f, j, threads, show, nshow, shown, err, esz);
     free(show);
-    for (int w = 0; w < threads; w++) {
-        fprintf(f, "<text x='%d' y='%d' text-anchor='end'>worker %d</text>\n", left - 8, top + row * w + row / 2 + 4, w);
-        double x = left + (last[w] - t0) / 1e6 * sx, wd = (t1 - last[w]) / 1e6 * sx;
-        if (wd > 0.2)
-            fprintf(f, "<rect x='%.2f' y='%d' width='%.2f' height='%d' fill='url(#hatch)'/>\n", x, top + row * w + 3, wd, row - 6);
-    }
-    free(last);
-    int axis_y = top + row * threads + 6;
-    fprintf(f, "<line x1='%d' y1='%d' x2='%d' y2='%d' stroke='black'/>\n", left, axis_y, W - right, axis_y);
-    double step = nice_step(span, 8);
-    /* about 8 ticks; the bound is for a step that rounding made tiny */
-    for (int k = 0; k <= 100 && k * step <= span + 1e-9; k++) {
-        double t = k * step, x = left + t * sx;
-        fprintf(f, "<line x1='%.1f' y1='%d' x2='%.1f' y2='%d' stroke='black'/><text x='%.1f' y='%d' text-anchor='middle'>%g</text>\n",
-                x, axis_y, x, axis_y + 5, x, axis_y + 18, t);
-    }
-    fprintf(f, "<text x='%d' y='%d' text-anchor='middle'>time since the frame's first job (ms)</text>\n", (left + W - right) / 2, axis_y + 36);
-    /* legend: job size ramp and barrier wait */
-    int ly = axis_y + 52;
-    for (int k = 0; k <= 10; k++) {
-        char col[16];
-        ramp(k / 10.0, col);
-        fprintf(f, "<rect x='%d' y='%d' width='14' height='12' fill='%s'/>\n", left + 14 * k, ly, col);
-    }
-    fprintf(f, "<text x='%d' y='%d'>job size: 1 .. %g tiles (log)</text>\n", left + 160, ly + 10, maxsize);
-    fprintf(f, "<rect x='%d' y='%d' width='28' height='12' fill='url(#hatch)'/><text x='%d' y='%d'>barrier wait</text>\n",
-            left + 420, ly, left + 454, ly + 10);
-    fprintf(f, "</svg>\n");
-    return 0;
+    return rc;
 }
 
 /* What a scaling file may claim: simulate takes up to 64 processor counts
@@ -390,102 +431,107 @@ static int plot_scaling(FILE *f, const cJSON *j, char *err, int esz)
     return 0;
 }
 
-int cmd_plot(int argc, char **argv)
+/* The chart for file j into f; the kind decides which. */
+static int plot_file(FILE *f, const cJSON *j, int frame, char *err, int esz)
 {
-    const char *in = NULL, *out = NULL;
-    int frame = -1;
-    for (int i = 2; i < argc; i++) {
-        if (!strcmp(argv[i], "--help")) {
-            printf("usage: rtrt plot FILE -o OUT.png|OUT.svg [--frame N]\n"
-                   "  A trace (rtrt bench --trace) becomes a Gantt chart of one frame's jobs per worker\n"
-                   "  (default: the last frame); a scaling file (rtrt simulate -o) becomes speedup curves.\n"
-                   "  The trace is checked first: every tile exactly once per frame, no overlapping jobs.\n");
-            return EXIT_OK;
-        } else if (!strcmp(argv[i], "-o") && i + 1 < argc) {
-            out = argv[++i];
-        } else if (!strcmp(argv[i], "--frame") && i + 1 < argc) {
-            char *end;
-            long v = strtol(argv[++i], &end, 10);
-            if (*end || v < 0 || v > 1000000) {
-                fprintf(stderr, "rtrt plot: invalid value '%s' for --frame\n", argv[i]);
-                return EXIT_USAGE;
-            }
-            frame = (int)v;
-        } else if (argv[i][0] == '-') {
-            fprintf(stderr, "rtrt plot: unknown option '%s' (see rtrt plot --help)\n", argv[i]);
-            return EXIT_USAGE;
-        } else if (!in) {
-            in = argv[i];
-        } else {
-            fprintf(stderr, "rtrt plot: unexpected argument '%s'\n", argv[i]);
-            return EXIT_USAGE;
-        }
-    }
-    if (!in || !out) {
-        fprintf(stderr, "rtrt plot: needs FILE and -o OUT.png|OUT.svg\n");
-        return EXIT_USAGE;
-    }
-    int png = text_has_suffix(out, ".png");
-    if (!png && !text_has_suffix(out, ".svg")) {
-        fprintf(stderr, "rtrt plot: output '%s' must end in .png or .svg\n", out);
-        return EXIT_USAGE;
-    }
-    char err[512];
-    cJSON *j = json_file_load(in, err, sizeof err);
-    if (!j) {
-        fprintf(stderr, "rtrt plot: %s\n", err);
-        return EXIT_RUNTIME;
-    }
     const cJSON *kind = cJSON_GetObjectItemCaseSensitive(j, "kind");
-    char svg[4096], tmp_out[4096];
-    snprintf(svg, sizeof svg, "%s.tmp-%d.svg", out, (int)getpid());
+    if (cJSON_IsString(kind) && !strcmp(kind->valuestring, "rtrt-trace")) return plot_trace(f, j, frame, err, esz);
+    if (cJSON_IsString(kind) && !strcmp(kind->valuestring, "rtrt-scaling")) return plot_scaling(f, j, err, esz);
+    snprintf(err, (size_t)esz, "unknown file kind (expected an rtrt trace or scaling file)");
+    return -1;
+}
+
+/* Rasterising is librsvg's job, not ours: svg into out, through a
+ * temporary beside it. */
+static int svg_to_png(const char *svg, const char *out, char *err, int esz)
+{
+    char tmp_out[4096];
     snprintf(tmp_out, sizeof tmp_out, "%s.tmp-%d", out, (int)getpid());
+    char *args[] = {"rsvg-convert", "-f", "png", "-o", tmp_out, (char *)svg, NULL};
+    pid_t pid;
+    int status = 0;
+    if (posix_spawnp(&pid, "rsvg-convert", NULL, NULL, args, environ) != 0 || waitpid(pid, &status, 0) < 0 ||
+        !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+        snprintf(err, (size_t)esz, "rsvg-convert failed (install librsvg2-bin)");
+        remove(tmp_out);
+        return -1;
+    }
+    if (rename(tmp_out, out)) {
+        snprintf(err, (size_t)esz, "cannot write");
+        return -1;
+    }
+    return 0;
+}
+
+/* The chart as a file: an SVG written to a temporary and renamed (or
+ * rasterised from it), so no partial output is ever left. */
+static int plot_to_file(const cli_options *o, const cJSON *j, const char **about, char *err, int esz)
+{
+    char svg[4096];
+    snprintf(svg, sizeof svg, "%s.tmp-%d.svg", o->output, (int)getpid());
     FILE *f = fopen(svg, "w");
     if (!f) {
-        fprintf(stderr, "rtrt plot: %s: cannot create\n", out);
-        cJSON_Delete(j);
-        return EXIT_RUNTIME;
+        *about = o->output;
+        snprintf(err, (size_t)esz, "cannot create");
+        return -1;
     }
-    int rc = -1;
-    const char *about = in; /* the file an error concerns: the input until the writing starts */
-    err[0] = '\0';
-    if (cJSON_IsString(kind) && !strcmp(kind->valuestring, "rtrt-trace"))
-        rc = plot_trace(f, j, frame, err, sizeof err);
-    else if (cJSON_IsString(kind) && !strcmp(kind->valuestring, "rtrt-scaling"))
-        rc = plot_scaling(f, j, err, sizeof err);
-    else
-        snprintf(err, sizeof err, "unknown file kind (expected an rtrt trace or scaling file)");
-    cJSON_Delete(j);
-    if (rc == 0) about = out;
+    int rc = plot_file(f, j, o->frame, err, esz);
+    if (rc == 0) *about = o->output;
     if (fclose(f) && rc == 0) {
-        snprintf(err, sizeof err, "cannot write");
+        snprintf(err, (size_t)esz, "cannot write");
         rc = -1;
     }
-    if (rc == 0 && png) {
-        /* rasterising is librsvg's job, not ours */
-        char *args[] = {"rsvg-convert", "-f", "png", "-o", tmp_out, svg, NULL};
-        pid_t pid;
-        int status = 0;
-        if (posix_spawnp(&pid, "rsvg-convert", NULL, NULL, args, environ) != 0 || waitpid(pid, &status, 0) < 0 ||
-            !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-            snprintf(err, sizeof err, "rsvg-convert failed (install librsvg2-bin)");
-            rc = -1;
-            remove(tmp_out);
-        } else if (rename(tmp_out, out)) {
-            snprintf(err, sizeof err, "cannot write");
-            rc = -1;
-        }
+    if (rc == 0 && cli_has_suffix(o->output, ".png")) {
+        rc = svg_to_png(svg, o->output, err, esz);
         remove(svg);
     } else if (rc == 0) {
-        if (rename(svg, out)) {
-            snprintf(err, sizeof err, "cannot write");
+        if (rename(svg, o->output)) {
+            snprintf(err, (size_t)esz, "cannot write");
             rc = -1;
         }
     } else {
         remove(svg);
     }
+    return rc;
+}
+
+int cmd_plot(int argc, char **argv)
+{
+    cli_options o;
+    int rc = cli_parse(argc, argv, 2, CMD_PLOT, "plot", &o);
+    if (rc) return rc < 0 ? EXIT_OK : rc;
+    if (!o.input || !o.output) {
+        cli_error(&o, "needs FILE and -o OUT.png|OUT.svg (or -o - for the SVG on standard output)");
+        return EXIT_USAGE;
+    }
+    int to_stdout = cli_is_stdio(o.output);
+    if (!to_stdout && !cli_has_suffix(o.output, ".png") && !cli_has_suffix(o.output, ".svg")) {
+        cli_error(&o, "output '%s' must end in .png or .svg (or be - for the SVG on standard output)", o.output);
+        return EXIT_USAGE;
+    }
+    char err[512];
+    cJSON *j = json_file_load(o.input, err, sizeof err);
+    if (!j) {
+        cli_error(&o, "%s", err);
+        return EXIT_RUNTIME;
+    }
+    const char *about = o.input; /* the file an error concerns: the input until the writing starts */
+    err[0] = '\0';
+    if (to_stdout) {
+        /* the SVG straight out: a reader sees a failure by the status (and
+         * a chart cut short by its missing </svg>) */
+        rc = plot_file(stdout, j, o.frame, err, sizeof err);
+        if (rc == 0) about = "standard output";
+        if (rc == 0 && (fflush(stdout) || ferror(stdout))) {
+            snprintf(err, sizeof err, "cannot write");
+            rc = -1;
+        }
+    } else {
+        rc = plot_to_file(&o, j, &about, err, sizeof err);
+    }
+    cJSON_Delete(j);
     if (rc) {
-        fprintf(stderr, "rtrt plot: %s: %s\n", about, err);
+        cli_error(&o, "%s: %s", about, err);
         return EXIT_RUNTIME;
     }
     return EXIT_OK;

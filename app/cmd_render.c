@@ -1,14 +1,13 @@
 /* cmd_render.c — `rtrt render`: one image, with a progress line for long
- * renders and optional depth/normal AOVs. */
+ * renders and optional depth/normal AOVs; `-o -` writes the PNG to
+ * standard output. */
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
 
-#include "../src/core/clock.h"
 #include "cli.h"
 #include "interrupt.h"
-#include "../src/core/text.h"
 
 /* OUT.png -> OUT-depth.pfm */
 static void aov_path(const char *out, const char *what, char *buf, size_t size)
@@ -30,15 +29,156 @@ static int render_failed(const cli_options *o, rtrt_context *ctx)
     return EXIT_RUNTIME;
 }
 
+/* The image as a stream: the public API writes files only (whole, through
+ * a temporary and a rename), so the PNG is written into a private folder
+ * and copied out. */
+static int write_stdout_png(rtrt_context *ctx, const uint8_t *rgba, int w, int h, char *err, size_t esz)
+{
+    const char *tmp = getenv("TMPDIR");
+    char dir[4096], path[4200];
+    snprintf(dir, sizeof dir, "%s/rtrt-XXXXXX", tmp && *tmp ? tmp : "/tmp");
+    if (!mkdtemp(dir)) {
+        snprintf(err, esz, "cannot create a temporary folder in %s", tmp && *tmp ? tmp : "/tmp");
+        return -1;
+    }
+    snprintf(path, sizeof path, "%s/stdout.png", dir);
+    int bad = 0;
+    if (rtrt_image_write(ctx, path, rgba, w, h)) {
+        snprintf(err, esz, "%s", rtrt_context_last_error(ctx));
+        bad = 1;
+    } else {
+        FILE *f = fopen(path, "rb");
+        char buf[65536];
+        size_t n;
+        bad = !f;
+        while (f && (n = fread(buf, 1, sizeof buf, f)) > 0 && !bad) bad = fwrite(buf, 1, n, stdout) != n;
+        if (f && ferror(f)) bad = 1;
+        if (f) fclose(f);
+        if (fflush(stdout)) bad = 1;
+        if (bad) snprintf(err, esz, "cannot write the image to standard output");
+    }
+    remove(path);
+    rmdir(dir);
+    return bad ? -1 : 0;
+}
+
+static int write_image(const cli_options *o, cli_setup *s, rtrt_renderer *r)
+{
+    uint8_t *rgba = malloc(4 * (size_t)o->width * o->height);
+    if (!rgba) {
+        cli_error(o, "out of memory");
+        return EXIT_RUNTIME;
+    }
+    rtrt_renderer_read_rgba(r, rgba);
+    char err[512];
+    int rc = EXIT_OK;
+    if (cli_is_stdio(o->output)) {
+        if (write_stdout_png(s->ctx, rgba, o->width, o->height, err, sizeof err)) {
+            cli_error(o, "%s", err);
+            rc = EXIT_RUNTIME;
+        }
+    } else if (rtrt_image_write(s->ctx, o->output, rgba, o->width, o->height)) {
+        cli_error(o, "%s", rtrt_context_last_error(s->ctx));
+        rc = EXIT_RUNTIME;
+    }
+    free(rgba);
+    return rc;
+}
+
+/* Renders `passes` frames of one sample each into r, with a progress line
+ * on stderr for long renders; adds up the frame times and rays. */
+static int render_passes(const cli_options *o, cli_setup *s, rtrt_renderer *r, int passes, rtrt_frame_desc *f,
+                         uint64_t *frame_ns, uint64_t *rays)
+{
+    uint64_t t0 = rtrt_now_ns(), last_print = 0;
+    int tty = isatty(2), printed = 0, rc = 0;
+    for (int pass = 0; pass < passes && rc == 0; pass++) {
+        /* one sample a pass: the same samples as --spp in one frame, and a
+         * place to report progress */
+        f->accumulate = pass > 0;
+        f->aovs = pass == 0 ? o->aovs : 0;
+        if (rtrt_renderer_submit(r, f)) {
+            rc = render_failed(o, s->ctx);
+            break;
+        }
+        for (;;) {
+            float p = rtrt_renderer_progress(r);
+            uint64_t now = rtrt_now_ns();
+            if (!o->quiet && now - t0 > 1000000000ull && now - last_print > (tty ? 200000000ull : 5000000000ull)) {
+                float done = 100.0f * ((float)pass + p) / (float)passes;
+                fprintf(stderr, tty ? "\rrtrt render: %5.1f %% (pass %d/%d)" : "rtrt render: %.1f %% (pass %d/%d)\n",
+                        done, pass + 1, passes);
+                last_print = now;
+                printed = 1;
+            }
+            if (p >= 1.0f || interrupt_signal()) break;
+            struct timespec ts = {0, 20000000};
+            nanosleep(&ts, NULL);
+        }
+        if (rtrt_renderer_finish(r)) {
+            rc = render_failed(o, s->ctx);
+            break;
+        }
+        rtrt_frame_stats st;
+        rtrt_renderer_stats(r, &st);
+        *frame_ns += st.frame_ns;
+        *rays += st.rays;
+    }
+    if (printed && tty) fputc('\n', stderr);
+    if (rc == 0 && interrupt_signal()) rc = render_failed(o, s->ctx); /* no image from a cut-short run */
+    return rc;
+}
+
+static int write_aovs(const cli_options *o, cli_setup *s, rtrt_renderer *r, const rtrt_frame_desc *f, int passes)
+{
+    if (o->aovs && passes > 1) {
+        /* the AOVs belong to the first sample; the later passes replaced the
+         * frame, so render that first pass again, once, for them */
+        rtrt_frame_desc fa = *f;
+        fa.accumulate = 0;
+        fa.aovs = o->aovs;
+        if (rtrt_render_frame(r, &fa)) {
+            cli_error(o, "%s", rtrt_context_last_error(s->ctx));
+            return EXIT_RUNTIME;
+        }
+    }
+    for (int k = 0; k < 2; k++) {
+        int aov = k == 0 ? RTRT_AOV_DEPTH : RTRT_AOV_NORMAL;
+        if (!(o->aovs & aov)) continue;
+        int ch = aov == RTRT_AOV_DEPTH ? 1 : 3;
+        float *px = malloc(sizeof(float) * (size_t)ch * o->width * o->height);
+        char path[4096];
+        aov_path(o->output, k == 0 ? "depth" : "normal", path, sizeof path);
+        int bad = !px || rtrt_renderer_read_aov(r, aov, px) || rtrt_image_write_pfm(s->ctx, path, px, o->width, o->height, ch);
+        if (bad) cli_error(o, "%s", px ? rtrt_context_last_error(s->ctx) : "out of memory");
+        free(px);
+        if (bad) return EXIT_RUNTIME;
+    }
+    return EXIT_OK;
+}
+
+static int check_output(const cli_options *o)
+{
+    if (cli_is_stdio(o->output)) {
+        if (o->aovs) {
+            cli_error(o, "--aov names its files after -o FILE; it cannot go with -o -");
+            return EXIT_USAGE;
+        }
+        return 0;
+    }
+    if (!cli_has_suffix(o->output, ".png") && !cli_has_suffix(o->output, ".ppm")) {
+        cli_error(o, "output '%s' must end in .png or .ppm (or be - for a PNG on standard output)", o->output);
+        return EXIT_USAGE;
+    }
+    return 0;
+}
+
 int cmd_render(int argc, char **argv)
 {
     cli_options o;
     int rc = cli_parse(argc, argv, 2, CMD_RENDER, "render", &o);
     if (rc) return rc < 0 ? EXIT_OK : rc;
-    if (!text_has_suffix(o.output, ".png") && !text_has_suffix(o.output, ".ppm")) {
-        cli_error(&o, "output '%s' must end in .png or .ppm", o.output);
-        return EXIT_USAGE;
-    }
+    if ((rc = check_output(&o))) return rc;
     cli_setup s;
     if ((rc = cli_setup_create(&o, &s))) return rc;
     o.width = s.width; /* a scene file may set the size */
@@ -52,78 +192,18 @@ int cmd_render(int argc, char **argv)
     int passes = s.frame.spp > 0 ? s.frame.spp : 1;
     rtrt_frame_desc f = s.frame;
     f.spp = 1;
-    uint64_t t0 = clock_now_ns(), frame_ns = 0, rays = 0, last_print = 0;
-    int tty = isatty(2), printed = 0;
-    for (int pass = 0; pass < passes && rc == 0; pass++) {
-        /* one sample a pass: the same samples as --spp in one frame, and a
-         * place to report progress */
-        f.accumulate = pass > 0;
-        f.aovs = pass == 0 ? o.aovs : 0;
-        if (rtrt_renderer_submit(r, &f)) {
-            rc = render_failed(&o, s.ctx);
-            break;
-        }
-        for (;;) {
-            float p = rtrt_renderer_progress(r);
-            uint64_t now = clock_now_ns();
-            if (!o.quiet && now - t0 > 1000000000ull && now - last_print > (tty ? 200000000ull : 5000000000ull)) {
-                float done = 100.0f * ((float)pass + p) / (float)passes;
-                fprintf(stderr, tty ? "\rrtrt render: %5.1f %% (pass %d/%d)" : "rtrt render: %.1f %% (pass %d/%d)\n",
-                        done, pass + 1, passes);
-                last_print = now;
-                printed = 1;
-            }
-            if (p >= 1.0f || interrupt_signal()) break;
-            struct timespec ts = {0, 20000000};
-            nanosleep(&ts, NULL);
-        }
-        if (rtrt_renderer_finish(r)) {
-            rc = render_failed(&o, s.ctx);
-            break;
-        }
-        rtrt_frame_stats st;
-        rtrt_renderer_stats(r, &st);
-        frame_ns += st.frame_ns;
-        rays += st.rays;
+    uint64_t frame_ns = 0, rays = 0;
+    rc = render_passes(&o, &s, r, passes, &f, &frame_ns, &rays);
+    if (rc == 0) rc = write_image(&o, &s, r);
+    if (rc == 0) rc = write_aovs(&o, &s, r, &f, passes);
+    if (rc == 0 && !o.quiet) {
+        /* with the image on stdout, the summary goes beside it on stderr */
+        int threads = rtrt_context_threads(s.ctx);
+        fprintf(cli_is_stdio(o.output) ? stderr : stdout,
+                "rtrt render: %dx%d, %d thread%s, %d spp: frame %.2f ms, %.2f Mrays/s -> %s\n", o.width, o.height,
+                threads, threads == 1 ? "" : "s", passes, frame_ns / 1e6 / passes,
+                frame_ns ? rays / (frame_ns / 1e9) / 1e6 : 0.0, cli_is_stdio(o.output) ? "standard output" : o.output);
     }
-    if (printed && tty) fputc('\n', stderr);
-    if (rc == 0 && interrupt_signal()) rc = render_failed(&o, s.ctx); /* no image from a cut-short run */
-    if (rc == 0) {
-        uint8_t *rgba = malloc(4 * (size_t)o.width * o.height);
-        if (!rgba || rtrt_image_write(s.ctx, o.output, (rtrt_renderer_read_rgba(r, rgba), rgba), o.width, o.height)) {
-            cli_error(&o, "%s", rgba ? rtrt_context_last_error(s.ctx) : "out of memory");
-            rc = EXIT_RUNTIME;
-        }
-        free(rgba);
-    }
-    if (rc == 0 && o.aovs && passes > 1) {
-        /* the AOVs belong to the first sample; the later passes replaced the
-         * frame, so render that first pass again, once, for them */
-        rtrt_frame_desc fa = f;
-        fa.accumulate = 0;
-        fa.aovs = o.aovs;
-        if (rtrt_render_frame(r, &fa)) {
-            cli_error(&o, "%s", rtrt_context_last_error(s.ctx));
-            rc = EXIT_RUNTIME;
-        }
-    }
-    for (int k = 0; rc == 0 && k < 2; k++) {
-        int aov = k == 0 ? RTRT_AOV_DEPTH : RTRT_AOV_NORMAL;
-        if (!(o.aovs & aov)) continue;
-        int ch = aov == RTRT_AOV_DEPTH ? 1 : 3;
-        float *px = malloc(sizeof(float) * (size_t)ch * o.width * o.height);
-        char path[4096];
-        aov_path(o.output, k == 0 ? "depth" : "normal", path, sizeof path);
-        if (!px || rtrt_renderer_read_aov(r, aov, px) || rtrt_image_write_pfm(s.ctx, path, px, o.width, o.height, ch)) {
-            cli_error(&o, "%s", px ? rtrt_context_last_error(s.ctx) : "out of memory");
-            rc = EXIT_RUNTIME;
-        }
-        free(px);
-    }
-    if (rc == 0 && !o.quiet)
-        printf("rtrt render: %dx%d, %d thread%s, %d spp: frame %.2f ms, %.2f Mrays/s -> %s\n", o.width, o.height,
-               rtrt_context_threads(s.ctx), rtrt_context_threads(s.ctx) == 1 ? "" : "s", passes, frame_ns / 1e6 / passes,
-               frame_ns ? rays / (frame_ns / 1e9) / 1e6 : 0.0, o.output);
     rtrt_renderer_destroy(r);
     cli_setup_destroy(&s);
     return rc;

@@ -13,7 +13,7 @@ static void usage(FILE *f)
                "  view [SCENE|VOLUME]     interactive window: fly, orbit, drag the isovalue\n"
                "  bench [SCENE|VOLUME]    time frames: ms, fps, Mrays/s, per-thread load\n"
                "  bench barrier           rtrt's frame barrier against pthread_barrier_wait\n"
-               "  info VOLUME             describe a volume file\n"
+               "  info FILE               describe a scene, mesh or volume file\n"
                "  simulate COSTS.json     predicted scaling to many processors from measured tile costs\n"
                "  plot FILE -o OUT.png    Gantt chart of a trace, or speedup curves of a simulation\n"
                "  help                    this text; 'rtrt COMMAND --help' for each command\n");

@@ -1,24 +1,20 @@
-/* setup.c — from parsed options to a context, a scene and a first frame. */
+/* setup.c — from parsed options to a context, a scene and a first frame.
+ * The input's kind is rtrt_file_kind_of's (one place decides it); each kind
+ * has its own step below, then the command line's camera and volume
+ * options apply to whatever was loaded. */
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "../src/core/vec.h"
 #include "cli.h"
 #include "interrupt.h"
-#include "../src/core/text.h"
+#include "vmath.h"
 
-static int is_volume_file(const cli_options *o)
-{
-    const char *p = o->input;
-    return o->have_dims || text_has_suffix(p, ".nii") || text_has_suffix(p, ".nii.gz") || text_has_suffix(p, ".hdr") ||
-           text_has_suffix(p, ".nrrd") || text_has_suffix(p, ".nhdr");
-}
-
-/* The palette for isosurfaces without --iso-color: skin, bone, then two accents. */
-static const rtrt_vec3 iso_palette[RTRT_MAX_ISOVALUES] = {
-    {0.90f, 0.70f, 0.58f}, {0.95f, 0.93f, 0.86f}, {0.85f, 0.35f, 0.30f}, {0.35f, 0.55f, 0.90f}};
+/* The background and ambient light the tool gives a volume or a mesh alone
+ * (a scene file brings its own). */
+static const rtrt_vec3 plain_background = {0.06f, 0.07f, 0.09f};
+static const rtrt_ambient plain_ambient = {{0.30f, 0.30f, 0.33f}, {0.10f, 0.09f, 0.08f}, {0, 1, 0}};
 
 /* A loader's warning, as the command's own line on stderr. */
 static void warn_line(void *user, const char *message)
@@ -27,11 +23,207 @@ static void warn_line(void *user, const char *message)
     fprintf(stderr, "rtrt %s: warning: %s\n", o->command_name, message);
 }
 
-static int fail(const cli_options *o, cli_setup *s, const char *what)
+/* A failure: one line (what, then the library's message), nothing kept. */
+static int fail(const cli_options *o, cli_setup *s, const char *what, int rc)
 {
-    cli_error(o, "%s%s%s", what, *rtrt_context_last_error(s->ctx) ? ": " : "", rtrt_context_last_error(s->ctx));
+    const char *why = rtrt_context_last_error(s->ctx);
+    if (what)
+        cli_error(o, "%s%s%s", what, *why ? ": " : "", why);
+    else
+        cli_error(o, "%s", why);
+    cli_setup_destroy(s);
+    return rc;
+}
+
+/* ---- volume styles ---- */
+
+/* The command line's volume options over a style: what they say replaces,
+ * what they leave out stays (the default for a volume alone, the file's
+ * for a scene file's volumes). */
+static void style_from_options(rtrt_volume_style *vs, const rtrt_volume *v, void *user)
+{
+    const cli_options *o = user;
+    (void)v;
+    if (o->mip) vs->mode = RTRT_VOLUME_MIP;
+    if (o->iso_n) {
+        vs->mode = RTRT_VOLUME_ISOSURFACE;
+        vs->iso_count = o->iso_n;
+        for (int i = 0; i < o->iso_n; i++) vs->iso[i] = o->iso[i];
+    }
+    for (int i = 0; i < o->iso_color_n; i++) vs->iso_color[i] = o->iso_color[i];
+    for (int i = 0; i < o->iso_opacity_n; i++) vs->iso_opacity[i] = o->iso_opacity[i];
+    if (o->have_window) {
+        vs->window_lo = o->window[0];
+        vs->window_hi = o->window[1];
+    }
+    if (o->clip_enabled) {
+        vs->clip_enabled = 1;
+        vs->clip_lo = (rtrt_vec3){o->clip[0], o->clip[1], o->clip[2]};
+        vs->clip_hi = (rtrt_vec3){o->clip[3], o->clip[4], o->clip[5]};
+    }
+    if (o->no_macrocells) vs->no_macrocells = 1;
+}
+
+static int options_style_volumes(const cli_options *o)
+{
+    return o->mip || o->iso_n || o->iso_color_n || o->iso_opacity_n || o->have_window || o->clip_enabled ||
+           o->no_macrocells;
+}
+
+int cli_setup_restyle(const cli_options *o, cli_setup *s, cli_style_edit edit, void *user)
+{
+    uint32_t n = rtrt_scene_volume_count(s->scene);
+    for (uint32_t id = 0; id < n; id++) {
+        const rtrt_volume *v;
+        rtrt_volume_style st;
+        if (rtrt_scene_get_volume(s->scene, id, &v, &st)) return EXIT_RUNTIME;
+        edit(&st, v, user);
+        if (rtrt_scene_set_volume_style(s->scene, id, &st)) {
+            cli_error(o, "volume %u: %s", id, rtrt_context_last_error(s->ctx));
+            return EXIT_RUNTIME;
+        }
+    }
+    return 0;
+}
+
+int cli_setup_first_style(const cli_setup *s, rtrt_volume_style *style)
+{
+    return rtrt_scene_volume_count(s->scene) && rtrt_scene_get_volume(s->scene, 0, NULL, style) == RTRT_OK ? 0 : -1;
+}
+
+/* ---- one step per input kind: each fills s->scene and the camera ---- */
+
+static int setup_room(const cli_options *o, cli_setup *s, rtrt_camera *cam)
+{
+    if (rtrt_scene_create_default(s->ctx, &s->scene)) return fail(o, s, "cannot build the default scene", EXIT_RUNTIME);
+    *cam = (rtrt_camera){{2.9f, 2.3f, 3.3f}, {-0.1f, 1.0f, -0.2f}, {0, 1, 0}, CLI_ROOM_FOV_DEG};
+    return 0;
+}
+
+static int load_volume(const cli_options *o, cli_setup *s, rtrt_volume **v)
+{
+    if (o->spacing[0] > 0 && !o->have_dims) {
+        cli_error(o, "--spacing describes a raw volume; %s carries its own spacing", o->input);
+        cli_setup_destroy(s);
+        return EXIT_USAGE;
+    }
+    rtrt_status st;
+    if (o->have_dims) {
+        rtrt_volume_desc d = {{o->dims[0], o->dims[1], o->dims[2]},
+                              o->type,
+                              {o->spacing[0], o->spacing[1], o->spacing[2]},
+                              o->big_endian,
+                              o->no_bricking,
+                              (size_t)o->header_bytes};
+        st = rtrt_volume_load_raw(s->ctx, o->input, &d, v);
+    } else {
+        st = rtrt_volume_load(s->ctx, o->input, o->no_bricking, v);
+    }
+    return st ? fail(o, s, NULL, EXIT_RUNTIME) : 0;
+}
+
+/* A volume alone in an empty scene, in its default style with the command
+ * line's options, framed from a view that suits the file's axes. */
+static int setup_volume(const cli_options *o, cli_setup *s, rtrt_file_kind kind, rtrt_camera *cam)
+{
+    rtrt_volume *v = NULL;
+    int rc = load_volume(o, s, &v);
+    if (rc) return rc;
+    rtrt_volume_style vs = rtrt_volume_style_default(v);
+    style_from_options(&vs, v, (void *)o);
+    uint32_t id;
+    if (rtrt_scene_create(s->ctx, &s->scene) || rtrt_scene_adopt_volume(s->scene, v, (rtrt_vec3){0, 0, 0}, &vs, &id)) {
+        rtrt_volume_destroy(v); /* not adopted: still ours */
+        return fail(o, s, "cannot place the volume", EXIT_RUNTIME);
+    }
+    s->volume = v;
+    rtrt_scene_set_background(s->scene, o->mip ? (rtrt_vec3){0, 0, 0} : plain_background);
+    rtrt_scene_set_ambient(s->scene, &plain_ambient);
+    if (rtrt_scene_commit(s->scene)) return fail(o, s, "cannot commit the scene", EXIT_RUNTIME);
+    rtrt_vec3 lo, hi;
+    rtrt_scene_bounds(s->scene, &lo, &hi);
+    /* NIfTI is RAS (z up, y to the face); a raw or NRRD slice stack most
+     * often has image rows running down (y down) and slices along z */
+    *cam = kind == RTRT_FILE_NIFTI
+               ? rtrt_camera_frame_bounds_from(lo, hi, RTRT_DEFAULT_FOV_DEG, (rtrt_vec3){0.55f, 0.8f, 0.25f},
+                                               (rtrt_vec3){0, 0, 1})
+               : rtrt_camera_frame_bounds_from(lo, hi, RTRT_DEFAULT_FOV_DEG, (rtrt_vec3){-0.55f, -0.25f, 0.8f},
+                                               (rtrt_vec3){0, -1, 0});
+    return 0;
+}
+
+/* A scene file: its camera and render settings where the command line says
+ * nothing; the command line's volume options over its volumes' styles. */
+static int setup_scene_file(const cli_options *o, cli_setup *s, rtrt_camera *cam)
+{
+    rtrt_scene_settings set;
+    rtrt_scene_load_desc sd = {o->strict, warn_line, (void *)o};
+    if (rtrt_scene_load_with(s->ctx, o->input, &sd, &s->scene, &set)) return fail(o, s, NULL, EXIT_RUNTIME);
+    rtrt_vec3 lo, hi;
+    rtrt_scene_bounds(s->scene, &lo, &hi);
+    *cam = set.have_camera ? set.camera : rtrt_camera_frame_bounds(lo, hi, RTRT_DEFAULT_FOV_DEG);
+    if (!o->have_size && set.width) s->width = set.width, s->height = set.height;
+    s->spp = set.spp;
+    s->max_depth = set.max_depth;
+    s->no_shadows = set.shadows == 0;
+    if (options_style_volumes(o)) {
+        int rc = cli_setup_restyle(o, s, style_from_options, (void *)o);
+        if (rc) {
+            cli_setup_destroy(s);
+            return rc;
+        }
+    }
+    return 0;
+}
+
+/* A mesh alone: its own materials, a camera that frames it (and a key
+ * light, added with the camera's). */
+static int setup_mesh(const cli_options *o, cli_setup *s, rtrt_camera *cam)
+{
+    if (rtrt_scene_create(s->ctx, &s->scene)) return fail(o, s, "cannot create a scene", EXIT_RUNTIME);
+    rtrt_mesh_load_desc md = {.strict = o->strict, .warn = warn_line, .warn_user = (void *)o};
+    if (rtrt_scene_load_mesh(s->scene, o->input, &md) || rtrt_scene_commit(s->scene))
+        return fail(o, s, NULL, EXIT_RUNTIME);
+    rtrt_scene_set_background(s->scene, plain_background);
+    rtrt_scene_set_ambient(s->scene, &plain_ambient);
+    rtrt_vec3 lo, hi;
+    rtrt_scene_bounds(s->scene, &lo, &hi);
+    *cam = rtrt_camera_frame_bounds(lo, hi, RTRT_DEFAULT_FOV_DEG);
+    return 0;
+}
+
+static int setup_input(const cli_options *o, cli_setup *s, rtrt_camera *cam, int *key_light)
+{
+    if (!o->input) return setup_room(o, s, cam);
+    /* --dims makes any file a raw volume (the data sets have no extension) */
+    rtrt_file_kind kind = o->have_dims ? RTRT_FILE_RAW_VOLUME : rtrt_file_kind_of(o->input);
+    switch (kind) {
+    case RTRT_FILE_NIFTI:
+    case RTRT_FILE_NRRD: return setup_volume(o, s, kind, cam);
+    case RTRT_FILE_RAW_VOLUME:
+        if (o->have_dims) return setup_volume(o, s, kind, cam);
+        cli_error(o, "%s: a raw volume needs --dims XxYxZ (and --type)", o->input);
+        cli_setup_destroy(s);
+        return EXIT_USAGE;
+    case RTRT_FILE_SCENE: return setup_scene_file(o, s, cam);
+    case RTRT_FILE_MESH: *key_light = 1; return setup_mesh(o, s, cam);
+    case RTRT_FILE_UNKNOWN: break;
+    }
+    cli_error(o,
+              "%s: unknown input type (scenes: .json; meshes: .obj, .ply, .gltf, .glb, .stl, ...; volumes: .nrrd, "
+              ".nhdr, .nii, .nii.gz, or raw with --dims)",
+              o->input);
     cli_setup_destroy(s);
     return EXIT_RUNTIME;
+}
+
+/* Key light from above and to the left of the viewer. */
+static rtrt_light key_light_for(rtrt_camera cam)
+{
+    rtrt_vec3 fwd = vm_norm(vm_sub(cam.look, cam.eye)), up = vm_norm(cam.up);
+    rtrt_vec3 right = vm_norm(vm_cross(fwd, up));
+    rtrt_vec3 dir = vm_norm(vm_add(fwd, vm_add(vm_scale(right, 0.45f), vm_scale(up, -0.6f))));
+    return (rtrt_light){RTRT_LIGHT_DIRECTIONAL, {0, 0, 0}, dir, {0.85f, 0.83f, 0.8f}};
 }
 
 int cli_setup_create(const cli_options *o, cli_setup *s)
@@ -44,128 +236,20 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
         return EXIT_RUNTIME;
     }
     interrupt_watch(s->ctx); /* SIGINT/SIGTERM cancel loads and frames from here on */
-    rtrt_camera cam = {{2.9f, 2.3f, 3.3f}, {-0.1f, 1.0f, -0.2f}, {0, 1, 0}, 55.0f};
-    int key_light = 0;
     s->width = o->width;
     s->height = o->height;
-    if (!o->input) {
-        if (rtrt_scene_create_default(s->ctx, &s->scene)) return fail(o, s, "cannot build the default scene");
-    } else if (is_volume_file(o)) {
-        if (o->spacing[0] > 0 && !o->have_dims) {
-            cli_error(o, "--spacing describes a raw volume; %s carries its own spacing", o->input);
-            cli_setup_destroy(s);
-            return EXIT_USAGE;
-        }
-        if (o->have_dims) {
-            rtrt_volume_desc d = {{o->dims[0], o->dims[1], o->dims[2]},
-                                  o->type,
-                                  {o->spacing[0], o->spacing[1], o->spacing[2]},
-                                  o->big_endian,
-                                  o->no_bricking,
-                                  (size_t)o->header_bytes};
-            st = rtrt_volume_load_raw(s->ctx, o->input, &d, &s->volume);
-        } else {
-            st = rtrt_volume_load(s->ctx, o->input, o->no_bricking, &s->volume);
-        }
-        if (st) {
-            cli_error(o, "%s", rtrt_context_last_error(s->ctx));
-            cli_setup_destroy(s);
-            return EXIT_RUNTIME;
-        }
-        rtrt_volume_desc info;
-        float vmin, vmax;
-        rtrt_volume_info(s->volume, &info, &vmin, &vmax, NULL);
-        rtrt_volume_style *vs = &s->style;
-        memset(vs, 0, sizeof *vs);
-        vs->mode = o->mip ? RTRT_VOLUME_MIP : RTRT_VOLUME_ISOSURFACE;
-        vs->iso_count = o->iso_n ? o->iso_n : 1;
-        for (int i = 0; i < vs->iso_count; i++) {
-            vs->iso[i] = o->iso_n ? o->iso[i] : floorf(vmin + 0.2f * (vmax - vmin)) + 0.5f;
-            vs->iso_color[i] = i < o->iso_color_n ? o->iso_color[i] : iso_palette[i];
-            vs->iso_opacity[i] = i < o->iso_opacity_n ? o->iso_opacity[i] : 1.0f;
-        }
-        /* default window: the bottom 5 % of the range (air and noise) shows black */
-        vs->window_lo = o->have_window ? o->window[0] : vmin + 0.05f * (vmax - vmin);
-        vs->window_hi = o->have_window ? o->window[1] : (vmax > vmin ? vmax : vmin + 1.0f);
-        vs->clip_enabled = o->clip_enabled;
-        vs->clip_lo = (rtrt_vec3){o->clip[0], o->clip[1], o->clip[2]};
-        vs->clip_hi = (rtrt_vec3){o->clip[3], o->clip[4], o->clip[5]};
-        vs->no_macrocells = o->no_macrocells;
-        if (rtrt_scene_create(s->ctx, &s->scene) ||
-            rtrt_scene_add_volume(s->scene, s->volume, (rtrt_vec3){0, 0, 0}, vs, &s->volume_id))
-            return fail(o, s, "cannot place the volume");
-        rtrt_scene_set_background(s->scene, o->mip ? (rtrt_vec3){0, 0, 0} : (rtrt_vec3){0.06f, 0.07f, 0.09f});
-        rtrt_ambient amb = {{0.30f, 0.30f, 0.33f}, {0.10f, 0.09f, 0.08f}, {0, 1, 0}};
-        rtrt_scene_set_ambient(s->scene, &amb);
-        rtrt_vec3 lo, hi;
-        if (rtrt_scene_commit(s->scene)) return fail(o, s, "cannot commit the scene");
-        rtrt_scene_bounds(s->scene, &lo, &hi);
-        /* NIfTI is RAS (z up, y to the face); a raw or NRRD slice stack most
-         * often has image rows running down (y down) and slices along z */
-        int nifti = !o->have_dims && (text_has_suffix(o->input, ".nii") || text_has_suffix(o->input, ".nii.gz") ||
-                                      text_has_suffix(o->input, ".hdr"));
-        cam = nifti ? rtrt_camera_frame_bounds_from(lo, hi, 40.0f, (rtrt_vec3){0.55f, 0.8f, 0.25f}, (rtrt_vec3){0, 0, 1})
-                    : rtrt_camera_frame_bounds_from(lo, hi, 40.0f, (rtrt_vec3){-0.55f, -0.25f, 0.8f}, (rtrt_vec3){0, -1, 0});
-    } else if (text_has_suffix(o->input, ".json") || text_has_suffix(o->input, ".yaml") ||
-               text_has_suffix(o->input, ".yml")) {
-        rtrt_scene_settings set;
-        rtrt_scene_load_desc sd = {o->strict, warn_line, (void *)o};
-        if (rtrt_scene_load_with(s->ctx, o->input, &sd, &s->scene, &set)) {
-            cli_error(o, "%s", rtrt_context_last_error(s->ctx));
-            cli_setup_destroy(s);
-            return EXIT_RUNTIME;
-        }
-        rtrt_vec3 lo, hi;
-        rtrt_scene_bounds(s->scene, &lo, &hi);
-        cam = set.have_camera ? set.camera : rtrt_camera_frame_bounds(lo, hi, 40.0f);
-        /* the file's render settings, where the command line says nothing */
-        if (!o->have_size && set.width) s->width = set.width, s->height = set.height;
-        s->spp = set.spp;
-        s->max_depth = set.max_depth;
-        s->no_shadows = set.shadows == 0;
-    } else if (text_has_suffix(o->input, ".raw")) {
-        /* assimp claims .raw for triangle lists; here it is what volumes are called */
-        cli_error(o, "%s: a raw volume needs --dims XxYxZ (and --type)", o->input);
-        cli_setup_destroy(s);
-        return EXIT_USAGE;
-    } else if (rtrt_mesh_format_supported(o->input)) {
-        /* a mesh alone: its own materials, a key light, a camera that frames it */
-        if (rtrt_scene_create(s->ctx, &s->scene)) return fail(o, s, "cannot create a scene");
-        rtrt_mesh_load_desc md = {.strict = o->strict, .warn = warn_line, .warn_user = (void *)o};
-        if (rtrt_scene_load_mesh(s->scene, o->input, &md) || rtrt_scene_commit(s->scene)) {
-            cli_error(o, "%s", rtrt_context_last_error(s->ctx));
-            cli_setup_destroy(s);
-            return EXIT_RUNTIME;
-        }
-        rtrt_scene_set_background(s->scene, (rtrt_vec3){0.06f, 0.07f, 0.09f});
-        rtrt_ambient amb = {{0.30f, 0.30f, 0.33f}, {0.10f, 0.09f, 0.08f}, {0, 1, 0}};
-        rtrt_scene_set_ambient(s->scene, &amb);
-        rtrt_vec3 lo, hi;
-        rtrt_scene_bounds(s->scene, &lo, &hi);
-        cam = rtrt_camera_frame_bounds(lo, hi, 40.0f);
-        key_light = 1;
-    } else {
-        cli_error(o,
-                  "%s: unknown input type (scenes: .json; meshes: .obj, .ply, .gltf, .glb, .stl, ...; volumes: .nrrd, "
-                  ".nhdr, .nii, .nii.gz, or raw with --dims)",
-                  o->input);
-        cli_setup_destroy(s);
-        return EXIT_RUNTIME;
-    }
+    rtrt_camera cam;
+    int key_light = 0, rc = setup_input(o, s, &cam, &key_light);
+    if (rc) return rc;
     if (o->have_eye) cam.eye = o->eye;
     if (o->have_look) cam.look = o->look;
     if (o->have_up) cam.up = o->up;
     if (o->have_fov) cam.fov_deg = o->fov;
     s->camera = cam;
     if ((s->volume && !o->mip) || key_light) {
-        /* key light from above and to the left of the viewer */
-        vec3 eye = v3(cam.eye.x, cam.eye.y, cam.eye.z), look = v3(cam.look.x, cam.look.y, cam.look.z);
-        vec3 fwd = v3_norm(v3_sub(look, eye)), up = v3_norm(v3(cam.up.x, cam.up.y, cam.up.z));
-        vec3 right = v3_norm(v3_cross(fwd, up));
-        vec3 dir = v3_norm(v3_add(fwd, v3_add(v3_scale(right, 0.45f), v3_scale(up, -0.6f))));
-        rtrt_light key = {RTRT_LIGHT_DIRECTIONAL, {0, 0, 0}, {dir.x, dir.y, dir.z}, {0.85f, 0.83f, 0.8f}};
+        rtrt_light key = key_light_for(cam);
         /* the scene is committed; lights are not part of the BVH */
-        if (rtrt_scene_add_light(s->scene, &key)) return fail(o, s, "cannot add the light");
+        if (rtrt_scene_add_light(s->scene, &key)) return fail(o, s, "cannot add the light", EXIT_RUNTIME);
     }
     s->frame = (rtrt_frame_desc){cam,
                                  o->schedule,
@@ -180,8 +264,7 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
 
 void cli_setup_destroy(cli_setup *s)
 {
-    rtrt_scene_destroy(s->scene);
-    rtrt_volume_destroy(s->volume);
+    rtrt_scene_destroy(s->scene); /* and a volume alone with it: the scene adopted it */
     interrupt_watch(NULL);
     rtrt_context_destroy(s->ctx);
     memset(s, 0, sizeof *s);

@@ -470,6 +470,76 @@ rtrt_camera rtrt_camera_frame_bounds(rtrt_vec3 lo, rtrt_vec3 hi, float fov_deg);
 /* The same, looking from direction `from` (centre to eye) with `up` kept vertical. */
 rtrt_camera rtrt_camera_frame_bounds_from(rtrt_vec3 lo, rtrt_vec3 hi, float fov_deg, rtrt_vec3 from, rtrt_vec3 up);
 
+/* ---- measurement: barrier benchmark and schedule simulation ----
+ * What `rtrt bench barrier` and `rtrt simulate` measure and model, kept in
+ * the library because they measure the library's own barrier and replay its
+ * own job lists. Neither needs a context: they run threads of their own and
+ * touch no scene. */
+
+/* What rtrt_barrier_benchmark times. */
+typedef enum rtrt_barrier_bench_kind {
+    RTRT_BARRIER_BENCH_RTRT = 0,  /* `threads` parties in a tight loop through rtrt's frame barrier */
+    RTRT_BARRIER_BENCH_PTHREAD,   /* the same through pthread_barrier_wait, for comparison */
+    RTRT_BARRIER_BENCH_FRAME,     /* as frames use it: `threads` workers rendering 50 us "frames" and a
+                                   * master that arrives first and sleeps, as the pool's does */
+    RTRT_BARRIER_BENCH_FRAME_MASTER_SPINS /* the same with the master counted as a spinner */
+} rtrt_barrier_bench_kind;
+
+typedef struct rtrt_barrier_bench_desc {
+    rtrt_barrier_bench_kind kind;
+    int threads;  /* parties (workers for the FRAME kinds), 2..RTRT_MAX_THREADS; 0 = 2 */
+    int episodes; /* barrier episodes timed, >= 1; 0 = 20000 */
+} rtrt_barrier_bench_desc;
+
+typedef struct rtrt_barrier_bench_result {
+    /* per episode, ns: thread 0's wait (RTRT, PTHREAD), or from the last
+     * worker's arrival to the last worker running again (FRAME kinds) */
+    double mean_ns, median_ns;
+    double total_s; /* the whole run, threads started and joined */
+} rtrt_barrier_bench_result;
+
+/* RTRT_ERR_INVALID_ARGUMENT for a bad descriptor, RTRT_ERR_OUT_OF_MEMORY
+ * when the threads or the per-episode records cannot be had. */
+rtrt_status rtrt_barrier_benchmark(const rtrt_barrier_bench_desc *desc, rtrt_barrier_bench_result *out);
+
+/* The costs the schedule model charges, in ns. */
+typedef struct rtrt_sim_costs {
+    double claim_ns;            /* a processor's cost of one fetch-and-add on the job counter */
+    double serial_ns;           /* the counter's cache line serves one claim per this */
+    double barrier_per_proc_ns; /* the frame barrier costs this x P (one atomic arrival each) */
+} rtrt_sim_costs;
+
+/* What one replayed frame gives. */
+typedef struct rtrt_sim_result {
+    double makespan_ns; /* predicted frame time: the last processor out of the barrier */
+    double work_ns;     /* sum of the tile costs */
+    double overhead_ns; /* claims + barrier on the critical path's processor */
+    double idle_ns;     /* summed waiting of all processors at the barrier */
+    uint32_t jobs;
+} rtrt_sim_result;
+
+/* Replays measured per-tile costs (ns, `tiles` of them) through schedule s
+ * on `procs` virtual processors: the job list the renderer builds for that
+ * schedule, one shared counter that serves one claim at a time, and a
+ * barrier at the end. How rtrt predicts scaling past the cores it can
+ * measure. RTRT_ERR_INVALID_ARGUMENT for a bad schedule, procs < 1, or a
+ * cost that is not finite and non-negative (a tile's or one in c);
+ * RTRT_ERR_OUT_OF_MEMORY. */
+rtrt_status rtrt_schedule_simulate(const double *tile_ns, uint32_t tiles, int procs, rtrt_schedule s,
+                                   const rtrt_sim_costs *c, rtrt_sim_result *out);
+
+/* Measures one of the model's costs on this machine (a few tens of ms):
+ * claim: one uncontended fetch-and-add; serial: two threads fighting over
+ * one counter, the interval between claims it serves; barrier: half of the
+ * median 2-thread episode of rtrt's barrier. RTRT_ERR_OUT_OF_MEMORY when the
+ * threads it needs cannot be started. */
+typedef enum rtrt_sim_cost {
+    RTRT_SIM_COST_CLAIM = 0,
+    RTRT_SIM_COST_SERIAL,
+    RTRT_SIM_COST_BARRIER
+} rtrt_sim_cost;
+rtrt_status rtrt_sim_cost_measure(rtrt_sim_cost which, double *ns);
+
 #ifdef __cplusplus
 }
 #endif

@@ -7,6 +7,7 @@
 #include "../src/par/barrier.h"
 #include "../src/par/pool.h"
 #include "check.h"
+#include "rtrt.h"
 
 typedef struct episode_run {
     barrier b;
@@ -93,4 +94,30 @@ static void test_pool(void)
     CHECK(pool_create(0, 0) == NULL && pool_create(RTRT_MAX_THREADS + 1, 0) == NULL, "bad sizes refused");
 }
 
-TEST_MAIN({"episodes", test_episodes}, {"oversubscribed", test_oversubscribed}, {"pool", test_pool})
+/* The public benchmark (rtrt bench barrier): every kind gives positive,
+ * ordered figures; a bad descriptor is refused, not run. */
+static void test_benchmark(void)
+{
+    static const rtrt_barrier_bench_kind kinds[] = {RTRT_BARRIER_BENCH_RTRT, RTRT_BARRIER_BENCH_PTHREAD,
+                                                    RTRT_BARRIER_BENCH_FRAME, RTRT_BARRIER_BENCH_FRAME_MASTER_SPINS};
+    for (int k = 0; k < 4; k++) {
+        rtrt_barrier_bench_desc d = {kinds[k], 3, 200};
+        rtrt_barrier_bench_result r = {-1, -1, -1};
+        CHECK(rtrt_barrier_benchmark(&d, &r) == RTRT_OK, "kind %d failed", k);
+        CHECK(r.mean_ns > 0 && r.median_ns > 0 && r.total_s > 0, "kind %d: mean %g median %g total %g", k, r.mean_ns,
+              r.median_ns, r.total_s);
+        /* 200 episodes of at least the median half of them each: the run took that long */
+        CHECK(r.total_s * 1e9 >= r.median_ns * 100, "kind %d: total %g s shorter than its episodes", k, r.total_s);
+    }
+    rtrt_barrier_bench_result r;
+    rtrt_barrier_bench_desc one = {RTRT_BARRIER_BENCH_RTRT, 1, 10}, neg = {RTRT_BARRIER_BENCH_RTRT, 2, -5},
+                            kind = {(rtrt_barrier_bench_kind)9, 2, 10};
+    CHECK(rtrt_barrier_benchmark(&one, &r) == RTRT_ERR_INVALID_ARGUMENT, "1 thread accepted");
+    CHECK(rtrt_barrier_benchmark(&neg, &r) == RTRT_ERR_INVALID_ARGUMENT, "negative episodes accepted");
+    CHECK(rtrt_barrier_benchmark(&kind, &r) == RTRT_ERR_INVALID_ARGUMENT, "unknown kind accepted");
+    double ns = -1;
+    CHECK(rtrt_sim_cost_measure(RTRT_SIM_COST_BARRIER, &ns) == RTRT_OK && ns > 0, "measured barrier cost %g", ns);
+}
+
+TEST_MAIN({"episodes", test_episodes}, {"oversubscribed", test_oversubscribed}, {"pool", test_pool},
+          {"benchmark", test_benchmark})

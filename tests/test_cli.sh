@@ -316,6 +316,112 @@ volume)
     expect_status 0 "" bench "$B" --dims 256x256x109 --iso-sweep 30:60 --frames 3 --warmup 0 --size 48x48
     grep -q "iso sweep" "$T/out" || { echo "FAIL: sweep line"; fail=$((fail + 1)); }
     ;;
+options)
+    # one parser for every command: --opt=value, --, -o -, one-line errors
+    colours() { "$PNG_DIFF" "$1" | sed 's/.*colours \([0-9]*\).*/\1/'; }
+    expect_status 0 "" render --size=64x48 --threads=2 --quiet -o "$T/eq.png"
+    expect_status 0 "" render --size 64x48 --threads 2 --quiet -o "$T/sp.png"
+    [ "$(png_size "$T/eq.png")" = "64 48" ] && [ "$(colours "$T/eq.png")" -gt 40 ] && cmp -s "$T/eq.png" "$T/sp.png" ||
+        { echo "FAIL: --size=64x48 is not --size 64x48 (or blank): $(png_size "$T/eq.png")"; fail=$((fail + 1)); }
+    expect_status 2 "invalid value 'abc' for --size (expected WxH)" render --size=abc
+    expect_status 2 "invalid value '' for --size" render --size=
+    expect_status 2 "option --size needs a value (WxH)" render --size
+    expect_status 2 "invalid value '0' for --procs" simulate x.json --procs=0
+    expect_status 2 "option --frame needs a value (N)" plot x.json -o x.svg --frame
+    # `--` ends the options: a later -x.json is the input file
+    printf '{"camera": {"eye": [0, 0, 4], "look": [0, 0, 0], "fov": 40},\n "materials": {"e": {"type": "emissive", "color": [1, 0.5, 0.2]}},\n "objects": [{"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": "e"}]}\n' >"$T/-x.json"
+    cp "$T/-x.json" "$T/plain.json"
+    (cd "$T" && "$RTRT" render --size 40x30 --quiet -o dash.png -- -x.json >out 2>err)
+    check "render -- -x.json: $(cat "$T/err")" $? 0
+    expect_status 0 "" render --size 40x30 --quiet -o "$T/plain.png" "$T/plain.json"
+    [ "$(colours "$T/dash.png")" -ge 2 ] && cmp -s "$T/dash.png" "$T/plain.png" ||
+        { echo "FAIL: render -- -x.json is not the image of the same file"; fail=$((fail + 1)); }
+    (cd "$T" && "$RTRT" render --size 40x30 --quiet -o dash.png -x.json >out 2>err)
+    check "render -x.json without --" $? 2
+    grep -q "unknown option '-x.json'" "$T/err" || { echo "FAIL: -x.json without --: $(cat "$T/err")"; fail=$((fail + 1)); }
+    # every command: unknown options (also with =value), a switch given a
+    # value, and a help that lists the command's own options
+    for spec in "render:--mip:--aov" "bench:--no-shadows:--tile-costs" "bench barrier:--json:--episodes" \
+        "info:--json:--dims" "view:--frameless:--screenshot" "simulate:--tune:--procs" "plot:--help:--frame"; do
+        cmd=${spec%%:*}; rest=${spec#*:}; switch=${rest%%:*}; own=${rest#*:}
+        # shellcheck disable=SC2086
+        expect_status 2 "unknown option '--bogus' (see rtrt $cmd --help)" $cmd --bogus
+        expect_status 2 "unknown option '--bogus'" $cmd --bogus=3
+        expect_status 2 "option $switch takes no value (given '$switch=1')" $cmd $switch=1
+        expect_status 0 "" $cmd --help
+        grep -q "^usage: rtrt $cmd" "$T/out" && grep -q -- "^  $own " "$T/out" && grep -q -- "^  --help " "$T/out" ||
+            { echo "FAIL: rtrt $cmd --help does not list $own:"; cat "$T/out"; fail=$((fail + 1)); }
+    done
+    # help defaults are what the code does: each number taken from the help
+    # text, given explicitly, renders the same bytes as the default
+    expect_status 0 "" render --help
+    cp "$T/out" "$T/help"
+    side=$(sed -n 's/^  --size WxH .*else \([0-9]*\)x\([0-9]*\)).*/\1 \2/p' "$T/help")
+    [ "$side" = "512 512" ] || { echo "FAIL: --size default in the help: '$side'"; fail=$((fail + 1)); }
+    expect_status 0 "" render --quiet --threads 2 -o "$T/default.png"
+    [ "$(png_size "$T/default.png")" = "$side" ] || { echo "FAIL: render without --size is $(png_size "$T/default.png"), help says $side"; fail=$((fail + 1)); }
+    help_num() { sed -n "s/^  $1 .*else \([0-9.]*\)[;)].*/\1/p" "$T/help"; }
+    spp=$(help_num "--spp N"); depth=$(help_num "--depth N"); fovf=$(sed -n 's/^  --fov DEG .*else \([0-9.]*\) framing.*/\1/p' "$T/help")
+    fovr=$(sed -n 's/^  --fov DEG .*built-in room \([0-9.]*\)).*/\1/p' "$T/help")
+    [ -n "$spp" ] && [ -n "$depth" ] && [ -n "$fovf" ] && [ -n "$fovr" ] || { echo "FAIL: defaults missing from the help: spp '$spp' depth '$depth' fov '$fovf' '$fovr'"; fail=$((fail + 1)); }
+    expect_status 0 "" render --size 64x48 --quiet -o "$T/d0.png"
+    expect_status 0 "" render --size 64x48 --quiet -o "$T/d1.png" --spp "$spp" --depth "$depth" --fov "$fovr"
+    cmp -s "$T/d0.png" "$T/d1.png" || { echo "FAIL: --spp $spp --depth $depth --fov $fovr (the help's defaults) changed the room"; fail=$((fail + 1)); }
+    expect_status 0 "" render --size 64x48 --quiet -o "$T/d2.png" --fov "$(awk -v f="$fovr" 'BEGIN { print f + 2 }')"
+    cmp -s "$T/d0.png" "$T/d2.png" && { echo "FAIL: --fov did not change the room"; fail=$((fail + 1)); }
+    python3 -c 'import sys; open(sys.argv[1], "wb").write(bytes((x * y * z) % 251 for z in range(12) for y in range(12) for x in range(12)))' "$T/v.raw"
+    expect_status 0 "" render "$T/v.raw" --dims 12x12x12 --size 48x48 --quiet -o "$T/v0.png"
+    expect_status 0 "" render "$T/v.raw" --dims 12x12x12 --size 48x48 --quiet -o "$T/v1.png" --fov "$fovf"
+    [ "$(colours "$T/v0.png")" -gt 10 ] && cmp -s "$T/v0.png" "$T/v1.png" || { echo "FAIL: a volume's default framing is not --fov $fovf"; fail=$((fail + 1)); }
+    # bench and bench barrier: the defaults the help states are the ones run
+    expect_status 0 "" bench --help
+    frames=$(sed -n 's/^  --frames N .*(default: \([0-9]*\)).*/\1/p' "$T/out")
+    expect_status 0 "" bench --size 16x8 --warmup 0 --threads 2 --json
+    bench_json "bench without --frames" 16 8 2 "${frames:-0}" ""
+    expect_status 0 "" bench barrier --help
+    eps=$(sed -n 's/^  --episodes N .*(default: \([0-9]*\)).*/\1/p' "$T/out")
+    bth=$(sed -n 's/^  --threads N .*(default: \([0-9]*\)).*/\1/p' "$T/out")
+    expect_status 0 "" bench barrier --json
+    grep -q "\"threads\": ${bth:-x}, \"episodes\": ${eps:-x}," "$T/out" || { echo "FAIL: bench barrier defaults (help: $bth threads, $eps episodes): $(cat "$T/out")"; fail=$((fail + 1)); }
+    # -o -: the PNG on standard output, the summary on stderr
+    "$RTRT" render --size 64x48 --threads 2 -o - >"$T/stdout.png" 2>"$T/err"
+    check "render -o -" $? 0
+    cmp -s "$T/stdout.png" "$T/sp.png" || { echo "FAIL: render -o - is not the image -o FILE writes"; fail=$((fail + 1)); }
+    grep -q "Mrays/s -> standard output" "$T/err" || { echo "FAIL: render -o - summary: $(cat "$T/err")"; fail=$((fail + 1)); }
+    expect_status 2 "cannot go with -o -" render -o - --aov depth
+    ;;
+scene_iso)
+    # --iso and friends act on a scene file's volumes too
+    S=$(dirname "$0")/../scenes
+    colours() { "$PNG_DIFF" "$1" | sed 's/.*colours \([0-9]*\).*/\1/'; }
+    differ() { d=$("$PNG_DIFF" "$1" "$2" | sed 's/.*diff \([0-9.]*\).*/\1/'); awk -v d="$d" 'BEGIN { exit !(d > 0.5) }'; }
+    r() { expect_status 0 "" render "$S/mri-on-table.json" --size 96x72 --spp 1 --threads 2 --quiet "$@"; }
+    r -o "$T/file.png"
+    r -o "$T/iso80.png" --iso 80
+    r -o "$T/same.png" --iso 40.5 # the file's own isovalue
+    r -o "$T/mip.png" --mip
+    for f in file iso80 mip; do
+        [ "$(colours "$T/$f.png")" -gt 40 ] || { echo "FAIL: $f.png is nearly blank"; fail=$((fail + 1)); }
+    done
+    differ "$T/file.png" "$T/iso80.png" || { echo "FAIL: --iso 80 did not change the scene's volume: $("$PNG_DIFF" "$T/file.png" "$T/iso80.png")"; fail=$((fail + 1)); }
+    differ "$T/file.png" "$T/mip.png" || { echo "FAIL: --mip did not change the scene's volume"; fail=$((fail + 1)); }
+    cmp -s "$T/file.png" "$T/same.png" || { echo "FAIL: --iso 40.5 (the file's value) changed the image"; fail=$((fail + 1)); }
+    # a scene without volumes: the options change nothing
+    expect_status 0 "" render "$S/room.json" --size 64x48 --spp 1 --quiet -o "$T/room.png"
+    expect_status 0 "" render "$S/room.json" --size 64x48 --spp 1 --quiet -o "$T/room-iso.png" --iso 80 --window 1,2
+    cmp -s "$T/room.png" "$T/room-iso.png" || { echo "FAIL: --iso changed a scene without volumes"; fail=$((fail + 1)); }
+    # the figures say so too
+    expect_status 0 "" info "$S/mri-on-table.json" --json --iso 80,120.5
+    grep -q '"volume_styles": \[{"mode": "isosurface", "iso": \[80, 120.5\]}\]' "$T/out" || { echo "FAIL: info --iso: $(cat "$T/out")"; fail=$((fail + 1)); }
+    expect_status 0 "" info "$S/mri-on-table.json" --json
+    grep -q '"volume_styles": \[{"mode": "isosurface", "iso": \[40.5\]}\]' "$T/out" || { echo "FAIL: info: $(cat "$T/out")"; fail=$((fail + 1)); }
+    expect_status 0 "" info "$S/mri-on-table.json" --mip
+    grep -q "volume 0: MIP, window" "$T/out" || { echo "FAIL: info --mip: $(cat "$T/out")"; fail=$((fail + 1)); }
+    expect_status 0 "" bench "$S/mri-on-table.json" --size 32x24 --spp 1 --frames 1 --warmup 0 --json --iso 80
+    grep -q '"volume_mode": "isosurface", "iso": 80,' "$T/out" || { echo "FAIL: bench --iso on a scene: $(cat "$T/out")"; fail=$((fail + 1)); }
+    expect_status 0 "" bench "$S/mri-on-table.json" --size 32x24 --spp 1 --frames 2 --warmup 0 --iso-sweep 30:60
+    grep -q "iso sweep   30.00 -> 60.00" "$T/out" || { echo "FAIL: bench --iso-sweep on a scene: $(cat "$T/out")"; fail=$((fail + 1)); }
+    ;;
 *)
     echo "unknown case $CASE"; exit 2 ;;
 esac

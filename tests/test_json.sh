@@ -118,6 +118,13 @@ plot)
     printf '%s\n' "$good" >"$T/good.json"
     expect 0 "" plot "$T/good.json" -o "$T/good.svg"
     grep -c "<rect x=" "$T/good.svg" | grep -q . && ok || bad "plot drew nothing"
+    # -o -: the same SVG on standard output, nothing left beside it
+    expect 0 "" plot "$T/good.json" -o -
+    cmp -s "$T/out" "$T/good.svg" && ok || bad "plot -o - is not the SVG that -o FILE writes"
+    python3 -c 'import sys, xml.dom.minidom; d = xml.dom.minidom.parse(sys.argv[1]); sys.exit(len(d.getElementsByTagName("rect")) < 6)' "$T/out" &&
+        ok || bad "plot -o - is not an SVG with the frame's job boxes: $(head -c 200 "$T/out")"
+    grep -q ">worker 1</text>" "$T/out" && ok || bad "plot -o -: no row for worker 1"
+    ls "$T" | grep -q 'tmp' && bad "plot -o - left a temporary file: $(ls "$T")" || ok
     # mutate MUTATION_SED EXPECTED_MESSAGE: the good trace, changed, must be refused
     n=0
     mutate() {
@@ -206,6 +213,16 @@ simulate)
     expect 2 "invalid value '1:5x'" simulate "$T/good.json" $M --measured 1:5x
     expect 2 "invalid value 'inf'" simulate "$T/good.json" --claim-ns inf
     expect 0 "" simulate "$T/good.json" $M --measured 1:0.01 --json
+    # -o -: the curves as JSON on standard output (the table on stderr), equal to -o FILE's
+    expect 0 "" simulate "$T/good.json" --procs 1,2 --schedule fixed:1 $M -o -
+    cp "$T/out" "$T/curves.json"
+    pycheck "$T/curves.json" "d['kind'] == 'rtrt-scaling' and d['series'][0]['frame_ms'] == [0.01, 0.006]" "simulate -o -: not the curves"
+    grep -q "rtrt simulate: s, 4 tiles" "$T/err" && ok || bad "simulate -o -: the table is not on stderr: $(cat "$T/err")"
+    expect 0 "" simulate "$T/good.json" --procs 1,2 --schedule fixed:1 $M -o "$T/curves-file.json"
+    # the same text (standard output ends it with a newline)
+    python3 -c 'import sys; a, b = (open(p).read() for p in sys.argv[1:]); sys.exit(a != b + "\n")' "$T/curves.json" "$T/curves-file.json" &&
+        ok || bad "simulate -o - is not what -o FILE writes"
+    expect 2 "--json and -o -" simulate "$T/good.json" $M -o - --json
     ;;
 view)
     # the viewer's --json line, on a private virtual display (not xvfb-run:

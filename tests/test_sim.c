@@ -3,13 +3,13 @@
  * saturated counter, the barrier. */
 #include <math.h>
 
-#include "../src/sim/schedule_sim.h"
+#include "rtrt.h"
 #include "check.h"
 
-static double run(const double *c, uint32_t n, int p, rtrt_schedule s, sim_params prm)
+static double run(const double *c, uint32_t n, int p, rtrt_schedule s, rtrt_sim_costs prm)
 {
-    sim_result r;
-    if (sim_run(c, n, p, s, &prm, &r)) return -1;
+    rtrt_sim_result r;
+    if (rtrt_schedule_simulate(c, n, p, s, &prm, &r)) return -1;
     return r.makespan_ns;
 }
 
@@ -21,15 +21,15 @@ static void test_uniform(void)
 {
     double c[100];
     for (int i = 0; i < 100; i++) c[i] = 1000;
-    sim_params zero = {0, 0, 0};
+    rtrt_sim_costs zero = {0, 0, 0};
     CHECK(run(c, 100, 4, FIXED(1), zero) == 25000, "fixed:1");
     CHECK(run(c, 100, 4, FIXED(10), zero) == 30000, "fixed:10: jobs 3,3,2,2 -> 30000, got %g", run(c, 100, 4, FIXED(10), zero));
     CHECK(run(c, 100, 4, STATIC, zero) == 25000, "static");
     /* 5 rounds of 4 jobs: sizes 9,7,5,3,1 cover 100 tiles exactly */
     CHECK(run(c, 100, 4, LINEAR(5), zero) == 25000, "linear:5 got %g", run(c, 100, 4, LINEAR(5), zero));
     CHECK(run(c, 100, 1, LINEAR(5), zero) == 100000, "one processor does all the work");
-    sim_result r;
-    sim_run(c, 100, 4, LINEAR(5), &zero, &r);
+    rtrt_sim_result r;
+    rtrt_schedule_simulate(c, 100, 4, LINEAR(5), &zero, &r);
     CHECK(r.jobs == 20 && r.work_ns == 100000 && r.idle_ns == 0, "jobs %u work %g idle %g", r.jobs, r.work_ns, r.idle_ns);
 }
 
@@ -38,7 +38,7 @@ static void test_one_expensive(void)
     double c[64];
     for (int i = 0; i < 64; i++) c[i] = 1;
     c[0] = 100;
-    sim_params zero = {0, 0, 0};
+    rtrt_sim_costs zero = {0, 0, 0};
     CHECK(run(c, 64, 8, FIXED(1), zero) == 100, "fixed:1: the expensive tile alone bounds the frame");
     CHECK(run(c, 64, 8, STATIC, zero) == 107, "static: processor 0 gets tiles 0, 8, ..., 56");
 }
@@ -47,7 +47,7 @@ static void test_ramp(void)
 {
     double c[10];
     for (int i = 0; i < 10; i++) c[i] = 10 - i; /* 10, 9, ..., 1 */
-    sim_params zero = {0, 0, 0};
+    rtrt_sim_costs zero = {0, 0, 0};
     /* greedy list scheduling, worked by hand in the comment of the test */
     CHECK(run(c, 10, 2, FIXED(1), zero) == 28, "descending ramp fixed:1 got %g", run(c, 10, 2, FIXED(1), zero));
     CHECK(run(c, 10, 2, STATIC, zero) == 30, "static: 10+8+6+4+2");
@@ -58,19 +58,19 @@ static void test_overheads(void)
     double c[100];
     for (int i = 0; i < 100; i++) c[i] = 1000;
     /* 25 claims that get work and one that finds the queue empty, 10 ns each */
-    CHECK(run(c, 100, 4, FIXED(1), (sim_params){10, 0, 0}) == 25260, "claim cost");
-    CHECK(run(c, 100, 4, FIXED(1), (sim_params){10, 0, 5}) == 25280, "barrier 5 ns x 4");
-    CHECK(run(c, 100, 4, STATIC, (sim_params){10, 0, 5}) == 25020, "static pays no claims");
+    CHECK(run(c, 100, 4, FIXED(1), (rtrt_sim_costs){10, 0, 0}) == 25260, "claim cost");
+    CHECK(run(c, 100, 4, FIXED(1), (rtrt_sim_costs){10, 0, 5}) == 25280, "barrier 5 ns x 4");
+    CHECK(run(c, 100, 4, STATIC, (rtrt_sim_costs){10, 0, 5}) == 25020, "static pays no claims");
     /* a counter that serves one claim per 100 ns: 8 jobs of 50 ns on 4
      * processors, then 4 failing claims, the last served at 1100 */
     double d[8];
     for (int i = 0; i < 8; i++) d[i] = 50;
-    CHECK(run(d, 8, 4, FIXED(1), (sim_params){0, 100, 0}) == 1100, "saturated counter got %g",
-          run(d, 8, 4, FIXED(1), (sim_params){0, 100, 0}));
+    CHECK(run(d, 8, 4, FIXED(1), (rtrt_sim_costs){0, 100, 0}) == 1100, "saturated counter got %g",
+          run(d, 8, 4, FIXED(1), (rtrt_sim_costs){0, 100, 0}));
     /* so with an expensive counter, bigger jobs win */
     double e[4096];
     for (int i = 0; i < 4096; i++) e[i] = 100;
-    sim_params slow = {0, 200, 0};
+    rtrt_sim_costs slow = {0, 200, 0};
     double f1 = run(e, 4096, 64, FIXED(1), slow), lin = run(e, 4096, 64, LINEAR(4), slow);
     CHECK(lin < f1, "linear %g should beat fixed:1 %g when claims are dear", lin, f1);
 }
@@ -80,25 +80,25 @@ static void test_refuses(void)
 {
     double c[8];
     for (int i = 0; i < 8; i++) c[i] = 10;
-    sim_params zero = {0, 0, 0};
-    sim_result r = {0};
-    CHECK(sim_run(c, 8, 2, FIXED(1), &zero, &r) == 0 && r.makespan_ns == 40, "finite costs replay: %g", r.makespan_ns);
+    rtrt_sim_costs zero = {0, 0, 0};
+    rtrt_sim_result r = {0};
+    CHECK(rtrt_schedule_simulate(c, 8, 2, FIXED(1), &zero, &r) == RTRT_OK && r.makespan_ns == 40, "finite costs replay: %g", r.makespan_ns);
     const double badv[] = {INFINITY, -INFINITY, NAN, -1};
     for (int k = 0; k < 4; k++) {
         c[5] = badv[k];
         r.makespan_ns = -7;
-        CHECK(sim_run(c, 8, 2, FIXED(1), &zero, &r) == -1, "tile cost %g accepted", badv[k]);
-        CHECK(sim_run(c, 8, 2, STATIC, &zero, &r) == -1, "static: tile cost %g accepted", badv[k]);
+        CHECK(rtrt_schedule_simulate(c, 8, 2, FIXED(1), &zero, &r) == RTRT_ERR_INVALID_ARGUMENT, "tile cost %g accepted", badv[k]);
+        CHECK(rtrt_schedule_simulate(c, 8, 2, STATIC, &zero, &r) == RTRT_ERR_INVALID_ARGUMENT, "static: tile cost %g accepted", badv[k]);
         CHECK(r.makespan_ns == -7, "a refused run wrote a result");
     }
     c[5] = 10;
     for (int k = 0; k < 4; k++) {
-        sim_params p1 = {badv[k], 0, 0}, p2 = {0, badv[k], 0}, p3 = {0, 0, badv[k]};
-        CHECK(sim_run(c, 8, 2, FIXED(1), &p1, &r) == -1, "claim_ns %g accepted", badv[k]);
-        CHECK(sim_run(c, 8, 2, FIXED(1), &p2, &r) == -1, "serial_ns %g accepted", badv[k]);
-        CHECK(sim_run(c, 8, 2, FIXED(1), &p3, &r) == -1, "barrier_per_proc_ns %g accepted", badv[k]);
+        rtrt_sim_costs p1 = {badv[k], 0, 0}, p2 = {0, badv[k], 0}, p3 = {0, 0, badv[k]};
+        CHECK(rtrt_schedule_simulate(c, 8, 2, FIXED(1), &p1, &r) == RTRT_ERR_INVALID_ARGUMENT, "claim_ns %g accepted", badv[k]);
+        CHECK(rtrt_schedule_simulate(c, 8, 2, FIXED(1), &p2, &r) == RTRT_ERR_INVALID_ARGUMENT, "serial_ns %g accepted", badv[k]);
+        CHECK(rtrt_schedule_simulate(c, 8, 2, FIXED(1), &p3, &r) == RTRT_ERR_INVALID_ARGUMENT, "barrier_per_proc_ns %g accepted", badv[k]);
     }
-    CHECK(sim_run(c, 8, 0, FIXED(1), &zero, &r) == -1, "0 processors accepted");
+    CHECK(rtrt_schedule_simulate(c, 8, 0, FIXED(1), &zero, &r) == RTRT_ERR_INVALID_ARGUMENT, "0 processors accepted");
 }
 
 TEST_MAIN({"uniform", test_uniform}, {"one_expensive", test_one_expensive}, {"ramp", test_ramp},

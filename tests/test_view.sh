@@ -258,6 +258,28 @@ scripted)
     "$RTRT" view --bogus >"$T/out" 2>"$T/err"
     [ $? = 2 ] && ok || bad "bad flag must exit 2"
     ;;
+scene_iso)
+    # + and - change a scene file's volume, as --iso does
+    S=$(cd "$(dirname "$0")/../scenes" && pwd)
+    start_view "$S/mri-on-table.json" --size 192x144 --spp 1 --threads 2
+    shot a.png
+    [ "$(colours "$T/a.png")" -gt 30 ] && ok || bad "scene view is blank"
+    # = is + without shift (xdotool's plus is shift+=, a fine step)
+    key equal equal equal equal equal equal equal equal equal equal equal equal equal equal equal equal equal equal equal equal
+    sleep 0.8
+    shot b.png
+    differs "$T/a.png" "$T/b.png" && ok || bad "+ did not change the scene's volume: $("$PNGDIFF" "$T/a.png" "$T/b.png")"
+    key minus minus minus minus minus minus minus minus minus minus minus minus minus minus minus minus minus minus minus minus
+    sleep 0.8
+    shot c.png
+    differs "$T/b.png" "$T/c.png" && ok || bad "- did not change the scene's volume back"
+    key m
+    sleep 0.8
+    shot d.png
+    differs "$T/c.png" "$T/d.png" && ok || bad "m (MIP) did not change the scene's volume"
+    grep -q "iso\|volume" "$T/view.err" && bad "errors: $(cat "$T/view.err")" || ok
+    finish_view
+    ;;
 *) echo "unknown case"; exit 2 ;;
 esac
 echo "view $CASE: $pass passed, $fail failed"

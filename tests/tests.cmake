@@ -25,7 +25,7 @@ function(rtrt_test exe)
 endfunction()
 
 rtrt_test(test_jobqueue CASES linear fixed static parse claims LABELS threads)
-rtrt_test(test_barrier CASES episodes oversubscribed pool LABELS threads)
+rtrt_test(test_barrier CASES episodes oversubscribed pool benchmark LABELS threads)
 rtrt_test(test_bvh CASES random degenerate parallel_build empty LABELS threads)
 rtrt_test(test_geom CASES sphere triangle quad_disc_plane box cylinder)
 rtrt_test(test_render CASES determinism tiles_once double_buffer accumulate errors frameless LABELS threads)
@@ -37,7 +37,7 @@ add_test(NAME header.c11_pedantic
 
 add_executable(png_diff tests/png_diff.c)
 target_link_libraries(png_diff PRIVATE PNG::PNG)
-foreach(c usage render bench scaling scenes reference compare volume)
+foreach(c usage render bench scaling scenes reference compare volume options scene_iso)
   add_test(NAME cli.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_cli.sh $<TARGET_FILE:rtrt> ${c})
   set_tests_properties(cli.${c} PROPERTIES TIMEOUT 300
     ENVIRONMENT "${RTRT_TEST_ENV};PNG_DIFF=$<TARGET_FILE:png_diff>")
@@ -56,7 +56,7 @@ endforeach()
 
 if(TARGET rtrt_view)
 # The viewer under a virtual X server (Xvfb), driven with xdotool.
-foreach(c room volume frameless scripted)
+foreach(c room volume frameless scripted scene_iso)
   add_test(NAME view.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_view.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff> ${c})
   # SDL, X11 and D-Bus keep allocations until exit (and unload libraries, so
   # LeakSanitizer cannot name them): leak checks are off for the viewer runs

@@ -13,57 +13,60 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../../src/core/vec.h"
-#include "../../src/par/jobqueue.h"
 #include "../cli.h"
 #include "../interrupt.h"
 #include "../json_out.h"
+#include "../vmath.h"
 
 #define MAX_SAMPLES 256
 #define MOVE_SETTLE_NS 150000000ull /* still this long after the last input: refine */
 
 typedef struct orbit {
-    vec3 center, up, e1, e2; /* e1, e2, up: orthonormal */
+    rtrt_vec3 center, up, e1, e2; /* e1, e2, up: orthonormal */
     float dist, yaw, pitch, fov;
 } orbit;
 
-static vec3 v(rtrt_vec3 a) { return v3(a.x, a.y, a.z); }
-static rtrt_vec3 rv(vec3 a) { return (rtrt_vec3){a.x, a.y, a.z}; }
+/* An orthonormal basis around unit n (Duff et al. 2017, branchless). */
+static void basis(rtrt_vec3 n, rtrt_vec3 *t, rtrt_vec3 *b)
+{
+    float sign = copysignf(1.0f, n.z);
+    float a = -1.0f / (sign + n.z);
+    float c = n.x * n.y * a;
+    *t = (rtrt_vec3){1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x};
+    *b = (rtrt_vec3){c, sign + n.y * n.y * a, -n.y};
+}
 
 static orbit orbit_from(rtrt_camera c)
 {
     orbit o;
-    o.center = v(c.look);
-    o.up = v3_norm(v(c.up));
-    vec3 off = v3_sub(v(c.eye), o.center);
-    o.dist = v3_len(off);
+    o.center = c.look;
+    o.up = vm_norm(c.up);
+    rtrt_vec3 off = vm_sub(c.eye, o.center);
+    o.dist = vm_len(off);
     if (!(o.dist > 0)) o.dist = 1;
-    vec3 t, b;
-    v3_basis(o.up, &t, &b);
-    o.e1 = t;
-    o.e2 = b;
-    float h = v3_dot(off, o.up) / o.dist;
+    basis(o.up, &o.e1, &o.e2);
+    float h = vm_dot(off, o.up) / o.dist;
     o.pitch = asinf(h < -1 ? -1 : h > 1 ? 1 : h);
-    o.yaw = atan2f(v3_dot(off, o.e2), v3_dot(off, o.e1));
+    o.yaw = atan2f(vm_dot(off, o.e2), vm_dot(off, o.e1));
     o.fov = c.fov_deg;
     return o;
 }
 
 static rtrt_camera orbit_camera(const orbit *o)
 {
-    vec3 dir = v3_add(v3_scale(v3_add(v3_scale(o->e1, cosf(o->yaw)), v3_scale(o->e2, sinf(o->yaw))), cosf(o->pitch)),
-                      v3_scale(o->up, sinf(o->pitch)));
-    vec3 eye = v3_madd(o->center, dir, o->dist);
-    rtrt_camera c = {rv(eye), rv(o->center), rv(o->up), o->fov};
+    rtrt_vec3 dir = vm_add(vm_scale(vm_add(vm_scale(o->e1, cosf(o->yaw)), vm_scale(o->e2, sinf(o->yaw))), cosf(o->pitch)),
+                           vm_scale(o->up, sinf(o->pitch)));
+    rtrt_vec3 eye = vm_madd(o->center, dir, o->dist);
+    rtrt_camera c = {eye, o->center, o->up, o->fov};
     return c;
 }
 
-static void orbit_axes(const orbit *o, vec3 *fwd, vec3 *right, vec3 *up)
+static void orbit_axes(const orbit *o, rtrt_vec3 *fwd, rtrt_vec3 *right, rtrt_vec3 *up)
 {
     rtrt_camera c = orbit_camera(o);
-    *fwd = v3_norm(v3_sub(o->center, v(c.eye)));
-    *right = v3_norm(v3_cross(*fwd, o->up));
-    *up = v3_cross(*right, *fwd);
+    *fwd = vm_norm(vm_sub(o->center, c.eye));
+    *right = vm_norm(vm_cross(*fwd, o->up));
+    *up = vm_cross(*right, *fwd);
 }
 
 typedef struct viewer {
@@ -88,13 +91,19 @@ typedef struct viewer {
     int shadows;
     int sched_index;
     rtrt_schedule sched;
-    float iso_step;
     int shots;
     /* figures */
     uint64_t frames_shown, rays_window, window_start_ns;
     double fps, mrays;
     double *frame_ms;
     int frame_ms_n, frame_ms_cap;
+    /* the frame loop's own figures */
+    uint64_t frames_done, title_ns, loop_start_ns;
+    double lat_sum; /* input-to-display latencies, ms (benchmark camera) */
+    int lat_n;
+    int bench_step;
+    uint64_t pending_input_ns; /* benchmark: when the camera of the frame in flight was set */
+    int pending;
 } viewer;
 
 static const rtrt_schedule schedules[] = {{RTRT_SCHEDULE_LINEAR, 0}, {RTRT_SCHEDULE_STATIC, 0}, {RTRT_SCHEDULE_FIXED, 4}};
@@ -178,27 +187,48 @@ static void update_title(viewer *vw, int w, int h)
     rtrt_schedule_name(vw->sched, sched, sizeof sched);
     int n = snprintf(title, sizeof title, "rtrt  %.1f fps  %.1f Mrays/s  %d threads  %dx%d  %s", vw->fps, vw->mrays,
                      rtrt_context_threads(vw->setup->ctx), w, h, vw->frameless ? "frameless" : sched);
-    if (vw->setup->volume)
-        snprintf(title + n, sizeof title - (size_t)n, vw->mip ? "  MIP" : "  iso %.2f", vw->setup->style.iso[0]);
+    rtrt_volume_style st;
+    if (cli_setup_first_style(vw->setup, &st) == 0)
+        snprintf(title + n, sizeof title - (size_t)n, vw->mip ? "  MIP" : "  iso %.2f", st.iso[0]);
     if (vw->samples > 1 && !vw->frameless)
         snprintf(title + strlen(title), sizeof title - strlen(title), "  %d spp", vw->samples);
     SDL_SetWindowTitle(vw->win, title);
 }
 
-static void apply_style(viewer *vw)
+/* The isovalue and MIP keys act on every volume of the scene, a scene
+ * file's too (as the command line's --iso and --mip do). */
+static int has_volumes(const viewer *vw) { return rtrt_scene_volume_count(vw->setup->scene) > 0; }
+
+static void set_mode(rtrt_volume_style *st, const rtrt_volume *v, void *user)
 {
-    if (!vw->setup->volume) return;
-    vw->setup->style.mode = vw->mip ? RTRT_VOLUME_MIP : RTRT_VOLUME_ISOSURFACE;
-    rtrt_scene_set_volume_style(vw->setup->scene, vw->setup->volume_id, &vw->setup->style);
-    rtrt_scene_set_background(vw->setup->scene, vw->mip ? (rtrt_vec3){0, 0, 0} : (rtrt_vec3){0.06f, 0.07f, 0.09f});
+    (void)v;
+    st->mode = *(const int *)user ? RTRT_VOLUME_MIP : RTRT_VOLUME_ISOSURFACE;
+}
+
+static void apply_mode(viewer *vw)
+{
+    if (!has_volumes(vw)) return;
+    cli_setup_restyle(vw->opt, vw->setup, set_mode, &vw->mip);
+    /* the tool chose a volume alone's background; a scene file keeps its own */
+    if (vw->setup->volume)
+        rtrt_scene_set_background(vw->setup->scene, vw->mip ? (rtrt_vec3){0, 0, 0} : (rtrt_vec3){0.06f, 0.07f, 0.09f});
     touch(vw);
+}
+
+/* One step is 1/200 of the volume's value range (each volume its own). */
+static void step_iso(rtrt_volume_style *st, const rtrt_volume *v, void *user)
+{
+    float mn, mx, steps = *(const float *)user;
+    rtrt_volume_info(v, NULL, &mn, &mx, NULL);
+    float step = (mx - mn) / 200.0f > 0 ? (mx - mn) / 200.0f : 1.0f;
+    st->iso[0] += steps * step;
 }
 
 static void change_iso(viewer *vw, float steps)
 {
-    if (!vw->setup->volume || vw->mip) return;
-    vw->setup->style.iso[0] += steps * vw->iso_step;
-    apply_style(vw);
+    if (!has_volumes(vw) || vw->mip) return;
+    cli_setup_restyle(vw->opt, vw->setup, step_iso, &steps);
+    touch(vw);
 }
 
 static void screenshot(viewer *vw, const char *path)
@@ -277,6 +307,91 @@ static void set_threads(viewer *vw, int n)
     touch(vw);
 }
 
+/* Drags: pan (middle, or shift+left), orbit (left), zoom (right). */
+static void handle_drag(viewer *vw, const SDL_MouseMotionEvent *m, SDL_Keymod mod)
+{
+    int dx = m->xrel, dy = m->yrel;
+    Uint32 b = m->state;
+    if ((b & SDL_BUTTON_MMASK) || ((b & SDL_BUTTON_LMASK) && (mod & KMOD_SHIFT))) {
+        rtrt_vec3 f, r, u;
+        orbit_axes(&vw->cam, &f, &r, &u);
+        float scale = 2.0f * vw->cam.dist * tanf(vw->cam.fov * 0.5f * 3.14159265f / 180.0f) / (float)vw->h;
+        vw->cam.center = vm_add(vw->cam.center, vm_add(vm_scale(r, -dx * scale), vm_scale(u, dy * scale)));
+        touch(vw);
+    } else if (b & SDL_BUTTON_LMASK) {
+        vw->cam.yaw -= dx * 0.008f;
+        vw->cam.pitch += dy * 0.008f;
+        if (vw->cam.pitch > 1.55f) vw->cam.pitch = 1.55f;
+        if (vw->cam.pitch < -1.55f) vw->cam.pitch = -1.55f;
+        touch(vw);
+    } else if (b & SDL_BUTTON_RMASK) {
+        vw->cam.dist *= expf(dy * 0.01f);
+        touch(vw);
+    }
+}
+
+/* W A S D Q E: move the orbit's centre along the view's axes. 0 for another key. */
+static int handle_fly(viewer *vw, SDL_Keycode k)
+{
+    rtrt_vec3 f, r, u;
+    orbit_axes(&vw->cam, &f, &r, &u);
+    float step = vw->cam.dist * 0.05f;
+    switch (k) {
+    case SDLK_w: vw->cam.center = vm_madd(vw->cam.center, f, step); break;
+    case SDLK_s: vw->cam.center = vm_madd(vw->cam.center, f, -step); break;
+    case SDLK_a: vw->cam.center = vm_madd(vw->cam.center, r, -step); break;
+    case SDLK_d: vw->cam.center = vm_madd(vw->cam.center, r, step); break;
+    case SDLK_q: vw->cam.center = vm_madd(vw->cam.center, u, -step); break;
+    case SDLK_e: vw->cam.center = vm_madd(vw->cam.center, u, step); break;
+    default: return 0;
+    }
+    touch(vw);
+    return 1;
+}
+
+/* The keys of cli_view_controls. Returns 0 to quit. */
+static int handle_key(viewer *vw, SDL_Keycode k, float fine)
+{
+    if (handle_fly(vw, k)) return 1;
+    switch (k) {
+    case SDLK_ESCAPE: return 0;
+    case SDLK_h:
+    case SDLK_F1: vw->help = !vw->help; break;
+    case SDLK_PLUS:
+    case SDLK_EQUALS:
+    case SDLK_KP_PLUS: change_iso(vw, fine); break;
+    case SDLK_MINUS:
+    case SDLK_KP_MINUS: change_iso(vw, -fine); break;
+    case SDLK_m:
+        if (has_volumes(vw)) {
+            vw->mip = !vw->mip;
+            apply_mode(vw);
+        }
+        break;
+    case SDLK_x:
+        vw->shadows = !vw->shadows;
+        if (vw->frameless) { /* frameless reads settings at start */
+            set_frameless(vw, 0);
+            set_frameless(vw, 1);
+        }
+        touch(vw);
+        break;
+    case SDLK_f: set_frameless(vw, !vw->frameless); break;
+    case SDLK_c:
+        vw->sched_index = (vw->sched_index + 1) % 3;
+        vw->sched = schedules[vw->sched_index];
+        touch(vw);
+        break;
+    case SDLK_LEFTBRACKET: set_threads(vw, rtrt_context_threads(vw->setup->ctx) - 1); break;
+    case SDLK_RIGHTBRACKET: set_threads(vw, rtrt_context_threads(vw->setup->ctx) + 1); break;
+    case SDLK_b: vw->lowres = !vw->lowres, touch(vw); break;
+    case SDLK_p: screenshot(vw, NULL); break;
+    case SDLK_r: vw->cam = vw->home, touch(vw); break;
+    default: break;
+    }
+    return 1;
+}
+
 /* Returns 0 to quit. */
 static int handle_event(viewer *vw, const SDL_Event *e)
 {
@@ -290,27 +405,7 @@ static int handle_event(viewer *vw, const SDL_Event *e)
                 fprintf(stderr, "rtrt view: cannot resize to %dx%d\n", e->window.data1, e->window.data2);
         if (e->window.event == SDL_WINDOWEVENT_CLOSE) return 0;
         break;
-    case SDL_MOUSEMOTION: {
-        int dx = e->motion.xrel, dy = e->motion.yrel;
-        Uint32 b = e->motion.state;
-        if ((b & SDL_BUTTON_MMASK) || ((b & SDL_BUTTON_LMASK) && (mod & KMOD_SHIFT))) {
-            vec3 f, r, u;
-            orbit_axes(&vw->cam, &f, &r, &u);
-            float scale = 2.0f * vw->cam.dist * tanf(vw->cam.fov * 0.5f * 3.14159265f / 180.0f) / (float)vw->h;
-            vw->cam.center = v3_add(vw->cam.center, v3_add(v3_scale(r, -dx * scale), v3_scale(u, dy * scale)));
-            touch(vw);
-        } else if (b & SDL_BUTTON_LMASK) {
-            vw->cam.yaw -= dx * 0.008f;
-            vw->cam.pitch += dy * 0.008f;
-            if (vw->cam.pitch > 1.55f) vw->cam.pitch = 1.55f;
-            if (vw->cam.pitch < -1.55f) vw->cam.pitch = -1.55f;
-            touch(vw);
-        } else if (b & SDL_BUTTON_RMASK) {
-            vw->cam.dist *= expf(dy * 0.01f);
-            touch(vw);
-        }
-        break;
-    }
+    case SDL_MOUSEMOTION: handle_drag(vw, &e->motion, mod); break;
     case SDL_MOUSEWHEEL:
         if (mod & (KMOD_CTRL | KMOD_ALT)) {
             change_iso(vw, (float)e->wheel.y * fine);
@@ -319,55 +414,7 @@ static int handle_event(viewer *vw, const SDL_Event *e)
             touch(vw);
         }
         break;
-    case SDL_KEYDOWN: {
-        SDL_Keycode k = e->key.keysym.sym;
-        vec3 f, r, u;
-        orbit_axes(&vw->cam, &f, &r, &u);
-        float step = vw->cam.dist * 0.05f;
-        switch (k) {
-        case SDLK_ESCAPE: return 0;
-        case SDLK_h:
-        case SDLK_F1: vw->help = !vw->help; break;
-        case SDLK_w: vw->cam.center = v3_madd(vw->cam.center, f, step), touch(vw); break;
-        case SDLK_s: vw->cam.center = v3_madd(vw->cam.center, f, -step), touch(vw); break;
-        case SDLK_a: vw->cam.center = v3_madd(vw->cam.center, r, -step), touch(vw); break;
-        case SDLK_d: vw->cam.center = v3_madd(vw->cam.center, r, step), touch(vw); break;
-        case SDLK_q: vw->cam.center = v3_madd(vw->cam.center, u, -step), touch(vw); break;
-        case SDLK_e: vw->cam.center = v3_madd(vw->cam.center, u, step), touch(vw); break;
-        case SDLK_PLUS:
-        case SDLK_EQUALS:
-        case SDLK_KP_PLUS: change_iso(vw, fine); break;
-        case SDLK_MINUS:
-        case SDLK_KP_MINUS: change_iso(vw, -fine); break;
-        case SDLK_m:
-            if (vw->setup->volume) {
-                vw->mip = !vw->mip;
-                apply_style(vw);
-            }
-            break;
-        case SDLK_x:
-            vw->shadows = !vw->shadows;
-            if (vw->frameless) { /* frameless reads settings at start */
-                set_frameless(vw, 0);
-                set_frameless(vw, 1);
-            }
-            touch(vw);
-            break;
-        case SDLK_f: set_frameless(vw, !vw->frameless); break;
-        case SDLK_c:
-            vw->sched_index = (vw->sched_index + 1) % 3;
-            vw->sched = schedules[vw->sched_index];
-            touch(vw);
-            break;
-        case SDLK_LEFTBRACKET: set_threads(vw, rtrt_context_threads(vw->setup->ctx) - 1); break;
-        case SDLK_RIGHTBRACKET: set_threads(vw, rtrt_context_threads(vw->setup->ctx) + 1); break;
-        case SDLK_b: vw->lowres = !vw->lowres, touch(vw); break;
-        case SDLK_p: screenshot(vw, NULL); break;
-        case SDLK_r: vw->cam = vw->home, touch(vw); break;
-        default: break;
-        }
-        break;
-    }
+    case SDL_KEYDOWN: return handle_key(vw, e->key.keysym.sym, fine);
     }
     return 1;
 }
@@ -408,11 +455,161 @@ static int count_threads(void)
 
 __attribute__((visibility("default"))) int rtrt_view_main(int argc, char **argv);
 
-int rtrt_view_main(int argc, char **argv)
+/* Frameless: publish a moved camera, show the live image. */
+static void frameless_step(viewer *vw)
 {
-    cli_options o;
-    int rc = cli_parse(argc, argv, 2, CMD_VIEW, "view", &o);
-    if (rc) return rc < 0 ? EXIT_OK : rc;
+    if (vw->changed) {
+        uint64_t t_in = rtrt_now_ns();
+        rtrt_camera c = orbit_camera(&vw->cam);
+        uint64_t version = rtrt_frameless_update(vw->hi, &c);
+        vw->changed = 0;
+        if (vw->opt->benchmark_camera) {
+            uint64_t seen = 0;
+            for (int i = 0; i < 100000 && !(seen = rtrt_frameless_seen_ns(vw->hi, version)); i++) SDL_Delay(0);
+            if (seen) {
+                vw->lat_sum += (seen - t_in) / 1e6;
+                vw->lat_n++;
+                printf("frame %d: first pixels of the new view after %.3f ms\n", vw->bench_step - 1, (seen - t_in) / 1e6);
+            }
+        }
+    }
+    show(vw, vw->hi, vw->w, vw->h);
+    vw->frames_done++;
+    SDL_Delay(8); /* the display refreshes at its own rate */
+}
+
+/* Framed: submit the next frame (returns when the previous one is done),
+ * then show the previous one while this one renders. 0, or -1 when the
+ * submit failed (message printed). */
+static int framed_step(viewer *vw, uint64_t now)
+{
+    int moving = now - vw->last_input_ns < MOVE_SETTLE_NS;
+    rtrt_renderer *cur = vw->lowres && moving ? vw->lo : vw->hi;
+    rtrt_frame_desc f = vw->setup->frame;
+    f.camera = orbit_camera(&vw->cam);
+    f.schedule = vw->sched;
+    f.no_shadows = !vw->shadows;
+    f.spp = 1;
+    f.aovs = 0;
+    f.accumulate = cur == vw->hi && !vw->changed && vw->samples > 0 && vw->samples < MAX_SAMPLES;
+    if (vw->last && vw->last != cur) rtrt_renderer_finish(vw->last);
+    rtrt_renderer *shown = vw->last;
+    uint64_t shown_input_ns = vw->pending_input_ns;
+    int shown_pending = vw->pending;
+    if (rtrt_renderer_submit(cur, &f) != RTRT_OK) {
+        fprintf(stderr, "rtrt view: %s\n", rtrt_context_last_error(vw->setup->ctx));
+        return -1;
+    }
+    vw->samples = cur == vw->hi ? (f.accumulate ? vw->samples + 1 : 1) : 0;
+    vw->pending = vw->changed;
+    vw->pending_input_ns = vw->last_input_ns;
+    vw->changed = 0;
+    vw->last = cur;
+    if (!shown) return 0;
+    /* the previous frame is complete: show it while this one renders */
+    int w = shown == vw->lo ? (vw->w / 2 > 0 ? vw->w / 2 : 1) : vw->w;
+    int h = shown == vw->lo ? (vw->h / 2 > 0 ? vw->h / 2 : 1) : vw->h;
+    show(vw, shown, w, h);
+    record_frame(vw, shown);
+    vw->frames_done++;
+    if (vw->opt->benchmark_camera && shown_pending) {
+        double lat = (rtrt_now_ns() - shown_input_ns) / 1e6;
+        vw->lat_sum += lat;
+        vw->lat_n++;
+        printf("frame %llu: %.3f ms render, input to display %.3f ms\n", (unsigned long long)vw->frames_done,
+               vw->frame_ms[vw->frame_ms_n - 1], lat);
+    }
+    return 0;
+}
+
+/* Twice a second: fps and Mrays/s over the last half second, in the title. */
+static void update_figures(viewer *vw)
+{
+    uint64_t now = rtrt_now_ns();
+    if (now - vw->title_ns <= 500000000ull) return;
+    double dt = (now - vw->window_start_ns) / 1e9;
+    vw->fps = (vw->frames_done - vw->frames_shown) / dt;
+    vw->mrays = vw->frameless ? 0 : vw->rays_window / dt / 1e6;
+    vw->frames_shown = vw->frames_done;
+    vw->rays_window = 0;
+    vw->window_start_ns = now;
+    vw->title_ns = now;
+    update_title(vw, vw->w, vw->h);
+}
+
+/* Events, then a frame, until quit, a signal or --frames. EXIT_OK or
+ * EXIT_RUNTIME. */
+static int frame_loop(viewer *vw)
+{
+    const cli_options *o = vw->opt;
+    vw->window_start_ns = vw->loop_start_ns = rtrt_now_ns();
+    vw->changed = 1;
+    for (int running = 1; running;) {
+        SDL_Event e;
+        int idle = !vw->frameless && !vw->changed && vw->samples >= MAX_SAMPLES && !o->benchmark_camera;
+        if (idle ? SDL_WaitEventTimeout(&e, 50) : SDL_PollEvent(&e)) {
+            do {
+                if (!handle_event(vw, &e)) running = 0;
+            } while (running && SDL_PollEvent(&e));
+        }
+        if (!running || interrupt_signal()) break;
+        if (o->benchmark_camera) {
+            /* a fixed path: swing 20 degrees either way, as if dragged */
+            vw->cam.yaw = vw->home.yaw + 0.35f * sinf(0.06f * (float)vw->bench_step++);
+            vw->changed = 1;
+            vw->last_input_ns = rtrt_now_ns();
+        }
+        if (vw->frameless)
+            frameless_step(vw);
+        else if (!idle && framed_step(vw, rtrt_now_ns()))
+            return EXIT_RUNTIME;
+        update_figures(vw);
+        if (o->frames > 0 && vw->frames_done >= (uint64_t)o->frames) running = 0;
+    }
+    return EXIT_OK;
+}
+
+/* --frames or --benchmark-camera: what the run came to, as a line or JSON. */
+static int print_figures(viewer *vw)
+{
+    const cli_options *o = vw->opt;
+    double med = 0;
+    if (vw->frame_ms_n) {
+        qsort(vw->frame_ms, (size_t)vw->frame_ms_n, sizeof *vw->frame_ms, cmp_double);
+        med = vw->frame_ms[vw->frame_ms_n / 2];
+    }
+    /* shown frames per second of wall clock, start-up excluded: what a person sees */
+    double wall = (rtrt_now_ns() - vw->loop_start_ns) / 1e9;
+    double fps_wall = wall > 0 ? vw->frames_done / wall : 0;
+    double lat = vw->lat_n ? vw->lat_sum / vw->lat_n : 0;
+    if (!o->json) {
+        printf("rtrt view: %llu frames %s, median render %.3f ms (%.1f fps), %.1f frames shown per second, "
+               "mean input latency %.3f ms\n",
+               (unsigned long long)vw->frames_done, vw->frameless ? "frameless" : "framed", med, med > 0 ? 1000.0 / med : 0,
+               fps_wall, lat);
+        return EXIT_OK;
+    }
+    cJSON *j = cJSON_CreateObject();
+    int bad = !j;
+    bad |= json_put(j, "frames", json_u64(vw->frames_done));
+    bad |= json_put(j, "mode", cJSON_CreateString(vw->frameless ? "frameless" : "framed"));
+    bad |= json_put(j, "frame_ms_median", json_fixed(med, 4));
+    bad |= json_put(j, "fps_median", json_fixed(med > 0 ? 1000.0 / med : 0, 3));
+    bad |= json_put(j, "fps_wall", json_fixed(fps_wall, 3));
+    bad |= json_put(j, "latency_ms_mean", json_fixed(lat, 4));
+    bad |= json_put(j, "threads", cJSON_CreateNumber(rtrt_context_threads(vw->setup->ctx)));
+    bad |= json_put(j, "width", cJSON_CreateNumber(vw->w));
+    bad |= json_put(j, "height", cJSON_CreateNumber(vw->h));
+    bad = bad || json_out_print(stdout, j, 0);
+    cJSON_Delete(j);
+    if (bad) fprintf(stderr, "rtrt view: cannot print the figures (out of memory or a write error)\n");
+    return bad ? EXIT_RUNTIME : EXIT_OK;
+}
+
+/* SDL for a window (a display is needed), with rtrt's signal handling.
+ * EXIT_OK, or EXIT_RUNTIME with the message printed and nothing left. */
+static int open_display(void)
+{
     const char *disp = getenv("DISPLAY"), *wl = getenv("WAYLAND_DISPLAY");
     if ((!disp || !*disp) && (!wl || !*wl)) {
         fprintf(stderr, "rtrt view: no display (DISPLAY is not set); use rtrt render for images\n");
@@ -434,6 +631,61 @@ int rtrt_view_main(int argc, char **argv)
         interrupt_uninstall();
         return EXIT_RUNTIME;
     }
+    return EXIT_OK;
+}
+
+/* The viewer's state from the set-up, the window and its two renderers
+ * (full and half size). */
+static int open_window(viewer *vw, cli_options *o, cli_setup *s)
+{
+    memset(vw, 0, sizeof *vw);
+    vw->opt = o;
+    vw->setup = s;
+    vw->w = s->width;
+    vw->h = s->height;
+    vw->cam = vw->home = orbit_from(s->camera);
+    vw->shadows = !o->no_shadows;
+    vw->lowres = o->lowres;
+    rtrt_volume_style st;
+    vw->mip = cli_setup_first_style(s, &st) == 0 ? st.mode == RTRT_VOLUME_MIP : o->mip;
+    vw->sched = o->schedule;
+    vw->win = SDL_CreateWindow("rtrt", SDL_WINDOWPOS_UNDEFINED, SDL_WINDOWPOS_UNDEFINED, vw->w, vw->h, SDL_WINDOW_RESIZABLE);
+    /* no scaling filter work for the display thread: nearest is enough for half-size frames */
+    SDL_SetHint(SDL_HINT_RENDER_SCALE_QUALITY, "0");
+    vw->sdl = vw->win ? SDL_CreateRenderer(vw->win, -1, 0) : NULL;
+    vw->rgba = malloc(4 * (size_t)vw->w * vw->h);
+    if (!vw->win || !vw->sdl || !vw->rgba || rtrt_renderer_create(s->ctx, s->scene, vw->w, vw->h, &vw->hi) ||
+        rtrt_renderer_create(s->ctx, s->scene, vw->w / 2 > 0 ? vw->w / 2 : 1, vw->h / 2 > 0 ? vw->h / 2 : 1, &vw->lo)) {
+        fprintf(stderr, "rtrt view: cannot create the window or renderer: %s%s\n", SDL_GetError(),
+                rtrt_context_last_error(s->ctx));
+        return EXIT_RUNTIME;
+    }
+    const char *fp = font_path();
+    if (TTF_Init() == 0 && fp) vw->font = TTF_OpenFont(fp, 13);
+    if (o->frameless) set_frameless(vw, 1);
+    return EXIT_OK;
+}
+
+static void close_window(viewer *vw)
+{
+    set_frameless(vw, 0);
+    rtrt_renderer_destroy(vw->hi);
+    rtrt_renderer_destroy(vw->lo);
+    free(vw->rgba);
+    free(vw->frame_ms);
+    if (vw->font) TTF_CloseFont(vw->font);
+    if (TTF_WasInit()) TTF_Quit();
+    if (vw->tex) SDL_DestroyTexture(vw->tex);
+    if (vw->sdl) SDL_DestroyRenderer(vw->sdl);
+    if (vw->win) SDL_DestroyWindow(vw->win);
+}
+
+int rtrt_view_main(int argc, char **argv)
+{
+    cli_options o;
+    int rc = cli_parse(argc, argv, 2, CMD_VIEW, "view", &o);
+    if (rc) return rc < 0 ? EXIT_OK : rc;
+    if ((rc = open_display())) return rc;
     cli_setup s;
     if ((rc = cli_setup_create(&o, &s))) {
         SDL_Quit();
@@ -442,176 +694,15 @@ int rtrt_view_main(int argc, char **argv)
         return rc;
     }
     viewer vw;
-    memset(&vw, 0, sizeof vw);
-    vw.opt = &o;
-    vw.setup = &s;
-    vw.w = s.width;
-    vw.h = s.height;
-    vw.cam = vw.home = orbit_from(s.camera);
-    vw.shadows = !o.no_shadows;
-    vw.lowres = o.lowres;
-    vw.mip = o.mip;
-    vw.sched = o.schedule;
-    if (s.volume) {
-        float mn, mx;
-        rtrt_volume_info(s.volume, NULL, &mn, &mx, NULL);
-        vw.iso_step = (mx - mn) / 200.0f > 0 ? (mx - mn) / 200.0f : 1.0f;
+    rc = open_window(&vw, &o, &s);
+    int opened = rc == EXIT_OK;
+    if (opened) rc = frame_loop(&vw);
+    if (opened) {
+        /* a failed submit still ends with the screenshot and figures asked for */
+        if (o.screenshot) screenshot(&vw, o.screenshot);
+        if ((o.frames > 0 || o.benchmark_camera) && print_figures(&vw) && rc == EXIT_OK) rc = EXIT_RUNTIME;
     }
-    vw.win = SDL_CreateWindow("rtrt", SDL_WINDOWPOS_UNDEFINED, SDL_WINDOWPOS_UNDEFINED, vw.w, vw.h, SDL_WINDOW_RESIZABLE);
-    /* no scaling filter work for the display thread: nearest is enough for half-size frames */
-    SDL_SetHint(SDL_HINT_RENDER_SCALE_QUALITY, "0");
-    vw.sdl = vw.win ? SDL_CreateRenderer(vw.win, -1, 0) : NULL;
-    vw.rgba = malloc(4 * (size_t)vw.w * vw.h);
-    if (!vw.win || !vw.sdl || !vw.rgba || rtrt_renderer_create(s.ctx, s.scene, vw.w, vw.h, &vw.hi) ||
-        rtrt_renderer_create(s.ctx, s.scene, vw.w / 2 > 0 ? vw.w / 2 : 1, vw.h / 2 > 0 ? vw.h / 2 : 1, &vw.lo)) {
-        fprintf(stderr, "rtrt view: cannot create the window or renderer: %s%s\n", SDL_GetError(),
-                rtrt_context_last_error(s.ctx));
-        rc = EXIT_RUNTIME;
-        goto done;
-    }
-    const char *fp = font_path();
-    if (TTF_Init() == 0 && fp) vw.font = TTF_OpenFont(fp, 13);
-    if (o.frameless) set_frameless(&vw, 1);
-    vw.window_start_ns = rtrt_now_ns();
-    vw.changed = 1;
-    uint64_t frames_done = 0, title_ns = 0, loop_start_ns = rtrt_now_ns();
-    double lat_sum = 0;
-    int lat_n = 0;
-    int bench_step = 0;
-    uint64_t pending_input_ns = 0; /* benchmark: when the camera of the frame in flight was set */
-    int pending = 0;
-    for (int running = 1; running;) {
-        SDL_Event e;
-        int idle = !vw.frameless && !vw.changed && vw.samples >= MAX_SAMPLES && !o.benchmark_camera;
-        if (idle ? SDL_WaitEventTimeout(&e, 50) : SDL_PollEvent(&e)) {
-            do {
-                if (!handle_event(&vw, &e)) running = 0;
-            } while (running && SDL_PollEvent(&e));
-        }
-        if (!running || interrupt_signal()) break;
-        if (o.benchmark_camera) {
-            /* a fixed path: swing 20 degrees either way, as if dragged */
-            vw.cam.yaw = vw.home.yaw + 0.35f * sinf(0.06f * (float)bench_step++);
-            vw.changed = 1;
-            vw.last_input_ns = rtrt_now_ns();
-        }
-        uint64_t now = rtrt_now_ns();
-        if (vw.frameless) {
-            if (vw.changed) {
-                uint64_t t_in = now;
-                rtrt_camera c = orbit_camera(&vw.cam);
-                uint64_t version = rtrt_frameless_update(vw.hi, &c);
-                vw.changed = 0;
-                if (o.benchmark_camera) {
-                    uint64_t seen = 0;
-                    for (int i = 0; i < 100000 && !(seen = rtrt_frameless_seen_ns(vw.hi, version)); i++) SDL_Delay(0);
-                    if (seen) {
-                        lat_sum += (seen - t_in) / 1e6;
-                        lat_n++;
-                        printf("frame %d: first pixels of the new view after %.3f ms\n", bench_step - 1, (seen - t_in) / 1e6);
-                    }
-                }
-            }
-            show(&vw, vw.hi, vw.w, vw.h);
-            frames_done++;
-            SDL_Delay(8); /* the display refreshes at its own rate */
-        } else if (!idle) {
-            int moving = now - vw.last_input_ns < MOVE_SETTLE_NS;
-            rtrt_renderer *cur = vw.lowres && moving ? vw.lo : vw.hi;
-            rtrt_frame_desc f = s.frame;
-            f.camera = orbit_camera(&vw.cam);
-            f.schedule = vw.sched;
-            f.no_shadows = !vw.shadows;
-            f.spp = 1;
-            f.aovs = 0;
-            f.accumulate = cur == vw.hi && !vw.changed && vw.samples > 0 && vw.samples < MAX_SAMPLES;
-            if (vw.last && vw.last != cur) rtrt_renderer_finish(vw.last);
-            rtrt_renderer *shown = vw.last;
-            uint64_t shown_input_ns = pending_input_ns;
-            int shown_pending = pending;
-            if (rtrt_renderer_submit(cur, &f) != RTRT_OK) {
-                fprintf(stderr, "rtrt view: %s\n", rtrt_context_last_error(s.ctx));
-                rc = EXIT_RUNTIME;
-                break;
-            }
-            vw.samples = cur == vw.hi ? (f.accumulate ? vw.samples + 1 : 1) : 0;
-            pending = vw.changed;
-            pending_input_ns = vw.last_input_ns;
-            vw.changed = 0;
-            vw.last = cur;
-            if (shown) {
-                /* the previous frame is complete: show it while this one renders */
-                int w = shown == vw.lo ? (vw.w / 2 > 0 ? vw.w / 2 : 1) : vw.w;
-                int h = shown == vw.lo ? (vw.h / 2 > 0 ? vw.h / 2 : 1) : vw.h;
-                show(&vw, shown, w, h);
-                record_frame(&vw, shown);
-                frames_done++;
-                if (o.benchmark_camera && shown_pending) {
-                    double lat = (rtrt_now_ns() - shown_input_ns) / 1e6;
-                    lat_sum += lat;
-                    lat_n++;
-                    printf("frame %llu: %.3f ms render, input to display %.3f ms\n", (unsigned long long)frames_done,
-                           vw.frame_ms[vw.frame_ms_n - 1], lat);
-                }
-            }
-        }
-        now = rtrt_now_ns();
-        if (now - title_ns > 500000000ull) {
-            double dt = (now - vw.window_start_ns) / 1e9;
-            vw.fps = (frames_done - vw.frames_shown) / dt;
-            vw.mrays = vw.frameless ? 0 : vw.rays_window / dt / 1e6;
-            vw.frames_shown = frames_done;
-            vw.rays_window = 0;
-            vw.window_start_ns = now;
-            title_ns = now;
-            update_title(&vw, vw.w, vw.h);
-        }
-        if (o.frames > 0 && frames_done >= (uint64_t)o.frames) running = 0;
-    }
-    if (o.screenshot) screenshot(&vw, o.screenshot);
-    if (o.frames > 0 || o.benchmark_camera) {
-        double med = 0;
-        if (vw.frame_ms_n) {
-            qsort(vw.frame_ms, (size_t)vw.frame_ms_n, sizeof *vw.frame_ms, cmp_double);
-            med = vw.frame_ms[vw.frame_ms_n / 2];
-        }
-        /* shown frames per second of wall clock, start-up excluded: what a person sees */
-        double wall = (rtrt_now_ns() - loop_start_ns) / 1e9;
-        double fps_wall = wall > 0 ? frames_done / wall : 0;
-        if (o.json) {
-            cJSON *j = cJSON_CreateObject();
-            int bad = !j;
-            bad |= json_put(j, "frames", json_u64(frames_done));
-            bad |= json_put(j, "mode", cJSON_CreateString(vw.frameless ? "frameless" : "framed"));
-            bad |= json_put(j, "frame_ms_median", json_fixed(med, 4));
-            bad |= json_put(j, "fps_median", json_fixed(med > 0 ? 1000.0 / med : 0, 3));
-            bad |= json_put(j, "fps_wall", json_fixed(fps_wall, 3));
-            bad |= json_put(j, "latency_ms_mean", json_fixed(lat_n ? lat_sum / lat_n : 0, 4));
-            bad |= json_put(j, "threads", cJSON_CreateNumber(rtrt_context_threads(s.ctx)));
-            bad |= json_put(j, "width", cJSON_CreateNumber(vw.w));
-            bad |= json_put(j, "height", cJSON_CreateNumber(vw.h));
-            if (bad || json_out_print(stdout, j, 0)) {
-                fprintf(stderr, "rtrt view: cannot print the figures (out of memory or a write error)\n");
-                if (rc == EXIT_OK) rc = EXIT_RUNTIME;
-            }
-            cJSON_Delete(j);
-        } else
-            printf("rtrt view: %llu frames %s, median render %.3f ms (%.1f fps), %.1f frames shown per second, "
-                   "mean input latency %.3f ms\n",
-                   (unsigned long long)frames_done, vw.frameless ? "frameless" : "framed", med, med > 0 ? 1000.0 / med : 0,
-                   fps_wall, lat_n ? lat_sum / lat_n : 0);
-    }
-done:
-    set_frameless(&vw, 0);
-    rtrt_renderer_destroy(vw.hi);
-    rtrt_renderer_destroy(vw.lo);
-    free(vw.rgba);
-    free(vw.frame_ms);
-    if (vw.font) TTF_CloseFont(vw.font);
-    if (TTF_WasInit()) TTF_Quit();
-    if (vw.tex) SDL_DestroyTexture(vw.tex);
-    if (vw.sdl) SDL_DestroyRenderer(vw.sdl);
-    if (vw.win) SDL_DestroyWindow(vw.win);
+    close_window(&vw);
     cli_setup_destroy(&s);
     SDL_Quit();
     if (interrupt_signal()) {

@@ -1,10 +1,11 @@
-/* schedule_sim.c — discrete-event replay of one frame's job queue. */
-#include "schedule_sim.h"
-
+/* schedule_sim.c — rtrt_schedule_simulate: discrete-event replay of one
+ * frame's job queue. The job list is the engine's own (jobq_build), so the
+ * model replays exactly what the renderer would claim. */
 #include <math.h>
 #include <stdlib.h>
 
 #include "../par/jobqueue.h"
+#include "rtrt.h"
 
 /* A min-heap of processors keyed by the time they next ask for work
  * (ties: lower index first, as a deterministic stand-in for the race). */
@@ -41,20 +42,24 @@ static void heap_down(proc_heap *h, int i)
     }
 }
 
-int sim_run(const double *tile_ns, uint32_t tiles, int procs, rtrt_schedule s, const sim_params *p, sim_result *out)
+rtrt_status rtrt_schedule_simulate(const double *tile_ns, uint32_t tiles, int procs, rtrt_schedule s,
+                                   const rtrt_sim_costs *p, rtrt_sim_result *out)
 {
     /* a cost that is not a measured time (inf, NaN, negative) would make
      * every figure derived from it meaningless: refused, not replayed */
     if (!(isfinite(p->claim_ns) && p->claim_ns >= 0 && isfinite(p->serial_ns) && p->serial_ns >= 0 &&
           isfinite(p->barrier_per_proc_ns) && p->barrier_per_proc_ns >= 0))
-        return -1;
+        return RTRT_ERR_INVALID_ARGUMENT;
     for (uint32_t i = 0; i < tiles; i++)
-        if (!(isfinite(tile_ns[i]) && tile_ns[i] >= 0)) return -1;
+        if (!(isfinite(tile_ns[i]) && tile_ns[i] >= 0)) return RTRT_ERR_INVALID_ARGUMENT;
     jobq q;
     jobq_init(&q);
     if (procs < 1 || jobq_build(&q, tiles, procs, s)) {
+        /* jobq_build fails on a bad schedule or on memory; a good schedule
+         * that parses cannot fail for the first reason */
         jobq_free(&q);
-        return -1;
+        int bad = procs < 1 || (unsigned)s.kind > RTRT_SCHEDULE_STATIC || (s.kind == RTRT_SCHEDULE_FIXED && s.param < 1);
+        return bad ? RTRT_ERR_INVALID_ARGUMENT : RTRT_ERR_OUT_OF_MEMORY;
     }
     double *finish = calloc((size_t)procs, sizeof *finish);
     double *overhead = calloc((size_t)procs, sizeof *overhead);
@@ -65,7 +70,7 @@ int sim_run(const double *tile_ns, uint32_t tiles, int procs, rtrt_schedule s, c
         free(h.t);
         free(h.idx);
         jobq_free(&q);
-        return -1;
+        return RTRT_ERR_OUT_OF_MEMORY;
     }
     double work = 0;
     for (uint32_t i = 0; i < tiles; i++) work += tile_ns[i];
@@ -116,5 +121,5 @@ int sim_run(const double *tile_ns, uint32_t tiles, int procs, rtrt_schedule s, c
     free(h.t);
     free(h.idx);
     jobq_free(&q);
-    return 0;
+    return RTRT_OK;
 }
