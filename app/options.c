@@ -57,7 +57,7 @@
     X(O_NO_BRICKING, "--no-bricking", VOL_CMDS, NULL, NULL, "store voxels x-fastest instead of 4x4x4 bricks")       \
     X(O_AOV, "--aov", CMD_RENDER, "depth,normal", NULL, "also write float images OUT-depth.pfm / OUT-normal.pfm")    \
     X(O_FRAMES, "--frames", CMD_BENCH, "N", XSTR(CLI_DEFAULT_FRAMES), "frames to time")                             \
-    X(O_VIEW_FRAMES, "--frames", CMD_VIEW, "N", "0, until the window is closed", "quit after N frames")             \
+    X(O_VIEW_FRAMES, "--frames", CMD_VIEW, "N", "until the window is closed", "quit after N frames")             \
     X(O_WARMUP, "--warmup", CMD_BENCH, "N", XSTR(CLI_DEFAULT_WARMUP), "untimed frames first")                       \
     X(O_JSON, "--json", CMD_BENCH | CMD_BARRIER | CMD_INFO | CMD_VIEW | CMD_SIMULATE, NULL, NULL,                   \
       "print the figures as one JSON object")                                                                        \
@@ -185,6 +185,8 @@ void cli_print_help(int command, FILE *f)
                    "--iso, --iso-color, --iso-opacity, --mip, --window, --clip and --no-macrocells act on\n"
                    "every volume, a scene file's too; where they say nothing, a scene file's volumes keep\n"
                    "what the file says. Options may be given as --opt value or --opt=value; -- ends them.\n");
+    else
+        fputc('\n', f);
     fprintf(f, "Exit status: 0 success, 1 failure (bad file, I/O), 2 bad command line.\n");
 }
 

@@ -132,6 +132,29 @@ finish_view() { # finish_view: Escape, then the process must end with status 0
     [ "$st" = 0 ] && ok || { bad "rtrt view exited with $st"; cat "$T/view.err"; }
 }
 
+# repeat_word N WORD: WORD N times, for key
+repeat_word() { i=0; while [ $i -lt "$1" ]; do printf '%s ' "$2"; i=$((i + 1)); done; }
+# iso_keys WHAT UP_KEYS DOWN_KEYS: the isovalue keys and m (MIP) each change
+# the picture (screenshots a..d), and the viewer says nothing about them
+iso_keys() {
+    shot a.png
+    [ "$(colours "$T/a.png")" -gt 30 ] && ok || bad "$1: the first view is blank"
+    # shellcheck disable=SC2086
+    key $2
+    sleep 0.8
+    shot b.png
+    differs "$T/a.png" "$T/b.png" && ok || bad "$1: the image did not change after raising the isovalue: $("$PNGDIFF" "$T/a.png" "$T/b.png")"
+    # shellcheck disable=SC2086
+    key $3
+    sleep 0.8
+    shot c.png
+    differs "$T/b.png" "$T/c.png" && ok || bad "$1: the keys lowering the isovalue did nothing"
+    key m
+    sleep 0.8
+    shot d.png
+    differs "$T/c.png" "$T/d.png" && ok || bad "$1: m (MIP) did not change the image"
+    grep -q "iso\|volume" "$T/view.err" && bad "$1: errors: $(cat "$T/view.err")" || ok
+}
 case $CASE in
 room)
     start_view --size 320x240 --threads 2
@@ -174,21 +197,7 @@ room)
     ;;
 volume)
     start_view "$MRI" --dims 256x256x109 --iso 50.5 --size 256x256
-    shot a.png
-    [ "$(colours "$T/a.png")" -gt 30 ] && ok || bad "volume view is blank"
-    key plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus plus
-    sleep 0.8
-    shot b.png
-    differs "$T/a.png" "$T/b.png" && ok || bad "the image did not change after raising the isovalue"
-    grep -q "iso" "$T/view.err" && bad "errors: $(cat "$T/view.err")" || ok
-    key minus minus minus minus minus minus minus minus minus minus KP_Subtract KP_Subtract
-    key equal
-    shot c.png
-    differs "$T/b.png" "$T/c.png" && ok || bad "minus keys did nothing"
-    key m
-    sleep 0.8
-    shot d.png
-    differs "$T/c.png" "$T/d.png" && ok || bad "m (MIP) did not change the image"
+    iso_keys "volume" "$(repeat_word 20 plus)" "$(repeat_word 10 minus) KP_Subtract KP_Subtract equal"
     key m x
     shot e.png
     [ "$(colours "$T/e.png")" -gt 30 ] && ok || bad "blank after toggling shadows"
@@ -262,22 +271,8 @@ scene_iso)
     # + and - change a scene file's volume, as --iso does
     S=$(cd "$(dirname "$0")/../scenes" && pwd)
     start_view "$S/mri-on-table.json" --size 192x144 --spp 1 --threads 2
-    shot a.png
-    [ "$(colours "$T/a.png")" -gt 30 ] && ok || bad "scene view is blank"
     # = is + without shift (xdotool's plus is shift+=, a fine step)
-    key equal equal equal equal equal equal equal equal equal equal equal equal equal equal equal equal equal equal equal equal
-    sleep 0.8
-    shot b.png
-    differs "$T/a.png" "$T/b.png" && ok || bad "+ did not change the scene's volume: $("$PNGDIFF" "$T/a.png" "$T/b.png")"
-    key minus minus minus minus minus minus minus minus minus minus minus minus minus minus minus minus minus minus minus minus
-    sleep 0.8
-    shot c.png
-    differs "$T/b.png" "$T/c.png" && ok || bad "- did not change the scene's volume back"
-    key m
-    sleep 0.8
-    shot d.png
-    differs "$T/c.png" "$T/d.png" && ok || bad "m (MIP) did not change the scene's volume"
-    grep -q "iso\|volume" "$T/view.err" && bad "errors: $(cat "$T/view.err")" || ok
+    iso_keys "scene file's volume" "$(repeat_word 20 equal)" "$(repeat_word 20 minus)"
     finish_view
     ;;
 *) echo "unknown case"; exit 2 ;;
