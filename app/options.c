@@ -348,8 +348,9 @@ static int parse_cost(const char *v, double *out)
     return 0;
 }
 
-/* What an option's value does to o: 0, or -1 for a value it refuses. Each
- * group's switch handles its own ids and returns 1 for the others. */
+/* What an option's value does to o: 0, or -1 for a value it refuses. The
+ * options fall in three groups, one switch each (outputs and the frame;
+ * volumes; the other commands' own); a switch returns 1 for another's ids. */
 static int set_frame_option(cli_options *o, enum opt_id id, const char *v)
 {
     switch (id) {
