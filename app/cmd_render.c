@@ -29,39 +29,6 @@ static int render_failed(const cli_options *o, rtrt_context *ctx)
     return EXIT_RUNTIME;
 }
 
-/* The image as a stream: the public API writes files only (whole, through
- * a temporary and a rename), so the PNG is written into a private folder
- * and copied out. */
-static int write_stdout_png(rtrt_context *ctx, const uint8_t *rgba, int w, int h, char *err, size_t esz)
-{
-    const char *tmp = getenv("TMPDIR");
-    char dir[4096], path[4200];
-    snprintf(dir, sizeof dir, "%s/rtrt-XXXXXX", tmp && *tmp ? tmp : "/tmp");
-    if (!mkdtemp(dir)) {
-        snprintf(err, esz, "cannot create a temporary folder in %s", tmp && *tmp ? tmp : "/tmp");
-        return -1;
-    }
-    snprintf(path, sizeof path, "%s/stdout.png", dir);
-    int bad = 0;
-    if (rtrt_image_write(ctx, path, rgba, w, h)) {
-        snprintf(err, esz, "%s", rtrt_context_last_error(ctx));
-        bad = 1;
-    } else {
-        FILE *f = fopen(path, "rb");
-        char buf[65536];
-        size_t n;
-        bad = !f;
-        while (f && (n = fread(buf, 1, sizeof buf, f)) > 0 && !bad) bad = fwrite(buf, 1, n, stdout) != n;
-        if (f && ferror(f)) bad = 1;
-        if (f) fclose(f);
-        if (fflush(stdout)) bad = 1;
-        if (bad) snprintf(err, esz, "cannot write the image to standard output");
-    }
-    remove(path);
-    rmdir(dir);
-    return bad ? -1 : 0;
-}
-
 static int write_image(const cli_options *o, cli_setup *s, rtrt_renderer *r)
 {
     uint8_t *rgba = malloc(4 * (size_t)o->width * o->height);
@@ -70,11 +37,11 @@ static int write_image(const cli_options *o, cli_setup *s, rtrt_renderer *r)
         return EXIT_RUNTIME;
     }
     rtrt_renderer_read_rgba(r, rgba);
-    char err[512];
     int rc = EXIT_OK;
     if (cli_is_stdio(o->output)) {
-        if (write_stdout_png(s->ctx, rgba, o->width, o->height, err, sizeof err)) {
-            cli_error(o, "%s", err);
+        fflush(stdout);
+        if (rtrt_image_write_fd(s->ctx, STDOUT_FILENO, "png", rgba, o->width, o->height)) {
+            cli_error(o, "standard output: %s", rtrt_context_last_error(s->ctx));
             rc = EXIT_RUNTIME;
         }
     } else if (rtrt_image_write(s->ctx, o->output, rgba, o->width, o->height)) {

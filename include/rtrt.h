@@ -540,6 +540,10 @@ uint64_t rtrt_now_ns(void);
  * file and renamed, so no partial output is ever left. */
 rtrt_status rtrt_image_write(rtrt_context *ctx, const char *path, const uint8_t *rgba, int width,
                              int height);
+/* The same image as a stream on an open file descriptor (a pipe, standard
+ * output), format "png" or "ppm"; the descriptor stays open. */
+rtrt_status rtrt_image_write_fd(rtrt_context *ctx, int fd, const char *format, const uint8_t *rgba, int width,
+                                int height);
 /* Portable float map (.pfm), channels 1 or 3. */
 rtrt_status rtrt_image_write_pfm(rtrt_context *ctx, const char *path, const float *pixels,
                                  int width, int height, int channels);

@@ -54,6 +54,38 @@ static void test_png(void)
     rtrt_context_destroy(ctx);
 }
 
+/* A stream on a descriptor: the same bytes as the file, the descriptor left open. */
+static void test_stream(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){1, 0}, &ctx);
+    const int w = 19, h = 7;
+    uint8_t px[4 * 19 * 7];
+    for (int i = 0; i < 4 * w * h; i++) px[i] = (uint8_t)(i * 13 + 5);
+    for (int i = 3; i < 4 * w * h; i += 4) px[i] = 255;
+    const char *fmt[2] = {"png", "ppm"}, *file[2] = {"test_stream_ref.png", "test_stream_ref.ppm"};
+    for (int k = 0; k < 2; k++) {
+        CHECK(rtrt_image_write(ctx, file[k], px, w, h) == RTRT_OK, "reference %s", fmt[k]);
+        FILE *out = fopen("test_stream_out", "wb");
+        CHECK(out && rtrt_image_write_fd(ctx, fileno(out), fmt[k], px, w, h) == RTRT_OK, "%s to a descriptor: %s", fmt[k],
+              rtrt_context_last_error(ctx));
+        /* still open: more can follow on it */
+        CHECK(out && fputc('!', out) != EOF && fclose(out) == 0, "the descriptor was closed");
+        char a[8192], b[8192];
+        FILE *fa = fopen(file[k], "rb"), *fb = fopen("test_stream_out", "rb");
+        size_t na = fa ? fread(a, 1, sizeof a, fa) : 0, nb = fb ? fread(b, 1, sizeof b, fb) : 0;
+        if (fa) fclose(fa);
+        if (fb) fclose(fb);
+        CHECK(na > 50 && nb == na + 1 && memcmp(a, b, na) == 0 && b[na] == '!', "%s stream differs from the file (%zu, %zu)",
+              fmt[k], na, nb);
+        remove(file[k]);
+    }
+    remove("test_stream_out");
+    CHECK(rtrt_image_write_fd(ctx, 1, "tiff", px, w, h) == RTRT_ERR_UNSUPPORTED, "unknown format accepted");
+    CHECK(rtrt_image_write_fd(ctx, -1, "png", px, w, h) == RTRT_ERR_IO, "a bad descriptor accepted");
+    rtrt_context_destroy(ctx);
+}
+
 static void test_pfm(void)
 {
     rtrt_context *ctx;
@@ -93,4 +125,4 @@ static void test_failures(void)
     rtrt_context_destroy(ctx);
 }
 
-TEST_MAIN({"png", test_png}, {"pfm", test_pfm}, {"failures", test_failures})
+TEST_MAIN({"png", test_png}, {"stream", test_stream}, {"pfm", test_pfm}, {"failures", test_failures})

@@ -30,7 +30,7 @@ rtrt_test(test_bvh CASES random degenerate parallel_build empty LABELS threads)
 rtrt_test(test_geom CASES sphere triangle quad_disc_plane box cylinder)
 rtrt_test(test_shapes CASES generic names_errors LABELS threads)
 rtrt_test(test_render CASES determinism tiles_once double_buffer accumulate errors frameless LABELS threads)
-rtrt_test(test_image CASES png pfm failures)
+rtrt_test(test_image CASES png stream pfm failures)
 
 add_test(NAME header.c11_pedantic
   COMMAND ${CMAKE_C_COMPILER} -std=c11 -pedantic -Werror -Wall -Wextra -fsyntax-only

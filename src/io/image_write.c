@@ -92,6 +92,25 @@ rtrt_status rtrt_image_write(rtrt_context *ctx, const char *path, const uint8_t 
     return close_tmp(ctx, path, &t, ok);
 }
 
+rtrt_status rtrt_image_write_fd(rtrt_context *ctx, int fd, const char *format, const uint8_t *rgba, int w, int h)
+{
+    int png = format && strcmp(format, "png") == 0, ppm = format && strcmp(format, "ppm") == 0;
+    if (!png && !ppm)
+        return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "unknown image format '%s' (png or ppm)", format ? format : "");
+    if (w < 1 || h < 1) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "empty image");
+    /* a stream of our own on a copy of the descriptor: closing it leaves the caller's open */
+    int copy = dup(fd);
+    FILE *f = copy >= 0 ? fdopen(copy, "wb") : NULL;
+    if (!f) {
+        if (copy >= 0) close(copy);
+        return ctx_fail(ctx, RTRT_ERR_IO, "cannot write to descriptor %d: %s", fd, strerror(errno));
+    }
+    int ok = png ? write_png(f, rgba, w, h) : write_ppm(f, rgba, w, h);
+    ok &= !ferror(f);
+    ok &= fclose(f) == 0;
+    return ok ? RTRT_OK : ctx_fail(ctx, RTRT_ERR_IO, "cannot write the image to descriptor %d", fd);
+}
+
 rtrt_status rtrt_image_write_pfm(rtrt_context *ctx, const char *path, const float *px, int w, int h, int channels)
 {
     if (channels != 1 && channels != 3)
