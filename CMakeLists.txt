@@ -40,7 +40,7 @@ add_library(rtrt_core STATIC
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/srgb.c src/render/frame_state.c
   src/render/tile_kernel.c src/render/renderer.c src/render/frameless.c
   src/volume/volume.c src/volume/volume_create.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c
-  src/io/image_write.c src/io/file_kind.c src/io/volume_load.c src/io/volume_nifti.c src/io/volume_nrrd.c src/io/mesh_load.c src/io/mesh_precheck.c src/io/mesh_polygon.c
+  src/io/image_write.c src/io/file_kind.c src/io/volume_load.c src/io/volume_by_kind.c src/io/volume_nifti.c src/io/volume_nrrd.c src/io/mesh_load.c src/io/mesh_precheck.c src/io/mesh_polygon.c
   src/io/yaml_doc.c src/io/yaml_read.c src/io/scene_load.c
   src/sim/schedule_sim.c src/sim/sim_measure.c)
 set_target_properties(rtrt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -2,8 +2,9 @@
  * ways every reader gets voxels into bricks: a mapped file, or a gzip
  * stream decoded slice by slice through zlib. NIfTI-1 (volume_nifti.c) and
  * NRRD (volume_nrrd.c) read their headers and come here for the voxels, so
- * the file's layout is never held twice. rtrt_volume_load picks the reader
- * by rtrt_file_kind_of, where the tool and scene files decide it too.
+ * the file's layout is never held twice. rtrt_volume_load (volume_by_kind.c)
+ * picks the reader by rtrt_file_kind_of, where the tool and scene files
+ * decide it too.
  *
  * Hostile files: every input and data file must be a regular file (not a
  * directory, /dev/zero or a FIFO); a volume is allocated only once the file
@@ -206,16 +207,4 @@ gzFile vload_gz_open(rtrt_context *ctx, const char *path, rtrt_status *st)
         *st = ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "%s: cannot start zlib", path);
     }
     return gz;
-}
-
-rtrt_status rtrt_volume_load(rtrt_context *ctx, const char *path, int no_bricking, rtrt_volume **out)
-{
-    *out = NULL;
-    switch (rtrt_file_kind_of(path)) {
-    case RTRT_FILE_NIFTI: return vload_nifti(ctx, path, no_bricking, out);
-    case RTRT_FILE_NRRD: return vload_nrrd(ctx, path, no_bricking, out);
-    default: break;
-    }
-    return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED,
-                    "%s: unknown volume format (.nrrd, .nhdr, .nii, .nii.gz; raw files need --dims and --type)", path);
 }
