@@ -61,7 +61,8 @@ const char *rtrt_status_string(rtrt_status status);
 /* The ambient light of a new scene: a cool sky over a warm ground, y up. */
 #define RTRT_DEFAULT_AMBIENT {{0.16f, 0.18f, 0.22f}, {0.06f, 0.05f, 0.04f}, {0, 1, 0}}
 /* The material of geometry that names none: grey Lambert. */
-#define RTRT_DEFAULT_MATERIAL {RTRT_MATERIAL_DIFFUSE, {0.7f, 0.7f, 0.7f}, {0, 0, 0}, 0}
+#define RTRT_DEFAULT_MATERIAL_COLOR {0.7f, 0.7f, 0.7f}
+#define RTRT_DEFAULT_MATERIAL {RTRT_MATERIAL_DIFFUSE, RTRT_DEFAULT_MATERIAL_COLOR, {0, 0, 0}, 0}
 
 typedef struct rtrt_vec3 {
     float x, y, z;

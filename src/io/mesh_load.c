@@ -230,17 +230,18 @@ static rtrt_status material_texture(mesh_loader *L, const char *name, uint32_t *
  * of any sane range, fall back to the defaults. */
 static rtrt_status convert_material(mesh_loader *L, const struct aiMaterial *m, rtrt_material *out)
 {
-    struct aiColor4D kd = {0.7f, 0.7f, 0.7f, 1.0f}, ks = {0, 0, 0, 1};
+    const rtrt_vec3 dc = RTRT_DEFAULT_MATERIAL_COLOR;
+    struct aiColor4D kd = {dc.x, dc.y, dc.z, 1.0f}, ks = {0, 0, 0, 1};
     aiGetMaterialColor(m, AI_MATKEY_COLOR_DIFFUSE, &kd);
     aiGetMaterialColor(m, AI_MATKEY_COLOR_SPECULAR, &ks);
     if (!(kd.r >= 0 && kd.r <= 1e3f && kd.g >= 0 && kd.g <= 1e3f && kd.b >= 0 && kd.b <= 1e3f))
-        kd = (struct aiColor4D){0.7f, 0.7f, 0.7f, 1.0f};
+        kd = (struct aiColor4D){dc.x, dc.y, dc.z, 1.0f};
     if (!(ks.r >= 0 && ks.r <= 1e3f && ks.g >= 0 && ks.g <= 1e3f && ks.b >= 0 && ks.b <= 1e3f))
         ks = (struct aiColor4D){0, 0, 0, 1};
-    float shininess = 32.0f;
+    float shininess = RTRT_DEFAULT_SHININESS;
     unsigned int one = 1;
     aiGetMaterialFloatArray(m, AI_MATKEY_SHININESS, &shininess, &one);
-    if (!(shininess > 0.0f) || shininess > 10000.0f) shininess = 32.0f;
+    if (!(shininess > 0.0f) || shininess > 10000.0f) shininess = RTRT_DEFAULT_SHININESS;
     int phong = ks.r + ks.g + ks.b > 0.0f;
     *out = (rtrt_material){phong ? RTRT_MATERIAL_PHONG : RTRT_MATERIAL_DIFFUSE, {kd.r, kd.g, kd.b}, {ks.r, ks.g, ks.b},
                            shininess};
@@ -547,7 +548,7 @@ static rtrt_status count_triangles(mesh_loader *L, const struct aiScene *sc, con
  * overrides them. */
 static rtrt_status add_materials(mesh_loader *L, const struct aiScene *sc, uint32_t **mats, uint32_t *fallback)
 {
-    static const rtrt_material plain = {RTRT_MATERIAL_DIFFUSE, {0.7f, 0.7f, 0.7f}, {0, 0, 0}, 0};
+    static const rtrt_material plain = RTRT_DEFAULT_MATERIAL;
     rtrt_status st = RTRT_OK;
     if (!(*mats = mem_calloc(sc->mNumMaterials + 1, sizeof **mats)))
         return ctx_fail(L->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");

@@ -312,8 +312,8 @@ static rtrt_status load_material(loader *L, yaml_node_t *k, yaml_node_t *v, cons
         if (strcmp(L->names[i], name) == 0) return fail(L, k, "material '%s' is defined twice", name);
     rtrt_status st;
     const char *type = "diffuse";
-    rtrt_material mat = {RTRT_MATERIAL_DIFFUSE, {0.7f, 0.7f, 0.7f}, {0, 0, 0}, 32};
-    double shin = 32, ior = 1.5, rough = 0, bump_scale = 1;
+    rtrt_material mat = RTRT_DEFAULT_MATERIAL;
+    double shin = RTRT_DEFAULT_SHININESS, ior = RTRT_DEFAULT_IOR, rough = 0, bump_scale = 1;
     char what[96];
     snprintf(what, sizeof what, "material '%s'", name);
     if ((st = only_keys(L, v, what, keys)) || (st = string(L, v, "type", 0, &type)) ||
@@ -347,7 +347,7 @@ static rtrt_status material_of(loader *L, yaml_node_t *obj, uint32_t *out, int o
             return RTRT_OK;
         }
         if (!L->have_default_mat) {
-            rtrt_material dm = {RTRT_MATERIAL_DIFFUSE, {0.7f, 0.7f, 0.7f}, {0, 0, 0}, 32};
+            rtrt_material dm = RTRT_DEFAULT_MATERIAL;
             if ((st = api(L, obj, rtrt_scene_add_material(L->scene, &dm, &L->default_mat)))) return st;
             L->have_default_mat = 1;
         }
