@@ -22,7 +22,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     texture t;
     const char *why = NULL;
     if (texture_load_image(&t, path, &why) == 0) {
-        if (t.width < 1 || t.height < 1 || t.width > TEXTURE_MAX_SIDE || t.height > TEXTURE_MAX_SIDE) abort();
+        if (t.width < 1 || t.height < 1 || t.width > RTRT_MAX_TEXTURE_SIDE || t.height > RTRT_MAX_TEXTURE_SIDE) abort();
         t.clamp = (mode >> 3) & 1;
         t.scale = 1;
         vec3 s = texture_sample(&t, c[0], c[1], v3(c[0], c[1], c[2]));
