@@ -70,13 +70,16 @@ static int print_scene_json(const cli_options *o, const rtrt_scene *scene, const
     int bad = !j;
     bad |= json_put(j, "file", cJSON_CreateString(o->input));
     bad |= json_put(j, "kind", cJSON_CreateString("scene"));
+    /* one count per shape kind of the list, then the rest */
     const struct {
         const char *key;
         size_t n;
-    } counts[] = {{"triangles", c->triangles}, {"spheres", c->spheres},     {"planes", c->planes},
-                  {"quads", c->quads},         {"boxes", c->boxes},         {"discs", c->discs},
-                  {"cylinders", c->cylinders}, {"volumes", c->volumes},     {"materials", c->materials},
-                  {"lights", c->lights},       {"with_normals", c->with_normals}, {"with_uvs", c->with_uvs}};
+    } counts[] = {
+#define COUNT_ROW_(KIND, name, plural, shading, params) {#plural, c->plural},
+        RTRT_SHAPE_LIST(COUNT_ROW_, RTRT_SHAPE_NO_PARAMS_)
+#undef COUNT_ROW_
+        {"volumes", c->volumes}, {"materials", c->materials}, {"lights", c->lights},
+        {"with_normals", c->with_normals}, {"with_uvs", c->with_uvs}};
     for (size_t k = 0; k < sizeof counts / sizeof counts[0]; k++) bad |= json_put(j, counts[k].key, json_u64(counts[k].n));
     bad |= json_push(bounds, vec3_item(lo.x, lo.y, lo.z));
     bad |= json_push(bounds, vec3_item(hi.x, hi.y, hi.z));
@@ -136,11 +139,15 @@ int cmd_info(int argc, char **argv)
         if (o.json)
             rc = print_scene_json(&o, s.scene, &c, lo, hi, bytes, (size_t)ru.ru_maxrss * 1024, load_s);
         else {
-            printf("%s: scene\n  %zu triangles (%zu with vertex normals, %zu with UVs), %zu spheres, %zu planes, "
-                   "%zu quads, %zu boxes, %zu discs, %zu cylinders, %zu volumes\n  %zu materials, %zu lights\n"
+            printf("%s: scene\n ", o.input);
+            /* one count per shape kind of the list */
+#define COUNT_TEXT_(KIND, name, plural, shading, params) printf(" %zu " #plural ",", c.plural);
+            RTRT_SHAPE_LIST(COUNT_TEXT_, RTRT_SHAPE_NO_PARAMS_)
+#undef COUNT_TEXT_
+            printf(" %zu volumes\n  %zu triangles with vertex normals, %zu with UVs; %zu materials, %zu lights\n"
                    "  bounds %g,%g,%g .. %g,%g,%g\n  memory %.2f MB (primitives, BVH, volumes); loaded and built in %.2f s\n",
-                   o.input, c.triangles, c.with_normals, c.with_uvs, c.spheres, c.planes, c.quads, c.boxes, c.discs,
-                   c.cylinders, c.volumes, c.materials, c.lights, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, bytes / 1e6, load_s);
+                   c.volumes, c.with_normals, c.with_uvs, c.materials, c.lights, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z,
+                   bytes / 1e6, load_s);
             print_styles(s.scene);
         }
         cli_setup_destroy(&s);
