@@ -35,7 +35,7 @@ find_path(CJSON_INCLUDE cjson/cJSON.h REQUIRED)
 add_library(rtrt_core STATIC
   src/core/memory.c src/par/context.c
   src/par/barrier.c src/par/barrier_bench.c src/par/jobqueue.c src/par/pool.c src/par/parallel_for.c
-  src/accel/bvh_build.c
+  src/accel/bvh_build.c src/accel/bvh4.c
   src/scene/scene.c src/scene/scene_query.c src/scene/scene_trace.c src/scene/default_scene.c src/scene/texture.c
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/srgb.c src/render/frame_state.c
   src/render/tile_kernel.c src/render/renderer.c src/render/frameless.c

@@ -85,6 +85,7 @@ void rtrt_scene_destroy(rtrt_scene *s)
     mem_free(s->owned_volumes);
     mem_free(s->leaf_refs);
     bvh_free(&s->tree);
+    bvh4_free(&s->tree4);
     mem_free(s);
 }
 
@@ -405,6 +406,12 @@ rtrt_status rtrt_scene_commit(rtrt_scene *s)
     }
     for (uint32_t i = 0; i < n; i++) s->leaf_refs[i] = refs[s->tree.prims[i]];
     mem_free(refs);
+    if (s->tree.prim_count && bvh4_collapse(&s->tree, &s->tree4)) {
+        mem_free(s->leaf_refs);
+        s->leaf_refs = NULL;
+        bvh_free(&s->tree);
+        return no_memory(s);
+    }
     s->bounds = all;
     float extent = n ? v3_max_comp(v3_sub(all.hi, all.lo)) : 1.0f;
     s->epsilon = fmaxf(1e-4f * (isfinite(extent) ? extent : 1.0f), 1e-6f);
@@ -423,7 +430,7 @@ void rtrt_scene_bounds(const rtrt_scene *s, rtrt_vec3 *lo, rtrt_vec3 *hi)
 size_t rtrt_scene_bytes(const rtrt_scene *s)
 {
     size_t b = (size_t)s->tri_shading_count * sizeof *s->tri_shading + (size_t)s->normals_count * sizeof *s->normals +
-               (size_t)s->materials_count * sizeof *s->materials + (size_t)s->tree.node_count * sizeof(bvh_node) +
+               (size_t)s->materials_count * sizeof *s->materials + (size_t)s->tree4.node_count * sizeof(bvh4_node) +
                (size_t)s->tree.prim_count * sizeof(uint32_t);
 #define SHAPE_BYTES_(KIND, name, plural, shading, params) b += (size_t)s->plural##_count * sizeof *s->plural;
     RTRT_SHAPE_LIST(SHAPE_BYTES_, RTRT_SHAPE_NO_PARAMS_)

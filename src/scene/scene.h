@@ -4,6 +4,7 @@
 #define RTRT_SCENE_H
 
 #include "../accel/bvh.h"
+#include "../accel/bvh4.h"
 #include "../par/context.h"
 #include "../geom/box.h"
 #include "../geom/cylinder.h"
@@ -67,7 +68,8 @@ struct rtrt_scene {
     SCENE_ARRAY(texture, textures);            /* id k is textures[k - 1] */
     texture env, env_ambient;                  /* environment map and its blurred copy; rgb NULL if none */
     uint32_t *leaf_refs; /* primitive references in BVH leaf order */
-    bvh tree;
+    bvh tree;   /* the binary SAH tree as built (kept for its figures and tests) */
+    bvh4 tree4; /* what traversal walks: collapsed from tree */
     aabb bounds;
     float epsilon; /* secondary-ray offset, scaled to the scene */
     int committed;

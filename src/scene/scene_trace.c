@@ -65,59 +65,65 @@ static inline int unbounded_occluded(const rtrt_scene *s, const ray *r)
     return 0;
 }
 
+/* A child waiting on the traversal stack: node index or first primitive,
+ * primitive count (0: inner node), and where the ray enters its box. */
+typedef struct bvh4_entry {
+    uint32_t child;
+    uint32_t count;
+    float near;
+} bvh4_entry;
+
+/* Ray_box's far-side widening (see ray.h): an entry is still reachable
+ * while it starts before the widened end of the shrunken interval, which is
+ * what testing its box again would decide. */
+#define BVH4_WIDEN 1.0000004f
+
+/* Pushes the children of nd that r hits, the nearest last (popped first). */
+static inline int bvh4_push(const bvh4_node *nd, const ray *r, bvh4_entry *stack, int sp)
+{
+    float near[4];
+    int mask = bvh4_hit_children(nd, r, near);
+    bvh4_entry e[4];
+    int k = 0;
+    for (int i = 0; i < 4; i++)
+        if (mask & (1 << i)) e[k++] = (bvh4_entry){nd->child[i], nd->count[i], near[i]};
+    /* insertion sort, farthest first: at most four */
+    for (int i = 1; i < k; i++)
+        for (int j = i; j > 0 && e[j].near > e[j - 1].near; j--) {
+            bvh4_entry t = e[j];
+            e[j] = e[j - 1];
+            e[j - 1] = t;
+        }
+    for (int i = 0; i < k; i++) stack[sp++] = e[i];
+    return sp;
+}
+
 int scene_intersect(trace_ctx *tc, ray *r, hit *h)
 {
     const rtrt_scene *s = tc->scene;
     tc->rays++;
     int found = unbounded_closest(s, r, h);
-    const bvh_node *nodes = s->tree.nodes;
+    const bvh4 *t = &s->tree4;
     if (s->tree.prim_count == 0) return found;
-    uint32_t stack[BVH_STACK];
-    int sp = 0;
-    uint32_t n = 0;
-    int neg[3] = {r->d.x < 0.0f, r->d.y < 0.0f, r->d.z < 0.0f};
     float t0, t1;
-    if (!ray_box(r, nodes[0].lo, nodes[0].hi, &t0, &t1)) return found;
-    for (;;) {
-        const bvh_node *nd = &nodes[n];
-        if (nd->count) {
-            const uint32_t *refs = s->leaf_refs + nd->offset;
-            for (uint32_t k = 0; k < nd->count; k++) found |= prim_closest(tc, refs[k], r, h);
+    if (!ray_box(r, t->lo, t->hi, &t0, &t1)) return found;
+    const uint32_t *refs = s->leaf_refs;
+    if (t->root_count) {
+        for (uint32_t k = 0; k < t->root_count; k++) found |= prim_closest(tc, refs[t->root_first + k], r, h);
+        return found;
+    }
+    bvh4_entry stack[BVH4_STACK];
+    int sp = bvh4_push(&t->nodes[0], r, stack, 0);
+    while (sp) {
+        bvh4_entry e = stack[--sp];
+        if (e.near > r->tmax * BVH4_WIDEN) continue; /* a closer hit was found since it was pushed */
+        if (e.count) {
+            for (uint32_t k = 0; k < e.count; k++) found |= prim_closest(tc, refs[e.child + k], r, h);
         } else {
-            uint32_t first = n + 1, second = nd->offset;
-            if (neg[nd->axis]) {
-                first = nd->offset;
-                second = n + 1;
-            }
-            float a0, a1, b0, b1;
-            int hf = ray_box(r, nodes[first].lo, nodes[first].hi, &a0, &a1);
-            int hs = ray_box(r, nodes[second].lo, nodes[second].hi, &b0, &b1);
-            if (hf && hs) {
-                if (b0 < a0) {
-                    uint32_t t = first;
-                    first = second;
-                    second = t;
-                }
-                stack[sp++] = second;
-                n = first;
-                continue;
-            }
-            if (hf) {
-                n = first;
-                continue;
-            }
-            if (hs) {
-                n = second;
-                continue;
-            }
-        }
-        /* pop, skipping nodes the shrunken interval no longer reaches */
-        for (;;) {
-            if (sp == 0) return found;
-            n = stack[--sp];
-            if (ray_box(r, nodes[n].lo, nodes[n].hi, &t0, &t1)) break;
+            sp = bvh4_push(&t->nodes[e.child], r, stack, sp);
         }
     }
+    return found;
 }
 
 static inline int prim_occludes(trace_ctx *tc, uint32_t ref, const ray *r)
@@ -141,21 +147,31 @@ int scene_occluded(trace_ctx *tc, const ray *r)
     tc->rays++;
     if (unbounded_occluded(s, r)) return 1;
     if (s->tree.prim_count == 0) return 0;
-    const bvh_node *nodes = s->tree.nodes;
-    uint32_t stack[BVH_STACK];
+    const bvh4 *t = &s->tree4;
+    float t0, t1;
+    if (!ray_box(r, t->lo, t->hi, &t0, &t1)) return 0;
+    const uint32_t *refs = s->leaf_refs;
+    if (t->root_count) {
+        for (uint32_t k = 0; k < t->root_count; k++)
+            if (prim_occludes(tc, refs[t->root_first + k], r)) return 1;
+        return 0;
+    }
+    /* any hit ends it: no ordering, children go on the stack as they come */
+    uint32_t stack[BVH4_STACK];
     int sp = 0;
     stack[sp++] = 0;
     while (sp) {
-        const bvh_node *nd = &nodes[stack[--sp]];
-        float t0, t1;
-        if (!ray_box(r, nd->lo, nd->hi, &t0, &t1)) continue;
-        if (nd->count) {
-            const uint32_t *refs = s->leaf_refs + nd->offset;
-            for (uint32_t k = 0; k < nd->count; k++)
-                if (prim_occludes(tc, refs[k], r)) return 1;
-        } else {
-            stack[sp++] = nd->offset;
-            stack[sp++] = (uint32_t)(nd - nodes) + 1;
+        const bvh4_node *nd = &t->nodes[stack[--sp]];
+        float near[4];
+        int mask = bvh4_hit_children(nd, r, near);
+        for (int i = 0; i < 4; i++) {
+            if (!(mask & (1 << i))) continue;
+            if (nd->count[i] == 0) {
+                stack[sp++] = nd->child[i];
+                continue;
+            }
+            for (uint32_t k = 0; k < nd->count[i]; k++)
+                if (prim_occludes(tc, refs[nd->child[i] + k], r)) return 1;
         }
     }
     return 0;

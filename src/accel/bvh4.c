@@ -1,0 +1,142 @@
+/* bvh4.c — collapsing the binary tree into 4-wide nodes, and the 4-lane
+ * slab test traversal calls at every node. */
+#include "bvh4.h"
+
+#include <string.h>
+
+#include "../core/memory.h"
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+typedef struct collapse {
+    const bvh *b;
+    bvh4_node *v;
+    uint32_t n, cap;
+} collapse;
+
+static double node_area(const bvh_node *nd)
+{
+    double dx = nd->hi[0] - nd->lo[0], dy = nd->hi[1] - nd->lo[1], dz = nd->hi[2] - nd->lo[2];
+    return dx * dy + dy * dz + dz * dx;
+}
+
+/* Up to four binary nodes under binary inner node `at`: open the largest
+ * inner one of the set until there are four, or only leaves. */
+static int gather_children(const bvh *b, uint32_t at, uint32_t kids[4])
+{
+    const bvh_node *nd = &b->nodes[at];
+    int k = 2;
+    kids[0] = at + 1;
+    kids[1] = nd->offset;
+    while (k < 4) {
+        int best = -1;
+        double area = -1.0;
+        for (int i = 0; i < k; i++) {
+            const bvh_node *c = &b->nodes[kids[i]];
+            if (c->count == 0 && node_area(c) > area) area = node_area(c), best = i;
+        }
+        if (best < 0) break;
+        uint32_t open = kids[best];
+        kids[best] = open + 1;
+        kids[k++] = b->nodes[open].offset;
+    }
+    return k;
+}
+
+/* Emits the 4-wide node for binary inner node `at`; its index in *out. */
+static int emit(collapse *c, uint32_t at, uint32_t *out)
+{
+    if (c->n == c->cap) {
+        uint32_t cap = c->cap ? 2 * c->cap : 64;
+        bvh4_node *v = mem_realloc(c->v, (size_t)cap * sizeof *v);
+        if (!v) return -1;
+        c->v = v;
+        c->cap = cap;
+    }
+    uint32_t me = c->n++;
+    *out = me;
+    uint32_t kids[4];
+    int k = gather_children(c->b, at, kids);
+    bvh4_node nd;
+    memset(&nd, 0, sizeof nd);
+    for (int i = 0; i < 4; i++) nd.child[i] = BVH4_EMPTY; /* an empty slot's box is zero, masked out by valid */
+    nd.valid = (uint8_t)((1u << k) - 1u);
+    for (int i = 0; i < k; i++) {
+        const bvh_node *ch = &c->b->nodes[kids[i]];
+        nd.lo_x[i] = ch->lo[0], nd.lo_y[i] = ch->lo[1], nd.lo_z[i] = ch->lo[2];
+        nd.hi_x[i] = ch->hi[0], nd.hi_y[i] = ch->hi[1], nd.hi_z[i] = ch->hi[2];
+        if (ch->count) {
+            nd.child[i] = ch->offset;
+            nd.count[i] = (uint8_t)ch->count;
+        } else if (emit(c, kids[i], &nd.child[i])) {
+            return -1;
+        }
+    }
+    c->v[me] = nd; /* after the children: the array may have moved */
+    return 0;
+}
+
+int bvh4_collapse(const bvh *b, bvh4 *out)
+{
+    memset(out, 0, sizeof *out);
+    const bvh_node *root = &b->nodes[0];
+    memcpy(out->lo, root->lo, sizeof out->lo);
+    memcpy(out->hi, root->hi, sizeof out->hi);
+    if (root->count) {
+        out->root_first = root->offset;
+        out->root_count = (uint8_t)root->count;
+        return 0;
+    }
+    collapse c = {b, NULL, 0, 0};
+    uint32_t at;
+    if (emit(&c, 0, &at)) {
+        mem_free(c.v);
+        return -1;
+    }
+    out->nodes = c.v;
+    out->node_count = c.n;
+    return 0;
+}
+
+void bvh4_free(bvh4 *t)
+{
+    mem_free(t->nodes);
+    memset(t, 0, sizeof *t);
+}
+
+#if defined(__SSE2__)
+int bvh4_hit_children(const bvh4_node *n, const ray *r, float near[4])
+{
+    /* lane by lane what ray_box computes; _mm_min_ps/_mm_max_ps return their
+     * second operand when either is NaN, as minf/maxf do, so the decisions
+     * are ray_box's exactly */
+    __m128 ox = _mm_set1_ps(r->o.x), oy = _mm_set1_ps(r->o.y), oz = _mm_set1_ps(r->o.z);
+    __m128 ix = _mm_set1_ps(r->inv_d.x), iy = _mm_set1_ps(r->inv_d.y), iz = _mm_set1_ps(r->inv_d.z);
+    __m128 tx0 = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n->lo_x), ox), ix);
+    __m128 tx1 = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n->hi_x), ox), ix);
+    __m128 ty0 = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n->lo_y), oy), iy);
+    __m128 ty1 = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n->hi_y), oy), iy);
+    __m128 tz0 = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n->lo_z), oz), iz);
+    __m128 tz1 = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n->hi_z), oz), iz);
+    /* minf(a, b) = a < b ? a : b is _mm_min_ps(a, b); maxf(a, b) = a > b ? a : b is _mm_max_ps(a, b) */
+    __m128 nr = _mm_max_ps(_mm_max_ps(_mm_min_ps(tx0, tx1), _mm_min_ps(ty0, ty1)),
+                           _mm_max_ps(_mm_min_ps(tz0, tz1), _mm_set1_ps(r->tmin)));
+    __m128 fr = _mm_min_ps(_mm_min_ps(_mm_max_ps(tx0, tx1), _mm_max_ps(ty0, ty1)),
+                           _mm_min_ps(_mm_max_ps(tz0, tz1), _mm_set1_ps(r->tmax)));
+    fr = _mm_mul_ps(fr, _mm_set1_ps(1.0000004f));
+    _mm_storeu_ps(near, nr);
+    return _mm_movemask_ps(_mm_cmple_ps(nr, fr)) & n->valid;
+}
+#else
+int bvh4_hit_children(const bvh4_node *n, const ray *r, float near[4])
+{
+    int mask = 0;
+    for (int i = 0; i < 4; i++) {
+        float lo[3] = {n->lo_x[i], n->lo_y[i], n->lo_z[i]}, hi[3] = {n->hi_x[i], n->hi_y[i], n->hi_z[i]}, far;
+        mask |= ray_box(r, lo, hi, &near[i], &far) << i;
+    }
+    return mask & n->valid;
+}
+#endif
