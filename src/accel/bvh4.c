@@ -6,9 +6,6 @@
 
 #include "../core/memory.h"
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
 
 typedef struct collapse {
     const bvh *b;
@@ -105,38 +102,3 @@ void bvh4_free(bvh4 *t)
     mem_free(t->nodes);
     memset(t, 0, sizeof *t);
 }
-
-#if defined(__SSE2__)
-int bvh4_hit_children(const bvh4_node *n, const ray *r, float near[4])
-{
-    /* lane by lane what ray_box computes; _mm_min_ps/_mm_max_ps return their
-     * second operand when either is NaN, as minf/maxf do, so the decisions
-     * are ray_box's exactly */
-    __m128 ox = _mm_set1_ps(r->o.x), oy = _mm_set1_ps(r->o.y), oz = _mm_set1_ps(r->o.z);
-    __m128 ix = _mm_set1_ps(r->inv_d.x), iy = _mm_set1_ps(r->inv_d.y), iz = _mm_set1_ps(r->inv_d.z);
-    __m128 tx0 = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n->lo_x), ox), ix);
-    __m128 tx1 = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n->hi_x), ox), ix);
-    __m128 ty0 = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n->lo_y), oy), iy);
-    __m128 ty1 = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n->hi_y), oy), iy);
-    __m128 tz0 = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n->lo_z), oz), iz);
-    __m128 tz1 = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n->hi_z), oz), iz);
-    /* minf(a, b) = a < b ? a : b is _mm_min_ps(a, b); maxf(a, b) = a > b ? a : b is _mm_max_ps(a, b) */
-    __m128 nr = _mm_max_ps(_mm_max_ps(_mm_min_ps(tx0, tx1), _mm_min_ps(ty0, ty1)),
-                           _mm_max_ps(_mm_min_ps(tz0, tz1), _mm_set1_ps(r->tmin)));
-    __m128 fr = _mm_min_ps(_mm_min_ps(_mm_max_ps(tx0, tx1), _mm_max_ps(ty0, ty1)),
-                           _mm_min_ps(_mm_max_ps(tz0, tz1), _mm_set1_ps(r->tmax)));
-    fr = _mm_mul_ps(fr, _mm_set1_ps(1.0000004f));
-    _mm_storeu_ps(near, nr);
-    return _mm_movemask_ps(_mm_cmple_ps(nr, fr)) & n->valid;
-}
-#else
-int bvh4_hit_children(const bvh4_node *n, const ray *r, float near[4])
-{
-    int mask = 0;
-    for (int i = 0; i < 4; i++) {
-        float lo[3] = {n->lo_x[i], n->lo_y[i], n->lo_z[i]}, hi[3] = {n->hi_x[i], n->hi_y[i], n->hi_z[i]}, far;
-        mask |= ray_box(r, lo, hi, &near[i], &far) << i;
-    }
-    return mask & n->valid;
-}
-#endif
