@@ -6,6 +6,7 @@
 #include "../src/geom/quad.h"
 #include "../src/geom/sphere.h"
 #include "../src/geom/triangle.h"
+#include "../src/geom/triangle4.h"
 #include "check.h"
 
 #define NEAR(a, b, tol) (fabs((double)(a) - (double)(b)) <= (tol))
@@ -130,5 +131,61 @@ static void test_cylinder(void)
     CHECK(bad == 0 && hits > 100, "slanted cylinder: %d of %d hits off the surface", bad, hits);
 }
 
-TEST_MAIN({"sphere", test_sphere}, {"triangle", test_triangle}, {"quad_disc_plane", test_quad_disc_plane},
+static float rnd(uint32_t *s)
+{
+    *s = *s * 1664525u + 1013904223u;
+    return (float)(*s >> 8) / 16777216.0f;
+}
+
+/* Four triangles at once give the scalar test's answer bit for bit: the same
+ * lanes hit, the same t, u, v; lanes on an edge in float are handed back to
+ * the scalar test. Random triangles and rays, a fan of triangles meeting at a
+ * vertex shot exactly through shared edges, and short packs. */
+static void test_triangle4(void)
+{
+    uint32_t seed = 7;
+    int lanes = 0, hits = 0, wrong = 0, edges = 0;
+    for (int round = 0; round < 20000; round++) {
+        triangle tr[4];
+        triangle4 q;
+        memset(&q, 0, sizeof q);
+        int fan = round % 5 == 0;
+        q.count = round % 7 == 0 ? 1 + (uint32_t)(round % 3) : 4;
+        for (int i = 0; i < 4; i++) {
+            if (fan) {
+                /* four triangles around the origin sharing edges along the axes */
+                float a0 = (float)i * 1.5707964f, a1 = a0 + 1.5707964f;
+                tr[i] = (triangle){v3(0, 0, 0), v3(cosf(a0), sinf(a0), 0), v3(cosf(a1), sinf(a1), 0)};
+            } else {
+                vec3 c = v3(rnd(&seed) * 4 - 2, rnd(&seed) * 4 - 2, rnd(&seed) * 4 - 2);
+                tr[i] = (triangle){c, v3_add(c, v3(rnd(&seed) - 0.5f, rnd(&seed) - 0.5f, rnd(&seed) - 0.5f)),
+                                   v3_add(c, v3(rnd(&seed) - 0.5f, rnd(&seed) - 0.5f, rnd(&seed) - 0.5f))};
+            }
+            triangle4_set(&q, i, &tr[i < (int)q.count ? i : 0], (uint32_t)i);
+        }
+        vec3 o = fan ? v3(round % 3 == 0 ? 0.0f : rnd(&seed) - 0.5f, round % 2 ? 0.0f : rnd(&seed) - 0.5f, -3)
+                     : v3(rnd(&seed) * 8 - 4, rnd(&seed) * 8 - 4, rnd(&seed) * 8 - 4);
+        vec3 d = fan ? v3(0, 0, 1) : v3_norm(v3_sub(v3(rnd(&seed) * 2 - 1, rnd(&seed) * 2 - 1, rnd(&seed) * 2 - 1), o));
+        ray r = ray_make(o, d, 0.0f, round % 4 == 0 ? 5.0f : INFINITY);
+        float t[4], u[4], v[4];
+        int edge, mask = triangle4_intersect(&q, &r, t, u, v, &edge);
+        for (int i = 0; i < (int)q.count; i++) {
+            float ts = 0, us = 0, vs = 0;
+            int hs = triangle_intersect(&tr[i], &r, &ts, &us, &vs);
+            lanes++;
+            hits += hs;
+            if (edge & (1 << i)) {
+                edges++;
+                continue; /* the scalar test decides this lane: nothing to compare */
+            }
+            int h4 = (mask >> i) & 1;
+            if (h4 != hs || (hs && (memcmp(&t[i], &ts, 4) || memcmp(&u[i], &us, 4) || memcmp(&v[i], &vs, 4)))) wrong++;
+        }
+        CHECK(!(mask >> q.count) && !(edge >> q.count), "lanes past the pack's count were reported");
+    }
+    CHECK(wrong == 0, "%d of %d lanes differ from the scalar test", wrong, lanes);
+    CHECK(hits > 2000 && edges > 100, "too easy: %d hits, %d edge lanes of %d", hits, edges, lanes);
+}
+
+TEST_MAIN({"sphere", test_sphere}, {"triangle", test_triangle}, {"triangle4", test_triangle4}, {"quad_disc_plane", test_quad_disc_plane},
           {"box", test_box}, {"cylinder", test_cylinder})

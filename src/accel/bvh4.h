@@ -15,6 +15,7 @@
 #endif
 
 #define BVH4_EMPTY UINT32_MAX /* an unused child slot */
+#define BVH4_PACKED 0x80u     /* count flag: the leaf's primitives live in packs of the owner's */
 /* Traversal stack entries: a node pops one entry and pushes at most four,
  * and the 4-wide tree is no deeper than the binary one (< BVH_STACK). */
 #define BVH4_STACK (3 * BVH_STACK + 8)
@@ -23,7 +24,8 @@ typedef struct bvh4_node {
     /* bounds of the four children, SoA: lo x of child 0..3, hi x, ... */
     float lo_x[4], hi_x[4], lo_y[4], hi_y[4], lo_z[4], hi_z[4];
     uint32_t child[4]; /* inner: node index; leaf: first primitive; BVH4_EMPTY: unused */
-    uint8_t count[4];  /* 0: inner node; else the leaf's primitive count */
+    uint8_t count[4];  /* 0: inner node; else the leaf's primitive count, with BVH4_PACKED
+                        * when its owner repacked the leaf (child then names the first pack) */
     uint8_t valid;     /* bit i: slot i holds a child (a box test alone cannot rule an empty slot out) */
     uint8_t pad_[11];
 } bvh4_node;

@@ -86,6 +86,7 @@ void rtrt_scene_destroy(rtrt_scene *s)
     mem_free(s->leaf_refs);
     bvh_free(&s->tree);
     bvh4_free(&s->tree4);
+    mem_free(s->tri4);
     mem_free(s);
 }
 
@@ -359,6 +360,37 @@ static aabb prim_bounds(const rtrt_scene *s, uint32_t ref)
     return aabb_empty();
 }
 
+/* Repacks every 4-wide leaf made only of triangles into triangle4 packs
+ * (in leaf order), so traversal tests four at a time. 0, or -1 out of memory. */
+static int pack_triangle_leaves(rtrt_scene *s)
+{
+    for (uint32_t n = 0; n < s->tree4.node_count; n++) {
+        bvh4_node *nd = &s->tree4.nodes[n];
+        for (int c = 0; c < 4; c++) {
+            uint32_t count = nd->count[c], first = nd->child[c];
+            if (count == 0 || nd->child[c] == BVH4_EMPTY) continue;
+            int only_triangles = 1;
+            for (uint32_t k = 0; k < count; k++) only_triangles &= PRIM_TYPE(s->leaf_refs[first + k]) == PRIM_TRIANGLE;
+            if (!only_triangles) continue;
+            uint32_t packs = (count + 3) / 4;
+            if (SCENE_RESERVE_(s, tri4, packs)) return -1;
+            nd->child[c] = s->tri4_count;
+            nd->count[c] = (uint8_t)(count | BVH4_PACKED);
+            for (uint32_t p = 0; p < packs; p++) {
+                triangle4 *q = &s->tri4[s->tri4_count++];
+                memset(q, 0, sizeof *q);
+                q->count = count - 4 * p < 4 ? count - 4 * p : 4;
+                for (uint32_t lane = 0; lane < 4; lane++) {
+                    /* unused lanes repeat the first: real numbers, never reported */
+                    uint32_t ref = s->leaf_refs[first + 4 * p + (lane < q->count ? lane : 0)];
+                    triangle4_set(q, (int)lane, &s->triangles[PRIM_INDEX(ref)], PRIM_INDEX(ref));
+                }
+            }
+        }
+    }
+    return 0;
+}
+
 rtrt_status rtrt_scene_commit(rtrt_scene *s)
 {
     if (s->committed) return RTRT_OK;
@@ -406,10 +438,14 @@ rtrt_status rtrt_scene_commit(rtrt_scene *s)
     }
     for (uint32_t i = 0; i < n; i++) s->leaf_refs[i] = refs[s->tree.prims[i]];
     mem_free(refs);
-    if (s->tree.prim_count && bvh4_collapse(&s->tree, &s->tree4)) {
+    if (s->tree.prim_count && (bvh4_collapse(&s->tree, &s->tree4) || pack_triangle_leaves(s))) {
         mem_free(s->leaf_refs);
         s->leaf_refs = NULL;
         bvh_free(&s->tree);
+        bvh4_free(&s->tree4);
+        mem_free(s->tri4);
+        s->tri4 = NULL;
+        s->tri4_count = s->tri4_cap = 0;
         return no_memory(s);
     }
     s->bounds = all;
@@ -430,7 +466,7 @@ void rtrt_scene_bounds(const rtrt_scene *s, rtrt_vec3 *lo, rtrt_vec3 *hi)
 size_t rtrt_scene_bytes(const rtrt_scene *s)
 {
     size_t b = (size_t)s->tri_shading_count * sizeof *s->tri_shading + (size_t)s->normals_count * sizeof *s->normals +
-               (size_t)s->materials_count * sizeof *s->materials + (size_t)s->tree4.node_count * sizeof(bvh4_node) +
+               (size_t)s->materials_count * sizeof *s->materials + (size_t)s->tree4.node_count * sizeof(bvh4_node) + (size_t)s->tri4_count * sizeof(triangle4) +
                (size_t)s->tree.prim_count * sizeof(uint32_t);
 #define SHAPE_BYTES_(KIND, name, plural, shading, params) b += (size_t)s->plural##_count * sizeof *s->plural;
     RTRT_SHAPE_LIST(SHAPE_BYTES_, RTRT_SHAPE_NO_PARAMS_)

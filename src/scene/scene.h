@@ -14,6 +14,7 @@
 #include "../geom/sphere.h"
 #include "../geom/surface.h"
 #include "../geom/triangle.h"
+#include "../geom/triangle4.h"
 #include "../volume/volume.h"
 #include "texture.h"
 #include "rtrt.h"
@@ -70,6 +71,8 @@ struct rtrt_scene {
     uint32_t *leaf_refs; /* primitive references in BVH leaf order */
     bvh tree;   /* the binary SAH tree as built (kept for its figures and tests) */
     bvh4 tree4; /* what traversal walks: collapsed from tree */
+    /* leaves of triangles only, four to a pack (BVH4_PACKED leaves point here) */
+    SCENE_ARRAY(triangle4, tri4);
     aabb bounds;
     float epsilon; /* secondary-ray offset, scaled to the scene */
     int committed;

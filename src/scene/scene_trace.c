@@ -65,6 +65,47 @@ static inline int unbounded_occluded(const rtrt_scene *s, const ray *r)
     return 0;
 }
 
+/* A leaf of triangle packs, closest hit: four at a time, the lanes taken
+ * in leaf order against the shrinking interval, as the one-by-one loop
+ * would (a lane's t, u, v are the scalar test's bit for bit). */
+static inline int packs_closest(const rtrt_scene *s, uint32_t first, uint32_t count, ray *r, hit *h)
+{
+    int found = 0;
+    for (const triangle4 *q = s->tri4 + first, *end = q + (count + 3) / 4; q < end; q++) {
+        float t[4], u[4], v[4];
+        int edge, mask = triangle4_intersect(q, r, t, u, v, &edge);
+        if (!(mask | edge)) continue;
+        for (uint32_t lane = 0; lane < q->count; lane++) {
+            prim_hit ph = {0};
+            uint32_t ref = PRIM_REF(PRIM_TRIANGLE, q->index[lane]);
+            if (edge & (1 << lane)) {
+                if (!triangle_hit(&s->triangles[q->index[lane]], r, &ph)) continue;
+            } else if ((mask & (1 << lane)) && t[lane] < r->tmax) {
+                ph.t = t[lane], ph.u = u[lane], ph.v = v[lane];
+            } else {
+                continue;
+            }
+            record_hit(&ph, ref, r, h);
+            found = 1;
+        }
+    }
+    return found;
+}
+
+static inline int packs_occluded(const rtrt_scene *s, uint32_t first, uint32_t count, const ray *r)
+{
+    for (const triangle4 *q = s->tri4 + first, *end = q + (count + 3) / 4; q < end; q++) {
+        float t[4], u[4], v[4];
+        int edge, mask = triangle4_intersect(q, r, t, u, v, &edge);
+        if (mask) return 1;
+        for (uint32_t lane = 0; edge && lane < q->count; lane++) {
+            prim_hit ph;
+            if ((edge & (1 << lane)) && triangle_hit(&s->triangles[q->index[lane]], r, &ph)) return 1;
+        }
+    }
+    return 0;
+}
+
 /* A child waiting on the traversal stack: node index or first primitive,
  * primitive count (0: inner node), and where the ray enters its box. */
 typedef struct bvh4_entry {
@@ -117,7 +158,9 @@ int scene_intersect(trace_ctx *tc, ray *r, hit *h)
     while (sp) {
         bvh4_entry e = stack[--sp];
         if (e.near > r->tmax * BVH4_WIDEN) continue; /* a closer hit was found since it was pushed */
-        if (e.count) {
+        if (e.count & BVH4_PACKED) {
+            found |= packs_closest(s, e.child, e.count & ~BVH4_PACKED, r, h);
+        } else if (e.count) {
             for (uint32_t k = 0; k < e.count; k++) found |= prim_closest(tc, refs[e.child + k], r, h);
         } else {
             sp = bvh4_push(&t->nodes[e.child], r, stack, sp);
@@ -168,6 +211,10 @@ int scene_occluded(trace_ctx *tc, const ray *r)
             if (!(mask & (1 << i))) continue;
             if (nd->count[i] == 0) {
                 stack[sp++] = nd->child[i];
+                continue;
+            }
+            if (nd->count[i] & BVH4_PACKED) {
+                if (packs_occluded(s, nd->child[i], nd->count[i] & ~BVH4_PACKED, r)) return 1;
                 continue;
             }
             for (uint32_t k = 0; k < nd->count[i]; k++)
