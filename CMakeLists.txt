@@ -49,6 +49,20 @@ target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE})
 target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI_LIB} ${TEEM_LIB} ${ASSIMP_LIB} ${YAML_LIB} ${STB_LIB}
   Threads::Threads ${MATH_LIB})
 
+# Embree 3 (Debian: libembree-dev) is optional: with it, `--accel embree`
+# traces through Embree (src/accel/embree_scene.c, glue in
+# src/scene/scene_embree.c); without it rtrt builds as before and says the
+# backend is unavailable.
+find_package(embree 3 QUIET)
+if(embree_FOUND)
+  message(STATUS "Embree ${embree_VERSION}: the embree backend is built")
+  target_sources(rtrt_core PRIVATE src/accel/embree_scene.c src/scene/scene_embree.c)
+  target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_EMBREE=1)
+  target_link_libraries(rtrt_core PUBLIC embree)
+else()
+  message(STATUS "Embree 3 not found (Debian: libembree-dev): building without the embree backend")
+endif()
+
 add_executable(rtrt app/main.c app/options.c app/setup.c app/cmd_render.c app/cmd_bench.c
   app/cmd_bench_barrier.c app/cmd_info.c app/cmd_simulate.c app/cmd_plot.c app/json_file.c app/cmd_view.c app/interrupt.c)
 target_include_directories(rtrt PRIVATE ${CJSON_INCLUDE})

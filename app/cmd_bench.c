@@ -254,6 +254,8 @@ static int print_bench_json(const cli_options *o, cli_setup *s, const bench_summ
     bad |= json_put(j, "threads", cJSON_CreateNumber(b->threads));
     bad |= json_put(j, "schedule", cJSON_CreateString(b->sched));
     bad |= json_put(j, "frames", cJSON_CreateNumber(o->frames));
+    bad |= json_put(j, "accel", cJSON_CreateString(rtrt_accel_name(rtrt_scene_accel(s->scene))));
+    bad |= json_put(j, "shade", cJSON_CreateString(rtrt_shade_mode_name(o->shade)));
     bad |= json_put(ms, "min", json_fixed(b->mn, 4));
     bad |= json_put(ms, "median", json_fixed(b->med, 4));
     bad |= json_put(ms, "max", json_fixed(b->mxv, 4));
@@ -279,8 +281,9 @@ static int print_bench_json(const cli_options *o, cli_setup *s, const bench_summ
 
 static void print_bench_text(const cli_options *o, cli_setup *s, const bench_summary *b)
 {
-    printf("rtrt bench: %s, %dx%d, %d threads, schedule %s, %d frames (%d warm-up)\n",
-           o->input ? o->input : "default room", o->width, o->height, b->threads, b->sched, o->frames, o->warmup);
+    printf("rtrt bench: %s, %dx%d, %d threads, schedule %s, %d frames (%d warm-up), accel %s, shade %s\n",
+           o->input ? o->input : "default room", o->width, o->height, b->threads, b->sched, o->frames, o->warmup,
+           rtrt_accel_name(rtrt_scene_accel(s->scene)), rtrt_shade_mode_name(o->shade));
     if (o->sweep) printf("  iso sweep   %.2f -> %.2f\n", o->sweep_from, o->sweep_to);
     printf("  frame ms    min %.3f  median %.3f  max %.3f\n", b->mn, b->med, b->mxv);
     printf("  fps         %.2f\n", 1000.0 / b->med);

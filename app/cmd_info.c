@@ -63,6 +63,24 @@ static int print_json(const cli_options *o, cJSON *j, int bad)
     return bad ? EXIT_RUNTIME : EXIT_OK;
 }
 
+/* The backends this build has, by name. */
+static cJSON *accels_item(void)
+{
+    cJSON *a = cJSON_CreateArray();
+    for (int k = 0; a && k < RTRT_ACCEL_COUNT; k++)
+        if (rtrt_accel_available((rtrt_accel_kind)k)) cJSON_AddItemToArray(a, cJSON_CreateString(rtrt_accel_name((rtrt_accel_kind)k)));
+    return a;
+}
+
+/* "  accel bvh (this build has: bvh, embree)" */
+static void print_accel(const rtrt_scene *scene)
+{
+    printf("  accel %s (this build has:", rtrt_accel_name(rtrt_scene_accel(scene)));
+    for (int k = 0, n = 0; k < RTRT_ACCEL_COUNT; k++)
+        if (rtrt_accel_available((rtrt_accel_kind)k)) printf("%s %s", n++ ? "," : "", rtrt_accel_name((rtrt_accel_kind)k));
+    printf(")\n");
+}
+
 static int print_scene_json(const cli_options *o, const rtrt_scene *scene, const rtrt_scene_counts *c, rtrt_vec3 lo,
                             rtrt_vec3 hi, size_t bytes, size_t peak, double load_s)
 {
@@ -86,6 +104,8 @@ static int print_scene_json(const cli_options *o, const rtrt_scene *scene, const
     bad |= json_put(j, "peak_rss_bytes", json_u64(peak));
     bad |= json_put(j, "load_seconds", json_fixed(load_s, 3));
     bad |= json_put(j, "volume_styles", styles_item(scene));
+    bad |= json_put(j, "accel", cJSON_CreateString(rtrt_accel_name(rtrt_scene_accel(scene))));
+    bad |= json_put(j, "accels_available", accels_item());
     return print_json(o, j, bad);
 }
 
@@ -107,6 +127,8 @@ static int print_volume_json(const cli_options *o, const rtrt_scene *scene, cons
     bad |= json_put(j, "load_seconds", json_fixed(load_s, 3));
     bad |= json_put(j, "bricked", cJSON_CreateBool(!d->no_bricking));
     bad |= json_put(j, "volume_styles", styles_item(scene));
+    bad |= json_put(j, "accel", cJSON_CreateString(rtrt_accel_name(rtrt_scene_accel(scene))));
+    bad |= json_put(j, "accels_available", accels_item());
     return print_json(o, j, bad);
 }
 
@@ -141,6 +163,7 @@ int cmd_info(int argc, char **argv)
                    "  bounds %g,%g,%g .. %g,%g,%g\n  memory %.2f MB (primitives, BVH, volumes); loaded and built in %.2f s\n",
                    o.input, c.triangles, c.with_normals, c.with_uvs, c.spheres, c.planes, c.quads, c.boxes, c.discs,
                    c.cylinders, c.volumes, c.materials, c.lights, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, bytes / 1e6, load_s);
+            print_accel(s.scene);
             print_styles(s.scene);
         }
         cli_setup_destroy(&s);
@@ -161,6 +184,7 @@ int cmd_info(int argc, char **argv)
                o.input, d.dims[0], d.dims[1], d.dims[2], rtrt_voxel_type_name(d.type), d.spacing[0], d.spacing[1],
                d.spacing[2], mn, mx, bytes / 1e6, (double)bytes / raw, raw / 1e6,
                d.no_bricking ? "x-fastest" : "4x4x4 bricks", peak / 1e6);
+        print_accel(s.scene);
         print_styles(s.scene);
     }
     cli_setup_destroy(&s);

@@ -36,6 +36,10 @@
     X(O_DEPTH, "--depth", FRAME_CMDS, "N", "the scene file's, else " XSTR(RTRT_DEFAULT_MAX_DEPTH),                  \
       "maximum reflection depth, 1.." XSTR(RTRT_MAX_DEPTH))                                                          \
     X(O_NO_SHADOWS, "--no-shadows", FRAME_CMDS, NULL, NULL, "skip shadow rays")                                      \
+    X(O_ACCEL, "--accel", FRAME_CMDS | CMD_INFO, "A", "the scene file's, else bvh",                                 \
+      "acceleration structure: bvh (rtrt's own) or embree (when built with Embree 3)")                             \
+    X(O_SHADE, "--shade", FRAME_CMDS, "MODE", "full",                                                               \
+      "full, or eyelight: primary rays only, grey |cos| of normal and ray (as Embree's viewer)")                   \
     X(O_EYE, "--eye", FRAME_CMDS, "X,Y,Z", "the input's camera", "camera position")                                 \
     X(O_LOOK, "--look", FRAME_CMDS, "X,Y,Z", "the input's camera", "point the camera looks at")                     \
     X(O_UP, "--up", FRAME_CMDS, "X,Y,Z", "the input's camera", "camera up direction")                               \
@@ -371,6 +375,8 @@ static int set_frame_option(cli_options *o, enum opt_id id, const char *v)
     case O_SPP: return parse_int(v, 1, RTRT_MAX_SPP, &o->spp);
     case O_DEPTH: return parse_int(v, 1, RTRT_MAX_DEPTH, &o->max_depth);
     case O_NO_SHADOWS: o->no_shadows = 1; return 0;
+    case O_ACCEL: o->have_accel = 1; return rtrt_accel_parse(v, &o->accel) ? -1 : 0;
+    case O_SHADE: return rtrt_shade_mode_parse(v, &o->shade) ? -1 : 0;
     case O_EYE: o->have_eye = 1; return parse_vec(v, &o->eye);
     case O_LOOK: o->have_look = 1; return parse_vec(v, &o->look);
     case O_UP: o->have_up = 1; return parse_vec(v, &o->up);

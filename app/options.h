@@ -51,6 +51,9 @@ typedef struct cli_options {
     int threads;
     rtrt_schedule schedule;
     int spp, max_depth, no_shadows;
+    int have_accel;
+    rtrt_accel_kind accel; /* --accel, when have_accel */
+    rtrt_shade_mode shade;
     int have_eye, have_look, have_up, have_fov;
     rtrt_vec3 eye, look, up;
     float fov;

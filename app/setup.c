@@ -96,6 +96,8 @@ int cli_setup_first_style(const cli_setup *s, rtrt_volume_style *style)
 static int setup_room(const cli_options *o, cli_setup *s, rtrt_camera *cam)
 {
     if (rtrt_scene_create_default(s->ctx, &s->scene)) return fail(o, s, "cannot build the default scene", EXIT_RUNTIME);
+    /* the room comes committed with the BVH: another backend is built now */
+    if (o->have_accel && rtrt_scene_set_accel(s->scene, o->accel)) return fail(o, s, "cannot build the scene", EXIT_RUNTIME);
     *cam = (rtrt_camera){{2.9f, 2.3f, 3.3f}, {-0.1f, 1.0f, -0.2f}, {0, 1, 0}, CLI_ROOM_FOV_DEG};
     return 0;
 }
@@ -132,7 +134,8 @@ static int setup_volume(const cli_options *o, cli_setup *s, rtrt_file_kind kind,
     rtrt_volume_style vs = rtrt_volume_style_default(v);
     style_from_options(&vs, v, (void *)o);
     uint32_t id;
-    if (rtrt_scene_create(s->ctx, &s->scene) || rtrt_scene_adopt_volume(s->scene, v, (rtrt_vec3){0, 0, 0}, &vs, &id)) {
+    if (rtrt_scene_create(s->ctx, &s->scene) || (o->have_accel && rtrt_scene_set_accel(s->scene, o->accel)) ||
+        rtrt_scene_adopt_volume(s->scene, v, (rtrt_vec3){0, 0, 0}, &vs, &id)) {
         rtrt_volume_destroy(v); /* not adopted: still ours */
         return fail(o, s, "cannot place the volume", EXIT_RUNTIME);
     }
@@ -157,7 +160,7 @@ static int setup_volume(const cli_options *o, cli_setup *s, rtrt_file_kind kind,
 static int setup_scene_file(const cli_options *o, cli_setup *s, rtrt_camera *cam)
 {
     rtrt_scene_settings set;
-    rtrt_scene_load_desc sd = {o->strict, warn_line, (void *)o};
+    rtrt_scene_load_desc sd = {o->strict, warn_line, (void *)o, o->have_accel, o->accel};
     if (rtrt_scene_load_with(s->ctx, o->input, &sd, &s->scene, &set)) return fail(o, s, NULL, EXIT_RUNTIME);
     rtrt_vec3 lo, hi;
     rtrt_scene_bounds(s->scene, &lo, &hi);
@@ -180,7 +183,8 @@ static int setup_scene_file(const cli_options *o, cli_setup *s, rtrt_camera *cam
  * light, added with the camera's). */
 static int setup_mesh(const cli_options *o, cli_setup *s, rtrt_camera *cam)
 {
-    if (rtrt_scene_create(s->ctx, &s->scene)) return fail(o, s, "cannot create a scene", EXIT_RUNTIME);
+    if (rtrt_scene_create(s->ctx, &s->scene) || (o->have_accel && rtrt_scene_set_accel(s->scene, o->accel)))
+        return fail(o, s, "cannot create a scene", EXIT_RUNTIME);
     rtrt_mesh_load_desc md = {.strict = o->strict, .warn = warn_line, .warn_user = (void *)o};
     if (rtrt_scene_load_mesh(s->scene, o->input, &md) || rtrt_scene_commit(s->scene))
         return fail(o, s, NULL, EXIT_RUNTIME);
@@ -235,6 +239,13 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
         cli_error(o, "cannot start %d worker threads: %s", o->threads, rtrt_status_string(st));
         return EXIT_RUNTIME;
     }
+    if (o->have_accel && !rtrt_accel_available(o->accel)) {
+        cli_error(o, "--accel %s: not available: rtrt was built without Embree 3 (Debian: libembree-dev)",
+                  rtrt_accel_name(o->accel));
+        rtrt_context_destroy(s->ctx);
+        memset(s, 0, sizeof *s);
+        return EXIT_RUNTIME;
+    }
     interrupt_watch(s->ctx); /* SIGINT/SIGTERM cancel loads and frames from here on */
     s->width = o->width;
     s->height = o->height;
@@ -258,7 +269,8 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
                                  o->spp ? o->spp : s->spp,
                                  0,
                                  o->aovs,
-                                 o->no_job_timing};
+                                 o->no_job_timing,
+                                 o->shade};
     return EXIT_OK;
 }
 

@@ -278,6 +278,38 @@ typedef struct rtrt_scene_counts {
 } rtrt_scene_counts;
 void rtrt_scene_count(const rtrt_scene *s, rtrt_scene_counts *out);
 
+/* ---- acceleration structures: one list ----
+ * X(KIND, name): the backends a scene can trace through, by the name the
+ * command line (--accel) and scene files ("render": {"accel": ...}) use.
+ * BVH: rtrt's own binned-SAH BVH. EMBREE: Intel Embree 3 (when rtrt was
+ * built with it): triangles as one Embree triangle mesh, every other bounded
+ * shape and the volumes as Embree user geometry calling rtrt's own tests, so
+ * shading, volumes and the scheduler stay rtrt's. Planes stay beside either. */
+#define RTRT_ACCEL_LIST(X)  \
+    X(RTRT_ACCEL_BVH, "bvh") \
+    X(RTRT_ACCEL_EMBREE, "embree")
+
+typedef enum rtrt_accel_kind {
+#define RTRT_ACCEL_ENUM_(kind, name) kind,
+    RTRT_ACCEL_LIST(RTRT_ACCEL_ENUM_)
+#undef RTRT_ACCEL_ENUM_
+    RTRT_ACCEL_COUNT
+} rtrt_accel_kind;
+
+/* Whether this build of rtrt has the backend (Embree only when built with it). */
+int rtrt_accel_available(rtrt_accel_kind kind);
+/* "bvh", "embree"; NULL outside the enum. */
+const char *rtrt_accel_name(rtrt_accel_kind kind);
+/* By name; RTRT_ERR_INVALID_ARGUMENT for an unknown one (an unavailable one parses). */
+rtrt_status rtrt_accel_parse(const char *name, rtrt_accel_kind *out);
+/* Chooses the backend the scene traces through (default RTRT_ACCEL_BVH).
+ * Before rtrt_scene_commit it says what the commit builds; after it, the
+ * backend's structure is built now if it was not yet (not while a frame of
+ * this scene is in flight). RTRT_ERR_UNSUPPORTED when the backend is not
+ * available in this build (the scene keeps its backend). */
+rtrt_status rtrt_scene_set_accel(rtrt_scene *s, rtrt_accel_kind kind);
+rtrt_accel_kind rtrt_scene_accel(const rtrt_scene *s);
+
 /* Meshes from files through assimp (OBJ with MTL, PLY, glTF 2.0, STL, and
  * the other formats assimp reads). Materials in the file become rtrt
  * materials (diffuse/Phong), unless mat_override is not UINT32_MAX. The
@@ -315,6 +347,7 @@ typedef struct rtrt_scene_settings {
     int width, height;
     int spp, max_depth;
     int shadows; /* -1: not given */
+    int accel;   /* the rtrt_accel_kind of "render": {"accel"}; -1: not given */
 } rtrt_scene_settings;
 
 /* A scene description file (JSON; YAML also reads): camera, render settings,
@@ -328,6 +361,8 @@ typedef struct rtrt_scene_load_desc {
     int strict;
     void (*warn)(void *user, const char *message);
     void *warn_user;
+    int override_accel;     /* nonzero: build `accel` instead of what the file's "render": {"accel"} says */
+    rtrt_accel_kind accel;
 } rtrt_scene_load_desc;
 rtrt_status rtrt_scene_load_with(rtrt_context *ctx, const char *path, const rtrt_scene_load_desc *desc,
                                  rtrt_scene **out, rtrt_scene_settings *settings);
@@ -344,8 +379,9 @@ typedef enum rtrt_file_kind {
 } rtrt_file_kind;
 rtrt_file_kind rtrt_file_kind_of(const char *path);
 
-/* Builds the acceleration structure (binned SAH BVH, in parallel on the
- * context's workers). Must be called after the last add and before rendering. */
+/* Builds the acceleration structure of the scene's backend (the BVH in
+ * parallel on the context's workers; Embree on its own build threads).
+ * Must be called after the last add and before rendering. */
 rtrt_status rtrt_scene_commit(rtrt_scene *s);
 /* Bytes the renderer reads: primitives, BVH, volumes (the working set). */
 size_t rtrt_scene_bytes(const rtrt_scene *s);
@@ -457,6 +493,24 @@ enum {
     RTRT_AOV_NORMAL = 2  /* world-space unit normal of the first hit; 0 on a miss */
 };
 
+/* How a frame shades its pixels: X(KIND, name), name as --shade says it. */
+#define RTRT_SHADE_LIST(X)      \
+    X(RTRT_SHADE_FULL, "full") \
+    X(RTRT_SHADE_EYELIGHT, "eyelight")
+
+typedef enum rtrt_shade_mode {
+#define RTRT_SHADE_ENUM_(kind, name) kind,
+    RTRT_SHADE_LIST(RTRT_SHADE_ENUM_)
+#undef RTRT_SHADE_ENUM_
+    RTRT_SHADE_COUNT
+} rtrt_shade_mode;
+/* FULL: Whitted shading (lights, shadows, reflection, refraction, layers).
+ * EYELIGHT: primary rays only, grey |cos| of the angle between the hit's
+ * shading normal and the ray, black where the ray misses (what Embree's
+ * viewer shows): for comparing ray rates. */
+const char *rtrt_shade_mode_name(rtrt_shade_mode mode);
+rtrt_status rtrt_shade_mode_parse(const char *name, rtrt_shade_mode *out);
+
 typedef struct rtrt_frame_desc {
     rtrt_camera camera;
     rtrt_schedule schedule;
@@ -466,6 +520,7 @@ typedef struct rtrt_frame_desc {
     int accumulate;     /* add to the previous frame's samples (progressive) */
     int aovs;           /* RTRT_AOV_* bits */
     int no_job_timing;  /* skip the two clock reads per job (to measure what tracing costs) */
+    rtrt_shade_mode shade; /* 0 = full shading */
 } rtrt_frame_desc;
 
 typedef struct rtrt_job_record {

@@ -11,7 +11,7 @@
 # goes on: the build then says what it could not find.
 set -eu
 what=${1:-build}
-need="gcc make cmake pkg-config python3 libpng-dev zlib1g-dev libnifti2-dev libteem-dev libcjson-dev libyaml-dev libassimp-dev libstb-dev libsdl2-dev libsdl2-ttf-dev fonts-dejavu-core"
+need="gcc make cmake pkg-config python3 libpng-dev zlib1g-dev libnifti2-dev libteem-dev libcjson-dev libyaml-dev libassimp-dev libstb-dev libsdl2-dev libsdl2-ttf-dev fonts-dejavu-core libembree-dev"
 if [ "$what" = test ]; then
     # clang brings libFuzzer only through a recommended package: name it
     need="$need librsvg2-bin xvfb xdotool clang libclang-rt-14-dev tachyon-doc mricron-data assimp-testmodels"

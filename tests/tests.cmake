@@ -73,6 +73,15 @@ endif()
 rtrt_test(test_scene_file CASES full_scene errors mesh_formats library_defaults)
 rtrt_test(test_shade CASES dielectric_energy schlick_vs_exact furnace glass spot_polished soft_shadows LABELS threads)
 rtrt_test(test_texture CASES image_sampling procedural scene)
+# Acceleration structures and eyelight: the cases that need Embree (both
+# backends bit-identical across threads and schedules, and agreeing with
+# each other) only where it was built; the rest everywhere.
+if(embree_FOUND)
+  rtrt_test(test_embree CASES determinism agree eyelight scene_accel LABELS threads)
+  target_compile_definitions(test_embree PRIVATE RTRT_TEST_HAVE_EMBREE=1)
+else()
+  rtrt_test(test_embree CASES eyelight scene_accel LABELS threads)
+endif()
 
 # Interrupts: SIGINT/SIGTERM cancel the frame, exit 130/143, no partial file.
 # The release build must stop within 2 s; sanitizers slow each tile 5-20x.

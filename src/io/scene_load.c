@@ -122,7 +122,7 @@ static rtrt_status load_camera(loader *L, yaml_node_t *m)
 
 static rtrt_status load_render(loader *L, yaml_node_t *m)
 {
-    static const char *const keys[] = {"size", "spp", "max_depth", "background", "shadows", "environment", NULL};
+    static const char *const keys[] = {"size", "spp", "max_depth", "background", "shadows", "environment", "accel", NULL};
     rtrt_status st;
     if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'render': expected an object");
     if ((st = only_keys(L, m, "render", keys))) return st;
@@ -153,6 +153,20 @@ static rtrt_status load_render(loader *L, yaml_node_t *m)
     int shadows = -1;
     if ((st = boolean(L, m, "shadows", &shadows))) return st;
     L->set->shadows = shadows;
+    const char *accel = NULL;
+    if ((st = string(L, m, "accel", 0, &accel))) return st;
+    if (accel) {
+        rtrt_accel_kind k;
+        yaml_node_t *an = get(L, m, "accel", NULL);
+        if (rtrt_accel_parse(accel, &k)) {
+#define ACCEL_NAME_(kind, name) " " name
+            return fail(L, an, "'accel': unknown acceleration structure '%s' (one of:" RTRT_ACCEL_LIST(ACCEL_NAME_) ")", accel);
+#undef ACCEL_NAME_
+        }
+        L->set->accel = (int)k;
+        /* the caller's choice, when it makes one, stands over the file's */
+        if (!L->opt.override_accel && (st = api(L, an, rtrt_scene_set_accel(L->scene, k)))) return st;
+    }
     return RTRT_OK;
 }
 
@@ -737,12 +751,15 @@ rtrt_status rtrt_scene_load_with(rtrt_context *ctx, const char *path, const rtrt
     L.set = settings ? settings : &dummy;
     memset(L.set, 0, sizeof *L.set);
     L.set->shadows = -1;
+    L.set->accel = -1;
     const char *slash = strrchr(path, '/');
     if (slash) snprintf(L.dir, sizeof L.dir, "%.*s", (int)(slash - path), path);
     yaml_node_t *root = NULL;
     rtrt_status st = yr_load(&L.y, ctx, path, &root);
     if (st) return st;
-    if (!(st = rtrt_scene_create(ctx, &L.scene)) && !(st = load_sections(&L, root)))
+    if (!(st = rtrt_scene_create(ctx, &L.scene)) &&
+        !(st = L.opt.override_accel ? rtrt_scene_set_accel(L.scene, L.opt.accel) : RTRT_OK) &&
+        !(st = load_sections(&L, root)))
         st = api(&L, root, rtrt_scene_commit(L.scene));
     yr_free(&L.y);
     if (st) {

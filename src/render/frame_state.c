@@ -44,6 +44,8 @@ rtrt_status frame_state_build(frame_state *fs, rtrt_context *ctx, const rtrt_sce
         return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "spp %d is too large (at most %d)", desc->spp, RTRT_MAX_SPP);
     if ((desc->aovs & ~(RTRT_AOV_DEPTH | RTRT_AOV_NORMAL)) != 0)
         return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "unknown AOV bits 0x%x", desc->aovs);
+    if (!rtrt_shade_mode_name(desc->shade))
+        return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "unknown shading mode %d", (int)desc->shade);
     fs->width = width;
     fs->height = height;
     if (frame_state_set_camera(fs, &desc->camera))
@@ -54,6 +56,7 @@ rtrt_status frame_state_build(frame_state *fs, rtrt_context *ctx, const rtrt_sce
     fs->spp = spp;
     fs->sample_base = 0;
     fs->aovs = desc->aovs;
+    fs->shade_mode = desc->shade;
     frame_state_snapshot_scene(fs, scene);
     return RTRT_OK;
 }
@@ -66,4 +69,25 @@ void frame_state_copy(frame_state *dst, const frame_state *src)
     dst->styles = styles;
     dst->volume_count = n;
     memcpy(styles, src->styles, n * sizeof *styles);
+}
+
+static const char *const shade_names[] = {
+#define SHADE_NAME_(kind, name) name,
+    RTRT_SHADE_LIST(SHADE_NAME_)
+#undef SHADE_NAME_
+};
+
+const char *rtrt_shade_mode_name(rtrt_shade_mode mode)
+{
+    return (unsigned)mode < RTRT_SHADE_COUNT ? shade_names[mode] : NULL;
+}
+
+rtrt_status rtrt_shade_mode_parse(const char *name, rtrt_shade_mode *out)
+{
+    for (int k = 0; k < RTRT_SHADE_COUNT; k++)
+        if (name && strcmp(name, shade_names[k]) == 0) {
+            *out = (rtrt_shade_mode)k;
+            return RTRT_OK;
+        }
+    return RTRT_ERR_INVALID_ARGUMENT;
 }

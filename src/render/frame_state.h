@@ -20,6 +20,7 @@ typedef struct frame_state {
     int spp;                   /* samples this frame adds to each pixel */
     uint32_t sample_base;      /* samples accumulated before this frame (progressive) */
     int aovs;                  /* RTRT_AOV_* bits */
+    rtrt_shade_mode shade_mode; /* full shading, or eyelight (primary rays only) */
 } frame_state;
 
 /* Room for the styles of a scene with volume_count volumes; 0 or -1 (no memory). */

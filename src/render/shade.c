@@ -159,6 +159,25 @@ shade_settings shade_settings_for(const rtrt_scene *s, int max_depth, int shadow
     return (shade_settings){max_depth, shadows, s->background, s->ambient};
 }
 
+vec3 shade_eyelight(trace_ctx *tc, ray *r, shade_aov *aov)
+{
+    hit h;
+    if (!scene_intersect(tc, r, &h)) {
+        if (aov) {
+            aov->depth = INFINITY;
+            aov->normal = v3s(0.0f);
+        }
+        return v3s(0.0f);
+    }
+    surface sf;
+    scene_surface(tc, r, &h, &sf);
+    if (aov) {
+        aov->depth = h.t;
+        aov->normal = sf.n;
+    }
+    return v3s(fabsf(v3_dot(sf.n, r->d)));
+}
+
 vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, float weight, int layers,
                  shade_aov *aov)
 {

@@ -32,6 +32,11 @@ typedef struct shade_aov {
 vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, float weight, int layers,
                  shade_aov *aov);
 
+/* Eyelight (RTRT_SHADE_EYELIGHT): the primary ray alone, grey |cos| of the
+ * angle between the hit's shading normal and the ray (unit length), black on
+ * a miss: what Embree's viewer shows, for comparing ray rates. */
+vec3 shade_eyelight(trace_ctx *tc, ray *r, shade_aov *aov);
+
 /* Schlick's approximation of Fresnel reflectance with reflectance r0 at normal incidence. */
 static inline vec3 shade_schlick(vec3 r0, float cos_theta)
 {

@@ -6,6 +6,9 @@
 
 #include "../core/memory.h"
 #include "../volume/volume.h"
+#ifdef RTRT_HAVE_EMBREE
+#include "scene_embree.h"
+#endif
 
 /* Grows an array to hold one more element. 0 on success. */
 static int grow(void **items, uint32_t *count, uint32_t *cap, size_t elem, uint32_t more)
@@ -85,6 +88,9 @@ void rtrt_scene_destroy(rtrt_scene *s)
     mem_free(s->owned_volumes);
     mem_free(s->leaf_refs);
     bvh_free(&s->tree);
+#ifdef RTRT_HAVE_EMBREE
+    scene_embree_free(s);
+#endif
     mem_free(s);
 }
 
@@ -358,20 +364,10 @@ static aabb prim_bounds(const rtrt_scene *s, uint32_t ref)
     return aabb_empty();
 }
 
-rtrt_status rtrt_scene_commit(rtrt_scene *s)
+/* The binned-SAH BVH over every bounded primitive, in list order then the
+ * volumes (the order fixes the tree); all gets their union. */
+static rtrt_status build_bvh(rtrt_scene *s, uint32_t n, aabb *all_out)
 {
-    if (s->committed) return RTRT_OK;
-    if (s->materials_count == 0) {
-        uint32_t id;
-        rtrt_material m = RTRT_DEFAULT_MATERIAL;
-        if (rtrt_scene_add_material(s, &m, &id)) return no_memory(s);
-    }
-    uint64_t n64 = s->volumes_count;
-#define COUNT_BOUNDED_(KIND, name, plural, shading, params) n64 += KIND##_IN_BVH ? s->plural##_count : 0;
-    RTRT_SHAPE_LIST(COUNT_BOUNDED_, RTRT_SHAPE_NO_PARAMS_)
-#undef COUNT_BOUNDED_
-    if (n64 > PRIM_MAX_INDEX) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "too many primitives");
-    uint32_t n = (uint32_t)n64;
     uint32_t *refs = mem_malloc((size_t)n * sizeof *refs + 1);
     aabb *bounds = mem_malloc((size_t)n * sizeof *bounds + 1);
     if (!refs || !bounds) {
@@ -405,6 +401,122 @@ rtrt_status rtrt_scene_commit(rtrt_scene *s)
     }
     for (uint32_t i = 0; i < n; i++) s->leaf_refs[i] = refs[s->tree.prims[i]];
     mem_free(refs);
+    s->bvh_built = 1;
+    *all_out = all;
+    return RTRT_OK;
+}
+
+/* The union of every bounded primitive's box (what build_bvh finds on its way). */
+static aabb bounded_union(const rtrt_scene *s)
+{
+    aabb all = aabb_empty();
+#define UNION_(KIND, name, plural, shading, params) \
+    for (uint32_t i = 0; KIND##_IN_BVH && i < s->plural##_count; i++) all = aabb_union(all, name##_bounds(&s->plural[i]));
+    RTRT_SHAPE_LIST(UNION_, RTRT_SHAPE_NO_PARAMS_)
+#undef UNION_
+    for (uint32_t i = 0; i < s->volumes_count; i++) all = aabb_union(all, s->volumes[i].box);
+    return all;
+}
+
+/* Primitives inside the acceleration structure: every bounded shape and the volumes. */
+static uint64_t bounded_count(const rtrt_scene *s)
+{
+    uint64_t n64 = s->volumes_count;
+#define COUNT_BOUNDED_(KIND, name, plural, shading, params) n64 += KIND##_IN_BVH ? s->plural##_count : 0;
+    RTRT_SHAPE_LIST(COUNT_BOUNDED_, RTRT_SHAPE_NO_PARAMS_)
+#undef COUNT_BOUNDED_
+    return n64;
+}
+
+int rtrt_accel_available(rtrt_accel_kind kind)
+{
+#ifdef RTRT_HAVE_EMBREE
+    return kind == RTRT_ACCEL_BVH || kind == RTRT_ACCEL_EMBREE;
+#else
+    return kind == RTRT_ACCEL_BVH;
+#endif
+}
+
+static const char *const accel_names[] = {
+#define ACCEL_NAME_(kind, name) name,
+    RTRT_ACCEL_LIST(ACCEL_NAME_)
+#undef ACCEL_NAME_
+};
+
+const char *rtrt_accel_name(rtrt_accel_kind kind)
+{
+    return (unsigned)kind < RTRT_ACCEL_COUNT ? accel_names[kind] : NULL;
+}
+
+rtrt_status rtrt_accel_parse(const char *name, rtrt_accel_kind *out)
+{
+    for (int k = 0; k < RTRT_ACCEL_COUNT; k++)
+        if (name && strcmp(name, accel_names[k]) == 0) {
+            *out = (rtrt_accel_kind)k;
+            return RTRT_OK;
+        }
+    return RTRT_ERR_INVALID_ARGUMENT;
+}
+
+rtrt_accel_kind rtrt_scene_accel(const rtrt_scene *s) { return s->accel; }
+
+/* Builds the chosen backend's structure if it is not there yet; all (when
+ * not NULL) gets the union of the bounded primitives' boxes. */
+static rtrt_status build_accel(rtrt_scene *s, uint32_t n, aabb *all)
+{
+    if (s->accel == RTRT_ACCEL_BVH) {
+        s->use_embree = 0;
+        if (s->bvh_built) return RTRT_OK;
+        aabb b;
+        rtrt_status st = build_bvh(s, n, &b);
+        if (!st && all) *all = b;
+        return st;
+    }
+#ifdef RTRT_HAVE_EMBREE
+    rtrt_status st = scene_embree_build(s);
+    if (st) return st;
+    if (all) *all = bounded_union(s);
+    s->use_embree = 1;
+    return RTRT_OK;
+#else
+    (void)bounded_union;
+    return ctx_fail(s->ctx, RTRT_ERR_UNSUPPORTED, "the embree backend is not available (rtrt was built without Embree 3)");
+#endif
+}
+
+rtrt_status rtrt_scene_set_accel(rtrt_scene *s, rtrt_accel_kind kind)
+{
+    if (!rtrt_accel_name(kind))
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "unknown acceleration structure %d", (int)kind);
+    if (!rtrt_accel_available(kind))
+        return ctx_fail(s->ctx, RTRT_ERR_UNSUPPORTED,
+                        "the %s backend is not available (rtrt was built without Embree 3; Debian: libembree-dev)",
+                        rtrt_accel_name(kind));
+    rtrt_accel_kind old = s->accel;
+    s->accel = kind;
+    if (!s->committed) return RTRT_OK;
+    rtrt_status st = build_accel(s, (uint32_t)bounded_count(s), NULL);
+    if (st) {
+        s->accel = old;
+        s->use_embree = old == RTRT_ACCEL_EMBREE && s->embree;
+    }
+    return st;
+}
+
+rtrt_status rtrt_scene_commit(rtrt_scene *s)
+{
+    if (s->committed) return RTRT_OK;
+    if (s->materials_count == 0) {
+        uint32_t id;
+        rtrt_material m = RTRT_DEFAULT_MATERIAL;
+        if (rtrt_scene_add_material(s, &m, &id)) return no_memory(s);
+    }
+    uint64_t n64 = bounded_count(s);
+    if (n64 > PRIM_MAX_INDEX) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "too many primitives");
+    uint32_t n = (uint32_t)n64;
+    aabb all = aabb_empty();
+    rtrt_status st = build_accel(s, n, &all);
+    if (st) return st;
     s->bounds = all;
     float extent = n ? v3_max_comp(v3_sub(all.hi, all.lo)) : 1.0f;
     s->epsilon = fmaxf(1e-4f * (isfinite(extent) ? extent : 1.0f), 1e-6f);

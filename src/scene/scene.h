@@ -68,6 +68,11 @@ struct rtrt_scene {
     texture env, env_ambient;                  /* environment map and its blurred copy; rgb NULL if none */
     uint32_t *leaf_refs; /* primitive references in BVH leaf order */
     bvh tree;
+    int use_embree;            /* trace through `embree` (the accel is RTRT_ACCEL_EMBREE and it is built) */
+    rtrt_accel_kind accel;     /* the backend chosen (rtrt_scene_set_accel) */
+    int bvh_built;             /* tree and leaf_refs hold the scene (committed with, or switched to, the BVH) */
+    struct embree_scene *embree; /* the Embree backend's scene once built (scene_embree.c), else NULL */
+    uint32_t embree_triangles; /* Embree's geometry id of the triangle mesh */
     aabb bounds;
     float epsilon; /* secondary-ray offset, scaled to the scene */
     int committed;

@@ -1,7 +1,12 @@
-/* scene_trace.c — the hot path: BVH traversal for closest and any hit, and
- * turning a hit into a shading surface. Allocates nothing. */
+/* scene_trace.c — the hot path: BVH traversal for closest and any hit (or,
+ * one branch away, the Embree backend's: scene_embree.c), and turning a hit
+ * into a shading surface. Allocates nothing. */
 #include "../volume/volume.h"
 #include "scene.h"
+#ifdef RTRT_HAVE_EMBREE
+#include "scene_embree.h"
+#define USE_EMBREE(s) __builtin_expect((s)->use_embree, 0)
+#endif
 
 /* A shape's hit as the scene records it; shrinks r->tmax. */
 static inline void record_hit(const prim_hit *ph, uint32_t ref, ray *r, hit *h)
@@ -70,6 +75,9 @@ int scene_intersect(trace_ctx *tc, ray *r, hit *h)
     const rtrt_scene *s = tc->scene;
     tc->rays++;
     int found = unbounded_closest(s, r, h);
+#ifdef RTRT_HAVE_EMBREE
+    if (USE_EMBREE(s)) return scene_embree_intersect(tc, r, h) | found;
+#endif
     const bvh_node *nodes = s->tree.nodes;
     if (s->tree.prim_count == 0) return found;
     uint32_t stack[BVH_STACK];
@@ -140,6 +148,9 @@ int scene_occluded(trace_ctx *tc, const ray *r)
     const rtrt_scene *s = tc->scene;
     tc->rays++;
     if (unbounded_occluded(s, r)) return 1;
+#ifdef RTRT_HAVE_EMBREE
+    if (USE_EMBREE(s)) return scene_embree_occluded(tc, r);
+#endif
     if (s->tree.prim_count == 0) return 0;
     const bvh_node *nodes = s->tree.nodes;
     uint32_t stack[BVH_STACK];

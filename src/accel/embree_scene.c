@@ -1,0 +1,257 @@
+/* embree_scene.c — the Embree 3 device, scene and single-ray queries behind
+ * rtrt's `embree` backend (see embree_scene.h). */
+#include "embree_scene.h"
+
+#include <embree3/rtcore.h>
+#include <math.h>
+#include <string.h>
+
+#include "../core/memory.h"
+
+/* Build on one Embree thread of its own: the tree then never depends on how
+ * many threads there are (Embree's or rtrt's), so neither does any tie
+ * between equally close hits, and the images are the same for every thread
+ * count and schedule. Rays are traced by rtrt's own workers. */
+#define EMBREE_DEVICE_CONFIG "threads=1,set_affinity=0,verbose=0"
+/* A static scene, built once: Embree's default SAH build, without spatial
+ * splits (as rtrt's own BVH), for the scene and every geometry in it. */
+#define EMBREE_QUALITY RTC_BUILD_QUALITY_MEDIUM
+#define EMBREE_SCENE_FLAGS RTC_SCENE_FLAG_NONE
+
+typedef struct embree_user {
+    const void *user;
+    embree_bounds_fn bounds;
+    embree_intersect_fn intersect;
+    embree_occluded_fn occluded;
+} embree_user;
+
+struct embree_scene {
+    rtrt_context *ctx;
+    RTCDevice device;
+    RTCScene scene;
+    embree_user *users; /* one per user geometry, owned: Embree keeps pointers to them */
+    uint32_t user_count, user_cap;
+};
+
+/* What every Embree query carries into the user callbacks: the ray in
+ * rtrt's layout (with its precomputed constants) and the caller's payload.
+ * base must stay first: Embree hands the callbacks a pointer to it. */
+typedef struct embree_query_ctx {
+    struct RTCIntersectContext base;
+    const ray *r;
+    void *query;
+} embree_query_ctx;
+
+static void device_error(void *user, enum RTCError code, const char *message)
+{
+    rtrt_status st = code == RTC_ERROR_OUT_OF_MEMORY ? RTRT_ERR_OUT_OF_MEMORY
+                     : code == RTC_ERROR_UNSUPPORTED_CPU ? RTRT_ERR_UNSUPPORTED
+                                                          : RTRT_ERR_INVALID_ARGUMENT;
+    ctx_fail(user, st, "embree: %s (error %d)", message ? message : "unknown error", (int)code);
+}
+
+embree_scene *embree_scene_create(rtrt_context *ctx)
+{
+    embree_scene *es = mem_calloc(1, sizeof *es);
+    if (!es) {
+        ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+        return NULL;
+    }
+    es->ctx = ctx;
+    es->device = rtcNewDevice(EMBREE_DEVICE_CONFIG);
+    if (!es->device) {
+        ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "embree: cannot create a device (error %d)", (int)rtcGetDeviceError(NULL));
+        mem_free(es);
+        return NULL;
+    }
+    rtcSetDeviceErrorFunction(es->device, device_error, ctx);
+    es->scene = rtcNewScene(es->device);
+    if (!es->scene) {
+        embree_scene_destroy(es);
+        return NULL;
+    }
+    rtcSetSceneFlags(es->scene, EMBREE_SCENE_FLAGS);
+    rtcSetSceneBuildQuality(es->scene, EMBREE_QUALITY);
+    return es;
+}
+
+void embree_scene_destroy(embree_scene *es)
+{
+    if (!es) return;
+    if (es->scene) rtcReleaseScene(es->scene);
+    if (es->device) rtcReleaseDevice(es->device);
+    mem_free(es->users);
+    mem_free(es);
+}
+
+/* Attaches and releases (the scene keeps its own reference). */
+static int attach(embree_scene *es, RTCGeometry g, uint32_t *geom_id)
+{
+    rtcSetGeometryBuildQuality(g, EMBREE_QUALITY);
+    rtcCommitGeometry(g);
+    unsigned id = rtcAttachGeometry(es->scene, g);
+    rtcReleaseGeometry(g);
+    if (id == RTC_INVALID_GEOMETRY_ID) return -1;
+    *geom_id = id;
+    return 0;
+}
+
+int embree_scene_add_triangles(embree_scene *es, const float *xyz, size_t stride_bytes, uint32_t n, uint32_t *geom_id)
+{
+    RTCGeometry g = rtcNewGeometry(es->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    if (!g) return -1;
+    /* Embree pads what it allocates (its vector loads read past the last vertex) */
+    float *v = rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 3 * (size_t)n);
+    unsigned *idx = rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), n);
+    if (!v || !idx) {
+        rtcReleaseGeometry(g);
+        return -1;
+    }
+    const char *src = (const char *)xyz;
+    for (uint32_t i = 0; i < n; i++, src += stride_bytes) {
+        memcpy(v + 9 * (size_t)i, src, 9 * sizeof(float));
+        idx[3 * (size_t)i] = 3 * i;
+        idx[3 * (size_t)i + 1] = 3 * i + 1;
+        idx[3 * (size_t)i + 2] = 3 * i + 2;
+    }
+    return attach(es, g, geom_id);
+}
+
+static void user_bounds(const struct RTCBoundsFunctionArguments *a)
+{
+    const embree_user *u = a->geometryUserPtr;
+    aabb b = u->bounds(u->user, a->primID);
+    a->bounds_o->lower_x = b.lo.x;
+    a->bounds_o->lower_y = b.lo.y;
+    a->bounds_o->lower_z = b.lo.z;
+    a->bounds_o->upper_x = b.hi.x;
+    a->bounds_o->upper_y = b.hi.y;
+    a->bounds_o->upper_z = b.hi.z;
+}
+
+/* rtcIntersect1 and rtcOccluded1 call these with N = 1: the RTCRayHitN is an RTCRayHit. */
+static void user_intersect(const struct RTCIntersectFunctionNArguments *a)
+{
+    if (!a->valid[0]) return;
+    const embree_user *u = a->geometryUserPtr;
+    const embree_query_ctx *q = (const embree_query_ctx *)a->context;
+    struct RTCRayHit *rh = (struct RTCRayHit *)a->rayhit;
+    ray r = *q->r;
+    r.tmin = rh->ray.tnear;
+    r.tmax = rh->ray.tfar;
+    if (!u->intersect(q->query, u->user, a->primID, &r)) return;
+    rh->ray.tfar = r.tmax;
+    rh->hit.u = 0.0f;
+    rh->hit.v = 0.0f;
+    rh->hit.primID = a->primID;
+    rh->hit.geomID = a->geomID;
+    rh->hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+}
+
+static void user_occluded(const struct RTCOccludedFunctionNArguments *a)
+{
+    if (!a->valid[0]) return;
+    const embree_user *u = a->geometryUserPtr;
+    const embree_query_ctx *q = (const embree_query_ctx *)a->context;
+    struct RTCRay *er = (struct RTCRay *)a->ray;
+    ray r = *q->r;
+    r.tmin = er->tnear;
+    r.tmax = er->tfar;
+    if (u->occluded(q->query, u->user, a->primID, &r)) er->tfar = -INFINITY;
+}
+
+int embree_scene_add_user(embree_scene *es, uint32_t n, const void *user, embree_bounds_fn bounds,
+                          embree_intersect_fn intersect, embree_occluded_fn occluded, uint32_t *geom_id)
+{
+    if (es->user_count == es->user_cap) {
+        /* Embree holds pointers into this array: it is sized before the first
+         * geometry is attached and never moves after (see embree_scene_commit) */
+        if (es->user_count) {
+            ctx_fail(es->ctx, RTRT_ERR_INVALID_ARGUMENT, "embree: too many user geometries");
+            return -1;
+        }
+        es->user_cap = 32;
+        es->users = mem_calloc(es->user_cap, sizeof *es->users);
+        if (!es->users) {
+            ctx_fail(es->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+            return -1;
+        }
+    }
+    embree_user *u = &es->users[es->user_count];
+    *u = (embree_user){user, bounds, intersect, occluded};
+    RTCGeometry g = rtcNewGeometry(es->device, RTC_GEOMETRY_TYPE_USER);
+    if (!g) return -1;
+    rtcSetGeometryUserPrimitiveCount(g, n);
+    rtcSetGeometryUserData(g, u);
+    rtcSetGeometryBoundsFunction(g, user_bounds, NULL);
+    rtcSetGeometryIntersectFunction(g, user_intersect);
+    rtcSetGeometryOccludedFunction(g, user_occluded);
+    if (attach(es, g, geom_id)) return -1;
+    es->user_count++;
+    return 0;
+}
+
+int embree_scene_commit(embree_scene *es)
+{
+    rtcCommitScene(es->scene);
+    return rtcGetDeviceError(es->device) == RTC_ERROR_NONE ? 0 : -1;
+}
+
+static inline void query_ctx_init(embree_query_ctx *q, const ray *r, void *query)
+{
+    rtcInitIntersectContext(&q->base);
+    q->r = r;
+    q->query = query;
+}
+
+int embree_intersect(const embree_scene *es, void *query, ray *r, embree_hit *h)
+{
+    embree_query_ctx q;
+    query_ctx_init(&q, r, query);
+    struct RTCRayHit rh;
+    rh.ray.org_x = r->o.x;
+    rh.ray.org_y = r->o.y;
+    rh.ray.org_z = r->o.z;
+    rh.ray.tnear = r->tmin;
+    rh.ray.dir_x = r->d.x;
+    rh.ray.dir_y = r->d.y;
+    rh.ray.dir_z = r->d.z;
+    rh.ray.time = 0.0f;
+    rh.ray.tfar = r->tmax;
+    rh.ray.mask = 0xffffffffu;
+    rh.ray.id = 0;
+    rh.ray.flags = 0;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(es->scene, &q.base, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return 0;
+    h->geom = rh.hit.geomID;
+    h->prim = rh.hit.primID;
+    h->t = rh.ray.tfar;
+    h->u = rh.hit.u;
+    h->v = rh.hit.v;
+    r->tmax = rh.ray.tfar;
+    return 1;
+}
+
+int embree_occluded(const embree_scene *es, void *query, const ray *r)
+{
+    embree_query_ctx q;
+    query_ctx_init(&q, r, query);
+    struct RTCRay er;
+    er.org_x = r->o.x;
+    er.org_y = r->o.y;
+    er.org_z = r->o.z;
+    er.tnear = r->tmin;
+    er.dir_x = r->d.x;
+    er.dir_y = r->d.y;
+    er.dir_z = r->d.z;
+    er.time = 0.0f;
+    er.tfar = r->tmax;
+    er.mask = 0xffffffffu;
+    er.id = 0;
+    er.flags = 0;
+    rtcOccluded1(es->scene, &q.base, &er);
+    return er.tfar < 0.0f;
+}
