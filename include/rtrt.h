@@ -383,7 +383,8 @@ rtrt_file_kind rtrt_file_kind_of(const char *path);
  * parallel on the context's workers; Embree on its own build threads).
  * Must be called after the last add and before rendering. */
 rtrt_status rtrt_scene_commit(rtrt_scene *s);
-/* Bytes the renderer reads: primitives, BVH, volumes (the working set). */
+/* Bytes the renderer reads: primitives, BVH (or what Embree holds, through
+ * Embree), volumes (the working set). */
 size_t rtrt_scene_bytes(const rtrt_scene *s);
 /* Bounds of all bounded geometry (planes excluded). */
 void rtrt_scene_bounds(const rtrt_scene *s, rtrt_vec3 *lo, rtrt_vec3 *hi);

@@ -2,7 +2,8 @@
 # deps.sh — installs the Debian packages rtrt needs, when missing.
 # Usage: deps.sh [build|test]
 #   build: what compiling needs (libraries and tools; SDL2 is optional: without
-#          it no viewer module is built).
+#          it no viewer module is built; Embree 3 (libembree-dev) too: without
+#          it there is no `--accel embree`).
 #   test:  build's packages plus what the suite uses: the virtual X server and
 #          xdotool for the viewer tests, rsvg for plots, clang for the fuzzers,
 #          and the data packages the tests read (tachyon-doc: the MRI,

@@ -316,6 +316,30 @@ volume)
     expect_status 0 "" bench "$B" --dims 256x256x109 --iso-sweep 30:60 --frames 3 --warmup 0 --size 48x48
     grep -q "iso sweep" "$T/out" || { echo "FAIL: sweep line"; fail=$((fail + 1)); }
     ;;
+accel)
+    # --accel and --shade: refused values, the backend this build lacks (a
+    # one-line exit 1), the two backends' images of the room, eyelight's rays
+    expect_status 2 "invalid value 'kdtree' for --accel (expected A)" render --accel kdtree
+    expect_status 2 "invalid value 'flat' for --shade (expected MODE)" bench --shade flat
+    room_json="$(dirname "$0")/../scenes/room.json"
+    have_embree=$("$RTRT" info "$room_json" --json | grep -q '"accels_available": \[[^]]*"embree"' && echo embree)
+    if [ -z "$have_embree" ]; then
+        expect_status 1 "--accel embree: not available: rtrt was built without Embree 3" render --accel embree -o "$T/e.png"
+        [ ! -e "$T/e.png" ] || { echo "FAIL: an unavailable backend left an image"; fail=$((fail + 1)); }
+    else
+        expect_status 0 "" render --size 96x64 --quiet --accel bvh -o "$T/b.png"
+        expect_status 0 "" render --size 96x64 --quiet --accel embree -o "$T/e.png"
+        matches "$T/b.png" "$T/e.png" || { echo "FAIL: the room through embree is not bvh's: $(cat "$T/pngdiff")"; fail=$((fail + 1)); }
+        expect_status 0 "" info --accel embree --json "$room_json"
+        grep -q '"accel": "embree"' "$T/out" || { echo "FAIL: info --accel embree: $(cat "$T/out")"; fail=$((fail + 1)); }
+    fi
+    for a in bvh $have_embree; do
+        expect_status 0 "" bench --size 64x40 --frames 2 --warmup 0 --threads 2 --shade eyelight --accel $a --json
+        bench_json "bench --shade eyelight --accel $a" 64 40 2 2 2560
+        grep -q "\"accel\": \"$a\", \"shade\": \"eyelight\"" "$T/out" ||
+            { echo "FAIL: bench --json lacks accel/shade: $(cat "$T/out")"; fail=$((fail + 1)); }
+    done
+    ;;
 options)
     # one parser for every command: --opt=value, --, -o -, one-line errors
     colours() { "$PNG_DIFF" "$1" | sed 's/.*colours \([0-9]*\).*/\1/'; }

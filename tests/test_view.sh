@@ -216,6 +216,18 @@ frameless)
     key f
     finish_view
     ;;
+accel)
+    # --shade eyelight and, where built, --accel embree: frames finish and the
+    # process leaves no thread behind (Embree's device lives for the process)
+    for a in bvh $("$RTRT" info "$(dirname "$0")/../scenes/room.json" --json | grep -q '"accels_available": \[[^]]*"embree"' && echo embree); do
+        for sh in full eyelight; do
+            rm -f "$T/ac.png"
+            run_view 60 --size 160x120 --frames 4 --accel $a --shade $sh --screenshot "$T/ac.png"
+            st=$?
+            [ "$st" = 0 ] && [ "$(colours "$T/ac.png")" -gt 10 ] && ok || bad "view --accel $a --shade $sh: status $st, $(cat "$T/err")"
+        done
+    done
+    ;;
 scripted)
     run_view 60 --size 200x150 --frames 5 --screenshot "$T/s.png"
     st=$?

@@ -38,7 +38,7 @@ add_test(NAME header.c11_pedantic
 
 add_executable(png_diff tests/png_diff.c)
 target_link_libraries(png_diff PRIVATE PNG::PNG)
-foreach(c usage render bench scaling scenes reference compare volume options scene_iso)
+foreach(c usage render bench scaling scenes reference compare volume options scene_iso accel)
   add_test(NAME cli.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_cli.sh $<TARGET_FILE:rtrt> ${c})
   set_tests_properties(cli.${c} PROPERTIES TIMEOUT 300
     ENVIRONMENT "${RTRT_TEST_ENV};PNG_DIFF=$<TARGET_FILE:png_diff>")
@@ -57,7 +57,7 @@ endforeach()
 
 if(TARGET rtrt_view)
 # The viewer under a virtual X server (Xvfb), driven with xdotool.
-foreach(c room volume frameless scripted scene_iso)
+foreach(c room volume frameless scripted scene_iso accel)
   add_test(NAME view.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_view.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff> ${c})
   # SDL, X11 and D-Bus keep allocations until exit (and unload libraries, so
   # LeakSanitizer cannot name them): leak checks are off for the viewer runs

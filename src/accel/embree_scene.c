@@ -4,17 +4,18 @@
 
 #include <embree3/rtcore.h>
 #include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdbool.h>
 #include <string.h>
 
 #include "../core/memory.h"
 
-/* Build on one Embree thread of its own: the tree then never depends on how
- * many threads there are (Embree's or rtrt's), so neither does any tie
+/* Build on one Embree thread, the caller's: the tree then never depends on
+ * how many threads there are (Embree's or rtrt's), so neither does any tie
  * between equally close hits, and the images are the same for every thread
  * count and schedule. Rays are traced by rtrt's own workers. */
 #define EMBREE_DEVICE_CONFIG "threads=1,set_affinity=0,verbose=0"
-/* A static scene, built once: Embree's default SAH build, without spatial
- * splits (as rtrt's own BVH), for the scene and every geometry in it. */
 #define EMBREE_QUALITY RTC_BUILD_QUALITY_MEDIUM
 #define EMBREE_SCENE_FLAGS RTC_SCENE_FLAG_NONE
 
@@ -27,10 +28,12 @@ typedef struct embree_user {
 
 struct embree_scene {
     rtrt_context *ctx;
-    RTCDevice device;
+    RTCDevice device; /* the process's one device (see shared_device) */
     RTCScene scene;
+    int failed;       /* the device reported an error during a call for this scene */
     embree_user *users; /* one per user geometry, owned: Embree keeps pointers to them */
     uint32_t user_count, user_cap;
+    atomic_llong bytes; /* what the device holds now (its memory monitor) */
 };
 
 /* What every Embree query carries into the user callbacks: the ray in
@@ -42,44 +45,87 @@ typedef struct embree_query_ctx {
     void *query;
 } embree_query_ctx;
 
+/* One device for the whole process, made on first use and kept: releasing
+ * an Embree 3 device leaves a TBB thread behind (which `rtrt view`'s check
+ * that every worker is gone at exit would count), and a device per scene
+ * would pay its start-up for every scene. Its error and memory callbacks
+ * reach the scene whose call is running on this thread: with one build
+ * thread every allocation, release and error happens on the caller's. */
+static RTCDevice shared_device;
+static pthread_once_t shared_device_once = PTHREAD_ONCE_INIT;
+static _Thread_local embree_scene *current;
+
 static void device_error(void *user, enum RTCError code, const char *message)
 {
+    (void)user;
+    embree_scene *es = current;
+    if (!es) return;
+    es->failed = 1;
     rtrt_status st = code == RTC_ERROR_OUT_OF_MEMORY ? RTRT_ERR_OUT_OF_MEMORY
                      : code == RTC_ERROR_UNSUPPORTED_CPU ? RTRT_ERR_UNSUPPORTED
                                                           : RTRT_ERR_INVALID_ARGUMENT;
-    ctx_fail(user, st, "embree: %s (error %d)", message ? message : "unknown error", (int)code);
+    ctx_fail(es->ctx, st, "embree: %s (error %d)", message ? message : "unknown error", (int)code);
+}
+
+/* Every allocation and release of the device, counted for the scene being
+ * built or released, so its working set includes Embree's BVH and buffers. */
+static bool memory_monitor(void *user, ssize_t bytes, bool post)
+{
+    (void)user;
+    (void)post;
+    embree_scene *es = current;
+    if (es) atomic_fetch_add_explicit(&es->bytes, (long long)bytes, memory_order_relaxed);
+    return true;
+}
+
+static void shared_device_init(void)
+{
+    shared_device = rtcNewDevice(EMBREE_DEVICE_CONFIG);
+    if (!shared_device) return;
+    rtcSetDeviceErrorFunction(shared_device, device_error, NULL);
+    rtcSetDeviceMemoryMonitorFunction(shared_device, memory_monitor, NULL);
+}
+
+size_t embree_scene_bytes(const embree_scene *es)
+{
+    long long b = atomic_load_explicit(&((embree_scene *)es)->bytes, memory_order_relaxed);
+    return b > 0 ? (size_t)b : 0;
 }
 
 embree_scene *embree_scene_create(rtrt_context *ctx)
 {
+    pthread_once(&shared_device_once, shared_device_init);
+    if (!shared_device) {
+        ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "embree: cannot create a device (error %d)", (int)rtcGetDeviceError(NULL));
+        return NULL;
+    }
     embree_scene *es = mem_calloc(1, sizeof *es);
     if (!es) {
         ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
         return NULL;
     }
     es->ctx = ctx;
-    es->device = rtcNewDevice(EMBREE_DEVICE_CONFIG);
-    if (!es->device) {
-        ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "embree: cannot create a device (error %d)", (int)rtcGetDeviceError(NULL));
-        mem_free(es);
-        return NULL;
-    }
-    rtcSetDeviceErrorFunction(es->device, device_error, ctx);
+    es->device = shared_device;
+    current = es;
     es->scene = rtcNewScene(es->device);
+    if (es->scene) {
+        rtcSetSceneFlags(es->scene, EMBREE_SCENE_FLAGS);
+        rtcSetSceneBuildQuality(es->scene, EMBREE_QUALITY);
+    }
+    current = NULL;
     if (!es->scene) {
         embree_scene_destroy(es);
         return NULL;
     }
-    rtcSetSceneFlags(es->scene, EMBREE_SCENE_FLAGS);
-    rtcSetSceneBuildQuality(es->scene, EMBREE_QUALITY);
     return es;
 }
 
 void embree_scene_destroy(embree_scene *es)
 {
     if (!es) return;
+    current = es;
     if (es->scene) rtcReleaseScene(es->scene);
-    if (es->device) rtcReleaseDevice(es->device);
+    current = NULL;
     mem_free(es->users);
     mem_free(es);
 }
@@ -96,7 +142,7 @@ static int attach(embree_scene *es, RTCGeometry g, uint32_t *geom_id)
     return 0;
 }
 
-int embree_scene_add_triangles(embree_scene *es, const float *xyz, size_t stride_bytes, uint32_t n, uint32_t *geom_id)
+static int add_triangles(embree_scene *es, const float *xyz, size_t stride_bytes, uint32_t n, uint32_t *geom_id)
 {
     RTCGeometry g = rtcNewGeometry(es->device, RTC_GEOMETRY_TYPE_TRIANGLE);
     if (!g) return -1;
@@ -115,6 +161,14 @@ int embree_scene_add_triangles(embree_scene *es, const float *xyz, size_t stride
         idx[3 * (size_t)i + 2] = 3 * i + 2;
     }
     return attach(es, g, geom_id);
+}
+
+int embree_scene_add_triangles(embree_scene *es, const float *xyz, size_t stride_bytes, uint32_t n, uint32_t *geom_id)
+{
+    current = es;
+    int rc = add_triangles(es, xyz, stride_bytes, n, geom_id);
+    current = NULL;
+    return rc || es->failed ? -1 : 0;
 }
 
 static void user_bounds(const struct RTCBoundsFunctionArguments *a)
@@ -179,22 +233,29 @@ int embree_scene_add_user(embree_scene *es, uint32_t n, const void *user, embree
     }
     embree_user *u = &es->users[es->user_count];
     *u = (embree_user){user, bounds, intersect, occluded};
+    current = es;
     RTCGeometry g = rtcNewGeometry(es->device, RTC_GEOMETRY_TYPE_USER);
-    if (!g) return -1;
-    rtcSetGeometryUserPrimitiveCount(g, n);
-    rtcSetGeometryUserData(g, u);
-    rtcSetGeometryBoundsFunction(g, user_bounds, NULL);
-    rtcSetGeometryIntersectFunction(g, user_intersect);
-    rtcSetGeometryOccludedFunction(g, user_occluded);
-    if (attach(es, g, geom_id)) return -1;
+    int rc = -1;
+    if (g) {
+        rtcSetGeometryUserPrimitiveCount(g, n);
+        rtcSetGeometryUserData(g, u);
+        rtcSetGeometryBoundsFunction(g, user_bounds, NULL);
+        rtcSetGeometryIntersectFunction(g, user_intersect);
+        rtcSetGeometryOccludedFunction(g, user_occluded);
+        rc = attach(es, g, geom_id);
+    }
+    current = NULL;
+    if (rc || es->failed) return -1;
     es->user_count++;
     return 0;
 }
 
 int embree_scene_commit(embree_scene *es)
 {
+    current = es;
     rtcCommitScene(es->scene);
-    return rtcGetDeviceError(es->device) == RTC_ERROR_NONE ? 0 : -1;
+    current = NULL;
+    return es->failed ? -1 : 0;
 }
 
 static inline void query_ctx_init(embree_query_ctx *q, const ray *r, void *query)

@@ -40,6 +40,8 @@ int embree_scene_add_user(embree_scene *es, uint32_t n, const void *user, embree
                           embree_intersect_fn intersect, embree_occluded_fn occluded, uint32_t *geom_id);
 /* Builds the BVH. 0, or -1 (ctx says why). */
 int embree_scene_commit(embree_scene *es);
+/* Bytes Embree holds for the scene (BVH, buffers), by its memory monitor. */
+size_t embree_scene_bytes(const embree_scene *es);
 
 typedef struct embree_hit {
     uint32_t geom, prim;

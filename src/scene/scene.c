@@ -537,6 +537,9 @@ size_t rtrt_scene_bytes(const rtrt_scene *s)
     size_t b = (size_t)s->tri_shading_count * sizeof *s->tri_shading + (size_t)s->normals_count * sizeof *s->normals +
                (size_t)s->materials_count * sizeof *s->materials + (size_t)s->tree.node_count * sizeof(bvh_node) +
                (size_t)s->tree.prim_count * sizeof(uint32_t);
+#ifdef RTRT_HAVE_EMBREE
+    if (s->use_embree) b += scene_embree_bytes(s);
+#endif
 #define SHAPE_BYTES_(KIND, name, plural, shading, params) b += (size_t)s->plural##_count * sizeof *s->plural;
     RTRT_SHAPE_LIST(SHAPE_BYTES_, RTRT_SHAPE_NO_PARAMS_)
 #undef SHAPE_BYTES_

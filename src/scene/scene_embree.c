@@ -70,6 +70,8 @@ void scene_embree_free(rtrt_scene *s)
     s->embree = NULL;
 }
 
+size_t scene_embree_bytes(const rtrt_scene *s) { return s->embree ? embree_scene_bytes(s->embree) : 0; }
+
 rtrt_status scene_embree_build(rtrt_scene *s)
 {
     if (s->embree) return RTRT_OK;

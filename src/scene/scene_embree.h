@@ -12,6 +12,8 @@
 /* Builds s->embree from the scene's arrays. RTRT_OK, or an error on s->ctx. */
 rtrt_status scene_embree_build(rtrt_scene *s);
 void scene_embree_free(rtrt_scene *s);
+/* What Embree holds for the scene (its BVH and buffers), in bytes. */
+size_t scene_embree_bytes(const rtrt_scene *s);
 /* scene_intersect / scene_occluded over s->embree, without the planes. */
 int scene_embree_intersect(trace_ctx *tc, ray *r, hit *h);
 int scene_embree_occluded(trace_ctx *tc, const ray *r);
