@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "../core/memory.h"
+#include "../core/text.h"
 
 int frame_state_init(frame_state *fs, uint32_t volume_count)
 {
@@ -77,17 +78,4 @@ static const char *const shade_names[] = {
 #undef SHADE_NAME_
 };
 
-const char *rtrt_shade_mode_name(rtrt_shade_mode mode)
-{
-    return (unsigned)mode < RTRT_SHADE_COUNT ? shade_names[mode] : NULL;
-}
-
-rtrt_status rtrt_shade_mode_parse(const char *name, rtrt_shade_mode *out)
-{
-    for (int k = 0; k < RTRT_SHADE_COUNT; k++)
-        if (name && strcmp(name, shade_names[k]) == 0) {
-            *out = (rtrt_shade_mode)k;
-            return RTRT_OK;
-        }
-    return RTRT_ERR_INVALID_ARGUMENT;
-}
+TEXT_ENUM_NAMES(rtrt_shade_mode, RTRT_SHADE_COUNT, shade_names, rtrt_shade_mode_name, rtrt_shade_mode_parse)

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "../core/memory.h"
+#include "../core/text.h"
 #include "../volume/volume.h"
 #ifdef RTRT_HAVE_EMBREE
 #include "scene_embree.h"
@@ -443,20 +444,7 @@ static const char *const accel_names[] = {
 #undef ACCEL_NAME_
 };
 
-const char *rtrt_accel_name(rtrt_accel_kind kind)
-{
-    return (unsigned)kind < RTRT_ACCEL_COUNT ? accel_names[kind] : NULL;
-}
-
-rtrt_status rtrt_accel_parse(const char *name, rtrt_accel_kind *out)
-{
-    for (int k = 0; k < RTRT_ACCEL_COUNT; k++)
-        if (name && strcmp(name, accel_names[k]) == 0) {
-            *out = (rtrt_accel_kind)k;
-            return RTRT_OK;
-        }
-    return RTRT_ERR_INVALID_ARGUMENT;
-}
+TEXT_ENUM_NAMES(rtrt_accel_kind, RTRT_ACCEL_COUNT, accel_names, rtrt_accel_name, rtrt_accel_parse)
 
 rtrt_accel_kind rtrt_scene_accel(const rtrt_scene *s) { return s->accel; }
 
