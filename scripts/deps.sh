@@ -2,7 +2,8 @@
 # deps.sh — installs the Debian packages rtrt needs, when missing.
 # Usage: deps.sh [build|test]
 #   build: what compiling needs (libraries and tools; SDL2 is optional: without
-#          it no viewer module is built).
+#          it no viewer module is built; Embree 3 (libembree-dev) too: without
+#          it there is no `--accel embree`).
 #   test:  build's packages plus what the suite uses: the virtual X server and
 #          xdotool for the viewer tests, rsvg for plots, clang for the fuzzers,
 #          and the data packages the tests read (tachyon-doc: the MRI,
@@ -11,7 +12,7 @@
 # goes on: the build then says what it could not find.
 set -eu
 what=${1:-build}
-need="gcc make cmake pkg-config python3 libpng-dev zlib1g-dev libnifti2-dev libteem-dev libcjson-dev libyaml-dev libassimp-dev libstb-dev libsdl2-dev libsdl2-ttf-dev fonts-dejavu-core"
+need="gcc make cmake pkg-config python3 libpng-dev zlib1g-dev libnifti2-dev libteem-dev libcjson-dev libyaml-dev libassimp-dev libstb-dev libsdl2-dev libsdl2-ttf-dev fonts-dejavu-core libembree-dev"
 if [ "$what" = test ]; then
     # clang brings libFuzzer only through a recommended package: name it
     need="$need librsvg2-bin xvfb xdotool clang libclang-rt-14-dev tachyon-doc mricron-data assimp-testmodels"

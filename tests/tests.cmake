@@ -38,7 +38,7 @@ add_test(NAME header.c11_pedantic
 
 add_executable(png_diff tests/png_diff.c)
 target_link_libraries(png_diff PRIVATE PNG::PNG)
-foreach(c usage render bench scaling scenes reference compare volume options scene_iso)
+foreach(c usage render bench scaling scenes reference compare volume options scene_iso accel)
   add_test(NAME cli.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_cli.sh $<TARGET_FILE:rtrt> ${c})
   set_tests_properties(cli.${c} PROPERTIES TIMEOUT 300
     ENVIRONMENT "${RTRT_TEST_ENV};PNG_DIFF=$<TARGET_FILE:png_diff>")
@@ -57,7 +57,7 @@ endforeach()
 
 if(TARGET rtrt_view)
 # The viewer under a virtual X server (Xvfb), driven with xdotool.
-foreach(c room volume frameless scripted scene_iso)
+foreach(c room volume frameless scripted scene_iso accel)
   add_test(NAME view.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_view.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff> ${c})
   # SDL, X11 and D-Bus keep allocations until exit (and unload libraries, so
   # LeakSanitizer cannot name them): leak checks are off for the viewer runs
@@ -73,6 +73,15 @@ endif()
 rtrt_test(test_scene_file CASES full_scene errors mesh_formats library_defaults)
 rtrt_test(test_shade CASES dielectric_energy schlick_vs_exact furnace glass spot_polished soft_shadows LABELS threads)
 rtrt_test(test_texture CASES image_sampling procedural scene)
+# Acceleration structures and eyelight: the cases that need Embree (both
+# backends bit-identical across threads and schedules, and agreeing with
+# each other) only where it was built; the rest everywhere.
+if(embree_FOUND)
+  rtrt_test(test_embree CASES determinism agree eyelight scene_accel LABELS threads)
+  target_compile_definitions(test_embree PRIVATE RTRT_TEST_HAVE_EMBREE=1)
+else()
+  rtrt_test(test_embree CASES eyelight scene_accel LABELS threads)
+endif()
 
 # Interrupts: SIGINT/SIGTERM cancel the frame, exit 130/143, no partial file.
 # The release build must stop within 2 s; sanitizers slow each tile 5-20x.
