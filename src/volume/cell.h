@@ -16,6 +16,12 @@ double cell_first_root(const double coef[4], double iso, double s0, double s1);
 /* Maximum of f over [s0, s1]; *at receives where it is reached. */
 double cell_max(const double coef[4], double s0, double s1, double *at);
 
+/* The interpolant's maximum over the axis-aligned box with corners p0 and
+ * p1 (cell coordinates, may reach outside the cell): it bounds the values
+ * along the segment p0-p1, since a multilinear function peaks at a corner
+ * of any box. Float: exact up to rounding. */
+float cell_box_max(const float c[8], const float p0[3], const float p1[3]);
+
 float cell_trilinear(const float c[8], float u, float v, float w);
 /* Gradient of the interpolant in cell coordinates at (u, v, w). */
 void cell_gradient(const float c[8], float u, float v, float w, float g[3]);

@@ -18,7 +18,7 @@ static void level0_slab(void *arg, uint32_t bz, int worker)
     (void)worker;
     rtrt_volume *v = ((level0_task *)arg)->v;
     macro_level *L = &v->macro[0];
-    int bs = L->cells_per_block;
+    int bs = L->cells_per_block, nan = 0;
     for (int by = 0; by < L->dims[1]; by++)
         for (int bx = 0; bx < L->dims[0]; bx++) {
             float mn = INFINITY, mx = -INFINITY;
@@ -30,6 +30,7 @@ static void level0_slab(void *arg, uint32_t bz, int worker)
                 for (int y = by * bs; y <= y1; y++)
                     for (int x = bx * bs; x <= x1; x++) {
                         float f = volume_voxel(v, x, y, z);
+                        if (f != f) nan = 1;
                         mn = f < mn ? f : mn;
                         mx = f > mx ? f : mx;
                     }
@@ -37,6 +38,7 @@ static void level0_slab(void *arg, uint32_t bz, int worker)
             L->minmax[i] = mn;
             L->minmax[i + 1] = mx;
         }
+    if (nan) __atomic_store_n(&v->has_nan, 1, __ATOMIC_RELAXED);
 }
 
 rtrt_status volume_finish(rtrt_context *ctx, rtrt_volume *v)

@@ -34,6 +34,7 @@ struct rtrt_volume {
     size_t data_bytes;
     size_t *offset[3];    /* element offset of coordinate i along each axis */
     float vmin, vmax;
+    int has_nan;          /* some voxel is NaN (f32 no-data): block minima bound no ray's values */
     macro_level macro[MACRO_LEVELS];
 };
 
@@ -73,6 +74,7 @@ __attribute__((always_inline)) static inline void volume_cell_corners(const rtrt
     case RTRT_VOXEL_U16: VOLUME_CORNERS_(uint16_t); break;
     case RTRT_VOXEL_I16: VOLUME_CORNERS_(int16_t); break;
     case RTRT_VOXEL_F32: VOLUME_CORNERS_(float); break;
+    default: __builtin_unreachable(); /* volume_alloc admits no other type */
     }
 }
 

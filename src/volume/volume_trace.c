@@ -30,6 +30,7 @@ typedef struct vtrace {
     float local[3];
     /* MIP state */
     double best, best_t, stop;
+    double prune;               /* MIP: a cell or block whose max is below this cannot hold the maximum */
 } vtrace;
 
 static int iso_in_range(const vtrace *vt, float mn, float mx)
@@ -49,7 +50,7 @@ static int visit_cell(vtrace *vt, const int c[3], float t0, float t1)
         mx = v[k] > mx ? v[k] : mx;
     }
     if (vt->mode == TRACE_MIP) {
-        if (mx <= vt->best) return 0;
+        if (mx <= vt->best || mx < vt->prune) return 0;
     } else if (!iso_in_range(vt, mn, mx)) {
         return 0;
     }
@@ -89,21 +90,29 @@ static int visit_cell(vtrace *vt, const int c[3], float t0, float t1)
     return 1;
 }
 
+static const float *block_minmax(const vtrace *vt, int level, const int i[3]);
+
 static int block_wanted(const vtrace *vt, int level, const int i[3])
 {
-    const macro_level *L = &vt->v->macro[level - 1];
-    const float *mm = L->minmax + 2 * ((size_t)i[0] + (size_t)L->dims[0] * ((size_t)i[1] + (size_t)L->dims[1] * i[2]));
-    if (vt->mode == TRACE_MIP) return mm[1] > vt->best;
+    const float *mm = block_minmax(vt, level, i);
+    if (vt->mode == TRACE_MIP) return mm[1] > vt->best && mm[1] >= vt->prune;
     return iso_in_range(vt, mm[0], mm[1]);
 }
 
-/* 3D-DDA over the blocks [lo, hi] of one level between t0 and t1. Returns 1
- * to stop (a hit, or MIP can do no better). */
-static int walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1)
-{
-    float bs = (float)vt->cells_per_block[level], inv_bs = 1.0f / bs;
+/* One level's 3D-DDA over the blocks [lo, hi] between t0 and t1: the block
+ * i, and the piece [tm, texit] of the ray in it (texit >= tm, else empty). */
+typedef struct dda {
     int i[3], step[3];
     float tnext[3];
+    float bs, tm, texit;
+    int axis;
+} dda;
+
+__attribute__((always_inline)) static inline void dda_start(const vtrace *vt, int level, const int lo[3],
+                                                            const int hi[3], float t0, float t1, dda *g)
+{
+    float bs = (float)vt->cells_per_block[level], inv_bs = 1.0f / bs;
+    g->bs = bs;
     /* locate the start a little way along the ray (never past the middle of
      * the interval), so a start exactly on a face picks the block ahead */
     float dmax = maxf(fabsf(vt->d[0]), maxf(fabsf(vt->d[1]), fabsf(vt->d[2])));
@@ -112,46 +121,210 @@ static int walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t
         float p = vt->o[a] + vt->d[a] * ts;
         int k = (int)floorf(p * inv_bs);
         k = k < lo[a] ? lo[a] : k > hi[a] ? hi[a] : k;
-        i[a] = k;
+        g->i[a] = k;
         if (vt->d[a] > 0.0f) {
-            step[a] = 1;
-            tnext[a] = ((float)(k + 1) * bs - vt->o[a]) * vt->inv_d[a];
+            g->step[a] = 1;
+            g->tnext[a] = ((float)(k + 1) * bs - vt->o[a]) * vt->inv_d[a];
         } else if (vt->d[a] < 0.0f) {
-            step[a] = -1;
-            tnext[a] = ((float)k * bs - vt->o[a]) * vt->inv_d[a];
+            g->step[a] = -1;
+            g->tnext[a] = ((float)k * bs - vt->o[a]) * vt->inv_d[a];
         } else {
-            step[a] = 0;
-            tnext[a] = INFINITY;
+            g->step[a] = 0;
+            g->tnext[a] = INFINITY;
         }
     }
-    float tm = t0;
+    g->tm = t0;
+}
+
+/* The exit of the current block: sets axis and texit. */
+__attribute__((always_inline)) static inline void dda_exit(dda *g, float t1)
+{
+    /* branch-free choice of the nearest plane: the compares are data
+     * dependent and mispredict often as nested branches */
+    int a01 = g->tnext[1] < g->tnext[0];
+    g->axis = g->tnext[2] < g->tnext[a01] ? 2 : a01;
+    g->texit = g->tnext[g->axis] < t1 ? g->tnext[g->axis] : t1;
+}
+
+/* Steps to the next block; 0 when the walk is over. */
+__attribute__((always_inline)) static inline int dda_step(const vtrace *vt, dda *g, const int lo[3], const int hi[3],
+                                                          float t1)
+{
+    int axis = g->axis;
+    if (g->tnext[axis] >= t1) return 0;
+    g->i[axis] += g->step[axis];
+    if (g->i[axis] < lo[axis] || g->i[axis] > hi[axis]) return 0;
+    g->tm = g->tnext[axis];
+    /* from the plane itself, not by adding tdelta: no drift on long walks */
+    g->tnext[axis] = ((float)(g->i[axis] + (g->step[axis] > 0)) * g->bs - vt->o[axis]) * vt->inv_d[axis];
+    return 1;
+}
+
+/* The blocks of level - 1 inside block i of level, clipped. */
+static void child_range(const vtrace *vt, int level, const int i[3], int clo[3], int chi[3])
+{
+    int ratio = 1 << (vt->shift[level] - vt->shift[level - 1]);
+    for (int a = 0; a < 3; a++) {
+        clo[a] = i[a] * ratio;
+        chi[a] = clo[a] + ratio - 1;
+        if (clo[a] < vt->lo[level - 1][a]) clo[a] = vt->lo[level - 1][a];
+        if (chi[a] > vt->hi[level - 1][a]) chi[a] = vt->hi[level - 1][a];
+    }
+}
+
+static const float *block_minmax(const vtrace *vt, int level, const int i[3])
+{
+    const macro_level *L = &vt->v->macro[level - 1];
+    return L->minmax + 2 * ((size_t)i[0] + (size_t)L->dims[0] * ((size_t)i[1] + (size_t)L->dims[1] * i[2]));
+}
+
+/* 3D-DDA over the blocks [lo, hi] of one level between t0 and t1. Returns 1
+ * to stop (a hit, or MIP can do no better). */
+static int walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1)
+{
+    dda g;
+    dda_start(vt, level, lo, hi, t0, t1, &g);
     for (;;) {
-        /* branch-free choice of the nearest plane: the compares are data
-         * dependent and mispredict often as nested branches */
-        int a01 = tnext[1] < tnext[0];
-        int axis = tnext[2] < tnext[a01] ? 2 : a01;
-        float texit = tnext[axis] < t1 ? tnext[axis] : t1;
-        if (texit >= tm) {
+        dda_exit(&g, t1);
+        if (g.texit >= g.tm) {
             if (level == 0) {
-                if (visit_cell(vt, i, tm, texit)) return 1;
-            } else if (block_wanted(vt, level, i)) {
+                if (visit_cell(vt, g.i, g.tm, g.texit)) return 1;
+            } else if (block_wanted(vt, level, g.i)) {
                 int clo[3], chi[3];
-                int ratio = 1 << (vt->shift[level] - vt->shift[level - 1]);
-                for (int a = 0; a < 3; a++) {
-                    clo[a] = i[a] * ratio;
-                    chi[a] = clo[a] + ratio - 1;
-                    if (clo[a] < vt->lo[level - 1][a]) clo[a] = vt->lo[level - 1][a];
-                    if (chi[a] > vt->hi[level - 1][a]) chi[a] = vt->hi[level - 1][a];
-                }
-                if (walk(vt, level - 1, clo, chi, tm, texit)) return 1;
+                child_range(vt, level, g.i, clo, chi);
+                if (walk(vt, level - 1, clo, chi, g.tm, g.texit)) return 1;
             }
         }
-        if (tnext[axis] >= t1) return 0;
-        i[axis] += step[axis];
-        if (i[axis] < lo[axis] || i[axis] > hi[axis]) return 0;
-        tm = tnext[axis];
-        /* from the plane itself, not by adding tdelta: no drift on long walks */
-        tnext[axis] = ((float)(i[axis] + (step[axis] > 0)) * bs - vt->o[axis]) * vt->inv_d[axis];
+        if (!dda_step(vt, &g, lo, hi, t1)) return 0;
+    }
+}
+
+/* MIP's first pass: the lowest macrocell blocks the ray crosses, in the
+ * order the walk would visit them, and a lower bound of the ray's maximum.
+ * Every point of a block's cells is a convex combination of the block's
+ * voxels, so the largest block minimum along the ray is a value the ray
+ * certainly reaches (no NaN voxels: then a cell's value can be NaN). */
+typedef struct mip_block {
+    int i[3];
+    float t0, t1, mx;
+} mip_block;
+enum { MIP_BLOCKS = 1024 };
+typedef struct mip_list {
+    int n, full;
+    float lower;
+    mip_block b[MIP_BLOCKS];
+} mip_list;
+
+/* Raises ml->lower to the value at ray parameter t, where t lies in the
+ * clip range (it is skipped if rounding puts it off by more than 1e-3 cell). */
+static void mip_sample(const vtrace *vt, float t, mip_list *ml)
+{
+    int c[3];
+    float l[3];
+    for (int a = 0; a < 3; a++) {
+        float p = vt->o[a] + vt->d[a] * t;
+        int k = (int)floorf(p);
+        k = k < vt->lo[0][a] ? vt->lo[0][a] : k > vt->hi[0][a] ? vt->hi[0][a] : k;
+        c[a] = k;
+        l[a] = p - (float)k;
+        if (!(l[a] >= -1e-3f && l[a] <= 1.001f)) return;
+    }
+    float cv[8];
+    volume_cell_corners(vt->v, c[0], c[1], c[2], cv);
+    float f = cell_trilinear(cv, l[0], l[1], l[2]);
+    if (f > ml->lower) ml->lower = f;
+}
+
+static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1, mip_list *ml)
+{
+    dda g;
+    dda_start(vt, level, lo, hi, t0, t1, &g);
+    for (;;) {
+        dda_exit(&g, t1);
+        if (g.texit >= g.tm) {
+            const float *mm = block_minmax(vt, level, g.i);
+            if (g.texit > g.tm && mm[0] > ml->lower) ml->lower = mm[0];
+            if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) mip_sample(vt, 0.5f * (g.tm + g.texit), ml);
+            if (mm[1] > vt->best) {
+                if (level > 1) {
+                    int clo[3], chi[3];
+                    child_range(vt, level, g.i, clo, chi);
+                    mip_collect(vt, level - 1, clo, chi, g.tm, g.texit, ml);
+                } else if (ml->n < MIP_BLOCKS) {
+                    mip_block *b = &ml->b[ml->n++];
+                    b->i[0] = g.i[0], b->i[1] = g.i[1], b->i[2] = g.i[2];
+                    b->t0 = g.tm, b->t1 = g.texit, b->mx = mm[1];
+                } else {
+                    ml->full = 1;
+                }
+            }
+        }
+        if (!dda_step(vt, &g, lo, hi, t1)) return;
+    }
+}
+
+/* The cells [lo, hi] between t0 and t1 for MIP: visit_cell's work, with a
+ * bound tighter than the corners' max before the cubic (the segment's box
+ * in the cell: a multilinear function peaks at a corner of any box; the
+ * slack covers float rounding). Returns 1 to stop. */
+static int mip_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
+{
+    dda g;
+    dda_start(vt, 0, lo, hi, t0, t1, &g);
+    for (;;) {
+        dda_exit(&g, t1);
+        if (g.texit >= g.tm) {
+            float v[8];
+            volume_cell_corners(vt->v, g.i[0], g.i[1], g.i[2], v);
+            float mn = v[0], mx = v[0];
+            for (int k = 1; k < 8; k++) {
+                mn = v[k] < mn ? v[k] : mn;
+                mx = v[k] > mx ? v[k] : mx;
+            }
+            if (mx > vt->best && mx >= vt->prune) {
+                float p0[3], p1[3];
+                for (int k = 0; k < 3; k++) {
+                    p0[k] = vt->o[k] + vt->d[k] * g.tm - (float)g.i[k];
+                    p1[k] = vt->o[k] + vt->d[k] * g.texit - (float)g.i[k];
+                }
+                float ub = cell_box_max(v, p0, p1) + 1e-4f * ((mx - mn) + fabsf(mx) + 1.0f);
+                if (ub > vt->best && ub >= vt->prune && visit_cell(vt, g.i, g.tm, g.texit)) return 1;
+            }
+        }
+        if (!dda_step(vt, &g, lo, hi, t1)) return 0;
+    }
+}
+
+/* Exact MIP with max-bound culling. Pass 1 (mip_collect) finds the blocks
+ * and a value L the ray reaches; pass 2 visits the blocks front to back,
+ * skipping every block and cell whose max is below min(L, stop) less a
+ * margin for rounding (they cannot hold the maximum, nor the first value
+ * at or above stop), as well as those that cannot beat the running max.
+ * Every cell that can hold the result is visited in the same order as a
+ * plain walk, so the value and its place are those of the plain walk. */
+#include <stdio.h>
+static void mip_run(vtrace *vt, float t0, float t1)
+{
+    const rtrt_volume *v = vt->v;
+    mip_list ml;
+    ml.n = ml.full = 0;
+    ml.lower = -INFINITY;
+    int top = LEVELS - 1;
+    mip_collect(vt, top, vt->lo[top], vt->hi[top], t0, t1, &ml);
+    if (!v->has_nan && ml.lower > -INFINITY) {
+        double l = ml.lower < vt->stop ? ml.lower : vt->stop;
+        vt->prune = l - (1e-3 * ((double)v->vmax - v->vmin) + 1e-5 * fabs(l));
+    }
+    if (ml.full) {
+        walk(vt, top, vt->lo[top], vt->hi[top], t0, t1);
+        return;
+    }
+    for (int k = 0; k < ml.n; k++) {
+        const mip_block *b = &ml.b[k];
+        if (!(b->mx > vt->best && b->mx >= vt->prune)) continue;
+        int clo[3], chi[3];
+        child_range(vt, 1, b->i, clo, chi);
+        if (mip_cells(vt, clo, chi, b->t0, b->t1)) return;
     }
 }
 
@@ -246,7 +419,11 @@ int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray
         vt.best = st->window_lo;
         vt.best_t = t0;
         vt.stop = v->vmax < st->window_hi ? v->vmax : st->window_hi;
-        vtrace_run(&vt, st, t0, t1);
+        vt.prune = -INFINITY;
+        if (st->no_macrocells)
+            vtrace_run(&vt, st, t0, t1);
+        else
+            mip_run(&vt, t0, t1);
         float t = (float)vt.best_t;
         if (!(t > r->tmin && t < r->tmax)) t = t0 > r->tmin ? t0 : r->tmin;
         h->t = t;
