@@ -570,6 +570,129 @@ static void test_non_finite(void)
     free(holes);
 }
 
+/* MIP's culling (a first pass that bounds the ray's maximum from below,
+ * cells culled below it and by their segment's box) against the plain
+ * macrocell walk: the same value at the same place, bit for bit. (test_mip
+ * holds both to the exhaustive maximum.) */
+static int mip_compare(const vol_scene *vs, const rtrt_volume_style *st, vec3 o, vec3 dir, hit *out)
+{
+    volume_instance vi = {vs->vol, v3(0, 0, 0), volume_world_box(vs->vol, v3(0, 0, 0)), *st};
+    ray r = ray_make(o, v3_norm(dir), 0.0f, INFINITY), r2 = r;
+    hit a, b;
+    int fa = trace(vs, st, o, dir, &a), fb = volume_mip_reference(&vi, st, &r2, &b);
+    (void)r;
+    if (out) *out = a;
+    int bad = fa != fb || (fa && (a.u != b.u || a.t != b.t));
+    if (bad) printf("  mip: culled %d %.9g at %.9g, plain walk %d %.9g at %.9g\n", fa, a.u, a.t, fb, b.u, b.t);
+    return bad;
+}
+
+static uint32_t hash3(int x, int y, int z)
+{
+    uint32_t h = (uint32_t)x * 73856093u ^ (uint32_t)y * 19349663u ^ (uint32_t)z * 83492791u;
+    h ^= h >> 13;
+    h *= 0x5bd1e995u;
+    return h ^ (h >> 15);
+}
+
+static void test_mip_culling(void)
+{
+    /* a hot spot behind a cold slab, in noise: the slab must not hide it */
+    enum { N = 40 };
+    uint16_t *f = malloc(sizeof(uint16_t) * N * N * N);
+    float *g = malloc(sizeof(float) * N * N * N);
+    for (int z = 0; z < N; z++)
+        for (int y = 0; y < N; y++)
+            for (int x = 0; x < N; x++) {
+                double r2 = (x - 20.3) * (x - 20.3) + (y - 19.6) * (y - 19.6) + (z - 30.2) * (z - 30.2);
+                double val = hash3(x, y, z) % 31;                  /* noise 0..30 */
+                if (z >= 8 && z <= 14) val = 400 + hash3(x, y, z) % 17; /* the slab */
+                val += 3000.0 * exp(-r2 / 6.0);
+                size_t i = ((size_t)z * N + y) * N + x;
+                f[i] = (uint16_t)(val > 65535 ? 65535 : val);
+                g[i] = hash3(x, y, z) % 97 == 0 && (z < 6 || z > 36) ? NAN : (float)val; /* no-data holes */
+            }
+    rtrt_volume_style st;
+    memset(&st, 0, sizeof st);
+    st.mode = RTRT_VOLUME_MIP;
+    for (int kind = 0; kind < 2; kind++) {
+        rtrt_volume_desc d = {{N, N, N}, kind ? RTRT_VOXEL_F32 : RTRT_VOXEL_U16, {1, 1, 1}, 0, 0, 0};
+        st.window_lo = 0;
+        st.window_hi = 65535;
+        vol_scene vs = make_scene(&d, kind ? (const void *)g : (const void *)f, &st);
+        unsigned seed = 23;
+        int differ = 0, hot = 0, hot_rays = 0, slab = 0, slab_rays = 0;
+        for (int i = 0; i < 3000; i++) {
+            /* in front of the slab, looking through it, at the hot spot or anywhere */
+            vec3 o = v3(40 * (float)test_rand(&seed), 40 * (float)test_rand(&seed), -30.0f);
+            int at_spot = i % 3 == 0;
+            vec3 target = at_spot ? v3(20.3f, 19.6f, 30.2f)
+                                  : v3(39 * (float)test_rand(&seed), 39 * (float)test_rand(&seed), 39 * (float)test_rand(&seed));
+            if (i % 5 == 4) o = v3_add(v3(20, 20, 20), v3_scale(rand_dir(&seed), 60.0f)); /* and from anywhere */
+            rtrt_volume_style w = st;
+            if (i % 4 == 1) w.window_lo = 350, w.window_hi = 1200; /* stops at the first value over 1200 */
+            if (i % 4 == 2) w.window_lo = 20, w.window_hi = 420;
+            hit h;
+            differ += mip_compare(&vs, &w, o, v3_sub(target, o), &h);
+            if (at_spot && i % 4 == 0 && i % 5 != 4) {
+                hot_rays++;
+                hot += h.u > 2000.0f;
+            }
+            if (!at_spot && i % 4 == 0 && i % 5 != 4 && o.z < 0) {
+                /* rays that cross the whole slab but stay far from the spot */
+                vec3 dir = v3_norm(v3_sub(target, o));
+                float t = (20.3f - o.z) / dir.z;
+                vec3 q = v3_add(o, v3_scale(dir, t));
+                if (fabsf(q.x - 20.3f) > 8 && fabsf(q.y - 19.6f) > 8 && target.z > 15 && q.x > 1 && q.x < 38 &&
+                    q.y > 1 && q.y < 38) {
+                    slab_rays++;
+                    slab += h.u >= 400.0f && h.u <= 416.0f;
+                }
+            }
+        }
+        CHECK(differ == 0, "%s: culled MIP differs from the plain walk on %d of 3000 rays", kind ? "f32+NaN" : "u16", differ);
+        CHECK(hot_rays > 100 && hot == hot_rays, "%s: the hot spot behind the slab shows on %d of %d rays",
+              kind ? "f32+NaN" : "u16", hot, hot_rays);
+        CHECK(slab_rays > 20 && slab == slab_rays, "%s: the slab's value on %d of %d rays", kind ? "f32+NaN" : "u16",
+              slab, slab_rays);
+        free_scene(&vs);
+    }
+    free(f);
+    free(g);
+
+    /* the MRI, full value window and a narrow one, rays from every side */
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    rtrt_volume_desc d = {{256, 256, 109}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
+    rtrt_volume *v;
+    if (rtrt_volume_load_raw(ctx, RTRT_MRI_FILE, &d, &v) != RTRT_OK) {
+        CHECK(0, "cannot load the shared MRI: %s", rtrt_context_last_error(ctx));
+        rtrt_context_destroy(ctx);
+        return;
+    }
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    uint32_t id;
+    st.window_lo = 0;
+    st.window_hi = 255;
+    rtrt_scene_add_volume(s, v, (rtrt_vec3){0, 0, 0}, &st, &id);
+    rtrt_scene_commit(s);
+    vol_scene vs = {ctx, v, s};
+    unsigned seed = 31;
+    int differ = 0;
+    for (int i = 0; i < 4000; i++) {
+        vec3 o = v3_add(v3(128, 128, 54), v3_scale(rand_dir(&seed), 250.0f));
+        vec3 target = v3(256 * (float)test_rand(&seed), 256 * (float)test_rand(&seed), 109 * (float)test_rand(&seed));
+        rtrt_volume_style w = st;
+        if (i & 1) w.window_lo = 12.75f, w.window_hi = 200;
+        differ += mip_compare(&vs, &w, o, v3_sub(target, o), NULL);
+    }
+    CHECK(differ == 0, "MRI: culled MIP differs from the plain walk on %d of 4000 rays", differ);
+    rtrt_scene_destroy(s);
+    rtrt_volume_destroy(v);
+    rtrt_context_destroy(ctx);
+}
+
 TEST_MAIN({"sphere", test_sphere}, {"ramp", test_ramp}, {"macrocells", test_macrocells}, {"mri", test_mri},
-          {"mip", test_mip}, {"bricking_clip", test_bricking_and_clip}, {"render", test_render_volume},
+          {"mip", test_mip}, {"mip_culling", test_mip_culling}, {"bricking_clip", test_bricking_and_clip}, {"render", test_render_volume},
           {"in_scene", test_in_scene}, {"non_finite", test_non_finite})

@@ -45,7 +45,7 @@ foreach(c usage render bench scaling scenes reference compare volume options sce
 endforeach()
 rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient)
 # volumes render through the pool: ThreadSanitizer runs them too
-rtrt_test(test_volume CASES sphere ramp macrocells mri mip bricking_clip render in_scene non_finite LABELS data threads)
+rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_clip render in_scene non_finite LABELS data threads)
 rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed file_kinds LABELS data)
 rtrt_test(test_sim CASES uniform one_expensive ramp overheads refuses)
 # The JSON rtrt writes (valid for any path, values as asked) and reads back

@@ -91,6 +91,9 @@ typedef struct volume_instance {
 /* Scene hooks (volume_trace.c). */
 int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref);
 int volume_occluded(const volume_instance *vi, const rtrt_volume_style *st, const ray *r);
+/* MIP by the macrocell walk alone, without the first pass's bound (the
+ * reference that tests hold volume_intersect's MIP to, bit for bit). */
+int volume_mip_reference(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h);
 void volume_surface(const volume_instance *vi, const rtrt_volume_style *st, const hit *h, surface *sf);
 
 #endif

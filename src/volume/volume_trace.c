@@ -404,37 +404,50 @@ static int vtrace_run(vtrace *vt, const rtrt_volume_style *st, float t0, float t
     return walk(vt, top, vt->lo[top], vt->hi[top], t0, t1);
 }
 
-int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref)
+/* MIP along r: the value and where it is first reached. cull = 0 walks
+ * the hierarchy without MIP's first pass (volume_mip_reference). */
+static int mip_trace(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref, int cull)
 {
     vtrace vt;
     float t0, t1;
-    int mode = st->mode == RTRT_VOLUME_MIP ? TRACE_MIP : TRACE_FIRST_HIT;
-    if (!vtrace_begin(&vt, vi, st, r, mode, &t0, &t1)) return 0;
+    if (!vtrace_begin(&vt, vi, st, r, TRACE_MIP, &t0, &t1)) return 0;
     const rtrt_volume *v = vi->vol;
-    if (mode == TRACE_MIP) {
-        /* Only the windowed value is shown: anything at or below window_lo is
-         * black and anything at or above window_hi is white. Starting the
-         * bound at window_lo and stopping at window_hi changes no pixel, and
-         * lets branch-and-bound skip every block that would show black. */
-        vt.best = st->window_lo;
-        vt.best_t = t0;
-        vt.stop = v->vmax < st->window_hi ? v->vmax : st->window_hi;
-        vt.prune = -INFINITY;
-        if (st->no_macrocells)
-            vtrace_run(&vt, st, t0, t1);
-        else
-            mip_run(&vt, t0, t1);
-        float t = (float)vt.best_t;
-        if (!(t > r->tmin && t < r->tmax)) t = t0 > r->tmin ? t0 : r->tmin;
-        h->t = t;
-        h->u = (float)vt.best;
-        h->v = 0.0f;
-        h->prim = ref;
-        h->sub = -1;
-        h->n = v3_neg(r->d);
-        r->tmax = t;
-        return 1;
-    }
+    /* Only the windowed value is shown: anything at or below window_lo is
+     * black and anything at or above window_hi is white. Starting the
+     * bound at window_lo and stopping at window_hi changes no pixel, and
+     * lets branch-and-bound skip every block that would show black. */
+    vt.best = st->window_lo;
+    vt.best_t = t0;
+    vt.stop = v->vmax < st->window_hi ? v->vmax : st->window_hi;
+    vt.prune = -INFINITY;
+    if (st->no_macrocells || !cull)
+        vtrace_run(&vt, st, t0, t1);
+    else
+        mip_run(&vt, t0, t1);
+    float t = (float)vt.best_t;
+    if (!(t > r->tmin && t < r->tmax)) t = t0 > r->tmin ? t0 : r->tmin;
+    h->t = t;
+    h->u = (float)vt.best;
+    h->v = 0.0f;
+    h->prim = ref;
+    h->sub = -1;
+    h->n = v3_neg(r->d);
+    r->tmax = t;
+    return 1;
+}
+
+int volume_mip_reference(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h)
+{
+    return mip_trace(vi, st, r, h, 0, 0);
+}
+
+int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref)
+{
+    if (st->mode == RTRT_VOLUME_MIP) return mip_trace(vi, st, r, h, ref, 1);
+    vtrace vt;
+    float t0, t1;
+    if (!vtrace_begin(&vt, vi, st, r, TRACE_FIRST_HIT, &t0, &t1)) return 0;
+    const rtrt_volume *v = vi->vol;
     if (!vtrace_run(&vt, st, t0, t1)) return 0;
     if (!(vt.t > r->tmin && vt.t < r->tmax)) return 0;
     float c[8], g[3];
