@@ -230,25 +230,32 @@ static void test_macrocells(void)
     free(f);
 }
 
+/* The shared MRI in a scene of its own, styled st; vs.scene is NULL (and
+ * the failure checked) if it cannot be loaded. */
+static vol_scene mri_scene(const rtrt_volume_style *st)
+{
+    vol_scene vs = {0};
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &vs.ctx);
+    rtrt_volume_desc d = {{256, 256, 109}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
+    if (rtrt_volume_load_raw(vs.ctx, RTRT_MRI_FILE, &d, &vs.vol) != RTRT_OK) {
+        CHECK(0, "cannot load the shared MRI: %s", rtrt_context_last_error(vs.ctx));
+        rtrt_context_destroy(vs.ctx);
+        vs.ctx = NULL;
+        return vs;
+    }
+    rtrt_scene_create(vs.ctx, &vs.scene);
+    uint32_t id;
+    rtrt_scene_add_volume(vs.scene, vs.vol, (rtrt_vec3){0, 0, 0}, st, &id);
+    rtrt_scene_commit(vs.scene);
+    return vs;
+}
+
 static void test_mri(void)
 {
-    rtrt_context *ctx;
-    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
-    rtrt_volume_desc d = {{256, 256, 109}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
-    rtrt_volume *v;
-    if (rtrt_volume_load_raw(ctx, RTRT_MRI_FILE, &d, &v) != RTRT_OK) {
-        CHECK(0, "cannot load the shared MRI: %s", rtrt_context_last_error(ctx));
-        rtrt_context_destroy(ctx);
-        return;
-    }
     const float isos[3] = {20.5f, 50.5f, 90.5f};
     rtrt_volume_style st = iso_style(1, isos);
-    rtrt_scene *s;
-    rtrt_scene_create(ctx, &s);
-    uint32_t id;
-    rtrt_scene_add_volume(s, v, (rtrt_vec3){0, 0, 0}, &st, &id);
-    rtrt_scene_commit(s);
-    vol_scene vs = {ctx, v, s};
+    vol_scene vs = mri_scene(&st);
+    if (!vs.scene) return;
     unsigned seed = 8;
     for (int k = 0; k < 3; k++) {
         st.iso[0] = isos[k];
@@ -661,23 +668,10 @@ static void test_mip_culling(void)
     free(g);
 
     /* the MRI, full value window and a narrow one, rays from every side */
-    rtrt_context *ctx;
-    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
-    rtrt_volume_desc d = {{256, 256, 109}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
-    rtrt_volume *v;
-    if (rtrt_volume_load_raw(ctx, RTRT_MRI_FILE, &d, &v) != RTRT_OK) {
-        CHECK(0, "cannot load the shared MRI: %s", rtrt_context_last_error(ctx));
-        rtrt_context_destroy(ctx);
-        return;
-    }
-    rtrt_scene *s;
-    rtrt_scene_create(ctx, &s);
-    uint32_t id;
     st.window_lo = 0;
     st.window_hi = 255;
-    rtrt_scene_add_volume(s, v, (rtrt_vec3){0, 0, 0}, &st, &id);
-    rtrt_scene_commit(s);
-    vol_scene vs = {ctx, v, s};
+    vol_scene vs = mri_scene(&st);
+    if (!vs.scene) return;
     unsigned seed = 31;
     int differ = 0;
     for (int i = 0; i < 4000; i++) {
@@ -688,9 +682,7 @@ static void test_mip_culling(void)
         differ += mip_compare(&vs, &w, o, v3_sub(target, o), NULL);
     }
     CHECK(differ == 0, "MRI: culled MIP differs from the plain walk on %d of 4000 rays", differ);
-    rtrt_scene_destroy(s);
-    rtrt_volume_destroy(v);
-    rtrt_context_destroy(ctx);
+    free_scene(&vs);
 }
 
 TEST_MAIN({"sphere", test_sphere}, {"ramp", test_ramp}, {"macrocells", test_macrocells}, {"mri", test_mri},
