@@ -4,6 +4,8 @@
 #ifndef RTRT_CELL_H
 #define RTRT_CELL_H
 
+#include <math.h>
+
 /* Corners c[8] (bit 0 = +x, bit 1 = +y, bit 2 = +z); the ray enters at local
  * point a (cell coordinates in [0,1]^3) with direction b per unit of s.
  * coef receives f(s) = coef[0] s^3 + coef[1] s^2 + coef[2] s + coef[3]. */
@@ -20,7 +22,36 @@ double cell_max(const double coef[4], double s0, double s1, double *at);
  * p1 (cell coordinates, may reach outside the cell): it bounds the values
  * along the segment p0-p1, since a multilinear function peaks at a corner
  * of any box. Float: exact up to rounding. */
-float cell_box_max(const float c[8], const float p0[3], const float p1[3]);
+static inline float cell_box_max(const float c[8], const float p0[3], const float p1[3])
+{
+    float lo[3], hi[3];
+    for (int k = 0; k < 3; k++) {
+        lo[k] = p0[k] < p1[k] ? p0[k] : p1[k];
+        hi[k] = p0[k] < p1[k] ? p1[k] : p0[k];
+    }
+    /* x: the 4 edges (y, z) at lo and hi; then y; then z */
+    float x[2][4], y[4][2];
+    for (int j = 0; j < 4; j++) {
+        float d = c[2 * j + 1] - c[2 * j];
+        x[0][j] = c[2 * j] + d * lo[0];
+        x[1][j] = c[2 * j] + d * hi[0];
+    }
+    for (int p = 0; p < 2; p++)
+        for (int z = 0; z < 2; z++) {
+            float d = x[p][2 * z + 1] - x[p][2 * z];
+            y[2 * p + 0][z] = x[p][2 * z] + d * lo[1];
+            y[2 * p + 1][z] = x[p][2 * z] + d * hi[1];
+        }
+    float best = -INFINITY;
+    for (int q = 0; q < 4; q++) {
+        float d = y[q][1] - y[q][0];
+        float f0 = y[q][0] + d * lo[2], f1 = y[q][0] + d * hi[2];
+        f0 = f0 > f1 ? f0 : f1;
+        best = f0 > best ? f0 : best;
+    }
+    return best;
+}
+
 
 float cell_trilinear(const float c[8], float u, float v, float w);
 /* Gradient of the interpolant in cell coordinates at (u, v, w). */
