@@ -1,7 +1,7 @@
 /* make_ct.c — writes a deterministic CT-like phantom as a raw unsigned
  * 16-bit little-endian volume (x fastest): a head of nested ellipsoid shells
  * in air. Skin and fat, a thin skull (its inner and outer tables about 3
- * voxels each round a spongy layer), brain with ventricles, soft-tissue blobs
+ * voxels or more round a spongy layer), brain with ventricles, soft-tissue blobs
  * and small calcifications, a thin-walled tube (an airway) and a low noise
  * floor everywhere, air included. Values are CT numbers + 1024 (air about
  * 24, water 1024, soft tissue 1060..1100, bone up to about 2900).
@@ -10,7 +10,9 @@
  * e.g.   make_ct 1024 1024 512 /tmp/ct.raw   (1 GiB)
  * Every row is a function of its coordinates alone: any thread count
  * writes the same bytes. Threads write their own z-slabs with pwrite. */
+#ifndef _GNU_SOURCE
 #define _GNU_SOURCE
+#endif
 #include <fcntl.h>
 #include <math.h>
 #include <pthread.h>
@@ -82,12 +84,14 @@ static void *work(void *arg)
         j->failed = 1;
         return NULL;
     }
+    /* coordinates in [-1, 1] along each axis: the head fills the box (in
+     * voxels it is flatter along a shorter axis, as CT's thicker slices) */
     double h[3] = {0.5 * (nx - 1), 0.5 * (ny - 1), 0.5 * (nz - 1)};
     double hmin = fmin(h[0], fmin(h[1], h[2]));
     for (int z = j->id; z < nz; z += j->threads) {
-        double pz = (z - h[2]) / hmin;
+        double pz = (z - h[2]) / h[2];
         for (int y = 0; y < ny; y++) {
-            double py = (y - h[1]) / hmin;
+            double py = (y - h[1]) / h[1];
             double ey[NE], gy[NE];
             for (int e = 0; e < NE; e++) {
                 double dy = (py - head[e].c[1]) / head[e].r[1], dz = (pz - head[e].c[2]) / head[e].r[2];
@@ -95,9 +99,9 @@ static void *work(void *arg)
                 gy[e] = 2.0 / (hmin * fmin(head[e].r[0], fmin(head[e].r[1], head[e].r[2])));
             }
             /* the airway: a tube along z with a 2-voxel wall */
-            double ty = py + 0.55;
+            double ty = (py + 0.55) * h[1];
             for (int x = 0; x < nx; x++) {
-                double px = (x - h[0]) / hmin;
+                double px = (x - h[0]) / h[0];
                 double v = 24.0; /* air */
                 for (int e = 0; e < NE; e++) {
                     double dx = (px - head[e].c[0]) / head[e].r[0];
@@ -116,7 +120,7 @@ static void *work(void *arg)
                         }
                     }
                 }
-                double tr = sqrt((px - 0.02) * (px - 0.02) + ty * ty) * hmin; /* voxels from the airway's axis */
+                double tx = (px - 0.02) * h[0], tr = sqrt(tx * tx + ty * ty); /* voxels from the airway's axis */
                 if (tr < 14.0 && pz < 0.3) v = tr < 12.0 ? 24.0 : 1700.0;
                 /* noise: +-12, deterministic per voxel */
                 v += (double)(hash3((uint32_t)x, (uint32_t)y, (uint32_t)z) % 25) - 12.0;

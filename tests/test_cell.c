@@ -145,5 +145,49 @@ static void test_cubic_and_gradient(void)
     CHECK(worst_max == 0, "cell_max off the sampled maximum by %g", worst_max);
 }
 
+/* cell_box_max bounds the cubic along any segment in (or a little outside)
+ * the cell, is reached at a corner of the segment's box, and for a segment
+ * that spans the whole cell diagonally equals the corners' max (up to
+ * rounding). */
+static void test_box_max(void)
+{
+    unsigned seed = 77;
+    int below = 0, not_reached = 0, diag = 0, tighter = 0;
+    for (int it = 0; it < 20000; it++) {
+        float c[8];
+        for (int i = 0; i < 8; i++) c[i] = (float)(test_rand(&seed) * 2000 - 1000);
+        float p0[3], p1[3];
+        double a[3], b[3];
+        for (int k = 0; k < 3; k++) {
+            p0[k] = (float)(test_rand(&seed) * 1.002 - 0.001);
+            p1[k] = (float)(test_rand(&seed) * 1.002 - 0.001);
+            a[k] = p0[k];
+            b[k] = (double)p1[k] - p0[k];
+        }
+        float ub = cell_box_max(c, p0, p1);
+        double k[4], at, m = cell_max((cell_cubic(c, a, b, k), k), 0.0, 1.0, &at);
+        float cmax = c[0];
+        for (int i = 1; i < 8; i++) cmax = c[i] > cmax ? c[i] : cmax;
+        if (m > ub + 1e-3) below++;
+        tighter += ub < cmax - 1.0f;
+        /* the bound is the interpolant at one of the box's corners */
+        float best = -INFINITY;
+        for (int q = 0; q < 8; q++) {
+            float u = (q & 1) ? fmaxf(p0[0], p1[0]) : fminf(p0[0], p1[0]);
+            float v = (q & 2) ? fmaxf(p0[1], p1[1]) : fminf(p0[1], p1[1]);
+            float w = (q & 4) ? fmaxf(p0[2], p1[2]) : fminf(p0[2], p1[2]);
+            float f = cell_trilinear(c, u, v, w);
+            best = f > best ? f : best;
+        }
+        if (fabsf(best - ub) > 1e-3f) not_reached++;
+        float z[3] = {0, 0, 0}, o[3] = {1, 1, 1};
+        if (fabsf(cell_box_max(c, z, o) - cmax) > 1e-3f || fabsf(cell_box_max(c, o, z) - cmax) > 1e-3f) diag++;
+    }
+    CHECK(below == 0, "the cubic's max exceeds the box bound on %d of 20000 segments", below);
+    CHECK(not_reached == 0, "the box bound is not a box corner's value on %d segments", not_reached);
+    CHECK(diag == 0, "the whole cell's box bound differs from the corners' max on %d cells", diag);
+    CHECK(tighter > 10000, "the box bound beats the corners' max on only %d of 20000 segments", tighter);
+}
+
 TEST_MAIN({"random_roots", test_random_roots}, {"special_cases", test_special_cases},
-          {"cubic_and_gradient", test_cubic_and_gradient})
+          {"cubic_and_gradient", test_cubic_and_gradient}, {"box_max", test_box_max})

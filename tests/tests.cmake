@@ -43,10 +43,15 @@ foreach(c usage render bench scaling scenes reference compare volume options sce
   set_tests_properties(cli.${c} PROPERTIES TIMEOUT 300
     ENVIRONMENT "${RTRT_TEST_ENV};PNG_DIFF=$<TARGET_FILE:png_diff>")
 endforeach()
-rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient)
+rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient box_max)
 # volumes render through the pool: ThreadSanitizer runs them too
 rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_clip render in_scene non_finite LABELS data threads)
 rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed file_kinds LABELS data)
+# bench/make_ct.c (the 1 GiB phantom of bench/big_volume.sh), small
+add_executable(make_ct bench/make_ct.c)
+target_link_libraries(make_ct PRIVATE m Threads::Threads)
+add_test(NAME bench.make_ct COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_make_ct.sh $<TARGET_FILE:make_ct> $<TARGET_FILE:rtrt>)
+set_tests_properties(bench.make_ct PROPERTIES TIMEOUT 300)
 rtrt_test(test_sim CASES uniform one_expensive ramp overheads refuses)
 # The JSON rtrt writes (valid for any path, values as asked) and reads back
 # (plot and simulate refuse hostile or unmeasured files).

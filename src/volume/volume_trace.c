@@ -211,7 +211,9 @@ typedef struct mip_block {
 enum { MIP_BLOCKS = 1024 };
 typedef struct mip_list {
     int n, full;
+    int use_lower;  /* the volume has no NaN: lower bounds the ray's max */
     float lower;
+    double margin;  /* rounding slack below lower */
     mip_block b[MIP_BLOCKS];
 } mip_list;
 
@@ -245,7 +247,11 @@ static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3],
             const float *mm = block_minmax(vt, level, g.i);
             if (g.texit > g.tm && mm[0] > ml->lower) ml->lower = mm[0];
             if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) mip_sample(vt, 0.5f * (g.tm + g.texit), ml);
-            if (mm[1] > vt->best) {
+            /* a block below what the ray already reaches is culled by pass 2
+             * (its bound only rises): neither list nor enter it */
+            double below = -INFINITY;
+            if (ml->use_lower) below = (ml->lower < vt->stop ? ml->lower : vt->stop) - ml->margin;
+            if (mm[1] > vt->best && mm[1] >= below) {
                 if (level > 1) {
                     int clo[3], chi[3];
                     child_range(vt, level, g.i, clo, chi);
@@ -309,12 +315,12 @@ static void mip_run(vtrace *vt, float t0, float t1)
     mip_list ml;
     ml.n = ml.full = 0;
     ml.lower = -INFINITY;
+    ml.use_lower = !v->has_nan;
+    /* sample values and block minima lie in [vmin, vmax] */
+    ml.margin = 1e-3 * ((double)v->vmax - v->vmin) + 1e-5 * fmax(fabs(v->vmin), fabs(v->vmax));
     int top = LEVELS - 1;
     mip_collect(vt, top, vt->lo[top], vt->hi[top], t0, t1, &ml);
-    if (!v->has_nan && ml.lower > -INFINITY) {
-        double l = ml.lower < vt->stop ? ml.lower : vt->stop;
-        vt->prune = l - (1e-3 * ((double)v->vmax - v->vmin) + 1e-5 * fabs(l));
-    }
+    if (ml.use_lower && ml.lower > -INFINITY) vt->prune = (ml.lower < vt->stop ? ml.lower : vt->stop) - ml.margin;
     if (ml.full) {
         walk(vt, top, vt->lo[top], vt->hi[top], t0, t1);
         return;
