@@ -34,6 +34,7 @@ struct rtrt_volume {
     size_t data_bytes;
     size_t *offset[3];    /* element offset of coordinate i along each axis */
     float vmin, vmax;
+    int has_nan;          /* some voxel is NaN (f32 no-data): block minima bound no ray's values */
     macro_level macro[MACRO_LEVELS];
 };
 
@@ -73,6 +74,7 @@ __attribute__((always_inline)) static inline void volume_cell_corners(const rtrt
     case RTRT_VOXEL_U16: VOLUME_CORNERS_(uint16_t); break;
     case RTRT_VOXEL_I16: VOLUME_CORNERS_(int16_t); break;
     case RTRT_VOXEL_F32: VOLUME_CORNERS_(float); break;
+    default: __builtin_unreachable(); /* volume_alloc admits no other type */
     }
 }
 
@@ -89,6 +91,9 @@ typedef struct volume_instance {
 /* Scene hooks (volume_trace.c). */
 int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref);
 int volume_occluded(const volume_instance *vi, const rtrt_volume_style *st, const ray *r);
+/* MIP by the macrocell walk alone, without the first pass's bound (the
+ * reference that tests hold volume_intersect's MIP to, bit for bit). */
+int volume_mip_reference(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h);
 void volume_surface(const volume_instance *vi, const rtrt_volume_style *st, const hit *h, surface *sf);
 
 #endif
