@@ -27,13 +27,18 @@ bad() { echo "FAIL: $*"; fail=$((fail + 1)); }
 xvfb_start || exit 1
 
 start_view() { # start_view args...: runs rtrt view in $T, sets VPID and WID
-    (cd "$T" && exec "$RTRT" view "$@" >"$T/view.out" 2>"$T/view.err") &
+    rm -f "$T/window-id"
+    (cd "$T" && RTRT_VIEW_WINDOW_FILE="$T/window-id" exec "$RTRT" view "$@" >"$T/view.out" 2>"$T/view.err") &
     VPID=$!
     WID=""
     t0=$(date +%s)
-    # a wall-clock limit: on a loaded machine each xdotool search is slow
+    # the viewer names its window in $T/window-id (RTRT_VIEW_WINDOW_FILE);
+    # a search of the window tree is the fallback, and slow on a loaded machine
+    n=0
     while [ $(($(date +%s) - t0)) -lt 60 ] && [ -z "$WID" ]; do
-        WID=$(xdotool search --pid $VPID --name '^rtrt' 2>/dev/null | head -1)
+        [ -s "$T/window-id" ] && WID=$(cat "$T/window-id")
+        n=$((n + 1))
+        [ -z "$WID" ] && [ $((n % 20)) -eq 0 ] && WID=$(xdotool search --pid $VPID --name '^rtrt' 2>/dev/null | head -1)
         [ -z "$WID" ] && sleep 0.1
     done
     if [ -z "$WID" ]; then

@@ -6,6 +6,7 @@
  * while the workers render k+1. When the camera stops, jittered samples
  * accumulate until 256 are in; any change restarts. */
 #include <SDL2/SDL.h>
+#include <SDL2/SDL_syswm.h>
 #include <SDL2/SDL_ttf.h>
 #include <dirent.h>
 #include <unistd.h>
@@ -634,6 +635,25 @@ static int open_display(void)
     return EXIT_OK;
 }
 
+/* For scripted runs (the tests): with RTRT_VIEW_WINDOW_FILE set, the X11
+ * window id goes into that file once the window exists, so a driver needs
+ * no search of the window tree (slow and flaky on a loaded machine). */
+static void report_window(SDL_Window *win)
+{
+    const char *path = getenv("RTRT_VIEW_WINDOW_FILE");
+    if (!path || !*path) return;
+    SDL_SysWMinfo info;
+    SDL_VERSION(&info.version);
+    if (!SDL_GetWindowWMInfo(win, &info) || info.subsystem != SDL_SYSWM_X11) return;
+    char tmp[4096];
+    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    FILE *f = fopen(tmp, "w");
+    if (!f) return;
+    int ok = fprintf(f, "%lu\n", (unsigned long)info.info.x11.window) > 0;
+    ok &= fclose(f) == 0;
+    if (ok) rename(tmp, path); /* whole or not at all: the reader polls for the name */
+}
+
 /* The viewer's state from the set-up, the window and its two renderers
  * (full and half size). */
 static int open_window(viewer *vw, cli_options *o, cli_setup *s)
@@ -663,6 +683,7 @@ static int open_window(viewer *vw, cli_options *o, cli_setup *s)
     const char *fp = font_path();
     if (TTF_Init() == 0 && fp) vw->font = TTF_OpenFont(fp, 13);
     if (o->frameless) set_frameless(vw, 1);
+    report_window(vw->win);
     return EXIT_OK;
 }
 
