@@ -23,13 +23,14 @@ LIMIT=${RTRT_STOP_LIMIT_MS:-2000}
 # rendering (1 s), sends SIG, expects the status within 2 s and no output.
 interrupt() {
     sig=$1; want=$2; shift 2
-    rm -f "$T"/out* "$T/err"
-    "$RTRT" "$@" 2>"$T/err" >/dev/null &
+    rm -f "$T"/out* "$T/err" "$T/window-id"
+    RTRT_VIEW_WINDOW_FILE="$T/window-id" "$RTRT" "$@" 2>"$T/err" >/dev/null &
     pid=$!
     if [ -n "${WAIT_FOR_WINDOW:-}" ]; then
-        # a window: signal it once it is up (a loaded machine starts it slowly)
+        # a window: signal it once it is up (a loaded machine starts it
+        # slowly); the viewer names it in RTRT_VIEW_WINDOW_FILE
         n=0
-        while [ $n -lt 300 ] && ! xdotool search --pid $pid --name "^rtrt" >/dev/null 2>&1; do
+        while [ $n -lt 600 ] && [ ! -s "$T/window-id" ]; do
             sleep 0.1; n=$((n + 1))
         done
     fi
