@@ -32,7 +32,8 @@ static int gather_children(const bvh *b, uint32_t at, uint32_t kids[4])
         double area = -1.0;
         for (int i = 0; i < k; i++) {
             const bvh_node *c = &b->nodes[kids[i]];
-            if (c->count == 0 && node_area(c) > area) area = node_area(c), best = i;
+            double a = c->count == 0 ? node_area(c) : -1.0;
+            if (a > area) area = a, best = i;
         }
         if (best < 0) break;
         uint32_t open = kids[best];

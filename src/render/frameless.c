@@ -81,8 +81,9 @@ static uint32_t blend_pixel(uint32_t old, vec3 col, float blend)
     return n0 | n1 << 8 | n2 << 16 | 0xffu << 24;
 }
 
-/* The pixels of one chunk along the curve, with the worker's copy of the state. */
-static void fl_chunk(struct frameless *fl, const frame_state *fs, trace_ctx *tc, uint32_t chunk, uint32_t pass)
+/* The pixels of one chunk along the curve, with the worker's copy of the
+ * state; returns how many (the last chunk may be short). */
+static uint32_t fl_chunk(struct frameless *fl, const frame_state *fs, trace_ctx *tc, uint32_t chunk, uint32_t pass)
 {
     uint32_t first = chunk * CHUNK, last = first + CHUNK;
     if (last > fl->order_count) last = fl->order_count;
@@ -93,6 +94,7 @@ static void fl_chunk(struct frameless *fl, const frame_state *fs, trace_ctx *tc,
         uint32_t old = fl->blend > 0.0f ? atomic_load_explicit(&fl->pixels[idx], memory_order_relaxed) : 0;
         atomic_store_explicit(&fl->pixels[idx], blend_pixel(old, col, fl->blend), memory_order_relaxed);
     }
+    return last - first;
 }
 
 /* 1 when the worker should stop: told to, or a cancel was requested (then
@@ -123,10 +125,8 @@ static void fl_task(void *arg, int worker)
                 version = fl->version;
             }
             pthread_mutex_unlock(&fl->lock);
-            fl_chunk(fl, &fs, &tc, me->chunks[c], pass);
-            uint32_t first = me->chunks[c] * CHUNK, last = first + CHUNK;
-            if (last > fl->order_count) last = fl->order_count;
-            atomic_fetch_add_explicit(&me->pixels, last - first, memory_order_relaxed);
+            uint32_t done = fl_chunk(fl, &fs, &tc, me->chunks[c], pass);
+            atomic_fetch_add_explicit(&me->pixels, done, memory_order_relaxed);
             if (atomic_load_explicit(&me->seen_version, memory_order_relaxed) != version) {
                 atomic_store_explicit(&me->seen_ns, clock_now_ns(), memory_order_relaxed);
                 atomic_store_explicit(&me->seen_version, version, memory_order_release);
@@ -225,12 +225,13 @@ rtrt_status frameless_start(rtrt_context *ctx, const rtrt_scene *scene, const fr
 
 uint64_t frameless_update(frameless *fl, const rtrt_camera *camera)
 {
-    camera_basis cb;
-    if (camera_setup(camera, fl->width, fl->height, &cb)) return fl->version;
     pthread_mutex_lock(&fl->lock);
-    fl->state.cam = cb;
-    frame_state_snapshot_scene(&fl->state, fl->scene);
-    uint64_t v = ++fl->version;
+    /* a degenerate camera changes nothing: the old version stands */
+    uint64_t v = fl->version;
+    if (frame_state_set_camera(&fl->state, camera) == 0) {
+        frame_state_snapshot_scene(&fl->state, fl->scene);
+        v = ++fl->version;
+    }
     pthread_mutex_unlock(&fl->lock);
     return v;
 }

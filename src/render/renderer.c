@@ -229,9 +229,7 @@ static rtrt_status slot_prepare(rtrt_renderer *r, frame_slot *fs, const rtrt_fra
     if (st) return st;
     if (desc->aovs && fb_ensure_aovs(&r->fb)) return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory for AOVs");
     fs->target = tile_target_of(&r->fb, r->slot_rgba[fs - r->slot]);
-    fs->desc = *desc;
-    fs->desc.max_depth = fs->state.shade.max_depth;
-    fs->desc.spp = fs->state.spp;
+    fs->desc = *desc; /* its aovs and no_job_timing; the rest lives in fs->state */
     fs->threads = p->threads;
     if (jobq_build(&fs->queue, r->fb.tile_count, p->threads, desc->schedule))
         return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid schedule");

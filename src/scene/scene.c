@@ -375,7 +375,7 @@ static int pack_triangle_leaves(rtrt_scene *s)
         bvh4_node *nd = &s->tree4.nodes[n];
         for (int c = 0; c < 4; c++) {
             uint32_t count = nd->count[c], first = nd->child[c];
-            if (count == 0 || nd->child[c] == BVH4_EMPTY) continue;
+            if (count == 0) continue; /* an inner node or an empty slot */
             int only_triangles = 1;
             for (uint32_t k = 0; k < count; k++) only_triangles &= PRIM_TYPE(s->leaf_refs[first + k]) == PRIM_TRIANGLE;
             if (!only_triangles) continue;
