@@ -31,6 +31,9 @@ typedef void (*cli_style_edit)(rtrt_volume_style *style, const rtrt_volume *v, v
 int cli_setup_restyle(const cli_options *o, cli_setup *s, cli_style_edit edit, void *user);
 /* The first volume's style (0), or -1 when the scene has no volume. */
 int cli_setup_first_style(const cli_setup *s, rtrt_volume_style *style);
+/* The background the tool gives a volume loaded alone: black behind a MIP,
+ * else the plain dark grey of lone meshes and volumes. */
+rtrt_vec3 cli_volume_background(int mip);
 
 int cmd_render(int argc, char **argv);
 int cmd_bench(int argc, char **argv);

@@ -16,6 +16,8 @@
 static const rtrt_vec3 plain_background = {0.06f, 0.07f, 0.09f};
 static const rtrt_ambient plain_ambient = {{0.30f, 0.30f, 0.33f}, {0.10f, 0.09f, 0.08f}, {0, 1, 0}};
 
+rtrt_vec3 cli_volume_background(int mip) { return mip ? (rtrt_vec3){0, 0, 0} : plain_background; }
+
 /* A loader's warning, as the command's own line on stderr. */
 static void warn_line(void *user, const char *message)
 {
@@ -140,7 +142,7 @@ static int setup_volume(const cli_options *o, cli_setup *s, rtrt_file_kind kind,
         return fail(o, s, "cannot place the volume", EXIT_RUNTIME);
     }
     s->volume = v;
-    rtrt_scene_set_background(s->scene, o->mip ? (rtrt_vec3){0, 0, 0} : plain_background);
+    rtrt_scene_set_background(s->scene, cli_volume_background(o->mip));
     rtrt_scene_set_ambient(s->scene, &plain_ambient);
     if (rtrt_scene_commit(s->scene)) return fail(o, s, "cannot commit the scene", EXIT_RUNTIME);
     rtrt_vec3 lo, hi;

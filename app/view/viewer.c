@@ -212,7 +212,7 @@ static void apply_mode(viewer *vw)
     cli_setup_restyle(vw->opt, vw->setup, set_mode, &vw->mip);
     /* the tool chose a volume alone's background; a scene file keeps its own */
     if (vw->setup->volume)
-        rtrt_scene_set_background(vw->setup->scene, vw->mip ? (rtrt_vec3){0, 0, 0} : (rtrt_vec3){0.06f, 0.07f, 0.09f});
+        rtrt_scene_set_background(vw->setup->scene, cli_volume_background(vw->mip));
     touch(vw);
 }
 
