@@ -1,7 +1,11 @@
 /* bvh_build.c — binned SAH BVH construction. The top of the tree is split
- * serially until there are enough subtrees to keep every worker busy; the
- * subtrees are then built in parallel into their own node arrays and
- * spliced into one depth-first array. */
+ * one range at a time (each large range binned on every worker) until there
+ * are enough subtrees to keep every worker busy; the subtrees are then built
+ * in parallel into their own node arrays and spliced into one depth-first
+ * array. Each split bins all three axes in one SSE pass over 32-byte
+ * primitive records and hands its children their bounds out of the bins. */
+#include <emmintrin.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -12,11 +16,39 @@
 
 #define BINS 16
 
+/* A primitive as the builder moves it: its box and its index in 32 bytes,
+ * so binning and partitioning stream through one array instead of reaching
+ * through an index into the caller's boxes (a cache miss per primitive per
+ * pass on a large mesh). The permutation is the one an index array would
+ * take, so the tree is the same. */
+typedef struct primref {
+    float lo[3];
+    uint32_t id;
+    float hi[3];
+    uint32_t pad;
+} primref;
+
 typedef struct builder {
-    const aabb *bounds;
-    vec3 *centroids;
-    uint32_t *index;
+    primref *refs;
+    struct pool *pool;
+    int workers;
 } builder;
+
+/* Per-axis bins of one range: the union of the primitives' boxes and their
+ * count. The three axes are binned in one pass (one read of each
+ * primitive), the three lanes of a box at once. */
+typedef struct bin_set {
+    __m128 lo[3][BINS], hi[3][BINS];
+    uint32_t n[3][BINS];
+} bin_set;
+
+/* The centroid-to-bin map of one range: bin = (c - lo) * scale, clamped;
+ * scale 0 on an axis with no extent (nothing to split there). */
+typedef struct bin_map {
+    __m128 lo, scale;
+    float los[3], scales[3];
+    int usable[3];
+} bin_map;
 
 typedef struct node_vec {
     bvh_node *v;
@@ -38,57 +70,206 @@ static int node_vec_push(node_vec *nv, uint32_t *at)
     return 0;
 }
 
-static aabb range_bounds(const builder *bd, uint32_t begin, uint32_t end, aabb *cbounds)
+static vec3 v3_of(__m128 v)
 {
-    aabb b = aabb_empty(), c = aabb_empty();
-    for (uint32_t i = begin; i < end; i++) {
-        uint32_t p = bd->index[i];
-        b = aabb_union(b, bd->bounds[p]);
-        c = aabb_grow(c, bd->centroids[p]);
-    }
-    *cbounds = c;
+    float f[4];
+    _mm_storeu_ps(f, v);
+    return v3(f[0], f[1], f[2]);
+}
+
+static aabb aabb_of(__m128 lo, __m128 hi)
+{
+    aabb b = {v3_of(lo), v3_of(hi)};
     return b;
 }
 
-/* Chooses a split of [begin, end) and partitions index there. Returns the
- * middle, or 0 when a leaf is cheaper (or nothing can be separated). */
-static uint32_t split_range(builder *bd, uint32_t begin, uint32_t end, aabb nb, aabb cb, int *axis_out)
+/* aabb_area of the box (lo, hi), the same operations in the same order. */
+static float area_of(__m128 lo, __m128 hi)
+{
+    __m128 e = _mm_sub_ps(hi, lo);
+    float x = _mm_cvtss_f32(e), y = _mm_cvtss_f32(_mm_shuffle_ps(e, e, 1)), z = _mm_cvtss_f32(_mm_shuffle_ps(e, e, 2));
+    if (x < 0.0f || y < 0.0f || z < 0.0f) return 0.0f;
+    return 2.0f * (x * y + y * z + z * x);
+}
+
+static __m128 centroid_of(__m128 lo, __m128 hi) { return _mm_mul_ps(_mm_add_ps(lo, hi), _mm_set1_ps(0.5f)); }
+
+static aabb range_bounds(const builder *bd, uint32_t begin, uint32_t end, aabb *cbounds)
+{
+    __m128 lo = _mm_set1_ps(INFINITY), hi = _mm_set1_ps(-INFINITY), clo = lo, chi = hi;
+    for (uint32_t i = begin; i < end; i++) {
+        __m128 a = _mm_loadu_ps(bd->refs[i].lo), b = _mm_loadu_ps(bd->refs[i].hi), c = centroid_of(a, b);
+        lo = _mm_min_ps(lo, a);
+        hi = _mm_max_ps(hi, b);
+        clo = _mm_min_ps(clo, c);
+        chi = _mm_max_ps(chi, c);
+    }
+    *cbounds = aabb_of(clo, chi);
+    return aabb_of(lo, hi);
+}
+
+static bin_map bin_map_of(aabb cb)
+{
+    bin_map m;
+    for (int axis = 0; axis < 3; axis++) {
+        float lo = v3_get(cb.lo, axis), ext = v3_get(cb.hi, axis) - lo;
+        m.usable[axis] = ext > 0.0f;
+        m.los[axis] = lo;
+        m.scales[axis] = m.usable[axis] ? BINS / ext : 0.0f;
+    }
+    m.lo = _mm_setr_ps(m.los[0], m.los[1], m.los[2], 0.0f);
+    m.scale = _mm_setr_ps(m.scales[0], m.scales[1], m.scales[2], 0.0f);
+    return m;
+}
+
+/* The bin of each axis for a centroid. The clamp is done before the
+ * truncation (the same bins as truncating then clamping; a NaN goes to 0). */
+static __m128i bin_of(const bin_map *m, __m128 c)
+{
+    __m128 x = _mm_mul_ps(_mm_sub_ps(c, m->lo), m->scale);
+    x = _mm_min_ps(_mm_max_ps(x, _mm_setzero_ps()), _mm_set1_ps((float)(BINS - 1)));
+    return _mm_cvttps_epi32(x);
+}
+
+static void bin_set_clear(bin_set *bs)
+{
+    for (int a = 0; a < 3; a++)
+        for (int k = 0; k < BINS; k++) {
+            bs->lo[a][k] = _mm_set1_ps(INFINITY);
+            bs->hi[a][k] = _mm_set1_ps(-INFINITY);
+            bs->n[a][k] = 0;
+        }
+}
+
+static void bin_set_merge(bin_set *into, const bin_set *from)
+{
+    for (int a = 0; a < 3; a++)
+        for (int k = 0; k < BINS; k++) {
+            into->lo[a][k] = _mm_min_ps(into->lo[a][k], from->lo[a][k]);
+            into->hi[a][k] = _mm_max_ps(into->hi[a][k], from->hi[a][k]);
+            into->n[a][k] += from->n[a][k];
+        }
+}
+
+static inline void bin_add(bin_set *bs, const bin_map *m, const primref *r)
+{
+    __m128 lo = _mm_loadu_ps(r->lo), hi = _mm_loadu_ps(r->hi);
+    int32_t k[4];
+    _mm_storeu_si128((__m128i *)k, bin_of(m, centroid_of(lo, hi)));
+    for (int a = 0; a < 3; a++) {
+        int b = k[a];
+        bs->lo[a][b] = _mm_min_ps(bs->lo[a][b], lo);
+        bs->hi[a][b] = _mm_max_ps(bs->hi[a][b], hi);
+        bs->n[a][b]++;
+    }
+}
+
+/* Neighbouring primitives of a mesh mostly fall in the same bin, so one bin
+ * set would make each update wait for the last one's store; two sets, even
+ * and odd primitives, keep two chains in flight. */
+static void bin_range(const builder *bd, const bin_map *m, uint32_t begin, uint32_t end, bin_set *bs)
+{
+    bin_set_clear(bs);
+    uint32_t i = begin;
+    if (end - begin >= 256) { /* below that, clearing and merging a second set costs more than it saves */
+        bin_set odd;
+        bin_set_clear(&odd);
+        for (; i + 1 < end; i += 2) {
+            bin_add(bs, m, &bd->refs[i]);
+            bin_add(&odd, m, &bd->refs[i + 1]);
+        }
+        bin_set_merge(bs, &odd);
+    }
+    for (; i < end; i++) bin_add(bs, m, &bd->refs[i]);
+}
+
+/* ---- binning a large range on every worker (the serial top levels) ---- */
+
+#define PARALLEL_BIN_MIN (1u << 17) /* smaller ranges bin faster alone */
+#define PARALLEL_BIN_CHUNK (1u << 15)
+
+typedef struct bin_job {
+    const builder *bd;
+    const bin_map *map;
+    uint32_t begin, end;
+    bin_set *chunks;
+} bin_job;
+
+static void bin_chunk_task(void *arg, uint32_t i, int worker)
+{
+    (void)worker;
+    const bin_job *j = arg;
+    uint32_t b = j->begin + i * PARALLEL_BIN_CHUNK, e = b + PARALLEL_BIN_CHUNK;
+    bin_range(j->bd, j->map, b, e < j->end ? e : j->end, &j->chunks[i]);
+}
+
+/* 0, or -1 out of memory. Chunks merge in order; counts are exact and the
+ * boxes are minima and maxima, so the bins equal the serial ones. */
+static int bin_range_any(const builder *bd, const bin_map *m, uint32_t begin, uint32_t end, bin_set *bs)
 {
     uint32_t n = end - begin;
+    if (bd->workers < 2 || n < PARALLEL_BIN_MIN) {
+        bin_range(bd, m, begin, end, bs);
+        return 0;
+    }
+    uint32_t chunks = (n + PARALLEL_BIN_CHUNK - 1) / PARALLEL_BIN_CHUNK;
+    bin_set *c = mem_malloc((size_t)chunks * sizeof *c);
+    if (!c) return -1;
+    bin_job job = {bd, m, begin, end, c};
+    if (parallel_for(bd->pool, chunks, bin_chunk_task, &job)) {
+        mem_free(c);
+        return -1;
+    }
+    *bs = c[0];
+    for (uint32_t i = 1; i < chunks; i++) bin_set_merge(bs, &c[i]);
+    mem_free(c);
+    return 0;
+}
+
+/* A chosen split: the children's boxes and centroid bounds come out of the
+ * bins (the unions of the bins on each side), so no pass over the children
+ * is needed to find them. */
+typedef struct split {
+    uint32_t mid; /* 0: make a leaf */
+    int axis;
+    int have_bounds;
+    aabb lb, lcb, rb, rcb;
+} split;
+
+/* Chooses a split of [begin, end) and partitions refs there; split.mid 0
+ * when a leaf is cheaper (or nothing can be separated). -1 out of memory. */
+static int split_range(builder *bd, uint32_t begin, uint32_t end, aabb nb, aabb cb, split *out)
+{
+    uint32_t n = end - begin;
+    memset(out, 0, sizeof *out);
     if (n <= 1) return 0;
+    bin_map m = bin_map_of(cb);
+    bin_set bs;
+    if (bin_range_any(bd, &m, begin, end, &bs)) return -1;
     float best_cost = INFINITY;
     int best_axis = -1, best_bin = 0;
     for (int axis = 0; axis < 3; axis++) {
-        float lo = v3_get(cb.lo, axis), ext = v3_get(cb.hi, axis) - lo;
-        if (!(ext > 0.0f)) continue;
-        float scale = BINS / ext;
-        aabb bin_box[BINS];
-        uint32_t bin_n[BINS] = {0};
-        for (int k = 0; k < BINS; k++) bin_box[k] = aabb_empty();
-        for (uint32_t i = begin; i < end; i++) {
-            uint32_t p = bd->index[i];
-            int k = (int)((v3_get(bd->centroids[p], axis) - lo) * scale);
-            k = k < 0 ? 0 : k >= BINS ? BINS - 1 : k;
-            bin_n[k]++;
-            bin_box[k] = aabb_union(bin_box[k], bd->bounds[p]);
-        }
+        if (!m.usable[axis]) continue;
         float right_area[BINS];
         uint32_t right_n[BINS];
-        aabb acc = aabb_empty();
+        __m128 lo = _mm_set1_ps(INFINITY), hi = _mm_set1_ps(-INFINITY);
         uint32_t cnt = 0;
         for (int k = BINS - 1; k > 0; k--) {
-            acc = aabb_union(acc, bin_box[k]);
-            cnt += bin_n[k];
-            right_area[k] = aabb_area(acc);
+            lo = _mm_min_ps(lo, bs.lo[axis][k]);
+            hi = _mm_max_ps(hi, bs.hi[axis][k]);
+            cnt += bs.n[axis][k];
+            right_area[k] = area_of(lo, hi);
             right_n[k] = cnt;
         }
-        acc = aabb_empty();
+        lo = _mm_set1_ps(INFINITY);
+        hi = _mm_set1_ps(-INFINITY);
         cnt = 0;
         for (int k = 0; k < BINS - 1; k++) {
-            acc = aabb_union(acc, bin_box[k]);
-            cnt += bin_n[k];
+            lo = _mm_min_ps(lo, bs.lo[axis][k]);
+            hi = _mm_max_ps(hi, bs.hi[axis][k]);
+            cnt += bs.n[axis][k];
             if (cnt == 0 || right_n[k + 1] == 0) continue;
-            float cost = aabb_area(acc) * cnt + right_area[k + 1] * right_n[k + 1];
+            float cost = area_of(lo, hi) * cnt + right_area[k + 1] * right_n[k + 1];
             if (cost < best_cost) {
                 best_cost = cost;
                 best_axis = axis;
@@ -102,25 +283,74 @@ static uint32_t split_range(builder *bd, uint32_t begin, uint32_t end, aabb nb, 
     if (best_axis < 0 || (split_cost >= leaf_cost && n <= BVH_MAX_LEAF)) {
         if (n <= BVH_MAX_LEAF) return 0;
         /* all centroids coincide: split the list in half */
-        *axis_out = 0;
-        return begin + n / 2;
+        out->mid = begin + n / 2;
+        return 0;
     }
-    float lo = v3_get(cb.lo, best_axis), scale = BINS / (v3_get(cb.hi, best_axis) - lo);
+    /* The partition sees every primitive once and gathers the children's
+     * centroid bounds on the way (their boxes come from the bins). The
+     * primitive at i is held in registers (cur) until it is placed, so no
+     * load waits on the store of a record just swapped in; the order is
+     * the one swapping in memory gives. */
     uint32_t i = begin, j = end;
+    primref *r = bd->refs;
+    __m128 cl[2] = {_mm_set1_ps(INFINITY), _mm_set1_ps(INFINITY)};
+    __m128 ch[2] = {_mm_set1_ps(-INFINITY), _mm_set1_ps(-INFINITY)};
+    __m128 cur_lo = _mm_loadu_ps(r[i].lo), cur_hi = _mm_loadu_ps(r[i].hi);
+    const __m128 axis_mask = _mm_castsi128_ps(_mm_setr_epi32(best_axis == 0 ? -1 : 0, best_axis == 1 ? -1 : 0,
+                                                             best_axis == 2 ? -1 : 0, 0));
+    const __m128 bin_limit = _mm_set1_ps((float)best_bin + 1.0f);
     while (i < j) {
-        int k = (int)((v3_get(bd->centroids[bd->index[i]], best_axis) - lo) * scale);
-        k = k < 0 ? 0 : k >= BINS ? BINS - 1 : k;
-        if (k <= best_bin) {
-            i++;
+        __m128 c = centroid_of(cur_lo, cur_hi);
+        /* the bin on best_axis: (c - lo) * scale, clamped; left when below best_bin + 1 */
+        __m128 x = _mm_mul_ps(_mm_sub_ps(c, m.lo), m.scale);
+        x = _mm_min_ps(_mm_max_ps(x, _mm_setzero_ps()), _mm_set1_ps((float)(BINS - 1)));
+        x = _mm_and_ps(x, axis_mask);
+        int left = !(_mm_movemask_ps(_mm_cmpge_ps(_mm_cvtepi32_ps(_mm_cvttps_epi32(x)), bin_limit)) & 7);
+        cl[!left] = _mm_min_ps(cl[!left], c);
+        ch[!left] = _mm_max_ps(ch[!left], c);
+        if (left) {
+            _mm_storeu_ps(r[i].lo, cur_lo);
+            _mm_storeu_ps(r[i].hi, cur_hi);
+            if (++i < j) cur_lo = _mm_loadu_ps(r[i].lo), cur_hi = _mm_loadu_ps(r[i].hi);
         } else {
-            uint32_t t = bd->index[i];
-            bd->index[i] = bd->index[--j];
-            bd->index[j] = t;
+            --j;
+            __m128 lo = _mm_loadu_ps(r[j].lo), hi = _mm_loadu_ps(r[j].hi);
+            _mm_storeu_ps(r[j].lo, cur_lo);
+            _mm_storeu_ps(r[j].hi, cur_hi);
+            cur_lo = lo, cur_hi = hi;
         }
     }
-    if (i == begin || i == end) i = begin + n / 2;
-    *axis_out = best_axis;
-    return i;
+    out->axis = best_axis;
+    if (i == begin || i == end) {
+        out->mid = begin + n / 2;
+        return 0;
+    }
+    out->mid = i;
+    out->have_bounds = 1;
+    __m128 l[2] = {_mm_set1_ps(INFINITY), _mm_set1_ps(INFINITY)};
+    __m128 h[2] = {_mm_set1_ps(-INFINITY), _mm_set1_ps(-INFINITY)};
+    for (int k = 0; k < BINS; k++) {
+        int side = k > best_bin;
+        l[side] = _mm_min_ps(l[side], bs.lo[best_axis][k]);
+        h[side] = _mm_max_ps(h[side], bs.hi[best_axis][k]);
+    }
+    out->lb = aabb_of(l[0], h[0]);
+    out->rb = aabb_of(l[1], h[1]);
+    out->lcb = aabb_of(cl[0], ch[0]);
+    out->rcb = aabb_of(cl[1], ch[1]);
+    return 0;
+}
+
+/* The children's bounds: from the bins, or a pass when the split did not bin. */
+static void child_bounds(const builder *bd, const split *sp, uint32_t begin, uint32_t end, aabb *lb, aabb *lcb,
+                         aabb *rb, aabb *rcb)
+{
+    if (sp->have_bounds) {
+        *lb = sp->lb, *lcb = sp->lcb, *rb = sp->rb, *rcb = sp->rcb;
+        return;
+    }
+    *lb = range_bounds(bd, begin, sp->mid, lcb);
+    *rb = range_bounds(bd, sp->mid, end, rcb);
 }
 
 static void set_bounds(bvh_node *node, aabb b)
@@ -133,31 +363,32 @@ static void set_bounds(bvh_node *node, aabb b)
     node->hi[2] = b.hi.z;
 }
 
-/* Depth-first build of [begin, end) into nv; returns the node index or -1. */
-static int64_t build_rec(builder *bd, node_vec *nv, uint32_t begin, uint32_t end, int depth)
+/* Depth-first build of [begin, end), whose box is nb and centroid bounds
+ * cb, into nv; returns the node index or -1. */
+static int64_t build_rec(builder *bd, node_vec *nv, uint32_t begin, uint32_t end, aabb nb, aabb cb, int depth)
 {
     uint32_t at;
     if (node_vec_push(nv, &at)) return -1;
     if (depth + 1 > nv->depth) nv->depth = depth + 1;
-    aabb cb;
-    aabb nb = range_bounds(bd, begin, end, &cb);
     set_bounds(&nv->v[at], nb);
-    int axis = 0;
-    uint32_t mid = 0;
-    if (depth < BVH_MAX_DEPTH)
-        mid = split_range(bd, begin, end, nb, cb, &axis);
-    else if (end - begin > BVH_MAX_LEAF)
-        mid = begin + (end - begin) / 2; /* past the SAH depth: halve, keeping leaves small */
-    if (mid == 0) {
+    split sp = {0};
+    if (depth < BVH_MAX_DEPTH) {
+        if (split_range(bd, begin, end, nb, cb, &sp)) return -1;
+    } else if (end - begin > BVH_MAX_LEAF) {
+        sp.mid = begin + (end - begin) / 2; /* past the SAH depth: halve, keeping leaves small */
+    }
+    if (sp.mid == 0) {
         nv->v[at].offset = begin;
         nv->v[at].count = (uint16_t)(end - begin);
         return at;
     }
-    if (build_rec(bd, nv, begin, mid, depth + 1) < 0) return -1;
-    int64_t right = build_rec(bd, nv, mid, end, depth + 1);
+    aabb lb, lcb, rb, rcb;
+    child_bounds(bd, &sp, begin, end, &lb, &lcb, &rb, &rcb);
+    if (build_rec(bd, nv, begin, sp.mid, lb, lcb, depth + 1) < 0) return -1;
+    int64_t right = build_rec(bd, nv, sp.mid, end, rb, rcb, depth + 1);
     if (right < 0) return -1;
     nv->v[at].offset = (uint32_t)right;
-    nv->v[at].axis = (uint16_t)axis;
+    nv->v[at].axis = (uint16_t)sp.axis;
     return at;
 }
 
@@ -168,7 +399,7 @@ typedef struct top_node {
     int32_t left, right; /* children in the top tree, -1 for a frontier subtree */
     int32_t task;        /* subtree index when a frontier node */
     uint16_t axis;
-    aabb box;
+    aabb box, cbox;      /* the range's box and its centroids' bounds */
 } top_node;
 
 typedef struct top_build {
@@ -182,7 +413,7 @@ typedef struct top_build {
     int failed;
 } top_build;
 
-static int32_t top_rec(top_build *tb, uint32_t begin, uint32_t end, int depth)
+static int32_t top_rec(top_build *tb, uint32_t begin, uint32_t end, aabb box, aabb cbox, int depth)
 {
     if (tb->n == tb->cap) {
         uint32_t cap = tb->cap ? tb->cap * 2 : 64;
@@ -194,25 +425,23 @@ static int32_t top_rec(top_build *tb, uint32_t begin, uint32_t end, int depth)
         tb->cap = cap;
     }
     int32_t at = (int32_t)tb->n++;
-    top_node *nd = &tb->nodes[at];
-    *nd = (top_node){begin, end, -1, -1, -1, 0, aabb_empty()};
-    aabb cb;
-    nd->box = range_bounds(tb->bd, begin, end, &cb);
-    int axis = 0;
-    uint32_t mid = 0;
-    if (end - begin > tb->grain && depth < 24) mid = split_range(tb->bd, begin, end, nd->box, cb, &axis);
-    if (mid == 0) {
+    tb->nodes[at] = (top_node){begin, end, -1, -1, -1, 0, box, cbox};
+    split sp = {0};
+    if (end - begin > tb->grain && depth < 24 && split_range(tb->bd, begin, end, box, cbox, &sp)) return -1;
+    if (sp.mid == 0) {
         tb->nodes[at].task = (int32_t)tb->task_count;
         tb->tasks[tb->task_count++] = (uint32_t)at;
         return at;
     }
-    int32_t l = top_rec(tb, begin, mid, depth + 1);
+    aabb lb, lcb, rb, rcb;
+    child_bounds(tb->bd, &sp, begin, end, &lb, &lcb, &rb, &rcb);
+    int32_t l = top_rec(tb, begin, sp.mid, lb, lcb, depth + 1);
     if (l < 0) return -1;
-    int32_t r = top_rec(tb, mid, end, depth + 1);
+    int32_t r = top_rec(tb, sp.mid, end, rb, rcb, depth + 1);
     if (r < 0) return -1;
     tb->nodes[at].left = l;
     tb->nodes[at].right = r;
-    tb->nodes[at].axis = (uint16_t)axis;
+    tb->nodes[at].axis = (uint16_t)sp.axis;
     return at;
 }
 
@@ -221,7 +450,7 @@ static void top_task(void *arg, uint32_t i, int worker)
     (void)worker;
     top_build *tb = arg;
     const top_node *nd = &tb->nodes[tb->tasks[i]];
-    if (build_rec(tb->bd, &tb->sub[i], nd->begin, nd->end, 0) < 0) tb->failed = 1;
+    if (build_rec(tb->bd, &tb->sub[i], nd->begin, nd->end, nd->box, nd->cbox, 0) < 0) tb->failed = 1;
 }
 
 /* Copies the top tree and the subtrees into one depth-first array. */
@@ -254,38 +483,39 @@ static int64_t splice(top_build *tb, node_vec *out, int32_t t, int depth)
 int bvh_build(bvh *b, const aabb *bounds, uint32_t n, struct pool *p)
 {
     memset(b, 0, sizeof *b);
-    builder bd = {bounds, mem_malloc((size_t)n * sizeof(vec3) + 1), mem_malloc((size_t)n * sizeof(uint32_t) + 1)};
+    builder bd = {mem_malloc((size_t)n * sizeof(primref) + 1), p, p ? p->threads : 1};
     int rc = -1;
     node_vec out = {0};
     top_build tb = {0};
-    if (!bd.centroids || !bd.index) goto done;
-    for (uint32_t i = 0; i < n; i++) {
-        bd.centroids[i] = aabb_center(bounds[i]);
-        bd.index[i] = i;
-    }
+    uint32_t *prims = mem_malloc((size_t)n * sizeof *prims + 1);
+    if (!bd.refs || !prims) goto done;
+    for (uint32_t i = 0; i < n; i++)
+        bd.refs[i] = (primref){{bounds[i].lo.x, bounds[i].lo.y, bounds[i].lo.z}, i,
+                               {bounds[i].hi.x, bounds[i].hi.y, bounds[i].hi.z}, 0};
     if (n == 0) {
         uint32_t at;
         if (node_vec_push(&out, &at)) goto done;
         set_bounds(&out.v[at], aabb_empty());
         out.depth = 1;
     } else {
-        int workers = p ? p->threads : 1;
         tb.bd = &bd;
         /* about 4 subtrees per worker, none smaller than 4096 primitives */
-        tb.grain = workers > 1 ? n / (uint32_t)(4 * workers) : n;
+        tb.grain = bd.workers > 1 ? n / (uint32_t)(4 * bd.workers) : n;
         if (tb.grain < 4096) tb.grain = 4096;
-        if (top_rec(&tb, 0, n, 0) < 0) goto done;
+        aabb cb, nb = range_bounds(&bd, 0, n, &cb);
+        if (top_rec(&tb, 0, n, nb, cb, 0) < 0) goto done;
         tb.sub = mem_calloc(tb.task_count, sizeof *tb.sub);
         if (!tb.sub) goto done;
         if (parallel_for(p, tb.task_count, top_task, &tb) || tb.failed) goto done;
         if (splice(&tb, &out, 0, 0) < 0) goto done;
     }
+    for (uint32_t i = 0; i < n; i++) prims[i] = bd.refs[i].id;
     b->nodes = out.v;
     b->node_count = out.n;
     b->depth = out.depth;
-    b->prims = bd.index;
+    b->prims = prims;
     b->prim_count = n;
-    bd.index = NULL;
+    prims = NULL;
     out.v = NULL;
     rc = 0;
 done:
@@ -295,8 +525,8 @@ done:
     mem_free(tb.nodes);
     mem_free(tb.tasks);
     mem_free(out.v);
-    mem_free(bd.centroids);
-    mem_free(bd.index);
+    mem_free(bd.refs);
+    mem_free(prims);
     return rc;
 }
 

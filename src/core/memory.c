@@ -3,6 +3,7 @@
 
 #include <stdatomic.h>
 #include <stdint.h>
+#include <malloc.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
@@ -28,11 +29,51 @@ void mem_debug_fail_from(long n)
 
 long mem_debug_count(void) { return atomic_load(&made); }
 
-void *mem_malloc(size_t size) { return injected_failure() ? NULL : malloc(size); }
+/* Big buffers (a million-triangle mesh's arrays, its BVH) are asked to be
+ * backed by 2 MiB pages. Linux here gives transparent huge pages only to
+ * memory that asks for them (madvise mode), and with 4 KiB pages loading
+ * and building a 1M-triangle mesh spent a fifth of its time in the kernel's
+ * page-fault path: one fault per 4 KiB first touched. The advice covers the
+ * whole 2 MiB pages inside the block; the pages around them stay as they
+ * are. Only blocks glibc serves from fresh mappings are this large, so no
+ * other allocation shares the advised pages. */
+#define HUGE_PAGE ((uintptr_t)2 << 20)
+#define HUGE_ADVISE_MIN (4 * ((size_t)1 << 20))
 
-void *mem_calloc(size_t count, size_t size) { return injected_failure() ? NULL : calloc(count, size); }
+static void *advise_huge(void *p, size_t size)
+{
+#ifdef MADV_HUGEPAGE
+    if (p && size >= HUGE_ADVISE_MIN) {
+        uintptr_t a = ((uintptr_t)p + HUGE_PAGE - 1) & ~(HUGE_PAGE - 1);
+        uintptr_t e = ((uintptr_t)p + size) & ~(HUGE_PAGE - 1);
+        if (e > a) (void)madvise((void *)a, e - a, MADV_HUGEPAGE); /* advice: refused is fine */
+    }
+#endif
+    return p;
+}
 
-void *mem_realloc(void *p, size_t size) { return injected_failure() ? NULL : realloc(p, size); }
+void *mem_malloc(size_t size) { return injected_failure() ? NULL : advise_huge(malloc(size), size); }
+
+void *mem_calloc(size_t count, size_t size)
+{
+    return injected_failure() ? NULL : advise_huge(calloc(count, size), mem_mul(count, size));
+}
+
+/* realloc copies a growing block into its new place before it returns,
+ * so advice given afterwards would come too late for the copied part: a
+ * block growing past the threshold moves into a fresh advised block here. */
+void *mem_realloc(void *p, size_t size)
+{
+    if (injected_failure()) return NULL;
+    if (!p || size < HUGE_ADVISE_MIN) return realloc(p, size);
+    size_t old = malloc_usable_size(p);
+    if (old >= size) return realloc(p, size);
+    void *q = advise_huge(malloc(size), size);
+    if (!q) return NULL;
+    memcpy(q, p, old);
+    free(p);
+    return q;
+}
 
 char *mem_strdup(const char *s)
 {
@@ -58,7 +99,7 @@ void *mem_alloc_aligned(size_t count, size_t size, size_t align)
     size_t rounded = (bytes + align - 1) & ~(align - 1);
     if (rounded < bytes) return NULL;
     if (injected_failure()) return NULL;
-    void *p = aligned_alloc(align, rounded);
+    void *p = advise_huge(aligned_alloc(align, rounded), rounded);
     if (p) memset(p, 0, rounded);
     return p;
 }
