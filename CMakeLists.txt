@@ -66,8 +66,9 @@ endif()
 add_executable(rtrt app/main.c app/options.c app/setup.c app/cmd_render.c app/cmd_bench.c
   app/cmd_bench_barrier.c app/cmd_info.c app/cmd_simulate.c app/cmd_plot.c app/json_file.c app/cmd_view.c app/interrupt.c)
 target_include_directories(rtrt PRIVATE ${CJSON_INCLUDE})
-target_link_libraries(rtrt PRIVATE rtrt_core ${CJSON_LIB} ${CMAKE_DL_LIBS})
-target_sources(rtrt PRIVATE app/json_out.c)
+# the tool links librtrt.so (cmake/library.cmake), as any program would
+target_link_libraries(rtrt PRIVATE rtrt_shared ${CJSON_LIB} ${CMAKE_DL_LIBS} ${MATH_LIB})
+target_sources(rtrt PRIVATE app/json_out.c app/cmd_doc.c)
 
 # The viewer: a module that rtrt loads on `rtrt view`, the only code that
 # links SDL. It carries its own copy of the option and set-up code.
@@ -80,7 +81,7 @@ endif()
 if(SDL2_FOUND)
   add_library(rtrt_view MODULE app/view/viewer.c app/options.c app/setup.c app/interrupt.c)
   set_target_properties(rtrt_view PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden)
-  target_link_libraries(rtrt_view PRIVATE rtrt_core PkgConfig::SDL2)
+  target_link_libraries(rtrt_view PRIVATE rtrt_shared PkgConfig::SDL2 ${MATH_LIB})
   target_link_options(rtrt_view PRIVATE -Wl,-Bsymbolic)
   # its --json output is built with cJSON, as the tool's is
   target_sources(rtrt_view PRIVATE app/json_out.c)
@@ -106,6 +107,9 @@ if(Python3_FOUND)
 else()
   message(WARNING "python3 not found: scenes/large-mesh.json needs scenes/meshes/knot-1m.ply (python3 scripts/trefoil_mesh.py scenes/meshes/knot-1m.ply 4096 128)")
 endif()
+
+# librtrt.so, the install rules, the man page, pkg-config and CMake package files
+include(cmake/library.cmake)
 
 enable_testing()
 include(tests/tests.cmake)

@@ -42,5 +42,8 @@ int cmd_info(int argc, char **argv);
 int cmd_simulate(int argc, char **argv);
 int cmd_plot(int argc, char **argv);
 int cmd_view(int argc, char **argv);
+/* The man page and the bash completion script, from the option table. */
+int cmd_man(FILE *f);
+int cmd_completion(FILE *f);
 
 #endif

@@ -152,7 +152,7 @@ static int write_tile_costs(const cli_options *o, cli_setup *s, rtrt_renderer *r
         free(cost);
         return -1;
     }
-    bad = fputc('{', of.f) == EOF || json_out_members(of.f, h, JSON_OUT_TIGHT) ||
+    bad = fputc('{', of.f) == EOF || json_out_members(of.f, h, JSON_OUT_TIGHT | JSON_OUT_DOCUMENT) ||
           fputs(",\n\"costs_ns\": [", of.f) < 0;
     for (size_t i = 0; i < n && !bad; i++) bad = (i && fputc(',', of.f) == EOF) || put_item(of.f, json_u64(cost[i]));
     bad = bad || fputs("]}\n", of.f) < 0;
@@ -220,7 +220,7 @@ static int write_trace(const cli_options *o, cli_setup *s, const frame_record *f
         cJSON_Delete(tail);
         return -1;
     }
-    bad = fputc('{', of.f) == EOF || json_out_members(of.f, h, JSON_OUT_TIGHT) || fputs(",\n\"frames\": [\n", of.f) < 0;
+    bad = fputc('{', of.f) == EOF || json_out_members(of.f, h, JSON_OUT_TIGHT | JSON_OUT_DOCUMENT) || fputs(",\n\"frames\": [\n", of.f) < 0;
     for (int i = 0; i < frames && !bad; i++)
         bad = write_trace_frame(of.f, &fr[i], i, threads) || fputs(i + 1 < frames ? ",\n" : "\n", of.f) < 0;
     bad = bad || fputs("],\n", of.f) < 0 || json_out_members(of.f, tail, JSON_OUT_TIGHT) || fputs("}\n", of.f) < 0;

@@ -254,19 +254,17 @@ static void print_table(FILE *f, const sim_run *r, const cli_options *o, const c
 /* -o FILE: the document written whole or not at all; -o -: on stdout. */
 static int write_output(const cli_options *o, const cJSON *out)
 {
-    char *txt = cJSON_Print(out);
+    /* the layout (and "version") of every rtrt document: json_out.h */
     if (cli_is_stdio(o->output)) {
-        int ok = txt && fputs(txt, stdout) >= 0 && fputc('\n', stdout) != EOF && fflush(stdout) == 0;
-        free(txt);
+        int ok = json_out_print(stdout, out, 0) == 0 && fflush(stdout) == 0;
         if (!ok) cli_error(o, "cannot write the curves to standard output");
         return ok ? 0 : EXIT_RUNTIME;
     }
     char tmp[4096];
     snprintf(tmp, sizeof tmp, "%s.tmp-%d", o->output, (int)getpid());
     FILE *f = fopen(tmp, "w");
-    int ok = f && txt && fputs(txt, f) >= 0;
+    int ok = f && json_out_print(f, out, 0) == 0;
     if (f && fclose(f)) ok = 0;
-    free(txt);
     if (!ok || rename(tmp, o->output)) {
         remove(tmp);
         cli_error(o, "%s: cannot write", o->output);

@@ -4,6 +4,8 @@
  * (which the scripts' `"key": value` greps miss) or tabs and newlines. */
 #include "json_out.h"
 
+#include "rtrt.h"
+
 #include <inttypes.h>
 #include <math.h>
 #include <stdlib.h>
@@ -108,9 +110,20 @@ static int put_string(FILE *f, const char *s)
     return rc;
 }
 
+/* Every document rtrt prints or writes opens with the version that wrote
+ * it, so a reader (a script, rtrt plot) can tell which rtrt made a file. */
+static int put_version(FILE *f)
+{
+    return put_string(f, "version") || fputs(": ", f) < 0 || put_string(f, rtrt_version()) ? -1 : 0;
+}
+
 int json_out_members(FILE *f, const cJSON *obj, unsigned flags)
 {
     int rc = 0;
+    if (flags & JSON_OUT_DOCUMENT) {
+        flags &= ~(unsigned)JSON_OUT_DOCUMENT; /* the top level only */
+        if (put_version(f) || (obj->child && fputs(", ", f) < 0)) return -1;
+    }
     for (const cJSON *m = obj->child; m && !rc; m = m->next) {
         if (m != obj->child && fputs(", ", f) < 0) return -1;
         rc = put_string(f, m->string ? m->string : "");
@@ -121,12 +134,14 @@ int json_out_members(FILE *f, const cJSON *obj, unsigned flags)
 
 int json_out_value(FILE *f, const cJSON *j, unsigned flags)
 {
+    if (!cJSON_IsObject(j)) flags &= ~(unsigned)JSON_OUT_DOCUMENT;
     if (cJSON_IsObject(j)) {
         if (fputc('{', f) == EOF || json_out_members(f, j, flags)) return -1;
         return fputc('}', f) == EOF ? -1 : 0;
     }
     if (cJSON_IsArray(j)) {
         if (fputc('[', f) == EOF) return -1;
+        flags &= ~(unsigned)JSON_OUT_DOCUMENT;
         for (const cJSON *e = j->child; e; e = e->next) {
             if (e != j->child && fputs(flags & JSON_OUT_TIGHT ? "," : ", ", f) < 0) return -1;
             if (json_out_value(f, e, flags)) return -1;
@@ -143,6 +158,6 @@ int json_out_value(FILE *f, const cJSON *j, unsigned flags)
 
 int json_out_print(FILE *f, const cJSON *j, unsigned flags)
 {
-    if (!j || json_out_value(f, j, flags) || fputc('\n', f) == EOF) return -1;
+    if (!j || json_out_value(f, j, flags | JSON_OUT_DOCUMENT) || fputc('\n', f) == EOF) return -1;
     return 0;
 }

@@ -17,7 +17,11 @@
 enum {
     /* arrays as [1,2,3]: the written files (trace, tile costs), where the
      * arrays are long; stdout keeps [1, 2, 3] */
-    JSON_OUT_TIGHT = 1
+    JSON_OUT_TIGHT = 1,
+    /* the top-level object of a document: its first member is "version":
+     * rtrt_version(). json_out_print sets it; a document written in pieces
+     * passes it to the json_out_members call that opens it. */
+    JSON_OUT_DOCUMENT = 2
 };
 
 /* Leaves. Each returns NULL when out of memory (json_put then fails). */
@@ -31,7 +35,8 @@ cJSON *json_sig(double x, int digits);       /* the value printf's %.Ng shows */
 int json_put(cJSON *obj, const char *key, cJSON *item);
 int json_push(cJSON *array, cJSON *item);
 
-/* The whole document, then a newline; 0, or -1 on a write error or no memory. */
+/* The whole document (an object gets "version" first), then a newline; 0,
+ * or -1 on a write error or no memory. */
 int json_out_print(FILE *f, const cJSON *j, unsigned flags);
 /* An object's members without the braces, `"a": 1, "b": 2`: a document
  * written in pieces (a trace, frame by frame) keeps one piece in memory. */

@@ -16,6 +16,7 @@ static void usage(FILE *f)
                "  info FILE               describe a scene, mesh or volume file\n"
                "  simulate COSTS.json     predicted scaling to many processors from measured tile costs\n"
                "  plot FILE -o OUT.png    Gantt chart of a trace, or speedup curves of a simulation\n"
+               "  version                 the version of rtrt and of librtrt (also --version)\n"
                "  help                    this text; 'rtrt COMMAND --help' for each command\n");
 }
 
@@ -32,6 +33,14 @@ static int dispatch(int argc, char **argv)
     if (strcmp(cmd, "simulate") == 0) return cmd_simulate(argc, argv);
     if (strcmp(cmd, "plot") == 0) return cmd_plot(argc, argv);
     if (strcmp(cmd, "view") == 0) return cmd_view(argc, argv);
+    if (strcmp(cmd, "version") == 0 || strcmp(cmd, "--version") == 0 || strcmp(cmd, "-V") == 0) {
+        /* the header the tool was built with and the library it runs on */
+        printf("rtrt %s (librtrt %s)\n", RTRT_VERSION_STRING, rtrt_version());
+        return EXIT_OK;
+    }
+    /* texts generated from the option table at build time (app/cmd_doc.c) */
+    if (strcmp(cmd, "--man") == 0) return cmd_man(stdout);
+    if (strcmp(cmd, "--bash-completion") == 0) return cmd_completion(stdout);
     if (strcmp(cmd, "help") == 0 || strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0) {
         usage(stdout);
         return EXIT_OK;

@@ -194,6 +194,26 @@ void cli_print_help(int command, FILE *f)
     fprintf(f, "Exit status: 0 success, 1 failure (bad file, I/O), 2 bad command line.\n");
 }
 
+/* ---- the table for the other texts made from it (app/cmd_doc.c: the man
+ * page and the bash completion) ---- */
+
+int cli_option_at(size_t i, cli_option_info *out)
+{
+    if (i >= OPTION_COUNT) return -1;
+    const opt *p = &options[i];
+    *out = (cli_option_info){p->name, p->cmds, p->value, p->def, p->help, {0}};
+    if (p->id == O_FOV) out->def = fov_default(out->def_buf, sizeof out->def_buf);
+    return 0;
+}
+
+int cli_command_at(size_t i, int *command, const char **usage)
+{
+    if (i >= sizeof command_usage / sizeof command_usage[0]) return -1;
+    *command = command_usage[i].command;
+    *usage = command_usage[i].usage;
+    return 0;
+}
+
 void cli_error(const cli_options *o, const char *fmt, ...)
 {
     va_list ap;

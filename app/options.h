@@ -113,6 +113,19 @@ typedef struct cli_options {
  * when --help was printed (exit 0), else 0. */
 int cli_parse(int argc, char **argv, int first, int command, const char *name, cli_options *o);
 void cli_print_help(int command, FILE *f);
+/* Row i of the option table (0), or -1 past its end: what --help prints,
+ * for the man page and the completion script (app/cmd_doc.c). */
+typedef struct cli_option_info {
+    const char *name;
+    int cmds;          /* CMD_* bits */
+    const char *value; /* metavar; NULL: a switch */
+    const char *def;   /* default text; NULL: none */
+    const char *help;
+    char def_buf[128]; /* where a computed default lives */
+} cli_option_info;
+int cli_option_at(size_t i, cli_option_info *out);
+/* Command i (a CMD_* bit) and its usage text ("rtrt render [SCENE|...] [options]\n  what it does"); -1 past the end. */
+int cli_command_at(size_t i, int *command, const char **usage);
 /* Prints "rtrt CMD: message" to stderr. */
 void cli_error(const cli_options *o, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* The viewer's key and mouse bindings, one line each, NULL-terminated. */

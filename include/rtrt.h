@@ -19,6 +19,42 @@
 extern "C" {
 #endif
 
+/* ---- version ----
+ * The header's version; rtrt_version() is the library's (they differ when a
+ * program runs on a librtrt.so other than the one it was built with).
+ * librtrt.so.MAJOR is the SONAME: it changes when the ABI breaks. */
+#define RTRT_VERSION_MAJOR 0
+#define RTRT_VERSION_MINOR 6
+#define RTRT_VERSION_PATCH 0
+#define RTRT_VERSION_STRING "0.6.0"
+/* One number that orders releases: 0.6.0 is 600 (MAJOR*10000 + MINOR*100 + PATCH). */
+#define RTRT_VERSION_NUMBER (RTRT_VERSION_MAJOR * 10000 + RTRT_VERSION_MINOR * 100 + RTRT_VERSION_PATCH)
+/* "0.6.0": the library's version. */
+const char *rtrt_version(void);
+/* RTRT_VERSION_NUMBER of the library. */
+int rtrt_version_number(void);
+
+/* ---- how the API grows without breaking callers ----
+ * Descriptors (rtrt_context_desc, rtrt_frame_desc, rtrt_volume_desc,
+ * rtrt_texture_desc, rtrt_mesh_load_desc, rtrt_scene_load_desc) gain fields
+ * at their end only, and a new field's zero means what the library did
+ * before the field existed (zero means default, as for every field). A
+ * caller tells the library once which header it was compiled with:
+ * rtrt_context_create is a macro that passes RTRT_VERSION_NUMBER to
+ * rtrt_context_create_versioned. From then on the library reads, from each
+ * descriptor handed to a call on that context, only the fields that
+ * header version declared and takes the rest as zero. So a program built
+ * against 0.6 keeps working, unchanged and without recompiling, on a later
+ * librtrt.so.0 whose descriptors are longer; a program built against a
+ * newer header than the library is refused at rtrt_context_create
+ * (RTRT_ERR_UNSUPPORTED) instead of having its fields misread. Existing
+ * initialisers (positional ones included) stay valid: no field moves.
+ * Value structs (rtrt_vec3, rtrt_camera, rtrt_material, rtrt_light, the
+ * shapes, rtrt_volume_style) are not descriptors: changing one is an ABI
+ * break and bumps the SONAME. Bindings that cannot use the macro (Python's
+ * ctypes) call rtrt_context_create_versioned with the version they were
+ * written for. */
+
 /* ---- status codes: one list, used for the enum and for the strings ---- */
 #define RTRT_STATUS_LIST(X)                                   \
     X(RTRT_OK, "ok")                                          \
@@ -83,7 +119,17 @@ typedef struct rtrt_context_desc {
     int barrier_spin; /* spin iterations before yielding; 0 = automatic */
 } rtrt_context_desc;
 
+/* header_version: the RTRT_VERSION_NUMBER the caller was compiled with
+ * (see "how the API grows" above); RTRT_ERR_UNSUPPORTED when it is newer
+ * than the library's or older than 0.6.0 (600), the first versioned header. */
+rtrt_status rtrt_context_create_versioned(int header_version, const rtrt_context_desc *desc, rtrt_context **out);
+/* The same with this header's version (a function of that name also exists,
+ * for callers that cannot expand macros; it assumes the library's own version). */
 rtrt_status rtrt_context_create(const rtrt_context_desc *desc, rtrt_context **out);
+/* (variadic: a compound-literal descriptor's commas stay one argument) */
+#define rtrt_context_create(...) rtrt_context_create_versioned(RTRT_VERSION_NUMBER, __VA_ARGS__)
+/* The header version the context's caller declared. */
+int rtrt_context_header_version(const rtrt_context *ctx);
 void rtrt_context_destroy(rtrt_context *ctx);
 /* Message of the last failed call on this context ("" if none). */
 const char *rtrt_context_last_error(const rtrt_context *ctx);

@@ -598,7 +598,7 @@ rtrt_status rtrt_scene_load_mesh(rtrt_scene *s, const char *path, const rtrt_mes
     L.s = s;
     L.ctx = rtrt_scene_context(s);
     L.path = path;
-    if (desc) L.d = *desc;
+    CTX_DESC(L.ctx, CTX_DESC_MESH_LOAD, desc, L.d); /* the fields the caller's header has */
     if (!path) return ctx_fail(L.ctx, RTRT_ERR_INVALID_ARGUMENT, "no mesh file named");
     rtrt_scene_counts counts;
     rtrt_scene_count(s, &counts);

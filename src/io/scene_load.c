@@ -745,7 +745,7 @@ rtrt_status rtrt_scene_load_with(rtrt_context *ctx, const char *path, const rtrt
     rtrt_scene_settings dummy;
     loader L;
     memset(&L, 0, sizeof L);
-    if (desc) L.opt = *desc;
+    CTX_DESC(ctx, CTX_DESC_SCENE_LOAD, desc, L.opt); /* the fields the caller's header has */
     L.ctx = ctx;
     L.path = path;
     L.set = settings ? settings : &dummy;

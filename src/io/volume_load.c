@@ -101,9 +101,11 @@ rtrt_status vload_mapped(rtrt_context *ctx, const char *path, const rtrt_volume_
     return st;
 }
 
-rtrt_status rtrt_volume_load_raw(rtrt_context *ctx, const char *path, const rtrt_volume_desc *desc, rtrt_volume **out)
+rtrt_status rtrt_volume_load_raw(rtrt_context *ctx, const char *path, const rtrt_volume_desc *caller, rtrt_volume **out)
 {
     *out = NULL;
+    rtrt_volume_desc d; /* the fields the caller's header has (rtrt.h: how the API grows) */
+    const rtrt_volume_desc *desc = CTX_DESC(ctx, CTX_DESC_VOLUME, caller, d);
     for (int a = 0; a < 3; a++)
         if (desc->dims[a] < RTRT_MIN_VOLUME_SIDE || desc->dims[a] > RTRT_MAX_VOLUME_SIDE)
             return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "%s: dimensions %dx%dx%d: each must be %d..%d", path,

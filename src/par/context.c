@@ -6,6 +6,7 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <unistd.h>
 
 #include "pool.h"
@@ -51,12 +52,66 @@ static rtrt_status ctx_start_pool(rtrt_context *ctx, int threads)
     return RTRT_OK;
 }
 
-rtrt_status rtrt_context_create(const rtrt_context_desc *desc, rtrt_context **out)
+/* What each descriptor measured in the releases before one that lengthened
+ * it: a caller whose header is older than `until` reads only `size[kind]`
+ * bytes of that descriptor (0: unchanged then). When a release appends
+ * fields to a descriptor, it appends a row {its RTRT_VERSION_NUMBER, the
+ * old sizeof} here. 0.6.0 is the first versioned header: no rows yet (the
+ * first is a placeholder that applies to no caller). */
+static const struct {
+    int until;
+    size_t size[CTX_DESC_KIND_COUNT];
+    size_t context_desc; /* rtrt_context_desc, read before a context exists */
+} desc_history[] = {
+    {0, {0}, 0},
+};
+
+static size_t desc_size(int header_version, int kind, size_t size)
 {
-    rtrt_context_desc d = desc ? *desc : (rtrt_context_desc){0};
+    for (size_t i = 0; i < sizeof desc_history / sizeof desc_history[0]; i++) {
+        size_t s = kind < 0 ? desc_history[i].context_desc : desc_history[i].size[kind];
+        if (header_version < desc_history[i].until && s && s < size) size = s;
+    }
+    return size;
+}
+
+static void *desc_copy(int header_version, int kind, const void *desc, void *local, size_t size)
+{
+    size_t n = desc ? desc_size(header_version, kind, size) : 0;
+    if (n) memcpy(local, desc, n);
+    memset((char *)local + n, 0, size - n);
+    return local;
+}
+
+void *ctx_desc_read(const rtrt_context *ctx, ctx_desc_kind kind, const void *desc, void *local, size_t size)
+{
+    return desc_copy(ctx ? ctx->header_version : RTRT_VERSION_NUMBER, (int)kind, desc, local, size);
+}
+
+const char *rtrt_version(void) { return RTRT_VERSION_STRING; }
+
+int rtrt_version_number(void) { return RTRT_VERSION_NUMBER; }
+
+int rtrt_context_header_version(const rtrt_context *ctx) { return ctx->header_version; }
+
+/* The function behind the macro of the same name (the parentheses keep the
+ * macro from expanding): for callers that link by name, as this library. */
+rtrt_status(rtrt_context_create)(const rtrt_context_desc *desc, rtrt_context **out)
+{
+    return rtrt_context_create_versioned(RTRT_VERSION_NUMBER, desc, out);
+}
+
+rtrt_status rtrt_context_create_versioned(int header_version, const rtrt_context_desc *desc, rtrt_context **out)
+{
     *out = NULL;
+    /* a newer header may have fields this library would not read: refuse
+     * rather than silently ignore what the caller asked for */
+    if (header_version < 600 || header_version > RTRT_VERSION_NUMBER) return RTRT_ERR_UNSUPPORTED;
+    rtrt_context_desc d;
+    desc_copy(header_version, -1, desc, &d, sizeof d);
     rtrt_context *ctx = mem_calloc(1, sizeof *ctx);
     if (!ctx) return RTRT_ERR_OUT_OF_MEMORY;
+    ctx->header_version = header_version;
     ctx->barrier_spin = d.barrier_spin;
     rtrt_status st = ctx_start_pool(ctx, d.threads);
     if (st != RTRT_OK) {

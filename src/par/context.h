@@ -13,6 +13,7 @@ struct rtrt_context {
     int threads;
     int barrier_spin;
     atomic_int cancel; /* set by rtrt_context_cancel, maybe from a signal handler */
+    int header_version; /* the RTRT_VERSION_NUMBER the caller was compiled with */
     char error[1024];
 };
 
@@ -21,6 +22,26 @@ static inline int ctx_cancel_requested(const rtrt_context *ctx)
 {
     return ctx && atomic_load_explicit(&((rtrt_context *)ctx)->cancel, memory_order_relaxed);
 }
+
+/* The descriptors whose size the caller's header version decides (rtrt.h:
+ * "how the API grows"). */
+typedef enum ctx_desc_kind {
+    CTX_DESC_FRAME = 0,
+    CTX_DESC_VOLUME,
+    CTX_DESC_TEXTURE,
+    CTX_DESC_MESH_LOAD,
+    CTX_DESC_SCENE_LOAD,
+    CTX_DESC_KIND_COUNT
+} ctx_desc_kind;
+
+/* Copies into *local (size bytes, this library's layout) the part of the
+ * caller's descriptor its header version declared, zeroing the rest (zero
+ * means default); a NULL desc gives all zero. Returns local. */
+void *ctx_desc_read(const rtrt_context *ctx, ctx_desc_kind kind, const void *desc, void *local, size_t size);
+/* CTX_DESC(ctx, CTX_DESC_FRAME, frame, f): f, a local of the descriptor's
+ * type, filled from frame (the comparison makes the compiler check the types). */
+#define CTX_DESC(ctx, kind, desc, local) \
+    ((void)sizeof((desc) == &(local)), ctx_desc_read((ctx), (kind), (desc), &(local), sizeof(local)))
 
 /* Records a formatted message as the context's last error and returns code. */
 rtrt_status ctx_fail(rtrt_context *ctx, rtrt_status code, const char *fmt, ...)

@@ -258,7 +258,8 @@ rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
     /* the slot the workers are not using: theirs is the other one */
     int si = (int)(r->submitted & 1u);
     frame_slot *fs = &r->slot[si];
-    rtrt_status st = slot_prepare(r, fs, desc);
+    rtrt_frame_desc d; /* the fields the caller's header has (rtrt.h: how the API grows) */
+    rtrt_status st = slot_prepare(r, fs, CTX_DESC(r->ctx, CTX_DESC_FRAME, desc, d));
     if (st) return st;
     r->samples = fs->state.sample_base + (uint32_t)fs->state.spp;
     r->submitted++;
@@ -354,7 +355,8 @@ rtrt_status rtrt_frameless_start(rtrt_renderer *r, const rtrt_frame_desc *f, flo
     rtrt_renderer_finish(r);
     frame_state first;
     if (frame_state_init(&first, r->scene->volumes_count)) return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
-    rtrt_status st = frame_state_build(&first, r->ctx, r->scene, f, r->fb.width, r->fb.height);
+    rtrt_frame_desc d;
+    rtrt_status st = frame_state_build(&first, r->ctx, r->scene, CTX_DESC(r->ctx, CTX_DESC_FRAME, f, d), r->fb.width, r->fb.height);
     if (!st) st = frameless_start(r->ctx, r->scene, &first, blend, &r->fl);
     frame_state_free(&first);
     return st;

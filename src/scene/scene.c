@@ -598,8 +598,10 @@ void rtrt_scene_count(const rtrt_scene *s, rtrt_scene_counts *c)
     }
 }
 
-rtrt_status rtrt_scene_add_texture(rtrt_scene *s, const rtrt_texture_desc *d, uint32_t *id)
+rtrt_status rtrt_scene_add_texture(rtrt_scene *s, const rtrt_texture_desc *caller, uint32_t *id)
 {
+    rtrt_texture_desc td; /* the fields the caller's header has (rtrt.h: how the API grows) */
+    const rtrt_texture_desc *d = CTX_DESC(s->ctx, CTX_DESC_TEXTURE, caller, td);
     if (d->kind > RTRT_TEXTURE_MARBLE || !finite3(d->a) || !finite3(d->b) || !(d->scale >= 0.0f) || !isfinite(d->scale))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid texture");
     texture t;
