@@ -4,7 +4,7 @@ BUILD    ?= build
 JOBS     ?= $(shell nproc 2>/dev/null || echo 2)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps deps-test run test test-release test-asan test-tsan bench clean fuzz fuzz-build test-fuzz
+.PHONY: all deps deps-test install run test test-release test-asan test-tsan bench clean fuzz fuzz-build test-fuzz
 
 # Builds the release tool (and the large-mesh scene's generated knot).
 all: deps
@@ -13,6 +13,12 @@ all: deps
 
 deps:
 	@sh scripts/deps.sh build
+
+# Installs the library, header, tool, viewer, pkg-config and CMake package
+# files, man page, bash completion and the Python module under PREFIX.
+PREFIX ?= /usr/local
+install: all
+	cmake --install $(BUILD) --prefix $(PREFIX)
 
 deps-test:
 	@sh scripts/deps.sh test

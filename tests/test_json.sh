@@ -37,10 +37,18 @@ def refuse(c):  # NaN, Infinity: python reads them, JSON has none
     raise ValueError("not JSON: " + c)
 with open(sys.argv[1], "rb") as f:
     d = json.loads(f.read().decode("utf-8"), parse_constant=refuse)
+# every document rtrt writes names the version that wrote it, first
+if not (isinstance(d, dict) and list(d)[:1] == ["version"] and d["version"] == os.environ["RTRT_VERSION"]):
+    sys.exit(2)
 sys.exit(0 if eval(sys.argv[2], {"d": d, "P": os.environ.get("P")}) else 1)
 EOF
-    then ok; else bad "$3: $(head -c 400 "$1")"; fi
+    then ok; else bad "$3 (or no \"version\": \"$RTRT_VERSION\" first): $(head -c 400 "$1")"; fi
 }
+
+# the version every document must carry: the tool's own
+RTRT_VERSION=$("$RTRT" --version | sed -n 's/^rtrt \([0-9.]*\) .*/\1/p')
+export RTRT_VERSION
+[ -n "$RTRT_VERSION" ] || { echo "FAIL: rtrt --version printed no version"; exit 1; }
 
 case $CASE in
 paths)
@@ -219,8 +227,8 @@ simulate)
     pycheck "$T/curves.json" "d['kind'] == 'rtrt-scaling' and d['series'][0]['frame_ms'] == [0.01, 0.006]" "simulate -o -: not the curves"
     grep -q "rtrt simulate: s, 4 tiles" "$T/err" && ok || bad "simulate -o -: the table is not on stderr: $(cat "$T/err")"
     expect 0 "" simulate "$T/good.json" --procs 1,2 --schedule fixed:1 $M -o "$T/curves-file.json"
-    # the same text (standard output ends it with a newline)
-    python3 -c 'import sys; a, b = (open(p).read() for p in sys.argv[1:]); sys.exit(a != b + "\n")' "$T/curves.json" "$T/curves-file.json" &&
+    # the same text (both in json_out's layout, opening with "version")
+    python3 -c 'import sys; a, b = (open(p).read() for p in sys.argv[1:]); sys.exit(a != b or not a.startswith("{\"version\": "))' "$T/curves.json" "$T/curves-file.json" &&
         ok || bad "simulate -o - is not what -o FILE writes"
     expect 2 "--json and -o -" simulate "$T/good.json" $M -o - --json
     ;;

@@ -129,3 +129,18 @@ set_tests_properties(scenes.all PROPERTIES TIMEOUT 600 ENVIRONMENT "${RTRT_TEST_
 
 # The layer rule of docs/ARCHITECTURE.md on every include of src/ and app/.
 add_test(NAME layers.includes COMMAND sh ${CMAKE_SOURCE_DIR}/scripts/check_layers.sh ${CMAKE_SOURCE_DIR})
+
+# The library as a package (cmake/library.cmake): librtrt.so exports exactly
+# rtrt.h's functions; installed into a temporary prefix, a program outside
+# the tree builds with pkg-config and with find_package(rtrt) and renders
+# what the installed tool renders; the man page and the bash completion
+# carry every option of --help.
+add_test(NAME abi.exports COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_abi.sh $<TARGET_FILE:rtrt_shared>
+  ${CMAKE_SOURCE_DIR}/include/rtrt.h ${CMAKE_C_COMPILER})
+if(RTRT_SANITIZE)
+  set(RTRT_EMBED_CFLAGS "-fsanitize=${RTRT_SANITIZE}")
+endif()
+foreach(c install docs)
+  add_test(NAME install.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${c})
+  set_tests_properties(install.${c} PROPERTIES TIMEOUT 300 ENVIRONMENT "EMBED_CFLAGS=${RTRT_EMBED_CFLAGS}")
+endforeach()
