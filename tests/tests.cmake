@@ -144,3 +144,33 @@ foreach(c install docs)
   add_test(NAME install.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${c})
   set_tests_properties(install.${c} PROPERTIES TIMEOUT 300 ENVIRONMENT "EMBED_CFLAGS=${RTRT_EMBED_CFLAGS}")
 endforeach()
+
+# The Python module (python/rtrt) with pytest: the MRI from a numpy array is
+# the tool's image bit for bit, memory orders and strides change nothing,
+# errors are exceptions with the library's message. It needs a python3 with
+# numpy and pytest (Debian python3-numpy python3-pytest: /usr/bin/python3,
+# which a python3 earlier on PATH may lack).
+set(RTRT_PYTEST_PYTHON "")
+foreach(py ${Python3_EXECUTABLE} /usr/bin/python3)
+  if(NOT RTRT_PYTEST_PYTHON AND EXISTS "${py}")
+    execute_process(COMMAND ${py} -c "import numpy, pytest" RESULT_VARIABLE _rc OUTPUT_QUIET ERROR_QUIET)
+    if(_rc EQUAL 0)
+      set(RTRT_PYTEST_PYTHON ${py})
+    endif()
+  endif()
+endforeach()
+if(RTRT_PYTEST_PYTHON)
+  set(RTRT_PY_ENV "RTRT_LIBRARY=$<TARGET_FILE:rtrt_shared>;RTRT_TOOL=$<TARGET_FILE:rtrt>;RTRT_MRI_FILE=${RTRT_MRI_FILE}"
+    "PYTHONPATH=${CMAKE_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
+  if(RTRT_SANITIZE MATCHES "address")
+    # python itself is not built with ASan: its runtime must be loaded first
+    execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE RTRT_LIBASAN
+      OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND RTRT_PY_ENV "LD_PRELOAD=${RTRT_LIBASAN}" "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+  endif()
+  add_test(NAME python.module COMMAND ${RTRT_PYTEST_PYTHON} -m pytest -q -p no:cacheprovider
+    ${CMAKE_SOURCE_DIR}/tests/python)
+  set_tests_properties(python.module PROPERTIES TIMEOUT 300 LABELS "data" ENVIRONMENT "${RTRT_PY_ENV}")
+else()
+  message(WARNING "no python3 with numpy and pytest (Debian: python3-numpy python3-pytest): the Python tests are skipped")
+endif()
