@@ -135,6 +135,7 @@ add_test(NAME layers.includes COMMAND sh ${CMAKE_SOURCE_DIR}/scripts/check_layer
 # the tree builds with pkg-config and with find_package(rtrt) and renders
 # what the installed tool renders; the man page and the bash completion
 # carry every option of --help.
+rtrt_test(test_version CASES header_versions desc_read)
 add_test(NAME abi.exports COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_abi.sh $<TARGET_FILE:rtrt_shared>
   ${CMAKE_SOURCE_DIR}/include/rtrt.h ${CMAKE_C_COMPILER})
 if(RTRT_SANITIZE)
