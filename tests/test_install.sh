@@ -47,6 +47,13 @@ install)
     fi
     "$P/bin/rtrt" render --size 64x48 --threads 2 --quiet -o "$T/cli.png" && ok || bad "installed rtrt render failed"
 
+    # the installed Python module loads the installed library (no RTRT_LIBRARY)
+    if [ -n "${RTRT_PYTHON:-}" ]; then
+        env -u RTRT_LIBRARY PYTHONPATH="$P/lib/python3/dist-packages" LD_PRELOAD="${RTRT_PYTHON_PRELOAD:-}" ASAN_OPTIONS=detect_leaks=0 \
+            "$RTRT_PYTHON" -c 'import sys, rtrt; print(rtrt._lib.lib._name); sys.exit(not rtrt._lib.lib._name.startswith(sys.argv[1]))' \
+            "$P/" >"$T/py" 2>&1 && ok || bad "installed python module: $(cat "$T/py")"
+    fi
+
     # 1. pkg-config
     export PKG_CONFIG_PATH="$P/$LIBDIR/pkgconfig"
     [ "$(pkg-config --modversion rtrt)" = "$(sed -n 's/^rtrt \([0-9.]*\) .*/\1/p' "$T/v")" ] && ok ||

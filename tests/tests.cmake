@@ -141,10 +141,6 @@ add_test(NAME abi.exports COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_abi.sh $<TAR
 if(RTRT_SANITIZE)
   set(RTRT_EMBED_CFLAGS "-fsanitize=${RTRT_SANITIZE}")
 endif()
-foreach(c install docs)
-  add_test(NAME install.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${c})
-  set_tests_properties(install.${c} PROPERTIES TIMEOUT 300 ENVIRONMENT "EMBED_CFLAGS=${RTRT_EMBED_CFLAGS}")
-endforeach()
 
 # The Python module (python/rtrt) with pytest: the MRI from a numpy array is
 # the tool's image bit for bit, memory orders and strides change nothing,
@@ -172,6 +168,12 @@ if(RTRT_PYTEST_PYTHON)
   add_test(NAME python.module COMMAND ${RTRT_PYTEST_PYTHON} -m pytest -q -p no:cacheprovider
     ${CMAKE_SOURCE_DIR}/tests/python)
   set_tests_properties(python.module PROPERTIES TIMEOUT 300 LABELS "data" ENVIRONMENT "${RTRT_PY_ENV}")
+  set(RTRT_INSTALL_PY_ENV "RTRT_PYTHON=${RTRT_PYTEST_PYTHON}" "RTRT_PYTHON_PRELOAD=${RTRT_LIBASAN}")
 else()
   message(WARNING "no python3 with numpy and pytest (Debian: python3-numpy python3-pytest): the Python tests are skipped")
 endif()
+foreach(c install docs)
+  add_test(NAME install.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${c})
+  set_tests_properties(install.${c} PROPERTIES TIMEOUT 300
+    ENVIRONMENT "EMBED_CFLAGS=${RTRT_EMBED_CFLAGS};${RTRT_INSTALL_PY_ENV}")
+endforeach()

@@ -286,9 +286,15 @@ class Scene:
             s._camera = Camera((2.9, 2.3, 3.3), (-0.1, 1.0, -0.2), (0, 1, 0), 55.0)  # the tool's (app/setup.c)
             return s
         kind = _lib.file_kind_of(p.encode())
-        if kind == 2:  # a mesh alone
+        if kind == 2:  # a mesh alone, lit and framed as the tool shows it (app/setup.c)
             s._ctx.check(_lib.scene_create(s._ctx._ptr, ctypes.byref(s._ptr)))
             s.mesh_file(p, strict=strict)
+            s.commit()
+            s.background(_PLAIN_BACKGROUND)
+            s.ambient(*_PLAIN_AMBIENT)
+            s._camera = s.default_camera()
+            # the tool's key light, for this (the default) camera
+            s.light("directional", direction=_key_light_dir(s._camera), color=_KEY_COLOR)
             return s
         desc = _lib.SceneLoadDesc(strict=int(bool(strict)))
         settings = _lib.SceneSettings()

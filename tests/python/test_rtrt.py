@@ -153,7 +153,7 @@ def test_scene_from_python_objects():
     assert f.dtype == np.float32 and np.array_equal(f, img.astype(np.float32) / 255)
 
 
-@pytest.mark.parametrize("name", ["default", "room.json", "still-life.json"])
+@pytest.mark.parametrize("name", ["default", "room.json", "still-life.json", "meshes/trefoil.obj"])
 def test_scene_files_are_the_tools_image(tmp_path, name):
     path = "default" if name == "default" else os.path.join(SRC, "scenes", name)
     img = rtrt.render(rtrt.Scene.load(path), size=(64, 48), threads=2)
