@@ -83,7 +83,6 @@ VolumeStyle = _padded("VolumeStyle", [
     ("iso_color", Vec3 * MAX_ISOVALUES), ("iso_opacity", ctypes.c_float * MAX_ISOVALUES),
     ("window_lo", ctypes.c_float), ("window_hi", ctypes.c_float), ("clip_enabled", ctypes.c_int),
     ("clip_lo", Vec3), ("clip_hi", Vec3), ("no_macrocells", ctypes.c_int)])
-Schedule = ctypes.Structure
 Schedule = type("Schedule", (ctypes.Structure,), {"_fields_": [("kind", ctypes.c_int), ("param", ctypes.c_int)]})
 FrameDesc = _padded("FrameDesc", [
     ("camera", Camera), ("schedule", Schedule), ("max_depth", ctypes.c_int), ("no_shadows", ctypes.c_int),
