@@ -129,3 +129,51 @@ set_tests_properties(scenes.all PROPERTIES TIMEOUT 600 ENVIRONMENT "${RTRT_TEST_
 
 # The layer rule of docs/ARCHITECTURE.md on every include of src/ and app/.
 add_test(NAME layers.includes COMMAND sh ${CMAKE_SOURCE_DIR}/scripts/check_layers.sh ${CMAKE_SOURCE_DIR})
+
+# The library as a package (cmake/library.cmake): librtrt.so exports exactly
+# rtrt.h's functions; installed into a temporary prefix, a program outside
+# the tree builds with pkg-config and with find_package(rtrt) and renders
+# what the installed tool renders; the man page and the bash completion
+# carry every option of --help.
+rtrt_test(test_version CASES header_versions desc_read)
+add_test(NAME abi.exports COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_abi.sh $<TARGET_FILE:rtrt_shared>
+  ${CMAKE_SOURCE_DIR}/include/rtrt.h ${CMAKE_C_COMPILER})
+if(RTRT_SANITIZE)
+  set(RTRT_EMBED_CFLAGS "-fsanitize=${RTRT_SANITIZE}")
+endif()
+
+# The Python module (python/rtrt) with pytest: the MRI from a numpy array is
+# the tool's image bit for bit, memory orders and strides change nothing,
+# errors are exceptions with the library's message. It needs a python3 with
+# numpy and pytest (Debian python3-numpy python3-pytest: /usr/bin/python3,
+# which a python3 earlier on PATH may lack).
+set(RTRT_PYTEST_PYTHON "")
+foreach(py ${Python3_EXECUTABLE} /usr/bin/python3)
+  if(NOT RTRT_PYTEST_PYTHON AND EXISTS "${py}")
+    execute_process(COMMAND ${py} -c "import numpy, pytest" RESULT_VARIABLE _rc OUTPUT_QUIET ERROR_QUIET)
+    if(_rc EQUAL 0)
+      set(RTRT_PYTEST_PYTHON ${py})
+    endif()
+  endif()
+endforeach()
+if(RTRT_PYTEST_PYTHON)
+  set(RTRT_PY_ENV "RTRT_LIBRARY=$<TARGET_FILE:rtrt_shared>;RTRT_TOOL=$<TARGET_FILE:rtrt>;RTRT_MRI_FILE=${RTRT_MRI_FILE}"
+    "PYTHONPATH=${CMAKE_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
+  if(RTRT_SANITIZE MATCHES "address")
+    # python itself is not built with ASan: its runtime must be loaded first
+    execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE RTRT_LIBASAN
+      OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND RTRT_PY_ENV "LD_PRELOAD=${RTRT_LIBASAN}" "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+  endif()
+  add_test(NAME python.module COMMAND ${RTRT_PYTEST_PYTHON} -m pytest -q -p no:cacheprovider
+    ${CMAKE_SOURCE_DIR}/tests/python)
+  set_tests_properties(python.module PROPERTIES TIMEOUT 300 LABELS "data" ENVIRONMENT "${RTRT_PY_ENV}")
+  set(RTRT_INSTALL_PY_ENV "RTRT_PYTHON=${RTRT_PYTEST_PYTHON}" "RTRT_PYTHON_PRELOAD=${RTRT_LIBASAN}")
+else()
+  message(WARNING "no python3 with numpy and pytest (Debian: python3-numpy python3-pytest): the Python tests are skipped")
+endif()
+foreach(c install docs)
+  add_test(NAME install.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${c})
+  set_tests_properties(install.${c} PROPERTIES TIMEOUT 300
+    ENVIRONMENT "EMBED_CFLAGS=${RTRT_EMBED_CFLAGS};${RTRT_INSTALL_PY_ENV}")
+endforeach()
