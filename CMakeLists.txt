@@ -40,7 +40,7 @@ add_library(rtrt_core STATIC
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/srgb.c src/render/frame_state.c
   src/render/tile_kernel.c src/render/renderer.c src/render/frameless.c
   src/volume/volume.c src/volume/volume_create.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c
-  src/io/image_write.c src/io/file_kind.c src/io/volume_load.c src/io/volume_by_kind.c src/io/volume_nifti.c src/io/volume_nrrd.c src/io/mesh_load.c src/io/mesh_precheck.c src/io/mesh_polygon.c
+  src/io/image_write.c src/io/image_exr.c src/io/file_kind.c src/io/volume_load.c src/io/volume_by_kind.c src/io/volume_nifti.c src/io/volume_nrrd.c src/io/mesh_load.c src/io/mesh_precheck.c src/io/mesh_polygon.c
   src/io/yaml_doc.c src/io/yaml_read.c src/io/scene_load.c
   src/sim/schedule_sim.c src/sim/sim_measure.c)
 set_target_properties(rtrt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -63,11 +63,25 @@ else()
   message(STATUS "Embree 3 not found (Debian: libembree-dev): building without the embree backend")
 endif()
 
+# OpenEXR output (-o out.exr) goes through OpenEXR's C API, OpenEXRCore
+# (Debian: libopenexr-dev, 3.x); optional: without it rtrt writes PNG/PPM and
+# says that EXR needs it.
+find_path(OPENEXR_INCLUDE openexr.h PATH_SUFFIXES OpenEXR)
+find_library(OPENEXRCORE_LIB NAMES OpenEXRCore OpenEXRCore-3_1 OpenEXRCore-3_2)
+if(OPENEXR_INCLUDE AND OPENEXRCORE_LIB)
+  message(STATUS "OpenEXRCore (${OPENEXRCORE_LIB}): EXR output is built")
+  target_include_directories(rtrt_core PRIVATE ${OPENEXR_INCLUDE})
+  target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_OPENEXR=1)
+  target_link_libraries(rtrt_core PUBLIC ${OPENEXRCORE_LIB})
+else()
+  message(STATUS "OpenEXRCore not found (Debian: libopenexr-dev): building without EXR output")
+endif()
+
 add_executable(rtrt app/main.c app/options.c app/setup.c app/cmd_render.c app/cmd_bench.c
   app/cmd_bench_barrier.c app/cmd_info.c app/cmd_simulate.c app/cmd_plot.c app/json_file.c app/cmd_view.c app/interrupt.c)
 target_include_directories(rtrt PRIVATE ${CJSON_INCLUDE})
 target_link_libraries(rtrt PRIVATE rtrt_core ${CJSON_LIB} ${CMAKE_DL_LIBS})
-target_sources(rtrt PRIVATE app/json_out.c)
+target_sources(rtrt PRIVATE app/json_out.c app/output.c app/animation.c app/progress.c)
 
 # The viewer: a module that rtrt loads on `rtrt view`, the only code that
 # links SDL. It carries its own copy of the option and set-up code.
@@ -78,7 +92,7 @@ if(PkgConfig_FOUND)
   pkg_check_modules(SDL2 IMPORTED_TARGET sdl2 SDL2_ttf)
 endif()
 if(SDL2_FOUND)
-  add_library(rtrt_view MODULE app/view/viewer.c app/options.c app/setup.c app/interrupt.c)
+  add_library(rtrt_view MODULE app/view/viewer.c app/options.c app/setup.c app/interrupt.c app/progress.c)
   set_target_properties(rtrt_view PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden)
   target_link_libraries(rtrt_view PRIVATE rtrt_core PkgConfig::SDL2)
   target_link_options(rtrt_view PRIVATE -Wl,-Bsymbolic)

@@ -6,6 +6,7 @@
 #include <stdio.h>
 
 #include "options.h"
+#include "progress.h"
 #include "rtrt.h"
 
 /* What a command renders: context, scene (the default room, a scene file,
@@ -18,9 +19,13 @@ typedef struct cli_setup {
     rtrt_frame_desc frame;
     int width, height;          /* image size: the command line's, else the scene file's */
     int spp, max_depth, no_shadows; /* the scene file's render settings */
+    int key_light;              /* index of the key light made from the camera (a volume or mesh alone), -1: none */
 } cli_setup;
 
 int cli_setup_create(const cli_options *o, cli_setup *s);
+/* The key light a volume or mesh alone gets for camera cam (an animation
+ * moves it with the camera, so each frame is the single render of its camera). */
+rtrt_light cli_key_light_for(rtrt_camera cam);
 void cli_setup_destroy(cli_setup *s);
 
 /* Changes the style of every volume in the scene (a volume alone is its
@@ -36,6 +41,13 @@ int cli_setup_first_style(const cli_setup *s, rtrt_volume_style *style);
 rtrt_vec3 cli_volume_background(int mip);
 
 int cmd_render(int argc, char **argv);
+/* `rtrt render --camera-path` (app/animation.c): after cli_parse. */
+int cmd_render_animation(cli_options *o);
+/* Renders `passes` one-sample frames of f into r (cmd_render.c), the bar
+ * showing base + span * the fraction done, with detail; adds up frame times
+ * and rays. 0, or the exit status of a failure (message printed). */
+int render_passes(const cli_options *o, cli_setup *s, rtrt_renderer *r, int passes, rtrt_frame_desc *f,
+                  uint64_t *frame_ns, uint64_t *rays, cli_progress *bar, double base, double span, const char *detail);
 int cmd_bench(int argc, char **argv);
 int cmd_bench_barrier(cli_options *o);
 int cmd_info(int argc, char **argv);

@@ -1,6 +1,6 @@
-/* cmd_render.c — `rtrt render`: one image, with a progress line for long
- * renders and optional depth/normal AOVs; `-o -` writes the PNG to
- * standard output. */
+/* cmd_render.c — `rtrt render`: one image, with a progress bar for long
+ * renders on a terminal; what is written (formats, AOVs, `-o -`) is
+ * app/output.c's; `--camera-path` animations are app/animation.c's. */
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -8,15 +8,8 @@
 
 #include "cli.h"
 #include "interrupt.h"
-
-/* OUT.png -> OUT-depth.pfm */
-static void aov_path(const char *out, const char *what, char *buf, size_t size)
-{
-    const char *dot = strrchr(out, '.');
-    const char *slash = strrchr(out, '/');
-    int stem = dot && (!slash || dot > slash) ? (int)(dot - out) : (int)strlen(out);
-    snprintf(buf, size, "%.*s-%s.pfm", stem, out, what);
-}
+#include "json_out.h"
+#include "output.h"
 
 /* One line for a failed frame; an interrupt is said as such. */
 static int render_failed(const cli_options *o, rtrt_context *ctx)
@@ -29,60 +22,30 @@ static int render_failed(const cli_options *o, rtrt_context *ctx)
     return EXIT_RUNTIME;
 }
 
-static int write_image(const cli_options *o, cli_setup *s, rtrt_renderer *r)
+/* Renders `passes` frames of one sample each into r (the same samples as
+ * --spp in one frame, and a place to report progress), the bar showing
+ * base + span * the fraction done; adds up the frame times and rays. */
+int render_passes(const cli_options *o, cli_setup *s, rtrt_renderer *r, int passes, rtrt_frame_desc *f,
+                  uint64_t *frame_ns, uint64_t *rays, cli_progress *bar, double base, double span, const char *detail)
 {
-    uint8_t *rgba = malloc(4 * (size_t)o->width * o->height);
-    if (!rgba) {
-        cli_error(o, "out of memory");
-        return EXIT_RUNTIME;
-    }
-    rtrt_renderer_read_rgba(r, rgba);
-    int rc = EXIT_OK;
-    if (cli_is_stdio(o->output)) {
-        fflush(stdout);
-        if (rtrt_image_write_fd(s->ctx, STDOUT_FILENO, "png", rgba, o->width, o->height)) {
-            cli_error(o, "standard output: %s", rtrt_context_last_error(s->ctx));
-            rc = EXIT_RUNTIME;
-        }
-    } else if (rtrt_image_write(s->ctx, o->output, rgba, o->width, o->height)) {
-        cli_error(o, "%s", rtrt_context_last_error(s->ctx));
-        rc = EXIT_RUNTIME;
-    }
-    free(rgba);
-    return rc;
-}
-
-/* Renders `passes` frames of one sample each into r, with a progress line
- * on stderr for long renders; adds up the frame times and rays. */
-static int render_passes(const cli_options *o, cli_setup *s, rtrt_renderer *r, int passes, rtrt_frame_desc *f,
-                         uint64_t *frame_ns, uint64_t *rays)
-{
-    uint64_t t0 = rtrt_now_ns(), last_print = 0;
-    int tty = isatty(2), printed = 0, rc = 0;
+    int rc = 0;
     for (int pass = 0; pass < passes && rc == 0; pass++) {
-        /* one sample a pass: the same samples as --spp in one frame, and a
-         * place to report progress */
         f->accumulate = pass > 0;
         f->aovs = pass == 0 ? o->aovs : 0;
         if (rtrt_renderer_submit(r, f)) {
+            progress_end(bar); /* the message gets a line of its own */
             rc = render_failed(o, s->ctx);
             break;
         }
         for (;;) {
             float p = rtrt_renderer_progress(r);
-            uint64_t now = rtrt_now_ns();
-            if (!o->quiet && now - t0 > 1000000000ull && now - last_print > (tty ? 200000000ull : 5000000000ull)) {
-                float done = 100.0f * ((float)pass + p) / (float)passes;
-                fprintf(stderr, tty ? "\rrtrt render: %5.1f %% (pass %d/%d)" : "rtrt render: %.1f %% (pass %d/%d)\n",
-                        done, pass + 1, passes);
-                last_print = now;
-                printed = 1;
-            }
+            progress_update(bar, base + span * ((double)pass + p) / passes, detail);
             if (p >= 1.0f || interrupt_signal()) break;
             struct timespec ts = {0, 20000000};
             nanosleep(&ts, NULL);
         }
         if (rtrt_renderer_finish(r)) {
+            progress_end(bar);
             rc = render_failed(o, s->ctx);
             break;
         }
@@ -91,53 +54,38 @@ static int render_passes(const cli_options *o, cli_setup *s, rtrt_renderer *r, i
         *frame_ns += st.frame_ns;
         *rays += st.rays;
     }
-    if (printed && tty) fputc('\n', stderr);
-    if (rc == 0 && interrupt_signal()) rc = render_failed(o, s->ctx); /* no image from a cut-short run */
+    if (rc == 0 && interrupt_signal()) { /* no image from a cut-short run */
+        progress_end(bar);
+        rc = render_failed(o, s->ctx);
+    }
     return rc;
 }
 
-static int write_aovs(const cli_options *o, cli_setup *s, rtrt_renderer *r, const rtrt_frame_desc *f, int passes)
+/* The one-line summary: on stdout, or stderr when the image is there; --json: one object. */
+static int print_summary(const cli_options *o, cli_setup *s, int passes, uint64_t frame_ns, uint64_t rays)
 {
-    if (o->aovs && passes > 1) {
-        /* the AOVs belong to the first sample; the later passes replaced the
-         * frame, so render that first pass again, once, for them */
-        rtrt_frame_desc fa = *f;
-        fa.accumulate = 0;
-        fa.aovs = o->aovs;
-        if (rtrt_render_frame(r, &fa)) {
-            cli_error(o, "%s", rtrt_context_last_error(s->ctx));
-            return EXIT_RUNTIME;
+    int threads = rtrt_context_threads(s->ctx);
+    double ms = frame_ns / 1e6 / passes, mrays = frame_ns ? rays / (frame_ns / 1e9) / 1e6 : 0.0;
+    if (o->json) {
+        cJSON *j = cJSON_CreateObject();
+        int bad = !j;
+        if (j) {
+            bad |= json_put(j, "width", cJSON_CreateNumber(o->width)) | json_put(j, "height", cJSON_CreateNumber(o->height));
+            bad |= json_put(j, "threads", cJSON_CreateNumber(threads)) | json_put(j, "spp", cJSON_CreateNumber(passes));
+            bad |= json_put(j, "frame_ms", json_fixed(ms, 3)) | json_put(j, "mrays_per_s", json_fixed(mrays, 3));
+            bad |= json_put(j, "output", json_str(o->output));
         }
+        bad = bad || json_out_print(stdout, j, 0);
+        cJSON_Delete(j);
+        if (bad) cli_error(o, "cannot print the JSON summary");
+        return bad ? EXIT_RUNTIME : EXIT_OK;
     }
-    for (int k = 0; k < 2; k++) {
-        int aov = k == 0 ? RTRT_AOV_DEPTH : RTRT_AOV_NORMAL;
-        if (!(o->aovs & aov)) continue;
-        int ch = aov == RTRT_AOV_DEPTH ? 1 : 3;
-        float *px = malloc(sizeof(float) * (size_t)ch * o->width * o->height);
-        char path[4096];
-        aov_path(o->output, k == 0 ? "depth" : "normal", path, sizeof path);
-        int bad = !px || rtrt_renderer_read_aov(r, aov, px) || rtrt_image_write_pfm(s->ctx, path, px, o->width, o->height, ch);
-        if (bad) cli_error(o, "%s", px ? rtrt_context_last_error(s->ctx) : "out of memory");
-        free(px);
-        if (bad) return EXIT_RUNTIME;
-    }
+    if (o->quiet) return EXIT_OK;
+    /* with the image on stdout, the summary goes beside it on stderr */
+    fprintf(cli_is_stdio(o->output) ? stderr : stdout,
+            "rtrt render: %dx%d, %d thread%s, %d spp: frame %.2f ms, %.2f Mrays/s -> %s\n", o->width, o->height,
+            threads, threads == 1 ? "" : "s", passes, ms, mrays, cli_is_stdio(o->output) ? "standard output" : o->output);
     return EXIT_OK;
-}
-
-static int check_output(const cli_options *o)
-{
-    if (cli_is_stdio(o->output)) {
-        if (o->aovs) {
-            cli_error(o, "--aov names its files after -o FILE; it cannot go with -o -");
-            return EXIT_USAGE;
-        }
-        return 0;
-    }
-    if (!cli_has_suffix(o->output, ".png") && !cli_has_suffix(o->output, ".ppm")) {
-        cli_error(o, "output '%s' must end in .png or .ppm (or be - for a PNG on standard output)", o->output);
-        return EXIT_USAGE;
-    }
-    return 0;
 }
 
 int cmd_render(int argc, char **argv)
@@ -145,7 +93,12 @@ int cmd_render(int argc, char **argv)
     cli_options o;
     int rc = cli_parse(argc, argv, 2, CMD_RENDER, "render", &o);
     if (rc) return rc < 0 ? EXIT_OK : rc;
-    if ((rc = check_output(&o))) return rc;
+    if (o.camera_path || o.anim_frames || o.fps > 0) return cmd_render_animation(&o);
+    if ((rc = output_check(&o, o.output))) return rc;
+    if (o.json && cli_is_stdio(o.output)) {
+        cli_error(&o, "--json prints on standard output: it cannot go with -o -");
+        return EXIT_USAGE;
+    }
     cli_setup s;
     if ((rc = cli_setup_create(&o, &s))) return rc;
     o.width = s.width; /* a scene file may set the size */
@@ -160,17 +113,12 @@ int cmd_render(int argc, char **argv)
     rtrt_frame_desc f = s.frame;
     f.spp = 1;
     uint64_t frame_ns = 0, rays = 0;
-    rc = render_passes(&o, &s, r, passes, &f, &frame_ns, &rays);
-    if (rc == 0) rc = write_image(&o, &s, r);
-    if (rc == 0) rc = write_aovs(&o, &s, r, &f, passes);
-    if (rc == 0 && !o.quiet) {
-        /* with the image on stdout, the summary goes beside it on stderr */
-        int threads = rtrt_context_threads(s.ctx);
-        fprintf(cli_is_stdio(o.output) ? stderr : stdout,
-                "rtrt render: %dx%d, %d thread%s, %d spp: frame %.2f ms, %.2f Mrays/s -> %s\n", o.width, o.height,
-                threads, threads == 1 ? "" : "s", passes, frame_ns / 1e6 / passes,
-                frame_ns ? rays / (frame_ns / 1e9) / 1e6 : 0.0, cli_is_stdio(o.output) ? "standard output" : o.output);
-    }
+    cli_progress bar;
+    progress_start(&bar, &o, "rtrt render");
+    rc = render_passes(&o, &s, r, passes, &f, &frame_ns, &rays, &bar, 0, 1, NULL);
+    progress_end(&bar);
+    if (rc == 0) rc = output_write(&o, &s, r, &f, passes, o.output);
+    if (rc == 0) rc = print_summary(&o, &s, passes, frame_ns, rays);
     rtrt_renderer_destroy(r);
     cli_setup_destroy(&s);
     return rc;

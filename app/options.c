@@ -23,7 +23,9 @@
  * the rows of a command in this order. */
 #define CLI_OPTION_LIST(X)                                                                                          \
     X(O_HELP, "--help", ALL_CMDS, NULL, NULL, "show this help")                                                      \
-    X(O_OUT, "-o", CMD_RENDER, "FILE", CLI_DEFAULT_OUTPUT, "output image, .png or .ppm; - writes a PNG to standard output") \
+    X(O_OUT, "-o", CMD_RENDER, "FILE", CLI_DEFAULT_OUTPUT,                                                           \
+      "output image: .png, .ppm or .exr (linear); - writes a PPM to standard output; with --camera-path a "       \
+      "frame pattern (frames/f-%04d.png) or .mp4 (through ffmpeg)")                                                \
     X(O_SIM_OUT, "-o", CMD_SIMULATE, "FILE", NULL, "write the curves as JSON for rtrt plot; - to standard output")   \
     X(O_PLOT_OUT, "-o", CMD_PLOT, "OUT", NULL, "OUT.png or OUT.svg (needed); - writes the SVG to standard output")    \
     X(O_SIZE, "--size", FRAME_CMDS, "WxH", "the scene file's, else " SIDE "x" SIDE, "image size in pixels")        \
@@ -59,11 +61,23 @@
     X(O_CLIP, "--clip", VOL_CMDS, "X0,Y0,Z0,X1,Y1,Z1", NULL, "keep only this world-space box of the volume")       \
     X(O_NO_MACROCELLS, "--no-macrocells", VOL_CMDS, NULL, NULL, "visit every cell along the ray (for measuring)")  \
     X(O_NO_BRICKING, "--no-bricking", VOL_CMDS, NULL, NULL, "store voxels x-fastest instead of 4x4x4 bricks")       \
-    X(O_AOV, "--aov", CMD_RENDER, "depth,normal", NULL, "also write float images OUT-depth.pfm / OUT-normal.pfm")    \
+    X(O_AOV, "--aov", CMD_RENDER, "depth,normal", NULL,                                                             \
+      "also write float images OUT-depth.pfm / OUT-normal.pfm (with -o OUT.exr: layers depth.Z, normal.XYZ)")     \
+    /* output formats and animations (app/output.c, app/animation.c) */                                             \
+    X(O_FORMAT, "--format", CMD_RENDER, "F", "ppm", "with -o -: the image format on standard output, ppm or png")   \
+    X(O_BIT_DEPTH, "--bit-depth", CMD_RENDER, "N", "8",                                                             \
+      "bits a PNG channel: 8, or 16 (sRGB from the linear float samples, not from the 8-bit image)")              \
+    X(O_EXR_FLOAT, "--exr-float", CMD_RENDER, NULL, NULL, "EXR colour and normals as 32-bit float, not half")       \
+    X(O_CAMERA_PATH, "--camera-path", CMD_RENDER, "FILE", NULL,                                                     \
+      "render an animation along the key frames of FILE (JSON: time, eye, look, up, fov, iso)")                  \
+    X(O_ANIM_FRAMES, "--frames", CMD_RENDER, "N", "the path's \"frames\", else its duration x fps + 1",            \
+      "animation: frames, spread evenly from the first key frame to the last")                                    \
+    X(O_FPS, "--fps", CMD_RENDER, "F", "the path's \"fps\", else " XSTR(CLI_DEFAULT_FPS),                           \
+      "animation: frames per second (frame count from the duration; the MP4's rate)")                             \
     X(O_FRAMES, "--frames", CMD_BENCH, "N", XSTR(CLI_DEFAULT_FRAMES), "frames to time")                             \
     X(O_VIEW_FRAMES, "--frames", CMD_VIEW, "N", "until the window is closed", "quit after N frames")             \
     X(O_WARMUP, "--warmup", CMD_BENCH, "N", XSTR(CLI_DEFAULT_WARMUP), "untimed frames first")                       \
-    X(O_JSON, "--json", CMD_BENCH | CMD_BARRIER | CMD_INFO | CMD_VIEW | CMD_SIMULATE, NULL, NULL,                   \
+    X(O_JSON, "--json", CMD_RENDER | CMD_BENCH | CMD_BARRIER | CMD_INFO | CMD_VIEW | CMD_SIMULATE, NULL, NULL,     \
       "print the figures as one JSON object")                                                                        \
     X(O_TRACE, "--trace", CMD_BENCH, "FILE", NULL, "write every job of every timed frame as JSON")                  \
     X(O_TILE_COSTS, "--tile-costs", CMD_BENCH, "FILE", NULL, "write the cost of each tile rendered alone as JSON")   \
@@ -382,6 +396,12 @@ static int set_frame_option(cli_options *o, enum opt_id id, const char *v)
     case O_UP: o->have_up = 1; return parse_vec(v, &o->up);
     case O_FOV: o->have_fov = 1; return parse_float_in(v, 0, 0, 180, &o->fov);
     case O_AOV: o->aovs = 0; return parse_list(o, v, ",", aov_item, &(int){0});
+    case O_FORMAT: o->format = v; return strcmp(v, "ppm") == 0 || strcmp(v, "png") == 0 ? 0 : -1;
+    case O_BIT_DEPTH: return parse_int(v, 8, 16, &o->bit_depth) || (o->bit_depth != 8 && o->bit_depth != 16) ? -1 : 0;
+    case O_EXR_FLOAT: o->exr_float = 1; return 0;
+    case O_CAMERA_PATH: o->camera_path = v; return 0;
+    case O_ANIM_FRAMES: return parse_int(v, 1, CLI_MAX_ANIM_FRAMES, &o->anim_frames);
+    case O_FPS: return parse_float_in(v, 0, 0, 1000, &o->fps);
     default: return 1;
     }
 }
@@ -484,6 +504,7 @@ static void set_defaults(int command, const char *name, cli_options *o)
     o->episodes = CLI_DEFAULT_EPISODES;
     o->type = RTRT_VOXEL_U8;
     o->frame = -1;
+    o->bit_depth = 8;
     /* the help's default lists, read by the same code as a given value */
     parse_list(o, CLI_SIM_DEFAULT_PROCS, ",", procs_item, &o->nprocs);
     parse_list(o, CLI_SIM_DEFAULT_SCHEDULES, ",", schedule_item, &o->nscheds);

@@ -39,6 +39,8 @@ enum {
 #define CLI_SIM_MAX_PROC_COUNT 4096
 #define CLI_SIM_MAX_SCHEDULES 16
 #define CLI_SIM_MAX_MEASURED 8
+#define CLI_DEFAULT_FPS 24        /* render --camera-path */
+#define CLI_MAX_ANIM_FRAMES 1000000
 
 typedef struct cli_options {
     int command;
@@ -78,6 +80,13 @@ typedef struct cli_options {
     float clip[6];
     int no_macrocells, no_bricking;
     int aovs;
+    /* render: output formats and animations */
+    const char *format; /* -o -: "ppm" or "png"; NULL = ppm */
+    int bit_depth;      /* 8 or 16 (PNG) */
+    int exr_float;
+    const char *camera_path;
+    int anim_frames;    /* --frames for render; 0 = from the path */
+    float fps;          /* 0 = from the path */
     /* bench */
     int frames, warmup;
     int json;

@@ -9,6 +9,7 @@
 
 #include "cli.h"
 #include "interrupt.h"
+#include "progress.h"
 #include "vmath.h"
 
 /* The background and ambient light the tool gives a volume or a mesh alone
@@ -224,7 +225,7 @@ static int setup_input(const cli_options *o, cli_setup *s, rtrt_camera *cam, int
 }
 
 /* Key light from above and to the left of the viewer. */
-static rtrt_light key_light_for(rtrt_camera cam)
+rtrt_light cli_key_light_for(rtrt_camera cam)
 {
     rtrt_vec3 fwd = vm_norm(vm_sub(cam.look, cam.eye)), up = vm_norm(cam.up);
     rtrt_vec3 right = vm_norm(vm_cross(fwd, up));
@@ -236,6 +237,7 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
 {
     memset(s, 0, sizeof *s);
     rtrt_context_desc cd = {o->threads, 0};
+    progress_for_loads(o, &cd); /* a bar on a terminal for loads over a second */
     rtrt_status st = rtrt_context_create(&cd, &s->ctx);
     if (st) {
         cli_error(o, "cannot start %d worker threads: %s", o->threads, rtrt_status_string(st));
@@ -259,8 +261,12 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
     if (o->have_up) cam.up = o->up;
     if (o->have_fov) cam.fov_deg = o->fov;
     s->camera = cam;
+    s->key_light = -1;
     if ((s->volume && !o->mip) || key_light) {
-        rtrt_light key = key_light_for(cam);
+        rtrt_light key = cli_key_light_for(cam);
+        rtrt_scene_counts counts;
+        rtrt_scene_count(s->scene, &counts);
+        s->key_light = (int)counts.lights;
         /* the scene is committed; lights are not part of the BVH */
         if (rtrt_scene_add_light(s->scene, &key)) return fail(o, s, "cannot add the light", EXIT_RUNTIME);
     }

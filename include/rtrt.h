@@ -78,9 +78,17 @@ typedef struct rtrt_camera {
 /* ---- context: worker threads and error reporting ---- */
 typedef struct rtrt_context rtrt_context;
 
+/* Progress of a long library job on a context (today: volume loads, brick by
+ * brick): `what` names it (the file), done runs from 0 to 1 and ends with one
+ * call at exactly 1. Called on the thread that made the call, a few hundred
+ * times at most per job; it must not call back into the context. */
+typedef void (*rtrt_progress_fn)(void *user, const char *what, double done);
+
 typedef struct rtrt_context_desc {
     int threads;      /* worker threads, 1..1024; 0 = all online cores */
     int barrier_spin; /* spin iterations before yielding; 0 = automatic */
+    rtrt_progress_fn progress; /* NULL = none */
+    void *progress_user;
 } rtrt_context_desc;
 
 rtrt_status rtrt_context_create(const rtrt_context_desc *desc, rtrt_context **out);
@@ -184,6 +192,9 @@ rtrt_status rtrt_scene_create_default(rtrt_context *ctx, rtrt_scene **out);
  * takes a snapshot of them when it is submitted. */
 rtrt_status rtrt_scene_add_material(rtrt_scene *s, const rtrt_material *m, uint32_t *id);
 rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *light);
+/* Replaces light `index` (0.. in the order added): a light that follows a
+ * moving camera, frame by frame. */
+rtrt_status rtrt_scene_set_light(rtrt_scene *s, uint32_t index, const rtrt_light *light);
 void rtrt_scene_set_ambient(rtrt_scene *s, const rtrt_ambient *ambient);
 /* The ambient light in effect: the library's default until set (a scene
  * file's ambient section starts from it for the keys it leaves out). */
@@ -604,6 +615,37 @@ rtrt_status rtrt_image_write_fd(rtrt_context *ctx, int fd, const char *format, c
 /* Portable float map (.pfm), channels 1 or 3. */
 rtrt_status rtrt_image_write_pfm(rtrt_context *ctx, const char *path, const float *pixels,
                                  int width, int height, int channels);
+
+/* ---- output beyond 8-bit sRGB: linear float, 16-bit PNG, OpenEXR ----
+ * The renderer keeps every pixel's samples summed in float; the 8-bit image
+ * is their mean through the sRGB table. These read that mean unrounded. */
+/* Row-major RGBA float of the last completed frame, linear light (not sRGB):
+ * the mean of its accumulated samples, exactly the values the 8-bit image
+ * was encoded from; alpha 1. RTRT_ERR_INVALID_ARGUMENT while a frame is in
+ * flight (finish it first), in frameless mode, or when no whole frame is. */
+rtrt_status rtrt_renderer_read_linear(const rtrt_renderer *r, float *rgba);
+/* The same through the exact sRGB curve at 16 bits (0..65535; alpha 65535). */
+rtrt_status rtrt_renderer_read_rgba16(const rtrt_renderer *r, uint16_t *rgba);
+/* A 16-bit RGBA PNG (sRGB) at path, or (path NULL) as a stream on the open
+ * descriptor fd; through a temporary file + rename like rtrt_image_write. */
+rtrt_status rtrt_image_write_png16(rtrt_context *ctx, const char *path, int fd, const uint16_t *rgba, int width,
+                                   int height);
+
+/* What an OpenEXR file holds. Channels: R, G, B, A (the default layer),
+ * depth.Z (the depth AOV, always 32-bit float: half's 11-bit mantissa would
+ * step distances by 1/1024 of their size) and normal.X, .Y, .Z. */
+typedef struct rtrt_exr_desc {
+    int width, height;
+    const float *rgba;   /* linear RGBA, 4 floats a pixel, row-major (rtrt_renderer_read_linear) */
+    const float *depth;  /* 1 float a pixel, rtrt_renderer_read_aov(RTRT_AOV_DEPTH); NULL = no depth layer */
+    const float *normal; /* 3 floats a pixel; NULL = no normal layer */
+    int float32;         /* RGBA and normals as 32-bit float; 0 = half */
+} rtrt_exr_desc;
+/* Whether this build writes OpenEXR (it needs OpenEXRCore, Debian libopenexr-dev). */
+int rtrt_exr_available(void);
+/* A scanline, ZIP-compressed OpenEXR file, through a temporary file + rename;
+ * RTRT_ERR_UNSUPPORTED without OpenEXR. */
+rtrt_status rtrt_image_write_exr(rtrt_context *ctx, const char *path, const rtrt_exr_desc *desc);
 
 /* A camera that frames the box [lo, hi] from a pleasant direction. */
 rtrt_camera rtrt_camera_frame_bounds(rtrt_vec3 lo, rtrt_vec3 hi, float fov_deg);

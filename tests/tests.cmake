@@ -31,6 +31,19 @@ rtrt_test(test_geom CASES sphere triangle triangle4 quad_disc_plane box cylinder
 rtrt_test(test_shapes CASES generic names_errors LABELS threads)
 rtrt_test(test_render CASES determinism tiles_once double_buffer accumulate errors frameless LABELS threads)
 rtrt_test(test_image CASES png stream pfm failures)
+# Outputs read back by other readers than rtrt's: EXR through OpenEXR's own
+# decoder (OpenEXRCore) against the renderer's linear buffer and AOVs, the
+# 16-bit PNG through libpng against the 8-bit one. Skipped (77) without OpenEXR.
+add_executable(test_output tests/test_output.c)
+target_link_libraries(test_output PRIVATE rtrt_core)
+if(OPENEXR_INCLUDE AND OPENEXRCORE_LIB)
+  target_include_directories(test_output PRIVATE ${OPENEXR_INCLUDE})
+  target_compile_definitions(test_output PRIVATE RTRT_TEST_HAVE_OPENEXR=1)
+endif()
+foreach(c exr_library exr_cli png16)
+  add_test(NAME output.${c} COMMAND test_output ${c} $<TARGET_FILE:rtrt>)
+  set_tests_properties(output.${c} PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77 LABELS "threads")
+endforeach()
 
 add_test(NAME header.c11_pedantic
   COMMAND ${CMAKE_C_COMPILER} -std=c11 -pedantic -Werror -Wall -Wextra -fsyntax-only

@@ -1,4 +1,4 @@
-/* image_write.c — PNG (libpng), PPM and PFM output. Every file is written
+/* image_write.c — PNG (libpng, 8 and 16 bits), PPM and PFM output. Every file is written
  * to a temporary name beside the target and renamed when complete, so a
  * failed or interrupted write never leaves a partial image. */
 #include <errno.h>
@@ -11,16 +11,38 @@
 #include "../par/context.h"
 #include "../core/memory.h"
 #include "../core/text.h"
+#include "image_tmp.h"
 
 typedef struct tmpfile_out {
     char tmp[4096];
     FILE *f;
 } tmpfile_out;
 
+rtrt_status image_tmp_path(rtrt_context *ctx, const char *path, char *buf, size_t size)
+{
+    if (snprintf(buf, size, "%s.tmp-%ld", path, (long)getpid()) >= (int)size)
+        return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "%s: path too long", path);
+    return RTRT_OK;
+}
+
+rtrt_status image_tmp_commit(rtrt_context *ctx, const char *path, const char *tmp, int ok)
+{
+    if (!ok) {
+        remove(tmp);
+        return ctx_fail(ctx, RTRT_ERR_IO, "%s: write failed", path);
+    }
+    if (rename(tmp, path) != 0) {
+        int e = errno;
+        remove(tmp);
+        return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot rename into place: %s", path, strerror(e));
+    }
+    return RTRT_OK;
+}
+
 static rtrt_status open_tmp(rtrt_context *ctx, const char *path, tmpfile_out *t)
 {
-    if (snprintf(t->tmp, sizeof t->tmp, "%s.tmp-%ld", path, (long)getpid()) >= (int)sizeof t->tmp)
-        return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "%s: path too long", path);
+    rtrt_status st = image_tmp_path(ctx, path, t->tmp, sizeof t->tmp);
+    if (st) return st;
     t->f = fopen(t->tmp, "wb");
     if (!t->f) return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
     return RTRT_OK;
@@ -30,19 +52,11 @@ static rtrt_status close_tmp(rtrt_context *ctx, const char *path, tmpfile_out *t
 {
     int err = ferror(t->f);
     if (fclose(t->f) != 0) err = 1;
-    if (!ok || err) {
-        remove(t->tmp);
-        return ctx_fail(ctx, RTRT_ERR_IO, "%s: write failed", path);
-    }
-    if (rename(t->tmp, path) != 0) {
-        int e = errno;
-        remove(t->tmp);
-        return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot rename into place: %s", path, strerror(e));
-    }
-    return RTRT_OK;
+    return image_tmp_commit(ctx, path, t->tmp, ok && !err);
 }
 
-static int write_png(FILE *f, const uint8_t *rgba, int w, int h)
+/* rgba: 8-bit bytes, or 16-bit samples in host order (depth 16) */
+static int write_png(FILE *f, const void *rgba, int depth, int w, int h)
 {
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL);
     if (!png) return 0;
@@ -56,11 +70,14 @@ static int write_png(FILE *f, const uint8_t *rgba, int w, int h)
         return 0;
     }
     png_init_io(png, f);
-    png_set_IHDR(png, info, (png_uint_32)w, (png_uint_32)h, 8, PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE,
+    png_set_IHDR(png, info, (png_uint_32)w, (png_uint_32)h, depth, PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
     png_write_info(png, info);
-    for (int y = 0; y < h; y++) png_write_row(png, rgba + 4 * (size_t)y * w);
+    const uint16_t one = 1;
+    if (depth == 16 && *(const uint8_t *)&one == 1) png_set_swap(png); /* PNG's samples are big-endian */
+    size_t row = (size_t)w * 4 * (size_t)(depth / 8);
+    for (int y = 0; y < h; y++) png_write_row(png, (png_const_bytep)rgba + row * (size_t)y);
     png_write_end(png, NULL);
     png_destroy_write_struct(&png, &info);
     return 1;
@@ -79,6 +96,15 @@ static int write_ppm(FILE *f, const uint8_t *rgba, int w, int h)
     return 1;
 }
 
+/* A private stream on a copy of fd (closing it leaves the caller's open). */
+static FILE *fd_stream(int fd)
+{
+    int copy = dup(fd);
+    FILE *f = copy >= 0 ? fdopen(copy, "wb") : NULL;
+    if (!f && copy >= 0) close(copy);
+    return f;
+}
+
 rtrt_status rtrt_image_write(rtrt_context *ctx, const char *path, const uint8_t *rgba, int w, int h)
 {
     int png = text_has_suffix(path, ".png"), ppm = text_has_suffix(path, ".ppm");
@@ -88,7 +114,7 @@ rtrt_status rtrt_image_write(rtrt_context *ctx, const char *path, const uint8_t 
     tmpfile_out t;
     rtrt_status st = open_tmp(ctx, path, &t);
     if (st) return st;
-    int ok = png ? write_png(t.f, rgba, w, h) : write_ppm(t.f, rgba, w, h);
+    int ok = png ? write_png(t.f, rgba, 8, w, h) : write_ppm(t.f, rgba, w, h);
     return close_tmp(ctx, path, &t, ok);
 }
 
@@ -98,17 +124,30 @@ rtrt_status rtrt_image_write_fd(rtrt_context *ctx, int fd, const char *format, c
     if (!png && !ppm)
         return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "unknown image format '%s' (png or ppm)", format ? format : "");
     if (w < 1 || h < 1) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "empty image");
-    /* a stream of our own on a copy of the descriptor: closing it leaves the caller's open */
-    int copy = dup(fd);
-    FILE *f = copy >= 0 ? fdopen(copy, "wb") : NULL;
-    if (!f) {
-        if (copy >= 0) close(copy);
-        return ctx_fail(ctx, RTRT_ERR_IO, "cannot write to descriptor %d: %s", fd, strerror(errno));
-    }
-    int ok = png ? write_png(f, rgba, w, h) : write_ppm(f, rgba, w, h);
+    FILE *f = fd_stream(fd);
+    if (!f) return ctx_fail(ctx, RTRT_ERR_IO, "cannot write to descriptor %d: %s", fd, strerror(errno));
+    int ok = png ? write_png(f, rgba, 8, w, h) : write_ppm(f, rgba, w, h);
     ok &= !ferror(f);
     ok &= fclose(f) == 0;
     return ok ? RTRT_OK : ctx_fail(ctx, RTRT_ERR_IO, "cannot write the image to descriptor %d", fd);
+}
+
+rtrt_status rtrt_image_write_png16(rtrt_context *ctx, const char *path, int fd, const uint16_t *rgba, int w, int h)
+{
+    if (w < 1 || h < 1) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "%s: empty image", path ? path : "standard output");
+    if (!path) {
+        FILE *f = fd_stream(fd);
+        if (!f) return ctx_fail(ctx, RTRT_ERR_IO, "cannot write to descriptor %d: %s", fd, strerror(errno));
+        int ok = write_png(f, rgba, 16, w, h);
+        ok &= !ferror(f);
+        ok &= fclose(f) == 0;
+        return ok ? RTRT_OK : ctx_fail(ctx, RTRT_ERR_IO, "cannot write the image to descriptor %d", fd);
+    }
+    if (!text_has_suffix(path, ".png")) return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "%s: 16-bit images are PNG only", path);
+    tmpfile_out t;
+    rtrt_status st = open_tmp(ctx, path, &t);
+    if (st) return st;
+    return close_tmp(ctx, path, &t, write_png(t.f, rgba, 16, w, h));
 }
 
 rtrt_status rtrt_image_write_pfm(rtrt_context *ctx, const char *path, const float *px, int w, int h, int channels)

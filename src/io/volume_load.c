@@ -72,16 +72,21 @@ rtrt_status vload_mapped_fd(rtrt_context *ctx, const char *path, int fd, const r
     const uint8_t *voxels = (const uint8_t *)map + (offset - start);
     size_t slice = (size_t)desc->dims[0] * desc->dims[1] * rtrt_voxel_type_size(desc->type);
     int step = (int)((64u << 20) / slice);
+    /* and at least 64 batches, so a progress bar moves (the batch size changes no voxel) */
+    if (step > desc->dims[2] / 64) step = desc->dims[2] / 64;
     if (step < 1) step = 1;
+    ctx_progress(ctx, path, 0.0);
     for (int z = 0; z < desc->dims[2] && !st; z += step) {
         int z1 = z + step < desc->dims[2] ? z + step : desc->dims[2];
         st = volume_store_slices(ctx, v, voxels + (size_t)z * slice, z, z1, swap);
+        ctx_progress(ctx, path, 0.95 * z1 / desc->dims[2]);
         uintptr_t a = ((uintptr_t)(voxels + (size_t)z * slice)) / (uintptr_t)page * (uintptr_t)page;
         uintptr_t b = ((uintptr_t)(voxels + (size_t)z1 * slice)) / (uintptr_t)page * (uintptr_t)page;
         if (b > a) madvise((void *)a, b - a, MADV_DONTNEED);
     }
     munmap(map, len);
     if (!st) st = volume_finish(ctx, v);
+    ctx_progress(ctx, path, 1.0);
     if (st) {
         rtrt_volume_destroy(v);
         return st;
@@ -143,7 +148,15 @@ rtrt_status vload_gz_stream(rtrt_context *ctx, const char *path, gzFile gz, uint
                       (unsigned long long)skip);
         goto done;
     }
-    uint64_t have = gz_skim(gz, need);
+    /* the counting pass is half the work: reported in 64 pieces */
+    ctx_progress(ctx, path, 0.0);
+    uint64_t have = 0, piece = need / 64 + 1;
+    while (have < need) {
+        uint64_t want = need - have < piece ? need - have : piece, got = gz_skim(gz, want);
+        have += got;
+        ctx_progress(ctx, path, 0.5 * (double)have / (double)need);
+        if (got < want) break;
+    }
     if (have < need) {
         int zerr;
         const char *msg = gzerror(gz, &zerr);
@@ -180,9 +193,12 @@ rtrt_status vload_gz_stream(rtrt_context *ctx, const char *path, gzFile gz, uint
             goto done;
         }
         volume_store_slice(v, z, buf, swap);
+        if ((int64_t)(z + 1) * 128 / desc->dims[2] != (int64_t)z * 128 / desc->dims[2]) /* 128 calls at most */
+            ctx_progress(ctx, path, 0.5 + 0.45 * (z + 1) / desc->dims[2]);
     }
     st = volume_finish(ctx, v);
 done:
+    ctx_progress(ctx, path, 1.0);
     mem_free(buf);
     gzclose(gz);
     if (st) {

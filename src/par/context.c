@@ -58,6 +58,8 @@ rtrt_status rtrt_context_create(const rtrt_context_desc *desc, rtrt_context **ou
     rtrt_context *ctx = mem_calloc(1, sizeof *ctx);
     if (!ctx) return RTRT_ERR_OUT_OF_MEMORY;
     ctx->barrier_spin = d.barrier_spin;
+    ctx->progress = d.progress;
+    ctx->progress_user = d.progress_user;
     rtrt_status st = ctx_start_pool(ctx, d.threads);
     if (st != RTRT_OK) {
         /* no context survives to carry the message: print nothing, return code */

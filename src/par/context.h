@@ -13,8 +13,16 @@ struct rtrt_context {
     int threads;
     int barrier_spin;
     atomic_int cancel; /* set by rtrt_context_cancel, maybe from a signal handler */
+    rtrt_progress_fn progress; /* rtrt_context_desc.progress: NULL = none */
+    void *progress_user;
     char error[1024];
 };
+
+/* Reports done (0..1) of the job `what` to the context's progress callback, if any. */
+static inline void ctx_progress(const rtrt_context *ctx, const char *what, double done)
+{
+    if (ctx && ctx->progress) ctx->progress(ctx->progress_user, what, done);
+}
 
 /* 1 when a cancel was requested: long loops poll this between units of work. */
 static inline int ctx_cancel_requested(const rtrt_context *ctx)

@@ -324,6 +324,43 @@ void rtrt_renderer_read_rgba(const rtrt_renderer *r, uint8_t *rgba)
     fb_read_rgba(&r->fb, r->slot[r->done].target.rgba, rgba);
 }
 
+/* The accumulation buffer is shared by both slots and summed frame after
+ * frame, so it holds the last frame's samples only when that frame is
+ * complete and nothing runs on top of it (a cancel sets samples to 0). */
+rtrt_status rtrt_renderer_read_linear(const rtrt_renderer *r, float *rgba)
+{
+    if (r->fl || r->in_flight >= 0 || r->done < 0 || r->samples == 0)
+        return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT,
+                        "no finished frame to read as linear light (a frame is in flight, frameless rendering runs, "
+                        "or none was completed)");
+    fb_read_float(&r->fb, r->fb.accum, 4, rgba);
+    /* the tile kernel's own division, so these are the exact values it encoded */
+    float inv_total = 1.0f / (float)r->samples;
+    size_t n = (size_t)r->fb.width * r->fb.height;
+    for (size_t i = 0; i < n; i++) {
+        rgba[4 * i + 0] *= inv_total;
+        rgba[4 * i + 1] *= inv_total;
+        rgba[4 * i + 2] *= inv_total;
+        rgba[4 * i + 3] = 1.0f;
+    }
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_renderer_read_rgba16(const rtrt_renderer *r, uint16_t *rgba)
+{
+    size_t n = (size_t)r->fb.width * r->fb.height;
+    float *lin = mem_malloc(4 * sizeof(float) * n);
+    if (!lin) return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory for a %dx%d float image", r->fb.width, r->fb.height);
+    rtrt_status st = rtrt_renderer_read_linear(r, lin);
+    if (!st)
+        for (size_t i = 0; i < n; i++) {
+            for (int c = 0; c < 3; c++) rgba[4 * i + c] = to_srgb16(lin[4 * i + c]);
+            rgba[4 * i + 3] = 65535;
+        }
+    mem_free(lin);
+    return st;
+}
+
 rtrt_status rtrt_renderer_read_aov(const rtrt_renderer *r, int aov, float *out)
 {
     if (!r->fb.depth || r->done < 0 || !(r->slot[r->done].desc.aovs & aov))

@@ -1,5 +1,5 @@
 /* srgb.h — linear [0,1] to 8-bit sRGB through a 4097-entry table: the one
- * conversion every driver's output goes through. */
+ * conversion every driver's output goes through; and to 16-bit sRGB. */
 #ifndef RTRT_SRGB_H
 #define RTRT_SRGB_H
 
@@ -16,5 +16,8 @@ static inline uint8_t to_srgb(float c)
     c = c < 1.0f ? c : 1.0f;
     return srgb_lut[(int)(c * 4096.0f + 0.5f)];
 }
+
+/* 16-bit sRGB, from the curve itself (no table): 16-bit PNG output. */
+uint16_t to_srgb16(float c);
 
 #endif

@@ -114,7 +114,8 @@ rtrt_status rtrt_scene_add_material(rtrt_scene *s, const rtrt_material *m, uint3
     return RTRT_OK;
 }
 
-rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *l)
+/* Checks a light and fills its defaults into *out. */
+static rtrt_status light_prepare(rtrt_scene *s, const rtrt_light *l, rtrt_light *out)
 {
     int directed = l->kind == RTRT_LIGHT_DIRECTIONAL || l->kind == RTRT_LIGHT_SPOT;
     if (l->kind > RTRT_LIGHT_RECT || !finite3(l->position) || !finite3(l->color) ||
@@ -124,7 +125,6 @@ rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *l)
         l->samples < 0 || l->samples > RTRT_MAX_LIGHT_SAMPLES ||
         !(l->spot_angle >= 0.0f && l->spot_angle < 90.0f) || !(l->spot_soft >= 0.0f && l->spot_soft < 90.0f))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid light (spot angles in [0, 90) degrees)");
-    if (SCENE_RESERVE_(s, lights, 1)) return no_memory(s);
     rtrt_light ll = *l;
     if (ll.kind == RTRT_LIGHT_SPOT) {
         if (ll.spot_angle == 0.0f) ll.spot_angle = RTRT_DEFAULT_SPOT_ANGLE;
@@ -135,8 +135,28 @@ rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *l)
         vec3 d = v3_norm(from_api(l->direction));
         ll.direction = (rtrt_vec3){d.x, d.y, d.z};
     }
+    *out = ll;
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_scene_add_light(rtrt_scene *s, const rtrt_light *l)
+{
+    rtrt_light ll;
+    rtrt_status st = light_prepare(s, l, &ll);
+    if (st) return st;
+    if (SCENE_RESERVE_(s, lights, 1)) return no_memory(s);
     s->lights[s->lights_count++] = ll;
     return RTRT_OK;
+}
+
+rtrt_status rtrt_scene_set_light(rtrt_scene *s, uint32_t index, const rtrt_light *l)
+{
+    if (index >= s->lights_count)
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "light %u: the scene has %zu lights", index, (size_t)s->lights_count);
+    rtrt_light ll;
+    rtrt_status st = light_prepare(s, l, &ll);
+    if (!st) s->lights[index] = ll;
+    return st;
 }
 
 void rtrt_scene_set_ambient(rtrt_scene *s, const rtrt_ambient *a)
