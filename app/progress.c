@@ -5,20 +5,32 @@
 #include "progress.h"
 
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
-#define PROGRESS_DELAY_NS 1000000000ull /* jobs shorter than this show nothing */
+#define PROGRESS_DELAY_NS 1000000000ull /* jobs shorter than this show nothing ... */
 #define PROGRESS_EVERY_NS 100000000ull
 #define PROGRESS_WIDTH 24               /* cells of the bar */
 
 int progress_allowed(const cli_options *o) { return !o->json && !o->quiet && isatty(STDERR_FILENO); }
+
+/* ... unless RTRT_PROGRESS_DELAY_MS says otherwise: the tests' way to see a
+ * bar on a short job (0 draws at once). */
+static uint64_t delay_ns(void)
+{
+    const char *e = getenv("RTRT_PROGRESS_DELAY_MS");
+    char *end;
+    long ms = e ? strtol(e, &end, 10) : -1;
+    return e && *e && !*end && ms >= 0 && ms < 3600000 ? (uint64_t)ms * 1000000u : PROGRESS_DELAY_NS;
+}
 
 void progress_start(cli_progress *p, const cli_options *o, const char *label)
 {
     memset(p, 0, sizeof *p);
     p->on = progress_allowed(o);
     p->t0 = rtrt_now_ns();
+    p->delay = delay_ns();
     snprintf(p->label, sizeof p->label, "%s", label);
 }
 
@@ -39,7 +51,7 @@ void progress_update(cli_progress *p, double done, const char *detail)
 {
     if (!p->on) return;
     uint64_t now = rtrt_now_ns();
-    if (now - p->t0 < PROGRESS_DELAY_NS || (p->drawn && now - p->last < PROGRESS_EVERY_NS)) return;
+    if (now - p->t0 < p->delay || (p->drawn && now - p->last < PROGRESS_EVERY_NS)) return;
     done = done > 0 ? (done < 1 ? done : 1) : 0;
     char bar[PROGRESS_WIDTH + 1], eta[32];
     int full = (int)(done * PROGRESS_WIDTH);

@@ -13,6 +13,7 @@ typedef struct cli_progress {
     int on;            /* stderr is a terminal and the command line allows a bar */
     int drawn;         /* a bar is on the line now */
     uint64_t t0, last; /* start, last draw (rtrt_now_ns) */
+    uint64_t delay;    /* nothing is drawn before this long (1 s; RTRT_PROGRESS_DELAY_MS) */
     char label[96];    /* "rtrt render" / "rtrt render: loading brain.raw" */
 } cli_progress;
 

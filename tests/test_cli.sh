@@ -103,8 +103,9 @@ usage)
     expect_status 2 "unknown command" frobnicate
     "$RTRT" >"$T/out" 2>"$T/err"; check "rtrt with no command" $? 2
     grep -q "usage: rtrt COMMAND" "$T/err" || { echo "FAIL: no usage text"; fail=$((fail + 1)); }
-    expect_status 2 "must end in .png or .ppm" render -o out.jpg
-    expect_status 2 "unknown option '--frames'" render --frames 3
+    expect_status 2 "must end in .png, .ppm or .exr" render -o out.jpg
+    expect_status 2 "unknown option '--frames'" info --frames 3
+    expect_status 2 "--frames and --fps go with --camera-path" render --frames 3
     expect_status 2 "need --dims" render x.raw --type u16
     expect_status 2 "exclude each other" render --iso 3 --mip
     expect_status 2 "invalid value 'u12'" render x.raw --dims 2x2x2 --type u12
@@ -407,12 +408,21 @@ options)
     bth=$(sed -n 's/^  --threads N .*(default: \([0-9]*\)).*/\1/p' "$T/out")
     expect_status 0 "" bench barrier --json
     grep -q "\"threads\": ${bth:-x}, \"episodes\": ${eps:-x}," "$T/out" || { echo "FAIL: bench barrier defaults (help: $bth threads, $eps episodes): $(cat "$T/out")"; fail=$((fail + 1)); }
-    # -o -: the PNG on standard output, the summary on stderr
-    "$RTRT" render --size 64x48 --threads 2 -o - >"$T/stdout.png" 2>"$T/err"
+    # -o -: a PPM on standard output (the summary on stderr), byte for byte
+    # the -o FILE.ppm; --format png: the PNG that -o FILE.png writes
+    "$RTRT" render --size 64x48 --threads 2 -o - >"$T/stdout.ppm" 2>"$T/err"
     check "render -o -" $? 0
-    cmp -s "$T/stdout.png" "$T/sp.png" || { echo "FAIL: render -o - is not the image -o FILE writes"; fail=$((fail + 1)); }
+    "$RTRT" render --size 64x48 --threads 2 --quiet -o "$T/sp.ppm"
+    [ "$(head -c 13 "$T/stdout.ppm" | tr '\n' ' ')" = "P6 64 48 255 " ] && [ "$(wc -c <"$T/stdout.ppm")" -eq $((13 + 64 * 48 * 3)) ] ||
+        { echo "FAIL: render -o - is not a 64x48 PPM: $(head -c 20 "$T/stdout.ppm" | od -c | head -2)"; fail=$((fail + 1)); }
+    cmp -s "$T/stdout.ppm" "$T/sp.ppm" || { echo "FAIL: render -o - is not the PPM -o FILE.ppm writes"; fail=$((fail + 1)); }
     grep -q "Mrays/s -> standard output" "$T/err" || { echo "FAIL: render -o - summary: $(cat "$T/err")"; fail=$((fail + 1)); }
-    expect_status 2 "cannot go with -o -" render -o - --aov depth
+    "$RTRT" render --size 64x48 --threads 2 --quiet -o - --format png >"$T/stdout.png"
+    cmp -s "$T/stdout.png" "$T/sp.png" || { echo "FAIL: render -o - --format png is not the image -o FILE writes"; fail=$((fail + 1)); }
+    expect_status 2 "not with -o -" render -o - --aov depth
+    expect_status 2 "--format is for -o - only" render -o "$T/x.png" --format png
+    expect_status 2 "invalid value 'tiff' for --format" render -o - --format tiff
+    expect_status 2 "cannot go with -o -" render -o - --json
     ;;
 scene_iso)
     # --iso and friends act on a scene file's volumes too

@@ -357,7 +357,9 @@ static void test_png16(void)
 
 int main(int argc, char **argv)
 {
-    rtrt_tool = argc > 2 ? argv[2] : "rtrt";
+    static char tool[4096];
+    /* the cases run it from their own folder */
+    rtrt_tool = argc > 2 && realpath(argv[2], tool) ? tool : "rtrt";
     static const test_case cases[] = {{"exr_library", test_exr_library}, {"exr_cli", test_exr_cli}, {"png16", test_png16}};
     return test_main(cases, 3, argc > 1 ? 2 : argc, argv);
 }

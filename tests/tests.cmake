@@ -56,6 +56,12 @@ foreach(c usage render bench scaling scenes reference compare volume options sce
   set_tests_properties(cli.${c} PROPERTIES TIMEOUT 300
     ENVIRONMENT "${RTRT_TEST_ENV};PNG_DIFF=$<TARGET_FILE:png_diff>")
 endforeach()
+# Animations: frames equal single renders, the spline, MP4 through ffmpeg
+# (skipped without it), bad path files, the progress bar on a pty only.
+foreach(c frames scene_path mp4 errors progress)
+  add_test(NAME animation.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_animation.sh $<TARGET_FILE:rtrt> ${c})
+  set_tests_properties(animation.${c} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 ENVIRONMENT "${RTRT_TEST_ENV}")
+endforeach()
 rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient box_max)
 # volumes render through the pool: ThreadSanitizer runs them too
 rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_clip render in_scene non_finite LABELS data threads)
