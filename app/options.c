@@ -83,7 +83,7 @@
     X(O_TILE_COSTS, "--tile-costs", CMD_BENCH, "FILE", NULL, "write the cost of each tile rendered alone as JSON")   \
     X(O_ISO_SWEEP, "--iso-sweep", CMD_BENCH, "A:B", NULL, "change the first isovalue every frame from A to B")     \
     X(O_EPISODES, "--episodes", CMD_BARRIER, "N", XSTR(CLI_DEFAULT_EPISODES), "barrier episodes to time")           \
-    X(O_QUIET, "--quiet", CMD_RENDER, NULL, NULL, "no progress or summary lines")                                    \
+    X(O_QUIET, "--quiet", CMD_RENDER, NULL, NULL, "no progress bar or summary line")                                    \
     X(O_SCREENSHOT, "--screenshot", CMD_VIEW, "FILE", NULL, "write the last shown image to FILE (PNG) when quitting") \
     X(O_FRAMELESS, "--frameless", CMD_VIEW, NULL, NULL, "start in frameless mode (no frame barrier)")               \
     X(O_BLEND, "--blend", CMD_VIEW, "A", "0", "frameless: weight of the old pixel, [0,1)")                          \
@@ -135,7 +135,8 @@ static const struct {
     const char *usage;
 } command_usage[] = {
     {CMD_RENDER, "rtrt render [SCENE|MESH|VOLUME] [options]\n"
-                 "  Ray traces one image. With no input, the built-in room."},
+                 "  Ray traces one image, or with --camera-path an animation. With no input, the built-in room.\n"
+                 "  On a terminal, a progress bar for jobs over a second."},
     {CMD_BENCH, "rtrt bench [SCENE|MESH|VOLUME] [options]\n"
                 "  Renders frames and prints per-frame ms (min/median/max), fps, Mrays/s,\n"
                 "  per-thread busy time and load imbalance."},
