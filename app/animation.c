@@ -137,7 +137,8 @@ static int read_key(const cJSON *k, int i, double fps, anim_key *out, char *err,
     return 0;
 }
 
-static int path_load(const char *file, anim_path *p, char *err, int esz)
+/* fps_override: --fps (0: none), the rate "frame" keys are read at when given. */
+static int path_load(const char *file, double fps_override, anim_path *p, char *err, int esz)
 {
     static const char *const names[] = {"keys", "fps", "frames", "interpolation", NULL};
     char why[512];
@@ -190,7 +191,7 @@ static int path_load(const char *file, anim_path *p, char *err, int esz)
         snprintf(why, sizeof why, "out of memory");
         goto done;
     }
-    double rate = p->fps > 0 ? p->fps : CLI_DEFAULT_FPS;
+    double rate = fps_override > 0 ? fps_override : p->fps > 0 ? p->fps : CLI_DEFAULT_FPS;
     for (const cJSON *k = keys->child; k; k = k->next, p->count++) {
         anim_key *key = &p->keys[p->count];
         if (read_key(k, p->count, rate, key, why, sizeof why)) goto done;
@@ -518,7 +519,7 @@ int cmd_render_animation(cli_options *o)
     if (rc) return rc;
     anim_path p;
     char err[1024];
-    if (path_load(o->camera_path, &p, err, sizeof err)) {
+    if (path_load(o->camera_path, o->fps, &p, err, sizeof err)) {
         cli_error(o, "%s", err);
         free(p.keys);
         return EXIT_RUNTIME;
@@ -581,7 +582,7 @@ int cmd_render_animation(cli_options *o)
             rc = EXIT_RUNTIME;
             break;
         }
-        if (p.have_iso && (rc = cli_setup_restyle(o, &s, set_first_iso, &iso))) break;
+        if (p.have_iso && (rc = cli_setup_restyle(o, &s, set_first_iso, &iso))) break; /* (a refused style: said) */
         if (s.key_light >= 0) {
             rtrt_light key = cli_key_light_for(cam);
             if (rtrt_scene_set_light(s.scene, (uint32_t)s.key_light, &key)) {
@@ -605,7 +606,11 @@ int cmd_render_animation(cli_options *o)
         } else if ((rc = output_write(o, &s, r, &f, passes, name))) {
             progress_end(&bar);
         }
-        if (!rc && frames) json_push(frames, frame_json(k, t, mp4 ? NULL : name, &cam, p.have_iso, iso));
+        if (!rc && frames && json_push(frames, frame_json(k, t, mp4 ? NULL : name, &cam, p.have_iso, iso))) {
+            progress_end(&bar);
+            cli_error(o, "out of memory for the JSON summary");
+            rc = EXIT_RUNTIME;
+        }
     }
     progress_end(&bar);
     if (encoding) rc = encoder_finish(o, o->output, &enc, rc == 0) ? (rc ? rc : EXIT_RUNTIME) : rc;
