@@ -1,7 +1,8 @@
 /* test_output.c — the outputs beyond 8-bit sRGB, read back by other
  * readers than rtrt's: OpenEXR files through OpenEXR's own C reader
  * (OpenEXRCore), against the renderer's linear float buffer and its AOVs,
- * and 16-bit PNGs through libpng, against the 8-bit PNG.
+ * and 16-bit PNGs through libpng, against the 8-bit PNG; and the context's
+ * progress callback as the volume loaders call it.
  * Usage: test_output CASE [RTRT] (the cli_* cases run the rtrt tool). */
 #include <math.h>
 #include <png.h>
@@ -355,11 +356,85 @@ static void test_png16(void)
     remove_dir();
 }
 
+/* ---- the context's progress callback, as volume loads call it ---- */
+
+typedef struct calls {
+    int n, bad_order, bad_what;
+    double first, last;
+    const char *want;
+} calls;
+
+static void record(void *user, const char *what, double done)
+{
+    calls *c = user;
+    if (c->n == 0) c->first = done;
+    c->bad_order += done < c->last || done < 0 || done > 1;
+    c->bad_what += strcmp(what, c->want) != 0;
+    c->last = done;
+    c->n++;
+}
+
+/* 0 first, never backwards, exactly 1 last, a few hundred calls at most;
+ * the file is named; a context without a callback loads the same. */
+static void check_calls(const calls *c, const char *what)
+{
+    CHECK(c->n >= 3 && c->n <= 300, "%s: %d progress calls", what, c->n);
+    CHECK(c->first == 0 && c->last == 1 && c->bad_order == 0, "%s: first %g, last %g, %d out of order", what, c->first,
+          c->last, c->bad_order);
+    CHECK(c->bad_what == 0, "%s: %d calls named another job", what, c->bad_what);
+}
+
+static void test_load_progress(void)
+{
+    make_dir();
+    char path[128];
+    snprintf(path, sizeof path, "%s/v.raw", dir);
+    const int nx = 40, ny = 30, nz = 150;
+    FILE *f = fopen(path, "wb");
+    for (int i = 0; f && i < nx * ny * nz; i++) fputc(i * 7 % 251, f);
+    if (f) fclose(f);
+    calls c = {.want = path, .last = 0};
+    rtrt_context *ctx, *plain;
+    rtrt_context_create(&(rtrt_context_desc){.threads = 1, .progress = record, .progress_user = &c}, &ctx);
+    rtrt_context_create(&(rtrt_context_desc){.threads = 1}, &plain);
+    rtrt_volume_desc d = {{nx, ny, nz}, RTRT_VOXEL_U8};
+    rtrt_volume *v = NULL, *w = NULL;
+    CHECK(rtrt_volume_load_raw(ctx, path, &d, &v) == RTRT_OK, "raw: %s", rtrt_context_last_error(ctx));
+    check_calls(&c, "raw (mapped)");
+    CHECK(rtrt_volume_load_raw(plain, path, &d, &w) == RTRT_OK, "raw without a callback");
+    float lo1, hi1, lo2, hi2;
+    rtrt_volume_info(v, NULL, &lo1, &hi1, NULL);
+    rtrt_volume_info(w, NULL, &lo2, &hi2, NULL);
+    CHECK(lo1 == lo2 && hi1 == hi2 && hi1 == 250, "the same volume either way (range %g..%g)", lo1, hi1);
+    rtrt_volume_destroy(v);
+    rtrt_volume_destroy(w);
+    /* a failed load ends its job too (at 1), so a bar is never left drawn */
+    c = (calls){.want = path};
+    d.dims[2] = nz + 1;
+    CHECK(rtrt_volume_load_raw(ctx, path, &d, &v) != RTRT_OK, "short file refused");
+    CHECK(c.n == 0 || c.last == 1, "a refused load: %d calls, last %g", c.n, c.last);
+#ifdef RTRT_CH2_FILE
+    /* gzip-streamed NIfTI: counting pass, then slices */
+    if (access(RTRT_CH2_FILE, R_OK) == 0) {
+        c = (calls){.want = RTRT_CH2_FILE};
+        CHECK(rtrt_volume_load(ctx, RTRT_CH2_FILE, 0, &v) == RTRT_OK, "ch2: %s", rtrt_context_last_error(ctx));
+        check_calls(&c, "ch2.nii.gz (gzip stream)");
+        rtrt_volume_destroy(v);
+    } else {
+        printf("(ch2.nii.gz not installed: the gzip case is not run)\n");
+    }
+#endif
+    rtrt_context_destroy(ctx);
+    rtrt_context_destroy(plain);
+    remove_dir();
+}
+
 int main(int argc, char **argv)
 {
     static char tool[4096];
     /* the cases run it from their own folder */
     rtrt_tool = argc > 2 && realpath(argv[2], tool) ? tool : "rtrt";
-    static const test_case cases[] = {{"exr_library", test_exr_library}, {"exr_cli", test_exr_cli}, {"png16", test_png16}};
-    return test_main(cases, 3, argc > 1 ? 2 : argc, argv);
+    static const test_case cases[] = {{"exr_library", test_exr_library}, {"exr_cli", test_exr_cli}, {"png16", test_png16},
+                                      {"load_progress", test_load_progress}};
+    return test_main(cases, (int)(sizeof cases / sizeof cases[0]), argc > 1 ? 2 : argc, argv);
 }
