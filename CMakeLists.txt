@@ -64,17 +64,24 @@ else()
 endif()
 
 # OpenEXR output (-o out.exr) goes through OpenEXR's C API, OpenEXRCore
-# (Debian: libopenexr-dev, 3.x); optional: without it rtrt writes PNG/PPM and
-# says that EXR needs it.
-find_path(OPENEXR_INCLUDE openexr.h PATH_SUFFIXES OpenEXR)
-find_library(OPENEXRCORE_LIB NAMES OpenEXRCore OpenEXRCore-3_1 OpenEXRCore-3_2)
-if(OPENEXR_INCLUDE AND OPENEXRCORE_LIB)
+# (Debian: libopenexr-dev, 3.x); optional: without it (or with
+# -DRTRT_OPENEXR=OFF) rtrt writes PNG/PPM and says that EXR needs it.
+option(RTRT_OPENEXR "write OpenEXR through OpenEXRCore when it is found" ON)
+if(RTRT_OPENEXR)
+  find_path(OPENEXR_INCLUDE openexr.h PATH_SUFFIXES OpenEXR)
+  find_library(OPENEXRCORE_LIB NAMES OpenEXRCore OpenEXRCore-3_1 OpenEXRCore-3_2)
+endif()
+set(RTRT_HAVE_OPENEXR OFF)
+if(RTRT_OPENEXR AND OPENEXR_INCLUDE AND OPENEXRCORE_LIB)
+  set(RTRT_HAVE_OPENEXR ON)
   message(STATUS "OpenEXRCore (${OPENEXRCORE_LIB}): EXR output is built")
   target_include_directories(rtrt_core PRIVATE ${OPENEXR_INCLUDE})
   target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_OPENEXR=1)
   target_link_libraries(rtrt_core PUBLIC ${OPENEXRCORE_LIB})
-else()
+elseif(RTRT_OPENEXR)
   message(STATUS "OpenEXRCore not found (Debian: libopenexr-dev): building without EXR output")
+else()
+  message(STATUS "RTRT_OPENEXR=OFF: building without EXR output")
 endif()
 
 add_executable(rtrt app/main.c app/options.c app/setup.c app/cmd_render.c app/cmd_bench.c

@@ -36,7 +36,7 @@ rtrt_test(test_image CASES png stream pfm failures)
 # 16-bit PNG through libpng against the 8-bit one. Skipped (77) without OpenEXR.
 add_executable(test_output tests/test_output.c)
 target_link_libraries(test_output PRIVATE rtrt_core)
-if(OPENEXR_INCLUDE AND OPENEXRCORE_LIB)
+if(RTRT_HAVE_OPENEXR)
   target_include_directories(test_output PRIVATE ${OPENEXR_INCLUDE})
   target_compile_definitions(test_output PRIVATE RTRT_TEST_HAVE_OPENEXR=1)
 endif()
