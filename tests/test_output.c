@@ -44,7 +44,8 @@ static int run_rtrt(const char *args)
 }
 
 /* sRGB of linear c at 8 bits, from the curve (the renderer uses a 4097-entry table of it). */
-static int srgb8(float c)
+/* (the EXR cases' helpers: unused in a build without OpenEXR) */
+__attribute__((unused)) static int srgb8(float c)
 {
     c = c > 0 ? (c < 1 ? c : 1) : 0;
     float s = c <= 0.0031308f ? 12.92f * c : 1.055f * powf(c, 1.0f / 2.4f) - 0.055f;
@@ -52,7 +53,7 @@ static int srgb8(float c)
 }
 
 /* What a half can hold of x: its relative step is 2^-11, below 2^-14 (subnormal) its step 2^-24. */
-static int half_close(float x, float y) { return fabsf(x - y) <= fabsf(x) * (1.0f / 2048) + (1.0f / 16777216); }
+__attribute__((unused)) static int half_close(float x, float y) { return fabsf(x - y) <= fabsf(x) * (1.0f / 2048) + (1.0f / 16777216); }
 
 /* ---- PNG and PFM readers ---- */
 
@@ -88,7 +89,7 @@ static uint16_t *read_png_raw(const char *path, int *w, int *h, int *depth)
 }
 
 /* A PFM as rtrt writes it (little-endian, rows bottom to top) into row-major top-down floats. */
-static float *read_pfm(const char *path, int channels, int w, int h)
+__attribute__((unused)) static float *read_pfm(const char *path, int channels, int w, int h)
 {
     FILE *f = fopen(path, "rb");
     if (!f) return NULL;
