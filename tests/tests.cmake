@@ -31,6 +31,20 @@ rtrt_test(test_geom CASES sphere triangle triangle4 quad_disc_plane box cylinder
 rtrt_test(test_shapes CASES generic names_errors LABELS threads)
 rtrt_test(test_render CASES determinism tiles_once double_buffer accumulate errors frameless LABELS threads)
 rtrt_test(test_image CASES png stream pfm failures)
+# Outputs read back by other readers than rtrt's: EXR through OpenEXR's own
+# decoder (OpenEXRCore) against the renderer's linear buffer and AOVs, the
+# 16-bit PNG through libpng against the 8-bit one. Skipped (77) without OpenEXR.
+add_executable(test_output tests/test_output.c)
+target_link_libraries(test_output PRIVATE rtrt_core)
+if(RTRT_HAVE_OPENEXR)
+  target_include_directories(test_output PRIVATE ${OPENEXR_INCLUDE})
+  target_compile_definitions(test_output PRIVATE RTRT_TEST_HAVE_OPENEXR=1)
+endif()
+target_compile_definitions(test_output PRIVATE RTRT_CH2_FILE="${RTRT_CH2_FILE}")
+foreach(c exr_library exr_cli png16 load_progress)
+  add_test(NAME output.${c} COMMAND test_output ${c} $<TARGET_FILE:rtrt>)
+  set_tests_properties(output.${c} PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77 LABELS "threads")
+endforeach()
 
 add_test(NAME header.c11_pedantic
   COMMAND ${CMAKE_C_COMPILER} -std=c11 -pedantic -Werror -Wall -Wextra -fsyntax-only
@@ -43,6 +57,12 @@ foreach(c usage render bench scaling scenes reference compare volume options sce
   set_tests_properties(cli.${c} PROPERTIES TIMEOUT 300
     ENVIRONMENT "${RTRT_TEST_ENV};PNG_DIFF=$<TARGET_FILE:png_diff>")
 endforeach()
+# Animations: frames equal single renders, the spline, MP4 through ffmpeg
+# (skipped without it), bad path files, the progress bar on a pty only.
+foreach(c frames scene_path mp4 errors progress)
+  add_test(NAME animation.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_animation.sh $<TARGET_FILE:rtrt> ${c})
+  set_tests_properties(animation.${c} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 ENVIRONMENT "${RTRT_TEST_ENV}")
+endforeach()
 rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient box_max)
 # volumes render through the pool: ThreadSanitizer runs them too
 rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_clip render in_scene non_finite LABELS data threads)
@@ -52,6 +72,9 @@ add_executable(make_ct bench/make_ct.c)
 target_link_libraries(make_ct PRIVATE m Threads::Threads)
 add_test(NAME bench.make_ct COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_make_ct.sh $<TARGET_FILE:make_ct> $<TARGET_FILE:rtrt>)
 set_tests_properties(bench.make_ct PROPERTIES TIMEOUT 300)
+# bench/write_formats.c: the write time of each output format (README figures)
+add_executable(write_formats bench/write_formats.c)
+target_link_libraries(write_formats PRIVATE rtrt_core)
 rtrt_test(test_sim CASES uniform one_expensive ramp overheads refuses)
 # The JSON rtrt writes (valid for any path, values as asked) and reads back
 # (plot and simulate refuse hostile or unmeasured files).

@@ -113,6 +113,8 @@ rtrt_status rtrt_context_create_versioned(int header_version, const rtrt_context
     if (!ctx) return RTRT_ERR_OUT_OF_MEMORY;
     ctx->header_version = header_version;
     ctx->barrier_spin = d.barrier_spin;
+    ctx->progress = d.progress;
+    ctx->progress_user = d.progress_user;
     rtrt_status st = ctx_start_pool(ctx, d.threads);
     if (st != RTRT_OK) {
         /* no context survives to carry the message: print nothing, return code */
