@@ -40,13 +40,15 @@ add_library(rtrt_core STATIC
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/srgb.c src/render/frame_state.c
   src/render/tile_kernel.c src/render/renderer.c src/render/frameless.c
   src/volume/volume.c src/volume/volume_create.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c
+  src/volume/transfer_function.c src/volume/colormap.c src/volume/volume_dvr.c src/volume/volume_slice.c
+  src/scene/scene_dvr.c src/render/shade_dvr.c src/io/tf_load.c
   src/io/image_write.c src/io/file_kind.c src/io/volume_load.c src/io/volume_by_kind.c src/io/volume_nifti.c src/io/volume_nrrd.c src/io/mesh_load.c src/io/mesh_precheck.c src/io/mesh_polygon.c
   src/io/yaml_doc.c src/io/yaml_read.c src/io/scene_load.c
   src/sim/schedule_sim.c src/sim/sim_measure.c)
 set_target_properties(rtrt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(rtrt_core PUBLIC include)
-target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE})
-target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI_LIB} ${TEEM_LIB} ${ASSIMP_LIB} ${YAML_LIB} ${STB_LIB}
+target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE} ${CJSON_INCLUDE})
+target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI_LIB} ${TEEM_LIB} ${ASSIMP_LIB} ${YAML_LIB} ${STB_LIB} ${CJSON_LIB}
   Threads::Threads ${MATH_LIB})
 
 # Embree 3 (Debian: libembree-dev) is optional: with it, `--accel embree`

@@ -59,6 +59,21 @@
     X(O_CLIP, "--clip", VOL_CMDS, "X0,Y0,Z0,X1,Y1,Z1", NULL, "keep only this world-space box of the volume")       \
     X(O_NO_MACROCELLS, "--no-macrocells", VOL_CMDS, NULL, NULL, "visit every cell along the ray (for measuring)")  \
     X(O_NO_BRICKING, "--no-bricking", VOL_CMDS, NULL, NULL, "store voxels x-fastest instead of 4x4x4 bricks")       \
+    /* direct volume rendering, slices, colour maps, orthographic and preset views (issue 14) */             \
+    X(O_DVR, "--dvr", VOL_CMDS, NULL, NULL, "direct volume rendering through the transfer function (--tf)")         \
+    X(O_TF, "--tf", VOL_CMDS, "FILE|PRESET", "ramp",                                                                \
+      "transfer function: a ParaView colour-map JSON file, or ct-bone, ct-muscle, mr-default, ramp")               \
+    X(O_STEP, "--step", VOL_CMDS, "S", "half the smallest voxel spacing", "DVR sample distance in world units")     \
+    X(O_TF_SHIFT, "--tf-shift", VOL_CMDS, "V", "0", "read the transfer function at value - V (moves the opacity ramp)") \
+    X(O_NO_EARLY_STOP, "--no-early-termination", VOL_CMDS, NULL, NULL, "DVR: march every ray to its end (for measuring)") \
+    X(O_SLICE, "--slice", VOL_CMDS, "AXIS=F", NULL,                                                                 \
+      "show the slice x, y or z at fraction F (0..1) of the volume's box, e.g. z=0.5")                              \
+    X(O_SLICE_PLANE, "--slice-plane", VOL_CMDS, "NX,NY,NZ,D", NULL,                                                 \
+      "show the oblique slice {p : n.p = D} (world space)")                                                         \
+    X(O_COLORMAP, "--colormap", VOL_CMDS, "MAP", "grey", "MIP and slices: grey, viridis, inferno or coolwarm")       \
+    X(O_ORTHO, "--ortho", FRAME_CMDS, NULL, NULL, "orthographic camera (parallel rays)")                          \
+    X(O_VIEW_PRESET, "--view", FRAME_CMDS, "V", NULL,                                                               \
+      "frame the input from axial (along -z), coronal (-y) or sagittal (-x)")                                       \
     X(O_AOV, "--aov", CMD_RENDER, "depth,normal", NULL, "also write float images OUT-depth.pfm / OUT-normal.pfm")    \
     X(O_FRAMES, "--frames", CMD_BENCH, "N", XSTR(CLI_DEFAULT_FRAMES), "frames to time")                             \
     X(O_VIEW_FRAMES, "--frames", CMD_VIEW, "N", "until the window is closed", "quit after N frames")             \
@@ -147,7 +162,9 @@ const char *const cli_view_controls[] = {
     "middle drag, shift+left drag  pan",
     "W A S D  Q E       fly forward/left/back/right, down/up",
     "+ - (= and keypad), ctrl+wheel  isovalue up/down, every volume (shift: finer)",
-    "m                  MIP / isosurface, every volume",
+    "m                  next volume mode: isosurface, MIP, DVR, slice (every volume)",
+    "< >  (, .)         DVR: move the opacity ramp down / up (shift: finer); slice: move the plane",
+    "o                  orthographic / perspective camera",
     "x                  shadows on/off",
     "f                  frameless mode on/off",
     "c                  next schedule (linear, static, fixed:4)",
@@ -186,8 +203,8 @@ void cli_print_help(int command, FILE *f)
     }
     if (command & VOL_CMDS)
         fprintf(f, "\nVOLUME is .nrrd/.nhdr, .nii/.nii.gz, or a raw file with --dims and --type.\n"
-                   "--iso, --iso-color, --iso-opacity, --mip, --window, --clip and --no-macrocells act on\n"
-                   "every volume, a scene file's too; where they say nothing, a scene file's volumes keep\n"
+                   "--iso, --iso-color, --iso-opacity, --mip, --window, --clip, --no-macrocells, --dvr, --tf,\n"
+                   "--step, --tf-shift, --slice, --slice-plane and --colormap act on every volume, a scene file's too; where they say nothing, a scene file's volumes keep\n"
                    "what the file says. Options may be given as --opt value or --opt=value; -- ends them.\n");
     else
         fputc('\n', f);
@@ -382,6 +399,8 @@ static int set_frame_option(cli_options *o, enum opt_id id, const char *v)
     case O_UP: o->have_up = 1; return parse_vec(v, &o->up);
     case O_FOV: o->have_fov = 1; return parse_float_in(v, 0, 0, 180, &o->fov);
     case O_AOV: o->aovs = 0; return parse_list(o, v, ",", aov_item, &(int){0});
+    case O_ORTHO: o->ortho = 1; return 0;
+    case O_VIEW_PRESET: o->have_view = 1; return rtrt_view_preset_parse(v, &o->view) ? -1 : 0;
     default: return 1;
     }
 }
@@ -420,6 +439,27 @@ static int set_volume_option(cli_options *o, enum opt_id id, const char *v)
     case O_NO_MACROCELLS: o->no_macrocells = 1; return 0;
     case O_NO_BRICKING: o->no_bricking = 1; return 0;
     case O_STRICT: o->strict = 1; return 0;
+    case O_DVR: o->dvr = 1; return 0;
+    case O_TF: o->tf = v; return *v ? 0 : -1;
+    case O_STEP: o->have_step = 1; return parse_float_in(v, 0, 0, 1e30f, &o->step);
+    case O_TF_SHIFT: o->have_tf_shift = 1; return parse_float_in(v, -1e30f, 0, 1e30f, &o->tf_shift);
+    case O_NO_EARLY_STOP: o->no_early_termination = 1; return 0;
+    case O_SLICE: {
+        const char *axes = "xyz";
+        if (!v[0] || !strchr(axes, v[0]) || v[1] != '=') return -1;
+        o->slice_axis = (int)(strchr(axes, v[0]) - axes) + 1;
+        return parse_float_in(v + 2, -1e-6f, 0, 1.000001f, &o->slice_frac);
+    }
+    case O_SLICE_PLANE: {
+        float p[4];
+        if (parse_floats(v, p, 4, 0, ',') < 0 || !(p[0] != 0 || p[1] != 0 || p[2] != 0)) return -1;
+        o->slice_axis = 0;
+        o->have_slice_plane = 1;
+        o->slice_plane_n = (rtrt_vec3){p[0], p[1], p[2]};
+        o->slice_plane_d = p[3];
+        return 0;
+    }
+    case O_COLORMAP: o->have_colormap = 1; return rtrt_colormap_parse(v, &o->colormap) ? -1 : 0;
     default: return 1;
     }
 }
@@ -546,6 +586,11 @@ static int check_combinations(cli_options *o)
     }
     if (o->iso_n && o->mip) {
         cli_error(o, "--iso and --mip exclude each other");
+        return EXIT_USAGE;
+    }
+    int modes = (o->iso_n > 0) + o->mip + o->dvr + (o->slice_axis > 0 || o->have_slice_plane);
+    if (modes > 1) {
+        cli_error(o, "--iso, --mip, --dvr and --slice/--slice-plane exclude each other");
         return EXIT_USAGE;
     }
     return 0;

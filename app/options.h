@@ -78,6 +78,22 @@ typedef struct cli_options {
     float clip[6];
     int no_macrocells, no_bricking;
     int aovs;
+    /* DVR, slices, colour maps, camera (issue 14) */
+    int dvr;
+    const char *tf; /* --tf FILE|PRESET; NULL = ramp */
+    int have_step, have_tf_shift;
+    float step, tf_shift;
+    int no_early_termination;
+    int slice_axis; /* --slice: 1..3 = x, y, z; 0 none */
+    float slice_frac;
+    int have_slice_plane;
+    rtrt_vec3 slice_plane_n;
+    float slice_plane_d;
+    int have_colormap;
+    rtrt_colormap colormap;
+    int ortho;
+    int have_view;
+    rtrt_view_preset view;
     /* bench */
     int frames, warmup;
     int json;

@@ -93,6 +93,113 @@ int cli_setup_first_style(const cli_setup *s, rtrt_volume_style *style)
     return rtrt_scene_volume_count(s->scene) && rtrt_scene_get_volume(s->scene, 0, NULL, style) == RTRT_OK ? 0 : -1;
 }
 
+/* ---- DVR, slices, colour maps (issue 14): a pass over every volume ---- */
+
+static int options_dvr_volumes(const cli_options *o)
+{
+    return o->dvr || o->tf || o->have_step || o->have_tf_shift || o->no_early_termination || o->slice_axis ||
+           o->have_slice_plane || o->have_colormap;
+}
+
+typedef struct dvr_edit {
+    const cli_options *o;
+    cli_setup *s;
+    const rtrt_transfer_function *tf;
+    uint32_t id; /* the volume being edited (restyle visits them in order) */
+} dvr_edit;
+
+static void style_dvr(rtrt_volume_style *vs, const rtrt_volume *v, void *user)
+{
+    dvr_edit *e = user;
+    const cli_options *o = e->o;
+    uint32_t id = e->id++;
+    if (e->tf) vs->tf = e->tf;
+    if (o->dvr) vs->mode = RTRT_VOLUME_DVR;
+    if (o->have_step) vs->step = o->step;
+    if (o->have_tf_shift) vs->tf_shift = o->tf_shift;
+    if (o->no_early_termination) vs->no_early_termination = 1;
+    if (o->have_colormap) vs->colormap = o->colormap;
+    if (o->slice_axis || o->have_slice_plane) {
+        vs->mode = RTRT_VOLUME_SLICE;
+        if (o->have_slice_plane) {
+            vs->slice_normal = o->slice_plane_n;
+            vs->slice_offset = o->slice_plane_d;
+        } else {
+            rtrt_vec3 lo, hi;
+            rtrt_scene_volume_bounds(e->s->scene, id, &lo, &hi);
+            float l[3] = {lo.x, lo.y, lo.z}, h[3] = {hi.x, hi.y, hi.z};
+            int a = o->slice_axis - 1;
+            vs->slice_normal = (rtrt_vec3){a == 0, a == 1, a == 2};
+            vs->slice_offset = l[a] + o->slice_frac * (h[a] - l[a]);
+        }
+        if (!o->have_window) { /* a slice shows the whole value range */
+            float mn, mx;
+            rtrt_volume_info(v, NULL, &mn, &mx, NULL);
+            vs->window_lo = mn;
+            vs->window_hi = mx > mn ? mx : mn + 1.0f;
+        }
+    }
+}
+
+/* The transfer function --tf names (a preset, else a ParaView file; ramp
+ * by default, over the first volume's range), owned by the scene. */
+static int make_tf(const cli_options *o, cli_setup *s, const rtrt_transfer_function **out)
+{
+    *out = NULL;
+    if (!o->tf && !o->dvr) return 0;
+    const char *name = o->tf ? o->tf : "ramp";
+    float mn = 0.0f, mx = 1.0f;
+    const rtrt_volume *v;
+    if (rtrt_scene_get_volume(s->scene, 0, &v, NULL) == RTRT_OK) rtrt_volume_info(v, NULL, &mn, &mx, NULL);
+    rtrt_transfer_function *tf = NULL;
+    rtrt_status st = rtrt_transfer_function_preset(s->ctx, name, mn, mx > mn ? mx : mn + 1.0f, &tf);
+    int is_file = strchr(name, '.') || strchr(name, '/');
+    if (st && is_file) st = rtrt_transfer_function_load(s->ctx, name, &tf);
+    if (st) {
+        if (is_file)
+            cli_error(o, "--tf: %s", rtrt_context_last_error(s->ctx));
+        else
+            cli_error(o, "--tf %s: not a preset (%s) nor a file (a .json path)", name, rtrt_transfer_function_presets());
+        return is_file ? EXIT_RUNTIME : EXIT_USAGE;
+    }
+    if (rtrt_scene_adopt_transfer_function(s->scene, tf)) {
+        rtrt_transfer_function_destroy(tf);
+        cli_error(o, "%s", rtrt_context_last_error(s->ctx));
+        return EXIT_RUNTIME;
+    }
+    *out = tf;
+    return 0;
+}
+
+static int setup_dvr(const cli_options *o, cli_setup *s)
+{
+    if (!options_dvr_volumes(o)) return 0;
+    if (rtrt_scene_volume_count(s->scene) == 0) {
+        cli_error(o, "--dvr, --tf, --step, --tf-shift, --slice, --slice-plane and --colormap need a volume");
+        return EXIT_USAGE;
+    }
+    dvr_edit e = {o, s, NULL, 0};
+    int rc = make_tf(o, s, &e.tf);
+    if (!rc) rc = cli_setup_restyle(o, s, style_dvr, &e);
+    if (!rc && s->volume && (o->dvr || o->slice_axis || o->have_slice_plane))
+        rtrt_scene_set_background(s->scene, cli_volume_background(1));
+    return rc;
+}
+
+/* --view and --ortho over the input's camera. */
+static void setup_view(const cli_options *o, cli_setup *s, rtrt_camera *cam)
+{
+    if (o->have_view) {
+        rtrt_vec3 lo, hi;
+        rtrt_scene_bounds(s->scene, &lo, &hi);
+        /* as the default framing: NIfTI is RAS (z up), raw and NRRD stacks have rows down */
+        int rows_down = !o->input || rtrt_file_kind_of(o->input) != RTRT_FILE_NIFTI;
+        *cam = rtrt_camera_view(lo, hi, RTRT_DEFAULT_FOV_DEG, o->view, rows_down, o->ortho);
+    } else if (o->ortho) {
+        cam->ortho = 1;
+    }
+}
+
 /* ---- one step per input kind: each fills s->scene and the camera ---- */
 
 static int setup_room(const cli_options *o, cli_setup *s, rtrt_camera *cam)
@@ -254,6 +361,11 @@ int cli_setup_create(const cli_options *o, cli_setup *s)
     rtrt_camera cam;
     int key_light = 0, rc = setup_input(o, s, &cam, &key_light);
     if (rc) return rc;
+    if ((rc = setup_dvr(o, s))) {
+        cli_setup_destroy(s);
+        return rc;
+    }
+    setup_view(o, s, &cam);
     if (o->have_eye) cam.eye = o->eye;
     if (o->have_look) cam.look = o->look;
     if (o->have_up) cam.up = o->up;

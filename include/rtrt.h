@@ -73,6 +73,12 @@ typedef struct rtrt_vec3 {
 typedef struct rtrt_camera {
     rtrt_vec3 eye, look, up;
     float fov_deg; /* vertical field of view in degrees */
+    /* Orthographic projection: every ray runs parallel to look - eye, from
+     * the plane through eye; ortho_height is the world height the image
+     * shows (0 = what the perspective camera sees at the look point,
+     * 2 |look - eye| tan(fov/2), so switching keeps the framing there). */
+    int ortho;
+    float ortho_height;
 } rtrt_camera;
 
 /* ---- context: worker threads and error reporting ---- */
@@ -436,8 +442,72 @@ void rtrt_volume_info(const rtrt_volume *v, rtrt_volume_desc *desc, float *min_v
 
 typedef enum rtrt_volume_mode {
     RTRT_VOLUME_ISOSURFACE = 0,
-    RTRT_VOLUME_MIP
+    RTRT_VOLUME_MIP,
+    RTRT_VOLUME_DVR,  /* direct volume rendering: emission-absorption through style.tf */
+    RTRT_VOLUME_SLICE /* one plane through the volume, its values through style.colormap */
 } rtrt_volume_mode;
+
+/* ---- colour maps (MIP and slices): X(KIND, name) ---- */
+#define RTRT_COLORMAP_LIST(X)          \
+    X(RTRT_COLORMAP_GREY, "grey")       \
+    X(RTRT_COLORMAP_VIRIDIS, "viridis") \
+    X(RTRT_COLORMAP_INFERNO, "inferno") \
+    X(RTRT_COLORMAP_COOLWARM, "coolwarm")
+
+typedef enum rtrt_colormap {
+#define RTRT_COLORMAP_ENUM_(kind, name) kind,
+    RTRT_COLORMAP_LIST(RTRT_COLORMAP_ENUM_)
+#undef RTRT_COLORMAP_ENUM_
+    RTRT_COLORMAP_COUNT
+} rtrt_colormap;
+/* grey: the window maps linearly to linear-light intensity (as MIP always
+ * showed); the others are perceptual maps whose published sRGB colours are
+ * what the image shows. NULL outside the enum. */
+const char *rtrt_colormap_name(rtrt_colormap map);
+rtrt_status rtrt_colormap_parse(const char *name, rtrt_colormap *out);
+/* The colour (sRGB, 0..1) map gives at t in [0, 1] (clamped). */
+void rtrt_colormap_eval(rtrt_colormap map, float t, float rgb[3]);
+
+/* ---- transfer functions (direct volume rendering) ----
+ * A 1-D map from voxel value to colour and opacity: piecewise linear
+ * between control points, pre-sampled into a table over the points' range
+ * (values outside take the end points'). Opacity is per unit length: a
+ * slab `unit_distance` thick of opacity a lets 1 - a through, whatever the
+ * step, so the ray marcher corrects each sample of length s to
+ * 1 - (1 - a)^(s / unit_distance) (as VTK's ScalarOpacityUnitDistance).
+ * Immutable once made: styles point at one, frames read it concurrently. */
+typedef struct rtrt_transfer_function rtrt_transfer_function;
+
+typedef struct rtrt_tf_desc {
+    const float *rgb_points;     /* rgb_count x (value, r, g, b): sRGB in [0,1], values non-decreasing (ParaView's RGBPoints) */
+    int rgb_count;
+    const float *opacity_points; /* opacity_count x (value, opacity in [0,1]); NULL: 0 to 1 over the colour points' range */
+    int opacity_count;
+    float unit_distance;         /* world length the opacities refer to; 0 = 1 */
+} rtrt_tf_desc;
+
+#define RTRT_MAX_TF_POINTS 4096
+rtrt_status rtrt_transfer_function_create(rtrt_context *ctx, const rtrt_tf_desc *desc, rtrt_transfer_function **out);
+/* A ParaView colour-map JSON file (File > Save preset, or ParaView's own
+ * presets): one preset object or an array of them (the first is used);
+ * "RGBPoints" (x, r, g, b, ...) for colour, "Points" (x, opacity, midpoint,
+ * sharpness, ...) for opacity if present. Errors name the file and the key. */
+rtrt_status rtrt_transfer_function_load(rtrt_context *ctx, const char *path, rtrt_transfer_function **out);
+/* A built-in preset by name (rtrt_transfer_function_presets lists them);
+ * value_lo/value_hi place the presets given in fractions of the range
+ * (ramp); the CT and MR presets are in absolute units (Hounsfield for CT). */
+rtrt_status rtrt_transfer_function_preset(rtrt_context *ctx, const char *name, float value_lo, float value_hi,
+                                          rtrt_transfer_function **out);
+/* "ct-bone, ct-muscle, mr-default, ramp": for messages and help. */
+const char *rtrt_transfer_function_presets(void);
+void rtrt_transfer_function_destroy(rtrt_transfer_function *tf);
+/* The table's sRGB colour and opacity (per unit_distance) at value v. */
+void rtrt_transfer_function_eval(const rtrt_transfer_function *tf, float v, float rgba[4]);
+/* The value range the control points span. */
+void rtrt_transfer_function_range(const rtrt_transfer_function *tf, float *lo, float *hi);
+/* The scene owns tf from then on (destroyed with the scene), so styles of
+ * its volumes may point at it; on failure tf stays the caller's. */
+rtrt_status rtrt_scene_adopt_transfer_function(rtrt_scene *s, rtrt_transfer_function *tf);
 
 /* How a volume is shown. Read at the start of every frame: changing it
  * rebuilds nothing. */
@@ -450,8 +520,33 @@ typedef struct rtrt_volume_style {
     float window_lo, window_hi;            /* MIP: value mapped to black and to white */
     int clip_enabled;
     rtrt_vec3 clip_lo, clip_hi;            /* world-space axis-aligned keep box */
-    int no_macrocells;                     /* brute-force every cell (for measuring) */
+    int no_macrocells;                     /* brute-force every cell (for measuring); DVR: no empty-space skipping */
+    /* DVR (mode RTRT_VOLUME_DVR). Samples are taken every `step` world units
+     * (0 = half the smallest voxel spacing) at the middle of each step from
+     * where the ray enters the volume; each is shaded by the central-
+     * difference gradient (a headlight: ambient 0.3, diffuse 0.7, specular
+     * 0.2 with exponent 32) and composited front to back; the march stops
+     * once no later sample can change the 8-bit pixel by more than one
+     * level (see volume_dvr.c), and skips macrocells where the transfer
+     * function is fully transparent over the cell's [min, max]. */
+    const rtrt_transfer_function *tf;      /* needed for DVR; not owned (rtrt_scene_adopt_transfer_function) */
+    float step;
+    float tf_shift;                        /* the transfer function is read at value - tf_shift (moves the ramp) */
+    int dvr_flat;                          /* no gradient shading: the transfer function's colour as is */
+    int no_early_termination;              /* march to the end whatever the opacity (for measuring and tests) */
+    /* SLICE: the world-space plane {p : dot(slice_normal, p) = slice_offset},
+     * inside the volume (and the clip box), trilinear values shown through
+     * the colour map with the window. */
+    rtrt_vec3 slice_normal;
+    float slice_offset;
+    rtrt_colormap colormap;                /* MIP and SLICE: window_lo..window_hi through this map (0 = grey) */
 } rtrt_volume_style;
+
+/* The trilinear value of v at a point in voxel coordinates (voxel (i,j,k) at
+ * (i,j,k)), clamped to the volume: what slices show and DVR samples. */
+float rtrt_volume_sample(const rtrt_volume *v, rtrt_vec3 voxel_point);
+/* The world box of volume id of scene s (its voxel centres). */
+rtrt_status rtrt_scene_volume_bounds(const rtrt_scene *s, uint32_t id, rtrt_vec3 *lo, rtrt_vec3 *hi);
 
 /* Place a volume with its first voxel centre at origin. Not owned by the scene. */
 rtrt_status rtrt_scene_add_volume(rtrt_scene *s, const rtrt_volume *v, rtrt_vec3 origin,
@@ -609,6 +704,16 @@ rtrt_status rtrt_image_write_pfm(rtrt_context *ctx, const char *path, const floa
 rtrt_camera rtrt_camera_frame_bounds(rtrt_vec3 lo, rtrt_vec3 hi, float fov_deg);
 /* The same, looking from direction `from` (centre to eye) with `up` kept vertical. */
 rtrt_camera rtrt_camera_frame_bounds_from(rtrt_vec3 lo, rtrt_vec3 hi, float fov_deg, rtrt_vec3 from, rtrt_vec3 up);
+/* Medical view presets. AXIAL looks along -z (eye on the +z side, image up
+ * +y), CORONAL along -y (eye on +y, up +z), SAGITTAL along -x (eye on +x,
+ * up +z): in RAS data (NIfTI) that is from above with the face up, from the
+ * front, from the right. rows_down: the data's image rows run down y (raw,
+ * NRRD slice stacks), so an axial view puts -y up (the first row on top). */
+typedef enum rtrt_view_preset { RTRT_VIEW_AXIAL = 0, RTRT_VIEW_CORONAL, RTRT_VIEW_SAGITTAL } rtrt_view_preset;
+rtrt_status rtrt_view_preset_parse(const char *name, rtrt_view_preset *out);
+/* A camera framing the box [lo, hi] from the preset's side (fov_deg as
+ * rtrt_camera_frame_bounds); ortho: orthographic, its height fitting the box. */
+rtrt_camera rtrt_camera_view(rtrt_vec3 lo, rtrt_vec3 hi, float fov_deg, rtrt_view_preset view, int rows_down, int ortho);
 
 /* ---- measurement: barrier benchmark and schedule simulation ----
  * What `rtrt bench barrier` and `rtrt simulate` measure and model, kept in

@@ -1,6 +1,8 @@
 /* camera.c — camera basis and the default framing of a bounding box. */
 #include "camera.h"
 
+#include <string.h>
+
 static vec3 from_api(rtrt_vec3 v) { return v3(v.x, v.y, v.z); }
 
 int camera_setup(const rtrt_camera *c, int width, int height, camera_basis *out)
@@ -16,6 +18,13 @@ int camera_setup(const rtrt_camera *c, int width, int height, camera_basis *out)
     float aspect = (float)width / (float)height;
     out->eye = eye;
     out->fwd = fwd;
+    out->ortho = c->ortho != 0;
+    if (out->ortho) {
+        /* half the height: the given one, else the perspective view's at the look point */
+        float half = c->ortho_height > 0.0f ? 0.5f * c->ortho_height : th * v3_len(v3_sub(from_api(c->look), eye));
+        if (!(half > 0.0f) || !isfinite(half)) return -1;
+        th = half;
+    }
     out->right = v3_scale(right, th * aspect);
     out->up = v3_scale(up, th);
     out->inv_w = 1.0f / (float)width;
@@ -57,4 +66,33 @@ rtrt_camera rtrt_camera_frame_bounds_from(rtrt_vec3 lo, rtrt_vec3 hi, float fov_
     vec3 eye = v3_madd(c, dir, dist);
     rtrt_camera cam = {{eye.x, eye.y, eye.z}, {c.x, c.y, c.z}, {vup.x, vup.y, vup.z}, fov_deg};
     return cam;
+}
+
+rtrt_status rtrt_view_preset_parse(const char *name, rtrt_view_preset *out)
+{
+    static const char *const names[] = {"axial", "coronal", "sagittal"};
+    for (int i = 0; i < 3; i++)
+        if (name && strcmp(name, names[i]) == 0) {
+            *out = (rtrt_view_preset)i;
+            return RTRT_OK;
+        }
+    return RTRT_ERR_INVALID_ARGUMENT;
+}
+
+rtrt_camera rtrt_camera_view(rtrt_vec3 lo, rtrt_vec3 hi, float fov_deg, rtrt_view_preset view, int rows_down, int ortho)
+{
+    rtrt_vec3 from = {0, 0, 1}, up = {0, rows_down ? -1.0f : 1.0f, 0};
+    if (view == RTRT_VIEW_CORONAL) from = (rtrt_vec3){0, 1, 0}, up = (rtrt_vec3){0, 0, 1};
+    if (view == RTRT_VIEW_SAGITTAL) from = (rtrt_vec3){1, 0, 0}, up = (rtrt_vec3){0, 0, 1};
+    rtrt_camera c = rtrt_camera_frame_bounds_from(lo, hi, fov_deg, from, up);
+    if (ortho) {
+        /* the box's extent across the view, with the framing's margin */
+        float ext[3] = {hi.x - lo.x, hi.y - lo.y, hi.z - lo.z};
+        float w = view == RTRT_VIEW_SAGITTAL ? ext[1] : ext[0];
+        float h = view == RTRT_VIEW_AXIAL ? ext[1] : ext[2];
+        c.ortho = 1;
+        c.ortho_height = (w > h ? w : h) * 1.08f;
+        if (!(c.ortho_height > 0.0f)) c.ortho_height = 0.0f;
+    }
+    return c;
 }

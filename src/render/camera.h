@@ -8,8 +8,9 @@
 #include "rtrt.h"
 
 typedef struct camera_basis {
-    vec3 eye, right, up, fwd; /* right and up scaled to the image plane at distance 1 */
+    vec3 eye, right, up, fwd; /* right and up scaled to the image plane at distance 1 (ortho: half the view's width and height) */
     float inv_w, inv_h;
+    int ortho;                /* rays parallel to fwd from the plane through eye */
 } camera_basis;
 
 /* Returns 0, or -1 if the camera is degenerate (eye == look, up parallel to view, bad fov). */
@@ -18,9 +19,20 @@ int camera_setup(const rtrt_camera *c, int width, int height, camera_basis *out)
 /* Unit direction through image point (px, py) in pixels. */
 static inline vec3 camera_dir(const camera_basis *cb, float px, float py)
 {
+    if (cb->ortho) return cb->fwd;
     float sx = 2.0f * px * cb->inv_w - 1.0f;
     float sy = 1.0f - 2.0f * py * cb->inv_h;
     return v3_norm(v3_add(cb->fwd, v3_add(v3_scale(cb->right, sx), v3_scale(cb->up, sy))));
+}
+
+/* Where the ray through image point (px, py) starts: the eye, or for an
+ * orthographic camera that point's place on the plane through the eye. */
+static inline vec3 camera_origin(const camera_basis *cb, float px, float py)
+{
+    if (!cb->ortho) return cb->eye;
+    float sx = 2.0f * px * cb->inv_w - 1.0f;
+    float sy = 1.0f - 2.0f * py * cb->inv_h;
+    return v3_add(cb->eye, v3_add(v3_scale(cb->right, sx), v3_scale(cb->up, sy)));
 }
 
 #endif

@@ -2,6 +2,8 @@
 #include "shade.h"
 
 #include "../core/rng.h"
+#include "../volume/volume_dvr.h"
+#include "shade_dvr.h"
 
 static vec3 from_api(rtrt_vec3 v) { return v3(v.x, v.y, v.z); }
 
@@ -190,6 +192,8 @@ vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, flo
         }
         return s->env.rgb ? texture_env(&s->env, r->d) : ss->background;
     }
+    if (__builtin_expect(h.sub == VOLUME_HIT_DVR, 0) && PRIM_TYPE(h.prim) == PRIM_VOLUME)
+        return shade_dvr(tc, ss, r, &h, depth, weight, layers, aov);
     surface sf;
     scene_surface(tc, r, &h, &sf);
     if (aov) {

@@ -19,7 +19,7 @@ vec3 tile_kernel_pixel(const frame_state *fs, trace_ctx *tc, int x, int y, uint3
         jy = rng_float(rng_hash(h));
     }
     vec3 d = camera_dir(&fs->cam, (float)x + jx, (float)y + jy);
-    ray ray = ray_make(fs->cam.eye, d, 0.0f, INFINITY);
+    ray ray = ray_make(camera_origin(&fs->cam, (float)x + jx, (float)y + jy), d, 0.0f, INFINITY);
     tc->rng = rng_hash3((uint32_t)x ^ 0x9e3779b9u, (uint32_t)y, sample * 0x85ebca6bu + 1u);
     if (__builtin_expect(fs->shade_mode == RTRT_SHADE_EYELIGHT, 0)) return shade_eyelight(tc, &ray, aov);
     return shade_trace(tc, &fs->shade, &ray, 0, 1.0f, 0, aov);

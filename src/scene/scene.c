@@ -87,6 +87,7 @@ void rtrt_scene_destroy(rtrt_scene *s)
     texture_free(&s->env);
     texture_free(&s->env_ambient);
     mem_free(s->owned_volumes);
+    scene_free_tfs(s);
     mem_free(s->leaf_refs);
     bvh_free(&s->tree);
     bvh4_free(&s->tree4);
@@ -295,7 +296,7 @@ const char *rtrt_shape_name(rtrt_shape_kind kind)
 static rtrt_status style_validate(rtrt_scene *s, const rtrt_volume_style *in, rtrt_volume_style *out)
 {
     rtrt_volume_style st = *in;
-    if (st.mode > RTRT_VOLUME_MIP) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "unknown volume mode");
+    if (st.mode > RTRT_VOLUME_SLICE) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "unknown volume mode");
     if (st.mode == RTRT_VOLUME_ISOSURFACE && (st.iso_count < 1 || st.iso_count > RTRT_MAX_ISOVALUES))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "between 1 and %d isovalues are needed",
                         RTRT_MAX_ISOVALUES);
@@ -308,6 +309,8 @@ static rtrt_status style_validate(rtrt_scene *s, const rtrt_volume_style *in, rt
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "MIP window needs lo < hi");
     if (st.clip_enabled && !(finite3(st.clip_lo) && finite3(st.clip_hi)))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "clip box is not finite");
+    rtrt_status e = scene_dvr_style_check(s, &st);
+    if (e) return e;
     *out = st;
     return RTRT_OK;
 }

@@ -81,6 +81,7 @@ struct rtrt_scene {
     aabb bounds;
     float epsilon; /* secondary-ray offset, scaled to the scene */
     int committed;
+    SCENE_ARRAY(rtrt_transfer_function *, owned_tfs); /* rtrt_scene_adopt_transfer_function (scene_dvr.c) */
 };
 
 /* What a frame's rays see: the scene and the volume styles frozen for it. */
@@ -89,7 +90,19 @@ typedef struct trace_ctx {
     const rtrt_volume_style *styles; /* one per volume */
     uint64_t rays;
     uint32_t rng;                    /* seeded per pixel and sample: jitter never depends on the thread */
+    uint64_t hidden_volumes;         /* bit i: volume i is not hit (the DVR shader marches it itself) */
 } trace_ctx;
+
+/* Whether volume i is hidden from tc's rays (render/shade_dvr.c). */
+static inline int scene_volume_hidden(const trace_ctx *tc, uint32_t i)
+{
+    return i < 64 && ((tc->hidden_volumes >> i) & 1u);
+}
+
+/* Frees what rtrt_scene_adopt_transfer_function gave the scene (scene_dvr.c). */
+void scene_free_tfs(rtrt_scene *s);
+/* Checks the DVR, slice and colour-map fields of a style (scene_dvr.c). */
+rtrt_status scene_dvr_style_check(rtrt_scene *s, rtrt_volume_style *st);
 
 /* Room for one more owned volume; 0 on success. */
 int scene_reserve_owned(rtrt_scene *s);

@@ -54,6 +54,7 @@ static int volume_eb_intersect(void *query, const void *user, uint32_t i, ray *r
 {
     const rtrt_scene *s = user;
     scene_query *q = query;
+    if (scene_volume_hidden(q->tc, i)) return 0;
     return volume_intersect(&s->volumes[i], &q->tc->styles[i], r, q->h, PRIM_REF(PRIM_VOLUME, i));
 }
 

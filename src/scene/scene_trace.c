@@ -33,6 +33,7 @@ static inline int prim_closest(trace_ctx *tc, uint32_t ref, ray *r, hit *h)
         RTRT_SHAPE_LIST(CLOSEST_CASE_, RTRT_SHAPE_NO_PARAMS_)
 #undef CLOSEST_CASE_
     case PRIM_VOLUME:
+        if (scene_volume_hidden(tc, i)) return 0;
         return volume_intersect(&s->volumes[i], &tc->styles[i], r, h, ref);
     default:
         return 0;

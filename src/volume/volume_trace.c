@@ -7,6 +7,7 @@
 
 #include "cell.h"
 #include "volume.h"
+#include "volume_dvr.h"
 
 enum { TRACE_FIRST_HIT, TRACE_OCCLUSION, TRACE_MIP };
 
@@ -404,6 +405,15 @@ static int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume
     return 1;
 }
 
+int volume_ray_voxel_span(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float o[3], float d[3],
+                          float *t0, float *t1)
+{
+    vtrace vt;
+    if (!vtrace_begin(&vt, vi, st, r, TRACE_MIP, t0, t1)) return 0;
+    for (int a = 0; a < 3; a++) o[a] = vt.o[a], d[a] = vt.d[a];
+    return 1;
+}
+
 static int vtrace_run(vtrace *vt, const rtrt_volume_style *st, float t0, float t1)
 {
     int top = st->no_macrocells ? 0 : LEVELS - 1;
@@ -450,6 +460,8 @@ int volume_mip_reference(const volume_instance *vi, const rtrt_volume_style *st,
 int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref)
 {
     if (st->mode == RTRT_VOLUME_MIP) return mip_trace(vi, st, r, h, ref, 1);
+    if (st->mode == RTRT_VOLUME_DVR) return volume_dvr_intersect(vi, st, r, h, ref);
+    if (st->mode == RTRT_VOLUME_SLICE) return volume_slice_intersect(vi, st, r, h, ref);
     vtrace vt;
     float t0, t1;
     if (!vtrace_begin(&vt, vi, st, r, TRACE_FIRST_HIT, &t0, &t1)) return 0;
@@ -473,7 +485,8 @@ int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray
 
 int volume_occluded(const volume_instance *vi, const rtrt_volume_style *st, const ray *r)
 {
-    if (st->mode == RTRT_VOLUME_MIP) return 0; /* a projection casts no shadow */
+    /* a projection casts no shadow; nor, here, do DVR and slices */
+    if (st->mode != RTRT_VOLUME_ISOSURFACE) return 0;
     vtrace vt;
     float t0, t1;
     if (!vtrace_begin(&vt, vi, st, r, TRACE_OCCLUSION, &t0, &t1)) return 0;
@@ -484,12 +497,8 @@ void volume_surface(const volume_instance *vi, const rtrt_volume_style *st, cons
 {
     (void)vi;
     sf->n = h->n;
-    if (h->sub < 0) {
-        float g = (h->u - st->window_lo) / (st->window_hi - st->window_lo);
-        g = g < 0.0f ? 0.0f : g > 1.0f ? 1.0f : g;
-        sf->m = (rtrt_material){RTRT_MATERIAL_DIFFUSE, {g, g, g}, {0, 0, 0}, 1.0f};
-        sf->emissive = 1;
-        sf->opacity = 1.0f;
+    if (h->sub < 0) { /* MIP, slice (DVR is composited by the shader) */
+        volume_value_surface(st, h, sf);
         return;
     }
     rtrt_vec3 col = st->iso_color[h->sub];

@@ -1,0 +1,68 @@
+/* transfer_function.h — the rtrt_transfer_function internals: the control
+ * points sampled into a table of TF_BINS entries (linear-light colour and
+ * extinction per world unit), and a sparse table of range maxima over the
+ * extinction, so the ray marcher asks "is anything visible between values a
+ * and b?" in O(1) for every macrocell it meets (empty-space skipping). The
+ * table depends on the transfer function only, never on a volume, a step or
+ * a shift, so it is built once when the function is made. */
+#ifndef RTRT_TRANSFER_FUNCTION_H
+#define RTRT_TRANSFER_FUNCTION_H
+
+#include <math.h>
+
+#include "rtrt.h"
+
+#define TF_BINS 4096
+#define TF_LEVELS 13 /* log2(TF_BINS) + 1: range maxima over 1, 2, 4, ... TF_BINS bins */
+
+struct rtrt_transfer_function {
+    float lo, hi;          /* the control points' value range: bin 0 at lo, bin TF_BINS-1 at hi */
+    float scale;           /* (TF_BINS - 1) / (hi - lo) */
+    float unit;            /* unit_distance */
+    float srgb[TF_BINS][4]; /* the piecewise-linear function itself: sRGB colour, opacity per unit */
+    float rgb[TF_BINS][3]; /* linear-light colour (what is composited) */
+    float mu[TF_BINS];     /* extinction per world unit, -ln(1 - opacity) / unit */
+    float *range_max[TF_LEVELS]; /* range_max[k][i]: the largest mu over bins [i, i + 2^k) */
+};
+
+/* The table position of value v (fractional bin), clamped to [0, TF_BINS-1]. */
+static inline float tf_pos(const rtrt_transfer_function *tf, float v)
+{
+    float x = (v - tf->lo) * tf->scale;
+    x = x > 0.0f ? x : 0.0f; /* NaN lands on bin 0 */
+    return x < (float)(TF_BINS - 1) ? x : (float)(TF_BINS - 1);
+}
+
+/* Extinction at value v (linear between bins); *bin and *frac say where. */
+static inline float tf_mu(const rtrt_transfer_function *tf, float v, int *bin, float *frac)
+{
+    float x = tf_pos(tf, v);
+    int i = (int)x;
+    i = i < TF_BINS - 2 ? i : TF_BINS - 2;
+    float f = x - (float)i;
+    *bin = i;
+    *frac = f;
+    return tf->mu[i] + (tf->mu[i + 1] - tf->mu[i]) * f;
+}
+
+static inline void tf_rgb(const rtrt_transfer_function *tf, int i, float f, float rgb[3])
+{
+    for (int k = 0; k < 3; k++) rgb[k] = tf->rgb[i][k] + (tf->rgb[i + 1][k] - tf->rgb[i][k]) * f;
+}
+
+/* The largest extinction any value in [a, b] can get, with a bin of margin
+ * on both sides (a value rounding a hair outside the range is still
+ * covered). 0 means: nothing between a and b is visible. */
+static inline float tf_max_mu(const rtrt_transfer_function *tf, float a, float b)
+{
+    int i0 = (int)tf_pos(tf, a) - 1, i1 = (int)tf_pos(tf, b) + 2;
+    i0 = i0 > 0 ? i0 : 0;
+    i1 = i1 < TF_BINS - 1 ? i1 : TF_BINS - 1;
+    if (!(b >= a)) return INFINITY; /* NaN bounds: assume visible */
+    unsigned n = (unsigned)(i1 - i0 + 1);
+    int k = 31 - __builtin_clz(n);
+    float m0 = tf->range_max[k][i0], m1 = tf->range_max[k][i1 + 1 - (1 << k)];
+    return m0 > m1 ? m0 : m1;
+}
+
+#endif

@@ -1,0 +1,267 @@
+/* volume_dvr.c — direct volume rendering: an emission-absorption ray march.
+ *
+ * Samples every `step` along the ray (the middle of each step), trilinear
+ * values, the transfer function's colour and extinction mu there; a step
+ * of length s has opacity 1 - exp(-mu s) = 1 - (1 - a)^(s / unit), so a
+ * constant medium lets exp(-mu L) through over any length L whatever the
+ * step (Beer-Lambert, exactly), and a changed step changes only the
+ * discretisation. Each visible sample is lit by a headlight through the
+ * central-difference gradient at the voxels, trilinearly interpolated (as
+ * VTK's ray casters shade), and composited front to back.
+ *
+ * Empty-space skipping: when a sample falls in a macrocell (level 0: 4^3
+ * cells; then level 1) where the transfer function is transparent for every
+ * value in the cell's [min, max] (tf_max_mu, the O(1) range maximum), the
+ * march jumps to the first sample past the cell. Those samples would have
+ * added exactly nothing, so the image is identical to marching every
+ * sample (style.no_macrocells).
+ *
+ * Early termination: the march stops once no later sample can change the
+ * 8-bit pixel by more than one level: when the light still let through,
+ * rem = 1 - a, is below 1/4096 (then the pixel's linear value moves by less
+ * than one step of the 4096-entry sRGB table, and neighbouring entries differ
+ * by at most one level), or when 255 s'(c) (rem + 1/4096) < 1, with s' the
+ * slope of the sRGB curve at the darkest channel c so far (bright pixels
+ * stop sooner, dark ones later). This holds for one sample per pixel and
+ * colours behind the volume no brighter than 1. */
+#include "volume_dvr.h"
+
+#include "cell.h"
+
+float volume_value_at(const rtrt_volume *v, const float p[3])
+{
+    int c[3];
+    float l[3];
+    for (int a = 0; a < 3; a++) {
+        float x = p[a];
+        x = x > 0.0f ? x : 0.0f;
+        x = x < (float)(v->dims[a] - 1) ? x : (float)(v->dims[a] - 1);
+        int k = (int)x;
+        k = k < v->dims[a] - 2 ? k : v->dims[a] - 2;
+        c[a] = k;
+        l[a] = x - (float)k;
+    }
+    float cv[8];
+    volume_cell_corners(v, c[0], c[1], c[2], cv);
+    return cell_trilinear(cv, l[0], l[1], l[2]);
+}
+
+float rtrt_volume_sample(const rtrt_volume *v, rtrt_vec3 q)
+{
+    float p[3] = {q.x, q.y, q.z};
+    return volume_value_at(v, p);
+}
+
+int volume_dvr_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref)
+{
+    float o[3], d[3], t0, t1;
+    if (!st->tf || !volume_ray_voxel_span(vi, st, r, o, d, &t0, &t1)) return 0;
+    if (!(t0 >= r->tmin && t0 < r->tmax)) return 0;
+    h->t = t0;
+    h->u = t1;
+    h->v = 0.0f;
+    h->prim = ref;
+    h->sub = VOLUME_HIT_DVR;
+    h->n = v3_neg(r->d);
+    r->tmax = t0;
+    return 1;
+}
+
+/* The voxels x-1..x+2 (and so for y, z) around cell (x, y, z), clamped to
+ * the volume: enough for the central differences at the cell's corners. */
+#define NBHD_(T)                                                                      \
+    do {                                                                              \
+        const T *dd = (const T *)v->data;                                             \
+        for (int k = 0; k < 4; k++)                                                   \
+            for (int j = 0; j < 4; j++)                                               \
+                for (int i = 0; i < 4; i++) n[k][j][i] = (float)dd[ox[i] + oy[j] + oz[k]]; \
+    } while (0)
+
+/* The central-difference gradients (per voxel step) at the 8 corners of
+ * cell c, corner bit 0 = +x, bit 1 = +y, bit 2 = +z. */
+static void corner_gradients(const rtrt_volume *v, const int c[3], float g[8][3])
+{
+    int idx[3][4];
+    for (int a = 0; a < 3; a++)
+        for (int i = 0; i < 4; i++) {
+            int x = c[a] - 1 + i;
+            idx[a][i] = x < 0 ? 0 : x > v->dims[a] - 1 ? v->dims[a] - 1 : x;
+        }
+    size_t ox[4], oy[4], oz[4];
+    for (int i = 0; i < 4; i++) {
+        ox[i] = v->offset[0][idx[0][i]];
+        oy[i] = v->offset[1][idx[1][i]];
+        oz[i] = v->offset[2][idx[2][i]];
+    }
+    float n[4][4][4];
+    switch (v->type) {
+    case RTRT_VOXEL_U8: NBHD_(uint8_t); break;
+    case RTRT_VOXEL_I8: NBHD_(int8_t); break;
+    case RTRT_VOXEL_U16: NBHD_(uint16_t); break;
+    case RTRT_VOXEL_I16: NBHD_(int16_t); break;
+    case RTRT_VOXEL_F32: NBHD_(float); break;
+    default: __builtin_unreachable();
+    }
+    for (int q = 0; q < 8; q++) {
+        int i = 1 + (q & 1), j = 1 + ((q >> 1) & 1), k = 1 + ((q >> 2) & 1);
+        g[q][0] = (n[k][j][i + 1] - n[k][j][i - 1]) / (float)(idx[0][i + 1] - idx[0][i - 1]);
+        g[q][1] = (n[k][j + 1][i] - n[k][j - 1][i]) / (float)(idx[1][j + 1] - idx[1][j - 1]);
+        g[q][2] = (n[k + 1][j][i] - n[k - 1][j][i]) / (float)(idx[2][k + 1] - idx[2][k - 1]);
+    }
+}
+
+/* Whether the march may stop: see the top of the file. */
+static inline int dvr_done(const vec3 c, float a)
+{
+    float rem = 1.0f - a;
+    if (rem >= 0.0087f) return 0; /* even at c = 1 (slope 0.44) the bound needs less */
+    if (rem < 1.0f / 4096.0f) return 1;
+    float m = minf(c.x, minf(c.y, c.z)) - 0.5f / 4096.0f;
+    float slope = m <= 0.0031308f ? 12.92f : (1.055f / 2.4f) * powf(m, 1.0f / 2.4f - 1.0f);
+    return 255.0f * slope * (rem + 1.0f / 4096.0f) < 1.0f;
+}
+
+/* Level-`l` macrocell of cell c: its index and [min, max]. */
+static inline const float *block_of(const rtrt_volume *v, int l, const int c[3], int b[3], size_t *id)
+{
+    const macro_level *L = &v->macro[l];
+    for (int a = 0; a < 3; a++) b[a] = c[a] >> L->shift;
+    *id = (size_t)b[0] + (size_t)L->dims[0] * ((size_t)b[1] + (size_t)L->dims[1] * b[2]);
+    return L->minmax + 2 * *id;
+}
+
+/* Where the ray leaves the box of block b of level l (voxel coordinates). */
+static inline float block_exit(const rtrt_volume *v, int l, const int b[3], const float o[3], const float inv_d[3])
+{
+    float bs = (float)v->macro[l].cells_per_block, t = INFINITY;
+    for (int a = 0; a < 3; a++) {
+        if (!isfinite(inv_d[a])) continue;
+        float plane = inv_d[a] > 0.0f ? (float)(b[a] + 1) * bs : (float)b[a] * bs;
+        float ta = (plane - o[a]) * inv_d[a];
+        t = ta < t ? ta : t;
+    }
+    return t;
+}
+
+void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float t_begin, float t_end,
+                      dvr_result *out)
+{
+    out->c = v3s(0.0f);
+    out->a = 0.0f;
+    out->t_half = INFINITY;
+    out->terminated = 0;
+    const rtrt_transfer_function *tf = st->tf;
+    const rtrt_volume *v = vi->vol;
+    if (!tf) return;
+    ray q = *r;
+    q.tmin = t_begin;
+    q.tmax = INFINITY;
+    float o[3], d[3], t0, t1;
+    if (!volume_ray_voxel_span(vi, st, &q, o, d, &t0, &t1)) return;
+    float t_stop = t1 < t_end ? t1 : t_end;
+    if (!(t_stop > t0)) return;
+    float dt = st->step > 0.0f ? st->step : 0.5f * minf(v->spacing.x, minf(v->spacing.y, v->spacing.z));
+    double nd = ceil(((double)t_stop - t0) / dt);
+    int n = nd < (double)(1 << 24) ? (int)nd : 1 << 24;
+    float inv_d[3] = {1.0f / d[0], 1.0f / d[1], 1.0f / d[2]};
+    float inv_sp[3] = {1.0f / v->spacing.x, 1.0f / v->spacing.y, 1.0f / v->spacing.z};
+    vec3 light = v3_neg(r->d); /* headlight; also the half vector */
+    float shift = st->tf_shift;
+    int skip = !st->no_macrocells, early = !st->no_early_termination, shade = !st->dvr_flat;
+    int cc[3] = {-1, -1, -1}, gc[3] = {-1, -1, -1};
+    float corners[8] = {0}, grads[8][3] = {{0}};
+    size_t last_block = (size_t)-1;
+    vec3 C = v3s(0.0f);
+    float A = 0.0f;
+    for (int k = 0; k < n; k++) {
+        float ta = t0 + (float)k * dt, tb = t0 + (float)(k + 1) * dt;
+        tb = tb < t_stop ? tb : t_stop;
+        float mid = 0.5f * (ta + tb), len = tb - ta;
+        float p[3];
+        int c[3];
+        float l[3];
+        for (int a = 0; a < 3; a++) {
+            p[a] = o[a] + d[a] * mid;
+            float x = p[a] > 0.0f ? p[a] : 0.0f;
+            x = x < (float)(v->dims[a] - 1) ? x : (float)(v->dims[a] - 1);
+            int ci = (int)x;
+            ci = ci < v->dims[a] - 2 ? ci : v->dims[a] - 2;
+            c[a] = ci;
+            l[a] = x - (float)ci;
+        }
+        if (skip) {
+            int b[3];
+            size_t id;
+            const float *mm = block_of(v, 0, c, b, &id);
+            if (id != last_block) {
+                if (tf_max_mu(tf, mm[0] - shift, mm[1] - shift) == 0.0f) {
+                    /* empty: leave the largest empty block around the sample */
+                    int b1[3];
+                    size_t id1;
+                    const float *m1 = block_of(v, 1, c, b1, &id1);
+                    float te = tf_max_mu(tf, m1[0] - shift, m1[1] - shift) == 0.0f ? block_exit(v, 1, b1, o, inv_d)
+                                                                                    : block_exit(v, 0, b, o, inv_d);
+                    /* the first sample whose middle is at or past te */
+                    int kn = (int)ceilf((te - t0) / dt - 0.5f);
+                    kn = kn > k + 1 ? kn : k + 1;
+                    while (kn > k + 1 && 0.5f * ((t0 + (float)(kn - 1) * dt) + minf(t0 + (float)kn * dt, t_stop)) >= te) kn--;
+                    while (kn < n && 0.5f * ((t0 + (float)kn * dt) + minf(t0 + (float)(kn + 1) * dt, t_stop)) < te) kn++;
+                    k = kn - 1;
+                    continue;
+                }
+                last_block = id;
+            }
+        }
+        if (c[0] != cc[0] || c[1] != cc[1] || c[2] != cc[2]) {
+            volume_cell_corners(v, c[0], c[1], c[2], corners);
+            cc[0] = c[0], cc[1] = c[1], cc[2] = c[2];
+        }
+        float w[8];
+        {
+            float x0 = 1.0f - l[0], y0 = 1.0f - l[1], z0 = 1.0f - l[2];
+            float a00 = x0 * y0, a10 = l[0] * y0, a01 = x0 * l[1], a11 = l[0] * l[1];
+            w[0] = a00 * z0, w[1] = a10 * z0, w[2] = a01 * z0, w[3] = a11 * z0;
+            w[4] = a00 * l[2], w[5] = a10 * l[2], w[6] = a01 * l[2], w[7] = a11 * l[2];
+        }
+        float val = 0.0f;
+        for (int i = 0; i < 8; i++) val += w[i] * corners[i];
+        if (val != val) continue; /* NaN: no data */
+        int bin;
+        float frac;
+        float mu = tf_mu(tf, val - shift, &bin, &frac);
+        if (!(mu > 0.0f)) continue;
+        float alpha = 1.0f - expf(-mu * len);
+        float rgb[3];
+        tf_rgb(tf, bin, frac, rgb);
+        if (shade) {
+            if (c[0] != gc[0] || c[1] != gc[1] || c[2] != gc[2]) {
+                corner_gradients(v, c, grads);
+                gc[0] = c[0], gc[1] = c[1], gc[2] = c[2];
+            }
+            float g[3] = {0, 0, 0};
+            for (int i = 0; i < 8; i++)
+                for (int a = 0; a < 3; a++) g[a] += w[i] * grads[i][a];
+            /* chain rule to world space: voxel coordinate = world / spacing */
+            vec3 gw = v3(g[0] * inv_sp[0], g[1] * inv_sp[1], g[2] * inv_sp[2]);
+            float g2 = v3_dot(gw, gw), ndl = 0.0f;
+            if (g2 > 1e-20f) ndl = fabsf(v3_dot(gw, light)) / sqrtf(g2);
+            float s = ndl * ndl; /* ndl^32 by squaring */
+            s *= s, s *= s, s *= s, s *= s;
+            float kd = DVR_AMBIENT + DVR_DIFFUSE * ndl, ks = DVR_SPECULAR * s;
+            for (int a = 0; a < 3; a++) {
+                float x = rgb[a] * kd + ks;
+                rgb[a] = x < 1.0f ? x : 1.0f;
+            }
+        }
+        float wgt = (1.0f - A) * alpha;
+        C = v3_add(C, v3(wgt * rgb[0], wgt * rgb[1], wgt * rgb[2]));
+        A += wgt;
+        if (A >= 0.5f && out->t_half == INFINITY) out->t_half = mid;
+        if (early && dvr_done(C, A)) {
+            out->terminated = 1;
+            break;
+        }
+    }
+    out->c = C;
+    out->a = A;
+}

@@ -1,0 +1,55 @@
+/* volume_dvr.h — the volume modes that show values rather than surfaces:
+ * direct volume rendering (an emission-absorption ray march through a
+ * transfer function, volume_dvr.c) and slice planes (volume_slice.c), and
+ * the trilinear sample both read. */
+#ifndef RTRT_VOLUME_DVR_H
+#define RTRT_VOLUME_DVR_H
+
+#include "transfer_function.h"
+#include "volume.h"
+
+/* hit.sub of a volume hit that is not an isosurface: h.u holds the value
+ * (MIP, SLICE) or the ray parameter where the ray leaves the volume (DVR). */
+enum { VOLUME_HIT_MIP = -1, VOLUME_HIT_SLICE = -2, VOLUME_HIT_DVR = -3 };
+
+/* The shading of DVR samples: a headlight (the light comes from the eye). */
+#define DVR_AMBIENT 0.3f
+#define DVR_DIFFUSE 0.7f
+#define DVR_SPECULAR 0.2f
+#define DVR_SHININESS 32
+
+/* The trilinear value at p (voxel coordinates), p clamped to the volume. */
+float volume_value_at(const rtrt_volume *v, const float p[3]);
+
+/* The ray in voxel coordinates (o + t d, t the ray's own parameter) and
+ * the range [t0, t1] of it inside the volume and the clip box, within
+ * (r->tmin, r->tmax); 0 if the ray misses (volume_trace.c). */
+int volume_ray_voxel_span(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float o[3], float d[3],
+                          float *t0, float *t1);
+
+/* DVR: a hit at the point where r enters the volume (t), exit in h->u,
+ * sub VOLUME_HIT_DVR; the shader composites (render/shade_dvr.c). */
+int volume_dvr_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref);
+
+typedef struct dvr_result {
+    vec3 c;         /* accumulated colour, linear light, premultiplied by opacity */
+    float a;        /* accumulated opacity */
+    float t_half;   /* ray parameter where a first reached 0.5; +inf if never */
+    int terminated; /* stopped early: nothing behind can change the pixel by more than one level */
+} dvr_result;
+
+/* Marches r's samples between where it enters the volume (t_begin) and
+ * t_end (the exit, or the closest opaque thing inside the volume). The
+ * samples sit at the middle of the steps [t0 + k step, t0 + (k+1) step]
+ * counted from the entry t0, the last step cut at t_end: where the march
+ * stops never moves a sample, nor does skipping. */
+void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float t_begin, float t_end,
+                      dvr_result *out);
+
+/* SLICE: the plane's point on r inside the volume; h->u the value there. */
+int volume_slice_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref);
+
+/* The emissive surface of a value hit (MIP, SLICE): window and colour map. */
+void volume_value_surface(const rtrt_volume_style *st, const hit *h, surface *sf);
+
+#endif

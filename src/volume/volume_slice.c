@@ -1,0 +1,40 @@
+/* volume_slice.c — slice planes: where a ray meets the style's plane inside
+ * the volume (and its clip box), the trilinear value there; and the
+ * emissive colour of value hits (MIP and slices) through the window and the
+ * colour map. A slice is an opaque surface, so it meets geometry, other
+ * volumes and the DVR march by depth like any other hit. */
+#include "colormap.h"
+#include "volume_dvr.h"
+
+int volume_slice_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref)
+{
+    vec3 n = v3(st->slice_normal.x, st->slice_normal.y, st->slice_normal.z);
+    float den = v3_dot(n, r->d);
+    if (den == 0.0f) return 0; /* parallel to the plane */
+    float t = (st->slice_offset - v3_dot(n, r->o)) / den;
+    if (!(t > r->tmin && t < r->tmax)) return 0;
+    float o[3], d[3], t0, t1;
+    if (!volume_ray_voxel_span(vi, st, r, o, d, &t0, &t1)) return 0;
+    if (!(t >= t0 && t <= t1)) return 0;
+    float p[3] = {o[0] + d[0] * t, o[1] + d[1] * t, o[2] + d[2] * t};
+    h->t = t;
+    h->u = volume_value_at(vi->vol, p);
+    h->v = 0.0f;
+    h->prim = ref;
+    h->sub = VOLUME_HIT_SLICE;
+    h->n = den < 0.0f ? v3_norm(n) : v3_neg(v3_norm(n)); /* facing the ray */
+    r->tmax = t;
+    return 1;
+}
+
+void volume_value_surface(const rtrt_volume_style *st, const hit *h, surface *sf)
+{
+    float rgb[3] = {1.0f, 1.0f, 1.0f};
+    if (h->sub != VOLUME_HIT_DVR) {
+        float g = (h->u - st->window_lo) / (st->window_hi - st->window_lo);
+        colormap_linear(st->colormap, g, rgb);
+    }
+    sf->m = (rtrt_material){RTRT_MATERIAL_DIFFUSE, {rgb[0], rgb[1], rgb[2]}, {0, 0, 0}, 1.0f};
+    sf->emissive = 1;
+    sf->opacity = 1.0f;
+}
