@@ -26,6 +26,8 @@
  * colours behind the volume no brighter than 1. */
 #include "volume_dvr.h"
 
+#include <pthread.h>
+
 #include "cell.h"
 
 float volume_value_at(const rtrt_volume *v, const float p[3])
@@ -67,46 +69,97 @@ int volume_dvr_intersect(const volume_instance *vi, const rtrt_volume_style *st,
     return 1;
 }
 
-/* The voxels x-1..x+2 (and so for y, z) around cell (x, y, z), clamped to
- * the volume: enough for the central differences at the cell's corners. */
-#define NBHD_(T)                                                                      \
-    do {                                                                              \
-        const T *dd = (const T *)v->data;                                             \
-        for (int k = 0; k < 4; k++)                                                   \
-            for (int j = 0; j < 4; j++)                                               \
-                for (int i = 0; i < 4; i++) n[k][j][i] = (float)dd[ox[i] + oy[j] + oz[k]]; \
+/* The central-difference gradients (per voxel step) at the 8 corners of
+ * cell c, corner bit 0 = +x, bit 1 = +y, bit 2 = +z: the 32 voxels around
+ * the cell's 2x2x2 (the corners' neighbours along each axis), clamped to
+ * the volume (one-sided differences at its faces). */
+#define GRAD_FETCH_(T)                                                                                  \
+    do {                                                                                                \
+        const T *dd = (const T *)v->data;                                                               \
+        for (int k = 0; k < 2; k++)                                                                     \
+            for (int j = 0; j < 2; j++) {                                                               \
+                size_t yz = oy[j + 1] + oz[k + 1];                                                      \
+                for (int i = 0; i < 4; i++) xr[k][j][i] = (float)dd[ox[i] + yz];                        \
+                size_t xz = ox[j + 1] + oz[k + 1], xy = ox[j + 1] + oy[k + 1];                          \
+                for (int i = 0; i < 2; i++) {                                                           \
+                    yr[k][j][i] = (float)dd[xz + oy[3 * i]];                                            \
+                    zr[k][j][i] = (float)dd[xy + oz[3 * i]];                                            \
+                }                                                                                       \
+            }                                                                                           \
     } while (0)
 
-/* The central-difference gradients (per voxel step) at the 8 corners of
- * cell c, corner bit 0 = +x, bit 1 = +y, bit 2 = +z. */
 static void corner_gradients(const rtrt_volume *v, const int c[3], float g[8][3])
 {
-    int idx[3][4];
-    for (int a = 0; a < 3; a++)
+    size_t off[3][4];
+    float inv[3][2]; /* 1 / the span of the difference at the low and high corner */
+    for (int a = 0; a < 3; a++) {
+        int idx[4];
         for (int i = 0; i < 4; i++) {
             int x = c[a] - 1 + i;
-            idx[a][i] = x < 0 ? 0 : x > v->dims[a] - 1 ? v->dims[a] - 1 : x;
+            idx[i] = x < 0 ? 0 : x > v->dims[a] - 1 ? v->dims[a] - 1 : x;
+            off[a][i] = v->offset[a][idx[i]];
         }
-    size_t ox[4], oy[4], oz[4];
-    for (int i = 0; i < 4; i++) {
-        ox[i] = v->offset[0][idx[0][i]];
-        oy[i] = v->offset[1][idx[1][i]];
-        oz[i] = v->offset[2][idx[2][i]];
+        inv[a][0] = 1.0f / (float)(idx[2] - idx[0]);
+        inv[a][1] = 1.0f / (float)(idx[3] - idx[1]);
     }
-    float n[4][4][4];
+    const size_t *ox = off[0], *oy = off[1], *oz = off[2];
+    /* xr[z][y][0..3]: the row along x through corner (y, z); yr[z][x][0..1]:
+     * the voxels before and after the corners along y at (x, z), i.e. y = -1
+     * and y = 2; zr[y][x][0..1] likewise along z */
+    float xr[2][2][4], yr[2][2][2], zr[2][2][2];
     switch (v->type) {
-    case RTRT_VOXEL_U8: NBHD_(uint8_t); break;
-    case RTRT_VOXEL_I8: NBHD_(int8_t); break;
-    case RTRT_VOXEL_U16: NBHD_(uint16_t); break;
-    case RTRT_VOXEL_I16: NBHD_(int16_t); break;
-    case RTRT_VOXEL_F32: NBHD_(float); break;
+    case RTRT_VOXEL_U8: GRAD_FETCH_(uint8_t); break;
+    case RTRT_VOXEL_I8: GRAD_FETCH_(int8_t); break;
+    case RTRT_VOXEL_U16: GRAD_FETCH_(uint16_t); break;
+    case RTRT_VOXEL_I16: GRAD_FETCH_(int16_t); break;
+    case RTRT_VOXEL_F32: GRAD_FETCH_(float); break;
     default: __builtin_unreachable();
     }
     for (int q = 0; q < 8; q++) {
-        int i = 1 + (q & 1), j = 1 + ((q >> 1) & 1), k = 1 + ((q >> 2) & 1);
-        g[q][0] = (n[k][j][i + 1] - n[k][j][i - 1]) / (float)(idx[0][i + 1] - idx[0][i - 1]);
-        g[q][1] = (n[k][j + 1][i] - n[k][j - 1][i]) / (float)(idx[1][j + 1] - idx[1][j - 1]);
-        g[q][2] = (n[k + 1][j][i] - n[k - 1][j][i]) / (float)(idx[2][k + 1] - idx[2][k - 1]);
+        int i = q & 1, j = (q >> 1) & 1, k = (q >> 2) & 1;
+        const float *row = xr[k][j];
+        g[q][0] = (row[i + 2] - row[i]) * inv[0][i];
+        /* along y at (x = i, z = k): the corner rows give y = 0, 1; yr gives y = -1, 2 */
+        float ym = j ? xr[k][0][i + 1] : yr[k][i][0], yp = j ? yr[k][i][1] : xr[k][1][i + 1];
+        g[q][1] = (yp - ym) * inv[1][j];
+        float zm = k ? xr[0][j][i + 1] : zr[j][i][0], zp = k ? zr[j][i][1] : xr[1][j][i + 1];
+        g[q][2] = (zp - zm) * inv[2][k];
+    }
+}
+
+/* exp(x) for x <= 0, inline: libm's expf is a call, and a call in the
+ * sample loop makes the compiler spill every live float around it. 2^y =
+ * 2^n 2^f with n the nearest integer and |f| <= 1/2; 2^f by its Taylor
+ * series to degree 6 (relative error below 2e-7). */
+static inline float dvr_exp_neg(float x)
+{
+    float y = x * 1.44269504f;
+    if (!(y > -125.0f)) return 0.0f;
+    int n = (int)(y - 0.5f); /* y <= 0: truncation rounds up, so this is round-to-nearest */
+    float f = (y - (float)n) * 0.69314718f; /* in [-ln2/2, ln2/2] */
+    float p = 1.0f + f * (1.0f + f * (0.5f + f * (1.0f / 6 + f * (1.0f / 24 + f * (1.0f / 120 + f * (1.0f / 720))))));
+    union {
+        int32_t i;
+        float f;
+    } two = {(n + 127) << 23};
+    return p * two.f;
+}
+
+/* The early-termination bound, tabulated over the darkest channel m at
+ * the lower edge of each of DONE_BINS bins (the sRGB slope falls with m, so
+ * the lower edge is the cautious side): the largest rem with
+ * 255 s'(m) (rem + 1/4096) < 1, or 0. */
+#define DONE_BINS 256
+static float done_rem[DONE_BINS];
+static pthread_once_t done_once = PTHREAD_ONCE_INIT;
+
+static void done_init(void)
+{
+    for (int b = 0; b < DONE_BINS; b++) {
+        double m = (double)b / DONE_BINS;
+        double slope = m <= 0.0031308 ? 12.92 : 1.055 / 2.4 * pow(m, 1.0 / 2.4 - 1.0);
+        double r = 1.0 / (255.0 * slope) - 1.0 / 4096.0;
+        done_rem[b] = r > 0 ? (float)(r * 0.999) : 0.0f;
     }
 }
 
@@ -117,8 +170,9 @@ static inline int dvr_done(const vec3 c, float a)
     if (rem >= 0.0087f) return 0; /* even at c = 1 (slope 0.44) the bound needs less */
     if (rem < 1.0f / 4096.0f) return 1;
     float m = minf(c.x, minf(c.y, c.z)) - 0.5f / 4096.0f;
-    float slope = m <= 0.0031308f ? 12.92f : (1.055f / 2.4f) * powf(m, 1.0f / 2.4f - 1.0f);
-    return 255.0f * slope * (rem + 1.0f / 4096.0f) < 1.0f;
+    int b = m > 0.0f ? (int)(m * (float)DONE_BINS) : 0;
+    b = b < DONE_BINS - 1 ? b : DONE_BINS - 1;
+    return rem < done_rem[b];
 }
 
 /* Level-`l` macrocell of cell c: its index and [min, max]. */
@@ -153,6 +207,7 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
     const rtrt_transfer_function *tf = st->tf;
     const rtrt_volume *v = vi->vol;
     if (!tf) return;
+    pthread_once(&done_once, done_init);
     ray q = *r;
     q.tmin = t_begin;
     q.tmax = INFINITY;
@@ -230,7 +285,7 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
         float frac;
         float mu = tf_mu(tf, val - shift, &bin, &frac);
         if (!(mu > 0.0f)) continue;
-        float alpha = 1.0f - expf(-mu * len);
+        float alpha = 1.0f - dvr_exp_neg(-mu * len);
         float rgb[3];
         tf_rgb(tf, bin, frac, rgb);
         if (shade) {
