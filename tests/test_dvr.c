@@ -1,0 +1,523 @@
+/* test_dvr.c — direct volume rendering, slices, colour maps and the
+ * orthographic camera against analytic answers: Beer-Lambert through a
+ * constant slab (any step), compositing with geometry inside the volume,
+ * early termination within one level, empty-space skipping identical to
+ * none, the same image on any thread count and schedule, slices showing the
+ * trilinear value at the pixel's point, parallel orthographic rays, and the
+ * messages for bad transfer functions. */
+#include <unistd.h>
+
+#include "../src/render/camera.h"
+#include "../src/render/srgb.h"
+#include "../src/scene/scene.h"
+#include "../src/volume/volume_dvr.h"
+#include "check.h"
+
+typedef struct fixture {
+    rtrt_context *ctx;
+    rtrt_volume *vol;
+    rtrt_scene *scene;
+    rtrt_transfer_function *tf;
+    uint32_t id;
+} fixture;
+
+static fixture make(int threads, const rtrt_volume_desc *d, const void *voxels)
+{
+    fixture f = {0};
+    CHECK(rtrt_context_create(&(rtrt_context_desc){threads, 0}, &f.ctx) == RTRT_OK, "context");
+    CHECK(rtrt_volume_create(f.ctx, d, voxels, &f.vol) == RTRT_OK, "volume: %s", rtrt_context_last_error(f.ctx));
+    CHECK(rtrt_scene_create(f.ctx, &f.scene) == RTRT_OK, "scene");
+    rtrt_scene_set_background(f.scene, (rtrt_vec3){0, 0, 0}); /* so "lit" means something was drawn */
+    return f;
+}
+
+static void place(fixture *f, const rtrt_volume_style *st)
+{
+    CHECK(rtrt_scene_add_volume(f->scene, f->vol, (rtrt_vec3){0, 0, 0}, st, &f->id) == RTRT_OK, "add volume: %s",
+          rtrt_context_last_error(f->ctx));
+}
+
+static void release(fixture *f)
+{
+    rtrt_scene_destroy(f->scene);
+    rtrt_volume_destroy(f->vol);
+    rtrt_transfer_function_destroy(f->tf);
+    rtrt_context_destroy(f->ctx);
+}
+
+/* One frame of f's scene (committed) into a new buffer. */
+static uint8_t *render(fixture *f, const rtrt_camera *cam, int w, int h, rtrt_schedule sched)
+{
+    rtrt_renderer *r = NULL;
+    CHECK(rtrt_renderer_create(f->ctx, f->scene, w, h, &r) == RTRT_OK, "renderer");
+    rtrt_frame_desc fd = {*cam, sched, 0, 0, 1, 0, 0, 0, 0};
+    CHECK(rtrt_render_frame(r, &fd) == RTRT_OK, "render: %s", rtrt_context_last_error(f->ctx));
+    uint8_t *px = malloc(4 * (size_t)w * h);
+    rtrt_renderer_read_rgba(r, px);
+    rtrt_renderer_destroy(r);
+    return px;
+}
+
+static rtrt_volume_style dvr_style(const rtrt_transfer_function *tf)
+{
+    rtrt_volume_style st;
+    memset(&st, 0, sizeof st);
+    st.mode = RTRT_VOLUME_DVR;
+    st.tf = tf;
+    return st;
+}
+
+/* ---- Beer-Lambert ---- */
+
+/* A constant medium: value 5 everywhere, opacity a per unit length; a ray
+ * along z through the whole volume crosses L = (nz - 1) * sz. */
+static void test_beer_lambert(void)
+{
+    enum { NX = 6, NY = 6, NZ = 41 };
+    static float vox[NX * NY * NZ];
+    for (int i = 0; i < NX * NY * NZ; i++) vox[i] = 5.0f;
+    const float a = 0.06f, sz = 0.5f;
+    rtrt_volume_desc d = {{NX, NY, NZ}, RTRT_VOXEL_F32, {1, 1, sz}, 0, 0, 0};
+    fixture f = make(2, &d, vox);
+    float rgb[] = {0, 0, 0, 0, 10, 0, 0, 0}, op[] = {0, a, 10, a};
+    rtrt_tf_desc td = {rgb, 2, op, 2, 1.0f};
+    CHECK(rtrt_transfer_function_create(f.ctx, &td, &f.tf) == RTRT_OK, "tf");
+    rtrt_volume_style st = dvr_style(f.tf);
+    st.dvr_flat = 1;
+    st.no_early_termination = 1;
+    place(&f, &st);
+    CHECK(rtrt_scene_commit(f.scene) == RTRT_OK, "commit");
+    const volume_instance *vi = &f.scene->volumes[0];
+    double L = (NZ - 1) * sz, T = pow(1.0 - a, L);
+    /* steps that divide L and steps that do not: the same transmittance */
+    const float steps[] = {0.25f, 0.37f, 1.3f, 7.0f, 0.0f};
+    double worst = 0;
+    for (int k = 0; k < 5; k++) {
+        st.step = steps[k];
+        ray r = ray_make(v3(2.3f, 3.1f, -5.0f), v3(0, 0, 1), 0.0f, INFINITY);
+        dvr_result m;
+        volume_dvr_march(vi, &st, &r, 5.0f, INFINITY, &m);
+        double err = fabs((1.0 - m.a) - T);
+        worst = err > worst ? err : worst;
+        CHECK(err < 2e-5, "step %g: transmittance %.7f, Beer-Lambert %.7f", steps[k], 1.0 - m.a, T);
+        CHECK(m.c.x == 0.0f && !m.terminated, "a black medium adds no colour, and the march ran to the end");
+    }
+    printf("  constant slab, L = %g, T = %.6f: worst |T - exp(-mu L)| over 5 steps %.2e\n", L, T, worst);
+    /* an oblique ray: L is the chord */
+    vec3 dir = v3_norm(v3(0.05f, 0.03f, 1.0f));
+    ray r = ray_make(v3_madd(v3(2.5f, 2.5f, 10.0f), dir, -20.0f), dir, 0.0f, INFINITY);
+    float o[3], dv[3], t0, t1;
+    CHECK(volume_ray_voxel_span(vi, &st, &r, o, dv, &t0, &t1), "the oblique ray meets the volume");
+    dvr_result m;
+    st.step = 0.3f;
+    volume_dvr_march(vi, &st, &r, t0, INFINITY, &m);
+    CHECK(fabs((1.0 - m.a) - pow(1.0 - a, t1 - t0)) < 2e-5, "oblique: %.7f against %.7f", 1.0 - m.a,
+          pow(1.0 - a, t1 - t0));
+
+    /* through the renderer: a white background behind (an orthographic view
+     * along -z), and an emissive wall inside the volume at z = 12 in front
+     * of the right half, where the march must stop */
+    rtrt_scene_destroy(f.scene);
+    rtrt_scene_create(f.ctx, &f.scene);
+    uint32_t white;
+    rtrt_material em = {RTRT_MATERIAL_EMISSIVE, {1, 1, 1}, {0, 0, 0}, 0};
+    rtrt_scene_add_material(f.scene, &em, &white);
+    rtrt_scene_add_quad(f.scene, (rtrt_vec3){2.5f, -1, 12}, (rtrt_vec3){10, 0, 0}, (rtrt_vec3){0, 10, 0}, white);
+    st.step = 0.0f;
+    place(&f, &st);
+    rtrt_scene_set_background(f.scene, (rtrt_vec3){1, 1, 1});
+    CHECK(rtrt_scene_commit(f.scene) == RTRT_OK, "commit");
+    srgb_init();
+    rtrt_camera cam = {{2.5f, 2.5f, 40}, {2.5f, 2.5f, 0}, {0, 1, 0}, 40, 1, 5.0f};
+    uint8_t *px = render(&f, &cam, 20, 20, (rtrt_schedule){0});
+    /* pixel (4, 10) sees the whole slab, (15, 10) the wall at z = 12 */
+    int whole = to_srgb((float)T), part = to_srgb((float)pow(1.0 - a, L - 12.0));
+    CHECK(abs(px[4 * (10 * 20 + 4)] - whole) <= 1, "whole slab: pixel %d, expected %d", px[4 * (10 * 20 + 4)], whole);
+    CHECK(abs(px[4 * (10 * 20 + 15)] - part) <= 1, "up to the wall: pixel %d, expected %d", px[4 * (10 * 20 + 15)], part);
+    CHECK(part < whole - 20 || part > whole + 20, "the two cases differ (%d, %d)", part, whole);
+    free(px);
+    release(&f);
+}
+
+/* ---- the MRI: termination, skipping, threads ---- */
+
+static fixture mri_fixture(int threads)
+{
+    enum { N = 256 * 256 * 109 };
+    uint8_t *vox = malloc(N);
+    FILE *fp = fopen(RTRT_MRI_FILE, "rb");
+    CHECK(fp && fread(vox, 1, N, fp) == N, "cannot read %s", RTRT_MRI_FILE);
+    if (fp) fclose(fp);
+    rtrt_volume_desc d = {{256, 256, 109}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
+    fixture f = make(threads, &d, vox);
+    free(vox);
+    CHECK(rtrt_transfer_function_preset(f.ctx, "mr-default", 0, 0, &f.tf) == RTRT_OK, "preset");
+    return f;
+}
+
+static rtrt_camera mri_camera(void)
+{
+    return rtrt_camera_frame_bounds_from((rtrt_vec3){0, 0, 0}, (rtrt_vec3){255, 255, 108}, 40,
+                                         (rtrt_vec3){-0.55f, -0.25f, 0.8f}, (rtrt_vec3){0, -1, 0});
+}
+
+static uint8_t *mri_frame(fixture *f, const rtrt_volume_style *st, int side, rtrt_schedule sched)
+{
+    CHECK(rtrt_scene_set_volume_style(f->scene, f->id, st) == RTRT_OK, "style");
+    rtrt_camera cam = mri_camera();
+    return render(f, &cam, side, side, sched);
+}
+
+static int lit_pixels(const uint8_t *px, int n)
+{
+    int lit = 0;
+    for (int i = 0; i < n; i++) lit += px[4 * i] + px[4 * i + 1] + px[4 * i + 2] > 60;
+    return lit;
+}
+
+static void test_early_termination(void)
+{
+    enum { S = 128 };
+    fixture f = mri_fixture(2);
+    rtrt_volume_style st = dvr_style(f.tf);
+    place(&f, &st);
+    rtrt_scene_commit(f.scene);
+    uint8_t *fast = mri_frame(&f, &st, S, (rtrt_schedule){0});
+    st.no_early_termination = 1;
+    uint8_t *full = mri_frame(&f, &st, S, (rtrt_schedule){0});
+    int worst = 0, differ = 0;
+    for (int i = 0; i < 4 * S * S; i++) {
+        int dd = abs(fast[i] - full[i]);
+        worst = dd > worst ? dd : worst;
+        differ += dd != 0;
+    }
+    int lit = lit_pixels(full, S * S);
+    CHECK(lit > S * S / 12, "the head covers a good part of the image (%d of %d pixels lit)", lit, S * S);
+    CHECK(worst <= 1, "early termination changed a channel by %d levels (at most 1 allowed)", worst);
+    printf("  %d lit pixels; early termination: worst %d level, %d channels differ by one\n", lit, worst, differ);
+    free(fast);
+    free(full);
+    release(&f);
+}
+
+static void test_skipping(void)
+{
+    enum { S = 128 };
+    fixture f = mri_fixture(2);
+    rtrt_volume_style st = dvr_style(f.tf);
+    place(&f, &st);
+    rtrt_scene_commit(f.scene);
+    const float shifts[] = {0.0f, 35.0f};
+    for (int k = 0; k < 2; k++) {
+        st.tf_shift = shifts[k];
+        st.no_macrocells = 0;
+        uint8_t *skip = mri_frame(&f, &st, S, (rtrt_schedule){0});
+        st.no_macrocells = 1;
+        uint8_t *all = mri_frame(&f, &st, S, (rtrt_schedule){0});
+        int differ = 0;
+        for (int i = 0; i < 4 * S * S; i++) differ += skip[i] != all[i];
+        CHECK(differ == 0, "tf shift %g: skipping changed %d channels", shifts[k], differ);
+        CHECK(lit_pixels(all, S * S) > S * S / 10, "tf shift %g: an image (%d lit)", shifts[k], lit_pixels(all, S * S));
+        free(skip);
+        free(all);
+    }
+    /* the transfer function's range maxima, against a scan of its table */
+    unsigned seed = 7;
+    for (int i = 0; i < 2000; i++) {
+        float a = (float)test_rand(&seed) * 300.0f - 20.0f, b = a + (float)test_rand(&seed) * 80.0f;
+        float m = 0.0f;
+        for (int j = 0; j < TF_BINS; j++) {
+            float x = f.tf->lo + (f.tf->hi - f.tf->lo) * (float)j / (TF_BINS - 1);
+            if (x >= a && x <= b && f.tf->mu[j] > m) m = f.tf->mu[j];
+        }
+        CHECK(tf_max_mu(f.tf, a, b) >= m, "range max over [%g, %g] is %g, a bin there holds %g", a, b,
+              tf_max_mu(f.tf, a, b), m);
+    }
+    CHECK(tf_max_mu(f.tf, 0.0f, 18.0f) == 0.0f, "mr-default is transparent below 20");
+    release(&f);
+}
+
+static void test_threads(void)
+{
+    enum { S = 96 };
+    uint8_t *ref = NULL;
+    const int threads[] = {1, 2, 2, 2};
+    const rtrt_schedule sched[] = {{RTRT_SCHEDULE_LINEAR, 0}, {RTRT_SCHEDULE_LINEAR, 0}, {RTRT_SCHEDULE_STATIC, 0},
+                                   {RTRT_SCHEDULE_FIXED, 3}};
+    for (int k = 0; k < 4; k++) {
+        fixture f = mri_fixture(threads[k]);
+        rtrt_volume_style st = dvr_style(f.tf);
+        st.tf_shift = 10.0f;
+        place(&f, &st);
+        rtrt_scene_commit(f.scene);
+        uint8_t *px = mri_frame(&f, &st, S, sched[k]);
+        if (!ref) {
+            ref = px;
+            CHECK(lit_pixels(ref, S * S) > S * S / 10, "an image");
+        } else {
+            CHECK(memcmp(ref, px, 4 * S * S) == 0, "case %d (%d threads, schedule %d) differs from 1 thread", k,
+                  threads[k], (int)sched[k].kind);
+            free(px);
+        }
+        release(&f);
+    }
+    free(ref);
+}
+
+/* ---- slices ---- */
+
+static void test_slice(void)
+{
+    enum { NX = 20, NY = 17, NZ = 15, S = 48 };
+    static float vox[NX * NY * NZ];
+    unsigned seed = 3;
+    for (int i = 0; i < NX * NY * NZ; i++) vox[i] = (float)test_rand(&seed) * 100.0f;
+    rtrt_volume_desc d = {{NX, NY, NZ}, RTRT_VOXEL_F32, {1, 1.5f, 0.75f}, 0, 0, 0};
+    fixture f = make(2, &d, vox);
+    rtrt_volume_style st;
+    memset(&st, 0, sizeof st);
+    st.mode = RTRT_VOLUME_SLICE;
+    vec3 n = v3_norm(v3(0.3f, 0.5f, 0.8f));
+    st.slice_normal = (rtrt_vec3){n.x, n.y, n.z};
+    st.slice_offset = v3_dot(n, v3(9.5f, 12.0f, 5.0f));
+    st.window_lo = 0.0f;
+    st.window_hi = 100.0f;
+    place(&f, &st);
+    rtrt_scene_commit(f.scene);
+    srgb_init();
+    rtrt_camera cam = {{9.5f, 12.0f, 40.0f}, {9.5f, 12.0f, 5.0f}, {0, 1, 0}, 40, 1, 30.0f};
+    uint8_t *px = render(&f, &cam, S, S, (rtrt_schedule){0});
+    camera_basis cb;
+    CHECK(camera_setup(&cam, S, S, &cb) == 0, "camera");
+    trace_ctx tc = {f.scene, &f.scene->volumes[0].style, 0};
+    int checked = 0, worst = 0;
+    double worst_v = 0;
+    for (int y = 0; y < S; y += 3)
+        for (int x = 0; x < S; x += 3) {
+            vec3 o = camera_origin(&cb, x + 0.5f, y + 0.5f), dir = camera_dir(&cb, x + 0.5f, y + 0.5f);
+            /* the pixel's point on the plane, computed here */
+            float t = (st.slice_offset - v3_dot(n, o)) / v3_dot(n, dir);
+            vec3 p = v3_madd(o, dir, t);
+            rtrt_vec3 q = {p.x / 1.0f, p.y / 1.5f, p.z / 0.75f};
+            if (!(q.x >= 0 && q.x <= NX - 1 && q.y >= 0 && q.y <= NY - 1 && q.z >= 0 && q.z <= NZ - 1)) {
+                CHECK(px[4 * (y * S + x)] == 0, "pixel %d,%d outside the volume shows the black background", x, y);
+                continue;
+            }
+            float expect = rtrt_volume_sample(f.vol, q);
+            ray r = ray_make(o, dir, 0.0f, INFINITY);
+            hit h;
+            CHECK(scene_intersect(&tc, &r, &h) && h.sub == VOLUME_HIT_SLICE, "pixel %d,%d: the slice is hit", x, y);
+            double dv = fabs(h.u - expect);
+            worst_v = dv > worst_v ? dv : worst_v;
+            CHECK(dv < 1e-3, "pixel %d,%d: slice value %g, trilinear there %g", x, y, h.u, expect);
+            int want = to_srgb(expect / 100.0f), got = px[4 * (y * S + x)];
+            worst = abs(got - want) > worst ? abs(got - want) : worst;
+            CHECK(abs(got - want) <= 1, "pixel %d,%d shows %d, the value %g gives %d", x, y, got, expect, want);
+            checked++;
+        }
+    CHECK(checked > 50, "enough pixels on the slice (%d)", checked);
+    printf("  oblique slice: %d pixels, value within %.2e of the trilinear evaluation, colour within %d level\n",
+           checked, worst_v, worst);
+    free(px);
+    /* a colour map: the largest value of a MIP shows viridis' top colour */
+    st.mode = RTRT_VOLUME_MIP;
+    st.colormap = RTRT_COLORMAP_VIRIDIS;
+    st.window_hi = 50.0f; /* everything above is the top of the map */
+    CHECK(rtrt_scene_set_volume_style(f.scene, 0, &st) == RTRT_OK, "mip style");
+    px = render(&f, &cam, S, S, (rtrt_schedule){0});
+    float top[3];
+    rtrt_colormap_eval(RTRT_COLORMAP_VIRIDIS, 1.0f, top);
+    int c = 4 * (S / 2 * S + S / 2);
+    for (int k = 0; k < 3; k++)
+        CHECK(abs(px[c + k] - (int)(top[k] * 255 + 0.5f)) <= 2, "MIP centre channel %d: %d, viridis top %d", k, px[c + k],
+              (int)(top[k] * 255 + 0.5f));
+    free(px);
+    release(&f);
+}
+
+static void test_colormaps(void)
+{
+    float c[3];
+    rtrt_colormap_eval(RTRT_COLORMAP_VIRIDIS, 0.0f, c);
+    CHECK(fabsf(c[0] - 0.267004f) < 1e-3f && fabsf(c[1] - 0.004874f) < 1e-3f && fabsf(c[2] - 0.329415f) < 1e-3f,
+          "viridis(0) %g %g %g", c[0], c[1], c[2]);
+    rtrt_colormap_eval(RTRT_COLORMAP_INFERNO, 1.0f, c);
+    CHECK(fabsf(c[0] - 0.988362f) < 1e-3f && fabsf(c[1] - 0.998364f) < 1e-3f && fabsf(c[2] - 0.644924f) < 1e-3f,
+          "inferno(1) %g %g %g", c[0], c[1], c[2]);
+    /* Moreland's cool to warm: its end points and its grey middle, (221, 221, 221) */
+    const float ends[3][4] = {{0, 59, 76, 192}, {1, 180, 4, 38}, {0.5f, 221, 221, 221}};
+    for (int e = 0; e < 3; e++) {
+        rtrt_colormap_eval(RTRT_COLORMAP_COOLWARM, ends[e][0], c);
+        for (int k = 0; k < 3; k++)
+            CHECK(fabsf(c[k] * 255 - ends[e][k + 1]) < 3.0f, "coolwarm(%g) channel %d: %g, expected %g", ends[e][0], k,
+                  c[k] * 255, ends[e][k + 1]);
+    }
+    rtrt_colormap m;
+    CHECK(rtrt_colormap_parse("inferno", &m) == RTRT_OK && m == RTRT_COLORMAP_INFERNO, "parse");
+    CHECK(rtrt_colormap_parse("jet", &m) != RTRT_OK, "an unknown map is refused");
+    CHECK(strcmp(rtrt_colormap_name(RTRT_COLORMAP_COOLWARM), "coolwarm") == 0, "name");
+}
+
+/* ---- the orthographic camera ---- */
+
+static void test_ortho(void)
+{
+    enum { W = 40, H = 30 };
+    rtrt_camera cam = {{1, 2, 10}, {1, 2, 0}, {0, 1, 0}, 40, 1, 6.0f};
+    camera_basis cb;
+    CHECK(camera_setup(&cam, W, H, &cb) == 0, "ortho camera");
+    vec3 d0 = camera_dir(&cb, 0.5f, 0.5f);
+    for (int y = 0; y < H; y += 7)
+        for (int x = 0; x < W; x += 5) {
+            vec3 d = camera_dir(&cb, x + 0.5f, y + 0.5f);
+            CHECK(d.x == d0.x && d.y == d0.y && d.z == d0.z, "pixel %d,%d: not parallel", x, y);
+            vec3 o = camera_origin(&cb, x + 0.5f, y + 0.5f);
+            /* on the plane through the eye, 6 / 30 world units a pixel */
+            CHECK(fabsf(o.z - 10.0f) < 1e-5f, "origin off the eye's plane");
+            CHECK(fabsf(o.y - (2.0f + 3.0f - (y + 0.5f) * 0.2f)) < 1e-4f, "pixel %d,%d: origin y %g", x, y, o.y);
+            CHECK(fabsf(o.x - (1.0f - 4.0f + (x + 0.5f) * 0.2f)) < 1e-4f, "pixel %d,%d: origin x %g", x, y, o.x);
+        }
+    CHECK(d0.x == 0 && d0.y == 0 && d0.z == -1, "along the view");
+    /* height 0: the perspective view's height at the look point */
+    cam.ortho_height = 0;
+    CHECK(camera_setup(&cam, W, H, &cb) == 0 && fabsf(v3_len(cb.up) - 10.0f * tanf(20 * 3.14159265f / 180)) < 1e-4f,
+          "default height");
+    /* a sphere looks as big from any distance */
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    int area[2][2];
+    for (int pass = 0; pass < 2; pass++)
+        for (int ortho = 0; ortho < 2; ortho++) {
+            rtrt_scene *s;
+            rtrt_scene_create(ctx, &s);
+            uint32_t mat;
+            rtrt_material em = {RTRT_MATERIAL_EMISSIVE, {1, 1, 1}, {0, 0, 0}, 0};
+            rtrt_scene_add_material(s, &em, &mat);
+            rtrt_scene_add_sphere(s, (rtrt_vec3){0, 0, 0}, 1.0f, mat);
+            rtrt_scene_set_background(s, (rtrt_vec3){0, 0, 0});
+            rtrt_scene_commit(s);
+            rtrt_camera c = {{0, 0, pass ? 20.0f : 5.0f}, {0, 0, 0}, {0, 1, 0}, 40, ortho, 4.0f};
+            rtrt_renderer *r;
+            rtrt_renderer_create(ctx, s, 64, 64, &r);
+            rtrt_frame_desc fd = {c};
+            CHECK(rtrt_render_frame(r, &fd) == RTRT_OK, "render");
+            uint8_t px[64 * 64 * 4];
+            rtrt_renderer_read_rgba(r, px);
+            area[ortho][pass] = lit_pixels(px, 64 * 64);
+            rtrt_renderer_destroy(r);
+            rtrt_scene_destroy(s);
+        }
+    rtrt_context_destroy(ctx);
+    /* pi r^2 / (4 / 64)^2 pixels = 804 */
+    CHECK(area[1][0] == area[1][1] && abs(area[1][0] - 804) < 40, "ortho: %d and %d pixels (expected 804 both)",
+          area[1][0], area[1][1]);
+    CHECK(area[0][0] > 2 * area[0][1], "perspective: nearer is larger (%d, %d)", area[0][0], area[0][1]);
+}
+
+/* ---- transfer functions from files and presets ---- */
+
+static rtrt_status load_text(rtrt_context *ctx, const char *text, rtrt_transfer_function **tf)
+{
+    char path[] = "/tmp/rtrt-tf-XXXXXX.json";
+    int fd = mkstemps(path, 5);
+    CHECK(fd >= 0, "temporary file");
+    CHECK(write(fd, text, strlen(text)) == (ssize_t)strlen(text), "write");
+    close(fd);
+    rtrt_status st = rtrt_transfer_function_load(ctx, path, tf);
+    const char *msg = rtrt_context_last_error(ctx);
+    if (st) CHECK(strstr(msg, path) != NULL, "the message names the file: %s", msg);
+    unlink(path);
+    return st;
+}
+
+static void test_tf_files(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){1, 0}, &ctx);
+    rtrt_transfer_function *tf = NULL;
+    /* ParaView's format: an array of presets; RGBPoints x,r,g,b; Points x,o,mid,sharp */
+    CHECK(load_text(ctx,
+                    "[{\"ColorSpace\": \"Diverging\", \"Name\": \"test\", \"NanColor\": [1, 1, 0],\n"
+                    "  \"RGBPoints\": [0, 0, 0, 0, 100, 1, 0.5, 0.25],\n"
+                    "  \"Points\": [10, 0, 0.5, 0, 60, 0.8, 0.5, 0]}]",
+                    &tf) == RTRT_OK,
+          "a ParaView preset loads: %s", rtrt_context_last_error(ctx));
+    if (tf) {
+        float c[4];
+        rtrt_transfer_function_eval(tf, 50.0f, c);
+        CHECK(fabsf(c[0] - 0.5f) < 2e-3f && fabsf(c[1] - 0.25f) < 2e-3f && fabsf(c[3] - 0.64f) < 2e-3f,
+              "value 50: %g %g %g, opacity %g (expected 0.5 0.25 0.125, 0.64)", c[0], c[1], c[2], c[3]);
+        rtrt_transfer_function_eval(tf, 5.0f, c);
+        CHECK(c[3] == 0.0f, "transparent below 10 (%g)", c[3]);
+        rtrt_transfer_function_destroy(tf);
+        tf = NULL;
+    }
+    /* one object, no Points: opacity ramps over the colours */
+    CHECK(load_text(ctx, "{\"RGBPoints\": [-1000, 0, 0, 0, 1000, 1, 1, 1]}", &tf) == RTRT_OK, "one preset object");
+    if (tf) {
+        float c[4];
+        rtrt_transfer_function_eval(tf, 0.0f, c);
+        CHECK(fabsf(c[3] - 0.5f) < 2e-3f, "default opacity ramp: %g at the middle", c[3]);
+        rtrt_transfer_function_destroy(tf);
+        tf = NULL;
+    }
+    struct {
+        const char *text, *want;
+    } bad[] = {
+        {"[{\"RGBPoints\": [0, 0, 0, 0,\n 1, 1, 1]", ":2:"},            /* not JSON, line 2 */
+        {"{\"Name\": \"x\"}", "RGBPoints"},                             /* no colours */
+        {"{\"RGBPoints\": [0, 0, 0, 0, 1, 1, 1]}", "RGBPoints"},        /* 7 numbers */
+        {"{\"RGBPoints\": [0, 0, 0, \"a\"]}", "RGBPoints"},             /* a string */
+        {"{\"RGBPoints\": [5, 0, 0, 0, 1, 1, 1, 1]}", "decrease"},      /* values going down */
+        {"{\"RGBPoints\": [0, 0, 0, 0, 1, 2, 1, 1]}", "outside [0, 1]"}, /* colour 2 */
+        {"{\"RGBPoints\": [0, 0, 0, 0], \"Points\": [0, 1.5, 0.5, 0]}", "Points"},
+        {"[3]", "RGBPoints"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        CHECK(load_text(ctx, bad[i].text, &tf) != RTRT_OK && !tf, "bad file %zu was accepted", i);
+        CHECK(strstr(rtrt_context_last_error(ctx), bad[i].want) != NULL, "bad file %zu: '%s' does not say '%s'", i,
+              rtrt_context_last_error(ctx), bad[i].want);
+    }
+    CHECK(rtrt_transfer_function_load(ctx, "/tmp", &tf) == RTRT_ERR_IO, "a directory is refused");
+    CHECK(rtrt_transfer_function_load(ctx, "/nonexistent/tf.json", &tf) == RTRT_ERR_IO, "a missing file is refused");
+    /* presets */
+    CHECK(rtrt_transfer_function_preset(ctx, "ct-bone", 0, 0, &tf) == RTRT_OK, "ct-bone");
+    if (tf) {
+        float c[4];
+        rtrt_transfer_function_eval(tf, -500.0f, c);
+        CHECK(c[3] == 0.0f, "ct-bone: air and fat are transparent");
+        rtrt_transfer_function_eval(tf, 641.385f, c);
+        CHECK(fabsf(c[3] - 0.715686f) < 0.01f, "ct-bone at 641 HU: opacity %g", c[3]);
+        rtrt_transfer_function_destroy(tf);
+        tf = NULL;
+    }
+    CHECK(rtrt_transfer_function_preset(ctx, "bone", 0, 0, &tf) == RTRT_ERR_INVALID_ARGUMENT, "unknown preset");
+    CHECK(strstr(rtrt_context_last_error(ctx), "ct-bone, ct-muscle, mr-default, ramp") != NULL,
+          "the message lists the presets: %s", rtrt_context_last_error(ctx));
+    CHECK(rtrt_transfer_function_preset(ctx, "ramp", 5, 5, &tf) == RTRT_ERR_INVALID_ARGUMENT, "ramp needs lo < hi");
+    /* a style without a transfer function is refused */
+    rtrt_volume *v;
+    uint8_t vox[8] = {0};
+    rtrt_volume_desc d = {{2, 2, 2}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
+    rtrt_volume_create(ctx, &d, vox, &v);
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    rtrt_volume_style st;
+    memset(&st, 0, sizeof st);
+    st.mode = RTRT_VOLUME_DVR;
+    uint32_t id;
+    CHECK(rtrt_scene_add_volume(s, v, (rtrt_vec3){0, 0, 0}, &st, &id) == RTRT_ERR_INVALID_ARGUMENT &&
+              strstr(rtrt_context_last_error(ctx), "transfer function"),
+          "DVR without a transfer function: %s", rtrt_context_last_error(ctx));
+    st.mode = RTRT_VOLUME_SLICE;
+    st.window_hi = 1;
+    CHECK(rtrt_scene_add_volume(s, v, (rtrt_vec3){0, 0, 0}, &st, &id) == RTRT_ERR_INVALID_ARGUMENT,
+          "a slice needs a plane normal");
+    rtrt_scene_destroy(s);
+    rtrt_volume_destroy(v);
+    rtrt_context_destroy(ctx);
+}
+
+TEST_MAIN({"beer_lambert", test_beer_lambert}, {"early_termination", test_early_termination},
+          {"skipping", test_skipping}, {"threads", test_threads}, {"slice", test_slice}, {"colormaps", test_colormaps},
+          {"ortho", test_ortho}, {"tf_files", test_tf_files})
