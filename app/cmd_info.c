@@ -30,7 +30,18 @@ static cJSON *styles_item(const rtrt_scene *scene)
         rtrt_volume_style st;
         cJSON *v = cJSON_CreateObject(), *iso = cJSON_CreateArray();
         bad = rtrt_scene_get_volume(scene, id, NULL, &st) != RTRT_OK || !v;
-        bad |= json_put(v, "mode", cJSON_CreateString(st.mode == RTRT_VOLUME_MIP ? "mip" : "isosurface"));
+        static const char *const modes[] = {"isosurface", "mip", "dvr", "slice"};
+        bad |= json_put(v, "mode", cJSON_CreateString(modes[st.mode <= RTRT_VOLUME_SLICE ? st.mode : 0]));
+        if (st.mode == RTRT_VOLUME_DVR) {
+            float lo, hi;
+            rtrt_transfer_function_range(st.tf, &lo, &hi);
+            cJSON *range = cJSON_CreateArray();
+            bad |= !range || json_push(range, json_sig(lo, 6)) || json_push(range, json_sig(hi, 6));
+            bad |= json_put(v, "tf_range", range);
+            bad |= json_put(v, "step", json_sig(st.step, 6)) || json_put(v, "tf_shift", json_sig(st.tf_shift, 6));
+        }
+        if (st.mode == RTRT_VOLUME_MIP || st.mode == RTRT_VOLUME_SLICE)
+            bad |= json_put(v, "colormap", cJSON_CreateString(rtrt_colormap_name(st.colormap)));
         for (int k = 0; k < st.iso_count && !bad; k++) bad |= json_push(iso, json_sig(st.iso[k], 6));
         bad |= json_put(v, "iso", iso);
         bad |= json_push(a, v);
@@ -48,9 +59,23 @@ static void print_styles(const rtrt_scene *scene)
     for (uint32_t id = 0; id < rtrt_scene_volume_count(scene); id++) {
         rtrt_volume_style st;
         if (rtrt_scene_get_volume(scene, id, NULL, &st)) continue;
+        if (st.mode == RTRT_VOLUME_DVR) {
+            float lo, hi;
+            rtrt_transfer_function_range(st.tf, &lo, &hi);
+            printf("  volume %u: DVR, transfer function over %g..%g, step %g%s, shift %g\n", id, lo, hi, st.step,
+                   st.step > 0 ? "" : " (half a voxel)", st.tf_shift);
+            continue;
+        }
+        if (st.mode == RTRT_VOLUME_SLICE) {
+            printf("  volume %u: slice %g,%g,%g . p = %g, window %g..%g, %s\n", id, st.slice_normal.x, st.slice_normal.y,
+                   st.slice_normal.z, st.slice_offset, st.window_lo, st.window_hi, rtrt_colormap_name(st.colormap));
+            continue;
+        }
         printf("  volume %u: %s", id, st.mode == RTRT_VOLUME_MIP ? "MIP" : "isosurface at");
         for (int k = 0; st.mode != RTRT_VOLUME_MIP && k < st.iso_count; k++) printf("%s%g", k ? ", " : " ", st.iso[k]);
-        if (st.mode == RTRT_VOLUME_MIP) printf(", window %g..%g", st.window_lo, st.window_hi);
+        if (st.mode == RTRT_VOLUME_MIP)
+            printf(", window %g..%g%s%s", st.window_lo, st.window_hi, st.colormap ? ", " : "",
+                   st.colormap ? rtrt_colormap_name(st.colormap) : "");
         printf("\n");
     }
 }

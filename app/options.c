@@ -163,7 +163,7 @@ const char *const cli_view_controls[] = {
     "W A S D  Q E       fly forward/left/back/right, down/up",
     "+ - (= and keypad), ctrl+wheel  isovalue up/down, every volume (shift: finer)",
     "m                  next volume mode: isosurface, MIP, DVR, slice (every volume)",
-    "< >  (, .)         DVR: move the opacity ramp down / up (shift: finer); slice: move the plane",
+    "j k                DVR: opacity ramp down / up; slice: plane back / forward (shift: finer)",
     "o                  orthographic / perspective camera",
     "x                  shadows on/off",
     "f                  frameless mode on/off",

@@ -25,6 +25,7 @@
 typedef struct orbit {
     rtrt_vec3 center, up, e1, e2; /* e1, e2, up: orthonormal */
     float dist, yaw, pitch, fov;
+    int ortho; /* orthographic, its height the perspective view's at the centre (so zoom works) */
 } orbit;
 
 /* An orthonormal basis around unit n (Duff et al. 2017, branchless). */
@@ -50,6 +51,7 @@ static orbit orbit_from(rtrt_camera c)
     o.pitch = asinf(h < -1 ? -1 : h > 1 ? 1 : h);
     o.yaw = atan2f(vm_dot(off, o.e2), vm_dot(off, o.e1));
     o.fov = c.fov_deg;
+    o.ortho = c.ortho;
     return o;
 }
 
@@ -58,7 +60,7 @@ static rtrt_camera orbit_camera(const orbit *o)
     rtrt_vec3 dir = vm_add(vm_scale(vm_add(vm_scale(o->e1, cosf(o->yaw)), vm_scale(o->e2, sinf(o->yaw))), cosf(o->pitch)),
                            vm_scale(o->up, sinf(o->pitch)));
     rtrt_vec3 eye = vm_madd(o->center, dir, o->dist);
-    rtrt_camera c = {eye, o->center, o->up, o->fov};
+    rtrt_camera c = {eye, o->center, o->up, o->fov, o->ortho, 0.0f};
     return c;
 }
 
@@ -89,6 +91,7 @@ typedef struct viewer {
     int frameless;
     int lowres;
     int mip;
+    rtrt_volume_mode mode; /* the volumes' mode, m cycles it (mip == (mode == MIP)) */
     int shadows;
     int sched_index;
     rtrt_schedule sched;
@@ -190,7 +193,12 @@ static void update_title(viewer *vw, int w, int h)
                      rtrt_context_threads(vw->setup->ctx), w, h, vw->frameless ? "frameless" : sched);
     rtrt_volume_style st;
     if (cli_setup_first_style(vw->setup, &st) == 0)
-        snprintf(title + n, sizeof title - (size_t)n, vw->mip ? "  MIP" : "  iso %.2f", st.iso[0]);
+        switch (vw->mode) {
+        case RTRT_VOLUME_MIP: snprintf(title + n, sizeof title - (size_t)n, "  MIP"); break;
+        case RTRT_VOLUME_DVR: snprintf(title + n, sizeof title - (size_t)n, "  DVR shift %.1f", st.tf_shift); break;
+        case RTRT_VOLUME_SLICE: snprintf(title + n, sizeof title - (size_t)n, "  slice %.2f", st.slice_offset); break;
+        default: snprintf(title + n, sizeof title - (size_t)n, "  iso %.2f", st.iso[0]); break;
+        }
     if (vw->samples > 1 && !vw->frameless)
         snprintf(title + strlen(title), sizeof title - strlen(title), "  %d spp", vw->samples);
     SDL_SetWindowTitle(vw->win, title);
@@ -200,19 +208,80 @@ static void update_title(viewer *vw, int w, int h)
  * file's too (as the command line's --iso and --mip do). */
 static int has_volumes(const viewer *vw) { return rtrt_scene_volume_count(vw->setup->scene) > 0; }
 
+/* The m key's mode for every volume. DVR without a transfer function gets
+ * the ramp preset over its range, a slice without a plane the middle z
+ * slice (both owned by the scene from then on). */
+typedef struct mode_edit {
+    viewer *vw;
+    uint32_t id;
+} mode_edit;
+
 static void set_mode(rtrt_volume_style *st, const rtrt_volume *v, void *user)
 {
-    (void)v;
-    st->mode = *(const int *)user ? RTRT_VOLUME_MIP : RTRT_VOLUME_ISOSURFACE;
+    mode_edit *e = user;
+    viewer *vw = e->vw;
+    uint32_t id = e->id++;
+    st->mode = vw->mode;
+    if (st->mode == RTRT_VOLUME_DVR && !st->tf) {
+        float mn, mx;
+        rtrt_volume_info(v, NULL, &mn, &mx, NULL);
+        rtrt_transfer_function *tf = NULL;
+        if (rtrt_transfer_function_preset(vw->setup->ctx, "ramp", mn, mx > mn ? mx : mn + 1, &tf) == RTRT_OK &&
+            rtrt_scene_adopt_transfer_function(vw->setup->scene, tf) == RTRT_OK)
+            st->tf = tf;
+        else
+            rtrt_transfer_function_destroy(tf), st->mode = RTRT_VOLUME_ISOSURFACE;
+    }
+    rtrt_vec3 n = st->slice_normal;
+    if (st->mode == RTRT_VOLUME_SLICE && n.x == 0 && n.y == 0 && n.z == 0) {
+        rtrt_vec3 lo, hi;
+        rtrt_scene_volume_bounds(vw->setup->scene, id, &lo, &hi);
+        st->slice_normal = (rtrt_vec3){0, 0, 1};
+        st->slice_offset = 0.5f * (lo.z + hi.z);
+    }
 }
 
 static void apply_mode(viewer *vw)
 {
     if (!has_volumes(vw)) return;
-    cli_setup_restyle(vw->opt, vw->setup, set_mode, &vw->mip);
+    mode_edit e = {vw, 0};
+    vw->mip = vw->mode == RTRT_VOLUME_MIP;
+    cli_setup_restyle(vw->opt, vw->setup, set_mode, &e);
     /* the tool chose a volume alone's background; a scene file keeps its own */
     if (vw->setup->volume)
-        rtrt_scene_set_background(vw->setup->scene, cli_volume_background(vw->mip));
+        rtrt_scene_set_background(vw->setup->scene, cli_volume_background(vw->mode != RTRT_VOLUME_ISOSURFACE));
+    touch(vw);
+}
+
+/* j / k: DVR moves the opacity ramp (tf_shift), a slice its plane, by
+ * 1/100 of the value range / of the volume's extent along the normal. */
+typedef struct ramp_edit {
+    viewer *vw;
+    uint32_t id;
+    float steps;
+} ramp_edit;
+
+static void step_ramp(rtrt_volume_style *st, const rtrt_volume *v, void *user)
+{
+    ramp_edit *e = user;
+    uint32_t id = e->id++;
+    if (st->mode == RTRT_VOLUME_DVR) {
+        float mn, mx;
+        rtrt_volume_info(v, NULL, &mn, &mx, NULL);
+        st->tf_shift += e->steps * ((mx - mn) / 100.0f > 0 ? (mx - mn) / 100.0f : 1.0f);
+    } else if (st->mode == RTRT_VOLUME_SLICE) {
+        rtrt_vec3 lo, hi, n = st->slice_normal;
+        rtrt_scene_volume_bounds(e->vw->setup->scene, id, &lo, &hi);
+        float ext = fabsf(n.x) * (hi.x - lo.x) + fabsf(n.y) * (hi.y - lo.y) + fabsf(n.z) * (hi.z - lo.z);
+        st->slice_offset += e->steps * (ext > 0 ? ext / 100.0f : 1.0f);
+    }
+}
+
+static void change_ramp(viewer *vw, float steps)
+{
+    if (!has_volumes(vw) || (vw->mode != RTRT_VOLUME_DVR && vw->mode != RTRT_VOLUME_SLICE)) return;
+    ramp_edit e = {vw, 0, steps};
+    cli_setup_restyle(vw->opt, vw->setup, step_ramp, &e);
     touch(vw);
 }
 
@@ -227,7 +296,7 @@ static void step_iso(rtrt_volume_style *st, const rtrt_volume *v, void *user)
 
 static void change_iso(viewer *vw, float steps)
 {
-    if (!has_volumes(vw) || vw->mip) return;
+    if (!has_volumes(vw) || vw->mode != RTRT_VOLUME_ISOSURFACE) return;
     cli_setup_restyle(vw->opt, vw->setup, step_iso, &steps);
     touch(vw);
 }
@@ -365,9 +434,15 @@ static int handle_key(viewer *vw, SDL_Keycode k, float fine)
     case SDLK_KP_MINUS: change_iso(vw, -fine); break;
     case SDLK_m:
         if (has_volumes(vw)) {
-            vw->mip = !vw->mip;
+            vw->mode = (rtrt_volume_mode)((vw->mode + 1) % (RTRT_VOLUME_SLICE + 1));
             apply_mode(vw);
         }
+        break;
+    case SDLK_j: change_ramp(vw, -fine); break;
+    case SDLK_k: change_ramp(vw, fine); break;
+    case SDLK_o:
+        vw->cam.ortho = !vw->cam.ortho;
+        touch(vw);
         break;
     case SDLK_x:
         vw->shadows = !vw->shadows;
@@ -667,7 +742,8 @@ static int open_window(viewer *vw, cli_options *o, cli_setup *s)
     vw->shadows = !o->no_shadows;
     vw->lowres = o->lowres;
     rtrt_volume_style st;
-    vw->mip = cli_setup_first_style(s, &st) == 0 ? st.mode == RTRT_VOLUME_MIP : o->mip;
+    vw->mode = cli_setup_first_style(s, &st) == 0 ? st.mode : o->mip ? RTRT_VOLUME_MIP : RTRT_VOLUME_ISOSURFACE;
+    vw->mip = vw->mode == RTRT_VOLUME_MIP;
     vw->sched = o->schedule;
     vw->win = SDL_CreateWindow("rtrt", SDL_WINDOWPOS_UNDEFINED, SDL_WINDOWPOS_UNDEFINED, vw->w, vw->h, SDL_WINDOW_RESIZABLE);
     /* no scaling filter work for the display thread: nearest is enough for half-size frames */

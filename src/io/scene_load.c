@@ -106,15 +106,17 @@ static rtrt_status api(loader *L, const yaml_node_t *n, rtrt_status st)
 
 static rtrt_status load_camera(loader *L, yaml_node_t *m)
 {
-    static const char *const keys[] = {"eye", "look", "up", "fov", NULL};
+    static const char *const keys[] = {"eye", "look", "up", "fov", "ortho", "ortho_height", NULL};
     rtrt_status st;
     if (m->type != YAML_MAPPING_NODE) return fail(L, m, "'camera': expected an object");
     rtrt_camera c = {{0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 50};
-    double fov = c.fov_deg;
+    double fov = c.fov_deg, height = 0;
     if ((st = only_keys(L, m, "camera", keys)) || (st = vec(L, m, "eye", 1, &c.eye)) || (st = vec(L, m, "look", 1, &c.look)) ||
-        (st = vec(L, m, "up", 0, &c.up)) || (st = number(L, m, "fov", 1e-3, 179.9, 0, &fov)))
+        (st = vec(L, m, "up", 0, &c.up)) || (st = number(L, m, "fov", 1e-3, 179.9, 0, &fov)) ||
+        (st = boolean(L, m, "ortho", &c.ortho)) || (st = number(L, m, "ortho_height", 0, 1e30, 0, &height)))
         return st;
     c.fov_deg = (float)fov;
+    c.ortho_height = (float)height;
     L->set->camera = c;
     L->set->have_camera = 1;
     return RTRT_OK;
@@ -570,8 +572,10 @@ static rtrt_status volume_style(loader *L, yaml_node_t *m, const rtrt_volume *v,
         (st = numbers(L, m, "iso_opacity", 1, RTRT_MAX_ISOVALUES, 0, op, &n_op)) ||
         (st = numbers(L, m, "window", 2, 0, 0, win, NULL)))
         return st;
-    if (mip && n_iso) return fail(L, get(L, m, "iso", NULL), "'iso' and 'mip' exclude each other");
-    if (!mip && !n_iso) return fail(L, m, "a volume needs 'iso' (or \"mip\": true)");
+    int dvr = 0, shown = mip + (n_iso > 0) + (get(L, m, "slice", NULL) != NULL);
+    if ((st = boolean(L, m, "dvr", &dvr))) return st;
+    if (shown + dvr > 1) return fail(L, m, "'iso', 'mip', 'dvr' and 'slice' exclude each other");
+    if (!shown && !dvr) return fail(L, m, "a volume needs 'iso' (or \"mip\": true, \"dvr\": true, \"slice\": [..])");
     if (n_iso) vs->iso_count = n_iso;
     for (int i = 0; i < n_iso; i++) vs->iso[i] = (float)iso[i];
     for (int i = 0; i < n_op && i < n_iso; i++) vs->iso_opacity[i] = (float)op[i];
@@ -588,12 +592,66 @@ static rtrt_status volume_style(loader *L, yaml_node_t *m, const rtrt_volume *v,
     return RTRT_OK;
 }
 
+/* DVR, slices and colour maps (issue 14): "dvr": true with "tf" (a preset
+ * name or a ParaView colour-map file, relative to the scene file; default
+ * ramp), "step", "tf_shift"; "slice": [nx, ny, nz, d] (world plane n.p = d);
+ * "colormap" for MIP and slices. The transfer function is the scene's. */
+static rtrt_status volume_dvr_keys(loader *L, yaml_node_t *m, const rtrt_volume *v, rtrt_volume_style *vs)
+{
+    int dvr = 0;
+    const char *tf_name = NULL, *cmap = NULL;
+    double step = 0, shift = 0, plane[4];
+    rtrt_status st;
+    if ((st = boolean(L, m, "dvr", &dvr)) || (st = string(L, m, "tf", 0, &tf_name)) ||
+        (st = number(L, m, "step", 1e-6, 1e30, 0, &step)) || (st = number(L, m, "tf_shift", -1e30, 1e30, 0, &shift)) ||
+        (st = string(L, m, "colormap", 0, &cmap)))
+        return st;
+    vs->step = (float)step;
+    vs->tf_shift = (float)shift;
+    if (cmap && rtrt_colormap_parse(cmap, &vs->colormap))
+        return fail(L, get(L, m, "colormap", NULL), "'colormap': unknown map '%s' (grey, viridis, inferno, coolwarm)", cmap);
+    if (get(L, m, "slice", NULL)) {
+        if ((st = numbers(L, m, "slice", 4, 0, 1, plane, NULL))) return st;
+        if (plane[0] == 0 && plane[1] == 0 && plane[2] == 0)
+            return fail(L, get(L, m, "slice", NULL), "'slice': the plane's normal [nx, ny, nz] must not be zero");
+        vs->mode = RTRT_VOLUME_SLICE;
+        vs->slice_normal = (rtrt_vec3){(float)plane[0], (float)plane[1], (float)plane[2]};
+        vs->slice_offset = (float)plane[3];
+        if (!get(L, m, "window", NULL)) { /* a slice shows the whole range */
+            rtrt_volume_info(v, NULL, &vs->window_lo, &vs->window_hi, NULL);
+            if (!(vs->window_hi > vs->window_lo)) vs->window_hi = vs->window_lo + 1.0f;
+        }
+    }
+    if (!dvr && !tf_name) return RTRT_OK;
+    if (dvr) vs->mode = RTRT_VOLUME_DVR;
+    float mn, mx;
+    rtrt_volume_info(v, NULL, &mn, &mx, NULL);
+    rtrt_transfer_function *tf = NULL;
+    const char *name = tf_name ? tf_name : "ramp";
+    yaml_node_t *at = tf_name ? get(L, m, "tf", NULL) : m;
+    if (rtrt_transfer_function_preset(L->ctx, name, mn, mx > mn ? mx : mn + 1.0f, &tf) != RTRT_OK) {
+        if (!strchr(name, '.') && !strchr(name, '/'))
+            return fail(L, at, "'tf': '%s' is not a preset (%s) nor a file (a .json path)", name,
+                        rtrt_transfer_function_presets());
+        char path[2 * PATH_MAX];
+        resolve(L, name, path, sizeof path);
+        if ((st = api(L, at, rtrt_transfer_function_load(L->ctx, path, &tf)))) return st;
+    }
+    if ((st = api(L, at, rtrt_scene_adopt_transfer_function(L->scene, tf)))) {
+        rtrt_transfer_function_destroy(tf);
+        return st;
+    }
+    vs->tf = tf;
+    return RTRT_OK;
+}
+
 /* A volume object: raw when it gives "dims", else a file that knows its own
  * layout. The scene adopts the volume (destroyed with it). */
 static rtrt_status load_volume(loader *L, yaml_node_t *m)
 {
     static const char *const keys[] = {"type", "file", "dims", "voxel_type", "spacing", "endian", "header", "origin",
-                                       "iso", "iso_color", "iso_opacity", "mip", "window", "clip", "no_bricking", NULL};
+                                       "iso", "iso_color", "iso_opacity", "mip", "window", "clip", "no_bricking",
+                                       "dvr", "tf", "step", "tf_shift", "slice", "colormap", NULL};
     rtrt_status st;
     const char *file = NULL, *vtype = "u8", *endian = "little";
     int no_bricking = 0, mip = 0;
@@ -610,7 +668,8 @@ static rtrt_status load_volume(loader *L, yaml_node_t *m)
     rtrt_volume_style vs;
     rtrt_vec3 origin = {0, 0, 0};
     uint32_t id;
-    if (!(st = volume_style(L, m, v, mip, &vs)) && !(st = vec(L, m, "origin", 0, &origin)))
+    if (!(st = volume_style(L, m, v, mip, &vs)) && !(st = volume_dvr_keys(L, m, v, &vs)) &&
+        !(st = vec(L, m, "origin", 0, &origin)))
         st = api(L, m, rtrt_scene_adopt_volume(L->scene, v, origin, &vs, &id));
     if (st) rtrt_volume_destroy(v); /* not adopted: still ours */
     return st;
