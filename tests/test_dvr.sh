@@ -71,7 +71,7 @@ sed 's/"tf": "tf.json"/"tf": "nope"/' "$T/s.json" >"$T/s2.json"
 expect_status 1 "s2.json:4: 'tf'" render "$T/s2.json" -o "$T/a.png"
 sed 's/"colormap": "coolwarm"/"colormap": "jet"/' "$T/s.json" >"$T/s3.json"
 expect_status 1 "s3.json:5: 'colormap'" render "$T/s3.json" -o "$T/a.png"
-sed 's/"slice": \[0, 0, 1, 54\]/"slice": [0, 0, 1, 54], "mip": true/' >"$T/s4.json"
+sed 's/"slice": \[0, 0, 1, 54\]/"slice": [0, 0, 1, 54], "mip": true/' "$T/s.json" >"$T/s4.json"
 expect_status 1 "exclude each other" render "$T/s4.json" -o "$T/a.png"
 echo "test_dvr.sh: $pass passed, $fail failed"
 [ "$fail" = 0 ]
