@@ -483,7 +483,8 @@ typedef struct rtrt_tf_desc {
     int rgb_count;
     const float *opacity_points; /* opacity_count x (value, opacity in [0,1]); NULL: 0 to 1 over the colour points' range */
     int opacity_count;
-    float unit_distance;         /* world length the opacities refer to; 0 = 1 */
+    float unit_distance;         /* world length the opacities refer to; 0 = one voxel step (the smallest
+                                  * spacing of the volume rendered), so a preset works at any world scale */
 } rtrt_tf_desc;
 
 #define RTRT_MAX_TF_POINTS 4096

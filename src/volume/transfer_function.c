@@ -58,8 +58,9 @@ rtrt_status rtrt_transfer_function_create(rtrt_context *ctx, const rtrt_tf_desc 
         return st;
     float unit = desc->unit_distance;
     if (!(unit >= 0.0f) || !isfinite(unit))
-        return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "unit distance must be finite and >= 0 (0 = 1)");
-    if (unit == 0.0f) unit = 1.0f;
+        return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "unit distance must be finite and >= 0 (0 = one voxel)");
+    int per_voxel = unit == 0.0f;
+    if (per_voxel) unit = 1.0f;
     rtrt_transfer_function *tf = mem_calloc(1, sizeof *tf);
     if (!tf) return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory for a transfer function");
     const float *c = desc->rgb_points;
@@ -80,6 +81,7 @@ rtrt_status rtrt_transfer_function_create(rtrt_context *ctx, const rtrt_tf_desc 
     tf->hi = hi;
     tf->scale = (float)(TF_BINS - 1) / (hi - lo);
     tf->unit = unit;
+    tf->per_voxel = per_voxel;
     for (int i = 0; i < TF_BINS; i++) {
         float x = lo + (hi - lo) * ((float)i / (float)(TF_BINS - 1));
         for (int k = 0; k < 3; k++) {

@@ -18,7 +18,8 @@
 struct rtrt_transfer_function {
     float lo, hi;          /* the control points' value range: bin 0 at lo, bin TF_BINS-1 at hi */
     float scale;           /* (TF_BINS - 1) / (hi - lo) */
-    float unit;            /* unit_distance */
+    float unit;            /* unit_distance, or 1 when it is one voxel step (per_voxel) */
+    int per_voxel;         /* mu is per voxel step: the marcher divides by the volume's smallest spacing */
     float srgb[TF_BINS][4]; /* the piecewise-linear function itself: sRGB colour, opacity per unit */
     float rgb[TF_BINS][3]; /* linear-light colour (what is composited) */
     float mu[TF_BINS];     /* extinction per world unit, -ln(1 - opacity) / unit */

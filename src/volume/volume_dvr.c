@@ -215,7 +215,9 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
     if (!volume_ray_voxel_span(vi, st, &q, o, d, &t0, &t1)) return;
     float t_stop = t1 < t_end ? t1 : t_end;
     if (!(t_stop > t0)) return;
-    float dt = st->step > 0.0f ? st->step : 0.5f * minf(v->spacing.x, minf(v->spacing.y, v->spacing.z));
+    float min_sp = minf(v->spacing.x, minf(v->spacing.y, v->spacing.z));
+    float dt = st->step > 0.0f ? st->step : 0.5f * min_sp;
+    float mu_scale = tf->per_voxel ? 1.0f / min_sp : 1.0f; /* the table's mu per unit, as mu per world unit */
     double nd = ceil(((double)t_stop - t0) / dt);
     int n = nd < (double)(1 << 24) ? (int)nd : 1 << 24;
     float inv_d[3] = {1.0f / d[0], 1.0f / d[1], 1.0f / d[2]};
@@ -285,7 +287,7 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
         float frac;
         float mu = tf_mu(tf, val - shift, &bin, &frac);
         if (!(mu > 0.0f)) continue;
-        float alpha = 1.0f - dvr_exp_neg(-mu * len);
+        float alpha = 1.0f - dvr_exp_neg(-mu * mu_scale * len);
         float rgb[3];
         tf_rgb(tf, bin, frac, rgb);
         if (shade) {
