@@ -66,6 +66,8 @@
     X(O_STEP, "--step", VOL_CMDS, "S", "half the smallest voxel spacing", "DVR sample distance in world units")     \
     X(O_TF_SHIFT, "--tf-shift", VOL_CMDS, "V", "0", "read the transfer function at value - V (moves the opacity ramp)") \
     X(O_NO_EARLY_STOP, "--no-early-termination", VOL_CMDS, NULL, NULL, "DVR: march every ray to its end (for measuring)") \
+    X(O_EARLY_STOP, "--early-stop", VOL_CMDS, "A", "when no pixel can change by more than one level",                \
+      "DVR: stop a ray at accumulated opacity A (0,1] (VTK's fixed-point caster: 0.99222)")                         \
     X(O_SLICE, "--slice", VOL_CMDS, "AXIS=F", NULL,                                                                 \
       "show the slice x, y or z at fraction F (0..1) of the volume's box, e.g. z=0.5")                              \
     X(O_SLICE_PLANE, "--slice-plane", VOL_CMDS, "NX,NY,NZ,D", NULL,                                                 \
@@ -444,6 +446,7 @@ static int set_volume_option(cli_options *o, enum opt_id id, const char *v)
     case O_STEP: o->have_step = 1; return parse_float_in(v, 0, 0, 1e30f, &o->step);
     case O_TF_SHIFT: o->have_tf_shift = 1; return parse_float_in(v, -1e30f, 0, 1e30f, &o->tf_shift);
     case O_NO_EARLY_STOP: o->no_early_termination = 1; return 0;
+    case O_EARLY_STOP: o->have_early_stop = 1; return parse_float_in(v, 0, 0, 1.000001f, &o->early_stop);
     case O_SLICE: {
         const char *axes = "xyz";
         if (!v[0] || !strchr(axes, v[0]) || v[1] != '=') return -1;

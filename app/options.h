@@ -84,6 +84,8 @@ typedef struct cli_options {
     int have_step, have_tf_shift;
     float step, tf_shift;
     int no_early_termination;
+    int have_early_stop;
+    float early_stop;
     int slice_axis; /* --slice: 1..3 = x, y, z; 0 none */
     float slice_frac;
     int have_slice_plane;

@@ -97,7 +97,7 @@ int cli_setup_first_style(const cli_setup *s, rtrt_volume_style *style)
 
 static int options_dvr_volumes(const cli_options *o)
 {
-    return o->dvr || o->tf || o->have_step || o->have_tf_shift || o->no_early_termination || o->slice_axis ||
+    return o->dvr || o->tf || o->have_step || o->have_tf_shift || o->no_early_termination || o->have_early_stop || o->slice_axis ||
            o->have_slice_plane || o->have_colormap;
 }
 
@@ -118,6 +118,7 @@ static void style_dvr(rtrt_volume_style *vs, const rtrt_volume *v, void *user)
     if (o->have_step) vs->step = o->step;
     if (o->have_tf_shift) vs->tf_shift = o->tf_shift;
     if (o->no_early_termination) vs->no_early_termination = 1;
+    if (o->have_early_stop) vs->early_stop = o->early_stop > 1.0f ? 1.0f : o->early_stop;
     if (o->have_colormap) vs->colormap = o->colormap;
     if (o->slice_axis || o->have_slice_plane) {
         vs->mode = RTRT_VOLUME_SLICE;

@@ -535,6 +535,7 @@ typedef struct rtrt_volume_style {
     float tf_shift;                        /* the transfer function is read at value - tf_shift (moves the ramp) */
     int dvr_flat;                          /* no gradient shading: the transfer function's colour as is */
     int no_early_termination;              /* march to the end whatever the opacity (for measuring and tests) */
+    float early_stop;                      /* stop at this accumulated opacity instead (e.g. VTK's 1 - 255/32767); 0 = the one-level rule */
     /* SLICE: the world-space plane {p : dot(slice_normal, p) = slice_offset},
      * inside the volume (and the clip box), trilinear values shown through
      * the colour map with the window. */

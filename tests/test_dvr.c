@@ -181,7 +181,7 @@ static void test_early_termination(void)
     fixture f = mri_fixture(2);
     rtrt_volume_style st = dvr_style(f.tf);
     place(&f, &st);
-    rtrt_scene_commit(f.scene);
+    CHECK(rtrt_scene_commit(f.scene) == RTRT_OK, "commit: %s", rtrt_context_last_error(f.ctx));
     uint8_t *fast = mri_frame(&f, &st, S, (rtrt_schedule){0});
     st.no_early_termination = 1;
     uint8_t *full = mri_frame(&f, &st, S, (rtrt_schedule){0});
@@ -206,7 +206,7 @@ static void test_skipping(void)
     fixture f = mri_fixture(2);
     rtrt_volume_style st = dvr_style(f.tf);
     place(&f, &st);
-    rtrt_scene_commit(f.scene);
+    CHECK(rtrt_scene_commit(f.scene) == RTRT_OK, "commit: %s", rtrt_context_last_error(f.ctx));
     const float shifts[] = {0.0f, 35.0f};
     for (int k = 0; k < 2; k++) {
         st.tf_shift = shifts[k];
@@ -283,7 +283,7 @@ static void test_slice(void)
     st.window_lo = 0.0f;
     st.window_hi = 100.0f;
     place(&f, &st);
-    rtrt_scene_commit(f.scene);
+    CHECK(rtrt_scene_commit(f.scene) == RTRT_OK, "commit: %s", rtrt_context_last_error(f.ctx));
     srgb_init();
     rtrt_camera cam = {{9.5f, 12.0f, 40.0f}, {9.5f, 12.0f, 5.0f}, {0, 1, 0}, 40, 1, 30.0f};
     uint8_t *px = render(&f, &cam, S, S, (rtrt_schedule){0});

@@ -35,6 +35,8 @@ rtrt_status scene_dvr_style_check(rtrt_scene *s, rtrt_volume_style *st)
     if (!isfinite(st->tf_shift)) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "tf_shift is not finite");
     if (!(st->step >= 0.0f) || !isfinite(st->step))
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "DVR step must be finite and >= 0 (0 = half a voxel)");
+    if (!(st->early_stop >= 0.0f && st->early_stop <= 1.0f))
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "early_stop must be in [0, 1] (0 = the one-level rule)");
     if (st->mode == RTRT_VOLUME_DVR && !st->tf)
         return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "DVR needs a transfer function (style.tf)");
     if (st->mode == RTRT_VOLUME_SLICE) {

@@ -223,7 +223,7 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
     float inv_d[3] = {1.0f / d[0], 1.0f / d[1], 1.0f / d[2]};
     float inv_sp[3] = {1.0f / v->spacing.x, 1.0f / v->spacing.y, 1.0f / v->spacing.z};
     vec3 light = v3_neg(r->d); /* headlight; also the half vector */
-    float shift = st->tf_shift;
+    float shift = st->tf_shift, stop_at = st->early_stop;
     int skip = !st->no_macrocells, early = !st->no_early_termination, shade = !st->dvr_flat;
     int cc[3] = {-1, -1, -1}, gc[3] = {-1, -1, -1};
     float corners[8] = {0}, grads[8][3] = {{0}};
@@ -314,7 +314,7 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
         C = v3_add(C, v3(wgt * rgb[0], wgt * rgb[1], wgt * rgb[2]));
         A += wgt;
         if (A >= 0.5f && out->t_half == INFINITY) out->t_half = mid;
-        if (early && dvr_done(C, A)) {
+        if (early && (stop_at > 0.0f ? A >= stop_at : dvr_done(C, A))) {
             out->terminated = 1;
             break;
         }
