@@ -142,11 +142,11 @@ def vtk_frames(win, cam, ren, n):
     return times
 
 
-def rtrt_frames(eye, look, up, fov, n):
+def rtrt_frames(eye, look, up, fov, n, extra=()):
     cmd = [RTRT, "bench", data_path(), "--dims", "%dx%dx%d" % DIMS, "--dvr", "--tf", "mr-default", "--step",
            str(STEP), "--size", "%dx%d" % (SIZE, SIZE), "--threads", str(THREADS), "--frames", str(n), "--warmup",
            "2", "--eye", ",".join("%.6f" % x for x in eye), "--look", ",".join("%.6f" % x for x in look), "--up",
-           ",".join("%.6f" % x for x in up), "--fov", str(fov), "--json"]
+           ",".join("%.6f" % x for x in up), "--fov", str(fov), "--json"] + list(extra)
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     import json
     j = json.loads(out)
@@ -171,17 +171,24 @@ def main():
     print("camera: --eye %s --look %s --up %s --fov %g" % (",".join("%.3f" % x for x in eye),
                                                            ",".join("%.3f" % x for x in look),
                                                            ",".join("%.3f" % x for x in up), fov))
-    v_all, r_all = [], []
+    # rtrt twice a round: its own early termination (no pixel changes by more
+    # than one level) and VTK's (stop at opacity 1 - 255/32767, the fixed-point
+    # caster's REMAININGOPACITY < 0xff)
+    sides = [("rtrt", ()), ("rtrt --early-stop 0.99222", ("--early-stop", "0.99222"))]
+    v_all, r_all = [], {name: [] for name, _ in sides}
     for rnd in range(ROUNDS):
         v = vtk_frames(win, cam, ren, FRAMES)
-        j = rtrt_frames(eye, look, up, fov, FRAMES)
-        r_min, r_med = j["frame_ms"]["min"], j["frame_ms"]["median"]
         v_all += v
-        r_all.append(r_min)
-        print("round %d: VTK min %.1f ms median %.1f ms | rtrt min %.1f ms median %.1f ms | VTK/rtrt (min) %.2f" %
-              (rnd + 1, min(v), sorted(v)[len(v) // 2], r_min, r_med, min(v) / r_min))
-    print("overall: VTK least %.1f ms, rtrt least %.1f ms: rtrt %.2fx faster (%d threads, %dx%d)" %
-          (min(v_all), min(r_all), min(v_all) / min(r_all), THREADS, SIZE, SIZE))
+        line = "round %d: VTK min %.1f ms median %.1f ms" % (rnd + 1, min(v), sorted(v)[len(v) // 2])
+        for name, extra in sides:
+            j = rtrt_frames(eye, look, up, fov, FRAMES, extra)
+            r_min, r_med = j["frame_ms"]["min"], j["frame_ms"]["median"]
+            r_all[name].append(r_min)
+            line += " | %s min %.1f median %.1f (VTK/rtrt %.2f)" % (name, r_min, r_med, min(v) / r_min)
+        print(line)
+    for name, _ in sides:
+        print("overall: VTK least %.1f ms, %s least %.1f ms: VTK / rtrt = %.2f (%d threads, %dx%d)" %
+              (min(v_all), name, min(r_all[name]), min(v_all) / min(r_all[name]), THREADS, SIZE, SIZE))
 
 
 if __name__ == "__main__":

@@ -45,7 +45,11 @@ float volume_value_at(const rtrt_volume *v, const float p[3])
     }
     float cv[8];
     volume_cell_corners(v, c[0], c[1], c[2], cv);
-    return cell_trilinear(cv, l[0], l[1], l[2]);
+    /* cell_trilinear's arithmetic, inline (slices call this once a pixel) */
+    float x00 = cv[0] + (cv[1] - cv[0]) * l[0], x10 = cv[2] + (cv[3] - cv[2]) * l[0];
+    float x01 = cv[4] + (cv[5] - cv[4]) * l[0], x11 = cv[6] + (cv[7] - cv[6]) * l[0];
+    float y0 = x00 + (x10 - x00) * l[1], y1 = x01 + (x11 - x01) * l[1];
+    return y0 + (y1 - y0) * l[2];
 }
 
 float rtrt_volume_sample(const rtrt_volume *v, rtrt_vec3 q)
