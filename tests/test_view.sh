@@ -208,6 +208,22 @@ volume)
     [ "$(colours "$T/e.png")" -gt 30 ] && ok || bad "blank after toggling shadows"
     finish_view
     ;;
+dvr)
+    # DVR keys: j/k move the opacity ramp, m goes on to the slice, o toggles ortho
+    start_view "$MRI" --dims 256x256x109 --dvr --tf mr-default --size 160x160
+    shot a.png
+    [ "$(colours "$T/a.png")" -gt 30 ] && ok || bad "DVR view is blank"
+    key k k k k k k k k k k
+    shot b.png
+    differs "$T/a.png" "$T/b.png" && ok || bad "k (opacity ramp up) did not change the DVR image"
+    key m
+    shot c.png
+    differs "$T/b.png" "$T/c.png" && ok || bad "m (DVR -> slice) did not change the image"
+    key o
+    shot d.png
+    differs "$T/c.png" "$T/d.png" && ok || bad "o (orthographic) did not change the image"
+    finish_view
+    ;;
 frameless)
     start_view --size 256x192 --frameless
     shot a.png

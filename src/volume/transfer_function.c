@@ -140,8 +140,9 @@ void rtrt_transfer_function_range(const rtrt_transfer_function *tf, float *lo, f
  * ct-bone, ct-muscle and mr-default are 3D Slicer's volume-rendering presets
  * "CT-Bone", "CT-Muscle" and "MR-Default" (Slicer's presets.xml, the
  * values of VTK's vtkVolumeProperty there): Hounsfield units for CT, raw
- * scanner units for MR. ramp is relative: grey, transparent over the bottom
- * 10 % of the range, opacity rising linearly to 0.5 at the top. */
+ * scanner units for MR. ramp is relative: transparent over the bottom 10 %
+ * of the range, then a warm grey rising to near white at 60 %, opacity rising
+ * linearly to 0.5 at the top. */
 typedef struct tf_preset {
     const char *name;
     int relative; /* values are fractions of [value_lo, value_hi] */
@@ -163,7 +164,7 @@ static const tf_preset presets[] = {
      {{0, 0, 0, 0}, {20, 0.168627f, 0, 0}, {40, 0.403922f, 0.145098f, 0.0784314f}, {120, 0.780392f, 0.607843f, 0.380392f},
       {220, 0.847059f, 0.835294f, 0.788235f}, {1024, 1, 1, 1}},
      {{0, 0}, {20, 0}, {40, 0.15f}, {120, 0.3f}, {220, 0.375f}, {1024, 0.5f}}},
-    {"ramp", 1, 2, 3, {{0, 0, 0, 0}, {1, 1, 1, 1}}, {{0, 0}, {0.1f, 0}, {1, 0.5f}}},
+    {"ramp", 1, 3, 3, {{0, 0, 0, 0}, {0.1f, 0.3f, 0.22f, 0.18f}, {0.6f, 1, 0.97f, 0.92f}}, {{0, 0}, {0.1f, 0}, {1, 0.5f}}},
 };
 
 const char *rtrt_transfer_function_presets(void) { return "ct-bone, ct-muscle, mr-default, ramp"; }
