@@ -11,9 +11,12 @@ vec3 shade_dvr(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *h, in
     float t_in = h->t, t_out = h->u;
     uint64_t saved = tc->hidden_volumes;
     if (i < 64) tc->hidden_volumes |= (uint64_t)1 << i;
+    /* past the 64 volumes the mask holds, what is behind starts at the exit
+     * (geometry inside such a volume is not composited by depth) */
+    float t_behind = i < 64 ? t_in : t_out + s->epsilon;
     /* where the march must stop: the closest thing behind the entry */
     ray probe = *r;
-    probe.tmin = t_in;
+    probe.tmin = t_behind;
     probe.tmax = INFINITY;
     hit hb;
     float t_end = t_out;
@@ -24,7 +27,7 @@ vec3 shade_dvr(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *h, in
     shade_aov behind = {INFINITY, v3s(0.0f)};
     if (!m.terminated && m.a < 1.0f && layers < SHADE_MAX_LAYERS) {
         ray rt = *r;
-        rt.tmin = t_in;
+        rt.tmin = t_behind;
         rt.tmax = INFINITY;
         float through = 1.0f - m.a;
         vec3 b = shade_trace(tc, ss, &rt, depth, weight * through, layers + 1, aov ? &behind : NULL);

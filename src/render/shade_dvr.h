@@ -10,7 +10,8 @@
  * from the entry to that depth (or the exit), and the colour behind seen
  * through the march's transmittance, unless the march stopped early. The
  * volume stays hidden for every ray traced behind it (so a mirror behind a
- * DVR volume does not reflect that volume). AOVs: depth where the opacity
+ * DVR volume does not reflect that volume; past the 64 volumes
+ * trace_ctx.hidden_volumes holds, what is behind starts at the exit). AOVs: depth where the opacity
  * first reaches 0.5 (normal facing the eye), else those of what is behind. */
 vec3 shade_dvr(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *h, int depth, float weight, int layers,
                shade_aov *aov);
