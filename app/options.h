@@ -87,6 +87,24 @@ typedef struct cli_options {
     const char *camera_path;
     int anim_frames;    /* --frames for render; 0 = from the path */
     float fps;          /* 0 = from the path */
+    /* DVR, slices, colour maps, camera (issue 14) */
+    int dvr;
+    const char *tf; /* --tf FILE|PRESET; NULL = ramp */
+    int have_step, have_tf_shift;
+    float step, tf_shift;
+    int no_early_termination;
+    int have_early_stop;
+    float early_stop;
+    int slice_axis; /* --slice: 1..3 = x, y, z; 0 none */
+    float slice_frac;
+    int have_slice_plane;
+    rtrt_vec3 slice_plane_n;
+    float slice_plane_d;
+    int have_colormap;
+    rtrt_colormap colormap;
+    int ortho;
+    int have_view;
+    rtrt_view_preset view;
     /* bench */
     int frames, warmup;
     int json;

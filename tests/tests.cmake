@@ -66,6 +66,10 @@ endforeach()
 rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient box_max)
 # volumes render through the pool: ThreadSanitizer runs them too
 rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_clip render in_scene non_finite LABELS data threads)
+# DVR, slices, colour maps, the orthographic camera (issue 14)
+rtrt_test(test_dvr CASES beer_lambert early_termination skipping threads slice colormaps ortho tf_files LABELS data threads)
+add_test(NAME dvr.cli COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_dvr.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff>)
+set_tests_properties(dvr.cli PROPERTIES TIMEOUT 300 LABELS data ENVIRONMENT "${RTRT_TEST_ENV}")
 rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed file_kinds LABELS data)
 # bench/make_ct.c (the 1 GiB phantom of bench/big_volume.sh), small
 add_executable(make_ct bench/make_ct.c)
@@ -85,7 +89,7 @@ endforeach()
 
 if(TARGET rtrt_view)
 # The viewer under a virtual X server (Xvfb), driven with xdotool.
-foreach(c room volume frameless scripted scene_iso accel)
+foreach(c room volume dvr frameless scripted scene_iso accel)
   add_test(NAME view.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_view.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff> ${c})
   # SDL, X11 and D-Bus keep allocations until exit (and unload libraries, so
   # LeakSanitizer cannot name them): leak checks are off for the viewer runs

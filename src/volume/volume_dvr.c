@@ -1,0 +1,328 @@
+/* volume_dvr.c — direct volume rendering: an emission-absorption ray march.
+ *
+ * Samples every `step` along the ray (the middle of each step), trilinear
+ * values, the transfer function's colour and extinction mu there; a step
+ * of length s has opacity 1 - exp(-mu s) = 1 - (1 - a)^(s / unit), so a
+ * constant medium lets exp(-mu L) through over any length L whatever the
+ * step (Beer-Lambert, exactly), and a changed step changes only the
+ * discretisation. Each visible sample is lit by a headlight through the
+ * central-difference gradient at the voxels, trilinearly interpolated (as
+ * VTK's ray casters shade), and composited front to back.
+ *
+ * Empty-space skipping: when a sample falls in a macrocell (level 0: 4^3
+ * cells; then level 1) where the transfer function is transparent for every
+ * value in the cell's [min, max] (tf_max_mu, the O(1) range maximum), the
+ * march jumps to the first sample past the cell. Those samples would have
+ * added exactly nothing, so the image is identical to marching every
+ * sample (style.no_macrocells).
+ *
+ * Early termination: the march stops once no later sample can change the
+ * 8-bit pixel by more than one level: when the light still let through,
+ * rem = 1 - a, is below 1/4096 (then the pixel's linear value moves by less
+ * than one step of the 4096-entry sRGB table, and neighbouring entries differ
+ * by at most one level), or when 255 s'(c) (rem + 1/4096) < 1, with s' the
+ * slope of the sRGB curve at the darkest channel c so far (bright pixels
+ * stop sooner, dark ones later). This holds for one sample per pixel and
+ * colours behind the volume no brighter than 1. */
+#include "volume_dvr.h"
+
+#include <pthread.h>
+
+#include "cell.h"
+
+float volume_value_at(const rtrt_volume *v, const float p[3])
+{
+    int c[3];
+    float l[3];
+    for (int a = 0; a < 3; a++) {
+        float x = p[a];
+        x = x > 0.0f ? x : 0.0f;
+        x = x < (float)(v->dims[a] - 1) ? x : (float)(v->dims[a] - 1);
+        int k = (int)x;
+        k = k < v->dims[a] - 2 ? k : v->dims[a] - 2;
+        c[a] = k;
+        l[a] = x - (float)k;
+    }
+    float cv[8];
+    volume_cell_corners(v, c[0], c[1], c[2], cv);
+    /* cell_trilinear's arithmetic, inline (slices call this once a pixel) */
+    float x00 = cv[0] + (cv[1] - cv[0]) * l[0], x10 = cv[2] + (cv[3] - cv[2]) * l[0];
+    float x01 = cv[4] + (cv[5] - cv[4]) * l[0], x11 = cv[6] + (cv[7] - cv[6]) * l[0];
+    float y0 = x00 + (x10 - x00) * l[1], y1 = x01 + (x11 - x01) * l[1];
+    return y0 + (y1 - y0) * l[2];
+}
+
+float rtrt_volume_sample(const rtrt_volume *v, rtrt_vec3 q)
+{
+    float p[3] = {q.x, q.y, q.z};
+    return volume_value_at(v, p);
+}
+
+int volume_dvr_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref)
+{
+    float o[3], d[3], t0, t1;
+    if (!st->tf || !volume_ray_voxel_span(vi, st, r, o, d, &t0, &t1)) return 0;
+    if (!(t0 >= r->tmin && t0 < r->tmax)) return 0;
+    h->t = t0;
+    h->u = t1;
+    h->v = 0.0f;
+    h->prim = ref;
+    h->sub = VOLUME_HIT_DVR;
+    h->n = v3_neg(r->d);
+    r->tmax = t0;
+    return 1;
+}
+
+/* The central-difference gradients (per voxel step) at the 8 corners of
+ * cell c, corner bit 0 = +x, bit 1 = +y, bit 2 = +z: the 32 voxels around
+ * the cell's 2x2x2 (the corners' neighbours along each axis), clamped to
+ * the volume (one-sided differences at its faces). */
+#define GRAD_FETCH_(T)                                                                                  \
+    do {                                                                                                \
+        const T *dd = (const T *)v->data;                                                               \
+        for (int k = 0; k < 2; k++)                                                                     \
+            for (int j = 0; j < 2; j++) {                                                               \
+                size_t yz = oy[j + 1] + oz[k + 1];                                                      \
+                for (int i = 0; i < 4; i++) xr[k][j][i] = (float)dd[ox[i] + yz];                        \
+                size_t xz = ox[j + 1] + oz[k + 1], xy = ox[j + 1] + oy[k + 1];                          \
+                for (int i = 0; i < 2; i++) {                                                           \
+                    yr[k][j][i] = (float)dd[xz + oy[3 * i]];                                            \
+                    zr[k][j][i] = (float)dd[xy + oz[3 * i]];                                            \
+                }                                                                                       \
+            }                                                                                           \
+    } while (0)
+
+static void corner_gradients(const rtrt_volume *v, const int c[3], float g[8][3])
+{
+    size_t off[3][4];
+    float inv[3][2]; /* 1 / the span of the difference at the low and high corner */
+    for (int a = 0; a < 3; a++) {
+        int idx[4];
+        for (int i = 0; i < 4; i++) {
+            int x = c[a] - 1 + i;
+            idx[i] = x < 0 ? 0 : x > v->dims[a] - 1 ? v->dims[a] - 1 : x;
+            off[a][i] = v->offset[a][idx[i]];
+        }
+        inv[a][0] = 1.0f / (float)(idx[2] - idx[0]);
+        inv[a][1] = 1.0f / (float)(idx[3] - idx[1]);
+    }
+    const size_t *ox = off[0], *oy = off[1], *oz = off[2];
+    /* xr[z][y][0..3]: the row along x through corner (y, z); yr[z][x][0..1]:
+     * the voxels before and after the corners along y at (x, z), i.e. y = -1
+     * and y = 2; zr[y][x][0..1] likewise along z */
+    float xr[2][2][4], yr[2][2][2], zr[2][2][2];
+    switch (v->type) {
+    case RTRT_VOXEL_U8: GRAD_FETCH_(uint8_t); break;
+    case RTRT_VOXEL_I8: GRAD_FETCH_(int8_t); break;
+    case RTRT_VOXEL_U16: GRAD_FETCH_(uint16_t); break;
+    case RTRT_VOXEL_I16: GRAD_FETCH_(int16_t); break;
+    case RTRT_VOXEL_F32: GRAD_FETCH_(float); break;
+    default: __builtin_unreachable();
+    }
+    for (int q = 0; q < 8; q++) {
+        int i = q & 1, j = (q >> 1) & 1, k = (q >> 2) & 1;
+        const float *row = xr[k][j];
+        g[q][0] = (row[i + 2] - row[i]) * inv[0][i];
+        /* along y at (x = i, z = k): the corner rows give y = 0, 1; yr gives y = -1, 2 */
+        float ym = j ? xr[k][0][i + 1] : yr[k][i][0], yp = j ? yr[k][i][1] : xr[k][1][i + 1];
+        g[q][1] = (yp - ym) * inv[1][j];
+        float zm = k ? xr[0][j][i + 1] : zr[j][i][0], zp = k ? zr[j][i][1] : xr[1][j][i + 1];
+        g[q][2] = (zp - zm) * inv[2][k];
+    }
+}
+
+/* exp(x) for x <= 0, inline: libm's expf is a call, and a call in the
+ * sample loop makes the compiler spill every live float around it. 2^y =
+ * 2^n 2^f with n the nearest integer and |f| <= 1/2; 2^f by its Taylor
+ * series to degree 6 (relative error below 2e-7). */
+static inline float dvr_exp_neg(float x)
+{
+    float y = x * 1.44269504f;
+    if (!(y > -125.0f)) return 0.0f;
+    int n = (int)(y - 0.5f); /* y <= 0: truncation rounds up, so this is round-to-nearest */
+    float f = (y - (float)n) * 0.69314718f; /* in [-ln2/2, ln2/2] */
+    float p = 1.0f + f * (1.0f + f * (0.5f + f * (1.0f / 6 + f * (1.0f / 24 + f * (1.0f / 120 + f * (1.0f / 720))))));
+    union {
+        int32_t i;
+        float f;
+    } two = {(n + 127) << 23};
+    return p * two.f;
+}
+
+/* The early-termination bound, tabulated over the darkest channel m at
+ * the lower edge of each of DONE_BINS bins (the sRGB slope falls with m, so
+ * the lower edge is the cautious side): the largest rem with
+ * 255 s'(m) (rem + 1/4096) < 1, or 0. */
+#define DONE_BINS 256
+static float done_rem[DONE_BINS];
+static pthread_once_t done_once = PTHREAD_ONCE_INIT;
+
+static void done_init(void)
+{
+    for (int b = 0; b < DONE_BINS; b++) {
+        double m = (double)b / DONE_BINS;
+        double slope = m <= 0.0031308 ? 12.92 : 1.055 / 2.4 * pow(m, 1.0 / 2.4 - 1.0);
+        double r = 1.0 / (255.0 * slope) - 1.0 / 4096.0;
+        done_rem[b] = r > 0 ? (float)(r * 0.999) : 0.0f;
+    }
+}
+
+/* Whether the march may stop: see the top of the file. */
+static inline int dvr_done(const vec3 c, float a)
+{
+    float rem = 1.0f - a;
+    if (rem >= 0.0087f) return 0; /* even at c = 1 (slope 0.44) the bound needs less */
+    if (rem < 1.0f / 4096.0f) return 1;
+    float m = minf(c.x, minf(c.y, c.z)) - 0.5f / 4096.0f;
+    int b = m > 0.0f ? (int)(m * (float)DONE_BINS) : 0;
+    b = b < DONE_BINS - 1 ? b : DONE_BINS - 1;
+    return rem < done_rem[b];
+}
+
+/* Level-`l` macrocell of cell c: its index and [min, max]. */
+static inline const float *block_of(const rtrt_volume *v, int l, const int c[3], int b[3], size_t *id)
+{
+    const macro_level *L = &v->macro[l];
+    for (int a = 0; a < 3; a++) b[a] = c[a] >> L->shift;
+    *id = (size_t)b[0] + (size_t)L->dims[0] * ((size_t)b[1] + (size_t)L->dims[1] * b[2]);
+    return L->minmax + 2 * *id;
+}
+
+/* Where the ray leaves the box of block b of level l (voxel coordinates). */
+static inline float block_exit(const rtrt_volume *v, int l, const int b[3], const float o[3], const float inv_d[3])
+{
+    float bs = (float)v->macro[l].cells_per_block, t = INFINITY;
+    for (int a = 0; a < 3; a++) {
+        if (!isfinite(inv_d[a])) continue;
+        float plane = inv_d[a] > 0.0f ? (float)(b[a] + 1) * bs : (float)b[a] * bs;
+        float ta = (plane - o[a]) * inv_d[a];
+        t = ta < t ? ta : t;
+    }
+    return t;
+}
+
+void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float t_begin, float t_end,
+                      dvr_result *out)
+{
+    out->c = v3s(0.0f);
+    out->a = 0.0f;
+    out->t_half = INFINITY;
+    out->terminated = 0;
+    const rtrt_transfer_function *tf = st->tf;
+    const rtrt_volume *v = vi->vol;
+    if (!tf) return;
+    pthread_once(&done_once, done_init);
+    ray q = *r;
+    q.tmin = t_begin;
+    q.tmax = INFINITY;
+    float o[3], d[3], t0, t1;
+    if (!volume_ray_voxel_span(vi, st, &q, o, d, &t0, &t1)) return;
+    float t_stop = t1 < t_end ? t1 : t_end;
+    if (!(t_stop > t0)) return;
+    float min_sp = minf(v->spacing.x, minf(v->spacing.y, v->spacing.z));
+    float dt = st->step > 0.0f ? st->step : 0.5f * min_sp;
+    float mu_scale = tf->per_voxel ? 1.0f / min_sp : 1.0f; /* the table's mu per unit, as mu per world unit */
+    double nd = ceil(((double)t_stop - t0) / dt);
+    int n = nd < (double)(1 << 24) ? (int)nd : 1 << 24;
+    float inv_d[3] = {1.0f / d[0], 1.0f / d[1], 1.0f / d[2]};
+    float inv_sp[3] = {1.0f / v->spacing.x, 1.0f / v->spacing.y, 1.0f / v->spacing.z};
+    vec3 light = v3_neg(r->d); /* headlight; also the half vector */
+    float shift = st->tf_shift, stop_at = st->early_stop;
+    int skip = !st->no_macrocells, early = !st->no_early_termination, shade = !st->dvr_flat;
+    int cc[3] = {-1, -1, -1}, gc[3] = {-1, -1, -1};
+    float corners[8] = {0}, grads[8][3] = {{0}};
+    size_t last_block = (size_t)-1;
+    vec3 C = v3s(0.0f);
+    float A = 0.0f;
+    for (int k = 0; k < n; k++) {
+        float ta = t0 + (float)k * dt, tb = t0 + (float)(k + 1) * dt;
+        tb = tb < t_stop ? tb : t_stop;
+        float mid = 0.5f * (ta + tb), len = tb - ta;
+        float p[3];
+        int c[3];
+        float l[3];
+        for (int a = 0; a < 3; a++) {
+            p[a] = o[a] + d[a] * mid;
+            float x = p[a] > 0.0f ? p[a] : 0.0f;
+            x = x < (float)(v->dims[a] - 1) ? x : (float)(v->dims[a] - 1);
+            int ci = (int)x;
+            ci = ci < v->dims[a] - 2 ? ci : v->dims[a] - 2;
+            c[a] = ci;
+            l[a] = x - (float)ci;
+        }
+        if (skip) {
+            int b[3];
+            size_t id;
+            const float *mm = block_of(v, 0, c, b, &id);
+            if (id != last_block) {
+                if (tf_max_mu(tf, mm[0] - shift, mm[1] - shift) == 0.0f) {
+                    /* empty: leave the largest empty block around the sample */
+                    int b1[3];
+                    size_t id1;
+                    const float *m1 = block_of(v, 1, c, b1, &id1);
+                    float te = tf_max_mu(tf, m1[0] - shift, m1[1] - shift) == 0.0f ? block_exit(v, 1, b1, o, inv_d)
+                                                                                    : block_exit(v, 0, b, o, inv_d);
+                    /* the first sample whose middle is at or past te */
+                    int kn = (int)ceilf((te - t0) / dt - 0.5f);
+                    kn = kn > k + 1 ? kn : k + 1;
+                    while (kn > k + 1 && 0.5f * ((t0 + (float)(kn - 1) * dt) + minf(t0 + (float)kn * dt, t_stop)) >= te) kn--;
+                    while (kn < n && 0.5f * ((t0 + (float)kn * dt) + minf(t0 + (float)(kn + 1) * dt, t_stop)) < te) kn++;
+                    k = kn - 1;
+                    continue;
+                }
+                last_block = id;
+            }
+        }
+        if (c[0] != cc[0] || c[1] != cc[1] || c[2] != cc[2]) {
+            volume_cell_corners(v, c[0], c[1], c[2], corners);
+            cc[0] = c[0], cc[1] = c[1], cc[2] = c[2];
+        }
+        float w[8];
+        {
+            float x0 = 1.0f - l[0], y0 = 1.0f - l[1], z0 = 1.0f - l[2];
+            float a00 = x0 * y0, a10 = l[0] * y0, a01 = x0 * l[1], a11 = l[0] * l[1];
+            w[0] = a00 * z0, w[1] = a10 * z0, w[2] = a01 * z0, w[3] = a11 * z0;
+            w[4] = a00 * l[2], w[5] = a10 * l[2], w[6] = a01 * l[2], w[7] = a11 * l[2];
+        }
+        float val = 0.0f;
+        for (int i = 0; i < 8; i++) val += w[i] * corners[i];
+        if (val != val) continue; /* NaN: no data */
+        int bin;
+        float frac;
+        float mu = tf_mu(tf, val - shift, &bin, &frac);
+        if (!(mu > 0.0f)) continue;
+        float alpha = 1.0f - dvr_exp_neg(-mu * mu_scale * len);
+        float rgb[3];
+        tf_rgb(tf, bin, frac, rgb);
+        if (shade) {
+            if (c[0] != gc[0] || c[1] != gc[1] || c[2] != gc[2]) {
+                corner_gradients(v, c, grads);
+                gc[0] = c[0], gc[1] = c[1], gc[2] = c[2];
+            }
+            float g[3] = {0, 0, 0};
+            for (int i = 0; i < 8; i++)
+                for (int a = 0; a < 3; a++) g[a] += w[i] * grads[i][a];
+            /* chain rule to world space: voxel coordinate = world / spacing */
+            vec3 gw = v3(g[0] * inv_sp[0], g[1] * inv_sp[1], g[2] * inv_sp[2]);
+            float g2 = v3_dot(gw, gw), ndl = 0.0f;
+            if (g2 > 1e-20f) ndl = fabsf(v3_dot(gw, light)) / sqrtf(g2);
+            float s = ndl * ndl; /* ndl^32 by squaring */
+            s *= s, s *= s, s *= s, s *= s;
+            float kd = DVR_AMBIENT + DVR_DIFFUSE * ndl, ks = DVR_SPECULAR * s;
+            for (int a = 0; a < 3; a++) {
+                float x = rgb[a] * kd + ks;
+                rgb[a] = x < 1.0f ? x : 1.0f;
+            }
+        }
+        float wgt = (1.0f - A) * alpha;
+        C = v3_add(C, v3(wgt * rgb[0], wgt * rgb[1], wgt * rgb[2]));
+        A += wgt;
+        if (A >= 0.5f && out->t_half == INFINITY) out->t_half = mid;
+        if (early && (stop_at > 0.0f ? A >= stop_at : dvr_done(C, A))) {
+            out->terminated = 1;
+            break;
+        }
+    }
+    out->c = C;
+    out->a = A;
+}
