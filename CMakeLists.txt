@@ -22,8 +22,10 @@ endif()
 find_package(Threads REQUIRED)
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
-find_library(NIFTI_LIB niftiio REQUIRED)
-find_path(NIFTI_INCLUDE nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
+# libnifti2 (Debian libnifti2-dev) reads NIfTI-1 and NIfTI-2 through one API
+find_library(NIFTI_LIB nifti2 REQUIRED)
+find_path(NIFTI_INCLUDE nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
+find_library(ZNZ_LIB znz REQUIRED)
 find_library(TEEM_LIB teem PATHS /usr/lib REQUIRED)
 find_library(MATH_LIB m REQUIRED)
 find_library(CJSON_LIB cjson REQUIRED)
@@ -40,14 +42,37 @@ add_library(rtrt_core STATIC
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/srgb.c src/render/frame_state.c
   src/render/tile_kernel.c src/render/renderer.c src/render/frameless.c
   src/volume/volume.c src/volume/volume_create.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c
-  src/io/image_write.c src/io/file_kind.c src/io/volume_load.c src/io/volume_by_kind.c src/io/volume_nifti.c src/io/volume_nrrd.c src/io/mesh_load.c src/io/mesh_precheck.c src/io/mesh_polygon.c
+  src/io/image_write.c src/io/file_kind.c src/io/volume_load.c src/io/volume_by_kind.c src/io/volume_nifti.c src/io/volume_nrrd.c src/io/volume_dicom.c src/io/mesh_load.c src/io/mesh_precheck.c src/io/mesh_polygon.c
   src/io/yaml_doc.c src/io/yaml_read.c src/io/scene_load.c
   src/sim/schedule_sim.c src/sim/sim_measure.c)
 set_target_properties(rtrt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(rtrt_core PUBLIC include)
 target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE})
-target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI_LIB} ${TEEM_LIB} ${ASSIMP_LIB} ${YAML_LIB} ${STB_LIB}
+target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI_LIB} ${ZNZ_LIB} ${TEEM_LIB} ${ASSIMP_LIB} ${YAML_LIB} ${STB_LIB}
   Threads::Threads ${MATH_LIB})
+
+# GDCM (Debian: libgdcm-dev) is optional: with it, DICOM series load
+# through a small C++ shim (src/io/volume_dicom.cpp behind dicom_shim.h), and
+# C++ is enabled for that file only; without it a DICOM input gets "built
+# without DICOM support".
+# (found by header and libraries: GDCM's CMake package lists tools that
+# Debian ships in another package and warns about each)
+find_path(GDCM_INCLUDE gdcmImageReader.h PATH_SUFFIXES gdcm-3.0)
+find_library(GDCM_MSFF_LIB gdcmMSFF)
+find_library(GDCM_DSED_LIB gdcmDSED)
+find_library(GDCM_COMMON_LIB gdcmCommon)
+if(GDCM_INCLUDE AND GDCM_MSFF_LIB AND GDCM_DSED_LIB AND GDCM_COMMON_LIB)
+  enable_language(CXX)
+  set(CMAKE_CXX_STANDARD 11)
+  set(CMAKE_CXX_FLAGS_RELEASE "-O2 -g -DNDEBUG")
+  message(STATUS "GDCM (${GDCM_INCLUDE}): DICOM series are read")
+  target_sources(rtrt_core PRIVATE src/io/volume_dicom.cpp)
+  set_source_files_properties(src/io/volume_dicom.cpp PROPERTIES INCLUDE_DIRECTORIES ${GDCM_INCLUDE})
+  target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_GDCM=1)
+  target_link_libraries(rtrt_core PUBLIC ${GDCM_MSFF_LIB} ${GDCM_DSED_LIB} ${GDCM_COMMON_LIB})
+else()
+  message(STATUS "GDCM not found (Debian: libgdcm-dev): building without DICOM support")
+endif()
 
 # Embree 3 (Debian: libembree-dev) is optional: with it, `--accel embree`
 # traces through Embree (src/accel/embree_scene.c, glue in

@@ -38,6 +38,24 @@ static void set_first_iso(rtrt_volume_style *st, const rtrt_volume *v, void *use
     st->iso[0] = *(const float *)user;
 }
 
+/* --time-sweep: every volume shows step *user (clamped to its own series) */
+static void set_time_step(rtrt_volume_style *st, const rtrt_volume *v, void *user)
+{
+    int t = *(const int *)user, n = rtrt_volume_steps(v);
+    st->time = t < n ? t : n - 1;
+}
+
+/* The longest series among the scene's volumes (1: none is a series). */
+static int scene_steps(const cli_setup *s)
+{
+    int n = 1;
+    for (uint32_t id = 0; id < rtrt_scene_volume_count(s->scene); id++) {
+        const rtrt_volume *v;
+        if (rtrt_scene_get_volume(s->scene, id, &v, NULL) == RTRT_OK && rtrt_volume_steps(v) > n) n = rtrt_volume_steps(v);
+    }
+    return n;
+}
+
 /* A file written whole or not at all: into NAME.tmp-PID, renamed at the end
  * (the same naming as render's images, so a run killed with SIGKILL leaves
  * only a file that no later run reads). */
@@ -241,7 +259,27 @@ typedef struct bench_summary {
     const uint64_t *busy_sum;
     int have_style;
     rtrt_volume_style style; /* the first volume's, as the frames began */
+    int steps;               /* --time-sweep: the series' steps, and each one's mean frame ms */
+    double *step_ms;
 } bench_summary;
+
+/* --time-sweep: timed frame i showed step i % steps; the mean per step. */
+static int time_sweep_figures(const cli_options *o, const frame_record *fr, bench_summary *b)
+{
+    b->step_ms = calloc((size_t)b->steps, sizeof *b->step_ms);
+    int *n = calloc((size_t)b->steps, sizeof *n);
+    if (!b->step_ms || !n) {
+        free(n);
+        return -1;
+    }
+    for (int i = 0; i < o->frames; i++) {
+        b->step_ms[i % b->steps] += fr[i].frame_ns / 1e6;
+        n[i % b->steps]++;
+    }
+    for (int k = 0; k < b->steps; k++) b->step_ms[k] = n[k] ? b->step_ms[k] / n[k] : 0.0;
+    free(n);
+    return 0;
+}
 
 /* `rtrt bench --json`: one line, the keys the bench scripts read. */
 static int print_bench_json(const cli_options *o, cli_setup *s, const bench_summary *b)
@@ -274,6 +312,15 @@ static int print_bench_json(const cli_options *o, cli_setup *s, const bench_summ
         bad |= json_put(j, "iso", json_fixed(b->style.iso[0], 4));
         bad |= json_put(j, "iso_sweep", cJSON_CreateBool(o->sweep));
     }
+    if (o->time_sweep && b->step_ms) {
+        /* frame i showed step i % steps: each step's mean frame time */
+        cJSON *ts = cJSON_CreateObject(), *per = cJSON_CreateArray();
+        bad |= !ts || !per;
+        for (int k = 0; k < b->steps && !bad; k++) bad |= json_push(per, json_fixed(b->step_ms[k], 4));
+        bad |= json_put(ts, "steps", json_u64((uint64_t)b->steps));
+        bad |= json_put(ts, "step_ms", per);
+        bad |= json_put(j, "time_sweep", ts);
+    }
     bad = bad || json_out_print(stdout, j, 0);
     cJSON_Delete(j);
     return bad ? -1 : 0;
@@ -285,6 +332,11 @@ static void print_bench_text(const cli_options *o, cli_setup *s, const bench_sum
            o->input ? o->input : "default room", o->width, o->height, b->threads, b->sched, o->frames, o->warmup,
            rtrt_accel_name(rtrt_scene_accel(s->scene)), rtrt_shade_mode_name(o->shade));
     if (o->sweep) printf("  iso sweep   %.2f -> %.2f\n", o->sweep_from, o->sweep_to);
+    if (o->time_sweep && b->step_ms) {
+        printf("  time sweep  %d steps, mean frame ms per step:", b->steps);
+        for (int k = 0; k < b->steps && k < 32; k++) printf(" %.3f", b->step_ms[k]);
+        printf("%s\n", b->steps > 32 ? " ..." : "");
+    }
     printf("  frame ms    min %.3f  median %.3f  max %.3f\n", b->mn, b->med, b->mxv);
     printf("  fps         %.2f\n", 1000.0 / b->med);
     printf("  Mrays/s     %.2f  (%.0f rays a frame)\n", b->mrays, b->rays_per_frame);
@@ -361,7 +413,13 @@ static int record_frame(const cli_options *o, const rtrt_frame_stats *st, uint64
 static int run_frames(const cli_options *o, cli_setup *s, rtrt_renderer *r, frame_record *fr, uint64_t *busy_sum,
                       int threads)
 {
+    int steps = o->time_sweep ? scene_steps(s) : 1;
     for (int i = -o->warmup; i < o->frames; i++) {
+        if (o->time_sweep) {
+            /* warm-up frames walk the steps too, so every step is touched once before timing */
+            int t = ((i % steps) + steps) % steps;
+            if (cli_setup_restyle(o, s, set_time_step, &t)) return EXIT_RUNTIME;
+        }
         if (o->sweep) {
             int k = i < 0 ? 0 : i;
             float iso = o->frames > 1 ? o->sweep_from + (o->sweep_to - o->sweep_from) * (float)k / (float)(o->frames - 1)
@@ -448,8 +506,14 @@ static int bench_scene(cli_options *o, cli_setup *s)
         cli_error(o, "out of memory");
         rc = EXIT_RUNTIME;
     }
+    b.steps = scene_steps(s);
     if (rc == 0) rc = run_frames(o, s, r, fr, busy_sum, threads);
+    if (rc == 0 && o->time_sweep && time_sweep_figures(o, fr, &b)) {
+        cli_error(o, "out of memory");
+        rc = EXIT_RUNTIME;
+    }
     if (rc == 0) rc = report(o, s, r, fr, &b);
+    free(b.step_ms);
     for (int i = 0; fr && i < o->frames; i++) {
         free(fr[i].jobs);
         free(fr[i].wait);
@@ -487,6 +551,10 @@ int cmd_bench(int argc, char **argv)
     o.height = s.height;
     if (o.sweep && rtrt_scene_volume_count(s.scene) == 0) {
         cli_error(&o, "--iso-sweep needs a volume");
+        rc = EXIT_USAGE;
+    }
+    if (rc == 0 && o.time_sweep && scene_steps(&s) < 2) {
+        cli_error(&o, "--time-sweep needs a volume with time steps (a 4-D NIfTI or NRRD)");
         rc = EXIT_USAGE;
     }
     if (rc == 0) rc = bench_scene(&o, &s);

@@ -112,8 +112,53 @@ static int print_scene_json(const cli_options *o, const rtrt_scene *scene, const
     return print_json(o, j, bad);
 }
 
-static int print_volume_json(const cli_options *o, const rtrt_scene *scene, const rtrt_volume_desc *d, float mn, float mx, size_t raw,
-                             size_t bytes, size_t peak, double load_s)
+static const char *world_space_name(rtrt_world_space s)
+{
+    return s == RTRT_WORLD_RAS ? "RAS" : s == RTRT_WORLD_LPS ? "LPS" : "unknown";
+}
+
+/* The volume's true values and placement: value scale, voxel-to-world
+ * matrix (4 rows), its world space and anatomical axes code, time steps. */
+static int put_orientation(cJSON *j, const rtrt_volume *v)
+{
+    double m[16];
+    float slope, inter;
+    char axes[4];
+    rtrt_world_space space = rtrt_volume_get_transform(v, m);
+    rtrt_volume_value_scale(v, &slope, &inter);
+    cJSON *mat = cJSON_CreateArray(), *scale = cJSON_CreateArray();
+    int bad = !mat || !scale;
+    for (int i = 0; i < 4 && !bad; i++) {
+        cJSON *row = cJSON_CreateArray();
+        bad |= !row;
+        for (int k = 0; k < 4 && !bad; k++) bad |= json_push(row, json_sig(m[4 * i + k], 9));
+        bad |= json_push(mat, row);
+    }
+    bad |= json_push(scale, json_sig(slope, 9));
+    bad |= json_push(scale, json_sig(inter, 9));
+    bad |= json_put(j, "value_scale", scale);
+    bad |= json_put(j, "matrix", mat);
+    bad |= json_put(j, "world_space", cJSON_CreateString(world_space_name(space)));
+    bad |= json_put(j, "axes", cJSON_CreateString(rtrt_volume_axes_code(v, axes)));
+    bad |= json_put(j, "steps", json_u64((uint64_t)rtrt_volume_steps(v)));
+    return bad;
+}
+
+static void print_orientation(const rtrt_volume *v)
+{
+    double m[16];
+    float slope, inter;
+    char axes[4];
+    rtrt_world_space space = rtrt_volume_get_transform(v, m);
+    rtrt_volume_value_scale(v, &slope, &inter);
+    printf("  true value = %g * stored %s %g; %d time step%s\n", slope, inter < 0 ? "-" : "+", inter < 0 ? -inter : inter,
+           rtrt_volume_steps(v), rtrt_volume_steps(v) == 1 ? "" : "s");
+    printf("  voxel-to-world (%s world, axes %s):\n", world_space_name(space), rtrt_volume_axes_code(v, axes));
+    for (int i = 0; i < 4; i++) printf("    [%10.6g %10.6g %10.6g %10.6g]\n", m[4 * i], m[4 * i + 1], m[4 * i + 2], m[4 * i + 3]);
+}
+
+static int print_volume_json(const cli_options *o, const rtrt_scene *scene, const rtrt_volume *v, const rtrt_volume_desc *d,
+                             float mn, float mx, size_t raw, size_t bytes, size_t peak, double load_s)
 {
     cJSON *j = cJSON_CreateObject();
     int bad = !j;
@@ -129,6 +174,7 @@ static int print_volume_json(const cli_options *o, const rtrt_scene *scene, cons
     bad |= json_put(j, "peak_rss_bytes", json_u64(peak));
     bad |= json_put(j, "load_seconds", json_fixed(load_s, 3));
     bad |= json_put(j, "bricked", cJSON_CreateBool(!d->no_bricking));
+    bad |= put_orientation(j, v);
     bad |= json_put(j, "volume_styles", styles_item(scene));
     bad |= json_put(j, "accel", cJSON_CreateString(rtrt_accel_name(rtrt_scene_accel(scene))));
     bad |= json_put(j, "accels_available", accels_item());
@@ -180,17 +226,18 @@ int cmd_info(int argc, char **argv)
     float mn, mx;
     size_t bytes;
     rtrt_volume_info(s.volume, &d, &mn, &mx, &bytes);
-    size_t raw = (size_t)d.dims[0] * d.dims[1] * d.dims[2] * rtrt_voxel_type_size(d.type);
+    size_t raw = (size_t)d.dims[0] * d.dims[1] * d.dims[2] * rtrt_voxel_type_size(d.type) * (size_t)d.steps;
     getrusage(RUSAGE_SELF, &ru);
     size_t peak = (size_t)ru.ru_maxrss * 1024; /* the whole process, file pages included */
     if (o.json)
-        rc = print_volume_json(&o, s.scene, &d, mn, mx, raw, bytes, peak, load_s);
+        rc = print_volume_json(&o, s.scene, s.volume, &d, mn, mx, raw, bytes, peak, load_s);
     else {
         printf("%s: volume %dx%dx%d %s, spacing %g,%g,%g, values %g..%g\n  memory %.2f MB (%.3fx the %.2f MB of raw "
                "voxels; %s), peak resident %.2f MB while loading\n",
                o.input, d.dims[0], d.dims[1], d.dims[2], rtrt_voxel_type_name(d.type), d.spacing[0], d.spacing[1],
                d.spacing[2], mn, mx, bytes / 1e6, (double)bytes / raw, raw / 1e6,
                d.no_bricking ? "x-fastest" : "4x4x4 bricks", peak / 1e6);
+        print_orientation(s.volume);
         print_accel(s.scene);
         print_styles(s.scene);
     }

@@ -45,7 +45,7 @@
     X(O_UP, "--up", FRAME_CMDS, "X,Y,Z", "the input's camera", "camera up direction")                               \
     X(O_FOV, "--fov", FRAME_CMDS, "DEG", NULL /* computed: fov_default */, "vertical field of view in degrees")      \
     X(O_DIMS, "--dims", VOL_CMDS, "XxYxZ", NULL, "raw volume: voxels along x, y, z (x fastest)")                    \
-    X(O_TYPE, "--type", VOL_CMDS, "T", "u8", "raw volume: u8, i8, u16, i16 or f32")                                  \
+    X(O_TYPE, "--type", VOL_CMDS, "T", "u8", "raw volume: u8, i8, u16, i16, i32, u32, f32 or f64")                                  \
     X(O_SPACING, "--spacing", VOL_CMDS, "SX,SY,SZ", "1,1,1", "raw volume: voxel size in world units")                \
     X(O_ENDIAN, "--endian", VOL_CMDS, "E", "little", "raw volume byte order: little or big")                        \
     X(O_HEADER, "--header", VOL_CMDS, "BYTES", "0", "raw volume: bytes to skip before the voxels")                  \
@@ -59,6 +59,11 @@
     X(O_CLIP, "--clip", VOL_CMDS, "X0,Y0,Z0,X1,Y1,Z1", NULL, "keep only this world-space box of the volume")       \
     X(O_NO_MACROCELLS, "--no-macrocells", VOL_CMDS, NULL, NULL, "visit every cell along the ray (for measuring)")  \
     X(O_NO_BRICKING, "--no-bricking", VOL_CMDS, NULL, NULL, "store voxels x-fastest instead of 4x4x4 bricks")       \
+    /* true orientation and time series (volumes with a matrix and time steps) */                                  \
+    X(O_ORIGIN, "--origin", VOL_CMDS, "X,Y,Z", "the file's, else 0,0,0",                                            \
+      "world position of voxel (0,0,0) (raw volumes; for a file it replaces the file's translation)")              \
+    X(O_TIME, "--time", VOL_CMDS, "T", "0", "time step of a 4-D series to show, 0..steps-1")                        \
+    X(O_TIME_SWEEP, "--time-sweep", CMD_BENCH, NULL, NULL, "show the next time step every frame; report each step's cost") \
     X(O_AOV, "--aov", CMD_RENDER, "depth,normal", NULL, "also write float images OUT-depth.pfm / OUT-normal.pfm")    \
     X(O_FRAMES, "--frames", CMD_BENCH, "N", XSTR(CLI_DEFAULT_FRAMES), "frames to time")                             \
     X(O_VIEW_FRAMES, "--frames", CMD_VIEW, "N", "until the window is closed", "quit after N frames")             \
@@ -148,6 +153,8 @@ const char *const cli_view_controls[] = {
     "W A S D  Q E       fly forward/left/back/right, down/up",
     "+ - (= and keypad), ctrl+wheel  isovalue up/down, every volume (shift: finer)",
     "m                  MIP / isosurface, every volume",
+    ", .                previous / next time step of a 4-D series (wraps)",
+    "space              play / pause the time series (about 10 steps a second)",
     "x                  shadows on/off",
     "f                  frameless mode on/off",
     "c                  next schedule (linear, static, fixed:4)",
@@ -419,6 +426,9 @@ static int set_volume_option(cli_options *o, enum opt_id id, const char *v)
                    ? -1 : 0;
     case O_NO_MACROCELLS: o->no_macrocells = 1; return 0;
     case O_NO_BRICKING: o->no_bricking = 1; return 0;
+    case O_ORIGIN: o->have_origin = 1; return parse_floats(v, o->origin, 3, 0, ',') < 0 ? -1 : 0;
+    case O_TIME: o->have_time = 1; return parse_int(v, 0, RTRT_MAX_TIME_STEPS - 1, &o->time);
+    case O_TIME_SWEEP: o->time_sweep = 1; return 0;
     case O_STRICT: o->strict = 1; return 0;
     default: return 1;
     }

@@ -77,6 +77,11 @@ typedef struct cli_options {
     int clip_enabled;
     float clip[6];
     int no_macrocells, no_bricking;
+    int have_origin;    /* --origin */
+    float origin[3];
+    int have_time;      /* --time */
+    int time;
+    int time_sweep;     /* bench --time-sweep */
     int aovs;
     /* bench */
     int frames, warmup;

@@ -64,12 +64,13 @@ static void style_from_options(rtrt_volume_style *vs, const rtrt_volume *v, void
         vs->clip_hi = (rtrt_vec3){o->clip[3], o->clip[4], o->clip[5]};
     }
     if (o->no_macrocells) vs->no_macrocells = 1;
+    if (o->have_time) vs->time = o->time;
 }
 
 static int options_style_volumes(const cli_options *o)
 {
     return o->mip || o->iso_n || o->iso_color_n || o->iso_opacity_n || o->have_window || o->clip_enabled ||
-           o->no_macrocells;
+           o->no_macrocells || o->have_time;
 }
 
 int cli_setup_restyle(const cli_options *o, cli_setup *s, cli_style_edit edit, void *user)
@@ -135,9 +136,22 @@ static int setup_volume(const cli_options *o, cli_setup *s, rtrt_file_kind kind,
     if (rc) return rc;
     rtrt_volume_style vs = rtrt_volume_style_default(v);
     style_from_options(&vs, v, (void *)o);
+    if (o->have_time && o->time >= rtrt_volume_steps(v)) {
+        cli_error(o, "--time %d: %s has %d time step%s (0..%d)", o->time, o->input, rtrt_volume_steps(v),
+                  rtrt_volume_steps(v) == 1 ? "" : "s", rtrt_volume_steps(v) - 1);
+        rtrt_volume_destroy(v);
+        cli_setup_destroy(s);
+        return EXIT_USAGE;
+    }
+    /* where the file puts voxel (0,0,0) (its matrix's translation), unless
+     * --origin says otherwise: a scan sits in its own world coordinates */
+    double m[16];
+    rtrt_world_space space = rtrt_volume_get_transform(v, m);
+    rtrt_vec3 origin = o->have_origin ? (rtrt_vec3){o->origin[0], o->origin[1], o->origin[2]}
+                                      : (rtrt_vec3){(float)m[3], (float)m[7], (float)m[11]};
     uint32_t id;
     if (rtrt_scene_create(s->ctx, &s->scene) || (o->have_accel && rtrt_scene_set_accel(s->scene, o->accel)) ||
-        rtrt_scene_adopt_volume(s->scene, v, (rtrt_vec3){0, 0, 0}, &vs, &id)) {
+        rtrt_scene_adopt_volume(s->scene, v, origin, &vs, &id)) {
         rtrt_volume_destroy(v); /* not adopted: still ours */
         return fail(o, s, "cannot place the volume", EXIT_RUNTIME);
     }
@@ -147,13 +161,18 @@ static int setup_volume(const cli_options *o, cli_setup *s, rtrt_file_kind kind,
     if (rtrt_scene_commit(s->scene)) return fail(o, s, "cannot commit the scene", EXIT_RUNTIME);
     rtrt_vec3 lo, hi;
     rtrt_scene_bounds(s->scene, &lo, &hi);
-    /* NIfTI is RAS (z up, y to the face); a raw or NRRD slice stack most
-     * often has image rows running down (y down) and slices along z */
-    *cam = kind == RTRT_FILE_NIFTI
-               ? rtrt_camera_frame_bounds_from(lo, hi, RTRT_DEFAULT_FOV_DEG, (rtrt_vec3){0.55f, 0.8f, 0.25f},
-                                               (rtrt_vec3){0, 0, 1})
-               : rtrt_camera_frame_bounds_from(lo, hi, RTRT_DEFAULT_FOV_DEG, (rtrt_vec3){-0.55f, -0.25f, 0.8f},
-                                               (rtrt_vec3){0, -1, 0});
+    /* NIfTI is RAS (z up, y to the face), DICOM LPS (z up, -y to the face),
+     * a NRRD says which; a raw or plain NRRD slice stack most often has
+     * image rows running down (y down) and slices along z */
+    if (kind == RTRT_FILE_NIFTI || space == RTRT_WORLD_RAS)
+        *cam = rtrt_camera_frame_bounds_from(lo, hi, RTRT_DEFAULT_FOV_DEG, (rtrt_vec3){0.55f, 0.8f, 0.25f},
+                                             (rtrt_vec3){0, 0, 1});
+    else if (space == RTRT_WORLD_LPS)
+        *cam = rtrt_camera_frame_bounds_from(lo, hi, RTRT_DEFAULT_FOV_DEG, (rtrt_vec3){-0.55f, -0.8f, 0.25f},
+                                             (rtrt_vec3){0, 0, 1});
+    else
+        *cam = rtrt_camera_frame_bounds_from(lo, hi, RTRT_DEFAULT_FOV_DEG, (rtrt_vec3){-0.55f, -0.25f, 0.8f},
+                                             (rtrt_vec3){0, -1, 0});
     return 0;
 }
 
@@ -205,7 +224,8 @@ static int setup_input(const cli_options *o, cli_setup *s, rtrt_camera *cam, int
     rtrt_file_kind kind = o->have_dims ? RTRT_FILE_RAW_VOLUME : rtrt_file_kind_of(o->input);
     switch (kind) {
     case RTRT_FILE_NIFTI:
-    case RTRT_FILE_NRRD: return setup_volume(o, s, kind, cam);
+    case RTRT_FILE_NRRD:
+    case RTRT_FILE_DICOM: return setup_volume(o, s, kind, cam);
     case RTRT_FILE_RAW_VOLUME:
         if (o->have_dims) return setup_volume(o, s, kind, cam);
         cli_error(o, "%s: a raw volume needs --dims XxYxZ (and --type)", o->input);
@@ -217,7 +237,7 @@ static int setup_input(const cli_options *o, cli_setup *s, rtrt_camera *cam, int
     }
     cli_error(o,
               "%s: unknown input type (scenes: .json; meshes: .obj, .ply, .gltf, .glb, .stl, ...; volumes: .nrrd, "
-              ".nhdr, .nii, .nii.gz, or raw with --dims)",
+              ".nhdr, .nii, .nii.gz, a DICOM directory or .dcm, or raw with --dims)",
               o->input);
     cli_setup_destroy(s);
     return EXIT_RUNTIME;

@@ -47,6 +47,7 @@ const char *rtrt_status_string(rtrt_status status);
 #define RTRT_MAX_VOLUME_SIDE 65536
 #define RTRT_MAX_LIGHT_SAMPLES 1024  /* shadow rays per area light and shading point */
 #define RTRT_MAX_TEXTURE_SIDE 32768  /* texture image width and height, pixels */
+#define RTRT_MAX_TIME_STEPS 65536    /* time steps of one volume series */
 
 /* ---- defaults: what a zero field of a descriptor means ---- */
 #define RTRT_DEFAULT_MAX_DEPTH 4
@@ -368,7 +369,8 @@ typedef struct rtrt_scene_load_desc {
 rtrt_status rtrt_scene_load_with(rtrt_context *ctx, const char *path, const rtrt_scene_load_desc *desc,
                                  rtrt_scene **out, rtrt_scene_settings *settings);
 
-/* What a file is, from its name (extension, any case): the one place the
+/* What a file is, from its name (extension, any case; a directory is a
+ * DICOM series): the one place the
  * tool, scene files and the volume loader decide which reader to use. */
 typedef enum rtrt_file_kind {
     RTRT_FILE_UNKNOWN = 0,
@@ -376,7 +378,8 @@ typedef enum rtrt_file_kind {
     RTRT_FILE_MESH,       /* a format assimp reads: rtrt_scene_load_mesh */
     RTRT_FILE_NIFTI,      /* .nii, .nii.gz, .hdr: rtrt_volume_load */
     RTRT_FILE_NRRD,       /* .nrrd, .nhdr: rtrt_volume_load */
-    RTRT_FILE_RAW_VOLUME  /* .raw: rtrt_volume_load_raw (needs dims and type) */
+    RTRT_FILE_RAW_VOLUME, /* .raw: rtrt_volume_load_raw (needs dims and type) */
+    RTRT_FILE_DICOM       /* a directory (of DICOM slices) or .dcm: rtrt_volume_load */
 } rtrt_file_kind;
 rtrt_file_kind rtrt_file_kind_of(const char *path);
 
@@ -398,7 +401,10 @@ typedef enum rtrt_voxel_type {
     RTRT_VOXEL_I8,
     RTRT_VOXEL_U16,
     RTRT_VOXEL_I16,
-    RTRT_VOXEL_F32
+    RTRT_VOXEL_F32,
+    RTRT_VOXEL_F64,         /* sampled as float: values keep 24 bits of precision */
+    RTRT_VOXEL_I32,
+    RTRT_VOXEL_U32
 } rtrt_voxel_type;
 
 typedef struct rtrt_volume_desc {
@@ -408,16 +414,23 @@ typedef struct rtrt_volume_desc {
     int big_endian;         /* raw data byte order */
     int no_bricking;        /* store x-fastest instead of 4x4x4 bricks (for measuring) */
     size_t header_bytes;    /* raw: bytes to skip before the voxels */
+    int steps;              /* time steps stored one after the other (a 4-D series); 0 = 1 */
 } rtrt_volume_desc;
 
 /* Raw voxels from a file (memory-mapped, then bricked). */
 rtrt_status rtrt_volume_load_raw(rtrt_context *ctx, const char *path, const rtrt_volume_desc *desc,
                                  rtrt_volume **out);
-/* NRRD (.nrrd, .nhdr) or NIfTI-1 (.nii, .nii.gz), chosen by the file name. */
+/* NRRD (.nrrd, .nhdr), NIfTI-1 or -2 (.nii, .nii.gz, .hdr) or DICOM (a
+ * directory of slices, or a .dcm file; when built with GDCM), chosen by
+ * rtrt_file_kind_of. The file's value scale (NIfTI scl_slope/scl_inter,
+ * DICOM Rescale Slope/Intercept), voxel-to-world matrix and time steps come
+ * with the volume (rtrt_volume_value_scale, rtrt_volume_get_transform,
+ * rtrt_volume_steps). */
 rtrt_status rtrt_volume_load(rtrt_context *ctx, const char *path, int no_bricking,
                              rtrt_volume **out);
 /* Voxels from memory in desc->type, x fastest, native byte order. Copied. */
-/* Voxel types by name: "u8", "i8", "u16", "i16", "f32" (also "float");
+/* Voxel types by name: "u8", "i8", "u16", "i16", "f32" (also "float"),
+ * "f64" (also "double"), "i32", "u32";
  * name gives NULL and size 0 for a value outside the enum. */
 rtrt_status rtrt_voxel_type_parse(const char *name, rtrt_voxel_type *out);
 const char *rtrt_voxel_type_name(rtrt_voxel_type type);
@@ -431,6 +444,39 @@ void rtrt_volume_destroy(rtrt_volume *v);
 rtrt_status rtrt_volume_set_spacing(rtrt_context *ctx, rtrt_volume *v, const float spacing[3]);
 void rtrt_volume_info(const rtrt_volume *v, rtrt_volume_desc *desc, float *min_value,
                       float *max_value, size_t *bytes);
+/* min_value/max_value above are true values (the value scale applied) over
+ * every time step; desc->spacing is the length of each voxel axis in world
+ * units, desc->steps the number of time steps. */
+
+/* ---- true values, true orientation, time series ----
+ * A volume's stored voxels are never rewritten: it carries a value scale
+ * (true value = slope * stored + intercept), a voxel-to-world affine and its
+ * time steps. Everything the user states about values (isovalues, MIP
+ * windows, style defaults, `info`) is in true values. */
+/* slope != 0 and both finite; before the volume is placed in a scene. */
+rtrt_status rtrt_volume_set_value_scale(rtrt_context *ctx, rtrt_volume *v, float slope, float intercept);
+void rtrt_volume_value_scale(const rtrt_volume *v, float *slope, float *intercept);
+/* The world space a volume's matrix maps to, for naming its anatomical axes. */
+typedef enum rtrt_world_space {
+    RTRT_WORLD_UNKNOWN = 0, /* raw data, or a file that says nothing: treated as RAS for the axis code */
+    RTRT_WORLD_RAS,         /* NIfTI: +x right, +y anterior, +z superior */
+    RTRT_WORLD_LPS          /* DICOM, most NRRD: +x left, +y posterior, +z superior */
+} rtrt_world_space;
+/* Voxel-to-world, 4x4 row-major (last row 0 0 0 1): world = M * (i, j, k, 1)
+ * with voxel centres at integer (i, j, k). The linear part must be
+ * invertible and finite. It replaces the spacing (which becomes the length
+ * of each column). rtrt_scene_add_volume's origin takes the place of the
+ * translation (the tool passes the file's translation, so the volume sits
+ * where its file says). Before the volume is placed in a scene. */
+rtrt_status rtrt_volume_set_transform(rtrt_context *ctx, rtrt_volume *v, const double m[16], rtrt_world_space space);
+rtrt_world_space rtrt_volume_get_transform(const rtrt_volume *v, double m[16]);
+/* The anatomical direction each voxel axis points to ("RAS", "LPS", "LPI",
+ * ...: R/L, A/P, S/I for +x/-x, +y/-y, +z/-z of a RAS world, after turning
+ * an LPS world into RAS); the nearest axis of an oblique column. Returns buf
+ * (at least 4 bytes). */
+const char *rtrt_volume_axes_code(const rtrt_volume *v, char *buf);
+/* Time steps (1 for a 3-D volume). rtrt_volume_style.time picks the one shown. */
+int rtrt_volume_steps(const rtrt_volume *v);
 
 #define RTRT_MAX_ISOVALUES 4
 
@@ -451,6 +497,7 @@ typedef struct rtrt_volume_style {
     int clip_enabled;
     rtrt_vec3 clip_lo, clip_hi;            /* world-space axis-aligned keep box */
     int no_macrocells;                     /* brute-force every cell (for measuring) */
+    int time;                              /* time step shown, 0..steps-1 (clamped) */
 } rtrt_volume_style;
 
 /* Place a volume with its first voxel centre at origin. Not owned by the scene. */

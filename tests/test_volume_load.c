@@ -1,7 +1,7 @@
 /* test_volume_load.c — loader round trips for every voxel type and byte
  * order (raw, NIfTI-1, NRRD), the shared real data, and every malformed
  * input giving its own error. */
-#include <nifti1_io.h>
+#include <nifti2_io.h>
 #include <teem/nrrd.h>
 #include <unistd.h>
 
@@ -21,6 +21,7 @@ static double expected(rtrt_voxel_type t, int i)
     case RTRT_VOXEL_U16: return (i * 2741 + 40000) % 65536;
     case RTRT_VOXEL_I16: return (i * 2741 + 40000) % 65536 - 32768;
     case RTRT_VOXEL_F32: return ((i * 53 + 17) % 140) * 0.37 - 5.5;
+    default: break; /* the wider types have their own tests (test_medical.c) */
     }
     return 0;
 }
@@ -108,7 +109,7 @@ static void test_raw(void)
 
 static void write_nifti(const char *path, int dt, int nz)
 {
-    int dims[8] = {3, NX, NY, nz, 1, 1, 1, 1};
+    int64_t dims[8] = {3, NX, NY, nz, 1, 1, 1, 1};
     nifti_image *nim = nifti_make_new_nim(dims, dt, 1);
     nim->dx = nim->pixdim[1] = 0.5f;
     nim->dy = nim->pixdim[2] = 0.75f;
@@ -264,13 +265,13 @@ static void test_malformed(void)
     write_bytes("tiny.nii", junk, 100);
     expect_error(ctx, rtrt_volume_load(ctx, "tiny.nii", 0, &v), RTRT_ERR_PARSE, "tiny.nii", "too short");
     {
-        int dims[8] = {3, 4, 4, 4, 1, 1, 1, 1};
-        nifti_image *nim = nifti_make_new_nim(dims, DT_FLOAT64, 1);
+        int64_t dims[8] = {3, 4, 4, 4, 1, 1, 1, 1};
+        nifti_image *nim = nifti_make_new_nim(dims, DT_COMPLEX64, 1);
         nifti_set_filenames(nim, "f64.nii", 0, 1);
         nifti_image_write(nim);
         nifti_image_free(nim);
     }
-    expect_error(ctx, rtrt_volume_load(ctx, "f64.nii", 0, &v), RTRT_ERR_UNSUPPORTED, "f64.nii", "FLOAT64");
+    expect_error(ctx, rtrt_volume_load(ctx, "f64.nii", 0, &v), RTRT_ERR_UNSUPPORTED, "f64.nii", "COMPLEX64");
     write_nifti("short.nii", DT_INT16, NZ);
     if (truncate("short.nii", 352 + 100) != 0) CHECK(0, "truncate");
     expect_error(ctx, rtrt_volume_load(ctx, "short.nii", 0, &v), RTRT_ERR_PARSE, "short.nii", "bytes");
@@ -282,7 +283,8 @@ static void test_malformed(void)
     expect_error(ctx, rtrt_volume_load(ctx, "flat.nrrd", 0, &v), RTRT_ERR_PARSE, "flat.nrrd", "2 dimensions");
     WRITE_TEXT("short.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\nabcd");
     expect_error(ctx, rtrt_volume_load(ctx, "short.nrrd", 0, &v), RTRT_ERR_PARSE, "short.nrrd", "need at least");
-    expect_error(ctx, rtrt_volume_load(ctx, "scan.dcm", 0, &v), RTRT_ERR_UNSUPPORTED, "scan.dcm", "unknown volume format");
+    expect_error(ctx, rtrt_volume_load(ctx, "scan.dcm", 0, &v), RTRT_ERR_IO, "scan.dcm", "cannot open");
+    expect_error(ctx, rtrt_volume_load(ctx, "scan.xyz", 0, &v), RTRT_ERR_UNSUPPORTED, "scan.xyz", "unknown volume format");
     CHECK(v == NULL, "no volume after failures");
     const char *files[] = {"bad.raw", "trunc.nii.gz", "junk.nii", "junk.nii.gz", "flat.nii", "tiny.nii", "f64.nii", "short.nii",
                            "junk.nrrd", "flat.nrrd", "short.nrrd"};
@@ -302,7 +304,7 @@ static void test_file_kinds(void)
     } names[] = {{"a.NII", RTRT_FILE_NIFTI}, {"a.Nii.Gz", RTRT_FILE_NIFTI}, {"a.HDR", RTRT_FILE_NIFTI},
                  {"a.NRRD", RTRT_FILE_NRRD}, {"a.nHdr", RTRT_FILE_NRRD},     {"a.RAW", RTRT_FILE_RAW_VOLUME},
                  {"a.JSON", RTRT_FILE_SCENE}, {"a.Yml", RTRT_FILE_SCENE},    {"a.OBJ", RTRT_FILE_MESH},
-                 {"a.dcm", RTRT_FILE_UNKNOWN}, {"nii", RTRT_FILE_UNKNOWN}};
+                 {"a.DCM", RTRT_FILE_DICOM}, {"nii", RTRT_FILE_UNKNOWN}};
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
         CHECK(rtrt_file_kind_of(names[i].name) == names[i].kind, "%s: kind %d, expected %d", names[i].name,
               (int)rtrt_file_kind_of(names[i].name), (int)names[i].kind);

@@ -93,6 +93,9 @@ typedef struct viewer {
     int sched_index;
     rtrt_schedule sched;
     int shots;
+    /* time series: the step shown (every volume), playing, when it last moved */
+    int time, playing;
+    uint64_t play_ns;
     /* figures */
     uint64_t frames_shown, rays_window, window_start_ns;
     double fps, mrays;
@@ -182,6 +185,8 @@ static void show(viewer *vw, rtrt_renderer *r, int w, int h)
     SDL_RenderPresent(vw->sdl);
 }
 
+static int series_steps(const viewer *vw);
+
 static void update_title(viewer *vw, int w, int h)
 {
     char title[256], sched[32];
@@ -191,6 +196,9 @@ static void update_title(viewer *vw, int w, int h)
     rtrt_volume_style st;
     if (cli_setup_first_style(vw->setup, &st) == 0)
         snprintf(title + n, sizeof title - (size_t)n, vw->mip ? "  MIP" : "  iso %.2f", st.iso[0]);
+    if (series_steps(vw) > 1)
+        snprintf(title + strlen(title), sizeof title - strlen(title), "  t %d/%d%s", vw->time, series_steps(vw),
+                 vw->playing ? " playing" : "");
     if (vw->samples > 1 && !vw->frameless)
         snprintf(title + strlen(title), sizeof title - strlen(title), "  %d spp", vw->samples);
     SDL_SetWindowTitle(vw->win, title);
@@ -229,6 +237,35 @@ static void change_iso(viewer *vw, float steps)
 {
     if (!has_volumes(vw) || vw->mip) return;
     cli_setup_restyle(vw->opt, vw->setup, step_iso, &steps);
+    touch(vw);
+}
+
+/* The time step of every volume of the scene (each clamped to its own series). */
+static int series_steps(const viewer *vw)
+{
+    int n = 1;
+    for (uint32_t id = 0; id < rtrt_scene_volume_count(vw->setup->scene); id++) {
+        const rtrt_volume *v;
+        if (rtrt_scene_get_volume(vw->setup->scene, id, &v, NULL) == RTRT_OK && rtrt_volume_steps(v) > n)
+            n = rtrt_volume_steps(v);
+    }
+    return n;
+}
+
+static void set_time(rtrt_volume_style *st, const rtrt_volume *v, void *user)
+{
+    int t = *(const int *)user, n = rtrt_volume_steps(v);
+    st->time = t < n ? t : n - 1;
+}
+
+/* Steps by delta (wrapping); a volume's style is read every frame, so this
+ * rebuilds nothing: each step already has its bricks and macrocells. */
+static void step_time(viewer *vw, int delta)
+{
+    int n = series_steps(vw);
+    if (n <= 1) return;
+    vw->time = ((vw->time + delta) % n + n) % n;
+    cli_setup_restyle(vw->opt, vw->setup, set_time, &vw->time);
     touch(vw);
 }
 
@@ -388,6 +425,12 @@ static int handle_key(viewer *vw, SDL_Keycode k, float fine)
     case SDLK_b: vw->lowres = !vw->lowres, touch(vw); break;
     case SDLK_p: screenshot(vw, NULL); break;
     case SDLK_r: vw->cam = vw->home, touch(vw); break;
+    case SDLK_COMMA: step_time(vw, -1); break;
+    case SDLK_PERIOD: step_time(vw, 1); break;
+    case SDLK_SPACE:
+        vw->playing = !vw->playing && series_steps(vw) > 1;
+        vw->play_ns = rtrt_now_ns();
+        break;
     default: break;
     }
     return 1;
@@ -547,7 +590,11 @@ static int frame_loop(viewer *vw)
     vw->changed = 1;
     for (int running = 1; running;) {
         SDL_Event e;
-        int idle = !vw->frameless && !vw->changed && vw->samples >= MAX_SAMPLES && !o->benchmark_camera;
+        if (vw->playing && rtrt_now_ns() - vw->play_ns >= 100000000ull) {
+            vw->play_ns = rtrt_now_ns();
+            step_time(vw, 1);
+        }
+        int idle = !vw->frameless && !vw->changed && vw->samples >= MAX_SAMPLES && !o->benchmark_camera && !vw->playing;
         if (idle ? SDL_WaitEventTimeout(&e, 50) : SDL_PollEvent(&e)) {
             do {
                 if (!handle_event(vw, &e)) running = 0;
@@ -668,6 +715,7 @@ static int open_window(viewer *vw, cli_options *o, cli_setup *s)
     vw->lowres = o->lowres;
     rtrt_volume_style st;
     vw->mip = cli_setup_first_style(s, &st) == 0 ? st.mode == RTRT_VOLUME_MIP : o->mip;
+    vw->time = cli_setup_first_style(s, &st) == 0 ? st.time : 0;
     vw->sched = o->schedule;
     vw->win = SDL_CreateWindow("rtrt", SDL_WINDOWPOS_UNDEFINED, SDL_WINDOWPOS_UNDEFINED, vw->w, vw->h, SDL_WINDOW_RESIZABLE);
     /* no scaling filter work for the display thread: nearest is enough for half-size frames */

@@ -1,6 +1,9 @@
 /* file_kind.c — what a file is, from its name: the one place rtrt decides
  * which reader an input goes to (the tool, scene files and the volume
- * loader all ask here). */
+ * loader all ask here). A directory is a DICOM series (the form scanners
+ * write: one file a slice, often without an extension). */
+#include <sys/stat.h>
+
 #include "../core/text.h"
 #include "rtrt.h"
 
@@ -15,8 +18,11 @@ rtrt_file_kind rtrt_file_kind_of(const char *path)
         {".nrrd", RTRT_FILE_NRRD},   {".nhdr", RTRT_FILE_NRRD},
         /* assimp claims .raw for triangle lists; in rtrt it is what raw volumes are called */
         {".raw", RTRT_FILE_RAW_VOLUME},
+        {".dcm", RTRT_FILE_DICOM},   {".dicom", RTRT_FILE_DICOM},
     };
     if (!path) return RTRT_FILE_UNKNOWN;
+    struct stat sb;
+    if (stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)) return RTRT_FILE_DICOM;
     for (size_t i = 0; i < sizeof table / sizeof table[0]; i++)
         if (text_has_suffix(path, table[i].suffix)) return table[i].kind;
     return rtrt_mesh_format_supported(path) ? RTRT_FILE_MESH : RTRT_FILE_UNKNOWN;

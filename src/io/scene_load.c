@@ -497,7 +497,7 @@ static rtrt_status volume_raw(loader *L, yaml_node_t *m, const char *path, const
         (st = number(L, m, "header", 0, 1e15, 0, &header)))
         return st;
     if (rtrt_voxel_type_parse(vtype, &d.type))
-        return fail(L, get(L, m, "voxel_type", NULL), "unknown voxel_type '%s' (u8, i8, u16, i16, f32)", vtype);
+        return fail(L, get(L, m, "voxel_type", NULL), "unknown voxel_type '%s' (u8, i8, u16, i16, i32, u32, f32, f64)", vtype);
     if (strcmp(endian, "little") != 0 && strcmp(endian, "big") != 0)
         return fail(L, get(L, m, "endian", NULL), "'endian': little or big");
     for (int a = 0; a < 3; a++) {
@@ -593,7 +593,8 @@ static rtrt_status volume_style(loader *L, yaml_node_t *m, const rtrt_volume *v,
 static rtrt_status load_volume(loader *L, yaml_node_t *m)
 {
     static const char *const keys[] = {"type", "file", "dims", "voxel_type", "spacing", "endian", "header", "origin",
-                                       "iso", "iso_color", "iso_opacity", "mip", "window", "clip", "no_bricking", NULL};
+                                       "iso", "iso_color", "iso_opacity", "mip", "window", "clip", "no_bricking", "time",
+                                       NULL};
     rtrt_status st;
     const char *file = NULL, *vtype = "u8", *endian = "little";
     int no_bricking = 0, mip = 0;
@@ -608,10 +609,19 @@ static rtrt_status load_volume(loader *L, yaml_node_t *m)
                                  : volume_file(L, m, file, path, no_bricking, &v);
     if (st) return st;
     rtrt_volume_style vs;
-    rtrt_vec3 origin = {0, 0, 0};
+    /* the file's own placement of voxel (0,0,0) unless "origin" gives one */
+    double xf[16];
+    rtrt_volume_get_transform(v, xf);
+    rtrt_vec3 origin = {(float)xf[3], (float)xf[7], (float)xf[11]};
+    double t = 0;
     uint32_t id;
-    if (!(st = volume_style(L, m, v, mip, &vs)) && !(st = vec(L, m, "origin", 0, &origin)))
-        st = api(L, m, rtrt_scene_adopt_volume(L->scene, v, origin, &vs, &id));
+    if (!(st = volume_style(L, m, v, mip, &vs)) && !(st = vec(L, m, "origin", 0, &origin)) &&
+        !(st = number(L, m, "time", 0, RTRT_MAX_TIME_STEPS - 1, 0, &t))) {
+        if (t != floor(t) || t >= rtrt_volume_steps(v))
+            st = fail(L, get(L, m, "time", NULL), "'time': a whole step number, 0..%d for %s", rtrt_volume_steps(v) - 1, file);
+        vs.time = (int)t;
+    }
+    if (!st) st = api(L, m, rtrt_scene_adopt_volume(L->scene, v, origin, &vs, &id));
     if (st) rtrt_volume_destroy(v); /* not adopted: still ours */
     return st;
 }

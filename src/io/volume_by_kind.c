@@ -10,8 +10,9 @@ rtrt_status rtrt_volume_load(rtrt_context *ctx, const char *path, int no_brickin
     switch (rtrt_file_kind_of(path)) {
     case RTRT_FILE_NIFTI: return vload_nifti(ctx, path, no_bricking, out);
     case RTRT_FILE_NRRD: return vload_nrrd(ctx, path, no_bricking, out);
+    case RTRT_FILE_DICOM: return vload_dicom(ctx, path, no_bricking, out);
     default: break;
     }
     return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED,
-                    "%s: unknown volume format (.nrrd, .nhdr, .nii, .nii.gz; raw files need --dims and --type)", path);
+                    "%s: unknown volume format (.nrrd, .nhdr, .nii, .nii.gz, a DICOM directory or .dcm; raw files need --dims and --type)", path);
 }

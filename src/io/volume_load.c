@@ -12,6 +12,7 @@
  * decompressing it once to count (a 53-byte file claiming gigabytes fails at
  * its end of stream, having allocated nothing). */
 #include <errno.h>
+#include <stdio.h>
 #include <fcntl.h>
 #include <stdlib.h>
 #include <string.h>
@@ -40,22 +41,54 @@ static uint64_t voxel_bytes(const rtrt_volume_desc *d)
     return (uint64_t)d->dims[0] * (uint64_t)d->dims[1] * (uint64_t)d->dims[2] * rtrt_voxel_type_size(d->type);
 }
 
+static int desc_steps(const rtrt_volume_desc *d) { return d->steps > 1 ? d->steps : 1; }
+
+/* The volumes of a series being loaded: step 0 is the handle the caller
+ * gets, the others are attached to it once all are built. */
+typedef struct series_build {
+    rtrt_volume **v;
+    int n;
+} series_build;
+
+static rtrt_status series_begin(rtrt_context *ctx, const rtrt_volume_desc *d, series_build *sb)
+{
+    sb->n = desc_steps(d);
+    sb->v = mem_calloc((size_t)sb->n, sizeof *sb->v);
+    return sb->v ? RTRT_OK : ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+}
+
+/* On success *out is the series (its steps attached); else everything is freed. */
+static rtrt_status series_end(rtrt_context *ctx, series_build *sb, rtrt_status st, rtrt_volume **out)
+{
+    if (!st && sb->v) st = volume_attach_steps(ctx, sb->v[0], sb->v + 1, sb->n);
+    if (st) {
+        for (int k = 0; sb->v && k < sb->n; k++) rtrt_volume_destroy(sb->v[k]);
+    } else {
+        *out = sb->v[0];
+    }
+    mem_free(sb->v);
+    sb->v = NULL;
+    return st;
+}
+
 rtrt_status vload_mapped_fd(rtrt_context *ctx, const char *path, int fd, const rtrt_volume_desc *desc,
                             uint64_t offset, int exact_size, int swap, rtrt_volume **out)
 {
-    uint64_t need = voxel_bytes(desc);
+    uint64_t step_need = voxel_bytes(desc), need = step_need * (uint64_t)desc_steps(desc);
     struct stat sb;
     if (fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode)) return ctx_fail(ctx, RTRT_ERR_IO, "%s: not a regular file", path);
     uint64_t size = (uint64_t)sb.st_size;
+    char steps_text[48] = "";
+    if (desc_steps(desc) > 1) snprintf(steps_text, sizeof steps_text, " x %d time steps", desc_steps(desc));
     /* offset past the end is short data too (and offset + need must not wrap) */
     if (offset > size || (exact_size ? size - offset != need : size - offset < need))
         return ctx_fail(ctx, RTRT_ERR_PARSE,
-                        "%s: file has %llu bytes, but %dx%dx%d %s voxels%s need %s%llu", path,
-                        (unsigned long long)size, desc->dims[0], desc->dims[1], desc->dims[2],
+                        "%s: file has %llu bytes, but %dx%dx%d%s %s voxels%s need %s%llu", path,
+                        (unsigned long long)size, desc->dims[0], desc->dims[1], desc->dims[2], steps_text,
                         rtrt_voxel_type_name(desc->type), offset ? " after the header" : "", exact_size ? "" : "at least ",
                         (unsigned long long)(offset + need));
-    rtrt_volume *v;
-    rtrt_status st = volume_alloc(ctx, desc, &v);
+    series_build ser;
+    rtrt_status st = series_begin(ctx, desc, &ser);
     if (st) return st;
     /* map from the page holding the first voxel */
     long page = sysconf(_SC_PAGESIZE);
@@ -63,31 +96,31 @@ rtrt_status vload_mapped_fd(rtrt_context *ctx, const char *path, int fd, const r
     size_t len = (size_t)(offset + need - start);
     void *map = mmap(NULL, len, PROT_READ, MAP_PRIVATE, fd, (off_t)start);
     if (map == MAP_FAILED) {
-        rtrt_volume_destroy(v);
-        return ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot map: %s", path, strerror(errno));
+        st = ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot map: %s", path, strerror(errno));
+        return series_end(ctx, &ser, st, out);
     }
     madvise(map, len, MADV_SEQUENTIAL);
     /* brick about 64 MB of slices at a time, then drop those file pages from
-     * this process, so the file and the bricks are never both resident */
-    const uint8_t *voxels = (const uint8_t *)map + (offset - start);
+     * this process, so the file and the bricks are never both resident; a
+     * time series does it step after step, each with its own macrocells */
     size_t slice = (size_t)desc->dims[0] * desc->dims[1] * rtrt_voxel_type_size(desc->type);
     int step = (int)((64u << 20) / slice);
     if (step < 1) step = 1;
-    for (int z = 0; z < desc->dims[2] && !st; z += step) {
-        int z1 = z + step < desc->dims[2] ? z + step : desc->dims[2];
-        st = volume_store_slices(ctx, v, voxels + (size_t)z * slice, z, z1, swap);
-        uintptr_t a = ((uintptr_t)(voxels + (size_t)z * slice)) / (uintptr_t)page * (uintptr_t)page;
-        uintptr_t b = ((uintptr_t)(voxels + (size_t)z1 * slice)) / (uintptr_t)page * (uintptr_t)page;
-        if (b > a) madvise((void *)a, b - a, MADV_DONTNEED);
+    for (int k = 0; k < ser.n && !st; k++) {
+        const uint8_t *voxels = (const uint8_t *)map + (offset - start) + (size_t)step_need * k;
+        if ((st = volume_alloc(ctx, desc, &ser.v[k]))) break;
+        rtrt_volume *v = ser.v[k];
+        for (int z = 0; z < desc->dims[2] && !st; z += step) {
+            int z1 = z + step < desc->dims[2] ? z + step : desc->dims[2];
+            st = volume_store_slices(ctx, v, voxels + (size_t)z * slice, z, z1, swap);
+            uintptr_t a = ((uintptr_t)(voxels + (size_t)z * slice)) / (uintptr_t)page * (uintptr_t)page;
+            uintptr_t b = ((uintptr_t)(voxels + (size_t)z1 * slice)) / (uintptr_t)page * (uintptr_t)page;
+            if (b > a) madvise((void *)a, b - a, MADV_DONTNEED);
+        }
+        if (!st) st = volume_finish(ctx, v);
     }
     munmap(map, len);
-    if (!st) st = volume_finish(ctx, v);
-    if (st) {
-        rtrt_volume_destroy(v);
-        return st;
-    }
-    *out = v;
-    return RTRT_OK;
+    return series_end(ctx, &ser, st, out);
 }
 
 rtrt_status vload_mapped(rtrt_context *ctx, const char *path, const rtrt_volume_desc *desc, uint64_t offset,
@@ -134,10 +167,10 @@ rtrt_status vload_gz_stream(rtrt_context *ctx, const char *path, gzFile gz, uint
                             const rtrt_volume_desc *desc, int swap, rtrt_volume **out)
 {
     gzbuffer(gz, 1u << 18);
-    rtrt_volume *v = NULL;
+    series_build ser = {NULL, 0};
     uint8_t *buf = NULL;
     rtrt_status st = RTRT_OK;
-    uint64_t need = voxel_bytes(desc);
+    uint64_t need = voxel_bytes(desc) * (uint64_t)desc_steps(desc);
     if (gz_skim(gz, skip) != skip) {
         st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: truncated before the voxel data (offset %llu)", path,
                       (unsigned long long)skip);
@@ -164,7 +197,10 @@ rtrt_status vload_gz_stream(rtrt_context *ctx, const char *path, gzFile gz, uint
         st = ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
         goto done;
     }
-    if ((st = volume_alloc(ctx, desc, &v))) goto done;
+    if ((st = series_begin(ctx, desc, &ser))) goto done;
+    for (int k = 0; k < ser.n; k++) {
+    if ((st = volume_alloc(ctx, desc, &ser.v[k]))) goto done;
+    rtrt_volume *v = ser.v[k];
     for (int z = 0; z < desc->dims[2]; z++) {
         size_t got = 0;
         while (got < slice) {
@@ -181,16 +217,13 @@ rtrt_status vload_gz_stream(rtrt_context *ctx, const char *path, gzFile gz, uint
         }
         volume_store_slice(v, z, buf, swap);
     }
-    st = volume_finish(ctx, v);
+    if ((st = volume_finish(ctx, v))) goto done;
+    }
 done:
     mem_free(buf);
     gzclose(gz);
-    if (st) {
-        rtrt_volume_destroy(v);
-        v = NULL;
-    }
-    *out = v;
-    return st;
+    *out = NULL;
+    return ser.v ? series_end(ctx, &ser, st, out) : st;
 }
 
 gzFile vload_gz_open(rtrt_context *ctx, const char *path, rtrt_status *st)

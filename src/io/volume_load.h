@@ -28,5 +28,9 @@ gzFile vload_gz_open(rtrt_context *ctx, const char *path, rtrt_status *st);
 
 rtrt_status vload_nifti(rtrt_context *ctx, const char *path, int no_bricking, rtrt_volume **out);
 rtrt_status vload_nrrd(rtrt_context *ctx, const char *path, int no_bricking, rtrt_volume **out);
+/* A DICOM series: a directory of slices or one (multi-frame) file, through
+ * GDCM (volume_dicom.c over the C++ shim volume_dicom.cpp); without GDCM at
+ * build time, an RTRT_ERR_UNSUPPORTED error that says so. */
+rtrt_status vload_dicom(rtrt_context *ctx, const char *path, int no_bricking, rtrt_volume **out);
 
 #endif

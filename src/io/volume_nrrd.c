@@ -59,13 +59,15 @@ static rtrt_status nrrd_fail(rtrt_context *ctx, const char *path)
     return st;
 }
 
-/* The volume a NRRD header describes: voxel type (*convert: int, uint and
- * double become f32, after teem's full read), sizes, spacing (from the
- * space directions when the header gives no spacings). */
+/* The volume a NRRD header describes: voxel type, sizes, spacing (from
+ * the space directions when the header gives no spacings); a 4th axis
+ * after the three spatial ones is time (d->steps). *convert stays for a
+ * type rtrt would have to convert (none, now: int, uint and double are
+ * voxel types of their own). */
 static rtrt_status nrrd_desc(rtrt_context *ctx, const char *path, const Nrrd *n, int no_bricking,
                              rtrt_volume_desc *d, int *convert)
 {
-    *d = (rtrt_volume_desc){{0, 0, 0}, RTRT_VOXEL_U8, {1, 1, 1}, 0, no_bricking, 0};
+    *d = (rtrt_volume_desc){{0, 0, 0}, RTRT_VOXEL_U8, {1, 1, 1}, 0, no_bricking, 0, 1};
     *convert = 0;
     switch (n->type) {
     case nrrdTypeUChar: d->type = RTRT_VOXEL_U8; break;
@@ -73,16 +75,25 @@ static rtrt_status nrrd_desc(rtrt_context *ctx, const char *path, const Nrrd *n,
     case nrrdTypeUShort: d->type = RTRT_VOXEL_U16; break;
     case nrrdTypeShort: d->type = RTRT_VOXEL_I16; break;
     case nrrdTypeFloat: d->type = RTRT_VOXEL_F32; break;
-    case nrrdTypeInt:
-    case nrrdTypeUInt:
-    case nrrdTypeDouble:
-        d->type = RTRT_VOXEL_F32;
-        *convert = 1;
-        break;
+    case nrrdTypeInt: d->type = RTRT_VOXEL_I32; break;
+    case nrrdTypeUInt: d->type = RTRT_VOXEL_U32; break;
+    case nrrdTypeDouble: d->type = RTRT_VOXEL_F64; break;
     default:
         return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "%s: NRRD type %s is not supported", path, airEnumStr(nrrdType, n->type));
     }
-    if (n->dim != 3) return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: NRRD has %u dimensions; a volume needs 3", path, n->dim);
+    if (n->dim != 3 && n->dim != 4)
+        return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: NRRD has %u dimensions; a volume needs 3 (or 4: a time series)", path, n->dim);
+    if (n->dim == 4) {
+        /* the time axis is the slowest one; a non-spatial first axis is
+         * interleaved components (RGB, vectors), which rtrt does not show */
+        if (n->spaceDim > 0 && (isnan(n->axis[0].spaceDirection[0]) || !isnan(n->axis[3].spaceDirection[0])))
+            return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED,
+                            "%s: 4-D NRRD whose non-spatial axis is not the last; rtrt reads 3 spatial axes then time", path);
+        size_t nt = n->axis[3].size;
+        if (nt < 1 || nt > RTRT_MAX_TIME_STEPS)
+            return ctx_fail(ctx, RTRT_ERR_PARSE, "%s: %zu time steps (1..%d allowed)", path, nt, RTRT_MAX_TIME_STEPS);
+        d->steps = (int)nt;
+    }
     for (int a = 0; a < 3; a++) {
         size_t sz = n->axis[a].size;
         if (sz < RTRT_MIN_VOLUME_SIDE || sz > RTRT_MAX_VOLUME_SIDE)
@@ -96,6 +107,40 @@ static rtrt_status nrrd_desc(rtrt_context *ctx, const char *path, const Nrrd *n,
         }
         d->spacing[a] = (float)sp;
     }
+    return RTRT_OK;
+}
+
+/* The header's `space directions` and `space origin` as the volume's
+ * voxel-to-world matrix (3-D spaces only; without them the spacing stays). */
+static rtrt_status nrrd_orient(rtrt_context *ctx, const Nrrd *n, rtrt_volume *v)
+{
+    if (n->spaceDim != 3) return RTRT_OK;
+    double m[16] = {0};
+    m[15] = 1.0;
+    for (int a = 0; a < 3; a++)
+        for (int i = 0; i < 3; i++) {
+            double e = n->axis[a].spaceDirection[i];
+            if (!isfinite(e)) return RTRT_OK;
+            m[4 * i + a] = e;
+        }
+    for (int i = 0; i < 3; i++) m[4 * i + 3] = isfinite(n->spaceOrigin[i]) ? n->spaceOrigin[i] : 0.0;
+    rtrt_world_space space = RTRT_WORLD_UNKNOWN;
+    switch (n->space) {
+    case nrrdSpaceRightAnteriorSuperior:
+    case nrrdSpaceRightAnteriorSuperiorTime: space = RTRT_WORLD_RAS; break;
+    case nrrdSpaceLeftPosteriorSuperior:
+    case nrrdSpaceLeftPosteriorSuperiorTime:
+    case nrrdSpaceScannerXYZ:
+    case nrrdSpaceScannerXYZTime: space = RTRT_WORLD_LPS; break;
+    default: break;
+    }
+    if (n->space == nrrdSpaceLeftAnteriorSuperior || n->space == nrrdSpaceLeftAnteriorSuperiorTime) {
+        /* LAS: flip x into RAS */
+        for (int j = 0; j < 4; j++) m[j] = -m[j];
+        space = RTRT_WORLD_RAS;
+    }
+    /* a singular matrix is the header's mistake: keep the spacing, as before */
+    (void)rtrt_volume_set_transform(ctx, v, m, space);
     return RTRT_OK;
 }
 
@@ -148,29 +193,12 @@ static rtrt_status nrrd_stream(rtrt_context *ctx, const char *path, const NrrdIo
     return vload_gz_stream(ctx, path, gz, 0, d, swap, out);
 }
 
-/* teem's array into bricks, converted to f32 first when *convert said so. */
+/* teem's array into bricks (every step of a series). */
 static rtrt_status nrrd_store_array(rtrt_context *ctx, const Nrrd *n, const rtrt_volume_desc *d, int convert,
                                     rtrt_volume **out)
 {
-    rtrt_status st = RTRT_OK;
-    const void *data = n->data;
-    float *conv = NULL;
-    if (convert) {
-        size_t count = (size_t)d->dims[0] * d->dims[1] * d->dims[2];
-        conv = mem_malloc(count * sizeof(float));
-        if (!conv) return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
-        for (size_t i = 0; i < count; i++) conv[i] = (float)nrrdDLookup[n->type](n->data, i);
-        data = conv;
-    }
-    rtrt_volume *v;
-    st = volume_alloc(ctx, d, &v);
-    if (!st && (st = volume_store_all(ctx, v, data, 0)) == RTRT_OK) st = volume_finish(ctx, v);
-    if (st)
-        rtrt_volume_destroy(v);
-    else
-        *out = v;
-    mem_free(conv);
-    return st;
+    (void)convert;
+    return rtrt_volume_create(ctx, d, n->data, out);
 }
 
 /* Every layout the streaming path does not take: teem reads it all. */
@@ -181,6 +209,7 @@ static rtrt_status nrrd_read_whole(rtrt_context *ctx, const char *path, int no_b
     int convert = 0;
     rtrt_status st = nrrdLoad(n, path, NULL) ? nrrd_fail(ctx, path) : nrrd_desc(ctx, path, n, no_bricking, &d, &convert);
     if (!st) st = nrrd_store_array(ctx, n, &d, convert, out);
+    if (!st) nrrd_orient(ctx, n, *out);
     nrrdNuke(n);
     return st;
 }
@@ -199,10 +228,11 @@ rtrt_status vload_nrrd(rtrt_context *ctx, const char *path, int no_bricking, rtr
     st = loaded ? nrrd_desc(ctx, path, n, no_bricking, &d, &convert) : nrrd_fail(ctx, path);
     if (!st && nio->dataFile)
         st = nrrd_check_data(ctx, path, fileno(nio->dataFile), ftell(nio->dataFile), nio->encoding,
-                             (uint64_t)d.dims[0] * d.dims[1] * d.dims[2],
-                             (uint64_t)d.dims[0] * d.dims[1] * d.dims[2] * nrrdTypeSize[n->type]);
+                             (uint64_t)d.dims[0] * d.dims[1] * d.dims[2] * (uint64_t)d.steps,
+                             (uint64_t)d.dims[0] * d.dims[1] * d.dims[2] * (uint64_t)d.steps * nrrdTypeSize[n->type]);
     if (!st && nrrd_streamable(nio, convert)) {
         st = nrrd_stream(ctx, path, nio, &d, out);
+        if (!st) nrrd_orient(ctx, n, *out);
         streamed = 1;
     }
     if (loaded && nio->dataFile) fclose(nio->dataFile); /* only a loaded header hands us the data file */

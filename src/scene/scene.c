@@ -318,7 +318,9 @@ rtrt_status rtrt_scene_add_volume(rtrt_scene *s, const rtrt_volume *v, rtrt_vec3
     rtrt_status st = scene_editable(s);
     if (st) return st;
     if (!finite3(origin)) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "volume origin is not finite");
-    volume_instance vi = {v, from_api(origin), volume_world_box(v, from_api(origin)), {0}};
+    volume_instance vi;
+    memset(&vi, 0, sizeof vi);
+    volume_instance_place(&vi, v, from_api(origin));
     st = style_validate(s, style, &vi.style);
     if (st) return st;
     if (SCENE_RESERVE_(s, volumes, 1)) return no_memory(s);

@@ -6,6 +6,7 @@
  * are x, y*nx and z*nx*ny. The traversal code is the same for both. */
 #include "volume.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,18 +21,26 @@ size_t rtrt_voxel_type_size(rtrt_voxel_type t)
     case RTRT_VOXEL_I8: return 1;
     case RTRT_VOXEL_U16:
     case RTRT_VOXEL_I16: return 2;
-    case RTRT_VOXEL_F32: return 4;
+    case RTRT_VOXEL_F32:
+    case RTRT_VOXEL_I32:
+    case RTRT_VOXEL_U32: return 4;
+    case RTRT_VOXEL_F64: return 8;
     }
     return 0;
 }
 
-static const char *const type_names[] = {"u8", "i8", "u16", "i16", "f32"};
+static const char *const type_names[] = {"u8", "i8", "u16", "i16", "f32", "f64", "i32", "u32"};
+enum { TYPE_COUNT = sizeof type_names / sizeof type_names[0] };
 
-const char *rtrt_voxel_type_name(rtrt_voxel_type t) { return (unsigned)t < 5 ? type_names[t] : NULL; }
+const char *rtrt_voxel_type_name(rtrt_voxel_type t) { return (unsigned)t < TYPE_COUNT ? type_names[t] : NULL; }
 
 rtrt_status rtrt_voxel_type_parse(const char *name, rtrt_voxel_type *t)
 {
-    for (int i = 0; i < 5; i++)
+    if (strcmp(name, "double") == 0) {
+        *t = RTRT_VOXEL_F64;
+        return RTRT_OK;
+    }
+    for (int i = 0; i < TYPE_COUNT; i++)
         if (strcmp(name, type_names[i]) == 0) {
             *t = (rtrt_voxel_type)i;
             return RTRT_OK;
@@ -64,6 +73,8 @@ rtrt_status volume_alloc(rtrt_context *ctx, const rtrt_volume_desc *desc, rtrt_v
     v->spacing = v3(desc->spacing[0] > 0 ? desc->spacing[0] : 1.0f, desc->spacing[1] > 0 ? desc->spacing[1] : 1.0f,
                     desc->spacing[2] > 0 ? desc->spacing[2] : 1.0f);
     v->bricked = !desc->no_bricking;
+    v->vscale = 1.0f;
+    v->steps = 1;
     size_t pd[3], total = 1;
     for (int a = 0; a < 3; a++) {
         pd[a] = v->bricked ? ((size_t)desc->dims[a] + BRICK - 1) / BRICK * BRICK : (size_t)desc->dims[a];
@@ -140,6 +151,34 @@ void volume_store_slice(rtrt_volume *v, int z, const void *src, int swap)
             }
         break;
     }
+    case RTRT_VOXEL_F64: {
+        const uint8_t *s = src;
+        double *d = v->data;
+        for (int y = 0; y < ny; y++)
+            for (int x = 0; x < nx; x++) {
+                uint64_t w;
+                memcpy(&w, s + 8 * ((size_t)y * nx + x), 8);
+                if (swap) w = __builtin_bswap64(w);
+                double f;
+                memcpy(&f, &w, 8);
+                /* as f32: no data is NaN; and a finite double past float's
+                 * range would sample as inf */
+                d[ox[x] + oy[y] + oz] = isfinite(f) && fabs(f) <= FLT_MAX ? f : NAN;
+            }
+        break;
+    }
+    case RTRT_VOXEL_I32:
+    case RTRT_VOXEL_U32: {
+        const uint8_t *s = src;
+        uint32_t *d = v->data;
+        for (int y = 0; y < ny; y++)
+            for (int x = 0; x < nx; x++) {
+                uint32_t w;
+                memcpy(&w, s + 4 * ((size_t)y * nx + x), 4);
+                d[ox[x] + oy[y] + oz] = swap ? __builtin_bswap32(w) : w;
+            }
+        break;
+    }
     }
 }
 
@@ -186,6 +225,9 @@ float volume_voxel(const rtrt_volume *v, int x, int y, int z)
     case RTRT_VOXEL_U16: return ((const uint16_t *)v->data)[o];
     case RTRT_VOXEL_I16: return ((const int16_t *)v->data)[o];
     case RTRT_VOXEL_F32: return ((const float *)v->data)[o];
+    case RTRT_VOXEL_F64: return (float)((const double *)v->data)[o];
+    case RTRT_VOXEL_I32: return (float)((const int32_t *)v->data)[o];
+    case RTRT_VOXEL_U32: return (float)((const uint32_t *)v->data)[o];
     }
     return 0.0f;
 }
@@ -197,9 +239,81 @@ aabb volume_world_box(const rtrt_volume *v, vec3 origin)
     return b;
 }
 
+/* Inverse of a 3x3 (row-major) in double; 0 when singular. */
+static int inv3(const double m[3][3], double r[3][3])
+{
+    double c00 = m[1][1] * m[2][2] - m[1][2] * m[2][1], c01 = m[1][2] * m[2][0] - m[1][0] * m[2][2],
+           c02 = m[1][0] * m[2][1] - m[1][1] * m[2][0];
+    double det = m[0][0] * c00 + m[0][1] * c01 + m[0][2] * c02;
+    if (!(fabs(det) > 0.0) || !isfinite(det)) return 0;
+    double id = 1.0 / det;
+    r[0][0] = c00 * id;
+    r[0][1] = (m[0][2] * m[2][1] - m[0][1] * m[2][2]) * id;
+    r[0][2] = (m[0][1] * m[1][2] - m[0][2] * m[1][1]) * id;
+    r[1][0] = c01 * id;
+    r[1][1] = (m[0][0] * m[2][2] - m[0][2] * m[2][0]) * id;
+    r[1][2] = (m[0][2] * m[1][0] - m[0][0] * m[1][2]) * id;
+    r[2][0] = c02 * id;
+    r[2][1] = (m[0][1] * m[2][0] - m[0][0] * m[2][1]) * id;
+    r[2][2] = (m[0][0] * m[1][1] - m[0][1] * m[1][0]) * id;
+    return 1;
+}
+
+void volume_instance_place(volume_instance *vi, const rtrt_volume *v, vec3 origin)
+{
+    vi->vol = v;
+    vi->origin = origin;
+    vi->oblique = v->has_xform;
+    double m[3][3] = {{v->spacing.x, 0, 0}, {0, v->spacing.y, 0}, {0, 0, v->spacing.z}}, r[3][3];
+    if (v->has_xform)
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) m[i][j] = v->xform[i][j];
+    if (!inv3(m, r)) memset(r, 0, sizeof r); /* rtrt_volume_set_transform admits no singular matrix */
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            vi->lin[i][j] = (float)m[i][j];
+            vi->inv[i][j] = (float)r[i][j];
+        }
+    if (!vi->oblique) {
+        vi->box = volume_world_box(v, origin);
+        return;
+    }
+    /* the world box of the placed (oblique, flipped) voxel box: its 8 corners */
+    aabb b = {v3(INFINITY, INFINITY, INFINITY), v3(-INFINITY, -INFINITY, -INFINITY)};
+    for (int k = 0; k < 8; k++) {
+        double c[3] = {(k & 1) ? v->dims[0] - 1 : 0, (k & 2) ? v->dims[1] - 1 : 0, (k & 4) ? v->dims[2] - 1 : 0};
+        float w[3];
+        for (int i = 0; i < 3; i++) w[i] = (float)(m[i][0] * c[0] + m[i][1] * c[1] + m[i][2] * c[2]);
+        vec3 p = v3_add(origin, v3(w[0], w[1], w[2]));
+        b.lo = v3_min(b.lo, p);
+        b.hi = v3_max(b.hi, p);
+    }
+    /* float rounding of the corners must not cut the volume's faces */
+    vec3 pad = v3_scale(v3_sub(b.hi, b.lo), 1e-6f);
+    pad = v3_add(pad, v3(1e-6f, 1e-6f, 1e-6f));
+    b.lo = v3_sub(b.lo, pad);
+    b.hi = v3_add(b.hi, pad);
+    vi->box = b;
+}
+
+rtrt_status volume_attach_steps(rtrt_context *ctx, rtrt_volume *v, rtrt_volume **more, int n)
+{
+    if (n <= 1) return RTRT_OK;
+    v->series = mem_calloc((size_t)n, sizeof *v->series);
+    if (!v->series) return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+    v->series[0] = v;
+    for (int k = 1; k < n; k++) v->series[k] = more[k - 1];
+    v->steps = n;
+    return RTRT_OK;
+}
+
 void rtrt_volume_destroy(rtrt_volume *v)
 {
     if (!v) return;
+    if (v->series) {
+        for (int k = 1; k < v->steps; k++) rtrt_volume_destroy(v->series[k]);
+        mem_free(v->series);
+    }
     mem_free_pages(v->data, v->data_bytes);
     for (int a = 0; a < 3; a++) mem_free(v->offset[a]);
     for (int l = 0; l < MACRO_LEVELS; l++) mem_free(v->macro[l].minmax);
@@ -217,16 +331,119 @@ void rtrt_volume_info(const rtrt_volume *v, rtrt_volume_desc *desc, float *mn, f
         desc->spacing[2] = v->spacing.z;
         desc->no_bricking = !v->bricked;
     }
-    if (mn) *mn = v->vmin;
-    if (mx) *mx = v->vmax;
+    if (desc) desc->steps = v->steps;
+    float lo, hi;
+    volume_true_range(v, &lo, &hi);
+    if (mn) *mn = lo;
+    if (mx) *mx = hi;
     if (bytes) {
-        size_t b = sizeof *v + v->data_bytes;
-        for (int a = 0; a < 3; a++) b += (size_t)v->dims[a] * sizeof(size_t);
-        for (int l = 0; l < MACRO_LEVELS; l++)
-            b += (size_t)v->macro[l].dims[0] * v->macro[l].dims[1] * v->macro[l].dims[2] * 2 * sizeof(float);
+        size_t b = 0;
+        for (int k = 0; k < v->steps; k++) {
+            const rtrt_volume *s = volume_step(v, k);
+            b += sizeof *s + s->data_bytes;
+            for (int a = 0; a < 3; a++) b += (size_t)s->dims[a] * sizeof(size_t);
+            for (int l = 0; l < MACRO_LEVELS; l++)
+                b += (size_t)s->macro[l].dims[0] * s->macro[l].dims[1] * s->macro[l].dims[2] * 2 * sizeof(float);
+        }
         *bytes = b;
     }
 }
+
+void volume_true_range(const rtrt_volume *v, float *lo, float *hi)
+{
+    float smin = v->vmin, smax = v->vmax;
+    for (int k = 1; k < v->steps; k++) {
+        smin = v->series[k]->vmin < smin ? v->series[k]->vmin : smin;
+        smax = v->series[k]->vmax > smax ? v->series[k]->vmax : smax;
+    }
+    if (v->vscale == 1.0f && v->voffset == 0.0f) {
+        /* unscaled: exactly the stored range, as before scales existed */
+        *lo = smin;
+        *hi = smax;
+        return;
+    }
+    float a = v->vscale * smin + v->voffset, b = v->vscale * smax + v->voffset;
+    *lo = a < b ? a : b;
+    *hi = a < b ? b : a;
+}
+
+rtrt_status rtrt_volume_set_value_scale(rtrt_context *ctx, rtrt_volume *v, float slope, float intercept)
+{
+    if (!(slope != 0.0f) || !isfinite(slope) || !isfinite(intercept))
+        return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "value scale: slope %g must be finite and non-zero, intercept %g finite",
+                        (double)slope, (double)intercept);
+    v->vscale = slope;
+    v->voffset = intercept;
+    return RTRT_OK;
+}
+
+void rtrt_volume_value_scale(const rtrt_volume *v, float *slope, float *intercept)
+{
+    if (slope) *slope = v->vscale;
+    if (intercept) *intercept = v->voffset;
+}
+
+rtrt_status rtrt_volume_set_transform(rtrt_context *ctx, rtrt_volume *v, const double m[16], rtrt_world_space space)
+{
+    double l[3][3], r[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) l[i][j] = m[4 * i + j];
+    for (int k = 0; k < 12; k++)
+        if (!isfinite(m[k])) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "voxel-to-world matrix is not finite");
+    if (!inv3(l, r)) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "voxel-to-world matrix is singular");
+    float sp[3];
+    for (int j = 0; j < 3; j++) {
+        sp[j] = (float)sqrt(l[0][j] * l[0][j] + l[1][j] * l[1][j] + l[2][j] * l[2][j]);
+        if (!(sp[j] >= 1e-12f) || !isfinite(sp[j]))
+            return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "voxel-to-world matrix: axis %d has length %g", j, (double)sp[j]);
+    }
+    int diag = l[0][1] == 0 && l[0][2] == 0 && l[1][0] == 0 && l[1][2] == 0 && l[2][0] == 0 && l[2][1] == 0 &&
+               l[0][0] > 0 && l[1][1] > 0 && l[2][2] > 0;
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 4; j++) v->xform[i][j] = m[4 * i + j];
+        v->translation[i] = m[4 * i + 3];
+    }
+    /* a positive diagonal is a spacing: the axis-aligned path, bit for bit */
+    v->has_xform = !diag;
+    v->spacing = diag ? v3((float)l[0][0], (float)l[1][1], (float)l[2][2]) : v3(sp[0], sp[1], sp[2]);
+    v->space = space;
+    return RTRT_OK;
+}
+
+rtrt_world_space rtrt_volume_get_transform(const rtrt_volume *v, double m[16])
+{
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++) {
+            double e = i == 3 ? (j == 3) : j == 3 ? v->translation[i]
+                                         : v->has_xform ? v->xform[i][j]
+                                         : i == j ? (double)(i == 0 ? v->spacing.x : i == 1 ? v->spacing.y : v->spacing.z)
+                                                  : 0.0;
+            m[4 * i + j] = e;
+        }
+    return v->space;
+}
+
+const char *rtrt_volume_axes_code(const rtrt_volume *v, char *buf)
+{
+    double m[16];
+    rtrt_world_space space = rtrt_volume_get_transform(v, m);
+    static const char pos[3] = {'R', 'A', 'S'}, neg[3] = {'L', 'P', 'I'};
+    int used[3] = {0, 0, 0};
+    for (int j = 0; j < 3; j++) {
+        /* the column in RAS: an LPS world flips x and y */
+        double c[3] = {m[j], m[4 + j], m[8 + j]};
+        if (space == RTRT_WORLD_LPS) c[0] = -c[0], c[1] = -c[1];
+        int best = -1;
+        for (int i = 0; i < 3; i++)
+            if (!used[i] && (best < 0 || fabs(c[i]) > fabs(c[best]))) best = i;
+        used[best] = 1;
+        buf[j] = c[best] >= 0 ? pos[best] : neg[best];
+    }
+    buf[3] = '\0';
+    return buf;
+}
+
+int rtrt_volume_steps(const rtrt_volume *v) { return v->steps; }
 
 rtrt_status rtrt_volume_set_spacing(rtrt_context *ctx, rtrt_volume *v, const float spacing[3])
 {
@@ -234,6 +451,7 @@ rtrt_status rtrt_volume_set_spacing(rtrt_context *ctx, rtrt_volume *v, const flo
         if (!(spacing[a] >= 1e-12f) || !isfinite(spacing[a]))
             return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "voxel spacing must be positive and finite");
     v->spacing = v3(spacing[0], spacing[1], spacing[2]);
+    v->has_xform = 0; /* a spacing given by hand replaces the file's matrix */
     return RTRT_OK;
 }
 
@@ -244,12 +462,14 @@ rtrt_volume_style rtrt_volume_style_default(const rtrt_volume *v)
     memset(&st, 0, sizeof st);
     st.mode = RTRT_VOLUME_ISOSURFACE;
     st.iso_count = 1;
-    st.iso[0] = floorf(v->vmin + 0.2f * (v->vmax - v->vmin)) + 0.5f;
+    float vmin, vmax;
+    volume_true_range(v, &vmin, &vmax);
+    st.iso[0] = floorf(vmin + 0.2f * (vmax - vmin)) + 0.5f;
     for (int i = 0; i < RTRT_MAX_ISOVALUES; i++) {
         st.iso_color[i] = palette[i];
         st.iso_opacity[i] = 1.0f;
     }
-    st.window_lo = v->vmin + 0.05f * (v->vmax - v->vmin);
-    st.window_hi = v->vmax > v->vmin ? v->vmax : v->vmin + 1.0f;
+    st.window_lo = vmin + 0.05f * (vmax - vmin);
+    st.window_hi = vmax > vmin ? vmax : vmin + 1.0f;
     return st;
 }

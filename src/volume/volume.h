@@ -36,6 +36,19 @@ struct rtrt_volume {
     float vmin, vmax;
     int has_nan;          /* some voxel is NaN (f32 no-data): block minima bound no ray's values */
     macro_level macro[MACRO_LEVELS];
+    /* true values: value = vscale * stored + voffset (1, 0 unless the file
+     * says otherwise); the stored voxels and vmin/vmax stay in stored units */
+    float vscale, voffset;
+    /* voxel-to-world: has_xform says xform (3 rows of a 4x4, row-major)
+     * holds a matrix that is not a positive diagonal (else spacing is it) */
+    int has_xform;
+    double xform[3][4];
+    double translation[3];  /* the file's placement of voxel (0,0,0) */
+    rtrt_world_space space;
+    /* time series: series[0..steps-1], series[0] is this volume; each step
+     * has its own bricks and macrocells (and shares the rest above) */
+    int steps;
+    struct rtrt_volume **series;
 };
 
 
@@ -74,6 +87,9 @@ __attribute__((always_inline)) static inline void volume_cell_corners(const rtrt
     case RTRT_VOXEL_U16: VOLUME_CORNERS_(uint16_t); break;
     case RTRT_VOXEL_I16: VOLUME_CORNERS_(int16_t); break;
     case RTRT_VOXEL_F32: VOLUME_CORNERS_(float); break;
+    case RTRT_VOXEL_F64: VOLUME_CORNERS_(double); break;
+    case RTRT_VOXEL_I32: VOLUME_CORNERS_(int32_t); break;
+    case RTRT_VOXEL_U32: VOLUME_CORNERS_(uint32_t); break;
     default: __builtin_unreachable(); /* volume_alloc admits no other type */
     }
 }
@@ -86,8 +102,33 @@ typedef struct volume_instance {
     vec3 origin;
     aabb box;
     rtrt_volume_style style; /* the caller's; copied into each frame */
+    /* world <-> voxel: world = origin + lin * voxel. oblique = 0 when lin is
+     * a positive diagonal (the spacing): then rays take today's per-axis
+     * division, bit for bit; else the full matrices */
+    int oblique;
+    float lin[3][3], inv[3][3];
 } volume_instance;
 
+/* The true-value range over every step (value scale applied). */
+void volume_true_range(const rtrt_volume *v, float *lo, float *hi);
+/* Fills vi's placement (origin, matrices, world box) for v at origin. */
+void volume_instance_place(volume_instance *vi, const rtrt_volume *v, vec3 origin);
+/* The step a style's time shows (clamped to the series). */
+static inline const rtrt_volume *volume_step(const rtrt_volume *v, int time)
+{
+    if (v->steps <= 1 || time <= 0) return v;
+    return v->series[time < v->steps ? time : v->steps - 1];
+}
+/* Attaches steps 1..n-1 (each allocated, stored and finished) to v, which
+ * owns them from then on. */
+rtrt_status volume_attach_steps(rtrt_context *ctx, rtrt_volume *v, rtrt_volume **more, int n);
+
+/* The world ray r in voxel coordinates (o, d; same parameter t), the
+ * voxel-space box the walk keeps to (clo..chi) and the part [tn, tf] of
+ * the ray inside the volume and the style's clip box; 0 if it misses. The
+ * one entry every volume mode takes (volume_trace.c). */
+int volume_ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float o[3], float d[3],
+                        float clo[3], float chi[3], float *tn, float *tf);
 /* Scene hooks (volume_trace.c). */
 int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref);
 int volume_occluded(const volume_instance *vi, const rtrt_volume_style *st, const ray *r);

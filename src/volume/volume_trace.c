@@ -31,7 +31,19 @@ typedef struct vtrace {
     /* MIP state */
     double best, best_t, stop;
     double prune;               /* MIP: a cell or block whose max is below this cannot hold the maximum */
+    /* MIP under a negative value scale: the largest true value is the
+     * smallest stored one, so MIP runs on negated stored values (neg = 1:
+     * corners and block ranges are negated as they are read) */
+    int neg;
 } vtrace;
+
+/* A cell's corners in the units MIP compares (see vtrace.neg). */
+__attribute__((always_inline)) static inline void mip_corners(const vtrace *vt, const int c[3], float v[8])
+{
+    volume_cell_corners(vt->v, c[0], c[1], c[2], v);
+    if (vt->neg)
+        for (int k = 0; k < 8; k++) v[k] = -v[k];
+}
 
 static int iso_in_range(const vtrace *vt, float mn, float mx)
 {
@@ -43,7 +55,7 @@ static int iso_in_range(const vtrace *vt, float mn, float mx)
 static int visit_cell(vtrace *vt, const int c[3], float t0, float t1)
 {
     float v[8];
-    volume_cell_corners(vt->v, c[0], c[1], c[2], v);
+    mip_corners(vt, c, v);
     float mn = v[0], mx = v[0];
     for (int k = 1; k < 8; k++) {
         mn = v[k] < mn ? v[k] : mn;
@@ -92,10 +104,22 @@ static int visit_cell(vtrace *vt, const int c[3], float t0, float t1)
 
 static const float *block_minmax(const vtrace *vt, int level, const int i[3]);
 
+/* A block's range in MIP's units (see vtrace.neg). */
+static inline void mip_block_range(const vtrace *vt, int level, const int i[3], float mm[2])
+{
+    const float *r = block_minmax(vt, level, i);
+    mm[0] = vt->neg ? -r[1] : r[0];
+    mm[1] = vt->neg ? -r[0] : r[1];
+}
+
 static int block_wanted(const vtrace *vt, int level, const int i[3])
 {
+    if (vt->mode == TRACE_MIP) {
+        float r[2];
+        mip_block_range(vt, level, i, r);
+        return r[1] > vt->best && r[1] >= vt->prune;
+    }
     const float *mm = block_minmax(vt, level, i);
-    if (vt->mode == TRACE_MIP) return mm[1] > vt->best && mm[1] >= vt->prune;
     return iso_in_range(vt, mm[0], mm[1]);
 }
 
@@ -232,7 +256,7 @@ static void mip_sample(const vtrace *vt, float t, mip_list *ml)
         if (!(l[a] >= -1e-3f && l[a] <= 1.001f)) return;
     }
     float cv[8];
-    volume_cell_corners(vt->v, c[0], c[1], c[2], cv);
+    mip_corners(vt, c, cv);
     float f = cell_trilinear(cv, l[0], l[1], l[2]);
     if (f > ml->lower) ml->lower = f;
 }
@@ -244,7 +268,8 @@ static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3],
     for (;;) {
         dda_exit(&g, t1);
         if (g.texit >= g.tm) {
-            const float *mm = block_minmax(vt, level, g.i);
+            float mm[2];
+            mip_block_range(vt, level, g.i, mm);
             if (g.texit > g.tm && mm[0] > ml->lower) ml->lower = mm[0];
             if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) mip_sample(vt, 0.5f * (g.tm + g.texit), ml);
             /* a block below what the ray already reaches is culled by pass 2
@@ -281,7 +306,7 @@ static int mip_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, flo
         dda_exit(&g, t1);
         if (g.texit >= g.tm) {
             float v[8];
-            volume_cell_corners(vt->v, g.i[0], g.i[1], g.i[2], v);
+            mip_corners(vt, g.i, v);
             float mn = v[0], mx = v[0];
             for (int k = 1; k < 8; k++) {
                 mn = v[k] < mn ? v[k] : mn;
@@ -308,7 +333,6 @@ static int mip_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, flo
  * at or above stop), as well as those that cannot beat the running max.
  * Every cell that can hold the result is visited in the same order as a
  * plain walk, so the value and its place are those of the plain walk. */
-#include <stdio.h>
 static void mip_run(vtrace *vt, float t0, float t1)
 {
     const rtrt_volume *v = vt->v;
@@ -334,54 +358,126 @@ static void mip_run(vtrace *vt, float t0, float t1)
     }
 }
 
-/* Sets up the voxel-space ray and clip ranges; returns 0 if the ray misses. */
-static int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style *st, const ray *r, int mode,
-                        float *t0, float *t1)
+/* The one place a world ray meets a volume: the ray in voxel coordinates
+ * (voxel (i,j,k) at integer i,j,k) with the same parameter t, so every hit
+ * distance stays in world units; and the part [*tn, *tf] of it inside the
+ * volume and the clip box, with the voxel-space box clo..chi the walk is
+ * limited to. Every mode (isosurface, MIP, and any later one) enters the
+ * volume through here. Axis-aligned volumes (vi->oblique = 0) divide by
+ * the spacing per axis as rtrt always has; oblique, flipped or permuted
+ * ones apply the inverse matrix, and the world clip box is cut in world
+ * space. Returns 0 if the ray misses. */
+int volume_ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float o[3], float d[3],
+                        float clo[3], float chi[3], float *tn_out, float *tf_out)
 {
     const rtrt_volume *v = vi->vol;
-    vt->v = v;
-    vt->mode = mode;
-    vt->iso_n = 0;
-    if (mode != TRACE_MIP)
-        for (int k = 0; k < st->iso_count; k++) {
-            if (mode == TRACE_OCCLUSION && st->iso_opacity[k] < 1.0f) continue;
-            vt->iso[vt->iso_n] = st->iso[k];
-            vt->iso_id[vt->iso_n++] = k;
-        }
-    if (mode != TRACE_MIP && vt->iso_n == 0) return 0;
-    float sp[3] = {v->spacing.x, v->spacing.y, v->spacing.z};
     float org[3] = {vi->origin.x, vi->origin.y, vi->origin.z};
     float ro[3] = {r->o.x, r->o.y, r->o.z}, rd[3] = {r->d.x, r->d.y, r->d.z};
-    float clo[3], chi[3];
     float lo_w[3] = {st->clip_lo.x, st->clip_lo.y, st->clip_lo.z}, hi_w[3] = {st->clip_hi.x, st->clip_hi.y, st->clip_hi.z};
     float tn = r->tmin, tf = r->tmax;
-    for (int a = 0; a < 3; a++) {
-        vt->o[a] = (ro[a] - org[a]) / sp[a];
-        vt->d[a] = rd[a] / sp[a];
-        vt->inv_d[a] = 1.0f / vt->d[a];
-        clo[a] = 0.0f;
-        chi[a] = (float)(v->dims[a] - 1);
-        if (st->clip_enabled) {
-            float l = (lo_w[a] - org[a]) / sp[a], h = (hi_w[a] - org[a]) / sp[a];
-            clo[a] = l > clo[a] ? l : clo[a];
-            chi[a] = h < chi[a] ? h : chi[a];
-            if (!(clo[a] < chi[a])) return 0;
+    if (vi->oblique) {
+        float rel[3] = {ro[0] - org[0], ro[1] - org[1], ro[2] - org[2]};
+        for (int a = 0; a < 3; a++) {
+            o[a] = vi->inv[a][0] * rel[0] + vi->inv[a][1] * rel[1] + vi->inv[a][2] * rel[2];
+            d[a] = vi->inv[a][0] * rd[0] + vi->inv[a][1] * rd[1] + vi->inv[a][2] * rd[2];
+            clo[a] = 0.0f;
+            chi[a] = (float)(v->dims[a] - 1);
         }
-        float inv = 1.0f / vt->d[a];
-        float ta = (clo[a] - vt->o[a]) * inv, tb = (chi[a] - vt->o[a]) * inv;
+        if (st->clip_enabled) {
+            /* the world clip box: cut the ray in world space (exact), and
+             * bound the walk by the box's corners in voxel space */
+            float bl[3] = {INFINITY, INFINITY, INFINITY}, bh[3] = {-INFINITY, -INFINITY, -INFINITY};
+            for (int k = 0; k < 8; k++) {
+                float w[3] = {((k & 1) ? hi_w[0] : lo_w[0]) - org[0], ((k & 2) ? hi_w[1] : lo_w[1]) - org[1],
+                              ((k & 4) ? hi_w[2] : lo_w[2]) - org[2]};
+                for (int a = 0; a < 3; a++) {
+                    float p = vi->inv[a][0] * w[0] + vi->inv[a][1] * w[1] + vi->inv[a][2] * w[2];
+                    bl[a] = p < bl[a] ? p : bl[a];
+                    bh[a] = p > bh[a] ? p : bh[a];
+                }
+            }
+            for (int a = 0; a < 3; a++) {
+                clo[a] = bl[a] > clo[a] ? bl[a] : clo[a];
+                chi[a] = bh[a] < chi[a] ? bh[a] : chi[a];
+                if (!(clo[a] < chi[a])) return 0;
+                if (!(lo_w[a] < hi_w[a])) return 0;
+                if (rd[a] == 0.0f) {
+                    if (ro[a] < lo_w[a] || ro[a] > hi_w[a]) return 0;
+                    continue;
+                }
+                float inv = 1.0f / rd[a];
+                float ta = (lo_w[a] - ro[a]) * inv, tb = (hi_w[a] - ro[a]) * inv;
+                if (ta > tb) {
+                    float t = ta;
+                    ta = tb;
+                    tb = t;
+                }
+                tn = ta > tn ? ta : tn;
+                tf = tb < tf ? tb : tf;
+            }
+        }
+    } else {
+        float sp[3] = {v->spacing.x, v->spacing.y, v->spacing.z};
+        for (int a = 0; a < 3; a++) {
+            o[a] = (ro[a] - org[a]) / sp[a];
+            d[a] = rd[a] / sp[a];
+            clo[a] = 0.0f;
+            chi[a] = (float)(v->dims[a] - 1);
+            if (st->clip_enabled) {
+                float l = (lo_w[a] - org[a]) / sp[a], h = (hi_w[a] - org[a]) / sp[a];
+                clo[a] = l > clo[a] ? l : clo[a];
+                chi[a] = h < chi[a] ? h : chi[a];
+                if (!(clo[a] < chi[a])) return 0;
+            }
+        }
+    }
+    for (int a = 0; a < 3; a++) {
+        float inv = 1.0f / d[a];
+        float ta = (clo[a] - o[a]) * inv, tb = (chi[a] - o[a]) * inv;
         if (ta > tb) {
             float t = ta;
             ta = tb;
             tb = t;
         }
-        if (vt->d[a] == 0.0f) {
-            if (vt->o[a] < clo[a] || vt->o[a] > chi[a]) return 0;
+        if (d[a] == 0.0f) {
+            if (o[a] < clo[a] || o[a] > chi[a]) return 0;
             continue;
         }
         tn = ta > tn ? ta : tn;
         tf = tb < tf ? tb : tf;
     }
     if (!(tn <= tf)) return 0;
+    *tn_out = tn;
+    *tf_out = tf;
+    return 1;
+}
+
+/* A true value (isovalue, window) in the stored units the voxels and the
+ * macrocells hold: one conversion per ray instead of one per voxel. */
+static inline float to_stored(const rtrt_volume *v, float value)
+{
+    return v->vscale == 1.0f && v->voffset == 0.0f ? value : (value - v->voffset) / v->vscale;
+}
+
+/* Sets up the voxel-space ray and clip ranges; returns 0 if the ray misses. */
+static int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style *st, const ray *r, int mode,
+                        float *t0, float *t1)
+{
+    const rtrt_volume *v = volume_step(vi->vol, st->time);
+    vt->v = v;
+    vt->mode = mode;
+    vt->iso_n = 0;
+    vt->neg = 0;
+    if (mode != TRACE_MIP)
+        for (int k = 0; k < st->iso_count; k++) {
+            if (mode == TRACE_OCCLUSION && st->iso_opacity[k] < 1.0f) continue;
+            vt->iso[vt->iso_n] = to_stored(vi->vol, st->iso[k]);
+            vt->iso_id[vt->iso_n++] = k;
+        }
+    if (mode != TRACE_MIP && vt->iso_n == 0) return 0;
+    float clo[3], chi[3], tn, tf;
+    if (!volume_ray_to_voxel(vi, st, r, vt->o, vt->d, clo, chi, &tn, &tf)) return 0;
+    for (int a = 0; a < 3; a++) vt->inv_d[a] = 1.0f / vt->d[a];
     vt->cells_per_block[0] = 1;
     vt->shift[0] = 0;
     for (int l = 0; l < MACRO_LEVELS; l++) {
@@ -417,14 +513,24 @@ static int mip_trace(const volume_instance *vi, const rtrt_volume_style *st, ray
     vtrace vt;
     float t0, t1;
     if (!vtrace_begin(&vt, vi, st, r, TRACE_MIP, &t0, &t1)) return 0;
-    const rtrt_volume *v = vi->vol;
+    const rtrt_volume *v = vt.v;
+    /* MIP compares w = sign(scale) * stored, which grows with the true
+     * value: true = |scale| * w + offset. Unscaled, w is the stored value
+     * and every conversion below is exact. */
+    float sc = vi->vol->vscale, off = vi->vol->voffset;
+    vt.neg = sc < 0.0f;
+    float asc = fabsf(sc);
+    int unscaled = sc == 1.0f && off == 0.0f;
+    float wlo = unscaled ? st->window_lo : (st->window_lo - off) / asc;
+    float whi = unscaled ? st->window_hi : (st->window_hi - off) / asc;
+    float wmax = vt.neg ? -v->vmin : v->vmax;
     /* Only the windowed value is shown: anything at or below window_lo is
      * black and anything at or above window_hi is white. Starting the
      * bound at window_lo and stopping at window_hi changes no pixel, and
      * lets branch-and-bound skip every block that would show black. */
-    vt.best = st->window_lo;
+    vt.best = wlo;
     vt.best_t = t0;
-    vt.stop = v->vmax < st->window_hi ? v->vmax : st->window_hi;
+    vt.stop = wmax < whi ? wmax : whi;
     vt.prune = -INFINITY;
     if (st->no_macrocells || !cull)
         vtrace_run(&vt, st, t0, t1);
@@ -433,7 +539,7 @@ static int mip_trace(const volume_instance *vi, const rtrt_volume_style *st, ray
     float t = (float)vt.best_t;
     if (!(t > r->tmin && t < r->tmax)) t = t0 > r->tmin ? t0 : r->tmin;
     h->t = t;
-    h->u = (float)vt.best;
+    h->u = unscaled ? (float)vt.best : (float)(asc * vt.best + off); /* true value: volume_surface windows it */
     h->v = 0.0f;
     h->prim = ref;
     h->sub = -1;
@@ -453,14 +559,26 @@ int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray
     vtrace vt;
     float t0, t1;
     if (!vtrace_begin(&vt, vi, st, r, TRACE_FIRST_HIT, &t0, &t1)) return 0;
-    const rtrt_volume *v = vi->vol;
+    const rtrt_volume *v = vt.v;
     if (!vtrace_run(&vt, st, t0, t1)) return 0;
     if (!(vt.t > r->tmin && vt.t < r->tmax)) return 0;
     float c[8], g[3];
     volume_cell_corners(v, vt.cell[0], vt.cell[1], vt.cell[2], c);
     cell_gradient(c, vt.local[0], vt.local[1], vt.local[2], g);
-    /* chain rule to world space: voxel coordinate = world / spacing */
-    vec3 n = v3_norm(v3(g[0] / v->spacing.x, g[1] / v->spacing.y, g[2] / v->spacing.z));
+    /* a negative value scale turns the true value's gradient around */
+    if (vi->vol->vscale < 0.0f) g[0] = -g[0], g[1] = -g[1], g[2] = -g[2];
+    vec3 n;
+    if (vi->oblique) {
+        /* chain rule to world space: voxel = inv * (world - origin), so the
+         * world gradient is inv^T times the voxel one */
+        float w[3];
+        for (int j = 0; j < 3; j++) w[j] = vi->inv[0][j] * g[0] + vi->inv[1][j] * g[1] + vi->inv[2][j] * g[2];
+        n = v3_norm(v3(w[0], w[1], w[2]));
+    } else {
+        /* chain rule to world space: voxel coordinate = world / spacing */
+        const rtrt_volume *p = vi->vol;
+        n = v3_norm(v3(g[0] / p->spacing.x, g[1] / p->spacing.y, g[2] / p->spacing.z));
+    }
     if (!(v3_dot(n, n) > 0.5f)) n = v3_neg(r->d);
     h->t = vt.t;
     h->u = h->v = 0.0f;
