@@ -4,6 +4,7 @@
 // of dicom_shim.h; volume_dicom.c turns the result into an rtrt volume.
 #include "dicom_shim.h"
 
+#include <gdcmAttribute.h>
 #include <gdcmDirectory.h>
 #include <gdcmImage.h>
 #include <gdcmImageReader.h>
@@ -20,6 +21,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <new>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -73,9 +75,14 @@ extern "C" int dicom_read_series(const char *path, dicom_series *out)
 {
     std::memset(out, 0, sizeof *out);
     try {
-        gdcm::Trace::SetError(false); // GDCM prints to stderr otherwise; the caller reports
-        gdcm::Trace::SetWarning(false);
+        // GDCM prints to stderr; its warnings go to a string instead, where
+        // a file cut short shows ("Incomplete Pixel Data": Read() succeeds)
+        static std::ostringstream gdcm_log;
+        gdcm::Trace::SetError(false);
         gdcm::Trace::SetDebug(false);
+        gdcm::Trace::SetWarning(true);
+        gdcm::Trace::SetWarningStream(gdcm_log);
+        gdcm::Trace::SetErrorStream(gdcm_log);
         struct stat sb;
         if (stat(path, &sb) != 0) return fail(out, DICOM_ERR_IO, "cannot open: %s", std::strerror(errno));
         bool dir = S_ISDIR(sb.st_mode);
@@ -97,7 +104,11 @@ extern "C" int dicom_read_series(const char *path, dicom_series *out)
         for (const std::string &f : files) {
             gdcm::ImageReader r;
             r.SetFileName(f.c_str());
-            if (!r.Read()) {
+            gdcm_log.str("");
+            bool read = r.Read();
+            if (read && gdcm_log.str().find("Incomplete Pixel Data") != std::string::npos)
+                return fail(out, DICOM_ERR_PARSE, "%s: truncated: the file ends inside its pixel data", base_name(f));
+            if (!read) {
                 if (dir) continue; // a DICOMDIR, a README: not a slice
                 return fail(out, DICOM_ERR_PARSE, "not a DICOM image (GDCM cannot read it)");
             }
@@ -132,6 +143,32 @@ extern "C" int dicom_read_series(const char *path, dicom_series *out)
                 if (im.GetSlope() != slope || im.GetIntercept() != inter)
                     return fail(out, DICOM_ERR_UNSUPPORTED, "%s: Rescale Slope/Intercept differ from %s's (one scale per series)",
                                 base_name(f), base_name(first));
+            }
+            // GDCM reads a file cut short in its pixel data without a word:
+            // the element itself must hold every pixel (uncompressed data)
+            const gdcm::DataSet &dset = r.GetFile().GetDataSet();
+            const gdcm::Tag pixel_tag(0x7fe0, 0x0010);
+            size_t need = (size_t)dm[0] * dm[1] * nf * type_size(t);
+            if (dset.FindDataElement(pixel_tag)) {
+                const gdcm::ByteValue *bv = dset.GetDataElement(pixel_tag).GetByteValue();
+                if (bv && bv->GetLength() < need)
+                    return fail(out, DICOM_ERR_PARSE, "%s: truncated: the pixel data holds %u bytes, %ux%ux%u pixels need %zu", base_name(f),
+                                (unsigned)bv->GetLength(), dm[0], dm[1], nf, need);
+            }
+            if (nf > 1) {
+                // a multi-frame file's slice step: Spacing Between Slices, else Slice Thickness
+                gdcm::Attribute<0x0018, 0x0088> between;
+                gdcm::Attribute<0x0018, 0x0050> thick;
+                double step = 0;
+                if (dset.FindDataElement(between.GetTag())) {
+                    between.SetFromDataElement(dset.GetDataElement(between.GetTag()));
+                    step = between.GetValue();
+                }
+                if (!(step > 0) && dset.FindDataElement(thick.GetTag())) {
+                    thick.SetFromDataElement(dset.GetDataElement(thick.GetTag()));
+                    step = thick.GetValue();
+                }
+                if (step > 0 && std::isfinite(step)) sp[2] = step;
             }
             slice sl;
             sl.file = f;
