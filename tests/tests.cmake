@@ -47,6 +47,13 @@ rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient box_max)
 # volumes render through the pool: ThreadSanitizer runs them too
 rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_clip render in_scene non_finite LABELS data threads)
 rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed file_kinds LABELS data)
+# true values, orientation, time series, wider types, NIfTI-2; DICOM when built with GDCM
+set(RTRT_MEDICAL_CASES scale negative_scale orient oblique nifti_orient types series malformed)
+if(GDCM_INCLUDE AND GDCM_MSFF_LIB)
+  list(APPEND RTRT_MEDICAL_CASES dicom)
+endif()
+rtrt_test(test_medical CASES ${RTRT_MEDICAL_CASES} LABELS threads)
+target_compile_definitions(test_medical PRIVATE RTRT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # bench/make_ct.c (the 1 GiB phantom of bench/big_volume.sh), small
 add_executable(make_ct bench/make_ct.c)
 target_link_libraries(make_ct PRIVATE m Threads::Threads)
