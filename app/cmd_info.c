@@ -33,6 +33,7 @@ static cJSON *styles_item(const rtrt_scene *scene)
         bad |= json_put(v, "mode", cJSON_CreateString(st.mode == RTRT_VOLUME_MIP ? "mip" : "isosurface"));
         for (int k = 0; k < st.iso_count && !bad; k++) bad |= json_push(iso, json_sig(st.iso[k], 6));
         bad |= json_put(v, "iso", iso);
+        bad |= json_put(v, "time", json_u64((uint64_t)st.time));
         bad |= json_push(a, v);
     }
     if (bad) {

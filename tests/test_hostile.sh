@@ -113,6 +113,41 @@ expect nifti-32767-cubed "huge.nii" info "$T/huge.nii"
 gzip -c "$T/huge.nii" > "$T/huge.nii.gz"
 expect nifti-gz-32767-cubed "huge.nii.gz" info "$T/huge.nii.gz"
 
+# NIfTI-2 (64-bit dimensions) and 4-D series claiming more than any file
+# holds: refused from the header, or by the file's size, before allocating
+python3 - "$T" <<'PY'
+import struct, sys
+t = sys.argv[1]
+def n2(path, dims, dt=16, bitpix=32):
+    h = bytearray(540)
+    struct.pack_into("<i8shh8q", h, 0, 540, b"n+2\0\r\n\x1a\n", dt, bitpix, *dims)
+    struct.pack_into("<8d", h, 104, *([1.0] * 8))
+    struct.pack_into("<qdd", h, 168, 544, 1.0, 0.0)
+    open(path, "wb").write(bytes(h) + b"\0" * 4 + b"abcd")
+n2(t + "/huge2.nii", [4, 65536, 65536, 65536, 1000, 1, 1, 1])       # 2^48 x 1000 voxels
+n2(t + "/big2.nii", [3, 65536, 65536, 65536, 1, 1, 1, 1])           # 2^48 voxels, 4 bytes of data
+n2(t + "/steps2.nii", [4, 64, 64, 64, 65535, 1, 1, 1])              # 65535 steps of 64^3, 4 bytes
+n2(t + "/five2.nii", [5, 4, 4, 4, 2, 2, 1, 1])                      # 5-D
+PY
+expect nifti2-2e48-times-1000 "2^48" info "$T/huge2.nii"
+expect nifti2-65536-cubed "big2.nii" info "$T/big2.nii"
+expect nifti2-65535-steps "time steps" info "$T/steps2.nii"
+expect nifti2-5d "5-D" info "$T/five2.nii"
+gzip -c "$T/steps2.nii" > "$T/steps2.nii.gz"
+expect nifti2-gz-65535-steps "steps2.nii.gz" info "$T/steps2.nii.gz"
+printf 'NRRD0004\ntype: float\ndimension: 4\nsizes: 256 256 256 65536\nendian: little\nencoding: raw\n\nabcd' > "$T/steps.nrrd"
+expect nrrd-65536-steps "steps.nrrd" info "$T/steps.nrrd"
+# DICOM: a directory with no DICOM image, a .dcm that is /dev/zero, one of junk
+mkdir "$T/nodicom"
+printf 'hello\n' > "$T/nodicom/a"
+head -c 300 /dev/urandom > "$T/nodicom/b"
+expect dicom-no-images "DICOM" info "$T/nodicom"
+ln -s /dev/zero "$T/zero.dcm"
+expect dicom-dev-zero "zero.dcm" info "$T/zero.dcm"
+head -c 128 /dev/zero > "$T/junk.dcm"
+printf 'DICM\377\377\377\377' >> "$T/junk.dcm"
+expect dicom-junk "junk.dcm" info "$T/junk.dcm"
+
 # ---- dims whose product overflows 64 bits ----
 printf 'NRRD0004\ntype: double\ndimension: 3\nsizes: 4294967296 4294967296 4294967296\nendian: little\nencoding: raw\n\nabcd' > "$T/wrap.nrrd"
 expect nrrd-dims-overflow-64 "wrap.nrrd" info "$T/wrap.nrrd"

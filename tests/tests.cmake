@@ -129,6 +129,7 @@ set_tests_properties(models.suite PROPERTIES TIMEOUT 900 LABELS "slow")
 # dims, a 100000x100000 PNG header, 10^5 nested arrays, /dev/zero, a
 # directory): each a one-line refusal within a time and memory bound.
 add_test(NAME hostile.inputs COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_hostile.sh $<TARGET_FILE:rtrt>)
+add_test(NAME medical.cli COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_medical_cli.sh $<TARGET_FILE:rtrt>)
 set_tests_properties(hostile.inputs PROPERTIES TIMEOUT 300)
 # Every shipped scene renders right after the build.
 add_test(NAME scenes.all COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_scenes.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff> ${CMAKE_SOURCE_DIR}/scenes)

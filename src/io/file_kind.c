@@ -1,7 +1,8 @@
 /* file_kind.c — what a file is, from its name: the one place rtrt decides
  * which reader an input goes to (the tool, scene files and the volume
- * loader all ask here). A directory is a DICOM series (the form scanners
- * write: one file a slice, often without an extension). */
+ * loader all ask here). A directory without a known suffix is a DICOM
+ * series (the form scanners write: one file a slice, often without an
+ * extension). */
 #include <sys/stat.h>
 
 #include "../core/text.h"
@@ -21,9 +22,10 @@ rtrt_file_kind rtrt_file_kind_of(const char *path)
         {".dcm", RTRT_FILE_DICOM},   {".dicom", RTRT_FILE_DICOM},
     };
     if (!path) return RTRT_FILE_UNKNOWN;
-    struct stat sb;
-    if (stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)) return RTRT_FILE_DICOM;
     for (size_t i = 0; i < sizeof table / sizeof table[0]; i++)
         if (text_has_suffix(path, table[i].suffix)) return table[i].kind;
-    return rtrt_mesh_format_supported(path) ? RTRT_FILE_MESH : RTRT_FILE_UNKNOWN;
+    if (rtrt_mesh_format_supported(path)) return RTRT_FILE_MESH;
+    /* the name says nothing: a directory is a series of slices */
+    struct stat sb;
+    return stat(path, &sb) == 0 && S_ISDIR(sb.st_mode) ? RTRT_FILE_DICOM : RTRT_FILE_UNKNOWN;
 }
