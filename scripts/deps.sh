@@ -3,19 +3,21 @@
 # Usage: deps.sh [build|test]
 #   build: what compiling needs (libraries and tools; SDL2 is optional: without
 #          it no viewer module is built; Embree 3 (libembree-dev) too: without
-#          it there is no `--accel embree`).
+#          it there is no `--accel embree`; GDCM (libgdcm-dev, with g++ for its
+#          small C++ shim) too: without it DICOM series are refused).
 #   test:  build's packages plus what the suite uses: the virtual X server and
 #          xdotool for the viewer tests, rsvg for plots, clang for the fuzzers,
 #          and the data packages the tests read (tachyon-doc: the MRI,
-#          mricron-data: ch2.nii.gz, assimp-testmodels: broken and odd models).
+#          mricron-data: ch2.nii.gz, assimp-testmodels: broken and odd models),
+#          and pydicom with numpy, which make the DICOM series the tests read.
 # As root it runs apt-get itself. Otherwise it prints the install line and
 # goes on: the build then says what it could not find.
 set -eu
 what=${1:-build}
-need="gcc make cmake pkg-config python3 libpng-dev zlib1g-dev libnifti2-dev libteem-dev libcjson-dev libyaml-dev libassimp-dev libstb-dev libsdl2-dev libsdl2-ttf-dev fonts-dejavu-core libembree-dev"
+need="gcc make cmake pkg-config python3 libpng-dev zlib1g-dev libnifti2-dev libteem-dev libcjson-dev libyaml-dev libassimp-dev libstb-dev libsdl2-dev libsdl2-ttf-dev fonts-dejavu-core libembree-dev g++ libgdcm-dev"
 if [ "$what" = test ]; then
     # clang brings libFuzzer only through a recommended package: name it
-    need="$need librsvg2-bin xvfb xdotool clang libclang-rt-14-dev tachyon-doc mricron-data assimp-testmodels"
+    need="$need librsvg2-bin xvfb xdotool clang libclang-rt-14-dev tachyon-doc mricron-data assimp-testmodels python3-pydicom python3-numpy"
 fi
 if ! command -v dpkg-query >/dev/null 2>&1; then
     echo "deps.sh: not a Debian system; make sure these (or their equivalents) are installed: $need" >&2

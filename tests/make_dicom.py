@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""make_dicom.py OUT_DIR — test data for rtrt's DICOM reader (test_medical's
+"""make_dicom.py OUT_DIR [NX NY NZ] — test data for rtrt's DICOM reader (test_medical's
 "dicom" case), made with pydicom from a known volume:
 
   OUT_DIR/series/      one CT slice a file, in shuffled order under shuffled
@@ -18,7 +18,8 @@
 Every number in the geometry is exact in binary (spacings 0.5 and 0.25,
 slice step (-1, 0.75, 0)), so the matrix rtrt derives from the DICOM tags
 and the one it reads from the NRRD are the same doubles, and the renders of
-the two can be compared byte for byte."""
+the two can be compared byte for byte. With NX NY NZ (the README's load
+figure) only the series is written, at that size."""
 import os
 import random
 import sys
@@ -118,4 +119,12 @@ def main(out):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    if len(sys.argv) == 5:
+        NX, NY, NZ = (int(a) for a in sys.argv[2:5])
+        vol = volume()
+        os.makedirs(os.path.join(sys.argv[1], "series"), exist_ok=True)
+        for k in range(NZ):
+            p = os.path.join(sys.argv[1], "series", "IM%05d" % ((k * 7919) % 100003))
+            dataset(p, vol[k], k, rows=NY, cols=NX).save_as(p, write_like_original=False)
+    else:
+        main(sys.argv[1])

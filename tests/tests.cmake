@@ -49,7 +49,7 @@ rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_
 rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed file_kinds LABELS data)
 # true values, orientation, time series, wider types, NIfTI-2; DICOM when built with GDCM
 set(RTRT_MEDICAL_CASES scale negative_scale orient oblique nifti_orient types series malformed)
-if(GDCM_INCLUDE AND GDCM_MSFF_LIB)
+if(GDCM_INCLUDE AND GDCM_MSFF_LIB AND CMAKE_CXX_COMPILER)
   list(APPEND RTRT_MEDICAL_CASES dicom)
 endif()
 rtrt_test(test_medical CASES ${RTRT_MEDICAL_CASES} LABELS threads)
