@@ -69,7 +69,7 @@ endforeach()
 
 if(TARGET rtrt_view)
 # The viewer under a virtual X server (Xvfb), driven with xdotool.
-foreach(c room volume frameless scripted scene_iso accel)
+foreach(c room volume frameless scripted scene_iso accel series)
   add_test(NAME view.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_view.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff> ${c})
   # SDL, X11 and D-Bus keep allocations until exit (and unload libraries, so
   # LeakSanitizer cannot name them): leak checks are off for the viewer runs
