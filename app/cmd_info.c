@@ -28,12 +28,13 @@ static cJSON *styles_item(const rtrt_scene *scene)
     int bad = !a;
     for (uint32_t id = 0; id < rtrt_scene_volume_count(scene) && !bad; id++) {
         rtrt_volume_style st;
+        const rtrt_volume *vol = NULL;
         cJSON *v = cJSON_CreateObject(), *iso = cJSON_CreateArray();
-        bad = rtrt_scene_get_volume(scene, id, NULL, &st) != RTRT_OK || !v;
+        bad = rtrt_scene_get_volume(scene, id, &vol, &st) != RTRT_OK || !v;
         bad |= json_put(v, "mode", cJSON_CreateString(st.mode == RTRT_VOLUME_MIP ? "mip" : "isosurface"));
         for (int k = 0; k < st.iso_count && !bad; k++) bad |= json_push(iso, json_sig(st.iso[k], 6));
         bad |= json_put(v, "iso", iso);
-        bad |= json_put(v, "time", json_u64((uint64_t)st.time));
+        if (!bad && rtrt_volume_steps(vol) > 1) bad |= json_put(v, "time", json_u64((uint64_t)st.time)); /* a series' step */
         bad |= json_push(a, v);
     }
     if (bad) {
