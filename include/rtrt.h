@@ -500,7 +500,9 @@ typedef struct rtrt_volume_style {
     int time;                              /* time step shown, 0..steps-1 (clamped) */
 } rtrt_volume_style;
 
-/* Place a volume with its first voxel centre at origin. Not owned by the scene. */
+/* Place a volume with its first voxel centre at origin (its axes as its
+ * voxel-to-world matrix turns them, see rtrt_volume_set_transform; the
+ * file's own translation is the matrix's last column). Not owned by the scene. */
 rtrt_status rtrt_scene_add_volume(rtrt_scene *s, const rtrt_volume *v, rtrt_vec3 origin,
                                   const rtrt_volume_style *style, uint32_t *id);
 /* The same, and the scene owns v from then on (destroyed with the scene);

@@ -1,6 +1,7 @@
 /* volume_load.c — reading volumes: raw files (memory-mapped), and the two
  * ways every reader gets voxels into bricks: a mapped file, or a gzip
- * stream decoded slice by slice through zlib. NIfTI-1 (volume_nifti.c) and
+ * stream decoded slice by slice through zlib (a time series: step after
+ * step). NIfTI (volume_nifti.c) and
  * NRRD (volume_nrrd.c) read their headers and come here for the voxels, so
  * the file's layout is never held twice. rtrt_volume_load (volume_by_kind.c)
  * picks the reader by rtrt_file_kind_of, where the tool and scene files
@@ -198,26 +199,28 @@ rtrt_status vload_gz_stream(rtrt_context *ctx, const char *path, gzFile gz, uint
         goto done;
     }
     if ((st = series_begin(ctx, desc, &ser))) goto done;
+    /* a series is its steps one after the other in the stream: each step
+     * its own bricks and macrocells */
     for (int k = 0; k < ser.n; k++) {
-    if ((st = volume_alloc(ctx, desc, &ser.v[k]))) goto done;
-    rtrt_volume *v = ser.v[k];
-    for (int z = 0; z < desc->dims[2]; z++) {
-        size_t got = 0;
-        while (got < slice) {
-            int n = gzread(gz, buf + got, (unsigned)(slice - got > (1u << 30) ? (1u << 30) : slice - got));
-            if (n <= 0) break;
-            got += (size_t)n;
+        if ((st = volume_alloc(ctx, desc, &ser.v[k]))) goto done;
+        rtrt_volume *v = ser.v[k];
+        for (int z = 0; z < desc->dims[2]; z++) {
+            size_t got = 0;
+            while (got < slice) {
+                int n = gzread(gz, buf + got, (unsigned)(slice - got > (1u << 30) ? (1u << 30) : slice - got));
+                if (n <= 0) break;
+                got += (size_t)n;
+            }
+            if (got < slice) {
+                int zerr;
+                const char *msg = gzerror(gz, &zerr);
+                st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: truncated or corrupt at slice %d of %d%s%s", path, z, desc->dims[2],
+                              zerr < 0 ? ": " : "", zerr < 0 ? msg : "");
+                goto done;
+            }
+            volume_store_slice(v, z, buf, swap);
         }
-        if (got < slice) {
-            int zerr;
-            const char *msg = gzerror(gz, &zerr);
-            st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: truncated or corrupt at slice %d of %d%s%s", path, z, desc->dims[2],
-                          zerr < 0 ? ": " : "", zerr < 0 ? msg : "");
-            goto done;
-        }
-        volume_store_slice(v, z, buf, swap);
-    }
-    if ((st = volume_finish(ctx, v))) goto done;
+        if ((st = volume_finish(ctx, v))) goto done;
     }
 done:
     mem_free(buf);
