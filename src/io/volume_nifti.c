@@ -138,8 +138,10 @@ rtrt_status vload_nifti(rtrt_context *ctx, const char *path, int no_bricking, rt
                           0,
                           nim->ndim >= 4 && nim->nt > 1 && nim->nt <= RTRT_MAX_TIME_STEPS ? (int)nim->nt : 1};
     rtrt_status st = RTRT_OK;
-    int64_t beyond = 1; /* the extent of dimensions 5..7 */
-    for (int i = 5; i <= nim->ndim && i < 8; i++) beyond *= nim->dim[i] > 0 ? nim->dim[i] : 1;
+    /* whether dimensions 5..7 hold more than one sample (a flag, not their
+     * product: the library's dimensions need not be the ones checked above) */
+    int beyond = 0;
+    for (int i = 5; i <= nim->ndim && i < 8; i++) beyond |= nim->dim[i] > 1;
     if (nifti_type(nim->datatype, &d.type)) {
         st = ctx_fail(ctx, RTRT_ERR_UNSUPPORTED,
                       "%s: NIfTI datatype %s is not supported (u8, i8, u16, i16, i32, u32, f32, f64 are)", path,
@@ -148,7 +150,7 @@ rtrt_status vload_nifti(rtrt_context *ctx, const char *path, int no_bricking, rt
                !side_ok((int)(nim->ny < INT32_MAX ? nim->ny : 0)) || !side_ok((int)(nim->nz < INT32_MAX ? nim->nz : 0))) {
         st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: dimensions %lldx%lldx%lld are not a 3D volume (each %d..%d)", path,
                       (long long)nim->nx, (long long)nim->ny, (long long)nim->nz, RTRT_MIN_VOLUME_SIDE, RTRT_MAX_VOLUME_SIDE);
-    } else if (beyond != 1) {
+    } else if (beyond) {
         st = ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "%s: %lld-D data (dimensions past time); rtrt reads 3-D volumes and 4-D time series",
                       path, (long long)nim->ndim);
     } else if (nim->ndim >= 4 && (nim->nt < 1 || nim->nt > RTRT_MAX_TIME_STEPS)) {
