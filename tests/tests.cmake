@@ -71,6 +71,13 @@ rtrt_test(test_dvr CASES beer_lambert early_termination skipping threads slice c
 add_test(NAME dvr.cli COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_dvr.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff>)
 set_tests_properties(dvr.cli PROPERTIES TIMEOUT 300 LABELS data ENVIRONMENT "${RTRT_TEST_ENV}")
 rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed file_kinds LABELS data)
+# true values, orientation, time series, wider types, NIfTI-2; DICOM when built with GDCM
+set(RTRT_MEDICAL_CASES scale negative_scale orient oblique nifti_orient types series malformed)
+if(GDCM_INCLUDE AND GDCM_MSFF_LIB AND CMAKE_CXX_COMPILER)
+  list(APPEND RTRT_MEDICAL_CASES dicom)
+endif()
+rtrt_test(test_medical CASES ${RTRT_MEDICAL_CASES} LABELS threads)
+target_compile_definitions(test_medical PRIVATE RTRT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # bench/make_ct.c (the 1 GiB phantom of bench/big_volume.sh), small
 add_executable(make_ct bench/make_ct.c)
 target_link_libraries(make_ct PRIVATE m Threads::Threads)
@@ -89,7 +96,7 @@ endforeach()
 
 if(TARGET rtrt_view)
 # The viewer under a virtual X server (Xvfb), driven with xdotool.
-foreach(c room volume dvr frameless scripted scene_iso accel)
+foreach(c room volume dvr frameless scripted scene_iso accel series)
   add_test(NAME view.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_view.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff> ${c})
   # SDL, X11 and D-Bus keep allocations until exit (and unload libraries, so
   # LeakSanitizer cannot name them): leak checks are off for the viewer runs
@@ -149,6 +156,7 @@ set_tests_properties(models.suite PROPERTIES TIMEOUT 900 LABELS "slow")
 # dims, a 100000x100000 PNG header, 10^5 nested arrays, /dev/zero, a
 # directory): each a one-line refusal within a time and memory bound.
 add_test(NAME hostile.inputs COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_hostile.sh $<TARGET_FILE:rtrt>)
+add_test(NAME medical.cli COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_medical_cli.sh $<TARGET_FILE:rtrt>)
 set_tests_properties(hostile.inputs PROPERTIES TIMEOUT 300)
 # Every shipped scene renders right after the build.
 add_test(NAME scenes.all COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_scenes.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff> ${CMAKE_SOURCE_DIR}/scenes)
