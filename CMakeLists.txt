@@ -23,7 +23,7 @@ find_package(Threads REQUIRED)
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 # libnifti2 (Debian libnifti2-dev) reads NIfTI-1 and NIfTI-2 through one API
-find_library(NIFTI_LIB nifti2 REQUIRED)
+find_library(NIFTI2_LIB nifti2 REQUIRED)
 find_path(NIFTI_INCLUDE nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
 find_library(ZNZ_LIB znz REQUIRED)
 find_library(TEEM_LIB teem PATHS /usr/lib REQUIRED)
@@ -50,7 +50,7 @@ add_library(rtrt_core STATIC
 set_target_properties(rtrt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(rtrt_core PUBLIC include)
 target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE} ${CJSON_INCLUDE})
-target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI_LIB} ${ZNZ_LIB} ${TEEM_LIB} ${ASSIMP_LIB} ${YAML_LIB} ${STB_LIB} ${CJSON_LIB}
+target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI2_LIB} ${ZNZ_LIB} ${TEEM_LIB} ${ASSIMP_LIB} ${YAML_LIB} ${STB_LIB} ${CJSON_LIB}
   Threads::Threads ${MATH_LIB})
 
 # GDCM (Debian: libgdcm-dev) is optional: with it, DICOM series load

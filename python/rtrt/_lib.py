@@ -57,7 +57,8 @@ class Vec3(ctypes.Structure):
 
 
 class Camera(ctypes.Structure):
-    _fields_ = [("eye", Vec3), ("look", Vec3), ("up", Vec3), ("fov_deg", ctypes.c_float)]
+    _fields_ = [("eye", Vec3), ("look", Vec3), ("up", Vec3), ("fov_deg", ctypes.c_float),
+                ("ortho", ctypes.c_int), ("ortho_height", ctypes.c_float)]
 
 
 def _padded(name, fields):

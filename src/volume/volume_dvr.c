@@ -30,6 +30,14 @@
 
 #include "cell.h"
 
+/* The transfer function's largest opacity over a block's stored [min, max]
+ * (mm), read in true values: a negative scale swaps the ends. */
+static inline float tf_max_mu_true(const rtrt_transfer_function *tf, const float mm[2], float vs, float vo, float shift)
+{
+    float a = vs * mm[0] + vo - shift, b = vs * mm[1] + vo - shift;
+    return a <= b ? tf_max_mu(tf, a, b) : tf_max_mu(tf, b, a);
+}
+
 float volume_value_at(const rtrt_volume *v, const float p[3])
 {
     int c[3];
@@ -55,7 +63,7 @@ float volume_value_at(const rtrt_volume *v, const float p[3])
 float rtrt_volume_sample(const rtrt_volume *v, rtrt_vec3 q)
 {
     float p[3] = {q.x, q.y, q.z};
-    return volume_value_at(v, p);
+    return v->vscale * volume_value_at(v, p) + v->voffset; /* a true value, as every value a user sees */
 }
 
 int volume_dvr_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref)
@@ -209,8 +217,11 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
     out->t_half = INFINITY;
     out->terminated = 0;
     const rtrt_transfer_function *tf = st->tf;
-    const rtrt_volume *v = vi->vol;
+    const rtrt_volume *v = volume_step(vi->vol, st->time); /* a series shows the style's step */
     if (!tf) return;
+    /* the transfer function speaks true values: true = vs * stored + vo
+     * (1, 0 unless the file scales its voxels) */
+    const float vs = v->vscale, vo = v->voffset;
     pthread_once(&done_once, done_init);
     ray q = *r;
     q.tmin = t_begin;
@@ -255,12 +266,12 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
             size_t id;
             const float *mm = block_of(v, 0, c, b, &id);
             if (id != last_block) {
-                if (tf_max_mu(tf, mm[0] - shift, mm[1] - shift) == 0.0f) {
+                if (tf_max_mu_true(tf, mm, vs, vo, shift) == 0.0f) {
                     /* empty: leave the largest empty block around the sample */
                     int b1[3];
                     size_t id1;
                     const float *m1 = block_of(v, 1, c, b1, &id1);
-                    float te = tf_max_mu(tf, m1[0] - shift, m1[1] - shift) == 0.0f ? block_exit(v, 1, b1, o, inv_d)
+                    float te = tf_max_mu_true(tf, m1, vs, vo, shift) == 0.0f ? block_exit(v, 1, b1, o, inv_d)
                                                                                     : block_exit(v, 0, b, o, inv_d);
                     /* the first sample whose middle is at or past te */
                     int kn = (int)ceilf((te - t0) / dt - 0.5f);
@@ -289,7 +300,7 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
         if (val != val) continue; /* NaN: no data */
         int bin;
         float frac;
-        float mu = tf_mu(tf, val - shift, &bin, &frac);
+        float mu = tf_mu(tf, vs * val + vo - shift, &bin, &frac);
         if (!(mu > 0.0f)) continue;
         float alpha = 1.0f - dvr_exp_neg(-mu * mu_scale * len);
         float rgb[3];
@@ -302,8 +313,13 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
             float g[3] = {0, 0, 0};
             for (int i = 0; i < 8; i++)
                 for (int a = 0; a < 3; a++) g[a] += w[i] * grads[i][a];
-            /* chain rule to world space: voxel coordinate = world / spacing */
-            vec3 gw = v3(g[0] * inv_sp[0], g[1] * inv_sp[1], g[2] * inv_sp[2]);
+            /* chain rule to world space: voxel = inv (world - origin), so the
+             * world gradient is inv^T g (for an axis-aligned volume inv is
+             * 1 / spacing on the diagonal) */
+            vec3 gw = vi->oblique ? v3(vi->inv[0][0] * g[0] + vi->inv[1][0] * g[1] + vi->inv[2][0] * g[2],
+                                       vi->inv[0][1] * g[0] + vi->inv[1][1] * g[1] + vi->inv[2][1] * g[2],
+                                       vi->inv[0][2] * g[0] + vi->inv[1][2] * g[1] + vi->inv[2][2] * g[2])
+                                  : v3(g[0] * inv_sp[0], g[1] * inv_sp[1], g[2] * inv_sp[2]);
             float g2 = v3_dot(gw, gw), ndl = 0.0f;
             if (g2 > 1e-20f) ndl = fabsf(v3_dot(gw, light)) / sqrtf(g2);
             float s = ndl * ndl; /* ndl^32 by squaring */

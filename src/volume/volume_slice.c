@@ -18,7 +18,8 @@ int volume_slice_intersect(const volume_instance *vi, const rtrt_volume_style *s
     if (!(t >= t0 && t <= t1)) return 0;
     float p[3] = {o[0] + d[0] * t, o[1] + d[1] * t, o[2] + d[2] * t};
     h->t = t;
-    h->u = volume_value_at(vi->vol, p);
+    const rtrt_volume *v = volume_step(vi->vol, st->time);
+    h->u = v->vscale * volume_value_at(v, p) + v->voffset; /* the true value: windows are in true values */
     h->v = 0.0f;
     h->prim = ref;
     h->sub = VOLUME_HIT_SLICE;
