@@ -63,8 +63,24 @@ else()
   message(STATUS "Embree 3 not found (Debian: libembree-dev): building without the embree backend")
 endif()
 
+# MPI (Debian: libopenmpi-dev) is optional: with it, rtrt run under mpirun
+# renders each frame on all ranks (src/dist/dist.c); without it, or run
+# without mpirun, there is one rank (src/dist/dist_stub.c).
+target_sources(rtrt_core PRIVATE src/dist/dist_names.c)
+find_package(MPI COMPONENTS C QUIET)
+if(MPI_C_FOUND)
+  message(STATUS "MPI ${MPI_C_VERSION}: distributed rendering is built")
+  target_sources(rtrt_core PRIVATE src/dist/dist.c)
+  target_compile_definitions(rtrt_core PUBLIC RTRT_HAVE_MPI=1)
+  target_link_libraries(rtrt_core PUBLIC MPI::MPI_C)
+  find_program(RTRT_MPIEXEC NAMES mpirun mpiexec)
+else()
+  message(STATUS "MPI not found (Debian: libopenmpi-dev): building without distributed rendering")
+  target_sources(rtrt_core PRIVATE src/dist/dist_stub.c)
+endif()
+
 add_executable(rtrt app/main.c app/options.c app/setup.c app/cmd_render.c app/cmd_bench.c
-  app/cmd_bench_barrier.c app/cmd_info.c app/cmd_simulate.c app/cmd_plot.c app/json_file.c app/cmd_view.c app/interrupt.c)
+  app/cmd_bench_barrier.c app/cmd_info.c app/cmd_simulate.c app/cmd_plot.c app/json_file.c app/cmd_view.c app/interrupt.c app/cli_dist.c)
 target_include_directories(rtrt PRIVATE ${CJSON_INCLUDE})
 target_link_libraries(rtrt PRIVATE rtrt_core ${CJSON_LIB} ${CMAKE_DL_LIBS})
 target_sources(rtrt PRIVATE app/json_out.c)

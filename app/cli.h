@@ -35,6 +35,19 @@ int cli_setup_first_style(const cli_setup *s, rtrt_volume_style *style);
  * else the plain dark grey of lone meshes and volumes. */
 rtrt_vec3 cli_volume_background(int mip);
 
+/* Under mpirun (cli_dist.c): the distributed driver beside the renderer.
+ * With one rank begin does nothing and frames go to the renderer. */
+typedef struct cJSON cJSON;
+int cli_dist_ranks(void);
+int cli_dist_begin(const cli_options *o, cli_setup *s, rtrt_renderer *r, int gather_jobs);
+void cli_dist_end(void);
+int cli_dist_threads(const cli_setup *s); /* all ranks' threads: the workers of a frame's figures */
+rtrt_status cli_render_frame(rtrt_renderer *r, const rtrt_frame_desc *f);
+void cli_dist_record_frame(void);
+int cli_dist_worker_rank(int worker, int *thread);
+int cli_dist_json(cJSON *j);
+void cli_dist_text(void);
+
 int cmd_render(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
 int cmd_bench_barrier(cli_options *o);

@@ -146,8 +146,16 @@ int cmd_render(int argc, char **argv)
     int rc = cli_parse(argc, argv, 2, CMD_RENDER, "render", &o);
     if (rc) return rc < 0 ? EXIT_OK : rc;
     if ((rc = check_output(&o))) return rc;
+    if (o.aovs && cli_dist_ranks() > 1) {
+        cli_error(&o, "--aov is not available under mpirun (a distributed frame renders no AOVs)");
+        return EXIT_USAGE;
+    }
     cli_setup s;
-    if ((rc = cli_setup_create(&o, &s))) return rc;
+    rc = cli_setup_create(&o, &s);
+    if (!rtrt_dist_agree(rc == 0)) { /* under mpirun: a rank that cannot load the input stops them all */
+        if (rc == 0) cli_setup_destroy(&s);
+        return rc ? rc : EXIT_RUNTIME;
+    }
     o.width = s.width; /* a scene file may set the size */
     o.height = s.height;
     rtrt_renderer *r;
@@ -160,17 +168,33 @@ int cmd_render(int argc, char **argv)
     rtrt_frame_desc f = s.frame;
     f.spp = 1;
     uint64_t frame_ns = 0, rays = 0;
-    rc = render_passes(&o, &s, r, passes, &f, &frame_ns, &rays);
-    if (rc == 0) rc = write_image(&o, &s, r);
+    if (cli_dist_ranks() > 1) {
+        /* ranks: every sample in one frame (the same image: a pixel's
+         * samples are summed in the same order either way) */
+        f.spp = passes;
+        rc = cli_dist_begin(&o, &s, r, 0);
+        if (rc == 0 && cli_render_frame(r, &f)) rc = render_failed(&o, s.ctx);
+        rtrt_frame_stats st;
+        rtrt_renderer_stats(r, &st);
+        frame_ns = st.frame_ns;
+        rays = st.rays;
+        f.spp = 1;
+    } else {
+        rc = render_passes(&o, &s, r, passes, &f, &frame_ns, &rays);
+    }
+    if (rc == 0 && rtrt_dist_rank() == 0) rc = write_image(&o, &s, r); /* only rank 0 has the whole image */
     if (rc == 0) rc = write_aovs(&o, &s, r, &f, passes);
-    if (rc == 0 && !o.quiet) {
+    if (rc == 0 && !o.quiet && rtrt_dist_rank() == 0) {
         /* with the image on stdout, the summary goes beside it on stderr */
-        int threads = rtrt_context_threads(s.ctx);
+        int threads = rtrt_context_threads(s.ctx), ranks = cli_dist_ranks();
+        char rk[32] = "";
+        if (ranks > 1) snprintf(rk, sizeof rk, "%d ranks x ", ranks);
         fprintf(cli_is_stdio(o.output) ? stderr : stdout,
-                "rtrt render: %dx%d, %d thread%s, %d spp: frame %.2f ms, %.2f Mrays/s -> %s\n", o.width, o.height,
-                threads, threads == 1 ? "" : "s", passes, frame_ns / 1e6 / passes,
+                "rtrt render: %dx%d, %s%d thread%s, %d spp: frame %.2f ms, %.2f Mrays/s -> %s\n", o.width, o.height,
+                rk, threads, threads == 1 ? "" : "s", passes, frame_ns / 1e6 / passes,
                 frame_ns ? rays / (frame_ns / 1e9) / 1e6 : 0.0, cli_is_stdio(o.output) ? "standard output" : o.output);
     }
+    cli_dist_end();
     rtrt_renderer_destroy(r);
     cli_setup_destroy(&s);
     return rc;

@@ -680,6 +680,114 @@ typedef enum rtrt_sim_cost {
 } rtrt_sim_cost;
 rtrt_status rtrt_sim_cost_measure(rtrt_sim_cost which, double *ns);
 
+
+/* ---- distributed rendering: MPI ranks (src/dist/) ----
+ * Under mpirun every rank runs the same command: it loads the same scene,
+ * builds the same job list for all ranks' threads together and claims
+ * jobs from one counter on rank 0 (MPI_Fetch_and_op, passive target);
+ * finished tiles go to rank 0's framebuffer by one-sided puts; one barrier
+ * across ranks ends a frame. The kernel depends only on pixel and sample,
+ * so the image is the single-process one, bit for bit. Built when CMake
+ * finds MPI; without it, or without mpirun, there is one rank and every
+ * call below is a no-op that says so. */
+
+/* 1 when rtrt was built with MPI. */
+int rtrt_dist_available(void);
+/* Starts MPI when this process was started by mpirun (its environment
+ * says so) with more than one rank; returns the number of ranks (1: no
+ * MPI, the tool behaves as a single process). Ranks above 0 send standard
+ * output to /dev/null and keep their standard error for rtrt_dist_agree:
+ * only rank 0 prints. Call once, first thing in main. */
+int rtrt_dist_init(int *argc, char ***argv);
+/* Ends MPI (a no-op with one rank). exit_code non-zero on some ranks only
+ * would leave the others waiting: then the job is aborted instead. */
+void rtrt_dist_finalize(int exit_code);
+int rtrt_dist_rank(void);
+int rtrt_dist_size(void);
+/* Every rank says whether it got this far (collective); 1 when all did.
+ * When a rank failed and rank 0 did not, rank 0 prints the first failed
+ * rank's last message line on its standard error, so the user sees one
+ * message whichever rank could not go on. */
+int rtrt_dist_agree(int ok);
+/* The same message once (rank 0's standard error) and the job's end, from
+ * one rank alone, when the others cannot be told otherwise. */
+void rtrt_dist_abort(const char *message, int exit_code);
+
+#define RTRT_DIST_QUEUE_LIST(X)                                                                  \
+    X(RTRT_DIST_QUEUE_TWO_LEVEL, "two-level") /* a rank claims a batch remotely, its threads share it */ \
+    X(RTRT_DIST_QUEUE_FLAT, "flat")           /* every claim is a remote fetch-and-op */
+
+typedef enum rtrt_dist_queue {
+    RTRT_DIST_QUEUE_DEFAULT = 0,
+#define RTRT_DIST_QUEUE_ENUM_(name, text) name,
+    RTRT_DIST_QUEUE_LIST(RTRT_DIST_QUEUE_ENUM_)
+#undef RTRT_DIST_QUEUE_ENUM_
+} rtrt_dist_queue;
+
+#define RTRT_DIST_BARRIER_LIST(X)                                                   \
+    X(RTRT_DIST_BARRIER_MPI, "mpi") /* MPI_Barrier */                               \
+    X(RTRT_DIST_BARRIER_RMA, "rma") /* a fetch-and-op arrival counter on rank 0, polled */
+
+typedef enum rtrt_dist_barrier {
+    RTRT_DIST_BARRIER_DEFAULT = 0,
+#define RTRT_DIST_BARRIER_ENUM_(name, text) name,
+    RTRT_DIST_BARRIER_LIST(RTRT_DIST_BARRIER_ENUM_)
+#undef RTRT_DIST_BARRIER_ENUM_
+} rtrt_dist_barrier;
+
+/* "two-level"/"flat", "mpi"/"rma"; -1 for an unknown name. */
+int rtrt_dist_queue_parse(const char *text, rtrt_dist_queue *out);
+const char *rtrt_dist_queue_name(rtrt_dist_queue q);
+int rtrt_dist_barrier_parse(const char *text, rtrt_dist_barrier *out);
+const char *rtrt_dist_barrier_name(rtrt_dist_barrier b);
+
+typedef struct rtrt_dist_desc {
+    rtrt_dist_queue queue;
+    int batch;                 /* jobs a two-level claim takes; 0 = the rank's threads */
+    rtrt_dist_barrier barrier;
+    int gather_jobs;           /* rank 0 collects every rank's job records (traces) */
+} rtrt_dist_desc;
+
+typedef struct rtrt_dist rtrt_dist;
+
+/* Collective: every rank with its own renderer of the same size. */
+rtrt_status rtrt_dist_create(rtrt_renderer *r, const rtrt_dist_desc *desc, rtrt_dist **out);
+void rtrt_dist_destroy(rtrt_dist *d);
+/* Collective: one frame over all ranks into rank 0's renderer (read it with
+ * rtrt_renderer_read_rgba there; rtrt_renderer_stats shows every rank's
+ * threads, rank-major). A distributed frame starts its samples afresh
+ * (accumulate is refused: a rank holds only the tiles it rendered) and
+ * renders no AOVs. */
+rtrt_status rtrt_dist_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame);
+
+/* The last frame's network figures, on rank 0 for every rank. */
+typedef struct rtrt_dist_stats {
+    int ranks;
+    const int *threads;         /* per rank */
+    const uint64_t *busy_ns;    /* per rank: its threads' time inside jobs, summed */
+    const uint64_t *claims;     /* per rank: remote claims (fetch-and-op round trips) */
+    const uint64_t *claim_ns;   /* per rank: time in them, summed */
+    const uint64_t *put_bytes;  /* per rank: bytes put into rank 0's framebuffer */
+    const uint64_t *puts;       /* per rank: MPI_Put calls */
+    const uint64_t *barrier_ns; /* per rank: time in the frame barrier */
+    const uint32_t *job_rank;   /* with gather_jobs: the rank of each of rtrt_renderer_stats' jobs */
+    uint64_t frame_ns;          /* rank 0: frame start to barrier release */
+    uint64_t copy_ns;           /* rank 0: window to renderer copy */
+    rtrt_dist_queue queue;
+    rtrt_dist_barrier barrier;
+    int batch;
+} rtrt_dist_stats;
+void rtrt_dist_get_stats(const rtrt_dist *d, rtrt_dist_stats *out);
+
+/* Rank 0 sends `bytes` at buf to every rank (collective; a no-op with one
+ * rank): how the viewer hands out each frame's camera and settings. */
+rtrt_status rtrt_dist_broadcast(void *buf, size_t bytes);
+
+/* Measures the network costs `rtrt simulate` charges, on this job's ranks
+ * (collective; needs 2 ranks): a remote fetch-and-op round trip to rank 0,
+ * ns, and put bandwidth to rank 0, bytes/ns. */
+rtrt_status rtrt_dist_measure(double *claim_ns, double *put_bytes_per_ns);
+
 #ifdef __cplusplus
 }
 #endif

@@ -9,7 +9,8 @@
 #   2 accel volume sim   BVH | voxels, macrocells, volume traversal | schedule model
 #   3 scene       scene arrays, textures, traversal of the whole scene
 #   4 render io   frame state, tile kernel, drivers, shading | file readers and writers
-#   5 app         the rtrt command (include/rtrt.h only)
+#   5 dist        the MPI driver: ranks rendering one frame together
+#   6 app         the rtrt command (include/rtrt.h only)
 # Prints each include that breaks the rule; exits 1 if there is any.
 # Usage: sh scripts/check_layers.sh [SOURCE_ROOT]
 set -eu
@@ -17,7 +18,7 @@ cd "${1:-$(dirname "$0")/..}"
 rank() {
     case $1 in
     core) echo 0 ;; par | geom) echo 1 ;; accel | volume | sim) echo 2 ;; scene) echo 3 ;;
-    render | io) echo 4 ;; app) echo 5 ;; *) echo 99 ;;
+    render | io) echo 4 ;; dist) echo 5 ;; app) echo 6 ;; *) echo 99 ;;
     esac
 }
 bad=0

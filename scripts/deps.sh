@@ -12,10 +12,10 @@
 # goes on: the build then says what it could not find.
 set -eu
 what=${1:-build}
-need="gcc make cmake pkg-config python3 libpng-dev zlib1g-dev libnifti2-dev libteem-dev libcjson-dev libyaml-dev libassimp-dev libstb-dev libsdl2-dev libsdl2-ttf-dev fonts-dejavu-core libembree-dev"
+need="gcc make cmake pkg-config python3 libpng-dev zlib1g-dev libnifti2-dev libteem-dev libcjson-dev libyaml-dev libassimp-dev libstb-dev libsdl2-dev libsdl2-ttf-dev fonts-dejavu-core libembree-dev libopenmpi-dev"
 if [ "$what" = test ]; then
     # clang brings libFuzzer only through a recommended package: name it
-    need="$need librsvg2-bin xvfb xdotool clang libclang-rt-14-dev tachyon-doc mricron-data assimp-testmodels"
+    need="$need librsvg2-bin xvfb xdotool clang libclang-rt-14-dev openmpi-bin tachyon-doc mricron-data assimp-testmodels"
 fi
 if ! command -v dpkg-query >/dev/null 2>&1; then
     echo "deps.sh: not a Debian system; make sure these (or their equivalents) are installed: $need" >&2

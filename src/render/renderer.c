@@ -15,6 +15,7 @@
 #include "../par/pool.h"
 #include "frame_state.h"
 #include "frameless.h"
+#include "renderer_ext.h"
 #include "framebuffer.h"
 #include "srgb.h"
 #include "tile_kernel.h"
@@ -388,4 +389,62 @@ void rtrt_frameless_stop(rtrt_renderer *r)
     if (!r->fl) return;
     frameless_stop(r->fl);
     r->fl = NULL;
+}
+
+/* ---- the seam for outside drivers (renderer_ext.h) ---- */
+
+rtrt_context *renderer_ext_context(rtrt_renderer *r) { return r->ctx; }
+const rtrt_scene *renderer_ext_scene(const rtrt_renderer *r) { return r->scene; }
+
+rtrt_status renderer_ext_begin(rtrt_renderer *r, const rtrt_frame_desc *desc, int workers, renderer_ext_frame *out)
+{
+    if (r->fl) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "frameless rendering is running; stop it first");
+    rtrt_status st = rtrt_renderer_finish(r);
+    if (st) return st;
+    frame_slot *fs = &r->slot[r->submitted & 1u];
+    st = slot_prepare(r, fs, desc);
+    if (st) return st;
+    /* the driver's workers, not this pool's, claim the jobs */
+    if (jobq_build(&fs->queue, r->fb.tile_count, workers, desc->schedule))
+        return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid schedule");
+    if (fs->queue.job_count > fs->records_cap) {
+        rtrt_job_record *rec = mem_realloc(fs->records, fs->queue.job_count * sizeof *rec);
+        if (!rec) return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+        fs->records = rec;
+        fs->records_cap = fs->queue.job_count;
+    }
+    r->samples = fs->state.sample_base + (uint32_t)fs->state.spp;
+    r->submitted++;
+    *out = (renderer_ext_frame){&fs->state, fs->target, &fs->queue, fs->records};
+    return RTRT_OK;
+}
+
+rtrt_status renderer_ext_end(rtrt_renderer *r, int ok, int threads, const uint64_t *busy, const uint64_t *wait,
+                             uint64_t frame_ns, uint64_t rays, const rtrt_job_record *jobs, int job_count)
+{
+    frame_slot *fs = &r->slot[(r->submitted - 1u) & 1u];
+    if (threads > RTRT_MAX_THREADS) threads = RTRT_MAX_THREADS;
+    if ((uint32_t)job_count > fs->records_cap) {
+        rtrt_job_record *rec = mem_realloc(fs->records, (size_t)job_count * sizeof *rec);
+        if (!rec) return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+        fs->records = rec;
+        fs->records_cap = (uint32_t)job_count;
+    }
+    if (jobs != fs->records) memcpy(fs->records, jobs, (size_t)job_count * sizeof *jobs);
+    fs->queue.job_count = (uint32_t)job_count; /* the records the stats show; the next build refills it */
+    fs->threads = threads;
+    for (int w = 0; w < threads; w++) {
+        fs->busy[w] = busy[w];
+        fs->wait[w] = wait[w];
+    }
+    fs->frame_ns = frame_ns;
+    fs->rays = rays;
+    atomic_store_explicit(&fs->tiles_done, fs->queue.tile_count, memory_order_relaxed);
+    if (ok) {
+        r->done = (int)(fs - r->slot);
+    } else {
+        if (r->done == (int)(fs - r->slot)) r->done = -1;
+        r->samples = 0;
+    }
+    return RTRT_OK;
 }
