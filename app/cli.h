@@ -45,6 +45,7 @@ int cli_dist_threads(const cli_setup *s); /* all ranks' threads: the workers of 
 rtrt_status cli_render_frame(rtrt_renderer *r, const rtrt_frame_desc *f);
 void cli_dist_record_frame(void);
 int cli_dist_worker_rank(int worker, int *thread);
+int cli_dist_rank_threads(int rank);
 int cli_dist_json(cJSON *j);
 void cli_dist_text(void);
 

@@ -80,6 +80,14 @@ int cli_dist_worker_rank(int w, int *thread)
     return st.ranks - 1;
 }
 
+int cli_dist_rank_threads(int rank)
+{
+    if (!g_dist) return 0;
+    rtrt_dist_stats st;
+    rtrt_dist_get_stats(g_dist, &st);
+    return rank >= 0 && rank < st.ranks ? st.threads[rank] : 0;
+}
+
 int cli_dist_json(cJSON *j)
 {
     int ranks = rtrt_dist_size();

@@ -175,6 +175,11 @@ static cJSON *job_item(const rtrt_job_record *jr)
     bad |= json_push(a, json_u64(jr->stride));
     bad |= json_push(a, json_u64(jr->start_ns));
     bad |= json_push(a, json_u64(jr->end_ns));
+    if (cli_dist_ranks() > 1) {
+        /* under mpirun: worker counts every rank's threads (rank-major); the rank is the seventh field */
+        int thread;
+        bad |= json_push(a, cJSON_CreateNumber(cli_dist_worker_rank((int)jr->worker, &thread)));
+    }
     if (bad) {
         cJSON_Delete(a);
         return NULL;
@@ -204,14 +209,21 @@ static int write_trace(const cli_options *o, cli_setup *s, const frame_record *f
                        const char *path, char *err, size_t esz)
 {
     char sched[64];
-    int threads = rtrt_context_threads(s->ctx);
+    int threads = cli_dist_threads(s);
     rtrt_schedule_name(o->schedule, sched, sizeof sched);
     cJSON *h = file_header(o, s, "rtrt-trace", tx, ty), *tail = cJSON_CreateObject(), *fields = cJSON_CreateArray();
     int bad = !h;
     bad |= json_put(h, "threads", cJSON_CreateNumber(threads));
     bad |= json_put(h, "schedule", cJSON_CreateString(sched));
-    static const char *const names[] = {"worker", "first_tile", "tile_count", "stride", "start_ns", "end_ns"};
-    for (int k = 0; k < 6; k++) bad |= json_push(fields, cJSON_CreateString(names[k]));
+    static const char *const names[] = {"worker", "first_tile", "tile_count", "stride", "start_ns", "end_ns", "rank"};
+    int ranks = cli_dist_ranks();
+    for (int k = 0; k < (ranks > 1 ? 7 : 6); k++) bad |= json_push(fields, cJSON_CreateString(names[k]));
+    if (ranks > 1) {
+        cJSON *rt = cJSON_CreateArray();
+        for (int k = 0; k < ranks && rt; k++) bad |= json_push(rt, cJSON_CreateNumber(cli_dist_rank_threads(k)));
+        bad |= json_put(h, "ranks", cJSON_CreateNumber(ranks));
+        bad |= json_put(h, "rank_threads", rt);
+    }
     bad |= json_put(tail, "job_fields", fields);
     out_file of;
     if (bad || out_open(&of, path)) {
@@ -268,6 +280,7 @@ static int print_bench_json(const cli_options *o, cli_setup *s, const bench_summ
     for (int w = 0; w < b->threads; w++) bad |= json_push(busy, json_fixed(b->busy_sum[w] / 1e6 / o->frames, 4));
     bad |= json_put(j, "busy_ms_mean", busy);
     bad |= json_put(j, "scene_bytes", json_u64(rtrt_scene_bytes(s->scene)));
+    bad |= cli_dist_json(j); /* "ranks", and under mpirun the network figures */
     if (b->have_style) {
         /* a volume alone or a scene file's volumes: the first one's style */
         bad |= json_put(j, "volume_mode", cJSON_CreateString(b->style.mode == RTRT_VOLUME_MIP ? "mip" : "isosurface"));
@@ -295,6 +308,7 @@ static void print_bench_text(const cli_options *o, cli_setup *s, const bench_sum
     printf("  imbalance   %.2f %%  (max busy / mean busy - 1, median frame)\n", 100.0 * b->imb);
     printf("  efficiency  %.2f %%  (busy / (threads x frame time), median frame)\n", 100.0 * b->eff);
     printf("  working set %.2f MB  (primitives, BVH, volumes)\n", rtrt_scene_bytes(s->scene) / 1e6);
+    cli_dist_text();
 }
 
 /* Sorts the per-frame figures for min, median and max. */
@@ -369,7 +383,7 @@ static int run_frames(const cli_options *o, cli_setup *s, rtrt_renderer *r, fram
             if (cli_setup_restyle(o, s, set_first_iso, &iso)) return EXIT_RUNTIME;
         }
         uint64_t t0 = rtrt_now_ns();
-        rtrt_status fst = rtrt_render_frame(r, &s->frame);
+        rtrt_status fst = cli_render_frame(r, &s->frame);
         uint64_t wall = rtrt_now_ns() - t0;
         if (fst) {
             cli_error(o, "%s", rtrt_context_last_error(s->ctx));
@@ -378,6 +392,7 @@ static int run_frames(const cli_options *o, cli_setup *s, rtrt_renderer *r, fram
         if (i < 0) continue;
         rtrt_frame_stats st;
         rtrt_renderer_stats(r, &st);
+        cli_dist_record_frame();
         if (record_frame(o, &st, wall, threads, busy_sum, &fr[i])) {
             cli_error(o, "out of memory");
             return EXIT_RUNTIME;
@@ -409,6 +424,7 @@ static int report(const cli_options *o, cli_setup *s, rtrt_renderer *r, const fr
         return EXIT_RUNTIME;
     }
     rtrt_schedule_name(o->schedule, b->sched, sizeof b->sched);
+    if (rtrt_dist_rank() != 0) return 0; /* under mpirun rank 0 has the figures and writes the files */
     if (!o->json)
         print_bench_text(o, s, b);
     else if (print_bench_json(o, s, b)) {
@@ -437,10 +453,11 @@ static int bench_scene(cli_options *o, cli_setup *s)
         cli_error(o, "%s", rtrt_context_last_error(s->ctx));
         return EXIT_RUNTIME;
     }
-    int threads = rtrt_context_threads(s->ctx);
+    int rc = cli_dist_begin(o, s, r, o->trace != NULL);
+    int threads = cli_dist_threads(s); /* under mpirun: every rank's threads */
     bench_summary b = {.threads = threads};
     b.have_style = cli_setup_first_style(s, &b.style) == 0;
-    int rc = o->trace ? check_trace_size(o, r, threads) : 0;
+    if (rc == 0 && o->trace) rc = check_trace_size(o, r, threads);
     frame_record *fr = calloc((size_t)o->frames, sizeof *fr);
     uint64_t *busy_sum = calloc((size_t)threads, sizeof *busy_sum);
     b.busy_sum = busy_sum;
@@ -456,6 +473,7 @@ static int bench_scene(cli_options *o, cli_setup *s)
     }
     free(fr);
     free(busy_sum);
+    cli_dist_end();
     rtrt_renderer_destroy(r);
     return rc;
 }
@@ -481,8 +499,16 @@ int cmd_bench(int argc, char **argv)
                   o.trace ? "--trace" : "--tile-costs");
         return EXIT_USAGE;
     }
+    if (o.tile_costs && cli_dist_ranks() > 1) {
+        cli_error(&o, "--tile-costs is measured on one process: run it without mpirun");
+        return EXIT_USAGE;
+    }
     cli_setup s;
-    if ((rc = cli_setup_create(&o, &s))) return rc;
+    rc = cli_setup_create(&o, &s);
+    if (!rtrt_dist_agree(rc == 0)) { /* under mpirun: a rank that cannot load the input stops them all */
+        if (rc == 0) cli_setup_destroy(&s);
+        return rc ? rc : EXIT_RUNTIME;
+    }
     o.width = s.width; /* a scene file may set the size */
     o.height = s.height;
     if (o.sweep && rtrt_scene_volume_count(s.scene) == 0) {

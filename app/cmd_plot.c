@@ -69,6 +69,7 @@ static void put_string_field(FILE *f, const cJSON *j, const char *key)
 
 typedef struct plot_job {
     int worker;
+    int rank; /* under mpirun (the trace's seventh field), else -1 */
     uint32_t first, count, stride;
     double t0, t1;
 } plot_job;
@@ -81,14 +82,18 @@ static int cmp_job(const void *a, const void *b)
     return x->t1 < y->t1 ? -1 : x->t1 > y->t1;
 }
 
-/* One job entry: [worker, first_tile, tile_count, stride, start_ns, end_ns]. */
+/* One job entry: [worker, first_tile, tile_count, stride, start_ns, end_ns],
+ * and under mpirun a seventh, the rank (worker then counts every rank's
+ * threads, rank-major). */
 static int read_job(const cJSON *jb, const char *what, int threads, size_t ntiles, plot_job *out, char *err, int esz)
 {
     static const char *const field[6] = {"worker", "first_tile", "tile_count", "stride", "start_ns", "end_ns"};
     const double hi[6] = {threads - 1, (double)ntiles - 1, (double)ntiles, (double)ntiles, PLOT_MAX_NS, PLOT_MAX_NS};
     const double lo[6] = {0, 0, 1, 1, 0, 0};
-    if (!cJSON_IsArray(jb) || cJSON_GetArraySize(jb) != 6) {
-        snprintf(err, (size_t)esz, "%s must be an array of 6 numbers (worker, first_tile, tile_count, stride, start_ns, end_ns)",
+    int n = cJSON_IsArray(jb) ? cJSON_GetArraySize(jb) : 0;
+    if (n != 6 && n != 7) {
+        snprintf(err, (size_t)esz,
+                 "%s must be an array of 6 numbers (worker, first_tile, tile_count, stride, start_ns, end_ns) and a rank",
                  what);
         return -1;
     }
@@ -109,7 +114,13 @@ static int read_job(const cJSON *jb, const char *what, int threads, size_t ntile
         snprintf(err, (size_t)esz, "%s covers tile %llu of a %zu-tile grid", what, (unsigned long long)last, ntiles);
         return -1;
     }
-    *out = (plot_job){(int)v[0], (uint32_t)v[1], (uint32_t)v[2], (uint32_t)v[3], v[4], v[5]};
+    double rank = -1;
+    if (n == 7) {
+        char name[160];
+        snprintf(name, sizeof name, "%s[6] (rank)", what);
+        if (json_number_in(e, name, 0, threads - 1, 1, &rank, err, esz)) return -1;
+    }
+    *out = (plot_job){(int)v[0], (int)rank, (uint32_t)v[1], (uint32_t)v[2], (uint32_t)v[3], v[4], v[5]};
     return 0;
 }
 
@@ -253,7 +264,11 @@ typedef struct gantt {
 
 static void gantt_boxes(FILE *f, const gantt *g, const plot_job *show, size_t nshow, double *last)
 {
+    /* under mpirun a row is a thread of a rank: the rank its jobs name */
+    int *row_rank = calloc((size_t)g->threads, sizeof *row_rank);
     for (int w = 0; w < g->threads; w++) last[w] = g->t0;
+    for (int w = 0; row_rank && w < g->threads; w++) row_rank[w] = -1;
+    for (size_t k = 0; row_rank && k < nshow; k++) row_rank[show[k].worker] = show[k].rank;
     for (size_t k = 0; k < nshow; k++) {
         const plot_job *p = &show[k];
         char col[16];
@@ -263,14 +278,20 @@ static void gantt_boxes(FILE *f, const gantt *g, const plot_job *show, size_t ns
                 g->top + g->row * p->worker + 3, wd < 0.3 ? 0.3 : wd, g->row - 6, col);
         if (p->t1 > last[p->worker]) last[p->worker] = p->t1;
     }
-    for (int w = 0; w < g->threads; w++) {
-        fprintf(f, "<text x='%d' y='%d' text-anchor='end'>worker %d</text>\n", g->left - 8,
-                g->top + g->row * w + g->row / 2 + 4, w);
+    for (int w = 0, first = 0; w < g->threads; w++) {
+        int rk = row_rank ? row_rank[w] : -1;
+        if (w && row_rank && rk != row_rank[w - 1]) first = w;
+        if (rk >= 0)
+            fprintf(f, "<text x='%d' y='%d' text-anchor='end'>rank %d thread %d</text>\n", g->left - 8,
+                    g->top + g->row * w + g->row / 2 + 4, rk, w - first);
+        else
+            fprintf(f, "<text x='%d' y='%d' text-anchor='end'>worker %d</text>\n", g->left - 8,
+                    g->top + g->row * w + g->row / 2 + 4, w);
         double x = g->left + (last[w] - g->t0) / 1e6 * g->sx, wd = (g->t1 - last[w]) / 1e6 * g->sx;
         if (wd > 0.2)
             fprintf(f, "<rect x='%.2f' y='%d' width='%.2f' height='%d' fill='url(#hatch)'/>\n", x,
                     g->top + g->row * w + 3, wd, g->row - 6);
-    }
+    }    free(row_rank);
 }
 
 /* The time axis and the legend: job size ramp and barrier wait. */
@@ -301,7 +322,7 @@ static void gantt_axis(FILE *f, const gantt *g)
 static int draw_gantt(FILE *f, const cJSON *j, int threads, const plot_job *show, size_t nshow, int shown, char *err,
                       int esz)
 {
-    gantt g = {.left = 90, .right = 30, .top = 60, .row = 26, .W = 1000, .threads = threads, .t0 = INFINITY, .maxsize = 1};
+    gantt g = {.left = 130, .right = 30, .top = 60, .row = 26, .W = 1000, .threads = threads, .t0 = INFINITY, .maxsize = 1};
     for (size_t k = 0; k < nshow; k++) {
         g.t0 = show[k].t0 < g.t0 ? show[k].t0 : g.t0;
         g.t1 = show[k].t1 > g.t1 ? show[k].t1 : g.t1;

@@ -125,10 +125,9 @@ int rtrt_dist_agree(int ok)
 {
     if (!g_mpi) return ok;
     int mine[2] = {ok ? 1 : 0, ok ? g_size : g_rank}, all[2];
-    int neg[2] = {-mine[0], mine[1]};
     pthread_mutex_lock(&g_lock);
-    MPI_Allreduce(neg, all, 2, MPI_INT, MPI_MIN, MPI_COMM_WORLD); /* -min(ok), first failed rank */
-    int all_ok = all[0] == -1;
+    MPI_Allreduce(mine, all, 2, MPI_INT, MPI_MIN, MPI_COMM_WORLD); /* all ok, first failed rank */
+    int all_ok = all[0] == 1;
     int first = all[1];
     if (!all_ok && first != 0 && !g_failure_told) {
         /* rank 0 did not fail: the first rank that did says why, through it */
@@ -309,6 +308,8 @@ rtrt_status rtrt_dist_create(rtrt_renderer *r, const rtrt_dist_desc *desc, rtrt_
         rtrt_dist_destroy(d);
         return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory (on some rank)");
     }
+    d->stats = (rtrt_dist_stats){.ranks = g_size, .threads = d->rank_threads, .queue = d->desc.queue,
+                                 .barrier = d->desc.barrier};
     *out = d;
     return RTRT_OK;
 }
