@@ -129,3 +129,17 @@ set_tests_properties(scenes.all PROPERTIES TIMEOUT 600 ENVIRONMENT "${RTRT_TEST_
 
 # The layer rule of docs/ARCHITECTURE.md on every include of src/ and app/.
 add_test(NAME layers.includes COMMAND sh ${CMAKE_SOURCE_DIR}/scripts/check_layers.sh ${CMAKE_SOURCE_DIR})
+# Under mpirun (built with MPI and mpirun found): images identical to one
+# process on 2 and 3 ranks, each tile once across ranks, a rank that cannot
+# open its input or is killed mid-frame ends the job. Label "mpi"; run under
+# AddressSanitizer too (Open MPI's own allocations that live to exit are
+# suppressed by tests/lsan_mpi.supp).
+if(MPI_C_FOUND AND RTRT_MPIEXEC)
+  foreach(c room area_spp4 mri tiles_once open_fails killed)
+    add_test(NAME mpi.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_mpi.sh $<TARGET_FILE:rtrt> ${RTRT_MPIEXEC} ${c})
+    set_tests_properties(mpi.${c} PROPERTIES TIMEOUT 300 LABELS "mpi" RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+      ENVIRONMENT "${RTRT_TEST_ENV};LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/lsan_mpi.supp")
+  endforeach()
+elseif(MPI_C_FOUND)
+  message(WARNING "MPI found but no mpirun (Debian: openmpi-bin): the mpi tests are not registered")
+endif()

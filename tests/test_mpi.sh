@@ -1,0 +1,159 @@
+#!/bin/sh
+# test_mpi.sh — rtrt under mpirun (Open MPI's shared-memory transport on one
+# machine): the image of every rank count, thread count, schedule, queue and
+# barrier is the single-process one byte for byte; every tile is rendered
+# exactly once across ranks; a rank that cannot open the input or that is
+# killed mid-frame ends the whole job with an error, never a hang.
+# Usage: test_mpi.sh RTRT MPIRUN CASE
+set -u
+RTRT=$1
+MPIRUN=$2
+CASE=$3
+. "$(dirname "$0")/../scripts/data_paths.sh"
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+# CI and this machine run as root on 2 cores
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+export OMPI_MCA_rmaps_base_oversubscribe=1
+MPI="$MPIRUN --oversubscribe --allow-run-as-root"
+fail=0
+pass=0
+ok() { pass=$((pass + 1)); }
+bad() { echo "FAIL: $*"; fail=$((fail + 1)); }
+
+# same NAME NP ARGS...: the single-process render once per NAME, then NP ranks, compared byte for byte
+same() {
+    name=$1; np=$2; shift 2
+    if [ ! -f "$T/$name.png" ]; then
+        "$RTRT" render "$@" --quiet -o "$T/$name.png" 2>"$T/err" || { bad "rtrt render $*: $(cat "$T/err")"; return; }
+    fi
+    rm -f "$T/dist.png"
+    if ! timeout 120 $MPI -np "$np" "$RTRT" render "$@" --quiet -o "$T/dist.png" >"$T/out" 2>"$T/err"; then
+        bad "mpirun -np $np rtrt render $*: $(cat "$T/err")"
+        return
+    fi
+    if cmp -s "$T/$name.png" "$T/dist.png"; then ok; else bad "mpirun -np $np rtrt render $*: the image differs from one process"; fi
+}
+
+area_scene() { # a scene with a sphere light and a rectangle light (soft shadows)
+    cat >"$T/area.json" <<'JSON'
+{"camera": {"eye": [0, 2, 6], "look": [0, 0.5, 0], "fov": 45},
+ "materials": {"white": {"type": "diffuse", "color": [0.8, 0.8, 0.8]},
+               "gold": {"type": "metal", "specular": [1, 0.8, 0.4], "roughness": 0.2}},
+ "lights": [{"type": "sphere", "position": [-2, 4, 2], "radius": 0.5, "samples": 4, "color": [0.8, 0.8, 0.7]},
+            {"type": "rect", "position": [1, 3, -1], "edge1": [1, 0, 0], "edge2": [0, 0, 1], "samples": 4, "color": [0.5, 0.5, 0.6]}],
+ "objects": [{"type": "plane", "point": [0, 0, 0], "normal": [0, 1, 0], "material": "white"},
+             {"type": "sphere", "center": [0, 0.7, 0], "radius": 0.7, "material": "gold"},
+             {"type": "box", "min": [1, 0, 0.5], "max": [1.6, 0.6, 1.1], "material": "white"}]}
+JSON
+}
+
+case $CASE in
+room)
+    for np in 2 3; do
+        for th in 1 2; do same room $np --size 256x256 --threads $th; done
+        same room $np --size 256x256 --schedule fixed:3
+        same room $np --size 256x256 --schedule static
+        same room $np --size 256x256 --dist-queue flat --dist-barrier rma
+        same room $np --size 256x256 --dist-batch 5 --dist-barrier rma
+    done
+    # a size that is no multiple of the tile: the edge tiles' pixels
+    for np in 2 3; do same odd $np --size 203x77; done
+    ;;
+area_spp4)
+    area_scene
+    for np in 2 3; do same area $np "$T/area.json" --size 192x160 --spp 4 --threads 1; done
+    same area 2 "$T/area.json" --size 192x160 --spp 4 --threads 2 --dist-queue flat
+    ;;
+mri)
+    [ -f "$MRI" ] || { echo "SKIP: no MRI at $MRI (tachyon-doc)"; exit 77; }
+    for np in 2 3; do same mri $np "$MRI" --dims 256x256x109 --iso 50.5 --size 192x192; done
+    same mri 2 "$MRI" --dims 256x256x109 --iso 50.5 --size 192x192 --threads 1 --schedule static
+    ;;
+tiles_once)
+    # every tile exactly once across the ranks: plot checks a trace's frames
+    # so (and refuses a tile rendered twice or never); the ranks must all
+    # have rendered some of them, each job naming its rank
+    for np in 2 3; do
+        if ! timeout 120 $MPI -np $np "$RTRT" bench --size 256x256 --frames 3 --warmup 1 --threads 1 --trace "$T/tr.json" --json >"$T/b.json" 2>"$T/err"; then
+            bad "bench --trace on $np ranks: $(cat "$T/err")"; continue
+        fi
+        python3 - "$T/tr.json" "$T/b.json" $np <<'PY' && ok || bad "trace/json of $np ranks (above)"
+import json, sys
+tr = json.load(open(sys.argv[1])); b = json.load(open(sys.argv[2])); np = int(sys.argv[3])
+assert tr["ranks"] == np and tr["rank_threads"] == [1] * np, tr.get("ranks")
+assert tr["job_fields"][-1] == "rank"
+tiles = tr["tiles_x"] * tr["tiles_y"]
+ranks_seen = set()
+for f in tr["frames"]:
+    seen = [0] * tiles
+    for w, first, count, stride, t0, t1, rank in f["jobs"]:
+        assert w == rank, (w, rank)   # one thread a rank: the worker is its rank
+        for k in range(count): seen[first + k * stride] += 1
+    assert seen == [1] * tiles, "a tile not rendered exactly once"
+    ranks_seen.update(j[6] for j in f["jobs"])
+# on 2 shared cores a descheduled rank may miss a whole frame, not all of them
+assert ranks_seen == set(range(np)), "some rank rendered nothing"
+assert b["ranks"] == np and b["threads"] == np
+d = b["dist"]
+assert len(d["busy_ms_mean"]) == np and all(x > 0 for x in d["busy_ms_mean"])
+assert d["put_bytes_mean"][0] == 0 and all(x > 0 for x in d["put_bytes_mean"][1:])
+# rank 0 renders into its own window; the others put their tiles there
+assert all(x > 0 for x in d["claim_ns_mean"]) and all(x >= 0 for x in d["barrier_ms_mean"])
+PY
+        "$RTRT" plot "$T/tr.json" -o "$T/tr.svg" 2>"$T/err" && grep -q "rank $((np - 1)) thread 0" "$T/tr.svg" && ok ||
+            bad "plot of a $np-rank trace: $(cat "$T/err")"
+    done
+    # one process: "ranks": 1 and no dist figures
+    "$RTRT" bench --size 64x64 --frames 2 --json >"$T/b1.json" 2>"$T/err" &&
+        python3 -c 'import json,sys; b=json.load(open(sys.argv[1])); assert b["ranks"] == 1 and "dist" not in b' "$T/b1.json" && ok ||
+        bad "bench --json without mpirun: $(cat "$T/err")"
+    ;;
+open_fails)
+    # rank 1 alone cannot open its input: one message, every rank ends, no image
+    start=$(date +%s)
+    timeout 60 $MPI -np 1 "$RTRT" render --size 128x128 -o "$T/x.png" : -np 1 "$RTRT" render "$T/missing.json" -o "$T/x.png" >"$T/out" 2>"$T/err"
+    st=$?
+    el=$(($(date +%s) - start))
+    [ "$st" != 0 ] && [ "$st" != 124 ] && ok || bad "a rank that cannot open the scene: status $st"
+    [ "$el" -lt 30 ] && ok || bad "a rank that cannot open the scene: $el s to end"
+    [ "$(grep -c "missing.json" "$T/err")" = 1 ] && grep -q "(rank 1)" "$T/err" && ok || { bad "one message naming rank 1:"; cat "$T/err"; }
+    [ ! -e "$T/x.png" ] && ok || bad "an image was written"
+    # every rank fails alike: rank 0's message, once
+    timeout 60 $MPI -np 2 "$RTRT" render "$T/missing.json" -o "$T/x.png" >"$T/out" 2>"$T/err"
+    st=$?
+    [ "$st" != 0 ] && [ "$st" != 124 ] && [ "$(grep -c "missing.json" "$T/err")" = 1 ] && ok || { bad "all ranks fail: status $st, message:"; cat "$T/err"; }
+    ;;
+killed)
+    # a rank killed mid-frame: the job ends with an error within seconds
+    timeout 120 $MPI -np 2 "$RTRT" render --size 2048x2048 --spp 64 --threads 1 -o "$T/k.png" >"$T/out" 2>"$T/err" &
+    job=$!
+    victim=""
+    for i in $(seq 1 100); do
+        for p in $(pgrep -f "rtrt render --size 2048x2048 --spp 64" 2>/dev/null); do
+            [ -r /proc/$p/environ ] || continue
+            tr '\0' '\n' </proc/$p/environ | grep -qx "OMPI_COMM_WORLD_RANK=1" && victim=$p
+        done
+        [ -n "$victim" ] && break
+        sleep 0.1
+    done
+    if [ -z "$victim" ]; then
+        bad "rank 1 never started"; kill $job 2>/dev/null; wait $job
+    else
+        sleep 2 # well inside the frame (it takes minutes)
+        kill -9 "$victim"
+        killed_at=$(date +%s)
+        wait $job
+        st=$?
+        el=$(($(date +%s) - killed_at))
+        [ "$st" != 0 ] && [ "$st" != 124 ] && ok || bad "a killed rank: status $st"
+        [ "$el" -le 15 ] && ok || bad "a killed rank: the job took $el s to end"
+        [ ! -e "$T/k.png" ] && ok || bad "an image was written"
+        pgrep -f "rtrt render --size 2048x2048 --spp 64" >/dev/null && bad "ranks left running" || ok
+    fi
+    ;;
+*)
+    echo "unknown case $CASE"; exit 2 ;;
+esac
+echo "test_mpi.sh $CASE: $pass passed, $fail failed"
+[ "$fail" = 0 ]
