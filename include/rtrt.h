@@ -772,7 +772,7 @@ typedef struct rtrt_dist_stats {
     const uint64_t *barrier_ns; /* per rank: time in the frame barrier */
     const uint32_t *job_rank;   /* with gather_jobs: the rank of each of rtrt_renderer_stats' jobs */
     uint64_t frame_ns;          /* rank 0: frame start to barrier release */
-    uint64_t copy_ns;           /* rank 0: window to renderer copy */
+    uint64_t sync_ns;           /* rank 0: MPI_Win_sync that makes the puts visible to its loads */
     rtrt_dist_queue queue;
     rtrt_dist_barrier barrier;
     int batch;

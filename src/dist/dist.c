@@ -7,10 +7,10 @@
  * MPI_Fetch_and_op (passive target: the window is locked once, with
  * MPI_Win_lock_all, for its whole life) and render them with the tile
  * kernel. A rank above 0 puts each finished job — its tiles are one
- * contiguous run of 512-byte blocks — into rank 0's framebuffer window;
- * rank 0 renders straight into that window. One barrier across ranks ends
- * the frame, then rank 0 gathers the figures and copies the window into
- * its renderer's slot, where rtrt_renderer_read_rgba finds it.
+ * contiguous run of 512-byte blocks — into a window over rank 0's frame
+ * slot, the buffer rank 0 itself renders into and rtrt_renderer_read_rgba
+ * reads (no copy). One barrier across ranks ends the frame, then rank 0
+ * gathers the figures.
  *
  * Threads: MPI_THREAD_SERIALIZED, every MPI call under one mutex. The
  * workers make their own claims and puts (a claim is a few hundred ns of
@@ -200,11 +200,15 @@ struct rtrt_dist {
     int workers;     /* all ranks' threads */
     int offset;      /* this rank's first global worker index */
     int *rank_threads, *rank_offset;
-    MPI_Win ctl, fb;
+    MPI_Win ctl, fb; /* fb: this frame's of fbw */
     int have_ctl; /* the control window exists (its base is NULL on ranks above 0) */
     uint64_t *ctl_base;
-    uint8_t *fb_base;
-    uint32_t fb_tiles;
+    /* rank 0's two frame slots' RGBA8, each exposed as a window (created
+     * the first time a slot is seen, again after a resize): the others put
+     * their tiles straight into the renderer's image, with no copy */
+    MPI_Win fbw[2];
+    uint8_t *fbw_base[2]; /* the slot buffer it exposes (each rank's own, for the key) */
+    uint32_t fbw_tiles[2];
     uint64_t frame; /* frames rendered */
     /* the frame in flight */
     renderer_ext_frame ext;
@@ -225,23 +229,25 @@ struct rtrt_dist {
     rtrt_dist_stats stats;
 };
 
-static void win_fb_free(rtrt_dist *d)
+static void win_fb_free(rtrt_dist *d, int k)
 {
-    if (!d->fb_tiles) return;
-    MPI_Win_unlock_all(d->fb);
-    MPI_Win_free(&d->fb);
-    d->fb_tiles = 0;
-    d->fb_base = NULL;
+    if (!d->fbw_tiles[k]) return;
+    MPI_Win_unlock_all(d->fbw[k]);
+    MPI_Win_free(&d->fbw[k]);
+    d->fbw_tiles[k] = 0;
+    d->fbw_base[k] = NULL;
 }
 
-/* Collective: rank 0's framebuffer window for `tiles` tiles. */
-static int win_fb_alloc(rtrt_dist *d, uint32_t tiles)
+/* Collective: window k over rank 0's slot buffer `rgba` of `tiles` tiles. */
+static int win_fb_create(rtrt_dist *d, int k, uint8_t *rgba, uint32_t tiles)
 {
-    win_fb_free(d);
+    win_fb_free(d, k);
     MPI_Aint bytes = g_rank == 0 ? (MPI_Aint)tiles * TILE_PIXELS * 4 : 0;
-    if (MPI_Win_allocate(bytes, 1, MPI_INFO_NULL, MPI_COMM_WORLD, &d->fb_base, &d->fb) != MPI_SUCCESS) return -1;
-    MPI_Win_lock_all(MPI_MODE_NOCHECK, d->fb);
-    d->fb_tiles = tiles;
+    if (MPI_Win_create(g_rank == 0 ? rgba : NULL, bytes, 1, MPI_INFO_NULL, MPI_COMM_WORLD, &d->fbw[k]) != MPI_SUCCESS)
+        return -1;
+    MPI_Win_lock_all(MPI_MODE_NOCHECK, d->fbw[k]);
+    d->fbw_tiles[k] = tiles;
+    d->fbw_base[k] = rgba;
     return 0;
 }
 
@@ -286,9 +292,6 @@ rtrt_status rtrt_dist_create(rtrt_renderer *r, const rtrt_dist_desc *desc, rtrt_
         MPI_Win_lock_all(MPI_MODE_NOCHECK, d->ctl);
         d->have_ctl = 1;
     }
-    int tx, ty;
-    rtrt_renderer_tile_grid(r, &tx, &ty);
-    bad = bad || win_fb_alloc(d, (uint32_t)tx * (uint32_t)ty);
     pthread_mutex_unlock(&g_lock);
     if (d->workers > RTRT_MAX_THREADS) bad = 1; /* the renderer's figures hold at most that many */
     if (bad) {
@@ -317,13 +320,14 @@ rtrt_status rtrt_dist_create(rtrt_renderer *r, const rtrt_dist_desc *desc, rtrt_
 void rtrt_dist_destroy(rtrt_dist *d)
 {
     if (!d) return;
-    if (d->have_ctl || d->fb_tiles) {
+    if (d->have_ctl || d->fbw_tiles[0] || d->fbw_tiles[1]) {
         pthread_mutex_lock(&g_lock);
         if (d->have_ctl) {
             MPI_Win_unlock_all(d->ctl);
             MPI_Win_free(&d->ctl);
         }
-        win_fb_free(d);
+        win_fb_free(d, 0);
+        win_fb_free(d, 1);
         pthread_mutex_unlock(&g_lock);
     }
     mem_free(d->rank_threads);
@@ -536,18 +540,20 @@ rtrt_status rtrt_dist_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame)
     uint64_t t_start = clock_now_ns();
     rtrt_status st = renderer_ext_begin(d->r, frame, d->workers, &d->ext);
     /* every rank has the same inputs, so they fail alike; if one did not,
-     * the others must not wait for it in the barrier */
-    if (!rtrt_dist_agree(st == RTRT_OK)) return st ? st : ctx_fail(d->ctx, RTRT_ERR_INVALID_ARGUMENT, "another rank could not start the frame");
-    uint32_t tiles = d->ext.queue->tile_count;
-    if (tiles != d->fb_tiles) {
-        pthread_mutex_lock(&g_lock);
-        int bad = win_fb_alloc(d, tiles);
-        pthread_mutex_unlock(&g_lock);
-        if (!rtrt_dist_agree(!bad)) return ctx_fail(d->ctx, RTRT_ERR_OUT_OF_MEMORY, "cannot resize the framebuffer window");
-    }
-    d->target = d->ext.target;
-    if (g_rank == 0) d->target.rgba = d->fb_base; /* rank 0's own tiles land in the window directly */
+     * the others must not wait for it in the barrier. The same reduction
+     * says whether the slot's window must be (re)made: the first frame in a
+     * slot, or a new size */
     d->parity = (int)(d->frame & 1);
+    uint32_t tiles = st ? 0 : d->ext.queue->tile_count;
+    int k = d->parity;
+    int want[2] = {st != RTRT_OK, !st && (d->fbw_base[k] != d->ext.target.rgba || d->fbw_tiles[k] != tiles)}, any[2];
+    pthread_mutex_lock(&g_lock);
+    MPI_Allreduce(want, any, 2, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    int start_bad = any[0] || (any[1] && win_fb_create(d, k, d->ext.target.rgba, tiles));
+    pthread_mutex_unlock(&g_lock);
+    if (start_bad) return st ? st : ctx_fail(d->ctx, RTRT_ERR_INVALID_ARGUMENT, "another rank could not start the frame");
+    d->fb = d->fbw[k];
+    d->target = d->ext.target; /* rank 0 renders into its slot, the window the others put into */
     d->local_next = d->local_end = 0;
     d->exhausted = 0;
     d->claims = d->claim_ns = d->put_bytes = d->puts = 0;
@@ -634,14 +640,13 @@ rtrt_status rtrt_dist_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame)
     MPI_Bcast(&bad, 1, MPI_INT, 0, MPI_COMM_WORLD);
     pthread_mutex_unlock(&g_lock);
 
-    uint64_t copy_ns = 0;
+    uint64_t sync_ns = 0;
     if (g_rank == 0) {
         uint64_t c0 = clock_now_ns();
         pthread_mutex_lock(&g_lock);
         MPI_Win_sync(d->fb); /* the others' puts, seen by this rank's loads */
         pthread_mutex_unlock(&g_lock);
-        memcpy(d->ext.target.rgba, d->fb_base, (size_t)tiles * TILE_PIXELS * 4);
-        copy_ns = clock_now_ns() - c0;
+        sync_ns = clock_now_ns() - c0;
     }
     const rtrt_job_record *jobs = d->desc.gather_jobs && !jobs_bad && g_rank == 0 ? d->all_jobs : d->ext.records;
     int job_count = d->desc.gather_jobs && !jobs_bad && g_rank == 0 ? njobs : (int)d->ext.queue->job_count;
@@ -651,7 +656,7 @@ rtrt_status rtrt_dist_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame)
         st = renderer_ext_end(d->r, !bad, T, (uint64_t[RTRT_MAX_THREADS]){0}, (uint64_t[RTRT_MAX_THREADS]){0},
                               t_release - t_start, 0, d->ext.records, 0);
     d->stats = (rtrt_dist_stats){.ranks = g_size, .threads = d->rank_threads, .frame_ns = t_release - t_start,
-                                 .copy_ns = copy_ns, .queue = d->desc.queue, .barrier = d->desc.barrier,
+                                 .sync_ns = sync_ns, .queue = d->desc.queue, .barrier = d->desc.barrier,
                                  .batch = d->desc.queue == RTRT_DIST_QUEUE_FLAT ? 1 : d->desc.batch};
     if (st) return st;
     if (bad) {
