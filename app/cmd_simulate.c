@@ -111,7 +111,37 @@ static int sim_go(sim_run *r)
 
 static void replay(sim_run *r, const cli_options *o, int procs, rtrt_schedule sch, rtrt_sim_result *out)
 {
-    if (rtrt_schedule_simulate(r->costs, r->tiles, procs, sch, &o->costs, out)) r->failed_p = procs;
+    rtrt_status st = o->sim_ranks > 1
+                         ? rtrt_dist_simulate(r->costs, r->tiles, o->sim_ranks, procs / o->sim_ranks, sch, &o->costs, &o->net, out)
+                         : rtrt_schedule_simulate(r->costs, r->tiles, procs, sch, &o->costs, out);
+    if (st) r->failed_p = procs;
+}
+
+/* --ranks: every P a whole number of threads a rank, and the network
+ * costs given or measured here (under mpirun, on ranks 0 and 1) */
+static int net_costs(cli_options *o)
+{
+    if (o->sim_ranks <= 1) return 0;
+    for (int k = 0; k < o->nprocs; k++)
+        if (o->procs[k] % o->sim_ranks) {
+            cli_error(o, "--procs %d is not a multiple of --ranks %d (each P is ranks x threads)", o->procs[k], o->sim_ranks);
+            return EXIT_USAGE;
+        }
+    for (int k = 0; k < o->nmeasured; k++)
+        if (o->measured_p[k] % o->sim_ranks) {
+            cli_error(o, "--measured %d is not a multiple of --ranks %d", o->measured_p[k], o->sim_ranks);
+            return EXIT_USAGE;
+        }
+    if (o->have_net_claim && o->have_net_bw) return 0;
+    double claim, bw;
+    if (rtrt_dist_size() < 2 || rtrt_dist_measure(&claim, &bw)) {
+        cli_error(o, "--ranks needs the network costs: give --net-claim-ns and --net-bytes-per-ns, or run under "
+                     "mpirun -np 2 to measure them");
+        return EXIT_USAGE;
+    }
+    if (!o->have_net_claim) o->net.claim_ns = claim;
+    if (!o->have_net_bw) o->net.bytes_per_ns = bw;
+    return 0;
 }
 
 /* The linear schedule's best rounds on pi's processor count. */
@@ -207,6 +237,12 @@ static cJSON *scaling_json(const sim_run *r, const cli_options *o, const char *s
     bad |= json_put(params, "claim_ns", cJSON_CreateNumber(o->costs.claim_ns));
     bad |= json_put(params, "serial_ns", cJSON_CreateNumber(o->costs.serial_ns));
     bad |= json_put(params, "barrier_per_proc_ns", cJSON_CreateNumber(o->costs.barrier_per_proc_ns));
+    if (o->sim_ranks > 1) {
+        bad |= json_put(params, "ranks", cJSON_CreateNumber(o->sim_ranks));
+        bad |= json_put(params, "net_claim_ns", cJSON_CreateNumber(o->net.claim_ns));
+        bad |= json_put(params, "net_bytes_per_ns", cJSON_CreateNumber(o->net.bytes_per_ns));
+        bad |= json_put(params, "batch", cJSON_CreateNumber(o->net.batch));
+    }
     bad |= json_put(out, "model", params);
     bad |= json_put(out, "procs", cJSON_CreateIntArray(o->procs, o->nprocs));
     for (int si = 0; si < r->ns && !bad; si++) bad |= json_push(series, series_json(r, o, si, names[si], work));
@@ -229,6 +265,10 @@ static void print_table(FILE *f, const sim_run *r, const cli_options *o, const c
     double work = r->res[0].work_ns;
     fprintf(f, "rtrt simulate: %s, %u tiles, %.3f ms of work; claim %.1f ns, counter %.1f ns/claim, barrier %.1f ns x P\n",
            scene_name, r->tiles, work / 1e6, o->costs.claim_ns, o->costs.serial_ns, o->costs.barrier_per_proc_ns);
+    if (o->sim_ranks > 1)
+        fprintf(f, "  %d ranks (P = %d x P/%d threads): remote claim %.1f ns, puts %.3f bytes/ns, %s\n", o->sim_ranks,
+                o->sim_ranks, o->sim_ranks, o->net.claim_ns, o->net.bytes_per_ns,
+                o->net.batch == 1 ? "flat queue" : o->net.batch ? "two-level, fixed batch" : "two-level, batch = threads");
     fprintf(f, "  %6s", "P");
     for (int si = 0; si < r->ns; si++) fprintf(f, "  %18s", names[si]);
     fprintf(f, "\n  %6s", "");
@@ -279,6 +319,10 @@ static int write_output(const cli_options *o, const cJSON *out)
 static int simulate(cli_options *o, const double *costs, size_t n, const char *scene_name)
 {
     if (measure_costs(o, &o->costs)) return EXIT_RUNTIME;
+    int nrc = net_costs(o);
+    if (nrc) return nrc;
+    if (o->dist.queue == RTRT_DIST_QUEUE_FLAT) o->net.batch = 1;
+    else o->net.batch = o->dist.batch; /* 0: the threads of a rank */
     sim_run r = {costs, (uint32_t)n, o->nscheds + (o->tune ? 1 : 0)};
     r.res = calloc((size_t)(r.ns * o->nprocs), sizeof *r.res);
     r.best_rounds = calloc((size_t)o->nprocs, sizeof *r.best_rounds);
@@ -296,7 +340,7 @@ static int simulate(cli_options *o, const double *costs, size_t n, const char *s
         rc = EXIT_RUNTIME;
     }
     if (!rc && !o->json) print_table(cli_is_stdio(o->output) ? stderr : stdout, &r, o, scene_name, names);
-    if (!rc && o->output) rc = write_output(o, out);
+    if (!rc && o->output && rtrt_dist_rank() == 0) rc = write_output(o, out); /* under mpirun: rank 0 writes */
     cJSON_Delete(out);
     free(r.res);
     free(r.best_rounds);

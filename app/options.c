@@ -90,14 +90,14 @@
     X(O_MEASURED, "--measured", CMD_SIMULATE, "P:MS[,P:MS...]", NULL,                                               \
       "measured frame times to compare the prediction with, up to " XSTR(CLI_SIM_MAX_MEASURED))                     \
     X(O_FRAME, "--frame", CMD_PLOT, "N", "the last", "trace: the frame to draw")                                  \
-    X(O_DIST_QUEUE, "--dist-queue", FRAME_CMDS, "Q", "two-level", "under mpirun: two-level (batches) or flat claims") \
-    X(O_DIST_BATCH, "--dist-batch", FRAME_CMDS, "N", "the rank's threads", "under mpirun: jobs one two-level claim takes") \
+    X(O_DIST_QUEUE, "--dist-queue", FRAME_CMDS | CMD_SIMULATE, "Q", "two-level", "under mpirun: two-level (batches) or flat claims") \
+    X(O_DIST_BATCH, "--dist-batch", FRAME_CMDS | CMD_SIMULATE, "N", "the rank's threads", "under mpirun: jobs one two-level claim takes") \
     X(O_DIST_BARRIER, "--dist-barrier", FRAME_CMDS, "B", "mpi", "under mpirun: frame barrier, mpi or rma")          \
-    X(O_RANKS, "--ranks", CMD_SIMULATE, "N[,N...]", "1", "MPI ranks: P processors are N ranks x P/N threads")        \
-    X(O_NET_CLAIM_NS, "--net-claim-ns", CMD_SIMULATE, "X", "measured under mpirun, else 2000",                      \
-      "remote claim (fetch-and-op round trip), ns")                                                                 \
-    X(O_NET_BW, "--net-bytes-per-ns", CMD_SIMULATE, "X", "measured under mpirun, else 1",                          \
-      "put bandwidth into rank 0, bytes/ns (GB/s)")
+    X(O_RANKS, "--ranks", CMD_SIMULATE, "N", "1", "MPI ranks: each P is N ranks x P/N threads")                   \
+    X(O_NET_CLAIM_NS, "--net-claim-ns", CMD_SIMULATE, "X", "measured under mpirun -np 2",                            \
+      "with --ranks: remote claim (fetch-and-op round trip), ns")                                                   \
+    X(O_NET_BW, "--net-bytes-per-ns", CMD_SIMULATE, "X", "measured under mpirun -np 2",                             \
+      "with --ranks: put bandwidth into rank 0, bytes/ns (= GB/s)")
 
 enum opt_id {
 #define CLI_OPTION_ENUM_(id, name, cmds, value, def, help) id,
@@ -331,11 +331,6 @@ static int procs_item(cli_options *o, const char *t, int i)
     return i >= CLI_SIM_MAX_PROCS || parse_int(t, 1, CLI_SIM_MAX_PROC_COUNT, &o->procs[i]);
 }
 
-static int ranks_item(cli_options *o, const char *t, int i)
-{
-    return i >= CLI_SIM_MAX_PROCS || parse_int(t, 1, CLI_SIM_MAX_PROC_COUNT, &o->ranks[i]);
-}
-
 static int schedule_item(cli_options *o, const char *t, int i)
 {
     return i >= CLI_SIM_MAX_SCHEDULES || rtrt_schedule_parse(t, &o->scheds[i]) != RTRT_OK;
@@ -388,9 +383,9 @@ static int set_frame_option(cli_options *o, enum opt_id id, const char *v)
     case O_DIST_QUEUE: return rtrt_dist_queue_parse(v, &o->dist.queue);
     case O_DIST_BATCH: return parse_int(v, 1, 1000000, &o->dist.batch);
     case O_DIST_BARRIER: return rtrt_dist_barrier_parse(v, &o->dist.barrier);
-    case O_RANKS: return parse_list(o, v, ",", ranks_item, &o->nranks);
-    case O_NET_CLAIM_NS: o->have_net_claim = 1; return parse_cost(v, &o->net_claim_ns);
-    case O_NET_BW: o->have_net_bw = 1; return parse_cost(v, &o->net_bytes_per_ns) || !(o->net_bytes_per_ns > 0) ? -1 : 0;
+    case O_RANKS: return parse_int(v, 1, CLI_SIM_MAX_PROC_COUNT, &o->sim_ranks);
+    case O_NET_CLAIM_NS: o->have_net_claim = 1; return parse_cost(v, &o->net.claim_ns);
+    case O_NET_BW: o->have_net_bw = 1; return parse_cost(v, &o->net.bytes_per_ns) || !(o->net.bytes_per_ns > 0) ? -1 : 0;
     case O_SPP: return parse_int(v, 1, RTRT_MAX_SPP, &o->spp);
     case O_DEPTH: return parse_int(v, 1, RTRT_MAX_DEPTH, &o->max_depth);
     case O_NO_SHADOWS: o->no_shadows = 1; return 0;

@@ -108,9 +108,9 @@ typedef struct cli_options {
     int frame; /* -1: the last */
     /* under mpirun (render, bench, view), and simulate's network model */
     rtrt_dist_desc dist;
-    int ranks[CLI_SIM_MAX_PROCS], nranks;
+    int sim_ranks; /* simulate --ranks: 0 or 1 = one process */
     int have_net_claim, have_net_bw;
-    double net_claim_ns, net_bytes_per_ns;
+    rtrt_net_costs net;
 } cli_options;
 
 /* Parses argv[first..] for `command` (one CMD_* bit; name is how messages

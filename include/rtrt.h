@@ -680,6 +680,23 @@ typedef enum rtrt_sim_cost {
 } rtrt_sim_cost;
 rtrt_status rtrt_sim_cost_measure(rtrt_sim_cost which, double *ns);
 
+/* The network costs of rtrt_dist_simulate: what `rtrt simulate --ranks`
+ * charges (measured by rtrt_dist_measure under mpirun, or given). */
+typedef struct rtrt_net_costs {
+    double claim_ns;     /* one remote fetch-and-op round trip to rank 0 */
+    double bytes_per_ns; /* put bandwidth into rank 0's framebuffer (GB/s) */
+    int batch;           /* jobs one remote claim takes: 1 = the flat queue; 0 = threads (two-level) */
+} rtrt_net_costs;
+
+/* rtrt_schedule_simulate for `ranks` MPI ranks of `threads` threads each,
+ * as src/dist/ runs them: the job list of ranks x threads workers, claims
+ * through the rank's batch or remotely on rank 0's counter, tiles put to
+ * rank 0, a barrier across ranks. Errors as rtrt_schedule_simulate's, and
+ * RTRT_ERR_INVALID_ARGUMENT for a network cost that is not a finite time
+ * (a bandwidth must be positive). */
+rtrt_status rtrt_dist_simulate(const double *tile_ns, uint32_t tiles, int ranks, int threads, rtrt_schedule s,
+                               const rtrt_sim_costs *c, const rtrt_net_costs *net, rtrt_sim_result *out);
+
 
 /* ---- distributed rendering: MPI ranks (src/dist/) ----
  * Under mpirun every rank runs the same command: it loads the same scene,
