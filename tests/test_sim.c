@@ -101,5 +101,33 @@ static void test_refuses(void)
     CHECK(rtrt_schedule_simulate(c, 8, 0, FIXED(1), &zero, &r) == RTRT_ERR_INVALID_ARGUMENT, "0 processors accepted");
 }
 
-TEST_MAIN({"uniform", test_uniform}, {"one_expensive", test_one_expensive}, {"ramp", test_ramp},
+/* The distributed replay (rtrt_dist_simulate): free network = the same P
+ * processors; known claim, put and barrier costs add up exactly. */
+static void test_dist(void)
+{
+    double c[100];
+    for (int i = 0; i < 100; i++) c[i] = 1000;
+    rtrt_sim_costs zero = {0, 0, 0};
+    rtrt_sim_result r;
+    rtrt_net_costs free_net = {0, 1e9, 1};
+    CHECK(rtrt_dist_simulate(c, 100, 2, 2, FIXED(1), &zero, &free_net, &r) == RTRT_OK && fabs(r.makespan_ns - 25000) < 1e-3,
+          "2 ranks x 2 threads on a free network: %g", r.makespan_ns);
+    CHECK(r.work_ns == 100000, "work %g", r.work_ns);
+    /* flat, 2 ranks x 1 thread, claims of 500 ns, puts of 1 ns a tile:
+     * 50 jobs each + the failing claim; rank 1 also puts 50 tiles and
+     * flushes (500); one barrier round (500) */
+    rtrt_net_costs flat = {500, 512, 1};
+    CHECK(rtrt_dist_simulate(c, 100, 2, 1, FIXED(1), &zero, &flat, &r) == RTRT_OK && fabs(r.makespan_ns - 76550) < 1e-6,
+          "flat: %g, expected 76550", r.makespan_ns);
+    /* two-level, batches of 2: 25 remote claims + the failing one a rank */
+    rtrt_net_costs two = {500, 512, 2};
+    CHECK(rtrt_dist_simulate(c, 100, 2, 1, FIXED(1), &zero, &two, &r) == RTRT_OK && fabs(r.makespan_ns - 64050) < 1e-6,
+          "two-level: %g, expected 64050", r.makespan_ns);
+    rtrt_net_costs bad_bw = {500, 0, 1}, bad_claim = {NAN, 1, 1};
+    CHECK(rtrt_dist_simulate(c, 100, 2, 1, FIXED(1), &zero, &bad_bw, &r) == RTRT_ERR_INVALID_ARGUMENT, "zero bandwidth accepted");
+    CHECK(rtrt_dist_simulate(c, 100, 2, 1, FIXED(1), &zero, &bad_claim, &r) == RTRT_ERR_INVALID_ARGUMENT, "NaN claim accepted");
+    CHECK(rtrt_dist_simulate(c, 100, 0, 1, FIXED(1), &zero, &flat, &r) == RTRT_ERR_INVALID_ARGUMENT, "0 ranks accepted");
+}
+
+TEST_MAIN({"uniform", test_uniform}, {"dist", test_dist}, {"one_expensive", test_one_expensive}, {"ramp", test_ramp},
           {"overheads", test_overheads}, {"refuses", test_refuses})

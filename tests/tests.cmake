@@ -52,7 +52,7 @@ add_executable(make_ct bench/make_ct.c)
 target_link_libraries(make_ct PRIVATE m Threads::Threads)
 add_test(NAME bench.make_ct COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_make_ct.sh $<TARGET_FILE:make_ct> $<TARGET_FILE:rtrt>)
 set_tests_properties(bench.make_ct PROPERTIES TIMEOUT 300)
-rtrt_test(test_sim CASES uniform one_expensive ramp overheads refuses)
+rtrt_test(test_sim CASES uniform one_expensive ramp overheads refuses dist)
 # The JSON rtrt writes (valid for any path, values as asked) and reads back
 # (plot and simulate refuse hostile or unmeasured files).
 foreach(c paths plot simulate no_job_timing interrupt)
