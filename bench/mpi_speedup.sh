@@ -1,0 +1,19 @@
+#!/bin/sh
+# mpi_speedup.sh — 2 ranks x 1 thread against 1 rank x 1 thread on the room
+# at 1024x1024, alternated PAIRS times (default 5) so both see the same
+# machine load; prints each pair's medians and ratio, then the least, median
+# and largest ratio. Usage: sh bench/mpi_speedup.sh [RTRT] [PAIRS]
+set -eu
+RTRT=${1:-build/rtrt}
+PAIRS=${2:-5}
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+med() { python3 -c 'import json,sys; print(json.load(sys.stdin)["frame_ms"]["median"])'; }
+ratios=""
+for i in $(seq 1 "$PAIRS"); do
+    a=$("$RTRT" bench --size 1024x1024 --threads 1 --frames 3 --warmup 1 --json | med)
+    b=$(mpirun --oversubscribe -np 2 "$RTRT" bench --size 1024x1024 --threads 1 --frames 3 --warmup 1 --json | med)
+    r=$(echo "$a $b" | awk '{printf "%.3f", $1 / $2}')
+    echo "pair $i: 1x1 $a ms, 2x1 $b ms, ratio $r"
+    ratios="$ratios $r"
+done
+echo "$ratios" | tr ' ' '\n' | grep . | sort -n | awk '{v[NR] = $1} END {printf "ratio: least %.3f, median %.3f, largest %.3f (%d pairs)\n", v[1], v[int((NR + 1) / 2)], v[NR], NR}'
