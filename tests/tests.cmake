@@ -138,7 +138,7 @@ if(MPI_C_FOUND AND RTRT_MPIEXEC)
   foreach(c room area_spp4 mri tiles_once open_fails killed)
     add_test(NAME mpi.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_mpi.sh $<TARGET_FILE:rtrt> ${RTRT_MPIEXEC} ${c})
     set_tests_properties(mpi.${c} PROPERTIES TIMEOUT 300 LABELS "mpi" RUN_SERIAL TRUE SKIP_RETURN_CODE 77
-      ENVIRONMENT "${RTRT_TEST_ENV};LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/lsan_mpi.supp")
+      ENVIRONMENT "${RTRT_TEST_ENV};LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/lsan_mpi.supp:fast_unwind_on_malloc=0;OMPI_MCA_mca_base_component_disable_dlclose=1")
   endforeach()
 elseif(MPI_C_FOUND)
   message(WARNING "MPI found but no mpirun (Debian: openmpi-bin): the mpi tests are not registered")
