@@ -50,15 +50,20 @@ JSON
 
 case $CASE in
 room)
-    for np in 2 3; do
-        for th in 1 2; do same room $np --size 256x256 --threads $th; done
-        same room $np --size 256x256 --schedule fixed:3
-        same room $np --size 256x256 --schedule static
-        same room $np --size 256x256 --dist-queue flat --dist-barrier rma
-        same room $np --size 256x256 --dist-batch 5 --dist-barrier rma
-    done
+    for np in 2 3; do same room $np --size 256x256 --threads 2; done
+    same room 2 --size 256x256 --threads 2 --dist-queue flat --dist-barrier rma
     # a size that is no multiple of the tile: the edge tiles' pixels
     for np in 2 3; do same odd $np --size 203x77; done
+    ;;
+room_variants)
+    # every schedule, thread count, queue and barrier (label slow: not under ASan)
+    for np in 2 3; do
+        same room $np --size 256x256 --threads 1
+        same room $np --size 256x256 --schedule fixed:3
+        same room $np --size 256x256 --schedule static
+        same room $np --size 256x256 --dist-queue flat --dist-barrier rma --threads 1
+        same room $np --size 256x256 --dist-batch 5 --dist-barrier rma
+    done
     ;;
 area_spp4)
     area_scene

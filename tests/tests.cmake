@@ -135,9 +135,14 @@ add_test(NAME layers.includes COMMAND sh ${CMAKE_SOURCE_DIR}/scripts/check_layer
 # AddressSanitizer too (Open MPI's own allocations that live to exit are
 # suppressed by tests/lsan_mpi.supp).
 if(MPI_C_FOUND AND RTRT_MPIEXEC)
-  foreach(c room area_spp4 mri tiles_once open_fails killed)
+  foreach(c room room_variants area_spp4 mri tiles_once open_fails killed)
     add_test(NAME mpi.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_mpi.sh $<TARGET_FILE:rtrt> ${RTRT_MPIEXEC} ${c})
-    set_tests_properties(mpi.${c} PROPERTIES TIMEOUT 300 LABELS "mpi" RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+    set(labels "mpi")
+    if(c STREQUAL "room_variants" OR c STREQUAL "area_spp4")
+      # release only: under ASan (full unwinding for the Open MPI suppressions) they take minutes
+      set(labels "mpi;slow")
+    endif()
+    set_tests_properties(mpi.${c} PROPERTIES TIMEOUT 300 LABELS "${labels}" RUN_SERIAL TRUE SKIP_RETURN_CODE 77
       ENVIRONMENT "${RTRT_TEST_ENV};LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/lsan_mpi.supp:fast_unwind_on_malloc=0;OMPI_MCA_mca_base_component_disable_dlclose=1")
   endforeach()
 elseif(MPI_C_FOUND)
