@@ -9,11 +9,16 @@ PAIRS=${2:-5}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 med() { python3 -c 'import json,sys; print(json.load(sys.stdin)["frame_ms"]["median"])'; }
 ratios=""
+all=""
 for i in $(seq 1 "$PAIRS"); do
     a=$("$RTRT" bench --size 1024x1024 --threads 1 --frames 3 --warmup 1 --json | med)
     b=$(mpirun --oversubscribe -np 2 "$RTRT" bench --size 1024x1024 --threads 1 --frames 3 --warmup 1 --json | med)
     r=$(echo "$a $b" | awk '{printf "%.3f", $1 / $2}')
     echo "pair $i: 1x1 $a ms, 2x1 $b ms, ratio $r"
     ratios="$ratios $r"
+    all="$all $a:$b"
 done
+# the least frame of each side: what each gets when the machine leaves it alone
+echo "$all" | tr ' ' '\n' | grep . | awk -F: 'NR == 1 || $1 < a {a = $1} NR == 1 || $2 < b {b = $2}
+    END {printf "least frames: 1x1 %.1f ms, 2x1 %.1f ms, ratio %.3f\n", a, b, a / b}'
 echo "$ratios" | tr ' ' '\n' | grep . | sort -n | awk '{v[NR] = $1} END {printf "ratio: least %.3f, median %.3f, largest %.3f (%d pairs)\n", v[1], v[int((NR + 1) / 2)], v[NR], NR}'
