@@ -133,7 +133,8 @@ add_test(NAME layers.includes COMMAND sh ${CMAKE_SOURCE_DIR}/scripts/check_layer
 # process on 2 and 3 ranks, each tile once across ranks, a rank that cannot
 # open its input or is killed mid-frame ends the job. Label "mpi"; run under
 # AddressSanitizer too (Open MPI's own allocations that live to exit are
-# suppressed by tests/lsan_mpi.supp).
+# suppressed by tests/lsan_mpi.supp) and two under ThreadSanitizer (Open
+# MPI's uninstrumented internal locking suppressed by tests/tsan_mpi.supp).
 if(MPI_C_FOUND AND RTRT_MPIEXEC)
   foreach(c room room_variants area_spp4 mri tiles_once open_fails killed)
     add_test(NAME mpi.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_mpi.sh $<TARGET_FILE:rtrt> ${RTRT_MPIEXEC} ${c})
@@ -141,9 +142,11 @@ if(MPI_C_FOUND AND RTRT_MPIEXEC)
     if(c STREQUAL "room_variants" OR c STREQUAL "area_spp4")
       # release only: under ASan (full unwinding for the Open MPI suppressions) they take minutes
       set(labels "mpi;slow")
+    elseif(c STREQUAL "room" OR c STREQUAL "tiles_once")
+      set(labels "mpi;threads") # the workers' claims and puts under the MPI mutex, under TSan too
     endif()
     set_tests_properties(mpi.${c} PROPERTIES TIMEOUT 300 LABELS "${labels}" RUN_SERIAL TRUE SKIP_RETURN_CODE 77
-      ENVIRONMENT "${RTRT_TEST_ENV};LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/lsan_mpi.supp:fast_unwind_on_malloc=0;OMPI_MCA_mca_base_component_disable_dlclose=1")
+      ENVIRONMENT "${RTRT_TEST_ENV};LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/lsan_mpi.supp:fast_unwind_on_malloc=0;OMPI_MCA_mca_base_component_disable_dlclose=1;TSAN_OPTIONS=halt_on_error=1:suppressions=${CMAKE_SOURCE_DIR}/tests/tsan_mpi.supp")
   endforeach()
 elseif(MPI_C_FOUND)
   message(WARNING "MPI found but no mpirun (Debian: openmpi-bin): the mpi tests are not registered")
