@@ -82,6 +82,10 @@ static int cmp_job(const void *a, const void *b)
     return x->t1 < y->t1 ? -1 : x->t1 > y->t1;
 }
 
+/* The trace's "ranks" (a trace written under mpirun: its jobs have a
+ * seventh field), else 0. */
+static int plot_ranks;
+
 /* One job entry: [worker, first_tile, tile_count, stride, start_ns, end_ns],
  * and under mpirun a seventh, the rank (worker then counts every rank's
  * threads, rank-major). */
@@ -91,10 +95,9 @@ static int read_job(const cJSON *jb, const char *what, int threads, size_t ntile
     const double hi[6] = {threads - 1, (double)ntiles - 1, (double)ntiles, (double)ntiles, PLOT_MAX_NS, PLOT_MAX_NS};
     const double lo[6] = {0, 0, 1, 1, 0, 0};
     int n = cJSON_IsArray(jb) ? cJSON_GetArraySize(jb) : 0;
-    if (n != 6 && n != 7) {
-        snprintf(err, (size_t)esz,
-                 "%s must be an array of 6 numbers (worker, first_tile, tile_count, stride, start_ns, end_ns) and a rank",
-                 what);
+    if (n != (plot_ranks ? 7 : 6)) {
+        snprintf(err, (size_t)esz, "%s must be an array of %s numbers (worker, first_tile, tile_count, stride, start_ns, end_ns%s)",
+                 what, plot_ranks ? "7" : "6", plot_ranks ? ", rank" : "");
         return -1;
     }
     double v[6];
@@ -118,7 +121,7 @@ static int read_job(const cJSON *jb, const char *what, int threads, size_t ntile
     if (n == 7) {
         char name[160];
         snprintf(name, sizeof name, "%s[6] (rank)", what);
-        if (json_number_in(e, name, 0, threads - 1, 1, &rank, err, esz)) return -1;
+        if (json_number_in(e, name, 0, plot_ranks - 1, 1, &rank, err, esz)) return -1;
     }
     *out = (plot_job){(int)v[0], (int)rank, (uint32_t)v[1], (uint32_t)v[2], (uint32_t)v[3], v[4], v[5]};
     return 0;
@@ -204,6 +207,12 @@ bad:
 static int trace_grid(const cJSON *j, int *threads, size_t *ntiles, char *err, int esz)
 {
     double th, tx, ty;
+    plot_ranks = 0;
+    if (cJSON_GetObjectItemCaseSensitive(j, "ranks")) {
+        double rk;
+        if (json_member_in(j, "ranks", 2, 1024, 1, &rk, err, esz)) return -1;
+        plot_ranks = (int)rk;
+    }
     if (json_member_in(j, "threads", 1, 1024, 1, &th, err, esz) ||
         json_member_in(j, "tiles_x", 1, (double)PLOT_MAX_TILES, 1, &tx, err, esz) ||
         json_member_in(j, "tiles_y", 1, (double)PLOT_MAX_TILES, 1, &ty, err, esz))
