@@ -157,6 +157,34 @@ killed)
         pgrep -f "rtrt render --size 2048x2048 --spp 64" >/dev/null && bad "ranks left running" || ok
     fi
     ;;
+simulate)
+    # simulate --ranks: refused without network costs outside mpirun; a free
+    # network with the flat queue replays exactly the single-process queue;
+    # under mpirun the costs are measured
+    "$RTRT" bench --size 128x128 --tile-costs "$T/c.json" --frames 1 --warmup 0 >/dev/null 2>"$T/err" || bad "tile costs: $(cat "$T/err")"
+    "$RTRT" simulate "$T/c.json" --ranks 4 --procs 8 >"$T/out" 2>"$T/err"
+    [ $? = 2 ] && grep -q "needs the network costs" "$T/err" && ok || bad "--ranks without costs: $(cat "$T/err")"
+    "$RTRT" simulate "$T/c.json" --ranks 4 --procs 6 --net-claim-ns 1 --net-bytes-per-ns 1 >"$T/out" 2>"$T/err"
+    [ $? = 2 ] && grep -q "not a multiple" "$T/err" && ok || bad "--procs 6 --ranks 4: $(cat "$T/err")"
+    zero="--claim-ns 0 --serial-ns 0 --barrier-ns 0 --procs 8,16 --schedule linear"
+    "$RTRT" simulate "$T/c.json" $zero --json >"$T/one.json" 2>"$T/err" &&
+        "$RTRT" simulate "$T/c.json" $zero --ranks 4 --net-claim-ns 0 --net-bytes-per-ns 1e6 --dist-queue flat --json >"$T/four.json" 2>>"$T/err" &&
+        python3 - "$T/one.json" "$T/four.json" <<'PY' && ok || bad "a free network: $(cat "$T/err")"
+import json, sys
+a = json.load(open(sys.argv[1])); b = json.load(open(sys.argv[2]))
+fa, fb = a["series"][0]["frame_ms"], b["series"][0]["frame_ms"]
+assert all(abs(x - y) <= 1e-6 * x for x, y in zip(fa, fb)), (fa, fb)
+assert b["model"]["ranks"] == 4 and b["model"]["batch"] == 1
+PY
+    # 2 us claims cost something: the 4-rank figure is slower than the free one
+    "$RTRT" simulate "$T/c.json" $zero --ranks 4 --net-claim-ns 2000 --net-bytes-per-ns 1 --json >"$T/slow.json" 2>"$T/err" &&
+        python3 -c 'import json,sys; a=json.load(open(sys.argv[1])); b=json.load(open(sys.argv[2]));
+assert all(y > x for x, y in zip(a["series"][0]["frame_ms"], b["series"][0]["frame_ms"]))' "$T/one.json" "$T/slow.json" && ok ||
+        bad "network costs do not slow the replay"
+    timeout 120 $MPI -np 2 "$RTRT" simulate "$T/c.json" --ranks 4 --procs 8 --json >"$T/m.json" 2>"$T/err" &&
+        python3 -c 'import json,sys; m=json.load(open(sys.argv[1]))["model"]; assert m["net_claim_ns"] > 0 and m["net_bytes_per_ns"] > 0, m' "$T/m.json" && ok ||
+        bad "simulate under mpirun: $(cat "$T/err")"
+    ;;
 *)
     echo "unknown case $CASE"; exit 2 ;;
 esac

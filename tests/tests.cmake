@@ -136,7 +136,7 @@ add_test(NAME layers.includes COMMAND sh ${CMAKE_SOURCE_DIR}/scripts/check_layer
 # suppressed by tests/lsan_mpi.supp) and two under ThreadSanitizer (Open
 # MPI's uninstrumented internal locking suppressed by tests/tsan_mpi.supp).
 if(MPI_C_FOUND AND RTRT_MPIEXEC)
-  foreach(c room room_variants area_spp4 mri tiles_once open_fails killed)
+  foreach(c room room_variants area_spp4 mri tiles_once open_fails killed simulate)
     add_test(NAME mpi.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_mpi.sh $<TARGET_FILE:rtrt> ${RTRT_MPIEXEC} ${c})
     set(labels "mpi")
     if(c STREQUAL "room_variants" OR c STREQUAL "area_spp4")
