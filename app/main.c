@@ -49,10 +49,9 @@ int main(int argc, char **argv)
     int rc = dispatch(argc, argv);
     /* a rank that failed alone would leave the others waiting: all say how
      * they ended before MPI ends (rank 0 prints a failed rank's message) */
-    if (rtrt_dist_size() > 1) {
-        if (!rtrt_dist_agree(rc == EXIT_OK) && rc == EXIT_OK && rtrt_dist_rank() == 0) rc = EXIT_RUNTIME;
-        rtrt_dist_finalize(rc);
-    }
+    if (rtrt_dist_size() > 1 && !rtrt_dist_agree(rc == EXIT_OK) && rc == EXIT_OK && rtrt_dist_rank() == 0)
+        rc = EXIT_RUNTIME;
+    rtrt_dist_finalize(rc); /* a no-op unless MPI was started */
     /* interrupted: the command has unwound and removed what it was writing
      * (a command that had already finished its work keeps its status) */
     return rc != EXIT_OK && interrupt_signal() ? interrupt_exit_code() : rc;

@@ -162,7 +162,7 @@ void rtrt_dist_finalize(int exit_code)
     if (!g_mpi) return;
     /* a failure the ranks did not agree on leaves some of them waiting in
      * a collective: only an abort ends those */
-    if (exit_code && !g_agreed_failure) MPI_Abort(MPI_COMM_WORLD, exit_code);
+    if (exit_code && !g_agreed_failure && g_size > 1) MPI_Abort(MPI_COMM_WORLD, exit_code);
     MPI_Finalize();
     g_mpi = 0;
 }
