@@ -133,9 +133,13 @@ killed)
     # a rank killed mid-frame: the job ends with an error within seconds
     timeout 120 $MPI -np 2 "$RTRT" render --size 2048x2048 --spp 64 --threads 1 -o "$T/k.png" >"$T/out" 2>"$T/err" &
     job=$!
+    # only this job's ranks: children of its mpirun, the child of timeout
     victim=""
+    ranks=""
     for i in $(seq 1 100); do
-        for p in $(pgrep -f "rtrt render --size 2048x2048 --spp 64" 2>/dev/null); do
+        ranks=""
+        for m in $(pgrep -P $job 2>/dev/null); do ranks="$ranks $(pgrep -P "$m" 2>/dev/null | tr '\n' ' ')"; done
+        for p in $ranks; do
             [ -r /proc/$p/environ ] || continue
             tr '\0' '\n' </proc/$p/environ | grep -qx "OMPI_COMM_WORLD_RANK=1" && victim=$p
         done
@@ -154,7 +158,16 @@ killed)
         [ "$st" != 0 ] && [ "$st" != 124 ] && ok || bad "a killed rank: status $st"
         [ "$el" -le 15 ] && ok || bad "a killed rank: the job took $el s to end"
         [ ! -e "$T/k.png" ] && ok || bad "an image was written"
-        pgrep -f "rtrt render --size 2048x2048 --spp 64" >/dev/null && bad "ranks left running" || ok
+        # mpirun may return while a rank is still in its SIGTERM grace
+        # period (interrupt.c: 3 s): all gone within 5 s of the job's end
+        left=x
+        for i in $(seq 1 50); do
+            left=""
+            for p in $ranks; do [ -d /proc/$p ] && ! grep -q '^State:.*Z' /proc/$p/status 2>/dev/null && left="$left $p"; done
+            [ -z "$left" ] && break
+            sleep 0.1
+        done
+        [ -z "$left" ] && ok || bad "ranks left running 5 s after the job ended:$left"
     fi
     ;;
 simulate)
