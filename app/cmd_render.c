@@ -64,13 +64,14 @@ int render_passes(const cli_options *o, cli_setup *s, rtrt_renderer *r, int pass
 /* The one-line summary: on stdout, or stderr when the image is there; --json: one object. */
 static int print_summary(const cli_options *o, cli_setup *s, int passes, uint64_t frame_ns, uint64_t rays)
 {
-    int threads = rtrt_context_threads(s->ctx);
+    int threads = rtrt_context_threads(s->ctx), ranks = cli_dist_ranks();
     double ms = frame_ns / 1e6 / passes, mrays = frame_ns ? rays / (frame_ns / 1e9) / 1e6 : 0.0;
     if (o->json) {
         cJSON *j = cJSON_CreateObject();
         int bad = !j;
         if (j) {
             bad |= json_put(j, "width", cJSON_CreateNumber(o->width)) | json_put(j, "height", cJSON_CreateNumber(o->height));
+            bad |= json_put(j, "ranks", cJSON_CreateNumber(ranks));
             bad |= json_put(j, "threads", cJSON_CreateNumber(threads)) | json_put(j, "spp", cJSON_CreateNumber(passes));
             bad |= json_put(j, "frame_ms", json_fixed(ms, 3)) | json_put(j, "mrays_per_s", json_fixed(mrays, 3));
             bad |= json_put(j, "output", json_str(o->output));
@@ -81,9 +82,11 @@ static int print_summary(const cli_options *o, cli_setup *s, int passes, uint64_
         return bad ? EXIT_RUNTIME : EXIT_OK;
     }
     if (o->quiet) return EXIT_OK;
+    char rk[32] = "";
+    if (ranks > 1) snprintf(rk, sizeof rk, "%d ranks x ", ranks);
     /* with the image on stdout, the summary goes beside it on stderr */
     fprintf(cli_is_stdio(o->output) ? stderr : stdout,
-            "rtrt render: %dx%d, %d thread%s, %d spp: frame %.2f ms, %.2f Mrays/s -> %s\n", o->width, o->height,
+            "rtrt render: %dx%d, %s%d thread%s, %d spp: frame %.2f ms, %.2f Mrays/s -> %s\n", o->width, o->height, rk,
             threads, threads == 1 ? "" : "s", passes, ms, mrays, cli_is_stdio(o->output) ? "standard output" : o->output);
     return EXIT_OK;
 }
@@ -93,14 +96,26 @@ int cmd_render(int argc, char **argv)
     cli_options o;
     int rc = cli_parse(argc, argv, 2, CMD_RENDER, "render", &o);
     if (rc) return rc < 0 ? EXIT_OK : rc;
+    if ((o.camera_path || o.anim_frames || o.fps > 0) && cli_dist_ranks() > 1) {
+        cli_error(&o, "--camera-path is not available under mpirun (render the frames one by one)");
+        return EXIT_USAGE;
+    }
     if (o.camera_path || o.anim_frames || o.fps > 0) return cmd_render_animation(&o);
     if ((rc = output_check(&o, o.output))) return rc;
+    if (o.aovs && cli_dist_ranks() > 1) {
+        cli_error(&o, "--aov is not available under mpirun (a distributed frame renders no AOVs)");
+        return EXIT_USAGE;
+    }
     if (o.json && cli_is_stdio(o.output)) {
         cli_error(&o, "--json prints on standard output: it cannot go with -o -");
         return EXIT_USAGE;
     }
     cli_setup s;
-    if ((rc = cli_setup_create(&o, &s))) return rc;
+    rc = cli_setup_create(&o, &s);
+    if (!rtrt_dist_agree(rc == 0)) { /* under mpirun: a rank that cannot load the input stops them all */
+        if (rc == 0) cli_setup_destroy(&s);
+        return rc ? rc : EXIT_RUNTIME;
+    }
     o.width = s.width; /* a scene file may set the size */
     o.height = s.height;
     rtrt_renderer *r;
@@ -113,12 +128,27 @@ int cmd_render(int argc, char **argv)
     rtrt_frame_desc f = s.frame;
     f.spp = 1;
     uint64_t frame_ns = 0, rays = 0;
-    cli_progress bar;
-    progress_start(&bar, &o, "rtrt render");
-    rc = render_passes(&o, &s, r, passes, &f, &frame_ns, &rays, &bar, 0, 1, NULL);
-    progress_end(&bar);
-    if (rc == 0) rc = output_write(&o, &s, r, &f, passes, o.output);
-    if (rc == 0) rc = print_summary(&o, &s, passes, frame_ns, rays);
+    if (cli_dist_ranks() > 1) {
+        /* ranks: every sample in one frame (the same image: a pixel's
+         * samples are summed in the same order either way) */
+        f.spp = passes;
+        rc = cli_dist_begin(&o, &s, r, 0);
+        if (rc == 0 && cli_render_frame(r, &f)) rc = render_failed(&o, s.ctx);
+        rtrt_frame_stats st;
+        rtrt_renderer_stats(r, &st);
+        frame_ns = st.frame_ns;
+        rays = st.rays;
+        f.spp = 1;
+    } else {
+        cli_progress bar;
+        progress_start(&bar, &o, "rtrt render");
+        rc = render_passes(&o, &s, r, passes, &f, &frame_ns, &rays, &bar, 0, 1, NULL);
+        progress_end(&bar);
+    }
+    /* only rank 0 has the whole image */
+    if (rc == 0 && rtrt_dist_rank() == 0) rc = output_write(&o, &s, r, &f, passes, o.output);
+    if (rc == 0 && rtrt_dist_rank() == 0) rc = print_summary(&o, &s, passes, frame_ns, rays);
+    cli_dist_end();
     rtrt_renderer_destroy(r);
     cli_setup_destroy(&s);
     return rc;
