@@ -7,13 +7,16 @@
  *
  * The path file:
  *   {"fps": 24, "frames": 48, "interpolation": "catmull-rom",
- *    "keys": [{"time": 0, "eye": [x, y, z], "look": [x, y, z], "up": [0, 1, 0], "fov": 40, "iso": 80},
+ *    "keys": [{"time": 0, "eye": [x, y, z], "look": [x, y, z], "up": [0, 1, 0], "fov": 40, "iso": 80,
+ *              "step": 0},
  *             {"time": 2, "eye": [...]}, ...]}
  * Every key has "time" (seconds) or "frame" (a frame number at fps), rising
- * strictly. A key that leaves out eye, look, up, fov or iso keeps the
+ * strictly. A key that leaves out eye, look, up, fov, iso or step keeps the
  * previous key's; the first key's come from the input's camera (what `rtrt
  * render` would show, --eye and friends included) and its first volume's
- * isovalue. Positions (eye, look) follow a Catmull-Rom spline through the
+ * isovalue and time step. "step" is the time step of a 4-D series (every
+ * volume shows it: `--time` per frame), interpolated linearly and rounded
+ * to the nearest step. Positions (eye, look) follow a Catmull-Rom spline through the
  * keys, parametrized by time (tangents from the neighbours' differences,
  * so uneven key spacing does not overshoot): "interpolation": "linear"
  * makes them straight. up, fov and iso are always linear. The frames are
@@ -42,9 +45,10 @@
 
 typedef struct anim_key {
     double time;
-    int have_eye, have_look, have_up, have_fov, have_iso;
+    int have_eye, have_look, have_up, have_fov, have_iso, have_step;
     rtrt_vec3 eye, look, up;
     float fov, iso;
+    double step; /* a series' time step (whole) */
 } anim_key;
 
 typedef struct anim_path {
@@ -53,7 +57,8 @@ typedef struct anim_path {
     int frames; /* 0: not given */
     double fps; /* 0: not given */
     int linear;
-    int have_iso; /* some key sets the isovalue */
+    int have_iso;  /* some key sets the isovalue */
+    int have_step; /* some key sets the time step */
 } anim_path;
 
 /* ---- the path file ---- */
@@ -82,7 +87,7 @@ static int known(const char *key, const char *const *names)
 /* One key frame: 0, or -1 with "key frame N (keys[i]): why" in err. */
 static int read_key(const cJSON *k, int i, double fps, anim_key *out, char *err, int esz)
 {
-    static const char *const names[] = {"time", "frame", "eye", "look", "up", "fov", "iso", NULL};
+    static const char *const names[] = {"time", "frame", "eye", "look", "up", "fov", "iso", "step", NULL};
     char what[64];
     snprintf(what, sizeof what, "key frame %d (keys[%d])", i + 1, i);
     memset(out, 0, sizeof *out);
@@ -92,7 +97,7 @@ static int read_key(const cJSON *k, int i, double fps, anim_key *out, char *err,
     }
     for (const cJSON *m = k->child; m; m = m->next)
         if (!m->string || !known(m->string, names)) {
-            snprintf(err, (size_t)esz, "%s: unknown key \"%s\" (known: time, frame, eye, look, up, fov, iso)", what,
+            snprintf(err, (size_t)esz, "%s: unknown key \"%s\" (known: time, frame, eye, look, up, fov, iso, step)", what,
                      m->string ? m->string : "");
             return -1;
         }
@@ -133,6 +138,12 @@ static int read_key(const cJSON *k, int i, double fps, anim_key *out, char *err,
         snprintf(sub, sizeof sub, "%s: \"iso\"", what);
         if (json_number_in(iso, sub, -1e30, 1e30, 0, &x, err, esz)) return -1;
         out->iso = (float)x, out->have_iso = 1;
+    }
+    const cJSON *step = cJSON_GetObjectItemCaseSensitive(k, "step");
+    if (step) {
+        snprintf(sub, sizeof sub, "%s: \"step\"", what);
+        if (json_number_in(step, sub, 0, RTRT_MAX_TIME_STEPS - 1, 1, &x, err, esz)) return -1;
+        out->step = x, out->have_step = 1;
     }
     return 0;
 }
@@ -201,6 +212,7 @@ static int path_load(const char *file, double fps_override, anim_path *p, char *
             goto done;
         }
         p->have_iso |= key->have_iso;
+        p->have_step |= key->have_step;
     }
     rc = 0;
 done:
@@ -211,7 +223,7 @@ done:
 
 /* Each key's missing values from the key before it; the first key's from
  * the input's camera and isovalue. */
-static void path_resolve(anim_path *p, rtrt_camera cam, float iso)
+static void path_resolve(anim_path *p, rtrt_camera cam, float iso, int step)
 {
     for (int i = 0; i < p->count; i++) {
         anim_key *k = &p->keys[i];
@@ -221,6 +233,7 @@ static void path_resolve(anim_path *p, rtrt_camera cam, float iso)
         if (!k->have_up) k->up = prev ? prev->up : cam.up;
         if (!k->have_fov) k->fov = prev ? prev->fov : cam.fov_deg;
         if (!k->have_iso) k->iso = prev ? prev->iso : iso;
+        if (!k->have_step) k->step = prev ? prev->step : step;
     }
 }
 
@@ -254,8 +267,8 @@ static float spline(const anim_path *p, int i, double u, int which, int c)
     return (float)(h00 * p0 + h10 * h * tangent(p, i, which, c) + h01 * p1 + h11 * h * tangent(p, i + 1, which, c));
 }
 
-/* The camera and isovalue at time t (within the keys' span). */
-static void path_at(const anim_path *p, double t, rtrt_camera *cam, float *iso)
+/* The camera, isovalue and time step at time t (within the keys' span). */
+static void path_at(const anim_path *p, double t, rtrt_camera *cam, float *iso, int *step)
 {
     int i = 0;
     while (i + 2 < p->count && t >= p->keys[i + 1].time) i++;
@@ -263,6 +276,7 @@ static void path_at(const anim_path *p, double t, rtrt_camera *cam, float *iso)
         const anim_key *k = &p->keys[t <= p->keys[0].time ? 0 : p->count - 1];
         *cam = (rtrt_camera){k->eye, k->look, k->up, k->fov};
         *iso = k->iso;
+        *step = (int)k->step;
         return;
     }
     const anim_key *k0 = &p->keys[i], *k1 = &p->keys[i + 1];
@@ -278,6 +292,7 @@ static void path_at(const anim_path *p, double t, rtrt_camera *cam, float *iso)
                     (float)lerp(k0->up.z, k1->up.z, u)};
     *cam = (rtrt_camera){e, l, up, (float)lerp(k0->fov, k1->fov, u)};
     *iso = (float)lerp(k0->iso, k1->iso, u);
+    *step = (int)floor(lerp(k0->step, k1->step, u) + 0.5);
 }
 
 /* A camera that can frame: eye apart from look, up not along the view. */
@@ -422,6 +437,12 @@ static void set_first_iso(rtrt_volume_style *st, const rtrt_volume *v, void *use
     st->iso[0] = *(const float *)user;
 }
 
+static void set_time_step(rtrt_volume_style *st, const rtrt_volume *v, void *user)
+{
+    (void)v;
+    st->time = *(const int *)user;
+}
+
 static cJSON *json_vec(rtrt_vec3 v)
 {
     cJSON *a = cJSON_CreateArray();
@@ -434,7 +455,8 @@ static cJSON *json_vec(rtrt_vec3 v)
 
 /* One frame's record for --json: index, time, file, camera (9 significant
  * digits: they read back as the same floats) and isovalue. */
-static cJSON *frame_json(int k, double t, const char *name, const rtrt_camera *c, int have_iso, float iso)
+static cJSON *frame_json(int k, double t, const char *name, const rtrt_camera *c, int have_iso, float iso, int have_step,
+                         int step)
 {
     cJSON *f = cJSON_CreateObject();
     if (!f) return NULL;
@@ -443,6 +465,7 @@ static cJSON *frame_json(int k, double t, const char *name, const rtrt_camera *c
     bad |= json_put(f, "eye", json_vec(c->eye)) | json_put(f, "look", json_vec(c->look)) | json_put(f, "up", json_vec(c->up));
     bad |= json_put(f, "fov", json_sig(c->fov_deg, 9));
     if (have_iso) bad |= json_put(f, "iso", json_sig(iso, 9));
+    if (have_step) bad |= json_put(f, "step", cJSON_CreateNumber(step));
     if (bad) {
         cJSON_Delete(f);
         return NULL;
@@ -548,7 +571,22 @@ int cmd_render_animation(cli_options *o)
                   o->input ? o->input : "the built-in room");
         rc = EXIT_RUNTIME;
     }
-    path_resolve(&p, s.camera, have_volume ? first.iso[0] : 0);
+    if (!rc && p.have_step) {
+        /* every step a key names must exist in the first volume's series */
+        const rtrt_volume *v = NULL;
+        int steps = have_volume && rtrt_scene_get_volume(s.scene, 0, &v, NULL) == RTRT_OK ? rtrt_volume_steps(v) : 0;
+        for (int i = 0; i < p.count && !rc; i++)
+            if (p.keys[i].have_step && p.keys[i].step >= steps) {
+                if (steps)
+                    cli_error(o, "%s: key frame %d (keys[%d]): \"step\" %g, but the series has %d step%s (0..%d)",
+                              o->camera_path, i + 1, i, p.keys[i].step, steps, steps == 1 ? "" : "s", steps - 1);
+                else
+                    cli_error(o, "%s: its key frames set \"step\", but %s has no volume", o->camera_path,
+                              o->input ? o->input : "the built-in room");
+                rc = EXIT_RUNTIME;
+            }
+    }
+    path_resolve(&p, s.camera, have_volume ? first.iso[0] : 0, have_volume ? first.time : 0);
     rtrt_renderer *r = NULL;
     if (!rc && rtrt_renderer_create(s.ctx, s.scene, o->width, o->height, &r)) {
         cli_error(o, "%s", rtrt_context_last_error(s.ctx));
@@ -571,7 +609,8 @@ int cmd_render_animation(cli_options *o)
         double t = n > 1 ? t0 + (t1 - t0) * k / (n - 1) : t0;
         rtrt_camera cam;
         float iso;
-        path_at(&p, t, &cam, &iso);
+        int step;
+        path_at(&p, t, &cam, &iso, &step);
         char name[4400], detail[64];
         if (!mp4) pattern_name(&fp, k, name, sizeof name);
         snprintf(detail, sizeof detail, "frame %d/%d", k + 1, n);
@@ -583,6 +622,7 @@ int cmd_render_animation(cli_options *o)
             break;
         }
         if (p.have_iso && (rc = cli_setup_restyle(o, &s, set_first_iso, &iso))) break; /* (a refused style: said) */
+        if (p.have_step && (rc = cli_setup_restyle(o, &s, set_time_step, &step))) break;
         if (s.key_light >= 0) {
             rtrt_light key = cli_key_light_for(cam);
             if (rtrt_scene_set_light(s.scene, (uint32_t)s.key_light, &key)) {
@@ -606,7 +646,7 @@ int cmd_render_animation(cli_options *o)
         } else if ((rc = output_write(o, &s, r, &f, passes, name))) {
             progress_end(&bar);
         }
-        if (!rc && frames && json_push(frames, frame_json(k, t, mp4 ? NULL : name, &cam, p.have_iso, iso))) {
+        if (!rc && frames && json_push(frames, frame_json(k, t, mp4 ? NULL : name, &cam, p.have_iso, iso, p.have_step, step))) {
             progress_end(&bar);
             cli_error(o, "out of memory for the JSON summary");
             rc = EXIT_RUNTIME;

@@ -69,7 +69,7 @@
       "bits a PNG channel: 8, or 16 (sRGB from the linear float samples, not from the 8-bit image)")              \
     X(O_EXR_FLOAT, "--exr-float", CMD_RENDER, NULL, NULL, "EXR colour and normals as 32-bit float, not half")       \
     X(O_CAMERA_PATH, "--camera-path", CMD_RENDER, "FILE", NULL,                                                     \
-      "render an animation along the key frames of FILE (JSON: time, eye, look, up, fov, iso)")                  \
+      "render an animation along the key frames of FILE (JSON: time, eye, look, up, fov, iso, step)")            \
     X(O_ANIM_FRAMES, "--frames", CMD_RENDER, "N", "the path's \"frames\", else its duration x fps + 1",            \
       "animation: frames, spread evenly from the first key frame to the last")                                    \
     X(O_FPS, "--fps", CMD_RENDER, "F", "the path's \"fps\", else " XSTR(CLI_DEFAULT_FPS),                           \

@@ -36,7 +36,8 @@ j = json.load(open(sys.argv[1]))
 for f in j["frames"]:
     v = lambda k: ",".join(repr(x) for x in f[k])
     iso = f" --iso {f['iso']!r}" if "iso" in f else ""
-    print(f"{f['output']} --eye={v('eye')} --look={v('look')} --up={v('up')} --fov={f['fov']!r}{iso}")
+    step = f" --time {f['step']}" if "step" in f else ""
+    print(f"{f['output']} --eye={v('eye')} --look={v('look')} --up={v('up')} --fov={f['fov']!r}{iso}{step}")
 PY
     compared=0
     while read -r out args; do
@@ -48,6 +49,43 @@ PY
 }
 
 case "$CASE" in
+series)
+    # a 4-D NIfTI of 4 steps (a ball moving along x): "step" keys sweep the
+    # series; each frame is the single render with --time of its step
+    python3 - "$T/series.nii" <<'PY'
+import math, struct, sys
+N, T = 24, 4
+h = bytearray(348)
+struct.pack_into("<i", h, 0, 348)
+struct.pack_into("<8h", h, 40, 4, N, N, N, T, 1, 1, 1)
+struct.pack_into("<hh", h, 70, 2, 8)
+struct.pack_into("<8f", h, 76, 1, 1, 1, 1, 1, 1, 1, 1)
+struct.pack_into("<f", h, 108, 352)
+h[344:348] = b"n+1\0"
+vox = bytes(max(0, min(255, int(200 - 25 * math.dist((x, y, z), (6 + 4 * k, 12, 12)))))
+            for k in range(T) for z in range(N) for y in range(N) for x in range(N))
+open(sys.argv[1], "wb").write(bytes(h) + b"\0" * 4 + vox)
+PY
+    echo '{"fps": 4, "keys": [{"time": 0, "step": 0}, {"time": 1, "step": 3}]}' >"$T/steps.json"
+    mkdir "$T/st"
+    "$RTRT" render "$T/series.nii" --iso 100.5 --camera-path "$T/steps.json" --size 64x48 --threads 2 \
+        -o "$T/st/f-%02d.png" --json >"$T/anim.json" || bad "series animation failed"
+    python3 -c 'import json,sys; print(" ".join(str(f["step"]) for f in json.load(open(sys.argv[1]))["frames"]))' \
+        "$T/anim.json" >"$T/steps" || bad "no steps in the JSON"
+    # 5 frames over steps 0..3: 0, 0.75, 1.5, 2.25, 3 rounded to the nearest
+    [ "$(cat "$T/steps")" = "0 1 2 2 3" ] && ok || bad "steps per frame: $(cat "$T/steps"), not 0 1 2 2 3"
+    same_as_single "$T/anim.json" "$T/series.nii" --iso 100.5 --size 64x48 --threads 2
+    [ "$compared" = 5 ] && ok || bad "compared $compared frames, not 5"
+    cmp -s "$T/st/f-00.png" "$T/st/f-04.png" && bad "the series did not move" || ok
+    # a step past the series, and a step on an input without volumes
+    echo '{"keys": [{"time": 0}, {"time": 1, "step": 4}]}' >"$T/past.json"
+    "$RTRT" render "$T/series.nii" --camera-path "$T/past.json" --size 32x24 -o "$T/st/p-%02d.png" 2>"$T/err" &&
+        bad "a step past the series was accepted" || ok
+    grep -q '"step" 4, but the series has 4 steps (0..3)' "$T/err" && ok || bad "past the series: $(cat "$T/err")"
+    "$RTRT" render --camera-path "$T/past.json" --size 32x24 -o "$T/st/q-%02d.png" 2>"$T/err" &&
+        bad "a step on the room was accepted" || ok
+    grep -q 'set "step", but the built-in room has no volume' "$T/err" && ok || bad "no volume: $(cat "$T/err")"
+    ;;
 frames)
     # 10 frames of the room: the JSON lists them, each is its single render
     mkdir "$T/fr"

@@ -127,7 +127,8 @@ class Volume:
     """Voxels for rtrt (rtrt_volume).
 
     Volume(array, spacing=(sx, sy, sz), axes="zyx"): a 3-D numpy array of
-    uint8, int8, uint16, int16 or float32, indexed array[z, y, x] (axes="zyx",
+    uint8, int8, uint16, int16, int32, uint32, float32 or float64 (the last
+    three sampled as float32), indexed array[z, y, x] (axes="zyx",
     numpy's usual order: a C-ordered array has x fastest) or array[x, y, z]
     (axes="xyz", as nibabel gives NIfTI data, Fortran-ordered). Any memory
     order and any strides are accepted: where the array already has x fastest
@@ -153,7 +154,7 @@ class Volume:
             a = a.transpose(2, 1, 0)  # a view: a Fortran-ordered [x, y, z] becomes C-ordered [z, y, x]
         dt = a.dtype.newbyteorder("=") if a.dtype.byteorder not in ("=", "|") else a.dtype
         if dt not in _DTYPES:
-            raise TypeError("voxel dtype %s is not one rtrt stores (uint8, int8, uint16, int16, float32)" % a.dtype)
+            raise TypeError("voxel dtype %s is not one rtrt stores (uint8, int8, uint16, int16, int32, uint32, float32, float64)" % a.dtype)
         if dt != a.dtype:
             a = a.astype(dt)  # byte-swapped data: to native order
         contiguous = a.flags.c_contiguous
@@ -180,7 +181,7 @@ class Volume:
             desc.dims[:] = [int(d) for d in dims]
             dt = np.dtype(dtype)
             if dt not in _DTYPES:
-                raise TypeError("dtype %s is not one rtrt stores (uint8, int8, uint16, int16, float32)" % dt)
+                raise TypeError("dtype %s is not one rtrt stores (uint8, int8, uint16, int16, int32, uint32, float32, float64)" % dt)
             desc.type = _DTYPES[dt]
             desc.spacing[:] = [float(s) for s in spacing]
             desc.big_endian = int(bool(big_endian))
@@ -488,7 +489,9 @@ def render(obj, iso=None, size=None, camera=None, threads=None, spp=None, depth=
     depth, shadows; the volume options iso (one value or up to 4), iso_color,
     iso_opacity, mip, window=(lo, hi), clip=(x0, y0, z0, x1, y1, z1) act as
     the tool's --iso, ... on a Volume and on every volume of a Scene.
-    dtype=np.uint8 gives sRGB bytes; np.float32 the same values in [0, 1].
+    dtype=np.uint8 gives sRGB bytes; np.float32 linear light (not sRGB): the
+    mean of each pixel's samples, the values the bytes are encoded from (what
+    `rtrt render -o x.exr --exr-float` stores), alpha 1.
     aovs=("depth", "normal") returns (image, {"depth": (h, w), "normal": (h, w, 3)})
     float32 arrays of the first sample: distance along the ray (inf on a miss)
     and the world-space unit normal.
@@ -546,14 +549,16 @@ def render(obj, iso=None, size=None, camera=None, threads=None, spp=None, depth=
                         arr = np.empty((h, w, ch) if ch > 1 else (h, w), dtype=np.float32)
                         ctx.check(_lib.renderer_read_aov(r, bit, arr.ctypes.data))
                         out_aovs[a] = arr
-            img = np.empty((h, w, 4), dtype=np.uint8)
-            _lib.renderer_read_rgba(r, img.ctypes.data)
+            if np.dtype(dtype) == np.float32:
+                img = np.empty((h, w, 4), dtype=np.float32)
+                ctx.check(_lib.renderer_read_linear(r, img.ctypes.data))
+            elif np.dtype(dtype) == np.uint8:
+                img = np.empty((h, w, 4), dtype=np.uint8)
+                _lib.renderer_read_rgba(r, img.ctypes.data)
+            else:
+                raise TypeError("dtype: np.uint8 or np.float32")
         finally:
             _lib.renderer_destroy(r)
-    if np.dtype(dtype) == np.float32:
-        img = img.astype(np.float32) / np.float32(255)
-    elif np.dtype(dtype) != np.uint8:
-        raise TypeError("dtype: np.uint8 or np.float32")
     return (img, out_aovs) if aovs else img
 
 

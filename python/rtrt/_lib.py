@@ -157,6 +157,7 @@ _protos = {
     "rtrt_renderer_destroy": (None, vp),
     "rtrt_render_frame": (st, vp, P(FrameDesc)),
     "rtrt_renderer_read_rgba": (None, vp, vp),
+    "rtrt_renderer_read_linear": (st, vp, vp),
     "rtrt_renderer_read_aov": (st, vp, ctypes.c_int, vp),
     "rtrt_camera_frame_bounds": (Camera, Vec3, Vec3, f32),
     "rtrt_camera_frame_bounds_from": (Camera, Vec3, Vec3, f32, Vec3, Vec3),
@@ -169,9 +170,9 @@ for _name, (_res, *_args) in _protos.items():
 # enums of rtrt.h
 STATUS_NAMES = ["ok", "invalid argument", "out of memory", "input/output error", "unsupported", "parse error",
                 "cancelled"]
-VOXEL_TYPES = {"uint8": 0, "int8": 1, "uint16": 2, "int16": 3, "float32": 4}
+VOXEL_TYPES = {"uint8": 0, "int8": 1, "uint16": 2, "int16": 3, "float32": 4, "float64": 5, "int32": 6, "uint32": 7}
 MATERIAL_KINDS = {"diffuse": 0, "phong": 1, "metal": 2, "dielectric": 3, "polished": 4, "emissive": 5}
 LIGHT_KINDS = {"point": 0, "directional": 1, "spot": 2, "sphere": 3, "rect": 4}
-FILE_NIFTI, FILE_NRRD, FILE_RAW = 3, 4, 5
+FILE_NIFTI, FILE_NRRD, FILE_RAW, FILE_DICOM = 3, 4, 5, 6
 AOV_DEPTH, AOV_NORMAL = 1, 2
 DEFAULT_FOV_DEG = 40.0

@@ -93,14 +93,14 @@ def test_memory_orders_and_strides_give_the_same_image(mri):
 
 def test_voxel_types(mri):
     ref = rtrt.render(rtrt.Volume(mri), iso=50.5, size=(48, 48), threads=2)
-    for dt in (np.uint16, np.int16, np.float32, np.dtype(">u2")):
+    for dt in (np.uint16, np.int16, np.int32, np.uint32, np.float32, np.float64, np.dtype(">u2")):
         v = rtrt.Volume(mri.astype(dt))
         assert v.range == (0.0, 255.0)
         assert np.array_equal(rtrt.render(v, iso=50.5, size=(48, 48), threads=2), ref), dt
     small = (mri[::4, ::4, ::4].astype(np.int16) - 128).astype(np.int8)
     assert rtrt.Volume(small).range == (float(small.min()), float(small.max())) == (-128.0, 45.0)
     with pytest.raises(TypeError, match="float64"):
-        rtrt.Volume(mri.astype(np.float64))
+        rtrt.Volume(mri.astype(np.complex64))
     with pytest.raises(ValueError, match="3-D"):
         rtrt.Volume(mri[0])
 
@@ -149,8 +149,16 @@ def test_scene_from_python_objects():
     assert np.allclose(aov["normal"][16, 16], (0, 0, 1), atol=1e-4)
     # the top-left corner sees the blue wall: farther than the sphere
     assert aov["depth"][0, 0] > 7.0 and img[0, 0, 2] > img[0, 0, 0]
+    # float32: linear light, the values the bytes were encoded from: through
+    # the sRGB curve they give the bytes (within the 8-bit table's rounding)
     f = rtrt.render(s, size=(33, 33), camera=cam, threads=2, dtype=np.float32)
-    assert f.dtype == np.float32 and np.array_equal(f, img.astype(np.float32) / 255)
+    assert f.dtype == np.float32 and f.shape == (33, 33, 4) and np.all(f[..., 3] == 1)
+    c = np.clip(f[..., :3], 0, 1)
+    srgb = np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055) * 255
+    assert np.abs(srgb - img[..., :3].astype(np.float32)).max() <= 1.0
+    # not the bytes scaled: a mid-grey byte is a linear value far below it
+    mid = (img[..., 0] > 100) & (img[..., 0] < 150)
+    assert mid.any() and np.all(f[..., 0][mid] < img[..., 0][mid] / 255.0 - 0.1)
 
 
 @pytest.mark.parametrize("name", ["default", "room.json", "still-life.json", "meshes/trefoil.obj"])
