@@ -36,7 +36,7 @@ int rtrt_version_number(void);
 
 /* ---- how the API grows without breaking callers ----
  * Descriptors (rtrt_context_desc, rtrt_frame_desc, rtrt_volume_desc,
- * rtrt_texture_desc, rtrt_mesh_load_desc, rtrt_scene_load_desc) gain fields
+ * rtrt_texture_desc, rtrt_mesh_load_desc, rtrt_scene_load_desc, rtrt_exr_desc) gain fields
  * at their end only, and a new field's zero means what the library did
  * before the field existed (zero means default, as for every field). A
  * caller tells the library once which header it was compiled with:

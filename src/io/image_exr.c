@@ -102,8 +102,10 @@ static exr_result_t write_parts(exr_context_t f, const rtrt_exr_desc *d)
     return rv;
 }
 
-rtrt_status rtrt_image_write_exr(rtrt_context *ctx, const char *path, const rtrt_exr_desc *d)
+rtrt_status rtrt_image_write_exr(rtrt_context *ctx, const char *path, const rtrt_exr_desc *caller)
 {
+    rtrt_exr_desc local; /* the fields the caller's header has (rtrt.h: how the API grows) */
+    const rtrt_exr_desc *d = caller ? CTX_DESC(ctx, CTX_DESC_EXR, caller, local) : NULL;
     if (!d || !d->rgba || d->width < 1 || d->height < 1 || d->width > RTRT_MAX_IMAGE_SIDE ||
         d->height > RTRT_MAX_IMAGE_SIDE)
         return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "%s: an EXR needs an RGBA buffer and a size of 1..%d", path,
