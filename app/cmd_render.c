@@ -11,16 +11,23 @@
 #include "json_out.h"
 #include "output.h"
 
-/* One line for a failed frame; an interrupt is said as such. */
-static int render_failed(const cli_options *o, rtrt_context *ctx)
+/* One line for a failed frame; an interrupt is said as such. detail: the
+ * animation's "frame k/N" (its earlier frames are on disk), or NULL. */
+static int render_failed_in(const cli_options *o, rtrt_context *ctx, const char *detail)
 {
     if (interrupt_signal()) {
-        cli_error(o, "interrupted by signal %d; no output written", interrupt_signal());
+        if (detail)
+            cli_error(o, "interrupted by signal %d at %s; the frames before it were written, this one was not",
+                      interrupt_signal(), detail);
+        else
+            cli_error(o, "interrupted by signal %d; no output written", interrupt_signal());
         return interrupt_exit_code();
     }
     cli_error(o, "%s", rtrt_context_last_error(ctx));
     return EXIT_RUNTIME;
 }
+
+static int render_failed(const cli_options *o, rtrt_context *ctx) { return render_failed_in(o, ctx, NULL); }
 
 /* Renders `passes` frames of one sample each into r (the same samples as
  * --spp in one frame, and a place to report progress), the bar showing
@@ -34,7 +41,7 @@ int render_passes(const cli_options *o, cli_setup *s, rtrt_renderer *r, int pass
         f->aovs = pass == 0 ? o->aovs : 0;
         if (rtrt_renderer_submit(r, f)) {
             progress_end(bar); /* the message gets a line of its own */
-            rc = render_failed(o, s->ctx);
+            rc = render_failed_in(o, s->ctx, detail);
             break;
         }
         for (;;) {
@@ -46,7 +53,7 @@ int render_passes(const cli_options *o, cli_setup *s, rtrt_renderer *r, int pass
         }
         if (rtrt_renderer_finish(r)) {
             progress_end(bar);
-            rc = render_failed(o, s->ctx);
+            rc = render_failed_in(o, s->ctx, detail);
             break;
         }
         rtrt_frame_stats st;
@@ -56,7 +63,7 @@ int render_passes(const cli_options *o, cli_setup *s, rtrt_renderer *r, int pass
     }
     if (rc == 0 && interrupt_signal()) { /* no image from a cut-short run */
         progress_end(bar);
-        rc = render_failed(o, s->ctx);
+        rc = render_failed_in(o, s->ctx, detail);
     }
     return rc;
 }

@@ -49,6 +49,25 @@ PY
 }
 
 case "$CASE" in
+interrupt)
+    # Ctrl-C in the middle of an animation: exit 130, the message says the
+    # earlier frames are on disk, and they are whole (no temporary left)
+    mkdir "$T/ai"
+    "$RTRT" render --camera-path "$T/room.json" --frames 200 --size 256x192 --spp 4 --threads 2 \
+        -o "$T/ai/f-%03d.png" 2>"$T/err" >/dev/null &
+    pid=$!
+    n=0
+    while [ $n -lt 600 ] && [ ! -e "$T/ai/f-001.png" ]; do sleep 0.1; n=$((n + 1)); done
+    kill -INT $pid
+    wait $pid
+    st=$?
+    [ "$st" = 130 ] && ok || bad "interrupted animation: status $st, not 130"
+    grep -q "interrupted by signal 2 at frame [0-9]*/200; the frames before it were written" "$T/err" && ok ||
+        bad "interrupted animation said: $(cat "$T/err")"
+    ls "$T/ai" | grep -q tmp && bad "a temporary file was left: $(ls "$T/ai")" || ok
+    frames=$(ls "$T/ai" | grep -c '^f-[0-9]*\.png$')
+    [ "$frames" -ge 2 ] && [ "$frames" -lt 200 ] && ok || bad "$frames frames on disk after the interrupt"
+    ;;
 series)
     # a 4-D NIfTI of 4 steps (a ball moving along x): "step" keys sweep the
     # series; each frame is the single render with --time of its step

@@ -59,7 +59,7 @@ foreach(c usage render bench scaling scenes reference compare volume options sce
 endforeach()
 # Animations: frames equal single renders (a 4-D series stepped by "step" keys too), the spline, MP4 through ffmpeg
 # (skipped without it), bad path files, the progress bar on a pty only.
-foreach(c frames series scene_path mp4 errors progress)
+foreach(c frames series scene_path mp4 errors progress interrupt)
   add_test(NAME animation.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_animation.sh $<TARGET_FILE:rtrt> ${c})
   set_tests_properties(animation.${c} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 ENVIRONMENT "${RTRT_TEST_ENV}")
 endforeach()
