@@ -28,7 +28,10 @@ run: all
 	./$(BUILD)/rtrt render -o rtrt.png --size 800x600 --spp 4
 
 # The whole suite: release build, then AddressSanitizer + UBSan over every
-# test, then ThreadSanitizer over the threaded core (queue, barrier, renderer).
+# test but those labelled slow (release only: the big model suite, MPI input
+# and exit cases, the generated docs), then ThreadSanitizer over every
+# threaded path (label threads: queue, barrier, frames, frameless, volumes,
+# viewer loop, MPI driver), then the fuzzers over their corpora.
 test: deps-test test-release test-asan test-tsan test-fuzz
 	@echo "make test: all suites passed"
 

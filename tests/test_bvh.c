@@ -206,7 +206,7 @@ static void test_parallel_build(void)
     CHECK(rtrt_scene_commit(a) == RTRT_OK && rtrt_scene_commit(b) == RTRT_OK, "commit");
     double ca = bvh_sah_cost(&a->tree), cb = bvh_sah_cost(&b->tree);
     CHECK(fabs(ca - cb) < 0.05 * ca, "parallel SAH cost %.2f vs serial %.2f", cb, ca);
-    compare(b, 4000, 21u, "parallel-built 60000 triangles");
+    compare(b, 1500, 21u, "parallel-built 60000 triangles"); /* brute force: 1500 x 60000 tests (minutes under TSan at 4000) */
     rtrt_scene_destroy(a);
     rtrt_scene_destroy(b);
     rtrt_context_destroy(c1);

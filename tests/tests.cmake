@@ -212,6 +212,8 @@ foreach(c install docs)
   set_tests_properties(install.${c} PROPERTIES TIMEOUT 300
     ENVIRONMENT "EMBED_CFLAGS=${RTRT_EMBED_CFLAGS};${RTRT_INSTALL_PY_ENV}")
 endforeach()
+# the man page and completion are the same text in every build: checked once (release)
+set_tests_properties(install.docs PROPERTIES LABELS "slow")
 
 # Under mpirun (built with MPI and mpirun found): images identical to one
 # process on 2 and 3 ranks, each tile once across ranks, a rank that cannot
@@ -225,6 +227,11 @@ if(MPI_C_FOUND AND RTRT_MPIEXEC)
     set(labels "mpi")
     if(c STREQUAL "room_variants" OR c STREQUAL "area_spp4")
       # release only: under ASan (full unwinding for the Open MPI suppressions) they take minutes
+      set(labels "mpi;slow")
+    elseif(c STREQUAL "mri" OR c STREQUAL "simulate" OR c STREQUAL "open_fails" OR c STREQUAL "killed")
+      # release only: the ASan suite keeps room and tiles_once (the driver's
+      # claims, puts and barrier), which cover the code these add nothing to
+      # but their inputs and exits, at 15-30 s each of ranks run one test at a time
       set(labels "mpi;slow")
     elseif(c STREQUAL "room" OR c STREQUAL "tiles_once")
       set(labels "mpi;threads") # the workers' claims and puts under the MPI mutex, under TSan too
