@@ -504,10 +504,10 @@ static int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume
 int volume_ray_voxel_span(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float o[3], float d[3],
                           float *t0, float *t1)
 {
-    vtrace vt;
-    if (!vtrace_begin(&vt, vi, st, r, TRACE_MIP, t0, t1)) return 0;
-    for (int a = 0; a < 3; a++) o[a] = vt.o[a], d[a] = vt.d[a];
-    return 1;
+    /* what vtrace_begin finds for MIP, without the walk's set-up (slices
+     * ask this once a pixel: the set-up was an eighth of a slice frame) */
+    float clo[3], chi[3];
+    return volume_ray_to_voxel(vi, st, r, o, d, clo, chi, t0, t1);
 }
 
 static int vtrace_run(vtrace *vt, const rtrt_volume_style *st, float t0, float t1)
