@@ -222,8 +222,9 @@ static int frame_completed(rtrt_renderer *r)
 }
 
 /* Freezes frame `desc` into slot fs (one the workers are not reading):
- * the frame state, the job list, room for the job records. */
-static rtrt_status slot_prepare(rtrt_renderer *r, frame_slot *fs, const rtrt_frame_desc *desc)
+ * the frame state, the job list for `workers` claimants (this pool's, or an
+ * outside driver's), room for the job records. */
+static rtrt_status slot_prepare(rtrt_renderer *r, frame_slot *fs, const rtrt_frame_desc *desc, int workers)
 {
     struct pool *p = r->ctx->pool;
     rtrt_status st = frame_state_build(&fs->state, r->ctx, r->scene, desc, r->fb.width, r->fb.height);
@@ -232,7 +233,7 @@ static rtrt_status slot_prepare(rtrt_renderer *r, frame_slot *fs, const rtrt_fra
     fs->target = tile_target_of(&r->fb, r->slot_rgba[fs - r->slot]);
     fs->desc = *desc; /* its aovs and no_job_timing; the rest lives in fs->state */
     fs->threads = p->threads;
-    if (jobq_build(&fs->queue, r->fb.tile_count, p->threads, desc->schedule))
+    if (jobq_build(&fs->queue, r->fb.tile_count, workers, desc->schedule))
         return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid schedule");
     if (fs->queue.job_count > fs->records_cap) {
         rtrt_job_record *rec = mem_realloc(fs->records, fs->queue.job_count * sizeof *rec);
@@ -260,7 +261,7 @@ rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
     int si = (int)(r->submitted & 1u);
     frame_slot *fs = &r->slot[si];
     rtrt_frame_desc d; /* the fields the caller's header has (rtrt.h: how the API grows) */
-    rtrt_status st = slot_prepare(r, fs, CTX_DESC(r->ctx, CTX_DESC_FRAME, desc, d));
+    rtrt_status st = slot_prepare(r, fs, CTX_DESC(r->ctx, CTX_DESC_FRAME, desc, d), r->ctx->pool->threads);
     if (st) return st;
     r->samples = fs->state.sample_base + (uint32_t)fs->state.spp;
     r->submitted++;
@@ -441,17 +442,9 @@ rtrt_status renderer_ext_begin(rtrt_renderer *r, const rtrt_frame_desc *desc, in
     rtrt_status st = rtrt_renderer_finish(r);
     if (st) return st;
     frame_slot *fs = &r->slot[r->submitted & 1u];
-    st = slot_prepare(r, fs, desc);
-    if (st) return st;
     /* the driver's workers, not this pool's, claim the jobs */
-    if (jobq_build(&fs->queue, r->fb.tile_count, workers, desc->schedule))
-        return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "invalid schedule");
-    if (fs->queue.job_count > fs->records_cap) {
-        rtrt_job_record *rec = mem_realloc(fs->records, fs->queue.job_count * sizeof *rec);
-        if (!rec) return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
-        fs->records = rec;
-        fs->records_cap = fs->queue.job_count;
-    }
+    st = slot_prepare(r, fs, desc, workers);
+    if (st) return st;
     r->samples = fs->state.sample_base + (uint32_t)fs->state.spp;
     r->submitted++;
     *out = (renderer_ext_frame){&fs->state, fs->target, &fs->queue, fs->records};
