@@ -71,20 +71,7 @@ interrupt)
 series)
     # a 4-D NIfTI of 4 steps (a ball moving along x): "step" keys sweep the
     # series; each frame is the single render with --time of its step
-    python3 - "$T/series.nii" <<'PY'
-import math, struct, sys
-N, T = 24, 4
-h = bytearray(348)
-struct.pack_into("<i", h, 0, 348)
-struct.pack_into("<8h", h, 40, 4, N, N, N, T, 1, 1, 1)
-struct.pack_into("<hh", h, 70, 2, 8)
-struct.pack_into("<8f", h, 76, 1, 1, 1, 1, 1, 1, 1, 1)
-struct.pack_into("<f", h, 108, 352)
-h[344:348] = b"n+1\0"
-vox = bytes(max(0, min(255, int(200 - 25 * math.dist((x, y, z), (6 + 4 * k, 12, 12)))))
-            for k in range(T) for z in range(N) for y in range(N) for x in range(N))
-open(sys.argv[1], "wb").write(bytes(h) + b"\0" * 4 + vox)
-PY
+    python3 "$SRC/tests/make_series.py" "$T/series.nii" 4 6 4
     echo '{"fps": 4, "keys": [{"time": 0, "step": 0}, {"time": 1, "step": 3}]}' >"$T/steps.json"
     mkdir "$T/st"
     "$RTRT" render "$T/series.nii" --iso 100.5 --camera-path "$T/steps.json" --size 64x48 --threads 2 \

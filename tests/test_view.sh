@@ -227,20 +227,7 @@ dvr)
 series)
     # a 4-D NIfTI of 3 steps (a ball moving along x): . and , step through
     # it, space plays it; every step its own picture
-    python3 - "$T/series.nii" <<'PY'
-import math, struct, sys
-N, T = 24, 3
-h = bytearray(348)
-struct.pack_into("<i", h, 0, 348)
-struct.pack_into("<8h", h, 40, 4, N, N, N, T, 1, 1, 1)
-struct.pack_into("<hh", h, 70, 2, 8)
-struct.pack_into("<8f", h, 76, 1, 1, 1, 1, 1, 1, 1, 1)
-struct.pack_into("<f", h, 108, 352)
-h[344:348] = b"n+1\0"
-vox = bytes(max(0, min(255, int(200 - 25 * math.dist((x, y, z), (7 + 5 * k, 12, 12)))))
-            for k in range(T) for z in range(N) for y in range(N) for x in range(N))
-open(sys.argv[1], "wb").write(bytes(h) + b"\0" * 4 + vox)
-PY
+    python3 "$(dirname "$0")/make_series.py" "$T/series.nii" 3 7 5
     start_view "$T/series.nii" --iso 100.5 --size 160x120
     shot a.png
     [ "$(colours "$T/a.png")" -gt 20 ] && ok || bad "series: the first step is blank"
