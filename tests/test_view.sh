@@ -55,6 +55,10 @@ start_view() { # start_view args...: runs rtrt view in $T, sets VPID and WID
         exit 1
     fi
     sleep 0.8
+    # the file's name wins over a search's: SDL may replace the window it
+    # first made when it creates the renderer (a new X id), and a search in
+    # that gap finds the one about to go (BadWindow on the next key)
+    [ -s "$T/window-id" ] && WID=$(cat "$T/window-id")
 }
 key() { xdotool key --window "$WID" "$@"; sleep 0.3; }
 shot() { # shot NAME: presses p and renames the newest screenshot to NAME
