@@ -37,8 +37,8 @@ find_path(CJSON_INCLUDE cjson/cJSON.h REQUIRED)
 add_library(rtrt_core STATIC
   src/core/memory.c src/par/context.c
   src/par/barrier.c src/par/barrier_bench.c src/par/jobqueue.c src/par/pool.c src/par/parallel_for.c
-  src/accel/bvh_build.c src/accel/bvh4.c
-  src/scene/scene.c src/scene/scene_query.c src/scene/scene_trace.c src/scene/default_scene.c src/scene/texture.c
+  src/accel/bvh_build.c src/accel/bvh4.c src/accel/bvh8.c
+  src/scene/scene.c src/scene/scene_query.c src/scene/scene_trace.c src/scene/scene_trace8.c src/scene/default_scene.c src/scene/texture.c
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/srgb.c src/render/frame_state.c
   src/render/tile_kernel.c src/render/renderer.c src/render/frameless.c
   src/volume/volume.c src/volume/volume_create.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c
@@ -50,6 +50,20 @@ add_library(rtrt_core STATIC
 set_target_properties(rtrt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(rtrt_core PUBLIC include)
 target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE} ${CJSON_INCLUDE})
+# The 8-wide BVH traversal is AVX2 code in one file, built with -mavx2 (and
+# without -mfma: fused multiply-adds would round the box and triangle tests
+# differently from the 4-wide SSE path, and the two must find the same
+# nearest hits). Nothing else is built for AVX2 (no -march=native): the
+# scene picks the 8-wide path at commit only when the CPU reports AVX2.
+include(CheckCCompilerFlag)
+check_c_compiler_flag(-mavx2 RTRT_CC_AVX2)
+if(RTRT_CC_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
+  set_source_files_properties(src/scene/scene_trace8.c PROPERTIES COMPILE_OPTIONS "-mavx2;-mno-fma;-ffp-contract=off")
+  target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_AVX2)
+  message(STATUS "AVX2: the 8-wide BVH traversal is built (picked at run time on CPUs with AVX2)")
+else()
+  message(STATUS "no AVX2 compiler flag: only the 4-wide SSE BVH traversal is built")
+endif()
 target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI2_LIB} ${ZNZ_LIB} ${TEEM_LIB} ${ASSIMP_LIB} ${YAML_LIB} ${STB_LIB} ${CJSON_LIB}
   Threads::Threads ${MATH_LIB})
 

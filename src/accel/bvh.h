@@ -39,6 +39,11 @@ typedef struct bvh {
 /* Builds over n boxes. pool may be NULL. 0 on success, -1 out of memory. */
 int bvh_build(bvh *b, const aabb *bounds, uint32_t n, struct pool *p);
 void bvh_free(bvh *b);
+/* The children a wide node gets for binary inner node `at`: its two, then
+ * the largest (by surface area) inner one of the set opened in its place
+ * until there are `width` or only leaves (bvh4.c, used by bvh4 and bvh8).
+ * kids gets binary node indices; returns how many (2..width). */
+int bvh_open_children(const bvh *b, uint32_t at, uint32_t *kids, int width);
 /* SAH cost of the tree (traversal 1, intersection 1), for tests and info. */
 double bvh_sah_cost(const bvh *b);
 

@@ -19,15 +19,13 @@ static double node_area(const bvh_node *nd)
     return dx * dy + dy * dz + dz * dx;
 }
 
-/* Up to four binary nodes under binary inner node `at`: open the largest
- * inner one of the set until there are four, or only leaves. */
-static int gather_children(const bvh *b, uint32_t at, uint32_t kids[4])
+int bvh_open_children(const bvh *b, uint32_t at, uint32_t *kids, int width)
 {
     const bvh_node *nd = &b->nodes[at];
     int k = 2;
     kids[0] = at + 1;
     kids[1] = nd->offset;
-    while (k < 4) {
+    while (k < width) {
         int best = -1;
         double area = -1.0;
         for (int i = 0; i < k; i++) {
@@ -56,7 +54,7 @@ static int emit(collapse *c, uint32_t at, uint32_t *out)
     uint32_t me = c->n++;
     *out = me;
     uint32_t kids[4];
-    int k = gather_children(c->b, at, kids);
+    int k = bvh_open_children(c->b, at, kids, 4);
     bvh4_node nd;
     memset(&nd, 0, sizeof nd);
     for (int i = 0; i < 4; i++) nd.child[i] = BVH4_EMPTY; /* an empty slot's box is zero, masked out by valid */

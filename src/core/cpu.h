@@ -18,4 +18,15 @@ static inline unsigned long long cpu_physical_memory(void)
     return pages > 0 && size > 0 ? (unsigned long long)pages * (unsigned long long)size : 0;
 }
 
+/* Whether the CPU runs AVX2 code (the 8-wide BVH traversal's). */
+static inline int cpu_has_avx2(void)
+{
+#if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__)
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2");
+#else
+    return 0;
+#endif
+}
+
 #endif

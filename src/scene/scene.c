@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../core/cpu.h"
 #include "../core/memory.h"
 #include "../core/text.h"
 #include "../volume/volume.h"
@@ -92,6 +93,8 @@ void rtrt_scene_destroy(rtrt_scene *s)
     bvh_free(&s->tree);
     bvh4_free(&s->tree4);
     mem_free(s->tri4);
+    bvh8_free(&s->tree8);
+    mem_free(s->tri8);
 #ifdef RTRT_HAVE_EMBREE
     scene_embree_free(s);
 #endif
@@ -423,6 +426,66 @@ static int pack_triangle_leaves(rtrt_scene *s)
     return 0;
 }
 
+/* Repacks every 8-wide leaf made only of triangles into one triangle8 (in
+ * leaf order; unused lanes repeat the first, real numbers never reported).
+ * 0, or -1 out of memory. */
+static int pack_triangle_leaves8(rtrt_scene *s)
+{
+    for (uint32_t n = 0; n < s->tree8.node_count; n++) {
+        bvh8_node *nd = &s->tree8.nodes[n];
+        for (int c = 0; c < 8; c++) {
+            uint32_t count = nd->count[c], first = nd->child[c];
+            if (count == 0) continue; /* an inner node or an empty slot */
+            int only_triangles = 1;
+            for (uint32_t k = 0; k < count; k++) only_triangles &= PRIM_TYPE(s->leaf_refs[first + k]) == PRIM_TRIANGLE;
+            if (!only_triangles) continue;
+            if (SCENE_RESERVE_(s, tri8, 1)) return -1;
+            nd->child[c] = s->tri8_count;
+            nd->count[c] = (uint8_t)(count | BVH8_PACKED);
+            triangle8 *q = &s->tri8[s->tri8_count++];
+            for (uint32_t lane = 0; lane < 8; lane++) {
+                uint32_t ref = s->leaf_refs[first + (lane < count ? lane : 0)];
+                triangle8_set(q, (int)lane, &s->triangles[PRIM_INDEX(ref)], PRIM_INDEX(ref));
+            }
+        }
+    }
+    return 0;
+}
+
+/* The 8-wide AVX2 traversal where the compiler built it and the CPU runs
+ * it, unless RTRT_BVH_WIDTH=4 asks for the 4-wide SSE one (to test and
+ * time both on one machine). */
+static int want_wide8(void)
+{
+#ifdef RTRT_HAVE_AVX2
+    const char *w = getenv("RTRT_BVH_WIDTH");
+    return cpu_has_avx2() && !(w && strcmp(w, "4") == 0);
+#else
+    return 0;
+#endif
+}
+
+/* Collapses s->tree into the wide tree traversal walks and packs its
+ * triangle leaves. 0, or -1 out of memory (nothing wide left behind). */
+static int build_wide(rtrt_scene *s)
+{
+    s->wide8 = want_wide8();
+    int rc = s->wide8 ? bvh8_collapse(&s->tree, &s->tree8) || pack_triangle_leaves8(s)
+                      : bvh4_collapse(&s->tree, &s->tree4) || pack_triangle_leaves(s);
+    if (rc) {
+        bvh4_free(&s->tree4);
+        mem_free(s->tri4);
+        s->tri4 = NULL;
+        s->tri4_count = s->tri4_cap = 0;
+        bvh8_free(&s->tree8);
+        mem_free(s->tri8);
+        s->tri8 = NULL;
+        s->tri8_count = s->tri8_cap = 0;
+        s->wide8 = 0;
+    }
+    return rc;
+}
+
 /* The binned-SAH BVH over every bounded primitive, in list order then the
  * volumes (the order fixes the tree); all gets their union. */
 static rtrt_status build_bvh(rtrt_scene *s, uint32_t n, aabb *all_out)
@@ -460,15 +523,11 @@ static rtrt_status build_bvh(rtrt_scene *s, uint32_t n, aabb *all_out)
     }
     for (uint32_t i = 0; i < n; i++) s->leaf_refs[i] = refs[s->tree.prims[i]];
     mem_free(refs);
-    /* traversal walks the 4-wide collapse, its triangle leaves in packs */
-    if (s->tree.prim_count && (bvh4_collapse(&s->tree, &s->tree4) || pack_triangle_leaves(s))) {
+    /* traversal walks the 8- or 4-wide collapse, its triangle leaves in packs */
+    if (s->tree.prim_count && build_wide(s)) {
         mem_free(s->leaf_refs);
         s->leaf_refs = NULL;
         bvh_free(&s->tree);
-        bvh4_free(&s->tree4);
-        mem_free(s->tri4);
-        s->tri4 = NULL;
-        s->tri4_count = s->tri4_cap = 0;
         return no_memory(s);
     }
     s->bvh_built = 1;
@@ -593,7 +652,8 @@ size_t rtrt_scene_bytes(const rtrt_scene *s)
 {
     size_t b = (size_t)s->tri_shading_count * sizeof *s->tri_shading + (size_t)s->normals_count * sizeof *s->normals +
                (size_t)s->materials_count * sizeof *s->materials + (size_t)s->tree4.node_count * sizeof(bvh4_node) +
-               (size_t)s->tri4_count * sizeof(triangle4) + (size_t)s->tree.prim_count * sizeof(uint32_t);
+               (size_t)s->tri4_count * sizeof(triangle4) + (size_t)s->tree8.node_count * sizeof(bvh8_node) +
+               (size_t)s->tri8_count * sizeof(triangle8) + (size_t)s->tree.prim_count * sizeof(uint32_t);
 #ifdef RTRT_HAVE_EMBREE
     if (s->use_embree) b += scene_embree_bytes(s);
 #endif

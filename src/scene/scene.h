@@ -5,6 +5,7 @@
 
 #include "../accel/bvh.h"
 #include "../accel/bvh4.h"
+#include "../accel/bvh8.h"
 #include "../par/context.h"
 #include "../geom/box.h"
 #include "../geom/cylinder.h"
@@ -15,6 +16,7 @@
 #include "../geom/surface.h"
 #include "../geom/triangle.h"
 #include "../geom/triangle4.h"
+#include "../geom/triangle8.h"
 #include "../volume/volume.h"
 #include "texture.h"
 #include "rtrt.h"
@@ -70,9 +72,16 @@ struct rtrt_scene {
     texture env, env_ambient;                  /* environment map and its blurred copy; rgb NULL if none */
     uint32_t *leaf_refs; /* primitive references in BVH leaf order */
     bvh tree;   /* the binary SAH tree as built (kept for its figures and tests) */
-    bvh4 tree4; /* what traversal walks: collapsed from tree */
+    /* What traversal walks, collapsed from tree: the 8-wide tree when the
+     * CPU has AVX2 (checked at commit; RTRT_BVH_WIDTH=4 forces the other),
+     * else the 4-wide one. Only the chosen one is built. */
+    int wide8;  /* nonzero: tree8 and tri8 (scene_trace8.c), else tree4 and tri4 */
+    bvh4 tree4;
     /* leaves of triangles only, four to a pack (BVH4_PACKED leaves point here) */
     SCENE_ARRAY(triangle4, tri4);
+    bvh8 tree8;
+    /* leaves of triangles only, one pack of eight each (BVH8_PACKED leaves point here) */
+    SCENE_ARRAY(triangle8, tri8);
     int use_embree;            /* trace through `embree` (the accel is RTRT_ACCEL_EMBREE and it is built) */
     rtrt_accel_kind accel;     /* the backend chosen (rtrt_scene_set_accel) */
     int bvh_built;             /* tree and leaf_refs hold the scene (committed with, or switched to, the BVH) */

@@ -3,44 +3,11 @@
  * into a shading surface. Allocates nothing. */
 #include "../volume/volume.h"
 #include "scene.h"
+#include "scene_trace.h"
 #ifdef RTRT_HAVE_EMBREE
 #include "scene_embree.h"
 #define USE_EMBREE(s) __builtin_expect((s)->use_embree, 0)
 #endif
-
-/* A shape's hit as the scene records it; shrinks r->tmax. */
-static inline void record_hit(const prim_hit *ph, uint32_t ref, ray *r, hit *h)
-{
-    h->t = ph->t;
-    h->u = ph->u;
-    h->v = ph->v;
-    h->prim = ref;
-    h->sub = ph->part;
-    r->tmax = ph->t;
-}
-
-/* Tests one primitive of the BVH; on a closer hit fills h and shrinks r->tmax. */
-static inline int prim_closest(trace_ctx *tc, uint32_t ref, ray *r, hit *h)
-{
-    const rtrt_scene *s = tc->scene;
-    uint32_t i = PRIM_INDEX(ref);
-    prim_hit ph = {0};
-    switch (PRIM_TYPE(ref)) {
-#define CLOSEST_CASE_(KIND, name, plural, shading, params)                   \
-    case PRIM_##KIND:                                                       \
-        if (!KIND##_IN_BVH || !name##_hit(&s->plural[i], r, &ph)) return 0; \
-        break;
-        RTRT_SHAPE_LIST(CLOSEST_CASE_, RTRT_SHAPE_NO_PARAMS_)
-#undef CLOSEST_CASE_
-    case PRIM_VOLUME:
-        if (scene_volume_hidden(tc, i)) return 0;
-        return volume_intersect(&s->volumes[i], &tc->styles[i], r, h, ref);
-    default:
-        return 0;
-    }
-    record_hit(&ph, ref, r, h);
-    return 1;
-}
 
 /* The shapes kept beside the BVH (planes): every ray tests them all. */
 static inline int unbounded_closest(const rtrt_scene *s, ray *r, hit *h)
@@ -153,8 +120,9 @@ int scene_intersect(trace_ctx *tc, ray *r, hit *h)
 #ifdef RTRT_HAVE_EMBREE
     if (USE_EMBREE(s)) return scene_embree_intersect(tc, r, h) | found;
 #endif
-    const bvh4 *t = &s->tree4;
     if (s->tree.prim_count == 0) return found;
+    if (s->wide8) return scene_intersect8(tc, r, h) | found;
+    const bvh4 *t = &s->tree4;
     float t0, t1;
     if (!ray_box(r, t->lo, t->hi, &t0, &t1)) return found;
     const uint32_t *refs = s->leaf_refs;
@@ -178,21 +146,6 @@ int scene_intersect(trace_ctx *tc, ray *r, hit *h)
     return found;
 }
 
-static inline int prim_occludes(trace_ctx *tc, uint32_t ref, const ray *r)
-{
-    const rtrt_scene *s = tc->scene;
-    uint32_t i = PRIM_INDEX(ref);
-    prim_hit ph;
-    switch (PRIM_TYPE(ref)) {
-#define ANY_CASE_(KIND, name, plural, shading, params) \
-    case PRIM_##KIND: return KIND##_IN_BVH && name##_hit(&s->plural[i], r, &ph);
-        RTRT_SHAPE_LIST(ANY_CASE_, RTRT_SHAPE_NO_PARAMS_)
-#undef ANY_CASE_
-    case PRIM_VOLUME: return volume_occluded(&s->volumes[i], &tc->styles[i], r);
-    }
-    return 0;
-}
-
 int scene_occluded(trace_ctx *tc, const ray *r)
 {
     const rtrt_scene *s = tc->scene;
@@ -202,6 +155,7 @@ int scene_occluded(trace_ctx *tc, const ray *r)
     if (USE_EMBREE(s)) return scene_embree_occluded(tc, r);
 #endif
     if (s->tree.prim_count == 0) return 0;
+    if (s->wide8) return scene_occluded8(tc, r);
     const bvh4 *t = &s->tree4;
     float t0, t1;
     if (!ray_box(r, t->lo, t->hi, &t0, &t1)) return 0;

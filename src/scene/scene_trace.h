@@ -1,0 +1,66 @@
+/* scene_trace.h — the per-primitive tests both BVH traversals share: the
+ * 4-wide SSE one (scene_trace.c) and the 8-wide AVX2 one (scene_trace8.c,
+ * built with its own flags). Static inline, so each is compiled for the
+ * instruction set of the file it lands in. */
+#ifndef RTRT_SCENE_TRACE_H
+#define RTRT_SCENE_TRACE_H
+
+#include "../volume/volume.h"
+#include "scene.h"
+
+/* A shape's hit as the scene records it; shrinks r->tmax. */
+static inline void record_hit(const prim_hit *ph, uint32_t ref, ray *r, hit *h)
+{
+    h->t = ph->t;
+    h->u = ph->u;
+    h->v = ph->v;
+    h->prim = ref;
+    h->sub = ph->part;
+    r->tmax = ph->t;
+}
+
+/* Tests one primitive of the BVH; on a closer hit fills h and shrinks r->tmax. */
+static inline int prim_closest(trace_ctx *tc, uint32_t ref, ray *r, hit *h)
+{
+    const rtrt_scene *s = tc->scene;
+    uint32_t i = PRIM_INDEX(ref);
+    prim_hit ph = {0};
+    switch (PRIM_TYPE(ref)) {
+#define CLOSEST_CASE_(KIND, name, plural, shading, params)                   \
+    case PRIM_##KIND:                                                       \
+        if (!KIND##_IN_BVH || !name##_hit(&s->plural[i], r, &ph)) return 0; \
+        break;
+        RTRT_SHAPE_LIST(CLOSEST_CASE_, RTRT_SHAPE_NO_PARAMS_)
+#undef CLOSEST_CASE_
+    case PRIM_VOLUME:
+        if (scene_volume_hidden(tc, i)) return 0;
+        return volume_intersect(&s->volumes[i], &tc->styles[i], r, h, ref);
+    default:
+        return 0;
+    }
+    record_hit(&ph, ref, r, h);
+    return 1;
+}
+
+/* Whether one primitive of the BVH blocks r (any opaque hit). */
+static inline int prim_occludes(trace_ctx *tc, uint32_t ref, const ray *r)
+{
+    const rtrt_scene *s = tc->scene;
+    uint32_t i = PRIM_INDEX(ref);
+    prim_hit ph;
+    switch (PRIM_TYPE(ref)) {
+#define ANY_CASE_(KIND, name, plural, shading, params) \
+    case PRIM_##KIND: return KIND##_IN_BVH && name##_hit(&s->plural[i], r, &ph);
+        RTRT_SHAPE_LIST(ANY_CASE_, RTRT_SHAPE_NO_PARAMS_)
+#undef ANY_CASE_
+    case PRIM_VOLUME: return volume_occluded(&s->volumes[i], &tc->styles[i], r);
+    }
+    return 0;
+}
+
+/* The 8-wide AVX2 traversal (scene_trace8.c): what scene_intersect and
+ * scene_occluded do past the planes and the Embree branch when s->wide8. */
+int scene_intersect8(trace_ctx *tc, ray *r, hit *h);
+int scene_occluded8(trace_ctx *tc, const ray *r);
+
+#endif
