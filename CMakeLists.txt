@@ -59,7 +59,7 @@ include(CheckCCompilerFlag)
 check_c_compiler_flag(-mavx2 RTRT_CC_AVX2)
 if(RTRT_CC_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
   set_source_files_properties(src/scene/scene_trace8.c PROPERTIES COMPILE_OPTIONS "-mavx2;-mno-fma;-ffp-contract=off")
-  target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_AVX2)
+  target_compile_definitions(rtrt_core PUBLIC RTRT_HAVE_AVX2) # public: the tests ask which path to expect
   message(STATUS "AVX2: the 8-wide BVH traversal is built (picked at run time on CPUs with AVX2)")
 else()
   message(STATUS "no AVX2 compiler flag: only the 4-wide SSE BVH traversal is built")

@@ -99,10 +99,13 @@ static cJSON *accels_item(void)
     return a;
 }
 
-/* "  accel bvh (this build has: bvh, embree)" */
+/* "  accel bvh, 8-wide (this build has: bvh, embree)" */
 static void print_accel(const rtrt_scene *scene)
 {
-    printf("  accel %s (this build has:", rtrt_accel_name(rtrt_scene_accel(scene)));
+    int width = rtrt_scene_bvh_width(scene);
+    printf("  accel %s", rtrt_accel_name(rtrt_scene_accel(scene)));
+    if (width) printf(", %d-wide %s", width, width == 8 ? "AVX2" : "SSE");
+    printf(" (this build has:");
     for (int k = 0, n = 0; k < RTRT_ACCEL_COUNT; k++)
         if (rtrt_accel_available((rtrt_accel_kind)k)) printf("%s %s", n++ ? "," : "", rtrt_accel_name((rtrt_accel_kind)k));
     printf(")\n");
@@ -135,6 +138,7 @@ static int print_scene_json(const cli_options *o, const rtrt_scene *scene, const
     bad |= json_put(j, "load_seconds", json_fixed(load_s, 3));
     bad |= json_put(j, "volume_styles", styles_item(scene));
     bad |= json_put(j, "accel", cJSON_CreateString(rtrt_accel_name(rtrt_scene_accel(scene))));
+    bad |= json_put(j, "bvh_width", json_u64((uint64_t)rtrt_scene_bvh_width(scene)));
     bad |= json_put(j, "accels_available", accels_item());
     return print_json(o, j, bad);
 }
@@ -204,6 +208,7 @@ static int print_volume_json(const cli_options *o, const rtrt_scene *scene, cons
     bad |= put_orientation(j, v);
     bad |= json_put(j, "volume_styles", styles_item(scene));
     bad |= json_put(j, "accel", cJSON_CreateString(rtrt_accel_name(rtrt_scene_accel(scene))));
+    bad |= json_put(j, "bvh_width", json_u64((uint64_t)rtrt_scene_bvh_width(scene)));
     bad |= json_put(j, "accels_available", accels_item());
     return print_json(o, j, bad);
 }

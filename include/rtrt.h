@@ -374,6 +374,11 @@ rtrt_status rtrt_accel_parse(const char *name, rtrt_accel_kind *out);
  * available in this build (the scene keeps its backend). */
 rtrt_status rtrt_scene_set_accel(rtrt_scene *s, rtrt_accel_kind kind);
 rtrt_accel_kind rtrt_scene_accel(const rtrt_scene *s);
+/* Width of the built-in BVH the committed scene traverses: 8 (AVX2, picked
+ * at commit when the CPU has it) or 4 (SSE; also when the environment has
+ * RTRT_BVH_WIDTH=4); 0 while it traces through Embree or has nothing in a
+ * BVH. */
+int rtrt_scene_bvh_width(const rtrt_scene *s);
 
 /* Meshes from files through assimp (OBJ with MTL, PLY, glTF 2.0, STL, and
  * the other formats assimp reads). Materials in the file become rtrt

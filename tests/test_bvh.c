@@ -1,6 +1,10 @@
 /* test_bvh.c — BVH closest and any hit equal brute force over every
  * primitive, on random rays against random triangles and spheres; the
- * parallel build equals the serial one. */
+ * parallel build equals the serial one; the 8-wide AVX2 and the 4-wide SSE
+ * traversals give the same hits. */
+#include <stdlib.h>
+
+#include "../src/core/cpu.h"
 #include "../src/scene/scene.h"
 #include "check.h"
 
@@ -228,5 +232,94 @@ static void test_empty(void)
     rtrt_context_destroy(ctx);
 }
 
+/* Commits s with the 4-wide path forced (RTRT_BVH_WIDTH=4) or with the
+ * path the CPU picks, and checks which one it got. */
+static void commit_width(rtrt_scene *s, int force4)
+{
+    if (force4) setenv("RTRT_BVH_WIDTH", "4", 1);
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    unsetenv("RTRT_BVH_WIDTH");
+    int want = force4 ? 4 : cpu_has_avx2() ? 8 : 4;
+#ifndef RTRT_HAVE_AVX2
+    want = 4;
+#endif
+    CHECK(rtrt_scene_bvh_width(s) == want, "bvh width %d, expected %d", rtrt_scene_bvh_width(s), want);
+}
+
+/* The same rays through both paths: closest hits with the same distance,
+ * barycentrics and primitive (or, where coincident triangles tie, one hit
+ * at exactly that distance: which of a tie wins depends on the visiting
+ * order, and the two trees visit in different orders), the same any-hit
+ * answers; each against brute force too. */
+static void compare_widths(rtrt_scene *s4, rtrt_scene *s8, int rays, unsigned seed, float spread, const char *what)
+{
+    trace_ctx t4 = {s4, NULL, 0}, t8 = {s8, NULL, 0};
+    int wrong_t = 0, wrong_uv = 0, wrong_prim = 0, ties = 0, wrong_any = 0, wrong_brute = 0, hits = 0;
+    for (int i = 0; i < rays; i++) {
+        rtrt_vec3 o = rv(&seed, -1.4f * spread, 1.4f * spread), aim = rv(&seed, -spread, spread);
+        vec3 d = v3_norm(v3(aim.x - o.x, aim.y - o.y, aim.z - o.z));
+        float tmax = i % 4 == 0 ? spread * (0.3f + 2.0f * (float)test_rand(&seed)) : INFINITY;
+        ray a = ray_make(v3(o.x, o.y, o.z), d, 0.0f, tmax), b = a, c = a, oa = a, ob = a;
+        hit ha, hb, hc;
+        int fa = scene_intersect(&t4, &a, &ha), fb = scene_intersect(&t8, &b, &hb), fc = brute_closest(s4, &c, &hc);
+        hits += fb;
+        wrong_brute += fb != fc || (fb && hb.t != hc.t);
+        if (scene_occluded(&t4, &oa) != fa || scene_occluded(&t8, &ob) != fb) wrong_any++;
+        if (fa != fb || (fa && ha.t != hb.t)) {
+            wrong_t++;
+            continue;
+        }
+        if (!fa) continue;
+        if (ha.prim == hb.prim) {
+            wrong_uv += ha.u != hb.u || ha.v != hb.v;
+            continue;
+        }
+        /* a tie: the 8-wide path's triangle must be hit at exactly that distance */
+        float t2, u, v;
+        ray r2 = ray_make(v3(o.x, o.y, o.z), d, 0.0f, tmax);
+        if (PRIM_TYPE(hb.prim) != PRIM_TRIANGLE || !triangle_intersect(&s8->triangles[PRIM_INDEX(hb.prim)], &r2, &t2, &u, &v) ||
+            t2 != ha.t)
+            wrong_prim++;
+        else
+            ties++;
+    }
+    CHECK(wrong_t == 0, "%s: %d of %d rays: 8-wide and 4-wide closest distances differ", what, wrong_t, rays);
+    CHECK(wrong_uv == 0, "%s: %d of %d rays: same triangle, different barycentrics", what, wrong_uv, rays);
+    CHECK(wrong_prim == 0, "%s: %d of %d rays name a primitive not hit at that distance", what, wrong_prim, rays);
+    CHECK(wrong_any == 0, "%s: %d of %d any-hit answers differ from the closest-hit ones", what, wrong_any, rays);
+    CHECK(wrong_brute == 0, "%s: %d of %d 8-wide answers differ from brute force", what, wrong_brute, rays);
+    CHECK(hits > rays / 10 && hits < rays, "%s: %d of %d rays hit: the test would prove little", what, hits, rays);
+    printf("%s: %d rays, %d hits, %d ties between coincident triangles\n", what, rays, hits, ties);
+}
+
+static void test_wide(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    /* triangles and spheres: leaves of packed triangles and mixed ones */
+    rtrt_scene *a = random_scene(ctx, 3000, 400, 7u, 0), *b = random_scene(ctx, 3000, 400, 7u, 0);
+    commit_width(a, 1);
+    commit_width(b, 0);
+    compare_widths(a, b, 8000, 41u, 10.0f, "3000 triangles + 400 spheres");
+    rtrt_scene_destroy(a);
+    rtrt_scene_destroy(b);
+    /* every centroid on the origin: halved leaves, coincident triangles that tie */
+    a = coincident_scene(ctx, 500, 3u), b = coincident_scene(ctx, 500, 3u);
+    commit_width(a, 1);
+    commit_width(b, 0);
+    compare_widths(a, b, 3000, 43u, 1.5f, "500 coincident-centroid triangles");
+    rtrt_scene_destroy(a);
+    rtrt_scene_destroy(b);
+    /* a tree that is one leaf (no inner node): coincident centroids cannot split */
+    a = coincident_scene(ctx, 5, 9u), b = coincident_scene(ctx, 5, 9u);
+    commit_width(a, 1);
+    commit_width(b, 0);
+    CHECK(b->tree.node_count == 1, "5 triangles: %u binary nodes, expected one leaf", b->tree.node_count);
+    compare_widths(a, b, 4000, 45u, 1.5f, "5 triangles in one leaf");
+    rtrt_scene_destroy(a);
+    rtrt_scene_destroy(b);
+    rtrt_context_destroy(ctx);
+}
+
 TEST_MAIN({"random", test_random}, {"degenerate", test_degenerate}, {"parallel_build", test_parallel_build},
-          {"empty", test_empty})
+          {"empty", test_empty}, {"wide", test_wide})

@@ -334,6 +334,22 @@ accel)
         expect_status 0 "" info --accel embree --json "$room_json"
         grep -q '"accel": "embree"' "$T/out" || { echo "FAIL: info --accel embree: $(cat "$T/out")"; fail=$((fail + 1)); }
     fi
+    # the 8-wide AVX2 traversal (picked when the CPU has AVX2) and the 4-wide
+    # SSE one (RTRT_BVH_WIDTH=4): byte-identical images, any thread count
+    # and schedule, on the room and the still life (meshes, spheres, glass)
+    width=$("$RTRT" info "$room_json" --json | sed -n 's/.*"bvh_width": \([0-9]*\).*/\1/p')
+    width4=$(RTRT_BVH_WIDTH=4 "$RTRT" info "$room_json" --json | sed -n 's/.*"bvh_width": \([0-9]*\).*/\1/p')
+    want=4
+    grep -qw avx2 /proc/cpuinfo 2>/dev/null && want=8
+    [ "$width" = "$want" ] && [ "$width4" = 4 ] ||
+        { echo "FAIL: bvh_width $width (want $want), $width4 under RTRT_BVH_WIDTH=4"; fail=$((fail + 1)); }
+    for sc in "$room_json" "$(dirname "$0")/../scenes/still-life.json"; do
+        RTRT_BVH_WIDTH=4 "$RTRT" render "$sc" --size 96x64 --quiet --threads 1 -o "$T/w4.png" &&
+            "$RTRT" render "$sc" --size 96x64 --quiet --threads 2 -o "$T/w8.png" &&
+            "$RTRT" render "$sc" --size 96x64 --quiet --threads 2 --schedule static -o "$T/w8s.png" &&
+            cmp -s "$T/w4.png" "$T/w8.png" && cmp -s "$T/w4.png" "$T/w8s.png" ||
+            { echo "FAIL: $sc: the $width-wide image is not the 4-wide one"; fail=$((fail + 1)); }
+    done
     for a in bvh $have_embree; do
         expect_status 0 "" bench --size 64x40 --frames 2 --warmup 0 --threads 2 --shade eyelight --accel $a --json
         bench_json "bench --shade eyelight --accel $a" 64 40 2 2 2560
