@@ -7,9 +7,72 @@
 
 typedef struct collapse8 {
     const bvh *b;
+    bvh8_spread_fn spread;
+    void *arg;
     bvh8_node *v;
     uint32_t n, cap;
 } collapse8;
+
+/* A child slot being gathered: a binary node, or one primitive of a
+ * spread leaf (leaf order index) with its own box. */
+typedef struct slot8 {
+    uint32_t node; /* binary node index, or UINT32_MAX for a single primitive */
+    uint32_t prim;
+    aabb box;
+} slot8;
+
+static double box_area(const float lo[3], const float hi[3])
+{
+    double dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
+    return dx * dy + dy * dz + dz * dx;
+}
+
+/* Whether binary leaf nd can be spread (every primitive gets its own slot). */
+static int spreadable(const collapse8 *c, const bvh_node *nd)
+{
+    if (!c->spread || nd->count < 2) return 0;
+    aabb box;
+    for (uint32_t k = 0; k < nd->count; k++)
+        if (!c->spread(c->arg, nd->offset + k, &box)) return 0;
+    return 1;
+}
+
+/* The children of binary inner node `at`: its two, then the largest
+ * (surface area) of the set opened in its place until there are eight: an
+ * inner node into its two children, a spreadable leaf into its primitives
+ * where they fit. Returns how many (2..8). */
+static int gather8(const collapse8 *c, uint32_t at, slot8 kids[8])
+{
+    const bvh_node *nd = &c->b->nodes[at];
+    int k = 2;
+    kids[0] = (slot8){at + 1, 0, {{0, 0, 0}, {0, 0, 0}}};
+    kids[1] = (slot8){nd->offset, 0, {{0, 0, 0}, {0, 0, 0}}};
+    for (;;) {
+        int best = -1;
+        double area = -1.0;
+        for (int i = 0; i < k; i++) {
+            if (kids[i].node == UINT32_MAX) continue;
+            const bvh_node *ch = &c->b->nodes[kids[i].node];
+            int opens = ch->count == 0 ? k < 8 : (k - 1 + ch->count <= 8 && spreadable(c, ch));
+            double a = opens ? box_area(ch->lo, ch->hi) : -1.0;
+            if (a > area) area = a, best = i;
+        }
+        if (best < 0) return k;
+        uint32_t open = kids[best].node;
+        const bvh_node *ch = &c->b->nodes[open];
+        if (ch->count == 0) {
+            kids[best].node = open + 1;
+            kids[k++].node = ch->offset;
+            continue;
+        }
+        for (uint32_t p = 0; p < ch->count; p++) {
+            slot8 *sl = p ? &kids[k++] : &kids[best];
+            sl->node = UINT32_MAX;
+            sl->prim = ch->offset + p;
+            c->spread(c->arg, sl->prim, &sl->box);
+        }
+    }
+}
 
 /* Emits the 8-wide node for binary inner node `at`; its index in *out.
  * Depth first, a node before its children, as the 4-wide collapse. */
@@ -24,20 +87,28 @@ static int emit8(collapse8 *c, uint32_t at, uint32_t *out)
     }
     uint32_t me = c->n++;
     *out = me;
-    uint32_t kids[8];
-    int k = bvh_open_children(c->b, at, kids, 8);
+    slot8 kids[8];
+    int k = gather8(c, at, kids);
     bvh8_node nd;
     memset(&nd, 0, sizeof nd);
     for (int i = 0; i < 8; i++) nd.child[i] = BVH8_EMPTY; /* an empty slot's box is zero, masked out by valid */
     nd.valid = (uint8_t)((1u << k) - 1u);
     for (int i = 0; i < k; i++) {
-        const bvh_node *ch = &c->b->nodes[kids[i]];
+        if (kids[i].node == UINT32_MAX) {
+            const aabb *b = &kids[i].box;
+            nd.lo_x[i] = b->lo.x, nd.lo_y[i] = b->lo.y, nd.lo_z[i] = b->lo.z;
+            nd.hi_x[i] = b->hi.x, nd.hi_y[i] = b->hi.y, nd.hi_z[i] = b->hi.z;
+            nd.child[i] = kids[i].prim;
+            nd.count[i] = 1;
+            continue;
+        }
+        const bvh_node *ch = &c->b->nodes[kids[i].node];
         nd.lo_x[i] = ch->lo[0], nd.lo_y[i] = ch->lo[1], nd.lo_z[i] = ch->lo[2];
         nd.hi_x[i] = ch->hi[0], nd.hi_y[i] = ch->hi[1], nd.hi_z[i] = ch->hi[2];
         if (ch->count) {
             nd.child[i] = ch->offset;
             nd.count[i] = (uint8_t)ch->count;
-        } else if (emit8(c, kids[i], &nd.child[i])) {
+        } else if (emit8(c, kids[i].node, &nd.child[i])) {
             return -1;
         }
     }
@@ -45,7 +116,7 @@ static int emit8(collapse8 *c, uint32_t at, uint32_t *out)
     return 0;
 }
 
-int bvh8_collapse(const bvh *b, bvh8 *out)
+int bvh8_collapse(const bvh *b, bvh8_spread_fn spread, void *arg, bvh8 *out)
 {
     memset(out, 0, sizeof *out);
     const bvh_node *root = &b->nodes[0];
@@ -56,7 +127,7 @@ int bvh8_collapse(const bvh *b, bvh8 *out)
         out->root_count = (uint8_t)root->count;
         return 0;
     }
-    collapse8 c = {b, NULL, 0, 0};
+    collapse8 c = {b, spread, arg, NULL, 0, 0};
     uint32_t at;
     if (emit8(&c, 0, &at)) {
         mem_free(c.v);

@@ -40,8 +40,19 @@ typedef struct bvh8 {
     uint8_t root_count;
 } bvh8;
 
-/* Collapses b (built, with b->node_count > 0) into out. 0, or -1 out of memory. */
-int bvh8_collapse(const bvh *b, bvh8 *out);
+/* Whether primitive k (of the leaf order) may take a child slot of its own,
+ * and its box (the one the builder used) in *box. */
+typedef int (*bvh8_spread_fn)(void *arg, uint32_t k, aabb *box);
+/* Collapses b (built, with b->node_count > 0) into out. Where a node has
+ * slots to spare, a leaf whose primitives spread allows is spread over them,
+ * one primitive a slot with its own box: a leaf of a few large shapes (the
+ * room's walls, which the SAH keeps in one leaf as big as the room: any
+ * binary split of them costs it more than it saves) is then culled shape
+ * by shape by the node test, instead of every ray testing every wall. The
+ * leaf is opened when it is the largest of the node's candidates, as an
+ * inner node would be. spread may be NULL (no spreading). 0, or -1 out of
+ * memory. */
+int bvh8_collapse(const bvh *b, bvh8_spread_fn spread, void *arg, bvh8 *out);
 void bvh8_free(bvh8 *t);
 
 #if defined(__AVX2__)

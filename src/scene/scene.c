@@ -452,6 +452,17 @@ static int pack_triangle_leaves8(rtrt_scene *s)
     return 0;
 }
 
+/* bvh8_spread_fn: every bounded shape but triangles (whose leaves go into
+ * one triangle8 test) may take an 8-wide node's spare slot alone. */
+static int spread_shape(void *arg, uint32_t k, aabb *box)
+{
+    const rtrt_scene *s = arg;
+    uint32_t ref = s->leaf_refs[k];
+    if (PRIM_TYPE(ref) == PRIM_TRIANGLE) return 0;
+    *box = prim_bounds(s, ref);
+    return 1;
+}
+
 /* The 8-wide AVX2 traversal where the compiler built it and the CPU runs
  * it, unless RTRT_BVH_WIDTH=4 asks for the 4-wide SSE one (to test and
  * time both on one machine). */
@@ -470,7 +481,7 @@ static int want_wide8(void)
 static int build_wide(rtrt_scene *s)
 {
     s->wide8 = want_wide8();
-    int rc = s->wide8 ? bvh8_collapse(&s->tree, &s->tree8) || pack_triangle_leaves8(s)
+    int rc = s->wide8 ? bvh8_collapse(&s->tree, spread_shape, s, &s->tree8) || pack_triangle_leaves8(s)
                       : bvh4_collapse(&s->tree, &s->tree4) || pack_triangle_leaves(s);
     if (rc) {
         bvh4_free(&s->tree4);
