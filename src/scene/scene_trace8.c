@@ -7,6 +7,11 @@
  * runs on a CPU without it (on the 4-wide SSE path of scene_trace.c). The
  * box and triangle arithmetic is the 4-wide path's lane by lane, so the
  * nearest hit is the same distance on either path. Allocates nothing. */
+#if defined(RTRT_TRY_AVX512) && defined(__AVX2__)
+/* an experiment's build only (CMAKE_C_FLAGS=-DRTRT_TRY_AVX512): this file
+ * with AVX-512 on, to measure against the AVX2 build (README, issue 11) */
+#pragma GCC target("avx512f,avx512vl,avx512bw,avx512dq")
+#endif
 #include "scene_trace.h"
 
 #if defined(__AVX2__)
