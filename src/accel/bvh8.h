@@ -31,6 +31,7 @@ typedef struct bvh8_node {
     uint8_t pad_[23];
 } bvh8_node;
 _Static_assert(sizeof(bvh8_node) == 256, "an 8-wide node is four cache lines");
+_Static_assert(BVH_MAX_LEAF <= 8, "a leaf of triangles is one triangle8, a leaf spreads over at most 8 slots");
 
 typedef struct bvh8 {
     bvh8_node *nodes; /* root first */
