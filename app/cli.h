@@ -44,7 +44,7 @@ rtrt_vec3 cli_volume_background(int mip);
  * With one rank begin does nothing and frames go to the renderer. */
 typedef struct cJSON cJSON;
 int cli_dist_ranks(void);
-int cli_dist_begin(const cli_options *o, cli_setup *s, rtrt_renderer *r, int gather_jobs);
+int cli_dist_begin(const cli_options *o, cli_setup *s, rtrt_renderer *r, int gather_jobs, int accumulation);
 void cli_dist_end(void);
 int cli_dist_threads(const cli_setup *s); /* all ranks' threads: the workers of a frame's figures */
 rtrt_status cli_render_frame(rtrt_renderer *r, const rtrt_frame_desc *f);

@@ -16,11 +16,12 @@ enum { S_BUSY, S_CLAIMS, S_CLAIM_NS, S_PUT_BYTES, S_PUTS, S_BARRIER_NS, S_COUNT 
 
 int cli_dist_ranks(void) { return rtrt_dist_size(); }
 
-int cli_dist_begin(const cli_options *o, cli_setup *s, rtrt_renderer *r, int gather_jobs)
+int cli_dist_begin(const cli_options *o, cli_setup *s, rtrt_renderer *r, int gather_jobs, int accumulation)
 {
     if (rtrt_dist_size() < 2) return 0;
     rtrt_dist_desc d = o->dist;
     d.gather_jobs = gather_jobs;
+    d.accumulation = accumulation;
     if (rtrt_dist_create(r, &d, &g_dist)) {
         cli_error(o, "%s", rtrt_context_last_error(s->ctx));
         return EXIT_RUNTIME;

@@ -114,7 +114,9 @@ static int put_item(FILE *f, cJSON *item)
 
 /* Renders with fixed:1 jobs so each job times exactly one tile; keeps the
  * least of three frames per tile against noise. Every tile must have been
- * measured: a missing or impossible time is an error, never a made-up cost. */
+ * measured: a missing or impossible time is an error, never a made-up cost.
+ * Under mpirun every rank renders the frames (collective) and rank 0, which
+ * gathers every rank's job records, writes the file. */
 static int write_tile_costs(const cli_options *o, cli_setup *s, rtrt_renderer *r, const char *path, char *err,
                             size_t esz)
 {
@@ -130,7 +132,7 @@ static int write_tile_costs(const cli_options *o, cli_setup *s, rtrt_renderer *r
     rtrt_frame_desc f = s->frame;
     f.schedule = (rtrt_schedule){RTRT_SCHEDULE_FIXED, 1};
     for (int rep = 0; rep < 3; rep++) {
-        if (rtrt_render_frame(r, &f)) {
+        if (cli_render_frame(r, &f)) {
             snprintf(err, esz, "%s", rtrt_context_last_error(s->ctx));
             free(cost);
             return -1;
@@ -147,6 +149,25 @@ static int write_tile_costs(const cli_options *o, cli_setup *s, rtrt_renderer *r
             uint64_t c = jr->end_ns - jr->start_ns;
             if (c < cost[jr->first_tile]) cost[jr->first_tile] = c;
         }
+        /* each tile once a frame (under mpirun: in one rank's records only) */
+        if (rtrt_dist_rank() == 0 && (size_t)st.job_count != n) {
+            snprintf(err, esz, "a frame has %d one-tile jobs for %zu tiles", st.job_count, n);
+            free(cost);
+            return -1;
+        }
+        uint8_t *seen = calloc(n, 1);
+        int oom = !seen, twice = 0;
+        for (int j = 0; j < st.job_count && seen; j++) twice |= seen[st.jobs[j].first_tile]++ != 0;
+        free(seen);
+        if (oom || twice) {
+            snprintf(err, esz, oom ? "out of memory" : "a tile was rendered twice in one frame");
+            free(cost);
+            return -1;
+        }
+    }
+    if (rtrt_dist_rank() != 0) { /* rank 0 has every rank's records */
+        free(cost);
+        return 0;
     }
     uint64_t total = 0;
     for (size_t i = 0; i < n; i++) {
@@ -161,7 +182,8 @@ static int write_tile_costs(const cli_options *o, cli_setup *s, rtrt_renderer *r
     int bad = !h;
     bad |= json_put(h, "tile_w", cJSON_CreateNumber(32));
     bad |= json_put(h, "tile_h", cJSON_CreateNumber(4));
-    bad |= json_put(h, "measured_threads", cJSON_CreateNumber(rtrt_context_threads(s->ctx)));
+    bad |= json_put(h, "measured_threads", cJSON_CreateNumber(cli_dist_threads(s))); /* every rank's */
+    bad |= json_put(h, "measured_ranks", cJSON_CreateNumber(cli_dist_ranks()));
     bad |= json_put(h, "total_ns", json_u64(total));
     out_file of;
     if (bad || out_open(&of, path)) {
@@ -482,6 +504,12 @@ static int report(const cli_options *o, cli_setup *s, rtrt_renderer *r, const fr
         return EXIT_RUNTIME;
     }
     rtrt_schedule_name(o->schedule, b->sched, sizeof b->sched);
+    char err[512];
+    /* the tile costs are frames of their own: every rank renders them */
+    if (o->tile_costs && write_tile_costs(o, s, r, o->tile_costs, err, sizeof err)) {
+        cli_error(o, "%s: cannot write the tile costs: %s", o->tile_costs, err);
+        return EXIT_RUNTIME;
+    }
     if (rtrt_dist_rank() != 0) return 0; /* under mpirun rank 0 has the figures and writes the files */
     if (!o->json)
         print_bench_text(o, s, b);
@@ -491,13 +519,8 @@ static int report(const cli_options *o, cli_setup *s, rtrt_renderer *r, const fr
     }
     int tx, ty;
     rtrt_renderer_tile_grid(r, &tx, &ty);
-    char err[512];
     if (o->trace && write_trace(o, s, fr, o->frames, tx, ty, o->trace, err, sizeof err)) {
         cli_error(o, "%s: cannot write the trace: %s", o->trace, err);
-        return EXIT_RUNTIME;
-    }
-    if (o->tile_costs && write_tile_costs(o, s, r, o->tile_costs, err, sizeof err)) {
-        cli_error(o, "%s: cannot write the tile costs: %s", o->tile_costs, err);
         return EXIT_RUNTIME;
     }
     return 0;
@@ -511,7 +534,7 @@ static int bench_scene(cli_options *o, cli_setup *s)
         cli_error(o, "%s", rtrt_context_last_error(s->ctx));
         return EXIT_RUNTIME;
     }
-    int rc = cli_dist_begin(o, s, r, o->trace != NULL);
+    int rc = cli_dist_begin(o, s, r, o->trace != NULL || o->tile_costs != NULL, 0);
     int threads = cli_dist_threads(s); /* under mpirun: every rank's threads */
     bench_summary b = {.threads = threads};
     b.have_style = cli_setup_first_style(s, &b.style) == 0;
@@ -561,10 +584,6 @@ int cmd_bench(int argc, char **argv)
          * costs from them would be made-up data */
         cli_error(&o, "--no-job-timing cannot be combined with %s (its job times would all be zero)",
                   o.trace ? "--trace" : "--tile-costs");
-        return EXIT_USAGE;
-    }
-    if (o.tile_costs && cli_dist_ranks() > 1) {
-        cli_error(&o, "--tile-costs is measured on one process: run it without mpirun");
         return EXIT_USAGE;
     }
     cli_setup s;

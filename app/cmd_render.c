@@ -109,10 +109,6 @@ int cmd_render(int argc, char **argv)
     }
     if (o.camera_path || o.anim_frames || o.fps > 0) return cmd_render_animation(&o);
     if ((rc = output_check(&o, o.output))) return rc;
-    if (o.aovs && cli_dist_ranks() > 1) {
-        cli_error(&o, "--aov is not available under mpirun (a distributed frame renders no AOVs)");
-        return EXIT_USAGE;
-    }
     if (o.json && cli_is_stdio(o.output)) {
         cli_error(&o, "--json prints on standard output: it cannot go with -o -");
         return EXIT_USAGE;
@@ -135,17 +131,22 @@ int cmd_render(int argc, char **argv)
     rtrt_frame_desc f = s.frame;
     f.spp = 1;
     uint64_t frame_ns = 0, rays = 0;
+    int passes_out = passes;
     if (cli_dist_ranks() > 1) {
         /* ranks: every sample in one frame (the same image: a pixel's
-         * samples are summed in the same order either way) */
+         * samples are summed in the same order either way), its AOVs with
+         * it (sample 0 is in it); rank 0 keeps the whole accumulation, which
+         * the 16-bit PNG and the EXR read */
         f.spp = passes;
-        rc = cli_dist_begin(&o, &s, r, 0);
+        f.aovs = o.aovs;
+        rc = cli_dist_begin(&o, &s, r, 0, 1);
         if (rc == 0 && cli_render_frame(r, &f)) rc = render_failed(&o, s.ctx);
         rtrt_frame_stats st;
         rtrt_renderer_stats(r, &st);
         frame_ns = st.frame_ns;
         rays = st.rays;
         f.spp = 1;
+        passes_out = 1; /* the AOVs are that frame's: nothing to render again */
     } else {
         cli_progress bar;
         progress_start(&bar, &o, "rtrt render");
@@ -153,7 +154,7 @@ int cmd_render(int argc, char **argv)
         progress_end(&bar);
     }
     /* only rank 0 has the whole image */
-    if (rc == 0 && rtrt_dist_rank() == 0) rc = output_write(&o, &s, r, &f, passes, o.output);
+    if (rc == 0 && rtrt_dist_rank() == 0) rc = output_write(&o, &s, r, &f, passes_out, o.output);
     if (rc == 0 && rtrt_dist_rank() == 0) rc = print_summary(&o, &s, passes, frame_ns, rays);
     cli_dist_end();
     rtrt_renderer_destroy(r);

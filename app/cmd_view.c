@@ -14,12 +14,6 @@
 
 int cmd_view(int argc, char **argv)
 {
-    if (cli_dist_ranks() > 1) {
-        /* every rank would open its own window: refused until the viewer
-         * learns to broadcast its frames (every rank says so; rank 0 prints) */
-        fprintf(stderr, "rtrt view: not available under mpirun yet; run rtrt view as one process\n");
-        return EXIT_USAGE;
-    }
     char path[PATH_MAX];
     ssize_t n = readlink("/proc/self/exe", path, sizeof path - 64 - sizeof RTRT_VIEW_MODULE_DIR);
     if (n <= 0) {

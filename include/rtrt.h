@@ -1007,6 +1007,8 @@ typedef struct rtrt_dist_desc {
     int batch;                 /* jobs a two-level claim takes; 0 = the rank's threads */
     rtrt_dist_barrier barrier;
     int gather_jobs;           /* rank 0 collects every rank's job records (traces) */
+    int accumulation;          /* rank 0 keeps every tile's accumulation sum (2 KB more put a tile): frames
+                                  may accumulate onto earlier ones, rtrt_renderer_read_linear reads the whole image */
 } rtrt_dist_desc;
 
 typedef struct rtrt_dist rtrt_dist;
@@ -1015,10 +1017,11 @@ typedef struct rtrt_dist rtrt_dist;
 rtrt_status rtrt_dist_create(rtrt_renderer *r, const rtrt_dist_desc *desc, rtrt_dist **out);
 void rtrt_dist_destroy(rtrt_dist *d);
 /* Collective: one frame over all ranks into rank 0's renderer (read it with
- * rtrt_renderer_read_rgba there; rtrt_renderer_stats shows every rank's
- * threads, rank-major). A distributed frame starts its samples afresh
- * (accumulate is refused: a rank holds only the tiles it rendered) and
- * renders no AOVs. */
+ * rtrt_renderer_read_rgba there, and _read_aov when the frame asked for
+ * AOVs; rtrt_renderer_stats shows every rank's threads, rank-major). A frame
+ * that accumulates onto earlier ones needs the driver's `accumulation`: a
+ * rank above 0 fetches a tile's sum from rank 0 before it adds to it, so
+ * the pixels are the single process's whoever rendered the tile before. */
 rtrt_status rtrt_dist_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame);
 
 /* The last frame's network figures, on rank 0 for every rank. */

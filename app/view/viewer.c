@@ -4,7 +4,8 @@
  *
  * Frame loop: submit frame k+1 (returns when frame k is done), show frame k
  * while the workers render k+1. When the camera stops, jittered samples
- * accumulate until 256 are in; any change restarts. */
+ * accumulate until 256 are in; any change restarts. Under mpirun the window
+ * is rank 0's and every rank renders each frame (see "under mpirun" below). */
 #include <SDL2/SDL.h>
 #include <SDL2/SDL_syswm.h>
 #include <SDL2/SDL_ttf.h>
@@ -111,6 +112,10 @@ typedef struct viewer {
     int bench_step;
     uint64_t pending_input_ns; /* benchmark: when the camera of the frame in flight was set */
     int pending;
+    /* under mpirun: the distributed drivers of hi and lo; on ranks above 0
+     * the volume values last applied */
+    rtrt_dist *dhi, *dlo;
+    uint64_t dist_frames;
 } viewer;
 
 static const rtrt_schedule schedules[] = {{RTRT_SCHEDULE_LINEAR, 0}, {RTRT_SCHEDULE_STATIC, 0}, {RTRT_SCHEDULE_FIXED, 4}};
@@ -367,6 +372,10 @@ static void screenshot(viewer *vw, const char *path)
 static void set_frameless(viewer *vw, int on)
 {
     if (on == vw->frameless) return;
+    if (on && vw->dhi) {
+        fprintf(stderr, "rtrt view: frameless rendering is not available under mpirun\n");
+        return;
+    }
     if (on) {
         if (vw->last) rtrt_renderer_finish(vw->last);
         rtrt_frame_desc f = vw->setup->frame;
@@ -405,6 +414,10 @@ static int resize(viewer *vw, int w, int h)
 static void set_threads(viewer *vw, int n)
 {
     if (n < 1 || n > 1024) return;
+    if (vw->dhi) { /* the driver shares the jobs out by every rank's thread count, fixed at its start */
+        fprintf(stderr, "rtrt view: the thread count is fixed under mpirun (--threads)\n");
+        return;
+    }
     int fl = vw->frameless;
     set_frameless(vw, 0);
     if (vw->last) rtrt_renderer_finish(vw->last);
@@ -600,17 +613,29 @@ static void frameless_step(viewer *vw)
 /* Framed: submit the next frame (returns when the previous one is done),
  * then show the previous one while this one renders. 0, or -1 when the
  * submit failed (message printed). */
-static int framed_step(viewer *vw, uint64_t now)
+/* The next frame: which renderer (half size while moving with --lowres)
+ * and its description (one sample, onto the earlier ones when still). */
+static rtrt_renderer *next_frame(viewer *vw, uint64_t now, rtrt_frame_desc *f)
 {
     int moving = now - vw->last_input_ns < MOVE_SETTLE_NS;
     rtrt_renderer *cur = vw->lowres && moving ? vw->lo : vw->hi;
-    rtrt_frame_desc f = vw->setup->frame;
-    f.camera = orbit_camera(&vw->cam);
-    f.schedule = vw->sched;
-    f.no_shadows = !vw->shadows;
-    f.spp = 1;
-    f.aovs = 0;
-    f.accumulate = cur == vw->hi && !vw->changed && vw->samples > 0 && vw->samples < MAX_SAMPLES;
+    *f = vw->setup->frame;
+    f->camera = orbit_camera(&vw->cam);
+    f->schedule = vw->sched;
+    f->no_shadows = !vw->shadows;
+    f->spp = 1;
+    f->aovs = 0;
+    f->accumulate = cur == vw->hi && !vw->changed && vw->samples > 0 && vw->samples < MAX_SAMPLES;
+    return cur;
+}
+
+static int dist_step(viewer *vw, uint64_t now);
+
+static int framed_step(viewer *vw, uint64_t now)
+{
+    if (vw->dhi) return dist_step(vw, now);
+    rtrt_frame_desc f;
+    rtrt_renderer *cur = next_frame(vw, now, &f);
     if (vw->last && vw->last != cur) rtrt_renderer_finish(vw->last);
     rtrt_renderer *shown = vw->last;
     uint64_t shown_input_ns = vw->pending_input_ns;
@@ -639,6 +664,187 @@ static int framed_step(viewer *vw, uint64_t now)
                vw->frame_ms[vw->frame_ms_n - 1], lat);
     }
     return 0;
+}
+
+/* ---- under mpirun: the window on rank 0, the frames on every rank ----
+ *
+ * Rank 0 runs the viewer as one process does, but before each frame it
+ * broadcasts one view_sync: the frame (camera, schedule, shadows,
+ * accumulate), which renderer (full or half size) and the window's size,
+ * the volumes' mode and each volume's values the keys change. Then every
+ * rank renders that frame through the distributed driver (rank 0's
+ * renderer gets every tile; the full-size one keeps the whole accumulation,
+ * so a still camera's samples add up as in one process) and rank 0 shows
+ * it. The other ranks open no window: they wait on the broadcast (asleep
+ * while the window is idle), apply what changed, render, until rank 0 says
+ * quit. A driver's frame is collective, so rank 0 shows the frame it just
+ * rendered; it counts frames as one process does (where a frame is shown
+ * when the next one starts), so --frames N --screenshot is the same image. */
+#define SYNC_VOLUMES 16
+enum { SYNC_FRAME = 1, SYNC_QUIT = 2 };
+
+typedef struct sync_volume {
+    float iso0, tf_shift, slice_offset;
+    rtrt_vec3 slice_normal;
+    int time;
+} sync_volume;
+
+typedef struct view_sync {
+    int cmd, lo, w, h, mode;
+    rtrt_frame_desc frame;
+    sync_volume vol[SYNC_VOLUMES];
+} view_sync;
+
+static void sync_volumes(const viewer *vw, sync_volume *out)
+{
+    memset(out, 0, SYNC_VOLUMES * sizeof *out);
+    for (uint32_t id = 0; id < rtrt_scene_volume_count(vw->setup->scene) && id < SYNC_VOLUMES; id++) {
+        rtrt_volume_style st;
+        if (rtrt_scene_get_volume(vw->setup->scene, id, NULL, &st) == RTRT_OK)
+            out[id] = (sync_volume){st.iso[0], st.tf_shift, st.slice_offset, st.slice_normal, st.time};
+    }
+}
+
+typedef struct sync_edit {
+    const sync_volume *vol;
+    uint32_t id;
+} sync_edit;
+
+static void set_synced(rtrt_volume_style *st, const rtrt_volume *v, void *user)
+{
+    (void)v;
+    sync_edit *e = user;
+    const sync_volume *sv = &e->vol[e->id++];
+    st->iso[0] = sv->iso0;
+    st->tf_shift = sv->tf_shift;
+    st->slice_offset = sv->slice_offset;
+    st->slice_normal = sv->slice_normal;
+    st->time = sv->time;
+}
+
+/* Rank above 0: rank 0's state into this rank's renderers and scene. The
+ * mode goes through apply_mode, as the m key does (the DVR ramp preset and
+ * the middle slice are made the same way from the same volume); the values
+ * are restyled only when they changed. Returns 0, or -1 (message printed). */
+static int sync_apply(viewer *vw, const view_sync *m)
+{
+    if (m->w != vw->w || m->h != vw->h) {
+        if (m->w < 1 || m->h < 1 || rtrt_renderer_resize(vw->hi, m->w, m->h) ||
+            rtrt_renderer_resize(vw->lo, m->w / 2 > 0 ? m->w / 2 : 1, m->h / 2 > 0 ? m->h / 2 : 1)) {
+            fprintf(stderr, "rtrt view: cannot resize to %dx%d: %s\n", m->w, m->h, rtrt_context_last_error(vw->setup->ctx));
+            return -1;
+        }
+        vw->w = m->w;
+        vw->h = m->h;
+    }
+    if (m->mode != (int)vw->mode) {
+        vw->mode = (rtrt_volume_mode)m->mode;
+        apply_mode(vw);
+    }
+    sync_volume now[SYNC_VOLUMES];
+    sync_volumes(vw, now);
+    if (memcmp(now, m->vol, sizeof now) != 0) {
+        sync_edit e = {m->vol, 0};
+        if (cli_setup_restyle(vw->opt, vw->setup, set_synced, &e)) return -1;
+    }
+    return 0;
+}
+
+/* Rank 0's framed step under mpirun. 0, or -1 when the frame failed. */
+static int dist_step(viewer *vw, uint64_t now)
+{
+    rtrt_frame_desc f;
+    rtrt_renderer *cur = next_frame(vw, now, &f);
+    view_sync m = {SYNC_FRAME, cur == vw->lo, vw->w, vw->h, (int)vw->mode, f, {{0}}};
+    sync_volumes(vw, m.vol);
+    int input = vw->changed;
+    uint64_t input_ns = vw->last_input_ns;
+    if (rtrt_dist_broadcast(&m, sizeof m) != RTRT_OK || rtrt_dist_render_frame(cur == vw->lo ? vw->dlo : vw->dhi, &f)) {
+        fprintf(stderr, "rtrt view: %s\n", rtrt_context_last_error(vw->setup->ctx));
+        return -1;
+    }
+    vw->samples = cur == vw->hi ? (f.accumulate ? vw->samples + 1 : 1) : 0;
+    vw->changed = 0;
+    vw->last = cur;
+    int w = cur == vw->lo ? (vw->w / 2 > 0 ? vw->w / 2 : 1) : vw->w;
+    int h = cur == vw->lo ? (vw->h / 2 > 0 ? vw->h / 2 : 1) : vw->h;
+    show(vw, cur, w, h);
+    if (vw->dist_frames++ == 0) return 0; /* one process shows its first frame with the second */
+    record_frame(vw, cur);
+    vw->frames_done++;
+    if (vw->opt->benchmark_camera && input) {
+        double lat = (rtrt_now_ns() - input_ns) / 1e6;
+        vw->lat_sum += lat;
+        vw->lat_n++;
+        printf("frame %llu: %.3f ms render, input to display %.3f ms\n", (unsigned long long)vw->frames_done,
+               vw->frame_ms[vw->frame_ms_n - 1], lat);
+    }
+    return 0;
+}
+
+/* Rank 0: the other ranks leave their loop. */
+static void dist_quit(void)
+{
+    view_sync m;
+    memset(&m, 0, sizeof m);
+    m.cmd = SYNC_QUIT;
+    rtrt_dist_broadcast(&m, sizeof m);
+}
+
+/* A rank above 0: frames as rank 0 says, until it says quit. EXIT_OK, or
+ * EXIT_RUNTIME when a frame failed (on every rank: the driver agrees). */
+static int follow_loop(viewer *vw)
+{
+    for (;;) {
+        view_sync m;
+        if (rtrt_dist_broadcast(&m, sizeof m) != RTRT_OK) return EXIT_RUNTIME;
+        if (m.cmd == SYNC_QUIT) return EXIT_OK;
+        /* rank 0 renders this frame whatever happens here: a rank that
+         * cannot must end the job rather than leave it waiting */
+        if (m.cmd != SYNC_FRAME || sync_apply(vw, &m)) rtrt_dist_abort("rtrt view: a rank could not follow the window", 3);
+        if (rtrt_dist_render_frame(m.lo ? vw->dlo : vw->dhi, &m.frame) != RTRT_OK) {
+            fprintf(stderr, "rtrt view: %s\n", rtrt_context_last_error(vw->setup->ctx));
+            return EXIT_RUNTIME;
+        }
+    }
+}
+
+/* A rank above 0: the viewer's state and its two renderers, no window. */
+static int follow_open(viewer *vw, cli_options *o, cli_setup *s)
+{
+    memset(vw, 0, sizeof *vw);
+    vw->opt = o;
+    vw->setup = s;
+    vw->w = s->width;
+    vw->h = s->height;
+    rtrt_volume_style st;
+    vw->mode = cli_setup_first_style(s, &st) == 0 ? st.mode : o->mip ? RTRT_VOLUME_MIP : RTRT_VOLUME_ISOSURFACE;
+    if (rtrt_renderer_create(s->ctx, s->scene, vw->w, vw->h, &vw->hi) ||
+        rtrt_renderer_create(s->ctx, s->scene, vw->w / 2 > 0 ? vw->w / 2 : 1, vw->h / 2 > 0 ? vw->h / 2 : 1, &vw->lo)) {
+        fprintf(stderr, "rtrt view: cannot create the renderer: %s\n", rtrt_context_last_error(s->ctx));
+        return EXIT_RUNTIME;
+    }
+    return EXIT_OK;
+}
+
+/* Every rank: the drivers of both renderers (collective). */
+static int dist_open(viewer *vw)
+{
+    rtrt_dist_desc d = vw->opt->dist;
+    d.accumulation = 1; /* the full-size view accumulates while the camera is still */
+    if (rtrt_dist_create(vw->hi, &d, &vw->dhi) == RTRT_OK) {
+        d.accumulation = 0;
+        if (rtrt_dist_create(vw->lo, &d, &vw->dlo) == RTRT_OK) return EXIT_OK;
+    }
+    fprintf(stderr, "rtrt view: %s\n", rtrt_context_last_error(vw->setup->ctx));
+    return EXIT_RUNTIME;
+}
+
+static void dist_close(viewer *vw)
+{
+    rtrt_dist_destroy(vw->dlo);
+    rtrt_dist_destroy(vw->dhi);
+    vw->dlo = vw->dhi = NULL;
 }
 
 /* Twice a second: fps and Mrays/s over the last half second, in the title. */
@@ -830,34 +1036,65 @@ int rtrt_view_main(int argc, char **argv)
     cli_options o;
     int rc = cli_parse(argc, argv, 2, CMD_VIEW, "view", &o);
     if (rc) return rc < 0 ? EXIT_OK : rc;
-    if ((rc = open_display())) return rc;
+    /* under mpirun: the window is rank 0's; each step below that can fail
+     * on one rank is agreed, so every rank goes on or none does */
+    int ranks = rtrt_dist_size(), lead = rtrt_dist_rank() == 0;
+    if (ranks > 1 && o.frameless) {
+        cli_error(&o, "--frameless is not available under mpirun (its workers never meet at a frame's end)");
+        return EXIT_USAGE;
+    }
+    if (lead) {
+        rc = open_display();
+    } else {
+        interrupt_install(); /* mpirun's SIGTERM reaches every rank: rank 0 ends the loop for all */
+    }
+    if (ranks > 1 && !rtrt_dist_agree(rc == EXIT_OK)) {
+        if (rc == EXIT_OK) SDL_Quit();
+        interrupt_uninstall();
+        return rc ? rc : EXIT_RUNTIME;
+    }
+    if (rc) return rc;
     cli_setup s;
-    if ((rc = cli_setup_create(&o, &s))) {
-        SDL_Quit();
+    rc = cli_setup_create(&o, &s);
+    int created = rc == EXIT_OK;
+    if (rc == EXIT_OK && ranks > 1 && rtrt_scene_volume_count(s.scene) > SYNC_VOLUMES) {
+        cli_error(&o, "under mpirun the viewer follows at most %d volumes (this scene has %u)", SYNC_VOLUMES,
+                  rtrt_scene_volume_count(s.scene));
+        rc = EXIT_USAGE;
+    }
+    if (ranks > 1 && !rtrt_dist_agree(rc == EXIT_OK) && rc == EXIT_OK) rc = EXIT_RUNTIME;
+    if (rc) {
+        if (created) cli_setup_destroy(&s);
+        if (lead) SDL_Quit();
         if (interrupt_signal()) rc = interrupt_exit_code(); /* a load cut short */
         interrupt_uninstall();
         return rc;
     }
     viewer vw;
-    rc = open_window(&vw, &o, &s);
+    rc = lead ? open_window(&vw, &o, &s) : follow_open(&vw, &o, &s);
+    if (ranks > 1 && !rtrt_dist_agree(rc == EXIT_OK) && rc == EXIT_OK) rc = EXIT_RUNTIME;
+    if (rc == EXIT_OK && ranks > 1) rc = dist_open(&vw);
     int opened = rc == EXIT_OK;
-    if (opened) rc = frame_loop(&vw);
-    if (opened) {
+    if (opened) rc = lead ? frame_loop(&vw) : follow_loop(&vw);
+    if (opened && lead) {
+        if (rc == EXIT_OK && vw.dhi) dist_quit(); /* a failed frame ended every rank's loop already */
         /* a failed submit still ends with the screenshot and figures asked for */
         if (o.screenshot) screenshot(&vw, o.screenshot);
         if ((o.frames > 0 || o.benchmark_camera) && print_figures(&vw) && rc == EXIT_OK) rc = EXIT_RUNTIME;
     }
+    dist_close(&vw);
     close_window(&vw);
     cli_setup_destroy(&s);
-    SDL_Quit();
+    if (lead) SDL_Quit();
     if (interrupt_signal()) {
         fprintf(stderr, "rtrt view: interrupted by signal %d\n", interrupt_signal());
         rc = interrupt_exit_code();
     }
     /* the handlers live in this module, which rtrt unloads after we return */
     interrupt_uninstall();
-    /* every worker must be gone: the pool joins them in cli_setup_destroy */
-    int left = count_threads();
+    /* every worker must be gone: the pool joins them in cli_setup_destroy
+     * (under mpirun Open MPI's own threads live on to MPI_Finalize) */
+    int left = ranks > 1 ? 1 : count_threads();
     if (left > 1) {
         fprintf(stderr, "rtrt view: %d threads still running at exit\n", left - 1);
         if (rc == EXIT_OK) rc = EXIT_RUNTIME;

@@ -170,15 +170,36 @@ void rtrt_dist_finalize(int exit_code)
 rtrt_status rtrt_dist_broadcast(void *buf, size_t bytes)
 {
     if (!g_mpi || g_size < 2) return RTRT_OK;
+    /* nonblocking, polled with a sleep that grows to 1 ms: the viewer's
+     * ranks wait here while the window is idle, and Open MPI's blocking
+     * collectives spin a core the whole time */
+    MPI_Request req;
     pthread_mutex_lock(&g_lock);
-    int rc = MPI_Bcast(buf, (int)bytes, MPI_BYTE, 0, MPI_COMM_WORLD);
+    int rc = MPI_Ibcast(buf, (int)bytes, MPI_BYTE, 0, MPI_COMM_WORLD, &req);
     pthread_mutex_unlock(&g_lock);
+    uint64_t t0 = clock_now_ns();
+    for (long sleep_ns = 0; rc == MPI_SUCCESS;) {
+        int done = 0;
+        pthread_mutex_lock(&g_lock);
+        rc = MPI_Test(&req, &done, MPI_STATUS_IGNORE);
+        pthread_mutex_unlock(&g_lock);
+        if (done) break;
+        if (sleep_ns) {
+            struct timespec ts = {0, sleep_ns};
+            nanosleep(&ts, NULL);
+        }
+        sleep_ns = sleep_ns ? (sleep_ns < 1000000 ? sleep_ns * 2 : 1000000) : (clock_now_ns() - t0 > 50000 ? 1000 : 0);
+    }
     return rc == MPI_SUCCESS ? RTRT_OK : RTRT_ERR_IO;
 }
 
 /* ---- the distributed frame ---- */
 
 enum { CTL_CLAIM0 = 0, CTL_CLAIM1 = 1, CTL_ARRIVE = 2, CTL_WORDS = 4 };
+/* rank 0's framebuffer buffers besides the slots' RGBA8: bytes a tile */
+enum { BUF_ACCUM, BUF_DEPTH, BUF_NORMAL, BUF_COUNT };
+static const size_t buf_tile_bytes[BUF_COUNT] = {TILE_PIXELS * 4 * sizeof(float), TILE_PIXELS * sizeof(float),
+                                                 TILE_PIXELS * 3 * sizeof(float)};
 /* per rank, gathered to rank 0 after each frame: these, then busy[T], wait[T] */
 /* rank 0's per-rank figures, a column of `ranks` each */
 enum { PR_BUSY, PR_CLAIMS, PR_CLAIM_NS, PR_PUT_BYTES, PR_PUTS, PR_BARRIER_NS, PR_COUNT };
@@ -209,6 +230,14 @@ struct rtrt_dist {
     MPI_Win fbw[2];
     uint8_t *fbw_base[2]; /* the slot buffer it exposes (each rank's own, for the key) */
     uint32_t fbw_tiles[2];
+    /* rank 0's shared buffers, as windows made when first needed: the
+     * accumulation sum (desc.accumulation: frames that accumulate, and
+     * linear reads) and the AOVs (a frame that asks for them) */
+    MPI_Win bw[BUF_COUNT];
+    uint8_t *bw_base[BUF_COUNT];
+    uint32_t bw_tiles[BUF_COUNT];
+    int put_buf[BUF_COUNT]; /* this frame puts buffer k's tiles */
+    int get_accum;          /* this frame adds to earlier samples: a rank above 0 fetches a tile's sum first */
     uint64_t frame; /* frames rendered */
     /* the frame in flight */
     renderer_ext_frame ext;
@@ -229,27 +258,30 @@ struct rtrt_dist {
     rtrt_dist_stats stats;
 };
 
-static void win_fb_free(rtrt_dist *d, int k)
+static void win_free(MPI_Win *w, uint8_t **base, uint32_t *tiles)
 {
-    if (!d->fbw_tiles[k]) return;
-    MPI_Win_unlock_all(d->fbw[k]);
-    MPI_Win_free(&d->fbw[k]);
-    d->fbw_tiles[k] = 0;
-    d->fbw_base[k] = NULL;
+    if (!*tiles) return;
+    MPI_Win_unlock_all(*w);
+    MPI_Win_free(w);
+    *tiles = 0;
+    *base = NULL;
 }
 
-/* Collective: window k over rank 0's slot buffer `rgba` of `tiles` tiles. */
-static int win_fb_create(rtrt_dist *d, int k, uint8_t *rgba, uint32_t tiles)
+/* Collective: a window over rank 0's buffer `buf` of `tiles` tiles of
+ * `tile_bytes` each (the others expose nothing), locked for its life. */
+static int win_create(MPI_Win *w, uint8_t **base, uint32_t *tiles, void *buf, uint32_t count, size_t tile_bytes)
 {
-    win_fb_free(d, k);
-    MPI_Aint bytes = g_rank == 0 ? (MPI_Aint)tiles * TILE_PIXELS * 4 : 0;
-    if (MPI_Win_create(g_rank == 0 ? rgba : NULL, bytes, 1, MPI_INFO_NULL, MPI_COMM_WORLD, &d->fbw[k]) != MPI_SUCCESS)
-        return -1;
-    MPI_Win_lock_all(MPI_MODE_NOCHECK, d->fbw[k]);
-    d->fbw_tiles[k] = tiles;
-    d->fbw_base[k] = rgba;
+    win_free(w, base, tiles);
+    MPI_Aint bytes = g_rank == 0 ? (MPI_Aint)count * (MPI_Aint)tile_bytes : 0;
+    if (MPI_Win_create(g_rank == 0 ? buf : NULL, bytes, 1, MPI_INFO_NULL, MPI_COMM_WORLD, w) != MPI_SUCCESS) return -1;
+    MPI_Win_lock_all(MPI_MODE_NOCHECK, *w);
+    *tiles = count;
+    *base = buf;
     return 0;
 }
+
+static void win_fb_free(rtrt_dist *d, int k) { win_free(&d->fbw[k], &d->fbw_base[k], &d->fbw_tiles[k]); }
+static void win_buf_free(rtrt_dist *d, int k) { win_free(&d->bw[k], &d->bw_base[k], &d->bw_tiles[k]); }
 
 rtrt_status rtrt_dist_create(rtrt_renderer *r, const rtrt_dist_desc *desc, rtrt_dist **out)
 {
@@ -320,7 +352,8 @@ rtrt_status rtrt_dist_create(rtrt_renderer *r, const rtrt_dist_desc *desc, rtrt_
 void rtrt_dist_destroy(rtrt_dist *d)
 {
     if (!d) return;
-    if (d->have_ctl || d->fbw_tiles[0] || d->fbw_tiles[1]) {
+    if (d->have_ctl || d->fbw_tiles[0] || d->fbw_tiles[1] || d->bw_tiles[BUF_ACCUM] || d->bw_tiles[BUF_DEPTH] ||
+        d->bw_tiles[BUF_NORMAL]) {
         pthread_mutex_lock(&g_lock);
         if (d->have_ctl) {
             MPI_Win_unlock_all(d->ctl);
@@ -328,6 +361,7 @@ void rtrt_dist_destroy(rtrt_dist *d)
         }
         win_fb_free(d, 0);
         win_fb_free(d, 1);
+        for (int k = 0; k < BUF_COUNT; k++) win_buf_free(d, k);
         pthread_mutex_unlock(&g_lock);
     }
     mem_free(d->rank_threads);
@@ -387,31 +421,51 @@ static int dist_claim(rtrt_dist *d, dist_worker *w, int g)
     return job;
 }
 
-/* Rank above 0: the job's tiles into rank 0's window (one put for a run
- * of consecutive tiles, one a tile for the static schedule's strides). */
-static void put_job(rtrt_dist *d, const jobq_job *job)
+/* Rank above 0, under g_lock: the job's tiles of one buffer (`base`, `tb`
+ * bytes a tile) into rank 0's window w, or (get) from it into this rank's
+ * buffer. One transfer for a run of consecutive tiles, one a tile for the
+ * static schedule's strides. */
+static void xfer_job(rtrt_dist *d, const jobq_job *job, MPI_Win w, uint8_t *base, size_t tb, int get)
 {
-    const size_t tb = TILE_PIXELS * 4;
-    pthread_mutex_lock(&g_lock);
-    if (job->stride == 1) {
-        /* MPI counts are ints: a huge run goes in pieces of 2^30 bytes */
-        size_t bytes = (size_t)job->count * tb, off = (size_t)job->first * tb;
-        while (bytes) {
+    for (uint32_t k = 0; k < (job->stride == 1 ? 1u : job->count); k++) {
+        size_t off = (size_t)(job->first + k * job->stride) * tb;
+        size_t bytes = job->stride == 1 ? (size_t)job->count * tb : tb;
+        while (bytes) { /* MPI counts are ints: a huge run goes in pieces of 2^30 bytes */
             size_t n = bytes < ((size_t)1 << 30) ? bytes : ((size_t)1 << 30);
-            MPI_Put(d->target.rgba + off, (int)n, MPI_BYTE, 0, (MPI_Aint)off, (int)n, MPI_BYTE, d->fb);
-            d->puts++;
-            d->put_bytes += n;
+            if (get) {
+                MPI_Get(base + off, (int)n, MPI_BYTE, 0, (MPI_Aint)off, (int)n, MPI_BYTE, w);
+            } else {
+                MPI_Put(base + off, (int)n, MPI_BYTE, 0, (MPI_Aint)off, (int)n, MPI_BYTE, w);
+                d->puts++;
+                d->put_bytes += n;
+            }
             off += n;
             bytes -= n;
         }
-    } else {
-        for (uint32_t k = 0; k < job->count; k++) {
-            size_t off = (size_t)(job->first + k * job->stride) * tb;
-            MPI_Put(d->target.rgba + off, (int)tb, MPI_BYTE, 0, (MPI_Aint)off, (int)tb, MPI_BYTE, d->fb);
-            d->puts++;
-            d->put_bytes += tb;
-        }
     }
+}
+
+/* Rank above 0: the job's finished tiles into rank 0's windows: the RGBA8,
+ * and the accumulation sum and AOVs where the frame keeps them there. */
+static void put_job(rtrt_dist *d, const jobq_job *job)
+{
+    pthread_mutex_lock(&g_lock);
+    xfer_job(d, job, d->fb, d->target.rgba, TILE_PIXELS * 4, 0);
+    uint8_t *const bases[BUF_COUNT] = {(uint8_t *)d->target.accum, (uint8_t *)d->target.depth,
+                                       (uint8_t *)d->target.normal};
+    for (int b = 0; b < BUF_COUNT; b++)
+        if (d->put_buf[b]) xfer_job(d, job, d->bw[b], bases[b], buf_tile_bytes[b], 0);
+    pthread_mutex_unlock(&g_lock);
+}
+
+/* Rank above 0, a frame that adds to earlier samples: the job's tiles'
+ * sums from rank 0 (which holds every tile's, whoever rendered it) into
+ * this rank's accumulation buffer, before it renders onto them. */
+static void get_job_accum(rtrt_dist *d, const jobq_job *job)
+{
+    pthread_mutex_lock(&g_lock);
+    xfer_job(d, job, d->bw[BUF_ACCUM], (uint8_t *)d->target.accum, buf_tile_bytes[BUF_ACCUM], 1);
+    MPI_Win_flush(0, d->bw[BUF_ACCUM]); /* the sums are here before the kernel reads them */
     pthread_mutex_unlock(&g_lock);
 }
 
@@ -429,6 +483,7 @@ static void dist_task(void *arg, int worker)
     for (int j; (j = dist_claim(d, w, g)) >= 0;) {
         const jobq_job *job = &q->jobs[j];
         uint64_t t0 = clock_now_ns();
+        if (d->get_accum) get_job_accum(d, job);
         for (uint32_t k = 0; k < job->count; k++) {
             tile_kernel_render(d->ext.state, &tc, &d->target, job->first + k * job->stride);
             if (ctx_cancel_requested(d->ctx)) break;
@@ -532,24 +587,39 @@ static int gather_jobs(rtrt_dist *d, int *count)
 
 rtrt_status rtrt_dist_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame)
 {
-    if (frame->accumulate || frame->aovs)
-        return ctx_fail(d->ctx, RTRT_ERR_UNSUPPORTED, "a distributed frame %s",
-                        frame->accumulate ? "cannot accumulate onto earlier frames (each rank holds only its tiles); "
-                                            "render its samples in one frame (--spp)"
-                                          : "renders no AOVs");
+    if (frame->accumulate && !d->desc.accumulation)
+        return ctx_fail(d->ctx, RTRT_ERR_UNSUPPORTED,
+                        "a distributed frame accumulates onto earlier ones only with the driver's accumulation on "
+                        "(rtrt_dist_desc.accumulation: rank 0 keeps every tile's sum)");
     uint64_t t_start = clock_now_ns();
     rtrt_status st = renderer_ext_begin(d->r, frame, d->workers, &d->ext);
+    /* what leaves a rank above 0 with its tiles: the accumulation sum where
+     * rank 0 keeps it whole (frames may add to it, linear reads see it), the
+     * AOVs where this frame writes them (its first sample is sample 0); and
+     * a frame on earlier samples first fetches the sums it adds to */
+    uint32_t base = st ? 0 : d->ext.state->sample_base;
+    d->put_buf[BUF_ACCUM] = !st && d->desc.accumulation;
+    d->put_buf[BUF_DEPTH] = d->put_buf[BUF_NORMAL] = !st && frame->aovs && base == 0;
+    d->get_accum = !st && base > 0;
     /* every rank has the same inputs, so they fail alike; if one did not,
      * the others must not wait for it in the barrier. The same reduction
-     * says whether the slot's window must be (re)made: the first frame in a
-     * slot, or a new size */
+     * says which windows must be (re)made: the slot's on its first frame or
+     * a new size, a buffer's the first time a frame needs it or a new size */
     d->parity = (int)(d->frame & 1);
     uint32_t tiles = st ? 0 : d->ext.queue->tile_count;
     int k = d->parity;
-    int want[2] = {st != RTRT_OK, !st && (d->fbw_base[k] != d->ext.target.rgba || d->fbw_tiles[k] != tiles)}, any[2];
+    void *const bufs[BUF_COUNT] = {d->ext.target.accum, d->ext.target.depth, d->ext.target.normal};
+    int want[2 + BUF_COUNT] = {st != RTRT_OK, !st && (d->fbw_base[k] != d->ext.target.rgba || d->fbw_tiles[k] != tiles)},
+        any[2 + BUF_COUNT];
+    for (int b = 0; b < BUF_COUNT; b++)
+        want[2 + b] = (d->put_buf[b] || (b == BUF_ACCUM && d->get_accum)) &&
+                      (d->bw_base[b] != (uint8_t *)bufs[b] || d->bw_tiles[b] != tiles);
     pthread_mutex_lock(&g_lock);
-    MPI_Allreduce(want, any, 2, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-    int start_bad = any[0] || (any[1] && win_fb_create(d, k, d->ext.target.rgba, tiles));
+    MPI_Allreduce(want, any, 2 + BUF_COUNT, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    int start_bad = any[0] || (any[1] && win_create(&d->fbw[k], &d->fbw_base[k], &d->fbw_tiles[k], d->ext.target.rgba,
+                                                   tiles, TILE_PIXELS * 4));
+    for (int b = 0; b < BUF_COUNT && !start_bad; b++)
+        if (any[2 + b]) start_bad = win_create(&d->bw[b], &d->bw_base[b], &d->bw_tiles[b], bufs[b], tiles, buf_tile_bytes[b]);
     pthread_mutex_unlock(&g_lock);
     if (start_bad) return st ? st : ctx_fail(d->ctx, RTRT_ERR_INVALID_ARGUMENT, "another rank could not start the frame");
     d->fb = d->fbw[k];
@@ -563,7 +633,11 @@ rtrt_status rtrt_dist_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame)
     pool_run(p, dist_task, d);
 
     pthread_mutex_lock(&g_lock);
-    if (g_rank != 0) MPI_Win_flush(0, d->fb); /* this rank's tiles are in rank 0's memory */
+    if (g_rank != 0) {
+        MPI_Win_flush(0, d->fb); /* this rank's tiles are in rank 0's memory */
+        for (int b = 0; b < BUF_COUNT; b++)
+            if (d->put_buf[b]) MPI_Win_flush(0, d->bw[b]);
+    }
     if (g_rank == 0) {
         /* the counter the previous frame used is free again (everybody
          * passed that frame's barrier); the next frame uses it */
@@ -645,6 +719,10 @@ rtrt_status rtrt_dist_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame)
         uint64_t c0 = clock_now_ns();
         pthread_mutex_lock(&g_lock);
         MPI_Win_sync(d->fb); /* the others' puts, seen by this rank's loads */
+        /* and its own stores to the sums, seen by the next frame's gets
+         * (which come after the next frame's first collective) */
+        for (int b = 0; b < BUF_COUNT; b++)
+            if (d->put_buf[b] || (b == BUF_ACCUM && d->get_accum)) MPI_Win_sync(d->bw[b]);
         pthread_mutex_unlock(&g_lock);
         sync_ns = clock_now_ns() - c0;
     }
