@@ -170,6 +170,118 @@ killed)
         [ -z "$left" ] && ok || bad "ranks left running 5 s after the job ended:$left"
     fi
     ;;
+aov_linear)
+    # AOVs, the 16-bit PNG and the EXR (both read the accumulation sum, which
+    # rank 0 keeps whole) and the tile costs, under mpirun as in one process
+    same aov 2 --size 160x120 --spp 3 --aov depth,normal
+    for k in depth normal; do cmp -s "$T/aov-$k.pfm" "$T/dist-$k.pfm" && ok || bad "2 ranks: the $k AOV differs from one process"; done
+    same p16 2 --size 160x120 --spp 2 --bit-depth 16
+    # (a build without OpenEXR refuses .exr: tested elsewhere, skipped here)
+    if "$RTRT" render --size 160x120 --spp 2 --aov depth --quiet -o "$T/one.exr" 2>"$T/err" || ! grep -qi openexr "$T/err"; then
+        timeout 120 $MPI -np 2 "$RTRT" render --size 160x120 --spp 2 --aov depth --quiet -o "$T/two.exr" 2>"$T/err" || bad "exr on 2 ranks: $(cat "$T/err")"
+        cmp -s "$T/one.exr" "$T/two.exr" && ok || bad "2 ranks: the EXR differs from one process"
+    fi
+    # every tile's cost once (bench checks each frame's records; the file has one a tile)
+    if timeout 120 $MPI -np 2 "$RTRT" bench --size 128x96 --frames 1 --warmup 0 --threads 1 --tile-costs "$T/tc.json" >/dev/null 2>"$T/err"; then
+        python3 -c 'import json,sys; c=json.load(open(sys.argv[1]));
+assert c["measured_ranks"] == 2 and c["measured_threads"] == 2, c
+assert len(c["costs_ns"]) == c["tiles_x"] * c["tiles_y"] == 4 * 24 and all(x > 0 for x in c["costs_ns"])' "$T/tc.json" && ok || bad "tile costs on 2 ranks (above)"
+    else
+        bad "bench --tile-costs on 2 ranks: $(cat "$T/err")"
+    fi
+    ;;
+view)
+    # the window on rank 0, every rank rendering: what rank 0 shows (its
+    # screenshot) is the single-process viewer's, byte for byte, after the
+    # same keys; Escape ends every rank with status 0; a killed rank ends the job
+    [ -f "$(dirname "$RTRT")/rtrt_view.so" ] || { echo "SKIP: no viewer module (SDL2)"; exit 77; }
+    RTRT=$(cd "$(dirname "$RTRT")" && pwd)/$(basename "$RTRT") # the viewers run in $T (their screenshots land there)
+    . "$(dirname "$0")/xvfb.sh"
+    xvfb_start || exit 1
+    trap 'kill $XPID 2>/dev/null; rm -rf "$T"' EXIT
+    # scripted: --frames N accumulates N + 1 samples in both, the screenshot is the last
+    view_same() { # view_same NAME NP ARGS...
+        name=$1; np=$2; shift 2
+        [ -f "$T/v-$name.png" ] || (cd "$T" && timeout 60 "$RTRT" view "$@" --screenshot "$T/v-$name.png" >/dev/null 2>"$T/err") ||
+            { bad "rtrt view $*: $(cat "$T/err")"; return; }
+        rm -f "$T/vd.png"
+        (cd "$T" && timeout 90 $MPI -np "$np" "$RTRT" view "$@" --screenshot "$T/vd.png" >"$T/out" 2>"$T/err") ||
+            { bad "mpirun -np $np rtrt view $*: $(cat "$T/err")"; return; }
+        cmp -s "$T/v-$name.png" "$T/vd.png" && ok || bad "mpirun -np $np rtrt view $*: rank 0's image differs from one process"
+    }
+    view_same room 2 --size 96x72 --frames 20
+    view_same room 3 --size 96x72 --frames 20 --threads 1 --schedule fixed:2
+    # keys: wait until the still view has its 256 samples (the title says so),
+    # screenshot, Escape (one thread a rank: the image is the same for any
+    # count, and oversubscribed ranks' spinning threads make frames slow)
+    keyed() { # keyed OUT.png KEYS launcher args...: sets st to the launcher's status
+        # once more when the run ended with an X error: SDL's withdrawal of
+        # the closing window sometimes fails with BadWindow under Xvfb and
+        # Xlib's default handler exits 1 (the single-process viewer too)
+        keyed_once "$@"
+        if [ "$st" != 0 ] && grep -q "X Error of failed request" "$T/kerr"; then keyed_once "$@"; fi
+    }
+    keyed_once() {
+        out=$1; keys=$2; shift 2
+        rm -f "$T/wid" "$T"/rtrt-screenshot-*.png
+        (cd "$T" && RTRT_VIEW_WINDOW_FILE="$T/wid" exec timeout 120 "$@" >"$T/kout" 2>"$T/kerr") &
+        pid=$!
+        i=0; while [ $i -lt 300 ] && [ ! -s "$T/wid" ]; do sleep 0.1; i=$((i + 1)); done
+        wid=$(cat "$T/wid" 2>/dev/null)
+        if [ -z "$wid" ]; then bad "no window: $*: $(cat "$T/kerr")"; kill $pid; wait $pid; st=1; return; fi
+        sleep 0.5
+        # shellcheck disable=SC2086
+        xdotool key --window "$wid" --delay 50 $keys
+        # the title is redrawn twice a second: until then it may still say
+        # 256 samples of the view before the keys
+        sleep 1
+        i=0; while [ $i -lt 300 ] && ! xdotool getwindowname "$wid" 2>/dev/null | grep -q " 256 spp"; do sleep 0.1; i=$((i + 1)); done
+        [ $i -lt 300 ] || bad "$*: no 256 samples in 30 s: $(xdotool getwindowname "$wid" 2>&1)"
+        xdotool key --window "$wid" p
+        i=0; while [ $i -lt 100 ] && ! ls "$T" | grep -q '^rtrt-screenshot-000\.png$'; do sleep 0.1; i=$((i + 1)); done
+        mv "$T/rtrt-screenshot-000.png" "$out" 2>/dev/null || bad "no screenshot: $*"
+        xdotool key --window "$wid" Escape 2>/dev/null # (the key-up may find the window gone)
+        wait $pid
+        st=$?
+    }
+    keyed "$T/k1.png" "w d x o" "$RTRT" view --size 64x48 --threads 1
+    [ "$st" = 0 ] && ok || bad "view after keys: status $st: $(cat "$T/kerr")"
+    keyed "$T/k2.png" "w d x o" $MPI -np 2 "$RTRT" view --size 64x48 --threads 1
+    [ "$st" = 0 ] && ok || bad "mpirun -np 2 view: Escape did not end every rank with status 0 (status $st): $(cat "$T/kerr")"
+    cmp -s "$T/k1.png" "$T/k2.png" && ok || { bad "after keys w d x o: rank 0's image differs from one process"; [ -n "${KEEP:-}" ] && cp "$T"/k?.png "$KEEP"; }
+    cmp -s "$T/k1.png" "$T/v-room.png" && bad "the keys changed nothing" || ok
+    if [ -f "$MRI" ]; then
+        # the isovalue, then m m: MIP, then DVR (the ramp preset made on every rank), k moves its ramp
+        vkeys="plus plus plus m m k k"
+        keyed "$T/m1.png" "$vkeys" "$RTRT" view "$MRI" --dims 256x256x109 --iso 50.5 --size 32x32 --threads 1
+        keyed "$T/m2.png" "$vkeys" $MPI -np 2 "$RTRT" view "$MRI" --dims 256x256x109 --iso 50.5 --size 32x32 --threads 1
+        [ "$st" = 0 ] && cmp -s "$T/m1.png" "$T/m2.png" && ok || bad "MRI after keys $vkeys: status $st, rank 0's image differs from one process: $(cat "$T/kerr")"
+    fi
+    # a rank killed while the window is open: the job ends within seconds
+    (cd "$T" && exec timeout 60 $MPI -np 2 "$RTRT" view --size 320x240 --benchmark-camera >/dev/null 2>&1) &
+    job=$!
+    victim=""
+    for i in $(seq 1 100); do
+        for m in $(pgrep -P $job 2>/dev/null); do
+            for p in $(pgrep -P "$m" 2>/dev/null); do
+                tr '\0' '\n' <"/proc/$p/environ" 2>/dev/null | grep -qx "OMPI_COMM_WORLD_RANK=1" && victim=$p
+            done
+        done
+        [ -n "$victim" ] && break
+        sleep 0.1
+    done
+    if [ -z "$victim" ]; then
+        bad "view: rank 1 never started"; kill $job 2>/dev/null; wait $job
+    else
+        sleep 1 # the window open, frames running (the benchmark camera never stops)
+        kill -9 "$victim"
+        killed_at=$(date +%s)
+        wait $job
+        st=$?
+        el=$(($(date +%s) - killed_at))
+        [ "$st" != 0 ] && [ "$st" != 124 ] && [ "$el" -le 15 ] && ok || bad "view, rank 1 killed: status $st after $el s"
+    fi
+    ;;
 simulate)
     # simulate --ranks: refused without network costs outside mpirun; a free
     # network with the flat queue replays exactly the single-process queue;

@@ -222,7 +222,7 @@ set_tests_properties(install.docs PROPERTIES LABELS "slow")
 # suppressed by tests/lsan_mpi.supp) and two under ThreadSanitizer (Open
 # MPI's uninstrumented internal locking suppressed by tests/tsan_mpi.supp).
 if(MPI_C_FOUND AND RTRT_MPIEXEC)
-  foreach(c room room_variants area_spp4 mri tiles_once open_fails killed simulate)
+  foreach(c room room_variants area_spp4 mri tiles_once aov_linear open_fails killed simulate)
     add_test(NAME mpi.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_mpi.sh $<TARGET_FILE:rtrt> ${RTRT_MPIEXEC} ${c})
     set(labels "mpi")
     if(c STREQUAL "room_variants" OR c STREQUAL "area_spp4")
@@ -239,6 +239,14 @@ if(MPI_C_FOUND AND RTRT_MPIEXEC)
     set_tests_properties(mpi.${c} PROPERTIES TIMEOUT 300 LABELS "${labels}" RUN_SERIAL TRUE SKIP_RETURN_CODE 77
       ENVIRONMENT "${RTRT_TEST_ENV};LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/lsan_mpi.supp:fast_unwind_on_malloc=0;OMPI_MCA_mca_base_component_disable_dlclose=1;TSAN_OPTIONS=halt_on_error=1:suppressions=${CMAKE_SOURCE_DIR}/tests/tsan_mpi.supp")
   endforeach()
+  if(TARGET rtrt_view)
+    # the viewer under mpirun on a virtual X server: rank 0's window shows the
+    # single-process image after the same keys; Escape ends every rank (leak
+    # checks off as for the other viewer tests: SDL and X11 keep theirs to exit)
+    add_test(NAME mpi.view COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_mpi.sh $<TARGET_FILE:rtrt> ${RTRT_MPIEXEC} view)
+    set_tests_properties(mpi.view PROPERTIES TIMEOUT 300 LABELS "mpi;view;threads" RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+      ENVIRONMENT "${RTRT_TEST_ENV};ASAN_OPTIONS=detect_leaks=0:abort_on_error=1;OMPI_MCA_mca_base_component_disable_dlclose=1;TSAN_OPTIONS=halt_on_error=1:suppressions=${CMAKE_SOURCE_DIR}/tests/tsan_mpi.supp")
+  endif()
 elseif(MPI_C_FOUND)
   message(WARNING "MPI found but no mpirun (Debian: openmpi-bin): the mpi tests are not registered")
 endif()
