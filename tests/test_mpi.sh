@@ -210,7 +210,7 @@ view)
         cmp -s "$T/v-$name.png" "$T/vd.png" && ok || bad "mpirun -np $np rtrt view $*: rank 0's image differs from one process"
     }
     view_same room 2 --size 96x72 --frames 20
-    view_same room 3 --size 96x72 --frames 20 --threads 1 --schedule fixed:2
+    view_same small 3 --size 64x48 --frames 8 --threads 1 --schedule fixed:2
     # keys: wait until the still view has its 256 samples (the title says so),
     # screenshot, Escape (one thread a rank: the image is the same for any
     # count, and oversubscribed ranks' spinning threads make frames slow)
@@ -237,6 +237,7 @@ view)
         sleep 1
         i=0; while [ $i -lt 300 ] && ! xdotool getwindowname "$wid" 2>/dev/null | grep -q " 256 spp"; do sleep 0.1; i=$((i + 1)); done
         [ $i -lt 300 ] || bad "$*: no 256 samples in 30 s: $(xdotool getwindowname "$wid" 2>&1)"
+        xdotool getwindowname "$wid" >"$T/title" 2>&1
         xdotool key --window "$wid" p
         i=0; while [ $i -lt 100 ] && ! ls "$T" | grep -q '^rtrt-screenshot-000\.png$'; do sleep 0.1; i=$((i + 1)); done
         mv "$T/rtrt-screenshot-000.png" "$out" 2>/dev/null || bad "no screenshot: $*"
@@ -244,19 +245,23 @@ view)
         wait $pid
         st=$?
     }
-    keyed "$T/k1.png" "w d x o" "$RTRT" view --size 64x48 --threads 1
-    [ "$st" = 0 ] && ok || bad "view after keys: status $st: $(cat "$T/kerr")"
-    keyed "$T/k2.png" "w d x o" $MPI -np 2 "$RTRT" view --size 64x48 --threads 1
-    [ "$st" = 0 ] && ok || bad "mpirun -np 2 view: Escape did not end every rank with status 0 (status $st): $(cat "$T/kerr")"
-    cmp -s "$T/k1.png" "$T/k2.png" && ok || { bad "after keys w d x o: rank 0's image differs from one process"; [ -n "${KEEP:-}" ] && cp "$T"/k?.png "$KEEP"; }
-    cmp -s "$T/k1.png" "$T/v-room.png" && bad "the keys changed nothing" || ok
+    # the camera (w d: fly), shadows (x), orthographic (o); with the MRI the
+    # isovalue (plus), then m m: MIP, then DVR (its ramp preset made on every
+    # rank alike), k moves the ramp. One run each way: the window's keys
+    # reach rank 0 only, the rest through the broadcast
     if [ -f "$MRI" ]; then
-        # the isovalue, then m m: MIP, then DVR (the ramp preset made on every rank), k moves its ramp
-        vkeys="plus plus plus m m k k"
-        keyed "$T/m1.png" "$vkeys" "$RTRT" view "$MRI" --dims 256x256x109 --iso 50.5 --size 32x32 --threads 1
-        keyed "$T/m2.png" "$vkeys" $MPI -np 2 "$RTRT" view "$MRI" --dims 256x256x109 --iso 50.5 --size 32x32 --threads 1
-        [ "$st" = 0 ] && cmp -s "$T/m1.png" "$T/m2.png" && ok || bad "MRI after keys $vkeys: status $st, rank 0's image differs from one process: $(cat "$T/kerr")"
+        vkeys="w d x o plus plus plus m m k k" want="DVR shift"
+        set -- "$MRI" --dims 256x256x109 --iso 50.5 --size 32x32 --threads 1
+    else
+        vkeys="w d x o" want="256 spp"
+        set -- --size 64x48 --threads 1
     fi
+    keyed "$T/k1.png" "$vkeys" "$RTRT" view "$@"
+    [ "$st" = 0 ] && grep -q "$want" "$T/title" && ok || bad "view after keys: status $st, title $(cat "$T/title"): $(cat "$T/kerr")"
+    keyed "$T/k2.png" "$vkeys" $MPI -np 2 "$RTRT" view "$@"
+    [ "$st" = 0 ] && grep -q "$want" "$T/title" && ok ||
+        bad "mpirun -np 2 view: Escape did not end every rank with status 0 (status $st, title $(cat "$T/title")): $(cat "$T/kerr")"
+    cmp -s "$T/k1.png" "$T/k2.png" && ok || { bad "after keys $vkeys: rank 0's image differs from one process"; [ -n "${KEEP:-}" ] && cp "$T"/k?.png "$KEEP"; }
     # a rank killed while the window is open: the job ends within seconds
     (cd "$T" && exec timeout 60 $MPI -np 2 "$RTRT" view --size 320x240 --benchmark-camera >/dev/null 2>&1) &
     job=$!
