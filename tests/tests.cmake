@@ -228,10 +228,13 @@ if(MPI_C_FOUND AND RTRT_MPIEXEC)
     if(c STREQUAL "room_variants" OR c STREQUAL "area_spp4")
       # release only: under ASan (full unwinding for the Open MPI suppressions) they take minutes
       set(labels "mpi;slow")
-    elseif(c STREQUAL "mri" OR c STREQUAL "simulate" OR c STREQUAL "open_fails" OR c STREQUAL "killed")
+    elseif(c STREQUAL "mri" OR c STREQUAL "simulate" OR c STREQUAL "open_fails" OR c STREQUAL "killed" OR
+           c STREQUAL "aov_linear")
       # release only: the ASan suite keeps room and tiles_once (the driver's
       # claims, puts and barrier), which cover the code these add nothing to
       # but their inputs and exits, at 15-30 s each of ranks run one test at a time
+      # (aov_linear: 90 s under ASan; its AOV and sum windows are the same
+      # transfers as the RGBA8 ones)
       set(labels "mpi;slow")
     elseif(c STREQUAL "room" OR c STREQUAL "tiles_once")
       set(labels "mpi;threads") # the workers' claims and puts under the MPI mutex, under TSan too
@@ -244,7 +247,9 @@ if(MPI_C_FOUND AND RTRT_MPIEXEC)
     # single-process image after the same keys; Escape ends every rank (leak
     # checks off as for the other viewer tests: SDL and X11 keep theirs to exit)
     add_test(NAME mpi.view COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_mpi.sh $<TARGET_FILE:rtrt> ${RTRT_MPIEXEC} view)
-    set_tests_properties(mpi.view PROPERTIES TIMEOUT 300 LABELS "mpi;view;threads" RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+    # 18 s in release, 53 s under ASan: release only (slow), like the other
+    # whole-program mpi cases
+    set_tests_properties(mpi.view PROPERTIES TIMEOUT 300 LABELS "mpi;view;slow" RUN_SERIAL TRUE SKIP_RETURN_CODE 77
       ENVIRONMENT "${RTRT_TEST_ENV};ASAN_OPTIONS=detect_leaks=0:abort_on_error=1;OMPI_MCA_mca_base_component_disable_dlclose=1;TSAN_OPTIONS=halt_on_error=1:suppressions=${CMAKE_SOURCE_DIR}/tests/tsan_mpi.supp")
   endif()
 elseif(MPI_C_FOUND)
