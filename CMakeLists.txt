@@ -44,7 +44,7 @@ add_library(rtrt_core STATIC
   src/volume/volume.c src/volume/volume_create.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c
   src/volume/transfer_function.c src/volume/colormap.c src/volume/volume_dvr.c src/volume/volume_slice.c
   src/scene/scene_dvr.c src/render/shade_dvr.c src/io/tf_load.c
-  src/io/image_write.c src/io/image_exr.c src/io/file_kind.c src/io/volume_load.c src/io/volume_by_kind.c src/io/volume_nifti.c src/io/volume_nrrd.c src/io/volume_dicom.c src/io/mesh_load.c src/io/mesh_precheck.c src/io/mesh_polygon.c
+  src/io/image_write.c src/io/image_exr.c src/io/file_kind.c src/io/volume_load.c src/io/volume_by_kind.c src/io/volume_nifti.c src/io/volume_nrrd.c src/io/volume_dicom.c src/io/mesh_load.c src/io/mesh_precheck.c src/io/mesh_polygon.c src/io/module_load.c
   src/io/yaml_doc.c src/io/yaml_read.c src/io/scene_load.c
   src/sim/schedule_sim.c src/sim/sim_measure.c)
 set_target_properties(rtrt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -77,10 +77,18 @@ if(GDCM_INCLUDE AND GDCM_MSFF_LIB AND GDCM_DSED_LIB AND GDCM_COMMON_LIB AND CMAK
   set(CMAKE_CXX_STANDARD 11)
   set(CMAKE_CXX_FLAGS_RELEASE "-O2 -g -DNDEBUG")
   message(STATUS "GDCM (${GDCM_INCLUDE}): DICOM series are read")
-  target_sources(rtrt_core PRIVATE src/io/volume_dicom.cpp)
-  set_source_files_properties(src/io/volume_dicom.cpp PROPERTIES INCLUDE_DIRECTORIES ${GDCM_INCLUDE})
-  target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_GDCM=1)
-  target_link_libraries(rtrt_core PUBLIC ${GDCM_MSFF_LIB} ${GDCM_DSED_LIB} ${GDCM_COMMON_LIB})
+  # The shim is a module, rtrt_dicom.so, that volume_dicom.c loads on the
+  # first DICOM input: GDCM's libraries build their dictionaries in static
+  # constructors, 60 ms of CPU at every start of every process linking them
+  # (three fifths of `rtrt --version`), so nothing else links them.
+  add_library(rtrt_dicom MODULE src/io/volume_dicom.cpp)
+  set_target_properties(rtrt_dicom PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+  target_include_directories(rtrt_dicom PRIVATE ${GDCM_INCLUDE})
+  target_link_libraries(rtrt_dicom PRIVATE ${GDCM_MSFF_LIB} ${GDCM_DSED_LIB} ${GDCM_COMMON_LIB})
+  target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_GDCM=1 RTRT_BUILD_MODULE_DIR="${CMAKE_BINARY_DIR}")
+  target_link_libraries(rtrt_core PUBLIC ${CMAKE_DL_LIBS})
+  add_dependencies(rtrt_core rtrt_dicom)
 else()
   message(STATUS "GDCM or a C++ compiler not found (Debian: libgdcm-dev, g++): building without DICOM support")
 endif()

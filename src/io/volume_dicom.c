@@ -3,14 +3,17 @@
  * they become a volume with Rescale Slope/Intercept as its value scale and
  * the matrix from Image Orientation/Position (Patient) and Pixel Spacing as
  * its voxel-to-world transform (LPS). Without GDCM at build time, a clear
- * error. */
+ * error. The shim is a module, loaded on the first DICOM input. */
 #include <stdlib.h>
 
 #include "../par/context.h"
 #include "volume_load.h"
 
 #ifdef RTRT_HAVE_GDCM
+#include <dlfcn.h>
+
 #include "dicom_shim.h"
+#include "module_load.h"
 
 _Static_assert((int)DICOM_U8 == (int)RTRT_VOXEL_U8 && (int)DICOM_I16 == (int)RTRT_VOXEL_I16 &&
                    (int)DICOM_F32 == (int)RTRT_VOXEL_F32 && (int)DICOM_F64 == (int)RTRT_VOXEL_F64 &&
@@ -20,8 +23,16 @@ _Static_assert((int)DICOM_U8 == (int)RTRT_VOXEL_U8 && (int)DICOM_I16 == (int)RTR
 rtrt_status vload_dicom(rtrt_context *ctx, const char *path, int no_bricking, rtrt_volume **out)
 {
     *out = NULL;
+    /* GDCM lives in a module of its own (CMakeLists.txt says why) */
+    char why[512];
+    void *mod = io_module_open("rtrt_dicom.so", why, sizeof why);
+    int (*read_series)(const char *, dicom_series *) =
+        mod ? (int (*)(const char *, dicom_series *))dlsym(mod, "dicom_read_series") : NULL;
+    if (!read_series)
+        return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "%s: DICOM: the GDCM module rtrt_dicom.so cannot be loaded: %s", path,
+                        mod ? "it has no dicom_read_series" : why);
     dicom_series ds;
-    int rc = dicom_read_series(path, &ds);
+    int rc = read_series(path, &ds);
     if (rc != DICOM_OK) {
         rtrt_status st = rc == DICOM_ERR_IO            ? RTRT_ERR_IO
                          : rc == DICOM_ERR_UNSUPPORTED ? RTRT_ERR_UNSUPPORTED

@@ -71,7 +71,7 @@ const char *base_name(const std::string &f)
 
 } // namespace
 
-extern "C" int dicom_read_series(const char *path, dicom_series *out)
+extern "C" __attribute__((visibility("default"))) int dicom_read_series(const char *path, dicom_series *out)
 {
     std::memset(out, 0, sizeof *out);
     try {
