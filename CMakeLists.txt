@@ -44,14 +44,25 @@ add_library(rtrt_core STATIC
   src/volume/volume.c src/volume/volume_create.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c
   src/volume/transfer_function.c src/volume/colormap.c src/volume/volume_dvr.c src/volume/volume_slice.c
   src/scene/scene_dvr.c src/render/shade_dvr.c src/io/tf_load.c
-  src/io/image_write.c src/io/image_exr.c src/io/file_kind.c src/io/volume_load.c src/io/volume_by_kind.c src/io/volume_nifti.c src/io/volume_nrrd.c src/io/volume_dicom.c src/io/mesh_load.c src/io/mesh_precheck.c src/io/mesh_polygon.c src/io/module_load.c
+  src/io/image_write.c src/io/image_exr.c src/io/file_kind.c src/io/volume_load.c src/io/volume_by_kind.c src/io/volume_nifti.c src/io/volume_nrrd.c src/io/volume_dicom.c src/io/mesh_load.c src/io/mesh_precheck.c src/io/mesh_polygon.c src/io/mesh_fast.c src/io/module_load.c
   src/io/yaml_doc.c src/io/yaml_read.c src/io/scene_load.c
   src/sim/schedule_sim.c src/sim/sim_measure.c)
 set_target_properties(rtrt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(rtrt_core PUBLIC include)
 target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE} ${CJSON_INCLUDE})
-target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI2_LIB} ${ZNZ_LIB} ${TEEM_LIB} ${ASSIMP_LIB} ${YAML_LIB} ${STB_LIB} ${CJSON_LIB}
-  Threads::Threads ${MATH_LIB})
+target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI2_LIB} ${ZNZ_LIB} ${TEEM_LIB} ${YAML_LIB} ${STB_LIB} ${CJSON_LIB}
+  Threads::Threads ${MATH_LIB} ${CMAKE_DL_LIBS})
+# assimp is not linked: src/io/mesh_load.c opens it by its SONAME on the
+# first file that needs it (plain OBJ and PLY never do), as its start-up
+# costs every process 11 ms of CPU otherwise
+get_filename_component(ASSIMP_REAL ${ASSIMP_LIB} REALPATH)
+get_filename_component(ASSIMP_REAL ${ASSIMP_REAL} NAME)
+string(REGEX MATCH "^.*\\.so\\.[0-9]+" RTRT_ASSIMP_SONAME "${ASSIMP_REAL}")
+if(NOT RTRT_ASSIMP_SONAME)
+  set(RTRT_ASSIMP_SONAME libassimp.so.5)
+endif()
+message(STATUS "assimp: loaded at run time as ${RTRT_ASSIMP_SONAME}")
+target_compile_definitions(rtrt_core PRIVATE RTRT_ASSIMP_SONAME="${RTRT_ASSIMP_SONAME}")
 
 # GDCM (Debian: libgdcm-dev) is optional: with it, DICOM series load
 # through a small C++ shim (src/io/volume_dicom.cpp behind dicom_shim.h), and

@@ -110,6 +110,12 @@ set_tests_properties(json.view PROPERTIES TIMEOUT 240 LABELS "view" RUN_SERIAL T
   ENVIRONMENT "${RTRT_TEST_ENV};ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
 endif()
 rtrt_test(test_scene_file CASES full_scene errors mesh_formats library_defaults)
+# the OBJ/PLY reader without assimp against assimp, bit for bit (src/io/mesh_fast.c)
+rtrt_test(test_mesh_fast CASES same hostile declined)
+target_compile_definitions(test_mesh_fast PRIVATE RTRT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+if(TARGET knot_mesh)
+  add_dependencies(test_mesh_fast knot_mesh)
+endif()
 rtrt_test(test_shade CASES dielectric_energy schlick_vs_exact furnace glass spot_polished soft_shadows LABELS threads)
 rtrt_test(test_texture CASES image_sampling procedural scene)
 # Acceleration structures and eyelight: the cases that need Embree (both

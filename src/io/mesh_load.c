@@ -18,6 +18,8 @@
  * The triangles go in through the public rtrt_scene_add_mesh (which copies
  * them): this file needs no scene internals. */
 #include <assimp/cimport.h>
+#include <dlfcn.h>
+#include <pthread.h>
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -32,8 +34,72 @@
 
 #include "../par/context.h"
 #include "../core/memory.h"
+#include "mesh_fast.h"
 #include "mesh_polygon.h"
 #include "mesh_precheck.h"
+
+/* ---- assimp, loaded on the first file that needs it ----
+ *
+ * No code links libassimp: its C++ start-up (relocations, static
+ * constructors) cost 11 ms of CPU at every start of every process, and
+ * most runs read no mesh, or an OBJ/PLY that mesh_fast.c reads. The seven
+ * functions rtrt calls are looked up once, by the SONAME CMake found. */
+#ifndef RTRT_ASSIMP_SONAME
+#define RTRT_ASSIMP_SONAME "libassimp.so.5"
+#endif
+
+static struct assimp_api {
+    const struct aiScene *(*import_file)(const char *, unsigned int);
+    const char *(*get_error_string)(void);
+    void (*release_import)(const struct aiScene *);
+    enum aiReturn (*get_material_color)(const struct aiMaterial *, const char *, unsigned int, unsigned int,
+                                        struct aiColor4D *);
+    enum aiReturn (*get_material_float_array)(const struct aiMaterial *, const char *, unsigned int, unsigned int,
+                                              ai_real *, unsigned int *);
+    enum aiReturn (*get_material_texture)(const struct aiMaterial *, enum aiTextureType, unsigned int, struct aiString *,
+                                          enum aiTextureMapping *, unsigned int *, ai_real *, enum aiTextureOp *,
+                                          enum aiTextureMapMode *, unsigned int *);
+    enum aiReturn (*is_extension_supported)(const char *);
+} ai;
+static int ai_loaded;            /* every pointer above is set */
+static char ai_why[512];         /* why not, when ai_loaded is 0 */
+static pthread_once_t ai_once = PTHREAD_ONCE_INIT;
+
+static void assimp_load(void)
+{
+    void *h = dlopen(RTRT_ASSIMP_SONAME, RTLD_NOW | RTLD_LOCAL);
+    if (!h) {
+        const char *e = dlerror();
+        snprintf(ai_why, sizeof ai_why, "%s", e ? e : RTRT_ASSIMP_SONAME);
+        return;
+    }
+    struct {
+        void **slot;
+        const char *name;
+    } syms[] = {{(void **)&ai.import_file, "aiImportFile"},
+                {(void **)&ai.get_error_string, "aiGetErrorString"},
+                {(void **)&ai.release_import, "aiReleaseImport"},
+                {(void **)&ai.get_material_color, "aiGetMaterialColor"},
+                {(void **)&ai.get_material_float_array, "aiGetMaterialFloatArray"},
+                {(void **)&ai.get_material_texture, "aiGetMaterialTexture"},
+                {(void **)&ai.is_extension_supported, "aiIsExtensionSupported"}};
+    for (size_t i = 0; i < sizeof syms / sizeof syms[0]; i++)
+        if (!(*syms[i].slot = dlsym(h, syms[i].name))) {
+            snprintf(ai_why, sizeof ai_why, "%s has no %s", RTRT_ASSIMP_SONAME, syms[i].name);
+            return;
+        }
+    ai_loaded = 1;
+}
+
+/* 1 when assimp is usable; otherwise ctx (when given) has the error. */
+static int assimp_ready(rtrt_context *ctx, const char *path)
+{
+    pthread_once(&ai_once, assimp_load);
+    if (!ai_loaded && ctx)
+        ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "%s: assimp (%s, Debian libassimp5) cannot be loaded: %s", path,
+                 RTRT_ASSIMP_SONAME, ai_why);
+    return ai_loaded;
+}
 
 /* ---- transforms ---- */
 
@@ -232,15 +298,15 @@ static rtrt_status convert_material(mesh_loader *L, const struct aiMaterial *m, 
 {
     const rtrt_vec3 dc = RTRT_DEFAULT_MATERIAL_COLOR;
     struct aiColor4D kd = {dc.x, dc.y, dc.z, 1.0f}, ks = {0, 0, 0, 1};
-    aiGetMaterialColor(m, AI_MATKEY_COLOR_DIFFUSE, &kd);
-    aiGetMaterialColor(m, AI_MATKEY_COLOR_SPECULAR, &ks);
+    ai.get_material_color(m, AI_MATKEY_COLOR_DIFFUSE, &kd);
+    ai.get_material_color(m, AI_MATKEY_COLOR_SPECULAR, &ks);
     if (!(kd.r >= 0 && kd.r <= 1e3f && kd.g >= 0 && kd.g <= 1e3f && kd.b >= 0 && kd.b <= 1e3f))
         kd = (struct aiColor4D){dc.x, dc.y, dc.z, 1.0f};
     if (!(ks.r >= 0 && ks.r <= 1e3f && ks.g >= 0 && ks.g <= 1e3f && ks.b >= 0 && ks.b <= 1e3f))
         ks = (struct aiColor4D){0, 0, 0, 1};
     float shininess = RTRT_DEFAULT_SHININESS;
     unsigned int one = 1;
-    aiGetMaterialFloatArray(m, AI_MATKEY_SHININESS, &shininess, &one);
+    ai.get_material_float_array(m, AI_MATKEY_SHININESS, &shininess, &one);
     if (!(shininess > 0.0f) || shininess > 10000.0f) shininess = RTRT_DEFAULT_SHININESS;
     int phong = ks.r + ks.g + ks.b > 0.0f;
     *out = (rtrt_material){phong ? RTRT_MATERIAL_PHONG : RTRT_MATERIAL_DIFFUSE, {kd.r, kd.g, kd.b}, {ks.r, ks.g, ks.b},
@@ -248,7 +314,7 @@ static rtrt_status convert_material(mesh_loader *L, const struct aiMaterial *m, 
     /* a diffuse texture map (MTL map_Kd, glTF baseColor) becomes an image
      * texture, found relative to the mesh file */
     struct aiString tp;
-    if (aiGetMaterialTexture(m, aiTextureType_DIFFUSE, 0, &tp, NULL, NULL, NULL, NULL, NULL, NULL) == AI_SUCCESS &&
+    if (ai.get_material_texture(m, aiTextureType_DIFFUSE, 0, &tp, NULL, NULL, NULL, NULL, NULL, NULL) == AI_SUCCESS &&
         tp.length > 0 && tp.length < sizeof tp.data) {
         uint32_t id;
         rtrt_status st = material_texture(L, tp.data, &id);
@@ -496,10 +562,10 @@ static void release_loader(mesh_loader *L)
  * says why the validation refused it. */
 static rtrt_status import_file(mesh_loader *L, const struct aiScene **out, int *raw, char *raw_why, size_t size)
 {
-    const struct aiScene *sc = aiImportFile(L->path, aiProcess_ValidateDataStructure);
+    const struct aiScene *sc = ai.import_file(L->path, aiProcess_ValidateDataStructure);
     /* assimp's message may end in a newline; one line is enough */
     char why[256];
-    snprintf(why, sizeof why, "%s", sc ? "" : aiGetErrorString());
+    snprintf(why, sizeof why, "%s", sc ? "" : ai.get_error_string());
     why[strcspn(why, "\r\n")] = '\0';
     *raw = 0;
     if (!sc && strncmp(why, "Validation failed", 17) == 0 && !L->d.strict) {
@@ -507,7 +573,7 @@ static rtrt_status import_file(mesh_loader *L, const struct aiScene **out, int *
          * node, an empty mesh beside good ones). With no assimp step after
          * it to trust the data, the file's own data is safe to read: every
          * index and array is checked here. */
-        sc = aiImportFile(L->path, 0);
+        sc = ai.import_file(L->path, 0);
         *raw = sc != NULL;
         if (sc) {
             const char *detail = why + 17;
@@ -517,7 +583,7 @@ static rtrt_status import_file(mesh_loader *L, const struct aiScene **out, int *
     }
     if (!sc) return ctx_fail(L->ctx, RTRT_ERR_PARSE, "%s: cannot read mesh: %s", L->path, *why ? why : "unknown error");
     if (!sc->mMeshes || !sc->mMaterials) {
-        aiReleaseImport(sc);
+        ai.release_import(sc);
         return ctx_fail(L->ctx, RTRT_ERR_PARSE, "%s: the file holds no triangles", L->path);
     }
     *out = sc;
@@ -546,9 +612,12 @@ static rtrt_status count_triangles(mesh_loader *L, const struct aiScene *sc, con
 /* The file's materials as rtrt materials (mats: one id each), or one
  * default material (*fallback) when it has none; nothing when the caller
  * overrides them. */
-static rtrt_status add_materials(mesh_loader *L, const struct aiScene *sc, uint32_t **mats, uint32_t *fallback)
+static rtrt_status add_materials(mesh_loader *L, const struct aiScene *sc, const rtrt_material *fast_mat, uint32_t **mats,
+                                 uint32_t *fallback)
 {
-    static const rtrt_material plain = RTRT_DEFAULT_MATERIAL;
+    static const rtrt_material default_mat = RTRT_DEFAULT_MATERIAL;
+    /* a file mesh_fast.c read: its material is the one assimp would have made */
+    const rtrt_material plain = fast_mat ? *fast_mat : default_mat;
     rtrt_status st = RTRT_OK;
     if (!(*mats = mem_calloc(sc->mNumMaterials + 1, sizeof **mats)))
         return ctx_fail(L->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
@@ -606,9 +675,30 @@ rtrt_status rtrt_scene_load_mesh(rtrt_scene *s, const char *path, const rtrt_mes
         return ctx_fail(L.ctx, RTRT_ERR_INVALID_ARGUMENT, "material %u does not exist", L.d.material);
     const struct aiScene *sc = NULL;
     char raw_why[256];
-    int raw = 0;
+    int raw = 0, fast = 0;
     rtrt_status st = mesh_precheck(L.ctx, path);
-    if (!st) st = import_file(&L, &sc, &raw, raw_why, sizeof raw_why);
+    /* plain OBJ and PLY without assimp (mesh_fast.c), as one mesh under one
+     * node with no materials, which the rest below takes as it takes
+     * assimp's scene */
+    mesh_fast fm;
+    struct aiMesh *fm_mesh = &fm.mesh;
+    unsigned fm_index = 0;
+    struct aiNode fm_root;
+    struct aiScene fm_scene;
+    if (!st) st = mesh_fast_read(L.ctx, path, &fm, &fast);
+    if (!st && fast) {
+        memset(&fm_root, 0, sizeof fm_root);
+        memset(&fm_scene, 0, sizeof fm_scene);
+        fm_root.mTransformation = (struct aiMatrix4x4){1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+        fm_root.mNumMeshes = 1;
+        fm_root.mMeshes = &fm_index;
+        fm_scene.mNumMeshes = 1;
+        fm_scene.mMeshes = &fm_mesh;
+        fm_scene.mRootNode = &fm_root;
+        sc = &fm_scene;
+    }
+    if (!st && !fast)
+        st = assimp_ready(L.ctx, path) ? import_file(&L, &sc, &raw, raw_why, sizeof raw_why) : RTRT_ERR_UNSUPPORTED;
     if (st) return st;
     /* the caller's transform above the file's root */
     mat4 top = {{{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}};
@@ -620,14 +710,17 @@ rtrt_status rtrt_scene_load_mesh(rtrt_scene *s, const char *path, const rtrt_mes
     uint32_t *mats = NULL, fallback = 0;
     st = collect_instances(&L, sc, &top, &inst, &ninst);
     if (!st) st = count_triangles(&L, sc, inst, ninst, &tri_of);
-    if (!st) st = add_materials(&L, sc, &mats, &fallback);
+    if (!st) st = add_materials(&L, sc, fast ? &fm.material : NULL, &mats, &fallback);
     if (!st) st = add_instances(&L, sc, inst, ninst, tri_of, mats, fallback);
     if (!st) flush_warnings(&L, raw, raw_why);
     mem_free(mats);
     mem_free(tri_of);
     mem_free(inst);
     release_loader(&L);
-    aiReleaseImport(sc);
+    if (fast)
+        mesh_fast_free(&fm);
+    else
+        ai.release_import(sc);
     return st;
 }
 
@@ -640,5 +733,7 @@ rtrt_status rtrt_scene_add_mesh_file(rtrt_scene *s, const char *path, const floa
 int rtrt_mesh_format_supported(const char *path)
 {
     const char *dot = strrchr(path, '.');
-    return dot && aiIsExtensionSupported(dot) == AI_TRUE;
+    /* the two formats mesh_fast.c reads need no assimp to be named */
+    if (dot && (strcasecmp(dot, ".obj") == 0 || strcasecmp(dot, ".ply") == 0)) return 1;
+    return dot && assimp_ready(NULL, path) && ai.is_extension_supported(dot) == AI_TRUE;
 }

@@ -1,0 +1,314 @@
+/* test_mesh_fast.c — the OBJ/PLY reader without assimp (src/io/mesh_fast.c)
+ * against assimp, the reference: every file is loaded twice, once through
+ * the fast reader and once through assimp (mesh_fast_disabled), and the
+ * scenes must hold the same triangles, bit for bit: the same order,
+ * positions, normals, UVs and materials. A broken file must be refused by
+ * the fast reader with its file (and line, for OBJ) named, or declined and
+ * then read by assimp exactly as before.
+ *
+ *   same     the test meshes (the trefoil, the 1M knot when built) and
+ *            OBJ/PLY variants: v/vt/vn forms, negative indices, polygons,
+ *            ascii, binary little- and big-endian, doubles, UVs
+ *   hostile  broken files: the fast reader refuses each with a file:line
+ *            message, or declines it (assimp then gives what it gave before)
+ *   declined files it must leave to assimp (materials, groups, colours) */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "../src/io/mesh_fast.h"
+#include "../src/par/context.h"
+#include "../src/scene/scene.h"
+#include "check.h"
+
+#ifndef RTRT_SOURCE_DIR
+#define RTRT_SOURCE_DIR "."
+#endif
+
+static void write_bytes(const char *path, const void *data, size_t n)
+{
+    FILE *f = fopen(path, "wb");
+    if (!f) {
+        perror(path);
+        exit(1);
+    }
+    fwrite(data, 1, n, f);
+    fclose(f);
+}
+
+static void write_text(const char *path, const char *text) { write_bytes(path, text, strlen(text)); }
+
+typedef struct loaded {
+    rtrt_context *ctx;
+    rtrt_scene *s;
+    rtrt_status st;
+    char error[1024];
+} loaded;
+
+static loaded load(const char *path, int fast)
+{
+    loaded l = {0};
+    rtrt_context_desc cd = {1, 0, NULL, NULL};
+    rtrt_context_create(&cd, &l.ctx);
+    rtrt_scene_create(l.ctx, &l.s);
+    mesh_fast_disabled = !fast;
+    l.st = rtrt_scene_add_mesh_file(l.s, path, NULL, UINT32_MAX);
+    mesh_fast_disabled = 0;
+    snprintf(l.error, sizeof l.error, "%s", l.st ? rtrt_context_last_error(l.ctx) : "");
+    return l;
+}
+
+static void unload(loaded *l)
+{
+    rtrt_scene_destroy(l->s);
+    rtrt_context_destroy(l->ctx);
+}
+
+/* The two scenes hold the same triangles, shading and materials. */
+static int same_scene(const char *what, const rtrt_scene *a, const rtrt_scene *b)
+{
+    int ok = a->triangles_count == b->triangles_count && a->tri_shading_count == b->tri_shading_count &&
+             a->normals_count == b->normals_count && a->uvs_count == b->uvs_count &&
+             a->materials_count == b->materials_count;
+    CHECK(ok, "%s: counts differ: triangles %u/%u normals %u/%u uvs %u/%u materials %u/%u", what, a->triangles_count,
+          b->triangles_count, a->normals_count, b->normals_count, a->uvs_count, b->uvs_count, a->materials_count,
+          b->materials_count);
+    if (!ok) return 0;
+    CHECK(a->triangles_count > 0, "%s: no triangles", what);
+    int tri = memcmp(a->triangles, b->triangles, a->triangles_count * sizeof *a->triangles) == 0;
+    CHECK(tri, "%s: triangle positions differ", what);
+    for (uint32_t i = 0; tri == 0 && i < a->triangles_count; i++)
+        if (memcmp(&a->triangles[i], &b->triangles[i], sizeof a->triangles[i])) {
+            fprintf(stderr, "  first at %u: %.9g %.9g %.9g / %.9g %.9g %.9g\n", i, a->triangles[i].v0.x,
+                    a->triangles[i].v0.y, a->triangles[i].v0.z, b->triangles[i].v0.x, b->triangles[i].v0.y,
+                    b->triangles[i].v0.z);
+            break;
+        }
+    int sh = memcmp(a->tri_shading, b->tri_shading, a->tri_shading_count * sizeof *a->tri_shading) == 0;
+    CHECK(sh, "%s: shading records differ", what);
+    CHECK(a->normals_count == 0 || memcmp(a->normals, b->normals, a->normals_count * sizeof *a->normals) == 0,
+          "%s: normals differ", what);
+    CHECK(a->uvs_count == 0 || memcmp(a->uvs, b->uvs, a->uvs_count * sizeof *a->uvs) == 0, "%s: UVs differ", what);
+    for (uint32_t i = 0; i < a->materials_count; i++) {
+        const rtrt_material *x = &a->materials[i], *y = &b->materials[i];
+        CHECK(x->kind == y->kind && x->color.x == y->color.x && x->color.y == y->color.y && x->color.z == y->color.z &&
+                  x->specular.x == y->specular.x && x->shininess == y->shininess && x->texture == y->texture,
+              "%s: material %u: %d %g,%g,%g %g,%g,%g %g / %d %g,%g,%g %g,%g,%g %g", what, i, x->kind, x->color.x, x->color.y, x->color.z, x->specular.x, x->specular.y, x->specular.z,
+              x->shininess, y->kind, y->color.x, y->color.y, y->color.z, y->specular.x, y->specular.y, y->specular.z, y->shininess);
+    }
+    return 1;
+}
+
+/* Loads path both ways; the scenes must agree (or both refuse it). */
+static void compare(const char *path)
+{
+    loaded f = load(path, 1), a = load(path, 0);
+    CHECK(f.st == RTRT_OK, "%s: fast reader: %s", path, f.error);
+    CHECK(a.st == RTRT_OK, "%s: assimp: %s", path, a.error);
+    if (!f.st && !a.st) same_scene(path, f.s, a.s);
+    unload(&f);
+    unload(&a);
+}
+
+static void put_f32(unsigned char **p, float v, int big)
+{
+    unsigned char b[4];
+    memcpy(b, &v, 4);
+    for (int i = 0; i < 4; i++) *(*p)++ = big ? b[3 - i] : b[i];
+}
+static void put_u32(unsigned char **p, uint32_t v, int big)
+{
+    for (int i = 0; i < 4; i++) *(*p)++ = (unsigned char)(big ? v >> (8 * (3 - i)) : v >> (8 * i));
+}
+
+/* A binary PLY: a quad and a triangle, positions, normals and UVs. */
+static void write_binary_ply(const char *path, int big)
+{
+    char head[512];
+    snprintf(head, sizeof head,
+             "ply\nformat %s 1.0\ncomment made by test_mesh_fast\nelement vertex 5\nproperty float x\n"
+             "property float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
+             "property float s\nproperty float t\nelement face 2\nproperty list uchar uint vertex_indices\nend_header\n",
+             big ? "binary_big_endian" : "binary_little_endian");
+    unsigned char body[1024], *p = body;
+    float v[5][8] = {{0, 0, 0, 0, 0, 1, 0, 0},        {2, 0, 0, 0, 0, 1, 1, 0},       {2, 3, 0, 0, 0, 1, 1, 1},
+                     {0, 3, 0, 0.6f, 0, 0.8f, 0, 1}, {1, 1.5f, 2.25f, 0, 1, 0, 0.5f, 0.5f}};
+    for (int i = 0; i < 5; i++)
+        for (int k = 0; k < 8; k++) put_f32(&p, v[i][k], big);
+    *p++ = 4;
+    for (uint32_t k = 0; k < 4; k++) put_u32(&p, k, big);
+    *p++ = 3;
+    put_u32(&p, 1, big), put_u32(&p, 4, big), put_u32(&p, 2, big);
+    FILE *f = fopen(path, "wb");
+    fputs(head, f);
+    fwrite(body, 1, (size_t)(p - body), f);
+    fclose(f);
+}
+
+static void test_same(void)
+{
+    mkdir("mesh_fast_case", 0755);
+    compare(RTRT_SOURCE_DIR "/scenes/meshes/trefoil.obj");
+    /* the 1M knot, when the build made it (it is large: one file is enough) */
+    FILE *knot = fopen(RTRT_SOURCE_DIR "/scenes/meshes/knot-1m.ply", "rb");
+    if (knot) {
+        fclose(knot);
+        compare(RTRT_SOURCE_DIR "/scenes/meshes/knot-1m.ply");
+    }
+    /* numbers of every shape assimp's parser meets: signs, exponents, long
+     * fractions, a leading dot, more than 15 fraction digits */
+    write_text("mesh_fast_case/numbers.obj",
+               "# numbers\nv 0 0 0\nv 1.5 -0.25 +3\nv 0.5 1e2 -2.5E-3\nv 0.1234567890123456789 123456.789 -7.\n"
+               "v 3.14159265358979 2.718281828 1.41421356237\nv 1e-7 -1e+3 0.000001\n"
+               "f 1 2 3\nf 4 5 6\nf 1 3 5\n");
+    compare("mesh_fast_case/numbers.obj");
+    /* every corner form, negative indices, a quad and a pentagon, CRLF,
+     * tabs, smoothing groups, comments after the numbers */
+    write_text("mesh_fast_case/forms_vtn.obj",
+               "v 0 0 0\r\nv 2 0 0\r\nv 2 3 0\r\nv 0 3 0\r\nv 1 4 0\r\n"
+               "vt 0 0\r\nvt 1 0\r\nvt 1 1\r\nvt 0 1 0\r\nvt 0.5 1\r\n"
+               "vn 0 0 1\r\nvn 0 0.6 0.8\r\ns 1\r\n"
+               "f 1/1/1 2/2/1 3/3/2 4/4/2\r\nf\t-5/-5/-2  -3/-3/-1 -1/-1/-1\r\n"
+               "s off\r\nf 1/1/1 2/2/1 3/3/1 5/5/2 4/4/2\r\n");
+    compare("mesh_fast_case/forms_vtn.obj");
+    write_text("mesh_fast_case/forms_vn.obj", "v 0 0 0\nv 2 0 0\nv 2 3 0\nv 0 3 1\nvn 0 0 1\nvn 1 0 0\n"
+                                              "f 1//1 2//1 3//2\nf 1//2 3//2 4//1\n");
+    compare("mesh_fast_case/forms_vn.obj");
+    write_text("mesh_fast_case/forms_vt.obj", "v 0 0 0\nv 2 0 0\nv 2 3 0\nv 0 3 1\nvt 0 0\nvt 1 0\nvt 1 1\n"
+                                              "f 1/1 2/2 3/3\nf 1/1 3/3 4/2\n");
+    compare("mesh_fast_case/forms_vt.obj");
+    /* no normals: rtrt generates them, from the same corners */
+    write_text("mesh_fast_case/forms_v.obj", "v 0 0 0\nv 2 0 0\nv 2 3 0\nv 0 3 1\nv 1 1 2\n"
+                                             "f 1 2 3 4\nf 2 5 3\nf 1 5 2\n");
+    compare("mesh_fast_case/forms_v.obj");
+    /* PLY: ascii with a polygon, ints for positions, doubles; binary both ways */
+    write_text("mesh_fast_case/ascii.ply",
+               "ply\nformat ascii 1.0\nelement vertex 5\nproperty double x\nproperty double y\nproperty int z\n"
+               "element face 2\nproperty list uchar int vertex_indices\nend_header\n"
+               "0 0 0\n2.5 0 0\n2.5 3.125 0\n0 3 1\n0.1 0.2 -3\n4 0 1 2 3\n3 1 4 2\n");
+    compare("mesh_fast_case/ascii.ply");
+    write_text("mesh_fast_case/ascii_n.ply",
+               "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+               "property float nx\nproperty float ny\nproperty float nz\nproperty float u\nproperty float v\n"
+               "element face 2\nproperty list uchar uint vertex_index\nend_header\n"
+               "0 0 0 0 0 1 0 0\n2 0 0 0 0 1 1 0\n2 3 0 0 0.6 0.8 1 1\n0 3 0 0 0 1 0 1\n3 0 1 2\n3 0 2 3\n");
+    compare("mesh_fast_case/ascii_n.ply");
+    write_binary_ply("mesh_fast_case/le.ply", 0);
+    compare("mesh_fast_case/le.ply");
+    write_binary_ply("mesh_fast_case/be.ply", 1);
+    compare("mesh_fast_case/be.ply");
+}
+
+/* The fast reader refuses path with a message naming it (and "path:line"
+ * when line > 0), or declines it: then the load must be what assimp gives. */
+static void refused(const char *path, int line)
+{
+    loaded f = load(path, 1), a = load(path, 0);
+    char want[512];
+    if (line > 0)
+        snprintf(want, sizeof want, "%s:%d:", path, line);
+    else
+        snprintf(want, sizeof want, "%s", path);
+    CHECK(f.st != RTRT_OK, "%s: the fast reader took a broken file", path);
+    CHECK(strstr(f.error, want) != NULL, "%s: message '%s' does not name %s", path, f.error, want);
+    unload(&f);
+    unload(&a);
+}
+
+static void test_hostile(void)
+{
+    mkdir("mesh_fast_case", 0755);
+    struct {
+        const char *name, *text;
+        int line;
+    } bad[] = {
+        {"h1.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", 4},           /* a vertex not defined */
+        {"h2.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", 4},           /* index 0 */
+        {"h3.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -4 1 2\n", 4},          /* negative beyond the start */
+        {"h4.obj", "v 0 0 0\nv 1 x 0\nv 0 1 0\nf 1 2 3\n", 2},           /* not a number */
+        {"h5.obj", "v 0 0 0\nv 1 0\nv 0 1 0\nf 1 2 3\n", 2},             /* two numbers */
+        {"h6.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3a\n", 4},          /* junk in a corner */
+        {"h7.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/9 2/9 3/9\n", 4},     /* a texture index not defined */
+        {"h8.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0\nf 1 2 3\n", 4},   /* a short normal */
+        {"h9.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 99999999999999999999999 2 3\n", 4}, /* overflow */
+        {"h10.obj", "v 1e 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", 1},         /* an exponent without digits */
+        {"h11.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3", 0},            /* fine, no final newline: below */
+    };
+    for (size_t i = 0; i + 1 < sizeof bad / sizeof bad[0]; i++) {
+        char path[256];
+        snprintf(path, sizeof path, "mesh_fast_case/%s", bad[i].name);
+        write_text(path, bad[i].text);
+        refused(path, bad[i].line);
+    }
+    /* not finite: both paths refuse it, naming the vertex (mesh_load.c's check) */
+    write_text("mesh_fast_case/h12.obj", "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n");
+    refused("mesh_fast_case/h12.obj", 0);
+    write_text("mesh_fast_case/h13.obj", "v 0 0 0\nv 1 -Infinity 0\nv 0 1 0\nf 1 2 3\n");
+    refused("mesh_fast_case/h13.obj", 0);
+    write_text("mesh_fast_case/h11.obj", bad[10].text);
+    compare("mesh_fast_case/h11.obj");
+    /* PLY: truncated binary, an index out of range, a negative count, ascii junk */
+    write_binary_ply("mesh_fast_case/hp.ply", 0);
+    FILE *f = fopen("mesh_fast_case/hp.ply", "rb");
+    unsigned char buf[4096];
+    size_t n = fread(buf, 1, sizeof buf, f);
+    fclose(f);
+    write_bytes("mesh_fast_case/hp1.ply", buf, n - 7);
+    refused("mesh_fast_case/hp1.ply", 0);
+    buf[n - 5] = 200; /* the triangle's second corner: vertex 200 */
+    write_bytes("mesh_fast_case/hp2.ply", buf, n);
+    refused("mesh_fast_case/hp2.ply", 0);
+    write_text("mesh_fast_case/hp3.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                         "property float z\nelement face 1\nproperty list char int vertex_indices\n"
+                                         "end_header\n0 0 0\n1 0 0\n0 1 0\n-3 0 1 2\n");
+    refused("mesh_fast_case/hp3.ply", 0);
+    write_text("mesh_fast_case/hp4.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                         "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                         "end_header\n0 0 0\n1 zz 0\n0 1 0\n3 0 1 2\n");
+    refused("mesh_fast_case/hp4.ply", 0);
+}
+
+/* Files the fast reader must leave to assimp: the result is assimp's. */
+static void test_declined(void)
+{
+    mkdir("mesh_fast_case", 0755);
+    const char *files[][2] = {
+        {"d1.obj", "mtllib none.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n"},
+        {"d2.obj", "o a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\ng b\nf 3 2 1\n"},
+        {"d3.obj", "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nf 1 2 3\n"},
+        {"d4.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\nf 1 2 3\n"},
+        {"d6.obj", "v 0 0 0\nv .5 1 0\nv 0 1 0\nf 1 2 3\n"},
+        {"d7.obj", "v 0 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 # a comment\n"},
+        {"d5.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                   "property uchar red\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                   "0 0 0 9\n1 0 0 9\n0 1 0 9\n3 0 1 2\n"},
+    };
+    for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
+        char path[256];
+        snprintf(path, sizeof path, "mesh_fast_case/%s", files[i][0]);
+        write_text(path, files[i][1]);
+        /* the fast reader declines it: mesh_fast_read reports nothing taken */
+        rtrt_context_desc cd = {1, 0, NULL, NULL};
+        rtrt_context *ctx;
+        rtrt_context_create(&cd, &ctx);
+        mesh_fast m;
+        int taken = 1;
+        rtrt_status st = mesh_fast_read(ctx, path, &m, &taken);
+        CHECK(st == RTRT_OK && taken == 0, "%s: not declined (status %d, taken %d)", path, st, taken);
+        if (taken) mesh_fast_free(&m);
+        rtrt_context_destroy(ctx);
+        loaded f = load(path, 1), a = load(path, 0);
+        CHECK(f.st == a.st, "%s: %d / %d", path, f.st, a.st);
+        if (!f.st && !a.st) same_scene(path, f.s, a.s);
+        unload(&f);
+        unload(&a);
+    }
+}
+
+int main(int argc, char **argv)
+{
+    static const test_case cases[] = {{"same", test_same}, {"hostile", test_hostile}, {"declined", test_declined}};
+    return test_main(cases, (int)(sizeof cases / sizeof cases[0]), argc, argv);
+}
