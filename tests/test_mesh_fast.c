@@ -6,12 +6,13 @@
  * the fast reader with its file (and line, for OBJ) named, or declined and
  * then read by assimp exactly as before.
  *
- *   same     the test meshes (the trefoil, the 1M knot when built) and
+ *   same     the trefoil and
  *            OBJ/PLY variants: v/vt/vn forms, negative indices, polygons,
  *            ascii, binary little- and big-endian, doubles, UVs
  *   hostile  broken files: the fast reader refuses each with a file:line
  *            message, or declines it (assimp then gives what it gave before)
- *   declined files it must leave to assimp (materials, groups, colours) */
+ *   declined files it must leave to assimp (materials, groups, colours)
+ *   knot     the 1M-triangle knot of scenes/large-mesh.json */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -151,12 +152,6 @@ static void test_same(void)
 {
     mkdir("mesh_fast_case", 0755);
     compare(RTRT_SOURCE_DIR "/scenes/meshes/trefoil.obj");
-    /* the 1M knot, when the build made it (it is large: one file is enough) */
-    FILE *knot = fopen(RTRT_SOURCE_DIR "/scenes/meshes/knot-1m.ply", "rb");
-    if (knot) {
-        fclose(knot);
-        compare(RTRT_SOURCE_DIR "/scenes/meshes/knot-1m.ply");
-    }
     /* numbers of every shape assimp's parser meets: signs, exponents, long
      * fractions, a leading dot, more than 15 fraction digits */
     write_text("mesh_fast_case/numbers.obj",
@@ -201,11 +196,23 @@ static void test_same(void)
     compare("mesh_fast_case/be.ply");
 }
 
+/* The 1M knot of scenes/large-mesh.json (binary PLY with normals), which
+ * the build makes: 4 s, 15 under ASan, so a case of its own (label slow). */
+static void test_knot(void)
+{
+    FILE *knot = fopen(RTRT_SOURCE_DIR "/scenes/meshes/knot-1m.ply", "rb");
+    CHECK(knot != NULL, "scenes/meshes/knot-1m.ply: not built (python3 scripts/trefoil_mesh.py)");
+    if (!knot) return;
+    fclose(knot);
+    compare(RTRT_SOURCE_DIR "/scenes/meshes/knot-1m.ply");
+}
+
 /* The fast reader refuses path with a message naming it (and "path:line"
- * when line > 0), or declines it: then the load must be what assimp gives. */
+ * when line > 0). (assimp is not asked: on some of these it allocates
+ * without bound, 32 GB for the overflowing index.) */
 static void refused(const char *path, int line)
 {
-    loaded f = load(path, 1), a = load(path, 0);
+    loaded f = load(path, 1);
     char want[512];
     if (line > 0)
         snprintf(want, sizeof want, "%s:%d:", path, line);
@@ -214,7 +221,6 @@ static void refused(const char *path, int line)
     CHECK(f.st != RTRT_OK, "%s: the fast reader took a broken file", path);
     CHECK(strstr(f.error, want) != NULL, "%s: message '%s' does not name %s", path, f.error, want);
     unload(&f);
-    unload(&a);
 }
 
 static void test_hostile(void)
@@ -309,6 +315,7 @@ static void test_declined(void)
 
 int main(int argc, char **argv)
 {
-    static const test_case cases[] = {{"same", test_same}, {"hostile", test_hostile}, {"declined", test_declined}};
+    static const test_case cases[] = {{"same", test_same}, {"hostile", test_hostile}, {"declined", test_declined},
+                                      {"knot", test_knot}};
     return test_main(cases, (int)(sizeof cases / sizeof cases[0]), argc, argv);
 }

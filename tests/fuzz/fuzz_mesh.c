@@ -1,6 +1,8 @@
 /* fuzz_mesh.c — OBJ, PLY, STL and glTF files through rtrt's mesh loader
- * (assimp, then rtrt's checks and its own transforms). The first byte picks
- * the extension (and so assimp's importer); the rest is the file. */
+ * (rtrt's own OBJ/PLY reader, src/io/mesh_fast.c, or assimp for what it
+ * declines and the other formats; then rtrt's checks and its own
+ * transforms). The first byte picks the extension (and so the reader); the
+ * rest is the file. */
 #include "fuzz_util.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
