@@ -22,6 +22,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 
 #include "../core/memory.h"
 #include "../core/text.h"
@@ -705,8 +706,17 @@ static int read_whole(reader *R)
     if (!f) return -1;
     char *buf = NULL;
     size_t n = 0, cap = 0;
+    /* the size first (a regular file: mesh_precheck said so), so the file
+     * is read in one piece with no copy as the buffer grows; the loop then
+     * meets the end at once (or reads what the file grew by meanwhile) */
+    struct stat sb;
+    if (fstat(fileno(f), &sb) == 0 && sb.st_size > 0 && (uint64_t)sb.st_size < SIZE_MAX / 2 &&
+        grow((void **)&buf, &cap, (size_t)sb.st_size + 2, 1)) {
+        fclose(f);
+        return -2;
+    }
     for (;;) {
-        if (grow((void **)&buf, &cap, n + 65536 + 1, 1)) {
+        if (cap - n < 2 && grow((void **)&buf, &cap, n + 65536 + 1, 1)) {
             mem_free(buf);
             fclose(f);
             return -2;
