@@ -27,9 +27,10 @@ void *io_module_open(const char *name, char *why, size_t cap)
         void *h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
         if (h) return h;
         const char *e = dlerror();
-        /* keep the first reason that is not "no such file": a module that is
-         * there but cannot load says why */
-        if (e && (!why[0] || strstr(why, "No such file"))) snprintf(why, cap, "%s", e);
+        /* the first place's reason (beside the library), unless a later
+         * place has the module and it cannot load: that one says why */
+        if (e && (!why[0] || (strstr(why, "No such file") && !strstr(e, "No such file") && !strstr(e, "Not a directory"))))
+            snprintf(why, cap, "%s", e);
     }
     return NULL;
 }
