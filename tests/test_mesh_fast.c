@@ -16,6 +16,7 @@
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
@@ -148,6 +149,59 @@ static void write_binary_ply(const char *path, int big)
     fclose(f);
 }
 
+/* n random numbers in text, of every length assimp's parser treats apart:
+ * integer parts up to 6 digits, fractions up to 19 (it keeps 15), with and
+ * without exponents (a fixed LCG: the same file every run). */
+static void random_number(char *out, size_t cap, uint64_t *state)
+{
+    *state = *state * 6364136223846793005ull + 1442695040888963407ull;
+    uint64_t r = *state >> 11;
+    int ilen = (int)(r % 7), flen = (int)((r >> 3) % 20), ex = (int)((r >> 8) % 4);
+    long long ip = (long long)((r >> 12) % 1000000ull);
+    for (int k = 6; k > ilen; k--) ip /= 10;
+    char frac[32];
+    for (int k = 0; k < flen; k++) frac[k] = (char)('0' + (((r >> (k % 40)) * 7 + (uint64_t)k) % 10));
+    frac[flen] = '\0';
+    snprintf(out, cap, "%s%lld%s%s", (r >> 50) & 1 ? "-" : "", ip, flen ? "." : "", frac);
+    if (ex == 1) snprintf(out + strlen(out), cap - strlen(out), "e%s%d", (r >> 52) & 1 ? "-" : "", (int)((r >> 54) % 8));
+}
+
+/* A soup of 128 triangles of random numbers as OBJ, and as ASCII PLY with
+ * float and with double properties. */
+static void write_random_meshes(void)
+{
+    uint64_t state = 12345;
+    char num[64], *obj = malloc(1 << 20), *plyf = malloc(1 << 20), *plyd = malloc(1 << 20);
+    size_t no = 0, nf = 0, nd = 0;
+    const char *head = "ply\nformat ascii 1.0\nelement vertex 384\nproperty %s x\nproperty %s y\nproperty %s z\n"
+                       "element face 128\nproperty list uchar int vertex_indices\nend_header\n";
+    nf += (size_t)sprintf(plyf + nf, head, "float", "float", "float");
+    nd += (size_t)sprintf(plyd + nd, head, "double", "double", "double");
+    for (int v = 0; v < 384; v++) {
+        no += (size_t)sprintf(obj + no, "v");
+        for (int k = 0; k < 3; k++) {
+            random_number(num, sizeof num, &state);
+            no += (size_t)sprintf(obj + no, " %s", num);
+            nf += (size_t)sprintf(plyf + nf, "%s%s", k ? " " : "", num);
+            nd += (size_t)sprintf(plyd + nd, "%s%s", k ? " " : "", num);
+        }
+        no += (size_t)sprintf(obj + no, "\n");
+        nf += (size_t)sprintf(plyf + nf, "\n");
+        nd += (size_t)sprintf(plyd + nd, "\n");
+    }
+    for (int t = 0; t < 128; t++) {
+        no += (size_t)sprintf(obj + no, "f %d %d %d\n", 3 * t + 1, 3 * t + 2, 3 * t + 3);
+        nf += (size_t)sprintf(plyf + nf, "3 %d %d %d\n", 3 * t, 3 * t + 1, 3 * t + 2);
+        nd += (size_t)sprintf(plyd + nd, "3 %d %d %d\n", 3 * t, 3 * t + 1, 3 * t + 2);
+    }
+    write_bytes("mesh_fast_case/random.obj", obj, no);
+    write_bytes("mesh_fast_case/random_f.ply", plyf, nf);
+    write_bytes("mesh_fast_case/random_d.ply", plyd, nd);
+    free(obj);
+    free(plyf);
+    free(plyd);
+}
+
 static void test_same(void)
 {
     mkdir("mesh_fast_case", 0755);
@@ -159,6 +213,10 @@ static void test_same(void)
                "v 3.14159265358979 2.718281828 1.41421356237\nv 1e-7 -1e+3 0.000001\n"
                "f 1 2 3\nf 4 5 6\nf 1 3 5\n");
     compare("mesh_fast_case/numbers.obj");
+    write_random_meshes();
+    compare("mesh_fast_case/random.obj");
+    compare("mesh_fast_case/random_f.ply");
+    compare("mesh_fast_case/random_d.ply");
     /* every corner form, negative indices, a quad and a pentagon, CRLF,
      * tabs, smoothing groups, comments after the numbers */
     write_text("mesh_fast_case/forms_vtn.obj",
@@ -182,7 +240,7 @@ static void test_same(void)
     write_text("mesh_fast_case/ascii.ply",
                "ply\nformat ascii 1.0\nelement vertex 5\nproperty double x\nproperty double y\nproperty int z\n"
                "element face 2\nproperty list uchar int vertex_indices\nend_header\n"
-               "0 0 0\n2.5 0 0\n2.5 3.125 0\n0 3 1\n0.1 0.2 -3\n4 0 1 2 3\n3 1 4 2\n");
+               "0 0 0\n2.5 0 0\n2.5 3.125 0\n0 3 1\n12.718281828459045 -3.14159265358979e-1 -3\n4 0 1 2 3\n3 1 4 2\n");
     compare("mesh_fast_case/ascii.ply");
     write_text("mesh_fast_case/ascii_n.ply",
                "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"

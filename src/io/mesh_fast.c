@@ -68,56 +68,60 @@ static int parse_u64(const char **pp, uint64_t *out, unsigned *max)
     return 0;
 }
 
-/* One real number the way assimp's fast_atoreal_move<float> reads it; -1
- * when it is not one. nan and inf(inity) are read as assimp reads them:
- * mesh_load.c then says which vertex is not finite. */
-static int parse_real(const char **pp, float *out)
-{
-    const char *p = *pp;
-    int inv = *p == '-';
-    if (inv || *p == '+') p++;
-    if (strncasecmp(p, "nan", 3) == 0) {
-        *out = NAN;
-        *pp = p + 3;
-        return 0;
+/* One real number the way assimp's fast_atoreal_move<REAL> reads it (in
+ * REAL's arithmetic: float for OBJ and PLY float properties, double for
+ * PLY double ones); -1 when it is not one. nan and inf(inity) are read as
+ * assimp reads them: mesh_load.c then says which vertex is not finite. */
+#define DEFINE_PARSE_REAL(NAME, REAL, POW)                                                 \
+    static int NAME(const char **pp, REAL *out)                                             \
+    {                                                                                       \
+        const char *p = *pp;                                                                \
+        int inv = *p == '-';                                                                \
+        if (inv || *p == '+') p++;                                                          \
+        if (strncasecmp(p, "nan", 3) == 0) {                                                \
+            *out = NAN;                                                                     \
+            *pp = p + 3;                                                                    \
+            return 0;                                                                       \
+        }                                                                                   \
+        if (strncasecmp(p, "inf", 3) == 0) {                                                \
+            *out = inv ? -INFINITY : INFINITY;                                              \
+            p += 3;                                                                         \
+            if (strncasecmp(p, "inity", 5) == 0) p += 5;                                    \
+            *pp = p;                                                                        \
+            return 0;                                                                       \
+        }                                                                                   \
+        if (!(*p >= '0' && *p <= '9') && !(*p == '.' && p[1] >= '0' && p[1] <= '9')) return -1; \
+        REAL f = 0;                                                                         \
+        uint64_t u;                                                                         \
+        if (*p != '.') {                                                                    \
+            if (parse_u64(&p, &u, NULL)) return -1;                                         \
+            f = (REAL)u;                                                                    \
+        }                                                                                   \
+        if (*p == '.' && p[1] >= '0' && p[1] <= '9') {                                      \
+            p++;                                                                            \
+            unsigned diff = 15;                                                             \
+            if (parse_u64(&p, &u, &diff)) return -1;                                        \
+            double pl = (double)u * atof_table[diff];                                       \
+            f += (REAL)pl;                                                                  \
+        } else if (*p == '.') {                                                             \
+            p++;                                                                            \
+        }                                                                                   \
+        if (*p == 'e' || *p == 'E') {                                                       \
+            p++;                                                                            \
+            int einv = *p == '-';                                                           \
+            if (einv || *p == '+') p++;                                                     \
+            if (parse_u64(&p, &u, NULL)) return -1;                                         \
+            REAL e = (REAL)u;                                                               \
+            if (einv) e = -e;                                                               \
+            f *= POW((REAL)10.0, e);                                                        \
+        }                                                                                   \
+        if (inv) f = -f;                                                                    \
+        *pp = p;                                                                            \
+        *out = f;                                                                           \
+        return 0;                                                                           \
     }
-    if (strncasecmp(p, "inf", 3) == 0) {
-        *out = inv ? -INFINITY : INFINITY;
-        p += 3;
-        if (strncasecmp(p, "inity", 5) == 0) p += 5;
-        *pp = p;
-        return 0;
-    }
-    if (!(*p >= '0' && *p <= '9') && !(*p == '.' && p[1] >= '0' && p[1] <= '9')) return -1;
-    float f = 0;
-    uint64_t u;
-    if (*p != '.') {
-        if (parse_u64(&p, &u, NULL)) return -1;
-        f = (float)u;
-    }
-    if (*p == '.' && p[1] >= '0' && p[1] <= '9') {
-        p++;
-        unsigned diff = 15;
-        if (parse_u64(&p, &u, &diff)) return -1;
-        double pl = (double)u * atof_table[diff];
-        f += (float)pl;
-    } else if (*p == '.') {
-        p++;
-    }
-    if (*p == 'e' || *p == 'E') {
-        p++;
-        int einv = *p == '-';
-        if (einv || *p == '+') p++;
-        if (parse_u64(&p, &u, NULL)) return -1;
-        float e = (float)u;
-        if (einv) e = -e;
-        f *= powf(10.0f, e);
-    }
-    if (inv) f = -f;
-    *pp = p;
-    *out = f;
-    return 0;
-}
+DEFINE_PARSE_REAL(parse_real, float, powf)
+DEFINE_PARSE_REAL(parse_real_d, double, pow)
 
 static int parse_long(const char **pp, long long *out)
 {
@@ -581,7 +585,9 @@ static int ascii_value(const char **pp, ply_type t, double *out)
 {
     const char *p = *pp;
     while (is_blank(*p) || *p == '\n') p++;
-    if (t >= PLY_F32) {
+    if (t == PLY_F64) {
+        if (parse_real_d(&p, out)) return -1;
+    } else if (t == PLY_F32) {
         float f;
         if (parse_real(&p, &f)) return -1;
         *out = f;
