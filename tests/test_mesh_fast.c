@@ -327,11 +327,20 @@ static void test_hostile(void)
     write_text("mesh_fast_case/hp3.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
                                          "property float z\nelement face 1\nproperty list char int vertex_indices\n"
                                          "end_header\n0 0 0\n1 0 0\n0 1 0\n-3 0 1 2\n");
-    refused("mesh_fast_case/hp3.ply", 0);
+    refused("mesh_fast_case/hp3.ply", 13);
     write_text("mesh_fast_case/hp4.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
                                          "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
                                          "end_header\n0 0 0\n1 zz 0\n0 1 0\n3 0 1 2\n");
-    refused("mesh_fast_case/hp4.ply", 0);
+    refused("mesh_fast_case/hp4.ply", 11);
+    /* a corner count the file cannot hold: refused before anything grows */
+    write_text("mesh_fast_case/hp5.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                         "property float z\nelement face 1\nproperty list uint int vertex_indices\n"
+                                         "end_header\n0 0 0\n1 0 0\n0 1 0\n4000000000 0 1 2\n");
+    refused("mesh_fast_case/hp5.ply", 13);
+    write_text("mesh_fast_case/hp6.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                         "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                         "end_header\n0 0 0\n1 0 0\n0 1 0\n\n3 0 1 7\n");
+    refused("mesh_fast_case/hp6.ply", 14);
 }
 
 /* Files the fast reader must leave to assimp: the result is assimp's. */

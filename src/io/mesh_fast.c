@@ -580,11 +580,12 @@ static double binary_value(const unsigned char *b, ply_type t, int big)
     }
 }
 
-/* One ASCII value: floats as assimp reads them, integers exactly. */
-static int ascii_value(const char **pp, ply_type t, double *out)
+/* One ASCII value: floats as assimp reads them, integers exactly; *line
+ * counts the line ends passed. */
+static int ascii_value(const char **pp, ply_type t, double *out, size_t *line)
 {
     const char *p = *pp;
-    while (is_blank(*p) || *p == '\n') p++;
+    while (is_blank(*p) || *p == '\n') *line += *p++ == '\n';
     if (t == PLY_F64) {
         if (parse_real_d(&p, out)) return -1;
     } else if (t == PLY_F32) {
@@ -607,6 +608,7 @@ static rtrt_status read_ply(reader *R, mesh_fast *out, int *taken)
     rtrt_status st = read_ply_header(R, &h, taken);
     if (st || !*taken) return st;
     int big = h.format == 2, ascii = h.format == 0;
+    R->line++; /* the body's first line: R->line counts the line ends passed from here */
     const unsigned char *b = (const unsigned char *)h.body, *end = (const unsigned char *)R->text + R->size;
     const char *p = h.body;
     size_t vstride = 0;
@@ -622,10 +624,8 @@ static rtrt_status read_ply(reader *R, mesh_fast *out, int *taken)
         for (int i = 0; i < h.nprops; i++) {
             double d;
             if (ascii) {
-                R->line = 0;
-                if (ascii_value(&p, h.ptype[i], &d)) {
-                    st = ctx_fail(R->ctx, RTRT_ERR_PARSE, "%s: vertex %llu: property %d is not a number", R->path,
-                                  (unsigned long long)v, i);
+                if (ascii_value(&p, h.ptype[i], &d, &R->line)) {
+                    st = bad(R, "vertex %llu: property %d is not a number", (unsigned long long)v, i);
                     break;
                 }
             } else {
@@ -647,15 +647,20 @@ static rtrt_status read_ply(reader *R, mesh_fast *out, int *taken)
     size_t csz = ply_size(h.count_type), isz = ply_size(h.index_type);
     for (uint64_t f = 0; !st && f < h.nf; f++) {
         double dn;
-        if (ascii ? ascii_value(&p, h.count_type, &dn) : (size_t)(end - b) < csz) {
-            st = ctx_fail(R->ctx, RTRT_ERR_PARSE, "%s: face %llu of %llu: %s", R->path, (unsigned long long)f,
-                          (unsigned long long)h.nf, ascii ? "no corner count" : "the file ends");
+        if (ascii ? ascii_value(&p, h.count_type, &dn, &R->line) : (size_t)(end - b) < csz) {
+            st = ascii ? bad(R, "face %llu of %llu: no corner count", (unsigned long long)f, (unsigned long long)h.nf)
+                       : ctx_fail(R->ctx, RTRT_ERR_PARSE, "%s: the file ends in face %llu of %llu", R->path,
+                                  (unsigned long long)f, (unsigned long long)h.nf);
             break;
         }
         if (!ascii) dn = binary_value(b, h.count_type, big), b += csz;
-        if (dn < 0 || (!ascii && (size_t)(end - b) < (size_t)dn * isz)) {
-            st = ctx_fail(R->ctx, RTRT_ERR_PARSE, "%s: face %llu: %s", R->path, (unsigned long long)f,
-                          dn < 0 ? "a negative corner count" : "the file ends");
+        /* a corner takes isz bytes in binary, two at least in text: a count
+         * the rest of the file cannot hold is refused before anything grows */
+        size_t left = ascii ? (size_t)(R->text + R->size - p) / 2 : (size_t)(end - b) / isz;
+        if (dn < 0 || dn > (double)left) {
+            const char *why = dn < 0 ? "a negative corner count" : "more corners than the rest of the file holds";
+            st = ascii ? bad(R, "face %llu: %s", (unsigned long long)f, why)
+                       : ctx_fail(R->ctx, RTRT_ERR_PARSE, "%s: face %llu: %s", R->path, (unsigned long long)f, why);
             break;
         }
         size_t n = (size_t)dn;
@@ -682,9 +687,8 @@ static rtrt_status read_ply(reader *R, mesh_fast *out, int *taken)
         for (size_t k = 0; k < n; k++) {
             double d;
             if (ascii) {
-                if (ascii_value(&p, h.index_type, &d)) {
-                    st = ctx_fail(R->ctx, RTRT_ERR_PARSE, "%s: face %llu: corner %zu is not an integer", R->path,
-                                  (unsigned long long)f, k);
+                if (ascii_value(&p, h.index_type, &d, &R->line)) {
+                    st = bad(R, "face %llu: corner %zu is not an integer", (unsigned long long)f, k);
                     break;
                 }
             } else {
@@ -692,8 +696,10 @@ static rtrt_status read_ply(reader *R, mesh_fast *out, int *taken)
                 b += isz;
             }
             if (d < 0 || d >= (double)h.nv) {
-                st = ctx_fail(R->ctx, RTRT_ERR_PARSE, "%s: face %llu names vertex %.0f of %llu", R->path,
-                              (unsigned long long)f, d, (unsigned long long)h.nv);
+                st = ascii ? bad(R, "face %llu names vertex %.0f of %llu", (unsigned long long)f, d,
+                                 (unsigned long long)h.nv)
+                           : ctx_fail(R->ctx, RTRT_ERR_PARSE, "%s: face %llu names vertex %.0f of %llu", R->path,
+                                      (unsigned long long)f, d, (unsigned long long)h.nv);
                 break;
             }
             c[k] = (unsigned)d;
