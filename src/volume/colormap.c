@@ -38,8 +38,9 @@ static const float inferno33[33][3] = {
     {0.9884f, 0.9984f, 0.6449f}};
 
 static float tables_srgb[RTRT_COLORMAP_COUNT][COLORMAP_N][3];
-static float tables_linear[RTRT_COLORMAP_COUNT][COLORMAP_N][3];
+float colormap_tables_linear[RTRT_COLORMAP_COUNT][COLORMAP_N][3];
 static pthread_once_t tables_once = PTHREAD_ONCE_INIT;
+atomic_int colormap_ready;
 
 static double to_linear(double c) { return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4); }
 static double to_srgb(double c) { return c <= 0.0031308 ? 12.92 * c : 1.055 * pow(c, 1.0 / 2.4) - 0.055; }
@@ -123,10 +124,13 @@ static void build_tables(void)
         diverging(cool, warm, t, s);
         for (int k = 0; k < 3; k++) tables_srgb[RTRT_COLORMAP_COOLWARM][i][k] = (float)s[k];
         for (int m = 0; m < RTRT_COLORMAP_COUNT; m++)
-            for (int k = 0; k < 3; k++) tables_linear[m][i][k] = (float)to_linear(tables_srgb[m][i][k]);
-        for (int k = 0; k < 3; k++) tables_linear[RTRT_COLORMAP_GREY][i][k] = (float)t;
+            for (int k = 0; k < 3; k++) colormap_tables_linear[m][i][k] = (float)to_linear(tables_srgb[m][i][k]);
+        for (int k = 0; k < 3; k++) colormap_tables_linear[RTRT_COLORMAP_GREY][i][k] = (float)t;
     }
+    atomic_store_explicit(&colormap_ready, 1, memory_order_release);
 }
+
+void colormap_build(void) { pthread_once(&tables_once, build_tables); }
 
 static void lookup(float table[][3], float t, float rgb[3])
 {
@@ -137,18 +141,6 @@ static void lookup(float table[][3], float t, float rgb[3])
     i = i < COLORMAP_N - 2 ? i : COLORMAP_N - 2;
     float f = x - (float)i;
     for (int k = 0; k < 3; k++) rgb[k] = table[i][k] + (table[i + 1][k] - table[i][k]) * f;
-}
-
-void colormap_linear(rtrt_colormap map, float t, float rgb[3])
-{
-    if (map == RTRT_COLORMAP_GREY) { /* exactly t, as the grey MIP always was */
-        t = t > 0.0f ? t : 0.0f;
-        t = t < 1.0f ? t : 1.0f;
-        rgb[0] = rgb[1] = rgb[2] = t;
-        return;
-    }
-    pthread_once(&tables_once, build_tables);
-    lookup(tables_linear[(unsigned)map < RTRT_COLORMAP_COUNT ? map : 0], t, rgb);
 }
 
 void rtrt_colormap_eval(rtrt_colormap map, float t, float rgb[3])

@@ -13,6 +13,7 @@
 
 #include "../core/memory.h"
 #include "../par/parallel_for.h"
+#include "volume_dvr.h"
 
 size_t rtrt_voxel_type_size(rtrt_voxel_type t)
 {
@@ -314,6 +315,7 @@ void rtrt_volume_destroy(rtrt_volume *v)
         for (int k = 1; k < v->steps; k++) rtrt_volume_destroy(v->series[k]);
         mem_free(v->series);
     }
+    volume_dvr_free(v);
     mem_free_pages(v->data, v->data_bytes);
     for (int a = 0; a < 3; a++) mem_free(v->offset[a]);
     for (int l = 0; l < MACRO_LEVELS; l++) mem_free(v->macro[l].minmax);

@@ -49,6 +49,9 @@ struct rtrt_volume {
      * has its own bricks and macrocells (and shares the rest above) */
     int steps;
     struct rtrt_volume **series;
+    /* DVR's gradient volume, built by the first shaded march that needs it
+     * (volume_dvr.c); NULL until then */
+    struct dvr_gradients *_Atomic dvr_grad;
 };
 
 

@@ -28,6 +28,9 @@
 
 #include <pthread.h>
 
+#include <sched.h>
+
+#include "../core/memory.h"
 #include "cell.h"
 
 /* The transfer function's largest opacity over a block's stored [min, max]
@@ -139,6 +142,103 @@ static void corner_gradients(const rtrt_volume *v, const int c[3], float g[8][3]
     }
 }
 
+/* ---- the gradient volume ----
+ * corner_gradients reads 32 voxels through 12 offset lookups for every
+ * cell a shaded ray lights (1.5 M cells a 512^2 frame of the MRI). For
+ * 8-bit volumes DVR keeps the same central differences per voxel instead,
+ * as int16 (twice the gradient: an integer, |2g| <= 510, so g = G / 2 is
+ * exactly the float corner_gradients computes and the image does not change
+ * by one bit), 6 bytes a voxel, at the voxels' own bricked offsets (times
+ * 3), so a cell's 8 corner gradients are 8 reads of 6 bytes where its
+ * values are. It is built the first time a shaded march meets the volume,
+ * by every rendering thread that arrives (z-slices claimed from a counter),
+ * and kept until the volume is destroyed. Other voxel types (where the
+ * differences are not small integers) keep corner_gradients. */
+struct dvr_gradients {
+    int16_t *g;      /* 3 per voxel at 3 * (the voxel's element offset); NULL: not kept */
+    size_t bytes;
+    _Atomic int next; /* the next z-slice to build */
+    _Atomic int done; /* z-slices built */
+};
+
+#define GRAD_SLICE_(T)                                                                               \
+    do {                                                                                             \
+        const T *dd = (const T *)v->data;                                                            \
+        for (int y = 0; y < v->dims[1]; y++) {                                                       \
+            int ym = y > 0 ? y - 1 : 0, yp = y < v->dims[1] - 1 ? y + 1 : y;                          \
+            for (int x = 0; x < v->dims[0]; x++) {                                                   \
+                int xm = x > 0 ? x - 1 : 0, xp = x < v->dims[0] - 1 ? x + 1 : x;                      \
+                size_t ox = v->offset[0][x], oy = v->offset[1][y], oz = v->offset[2][z];             \
+                int16_t *out = G + 3 * (ox + oy + oz);                                               \
+                int d0 = (int)dd[v->offset[0][xp] + oy + oz] - (int)dd[v->offset[0][xm] + oy + oz];  \
+                int d1 = (int)dd[ox + v->offset[1][yp] + oz] - (int)dd[ox + v->offset[1][ym] + oz];  \
+                int d2 = (int)dd[ox + oy + v->offset[2][zp]] - (int)dd[ox + oy + v->offset[2][zm]];  \
+                out[0] = (int16_t)(xp - xm == 2 ? d0 : 2 * d0);                                      \
+                out[1] = (int16_t)(yp - ym == 2 ? d1 : 2 * d1);                                      \
+                out[2] = (int16_t)(zp - zm == 2 ? d2 : 2 * d2);                                      \
+            }                                                                                        \
+        }                                                                                            \
+    } while (0)
+
+__attribute__((noinline)) static void grad_slice(const rtrt_volume *v, int16_t *G, int z)
+{
+    int zm = z > 0 ? z - 1 : 0, zp = z < v->dims[2] - 1 ? z + 1 : z;
+    if (v->type == RTRT_VOXEL_U8)
+        GRAD_SLICE_(uint8_t);
+    else
+        GRAD_SLICE_(int8_t);
+}
+
+/* The gradient volume of v, built if need be (see above); NULL where v keeps none. */
+static const int16_t *dvr_gradients_of(const rtrt_volume *cv)
+{
+    if (cv->type != RTRT_VOXEL_U8 && cv->type != RTRT_VOXEL_I8) return NULL;
+    rtrt_volume *v = (rtrt_volume *)cv; /* a cache: the voxels stay untouched */
+    struct dvr_gradients *gs = atomic_load_explicit(&v->dvr_grad, memory_order_acquire);
+    if (!gs) {
+        struct dvr_gradients *mine = mem_calloc(1, sizeof *mine);
+        if (!mine) return NULL;
+        mine->bytes = mem_mul(v->data_bytes, 3 * sizeof(int16_t)); /* data_bytes = elements for 8-bit types */
+        mine->g = mem_alloc_pages(mine->bytes); /* untouched pages: a loser of the race below frees cheaply */
+        struct dvr_gradients *none = NULL;
+        if (atomic_compare_exchange_strong(&v->dvr_grad, &none, mine)) {
+            gs = mine;
+        } else {
+            mem_free_pages(mine->g, mine->bytes);
+            mem_free(mine);
+            gs = none;
+        }
+    }
+    if (!gs->g) return NULL; /* out of memory: corner_gradients */
+    int nz = v->dims[2];
+    if (atomic_load_explicit(&gs->done, memory_order_acquire) < nz) {
+        for (int z; (z = atomic_fetch_add(&gs->next, 1)) < nz;) {
+            grad_slice(v, gs->g, z);
+            atomic_fetch_add_explicit(&gs->done, 1, memory_order_release);
+        }
+        while (atomic_load_explicit(&gs->done, memory_order_acquire) < nz) sched_yield(); /* others finish theirs */
+    }
+    return gs->g;
+}
+
+void volume_dvr_free(rtrt_volume *v)
+{
+    struct dvr_gradients *gs = atomic_load(&v->dvr_grad);
+    if (!gs) return;
+    mem_free_pages(gs->g, gs->bytes);
+    mem_free(gs);
+    v->dvr_grad = NULL;
+}
+
+/* corner_gradients from the gradient volume: corner q at element offset off[q]. */
+static inline void corner_gradients_kept(const int16_t *G, const size_t off[8], float g[8][3])
+{
+    for (int q = 0; q < 8; q++) {
+        const int16_t *p = G + 3 * off[q];
+        for (int a = 0; a < 3; a++) g[q][a] = 0.5f * (float)p[a];
+    }
+}
+
 /* exp(x) for x <= 0, inline: libm's expf is a call, and a call in the
  * sample loop makes the compiler spill every live float around it. 2^y =
  * 2^n 2^f with n the nearest integer and |f| <= 1/2; 2^f by its Taylor
@@ -243,6 +343,8 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
     int cc[3] = {-1, -1, -1}, gc[3] = {-1, -1, -1};
     float corners[8] = {0}, grads[8][3] = {{0}};
     size_t last_block = (size_t)-1;
+    const int16_t *kept = NULL;
+    int kept_checked = 0;
     vec3 C = v3s(0.0f);
     float A = 0.0f;
     for (int k = 0; k < n; k++) {
@@ -307,7 +409,17 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
         tf_rgb(tf, bin, frac, rgb);
         if (shade) {
             if (c[0] != gc[0] || c[1] != gc[1] || c[2] != gc[2]) {
-                corner_gradients(v, c, grads);
+                if (!kept_checked) kept = dvr_gradients_of(v), kept_checked = 1;
+                if (kept) {
+                    size_t x0 = v->offset[0][c[0]], x1 = v->offset[0][c[0] + 1];
+                    size_t y0 = v->offset[1][c[1]], y1 = v->offset[1][c[1] + 1];
+                    size_t z0 = v->offset[2][c[2]], z1 = v->offset[2][c[2] + 1];
+                    size_t off[8] = {x0 + y0 + z0, x1 + y0 + z0, x0 + y1 + z0, x1 + y1 + z0,
+                                     x0 + y0 + z1, x1 + y0 + z1, x0 + y1 + z1, x1 + y1 + z1};
+                    corner_gradients_kept(kept, off, grads);
+                } else {
+                    corner_gradients(v, c, grads);
+                }
                 gc[0] = c[0], gc[1] = c[1], gc[2] = c[2];
             }
             float g[3] = {0, 0, 0};

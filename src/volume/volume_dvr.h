@@ -46,6 +46,9 @@ typedef struct dvr_result {
 void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float t_begin, float t_end,
                       dvr_result *out);
 
+/* Frees what DVR cached for v (its gradient volume); rtrt_volume_destroy calls it. */
+void volume_dvr_free(rtrt_volume *v);
+
 /* SLICE: the plane's point on r inside the volume; h->u the value there. */
 int volume_slice_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref);
 
