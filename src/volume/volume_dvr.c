@@ -28,6 +28,7 @@
 
 #include <pthread.h>
 
+#include <emmintrin.h>
 #include <sched.h>
 
 #include "../core/memory.h"
@@ -198,7 +199,9 @@ static const int16_t *dvr_gradients_of(const rtrt_volume *cv)
     if (!gs) {
         struct dvr_gradients *mine = mem_calloc(1, sizeof *mine);
         if (!mine) return NULL;
-        mine->bytes = mem_mul(v->data_bytes, 3 * sizeof(int16_t)); /* data_bytes = elements for 8-bit types */
+        /* data_bytes = elements for 8-bit types; 1 more int16 for the last
+         * voxel's 8-byte load (corner_gradients_kept) */
+        mine->bytes = mem_mul(v->data_bytes, 3 * sizeof(int16_t)) + sizeof(int16_t);
         mine->g = mem_alloc_pages(mine->bytes); /* untouched pages: a loser of the race below frees cheaply */
         struct dvr_gradients *none = NULL;
         if (atomic_compare_exchange_strong(&v->dvr_grad, &none, mine)) {
@@ -230,12 +233,16 @@ void volume_dvr_free(rtrt_volume *v)
     v->dvr_grad = NULL;
 }
 
-/* corner_gradients from the gradient volume: corner q at element offset off[q]. */
-static inline void corner_gradients_kept(const int16_t *G, const size_t off[8], float g[8][3])
+/* corner_gradients from the gradient volume: corner q at element offset
+ * off[q], as 4 lanes (the 4th is the next voxel's x: never read). One
+ * 8-byte load and an SSE2 sign extension a corner. */
+static inline void corner_gradients_kept(const int16_t *G, const size_t off[8], __m128 g[8])
 {
+    const __m128 half = _mm_set1_ps(0.5f);
     for (int q = 0; q < 8; q++) {
-        const int16_t *p = G + 3 * off[q];
-        for (int a = 0; a < 3; a++) g[q][a] = 0.5f * (float)p[a];
+        __m128i h = _mm_loadl_epi64((const __m128i *)(const void *)(G + 3 * off[q]));
+        __m128i w = _mm_srai_epi32(_mm_unpacklo_epi16(h, h), 16);
+        g[q] = _mm_mul_ps(_mm_cvtepi32_ps(w), half);
     }
 }
 
@@ -341,8 +348,15 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
     float shift = st->tf_shift, stop_at = st->early_stop;
     int skip = !st->no_macrocells, early = !st->no_early_termination, shade = !st->dvr_flat;
     int cc[3] = {-1, -1, -1}, gc[3] = {-1, -1, -1};
-    float corners[8] = {0}, grads[8][3] = {{0}};
+    float corners[8] = {0};
+    __m128 grads[8]; /* the corners' gradients, lanes x, y, z (and one unused) */
+    for (int q = 0; q < 8; q++) grads[q] = _mm_setzero_ps();
     size_t last_block = (size_t)-1;
+    /* the clamps of every sample, out of the loop (the compiler cannot
+     * hoist the loads through the stores to the corner arrays) */
+    float x_hi[3];
+    int c_hi[3];
+    for (int a = 0; a < 3; a++) x_hi[a] = (float)(v->dims[a] - 1), c_hi[a] = v->dims[a] - 2;
     const int16_t *kept = NULL;
     int kept_checked = 0;
     vec3 C = v3s(0.0f);
@@ -357,36 +371,37 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
         for (int a = 0; a < 3; a++) {
             p[a] = o[a] + d[a] * mid;
             float x = p[a] > 0.0f ? p[a] : 0.0f;
-            x = x < (float)(v->dims[a] - 1) ? x : (float)(v->dims[a] - 1);
+            x = x < x_hi[a] ? x : x_hi[a];
             int ci = (int)x;
-            ci = ci < v->dims[a] - 2 ? ci : v->dims[a] - 2;
+            ci = ci < c_hi[a] ? ci : c_hi[a];
             c[a] = ci;
             l[a] = x - (float)ci;
         }
-        if (skip) {
-            int b[3];
-            size_t id;
-            const float *mm = block_of(v, 0, c, b, &id);
-            if (id != last_block) {
-                if (tf_max_mu_true(tf, mm, vs, vo, shift) == 0.0f) {
-                    /* empty: leave the largest empty block around the sample */
-                    int b1[3];
-                    size_t id1;
-                    const float *m1 = block_of(v, 1, c, b1, &id1);
-                    float te = tf_max_mu_true(tf, m1, vs, vo, shift) == 0.0f ? block_exit(v, 1, b1, o, inv_d)
-                                                                                    : block_exit(v, 0, b, o, inv_d);
-                    /* the first sample whose middle is at or past te */
-                    int kn = (int)ceilf((te - t0) / dt - 0.5f);
-                    kn = kn > k + 1 ? kn : k + 1;
-                    while (kn > k + 1 && 0.5f * ((t0 + (float)(kn - 1) * dt) + minf(t0 + (float)kn * dt, t_stop)) >= te) kn--;
-                    while (kn < n && 0.5f * ((t0 + (float)kn * dt) + minf(t0 + (float)(kn + 1) * dt, t_stop)) < te) kn++;
-                    k = kn - 1;
-                    continue;
-                }
-                last_block = id;
-            }
-        }
         if (c[0] != cc[0] || c[1] != cc[1] || c[2] != cc[2]) {
+            /* the macrocell is a function of the cell: asked only when the cell changes */
+            if (skip) {
+                int b[3];
+                size_t id;
+                const float *mm = block_of(v, 0, c, b, &id);
+                if (id != last_block) {
+                    if (tf_max_mu_true(tf, mm, vs, vo, shift) == 0.0f) {
+                        /* empty: leave the largest empty block around the sample */
+                        int b1[3];
+                        size_t id1;
+                        const float *m1 = block_of(v, 1, c, b1, &id1);
+                        float te = tf_max_mu_true(tf, m1, vs, vo, shift) == 0.0f ? block_exit(v, 1, b1, o, inv_d)
+                                                                                        : block_exit(v, 0, b, o, inv_d);
+                        /* the first sample whose middle is at or past te */
+                        int kn = (int)ceilf((te - t0) / dt - 0.5f);
+                        kn = kn > k + 1 ? kn : k + 1;
+                        while (kn > k + 1 && 0.5f * ((t0 + (float)(kn - 1) * dt) + minf(t0 + (float)kn * dt, t_stop)) >= te) kn--;
+                        while (kn < n && 0.5f * ((t0 + (float)kn * dt) + minf(t0 + (float)(kn + 1) * dt, t_stop)) < te) kn++;
+                        k = kn - 1;
+                        continue;
+                    }
+                    last_block = id;
+                }
+            }
             volume_cell_corners(v, c[0], c[1], c[2], corners);
             cc[0] = c[0], cc[1] = c[1], cc[2] = c[2];
         }
@@ -418,13 +433,17 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
                                      x0 + y0 + z1, x1 + y0 + z1, x0 + y1 + z1, x1 + y1 + z1};
                     corner_gradients_kept(kept, off, grads);
                 } else {
-                    corner_gradients(v, c, grads);
+                    float gs[8][3];
+                    corner_gradients(v, c, gs);
+                    for (int q = 0; q < 8; q++) grads[q] = _mm_setr_ps(gs[q][0], gs[q][1], gs[q][2], 0.0f);
                 }
                 gc[0] = c[0], gc[1] = c[1], gc[2] = c[2];
             }
-            float g[3] = {0, 0, 0};
-            for (int i = 0; i < 8; i++)
-                for (int a = 0; a < 3; a++) g[a] += w[i] * grads[i][a];
+            /* the same sums, lane by lane, in the same order (so the same bits) */
+            __m128 g4 = _mm_setzero_ps();
+            for (int i = 0; i < 8; i++) g4 = _mm_add_ps(g4, _mm_mul_ps(_mm_set1_ps(w[i]), grads[i]));
+            float g[4];
+            _mm_storeu_ps(g, g4);
             /* chain rule to world space: voxel = inv (world - origin), so the
              * world gradient is inv^T g (for an axis-aligned volume inv is
              * 1 / spacing on the diagonal) */
