@@ -13,12 +13,32 @@ int volume_slice_intersect(const volume_instance *vi, const rtrt_volume_style *s
     if (den == 0.0f) return 0; /* parallel to the plane */
     float t = (st->slice_offset - v3_dot(n, r->o)) / den;
     if (!(t > r->tmin && t < r->tmax)) return 0;
-    float o[3], d[3], t0, t1;
-    if (!volume_ray_voxel_span(vi, st, r, o, d, &t0, &t1)) return 0;
-    if (!(t >= t0 && t <= t1)) return 0;
-    float p[3] = {o[0] + d[0] * t, o[1] + d[1] * t, o[2] + d[2] * t};
-    h->t = t;
     const rtrt_volume *v = volume_step(vi->vol, st->time);
+    float o[3], d[3], p[3];
+    if (!vi->oblique && !st->clip_enabled) {
+        /* the common case, without the span: the ray in voxel space as
+         * volume_ray_to_voxel computes it (the same divisions, so the same
+         * point and value), and the plane's point tested against the volume's
+         * box (a point on the box's faces counts as inside, as the span's
+         * closed [t0, t1] does; only a point within rounding of a face can
+         * be classified otherwise) */
+        const rtrt_volume *v0 = vi->vol;
+        float org[3] = {vi->origin.x, vi->origin.y, vi->origin.z};
+        float ro[3] = {r->o.x, r->o.y, r->o.z}, rd[3] = {r->d.x, r->d.y, r->d.z};
+        float sp[3] = {v0->spacing.x, v0->spacing.y, v0->spacing.z};
+        for (int a = 0; a < 3; a++) {
+            o[a] = (ro[a] - org[a]) / sp[a];
+            d[a] = rd[a] / sp[a];
+            p[a] = o[a] + d[a] * t;
+            if (!(p[a] >= 0.0f && p[a] <= (float)(v0->dims[a] - 1))) return 0;
+        }
+    } else {
+        float t0, t1;
+        if (!volume_ray_voxel_span(vi, st, r, o, d, &t0, &t1)) return 0;
+        if (!(t >= t0 && t <= t1)) return 0;
+        for (int a = 0; a < 3; a++) p[a] = o[a] + d[a] * t;
+    }
+    h->t = t;
     h->u = v->vscale * volume_value_at(v, p) + v->voffset; /* the true value: windows are in true values */
     h->v = 0.0f;
     h->prim = ref;
