@@ -228,7 +228,7 @@ static void test_skipping(void)
         float m = 0.0f;
         for (int j = 0; j < TF_BINS; j++) {
             float x = f.tf->lo + (f.tf->hi - f.tf->lo) * (float)j / (TF_BINS - 1);
-            if (x >= a && x <= b && f.tf->mu[j] > m) m = f.tf->mu[j];
+            if (x >= a && x <= b && f.tf->mrgb[j][0] > m) m = f.tf->mrgb[j][0];
         }
         CHECK(tf_max_mu(f.tf, a, b) >= m, "range max over [%g, %g] is %g, a bin there holds %g", a, b,
               tf_max_mu(f.tf, a, b), m);

@@ -86,12 +86,12 @@ rtrt_status rtrt_transfer_function_create(rtrt_context *ctx, const rtrt_tf_desc 
         float x = lo + (hi - lo) * ((float)i / (float)(TF_BINS - 1));
         for (int k = 0; k < 3; k++) {
             tf->srgb[i][k] = piecewise(c, nc, 4, k + 1, x);
-            tf->rgb[i][k] = srgb_to_linear(tf->srgb[i][k]);
+            tf->mrgb[i][k + 1] = srgb_to_linear(tf->srgb[i][k]);
         }
         float a = piecewise(o, no, 2, 1, x);
         tf->srgb[i][3] = a;
         a = a < TF_MAX_OPACITY ? a : TF_MAX_OPACITY;
-        tf->mu[i] = a > 0.0f ? -log1pf(-a) / unit : 0.0f;
+        tf->mrgb[i][0] = a > 0.0f ? -log1pf(-a) / unit : 0.0f;
     }
     /* sparse table: level k holds maxima over 2^k bins */
     for (int k = 0; k < TF_LEVELS; k++) {
@@ -102,7 +102,7 @@ rtrt_status rtrt_transfer_function_create(rtrt_context *ctx, const rtrt_tf_desc 
         }
         for (int i = 0; i < TF_BINS; i++) {
             if (k == 0) {
-                tf->range_max[0][i] = tf->mu[i];
+                tf->range_max[0][i] = tf->mrgb[i][0];
                 continue;
             }
             int j = i + (1 << (k - 1));

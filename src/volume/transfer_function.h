@@ -21,8 +21,10 @@ struct rtrt_transfer_function {
     float unit;            /* unit_distance, or 1 when it is one voxel step (per_voxel) */
     int per_voxel;         /* mu is per voxel step: the marcher divides by the volume's smallest spacing */
     float srgb[TF_BINS][4]; /* the piecewise-linear function itself: sRGB colour, opacity per unit */
-    float rgb[TF_BINS][3]; /* linear-light colour (what is composited) */
-    float mu[TF_BINS];     /* extinction per world unit, -ln(1 - opacity) / unit */
+    /* per bin: extinction per world unit, -ln(1 - opacity) / unit, then the
+     * linear-light colour (what is composited): one 16-byte entry, so a
+     * sample's lookup is two neighbouring entries, interpolated in 4 lanes */
+    _Alignas(16) float mrgb[TF_BINS][4];
     float *range_max[TF_LEVELS]; /* range_max[k][i]: the largest mu over bins [i, i + 2^k) */
 };
 
@@ -32,23 +34,6 @@ static inline float tf_pos(const rtrt_transfer_function *tf, float v)
     float x = (v - tf->lo) * tf->scale;
     x = x > 0.0f ? x : 0.0f; /* NaN lands on bin 0 */
     return x < (float)(TF_BINS - 1) ? x : (float)(TF_BINS - 1);
-}
-
-/* Extinction at value v (linear between bins); *bin and *frac say where. */
-static inline float tf_mu(const rtrt_transfer_function *tf, float v, int *bin, float *frac)
-{
-    float x = tf_pos(tf, v);
-    int i = (int)x;
-    i = i < TF_BINS - 2 ? i : TF_BINS - 2;
-    float f = x - (float)i;
-    *bin = i;
-    *frac = f;
-    return tf->mu[i] + (tf->mu[i + 1] - tf->mu[i]) * f;
-}
-
-static inline void tf_rgb(const rtrt_transfer_function *tf, int i, float f, float rgb[3])
-{
-    for (int k = 0; k < 3; k++) rgb[k] = tf->rgb[i][k] + (tf->rgb[i + 1][k] - tf->rgb[i][k]) * f;
 }
 
 /* The largest extinction any value in [a, b] can get, with a bin of margin

@@ -154,7 +154,12 @@ static void corner_gradients(const rtrt_volume *v, const int c[3], float g[8][3]
  * values are. It is built the first time a shaded march meets the volume,
  * by every rendering thread that arrives (z-slices claimed from a counter),
  * and kept until the volume is destroyed. Other voxel types (where the
- * differences are not small integers) keep corner_gradients. */
+ * differences are not small integers) keep corner_gradients, and so does
+ * every volume past DVR_GRADIENT_BUDGET bytes of gradient volumes in the
+ * process (a long time series shown step by step would otherwise keep one
+ * per step: 43 MB each for the 256x256x109 MRI). */
+#define DVR_GRADIENT_BUDGET ((size_t)1 << 30)
+static _Atomic size_t grad_bytes_kept; /* over all volumes */
 struct dvr_gradients {
     int16_t *g;      /* 3 per voxel at 3 * (the voxel's element offset); NULL: not kept */
     size_t bytes;
@@ -202,12 +207,17 @@ static const int16_t *dvr_gradients_of(const rtrt_volume *cv)
         /* data_bytes = elements for 8-bit types; 1 more int16 for the last
          * voxel's 8-byte load (corner_gradients_kept) */
         mine->bytes = mem_mul(v->data_bytes, 3 * sizeof(int16_t)) + sizeof(int16_t);
-        mine->g = mem_alloc_pages(mine->bytes); /* untouched pages: a loser of the race below frees cheaply */
+        if (atomic_fetch_add(&grad_bytes_kept, mine->bytes) + mine->bytes <= DVR_GRADIENT_BUDGET)
+            mine->g = mem_alloc_pages(mine->bytes); /* untouched pages: a loser of the race below frees cheaply */
+        if (!mine->g) atomic_fetch_sub(&grad_bytes_kept, mine->bytes); /* none kept: corner_gradients */
         struct dvr_gradients *none = NULL;
         if (atomic_compare_exchange_strong(&v->dvr_grad, &none, mine)) {
             gs = mine;
         } else {
-            mem_free_pages(mine->g, mine->bytes);
+            if (mine->g) {
+                mem_free_pages(mine->g, mine->bytes);
+                atomic_fetch_sub(&grad_bytes_kept, mine->bytes);
+            }
             mem_free(mine);
             gs = none;
         }
@@ -228,7 +238,10 @@ void volume_dvr_free(rtrt_volume *v)
 {
     struct dvr_gradients *gs = atomic_load(&v->dvr_grad);
     if (!gs) return;
-    mem_free_pages(gs->g, gs->bytes);
+    if (gs->g) {
+        mem_free_pages(gs->g, gs->bytes);
+        atomic_fetch_sub(&grad_bytes_kept, gs->bytes);
+    }
     mem_free(gs);
     v->dvr_grad = NULL;
 }
@@ -415,13 +428,19 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
         float val = 0.0f;
         for (int i = 0; i < 8; i++) val += w[i] * corners[i];
         if (val != val) continue; /* NaN: no data */
-        int bin;
-        float frac;
-        float mu = tf_mu(tf, vs * val + vo - shift, &bin, &frac);
+        /* the transfer function at val: mu and colour in 4 lanes (tf_mu's
+         * position and arithmetic, lane by lane) */
+        float x = tf_pos(tf, vs * val + vo - shift);
+        int bin = (int)x;
+        bin = bin < TF_BINS - 2 ? bin : TF_BINS - 2;
+        __m128 e0 = _mm_load_ps(tf->mrgb[bin]), e1 = _mm_load_ps(tf->mrgb[bin + 1]);
+        __m128 e = _mm_add_ps(e0, _mm_mul_ps(_mm_sub_ps(e1, e0), _mm_set1_ps(x - (float)bin)));
+        float mrgb[4];
+        _mm_storeu_ps(mrgb, e);
+        float mu = mrgb[0];
         if (!(mu > 0.0f)) continue;
         float alpha = 1.0f - dvr_exp_neg(-mu * mu_scale * len);
-        float rgb[3];
-        tf_rgb(tf, bin, frac, rgb);
+        float rgb[3] = {mrgb[1], mrgb[2], mrgb[3]};
         if (shade) {
             if (c[0] != gc[0] || c[1] != gc[1] || c[2] != gc[2]) {
                 if (!kept_checked) kept = dvr_gradients_of(v), kept_checked = 1;
