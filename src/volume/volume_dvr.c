@@ -208,14 +208,14 @@ static const int16_t *dvr_gradients_of(const rtrt_volume *cv)
          * voxel's 8-byte load (corner_gradients_kept) */
         mine->bytes = mem_mul(v->data_bytes, 3 * sizeof(int16_t)) + sizeof(int16_t);
         if (atomic_fetch_add(&grad_bytes_kept, mine->bytes) + mine->bytes <= DVR_GRADIENT_BUDGET)
-            mine->g = mem_alloc_pages(mine->bytes); /* untouched pages: a loser of the race below frees cheaply */
+            mine->g = mem_malloc(mine->bytes); /* advised huge pages; untouched, so a loser of the race frees cheaply */
         if (!mine->g) atomic_fetch_sub(&grad_bytes_kept, mine->bytes); /* none kept: corner_gradients */
         struct dvr_gradients *none = NULL;
         if (atomic_compare_exchange_strong(&v->dvr_grad, &none, mine)) {
             gs = mine;
         } else {
             if (mine->g) {
-                mem_free_pages(mine->g, mine->bytes);
+                mem_free(mine->g);
                 atomic_fetch_sub(&grad_bytes_kept, mine->bytes);
             }
             mem_free(mine);
@@ -239,7 +239,7 @@ void volume_dvr_free(rtrt_volume *v)
     struct dvr_gradients *gs = atomic_load(&v->dvr_grad);
     if (!gs) return;
     if (gs->g) {
-        mem_free_pages(gs->g, gs->bytes);
+        mem_free(gs->g);
         atomic_fetch_sub(&grad_bytes_kept, gs->bytes);
     }
     mem_free(gs);
