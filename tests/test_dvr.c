@@ -264,6 +264,68 @@ static void test_threads(void)
     free(ref);
 }
 
+/* ---- the gradient volume ----
+ * 8-bit volumes are shaded from DVR's gradient volume (int16 differences
+ * kept per voxel), wider types from the 32 voxels around each cell: the same
+ * values stored as u8 and u16 (and i8 and i16) must give the same image bit
+ * for bit, on 2 threads (which build the gradient volume together), with
+ * the faces' one-sided differences in view. */
+static uint8_t *gradient_frame(rtrt_voxel_type type, const void *vox, int lo, int hi)
+{
+    enum { NX = 23, NY = 19, NZ = 17, S = 80 };
+    rtrt_volume_desc d = {{NX, NY, NZ}, type, {1, 1.5f, 0.75f}, 0, 0, 0};
+    fixture f = make(2, &d, vox);
+    CHECK(rtrt_transfer_function_preset(f.ctx, "ramp", (float)lo, (float)hi, &f.tf) == RTRT_OK, "ramp");
+    rtrt_volume_style st = dvr_style(f.tf);
+    st.step = 0.3f;
+    place(&f, &st);
+    CHECK(rtrt_scene_commit(f.scene) == RTRT_OK, "commit: %s", rtrt_context_last_error(f.ctx));
+    rtrt_vec3 blo, bhi;
+    rtrt_scene_volume_bounds(f.scene, f.id, &blo, &bhi);
+    rtrt_camera cam = rtrt_camera_frame_bounds_from(blo, bhi, 40, (rtrt_vec3){-0.5f, -0.3f, 0.8f}, (rtrt_vec3){0, 1, 0});
+    uint8_t *px = render(&f, &cam, S, S, (rtrt_schedule){0});
+    release(&f);
+    return px;
+}
+
+static void test_gradients(void)
+{
+    enum { NX = 23, NY = 19, NZ = 17, N = NX * NY * NZ, S = 80 };
+    uint8_t *u8 = malloc(N);
+    uint16_t *u16 = malloc(2 * N);
+    int8_t *i8 = malloc(N);
+    int16_t *i16 = malloc(2 * N);
+    for (int z = 0, i = 0; z < NZ; z++)
+        for (int y = 0; y < NY; y++)
+            for (int x = 0; x < NX; x++, i++) {
+                /* a smooth blob with ripples: every gradient direction, full range */
+                double r = sqrt((x - 11.0) * (x - 11.0) + (y - 8.0) * (y - 8.0) + (z - 9.0) * (z - 9.0));
+                double val = 255.0 * exp(-r * r / 60.0) * (0.75 + 0.25 * sin(0.9 * x + 0.5 * y * z));
+                int q = (int)val;
+                q = q < 0 ? 0 : q > 255 ? 255 : q;
+                u8[i] = (uint8_t)q, u16[i] = (uint16_t)q;
+                i8[i] = (int8_t)(q - 128), i16[i] = (int16_t)(q - 128);
+            }
+    const struct {
+        rtrt_voxel_type kept, wide;
+        const void *a, *b;
+        int lo, hi;
+    } pairs[] = {{RTRT_VOXEL_U8, RTRT_VOXEL_U16, u8, u16, 0, 255}, {RTRT_VOXEL_I8, RTRT_VOXEL_I16, i8, i16, -128, 127}};
+    for (int k = 0; k < 2; k++) {
+        uint8_t *a = gradient_frame(pairs[k].kept, pairs[k].a, pairs[k].lo, pairs[k].hi);
+        uint8_t *b = gradient_frame(pairs[k].wide, pairs[k].b, pairs[k].lo, pairs[k].hi);
+        int differ = 0;
+        for (int i = 0; i < 4 * S * S; i++) differ += a[i] != b[i];
+        int lit = lit_pixels(a, S * S);
+        CHECK(lit > S * S / 8, "pair %d: an image (%d lit pixels)", k, lit);
+        CHECK(differ == 0, "pair %d: the gradient volume changed %d channels against the 32-voxel gradients", k, differ);
+        printf("  %s against %s: %d lit pixels, identical\n", k ? "i8" : "u8", k ? "i16" : "u16", lit);
+        free(a);
+        free(b);
+    }
+    free(u8), free(u16), free(i8), free(i16);
+}
+
 /* ---- slices ---- */
 
 static void test_slice(void)
@@ -519,5 +581,5 @@ static void test_tf_files(void)
 }
 
 TEST_MAIN({"beer_lambert", test_beer_lambert}, {"early_termination", test_early_termination},
-          {"skipping", test_skipping}, {"threads", test_threads}, {"slice", test_slice}, {"colormaps", test_colormaps},
+          {"skipping", test_skipping}, {"threads", test_threads}, {"gradients", test_gradients}, {"slice", test_slice}, {"colormaps", test_colormaps},
           {"ortho", test_ortho}, {"tf_files", test_tf_files})
