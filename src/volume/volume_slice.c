@@ -43,7 +43,10 @@ int volume_slice_intersect(const volume_instance *vi, const rtrt_volume_style *s
     h->v = 0.0f;
     h->prim = ref;
     h->sub = VOLUME_HIT_SLICE;
-    h->n = den < 0.0f ? v3_norm(n) : v3_neg(v3_norm(n)); /* facing the ray */
+    /* a unit normal (the axis slices' (1, 0, 0) and so on) is its own
+     * v3_norm (sqrt 1 = 1, 1 / 1 = 1): skip the square root and division */
+    vec3 un = v3_dot(n, n) == 1.0f ? n : v3_norm(n);
+    h->n = den < 0.0f ? un : v3_neg(un); /* facing the ray */
     r->tmax = t;
     return 1;
 }
