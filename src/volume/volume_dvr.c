@@ -28,6 +28,10 @@
 
 #include <pthread.h>
 
+#include <emmintrin.h>
+#include <sched.h>
+
+#include "../core/memory.h"
 #include "cell.h"
 
 /* The transfer function's largest opacity over a block's stored [min, max]
@@ -139,6 +143,122 @@ static void corner_gradients(const rtrt_volume *v, const int c[3], float g[8][3]
     }
 }
 
+/* ---- the gradient volume ----
+ * corner_gradients reads 32 voxels through 12 offset lookups for every
+ * cell a shaded ray lights (1.5 M cells a 512^2 frame of the MRI). For
+ * 8-bit volumes DVR keeps the same central differences per voxel instead,
+ * as int16 (twice the gradient: an integer, |2g| <= 510, so g = G / 2 is
+ * exactly the float corner_gradients computes and the image does not change
+ * by one bit), 6 bytes a voxel, at the voxels' own bricked offsets (times
+ * 3), so a cell's 8 corner gradients are 8 reads of 6 bytes where its
+ * values are. It is built the first time a shaded march meets the volume,
+ * by every rendering thread that arrives (z-slices claimed from a counter),
+ * and kept until the volume is destroyed. Other voxel types (where the
+ * differences are not small integers) keep corner_gradients, and so does
+ * every volume past DVR_GRADIENT_BUDGET bytes of gradient volumes in the
+ * process (a long time series shown step by step would otherwise keep one
+ * per step: 43 MB each for the 256x256x109 MRI). */
+#define DVR_GRADIENT_BUDGET ((size_t)1 << 30)
+static _Atomic size_t grad_bytes_kept; /* over all volumes */
+struct dvr_gradients {
+    int16_t *g;      /* 3 per voxel at 3 * (the voxel's element offset); NULL: not kept */
+    size_t bytes;
+    _Atomic int next; /* the next z-slice to build */
+    _Atomic int done; /* z-slices built */
+};
+
+#define GRAD_SLICE_(T)                                                                               \
+    do {                                                                                             \
+        const T *dd = (const T *)v->data;                                                            \
+        for (int y = 0; y < v->dims[1]; y++) {                                                       \
+            int ym = y > 0 ? y - 1 : 0, yp = y < v->dims[1] - 1 ? y + 1 : y;                          \
+            for (int x = 0; x < v->dims[0]; x++) {                                                   \
+                int xm = x > 0 ? x - 1 : 0, xp = x < v->dims[0] - 1 ? x + 1 : x;                      \
+                size_t ox = v->offset[0][x], oy = v->offset[1][y], oz = v->offset[2][z];             \
+                int16_t *out = G + 3 * (ox + oy + oz);                                               \
+                int d0 = (int)dd[v->offset[0][xp] + oy + oz] - (int)dd[v->offset[0][xm] + oy + oz];  \
+                int d1 = (int)dd[ox + v->offset[1][yp] + oz] - (int)dd[ox + v->offset[1][ym] + oz];  \
+                int d2 = (int)dd[ox + oy + v->offset[2][zp]] - (int)dd[ox + oy + v->offset[2][zm]];  \
+                out[0] = (int16_t)(xp - xm == 2 ? d0 : 2 * d0);                                      \
+                out[1] = (int16_t)(yp - ym == 2 ? d1 : 2 * d1);                                      \
+                out[2] = (int16_t)(zp - zm == 2 ? d2 : 2 * d2);                                      \
+            }                                                                                        \
+        }                                                                                            \
+    } while (0)
+
+__attribute__((noinline)) static void grad_slice(const rtrt_volume *v, int16_t *G, int z)
+{
+    int zm = z > 0 ? z - 1 : 0, zp = z < v->dims[2] - 1 ? z + 1 : z;
+    if (v->type == RTRT_VOXEL_U8)
+        GRAD_SLICE_(uint8_t);
+    else
+        GRAD_SLICE_(int8_t);
+}
+
+/* The gradient volume of v, built if need be (see above); NULL where v keeps none. */
+static const int16_t *dvr_gradients_of(const rtrt_volume *cv)
+{
+    if (cv->type != RTRT_VOXEL_U8 && cv->type != RTRT_VOXEL_I8) return NULL;
+    rtrt_volume *v = (rtrt_volume *)cv; /* a cache: the voxels stay untouched */
+    struct dvr_gradients *gs = atomic_load_explicit(&v->dvr_grad, memory_order_acquire);
+    if (!gs) {
+        struct dvr_gradients *mine = mem_calloc(1, sizeof *mine);
+        if (!mine) return NULL;
+        /* data_bytes = elements for 8-bit types; 1 more int16 for the last
+         * voxel's 8-byte load (corner_gradients_kept) */
+        mine->bytes = mem_mul(v->data_bytes, 3 * sizeof(int16_t)) + sizeof(int16_t);
+        if (atomic_fetch_add(&grad_bytes_kept, mine->bytes) + mine->bytes <= DVR_GRADIENT_BUDGET)
+            mine->g = mem_malloc(mine->bytes); /* advised huge pages; untouched, so a loser of the race frees cheaply */
+        if (!mine->g) atomic_fetch_sub(&grad_bytes_kept, mine->bytes); /* none kept: corner_gradients */
+        struct dvr_gradients *none = NULL;
+        if (atomic_compare_exchange_strong(&v->dvr_grad, &none, mine)) {
+            gs = mine;
+        } else {
+            if (mine->g) {
+                mem_free(mine->g);
+                atomic_fetch_sub(&grad_bytes_kept, mine->bytes);
+            }
+            mem_free(mine);
+            gs = none;
+        }
+    }
+    if (!gs->g) return NULL; /* out of memory: corner_gradients */
+    int nz = v->dims[2];
+    if (atomic_load_explicit(&gs->done, memory_order_acquire) < nz) {
+        for (int z; (z = atomic_fetch_add(&gs->next, 1)) < nz;) {
+            grad_slice(v, gs->g, z);
+            atomic_fetch_add_explicit(&gs->done, 1, memory_order_release);
+        }
+        while (atomic_load_explicit(&gs->done, memory_order_acquire) < nz) sched_yield(); /* others finish theirs */
+    }
+    return gs->g;
+}
+
+void volume_dvr_free(rtrt_volume *v)
+{
+    struct dvr_gradients *gs = atomic_load(&v->dvr_grad);
+    if (!gs) return;
+    if (gs->g) {
+        mem_free(gs->g);
+        atomic_fetch_sub(&grad_bytes_kept, gs->bytes);
+    }
+    mem_free(gs);
+    v->dvr_grad = NULL;
+}
+
+/* corner_gradients from the gradient volume: corner q at element offset
+ * off[q], as 4 lanes (the 4th is the next voxel's x: never read). One
+ * 8-byte load and an SSE2 sign extension a corner. */
+static inline void corner_gradients_kept(const int16_t *G, const size_t off[8], __m128 g[8])
+{
+    const __m128 half = _mm_set1_ps(0.5f);
+    for (int q = 0; q < 8; q++) {
+        __m128i h = _mm_loadl_epi64((const __m128i *)(const void *)(G + 3 * off[q]));
+        __m128i w = _mm_srai_epi32(_mm_unpacklo_epi16(h, h), 16);
+        g[q] = _mm_mul_ps(_mm_cvtepi32_ps(w), half);
+    }
+}
+
 /* exp(x) for x <= 0, inline: libm's expf is a call, and a call in the
  * sample loop makes the compiler spill every live float around it. 2^y =
  * 2^n 2^f with n the nearest integer and |f| <= 1/2; 2^f by its Taylor
@@ -241,8 +361,17 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
     float shift = st->tf_shift, stop_at = st->early_stop;
     int skip = !st->no_macrocells, early = !st->no_early_termination, shade = !st->dvr_flat;
     int cc[3] = {-1, -1, -1}, gc[3] = {-1, -1, -1};
-    float corners[8] = {0}, grads[8][3] = {{0}};
+    float corners[8] = {0};
+    __m128 grads[8]; /* the corners' gradients, lanes x, y, z (and one unused) */
+    for (int q = 0; q < 8; q++) grads[q] = _mm_setzero_ps();
     size_t last_block = (size_t)-1;
+    /* the clamps of every sample, out of the loop (the compiler cannot
+     * hoist the loads through the stores to the corner arrays) */
+    float x_hi[3];
+    int c_hi[3];
+    for (int a = 0; a < 3; a++) x_hi[a] = (float)(v->dims[a] - 1), c_hi[a] = v->dims[a] - 2;
+    const int16_t *kept = NULL;
+    int kept_checked = 0;
     vec3 C = v3s(0.0f);
     float A = 0.0f;
     for (int k = 0; k < n; k++) {
@@ -255,36 +384,37 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
         for (int a = 0; a < 3; a++) {
             p[a] = o[a] + d[a] * mid;
             float x = p[a] > 0.0f ? p[a] : 0.0f;
-            x = x < (float)(v->dims[a] - 1) ? x : (float)(v->dims[a] - 1);
+            x = x < x_hi[a] ? x : x_hi[a];
             int ci = (int)x;
-            ci = ci < v->dims[a] - 2 ? ci : v->dims[a] - 2;
+            ci = ci < c_hi[a] ? ci : c_hi[a];
             c[a] = ci;
             l[a] = x - (float)ci;
         }
-        if (skip) {
-            int b[3];
-            size_t id;
-            const float *mm = block_of(v, 0, c, b, &id);
-            if (id != last_block) {
-                if (tf_max_mu_true(tf, mm, vs, vo, shift) == 0.0f) {
-                    /* empty: leave the largest empty block around the sample */
-                    int b1[3];
-                    size_t id1;
-                    const float *m1 = block_of(v, 1, c, b1, &id1);
-                    float te = tf_max_mu_true(tf, m1, vs, vo, shift) == 0.0f ? block_exit(v, 1, b1, o, inv_d)
-                                                                                    : block_exit(v, 0, b, o, inv_d);
-                    /* the first sample whose middle is at or past te */
-                    int kn = (int)ceilf((te - t0) / dt - 0.5f);
-                    kn = kn > k + 1 ? kn : k + 1;
-                    while (kn > k + 1 && 0.5f * ((t0 + (float)(kn - 1) * dt) + minf(t0 + (float)kn * dt, t_stop)) >= te) kn--;
-                    while (kn < n && 0.5f * ((t0 + (float)kn * dt) + minf(t0 + (float)(kn + 1) * dt, t_stop)) < te) kn++;
-                    k = kn - 1;
-                    continue;
-                }
-                last_block = id;
-            }
-        }
         if (c[0] != cc[0] || c[1] != cc[1] || c[2] != cc[2]) {
+            /* the macrocell is a function of the cell: asked only when the cell changes */
+            if (skip) {
+                int b[3];
+                size_t id;
+                const float *mm = block_of(v, 0, c, b, &id);
+                if (id != last_block) {
+                    if (tf_max_mu_true(tf, mm, vs, vo, shift) == 0.0f) {
+                        /* empty: leave the largest empty block around the sample */
+                        int b1[3];
+                        size_t id1;
+                        const float *m1 = block_of(v, 1, c, b1, &id1);
+                        float te = tf_max_mu_true(tf, m1, vs, vo, shift) == 0.0f ? block_exit(v, 1, b1, o, inv_d)
+                                                                                        : block_exit(v, 0, b, o, inv_d);
+                        /* the first sample whose middle is at or past te */
+                        int kn = (int)ceilf((te - t0) / dt - 0.5f);
+                        kn = kn > k + 1 ? kn : k + 1;
+                        while (kn > k + 1 && 0.5f * ((t0 + (float)(kn - 1) * dt) + minf(t0 + (float)kn * dt, t_stop)) >= te) kn--;
+                        while (kn < n && 0.5f * ((t0 + (float)kn * dt) + minf(t0 + (float)(kn + 1) * dt, t_stop)) < te) kn++;
+                        k = kn - 1;
+                        continue;
+                    }
+                    last_block = id;
+                }
+            }
             volume_cell_corners(v, c[0], c[1], c[2], corners);
             cc[0] = c[0], cc[1] = c[1], cc[2] = c[2];
         }
@@ -298,21 +428,41 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
         float val = 0.0f;
         for (int i = 0; i < 8; i++) val += w[i] * corners[i];
         if (val != val) continue; /* NaN: no data */
-        int bin;
-        float frac;
-        float mu = tf_mu(tf, vs * val + vo - shift, &bin, &frac);
+        /* the transfer function at val: mu and colour in 4 lanes (tf_mu's
+         * position and arithmetic, lane by lane) */
+        float x = tf_pos(tf, vs * val + vo - shift);
+        int bin = (int)x;
+        bin = bin < TF_BINS - 2 ? bin : TF_BINS - 2;
+        __m128 e0 = _mm_load_ps(tf->mrgb[bin]), e1 = _mm_load_ps(tf->mrgb[bin + 1]);
+        __m128 e = _mm_add_ps(e0, _mm_mul_ps(_mm_sub_ps(e1, e0), _mm_set1_ps(x - (float)bin)));
+        float mrgb[4];
+        _mm_storeu_ps(mrgb, e);
+        float mu = mrgb[0];
         if (!(mu > 0.0f)) continue;
         float alpha = 1.0f - dvr_exp_neg(-mu * mu_scale * len);
-        float rgb[3];
-        tf_rgb(tf, bin, frac, rgb);
+        float rgb[3] = {mrgb[1], mrgb[2], mrgb[3]};
         if (shade) {
             if (c[0] != gc[0] || c[1] != gc[1] || c[2] != gc[2]) {
-                corner_gradients(v, c, grads);
+                if (!kept_checked) kept = dvr_gradients_of(v), kept_checked = 1;
+                if (kept) {
+                    size_t x0 = v->offset[0][c[0]], x1 = v->offset[0][c[0] + 1];
+                    size_t y0 = v->offset[1][c[1]], y1 = v->offset[1][c[1] + 1];
+                    size_t z0 = v->offset[2][c[2]], z1 = v->offset[2][c[2] + 1];
+                    size_t off[8] = {x0 + y0 + z0, x1 + y0 + z0, x0 + y1 + z0, x1 + y1 + z0,
+                                     x0 + y0 + z1, x1 + y0 + z1, x0 + y1 + z1, x1 + y1 + z1};
+                    corner_gradients_kept(kept, off, grads);
+                } else {
+                    float gs[8][3];
+                    corner_gradients(v, c, gs);
+                    for (int q = 0; q < 8; q++) grads[q] = _mm_setr_ps(gs[q][0], gs[q][1], gs[q][2], 0.0f);
+                }
                 gc[0] = c[0], gc[1] = c[1], gc[2] = c[2];
             }
-            float g[3] = {0, 0, 0};
-            for (int i = 0; i < 8; i++)
-                for (int a = 0; a < 3; a++) g[a] += w[i] * grads[i][a];
+            /* the same sums, lane by lane, in the same order (so the same bits) */
+            __m128 g4 = _mm_setzero_ps();
+            for (int i = 0; i < 8; i++) g4 = _mm_add_ps(g4, _mm_mul_ps(_mm_set1_ps(w[i]), grads[i]));
+            float g[4];
+            _mm_storeu_ps(g, g4);
             /* chain rule to world space: voxel = inv (world - origin), so the
              * world gradient is inv^T g (for an axis-aligned volume inv is
              * 1 / spacing on the diagonal) */
