@@ -89,6 +89,7 @@ typedef struct viewer {
     uint64_t last_input_ns;
     int samples;          /* accumulated in the hi renderer */
     int help;
+    int redraw; /* the window lacks the last frame or the overlay: show it again when idle */
     int frameless;
     int lowres;
     int mip;
@@ -476,7 +477,10 @@ static int handle_key(viewer *vw, SDL_Keycode k, float fine)
     switch (k) {
     case SDLK_ESCAPE: return 0;
     case SDLK_h:
-    case SDLK_F1: vw->help = !vw->help; break;
+    case SDLK_F1:
+        vw->help = !vw->help;
+        vw->redraw = 1;
+        break;
     case SDLK_PLUS:
     case SDLK_EQUALS:
     case SDLK_KP_PLUS: change_iso(vw, fine); break;
@@ -535,6 +539,7 @@ static int handle_event(viewer *vw, const SDL_Event *e)
         if (e->window.event == SDL_WINDOWEVENT_SIZE_CHANGED && (e->window.data1 != vw->w || e->window.data2 != vw->h))
             if (resize(vw, e->window.data1 > 0 ? e->window.data1 : 1, e->window.data2 > 0 ? e->window.data2 : 1))
                 fprintf(stderr, "rtrt view: cannot resize to %dx%d\n", e->window.data1, e->window.data2);
+        if (e->window.event == SDL_WINDOWEVENT_EXPOSED) vw->redraw = 1;
         if (e->window.event == SDL_WINDOWEVENT_CLOSE) return 0;
         break;
     case SDL_MOUSEMOTION: handle_drag(vw, &e->motion, mod); break;
@@ -631,6 +636,19 @@ static rtrt_renderer *next_frame(viewer *vw, uint64_t now, rtrt_frame_desc *f)
 
 static int dist_step(viewer *vw, uint64_t now);
 
+/* Idle (the still view has all its samples), no frame comes to show the
+ * last one or a toggled overlay: show it here, once it is done. */
+static void show_last(viewer *vw)
+{
+    rtrt_renderer *r = vw->last;
+    vw->redraw = 0;
+    if (!r) return;
+    rtrt_renderer_finish(r);
+    int w = r == vw->lo ? (vw->w / 2 > 0 ? vw->w / 2 : 1) : vw->w;
+    int h = r == vw->lo ? (vw->h / 2 > 0 ? vw->h / 2 : 1) : vw->h;
+    show(vw, r, w, h);
+}
+
 static int framed_step(viewer *vw, uint64_t now)
 {
     if (vw->dhi) return dist_step(vw, now);
@@ -645,6 +663,7 @@ static int framed_step(viewer *vw, uint64_t now)
         return -1;
     }
     vw->samples = cur == vw->hi ? (f.accumulate ? vw->samples + 1 : 1) : 0;
+    vw->redraw = 1; /* this frame is shown by the next step, or by show_last if none comes */
     vw->pending = vw->changed;
     vw->pending_input_ns = vw->last_input_ns;
     vw->changed = 0;
@@ -892,6 +911,8 @@ static int frame_loop(viewer *vw)
             frameless_step(vw);
         else if (!idle && framed_step(vw, rtrt_now_ns()))
             return EXIT_RUNTIME;
+        else if (idle && vw->redraw)
+            show_last(vw);
         update_figures(vw);
         if (o->frames > 0 && vw->frames_done >= (uint64_t)o->frames) running = 0;
     }
