@@ -685,6 +685,75 @@ static void test_mip_culling(void)
     free_scene(&vs);
 }
 
+/* The isovalue occupancy masks: each block's mask against the cells'
+ * corners read one by one (cells past the volume's edge never set), and
+ * hits bit for bit the same whatever isovalue a block's mask was last made
+ * for (rays alternate two isovalues, so most masks are stale when read). */
+static void test_iso_mask(void)
+{
+    enum { NX = 37, NY = 29, NZ = 23 };
+    uint16_t *f = malloc(sizeof(uint16_t) * NX * NY * NZ);
+    smooth_field(f, NX, NY, NZ);
+    rtrt_volume_desc d = {{NX, NY, NZ}, RTRT_VOXEL_U16, {1, 1, 1}, 0, 0, 0};
+    float isos[2] = {30000.5f, 41000.5f};
+    rtrt_volume_style st = iso_style(1, isos);
+    vol_scene vs = make_scene(&d, f, &st);
+    const macro_level *L = &vs.vol->macro[0];
+    int wrong = 0, set = 0;
+    for (int k = 0; k < 2; k++)
+        for (int bz = 0; bz < L->dims[2]; bz++)
+            for (int by = 0; by < L->dims[1]; by++)
+                for (int bx = 0; bx < L->dims[0]; bx++) {
+                    int b[3] = {bx, by, bz};
+                    uint64_t m = volume_cell_mask(vs.vol, b, isos[k]);
+                    for (int bit = 0; bit < 64; bit++) {
+                        int x = 4 * bx + (bit & 3), y = 4 * by + (bit >> 2 & 3), z = 4 * bz + (bit >> 4);
+                        int want = 0;
+                        if (x < NX - 1 && y < NY - 1 && z < NZ - 1) {
+                            float mn = INFINITY, mx = -INFINITY;
+                            for (int c = 0; c < 8; c++) {
+                                float v = volume_voxel(vs.vol, x + (c & 1), y + (c >> 1 & 1), z + (c >> 2));
+                                mn = fminf(mn, v);
+                                mx = fmaxf(mx, v);
+                            }
+                            want = isos[k] >= mn && isos[k] <= mx;
+                        }
+                        wrong += want != (int)(m >> bit & 1);
+                        set += want;
+                    }
+                }
+    CHECK(set > 500, "only %d cells hold the isovalues", set);
+    CHECK(wrong == 0, "%d mask bits differ from the cells' corners", wrong);
+
+    enum { RAYS = 800 };
+    static hit first[RAYS];
+    static int fh[RAYS];
+    unsigned seed = 12;
+    vec3 os[RAYS], ds[RAYS];
+    for (int i = 0; i < RAYS; i++) {
+        os[i] = v3_add(v3(NX / 2.0f, NY / 2.0f, NZ / 2.0f), v3_scale(rand_dir(&seed), 45.0f));
+        vec3 target = v3((float)test_rand(&seed) * NX, (float)test_rand(&seed) * NY, (float)test_rand(&seed) * NZ);
+        ds[i] = v3_norm(v3_sub(target, os[i]));
+        fh[i] = trace(&vs, &st, os[i], ds[i], &first[i]); /* masks made for isos[0] */
+    }
+    int differ = 0, hits = 0;
+    for (int i = 0; i < RAYS; i++) {
+        rtrt_volume_style other = st;
+        other.iso[0] = isos[1];
+        hit a, b;
+        trace(&vs, &other, os[i], ds[i], &b); /* leaves masks of isos[1] behind */
+        int fa = trace(&vs, &st, os[i], ds[i], &a);
+        hits += fa;
+        if (fa != fh[i] || (fa && (a.t != first[i].t || a.sub != first[i].sub || a.n.x != first[i].n.x ||
+                                   a.n.y != first[i].n.y || a.n.z != first[i].n.z)))
+            differ++;
+    }
+    CHECK(hits > 200, "only %d hits", hits);
+    CHECK(differ == 0, "%d of %d rays differ after the masks were made for another isovalue", differ, RAYS);
+    free_scene(&vs);
+    free(f);
+}
+
 TEST_MAIN({"sphere", test_sphere}, {"ramp", test_ramp}, {"macrocells", test_macrocells}, {"mri", test_mri},
           {"mip", test_mip}, {"mip_culling", test_mip_culling}, {"bricking_clip", test_bricking_and_clip}, {"render", test_render_volume},
-          {"in_scene", test_in_scene}, {"non_finite", test_non_finite})
+          {"in_scene", test_in_scene}, {"non_finite", test_non_finite}, {"iso_mask", test_iso_mask})

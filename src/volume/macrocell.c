@@ -83,3 +83,91 @@ rtrt_status volume_finish(rtrt_context *ctx, rtrt_volume *v)
     }
     return RTRT_OK;
 }
+
+/* Isovalue occupancy. The hierarchy's ranges serve every isovalue but
+ * let through most cells of a block that holds one: a ray then fetches
+ * eight corners of each cell only to find the isovalue outside them. The
+ * masks record, per level-0 block, which cells hold the isovalue; they
+ * depend on it, so instead of a rebuild when it changes (a full pass
+ * over the volume, most of it never reached by a ray) each block's mask
+ * is made by the first ray that enters the block under a new isovalue,
+ * on whichever worker runs that ray: the work is spread over the frame's
+ * jobs and limited to the blocks rays reach. */
+_Static_assert(MACRO_RATIO == 4, "the occupancy mask holds a 4^3 block in 64 bits");
+
+uint64_t *volume_iso_table(const rtrt_volume *cv, int slot)
+{
+    rtrt_volume *v = (rtrt_volume *)cv; /* a cache: filling it changes no result */
+    uint64_t *t = __atomic_load_n(&v->isomask[slot], __ATOMIC_ACQUIRE);
+    if (t) return t;
+    const macro_level *L = &v->macro[0];
+    t = mem_calloc(2 * (size_t)L->dims[0] * L->dims[1] * L->dims[2], sizeof *t);
+    if (!t) return NULL;
+    uint64_t *seen = NULL;
+    if (!__atomic_compare_exchange_n(&v->isomask[slot], &seen, t, 0, __ATOMIC_ACQ_REL, __ATOMIC_ACQUIRE)) {
+        mem_free(t); /* another worker's table won */
+        t = seen;
+    }
+    return t;
+}
+
+/* Cell by cell, the walk's own fold: the order NaN corners need. */
+static uint64_t cell_mask_nan(const rtrt_volume *v, const int b[3], float iso)
+{
+    uint64_t m = 0;
+    int x0 = b[0] * MACRO_RATIO, y0 = b[1] * MACRO_RATIO, z0 = b[2] * MACRO_RATIO;
+    for (int z = 0; z < MACRO_RATIO && z0 + z < v->dims[2] - 1; z++)
+        for (int y = 0; y < MACRO_RATIO && y0 + y < v->dims[1] - 1; y++)
+            for (int x = 0; x < MACRO_RATIO && x0 + x < v->dims[0] - 1; x++) {
+                float c[8];
+                volume_cell_corners(v, x0 + x, y0 + y, z0 + z, c);
+                /* the same fold as the walk's cell test, so the same cells pass */
+                float mn = c[0], mx = c[0];
+                for (int k = 1; k < 8; k++) {
+                    mn = c[k] < mn ? c[k] : mn;
+                    mx = c[k] > mx ? c[k] : mx;
+                }
+                if (iso >= mn && iso <= mx) m |= (uint64_t)1 << (x + 4 * y + 16 * z);
+            }
+    return m;
+}
+
+uint64_t volume_cell_mask(const rtrt_volume *v, const int b[3], float iso)
+{
+    if (v->has_nan) return cell_mask_nan(v, b, iso);
+    /* Without NaN a minimum is the same in any order, so the cells' ranges
+     * come from the block's 5^3 voxels by separable min/max along x, y, z:
+     * each voxel read once instead of once for each of its up to 8 cells
+     * (a new isovalue makes every mask a ray reaches again) */
+    enum { N = MACRO_RATIO + 1 };
+    int o[3], n[3];
+    for (int a = 0; a < 3; a++) {
+        o[a] = b[a] * MACRO_RATIO;
+        n[a] = v->dims[a] - o[a] < N ? v->dims[a] - o[a] : N; /* voxels; >= 2 in a block */
+    }
+    float f[N][N][N], lx[N][N][N - 1], hx[N][N][N - 1], ly[N][N - 1][N - 1], hy[N][N - 1][N - 1];
+    for (int z = 0; z < n[2]; z++)
+        for (int y = 0; y < n[1]; y++)
+            for (int x = 0; x < n[0]; x++) f[z][y][x] = volume_voxel(v, o[0] + x, o[1] + y, o[2] + z);
+    for (int z = 0; z < n[2]; z++)
+        for (int y = 0; y < n[1]; y++)
+            for (int x = 0; x < n[0] - 1; x++) {
+                float p = f[z][y][x], q = f[z][y][x + 1];
+                lx[z][y][x] = q < p ? q : p;
+                hx[z][y][x] = q > p ? q : p;
+            }
+    for (int z = 0; z < n[2]; z++)
+        for (int y = 0; y < n[1] - 1; y++)
+            for (int x = 0; x < n[0] - 1; x++) {
+                ly[z][y][x] = minf(lx[z][y][x], lx[z][y + 1][x]);
+                hy[z][y][x] = maxf(hx[z][y][x], hx[z][y + 1][x]);
+            }
+    uint64_t m = 0;
+    for (int z = 0; z < n[2] - 1; z++)
+        for (int y = 0; y < n[1] - 1; y++)
+            for (int x = 0; x < n[0] - 1; x++) {
+                float mn = minf(ly[z][y][x], ly[z + 1][y][x]), mx = maxf(hy[z][y][x], hy[z + 1][y][x]);
+                if (iso >= mn && iso <= mx) m |= (uint64_t)1 << (x + 4 * y + 16 * z);
+            }
+    return m;
+}
