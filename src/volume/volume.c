@@ -317,7 +317,6 @@ void rtrt_volume_destroy(rtrt_volume *v)
     mem_free_pages(v->data, v->data_bytes);
     for (int a = 0; a < 3; a++) mem_free(v->offset[a]);
     for (int l = 0; l < MACRO_LEVELS; l++) mem_free(v->macro[l].minmax);
-    for (int k = 0; k < RTRT_MAX_ISOVALUES; k++) mem_free(v->isomask[k]);
     mem_free(v);
 }
 

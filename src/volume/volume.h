@@ -36,11 +36,6 @@ struct rtrt_volume {
     float vmin, vmax;
     int has_nan;          /* some voxel is NaN (f32 no-data): block minima bound no ray's values */
     macro_level macro[MACRO_LEVELS];
-    /* isovalue occupancy: per level-0 block and isovalue slot, which of its
-     * 4^3 cells hold the isovalue (macrocell.c). A cache filled lazily by
-     * the rays that need it, so it is never rebuilt ahead of a new
-     * isovalue; accessed only through __atomic (logically const) */
-    uint64_t *isomask[RTRT_MAX_ISOVALUES];
     /* true values: value = vscale * stored + voffset (1, 0 unless the file
      * says otherwise); the stored voxels and vmin/vmax stay in stored units */
     float vscale, voffset;
@@ -98,26 +93,6 @@ __attribute__((always_inline)) static inline void volume_cell_corners(const rtrt
     default: __builtin_unreachable(); /* volume_alloc admits no other type */
     }
 }
-
-/* Isovalue occupancy of level-0 blocks (macrocell.c). The table of slot
- * (the style's isovalue index), allocated on first use; NULL if memory is
- * short (then the walk goes without). Two 64-bit words per block, each one
- * half of the 64-cell mask under the isovalue's key, so a word read whole
- * is always consistent whatever other threads write. */
-uint64_t *volume_iso_table(const rtrt_volume *v, int slot);
-/* The key of stored isovalue iso in a table word's top 32 bits; a zeroed
- * word never matches a finite isovalue. */
-static inline uint32_t volume_iso_key(float iso)
-{
-    union {
-        float f;
-        uint32_t u;
-    } b = {iso};
-    return b.u ^ 0x7fc0deadu;
-}
-/* Bit x + 4y + 16z: cell (4 bx + x, 4 by + y, 4 bz + z) holds stored
- * isovalue iso (its corners' min <= iso <= max, the test the walk makes). */
-uint64_t volume_cell_mask(const rtrt_volume *v, const int b[3], float iso);
 
 aabb volume_world_box(const rtrt_volume *v, vec3 origin);
 

@@ -24,11 +24,6 @@ typedef struct vtrace {
     int iso_n;
     float iso[RTRT_MAX_ISOVALUES];
     int iso_id[RTRT_MAX_ISOVALUES];
-    /* isovalue occupancy (macrocell.c): each isovalue's table and key;
-     * use_mask = 0 walks the cells of a wanted block one by one */
-    int use_mask;
-    uint64_t *mtab[RTRT_MAX_ISOVALUES];
-    uint64_t mkey[RTRT_MAX_ISOVALUES]; /* the key in a table word's top half */
     /* first-hit result */
     float t;
     int which;
@@ -208,34 +203,6 @@ static const float *block_minmax(const vtrace *vt, int level, const int i[3])
     return L->minmax + 2 * ((size_t)i[0] + (size_t)L->dims[0] * ((size_t)i[1] + (size_t)L->dims[1] * i[2]));
 }
 
-/* The cells of level-0 block b that hold one of the ray's isovalues: the
- * union of each isovalue's mask (0 for those outside the block's range),
- * made here if the table holds another isovalue's. */
-static uint64_t block_mask(vtrace *vt, const int b[3])
-{
-    const macro_level *L = &vt->v->macro[0];
-    size_t i = (size_t)b[0] + (size_t)L->dims[0] * ((size_t)b[1] + (size_t)L->dims[1] * b[2]);
-    const float *mm = L->minmax + 2 * i;
-    const uint64_t top = 0xffffffff00000000u;
-    uint64_t m = 0;
-    for (int k = 0; k < vt->iso_n; k++) {
-        if (!(vt->iso[k] >= mm[0] && vt->iso[k] <= mm[1])) continue;
-        uint64_t *w = vt->mtab[k] + 2 * i;
-        uint64_t w0 = __atomic_load_n(&w[0], __ATOMIC_RELAXED), w1 = __atomic_load_n(&w[1], __ATOMIC_RELAXED);
-        if ((w0 & top) == vt->mkey[k] && (w1 & top) == vt->mkey[k]) {
-            m |= (w1 << 32) | (w0 & 0xffffffffu);
-        } else {
-            uint64_t c = volume_cell_mask(vt->v, b, vt->iso[k]);
-            __atomic_store_n(&w[0], vt->mkey[k] | (c & 0xffffffffu), __ATOMIC_RELAXED);
-            __atomic_store_n(&w[1], vt->mkey[k] | (c >> 32), __ATOMIC_RELAXED);
-            m |= c;
-        }
-    }
-    return m;
-}
-
-static int walk_cells(vtrace *vt, const int b[3], uint64_t m, float t0, float t1);
-
 /* 3D-DDA over the blocks [lo, hi] of one level between t0 and t1. Returns 1
  * to stop (a hit, or MIP can do no better). */
 static int walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1)
@@ -245,10 +212,7 @@ static int walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t
     for (;;) {
         dda_exit(&g, t1);
         if (g.texit >= g.tm) {
-            if (level == 1 && vt->use_mask) {
-                uint64_t m = block_mask(vt, g.i);
-                if (m && walk_cells(vt, g.i, m, g.tm, g.texit)) return 1;
-            } else if (level == 0) {
+            if (level == 0) {
                 if (visit_cell(vt, g.i, g.tm, g.texit)) return 1;
             } else if (block_wanted(vt, level, g.i)) {
                 int clo[3], chi[3];
@@ -257,46 +221,6 @@ static int walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t
             }
         }
         if (!dda_step(vt, &g, lo, hi, t1)) return 0;
-    }
-}
-
-/* The cells of level-0 block b between t0 and t1, visiting only those
- * its mask m says hold an isovalue: the others would fail visit_cell's
- * range test after fetching their corners. The same cells in the same
- * order as walk(0, ...) visits to a result, so the same hits. */
-static int walk_cells(vtrace *vt, const int b[3], uint64_t m, float t0, float t1)
-{
-    int clo[3], chi[3];
-    child_range(vt, 1, b, clo, chi);
-    /* the cells of the segment's bounding box (widened by 1e-3 cell, more
-     * than rounding moves the walk's cells): when none of them holds an
-     * isovalue the walk below would find nothing, and its steps are the
-     * cost. Bit x + 4y + 16z; the three ranges multiply without carries */
-    uint64_t sel[3];
-    for (int a = 0; a < 3; a++) {
-        float p0 = vt->o[a] + vt->d[a] * t0, p1 = vt->o[a] + vt->d[a] * t1;
-        int k0 = (int)floorf(minf(p0, p1) - 1e-3f) - b[a] * MACRO_RATIO;
-        int k1 = (int)floorf(maxf(p0, p1) + 1e-3f) - b[a] * MACRO_RATIO;
-        /* clamped as the walk clamps its start: a segment off the block
-         * by rounding still tests the cell the walk would visit */
-        k0 = k0 < 0 ? 0 : k0 > MACRO_RATIO - 1 ? MACRO_RATIO - 1 : k0;
-        k1 = k1 < k0 ? k0 : k1 > MACRO_RATIO - 1 ? MACRO_RATIO - 1 : k1;
-        int stride = a == 0 ? 1 : a == 1 ? 4 : 16;
-        uint64_t lanes = 0;
-        for (int k = k0; k <= k1; k++) lanes |= (uint64_t)1 << (stride * k);
-        sel[a] = lanes;
-    }
-    if (!(m & (sel[0] * sel[1] * sel[2]))) return 0;
-    dda g;
-    dda_start(vt, 0, clo, chi, t0, t1, &g);
-    int base[3] = {b[0] * MACRO_RATIO, b[1] * MACRO_RATIO, b[2] * MACRO_RATIO};
-    for (;;) {
-        dda_exit(&g, t1);
-        if (g.texit >= g.tm) {
-            int bit = (g.i[0] - base[0]) + 4 * (g.i[1] - base[1]) + 16 * (g.i[2] - base[2]);
-            if ((m >> bit & 1) && visit_cell(vt, g.i, g.tm, g.texit)) return 1;
-        }
-        if (!dda_step(vt, &g, clo, chi, t1)) return 0;
     }
 }
 
@@ -552,12 +476,6 @@ static int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume
             vt->iso_id[vt->iso_n++] = k;
         }
     if (mode != TRACE_MIP && vt->iso_n == 0) return 0;
-    vt->use_mask = mode != TRACE_MIP && !st->no_macrocells;
-    for (int k = 0; k < vt->iso_n && vt->use_mask; k++) {
-        vt->mtab[k] = volume_iso_table(v, vt->iso_id[k]);
-        vt->mkey[k] = (uint64_t)volume_iso_key(vt->iso[k]) << 32;
-        vt->use_mask = vt->mtab[k] != NULL;
-    }
     float clo[3], chi[3], tn, tf;
     if (!volume_ray_to_voxel(vi, st, r, vt->o, vt->d, clo, chi, &tn, &tf)) return 0;
     for (int a = 0; a < 3; a++) vt->inv_d[a] = 1.0f / vt->d[a];
