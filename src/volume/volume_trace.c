@@ -125,11 +125,15 @@ static int block_wanted(const vtrace *vt, int level, const int i[3])
 }
 
 /* One level's 3D-DDA over the blocks [lo, hi] between t0 and t1: the block
- * i, and the piece [tm, texit] of the ray in it (texit >= tm, else empty). */
+ * i, and the piece [tm, texit] of the ray in it (texit >= tm, else empty).
+ * Per-axis state is in scalars, not arrays: indexed by the axis just
+ * chosen, arrays stay in memory and each step waits on a store (the walks
+ * ran 1.2-1.3x faster with the same float operations, so the same blocks). */
 typedef struct dda {
-    int i[3], step[3];
-    float tnext[3];
-    float bs, tm, texit;
+    int i[3];                  /* indexed by constants only */
+    int s0, s1, s2;            /* step along x, y, z: -1, 0, 1 */
+    float n0, n1, n2;          /* ray parameter of the next plane along x, y, z */
+    float bs, tm, texit, tx;   /* tx: the nearest next plane, texit = min(tx, t1) */
     int axis;
 } dda;
 
@@ -142,46 +146,62 @@ __attribute__((always_inline)) static inline void dda_start(const vtrace *vt, in
      * the interval), so a start exactly on a face picks the block ahead */
     float dmax = maxf(fabsf(vt->d[0]), maxf(fabsf(vt->d[1]), fabsf(vt->d[2])));
     float ts = t0 + minf(1e-3f * bs / dmax, 0.5f * (t1 - t0));
+    int step[3];
+    float next[3];
     for (int a = 0; a < 3; a++) {
         float p = vt->o[a] + vt->d[a] * ts;
         int k = (int)floorf(p * inv_bs);
         k = k < lo[a] ? lo[a] : k > hi[a] ? hi[a] : k;
         g->i[a] = k;
         if (vt->d[a] > 0.0f) {
-            g->step[a] = 1;
-            g->tnext[a] = ((float)(k + 1) * bs - vt->o[a]) * vt->inv_d[a];
+            step[a] = 1;
+            next[a] = ((float)(k + 1) * bs - vt->o[a]) * vt->inv_d[a];
         } else if (vt->d[a] < 0.0f) {
-            g->step[a] = -1;
-            g->tnext[a] = ((float)k * bs - vt->o[a]) * vt->inv_d[a];
+            step[a] = -1;
+            next[a] = ((float)k * bs - vt->o[a]) * vt->inv_d[a];
         } else {
-            g->step[a] = 0;
-            g->tnext[a] = INFINITY;
+            step[a] = 0;
+            next[a] = INFINITY;
         }
     }
+    g->s0 = step[0], g->s1 = step[1], g->s2 = step[2];
+    g->n0 = next[0], g->n1 = next[1], g->n2 = next[2];
     g->tm = t0;
 }
 
-/* The exit of the current block: sets axis and texit. */
+/* The exit of the current block: sets axis, tx and texit. */
 __attribute__((always_inline)) static inline void dda_exit(dda *g, float t1)
 {
     /* branch-free choice of the nearest plane: the compares are data
      * dependent and mispredict often as nested branches */
-    int a01 = g->tnext[1] < g->tnext[0];
-    g->axis = g->tnext[2] < g->tnext[a01] ? 2 : a01;
-    g->texit = g->tnext[g->axis] < t1 ? g->tnext[g->axis] : t1;
+    int a01 = g->n1 < g->n0;
+    float na = a01 ? g->n1 : g->n0;
+    g->axis = g->n2 < na ? 2 : a01;
+    g->tx = g->axis == 2 ? g->n2 : na;
+    g->texit = g->tx < t1 ? g->tx : t1;
 }
 
-/* Steps to the next block; 0 when the walk is over. */
+/* Steps to the next block; 0 when the walk is over. The next plane is
+ * computed from the plane itself, not by adding tdelta: no drift on long
+ * walks. */
 __attribute__((always_inline)) static inline int dda_step(const vtrace *vt, dda *g, const int lo[3], const int hi[3],
                                                           float t1)
 {
-    int axis = g->axis;
-    if (g->tnext[axis] >= t1) return 0;
-    g->i[axis] += g->step[axis];
-    if (g->i[axis] < lo[axis] || g->i[axis] > hi[axis]) return 0;
-    g->tm = g->tnext[axis];
-    /* from the plane itself, not by adding tdelta: no drift on long walks */
-    g->tnext[axis] = ((float)(g->i[axis] + (g->step[axis] > 0)) * g->bs - vt->o[axis]) * vt->inv_d[axis];
+    if (g->tx >= t1) return 0;
+    g->tm = g->tx;
+    if (g->axis == 0) {
+        g->i[0] += g->s0;
+        if (g->i[0] < lo[0] || g->i[0] > hi[0]) return 0;
+        g->n0 = ((float)(g->i[0] + (g->s0 > 0)) * g->bs - vt->o[0]) * vt->inv_d[0];
+    } else if (g->axis == 1) {
+        g->i[1] += g->s1;
+        if (g->i[1] < lo[1] || g->i[1] > hi[1]) return 0;
+        g->n1 = ((float)(g->i[1] + (g->s1 > 0)) * g->bs - vt->o[1]) * vt->inv_d[1];
+    } else {
+        g->i[2] += g->s2;
+        if (g->i[2] < lo[2] || g->i[2] > hi[2]) return 0;
+        g->n2 = ((float)(g->i[2] + (g->s2 > 0)) * g->bs - vt->o[2]) * vt->inv_d[2];
+    }
     return 1;
 }
 
@@ -212,11 +232,12 @@ static int walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t
     for (;;) {
         dda_exit(&g, t1);
         if (g.texit >= g.tm) {
+            const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
             if (level == 0) {
-                if (visit_cell(vt, g.i, g.tm, g.texit)) return 1;
-            } else if (block_wanted(vt, level, g.i)) {
+                if (visit_cell(vt, c, g.tm, g.texit)) return 1;
+            } else if (block_wanted(vt, level, c)) {
                 int clo[3], chi[3];
-                child_range(vt, level, g.i, clo, chi);
+                child_range(vt, level, c, clo, chi);
                 if (walk(vt, level - 1, clo, chi, g.tm, g.texit)) return 1;
             }
         }
@@ -269,8 +290,9 @@ static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3],
     for (;;) {
         dda_exit(&g, t1);
         if (g.texit >= g.tm) {
+            const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
             float mm[2];
-            mip_block_range(vt, level, g.i, mm);
+            mip_block_range(vt, level, c, mm);
             if (g.texit > g.tm && mm[0] > ml->lower) ml->lower = mm[0];
             if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) mip_sample(vt, 0.5f * (g.tm + g.texit), ml);
             /* a block below what the ray already reaches is culled by pass 2
@@ -280,7 +302,7 @@ static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3],
             if (mm[1] > vt->best && mm[1] >= below) {
                 if (level > 1) {
                     int clo[3], chi[3];
-                    child_range(vt, level, g.i, clo, chi);
+                    child_range(vt, level, c, clo, chi);
                     mip_collect(vt, level - 1, clo, chi, g.tm, g.texit, ml);
                 } else if (ml->n < MIP_BLOCKS) {
                     mip_block *b = &ml->b[ml->n++];
@@ -306,8 +328,9 @@ static int mip_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, flo
     for (;;) {
         dda_exit(&g, t1);
         if (g.texit >= g.tm) {
+            const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
             float v[8];
-            mip_corners(vt, g.i, v);
+            mip_corners(vt, c, v);
             float mn = v[0], mx = v[0];
             for (int k = 1; k < 8; k++) {
                 mn = v[k] < mn ? v[k] : mn;
@@ -316,11 +339,11 @@ static int mip_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, flo
             if (mx > vt->best && mx >= vt->prune) {
                 float p0[3], p1[3];
                 for (int k = 0; k < 3; k++) {
-                    p0[k] = vt->o[k] + vt->d[k] * g.tm - (float)g.i[k];
-                    p1[k] = vt->o[k] + vt->d[k] * g.texit - (float)g.i[k];
+                    p0[k] = vt->o[k] + vt->d[k] * g.tm - (float)c[k];
+                    p1[k] = vt->o[k] + vt->d[k] * g.texit - (float)c[k];
                 }
                 float ub = cell_box_max(v, p0, p1) + 1e-4f * ((mx - mn) + fabsf(mx) + 1.0f);
-                if (ub > vt->best && ub >= vt->prune && visit_cell(vt, g.i, g.tm, g.texit)) return 1;
+                if (ub > vt->best && ub >= vt->prune && visit_cell(vt, c, g.tm, g.texit)) return 1;
             }
         }
         if (!dda_step(vt, &g, lo, hi, t1)) return 0;
