@@ -19,6 +19,9 @@ typedef struct vtrace {
     float inv_d[3];
     int cells_per_block[LEVELS];
     int shift[LEVELS];          /* log2 of cells_per_block */
+    /* per level, once a ray rather than once a walk (two divisions):
+     * 1 / cells_per_block, and dda_start's nudge 1e-3 * cells_per_block / max |d| */
+    float inv_bs[LEVELS], nudge[LEVELS];
     int lo[LEVELS][3], hi[LEVELS][3]; /* blocks inside the clip box, per level */
     int mode;
     int iso_n;
@@ -140,12 +143,11 @@ typedef struct dda {
 __attribute__((always_inline)) static inline void dda_start(const vtrace *vt, int level, const int lo[3],
                                                             const int hi[3], float t0, float t1, dda *g)
 {
-    float bs = (float)vt->cells_per_block[level], inv_bs = 1.0f / bs;
+    float bs = (float)vt->cells_per_block[level], inv_bs = vt->inv_bs[level];
     g->bs = bs;
     /* locate the start a little way along the ray (never past the middle of
      * the interval), so a start exactly on a face picks the block ahead */
-    float dmax = maxf(fabsf(vt->d[0]), maxf(fabsf(vt->d[1]), fabsf(vt->d[2])));
-    float ts = t0 + minf(1e-3f * bs / dmax, 0.5f * (t1 - t0));
+    float ts = t0 + minf(vt->nudge[level], 0.5f * (t1 - t0));
     int step[3];
     float next[3];
     for (int a = 0; a < 3; a++) {
@@ -507,6 +509,12 @@ static int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume
     for (int l = 0; l < MACRO_LEVELS; l++) {
         vt->cells_per_block[l + 1] = v->macro[l].cells_per_block;
         vt->shift[l + 1] = v->macro[l].shift;
+    }
+    float dmax = maxf(fabsf(vt->d[0]), maxf(fabsf(vt->d[1]), fabsf(vt->d[2])));
+    for (int l = 0; l < LEVELS; l++) {
+        float bs = (float)vt->cells_per_block[l];
+        vt->inv_bs[l] = 1.0f / bs;
+        vt->nudge[l] = 1e-3f * bs / dmax;
     }
     for (int a = 0; a < 3; a++) {
         int cl = (int)floorf(clo[a]), ch = (int)ceilf(chi[a]) - 1;
