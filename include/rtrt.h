@@ -24,19 +24,20 @@ extern "C" {
  * program runs on a librtrt.so other than the one it was built with).
  * librtrt.so.MAJOR is the SONAME: it changes when the ABI breaks. */
 #define RTRT_VERSION_MAJOR 0
-#define RTRT_VERSION_MINOR 6
+#define RTRT_VERSION_MINOR 7
 #define RTRT_VERSION_PATCH 0
-#define RTRT_VERSION_STRING "0.6.0"
+#define RTRT_VERSION_STRING "0.7.0"
 /* One number that orders releases: 0.6.0 is 600 (MAJOR*10000 + MINOR*100 + PATCH). */
 #define RTRT_VERSION_NUMBER (RTRT_VERSION_MAJOR * 10000 + RTRT_VERSION_MINOR * 100 + RTRT_VERSION_PATCH)
-/* "0.6.0": the library's version. */
+/* "0.7.0": the library's version. */
 const char *rtrt_version(void);
 /* RTRT_VERSION_NUMBER of the library. */
 int rtrt_version_number(void);
 
 /* ---- how the API grows without breaking callers ----
  * Descriptors (rtrt_context_desc, rtrt_frame_desc, rtrt_volume_desc,
- * rtrt_texture_desc, rtrt_mesh_load_desc, rtrt_scene_load_desc, rtrt_exr_desc) gain fields
+ * rtrt_texture_desc, rtrt_mesh_load_desc, rtrt_scene_load_desc, rtrt_exr_desc,
+ * rtrt_dist_desc) gain fields
  * at their end only, and a new field's zero means what the library did
  * before the field existed (zero means default, as for every field). A
  * caller tells the library once which header it was compiled with:

@@ -65,6 +65,20 @@ static void test_desc_read(void)
     CHECK(lit > 64, "%d of 128 pixels lit", lit);
     rtrt_renderer_destroy(r);
     rtrt_scene_destroy(s);
+    /* a descriptor that grew: 0.7.0 appended rtrt_dist_desc.accumulation;
+     * a 0.6.0 caller's struct ends before it, so it reads as zero */
+    rtrt_dist_desc dd = {RTRT_DIST_QUEUE_FLAT, 5, RTRT_DIST_BARRIER_RMA, 1, 1}, dn, d6;
+    CTX_DESC(ctx, CTX_DESC_DIST, &dd, dn);
+    CHECK(memcmp(&dn, &dd, sizeof dd) == 0, "this header's dist desc copied whole");
+    rtrt_context *old;
+    CHECK(rtrt_context_create_versioned(600, NULL, &old) == RTRT_OK, "0.6.0 caller");
+    CTX_DESC(old, CTX_DESC_DIST, &dd, d6);
+    CHECK(d6.queue == dd.queue && d6.batch == 5 && d6.barrier == dd.barrier && d6.gather_jobs == 1 && d6.accumulation == 0,
+          "0.6.0 dist desc: %d %d %d %d %d", (int)d6.queue, d6.batch, (int)d6.barrier, d6.gather_jobs, d6.accumulation);
+    rtrt_frame_desc f6;
+    CTX_DESC(old, CTX_DESC_FRAME, &fd, f6);
+    CHECK(memcmp(&f6, &fd, sizeof fd) == 0, "unchanged descriptors are read whole for 0.6.0 callers");
+    rtrt_context_destroy(old);
     rtrt_context_destroy(ctx);
 }
 

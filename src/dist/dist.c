@@ -293,7 +293,7 @@ rtrt_status rtrt_dist_create(rtrt_renderer *r, const rtrt_dist_desc *desc, rtrt_
     if (d) {
         d->r = r;
         d->ctx = ctx;
-        d->desc = desc ? *desc : (rtrt_dist_desc){0};
+        CTX_DESC(ctx, CTX_DESC_DIST, desc, d->desc); /* the fields the caller's header has */
         if (!d->desc.queue) d->desc.queue = RTRT_DIST_QUEUE_TWO_LEVEL;
         if (!d->desc.barrier) d->desc.barrier = RTRT_DIST_BARRIER_MPI;
         d->threads = ctx->pool->threads;

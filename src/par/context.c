@@ -56,14 +56,16 @@ static rtrt_status ctx_start_pool(rtrt_context *ctx, int threads)
  * it: a caller whose header is older than `until` reads only `size[kind]`
  * bytes of that descriptor (0: unchanged then). When a release appends
  * fields to a descriptor, it appends a row {its RTRT_VERSION_NUMBER, the
- * old sizeof} here. 0.6.0 is the first versioned header: no rows yet (the
- * first is a placeholder that applies to no caller). */
+ * old sizeof} here. 0.6.0 is the first versioned header; the first row is
+ * a placeholder that applies to no caller. 0.7.0 appended
+ * rtrt_dist_desc.accumulation (0.6.0's rtrt_dist_desc: four ints). */
 static const struct {
     int until;
     size_t size[CTX_DESC_KIND_COUNT];
     size_t context_desc; /* rtrt_context_desc, read before a context exists */
 } desc_history[] = {
     {0, {0}, 0},
+    {700, {[CTX_DESC_DIST] = 4 * sizeof(int)}, 0},
 };
 
 static size_t desc_size(int header_version, int kind, size_t size)

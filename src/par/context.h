@@ -40,6 +40,7 @@ typedef enum ctx_desc_kind {
     CTX_DESC_MESH_LOAD,
     CTX_DESC_SCENE_LOAD,
     CTX_DESC_EXR,
+    CTX_DESC_DIST,
     CTX_DESC_KIND_COUNT
 } ctx_desc_kind;
 
