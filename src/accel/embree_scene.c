@@ -2,14 +2,62 @@
  * rtrt's `embree` backend (see embree_scene.h). */
 #include "embree_scene.h"
 
+#include <dlfcn.h>
 #include <embree3/rtcore.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdbool.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "../core/memory.h"
+
+/* ---- libembree3, opened on the first embree scene ----
+ *
+ * No code links libembree3: it and the TBB it pulls in cost every process
+ * ld.so relocations and static constructors at start (about a tenth of a
+ * small scene's whole-process time), and only `--accel embree` uses them.
+ * The functions below are looked up once, by the SONAME CMake found; their
+ * types come from the declarations in rtcore.h, so a call through the table
+ * is checked as a direct call would be. */
+#ifndef RTRT_EMBREE_SONAME
+#define RTRT_EMBREE_SONAME "libembree3.so.3"
+#endif
+
+#define EMBREE_API_LIST(X) \
+    X(NewDevice) X(GetDeviceError) X(SetDeviceErrorFunction) X(SetDeviceMemoryMonitorFunction) \
+    X(NewScene) X(SetSceneFlags) X(SetSceneBuildQuality) X(ReleaseScene) X(CommitScene) \
+    X(NewGeometry) X(SetNewGeometryBuffer) X(SetGeometryBuildQuality) X(CommitGeometry) \
+    X(AttachGeometry) X(ReleaseGeometry) X(SetGeometryUserPrimitiveCount) X(SetGeometryUserData) \
+    X(SetGeometryBoundsFunction) X(SetGeometryIntersectFunction) X(SetGeometryOccludedFunction) \
+    X(Intersect1) X(Occluded1)
+
+#define EMBREE_API_FIELD(name) __typeof__(rtc##name) *name;
+static struct embree_api {
+    EMBREE_API_LIST(EMBREE_API_FIELD)
+} rtc;
+#undef EMBREE_API_FIELD
+static char rtc_why[512]; /* why the library cannot be used, when a lookup failed */
+
+/* 0 when every pointer in rtc is set; otherwise rtc_why says why not. */
+static int embree_api_load(void)
+{
+    void *h = dlopen(RTRT_EMBREE_SONAME, RTLD_NOW | RTLD_LOCAL);
+    if (!h) {
+        const char *e = dlerror();
+        snprintf(rtc_why, sizeof rtc_why, "%s", e ? e : RTRT_EMBREE_SONAME);
+        return -1;
+    }
+#define EMBREE_API_LOOKUP(name)                                                             \
+    if (!(*(void **)&rtc.name = dlsym(h, "rtc" #name))) {                                   \
+        snprintf(rtc_why, sizeof rtc_why, "%s has no %s", RTRT_EMBREE_SONAME, "rtc" #name); \
+        return -1;                                                                          \
+    }
+    EMBREE_API_LIST(EMBREE_API_LOOKUP)
+#undef EMBREE_API_LOOKUP
+    return 0;
+}
 
 /* Build on one Embree thread, the caller's: the tree then never depends on
  * how many threads there are (Embree's or rtrt's), so neither does any tie
@@ -80,10 +128,14 @@ static bool memory_monitor(void *user, ssize_t bytes, bool post)
 
 static void shared_device_init(void)
 {
-    shared_device = rtcNewDevice(EMBREE_DEVICE_CONFIG);
-    if (!shared_device) return;
-    rtcSetDeviceErrorFunction(shared_device, device_error, NULL);
-    rtcSetDeviceMemoryMonitorFunction(shared_device, memory_monitor, NULL);
+    if (embree_api_load()) return;
+    shared_device = rtc.NewDevice(EMBREE_DEVICE_CONFIG);
+    if (!shared_device) {
+        snprintf(rtc_why, sizeof rtc_why, "cannot create a device (error %d)", (int)rtc.GetDeviceError(NULL));
+        return;
+    }
+    rtc.SetDeviceErrorFunction(shared_device, device_error, NULL);
+    rtc.SetDeviceMemoryMonitorFunction(shared_device, memory_monitor, NULL);
 }
 
 size_t embree_scene_bytes(const embree_scene *es)
@@ -96,7 +148,7 @@ embree_scene *embree_scene_create(rtrt_context *ctx)
 {
     pthread_once(&shared_device_once, shared_device_init);
     if (!shared_device) {
-        ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "embree: cannot create a device (error %d)", (int)rtcGetDeviceError(NULL));
+        ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "embree (%s, Debian libembree3-3): %s", RTRT_EMBREE_SONAME, rtc_why);
         return NULL;
     }
     embree_scene *es = mem_calloc(1, sizeof *es);
@@ -107,10 +159,10 @@ embree_scene *embree_scene_create(rtrt_context *ctx)
     es->ctx = ctx;
     es->device = shared_device;
     current = es;
-    es->scene = rtcNewScene(es->device);
+    es->scene = rtc.NewScene(es->device);
     if (es->scene) {
-        rtcSetSceneFlags(es->scene, EMBREE_SCENE_FLAGS);
-        rtcSetSceneBuildQuality(es->scene, EMBREE_QUALITY);
+        rtc.SetSceneFlags(es->scene, EMBREE_SCENE_FLAGS);
+        rtc.SetSceneBuildQuality(es->scene, EMBREE_QUALITY);
     }
     current = NULL;
     if (!es->scene) {
@@ -124,7 +176,7 @@ void embree_scene_destroy(embree_scene *es)
 {
     if (!es) return;
     current = es;
-    if (es->scene) rtcReleaseScene(es->scene);
+    if (es->scene) rtc.ReleaseScene(es->scene);
     current = NULL;
     mem_free(es->users);
     mem_free(es);
@@ -133,10 +185,10 @@ void embree_scene_destroy(embree_scene *es)
 /* Attaches and releases (the scene keeps its own reference). */
 static int attach(embree_scene *es, RTCGeometry g, uint32_t *geom_id)
 {
-    rtcSetGeometryBuildQuality(g, EMBREE_QUALITY);
-    rtcCommitGeometry(g);
-    unsigned id = rtcAttachGeometry(es->scene, g);
-    rtcReleaseGeometry(g);
+    rtc.SetGeometryBuildQuality(g, EMBREE_QUALITY);
+    rtc.CommitGeometry(g);
+    unsigned id = rtc.AttachGeometry(es->scene, g);
+    rtc.ReleaseGeometry(g);
     if (id == RTC_INVALID_GEOMETRY_ID) return -1;
     *geom_id = id;
     return 0;
@@ -144,13 +196,13 @@ static int attach(embree_scene *es, RTCGeometry g, uint32_t *geom_id)
 
 static int add_triangles(embree_scene *es, const float *xyz, size_t stride_bytes, uint32_t n, uint32_t *geom_id)
 {
-    RTCGeometry g = rtcNewGeometry(es->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    RTCGeometry g = rtc.NewGeometry(es->device, RTC_GEOMETRY_TYPE_TRIANGLE);
     if (!g) return -1;
     /* Embree pads what it allocates (its vector loads read past the last vertex) */
-    float *v = rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 3 * (size_t)n);
-    unsigned *idx = rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), n);
+    float *v = rtc.SetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 3 * (size_t)n);
+    unsigned *idx = rtc.SetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), n);
     if (!v || !idx) {
-        rtcReleaseGeometry(g);
+        rtc.ReleaseGeometry(g);
         return -1;
     }
     const char *src = (const char *)xyz;
@@ -234,14 +286,14 @@ int embree_scene_add_user(embree_scene *es, uint32_t n, const void *user, embree
     embree_user *u = &es->users[es->user_count];
     *u = (embree_user){user, bounds, intersect, occluded};
     current = es;
-    RTCGeometry g = rtcNewGeometry(es->device, RTC_GEOMETRY_TYPE_USER);
+    RTCGeometry g = rtc.NewGeometry(es->device, RTC_GEOMETRY_TYPE_USER);
     int rc = -1;
     if (g) {
-        rtcSetGeometryUserPrimitiveCount(g, n);
-        rtcSetGeometryUserData(g, u);
-        rtcSetGeometryBoundsFunction(g, user_bounds, NULL);
-        rtcSetGeometryIntersectFunction(g, user_intersect);
-        rtcSetGeometryOccludedFunction(g, user_occluded);
+        rtc.SetGeometryUserPrimitiveCount(g, n);
+        rtc.SetGeometryUserData(g, u);
+        rtc.SetGeometryBoundsFunction(g, user_bounds, NULL);
+        rtc.SetGeometryIntersectFunction(g, user_intersect);
+        rtc.SetGeometryOccludedFunction(g, user_occluded);
         rc = attach(es, g, geom_id);
     }
     current = NULL;
@@ -253,7 +305,7 @@ int embree_scene_add_user(embree_scene *es, uint32_t n, const void *user, embree
 int embree_scene_commit(embree_scene *es)
 {
     current = es;
-    rtcCommitScene(es->scene);
+    rtc.CommitScene(es->scene);
     current = NULL;
     return es->failed ? -1 : 0;
 }
@@ -285,7 +337,7 @@ int embree_intersect(const embree_scene *es, void *query, ray *r, embree_hit *h)
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(es->scene, &q.base, &rh);
+    rtc.Intersect1(es->scene, &q.base, &rh);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return 0;
     h->geom = rh.hit.geomID;
     h->prim = rh.hit.primID;
@@ -313,6 +365,6 @@ int embree_occluded(const embree_scene *es, void *query, const ray *r)
     er.mask = 0xffffffffu;
     er.id = 0;
     er.flags = 0;
-    rtcOccluded1(es->scene, &q.base, &er);
+    rtc.Occluded1(es->scene, &q.base, &er);
     return er.tfar < 0.0f;
 }

@@ -90,21 +90,39 @@ size_t mem_mul(size_t count, size_t size)
     return count * size;
 }
 
+/* Zeroed as before, but through calloc: a block this large comes from a
+ * fresh mapping whose pages the kernel zeroes when they are first touched,
+ * and glibc knows it and skips its own memset. Every frame writes its
+ * framebuffers, slot targets and AOVs before it reads them, so the memset
+ * aligned_alloc + memset did was pure cost (13 % of a 512x512 Tachyon-scene
+ * render's whole process, and it faulted in every page ahead of the
+ * renderer). calloc has no alignment argument: the block is over-allocated
+ * by align bytes and the pointer calloc gave is kept just below the aligned
+ * one, for mem_free_aligned. */
 void *mem_alloc_aligned(size_t count, size_t size, size_t align)
 {
     size_t bytes = mem_mul(count, size);
     if (bytes == SIZE_MAX) return NULL;
     if (bytes == 0) bytes = align;
-    /* aligned_alloc wants a size that is a multiple of the alignment */
-    size_t rounded = (bytes + align - 1) & ~(align - 1);
-    if (rounded < bytes) return NULL;
+    if (align < sizeof(void *)) align = sizeof(void *);
+    size_t total = bytes + align + sizeof(void *);
+    if (total < bytes) return NULL;
     if (injected_failure()) return NULL;
-    void *p = advise_huge(aligned_alloc(align, rounded), rounded);
-    if (p) memset(p, 0, rounded);
-    return p;
+    char *base = calloc(1, total);
+    if (!base) return NULL;
+    uintptr_t a = ((uintptr_t)base + sizeof(void *) + align - 1) & ~(uintptr_t)(align - 1);
+    char *p = (char *)a;
+    memcpy(p - sizeof(void *), &base, sizeof base);
+    return advise_huge(p, bytes);
 }
 
-void mem_free_aligned(void *p) { free(p); }
+void mem_free_aligned(void *p)
+{
+    if (!p) return;
+    void *base;
+    memcpy(&base, (char *)p - sizeof(void *), sizeof base);
+    free(base);
+}
 
 void *mem_alloc_pages(size_t bytes)
 {

@@ -17,7 +17,9 @@ void *mem_realloc(void *p, size_t size);
 char *mem_strdup(const char *s);
 void mem_free(void *p);
 
-/* Zeroed memory aligned to align (a power of two); NULL on failure or overflow. */
+/* Zeroed memory aligned to align (a power of two); NULL on failure or overflow.
+ * Large blocks are zeroed lazily (fresh pages), so allocating costs no memset.
+ * Free only with mem_free_aligned. */
 void *mem_alloc_aligned(size_t count, size_t size, size_t align);
 void mem_free_aligned(void *p);
 /* Zeroed, page-aligned memory for big buffers (voxels): the kernel's zero
