@@ -6,6 +6,8 @@
  * covers every failed run. (Allocations inside libraries — assimp, teem,
  * libpng — are not counted: only the memory.h layer is hooked.) */
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 #include <unistd.h>
 
 #include "../src/core/memory.h"
@@ -133,9 +135,57 @@ static void inject(build_fn build, const char *what)
     unlink(png);
 }
 
+/* mem_alloc_aligned zeroes through calloc's fresh pages: every block,
+ * small and past the mmap threshold, is aligned and reads as zeros, also
+ * after a freed block of the same size was dirtied (glibc reuses it); a
+ * renderer never rendered reads back all zeros; overflow and the failure
+ * hook give NULL. */
+static void aligned(void)
+{
+    static const size_t sizes[] = {1, 3, 64, 4000, 200000, (size_t)9 << 20};
+    static const size_t aligns[] = {8, 64, 128, 4096};
+    for (int round = 0; round < 2; round++)
+        for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; i++)
+            for (size_t j = 0; j < sizeof aligns / sizeof aligns[0]; j++) {
+                unsigned char *p = mem_alloc_aligned(sizes[i], 1, aligns[j]);
+                CHECK(p != NULL, "%zu bytes aligned to %zu: NULL", sizes[i], aligns[j]);
+                CHECK(((uintptr_t)p & (aligns[j] - 1)) == 0, "%p is not aligned to %zu", (void *)p, aligns[j]);
+                size_t nonzero = 0;
+                for (size_t k = 0; k < sizes[i]; k++) nonzero += p[k] != 0;
+                CHECK(nonzero == 0, "round %d: %zu of %zu bytes (align %zu) not zero", round, nonzero, sizes[i], aligns[j]);
+                memset(p, 0xa5, sizes[i]); /* dirty it: the next round may get the same memory */
+                mem_free_aligned(p);
+            }
+    mem_free_aligned(NULL);
+    CHECK(mem_alloc_aligned(SIZE_MAX / 2, 4, 64) == NULL, "an overflowing size was allocated");
+    mem_debug_fail_from(1);
+    void *q = mem_alloc_aligned(16, 16, 64);
+    mem_debug_fail_from(0);
+    CHECK(q == NULL, "the failure hook did not fail mem_alloc_aligned");
+
+    enum { W = 77, H = 45 };
+    rtrt_context *ctx = NULL;
+    rtrt_scene *s = NULL;
+    rtrt_renderer *r = NULL;
+    CHECK(rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx) == RTRT_OK, "context");
+    CHECK(rtrt_scene_create_default(ctx, &s) == RTRT_OK && rtrt_scene_commit(s) == RTRT_OK, "room");
+    CHECK(rtrt_renderer_create(ctx, s, W, H, &r) == RTRT_OK, "renderer: %s", rtrt_context_last_error(ctx));
+    static uint8_t img[W * H * 4];
+    memset(img, 0x5a, sizeof img);
+    rtrt_renderer_read_rgba(r, img);
+    size_t nonzero = 0;
+    for (size_t k = 0; k < sizeof img; k++) nonzero += img[k] != 0;
+    CHECK(nonzero == 0, "a renderer never rendered reads %zu non-zero bytes", nonzero);
+    rtrt_renderer_destroy(r);
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+    printf("aligned blocks of %zu sizes x %zu alignments zeroed twice; unrendered %dx%d reads zeros\n",
+           sizeof sizes / sizeof sizes[0], sizeof aligns / sizeof aligns[0], W, H);
+}
+
 static void room(void) { inject(build_room, "default room"); }
 static void scene_file(void) { inject(build_file, "still-life scene file"); }
 static void volume(void) { inject(build_volume, "volume"); }
 static void volume_file(void) { inject(build_volume_file, "NIfTI volume file"); }
 
-TEST_MAIN({"room", room}, {"scene_file", scene_file}, {"volume", volume}, {"volume_file", volume_file})
+TEST_MAIN({"aligned", aligned}, {"room", room}, {"scene_file", scene_file}, {"volume", volume}, {"volume_file", volume_file})

@@ -124,6 +124,11 @@ rtrt_test(test_texture CASES image_sampling procedural scene)
 # backends bit-identical across threads and schedules, and agreeing with
 # each other) only where it was built; the rest everywhere.
 if(embree_FOUND)
+  add_test(NAME startup.lazy_libraries COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_startup.sh $<TARGET_FILE:rtrt> embree)
+else()
+  add_test(NAME startup.lazy_libraries COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_startup.sh $<TARGET_FILE:rtrt>)
+endif()
+if(embree_FOUND)
   rtrt_test(test_embree CASES determinism agree eyelight scene_accel LABELS threads)
   target_compile_definitions(test_embree PRIVATE RTRT_TEST_HAVE_EMBREE=1)
 else()
@@ -147,7 +152,7 @@ foreach(c ${RTRT_SIGNAL_CASES})
     ENVIRONMENT "${RTRT_TEST_ENV};RTRT_STOP_LIMIT_MS=${RTRT_STOP_LIMIT}")
 endforeach()
 rtrt_test(test_cancel CASES mid_frame progress LABELS threads)
-rtrt_test(test_alloc_fail CASES room scene_file volume volume_file LABELS data)
+rtrt_test(test_alloc_fail CASES aligned room scene_file volume volume_file LABELS data)
 target_compile_definitions(test_alloc_fail PRIVATE RTRT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 # The mesh path: a missing texture (warning; --strict: error), node

@@ -91,14 +91,32 @@ size_t mem_mul(size_t count, size_t size)
 }
 
 /* Zeroed as before, but through calloc: a block this large comes from a
- * fresh mapping whose pages the kernel zeroes when they are first touched,
- * and glibc knows it and skips its own memset. Every frame writes its
- * framebuffers, slot targets and AOVs before it reads them, so the memset
- * aligned_alloc + memset did was pure cost (13 % of a 512x512 Tachyon-scene
- * render's whole process, and it faulted in every page ahead of the
- * renderer). calloc has no alignment argument: the block is over-allocated
- * by align bytes and the pointer calloc gave is kept just below the aligned
- * one, for mem_free_aligned. */
+ * fresh mapping whose pages the kernel zeroes itself, and glibc knows it and
+ * skips its own memset. The memset aligned_alloc + memset did was 13 % of a
+ * 512x512 Tachyon-scene render's whole process, and its first touch of every
+ * page another 15 % in the kernel's fault path. The pages of a large block
+ * are then mapped in one call (MADV_POPULATE_WRITE, Linux 5.14; refused is
+ * fine: they fault in on first use instead), as the renderer writes all of
+ * its frame buffers in the first frame, where a fault per 4 KiB page on two
+ * threads would cost the frame more than the one call costs here. calloc
+ * has no alignment argument: the block is over-allocated by align bytes and
+ * the pointer calloc gave is kept just below the aligned one, for
+ * mem_free_aligned. */
+#define POPULATE_MIN ((size_t)64 << 10)
+
+static void populate(void *p, size_t size)
+{
+#ifdef MADV_POPULATE_WRITE
+    if (size >= POPULATE_MIN) {
+        uintptr_t a = ((uintptr_t)p + 4095) & ~(uintptr_t)4095, e = ((uintptr_t)p + size) & ~(uintptr_t)4095;
+        if (e > a) (void)madvise((void *)a, e - a, MADV_POPULATE_WRITE);
+    }
+#else
+    (void)p;
+    (void)size;
+#endif
+}
+
 void *mem_alloc_aligned(size_t count, size_t size, size_t align)
 {
     size_t bytes = mem_mul(count, size);
@@ -113,7 +131,8 @@ void *mem_alloc_aligned(size_t count, size_t size, size_t align)
     uintptr_t a = ((uintptr_t)base + sizeof(void *) + align - 1) & ~(uintptr_t)(align - 1);
     char *p = (char *)a;
     memcpy(p - sizeof(void *), &base, sizeof base);
-    return advise_huge(p, bytes);
+    populate(advise_huge(p, bytes), bytes);
+    return p;
 }
 
 void mem_free_aligned(void *p)
