@@ -2,8 +2,31 @@
  * driver's buffers. */
 #include "tile_kernel.h"
 
+#include <emmintrin.h>
+#include <string.h>
+
 #include "../core/rng.h"
 #include "srgb.h"
+
+/* One pixel's accumulated linear sum (lanes x, y, z; w ignored) times
+ * inv_total, to 8-bit sRGB with alpha 255 in one 32-bit store. The same
+ * float operations as to_srgb, four lanes at once: maxps(c, 0) is
+ * "c > 0 ? c : 0" and minps(c, 1) is "c < 1 ? c : 1" (NaN lands on 0 as
+ * there), then c * 4096 + 0.5 (two roundings, no FMA: SSE2 has none) and
+ * truncation (cvttps2dq is C's float-to-int conversion); so every byte
+ * equals to_srgb's. Slices spend a sixth of a frame in this conversion and
+ * its three byte stores. */
+static inline void store_srgb(uint8_t *out, __m128 acc, __m128 inv_total)
+{
+    __m128 c = _mm_mul_ps(acc, inv_total);
+    c = _mm_min_ps(_mm_max_ps(c, _mm_setzero_ps()), _mm_set1_ps(1.0f));
+    __m128i k = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(c, _mm_set1_ps(4096.0f)), _mm_set1_ps(0.5f)));
+    uint32_t r = srgb_lut[_mm_cvtsi128_si32(k)];
+    uint32_t g = srgb_lut[_mm_cvtsi128_si32(_mm_shuffle_epi32(k, 1))];
+    uint32_t b = srgb_lut[_mm_cvtsi128_si32(_mm_shuffle_epi32(k, 2))];
+    uint32_t word = r | g << 8 | b << 16 | 0xffu << 24; /* bytes r, g, b, a in memory (x86 is little-endian) */
+    memcpy(out, &word, sizeof word);
+}
 
 tile_target tile_target_of(const framebuffer *fb, uint8_t *rgba)
 {
@@ -49,6 +72,7 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
 {
     int tx = (int)(tile % (uint32_t)t->tiles_x), ty = (int)(tile / (uint32_t)t->tiles_x);
     float inv_total = 1.0f / (float)(fs->sample_base + (uint32_t)fs->spp);
+    __m128 inv_v = _mm_set1_ps(inv_total);
     for (int py = 0; py < TILE_H; py++) {
         int y = ty * TILE_H + py;
         if (y >= t->height) break;
@@ -58,20 +82,19 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
             uint32_t idx = tile * TILE_PIXELS + (uint32_t)(py * TILE_W + px);
             vec3 sum = pixel_samples(fs, tc, t, x, y, idx);
             float *acc = t->accum + 4 * (size_t)idx;
+            __m128 a;
             if (fs->sample_base == 0) {
                 acc[0] = sum.x;
                 acc[1] = sum.y;
                 acc[2] = sum.z;
+                a = _mm_setr_ps(sum.x, sum.y, sum.z, 0.0f); /* from registers: no reload of the stores */
             } else {
                 acc[0] += sum.x;
                 acc[1] += sum.y;
                 acc[2] += sum.z;
+                a = _mm_setr_ps(acc[0], acc[1], acc[2], 0.0f);
             }
-            uint8_t *out = t->rgba + 4 * (size_t)idx;
-            out[0] = to_srgb(acc[0] * inv_total);
-            out[1] = to_srgb(acc[1] * inv_total);
-            out[2] = to_srgb(acc[2] * inv_total);
-            out[3] = 255;
+            store_srgb(t->rgba + 4 * (size_t)idx, a, inv_v);
         }
     }
 }
