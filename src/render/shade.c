@@ -9,6 +9,10 @@ static vec3 from_api(rtrt_vec3 v) { return v3(v.x, v.y, v.z); }
 
 static inline float next_float(trace_ctx *tc)
 {
+    if (tc->rng_pending) { /* the pixel's seed, hashed now that a draw needs it (tile_kernel_pixel) */
+        tc->rng = rng_hash3(tc->rng_seed[0], tc->rng_seed[1], tc->rng_seed[2]);
+        tc->rng_pending = 0;
+    }
     tc->rng = rng_hash(tc->rng + 0x9e3779b9u);
     return rng_float(tc->rng);
 }

@@ -43,7 +43,11 @@ vec3 tile_kernel_pixel(const frame_state *fs, trace_ctx *tc, int x, int y, uint3
     }
     vec3 d = camera_dir(&fs->cam, (float)x + jx, (float)y + jy);
     ray ray = ray_make(camera_origin(&fs->cam, (float)x + jx, (float)y + jy), d, 0.0f, INFINITY);
-    tc->rng = rng_hash3((uint32_t)x ^ 0x9e3779b9u, (uint32_t)y, sample * 0x85ebca6bu + 1u);
+    /* tc->rng = rng_hash3(seed) on its first use (shade.c's next_float) */
+    tc->rng_seed[0] = (uint32_t)x ^ 0x9e3779b9u;
+    tc->rng_seed[1] = (uint32_t)y;
+    tc->rng_seed[2] = sample * 0x85ebca6bu + 1u;
+    tc->rng_pending = 1;
     if (__builtin_expect(fs->shade_mode == RTRT_SHADE_EYELIGHT, 0)) return shade_eyelight(tc, &ray, aov);
     return shade_trace(tc, &fs->shade, &ray, 0, 1.0f, 0, aov);
 }

@@ -99,6 +99,11 @@ typedef struct trace_ctx {
     const rtrt_volume_style *styles; /* one per volume */
     uint64_t rays;
     uint32_t rng;                    /* seeded per pixel and sample: jitter never depends on the thread */
+    /* rng's seed, hashed on the first draw (render/shade.c) rather than for
+     * every pixel: emissive hits (slices, MIP) and misses never draw, and
+     * the hash was 4 % of a slice frame's instructions. 0: rng is seeded. */
+    int rng_pending;
+    uint32_t rng_seed[3];
     uint64_t hidden_volumes;         /* bit i: volume i is not hit (the DVR shader marches it itself) */
 } trace_ctx;
 

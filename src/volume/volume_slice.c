@@ -3,6 +3,8 @@
  * emissive colour of value hits (MIP and slices) through the window and the
  * colour map. A slice is an opaque surface, so it meets geometry, other
  * volumes and the DVR march by depth like any other hit. */
+#include <xmmintrin.h>
+
 #include "colormap.h"
 #include "volume_dvr.h"
 
@@ -22,16 +24,22 @@ int volume_slice_intersect(const volume_instance *vi, const rtrt_volume_style *s
          * box (a point on the box's faces counts as inside, as the span's
          * closed [t0, t1] does; only a point within rounding of a face can
          * be classified otherwise) */
+        /* (four lanes at once: divps, mulps and addps round each lane as
+         * the scalar division, product and sum do, and no FMA is fused, so
+         * the lanes are those floats exactly; the fourth lane divides 0 by 1) */
         const rtrt_volume *v0 = vi->vol;
-        float org[3] = {vi->origin.x, vi->origin.y, vi->origin.z};
-        float ro[3] = {r->o.x, r->o.y, r->o.z}, rd[3] = {r->d.x, r->d.y, r->d.z};
-        float sp[3] = {v0->spacing.x, v0->spacing.y, v0->spacing.z};
-        for (int a = 0; a < 3; a++) {
-            o[a] = (ro[a] - org[a]) / sp[a];
-            d[a] = rd[a] / sp[a];
-            p[a] = o[a] + d[a] * t;
-            if (!(p[a] >= 0.0f && p[a] <= (float)(v0->dims[a] - 1))) return 0;
-        }
+        __m128 org = _mm_setr_ps(vi->origin.x, vi->origin.y, vi->origin.z, 0.0f);
+        __m128 sp = _mm_setr_ps(v0->spacing.x, v0->spacing.y, v0->spacing.z, 1.0f);
+        __m128 ov = _mm_div_ps(_mm_sub_ps(_mm_setr_ps(r->o.x, r->o.y, r->o.z, 0.0f), org), sp);
+        __m128 dv = _mm_div_ps(_mm_setr_ps(r->d.x, r->d.y, r->d.z, 0.0f), sp);
+        __m128 pv = _mm_add_ps(ov, _mm_mul_ps(dv, _mm_set1_ps(t)));
+        __m128 hi = _mm_setr_ps((float)(v0->dims[0] - 1), (float)(v0->dims[1] - 1), (float)(v0->dims[2] - 1), 0.0f);
+        /* ordered compares: a NaN lane fails, as !(p >= 0 && p <= hi) does */
+        int in = _mm_movemask_ps(_mm_and_ps(_mm_cmpge_ps(pv, _mm_setzero_ps()), _mm_cmple_ps(pv, hi)));
+        if ((in & 7) != 7) return 0;
+        float p4[4];
+        _mm_storeu_ps(p4, pv);
+        for (int a = 0; a < 3; a++) p[a] = p4[a];
     } else {
         float t0, t1;
         if (!volume_ray_voxel_span(vi, st, r, o, d, &t0, &t1)) return 0;
