@@ -5,6 +5,7 @@
 #include <linux/futex.h>
 #include <sched.h>
 #include <sys/syscall.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "../core/cpu.h"
@@ -20,7 +21,18 @@ static inline void cpu_relax(void)
 
 static void futex_wait(atomic_uint *word, unsigned expected)
 {
+#if defined(__SANITIZE_THREAD__)
+    /* ThreadSanitizer runs a signal's handler only when the thread that took
+     * the signal next enters a call it intercepts; a raw futex wait is none,
+     * so a SIGINT to the master waiting out a long frame would wait for the
+     * frame's end. Under TSan only: wake every 20 ms and pass through one
+     * (usleep) so the handler runs and cancels the frame. */
+    struct timespec ts = {0, 20 * 1000 * 1000};
+    syscall(SYS_futex, (unsigned *)word, FUTEX_WAIT_PRIVATE, expected, &ts, NULL, 0);
+    usleep(0);
+#else
     syscall(SYS_futex, (unsigned *)word, FUTEX_WAIT_PRIVATE, expected, NULL, NULL, 0);
+#endif
 }
 
 static void futex_wake_all(atomic_uint *word)
