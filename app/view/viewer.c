@@ -170,8 +170,20 @@ static void draw_overlay(viewer *vw)
 
 /* Shows a frame: the renderer's pixels go straight into the locked texture
  * (one copy, not two: the display thread shares the cores with the workers). */
-static void show(viewer *vw, rtrt_renderer *r, int w, int h)
+/* Half of n, at least 1: the size of the low-resolution renderer. */
+static int half(int n) { return n / 2 > 0 ? n / 2 : 1; }
+
+/* The size of r's frames: the window's, or half of it for the low-resolution renderer. */
+static void frame_size(const viewer *vw, const rtrt_renderer *r, int *w, int *h)
 {
+    *w = r == vw->lo ? half(vw->w) : vw->w;
+    *h = r == vw->lo ? half(vw->h) : vw->h;
+}
+
+static void show(viewer *vw, rtrt_renderer *r)
+{
+    int w, h;
+    frame_size(vw, r, &w, &h);
     if (make_texture(vw, w, h)) return;
     void *px = NULL;
     int pitch = 0;
@@ -357,10 +369,7 @@ static void screenshot(viewer *vw, const char *path)
     } else {
         rtrt_renderer *r = vw->last ? vw->last : vw->hi;
         rtrt_renderer_finish(r);
-        if (r == vw->lo) {
-            w = vw->w / 2 > 0 ? vw->w / 2 : 1;
-            h = vw->h / 2 > 0 ? vw->h / 2 : 1;
-        }
+        frame_size(vw, r, &w, &h);
         rtrt_renderer_read_rgba(r, vw->rgba);
     }
     if (rtrt_image_write(vw->setup->ctx, path, vw->rgba, w, h))
@@ -403,7 +412,7 @@ static int resize(viewer *vw, int w, int h)
     uint8_t *rgba = realloc(vw->rgba, 4 * (size_t)w * h);
     if (!rgba) return -1;
     vw->rgba = rgba;
-    if (rtrt_renderer_resize(vw->hi, w, h) || rtrt_renderer_resize(vw->lo, w / 2 > 0 ? w / 2 : 1, h / 2 > 0 ? h / 2 : 1))
+    if (rtrt_renderer_resize(vw->hi, w, h) || rtrt_renderer_resize(vw->lo, half(w), half(h)))
         return -1;
     vw->w = w;
     vw->h = h;
@@ -610,7 +619,7 @@ static void frameless_step(viewer *vw)
             }
         }
     }
-    show(vw, vw->hi, vw->w, vw->h);
+    show(vw, vw->hi);
     vw->frames_done++;
     SDL_Delay(8); /* the display refreshes at its own rate */
 }
@@ -636,6 +645,21 @@ static rtrt_renderer *next_frame(viewer *vw, uint64_t now, rtrt_frame_desc *f)
 
 static int dist_step(viewer *vw, uint64_t now);
 
+/* A frame of r is on the window: its figures, and with --benchmark-camera
+ * the latency from the input it answered (input: it answered one). */
+static void count_frame(viewer *vw, rtrt_renderer *r, int input, uint64_t input_ns)
+{
+    record_frame(vw, r);
+    vw->frames_done++;
+    if (vw->opt->benchmark_camera && input) {
+        double lat = (rtrt_now_ns() - input_ns) / 1e6;
+        vw->lat_sum += lat;
+        vw->lat_n++;
+        printf("frame %llu: %.3f ms render, input to display %.3f ms\n", (unsigned long long)vw->frames_done,
+               vw->frame_ms[vw->frame_ms_n - 1], lat);
+    }
+}
+
 /* Idle (the still view has all its samples), no frame comes to show the
  * last one or a toggled overlay: show it here, once it is done. */
 static void show_last(viewer *vw)
@@ -644,9 +668,7 @@ static void show_last(viewer *vw)
     vw->redraw = 0;
     if (!r) return;
     rtrt_renderer_finish(r);
-    int w = r == vw->lo ? (vw->w / 2 > 0 ? vw->w / 2 : 1) : vw->w;
-    int h = r == vw->lo ? (vw->h / 2 > 0 ? vw->h / 2 : 1) : vw->h;
-    show(vw, r, w, h);
+    show(vw, r);
 }
 
 static int framed_step(viewer *vw, uint64_t now)
@@ -670,18 +692,8 @@ static int framed_step(viewer *vw, uint64_t now)
     vw->last = cur;
     if (!shown) return 0;
     /* the previous frame is complete: show it while this one renders */
-    int w = shown == vw->lo ? (vw->w / 2 > 0 ? vw->w / 2 : 1) : vw->w;
-    int h = shown == vw->lo ? (vw->h / 2 > 0 ? vw->h / 2 : 1) : vw->h;
-    show(vw, shown, w, h);
-    record_frame(vw, shown);
-    vw->frames_done++;
-    if (vw->opt->benchmark_camera && shown_pending) {
-        double lat = (rtrt_now_ns() - shown_input_ns) / 1e6;
-        vw->lat_sum += lat;
-        vw->lat_n++;
-        printf("frame %llu: %.3f ms render, input to display %.3f ms\n", (unsigned long long)vw->frames_done,
-               vw->frame_ms[vw->frame_ms_n - 1], lat);
-    }
+    show(vw, shown);
+    count_frame(vw, shown, shown_pending, shown_input_ns);
     return 0;
 }
 
@@ -749,7 +761,7 @@ static int sync_apply(viewer *vw, const view_sync *m)
 {
     if (m->w != vw->w || m->h != vw->h) {
         if (m->w < 1 || m->h < 1 || rtrt_renderer_resize(vw->hi, m->w, m->h) ||
-            rtrt_renderer_resize(vw->lo, m->w / 2 > 0 ? m->w / 2 : 1, m->h / 2 > 0 ? m->h / 2 : 1)) {
+            rtrt_renderer_resize(vw->lo, half(m->w), half(m->h))) {
             fprintf(stderr, "rtrt view: cannot resize to %dx%d: %s\n", m->w, m->h, rtrt_context_last_error(vw->setup->ctx));
             return -1;
         }
@@ -785,19 +797,9 @@ static int dist_step(viewer *vw, uint64_t now)
     vw->samples = cur == vw->hi ? (f.accumulate ? vw->samples + 1 : 1) : 0;
     vw->changed = 0;
     vw->last = cur;
-    int w = cur == vw->lo ? (vw->w / 2 > 0 ? vw->w / 2 : 1) : vw->w;
-    int h = cur == vw->lo ? (vw->h / 2 > 0 ? vw->h / 2 : 1) : vw->h;
-    show(vw, cur, w, h);
+    show(vw, cur);
     if (vw->dist_frames++ == 0) return 0; /* one process shows its first frame with the second */
-    record_frame(vw, cur);
-    vw->frames_done++;
-    if (vw->opt->benchmark_camera && input) {
-        double lat = (rtrt_now_ns() - input_ns) / 1e6;
-        vw->lat_sum += lat;
-        vw->lat_n++;
-        printf("frame %llu: %.3f ms render, input to display %.3f ms\n", (unsigned long long)vw->frames_done,
-               vw->frame_ms[vw->frame_ms_n - 1], lat);
-    }
+    count_frame(vw, cur, input, input_ns);
     return 0;
 }
 
@@ -839,7 +841,7 @@ static int follow_open(viewer *vw, cli_options *o, cli_setup *s)
     rtrt_volume_style st;
     vw->mode = cli_setup_first_style(s, &st) == 0 ? st.mode : o->mip ? RTRT_VOLUME_MIP : RTRT_VOLUME_ISOSURFACE;
     if (rtrt_renderer_create(s->ctx, s->scene, vw->w, vw->h, &vw->hi) ||
-        rtrt_renderer_create(s->ctx, s->scene, vw->w / 2 > 0 ? vw->w / 2 : 1, vw->h / 2 > 0 ? vw->h / 2 : 1, &vw->lo)) {
+        rtrt_renderer_create(s->ctx, s->scene, half(vw->w), half(vw->h), &vw->lo)) {
         fprintf(stderr, "rtrt view: cannot create the renderer: %s\n", rtrt_context_last_error(s->ctx));
         return EXIT_RUNTIME;
     }
@@ -1026,7 +1028,7 @@ static int open_window(viewer *vw, cli_options *o, cli_setup *s)
     vw->sdl = vw->win ? SDL_CreateRenderer(vw->win, -1, 0) : NULL;
     vw->rgba = malloc(4 * (size_t)vw->w * vw->h);
     if (!vw->win || !vw->sdl || !vw->rgba || rtrt_renderer_create(s->ctx, s->scene, vw->w, vw->h, &vw->hi) ||
-        rtrt_renderer_create(s->ctx, s->scene, vw->w / 2 > 0 ? vw->w / 2 : 1, vw->h / 2 > 0 ? vw->h / 2 : 1, &vw->lo)) {
+        rtrt_renderer_create(s->ctx, s->scene, half(vw->w), half(vw->h), &vw->lo)) {
         fprintf(stderr, "rtrt view: cannot create the window or renderer: %s%s\n", SDL_GetError(),
                 rtrt_context_last_error(s->ctx));
         return EXIT_RUNTIME;
