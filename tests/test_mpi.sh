@@ -20,6 +20,20 @@ fail=0
 pass=0
 ok() { pass=$((pass + 1)); }
 bad() { echo "FAIL: $*"; fail=$((fail + 1)); }
+# wait_rank1 JOB: sets ranks (this job's rank processes: the children of
+# its mpirun, JOB's child) and victim (rank 1's pid), waiting up to 10 s
+# for rank 1 to start; victim stays empty if it never does
+wait_rank1() {
+    victim=""
+    for i in $(seq 1 100); do
+        ranks=$(for m in $(pgrep -P "$1" 2>/dev/null); do pgrep -P "$m" 2>/dev/null; done | tr '\n' ' ')
+        for p in $ranks; do
+            tr '\0' '\n' <"/proc/$p/environ" 2>/dev/null | grep -qx "OMPI_COMM_WORLD_RANK=1" && victim=$p
+        done
+        [ -n "$victim" ] && return
+        sleep 0.1
+    done
+}
 
 # same NAME NP ARGS...: the single-process render once per NAME, then NP ranks, compared byte for byte
 same() {
@@ -133,19 +147,7 @@ killed)
     # a rank killed mid-frame: the job ends with an error within seconds
     timeout 120 $MPI -np 2 "$RTRT" render --size 2048x2048 --spp 64 --threads 1 -o "$T/k.png" >"$T/out" 2>"$T/err" &
     job=$!
-    # only this job's ranks: children of its mpirun, the child of timeout
-    victim=""
-    ranks=""
-    for i in $(seq 1 100); do
-        ranks=""
-        for m in $(pgrep -P $job 2>/dev/null); do ranks="$ranks $(pgrep -P "$m" 2>/dev/null | tr '\n' ' ')"; done
-        for p in $ranks; do
-            [ -r /proc/$p/environ ] || continue
-            tr '\0' '\n' </proc/$p/environ | grep -qx "OMPI_COMM_WORLD_RANK=1" && victim=$p
-        done
-        [ -n "$victim" ] && break
-        sleep 0.1
-    done
+    wait_rank1 $job
     if [ -z "$victim" ]; then
         bad "rank 1 never started"; kill $job 2>/dev/null; wait $job
     else
@@ -265,16 +267,7 @@ view)
     # a rank killed while the window is open: the job ends within seconds
     (cd "$T" && exec timeout 60 $MPI -np 2 "$RTRT" view --size 320x240 --benchmark-camera >/dev/null 2>&1) &
     job=$!
-    victim=""
-    for i in $(seq 1 100); do
-        for m in $(pgrep -P $job 2>/dev/null); do
-            for p in $(pgrep -P "$m" 2>/dev/null); do
-                tr '\0' '\n' <"/proc/$p/environ" 2>/dev/null | grep -qx "OMPI_COMM_WORLD_RANK=1" && victim=$p
-            done
-        done
-        [ -n "$victim" ] && break
-        sleep 0.1
-    done
+    wait_rank1 $job
     if [ -z "$victim" ]; then
         bad "view: rank 1 never started"; kill $job 2>/dev/null; wait $job
     else
