@@ -2,52 +2,13 @@
  * levels, skipping blocks whose [min, max] excludes every isovalue (or, for
  * MIP, whose max cannot beat the best value so far), down to the cells,
  * where the cubic is solved exactly. Nothing here depends on data built for
- * a particular isovalue, so the isovalue may change every frame. */
+ * a particular isovalue, so the isovalue may change every frame. MIP's own
+ * passes are in volume_mip.c; the walk's state and DDA in volume_trace.h. */
 #include <float.h>
 
 #include "cell.h"
-#include "volume.h"
 #include "volume_dvr.h"
-
-enum { TRACE_FIRST_HIT, TRACE_OCCLUSION, TRACE_MIP };
-
-#define LEVELS (MACRO_LEVELS + 1) /* level 0: cells; level l+1: macrocell level l */
-
-typedef struct vtrace {
-    const rtrt_volume *v;
-    float o[3], d[3];          /* ray in voxel coordinates (voxel i at i) */
-    float inv_d[3];
-    int cells_per_block[LEVELS];
-    int shift[LEVELS];          /* log2 of cells_per_block */
-    /* per level, once a ray rather than once a walk (two divisions):
-     * 1 / cells_per_block, and dda_start's nudge 1e-3 * cells_per_block / max |d| */
-    float inv_bs[LEVELS], nudge[LEVELS];
-    int lo[LEVELS][3], hi[LEVELS][3]; /* blocks inside the clip box, per level */
-    int mode;
-    int iso_n;
-    float iso[RTRT_MAX_ISOVALUES];
-    int iso_id[RTRT_MAX_ISOVALUES];
-    /* first-hit result */
-    float t;
-    int which;
-    int cell[3];
-    float local[3];
-    /* MIP state */
-    double best, best_t, stop;
-    double prune;               /* MIP: a cell or block whose max is below this cannot hold the maximum */
-    /* MIP under a negative value scale: the largest true value is the
-     * smallest stored one, so MIP runs on negated stored values (neg = 1:
-     * corners and block ranges are negated as they are read) */
-    int neg;
-} vtrace;
-
-/* A cell's corners in the units MIP compares (see vtrace.neg). */
-__attribute__((always_inline)) static inline void mip_corners(const vtrace *vt, const int c[3], float v[8])
-{
-    volume_cell_corners(vt->v, c[0], c[1], c[2], v);
-    if (vt->neg)
-        for (int k = 0; k < 8; k++) v[k] = -v[k];
-}
+#include "volume_trace.h"
 
 static int iso_in_range(const vtrace *vt, float mn, float mx)
 {
@@ -56,7 +17,7 @@ static int iso_in_range(const vtrace *vt, float mn, float mx)
     return 0;
 }
 
-static int visit_cell(vtrace *vt, const int c[3], float t0, float t1)
+int vtrace_visit_cell(vtrace *vt, const int c[3], float t0, float t1)
 {
     float v[8];
     mip_corners(vt, c, v);
@@ -106,16 +67,6 @@ static int visit_cell(vtrace *vt, const int c[3], float t0, float t1)
     return 1;
 }
 
-static const float *block_minmax(const vtrace *vt, int level, const int i[3]);
-
-/* A block's range in MIP's units (see vtrace.neg). */
-static inline void mip_block_range(const vtrace *vt, int level, const int i[3], float mm[2])
-{
-    const float *r = block_minmax(vt, level, i);
-    mm[0] = vt->neg ? -r[1] : r[0];
-    mm[1] = vt->neg ? -r[0] : r[1];
-}
-
 static int block_wanted(const vtrace *vt, int level, const int i[3])
 {
     if (vt->mode == TRACE_MIP) {
@@ -127,107 +78,9 @@ static int block_wanted(const vtrace *vt, int level, const int i[3])
     return iso_in_range(vt, mm[0], mm[1]);
 }
 
-/* One level's 3D-DDA over the blocks [lo, hi] between t0 and t1: the block
- * i, and the piece [tm, texit] of the ray in it (texit >= tm, else empty).
- * Per-axis state is in scalars, not arrays: indexed by the axis just
- * chosen, arrays stay in memory and each step waits on a store (the walks
- * ran 1.2-1.3x faster with the same float operations, so the same blocks). */
-typedef struct dda {
-    int i[3];                  /* indexed by constants only */
-    int s0, s1, s2;            /* step along x, y, z: -1, 0, 1 */
-    float n0, n1, n2;          /* ray parameter of the next plane along x, y, z */
-    float bs, tm, texit, tx;   /* tx: the nearest next plane, texit = min(tx, t1) */
-    int axis;
-} dda;
-
-__attribute__((always_inline)) static inline void dda_start(const vtrace *vt, int level, const int lo[3],
-                                                            const int hi[3], float t0, float t1, dda *g)
-{
-    float bs = (float)vt->cells_per_block[level], inv_bs = vt->inv_bs[level];
-    g->bs = bs;
-    /* locate the start a little way along the ray (never past the middle of
-     * the interval), so a start exactly on a face picks the block ahead */
-    float ts = t0 + minf(vt->nudge[level], 0.5f * (t1 - t0));
-    int step[3];
-    float next[3];
-    for (int a = 0; a < 3; a++) {
-        float p = vt->o[a] + vt->d[a] * ts;
-        int k = (int)floorf(p * inv_bs);
-        k = k < lo[a] ? lo[a] : k > hi[a] ? hi[a] : k;
-        g->i[a] = k;
-        if (vt->d[a] > 0.0f) {
-            step[a] = 1;
-            next[a] = ((float)(k + 1) * bs - vt->o[a]) * vt->inv_d[a];
-        } else if (vt->d[a] < 0.0f) {
-            step[a] = -1;
-            next[a] = ((float)k * bs - vt->o[a]) * vt->inv_d[a];
-        } else {
-            step[a] = 0;
-            next[a] = INFINITY;
-        }
-    }
-    g->s0 = step[0], g->s1 = step[1], g->s2 = step[2];
-    g->n0 = next[0], g->n1 = next[1], g->n2 = next[2];
-    g->tm = t0;
-}
-
-/* The exit of the current block: sets axis, tx and texit. */
-__attribute__((always_inline)) static inline void dda_exit(dda *g, float t1)
-{
-    /* branch-free choice of the nearest plane: the compares are data
-     * dependent and mispredict often as nested branches */
-    int a01 = g->n1 < g->n0;
-    float na = a01 ? g->n1 : g->n0;
-    g->axis = g->n2 < na ? 2 : a01;
-    g->tx = g->axis == 2 ? g->n2 : na;
-    g->texit = g->tx < t1 ? g->tx : t1;
-}
-
-/* Steps to the next block; 0 when the walk is over. The next plane is
- * computed from the plane itself, not by adding tdelta: no drift on long
- * walks. */
-__attribute__((always_inline)) static inline int dda_step(const vtrace *vt, dda *g, const int lo[3], const int hi[3],
-                                                          float t1)
-{
-    if (g->tx >= t1) return 0;
-    g->tm = g->tx;
-    if (g->axis == 0) {
-        g->i[0] += g->s0;
-        if (g->i[0] < lo[0] || g->i[0] > hi[0]) return 0;
-        g->n0 = ((float)(g->i[0] + (g->s0 > 0)) * g->bs - vt->o[0]) * vt->inv_d[0];
-    } else if (g->axis == 1) {
-        g->i[1] += g->s1;
-        if (g->i[1] < lo[1] || g->i[1] > hi[1]) return 0;
-        g->n1 = ((float)(g->i[1] + (g->s1 > 0)) * g->bs - vt->o[1]) * vt->inv_d[1];
-    } else {
-        g->i[2] += g->s2;
-        if (g->i[2] < lo[2] || g->i[2] > hi[2]) return 0;
-        g->n2 = ((float)(g->i[2] + (g->s2 > 0)) * g->bs - vt->o[2]) * vt->inv_d[2];
-    }
-    return 1;
-}
-
-/* The blocks of level - 1 inside block i of level, clipped. */
-static void child_range(const vtrace *vt, int level, const int i[3], int clo[3], int chi[3])
-{
-    int ratio = 1 << (vt->shift[level] - vt->shift[level - 1]);
-    for (int a = 0; a < 3; a++) {
-        clo[a] = i[a] * ratio;
-        chi[a] = clo[a] + ratio - 1;
-        if (clo[a] < vt->lo[level - 1][a]) clo[a] = vt->lo[level - 1][a];
-        if (chi[a] > vt->hi[level - 1][a]) chi[a] = vt->hi[level - 1][a];
-    }
-}
-
-static const float *block_minmax(const vtrace *vt, int level, const int i[3])
-{
-    const macro_level *L = &vt->v->macro[level - 1];
-    return L->minmax + 2 * ((size_t)i[0] + (size_t)L->dims[0] * ((size_t)i[1] + (size_t)L->dims[1] * i[2]));
-}
-
 /* 3D-DDA over the blocks [lo, hi] of one level between t0 and t1. Returns 1
  * to stop (a hit, or MIP can do no better). */
-static int walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1)
+int vtrace_walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1)
 {
     dda g;
     dda_start(vt, level, lo, hi, t0, t1, &g);
@@ -236,151 +89,14 @@ static int walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t
         if (g.texit >= g.tm) {
             const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
             if (level == 0) {
-                if (visit_cell(vt, c, g.tm, g.texit)) return 1;
+                if (vtrace_visit_cell(vt, c, g.tm, g.texit)) return 1;
             } else if (block_wanted(vt, level, c)) {
                 int clo[3], chi[3];
                 child_range(vt, level, c, clo, chi);
-                if (walk(vt, level - 1, clo, chi, g.tm, g.texit)) return 1;
+                if (vtrace_walk(vt, level - 1, clo, chi, g.tm, g.texit)) return 1;
             }
         }
         if (!dda_step(vt, &g, lo, hi, t1)) return 0;
-    }
-}
-
-/* MIP's first pass: the lowest macrocell blocks the ray crosses, in the
- * order the walk would visit them, and a lower bound of the ray's maximum.
- * Every point of a block's cells is a convex combination of the block's
- * voxels, so the largest block minimum along the ray is a value the ray
- * certainly reaches (no NaN voxels: then a cell's value can be NaN). */
-typedef struct mip_block {
-    int i[3];
-    float t0, t1, mx;
-} mip_block;
-enum { MIP_BLOCKS = 1024 };
-typedef struct mip_list {
-    int n, full;
-    int use_lower;  /* the volume has no NaN: lower bounds the ray's max */
-    float lower;
-    double margin;  /* rounding slack below lower */
-    mip_block b[MIP_BLOCKS];
-} mip_list;
-
-/* Raises ml->lower to the value at ray parameter t, where t lies in the
- * clip range (it is skipped if rounding puts it off by more than 1e-3 cell). */
-static void mip_sample(const vtrace *vt, float t, mip_list *ml)
-{
-    int c[3];
-    float l[3];
-    for (int a = 0; a < 3; a++) {
-        float p = vt->o[a] + vt->d[a] * t;
-        int k = (int)floorf(p);
-        k = k < vt->lo[0][a] ? vt->lo[0][a] : k > vt->hi[0][a] ? vt->hi[0][a] : k;
-        c[a] = k;
-        l[a] = p - (float)k;
-        if (!(l[a] >= -1e-3f && l[a] <= 1.001f)) return;
-    }
-    float cv[8];
-    mip_corners(vt, c, cv);
-    float f = cell_trilinear(cv, l[0], l[1], l[2]);
-    if (f > ml->lower) ml->lower = f;
-}
-
-static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1, mip_list *ml)
-{
-    dda g;
-    dda_start(vt, level, lo, hi, t0, t1, &g);
-    for (;;) {
-        dda_exit(&g, t1);
-        if (g.texit >= g.tm) {
-            const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
-            float mm[2];
-            mip_block_range(vt, level, c, mm);
-            if (g.texit > g.tm && mm[0] > ml->lower) ml->lower = mm[0];
-            if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) mip_sample(vt, 0.5f * (g.tm + g.texit), ml);
-            /* a block below what the ray already reaches is culled by pass 2
-             * (its bound only rises): neither list nor enter it */
-            double below = -INFINITY;
-            if (ml->use_lower) below = (ml->lower < vt->stop ? ml->lower : vt->stop) - ml->margin;
-            if (mm[1] > vt->best && mm[1] >= below) {
-                if (level > 1) {
-                    int clo[3], chi[3];
-                    child_range(vt, level, c, clo, chi);
-                    mip_collect(vt, level - 1, clo, chi, g.tm, g.texit, ml);
-                } else if (ml->n < MIP_BLOCKS) {
-                    mip_block *b = &ml->b[ml->n++];
-                    b->i[0] = g.i[0], b->i[1] = g.i[1], b->i[2] = g.i[2];
-                    b->t0 = g.tm, b->t1 = g.texit, b->mx = mm[1];
-                } else {
-                    ml->full = 1;
-                }
-            }
-        }
-        if (!dda_step(vt, &g, lo, hi, t1)) return;
-    }
-}
-
-/* The cells [lo, hi] between t0 and t1 for MIP: visit_cell's work, with a
- * bound tighter than the corners' max before the cubic (the segment's box
- * in the cell: a multilinear function peaks at a corner of any box; the
- * slack covers float rounding). Returns 1 to stop. */
-static int mip_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
-{
-    dda g;
-    dda_start(vt, 0, lo, hi, t0, t1, &g);
-    for (;;) {
-        dda_exit(&g, t1);
-        if (g.texit >= g.tm) {
-            const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
-            float v[8];
-            mip_corners(vt, c, v);
-            float mn = v[0], mx = v[0];
-            for (int k = 1; k < 8; k++) {
-                mn = v[k] < mn ? v[k] : mn;
-                mx = v[k] > mx ? v[k] : mx;
-            }
-            if (mx > vt->best && mx >= vt->prune) {
-                float p0[3], p1[3];
-                for (int k = 0; k < 3; k++) {
-                    p0[k] = vt->o[k] + vt->d[k] * g.tm - (float)c[k];
-                    p1[k] = vt->o[k] + vt->d[k] * g.texit - (float)c[k];
-                }
-                float ub = cell_box_max(v, p0, p1) + 1e-4f * ((mx - mn) + fabsf(mx) + 1.0f);
-                if (ub > vt->best && ub >= vt->prune && visit_cell(vt, c, g.tm, g.texit)) return 1;
-            }
-        }
-        if (!dda_step(vt, &g, lo, hi, t1)) return 0;
-    }
-}
-
-/* Exact MIP with max-bound culling. Pass 1 (mip_collect) finds the blocks
- * and a value L the ray reaches; pass 2 visits the blocks front to back,
- * skipping every block and cell whose max is below min(L, stop) less a
- * margin for rounding (they cannot hold the maximum, nor the first value
- * at or above stop), as well as those that cannot beat the running max.
- * Every cell that can hold the result is visited in the same order as a
- * plain walk, so the value and its place are those of the plain walk. */
-static void mip_run(vtrace *vt, float t0, float t1)
-{
-    const rtrt_volume *v = vt->v;
-    mip_list ml;
-    ml.n = ml.full = 0;
-    ml.lower = -INFINITY;
-    ml.use_lower = !v->has_nan;
-    /* sample values and block minima lie in [vmin, vmax] */
-    ml.margin = 1e-3 * ((double)v->vmax - v->vmin) + 1e-5 * fmax(fabs(v->vmin), fabs(v->vmax));
-    int top = LEVELS - 1;
-    mip_collect(vt, top, vt->lo[top], vt->hi[top], t0, t1, &ml);
-    if (ml.use_lower && ml.lower > -INFINITY) vt->prune = (ml.lower < vt->stop ? ml.lower : vt->stop) - ml.margin;
-    if (ml.full) {
-        walk(vt, top, vt->lo[top], vt->hi[top], t0, t1);
-        return;
-    }
-    for (int k = 0; k < ml.n; k++) {
-        const mip_block *b = &ml.b[k];
-        if (!(b->mx > vt->best && b->mx >= vt->prune)) continue;
-        int clo[3], chi[3];
-        child_range(vt, 1, b->i, clo, chi);
-        if (mip_cells(vt, clo, chi, b->t0, b->t1)) return;
     }
 }
 
@@ -486,7 +202,7 @@ static inline float to_stored(const rtrt_volume *v, float value)
 }
 
 /* Sets up the voxel-space ray and clip ranges; returns 0 if the ray misses. */
-static int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style *st, const ray *r, int mode,
+int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style *st, const ray *r, int mode,
                         float *t0, float *t1)
 {
     const rtrt_volume *v = volume_step(vi->vol, st->time);
@@ -541,62 +257,15 @@ int volume_ray_voxel_span(const volume_instance *vi, const rtrt_volume_style *st
     return volume_ray_to_voxel(vi, st, r, o, d, clo, chi, t0, t1);
 }
 
-static int vtrace_run(vtrace *vt, const rtrt_volume_style *st, float t0, float t1)
+int vtrace_run(vtrace *vt, const rtrt_volume_style *st, float t0, float t1)
 {
     int top = st->no_macrocells ? 0 : LEVELS - 1;
-    return walk(vt, top, vt->lo[top], vt->hi[top], t0, t1);
-}
-
-/* MIP along r: the value and where it is first reached. cull = 0 walks
- * the hierarchy without MIP's first pass (volume_mip_reference). */
-static int mip_trace(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref, int cull)
-{
-    vtrace vt;
-    float t0, t1;
-    if (!vtrace_begin(&vt, vi, st, r, TRACE_MIP, &t0, &t1)) return 0;
-    const rtrt_volume *v = vt.v;
-    /* MIP compares w = sign(scale) * stored, which grows with the true
-     * value: true = |scale| * w + offset. Unscaled, w is the stored value
-     * and every conversion below is exact. */
-    float sc = vi->vol->vscale, off = vi->vol->voffset;
-    vt.neg = sc < 0.0f;
-    float asc = fabsf(sc);
-    int unscaled = sc == 1.0f && off == 0.0f;
-    float wlo = unscaled ? st->window_lo : (st->window_lo - off) / asc;
-    float whi = unscaled ? st->window_hi : (st->window_hi - off) / asc;
-    float wmax = vt.neg ? -v->vmin : v->vmax;
-    /* Only the windowed value is shown: anything at or below window_lo is
-     * black and anything at or above window_hi is white. Starting the
-     * bound at window_lo and stopping at window_hi changes no pixel, and
-     * lets branch-and-bound skip every block that would show black. */
-    vt.best = wlo;
-    vt.best_t = t0;
-    vt.stop = wmax < whi ? wmax : whi;
-    vt.prune = -INFINITY;
-    if (st->no_macrocells || !cull)
-        vtrace_run(&vt, st, t0, t1);
-    else
-        mip_run(&vt, t0, t1);
-    float t = (float)vt.best_t;
-    if (!(t > r->tmin && t < r->tmax)) t = t0 > r->tmin ? t0 : r->tmin;
-    h->t = t;
-    h->u = unscaled ? (float)vt.best : (float)(asc * vt.best + off); /* true value: volume_surface windows it */
-    h->v = 0.0f;
-    h->prim = ref;
-    h->sub = -1;
-    h->n = v3_neg(r->d);
-    r->tmax = t;
-    return 1;
-}
-
-int volume_mip_reference(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h)
-{
-    return mip_trace(vi, st, r, h, 0, 0);
+    return vtrace_walk(vt, top, vt->lo[top], vt->hi[top], t0, t1);
 }
 
 int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref)
 {
-    if (st->mode == RTRT_VOLUME_MIP) return mip_trace(vi, st, r, h, ref, 1);
+    if (st->mode == RTRT_VOLUME_MIP) return volume_mip_intersect(vi, st, r, h, ref);
     if (st->mode == RTRT_VOLUME_DVR) return volume_dvr_intersect(vi, st, r, h, ref);
     if (st->mode == RTRT_VOLUME_SLICE) return volume_slice_intersect(vi, st, r, h, ref);
     vtrace vt;

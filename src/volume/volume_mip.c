@@ -1,0 +1,198 @@
+/* volume_mip.c — maximum-intensity projection: the largest value of the
+ * trilinear interpolant along the ray, exactly (the cubic's maximum per
+ * cell), found by branch-and-bound over the macrocell hierarchy: blocks
+ * whose max cannot beat the best value so far, or lies below a value the
+ * ray is known to reach, are skipped. */
+#include <math.h>
+
+#include "cell.h"
+#include "volume_trace.h"
+
+/* MIP's first pass: the lowest macrocell blocks the ray crosses, in the
+ * order the walk would visit them, and a lower bound of the ray's maximum.
+ * Every point of a block's cells is a convex combination of the block's
+ * voxels, so the largest block minimum along the ray is a value the ray
+ * certainly reaches (no NaN voxels: then a cell's value can be NaN). */
+typedef struct mip_block {
+    int i[3];
+    float t0, t1, mx;
+} mip_block;
+enum { MIP_BLOCKS = 1024 };
+typedef struct mip_list {
+    int n, full;
+    int use_lower;  /* the volume has no NaN: lower bounds the ray's max */
+    float lower;
+    double margin;  /* rounding slack below lower */
+    mip_block b[MIP_BLOCKS];
+} mip_list;
+
+/* Raises ml->lower to the value at ray parameter t, where t lies in the
+ * clip range (it is skipped if rounding puts it off by more than 1e-3 cell). */
+static void mip_sample(const vtrace *vt, float t, mip_list *ml)
+{
+    int c[3];
+    float l[3];
+    for (int a = 0; a < 3; a++) {
+        float p = vt->o[a] + vt->d[a] * t;
+        int k = (int)floorf(p);
+        k = k < vt->lo[0][a] ? vt->lo[0][a] : k > vt->hi[0][a] ? vt->hi[0][a] : k;
+        c[a] = k;
+        l[a] = p - (float)k;
+        if (!(l[a] >= -1e-3f && l[a] <= 1.001f)) return;
+    }
+    float cv[8];
+    mip_corners(vt, c, cv);
+    float f = cell_trilinear(cv, l[0], l[1], l[2]);
+    if (f > ml->lower) ml->lower = f;
+}
+
+static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1, mip_list *ml)
+{
+    dda g;
+    dda_start(vt, level, lo, hi, t0, t1, &g);
+    for (;;) {
+        dda_exit(&g, t1);
+        if (g.texit >= g.tm) {
+            const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
+            float mm[2];
+            mip_block_range(vt, level, c, mm);
+            if (g.texit > g.tm && mm[0] > ml->lower) ml->lower = mm[0];
+            if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) mip_sample(vt, 0.5f * (g.tm + g.texit), ml);
+            /* a block below what the ray already reaches is culled by pass 2
+             * (its bound only rises): neither list nor enter it */
+            double below = -INFINITY;
+            if (ml->use_lower) below = (ml->lower < vt->stop ? ml->lower : vt->stop) - ml->margin;
+            if (mm[1] > vt->best && mm[1] >= below) {
+                if (level > 1) {
+                    int clo[3], chi[3];
+                    child_range(vt, level, c, clo, chi);
+                    mip_collect(vt, level - 1, clo, chi, g.tm, g.texit, ml);
+                } else if (ml->n < MIP_BLOCKS) {
+                    mip_block *b = &ml->b[ml->n++];
+                    b->i[0] = g.i[0], b->i[1] = g.i[1], b->i[2] = g.i[2];
+                    b->t0 = g.tm, b->t1 = g.texit, b->mx = mm[1];
+                } else {
+                    ml->full = 1;
+                }
+            }
+        }
+        if (!dda_step(vt, &g, lo, hi, t1)) return;
+    }
+}
+
+/* The cells [lo, hi] between t0 and t1 for MIP: visit_cell's work, with a
+ * bound tighter than the corners' max before the cubic (the segment's box
+ * in the cell: a multilinear function peaks at a corner of any box; the
+ * slack covers float rounding). Returns 1 to stop. */
+static int mip_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
+{
+    dda g;
+    dda_start(vt, 0, lo, hi, t0, t1, &g);
+    for (;;) {
+        dda_exit(&g, t1);
+        if (g.texit >= g.tm) {
+            const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
+            float v[8];
+            mip_corners(vt, c, v);
+            float mn = v[0], mx = v[0];
+            for (int k = 1; k < 8; k++) {
+                mn = v[k] < mn ? v[k] : mn;
+                mx = v[k] > mx ? v[k] : mx;
+            }
+            if (mx > vt->best && mx >= vt->prune) {
+                float p0[3], p1[3];
+                for (int k = 0; k < 3; k++) {
+                    p0[k] = vt->o[k] + vt->d[k] * g.tm - (float)c[k];
+                    p1[k] = vt->o[k] + vt->d[k] * g.texit - (float)c[k];
+                }
+                float ub = cell_box_max(v, p0, p1) + 1e-4f * ((mx - mn) + fabsf(mx) + 1.0f);
+                if (ub > vt->best && ub >= vt->prune && vtrace_visit_cell(vt, c, g.tm, g.texit)) return 1;
+            }
+        }
+        if (!dda_step(vt, &g, lo, hi, t1)) return 0;
+    }
+}
+
+/* Exact MIP with max-bound culling. Pass 1 (mip_collect) finds the blocks
+ * and a value L the ray reaches; pass 2 visits the blocks front to back,
+ * skipping every block and cell whose max is below min(L, stop) less a
+ * margin for rounding (they cannot hold the maximum, nor the first value
+ * at or above stop), as well as those that cannot beat the running max.
+ * Every cell that can hold the result is visited in the same order as a
+ * plain walk, so the value and its place are those of the plain walk. */
+static void mip_run(vtrace *vt, float t0, float t1)
+{
+    const rtrt_volume *v = vt->v;
+    mip_list ml;
+    ml.n = ml.full = 0;
+    ml.lower = -INFINITY;
+    ml.use_lower = !v->has_nan;
+    /* sample values and block minima lie in [vmin, vmax] */
+    ml.margin = 1e-3 * ((double)v->vmax - v->vmin) + 1e-5 * fmax(fabs(v->vmin), fabs(v->vmax));
+    int top = LEVELS - 1;
+    mip_collect(vt, top, vt->lo[top], vt->hi[top], t0, t1, &ml);
+    if (ml.use_lower && ml.lower > -INFINITY) vt->prune = (ml.lower < vt->stop ? ml.lower : vt->stop) - ml.margin;
+    if (ml.full) {
+        vtrace_walk(vt, top, vt->lo[top], vt->hi[top], t0, t1);
+        return;
+    }
+    for (int k = 0; k < ml.n; k++) {
+        const mip_block *b = &ml.b[k];
+        if (!(b->mx > vt->best && b->mx >= vt->prune)) continue;
+        int clo[3], chi[3];
+        child_range(vt, 1, b->i, clo, chi);
+        if (mip_cells(vt, clo, chi, b->t0, b->t1)) return;
+    }
+}
+
+/* MIP along r: the value and where it is first reached. cull = 0 walks
+ * the hierarchy without MIP's first pass (volume_mip_reference). */
+static int mip_trace(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref, int cull)
+{
+    vtrace vt;
+    float t0, t1;
+    if (!vtrace_begin(&vt, vi, st, r, TRACE_MIP, &t0, &t1)) return 0;
+    const rtrt_volume *v = vt.v;
+    /* MIP compares w = sign(scale) * stored, which grows with the true
+     * value: true = |scale| * w + offset. Unscaled, w is the stored value
+     * and every conversion below is exact. */
+    float sc = vi->vol->vscale, off = vi->vol->voffset;
+    vt.neg = sc < 0.0f;
+    float asc = fabsf(sc);
+    int unscaled = sc == 1.0f && off == 0.0f;
+    float wlo = unscaled ? st->window_lo : (st->window_lo - off) / asc;
+    float whi = unscaled ? st->window_hi : (st->window_hi - off) / asc;
+    float wmax = vt.neg ? -v->vmin : v->vmax;
+    /* Only the windowed value is shown: anything at or below window_lo is
+     * black and anything at or above window_hi is white. Starting the
+     * bound at window_lo and stopping at window_hi changes no pixel, and
+     * lets branch-and-bound skip every block that would show black. */
+    vt.best = wlo;
+    vt.best_t = t0;
+    vt.stop = wmax < whi ? wmax : whi;
+    vt.prune = -INFINITY;
+    if (st->no_macrocells || !cull)
+        vtrace_run(&vt, st, t0, t1);
+    else
+        mip_run(&vt, t0, t1);
+    float t = (float)vt.best_t;
+    if (!(t > r->tmin && t < r->tmax)) t = t0 > r->tmin ? t0 : r->tmin;
+    h->t = t;
+    h->u = unscaled ? (float)vt.best : (float)(asc * vt.best + off); /* true value: volume_surface windows it */
+    h->v = 0.0f;
+    h->prim = ref;
+    h->sub = -1;
+    h->n = v3_neg(r->d);
+    r->tmax = t;
+    return 1;
+}
+
+int volume_mip_reference(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h)
+{
+    return mip_trace(vi, st, r, h, 0, 0);
+}
+
+int volume_mip_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref)
+{
+    return mip_trace(vi, st, r, h, ref, 1);
+}

@@ -1,0 +1,174 @@
+/* volume_trace.h — the walk a ray takes through a volume's macrocell
+ * hierarchy, shared by the isosurface code (volume_trace.c) and MIP
+ * (volume_mip.c): the per-ray state, the register-held 3D-DDA, the block
+ * ranges, and the walk itself. Internal to src/volume/. The DDA and the
+ * range lookups are inline here because both files run them in their
+ * innermost loops. */
+#ifndef RTRT_VOLUME_TRACE_H
+#define RTRT_VOLUME_TRACE_H
+
+#include "volume.h"
+
+enum { TRACE_FIRST_HIT, TRACE_OCCLUSION, TRACE_MIP };
+
+#define LEVELS (MACRO_LEVELS + 1) /* level 0: cells; level l+1: macrocell level l */
+
+typedef struct vtrace {
+    const rtrt_volume *v;
+    float o[3], d[3];          /* ray in voxel coordinates (voxel i at i) */
+    float inv_d[3];
+    int cells_per_block[LEVELS];
+    int shift[LEVELS];          /* log2 of cells_per_block */
+    /* per level, once a ray rather than once a walk (two divisions):
+     * 1 / cells_per_block, and dda_start's nudge 1e-3 * cells_per_block / max |d| */
+    float inv_bs[LEVELS], nudge[LEVELS];
+    int lo[LEVELS][3], hi[LEVELS][3]; /* blocks inside the clip box, per level */
+    int mode;
+    int iso_n;
+    float iso[RTRT_MAX_ISOVALUES];
+    int iso_id[RTRT_MAX_ISOVALUES];
+    /* first-hit result */
+    float t;
+    int which;
+    int cell[3];
+    float local[3];
+    /* MIP state */
+    double best, best_t, stop;
+    double prune;               /* MIP: a cell or block whose max is below this cannot hold the maximum */
+    /* MIP under a negative value scale: the largest true value is the
+     * smallest stored one, so MIP runs on negated stored values (neg = 1:
+     * corners and block ranges are negated as they are read) */
+    int neg;
+} vtrace;
+
+/* A cell's corners in the units MIP compares (see vtrace.neg). */
+__attribute__((always_inline)) static inline void mip_corners(const vtrace *vt, const int c[3], float v[8])
+{
+    volume_cell_corners(vt->v, c[0], c[1], c[2], v);
+    if (vt->neg)
+        for (int k = 0; k < 8; k++) v[k] = -v[k];
+}
+
+static inline const float *block_minmax(const vtrace *vt, int level, const int i[3])
+{
+    const macro_level *L = &vt->v->macro[level - 1];
+    return L->minmax + 2 * ((size_t)i[0] + (size_t)L->dims[0] * ((size_t)i[1] + (size_t)L->dims[1] * i[2]));
+}
+
+/* A block's range in MIP's units (see vtrace.neg). */
+static inline void mip_block_range(const vtrace *vt, int level, const int i[3], float mm[2])
+{
+    const float *r = block_minmax(vt, level, i);
+    mm[0] = vt->neg ? -r[1] : r[0];
+    mm[1] = vt->neg ? -r[0] : r[1];
+}
+
+/* One level's 3D-DDA over the blocks [lo, hi] between t0 and t1: the block
+ * i, and the piece [tm, texit] of the ray in it (texit >= tm, else empty).
+ * Per-axis state is in scalars, not arrays: indexed by the axis just
+ * chosen, arrays stay in memory and each step waits on a store (the walks
+ * ran 1.2-1.3x faster with the same float operations, so the same blocks). */
+typedef struct dda {
+    int i[3];                  /* indexed by constants only */
+    int s0, s1, s2;            /* step along x, y, z: -1, 0, 1 */
+    float n0, n1, n2;          /* ray parameter of the next plane along x, y, z */
+    float bs, tm, texit, tx;   /* tx: the nearest next plane, texit = min(tx, t1) */
+    int axis;
+} dda;
+
+__attribute__((always_inline)) static inline void dda_start(const vtrace *vt, int level, const int lo[3],
+                                                            const int hi[3], float t0, float t1, dda *g)
+{
+    float bs = (float)vt->cells_per_block[level], inv_bs = vt->inv_bs[level];
+    g->bs = bs;
+    /* locate the start a little way along the ray (never past the middle of
+     * the interval), so a start exactly on a face picks the block ahead */
+    float ts = t0 + minf(vt->nudge[level], 0.5f * (t1 - t0));
+    int step[3];
+    float next[3];
+    for (int a = 0; a < 3; a++) {
+        float p = vt->o[a] + vt->d[a] * ts;
+        int k = (int)floorf(p * inv_bs);
+        k = k < lo[a] ? lo[a] : k > hi[a] ? hi[a] : k;
+        g->i[a] = k;
+        if (vt->d[a] > 0.0f) {
+            step[a] = 1;
+            next[a] = ((float)(k + 1) * bs - vt->o[a]) * vt->inv_d[a];
+        } else if (vt->d[a] < 0.0f) {
+            step[a] = -1;
+            next[a] = ((float)k * bs - vt->o[a]) * vt->inv_d[a];
+        } else {
+            step[a] = 0;
+            next[a] = INFINITY;
+        }
+    }
+    g->s0 = step[0], g->s1 = step[1], g->s2 = step[2];
+    g->n0 = next[0], g->n1 = next[1], g->n2 = next[2];
+    g->tm = t0;
+}
+
+/* The exit of the current block: sets axis, tx and texit. */
+__attribute__((always_inline)) static inline void dda_exit(dda *g, float t1)
+{
+    /* branch-free choice of the nearest plane: the compares are data
+     * dependent and mispredict often as nested branches */
+    int a01 = g->n1 < g->n0;
+    float na = a01 ? g->n1 : g->n0;
+    g->axis = g->n2 < na ? 2 : a01;
+    g->tx = g->axis == 2 ? g->n2 : na;
+    g->texit = g->tx < t1 ? g->tx : t1;
+}
+
+/* Steps to the next block; 0 when the walk is over. The next plane is
+ * computed from the plane itself, not by adding tdelta: no drift on long
+ * walks. */
+__attribute__((always_inline)) static inline int dda_step(const vtrace *vt, dda *g, const int lo[3], const int hi[3],
+                                                          float t1)
+{
+    if (g->tx >= t1) return 0;
+    g->tm = g->tx;
+    if (g->axis == 0) {
+        g->i[0] += g->s0;
+        if (g->i[0] < lo[0] || g->i[0] > hi[0]) return 0;
+        g->n0 = ((float)(g->i[0] + (g->s0 > 0)) * g->bs - vt->o[0]) * vt->inv_d[0];
+    } else if (g->axis == 1) {
+        g->i[1] += g->s1;
+        if (g->i[1] < lo[1] || g->i[1] > hi[1]) return 0;
+        g->n1 = ((float)(g->i[1] + (g->s1 > 0)) * g->bs - vt->o[1]) * vt->inv_d[1];
+    } else {
+        g->i[2] += g->s2;
+        if (g->i[2] < lo[2] || g->i[2] > hi[2]) return 0;
+        g->n2 = ((float)(g->i[2] + (g->s2 > 0)) * g->bs - vt->o[2]) * vt->inv_d[2];
+    }
+    return 1;
+}
+
+/* The blocks of level - 1 inside block i of level, clipped. */
+static inline void child_range(const vtrace *vt, int level, const int i[3], int clo[3], int chi[3])
+{
+    int ratio = 1 << (vt->shift[level] - vt->shift[level - 1]);
+    for (int a = 0; a < 3; a++) {
+        clo[a] = i[a] * ratio;
+        chi[a] = clo[a] + ratio - 1;
+        if (clo[a] < vt->lo[level - 1][a]) clo[a] = vt->lo[level - 1][a];
+        if (chi[a] > vt->hi[level - 1][a]) chi[a] = vt->hi[level - 1][a];
+    }
+}
+
+/* Sets up the voxel-space ray and clip ranges for mode; returns 0 if the
+ * ray misses (volume_trace.c). */
+int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style *st, const ray *r, int mode, float *t0,
+                 float *t1);
+/* 3D-DDA over the blocks [lo, hi] of one level between t0 and t1, down to
+ * the cells. Returns 1 to stop (a hit, or MIP can do no better). */
+int vtrace_walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1);
+/* The whole walk from the top level (or the cells alone, style.no_macrocells). */
+int vtrace_run(vtrace *vt, const rtrt_volume_style *st, float t0, float t1);
+/* One cell between t0 and t1: the first isosurface root, or for MIP the
+ * exact maximum of the cubic. Returns 1 to stop. */
+int vtrace_visit_cell(vtrace *vt, const int c[3], float t0, float t1);
+
+/* MIP along r (volume_mip.c): the value and where it is first reached. */
+int volume_mip_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref);
+
+#endif
