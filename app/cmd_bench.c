@@ -345,6 +345,9 @@ static int print_bench_json(const cli_options *o, cli_setup *s, const bench_summ
         /* a volume alone or a scene file's volumes: the first one's style */
         bad |= json_put(j, "volume_mode", cJSON_CreateString(b->style.mode == RTRT_VOLUME_MIP ? "mip" : "isosurface"));
         bad |= json_put(j, "iso", json_fixed(b->style.iso[0], 4));
+        float mip_step = 0.0f;
+        rtrt_scene_get_volume_mip_step(s->scene, 0, &mip_step);
+        if (b->style.mode == RTRT_VOLUME_MIP) bad |= json_put(j, "mip_step", json_sig(mip_step, 6));
         bad |= json_put(j, "iso_sweep", cJSON_CreateBool(o->sweep));
     }
     if (o->time_sweep && b->step_ms) {

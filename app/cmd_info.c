@@ -41,6 +41,9 @@ static cJSON *styles_item(const rtrt_scene *scene)
             bad |= json_put(v, "tf_range", range);
             bad |= json_put(v, "step", json_sig(st.step, 6)) || json_put(v, "tf_shift", json_sig(st.tf_shift, 6));
         }
+        float mip_step = 0.0f;
+        bad |= rtrt_scene_get_volume_mip_step(scene, id, &mip_step) != RTRT_OK;
+        if (st.mode == RTRT_VOLUME_MIP && mip_step > 0.0f) bad |= json_put(v, "mip_step", json_sig(mip_step, 6));
         if (st.mode == RTRT_VOLUME_MIP || st.mode == RTRT_VOLUME_SLICE)
             bad |= json_put(v, "colormap", cJSON_CreateString(rtrt_colormap_name(st.colormap)));
         for (int k = 0; k < st.iso_count && !bad; k++) bad |= json_push(iso, json_sig(st.iso[k], 6));
@@ -78,6 +81,9 @@ static void print_styles(const rtrt_scene *scene)
         if (st.mode == RTRT_VOLUME_MIP)
             printf(", window %g..%g%s%s", st.window_lo, st.window_hi, st.colormap ? ", " : "",
                    st.colormap ? rtrt_colormap_name(st.colormap) : "");
+        float mip_step = 0.0f;
+        rtrt_scene_get_volume_mip_step(scene, id, &mip_step);
+        if (st.mode == RTRT_VOLUME_MIP && mip_step > 0.0f) printf(", sampled every %g voxels", mip_step);
         printf("\n");
     }
 }

@@ -59,6 +59,8 @@
     X(O_WINDOW, "--window", VOL_CMDS, "LO,HI", "the bottom 5 % of the value range black, the top white",           \
       "MIP values shown black and white")                                                                            \
     X(O_CLIP, "--clip", VOL_CMDS, "X0,Y0,Z0,X1,Y1,Z1", NULL, "keep only this world-space box of the volume")       \
+    X(O_MIP_STEP, "--mip-step", VOL_CMDS, "S", "0: the exact maximum",                                              \
+      "MIP: the largest trilinear sample every S voxels (0.01..1e6; faster, at most the exact value)")            \
     X(O_NO_MACROCELLS, "--no-macrocells", VOL_CMDS, NULL, NULL, "visit every cell along the ray (for measuring)")  \
     X(O_NO_BRICKING, "--no-bricking", VOL_CMDS, NULL, NULL, "store voxels x-fastest instead of 4x4x4 bricks")       \
     X(O_AOV, "--aov", CMD_RENDER, "depth,normal", NULL,                                                             \
@@ -235,7 +237,7 @@ void cli_print_help(int command, FILE *f)
     }
     if (command & VOL_CMDS)
         fprintf(f, "\nVOLUME is .nrrd/.nhdr, .nii/.nii.gz, or a raw file with --dims and --type.\n"
-                   "--iso, --iso-color, --iso-opacity, --mip, --window, --clip, --no-macrocells, --dvr, --tf,\n"
+                   "--iso, --iso-color, --iso-opacity, --mip, --mip-step, --window, --clip, --no-macrocells, --dvr, --tf,\n"
                    "--step, --tf-shift, --slice, --slice-plane and --colormap act on every volume, a scene file's too; where they say nothing, a scene file's volumes keep\n"
                    "what the file says. Options may be given as --opt value or --opt=value; -- ends them.\n");
     else
@@ -501,6 +503,9 @@ static int set_volume_option(cli_options *o, enum opt_id id, const char *v)
                        !(o->clip[0] < o->clip[3] && o->clip[1] < o->clip[4] && o->clip[2] < o->clip[5])
                    ? -1 : 0;
     case O_NO_MACROCELLS: o->no_macrocells = 1; return 0;
+    case O_MIP_STEP:
+        o->have_mip_step = 1;
+        return parse_float_in(v, 0, 1, 1.000001e6f, &o->mip_step) || (o->mip_step > 0.0f && o->mip_step < 0.01f) ? -1 : 0;
     case O_NO_BRICKING: o->no_bricking = 1; return 0;
     case O_ORIGIN: o->have_origin = 1; return parse_floats(v, o->origin, 3, 0, ',') < 0 ? -1 : 0;
     case O_TIME: o->have_time = 1; return parse_int(v, 0, RTRT_MAX_TIME_STEPS - 1, &o->time);

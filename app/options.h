@@ -74,6 +74,8 @@ typedef struct cli_options {
     int iso_opacity_n;
     float iso_opacity[RTRT_MAX_ISOVALUES];
     int mip;
+    int have_mip_step;  /* --mip-step */
+    float mip_step;
     int have_window;
     float window[2];
     int clip_enabled;

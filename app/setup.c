@@ -68,10 +68,24 @@ static void style_from_options(rtrt_volume_style *vs, const rtrt_volume *v, void
     if (o->have_time) vs->time = o->time;
 }
 
+/* --mip-step on every volume: a setting beside the style (the style is a
+ * value struct whose layout the library keeps). 0, or an exit status. */
+static int mip_step_from_options(const cli_options *o, cli_setup *s)
+{
+    if (!o->have_mip_step) return 0;
+    uint32_t n = rtrt_scene_volume_count(s->scene);
+    for (uint32_t id = 0; id < n; id++)
+        if (rtrt_scene_set_volume_mip_step(s->scene, id, o->mip_step)) {
+            cli_error(o, "volume %u: %s", id, rtrt_context_last_error(s->ctx));
+            return EXIT_USAGE;
+        }
+    return 0;
+}
+
 static int options_style_volumes(const cli_options *o)
 {
     return o->mip || o->iso_n || o->iso_color_n || o->iso_opacity_n || o->have_window || o->clip_enabled ||
-           o->no_macrocells || o->have_time;
+           o->no_macrocells || o->have_time || o->have_mip_step;
 }
 
 int cli_setup_restyle(const cli_options *o, cli_setup *s, cli_style_edit edit, void *user)
@@ -264,6 +278,10 @@ static int setup_volume(const cli_options *o, cli_setup *s, rtrt_file_kind kind,
         rtrt_volume_destroy(v); /* not adopted: still ours */
         return fail(o, s, "cannot place the volume", EXIT_RUNTIME);
     }
+    if ((rc = mip_step_from_options(o, s))) {
+        cli_setup_destroy(s);
+        return rc;
+    }
     s->volume = v;
     rtrt_scene_set_background(s->scene, cli_volume_background(o->mip));
     rtrt_scene_set_ambient(s->scene, &plain_ambient);
@@ -301,6 +319,7 @@ static int setup_scene_file(const cli_options *o, cli_setup *s, rtrt_camera *cam
     s->no_shadows = set.shadows == 0;
     if (options_style_volumes(o)) {
         int rc = cli_setup_restyle(o, s, style_from_options, (void *)o);
+        if (!rc) rc = mip_step_from_options(o, s);
         if (rc) {
             cli_setup_destroy(s);
             return rc;

@@ -24,12 +24,12 @@ extern "C" {
  * program runs on a librtrt.so other than the one it was built with).
  * librtrt.so.MAJOR is the SONAME: it changes when the ABI breaks. */
 #define RTRT_VERSION_MAJOR 0
-#define RTRT_VERSION_MINOR 7
+#define RTRT_VERSION_MINOR 8
 #define RTRT_VERSION_PATCH 0
-#define RTRT_VERSION_STRING "0.7.0"
+#define RTRT_VERSION_STRING "0.8.0"
 /* One number that orders releases: 0.6.0 is 600 (MAJOR*10000 + MINOR*100 + PATCH). */
 #define RTRT_VERSION_NUMBER (RTRT_VERSION_MAJOR * 10000 + RTRT_VERSION_MINOR * 100 + RTRT_VERSION_PATCH)
-/* "0.7.0": the library's version. */
+/* "0.8.0": the library's version. */
 const char *rtrt_version(void);
 /* RTRT_VERSION_NUMBER of the library. */
 int rtrt_version_number(void);
@@ -670,6 +670,17 @@ rtrt_status rtrt_scene_add_volume(rtrt_scene *s, const rtrt_volume *v, rtrt_vec3
 rtrt_status rtrt_scene_adopt_volume(rtrt_scene *s, rtrt_volume *v, rtrt_vec3 origin,
                                     const rtrt_volume_style *style, uint32_t *id);
 rtrt_status rtrt_scene_set_volume_style(rtrt_scene *s, uint32_t id, const rtrt_volume_style *style);
+/* MIP's sampling step of volume id, in voxels (since 0.8.0; kept beside the
+ * style, not in it, so rtrt_volume_style keeps its layout): 0 (the
+ * default) = the exact maximum of the trilinear interpolant along the ray
+ * (the cubic solved per cell); > 0 = the largest trilinear sample taken
+ * every `step` voxels from where the ray enters the volume (or clip box):
+ * faster, never above the exact value; 0.01..1e6. Read while rendering:
+ * set it between frames (a frame started before may show either). */
+rtrt_status rtrt_scene_set_volume_mip_step(rtrt_scene *s, uint32_t id, float step);
+rtrt_status rtrt_scene_get_volume_mip_step(const rtrt_scene *s, uint32_t id, float *step);
+#define RTRT_MIN_MIP_STEP 0.01f
+#define RTRT_MAX_MIP_STEP 1e6f
 /* Volumes placed in the scene (ids 0..count-1, in the order added) and each one's style. */
 uint32_t rtrt_scene_volume_count(const rtrt_scene *s);
 rtrt_status rtrt_scene_get_volume(const rtrt_scene *s, uint32_t id, const rtrt_volume **volume,

@@ -2,6 +2,7 @@
  * version is the library's; rtrt_context_create records the caller's header
  * version and refuses a newer one; descriptors are read through CTX_DESC
  * (the caller's part copied, the rest zero = default). */
+#include <stddef.h>
 #include <stdio.h>
 
 #include "check.h"
@@ -82,8 +83,25 @@ static void test_desc_read(void)
     rtrt_context_destroy(ctx);
 }
 
+/* 0.8.0 added the MIP step beside rtrt_volume_style
+ * (rtrt_scene_set_volume_mip_step), not in it: the style is returned by
+ * value (rtrt_volume_style_default), so its layout is the ABI of
+ * librtrt.so.0 and must stay as 0.7.0 had it. */
+static void test_value_structs(void)
+{
+    CHECK(RTRT_VERSION_NUMBER >= 800, "the MIP step setter came with 0.8.0 (%d)", RTRT_VERSION_NUMBER);
+    if (sizeof(void *) == 8) {
+        CHECK(sizeof(rtrt_volume_style) == 184, "rtrt_volume_style is %zu bytes (0.7.0: 184)", sizeof(rtrt_volume_style));
+        CHECK(offsetof(rtrt_volume_style, time) == 176, "rtrt_volume_style.time at %zu (0.7.0: 176)",
+              offsetof(rtrt_volume_style, time));
+        CHECK(offsetof(rtrt_volume_style, tf) == 128, "rtrt_volume_style.tf at %zu (0.7.0: 128)",
+              offsetof(rtrt_volume_style, tf));
+    }
+}
+
 int main(int argc, char **argv)
 {
-    static const test_case cases[] = {{"header_versions", test_header_versions}, {"desc_read", test_desc_read}};
-    return test_main(cases, 2, argc, argv);
+    static const test_case cases[] = {{"header_versions", test_header_versions}, {"desc_read", test_desc_read},
+                                       {"value_structs", test_value_structs}};
+    return test_main(cases, 3, argc, argv);
 }

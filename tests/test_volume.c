@@ -685,6 +685,178 @@ static void test_mip_culling(void)
     free_scene(&vs);
 }
 
+/* Sampled MIP (rtrt_scene_set_volume_mip_step): per ray, the culled walk equals sampling the
+ * whole ray (bit for bit), never exceeds the exact maximum (beyond rounding),
+ * and its error in grey levels (window to 0..255) is reported and shrinks
+ * with the step. *mean and *mx come back for steps 1, 0.5, 0.25. */
+static int mip_step_stats(const vol_scene *vs, const rtrt_volume_style *st, vec3 centre, float radius, vec3 extent,
+                          int rays, const char *name, double mean[3], double mx[3])
+{
+    static const float steps[3] = {1.0f, 0.5f, 0.25f};
+    double sum[3] = {0, 0, 0};
+    int over = 0, differ = 0, n = 0;
+    double grey = 255.0 / ((double)st->window_hi - st->window_lo);
+    unsigned seed = 77;
+    for (int k = 0; k < 3; k++) mx[k] = 0;
+    for (int i = 0; i < rays; i++) {
+        vec3 o = v3_add(centre, v3_scale(rand_dir(&seed), radius));
+        vec3 target = v3(extent.x * (float)test_rand(&seed), extent.y * (float)test_rand(&seed),
+                         extent.z * (float)test_rand(&seed));
+        hit e;
+        if (!trace(vs, st, o, v3_sub(target, o), &e)) continue;
+        n++;
+        for (int k = 0; k < 3; k++) {
+            volume_instance vi = {vs->vol, v3(0, 0, 0), volume_world_box(vs->vol, v3(0, 0, 0)), *st, steps[k]};
+            ray r = ray_make(o, v3_norm(v3_sub(target, o)), 0.0f, INFINITY);
+            hit a, b;
+            rtrt_scene_set_volume_mip_step(vs->scene, 0, steps[k]);
+            int fa = trace(vs, st, o, v3_sub(target, o), &a), fb = volume_mip_reference(&vi, st, &r, &b);
+            rtrt_scene_set_volume_mip_step(vs->scene, 0, 0.0f);
+            if (fa != fb || !fa || a.u != b.u || a.t != b.t) {
+                if (differ++ < 3)
+                    printf("  %s step %g: culled %d %.9g at %.9g, whole ray %d %.9g at %.9g\n", name, steps[k], fa, a.u,
+                           a.t, fb, b.u, b.t);
+                continue;
+            }
+            /* rounding: the samples' positions in float, a few ulps of the range */
+            if (a.u > e.u + 1e-4f * (st->window_hi - st->window_lo)) {
+                if (over++ < 3) printf("  %s step %g: sampled %.9g above exact %.9g\n", name, steps[k], a.u, e.u);
+            }
+            double err = ((double)e.u - a.u) * grey;
+            if (err < 0) err = 0;
+            sum[k] += err;
+            mx[k] = err > mx[k] ? err : mx[k];
+        }
+    }
+    for (int k = 0; k < 3; k++) mean[k] = n ? sum[k] / n : 0;
+    printf("  %s, %d rays: sampled MIP error in grey levels: step 1 mean %.3f max %.2f; 0.5 mean %.3f max %.2f; "
+           "0.25 mean %.3f max %.2f\n",
+           name, n, mean[0], mx[0], mean[1], mx[1], mean[2], mx[2]);
+    CHECK(differ == 0, "%s: sampled MIP's culled walk differs from sampling the whole ray on %d rays", name, differ);
+    CHECK(over == 0, "%s: sampled MIP above the exact one on %d rays", name, over);
+    return n;
+}
+
+/* The MRI's MIP image (grey, 8-bit) at mip_step on `threads` threads. */
+static uint8_t *mip_image(int threads, float step, int size)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){threads, 0}, &ctx);
+    rtrt_volume_desc d = {{256, 256, 109}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
+    rtrt_volume *v;
+    if (rtrt_volume_load_raw(ctx, RTRT_MRI_FILE, &d, &v)) {
+        CHECK(0, "load: %s", rtrt_context_last_error(ctx));
+        rtrt_context_destroy(ctx);
+        return NULL;
+    }
+    rtrt_volume_style st;
+    memset(&st, 0, sizeof st);
+    st.mode = RTRT_VOLUME_MIP;
+    st.window_lo = 0;
+    st.window_hi = 255;
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    uint32_t id;
+    CHECK(rtrt_scene_add_volume(s, v, (rtrt_vec3){0, 0, 0}, &st, &id) == RTRT_OK, "add: %s", rtrt_context_last_error(ctx));
+    CHECK(rtrt_scene_set_volume_mip_step(s, id, step) == RTRT_OK, "mip step: %s", rtrt_context_last_error(ctx));
+    rtrt_scene_commit(s);
+    rtrt_renderer *r;
+    rtrt_renderer_create(ctx, s, size, size, &r);
+    rtrt_frame_desc f = {{{300, 90, 250}, {128, 128, 54}, {0, 0, 1}, 40}, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0, 0};
+    rtrt_render_frame(r, &f);
+    uint8_t *img = malloc((size_t)size * size * 4);
+    rtrt_renderer_read_rgba(r, img);
+    rtrt_renderer_destroy(r);
+    rtrt_scene_destroy(s);
+    rtrt_volume_destroy(v);
+    rtrt_context_destroy(ctx);
+    return img;
+}
+
+static void test_mip_step(void)
+{
+    double mean[3], mx[3];
+    {
+        /* the setter: range, NaN, unknown id, read back */
+        rtrt_volume_style s0;
+        memset(&s0, 0, sizeof s0);
+        s0.mode = RTRT_VOLUME_MIP;
+        s0.window_hi = 1;
+        rtrt_volume_desc d1 = {{2, 2, 2}, RTRT_VOXEL_F32, {1, 1, 1}, 0, 0, 0};
+        float vox[8] = {0, 1, 0, 1, 0, 1, 0, 1};
+        vol_scene t = make_scene(&d1, vox, &s0);
+        float got = -1;
+        CHECK(rtrt_scene_get_volume_mip_step(t.scene, 0, &got) == RTRT_OK && got == 0.0f, "default mip step %g", got);
+        CHECK(rtrt_scene_set_volume_mip_step(t.scene, 0, 0.5f) == RTRT_OK, "0.5 refused");
+        CHECK(rtrt_scene_get_volume_mip_step(t.scene, 0, &got) == RTRT_OK && got == 0.5f, "read back %g", got);
+        CHECK(rtrt_scene_set_volume_mip_step(t.scene, 0, 0.001f) == RTRT_ERR_INVALID_ARGUMENT, "0.001 accepted");
+        CHECK(rtrt_scene_set_volume_mip_step(t.scene, 0, -1.0f) == RTRT_ERR_INVALID_ARGUMENT, "-1 accepted");
+        CHECK(rtrt_scene_set_volume_mip_step(t.scene, 0, NAN) == RTRT_ERR_INVALID_ARGUMENT, "NaN accepted");
+        CHECK(rtrt_scene_set_volume_mip_step(t.scene, 1, 1.0f) == RTRT_ERR_INVALID_ARGUMENT, "volume 1 accepted");
+        CHECK(rtrt_scene_get_volume_mip_step(t.scene, 0, &got) == RTRT_OK && got == 0.5f, "a refused step changed it");
+        free_scene(&t);
+    }
+    /* analytic: two Gaussian peaks (narrow and wide) on a ramp, f32 */
+    enum { N = 48 };
+    float *g = malloc(sizeof(float) * N * N * N);
+    for (int z = 0; z < N; z++)
+        for (int y = 0; y < N; y++)
+            for (int x = 0; x < N; x++) {
+                double a = (x - 17.3) * (x - 17.3) + (y - 25.6) * (y - 25.6) + (z - 20.2) * (z - 20.2);
+                double b = (x - 31.7) * (x - 31.7) + (y - 20.1) * (y - 20.1) + (z - 29.4) * (z - 29.4);
+                g[((size_t)z * N + y) * N + x] = (float)(1000.0 * exp(-a / 3.0) + 600.0 * exp(-b / 40.0) + 4.0 * z);
+            }
+    rtrt_volume_desc d = {{N, N, N}, RTRT_VOXEL_F32, {1, 1, 1}, 0, 0, 0};
+    rtrt_volume_style st;
+    memset(&st, 0, sizeof st);
+    st.mode = RTRT_VOLUME_MIP;
+    st.window_lo = 0;
+    st.window_hi = 1200;
+    vol_scene vs = make_scene(&d, g, &st);
+    int n = mip_step_stats(&vs, &st, v3(24, 24, 24), 70.0f, v3(47, 47, 47), 1500, "analytic", mean, mx);
+    CHECK(n > 1000, "analytic: only %d of 1500 rays met the volume", n);
+    CHECK(mean[1] < mean[0] && mean[2] < mean[1], "analytic: the mean error does not shrink with the step (%g %g %g)",
+          mean[0], mean[1], mean[2]);
+    CHECK(mean[0] > 0.0, "analytic: step 1 is exact on every ray: the samples are not where they should be");
+    /* measured: step 1 mean 0.17 max 15.7, 0.5 mean 0.07 max 5.1 (bounds with room for other compilers' rounding) */
+    CHECK(mean[0] < 0.4 && mx[0] < 25.0 && mean[1] < 0.15 && mx[1] < 9.0,
+          "analytic: error over its bound (step 1 mean %g max %g, 0.5 mean %g max %g)", mean[0], mx[0], mean[1], mx[1]);
+    free_scene(&vs);
+    free(g);
+
+    /* the MRI, full window */
+    st.window_lo = 0;
+    st.window_hi = 255;
+    vs = mri_scene(&st);
+    if (!vs.scene) return;
+    n = mip_step_stats(&vs, &st, v3(128, 128, 54), 250.0f, v3(256, 256, 109), 1500, "MRI", mean, mx);
+    CHECK(n > 1000, "MRI: only %d of 1500 rays met the volume", n);
+    CHECK(mean[1] < mean[0] && mean[2] < mean[1], "MRI: the mean error does not shrink with the step (%g %g %g)", mean[0],
+          mean[1], mean[2]);
+    /* measured: step 1 mean 1.51 max 28.3, 0.5 mean 0.72 max 15.0 */
+    CHECK(mean[0] < 2.2 && mx[0] < 40.0 && mean[1] < 1.0 && mx[1] < 22.0,
+          "MRI: error over its bound (step 1 mean %g max %g, 0.5 mean %g max %g)", mean[0], mx[0], mean[1], mx[1]);
+    free_scene(&vs);
+
+    /* images: every pixel at most the exact one (+1 level of 8-bit
+     * rounding), and the same on 1 and 3 threads */
+    enum { S = 96 };
+    uint8_t *exact = mip_image(2, 0.0f, S), *one = mip_image(1, 0.5f, S), *three = mip_image(3, 0.5f, S);
+    if (exact && one && three) {
+        int above = 0, lit = 0;
+        for (int i = 0; i < S * S; i++) {
+            above += one[4 * i] > exact[4 * i] + 1;
+            lit += exact[4 * i] > 60;
+        }
+        CHECK(lit > 1000, "only %d bright pixels in the exact MIP: the head is missing", lit);
+        CHECK(above == 0, "%d pixels of the sampled MIP brighter than the exact one", above);
+        CHECK(memcmp(one, three, (size_t)S * S * 4) == 0, "sampled MIP: 1 and 3 threads differ");
+    }
+    free(exact);
+    free(one);
+    free(three);
+}
+
 TEST_MAIN({"sphere", test_sphere}, {"ramp", test_ramp}, {"macrocells", test_macrocells}, {"mri", test_mri},
           {"mip", test_mip}, {"mip_culling", test_mip_culling}, {"bricking_clip", test_bricking_and_clip}, {"render", test_render_volume},
-          {"in_scene", test_in_scene}, {"non_finite", test_non_finite})
+          {"in_scene", test_in_scene}, {"non_finite", test_non_finite}, {"mip_step", test_mip_step})

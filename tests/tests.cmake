@@ -65,10 +65,12 @@ foreach(c frames series scene_path mp4 errors progress interrupt)
 endforeach()
 rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient box_max)
 # volumes render through the pool: ThreadSanitizer runs them too
-rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_clip render in_scene non_finite LABELS data threads)
+rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_clip render in_scene non_finite mip_step LABELS data threads)
 # DVR, slices, colour maps, the orthographic camera (issue 14)
 rtrt_test(test_dvr CASES beer_lambert early_termination skipping threads gradients slice colormaps ortho tf_files LABELS data threads)
 add_test(NAME dvr.cli COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_dvr.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff>)
+add_test(NAME mip_step.cli COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_mip_step.sh $<TARGET_FILE:rtrt>)
+set_tests_properties(mip_step.cli PROPERTIES TIMEOUT 120 LABELS data ENVIRONMENT "${RTRT_TEST_ENV}")
 set_tests_properties(dvr.cli PROPERTIES TIMEOUT 300 LABELS data ENVIRONMENT "${RTRT_TEST_ENV}")
 rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed file_kinds LABELS data)
 # true values, orientation, time series, wider types, NIfTI-2; DICOM when built with GDCM
@@ -183,7 +185,7 @@ add_test(NAME layers.includes COMMAND sh ${CMAKE_SOURCE_DIR}/scripts/check_layer
 # the tree builds with pkg-config and with find_package(rtrt) and renders
 # what the installed tool renders; the man page and the bash completion
 # carry every option of --help.
-rtrt_test(test_version CASES header_versions desc_read)
+rtrt_test(test_version CASES header_versions desc_read value_structs)
 add_test(NAME abi.exports COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_abi.sh $<TARGET_FILE:rtrt_shared>
   ${CMAKE_SOURCE_DIR}/include/rtrt.h ${CMAKE_C_COMPILER})
 if(RTRT_SANITIZE)

@@ -215,13 +215,21 @@ static void update_title(viewer *vw, int w, int h)
     int n = snprintf(title, sizeof title, "rtrt  %.1f fps  %.1f Mrays/s  %d threads  %dx%d  %s", vw->fps, vw->mrays,
                      rtrt_context_threads(vw->setup->ctx), w, h, vw->frameless ? "frameless" : sched);
     rtrt_volume_style st;
-    if (cli_setup_first_style(vw->setup, &st) == 0)
+    float mip_step = 0.0f;
+    if (cli_setup_first_style(vw->setup, &st) == 0) {
+        rtrt_scene_get_volume_mip_step(vw->setup->scene, 0, &mip_step);
         switch (vw->mode) {
-        case RTRT_VOLUME_MIP: snprintf(title + n, sizeof title - (size_t)n, "  MIP"); break;
+        case RTRT_VOLUME_MIP:
+            if (mip_step > 0.0f) /* --mip-step: say the image is sampled, not exact */
+                snprintf(title + n, sizeof title - (size_t)n, "  MIP step %g", mip_step);
+            else
+                snprintf(title + n, sizeof title - (size_t)n, "  MIP");
+            break;
         case RTRT_VOLUME_DVR: snprintf(title + n, sizeof title - (size_t)n, "  DVR shift %.1f", st.tf_shift); break;
         case RTRT_VOLUME_SLICE: snprintf(title + n, sizeof title - (size_t)n, "  slice %.2f", st.slice_offset); break;
         default: snprintf(title + n, sizeof title - (size_t)n, "  iso %.2f", st.iso[0]); break;
         }
+    }
     if (series_steps(vw) > 1)
         snprintf(title + strlen(title), sizeof title - strlen(title), "  t %d/%d%s", vw->time, series_steps(vw),
                  vw->playing ? " playing" : "");

@@ -378,14 +378,23 @@ class Scene:
             d.override_material, d.material = 1, material
         self._add(_lib.scene_load_mesh(self._ptr, str(path).encode(), d), None)
 
-    def volume(self, volume, origin=(0, 0, 0), **style):
+    def volume(self, volume, origin=(0, 0, 0), mip_step=None, **style):
         """Places a Volume (first voxel centre at origin) with the library's default style and
-        the overrides iso=, iso_color=, iso_opacity=, mip=, window=, clip=; returns its id."""
+        the overrides iso=, iso_color=, iso_opacity=, mip=, window=, clip=; returns its id.
+        mip_step=S: MIP samples every S voxels instead of the exact maximum (the tool's --mip-step)."""
         vid = ctypes.c_uint32()
         self._add(_lib.scene_add_volume(self._ptr, volume._ptr, _v3(origin), _style(volume, **style),
                                         ctypes.byref(vid)), "volume")
         self._volumes.append(volume)
+        if mip_step is not None:
+            self._add(_lib.scene_set_volume_mip_step(self._ptr, vid.value, float(mip_step)), "mip_step")
         return vid.value
+
+    def mip_step(self, vid):
+        """The MIP sampling step of volume vid (0: the exact MIP)."""
+        f = ctypes.c_float()
+        self._add(_lib.scene_get_volume_mip_step(self._ptr, vid, ctypes.byref(f)), "mip_step")
+        return f.value
 
     def commit(self):
         """Builds the acceleration structure (render does it when needed)."""
@@ -398,9 +407,11 @@ class Scene:
         _lib.scene_bounds(self._ptr, ctypes.byref(lo), ctypes.byref(hi))
         return _t3(lo), _t3(hi)
 
-    def restyle(self, **style):
-        """Applies volume options (iso=, mip=, window=, ...) to every volume of the scene."""
+    def restyle(self, mip_step=None, **style):
+        """Applies volume options (iso=, mip=, window=, mip_step=, ...) to every volume of the scene."""
         for vid in range(_lib.scene_volume_count(self._ptr)):
+            if mip_step is not None:
+                self._add(_lib.scene_set_volume_mip_step(self._ptr, vid, float(mip_step)), "mip_step")
             v = ctypes.c_void_p()
             cur = _lib.VolumeStyle()
             self._add(_lib.scene_get_volume(self._ptr, vid, ctypes.byref(v), cur), "volume")
@@ -480,15 +491,16 @@ _AOVS = {"depth": (_lib.AOV_DEPTH, 1), "normal": (_lib.AOV_NORMAL, 3)}
 
 
 def render(obj, iso=None, size=None, camera=None, threads=None, spp=None, depth=None, shadows=True, mip=False,
-           window=None, clip=None, iso_color=None, iso_opacity=None, schedule=None, aovs=(), dtype=np.uint8):
+           window=None, clip=None, iso_color=None, iso_opacity=None, schedule=None, aovs=(), dtype=np.uint8,
+           mip_step=None):
     """Ray traces obj, a Volume or a Scene, and returns an (h, w, 4) array.
 
     size=(w, h) (default: a scene file's, else 512x512); camera: a Camera or a
     dict overriding eye/look/up/fov of the default one (the tool's framing);
     threads (default: all cores); spp samples per pixel, depth the reflection
     depth, shadows; the volume options iso (one value or up to 4), iso_color,
-    iso_opacity, mip, window=(lo, hi), clip=(x0, y0, z0, x1, y1, z1) act as
-    the tool's --iso, ... on a Volume and on every volume of a Scene.
+    iso_opacity, mip, window=(lo, hi), clip=(x0, y0, z0, x1, y1, z1) and
+    mip_step act as the tool's --iso, ... on a Volume and on every volume of a Scene.
     dtype=np.uint8 gives sRGB bytes; np.float32 linear light (not sRGB): the
     mean of each pixel's samples, the values the bytes are encoded from (what
     `rtrt render -o x.exr --exr-float` stores), alpha 1.
@@ -497,7 +509,7 @@ def render(obj, iso=None, size=None, camera=None, threads=None, spp=None, depth=
     and the world-space unit normal.
     """
     style = {k: v for k, v in dict(iso=iso, iso_color=iso_color, iso_opacity=iso_opacity, mip=mip, window=window,
-                                   clip=clip).items() if v is not None and v is not False}
+                                   clip=clip, mip_step=mip_step).items() if v is not None and v is not False}
     if iso is not None and mip:
         raise ValueError("iso and mip exclude each other")
     ctx = obj._ctx if isinstance(obj, (Volume, Scene)) else None

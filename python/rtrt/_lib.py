@@ -144,6 +144,8 @@ _protos = {
     "rtrt_scene_set_volume_style": (st, vp, u32, P(VolumeStyle)),
     "rtrt_scene_volume_count": (u32, vp),
     "rtrt_scene_get_volume": (st, vp, u32, P(vp), P(VolumeStyle)),
+    "rtrt_scene_set_volume_mip_step": (st, vp, u32, f32),
+    "rtrt_scene_get_volume_mip_step": (st, vp, u32, P(f32)),
     "rtrt_scene_commit": (st, vp),
     "rtrt_scene_bounds": (None, vp, P(Vec3), P(Vec3)),
     "rtrt_volume_create": (st, vp, P(VolumeDesc), vp, P(vp)),

@@ -650,8 +650,8 @@ static rtrt_status volume_dvr_keys(loader *L, yaml_node_t *m, const rtrt_volume 
 static rtrt_status load_volume(loader *L, yaml_node_t *m)
 {
     static const char *const keys[] = {"type", "file", "dims", "voxel_type", "spacing", "endian", "header", "origin",
-                                       "iso", "iso_color", "iso_opacity", "mip", "window", "clip", "no_bricking",
-                                       "dvr", "tf", "step", "tf_shift", "slice", "colormap", "time", NULL};
+                                       "iso", "iso_color", "iso_opacity", "mip", "mip_step", "window", "clip",
+                                       "no_bricking", "dvr", "tf", "step", "tf_shift", "slice", "colormap", "time", NULL};
     rtrt_status st;
     const char *file = NULL, *vtype = "u8", *endian = "little";
     int no_bricking = 0, mip = 0;
@@ -670,17 +670,24 @@ static rtrt_status load_volume(loader *L, yaml_node_t *m)
     double xf[16];
     rtrt_volume_get_transform(v, xf);
     rtrt_vec3 origin = {(float)xf[3], (float)xf[7], (float)xf[11]};
-    double t = 0;
+    double t = 0, mstep = 0;
     uint32_t id;
     if (!(st = volume_style(L, m, v, mip, &vs)) && !(st = volume_dvr_keys(L, m, v, &vs)) &&
-        !(st = vec(L, m, "origin", 0, &origin)) && !(st = number(L, m, "time", 0, RTRT_MAX_TIME_STEPS - 1, 0, &t))) {
+        !(st = vec(L, m, "origin", 0, &origin)) && !(st = number(L, m, "time", 0, RTRT_MAX_TIME_STEPS - 1, 0, &t)) &&
+        !(st = number(L, m, "mip_step", 0, RTRT_MAX_MIP_STEP, 0, &mstep))) {
         if (t != floor(t) || t >= rtrt_volume_steps(v))
             st = fail(L, get(L, m, "time", NULL), "'time': a whole step number, 0..%d for %s", rtrt_volume_steps(v) - 1, file);
+        else if (mstep > 0 && mstep < RTRT_MIN_MIP_STEP)
+            st = fail(L, get(L, m, "mip_step", NULL), "'mip_step': 0 (exact) or 0.01..1e6 voxels");
         vs.time = (int)t;
     }
     if (!st) st = api(L, m, rtrt_scene_adopt_volume(L->scene, v, origin, &vs, &id));
-    if (st) rtrt_volume_destroy(v); /* not adopted: still ours */
-    return st;
+    if (st) {
+        rtrt_volume_destroy(v); /* not adopted: still ours */
+        return st;
+    }
+    /* beside the style, not in it (rtrt_volume_style keeps its layout) */
+    return api(L, m, rtrt_scene_set_volume_mip_step(L->scene, id, (float)mstep));
 }
 /* Shape parameters from the scene file, by kind (VEC or NUM, as
  * RTRT_SHAPE_LIST names them): every one required; a number is positive. */

@@ -382,6 +382,22 @@ rtrt_status rtrt_scene_set_volume_style(rtrt_scene *s, uint32_t id, const rtrt_v
     return style_validate(s, style, &s->volumes[id].style);
 }
 
+rtrt_status rtrt_scene_set_volume_mip_step(rtrt_scene *s, uint32_t id, float step)
+{
+    if (id >= s->volumes_count) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "volume %u does not exist", id);
+    if (!(step == 0.0f || (step >= RTRT_MIN_MIP_STEP && step <= RTRT_MAX_MIP_STEP)))
+        return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "mip_step must be 0 (exact) or in [0.01, 1e6] voxels");
+    s->volumes[id].mip_step = step;
+    return RTRT_OK;
+}
+
+rtrt_status rtrt_scene_get_volume_mip_step(const rtrt_scene *s, uint32_t id, float *step)
+{
+    if (id >= s->volumes_count) return ctx_fail(s->ctx, RTRT_ERR_INVALID_ARGUMENT, "volume %u does not exist", id);
+    *step = s->volumes[id].mip_step;
+    return RTRT_OK;
+}
+
 static aabb prim_bounds(const rtrt_scene *s, uint32_t ref)
 {
     uint32_t i = PRIM_INDEX(ref);

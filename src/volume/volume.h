@@ -105,6 +105,7 @@ typedef struct volume_instance {
     vec3 origin;
     aabb box;
     rtrt_volume_style style; /* the caller's; copied into each frame */
+    float mip_step;          /* rtrt_scene_set_volume_mip_step: 0 = exact MIP */
     /* world <-> voxel: world = origin + lin * voxel. oblique = 0 when lin is
      * a positive diagonal (the spacing): then rays take today's per-axis
      * division, bit for bit; else the full matrices */

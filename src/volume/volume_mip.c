@@ -46,6 +46,8 @@ static void mip_sample(const vtrace *vt, float t, mip_list *ml)
     if (f > ml->lower) ml->lower = f;
 }
 
+static float mip_sample_at(vtrace *vt, long k, double *t_out, float below);
+
 static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1, mip_list *ml)
 {
     dda g;
@@ -56,8 +58,24 @@ static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3],
             const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
             float mm[2];
             mip_block_range(vt, level, c, mm);
-            if (g.texit > g.tm && mm[0] > ml->lower) ml->lower = mm[0];
-            if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) mip_sample(vt, 0.5f * (g.tm + g.texit), ml);
+            if (vt->sdt > 0.0) {
+                /* sampled MIP: L must be a value the samples reach, so a
+                 * block's minimum counts only where the block holds a
+                 * sample (a piece of ray at least a step long), and the
+                 * probe is the sample nearest the middle */
+                if (g.texit - g.tm >= vt->sdt && mm[0] > ml->lower) ml->lower = mm[0];
+                if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) {
+                    long k = (long)ceil((0.5 * ((double)g.tm + g.texit) - vt->t_base) / vt->sdt);
+                    double t;
+                    if (k >= 0 && vt->t_base + (double)k * vt->sdt <= g.texit) {
+                        float f = mip_sample_at(vt, k, &t, -INFINITY);
+                        if (f > ml->lower) ml->lower = f;
+                    }
+                }
+            } else {
+                if (g.texit > g.tm && mm[0] > ml->lower) ml->lower = mm[0];
+                if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) mip_sample(vt, 0.5f * (g.tm + g.texit), ml);
+            }
             /* a block below what the ray already reaches is culled by pass 2
              * (its bound only rises): neither list nor enter it */
             double below = -INFINITY;
@@ -145,6 +163,107 @@ static void mip_run(vtrace *vt, float t0, float t1)
     }
 }
 
+/* Sampled MIP (rtrt_scene_set_volume_mip_step > 0): the maximum of the trilinear values at
+ * t_k = t_base + k * sdt, one fixed global spacing from where the ray
+ * enters, so a block's samples do not depend on which blocks came before
+ * (neighbouring blocks agree) and the value at t_k depends on k alone.
+ * Every sample is a point of the ray, so the result never exceeds the
+ * exact MIP (beyond float rounding in the sample's position). */
+static float mip_sample_at(vtrace *vt, long k, double *t_out, float below)
+{
+    double t = vt->t_base + (double)k * vt->sdt;
+    int c[3];
+    float l[3];
+    for (int a = 0; a < 3; a++) {
+        float p = vt->o[a] + vt->d[a] * (float)t;
+        int i = (int)floorf(p);
+        i = i < vt->lo[0][a] ? vt->lo[0][a] : i > vt->hi[0][a] ? vt->hi[0][a] : i;
+        c[a] = i;
+        float f = p - (float)i;
+        l[a] = f < 0.0f ? 0.0f : f > 1.0f ? 1.0f : f;
+    }
+    if (c[0] != vt->scell[0] || c[1] != vt->scell[1] || c[2] != vt->scell[2]) {
+        mip_corners(vt, c, vt->scv);
+        vt->scell[0] = c[0], vt->scell[1] = c[1], vt->scell[2] = c[2];
+        float m = vt->scv[0];
+        for (int j = 1; j < 8; j++) m = vt->scv[j] > m ? vt->scv[j] : m;
+        vt->scmax = m;
+    }
+    *t_out = t;
+    /* trilinear weights are convex: the value is at most the corners' max */
+    if (vt->scmax <= below) return below;
+    return cell_trilinear(vt->scv, l[0], l[1], l[2]);
+}
+
+/* The samples k0..k1 in order: the first that beats the running max
+ * raises it. Returns 1 to stop (the window's top is reached). */
+static int mip_samples(vtrace *vt, long k0, long k1)
+{
+    for (long k = k0; k <= k1; k++) {
+        double t;
+        float f = mip_sample_at(vt, k, &t, (float)vt->best);
+        if (f > vt->best) {
+            vt->best = f;
+            vt->best_t = t;
+            if (vt->best >= vt->stop) return 1;
+        }
+    }
+    return 0;
+}
+
+/* The last sample index of the walk (t_k <= t_end). */
+static long mip_last_k(const vtrace *vt)
+{
+    return (long)floor((vt->t_end - vt->t_base) / vt->sdt);
+}
+
+/* Sampled MIP through the same hierarchy and culling as mip_run: the
+ * lowest macrocell blocks front to back, skipping those whose max cannot
+ * beat the running max or lies below the value L the ray reaches (less the
+ * margin). Samples below L - margin cannot be the maximum of the samples
+ * unless every sample misses L's neighbourhood; then (rare: the samples
+ * fell short of a peak the block minima or mip_sample saw) the walk is
+ * redone over every sample without L. Either way the result is that of
+ * sampling the whole ray (volume_mip_reference with the same step). */
+static void mip_run_sampled(vtrace *vt, float t0, float t1)
+{
+    const rtrt_volume *v = vt->v;
+    mip_list ml;
+    ml.n = ml.full = 0;
+    ml.lower = -INFINITY;
+    ml.use_lower = !v->has_nan;
+    ml.margin = 1e-3 * ((double)v->vmax - v->vmin) + 1e-5 * fmax(fabs(v->vmin), fabs(v->vmax));
+    int top = LEVELS - 1;
+    double best0 = vt->best, best_t0 = vt->best_t;
+    mip_collect(vt, top, vt->lo[top], vt->hi[top], t0, t1, &ml);
+    long klast = mip_last_k(vt);
+    if (ml.full) {
+        mip_samples(vt, 0, klast);
+        return;
+    }
+    if (ml.use_lower && ml.lower > -INFINITY) vt->prune = (ml.lower < vt->stop ? ml.lower : vt->stop) - ml.margin;
+    long next = 0; /* samples before next are done (blocks share their faces) */
+    for (int k = 0; k < ml.n; k++) {
+        const mip_block *b = &ml.b[k];
+        if (!(b->mx > vt->best && b->mx >= vt->prune)) continue;
+        /* a sample on the shared face, or a rounding away from it, may be
+         * claimed by both blocks: next keeps it to one visit */
+        long k0 = (long)ceil((b->t0 - vt->t_base) / vt->sdt - 1e-4);
+        long k1 = (long)floor((b->t1 - vt->t_base) / vt->sdt + 1e-4);
+        if (k0 < next) k0 = next;
+        if (k1 > klast) k1 = klast;
+        if (k0 > k1) continue;
+        if (mip_samples(vt, k0, k1)) return;
+        next = k1 + 1;
+    }
+    if (vt->prune > -INFINITY && vt->best < vt->prune) {
+        vt->best = best0;
+        vt->best_t = best_t0;
+        vt->prune = -INFINITY;
+        mip_samples(vt, 0, klast);
+    }
+}
+
 /* MIP along r: the value and where it is first reached. cull = 0 walks
  * the hierarchy without MIP's first pass (volume_mip_reference). */
 static int mip_trace(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref, int cull)
@@ -171,10 +290,23 @@ static int mip_trace(const volume_instance *vi, const rtrt_volume_style *st, ray
     vt.best_t = t0;
     vt.stop = wmax < whi ? wmax : whi;
     vt.prune = -INFINITY;
-    if (st->no_macrocells || !cull)
+    vt.sdt = 0.0;
+    if (vi->mip_step > 0.0f) {
+        /* the step is in voxels: in ray parameter, step / |d| (d in voxels per unit t) */
+        float dl = sqrtf(vt.d[0] * vt.d[0] + vt.d[1] * vt.d[1] + vt.d[2] * vt.d[2]);
+        vt.t_base = t0;
+        vt.t_end = t1;
+        vt.sdt = (double)vi->mip_step / dl;
+        vt.scell[0] = vt.scell[1] = vt.scell[2] = -1;
+        if (st->no_macrocells || !cull)
+            mip_samples(&vt, 0, mip_last_k(&vt));
+        else
+            mip_run_sampled(&vt, t0, t1);
+    } else if (st->no_macrocells || !cull) {
         vtrace_run(&vt, st, t0, t1);
-    else
+    } else {
         mip_run(&vt, t0, t1);
+    }
     float t = (float)vt.best_t;
     if (!(t > r->tmin && t < r->tmax)) t = t0 > r->tmin ? t0 : r->tmin;
     h->t = t;

@@ -39,6 +39,12 @@ typedef struct vtrace {
      * smallest stored one, so MIP runs on negated stored values (neg = 1:
      * corners and block ranges are negated as they are read) */
     int neg;
+    /* sampled MIP (rtrt_scene_set_volume_mip_step > 0): samples at t_base + k * sdt, k >= 0,
+     * t <= t_end; the last sample's cell and corners (consecutive samples
+     * often share a cell at steps under a voxel) */
+    double t_base, sdt, t_end;
+    int scell[3];
+    float scv[8], scmax;        /* and their max: a cell below the running max needs no trilinear */
 } vtrace;
 
 /* A cell's corners in the units MIP compares (see vtrace.neg). */

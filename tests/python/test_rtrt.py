@@ -47,7 +47,7 @@ def test_version():
     assert "librtrt %s" % rtrt.version() in out
 
 
-@pytest.mark.parametrize("mode", ["iso", "mip", "two_iso_spp"])
+@pytest.mark.parametrize("mode", ["iso", "mip", "mip_step", "two_iso_spp"])
 def test_mri_from_numpy_is_the_tools_image(mri, tmp_path, mode):
     """The MRI as a numpy array renders bit for bit the tool's image of the file."""
     vol = rtrt.Volume(mri)
@@ -59,6 +59,14 @@ def test_mri_from_numpy_is_the_tools_image(mri, tmp_path, mode):
     elif mode == "mip":
         img = rtrt.render(vol, mip=True, window=(12, 200), size=(64, 64), threads=2)
         cli = tool_png(tmp_path, "cli", MRI, "--dims", "256x256x109", "--mip", "--window", "12,200", "--size", "64x64")
+    elif mode == "mip_step":
+        img = rtrt.render(vol, mip=True, window=(12, 200), size=(64, 64), threads=2, mip_step=0.75)
+        cli = tool_png(tmp_path, "cli", MRI, "--dims", "256x256x109", "--mip", "--window", "12,200", "--size", "64x64",
+                       "--mip-step", "0.75")
+        assert cli != tool_png(tmp_path, "exact", MRI, "--dims", "256x256x109", "--mip", "--window", "12,200", "--size",
+                               "64x64")
+        with pytest.raises(rtrt.Error, match="mip_step"):
+            rtrt.render(vol, mip=True, size=(8, 8), threads=1, mip_step=0.001)
     else:
         img = rtrt.render(vol, iso=(40.5, 90.5), iso_opacity=(0.4, 1), size=(48, 48), threads=2, spp=3,
                           camera={"fov": 30})
