@@ -98,6 +98,23 @@ static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3],
     }
 }
 
+/* The exact maximum of the trilinear interpolant of cell c (corners v)
+ * along the ray between t0 and t1, and where (in ray parameter past t0):
+ * the operations of vtrace_visit_cell's MIP case, in the same order, so
+ * mip_cells and the plain walk agree bit for bit (C11
+ * without extensions: no contraction into FMA). */
+__attribute__((always_inline)) static inline double mip_cell_value(const vtrace *vt, const int c[3], const float v[8],
+                                                                   float t0, float t1, double *at)
+{
+    double a[3], b[3], coef[4];
+    for (int k = 0; k < 3; k++) {
+        a[k] = (double)vt->o[k] + (double)vt->d[k] * t0 - c[k];
+        b[k] = vt->d[k];
+    }
+    cell_cubic(v, a, b, coef);
+    return cell_max(coef, 0.0, (double)t1 - t0, at);
+}
+
 /* The cells [lo, hi] between t0 and t1 for MIP: visit_cell's work, with a
  * bound tighter than the corners' max before the cubic (the segment's box
  * in the cell: a multilinear function peaks at a corner of any box; the
@@ -124,7 +141,15 @@ static int mip_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, flo
                     p1[k] = vt->o[k] + vt->d[k] * g.texit - (float)c[k];
                 }
                 float ub = cell_box_max(v, p0, p1) + 1e-4f * ((mx - mn) + fabsf(mx) + 1.0f);
-                if (ub > vt->best && ub >= vt->prune && vtrace_visit_cell(vt, c, g.tm, g.texit)) return 1;
+                if (ub > vt->best && ub >= vt->prune) {
+                    /* vtrace_visit_cell's MIP case on the corners in hand */
+                    double at, m = mip_cell_value(vt, c, v, g.tm, g.texit, &at);
+                    if (m > vt->best) {
+                        vt->best = m;
+                        vt->best_t = g.tm + at;
+                    }
+                    if (vt->best >= vt->stop) return 1;
+                }
             }
         }
         if (!dda_step(vt, &g, lo, hi, t1)) return 0;
