@@ -52,6 +52,45 @@ static inline float cell_box_max(const float c[8], const float p0[3], const floa
     return best;
 }
 
+/* The interpolant's range [*lo, *hi] over the axis-aligned box with
+ * corners p0 and p1 grown by grow on every side (cell coordinates, may
+ * reach outside the cell): a multilinear function takes its extremes at
+ * corners of any box, so every value along the segment p0-p1, and along
+ * any segment within grow of it, lies in the range up to float rounding.
+ * NaN corners give NaN bounds, which compare false. */
+static inline void cell_box_range(const float c[8], const float p0[3], const float p1[3], float grow, float *lo_out,
+                                  float *hi_out)
+{
+    float lo[3], hi[3];
+    for (int k = 0; k < 3; k++) {
+        lo[k] = (p0[k] < p1[k] ? p0[k] : p1[k]) - grow;
+        hi[k] = (p0[k] < p1[k] ? p1[k] : p0[k]) + grow;
+    }
+    float x[2][4], y[4][2];
+    for (int j = 0; j < 4; j++) {
+        float d = c[2 * j + 1] - c[2 * j];
+        x[0][j] = c[2 * j] + d * lo[0];
+        x[1][j] = c[2 * j] + d * hi[0];
+    }
+    for (int p = 0; p < 2; p++)
+        for (int z = 0; z < 2; z++) {
+            float d = x[p][2 * z + 1] - x[p][2 * z];
+            y[2 * p + 0][z] = x[p][2 * z] + d * lo[1];
+            y[2 * p + 1][z] = x[p][2 * z] + d * hi[1];
+        }
+    float mn = INFINITY, mx = -INFINITY;
+    for (int q = 0; q < 4; q++) {
+        float d = y[q][1] - y[q][0];
+        float f0 = y[q][0] + d * lo[2], f1 = y[q][0] + d * hi[2];
+        float a = f0 < f1 ? f0 : f1, b = f0 < f1 ? f1 : f0;
+        if (f0 != f0 || f1 != f1) a = b = NAN; /* keep a NaN visible to the caller */
+        mn = a < mn || a != a ? a : mn;
+        mx = b > mx || b != b ? b : mx;
+    }
+    *lo_out = mn;
+    *hi_out = mx;
+}
+
 
 float cell_trilinear(const float c[8], float u, float v, float w);
 /* Gradient of the interpolant in cell coordinates at (u, v, w). */

@@ -247,6 +247,133 @@ static int walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t
     }
 }
 
+/* ---- isosurfaces (first hit and occlusion): walk() specialised ----
+ * The same DDA, the same blocks in the same order and the same float and
+ * double operations as walk() and visit_cell() in their isosurface modes,
+ * so the same hits bit for bit; but one function per level (the level, its
+ * block edge and its range table are constants, the range test is inline)
+ * and a cell test that rejects, before the cubic, the cells whose corners
+ * bracket an isovalue but whose segment cannot reach it (two thirds of the
+ * cells the corner test lets through on the MRI). */
+_Static_assert(MACRO_LEVELS == 2, "iso_walk has one function per level");
+
+__attribute__((always_inline)) static inline int iso_hit_range(const vtrace *vt, float mn, float mx)
+{
+    if (vt->iso_n == 1) return vt->iso[0] >= mn && vt->iso[0] <= mx;
+    return iso_in_range(vt, mn, mx);
+}
+
+/* visit_cell() for the isosurface modes. The segment's box bound: along
+ * s in [0, span] the cubic is the interpolant at a + b s, which lies in the
+ * box of a and a + b span (grown by 1e-4 cell for converting them to float)
+ * where the interpolant's values lie in [blo, bhi] up to float rounding
+ * (far below 1e-4 of the corner magnitudes). An isovalue more than that
+ * margin, plus cell_first_root's tangent tolerance (1e-9 (|iso| + |f(0)| +
+ * 1)), outside [blo, bhi] has no root there and no tangent touch: the cubic
+ * would return -1 for it. NaN bounds reject nothing. */
+__attribute__((always_inline)) static inline int iso_visit_cell(vtrace *vt, const int c[3], float t0, float t1)
+{
+    float v[8];
+    volume_cell_corners(vt->v, c[0], c[1], c[2], v);
+    float mn = v[0], mx = v[0];
+    for (int k = 1; k < 8; k++) {
+        mn = v[k] < mn ? v[k] : mn;
+        mx = v[k] > mx ? v[k] : mx;
+    }
+    if (!iso_hit_range(vt, mn, mx)) return 0;
+    double a[3], b[3], coef[4];
+    for (int k = 0; k < 3; k++) {
+        a[k] = (double)vt->o[k] + (double)vt->d[k] * t0 - c[k];
+        b[k] = vt->d[k];
+    }
+    double span = (double)t1 - t0;
+    float p0[3], p1[3], blo, bhi;
+    for (int k = 0; k < 3; k++) {
+        p0[k] = (float)a[k];
+        p1[k] = (float)(a[k] + b[k] * span);
+    }
+    cell_box_range(v, p0, p1, 1e-4f, &blo, &bhi);
+    float slack = 1e-4f * (fabsf(mn) + fabsf(mx));
+    unsigned live = 0;
+    for (int k = 0; k < vt->iso_n; k++) {
+        float iso = vt->iso[k];
+        float m = slack + 1e-8f * (fabsf(iso) + 1.0f);
+        if (iso >= mn && iso <= mx && !(iso < blo - m) && !(iso > bhi + m)) live |= 1u << k;
+    }
+    if (!live) return 0;
+    cell_cubic(v, a, b, coef);
+    double best_s = DBL_MAX;
+    int which = -1;
+    for (int k = 0; k < vt->iso_n; k++) {
+        if (!(live >> k & 1u)) continue;
+        double s = cell_first_root(coef, vt->iso[k], 0.0, span < best_s ? span : best_s);
+        if (s >= 0.0 && s < best_s) {
+            best_s = s;
+            which = k;
+        }
+    }
+    if (which < 0) return 0;
+    vt->t = (float)(t0 + best_s);
+    vt->which = vt->iso_id[which];
+    for (int k = 0; k < 3; k++) {
+        vt->cell[k] = c[k];
+        double l = a[k] + b[k] * best_s;
+        vt->local[k] = (float)(l < 0.0 ? 0.0 : l > 1.0 ? 1.0 : l);
+    }
+    return 1;
+}
+
+static int iso_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1);
+static int iso_blocks1(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1);
+
+/* walk() at a constant level (0: cells). */
+__attribute__((always_inline)) static inline int iso_walk(vtrace *vt, int level, const int lo[3], const int hi[3],
+                                                          float t0, float t1)
+{
+    dda g;
+    dda_start(vt, level, lo, hi, t0, t1, &g);
+    const macro_level *L = level > 0 ? &vt->v->macro[level - 1] : NULL;
+    for (;;) {
+        dda_exit(&g, t1);
+        if (g.texit >= g.tm) {
+            const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
+            if (level == 0) {
+                if (iso_visit_cell(vt, c, g.tm, g.texit)) return 1;
+            } else {
+                const float *mm =
+                    L->minmax + 2 * ((size_t)c[0] + (size_t)L->dims[0] * ((size_t)c[1] + (size_t)L->dims[1] * c[2]));
+                if (iso_hit_range(vt, mm[0], mm[1])) {
+                    int clo[3], chi[3];
+                    child_range(vt, level, c, clo, chi);
+                    if (level == 1 ? iso_cells(vt, clo, chi, g.tm, g.texit) : iso_blocks1(vt, clo, chi, g.tm, g.texit))
+                        return 1;
+                }
+            }
+        }
+        if (!dda_step(vt, &g, lo, hi, t1)) return 0;
+    }
+}
+
+static int iso_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
+{
+    return iso_walk(vt, 0, lo, hi, t0, t1);
+}
+static int iso_blocks1(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
+{
+    return iso_walk(vt, 1, lo, hi, t0, t1);
+}
+static int iso_blocks2(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
+{
+    return iso_walk(vt, 2, lo, hi, t0, t1);
+}
+
+/* The isosurface walk from the top (or over every cell: no_macrocells). */
+static int iso_run(vtrace *vt, const rtrt_volume_style *st, float t0, float t1)
+{
+    if (st->no_macrocells) return iso_cells(vt, vt->lo[0], vt->hi[0], t0, t1);
+    return iso_blocks2(vt, vt->lo[LEVELS - 1], vt->hi[LEVELS - 1], t0, t1);
+}
+
 /* MIP's first pass: the lowest macrocell blocks the ray crosses, in the
  * order the walk would visit them, and a lower bound of the ray's maximum.
  * Every point of a block's cells is a convex combination of the block's
@@ -603,7 +730,7 @@ int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray
     float t0, t1;
     if (!vtrace_begin(&vt, vi, st, r, TRACE_FIRST_HIT, &t0, &t1)) return 0;
     const rtrt_volume *v = vt.v;
-    if (!vtrace_run(&vt, st, t0, t1)) return 0;
+    if (!iso_run(&vt, st, t0, t1)) return 0;
     if (!(vt.t > r->tmin && vt.t < r->tmax)) return 0;
     float c[8], g[3];
     volume_cell_corners(v, vt.cell[0], vt.cell[1], vt.cell[2], c);
@@ -639,7 +766,7 @@ int volume_occluded(const volume_instance *vi, const rtrt_volume_style *st, cons
     vtrace vt;
     float t0, t1;
     if (!vtrace_begin(&vt, vi, st, r, TRACE_OCCLUSION, &t0, &t1)) return 0;
-    return vtrace_run(&vt, st, t0, t1) && vt.t > r->tmin && vt.t < r->tmax;
+    return iso_run(&vt, st, t0, t1) && vt.t > r->tmin && vt.t < r->tmax;
 }
 
 void volume_surface(const volume_instance *vi, const rtrt_volume_style *st, const hit *h, surface *sf)
