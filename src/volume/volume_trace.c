@@ -520,8 +520,12 @@ static void mip_run(vtrace *vt, float t0, float t1)
  * the spacing per axis as rtrt always has; oblique, flipped or permuted
  * ones apply the inverse matrix, and the world clip box is cut in world
  * space. Returns 0 if the ray misses. */
-int volume_ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float o[3], float d[3],
-                        float clo[3], float chi[3], float *tn_out, float *tf_out)
+/* The body, inline: vtrace_begin takes 1 / d from it (inv_out) rather
+ * than dividing again (per-ray divisions were most of the set-up's cost). */
+__attribute__((always_inline)) static inline int ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st,
+                                                              const ray *r, float o[3], float d[3], float clo[3],
+                                                              float chi[3], float *tn_out, float *tf_out,
+                                                              float *inv_out)
 {
     const rtrt_volume *v = vi->vol;
     float org[3] = {vi->origin.x, vi->origin.y, vi->origin.z};
@@ -586,6 +590,7 @@ int volume_ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st, 
     }
     for (int a = 0; a < 3; a++) {
         float inv = 1.0f / d[a];
+        if (inv_out) inv_out[a] = inv;
         float ta = (clo[a] - o[a]) * inv, tb = (chi[a] - o[a]) * inv;
         if (ta > tb) {
             float t = ta;
@@ -603,6 +608,12 @@ int volume_ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st, 
     *tn_out = tn;
     *tf_out = tf;
     return 1;
+}
+
+int volume_ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float o[3], float d[3],
+                        float clo[3], float chi[3], float *tn_out, float *tf_out)
+{
+    return ray_to_voxel(vi, st, r, o, d, clo, chi, tn_out, tf_out, NULL);
 }
 
 /* A true value (isovalue, window) in the stored units the voxels and the
@@ -629,8 +640,7 @@ static int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume
         }
     if (mode != TRACE_MIP && vt->iso_n == 0) return 0;
     float clo[3], chi[3], tn, tf;
-    if (!volume_ray_to_voxel(vi, st, r, vt->o, vt->d, clo, chi, &tn, &tf)) return 0;
-    for (int a = 0; a < 3; a++) vt->inv_d[a] = 1.0f / vt->d[a];
+    if (!ray_to_voxel(vi, st, r, vt->o, vt->d, clo, chi, &tn, &tf, vt->inv_d)) return 0;
     vt->cells_per_block[0] = 1;
     vt->shift[0] = 0;
     for (int l = 0; l < MACRO_LEVELS; l++) {
@@ -638,10 +648,15 @@ static int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume
         vt->shift[l + 1] = v->macro[l].shift;
     }
     float dmax = maxf(fabsf(vt->d[0]), maxf(fabsf(vt->d[1]), fabsf(vt->d[2])));
+    /* one division a ray: block edges are powers of two, so 1 / bs is exact
+     * and (1e-3 bs) / dmax = bs (1e-3 / dmax) bit for bit (scaling by a
+     * power of two commutes with rounding; a nudge below 1e-38 would not) */
+    float q = 1e-3f / dmax;
     for (int l = 0; l < LEVELS; l++) {
         float bs = (float)vt->cells_per_block[l];
-        vt->inv_bs[l] = 1.0f / bs;
-        vt->nudge[l] = 1e-3f * bs / dmax;
+        union { uint32_t u; float f; } inv = {(uint32_t)(127 - vt->shift[l]) << 23};
+        vt->inv_bs[l] = inv.f;
+        vt->nudge[l] = bs * q;
     }
     for (int a = 0; a < 3; a++) {
         int cl = (int)floorf(clo[a]), ch = (int)ceilf(chi[a]) - 1;
