@@ -189,5 +189,71 @@ static void test_box_max(void)
     CHECK(tighter > 10000, "the box bound beats the corners' max on only %d of 20000 segments", tighter);
 }
 
+/* The isosurface walk skips the cubic where cell_box_range and
+ * cell_iso_excluded say the segment cannot reach the isovalue: on segments
+ * made as the walk makes them (entry on a face, exit on another, positions
+ * in double and the box from their float conversions), isovalues at corner
+ * values, midpoints and the cubic's own maximum (tangent touches, and the
+ * next float above it), no isovalue the bound excludes has a root. With
+ * no margin (or no growth of the box) this fails. */
+static void test_box_range(void)
+{
+    unsigned seed = 91;
+    int roots = 0, excluded = 0, wrong = 0, tangents = 0;
+    for (int it = 0; it < 40000; it++) {
+        float c[8];
+        int kind = it % 4;
+        for (int i = 0; i < 8; i++) {
+            double r = test_rand(&seed);
+            c[i] = kind == 0   ? (float)(int)(r * 256)    /* u8-like */
+                   : kind == 1 ? (float)(r * 2000 - 1000) /* signed floats */
+                   : kind == 2 ? (float)(r * 1e-6)        /* tiny values */
+                               : (float)(int)(r * 65536); /* u16-like */
+        }
+        float mn = c[0], mx = c[0];
+        for (int i = 1; i < 8; i++) mn = c[i] < mn ? c[i] : mn, mx = c[i] > mx ? c[i] : mx;
+        /* a segment through the cell: from a point on a random face along a
+         * random direction to where it leaves the unit cube */
+        double a[3], b[3];
+        int face = (int)(test_rand(&seed) * 6);
+        for (int k = 0; k < 3; k++) a[k] = test_rand(&seed), b[k] = test_rand(&seed) * 2 - 1;
+        a[face / 2] = face & 1;
+        b[face / 2] = (face & 1 ? -1 : 1) * (0.05 + fabs(b[face / 2]));
+        double span = INFINITY;
+        for (int k = 0; k < 3; k++) {
+            double s = b[k] > 0 ? (1 - a[k]) / b[k] : b[k] < 0 ? -a[k] / b[k] : INFINITY;
+            span = s < span ? s : span;
+        }
+        float p0[3], p1[3], blo, bhi;
+        for (int k = 0; k < 3; k++) p0[k] = (float)a[k], p1[k] = (float)(a[k] + b[k] * span);
+        cell_box_range(c, p0, p1, 1e-4f, &blo, &bhi);
+        double coef[4], at;
+        cell_cubic(c, a, b, coef);
+        double top = cell_max(coef, 0.0, span, &at);
+        float isos[5] = {c[it % 8], 0.5f * (c[0] + c[7]), mn + (mx - mn) * (float)test_rand(&seed), (float)top,
+                         nextafterf((float)top, INFINITY)};
+        for (int q = 0; q < 5; q++) {
+            float iso = isos[q];
+            if (!(iso >= mn && iso <= mx)) continue; /* the corner test comes first */
+            double s = cell_first_root(coef, iso, 0.0, span);
+            int ex = cell_iso_excluded(blo, bhi, mn, mx, iso);
+            roots += s >= 0.0;
+            tangents += s >= 0.0 && q >= 3;
+            excluded += ex;
+            if (s >= 0.0 && ex && ++wrong <= 3)
+                printf("  cell %d iso %.9g: root at %.9g but the bound [%.9g, %.9g] excludes it\n", it, iso, s, blo,
+                       bhi);
+        }
+    }
+    float c[8] = {0, 1, 2, 3, NAN, 5, 6, 7}, p0[3] = {0, 0, 0}, p1[3] = {1, 1, 1}, blo, bhi;
+    cell_box_range(c, p0, p1, 1e-4f, &blo, &bhi);
+    int nan_ok = !cell_iso_excluded(blo, bhi, 0, 7, 100.0f) && !cell_iso_excluded(blo, bhi, 0, 7, -100.0f);
+    printf("  %d roots, %d isovalues excluded by the bound, %d at the cubic's maximum\n", roots, excluded, tangents);
+    CHECK(wrong == 0, "the box bound excludes an isovalue the cubic reaches on %d segments", wrong);
+    CHECK(roots > 20000 && excluded > 10000 && tangents > 1000, "too few cases: %d roots, %d excluded, %d at the max",
+          roots, excluded, tangents);
+    CHECK(nan_ok, "a NaN corner must exclude nothing");
+}
+
 TEST_MAIN({"random_roots", test_random_roots}, {"special_cases", test_special_cases},
-          {"cubic_and_gradient", test_cubic_and_gradient}, {"box_max", test_box_max})
+          {"cubic_and_gradient", test_cubic_and_gradient}, {"box_max", test_box_max}, {"box_range", test_box_range})

@@ -63,7 +63,7 @@ foreach(c frames series scene_path mp4 errors progress interrupt)
   add_test(NAME animation.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_animation.sh $<TARGET_FILE:rtrt> ${c})
   set_tests_properties(animation.${c} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 ENVIRONMENT "${RTRT_TEST_ENV}")
 endforeach()
-rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient box_max)
+rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient box_max box_range)
 # volumes render through the pool: ThreadSanitizer runs them too
 rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_clip render in_scene non_finite LABELS data threads)
 # DVR, slices, colour maps, the orthographic camera (issue 14)

@@ -91,6 +91,17 @@ static inline void cell_box_range(const float c[8], const float p0[3], const flo
     *hi_out = mx;
 }
 
+/* 1 when iso cannot be a root (nor a tangent touch) of cell_first_root on a
+ * segment whose values cell_box_range put in [blo, bhi], in a cell whose
+ * corners span [mn, mx]: the margin covers the float rounding of the bound
+ * (far below 1e-4 of the corner magnitudes) and cell_first_root's tangent
+ * tolerance 1e-9 (|iso| + |f(0)| + 1). NaN bounds exclude nothing. */
+static inline int cell_iso_excluded(float blo, float bhi, float mn, float mx, float iso)
+{
+    float m = 1e-4f * (fabsf(mn) + fabsf(mx)) + 1e-8f * (fabsf(iso) + 1.0f);
+    return iso < blo - m || iso > bhi + m;
+}
+
 
 float cell_trilinear(const float c[8], float u, float v, float w);
 /* Gradient of the interpolant in cell coordinates at (u, v, w). */

@@ -263,14 +263,13 @@ __attribute__((always_inline)) static inline int iso_hit_range(const vtrace *vt,
     return iso_in_range(vt, mn, mx);
 }
 
-/* visit_cell() for the isosurface modes. The segment's box bound: along
- * s in [0, span] the cubic is the interpolant at a + b s, which lies in the
- * box of a and a + b span (grown by 1e-4 cell for converting them to float)
- * where the interpolant's values lie in [blo, bhi] up to float rounding
- * (far below 1e-4 of the corner magnitudes). An isovalue more than that
- * margin, plus cell_first_root's tangent tolerance (1e-9 (|iso| + |f(0)| +
- * 1)), outside [blo, bhi] has no root there and no tangent touch: the cubic
- * would return -1 for it. NaN bounds reject nothing. */
+/* visit_cell() for the isosurface modes, with the segment's box bound:
+ * along s in [0, span] the cubic is the interpolant at a + b s, which lies
+ * in the box of a and a + b span (grown by 1e-4 cell for converting them
+ * to float), where cell_box_range bounds it. An isovalue that
+ * cell_iso_excluded puts outside that range has no root and no tangent
+ * touch there: cell_first_root would return -1 for it, so skipping it
+ * changes no hit (test_cell's box_range case holds the two together). */
 __attribute__((always_inline)) static inline int iso_visit_cell(vtrace *vt, const int c[3], float t0, float t1)
 {
     float v[8];
@@ -293,12 +292,10 @@ __attribute__((always_inline)) static inline int iso_visit_cell(vtrace *vt, cons
         p1[k] = (float)(a[k] + b[k] * span);
     }
     cell_box_range(v, p0, p1, 1e-4f, &blo, &bhi);
-    float slack = 1e-4f * (fabsf(mn) + fabsf(mx));
     unsigned live = 0;
     for (int k = 0; k < vt->iso_n; k++) {
         float iso = vt->iso[k];
-        float m = slack + 1e-8f * (fabsf(iso) + 1.0f);
-        if (iso >= mn && iso <= mx && !(iso < blo - m) && !(iso > bhi + m)) live |= 1u << k;
+        if (iso >= mn && iso <= mx && !cell_iso_excluded(blo, bhi, mn, mx, iso)) live |= 1u << k;
     }
     if (!live) return 0;
     cell_cubic(v, a, b, coef);
