@@ -195,7 +195,7 @@ static void test_box_max(void)
  * in double and the box from their float conversions), isovalues at corner
  * values, midpoints and the cubic's own maximum (tangent touches, and the
  * next float above it), no isovalue the bound excludes has a root. With
- * no margin (or no growth of the box) this fails. */
+ * neither the margin nor the box's growth it fails. */
 static void test_box_range(void)
 {
     unsigned seed = 91;
