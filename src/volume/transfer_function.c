@@ -2,6 +2,7 @@
  * built-in presets: validation, the sampled table and its range maxima. */
 #include "transfer_function.h"
 
+#include <stdatomic.h>
 #include <string.h>
 
 #include "../core/memory.h"
@@ -77,6 +78,8 @@ rtrt_status rtrt_transfer_function_create(rtrt_context *ctx, const rtrt_tf_desc 
     lo = o[0] < lo ? o[0] : lo;
     hi = o[(size_t)(no - 1) * 2] > hi ? o[(size_t)(no - 1) * 2] : hi;
     if (!(hi > lo)) hi = lo + 1.0f;
+    static _Atomic uint64_t serials;
+    tf->serial = atomic_fetch_add(&serials, 1) + 1;
     tf->lo = lo;
     tf->hi = hi;
     tf->scale = (float)(TF_BINS - 1) / (hi - lo);

@@ -26,6 +26,9 @@ struct rtrt_transfer_function {
      * sample's lookup is two neighbouring entries, interpolated in 4 lanes */
     _Alignas(16) float mrgb[TF_BINS][4];
     float *range_max[TF_LEVELS]; /* range_max[k][i]: the largest mu over bins [i, i + 2^k) */
+    /* unique to this function in the process (never reused, unlike its
+     * address): what DVR's per-thread macrocell visibility maps are keyed by */
+    uint64_t serial;
 };
 
 /* The table position of value v (fractional bin), clamped to [0, TF_BINS-1]. */

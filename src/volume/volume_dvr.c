@@ -26,11 +26,15 @@
  * colours behind the volume no brighter than 1. */
 #include "volume_dvr.h"
 
+#include "volume_dvr_march.h"
+
 #include <pthread.h>
 
 #include <emmintrin.h>
 #include <sched.h>
+#include <string.h>
 
+#include "../core/cpu.h"
 #include "../core/memory.h"
 #include "cell.h"
 
@@ -149,9 +153,11 @@ static void corner_gradients(const rtrt_volume *v, const int c[3], float g[8][3]
  * 8-bit volumes DVR keeps the same central differences per voxel instead,
  * as int16 (twice the gradient: an integer, |2g| <= 510, so g = G / 2 is
  * exactly the float corner_gradients computes and the image does not change
- * by one bit), 6 bytes a voxel, at the voxels' own bricked offsets (times
- * 3), so a cell's 8 corner gradients are 8 reads of 6 bytes where its
- * values are. It is built the first time a shaded march meets the volume,
+ * by one bit), and the voxel's own value as the fourth int16: 8 bytes a
+ * voxel, at the voxels' own bricked offsets (times 4), so a cell's 8 corner
+ * gradients are 8 reads of 8 bytes where its values are, and the 8-wide
+ * march (volume_dvr8.c) gathers value and gradient of a corner in one
+ * 64-bit load. It is built the first time a shaded march meets the volume,
  * by every rendering thread that arrives (z-slices claimed from a counter),
  * and kept until the volume is destroyed. Other voxel types (where the
  * differences are not small integers) keep corner_gradients, and so does
@@ -161,7 +167,9 @@ static void corner_gradients(const rtrt_volume *v, const int c[3], float g[8][3]
 #define DVR_GRADIENT_BUDGET ((size_t)1 << 30)
 static _Atomic size_t grad_bytes_kept; /* over all volumes */
 struct dvr_gradients {
-    int16_t *g;      /* 3 per voxel at 3 * (the voxel's element offset); NULL: not kept */
+    uint64_t serial; /* unique to this volume step in the process (the visibility maps' key) */
+    int16_t *g;      /* 4 per voxel at 4 * (the voxel's element offset); NULL: not kept */
+    int32_t *off[3]; /* v->offset as int32 (the 8-wide march's gathers); NULL: too large for int32 */
     size_t bytes;
     _Atomic int next; /* the next z-slice to build */
     _Atomic int done; /* z-slices built */
@@ -175,13 +183,14 @@ struct dvr_gradients {
             for (int x = 0; x < v->dims[0]; x++) {                                                   \
                 int xm = x > 0 ? x - 1 : 0, xp = x < v->dims[0] - 1 ? x + 1 : x;                      \
                 size_t ox = v->offset[0][x], oy = v->offset[1][y], oz = v->offset[2][z];             \
-                int16_t *out = G + 3 * (ox + oy + oz);                                               \
+                int16_t *out = G + 4 * (ox + oy + oz);                                               \
                 int d0 = (int)dd[v->offset[0][xp] + oy + oz] - (int)dd[v->offset[0][xm] + oy + oz];  \
                 int d1 = (int)dd[ox + v->offset[1][yp] + oz] - (int)dd[ox + v->offset[1][ym] + oz];  \
                 int d2 = (int)dd[ox + oy + v->offset[2][zp]] - (int)dd[ox + oy + v->offset[2][zm]];  \
                 out[0] = (int16_t)(xp - xm == 2 ? d0 : 2 * d0);                                      \
                 out[1] = (int16_t)(yp - ym == 2 ? d1 : 2 * d1);                                      \
                 out[2] = (int16_t)(zp - zm == 2 ? d2 : 2 * d2);                                      \
+                out[3] = (int16_t)dd[ox + oy + oz];                                                  \
             }                                                                                        \
         }                                                                                            \
     } while (0)
@@ -196,7 +205,7 @@ __attribute__((noinline)) static void grad_slice(const rtrt_volume *v, int16_t *
 }
 
 /* The gradient volume of v, built if need be (see above); NULL where v keeps none. */
-static const int16_t *dvr_gradients_of(const rtrt_volume *cv)
+static const struct dvr_gradients *dvr_gradients_of(const rtrt_volume *cv)
 {
     if (cv->type != RTRT_VOXEL_U8 && cv->type != RTRT_VOXEL_I8) return NULL;
     rtrt_volume *v = (rtrt_volume *)cv; /* a cache: the voxels stay untouched */
@@ -204,12 +213,19 @@ static const int16_t *dvr_gradients_of(const rtrt_volume *cv)
     if (!gs) {
         struct dvr_gradients *mine = mem_calloc(1, sizeof *mine);
         if (!mine) return NULL;
-        /* data_bytes = elements for 8-bit types; 1 more int16 for the last
-         * voxel's 8-byte load (corner_gradients_kept) */
-        mine->bytes = mem_mul(v->data_bytes, 3 * sizeof(int16_t)) + sizeof(int16_t);
+        /* data_bytes = elements for 8-bit types */
+        mine->bytes = mem_mul(v->data_bytes, 4 * sizeof(int16_t));
+        static _Atomic uint64_t serials;
+        mine->serial = atomic_fetch_add(&serials, 1) + 1;
         if (atomic_fetch_add(&grad_bytes_kept, mine->bytes) + mine->bytes <= DVR_GRADIENT_BUDGET)
             mine->g = mem_malloc(mine->bytes); /* advised huge pages; untouched, so a loser of the race frees cheaply */
         if (!mine->g) atomic_fetch_sub(&grad_bytes_kept, mine->bytes); /* none kept: corner_gradients */
+        if (mine->g && v->data_bytes <= (size_t)INT32_MAX)
+            for (int a = 0; a < 3; a++) {
+                mine->off[a] = mem_malloc(sizeof(int32_t) * (size_t)v->dims[a]);
+                if (mine->off[a])
+                    for (int i = 0; i < v->dims[a]; i++) mine->off[a][i] = (int32_t)v->offset[a][i];
+            }
         struct dvr_gradients *none = NULL;
         if (atomic_compare_exchange_strong(&v->dvr_grad, &none, mine)) {
             gs = mine;
@@ -218,6 +234,7 @@ static const int16_t *dvr_gradients_of(const rtrt_volume *cv)
                 mem_free(mine->g);
                 atomic_fetch_sub(&grad_bytes_kept, mine->bytes);
             }
+            for (int a = 0; a < 3; a++) mem_free(mine->off[a]);
             mem_free(mine);
             gs = none;
         }
@@ -231,7 +248,7 @@ static const int16_t *dvr_gradients_of(const rtrt_volume *cv)
         }
         while (atomic_load_explicit(&gs->done, memory_order_acquire) < nz) sched_yield(); /* others finish theirs */
     }
-    return gs->g;
+    return gs;
 }
 
 void volume_dvr_free(rtrt_volume *v)
@@ -242,18 +259,19 @@ void volume_dvr_free(rtrt_volume *v)
         mem_free(gs->g);
         atomic_fetch_sub(&grad_bytes_kept, gs->bytes);
     }
+    for (int a = 0; a < 3; a++) mem_free(gs->off[a]);
     mem_free(gs);
     v->dvr_grad = NULL;
 }
 
 /* corner_gradients from the gradient volume: corner q at element offset
- * off[q], as 4 lanes (the 4th is the next voxel's x: never read). One
+ * off[q], as 4 lanes (the 4th is the voxel's value: never read). One
  * 8-byte load and an SSE2 sign extension a corner. */
 static inline void corner_gradients_kept(const int16_t *G, const size_t off[8], __m128 g[8])
 {
     const __m128 half = _mm_set1_ps(0.5f);
     for (int q = 0; q < 8; q++) {
-        __m128i h = _mm_loadl_epi64((const __m128i *)(const void *)(G + 3 * off[q]));
+        __m128i h = _mm_loadl_epi64((const __m128i *)(const void *)(G + 4 * off[q]));
         __m128i w = _mm_srai_epi32(_mm_unpacklo_epi16(h, h), 16);
         g[q] = _mm_mul_ps(_mm_cvtepi32_ps(w), half);
     }
@@ -281,8 +299,7 @@ static inline float dvr_exp_neg(float x)
  * the lower edge of each of DONE_BINS bins (the sRGB slope falls with m, so
  * the lower edge is the cautious side): the largest rem with
  * 255 s'(m) (rem + 1/4096) < 1, or 0. */
-#define DONE_BINS 256
-static float done_rem[DONE_BINS];
+float dvr_done_rem[DONE_BINS];
 static pthread_once_t done_once = PTHREAD_ONCE_INIT;
 
 static void done_init(void)
@@ -291,20 +308,8 @@ static void done_init(void)
         double m = (double)b / DONE_BINS;
         double slope = m <= 0.0031308 ? 12.92 : 1.055 / 2.4 * pow(m, 1.0 / 2.4 - 1.0);
         double r = 1.0 / (255.0 * slope) - 1.0 / 4096.0;
-        done_rem[b] = r > 0 ? (float)(r * 0.999) : 0.0f;
+        dvr_done_rem[b] = r > 0 ? (float)(r * 0.999) : 0.0f;
     }
-}
-
-/* Whether the march may stop: see the top of the file. */
-static inline int dvr_done(const vec3 c, float a)
-{
-    float rem = 1.0f - a;
-    if (rem >= 0.0087f) return 0; /* even at c = 1 (slope 0.44) the bound needs less */
-    if (rem < 1.0f / 4096.0f) return 1;
-    float m = minf(c.x, minf(c.y, c.z)) - 0.5f / 4096.0f;
-    int b = m > 0.0f ? (int)(m * (float)DONE_BINS) : 0;
-    b = b < DONE_BINS - 1 ? b : DONE_BINS - 1;
-    return rem < done_rem[b];
 }
 
 /* Level-`l` macrocell of cell c: its index and [min, max]. */
@@ -329,47 +334,142 @@ static inline float block_exit(const rtrt_volume *v, int l, const int b[3], cons
     return t;
 }
 
-void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float t_begin, float t_end,
-                      dvr_result *out)
+/* ---- macrocell visibility, memoised per thread ----
+ * Whether the transfer function shows anything in a macrocell's [min, max]
+ * is asked each time a ray enters a block: two range-maximum reads in a
+ * 200 kB table and the block's [min, max] in a 900 kB array (the MRI's
+ * level 0), cache misses that were a third of the 8-wide march's time. Each
+ * thread keeps the answers for the last VIS_SLOTS (volume step, transfer
+ * function, shift) it marched, a byte a block (0 not asked yet, 1 visible,
+ * 2 empty), filled as rays ask: the same answers, so the same image. Keys
+ * are serial numbers (never reused, unlike addresses); the maps are freed
+ * when the thread ends. */
+#define VIS_SLOTS 2
+#define VIS_MAX_BYTES ((size_t)16 << 20) /* larger volumes ask every time */
+typedef struct vis_slot {
+    uint64_t vol, tf;
+    float shift;
+    unsigned used;
+    size_t cap;
+    uint8_t *m; /* level 0's blocks, then level 1's */
+} vis_slot;
+static _Thread_local vis_slot vis_tls[VIS_SLOTS];
+static _Thread_local unsigned vis_tick;
+static pthread_key_t vis_key;
+static int vis_key_ok;
+static pthread_once_t vis_once = PTHREAD_ONCE_INIT;
+
+static void vis_free(void *p)
 {
-    out->c = v3s(0.0f);
-    out->a = 0.0f;
-    out->t_half = INFINITY;
-    out->terminated = 0;
-    const rtrt_transfer_function *tf = st->tf;
-    const rtrt_volume *v = volume_step(vi->vol, st->time); /* a series shows the style's step */
-    if (!tf) return;
-    /* the transfer function speaks true values: true = vs * stored + vo
-     * (1, 0 unless the file scales its voxels) */
-    const float vs = v->vscale, vo = v->voffset;
-    pthread_once(&done_once, done_init);
-    ray q = *r;
-    q.tmin = t_begin;
-    q.tmax = INFINITY;
-    float o[3], d[3], t0, t1;
-    if (!volume_ray_voxel_span(vi, st, &q, o, d, &t0, &t1)) return;
-    float t_stop = t1 < t_end ? t1 : t_end;
-    if (!(t_stop > t0)) return;
-    float min_sp = minf(v->spacing.x, minf(v->spacing.y, v->spacing.z));
-    float dt = st->step > 0.0f ? st->step : 0.5f * min_sp;
-    float mu_scale = tf->per_voxel ? 1.0f / min_sp : 1.0f; /* the table's mu per unit, as mu per world unit */
-    double nd = ceil(((double)t_stop - t0) / dt);
-    int n = nd < (double)(1 << 24) ? (int)nd : 1 << 24;
-    float inv_d[3] = {1.0f / d[0], 1.0f / d[1], 1.0f / d[2]};
-    float inv_sp[3] = {1.0f / v->spacing.x, 1.0f / v->spacing.y, 1.0f / v->spacing.z};
-    vec3 light = v3_neg(r->d); /* headlight; also the half vector */
-    float shift = st->tf_shift, stop_at = st->early_stop;
-    int skip = !st->no_macrocells, early = !st->no_early_termination, shade = !st->dvr_flat;
+    vis_slot *s = p;
+    for (int i = 0; i < VIS_SLOTS; i++) mem_free(s[i].m), s[i].m = NULL, s[i].cap = 0, s[i].vol = 0;
+}
+
+static void vis_init(void) { vis_key_ok = pthread_key_create(&vis_key, vis_free) == 0; }
+
+/* This thread's visibility map of (v, its serial, tf, shift); NULL when none can be kept. */
+static uint8_t *vis_map(const rtrt_volume *v, uint64_t vol, const rtrt_transfer_function *tf, float shift)
+{
+    unsigned tick = ++vis_tick;
+    vis_slot *s = &vis_tls[0];
+    for (int i = 0; i < VIS_SLOTS; i++)
+        if (vis_tls[i].vol == vol && vis_tls[i].tf == tf->serial && vis_tls[i].shift == shift) {
+            vis_tls[i].used = tick;
+            return vis_tls[i].m;
+        } else if (vis_tls[i].used < s->used) {
+            s = &vis_tls[i]; /* the least recently used */
+        }
+    size_t n = 0;
+    for (int l = 0; l < MACRO_LEVELS; l++)
+        n += (size_t)v->macro[l].dims[0] * (size_t)v->macro[l].dims[1] * (size_t)v->macro[l].dims[2];
+    if (n > VIS_MAX_BYTES) return NULL;
+    pthread_once(&vis_once, vis_init);
+    if (!vis_key_ok) return NULL;
+    if (s->cap < n) {
+        mem_free(s->m);
+        s->m = mem_malloc(n);
+        s->cap = s->m ? n : 0;
+        s->vol = 0;
+        if (!s->m) return NULL;
+        pthread_setspecific(vis_key, vis_tls); /* vis_free at the thread's end */
+    }
+    memset(s->m, 0, n);
+    s->vol = vol, s->tf = tf->serial, s->shift = shift, s->used = tick;
+    return s->m;
+}
+
+/* Whether block `id` of level l holds something tf shows (memoised in vis). */
+static inline int block_visible(const dvr_march *m, int l, size_t id, const float *mm)
+{
+    uint8_t *memo = m->vis ? m->vis + (l ? (size_t)m->v->macro[0].dims[0] * m->v->macro[0].dims[1] * m->v->macro[0].dims[2] : 0) + id : NULL;
+    if (memo && *memo) return *memo == 1;
+    int shown = tf_max_mu_true(m->tf, mm, m->vs, m->vo, m->shift) != 0.0f;
+    if (memo) *memo = shown ? 1 : 2;
+    return shown;
+}
+
+int dvr_skip_to(const dvr_march *m, int k, const int c[3], size_t *id)
+{
+    const rtrt_volume *v = m->v;
+    int b[3];
+    const float *mm = block_of(v, 0, c, b, id);
+    if (block_visible(m, 0, *id, mm)) return -1;
+    /* empty: leave the largest empty block around the sample */
+    int b1[3];
+    size_t id1;
+    const float *m1 = block_of(v, 1, c, b1, &id1);
+    float te = !block_visible(m, 1, id1, m1) ? block_exit(v, 1, b1, m->o, m->inv_d) : block_exit(v, 0, b, m->o, m->inv_d);
+    /* the first sample whose middle is at or past te */
+    float t0 = m->t0, dt = m->dt, t_stop = m->t_stop;
+    int n = m->n;
+    int kn = (int)ceilf((te - t0) / dt - 0.5f);
+    kn = kn > k + 1 ? kn : k + 1;
+    while (kn > k + 1 && 0.5f * ((t0 + (float)(kn - 1) * dt) + minf(t0 + (float)kn * dt, t_stop)) >= te) kn--;
+    while (kn < n && 0.5f * ((t0 + (float)kn * dt) + minf(t0 + (float)(kn + 1) * dt, t_stop)) < te) kn++;
+    return kn;
+}
+
+/* Off: every march takes the scalar loop (tests hold the 8-wide one to it). */
+static _Atomic int dvr_simd_off;
+
+/* Whether this build and CPU run the 8-wide march. */
+static int dvr_avx2(void)
+{
+#ifdef RTRT_HAVE_AVX2
+    static _Atomic int avx2 = -1;
+    int has = atomic_load_explicit(&avx2, memory_order_relaxed);
+    if (has < 0) atomic_store_explicit(&avx2, has = cpu_has_avx2(), memory_order_relaxed);
+    return has;
+#else
+    return 0;
+#endif
+}
+
+int volume_dvr_set_simd(int on)
+{
+    atomic_store(&dvr_simd_off, !on);
+    return dvr_avx2();
+}
+
+/* The scalar march: one sample at a time (every voxel type, every CPU). */
+static void march_scalar(const dvr_march *m, dvr_result *out)
+{
+    const rtrt_volume *v = m->v;
+    const volume_instance *vi = m->vi;
+    const rtrt_transfer_function *tf = m->tf;
+    const float vs = m->vs, vo = m->vo, shift = m->shift, stop_at = m->stop_at, mu_scale = m->mu_scale;
+    const float t0 = m->t0, dt = m->dt, t_stop = m->t_stop;
+    const int n = m->n, skip = m->skip, early = m->early, shade = m->shade;
+    float o[3], d[3], inv_sp[3], x_hi[3];
+    int c_hi[3];
+    for (int a = 0; a < 3; a++)
+        o[a] = m->o[a], d[a] = m->d[a], inv_sp[a] = m->inv_sp[a], x_hi[a] = m->x_hi[a], c_hi[a] = m->c_hi[a];
+    vec3 light = m->light;
     int cc[3] = {-1, -1, -1}, gc[3] = {-1, -1, -1};
     float corners[8] = {0};
     __m128 grads[8]; /* the corners' gradients, lanes x, y, z (and one unused) */
     for (int q = 0; q < 8; q++) grads[q] = _mm_setzero_ps();
     size_t last_block = (size_t)-1;
-    /* the clamps of every sample, out of the loop (the compiler cannot
-     * hoist the loads through the stores to the corner arrays) */
-    float x_hi[3];
-    int c_hi[3];
-    for (int a = 0; a < 3; a++) x_hi[a] = (float)(v->dims[a] - 1), c_hi[a] = v->dims[a] - 2;
     const int16_t *kept = NULL;
     int kept_checked = 0;
     vec3 C = v3s(0.0f);
@@ -395,20 +495,10 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
             if (skip) {
                 int b[3];
                 size_t id;
-                const float *mm = block_of(v, 0, c, b, &id);
+                block_of(v, 0, c, b, &id);
                 if (id != last_block) {
-                    if (tf_max_mu_true(tf, mm, vs, vo, shift) == 0.0f) {
-                        /* empty: leave the largest empty block around the sample */
-                        int b1[3];
-                        size_t id1;
-                        const float *m1 = block_of(v, 1, c, b1, &id1);
-                        float te = tf_max_mu_true(tf, m1, vs, vo, shift) == 0.0f ? block_exit(v, 1, b1, o, inv_d)
-                                                                                        : block_exit(v, 0, b, o, inv_d);
-                        /* the first sample whose middle is at or past te */
-                        int kn = (int)ceilf((te - t0) / dt - 0.5f);
-                        kn = kn > k + 1 ? kn : k + 1;
-                        while (kn > k + 1 && 0.5f * ((t0 + (float)(kn - 1) * dt) + minf(t0 + (float)kn * dt, t_stop)) >= te) kn--;
-                        while (kn < n && 0.5f * ((t0 + (float)kn * dt) + minf(t0 + (float)(kn + 1) * dt, t_stop)) < te) kn++;
+                    int kn = dvr_skip_to(m, k, c, &id);
+                    if (kn >= 0) {
                         k = kn - 1;
                         continue;
                     }
@@ -443,7 +533,10 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
         float rgb[3] = {mrgb[1], mrgb[2], mrgb[3]};
         if (shade) {
             if (c[0] != gc[0] || c[1] != gc[1] || c[2] != gc[2]) {
-                if (!kept_checked) kept = dvr_gradients_of(v), kept_checked = 1;
+                if (!kept_checked) {
+                    const struct dvr_gradients *gs = dvr_gradients_of(v);
+                    kept = gs ? gs->g : NULL, kept_checked = 1;
+                }
                 if (kept) {
                     size_t x0 = v->offset[0][c[0]], x1 = v->offset[0][c[0] + 1];
                     size_t y0 = v->offset[1][c[1]], y1 = v->offset[1][c[1] + 1];
@@ -491,4 +584,58 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
     }
     out->c = C;
     out->a = A;
+}
+
+void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float t_begin, float t_end,
+                      dvr_result *out)
+{
+    out->c = v3s(0.0f);
+    out->a = 0.0f;
+    out->t_half = INFINITY;
+    out->terminated = 0;
+    const rtrt_transfer_function *tf = st->tf;
+    const rtrt_volume *v = volume_step(vi->vol, st->time); /* a series shows the style's step */
+    if (!tf) return;
+    pthread_once(&done_once, done_init);
+    ray q = *r;
+    q.tmin = t_begin;
+    q.tmax = INFINITY;
+    dvr_march m;
+    float t0, t1;
+    if (!volume_ray_voxel_span(vi, st, &q, m.o, m.d, &t0, &t1)) return;
+    float t_stop = t1 < t_end ? t1 : t_end;
+    if (!(t_stop > t0)) return;
+    m.v = v, m.vi = vi, m.tf = tf;
+    /* the transfer function speaks true values: true = vs * stored + vo
+     * (1, 0 unless the file scales its voxels) */
+    m.vs = v->vscale, m.vo = v->voffset, m.shift = st->tf_shift, m.stop_at = st->early_stop;
+    m.t0 = t0, m.t_stop = t_stop;
+    float min_sp = minf(v->spacing.x, minf(v->spacing.y, v->spacing.z));
+    m.dt = st->step > 0.0f ? st->step : 0.5f * min_sp;
+    m.mu_scale = tf->per_voxel ? 1.0f / min_sp : 1.0f; /* the table's mu per unit, as mu per world unit */
+    double nd = ceil(((double)t_stop - t0) / m.dt);
+    m.n = nd < (double)(1 << 24) ? (int)nd : 1 << 24;
+    float sp[3] = {v->spacing.x, v->spacing.y, v->spacing.z};
+    for (int a = 0; a < 3; a++) {
+        m.inv_d[a] = 1.0f / m.d[a];
+        m.inv_sp[a] = 1.0f / sp[a];
+        /* the clamps of every sample, out of the loop (the compiler cannot
+         * hoist the loads through the stores to the corner arrays) */
+        m.x_hi[a] = (float)(v->dims[a] - 1), m.c_hi[a] = v->dims[a] - 2;
+    }
+    m.light = v3_neg(r->d); /* headlight; also the half vector */
+    m.skip = !st->no_macrocells, m.early = !st->no_early_termination, m.shade = !st->dvr_flat;
+    m.vis = NULL;
+    /* 8 samples at a time where the volume keeps its voxel cache (8-bit
+     * types) and the CPU has AVX2: the same arithmetic, lane by lane */
+    if ((v->type == RTRT_VOXEL_U8 || v->type == RTRT_VOXEL_I8) && dvr_avx2() &&
+        !atomic_load_explicit(&dvr_simd_off, memory_order_relaxed)) {
+        const struct dvr_gradients *gs = dvr_gradients_of(v);
+        if (gs && gs->off[0] && gs->off[1] && gs->off[2]) {
+            dvr_voxels vx = {gs->g, {gs->off[0], gs->off[1], gs->off[2]}};
+            if (m.skip) m.vis = vis_map(v, gs->serial, tf, m.shift);
+            if (volume_dvr_march8(&m, &vx, out)) return;
+        }
+    }
+    march_scalar(&m, out);
 }

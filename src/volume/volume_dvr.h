@@ -46,6 +46,11 @@ typedef struct dvr_result {
 void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float t_begin, float t_end,
                       dvr_result *out);
 
+/* on = 0: every march takes the scalar loop, 1 (the default): the 8-wide
+ * AVX2 one where it can (tests compare the two). Returns whether this build
+ * and CPU have the 8-wide march at all. */
+int volume_dvr_set_simd(int on);
+
 /* Frees what DVR cached for v (its gradient volume); rtrt_volume_destroy calls it. */
 void volume_dvr_free(rtrt_volume *v);
 

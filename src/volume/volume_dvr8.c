@@ -1,0 +1,245 @@
+/* volume_dvr8.c — the DVR march 8 samples at a time with AVX2.
+ *
+ * The scalar march (volume_dvr.c) is one long chain a sample: position,
+ * cell, 8 corner loads, trilinear value, table, exp, gradient, shading,
+ * composite, with a branch on the cell changing (60 % of samples at step
+ * 0.5) and on the sample being visible, and the exp polynomial's 7 dependent
+ * steps. Here 8 consecutive samples take each of those steps together, lane
+ * by lane, and only the composite (which needs the light still let through
+ * by the samples in front) walks the 8 in order, checking early termination
+ * after each as the scalar loop does. Every lane does exactly the scalar
+ * loop's operations in its order (IEEE single precision, no FMA: this file
+ * is built with -mno-fma -ffp-contract=off, as scene_trace8.c), so each
+ * sample's value, colour and opacity, and so the image, are the same bits
+ * (tests/test_dvr.c simd compares the two marches).
+ *
+ * The 8 corners of each lane's cell come from the volume's DVR cache (4
+ * int16 a voxel: twice the gradient and the value, volume_dvr.c), two
+ * 64-bit gathers of 4 lanes a corner, so a lane needs no test for "same
+ * cell as before". Empty-space skipping keeps the scalar rule: a sample is
+ * marched iff its level-0 macrocell is visible under the transfer
+ * function, and the first sample in an empty one jumps past the largest
+ * empty block around it (dvr_skip_to); the group is cut at that lane. */
+#include "volume_dvr_march.h"
+
+#ifdef __AVX2__
+#include <immintrin.h>
+
+/* dvr_exp_neg (volume_dvr.c), lane by lane: the same operations in the same order. */
+static inline __m256 exp_neg8(__m256 x)
+{
+    __m256 y = _mm256_mul_ps(x, _mm256_set1_ps(1.44269504f));
+    __m256 ok = _mm256_cmp_ps(y, _mm256_set1_ps(-125.0f), _CMP_GT_OQ);
+    __m256i n = _mm256_cvttps_epi32(_mm256_sub_ps(y, _mm256_set1_ps(0.5f)));
+    __m256 f = _mm256_mul_ps(_mm256_sub_ps(y, _mm256_cvtepi32_ps(n)), _mm256_set1_ps(0.69314718f));
+    __m256 t = _mm256_add_ps(_mm256_set1_ps(1.0f / 120), _mm256_mul_ps(f, _mm256_set1_ps(1.0f / 720)));
+    t = _mm256_add_ps(_mm256_set1_ps(1.0f / 24), _mm256_mul_ps(f, t));
+    t = _mm256_add_ps(_mm256_set1_ps(1.0f / 6), _mm256_mul_ps(f, t));
+    t = _mm256_add_ps(_mm256_set1_ps(0.5f), _mm256_mul_ps(f, t));
+    t = _mm256_add_ps(_mm256_set1_ps(1.0f), _mm256_mul_ps(f, t));
+    __m256 p = _mm256_add_ps(_mm256_set1_ps(1.0f), _mm256_mul_ps(f, t));
+    __m256 two = _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_add_epi32(n, _mm256_set1_epi32(127)), 23));
+    return _mm256_and_ps(_mm256_mul_ps(p, two), ok);
+}
+
+/* Corner offsets off (8 lanes): value and gradient of each lane's voxel as
+ * floats, the gradient halved (the cache keeps twice it). */
+static inline void corner8(const long long *G, __m256i off, __m256 *val, __m256 *gx, __m256 *gy, __m256 *gz)
+{
+    __m256i lo = _mm256_i32gather_epi64(G, _mm256_castsi256_si128(off), 8);
+    __m256i hi = _mm256_i32gather_epi64(G, _mm256_extracti128_si256(off, 1), 8);
+    /* each 64-bit lane: dword 0 = gx | gy << 16, dword 1 = gz | value << 16 */
+    const __m256i even_odd = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+    lo = _mm256_permutevar8x32_epi32(lo, even_odd);
+    hi = _mm256_permutevar8x32_epi32(hi, even_odd);
+    __m256i xy = _mm256_permute2x128_si256(lo, hi, 0x20), zv = _mm256_permute2x128_si256(lo, hi, 0x31);
+    const __m256 half = _mm256_set1_ps(0.5f);
+    *gx = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(xy, 16), 16)), half);
+    *gy = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(xy, 16)), half);
+    *gz = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(zv, 16), 16)), half);
+    *val = _mm256_cvtepi32_ps(_mm256_srai_epi32(zv, 16));
+}
+
+int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
+{
+    const rtrt_volume *v = m->v;
+    const volume_instance *vi = m->vi;
+    const rtrt_transfer_function *tf = m->tf;
+    const int n = m->n, skip = m->skip, early = m->early, shade = m->shade;
+    const float stop_at = m->stop_at;
+    const long long *G = (const long long *)(const void *)vx->g;
+    const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), one_i = _mm256_set1_epi32(1);
+    const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
+    const __m256 t0 = _mm256_set1_ps(m->t0), dt = _mm256_set1_ps(m->dt), t_stop = _mm256_set1_ps(m->t_stop);
+    __m256 o[3], d[3], x_hi[3];
+    __m256i c_hi[3];
+    for (int a = 0; a < 3; a++) {
+        o[a] = _mm256_set1_ps(m->o[a]), d[a] = _mm256_set1_ps(m->d[a]);
+        x_hi[a] = _mm256_set1_ps(m->x_hi[a]), c_hi[a] = _mm256_set1_epi32(m->c_hi[a]);
+    }
+    const macro_level *L0 = &v->macro[0];
+    const __m128i shift0 = _mm_cvtsi32_si128(L0->shift);
+    const __m256i bdx = _mm256_set1_epi32(L0->dims[0]), bdy = _mm256_set1_epi32(L0->dims[1]);
+    vec3 C = v3s(0.0f);
+    float A = 0.0f;
+    int last_block = -1; /* the level-0 macrocell last found visible */
+    for (int k = 0; k < n;) {
+        int lanes = n - k < 8 ? n - k : 8;
+        __m256i kk = _mm256_add_epi32(_mm256_set1_epi32(k), iota);
+        __m256 ta = _mm256_add_ps(t0, _mm256_mul_ps(_mm256_cvtepi32_ps(kk), dt));
+        __m256 tb = _mm256_add_ps(t0, _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_add_epi32(kk, one_i)), dt));
+        tb = _mm256_min_ps(tb, t_stop); /* tb < t_stop ? tb : t_stop */
+        __m256 mid = _mm256_mul_ps(_mm256_set1_ps(0.5f), _mm256_add_ps(ta, tb)), len = _mm256_sub_ps(tb, ta);
+        __m256i c[3];
+        __m256 l[3];
+        for (int a = 0; a < 3; a++) {
+            __m256 p = _mm256_add_ps(o[a], _mm256_mul_ps(d[a], mid));
+            __m256 x = _mm256_min_ps(_mm256_max_ps(p, zero), x_hi[a]); /* p > 0 ? p : 0 (NaN: 0), then < x_hi */
+            c[a] = _mm256_min_epi32(_mm256_cvttps_epi32(x), c_hi[a]);
+            l[a] = _mm256_sub_ps(x, _mm256_cvtepi32_ps(c[a]));
+        }
+        int valid = lanes, next = k + lanes;
+        if (skip) {
+            __m256i bid = _mm256_srl_epi32(c[2], shift0);
+            bid = _mm256_add_epi32(_mm256_srl_epi32(c[1], shift0), _mm256_mullo_epi32(bdy, bid));
+            bid = _mm256_add_epi32(_mm256_srl_epi32(c[0], shift0), _mm256_mullo_epi32(bdx, bid));
+            unsigned same = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(bid, _mm256_set1_epi32(last_block))));
+            unsigned want = (1u << lanes) - 1;
+            if ((same & want) != want) {
+                /* a lane in another macrocell: the scalar rule, lane by lane */
+                int ids[8], cx[8], cy[8], cz[8];
+                _mm256_storeu_si256((__m256i *)ids, bid);
+                _mm256_storeu_si256((__m256i *)cx, c[0]);
+                _mm256_storeu_si256((__m256i *)cy, c[1]);
+                _mm256_storeu_si256((__m256i *)cz, c[2]);
+                for (int j = 0; j < lanes; j++) {
+                    if (ids[j] == last_block) continue;
+                    int cj[3] = {cx[j], cy[j], cz[j]};
+                    size_t id;
+                    int kn = dvr_skip_to(m, k + j, cj, &id);
+                    if (kn >= 0) {
+                        valid = j, next = kn;
+                        break;
+                    }
+                    last_block = ids[j];
+                }
+                if (valid == 0) {
+                    k = next;
+                    continue;
+                }
+            }
+        }
+        /* the trilinear weights, as the scalar loop forms them */
+        __m256 w[8];
+        {
+            __m256 x0 = _mm256_sub_ps(one, l[0]), y0 = _mm256_sub_ps(one, l[1]), z0 = _mm256_sub_ps(one, l[2]);
+            __m256 a00 = _mm256_mul_ps(x0, y0), a10 = _mm256_mul_ps(l[0], y0);
+            __m256 a01 = _mm256_mul_ps(x0, l[1]), a11 = _mm256_mul_ps(l[0], l[1]);
+            w[0] = _mm256_mul_ps(a00, z0), w[1] = _mm256_mul_ps(a10, z0);
+            w[2] = _mm256_mul_ps(a01, z0), w[3] = _mm256_mul_ps(a11, z0);
+            w[4] = _mm256_mul_ps(a00, l[2]), w[5] = _mm256_mul_ps(a10, l[2]);
+            w[6] = _mm256_mul_ps(a01, l[2]), w[7] = _mm256_mul_ps(a11, l[2]);
+        }
+        /* the cells' corner offsets: corner q = x (q & 1), y (q >> 1 & 1), z (q >> 2) */
+        __m256i ox[2], oy[2], oz[2];
+        for (int i = 0; i < 2; i++) {
+            ox[i] = _mm256_i32gather_epi32(vx->off[0] + i, c[0], 4);
+            oy[i] = _mm256_i32gather_epi32(vx->off[1] + i, c[1], 4);
+            oz[i] = _mm256_i32gather_epi32(vx->off[2] + i, c[2], 4);
+        }
+        __m256 val = zero, gx = zero, gy = zero, gz = zero;
+        for (int q = 0; q < 8; q++) {
+            __m256i off = _mm256_add_epi32(_mm256_add_epi32(ox[q & 1], oy[(q >> 1) & 1]), oz[q >> 2]);
+            __m256 cv, cgx, cgy, cgz;
+            corner8(G, off, &cv, &cgx, &cgy, &cgz);
+            val = _mm256_add_ps(val, _mm256_mul_ps(w[q], cv));
+            if (shade) {
+                gx = _mm256_add_ps(gx, _mm256_mul_ps(w[q], cgx));
+                gy = _mm256_add_ps(gy, _mm256_mul_ps(w[q], cgy));
+                gz = _mm256_add_ps(gz, _mm256_mul_ps(w[q], cgz));
+            }
+        }
+        /* the transfer function: tf_pos, then the table's mu and colour */
+        __m256 x = _mm256_sub_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(m->vs), val), _mm256_set1_ps(m->vo)),
+                                 _mm256_set1_ps(m->shift));
+        x = _mm256_mul_ps(_mm256_sub_ps(x, _mm256_set1_ps(tf->lo)), _mm256_set1_ps(tf->scale));
+        x = _mm256_min_ps(_mm256_max_ps(x, zero), _mm256_set1_ps((float)(TF_BINS - 1)));
+        __m256i bin = _mm256_min_epi32(_mm256_cvttps_epi32(x), _mm256_set1_epi32(TF_BINS - 2));
+        __m256 fr = _mm256_sub_ps(x, _mm256_cvtepi32_ps(bin));
+        __m256i idx = _mm256_slli_epi32(bin, 2);
+        __m256 e[4];
+        for (int ch = 0; ch < 4; ch++) {
+            __m256 e0 = _mm256_i32gather_ps(&tf->mrgb[0][ch], idx, 4), e1 = _mm256_i32gather_ps(&tf->mrgb[1][ch], idx, 4);
+            e[ch] = _mm256_add_ps(e0, _mm256_mul_ps(_mm256_sub_ps(e1, e0), fr));
+        }
+        unsigned vis = (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(e[0], zero, _CMP_GT_OQ)) & ((1u << valid) - 1);
+        /* (8-bit values are never NaN: the scalar loop's no-data test has nothing to do here) */
+        if (!vis) { /* nothing visible among the marched lanes */
+            k = next;
+            continue;
+        }
+        __m256 neg_mu = _mm256_xor_ps(e[0], _mm256_set1_ps(-0.0f));
+        __m256 alpha = _mm256_sub_ps(one, exp_neg8(_mm256_mul_ps(_mm256_mul_ps(neg_mu, _mm256_set1_ps(m->mu_scale)), len)));
+        if (shade) {
+            __m256 wx, wy, wz;
+            if (vi->oblique) {
+                wx = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(vi->inv[0][0]), gx),
+                                                 _mm256_mul_ps(_mm256_set1_ps(vi->inv[1][0]), gy)),
+                                   _mm256_mul_ps(_mm256_set1_ps(vi->inv[2][0]), gz));
+                wy = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(vi->inv[0][1]), gx),
+                                                 _mm256_mul_ps(_mm256_set1_ps(vi->inv[1][1]), gy)),
+                                   _mm256_mul_ps(_mm256_set1_ps(vi->inv[2][1]), gz));
+                wz = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(vi->inv[0][2]), gx),
+                                                 _mm256_mul_ps(_mm256_set1_ps(vi->inv[1][2]), gy)),
+                                   _mm256_mul_ps(_mm256_set1_ps(vi->inv[2][2]), gz));
+            } else {
+                wx = _mm256_mul_ps(gx, _mm256_set1_ps(m->inv_sp[0]));
+                wy = _mm256_mul_ps(gy, _mm256_set1_ps(m->inv_sp[1]));
+                wz = _mm256_mul_ps(gz, _mm256_set1_ps(m->inv_sp[2]));
+            }
+            __m256 g2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(wx, wx), _mm256_mul_ps(wy, wy)), _mm256_mul_ps(wz, wz));
+            __m256 dl = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(wx, _mm256_set1_ps(m->light.x)),
+                                                    _mm256_mul_ps(wy, _mm256_set1_ps(m->light.y))),
+                                      _mm256_mul_ps(wz, _mm256_set1_ps(m->light.z)));
+            dl = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), dl);
+            __m256 ndl = _mm256_and_ps(_mm256_div_ps(dl, _mm256_sqrt_ps(g2)),
+                                       _mm256_cmp_ps(g2, _mm256_set1_ps(1e-20f), _CMP_GT_OQ));
+            __m256 s = _mm256_mul_ps(ndl, ndl); /* ndl^32 by squaring */
+            s = _mm256_mul_ps(s, s), s = _mm256_mul_ps(s, s), s = _mm256_mul_ps(s, s), s = _mm256_mul_ps(s, s);
+            __m256 kd = _mm256_add_ps(_mm256_set1_ps(DVR_AMBIENT), _mm256_mul_ps(_mm256_set1_ps(DVR_DIFFUSE), ndl));
+            __m256 ks = _mm256_mul_ps(_mm256_set1_ps(DVR_SPECULAR), s);
+            for (int ch = 1; ch < 4; ch++) e[ch] = _mm256_min_ps(_mm256_add_ps(_mm256_mul_ps(e[ch], kd), ks), one);
+        }
+        float al[8], r[8], g[8], b[8], md[8];
+        _mm256_storeu_ps(al, alpha);
+        _mm256_storeu_ps(r, e[1]);
+        _mm256_storeu_ps(g, e[2]);
+        _mm256_storeu_ps(b, e[3]);
+        _mm256_storeu_ps(md, mid);
+        /* front to back, as the scalar loop: each visible sample in order */
+        for (; vis; vis &= vis - 1) {
+            int j = __builtin_ctz(vis);
+            float wgt = (1.0f - A) * al[j];
+            C = v3_add(C, v3(wgt * r[j], wgt * g[j], wgt * b[j]));
+            A += wgt;
+            if (A >= 0.5f && out->t_half == INFINITY) out->t_half = md[j];
+            if (early && (stop_at > 0.0f ? A >= stop_at : dvr_done(C, A))) {
+                out->terminated = 1;
+                out->c = C;
+                out->a = A;
+                return 1;
+            }
+        }
+        k = next;
+    }
+    out->c = C;
+    out->a = A;
+    return 1;
+}
+#else
+int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
+{
+    (void)m, (void)vx, (void)out;
+    return 0; /* no AVX2 in this build: the scalar march */
+}
+#endif
