@@ -326,6 +326,42 @@ static void test_gradients(void)
     free(u8), free(u16), free(i8), free(i16);
 }
 
+/* ---- the 8-wide march ----
+ * volume_dvr8.c marches 8 samples at a time with AVX2 where the CPU has it
+ * (8-bit volumes); it must give the scalar march's image bit for bit:
+ * shaded and flat, shifted transfer function, VTK's early stop, no
+ * skipping, an odd step. Where the CPU has no AVX2 both sides are scalar. */
+static void test_simd(void)
+{
+    enum { S = 128 };
+    fixture f = mri_fixture(2);
+    rtrt_volume_style st = dvr_style(f.tf);
+    place(&f, &st);
+    CHECK(rtrt_scene_commit(f.scene) == RTRT_OK, "commit: %s", rtrt_context_last_error(f.ctx));
+    int wide = volume_dvr_set_simd(1);
+    for (int k = 0; k < 6; k++) {
+        st = dvr_style(f.tf);
+        if (k == 1) st.tf_shift = 35.0f;
+        if (k == 2) st.dvr_flat = 1;
+        if (k == 3) st.early_stop = 0.99222f;
+        if (k == 4) st.no_macrocells = 1, st.tf_shift = -12.0f;
+        if (k == 5) st.step = 0.37f;
+        volume_dvr_set_simd(1);
+        uint8_t *a = mri_frame(&f, &st, S, (rtrt_schedule){0});
+        volume_dvr_set_simd(0);
+        uint8_t *b = mri_frame(&f, &st, S, (rtrt_schedule){0});
+        int differ = 0;
+        for (int i = 0; i < 4 * S * S; i++) differ += a[i] != b[i];
+        CHECK(lit_pixels(b, S * S) > S * S / 12, "case %d: an image (%d lit)", k, lit_pixels(b, S * S));
+        CHECK(differ == 0, "case %d: the 8-wide march changed %d channels against the scalar one", k, differ);
+        free(a);
+        free(b);
+    }
+    volume_dvr_set_simd(1);
+    printf("  8-wide march %s: 6 styles identical to the scalar march\n", wide ? "(AVX2)" : "not on this CPU");
+    release(&f);
+}
+
 /* ---- slices ---- */
 
 static void test_slice(void)
@@ -581,5 +617,5 @@ static void test_tf_files(void)
 }
 
 TEST_MAIN({"beer_lambert", test_beer_lambert}, {"early_termination", test_early_termination},
-          {"skipping", test_skipping}, {"threads", test_threads}, {"gradients", test_gradients}, {"slice", test_slice}, {"colormaps", test_colormaps},
+          {"skipping", test_skipping}, {"threads", test_threads}, {"gradients", test_gradients}, {"simd", test_simd}, {"slice", test_slice}, {"colormaps", test_colormaps},
           {"ortho", test_ortho}, {"tf_files", test_tf_files})

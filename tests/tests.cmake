@@ -67,7 +67,7 @@ rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient box_max)
 # volumes render through the pool: ThreadSanitizer runs them too
 rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_clip render in_scene non_finite LABELS data threads)
 # DVR, slices, colour maps, the orthographic camera (issue 14)
-rtrt_test(test_dvr CASES beer_lambert early_termination skipping threads gradients slice colormaps ortho tf_files LABELS data threads)
+rtrt_test(test_dvr CASES beer_lambert early_termination skipping threads gradients simd slice colormaps ortho tf_files LABELS data threads)
 add_test(NAME dvr.cli COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_dvr.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff>)
 set_tests_properties(dvr.cli PROPERTIES TIMEOUT 300 LABELS data ENVIRONMENT "${RTRT_TEST_ENV}")
 rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed file_kinds LABELS data)

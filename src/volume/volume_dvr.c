@@ -387,7 +387,7 @@ static uint8_t *vis_map(const rtrt_volume *v, uint64_t vol, const rtrt_transfer_
     if (!vis_key_ok) return NULL;
     if (s->cap < n) {
         mem_free(s->m);
-        s->m = mem_malloc(n);
+        s->m = mem_malloc(n + 3); /* the 8-wide march reads a byte as the low one of 4 */
         s->cap = s->m ? n : 0;
         s->vol = 0;
         if (!s->m) return NULL;
@@ -406,6 +406,11 @@ static inline int block_visible(const dvr_march *m, int l, size_t id, const floa
     int shown = tf_max_mu_true(m->tf, mm, m->vs, m->vo, m->shift) != 0.0f;
     if (memo) *memo = shown ? 1 : 2;
     return shown;
+}
+
+int dvr_block_visible(const dvr_march *m, size_t id)
+{
+    return block_visible(m, 0, id, m->v->macro[0].minmax + 2 * id);
 }
 
 int dvr_skip_to(const dvr_march *m, int k, const int c[3], size_t *id)

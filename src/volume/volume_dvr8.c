@@ -60,75 +60,117 @@ static inline void corner8(const long long *G, __m256i off, __m256 *val, __m256 
     *val = _mm256_cvtepi32_ps(_mm256_srai_epi32(zv, 16));
 }
 
-int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
+/* The step [ta, tb] of samples kk and its middle: the scalar loop's arithmetic. */
+static inline void steps8(const dvr_march *m, __m256i kk, __m256 *mid, __m256 *len)
+{
+    const __m256 t0 = _mm256_set1_ps(m->t0), dt = _mm256_set1_ps(m->dt);
+    __m256 ta = _mm256_add_ps(t0, _mm256_mul_ps(_mm256_cvtepi32_ps(kk), dt));
+    __m256 tb = _mm256_add_ps(t0, _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_add_epi32(kk, _mm256_set1_epi32(1))), dt));
+    tb = _mm256_min_ps(tb, _mm256_set1_ps(m->t_stop)); /* tb < t_stop ? tb : t_stop */
+    *mid = _mm256_mul_ps(_mm256_set1_ps(0.5f), _mm256_add_ps(ta, tb));
+    *len = _mm256_sub_ps(tb, ta);
+}
+
+/* The cell of the samples at mid and the position in it. */
+static inline void cells8(const dvr_march *m, __m256 mid, __m256i c[3], __m256 l[3])
+{
+    for (int a = 0; a < 3; a++) {
+        __m256 p = _mm256_add_ps(_mm256_set1_ps(m->o[a]), _mm256_mul_ps(_mm256_set1_ps(m->d[a]), mid));
+        /* p > 0 ? p : 0 (NaN: 0), then x < x_hi ? x : x_hi */
+        __m256 x = _mm256_min_ps(_mm256_max_ps(p, _mm256_setzero_ps()), _mm256_set1_ps(m->x_hi[a]));
+        c[a] = _mm256_min_epi32(_mm256_cvttps_epi32(x), _mm256_set1_epi32(m->c_hi[a]));
+        l[a] = _mm256_sub_ps(x, _mm256_cvtepi32_ps(c[a]));
+    }
+}
+
+/* Which of the `lanes` samples k, k+1, ... are marched (bit j: sample k+j),
+ * by the scalar rule: a sample in a visible level-0 macrocell is, the first
+ * in an empty one jumps to dvr_skip_to's sample. *next: the first sample
+ * this does not decide. */
+static inline unsigned active8(const dvr_march *m, int k, int lanes, int *next)
 {
     const rtrt_volume *v = m->v;
+    const macro_level *L0 = &v->macro[0];
+    __m256 mid, len;
+    steps8(m, _mm256_add_epi32(_mm256_set1_epi32(k), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)), &mid, &len);
+    __m256i c[3];
+    __m256 l[3];
+    cells8(m, mid, c, l);
+    const __m128i sh = _mm_cvtsi32_si128(L0->shift);
+    __m256i bid = _mm256_srl_epi32(c[2], sh);
+    bid = _mm256_add_epi32(_mm256_srl_epi32(c[1], sh), _mm256_mullo_epi32(_mm256_set1_epi32(L0->dims[1]), bid));
+    bid = _mm256_add_epi32(_mm256_srl_epi32(c[0], sh), _mm256_mullo_epi32(_mm256_set1_epi32(L0->dims[0]), bid));
+    unsigned all = (1u << lanes) - 1, shown = 0, unknown = all;
+    if (m->vis) { /* the thread's memo: 1 shown, 2 empty, 0 not asked yet */
+        __m256i memo = _mm256_and_si256(_mm256_i32gather_epi32((const int *)(const void *)m->vis, bid, 1), _mm256_set1_epi32(0xff));
+        shown = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(memo, _mm256_set1_epi32(1)))) & all;
+        unknown = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(memo, _mm256_setzero_si256()))) & all;
+    }
+    int ids[8], cx[8], cy[8], cz[8];
+    _mm256_storeu_si256((__m256i *)cx, c[0]);
+    _mm256_storeu_si256((__m256i *)cy, c[1]);
+    _mm256_storeu_si256((__m256i *)cz, c[2]);
+    if (unknown) {
+        _mm256_storeu_si256((__m256i *)ids, bid);
+        for (; unknown; unknown &= unknown - 1) {
+            int j = __builtin_ctz(unknown);
+            if (dvr_block_visible(m, (size_t)ids[j])) shown |= 1u << j;
+        }
+    }
+    unsigned act = 0;
+    *next = k + lanes;
+    for (int j = 0; j < lanes;) {
+        unsigned from = all & (~0u << j), empty = from & ~shown;
+        if (!empty) {
+            act |= from;
+            break;
+        }
+        int e = __builtin_ctz(empty);
+        act |= from & ((1u << e) - 1);
+        int ce[3] = {cx[e], cy[e], cz[e]};
+        size_t id;
+        int kn = dvr_skip_to(m, k + e, ce, &id);
+        if (kn >= k + lanes) {
+            *next = kn;
+            break;
+        }
+        j = kn - k;
+    }
+    return act;
+}
+
+int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
+{
     const volume_instance *vi = m->vi;
     const rtrt_transfer_function *tf = m->tf;
     const int n = m->n, skip = m->skip, early = m->early, shade = m->shade;
     const float stop_at = m->stop_at;
     const long long *G = (const long long *)(const void *)vx->g;
-    const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), one_i = _mm256_set1_epi32(1);
     const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
-    const __m256 t0 = _mm256_set1_ps(m->t0), dt = _mm256_set1_ps(m->dt), t_stop = _mm256_set1_ps(m->t_stop);
-    __m256 o[3], d[3], x_hi[3];
-    __m256i c_hi[3];
-    for (int a = 0; a < 3; a++) {
-        o[a] = _mm256_set1_ps(m->o[a]), d[a] = _mm256_set1_ps(m->d[a]);
-        x_hi[a] = _mm256_set1_ps(m->x_hi[a]), c_hi[a] = _mm256_set1_epi32(m->c_hi[a]);
-    }
-    const macro_level *L0 = &v->macro[0];
-    const __m128i shift0 = _mm_cvtsi32_si128(L0->shift);
-    const __m256i bdx = _mm256_set1_epi32(L0->dims[0]), bdy = _mm256_set1_epi32(L0->dims[1]);
     vec3 C = v3s(0.0f);
     float A = 0.0f;
-    int last_block = -1; /* the level-0 macrocell last found visible */
-    for (int k = 0; k < n;) {
-        int lanes = n - k < 8 ? n - k : 8;
-        __m256i kk = _mm256_add_epi32(_mm256_set1_epi32(k), iota);
-        __m256 ta = _mm256_add_ps(t0, _mm256_mul_ps(_mm256_cvtepi32_ps(kk), dt));
-        __m256 tb = _mm256_add_ps(t0, _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_add_epi32(kk, one_i)), dt));
-        tb = _mm256_min_ps(tb, t_stop); /* tb < t_stop ? tb : t_stop */
-        __m256 mid = _mm256_mul_ps(_mm256_set1_ps(0.5f), _mm256_add_ps(ta, tb)), len = _mm256_sub_ps(tb, ta);
+    /* The samples to march, in order: consecutive samples are sorted into
+     * marched and skipped 8 at a time, and the marched ones queued, so a
+     * batch is 8 samples however the empty blocks cut the ray (about 2 a
+     * batch on the MRI if the batches were runs of consecutive samples). */
+    int queue[16], queued = 0;
+    for (int k = 0; k < n || queued;) {
+        while (queued < 8 && k < n) {
+            int lanes = n - k < 8 ? n - k : 8, next = k + lanes;
+            unsigned act = skip ? active8(m, k, lanes, &next) : (1u << lanes) - 1;
+            for (; act; act &= act - 1) queue[queued++] = k + __builtin_ctz(act);
+            k = next;
+        }
+        if (!queued) break;
+        int valid = queued < 8 ? queued : 8;
+        for (int j = valid; j < 8; j++) queue[j] = queue[valid - 1]; /* spare lanes: a copy, never composited */
+        __m256i kk = _mm256_loadu_si256((const __m256i *)queue);
+        queued -= valid;
+        for (int j = 0; j < queued; j++) queue[j] = queue[8 + j];
+        __m256 mid, len, l[3];
         __m256i c[3];
-        __m256 l[3];
-        for (int a = 0; a < 3; a++) {
-            __m256 p = _mm256_add_ps(o[a], _mm256_mul_ps(d[a], mid));
-            __m256 x = _mm256_min_ps(_mm256_max_ps(p, zero), x_hi[a]); /* p > 0 ? p : 0 (NaN: 0), then < x_hi */
-            c[a] = _mm256_min_epi32(_mm256_cvttps_epi32(x), c_hi[a]);
-            l[a] = _mm256_sub_ps(x, _mm256_cvtepi32_ps(c[a]));
-        }
-        int valid = lanes, next = k + lanes;
-        if (skip) {
-            __m256i bid = _mm256_srl_epi32(c[2], shift0);
-            bid = _mm256_add_epi32(_mm256_srl_epi32(c[1], shift0), _mm256_mullo_epi32(bdy, bid));
-            bid = _mm256_add_epi32(_mm256_srl_epi32(c[0], shift0), _mm256_mullo_epi32(bdx, bid));
-            unsigned same = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(bid, _mm256_set1_epi32(last_block))));
-            unsigned want = (1u << lanes) - 1;
-            if ((same & want) != want) {
-                /* a lane in another macrocell: the scalar rule, lane by lane */
-                int ids[8], cx[8], cy[8], cz[8];
-                _mm256_storeu_si256((__m256i *)ids, bid);
-                _mm256_storeu_si256((__m256i *)cx, c[0]);
-                _mm256_storeu_si256((__m256i *)cy, c[1]);
-                _mm256_storeu_si256((__m256i *)cz, c[2]);
-                for (int j = 0; j < lanes; j++) {
-                    if (ids[j] == last_block) continue;
-                    int cj[3] = {cx[j], cy[j], cz[j]};
-                    size_t id;
-                    int kn = dvr_skip_to(m, k + j, cj, &id);
-                    if (kn >= 0) {
-                        valid = j, next = kn;
-                        break;
-                    }
-                    last_block = ids[j];
-                }
-                if (valid == 0) {
-                    k = next;
-                    continue;
-                }
-            }
-        }
+        steps8(m, kk, &mid, &len);
+        cells8(m, mid, c, l);
         /* the trilinear weights, as the scalar loop forms them */
         __m256 w[8];
         {
@@ -174,10 +216,7 @@ int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
         }
         unsigned vis = (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(e[0], zero, _CMP_GT_OQ)) & ((1u << valid) - 1);
         /* (8-bit values are never NaN: the scalar loop's no-data test has nothing to do here) */
-        if (!vis) { /* nothing visible among the marched lanes */
-            k = next;
-            continue;
-        }
+        if (!vis) continue; /* nothing visible in the batch */
         __m256 neg_mu = _mm256_xor_ps(e[0], _mm256_set1_ps(-0.0f));
         __m256 alpha = _mm256_sub_ps(one, exp_neg8(_mm256_mul_ps(_mm256_mul_ps(neg_mu, _mm256_set1_ps(m->mu_scale)), len)));
         if (shade) {
@@ -230,7 +269,6 @@ int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
                 return 1;
             }
         }
-        k = next;
     }
     out->c = C;
     out->a = A;

@@ -32,6 +32,9 @@ typedef struct dvr_march {
  * the first sample past the largest empty block around it (> k). */
 int dvr_skip_to(const dvr_march *m, int k, const int c[3], size_t *id);
 
+/* Whether level-0 macrocell id holds something the transfer function shows. */
+int dvr_block_visible(const dvr_march *m, size_t id);
+
 /* The early-termination table (volume_dvr.c, filled before any march). */
 #define DONE_BINS 256
 extern float dvr_done_rem[DONE_BINS];
