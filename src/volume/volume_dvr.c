@@ -334,24 +334,25 @@ static inline float block_exit(const rtrt_volume *v, int l, const int b[3], cons
     return t;
 }
 
-/* ---- macrocell visibility, memoised per thread ----
+/* ---- macrocell visibility, per thread ----
  * Whether the transfer function shows anything in a macrocell's [min, max]
  * is asked each time a ray enters a block: two range-maximum reads in a
  * 200 kB table and the block's [min, max] in a 900 kB array (the MRI's
  * level 0), cache misses that were a third of the 8-wide march's time. Each
  * thread keeps the answers for the last VIS_SLOTS (volume step, transfer
- * function, shift) it marched, a byte a block (0 not asked yet, 1 visible,
- * 2 empty), filled as rays ask: the same answers, so the same image. Keys
- * are serial numbers (never reused, unlike addresses); the maps are freed
- * when the thread ends. */
+ * function, shift) it marched as a bitmap, a bit a block of each level (14 kB
+ * for the MRI's level 0: it stays in L1/L2), computed in full the first time
+ * (about 120 k range maxima for the MRI, a millisecond): the same answers,
+ * so the same image. Keys are serial numbers (never reused, unlike
+ * addresses); the maps are freed when the thread ends. */
 #define VIS_SLOTS 2
-#define VIS_MAX_BYTES ((size_t)16 << 20) /* larger volumes ask every time */
+#define VIS_MAX_BLOCKS ((size_t)1 << 27) /* 16 MB of bits; larger volumes ask every time */
 typedef struct vis_slot {
     uint64_t vol, tf;
     float shift;
     unsigned used;
-    size_t cap;
-    uint8_t *m; /* level 0's blocks, then level 1's */
+    size_t cap;  /* 32-bit words */
+    uint32_t *m; /* level 0's blocks, then level 1's (from word l1) */
 } vis_slot;
 static _Thread_local vis_slot vis_tls[VIS_SLOTS];
 static _Thread_local unsigned vis_tick;
@@ -367,8 +368,14 @@ static void vis_free(void *p)
 
 static void vis_init(void) { vis_key_ok = pthread_key_create(&vis_key, vis_free) == 0; }
 
-/* This thread's visibility map of (v, its serial, tf, shift); NULL when none can be kept. */
-static uint8_t *vis_map(const rtrt_volume *v, uint64_t vol, const rtrt_transfer_function *tf, float shift)
+static size_t level_blocks(const rtrt_volume *v, int l)
+{
+    return (size_t)v->macro[l].dims[0] * (size_t)v->macro[l].dims[1] * (size_t)v->macro[l].dims[2];
+}
+
+/* This thread's visibility bitmap of v (serial vol) under tf and shift;
+ * NULL when none can be kept. */
+static const uint32_t *vis_map(const rtrt_volume *v, uint64_t vol, const rtrt_transfer_function *tf, float shift)
 {
     unsigned tick = ++vis_tick;
     vis_slot *s = &vis_tls[0];
@@ -379,33 +386,38 @@ static uint8_t *vis_map(const rtrt_volume *v, uint64_t vol, const rtrt_transfer_
         } else if (vis_tls[i].used < s->used) {
             s = &vis_tls[i]; /* the least recently used */
         }
-    size_t n = 0;
-    for (int l = 0; l < MACRO_LEVELS; l++)
-        n += (size_t)v->macro[l].dims[0] * (size_t)v->macro[l].dims[1] * (size_t)v->macro[l].dims[2];
-    if (n > VIS_MAX_BYTES) return NULL;
+    size_t n0 = level_blocks(v, 0), n1 = level_blocks(v, 1);
+    if (n0 + n1 > VIS_MAX_BLOCKS) return NULL;
+    size_t w0 = n0 / 32 + 1, words = w0 + n1 / 32 + 1;
     pthread_once(&vis_once, vis_init);
     if (!vis_key_ok) return NULL;
-    if (s->cap < n) {
+    if (s->cap < words) {
         mem_free(s->m);
-        s->m = mem_malloc(n + 3); /* the 8-wide march reads a byte as the low one of 4 */
-        s->cap = s->m ? n : 0;
+        s->m = mem_malloc(words * sizeof(uint32_t));
+        s->cap = s->m ? words : 0;
         s->vol = 0;
         if (!s->m) return NULL;
         pthread_setspecific(vis_key, vis_tls); /* vis_free at the thread's end */
     }
-    memset(s->m, 0, n);
+    memset(s->m, 0, words * sizeof(uint32_t));
+    for (int l = 0; l < MACRO_LEVELS; l++) {
+        uint32_t *bits = s->m + (l ? w0 : 0);
+        const float *mm = v->macro[l].minmax;
+        for (size_t id = 0, nb = l ? n1 : n0; id < nb; id++)
+            if (tf_max_mu_true(tf, mm + 2 * id, v->vscale, v->voffset, shift) != 0.0f) bits[id >> 5] |= 1u << (id & 31);
+    }
     s->vol = vol, s->tf = tf->serial, s->shift = shift, s->used = tick;
     return s->m;
 }
 
-/* Whether block `id` of level l holds something tf shows (memoised in vis). */
+/* Whether block `id` of level l holds something tf shows (from the bitmap where there is one). */
 static inline int block_visible(const dvr_march *m, int l, size_t id, const float *mm)
 {
-    uint8_t *memo = m->vis ? m->vis + (l ? (size_t)m->v->macro[0].dims[0] * m->v->macro[0].dims[1] * m->v->macro[0].dims[2] : 0) + id : NULL;
-    if (memo && *memo) return *memo == 1;
-    int shown = tf_max_mu_true(m->tf, mm, m->vs, m->vo, m->shift) != 0.0f;
-    if (memo) *memo = shown ? 1 : 2;
-    return shown;
+    if (m->vis) {
+        const uint32_t *bits = m->vis + (l ? level_blocks(m->v, 0) / 32 + 1 : 0);
+        return bits[id >> 5] >> (id & 31) & 1;
+    }
+    return tf_max_mu_true(m->tf, mm, m->vs, m->vo, m->shift) != 0.0f;
 }
 
 int dvr_block_visible(const dvr_march *m, size_t id)
@@ -427,7 +439,9 @@ int dvr_skip_to(const dvr_march *m, int k, const int c[3], size_t *id)
     /* the first sample whose middle is at or past te */
     float t0 = m->t0, dt = m->dt, t_stop = m->t_stop;
     int n = m->n;
-    int kn = (int)ceilf((te - t0) / dt - 0.5f);
+    /* a guess (the loops below find the one sample whatever it is: the
+     * middles never decrease with k) */
+    int kn = (int)ceilf((te - t0) * m->inv_dt - 0.5f);
     kn = kn > k + 1 ? kn : k + 1;
     while (kn > k + 1 && 0.5f * ((t0 + (float)(kn - 1) * dt) + minf(t0 + (float)kn * dt, t_stop)) >= te) kn--;
     while (kn < n && 0.5f * ((t0 + (float)kn * dt) + minf(t0 + (float)(kn + 1) * dt, t_stop)) < te) kn++;
@@ -617,6 +631,7 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
     m.t0 = t0, m.t_stop = t_stop;
     float min_sp = minf(v->spacing.x, minf(v->spacing.y, v->spacing.z));
     m.dt = st->step > 0.0f ? st->step : 0.5f * min_sp;
+    m.inv_dt = 1.0f / m.dt;
     m.mu_scale = tf->per_voxel ? 1.0f / min_sp : 1.0f; /* the table's mu per unit, as mu per world unit */
     double nd = ceil(((double)t_stop - t0) / m.dt);
     m.n = nd < (double)(1 << 24) ? (int)nd : 1 << 24;

@@ -100,22 +100,20 @@ static inline unsigned active8(const dvr_march *m, int k, int lanes, int *next)
     __m256i bid = _mm256_srl_epi32(c[2], sh);
     bid = _mm256_add_epi32(_mm256_srl_epi32(c[1], sh), _mm256_mullo_epi32(_mm256_set1_epi32(L0->dims[1]), bid));
     bid = _mm256_add_epi32(_mm256_srl_epi32(c[0], sh), _mm256_mullo_epi32(_mm256_set1_epi32(L0->dims[0]), bid));
-    unsigned all = (1u << lanes) - 1, shown = 0, unknown = all;
-    if (m->vis) { /* the thread's memo: 1 shown, 2 empty, 0 not asked yet */
-        __m256i memo = _mm256_and_si256(_mm256_i32gather_epi32((const int *)(const void *)m->vis, bid, 1), _mm256_set1_epi32(0xff));
-        shown = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(memo, _mm256_set1_epi32(1)))) & all;
-        unknown = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(memo, _mm256_setzero_si256()))) & all;
-    }
-    int ids[8], cx[8], cy[8], cz[8];
+    unsigned all = (1u << lanes) - 1, shown = 0;
+    int cx[8], cy[8], cz[8];
     _mm256_storeu_si256((__m256i *)cx, c[0]);
     _mm256_storeu_si256((__m256i *)cy, c[1]);
     _mm256_storeu_si256((__m256i *)cz, c[2]);
-    if (unknown) {
+    if (m->vis) { /* the thread's bitmap: bit id of the word id / 32 */
+        __m256i word = _mm256_i32gather_epi32((const int *)(const void *)m->vis, _mm256_srli_epi32(bid, 5), 4);
+        __m256i bit = _mm256_srlv_epi32(word, _mm256_and_si256(bid, _mm256_set1_epi32(31)));
+        bit = _mm256_slli_epi32(bit, 31);
+        shown = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(bit)) & all;
+    } else {
+        int ids[8];
         _mm256_storeu_si256((__m256i *)ids, bid);
-        for (; unknown; unknown &= unknown - 1) {
-            int j = __builtin_ctz(unknown);
-            if (dvr_block_visible(m, (size_t)ids[j])) shown |= 1u << j;
-        }
+        for (int j = 0; j < lanes; j++) shown |= (unsigned)dvr_block_visible(m, (size_t)ids[j]) << j;
     }
     unsigned act = 0;
     *next = k + lanes;

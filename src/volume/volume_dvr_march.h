@@ -14,7 +14,7 @@ typedef struct dvr_march {
     const volume_instance *vi;
     const rtrt_transfer_function *tf;
     float o[3], d[3], inv_d[3], inv_sp[3];
-    float t0, dt, t_stop;
+    float t0, dt, inv_dt, t_stop;
     int n;
     float x_hi[3];
     int c_hi[3];
@@ -22,9 +22,10 @@ typedef struct dvr_march {
     float mu_scale, stop_at;
     vec3 light;
     int skip, early, shade;
-    /* this thread's memo of the macrocells' visibility under tf and shift
-     * (volume_dvr.c), or NULL: each block's answer computed every time */
-    uint8_t *vis;
+    /* this thread's bitmap of the macrocells' visibility under tf and
+     * shift, level 0 then level 1 (volume_dvr.c), or NULL: each block's
+     * answer computed every time */
+    const uint32_t *vis;
 } dvr_march;
 
 /* Empty-space skipping for sample k in cell c: -1 if c's level-0 macrocell
