@@ -425,27 +425,57 @@ int dvr_block_visible(const dvr_march *m, size_t id)
     return block_visible(m, 0, id, m->v->macro[0].minmax + 2 * id);
 }
 
-int dvr_skip_to(const dvr_march *m, int k, const int c[3], size_t *id)
+/* Sample k of m: its middle (returned), step length, cell and position in the cell. */
+static inline float sample_at(const dvr_march *m, int k, int c[3], float l[3], float *len)
+{
+    float ta = m->t0 + (float)k * m->dt, tb = m->t0 + (float)(k + 1) * m->dt;
+    tb = tb < m->t_stop ? tb : m->t_stop;
+    float mid = 0.5f * (ta + tb);
+    *len = tb - ta;
+    for (int a = 0; a < 3; a++) {
+        float p = m->o[a] + m->d[a] * mid;
+        float x = p > 0.0f ? p : 0.0f;
+        x = x < m->x_hi[a] ? x : m->x_hi[a];
+        int ci = (int)x;
+        ci = ci < m->c_hi[a] ? ci : m->c_hi[a];
+        c[a] = ci;
+        l[a] = x - (float)ci;
+    }
+    return mid;
+}
+
+int dvr_skip_to(const dvr_march *m, int k, const int c_in[3], size_t *id)
 {
     const rtrt_volume *v = m->v;
+    const float t0 = m->t0, dt = m->dt, t_stop = m->t_stop;
+    const int n = m->n;
+    int c[3] = {c_in[0], c_in[1], c_in[2]};
     int b[3];
     const float *mm = block_of(v, 0, c, b, id);
     if (block_visible(m, 0, *id, mm)) return -1;
-    /* empty: leave the largest empty block around the sample */
-    int b1[3];
-    size_t id1;
-    const float *m1 = block_of(v, 1, c, b1, &id1);
-    float te = !block_visible(m, 1, id1, m1) ? block_exit(v, 1, b1, m->o, m->inv_d) : block_exit(v, 0, b, m->o, m->inv_d);
-    /* the first sample whose middle is at or past te */
-    float t0 = m->t0, dt = m->dt, t_stop = m->t_stop;
-    int n = m->n;
-    /* a guess (the loops below find the one sample whatever it is: the
-     * middles never decrease with k) */
-    int kn = (int)ceilf((te - t0) * m->inv_dt - 0.5f);
-    kn = kn > k + 1 ? kn : k + 1;
-    while (kn > k + 1 && 0.5f * ((t0 + (float)(kn - 1) * dt) + minf(t0 + (float)kn * dt, t_stop)) >= te) kn--;
-    while (kn < n && 0.5f * ((t0 + (float)kn * dt) + minf(t0 + (float)(kn + 1) * dt, t_stop)) < te) kn++;
-    return kn;
+    for (;;) {
+        /* empty: leave the largest empty block around the sample */
+        int b1[3];
+        size_t id1;
+        const float *m1 = block_of(v, 1, c, b1, &id1);
+        float te = !block_visible(m, 1, id1, m1) ? block_exit(v, 1, b1, m->o, m->inv_d) : block_exit(v, 0, b, m->o, m->inv_d);
+        /* the first sample whose middle is at or past te; the guess is a
+         * guess (the loops find the one sample whatever it is: the middles
+         * never decrease with k) */
+        int kn = (int)ceilf((te - t0) * m->inv_dt - 0.5f);
+        kn = kn > k + 1 ? kn : k + 1;
+        while (kn > k + 1 && 0.5f * ((t0 + (float)(kn - 1) * dt) + minf(t0 + (float)kn * dt, t_stop)) >= te) kn--;
+        while (kn < n && 0.5f * ((t0 + (float)kn * dt) + minf(t0 + (float)(kn + 1) * dt, t_stop)) < te) kn++;
+        if (kn >= n) return kn;
+        /* the march would ask again at sample kn (its cell is in another
+         * block than any visible one): ask here, for a run of empty blocks */
+        float l[3], len;
+        sample_at(m, kn, c, l, &len);
+        size_t idn;
+        mm = block_of(v, 0, c, b, &idn);
+        if (block_visible(m, 0, idn, mm)) return kn;
+        k = kn;
+    }
 }
 
 /* Off: every march takes the scalar loop (tests hold the 8-wide one to it). */
@@ -477,12 +507,8 @@ static void march_scalar(const dvr_march *m, dvr_result *out)
     const volume_instance *vi = m->vi;
     const rtrt_transfer_function *tf = m->tf;
     const float vs = m->vs, vo = m->vo, shift = m->shift, stop_at = m->stop_at, mu_scale = m->mu_scale;
-    const float t0 = m->t0, dt = m->dt, t_stop = m->t_stop;
     const int n = m->n, skip = m->skip, early = m->early, shade = m->shade;
-    float o[3], d[3], inv_sp[3], x_hi[3];
-    int c_hi[3];
-    for (int a = 0; a < 3; a++)
-        o[a] = m->o[a], d[a] = m->d[a], inv_sp[a] = m->inv_sp[a], x_hi[a] = m->x_hi[a], c_hi[a] = m->c_hi[a];
+    const float inv_sp[3] = {m->inv_sp[0], m->inv_sp[1], m->inv_sp[2]};
     vec3 light = m->light;
     int cc[3] = {-1, -1, -1}, gc[3] = {-1, -1, -1};
     float corners[8] = {0};
@@ -494,21 +520,8 @@ static void march_scalar(const dvr_march *m, dvr_result *out)
     vec3 C = v3s(0.0f);
     float A = 0.0f;
     for (int k = 0; k < n; k++) {
-        float ta = t0 + (float)k * dt, tb = t0 + (float)(k + 1) * dt;
-        tb = tb < t_stop ? tb : t_stop;
-        float mid = 0.5f * (ta + tb), len = tb - ta;
-        float p[3];
         int c[3];
-        float l[3];
-        for (int a = 0; a < 3; a++) {
-            p[a] = o[a] + d[a] * mid;
-            float x = p[a] > 0.0f ? p[a] : 0.0f;
-            x = x < x_hi[a] ? x : x_hi[a];
-            int ci = (int)x;
-            ci = ci < c_hi[a] ? ci : c_hi[a];
-            c[a] = ci;
-            l[a] = x - (float)ci;
-        }
+        float l[3], len, mid = sample_at(m, k, c, l, &len);
         if (c[0] != cc[0] || c[1] != cc[1] || c[2] != cc[2]) {
             /* the macrocell is a function of the cell: asked only when the cell changes */
             if (skip) {
