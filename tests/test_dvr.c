@@ -358,8 +358,34 @@ static void test_simd(void)
         free(b);
     }
     volume_dvr_set_simd(1);
-    printf("  8-wide march %s: 6 styles identical to the scalar march\n", wide ? "(AVX2)" : "not on this CPU");
     release(&f);
+    /* an oblique, anisotropic placement (the gradient's full chain rule) and
+     * scaled values (true = 2 stored - 10) */
+    f = mri_fixture(2);
+    const double c = cos(0.5), sn = sin(0.5);
+    const double xf[16] = {c, -sn * 1.5, 0, 0, sn, c * 1.5, 0, 0, 0, 0, 0.8, 0, 0, 0, 0, 1};
+    CHECK(rtrt_volume_set_transform(f.ctx, f.vol, xf, RTRT_WORLD_UNKNOWN) == RTRT_OK, "transform: %s",
+          rtrt_context_last_error(f.ctx));
+    CHECK(rtrt_volume_set_value_scale(f.ctx, f.vol, 2.0f, -10.0f) == RTRT_OK, "value scale");
+    st = dvr_style(f.tf);
+    place(&f, &st);
+    CHECK(rtrt_scene_commit(f.scene) == RTRT_OK, "commit: %s", rtrt_context_last_error(f.ctx));
+    rtrt_vec3 blo, bhi;
+    rtrt_scene_volume_bounds(f.scene, f.id, &blo, &bhi);
+    rtrt_camera cam = rtrt_camera_frame_bounds_from(blo, bhi, 40, (rtrt_vec3){-0.55f, -0.25f, 0.8f}, (rtrt_vec3){0, -1, 0});
+    volume_dvr_set_simd(1);
+    uint8_t *a = render(&f, &cam, S, S, (rtrt_schedule){0});
+    volume_dvr_set_simd(0);
+    uint8_t *b = render(&f, &cam, S, S, (rtrt_schedule){0});
+    volume_dvr_set_simd(1);
+    int differ = 0;
+    for (int i = 0; i < 4 * S * S; i++) differ += a[i] != b[i];
+    CHECK(lit_pixels(b, S * S) > S * S / 20, "oblique: an image (%d lit)", lit_pixels(b, S * S));
+    CHECK(differ == 0, "oblique: the 8-wide march changed %d channels against the scalar one", differ);
+    free(a);
+    free(b);
+    release(&f);
+    printf("  8-wide march %s: 7 cases identical to the scalar march\n", wide ? "(AVX2)" : "not on this CPU");
 }
 
 /* ---- slices ---- */
