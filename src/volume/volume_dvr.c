@@ -170,6 +170,7 @@ struct dvr_gradients {
     uint64_t serial; /* unique to this volume step in the process (the visibility maps' key) */
     int16_t *g;      /* 4 per voxel at 4 * (the voxel's element offset); NULL: not kept */
     int32_t *off[3]; /* v->offset as int32 (the 8-wide march's gathers); NULL: too large for int32 */
+    int32_t stride[3]; /* the bricks' strides where off follows them exactly, else 0 (dvr_voxels) */
     size_t bytes;
     _Atomic int next; /* the next z-slice to build */
     _Atomic int done; /* z-slices built */
@@ -226,6 +227,15 @@ static const struct dvr_gradients *dvr_gradients_of(const rtrt_volume *cv)
                 if (mine->off[a])
                     for (int i = 0; i < v->dims[a]; i++) mine->off[a][i] = (int32_t)v->offset[a][i];
             }
+        if (mine->off[0] && mine->off[1] && mine->off[2] && v->bricked) {
+            /* the brick layout of volume_alloc, verified entry by entry */
+            int32_t bx = (v->dims[0] + BRICK - 1) / BRICK, by = (v->dims[1] + BRICK - 1) / BRICK;
+            int32_t st[3] = {BRICK * BRICK * BRICK, BRICK * BRICK * BRICK * bx, BRICK * BRICK * BRICK * bx * by};
+            int ok = 1;
+            for (int a = 0, unit = 1; a < 3; a++, unit *= BRICK)
+                for (int i = 0; i < v->dims[a]; i++) ok &= mine->off[a][i] == (i / BRICK) * st[a] + (i % BRICK) * unit;
+            for (int a = 0; a < 3 && ok; a++) mine->stride[a] = st[a];
+        }
         struct dvr_gradients *none = NULL;
         if (atomic_compare_exchange_strong(&v->dvr_grad, &none, mine)) {
             gs = mine;
@@ -665,7 +675,7 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
         !atomic_load_explicit(&dvr_simd_off, memory_order_relaxed)) {
         const struct dvr_gradients *gs = dvr_gradients_of(v);
         if (gs && gs->off[0] && gs->off[1] && gs->off[2]) {
-            dvr_voxels vx = {gs->g, {gs->off[0], gs->off[1], gs->off[2]}};
+            dvr_voxels vx = {gs->g, {gs->off[0], gs->off[1], gs->off[2]}, {gs->stride[0], gs->stride[1], gs->stride[2]}};
             if (m.skip) m.vis = vis_map(v, gs->serial, tf, m.shift);
             if (volume_dvr_march8(&m, &vx, out)) return;
         }

@@ -181,12 +181,20 @@ int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
             w[6] = _mm256_mul_ps(a01, l[2]), w[7] = _mm256_mul_ps(a11, l[2]);
         }
         /* the cells' corner offsets: corner q = x (q & 1), y (q >> 1 & 1), z (q >> 2) */
-        __m256i ox[2], oy[2], oz[2];
-        for (int i = 0; i < 2; i++) {
-            ox[i] = _mm256_i32gather_epi32(vx->off[0] + i, c[0], 4);
-            oy[i] = _mm256_i32gather_epi32(vx->off[1] + i, c[1], 4);
-            oz[i] = _mm256_i32gather_epi32(vx->off[2] + i, c[2], 4);
+        __m256i o3[3][2];
+        if (vx->stride[0] > 0) { /* bricks: (i >> 2) * stride + (i & 3) * 4^a */
+            const __m256i three = _mm256_set1_epi32(3);
+            for (int a = 0; a < 3; a++)
+                for (int i = 0; i < 2; i++) {
+                    __m256i ci = i ? _mm256_add_epi32(c[a], _mm256_set1_epi32(1)) : c[a];
+                    __m256i in = _mm256_slli_epi32(_mm256_and_si256(ci, three), 2 * a);
+                    o3[a][i] = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(ci, 2), _mm256_set1_epi32(vx->stride[a])), in);
+                }
+        } else {
+            for (int a = 0; a < 3; a++)
+                for (int i = 0; i < 2; i++) o3[a][i] = _mm256_i32gather_epi32(vx->off[a] + i, c[a], 4);
         }
+        const __m256i *ox = o3[0], *oy = o3[1], *oz = o3[2];
         __m256 val = zero, gx = zero, gy = zero, gz = zero;
         for (int q = 0; q < 8; q++) {
             __m256i off = _mm256_add_epi32(_mm256_add_epi32(ox[q & 1], oy[(q >> 1) & 1]), oz[q >> 2]);

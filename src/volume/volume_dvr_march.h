@@ -58,6 +58,9 @@ static inline int dvr_done(const vec3 c, float a)
 typedef struct dvr_voxels {
     const int16_t *g;
     const int32_t *off[3];
+    /* > 0: the offsets are the 4x4x4 bricks' (i / 4) * stride[a] + (i % 4) * 4^a
+     * (checked against off when the cache is built): computed, not gathered */
+    int32_t stride[3];
 } dvr_voxels;
 
 /* The march of m by 8 samples at a time (AVX2; the same arithmetic lane by
