@@ -60,6 +60,27 @@ static inline void corner8(const long long *G, __m256i off, __m256 *val, __m256 
     *val = _mm256_cvtepi32_ps(_mm256_srai_epi32(zv, 16));
 }
 
+/* The table entries bin and bin + 1 of each lane, channel by channel (mu,
+ * r, g, b): the two neighbouring 16-byte entries are one 32-byte load a
+ * lane, then a 4x4 transpose in each half (8 loads and 16 shuffles instead
+ * of 8 gathers of 8). */
+static inline void table8(const rtrt_transfer_function *tf, __m256i bin, __m256 e0[4], __m256 e1[4])
+{
+    int bins[8];
+    _mm256_storeu_si256((__m256i *)bins, bin);
+    __m256 row[8];
+    for (int j = 0; j < 8; j++) row[j] = _mm256_loadu_ps(tf->mrgb[bins[j]]);
+    for (int h = 0; h < 2; h++) {
+        __m256 q[4];
+        for (int j = 0; j < 4; j++) q[j] = _mm256_permute2f128_ps(row[j], row[j + 4], h ? 0x31 : 0x20);
+        __m256 t0 = _mm256_unpacklo_ps(q[0], q[1]), t1 = _mm256_unpacklo_ps(q[2], q[3]);
+        __m256 t2 = _mm256_unpackhi_ps(q[0], q[1]), t3 = _mm256_unpackhi_ps(q[2], q[3]);
+        __m256 *e = h ? e1 : e0;
+        e[0] = _mm256_shuffle_ps(t0, t1, 0x44), e[1] = _mm256_shuffle_ps(t0, t1, 0xee);
+        e[2] = _mm256_shuffle_ps(t2, t3, 0x44), e[3] = _mm256_shuffle_ps(t2, t3, 0xee);
+    }
+}
+
 /* The step [ta, tb] of samples kk and its middle: the scalar loop's arithmetic. */
 static inline void steps8(const dvr_march *m, __m256i kk, __m256 *mid, __m256 *len)
 {
@@ -214,12 +235,9 @@ int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
         x = _mm256_min_ps(_mm256_max_ps(x, zero), _mm256_set1_ps((float)(TF_BINS - 1)));
         __m256i bin = _mm256_min_epi32(_mm256_cvttps_epi32(x), _mm256_set1_epi32(TF_BINS - 2));
         __m256 fr = _mm256_sub_ps(x, _mm256_cvtepi32_ps(bin));
-        __m256i idx = _mm256_slli_epi32(bin, 2);
-        __m256 e[4];
-        for (int ch = 0; ch < 4; ch++) {
-            __m256 e0 = _mm256_i32gather_ps(&tf->mrgb[0][ch], idx, 4), e1 = _mm256_i32gather_ps(&tf->mrgb[1][ch], idx, 4);
-            e[ch] = _mm256_add_ps(e0, _mm256_mul_ps(_mm256_sub_ps(e1, e0), fr));
-        }
+        __m256 e0[4], e1[4], e[4];
+        table8(tf, bin, e0, e1);
+        for (int ch = 0; ch < 4; ch++) e[ch] = _mm256_add_ps(e0[ch], _mm256_mul_ps(_mm256_sub_ps(e1[ch], e0[ch]), fr));
         unsigned vis = (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(e[0], zero, _CMP_GT_OQ)) & ((1u << valid) - 1);
         /* (8-bit values are never NaN: the scalar loop's no-data test has nothing to do here) */
         if (!vis) continue; /* nothing visible in the batch */
