@@ -19,6 +19,19 @@ and then `rtrt bench` with the same frames; the least and median frame
 times of each side and their ratio are printed. VTK needs an OpenGL
 context to show its image, hence xvfb-run; the time is the mapper's CPU
 ray casting plus one textured quad.
+
+The same work, and where it differs: both sides take the same samples
+(distance 0.5 from the entry, 512x512 rays, trilinear values, the same
+transfer-function points, opacity corrected to the unit distance 1) and both
+skip blocks the transfer function leaves empty. The shading differs: VTK's
+fixed-point caster keeps a per-voxel gradient direction quantised to a
+16-bit code and shades from per-frame tables indexed by it (interpolating the
+8 corners' table values), composites in 15-bit fixed point in the transfer
+function's colour space and stops at remaining opacity 255/32767; rtrt
+interpolates the float central-difference gradient per sample, normalises
+and shades it, composites in linear light, and by default stops only when no
+later sample can move the 8-bit pixel by more than one level (the second rtrt
+line uses VTK's stop instead).
 """
 import math
 import os

@@ -354,12 +354,13 @@ static inline float block_exit(const rtrt_volume *v, int l, const int b[3], cons
  * for the MRI's level 0: it stays in L1/L2), computed in full the first time
  * (about 120 k range maxima for the MRI, a millisecond): the same answers,
  * so the same image. Keys are serial numbers (never reused, unlike
- * addresses); the maps are freed when the thread ends. */
+ * addresses), the shift and the volume's value scale; the maps are freed
+ * when the thread ends. */
 #define VIS_SLOTS 2
 #define VIS_MAX_BLOCKS ((size_t)1 << 27) /* 16 MB of bits; larger volumes ask every time */
 typedef struct vis_slot {
     uint64_t vol, tf;
-    float shift;
+    float shift, vs, vo; /* vs, vo: the volume's value scale when the map was made */
     unsigned used;
     size_t cap;  /* 32-bit words */
     uint32_t *m; /* level 0's blocks, then level 1's (from word l1) */
@@ -390,7 +391,8 @@ static const uint32_t *vis_map(const rtrt_volume *v, uint64_t vol, const rtrt_tr
     unsigned tick = ++vis_tick;
     vis_slot *s = &vis_tls[0];
     for (int i = 0; i < VIS_SLOTS; i++)
-        if (vis_tls[i].vol == vol && vis_tls[i].tf == tf->serial && vis_tls[i].shift == shift) {
+        if (vis_tls[i].vol == vol && vis_tls[i].tf == tf->serial && vis_tls[i].shift == shift &&
+            vis_tls[i].vs == v->vscale && vis_tls[i].vo == v->voffset) {
             vis_tls[i].used = tick;
             return vis_tls[i].m;
         } else if (vis_tls[i].used < s->used) {
@@ -416,7 +418,7 @@ static const uint32_t *vis_map(const rtrt_volume *v, uint64_t vol, const rtrt_tr
         for (size_t id = 0, nb = l ? n1 : n0; id < nb; id++)
             if (tf_max_mu_true(tf, mm + 2 * id, v->vscale, v->voffset, shift) != 0.0f) bits[id >> 5] |= 1u << (id & 31);
     }
-    s->vol = vol, s->tf = tf->serial, s->shift = shift, s->used = tick;
+    s->vol = vol, s->tf = tf->serial, s->shift = shift, s->vs = v->vscale, s->vo = v->voffset, s->used = tick;
     return s->m;
 }
 

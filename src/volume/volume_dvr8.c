@@ -72,7 +72,8 @@ static inline void table8(const rtrt_transfer_function *tf, __m256i bin, __m256 
     for (int j = 0; j < 8; j++) row[j] = _mm256_loadu_ps(tf->mrgb[bins[j]]);
     for (int h = 0; h < 2; h++) {
         __m256 q[4];
-        for (int j = 0; j < 4; j++) q[j] = _mm256_permute2f128_ps(row[j], row[j + 4], h ? 0x31 : 0x20);
+        for (int j = 0; j < 4; j++) /* the immediate must be one at -O0 too */
+            q[j] = h ? _mm256_permute2f128_ps(row[j], row[j + 4], 0x31) : _mm256_permute2f128_ps(row[j], row[j + 4], 0x20);
         __m256 t0 = _mm256_unpacklo_ps(q[0], q[1]), t1 = _mm256_unpacklo_ps(q[2], q[3]);
         __m256 t2 = _mm256_unpackhi_ps(q[0], q[1]), t3 = _mm256_unpackhi_ps(q[2], q[3]);
         __m256 *e = h ? e1 : e0;
