@@ -4,7 +4,7 @@
  * cell, 8 corner loads, trilinear value, table, exp, gradient, shading,
  * composite, with a branch on the cell changing (60 % of samples at step
  * 0.5) and on the sample being visible, and the exp polynomial's 7 dependent
- * steps. Here 8 consecutive samples take each of those steps together, lane
+ * steps. Here 8 samples take each of those steps together, lane
  * by lane, and only the composite (which needs the light still let through
  * by the samples in front) walks the 8 in order, checking early termination
  * after each as the scalar loop does. Every lane does exactly the scalar
@@ -19,7 +19,10 @@
  * cell as before". Empty-space skipping keeps the scalar rule: a sample is
  * marched iff its level-0 macrocell is visible under the transfer
  * function, and the first sample in an empty one jumps past the largest
- * empty block around it (dvr_skip_to); the group is cut at that lane. */
+ * empty block around it (dvr_skip_to). Consecutive samples are sorted so 8
+ * at a time (active8) and the marched ones queued, so a batch is 8 samples
+ * of the ray in order, not 8 consecutive ones: empty blocks cut the MRI's
+ * rays every few samples. */
 #include "volume_dvr_march.h"
 
 #ifdef __AVX2__
