@@ -333,7 +333,7 @@ static void test_gradients(void)
  * skipping, an odd step. Where the CPU has no AVX2 both sides are scalar. */
 static void test_simd(void)
 {
-    enum { S = 128 };
+    enum { S = 96 };
     fixture f = mri_fixture(2);
     rtrt_volume_style st = dvr_style(f.tf);
     place(&f, &st);
