@@ -1,0 +1,311 @@
+/* volume_dvr8.c — the DVR march 8 samples at a time with AVX2.
+ *
+ * The scalar march (volume_dvr.c) is one long chain a sample: position,
+ * cell, 8 corner loads, trilinear value, table, exp, gradient, shading,
+ * composite, with a branch on the cell changing (60 % of samples at step
+ * 0.5) and on the sample being visible, and the exp polynomial's 7 dependent
+ * steps. Here 8 samples take each of those steps together, lane
+ * by lane, and only the composite (which needs the light still let through
+ * by the samples in front) walks the 8 in order, checking early termination
+ * after each as the scalar loop does. Every lane does exactly the scalar
+ * loop's operations in its order (IEEE single precision, no FMA: this file
+ * is built with -mno-fma -ffp-contract=off, as scene_trace8.c), so each
+ * sample's value, colour and opacity, and so the image, are the same bits
+ * (tests/test_dvr.c simd compares the two marches).
+ *
+ * The 8 corners of each lane's cell come from the volume's DVR cache (4
+ * int16 a voxel: twice the gradient and the value, volume_dvr.c), two
+ * 64-bit gathers of 4 lanes a corner, so a lane needs no test for "same
+ * cell as before". Empty-space skipping keeps the scalar rule: a sample is
+ * marched iff its level-0 macrocell is visible under the transfer
+ * function, and the first sample in an empty one jumps past the largest
+ * empty block around it (dvr_skip_to). Consecutive samples are sorted so 8
+ * at a time (active8) and the marched ones queued, so a batch is 8 samples
+ * of the ray in order, not 8 consecutive ones: empty blocks cut the MRI's
+ * rays every few samples. */
+#include "volume_dvr_march.h"
+
+#ifdef __AVX2__
+#include <immintrin.h>
+
+/* dvr_exp_neg (volume_dvr.c), lane by lane: the same operations in the same order. */
+static inline __m256 exp_neg8(__m256 x)
+{
+    __m256 y = _mm256_mul_ps(x, _mm256_set1_ps(1.44269504f));
+    __m256 ok = _mm256_cmp_ps(y, _mm256_set1_ps(-125.0f), _CMP_GT_OQ);
+    __m256i n = _mm256_cvttps_epi32(_mm256_sub_ps(y, _mm256_set1_ps(0.5f)));
+    __m256 f = _mm256_mul_ps(_mm256_sub_ps(y, _mm256_cvtepi32_ps(n)), _mm256_set1_ps(0.69314718f));
+    __m256 t = _mm256_add_ps(_mm256_set1_ps(1.0f / 120), _mm256_mul_ps(f, _mm256_set1_ps(1.0f / 720)));
+    t = _mm256_add_ps(_mm256_set1_ps(1.0f / 24), _mm256_mul_ps(f, t));
+    t = _mm256_add_ps(_mm256_set1_ps(1.0f / 6), _mm256_mul_ps(f, t));
+    t = _mm256_add_ps(_mm256_set1_ps(0.5f), _mm256_mul_ps(f, t));
+    t = _mm256_add_ps(_mm256_set1_ps(1.0f), _mm256_mul_ps(f, t));
+    __m256 p = _mm256_add_ps(_mm256_set1_ps(1.0f), _mm256_mul_ps(f, t));
+    __m256 two = _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_add_epi32(n, _mm256_set1_epi32(127)), 23));
+    return _mm256_and_ps(_mm256_mul_ps(p, two), ok);
+}
+
+/* Corner offsets off (8 lanes): value and gradient of each lane's voxel as
+ * floats, the gradient halved (the cache keeps twice it). */
+static inline void corner8(const long long *G, __m256i off, __m256 *val, __m256 *gx, __m256 *gy, __m256 *gz)
+{
+    __m256i lo = _mm256_i32gather_epi64(G, _mm256_castsi256_si128(off), 8);
+    __m256i hi = _mm256_i32gather_epi64(G, _mm256_extracti128_si256(off, 1), 8);
+    /* each 64-bit lane: dword 0 = gx | gy << 16, dword 1 = gz | value << 16 */
+    const __m256i even_odd = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+    lo = _mm256_permutevar8x32_epi32(lo, even_odd);
+    hi = _mm256_permutevar8x32_epi32(hi, even_odd);
+    __m256i xy = _mm256_permute2x128_si256(lo, hi, 0x20), zv = _mm256_permute2x128_si256(lo, hi, 0x31);
+    const __m256 half = _mm256_set1_ps(0.5f);
+    *gx = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(xy, 16), 16)), half);
+    *gy = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(xy, 16)), half);
+    *gz = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(zv, 16), 16)), half);
+    *val = _mm256_cvtepi32_ps(_mm256_srai_epi32(zv, 16));
+}
+
+/* The table entries bin and bin + 1 of each lane, channel by channel (mu,
+ * r, g, b): the two neighbouring 16-byte entries are one 32-byte load a
+ * lane, then a 4x4 transpose in each half (8 loads and 16 shuffles instead
+ * of 8 gathers of 8). */
+static inline void table8(const rtrt_transfer_function *tf, __m256i bin, __m256 e0[4], __m256 e1[4])
+{
+    int bins[8];
+    _mm256_storeu_si256((__m256i *)bins, bin);
+    __m256 row[8];
+    for (int j = 0; j < 8; j++) row[j] = _mm256_loadu_ps(tf->mrgb[bins[j]]);
+    for (int h = 0; h < 2; h++) {
+        __m256 q[4];
+        for (int j = 0; j < 4; j++) /* the immediate must be one at -O0 too */
+            q[j] = h ? _mm256_permute2f128_ps(row[j], row[j + 4], 0x31) : _mm256_permute2f128_ps(row[j], row[j + 4], 0x20);
+        __m256 t0 = _mm256_unpacklo_ps(q[0], q[1]), t1 = _mm256_unpacklo_ps(q[2], q[3]);
+        __m256 t2 = _mm256_unpackhi_ps(q[0], q[1]), t3 = _mm256_unpackhi_ps(q[2], q[3]);
+        __m256 *e = h ? e1 : e0;
+        e[0] = _mm256_shuffle_ps(t0, t1, 0x44), e[1] = _mm256_shuffle_ps(t0, t1, 0xee);
+        e[2] = _mm256_shuffle_ps(t2, t3, 0x44), e[3] = _mm256_shuffle_ps(t2, t3, 0xee);
+    }
+}
+
+/* The step [ta, tb] of samples kk and its middle: the scalar loop's arithmetic. */
+static inline void steps8(const dvr_march *m, __m256i kk, __m256 *mid, __m256 *len)
+{
+    const __m256 t0 = _mm256_set1_ps(m->t0), dt = _mm256_set1_ps(m->dt);
+    __m256 ta = _mm256_add_ps(t0, _mm256_mul_ps(_mm256_cvtepi32_ps(kk), dt));
+    __m256 tb = _mm256_add_ps(t0, _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_add_epi32(kk, _mm256_set1_epi32(1))), dt));
+    tb = _mm256_min_ps(tb, _mm256_set1_ps(m->t_stop)); /* tb < t_stop ? tb : t_stop */
+    *mid = _mm256_mul_ps(_mm256_set1_ps(0.5f), _mm256_add_ps(ta, tb));
+    *len = _mm256_sub_ps(tb, ta);
+}
+
+/* The cell of the samples at mid and the position in it. */
+static inline void cells8(const dvr_march *m, __m256 mid, __m256i c[3], __m256 l[3])
+{
+    for (int a = 0; a < 3; a++) {
+        __m256 p = _mm256_add_ps(_mm256_set1_ps(m->o[a]), _mm256_mul_ps(_mm256_set1_ps(m->d[a]), mid));
+        /* p > 0 ? p : 0 (NaN: 0), then x < x_hi ? x : x_hi */
+        __m256 x = _mm256_min_ps(_mm256_max_ps(p, _mm256_setzero_ps()), _mm256_set1_ps(m->x_hi[a]));
+        c[a] = _mm256_min_epi32(_mm256_cvttps_epi32(x), _mm256_set1_epi32(m->c_hi[a]));
+        l[a] = _mm256_sub_ps(x, _mm256_cvtepi32_ps(c[a]));
+    }
+}
+
+/* Which of the `lanes` samples k, k+1, ... are marched (bit j: sample k+j),
+ * by the scalar rule: a sample in a visible level-0 macrocell is, the first
+ * in an empty one jumps to dvr_skip_to's sample. *next: the first sample
+ * this does not decide. */
+static inline unsigned active8(const dvr_march *m, int k, int lanes, int *next)
+{
+    const rtrt_volume *v = m->v;
+    const macro_level *L0 = &v->macro[0];
+    __m256 mid, len;
+    steps8(m, _mm256_add_epi32(_mm256_set1_epi32(k), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)), &mid, &len);
+    __m256i c[3];
+    __m256 l[3];
+    cells8(m, mid, c, l);
+    const __m128i sh = _mm_cvtsi32_si128(L0->shift);
+    __m256i bid = _mm256_srl_epi32(c[2], sh);
+    bid = _mm256_add_epi32(_mm256_srl_epi32(c[1], sh), _mm256_mullo_epi32(_mm256_set1_epi32(L0->dims[1]), bid));
+    bid = _mm256_add_epi32(_mm256_srl_epi32(c[0], sh), _mm256_mullo_epi32(_mm256_set1_epi32(L0->dims[0]), bid));
+    unsigned all = (1u << lanes) - 1, shown = 0;
+    int cx[8], cy[8], cz[8];
+    _mm256_storeu_si256((__m256i *)cx, c[0]);
+    _mm256_storeu_si256((__m256i *)cy, c[1]);
+    _mm256_storeu_si256((__m256i *)cz, c[2]);
+    if (m->vis) { /* the thread's bitmap: bit id of the word id / 32 */
+        __m256i word = _mm256_i32gather_epi32((const int *)(const void *)m->vis, _mm256_srli_epi32(bid, 5), 4);
+        __m256i bit = _mm256_srlv_epi32(word, _mm256_and_si256(bid, _mm256_set1_epi32(31)));
+        bit = _mm256_slli_epi32(bit, 31);
+        shown = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(bit)) & all;
+    } else {
+        int ids[8];
+        _mm256_storeu_si256((__m256i *)ids, bid);
+        for (int j = 0; j < lanes; j++) shown |= (unsigned)dvr_block_visible(m, (size_t)ids[j]) << j;
+    }
+    unsigned act = 0;
+    *next = k + lanes;
+    for (int j = 0; j < lanes;) {
+        unsigned from = all & (~0u << j), empty = from & ~shown;
+        if (!empty) {
+            act |= from;
+            break;
+        }
+        int e = __builtin_ctz(empty);
+        act |= from & ((1u << e) - 1);
+        int ce[3] = {cx[e], cy[e], cz[e]};
+        size_t id;
+        int kn = dvr_skip_to(m, k + e, ce, &id);
+        if (kn >= k + lanes) {
+            *next = kn;
+            break;
+        }
+        j = kn - k;
+    }
+    return act;
+}
+
+int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
+{
+    const volume_instance *vi = m->vi;
+    const rtrt_transfer_function *tf = m->tf;
+    const int n = m->n, skip = m->skip, early = m->early, shade = m->shade;
+    const float stop_at = m->stop_at;
+    const long long *G = (const long long *)(const void *)vx->g;
+    const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
+    vec3 C = v3s(0.0f);
+    float A = 0.0f;
+    /* The samples to march, in order: consecutive samples are sorted into
+     * marched and skipped 8 at a time, and the marched ones queued, so a
+     * batch is 8 samples however the empty blocks cut the ray (about 2 a
+     * batch on the MRI if the batches were runs of consecutive samples). */
+    int queue[16], queued = 0;
+    for (int k = 0; k < n || queued;) {
+        while (queued < 8 && k < n) {
+            int lanes = n - k < 8 ? n - k : 8, next = k + lanes;
+            unsigned act = skip ? active8(m, k, lanes, &next) : (1u << lanes) - 1;
+            for (; act; act &= act - 1) queue[queued++] = k + __builtin_ctz(act);
+            k = next;
+        }
+        if (!queued) break;
+        int valid = queued < 8 ? queued : 8;
+        for (int j = valid; j < 8; j++) queue[j] = queue[valid - 1]; /* spare lanes: a copy, never composited */
+        __m256i kk = _mm256_loadu_si256((const __m256i *)queue);
+        queued -= valid;
+        for (int j = 0; j < queued; j++) queue[j] = queue[8 + j];
+        __m256 mid, len, l[3];
+        __m256i c[3];
+        steps8(m, kk, &mid, &len);
+        cells8(m, mid, c, l);
+        /* the trilinear weights, as the scalar loop forms them */
+        __m256 w[8];
+        {
+            __m256 x0 = _mm256_sub_ps(one, l[0]), y0 = _mm256_sub_ps(one, l[1]), z0 = _mm256_sub_ps(one, l[2]);
+            __m256 a00 = _mm256_mul_ps(x0, y0), a10 = _mm256_mul_ps(l[0], y0);
+            __m256 a01 = _mm256_mul_ps(x0, l[1]), a11 = _mm256_mul_ps(l[0], l[1]);
+            w[0] = _mm256_mul_ps(a00, z0), w[1] = _mm256_mul_ps(a10, z0);
+            w[2] = _mm256_mul_ps(a01, z0), w[3] = _mm256_mul_ps(a11, z0);
+            w[4] = _mm256_mul_ps(a00, l[2]), w[5] = _mm256_mul_ps(a10, l[2]);
+            w[6] = _mm256_mul_ps(a01, l[2]), w[7] = _mm256_mul_ps(a11, l[2]);
+        }
+        /* the cells' corner offsets: corner q = x (q & 1), y (q >> 1 & 1), z (q >> 2) */
+        __m256i o3[3][2];
+        if (vx->stride[0] > 0) { /* bricks: (i >> 2) * stride + (i & 3) * 4^a */
+            const __m256i three = _mm256_set1_epi32(3);
+            for (int a = 0; a < 3; a++)
+                for (int i = 0; i < 2; i++) {
+                    __m256i ci = i ? _mm256_add_epi32(c[a], _mm256_set1_epi32(1)) : c[a];
+                    __m256i in = _mm256_slli_epi32(_mm256_and_si256(ci, three), 2 * a);
+                    o3[a][i] = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(ci, 2), _mm256_set1_epi32(vx->stride[a])), in);
+                }
+        } else {
+            for (int a = 0; a < 3; a++)
+                for (int i = 0; i < 2; i++) o3[a][i] = _mm256_i32gather_epi32(vx->off[a] + i, c[a], 4);
+        }
+        const __m256i *ox = o3[0], *oy = o3[1], *oz = o3[2];
+        __m256 val = zero, gx = zero, gy = zero, gz = zero;
+        for (int q = 0; q < 8; q++) {
+            __m256i off = _mm256_add_epi32(_mm256_add_epi32(ox[q & 1], oy[(q >> 1) & 1]), oz[q >> 2]);
+            __m256 cv, cgx, cgy, cgz;
+            corner8(G, off, &cv, &cgx, &cgy, &cgz);
+            val = _mm256_add_ps(val, _mm256_mul_ps(w[q], cv));
+            if (shade) {
+                gx = _mm256_add_ps(gx, _mm256_mul_ps(w[q], cgx));
+                gy = _mm256_add_ps(gy, _mm256_mul_ps(w[q], cgy));
+                gz = _mm256_add_ps(gz, _mm256_mul_ps(w[q], cgz));
+            }
+        }
+        /* the transfer function: tf_pos, then the table's mu and colour */
+        __m256 x = _mm256_sub_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(m->vs), val), _mm256_set1_ps(m->vo)),
+                                 _mm256_set1_ps(m->shift));
+        x = _mm256_mul_ps(_mm256_sub_ps(x, _mm256_set1_ps(tf->lo)), _mm256_set1_ps(tf->scale));
+        x = _mm256_min_ps(_mm256_max_ps(x, zero), _mm256_set1_ps((float)(TF_BINS - 1)));
+        __m256i bin = _mm256_min_epi32(_mm256_cvttps_epi32(x), _mm256_set1_epi32(TF_BINS - 2));
+        __m256 fr = _mm256_sub_ps(x, _mm256_cvtepi32_ps(bin));
+        __m256 e0[4], e1[4], e[4];
+        table8(tf, bin, e0, e1);
+        for (int ch = 0; ch < 4; ch++) e[ch] = _mm256_add_ps(e0[ch], _mm256_mul_ps(_mm256_sub_ps(e1[ch], e0[ch]), fr));
+        unsigned vis = (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(e[0], zero, _CMP_GT_OQ)) & ((1u << valid) - 1);
+        /* (8-bit values are never NaN: the scalar loop's no-data test has nothing to do here) */
+        if (!vis) continue; /* nothing visible in the batch */
+        __m256 neg_mu = _mm256_xor_ps(e[0], _mm256_set1_ps(-0.0f));
+        __m256 alpha = _mm256_sub_ps(one, exp_neg8(_mm256_mul_ps(_mm256_mul_ps(neg_mu, _mm256_set1_ps(m->mu_scale)), len)));
+        if (shade) {
+            __m256 wx, wy, wz;
+            if (vi->oblique) {
+                wx = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(vi->inv[0][0]), gx),
+                                                 _mm256_mul_ps(_mm256_set1_ps(vi->inv[1][0]), gy)),
+                                   _mm256_mul_ps(_mm256_set1_ps(vi->inv[2][0]), gz));
+                wy = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(vi->inv[0][1]), gx),
+                                                 _mm256_mul_ps(_mm256_set1_ps(vi->inv[1][1]), gy)),
+                                   _mm256_mul_ps(_mm256_set1_ps(vi->inv[2][1]), gz));
+                wz = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(vi->inv[0][2]), gx),
+                                                 _mm256_mul_ps(_mm256_set1_ps(vi->inv[1][2]), gy)),
+                                   _mm256_mul_ps(_mm256_set1_ps(vi->inv[2][2]), gz));
+            } else {
+                wx = _mm256_mul_ps(gx, _mm256_set1_ps(m->inv_sp[0]));
+                wy = _mm256_mul_ps(gy, _mm256_set1_ps(m->inv_sp[1]));
+                wz = _mm256_mul_ps(gz, _mm256_set1_ps(m->inv_sp[2]));
+            }
+            __m256 g2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(wx, wx), _mm256_mul_ps(wy, wy)), _mm256_mul_ps(wz, wz));
+            __m256 dl = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(wx, _mm256_set1_ps(m->light.x)),
+                                                    _mm256_mul_ps(wy, _mm256_set1_ps(m->light.y))),
+                                      _mm256_mul_ps(wz, _mm256_set1_ps(m->light.z)));
+            dl = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), dl);
+            __m256 ndl = _mm256_and_ps(_mm256_div_ps(dl, _mm256_sqrt_ps(g2)),
+                                       _mm256_cmp_ps(g2, _mm256_set1_ps(1e-20f), _CMP_GT_OQ));
+            __m256 s = _mm256_mul_ps(ndl, ndl); /* ndl^32 by squaring */
+            s = _mm256_mul_ps(s, s), s = _mm256_mul_ps(s, s), s = _mm256_mul_ps(s, s), s = _mm256_mul_ps(s, s);
+            __m256 kd = _mm256_add_ps(_mm256_set1_ps(DVR_AMBIENT), _mm256_mul_ps(_mm256_set1_ps(DVR_DIFFUSE), ndl));
+            __m256 ks = _mm256_mul_ps(_mm256_set1_ps(DVR_SPECULAR), s);
+            for (int ch = 1; ch < 4; ch++) e[ch] = _mm256_min_ps(_mm256_add_ps(_mm256_mul_ps(e[ch], kd), ks), one);
+        }
+        float al[8], r[8], g[8], b[8], md[8];
+        _mm256_storeu_ps(al, alpha);
+        _mm256_storeu_ps(r, e[1]);
+        _mm256_storeu_ps(g, e[2]);
+        _mm256_storeu_ps(b, e[3]);
+        _mm256_storeu_ps(md, mid);
+        /* front to back, as the scalar loop: each visible sample in order */
+        for (; vis; vis &= vis - 1) {
+            int j = __builtin_ctz(vis);
+            float wgt = (1.0f - A) * al[j];
+            C = v3_add(C, v3(wgt * r[j], wgt * g[j], wgt * b[j]));
+            A += wgt;
+            if (A >= 0.5f && out->t_half == INFINITY) out->t_half = md[j];
+            if (early && (stop_at > 0.0f ? A >= stop_at : dvr_done(C, A))) {
+                out->terminated = 1;
+                out->c = C;
+                out->a = A;
+                return 1;
+            }
+        }
+    }
+    out->c = C;
+    out->a = A;
+    return 1;
+}
+#else
+int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
+{
+    (void)m, (void)vx, (void)out;
+    return 0; /* no AVX2 in this build: the scalar march */
+}
+#endif
