@@ -100,6 +100,130 @@ int vtrace_walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t
     }
 }
 
+/* ---- isosurfaces (first hit and occlusion): vtrace_walk() specialised ----
+ * The same DDA, the same blocks in the same order and the same float and
+ * double operations as vtrace_walk() and vtrace_visit_cell() in their isosurface modes,
+ * so the same hits bit for bit; but one function per level (the level, its
+ * block edge and its range table are constants, the range test is inline)
+ * and a cell test that rejects, before the cubic, the cells whose corners
+ * bracket an isovalue but whose segment cannot reach it (two thirds of the
+ * cells the corner test lets through on the MRI). */
+_Static_assert(MACRO_LEVELS == 2, "iso_walk has one function per level");
+
+__attribute__((always_inline)) static inline int iso_hit_range(const vtrace *vt, float mn, float mx)
+{
+    if (vt->iso_n == 1) return vt->iso[0] >= mn && vt->iso[0] <= mx;
+    return iso_in_range(vt, mn, mx);
+}
+
+/* vtrace_visit_cell() for the isosurface modes, with the segment's box bound:
+ * along s in [0, span] the cubic is the interpolant at a + b s, which lies
+ * in the box of a and a + b span (grown by 1e-4 cell for converting them
+ * to float), where cell_box_range bounds it. An isovalue that
+ * cell_iso_excluded puts outside that range has no root and no tangent
+ * touch there: cell_first_root would return -1 for it, so skipping it
+ * changes no hit (test_cell's box_range case holds the two together). */
+__attribute__((always_inline)) static inline int iso_visit_cell(vtrace *vt, const int c[3], float t0, float t1)
+{
+    float v[8];
+    volume_cell_corners(vt->v, c[0], c[1], c[2], v);
+    float mn = v[0], mx = v[0];
+    for (int k = 1; k < 8; k++) {
+        mn = v[k] < mn ? v[k] : mn;
+        mx = v[k] > mx ? v[k] : mx;
+    }
+    if (!iso_hit_range(vt, mn, mx)) return 0;
+    double a[3], b[3], coef[4];
+    for (int k = 0; k < 3; k++) {
+        a[k] = (double)vt->o[k] + (double)vt->d[k] * t0 - c[k];
+        b[k] = vt->d[k];
+    }
+    double span = (double)t1 - t0;
+    float p0[3], p1[3], blo, bhi;
+    for (int k = 0; k < 3; k++) {
+        p0[k] = (float)a[k];
+        p1[k] = (float)(a[k] + b[k] * span);
+    }
+    cell_box_range(v, p0, p1, 1e-4f, &blo, &bhi);
+    unsigned live = 0;
+    for (int k = 0; k < vt->iso_n; k++) {
+        float iso = vt->iso[k];
+        if (iso >= mn && iso <= mx && !cell_iso_excluded(blo, bhi, mn, mx, iso)) live |= 1u << k;
+    }
+    if (!live) return 0;
+    cell_cubic(v, a, b, coef);
+    double best_s = DBL_MAX;
+    int which = -1;
+    for (int k = 0; k < vt->iso_n; k++) {
+        if (!(live >> k & 1u)) continue;
+        double s = cell_first_root(coef, vt->iso[k], 0.0, span < best_s ? span : best_s);
+        if (s >= 0.0 && s < best_s) {
+            best_s = s;
+            which = k;
+        }
+    }
+    if (which < 0) return 0;
+    vt->t = (float)(t0 + best_s);
+    vt->which = vt->iso_id[which];
+    for (int k = 0; k < 3; k++) {
+        vt->cell[k] = c[k];
+        double l = a[k] + b[k] * best_s;
+        vt->local[k] = (float)(l < 0.0 ? 0.0 : l > 1.0 ? 1.0 : l);
+    }
+    return 1;
+}
+
+static int iso_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1);
+static int iso_blocks1(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1);
+
+/* vtrace_walk() at a constant level (0: cells). */
+__attribute__((always_inline)) static inline int iso_walk(vtrace *vt, int level, const int lo[3], const int hi[3],
+                                                          float t0, float t1)
+{
+    dda g;
+    dda_start(vt, level, lo, hi, t0, t1, &g);
+    const macro_level *L = level > 0 ? &vt->v->macro[level - 1] : NULL;
+    for (;;) {
+        dda_exit(&g, t1);
+        if (g.texit >= g.tm) {
+            const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
+            if (level == 0) {
+                if (iso_visit_cell(vt, c, g.tm, g.texit)) return 1;
+            } else {
+                const float *mm =
+                    L->minmax + 2 * ((size_t)c[0] + (size_t)L->dims[0] * ((size_t)c[1] + (size_t)L->dims[1] * c[2]));
+                if (iso_hit_range(vt, mm[0], mm[1])) {
+                    int clo[3], chi[3];
+                    child_range(vt, level, c, clo, chi);
+                    if (level == 1 ? iso_cells(vt, clo, chi, g.tm, g.texit) : iso_blocks1(vt, clo, chi, g.tm, g.texit))
+                        return 1;
+                }
+            }
+        }
+        if (!dda_step(vt, &g, lo, hi, t1)) return 0;
+    }
+}
+
+static int iso_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
+{
+    return iso_walk(vt, 0, lo, hi, t0, t1);
+}
+static int iso_blocks1(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
+{
+    return iso_walk(vt, 1, lo, hi, t0, t1);
+}
+static int iso_blocks2(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
+{
+    return iso_walk(vt, 2, lo, hi, t0, t1);
+}
+
+/* The isosurface walk from the top (or over every cell: no_macrocells). */
+static int iso_run(vtrace *vt, const rtrt_volume_style *st, float t0, float t1)
+{
+    if (st->no_macrocells) return iso_cells(vt, vt->lo[0], vt->hi[0], t0, t1);
+    return iso_blocks2(vt, vt->lo[LEVELS - 1], vt->hi[LEVELS - 1], t0, t1);
+}
+
 /* The one place a world ray meets a volume: the ray in voxel coordinates
  * (voxel (i,j,k) at integer i,j,k) with the same parameter t, so every hit
  * distance stays in world units; and the part [*tn, *tf] of it inside the
@@ -109,8 +233,12 @@ int vtrace_walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t
  * the spacing per axis as rtrt always has; oblique, flipped or permuted
  * ones apply the inverse matrix, and the world clip box is cut in world
  * space. Returns 0 if the ray misses. */
-int volume_ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float o[3], float d[3],
-                        float clo[3], float chi[3], float *tn_out, float *tf_out)
+/* The body, inline: vtrace_begin takes 1 / d from it (inv_out) rather
+ * than dividing again (per-ray divisions were most of the set-up's cost). */
+__attribute__((always_inline)) static inline int ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st,
+                                                              const ray *r, float o[3], float d[3], float clo[3],
+                                                              float chi[3], float *tn_out, float *tf_out,
+                                                              float *inv_out)
 {
     const rtrt_volume *v = vi->vol;
     float org[3] = {vi->origin.x, vi->origin.y, vi->origin.z};
@@ -175,6 +303,7 @@ int volume_ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st, 
     }
     for (int a = 0; a < 3; a++) {
         float inv = 1.0f / d[a];
+        if (inv_out) inv_out[a] = inv;
         float ta = (clo[a] - o[a]) * inv, tb = (chi[a] - o[a]) * inv;
         if (ta > tb) {
             float t = ta;
@@ -192,6 +321,12 @@ int volume_ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st, 
     *tn_out = tn;
     *tf_out = tf;
     return 1;
+}
+
+int volume_ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float o[3], float d[3],
+                        float clo[3], float chi[3], float *tn_out, float *tf_out)
+{
+    return ray_to_voxel(vi, st, r, o, d, clo, chi, tn_out, tf_out, NULL);
 }
 
 /* A true value (isovalue, window) in the stored units the voxels and the
@@ -218,8 +353,7 @@ int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style 
         }
     if (mode != TRACE_MIP && vt->iso_n == 0) return 0;
     float clo[3], chi[3], tn, tf;
-    if (!volume_ray_to_voxel(vi, st, r, vt->o, vt->d, clo, chi, &tn, &tf)) return 0;
-    for (int a = 0; a < 3; a++) vt->inv_d[a] = 1.0f / vt->d[a];
+    if (!ray_to_voxel(vi, st, r, vt->o, vt->d, clo, chi, &tn, &tf, vt->inv_d)) return 0;
     vt->cells_per_block[0] = 1;
     vt->shift[0] = 0;
     for (int l = 0; l < MACRO_LEVELS; l++) {
@@ -227,10 +361,15 @@ int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style 
         vt->shift[l + 1] = v->macro[l].shift;
     }
     float dmax = maxf(fabsf(vt->d[0]), maxf(fabsf(vt->d[1]), fabsf(vt->d[2])));
+    /* one division a ray: block edges are powers of two, so 1 / bs is exact
+     * and (1e-3 bs) / dmax = bs (1e-3 / dmax) bit for bit (scaling by a
+     * power of two commutes with rounding; a nudge below 1e-38 would not) */
+    float q = 1e-3f / dmax;
     for (int l = 0; l < LEVELS; l++) {
         float bs = (float)vt->cells_per_block[l];
-        vt->inv_bs[l] = 1.0f / bs;
-        vt->nudge[l] = 1e-3f * bs / dmax;
+        union { uint32_t u; float f; } inv = {(uint32_t)(127 - vt->shift[l]) << 23};
+        vt->inv_bs[l] = inv.f;
+        vt->nudge[l] = bs * q;
     }
     for (int a = 0; a < 3; a++) {
         int cl = (int)floorf(clo[a]), ch = (int)ceilf(chi[a]) - 1;
@@ -272,7 +411,7 @@ int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray
     float t0, t1;
     if (!vtrace_begin(&vt, vi, st, r, TRACE_FIRST_HIT, &t0, &t1)) return 0;
     const rtrt_volume *v = vt.v;
-    if (!vtrace_run(&vt, st, t0, t1)) return 0;
+    if (!iso_run(&vt, st, t0, t1)) return 0;
     if (!(vt.t > r->tmin && vt.t < r->tmax)) return 0;
     float c[8], g[3];
     volume_cell_corners(v, vt.cell[0], vt.cell[1], vt.cell[2], c);
@@ -308,7 +447,7 @@ int volume_occluded(const volume_instance *vi, const rtrt_volume_style *st, cons
     vtrace vt;
     float t0, t1;
     if (!vtrace_begin(&vt, vi, st, r, TRACE_OCCLUSION, &t0, &t1)) return 0;
-    return vtrace_run(&vt, st, t0, t1) && vt.t > r->tmin && vt.t < r->tmax;
+    return iso_run(&vt, st, t0, t1) && vt.t > r->tmin && vt.t < r->tmax;
 }
 
 void volume_surface(const volume_instance *vi, const rtrt_volume_style *st, const hit *h, surface *sf)
