@@ -217,6 +217,65 @@ static void test_parallel_build(void)
     rtrt_context_destroy(c4);
 }
 
+static uint64_t fnv(uint64_t h, const void *p, size_t n)
+{
+    const unsigned char *b = p;
+    for (size_t i = 0; i < n; i++) h = (h ^ b[i]) * 1099511628211ull;
+    return h;
+}
+
+/* The build is deterministic: 1, 2 and 3 workers give the very same binary
+ * tree, leaf order, wide tree and triangle packs, byte for byte, on a scene
+ * large enough that the top level bins on every worker (2^17 primitives),
+ * several top levels split side by side and many subtrees build in
+ * parallel; the 3-worker tree's hits equal brute force. */
+static void test_build_threads(void)
+{
+    enum { TRIS = 140000, SPHERES = 300 };
+    rtrt_context *ctx[3];
+    rtrt_scene *s[3];
+    for (int k = 0; k < 3; k++) {
+        rtrt_context_create(&(rtrt_context_desc){k + 1, 0}, &ctx[k]);
+        s[k] = random_scene(ctx[k], TRIS, SPHERES, 17u, 0);
+        CHECK(rtrt_scene_commit(s[k]) == RTRT_OK, "commit with %d threads", k + 1);
+    }
+    const rtrt_scene *a = s[0];
+    CHECK(a->tree.prim_count == TRIS + SPHERES && a->tree.node_count > TRIS / 8, "%u primitives, %u nodes",
+          a->tree.prim_count, a->tree.node_count);
+    for (int k = 1; k < 3; k++) {
+        const rtrt_scene *b = s[k];
+        CHECK(b->tree.node_count == a->tree.node_count && b->tree.depth == a->tree.depth,
+              "%d threads: %u nodes, depth %d; 1 thread: %u, %d", k + 1, b->tree.node_count, b->tree.depth,
+              a->tree.node_count, a->tree.depth);
+        if (b->tree.node_count != a->tree.node_count) continue;
+        CHECK(!memcmp(b->tree.nodes, a->tree.nodes, a->tree.node_count * sizeof *a->tree.nodes), "%d threads: binary nodes differ", k + 1);
+        CHECK(!memcmp(b->tree.prims, a->tree.prims, a->tree.prim_count * sizeof *a->tree.prims), "%d threads: leaf order differs", k + 1);
+        CHECK(!memcmp(b->leaf_refs, a->leaf_refs, a->tree.prim_count * sizeof *a->leaf_refs), "%d threads: leaf refs differ", k + 1);
+        CHECK(b->wide8 == a->wide8 && b->tree8.node_count == a->tree8.node_count &&
+                  b->tree4.node_count == a->tree4.node_count && b->tri8_count == a->tri8_count &&
+                  b->tri4_count == a->tri4_count,
+              "%d threads: wide tree sizes differ", k + 1);
+        if (b->tree8.node_count == a->tree8.node_count && a->tree8.node_count)
+            CHECK(!memcmp(b->tree8.nodes, a->tree8.nodes, a->tree8.node_count * sizeof *a->tree8.nodes), "%d threads: 8-wide nodes differ", k + 1);
+        if (b->tree4.node_count == a->tree4.node_count && a->tree4.node_count)
+            CHECK(!memcmp(b->tree4.nodes, a->tree4.nodes, a->tree4.node_count * sizeof *a->tree4.nodes), "%d threads: 4-wide nodes differ", k + 1);
+        if (b->tri8_count == a->tri8_count && a->tri8_count)
+            CHECK(!memcmp(b->tri8, a->tri8, a->tri8_count * sizeof *a->tri8), "%d threads: triangle8 packs differ", k + 1);
+        if (b->tri4_count == a->tri4_count && a->tri4_count)
+            CHECK(!memcmp(b->tri4, a->tri4, a->tri4_count * sizeof *a->tri4), "%d threads: triangle4 packs differ", k + 1);
+    }
+    /* the tree's fingerprint, to compare builds of different versions by hand */
+    uint64_t h = fnv(1469598103934665603ull, a->tree.nodes, a->tree.node_count * sizeof *a->tree.nodes);
+    h = fnv(h, a->tree.prims, a->tree.prim_count * sizeof *a->tree.prims);
+    printf("build_threads: %u nodes, depth %d, fingerprint %016llx\n", a->tree.node_count, a->tree.depth,
+           (unsigned long long)h);
+    compare(s[2], 300, 23u, "3-thread build of 140000 triangles + 300 spheres");
+    for (int k = 0; k < 3; k++) {
+        rtrt_scene_destroy(s[k]);
+        rtrt_context_destroy(ctx[k]);
+    }
+}
+
 static void test_empty(void)
 {
     rtrt_context *ctx;
@@ -322,4 +381,5 @@ static void test_wide(void)
 }
 
 TEST_MAIN({"random", test_random}, {"degenerate", test_degenerate}, {"parallel_build", test_parallel_build},
+          {"build_threads", test_build_threads},
           {"empty", test_empty}, {"wide", test_wide})

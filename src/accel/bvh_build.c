@@ -399,50 +399,119 @@ typedef struct top_node {
     int32_t left, right; /* children in the top tree, -1 for a frontier subtree */
     int32_t task;        /* subtree index when a frontier node */
     uint16_t axis;
+    int depth;
     aabb box, cbox;      /* the range's box and its centroids' bounds */
 } top_node;
+
+/* The split of one open top node, with its children's bounds. */
+typedef struct top_split {
+    split sp;
+    aabb lb, lcb, rb, rcb;
+} top_split;
 
 typedef struct top_build {
     builder *bd;
     top_node *nodes;
     uint32_t n, cap;
-    uint32_t *tasks; /* top node index per subtree task */
+    uint32_t *open, *next; /* the nodes this level splits, and those the next one will */
+    uint32_t open_n, next_n;
+    top_split *splits;     /* one per open node */
+    uint32_t *tasks;       /* top node index per subtree task */
     uint32_t task_count;
-    node_vec *sub;   /* one node array per task */
-    uint32_t grain;  /* ranges at most this big become tasks */
+    node_vec *sub;         /* one node array per task */
+    uint32_t grain;        /* ranges at most this big become tasks */
+    bvh_node *out;         /* the spliced tree */
+    uint32_t *base;        /* where each task's nodes go in out */
     int failed;
 } top_build;
 
-static int32_t top_rec(top_build *tb, uint32_t begin, uint32_t end, aabb box, aabb cbox, int depth)
+#define TOP_MAX_DEPTH 24
+
+/* A new top node over [begin, end): opened for the next level when it is
+ * large, else a subtree task. Its index, or -1 out of memory. */
+static int32_t top_add(top_build *tb, uint32_t begin, uint32_t end, aabb box, aabb cbox, int depth)
 {
     if (tb->n == tb->cap) {
         uint32_t cap = tb->cap ? tb->cap * 2 : 64;
         top_node *v = mem_realloc(tb->nodes, (size_t)cap * sizeof *v);
-        uint32_t *t = mem_realloc(tb->tasks, (size_t)cap * sizeof *t);
         if (v) tb->nodes = v;
+        uint32_t *t = mem_realloc(tb->tasks, (size_t)cap * sizeof *t);
         if (t) tb->tasks = t;
-        if (!v || !t) return -1;
+        uint32_t *o = v && t ? mem_realloc(tb->open, (size_t)cap * sizeof *o) : NULL;
+        if (o) tb->open = o;
+        uint32_t *x = o ? mem_realloc(tb->next, (size_t)cap * sizeof *x) : NULL;
+        if (x) tb->next = x;
+        if (!x) return -1;
         tb->cap = cap;
     }
     int32_t at = (int32_t)tb->n++;
-    tb->nodes[at] = (top_node){begin, end, -1, -1, -1, 0, box, cbox};
-    split sp = {0};
-    if (end - begin > tb->grain && depth < 24 && split_range(tb->bd, begin, end, box, cbox, &sp)) return -1;
-    if (sp.mid == 0) {
+    tb->nodes[at] = (top_node){begin, end, -1, -1, -1, 0, depth, box, cbox};
+    if (end - begin > tb->grain && depth < TOP_MAX_DEPTH) {
+        tb->next[tb->next_n++] = (uint32_t)at;
+    } else {
         tb->nodes[at].task = (int32_t)tb->task_count;
         tb->tasks[tb->task_count++] = (uint32_t)at;
-        return at;
     }
-    aabb lb, lcb, rb, rcb;
-    child_bounds(tb->bd, &sp, begin, end, &lb, &lcb, &rb, &rcb);
-    int32_t l = top_rec(tb, begin, sp.mid, lb, lcb, depth + 1);
-    if (l < 0) return -1;
-    int32_t r = top_rec(tb, sp.mid, end, rb, rcb, depth + 1);
-    if (r < 0) return -1;
-    tb->nodes[at].left = l;
-    tb->nodes[at].right = r;
-    tb->nodes[at].axis = (uint16_t)sp.axis;
     return at;
+}
+
+static int top_split_one(builder *bd, const top_node *nd, top_split *ts)
+{
+    if (split_range(bd, nd->begin, nd->end, nd->box, nd->cbox, &ts->sp)) return -1;
+    if (ts->sp.mid) child_bounds(bd, &ts->sp, nd->begin, nd->end, &ts->lb, &ts->lcb, &ts->rb, &ts->rcb);
+    return 0;
+}
+
+/* One open node of a level with several: the ranges are disjoint, so each
+ * worker splits its own alone (binning serially: no nested parallel_for). */
+static void top_split_task(void *arg, uint32_t i, int worker)
+{
+    (void)worker;
+    top_build *tb = arg;
+    builder alone = {tb->bd->refs, NULL, 1};
+    if (top_split_one(&alone, &tb->nodes[tb->open[i]], &tb->splits[i])) tb->failed = 1;
+}
+
+/* The top of the tree, level by level: a level of one range bins it on
+ * every worker, a level of several splits them side by side. Every split
+ * is the one build_rec makes for that range (the same function on the same
+ * records), so the tree does not depend on the thread count. */
+static int top_levels(top_build *tb, uint32_t n, aabb nb, aabb cb)
+{
+    if (top_add(tb, 0, n, nb, cb, 0) < 0) return -1;
+    while (tb->next_n) {
+        uint32_t *t = tb->open;
+        tb->open = tb->next;
+        tb->next = t;
+        tb->open_n = tb->next_n;
+        tb->next_n = 0;
+        mem_free(tb->splits);
+        tb->splits = mem_malloc((size_t)tb->open_n * sizeof *tb->splits);
+        if (!tb->splits) return -1;
+        if (tb->open_n == 1) {
+            if (top_split_one(tb->bd, &tb->nodes[tb->open[0]], &tb->splits[0])) return -1;
+        } else if (parallel_for(tb->bd->pool, tb->open_n, top_split_task, tb) || tb->failed) {
+            return -1;
+        }
+        /* children in the order of the open list: the same numbering for any thread count */
+        for (uint32_t k = 0; k < tb->open_n; k++) {
+            uint32_t at = tb->open[k];
+            const top_split *ts = &tb->splits[k];
+            top_node nd = tb->nodes[at];
+            if (ts->sp.mid == 0) {
+                tb->nodes[at].task = (int32_t)tb->task_count;
+                tb->tasks[tb->task_count++] = at;
+                continue;
+            }
+            int32_t l = top_add(tb, nd.begin, ts->sp.mid, ts->lb, ts->lcb, nd.depth + 1);
+            int32_t r = l < 0 ? -1 : top_add(tb, ts->sp.mid, nd.end, ts->rb, ts->rcb, nd.depth + 1);
+            if (r < 0) return -1;
+            tb->nodes[at].left = l;
+            tb->nodes[at].right = r;
+            tb->nodes[at].axis = (uint16_t)ts->sp.axis;
+        }
+    }
+    return 0;
 }
 
 static void top_task(void *arg, uint32_t i, int worker)
@@ -450,34 +519,83 @@ static void top_task(void *arg, uint32_t i, int worker)
     (void)worker;
     top_build *tb = arg;
     const top_node *nd = &tb->nodes[tb->tasks[i]];
-    if (build_rec(tb->bd, &tb->sub[i], nd->begin, nd->end, nd->box, nd->cbox, 0) < 0) tb->failed = 1;
+    node_vec *nv = &tb->sub[i];
+    /* a binary tree over m primitives, none in an empty leaf, has at most
+     * 2m - 1 nodes: reserved at once, the array never moves (only the pages
+     * touched are backed) */
+    uint32_t m = nd->end - nd->begin;
+    nv->cap = 2 * m - 1;
+    nv->v = mem_malloc((size_t)nv->cap * sizeof *nv->v);
+    if (!nv->v) {
+        nv->cap = 0;
+        tb->failed = 1;
+        return;
+    }
+    builder alone = {tb->bd->refs, NULL, 1}; /* bins serially: no parallel_for inside one */
+    if (build_rec(&alone, nv, nd->begin, nd->end, nd->box, nd->cbox, nd->depth) < 0) tb->failed = 1;
 }
 
-/* Copies the top tree and the subtrees into one depth-first array. */
-static int64_t splice(top_build *tb, node_vec *out, int32_t t, int depth)
+/* Places the top tree's inner nodes into tb->out depth first and gives
+ * each subtree its place (tb->base); returns the node's index. */
+static uint32_t place(top_build *tb, int32_t t, uint32_t *next)
 {
     const top_node *nd = &tb->nodes[t];
+    uint32_t at = *next;
     if (nd->task >= 0) {
-        node_vec *sv = &tb->sub[nd->task];
-        uint32_t base = out->n;
-        for (uint32_t k = 0; k < sv->n; k++) {
-            uint32_t at;
-            if (node_vec_push(out, &at)) return -1;
-            out->v[at] = sv->v[k];
-            if (sv->v[k].count == 0) out->v[at].offset += base;
-        }
-        if (depth + sv->depth > out->depth) out->depth = depth + sv->depth;
-        return base;
+        tb->base[nd->task] = at;
+        *next += tb->sub[nd->task].n;
+        return at;
     }
-    uint32_t at;
-    if (node_vec_push(out, &at)) return -1;
-    set_bounds(&out->v[at], nd->box);
-    out->v[at].axis = nd->axis;
-    if (splice(tb, out, nd->left, depth + 1) < 0) return -1;
-    int64_t r = splice(tb, out, nd->right, depth + 1);
-    if (r < 0) return -1;
-    out->v[at].offset = (uint32_t)r;
+    *next += 1;
+    bvh_node *o = &tb->out[at];
+    memset(o, 0, sizeof *o);
+    set_bounds(o, nd->box);
+    o->axis = nd->axis;
+    (void)place(tb, nd->left, next);
+    o->offset = place(tb, nd->right, next);
     return at;
+}
+
+/* Copies subtree i to its place, its inner nodes' right-child offsets moved with it. */
+static void copy_task(void *arg, uint32_t i, int worker)
+{
+    (void)worker;
+    top_build *tb = arg;
+    const node_vec *sv = &tb->sub[i];
+    uint32_t base = tb->base[i];
+    bvh_node *o = tb->out + base;
+    memcpy(o, sv->v, (size_t)sv->n * sizeof *o);
+    for (uint32_t k = 0; k < sv->n; k++)
+        if (o[k].count == 0) o[k].offset += base;
+}
+
+/* ---- per-primitive passes, in chunks on every worker ---- */
+
+#define PRIM_CHUNK (1u << 16)
+
+typedef struct prim_job {
+    primref *refs;
+    const aabb *bounds;
+    uint32_t *prims;
+    uint32_t n;
+} prim_job;
+
+static void refs_task(void *arg, uint32_t c, int worker)
+{
+    (void)worker;
+    const prim_job *j = arg;
+    uint32_t e = (c + 1) * PRIM_CHUNK < j->n ? (c + 1) * PRIM_CHUNK : j->n;
+    for (uint32_t i = c * PRIM_CHUNK; i < e; i++)
+        j->refs[i] = (primref){{j->bounds[i].lo.x, j->bounds[i].lo.y, j->bounds[i].lo.z}, i,
+                               {j->bounds[i].hi.x, j->bounds[i].hi.y, j->bounds[i].hi.z}, 0};
+}
+
+static void prims_task(void *arg, uint32_t c, int worker)
+{
+    (void)worker;
+    const prim_job *j = arg;
+    uint32_t e = (c + 1) * PRIM_CHUNK < j->n ? (c + 1) * PRIM_CHUNK : j->n;
+    for (uint32_t i = c * PRIM_CHUNK; i < e; i++) j->prims[i] = j->refs[i].id;
 }
 
 int bvh_build(bvh *b, const aabb *bounds, uint32_t n, struct pool *p)
@@ -488,10 +606,9 @@ int bvh_build(bvh *b, const aabb *bounds, uint32_t n, struct pool *p)
     node_vec out = {0};
     top_build tb = {0};
     uint32_t *prims = mem_malloc((size_t)n * sizeof *prims + 1);
-    if (!bd.refs || !prims) goto done;
-    for (uint32_t i = 0; i < n; i++)
-        bd.refs[i] = (primref){{bounds[i].lo.x, bounds[i].lo.y, bounds[i].lo.z}, i,
-                               {bounds[i].hi.x, bounds[i].hi.y, bounds[i].hi.z}, 0};
+    prim_job pj = {bd.refs, bounds, prims, n};
+    uint32_t chunks = (n + PRIM_CHUNK - 1) / PRIM_CHUNK;
+    if (!bd.refs || !prims || parallel_for(p, chunks, refs_task, &pj)) goto done;
     if (n == 0) {
         uint32_t at;
         if (node_vec_push(&out, &at)) goto done;
@@ -503,13 +620,27 @@ int bvh_build(bvh *b, const aabb *bounds, uint32_t n, struct pool *p)
         tb.grain = bd.workers > 1 ? n / (uint32_t)(4 * bd.workers) : n;
         if (tb.grain < 4096) tb.grain = 4096;
         aabb cb, nb = range_bounds(&bd, 0, n, &cb);
-        if (top_rec(&tb, 0, n, nb, cb, 0) < 0) goto done;
+        if (top_levels(&tb, n, nb, cb) < 0) goto done;
         tb.sub = mem_calloc(tb.task_count, sizeof *tb.sub);
-        if (!tb.sub) goto done;
+        tb.base = mem_malloc((size_t)tb.task_count * sizeof *tb.base);
+        if (!tb.sub || !tb.base) goto done;
         if (parallel_for(p, tb.task_count, top_task, &tb) || tb.failed) goto done;
-        if (splice(&tb, &out, 0, 0) < 0) goto done;
+        /* the spliced tree's size is known now: one array, each subtree copied once */
+        uint64_t total = tb.n - tb.task_count;
+        for (uint32_t i = 0; i < tb.task_count; i++) {
+            total += tb.sub[i].n;
+            if (tb.sub[i].depth > out.depth) out.depth = tb.sub[i].depth;
+        }
+        for (uint32_t i = 0; i < tb.n; i++)
+            if (tb.nodes[i].depth + 1 > out.depth) out.depth = tb.nodes[i].depth + 1;
+        tb.out = out.v = mem_malloc((size_t)total * sizeof *out.v);
+        if (!out.v) goto done;
+        out.n = out.cap = (uint32_t)total;
+        uint32_t next = 0;
+        (void)place(&tb, 0, &next);
+        if (parallel_for(p, tb.task_count, copy_task, &tb)) goto done;
     }
-    for (uint32_t i = 0; i < n; i++) prims[i] = bd.refs[i].id;
+    if (parallel_for(p, chunks, prims_task, &pj)) goto done;
     b->nodes = out.v;
     b->node_count = out.n;
     b->depth = out.depth;
@@ -522,8 +653,12 @@ done:
     if (tb.sub)
         for (uint32_t i = 0; i < tb.task_count; i++) mem_free(tb.sub[i].v);
     mem_free(tb.sub);
+    mem_free(tb.base);
     mem_free(tb.nodes);
     mem_free(tb.tasks);
+    mem_free(tb.open);
+    mem_free(tb.next);
+    mem_free(tb.splits);
     mem_free(out.v);
     mem_free(bd.refs);
     mem_free(prims);

@@ -7,6 +7,7 @@
 #include "../core/cpu.h"
 #include "../core/memory.h"
 #include "../core/text.h"
+#include "../par/parallel_for.h"
 #include "../volume/volume.h"
 #ifdef RTRT_HAVE_EMBREE
 #include "scene_embree.h"
@@ -395,61 +396,121 @@ static aabb prim_bounds(const rtrt_scene *s, uint32_t ref)
     return aabb_empty();
 }
 
-/* Repacks every 4-wide leaf made only of triangles into triangle4 packs
- * (in leaf order), so traversal tests four at a time. 0, or -1 out of memory. */
-static int pack_triangle_leaves(rtrt_scene *s)
+static int only_triangles(const rtrt_scene *s, uint32_t first, uint32_t count)
 {
-    for (uint32_t n = 0; n < s->tree4.node_count; n++) {
-        bvh4_node *nd = &s->tree4.nodes[n];
-        for (int c = 0; c < 4; c++) {
-            uint32_t count = nd->count[c], first = nd->child[c];
-            if (count == 0) continue; /* an inner node or an empty slot */
-            int only_triangles = 1;
-            for (uint32_t k = 0; k < count; k++) only_triangles &= PRIM_TYPE(s->leaf_refs[first + k]) == PRIM_TRIANGLE;
-            if (!only_triangles) continue;
-            uint32_t packs = (count + 3) / 4;
-            if (SCENE_RESERVE_(s, tri4, packs)) return -1;
-            nd->child[c] = s->tri4_count;
-            nd->count[c] = (uint8_t)(count | BVH4_PACKED);
-            for (uint32_t p = 0; p < packs; p++) {
-                triangle4 *q = &s->tri4[s->tri4_count++];
-                memset(q, 0, sizeof *q);
-                q->count = count - 4 * p < 4 ? count - 4 * p : 4;
-                for (uint32_t lane = 0; lane < 4; lane++) {
-                    /* unused lanes repeat the first: real numbers, never reported */
-                    uint32_t ref = s->leaf_refs[first + 4 * p + (lane < q->count ? lane : 0)];
-                    triangle4_set(q, (int)lane, &s->triangles[PRIM_INDEX(ref)], PRIM_INDEX(ref));
-                }
-            }
-        }
-    }
-    return 0;
+    int only = 1;
+    for (uint32_t k = 0; k < count; k++) only &= PRIM_TYPE(s->leaf_refs[first + k]) == PRIM_TRIANGLE;
+    return only;
 }
 
-/* Repacks every 8-wide leaf made only of triangles into one triangle8 (in
- * leaf order; unused lanes repeat the first, real numbers never reported).
- * 0, or -1 out of memory. */
-static int pack_triangle_leaves8(rtrt_scene *s)
+/* Packing runs over chunks of wide nodes on every worker: a first pass
+ * counts each chunk's packs, so the packs are allocated once (growing the
+ * array pack by pack copied it again and again: a fifth of a 1M-triangle
+ * load) and each chunk knows where its own start, in the order one loop
+ * over the nodes gives them. */
+#define PACK_CHUNK 2048u
+
+/* Packs of wide-node chunk c: counted (fill 0) or written from pack `at` on. */
+typedef uint32_t (*pack_chunk_fn)(rtrt_scene *s, uint32_t c, uint32_t at, int fill);
+
+static uint32_t chunk_end(uint32_t c, uint32_t nodes)
 {
-    for (uint32_t n = 0; n < s->tree8.node_count; n++) {
-        bvh8_node *nd = &s->tree8.nodes[n];
-        for (int c = 0; c < 8; c++) {
-            uint32_t count = nd->count[c], first = nd->child[c];
-            if (count == 0) continue; /* an inner node or an empty slot */
-            int only_triangles = 1;
-            for (uint32_t k = 0; k < count; k++) only_triangles &= PRIM_TYPE(s->leaf_refs[first + k]) == PRIM_TRIANGLE;
-            if (!only_triangles) continue;
-            if (SCENE_RESERVE_(s, tri8, 1)) return -1;
-            nd->child[c] = s->tri8_count;
-            nd->count[c] = (uint8_t)(count | BVH8_PACKED);
-            triangle8 *q = &s->tri8[s->tri8_count++];
-            for (uint32_t lane = 0; lane < 8; lane++) {
-                uint32_t ref = s->leaf_refs[first + (lane < count ? lane : 0)];
-                triangle8_set(q, (int)lane, &s->triangles[PRIM_INDEX(ref)], PRIM_INDEX(ref));
+    return (c + 1) * PACK_CHUNK < nodes ? (c + 1) * PACK_CHUNK : nodes;
+}
+
+/* Every 4-wide leaf made only of triangles into triangle4 packs, so traversal tests four at a time. */
+static uint32_t pack4_chunk(rtrt_scene *s, uint32_t c, uint32_t at, int fill)
+{
+    uint32_t packs = 0;
+    for (uint32_t n = c * PACK_CHUNK, e = chunk_end(c, s->tree4.node_count); n < e; n++) {
+        bvh4_node *nd = &s->tree4.nodes[n];
+        for (int i = 0; i < 4; i++) {
+            uint32_t count = nd->count[i], first = nd->child[i];
+            if (count == 0 || !only_triangles(s, first, count)) continue; /* an inner node, an empty slot, mixed */
+            uint32_t leaf_packs = (count + 3) / 4;
+            if (fill) {
+                nd->child[i] = at + packs;
+                nd->count[i] = (uint8_t)(count | BVH4_PACKED);
+                for (uint32_t p = 0; p < leaf_packs; p++) {
+                    triangle4 *q = &s->tri4[at + packs + p];
+                    memset(q, 0, sizeof *q);
+                    q->count = count - 4 * p < 4 ? count - 4 * p : 4;
+                    for (uint32_t lane = 0; lane < 4; lane++) {
+                        /* unused lanes repeat the first: real numbers, never reported */
+                        uint32_t ref = s->leaf_refs[first + 4 * p + (lane < q->count ? lane : 0)];
+                        triangle4_set(q, (int)lane, &s->triangles[PRIM_INDEX(ref)], PRIM_INDEX(ref));
+                    }
+                }
             }
+            packs += leaf_packs;
         }
     }
-    return 0;
+    return packs;
+}
+
+/* Every 8-wide leaf made only of triangles into one triangle8 (unused lanes
+ * repeat the first, real numbers never reported). */
+static uint32_t pack8_chunk(rtrt_scene *s, uint32_t c, uint32_t at, int fill)
+{
+    uint32_t packs = 0;
+    for (uint32_t n = c * PACK_CHUNK, e = chunk_end(c, s->tree8.node_count); n < e; n++) {
+        bvh8_node *nd = &s->tree8.nodes[n];
+        for (int i = 0; i < 8; i++) {
+            uint32_t count = nd->count[i], first = nd->child[i];
+            if (count == 0 || !only_triangles(s, first, count)) continue;
+            if (fill) {
+                nd->child[i] = at + packs;
+                nd->count[i] = (uint8_t)(count | BVH8_PACKED);
+                triangle8 *q = &s->tri8[at + packs];
+                for (uint32_t lane = 0; lane < 8; lane++) {
+                    uint32_t ref = s->leaf_refs[first + (lane < count ? lane : 0)];
+                    triangle8_set(q, (int)lane, &s->triangles[PRIM_INDEX(ref)], PRIM_INDEX(ref));
+                }
+            }
+            packs++;
+        }
+    }
+    return packs;
+}
+
+typedef struct pack_job {
+    rtrt_scene *s;
+    pack_chunk_fn fn;
+    uint32_t *at; /* per chunk: its pack count, then where its packs start */
+    int fill;
+} pack_job;
+
+static void pack_task(void *arg, uint32_t c, int worker)
+{
+    (void)worker;
+    pack_job *j = arg;
+    uint32_t packs = j->fn(j->s, c, j->fill ? j->at[c] : 0, j->fill);
+    if (!j->fill) j->at[c] = packs;
+}
+
+/* Repacks the wide tree's triangle leaves (4- or 8-wide by s->wide8). 0, or -1 out of memory. */
+static int pack_triangle_leaves(rtrt_scene *s)
+{
+    uint32_t nodes = s->wide8 ? s->tree8.node_count : s->tree4.node_count, chunks = (nodes + PACK_CHUNK - 1) / PACK_CHUNK;
+    pack_job j = {s, s->wide8 ? pack8_chunk : pack4_chunk, mem_malloc((size_t)chunks * sizeof(uint32_t) + 1), 0};
+    if (!j.at || parallel_for(s->ctx->pool, chunks, pack_task, &j)) {
+        mem_free(j.at);
+        return -1;
+    }
+    uint64_t total = 0;
+    for (uint32_t c = 0; c < chunks; c++) {
+        uint32_t packs = j.at[c];
+        j.at[c] = (uint32_t)total + (s->wide8 ? s->tri8_count : s->tri4_count);
+        total += packs;
+    }
+    int rc = total > PRIM_MAX_INDEX || (s->wide8 ? SCENE_RESERVE_(s, tri8, (uint32_t)total)
+                                                 : SCENE_RESERVE_(s, tri4, (uint32_t)total));
+    j.fill = 1;
+    if (!rc) rc = parallel_for(s->ctx->pool, chunks, pack_task, &j);
+    if (!rc && s->wide8) s->tri8_count += (uint32_t)total;
+    if (!rc && !s->wide8) s->tri4_count += (uint32_t)total;
+    mem_free(j.at);
+    return rc;
 }
 
 /* bvh8_spread_fn: every bounded shape but triangles (whose leaves go into
@@ -481,8 +542,8 @@ static int want_wide8(void)
 static int build_wide(rtrt_scene *s)
 {
     s->wide8 = want_wide8();
-    int rc = s->wide8 ? bvh8_collapse(&s->tree, spread_shape, s, &s->tree8) || pack_triangle_leaves8(s)
-                      : bvh4_collapse(&s->tree, &s->tree4) || pack_triangle_leaves(s);
+    int rc = (s->wide8 ? bvh8_collapse(&s->tree, spread_shape, s, &s->tree8) : bvh4_collapse(&s->tree, &s->tree4)) ||
+             pack_triangle_leaves(s);
     if (rc) {
         bvh4_free(&s->tree4);
         mem_free(s->tri4);
