@@ -36,8 +36,13 @@ typedef struct bvh {
 #define BVH_STACK 128
 #define BVH_MAX_LEAF 8
 
-/* Builds over n boxes. pool may be NULL. 0 on success, -1 out of memory. */
-int bvh_build(bvh *b, const aabb *bounds, uint32_t n, struct pool *p);
+/* The box of primitive i; called once per primitive, from any worker. */
+typedef aabb (*bvh_box_fn)(void *arg, uint32_t i);
+/* Builds over the boxes of primitives 0..n-1 (read straight into the
+ * builder's records: no array of boxes between the caller and it). The
+ * root's box is their union. pool may be NULL. 0 on success, -1 out of
+ * memory. */
+int bvh_build(bvh *b, uint32_t n, bvh_box_fn box, void *arg, struct pool *p);
 void bvh_free(bvh *b);
 /* The children a wide node gets for binary inner node `at`: its two, then
  * the largest (by surface area) inner one of the set opened in its place

@@ -86,12 +86,20 @@ int bvh4_collapse(const bvh *b, bvh4 *out)
         return 0;
     }
     collapse c = {b, NULL, 0, 0};
+    /* every wide node stands for a binary inner node of its own: reserved
+     * at once (only the pages written are backed), the array never grows
+     * by copying, and is trimmed to its size at the end */
+    uint32_t inner = 0;
+    for (uint32_t i = 0; i < b->node_count; i++) inner += b->nodes[i].count == 0;
+    c.cap = inner;
+    c.v = mem_malloc((size_t)c.cap * sizeof *c.v);
     uint32_t at;
-    if (emit(&c, 0, &at)) {
+    if (!c.v || emit(&c, 0, &at)) {
         mem_free(c.v);
         return -1;
     }
-    out->nodes = c.v;
+    bvh4_node *v = mem_realloc(c.v, (size_t)c.n * sizeof *v);
+    out->nodes = v ? v : c.v;
     out->node_count = c.n;
     return 0;
 }

@@ -128,12 +128,20 @@ int bvh8_collapse(const bvh *b, bvh8_spread_fn spread, void *arg, bvh8 *out)
         return 0;
     }
     collapse8 c = {b, spread, arg, NULL, 0, 0};
+    /* every wide node stands for a binary inner node of its own: reserved
+     * at once (only the pages written are backed), the array never grows
+     * by copying, and is trimmed to its size at the end */
+    uint32_t inner = 0;
+    for (uint32_t i = 0; i < b->node_count; i++) inner += b->nodes[i].count == 0;
+    c.cap = inner;
+    c.v = mem_malloc((size_t)c.cap * sizeof *c.v);
     uint32_t at;
-    if (emit8(&c, 0, &at)) {
+    if (!c.v || emit8(&c, 0, &at)) {
         mem_free(c.v);
         return -1;
     }
-    out->nodes = c.v;
+    bvh8_node *v = mem_realloc(c.v, (size_t)c.n * sizeof *v);
+    out->nodes = v ? v : c.v;
     out->node_count = c.n;
     return 0;
 }

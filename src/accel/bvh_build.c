@@ -575,7 +575,8 @@ static void copy_task(void *arg, uint32_t i, int worker)
 
 typedef struct prim_job {
     primref *refs;
-    const aabb *bounds;
+    bvh_box_fn box;
+    void *arg;
     uint32_t *prims;
     uint32_t n;
 } prim_job;
@@ -585,9 +586,10 @@ static void refs_task(void *arg, uint32_t c, int worker)
     (void)worker;
     const prim_job *j = arg;
     uint32_t e = (c + 1) * PRIM_CHUNK < j->n ? (c + 1) * PRIM_CHUNK : j->n;
-    for (uint32_t i = c * PRIM_CHUNK; i < e; i++)
-        j->refs[i] = (primref){{j->bounds[i].lo.x, j->bounds[i].lo.y, j->bounds[i].lo.z}, i,
-                               {j->bounds[i].hi.x, j->bounds[i].hi.y, j->bounds[i].hi.z}, 0};
+    for (uint32_t i = c * PRIM_CHUNK; i < e; i++) {
+        aabb b = j->box(j->arg, i);
+        j->refs[i] = (primref){{b.lo.x, b.lo.y, b.lo.z}, i, {b.hi.x, b.hi.y, b.hi.z}, 0};
+    }
 }
 
 static void prims_task(void *arg, uint32_t c, int worker)
@@ -598,7 +600,7 @@ static void prims_task(void *arg, uint32_t c, int worker)
     for (uint32_t i = c * PRIM_CHUNK; i < e; i++) j->prims[i] = j->refs[i].id;
 }
 
-int bvh_build(bvh *b, const aabb *bounds, uint32_t n, struct pool *p)
+int bvh_build(bvh *b, uint32_t n, bvh_box_fn box, void *arg, struct pool *p)
 {
     memset(b, 0, sizeof *b);
     builder bd = {mem_malloc((size_t)n * sizeof(primref) + 1), p, p ? p->threads : 1};
@@ -606,7 +608,7 @@ int bvh_build(bvh *b, const aabb *bounds, uint32_t n, struct pool *p)
     node_vec out = {0};
     top_build tb = {0};
     uint32_t *prims = mem_malloc((size_t)n * sizeof *prims + 1);
-    prim_job pj = {bd.refs, bounds, prims, n};
+    prim_job pj = {bd.refs, box, arg, prims, n};
     uint32_t chunks = (n + PRIM_CHUNK - 1) / PRIM_CHUNK;
     if (!bd.refs || !prims || parallel_for(p, chunks, refs_task, &pj)) goto done;
     if (n == 0) {

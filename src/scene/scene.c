@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../core/clock.h"
 #include "../core/cpu.h"
 #include "../core/memory.h"
 #include "../core/text.h"
@@ -558,17 +559,23 @@ static int build_wide(rtrt_scene *s)
     return rc;
 }
 
+typedef struct box_of {
+    const rtrt_scene *s;
+    const uint32_t *refs;
+} box_of;
+
+static aabb ref_box(void *arg, uint32_t i)
+{
+    const box_of *b = arg;
+    return prim_bounds(b->s, b->refs[i]);
+}
+
 /* The binned-SAH BVH over every bounded primitive, in list order then the
- * volumes (the order fixes the tree); all gets their union. */
+ * volumes (the order fixes the tree); all gets their union (the root's box). */
 static rtrt_status build_bvh(rtrt_scene *s, uint32_t n, aabb *all_out)
 {
     uint32_t *refs = mem_malloc((size_t)n * sizeof *refs + 1);
-    aabb *bounds = mem_malloc((size_t)n * sizeof *bounds + 1);
-    if (!refs || !bounds) {
-        mem_free(refs);
-        mem_free(bounds);
-        return no_memory(s);
-    }
+    if (!refs) return no_memory(s);
     uint32_t k = 0;
     /* in list order, then the volumes: the order fixes the tree */
 #define ADD_REFS_(KIND, name, plural, shading, params) \
@@ -576,17 +583,14 @@ static rtrt_status build_bvh(rtrt_scene *s, uint32_t n, aabb *all_out)
     RTRT_SHAPE_LIST(ADD_REFS_, RTRT_SHAPE_NO_PARAMS_)
     ADD_REFS_(VOLUME, volume, volumes, OWN, )
 #undef ADD_REFS_
-    aabb all = aabb_empty();
-    for (uint32_t i = 0; i < n; i++) {
-        bounds[i] = prim_bounds(s, refs[i]);
-        all = aabb_union(all, bounds[i]);
-    }
-    int rc = bvh_build(&s->tree, bounds, n, s->ctx->pool);
-    mem_free(bounds);
-    if (rc) {
+    box_of bo = {s, refs};
+    if (bvh_build(&s->tree, n, ref_box, &bo, s->ctx->pool)) {
         mem_free(refs);
         return no_memory(s);
     }
+    const bvh_node *root = &s->tree.nodes[0];
+    aabb all = n ? (aabb){v3(root->lo[0], root->lo[1], root->lo[2]), v3(root->hi[0], root->hi[1], root->hi[2])}
+                 : aabb_empty();
     s->leaf_refs = mem_malloc((size_t)n * sizeof *s->leaf_refs + 1);
     if (!s->leaf_refs) {
         mem_free(refs);
@@ -650,7 +654,7 @@ rtrt_accel_kind rtrt_scene_accel(const rtrt_scene *s) { return s->accel; }
 
 /* Builds the chosen backend's structure if it is not there yet; all (when
  * not NULL) gets the union of the bounded primitives' boxes. */
-static rtrt_status build_accel(rtrt_scene *s, uint32_t n, aabb *all)
+static rtrt_status build_accel_now(rtrt_scene *s, uint32_t n, aabb *all)
 {
     if (s->accel == RTRT_ACCEL_BVH) {
         s->use_embree = 0;
@@ -671,6 +675,18 @@ static rtrt_status build_accel(rtrt_scene *s, uint32_t n, aabb *all)
     return ctx_fail(s->ctx, RTRT_ERR_UNSUPPORTED, "the embree backend is not available (rtrt was built without Embree 3)");
 #endif
 }
+
+/* build_accel_now, timed (a structure already there costs nothing and keeps its time). */
+static rtrt_status build_accel(rtrt_scene *s, uint32_t n, aabb *all)
+{
+    int had = s->accel == RTRT_ACCEL_BVH ? s->bvh_built : s->embree != NULL;
+    uint64_t t0 = clock_now_ns();
+    rtrt_status st = build_accel_now(s, n, all);
+    if (!st && !had) s->build_seconds = (double)(clock_now_ns() - t0) / 1e9;
+    return st;
+}
+
+double rtrt_scene_build_seconds(const rtrt_scene *s) { return s->build_seconds; }
 
 rtrt_status rtrt_scene_set_accel(rtrt_scene *s, rtrt_accel_kind kind)
 {
