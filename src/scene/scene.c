@@ -1,6 +1,8 @@
 /* scene.c — building a scene and committing it (the BVH build). */
 #include "scene.h"
 
+#include <emmintrin.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -21,7 +23,10 @@ static int grow(void **items, uint32_t *count, uint32_t *cap, size_t elem, uint3
     if (*count + more <= *cap) return 0;
     uint32_t c = *cap ? *cap : 16;
     while (c < *count + more) c = c > PRIM_MAX_INDEX / 2 ? PRIM_MAX_INDEX : c * 2;
-    void *p = mem_realloc(*items, (size_t)c * elem);
+    /* a first block through mem_malloc, which asks a large one for huge
+     * pages (mem_realloc of NULL does not): a 1M-triangle mesh's arrays and
+     * its triangle packs otherwise fault in 4 KiB at a time */
+    void *p = *items ? mem_realloc(*items, (size_t)c * elem) : mem_malloc((size_t)c * elem);
     if (!p) return -1;
     *items = p;
     *cap = c;
@@ -245,6 +250,47 @@ rtrt_status rtrt_scene_add_cylinder(rtrt_scene *s, rtrt_vec3 base, rtrt_vec3 top
     return RTRT_OK;
 }
 
+/* A mesh's triangles go into the scene's arrays in chunks on every worker:
+ * each triangle has fixed places (three normals and three UVs each when
+ * the mesh has them), so the arrays are the ones one loop would fill, and
+ * a large mesh's first touch of them is shared. */
+#define MESH_CHUNK (1u << 15)
+
+typedef struct mesh_job {
+    rtrt_scene *s;
+    const float *pos, *nrm, *uvs;
+    const uint32_t *idx;
+    size_t nt;
+    uint32_t mat, tri0, nrm0, uv0; /* where the mesh starts in each array */
+} mesh_job;
+
+static void mesh_task(void *arg, uint32_t c, int worker)
+{
+    (void)worker;
+    const mesh_job *j = arg;
+    rtrt_scene *s = j->s;
+    const float *pos = j->pos, *nrm = j->nrm, *uvs = j->uvs;
+    size_t end = (size_t)(c + 1) * MESH_CHUNK < j->nt ? (size_t)(c + 1) * MESH_CHUNK : j->nt;
+    for (size_t t = (size_t)c * MESH_CHUNK; t < end; t++) {
+        const uint32_t *k = j->idx + 3 * t;
+        triangle tr = {v3(pos[3 * k[0]], pos[3 * k[0] + 1], pos[3 * k[0] + 2]),
+                       v3(pos[3 * k[1]], pos[3 * k[1] + 1], pos[3 * k[1] + 2]),
+                       v3(pos[3 * k[2]], pos[3 * k[2] + 1], pos[3 * k[2] + 2])};
+        triangle_shading sh = {j->mat, UINT32_MAX, UINT32_MAX};
+        if (uvs) {
+            sh.uvs = j->uv0 + 3 * (uint32_t)t;
+            for (int v = 0; v < 3; v++) s->uvs[sh.uvs + v] = (uv2){uvs[2 * k[v]], uvs[2 * k[v] + 1]};
+        }
+        if (nrm) {
+            sh.normals = j->nrm0 + 3 * (uint32_t)t;
+            for (int v = 0; v < 3; v++)
+                s->normals[sh.normals + v] = v3_norm(v3(nrm[3 * k[v]], nrm[3 * k[v] + 1], nrm[3 * k[v] + 2]));
+        }
+        s->triangles[j->tri0 + t] = tr;
+        s->tri_shading[j->tri0 + t] = sh;
+    }
+}
+
 rtrt_status rtrt_scene_add_mesh(rtrt_scene *s, const float *pos, const float *nrm, const float *uvs, size_t nv,
                                 const uint32_t *idx, size_t nt, uint32_t mat)
 {
@@ -261,25 +307,12 @@ rtrt_status rtrt_scene_add_mesh(rtrt_scene *s, const float *pos, const float *nr
     if (SCENE_RESERVE_(s, triangles, (uint32_t)nt) || SCENE_RESERVE_(s, tri_shading, (uint32_t)nt) ||
         (nrm && SCENE_RESERVE_(s, normals, (uint32_t)(3 * nt))) || (uvs && SCENE_RESERVE_(s, uvs, (uint32_t)(3 * nt))))
         return no_memory(s);
-    for (size_t t = 0; t < nt; t++) {
-        const uint32_t *k = idx + 3 * t;
-        triangle tr = {v3(pos[3 * k[0]], pos[3 * k[0] + 1], pos[3 * k[0] + 2]),
-                       v3(pos[3 * k[1]], pos[3 * k[1] + 1], pos[3 * k[1] + 2]),
-                       v3(pos[3 * k[2]], pos[3 * k[2] + 1], pos[3 * k[2] + 2])};
-        triangle_shading sh = {mat, UINT32_MAX, UINT32_MAX};
-        if (uvs) {
-            sh.uvs = s->uvs_count;
-            for (int c = 0; c < 3; c++) s->uvs[s->uvs_count++] = (uv2){uvs[2 * k[c]], uvs[2 * k[c] + 1]};
-        }
-        if (nrm) {
-            sh.normals = s->normals_count;
-            for (int c = 0; c < 3; c++)
-                s->normals[s->normals_count++] =
-                    v3_norm(v3(nrm[3 * k[c]], nrm[3 * k[c] + 1], nrm[3 * k[c] + 2]));
-        }
-        s->triangles[s->triangles_count++] = tr;
-        s->tri_shading[s->tri_shading_count++] = sh;
-    }
+    mesh_job j = {s, pos, nrm, uvs, idx, nt, mat, s->triangles_count, s->normals_count, s->uvs_count};
+    if (parallel_for(s->ctx->pool, (uint32_t)((nt + MESH_CHUNK - 1) / MESH_CHUNK), mesh_task, &j)) return no_memory(s);
+    s->triangles_count += (uint32_t)nt;
+    s->tri_shading_count += (uint32_t)nt;
+    if (nrm) s->normals_count += (uint32_t)(3 * nt);
+    if (uvs) s->uvs_count += (uint32_t)(3 * nt);
     return RTRT_OK;
 }
 
@@ -449,6 +482,21 @@ static uint32_t pack4_chunk(rtrt_scene *s, uint32_t c, uint32_t at, int fill)
     return packs;
 }
 
+/* Copies bytes (a multiple of 16) from src to dst with non-temporal
+ * stores where dst is 16-byte aligned (malloc's blocks are); the task
+ * that wrote them fences before its workers meet at the pool's barrier. */
+_Static_assert(sizeof(triangle8) % 16 == 0, "a pack streams out in 16-byte stores");
+static void stream_out(void *dst, const void *src, size_t bytes)
+{
+    if ((uintptr_t)dst % 16) {
+        memcpy(dst, src, bytes);
+        return;
+    }
+    float *d = dst;
+    const float *f = src;
+    for (size_t k = 0; k < bytes / sizeof(float); k += 4) _mm_stream_ps(d + k, _mm_loadu_ps(f + k));
+}
+
 /* Every 8-wide leaf made only of triangles into one triangle8 (unused lanes
  * repeat the first, real numbers never reported). */
 static uint32_t pack8_chunk(rtrt_scene *s, uint32_t c, uint32_t at, int fill)
@@ -462,11 +510,15 @@ static uint32_t pack8_chunk(rtrt_scene *s, uint32_t c, uint32_t at, int fill)
             if (fill) {
                 nd->child[i] = at + packs;
                 nd->count[i] = (uint8_t)(count | BVH8_PACKED);
-                triangle8 *q = &s->tri8[at + packs];
+                /* gathered here, then streamed out whole: the pack's lines
+                 * are never read in before they are written (a 1M-triangle
+                 * mesh has half a million packs, 167 MB) */
+                triangle8 q;
                 for (uint32_t lane = 0; lane < 8; lane++) {
                     uint32_t ref = s->leaf_refs[first + (lane < count ? lane : 0)];
-                    triangle8_set(q, (int)lane, &s->triangles[PRIM_INDEX(ref)], PRIM_INDEX(ref));
+                    triangle8_set(&q, (int)lane, &s->triangles[PRIM_INDEX(ref)], PRIM_INDEX(ref));
                 }
+                stream_out(&s->tri8[at + packs], &q, sizeof q);
             }
             packs++;
         }
@@ -487,6 +539,7 @@ static void pack_task(void *arg, uint32_t c, int worker)
     pack_job *j = arg;
     uint32_t packs = j->fn(j->s, c, j->fill ? j->at[c] : 0, j->fill);
     if (!j->fill) j->at[c] = packs;
+    _mm_sfence(); /* the streamed packs are visible to every thread once the task is over */
 }
 
 /* Repacks the wide tree's triangle leaves (4- or 8-wide by s->wide8). 0, or -1 out of memory. */
