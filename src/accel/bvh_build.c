@@ -54,11 +54,13 @@ typedef struct node_vec {
     bvh_node *v;
     uint32_t n, cap;
     int depth;
+    int borrowed; /* v is a slice of another array: never grown */
 } node_vec;
 
 static int node_vec_push(node_vec *nv, uint32_t *at)
 {
     if (nv->n == nv->cap) {
+        if (nv->borrowed) return -1; /* the slice was sized for the most nodes a range can have */
         uint32_t cap = nv->cap ? nv->cap * 2 : 64;
         bvh_node *v = mem_realloc(nv->v, (size_t)cap * sizeof *v);
         if (!v) return -1;
@@ -418,10 +420,10 @@ typedef struct top_build {
     top_split *splits;     /* one per open node */
     uint32_t *tasks;       /* top node index per subtree task */
     uint32_t task_count;
-    node_vec *sub;         /* one node array per task */
+    node_vec *sub;         /* one slice of out per task */
     uint32_t grain;        /* ranges at most this big become tasks */
-    bvh_node *out;         /* the spliced tree */
-    uint32_t *base;        /* where each task's nodes go in out */
+    bvh_node *out;         /* the tree: slices while the tasks build, compacted after */
+    uint32_t *base;        /* where each task's slice starts in out */
     int failed;
 } top_build;
 
@@ -520,53 +522,56 @@ static void top_task(void *arg, uint32_t i, int worker)
     top_build *tb = arg;
     const top_node *nd = &tb->nodes[tb->tasks[i]];
     node_vec *nv = &tb->sub[i];
-    /* a binary tree over m primitives, none in an empty leaf, has at most
-     * 2m - 1 nodes: reserved at once, the array never moves (only the pages
-     * touched are backed) */
-    uint32_t m = nd->end - nd->begin;
-    nv->cap = 2 * m - 1;
-    nv->v = mem_malloc((size_t)nv->cap * sizeof *nv->v);
-    if (!nv->v) {
-        nv->cap = 0;
-        tb->failed = 1;
-        return;
-    }
+    nv->v = tb->out + tb->base[i];
+    nv->cap = 2 * (nd->end - nd->begin) - 1;
+    nv->borrowed = 1;
     builder alone = {tb->bd->refs, NULL, 1}; /* bins serially: no parallel_for inside one */
     if (build_rec(&alone, nv, nd->begin, nd->end, nd->box, nd->cbox, nd->depth) < 0) tb->failed = 1;
 }
 
-/* Places the top tree's inner nodes into tb->out depth first and gives
- * each subtree its place (tb->base); returns the node's index. */
-static uint32_t place(top_build *tb, int32_t t, uint32_t *next)
+/* The tree is built in one array of 2n - 1 nodes, the most a binary tree
+ * over n primitives (none in an empty leaf) can have: depth first, each
+ * top node takes one slot and each subtree task a slice of 2m - 1 for its
+ * m primitives, so the tasks write their nodes where they will stay but
+ * for a shift. Returns the slots taken from *next on. */
+static void reserve(top_build *tb, int32_t t, uint32_t *next)
+{
+    const top_node *nd = &tb->nodes[t];
+    if (nd->task >= 0) {
+        tb->base[nd->task] = *next;
+        *next += 2 * (nd->end - nd->begin) - 1;
+        return;
+    }
+    *next += 1;
+    reserve(tb, nd->left, next);
+    reserve(tb, nd->right, next);
+}
+
+/* Closes the gaps the slices left, depth first: every node only moves
+ * down, to a place below any slice not yet moved, so one pass in order
+ * never overwrites what it has still to move. Returns the node's index. */
+static uint32_t compact(top_build *tb, int32_t t, uint32_t *next)
 {
     const top_node *nd = &tb->nodes[t];
     uint32_t at = *next;
     if (nd->task >= 0) {
-        tb->base[nd->task] = at;
-        *next += tb->sub[nd->task].n;
+        const node_vec *sv = &tb->sub[nd->task];
+        bvh_node *o = tb->out + at;
+        memmove(o, sv->v, (size_t)sv->n * sizeof *o);
+        for (uint32_t k = 0; k < sv->n; k++)
+            if (o[k].count == 0) o[k].offset += at; /* right children: slice-relative until now */
+        *next += sv->n;
         return at;
     }
     *next += 1;
-    bvh_node *o = &tb->out[at];
-    memset(o, 0, sizeof *o);
-    set_bounds(o, nd->box);
-    o->axis = nd->axis;
-    (void)place(tb, nd->left, next);
-    o->offset = place(tb, nd->right, next);
+    bvh_node node;
+    memset(&node, 0, sizeof node);
+    set_bounds(&node, nd->box);
+    node.axis = nd->axis;
+    (void)compact(tb, nd->left, next);
+    node.offset = compact(tb, nd->right, next);
+    tb->out[at] = node;
     return at;
-}
-
-/* Copies subtree i to its place, its inner nodes' right-child offsets moved with it. */
-static void copy_task(void *arg, uint32_t i, int worker)
-{
-    (void)worker;
-    top_build *tb = arg;
-    const node_vec *sv = &tb->sub[i];
-    uint32_t base = tb->base[i];
-    bvh_node *o = tb->out + base;
-    memcpy(o, sv->v, (size_t)sv->n * sizeof *o);
-    for (uint32_t k = 0; k < sv->n; k++)
-        if (o[k].count == 0) o[k].offset += base;
 }
 
 /* ---- per-primitive passes, in chunks on every worker ---- */
@@ -625,22 +630,21 @@ int bvh_build(bvh *b, uint32_t n, bvh_box_fn box, void *arg, struct pool *p)
         if (top_levels(&tb, n, nb, cb) < 0) goto done;
         tb.sub = mem_calloc(tb.task_count, sizeof *tb.sub);
         tb.base = mem_malloc((size_t)tb.task_count * sizeof *tb.base);
-        if (!tb.sub || !tb.base) goto done;
+        /* only the pages the nodes are written to get backed: about half */
+        tb.out = out.v = mem_malloc(((size_t)2 * n - 1) * sizeof *out.v);
+        if (!tb.sub || !tb.base || !out.v) goto done;
+        uint32_t next = 0;
+        reserve(&tb, 0, &next);
         if (parallel_for(p, tb.task_count, top_task, &tb) || tb.failed) goto done;
-        /* the spliced tree's size is known now: one array, each subtree copied once */
-        uint64_t total = tb.n - tb.task_count;
-        for (uint32_t i = 0; i < tb.task_count; i++) {
-            total += tb.sub[i].n;
+        for (uint32_t i = 0; i < tb.task_count; i++)
             if (tb.sub[i].depth > out.depth) out.depth = tb.sub[i].depth;
-        }
         for (uint32_t i = 0; i < tb.n; i++)
             if (tb.nodes[i].depth + 1 > out.depth) out.depth = tb.nodes[i].depth + 1;
-        tb.out = out.v = mem_malloc((size_t)total * sizeof *out.v);
-        if (!out.v) goto done;
-        out.n = out.cap = (uint32_t)total;
-        uint32_t next = 0;
-        (void)place(&tb, 0, &next);
-        if (parallel_for(p, tb.task_count, copy_task, &tb)) goto done;
+        next = 0;
+        (void)compact(&tb, 0, &next);
+        out.n = next;
+        bvh_node *v = mem_realloc(out.v, (size_t)out.n * sizeof *v); /* trimmed: the tail was never touched */
+        if (v) out.v = v;
     }
     if (parallel_for(p, chunks, prims_task, &pj)) goto done;
     b->nodes = out.v;
@@ -652,8 +656,6 @@ int bvh_build(bvh *b, uint32_t n, bvh_box_fn box, void *arg, struct pool *p)
     out.v = NULL;
     rc = 0;
 done:
-    if (tb.sub)
-        for (uint32_t i = 0; i < tb.task_count; i++) mem_free(tb.sub[i].v);
     mem_free(tb.sub);
     mem_free(tb.base);
     mem_free(tb.nodes);
