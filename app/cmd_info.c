@@ -136,7 +136,9 @@ static int print_scene_json(const cli_options *o, const rtrt_scene *scene, const
     bad |= json_put(j, "bytes_per_triangle", json_fixed(c->triangles ? (double)bytes / c->triangles : 0.0, 1));
     bad |= json_put(j, "peak_rss_bytes", json_u64(peak));
     bad |= json_put(j, "load_seconds", json_fixed(load_s, 3));
-    bad |= json_put(j, "build_ms", json_fixed(1e3 * rtrt_scene_build_seconds(scene), 1));
+    double build_cpu_s, build_s = rtrt_scene_build_seconds(scene, &build_cpu_s);
+    bad |= json_put(j, "build_ms", json_fixed(1e3 * build_s, 1));
+    bad |= json_put(j, "build_cpu_ms", json_fixed(1e3 * build_cpu_s, 1));
     bad |= json_put(j, "volume_styles", styles_item(scene));
     bad |= json_put(j, "accel", cJSON_CreateString(rtrt_accel_name(rtrt_scene_accel(scene))));
     bad |= json_put(j, "bvh_width", json_u64((uint64_t)rtrt_scene_bvh_width(scene)));

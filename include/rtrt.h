@@ -380,10 +380,12 @@ rtrt_accel_kind rtrt_scene_accel(const rtrt_scene *s);
  * RTRT_BVH_WIDTH=4); 0 while it traces through Embree or has nothing in a
  * BVH. */
 int rtrt_scene_bvh_width(const rtrt_scene *s);
-/* Seconds the acceleration structure took to build, on the pool's
- * workers (the last built: at commit, or at a later rtrt_scene_set_accel);
- * 0 before any. Loading and parsing files are not in it. */
-double rtrt_scene_build_seconds(const rtrt_scene *s);
+/* Seconds the acceleration structure took to build (the last built: at
+ * commit, or at a later rtrt_scene_set_accel), wall clock; cpu_seconds
+ * (may be NULL) gets the CPU time the process spent meanwhile, all its
+ * threads (on a loaded machine the fairer figure). 0 before any build.
+ * Loading and parsing files are not in it. */
+double rtrt_scene_build_seconds(const rtrt_scene *s, double *cpu_seconds);
 
 /* Meshes from files through assimp (OBJ with MTL, PLY, glTF 2.0, STL, and
  * the other formats assimp reads). Materials in the file become rtrt

@@ -5,6 +5,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 
 #include "../core/clock.h"
 #include "../core/cpu.h"
@@ -729,17 +730,33 @@ static rtrt_status build_accel_now(rtrt_scene *s, uint32_t n, aabb *all)
 #endif
 }
 
+/* CPU seconds of the whole process so far, every thread. */
+static double process_cpu_seconds(void)
+{
+    struct rusage ru;
+    if (getrusage(RUSAGE_SELF, &ru)) return 0.0;
+    return (double)(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + (double)(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) / 1e6;
+}
+
 /* build_accel_now, timed (a structure already there costs nothing and keeps its time). */
 static rtrt_status build_accel(rtrt_scene *s, uint32_t n, aabb *all)
 {
     int had = s->accel == RTRT_ACCEL_BVH ? s->bvh_built : s->embree != NULL;
     uint64_t t0 = clock_now_ns();
+    double c0 = process_cpu_seconds();
     rtrt_status st = build_accel_now(s, n, all);
-    if (!st && !had) s->build_seconds = (double)(clock_now_ns() - t0) / 1e9;
+    if (!st && !had) {
+        s->build_seconds = (double)(clock_now_ns() - t0) / 1e9;
+        s->build_cpu_seconds = process_cpu_seconds() - c0;
+    }
     return st;
 }
 
-double rtrt_scene_build_seconds(const rtrt_scene *s) { return s->build_seconds; }
+double rtrt_scene_build_seconds(const rtrt_scene *s, double *cpu_seconds)
+{
+    if (cpu_seconds) *cpu_seconds = s->build_cpu_seconds;
+    return s->build_seconds;
+}
 
 rtrt_status rtrt_scene_set_accel(rtrt_scene *s, rtrt_accel_kind kind)
 {

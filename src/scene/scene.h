@@ -85,7 +85,7 @@ struct rtrt_scene {
     int use_embree;            /* trace through `embree` (the accel is RTRT_ACCEL_EMBREE and it is built) */
     rtrt_accel_kind accel;     /* the backend chosen (rtrt_scene_set_accel) */
     int bvh_built;             /* tree and leaf_refs hold the scene (committed with, or switched to, the BVH) */
-    double build_seconds;      /* the last accelerator build (rtrt_scene_build_seconds) */
+    double build_seconds, build_cpu_seconds; /* the last accelerator build (rtrt_scene_build_seconds) */
     struct embree_scene *embree; /* the Embree backend's scene once built (scene_embree.c), else NULL */
     uint32_t embree_triangles; /* Embree's geometry id of the triangle mesh */
     aabb bounds;
