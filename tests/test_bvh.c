@@ -269,7 +269,7 @@ static void test_build_threads(void)
     h = fnv(h, a->tree.prims, a->tree.prim_count * sizeof *a->tree.prims);
     printf("build_threads: %u nodes, depth %d, fingerprint %016llx\n", a->tree.node_count, a->tree.depth,
            (unsigned long long)h);
-    compare(s[2], 300, 23u, "3-thread build of 140000 triangles + 300 spheres");
+    compare(s[2], 120, 23u, "3-thread build of 140000 triangles + 300 spheres");
     for (int k = 0; k < 3; k++) {
         rtrt_scene_destroy(s[k]);
         rtrt_context_destroy(ctx[k]);

@@ -334,6 +334,15 @@ accel)
         expect_status 0 "" info --accel embree --json "$room_json"
         grep -q '"accel": "embree"' "$T/out" || { echo "FAIL: info --accel embree: $(cat "$T/out")"; fail=$((fail + 1)); }
     fi
+    # info --json reports the build alone: a positive wall and CPU time, the
+    # wall within the whole load's (the trefoil: 6,144 triangles)
+    "$RTRT" info --json "$(dirname "$0")/../scenes/meshes/trefoil.obj" > "$T/info.json" &&
+        python3 - "$T/info.json" <<'PY' || { echo "FAIL: info --json build_ms: $(cat "$T/info.json")"; fail=$((fail + 1)); }
+import json, sys
+d = json.load(open(sys.argv[1]))
+b, c, l = d["build_ms"], d["build_cpu_ms"], d["load_seconds"]
+sys.exit(0 if 0 < b <= 1e3 * l + 1 and c > 0 else 1)
+PY
     # the 8-wide AVX2 traversal (picked when the CPU has AVX2) and the 4-wide
     # SSE one (RTRT_BVH_WIDTH=4): byte-identical images, any thread count
     # and schedule, on the room and the still life (meshes, spheres, glass)
