@@ -1,5 +1,6 @@
 /* bvh.h — bounding volume hierarchy over primitive boxes: binned SAH build
- * (parallel below the top levels), flattened depth-first into 32-byte nodes.
+ * (the top levels and the subtrees on every worker, the same tree for any
+ * thread count), flattened depth-first into 32-byte nodes.
  * The node array is the only thing traversal touches besides the
  * primitives; a later 4/8-wide layout can be collapsed from it. */
 #ifndef RTRT_BVH_H

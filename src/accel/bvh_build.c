@@ -1,9 +1,11 @@
 /* bvh_build.c — binned SAH BVH construction. The top of the tree is split
- * one range at a time (each large range binned on every worker) until there
- * are enough subtrees to keep every worker busy; the subtrees are then built
- * in parallel into their own node arrays and spliced into one depth-first
- * array. Each split bins all three axes in one SSE pass over 32-byte
- * primitive records and hands its children their bounds out of the bins. */
+ * level by level (a level of one range binned on every worker, a level of
+ * several ranges split side by side) until there are enough subtrees to
+ * keep every worker busy; the subtrees are then built in parallel into
+ * slices of one node array, compacted in place into one depth-first tree.
+ * Each split bins all three axes in one SSE pass over 32-byte primitive
+ * records and hands its children their bounds out of the bins. Every split
+ * is the serial build's, so the tree is the same for any thread count. */
 #include <emmintrin.h>
 #include <math.h>
 #include <stdlib.h>
