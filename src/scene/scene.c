@@ -1,12 +1,17 @@
 /* scene.c — building a scene and committing it (the BVH build). */
 #include "scene.h"
 
+#include <emmintrin.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 
+#include "../core/clock.h"
 #include "../core/cpu.h"
 #include "../core/memory.h"
 #include "../core/text.h"
+#include "../par/parallel_for.h"
 #include "../volume/volume.h"
 #ifdef RTRT_HAVE_EMBREE
 #include "scene_embree.h"
@@ -19,7 +24,10 @@ static int grow(void **items, uint32_t *count, uint32_t *cap, size_t elem, uint3
     if (*count + more <= *cap) return 0;
     uint32_t c = *cap ? *cap : 16;
     while (c < *count + more) c = c > PRIM_MAX_INDEX / 2 ? PRIM_MAX_INDEX : c * 2;
-    void *p = mem_realloc(*items, (size_t)c * elem);
+    /* a first block through mem_malloc, which asks a large one for huge
+     * pages (mem_realloc of NULL does not): a 1M-triangle mesh's arrays and
+     * its triangle packs otherwise fault in 4 KiB at a time */
+    void *p = *items ? mem_realloc(*items, (size_t)c * elem) : mem_malloc((size_t)c * elem);
     if (!p) return -1;
     *items = p;
     *cap = c;
@@ -243,6 +251,47 @@ rtrt_status rtrt_scene_add_cylinder(rtrt_scene *s, rtrt_vec3 base, rtrt_vec3 top
     return RTRT_OK;
 }
 
+/* A mesh's triangles go into the scene's arrays in chunks on every worker:
+ * each triangle has fixed places (three normals and three UVs each when
+ * the mesh has them), so the arrays are the ones one loop would fill, and
+ * a large mesh's first touch of them is shared. */
+#define MESH_CHUNK (1u << 15)
+
+typedef struct mesh_job {
+    rtrt_scene *s;
+    const float *pos, *nrm, *uvs;
+    const uint32_t *idx;
+    size_t nt;
+    uint32_t mat, tri0, nrm0, uv0; /* where the mesh starts in each array */
+} mesh_job;
+
+static void mesh_task(void *arg, uint32_t c, int worker)
+{
+    (void)worker;
+    const mesh_job *j = arg;
+    rtrt_scene *s = j->s;
+    const float *pos = j->pos, *nrm = j->nrm, *uvs = j->uvs;
+    size_t end = (size_t)(c + 1) * MESH_CHUNK < j->nt ? (size_t)(c + 1) * MESH_CHUNK : j->nt;
+    for (size_t t = (size_t)c * MESH_CHUNK; t < end; t++) {
+        const uint32_t *k = j->idx + 3 * t;
+        triangle tr = {v3(pos[3 * k[0]], pos[3 * k[0] + 1], pos[3 * k[0] + 2]),
+                       v3(pos[3 * k[1]], pos[3 * k[1] + 1], pos[3 * k[1] + 2]),
+                       v3(pos[3 * k[2]], pos[3 * k[2] + 1], pos[3 * k[2] + 2])};
+        triangle_shading sh = {j->mat, UINT32_MAX, UINT32_MAX};
+        if (uvs) {
+            sh.uvs = j->uv0 + 3 * (uint32_t)t;
+            for (int v = 0; v < 3; v++) s->uvs[sh.uvs + v] = (uv2){uvs[2 * k[v]], uvs[2 * k[v] + 1]};
+        }
+        if (nrm) {
+            sh.normals = j->nrm0 + 3 * (uint32_t)t;
+            for (int v = 0; v < 3; v++)
+                s->normals[sh.normals + v] = v3_norm(v3(nrm[3 * k[v]], nrm[3 * k[v] + 1], nrm[3 * k[v] + 2]));
+        }
+        s->triangles[j->tri0 + t] = tr;
+        s->tri_shading[j->tri0 + t] = sh;
+    }
+}
+
 rtrt_status rtrt_scene_add_mesh(rtrt_scene *s, const float *pos, const float *nrm, const float *uvs, size_t nv,
                                 const uint32_t *idx, size_t nt, uint32_t mat)
 {
@@ -259,25 +308,12 @@ rtrt_status rtrt_scene_add_mesh(rtrt_scene *s, const float *pos, const float *nr
     if (SCENE_RESERVE_(s, triangles, (uint32_t)nt) || SCENE_RESERVE_(s, tri_shading, (uint32_t)nt) ||
         (nrm && SCENE_RESERVE_(s, normals, (uint32_t)(3 * nt))) || (uvs && SCENE_RESERVE_(s, uvs, (uint32_t)(3 * nt))))
         return no_memory(s);
-    for (size_t t = 0; t < nt; t++) {
-        const uint32_t *k = idx + 3 * t;
-        triangle tr = {v3(pos[3 * k[0]], pos[3 * k[0] + 1], pos[3 * k[0] + 2]),
-                       v3(pos[3 * k[1]], pos[3 * k[1] + 1], pos[3 * k[1] + 2]),
-                       v3(pos[3 * k[2]], pos[3 * k[2] + 1], pos[3 * k[2] + 2])};
-        triangle_shading sh = {mat, UINT32_MAX, UINT32_MAX};
-        if (uvs) {
-            sh.uvs = s->uvs_count;
-            for (int c = 0; c < 3; c++) s->uvs[s->uvs_count++] = (uv2){uvs[2 * k[c]], uvs[2 * k[c] + 1]};
-        }
-        if (nrm) {
-            sh.normals = s->normals_count;
-            for (int c = 0; c < 3; c++)
-                s->normals[s->normals_count++] =
-                    v3_norm(v3(nrm[3 * k[c]], nrm[3 * k[c] + 1], nrm[3 * k[c] + 2]));
-        }
-        s->triangles[s->triangles_count++] = tr;
-        s->tri_shading[s->tri_shading_count++] = sh;
-    }
+    mesh_job j = {s, pos, nrm, uvs, idx, nt, mat, s->triangles_count, s->normals_count, s->uvs_count};
+    if (parallel_for(s->ctx->pool, (uint32_t)((nt + MESH_CHUNK - 1) / MESH_CHUNK), mesh_task, &j)) return no_memory(s);
+    s->triangles_count += (uint32_t)nt;
+    s->tri_shading_count += (uint32_t)nt;
+    if (nrm) s->normals_count += (uint32_t)(3 * nt);
+    if (uvs) s->uvs_count += (uint32_t)(3 * nt);
     return RTRT_OK;
 }
 
@@ -395,61 +431,141 @@ static aabb prim_bounds(const rtrt_scene *s, uint32_t ref)
     return aabb_empty();
 }
 
-/* Repacks every 4-wide leaf made only of triangles into triangle4 packs
- * (in leaf order), so traversal tests four at a time. 0, or -1 out of memory. */
-static int pack_triangle_leaves(rtrt_scene *s)
+static int only_triangles(const rtrt_scene *s, uint32_t first, uint32_t count)
 {
-    for (uint32_t n = 0; n < s->tree4.node_count; n++) {
-        bvh4_node *nd = &s->tree4.nodes[n];
-        for (int c = 0; c < 4; c++) {
-            uint32_t count = nd->count[c], first = nd->child[c];
-            if (count == 0) continue; /* an inner node or an empty slot */
-            int only_triangles = 1;
-            for (uint32_t k = 0; k < count; k++) only_triangles &= PRIM_TYPE(s->leaf_refs[first + k]) == PRIM_TRIANGLE;
-            if (!only_triangles) continue;
-            uint32_t packs = (count + 3) / 4;
-            if (SCENE_RESERVE_(s, tri4, packs)) return -1;
-            nd->child[c] = s->tri4_count;
-            nd->count[c] = (uint8_t)(count | BVH4_PACKED);
-            for (uint32_t p = 0; p < packs; p++) {
-                triangle4 *q = &s->tri4[s->tri4_count++];
-                memset(q, 0, sizeof *q);
-                q->count = count - 4 * p < 4 ? count - 4 * p : 4;
-                for (uint32_t lane = 0; lane < 4; lane++) {
-                    /* unused lanes repeat the first: real numbers, never reported */
-                    uint32_t ref = s->leaf_refs[first + 4 * p + (lane < q->count ? lane : 0)];
-                    triangle4_set(q, (int)lane, &s->triangles[PRIM_INDEX(ref)], PRIM_INDEX(ref));
-                }
-            }
-        }
-    }
-    return 0;
+    int only = 1;
+    for (uint32_t k = 0; k < count; k++) only &= PRIM_TYPE(s->leaf_refs[first + k]) == PRIM_TRIANGLE;
+    return only;
 }
 
-/* Repacks every 8-wide leaf made only of triangles into one triangle8 (in
- * leaf order; unused lanes repeat the first, real numbers never reported).
- * 0, or -1 out of memory. */
-static int pack_triangle_leaves8(rtrt_scene *s)
+/* Packing runs over chunks of wide nodes on every worker: a first pass
+ * counts each chunk's packs, so the packs are allocated once (growing the
+ * array pack by pack copied it again and again: a fifth of a 1M-triangle
+ * load) and each chunk knows where its own start, in the order one loop
+ * over the nodes gives them. */
+#define PACK_CHUNK 2048u
+
+/* Packs of wide-node chunk c: counted (fill 0) or written from pack `at` on. */
+typedef uint32_t (*pack_chunk_fn)(rtrt_scene *s, uint32_t c, uint32_t at, int fill);
+
+static uint32_t chunk_end(uint32_t c, uint32_t nodes)
 {
-    for (uint32_t n = 0; n < s->tree8.node_count; n++) {
-        bvh8_node *nd = &s->tree8.nodes[n];
-        for (int c = 0; c < 8; c++) {
-            uint32_t count = nd->count[c], first = nd->child[c];
-            if (count == 0) continue; /* an inner node or an empty slot */
-            int only_triangles = 1;
-            for (uint32_t k = 0; k < count; k++) only_triangles &= PRIM_TYPE(s->leaf_refs[first + k]) == PRIM_TRIANGLE;
-            if (!only_triangles) continue;
-            if (SCENE_RESERVE_(s, tri8, 1)) return -1;
-            nd->child[c] = s->tri8_count;
-            nd->count[c] = (uint8_t)(count | BVH8_PACKED);
-            triangle8 *q = &s->tri8[s->tri8_count++];
-            for (uint32_t lane = 0; lane < 8; lane++) {
-                uint32_t ref = s->leaf_refs[first + (lane < count ? lane : 0)];
-                triangle8_set(q, (int)lane, &s->triangles[PRIM_INDEX(ref)], PRIM_INDEX(ref));
+    return (c + 1) * PACK_CHUNK < nodes ? (c + 1) * PACK_CHUNK : nodes;
+}
+
+/* Every 4-wide leaf made only of triangles into triangle4 packs, so traversal tests four at a time. */
+static uint32_t pack4_chunk(rtrt_scene *s, uint32_t c, uint32_t at, int fill)
+{
+    uint32_t packs = 0;
+    for (uint32_t n = c * PACK_CHUNK, e = chunk_end(c, s->tree4.node_count); n < e; n++) {
+        bvh4_node *nd = &s->tree4.nodes[n];
+        for (int i = 0; i < 4; i++) {
+            uint32_t count = nd->count[i], first = nd->child[i];
+            if (count == 0 || !only_triangles(s, first, count)) continue; /* an inner node, an empty slot, mixed */
+            uint32_t leaf_packs = (count + 3) / 4;
+            if (fill) {
+                nd->child[i] = at + packs;
+                nd->count[i] = (uint8_t)(count | BVH4_PACKED);
+                for (uint32_t p = 0; p < leaf_packs; p++) {
+                    triangle4 *q = &s->tri4[at + packs + p];
+                    memset(q, 0, sizeof *q);
+                    q->count = count - 4 * p < 4 ? count - 4 * p : 4;
+                    for (uint32_t lane = 0; lane < 4; lane++) {
+                        /* unused lanes repeat the first: real numbers, never reported */
+                        uint32_t ref = s->leaf_refs[first + 4 * p + (lane < q->count ? lane : 0)];
+                        triangle4_set(q, (int)lane, &s->triangles[PRIM_INDEX(ref)], PRIM_INDEX(ref));
+                    }
+                }
             }
+            packs += leaf_packs;
         }
     }
-    return 0;
+    return packs;
+}
+
+/* Copies bytes (a multiple of 16) from src to dst with non-temporal
+ * stores where dst is 16-byte aligned (malloc's blocks are); the task
+ * that wrote them fences before its workers meet at the pool's barrier. */
+_Static_assert(sizeof(triangle8) % 16 == 0, "a pack streams out in 16-byte stores");
+static void stream_out(void *dst, const void *src, size_t bytes)
+{
+    if ((uintptr_t)dst % 16) {
+        memcpy(dst, src, bytes);
+        return;
+    }
+    float *d = dst;
+    const float *f = src;
+    for (size_t k = 0; k < bytes / sizeof(float); k += 4) _mm_stream_ps(d + k, _mm_loadu_ps(f + k));
+}
+
+/* Every 8-wide leaf made only of triangles into one triangle8 (unused lanes
+ * repeat the first, real numbers never reported). */
+static uint32_t pack8_chunk(rtrt_scene *s, uint32_t c, uint32_t at, int fill)
+{
+    uint32_t packs = 0;
+    for (uint32_t n = c * PACK_CHUNK, e = chunk_end(c, s->tree8.node_count); n < e; n++) {
+        bvh8_node *nd = &s->tree8.nodes[n];
+        for (int i = 0; i < 8; i++) {
+            uint32_t count = nd->count[i], first = nd->child[i];
+            if (count == 0 || !only_triangles(s, first, count)) continue;
+            if (fill) {
+                nd->child[i] = at + packs;
+                nd->count[i] = (uint8_t)(count | BVH8_PACKED);
+                /* gathered here, then streamed out whole: the pack's lines
+                 * are never read in before they are written (a 1M-triangle
+                 * mesh has half a million packs, 167 MB) */
+                triangle8 q;
+                for (uint32_t lane = 0; lane < 8; lane++) {
+                    uint32_t ref = s->leaf_refs[first + (lane < count ? lane : 0)];
+                    triangle8_set(&q, (int)lane, &s->triangles[PRIM_INDEX(ref)], PRIM_INDEX(ref));
+                }
+                stream_out(&s->tri8[at + packs], &q, sizeof q);
+            }
+            packs++;
+        }
+    }
+    return packs;
+}
+
+typedef struct pack_job {
+    rtrt_scene *s;
+    pack_chunk_fn fn;
+    uint32_t *at; /* per chunk: its pack count, then where its packs start */
+    int fill;
+} pack_job;
+
+static void pack_task(void *arg, uint32_t c, int worker)
+{
+    (void)worker;
+    pack_job *j = arg;
+    uint32_t packs = j->fn(j->s, c, j->fill ? j->at[c] : 0, j->fill);
+    if (!j->fill) j->at[c] = packs;
+    _mm_sfence(); /* the streamed packs are visible to every thread once the task is over */
+}
+
+/* Repacks the wide tree's triangle leaves (4- or 8-wide by s->wide8). 0, or -1 out of memory. */
+static int pack_triangle_leaves(rtrt_scene *s)
+{
+    uint32_t nodes = s->wide8 ? s->tree8.node_count : s->tree4.node_count, chunks = (nodes + PACK_CHUNK - 1) / PACK_CHUNK;
+    pack_job j = {s, s->wide8 ? pack8_chunk : pack4_chunk, mem_malloc((size_t)chunks * sizeof(uint32_t) + 1), 0};
+    if (!j.at || parallel_for(s->ctx->pool, chunks, pack_task, &j)) {
+        mem_free(j.at);
+        return -1;
+    }
+    uint64_t total = 0;
+    for (uint32_t c = 0; c < chunks; c++) {
+        uint32_t packs = j.at[c];
+        j.at[c] = (uint32_t)total + (s->wide8 ? s->tri8_count : s->tri4_count);
+        total += packs;
+    }
+    int rc = total > PRIM_MAX_INDEX || (s->wide8 ? SCENE_RESERVE_(s, tri8, (uint32_t)total)
+                                                 : SCENE_RESERVE_(s, tri4, (uint32_t)total));
+    j.fill = 1;
+    if (!rc) rc = parallel_for(s->ctx->pool, chunks, pack_task, &j);
+    if (!rc && s->wide8) s->tri8_count += (uint32_t)total;
+    if (!rc && !s->wide8) s->tri4_count += (uint32_t)total;
+    mem_free(j.at);
+    return rc;
 }
 
 /* bvh8_spread_fn: every bounded shape but triangles (whose leaves go into
@@ -481,8 +597,8 @@ static int want_wide8(void)
 static int build_wide(rtrt_scene *s)
 {
     s->wide8 = want_wide8();
-    int rc = s->wide8 ? bvh8_collapse(&s->tree, spread_shape, s, &s->tree8) || pack_triangle_leaves8(s)
-                      : bvh4_collapse(&s->tree, &s->tree4) || pack_triangle_leaves(s);
+    int rc = (s->wide8 ? bvh8_collapse(&s->tree, spread_shape, s, &s->tree8) : bvh4_collapse(&s->tree, &s->tree4)) ||
+             pack_triangle_leaves(s);
     if (rc) {
         bvh4_free(&s->tree4);
         mem_free(s->tri4);
@@ -497,17 +613,23 @@ static int build_wide(rtrt_scene *s)
     return rc;
 }
 
+typedef struct box_of {
+    const rtrt_scene *s;
+    const uint32_t *refs;
+} box_of;
+
+static aabb ref_box(void *arg, uint32_t i)
+{
+    const box_of *b = arg;
+    return prim_bounds(b->s, b->refs[i]);
+}
+
 /* The binned-SAH BVH over every bounded primitive, in list order then the
- * volumes (the order fixes the tree); all gets their union. */
+ * volumes (the order fixes the tree); all gets their union (the root's box). */
 static rtrt_status build_bvh(rtrt_scene *s, uint32_t n, aabb *all_out)
 {
     uint32_t *refs = mem_malloc((size_t)n * sizeof *refs + 1);
-    aabb *bounds = mem_malloc((size_t)n * sizeof *bounds + 1);
-    if (!refs || !bounds) {
-        mem_free(refs);
-        mem_free(bounds);
-        return no_memory(s);
-    }
+    if (!refs) return no_memory(s);
     uint32_t k = 0;
     /* in list order, then the volumes: the order fixes the tree */
 #define ADD_REFS_(KIND, name, plural, shading, params) \
@@ -515,17 +637,14 @@ static rtrt_status build_bvh(rtrt_scene *s, uint32_t n, aabb *all_out)
     RTRT_SHAPE_LIST(ADD_REFS_, RTRT_SHAPE_NO_PARAMS_)
     ADD_REFS_(VOLUME, volume, volumes, OWN, )
 #undef ADD_REFS_
-    aabb all = aabb_empty();
-    for (uint32_t i = 0; i < n; i++) {
-        bounds[i] = prim_bounds(s, refs[i]);
-        all = aabb_union(all, bounds[i]);
-    }
-    int rc = bvh_build(&s->tree, bounds, n, s->ctx->pool);
-    mem_free(bounds);
-    if (rc) {
+    box_of bo = {s, refs};
+    if (bvh_build(&s->tree, n, ref_box, &bo, s->ctx->pool)) {
         mem_free(refs);
         return no_memory(s);
     }
+    const bvh_node *root = &s->tree.nodes[0];
+    aabb all = n ? (aabb){v3(root->lo[0], root->lo[1], root->lo[2]), v3(root->hi[0], root->hi[1], root->hi[2])}
+                 : aabb_empty();
     s->leaf_refs = mem_malloc((size_t)n * sizeof *s->leaf_refs + 1);
     if (!s->leaf_refs) {
         mem_free(refs);
@@ -589,7 +708,7 @@ rtrt_accel_kind rtrt_scene_accel(const rtrt_scene *s) { return s->accel; }
 
 /* Builds the chosen backend's structure if it is not there yet; all (when
  * not NULL) gets the union of the bounded primitives' boxes. */
-static rtrt_status build_accel(rtrt_scene *s, uint32_t n, aabb *all)
+static rtrt_status build_accel_now(rtrt_scene *s, uint32_t n, aabb *all)
 {
     if (s->accel == RTRT_ACCEL_BVH) {
         s->use_embree = 0;
@@ -609,6 +728,34 @@ static rtrt_status build_accel(rtrt_scene *s, uint32_t n, aabb *all)
     (void)bounded_union;
     return ctx_fail(s->ctx, RTRT_ERR_UNSUPPORTED, "the embree backend is not available (rtrt was built without Embree 3)");
 #endif
+}
+
+/* CPU seconds of the whole process so far, every thread. */
+static double process_cpu_seconds(void)
+{
+    struct rusage ru;
+    if (getrusage(RUSAGE_SELF, &ru)) return 0.0;
+    return (double)(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + (double)(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) / 1e6;
+}
+
+/* build_accel_now, timed (a structure already there costs nothing and keeps its time). */
+static rtrt_status build_accel(rtrt_scene *s, uint32_t n, aabb *all)
+{
+    int had = s->accel == RTRT_ACCEL_BVH ? s->bvh_built : s->embree != NULL;
+    uint64_t t0 = clock_now_ns();
+    double c0 = process_cpu_seconds();
+    rtrt_status st = build_accel_now(s, n, all);
+    if (!st && !had) {
+        s->build_seconds = (double)(clock_now_ns() - t0) / 1e9;
+        s->build_cpu_seconds = process_cpu_seconds() - c0;
+    }
+    return st;
+}
+
+double rtrt_scene_build_seconds(const rtrt_scene *s, double *cpu_seconds)
+{
+    if (cpu_seconds) *cpu_seconds = s->build_cpu_seconds;
+    return s->build_seconds;
 }
 
 rtrt_status rtrt_scene_set_accel(rtrt_scene *s, rtrt_accel_kind kind)
