@@ -111,7 +111,7 @@ if(GDCM_INCLUDE AND GDCM_MSFF_LIB AND GDCM_DSED_LIB AND GDCM_COMMON_LIB AND CMAK
     LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
   target_include_directories(rtrt_dicom PRIVATE ${GDCM_INCLUDE})
   target_link_libraries(rtrt_dicom PRIVATE ${GDCM_MSFF_LIB} ${GDCM_DSED_LIB} ${GDCM_COMMON_LIB})
-  target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_GDCM=1 RTRT_BUILD_MODULE_DIR="${CMAKE_BINARY_DIR}")
+  target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_GDCM=1)
   target_link_libraries(rtrt_core PUBLIC ${CMAKE_DL_LIBS})
   add_dependencies(rtrt_core rtrt_dicom)
 else()
@@ -169,19 +169,37 @@ endif()
 
 # MPI (Debian: libopenmpi-dev) is optional: with it, rtrt run under mpirun
 # renders each frame on all ranks (src/dist/dist.c); without it, or run
-# without mpirun, there is one rank (src/dist/dist_stub.c).
+# without mpirun, there is one rank (src/dist/dist_stub.c, dist_lazy.c).
+# The driver is a module, rtrt_mpi.so, that dist_lazy.c opens only in a
+# rank of a job of two or more: librtrt and rtrt link no libmpi, whose
+# start-up (Open MPI and the dozen libraries under it) every plain run paid.
+# The module takes the library's internals through a table
+# (src/dist/dist_module.h), so it is built with rtrt_core's definitions
+# and include paths (the same struct layouts) but links none of its code.
 target_sources(rtrt_core PRIVATE src/dist/dist_names.c)
 find_package(MPI COMPONENTS C QUIET)
 if(MPI_C_FOUND)
-  message(STATUS "MPI ${MPI_C_VERSION}: distributed rendering is built")
-  target_sources(rtrt_core PRIVATE src/dist/dist.c)
+  message(STATUS "MPI ${MPI_C_VERSION}: distributed rendering is built (module rtrt_mpi.so)")
+  target_sources(rtrt_core PRIVATE src/dist/dist_lazy.c)
   target_compile_definitions(rtrt_core PUBLIC RTRT_HAVE_MPI=1)
-  target_link_libraries(rtrt_core PUBLIC MPI::MPI_C)
+  add_library(rtrt_mpi MODULE src/dist/dist.c)
+  set_target_properties(rtrt_mpi PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden POSITION_INDEPENDENT_CODE ON)
+  target_compile_definitions(rtrt_mpi PRIVATE $<TARGET_PROPERTY:rtrt_core,COMPILE_DEFINITIONS>)
+  target_include_directories(rtrt_mpi PRIVATE $<TARGET_PROPERTY:rtrt_core,INCLUDE_DIRECTORIES>)
+  target_link_libraries(rtrt_mpi PRIVATE MPI::MPI_C Threads::Threads)
+  if(NOT RTRT_SANITIZE)
+    # every symbol resolved at link time: an internal called directly
+    # rather than through the table fails here, not at the first mpirun
+    target_link_options(rtrt_mpi PRIVATE -Wl,-z,defs)
+  endif()
+  add_dependencies(rtrt_core rtrt_mpi) # built whenever the library is, as rtrt_dicom.so
   find_program(RTRT_MPIEXEC NAMES mpirun mpiexec)
 else()
   message(STATUS "MPI not found (Debian: libopenmpi-dev): building without distributed rendering")
   target_sources(rtrt_core PRIVATE src/dist/dist_stub.c)
 endif()
+# where io_module_open looks last: this build tree's modules
+target_compile_definitions(rtrt_core PRIVATE RTRT_BUILD_MODULE_DIR="${CMAKE_BINARY_DIR}")
 
 add_executable(rtrt app/main.c app/options.c app/setup.c app/cmd_render.c app/cmd_bench.c
   app/cmd_bench_barrier.c app/cmd_info.c app/cmd_simulate.c app/cmd_plot.c app/json_file.c app/cmd_view.c app/interrupt.c app/cli_dist.c)

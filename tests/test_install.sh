@@ -46,6 +46,18 @@ install)
             bad "installed rtrt view --help: $(head -3 "$T/vh")"
     fi
     "$P/bin/rtrt" render --size 64x48 --threads 2 --quiet -o "$T/cli.png" && ok || bad "installed rtrt render failed"
+    if [ -e "$B/rtrt_mpi.so" ]; then
+        # the MPI driver is a module: installed beside the viewer's, and
+        # neither the tool nor the library needs libmpi to start
+        [ -e "$P/$LIBDIR/rtrt/rtrt_mpi.so" ] && ok || bad "the MPI module is not installed"
+        if readelf -d "$P/bin/rtrt" "$P/$LIBDIR/librtrt.so" | grep 'NEEDED.*libmpi'; then bad "rtrt or librtrt needs libmpi"; else ok; fi
+        # a 2-rank job of the installed tool finds the installed module
+        if command -v mpirun >/dev/null; then
+            OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 timeout 60 mpirun --oversubscribe --allow-run-as-root -np 2 \
+                "$P/bin/rtrt" render --size 64x48 --threads 2 --quiet -o "$T/mpi.png" >"$T/mpi.log" 2>&1 &&
+                cmp -s "$T/cli.png" "$T/mpi.png" && ok || bad "installed rtrt under mpirun -np 2: $(tail -3 "$T/mpi.log")"
+        fi
+    fi
 
     # the installed Python module loads the installed library (no RTRT_LIBRARY)
     if [ -n "${RTRT_PYTHON:-}" ]; then

@@ -1,12 +1,17 @@
 #!/bin/sh
 # test_startup.sh — the libraries a command does not need are not loaded:
 # libembree3 (and the TBB it brings) only for `--accel embree`, as assimp
-# only for a mesh it reads. Checked from ld.so's own log (LD_DEBUG=files),
-# which names every object it maps.
-#   test_startup.sh RTRT [embree]   (embree: the build has the backend)
+# only for a mesh it reads, and Open MPI's libmpi only in a rank of an
+# mpirun job (the MPI module, rtrt_mpi.so). Checked from ld.so's own log
+# (LD_DEBUG=files), which names every object it maps.
+#   test_startup.sh RTRT [embree|-] [MPIRUN|-]
+#   (embree: the build has the backend; MPIRUN: it has the MPI module)
 set -eu
 rtrt=$1
 have_embree=${2:-}
+[ "$have_embree" = - ] && have_embree=
+mpirun=${3:-}
+[ "$mpirun" = - ] && mpirun=
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
@@ -20,7 +25,7 @@ LD_DEBUG=files "$rtrt" render --size 16x16 -o "$dir/room.png" >/dev/null 2>"$dir
 for c in version room; do
     n=$(loaded "$dir/$c.log" | wc -l)
     [ "$n" -gt 3 ] || fail "$c: ld.so's log names only $n objects (is LD_DEBUG honoured?)"
-    if loaded "$dir/$c.log" | grep -E 'libembree|libtbb|libassimp'; then fail "$c loaded the libraries above"; fi
+    if loaded "$dir/$c.log" | grep -E 'libembree|libtbb|libassimp|libmpi|libopen-pal|rtrt_mpi'; then fail "$c loaded the libraries above"; fi
 done
 [ -s "$dir/room.png" ] || fail "the room was not written"
 if [ "$have_embree" = embree ]; then
@@ -28,4 +33,14 @@ if [ "$have_embree" = embree ]; then
     loaded "$dir/e.log" | grep -q libembree3 || fail "--accel embree rendered without loading libembree3"
     [ -s "$dir/e.png" ] || fail "the embree room was not written"
 fi
-echo "startup: --version and a bvh render load no Embree, TBB or assimp${have_embree:+; --accel embree loads libembree3}"
+if [ -n "$mpirun" ]; then
+    # the other side: a rank maps the module and libmpi (rank 0 keeps its
+    # stderr, so the log is rank 0's), and the job still renders
+    OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 timeout 60 "$mpirun" --oversubscribe --allow-run-as-root \
+        -np 2 env LD_DEBUG=files "$rtrt" render --size 16x16 --quiet -o "$dir/m.png" >/dev/null 2>"$dir/m.log" ||
+        fail "mpirun -np 2 rtrt render: $(grep -v '^ *[0-9]*:' "$dir/m.log" | tail -3)"
+    loaded "$dir/m.log" | grep -q 'rtrt_mpi\.so' || fail "a rank of a 2-rank job did not load rtrt_mpi.so"
+    loaded "$dir/m.log" | grep -q 'libmpi\.so' || fail "a rank of a 2-rank job did not load libmpi"
+    cmp -s "$dir/room.png" "$dir/m.png" || fail "the 2-rank room is not the single-process one"
+fi
+echo "startup: --version and a bvh render load no Embree, TBB, assimp or libmpi${have_embree:+; --accel embree loads libembree3}${mpirun:+; a 2-rank job loads rtrt_mpi.so and libmpi}"

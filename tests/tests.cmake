@@ -123,11 +123,17 @@ rtrt_test(test_texture CASES image_sampling procedural scene)
 # Acceleration structures and eyelight: the cases that need Embree (both
 # backends bit-identical across threads and schedules, and agreeing with
 # each other) only where it was built; the rest everywhere.
+# No libmpi either, but a rank of an mpirun job maps it (the MPI module).
+set(RTRT_STARTUP_EMBREE -)
+set(RTRT_STARTUP_MPIRUN -)
 if(embree_FOUND)
-  add_test(NAME startup.lazy_libraries COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_startup.sh $<TARGET_FILE:rtrt> embree)
-else()
-  add_test(NAME startup.lazy_libraries COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_startup.sh $<TARGET_FILE:rtrt>)
+  set(RTRT_STARTUP_EMBREE embree)
 endif()
+if(MPI_C_FOUND AND RTRT_MPIEXEC)
+  set(RTRT_STARTUP_MPIRUN ${RTRT_MPIEXEC})
+endif()
+add_test(NAME startup.lazy_libraries COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_startup.sh $<TARGET_FILE:rtrt>
+  ${RTRT_STARTUP_EMBREE} ${RTRT_STARTUP_MPIRUN})
 if(embree_FOUND)
   rtrt_test(test_embree CASES determinism agree eyelight scene_accel LABELS threads)
   target_compile_definitions(test_embree PRIVATE RTRT_TEST_HAVE_EMBREE=1)

@@ -1,4 +1,6 @@
 /* dist.c — the MPI driver: ranks of one job render one frame together.
+ * Built as the module rtrt_mpi.so, opened by dist_lazy.c only in a rank of
+ * an mpirun job (dist_module.h: the library's internals come in a table).
  *
  * Every rank holds the same scene and its own renderer of the same size.
  * For a frame each builds the same frame state and the same job list (the
@@ -40,10 +42,11 @@
 #include <unistd.h>
 
 #include "../core/clock.h"
-#include "../core/memory.h"
-#include "../par/context.h"
 #include "../par/pool.h"
-#include "../render/renderer_ext.h"
+#include "dist_module.h"
+
+/* the library's internals, as librtrt handed them over (dist_module.h) */
+static dist_host H;
 
 /* ---- the process: MPI or not, rank, where ranks above 0 write ---- */
 
@@ -55,24 +58,12 @@ static int g_failure_told;  /* an agreed failure has been reported once */
 static int g_agreed_failure;
 static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER; /* every MPI call (SERIALIZED) */
 
-int rtrt_dist_available(void) { return 1; }
-int rtrt_dist_rank(void) { return g_rank; }
-int rtrt_dist_size(void) { return g_size; }
+static int mpi_rank(void) { return g_rank; }
+static int mpi_size(void) { return g_size; }
 
-/* mpirun (Open MPI), or a PMI/PMIx launcher (srun, hydra), said so. */
-static int launched_size(void)
+static int mpi_init(int *argc, char ***argv)
 {
-    static const char *const vars[] = {"OMPI_COMM_WORLD_SIZE", "PMIX_SIZE", "PMI_SIZE"};
-    for (int k = 0; k < 3; k++) {
-        const char *v = getenv(vars[k]);
-        if (v && *v) return atoi(v);
-    }
-    return getenv("PMIX_RANK") ? 2 : 1; /* PMIx without a size: let MPI say */
-}
-
-int rtrt_dist_init(int *argc, char ***argv)
-{
-    if (g_mpi || launched_size() <= 1) return g_size; /* one process: exactly as without MPI */
+    if (g_mpi || dist_launched_size() <= 1) return g_size; /* one process: exactly as without MPI */
     int provided = 0;
     if (MPI_Init_thread(argc, argv, MPI_THREAD_SERIALIZED, &provided) != MPI_SUCCESS) {
         fprintf(stderr, "rtrt: MPI_Init_thread failed\n");
@@ -121,7 +112,7 @@ static void last_error_line(char *buf, size_t size)
     if (nl) memmove(buf, nl + 1, strlen(nl + 1) + 1);
 }
 
-int rtrt_dist_agree(int ok)
+static int mpi_agree(int ok)
 {
     if (!g_mpi) return ok;
     int mine[2] = {ok ? 1 : 0, ok ? g_size : g_rank}, all[2];
@@ -146,7 +137,7 @@ int rtrt_dist_agree(int ok)
     return all_ok;
 }
 
-void rtrt_dist_abort(const char *message, int exit_code)
+static void mpi_abort(const char *message, int exit_code)
 {
     if (message) {
         char line[600];
@@ -157,7 +148,7 @@ void rtrt_dist_abort(const char *message, int exit_code)
     _exit(exit_code ? exit_code : 1);
 }
 
-void rtrt_dist_finalize(int exit_code)
+static void mpi_finalize(int exit_code)
 {
     if (!g_mpi) return;
     /* a failure the ranks did not agree on leaves some of them waiting in
@@ -167,7 +158,7 @@ void rtrt_dist_finalize(int exit_code)
     g_mpi = 0;
 }
 
-rtrt_status rtrt_dist_broadcast(void *buf, size_t bytes)
+static rtrt_status mpi_broadcast(void *buf, size_t bytes)
 {
     if (!g_mpi || g_size < 2) return RTRT_OK;
     /* nonblocking, polled with a sleep that grows to 1 ms: the viewer's
@@ -283,29 +274,31 @@ static int win_create(MPI_Win *w, uint8_t **base, uint32_t *tiles, void *buf, ui
 static void win_fb_free(rtrt_dist *d, int k) { win_free(&d->fbw[k], &d->fbw_base[k], &d->fbw_tiles[k]); }
 static void win_buf_free(rtrt_dist *d, int k) { win_free(&d->bw[k], &d->bw_base[k], &d->bw_tiles[k]); }
 
-rtrt_status rtrt_dist_create(rtrt_renderer *r, const rtrt_dist_desc *desc, rtrt_dist **out)
+static void mpi_destroy(rtrt_dist *d);
+
+static rtrt_status mpi_create(rtrt_renderer *r, const rtrt_dist_desc *desc, rtrt_dist **out)
 {
     *out = NULL;
-    rtrt_context *ctx = renderer_ext_context(r);
-    if (!g_mpi || g_size < 2) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "not started by mpirun with 2 or more ranks");
-    rtrt_dist *d = mem_calloc(1, sizeof *d);
+    rtrt_context *ctx = H.renderer_ext_context(r);
+    if (!g_mpi || g_size < 2) return H.ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "not started by mpirun with 2 or more ranks");
+    rtrt_dist *d = H.mem_calloc(1, sizeof *d);
     int ok = d != NULL;
     if (d) {
         d->r = r;
         d->ctx = ctx;
-        CTX_DESC(ctx, CTX_DESC_DIST, desc, d->desc); /* the fields the caller's header has */
+        H.ctx_desc_read(ctx, CTX_DESC_DIST, desc, &d->desc, sizeof d->desc); /* the fields the caller's header has */
         if (!d->desc.queue) d->desc.queue = RTRT_DIST_QUEUE_TWO_LEVEL;
         if (!d->desc.barrier) d->desc.barrier = RTRT_DIST_BARRIER_MPI;
         d->threads = ctx->pool->threads;
         if (d->desc.batch <= 0) d->desc.batch = d->threads;
-        d->rank_threads = mem_calloc((size_t)g_size, sizeof(int));
-        d->rank_offset = mem_calloc((size_t)g_size, sizeof(int));
-        d->ws = mem_alloc_aligned((size_t)d->threads, sizeof(dist_worker), 64);
+        d->rank_threads = H.mem_calloc((size_t)g_size, sizeof(int));
+        d->rank_offset = H.mem_calloc((size_t)g_size, sizeof(int));
+        d->ws = H.mem_alloc_aligned((size_t)d->threads, sizeof(dist_worker), 64);
         ok = d->rank_threads && d->rank_offset && d->ws;
     }
-    if (!rtrt_dist_agree(ok)) {
-        rtrt_dist_destroy(d);
-        return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory (on some rank)");
+    if (!mpi_agree(ok)) {
+        mpi_destroy(d);
+        return H.ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory (on some rank)");
     }
     pthread_mutex_lock(&g_lock);
     MPI_Allgather(&d->threads, 1, MPI_INT, d->rank_threads, 1, MPI_INT, MPI_COMM_WORLD);
@@ -327,21 +320,21 @@ rtrt_status rtrt_dist_create(rtrt_renderer *r, const rtrt_dist_desc *desc, rtrt_
     pthread_mutex_unlock(&g_lock);
     if (d->workers > RTRT_MAX_THREADS) bad = 1; /* the renderer's figures hold at most that many */
     if (bad) {
-        rtrt_dist_destroy(d);
-        return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "cannot set up the MPI windows (or more than %d threads in all)",
+        mpi_destroy(d);
+        return H.ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "cannot set up the MPI windows (or more than %d threads in all)",
                         RTRT_MAX_THREADS);
     }
     if (g_rank == 0) {
         size_t row = G_FIXED + 2 * (size_t)d->max_threads;
-        d->gathered = mem_calloc((size_t)g_size * row, sizeof(uint64_t));
-        d->busy = mem_calloc((size_t)d->workers * 2, sizeof(uint64_t));
-        d->per_rank = mem_calloc((size_t)g_size * PR_COUNT, sizeof(uint64_t));
+        d->gathered = H.mem_calloc((size_t)g_size * row, sizeof(uint64_t));
+        d->busy = H.mem_calloc((size_t)d->workers * 2, sizeof(uint64_t));
+        d->per_rank = H.mem_calloc((size_t)g_size * PR_COUNT, sizeof(uint64_t));
         if (!d->gathered || !d->busy || !d->per_rank) ok = 0;
         d->wait = d->busy ? d->busy + d->workers : NULL;
     }
-    if (!rtrt_dist_agree(ok)) {
-        rtrt_dist_destroy(d);
-        return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory (on some rank)");
+    if (!mpi_agree(ok)) {
+        mpi_destroy(d);
+        return H.ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory (on some rank)");
     }
     d->stats = (rtrt_dist_stats){.ranks = g_size, .threads = d->rank_threads, .queue = d->desc.queue,
                                  .barrier = d->desc.barrier};
@@ -349,7 +342,7 @@ rtrt_status rtrt_dist_create(rtrt_renderer *r, const rtrt_dist_desc *desc, rtrt_
     return RTRT_OK;
 }
 
-void rtrt_dist_destroy(rtrt_dist *d)
+static void mpi_destroy(rtrt_dist *d)
 {
     if (!d) return;
     if (d->have_ctl || d->fbw_tiles[0] || d->fbw_tiles[1] || d->bw_tiles[BUF_ACCUM] || d->bw_tiles[BUF_DEPTH] ||
@@ -364,16 +357,16 @@ void rtrt_dist_destroy(rtrt_dist *d)
         for (int k = 0; k < BUF_COUNT; k++) win_buf_free(d, k);
         pthread_mutex_unlock(&g_lock);
     }
-    mem_free(d->rank_threads);
-    mem_free(d->rank_offset);
-    mem_free_aligned(d->ws);
-    mem_free(d->mine);
-    mem_free(d->gathered);
-    mem_free(d->busy);
-    mem_free(d->per_rank);
-    mem_free(d->all_jobs);
-    mem_free(d->job_rank);
-    mem_free(d);
+    H.mem_free(d->rank_threads);
+    H.mem_free(d->rank_offset);
+    H.mem_free_aligned(d->ws);
+    H.mem_free(d->mine);
+    H.mem_free(d->gathered);
+    H.mem_free(d->busy);
+    H.mem_free(d->per_rank);
+    H.mem_free(d->all_jobs);
+    H.mem_free(d->job_rank);
+    H.mem_free(d);
 }
 
 /* One remote fetch-and-op on rank 0's counter `word`: its old value. */
@@ -474,7 +467,7 @@ static void dist_task(void *arg, int worker)
     rtrt_dist *d = arg;
     dist_worker *w = &d->ws[worker];
     uint64_t start = clock_now_ns(), busy = 0;
-    trace_ctx tc = {renderer_ext_scene(d->r), d->ext.state->styles, 0};
+    trace_ctx tc = {H.renderer_ext_scene(d->r), d->ext.state->styles, 0};
     const jobq *q = d->ext.queue;
     int g = d->offset + worker;
     w->claimed = 0;
@@ -485,7 +478,7 @@ static void dist_task(void *arg, int worker)
         uint64_t t0 = clock_now_ns();
         if (d->get_accum) get_job_accum(d, job);
         for (uint32_t k = 0; k < job->count; k++) {
-            tile_kernel_render(d->ext.state, &tc, &d->target, job->first + k * job->stride);
+            H.tile_kernel_render(d->ext.state, &tc, &d->target, job->first + k * job->stride);
             if (ctx_cancel_requested(d->ctx)) break;
         }
         uint64_t t1 = clock_now_ns();
@@ -535,7 +528,7 @@ static uint64_t frame_barrier(rtrt_dist *d)
         if (ctx_cancel_requested(d->ctx)) {
             uint64_t now = clock_now_ns();
             if (!cancel_at) cancel_at = now;
-            if (now - cancel_at > 2000000000ull) rtrt_dist_abort("rtrt: interrupted while waiting for the other ranks", 130);
+            if (now - cancel_at > 2000000000ull) mpi_abort("rtrt: interrupted while waiting for the other ranks", 130);
         }
         if (sleep_ns) {
             struct timespec ts = {0, sleep_ns};
@@ -551,7 +544,7 @@ static int gather_jobs(rtrt_dist *d, int *count)
 {
     int n = (int)d->mine_count, *counts = NULL, *displs = NULL, total = 0, ok = 1;
     if (g_rank == 0) {
-        counts = mem_calloc((size_t)g_size * 2, sizeof(int));
+        counts = H.mem_calloc((size_t)g_size * 2, sizeof(int));
         ok = counts != NULL;
     }
     /* a failed allocation on rank 0 still takes part, with nothing to keep */
@@ -564,8 +557,8 @@ static int gather_jobs(rtrt_dist *d, int *count)
             total += counts[k];
         }
         if ((uint32_t)total > d->all_cap) {
-            rtrt_job_record *a = mem_realloc(d->all_jobs, (size_t)total * sizeof *a);
-            uint32_t *rk = a ? mem_realloc(d->job_rank, (size_t)total * sizeof *rk) : NULL;
+            rtrt_job_record *a = H.mem_realloc(d->all_jobs, (size_t)total * sizeof *a);
+            uint32_t *rk = a ? H.mem_realloc(d->job_rank, (size_t)total * sizeof *rk) : NULL;
             if (a) d->all_jobs = a;
             if (rk) d->job_rank = rk;
             if (a && rk) d->all_cap = (uint32_t)total;
@@ -580,19 +573,19 @@ static int gather_jobs(rtrt_dist *d, int *count)
         for (int k = 0, at = 0; k < g_size; k++)
             for (int i = 0; i < counts[k] / (int)sizeof(rtrt_job_record); i++) d->job_rank[at++] = (uint32_t)k;
     }
-    mem_free(counts);
+    H.mem_free(counts);
     *count = ok ? total : 0;
     return ok ? 0 : -1;
 }
 
-rtrt_status rtrt_dist_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame)
+static rtrt_status mpi_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame)
 {
     if (frame->accumulate && !d->desc.accumulation)
-        return ctx_fail(d->ctx, RTRT_ERR_UNSUPPORTED,
+        return H.ctx_fail(d->ctx, RTRT_ERR_UNSUPPORTED,
                         "a distributed frame accumulates onto earlier ones only with the driver's accumulation on "
                         "(rtrt_dist_desc.accumulation: rank 0 keeps every tile's sum)");
     uint64_t t_start = clock_now_ns();
-    rtrt_status st = renderer_ext_begin(d->r, frame, d->workers, &d->ext);
+    rtrt_status st = H.renderer_ext_begin(d->r, frame, d->workers, &d->ext);
     /* what leaves a rank above 0 with its tiles: the accumulation sum where
      * rank 0 keeps it whole (frames may add to it, linear reads see it), the
      * AOVs where this frame writes them (its first sample is sample 0); and
@@ -621,7 +614,7 @@ rtrt_status rtrt_dist_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame)
     for (int b = 0; b < BUF_COUNT && !start_bad; b++)
         if (any[2 + b]) start_bad = win_create(&d->bw[b], &d->bw_base[b], &d->bw_tiles[b], bufs[b], tiles, buf_tile_bytes[b]);
     pthread_mutex_unlock(&g_lock);
-    if (start_bad) return st ? st : ctx_fail(d->ctx, RTRT_ERR_INVALID_ARGUMENT, "another rank could not start the frame");
+    if (start_bad) return st ? st : H.ctx_fail(d->ctx, RTRT_ERR_INVALID_ARGUMENT, "another rank could not start the frame");
     d->fb = d->fbw[k];
     d->target = d->ext.target; /* rank 0 renders into its slot, the window the others put into */
     d->local_next = d->local_end = 0;
@@ -630,7 +623,7 @@ rtrt_status rtrt_dist_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame)
     memset(d->ext.records, 0, d->ext.queue->job_count * sizeof *d->ext.records);
 
     pool *p = d->ctx->pool;
-    pool_run(p, dist_task, d);
+    H.pool_run(p, dist_task, d);
 
     pthread_mutex_lock(&g_lock);
     if (g_rank != 0) {
@@ -653,8 +646,8 @@ rtrt_status rtrt_dist_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame)
     /* this rank's figures, then rank 0 gathers them all */
     int T = d->threads, MT = d->max_threads;
     size_t row = G_FIXED + 2 * (size_t)MT;
-    uint64_t *mine = mem_calloc(row, sizeof(uint64_t));
-    if (!mine) rtrt_dist_abort("rtrt: out of memory", 3); /* the others wait in the gather: nothing else ends them */
+    uint64_t *mine = H.mem_calloc(row, sizeof(uint64_t));
+    if (!mine) mpi_abort("rtrt: out of memory", 3); /* the others wait in the gather: nothing else ends them */
     uint64_t *m = mine;
     d->mine_count = 0;
     for (int w = 0; w < T; w++) {
@@ -674,7 +667,7 @@ rtrt_status rtrt_dist_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame)
         /* the records this rank filled, packed */
         const jobq *q = d->ext.queue;
         if (q->job_count > d->mine_cap) {
-            rtrt_job_record *a = mem_realloc(d->mine, q->job_count * sizeof *a);
+            rtrt_job_record *a = H.mem_realloc(d->mine, q->job_count * sizeof *a);
             if (a) {
                 d->mine = a;
                 d->mine_cap = q->job_count;
@@ -690,7 +683,7 @@ rtrt_status rtrt_dist_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame)
     pthread_mutex_lock(&g_lock);
     MPI_Gather(mine, (int)row, MPI_UINT64_T, d->gathered, (int)row, MPI_UINT64_T, 0, MPI_COMM_WORLD);
     pthread_mutex_unlock(&g_lock);
-    mem_free(mine);
+    H.mem_free(mine);
     int njobs = 0;
     int jobs_bad = d->desc.gather_jobs && gather_jobs(d, &njobs);
 
@@ -729,22 +722,22 @@ rtrt_status rtrt_dist_render_frame(rtrt_dist *d, const rtrt_frame_desc *frame)
     const rtrt_job_record *jobs = d->desc.gather_jobs && !jobs_bad && g_rank == 0 ? d->all_jobs : d->ext.records;
     int job_count = d->desc.gather_jobs && !jobs_bad && g_rank == 0 ? njobs : (int)d->ext.queue->job_count;
     if (g_rank == 0)
-        st = renderer_ext_end(d->r, !bad, d->workers, d->busy, d->wait, t_release - t_start, rays, jobs, job_count);
+        st = H.renderer_ext_end(d->r, !bad, d->workers, d->busy, d->wait, t_release - t_start, rays, jobs, job_count);
     else
-        st = renderer_ext_end(d->r, !bad, T, (uint64_t[RTRT_MAX_THREADS]){0}, (uint64_t[RTRT_MAX_THREADS]){0},
+        st = H.renderer_ext_end(d->r, !bad, T, (uint64_t[RTRT_MAX_THREADS]){0}, (uint64_t[RTRT_MAX_THREADS]){0},
                               t_release - t_start, 0, d->ext.records, 0);
     d->stats = (rtrt_dist_stats){.ranks = g_size, .threads = d->rank_threads, .frame_ns = t_release - t_start,
                                  .sync_ns = sync_ns, .queue = d->desc.queue, .barrier = d->desc.barrier,
                                  .batch = d->desc.queue == RTRT_DIST_QUEUE_FLAT ? 1 : d->desc.batch};
     if (st) return st;
     if (bad) {
-        if (ctx_cancel_requested(d->ctx)) return ctx_fail(d->ctx, RTRT_ERR_CANCELLED, "rendering was cancelled");
-        return ctx_fail(d->ctx, RTRT_ERR_OUT_OF_MEMORY, "a rank could not finish the frame");
+        if (ctx_cancel_requested(d->ctx)) return H.ctx_fail(d->ctx, RTRT_ERR_CANCELLED, "rendering was cancelled");
+        return H.ctx_fail(d->ctx, RTRT_ERR_OUT_OF_MEMORY, "a rank could not finish the frame");
     }
     return RTRT_OK;
 }
 
-void rtrt_dist_get_stats(const rtrt_dist *d, rtrt_dist_stats *out)
+static void mpi_get_stats(const rtrt_dist *d, rtrt_dist_stats *out)
 {
     *out = d->stats;
     if (g_rank != 0 || !d->per_rank) return;
@@ -761,7 +754,7 @@ void rtrt_dist_get_stats(const rtrt_dist *d, rtrt_dist_stats *out)
 
 /* ---- network costs for `rtrt simulate` ---- */
 
-rtrt_status rtrt_dist_measure(double *claim_ns, double *put_bytes_per_ns)
+static rtrt_status mpi_measure(double *claim_ns, double *put_bytes_per_ns)
 {
     *claim_ns = *put_bytes_per_ns = 0;
     if (!g_mpi || g_size < 2) return RTRT_ERR_UNSUPPORTED;
@@ -769,7 +762,7 @@ rtrt_status rtrt_dist_measure(double *claim_ns, double *put_bytes_per_ns)
     MPI_Win w;
     uint8_t *base = NULL;
     double res[2] = {0, 0};
-    uint8_t *src = g_rank == 1 ? mem_calloc(PUT_BYTES, 1) : NULL;
+    uint8_t *src = g_rank == 1 ? H.mem_calloc(PUT_BYTES, 1) : NULL;
     pthread_mutex_lock(&g_lock);
     MPI_Win_allocate(g_rank == 0 ? PUT_BYTES : 0, 1, MPI_INFO_NULL, MPI_COMM_WORLD, &base, &w);
     if (g_rank == 0) memset(base, 0, PUT_BYTES);
@@ -801,8 +794,20 @@ rtrt_status rtrt_dist_measure(double *claim_ns, double *put_bytes_per_ns)
     MPI_Bcast(res, 2, MPI_DOUBLE, 1, MPI_COMM_WORLD);
     MPI_Win_free(&w);
     pthread_mutex_unlock(&g_lock);
-    mem_free(src);
+    H.mem_free(src);
     *claim_ns = res[0];
     *put_bytes_per_ns = res[1];
     return res[0] > 0 && res[1] > 0 ? RTRT_OK : RTRT_ERR_OUT_OF_MEMORY;
+}
+
+/* ---- the module's one entry (dist_module.h) ---- */
+
+__attribute__((visibility("default"))) const dist_ops *dist_mpi_module(const dist_host *host)
+{
+    static const dist_ops ops = {DIST_MODULE_ABI, mpi_init,   mpi_finalize,     mpi_rank,      mpi_size,
+                                 mpi_agree,       mpi_abort,  mpi_create,       mpi_destroy,   mpi_render_frame,
+                                 mpi_get_stats,   mpi_broadcast, mpi_measure};
+    if (!host || host->abi != DIST_MODULE_ABI) return NULL;
+    H = *host;
+    return &ops;
 }
