@@ -70,6 +70,14 @@ static int write_png(FILE *f, const void *rgba, int depth, int w, int h)
         return 0;
     }
     png_init_io(png, f);
+    /* zlib's fastest level and the one "up" filter on every row: libpng's
+     * default (level 6, each row tried with all five filters) took ~20 ms
+     * of a 512x512 render's 80 ms whole process here; this takes ~4 ms for
+     * files 1.2-1.4x as large, with the same pixels (lossless either way).
+     * "up" compressed best of the single filters on the renders measured
+     * (README, issue 11). */
+    png_set_compression_level(png, 1);
+    png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_UP);
     png_set_IHDR(png, info, (png_uint_32)w, (png_uint_32)h, depth, PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
