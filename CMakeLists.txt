@@ -64,8 +64,19 @@ if(RTRT_CC_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
 else()
   message(STATUS "no AVX2 compiler flag: only the 4-wide SSE BVH traversal is built")
 endif()
-target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI2_LIB} ${ZNZ_LIB} ${TEEM_LIB} ${YAML_LIB} ${STB_LIB} ${CJSON_LIB}
+target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI2_LIB} ${ZNZ_LIB} ${YAML_LIB} ${STB_LIB} ${CJSON_LIB}
   Threads::Threads ${MATH_LIB} ${CMAKE_DL_LIBS})
+# teem is not linked either: src/io/volume_nrrd.c opens it by its SONAME
+# (read from the library: Debian's libteem.so.1.12.0 is libteem.so.2) on
+# the first NRRD file, as mapping it and libbz2 cost every process ~3 ms
+execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${TEEM_LIB} OUTPUT_VARIABLE RTRT_TEEM_DUMP ERROR_QUIET)
+string(REGEX MATCH "SONAME +([^ \n]+)" _m "${RTRT_TEEM_DUMP}")
+set(RTRT_TEEM_SONAME "${CMAKE_MATCH_1}")
+if(NOT RTRT_TEEM_SONAME)
+  set(RTRT_TEEM_SONAME libteem.so.2)
+endif()
+message(STATUS "teem: loaded at run time as ${RTRT_TEEM_SONAME}")
+target_compile_definitions(rtrt_core PRIVATE RTRT_TEEM_SONAME="${RTRT_TEEM_SONAME}")
 # assimp is not linked: src/io/mesh_load.c opens it by its SONAME on the
 # first file that needs it (plain OBJ and PLY never do), as its start-up
 # costs every process 11 ms of CPU otherwise

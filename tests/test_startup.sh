@@ -1,8 +1,8 @@
 #!/bin/sh
 # test_startup.sh — the libraries a command does not need are not loaded:
 # libembree3 (and the TBB it brings) only for `--accel embree`, as assimp
-# only for a mesh it reads, and Open MPI's libmpi only in a rank of an
-# mpirun job (the MPI module, rtrt_mpi.so). Checked from ld.so's own log
+# only for a mesh it reads, teem only for a NRRD volume, and Open MPI's
+# libmpi only in a rank of an mpirun job (the MPI module, rtrt_mpi.so). Checked from ld.so's own log
 # (LD_DEBUG=files), which names every object it maps.
 #   test_startup.sh RTRT [embree|-] [MPIRUN|-]
 #   (embree: the build has the backend; MPIRUN: it has the MPI module)
@@ -25,7 +25,7 @@ LD_DEBUG=files "$rtrt" render --size 16x16 -o "$dir/room.png" >/dev/null 2>"$dir
 for c in version room; do
     n=$(loaded "$dir/$c.log" | wc -l)
     [ "$n" -gt 3 ] || fail "$c: ld.so's log names only $n objects (is LD_DEBUG honoured?)"
-    if loaded "$dir/$c.log" | grep -E 'libembree|libtbb|libassimp|libmpi|libopen-pal|rtrt_mpi'; then fail "$c loaded the libraries above"; fi
+    if loaded "$dir/$c.log" | grep -E 'libembree|libtbb|libassimp|libmpi|libopen-pal|rtrt_mpi|libteem|libbz2'; then fail "$c loaded the libraries above"; fi
 done
 [ -s "$dir/room.png" ] || fail "the room was not written"
 if [ "$have_embree" = embree ]; then
@@ -33,6 +33,13 @@ if [ "$have_embree" = embree ]; then
     loaded "$dir/e.log" | grep -q libembree3 || fail "--accel embree rendered without loading libembree3"
     [ -s "$dir/e.png" ] || fail "the embree room was not written"
 fi
+# a NRRD volume (8^3 bytes, raw) is what opens teem
+printf 'NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 8\nencoding: raw\n\n' >"$dir/v.nrrd"
+head -c 512 /dev/urandom >>"$dir/v.nrrd"
+LD_DEBUG=files "$rtrt" render "$dir/v.nrrd" --size 16x16 --quiet -o "$dir/v.png" >/dev/null 2>"$dir/v.log" ||
+    fail "rtrt render v.nrrd: $(grep -v '^ *[0-9]*:' "$dir/v.log" | tail -3)"
+loaded "$dir/v.log" | grep -q 'libteem' || fail "a NRRD volume rendered without loading libteem"
+[ -s "$dir/v.png" ] || fail "the NRRD volume was not written"
 if [ -n "$mpirun" ]; then
     # the other side: a rank maps the module and libmpi (rank 0 keeps its
     # stderr, so the log is rank 0's), and the job still renders
@@ -43,4 +50,4 @@ if [ -n "$mpirun" ]; then
     loaded "$dir/m.log" | grep -q 'libmpi\.so' || fail "a rank of a 2-rank job did not load libmpi"
     cmp -s "$dir/room.png" "$dir/m.png" || fail "the 2-rank room is not the single-process one"
 fi
-echo "startup: --version and a bvh render load no Embree, TBB, assimp or libmpi${have_embree:+; --accel embree loads libembree3}${mpirun:+; a 2-rank job loads rtrt_mpi.so and libmpi}"
+echo "startup: --version and a bvh render load no Embree, TBB, assimp, teem or libmpi; a NRRD loads teem${have_embree:+; --accel embree loads libembree3}${mpirun:+; a 2-rank job loads rtrt_mpi.so and libmpi}"
