@@ -69,12 +69,17 @@ target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI2_LIB} ${ZNZ_L
 # teem is not linked either: src/io/volume_nrrd.c opens it by its SONAME
 # (read from the library: Debian's libteem.so.1.12.0 is libteem.so.2) on
 # the first NRRD file, as mapping it and libbz2 cost every process ~3 ms
-execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${TEEM_LIB} OUTPUT_VARIABLE RTRT_TEEM_DUMP ERROR_QUIET)
-string(REGEX MATCH "SONAME +([^ \n]+)" _m "${RTRT_TEEM_DUMP}")
-set(RTRT_TEEM_SONAME "${CMAKE_MATCH_1}")
-if(NOT RTRT_TEEM_SONAME)
-  set(RTRT_TEEM_SONAME libteem.so.2)
-endif()
+# rtrt_soname(VAR LIB FALLBACK): the SONAME recorded in the library LIB
+function(rtrt_soname var lib fallback)
+  execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${lib} OUTPUT_VARIABLE dump ERROR_QUIET)
+  string(REGEX MATCH "SONAME +([^ \n]+)" _m "${dump}")
+  if(CMAKE_MATCH_1)
+    set(${var} "${CMAKE_MATCH_1}" PARENT_SCOPE)
+  else()
+    set(${var} "${fallback}" PARENT_SCOPE)
+  endif()
+endfunction()
+rtrt_soname(RTRT_TEEM_SONAME ${TEEM_LIB} libteem.so.2)
 message(STATUS "teem: loaded at run time as ${RTRT_TEEM_SONAME}")
 target_compile_definitions(rtrt_core PRIVATE RTRT_TEEM_SONAME="${RTRT_TEEM_SONAME}")
 # assimp is not linked: src/io/mesh_load.c opens it by its SONAME on the
@@ -170,8 +175,9 @@ if(RTRT_OPENEXR AND OPENEXR_INCLUDE AND OPENEXRCORE_LIB)
   set(RTRT_HAVE_OPENEXR ON)
   message(STATUS "OpenEXRCore (${OPENEXRCORE_LIB}): EXR output is built")
   target_include_directories(rtrt_core PRIVATE ${OPENEXR_INCLUDE})
-  target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_OPENEXR=1)
-  target_link_libraries(rtrt_core PUBLIC ${OPENEXRCORE_LIB})
+  # not linked: src/io/image_exr.c opens it by its SONAME on the first EXR
+  rtrt_soname(RTRT_OPENEXR_SONAME ${OPENEXRCORE_LIB} libOpenEXRCore-3_1.so.30)
+  target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_OPENEXR=1 RTRT_OPENEXR_SONAME="${RTRT_OPENEXR_SONAME}")
 elseif(RTRT_OPENEXR)
   message(STATUS "OpenEXRCore not found (Debian: libopenexr-dev): building without EXR output")
 else()

@@ -25,13 +25,17 @@ LD_DEBUG=files "$rtrt" render --size 16x16 -o "$dir/room.png" >/dev/null 2>"$dir
 for c in version room; do
     n=$(loaded "$dir/$c.log" | wc -l)
     [ "$n" -gt 3 ] || fail "$c: ld.so's log names only $n objects (is LD_DEBUG honoured?)"
-    if loaded "$dir/$c.log" | grep -E 'libembree|libtbb|libassimp|libmpi|libopen-pal|rtrt_mpi|libteem|libbz2'; then fail "$c loaded the libraries above"; fi
+    if loaded "$dir/$c.log" | grep -E 'libembree|libtbb|libassimp|libmpi|libopen-pal|rtrt_mpi|libteem|libbz2|libOpenEXR'; then fail "$c loaded the libraries above"; fi
 done
 [ -s "$dir/room.png" ] || fail "the room was not written"
 if [ "$have_embree" = embree ]; then
     LD_DEBUG=files "$rtrt" render --size 16x16 --accel embree -o "$dir/e.png" >/dev/null 2>"$dir/e.log"
     loaded "$dir/e.log" | grep -q libembree3 || fail "--accel embree rendered without loading libembree3"
     [ -s "$dir/e.png" ] || fail "the embree room was not written"
+fi
+# an EXR output opens OpenEXRCore (where the build has EXR output at all)
+if LD_DEBUG=files "$rtrt" render --size 16x16 --quiet -o "$dir/e.exr" >/dev/null 2>"$dir/x.log"; then
+    loaded "$dir/x.log" | grep -q 'libOpenEXRCore' || fail "an EXR was written without loading libOpenEXRCore"
 fi
 # a NRRD volume (8^3 bytes, raw) is what opens teem
 printf 'NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 8\nencoding: raw\n\n' >"$dir/v.nrrd"
@@ -50,4 +54,4 @@ if [ -n "$mpirun" ]; then
     loaded "$dir/m.log" | grep -q 'libmpi\.so' || fail "a rank of a 2-rank job did not load libmpi"
     cmp -s "$dir/room.png" "$dir/m.png" || fail "the 2-rank room is not the single-process one"
 fi
-echo "startup: --version and a bvh render load no Embree, TBB, assimp, teem or libmpi; a NRRD loads teem${have_embree:+; --accel embree loads libembree3}${mpirun:+; a 2-rank job loads rtrt_mpi.so and libmpi}"
+echo "startup: --version and a bvh render load no Embree, TBB, assimp, teem, OpenEXR or libmpi; a NRRD loads teem, an EXR OpenEXRCore${have_embree:+; --accel embree loads libembree3}${mpirun:+; a 2-rank job loads rtrt_mpi.so and libmpi}"

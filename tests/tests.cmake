@@ -38,6 +38,7 @@ add_executable(test_output tests/test_output.c)
 target_link_libraries(test_output PRIVATE rtrt_core)
 if(RTRT_HAVE_OPENEXR)
   target_include_directories(test_output PRIVATE ${OPENEXR_INCLUDE})
+  target_link_libraries(test_output PRIVATE ${OPENEXRCORE_LIB}) # it reads the EXR back; librtrt opens OpenEXRCore itself
   target_compile_definitions(test_output PRIVATE RTRT_TEST_HAVE_OPENEXR=1)
 endif()
 target_compile_definitions(test_output PRIVATE RTRT_CH2_FILE="${RTRT_CH2_FILE}")

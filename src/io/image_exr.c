@@ -14,7 +14,44 @@
 #ifdef RTRT_HAVE_OPENEXR
 #include <openexr.h>
 
+#include "module_load.h"
+
 int rtrt_exr_available(void) { return 1; }
+
+/* OpenEXRCore is not linked but opened on the first EXR written (its
+ * mapping cost every process start ~1 ms of CPU): the functions below,
+ * typed from openexr.h, by the SONAME CMake read (io_library_ready). The
+ * names are then macros for the slots, so the code reads as the C API. */
+#ifndef RTRT_OPENEXR_SONAME
+#define RTRT_OPENEXR_SONAME "libOpenEXRCore-3_1.so.30"
+#endif
+#define EXR_API_LIST(X)                                                                                     \
+    X(exr_add_channel) X(exr_add_part) X(exr_encoding_choose_default_routines) X(exr_encoding_destroy)      \
+    X(exr_encoding_initialize) X(exr_encoding_run) X(exr_encoding_update) X(exr_finish)                      \
+    X(exr_get_default_error_message) X(exr_get_scanlines_per_chunk) X(exr_get_user_data)                     \
+    X(exr_initialize_required_attr_simple) X(exr_start_write) X(exr_write_header) X(exr_write_scanline_chunk_info)
+
+static struct exr_api {
+    EXR_API_LIST(IO_LIB_SLOT)
+} exr_lib_fn;
+static const char *const exr_names[] = {EXR_API_LIST(IO_LIB_NAME)};
+static io_library exr_lib = IO_LIBRARY(RTRT_OPENEXR_SONAME, exr_names, exr_lib_fn);
+
+#define exr_add_channel (*exr_lib_fn.exr_add_channel)
+#define exr_add_part (*exr_lib_fn.exr_add_part)
+#define exr_encoding_choose_default_routines (*exr_lib_fn.exr_encoding_choose_default_routines)
+#define exr_encoding_destroy (*exr_lib_fn.exr_encoding_destroy)
+#define exr_encoding_initialize (*exr_lib_fn.exr_encoding_initialize)
+#define exr_encoding_run (*exr_lib_fn.exr_encoding_run)
+#define exr_encoding_update (*exr_lib_fn.exr_encoding_update)
+#define exr_finish (*exr_lib_fn.exr_finish)
+#define exr_get_default_error_message (*exr_lib_fn.exr_get_default_error_message)
+#define exr_get_scanlines_per_chunk (*exr_lib_fn.exr_get_scanlines_per_chunk)
+#define exr_get_user_data (*exr_lib_fn.exr_get_user_data)
+#define exr_initialize_required_attr_simple (*exr_lib_fn.exr_initialize_required_attr_simple)
+#define exr_start_write (*exr_lib_fn.exr_start_write)
+#define exr_write_header (*exr_lib_fn.exr_write_header)
+#define exr_write_scanline_chunk_info (*exr_lib_fn.exr_write_scanline_chunk_info)
 
 /* OpenEXR reports errors through a callback (its default prints them);
  * the first one of a write becomes the message of the context. */
@@ -110,6 +147,9 @@ rtrt_status rtrt_image_write_exr(rtrt_context *ctx, const char *path, const rtrt
         d->height > RTRT_MAX_IMAGE_SIDE)
         return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "%s: an EXR needs an RGBA buffer and a size of 1..%d", path,
                         RTRT_MAX_IMAGE_SIDE);
+    if (!io_library_ready(&exr_lib))
+        return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "%s: OpenEXR (%s, Debian libopenexr-3-1-30) cannot be loaded: %s", path,
+                        RTRT_OPENEXR_SONAME, exr_lib.why);
     char tmp[4096];
     rtrt_status st = image_tmp_path(ctx, path, tmp, sizeof tmp);
     if (st) return st;

@@ -7,9 +7,7 @@
  * Hostile files: the magic line is checked before teem sees the file, and a
  * data file must be able to hold the voxels its header claims before teem
  * allocates them. */
-#include <dlfcn.h>
 #include <math.h>
-#include <pthread.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -23,6 +21,7 @@
 #include "../par/context.h"
 #include "../core/memory.h"
 #include "../core/open_regular.h"
+#include "module_load.h"
 #include "volume_load.h"
 
 /* ---- teem, opened on the first NRRD file ----
@@ -30,7 +29,7 @@
  * No code links libteem: mapping and relocating it (2.8 MB, and the libbz2
  * it brings) cost every process ~3 ms of CPU at start, and most never read
  * a NRRD. What this file uses of it — functions and data alike — is looked
- * up once by the SONAME CMake read from the library, each slot typed from
+ * up once (io_library_ready) by the SONAME CMake read from the library, each slot typed from
  * teem's own declaration. The names are then macros for the slots, so the
  * code below reads as teem's API. */
 #ifndef RTRT_TEEM_SONAME
@@ -42,31 +41,10 @@
     X(nrrdEncodingAscii) X(nrrdEncodingHex) X(nrrdEncodingGzip)
 
 static struct teem_api {
-#define TEEM_SLOT_(name) __typeof__(&name) name;
-    TEEM_API_LIST(TEEM_SLOT_)
-#undef TEEM_SLOT_
+    TEEM_API_LIST(IO_LIB_SLOT)
 } teem;
-static int teem_loaded;    /* every slot above is set */
-static char teem_why[512]; /* why not, when teem_loaded is 0 */
-static pthread_once_t teem_once = PTHREAD_ONCE_INIT;
-
-static void teem_load(void)
-{
-    void *h = dlopen(RTRT_TEEM_SONAME, RTLD_NOW | RTLD_LOCAL);
-    if (!h) {
-        const char *e = dlerror();
-        snprintf(teem_why, sizeof teem_why, "%s", e ? e : RTRT_TEEM_SONAME);
-        return;
-    }
-#define TEEM_LOOKUP_(name)                                                                      \
-    if (!(*(void **)&teem.name = dlsym(h, #name))) {                                            \
-        snprintf(teem_why, sizeof teem_why, "%s has no %s", RTRT_TEEM_SONAME, #name);           \
-        return;                                                                                 \
-    }
-    TEEM_API_LIST(TEEM_LOOKUP_)
-#undef TEEM_LOOKUP_
-    teem_loaded = 1;
-}
+static const char *const teem_names[] = {TEEM_API_LIST(IO_LIB_NAME)};
+static io_library teem_lib = IO_LIBRARY(RTRT_TEEM_SONAME, teem_names, teem);
 
 /* from here on, teem's names are its slots: a function through its pointer,
  * a variable through its address */
@@ -282,10 +260,9 @@ rtrt_status vload_nrrd(rtrt_context *ctx, const char *path, int no_bricking, rtr
 {
     rtrt_status st = nrrd_check_magic(ctx, path);
     if (st) return st;
-    pthread_once(&teem_once, teem_load);
-    if (!teem_loaded)
+    if (!io_library_ready(&teem_lib))
         return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "%s: teem (%s, Debian libteem2) cannot be loaded: %s", path,
-                        RTRT_TEEM_SONAME, teem_why);
+                        RTRT_TEEM_SONAME, teem_lib.why);
     /* the header first, the data file left open at the voxels */
     Nrrd *n = nrrdNew();
     NrrdIoState *nio = nrrdIoStateNew();
