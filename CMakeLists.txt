@@ -64,7 +64,7 @@ if(RTRT_CC_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
 else()
   message(STATUS "no AVX2 compiler flag: only the 4-wide SSE BVH traversal is built")
 endif()
-target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI2_LIB} ${ZNZ_LIB} ${YAML_LIB} ${STB_LIB} ${CJSON_LIB}
+target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${YAML_LIB} ${STB_LIB} ${CJSON_LIB}
   Threads::Threads ${MATH_LIB} ${CMAKE_DL_LIBS})
 # teem is not linked either: src/io/volume_nrrd.c opens it by its SONAME
 # (read from the library: Debian's libteem.so.1.12.0 is libteem.so.2) on
@@ -81,6 +81,9 @@ function(rtrt_soname var lib fallback)
 endfunction()
 rtrt_soname(RTRT_TEEM_SONAME ${TEEM_LIB} libteem.so.2)
 message(STATUS "teem: loaded at run time as ${RTRT_TEEM_SONAME}")
+# and libnifti2 (with its libznz): src/io/volume_nifti.c, on the first NIfTI file
+rtrt_soname(RTRT_NIFTI2_SONAME ${NIFTI2_LIB} libnifti2.so.2)
+target_compile_definitions(rtrt_core PRIVATE RTRT_NIFTI2_SONAME="${RTRT_NIFTI2_SONAME}")
 target_compile_definitions(rtrt_core PRIVATE RTRT_TEEM_SONAME="${RTRT_TEEM_SONAME}")
 # assimp is not linked: src/io/mesh_load.c opens it by its SONAME on the
 # first file that needs it (plain OBJ and PLY never do), as its start-up

@@ -1,9 +1,10 @@
 #!/bin/sh
 # test_startup.sh — the libraries a command does not need are not loaded:
 # libembree3 (and the TBB it brings) only for `--accel embree`, as assimp
-# only for a mesh it reads, teem only for a NRRD volume, and Open MPI's
-# libmpi only in a rank of an mpirun job (the MPI module, rtrt_mpi.so). Checked from ld.so's own log
-# (LD_DEBUG=files), which names every object it maps.
+# only for a mesh it reads, teem and libnifti2 only for a NRRD or NIfTI
+# volume, OpenEXRCore only for an EXR written, and Open MPI's libmpi only
+# in a rank of an mpirun job (the MPI module, rtrt_mpi.so). Checked from
+# ld.so's own log (LD_DEBUG=files), which names every object it maps.
 #   test_startup.sh RTRT [embree|-] [MPIRUN|-]
 #   (embree: the build has the backend; MPIRUN: it has the MPI module)
 set -eu
@@ -25,13 +26,19 @@ LD_DEBUG=files "$rtrt" render --size 16x16 -o "$dir/room.png" >/dev/null 2>"$dir
 for c in version room; do
     n=$(loaded "$dir/$c.log" | wc -l)
     [ "$n" -gt 3 ] || fail "$c: ld.so's log names only $n objects (is LD_DEBUG honoured?)"
-    if loaded "$dir/$c.log" | grep -E 'libembree|libtbb|libassimp|libmpi|libopen-pal|rtrt_mpi|libteem|libbz2|libOpenEXR'; then fail "$c loaded the libraries above"; fi
+    if loaded "$dir/$c.log" | grep -E 'libembree|libtbb|libassimp|libmpi|libopen-pal|rtrt_mpi|libteem|libbz2|libOpenEXR|libnifti|libznz'; then fail "$c loaded the libraries above"; fi
 done
 [ -s "$dir/room.png" ] || fail "the room was not written"
 if [ "$have_embree" = embree ]; then
     LD_DEBUG=files "$rtrt" render --size 16x16 --accel embree -o "$dir/e.png" >/dev/null 2>"$dir/e.log"
     loaded "$dir/e.log" | grep -q libembree3 || fail "--accel embree rendered without loading libembree3"
     [ -s "$dir/e.png" ] || fail "the embree room was not written"
+fi
+# a NIfTI volume (mricron-data's ch2, where it is installed) opens libnifti2
+. "$(dirname "$0")/../scripts/data_paths.sh"
+if [ -f "$CH2" ]; then
+    LD_DEBUG=files "$rtrt" info "$CH2" >/dev/null 2>"$dir/n.log" || fail "rtrt info $CH2: $(grep -v '^ *[0-9]*:' "$dir/n.log" | tail -3)"
+    loaded "$dir/n.log" | grep -q 'libnifti2' || fail "a NIfTI volume was read without loading libnifti2"
 fi
 # an EXR output opens OpenEXRCore (where the build has EXR output at all)
 if LD_DEBUG=files "$rtrt" render --size 16x16 --quiet -o "$dir/e.exr" >/dev/null 2>"$dir/x.log"; then
@@ -54,4 +61,4 @@ if [ -n "$mpirun" ]; then
     loaded "$dir/m.log" | grep -q 'libmpi\.so' || fail "a rank of a 2-rank job did not load libmpi"
     cmp -s "$dir/room.png" "$dir/m.png" || fail "the 2-rank room is not the single-process one"
 fi
-echo "startup: --version and a bvh render load no Embree, TBB, assimp, teem, OpenEXR or libmpi; a NRRD loads teem, an EXR OpenEXRCore${have_embree:+; --accel embree loads libembree3}${mpirun:+; a 2-rank job loads rtrt_mpi.so and libmpi}"
+echo "startup: --version and a bvh render load no Embree, TBB, assimp, teem, libnifti2, OpenEXR or libmpi; a NRRD loads teem, a NIfTI libnifti2, an EXR OpenEXRCore${have_embree:+; --accel embree loads libembree3}${mpirun:+; a 2-rank job loads rtrt_mpi.so and libmpi}"

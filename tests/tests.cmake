@@ -72,14 +72,14 @@ rtrt_test(test_dvr CASES beer_lambert early_termination skipping threads gradien
 add_test(NAME dvr.cli COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_dvr.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff>)
 set_tests_properties(dvr.cli PROPERTIES TIMEOUT 300 LABELS data ENVIRONMENT "${RTRT_TEST_ENV}")
 rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed file_kinds LABELS data)
-target_link_libraries(test_volume_load PRIVATE ${TEEM_LIB}) # it writes NRRD files with teem; librtrt opens teem itself
+target_link_libraries(test_volume_load PRIVATE ${TEEM_LIB} ${NIFTI2_LIB} ${ZNZ_LIB}) # it writes NRRD and NIfTI files with teem and libnifti2; librtrt opens both itself
 # true values, orientation, time series, wider types, NIfTI-2; DICOM when built with GDCM
 set(RTRT_MEDICAL_CASES scale negative_scale orient oblique nifti_orient types series malformed)
 if(GDCM_INCLUDE AND GDCM_MSFF_LIB AND CMAKE_CXX_COMPILER)
   list(APPEND RTRT_MEDICAL_CASES dicom)
 endif()
 rtrt_test(test_medical CASES ${RTRT_MEDICAL_CASES} LABELS threads)
-target_link_libraries(test_medical PRIVATE ${TEEM_LIB})
+target_link_libraries(test_medical PRIVATE ${TEEM_LIB} ${NIFTI2_LIB} ${ZNZ_LIB})
 target_compile_definitions(test_medical PRIVATE RTRT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # bench/make_ct.c (the 1 GiB phantom of bench/big_volume.sh), small
 add_executable(make_ct bench/make_ct.c)
