@@ -127,6 +127,11 @@ rtrt_test(test_texture CASES image_sampling procedural scene)
 # backends bit-identical across threads and schedules, and agreeing with
 # each other) only where it was built; the rest everywhere.
 # No libmpi either, but a rank of an mpirun job maps it (the MPI module).
+# Its 2-rank runs (and install.install's) take the mpi tests' settings for
+# Open MPI under LeakSanitizer: its allocations that live to exit suppressed,
+# its components kept mapped so the leak reports can name them.
+set(RTRT_MPI_LSAN_ENV "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/lsan_mpi.supp:fast_unwind_on_malloc=0"
+  "OMPI_MCA_mca_base_component_disable_dlclose=1")
 set(RTRT_STARTUP_EMBREE -)
 set(RTRT_STARTUP_MPIRUN -)
 if(embree_FOUND)
@@ -137,6 +142,7 @@ if(MPI_C_FOUND AND RTRT_MPIEXEC)
 endif()
 add_test(NAME startup.lazy_libraries COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_startup.sh $<TARGET_FILE:rtrt>
   ${RTRT_STARTUP_EMBREE} ${RTRT_STARTUP_MPIRUN})
+set_tests_properties(startup.lazy_libraries PROPERTIES ENVIRONMENT "${RTRT_MPI_LSAN_ENV}")
 if(embree_FOUND)
   rtrt_test(test_embree CASES determinism agree eyelight scene_accel LABELS threads)
   target_compile_definitions(test_embree PRIVATE RTRT_TEST_HAVE_EMBREE=1)
@@ -232,7 +238,7 @@ endif()
 foreach(c install docs)
   add_test(NAME install.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${c})
   set_tests_properties(install.${c} PROPERTIES TIMEOUT 300
-    ENVIRONMENT "EMBED_CFLAGS=${RTRT_EMBED_CFLAGS};${RTRT_INSTALL_PY_ENV}")
+    ENVIRONMENT "EMBED_CFLAGS=${RTRT_EMBED_CFLAGS};${RTRT_INSTALL_PY_ENV};${RTRT_MPI_LSAN_ENV}")
 endforeach()
 # the man page and completion are the same text in every build: checked once (release)
 set_tests_properties(install.docs PROPERTIES LABELS "slow")
