@@ -38,6 +38,7 @@ add_executable(test_output tests/test_output.c)
 target_link_libraries(test_output PRIVATE rtrt_core)
 if(RTRT_HAVE_OPENEXR)
   target_include_directories(test_output PRIVATE ${OPENEXR_INCLUDE})
+  target_link_libraries(test_output PRIVATE ${OPENEXRCORE_LIB}) # it reads the EXR back; librtrt opens OpenEXRCore itself
   target_compile_definitions(test_output PRIVATE RTRT_TEST_HAVE_OPENEXR=1)
 endif()
 target_compile_definitions(test_output PRIVATE RTRT_CH2_FILE="${RTRT_CH2_FILE}")
@@ -71,12 +72,14 @@ rtrt_test(test_dvr CASES beer_lambert early_termination skipping threads gradien
 add_test(NAME dvr.cli COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_dvr.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff>)
 set_tests_properties(dvr.cli PROPERTIES TIMEOUT 300 LABELS data ENVIRONMENT "${RTRT_TEST_ENV}")
 rtrt_test(test_volume_load CASES raw nifti nrrd real_data malformed file_kinds LABELS data)
+target_link_libraries(test_volume_load PRIVATE ${TEEM_LIB} ${NIFTI2_LIB} ${ZNZ_LIB}) # it writes NRRD and NIfTI files with teem and libnifti2; librtrt opens both itself
 # true values, orientation, time series, wider types, NIfTI-2; DICOM when built with GDCM
 set(RTRT_MEDICAL_CASES scale negative_scale orient oblique nifti_orient types series malformed)
 if(GDCM_INCLUDE AND GDCM_MSFF_LIB AND CMAKE_CXX_COMPILER)
   list(APPEND RTRT_MEDICAL_CASES dicom)
 endif()
 rtrt_test(test_medical CASES ${RTRT_MEDICAL_CASES} LABELS threads)
+target_link_libraries(test_medical PRIVATE ${TEEM_LIB} ${NIFTI2_LIB} ${ZNZ_LIB})
 target_compile_definitions(test_medical PRIVATE RTRT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # bench/make_ct.c (the 1 GiB phantom of bench/big_volume.sh), small
 add_executable(make_ct bench/make_ct.c)
@@ -123,11 +126,23 @@ rtrt_test(test_texture CASES image_sampling procedural scene)
 # Acceleration structures and eyelight: the cases that need Embree (both
 # backends bit-identical across threads and schedules, and agreeing with
 # each other) only where it was built; the rest everywhere.
+# No libmpi either, but a rank of an mpirun job maps it (the MPI module).
+# Its 2-rank runs (and install.install's) take the mpi tests' settings for
+# Open MPI under LeakSanitizer: its allocations that live to exit suppressed,
+# its components kept mapped so the leak reports can name them.
+set(RTRT_MPI_LSAN_ENV "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/lsan_mpi.supp:fast_unwind_on_malloc=0"
+  "OMPI_MCA_mca_base_component_disable_dlclose=1")
+set(RTRT_STARTUP_EMBREE -)
+set(RTRT_STARTUP_MPIRUN -)
 if(embree_FOUND)
-  add_test(NAME startup.lazy_libraries COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_startup.sh $<TARGET_FILE:rtrt> embree)
-else()
-  add_test(NAME startup.lazy_libraries COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_startup.sh $<TARGET_FILE:rtrt>)
+  set(RTRT_STARTUP_EMBREE embree)
 endif()
+if(MPI_C_FOUND AND RTRT_MPIEXEC)
+  set(RTRT_STARTUP_MPIRUN ${RTRT_MPIEXEC})
+endif()
+add_test(NAME startup.lazy_libraries COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_startup.sh $<TARGET_FILE:rtrt>
+  ${RTRT_STARTUP_EMBREE} ${RTRT_STARTUP_MPIRUN})
+set_tests_properties(startup.lazy_libraries PROPERTIES ENVIRONMENT "${RTRT_MPI_LSAN_ENV}")
 if(embree_FOUND)
   rtrt_test(test_embree CASES determinism agree eyelight scene_accel LABELS threads)
   target_compile_definitions(test_embree PRIVATE RTRT_TEST_HAVE_EMBREE=1)
@@ -223,7 +238,7 @@ endif()
 foreach(c install docs)
   add_test(NAME install.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${c})
   set_tests_properties(install.${c} PROPERTIES TIMEOUT 300
-    ENVIRONMENT "EMBED_CFLAGS=${RTRT_EMBED_CFLAGS};${RTRT_INSTALL_PY_ENV}")
+    ENVIRONMENT "EMBED_CFLAGS=${RTRT_EMBED_CFLAGS};${RTRT_INSTALL_PY_ENV};${RTRT_MPI_LSAN_ENV}")
 endforeach()
 # the man page and completion are the same text in every build: checked once (release)
 set_tests_properties(install.docs PROPERTIES LABELS "slow")
