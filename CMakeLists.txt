@@ -38,9 +38,9 @@ add_library(rtrt_core STATIC
   src/core/memory.c src/par/context.c
   src/par/barrier.c src/par/barrier_bench.c src/par/jobqueue.c src/par/pool.c src/par/parallel_for.c
   src/accel/bvh_build.c src/accel/bvh4.c src/accel/bvh8.c
-  src/scene/scene.c src/scene/scene_query.c src/scene/scene_trace.c src/scene/scene_trace8.c src/scene/default_scene.c src/scene/texture.c
+  src/scene/scene.c src/scene/scene_query.c src/scene/scene_trace.c src/scene/scene_trace8.c src/scene/scene_trace8_packet.c src/scene/default_scene.c src/scene/texture.c
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/srgb.c src/render/frame_state.c
-  src/render/tile_kernel.c src/render/renderer.c src/render/frameless.c
+  src/render/tile_kernel.c src/render/camera_rays8.c src/render/renderer.c src/render/frameless.c
   src/volume/volume.c src/volume/volume_create.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c
   src/volume/transfer_function.c src/volume/colormap.c src/volume/volume_dvr.c src/volume/volume_slice.c
   src/scene/scene_dvr.c src/render/shade_dvr.c src/io/tf_load.c
@@ -58,7 +58,7 @@ target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE} ${CJSON_INCLUDE})
 include(CheckCCompilerFlag)
 check_c_compiler_flag(-mavx2 RTRT_CC_AVX2)
 if(RTRT_CC_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
-  set_source_files_properties(src/scene/scene_trace8.c PROPERTIES COMPILE_OPTIONS "-mavx2;-mno-fma;-ffp-contract=off")
+  set_source_files_properties(src/scene/scene_trace8.c src/scene/scene_trace8_packet.c src/render/camera_rays8.c PROPERTIES COMPILE_OPTIONS "-mavx2;-mno-fma;-ffp-contract=off")
   target_compile_definitions(rtrt_core PUBLIC RTRT_HAVE_AVX2) # public: the tests ask which path to expect
   message(STATUS "AVX2: the 8-wide BVH traversal is built (picked at run time on CPUs with AVX2)")
 else()

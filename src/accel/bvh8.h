@@ -62,8 +62,18 @@ void bvh8_free(bvh8 *t);
  * arithmetic lane by lane (no fused multiply-add: the file is built
  * without -mfma), so the 8-wide tree rejects only what the binary and the
  * 4-wide trees would: the same nearest hits. */
+static inline __m256 bvh8_hit_children_v(const bvh8_node *n, __m256 ox, __m256 oy, __m256 oz, __m256 ix, __m256 iy,
+                                         __m256 iz, __m256 tmin, __m256 tmax, __m256 *near);
 static inline int bvh8_hit_children(const bvh8_node *n, __m256 ox, __m256 oy, __m256 oz, __m256 ix, __m256 iy,
                                     __m256 iz, __m256 tmin, __m256 tmax, __m256 *near)
+{
+    return _mm256_movemask_ps(bvh8_hit_children_v(n, ox, oy, oz, ix, iy, iz, tmin, tmax, near)) & n->valid;
+}
+
+/* The same test with the hits as a lane mask (all ones: hit), valid slots
+ * not yet applied: the packet walk (scene_trace8_packet.c) blends with it. */
+static inline __m256 bvh8_hit_children_v(const bvh8_node *n, __m256 ox, __m256 oy, __m256 oz, __m256 ix, __m256 iy,
+                                         __m256 iz, __m256 tmin, __m256 tmax, __m256 *near)
 {
     __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(n->lo_x), ox), ix);
     __m256 tx1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(n->hi_x), ox), ix);
@@ -78,7 +88,7 @@ static inline int bvh8_hit_children(const bvh8_node *n, __m256 ox, __m256 oy, __
                               _mm256_min_ps(_mm256_max_ps(tz0, tz1), tmax));
     fr = _mm256_mul_ps(fr, _mm256_set1_ps(1.0000004f));
     *near = nr;
-    return _mm256_movemask_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ)) & n->valid;
+    return _mm256_cmp_ps(nr, fr, _CMP_LE_OQ);
 }
 #endif
 

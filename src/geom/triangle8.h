@@ -30,10 +30,13 @@ static inline void triangle8_set(triangle8 *q, int lane, const triangle *t, uint
 }
 
 #if defined(__AVX2__)
-/* Lanes among `live` whose triangle r hits inside (r->tmin, r->tmax) (bit
- * i), with t, u, v; *edge gets the live lanes the scalar test must decide. */
-static inline int triangle8_intersect(const triangle8 *q, int live, const ray *r, float t[8], float u[8], float v[8],
-                                      int *edge)
+/* Lanes among `live` whose triangle r hits inside (r->tmin, tmax), or
+ * (r->tmin, tmax] where `inclusive` (the packet walk's test for exact ties,
+ * scene_trace8_packet.c), with t, u, v; *edge gets the live lanes the
+ * scalar test must decide. Only the accepting compare differs: t, u and v
+ * are the same either way. */
+static inline int triangle8_intersect_to(const triangle8 *q, int live, const ray *r, float tmax, int inclusive,
+                                         float t[8], float u[8], float v[8], int *edge)
 {
     const float o[3] = {r->o.x, r->o.y, r->o.z};
     __m256 okx = _mm256_set1_ps(o[r->kx]), oky = _mm256_set1_ps(o[r->ky]), okz = _mm256_set1_ps(o[r->kz]);
@@ -65,8 +68,9 @@ static inline int triangle8_intersect(const triangle8 *q, int live, const ray *r
     __m256 tt = _mm256_mul_ps(T, rcp);
     /* cmpneq as SSE's: true on NaN (unordered) */
     __m256 ok = _mm256_andnot_ps(_mm256_and_ps(neg, pos), _mm256_cmp_ps(det, zero, _CMP_NEQ_UQ));
+    __m256 far = _mm256_set1_ps(tmax);
     ok = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(tt, _mm256_set1_ps(r->tmin), _CMP_GT_OQ),
-                                         _mm256_cmp_ps(tt, _mm256_set1_ps(r->tmax), _CMP_LT_OQ)));
+                                         inclusive ? _mm256_cmp_ps(tt, far, _CMP_LE_OQ) : _mm256_cmp_ps(tt, far, _CMP_LT_OQ)));
     int mask = _mm256_movemask_ps(ok) & live & ~*edge;
     if (mask) {
         _mm256_storeu_ps(t, tt);
@@ -74,6 +78,14 @@ static inline int triangle8_intersect(const triangle8 *q, int live, const ray *r
         _mm256_storeu_ps(v, _mm256_mul_ps(W, rcp));
     }
     return mask;
+}
+
+/* Lanes among `live` whose triangle r hits inside (r->tmin, r->tmax) (bit
+ * i), with t, u, v; *edge gets the live lanes the scalar test must decide. */
+static inline int triangle8_intersect(const triangle8 *q, int live, const ray *r, float t[8], float u[8], float v[8],
+                                      int *edge)
+{
+    return triangle8_intersect_to(q, live, r, r->tmax, 0, t, u, v, edge);
 }
 #endif
 

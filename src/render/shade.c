@@ -168,7 +168,12 @@ shade_settings shade_settings_for(const rtrt_scene *s, int max_depth, int shadow
 vec3 shade_eyelight(trace_ctx *tc, ray *r, shade_aov *aov)
 {
     hit h;
-    if (!scene_intersect(tc, r, &h)) {
+    return shade_eyelight_hit(tc, r, scene_intersect(tc, r, &h) ? &h : NULL, aov);
+}
+
+vec3 shade_eyelight_hit(trace_ctx *tc, const ray *r, const hit *hp, shade_aov *aov)
+{
+    if (!hp) {
         if (aov) {
             aov->depth = INFINITY;
             aov->normal = v3s(0.0f);
@@ -176,9 +181,9 @@ vec3 shade_eyelight(trace_ctx *tc, ray *r, shade_aov *aov)
         return v3s(0.0f);
     }
     surface sf;
-    scene_surface(tc, r, &h, &sf);
+    scene_surface(tc, r, hp, &sf);
     if (aov) {
-        aov->depth = h.t;
+        aov->depth = hp->t;
         aov->normal = sf.n;
     }
     return v3s(fabsf(v3_dot(sf.n, r->d)));
@@ -187,15 +192,22 @@ vec3 shade_eyelight(trace_ctx *tc, ray *r, shade_aov *aov)
 vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, float weight, int layers,
                  shade_aov *aov)
 {
-    const rtrt_scene *s = tc->scene;
     hit h;
-    if (!scene_intersect(tc, r, &h)) {
+    return shade_trace_hit(tc, ss, r, scene_intersect(tc, r, &h) ? &h : NULL, depth, weight, layers, aov);
+}
+
+vec3 shade_trace_hit(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *hp, int depth, float weight,
+                     int layers, shade_aov *aov)
+{
+    const rtrt_scene *s = tc->scene;
+    if (!hp) {
         if (aov) {
             aov->depth = INFINITY;
             aov->normal = v3s(0.0f);
         }
         return s->env.rgb ? texture_env(&s->env, r->d) : ss->background;
     }
+    const hit h = *hp;
     if (__builtin_expect(h.sub == VOLUME_HIT_DVR, 0) && PRIM_TYPE(h.prim) == PRIM_VOLUME)
         return shade_dvr(tc, ss, r, &h, depth, weight, layers, aov);
     surface sf;

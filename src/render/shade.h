@@ -32,10 +32,19 @@ typedef struct shade_aov {
 vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, float weight, int layers,
                  shade_aov *aov);
 
+/* shade_trace past its closest-hit query: r's hit is *h (r->tmax already
+ * h->t, as scene_intersect leaves it), NULL for a miss. The tile kernel
+ * traces primary rays in packets (scene/scene_packet.h) and shades each
+ * pixel's hit here, so a pixel's colour is shade_trace's bit for bit. */
+vec3 shade_trace_hit(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *h, int depth, float weight,
+                     int layers, shade_aov *aov);
+
 /* Eyelight (RTRT_SHADE_EYELIGHT): the primary ray alone, grey |cos| of the
  * angle between the hit's shading normal and the ray (unit length), black on
  * a miss: what Embree's viewer shows, for comparing ray rates. */
 vec3 shade_eyelight(trace_ctx *tc, ray *r, shade_aov *aov);
+/* shade_eyelight of a hit already found (NULL: a miss), as shade_trace_hit. */
+vec3 shade_eyelight_hit(trace_ctx *tc, const ray *r, const hit *h, shade_aov *aov);
 
 /* Schlick's approximation of Fresnel reflectance with reflectance r0 at normal incidence. */
 static inline vec3 shade_schlick(vec3 r0, float cos_theta)

@@ -6,6 +6,8 @@
 #include <string.h>
 
 #include "../core/rng.h"
+#include "../scene/scene_packet.h"
+#include "camera_rays8.h"
 #include "srgb.h"
 
 /* One pixel's accumulated linear sum (lanes x, y, z; w ignored) times
@@ -33,7 +35,8 @@ tile_target tile_target_of(const framebuffer *fb, uint8_t *rgba)
     return (tile_target){fb->width, fb->height, fb->tiles_x, rgba, fb->accum, fb->depth, fb->normal};
 }
 
-vec3 tile_kernel_pixel(const frame_state *fs, trace_ctx *tc, int x, int y, uint32_t sample, shade_aov *aov)
+/* The primary ray of pixel (x, y) for sample index `sample`. */
+static inline ray primary_ray(const frame_state *fs, int x, int y, uint32_t sample)
 {
     float jx = 0.5f, jy = 0.5f;
     if (sample > 0) {
@@ -42,14 +45,97 @@ vec3 tile_kernel_pixel(const frame_state *fs, trace_ctx *tc, int x, int y, uint3
         jy = rng_float(rng_hash(h));
     }
     vec3 d = camera_dir(&fs->cam, (float)x + jx, (float)y + jy);
-    ray ray = ray_make(camera_origin(&fs->cam, (float)x + jx, (float)y + jy), d, 0.0f, INFINITY);
-    /* tc->rng = rng_hash3(seed) on its first use (shade.c's next_float) */
+    return ray_make(camera_origin(&fs->cam, (float)x + jx, (float)y + jy), d, 0.0f, INFINITY);
+}
+
+/* The pixel's and sample's random stream: tc->rng = rng_hash3(seed) on its
+ * first use (shade.c's next_float). */
+static inline void seed_pixel(trace_ctx *tc, int x, int y, uint32_t sample)
+{
     tc->rng_seed[0] = (uint32_t)x ^ 0x9e3779b9u;
     tc->rng_seed[1] = (uint32_t)y;
     tc->rng_seed[2] = sample * 0x85ebca6bu + 1u;
     tc->rng_pending = 1;
+}
+
+vec3 tile_kernel_pixel(const frame_state *fs, trace_ctx *tc, int x, int y, uint32_t sample, shade_aov *aov)
+{
+    ray ray = primary_ray(fs, x, y, sample);
+    seed_pixel(tc, x, y, sample);
     if (__builtin_expect(fs->shade_mode == RTRT_SHADE_EYELIGHT, 0)) return shade_eyelight(tc, &ray, aov);
     return shade_trace(tc, &fs->shade, &ray, 0, 1.0f, 0, aov);
+}
+
+static inline void store_aov(const tile_target *t, uint32_t idx, const shade_aov *aov)
+{
+    t->depth[idx] = aov->depth;
+    t->normal[3 * idx] = aov->normal.x;
+    t->normal[3 * idx + 1] = aov->normal.y;
+    t->normal[3 * idx + 2] = aov->normal.z;
+}
+
+/* Packets of 4x2 pixels: a tile row pair holds TILE_W / 4 of them. */
+#define PACKET_PW 4
+#define PACKET_PH 2
+_Static_assert(PACKET_PW * PACKET_PH == SCENE_PACKET_W, "a packet is one 4x2 pixel block");
+_Static_assert(TILE_W % PACKET_PW == 0 && TILE_H % PACKET_PH == 0, "tiles are whole packets");
+
+/* Every sample of the tile's pixels into sum (tile order), the primary rays
+ * eight at a time through scene_intersect_packet and each pixel shaded from
+ * its hit as tile_kernel_pixel shades it: per pixel the same samples in the
+ * same order, the same hits, the same random stream, so the same sums. */
+static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target *t, uint32_t tile, int x0, int y0,
+                         vec3 *sum)
+{
+    int eyelight = fs->shade_mode == RTRT_SHADE_EYELIGHT;
+    for (int s = 0; s < fs->spp; s++) {
+        uint32_t sample = fs->sample_base + (uint32_t)s;
+        int want_aov = fs->aovs != 0 && sample == 0;
+        for (int by = 0; by < TILE_H; by += PACKET_PH) {
+            for (int bx = 0; bx < TILE_W; bx += PACKET_PW) {
+                ray r[SCENE_PACKET_W];
+                hit h[SCENE_PACKET_W];
+                unsigned active = 0;
+                float ipx[SCENE_PACKET_W], ipy[SCENE_PACKET_W];
+                for (int l = 0; l < SCENE_PACKET_W; l++) {
+                    int x = x0 + bx + l % PACKET_PW, y = y0 + by + l / PACKET_PW;
+                    float jx = 0.5f, jy = 0.5f;
+                    if (x < t->width && y < t->height) {
+                        active |= 1u << l;
+                        if (sample > 0) { /* primary_ray's jitter */
+                            uint32_t hs = rng_hash3((uint32_t)x, (uint32_t)y, sample);
+                            jx = rng_float(hs);
+                            jy = rng_float(rng_hash(hs));
+                        }
+                    }
+                    ipx[l] = (float)x + jx;
+                    ipy[l] = (float)y + jy;
+                }
+                if (!active) continue;
+                if (fs->cam.ortho) {
+                    for (unsigned todo = active; todo; todo &= todo - 1) {
+                        int l = __builtin_ctz(todo);
+                        r[l] = primary_ray(fs, x0 + bx + l % PACKET_PW, y0 + by + l / PACKET_PW, sample);
+                    }
+                } else {
+                    camera_rays8(&fs->cam, ipx, ipy, r);
+                }
+                unsigned found = scene_intersect_packet(tc, r, h, active);
+                for (unsigned todo = active; todo; todo &= todo - 1) {
+                    int l = __builtin_ctz(todo);
+                    int px = bx + l % PACKET_PW, py = by + l / PACKET_PW;
+                    uint32_t k = (uint32_t)(py * TILE_W + px);
+                    seed_pixel(tc, x0 + px, y0 + py, sample);
+                    shade_aov aov;
+                    const hit *hp = (found >> l) & 1u ? &h[l] : NULL;
+                    vec3 c = eyelight ? shade_eyelight_hit(tc, &r[l], hp, want_aov ? &aov : NULL)
+                                      : shade_trace_hit(tc, &fs->shade, &r[l], hp, 0, 1.0f, 0, want_aov ? &aov : NULL);
+                    if (want_aov) store_aov(t, tile * TILE_PIXELS + k, &aov);
+                    sum[k] = v3_add(sum[k], c);
+                }
+            }
+        }
+    }
 }
 
 /* The samples of one pixel, summed; the first-hit AOVs where sample 0 is among them. */
@@ -61,12 +147,7 @@ static vec3 pixel_samples(const frame_state *fs, trace_ctx *tc, const tile_targe
         int want_aov = fs->aovs != 0 && sample == 0;
         shade_aov aov;
         vec3 c = tile_kernel_pixel(fs, tc, x, y, sample, want_aov ? &aov : NULL);
-        if (want_aov) {
-            t->depth[idx] = aov.depth;
-            t->normal[3 * idx] = aov.normal.x;
-            t->normal[3 * idx + 1] = aov.normal.y;
-            t->normal[3 * idx + 2] = aov.normal.z;
-        }
+        if (want_aov) store_aov(t, idx, &aov);
         sum = v3_add(sum, c);
     }
     return sum;
@@ -77,6 +158,12 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
     int tx = (int)(tile % (uint32_t)t->tiles_x), ty = (int)(tile / (uint32_t)t->tiles_x);
     float inv_total = 1.0f / (float)(fs->sample_base + (uint32_t)fs->spp);
     __m128 inv_v = _mm_set1_ps(inv_total);
+    vec3 sums[TILE_PIXELS];
+    int packets = scene_packet_ok(tc);
+    if (packets) {
+        for (int k = 0; k < TILE_PIXELS; k++) sums[k] = v3s(0.0f);
+        tile_packets(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, sums);
+    }
     for (int py = 0; py < TILE_H; py++) {
         int y = ty * TILE_H + py;
         if (y >= t->height) break;
@@ -84,7 +171,7 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
             int x = tx * TILE_W + px;
             if (x >= t->width) break;
             uint32_t idx = tile * TILE_PIXELS + (uint32_t)(py * TILE_W + px);
-            vec3 sum = pixel_samples(fs, tc, t, x, y, idx);
+            vec3 sum = packets ? sums[py * TILE_W + px] : pixel_samples(fs, tc, t, x, y, idx);
             float *acc = t->accum + 4 * (size_t)idx;
             __m128 a;
             if (fs->sample_base == 0) {

@@ -9,23 +9,6 @@
 #define USE_EMBREE(s) __builtin_expect((s)->use_embree, 0)
 #endif
 
-/* The shapes kept beside the BVH (planes): every ray tests them all. */
-static inline int unbounded_closest(const rtrt_scene *s, ray *r, hit *h)
-{
-    int found = 0;
-#define UNBOUNDED_CLOSEST_(KIND, name, plural, shading, params)                \
-    for (uint32_t i = 0; !KIND##_IN_BVH && i < s->plural##_count; i++) {      \
-        prim_hit ph = {0};                                                    \
-        if (name##_hit(&s->plural[i], r, &ph)) {                              \
-            record_hit(&ph, PRIM_REF(PRIM_##KIND, i), r, h);                  \
-            found = 1;                                                        \
-        }                                                                     \
-    }
-    RTRT_SHAPE_LIST(UNBOUNDED_CLOSEST_, RTRT_SHAPE_NO_PARAMS_)
-#undef UNBOUNDED_CLOSEST_
-    return found;
-}
-
 static inline int unbounded_occluded(const rtrt_scene *s, const ray *r)
 {
 #define UNBOUNDED_ANY_(KIND, name, plural, shading, params)               \

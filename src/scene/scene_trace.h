@@ -19,6 +19,23 @@ static inline void record_hit(const prim_hit *ph, uint32_t ref, ray *r, hit *h)
     r->tmax = ph->t;
 }
 
+/* The shapes kept beside the BVH (planes): every ray tests them all. */
+static inline int unbounded_closest(const rtrt_scene *s, ray *r, hit *h)
+{
+    int found = 0;
+#define UNBOUNDED_CLOSEST_(KIND, name, plural, shading, params)                \
+    for (uint32_t i = 0; !KIND##_IN_BVH && i < s->plural##_count; i++) {      \
+        prim_hit ph = {0};                                                    \
+        if (name##_hit(&s->plural[i], r, &ph)) {                              \
+            record_hit(&ph, PRIM_REF(PRIM_##KIND, i), r, h);                  \
+            found = 1;                                                        \
+        }                                                                     \
+    }
+    RTRT_SHAPE_LIST(UNBOUNDED_CLOSEST_, RTRT_SHAPE_NO_PARAMS_)
+#undef UNBOUNDED_CLOSEST_
+    return found;
+}
+
 /* Tests one primitive of the BVH; on a closer hit fills h and shrinks r->tmax. */
 static inline int prim_closest(trace_ctx *tc, uint32_t ref, ray *r, hit *h)
 {

@@ -1,0 +1,36 @@
+/* scene_packet.h — closest hits of eight rays at once through the 8-wide
+ * BVH (scene_trace8_packet.c, built with the AVX2 flags of scene_trace8.c):
+ * the primary rays of a 4x2 pixel block walk the tree together, one node
+ * fetch, one stack entry and one visiting order for all of them, each lane
+ * keeping its own interval and its own slab and triangle tests. The answer
+ * of every lane is scene_intersect's bit for bit (distance, primitive,
+ * barycentrics): a lane's box and triangle tests are the single ray's
+ * arithmetic, a box is skipped for a lane only where the single ray's test
+ * would skip it, and a lane that meets an exact tie between two primitives
+ * (where the winner depends on the visiting order) is traced again alone.
+ * Only for scenes of surfaces on the built-in 8-wide tree: volumes and the
+ * Embree backend take the single-ray path (scene_packet_ok). */
+#ifndef RTRT_SCENE_PACKET_H
+#define RTRT_SCENE_PACKET_H
+
+#include "scene.h"
+
+#define SCENE_PACKET_W 8 /* rays a packet */
+
+/* Whether tc's scene may be traced in packets: the 8-wide tree (so the CPU
+ * has AVX2: commit checked it; this test itself must not need AVX), no
+ * volumes (their hit depends on the frame's styles and hidden set), not the
+ * Embree backend, and a tree with inner nodes. */
+static inline int scene_packet_ok(const trace_ctx *tc)
+{
+    const rtrt_scene *s = tc->scene;
+    return s->wide8 && !s->use_embree && s->volumes_count == 0 && s->tree.prim_count > 0 && s->tree8.root_count == 0;
+}
+
+/* The closest hits of the lanes in `active` (bit i: r[i], prepared by
+ * ray_make): what scene_intersect(tc, &r[i], &h[i]) would return and leave
+ * in r[i].tmax and h[i], for each lane, as a mask of the lanes that hit.
+ * Counts one ray a lane in tc->rays. Only where scene_packet_ok(tc). */
+unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCENE_PACKET_W], unsigned active);
+
+#endif
