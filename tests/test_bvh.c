@@ -1,11 +1,15 @@
 /* test_bvh.c — BVH closest and any hit equal brute force over every
  * primitive, on random rays against random triangles and spheres; the
  * parallel build equals the serial one; the 8-wide AVX2 and the 4-wide SSE
- * traversals give the same hits. */
+ * traversals give the same hits; packets of eight rays give each ray's
+ * single-ray hit bit for bit. */
 #include <stdlib.h>
+#include <string.h>
 
 #include "../src/core/cpu.h"
+#include "../src/render/camera_rays8.h"
 #include "../src/scene/scene.h"
+#include "../src/scene/scene_packet.h"
 #include "check.h"
 
 static rtrt_vec3 rv(unsigned *s, float lo, float hi)
@@ -60,6 +64,15 @@ static int brute_closest(const rtrt_scene *s, ray *r, hit *h)
             r->tmax = t;
             h->t = t;
             h->prim = PRIM_REF(PRIM_SPHERE, i);
+            found = 1;
+        }
+    }
+    for (uint32_t i = 0; i < s->planes_count; i++) { /* beside the tree: the test of packets with a plane */
+        float t;
+        if (plane_intersect(&s->planes[i], r, &t)) {
+            r->tmax = t;
+            h->t = t;
+            h->prim = PRIM_REF(PRIM_PLANE, i);
             found = 1;
         }
     }
@@ -321,5 +334,174 @@ static void test_wide(void)
     rtrt_context_destroy(ctx);
 }
 
+/* One packet of lanes `active` against the same rays one by one: every
+ * lane's found flag, distance, barycentrics, primitive, part and final
+ * tmax must be scene_intersect's exactly (ties included: a tied lane is
+ * retraced alone), and the distance brute force's. Returns the hits. */
+static int packet_vs_single(trace_ctx *tc, const ray base[8], unsigned active, int *wrong, int *wrong_brute)
+{
+    ray rp[8], rs[8];
+    hit hp[8], hs[8];
+    for (int l = 0; l < 8; l++) rp[l] = rs[l] = base[l];
+    uint64_t before = tc->rays;
+    unsigned found = scene_intersect_packet(tc, rp, hp, active);
+    CHECK(tc->rays - before == (uint64_t)__builtin_popcount(active), "a packet counts one ray a lane");
+    CHECK((found & ~active) == 0, "only active lanes hit");
+    int hits = 0;
+    for (int l = 0; l < 8; l++) {
+        if (!(active & (1u << l))) continue;
+        int fs = scene_intersect(tc, &rs[l], &hs[l]), fp = (found >> l) & 1;
+        ray rb = base[l];
+        hit hb;
+        int fb = brute_closest(tc->scene, &rb, &hb);
+        hits += fs;
+        *wrong_brute += fs != fb || (fs && (hs[l].t != hb.t));
+        if (fs != fp || rs[l].tmax != rp[l].tmax) {
+            (*wrong)++;
+            continue;
+        }
+        if (fs && (hs[l].t != hp[l].t || hs[l].u != hp[l].u || hs[l].v != hp[l].v || hs[l].prim != hp[l].prim ||
+                   hs[l].sub != hp[l].sub))
+            (*wrong)++;
+    }
+    return hits;
+}
+
+/* Packets of every kind through scene s: coherent (one origin, directions
+ * within a small cone, as a 4x2 pixel block's), incoherent (eight random
+ * rays), lanes masked off, origins inside the scene (inside boxes),
+ * axis-parallel and nearly axis-parallel directions (infinite and huge
+ * inverse components), short intervals. */
+static void packets_on(rtrt_scene *s, int packets, unsigned seed, float spread, const char *what)
+{
+    trace_ctx tc = {s, NULL, 0};
+    int wrong = 0, wrong_brute = 0, hits = 0, lanes = 0;
+    for (int i = 0; i < packets; i++) {
+        ray r[8];
+        int kind = i % 4;
+        rtrt_vec3 o = rv(&seed, -1.4f * spread, 1.4f * spread);
+        if (kind == 2) o = rv(&seed, -0.5f * spread, 0.5f * spread); /* inside the scene's boxes */
+        rtrt_vec3 aim = rv(&seed, -spread, spread);
+        vec3 c = v3_norm(v3(aim.x - o.x, aim.y - o.y, aim.z - o.z));
+        for (int l = 0; l < 8; l++) {
+            vec3 d;
+            vec3 ol = v3(o.x, o.y, o.z);
+            if (kind == 1) { /* incoherent */
+                rtrt_vec3 a = rv(&seed, -spread, spread), b = rv(&seed, -1.4f * spread, 1.4f * spread);
+                ol = v3(b.x, b.y, b.z);
+                d = v3_norm(v3(a.x - b.x, a.y - b.y, a.z - b.z));
+            } else if (kind == 3 && l < 6) { /* axis-parallel (l < 3: +x, +y, +z; else -x, ...), or nearly */
+                float e = l & 1 ? 1e-7f : 0.0f;
+                d = l % 3 == 0 ? v3(l < 3 ? 1.0f : -1.0f, e, 0) : l % 3 == 1 ? v3(0, l < 3 ? 1.0f : -1.0f, e) : v3(e, 0, l < 3 ? 1.0f : -1.0f);
+                d = v3_norm(d);
+            } else { /* coherent: a small cone around c */
+                rtrt_vec3 j = rv(&seed, -0.02f, 0.02f);
+                d = v3_norm(v3(c.x + j.x, c.y + j.y, c.z + j.z));
+            }
+            float tmax = (i + l) % 5 == 0 ? spread * (0.2f + 2.0f * (float)test_rand(&seed)) : INFINITY;
+            r[l] = ray_make(ol, d, 0.0f, tmax);
+        }
+        /* every eighth packet with lanes masked off */
+        unsigned active = i % 8 == 7 ? (unsigned)(test_rand(&seed) * 255.0) + 1u : 0xffu;
+        lanes += __builtin_popcount(active);
+        hits += packet_vs_single(&tc, r, active, &wrong, &wrong_brute);
+    }
+    CHECK(wrong == 0, "%s: %d of %d lanes: the packet's hit differs from the single ray's", what, wrong, lanes);
+    CHECK(wrong_brute == 0, "%s: %d of %d single-ray answers differ from brute force", what, wrong_brute, lanes);
+    CHECK(hits > lanes / 10 && hits < lanes, "%s: %d of %d lanes hit: the test would prove little", what, hits, lanes);
+    printf("%s: %d packets, %d lanes, %d hits\n", what, packets, lanes, hits);
+}
+
+/* Eight pinhole-camera rays at once are ray_make's bit for bit. */
+static void camera_rays_exact(void)
+{
+    rtrt_camera cam = {{0.3f, -0.47f, 12}, {0, -0.47f, 0}, {0, 1, 0}, 40, 0};
+    camera_basis cb;
+    CHECK(camera_setup(&cam, 333, 127, &cb) == 0, "camera");
+    unsigned seed = 5u;
+    int wrong = 0;
+    for (int i = 0; i < 4000; i++) {
+        float px[8], py[8];
+        for (int k = 0; k < 8; k++) {
+            px[k] = (float)(i % 333) + (float)test_rand(&seed) * (k == 0 ? 0.0f : 1.0f);
+            py[k] = (float)(i % 127) + (float)test_rand(&seed);
+        }
+        ray r[8];
+        camera_rays8(&cb, px, py, r);
+        for (int k = 0; k < 8; k++) {
+            ray q = ray_make(cb.eye, camera_dir(&cb, px[k], py[k]), 0.0f, INFINITY);
+            wrong += memcmp(&q.o, &r[k].o, sizeof q.o) || memcmp(&q.d, &r[k].d, sizeof q.d) ||
+                     memcmp(&q.inv_d, &r[k].inv_d, sizeof q.inv_d) || q.kx != r[k].kx || q.ky != r[k].ky ||
+                     q.kz != r[k].kz || q.sx != r[k].sx || q.sy != r[k].sy || q.sz != r[k].sz || q.tmin != r[k].tmin ||
+                     q.tmax != r[k].tmax;
+        }
+    }
+    CHECK(wrong == 0, "%d of 32000 camera_rays8 rays differ from ray_make's", wrong);
+}
+
+/* Every triangle twice, at the same coordinates: each hit on one is an
+ * exact tie with its twin (same t, u, v), whichever the walk meets first. */
+static rtrt_scene *twin_scene(rtrt_context *ctx, int tris, unsigned seed)
+{
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    uint32_t m;
+    rtrt_material mat = {RTRT_MATERIAL_DIFFUSE, {0.5f, 0.5f, 0.5f}, {0, 0, 0}, 0};
+    rtrt_scene_add_material(s, &mat, &m);
+    float *pos = malloc(sizeof(float) * 18 * (size_t)tris);
+    uint32_t *idx = malloc(sizeof(uint32_t) * 6 * (size_t)tris);
+    for (int t = 0; t < tris; t++) {
+        rtrt_vec3 c = rv(&seed, -10, 10);
+        for (int k = 0; k < 3; k++) {
+            rtrt_vec3 o = rv(&seed, -1.5f, 1.5f);
+            float *a = pos + 9 * t + 3 * k, *b = pos + 9 * (tris + t) + 3 * k;
+            a[0] = b[0] = c.x + o.x;
+            a[1] = b[1] = c.y + o.y;
+            a[2] = b[2] = c.z + o.z;
+        }
+    }
+    for (int i = 0; i < 6 * tris; i++) idx[i] = (uint32_t)i;
+    rtrt_scene_add_mesh(s, pos, NULL, NULL, 6 * (size_t)tris, idx, 2 * (size_t)tris, m);
+    free(pos);
+    free(idx);
+    return s;
+}
+
+static void test_packet(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    rtrt_scene *s = random_scene(ctx, 3000, 400, 11u, 0);
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    trace_ctx tc = {s, NULL, 0};
+    int want = 0;
+#ifdef RTRT_HAVE_AVX2
+    want = cpu_has_avx2() != 0;
+#endif
+    /* without AVX2 the packet call is the single-ray loop: still checked, proving less */
+    CHECK(scene_packet_ok(&tc) == want, "packets %s on this CPU (wide8 %d embree %d volumes %u prims %u root %u)",
+          want ? "expected" : "not expected", s->wide8, s->use_embree, s->volumes_count, s->tree.prim_count,
+          s->tree8.root_count);
+    packets_on(s, 3000, 51u, 10.0f, "3000 triangles + 400 spheres");
+    rtrt_scene_destroy(s);
+    /* a plane beside the tree: every lane tests it first, as the single ray does */
+    s = random_scene(ctx, 3000, 400, 11u, 0);
+    CHECK(rtrt_scene_add_plane(s, (rtrt_vec3){0, -2, 0}, (rtrt_vec3){0.1f, 1, 0}, 0) == RTRT_OK, "plane");
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    packets_on(s, 1000, 52u, 10.0f, "the same with a plane");
+    rtrt_scene_destroy(s);
+    /* coincident triangles: exact ties, decided as the single ray decides them */
+    s = coincident_scene(ctx, 500, 3u);
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    packets_on(s, 1500, 53u, 1.5f, "500 coincident-centroid triangles");
+    rtrt_scene_destroy(s);
+    s = twin_scene(ctx, 1500, 17u);
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    packets_on(s, 1500, 55u, 10.0f, "1500 triangles, each twice");
+    rtrt_scene_destroy(s);
+    camera_rays_exact();
+    rtrt_context_destroy(ctx);
+}
+
 TEST_MAIN({"random", test_random}, {"degenerate", test_degenerate}, {"parallel_build", test_parallel_build},
-          {"empty", test_empty}, {"wide", test_wide})
+          {"empty", test_empty}, {"wide", test_wide}, {"packet", test_packet})
