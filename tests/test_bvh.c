@@ -337,8 +337,7 @@ static void test_wide(void)
 /* One packet of lanes `active` against the same rays one by one: every
  * lane's found flag, distance, barycentrics, primitive, part and final
  * tmax must be scene_intersect's exactly (ties included: a tied lane is
- * retraced alone), and the distance brute force's; the any-hit packet's
- * answers scene_occluded's. Returns the hits. */
+ * retraced alone), and the distance brute force's. Returns the hits. */
 static int packet_vs_single(trace_ctx *tc, const ray base[8], unsigned active, int *wrong, int *wrong_brute)
 {
     ray rp[8], rs[8];
@@ -348,16 +347,9 @@ static int packet_vs_single(trace_ctx *tc, const ray base[8], unsigned active, i
     unsigned found = scene_intersect_packet(tc, rp, hp, active);
     CHECK(tc->rays - before == (uint64_t)__builtin_popcount(active), "a packet counts one ray a lane");
     CHECK((found & ~active) == 0, "only active lanes hit");
-    ray ro[8];
-    for (int l = 0; l < 8; l++) ro[l] = base[l];
-    before = tc->rays;
-    unsigned blocked = scene_occluded_packet(tc, ro, active);
-    CHECK(tc->rays - before == (uint64_t)__builtin_popcount(active), "an any-hit packet counts one ray a lane");
-    CHECK((blocked & ~active) == 0, "only active lanes are blocked");
     int hits = 0;
     for (int l = 0; l < 8; l++) {
         if (!(active & (1u << l))) continue;
-        *wrong += scene_occluded(tc, &base[l]) != (int)((blocked >> l) & 1u);
         int fs = scene_intersect(tc, &rs[l], &hs[l]), fp = (found >> l) & 1;
         ray rb = base[l];
         hit hb;

@@ -2,7 +2,6 @@
 #include "shade.h"
 
 #include "../core/rng.h"
-#include "../scene/scene_packet.h"
 #include "../volume/volume_dvr.h"
 #include "shade_dvr.h"
 
@@ -60,7 +59,7 @@ static float light_sample(trace_ctx *tc, const rtrt_light *l, vec3 p, vec3 *L, f
     return x * x * (3.0f - 2.0f * x);
 }
 
-static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *sf, vec3 view_dir, const shade_pre *pre)
+static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *sf, vec3 view_dir)
 {
     /* the polished base is diffuse; its coat is handled by the caller */
     const rtrt_scene *s = tc->scene;
@@ -88,12 +87,8 @@ static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *
             float ndl = v3_dot(n, L);
             if (ndl <= 0.0f) continue;
             if (ss->shadows) {
-                if (pre && i < 32 && ((pre->known >> i) & 1u)) { /* traced ahead: the same ray's answer */
-                    if ((pre->occluded >> i) & 1u) continue;
-                } else {
-                    ray sr = ray_make(origin, L, 0.0f, dist - 2.0f * s->epsilon);
-                    if (scene_occluded(tc, &sr)) continue;
-                }
+                ray sr = ray_make(origin, L, 0.0f, dist - 2.0f * s->epsilon);
+                if (scene_occluded(tc, &sr)) continue;
             }
             vec3 lc = v3_scale(from_api(l->color), w * share);
             col = v3_add(col, v3_scale(v3_mul(kd, lc), ndl));
@@ -146,7 +141,7 @@ static vec3 shade_dielectric(trace_ctx *tc, const shade_settings *ss, const ray 
     surface hl = *sf;
     hl.m.color = (rtrt_vec3){0, 0, 0};
     hl.m.kind = RTRT_MATERIAL_PHONG;
-    vec3 col = sf->inside ? v3s(0.0f) : shade_local(tc, ss, &hl, r->d, NULL);
+    vec3 col = sf->inside ? v3s(0.0f) : shade_local(tc, ss, &hl, r->d);
     if (depth < ss->max_depth) {
         if (weight * R > SHADE_MIN_WEIGHT) {
             ray rr = ray_make(v3_madd(sf->p, sf->n, s->epsilon), v3_norm(v3_reflect(r->d, sf->n)), 0.0f, INFINITY);
@@ -198,52 +193,11 @@ vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, flo
                  shade_aov *aov)
 {
     hit h;
-    return shade_trace_hit(tc, ss, r, scene_intersect(tc, r, &h) ? &h : NULL, NULL, depth, weight, layers, aov);
+    return shade_trace_hit(tc, ss, r, scene_intersect(tc, r, &h) ? &h : NULL, depth, weight, layers, aov);
 }
 
-void shade_prepare_packet(trace_ctx *tc, const shade_settings *ss, const ray r[8], const hit h[8], unsigned found,
-                          shade_pre pre[8])
-{
-    const rtrt_scene *s = tc->scene;
-    unsigned want = 0;
-    for (unsigned todo = found; todo; todo &= todo - 1) {
-        int l = __builtin_ctz(todo);
-        surface *sf = &pre[l].sf;
-        scene_surface(tc, &r[l], &h[l], sf);
-        pre[l].known = pre[l].occluded = 0;
-        /* the surfaces whose shade_local call (in shade_trace_hit) casts shadow rays */
-        if (ss->shadows && !sf->emissive && sf->m.kind != RTRT_MATERIAL_EMISSIVE && sf->m.kind != RTRT_MATERIAL_DIELECTRIC)
-            want |= 1u << l;
-    }
-    uint32_t lights = s->lights_count < 32 ? s->lights_count : 32;
-    for (uint32_t i = 0; want && i < lights; i++) {
-        const rtrt_light *li = &s->lights[i];
-        if (li->kind == RTRT_LIGHT_SPHERE || li->kind == RTRT_LIGHT_RECT) continue; /* sampled: they draw random numbers */
-        ray sr[8];
-        unsigned act = 0;
-        for (unsigned todo = want; todo; todo &= todo - 1) {
-            int l = __builtin_ctz(todo);
-            const surface *sf = &pre[l].sf;
-            vec3 L;
-            float dist;
-            /* shade_local's ray, made as it makes it */
-            float w = light_sample(tc, li, sf->p, &L, &dist);
-            if (w <= 0.0f || v3_dot(sf->n, L) <= 0.0f) continue;
-            sr[l] = ray_make(v3_madd(sf->p, sf->n, s->epsilon), L, 0.0f, dist - 2.0f * s->epsilon);
-            act |= 1u << l;
-        }
-        if (!act) continue;
-        unsigned blocked = scene_occluded_packet(tc, sr, act);
-        for (unsigned todo = act; todo; todo &= todo - 1) {
-            int l = __builtin_ctz(todo);
-            pre[l].known |= 1u << i;
-            pre[l].occluded |= ((blocked >> l) & 1u) << i;
-        }
-    }
-}
-
-vec3 shade_trace_hit(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *hp, const shade_pre *pre, int depth,
-                     float weight, int layers, shade_aov *aov)
+vec3 shade_trace_hit(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *hp, int depth, float weight,
+                     int layers, shade_aov *aov)
 {
     const rtrt_scene *s = tc->scene;
     if (!hp) {
@@ -257,17 +211,14 @@ vec3 shade_trace_hit(trace_ctx *tc, const shade_settings *ss, ray *r, const hit 
     if (__builtin_expect(h.sub == VOLUME_HIT_DVR, 0) && PRIM_TYPE(h.prim) == PRIM_VOLUME)
         return shade_dvr(tc, ss, r, &h, depth, weight, layers, aov);
     surface sf;
-    if (pre)
-        sf = pre->sf;
-    else
-        scene_surface(tc, r, &h, &sf);
+    scene_surface(tc, r, &h, &sf);
     if (aov) {
         aov->depth = h.t; /* camera rays are unit length: t is the distance */
         aov->normal = sf.n;
     }
     if (sf.emissive || sf.m.kind == RTRT_MATERIAL_EMISSIVE) return from_api(sf.m.color);
     if (sf.m.kind == RTRT_MATERIAL_DIELECTRIC) return shade_dielectric(tc, ss, r, &h, &sf, depth, weight, layers);
-    vec3 col = shade_local(tc, ss, &sf, r->d, pre);
+    vec3 col = shade_local(tc, ss, &sf, r->d);
     if (sf.m.kind == RTRT_MATERIAL_POLISHED && depth < ss->max_depth) {
         /* the clear coat reflects F, the diffuse base shows through the rest */
         float r0 = (sf.m.ior - 1.0f) / (sf.m.ior + 1.0f);

@@ -32,30 +32,12 @@ typedef struct shade_aov {
 vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, float weight, int layers,
                  shade_aov *aov);
 
-/* What the tile kernel's packets work out ahead for a primary hit: its
- * surface, and the answers of its shadow rays toward the point, spot and
- * directional lights among the first 32 (bit i of known: light i's ray was
- * traced, blocked where bit i of occluded is set). Area lights draw random
- * numbers for their samples, so theirs are left to shade_local. */
-typedef struct shade_pre {
-    surface sf;
-    uint32_t known, occluded;
-} shade_pre;
-
-/* Fills pre[l] for the lanes of `found` (r[l]'s hit h[l]): the surfaces,
- * then for each light the lanes' shadow rays as one packet
- * (scene_occluded_packet): the rays shade_local would make, so the same
- * answers. Only where scene_packet_ok. */
-void shade_prepare_packet(trace_ctx *tc, const shade_settings *ss, const ray r[8], const hit h[8], unsigned found,
-                          shade_pre pre[8]);
-
 /* shade_trace past its closest-hit query: r's hit is *h (r->tmax already
- * h->t, as scene_intersect leaves it), NULL for a miss; pre, if not NULL,
- * what shade_prepare_packet worked out for it. The tile kernel traces
- * primary rays in packets (scene/scene_packet.h) and shades each pixel's
- * hit here, so a pixel's colour is shade_trace's bit for bit. */
-vec3 shade_trace_hit(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *h, const shade_pre *pre, int depth,
-                     float weight, int layers, shade_aov *aov);
+ * h->t, as scene_intersect leaves it), NULL for a miss. The tile kernel
+ * traces primary rays in packets (scene/scene_packet.h) and shades each
+ * pixel's hit here, so a pixel's colour is shade_trace's bit for bit. */
+vec3 shade_trace_hit(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *h, int depth, float weight,
+                     int layers, shade_aov *aov);
 
 /* Eyelight (RTRT_SHADE_EYELIGHT): the primary ray alone, grey |cos| of the
  * angle between the hit's shading normal and the ray (unit length), black on

@@ -121,8 +121,6 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
                     camera_rays8(&fs->cam, ipx, ipy, r);
                 }
                 unsigned found = scene_intersect_packet(tc, r, h, active);
-                shade_pre pre[SCENE_PACKET_W];
-                if (!eyelight) shade_prepare_packet(tc, &fs->shade, r, h, found, pre);
                 for (unsigned todo = active; todo; todo &= todo - 1) {
                     int l = __builtin_ctz(todo);
                     int px = bx + l % PACKET_PW, py = by + l / PACKET_PW;
@@ -131,8 +129,7 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
                     shade_aov aov;
                     const hit *hp = (found >> l) & 1u ? &h[l] : NULL;
                     vec3 c = eyelight ? shade_eyelight_hit(tc, &r[l], hp, want_aov ? &aov : NULL)
-                                      : shade_trace_hit(tc, &fs->shade, &r[l], hp, hp ? &pre[l] : NULL, 0, 1.0f, 0,
-                                                        want_aov ? &aov : NULL);
+                                      : shade_trace_hit(tc, &fs->shade, &r[l], hp, 0, 1.0f, 0, want_aov ? &aov : NULL);
                     if (want_aov) store_aov(t, tile * TILE_PIXELS + k, &aov);
                     sum[k] = v3_add(sum[k], c);
                 }

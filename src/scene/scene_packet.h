@@ -33,8 +33,4 @@ static inline int scene_packet_ok(const trace_ctx *tc)
  * Counts one ray a lane in tc->rays. Only where scene_packet_ok(tc). */
 unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCENE_PACKET_W], unsigned active);
 
-/* Whether each lane of `active` is blocked: scene_occluded's answer for
- * each, as a mask. Counts one ray a lane. Only where scene_packet_ok(tc). */
-unsigned scene_occluded_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], unsigned active);
-
 #endif

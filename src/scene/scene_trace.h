@@ -36,18 +36,6 @@ static inline int unbounded_closest(const rtrt_scene *s, ray *r, hit *h)
     return found;
 }
 
-static inline int unbounded_occluded(const rtrt_scene *s, const ray *r)
-{
-#define UNBOUNDED_ANY_(KIND, name, plural, shading, params)               \
-    for (uint32_t i = 0; !KIND##_IN_BVH && i < s->plural##_count; i++) { \
-        prim_hit ph;                                                     \
-        if (name##_hit(&s->plural[i], r, &ph)) return 1;                 \
-    }
-    RTRT_SHAPE_LIST(UNBOUNDED_ANY_, RTRT_SHAPE_NO_PARAMS_)
-#undef UNBOUNDED_ANY_
-    return 0;
-}
-
 /* Tests one primitive of the BVH; on a closer hit fills h and shrinks r->tmax. */
 static inline int prim_closest(trace_ctx *tc, uint32_t ref, ray *r, hit *h)
 {

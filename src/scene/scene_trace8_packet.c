@@ -210,113 +210,6 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
     }
 }
 
-/* Any hit of lane l's ray among a pack's triangles (scene_trace8.c's pack_occluded). */
-static inline int lane_pack_occluded(const rtrt_scene *s, uint32_t pack, uint32_t count, const ray *r)
-{
-    const triangle8 *q = &s->tri8[pack];
-    float t[8], u[8], v[8];
-    int edge, mask = triangle8_intersect(q, (1 << count) - 1, r, t, u, v, &edge);
-    if (mask) return 1;
-    while (edge) {
-        int k = __builtin_ctz((unsigned)edge);
-        edge &= edge - 1;
-        prim_hit ph;
-        if (triangle_hit(&s->triangles[q->index[k]], r, &ph)) return 1;
-    }
-    return 0;
-}
-
-/* The any-hit walk: no order (any blocker ends a lane), a node's leaves
- * tested before its inner children are pushed, lanes dropped as they are
- * blocked. Whether a ray is blocked does not depend on the order the tree
- * is walked in (every box on the way to any blocker passes the lane's own
- * slab test with its fixed interval), so each lane's answer is
- * scene_occluded's. Returns the blocked lanes. */
-static unsigned walk_any(trace_ctx *tc, packet *p, unsigned live)
-{
-    const rtrt_scene *s = tc->scene;
-    const bvh8 *t = &s->tree8;
-    const uint32_t *refs = s->leaf_refs;
-    struct {
-        uint32_t node;
-        unsigned lanes;
-    } stack[BVH8_STACK];
-    int sp = 0;
-    unsigned blocked = 0;
-    stack[sp].node = 0, stack[sp++].lanes = live;
-    while (sp) {
-        sp--;
-        unsigned lanes = stack[sp].lanes & ~blocked;
-        if (!lanes) continue;
-        const bvh8_node *nd = &t->nodes[stack[sp].node];
-        uint64_t m8 = 0;
-        for (unsigned todo = lanes; todo; todo &= todo - 1) {
-            int l = __builtin_ctz(todo);
-            __m256 near;
-            __m256 hv = bvh8_hit_children_v(nd, p->o[l][0], p->o[l][1], p->o[l][2], p->inv[l][0], p->inv[l][1],
-                                            p->inv[l][2], p->tmin[l], _mm256_set1_ps(p->tmax[l]), &near);
-            m8 |= (uint64_t)(unsigned)(_mm256_movemask_ps(hv) & nd->valid) << (8 * l);
-        }
-        uint64_t c8 = transpose8(m8);
-        for (int i = 0; i < 8 && c8; i++, c8 >>= 8) {
-            unsigned ln = (unsigned)(c8 & 0xffu) & ~blocked;
-            if (!ln) continue;
-            uint32_t count = nd->count[i];
-            if (count == 0) {
-                stack[sp].node = nd->child[i], stack[sp++].lanes = ln;
-                continue;
-            }
-            for (; ln; ln &= ln - 1) {
-                int l = __builtin_ctz(ln);
-                const ray *r = &p->r[l];
-                int b = 0;
-                if (count & BVH8_PACKED) {
-                    b = lane_pack_occluded(s, nd->child[i], count & ~BVH8_PACKED, r);
-                } else {
-                    for (uint32_t k = 0; k < count && !b; k++) b = prim_occludes(tc, refs[nd->child[i] + k], r);
-                }
-                if (b) blocked |= 1u << l;
-            }
-            if (blocked == live) return blocked;
-        }
-    }
-    return blocked;
-}
-
-/* The lanes' broadcast terms. */
-static inline void lane_set(packet *p, int l, const ray *r)
-{
-    p->o[l][0] = _mm256_set1_ps(r->o.x), p->o[l][1] = _mm256_set1_ps(r->o.y), p->o[l][2] = _mm256_set1_ps(r->o.z);
-    p->inv[l][0] = _mm256_set1_ps(r->inv_d.x), p->inv[l][1] = _mm256_set1_ps(r->inv_d.y);
-    p->inv[l][2] = _mm256_set1_ps(r->inv_d.z);
-    p->tmin[l] = _mm256_set1_ps(r->tmin);
-}
-
-unsigned scene_occluded_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], unsigned active)
-{
-    const rtrt_scene *s = tc->scene;
-    const bvh8 *t = &s->tree8;
-    packet p;
-    p.r = r;
-    p.h = NULL;
-    unsigned live = 0, blocked = 0;
-    tc->rays += (uint64_t)__builtin_popcount(active);
-    for (int l = 0; l < SCENE_PACKET_W; l++) {
-        p.tmax[l] = -INFINITY;
-        if (!(active & (1u << l))) continue;
-        if (unbounded_occluded(s, &r[l])) {
-            blocked |= 1u << l;
-            continue;
-        }
-        float t0, t1;
-        if (!ray_box(&r[l], t->lo, t->hi, &t0, &t1)) continue;
-        live |= 1u << l;
-        p.tmax[l] = r[l].tmax;
-        lane_set(&p, l, &r[l]);
-    }
-    return live ? blocked | walk_any(tc, &p, live) : blocked;
-}
-
 unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCENE_PACKET_W], unsigned active)
 {
     const rtrt_scene *s = tc->scene;
@@ -337,7 +230,10 @@ unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCEN
         float t0, t1;
         if (!ray_box(&r[l], t->lo, t->hi, &t0, &t1)) continue;
         live |= 1u << l;
-        lane_set(&p, l, &r[l]);
+        p.o[l][0] = _mm256_set1_ps(r[l].o.x), p.o[l][1] = _mm256_set1_ps(r[l].o.y), p.o[l][2] = _mm256_set1_ps(r[l].o.z);
+        p.inv[l][0] = _mm256_set1_ps(r[l].inv_d.x), p.inv[l][1] = _mm256_set1_ps(r[l].inv_d.y);
+        p.inv[l][2] = _mm256_set1_ps(r[l].inv_d.z);
+        p.tmin[l] = _mm256_set1_ps(r[l].tmin);
     }
     if (live) walk(s, &p, live);
     for (unsigned todo = live; todo; todo &= todo - 1) r[__builtin_ctz(todo)].tmax = p.tmax[__builtin_ctz(todo)];
@@ -353,14 +249,6 @@ unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCEN
 }
 
 #else /* no AVX2 compiler: scene_packet_ok never holds (wide8 is never set) */
-
-unsigned scene_occluded_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], unsigned active)
-{
-    unsigned blocked = 0;
-    for (int l = 0; l < SCENE_PACKET_W; l++)
-        if ((active & (1u << l)) && scene_occluded(tc, &r[l])) blocked |= 1u << l;
-    return blocked;
-}
 
 unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCENE_PACKET_W], unsigned active)
 {
