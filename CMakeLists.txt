@@ -50,7 +50,8 @@ add_library(rtrt_core STATIC
 set_target_properties(rtrt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(rtrt_core PUBLIC include)
 target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE} ${CJSON_INCLUDE})
-# The 8-wide BVH traversal is AVX2 code in one file, built with -mavx2 (and
+# The 8-wide BVH traversal is AVX2 code (scene_trace8.c, and the packets of
+# scene_trace8_packet.c with their rays from camera_rays8.c), built with -mavx2 (and
 # without -mfma: fused multiply-adds would round the box and triangle tests
 # differently from the 4-wide SSE path, and the two must find the same
 # nearest hits). Nothing else is built for AVX2 (no -march=native): the
