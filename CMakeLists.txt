@@ -38,9 +38,9 @@ add_library(rtrt_core STATIC
   src/core/memory.c src/par/context.c
   src/par/barrier.c src/par/barrier_bench.c src/par/jobqueue.c src/par/pool.c src/par/parallel_for.c
   src/accel/bvh_build.c src/accel/bvh4.c src/accel/bvh8.c
-  src/scene/scene.c src/scene/scene_query.c src/scene/scene_trace.c src/scene/scene_trace8.c src/scene/default_scene.c src/scene/texture.c
+  src/scene/scene.c src/scene/scene_query.c src/scene/scene_trace.c src/scene/scene_trace8.c src/scene/scene_trace8_packet.c src/scene/default_scene.c src/scene/texture.c
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/srgb.c src/render/frame_state.c
-  src/render/tile_kernel.c src/render/renderer.c src/render/frameless.c
+  src/render/tile_kernel.c src/render/camera_rays8.c src/render/renderer.c src/render/frameless.c
   src/volume/volume.c src/volume/volume_create.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c src/volume/volume_mip.c
   src/volume/transfer_function.c src/volume/colormap.c src/volume/volume_dvr.c src/volume/volume_dvr8.c src/volume/volume_slice.c
   src/scene/scene_dvr.c src/render/shade_dvr.c src/io/tf_load.c
@@ -50,7 +50,8 @@ add_library(rtrt_core STATIC
 set_target_properties(rtrt_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(rtrt_core PUBLIC include)
 target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE} ${CJSON_INCLUDE})
-# The 8-wide BVH traversal is AVX2 code in one file, built with -mavx2 (and
+# The 8-wide BVH traversal is AVX2 code (scene_trace8.c, and the packets of
+# scene_trace8_packet.c with their rays from camera_rays8.c), built with -mavx2 (and
 # without -mfma: fused multiply-adds would round the box and triangle tests
 # differently from the 4-wide SSE path, and the two must find the same
 # nearest hits). Nothing else is built for AVX2 (no -march=native): the
@@ -58,15 +59,34 @@ target_include_directories(rtrt_core PRIVATE ${NIFTI_INCLUDE} ${CJSON_INCLUDE})
 include(CheckCCompilerFlag)
 check_c_compiler_flag(-mavx2 RTRT_CC_AVX2)
 if(RTRT_CC_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
-  # the 8-samples-at-a-time DVR march likewise (its lanes must round as the scalar march does)
-  set_source_files_properties(src/scene/scene_trace8.c src/volume/volume_dvr8.c PROPERTIES COMPILE_OPTIONS "-mavx2;-mno-fma;-ffp-contract=off")
+  # the 8-samples-at-a-time DVR march and the 8-ray packets likewise (their lanes must round as the scalar code does)
+  set_source_files_properties(src/scene/scene_trace8.c src/scene/scene_trace8_packet.c src/render/camera_rays8.c src/volume/volume_dvr8.c PROPERTIES COMPILE_OPTIONS "-mavx2;-mno-fma;-ffp-contract=off")
   target_compile_definitions(rtrt_core PUBLIC RTRT_HAVE_AVX2) # public: the tests ask which path to expect
   message(STATUS "AVX2: the 8-wide BVH traversal is built (picked at run time on CPUs with AVX2)")
 else()
   message(STATUS "no AVX2 compiler flag: only the 4-wide SSE BVH traversal is built")
 endif()
-target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${NIFTI2_LIB} ${ZNZ_LIB} ${TEEM_LIB} ${YAML_LIB} ${STB_LIB} ${CJSON_LIB}
+target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${YAML_LIB} ${STB_LIB} ${CJSON_LIB}
   Threads::Threads ${MATH_LIB} ${CMAKE_DL_LIBS})
+# teem is not linked either: src/io/volume_nrrd.c opens it by its SONAME
+# (read from the library: Debian's libteem.so.1.12.0 is libteem.so.2) on
+# the first NRRD file, as mapping it and libbz2 cost every process ~3 ms
+# rtrt_soname(VAR LIB FALLBACK): the SONAME recorded in the library LIB
+function(rtrt_soname var lib fallback)
+  execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${lib} OUTPUT_VARIABLE dump ERROR_QUIET)
+  string(REGEX MATCH "SONAME +([^ \n]+)" _m "${dump}")
+  if(CMAKE_MATCH_1)
+    set(${var} "${CMAKE_MATCH_1}" PARENT_SCOPE)
+  else()
+    set(${var} "${fallback}" PARENT_SCOPE)
+  endif()
+endfunction()
+rtrt_soname(RTRT_TEEM_SONAME ${TEEM_LIB} libteem.so.2)
+message(STATUS "teem: loaded at run time as ${RTRT_TEEM_SONAME}")
+# and libnifti2 (with its libznz): src/io/volume_nifti.c, on the first NIfTI file
+rtrt_soname(RTRT_NIFTI2_SONAME ${NIFTI2_LIB} libnifti2.so.2)
+target_compile_definitions(rtrt_core PRIVATE RTRT_NIFTI2_SONAME="${RTRT_NIFTI2_SONAME}")
+target_compile_definitions(rtrt_core PRIVATE RTRT_TEEM_SONAME="${RTRT_TEEM_SONAME}")
 # assimp is not linked: src/io/mesh_load.c opens it by its SONAME on the
 # first file that needs it (plain OBJ and PLY never do), as its start-up
 # costs every process 11 ms of CPU otherwise
@@ -112,7 +132,7 @@ if(GDCM_INCLUDE AND GDCM_MSFF_LIB AND GDCM_DSED_LIB AND GDCM_COMMON_LIB AND CMAK
     LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
   target_include_directories(rtrt_dicom PRIVATE ${GDCM_INCLUDE})
   target_link_libraries(rtrt_dicom PRIVATE ${GDCM_MSFF_LIB} ${GDCM_DSED_LIB} ${GDCM_COMMON_LIB})
-  target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_GDCM=1 RTRT_BUILD_MODULE_DIR="${CMAKE_BINARY_DIR}")
+  target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_GDCM=1)
   target_link_libraries(rtrt_core PUBLIC ${CMAKE_DL_LIBS})
   add_dependencies(rtrt_core rtrt_dicom)
 else()
@@ -160,8 +180,9 @@ if(RTRT_OPENEXR AND OPENEXR_INCLUDE AND OPENEXRCORE_LIB)
   set(RTRT_HAVE_OPENEXR ON)
   message(STATUS "OpenEXRCore (${OPENEXRCORE_LIB}): EXR output is built")
   target_include_directories(rtrt_core PRIVATE ${OPENEXR_INCLUDE})
-  target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_OPENEXR=1)
-  target_link_libraries(rtrt_core PUBLIC ${OPENEXRCORE_LIB})
+  # not linked: src/io/image_exr.c opens it by its SONAME on the first EXR
+  rtrt_soname(RTRT_OPENEXR_SONAME ${OPENEXRCORE_LIB} libOpenEXRCore-3_1.so.30)
+  target_compile_definitions(rtrt_core PRIVATE RTRT_HAVE_OPENEXR=1 RTRT_OPENEXR_SONAME="${RTRT_OPENEXR_SONAME}")
 elseif(RTRT_OPENEXR)
   message(STATUS "OpenEXRCore not found (Debian: libopenexr-dev): building without EXR output")
 else()
@@ -170,19 +191,37 @@ endif()
 
 # MPI (Debian: libopenmpi-dev) is optional: with it, rtrt run under mpirun
 # renders each frame on all ranks (src/dist/dist.c); without it, or run
-# without mpirun, there is one rank (src/dist/dist_stub.c).
+# without mpirun, there is one rank (src/dist/dist_stub.c, dist_lazy.c).
+# The driver is a module, rtrt_mpi.so, that dist_lazy.c opens only in a
+# rank of a job of two or more: librtrt and rtrt link no libmpi, whose
+# start-up (Open MPI and the dozen libraries under it) every plain run paid.
+# The module takes the library's internals through a table
+# (src/dist/dist_module.h), so it is built with rtrt_core's definitions
+# and include paths (the same struct layouts) but links none of its code.
 target_sources(rtrt_core PRIVATE src/dist/dist_names.c)
 find_package(MPI COMPONENTS C QUIET)
 if(MPI_C_FOUND)
-  message(STATUS "MPI ${MPI_C_VERSION}: distributed rendering is built")
-  target_sources(rtrt_core PRIVATE src/dist/dist.c)
+  message(STATUS "MPI ${MPI_C_VERSION}: distributed rendering is built (module rtrt_mpi.so)")
+  target_sources(rtrt_core PRIVATE src/dist/dist_lazy.c)
   target_compile_definitions(rtrt_core PUBLIC RTRT_HAVE_MPI=1)
-  target_link_libraries(rtrt_core PUBLIC MPI::MPI_C)
+  add_library(rtrt_mpi MODULE src/dist/dist.c)
+  set_target_properties(rtrt_mpi PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden POSITION_INDEPENDENT_CODE ON)
+  target_compile_definitions(rtrt_mpi PRIVATE $<TARGET_PROPERTY:rtrt_core,COMPILE_DEFINITIONS>)
+  target_include_directories(rtrt_mpi PRIVATE $<TARGET_PROPERTY:rtrt_core,INCLUDE_DIRECTORIES>)
+  target_link_libraries(rtrt_mpi PRIVATE MPI::MPI_C Threads::Threads)
+  if(NOT RTRT_SANITIZE)
+    # every symbol resolved at link time: an internal called directly
+    # rather than through the table fails here, not at the first mpirun
+    target_link_options(rtrt_mpi PRIVATE -Wl,-z,defs)
+  endif()
+  add_dependencies(rtrt_core rtrt_mpi) # built whenever the library is, as rtrt_dicom.so
   find_program(RTRT_MPIEXEC NAMES mpirun mpiexec)
 else()
   message(STATUS "MPI not found (Debian: libopenmpi-dev): building without distributed rendering")
   target_sources(rtrt_core PRIVATE src/dist/dist_stub.c)
 endif()
+# where io_module_open looks last: this build tree's modules
+target_compile_definitions(rtrt_core PRIVATE RTRT_BUILD_MODULE_DIR="${CMAKE_BINARY_DIR}")
 
 add_executable(rtrt app/main.c app/options.c app/setup.c app/cmd_render.c app/cmd_bench.c
   app/cmd_bench_barrier.c app/cmd_info.c app/cmd_simulate.c app/cmd_plot.c app/json_file.c app/cmd_view.c app/interrupt.c app/cli_dist.c)

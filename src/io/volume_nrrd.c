@@ -21,7 +21,49 @@
 #include "../par/context.h"
 #include "../core/memory.h"
 #include "../core/open_regular.h"
+#include "module_load.h"
 #include "volume_load.h"
+
+/* ---- teem, opened on the first NRRD file ----
+ *
+ * No code links libteem: mapping and relocating it (2.8 MB, and the libbz2
+ * it brings) cost every process ~3 ms of CPU at start, and most never read
+ * a NRRD. What this file uses of it — functions and data alike — is looked
+ * up once (io_library_ready) by the SONAME CMake read from the library, each slot typed from
+ * teem's own declaration. The names are then macros for the slots, so the
+ * code below reads as teem's API. */
+#ifndef RTRT_TEEM_SONAME
+#define RTRT_TEEM_SONAME "libteem.so.2"
+#endif
+#define TEEM_API_LIST(X)                                                                                  \
+    X(airEnumStr) X(airMyEndian) X(biffGetDone) X(nrrdBiffKey) X(nrrdIoStateNew) X(nrrdIoStateNix)       \
+    X(nrrdLoad) X(nrrdNew) X(nrrdNuke) X(nrrdSpaceVecNorm) X(nrrdType) X(nrrdTypeSize) X(nrrdEncodingRaw) \
+    X(nrrdEncodingAscii) X(nrrdEncodingHex) X(nrrdEncodingGzip)
+
+static struct teem_api {
+    TEEM_API_LIST(IO_LIB_SLOT)
+} teem;
+static const char *const teem_names[] = {TEEM_API_LIST(IO_LIB_NAME)};
+static io_library teem_lib = IO_LIBRARY(RTRT_TEEM_SONAME, teem_names, teem);
+
+/* from here on, teem's names are its slots: a function through its pointer,
+ * a variable through its address */
+#define airEnumStr (*teem.airEnumStr)
+#define airMyEndian (*teem.airMyEndian)
+#define biffGetDone (*teem.biffGetDone)
+#define nrrdBiffKey (*teem.nrrdBiffKey)
+#define nrrdIoStateNew (*teem.nrrdIoStateNew)
+#define nrrdIoStateNix (*teem.nrrdIoStateNix)
+#define nrrdLoad (*teem.nrrdLoad)
+#define nrrdNew (*teem.nrrdNew)
+#define nrrdNuke (*teem.nrrdNuke)
+#define nrrdSpaceVecNorm (*teem.nrrdSpaceVecNorm)
+#define nrrdType (*teem.nrrdType)
+#define nrrdTypeSize (*teem.nrrdTypeSize)
+#define nrrdEncodingRaw (*teem.nrrdEncodingRaw)
+#define nrrdEncodingAscii (*teem.nrrdEncodingAscii)
+#define nrrdEncodingHex (*teem.nrrdEncodingHex)
+#define nrrdEncodingGzip (*teem.nrrdEncodingGzip)
 
 /* teem leaks its parse state on some malformed magic lines (found by
  * fuzzing: "NRRD000nan4"); the magic is one fixed line, checked here. */
@@ -218,6 +260,9 @@ rtrt_status vload_nrrd(rtrt_context *ctx, const char *path, int no_bricking, rtr
 {
     rtrt_status st = nrrd_check_magic(ctx, path);
     if (st) return st;
+    if (!io_library_ready(&teem_lib))
+        return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "%s: teem (%s, Debian libteem2) cannot be loaded: %s", path,
+                        RTRT_TEEM_SONAME, teem_lib.why);
     /* the header first, the data file left open at the voxels */
     Nrrd *n = nrrdNew();
     NrrdIoState *nio = nrrdIoStateNew();
