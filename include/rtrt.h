@@ -384,7 +384,7 @@ int rtrt_scene_bvh_width(const rtrt_scene *s);
  * commit, or at a later rtrt_scene_set_accel), wall clock; cpu_seconds
  * (may be NULL) gets the CPU time the process spent meanwhile, all its
  * threads (on a loaded machine the fairer figure). 0 before any build.
- * Loading and parsing files are not in it. */
+ * Loading and parsing files are not in it. Since 0.8.0. */
 double rtrt_scene_build_seconds(const rtrt_scene *s, double *cpu_seconds);
 
 /* Meshes from files through assimp (OBJ with MTL, PLY, glTF 2.0, STL, and

@@ -21,7 +21,7 @@ __version__ = _lib.version().decode()
 
 
 def version():
-    """The library's version (e.g. "0.7.0")."""
+    """The library's version (e.g. "0.8.0")."""
     return _lib.version().decode()
 
 
