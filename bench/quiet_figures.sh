@@ -16,6 +16,8 @@ echo "== MRI iso 50.5 512, 2 threads, 10 frames"
 for r in 1 2 3; do for b in $OLD $NEW; do printf "%s: " $b; $b bench $MRI --dims 256x256x109 --iso 50.5 --size 512x512 --threads 2 --frames 10 --json 2>/dev/null | j; done; done
 echo "== MRI MIP window 0,255 512, 2 threads, 3 frames"
 for r in 1 2 3; do for b in $OLD $NEW; do printf "%s: " $b; $b bench $MRI --dims 256x256x109 --mip --window 0,255 --size 512x512 --threads 2 --frames 3 --json 2>/dev/null | j; done; done
+echo "== MRI MIP window 0,255 --mip-step 1 (sampled, new only; old = exact above)"
+for r in 1 2; do printf "new step 1: "; $NEW bench $MRI --dims 256x256x109 --mip --window 0,255 --mip-step 1 --size 512x512 --threads 2 --frames 3 --json 2>/dev/null | j; done
 echo "== slice viridis 200 frames"
 for r in 1 2; do printf "new: "; $NEW bench $MRI --dims 256x256x109 --slice z=0.5 --colormap viridis --view axial --ortho --threads 2 --frames 200 --json 2>/dev/null | j; printf "new grey: "; $NEW bench $MRI --dims 256x256x109 --slice z=0.5 --colormap grey --view axial --ortho --threads 2 --frames 200 --json 2>/dev/null | j; done
 echo "== 1M knot info whole process"
@@ -30,4 +32,6 @@ echo "== mpi speedup"
 sh bench/mpi_speedup.sh build/rtrt 4 2>&1 | tail -8
 echo "== embree compare"
 sh bench/embree_compare.sh build 3 4 2>&1 | tail -25
+echo "== 1 GiB phantom"
+sh bench/big_volume.sh build 2>&1 | tail -8
 echo done
