@@ -100,8 +100,8 @@ static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3],
 
 /* The exact maximum of the trilinear interpolant of cell c (corners v)
  * along the ray between t0 and t1, and where (in ray parameter past t0):
- * the operations of vtrace_visit_cell's MIP case, in the same order, so
- * mip_cells and the plain walk agree bit for bit (C11
+ * the same operations for mip_visit_cell and mip_cells, so
+ * the culled passes and the plain walk agree bit for bit (C11
  * without extensions: no contraction into FMA). */
 __attribute__((always_inline)) static inline double mip_cell_value(const vtrace *vt, const int c[3], const float v[8],
                                                                    float t0, float t1, double *at)
@@ -113,6 +113,51 @@ __attribute__((always_inline)) static inline double mip_cell_value(const vtrace 
     }
     cell_cubic(v, a, b, coef);
     return cell_max(coef, 0.0, (double)t1 - t0, at);
+}
+
+/* One cell between t0 and t1: the exact maximum of its cubic along the
+ * ray, kept if it beats the best so far. Returns 1 to stop (stop reached). */
+static int mip_visit_cell(vtrace *vt, const int c[3], float t0, float t1)
+{
+    float v[8];
+    mip_corners(vt, c, v);
+    float mx = v[0];
+    for (int k = 1; k < 8; k++) mx = v[k] > mx ? v[k] : mx;
+    if (mx <= vt->best || mx < vt->prune) return 0;
+    double at, m = mip_cell_value(vt, c, v, t0, t1, &at);
+    if (m > vt->best) {
+        vt->best = m;
+        vt->best_t = t0 + at;
+    }
+    return vt->best >= vt->stop;
+}
+
+/* The plain walk: 3D-DDA over the blocks [lo, hi] of one level between t0
+ * and t1 front to back, into every block whose max can beat the best so
+ * far, down to the cells (the reference the culled passes must equal).
+ * Returns 1 to stop. */
+static int mip_walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1)
+{
+    dda g;
+    dda_start(vt, level, lo, hi, t0, t1, &g);
+    for (;;) {
+        dda_exit(&g, t1);
+        if (g.texit >= g.tm) {
+            const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
+            if (level == 0) {
+                if (mip_visit_cell(vt, c, g.tm, g.texit)) return 1;
+            } else {
+                float r[2];
+                mip_block_range(vt, level, c, r);
+                if (r[1] > vt->best && r[1] >= vt->prune) {
+                    int clo[3], chi[3];
+                    child_range(vt, level, c, clo, chi);
+                    if (mip_walk(vt, level - 1, clo, chi, g.tm, g.texit)) return 1;
+                }
+            }
+        }
+        if (!dda_step(vt, &g, lo, hi, t1)) return 0;
+    }
 }
 
 /* The cells [lo, hi] between t0 and t1 for MIP: visit_cell's work, with a
@@ -142,7 +187,7 @@ static int mip_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, flo
                 }
                 float ub = cell_box_max(v, p0, p1) + 1e-4f * ((mx - mn) + fabsf(mx) + 1.0f);
                 if (ub > vt->best && ub >= vt->prune) {
-                    /* vtrace_visit_cell's MIP case on the corners in hand */
+                    /* mip_visit_cell's work on the corners in hand */
                     double at, m = mip_cell_value(vt, c, v, g.tm, g.texit, &at);
                     if (m > vt->best) {
                         vt->best = m;
@@ -176,7 +221,7 @@ static void mip_run(vtrace *vt, float t0, float t1)
     mip_collect(vt, top, vt->lo[top], vt->hi[top], t0, t1, &ml);
     if (ml.use_lower && ml.lower > -INFINITY) vt->prune = (ml.lower < vt->stop ? ml.lower : vt->stop) - ml.margin;
     if (ml.full) {
-        vtrace_walk(vt, top, vt->lo[top], vt->hi[top], t0, t1);
+        mip_walk(vt, top, vt->lo[top], vt->hi[top], t0, t1);
         return;
     }
     for (int k = 0; k < ml.n; k++) {
@@ -328,7 +373,8 @@ static int mip_trace(const volume_instance *vi, const rtrt_volume_style *st, ray
         else
             mip_run_sampled(&vt, t0, t1);
     } else if (st->no_macrocells || !cull) {
-        vtrace_run(&vt, st, t0, t1);
+        int top = st->no_macrocells ? 0 : LEVELS - 1;
+        mip_walk(&vt, top, vt.lo[top], vt.hi[top], t0, t1);
     } else {
         mip_run(&vt, t0, t1);
     }

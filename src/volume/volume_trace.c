@@ -17,97 +17,15 @@ static int iso_in_range(const vtrace *vt, float mn, float mx)
     return 0;
 }
 
-int vtrace_visit_cell(vtrace *vt, const int c[3], float t0, float t1)
-{
-    float v[8];
-    mip_corners(vt, c, v);
-    float mn = v[0], mx = v[0];
-    for (int k = 1; k < 8; k++) {
-        mn = v[k] < mn ? v[k] : mn;
-        mx = v[k] > mx ? v[k] : mx;
-    }
-    if (vt->mode == TRACE_MIP) {
-        if (mx <= vt->best || mx < vt->prune) return 0;
-    } else if (!iso_in_range(vt, mn, mx)) {
-        return 0;
-    }
-    double a[3], b[3], coef[4];
-    for (int k = 0; k < 3; k++) {
-        a[k] = (double)vt->o[k] + (double)vt->d[k] * t0 - c[k];
-        b[k] = vt->d[k];
-    }
-    cell_cubic(v, a, b, coef);
-    double span = (double)t1 - t0;
-    if (vt->mode == TRACE_MIP) {
-        double at, m = cell_max(coef, 0.0, span, &at);
-        if (m > vt->best) {
-            vt->best = m;
-            vt->best_t = t0 + at;
-        }
-        return vt->best >= vt->stop;
-    }
-    double best_s = DBL_MAX;
-    int which = -1;
-    for (int k = 0; k < vt->iso_n; k++) {
-        if (!(vt->iso[k] >= mn && vt->iso[k] <= mx)) continue;
-        double s = cell_first_root(coef, vt->iso[k], 0.0, span < best_s ? span : best_s);
-        if (s >= 0.0 && s < best_s) {
-            best_s = s;
-            which = k;
-        }
-    }
-    if (which < 0) return 0;
-    vt->t = (float)(t0 + best_s);
-    vt->which = vt->iso_id[which];
-    for (int k = 0; k < 3; k++) {
-        vt->cell[k] = c[k];
-        double l = a[k] + b[k] * best_s;
-        vt->local[k] = (float)(l < 0.0 ? 0.0 : l > 1.0 ? 1.0 : l);
-    }
-    return 1;
-}
-
-static int block_wanted(const vtrace *vt, int level, const int i[3])
-{
-    if (vt->mode == TRACE_MIP) {
-        float r[2];
-        mip_block_range(vt, level, i, r);
-        return r[1] > vt->best && r[1] >= vt->prune;
-    }
-    const float *mm = block_minmax(vt, level, i);
-    return iso_in_range(vt, mm[0], mm[1]);
-}
-
-/* 3D-DDA over the blocks [lo, hi] of one level between t0 and t1. Returns 1
- * to stop (a hit, or MIP can do no better). */
-int vtrace_walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1)
-{
-    dda g;
-    dda_start(vt, level, lo, hi, t0, t1, &g);
-    for (;;) {
-        dda_exit(&g, t1);
-        if (g.texit >= g.tm) {
-            const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
-            if (level == 0) {
-                if (vtrace_visit_cell(vt, c, g.tm, g.texit)) return 1;
-            } else if (block_wanted(vt, level, c)) {
-                int clo[3], chi[3];
-                child_range(vt, level, c, clo, chi);
-                if (vtrace_walk(vt, level - 1, clo, chi, g.tm, g.texit)) return 1;
-            }
-        }
-        if (!dda_step(vt, &g, lo, hi, t1)) return 0;
-    }
-}
-
-/* ---- isosurfaces (first hit and occlusion): vtrace_walk() specialised ----
- * The same DDA, the same blocks in the same order and the same float and
- * double operations as vtrace_walk() and vtrace_visit_cell() in their isosurface modes,
- * so the same hits bit for bit; but one function per level (the level, its
- * block edge and its range table are constants, the range test is inline)
- * and a cell test that rejects, before the cubic, the cells whose corners
- * bracket an isovalue but whose segment cannot reach it (two thirds of the
- * cells the corner test lets through on the MRI). */
+/* ---- isosurfaces (first hit and occlusion) ----
+ * The nested DDA (volume_trace.h) specialised: one function per level (the
+ * level, its block edge and its range table are constants, the range test
+ * is inline), blocks skipped whose [min, max] holds no isovalue, and a cell
+ * test that rejects, before the cubic, the cells whose corners bracket an
+ * isovalue but whose segment cannot reach it (two thirds of the cells the
+ * corner test lets through on the MRI). Until 0.8.0 one generic walk served
+ * isosurfaces and MIP; these functions keep its blocks, its order and its
+ * float and double operations, so the same hits bit for bit. */
 _Static_assert(MACRO_LEVELS == 2, "iso_walk has one function per level");
 
 __attribute__((always_inline)) static inline int iso_hit_range(const vtrace *vt, float mn, float mx)
@@ -116,7 +34,7 @@ __attribute__((always_inline)) static inline int iso_hit_range(const vtrace *vt,
     return iso_in_range(vt, mn, mx);
 }
 
-/* vtrace_visit_cell() for the isosurface modes, with the segment's box bound:
+/* One cell for the isosurface modes, with the segment's box bound:
  * along s in [0, span] the cubic is the interpolant at a + b s, which lies
  * in the box of a and a + b span (grown by 1e-4 cell for converting them
  * to float), where cell_box_range bounds it. An isovalue that
@@ -176,7 +94,7 @@ __attribute__((always_inline)) static inline int iso_visit_cell(vtrace *vt, cons
 static int iso_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1);
 static int iso_blocks1(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1);
 
-/* vtrace_walk() at a constant level (0: cells). */
+/* The walk at a constant level (0: cells). */
 __attribute__((always_inline)) static inline int iso_walk(vtrace *vt, int level, const int lo[3], const int hi[3],
                                                           float t0, float t1)
 {
@@ -394,12 +312,6 @@ int volume_ray_voxel_span(const volume_instance *vi, const rtrt_volume_style *st
      * ask this once a pixel: the set-up was an eighth of a slice frame) */
     float clo[3], chi[3];
     return volume_ray_to_voxel(vi, st, r, o, d, clo, chi, t0, t1);
-}
-
-int vtrace_run(vtrace *vt, const rtrt_volume_style *st, float t0, float t1)
-{
-    int top = st->no_macrocells ? 0 : LEVELS - 1;
-    return vtrace_walk(vt, top, vt->lo[top], vt->hi[top], t0, t1);
 }
 
 int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref)

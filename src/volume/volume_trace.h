@@ -165,15 +165,6 @@ static inline void child_range(const vtrace *vt, int level, const int i[3], int 
  * ray misses (volume_trace.c). */
 int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style *st, const ray *r, int mode, float *t0,
                  float *t1);
-/* 3D-DDA over the blocks [lo, hi] of one level between t0 and t1, down to
- * the cells. Returns 1 to stop (a hit, or MIP can do no better). */
-int vtrace_walk(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1);
-/* The whole walk from the top level (or the cells alone, style.no_macrocells). */
-int vtrace_run(vtrace *vt, const rtrt_volume_style *st, float t0, float t1);
-/* One cell between t0 and t1: the first isosurface root, or for MIP the
- * exact maximum of the cubic. Returns 1 to stop. */
-int vtrace_visit_cell(vtrace *vt, const int c[3], float t0, float t1);
-
 /* MIP along r (volume_mip.c): the value and where it is first reached. */
 int volume_mip_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref);
 
