@@ -883,6 +883,27 @@ static void update_figures(viewer *vw)
     update_title(vw, vw->w, vw->h);
 }
 
+/* An idle view's wait for input: up to MS milliseconds, polling. Not
+ * SDL_WaitEventTimeout: SDL 2's X11 driver wakes that wait by sending the
+ * window a ClientMessage over a second X connection whenever an event is
+ * queued during it (the Escape key press included). The viewer then
+ * destroys the window over the first connection, and the X server orders
+ * requests per connection only: on a loaded machine the DestroyWindow can
+ * run first, the wake-up fails with BadWindow (X_SendEvent), and SDL_Quit
+ * reads that error back with Xlib's default handler in place, which calls
+ * exit(1). A normal quit then exited 1 (view.dvr: about 1 run in 3 under
+ * load). SDL_PollEvent never sends the wake-up; a 2 ms nap between polls
+ * keeps an idle viewer near 0% CPU, and input waits at most that long. */
+static int wait_event(SDL_Event *e, int ms)
+{
+    uint64_t until = rtrt_now_ns() + (uint64_t)ms * 1000000u;
+    for (;;) {
+        if (SDL_PollEvent(e)) return 1;
+        if (rtrt_now_ns() >= until || interrupt_signal()) return 0;
+        SDL_Delay(2);
+    }
+}
+
 /* Events, then a frame, until quit, a signal or --frames. EXIT_OK or
  * EXIT_RUNTIME. */
 static int frame_loop(viewer *vw)
@@ -897,7 +918,7 @@ static int frame_loop(viewer *vw)
             step_time(vw, 1);
         }
         int idle = !vw->frameless && !vw->changed && vw->samples >= MAX_SAMPLES && !o->benchmark_camera && !vw->playing;
-        if (idle ? SDL_WaitEventTimeout(&e, 50) : SDL_PollEvent(&e)) {
+        if (idle ? wait_event(&e, 50) : SDL_PollEvent(&e)) {
             do {
                 if (!handle_event(vw, &e)) running = 0;
             } while (running && SDL_PollEvent(&e));
