@@ -216,14 +216,9 @@ view)
     # keys: wait until the still view has its 256 samples (the title says so),
     # screenshot, Escape (one thread a rank: the image is the same for any
     # count, and oversubscribed ranks' spinning threads make frames slow)
+    # (no second try on an X error: the BadWindow that once ended a quit
+    # with status 1 was the viewer's, fixed there; see wait_event in app/view/viewer.c)
     keyed() { # keyed OUT.png KEYS launcher args...: sets st to the launcher's status
-        # once more when the run ended with an X error: SDL's withdrawal of
-        # the closing window sometimes fails with BadWindow under Xvfb and
-        # Xlib's default handler exits 1 (the single-process viewer too)
-        keyed_once "$@"
-        if [ "$st" != 0 ] && grep -q "X Error of failed request" "$T/kerr"; then keyed_once "$@"; fi
-    }
-    keyed_once() {
         out=$1; keys=$2; shift 2
         rm -f "$T/wid" "$T"/rtrt-screenshot-*.png
         (cd "$T" && RTRT_VIEW_WINDOW_FILE="$T/wid" exec timeout 120 "$@" >"$T/kout" 2>"$T/kerr") &
@@ -243,7 +238,7 @@ view)
         xdotool key --window "$wid" p
         i=0; while [ $i -lt 100 ] && ! ls "$T" | grep -q '^rtrt-screenshot-000\.png$'; do sleep 0.1; i=$((i + 1)); done
         mv "$T/rtrt-screenshot-000.png" "$out" 2>/dev/null || bad "no screenshot: $*"
-        xdotool key --window "$wid" Escape 2>/dev/null # (the key-up may find the window gone)
+        xdotool keydown --window "$wid" Escape # the press alone: a key-up would find the window gone
         wait $pid
         st=$?
     }

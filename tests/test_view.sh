@@ -131,7 +131,9 @@ run_view() {
     return $st
 }
 finish_view() { # finish_view: Escape, then the process must end with status 0
-    key Escape
+    # the press alone: the viewer quits on it, and a key-up sent after it
+    # would go to a window already gone (xdotool's own BadWindow, noise)
+    xdotool keydown --window "$WID" Escape
     i=0
     while [ $i -lt 100 ] && kill -0 $VPID 2>/dev/null; do sleep 0.1; i=$((i + 1)); done
     if kill -0 $VPID 2>/dev/null; then bad "rtrt view did not quit on Escape"; kill -9 $VPID; fi
@@ -298,7 +300,7 @@ scripted)
     grep -q "first pixels" "$T/out" && ok || bad "frameless latency lines missing"
     # quitting at once, frames still in flight
     start_view --size 640x480 --spp 1
-    xdotool key --window "$WID" Escape
+    xdotool keydown --window "$WID" Escape
     i=0
     while [ $i -lt 100 ] && kill -0 $VPID 2>/dev/null; do sleep 0.1; i=$((i + 1)); done
     kill -0 $VPID 2>/dev/null && { bad "did not quit mid-frame"; kill -9 $VPID; }
