@@ -120,6 +120,29 @@ with open(sys.argv[2], "wb") as f:
             chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b""))
 PY
 grab() { python3 "$T/grab.py" "$WID" "$T/$1" 2>"$T/grab.err" || bad "cannot grab the window: $(cat "$T/grab.err")"; }
+# close_window WID: what a window manager's close button sends (WM_DELETE_WINDOW;
+# Xvfb has no window manager, xdotool's windowclose destroys the window instead)
+cat >"$T/close.py" <<'PY'
+import ctypes, ctypes.util, sys
+x = ctypes.CDLL(ctypes.util.find_library("X11") or "libX11.so.6")
+x.XOpenDisplay.restype = ctypes.c_void_p
+x.XOpenDisplay.argtypes = [ctypes.c_char_p]
+x.XInternAtom.restype = ctypes.c_ulong
+x.XInternAtom.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int]
+x.XSendEvent.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.c_int, ctypes.c_long, ctypes.c_void_p]
+x.XSync.argtypes = [ctypes.c_void_p, ctypes.c_int]
+class Msg(ctypes.Structure):  # XClientMessageEvent, padded to an XEvent
+    _fields_ = [("type", ctypes.c_int), ("serial", ctypes.c_ulong), ("send_event", ctypes.c_int), ("display", ctypes.c_void_p),
+                ("window", ctypes.c_ulong), ("message_type", ctypes.c_ulong), ("format", ctypes.c_int),
+                ("l", ctypes.c_long * 5), ("pad", ctypes.c_char * 96)]
+d = x.XOpenDisplay(None)
+if not d:
+    sys.exit("close: cannot open the display")
+m = Msg(type=33, window=int(sys.argv[1]), message_type=x.XInternAtom(d, b"WM_PROTOCOLS", 0), format=32)  # ClientMessage
+m.l[0] = x.XInternAtom(d, b"WM_DELETE_WINDOW", 0)
+x.XSendEvent(d, m.window, 0, 0, ctypes.byref(m))
+x.XSync(d, 0)
+PY
 # run_view SECONDS args...: rtrt view in $T, output in $T/out and $T/err,
 # killed after SECONDS (a hang is reported as one, naming the command, and
 # does not run into ctest's limit); returns rtrt's status, 124 on a hang
@@ -306,6 +329,15 @@ scripted)
     kill -0 $VPID 2>/dev/null && { bad "did not quit mid-frame"; kill -9 $VPID; }
     wait $VPID; st=$?; VPID=""
     [ "$st" = 0 ] && ok || bad "quit mid-frame: status $st"
+    # closing the window of a still (idle) view is a normal quit too: status 0
+    start_view --size 96x72 --spp 1 --threads 1
+    sleep 1
+    python3 "$T/close.py" "$WID" || bad "cannot send WM_DELETE_WINDOW"
+    i=0
+    while [ $i -lt 100 ] && kill -0 $VPID 2>/dev/null; do sleep 0.1; i=$((i + 1)); done
+    kill -0 $VPID 2>/dev/null && { bad "did not quit on closing the window"; kill -9 $VPID; }
+    wait $VPID; st=$?; VPID=""
+    [ "$st" = 0 ] && ok || bad "closing the window: status $st: $(cat "$T/view.err")"
     # a scene file in the window: the same loading path as render
     S=$(cd "$(dirname "$0")/../scenes" && pwd)
     run_view 60 "$S/still-life.json" --size 160x120 --frames 4 --screenshot "$T/scene.png"
