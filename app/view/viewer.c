@@ -891,7 +891,7 @@ static void update_figures(viewer *vw)
  * requests per connection only: on a loaded machine the DestroyWindow can
  * run first, the wake-up fails with BadWindow (X_SendEvent), and SDL_Quit
  * reads that error back with Xlib's default handler in place, which calls
- * exit(1). A normal quit then exited 1 (view.dvr: 8 runs in 30 under
+ * exit(1). A normal quit then exited 1 (view.dvr: 12 runs in 30 under
  * load). SDL_PollEvent never sends the wake-up. A 10 ms nap between polls
  * keeps an idle viewer under 1% of a core (0.3% before, 2.3% with 2 ms
  * naps); input to an idle view waits at most that long, less than a 60 Hz
