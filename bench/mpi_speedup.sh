@@ -2,7 +2,11 @@
 # mpi_speedup.sh — 2 ranks x 1 thread against 1 rank x 1 thread on the room
 # at 1024x1024, alternated PAIRS times (default 5) so both see the same
 # machine load; prints each pair's medians and ratio, then the least, median
-# and largest ratio. Usage: sh bench/mpi_speedup.sh [RTRT] [PAIRS]
+# and largest ratio. Each pair also runs 1 rank x 2 threads: the same two
+# cores without MPI, the ceiling the ranks can reach on this machine (the
+# second core's own speed, shared caches and the host's load all land in
+# it), so 2x1 against 1x2 is what the distributed exchange costs.
+# Usage: sh bench/mpi_speedup.sh [RTRT] [PAIRS]
 set -eu
 RTRT=${1:-build/rtrt}
 PAIRS=${2:-5}
@@ -13,12 +17,13 @@ all=""
 for i in $(seq 1 "$PAIRS"); do
     a=$("$RTRT" bench --size 1024x1024 --threads 1 --frames 3 --warmup 1 --json | med)
     b=$(mpirun --oversubscribe -np 2 "$RTRT" bench --size 1024x1024 --threads 1 --frames 3 --warmup 1 --json | med)
+    c=$("$RTRT" bench --size 1024x1024 --threads 2 --frames 3 --warmup 1 --json | med)
     r=$(echo "$a $b" | awk '{printf "%.3f", $1 / $2}')
-    echo "pair $i: 1x1 $a ms, 2x1 $b ms, ratio $r"
+    echo "pair $i: 1x1 $a ms, 2x1 $b ms, ratio $r (1x2 threads $c ms: 2x1 / 1x2 $(echo "$b $c" | awk '{printf "%.3f", $1 / $2}'))"
     ratios="$ratios $r"
-    all="$all $a:$b"
+    all="$all $a:$b:$c"
 done
 # the least frame of each side: what each gets when the machine leaves it alone
-echo "$all" | tr ' ' '\n' | grep . | awk -F: 'NR == 1 || $1 < a {a = $1} NR == 1 || $2 < b {b = $2}
-    END {printf "least frames: 1x1 %.1f ms, 2x1 %.1f ms, ratio %.3f\n", a, b, a / b}'
+echo "$all" | tr ' ' '\n' | grep . | awk -F: 'NR == 1 || $1 < a {a = $1} NR == 1 || $2 < b {b = $2} NR == 1 || $3 < c {c = $3}
+    END {printf "least frames: 1x1 %.1f ms, 2x1 %.1f ms, ratio %.3f; 1x2 threads %.1f ms (ratio %.3f), 2x1 / 1x2 %.3f\n", a, b, a / b, c, a / c, b / c}'
 echo "$ratios" | tr ' ' '\n' | grep . | sort -n | awk '{v[NR] = $1} END {printf "ratio: least %.3f, median %.3f, largest %.3f (%d pairs)\n", v[1], v[int((NR + 1) / 2)], v[NR], NR}'
