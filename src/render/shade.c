@@ -189,15 +189,14 @@ vec3 shade_eyelight_hit(trace_ctx *tc, const ray *r, const hit *hp, shade_aov *a
     return v3s(fabsf(v3_dot(sf.n, r->d)));
 }
 
-vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, float weight, int layers,
-                 shade_aov *aov)
-{
-    hit h;
-    return shade_trace_hit(tc, ss, r, scene_intersect(tc, r, &h) ? &h : NULL, depth, weight, layers, aov);
-}
-
-vec3 shade_trace_hit(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *hp, int depth, float weight,
-                     int layers, shade_aov *aov)
+/* shade_trace's and shade_trace_hit's one body, inlined into both so the
+ * single-ray path (every slice, MIP and isosurface pixel) reads its hit's
+ * fields where scene_intersect stored them: no call in between and no copy
+ * of the hit (a 16-byte reload of fields just stored one by one stalled on
+ * store forwarding and cost the slice view ~10% of its frame). */
+static inline __attribute__((always_inline)) vec3 trace_from_hit(trace_ctx *tc, const shade_settings *ss, ray *r,
+                                                                 const hit *hp, int depth, float weight, int layers,
+                                                                 shade_aov *aov)
 {
     const rtrt_scene *s = tc->scene;
     if (!hp) {
@@ -207,17 +206,16 @@ vec3 shade_trace_hit(trace_ctx *tc, const shade_settings *ss, ray *r, const hit 
         }
         return s->env.rgb ? texture_env(&s->env, r->d) : ss->background;
     }
-    const hit h = *hp;
-    if (__builtin_expect(h.sub == VOLUME_HIT_DVR, 0) && PRIM_TYPE(h.prim) == PRIM_VOLUME)
-        return shade_dvr(tc, ss, r, &h, depth, weight, layers, aov);
+    if (__builtin_expect(hp->sub == VOLUME_HIT_DVR, 0) && PRIM_TYPE(hp->prim) == PRIM_VOLUME)
+        return shade_dvr(tc, ss, r, hp, depth, weight, layers, aov);
     surface sf;
-    scene_surface(tc, r, &h, &sf);
+    scene_surface(tc, r, hp, &sf);
     if (aov) {
-        aov->depth = h.t; /* camera rays are unit length: t is the distance */
+        aov->depth = hp->t; /* camera rays are unit length: t is the distance */
         aov->normal = sf.n;
     }
     if (sf.emissive || sf.m.kind == RTRT_MATERIAL_EMISSIVE) return from_api(sf.m.color);
-    if (sf.m.kind == RTRT_MATERIAL_DIELECTRIC) return shade_dielectric(tc, ss, r, &h, &sf, depth, weight, layers);
+    if (sf.m.kind == RTRT_MATERIAL_DIELECTRIC) return shade_dielectric(tc, ss, r, hp, &sf, depth, weight, layers);
     vec3 col = shade_local(tc, ss, &sf, r->d);
     if (sf.m.kind == RTRT_MATERIAL_POLISHED && depth < ss->max_depth) {
         /* the clear coat reflects F, the diffuse base shows through the rest */
@@ -250,10 +248,23 @@ vec3 shade_trace_hit(trace_ctx *tc, const shade_settings *ss, ray *r, const hit 
         if (layers < SHADE_MAX_LAYERS && weight * behind > SHADE_MIN_WEIGHT) {
             /* continue the same ray past this surface: exact for the volume's cubic */
             ray rt = *r;
-            rt.tmin = h.t + s->epsilon;
+            rt.tmin = hp->t + s->epsilon;
             rt.tmax = INFINITY;
             col = v3_add(col, v3_scale(shade_trace(tc, ss, &rt, depth, weight * behind, layers + 1, NULL), behind));
         }
     }
     return col;
+}
+
+vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, float weight, int layers,
+                 shade_aov *aov)
+{
+    hit h;
+    return trace_from_hit(tc, ss, r, scene_intersect(tc, r, &h) ? &h : NULL, depth, weight, layers, aov);
+}
+
+vec3 shade_trace_hit(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *hp, int depth, float weight,
+                     int layers, shade_aov *aov)
+{
+    return trace_from_hit(tc, ss, r, hp, depth, weight, layers, aov);
 }
