@@ -18,19 +18,13 @@ double cell_first_root(const double coef[4], double iso, double s0, double s1);
 /* Maximum of f over [s0, s1]; *at receives where it is reached. */
 double cell_max(const double coef[4], double s0, double s1, double *at);
 
-/* The interpolant's maximum over the axis-aligned box with corners p0 and
- * p1 (cell coordinates, may reach outside the cell): it bounds the values
- * along the segment p0-p1, since a multilinear function peaks at a corner
- * of any box. Float: exact up to rounding. */
-static inline float cell_box_max(const float c[8], const float p0[3], const float p1[3])
+/* The box's four z-edges: the interpolant at x in {lo, hi} (the 4 edges
+ * along x first), then y in {lo, hi}, leaving y[q] = the values at
+ * z = 0 and z = 1 of edge q; the extremes over the box lie at lo[2] and
+ * hi[2] on these edges (cell_box_max, cell_box_range). */
+static inline void cell_box_z_edges(const float c[8], const float lo[3], const float hi[3], float y[4][2])
 {
-    float lo[3], hi[3];
-    for (int k = 0; k < 3; k++) {
-        lo[k] = p0[k] < p1[k] ? p0[k] : p1[k];
-        hi[k] = p0[k] < p1[k] ? p1[k] : p0[k];
-    }
-    /* x: the 4 edges (y, z) at lo and hi; then y; then z */
-    float x[2][4], y[4][2];
+    float x[2][4];
     for (int j = 0; j < 4; j++) {
         float d = c[2 * j + 1] - c[2 * j];
         x[0][j] = c[2 * j] + d * lo[0];
@@ -42,6 +36,21 @@ static inline float cell_box_max(const float c[8], const float p0[3], const floa
             y[2 * p + 0][z] = x[p][2 * z] + d * lo[1];
             y[2 * p + 1][z] = x[p][2 * z] + d * hi[1];
         }
+}
+
+/* The interpolant's maximum over the axis-aligned box with corners p0 and
+ * p1 (cell coordinates, may reach outside the cell): it bounds the values
+ * along the segment p0-p1, since a multilinear function peaks at a corner
+ * of any box. Float: exact up to rounding. */
+static inline float cell_box_max(const float c[8], const float p0[3], const float p1[3])
+{
+    float lo[3], hi[3];
+    for (int k = 0; k < 3; k++) {
+        lo[k] = p0[k] < p1[k] ? p0[k] : p1[k];
+        hi[k] = p0[k] < p1[k] ? p1[k] : p0[k];
+    }
+    float y[4][2];
+    cell_box_z_edges(c, lo, hi, y);
     float best = -INFINITY;
     for (int q = 0; q < 4; q++) {
         float d = y[q][1] - y[q][0];
@@ -66,18 +75,8 @@ static inline void cell_box_range(const float c[8], const float p0[3], const flo
         lo[k] = (p0[k] < p1[k] ? p0[k] : p1[k]) - grow;
         hi[k] = (p0[k] < p1[k] ? p1[k] : p0[k]) + grow;
     }
-    float x[2][4], y[4][2];
-    for (int j = 0; j < 4; j++) {
-        float d = c[2 * j + 1] - c[2 * j];
-        x[0][j] = c[2 * j] + d * lo[0];
-        x[1][j] = c[2 * j] + d * hi[0];
-    }
-    for (int p = 0; p < 2; p++)
-        for (int z = 0; z < 2; z++) {
-            float d = x[p][2 * z + 1] - x[p][2 * z];
-            y[2 * p + 0][z] = x[p][2 * z] + d * lo[1];
-            y[2 * p + 1][z] = x[p][2 * z] + d * hi[1];
-        }
+    float y[4][2];
+    cell_box_z_edges(c, lo, hi, y);
     float mn = INFINITY, mx = -INFINITY;
     for (int q = 0; q < 4; q++) {
         float d = y[q][1] - y[q][0];

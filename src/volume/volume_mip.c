@@ -26,6 +26,17 @@ typedef struct mip_list {
     mip_block b[MIP_BLOCKS];
 } mip_list;
 
+/* An empty list for a ray through v: no L yet (none at all where v holds
+ * NaN, whose comparisons would hide a maximum), and the rounding margin
+ * below L (sample values and block minima lie in [vmin, vmax]). */
+static void mip_list_init(mip_list *ml, const rtrt_volume *v)
+{
+    ml->n = ml->full = 0;
+    ml->lower = -INFINITY;
+    ml->use_lower = !v->has_nan;
+    ml->margin = 1e-3 * ((double)v->vmax - v->vmin) + 1e-5 * fmax(fabs(v->vmin), fabs(v->vmax));
+}
+
 /* Raises ml->lower to the value at ray parameter t, where t lies in the
  * clip range (it is skipped if rounding puts it off by more than 1e-3 cell). */
 static void mip_sample(const vtrace *vt, float t, mip_list *ml)
@@ -212,11 +223,7 @@ static void mip_run(vtrace *vt, float t0, float t1)
 {
     const rtrt_volume *v = vt->v;
     mip_list ml;
-    ml.n = ml.full = 0;
-    ml.lower = -INFINITY;
-    ml.use_lower = !v->has_nan;
-    /* sample values and block minima lie in [vmin, vmax] */
-    ml.margin = 1e-3 * ((double)v->vmax - v->vmin) + 1e-5 * fmax(fabs(v->vmin), fabs(v->vmax));
+    mip_list_init(&ml, v);
     int top = LEVELS - 1;
     mip_collect(vt, top, vt->lo[top], vt->hi[top], t0, t1, &ml);
     if (ml.use_lower && ml.lower > -INFINITY) vt->prune = (ml.lower < vt->stop ? ml.lower : vt->stop) - ml.margin;
@@ -299,10 +306,7 @@ static void mip_run_sampled(vtrace *vt, float t0, float t1)
 {
     const rtrt_volume *v = vt->v;
     mip_list ml;
-    ml.n = ml.full = 0;
-    ml.lower = -INFINITY;
-    ml.use_lower = !v->has_nan;
-    ml.margin = 1e-3 * ((double)v->vmax - v->vmin) + 1e-5 * fmax(fabs(v->vmin), fabs(v->vmax));
+    mip_list_init(&ml, v);
     int top = LEVELS - 1;
     double best0 = vt->best, best_t0 = vt->best_t;
     mip_collect(vt, top, vt->lo[top], vt->hi[top], t0, t1, &ml);
