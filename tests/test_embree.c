@@ -39,12 +39,18 @@ static void write_text(const char *path, const char *text)
 
 /* A scene file with every shape kind (sphere, triangle, mesh, quad, box,
  * disc, cylinder, plane), an area light and a semi-transparent two-surface
- * volume, so shadow rays, reflection and layers all go through the backend. */
-static const char *all_kinds_file(void)
+ * volume, so shadow rays, reflection and layers all go through the backend.
+ * Written into a folder of the case's own (dir): ctest runs the cases side
+ * by side in one working directory, and one case rewriting the files
+ * another is reading made it read an empty mesh. */
+static const char *all_kinds_file(const char *dir)
 {
-    mkdir("embree_case", 0755);
-    write_text("embree_case/quad.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n");
-    FILE *f = fopen("embree_case/vol.raw", "wb");
+    static char path[3][64];
+    const char *names[3] = {"quad.obj", "vol.raw", "all.json"};
+    for (int k = 0; k < 3; k++) snprintf(path[k], sizeof path[k], "%s/%s", dir, names[k]);
+    mkdir(dir, 0755);
+    write_text(path[0], "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n");
+    FILE *f = fopen(path[1], "wb");
     /* a ball of rising values: isosurfaces are nested spheres */
     for (int z = 0; z < 12; z++)
         for (int y = 0; y < 12; y++)
@@ -53,7 +59,7 @@ static const char *all_kinds_file(void)
                 fputc(d > 6 ? 0 : (int)(255 - 40 * d), f);
             }
     fclose(f);
-    write_text("embree_case/all.json",
+    write_text(path[2],
                "{\n"
                "  \"camera\": {\"eye\": [1, 3, 11], \"look\": [0.5, 0.8, 0], \"up\": [0, 1, 0], \"fov\": 55},\n"
                "  \"render\": {\"spp\": 2, \"max_depth\": 3, \"background\": [0.1, 0.2, 0.3]},\n"
@@ -78,7 +84,7 @@ static const char *all_kinds_file(void)
                "     \"iso_opacity\": [0.5, 1], \"iso_color\": [[1, 0.8, 0.6], [0.2, 0.9, 0.3]]}\n"
                "  ]\n"
                "}\n");
-    return "embree_case/all.json";
+    return path[2];
 }
 
 typedef struct image {
@@ -145,7 +151,7 @@ static void same_for_threads_and_schedules(const char *file, rtrt_accel_kind acc
 
 static void test_determinism(void)
 {
-    const char *file = all_kinds_file();
+    const char *file = all_kinds_file("embree_case_determinism");
     for (int a = 0; a < RTRT_ACCEL_COUNT; a++) {
         same_for_threads_and_schedules(NULL, (rtrt_accel_kind)a, RTRT_SHADE_FULL);
         same_for_threads_and_schedules(file, (rtrt_accel_kind)a, RTRT_SHADE_FULL);
@@ -195,7 +201,7 @@ static void agree(const char *file, const rtrt_camera *cam, rtrt_shade_mode shad
 
 static void test_backends_agree(void)
 {
-    const char *file = all_kinds_file();
+    const char *file = all_kinds_file("embree_case_agree");
     agree(NULL, &room_view, RTRT_SHADE_FULL, "room");
     agree(NULL, &room_view2, RTRT_SHADE_FULL, "room, second view");
     agree(file, NULL, RTRT_SHADE_FULL, "every kind and a volume");
