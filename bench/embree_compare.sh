@@ -26,8 +26,10 @@ TREFOIL_CAM="--eye 0,-0.47,12 --look 0,-0.47,0 --up 0,1,0 --fov 40"
 
 # one bench run: prints "MIN_MS RAYS_PER_FRAME"
 run() {
-    "$R" bench "$@" --size $SIZE --threads "$THREADS" --frames "$FRAMES" --warmup 1 --json |
-        python3 -c 'import json,sys; j=json.load(sys.stdin); print(j["frame_ms"]["min"], j["rays_per_frame"])'
+    # captured first, parsed after: a python3 starting on the pipe while
+    # frames render takes a core from them (frames 1.5-2.5x slower on 2 cores)
+    out=$("$R" bench "$@" --size $SIZE --threads "$THREADS" --frames "$FRAMES" --warmup 1 --json)
+    echo "$out" | python3 -c 'import json,sys; j=json.load(sys.stdin); print(j["frame_ms"]["min"], j["rays_per_frame"])'
 }
 
 echo "rtrt bvh vs embree: $SIZE, $THREADS threads, $ROUNDS alternating rounds of $FRAMES frames, least frame time"
@@ -59,8 +61,8 @@ echo "load + build (rtrt info, whole scene; alternating, least of $ROUNDS)"
 for input in scenes/room.json scenes/large-mesh.json; do
     lb=; le=
     for round in $(seq "$ROUNDS"); do
-        a=$("$R" info "$input" --accel bvh --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["load_seconds"])')
-        b=$("$R" info "$input" --accel embree --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["load_seconds"])')
+        a=$("$R" info "$input" --accel bvh --json); a=$(echo "$a" | python3 -c 'import json,sys; print(json.load(sys.stdin)["load_seconds"])')
+        b=$("$R" info "$input" --accel embree --json); b=$(echo "$b" | python3 -c 'import json,sys; print(json.load(sys.stdin)["load_seconds"])')
         lb=$(echo "$a ${lb:-$a}" | awk '{print ($1 < $2) ? $1 : $2}')
         le=$(echo "$b ${le:-$b}" | awk '{print ($1 < $2) ? $1 : $2}')
     done

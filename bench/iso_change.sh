@@ -19,8 +19,9 @@ nx=${DIMS%%x*} rest=${DIMS#*x} ny=${rest%%x*} nz=${rest#*x}
 echo "$VOL ${DIMS} u8, 512x512, isovalue $ISO_A -> $ISO_B over $STEPS frames, $(nproc) cores"
 r=1
 while [ $r -le "$ROUNDS" ]; do
-    rt=$("$B/rtrt" bench "$VOL" --dims "$DIMS" --size 512x512 --iso-sweep "$ISO_A:$ISO_B" --frames "$STEPS" --json |
-        /usr/bin/python3 -c 'import json,sys; print(json.load(sys.stdin)["frame_ms"]["median"])')
+    rt=$("$B/rtrt" bench "$VOL" --dims "$DIMS" --size 512x512 --iso-sweep "$ISO_A:$ISO_B" --frames "$STEPS" --json)
+    # parsed after the run: a python3 starting on the pipe would take a core from its frames
+    rt=$(echo "$rt" | /usr/bin/python3 -c 'import json,sys; print(json.load(sys.stdin)["frame_ms"]["median"])')
     vj=$(xvfb-run -a -s "-screen 0 1024x768x24" /usr/bin/python3 bench/vtk_iso.py "$VOL" "$nx" "$ny" "$nz" u8 "$ISO_A" "$ISO_B" "$STEPS" 512)
     vt=$(echo "$vj" | /usr/bin/python3 -c 'import json,sys; d=json.load(sys.stdin); print(d["step_ms"]["median"], d["contour_ms"]["median"], d["render_ms"]["median"], d["triangles_median"])')
     set -- $vt

@@ -11,13 +11,16 @@ set -eu
 RTRT=${1:-build/rtrt}
 PAIRS=${2:-5}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+# each run's JSON is captured before python3 reads it: a python3 starting on
+# the pipe while the frames render takes a core from them (the 2-core runs lost most)
 med() { python3 -c 'import json,sys; print(json.load(sys.stdin)["frame_ms"]["median"])'; }
+run() { o=$("$@"); echo "$o" | med; }
 ratios=""
 all=""
 for i in $(seq 1 "$PAIRS"); do
-    a=$("$RTRT" bench --size 1024x1024 --threads 1 --frames 3 --warmup 1 --json | med)
-    b=$(mpirun --oversubscribe -np 2 "$RTRT" bench --size 1024x1024 --threads 1 --frames 3 --warmup 1 --json | med)
-    c=$("$RTRT" bench --size 1024x1024 --threads 2 --frames 3 --warmup 1 --json | med)
+    a=$(run "$RTRT" bench --size 1024x1024 --threads 1 --frames 3 --warmup 1 --json)
+    b=$(run mpirun --oversubscribe -np 2 "$RTRT" bench --size 1024x1024 --threads 1 --frames 3 --warmup 1 --json)
+    c=$(run "$RTRT" bench --size 1024x1024 --threads 2 --frames 3 --warmup 1 --json)
     r=$(echo "$a $b" | awk '{printf "%.3f", $1 / $2}')
     echo "pair $i: 1x1 $a ms, 2x1 $b ms, ratio $r (1x2 threads $c ms: 2x1 / 1x2 $(echo "$b $c" | awk '{printf "%.3f", $1 / $2}'))"
     ratios="$ratios $r"
