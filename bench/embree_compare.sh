@@ -8,7 +8,9 @@
 # run's rays over its least frame time. Then load + build time of each
 # backend (rtrt info), and Embree's own `viewer` (Debian embree-tools,
 # single rays, headless through --benchmark) with eyelight on the trefoil
-# from the same camera, beside rtrt's eyelight on both backends.
+# and on the Stanford bunny (Debian libcgal-demo's bunny00.off, 75,408
+# triangles: the issue's scanned mesh) from the same camera, beside rtrt's
+# eyelight on both backends.
 # Usage: sh bench/embree_compare.sh [BUILD_DIR] [ROUNDS] [FRAMES]
 set -eu
 B=${1:-build}
@@ -70,22 +72,44 @@ for input in scenes/room.json scenes/large-mesh.json; do
 done
 
 echo
-if command -v viewer >/dev/null 2>&1 && viewer --help 2>&1 | grep -q -- '--shader'; then
-    echo "Embree's viewer (embree-tools), eyelight, scenes/meshes/trefoil.obj, $SIZE, $THREADS threads, same camera"
+# viewer_pair MESH VP VI VU: Embree's viewer and rtrt's eyelight (both
+# backends) on MESH from one camera, ROUNDS times, alternating
+viewer_pair() {
+    mesh=$1 vp=$2 vi=$3 vu=$4
     w=${SIZE%x*}
     h=${SIZE#*x}
+    echo "Embree's viewer (embree-tools), eyelight, $mesh, $SIZE, $THREADS threads, same camera"
     for round in $(seq "$ROUNDS"); do
         # --benchmark WARMUP FRAMES renders without a window and prints its figures
-        DISPLAY= viewer -i scenes/meshes/trefoil.obj --shader eyelight --size "$w" "$h" --threads "$THREADS" \
-            --vp 0 -0.47 12 --vi 0 -0.47 0 --vu 0 1 0 --fov 40 --benchmark 1 "$FRAMES" 2>&1 |
+        # shellcheck disable=SC2086
+        DISPLAY= viewer -i "$mesh" --shader eyelight --size "$w" "$h" --threads "$THREADS" \
+            --vp $(echo "$vp" | tr , ' ') --vi $(echo "$vi" | tr , ' ') --vu $(echo "$vu" | tr , ' ') \
+            --fov 40 --benchmark 1 "$FRAMES" 2>&1 |
             awk '/BENCHMARK_RENDER_MAX /{fps=$2} /BENCHMARK_RENDER_MRAYPS_MAX /{m=$2}
                  END {printf "  round %d: viewer best %.2f fps = %.2f ms, %.2f Mrays/s\n", '"$round"', fps, 1000 / fps, m}'
         for a in bvh embree; do
-            # shellcheck disable=SC2086
-            set -- $(run scenes/meshes/trefoil.obj $TREFOIL_CAM --shade eyelight --accel $a)
+            # shellcheck disable=SC2046
+            set -- $(run "$mesh" --eye "$vp" --look "$vi" --up "$vu" --fov 40 --shade eyelight --accel $a)
             echo "$a $1 $2" | awk '{printf "           rtrt %-6s %.2f ms, %.2f Mrays/s\n", $1, $2, $3 / $2 / 1000}'
         done
     done
+}
+
+if command -v viewer >/dev/null 2>&1 && viewer --help 2>&1 | grep -q -- '--shader'; then
+    viewer_pair scenes/meshes/trefoil.obj 0,-0.47,12 0,-0.47,0 0,1,0
+    # the issue's scanned mesh: the Stanford bunny as CGAL ships it (Debian
+    # libcgal-demo, 75,408 triangles), as OBJ since the viewer reads no OFF
+    cgal=/usr/share/doc/libcgal-dev/data.tar.gz
+    if [ -r "$cgal" ]; then
+        t=$(mktemp -d)
+        tar xzf "$cgal" -C "$t" data/meshes/bunny00.off
+        python3 "$(dirname "$0")/off_to_obj.py" "$t/data/meshes/bunny00.off" "$t/bunny.obj"
+        echo
+        viewer_pair "$t/bunny.obj" 0,0.1,2.2 0,0,0 0,1,0
+        rm -rf "$t"
+    else
+        echo "the scanned bunny needs Debian libcgal-demo ($cgal): skipped"
+    fi
 else
     echo "Embree's viewer (Debian embree-tools) not installed: skipped"
 fi
