@@ -2,7 +2,7 @@
  * primitive, on random rays against random triangles and spheres; the
  * parallel build equals the serial one; the 8-wide AVX2 and the 4-wide SSE
  * traversals give the same hits; packets of eight rays give each ray's
- * single-ray hit bit for bit. */
+ * single-ray hit bit for bit; a shadow ray's blocker memo changes no answer. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -10,6 +10,7 @@
 #include "../src/render/camera_rays8.h"
 #include "../src/scene/scene.h"
 #include "../src/scene/scene_packet.h"
+#include "../src/scene/scene_trace.h"
 #include "check.h"
 
 static rtrt_vec3 rv(unsigned *s, float lo, float hi)
@@ -92,7 +93,7 @@ static void compare(rtrt_scene *s, int rays, unsigned seed, const char *what)
         int fa = scene_intersect(&tc, &a, &ha), fb = brute_closest(s, &b, &hb);
         hits += fb;
         if (fa != fb || (fa && (ha.t != hb.t || ha.prim != hb.prim))) mismatches++;
-        if (scene_occluded(&tc, &c) != fb) any_mismatch++;
+        if (scene_occluded(&tc, &c, NULL) != fb) any_mismatch++;
     }
     CHECK(mismatches == 0, "%s: %d of %d closest hits differ from brute force", what, mismatches, rays);
     CHECK(any_mismatch == 0, "%s: %d of %d any-hit answers differ", what, any_mismatch, rays);
@@ -202,7 +203,7 @@ static void test_degenerate(void)
                 t2 != hb.t)
                 wrong_prim++;
         }
-        if (scene_occluded(&tc, &c) != fb) wrong_any++;
+        if (scene_occluded(&tc, &c, NULL) != fb) wrong_any++;
     }
     CHECK(wrong_t == 0, "degenerate: %d of %d closest-hit distances differ from brute force", wrong_t, RAYS);
     CHECK(wrong_prim == 0, "degenerate: %d of %d rays name a triangle that is not hit there", wrong_prim, RAYS);
@@ -299,7 +300,7 @@ static void test_empty(void)
     trace_ctx tc = {s, NULL, 0};
     ray r = ray_make(v3(0, 0, 0), v3(0, 0, 1), 0, INFINITY);
     hit h;
-    CHECK(!scene_intersect(&tc, &r, &h) && !scene_occluded(&tc, &r), "nothing to hit");
+    CHECK(!scene_intersect(&tc, &r, &h) && !scene_occluded(&tc, &r, NULL), "nothing to hit");
     rtrt_scene_destroy(s);
     rtrt_context_destroy(ctx);
 }
@@ -336,7 +337,7 @@ static void compare_widths(rtrt_scene *s4, rtrt_scene *s8, int rays, unsigned se
         int fa = scene_intersect(&t4, &a, &ha), fb = scene_intersect(&t8, &b, &hb), fc = brute_closest(s4, &c, &hc);
         hits += fb;
         wrong_brute += fb != fc || (fb && hb.t != hc.t);
-        if (scene_occluded(&t4, &oa) != fa || scene_occluded(&t8, &ob) != fb) wrong_any++;
+        if (scene_occluded(&t4, &oa, NULL) != fa || scene_occluded(&t8, &ob, NULL) != fb) wrong_any++;
         if (fa != fb || (fa && ha.t != hb.t)) {
             wrong_t++;
             continue;
@@ -562,6 +563,51 @@ static void test_packet(void)
     rtrt_context_destroy(ctx);
 }
 
+/* Shadow rays from a grid of points to one light, in scan order with one
+ * memo (as shade_local keeps one per light): every answer equals brute
+ * force and the walk without the memo, and on the 8-wide tree the memo
+ * itself answers a share of the blocked rays (else it would be untested).
+ * Then every ray again with a memo that never blocks: still the same. */
+static void test_blocker(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    rtrt_scene *s = random_scene(ctx, 600, 60, 11u, 0);
+    /* a sphere far from every ray: as a memo, tested first and never blocking */
+    CHECK(rtrt_scene_add_sphere(s, (rtrt_vec3){90, 90, 90}, 0.5f, 0) == RTRT_OK, "add");
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    const uint32_t never = PRIM_REF(PRIM_SPHERE, s->spheres_count - 1) + 1;
+    trace_ctx tc = {s, NULL, 0};
+    vec3 light = v3(0.5f, 14.0f, 0.3f);
+    uint32_t memo = 0;
+    int wrong = 0, wrong_never = 0, blocked = 0, by_memo = 0, n = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        for (int gz = 0; gz < 96; gz++) {
+            for (int gx = 0; gx < 96; gx++, n++) {
+                vec3 o = v3(-12.0f + 0.25f * (float)gx, -12.0f, -12.0f + 0.25f * (float)gz), l = v3_sub(light, o);
+                float dist = v3_len(l);
+                ray r = ray_make(o, v3_scale(l, 1.0f / dist), 0.0f, dist), b = r;
+                hit hb;
+                int fb = brute_closest(s, &b, &hb);
+                blocked += fb;
+                if (pass == 0) {
+                    by_memo += memo && prim_occludes(&tc, memo - 1, &r);
+                    if (scene_occluded(&tc, &r, &memo) != fb || scene_occluded(&tc, &r, NULL) != fb) wrong++;
+                } else {
+                    uint32_t m = never;
+                    if (scene_occluded(&tc, &r, &m) != fb) wrong_never++;
+                }
+            }
+        }
+    }
+    CHECK(wrong == 0, "%d of %d shadow rays answered differently with the memo", wrong, n / 2);
+    CHECK(wrong_never == 0, "%d of %d shadow rays answered differently with a memo that never blocks", wrong_never, n / 2);
+    CHECK(blocked > n / 10 && blocked < n * 9 / 10, "%d of %d rays blocked: the test would prove little", blocked, n);
+    if (s->wide8) CHECK(by_memo > blocked / 8, "the memo answered only %d of %d blocked rays", by_memo, blocked / 2);
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+}
+
 TEST_MAIN({"random", test_random}, {"degenerate", test_degenerate}, {"parallel_build", test_parallel_build},
           {"build_threads", test_build_threads},
-          {"empty", test_empty}, {"wide", test_wide}, {"packet", test_packet})
+          {"empty", test_empty}, {"wide", test_wide}, {"packet", test_packet}, {"blocker", test_blocker})

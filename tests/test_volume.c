@@ -506,7 +506,7 @@ static void test_in_scene(void)
                 vec3 L = v3_sub(v3(0, 5, 0.3f), p);
                 float dist = v3_len(L);
                 ray sr = ray_make(v3_madd(p, v3(0, 1, 0), 1e-3f), v3_scale(L, 1 / dist), 0, dist - 2e-3f);
-                if (scene_occluded(&t1, &sr) && !scene_occluded(&t0, &sr)) {
+                if (scene_occluded(&t1, &sr, NULL) && !scene_occluded(&t0, &sr, NULL)) {
                     shadowed++;
                     darker += img[1][i] + 20 < img[0][i];
                 }

@@ -88,7 +88,7 @@ static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *
             if (ndl <= 0.0f) continue;
             if (ss->shadows) {
                 ray sr = ray_make(origin, L, 0.0f, dist - 2.0f * s->epsilon);
-                if (scene_occluded(tc, &sr)) continue;
+                if (scene_occluded(tc, &sr, i < SCENE_BLOCKER_LIGHTS ? &tc->blocker[i] : NULL)) continue;
             }
             vec3 lc = v3_scale(from_api(l->color), w * share);
             col = v3_add(col, v3_scale(v3_mul(kd, lc), ndl));

@@ -95,6 +95,8 @@ struct rtrt_scene {
 };
 
 /* What a frame's rays see: the scene and the volume styles frozen for it. */
+#define SCENE_BLOCKER_LIGHTS 8
+
 typedef struct trace_ctx {
     const rtrt_scene *scene;
     const rtrt_volume_style *styles; /* one per volume */
@@ -106,6 +108,9 @@ typedef struct trace_ctx {
     int rng_pending;
     uint32_t rng_seed[3];
     uint64_t hidden_volumes;         /* bit i: volume i is not hit (the DVR shader marches it itself) */
+    /* per light (the first SCENE_BLOCKER_LIGHTS): the primitive that last
+     * blocked a shadow ray to it, as scene_occluded's memo (ref + 1; 0: none) */
+    uint32_t blocker[SCENE_BLOCKER_LIGHTS];
 } trace_ctx;
 
 /* Whether volume i is hidden from tc's rays (render/shade_dvr.c). */
@@ -124,8 +129,13 @@ int scene_reserve_owned(rtrt_scene *s);
 
 /* Closest hit in (r->tmin, r->tmax); shrinks r->tmax. */
 int scene_intersect(trace_ctx *tc, ray *r, hit *h);
-/* Any opaque hit in (r->tmin, r->tmax). */
-int scene_occluded(trace_ctx *tc, const ray *r);
+/* Any opaque hit in (r->tmin, r->tmax). blocker, where not NULL, is a memo
+ * kept between calls: a primitive of the BVH (ref + 1; 0: none) tested
+ * before the walk, and set to the primitive that blocked this ray when the
+ * 8-wide walk finds one. Neighbouring shadow rays to one light mostly meet
+ * the same blocker, and the answer is a yes or no that does not depend on
+ * which blocker says it, so the image is the same with or without. */
+int scene_occluded(trace_ctx *tc, const ray *r, uint32_t *blocker);
 void scene_surface(const trace_ctx *tc, const ray *r, const hit *h, surface *sf);
 /* Applies the material's texture and bump map to a surface. */
 void surface_texture(const rtrt_scene *s, const hit *h, surface *sf);

@@ -129,7 +129,7 @@ int scene_intersect(trace_ctx *tc, ray *r, hit *h)
     return found;
 }
 
-int scene_occluded(trace_ctx *tc, const ray *r)
+int scene_occluded(trace_ctx *tc, const ray *r, uint32_t *blocker)
 {
     const rtrt_scene *s = tc->scene;
     tc->rays++;
@@ -138,7 +138,11 @@ int scene_occluded(trace_ctx *tc, const ray *r)
     if (USE_EMBREE(s)) return scene_embree_occluded(tc, r);
 #endif
     if (s->tree.prim_count == 0) return 0;
-    if (s->wide8) return scene_occluded8(tc, r);
+    if (s->wide8) {
+        /* the last blocker first: one primitive test instead of a walk */
+        if (blocker && *blocker && prim_occludes(tc, *blocker - 1, r)) return 1;
+        return scene_occluded8(tc, r, blocker);
+    }
     const bvh4 *t = &s->tree4;
     float t0, t1;
     if (!ray_box(r, t->lo, t->hi, &t0, &t1)) return 0;

@@ -78,6 +78,6 @@ static inline int prim_occludes(trace_ctx *tc, uint32_t ref, const ray *r)
 /* The 8-wide AVX2 traversal (scene_trace8.c): what scene_intersect and
  * scene_occluded do past the planes and the Embree branch when s->wide8. */
 int scene_intersect8(trace_ctx *tc, ray *r, hit *h);
-int scene_occluded8(trace_ctx *tc, const ray *r);
+int scene_occluded8(trace_ctx *tc, const ray *r, uint32_t *blocker);
 
 #endif

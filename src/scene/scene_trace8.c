@@ -71,17 +71,24 @@ static inline int pack_closest(const rtrt_scene *s, uint32_t pack, uint32_t coun
     return found;
 }
 
-static inline int pack_occluded(const rtrt_scene *s, uint32_t pack, uint32_t count, const ray *r)
+/* Whether a packed leaf blocks r; the blocking triangle's ref + 1 into *by. */
+static inline int pack_occluded(const rtrt_scene *s, uint32_t pack, uint32_t count, const ray *r, uint32_t *by)
 {
     const triangle8 *q = &s->tri8[pack];
     float t[8], u[8], v[8];
     int edge, mask = triangle8_intersect(q, (1 << count) - 1, r, t, u, v, &edge);
-    if (mask) return 1;
+    if (mask) {
+        *by = PRIM_REF(PRIM_TRIANGLE, q->index[__builtin_ctz((unsigned)mask)]) + 1;
+        return 1;
+    }
     while (edge) {
         int lane = __builtin_ctz((unsigned)edge);
         edge &= edge - 1;
         prim_hit ph;
-        if (triangle_hit(&s->triangles[q->index[lane]], r, &ph)) return 1;
+        if (triangle_hit(&s->triangles[q->index[lane]], r, &ph)) {
+            *by = PRIM_REF(PRIM_TRIANGLE, q->index[lane]) + 1;
+            return 1;
+        }
     }
     return 0;
 }
@@ -156,9 +163,10 @@ int scene_intersect8(trace_ctx *tc, ray *r, hit *h)
     }
 }
 
-int scene_occluded8(trace_ctx *tc, const ray *r)
+int scene_occluded8(trace_ctx *tc, const ray *r, uint32_t *blocker)
 {
     const rtrt_scene *s = tc->scene;
+    uint32_t by = 0; /* the blocker found, for the memo: ref + 1 */
     const bvh8 *t = &s->tree8;
     const uint32_t *refs = s->leaf_refs;
     float t0, t1;
@@ -185,14 +193,23 @@ int scene_occluded8(trace_ctx *tc, const ray *r)
             if (count == 0) {
                 stack[sp++] = nd->child[i];
             } else if (count & BVH8_PACKED) {
-                if (pack_occluded(s, nd->child[i], count & ~BVH8_PACKED, r)) return 1;
+                if (pack_occluded(s, nd->child[i], count & ~BVH8_PACKED, r, &by)) goto blocked;
             } else {
-                for (uint32_t k = 0; k < count; k++)
-                    if (prim_occludes(tc, refs[nd->child[i] + k], r)) return 1;
+                for (uint32_t k = 0; k < count; k++) {
+                    uint32_t ref = refs[nd->child[i] + k];
+                    if (prim_occludes(tc, ref, r)) {
+                        /* a volume is no memo: testing it first is a whole march */
+                        by = PRIM_TYPE(ref) == PRIM_VOLUME ? 0 : ref + 1;
+                        goto blocked;
+                    }
+                }
             }
         }
     }
     return 0;
+blocked:
+    if (blocker && by) *blocker = by;
+    return 1;
 }
 
 #else /* a compiler without AVX2: commit never sets wide8 (scene.c) */
@@ -203,9 +220,9 @@ int scene_intersect8(trace_ctx *tc, ray *r, hit *h)
     return 0;
 }
 
-int scene_occluded8(trace_ctx *tc, const ray *r)
+int scene_occluded8(trace_ctx *tc, const ray *r, uint32_t *blocker)
 {
-    (void)tc, (void)r;
+    (void)tc, (void)r, (void)blocker;
     return 0;
 }
 
