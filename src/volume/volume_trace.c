@@ -4,142 +4,44 @@
  * where the cubic is solved exactly. Nothing here depends on data built for
  * a particular isovalue, so the isovalue may change every frame. MIP's own
  * passes are in volume_mip.c; the walk's state and DDA in volume_trace.h. */
-#include <float.h>
+#include <stdatomic.h>
 
+#include "../core/cpu.h"
 #include "cell.h"
 #include "volume_dvr.h"
 #include "volume_trace.h"
 
-static int iso_in_range(const vtrace *vt, float mn, float mx)
+/* The isosurface walk (volume_iso_walk.h), built twice: for any CPU and
+ * with AVX2. The AVX2 build rounds every operation as the other does (no
+ * FMA, no contraction), so the choice changes speed, not pixels;
+ * test_volume's iso_simd case renders both and compares them. */
+static _Atomic int iso_simd_off;
+
+static int iso_avx2(void)
 {
-    for (int k = 0; k < vt->iso_n; k++)
-        if (vt->iso[k] >= mn && vt->iso[k] <= mx) return 1;
+#ifdef RTRT_HAVE_AVX2
+    static _Atomic int avx2 = -1;
+    int has = atomic_load_explicit(&avx2, memory_order_relaxed);
+    if (has < 0) atomic_store_explicit(&avx2, has = cpu_has_avx2(), memory_order_relaxed);
+    return has;
+#else
     return 0;
+#endif
 }
 
-/* ---- isosurfaces (first hit and occlusion) ----
- * The nested DDA (volume_trace.h) specialised: one function per level (the
- * level, its block edge and its range table are constants, the range test
- * is inline), blocks skipped whose [min, max] holds no isovalue, and a cell
- * test that rejects, before the cubic, the cells whose corners bracket an
- * isovalue but whose segment cannot reach it (two thirds of the cells the
- * corner test lets through on the MRI). Until 0.8.0 one generic walk served
- * isosurfaces and MIP; these functions keep its blocks, its order and its
- * float and double operations, so the same hits bit for bit. */
-_Static_assert(MACRO_LEVELS == 2, "iso_walk has one function per level");
-
-__attribute__((always_inline)) static inline int iso_hit_range(const vtrace *vt, float mn, float mx)
+int volume_iso_set_simd(int on)
 {
-    if (vt->iso_n == 1) return vt->iso[0] >= mn && vt->iso[0] <= mx;
-    return iso_in_range(vt, mn, mx);
+    atomic_store(&iso_simd_off, !on);
+    return iso_avx2();
 }
 
-/* One cell for the isosurface modes, with the segment's box bound:
- * along s in [0, span] the cubic is the interpolant at a + b s, which lies
- * in the box of a and a + b span (grown by 1e-4 cell for converting them
- * to float), where cell_box_range bounds it. An isovalue that
- * cell_iso_excluded puts outside that range has no root and no tangent
- * touch there: cell_first_root would return -1 for it, so skipping it
- * changes no hit (test_cell's box_range case holds the two together). */
-__attribute__((always_inline)) static inline int iso_visit_cell(vtrace *vt, const int c[3], float t0, float t1)
-{
-    float v[8];
-    volume_cell_corners(vt->v, c[0], c[1], c[2], v);
-    float mn = v[0], mx = v[0];
-    for (int k = 1; k < 8; k++) {
-        mn = v[k] < mn ? v[k] : mn;
-        mx = v[k] > mx ? v[k] : mx;
-    }
-    if (!iso_hit_range(vt, mn, mx)) return 0;
-    double a[3], b[3], coef[4];
-    for (int k = 0; k < 3; k++) {
-        a[k] = (double)vt->o[k] + (double)vt->d[k] * t0 - c[k];
-        b[k] = vt->d[k];
-    }
-    double span = (double)t1 - t0;
-    float p0[3], p1[3], blo, bhi;
-    for (int k = 0; k < 3; k++) {
-        p0[k] = (float)a[k];
-        p1[k] = (float)(a[k] + b[k] * span);
-    }
-    cell_box_range(v, p0, p1, 1e-4f, &blo, &bhi);
-    unsigned live = 0;
-    for (int k = 0; k < vt->iso_n; k++) {
-        float iso = vt->iso[k];
-        if (iso >= mn && iso <= mx && !cell_iso_excluded(blo, bhi, mn, mx, iso)) live |= 1u << k;
-    }
-    if (!live) return 0;
-    cell_cubic(v, a, b, coef);
-    double best_s = DBL_MAX;
-    int which = -1;
-    for (int k = 0; k < vt->iso_n; k++) {
-        if (!(live >> k & 1u)) continue;
-        double s = cell_first_root(coef, vt->iso[k], 0.0, span < best_s ? span : best_s);
-        if (s >= 0.0 && s < best_s) {
-            best_s = s;
-            which = k;
-        }
-    }
-    if (which < 0) return 0;
-    vt->t = (float)(t0 + best_s);
-    vt->which = vt->iso_id[which];
-    for (int k = 0; k < 3; k++) {
-        vt->cell[k] = c[k];
-        double l = a[k] + b[k] * best_s;
-        vt->local[k] = (float)(l < 0.0 ? 0.0 : l > 1.0 ? 1.0 : l);
-    }
-    return 1;
-}
-
-static int iso_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1);
-static int iso_blocks1(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1);
-
-/* The walk at a constant level (0: cells). */
-__attribute__((always_inline)) static inline int iso_walk(vtrace *vt, int level, const int lo[3], const int hi[3],
-                                                          float t0, float t1)
-{
-    dda g;
-    dda_start(vt, level, lo, hi, t0, t1, &g);
-    const macro_level *L = level > 0 ? &vt->v->macro[level - 1] : NULL;
-    for (;;) {
-        dda_exit(&g, t1);
-        if (g.texit >= g.tm) {
-            const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
-            if (level == 0) {
-                if (iso_visit_cell(vt, c, g.tm, g.texit)) return 1;
-            } else {
-                const float *mm =
-                    L->minmax + 2 * ((size_t)c[0] + (size_t)L->dims[0] * ((size_t)c[1] + (size_t)L->dims[1] * c[2]));
-                if (iso_hit_range(vt, mm[0], mm[1])) {
-                    int clo[3], chi[3];
-                    child_range(vt, level, c, clo, chi);
-                    if (level == 1 ? iso_cells(vt, clo, chi, g.tm, g.texit) : iso_blocks1(vt, clo, chi, g.tm, g.texit))
-                        return 1;
-                }
-            }
-        }
-        if (!dda_step(vt, &g, lo, hi, t1)) return 0;
-    }
-}
-
-static int iso_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
-{
-    return iso_walk(vt, 0, lo, hi, t0, t1);
-}
-static int iso_blocks1(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
-{
-    return iso_walk(vt, 1, lo, hi, t0, t1);
-}
-static int iso_blocks2(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
-{
-    return iso_walk(vt, 2, lo, hi, t0, t1);
-}
-
-/* The isosurface walk from the top (or over every cell: no_macrocells). */
 static int iso_run(vtrace *vt, const rtrt_volume_style *st, float t0, float t1)
 {
-    if (st->no_macrocells) return iso_cells(vt, vt->lo[0], vt->hi[0], t0, t1);
-    return iso_blocks2(vt, vt->lo[LEVELS - 1], vt->hi[LEVELS - 1], t0, t1);
+#ifdef RTRT_HAVE_AVX2
+    if (iso_avx2() && !atomic_load_explicit(&iso_simd_off, memory_order_relaxed))
+        return volume_iso_run_avx2(vt, st->no_macrocells, t0, t1);
+#endif
+    return volume_iso_run_base(vt, st->no_macrocells, t0, t1);
 }
 
 /* The one place a world ray meets a volume: the ray in voxel coordinates

@@ -94,8 +94,16 @@ __attribute__((always_inline)) static inline void dda_start(const vtrace *vt, in
     float next[3];
     for (int a = 0; a < 3; a++) {
         float p = vt->o[a] + vt->d[a] * ts;
-        int k = (int)floorf(p * inv_bs);
-        k = k < lo[a] ? lo[a] : k > hi[a] ? hi[a] : k;
+        /* (int)floorf(q) clamped to [lo, hi], without floorf (a libm-free
+         * but 10-instruction emulation on baseline x86-64, 3 per start and
+         * a start per block entered): lo >= 0, so on [lo, hi + 1) floor is
+         * truncation; below lo (and NaN) it is lo; above, hi, except from
+         * 2^31 on, where the old conversion gave INT_MIN and so lo */
+        float q = p * inv_bs;
+        int k;
+        if (!(q >= (float)lo[a])) k = lo[a];
+        else if (q < (float)(hi[a] + 1)) k = (int)q;
+        else k = q < 2147483648.0f ? hi[a] : lo[a];
         g->i[a] = k;
         if (vt->d[a] > 0.0f) {
             step[a] = 1;
@@ -165,6 +173,15 @@ static inline void child_range(const vtrace *vt, int level, const int i[3], int 
  * ray misses (volume_trace.c). */
 int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style *st, const ray *r, int mode, float *t0,
                  float *t1);
+/* The isosurface walk from the top (volume_iso_walk.h): the first hit of
+ * vt's isovalues between t0 and t1 into vt->t, vt->which, vt->cell and
+ * vt->local; 0 if none. Built for any CPU (volume_iso.c) and with AVX2
+ * (volume_iso_avx2.c, called only where the CPU has it); same hits. */
+int volume_iso_run_base(vtrace *vt, int no_macrocells, float t0, float t1);
+int volume_iso_run_avx2(vtrace *vt, int no_macrocells, float t0, float t1);
+/* Tests: off, every isosurface ray takes the baseline build of the walk;
+ * returns whether the AVX2 one exists here (volume_trace.c). */
+int volume_iso_set_simd(int on);
 /* MIP along r (volume_mip.c): the value and where it is first reached. */
 int volume_mip_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref);
 
