@@ -41,27 +41,6 @@ static void level0_slab(void *arg, uint32_t bz, int worker)
     if (nan) __atomic_store_n(&v->has_nan, 1, __ATOMIC_RELAXED);
 }
 
-/* The ranges of the groups of ratio^3 blocks of C (dims groups, x
- * fastest, into out): each the union of its blocks' ranges. */
-static void group_ranges(const macro_level *C, int ratio, const int dims[3], float *out)
-{
-    for (int bz = 0; bz < dims[2]; bz++)
-        for (int by = 0; by < dims[1]; by++)
-            for (int bx = 0; bx < dims[0]; bx++) {
-                float mn = INFINITY, mx = -INFINITY;
-                for (int z = bz * ratio; z < (bz + 1) * ratio && z < C->dims[2]; z++)
-                    for (int y = by * ratio; y < (by + 1) * ratio && y < C->dims[1]; y++)
-                        for (int x = bx * ratio; x < (bx + 1) * ratio && x < C->dims[0]; x++) {
-                            size_t i = 2 * ((size_t)x + (size_t)C->dims[0] * ((size_t)y + (size_t)C->dims[1] * z));
-                            mn = C->minmax[i] < mn ? C->minmax[i] : mn;
-                            mx = C->minmax[i + 1] > mx ? C->minmax[i + 1] : mx;
-                        }
-                size_t i = 2 * ((size_t)bx + (size_t)dims[0] * ((size_t)by + (size_t)dims[1] * bz));
-                out[i] = mn;
-                out[i + 1] = mx;
-            }
-}
-
 rtrt_status volume_finish(rtrt_context *ctx, rtrt_volume *v)
 {
     int cells = MACRO_RATIO;
@@ -77,13 +56,24 @@ rtrt_status volume_finish(rtrt_context *ctx, rtrt_volume *v)
     level0_task t = {v};
     if (parallel_for(ctx->pool, (uint32_t)v->macro[0].dims[2], level0_slab, &t))
         return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
-    /* the 2x2x2 groups of level-0 blocks (an eighth of level 0's size) */
-    macro_level *L0 = &v->macro[0];
-    for (int a = 0; a < 3; a++) L0->pair_dims[a] = (L0->dims[a] + 1) / 2;
-    L0->pair_minmax = mem_malloc(2 * sizeof(float) * (size_t)L0->pair_dims[0] * L0->pair_dims[1] * L0->pair_dims[2]);
-    if (!L0->pair_minmax) return ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory for macrocells");
-    group_ranges(L0, 2, L0->pair_dims, L0->pair_minmax);
-    for (int l = 1; l < MACRO_LEVELS; l++) group_ranges(&v->macro[l - 1], MACRO_RATIO_UP, v->macro[l].dims, v->macro[l].minmax);
+    for (int l = 1; l < MACRO_LEVELS; l++) {
+        macro_level *L = &v->macro[l], *C = &v->macro[l - 1];
+        for (int bz = 0; bz < L->dims[2]; bz++)
+            for (int by = 0; by < L->dims[1]; by++)
+                for (int bx = 0; bx < L->dims[0]; bx++) {
+                    float mn = INFINITY, mx = -INFINITY;
+                    for (int z = bz * MACRO_RATIO_UP; z < (bz + 1) * MACRO_RATIO_UP && z < C->dims[2]; z++)
+                        for (int y = by * MACRO_RATIO_UP; y < (by + 1) * MACRO_RATIO_UP && y < C->dims[1]; y++)
+                            for (int x = bx * MACRO_RATIO_UP; x < (bx + 1) * MACRO_RATIO_UP && x < C->dims[0]; x++) {
+                                size_t i = 2 * ((size_t)x + (size_t)C->dims[0] * ((size_t)y + (size_t)C->dims[1] * z));
+                                mn = C->minmax[i] < mn ? C->minmax[i] : mn;
+                                mx = C->minmax[i + 1] > mx ? C->minmax[i + 1] : mx;
+                            }
+                    size_t i = 2 * ((size_t)bx + (size_t)L->dims[0] * ((size_t)by + (size_t)L->dims[1] * bz));
+                    L->minmax[i] = mn;
+                    L->minmax[i + 1] = mx;
+                }
+    }
     macro_level *top = &v->macro[MACRO_LEVELS - 1];
     v->vmin = INFINITY;
     v->vmax = -INFINITY;

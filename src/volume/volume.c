@@ -318,7 +318,7 @@ void rtrt_volume_destroy(rtrt_volume *v)
     volume_dvr_free(v);
     mem_free_pages(v->data, v->data_bytes);
     for (int a = 0; a < 3; a++) mem_free(v->offset[a]);
-    for (int l = 0; l < MACRO_LEVELS; l++) mem_free(v->macro[l].minmax), mem_free(v->macro[l].pair_minmax);
+    for (int l = 0; l < MACRO_LEVELS; l++) mem_free(v->macro[l].minmax);
     mem_free(v);
 }
 
@@ -345,10 +345,7 @@ void rtrt_volume_info(const rtrt_volume *v, rtrt_volume_desc *desc, float *mn, f
             b += sizeof *s + s->data_bytes;
             for (int a = 0; a < 3; a++) b += (size_t)s->dims[a] * sizeof(size_t);
             for (int l = 0; l < MACRO_LEVELS; l++)
-                b += (size_t)s->macro[l].dims[0] * s->macro[l].dims[1] * s->macro[l].dims[2] * 2 * sizeof(float) +
-                     (s->macro[l].pair_minmax ? (size_t)s->macro[l].pair_dims[0] * s->macro[l].pair_dims[1] *
-                                                    s->macro[l].pair_dims[2] * 2 * sizeof(float)
-                                              : 0);
+                b += (size_t)s->macro[l].dims[0] * s->macro[l].dims[1] * s->macro[l].dims[2] * 2 * sizeof(float);
         }
         *bytes = b;
     }

@@ -23,11 +23,6 @@ typedef struct macro_level {
     int shift;            /* log2(cells_per_block) */
     int dims[3];          /* blocks along each axis */
     float *minmax;        /* 2 floats per block, x fastest */
-    /* level 0 only (NULL above): the range of each 2x2x2 group of blocks
-     * (pair_dims of them, x fastest), over which the isosurface walk leaps
-     * in one step when it excludes every isovalue (volume_iso_walk.h) */
-    int pair_dims[3];
-    float *pair_minmax;
 } macro_level;
 
 struct rtrt_volume {

@@ -131,98 +131,9 @@ static int iso_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, flo
 {
     return iso_walk(vt, 0, lo, hi, t0, t1);
 }
-/* The leap over a pair (a 2x2x2 group of level-0 blocks, all inside
- * [lo, hi]) whose range excludes every isovalue: where the walk of
- * iso_walk would stand once it steps out of the pair, without stepping
- * through the pair's blocks (it would reject each: their ranges lie in the
- * pair's). Exact, because the DDA has no history: a block's next-plane
- * parameters are a formula of its index (dda_step), so the walk is the
- * merge, in (parameter, axis) order with ties to the lower axis (dda_exit),
- * of the planes along each axis. It leaves the pair at the least of the
- * pair's far planes, e; along every other axis it has crossed the pair's
- * middle plane if that comes first in the same order. Returns 0 where the
- * walk would end (t1 reached, or e leads out of [lo, hi]); 2 where a NaN
- * parameter makes the order unsure (the caller steps as before). */
-__attribute__((always_inline)) static inline int iso_pair_leap(const vtrace *vt, dda *g, const int pair[3],
-                                                               const int lo[3], const int hi[3], float t1)
-{
-    const int s[3] = {g->s0, g->s1, g->s2};
-    float cur[3] = {g->n0, g->n1, g->n2}, far[3];
-    int first[3]; /* still in the pair's first block along the axis (its middle plane ahead) */
-    for (int a = 0; a < 3; a++) {
-        int in = 2 * pair[a];
-        if (s[a] > 0) {
-            first[a] = g->i[a] == in;
-            far[a] = ((float)(in + 2) * g->bs - vt->o[a]) * vt->inv_d[a];
-        } else if (s[a] < 0) {
-            first[a] = g->i[a] == in + 1;
-            far[a] = ((float)in * g->bs - vt->o[a]) * vt->inv_d[a];
-        } else {
-            first[a] = 0;
-            far[a] = INFINITY;
-        }
-        if (far[a] != far[a] || cur[a] != cur[a]) return 2;
-    }
-    int a01 = far[1] < far[0];
-    float na = a01 ? far[1] : far[0];
-    int e = far[2] < na ? 2 : a01;
-    float tx = e == 2 ? far[2] : na;
-    if (tx >= t1) return 0;
-    int ni[3] = {g->i[0], g->i[1], g->i[2]};
-    float nn[3];
-    for (int a = 0; a < 3; a++) {
-        if (a == e) continue;
-        int crossed = first[a] && (cur[a] < tx || (cur[a] == tx && a < e));
-        ni[a] += crossed ? s[a] : 0;
-        nn[a] = crossed ? far[a] : cur[a];
-    }
-    ni[e] = s[e] > 0 ? 2 * pair[e] + 2 : 2 * pair[e] - 1;
-    if (ni[e] < lo[e] || ni[e] > hi[e]) return 0;
-    nn[e] = ((float)(ni[e] + (s[e] > 0)) * g->bs - vt->o[e]) * vt->inv_d[e];
-    g->i[0] = ni[0], g->i[1] = ni[1], g->i[2] = ni[2];
-    g->n0 = nn[0], g->n1 = nn[1], g->n2 = nn[2];
-    g->tm = tx;
-    return 1;
-}
-
-/* Level 1 (the walk over level-0 blocks), as iso_walk's, with the pair
- * leap: on the MRI at 50.5, 72 % of these steps lie in pairs that hold no
- * isovalue. The blocks visited, in order, and their [tm, texit] are
- * iso_walk's bit for bit, so the same cells and the same hits. */
 static int iso_blocks1(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
 {
-    dda g;
-    dda_start(vt, 1, lo, hi, t0, t1, &g);
-    const macro_level *L = &vt->v->macro[0];
-    int last[3] = {-1, -1, -1}; /* the pair last tested, which held an isovalue (or was cut by [lo, hi]) */
-    for (;;) {
-        int pair[3] = {g.i[0] >> 1, g.i[1] >> 1, g.i[2] >> 1};
-        if (pair[0] != last[0] || pair[1] != last[1] || pair[2] != last[2]) {
-            int whole = 1;
-            for (int a = 0; a < 3; a++) whole &= 2 * pair[a] >= lo[a] && 2 * pair[a] + 1 <= hi[a];
-            const float *pm =
-                L->pair_minmax +
-                2 * ((size_t)pair[0] + (size_t)L->pair_dims[0] * ((size_t)pair[1] + (size_t)L->pair_dims[1] * pair[2]));
-            if (whole && !iso_hit_range(vt, pm[0], pm[1])) {
-                int r = iso_pair_leap(vt, &g, pair, lo, hi, t1);
-                if (r == 0) return 0;
-                if (r == 1) continue;
-            }
-            last[0] = pair[0], last[1] = pair[1], last[2] = pair[2];
-        }
-        dda_exit(&g, t1);
-        if (g.texit >= g.tm) {
-            const int c[3] = {g.i[0], g.i[1], g.i[2]};
-            const float *mm =
-                L->minmax + 2 * ((size_t)c[0] + (size_t)L->dims[0] * ((size_t)c[1] + (size_t)L->dims[1] * c[2]));
-            if (iso_hit_range(vt, mm[0], mm[1])) {
-                int clo[3], chi[3];
-                child_range(vt, 1, c, clo, chi);
-                if (iso_cells(vt, clo, chi, g.tm, g.texit)) return 1;
-            }
-        }
-        if (!dda_step(vt, &g, lo, hi, t1)) return 0;
-    }
+    return iso_walk(vt, 1, lo, hi, t0, t1);
 }
 static int iso_blocks2(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
 {
