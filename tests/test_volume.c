@@ -4,6 +4,7 @@
 #include "../src/render/camera.h"
 #include "../src/volume/cell.h"
 #include "../src/volume/volume.h"
+#include "../src/volume/volume_trace.h"
 #include "../src/scene/scene.h"
 #include "check.h"
 
@@ -857,6 +858,104 @@ static void test_mip_step(void)
     free(three);
 }
 
+/* The isosurface walk's AVX2 build (volume_iso_avx2.c, picked at run time)
+ * against the baseline build of the same code: every hit, occlusion and
+ * pixel the same bit for bit on the MRI, for one and several isovalues,
+ * a partly transparent surface (its shadows skip it), a clip box, the walk
+ * over every cell, and rays along the axes and from inside. Where the CPU
+ * (or compiler) has no AVX2 both sides are the baseline and it still
+ * checks the images are real. */
+static uint8_t *iso_frame(rtrt_context *ctx, rtrt_volume *v, const rtrt_volume_style *st, int size)
+{
+    rtrt_scene *s;
+    rtrt_scene_create(ctx, &s);
+    uint32_t id;
+    rtrt_scene_add_volume(s, v, (rtrt_vec3){0, 0, 0}, st, &id);
+    rtrt_light l = {RTRT_LIGHT_DIRECTIONAL, {0, 0, 0}, {-0.3f, 0.5f, -1.0f}, {0.8f, 0.8f, 0.8f}};
+    rtrt_scene_add_light(s, &l);
+    rtrt_scene_commit(s);
+    rtrt_renderer *r;
+    rtrt_renderer_create(ctx, s, size, size, &r);
+    rtrt_frame_desc f = {{{300, -120, 330}, {128, 128, 54}, {0, 0, 1}, 40}, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0, 0};
+    rtrt_render_frame(r, &f);
+    uint8_t *img = malloc((size_t)size * size * 4);
+    rtrt_renderer_read_rgba(r, img);
+    rtrt_renderer_destroy(r);
+    rtrt_scene_destroy(s);
+    return img;
+}
+
+static void test_iso_simd(void)
+{
+    const float isos[3] = {20.5f, 50.5f, 90.5f};
+    rtrt_volume_style st = iso_style(1, isos + 1);
+    vol_scene vs = mri_scene(&st);
+    if (!vs.scene) return;
+    int wide = volume_iso_set_simd(1);
+    printf("  AVX2 walk %s\n", wide ? "on this CPU" : "not here: both sides baseline");
+    enum { S = 80, CASES = 6 };
+    for (int k = 0; k < CASES; k++) {
+        if (k == 0) st = iso_style(1, isos + 1);
+        if (k == 1) st = iso_style(3, isos);
+        if (k == 2) st = iso_style(2, (const float[]){40.0f, 90.0f}), st.iso_opacity[0] = 0.4f;
+        if (k == 3) {
+            st = iso_style(1, (const float[]){33.0f});
+            st.clip_enabled = 1;
+            st.clip_lo = (rtrt_vec3){61, 0, 7};
+            st.clip_hi = (rtrt_vec3){255, 181, 108};
+        }
+        if (k == 4) st = iso_style(1, isos + 1), st.no_macrocells = 1;
+        if (k == 5) st = iso_style(2, (const float[]){77.25f, 130.0f});
+        rtrt_scene_set_volume_style(vs.scene, 0, &st);
+        rtrt_scene_commit(vs.scene);
+        unsigned seed = 40 + k;
+        int differ = 0, hits = 0, occl = 0;
+        for (int i = 0; i < 1500; i++) {
+            vec3 o, dir;
+            if (i % 5 == 4) { /* along an axis, from inside the volume or out */
+                o = v3(20 + 216 * (float)test_rand(&seed), 20 + 216 * (float)test_rand(&seed), 10 + 89 * (float)test_rand(&seed));
+                float sg = i % 2 ? 1.0f : -1.0f;
+                dir = (i / 5) % 3 == 0 ? v3(sg, 0, 0) : (i / 5) % 3 == 1 ? v3(0, sg, 0) : v3(0, 0, sg);
+            } else {
+                o = v3_add(v3(128, 128, 54), v3_scale(rand_dir(&seed), i % 5 == 3 ? 30.0f : 250.0f));
+                vec3 target = v3(40 + 176 * (float)test_rand(&seed), 40 + 176 * (float)test_rand(&seed),
+                                 15 + 80 * (float)test_rand(&seed));
+                dir = v3_norm(v3_sub(target, o));
+            }
+            hit a, b;
+            memset(&a, 0, sizeof a);
+            memset(&b, 0, sizeof b);
+            volume_iso_set_simd(1);
+            int fa = trace(&vs, &st, o, dir, &a);
+            trace_ctx tc = {vs.scene, &st, 0};
+            ray sr = ray_make(o, dir, 0.0f, 300.0f);
+            int oa = scene_occluded(&tc, &sr);
+            volume_iso_set_simd(0);
+            int fb = trace(&vs, &st, o, dir, &b);
+            int ob = scene_occluded(&tc, &sr);
+            hits += fa;
+            occl += oa;
+            if (fa != fb || oa != ob ||
+                (fa && (memcmp(&a.t, &b.t, sizeof a.t) || a.sub != b.sub || memcmp(&a.n, &b.n, sizeof a.n))))
+                differ++;
+        }
+        CHECK(differ == 0, "case %d: %d of 1500 rays differ between the AVX2 and baseline walks", k, differ);
+        CHECK(hits > 300 && occl > 300, "case %d: only %d hits, %d occluded", k, hits, occl);
+        volume_iso_set_simd(1);
+        uint8_t *a = iso_frame(vs.ctx, vs.vol, &st, S);
+        volume_iso_set_simd(0);
+        uint8_t *b = iso_frame(vs.ctx, vs.vol, &st, S);
+        int lit = 0;
+        for (int i = 0; i < S * S; i++) lit += b[4 * i] > 60;
+        CHECK(lit > S * S / 20, "case %d: only %d lit pixels", k, lit);
+        CHECK(memcmp(a, b, (size_t)S * S * 4) == 0, "case %d: the AVX2 walk changed the image", k);
+        free(a);
+        free(b);
+    }
+    volume_iso_set_simd(1);
+    free_scene(&vs);
+}
+
 TEST_MAIN({"sphere", test_sphere}, {"ramp", test_ramp}, {"macrocells", test_macrocells}, {"mri", test_mri},
           {"mip", test_mip}, {"mip_culling", test_mip_culling}, {"bricking_clip", test_bricking_and_clip}, {"render", test_render_volume},
-          {"in_scene", test_in_scene}, {"non_finite", test_non_finite}, {"mip_step", test_mip_step})
+          {"in_scene", test_in_scene}, {"non_finite", test_non_finite}, {"mip_step", test_mip_step}, {"iso_simd", test_iso_simd})
