@@ -109,8 +109,11 @@ __attribute__((always_inline)) static inline int ray_to_voxel(const volume_insta
     } else {
         float sp[3] = {v->spacing.x, v->spacing.y, v->spacing.z};
         for (int a = 0; a < 3; a++) {
-            o[a] = (ro[a] - org[a]) / sp[a];
-            d[a] = rd[a] / sp[a];
+            /* x / 1 is x exactly: unit spacing (most raw volumes) takes no
+             * divisions here, two of the nine a ray made */
+            int unit = sp[a] == 1.0f;
+            o[a] = unit ? ro[a] - org[a] : (ro[a] - org[a]) / sp[a];
+            d[a] = unit ? rd[a] : rd[a] / sp[a];
             clo[a] = 0.0f;
             chi[a] = (float)(v->dims[a] - 1);
             if (st->clip_enabled) {
