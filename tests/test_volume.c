@@ -929,10 +929,10 @@ static void test_iso_simd(void)
             int fa = trace(&vs, &st, o, dir, &a);
             trace_ctx tc = {vs.scene, &st, 0};
             ray sr = ray_make(o, dir, 0.0f, 300.0f);
-            int oa = scene_occluded(&tc, &sr);
+            int oa = scene_occluded(&tc, &sr, NULL);
             volume_iso_set_simd(0);
             int fb = trace(&vs, &st, o, dir, &b);
-            int ob = scene_occluded(&tc, &sr);
+            int ob = scene_occluded(&tc, &sr, NULL);
             hits += fa;
             occl += oa;
             if (fa != fb || oa != ob ||
