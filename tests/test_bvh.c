@@ -242,18 +242,18 @@ static uint64_t fnv(uint64_t h, const void *p, size_t n)
  * large enough that the top level bins on every worker (2^17 primitives),
  * several top levels split side by side and many subtrees build in
  * parallel; the 3-worker tree's hits equal brute force. */
-static void test_build_threads(void)
+static void build_threads_case(int spheres)
 {
-    enum { TRIS = 140000, SPHERES = 300 };
+    enum { TRIS = 140000 };
     rtrt_context *ctx[3];
     rtrt_scene *s[3];
     for (int k = 0; k < 3; k++) {
         rtrt_context_create(&(rtrt_context_desc){k + 1, 0}, &ctx[k]);
-        s[k] = random_scene(ctx[k], TRIS, SPHERES, 17u, 0);
+        s[k] = random_scene(ctx[k], TRIS, spheres, 17u, 0);
         CHECK(rtrt_scene_commit(s[k]) == RTRT_OK, "commit with %d threads", k + 1);
     }
     const rtrt_scene *a = s[0];
-    CHECK(a->tree.prim_count == TRIS + SPHERES && a->tree.node_count > TRIS / 8, "%u primitives, %u nodes",
+    CHECK(a->tree.prim_count == (uint32_t)(TRIS + spheres) && a->tree.node_count > TRIS / 8, "%u primitives, %u nodes",
           a->tree.prim_count, a->tree.node_count);
     for (int k = 1; k < 3; k++) {
         const rtrt_scene *b = s[k];
@@ -280,13 +280,22 @@ static void test_build_threads(void)
     /* the tree's fingerprint, to compare builds of different versions by hand */
     uint64_t h = fnv(1469598103934665603ull, a->tree.nodes, a->tree.node_count * sizeof *a->tree.nodes);
     h = fnv(h, a->tree.prims, a->tree.prim_count * sizeof *a->tree.prims);
-    printf("build_threads: %u nodes, depth %d, fingerprint %016llx\n", a->tree.node_count, a->tree.depth,
-           (unsigned long long)h);
-    compare(s[2], 120, 23u, "3-thread build of 140000 triangles + 300 spheres");
+    printf("build_threads: %d spheres: %u nodes, depth %d, fingerprint %016llx\n", spheres, a->tree.node_count,
+           a->tree.depth, (unsigned long long)h);
+    compare(s[2], 120, 23u, spheres ? "3-thread build of 140000 triangles + 300 spheres"
+                                    : "3-thread build of 140000 triangles (leaves costed in blocks of 8)");
     for (int k = 0; k < 3; k++) {
         rtrt_scene_destroy(s[k]);
         rtrt_context_destroy(ctx[k]);
     }
+}
+
+/* With spheres the SAH counts primitives; triangles alone, blocks of
+ * eight (bvh_build_blocked): both paths must be deterministic. */
+static void test_build_threads(void)
+{
+    build_threads_case(300);
+    build_threads_case(0);
 }
 
 static void test_empty(void)

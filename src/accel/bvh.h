@@ -44,6 +44,10 @@ typedef aabb (*bvh_box_fn)(void *arg, uint32_t i);
  * root's box is their union. pool may be NULL. 0 on success, -1 out of
  * memory. */
 int bvh_build(bvh *b, uint32_t n, bvh_box_fn box, void *arg, struct pool *p);
+/* The same build where a leaf costs its blocks of 2^block_log primitives
+ * (each one SIMD test of packed triangles) instead of its count: leaves
+ * fill the packs (block_log 0 is bvh_build). */
+int bvh_build_blocked(bvh *b, uint32_t n, bvh_box_fn box, void *arg, struct pool *p, int block_log);
 void bvh_free(bvh *b);
 /* The children a wide node gets for binary inner node `at`: its two, then
  * the largest (by surface area) inner one of the set opened in its place

@@ -34,7 +34,14 @@ typedef struct builder {
     primref *refs;
     struct pool *pool;
     int workers;
+    int block_log; /* 0: a leaf costs its primitive count; L: its blocks of 2^L (one packed SIMD test each) */
 } builder;
+
+/* The SAH count of c primitives: c, or its packed blocks. */
+static inline float sah_count(const builder *bd, uint32_t c)
+{
+    return (float)((c + (1u << bd->block_log) - 1u) >> bd->block_log);
+}
 
 /* Per-axis bins of one range: the union of the primitives' boxes and their
  * count. The three axes are binned in one pass (one read of each
@@ -90,13 +97,20 @@ static aabb aabb_of(__m128 lo, __m128 hi)
 /* aabb_area of the box (lo, hi), the same operations in the same order. */
 static float area_of(__m128 lo, __m128 hi)
 {
-    __m128 e = _mm_sub_ps(hi, lo);
+    const __m128 xyz = _mm_castsi128_ps(_mm_setr_epi32(-1, -1, -1, 0)); /* the fourth lanes may be denormal */
+    __m128 e = _mm_sub_ps(_mm_and_ps(hi, xyz), _mm_and_ps(lo, xyz));
     float x = _mm_cvtss_f32(e), y = _mm_cvtss_f32(_mm_shuffle_ps(e, e, 1)), z = _mm_cvtss_f32(_mm_shuffle_ps(e, e, 2));
     if (x < 0.0f || y < 0.0f || z < 0.0f) return 0.0f;
     return 2.0f * (x * y + y * z + z * x);
 }
 
-static __m128 centroid_of(__m128 lo, __m128 hi) { return _mm_mul_ps(_mm_add_ps(lo, hi), _mm_set1_ps(0.5f)); }
+/* The fourth lanes (the record's id and pad, whose bits are denormal
+ * floats) are zeroed first: arithmetic on denormals takes the slow path. */
+static __m128 centroid_of(__m128 lo, __m128 hi)
+{
+    const __m128 xyz = _mm_castsi128_ps(_mm_setr_epi32(-1, -1, -1, 0));
+    return _mm_mul_ps(_mm_add_ps(_mm_and_ps(lo, xyz), _mm_and_ps(hi, xyz)), _mm_set1_ps(0.5f));
+}
 
 static aabb range_bounds(const builder *bd, uint32_t begin, uint32_t end, aabb *cbounds)
 {
@@ -273,7 +287,7 @@ static int split_range(builder *bd, uint32_t begin, uint32_t end, aabb nb, aabb 
             hi = _mm_max_ps(hi, bs.hi[axis][k]);
             cnt += bs.n[axis][k];
             if (cnt == 0 || right_n[k + 1] == 0) continue;
-            float cost = area_of(lo, hi) * cnt + right_area[k + 1] * right_n[k + 1];
+            float cost = area_of(lo, hi) * sah_count(bd, cnt) + right_area[k + 1] * sah_count(bd, right_n[k + 1]);
             if (cost < best_cost) {
                 best_cost = cost;
                 best_axis = axis;
@@ -282,7 +296,8 @@ static int split_range(builder *bd, uint32_t begin, uint32_t end, aabb nb, aabb 
         }
     }
     float area = aabb_area(nb);
-    float leaf_cost = (float)n;
+    /* a node visit costs 1, a primitive (or a block of packed ones) 1 */
+    float leaf_cost = sah_count(bd, n);
     float split_cost = area > 0.0f ? 1.0f + best_cost / area : INFINITY;
     if (best_axis < 0 || (split_cost >= leaf_cost && n <= BVH_MAX_LEAF)) {
         if (n <= BVH_MAX_LEAF) return 0;
@@ -297,8 +312,11 @@ static int split_range(builder *bd, uint32_t begin, uint32_t end, aabb nb, aabb 
      * the one swapping in memory gives. */
     uint32_t i = begin, j = end;
     primref *r = bd->refs;
-    __m128 cl[2] = {_mm_set1_ps(INFINITY), _mm_set1_ps(INFINITY)};
-    __m128 ch[2] = {_mm_set1_ps(-INFINITY), _mm_set1_ps(-INFINITY)};
+    /* the sides' centroid bounds stay in registers, each updated every
+     * step with the centroid or a neutral value: indexing them by side put
+     * them in memory, a store-to-load chain through the whole loop */
+    const __m128 pinf = _mm_set1_ps(INFINITY), ninf = _mm_set1_ps(-INFINITY);
+    __m128 cl0 = pinf, cl1 = pinf, ch0 = ninf, ch1 = ninf;
     __m128 cur_lo = _mm_loadu_ps(r[i].lo), cur_hi = _mm_loadu_ps(r[i].hi);
     const __m128 axis_mask = _mm_castsi128_ps(_mm_setr_epi32(best_axis == 0 ? -1 : 0, best_axis == 1 ? -1 : 0,
                                                              best_axis == 2 ? -1 : 0, 0));
@@ -309,9 +327,16 @@ static int split_range(builder *bd, uint32_t begin, uint32_t end, aabb nb, aabb 
         __m128 x = _mm_mul_ps(_mm_sub_ps(c, m.lo), m.scale);
         x = _mm_min_ps(_mm_max_ps(x, _mm_setzero_ps()), _mm_set1_ps((float)(BINS - 1)));
         x = _mm_and_ps(x, axis_mask);
-        int left = !(_mm_movemask_ps(_mm_cmpge_ps(_mm_cvtepi32_ps(_mm_cvttps_epi32(x)), bin_limit)) & 7);
-        cl[!left] = _mm_min_ps(cl[!left], c);
-        ch[!left] = _mm_max_ps(ch[!left], c);
+        __m128 goes_right = _mm_cmpge_ps(_mm_cvtepi32_ps(_mm_cvttps_epi32(x)), bin_limit);
+        int left = !(_mm_movemask_ps(goes_right) & 7);
+        /* every lane of rmask: the primitive goes right */
+        __m128 rmask = _mm_castsi128_ps(_mm_cmpeq_epi32(_mm_set1_epi32(left), _mm_setzero_si128()));
+        __m128 cr_lo = _mm_or_ps(_mm_and_ps(rmask, c), _mm_andnot_ps(rmask, pinf));
+        __m128 cr_hi = _mm_or_ps(_mm_and_ps(rmask, c), _mm_andnot_ps(rmask, ninf));
+        __m128 cL_lo = _mm_or_ps(_mm_andnot_ps(rmask, c), _mm_and_ps(rmask, pinf));
+        __m128 cL_hi = _mm_or_ps(_mm_andnot_ps(rmask, c), _mm_and_ps(rmask, ninf));
+        cl0 = _mm_min_ps(cl0, cL_lo), ch0 = _mm_max_ps(ch0, cL_hi);
+        cl1 = _mm_min_ps(cl1, cr_lo), ch1 = _mm_max_ps(ch1, cr_hi);
         if (left) {
             _mm_storeu_ps(r[i].lo, cur_lo);
             _mm_storeu_ps(r[i].hi, cur_hi);
@@ -340,8 +365,8 @@ static int split_range(builder *bd, uint32_t begin, uint32_t end, aabb nb, aabb 
     }
     out->lb = aabb_of(l[0], h[0]);
     out->rb = aabb_of(l[1], h[1]);
-    out->lcb = aabb_of(cl[0], ch[0]);
-    out->rcb = aabb_of(cl[1], ch[1]);
+    out->lcb = aabb_of(cl0, ch0);
+    out->rcb = aabb_of(cl1, ch1);
     return 0;
 }
 
@@ -472,7 +497,8 @@ static void top_split_task(void *arg, uint32_t i, int worker)
 {
     (void)worker;
     top_build *tb = arg;
-    builder alone = {tb->bd->refs, NULL, 1};
+    builder alone = *tb->bd;
+    alone.pool = NULL, alone.workers = 1;
     if (top_split_one(&alone, &tb->nodes[tb->open[i]], &tb->splits[i])) tb->failed = 1;
 }
 
@@ -527,7 +553,8 @@ static void top_task(void *arg, uint32_t i, int worker)
     nv->v = tb->out + tb->base[i];
     nv->cap = 2 * (nd->end - nd->begin) - 1;
     nv->borrowed = 1;
-    builder alone = {tb->bd->refs, NULL, 1}; /* bins serially: no parallel_for inside one */
+    builder alone = *tb->bd;
+    alone.pool = NULL, alone.workers = 1; /* bins serially: no parallel_for inside one */
     if (build_rec(&alone, nv, nd->begin, nd->end, nd->box, nd->cbox, nd->depth) < 0) tb->failed = 1;
 }
 
@@ -609,8 +636,13 @@ static void prims_task(void *arg, uint32_t c, int worker)
 
 int bvh_build(bvh *b, uint32_t n, bvh_box_fn box, void *arg, struct pool *p)
 {
+    return bvh_build_blocked(b, n, box, arg, p, 0);
+}
+
+int bvh_build_blocked(bvh *b, uint32_t n, bvh_box_fn box, void *arg, struct pool *p, int block_log)
+{
     memset(b, 0, sizeof *b);
-    builder bd = {mem_malloc((size_t)n * sizeof(primref) + 1), p, p ? p->threads : 1};
+    builder bd = {mem_malloc((size_t)n * sizeof(primref) + 1), p, p ? p->threads : 1, block_log};
     int rc = -1;
     node_vec out = {0};
     top_build tb = {0};
