@@ -619,7 +619,20 @@ static rtrt_status read_ply(reader *R, mesh_fast *out, int *taken)
     st = alloc_mesh(R, out, h.nv, h.nf, 3 * h.nf, h.have[VP_NX], h.have[VP_U]);
     struct aiMesh *m = &out->mesh;
     size_t pool_cap = 3 * h.nf + 1, pool_n = 0;
-    for (uint64_t v = 0; !st && v < h.nv; v++) {
+    /* The common binary layout (little-endian floats, faces of a uchar
+     * count and 32-bit indices) is read straight: the same values the
+     * general path's double round trip gives (floats and 32-bit integers
+     * are exact in a double), a tenth of the work on the 1M knot. */
+    int all_f32 = !ascii && !big && (size_t)(end - b) >= vstride * h.nv;
+    for (int i = 0; i < h.nprops; i++) all_f32 &= h.ptype[i] == PLY_F32;
+    for (uint64_t v = 0; !st && all_f32 && v < h.nv; v++, b += vstride) {
+        float val[VP_COUNT] = {0};
+        for (int i = 0; i < h.nprops; i++) memcpy(&val[h.prole[i]], b + 4 * i, 4);
+        m->mVertices[v] = (struct aiVector3D){val[VP_X], val[VP_Y], val[VP_Z]};
+        if (m->mNormals) m->mNormals[v] = (struct aiVector3D){val[VP_NX], val[VP_NY], val[VP_NZ]};
+        if (m->mTextureCoords[0]) m->mTextureCoords[0][v] = (struct aiVector3D){val[VP_U], val[VP_V], 0};
+    }
+    for (uint64_t v = 0; !st && !all_f32 && v < h.nv; v++) {
         float val[VP_COUNT] = {0};
         for (int i = 0; i < h.nprops; i++) {
             double d;
@@ -645,7 +658,25 @@ static rtrt_status read_ply(reader *R, mesh_fast *out, int *taken)
         if (m->mTextureCoords[0]) m->mTextureCoords[0][v] = (struct aiVector3D){val[VP_U], val[VP_V], 0};
     }
     size_t csz = ply_size(h.count_type), isz = ply_size(h.index_type);
+    int tri32 = !ascii && !big && h.count_type == PLY_U8 && (h.index_type == PLY_I32 || h.index_type == PLY_U32);
     for (uint64_t f = 0; !st && f < h.nf; f++) {
+        if (tri32 && (size_t)(end - b) >= 13 && b[0] == 3 && pool_n + 3 < pool_cap) {
+            /* a triangle whose corners are in range; anything else takes
+             * the general path below, which says what is wrong */
+            uint32_t c3[3];
+            memcpy(c3, b + 1, sizeof c3);
+            int ok = 1;
+            for (int k = 0; k < 3; k++)
+                ok &= (h.index_type == PLY_U32 || c3[k] < 0x80000000u) && (uint64_t)c3[k] < h.nv;
+            if (ok) {
+                unsigned *c = out->corner_pool + pool_n;
+                c[0] = c3[0], c[1] = c3[1], c[2] = c3[2];
+                m->mFaces[f] = (struct aiFace){3, c};
+                pool_n += 3;
+                b += 13;
+                continue;
+            }
+        }
         double dn;
         if (ascii ? ascii_value(&p, h.count_type, &dn, &R->line) : (size_t)(end - b) < csz) {
             st = ascii ? bad(R, "face %llu of %llu: no corner count", (unsigned long long)f, (unsigned long long)h.nf)
