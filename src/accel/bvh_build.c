@@ -306,49 +306,47 @@ static int split_range(builder *bd, uint32_t begin, uint32_t end, aabb nb, aabb 
         return 0;
     }
     /* The partition sees every primitive once and gathers the children's
-     * centroid bounds on the way (their boxes come from the bins). The
-     * primitive at i is held in registers (cur) until it is placed, so no
-     * load waits on the store of a record just swapped in; the order is
-     * the one swapping in memory gives. */
-    uint32_t i = begin, j = end;
+     * centroid bounds on the way (their boxes come from the bins). It has
+     * no branch on the side: [begin, nl) is the left side so far, [nl, i)
+     * the right, and every record is swapped with the one at nl, nl moving
+     * on when it went left (a right one swaps with a right one). A branch
+     * there, on a side as good as a coin flip, was mispredicted half the
+     * time. */
     primref *r = bd->refs;
+    uint32_t i = begin, nl = begin;
     /* the sides' centroid bounds stay in registers, each updated every
      * step with the centroid or a neutral value: indexing them by side put
      * them in memory, a store-to-load chain through the whole loop */
     const __m128 pinf = _mm_set1_ps(INFINITY), ninf = _mm_set1_ps(-INFINITY);
     __m128 cl0 = pinf, cl1 = pinf, ch0 = ninf, ch1 = ninf;
-    __m128 cur_lo = _mm_loadu_ps(r[i].lo), cur_hi = _mm_loadu_ps(r[i].hi);
     const __m128 axis_mask = _mm_castsi128_ps(_mm_setr_epi32(best_axis == 0 ? -1 : 0, best_axis == 1 ? -1 : 0,
                                                              best_axis == 2 ? -1 : 0, 0));
     const __m128 bin_limit = _mm_set1_ps((float)best_bin + 1.0f);
-    while (i < j) {
-        __m128 c = centroid_of(cur_lo, cur_hi);
-        /* the bin on best_axis: (c - lo) * scale, clamped; left when below best_bin + 1 */
+    for (; i < end; i++) {
+        __m128 lo = _mm_loadu_ps(r[i].lo), hi = _mm_loadu_ps(r[i].hi);
+        __m128 c = centroid_of(lo, hi);
+        /* the bin on best_axis: (c - lo) * scale, clamped; right from best_bin + 1 on */
         __m128 x = _mm_mul_ps(_mm_sub_ps(c, m.lo), m.scale);
         x = _mm_min_ps(_mm_max_ps(x, _mm_setzero_ps()), _mm_set1_ps((float)(BINS - 1)));
         x = _mm_and_ps(x, axis_mask);
         __m128 goes_right = _mm_cmpge_ps(_mm_cvtepi32_ps(_mm_cvttps_epi32(x)), bin_limit);
-        int left = !(_mm_movemask_ps(goes_right) & 7);
+        uint32_t right = (_mm_movemask_ps(goes_right) & 7) != 0;
+        __m128 llo = _mm_loadu_ps(r[nl].lo), lhi = _mm_loadu_ps(r[nl].hi);
+        _mm_storeu_ps(r[i].lo, llo);
+        _mm_storeu_ps(r[i].hi, lhi);
+        _mm_storeu_ps(r[nl].lo, lo);
+        _mm_storeu_ps(r[nl].hi, hi);
+        nl += right ^ 1u;
         /* every lane of rmask: the primitive goes right */
-        __m128 rmask = _mm_castsi128_ps(_mm_cmpeq_epi32(_mm_set1_epi32(left), _mm_setzero_si128()));
+        __m128 rmask = _mm_castsi128_ps(_mm_cmpeq_epi32(_mm_set1_epi32((int)right), _mm_set1_epi32(1)));
         __m128 cr_lo = _mm_or_ps(_mm_and_ps(rmask, c), _mm_andnot_ps(rmask, pinf));
         __m128 cr_hi = _mm_or_ps(_mm_and_ps(rmask, c), _mm_andnot_ps(rmask, ninf));
         __m128 cL_lo = _mm_or_ps(_mm_andnot_ps(rmask, c), _mm_and_ps(rmask, pinf));
         __m128 cL_hi = _mm_or_ps(_mm_andnot_ps(rmask, c), _mm_and_ps(rmask, ninf));
         cl0 = _mm_min_ps(cl0, cL_lo), ch0 = _mm_max_ps(ch0, cL_hi);
         cl1 = _mm_min_ps(cl1, cr_lo), ch1 = _mm_max_ps(ch1, cr_hi);
-        if (left) {
-            _mm_storeu_ps(r[i].lo, cur_lo);
-            _mm_storeu_ps(r[i].hi, cur_hi);
-            if (++i < j) cur_lo = _mm_loadu_ps(r[i].lo), cur_hi = _mm_loadu_ps(r[i].hi);
-        } else {
-            --j;
-            __m128 lo = _mm_loadu_ps(r[j].lo), hi = _mm_loadu_ps(r[j].hi);
-            _mm_storeu_ps(r[j].lo, cur_lo);
-            _mm_storeu_ps(r[j].hi, cur_hi);
-            cur_lo = lo, cur_hi = hi;
-        }
     }
+    i = nl;
     out->axis = best_axis;
     if (i == begin || i == end) {
         out->mid = begin + n / 2;
