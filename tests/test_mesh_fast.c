@@ -52,7 +52,8 @@ typedef struct loaded {
 static loaded load(const char *path, int fast)
 {
     loaded l = {0};
-    rtrt_context_desc cd = {1, 0, NULL, NULL};
+    /* the fast reader on two workers (a large file is read in pieces on each) */
+    rtrt_context_desc cd = {fast ? 2 : 1, 0, NULL, NULL};
     rtrt_context_create(&cd, &l.ctx);
     rtrt_scene_create(l.ctx, &l.s);
     mesh_fast_disabled = !fast;
@@ -147,6 +148,67 @@ static void write_binary_ply(const char *path, int big)
     fputs(head, f);
     fwrite(body, 1, (size_t)(p - body), f);
     fclose(f);
+}
+
+/* A binary PLY over PARALLEL_READ_MIN (8 MiB: read in pieces on every
+ * worker): a grid of 2 x 230,000 triangles with int indices (the fast
+ * path's layout), a quad in the middle (the general path takes that face
+ * and the fast one goes on after it). */
+static void write_large_ply(const char *path)
+{
+    enum { W = 480, H = 480 };
+    FILE *f = fopen(path, "wb");
+    fprintf(f, "ply\nformat binary_little_endian 1.0\nelement vertex %d\nproperty float x\nproperty float y\n"
+               "property float z\nproperty float nx\nproperty float ny\nproperty float nz\nelement face %d\n"
+               "property list uchar int vertex_indices\nend_header\n",
+            (W + 1) * (H + 1), 2 * W * H - 1);
+    unsigned char buf[64], *p;
+    for (int y = 0; y <= H; y++)
+        for (int x = 0; x <= W; x++) {
+            p = buf;
+            float fx = (float)x / W, fy = (float)y / H, z = 0.1f * sinf(9.0f * fx) * cosf(7.0f * fy);
+            float v[6] = {fx, fy, z, -0.9f * cosf(9.0f * fx) * cosf(7.0f * fy), 0.7f * sinf(9.0f * fx) * sinf(7.0f * fy), 1};
+            for (int k = 0; k < 6; k++) put_f32(&p, v[k], 0);
+            fwrite(buf, 1, (size_t)(p - buf), f);
+        }
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            uint32_t a = (uint32_t)(y * (W + 1) + x), b = a + 1, c = a + W + 1, d = c + 1;
+            p = buf;
+            if (y == H / 2 && x == W / 2) {
+                *p++ = 4;
+                put_u32(&p, a, 0), put_u32(&p, b, 0), put_u32(&p, d, 0), put_u32(&p, c, 0);
+            } else {
+                *p++ = 3;
+                put_u32(&p, a, 0), put_u32(&p, b, 0), put_u32(&p, d, 0);
+                *p++ = 3;
+                put_u32(&p, a, 0), put_u32(&p, d, 0), put_u32(&p, c, 0);
+            }
+            fwrite(buf, 1, (size_t)(p - buf), f);
+        }
+    fclose(f);
+}
+
+static void test_large(void)
+{
+    mkdir("mesh_fast_case", 0755);
+    write_large_ply("mesh_fast_case/large.ply");
+    struct stat sb;
+    CHECK(stat("mesh_fast_case/large.ply", &sb) == 0 && sb.st_size > (8 << 20), "large.ply: %lld bytes, not over 8 MiB",
+          (long long)sb.st_size);
+    /* the fast reader takes it (a piece read wrong would most likely send
+     * it to assimp, and compare would not see that) */
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0, NULL, NULL}, &ctx);
+    mesh_fast m;
+    int taken = 0;
+    rtrt_status st = mesh_fast_read(ctx, "mesh_fast_case/large.ply", &m, &taken);
+    CHECK(st == RTRT_OK && taken && m.mesh.mNumVertices == 481 * 481 && m.mesh.mNumFaces == 2 * 480 * 480 - 1,
+          "large.ply: status %d, taken %d, %u vertices, %u faces", (int)st, taken, m.mesh.mNumVertices,
+          m.mesh.mNumFaces);
+    if (!st && taken) mesh_fast_free(&m);
+    rtrt_context_destroy(ctx);
+    compare("mesh_fast_case/large.ply");
 }
 
 /* n random numbers in text, of every length assimp's parser treats apart:
@@ -383,6 +445,7 @@ static void test_declined(void)
 int main(int argc, char **argv)
 {
     static const test_case cases[] = {{"same", test_same}, {"hostile", test_hostile}, {"declined", test_declined},
+                                      {"large", test_large},
                                       {"knot", test_knot}};
     return test_main(cases, (int)(sizeof cases / sizeof cases[0]), argc, argv);
 }

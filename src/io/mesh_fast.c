@@ -22,11 +22,14 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <stdatomic.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "../core/memory.h"
 #include "../core/text.h"
 #include "../par/context.h"
+#include "../par/parallel_for.h"
 #include "mesh_fast.h"
 
 int mesh_fast_disabled;
@@ -743,6 +746,50 @@ static rtrt_status read_ply(reader *R, mesh_fast *out, int *taken)
 
 /* ---- the file ---- */
 
+/* A large file is read in pieces on every worker (pread at each piece's
+ * offset): on this VM reading the 1M knot's 26 MB into fresh memory was a
+ * third of its load, the kernel's copy and the zeroing of the buffer's
+ * pages, which the workers now share. Pieces of 2 MiB, a huge page each
+ * (the buffer is asked for them), so no two workers fault in one page. */
+#define READ_PIECE ((size_t)2 << 20)
+#define PARALLEL_READ_MIN ((size_t)8 << 20)
+
+typedef struct read_job {
+    int fd;
+    char *buf;
+    size_t size;
+    atomic_int failed;
+} read_job;
+
+static void read_piece(void *arg, uint32_t i, int worker)
+{
+    (void)worker;
+    read_job *j = arg;
+    size_t at = (size_t)i * READ_PIECE, left = j->size - at < READ_PIECE ? j->size - at : READ_PIECE;
+    while (left) {
+        ssize_t got = pread(j->fd, j->buf + at, left, (off_t)at);
+        if (got < 0 && errno == EINTR) continue;
+        if (got <= 0) { /* an error, or the file shrank: the serial read says which */
+            atomic_store(&j->failed, 1);
+            return;
+        }
+        at += (size_t)got;
+        left -= (size_t)got;
+    }
+}
+
+/* The first size bytes of f into buf on every worker; 0, or -1 (nothing
+ * assumed read: the caller reads serially from the start). */
+static int read_parallel(const reader *R, FILE *f, char *buf, size_t size)
+{
+    struct pool *p = R->ctx ? R->ctx->pool : NULL;
+    if (!p || size < PARALLEL_READ_MIN) return -1;
+    read_job j = {fileno(f), buf, size, 0};
+    if (parallel_for(p, (uint32_t)((size + READ_PIECE - 1) / READ_PIECE), read_piece, &j) || atomic_load(&j.failed))
+        return -1;
+    return fseeko(f, (off_t)size, SEEK_SET) ? -1 : 0;
+}
+
 static int read_whole(reader *R)
 {
     FILE *f = fopen(R->path, "rb");
@@ -758,6 +805,7 @@ static int read_whole(reader *R)
         fclose(f);
         return -2;
     }
+    if (buf && read_parallel(R, f, buf, (size_t)sb.st_size) == 0) n = (size_t)sb.st_size;
     for (;;) {
         if (cap - n < 2 && grow((void **)&buf, &cap, n + 65536 + 1, 1)) {
             mem_free(buf);
