@@ -605,6 +605,66 @@ static int ascii_value(const char **pp, ply_type t, double *out, size_t *line)
     return 0;
 }
 
+/* The body of a binary little-endian PLY in chunks on every worker, where
+ * each element's place is known: float vertices always, faces when every
+ * one is a triangle of 32-bit indices. The values are the serial loops'. */
+#define BODY_CHUNK (1u << 16)
+
+typedef struct body_job {
+    const ply_header *h;
+    struct aiMesh *m;
+    unsigned *pool;
+    const unsigned char *at; /* the first vertex or face */
+    size_t vstride;
+    atomic_int irregular; /* a face that is not a triangle of vertices in range */
+} body_job;
+
+static void vertices_task(void *arg, uint32_t c, int worker)
+{
+    (void)worker;
+    body_job *j = arg;
+    const ply_header *h = j->h;
+    struct aiMesh *m = j->m;
+    uint64_t e = (uint64_t)(c + 1) * BODY_CHUNK < h->nv ? (uint64_t)(c + 1) * BODY_CHUNK : h->nv;
+    for (uint64_t v = (uint64_t)c * BODY_CHUNK; v < e; v++) {
+        const unsigned char *b = j->at + v * j->vstride;
+        float val[VP_COUNT] = {0};
+        for (int i = 0; i < h->nprops; i++) memcpy(&val[h->prole[i]], b + 4 * i, 4);
+        m->mVertices[v] = (struct aiVector3D){val[VP_X], val[VP_Y], val[VP_Z]};
+        if (m->mNormals) m->mNormals[v] = (struct aiVector3D){val[VP_NX], val[VP_NY], val[VP_NZ]};
+        if (m->mTextureCoords[0]) m->mTextureCoords[0][v] = (struct aiVector3D){val[VP_U], val[VP_V], 0};
+    }
+}
+
+static void faces_task(void *arg, uint32_t c, int worker)
+{
+    (void)worker;
+    body_job *j = arg;
+    const ply_header *h = j->h;
+    int u32 = h->index_type == PLY_U32;
+    uint64_t e = (uint64_t)(c + 1) * BODY_CHUNK < h->nf ? (uint64_t)(c + 1) * BODY_CHUNK : h->nf;
+    for (uint64_t f = (uint64_t)c * BODY_CHUNK; f < e; f++) {
+        const unsigned char *b = j->at + 13 * f;
+        uint32_t c3[3];
+        memcpy(c3, b + 1, sizeof c3);
+        int ok = b[0] == 3;
+        for (int k = 0; k < 3; k++) ok &= (u32 || c3[k] < 0x80000000u) && (uint64_t)c3[k] < h->nv;
+        if (!ok) {
+            atomic_store_explicit(&j->irregular, 1, memory_order_relaxed);
+            return;
+        }
+        unsigned *p = j->pool + 3 * f;
+        p[0] = c3[0], p[1] = c3[1], p[2] = c3[2];
+        j->m->mFaces[f] = (struct aiFace){3, p};
+    }
+}
+
+/* 0, or -1 out of memory. */
+static int body_parallel(const reader *R, uint64_t n, parallel_item_fn fn, body_job *j)
+{
+    return parallel_for(R->ctx ? R->ctx->pool : NULL, (uint32_t)((n + BODY_CHUNK - 1) / BODY_CHUNK), fn, j);
+}
+
 static rtrt_status read_ply(reader *R, mesh_fast *out, int *taken)
 {
     ply_header h;
@@ -628,12 +688,10 @@ static rtrt_status read_ply(reader *R, mesh_fast *out, int *taken)
      * are exact in a double), a tenth of the work on the 1M knot. */
     int all_f32 = !ascii && !big && (size_t)(end - b) >= vstride * h.nv;
     for (int i = 0; i < h.nprops; i++) all_f32 &= h.ptype[i] == PLY_F32;
-    for (uint64_t v = 0; !st && all_f32 && v < h.nv; v++, b += vstride) {
-        float val[VP_COUNT] = {0};
-        for (int i = 0; i < h.nprops; i++) memcpy(&val[h.prole[i]], b + 4 * i, 4);
-        m->mVertices[v] = (struct aiVector3D){val[VP_X], val[VP_Y], val[VP_Z]};
-        if (m->mNormals) m->mNormals[v] = (struct aiVector3D){val[VP_NX], val[VP_NY], val[VP_NZ]};
-        if (m->mTextureCoords[0]) m->mTextureCoords[0][v] = (struct aiVector3D){val[VP_U], val[VP_V], 0};
+    body_job bj = {&h, m, out->corner_pool, b, vstride, 0};
+    if (!st && all_f32) {
+        st = body_parallel(R, h.nv, vertices_task, &bj) ? oom(R) : RTRT_OK;
+        b += vstride * h.nv;
     }
     for (uint64_t v = 0; !st && !all_f32 && v < h.nv; v++) {
         float val[VP_COUNT] = {0};
@@ -662,7 +720,21 @@ static rtrt_status read_ply(reader *R, mesh_fast *out, int *taken)
     }
     size_t csz = ply_size(h.count_type), isz = ply_size(h.index_type);
     int tri32 = !ascii && !big && h.count_type == PLY_U8 && (h.index_type == PLY_I32 || h.index_type == PLY_U32);
-    for (uint64_t f = 0; !st && f < h.nf; f++) {
+    uint64_t first_face = 0;
+    if (!st && tri32 && h.nf && (size_t)(end - b) / 13 >= h.nf && 3 * h.nf < pool_cap) {
+        /* every face a triangle, as most files are: then face f is at 13 f
+         * and its chunk can be read on any worker; if one is not (or names
+         * a vertex out of range), the loop below reads them all again */
+        bj.at = b;
+        if (body_parallel(R, h.nf, faces_task, &bj)) {
+            st = oom(R);
+        } else if (!atomic_load(&bj.irregular)) {
+            pool_n = 3 * h.nf;
+            b += 13 * h.nf;
+            first_face = h.nf; /* all read: the loop below has nothing left */
+        }
+    }
+    for (uint64_t f = first_face; !st && f < h.nf; f++) {
         if (tri32 && (size_t)(end - b) >= 13 && b[0] == 3 && pool_n + 3 < pool_cap) {
             /* a triangle whose corners are in range; anything else takes
              * the general path below, which says what is wrong */
