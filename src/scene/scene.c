@@ -657,9 +657,9 @@ static rtrt_status build_bvh(rtrt_scene *s, uint32_t n, aabb *all_out)
     /* Only triangles: a leaf of up to eight is one triangle8 test (two
      * triangle4s), as cheap as a leaf of one, so the SAH counts a leaf's
      * blocks of eight (as Embree counts its blocks of four). On the 1M
-     * knot the leaves grow from two triangles to about six: half the nodes
-     * and packs (310 -> 148 MB in the scene), a build twice as fast and
-     * faster frames. Anything else in the tree is tested one by one, so a
+     * knot the leaves grow from two triangles to 7.5: 280k binary nodes
+     * instead of 1046k, 140k packs instead of 523k (310 -> 148 MB in the
+     * scene), a build twice as fast and faster frames. Anything else in the tree is tested one by one, so a
      * mixed scene keeps the per-primitive count. */
     int block_log = n && s->triangles_count == n ? 3 : 0;
     if (bvh_build_blocked(&s->tree, n, ref_box, &bo, s->ctx->pool, block_log)) {
