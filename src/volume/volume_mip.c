@@ -3,7 +3,12 @@
  * cell), found by branch-and-bound over the macrocell hierarchy: blocks
  * whose max cannot beat the best value so far, or lies below a value the
  * ray is known to reach, are skipped. */
+#include <limits.h>
 #include <math.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+
+#include "../core/cpu.h"
 
 #include "cell.h"
 #include "volume_trace.h"
@@ -57,8 +62,6 @@ static void mip_sample(const vtrace *vt, float t, mip_list *ml)
     if (f > ml->lower) ml->lower = f;
 }
 
-static float mip_sample_at(vtrace *vt, long k, double *t_out, float below);
-
 static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1, mip_list *ml)
 {
     dda g;
@@ -69,24 +72,8 @@ static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3],
             const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
             float mm[2];
             mip_block_range(vt, level, c, mm);
-            if (vt->sdt > 0.0) {
-                /* sampled MIP: L must be a value the samples reach, so a
-                 * block's minimum counts only where the block holds a
-                 * sample (a piece of ray at least a step long), and the
-                 * probe is the sample nearest the middle */
-                if (g.texit - g.tm >= vt->sdt && mm[0] > ml->lower) ml->lower = mm[0];
-                if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) {
-                    long k = (long)ceil((0.5 * ((double)g.tm + g.texit) - vt->t_base) / vt->sdt);
-                    double t;
-                    if (k >= 0 && vt->t_base + (double)k * vt->sdt <= g.texit) {
-                        float f = mip_sample_at(vt, k, &t, -INFINITY);
-                        if (f > ml->lower) ml->lower = f;
-                    }
-                }
-            } else {
-                if (g.texit > g.tm && mm[0] > ml->lower) ml->lower = mm[0];
-                if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) mip_sample(vt, 0.5f * (g.tm + g.texit), ml);
-            }
+            if (g.texit > g.tm && mm[0] > ml->lower) ml->lower = mm[0];
+            if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) mip_sample(vt, 0.5f * (g.tm + g.texit), ml);
             /* a block below what the ray already reaches is culled by pass 2
              * (its bound only rises): neither list nor enter it */
             double below = -INFINITY;
@@ -240,13 +227,76 @@ static void mip_run(vtrace *vt, float t0, float t1)
     }
 }
 
-/* Sampled MIP (rtrt_scene_set_volume_mip_step > 0): the maximum of the trilinear values at
- * t_k = t_base + k * sdt, one fixed global spacing from where the ray
- * enters, so a block's samples do not depend on which blocks came before
- * (neighbouring blocks agree) and the value at t_k depends on k alone.
- * Every sample is a point of the ray, so the result never exceeds the
- * exact MIP (beyond float rounding in the sample's position). */
-static float mip_sample_at(vtrace *vt, long k, double *t_out, float below)
+/* Sampled MIP (rtrt_scene_set_volume_mip_step > 0): the maximum of the
+ * trilinear values at t_k = t_base + k * sdt, one fixed global spacing from
+ * where the ray enters, so the value at t_k depends on k alone. Every
+ * sample is a point of the ray, so the result never exceeds the exact MIP
+ * (beyond float rounding in the sample's position). The samples are
+ * marched in order, 8 at a time where the CPU has AVX2 (volume_mip8.c);
+ * the macrocells cull per sample (a sample whose lowest block's max is not
+ * above the running max needs no corners), not by a walk over the blocks:
+ * at a step of a voxel a 4^3 block holds 4-7 samples, and the 3D-DDA and
+ * its per-block set-up cost more than the batches they skip (measured:
+ * 172 ms CPU a frame with the walk over the 32^3 blocks, 235 with the
+ * walk down to the 4^3 ones, 141-151 with none). */
+
+/* Off: every sampled MIP takes the scalar march (tests hold the 8-wide
+ * one to it). */
+static _Atomic int mip_simd_off;
+
+/* Whether this build and CPU run the 8-wide march. */
+static int mip_avx2(void)
+{
+#ifdef RTRT_HAVE_AVX2
+    static _Atomic int avx2 = -1;
+    int has = atomic_load_explicit(&avx2, memory_order_relaxed);
+    if (has < 0) atomic_store_explicit(&avx2, has = cpu_has_avx2(), memory_order_relaxed);
+    return has;
+#else
+    return 0;
+#endif
+}
+
+int volume_mip_set_simd(int on)
+{
+    atomic_store(&mip_simd_off, !on);
+    return mip_avx2();
+}
+
+/* Whether v's voxels suit the 8-wide march (a type the gathers read, 32-bit
+ * offsets), and their layout: volume_alloc's offset tables as strides, and
+ * the lowest macrocells' maxima in MIP's units. */
+static int mip_layout_init(const rtrt_volume *v, int neg, mip_layout *ly)
+{
+    size_t es;
+    switch (v->type) {
+    case RTRT_VOXEL_U8:
+    case RTRT_VOXEL_I8: es = 1; break;
+    case RTRT_VOXEL_U16:
+    case RTRT_VOXEL_I16: es = 2; break;
+    case RTRT_VOXEL_F32: es = 4; break;
+    default: return 0;
+    }
+    if (v->data_bytes < 4 || v->data_bytes / es > (size_t)INT_MAX) return 0;
+    ly->data = v->data;
+    ly->type = v->type;
+    ly->bricked = v->bricked;
+    for (int a = 0; a < 3; a++)
+        ly->stride[a] = v->bricked ? (v->dims[a] > BRICK ? (int)v->offset[a][BRICK] : 0) : (int)v->offset[a][1];
+    ly->safe = (int)((v->data_bytes - 4) / es);
+    const macro_level *L0 = &v->macro[0];
+    if ((size_t)L0->dims[0] * L0->dims[1] * L0->dims[2] > (size_t)INT_MAX / 2) return 0;
+    ly->bmax = L0->minmax + (neg ? 0 : 1);
+    ly->bdims[0] = L0->dims[0], ly->bdims[1] = L0->dims[1];
+    ly->bshift = L0->shift;
+    return 1;
+}
+
+/* One sample k: its trilinear value *f and an upper bound *mx of it, the
+ * corners' max (*f left alone, and *mx the lowest block's max, where the
+ * block's max is not above below: the sample cannot count), with the
+ * 8-wide march's operations. */
+static void mip_eval1(const vtrace *vt, long k, float below, float *f, float *mx)
 {
     double t = vt->t_base + (double)k * vt->sdt;
     int c[3];
@@ -256,86 +306,39 @@ static float mip_sample_at(vtrace *vt, long k, double *t_out, float below)
         int i = (int)floorf(p);
         i = i < vt->lo[0][a] ? vt->lo[0][a] : i > vt->hi[0][a] ? vt->hi[0][a] : i;
         c[a] = i;
-        float f = p - (float)i;
-        l[a] = f < 0.0f ? 0.0f : f > 1.0f ? 1.0f : f;
+        float fr = p - (float)i;
+        l[a] = fr < 0.0f ? 0.0f : fr > 1.0f ? 1.0f : fr;
     }
-    if (c[0] != vt->scell[0] || c[1] != vt->scell[1] || c[2] != vt->scell[2]) {
-        mip_corners(vt, c, vt->scv);
-        vt->scell[0] = c[0], vt->scell[1] = c[1], vt->scell[2] = c[2];
-        float m = vt->scv[0];
-        for (int j = 1; j < 8; j++) m = vt->scv[j] > m ? vt->scv[j] : m;
-        vt->scmax = m;
+    if (vt->sblocks) {
+        const int s = vt->shift[1], b[3] = {c[0] >> s, c[1] >> s, c[2] >> s};
+        float r[2];
+        mip_block_range(vt, 1, b, r);
+        if (!(r[1] > below)) {
+            *mx = r[1];
+            return;
+        }
     }
-    *t_out = t;
+    float cv[8];
+    mip_corners(vt, c, cv);
+    float m = cv[0];
+    for (int j = 1; j < 8; j++) m = cv[j] > m ? cv[j] : m;
+    *mx = m;
     /* trilinear weights are convex: the value is at most the corners' max */
-    if (vt->scmax <= below) return below;
-    return cell_trilinear(vt->scv, l[0], l[1], l[2]);
+    if (m > below) *f = cell_trilinear(cv, l[0], l[1], l[2]);
 }
 
-/* The samples k0..k1 in order: the first that beats the running max
- * raises it. Returns 1 to stop (the window's top is reached). */
-static int mip_samples(vtrace *vt, long k0, long k1)
+int volume_mip_march1(vtrace *vt, long k0, long k1)
 {
     for (long k = k0; k <= k1; k++) {
-        double t;
-        float f = mip_sample_at(vt, k, &t, (float)vt->best);
-        if (f > vt->best) {
+        float f = 0.0f, mx, b = (float)vt->best;
+        mip_eval1(vt, k, b, &f, &mx);
+        if (mx > b && f > b) {
             vt->best = f;
-            vt->best_t = t;
+            vt->best_t = vt->t_base + (double)k * vt->sdt;
             if (vt->best >= vt->stop) return 1;
         }
     }
     return 0;
-}
-
-/* The last sample index of the walk (t_k <= t_end). */
-static long mip_last_k(const vtrace *vt)
-{
-    return (long)floor((vt->t_end - vt->t_base) / vt->sdt);
-}
-
-/* Sampled MIP through the same hierarchy and culling as mip_run: the
- * lowest macrocell blocks front to back, skipping those whose max cannot
- * beat the running max or lies below the value L the ray reaches (less the
- * margin). Samples below L - margin cannot be the maximum of the samples
- * unless every sample misses L's neighbourhood; then (rare: the samples
- * fell short of a peak the block minima or mip_sample saw) the walk is
- * redone over every sample without L. Either way the result is that of
- * sampling the whole ray (volume_mip_reference with the same step). */
-static void mip_run_sampled(vtrace *vt, float t0, float t1)
-{
-    const rtrt_volume *v = vt->v;
-    mip_list ml;
-    mip_list_init(&ml, v);
-    int top = LEVELS - 1;
-    double best0 = vt->best, best_t0 = vt->best_t;
-    mip_collect(vt, top, vt->lo[top], vt->hi[top], t0, t1, &ml);
-    long klast = mip_last_k(vt);
-    if (ml.full) {
-        mip_samples(vt, 0, klast);
-        return;
-    }
-    if (ml.use_lower && ml.lower > -INFINITY) vt->prune = (ml.lower < vt->stop ? ml.lower : vt->stop) - ml.margin;
-    long next = 0; /* samples before next are done (blocks share their faces) */
-    for (int k = 0; k < ml.n; k++) {
-        const mip_block *b = &ml.b[k];
-        if (!(b->mx > vt->best && b->mx >= vt->prune)) continue;
-        /* a sample on the shared face, or a rounding away from it, may be
-         * claimed by both blocks: next keeps it to one visit */
-        long k0 = (long)ceil((b->t0 - vt->t_base) / vt->sdt - 1e-4);
-        long k1 = (long)floor((b->t1 - vt->t_base) / vt->sdt + 1e-4);
-        if (k0 < next) k0 = next;
-        if (k1 > klast) k1 = klast;
-        if (k0 > k1) continue;
-        if (mip_samples(vt, k0, k1)) return;
-        next = k1 + 1;
-    }
-    if (vt->prune > -INFINITY && vt->best < vt->prune) {
-        vt->best = best0;
-        vt->best_t = best_t0;
-        vt->prune = -INFINITY;
-        mip_samples(vt, 0, klast);
-    }
 }
 
 /* MIP along r: the value and where it is first reached. cull = 0 walks
@@ -371,11 +374,14 @@ static int mip_trace(const volume_instance *vi, const rtrt_volume_style *st, ray
         vt.t_base = t0;
         vt.t_end = t1;
         vt.sdt = (double)vi->mip_step / dl;
-        vt.scell[0] = vt.scell[1] = vt.scell[2] = -1;
-        if (st->no_macrocells || !cull)
-            mip_samples(&vt, 0, mip_last_k(&vt));
+        /* the last sample (t_k <= t_end) */
+        long klast = (long)floor((vt.t_end - vt.t_base) / vt.sdt);
+        vt.sblocks = !st->no_macrocells && cull;
+        if (mip_avx2() && !atomic_load_explicit(&mip_simd_off, memory_order_relaxed) && klast < INT_MAX - 16 &&
+            mip_layout_init(v, vt.neg, &vt.ly))
+            volume_mip_march8(&vt, 0, klast);
         else
-            mip_run_sampled(&vt, t0, t1);
+            volume_mip_march1(&vt, 0, klast);
     } else if (st->no_macrocells || !cull) {
         int top = st->no_macrocells ? 0 : LEVELS - 1;
         mip_walk(&vt, top, vt.lo[top], vt.hi[top], t0, t1);

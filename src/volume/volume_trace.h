@@ -13,6 +13,23 @@ enum { TRACE_FIRST_HIT, TRACE_OCCLUSION, TRACE_MIP };
 
 #define LEVELS (MACRO_LEVELS + 1) /* level 0: cells; level l+1: macrocell level l */
 
+/* The voxels as the 8-wide sampled MIP reads them (volume_mip8.c): the
+ * element offset of coordinate i along axis a is (i >> 2) * stride[a] +
+ * (i & 3) * 4^a in bricks, i * stride[a] without (volume_alloc's tables,
+ * as strides: a gather needs no table load); safe: the largest element
+ * offset a 4-byte gather may start at. */
+typedef struct mip_layout {
+    const void *data;
+    rtrt_voxel_type type;
+    int bricked;
+    int stride[3];
+    int safe;
+    /* the lowest macrocells (vtrace.sblocks): bmax, the max of block 0 in
+     * MIP's units, 2 floats a block (negated under vtrace.neg) */
+    const float *bmax;
+    int bdims[2], bshift;
+} mip_layout;
+
 typedef struct vtrace {
     const rtrt_volume *v;
     float o[3], d[3];          /* ray in voxel coordinates (voxel i at i) */
@@ -40,11 +57,11 @@ typedef struct vtrace {
      * corners and block ranges are negated as they are read) */
     int neg;
     /* sampled MIP (rtrt_scene_set_volume_mip_step > 0): samples at t_base + k * sdt, k >= 0,
-     * t <= t_end; the last sample's cell and corners (consecutive samples
-     * often share a cell at steps under a voxel) */
+     * t <= t_end; sblocks: a sample whose lowest macrocell's max is not
+     * above the running max is passed over without its corners */
     double t_base, sdt, t_end;
-    int scell[3];
-    float scv[8], scmax;        /* and their max: a cell below the running max needs no trilinear */
+    int sblocks;
+    mip_layout ly;
 } vtrace;
 
 /* A cell's corners in the units MIP compares (see vtrace.neg). */
@@ -160,6 +177,16 @@ static inline void child_range(const vtrace *vt, int level, const int i[3], int 
         if (chi[a] > vt->hi[level - 1][a]) chi[a] = vt->hi[level - 1][a];
     }
 }
+
+
+/* The sampled MIP's samples k0..k1 of vt in order: the first that beats
+ * the running max raises it; a sample whose corners' max is not above the
+ * running max does not count (so a block below it needs no look). Returns
+ * 1 to stop (vt->stop reached). march8: 8 samples at a time with AVX2
+ * (volume_mip8.c), bit for bit march1's result (volume_mip.c), which it
+ * falls back on. */
+int volume_mip_march1(vtrace *vt, long k0, long k1);
+int volume_mip_march8(vtrace *vt, long k0, long k1);
 
 /* Sets up the voxel-space ray and clip ranges for mode; returns 0 if the
  * ray misses (volume_trace.c). */
