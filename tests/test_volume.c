@@ -857,6 +857,148 @@ static void test_mip_step(void)
     free(three);
 }
 
+/* ---- the 8-wide sampled MIP ----
+ * volume_mip8.c marches the sampled MIP 8 samples at a time with AVX2 where
+ * the CPU has it; it must give the scalar march's value and place bit for
+ * bit on every ray: each voxel type it gathers (u8, i8, u16, i16, f32; f64
+ * takes the scalar march), bricked and x-fastest storage, a negative value
+ * scale (MIP on negated values), a clip box, steps 1, 0.37 and 2.5, and a
+ * 32^3 u8 volume whose last voxel is the last byte of its storage (the
+ * gathers near it must hand over to the scalar lanes); then the MRI's
+ * sampled image byte for byte. Where the CPU has no AVX2 both sides are
+ * scalar (and it says so). */
+static int mip_simd_rays(const vol_scene *vs, rtrt_volume_style st, int n, vec3 c, float radius, int nx, const char *name)
+{
+    static const float steps[3] = {1.0f, 0.37f, 2.5f};
+    unsigned seed = 91;
+    int differ = 0, lit = 0, traced = 0;
+    for (int i = 0; i < n; i++) {
+        vec3 o = v3_add(c, v3_scale(rand_dir(&seed), radius));
+        /* a fifth of the rays at the far corner, the rest anywhere inside */
+        float u = i % 5 == 0 ? 0.9f + 0.1f * (float)test_rand(&seed) : (float)test_rand(&seed);
+        float w = i % 5 == 0 ? 0.9f + 0.1f * (float)test_rand(&seed) : (float)test_rand(&seed);
+        float z = i % 5 == 0 ? 0.9f + 0.1f * (float)test_rand(&seed) : (float)test_rand(&seed);
+        vec3 target = v3((nx - 1) * u, (nx - 1) * w, (nx - 1) * z);
+        for (int k = 0; k < 3; k++) {
+            rtrt_scene_set_volume_mip_step(vs->scene, 0, steps[k]);
+            hit a, b;
+            volume_mip_set_simd(1);
+            int fa = trace(vs, &st, o, v3_sub(target, o), &a);
+            volume_mip_set_simd(0);
+            int fb = trace(vs, &st, o, v3_sub(target, o), &b);
+            volume_mip_set_simd(1);
+            traced += fa;
+            if (fa != fb || (fa && (a.u != b.u || a.t != b.t))) {
+                if (differ++ < 3)
+                    printf("  %s step %g: 8-wide %d %.9g at %.9g, scalar %d %.9g at %.9g\n", name, steps[k], fa, a.u,
+                           a.t, fb, b.u, b.t);
+            }
+            lit += fa && a.u > st.window_lo + 0.25f * (st.window_hi - st.window_lo);
+        }
+    }
+    rtrt_scene_set_volume_mip_step(vs->scene, 0, 0.0f);
+    CHECK(traced > n, "%s: only %d of %d traces met the volume", name, traced, 3 * n);
+    CHECK(lit > traced / 4, "%s: only %d of %d rays above a quarter of the window: no structure", name, lit, traced);
+    CHECK(differ == 0, "%s: the 8-wide sampled MIP differs from the scalar one on %d of %d rays", name, differ, 3 * n);
+    return differ;
+}
+
+static void test_mip_simd(void)
+{
+    enum { N = 37, M = 32 };
+    static const rtrt_voxel_type types[5] = {RTRT_VOXEL_U8, RTRT_VOXEL_I8, RTRT_VOXEL_U16, RTRT_VOXEL_I16, RTRT_VOXEL_F32};
+    static const char *names[5] = {"u8", "i8", "u16", "i16", "f32"};
+    static const double scale[5] = {250, 250, 60000, 60000, 1000}, shift[5] = {0, -125, 0, -30000, -300};
+    /* structure, not noise alone: a narrow and a wide peak on a ramp, and a
+     * little noise (blocks of it are culled against the running max) */
+    float *g = malloc(sizeof(float) * N * N * N);
+    unsigned seed = 5;
+    for (int z = 0; z < N; z++)
+        for (int y = 0; y < N; y++)
+            for (int x = 0; x < N; x++) {
+                double a = (x - 11.3) * (x - 11.3) + (y - 20.6) * (y - 20.6) + (z - 15.2) * (z - 15.2);
+                double b = (x - 25.7) * (x - 25.7) + (y - 14.1) * (y - 14.1) + (z - 24.4) * (z - 24.4);
+                double v = 0.5 * exp(-a / 3.0) + 0.4 * exp(-b / 150.0) + 0.004 * z + 0.05 * test_rand(&seed);
+                g[((size_t)z * N + y) * N + x] = (float)(v > 1.0 ? 1.0 : v);
+            }
+    void *buf = malloc(sizeof(float) * N * N * N);
+    int wide = volume_mip_set_simd(1), cases = 0;
+    for (int t = 0; t < 5; t++)
+        for (int brick = 0; brick < 2; brick++) {
+            for (size_t i = 0; i < (size_t)N * N * N; i++) {
+                double v = scale[t] * g[i] + shift[t];
+                switch (types[t]) {
+                case RTRT_VOXEL_U8: ((uint8_t *)buf)[i] = (uint8_t)lrint(v); break;
+                case RTRT_VOXEL_I8: ((int8_t *)buf)[i] = (int8_t)lrint(v); break;
+                case RTRT_VOXEL_U16: ((uint16_t *)buf)[i] = (uint16_t)lrint(v); break;
+                case RTRT_VOXEL_I16: ((int16_t *)buf)[i] = (int16_t)lrint(v); break;
+                default: ((float *)buf)[i] = (float)v; break;
+                }
+            }
+            rtrt_volume_desc d = {{N, N, N}, types[t], {1, 1, 1}, 0, !brick, 0};
+            rtrt_volume_style st;
+            memset(&st, 0, sizeof st);
+            st.mode = RTRT_VOLUME_MIP;
+            st.window_lo = (float)shift[t];
+            st.window_hi = (float)(shift[t] + scale[t]);
+            if (t == 2 && brick) { /* and a clip box */
+                st.clip_enabled = 1;
+                st.clip_lo = (rtrt_vec3){3.5f, 2.25f, 5.0f};
+                st.clip_hi = (rtrt_vec3){30.0f, 33.7f, 29.5f};
+            }
+            vol_scene vs = make_scene(&d, buf, &st);
+            char name[32];
+            snprintf(name, sizeof name, "%s %s%s", names[t], brick ? "bricked" : "x-fastest",
+                     st.clip_enabled ? " clipped" : "");
+            mip_simd_rays(&vs, st, 150, v3(18, 18, 18), 50.0f, N, name);
+            cases++;
+            if (t == 3 && brick) {
+                /* true = -1.5 stored + 40: the MIP of the smallest stored values */
+                CHECK(rtrt_volume_set_value_scale(vs.ctx, vs.vol, -1.5f, 40.0f) == RTRT_OK, "value scale");
+                rtrt_scene_commit(vs.scene);
+                st.window_lo = (float)(40.0 - 1.5 * (shift[t] + scale[t]));
+                st.window_hi = (float)(40.0 - 1.5 * shift[t]);
+                mip_simd_rays(&vs, st, 150, v3(18, 18, 18), 50.0f, N, "i16 bricked, negative scale");
+                cases++;
+            }
+            free_scene(&vs);
+        }
+    /* 32^3 u8 in bricks: 32 KiB exactly, the last voxel its last byte */
+    for (size_t i = 0; i < (size_t)M * M * M; i++) {
+        size_t x = i % M, y = i / M % M, z = i / M / M;
+        ((uint8_t *)buf)[i] = (uint8_t)lrint(250.0 * g[(z * N + y) * N + x]);
+    }
+    rtrt_volume_desc d = {{M, M, M}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
+    rtrt_volume_style st;
+    memset(&st, 0, sizeof st);
+    st.mode = RTRT_VOLUME_MIP;
+    st.window_hi = 250;
+    vol_scene vs = make_scene(&d, buf, &st);
+    CHECK(vs.vol->data_bytes == (size_t)M * M * M, "the 32^3 volume takes %zu bytes", vs.vol->data_bytes);
+    mip_simd_rays(&vs, st, 150, v3(16, 16, 16), 45.0f, M, "u8 32^3, storage's end");
+    cases++;
+    free_scene(&vs);
+    free(buf);
+    free(g);
+    /* the MRI's image at step 1 */
+    enum { S = 96 };
+    volume_mip_set_simd(1);
+    uint8_t *a = mip_image(2, 1.0f, S);
+    volume_mip_set_simd(0);
+    uint8_t *b = mip_image(2, 1.0f, S);
+    volume_mip_set_simd(1);
+    if (a && b) {
+        int lit = 0;
+        for (int i = 0; i < S * S; i++) lit += a[4 * i] > 60;
+        CHECK(lit > 1000, "only %d bright pixels in the MRI's sampled MIP: the head is missing", lit);
+        CHECK(memcmp(a, b, (size_t)S * S * 4) == 0, "the MRI's sampled MIP: the 8-wide and scalar images differ");
+    }
+    free(a);
+    free(b);
+    printf("  8-wide sampled MIP %s: %d volumes x 450 rays and the MRI's image identical to the scalar march\n",
+           wide ? "(AVX2)" : "not on this CPU, both scalar", cases);
+}
+
 TEST_MAIN({"sphere", test_sphere}, {"ramp", test_ramp}, {"macrocells", test_macrocells}, {"mri", test_mri},
           {"mip", test_mip}, {"mip_culling", test_mip_culling}, {"bricking_clip", test_bricking_and_clip}, {"render", test_render_volume},
-          {"in_scene", test_in_scene}, {"non_finite", test_non_finite}, {"mip_step", test_mip_step})
+          {"in_scene", test_in_scene}, {"non_finite", test_non_finite}, {"mip_step", test_mip_step}, {"mip_simd", test_mip_simd})
