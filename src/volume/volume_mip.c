@@ -6,6 +6,7 @@
 #include <limits.h>
 #include <math.h>
 #include <stdatomic.h>
+#include <stdlib.h>
 
 #include "../core/cpu.h"
 
@@ -264,7 +265,7 @@ int volume_mip_set_simd(int on)
 
 /* Whether v's voxels suit the 8-wide march (a type the gathers read, 32-bit
  * offsets), and their layout: volume_alloc's offset tables as strides, and
- * both macrocell levels' maxima in MIP's units. */
+ * the lowest macrocells' maxima in MIP's units. */
 static int mip_layout_init(const rtrt_volume *v, int neg, mip_layout *ly)
 {
     size_t es;
@@ -288,10 +289,6 @@ static int mip_layout_init(const rtrt_volume *v, int neg, mip_layout *ly)
     ly->bmax = L0->minmax + (neg ? 0 : 1);
     ly->bdims[0] = L0->dims[0], ly->bdims[1] = L0->dims[1];
     ly->bshift = L0->shift;
-    const macro_level *L1 = &v->macro[1];
-    ly->bmax2 = L1->minmax + (neg ? 0 : 1);
-    ly->bdims2[0] = L1->dims[0], ly->bdims2[1] = L1->dims[1];
-    ly->bshift2 = L1->shift;
     return 1;
 }
 

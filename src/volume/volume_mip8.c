@@ -54,20 +54,6 @@ static inline __m256 corner8(const mip_layout *ly, __m256i off)
     return _mm256_cvtepi32_ps(w);
 }
 
-/* Whether any of the cells c (8 lanes) lies in a block of the level
- * (bmax: maxima 2 floats apart, dims, shift) whose max is above b. */
-static inline int blocks_live(const vtrace *vt, const __m256i c[3], const float *bmax, const int dims[2], int shift,
-                              __m256 b)
-{
-    const __m128i sh = _mm_cvtsi32_si128(shift);
-    __m256i id = _mm256_srl_epi32(c[2], sh);
-    id = _mm256_add_epi32(_mm256_srl_epi32(c[1], sh), _mm256_mullo_epi32(_mm256_set1_epi32(dims[1]), id));
-    id = _mm256_add_epi32(_mm256_srl_epi32(c[0], sh), _mm256_mullo_epi32(_mm256_set1_epi32(dims[0]), id));
-    __m256 m = _mm256_i32gather_ps(bmax, _mm256_slli_epi32(id, 1), 4);
-    if (vt->neg) m = _mm256_xor_ps(m, _mm256_set1_ps(-0.0f));
-    return _mm256_movemask_ps(_mm256_cmp_ps(m, b, _CMP_GT_OQ)) != 0;
-}
-
 /* The samples k0..k0+7: each lane's trilinear value f and corners' max
  * mx; returns the lanes whose f and mx are both above best (bit j: k0 + j),
  * or -1 where the batch would gather past the voxels. */
@@ -99,9 +85,15 @@ static inline int eval8(const vtrace *vt, int k0, float best, float f[8], float 
      * best cannot count (its corners' max is at most the block's), and a
      * batch without a live lane needs no corners */
     const __m256 b = _mm256_set1_ps(best);
-    if (vt->sblocks && (!blocks_live(vt, cc, ly->bmax2, ly->bdims2, ly->bshift2, b) ||
-                        !blocks_live(vt, cc, ly->bmax, ly->bdims, ly->bshift, b)))
-        return 0; /* the 32^3 blocks first: their table stays in cache */
+    if (vt->sblocks) {
+        const __m128i bsh = _mm_cvtsi32_si128(ly->bshift);
+        __m256i bid = _mm256_srl_epi32(cc[2], bsh);
+        bid = _mm256_add_epi32(_mm256_srl_epi32(cc[1], bsh), _mm256_mullo_epi32(_mm256_set1_epi32(ly->bdims[1]), bid));
+        bid = _mm256_add_epi32(_mm256_srl_epi32(cc[0], bsh), _mm256_mullo_epi32(_mm256_set1_epi32(ly->bdims[0]), bid));
+        __m256 bm = _mm256_i32gather_ps(ly->bmax, _mm256_slli_epi32(bid, 1), 4);
+        if (vt->neg) bm = _mm256_xor_ps(bm, _mm256_set1_ps(-0.0f));
+        if (!_mm256_movemask_ps(_mm256_cmp_ps(bm, b, _CMP_GT_OQ))) return 0;
+    }
     /* the far corner has the largest offset: a 4-byte gather of a narrower
      * type past it must stay inside the voxels (the scalar lanes otherwise) */
     __m256i far = _mm256_add_epi32(_mm256_add_epi32(o3[0][1], o3[1][1]), o3[2][1]);

@@ -28,12 +28,6 @@ typedef struct mip_layout {
      * MIP's units, 2 floats a block (negated under vtrace.neg) */
     const float *bmax;
     int bdims[2], bshift;
-    /* and the level above (32^3 cells), tested first: a table that stays
-     * in cache where the one below may not (67 MB on the 1 GiB phantom;
-     * on the MRI the extra gather measured no change, CPU time within the
-     * noise) */
-    const float *bmax2;
-    int bdims2[2], bshift2;
 } mip_layout;
 
 typedef struct vtrace {
