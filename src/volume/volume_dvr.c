@@ -364,6 +364,8 @@ typedef struct vis_slot {
     unsigned used;
     size_t cap;  /* 32-bit words */
     uint32_t *m; /* level 0's blocks, then level 1's (from word l1) */
+    size_t dcap;
+    uint8_t *dist; /* level 0's blocks: the distance map (vis_distances) */
 } vis_slot;
 static _Thread_local vis_slot vis_tls[VIS_SLOTS];
 static _Thread_local unsigned vis_tick;
@@ -374,7 +376,10 @@ static pthread_once_t vis_once = PTHREAD_ONCE_INIT;
 static void vis_free(void *p)
 {
     vis_slot *s = p;
-    for (int i = 0; i < VIS_SLOTS; i++) mem_free(s[i].m), s[i].m = NULL, s[i].cap = 0, s[i].vol = 0;
+    for (int i = 0; i < VIS_SLOTS; i++) {
+        mem_free(s[i].m), s[i].m = NULL, s[i].cap = 0, s[i].vol = 0;
+        mem_free(s[i].dist), s[i].dist = NULL, s[i].dcap = 0;
+    }
 }
 
 static void vis_init(void) { vis_key_ok = pthread_key_create(&vis_key, vis_free) == 0; }
@@ -384,16 +389,78 @@ static size_t level_blocks(const rtrt_volume *v, int l)
     return (size_t)v->macro[l].dims[0] * (size_t)v->macro[l].dims[1] * (size_t)v->macro[l].dims[2];
 }
 
-/* This thread's visibility bitmap of v (serial vol) under tf and shift;
- * NULL when none can be kept. */
-static const uint32_t *vis_map(const rtrt_volume *v, uint64_t vol, const rtrt_transfer_function *tf, float shift)
+/* The distance map of level 0 (dist, one byte a block): for an empty block
+ * the Chebyshev distance, in blocks, to the nearest block the transfer
+ * function shows, at most DVR_DIST_CAP (0 for a shown block). A block at
+ * distance D is the centre of a cube of 2D - 1 blocks a side, all empty, so
+ * a ray in it may jump to where it leaves that cube (dvr_skip_to): on the
+ * MRI's air around the head most jumps were one 4-cell block, the level-1
+ * blocks (32 cells) being rarely all empty there. The L-infinity distance is
+ * separable: the 1-D distance along x, then along y and z the least of
+ * max(|j|, the previous pass at j) over the offsets j below the cap. */
+static void vis_distances(const rtrt_volume *v, const uint32_t *bits, uint8_t *dist)
+{
+    const int *n = v->macro[0].dims;
+    const int cap = DVR_DIST_CAP;
+    for (int z = 0; z < n[2]; z++)
+        for (int y = 0; y < n[1]; y++) {
+            size_t row = (size_t)n[0] * ((size_t)y + (size_t)n[1] * z);
+            int run = cap;
+            for (int x = 0; x < n[0]; x++) {
+                size_t id = row + (size_t)x;
+                run = bits[id >> 5] >> (id & 31) & 1 ? 0 : run < cap ? run + 1 : cap;
+                dist[id] = (uint8_t)run;
+            }
+            run = cap;
+            for (int x = n[0] - 1; x >= 0; x--) {
+                size_t id = row + (size_t)x;
+                run = dist[id] == 0 ? 0 : run < cap ? run + 1 : cap;
+                if (run < dist[id]) dist[id] = (uint8_t)run;
+            }
+        }
+    /* along y, then z: a line at a time through a copy of it */
+    uint8_t *line = mem_malloc((size_t)(n[1] > n[2] ? n[1] : n[2]));
+    if (!line) {
+        memset(dist, 1, level_blocks(v, 0)); /* distance 1 for every empty block: one block a jump, still right */
+        for (size_t id = 0; id < level_blocks(v, 0); id++)
+            if (bits[id >> 5] >> (id & 31) & 1) dist[id] = 0;
+        return;
+    }
+    for (int a = 1; a < 3; a++) {
+        int len = n[a], other = n[a == 1 ? 2 : 1];
+        size_t st = a == 1 ? (size_t)n[0] : (size_t)n[0] * (size_t)n[1], ost = a == 1 ? (size_t)n[0] * (size_t)n[1] : (size_t)n[0];
+        for (int j = 0; j < other; j++)
+            for (int x = 0; x < n[0]; x++) {
+                uint8_t *p = dist + (size_t)x + ost * (size_t)j;
+                for (int i = 0; i < len; i++) line[i] = p[st * (size_t)i];
+                for (int i = 0; i < len; i++) {
+                    int best = line[i];
+                    for (int k = 1; k < best; k++) { /* offsets at or past best cannot improve it */
+                        int lo = i - k >= 0 ? line[i - k] : cap, hi = i + k < len ? line[i + k] : cap;
+                        int m = lo < hi ? lo : hi;
+                        m = m > k ? m : k;
+                        best = m < best ? m : best;
+                    }
+                    p[st * (size_t)i] = (uint8_t)best;
+                }
+            }
+    }
+    mem_free(line);
+}
+
+/* This thread's visibility bitmap of v (serial vol) under tf and shift
+ * (and its distance map in *dist, or NULL); NULL when none can be kept. */
+static const uint32_t *vis_map(const rtrt_volume *v, uint64_t vol, const rtrt_transfer_function *tf, float shift,
+                               const uint8_t **dist)
 {
     unsigned tick = ++vis_tick;
     vis_slot *s = &vis_tls[0];
+    *dist = NULL;
     for (int i = 0; i < VIS_SLOTS; i++)
         if (vis_tls[i].vol == vol && vis_tls[i].tf == tf->serial && vis_tls[i].shift == shift &&
             vis_tls[i].vs == v->vscale && vis_tls[i].vo == v->voffset) {
             vis_tls[i].used = tick;
+            *dist = vis_tls[i].dist;
             return vis_tls[i].m;
         } else if (vis_tls[i].used < s->used) {
             s = &vis_tls[i]; /* the least recently used */
@@ -418,6 +485,13 @@ static const uint32_t *vis_map(const rtrt_volume *v, uint64_t vol, const rtrt_tr
         for (size_t id = 0, nb = l ? n1 : n0; id < nb; id++)
             if (tf_max_mu_true(tf, mm + 2 * id, v->vscale, v->voffset, shift) != 0.0f) bits[id >> 5] |= 1u << (id & 31);
     }
+    if (s->dcap < n0) {
+        mem_free(s->dist);
+        s->dist = mem_malloc(n0);
+        s->dcap = s->dist ? n0 : 0;
+    }
+    if (s->dist) vis_distances(v, s->m, s->dist);
+    *dist = s->dist;
     s->vol = vol, s->tf = tf->serial, s->shift = shift, s->vs = v->vscale, s->vo = v->voffset, s->used = tick;
     return s->m;
 }
@@ -456,6 +530,77 @@ static inline float sample_at(const dvr_march *m, int k, int c[3], float l[3], f
     return mid;
 }
 
+/* Whether cell c is in the box [lo, hi) (cells). */
+static inline int in_box(const int c[3], const int lo[3], const int hi[3])
+{
+    return c[0] >= lo[0] && c[0] < hi[0] && c[1] >= lo[1] && c[1] < hi[1] && c[2] >= lo[2] && c[2] < hi[2];
+}
+
+/* dvr_skip_to with the distance map: sample k is in cell c of the empty
+ * level-0 block b (index id). The jump leaves the larger of two empty boxes
+ * around the sample (the cube of the distance map, the level-1 block where
+ * that is empty) and lands on the sample after the last one whose cell is
+ * still in the box. That is found from the cells themselves, not from the
+ * box's exit t: the samples' positions never decrease along an axis with k
+ * (each rounding is monotone), so if the sample before the landing one is in
+ * the box (a convex run of cells), so is every sample from k to it, and
+ * only samples of empty blocks are ever skipped whatever the rounding at the
+ * box's faces. */
+static int skip_far(const dvr_march *m, int k, int c[3], int b[3], size_t id)
+{
+    const rtrt_volume *v = m->v;
+    const int s0 = v->macro[0].shift, s1 = v->macro[1].shift, n = m->n;
+    for (;;) {
+        int half = (int)m->dist[id] - 1, lo[3], hi[3];
+        for (int a = 0; a < 3; a++) lo[a] = (b[a] - half) << s0, hi[a] = (b[a] + half + 1) << s0;
+        int b1[3];
+        size_t id1;
+        block_of(v, 1, c, b1, &id1);
+        if (!block_visible(m, 1, id1, NULL)) {
+            /* the level-1 block where it reaches further along the ray */
+            int lo1[3], hi1[3];
+            for (int a = 0; a < 3; a++) lo1[a] = b1[a] << s1, hi1[a] = (b1[a] + 1) << s1;
+            float t_d = INFINITY, t_1 = INFINITY;
+            for (int a = 0; a < 3; a++) {
+                if (!isfinite(m->inv_d[a])) continue;
+                int pos = m->inv_d[a] > 0.0f;
+                float ta = ((float)(pos ? hi[a] : lo[a]) - m->o[a]) * m->inv_d[a];
+                float t1 = ((float)(pos ? hi1[a] : lo1[a]) - m->o[a]) * m->inv_d[a];
+                t_d = ta < t_d ? ta : t_d;
+                t_1 = t1 < t_1 ? t1 : t_1;
+            }
+            if (t_1 > t_d)
+                for (int a = 0; a < 3; a++) lo[a] = lo1[a], hi[a] = hi1[a];
+        }
+        float te = INFINITY;
+        for (int a = 0; a < 3; a++) {
+            if (!isfinite(m->inv_d[a])) continue;
+            float ta = ((float)(m->inv_d[a] > 0.0f ? hi[a] : lo[a]) - m->o[a]) * m->inv_d[a];
+            te = ta < te ? ta : te;
+        }
+        /* a guess at the first sample past the box, then the cells decide */
+        float g = ceilf((te - m->t0) * m->inv_dt - 0.5f);
+        int kn = g < (float)n ? (int)g : n;
+        kn = kn > k + 1 ? kn : k + 1;
+        float l[3], len;
+        int cp[3];
+        while (kn > k + 1) {
+            sample_at(m, kn - 1, cp, l, &len);
+            if (in_box(cp, lo, hi)) break;
+            kn--;
+        }
+        if (kn >= n) return n;
+        sample_at(m, kn, c, l, &len);
+        if (in_box(c, lo, hi)) { /* the guess fell short: the next sample is in the box too */
+            k = kn;
+            continue;
+        }
+        block_of(v, 0, c, b, &id);
+        if (block_visible(m, 0, id, NULL)) return kn;
+        k = kn; /* another empty block: jump on from it */
+    }
+}
+
 int dvr_skip_to(const dvr_march *m, int k, const int c_in[3], size_t *id)
 {
     const rtrt_volume *v = m->v;
@@ -465,6 +610,7 @@ int dvr_skip_to(const dvr_march *m, int k, const int c_in[3], size_t *id)
     int b[3];
     const float *mm = block_of(v, 0, c, b, id);
     if (block_visible(m, 0, *id, mm)) return -1;
+    if (m->dist) return skip_far(m, k, c, b, *id);
     for (;;) {
         /* empty: leave the largest empty block around the sample */
         int b1[3];
@@ -671,6 +817,7 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
     m.light = v3_neg(r->d); /* headlight; also the half vector */
     m.skip = !st->no_macrocells, m.early = !st->no_early_termination, m.shade = !st->dvr_flat;
     m.vis = NULL;
+    m.dist = NULL;
     /* 8 samples at a time where the volume keeps its voxel cache (8-bit
      * types) and the CPU has AVX2: the same arithmetic, lane by lane */
     if ((v->type == RTRT_VOXEL_U8 || v->type == RTRT_VOXEL_I8) && dvr_avx2() &&
@@ -678,7 +825,7 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
         const struct dvr_gradients *gs = dvr_gradients_of(v);
         if (gs && gs->off[0] && gs->off[1] && gs->off[2]) {
             dvr_voxels vx = {gs->g, {gs->off[0], gs->off[1], gs->off[2]}, {gs->stride[0], gs->stride[1], gs->stride[2]}};
-            if (m.skip) m.vis = vis_map(v, gs->serial, tf, m.shift);
+            if (m.skip) m.vis = vis_map(v, gs->serial, tf, m.shift, &m.dist);
             if (volume_dvr_march8(&m, &vx, out)) return;
         }
     }

@@ -26,7 +26,12 @@ typedef struct dvr_march {
      * shift, level 0 then level 1 (volume_dvr.c), or NULL: each block's
      * answer computed every time */
     const uint32_t *vis;
+    /* with vis: level 0's distance map (volume_dvr.c, vis_distances), or NULL */
+    const uint8_t *dist;
 } dvr_march;
+
+/* The distance map's cap, in level-0 blocks. */
+#define DVR_DIST_CAP 8
 
 /* Empty-space skipping for sample k in cell c: -1 if c's level-0 macrocell
  * holds something the transfer function shows (its index in *id), else
