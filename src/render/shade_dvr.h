@@ -4,6 +4,8 @@
 
 #include "shade.h"
 
+#include "../volume/volume_dvr.h"
+
 /* The colour along r where its closest hit h is a DVR volume's entry: the
  * closest thing behind the entry with the volume hidden (geometry,
  * isosurfaces, slices and other volumes inside or beyond it), the march
@@ -15,5 +17,12 @@
  * first reaches 0.5 (normal facing the eye), else those of what is behind. */
 vec3 shade_dvr(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *h, int depth, float weight, int layers,
                shade_aov *aov);
+
+/* Marches ahead, side by side, the DVR hits among the rays r (lanes in
+ * `found` hit, h their closest hits) that enter the first such lane's
+ * volume, into pre; returns those lanes. Set tc->dvr_pre = &pre[l] before
+ * shading lane l's hit: shade_dvr then takes that march (the same bits as
+ * its own) instead of marching. */
+unsigned shade_dvr_prepare(trace_ctx *tc, const ray *r, const hit *h, unsigned found, dvr_result *pre);
 
 #endif

@@ -8,6 +8,7 @@
 #include "../core/rng.h"
 #include "../scene/scene_packet.h"
 #include "camera_rays8.h"
+#include "shade_dvr.h"
 #include "srgb.h"
 
 /* One pixel's accumulated linear sum (lanes x, y, z; w ignored) times
@@ -138,6 +139,59 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
     }
 }
 
+/* Whether a tile of tc's scene goes through tile_dvr_packets: a DVR volume in it. */
+static int dvr_packets_ok(const frame_state *fs, const trace_ctx *tc)
+{
+    if (fs->shade_mode == RTRT_SHADE_EYELIGHT) return 0;
+    for (uint32_t i = 0; i < tc->scene->volumes_count; i++)
+        if (tc->styles[i].mode == RTRT_VOLUME_DVR) return 1;
+    return 0;
+}
+
+/* tile_packets for scenes with DVR volumes (which the packet traversal
+ * does not take): the primary rays of a 4x2 block one by one, as
+ * tile_kernel_pixel traces them, then the block's DVR hits marched side by
+ * side (shade_dvr_prepare) and each pixel shaded from its hit as
+ * tile_kernel_pixel shades it, taking its march from there: per pixel the
+ * same rays, hits, marches and random stream, so the same sums. */
+static void tile_dvr_packets(const frame_state *fs, trace_ctx *tc, const tile_target *t, uint32_t tile, int x0, int y0,
+                             vec3 *sum)
+{
+    for (int s = 0; s < fs->spp; s++) {
+        uint32_t sample = fs->sample_base + (uint32_t)s;
+        int want_aov = fs->aovs != 0 && sample == 0;
+        for (int by = 0; by < TILE_H; by += PACKET_PH) {
+            for (int bx = 0; bx < TILE_W; bx += PACKET_PW) {
+                ray r[SCENE_PACKET_W];
+                hit h[SCENE_PACKET_W];
+                unsigned active = 0, found = 0;
+                for (int l = 0; l < SCENE_PACKET_W; l++) {
+                    int x = x0 + bx + l % PACKET_PW, y = y0 + by + l / PACKET_PW;
+                    if (x >= t->width || y >= t->height) continue;
+                    active |= 1u << l;
+                    r[l] = primary_ray(fs, x, y, sample);
+                    if (scene_intersect(tc, &r[l], &h[l])) found |= 1u << l;
+                }
+                dvr_result pre[SCENE_PACKET_W];
+                unsigned marched = found ? shade_dvr_prepare(tc, r, h, found, pre) : 0;
+                for (unsigned todo = active; todo; todo &= todo - 1) {
+                    int l = __builtin_ctz(todo);
+                    int px = bx + l % PACKET_PW, py = by + l / PACKET_PW;
+                    uint32_t k = (uint32_t)(py * TILE_W + px);
+                    seed_pixel(tc, x0 + px, y0 + py, sample);
+                    shade_aov aov;
+                    tc->dvr_pre = (marched >> l) & 1u ? &pre[l] : NULL;
+                    vec3 c = shade_trace_hit(tc, &fs->shade, &r[l], (found >> l) & 1u ? &h[l] : NULL, 0, 1.0f, 0,
+                                             want_aov ? &aov : NULL);
+                    tc->dvr_pre = NULL;
+                    if (want_aov) store_aov(t, tile * TILE_PIXELS + k, &aov);
+                    sum[k] = v3_add(sum[k], c);
+                }
+            }
+        }
+    }
+}
+
 /* The samples of one pixel, summed; the first-hit AOVs where sample 0 is among them. */
 static vec3 pixel_samples(const frame_state *fs, trace_ctx *tc, const tile_target *t, int x, int y, uint32_t idx)
 {
@@ -159,10 +213,13 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
     float inv_total = 1.0f / (float)(fs->sample_base + (uint32_t)fs->spp);
     __m128 inv_v = _mm_set1_ps(inv_total);
     vec3 sums[TILE_PIXELS];
-    int packets = scene_packet_ok(tc);
+    int packets = scene_packet_ok(tc) ? 1 : dvr_packets_ok(fs, tc) ? 2 : 0;
     if (packets) {
         for (int k = 0; k < TILE_PIXELS; k++) sums[k] = v3s(0.0f);
-        tile_packets(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, sums);
+        if (packets == 1)
+            tile_packets(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, sums);
+        else
+            tile_dvr_packets(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, sums);
     }
     for (int py = 0; py < TILE_H; py++) {
         int y = ty * TILE_H + py;

@@ -106,6 +106,9 @@ typedef struct trace_ctx {
     int rng_pending;
     uint32_t rng_seed[3];
     uint64_t hidden_volumes;         /* bit i: volume i is not hit (the DVR shader marches it itself) */
+    /* the march of the DVR hit the next shade_dvr call shades, done ahead with
+     * the pixel's neighbours (render/shade_dvr.c: shade_dvr_prepare); NULL: none */
+    const struct dvr_result *dvr_pre;
 } trace_ctx;
 
 /* Whether volume i is hidden from tc's rays (render/shade_dvr.c). */

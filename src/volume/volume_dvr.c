@@ -776,8 +776,9 @@ static void march_scalar(const dvr_march *m, dvr_result *out)
     out->a = A;
 }
 
-void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float t_begin, float t_end,
-                      dvr_result *out)
+/* One ray's march parameters (out cleared); 0 where there is nothing to march. */
+static int march_setup(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float t_begin, float t_end,
+                       dvr_march *mp, dvr_result *out)
 {
     out->c = v3s(0.0f);
     out->a = 0.0f;
@@ -785,16 +786,16 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
     out->terminated = 0;
     const rtrt_transfer_function *tf = st->tf;
     const rtrt_volume *v = volume_step(vi->vol, st->time); /* a series shows the style's step */
-    if (!tf) return;
+    if (!tf) return 0;
     pthread_once(&done_once, done_init);
     ray q = *r;
     q.tmin = t_begin;
     q.tmax = INFINITY;
     dvr_march m;
     float t0, t1;
-    if (!volume_ray_voxel_span(vi, st, &q, m.o, m.d, &t0, &t1)) return;
+    if (!volume_ray_voxel_span(vi, st, &q, m.o, m.d, &t0, &t1)) return 0;
     float t_stop = t1 < t_end ? t1 : t_end;
-    if (!(t_stop > t0)) return;
+    if (!(t_stop > t0)) return 0;
     m.v = v, m.vi = vi, m.tf = tf;
     /* the transfer function speaks true values: true = vs * stored + vo
      * (1, 0 unless the file scales its voxels) */
@@ -818,16 +819,60 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
     m.skip = !st->no_macrocells, m.early = !st->no_early_termination, m.shade = !st->dvr_flat;
     m.vis = NULL;
     m.dist = NULL;
+    *mp = m;
+    return m.n > 0;
+}
+
+/* The 8-wide form's voxel cache and visibility maps for v, where it may run
+ * (8-bit types, AVX2, not switched off): 1 with *vx filled and m's maps set. */
+static int wide_ready(dvr_march *m, dvr_voxels *vx)
+{
+    const rtrt_volume *v = m->v;
+    if (!((v->type == RTRT_VOXEL_U8 || v->type == RTRT_VOXEL_I8) && dvr_avx2() &&
+          !atomic_load_explicit(&dvr_simd_off, memory_order_relaxed)))
+        return 0;
+    const struct dvr_gradients *gs = dvr_gradients_of(v);
+    if (!(gs && gs->off[0] && gs->off[1] && gs->off[2])) return 0;
+    *vx = (dvr_voxels){gs->g, {gs->off[0], gs->off[1], gs->off[2]}, {gs->stride[0], gs->stride[1], gs->stride[2]}};
+    if (m->skip) m->vis = vis_map(v, gs->serial, m->tf, m->shift, &m->dist);
+    return 1;
+}
+
+void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float t_begin, float t_end,
+                      dvr_result *out)
+{
+    dvr_march m;
+    if (!march_setup(vi, st, r, t_begin, t_end, &m, out)) return;
     /* 8 samples at a time where the volume keeps its voxel cache (8-bit
      * types) and the CPU has AVX2: the same arithmetic, lane by lane */
-    if ((v->type == RTRT_VOXEL_U8 || v->type == RTRT_VOXEL_I8) && dvr_avx2() &&
-        !atomic_load_explicit(&dvr_simd_off, memory_order_relaxed)) {
-        const struct dvr_gradients *gs = dvr_gradients_of(v);
-        if (gs && gs->off[0] && gs->off[1] && gs->off[2]) {
-            dvr_voxels vx = {gs->g, {gs->off[0], gs->off[1], gs->off[2]}, {gs->stride[0], gs->stride[1], gs->stride[2]}};
-            if (m.skip) m.vis = vis_map(v, gs->serial, tf, m.shift, &m.dist);
-            if (volume_dvr_march8(&m, &vx, out)) return;
-        }
-    }
+    dvr_voxels vx;
+    if (wide_ready(&m, &vx) && volume_dvr_march8(&m, &vx, out)) return;
     march_scalar(&m, out);
+}
+
+void volume_dvr_march_packet(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, const float *t_begin,
+                             const float *t_end, unsigned lanes, dvr_result *out)
+{
+    dvr_march m[DVR_PACKET];
+    unsigned live = 0;
+    for (unsigned todo = lanes; todo; todo &= todo - 1) {
+        int l = __builtin_ctz(todo);
+        if (march_setup(vi, st, &r[l], t_begin[l], t_end[l], &m[l], &out[l])) live |= 1u << l;
+    }
+    if (!live) return;
+    dvr_voxels vx;
+    int first = __builtin_ctz(live);
+    if (wide_ready(&m[first], &vx)) {
+        for (unsigned todo = live; todo; todo &= todo - 1) {
+            int l = __builtin_ctz(todo);
+            m[l].vis = m[first].vis, m[l].dist = m[first].dist;
+        }
+        if ((m[first].vis || !m[first].skip) && volume_dvr_march_rays8(m, live, &vx, out)) return;
+        for (unsigned todo = live; todo; todo &= todo - 1) {
+            int l = __builtin_ctz(todo);
+            if (!volume_dvr_march8(&m[l], &vx, &out[l])) march_scalar(&m[l], &out[l]);
+        }
+        return;
+    }
+    for (unsigned todo = live; todo; todo &= todo - 1) march_scalar(&m[__builtin_ctz(todo)], &out[__builtin_ctz(todo)]);
 }

@@ -46,6 +46,16 @@ typedef struct dvr_result {
 void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float t_begin, float t_end,
                       dvr_result *out);
 
+/* The marches of up to DVR_PACKET rays through one volume and style (lane
+ * l in `lanes`: r[l] from t_begin[l] to t_end[l], into out[l]), each
+ * exactly what volume_dvr_march gives it: 8-bit volumes on AVX2 march the
+ * rays side by side, a lane a ray (volume_dvr8.c), which pays where the
+ * rays are neighbours (a 4x2 pixel block: they meet the same blocks and
+ * stop at about the same depth). */
+#define DVR_PACKET 8
+void volume_dvr_march_packet(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, const float *t_begin,
+                             const float *t_end, unsigned lanes, dvr_result *out);
+
 /* on = 0: every march takes the scalar loop, 1 (the default): the 8-wide
  * AVX2 one where it can (tests compare the two). Returns whether this build
  * and CPU have the 8-wide march at all. */

@@ -162,6 +162,77 @@ static inline unsigned active8(const dvr_march *m, int k, int lanes, int *next)
     return act;
 }
 
+/* The cells' corner offsets: o3[axis][0 or 1], corner q = x (q & 1), y (q >> 1 & 1), z (q >> 2). */
+static inline void corner_offsets8(const dvr_voxels *vx, const __m256i c[3], __m256i o3[3][2])
+{
+    if (vx->stride[0] > 0) { /* bricks: (i >> 2) * stride + (i & 3) * 4^a */
+        const __m256i three = _mm256_set1_epi32(3);
+        for (int a = 0; a < 3; a++)
+            for (int i = 0; i < 2; i++) {
+                __m256i ci = i ? _mm256_add_epi32(c[a], _mm256_set1_epi32(1)) : c[a];
+                __m256i in = _mm256_slli_epi32(_mm256_and_si256(ci, three), 2 * a);
+                o3[a][i] = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(ci, 2), _mm256_set1_epi32(vx->stride[a])), in);
+            }
+    } else {
+        for (int a = 0; a < 3; a++)
+            for (int i = 0; i < 2; i++) o3[a][i] = _mm256_i32gather_epi32(vx->off[a] + i, c[a], 4);
+    }
+}
+
+/* The transfer function at the values val: tf_pos, then the table's mu and colour (e[0], e[1..3]). */
+static inline void tf_sample8(const dvr_march *m, const rtrt_transfer_function *tf, __m256 val, __m256 e[4])
+{
+    const __m256 zero = _mm256_setzero_ps();
+    __m256 x = _mm256_sub_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(m->vs), val), _mm256_set1_ps(m->vo)),
+                             _mm256_set1_ps(m->shift));
+    x = _mm256_mul_ps(_mm256_sub_ps(x, _mm256_set1_ps(tf->lo)), _mm256_set1_ps(tf->scale));
+    x = _mm256_min_ps(_mm256_max_ps(x, zero), _mm256_set1_ps((float)(TF_BINS - 1)));
+    __m256i bin = _mm256_min_epi32(_mm256_cvttps_epi32(x), _mm256_set1_epi32(TF_BINS - 2));
+    __m256 fr = _mm256_sub_ps(x, _mm256_cvtepi32_ps(bin));
+    __m256 e0[4], e1[4];
+    table8(tf, bin, e0, e1);
+    for (int ch = 0; ch < 4; ch++) e[ch] = _mm256_add_ps(e0[ch], _mm256_mul_ps(_mm256_sub_ps(e1[ch], e0[ch]), fr));
+}
+
+/* A step's opacity, 1 - exp(-mu mu_scale len). */
+static inline __m256 alpha8(const dvr_march *m, __m256 mu, __m256 len)
+{
+    __m256 neg_mu = _mm256_xor_ps(mu, _mm256_set1_ps(-0.0f));
+    return _mm256_sub_ps(_mm256_set1_ps(1.0f), exp_neg8(_mm256_mul_ps(_mm256_mul_ps(neg_mu, _mm256_set1_ps(m->mu_scale)), len)));
+}
+
+/* The headlight (lt, per lane) through the voxel-space gradient g: the colours e[1..3] lit. */
+static inline void shade8(const dvr_march *m, const volume_instance *vi, __m256 gx, __m256 gy, __m256 gz,
+                          const __m256 lt[3], __m256 e[4])
+{
+    const __m256 one = _mm256_set1_ps(1.0f);
+    __m256 wx, wy, wz;
+    if (vi->oblique) {
+        wx = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(vi->inv[0][0]), gx),
+                                         _mm256_mul_ps(_mm256_set1_ps(vi->inv[1][0]), gy)),
+                           _mm256_mul_ps(_mm256_set1_ps(vi->inv[2][0]), gz));
+        wy = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(vi->inv[0][1]), gx),
+                                         _mm256_mul_ps(_mm256_set1_ps(vi->inv[1][1]), gy)),
+                           _mm256_mul_ps(_mm256_set1_ps(vi->inv[2][1]), gz));
+        wz = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(vi->inv[0][2]), gx),
+                                         _mm256_mul_ps(_mm256_set1_ps(vi->inv[1][2]), gy)),
+                           _mm256_mul_ps(_mm256_set1_ps(vi->inv[2][2]), gz));
+    } else {
+        wx = _mm256_mul_ps(gx, _mm256_set1_ps(m->inv_sp[0]));
+        wy = _mm256_mul_ps(gy, _mm256_set1_ps(m->inv_sp[1]));
+        wz = _mm256_mul_ps(gz, _mm256_set1_ps(m->inv_sp[2]));
+    }
+    __m256 g2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(wx, wx), _mm256_mul_ps(wy, wy)), _mm256_mul_ps(wz, wz));
+    __m256 dl = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(wx, lt[0]), _mm256_mul_ps(wy, lt[1])), _mm256_mul_ps(wz, lt[2]));
+    dl = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), dl);
+    __m256 ndl = _mm256_and_ps(_mm256_div_ps(dl, _mm256_sqrt_ps(g2)), _mm256_cmp_ps(g2, _mm256_set1_ps(1e-20f), _CMP_GT_OQ));
+    __m256 s = _mm256_mul_ps(ndl, ndl); /* ndl^32 by squaring */
+    s = _mm256_mul_ps(s, s), s = _mm256_mul_ps(s, s), s = _mm256_mul_ps(s, s), s = _mm256_mul_ps(s, s);
+    __m256 kd = _mm256_add_ps(_mm256_set1_ps(DVR_AMBIENT), _mm256_mul_ps(_mm256_set1_ps(DVR_DIFFUSE), ndl));
+    __m256 ks = _mm256_mul_ps(_mm256_set1_ps(DVR_SPECULAR), s);
+    for (int ch = 1; ch < 4; ch++) e[ch] = _mm256_min_ps(_mm256_add_ps(_mm256_mul_ps(e[ch], kd), ks), one);
+}
+
 int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
 {
     const volume_instance *vi = m->vi;
@@ -205,20 +276,8 @@ int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
             w[4] = _mm256_mul_ps(a00, l[2]), w[5] = _mm256_mul_ps(a10, l[2]);
             w[6] = _mm256_mul_ps(a01, l[2]), w[7] = _mm256_mul_ps(a11, l[2]);
         }
-        /* the cells' corner offsets: corner q = x (q & 1), y (q >> 1 & 1), z (q >> 2) */
         __m256i o3[3][2];
-        if (vx->stride[0] > 0) { /* bricks: (i >> 2) * stride + (i & 3) * 4^a */
-            const __m256i three = _mm256_set1_epi32(3);
-            for (int a = 0; a < 3; a++)
-                for (int i = 0; i < 2; i++) {
-                    __m256i ci = i ? _mm256_add_epi32(c[a], _mm256_set1_epi32(1)) : c[a];
-                    __m256i in = _mm256_slli_epi32(_mm256_and_si256(ci, three), 2 * a);
-                    o3[a][i] = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(ci, 2), _mm256_set1_epi32(vx->stride[a])), in);
-                }
-        } else {
-            for (int a = 0; a < 3; a++)
-                for (int i = 0; i < 2; i++) o3[a][i] = _mm256_i32gather_epi32(vx->off[a] + i, c[a], 4);
-        }
+        corner_offsets8(vx, c, o3);
         const __m256i *ox = o3[0], *oy = o3[1], *oz = o3[2];
         __m256 val = zero, gx = zero, gy = zero, gz = zero;
         for (int q = 0; q < 8; q++) {
@@ -232,50 +291,15 @@ int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
                 gz = _mm256_add_ps(gz, _mm256_mul_ps(w[q], cgz));
             }
         }
-        /* the transfer function: tf_pos, then the table's mu and colour */
-        __m256 x = _mm256_sub_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(m->vs), val), _mm256_set1_ps(m->vo)),
-                                 _mm256_set1_ps(m->shift));
-        x = _mm256_mul_ps(_mm256_sub_ps(x, _mm256_set1_ps(tf->lo)), _mm256_set1_ps(tf->scale));
-        x = _mm256_min_ps(_mm256_max_ps(x, zero), _mm256_set1_ps((float)(TF_BINS - 1)));
-        __m256i bin = _mm256_min_epi32(_mm256_cvttps_epi32(x), _mm256_set1_epi32(TF_BINS - 2));
-        __m256 fr = _mm256_sub_ps(x, _mm256_cvtepi32_ps(bin));
-        __m256 e0[4], e1[4], e[4];
-        table8(tf, bin, e0, e1);
-        for (int ch = 0; ch < 4; ch++) e[ch] = _mm256_add_ps(e0[ch], _mm256_mul_ps(_mm256_sub_ps(e1[ch], e0[ch]), fr));
+        __m256 e[4];
+        tf_sample8(m, tf, val, e);
         unsigned vis = (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(e[0], zero, _CMP_GT_OQ)) & ((1u << valid) - 1);
         /* (8-bit values are never NaN: the scalar loop's no-data test has nothing to do here) */
         if (!vis) continue; /* nothing visible in the batch */
-        __m256 neg_mu = _mm256_xor_ps(e[0], _mm256_set1_ps(-0.0f));
-        __m256 alpha = _mm256_sub_ps(one, exp_neg8(_mm256_mul_ps(_mm256_mul_ps(neg_mu, _mm256_set1_ps(m->mu_scale)), len)));
+        __m256 alpha = alpha8(m, e[0], len);
         if (shade) {
-            __m256 wx, wy, wz;
-            if (vi->oblique) {
-                wx = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(vi->inv[0][0]), gx),
-                                                 _mm256_mul_ps(_mm256_set1_ps(vi->inv[1][0]), gy)),
-                                   _mm256_mul_ps(_mm256_set1_ps(vi->inv[2][0]), gz));
-                wy = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(vi->inv[0][1]), gx),
-                                                 _mm256_mul_ps(_mm256_set1_ps(vi->inv[1][1]), gy)),
-                                   _mm256_mul_ps(_mm256_set1_ps(vi->inv[2][1]), gz));
-                wz = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(vi->inv[0][2]), gx),
-                                                 _mm256_mul_ps(_mm256_set1_ps(vi->inv[1][2]), gy)),
-                                   _mm256_mul_ps(_mm256_set1_ps(vi->inv[2][2]), gz));
-            } else {
-                wx = _mm256_mul_ps(gx, _mm256_set1_ps(m->inv_sp[0]));
-                wy = _mm256_mul_ps(gy, _mm256_set1_ps(m->inv_sp[1]));
-                wz = _mm256_mul_ps(gz, _mm256_set1_ps(m->inv_sp[2]));
-            }
-            __m256 g2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(wx, wx), _mm256_mul_ps(wy, wy)), _mm256_mul_ps(wz, wz));
-            __m256 dl = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(wx, _mm256_set1_ps(m->light.x)),
-                                                    _mm256_mul_ps(wy, _mm256_set1_ps(m->light.y))),
-                                      _mm256_mul_ps(wz, _mm256_set1_ps(m->light.z)));
-            dl = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), dl);
-            __m256 ndl = _mm256_and_ps(_mm256_div_ps(dl, _mm256_sqrt_ps(g2)),
-                                       _mm256_cmp_ps(g2, _mm256_set1_ps(1e-20f), _CMP_GT_OQ));
-            __m256 s = _mm256_mul_ps(ndl, ndl); /* ndl^32 by squaring */
-            s = _mm256_mul_ps(s, s), s = _mm256_mul_ps(s, s), s = _mm256_mul_ps(s, s), s = _mm256_mul_ps(s, s);
-            __m256 kd = _mm256_add_ps(_mm256_set1_ps(DVR_AMBIENT), _mm256_mul_ps(_mm256_set1_ps(DVR_DIFFUSE), ndl));
-            __m256 ks = _mm256_mul_ps(_mm256_set1_ps(DVR_SPECULAR), s);
-            for (int ch = 1; ch < 4; ch++) e[ch] = _mm256_min_ps(_mm256_add_ps(_mm256_mul_ps(e[ch], kd), ks), one);
+            const __m256 lt[3] = {_mm256_set1_ps(m->light.x), _mm256_set1_ps(m->light.y), _mm256_set1_ps(m->light.z)};
+            shade8(m, vi, gx, gy, gz, lt, e);
         }
         float al[8], r[8], g[8], b[8], md[8];
         _mm256_storeu_ps(al, alpha);
@@ -302,10 +326,192 @@ int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
     out->a = A;
     return 1;
 }
+
+/* ---- a ray a lane ----
+ * Eight neighbouring rays (a 4x2 pixel block) meet the same blocks and stop
+ * at about the same depth: on the MRI's benchmark frame the lanes of such
+ * packets are 91 % busy (the longest ray's samples against the sum of
+ * all eight). Marched side by side, the compositing is 8-wide too (the
+ * sample-at-a-time form above walks its 8 in order), no queue sorts the
+ * samples, and the loop has no data-dependent branch but the lanes' jumps. */
+
+/* The middles and lengths of samples kk of the lanes (t0, t_stop per lane). */
+static inline void steps_rays8(__m256 t0, __m256 ts, float dt, __m256i kk, __m256 *mid, __m256 *len)
+{
+    const __m256 vdt = _mm256_set1_ps(dt);
+    __m256 ta = _mm256_add_ps(t0, _mm256_mul_ps(_mm256_cvtepi32_ps(kk), vdt));
+    __m256 tb = _mm256_add_ps(t0, _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_add_epi32(kk, _mm256_set1_epi32(1))), vdt));
+    tb = _mm256_min_ps(tb, ts);
+    *mid = _mm256_mul_ps(_mm256_set1_ps(0.5f), _mm256_add_ps(ta, tb));
+    *len = _mm256_sub_ps(tb, ta);
+}
+
+/* cells8 with a ray a lane. */
+static inline void cells_rays8(const dvr_march *m, const __m256 o[3], const __m256 d[3], __m256 mid, __m256i c[3], __m256 l[3])
+{
+    for (int a = 0; a < 3; a++) {
+        __m256 p = _mm256_add_ps(o[a], _mm256_mul_ps(d[a], mid));
+        __m256 x = _mm256_min_ps(_mm256_max_ps(p, _mm256_setzero_ps()), _mm256_set1_ps(m->x_hi[a]));
+        c[a] = _mm256_min_epi32(_mm256_cvttps_epi32(x), _mm256_set1_epi32(m->c_hi[a]));
+        l[a] = _mm256_sub_ps(x, _mm256_cvtepi32_ps(c[a]));
+    }
+}
+
+/* Which lanes' cells c lie in a visible level-0 block (the vis bitmap). */
+static inline unsigned shown_rays8(const dvr_march *m, const __m256i c[3])
+{
+    const macro_level *L0 = &m->v->macro[0];
+    const __m128i sh = _mm_cvtsi32_si128(L0->shift);
+    __m256i bid = _mm256_srl_epi32(c[2], sh);
+    bid = _mm256_add_epi32(_mm256_srl_epi32(c[1], sh), _mm256_mullo_epi32(_mm256_set1_epi32(L0->dims[1]), bid));
+    bid = _mm256_add_epi32(_mm256_srl_epi32(c[0], sh), _mm256_mullo_epi32(_mm256_set1_epi32(L0->dims[0]), bid));
+    __m256i word = _mm256_i32gather_epi32((const int *)(const void *)m->vis, _mm256_srli_epi32(bid, 5), 4);
+    __m256i bit = _mm256_slli_epi32(_mm256_srlv_epi32(word, _mm256_and_si256(bid, _mm256_set1_epi32(31))), 31);
+    return (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(bit));
+}
+
+int volume_dvr_march_rays8(const dvr_march *ms, unsigned live, const dvr_voxels *vx, dvr_result *out)
+{
+    const dvr_march *m = &ms[__builtin_ctz(live)]; /* what the lanes share: volume, style, step */
+    const volume_instance *vi = m->vi;
+    const rtrt_transfer_function *tf = m->tf;
+    const int skip = m->skip, early = m->early, shade = m->shade;
+    const float stop_at = m->stop_at, dt = m->dt;
+    const long long *G = (const long long *)(const void *)vx->g;
+    const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
+    /* the lanes' rays; a lane without one copies the first (never composited) */
+    float fo[3][8], fd[3][8], ft0[8], fts[8], fl[3][8];
+    int fn[8], fk[8];
+    for (int l = 0; l < 8; l++) {
+        const dvr_march *ml = (live >> l) & 1u ? &ms[l] : m;
+        for (int a = 0; a < 3; a++) fo[a][l] = ml->o[a], fd[a][l] = ml->d[a];
+        ft0[l] = ml->t0, fts[l] = ml->t_stop, fn[l] = ml->n, fk[l] = 0;
+        fl[0][l] = ml->light.x, fl[1][l] = ml->light.y, fl[2][l] = ml->light.z;
+    }
+    __m256 o[3], d[3], lt[3];
+    for (int a = 0; a < 3; a++) o[a] = _mm256_loadu_ps(fo[a]), d[a] = _mm256_loadu_ps(fd[a]), lt[a] = _mm256_loadu_ps(fl[a]);
+    const __m256 t0 = _mm256_loadu_ps(ft0), ts = _mm256_loadu_ps(fts);
+    const __m256i nn = _mm256_loadu_si256((const __m256i *)fn);
+    __m256i kk = _mm256_setzero_si256();
+    __m256 cr = zero, cg = zero, cb = zero, A = zero, th = _mm256_set1_ps(INFINITY);
+    const unsigned lanes = live;
+    unsigned term = 0;
+    while (live) {
+        __m256 mid, len, l[3];
+        __m256i c[3];
+        steps_rays8(t0, ts, dt, kk, &mid, &len);
+        cells_rays8(m, o, d, mid, c, l);
+        if (skip) {
+            unsigned empty = live & ~shown_rays8(m, c);
+            if (empty) { /* those lanes jump, each by the scalar rule, to a sample in a visible block */
+                int cx[8], cy[8], cz[8];
+                _mm256_storeu_si256((__m256i *)fk, kk);
+                _mm256_storeu_si256((__m256i *)cx, c[0]);
+                _mm256_storeu_si256((__m256i *)cy, c[1]);
+                _mm256_storeu_si256((__m256i *)cz, c[2]);
+                for (; empty; empty &= empty - 1) {
+                    int j = __builtin_ctz(empty);
+                    int cj[3] = {cx[j], cy[j], cz[j]};
+                    size_t id;
+                    int kn = dvr_skip_to(&ms[j], fk[j], cj, &id);
+                    fk[j] = kn;
+                    if (kn >= fn[j]) live &= ~(1u << j);
+                }
+                if (!live) break;
+                kk = _mm256_loadu_si256((const __m256i *)fk);
+                steps_rays8(t0, ts, dt, kk, &mid, &len);
+                cells_rays8(m, o, d, mid, c, l);
+            }
+        }
+        /* the trilinear weights, as the scalar loop forms them */
+        __m256 w[8];
+        {
+            __m256 x0 = _mm256_sub_ps(one, l[0]), y0 = _mm256_sub_ps(one, l[1]), z0 = _mm256_sub_ps(one, l[2]);
+            __m256 a00 = _mm256_mul_ps(x0, y0), a10 = _mm256_mul_ps(l[0], y0);
+            __m256 a01 = _mm256_mul_ps(x0, l[1]), a11 = _mm256_mul_ps(l[0], l[1]);
+            w[0] = _mm256_mul_ps(a00, z0), w[1] = _mm256_mul_ps(a10, z0);
+            w[2] = _mm256_mul_ps(a01, z0), w[3] = _mm256_mul_ps(a11, z0);
+            w[4] = _mm256_mul_ps(a00, l[2]), w[5] = _mm256_mul_ps(a10, l[2]);
+            w[6] = _mm256_mul_ps(a01, l[2]), w[7] = _mm256_mul_ps(a11, l[2]);
+        }
+        __m256i o3[3][2];
+        corner_offsets8(vx, c, o3);
+        __m256 val = zero, gx = zero, gy = zero, gz = zero;
+        for (int q = 0; q < 8; q++) {
+            __m256i off = _mm256_add_epi32(_mm256_add_epi32(o3[0][q & 1], o3[1][(q >> 1) & 1]), o3[2][q >> 2]);
+            __m256 cv, cgx, cgy, cgz;
+            corner8(G, off, &cv, &cgx, &cgy, &cgz);
+            val = _mm256_add_ps(val, _mm256_mul_ps(w[q], cv));
+            if (shade) {
+                gx = _mm256_add_ps(gx, _mm256_mul_ps(w[q], cgx));
+                gy = _mm256_add_ps(gy, _mm256_mul_ps(w[q], cgy));
+                gz = _mm256_add_ps(gz, _mm256_mul_ps(w[q], cgz));
+            }
+        }
+        __m256 e[4];
+        tf_sample8(m, tf, val, e);
+        unsigned vis = (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(e[0], zero, _CMP_GT_OQ)) & live;
+        if (vis) {
+            __m256 alpha = alpha8(m, e[0], len);
+            if (shade) shade8(m, vi, gx, gy, gz, lt, e);
+            /* front to back, each lane its own ray: the scalar loop's
+             * composite, in the lanes with a visible sample */
+            __m256 keep = _mm256_castsi256_ps(_mm256_cmpeq_epi32(
+                _mm256_and_si256(_mm256_set1_epi32((int)vis), _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128)),
+                _mm256_setzero_si256()));
+            __m256 wgt = _mm256_mul_ps(_mm256_sub_ps(one, A), alpha);
+            cr = _mm256_blendv_ps(_mm256_add_ps(cr, _mm256_mul_ps(wgt, e[1])), cr, keep);
+            cg = _mm256_blendv_ps(_mm256_add_ps(cg, _mm256_mul_ps(wgt, e[2])), cg, keep);
+            cb = _mm256_blendv_ps(_mm256_add_ps(cb, _mm256_mul_ps(wgt, e[3])), cb, keep);
+            A = _mm256_blendv_ps(_mm256_add_ps(A, wgt), A, keep);
+            __m256 half = _mm256_andnot_ps(keep, _mm256_and_ps(_mm256_cmp_ps(A, _mm256_set1_ps(0.5f), _CMP_GE_OQ),
+                                                                _mm256_cmp_ps(th, _mm256_set1_ps(INFINITY), _CMP_EQ_OQ)));
+            th = _mm256_blendv_ps(th, mid, half);
+            if (early) {
+                unsigned stop;
+                if (stop_at > 0.0f) {
+                    stop = (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(A, _mm256_set1_ps(stop_at), _CMP_GE_OQ)) & vis;
+                } else { /* dvr_done's first test in 8 lanes; the rest for the few lanes past it */
+                    __m256 rem = _mm256_sub_ps(one, A);
+                    stop = (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(rem, _mm256_set1_ps(0.0087f), _CMP_LT_OQ)) & vis;
+                    if (stop) {
+                        float fa[8], fr[8], fg[8], fb[8];
+                        _mm256_storeu_ps(fa, A), _mm256_storeu_ps(fr, cr), _mm256_storeu_ps(fg, cg), _mm256_storeu_ps(fb, cb);
+                        for (unsigned t = stop; t; t &= t - 1) {
+                            int j = __builtin_ctz(t);
+                            if (!dvr_done(v3(fr[j], fg[j], fb[j]), fa[j])) stop &= ~(1u << j);
+                        }
+                    }
+                }
+                term |= stop;
+                live &= ~stop;
+            }
+        }
+        kk = _mm256_add_epi32(kk, _mm256_set1_epi32(1));
+        live &= (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(nn, kk)));
+    }
+    float fa[8], fr[8], fg[8], fb[8], fh[8];
+    _mm256_storeu_ps(fa, A), _mm256_storeu_ps(fr, cr), _mm256_storeu_ps(fg, cg), _mm256_storeu_ps(fb, cb);
+    _mm256_storeu_ps(fh, th);
+    for (unsigned t = lanes; t; t &= t - 1) {
+        int j = __builtin_ctz(t);
+        out[j].c = v3(fr[j], fg[j], fb[j]);
+        out[j].a = fa[j];
+        out[j].t_half = fh[j];
+        out[j].terminated = (term >> j) & 1u;
+    }
+    return 1;
+}
 #else
 int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
 {
     (void)m, (void)vx, (void)out;
     return 0; /* no AVX2 in this build: the scalar march */
+}
+
+int volume_dvr_march_rays8(const dvr_march *m, unsigned lanes, const dvr_voxels *vx, dvr_result *out)
+{
+    (void)m, (void)lanes, (void)vx, (void)out;
+    return 0;
 }
 #endif

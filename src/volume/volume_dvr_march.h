@@ -73,4 +73,12 @@ typedef struct dvr_voxels {
  * has no AVX2 (the caller marches scalar), else 1 with *out filled. */
 int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out);
 
+/* The marches m[l] of the rays in `lanes` (at most 8, one volume and style,
+ * each with n > 0), a ray a lane, one sample of each ray a step: each
+ * lane does the scalar march's operations in its order, so out[l] is the
+ * scalar march's result bit for bit. Empty blocks are skipped lane by lane
+ * (dvr_skip_to); needs m's vis map where it skips. 0 where this build or
+ * CPU has no AVX2. */
+int volume_dvr_march_rays8(const dvr_march *m, unsigned lanes, const dvr_voxels *vx, dvr_result *out);
+
 #endif
