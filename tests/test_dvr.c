@@ -388,6 +388,63 @@ static void test_simd(void)
     printf("  8-wide march %s: 7 cases identical to the scalar march\n", wide ? "(AVX2)" : "not on this CPU");
 }
 
+/* ---- rays side by side, and the distance map ----
+ * Tiles with a DVR volume march 4x2 pixel blocks together, a lane a ray
+ * (volume_dvr_march_rays8), and jump over empty space by the distance map
+ * (cubes of empty level-0 blocks). A sparse volume (a thin shell and a few
+ * isolated bright voxels in a large empty box: long jumps, rays whose
+ * neighbours stop much earlier or never start) twice in one scene, the
+ * second one shifted so that a block's rays enter different volumes, at
+ * an image size with partial blocks on two edges: the image must be the
+ * same bits with skipping and without, and through the scalar march. */
+static void test_packets(void)
+{
+    enum { N = 72, W = 75, H = 53 };
+    uint8_t *vox = calloc(N * N * N, 1);
+    unsigned seed = 11;
+    for (int z = 0; z < N; z++)
+        for (int y = 0; y < N; y++)
+            for (int x = 0; x < N; x++) {
+                double r = sqrt((x - 30.0) * (x - 30.0) + (y - 36.0) * (y - 36.0) + (z - 40.0) * (z - 40.0));
+                if (fabs(r - 18.0) < 1.5) vox[x + N * (y + N * z)] = (uint8_t)(120 + 100 * sin(0.3 * x + 0.2 * z));
+            }
+    for (int i = 0; i < 40; i++) { /* specks far from the shell */
+        int x = (int)(test_rand(&seed) * N), y = (int)(test_rand(&seed) * N), z = (int)(test_rand(&seed) * N);
+        vox[x + N * (y + N * z)] = 255;
+    }
+    rtrt_volume_desc d = {{N, N, N}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
+    fixture f = make(2, &d, vox);
+    free(vox);
+    CHECK(rtrt_transfer_function_preset(f.ctx, "ramp", 0, 255, &f.tf) == RTRT_OK, "ramp");
+    rtrt_volume_style st = dvr_style(f.tf);
+    place(&f, &st);
+    uint32_t id2;
+    CHECK(rtrt_scene_add_volume(f.scene, f.vol, (rtrt_vec3){50, 8, -30}, &st, &id2) == RTRT_OK, "second volume");
+    CHECK(rtrt_scene_commit(f.scene) == RTRT_OK, "commit: %s", rtrt_context_last_error(f.ctx));
+    rtrt_camera cam = rtrt_camera_frame_bounds_from((rtrt_vec3){0, 0, -30}, (rtrt_vec3){121, 79, 71}, 40,
+                                                    (rtrt_vec3){-0.4f, -0.3f, 0.85f}, (rtrt_vec3){0, 1, 0});
+    uint8_t *img[3];
+    for (int k = 0; k < 3; k++) {
+        st.no_macrocells = k == 1;
+        CHECK(rtrt_scene_set_volume_style(f.scene, f.id, &st) == RTRT_OK, "style");
+        CHECK(rtrt_scene_set_volume_style(f.scene, id2, &st) == RTRT_OK, "style");
+        volume_dvr_set_simd(k != 2);
+        img[k] = render(&f, &cam, W, H, (rtrt_schedule){0});
+    }
+    volume_dvr_set_simd(1);
+    int lit = lit_pixels(img[0], W * H);
+    CHECK(lit > W * H / 25, "an image (%d lit pixels)", lit);
+    for (int k = 1; k < 3; k++) {
+        int differ = 0;
+        for (int i = 0; i < 4 * W * H; i++) differ += img[0][i] != img[k][i];
+        CHECK(differ == 0, "%s changed %d channels", k == 1 ? "no skipping" : "the scalar march", differ);
+    }
+    printf("  two sparse volumes at %dx%d: %d lit pixels, identical without skipping and through the scalar march\n", W,
+           H, lit);
+    for (int k = 0; k < 3; k++) free(img[k]);
+    release(&f);
+}
+
 /* ---- slices ---- */
 
 static void test_slice(void)
@@ -643,5 +700,5 @@ static void test_tf_files(void)
 }
 
 TEST_MAIN({"beer_lambert", test_beer_lambert}, {"early_termination", test_early_termination},
-          {"skipping", test_skipping}, {"threads", test_threads}, {"gradients", test_gradients}, {"simd", test_simd}, {"slice", test_slice}, {"colormaps", test_colormaps},
+          {"skipping", test_skipping}, {"threads", test_threads}, {"gradients", test_gradients}, {"simd", test_simd}, {"packets", test_packets}, {"slice", test_slice}, {"colormaps", test_colormaps},
           {"ortho", test_ortho}, {"tf_files", test_tf_files})
