@@ -549,17 +549,17 @@ static inline int in_box(const int c[3], const int lo[3], const int hi[3])
 static int skip_far(const dvr_march *m, int k, int c[3], int b[3], size_t id)
 {
     const rtrt_volume *v = m->v;
-    const int s0 = v->macro[0].shift, s1 = v->macro[1].shift, n = m->n;
+    const int e0 = v->macro[0].cells_per_block, e1 = v->macro[1].cells_per_block, n = m->n;
     for (;;) {
         int half = (int)m->dist[id] - 1, lo[3], hi[3];
-        for (int a = 0; a < 3; a++) lo[a] = (b[a] - half) << s0, hi[a] = (b[a] + half + 1) << s0;
+        for (int a = 0; a < 3; a++) lo[a] = (b[a] - half) * e0, hi[a] = (b[a] + half + 1) * e0; /* may reach past the volume */
         int b1[3];
         size_t id1;
         block_of(v, 1, c, b1, &id1);
         if (!block_visible(m, 1, id1, NULL)) {
             /* the level-1 block where it reaches further along the ray */
             int lo1[3], hi1[3];
-            for (int a = 0; a < 3; a++) lo1[a] = b1[a] << s1, hi1[a] = (b1[a] + 1) << s1;
+            for (int a = 0; a < 3; a++) lo1[a] = b1[a] * e1, hi1[a] = (b1[a] + 1) * e1;
             float t_d = INFINITY, t_1 = INFINITY;
             for (int a = 0; a < 3; a++) {
                 if (!isfinite(m->inv_d[a])) continue;
