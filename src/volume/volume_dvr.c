@@ -156,8 +156,8 @@ static void corner_gradients(const rtrt_volume *v, const int c[3], float g[8][3]
  * by one bit), and the voxel's own value as the fourth int16: 8 bytes a
  * voxel, at the voxels' own bricked offsets (times 4), so a cell's 8 corner
  * gradients are 8 reads of 8 bytes where its values are, and the 8-wide
- * march (volume_dvr8.c) gathers value and gradient of a corner in one
- * 64-bit load. It is built the first time a shaded march meets the volume,
+ * march (volume_dvr8.c) gathers value and gradient of a corner in two
+ * 32-bit loads. It is built the first time a shaded march meets the volume,
  * by every rendering thread that arrives (z-slices claimed from a counter),
  * and kept until the volume is destroyed. Other voxel types (where the
  * differences are not small integers) keep corner_gradients, and so does

@@ -15,7 +15,9 @@
  *
  * The 8 corners of each lane's cell come from the volume's DVR cache (4
  * int16 a voxel: twice the gradient and the value, volume_dvr.c), two
- * 64-bit gathers of 4 lanes a corner, so a lane needs no test for "same
+ * 8-lane gathers of 32 bits a corner (the voxel's first and second pair of
+ * int16: no shuffles after them, and a little faster on this EPYC than two
+ * 64-bit gathers of 4 lanes and their permutes), so a lane needs no test for "same
  * cell as before". Empty-space skipping keeps the scalar rule: a sample is
  * marched iff its level-0 macrocell is visible under the transfer
  * function, and the first sample in an empty one jumps past the largest
@@ -49,13 +51,10 @@ static inline __m256 exp_neg8(__m256 x)
  * floats, the gradient halved (the cache keeps twice it). */
 static inline void corner8(const long long *G, __m256i off, __m256 *val, __m256 *gx, __m256 *gy, __m256 *gz)
 {
-    __m256i lo = _mm256_i32gather_epi64(G, _mm256_castsi256_si128(off), 8);
-    __m256i hi = _mm256_i32gather_epi64(G, _mm256_extracti128_si256(off, 1), 8);
-    /* each 64-bit lane: dword 0 = gx | gy << 16, dword 1 = gz | value << 16 */
-    const __m256i even_odd = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
-    lo = _mm256_permutevar8x32_epi32(lo, even_odd);
-    hi = _mm256_permutevar8x32_epi32(hi, even_odd);
-    __m256i xy = _mm256_permute2x128_si256(lo, hi, 0x20), zv = _mm256_permute2x128_si256(lo, hi, 0x31);
+    /* dword 0 of each voxel = gx | gy << 16, dword 1 = gz | value << 16: two 8-lane gathers */
+    __m256i i2 = _mm256_slli_epi32(off, 1);
+    __m256i xy = _mm256_i32gather_epi32((const int *)(const void *)G, i2, 4);
+    __m256i zv = _mm256_i32gather_epi32((const int *)(const void *)G, _mm256_add_epi32(i2, _mm256_set1_epi32(1)), 4);
     const __m256 half = _mm256_set1_ps(0.5f);
     *gx = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(xy, 16), 16)), half);
     *gy = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(xy, 16)), half);
