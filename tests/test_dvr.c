@@ -423,25 +423,31 @@ static void test_packets(void)
     CHECK(rtrt_scene_commit(f.scene) == RTRT_OK, "commit: %s", rtrt_context_last_error(f.ctx));
     rtrt_camera cam = rtrt_camera_frame_bounds_from((rtrt_vec3){0, 0, -30}, (rtrt_vec3){121, 79, 71}, 40,
                                                     (rtrt_vec3){-0.4f, -0.3f, 0.85f}, (rtrt_vec3){0, 1, 0});
-    uint8_t *img[3];
-    for (int k = 0; k < 3; k++) {
-        st.no_macrocells = k == 1;
-        CHECK(rtrt_scene_set_volume_style(f.scene, f.id, &st) == RTRT_OK, "style");
-        CHECK(rtrt_scene_set_volume_style(f.scene, id2, &st) == RTRT_OK, "style");
-        volume_dvr_set_simd(k != 2);
-        img[k] = render(&f, &cam, W, H, (rtrt_schedule){0});
+    /* and an orthographic view along z: rays parallel to two of the axes
+     * (1 / d infinite there) */
+    rtrt_camera axial = rtrt_camera_view((rtrt_vec3){0, 0, -30}, (rtrt_vec3){121, 79, 71}, 40, RTRT_VIEW_AXIAL, 0, 1);
+    const rtrt_camera *cams[2] = {&cam, &axial};
+    for (int v = 0; v < 2; v++) {
+        uint8_t *img[3];
+        for (int k = 0; k < 3; k++) {
+            st.no_macrocells = k == 1;
+            CHECK(rtrt_scene_set_volume_style(f.scene, f.id, &st) == RTRT_OK, "style");
+            CHECK(rtrt_scene_set_volume_style(f.scene, id2, &st) == RTRT_OK, "style");
+            volume_dvr_set_simd(k != 2);
+            img[k] = render(&f, cams[v], W, H, (rtrt_schedule){0});
+        }
+        volume_dvr_set_simd(1);
+        int lit = lit_pixels(img[0], W * H);
+        CHECK(lit > W * H / 25, "view %d: an image (%d lit pixels)", v, lit);
+        for (int k = 1; k < 3; k++) {
+            int differ = 0;
+            for (int i = 0; i < 4 * W * H; i++) differ += img[0][i] != img[k][i];
+            CHECK(differ == 0, "view %d: %s changed %d channels", v, k == 1 ? "no skipping" : "the scalar march", differ);
+        }
+        printf("  two sparse volumes at %dx%d, %s: %d lit pixels, identical without skipping and through the scalar march\n",
+               W, H, v ? "orthographic along z" : "perspective", lit);
+        for (int k = 0; k < 3; k++) free(img[k]);
     }
-    volume_dvr_set_simd(1);
-    int lit = lit_pixels(img[0], W * H);
-    CHECK(lit > W * H / 25, "an image (%d lit pixels)", lit);
-    for (int k = 1; k < 3; k++) {
-        int differ = 0;
-        for (int i = 0; i < 4 * W * H; i++) differ += img[0][i] != img[k][i];
-        CHECK(differ == 0, "%s changed %d channels", k == 1 ? "no skipping" : "the scalar march", differ);
-    }
-    printf("  two sparse volumes at %dx%d: %d lit pixels, identical without skipping and through the scalar march\n", W,
-           H, lit);
-    for (int k = 0; k < 3; k++) free(img[k]);
     release(&f);
 }
 

@@ -487,10 +487,10 @@ static const uint32_t *vis_map(const rtrt_volume *v, uint64_t vol, const rtrt_tr
     }
     if (s->dcap < n0) {
         mem_free(s->dist);
-        s->dist = mem_malloc(n0);
+        s->dist = mem_malloc(n0 + 4); /* + 4: the 8-wide jumps read a block's byte as the low byte of a 32-bit gather */
         s->dcap = s->dist ? n0 : 0;
     }
-    if (s->dist) vis_distances(v, s->m, s->dist);
+    if (s->dist) vis_distances(v, s->m, s->dist), memset(s->dist + n0, 0, 4);
     *dist = s->dist;
     s->vol = vol, s->tf = tf->serial, s->shift = shift, s->vs = v->vscale, s->vo = v->voffset, s->used = tick;
     return s->m;

@@ -369,6 +369,104 @@ static inline unsigned shown_rays8(const dvr_march *m, const __m256i c[3])
     return (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(bit));
 }
 
+/* Level-l block indices of cells c (8 lanes). */
+static inline __m256i block_ids8(const macro_level *L, const __m256i c[3], __m256i b[3])
+{
+    const __m128i sh = _mm_cvtsi32_si128(L->shift);
+    for (int a = 0; a < 3; a++) b[a] = _mm256_srl_epi32(c[a], sh);
+    __m256i id = _mm256_add_epi32(b[1], _mm256_mullo_epi32(_mm256_set1_epi32(L->dims[1]), b[2]));
+    return _mm256_add_epi32(b[0], _mm256_mullo_epi32(_mm256_set1_epi32(L->dims[0]), id));
+}
+
+/* Bit id of the bitmap `bits`, 8 lanes, as a lane mask. */
+static inline unsigned bits8(const uint32_t *bits, __m256i id)
+{
+    __m256i word = _mm256_i32gather_epi32((const int *)(const void *)bits, _mm256_srli_epi32(id, 5), 4);
+    __m256i bit = _mm256_slli_epi32(_mm256_srlv_epi32(word, _mm256_and_si256(id, _mm256_set1_epi32(31))), 31);
+    return (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(bit));
+}
+
+/* Where the lanes' rays leave the boxes [lo, hi) (cells). */
+static inline __m256 box_exit8(const __m256 o[3], const __m256 inv[3], const __m256 fin[3], const __m256i lo[3],
+                               const __m256i hi[3])
+{
+    __m256 t = _mm256_set1_ps(INFINITY);
+    for (int a = 0; a < 3; a++) {
+        __m256 pos = _mm256_cmp_ps(inv[a], _mm256_setzero_ps(), _CMP_GT_OQ);
+        __m256 plane = _mm256_blendv_ps(_mm256_cvtepi32_ps(lo[a]), _mm256_cvtepi32_ps(hi[a]), pos);
+        __m256 ta = _mm256_mul_ps(_mm256_sub_ps(plane, o[a]), inv[a]);
+        ta = _mm256_blendv_ps(_mm256_set1_ps(INFINITY), ta, fin[a]); /* an axis the ray does not move along */
+        t = _mm256_min_ps(ta, t);
+    }
+    return t;
+}
+
+/* Lanes whose cells c lie in the boxes [lo, hi). */
+static inline __m256i in_box8(const __m256i c[3], const __m256i lo[3], const __m256i hi[3])
+{
+    __m256i in = _mm256_set1_epi32(-1);
+    for (int a = 0; a < 3; a++)
+        in = _mm256_and_si256(in, _mm256_andnot_si256(_mm256_cmpgt_epi32(lo[a], c[a]), _mm256_cmpgt_epi32(hi[a], c[a])));
+    return in;
+}
+
+/* dvr_skip_to's jump (skip_far in volume_dvr.c) for the lanes in `empty`,
+ * whose samples kk lie in cells c of empty level-0 blocks, all 8 at once:
+ * each leaves the larger of its block's empty cube (the distance map) and
+ * its level-1 block if that is empty, landing on the first sample past the
+ * box by the step arithmetic, checked by the cells: if the sample before the
+ * landing one is not in the box (rounding at a face), the landing moves back
+ * (twice at most, then to the next sample, which is always right: sample kk
+ * is in an empty block). Samples' cells never go backwards along an axis, so
+ * every sample jumped over lies in the box: only samples of empty blocks
+ * are skipped, as in skip_far, and the landing sample (in another empty
+ * block or not) is classified again by the caller. */
+static inline void jump8(const dvr_march *m, const __m256 o[3], const __m256 d[3], const __m256 inv[3], const __m256 fin[3],
+                         __m256 t0, __m256 ts, __m256i nn, const __m256i c[3], unsigned empty, __m256i *kk)
+{
+    const rtrt_volume *v = m->v;
+    const macro_level *L0 = &v->macro[0], *L1 = &v->macro[1];
+    const __m256i lane_bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128), one = _mm256_set1_epi32(1);
+    __m256i b[3], b1[3], lo[3], hi[3], lo1[3], hi1[3];
+    __m256i id0 = block_ids8(L0, c, b), id1 = block_ids8(L1, c, b1);
+    __m256i dist = _mm256_and_si256(_mm256_i32gather_epi32((const int *)(const void *)m->dist, id0, 1), _mm256_set1_epi32(0xff));
+    __m256i half = _mm256_sub_epi32(dist, one);
+    const __m256i e0 = _mm256_set1_epi32(L0->cells_per_block), e1 = _mm256_set1_epi32(L1->cells_per_block);
+    for (int a = 0; a < 3; a++) {
+        lo[a] = _mm256_mullo_epi32(_mm256_sub_epi32(b[a], half), e0);
+        hi[a] = _mm256_mullo_epi32(_mm256_add_epi32(_mm256_add_epi32(b[a], half), one), e0);
+        lo1[a] = _mm256_mullo_epi32(b1[a], e1);
+        hi1[a] = _mm256_add_epi32(lo1[a], e1);
+    }
+    size_t w0 = (size_t)L0->dims[0] * (size_t)L0->dims[1] * (size_t)L0->dims[2] / 32 + 1; /* level 1's bits */
+    __m256i empty1 = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32((int)bits8(m->vis + w0, id1)), lane_bit),
+                                        _mm256_setzero_si256());
+    __m256 te = box_exit8(o, inv, fin, lo, hi), te1 = box_exit8(o, inv, fin, lo1, hi1);
+    /* the level-1 block where it is empty and reaches further */
+    __m256i lvl1 = _mm256_and_si256(_mm256_castps_si256(_mm256_cmp_ps(te1, te, _CMP_GT_OQ)), empty1);
+    for (int a = 0; a < 3; a++) lo[a] = _mm256_blendv_epi8(lo[a], lo1[a], lvl1), hi[a] = _mm256_blendv_epi8(hi[a], hi1[a], lvl1);
+    te = _mm256_blendv_ps(te, te1, _mm256_castsi256_ps(lvl1));
+    /* a guess at the first sample whose middle is past te (at most n) */
+    __m256 g = _mm256_ceil_ps(_mm256_sub_ps(_mm256_mul_ps(_mm256_sub_ps(te, t0), _mm256_set1_ps(m->inv_dt)), _mm256_set1_ps(0.5f)));
+    g = _mm256_min_ps(_mm256_max_ps(g, _mm256_setzero_ps()), _mm256_cvtepi32_ps(nn)); /* NaN: 0 */
+    __m256i k1 = _mm256_add_epi32(*kk, one);
+    __m256i kn = _mm256_max_epi32(_mm256_cvttps_epi32(g), k1);
+    /* then the cells decide: the sample before the landing one must be in the box */
+    __m256i todo = _mm256_cmpgt_epi32(_mm256_and_si256(_mm256_set1_epi32((int)empty), lane_bit), _mm256_setzero_si256());
+    for (int tries = 0; tries < 3; tries++) {
+        __m256i prev = _mm256_sub_epi32(kn, one);
+        __m256 mid, len, l[3];
+        __m256i cp[3];
+        steps_rays8(t0, ts, m->dt, prev, &mid, &len);
+        cells_rays8(m, o, d, mid, cp, l);
+        __m256i bad = _mm256_andnot_si256(in_box8(cp, lo, hi), _mm256_and_si256(todo, _mm256_cmpgt_epi32(prev, *kk)));
+        if (_mm256_testz_si256(bad, bad)) break;
+        kn = _mm256_blendv_epi8(kn, tries < 2 ? prev : k1, bad); /* the third time: just past sample kk */
+        if (tries == 2) break;
+    }
+    *kk = _mm256_blendv_epi8(*kk, kn, todo);
+}
+
 int volume_dvr_march_rays8(const dvr_march *ms, unsigned live, const dvr_voxels *vx, dvr_result *out)
 {
     const dvr_march *m = &ms[__builtin_ctz(live)]; /* what the lanes share: volume, style, step */
@@ -379,11 +477,11 @@ int volume_dvr_march_rays8(const dvr_march *ms, unsigned live, const dvr_voxels 
     const long long *G = (const long long *)(const void *)vx->g;
     const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
     /* the lanes' rays; a lane without one copies the first (never composited) */
-    float fo[3][8], fd[3][8], ft0[8], fts[8], fl[3][8];
+    float fo[3][8], fd[3][8], fi[3][8], ft0[8], fts[8], fl[3][8];
     int fn[8], fk[8];
     for (int l = 0; l < 8; l++) {
         const dvr_march *ml = (live >> l) & 1u ? &ms[l] : m;
-        for (int a = 0; a < 3; a++) fo[a][l] = ml->o[a], fd[a][l] = ml->d[a];
+        for (int a = 0; a < 3; a++) fo[a][l] = ml->o[a], fd[a][l] = ml->d[a], fi[a][l] = ml->inv_d[a];
         ft0[l] = ml->t0, fts[l] = ml->t_stop, fn[l] = ml->n, fk[l] = 0;
         fl[0][l] = ml->light.x, fl[1][l] = ml->light.y, fl[2][l] = ml->light.z;
     }
@@ -391,6 +489,12 @@ int volume_dvr_march_rays8(const dvr_march *ms, unsigned live, const dvr_voxels 
     for (int a = 0; a < 3; a++) o[a] = _mm256_loadu_ps(fo[a]), d[a] = _mm256_loadu_ps(fd[a]), lt[a] = _mm256_loadu_ps(fl[a]);
     const __m256 t0 = _mm256_loadu_ps(ft0), ts = _mm256_loadu_ps(fts);
     const __m256i nn = _mm256_loadu_si256((const __m256i *)fn);
+    /* the jumps' 1 / d, and where it is finite */
+    __m256 inv[3], fin[3];
+    for (int a = 0; a < 3; a++) {
+        inv[a] = _mm256_loadu_ps(fi[a]);
+        fin[a] = _mm256_cmp_ps(_mm256_andnot_ps(_mm256_set1_ps(-0.0f), inv[a]), _mm256_set1_ps(INFINITY), _CMP_LT_OQ);
+    }
     __m256i kk = _mm256_setzero_si256();
     __m256 cr = zero, cg = zero, cb = zero, A = zero, th = _mm256_set1_ps(INFINITY);
     const unsigned lanes = live;
@@ -400,7 +504,17 @@ int volume_dvr_march_rays8(const dvr_march *ms, unsigned live, const dvr_voxels 
         __m256i c[3];
         steps_rays8(t0, ts, dt, kk, &mid, &len);
         cells_rays8(m, o, d, mid, c, l);
-        if (skip) {
+        if (skip && m->dist) {
+            unsigned empty;
+            while ((empty = live & ~shown_rays8(m, c))) {
+                jump8(m, o, d, inv, fin, t0, ts, nn, c, empty, &kk);
+                live &= (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(nn, kk)));
+                if (!live) break;
+                steps_rays8(t0, ts, dt, kk, &mid, &len);
+                cells_rays8(m, o, d, mid, c, l);
+            }
+            if (!live) break;
+        } else if (skip) {
             unsigned empty = live & ~shown_rays8(m, c);
             if (empty) { /* those lanes jump, each by the scalar rule, to a sample in a visible block */
                 int cx[8], cy[8], cz[8];
