@@ -111,6 +111,9 @@ typedef struct trace_ctx {
     /* per light (the first SCENE_BLOCKER_LIGHTS): the primitive that last
      * blocked a shadow ray to it, as scene_occluded's memo (ref + 1; 0: none) */
     uint32_t blocker[SCENE_BLOCKER_LIGHTS];
+    /* the march of the DVR hit the next shade_dvr call shades, done ahead with
+     * the pixel's neighbours (render/shade_dvr.c: shade_dvr_prepare); NULL: none */
+    const struct dvr_result *dvr_pre;
 } trace_ctx;
 
 /* Whether volume i is hidden from tc's rays (render/shade_dvr.c). */

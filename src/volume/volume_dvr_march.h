@@ -26,7 +26,12 @@ typedef struct dvr_march {
      * shift, level 0 then level 1 (volume_dvr.c), or NULL: each block's
      * answer computed every time */
     const uint32_t *vis;
+    /* with vis: level 0's distance map (volume_dvr.c, vis_distances), or NULL */
+    const uint8_t *dist;
 } dvr_march;
+
+/* The distance map's cap, in level-0 blocks. */
+#define DVR_DIST_CAP 8
 
 /* Empty-space skipping for sample k in cell c: -1 if c's level-0 macrocell
  * holds something the transfer function shows (its index in *id), else
@@ -67,5 +72,13 @@ typedef struct dvr_voxels {
  * lane as the scalar march, so the same bits): 0 where this build or CPU
  * has no AVX2 (the caller marches scalar), else 1 with *out filled. */
 int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out);
+
+/* The marches m[l] of the rays in `lanes` (at most 8, one volume and style,
+ * each with n > 0), a ray a lane, one sample of each ray a step: each
+ * lane does the scalar march's operations in its order, so out[l] is the
+ * scalar march's result bit for bit. Empty blocks are skipped lane by lane
+ * (dvr_skip_to); needs m's vis map where it skips. 0 where this build or
+ * CPU has no AVX2. */
+int volume_dvr_march_rays8(const dvr_march *m, unsigned lanes, const dvr_voxels *vx, dvr_result *out);
 
 #endif
