@@ -20,7 +20,8 @@ now_ms() { date +%s%3N; }
 LIMIT=${RTRT_STOP_LIMIT_MS:-2000}
 
 # interrupt SIG WANT_STATUS args... : starts rtrt, waits until it is busy
-# rendering (1 s), sends SIG, expects the status within 2 s and no output.
+# rendering (AFTER seconds, default 1), sends SIG, expects the status within
+# 2 s and no output.
 interrupt() {
     sig=$1; want=$2; shift 2
     rm -f "$T"/out* "$T/err" "$T/window-id"
@@ -34,9 +35,9 @@ interrupt() {
             sleep 0.1; n=$((n + 1))
         done
     fi
-    sleep 1
+    sleep "${AFTER:-1}"
     if ! kill -0 $pid 2>/dev/null; then
-        check "rtrt $* was still running after 1 s (make the job bigger)" 1
+        check "rtrt $* was still running after ${AFTER:-1} s (make the job bigger)" 1
         return
     fi
     t0=$(now_ms)
@@ -77,12 +78,15 @@ load)
     interrupt TERM 143 info "$T/big.raw" --dims 1024x1024x1024
     rm -f "$T/big.raw"
     # a mesh import cannot listen (assimp): the process ends by itself after
-    # the 3 s grace, or sooner when the first frame sees the cancel
+    # the 3 s grace, or sooner when the first frame sees the cancel. The 1M
+    # knot now loads in about 0.4 s, so the signal goes 0.15 s in (inside the
+    # load on this machine) and a big frame follows, so the process is still
+    # there to be signalled on a faster one
     KNOT="$(dirname "$0")/../scenes/large-mesh.json"
     if [ -e "$(dirname "$0")/../scenes/meshes/knot-1m.ply" ]; then
         saved=$LIMIT
         LIMIT=$((LIMIT + 3000))
-        interrupt INT 130 render "$KNOT" --size 64x64 -o "$T/out.png"
+        AFTER=0.15 interrupt INT 130 render "$KNOT" $BIG -o "$T/out.png"
         LIMIT=$saved
     else
         check "scenes/meshes/knot-1m.ply missing: the build makes it" 1
