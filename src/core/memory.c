@@ -65,7 +65,8 @@ void *mem_calloc(size_t count, size_t size)
 void *mem_realloc(void *p, size_t size)
 {
     if (injected_failure()) return NULL;
-    if (!p || size < HUGE_ADVISE_MIN) return realloc(p, size);
+    if (!p) return advise_huge(malloc(size), size); /* a first allocation is one too */
+    if (size < HUGE_ADVISE_MIN) return realloc(p, size);
     size_t old = malloc_usable_size(p);
     if (old >= size) return realloc(p, size);
     void *q = advise_huge(malloc(size), size);

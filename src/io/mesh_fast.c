@@ -23,6 +23,7 @@
 #include <string.h>
 #include <strings.h>
 #include <stdatomic.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -145,6 +146,7 @@ typedef struct reader {
     const char *path;
     char *text; /* the file, NUL-terminated */
     size_t size;
+    size_t mapped; /* text is the file's pages mapped (these bytes), not a copy */
     size_t line;
 } reader;
 
@@ -862,10 +864,47 @@ static int read_parallel(const reader *R, FILE *f, char *buf, size_t size)
     return fseeko(f, (off_t)size, SEEK_SET) ? -1 : 0;
 }
 
+/* A large file is mapped, not read: the parsers only read it, and the page
+ * cache's pages mapped in one call (MAP_POPULATE) cost neither the copy into
+ * a buffer nor that buffer's zeroed pages. On the 1M knot the 26 MB copy
+ * and its faults were a ninth of the whole process's CPU time, and the
+ * buffer another 26 MB of peak memory. The NUL after the text is the
+ * zeroed rest of the last page, which mmap guarantees; a file that ends on
+ * a page boundary has no such byte and is read. 0, or -1: read it. */
+static int map_whole(reader *R, FILE *f, const struct stat *sb)
+{
+    long page = sysconf(_SC_PAGESIZE);
+    if (page <= 0 || (uint64_t)sb->st_size < PARALLEL_READ_MIN || (uint64_t)sb->st_size >= SIZE_MAX / 2 ||
+        (uint64_t)sb->st_size % (uint64_t)page == 0)
+        return -1;
+    size_t len = (size_t)sb->st_size;
+    void *map = mmap(NULL, len, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fileno(f), 0);
+    if (map == MAP_FAILED) return -1;
+    R->text = map;
+    R->size = len;
+    R->mapped = len;
+    return 0;
+}
+
+static void text_free(reader *R)
+{
+    if (R->mapped)
+        munmap(R->text, R->mapped);
+    else
+        mem_free(R->text);
+    R->text = NULL;
+    R->mapped = 0;
+}
+
 static int read_whole(reader *R)
 {
     FILE *f = fopen(R->path, "rb");
     if (!f) return -1;
+    struct stat ms;
+    if (fstat(fileno(f), &ms) == 0 && S_ISREG(ms.st_mode) && map_whole(R, f, &ms) == 0) {
+        fclose(f);
+        return 0;
+    }
     char *buf = NULL;
     size_t n = 0, cap = 0;
     /* the size first (a regular file: mesh_precheck said so), so the file
@@ -906,18 +945,18 @@ rtrt_status mesh_fast_read(rtrt_context *ctx, const char *path, mesh_fast *out, 
     *taken = 0;
     int obj = text_has_suffix(path, ".obj"), ply = text_has_suffix(path, ".ply");
     if (mesh_fast_disabled || (!obj && !ply)) return RTRT_OK;
-    reader R = {ctx, path, NULL, 0, 0};
+    reader R = {ctx, path, NULL, 0, 0, 0};
     int rc = read_whole(&R);
     /* a file that cannot be read: assimp says so, in its words */
     if (rc == -1) return RTRT_OK;
     if (rc == -2) return oom(&R);
     /* a NUL inside a text file: the line parser would stop at it */
     if (obj && memchr(R.text, '\0', R.size)) {
-        mem_free(R.text);
+        text_free(&R);
         return RTRT_OK;
     }
     rtrt_status st = obj ? read_obj(&R, out, taken) : read_ply(&R, out, taken);
-    mem_free(R.text);
+    text_free(&R);
     if (st || !*taken) {
         mesh_fast_free(out);
         if (st) *taken = 1;
