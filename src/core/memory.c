@@ -52,7 +52,21 @@ static void *advise_huge(void *p, size_t size)
     return p;
 }
 
-void *mem_malloc(size_t size) { return injected_failure() ? NULL : advise_huge(malloc(size), size); }
+/* A big block starts on a 2 MiB boundary and fills whole 2 MiB pages:
+ * malloc's own big blocks start 16 bytes into a mapping placed anywhere,
+ * and the pages they share with nothing else (up to 2 MiB at each end)
+ * were 4 KiB pages, a fault each: on the 1M knot a third of each 6 MB
+ * vertex array and half the faults of the load. The rounding is address
+ * space; a page only partly used is zeroed whole, at most one a block. */
+static void *malloc_big(size_t size)
+{
+    if (size < HUGE_ADVISE_MIN || size > SIZE_MAX - HUGE_PAGE) return malloc(size);
+    void *p = NULL;
+    size_t whole = (size + HUGE_PAGE - 1) & ~(HUGE_PAGE - 1);
+    return posix_memalign(&p, HUGE_PAGE, whole) ? NULL : advise_huge(p, whole);
+}
+
+void *mem_malloc(size_t size) { return injected_failure() ? NULL : malloc_big(size); }
 
 void *mem_calloc(size_t count, size_t size)
 {
@@ -65,11 +79,11 @@ void *mem_calloc(size_t count, size_t size)
 void *mem_realloc(void *p, size_t size)
 {
     if (injected_failure()) return NULL;
-    if (!p) return advise_huge(malloc(size), size); /* a first allocation is one too */
+    if (!p) return malloc_big(size); /* a first allocation is one too */
     if (size < HUGE_ADVISE_MIN) return realloc(p, size);
     size_t old = malloc_usable_size(p);
     if (old >= size) return realloc(p, size);
-    void *q = advise_huge(malloc(size), size);
+    void *q = malloc_big(size);
     if (!q) return NULL;
     memcpy(q, p, old);
     free(p);
