@@ -19,6 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "../src/io/mesh_fast.h"
 #include "../src/par/context.h"
@@ -154,11 +155,17 @@ static void write_binary_ply(const char *path, int big)
  * worker): a grid of 2 x 230,000 triangles with int indices (the fast
  * path's layout), a quad in the middle (the general path takes that face
  * and the fast one goes on after it). */
-static void write_large_ply(const char *path)
+static void write_large_ply(const char *path, size_t comment)
 {
     enum { W = 480, H = 480 };
     FILE *f = fopen(path, "wb");
-    fprintf(f, "ply\nformat binary_little_endian 1.0\nelement vertex %d\nproperty float x\nproperty float y\n"
+    fprintf(f, "ply\nformat binary_little_endian 1.0\n");
+    if (comment >= 10) { /* a line of exactly comment bytes */
+        fputs("comment ", f);
+        for (size_t i = 0; i < comment - 9; i++) fputc('x', f);
+        fputc('\n', f);
+    }
+    fprintf(f, "element vertex %d\nproperty float x\nproperty float y\n"
                "property float z\nproperty float nx\nproperty float ny\nproperty float nz\nelement face %d\n"
                "property list uchar int vertex_indices\nend_header\n",
             (W + 1) * (H + 1), 2 * W * H - 1);
@@ -192,10 +199,22 @@ static void write_large_ply(const char *path)
 static void test_large(void)
 {
     mkdir("mesh_fast_case", 0755);
-    write_large_ply("mesh_fast_case/large.ply");
+    write_large_ply("mesh_fast_case/large.ply", 0);
     struct stat sb;
     CHECK(stat("mesh_fast_case/large.ply", &sb) == 0 && sb.st_size > (8 << 20), "large.ply: %lld bytes, not over 8 MiB",
           (long long)sb.st_size);
+    /* a large file is mapped, and the byte after its text is the zeroed
+     * rest of its last page: one that ends on a page boundary has none and
+     * is read instead. The same grid, its header padded by a comment to end
+     * there, is read (and equal to assimp's) as well. */
+    long page = sysconf(_SC_PAGESIZE);
+    size_t pad = (size_t)(page - sb.st_size % page);
+    if (pad < 10) pad += (size_t)page;
+    write_large_ply("mesh_fast_case/large-paged.ply", pad);
+    struct stat pb;
+    CHECK(stat("mesh_fast_case/large-paged.ply", &pb) == 0 && pb.st_size % page == 0,
+          "large-paged.ply: %lld bytes, not a multiple of the page %ld", (long long)pb.st_size, page);
+    compare("mesh_fast_case/large-paged.ply");
     /* the fast reader takes it (a piece read wrong would most likely send
      * it to assimp, and compare would not see that) */
     rtrt_context *ctx;
