@@ -870,7 +870,14 @@ static int read_parallel(const reader *R, FILE *f, char *buf, size_t size)
  * and its faults were a ninth of the whole process's CPU time, and the
  * buffer another 26 MB of peak memory. The NUL after the text is the
  * zeroed rest of the last page, which mmap guarantees; a file that ends on
- * a page boundary has no such byte and is read. 0, or -1: read it. */
+ * a page boundary has no such byte and is read. As with the raw volumes
+ * (volume_load.c), a file cut short by another process while it is read
+ * would end the process (SIGBUS), which a read would have reported. 0, or
+ * -1: read it. */
+#ifndef MAP_POPULATE
+#define MAP_POPULATE 0 /* not Linux: the pages fault in as the parsers reach them */
+#endif
+
 static int map_whole(reader *R, FILE *f, const struct stat *sb)
 {
     long page = sysconf(_SC_PAGESIZE);
