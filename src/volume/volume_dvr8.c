@@ -62,6 +62,32 @@ static inline void corner8(const long long *G, __m256i off, __m256 *val, __m256 
     *val = _mm256_cvtepi32_ps(_mm256_srai_epi32(zv, 16));
 }
 
+/* corner8 by loads: each lane's 8-byte voxel record one scalar load
+ * (pairs of lanes into one xmm), the halves put together and the dwords
+ * split by two shuffles. The same bits as the two gathers: on this Zen 5 a
+ * 32-bit 8-lane gather waits far longer than 8 loads and 6 shuffles. */
+static inline void corner8_loads(const long long *G, __m256i off, __m256 *val, __m256 *gx, __m256 *gy, __m256 *gz)
+{
+    int o[8];
+    _mm256_storeu_si256((__m256i *)o, off);
+    __m128i p01 = _mm_set_epi64x(G[o[1]], G[o[0]]), p23 = _mm_set_epi64x(G[o[3]], G[o[2]]);
+    __m128i p45 = _mm_set_epi64x(G[o[5]], G[o[4]]), p67 = _mm_set_epi64x(G[o[7]], G[o[6]]);
+    __m256 a = _mm256_castsi256_ps(_mm256_inserti128_si256(_mm256_castsi128_si256(p01), p45, 1));
+    __m256 b = _mm256_castsi256_ps(_mm256_inserti128_si256(_mm256_castsi128_si256(p23), p67, 1));
+    /* dword 0 of each voxel = gx | gy << 16, dword 1 = gz | value << 16 */
+    __m256i xy = _mm256_castps_si256(_mm256_shuffle_ps(a, b, 0x88));
+    __m256i zv = _mm256_castps_si256(_mm256_shuffle_ps(a, b, 0xdd));
+    const __m256 half = _mm256_set1_ps(0.5f);
+    *gx = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(xy, 16), 16)), half);
+    *gy = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(xy, 16)), half);
+    *gz = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(zv, 16), 16)), half);
+    *val = _mm256_cvtepi32_ps(_mm256_srai_epi32(zv, 16));
+}
+
+#ifndef CORNER8
+#define CORNER8 corner8_loads
+#endif
+
 /* The table entries bin and bin + 1 of each lane, channel by channel (mu,
  * r, g, b): the two neighbouring 16-byte entries are one 32-byte load a
  * lane, then a 4x4 transpose in each half (8 loads and 16 shuffles instead
@@ -282,7 +308,7 @@ int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
         for (int q = 0; q < 8; q++) {
             __m256i off = _mm256_add_epi32(_mm256_add_epi32(ox[q & 1], oy[(q >> 1) & 1]), oz[q >> 2]);
             __m256 cv, cgx, cgy, cgz;
-            corner8(G, off, &cv, &cgx, &cgy, &cgz);
+            CORNER8(G, off, &cv, &cgx, &cgy, &cgz);
             val = _mm256_add_ps(val, _mm256_mul_ps(w[q], cv));
             if (shade) {
                 gx = _mm256_add_ps(gx, _mm256_mul_ps(w[q], cgx));
@@ -553,7 +579,7 @@ int volume_dvr_march_rays8(const dvr_march *ms, unsigned live, const dvr_voxels 
         for (int q = 0; q < 8; q++) {
             __m256i off = _mm256_add_epi32(_mm256_add_epi32(o3[0][q & 1], o3[1][(q >> 1) & 1]), o3[2][q >> 2]);
             __m256 cv, cgx, cgy, cgz;
-            corner8(G, off, &cv, &cgx, &cgy, &cgz);
+            CORNER8(G, off, &cv, &cgx, &cgy, &cgz);
             val = _mm256_add_ps(val, _mm256_mul_ps(w[q], cv));
             if (shade) {
                 gx = _mm256_add_ps(gx, _mm256_mul_ps(w[q], cgx));
