@@ -48,17 +48,21 @@ static inline __m256 exp_neg8(__m256 x)
 }
 
 /* Corner offsets off (8 lanes): value and gradient of each lane's voxel as
- * floats, the gradient halved (the cache keeps twice it). */
+ * floats, the gradient as the cache keeps it: twice the true one. The
+ * callers halve the interpolated sum once instead of each corner: every
+ * partial sum is then exactly twice the scalar loop's (scaling by 2 is exact
+ * in binary floating point, and these sums, multiples of at least 2^-72
+ * below 2^20, neither overflow nor come near the subnormals), so the
+ * halved sum is the same bits, for 3 multiplies a sample, not 24. */
 static inline void corner8(const long long *G, __m256i off, __m256 *val, __m256 *gx, __m256 *gy, __m256 *gz)
 {
     /* dword 0 of each voxel = gx | gy << 16, dword 1 = gz | value << 16: two 8-lane gathers */
     __m256i i2 = _mm256_slli_epi32(off, 1);
     __m256i xy = _mm256_i32gather_epi32((const int *)(const void *)G, i2, 4);
     __m256i zv = _mm256_i32gather_epi32((const int *)(const void *)G, _mm256_add_epi32(i2, _mm256_set1_epi32(1)), 4);
-    const __m256 half = _mm256_set1_ps(0.5f);
-    *gx = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(xy, 16), 16)), half);
-    *gy = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(xy, 16)), half);
-    *gz = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(zv, 16), 16)), half);
+    *gx = _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(xy, 16), 16));
+    *gy = _mm256_cvtepi32_ps(_mm256_srai_epi32(xy, 16));
+    *gz = _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(zv, 16), 16));
     *val = _mm256_cvtepi32_ps(_mm256_srai_epi32(zv, 16));
 }
 
@@ -77,10 +81,9 @@ static inline void corner8_loads(const long long *G, __m256i off, __m256 *val, _
     /* dword 0 of each voxel = gx | gy << 16, dword 1 = gz | value << 16 */
     __m256i xy = _mm256_castps_si256(_mm256_shuffle_ps(a, b, 0x88));
     __m256i zv = _mm256_castps_si256(_mm256_shuffle_ps(a, b, 0xdd));
-    const __m256 half = _mm256_set1_ps(0.5f);
-    *gx = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(xy, 16), 16)), half);
-    *gy = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(xy, 16)), half);
-    *gz = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(zv, 16), 16)), half);
+    *gx = _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(xy, 16), 16));
+    *gy = _mm256_cvtepi32_ps(_mm256_srai_epi32(xy, 16));
+    *gz = _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(zv, 16), 16));
     *val = _mm256_cvtepi32_ps(_mm256_srai_epi32(zv, 16));
 }
 
@@ -315,6 +318,10 @@ int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
                 gy = _mm256_add_ps(gy, _mm256_mul_ps(w[q], cgy));
                 gz = _mm256_add_ps(gz, _mm256_mul_ps(w[q], cgz));
             }
+        }
+        if (shade) { /* the cache's doubled gradients, halved once (corner8) */
+            const __m256 half = _mm256_set1_ps(0.5f);
+            gx = _mm256_mul_ps(gx, half), gy = _mm256_mul_ps(gy, half), gz = _mm256_mul_ps(gz, half);
         }
         __m256 e[4];
         tf_sample8(m, tf, val, e);
@@ -586,6 +593,10 @@ int volume_dvr_march_rays8(const dvr_march *ms, unsigned live, const dvr_voxels 
                 gy = _mm256_add_ps(gy, _mm256_mul_ps(w[q], cgy));
                 gz = _mm256_add_ps(gz, _mm256_mul_ps(w[q], cgz));
             }
+        }
+        if (shade) { /* the cache's doubled gradients, halved once (corner8) */
+            const __m256 half = _mm256_set1_ps(0.5f);
+            gx = _mm256_mul_ps(gx, half), gy = _mm256_mul_ps(gy, half), gz = _mm256_mul_ps(gz, half);
         }
         __m256 e[4];
         tf_sample8(m, tf, val, e);
