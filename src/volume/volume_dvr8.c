@@ -14,11 +14,10 @@
  * (tests/test_dvr.c simd compares the two marches).
  *
  * The 8 corners of each lane's cell come from the volume's DVR cache (4
- * int16 a voxel: twice the gradient and the value, volume_dvr.c), two
- * 8-lane gathers of 32 bits a corner (the voxel's first and second pair of
- * int16: no shuffles after them, and a little faster on this EPYC than two
- * 64-bit gathers of 4 lanes and their permutes), so a lane needs no test for "same
- * cell as before". Empty-space skipping keeps the scalar rule: a sample is
+ * int16 a voxel: twice the gradient and the value, volume_dvr.c), 8
+ * scalar loads of 8 bytes a corner and two shuffles (corner8: faster on this
+ * EPYC than the two 8-lane 32-bit gathers, which were faster than 64-bit
+ * ones), so a lane needs no test for "same cell as before". Empty-space skipping keeps the scalar rule: a sample is
  * marched iff its level-0 macrocell is visible under the transfer
  * function, and the first sample in an empty one jumps past the largest
  * empty block around it (dvr_skip_to). Consecutive samples are sorted so 8
@@ -29,6 +28,7 @@
 
 #ifdef __AVX2__
 #include <immintrin.h>
+#include <string.h>
 
 /* dvr_exp_neg (volume_dvr.c), lane by lane: the same operations in the same order. */
 static inline __m256 exp_neg8(__m256 x)
@@ -47,35 +47,30 @@ static inline __m256 exp_neg8(__m256 x)
     return _mm256_and_ps(_mm256_mul_ps(p, two), ok);
 }
 
+/* A voxel's 8-byte record (4 int16) as one integer, without type punning. */
+static inline long long ld64(const long long *p)
+{
+    long long x;
+    memcpy(&x, p, sizeof x);
+    return x;
+}
+
 /* Corner offsets off (8 lanes): value and gradient of each lane's voxel as
  * floats, the gradient as the cache keeps it: twice the true one. The
  * callers halve the interpolated sum once instead of each corner: every
  * partial sum is then exactly twice the scalar loop's (scaling by 2 is exact
  * in binary floating point, and these sums, multiples of at least 2^-72
  * below 2^20, neither overflow nor come near the subnormals), so the
- * halved sum is the same bits, for 3 multiplies a sample, not 24. */
+ * halved sum is the same bits, for 3 multiplies a sample, not 24.
+ * Each lane's 8-byte record is one scalar load (two lanes to an xmm), the
+ * halves put together and the dwords split by two shuffles: on this Zen 5
+ * that is faster than two 8-lane 32-bit gathers (8 % of the march). */
 static inline void corner8(const long long *G, __m256i off, __m256 *val, __m256 *gx, __m256 *gy, __m256 *gz)
-{
-    /* dword 0 of each voxel = gx | gy << 16, dword 1 = gz | value << 16: two 8-lane gathers */
-    __m256i i2 = _mm256_slli_epi32(off, 1);
-    __m256i xy = _mm256_i32gather_epi32((const int *)(const void *)G, i2, 4);
-    __m256i zv = _mm256_i32gather_epi32((const int *)(const void *)G, _mm256_add_epi32(i2, _mm256_set1_epi32(1)), 4);
-    *gx = _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(xy, 16), 16));
-    *gy = _mm256_cvtepi32_ps(_mm256_srai_epi32(xy, 16));
-    *gz = _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(zv, 16), 16));
-    *val = _mm256_cvtepi32_ps(_mm256_srai_epi32(zv, 16));
-}
-
-/* corner8 by loads: each lane's 8-byte voxel record one scalar load
- * (pairs of lanes into one xmm), the halves put together and the dwords
- * split by two shuffles. The same bits as the two gathers: on this Zen 5 a
- * 32-bit 8-lane gather waits far longer than 8 loads and 6 shuffles. */
-static inline void corner8_loads(const long long *G, __m256i off, __m256 *val, __m256 *gx, __m256 *gy, __m256 *gz)
 {
     int o[8];
     _mm256_storeu_si256((__m256i *)o, off);
-    __m128i p01 = _mm_set_epi64x(G[o[1]], G[o[0]]), p23 = _mm_set_epi64x(G[o[3]], G[o[2]]);
-    __m128i p45 = _mm_set_epi64x(G[o[5]], G[o[4]]), p67 = _mm_set_epi64x(G[o[7]], G[o[6]]);
+    __m128i p01 = _mm_set_epi64x(ld64(G + o[1]), ld64(G + o[0])), p23 = _mm_set_epi64x(ld64(G + o[3]), ld64(G + o[2]));
+    __m128i p45 = _mm_set_epi64x(ld64(G + o[5]), ld64(G + o[4])), p67 = _mm_set_epi64x(ld64(G + o[7]), ld64(G + o[6]));
     __m256 a = _mm256_castsi256_ps(_mm256_inserti128_si256(_mm256_castsi128_si256(p01), p45, 1));
     __m256 b = _mm256_castsi256_ps(_mm256_inserti128_si256(_mm256_castsi128_si256(p23), p67, 1));
     /* dword 0 of each voxel = gx | gy << 16, dword 1 = gz | value << 16 */
@@ -86,10 +81,6 @@ static inline void corner8_loads(const long long *G, __m256i off, __m256 *val, _
     *gz = _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(zv, 16), 16));
     *val = _mm256_cvtepi32_ps(_mm256_srai_epi32(zv, 16));
 }
-
-#ifndef CORNER8
-#define CORNER8 corner8_loads
-#endif
 
 /* The table entries bin and bin + 1 of each lane, channel by channel (mu,
  * r, g, b): the two neighbouring 16-byte entries are one 32-byte load a
@@ -311,7 +302,7 @@ int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
         for (int q = 0; q < 8; q++) {
             __m256i off = _mm256_add_epi32(_mm256_add_epi32(ox[q & 1], oy[(q >> 1) & 1]), oz[q >> 2]);
             __m256 cv, cgx, cgy, cgz;
-            CORNER8(G, off, &cv, &cgx, &cgy, &cgz);
+            corner8(G, off, &cv, &cgx, &cgy, &cgz);
             val = _mm256_add_ps(val, _mm256_mul_ps(w[q], cv));
             if (shade) {
                 gx = _mm256_add_ps(gx, _mm256_mul_ps(w[q], cgx));
@@ -586,7 +577,7 @@ int volume_dvr_march_rays8(const dvr_march *ms, unsigned live, const dvr_voxels 
         for (int q = 0; q < 8; q++) {
             __m256i off = _mm256_add_epi32(_mm256_add_epi32(o3[0][q & 1], o3[1][(q >> 1) & 1]), o3[2][q >> 2]);
             __m256 cv, cgx, cgy, cgz;
-            CORNER8(G, off, &cv, &cgx, &cgy, &cgz);
+            corner8(G, off, &cv, &cgx, &cgy, &cgz);
             val = _mm256_add_ps(val, _mm256_mul_ps(w[q], cv));
             if (shade) {
                 gx = _mm256_add_ps(gx, _mm256_mul_ps(w[q], cgx));
