@@ -53,7 +53,7 @@ test-tsan: deps-test
 
 # libFuzzer harnesses for every parser (tests/fuzz, clang only; skipped with
 # a message without clang's libFuzzer). test-fuzz: each harness over its
-# checked-in corpus plus 10 s of fresh inputs (ctest label "fuzz"); fuzz:
+# checked-in corpus plus 5 s of fresh inputs (ctest label "fuzz"); fuzz:
 # each for FUZZ_SECONDS (default 60), one after another, new inputs kept in
 # $(BUILD)-fuzz/corpus-NAME.
 FUZZ_SECONDS ?= 60

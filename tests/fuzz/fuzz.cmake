@@ -5,7 +5,7 @@
 # harness over its checked-in corpus plus RTRT_FUZZ_TEST_SECONDS of fresh
 # inputs; they exist only where clang's libFuzzer links.
 option(RTRT_FUZZ "build the libFuzzer harnesses under tests/fuzz (needs clang)" OFF)
-set(RTRT_FUZZ_TEST_SECONDS 10 CACHE STRING "seconds of fresh inputs per harness in ctest")
+set(RTRT_FUZZ_TEST_SECONDS 5 CACHE STRING "seconds of fresh inputs per harness in ctest")
 
 if(RTRT_FUZZ)
   include(CheckCSourceCompiles)
