@@ -11,6 +11,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <stdatomic.h>
+
+#include "../core/cpu.h"
 #include "../core/memory.h"
 #include "../par/parallel_for.h"
 #include "volume_dvr.h"
@@ -474,4 +477,16 @@ rtrt_volume_style rtrt_volume_style_default(const rtrt_volume *v)
     st.window_lo = vmin + 0.05f * (vmax - vmin);
     st.window_hi = vmax > vmin ? vmax : vmin + 1.0f;
     return st;
+}
+
+int volume_avx2(void)
+{
+#ifdef RTRT_HAVE_AVX2
+    static _Atomic int avx2 = -1;
+    int has = atomic_load_explicit(&avx2, memory_order_relaxed);
+    if (has < 0) atomic_store_explicit(&avx2, has = cpu_has_avx2(), memory_order_relaxed);
+    return has;
+#else
+    return 0;
+#endif
 }

@@ -139,6 +139,9 @@ int volume_occluded(const volume_instance *vi, const rtrt_volume_style *st, cons
 /* MIP by the macrocell walk alone, without the first pass's bound (the
  * reference that tests hold volume_intersect's MIP to, bit for bit). */
 int volume_mip_reference(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h);
+/* Whether this build has the volume kernels' AVX2 forms (isosurface walk,
+ * sampled MIP, DVR march) and the CPU runs them; asked once, then cached. */
+int volume_avx2(void);
 /* on = 0: the sampled MIP takes its scalar lanes, not the 8-wide AVX2 ones
  * (tests compare the two); returns whether this build and CPU have them. */
 int volume_mip_set_simd(int on);

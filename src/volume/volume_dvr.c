@@ -34,7 +34,6 @@
 #include <sched.h>
 #include <string.h>
 
-#include "../core/cpu.h"
 #include "../core/memory.h"
 #include "cell.h"
 
@@ -639,23 +638,10 @@ int dvr_skip_to(const dvr_march *m, int k, const int c_in[3], size_t *id)
 /* Off: every march takes the scalar loop (tests hold the 8-wide one to it). */
 static _Atomic int dvr_simd_off;
 
-/* Whether this build and CPU run the 8-wide march. */
-static int dvr_avx2(void)
-{
-#ifdef RTRT_HAVE_AVX2
-    static _Atomic int avx2 = -1;
-    int has = atomic_load_explicit(&avx2, memory_order_relaxed);
-    if (has < 0) atomic_store_explicit(&avx2, has = cpu_has_avx2(), memory_order_relaxed);
-    return has;
-#else
-    return 0;
-#endif
-}
-
 int volume_dvr_set_simd(int on)
 {
     atomic_store(&dvr_simd_off, !on);
-    return dvr_avx2();
+    return volume_avx2();
 }
 
 /* The scalar march: one sample at a time (every voxel type, every CPU). */
@@ -828,7 +814,7 @@ static int march_setup(const volume_instance *vi, const rtrt_volume_style *st, c
 static int wide_ready(dvr_march *m, dvr_voxels *vx)
 {
     const rtrt_volume *v = m->v;
-    if (!((v->type == RTRT_VOXEL_U8 || v->type == RTRT_VOXEL_I8) && dvr_avx2() &&
+    if (!((v->type == RTRT_VOXEL_U8 || v->type == RTRT_VOXEL_I8) && volume_avx2() &&
           !atomic_load_explicit(&dvr_simd_off, memory_order_relaxed)))
         return 0;
     const struct dvr_gradients *gs = dvr_gradients_of(v);

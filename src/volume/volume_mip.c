@@ -8,7 +8,6 @@
 #include <stdatomic.h>
 #include <stdlib.h>
 
-#include "../core/cpu.h"
 
 #include "cell.h"
 #include "volume_trace.h"
@@ -244,23 +243,10 @@ static void mip_run(vtrace *vt, float t0, float t1)
  * one to it). */
 static _Atomic int mip_simd_off;
 
-/* Whether this build and CPU run the 8-wide march. */
-static int mip_avx2(void)
-{
-#ifdef RTRT_HAVE_AVX2
-    static _Atomic int avx2 = -1;
-    int has = atomic_load_explicit(&avx2, memory_order_relaxed);
-    if (has < 0) atomic_store_explicit(&avx2, has = cpu_has_avx2(), memory_order_relaxed);
-    return has;
-#else
-    return 0;
-#endif
-}
-
 int volume_mip_set_simd(int on)
 {
     atomic_store(&mip_simd_off, !on);
-    return mip_avx2();
+    return volume_avx2();
 }
 
 /* Whether v's voxels suit the 8-wide march (a type the gathers read, 32-bit
@@ -377,7 +363,7 @@ static int mip_trace(const volume_instance *vi, const rtrt_volume_style *st, ray
         /* the last sample (t_k <= t_end) */
         long klast = (long)floor((vt.t_end - vt.t_base) / vt.sdt);
         vt.sblocks = !st->no_macrocells && cull;
-        if (mip_avx2() && !atomic_load_explicit(&mip_simd_off, memory_order_relaxed) && klast < INT_MAX - 16 &&
+        if (volume_avx2() && !atomic_load_explicit(&mip_simd_off, memory_order_relaxed) && klast < INT_MAX - 16 &&
             mip_layout_init(v, vt.neg, &vt.ly))
             volume_mip_march8(&vt, 0, klast);
         else

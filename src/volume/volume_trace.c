@@ -6,7 +6,6 @@
  * passes are in volume_mip.c; the walk's state and DDA in volume_trace.h. */
 #include <stdatomic.h>
 
-#include "../core/cpu.h"
 #include "cell.h"
 #include "volume_dvr.h"
 #include "volume_trace.h"
@@ -17,28 +16,16 @@
  * test_volume's iso_simd case renders both and compares them. */
 static _Atomic int iso_simd_off;
 
-static int iso_avx2(void)
-{
-#ifdef RTRT_HAVE_AVX2
-    static _Atomic int avx2 = -1;
-    int has = atomic_load_explicit(&avx2, memory_order_relaxed);
-    if (has < 0) atomic_store_explicit(&avx2, has = cpu_has_avx2(), memory_order_relaxed);
-    return has;
-#else
-    return 0;
-#endif
-}
-
 int volume_iso_set_simd(int on)
 {
     atomic_store(&iso_simd_off, !on);
-    return iso_avx2();
+    return volume_avx2();
 }
 
 static int iso_run(vtrace *vt, const rtrt_volume_style *st, float t0, float t1)
 {
 #ifdef RTRT_HAVE_AVX2
-    if (iso_avx2() && !atomic_load_explicit(&iso_simd_off, memory_order_relaxed))
+    if (volume_avx2() && !atomic_load_explicit(&iso_simd_off, memory_order_relaxed))
         return volume_iso_run_avx2(vt, st->no_macrocells, t0, t1);
 #endif
     return volume_iso_run_base(vt, st->no_macrocells, t0, t1);
