@@ -198,6 +198,48 @@ static inline void corner_offsets8(const dvr_voxels *vx, const __m256i c[3], __m
     }
 }
 
+/* The value (and, where shade, the gradient) at 8 points: cells c with
+ * fractions l, trilinear over the 8 corners as the scalar loop weights and
+ * sums them, the cache's doubled gradients halved once at the end. Inlined
+ * into both marches (one ray's 8 samples, 8 rays' one sample each). */
+static inline __attribute__((always_inline)) void sample8(const dvr_voxels *vx, const long long *G,
+                                                          const __m256i c[3], const __m256 l[3], int shade,
+                                                          __m256 *val_out, __m256 *gx_out, __m256 *gy_out,
+                                                          __m256 *gz_out)
+{
+    const __m256 one = _mm256_set1_ps(1.0f), zero = _mm256_setzero_ps();
+    __m256 w[8];
+    {
+        __m256 x0 = _mm256_sub_ps(one, l[0]), y0 = _mm256_sub_ps(one, l[1]), z0 = _mm256_sub_ps(one, l[2]);
+        __m256 a00 = _mm256_mul_ps(x0, y0), a10 = _mm256_mul_ps(l[0], y0);
+        __m256 a01 = _mm256_mul_ps(x0, l[1]), a11 = _mm256_mul_ps(l[0], l[1]);
+        w[0] = _mm256_mul_ps(a00, z0), w[1] = _mm256_mul_ps(a10, z0);
+        w[2] = _mm256_mul_ps(a01, z0), w[3] = _mm256_mul_ps(a11, z0);
+        w[4] = _mm256_mul_ps(a00, l[2]), w[5] = _mm256_mul_ps(a10, l[2]);
+        w[6] = _mm256_mul_ps(a01, l[2]), w[7] = _mm256_mul_ps(a11, l[2]);
+    }
+    __m256i o3[3][2];
+    corner_offsets8(vx, c, o3);
+    __m256 val = zero, gx = zero, gy = zero, gz = zero;
+#pragma GCC unroll 8 /* the 8 corners' loads overlap (about 4 % of the march) */
+    for (int q = 0; q < 8; q++) {
+        __m256i off = _mm256_add_epi32(_mm256_add_epi32(o3[0][q & 1], o3[1][(q >> 1) & 1]), o3[2][q >> 2]);
+        __m256 cv, cgx, cgy, cgz;
+        corner8(G, off, &cv, &cgx, &cgy, &cgz);
+        val = _mm256_add_ps(val, _mm256_mul_ps(w[q], cv));
+        if (shade) {
+            gx = _mm256_add_ps(gx, _mm256_mul_ps(w[q], cgx));
+            gy = _mm256_add_ps(gy, _mm256_mul_ps(w[q], cgy));
+            gz = _mm256_add_ps(gz, _mm256_mul_ps(w[q], cgz));
+        }
+    }
+    if (shade) { /* the cache's doubled gradients, halved once (corner8) */
+        const __m256 half = _mm256_set1_ps(0.5f);
+        gx = _mm256_mul_ps(gx, half), gy = _mm256_mul_ps(gy, half), gz = _mm256_mul_ps(gz, half);
+    }
+    *val_out = val, *gx_out = gx, *gy_out = gy, *gz_out = gz;
+}
+
 /* The transfer function at the values val: tf_pos, then the table's mu and colour (e[0], e[1..3]). */
 static inline void tf_sample8(const dvr_march *m, const rtrt_transfer_function *tf, __m256 val, __m256 e[4])
 {
@@ -259,7 +301,7 @@ int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
     const int n = m->n, skip = m->skip, early = m->early, shade = m->shade;
     const float stop_at = m->stop_at;
     const long long *G = (const long long *)(const void *)vx->g;
-    const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
+    const __m256 zero = _mm256_setzero_ps();
     vec3 C = v3s(0.0f);
     float A = 0.0f;
     /* The samples to march, in order: consecutive samples are sorted into
@@ -284,37 +326,8 @@ int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
         __m256i c[3];
         steps8(m, kk, &mid, &len);
         cells8(m, mid, c, l);
-        /* the trilinear weights, as the scalar loop forms them */
-        __m256 w[8];
-        {
-            __m256 x0 = _mm256_sub_ps(one, l[0]), y0 = _mm256_sub_ps(one, l[1]), z0 = _mm256_sub_ps(one, l[2]);
-            __m256 a00 = _mm256_mul_ps(x0, y0), a10 = _mm256_mul_ps(l[0], y0);
-            __m256 a01 = _mm256_mul_ps(x0, l[1]), a11 = _mm256_mul_ps(l[0], l[1]);
-            w[0] = _mm256_mul_ps(a00, z0), w[1] = _mm256_mul_ps(a10, z0);
-            w[2] = _mm256_mul_ps(a01, z0), w[3] = _mm256_mul_ps(a11, z0);
-            w[4] = _mm256_mul_ps(a00, l[2]), w[5] = _mm256_mul_ps(a10, l[2]);
-            w[6] = _mm256_mul_ps(a01, l[2]), w[7] = _mm256_mul_ps(a11, l[2]);
-        }
-        __m256i o3[3][2];
-        corner_offsets8(vx, c, o3);
-        const __m256i *ox = o3[0], *oy = o3[1], *oz = o3[2];
-        __m256 val = zero, gx = zero, gy = zero, gz = zero;
-#pragma GCC unroll 8 /* the 8 corners' loads overlap (about 4 % of the march) */
-        for (int q = 0; q < 8; q++) {
-            __m256i off = _mm256_add_epi32(_mm256_add_epi32(ox[q & 1], oy[(q >> 1) & 1]), oz[q >> 2]);
-            __m256 cv, cgx, cgy, cgz;
-            corner8(G, off, &cv, &cgx, &cgy, &cgz);
-            val = _mm256_add_ps(val, _mm256_mul_ps(w[q], cv));
-            if (shade) {
-                gx = _mm256_add_ps(gx, _mm256_mul_ps(w[q], cgx));
-                gy = _mm256_add_ps(gy, _mm256_mul_ps(w[q], cgy));
-                gz = _mm256_add_ps(gz, _mm256_mul_ps(w[q], cgz));
-            }
-        }
-        if (shade) { /* the cache's doubled gradients, halved once (corner8) */
-            const __m256 half = _mm256_set1_ps(0.5f);
-            gx = _mm256_mul_ps(gx, half), gy = _mm256_mul_ps(gy, half), gz = _mm256_mul_ps(gz, half);
-        }
+        __m256 val, gx, gy, gz;
+        sample8(vx, G, c, l, shade, &val, &gx, &gy, &gz);
         __m256 e[4];
         tf_sample8(m, tf, val, e);
         unsigned vis = (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(e[0], zero, _CMP_GT_OQ)) & ((1u << valid) - 1);
@@ -561,36 +574,8 @@ int volume_dvr_march_rays8(const dvr_march *ms, unsigned live, const dvr_voxels 
                 cells_rays8(m, o, d, mid, c, l);
             }
         }
-        /* the trilinear weights, as the scalar loop forms them */
-        __m256 w[8];
-        {
-            __m256 x0 = _mm256_sub_ps(one, l[0]), y0 = _mm256_sub_ps(one, l[1]), z0 = _mm256_sub_ps(one, l[2]);
-            __m256 a00 = _mm256_mul_ps(x0, y0), a10 = _mm256_mul_ps(l[0], y0);
-            __m256 a01 = _mm256_mul_ps(x0, l[1]), a11 = _mm256_mul_ps(l[0], l[1]);
-            w[0] = _mm256_mul_ps(a00, z0), w[1] = _mm256_mul_ps(a10, z0);
-            w[2] = _mm256_mul_ps(a01, z0), w[3] = _mm256_mul_ps(a11, z0);
-            w[4] = _mm256_mul_ps(a00, l[2]), w[5] = _mm256_mul_ps(a10, l[2]);
-            w[6] = _mm256_mul_ps(a01, l[2]), w[7] = _mm256_mul_ps(a11, l[2]);
-        }
-        __m256i o3[3][2];
-        corner_offsets8(vx, c, o3);
-        __m256 val = zero, gx = zero, gy = zero, gz = zero;
-#pragma GCC unroll 8 /* the 8 corners' loads overlap (about 4 % of the march) */
-        for (int q = 0; q < 8; q++) {
-            __m256i off = _mm256_add_epi32(_mm256_add_epi32(o3[0][q & 1], o3[1][(q >> 1) & 1]), o3[2][q >> 2]);
-            __m256 cv, cgx, cgy, cgz;
-            corner8(G, off, &cv, &cgx, &cgy, &cgz);
-            val = _mm256_add_ps(val, _mm256_mul_ps(w[q], cv));
-            if (shade) {
-                gx = _mm256_add_ps(gx, _mm256_mul_ps(w[q], cgx));
-                gy = _mm256_add_ps(gy, _mm256_mul_ps(w[q], cgy));
-                gz = _mm256_add_ps(gz, _mm256_mul_ps(w[q], cgz));
-            }
-        }
-        if (shade) { /* the cache's doubled gradients, halved once (corner8) */
-            const __m256 half = _mm256_set1_ps(0.5f);
-            gx = _mm256_mul_ps(gx, half), gy = _mm256_mul_ps(gy, half), gz = _mm256_mul_ps(gz, half);
-        }
+        __m256 val, gx, gy, gz;
+        sample8(vx, G, c, l, shade, &val, &gx, &gy, &gz);
         __m256 e[4];
         tf_sample8(m, tf, val, e);
         unsigned vis = (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(e[0], zero, _CMP_GT_OQ)) & live;
