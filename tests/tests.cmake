@@ -27,6 +27,10 @@ endfunction()
 rtrt_test(test_jobqueue CASES linear fixed static parse claims LABELS threads)
 rtrt_test(test_barrier CASES episodes oversubscribed pool benchmark LABELS threads)
 rtrt_test(test_bvh CASES random degenerate parallel_build build_threads empty wide packet blocker LABELS threads)
+# bvh.packet traces on the calling thread only (its scenes build below the
+# parallel build's threshold): ThreadSanitizer would spend 18 s on it and see
+# no thread, so it runs in the release and ASan suites alone.
+set_tests_properties(bvh.packet PROPERTIES LABELS "")
 rtrt_test(test_geom CASES sphere triangle triangle4 quad_disc_plane box cylinder)
 rtrt_test(test_shapes CASES generic names_errors LABELS threads)
 rtrt_test(test_render CASES determinism tiles_once double_buffer accumulate errors frameless LABELS threads)
