@@ -885,74 +885,164 @@ static uint8_t *iso_frame(rtrt_context *ctx, rtrt_volume *v, const rtrt_volume_s
     return img;
 }
 
+/* Rays through vs with set(1) and set(0): how many of 1500 differ in hit,
+ * occlusion, distance, isovalue or normal, bit for bit. ortho: parallel
+ * rays (an orthographic view) rather than rays from points. */
+static int iso_rays_differ(const vol_scene *vs, const rtrt_volume_style *st, unsigned seed, int ortho,
+                           void (*set)(int on), int *hits, int *occl)
+{
+    int differ = 0;
+    *hits = *occl = 0;
+    vec3 odir = v3_norm(v3(-0.61f, 0.77f, -0.19f));
+    for (int i = 0; i < 1500; i++) {
+        vec3 o, dir;
+        if (ortho) { /* a plane of origins behind the volume's middle, one direction */
+            vec3 u = v3_norm(v3_cross(odir, v3(0, 0, 1))), w = v3_cross(odir, u);
+            o = v3_add(v3_sub(v3(128, 128, 54), v3_scale(odir, 250.0f)),
+                       v3_add(v3_scale(u, 180 * ((float)test_rand(&seed) - 0.5f)), v3_scale(w, 110 * ((float)test_rand(&seed) - 0.5f))));
+            dir = odir;
+        } else if (i % 5 == 4) { /* along an axis, from inside the volume or out */
+            o = v3(20 + 216 * (float)test_rand(&seed), 20 + 216 * (float)test_rand(&seed), 10 + 89 * (float)test_rand(&seed));
+            float sg = i % 2 ? 1.0f : -1.0f;
+            dir = (i / 5) % 3 == 0 ? v3(sg, 0, 0) : (i / 5) % 3 == 1 ? v3(0, sg, 0) : v3(0, 0, sg);
+        } else {
+            o = v3_add(v3(128, 128, 54), v3_scale(rand_dir(&seed), i % 5 == 3 ? 30.0f : 250.0f));
+            vec3 target = v3(40 + 176 * (float)test_rand(&seed), 40 + 176 * (float)test_rand(&seed),
+                             15 + 80 * (float)test_rand(&seed));
+            dir = v3_norm(v3_sub(target, o));
+        }
+        hit a, b;
+        memset(&a, 0, sizeof a);
+        memset(&b, 0, sizeof b);
+        set(1);
+        int fa = trace(vs, st, o, dir, &a);
+        trace_ctx tc = {vs->scene, st, 0};
+        ray sr = ray_make(o, dir, 0.0f, 300.0f);
+        int oa = scene_occluded(&tc, &sr, NULL);
+        set(0);
+        int fb = trace(vs, st, o, dir, &b);
+        int ob = scene_occluded(&tc, &sr, NULL);
+        set(1);
+        *hits += fa;
+        *occl += oa;
+        if (fa != fb || oa != ob ||
+            (fa && (memcmp(&a.t, &b.t, sizeof a.t) || a.sub != b.sub || memcmp(&a.n, &b.n, sizeof a.n))))
+            differ++;
+    }
+    return differ;
+}
+
+/* The MRI's styles both isosurface A/B tests run: one and several
+ * isovalues, a partly transparent surface (its shadows skip it), a clip
+ * box, the walk over every cell, isovalues between voxel values. */
+enum { ISO_AB_CASES = 6 };
+static rtrt_volume_style iso_ab_style(int k)
+{
+    static const float isos[3] = {20.5f, 50.5f, 90.5f};
+    rtrt_volume_style st = iso_style(1, isos + 1);
+    if (k == 1) st = iso_style(3, isos);
+    if (k == 2) st = iso_style(2, (const float[]){40.0f, 90.0f}), st.iso_opacity[0] = 0.4f;
+    if (k == 3) {
+        st = iso_style(1, (const float[]){33.0f});
+        st.clip_enabled = 1;
+        st.clip_lo = (rtrt_vec3){61, 0, 7};
+        st.clip_hi = (rtrt_vec3){255, 181, 108};
+    }
+    if (k == 4) st.no_macrocells = 1;
+    if (k == 5) st = iso_style(2, (const float[]){77.25f, 130.0f});
+    return st;
+}
+
+/* Every case's rays and a frame with set(1) against set(0), on ctx_b's
+ * threads for the second frame (the first on vs's 2). */
+static void iso_ab(vol_scene *vs, void (*set)(int on), const char *what, rtrt_context *ctx_b)
+{
+    enum { S = 80 };
+    for (int k = 0; k < ISO_AB_CASES; k++) {
+        rtrt_volume_style st = iso_ab_style(k);
+        rtrt_scene_set_volume_style(vs->scene, 0, &st);
+        rtrt_scene_commit(vs->scene);
+        for (int ortho = 0; ortho < 2; ortho++) {
+            int hits, occl, differ = iso_rays_differ(vs, &st, 40 + k + 10 * ortho, ortho, set, &hits, &occl);
+            CHECK(differ == 0, "case %d%s: %d of 1500 rays differ between %s", k, ortho ? " (parallel rays)" : "",
+                  differ, what);
+            CHECK(hits > 300 && occl > 300, "case %d: only %d hits, %d occluded", k, hits, occl);
+        }
+        set(1);
+        uint8_t *a = iso_frame(vs->ctx, vs->vol, &st, S);
+        set(0);
+        uint8_t *b = iso_frame(ctx_b, vs->vol, &st, S);
+        set(1);
+        int lit = 0;
+        for (int i = 0; i < S * S; i++) lit += b[4 * i] > 60;
+        CHECK(lit > S * S / 20, "case %d: only %d lit pixels", k, lit);
+        CHECK(memcmp(a, b, (size_t)S * S * 4) == 0, "case %d: the image differs between %s", k, what);
+        free(a);
+        free(b);
+    }
+}
+
+static void iso_simd_set(int on) { volume_iso_set_simd(on); }
+
 static void test_iso_simd(void)
 {
-    const float isos[3] = {20.5f, 50.5f, 90.5f};
-    rtrt_volume_style st = iso_style(1, isos + 1);
+    rtrt_volume_style st = iso_ab_style(0);
     vol_scene vs = mri_scene(&st);
     if (!vs.scene) return;
     int wide = volume_iso_set_simd(1);
     printf("  AVX2 walk %s\n", wide ? "on this CPU" : "not here: both sides baseline");
-    enum { S = 80, CASES = 6 };
-    for (int k = 0; k < CASES; k++) {
-        if (k == 0) st = iso_style(1, isos + 1);
-        if (k == 1) st = iso_style(3, isos);
-        if (k == 2) st = iso_style(2, (const float[]){40.0f, 90.0f}), st.iso_opacity[0] = 0.4f;
-        if (k == 3) {
-            st = iso_style(1, (const float[]){33.0f});
-            st.clip_enabled = 1;
-            st.clip_lo = (rtrt_vec3){61, 0, 7};
-            st.clip_hi = (rtrt_vec3){255, 181, 108};
-        }
-        if (k == 4) st = iso_style(1, isos + 1), st.no_macrocells = 1;
-        if (k == 5) st = iso_style(2, (const float[]){77.25f, 130.0f});
-        rtrt_scene_set_volume_style(vs.scene, 0, &st);
-        rtrt_scene_commit(vs.scene);
-        unsigned seed = 40 + k;
-        int differ = 0, hits = 0, occl = 0;
-        for (int i = 0; i < 1500; i++) {
-            vec3 o, dir;
-            if (i % 5 == 4) { /* along an axis, from inside the volume or out */
-                o = v3(20 + 216 * (float)test_rand(&seed), 20 + 216 * (float)test_rand(&seed), 10 + 89 * (float)test_rand(&seed));
-                float sg = i % 2 ? 1.0f : -1.0f;
-                dir = (i / 5) % 3 == 0 ? v3(sg, 0, 0) : (i / 5) % 3 == 1 ? v3(0, sg, 0) : v3(0, 0, sg);
-            } else {
-                o = v3_add(v3(128, 128, 54), v3_scale(rand_dir(&seed), i % 5 == 3 ? 30.0f : 250.0f));
-                vec3 target = v3(40 + 176 * (float)test_rand(&seed), 40 + 176 * (float)test_rand(&seed),
-                                 15 + 80 * (float)test_rand(&seed));
-                dir = v3_norm(v3_sub(target, o));
-            }
-            hit a, b;
-            memset(&a, 0, sizeof a);
-            memset(&b, 0, sizeof b);
-            volume_iso_set_simd(1);
-            int fa = trace(&vs, &st, o, dir, &a);
-            trace_ctx tc = {vs.scene, &st, 0};
-            ray sr = ray_make(o, dir, 0.0f, 300.0f);
-            int oa = scene_occluded(&tc, &sr, NULL);
-            volume_iso_set_simd(0);
-            int fb = trace(&vs, &st, o, dir, &b);
-            int ob = scene_occluded(&tc, &sr, NULL);
-            hits += fa;
-            occl += oa;
-            if (fa != fb || oa != ob ||
-                (fa && (memcmp(&a.t, &b.t, sizeof a.t) || a.sub != b.sub || memcmp(&a.n, &b.n, sizeof a.n))))
-                differ++;
-        }
-        CHECK(differ == 0, "case %d: %d of 1500 rays differ between the AVX2 and baseline walks", k, differ);
-        CHECK(hits > 300 && occl > 300, "case %d: only %d hits, %d occluded", k, hits, occl);
-        volume_iso_set_simd(1);
-        uint8_t *a = iso_frame(vs.ctx, vs.vol, &st, S);
-        volume_iso_set_simd(0);
-        uint8_t *b = iso_frame(vs.ctx, vs.vol, &st, S);
-        int lit = 0;
-        for (int i = 0; i < S * S; i++) lit += b[4 * i] > 60;
-        CHECK(lit > S * S / 20, "case %d: only %d lit pixels", k, lit);
-        CHECK(memcmp(a, b, (size_t)S * S * 4) == 0, "case %d: the AVX2 walk changed the image", k);
+    iso_ab(&vs, iso_simd_set, "the AVX2 and baseline walks", vs.ctx);
+    volume_iso_set_simd(1);
+    free_scene(&vs);
+}
+
+/* The occupancy bits (iso_occupancy.c) against the walk on the ranges
+ * alone: the same rays and images bit for bit, and with the bits the same
+ * image on 1, 2 and 3 threads (each thread builds its own maps, and the
+ * isovalue changes between cases as in a sweep); then the MRI placed
+ * obliquely (rotated, anisotropic voxels), where rays reach the walk
+ * through the inverse matrix. */
+static void iso_occ_set(int on) { volume_iso_set_occupancy(on); }
+
+static void test_iso_occupancy(void)
+{
+    rtrt_volume_style st = iso_ab_style(0);
+    vol_scene vs = mri_scene(&st);
+    if (!vs.scene) return;
+    rtrt_context *c1, *c3;
+    rtrt_context_create(&(rtrt_context_desc){1, 0}, &c1);
+    rtrt_context_create(&(rtrt_context_desc){3, 0}, &c3);
+    iso_ab(&vs, iso_occ_set, "the walk with occupancy bits and without (on 1 thread)", c1);
+    for (int k = 0; k < ISO_AB_CASES; k += 5) { /* 1 thread against 3, with the bits */
+        rtrt_volume_style s = iso_ab_style(k);
+        uint8_t *a = iso_frame(c1, vs.vol, &s, 64), *b = iso_frame(c3, vs.vol, &s, 64);
+        CHECK(memcmp(a, b, 64 * 64 * 4) == 0, "case %d: 1 and 3 threads give different images", k);
         free(a);
         free(b);
     }
-    volume_iso_set_simd(1);
+    /* oblique: rotated 25 degrees about z and 10 about x, voxels 1 x 0.9 x 1.3 */
+    double cz = cos(25 * M_PI / 180), sz = sin(25 * M_PI / 180), cx = cos(10 * M_PI / 180), sx = sin(10 * M_PI / 180);
+    double R[3][3] = {{cz, -sz * cx, sz * sx}, {sz, cz * cx, -cz * sx}, {0, sx, cx}}, sc[3] = {1.0, 0.9, 1.3};
+    double m[16] = {0};
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) m[4 * i + j] = R[i][j] * sc[j];
+    m[3] = 40, m[7] = -30, m[11] = -5, m[15] = 1;
+    CHECK(rtrt_volume_set_transform(vs.ctx, vs.vol, m, RTRT_WORLD_RAS) == RTRT_OK, "%s", rtrt_context_last_error(vs.ctx));
+    rtrt_scene_destroy(vs.scene);
+    rtrt_scene_create(vs.ctx, &vs.scene);
+    uint32_t id;
+    st = iso_ab_style(1);
+    rtrt_scene_add_volume(vs.scene, vs.vol, (rtrt_vec3){0, 0, 0}, &st, &id);
+    rtrt_scene_commit(vs.scene);
+    for (int ortho = 0; ortho < 2; ortho++) {
+        int hits, occl, differ = iso_rays_differ(&vs, &st, 90 + ortho, ortho, iso_occ_set, &hits, &occl);
+        CHECK(differ == 0, "oblique%s: %d of 1500 rays differ with and without occupancy bits",
+              ortho ? " (parallel rays)" : "", differ);
+        CHECK(hits > 300 && occl > 300, "oblique: only %d hits, %d occluded", hits, occl);
+    }
+    volume_iso_set_occupancy(1);
+    rtrt_context_destroy(c1);
+    rtrt_context_destroy(c3);
     free_scene(&vs);
 }
 
@@ -1101,4 +1191,5 @@ static void test_mip_simd(void)
 TEST_MAIN({"sphere", test_sphere}, {"ramp", test_ramp}, {"macrocells", test_macrocells}, {"mri", test_mri},
           {"mip", test_mip}, {"mip_culling", test_mip_culling}, {"bricking_clip", test_bricking_and_clip}, {"render", test_render_volume},
           {"in_scene", test_in_scene}, {"non_finite", test_non_finite}, {"mip_step", test_mip_step}, {"iso_simd", test_iso_simd},
+          {"iso_occupancy", test_iso_occupancy},
           {"mip_simd", test_mip_simd})
