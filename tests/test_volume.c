@@ -953,9 +953,9 @@ static rtrt_volume_style iso_ab_style(int k)
     return st;
 }
 
-/* Every case's rays and a frame with set(1) against set(0), on ctx_b's
- * threads for the second frame (the first on vs's 2). */
-static void iso_ab(vol_scene *vs, void (*set)(int on), const char *what, rtrt_context *ctx_b)
+/* Every case's rays (from points and parallel) and a frame with set(1)
+ * against set(0). */
+static void iso_ab(vol_scene *vs, void (*set)(int on), const char *what)
 {
     enum { S = 80 };
     for (int k = 0; k < ISO_AB_CASES; k++) {
@@ -971,7 +971,7 @@ static void iso_ab(vol_scene *vs, void (*set)(int on), const char *what, rtrt_co
         set(1);
         uint8_t *a = iso_frame(vs->ctx, vs->vol, &st, S);
         set(0);
-        uint8_t *b = iso_frame(ctx_b, vs->vol, &st, S);
+        uint8_t *b = iso_frame(vs->ctx, vs->vol, &st, S);
         set(1);
         int lit = 0;
         for (int i = 0; i < S * S; i++) lit += b[4 * i] > 60;
@@ -991,58 +991,8 @@ static void test_iso_simd(void)
     if (!vs.scene) return;
     int wide = volume_iso_set_simd(1);
     printf("  AVX2 walk %s\n", wide ? "on this CPU" : "not here: both sides baseline");
-    iso_ab(&vs, iso_simd_set, "the AVX2 and baseline walks", vs.ctx);
+    iso_ab(&vs, iso_simd_set, "the AVX2 and baseline walks");
     volume_iso_set_simd(1);
-    free_scene(&vs);
-}
-
-/* The occupancy bits (iso_occupancy.c) against the walk on the ranges
- * alone: the same rays and images bit for bit, and with the bits the same
- * image on 1, 2 and 3 threads (each thread builds its own maps, and the
- * isovalue changes between cases as in a sweep); then the MRI placed
- * obliquely (rotated, anisotropic voxels), where rays reach the walk
- * through the inverse matrix. */
-static void iso_occ_set(int on) { volume_iso_set_occupancy(on); }
-
-static void test_iso_occupancy(void)
-{
-    rtrt_volume_style st = iso_ab_style(0);
-    vol_scene vs = mri_scene(&st);
-    if (!vs.scene) return;
-    rtrt_context *c1, *c3;
-    rtrt_context_create(&(rtrt_context_desc){1, 0}, &c1);
-    rtrt_context_create(&(rtrt_context_desc){3, 0}, &c3);
-    iso_ab(&vs, iso_occ_set, "the walk with occupancy bits and without (on 1 thread)", c1);
-    for (int k = 0; k < ISO_AB_CASES; k += 5) { /* 1 thread against 3, with the bits */
-        rtrt_volume_style s = iso_ab_style(k);
-        uint8_t *a = iso_frame(c1, vs.vol, &s, 64), *b = iso_frame(c3, vs.vol, &s, 64);
-        CHECK(memcmp(a, b, 64 * 64 * 4) == 0, "case %d: 1 and 3 threads give different images", k);
-        free(a);
-        free(b);
-    }
-    /* oblique: rotated 25 degrees about z and 10 about x, voxels 1 x 0.9 x 1.3 */
-    double cz = cos(25 * M_PI / 180), sz = sin(25 * M_PI / 180), cx = cos(10 * M_PI / 180), sx = sin(10 * M_PI / 180);
-    double R[3][3] = {{cz, -sz * cx, sz * sx}, {sz, cz * cx, -cz * sx}, {0, sx, cx}}, sc[3] = {1.0, 0.9, 1.3};
-    double m[16] = {0};
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) m[4 * i + j] = R[i][j] * sc[j];
-    m[3] = 40, m[7] = -30, m[11] = -5, m[15] = 1;
-    CHECK(rtrt_volume_set_transform(vs.ctx, vs.vol, m, RTRT_WORLD_RAS) == RTRT_OK, "%s", rtrt_context_last_error(vs.ctx));
-    rtrt_scene_destroy(vs.scene);
-    rtrt_scene_create(vs.ctx, &vs.scene);
-    uint32_t id;
-    st = iso_ab_style(1);
-    rtrt_scene_add_volume(vs.scene, vs.vol, (rtrt_vec3){0, 0, 0}, &st, &id);
-    rtrt_scene_commit(vs.scene);
-    for (int ortho = 0; ortho < 2; ortho++) {
-        int hits, occl, differ = iso_rays_differ(&vs, &st, 90 + ortho, ortho, iso_occ_set, &hits, &occl);
-        CHECK(differ == 0, "oblique%s: %d of 1500 rays differ with and without occupancy bits",
-              ortho ? " (parallel rays)" : "", differ);
-        CHECK(hits > 300 && occl > 300, "oblique: only %d hits, %d occluded", hits, occl);
-    }
-    volume_iso_set_occupancy(1);
-    rtrt_context_destroy(c1);
-    rtrt_context_destroy(c3);
     free_scene(&vs);
 }
 
@@ -1191,5 +1141,4 @@ static void test_mip_simd(void)
 TEST_MAIN({"sphere", test_sphere}, {"ramp", test_ramp}, {"macrocells", test_macrocells}, {"mri", test_mri},
           {"mip", test_mip}, {"mip_culling", test_mip_culling}, {"bricking_clip", test_bricking_and_clip}, {"render", test_render_volume},
           {"in_scene", test_in_scene}, {"non_finite", test_non_finite}, {"mip_step", test_mip_step}, {"iso_simd", test_iso_simd},
-          {"iso_occupancy", test_iso_occupancy},
           {"mip_simd", test_mip_simd})

@@ -66,7 +66,7 @@ foreach(c frames series scene_path mp4 errors progress interrupt)
 endforeach()
 rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient box_max box_range)
 # volumes render through the pool: ThreadSanitizer runs them too
-rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_clip render in_scene non_finite mip_step iso_simd iso_occupancy mip_simd LABELS data threads)
+rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_clip render in_scene non_finite mip_step iso_simd mip_simd LABELS data threads)
 # DVR, slices, colour maps, the orthographic camera (issue 14)
 rtrt_test(test_dvr CASES beer_lambert early_termination skipping threads gradients simd packets slice colormaps ortho tf_files LABELS data threads)
 add_test(NAME dvr.cli COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_dvr.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff>)

@@ -1,10 +1,7 @@
 /* macrocell.c — the min/max hierarchy over the cells, built once at load
  * (in parallel over slabs of blocks). It holds value ranges only, so it
  * serves every isovalue and every MIP window without a rebuild. */
-#include <stdatomic.h>
 #include <stdlib.h>
-
-#include <string.h>
 
 #include "../core/memory.h"
 #include "../par/parallel_for.h"
@@ -77,8 +74,6 @@ rtrt_status volume_finish(rtrt_context *ctx, rtrt_volume *v)
                     L->minmax[i + 1] = mx;
                 }
     }
-    static _Atomic uint64_t serials;
-    v->serial = atomic_fetch_add(&serials, 1) + 1;
     macro_level *top = &v->macro[MACRO_LEVELS - 1];
     v->vmin = INFINITY;
     v->vmax = -INFINITY;
@@ -87,66 +82,4 @@ rtrt_status volume_finish(rtrt_context *ctx, rtrt_volume *v)
         v->vmax = top->minmax[2 * i + 1] > v->vmax ? top->minmax[2 * i + 1] : v->vmax;
     }
     return RTRT_OK;
-}
-
-/* The distance map of level 0 (dist, one byte a block) from a bit a block
- * (bits, x fastest; set: the block holds something): for an empty block
- * the Chebyshev distance, in blocks, to the nearest set block (for the DVR
- * one the transfer function shows, for isosurfaces one that can hold an
- * isovalue), at most MACRO_DIST_CAP (0 for a shown block). A block at
- * distance D is the centre of a cube of 2D - 1 blocks a side, all empty, so
- * a ray in it may jump to where it leaves that cube (dvr_skip_to): on the
- * MRI's air around the head most jumps were one 4-cell block, the level-1
- * blocks (32 cells) being rarely all empty there. The L-infinity distance is
- * separable: the 1-D distance along x, then along y and z the least of
- * max(|j|, the previous pass at j) over the offsets j below the cap. */
-void macro_distances(const rtrt_volume *v, const uint32_t *bits, uint8_t *dist)
-{
-    const int *n = v->macro[0].dims;
-    const int cap = MACRO_DIST_CAP;
-    for (int z = 0; z < n[2]; z++)
-        for (int y = 0; y < n[1]; y++) {
-            size_t row = (size_t)n[0] * ((size_t)y + (size_t)n[1] * z);
-            int run = cap;
-            for (int x = 0; x < n[0]; x++) {
-                size_t id = row + (size_t)x;
-                run = bits[id >> 5] >> (id & 31) & 1 ? 0 : run < cap ? run + 1 : cap;
-                dist[id] = (uint8_t)run;
-            }
-            run = cap;
-            for (int x = n[0] - 1; x >= 0; x--) {
-                size_t id = row + (size_t)x;
-                run = dist[id] == 0 ? 0 : run < cap ? run + 1 : cap;
-                if (run < dist[id]) dist[id] = (uint8_t)run;
-            }
-        }
-    /* along y, then z: a line at a time through a copy of it */
-    uint8_t *line = mem_malloc((size_t)(n[1] > n[2] ? n[1] : n[2]));
-    if (!line) {
-        size_t nb = (size_t)n[0] * (size_t)n[1] * (size_t)n[2];
-        memset(dist, 1, nb); /* distance 1 for every empty block: one block a jump, still right */
-        for (size_t id = 0; id < nb; id++)
-            if (bits[id >> 5] >> (id & 31) & 1) dist[id] = 0;
-        return;
-    }
-    for (int a = 1; a < 3; a++) {
-        int len = n[a], other = n[a == 1 ? 2 : 1];
-        size_t st = a == 1 ? (size_t)n[0] : (size_t)n[0] * (size_t)n[1], ost = a == 1 ? (size_t)n[0] * (size_t)n[1] : (size_t)n[0];
-        for (int j = 0; j < other; j++)
-            for (int x = 0; x < n[0]; x++) {
-                uint8_t *p = dist + (size_t)x + ost * (size_t)j;
-                for (int i = 0; i < len; i++) line[i] = p[st * (size_t)i];
-                for (int i = 0; i < len; i++) {
-                    int best = line[i];
-                    for (int k = 1; k < best; k++) { /* offsets at or past best cannot improve it */
-                        int lo = i - k >= 0 ? line[i - k] : cap, hi = i + k < len ? line[i + k] : cap;
-                        int m = lo < hi ? lo : hi;
-                        m = m > k ? m : k;
-                        best = m < best ? m : best;
-                    }
-                    p[st * (size_t)i] = (uint8_t)best;
-                }
-            }
-    }
-    mem_free(line);
 }

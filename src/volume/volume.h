@@ -36,7 +36,6 @@ struct rtrt_volume {
     float vmin, vmax;
     int has_nan;          /* some voxel is NaN (f32 no-data): block minima bound no ray's values */
     macro_level macro[MACRO_LEVELS];
-    uint64_t serial; /* unique in the process, set by volume_finish (per-thread caches' key: addresses are reused) */
     /* true values: value = vscale * stored + voffset (1, 0 unless the file
      * says otherwise); the stored voxels and vmin/vmax stay in stored units */
     float vscale, voffset;
@@ -66,13 +65,6 @@ rtrt_status volume_store_slices(rtrt_context *ctx, rtrt_volume *v, const void *s
 rtrt_status volume_store_all(rtrt_context *ctx, rtrt_volume *v, const void *src, int swap);
 /* Value range and macrocells; call once after the voxels are stored. */
 rtrt_status volume_finish(rtrt_context *ctx, rtrt_volume *v);
-
-/* The empty level-0 blocks' Chebyshev distance (in blocks, at most
- * MACRO_DIST_CAP; 0: a set block) to the nearest block set in bits (a bit a
- * block, x fastest), one byte a block into dist (macrocell.c). The DVR's
- * and the isosurface walk's empty-space jumps. */
-#define MACRO_DIST_CAP 8
-void macro_distances(const rtrt_volume *v, const uint32_t *bits, uint8_t *dist);
 
 /* Value of voxel (x, y, z). */
 float volume_voxel(const rtrt_volume *v, int x, int y, int z);

@@ -364,7 +364,7 @@ typedef struct vis_slot {
     size_t cap;  /* 32-bit words */
     uint32_t *m; /* level 0's blocks, then level 1's (from word l1) */
     size_t dcap;
-    uint8_t *dist; /* level 0's blocks: the distance map (macro_distances) */
+    uint8_t *dist; /* level 0's blocks: the distance map (vis_distances) */
 } vis_slot;
 static _Thread_local vis_slot vis_tls[VIS_SLOTS];
 static _Thread_local unsigned vis_tick;
@@ -386,6 +386,65 @@ static void vis_init(void) { vis_key_ok = pthread_key_create(&vis_key, vis_free)
 static size_t level_blocks(const rtrt_volume *v, int l)
 {
     return (size_t)v->macro[l].dims[0] * (size_t)v->macro[l].dims[1] * (size_t)v->macro[l].dims[2];
+}
+
+/* The distance map of level 0 (dist, one byte a block): for an empty block
+ * the Chebyshev distance, in blocks, to the nearest block the transfer
+ * function shows, at most DVR_DIST_CAP (0 for a shown block). A block at
+ * distance D is the centre of a cube of 2D - 1 blocks a side, all empty, so
+ * a ray in it may jump to where it leaves that cube (dvr_skip_to): on the
+ * MRI's air around the head most jumps were one 4-cell block, the level-1
+ * blocks (32 cells) being rarely all empty there. The L-infinity distance is
+ * separable: the 1-D distance along x, then along y and z the least of
+ * max(|j|, the previous pass at j) over the offsets j below the cap. */
+static void vis_distances(const rtrt_volume *v, const uint32_t *bits, uint8_t *dist)
+{
+    const int *n = v->macro[0].dims;
+    const int cap = DVR_DIST_CAP;
+    for (int z = 0; z < n[2]; z++)
+        for (int y = 0; y < n[1]; y++) {
+            size_t row = (size_t)n[0] * ((size_t)y + (size_t)n[1] * z);
+            int run = cap;
+            for (int x = 0; x < n[0]; x++) {
+                size_t id = row + (size_t)x;
+                run = bits[id >> 5] >> (id & 31) & 1 ? 0 : run < cap ? run + 1 : cap;
+                dist[id] = (uint8_t)run;
+            }
+            run = cap;
+            for (int x = n[0] - 1; x >= 0; x--) {
+                size_t id = row + (size_t)x;
+                run = dist[id] == 0 ? 0 : run < cap ? run + 1 : cap;
+                if (run < dist[id]) dist[id] = (uint8_t)run;
+            }
+        }
+    /* along y, then z: a line at a time through a copy of it */
+    uint8_t *line = mem_malloc((size_t)(n[1] > n[2] ? n[1] : n[2]));
+    if (!line) {
+        memset(dist, 1, level_blocks(v, 0)); /* distance 1 for every empty block: one block a jump, still right */
+        for (size_t id = 0; id < level_blocks(v, 0); id++)
+            if (bits[id >> 5] >> (id & 31) & 1) dist[id] = 0;
+        return;
+    }
+    for (int a = 1; a < 3; a++) {
+        int len = n[a], other = n[a == 1 ? 2 : 1];
+        size_t st = a == 1 ? (size_t)n[0] : (size_t)n[0] * (size_t)n[1], ost = a == 1 ? (size_t)n[0] * (size_t)n[1] : (size_t)n[0];
+        for (int j = 0; j < other; j++)
+            for (int x = 0; x < n[0]; x++) {
+                uint8_t *p = dist + (size_t)x + ost * (size_t)j;
+                for (int i = 0; i < len; i++) line[i] = p[st * (size_t)i];
+                for (int i = 0; i < len; i++) {
+                    int best = line[i];
+                    for (int k = 1; k < best; k++) { /* offsets at or past best cannot improve it */
+                        int lo = i - k >= 0 ? line[i - k] : cap, hi = i + k < len ? line[i + k] : cap;
+                        int m = lo < hi ? lo : hi;
+                        m = m > k ? m : k;
+                        best = m < best ? m : best;
+                    }
+                    p[st * (size_t)i] = (uint8_t)best;
+                }
+            }
+    }
+    mem_free(line);
 }
 
 /* This thread's visibility bitmap of v (serial vol) under tf and shift
@@ -430,7 +489,7 @@ static const uint32_t *vis_map(const rtrt_volume *v, uint64_t vol, const rtrt_tr
         s->dist = mem_malloc(n0 + 4); /* + 4: the 8-wide jumps read a block's byte as the low byte of a 32-bit gather */
         s->dcap = s->dist ? n0 : 0;
     }
-    if (s->dist) macro_distances(v, s->m, s->dist), memset(s->dist + n0, 0, 4);
+    if (s->dist) vis_distances(v, s->m, s->dist), memset(s->dist + n0, 0, 4);
     *dist = s->dist;
     s->vol = vol, s->tf = tf->serial, s->shift = shift, s->vs = v->vscale, s->vo = v->voffset, s->used = tick;
     return s->m;

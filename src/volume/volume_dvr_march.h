@@ -31,7 +31,7 @@ typedef struct dvr_march {
 } dvr_march;
 
 /* The distance map's cap, in level-0 blocks. */
-#define DVR_DIST_CAP MACRO_DIST_CAP
+#define DVR_DIST_CAP 8
 
 /* Empty-space skipping for sample k in cell c: -1 if c's level-0 macrocell
  * holds something the transfer function shows (its index in *id), else

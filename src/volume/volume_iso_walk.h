@@ -96,12 +96,6 @@ __attribute__((always_inline)) static inline int iso_visit_cell(vtrace *vt, cons
     return 1;
 }
 
-/* The least distance (macro_distances) a jump is taken from: at 2 a jump
- * leaves a 3-block cube, a few steps, for about the price of two. */
-#ifndef ISO_JUMP_MIN
-#define ISO_JUMP_MIN 2
-#endif
-
 static int iso_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1);
 static int iso_blocks1(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1);
 
@@ -119,19 +113,9 @@ __attribute__((always_inline)) static inline int iso_walk(vtrace *vt, int level,
             if (level == 0) {
                 if (iso_visit_cell(vt, c, g.tm, g.texit)) return 1;
             } else {
-                size_t id = (size_t)c[0] + (size_t)L->dims[0] * ((size_t)c[1] + (size_t)L->dims[1] * c[2]);
-                int in;
-                if (vt->occ) {
-                    in = iso_occ_bit(level == 1 ? vt->occ->l0 : vt->occ->l1, id);
-                    /* an empty level-0 block amid others: leave their cube at once */
-                    if (level == 1 && !in && vt->occ->dist && vt->occ->dist[id] >= ISO_JUMP_MIN) {
-                        if (!dda_jump(vt, &g, lo, hi, t1, vt->occ->dist[id] - 1)) return 0;
-                        continue;
-                    }
-                } else {
-                    in = iso_hit_range(vt, L->minmax[2 * id], L->minmax[2 * id + 1]);
-                }
-                if (in) {
+                const float *mm =
+                    L->minmax + 2 * ((size_t)c[0] + (size_t)L->dims[0] * ((size_t)c[1] + (size_t)L->dims[1] * c[2]));
+                if (iso_hit_range(vt, mm[0], mm[1])) {
                     int clo[3], chi[3];
                     child_range(vt, level, c, clo, chi);
                     if (level == 1 ? iso_cells(vt, clo, chi, g.tm, g.texit) : iso_blocks1(vt, clo, chi, g.tm, g.texit))

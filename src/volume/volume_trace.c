@@ -22,14 +22,8 @@ int volume_iso_set_simd(int on)
     return volume_avx2();
 }
 
-static _Atomic int iso_occ_off;
-
-void volume_iso_set_occupancy(int on) { atomic_store(&iso_occ_off, !on); }
-
 static int iso_run(vtrace *vt, const rtrt_volume_style *st, float t0, float t1)
 {
-    if (!st->no_macrocells && !atomic_load_explicit(&iso_occ_off, memory_order_relaxed))
-        vt->occ = iso_occ_map(vt->v, vt->iso, vt->iso_n);
 #ifdef RTRT_HAVE_AVX2
     if (volume_avx2() && !atomic_load_explicit(&iso_simd_off, memory_order_relaxed))
         return volume_iso_run_avx2(vt, st->no_macrocells, t0, t1);
@@ -161,7 +155,6 @@ int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style 
     vt->mode = mode;
     vt->iso_n = 0;
     vt->neg = 0;
-    vt->occ = NULL;
     if (mode != TRACE_MIP)
         for (int k = 0; k < st->iso_count; k++) {
             if (mode == TRACE_OCCLUSION && st->iso_opacity[k] < 1.0f) continue;

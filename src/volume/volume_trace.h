@@ -7,7 +7,6 @@
 #ifndef RTRT_VOLUME_TRACE_H
 #define RTRT_VOLUME_TRACE_H
 
-#include "iso_occupancy.h"
 #include "volume.h"
 
 enum { TRACE_FIRST_HIT, TRACE_OCCLUSION, TRACE_MIP };
@@ -45,8 +44,6 @@ typedef struct vtrace {
     int iso_n;
     float iso[RTRT_MAX_ISOVALUES];
     int iso_id[RTRT_MAX_ISOVALUES];
-    /* the blocks that can hold one of iso (iso_occupancy.h); NULL: the walk reads the ranges */
-    const iso_occ *occ;
     /* first-hit result */
     float t;
     int which;
@@ -177,47 +174,6 @@ __attribute__((always_inline)) static inline int dda_step(const vtrace *vt, dda 
     return 1;
 }
 
-/* Leaves the cube of blocks within h of the current one (clipped to [lo,
- * hi]), all of them known to hold nothing, in one go: the state dda_step
- * would reach, step by step, on leaving it (0 where the walk would end
- * first: past t1 or out of [lo, hi]). The steps are plane crossings taken
- * in the order of (t, axis) (dda_exit's choice: the nearest plane, the
- * lower axis on a tie), each axis's planes in order (their t never
- * decreases: the same monotone float operations as dda_step's); so the
- * crossing that leaves the cube is the least (t, axis) of the cube's far
- * planes, E, and before it each other axis has crossed exactly its planes
- * below E, found by the same plane formula; tm is E's t. The same blocks
- * after the jump and the same floats in g as the steps would give, so the
- * same hits. */
-__attribute__((always_inline)) static inline int dda_jump(const vtrace *vt, dda *g, const int lo[3], const int hi[3],
-                                                          float t1, int h)
-{
-    int i[3] = {g->i[0], g->i[1], g->i[2]}, s[3] = {g->s0, g->s1, g->s2};
-    float n[3] = {g->n0, g->n1, g->n2}, T = INFINITY;
-    int A = -1, far[3] = {0, 0, 0};
-    for (int a = 0; a < 3; a++) {
-        if (s[a] == 0) continue;
-        far[a] = s[a] > 0 ? (i[a] + h < hi[a] ? i[a] + h : hi[a]) : (i[a] - h > lo[a] ? i[a] - h : lo[a]);
-        float tf = ((float)(far[a] + (s[a] > 0)) * g->bs - vt->o[a]) * vt->inv_d[a];
-        if (A < 0 || tf < T) T = tf, A = a;
-    }
-    if (A < 0 || T >= t1) return 0;
-    for (int a = 0; a < 3; a++) {
-        if (a == A || s[a] == 0) continue;
-        while (n[a] < T || (n[a] == T && a < A)) {
-            i[a] += s[a];
-            n[a] = ((float)(i[a] + (s[a] > 0)) * g->bs - vt->o[a]) * vt->inv_d[a];
-        }
-    }
-    i[A] = far[A] + s[A];
-    if (i[A] < lo[A] || i[A] > hi[A]) return 0;
-    n[A] = ((float)(i[A] + (s[A] > 0)) * g->bs - vt->o[A]) * vt->inv_d[A];
-    g->i[0] = i[0], g->i[1] = i[1], g->i[2] = i[2];
-    g->n0 = n[0], g->n1 = n[1], g->n2 = n[2];
-    g->tm = T;
-    return 1;
-}
-
 /* The blocks of level - 1 inside block i of level, clipped. */
 static inline void child_range(const vtrace *vt, int level, const int i[3], int clo[3], int chi[3])
 {
@@ -253,9 +209,6 @@ int volume_iso_run_avx2(vtrace *vt, int no_macrocells, float t0, float t1);
 /* Tests: off, every isosurface ray takes the baseline build of the walk;
  * returns whether the AVX2 one exists here (volume_trace.c). */
 int volume_iso_set_simd(int on);
-/* Tests: off, the isosurface walk reads the macrocells' ranges, not the
- * occupancy bits (the walk before 0.9: the reference for the same hits). */
-void volume_iso_set_occupancy(int on);
 /* MIP along r (volume_mip.c): the value and where it is first reached. */
 int volume_mip_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref);
 
