@@ -105,25 +105,32 @@ __attribute__((always_inline)) static inline int iso_walk(vtrace *vt, int level,
 {
     dda g;
     dda_start(vt, level, lo, hi, t0, t1, &g);
+    /* the block's range, followed from step to step (an add of the
+     * stepped axis's stride, not the index's two multiplies a block) */
     const macro_level *L = level > 0 ? &vt->v->macro[level - 1] : NULL;
+    const float *mm = NULL;
+    ptrdiff_t st[3] = {0, 0, 0}; /* written once, read by the axis: no branch on it */
+    if (level > 0) {
+        mm = L->minmax + 2 * ((size_t)g.i[0] + (size_t)L->dims[0] * ((size_t)g.i[1] + (size_t)L->dims[1] * g.i[2]));
+        st[0] = g.s0 * (ptrdiff_t)2, st[1] = g.s1 * (ptrdiff_t)2 * L->dims[0];
+        st[2] = g.s2 * (ptrdiff_t)2 * L->dims[0] * L->dims[1];
+    }
     for (;;) {
         dda_exit(&g, t1);
         if (g.texit >= g.tm) {
             const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
             if (level == 0) {
                 if (iso_visit_cell(vt, c, g.tm, g.texit)) return 1;
-            } else {
-                const float *mm =
-                    L->minmax + 2 * ((size_t)c[0] + (size_t)L->dims[0] * ((size_t)c[1] + (size_t)L->dims[1] * c[2]));
-                if (iso_hit_range(vt, mm[0], mm[1])) {
-                    int clo[3], chi[3];
-                    child_range(vt, level, c, clo, chi);
-                    if (level == 1 ? iso_cells(vt, clo, chi, g.tm, g.texit) : iso_blocks1(vt, clo, chi, g.tm, g.texit))
-                        return 1;
-                }
+            } else if (iso_hit_range(vt, mm[0], mm[1])) {
+                int clo[3], chi[3];
+                child_range(vt, level, c, clo, chi);
+                if (level == 1 ? iso_cells(vt, clo, chi, g.tm, g.texit) : iso_blocks1(vt, clo, chi, g.tm, g.texit))
+                    return 1;
             }
         }
+        int axis = g.axis;
         if (!dda_step(vt, &g, lo, hi, t1)) return 0;
+        if (level > 0) mm += st[axis];
     }
 }
 

@@ -182,7 +182,15 @@ int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style 
         vt->nudge[l] = bs * q;
     }
     for (int a = 0; a < 3; a++) {
-        int cl = (int)floorf(clo[a]), ch = (int)ceilf(chi[a]) - 1;
+        /* floor and ceiling without floorf and ceilf (libm calls or
+         * ten-instruction emulations on baseline x86-64, 6 a ray: 4 % of
+         * the MRI's isosurface instructions): ray_to_voxel leaves
+         * 0 <= clo < 2^31 and chi < 2^31 (the volume's last index at most),
+         * so truncation is floor on clo, and on chi >= 0 the ceiling is the
+         * truncation plus one where it cut something off; a negative chi
+         * (then clo < chi fails first, but kept exact) takes ceilf */
+        int cl = (int)clo[a], ct = (int)chi[a];
+        int ch = (chi[a] >= 0.0f ? ct + (chi[a] > (float)ct) : (int)ceilf(chi[a])) - 1;
         if (cl < 0) cl = 0;
         if (ch > v->dims[a] - 2) ch = v->dims[a] - 2;
         if (ch < cl) ch = cl;
