@@ -42,7 +42,7 @@ add_library(rtrt_core STATIC
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/srgb.c src/render/frame_state.c
   src/render/tile_kernel.c src/render/camera_rays8.c src/render/renderer.c src/render/frameless.c
   src/volume/volume.c src/volume/volume_create.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c src/volume/volume_iso.c src/volume/volume_iso_avx2.c src/volume/volume_mip.c
-  src/volume/transfer_function.c src/volume/colormap.c src/volume/volume_dvr.c src/volume/volume_dvr8.c src/volume/volume_mip8.c src/volume/volume_slice.c
+  src/volume/transfer_function.c src/volume/colormap.c src/volume/volume_dvr.c src/volume/volume_dvr8.c src/volume/volume_dvr16.c src/volume/volume_mip8.c src/volume/volume_slice.c
   src/scene/scene_dvr.c src/render/shade_dvr.c src/io/tf_load.c
   src/io/image_write.c src/io/image_exr.c src/io/file_kind.c src/io/volume_load.c src/io/volume_by_kind.c src/io/volume_nifti.c src/io/volume_nrrd.c src/io/volume_dicom.c src/io/mesh_load.c src/io/mesh_precheck.c src/io/mesh_polygon.c src/io/mesh_fast.c src/io/module_load.c
   src/io/yaml_doc.c src/io/yaml_read.c src/io/scene_load.c
@@ -63,6 +63,13 @@ if(RTRT_CC_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
   set_source_files_properties(src/scene/scene_trace8.c src/scene/scene_trace8_packet.c src/render/camera_rays8.c src/volume/volume_dvr8.c src/volume/volume_iso_avx2.c src/volume/volume_mip8.c PROPERTIES COMPILE_OPTIONS "-mavx2;-mno-fma;-ffp-contract=off")
   target_compile_definitions(rtrt_core PUBLIC RTRT_HAVE_AVX2) # public: the tests ask which path to expect
   message(STATUS "AVX2: the 8-wide BVH traversal is built (picked at run time on CPUs with AVX2)")
+  # the DVR march of 16 rays side by side (AVX-512 F + DQ), picked at run time where the CPU has it
+  check_c_compiler_flag("-mavx512f -mavx512dq" RTRT_CC_AVX512)
+  if(RTRT_CC_AVX512)
+    set_source_files_properties(src/volume/volume_dvr16.c PROPERTIES COMPILE_OPTIONS "-mavx2;-mavx512f;-mavx512dq;-mno-fma;-ffp-contract=off")
+    target_compile_definitions(rtrt_core PUBLIC RTRT_HAVE_AVX512)
+    message(STATUS "AVX-512: the 16-ray DVR march is built (picked at run time on CPUs with AVX-512 F and DQ)")
+  endif()
 else()
   message(STATUS "no AVX2 compiler flag: only the 4-wide SSE BVH traversal is built")
 endif()

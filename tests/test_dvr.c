@@ -389,17 +389,20 @@ static void test_simd(void)
 }
 
 /* ---- rays side by side, and the distance map ----
- * Tiles with a DVR volume march 4x2 pixel blocks together, a lane a ray
- * (volume_dvr_march_rays8), and jump over empty space by the distance map
+ * Tiles with a DVR volume march 4x4 pixel blocks together, a lane a ray
+ * (volume_dvr_march_rays16 on AVX-512, else each 4x2 half through
+ * volume_dvr_march_rays8), and jump over empty space by the distance map
  * (cubes of empty level-0 blocks). A sparse volume (a thin shell and a few
  * isolated bright voxels in a large empty box: long jumps, rays whose
  * neighbours stop much earlier or never start) twice in one scene, the
  * second one shifted so that a block's rays enter different volumes, at
  * an image size with partial blocks on two edges: the image must be the
  * same bits with skipping and without, and through the scalar march. */
-static void test_packets(void)
+/* The sparse scene of test_packets: a thin shell and a few isolated bright
+ * voxels in a 72^3 box, placed twice (*id2: the second, shifted). */
+static fixture sparse_fixture(rtrt_volume_style *st, uint32_t *id2)
 {
-    enum { N = 72, W = 75, H = 53 };
+    enum { N = 72 };
     uint8_t *vox = calloc(N * N * N, 1);
     unsigned seed = 11;
     for (int z = 0; z < N; z++)
@@ -416,17 +419,30 @@ static void test_packets(void)
     fixture f = make(2, &d, vox);
     free(vox);
     CHECK(rtrt_transfer_function_preset(f.ctx, "ramp", 0, 255, &f.tf) == RTRT_OK, "ramp");
-    rtrt_volume_style st = dvr_style(f.tf);
-    place(&f, &st);
-    uint32_t id2;
-    CHECK(rtrt_scene_add_volume(f.scene, f.vol, (rtrt_vec3){50, 8, -30}, &st, &id2) == RTRT_OK, "second volume");
+    *st = dvr_style(f.tf);
+    place(&f, st);
+    CHECK(rtrt_scene_add_volume(f.scene, f.vol, (rtrt_vec3){50, 8, -30}, st, id2) == RTRT_OK, "second volume");
     CHECK(rtrt_scene_commit(f.scene) == RTRT_OK, "commit: %s", rtrt_context_last_error(f.ctx));
-    rtrt_camera cam = rtrt_camera_frame_bounds_from((rtrt_vec3){0, 0, -30}, (rtrt_vec3){121, 79, 71}, 40,
-                                                    (rtrt_vec3){-0.4f, -0.3f, 0.85f}, (rtrt_vec3){0, 1, 0});
-    /* and an orthographic view along z: rays parallel to two of the axes
-     * (1 / d infinite there) */
-    rtrt_camera axial = rtrt_camera_view((rtrt_vec3){0, 0, -30}, (rtrt_vec3){121, 79, 71}, 40, RTRT_VIEW_AXIAL, 0, 1);
-    const rtrt_camera *cams[2] = {&cam, &axial};
+    return f;
+}
+
+/* test_packets' two views of the sparse scene: perspective, and
+ * orthographic along z (rays parallel to two of the axes: 1 / d infinite there). */
+static void sparse_cameras(rtrt_camera cams[2])
+{
+    cams[0] = rtrt_camera_frame_bounds_from((rtrt_vec3){0, 0, -30}, (rtrt_vec3){121, 79, 71}, 40,
+                                            (rtrt_vec3){-0.4f, -0.3f, 0.85f}, (rtrt_vec3){0, 1, 0});
+    cams[1] = rtrt_camera_view((rtrt_vec3){0, 0, -30}, (rtrt_vec3){121, 79, 71}, 40, RTRT_VIEW_AXIAL, 0, 1);
+}
+
+static void test_packets(void)
+{
+    enum { W = 75, H = 53 };
+    rtrt_volume_style st;
+    uint32_t id2;
+    fixture f = sparse_fixture(&st, &id2);
+    rtrt_camera cams[2];
+    sparse_cameras(cams);
     for (int v = 0; v < 2; v++) {
         uint8_t *img[3];
         for (int k = 0; k < 3; k++) {
@@ -434,7 +450,7 @@ static void test_packets(void)
             CHECK(rtrt_scene_set_volume_style(f.scene, f.id, &st) == RTRT_OK, "style");
             CHECK(rtrt_scene_set_volume_style(f.scene, id2, &st) == RTRT_OK, "style");
             volume_dvr_set_simd(k != 2);
-            img[k] = render(&f, cams[v], W, H, (rtrt_schedule){0});
+            img[k] = render(&f, &cams[v], W, H, (rtrt_schedule){0});
         }
         volume_dvr_set_simd(1);
         int lit = lit_pixels(img[0], W * H);
@@ -449,6 +465,73 @@ static void test_packets(void)
         for (int k = 0; k < 3; k++) free(img[k]);
     }
     release(&f);
+}
+
+/* ---- 16 rays side by side (AVX-512) ----
+ * Where the CPU has AVX-512 F and DQ, 4x4 pixel blocks march in one
+ * 16-lane march (volume_dvr16.c); it must give the bits of the two 8-wide
+ * halves and of the scalar march: the MRI shaded and flat, shifted, with
+ * VTK's stop, without skipping (the per-lane skip rule), an odd step, at an
+ * image size with partial blocks on two edges; then the sparse scene of
+ * test_packets in both views. Without AVX-512 the case is skipped (77),
+ * saying so: there is nothing to compare. */
+static void test_wide16(void)
+{
+    if (!volume_dvr_set_wide16(1)) {
+        printf("skipped: no 16-wide DVR march on this CPU or build (AVX-512 F and DQ)\n");
+        exit(77);
+    }
+    enum { W = 98, H = 83 };
+    int cases = 0;
+    fixture f = mri_fixture(2);
+    rtrt_volume_style st = dvr_style(f.tf);
+    place(&f, &st);
+    CHECK(rtrt_scene_commit(f.scene) == RTRT_OK, "commit: %s", rtrt_context_last_error(f.ctx));
+    rtrt_camera cam = mri_camera();
+    for (int k = 0; k < 6; k++, cases++) {
+        st = dvr_style(f.tf);
+        if (k == 1) st.tf_shift = 35.0f;
+        if (k == 2) st.dvr_flat = 1;
+        if (k == 3) st.early_stop = 0.99222f;
+        if (k == 4) st.no_macrocells = 1, st.tf_shift = -12.0f;
+        if (k == 5) st.step = 0.37f;
+        CHECK(rtrt_scene_set_volume_style(f.scene, f.id, &st) == RTRT_OK, "style");
+        uint8_t *img[3];
+        for (int w = 0; w < 3; w++) { /* 16-wide, two 8-wide halves, scalar */
+            volume_dvr_set_wide16(w == 0);
+            volume_dvr_set_simd(w < 2);
+            img[w] = render(&f, &cam, W, H, (rtrt_schedule){0});
+        }
+        volume_dvr_set_wide16(1), volume_dvr_set_simd(1);
+        CHECK(lit_pixels(img[0], W * H) > W * H / 12, "case %d: an image (%d lit)", k, lit_pixels(img[0], W * H));
+        for (int w = 1; w < 3; w++) {
+            int differ = 0;
+            for (int i = 0; i < 4 * W * H; i++) differ += img[0][i] != img[w][i];
+            CHECK(differ == 0, "case %d: the 16-wide march changed %d channels against %s", k, differ,
+                  w == 1 ? "the 8-wide one" : "the scalar one");
+        }
+        for (int w = 0; w < 3; w++) free(img[w]);
+    }
+    release(&f);
+    uint32_t id2;
+    f = sparse_fixture(&st, &id2);
+    rtrt_camera cams[2];
+    sparse_cameras(cams);
+    for (int v = 0; v < 2; v++, cases++) {
+        uint8_t *img[2];
+        for (int w = 0; w < 2; w++) {
+            volume_dvr_set_wide16(w == 0);
+            img[w] = render(&f, &cams[v], 75, 53, (rtrt_schedule){0});
+        }
+        volume_dvr_set_wide16(1);
+        int differ = 0;
+        for (int i = 0; i < 4 * 75 * 53; i++) differ += img[0][i] != img[1][i];
+        CHECK(lit_pixels(img[0], 75 * 53) > 75 * 53 / 25, "sparse view %d: an image", v);
+        CHECK(differ == 0, "sparse view %d: the 16-wide march changed %d channels against the 8-wide one", v, differ);
+        for (int w = 0; w < 2; w++) free(img[w]);
+    }
+    release(&f);
+    printf("  16-wide march (AVX-512): %d cases identical to the 8-wide and scalar marches\n", cases);
 }
 
 /* ---- slices ---- */
@@ -706,5 +789,5 @@ static void test_tf_files(void)
 }
 
 TEST_MAIN({"beer_lambert", test_beer_lambert}, {"early_termination", test_early_termination},
-          {"skipping", test_skipping}, {"threads", test_threads}, {"gradients", test_gradients}, {"simd", test_simd}, {"packets", test_packets}, {"slice", test_slice}, {"colormaps", test_colormaps},
+          {"skipping", test_skipping}, {"threads", test_threads}, {"gradients", test_gradients}, {"simd", test_simd}, {"packets", test_packets}, {"wide16", test_wide16}, {"slice", test_slice}, {"colormaps", test_colormaps},
           {"ortho", test_ortho}, {"tf_files", test_tf_files})

@@ -29,4 +29,16 @@ static inline int cpu_has_avx2(void)
 #endif
 }
 
+/* Whether the CPU (and the OS, which must save the zmm state) runs
+ * AVX-512 F and DQ code (the 16-wide DVR march's). */
+static inline int cpu_has_avx512(void)
+{
+#if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__)
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
+#else
+    return 0;
+#endif
+}
+
 #endif

@@ -148,8 +148,13 @@ static int dvr_packets_ok(const frame_state *fs, const trace_ctx *tc)
     return 0;
 }
 
+/* The pixel blocks of tile_dvr_packets: DVR_PACKET rays, 4 wide. */
+#define DVR_PW 4
+#define DVR_PH (DVR_PACKET / DVR_PW)
+_Static_assert(TILE_W % DVR_PW == 0 && TILE_H % DVR_PH == 0, "a tile is whole DVR blocks");
+
 /* tile_packets for scenes with DVR volumes (which the packet traversal
- * does not take): the primary rays of a 4x2 block one by one, as
+ * does not take): the primary rays of a 4x4 block one by one, as
  * tile_kernel_pixel traces them, then the block's DVR hits marched side by
  * side (shade_dvr_prepare) and each pixel shaded from its hit as
  * tile_kernel_pixel shades it, taking its march from there: per pixel the
@@ -160,23 +165,23 @@ static void tile_dvr_packets(const frame_state *fs, trace_ctx *tc, const tile_ta
     for (int s = 0; s < fs->spp; s++) {
         uint32_t sample = fs->sample_base + (uint32_t)s;
         int want_aov = fs->aovs != 0 && sample == 0;
-        for (int by = 0; by < TILE_H; by += PACKET_PH) {
-            for (int bx = 0; bx < TILE_W; bx += PACKET_PW) {
-                ray r[SCENE_PACKET_W];
-                hit h[SCENE_PACKET_W];
+        for (int by = 0; by < TILE_H; by += DVR_PH) {
+            for (int bx = 0; bx < TILE_W; bx += DVR_PW) {
+                ray r[DVR_PACKET];
+                hit h[DVR_PACKET];
                 unsigned active = 0, found = 0;
-                for (int l = 0; l < SCENE_PACKET_W; l++) {
-                    int x = x0 + bx + l % PACKET_PW, y = y0 + by + l / PACKET_PW;
+                for (int l = 0; l < DVR_PACKET; l++) {
+                    int x = x0 + bx + l % DVR_PW, y = y0 + by + l / DVR_PW;
                     if (x >= t->width || y >= t->height) continue;
                     active |= 1u << l;
                     r[l] = primary_ray(fs, x, y, sample);
                     if (scene_intersect(tc, &r[l], &h[l])) found |= 1u << l;
                 }
-                dvr_result pre[SCENE_PACKET_W];
+                dvr_result pre[DVR_PACKET];
                 unsigned marched = found ? shade_dvr_prepare(tc, r, h, found, pre) : 0;
                 for (unsigned todo = active; todo; todo &= todo - 1) {
                     int l = __builtin_ctz(todo);
-                    int px = bx + l % PACKET_PW, py = by + l / PACKET_PW;
+                    int px = bx + l % DVR_PW, py = by + l / DVR_PW;
                     uint32_t k = (uint32_t)(py * TILE_W + px);
                     seed_pixel(tc, x0 + px, y0 + py, sample);
                     shade_aov aov;

@@ -479,6 +479,18 @@ rtrt_volume_style rtrt_volume_style_default(const rtrt_volume *v)
     return st;
 }
 
+int volume_avx512(void)
+{
+#ifdef RTRT_HAVE_AVX512
+    static _Atomic int avx512 = -1;
+    int has = atomic_load_explicit(&avx512, memory_order_relaxed);
+    if (has < 0) atomic_store_explicit(&avx512, has = cpu_has_avx512(), memory_order_relaxed);
+    return has;
+#else
+    return 0;
+#endif
+}
+
 int volume_avx2(void)
 {
 #ifdef RTRT_HAVE_AVX2

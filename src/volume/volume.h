@@ -142,6 +142,9 @@ int volume_mip_reference(const volume_instance *vi, const rtrt_volume_style *st,
 /* Whether this build has the volume kernels' AVX2 forms (isosurface walk,
  * sampled MIP, DVR march) and the CPU runs them; asked once, then cached. */
 int volume_avx2(void);
+/* Whether this build has the DVR march's AVX-512 form (volume_dvr16.c) and
+ * the CPU runs it (AVX-512 F and DQ); asked once, then cached. */
+int volume_avx512(void);
 /* on = 0: the sampled MIP takes its scalar lanes, not the 8-wide AVX2 ones
  * (tests compare the two); returns whether this build and CPU have them. */
 int volume_mip_set_simd(int on);

@@ -644,6 +644,15 @@ int volume_dvr_set_simd(int on)
     return volume_avx2();
 }
 
+/* Off: packets march as two 8-wide halves where the 16-wide march could run. */
+static _Atomic int dvr_wide16_off;
+
+int volume_dvr_set_wide16(int on)
+{
+    atomic_store(&dvr_wide16_off, !on);
+    return volume_avx512();
+}
+
 /* The scalar march: one sample at a time (every voxel type, every CPU). */
 static void march_scalar(const dvr_march *m, dvr_result *out)
 {
@@ -853,7 +862,18 @@ void volume_dvr_march_packet(const volume_instance *vi, const rtrt_volume_style 
             int l = __builtin_ctz(todo);
             m[l].vis = m[first].vis, m[l].dist = m[first].dist;
         }
-        if ((m[first].vis || !m[first].skip) && volume_dvr_march_rays8(m, live, &vx, out)) return;
+        if (m[first].vis || !m[first].skip) {
+            /* 16 rays a march (AVX-512) where the CPU has it, else each 8-ray half (a 4x2 block) by itself */
+            if (!atomic_load_explicit(&dvr_wide16_off, memory_order_relaxed) && volume_avx512() &&
+                volume_dvr_march_rays16(m, live, &vx, out))
+                return;
+            int done = 1;
+            for (int h = 0; h < DVR_PACKET && done; h += 8) {
+                unsigned half = (live >> h) & 0xffu;
+                if (half) done = volume_dvr_march_rays8(m + h, half, &vx, out + h);
+            }
+            if (done) return; /* (done is all or nothing: both halves ask the same build) */
+        }
         for (unsigned todo = live; todo; todo &= todo - 1) {
             int l = __builtin_ctz(todo);
             if (!volume_dvr_march8(&m[l], &vx, &out[l])) march_scalar(&m[l], &out[l]);

@@ -49,10 +49,11 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
 /* The marches of up to DVR_PACKET rays through one volume and style (lane
  * l in `lanes`: r[l] from t_begin[l] to t_end[l], into out[l]), each
  * exactly what volume_dvr_march gives it: 8-bit volumes on AVX2 march the
- * rays side by side, a lane a ray (volume_dvr8.c), which pays where the
- * rays are neighbours (a 4x2 pixel block: they meet the same blocks and
- * stop at about the same depth). */
-#define DVR_PACKET 8
+ * rays side by side, a lane a ray (volume_dvr8.c: lanes 0-7 and 8-15 each
+ * a march), on AVX-512 all 16 in one (volume_dvr16.c), which pays where the
+ * rays are neighbours (a 4x4 pixel block, lanes row by row: they meet the
+ * same blocks and stop at about the same depth). */
+#define DVR_PACKET 16
 void volume_dvr_march_packet(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, const float *t_begin,
                              const float *t_end, unsigned lanes, dvr_result *out);
 
@@ -60,6 +61,11 @@ void volume_dvr_march_packet(const volume_instance *vi, const rtrt_volume_style 
  * AVX2 one where it can (tests compare the two). Returns whether this build
  * and CPU have the 8-wide march at all. */
 int volume_dvr_set_simd(int on);
+
+/* on = 0: packets march as two 8-wide AVX2 halves even where the 16-wide
+ * AVX-512 march could run (tests compare them); 1 (the default): 16-wide
+ * where it can. Returns whether this build and CPU have the 16-wide march. */
+int volume_dvr_set_wide16(int on);
 
 /* Frees what DVR cached for v (its gradient volume); rtrt_volume_destroy calls it. */
 void volume_dvr_free(rtrt_volume *v);

@@ -81,4 +81,9 @@ int volume_dvr_march8(const dvr_march *m, const dvr_voxels *vx, dvr_result *out)
  * CPU has no AVX2. */
 int volume_dvr_march_rays8(const dvr_march *m, unsigned lanes, const dvr_voxels *vx, dvr_result *out);
 
+/* volume_dvr_march_rays8 with up to 16 rays (AVX-512, volume_dvr16.c): the
+ * same result bit for bit. 0 where this build has no AVX-512 form (the
+ * caller checks volume_avx512 for the CPU). */
+int volume_dvr_march_rays16(const dvr_march *m, unsigned lanes, const dvr_voxels *vx, dvr_result *out);
+
 #endif
