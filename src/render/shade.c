@@ -59,7 +59,10 @@ static float light_sample(trace_ctx *tc, const rtrt_light *l, vec3 p, vec3 *L, f
     return x * x * (3.0f - 2.0f * x);
 }
 
-static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *sf, vec3 view_dir)
+/* pre, where not NULL, holds the answers for some lights found ahead
+ * (shade_pre): those are read, not recomputed; the rest as without it. */
+static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *sf, vec3 view_dir,
+                        const shade_pre *pre)
 {
     /* the polished base is diffuse; its coat is handled by the caller */
     const rtrt_scene *s = tc->scene;
@@ -81,14 +84,23 @@ static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *
         float share = 1.0f / (float)n_samples;
         for (int k = 0; k < n_samples; k++) {
             vec3 L;
-            float dist;
-            float w = light_sample(tc, l, sf->p, &L, &dist);
-            if (w <= 0.0f) continue;
-            float ndl = v3_dot(n, L);
-            if (ndl <= 0.0f) continue;
-            if (ss->shadows) {
-                ray sr = ray_make(origin, L, 0.0f, dist - 2.0f * s->epsilon);
-                if (scene_occluded(tc, &sr, i < SCENE_BLOCKER_LIGHTS ? &tc->blocker[i] : NULL)) continue;
+            float w, ndl;
+            if (pre && i < SHADE_PRE_LIGHTS && ((pre->lights >> i) & 1u)) {
+                /* a point light (one sample, w 1): its answer found ahead */
+                if (!((pre->lit >> i) & 1u)) continue;
+                L = pre->L[i];
+                ndl = pre->ndl[i];
+                w = 1.0f;
+            } else {
+                float dist;
+                w = light_sample(tc, l, sf->p, &L, &dist);
+                if (w <= 0.0f) continue;
+                ndl = v3_dot(n, L);
+                if (ndl <= 0.0f) continue;
+                if (ss->shadows) {
+                    ray sr = ray_make(origin, L, 0.0f, dist - 2.0f * s->epsilon);
+                    if (scene_occluded(tc, &sr, i < SCENE_BLOCKER_LIGHTS ? &tc->blocker[i] : NULL)) continue;
+                }
             }
             vec3 lc = v3_scale(from_api(l->color), w * share);
             col = v3_add(col, v3_scale(v3_mul(kd, lc), ndl));
@@ -141,7 +153,7 @@ static vec3 shade_dielectric(trace_ctx *tc, const shade_settings *ss, const ray 
     surface hl = *sf;
     hl.m.color = (rtrt_vec3){0, 0, 0};
     hl.m.kind = RTRT_MATERIAL_PHONG;
-    vec3 col = sf->inside ? v3s(0.0f) : shade_local(tc, ss, &hl, r->d);
+    vec3 col = sf->inside ? v3s(0.0f) : shade_local(tc, ss, &hl, r->d, NULL);
     if (depth < ss->max_depth) {
         if (weight * R > SHADE_MIN_WEIGHT) {
             ray rr = ray_make(v3_madd(sf->p, sf->n, s->epsilon), v3_norm(v3_reflect(r->d, sf->n)), 0.0f, INFINITY);
@@ -195,8 +207,8 @@ vec3 shade_eyelight_hit(trace_ctx *tc, const ray *r, const hit *hp, shade_aov *a
  * of the hit (a 16-byte reload of fields just stored one by one stalled on
  * store forwarding and cost the slice view ~10% of its frame). */
 static inline __attribute__((always_inline)) vec3 trace_from_hit(trace_ctx *tc, const shade_settings *ss, ray *r,
-                                                                 const hit *hp, int depth, float weight, int layers,
-                                                                 shade_aov *aov)
+                                                                 const hit *hp, const shade_pre *pre, int depth,
+                                                                 float weight, int layers, shade_aov *aov)
 {
     const rtrt_scene *s = tc->scene;
     if (!hp) {
@@ -209,14 +221,17 @@ static inline __attribute__((always_inline)) vec3 trace_from_hit(trace_ctx *tc, 
     if (__builtin_expect(hp->sub == VOLUME_HIT_DVR, 0) && PRIM_TYPE(hp->prim) == PRIM_VOLUME)
         return shade_dvr(tc, ss, r, hp, depth, weight, layers, aov);
     surface sf;
-    scene_surface(tc, r, hp, &sf);
+    if (pre)
+        sf = pre->sf;
+    else
+        scene_surface(tc, r, hp, &sf);
     if (aov) {
         aov->depth = hp->t; /* camera rays are unit length: t is the distance */
         aov->normal = sf.n;
     }
     if (sf.emissive || sf.m.kind == RTRT_MATERIAL_EMISSIVE) return from_api(sf.m.color);
     if (sf.m.kind == RTRT_MATERIAL_DIELECTRIC) return shade_dielectric(tc, ss, r, hp, &sf, depth, weight, layers);
-    vec3 col = shade_local(tc, ss, &sf, r->d);
+    vec3 col = shade_local(tc, ss, &sf, r->d, pre);
     if (sf.m.kind == RTRT_MATERIAL_POLISHED && depth < ss->max_depth) {
         /* the clear coat reflects F, the diffuse base shows through the rest */
         float r0 = (sf.m.ior - 1.0f) / (sf.m.ior + 1.0f);
@@ -260,11 +275,17 @@ vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, flo
                  shade_aov *aov)
 {
     hit h;
-    return trace_from_hit(tc, ss, r, scene_intersect(tc, r, &h) ? &h : NULL, depth, weight, layers, aov);
+    return trace_from_hit(tc, ss, r, scene_intersect(tc, r, &h) ? &h : NULL, NULL, depth, weight, layers, aov);
 }
 
 vec3 shade_trace_hit(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *hp, int depth, float weight,
                      int layers, shade_aov *aov)
 {
-    return trace_from_hit(tc, ss, r, hp, depth, weight, layers, aov);
+    return trace_from_hit(tc, ss, r, hp, NULL, depth, weight, layers, aov);
+}
+
+vec3 shade_trace_pre(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *h, const shade_pre *pre,
+                     shade_aov *aov)
+{
+    return trace_from_hit(tc, ss, r, h, pre, 0, 1.0f, 0, aov);
 }

@@ -39,6 +39,24 @@ vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, flo
 vec3 shade_trace_hit(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *h, int depth, float weight,
                      int layers, shade_aov *aov);
 
+/* A primary hit's surface and its answers for the point lights among the
+ * first SHADE_PRE_LIGHTS, found ahead with its packet's other hits
+ * (shade_packet.h): bit i of `lights`: light i's answer is here; of `lit`:
+ * it reaches the surface (n.L > 0, not shadowed), along L[i] at cosine
+ * ndl[i]. A light whose bit is clear is computed in shade_local as usual. */
+#define SHADE_PRE_LIGHTS 8
+typedef struct shade_pre {
+    surface sf;
+    unsigned lights, lit;
+    vec3 L[SHADE_PRE_LIGHTS];
+    float ndl[SHADE_PRE_LIGHTS];
+} shade_pre;
+
+/* shade_trace_hit of a hit whose surface and light answers are in *pre
+ * (h is not NULL): the same colour bit for bit, without recomputing them. */
+vec3 shade_trace_pre(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *h, const shade_pre *pre,
+                     shade_aov *aov);
+
 /* Eyelight (RTRT_SHADE_EYELIGHT): the primary ray alone, grey |cos| of the
  * angle between the hit's shading normal and the ray (unit length), black on
  * a miss: what Embree's viewer shows, for comparing ray rates. */

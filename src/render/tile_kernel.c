@@ -9,6 +9,7 @@
 #include "../scene/scene_packet.h"
 #include "camera_rays8.h"
 #include "shade_dvr.h"
+#include "shade_packet.h"
 #include "srgb.h"
 
 /* One pixel's accumulated linear sum (lanes x, y, z; w ignored) times
@@ -122,6 +123,9 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
                     camera_rays8(&fs->cam, ipx, ipy, r);
                 }
                 unsigned found = scene_intersect_packet(tc, r, h, active);
+                /* full shading: the hits' surfaces and point lights ahead, eight at a time */
+                shade_pre pre[SCENE_PACKET_W];
+                unsigned ready = eyelight || !found ? 0 : shade_prepare_packet(tc, &fs->shade, r, h, found, pre);
                 for (unsigned todo = active; todo; todo &= todo - 1) {
                     int l = __builtin_ctz(todo);
                     int px = bx + l % PACKET_PW, py = by + l / PACKET_PW;
@@ -129,8 +133,10 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
                     seed_pixel(tc, x0 + px, y0 + py, sample);
                     shade_aov aov;
                     const hit *hp = (found >> l) & 1u ? &h[l] : NULL;
-                    vec3 c = eyelight ? shade_eyelight_hit(tc, &r[l], hp, want_aov ? &aov : NULL)
-                                      : shade_trace_hit(tc, &fs->shade, &r[l], hp, 0, 1.0f, 0, want_aov ? &aov : NULL);
+                    shade_aov *ap = want_aov ? &aov : NULL;
+                    vec3 c = eyelight                ? shade_eyelight_hit(tc, &r[l], hp, ap)
+                             : (ready >> l) & 1u ? shade_trace_pre(tc, &fs->shade, &r[l], hp, &pre[l], ap)
+                                                 : shade_trace_hit(tc, &fs->shade, &r[l], hp, 0, 1.0f, 0, ap);
                     if (want_aov) store_aov(t, tile * TILE_PIXELS + k, &aov);
                     sum[k] = v3_add(sum[k], c);
                 }

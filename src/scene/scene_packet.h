@@ -33,4 +33,12 @@ static inline int scene_packet_ok(const trace_ctx *tc)
  * Counts one ray a lane in tc->rays. Only where scene_packet_ok(tc). */
 unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCENE_PACKET_W], unsigned active);
 
+/* The shadow rays of the lanes in `active` (bit i: r[i], prepared by
+ * ray_make), as a mask of the lanes that scene_occluded(tc, &r[i], blocker)
+ * finds blocked: one answer a lane, the same yes or no (any-hit answers do
+ * not depend on the order primitives are tested in). blocker is the
+ * lights' memo as there (tested for each lane first, set to a blocker
+ * found). Counts one ray a lane. Only where scene_packet_ok(tc). */
+unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], unsigned active, uint32_t *blocker);
+
 #endif

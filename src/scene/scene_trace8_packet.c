@@ -248,6 +248,16 @@ unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCEN
     return p.found;
 }
 
+unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], unsigned active, uint32_t *blocker)
+{
+    unsigned blocked = 0;
+    for (unsigned todo = active; todo; todo &= todo - 1) {
+        int l = __builtin_ctz(todo);
+        if (scene_occluded(tc, &r[l], blocker)) blocked |= 1u << l;
+    }
+    return blocked;
+}
+
 #else /* no AVX2 compiler: scene_packet_ok never holds (wide8 is never set) */
 
 unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCENE_PACKET_W], unsigned active)
@@ -256,6 +266,14 @@ unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCEN
     for (int l = 0; l < SCENE_PACKET_W; l++)
         if ((active & (1u << l)) && scene_intersect(tc, &r[l], &h[l])) found |= 1u << l;
     return found;
+}
+
+unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], unsigned active, uint32_t *blocker)
+{
+    unsigned blocked = 0;
+    for (int l = 0; l < SCENE_PACKET_W; l++)
+        if ((active & (1u << l)) && scene_occluded(tc, &r[l], blocker)) blocked |= 1u << l;
+    return blocked;
 }
 
 #endif
