@@ -220,46 +220,46 @@ static inline __attribute__((always_inline)) vec3 trace_from_hit(trace_ctx *tc, 
     }
     if (__builtin_expect(hp->sub == VOLUME_HIT_DVR, 0) && PRIM_TYPE(hp->prim) == PRIM_VOLUME)
         return shade_dvr(tc, ss, r, hp, depth, weight, layers, aov);
-    surface sf;
-    if (pre)
-        sf = pre->sf;
-    else
-        scene_surface(tc, r, hp, &sf);
+    /* pre's surface is read where it lies (written a packet ago: a copy
+     * here would be reloaded through store forwarding, field by field) */
+    surface own;
+    const surface *sf = pre ? &pre->sf : &own;
+    if (!pre) scene_surface(tc, r, hp, &own);
     if (aov) {
         aov->depth = hp->t; /* camera rays are unit length: t is the distance */
-        aov->normal = sf.n;
+        aov->normal = sf->n;
     }
-    if (sf.emissive || sf.m.kind == RTRT_MATERIAL_EMISSIVE) return from_api(sf.m.color);
-    if (sf.m.kind == RTRT_MATERIAL_DIELECTRIC) return shade_dielectric(tc, ss, r, hp, &sf, depth, weight, layers);
-    vec3 col = shade_local(tc, ss, &sf, r->d, pre);
-    if (sf.m.kind == RTRT_MATERIAL_POLISHED && depth < ss->max_depth) {
+    if (sf->emissive || sf->m.kind == RTRT_MATERIAL_EMISSIVE) return from_api(sf->m.color);
+    if (sf->m.kind == RTRT_MATERIAL_DIELECTRIC) return shade_dielectric(tc, ss, r, hp, sf, depth, weight, layers);
+    vec3 col = shade_local(tc, ss, sf, r->d, pre);
+    if (sf->m.kind == RTRT_MATERIAL_POLISHED && depth < ss->max_depth) {
         /* the clear coat reflects F, the diffuse base shows through the rest */
-        float r0 = (sf.m.ior - 1.0f) / (sf.m.ior + 1.0f);
-        float F = shade_schlick(v3s(r0 * r0), -v3_dot(r->d, sf.n)).x;
+        float r0 = (sf->m.ior - 1.0f) / (sf->m.ior + 1.0f);
+        float F = shade_schlick(v3s(r0 * r0), -v3_dot(r->d, sf->n)).x;
         col = v3_scale(col, 1.0f - F);
         if (weight * F > SHADE_MIN_WEIGHT) {
-            ray rr = ray_make(v3_madd(sf.p, sf.n, s->epsilon), v3_norm(v3_reflect(r->d, sf.n)), 0.0f, INFINITY);
+            ray rr = ray_make(v3_madd(sf->p, sf->n, s->epsilon), v3_norm(v3_reflect(r->d, sf->n)), 0.0f, INFINITY);
             col = v3_add(col, v3_scale(shade_trace(tc, ss, &rr, depth + 1, weight * F, layers, NULL), F));
         }
     }
-    if (sf.m.kind == RTRT_MATERIAL_METAL && depth < ss->max_depth) {
-        float cos_theta = -v3_dot(r->d, sf.n);
-        vec3 F = shade_schlick(from_api(sf.m.specular), cos_theta);
+    if (sf->m.kind == RTRT_MATERIAL_METAL && depth < ss->max_depth) {
+        float cos_theta = -v3_dot(r->d, sf->n);
+        vec3 F = shade_schlick(from_api(sf->m.specular), cos_theta);
         float w = weight * v3_max_comp(F);
         if (w > SHADE_MIN_WEIGHT) {
-            vec3 dir = v3_norm(v3_reflect(r->d, sf.n));
-            if (sf.m.roughness > 0.0f) {
+            vec3 dir = v3_norm(v3_reflect(r->d, sf->n));
+            if (sf->m.roughness > 0.0f) {
                 /* a jittered lobe around the mirror direction; samples average it out */
-                vec3 j = v3_norm(v3_madd(dir, in_unit_ball(tc), sf.m.roughness));
-                if (v3_dot(j, sf.n) > 0.0f) dir = j;
+                vec3 j = v3_norm(v3_madd(dir, in_unit_ball(tc), sf->m.roughness));
+                if (v3_dot(j, sf->n) > 0.0f) dir = j;
             }
-            ray rr = ray_make(v3_madd(sf.p, sf.n, s->epsilon), dir, 0.0f, INFINITY);
+            ray rr = ray_make(v3_madd(sf->p, sf->n, s->epsilon), dir, 0.0f, INFINITY);
             col = v3_add(col, v3_mul(F, shade_trace(tc, ss, &rr, depth + 1, w, layers, NULL)));
         }
     }
-    if (sf.opacity < 1.0f) {
-        float behind = 1.0f - sf.opacity;
-        col = v3_scale(col, sf.opacity);
+    if (sf->opacity < 1.0f) {
+        float behind = 1.0f - sf->opacity;
+        col = v3_scale(col, sf->opacity);
         if (layers < SHADE_MAX_LAYERS && weight * behind > SHADE_MIN_WEIGHT) {
             /* continue the same ray past this surface: exact for the volume's cubic */
             ray rt = *r;

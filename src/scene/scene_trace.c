@@ -9,18 +9,6 @@
 #define USE_EMBREE(s) __builtin_expect((s)->use_embree, 0)
 #endif
 
-static inline int unbounded_occluded(const rtrt_scene *s, const ray *r)
-{
-#define UNBOUNDED_ANY_(KIND, name, plural, shading, params)               \
-    for (uint32_t i = 0; !KIND##_IN_BVH && i < s->plural##_count; i++) { \
-        prim_hit ph;                                                     \
-        if (name##_hit(&s->plural[i], r, &ph)) return 1;                 \
-    }
-    RTRT_SHAPE_LIST(UNBOUNDED_ANY_, RTRT_SHAPE_NO_PARAMS_)
-#undef UNBOUNDED_ANY_
-    return 0;
-}
-
 /* A leaf of triangle packs, closest hit: four at a time, the lanes taken
  * in leaf order against the shrinking interval, as the one-by-one loop
  * would (a lane's t, u, v are the scalar test's bit for bit). */

@@ -36,6 +36,19 @@ static inline int unbounded_closest(const rtrt_scene *s, ray *r, hit *h)
     return found;
 }
 
+/* Whether a shape kept beside the BVH (planes) blocks r. */
+static inline int unbounded_occluded(const rtrt_scene *s, const ray *r)
+{
+#define UNBOUNDED_ANY_(KIND, name, plural, shading, params)               \
+    for (uint32_t i = 0; !KIND##_IN_BVH && i < s->plural##_count; i++) { \
+        prim_hit ph;                                                     \
+        if (name##_hit(&s->plural[i], r, &ph)) return 1;                 \
+    }
+    RTRT_SHAPE_LIST(UNBOUNDED_ANY_, RTRT_SHAPE_NO_PARAMS_)
+#undef UNBOUNDED_ANY_
+    return 0;
+}
+
 /* Tests one primitive of the BVH; on a closer hit fills h and shrinks r->tmax. */
 static inline int prim_closest(trace_ctx *tc, uint32_t ref, ray *r, hit *h)
 {
@@ -74,6 +87,32 @@ static inline int prim_occludes(trace_ctx *tc, uint32_t ref, const ray *r)
     }
     return 0;
 }
+
+#if defined(__AVX2__)
+/* The AVX2 files' (scene_trace8.c, scene_trace8_packet.c) any-hit test of a
+ * leaf of triangles packed as one triangle8. */
+/* Whether a packed leaf blocks r; the blocking triangle's ref + 1 into *by. */
+static inline int pack8_occluded(const rtrt_scene *s, uint32_t pack, uint32_t count, const ray *r, uint32_t *by)
+{
+    const triangle8 *q = &s->tri8[pack];
+    float t[8], u[8], v[8];
+    int edge, mask = triangle8_intersect(q, (1 << count) - 1, r, t, u, v, &edge);
+    if (mask) {
+        *by = PRIM_REF(PRIM_TRIANGLE, q->index[__builtin_ctz((unsigned)mask)]) + 1;
+        return 1;
+    }
+    while (edge) {
+        int lane = __builtin_ctz((unsigned)edge);
+        edge &= edge - 1;
+        prim_hit ph;
+        if (triangle_hit(&s->triangles[q->index[lane]], r, &ph)) {
+            *by = PRIM_REF(PRIM_TRIANGLE, q->index[lane]) + 1;
+            return 1;
+        }
+    }
+    return 0;
+}
+#endif
 
 /* The 8-wide AVX2 traversal (scene_trace8.c): what scene_intersect and
  * scene_occluded do past the planes and the Embree branch when s->wide8. */

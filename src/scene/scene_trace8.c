@@ -71,28 +71,6 @@ static inline int pack_closest(const rtrt_scene *s, uint32_t pack, uint32_t coun
     return found;
 }
 
-/* Whether a packed leaf blocks r; the blocking triangle's ref + 1 into *by. */
-static inline int pack_occluded(const rtrt_scene *s, uint32_t pack, uint32_t count, const ray *r, uint32_t *by)
-{
-    const triangle8 *q = &s->tri8[pack];
-    float t[8], u[8], v[8];
-    int edge, mask = triangle8_intersect(q, (1 << count) - 1, r, t, u, v, &edge);
-    if (mask) {
-        *by = PRIM_REF(PRIM_TRIANGLE, q->index[__builtin_ctz((unsigned)mask)]) + 1;
-        return 1;
-    }
-    while (edge) {
-        int lane = __builtin_ctz((unsigned)edge);
-        edge &= edge - 1;
-        prim_hit ph;
-        if (triangle_hit(&s->triangles[q->index[lane]], r, &ph)) {
-            *by = PRIM_REF(PRIM_TRIANGLE, q->index[lane]) + 1;
-            return 1;
-        }
-    }
-    return 0;
-}
-
 /* Pushes the children in mask, the nearest last (popped first). */
 static inline int push_sorted(const bvh8_node *nd, int mask, __m256 near8, bvh8_entry *stack, int sp)
 {
@@ -193,7 +171,7 @@ int scene_occluded8(trace_ctx *tc, const ray *r, uint32_t *blocker)
             if (count == 0) {
                 stack[sp++] = nd->child[i];
             } else if (count & BVH8_PACKED) {
-                if (pack_occluded(s, nd->child[i], count & ~BVH8_PACKED, r, &by)) goto blocked;
+                if (pack8_occluded(s, nd->child[i], count & ~BVH8_PACKED, r, &by)) goto blocked;
             } else {
                 for (uint32_t k = 0; k < count; k++) {
                     uint32_t ref = refs[nd->child[i] + k];

@@ -248,13 +248,186 @@ unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCEN
     return p.found;
 }
 
+/* Shadow packets. The eight rays of a packet go toward one point light
+ * from eight neighbouring hits, so they are close together, and every node
+ * is first tested once for all of them by interval arithmetic: where on
+ * each axis every ray's direction has one sign and a finite reciprocal,
+ * the slab distances of all eight lie between the extreme products of
+ * [lo - o_max, lo - o_min] and [1/d_min, 1/d_max], so a child none of them
+ * can reach is dropped with one test of the node's eight boxes. Each
+ * surviving child is then tested for the lanes in one instruction, each
+ * lane with ray_box's own arithmetic, so a lane walks exactly the boxes
+ * its single ray's slab test passes (the interval test is conservative
+ * operation by operation: float rounding is monotonic, so each rounded
+ * bound is at or beyond the lane's rounded value). An any-hit answer is
+ * whether some primitive blocks the ray, whatever the order the walk tests
+ * them in, so each lane's answer is scene_occluded's. */
+typedef struct shadow8 {
+    __m256 ox, oy, oz, ix, iy, iz, tmin, tmax;          /* lane l: ray l */
+    __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo, tmax_hi; /* the packet's bounds, broadcast */
+    int interval;                                       /* the bounds may be used (see above) */
+} shadow8;
+
+/* The lanes whose ray passes ray_box of child i of nd (bvh8_hit_children's
+ * operations, a lane a ray instead of a lane a box). */
+static inline unsigned shadow_lanes(const bvh8_node *nd, int i, const shadow8 *q)
+{
+    __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->lo_x[i]), q->ox), q->ix);
+    __m256 tx1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->hi_x[i]), q->ox), q->ix);
+    __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->lo_y[i]), q->oy), q->iy);
+    __m256 ty1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->hi_y[i]), q->oy), q->iy);
+    __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->lo_z[i]), q->oz), q->iz);
+    __m256 tz1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->hi_z[i]), q->oz), q->iz);
+    __m256 nr = _mm256_max_ps(_mm256_max_ps(_mm256_min_ps(tx0, tx1), _mm256_min_ps(ty0, ty1)),
+                              _mm256_max_ps(_mm256_min_ps(tz0, tz1), q->tmin));
+    __m256 fr = _mm256_min_ps(_mm256_min_ps(_mm256_max_ps(tx0, tx1), _mm256_max_ps(ty0, ty1)),
+                              _mm256_min_ps(_mm256_max_ps(tz0, tz1), q->tmax));
+    fr = _mm256_mul_ps(fr, _mm256_set1_ps(1.0000004f));
+    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ));
+}
+
+/* The lower and upper bound of (b - o) * inv over o in [olo, ohi] and inv
+ * in [ilo, ihi] (one sign, finite): the least and greatest corner product. */
+static inline void interval_slab(__m256 b, __m256 olo, __m256 ohi, __m256 ilo, __m256 ihi, __m256 *lo, __m256 *hi)
+{
+    __m256 xl = _mm256_sub_ps(b, ohi), xh = _mm256_sub_ps(b, olo);
+    __m256 p0 = _mm256_mul_ps(xl, ilo), p1 = _mm256_mul_ps(xl, ihi), p2 = _mm256_mul_ps(xh, ilo),
+           p3 = _mm256_mul_ps(xh, ihi);
+    *lo = _mm256_min_ps(_mm256_min_ps(p0, p1), _mm256_min_ps(p2, p3));
+    *hi = _mm256_max_ps(_mm256_max_ps(p0, p1), _mm256_max_ps(p2, p3));
+}
+
+/* The children of nd that some ray of the packet may reach. */
+static inline int shadow_children(const bvh8_node *nd, const shadow8 *q)
+{
+    if (!q->interval) return nd->valid;
+    const float *lo[3] = {nd->lo_x, nd->lo_y, nd->lo_z}, *hi[3] = {nd->hi_x, nd->hi_y, nd->hi_z};
+    __m256 nr = q->tmin_lo, fr = q->tmax_hi;
+    for (int a = 0; a < 3; a++) {
+        __m256 l0, h0, l1, h1;
+        interval_slab(_mm256_loadu_ps(lo[a]), q->olo[a], q->ohi[a], q->ilo[a], q->ihi[a], &l0, &h0);
+        interval_slab(_mm256_loadu_ps(hi[a]), q->olo[a], q->ohi[a], q->ilo[a], q->ihi[a], &l1, &h1);
+        nr = _mm256_max_ps(nr, _mm256_min_ps(l0, l1)); /* a lane's entry on this axis is at least this */
+        fr = _mm256_min_ps(fr, _mm256_max_ps(h0, h1)); /* and its exit at most this */
+    }
+    fr = _mm256_mul_ps(fr, _mm256_set1_ps(1.0000004f));
+    return _mm256_movemask_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ)) & nd->valid;
+}
+
+/* The packet's terms from the rays of lanes `live`; the others copy a live one (their results are masked off). */
+static void shadow_setup(shadow8 *q, const ray r[SCENE_PACKET_W], unsigned live)
+{
+    float v[8][8] __attribute__((aligned(32)));
+    int first = __builtin_ctz(live);
+    for (int l = 0; l < 8; l++) {
+        const ray *rl = &r[(live >> l) & 1u ? l : first];
+        v[0][l] = rl->o.x, v[1][l] = rl->o.y, v[2][l] = rl->o.z;
+        v[3][l] = rl->inv_d.x, v[4][l] = rl->inv_d.y, v[5][l] = rl->inv_d.z;
+        v[6][l] = rl->tmin, v[7][l] = rl->tmax;
+    }
+    q->ox = _mm256_load_ps(v[0]), q->oy = _mm256_load_ps(v[1]), q->oz = _mm256_load_ps(v[2]);
+    q->ix = _mm256_load_ps(v[3]), q->iy = _mm256_load_ps(v[4]), q->iz = _mm256_load_ps(v[5]);
+    q->tmin = _mm256_load_ps(v[6]), q->tmax = _mm256_load_ps(v[7]);
+    q->interval = 1;
+    for (int a = 0; a < 3; a++) {
+        float olo = v[a][0], ohi = olo, ilo = v[3 + a][0], ihi = ilo;
+        for (int l = 1; l < 8; l++) {
+            olo = minf(olo, v[a][l]), ohi = maxf(ohi, v[a][l]);
+            ilo = minf(ilo, v[3 + a][l]), ihi = maxf(ihi, v[3 + a][l]);
+        }
+        /* one sign, finite, no NaN: else the corner products do not bound the lanes */
+        if (!(isfinite(olo) && isfinite(ohi) && isfinite(ilo) && isfinite(ihi) && (ilo > 0.0f || ihi < 0.0f)))
+            q->interval = 0;
+        q->olo[a] = _mm256_set1_ps(olo), q->ohi[a] = _mm256_set1_ps(ohi);
+        q->ilo[a] = _mm256_set1_ps(ilo), q->ihi[a] = _mm256_set1_ps(ihi);
+    }
+    float tlo = v[6][0], thi = v[7][0];
+    for (int l = 1; l < 8; l++) tlo = minf(tlo, v[6][l]), thi = maxf(thi, v[7][l]);
+    if (!(tlo == tlo) || !(thi == thi)) q->interval = 0;
+    q->tmin_lo = _mm256_set1_ps(tlo), q->tmax_hi = _mm256_set1_ps(thi);
+}
+
+/* Whether the leaf in slot i of nd blocks r; the blocker's ref + 1 into *by. */
+static inline int shadow_leaf(trace_ctx *tc, const bvh8_node *nd, int i, const ray *r, uint32_t *by)
+{
+    const rtrt_scene *s = tc->scene;
+    uint32_t count = nd->count[i];
+    if (count & BVH8_PACKED) return pack8_occluded(s, nd->child[i], count & ~BVH8_PACKED, r, by);
+    for (uint32_t k = 0; k < count; k++) {
+        uint32_t ref = s->leaf_refs[nd->child[i] + k];
+        if (prim_occludes(tc, ref, r)) {
+            *by = ref + 1; /* no volumes here (scene_packet_ok) */
+            return 1;
+        }
+    }
+    return 0;
+}
+
 unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], unsigned active, uint32_t *blocker)
 {
-    unsigned blocked = 0;
+    const rtrt_scene *s = tc->scene;
+    const bvh8 *t = &s->tree8;
+    tc->rays += (uint64_t)__builtin_popcount(active);
+    uint32_t memo = blocker ? *blocker : 0;
+    unsigned blocked = 0, live = 0;
+    /* scene_occluded's steps before the walk, lane by lane: the planes, the memo, the root box */
     for (unsigned todo = active; todo; todo &= todo - 1) {
         int l = __builtin_ctz(todo);
-        if (scene_occluded(tc, &r[l], blocker)) blocked |= 1u << l;
+        float t0, t1;
+        if (unbounded_occluded(s, &r[l]) || (memo && prim_occludes(tc, memo - 1, &r[l])))
+            blocked |= 1u << l;
+        else if (ray_box(&r[l], t->lo, t->hi, &t0, &t1))
+            live |= 1u << l;
     }
+    if (!live) return blocked;
+    shadow8 q;
+    shadow_setup(&q, r, live);
+    uint32_t stack[BVH8_STACK];
+    uint8_t stack_lanes[BVH8_STACK];
+    int sp = 0;
+    stack[sp] = 0, stack_lanes[sp++] = (uint8_t)live;
+    while (sp && live) {
+        --sp;
+        unsigned ln = stack_lanes[sp] & live;
+        if (!ln) continue;
+        const bvh8_node *nd = &t->nodes[stack[sp]];
+        int cand = shadow_children(nd, &q);
+        /* the leaves first, then the inner children (a blocker found sooner ends more walks) */
+        int inner = 0;
+        unsigned inner_lanes[8];
+        while (cand && ln) {
+            int i = __builtin_ctz((unsigned)cand);
+            cand &= cand - 1;
+            unsigned m = shadow_lanes(nd, i, &q) & ln;
+            if (!m) continue;
+            if (nd->count[i] == 0) {
+                inner |= 1 << i;
+                inner_lanes[i] = m;
+                continue;
+            }
+            for (; m; m &= m - 1) {
+                int l = __builtin_ctz(m);
+                uint32_t by = 0;
+                if (!shadow_leaf(tc, nd, i, &r[l], &by)) continue;
+                blocked |= 1u << l;
+                live &= ~(1u << l);
+                memo = by;
+                /* the neighbours are likely behind the same blocker: one primitive test each */
+                for (unsigned o = live; o; o &= o - 1) {
+                    int k = __builtin_ctz(o);
+                    if (prim_occludes(tc, by - 1, &r[k])) blocked |= 1u << k, live &= ~(1u << k);
+                }
+                m &= live | (1u << l); /* keep the loop's own bit for its clear */
+            }
+            ln &= live;
+        }
+        for (; inner; inner &= inner - 1) {
+            int i = __builtin_ctz((unsigned)inner);
+            unsigned m = inner_lanes[i] & live;
+            if (m) stack[sp] = nd->child[i], stack_lanes[sp++] = (uint8_t)m;
+        }
+    }
+    if (blocker && memo) *blocker = memo;
     return blocked;
 }
 
