@@ -413,7 +413,10 @@ static int packet_vs_single(trace_ctx *tc, const ray base[8], unsigned active, i
     hit hp[8], hs[8];
     for (int l = 0; l < 8; l++) rp[l] = rs[l] = base[l];
     uint64_t before = tc->rays;
-    unsigned found = scene_intersect_packet(tc, rp, hp, active);
+    /* the rays axis by axis as well (as the tile kernel passes them) every other packet, else gathered */
+    ray8_soa soa;
+    ray8_soa_fill(&soa, rp);
+    unsigned found = scene_intersect_packet(tc, rp, (tc->rays & 1) ? &soa : NULL, hp, active);
     CHECK(tc->rays - before == (uint64_t)__builtin_popcount(active), "a packet counts one ray a lane");
     CHECK((found & ~active) == 0, "only active lanes hit");
     int hits = 0;
@@ -496,7 +499,10 @@ static void camera_rays_exact(void)
             py[k] = (float)(i % 127) + (float)test_rand(&seed);
         }
         ray r[8];
-        camera_rays8(&cb, px, py, r);
+        ray8_soa soa, want;
+        camera_rays8(&cb, px, py, r, &soa);
+        ray8_soa_fill(&want, r);
+        wrong += memcmp(&soa, &want, sizeof soa) != 0; /* the vectors the packet walk reads: the rays' own fields */
         for (int k = 0; k < 8; k++) {
             ray q = ray_make(cb.eye, camera_dir(&cb, px[k], py[k]), 0.0f, INFINITY);
             wrong += memcmp(&q.o, &r[k].o, sizeof q.o) || memcmp(&q.d, &r[k].d, sizeof q.d) ||
@@ -617,6 +623,79 @@ static void test_blocker(void)
     rtrt_context_destroy(ctx);
 }
 
+/* Shadow packets (scene_occluded_packet) against the rays one by one: eight
+ * rays from a 4x2 block of nearby points to one light (the shader's case),
+ * from scattered points (the interval test passes nearly everything), with
+ * one lane straight below the light (a zero direction component: an
+ * infinite reciprocal, so no interval test) and with lanes masked off,
+ * with and without the memo; every lane's answer must be scene_occluded's
+ * and brute force's. */
+static void shadow_packets_on(rtrt_scene *s, int packets, unsigned seed, float spread, const char *what)
+{
+    trace_ctx tc = {s, NULL, 0};
+    int wrong = 0, wrong_brute = 0, blocked = 0, lanes = 0;
+    uint32_t memo = 0;
+    for (int i = 0; i < packets; i++) {
+        int kind = i % 4;
+        rtrt_vec3 lp = rv(&seed, -1.2f * spread, 1.2f * spread), c = rv(&seed, -spread, spread);
+        ray r[8];
+        for (int l = 0; l < 8; l++) {
+            vec3 o = v3(c.x + 0.01f * spread * (float)(l % 4), c.y, c.z + 0.01f * spread * (float)(l / 4));
+            if (kind == 1) {
+                rtrt_vec3 b = rv(&seed, -spread, spread);
+                o = v3(b.x, b.y, b.z);
+            } else if (kind == 2 && l == 0) {
+                o.x = lp.x; /* straight below (or above) the light in x */
+            } else if (kind == 3) {
+                o = v3(c.x + 0.2f * spread * (float)(l % 4), c.y - 0.1f * spread * (float)(l / 4), c.z);
+            }
+            vec3 d = v3_sub(v3(lp.x, lp.y, lp.z), o);
+            float dist = v3_len(d);
+            r[l] = ray_make(o, v3_scale(d, 1.0f / dist), 0.0f, dist - 1e-3f * spread);
+        }
+        unsigned active = i % 8 == 7 ? (unsigned)(test_rand(&seed) * 255.0) + 1u : 0xffu;
+        lanes += __builtin_popcount(active);
+        uint64_t before = tc.rays;
+        ray8_soa soa;
+        ray8_soa_fill(&soa, r);
+        unsigned got = scene_occluded_packet(&tc, r, i & 2 ? &soa : NULL, active, i & 1 ? &memo : NULL);
+        CHECK(tc.rays - before == (uint64_t)__builtin_popcount(active), "a shadow packet counts one ray a lane");
+        CHECK((got & ~active) == 0, "only active lanes are blocked");
+        for (int l = 0; l < 8; l++) {
+            if (!(active & (1u << l))) continue;
+            int want = scene_occluded(&tc, &r[l], NULL), g = (got >> l) & 1;
+            ray rb = r[l];
+            hit hb;
+            int fb = brute_closest(s, &rb, &hb);
+            blocked += want;
+            wrong += g != want;
+            wrong_brute += want != fb;
+        }
+    }
+    CHECK(wrong == 0, "%s: %d of %d shadow lanes: the packet's answer differs from the single ray's", what, wrong, lanes);
+    CHECK(wrong_brute == 0, "%s: %d of %d single shadow rays differ from brute force", what, wrong_brute, lanes);
+    CHECK(blocked > lanes / 10 && blocked < lanes * 9 / 10, "%s: %d of %d lanes blocked: the test would prove little",
+          what, blocked, lanes);
+    printf("%s: %d shadow lanes, %d blocked\n", what, lanes, blocked);
+}
+
+static void test_shadow_packet(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    rtrt_scene *s = random_scene(ctx, 3000, 400, 13u, 0);
+    CHECK(rtrt_scene_add_plane(s, (rtrt_vec3){0, -9, 0}, (rtrt_vec3){0.1f, 1, 0}, 0) == RTRT_OK, "plane");
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    shadow_packets_on(s, 3000, 61u, 10.0f, "3000 triangles + 400 spheres + a plane");
+    rtrt_scene_destroy(s);
+    s = twin_scene(ctx, 1500, 19u);
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    shadow_packets_on(s, 1500, 62u, 10.0f, "1500 triangles, each twice");
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+}
+
 TEST_MAIN({"random", test_random}, {"degenerate", test_degenerate}, {"parallel_build", test_parallel_build},
           {"build_threads", test_build_threads},
-          {"empty", test_empty}, {"wide", test_wide}, {"packet", test_packet}, {"blocker", test_blocker})
+          {"empty", test_empty}, {"wide", test_wide}, {"packet", test_packet}, {"blocker", test_blocker},
+          {"shadow_packet", test_shadow_packet})

@@ -26,7 +26,7 @@ endfunction()
 
 rtrt_test(test_jobqueue CASES linear fixed static parse claims LABELS threads)
 rtrt_test(test_barrier CASES episodes oversubscribed pool benchmark LABELS threads)
-rtrt_test(test_bvh CASES random degenerate parallel_build build_threads empty wide packet blocker LABELS threads)
+rtrt_test(test_bvh CASES random degenerate parallel_build build_threads empty wide packet blocker shadow_packet LABELS threads)
 rtrt_test(test_geom CASES sphere triangle triangle4 quad_disc_plane box cylinder)
 rtrt_test(test_shapes CASES generic names_errors LABELS threads)
 rtrt_test(test_render CASES determinism tiles_once double_buffer accumulate errors frameless LABELS threads)

@@ -64,6 +64,25 @@ static inline ray ray_make(vec3 o, vec3 d, float tmin, float tmax)
     return r;
 }
 
+/* Eight rays' origins, reciprocal directions and intervals axis by axis
+ * (lane l: ray l), as the AVX2 code that makes a packet's rays has them in
+ * registers: what the packet walks' box tests read, stored as vectors and
+ * loaded as vectors (gathered from eight rays, or assembled from scalar
+ * stores, they would wait on store forwarding). */
+typedef struct ray8_soa {
+    float ox[8], oy[8], oz[8], ix[8], iy[8], iz[8], tmin[8], tmax[8];
+} ray8_soa;
+
+/* The same from eight prepared rays, one by one (tests). */
+static inline void ray8_soa_fill(ray8_soa *q, const ray r[8])
+{
+    for (int l = 0; l < 8; l++) {
+        q->ox[l] = r[l].o.x, q->oy[l] = r[l].o.y, q->oz[l] = r[l].o.z;
+        q->ix[l] = r[l].inv_d.x, q->iy[l] = r[l].inv_d.y, q->iz[l] = r[l].inv_d.z;
+        q->tmin[l] = r[l].tmin, q->tmax[l] = r[l].tmax;
+    }
+}
+
 static inline vec3 ray_at(const ray *r, float t) { return v3_madd(r->o, r->d, t); }
 
 /* Slab test of an axis-aligned box; [t0, t1] is the overlap with the ray's

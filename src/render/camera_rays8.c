@@ -12,7 +12,7 @@
 #if defined(__AVX2__)
 #include <immintrin.h>
 
-void camera_rays8(const camera_basis *cb, const float px[8], const float py[8], ray r[8])
+void camera_rays8(const camera_basis *cb, const float px[8], const float py[8], ray r[8], ray8_soa *soa)
 {
     const __m256 one = _mm256_set1_ps(1.0f), two = _mm256_set1_ps(2.0f), zero = _mm256_setzero_ps();
     /* camera_dir: sx = 2 px / w - 1, sy = 1 - 2 py / h */
@@ -47,6 +47,16 @@ void camera_rays8(const camera_basis *cb, const float px[8], const float py[8], 
     __m256 neg = _mm256_cmp_ps(dz, zero, _CMP_LT_OQ);
     __m256 dkx = _mm256_blendv_ps(nx, ny, neg), dky = _mm256_blendv_ps(ny, nx, neg);
     __m256 ssx = _mm256_div_ps(dkx, dz), ssy = _mm256_div_ps(dky, dz), ssz = _mm256_div_ps(one, dz);
+    if (soa) {
+        _mm256_storeu_ps(soa->ox, _mm256_set1_ps(cb->eye.x));
+        _mm256_storeu_ps(soa->oy, _mm256_set1_ps(cb->eye.y));
+        _mm256_storeu_ps(soa->oz, _mm256_set1_ps(cb->eye.z));
+        _mm256_storeu_ps(soa->ix, inv[0]);
+        _mm256_storeu_ps(soa->iy, inv[1]);
+        _mm256_storeu_ps(soa->iz, inv[2]);
+        _mm256_storeu_ps(soa->tmin, zero);
+        _mm256_storeu_ps(soa->tmax, _mm256_set1_ps(INFINITY));
+    }
     float D[3][8], I[3][8], SX[8], SY[8], SZ[8];
     for (int a = 0; a < 3; a++) {
         _mm256_storeu_ps(D[a], d[a]);
@@ -77,9 +87,10 @@ void camera_rays8(const camera_basis *cb, const float px[8], const float py[8], 
 
 #else /* no AVX2 compiler: never called (packets need the 8-wide tree) */
 
-void camera_rays8(const camera_basis *cb, const float px[8], const float py[8], ray r[8])
+void camera_rays8(const camera_basis *cb, const float px[8], const float py[8], ray r[8], ray8_soa *soa)
 {
     for (int k = 0; k < 8; k++) r[k] = ray_make(cb->eye, camera_dir(cb, px[k], py[k]), 0.0f, INFINITY);
+    if (soa) ray8_soa_fill(soa, r);
 }
 
 #endif

@@ -9,6 +9,7 @@
 #include "../geom/ray.h"
 #include "camera.h"
 
-void camera_rays8(const camera_basis *cb, const float px[8], const float py[8], ray r[8]);
+/* soa, where not NULL, gets the same rays axis by axis (the packet walk's input). */
+void camera_rays8(const camera_basis *cb, const float px[8], const float py[8], ray r[8], ray8_soa *soa);
 
 #endif

@@ -27,7 +27,7 @@ static inline int lights_read(const surface *sf)
  * derived terms. Fills L and ndl of every lane, sr[l] of the lanes it
  * returns: those with dist > 0 and n.L > 0 (where shade_local goes on). */
 static unsigned point_rays8(const shade_pre pre[8], unsigned lanes, vec3 lp, float eps, int li, ray sr[8],
-                            shade_pre out[8])
+                            ray8_soa *soa, shade_pre out[8])
 {
     float px[8], py[8], pz[8], nx[8], ny[8], nz[8];
     for (int l = 0; l < 8; l++) {
@@ -72,6 +72,9 @@ static unsigned point_rays8(const shade_pre pre[8], unsigned lanes, vec3 lp, flo
     __m256 neg = _mm256_cmp_ps(Dz, _mm256_setzero_ps(), _CMP_LT_OQ); /* d[kz] < 0: kx and ky swap */
     __m256 Sx = _mm256_div_ps(_mm256_blendv_ps(Dx, Dy, neg), Dz), Sy = _mm256_div_ps(_mm256_blendv_ps(Dy, Dx, neg), Dz);
     __m256 Sz = _mm256_div_ps(one, Dz);
+    _mm256_storeu_ps(soa->ox, Ox), _mm256_storeu_ps(soa->oy, Oy), _mm256_storeu_ps(soa->oz, Oz);
+    _mm256_storeu_ps(soa->ix, ix), _mm256_storeu_ps(soa->iy, iy), _mm256_storeu_ps(soa->iz, iz);
+    _mm256_storeu_ps(soa->tmin, _mm256_setzero_ps()), _mm256_storeu_ps(soa->tmax, tmax);
     float v[14][8] __attribute__((aligned(32)));
     __m256 all[14] = {Lx, Ly, Lz, ndl, Ox, Oy, Oz, tmax, ix, iy, iz, Sx, Sy, Sz};
     for (int k = 0; k < 14; k++) _mm256_store_ps(v[k], all[k]);
@@ -119,10 +122,11 @@ unsigned shade_prepare_packet(trace_ctx *tc, const shade_settings *ss, const ray
         const rtrt_light *lt = &s->lights[i];
         if (lt->kind != RTRT_LIGHT_POINT) continue;
         ray sr[8];
+        ray8_soa soa;
         unsigned go = point_rays8(pre, shaded, v3(lt->position.x, lt->position.y, lt->position.z), s->epsilon,
-                                  (int)i, sr, pre);
+                                  (int)i, sr, &soa, pre);
         unsigned lit = go;
-        if (ss->shadows && go) lit &= ~scene_occluded_packet(tc, sr, go, i < SCENE_BLOCKER_LIGHTS ? &tc->blocker[i] : NULL);
+        if (ss->shadows && go) lit &= ~scene_occluded_packet(tc, sr, &soa, go, i < SCENE_BLOCKER_LIGHTS ? &tc->blocker[i] : NULL);
         for (unsigned todo = shaded; todo; todo &= todo - 1) {
             int l = __builtin_ctz(todo);
             pre[l].lights |= 1u << i;

@@ -96,6 +96,8 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
         for (int by = 0; by < TILE_H; by += PACKET_PH) {
             for (int bx = 0; bx < TILE_W; bx += PACKET_PW) {
                 ray r[SCENE_PACKET_W];
+                ray8_soa soa;
+                const ray8_soa *sp = NULL;
                 hit h[SCENE_PACKET_W];
                 unsigned active = 0;
                 float ipx[SCENE_PACKET_W], ipy[SCENE_PACKET_W];
@@ -120,9 +122,10 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
                         r[l] = primary_ray(fs, x0 + bx + l % PACKET_PW, y0 + by + l / PACKET_PW, sample);
                     }
                 } else {
-                    camera_rays8(&fs->cam, ipx, ipy, r);
+                    camera_rays8(&fs->cam, ipx, ipy, r, &soa);
+                    sp = &soa;
                 }
-                unsigned found = scene_intersect_packet(tc, r, h, active);
+                unsigned found = scene_intersect_packet(tc, r, sp, h, active);
                 /* full shading: the hits' surfaces and point lights ahead, eight at a time */
                 shade_pre pre[SCENE_PACKET_W];
                 unsigned ready = eyelight || !found ? 0 : shade_prepare_packet(tc, &fs->shade, r, h, found, pre);

@@ -30,8 +30,11 @@ static inline int scene_packet_ok(const trace_ctx *tc)
 /* The closest hits of the lanes in `active` (bit i: r[i], prepared by
  * ray_make): what scene_intersect(tc, &r[i], &h[i]) would return and leave
  * in r[i].tmax and h[i], for each lane, as a mask of the lanes that hit.
+ * soa, where not NULL, holds the same rays axis by axis (ray8_soa: their
+ * maker's vectors), else they are gathered from r.
  * Counts one ray a lane in tc->rays. Only where scene_packet_ok(tc). */
-unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCENE_PACKET_W], unsigned active);
+unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray8_soa *soa, hit h[SCENE_PACKET_W],
+                                unsigned active);
 
 /* The shadow rays of the lanes in `active` (bit i: r[i], prepared by
  * ray_make), as a mask of the lanes that scene_occluded(tc, &r[i], blocker)
@@ -39,6 +42,7 @@ unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCEN
  * not depend on the order primitives are tested in). blocker is the
  * lights' memo as there (tested for each lane first, set to a blocker
  * found). Counts one ray a lane. Only where scene_packet_ok(tc). */
-unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], unsigned active, uint32_t *blocker);
+unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned active,
+                               uint32_t *blocker);
 
 #endif

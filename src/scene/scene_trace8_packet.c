@@ -15,6 +15,7 @@
  * marks the lane tied; tied lanes are traced again alone by
  * scene_intersect, so the tie goes as it goes there. Allocates nothing. */
 #include <math.h>
+#include <stddef.h>
 
 #include "scene_packet.h"
 #include "scene_trace.h"
@@ -35,7 +36,10 @@ typedef struct packet_entry {
 
 /* The lanes' broadcast terms (set once) and their current tmax. */
 typedef struct packet {
-    __m256 o[SCENE_PACKET_W][3], inv[SCENE_PACKET_W][3], tmin[SCENE_PACKET_W];
+    __m256 ox, oy, oz, ix, iy, iz, tmin; /* lane l: ray l */
+    /* the live rays' bounds for the interval test (as the shadow packets', below) */
+    __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo;
+    int interval;
     float tmax[SCENE_PACKET_W] __attribute__((aligned(32)));
     ray *r;
     hit *h;
@@ -137,12 +141,145 @@ static inline void leaf(const rtrt_scene *s, packet *p, const packet_entry *e, u
     }
 }
 
-/* Pushes the children in cmask with their lanes (byte i of lanes8), the
- * nearest last (popped first). */
-static inline int push_sorted(const bvh8_node *nd, int cmask, uint64_t lanes8, __m256 near8, packet_entry *stack, int sp)
+/* Interval culling. The eight rays of a primary packet leave one eye
+ * through neighbouring pixels, those of a shadow packet go toward one point
+ * light from eight neighbouring hits: close together, so every node
+ * is first tested once for all of them by interval arithmetic: where on
+ * each axis every ray's direction has one sign and a finite reciprocal,
+ * the slab distances of all eight lie between the extreme products of
+ * [lo - o_max, lo - o_min] and [1/d_min, 1/d_max], so a child none of them
+ * can reach is dropped with one test of the node's eight boxes. Each
+ * surviving child is then tested for the lanes in one instruction, each
+ * lane with ray_box's own arithmetic, so a lane walks exactly the boxes
+ * its single ray's slab test passes (the interval test is conservative
+ * operation by operation: float rounding is monotonic, so each rounded
+ * bound is at or beyond the lane's rounded value, and a child it drops no
+ * lane's own test would pass). */
+typedef struct rays_soa {
+    __m256 ox, oy, oz, ix, iy, iz, tmin, tmax;               /* lane l: ray l */
+    __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo, tmax_hi; /* the packet's bounds, broadcast */
+    int interval;                                            /* the bounds may be used (see above) */
+} rays_soa;
+
+/* The lanes whose ray passes ray_box of child i of nd, as a lane mask, and
+ * their entry distances (bvh8_hit_children's operations, a lane a ray
+ * instead of a lane a box, so each lane's bits are that test's). */
+static inline __m256 lanes_hit_box(const bvh8_node *nd, int i, __m256 ox, __m256 oy, __m256 oz, __m256 ix, __m256 iy,
+                                   __m256 iz, __m256 tmin, __m256 tmax, __m256 *near)
 {
-    float near[8];
-    _mm256_storeu_ps(near, near8);
+    __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->lo_x[i]), ox), ix);
+    __m256 tx1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->hi_x[i]), ox), ix);
+    __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->lo_y[i]), oy), iy);
+    __m256 ty1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->hi_y[i]), oy), iy);
+    __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->lo_z[i]), oz), iz);
+    __m256 tz1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->hi_z[i]), oz), iz);
+    __m256 nr = _mm256_max_ps(_mm256_max_ps(_mm256_min_ps(tx0, tx1), _mm256_min_ps(ty0, ty1)),
+                              _mm256_max_ps(_mm256_min_ps(tz0, tz1), tmin));
+    __m256 fr = _mm256_min_ps(_mm256_min_ps(_mm256_max_ps(tx0, tx1), _mm256_max_ps(ty0, ty1)),
+                              _mm256_min_ps(_mm256_max_ps(tz0, tz1), tmax));
+    fr = _mm256_mul_ps(fr, _mm256_set1_ps(1.0000004f));
+    *near = nr;
+    return _mm256_cmp_ps(nr, fr, _CMP_LE_OQ);
+}
+
+/* The least of v's eight lanes. */
+static inline float hmin8(__m256 v)
+{
+    __m128 x = _mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+    x = _mm_min_ps(x, _mm_shuffle_ps(x, x, 0x4e));
+    x = _mm_min_ps(x, _mm_shuffle_ps(x, x, 0xb1));
+    return _mm_cvtss_f32(x);
+}
+
+/* The greatest of v's eight lanes. */
+static inline float hmax8(__m256 v)
+{
+    __m128 x = _mm_max_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+    x = _mm_max_ps(x, _mm_shuffle_ps(x, x, 0x4e));
+    x = _mm_max_ps(x, _mm_shuffle_ps(x, x, 0xb1));
+    return _mm_cvtss_f32(x);
+}
+
+/* The lower and upper bound of (b - o) * inv over o in [olo, ohi] and inv
+ * in [ilo, ihi] (one sign, finite): the least and greatest corner product. */
+static inline void interval_slab(__m256 b, __m256 olo, __m256 ohi, __m256 ilo, __m256 ihi, __m256 *lo, __m256 *hi)
+{
+    __m256 xl = _mm256_sub_ps(b, ohi), xh = _mm256_sub_ps(b, olo);
+    __m256 p0 = _mm256_mul_ps(xl, ilo), p1 = _mm256_mul_ps(xl, ihi), p2 = _mm256_mul_ps(xh, ilo),
+           p3 = _mm256_mul_ps(xh, ihi);
+    *lo = _mm256_min_ps(_mm256_min_ps(p0, p1), _mm256_min_ps(p2, p3));
+    *hi = _mm256_max_ps(_mm256_max_ps(p0, p1), _mm256_max_ps(p2, p3));
+}
+
+/* The children of nd that some ray may reach, for rays whose origins and
+ * reciprocal directions lie in [olo, ohi] and [ilo, ihi] axis by axis
+ * (each of one sign, finite) and intervals in [tmin_lo, tmax_hi]. */
+static inline int interval_children(const bvh8_node *nd, const __m256 olo[3], const __m256 ohi[3], const __m256 ilo[3],
+                                    const __m256 ihi[3], __m256 tmin_lo, __m256 tmax_hi)
+{
+    const float *lo[3] = {nd->lo_x, nd->lo_y, nd->lo_z}, *hi[3] = {nd->hi_x, nd->hi_y, nd->hi_z};
+    __m256 nr = tmin_lo, fr = tmax_hi;
+    for (int a = 0; a < 3; a++) {
+        __m256 l0, h0, l1, h1;
+        interval_slab(_mm256_loadu_ps(lo[a]), olo[a], ohi[a], ilo[a], ihi[a], &l0, &h0);
+        interval_slab(_mm256_loadu_ps(hi[a]), olo[a], ohi[a], ilo[a], ihi[a], &l1, &h1);
+        nr = _mm256_max_ps(nr, _mm256_min_ps(l0, l1)); /* a lane's entry on this axis is at least this */
+        fr = _mm256_min_ps(fr, _mm256_max_ps(h0, h1)); /* and its exit at most this */
+    }
+    fr = _mm256_mul_ps(fr, _mm256_set1_ps(1.0000004f));
+    return _mm256_movemask_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ)) & nd->valid;
+}
+
+/* The packet's terms from the rays of lanes `live`; the others copy a live
+ * one (their results are masked off). From soa where the rays' maker
+ * gave it, else gathered from r. */
+static void rays_setup(rays_soa *q, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned live)
+{
+    int first = __builtin_ctz(live), idx[8];
+    if (soa) {
+        for (int l = 0; l < 8; l++) idx[l] = (live >> l) & 1u ? l : first;
+        __m256i vi = _mm256_loadu_si256((const __m256i *)idx);
+#define RAY_FIELD_(f) _mm256_permutevar8x32_ps(_mm256_loadu_ps(soa->f), vi)
+        q->ox = RAY_FIELD_(ox), q->oy = RAY_FIELD_(oy), q->oz = RAY_FIELD_(oz);
+        q->ix = RAY_FIELD_(ix), q->iy = RAY_FIELD_(iy), q->iz = RAY_FIELD_(iz);
+        q->tmin = RAY_FIELD_(tmin), q->tmax = RAY_FIELD_(tmax);
+#undef RAY_FIELD_
+    } else {
+        _Static_assert(sizeof(ray) % sizeof(float) == 0, "rays gather as floats");
+        for (int l = 0; l < 8; l++) idx[l] = ((live >> l) & 1u ? l : first) * (int)(sizeof(ray) / sizeof(float));
+        __m256i vi = _mm256_loadu_si256((const __m256i *)idx);
+        const float *b = (const float *)r;
+#define RAY_FIELD_(f) _mm256_i32gather_ps(b + offsetof(ray, f) / sizeof(float), vi, 4)
+        q->ox = RAY_FIELD_(o.x), q->oy = RAY_FIELD_(o.y), q->oz = RAY_FIELD_(o.z);
+        q->ix = RAY_FIELD_(inv_d.x), q->iy = RAY_FIELD_(inv_d.y), q->iz = RAY_FIELD_(inv_d.z);
+        q->tmin = RAY_FIELD_(tmin), q->tmax = RAY_FIELD_(tmax);
+#undef RAY_FIELD_
+    }
+    /* every lane finite (x - x is 0 exactly for finite x, NaN for an
+     * infinity or a NaN), and per axis one sign of the reciprocals: else the
+     * corner products do not bound the lanes */
+    const __m256 o[3] = {q->ox, q->oy, q->oz}, iv[3] = {q->ix, q->iy, q->iz}, z = _mm256_setzero_ps();
+    __m256 fin = _mm256_cmp_ps(_mm256_sub_ps(q->tmin, q->tmin), z, _CMP_EQ_OQ);
+    fin = _mm256_and_ps(fin, _mm256_cmp_ps(q->tmax, q->tmax, _CMP_ORD_Q)); /* tmax may be infinite */
+    for (int a = 0; a < 3; a++) {
+        fin = _mm256_and_ps(fin, _mm256_cmp_ps(_mm256_sub_ps(o[a], o[a]), z, _CMP_EQ_OQ));
+        fin = _mm256_and_ps(fin, _mm256_cmp_ps(_mm256_sub_ps(iv[a], iv[a]), z, _CMP_EQ_OQ));
+    }
+    q->interval = _mm256_movemask_ps(fin) == 0xff;
+    for (int a = 0; a < 3; a++) {
+        float ilo = hmin8(iv[a]), ihi = hmax8(iv[a]);
+        if (!(ilo > 0.0f || ihi < 0.0f)) q->interval = 0;
+        q->olo[a] = _mm256_set1_ps(hmin8(o[a])), q->ohi[a] = _mm256_set1_ps(hmax8(o[a]));
+        q->ilo[a] = _mm256_set1_ps(ilo), q->ihi[a] = _mm256_set1_ps(ihi);
+    }
+    q->tmin_lo = _mm256_set1_ps(hmin8(q->tmin)), q->tmax_hi = _mm256_set1_ps(hmax8(q->tmax));
+}
+
+/* Pushes the children in cmask with their lanes (byte i of lanes8) and
+ * least entry distances near[i], the nearest last (popped first). */
+static inline int push_sorted(const bvh8_node *nd, int cmask, uint64_t lanes8, const float near[8], packet_entry *stack,
+                              int sp)
+{
     packet_entry *e = stack + sp;
     int k = 0;
     while (cmask) {
@@ -156,6 +293,13 @@ static inline int push_sorted(const bvh8_node *nd, int cmask, uint64_t lanes8, _
     return sp + k;
 }
 
+/* The lane mask of bits `lanes` as a vector (all ones in lane l where bit l). */
+static inline __m256 lane_vec(unsigned lanes)
+{
+    const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    return _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32((int)lanes), bit), bit));
+}
+
 static void walk(const rtrt_scene *s, packet *p, unsigned live)
 {
     const bvh8 *t = &s->tree8;
@@ -166,19 +310,28 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
     unsigned lanes = live;
     for (;;) {
         const bvh8_node *nd = &t->nodes[node];
-        uint64_t m8 = 0;
-        __m256 nmin = inf;
-        for (unsigned todo = lanes; todo; todo &= todo - 1) {
-            int l = __builtin_ctz(todo);
-            __m256 near;
-            __m256 hv = bvh8_hit_children_v(nd, p->o[l][0], p->o[l][1], p->o[l][2], p->inv[l][0], p->inv[l][1],
-                                            p->inv[l][2], p->tmin[l], _mm256_set1_ps(p->tmax[l]), &near);
-            m8 |= (uint64_t)(unsigned)(_mm256_movemask_ps(hv) & nd->valid) << (8 * l);
-            nmin = _mm256_min_ps(nmin, _mm256_blendv_ps(inf, near, hv));
-        }
-        uint64_t c8 = transpose8(m8); /* byte i: the lanes that hit child i */
+        __m256 tmax = _mm256_load_ps(p->tmax);
+        /* the children some lane may reach (interval test with the lanes' greatest tmax), then each of
+         * those for the lanes at once, each lane with its own ray and tmax: bvh8_hit_children's bits */
+        int cand = nd->valid;
+        if (p->interval) cand = interval_children(nd, p->olo, p->ohi, p->ilo, p->ihi, p->tmin_lo,
+                                                  _mm256_set1_ps(hmax8(_mm256_blendv_ps(_mm256_set1_ps(-INFINITY), tmax,
+                                                                                        lane_vec(lanes)))));
+        __m256 lv = lane_vec(lanes);
+        uint64_t c8 = 0; /* byte i: the lanes that hit child i */
         int cmask = 0;
-        for (uint64_t b = c8; b; b &= b - 1) cmask |= 1 << (__builtin_ctzll(b) >> 3);
+        float nmin[8];
+        while (cand) {
+            int i = __builtin_ctz((unsigned)cand);
+            cand &= cand - 1;
+            __m256 near;
+            __m256 hv = _mm256_and_ps(lanes_hit_box(nd, i, p->ox, p->oy, p->oz, p->ix, p->iy, p->iz, p->tmin, tmax, &near), lv);
+            unsigned m = (unsigned)_mm256_movemask_ps(hv);
+            if (!m) continue;
+            c8 |= (uint64_t)m << (8 * i);
+            cmask |= 1 << i;
+            nmin[i] = hmin8(_mm256_blendv_ps(inf, near, hv));
+        }
         if (cmask && !(cmask & (cmask - 1))) {
             int i = __builtin_ctz((unsigned)cmask);
             unsigned ln = (unsigned)(c8 >> (8 * i)) & 0xffu;
@@ -187,9 +340,7 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
                 lanes = ln;
                 continue;
             }
-            float n8[8];
-            _mm256_storeu_ps(n8, nmin);
-            stack[sp++] = (packet_entry){nd->child[i], nd->count[i], (uint8_t)ln, n8[i]};
+            stack[sp++] = (packet_entry){nd->child[i], nd->count[i], (uint8_t)ln, nmin[i]};
         } else if (cmask) {
             sp = push_sorted(nd, cmask, c8, nmin, stack, sp);
         }
@@ -210,7 +361,8 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
     }
 }
 
-unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCENE_PACKET_W], unsigned active)
+unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray8_soa *soa, hit h[SCENE_PACKET_W],
+                                unsigned active)
 {
     const rtrt_scene *s = tc->scene;
     const bvh8 *t = &s->tree8;
@@ -230,12 +382,16 @@ unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCEN
         float t0, t1;
         if (!ray_box(&r[l], t->lo, t->hi, &t0, &t1)) continue;
         live |= 1u << l;
-        p.o[l][0] = _mm256_set1_ps(r[l].o.x), p.o[l][1] = _mm256_set1_ps(r[l].o.y), p.o[l][2] = _mm256_set1_ps(r[l].o.z);
-        p.inv[l][0] = _mm256_set1_ps(r[l].inv_d.x), p.inv[l][1] = _mm256_set1_ps(r[l].inv_d.y);
-        p.inv[l][2] = _mm256_set1_ps(r[l].inv_d.z);
-        p.tmin[l] = _mm256_set1_ps(r[l].tmin);
     }
-    if (live) walk(s, &p, live);
+    if (live) {
+        rays_soa q;
+        rays_setup(&q, r, soa, live);
+        p.ox = q.ox, p.oy = q.oy, p.oz = q.oz, p.ix = q.ix, p.iy = q.iy, p.iz = q.iz, p.tmin = q.tmin;
+        for (int a = 0; a < 3; a++) p.olo[a] = q.olo[a], p.ohi[a] = q.ohi[a], p.ilo[a] = q.ilo[a], p.ihi[a] = q.ihi[a];
+        p.tmin_lo = q.tmin_lo;
+        p.interval = q.interval;
+        walk(s, &p, live);
+    }
     for (unsigned todo = live; todo; todo &= todo - 1) r[__builtin_ctz(todo)].tmax = p.tmax[__builtin_ctz(todo)];
     /* exact ties: the single ray decides, from the lane's first interval */
     for (unsigned todo = p.tie; todo; todo &= todo - 1) {
@@ -246,105 +402,6 @@ unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCEN
         tc->rays--; /* counted once above */
     }
     return p.found;
-}
-
-/* Shadow packets. The eight rays of a packet go toward one point light
- * from eight neighbouring hits, so they are close together, and every node
- * is first tested once for all of them by interval arithmetic: where on
- * each axis every ray's direction has one sign and a finite reciprocal,
- * the slab distances of all eight lie between the extreme products of
- * [lo - o_max, lo - o_min] and [1/d_min, 1/d_max], so a child none of them
- * can reach is dropped with one test of the node's eight boxes. Each
- * surviving child is then tested for the lanes in one instruction, each
- * lane with ray_box's own arithmetic, so a lane walks exactly the boxes
- * its single ray's slab test passes (the interval test is conservative
- * operation by operation: float rounding is monotonic, so each rounded
- * bound is at or beyond the lane's rounded value). An any-hit answer is
- * whether some primitive blocks the ray, whatever the order the walk tests
- * them in, so each lane's answer is scene_occluded's. */
-typedef struct shadow8 {
-    __m256 ox, oy, oz, ix, iy, iz, tmin, tmax;          /* lane l: ray l */
-    __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo, tmax_hi; /* the packet's bounds, broadcast */
-    int interval;                                       /* the bounds may be used (see above) */
-} shadow8;
-
-/* The lanes whose ray passes ray_box of child i of nd (bvh8_hit_children's
- * operations, a lane a ray instead of a lane a box). */
-static inline unsigned shadow_lanes(const bvh8_node *nd, int i, const shadow8 *q)
-{
-    __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->lo_x[i]), q->ox), q->ix);
-    __m256 tx1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->hi_x[i]), q->ox), q->ix);
-    __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->lo_y[i]), q->oy), q->iy);
-    __m256 ty1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->hi_y[i]), q->oy), q->iy);
-    __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->lo_z[i]), q->oz), q->iz);
-    __m256 tz1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->hi_z[i]), q->oz), q->iz);
-    __m256 nr = _mm256_max_ps(_mm256_max_ps(_mm256_min_ps(tx0, tx1), _mm256_min_ps(ty0, ty1)),
-                              _mm256_max_ps(_mm256_min_ps(tz0, tz1), q->tmin));
-    __m256 fr = _mm256_min_ps(_mm256_min_ps(_mm256_max_ps(tx0, tx1), _mm256_max_ps(ty0, ty1)),
-                              _mm256_min_ps(_mm256_max_ps(tz0, tz1), q->tmax));
-    fr = _mm256_mul_ps(fr, _mm256_set1_ps(1.0000004f));
-    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ));
-}
-
-/* The lower and upper bound of (b - o) * inv over o in [olo, ohi] and inv
- * in [ilo, ihi] (one sign, finite): the least and greatest corner product. */
-static inline void interval_slab(__m256 b, __m256 olo, __m256 ohi, __m256 ilo, __m256 ihi, __m256 *lo, __m256 *hi)
-{
-    __m256 xl = _mm256_sub_ps(b, ohi), xh = _mm256_sub_ps(b, olo);
-    __m256 p0 = _mm256_mul_ps(xl, ilo), p1 = _mm256_mul_ps(xl, ihi), p2 = _mm256_mul_ps(xh, ilo),
-           p3 = _mm256_mul_ps(xh, ihi);
-    *lo = _mm256_min_ps(_mm256_min_ps(p0, p1), _mm256_min_ps(p2, p3));
-    *hi = _mm256_max_ps(_mm256_max_ps(p0, p1), _mm256_max_ps(p2, p3));
-}
-
-/* The children of nd that some ray of the packet may reach. */
-static inline int shadow_children(const bvh8_node *nd, const shadow8 *q)
-{
-    if (!q->interval) return nd->valid;
-    const float *lo[3] = {nd->lo_x, nd->lo_y, nd->lo_z}, *hi[3] = {nd->hi_x, nd->hi_y, nd->hi_z};
-    __m256 nr = q->tmin_lo, fr = q->tmax_hi;
-    for (int a = 0; a < 3; a++) {
-        __m256 l0, h0, l1, h1;
-        interval_slab(_mm256_loadu_ps(lo[a]), q->olo[a], q->ohi[a], q->ilo[a], q->ihi[a], &l0, &h0);
-        interval_slab(_mm256_loadu_ps(hi[a]), q->olo[a], q->ohi[a], q->ilo[a], q->ihi[a], &l1, &h1);
-        nr = _mm256_max_ps(nr, _mm256_min_ps(l0, l1)); /* a lane's entry on this axis is at least this */
-        fr = _mm256_min_ps(fr, _mm256_max_ps(h0, h1)); /* and its exit at most this */
-    }
-    fr = _mm256_mul_ps(fr, _mm256_set1_ps(1.0000004f));
-    return _mm256_movemask_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ)) & nd->valid;
-}
-
-/* The packet's terms from the rays of lanes `live`; the others copy a live one (their results are masked off). */
-static void shadow_setup(shadow8 *q, const ray r[SCENE_PACKET_W], unsigned live)
-{
-    float v[8][8] __attribute__((aligned(32)));
-    int first = __builtin_ctz(live);
-    for (int l = 0; l < 8; l++) {
-        const ray *rl = &r[(live >> l) & 1u ? l : first];
-        v[0][l] = rl->o.x, v[1][l] = rl->o.y, v[2][l] = rl->o.z;
-        v[3][l] = rl->inv_d.x, v[4][l] = rl->inv_d.y, v[5][l] = rl->inv_d.z;
-        v[6][l] = rl->tmin, v[7][l] = rl->tmax;
-    }
-    q->ox = _mm256_load_ps(v[0]), q->oy = _mm256_load_ps(v[1]), q->oz = _mm256_load_ps(v[2]);
-    q->ix = _mm256_load_ps(v[3]), q->iy = _mm256_load_ps(v[4]), q->iz = _mm256_load_ps(v[5]);
-    q->tmin = _mm256_load_ps(v[6]), q->tmax = _mm256_load_ps(v[7]);
-    q->interval = 1;
-    for (int a = 0; a < 3; a++) {
-        float olo = v[a][0], ohi = olo, ilo = v[3 + a][0], ihi = ilo;
-        for (int l = 1; l < 8; l++) {
-            olo = minf(olo, v[a][l]), ohi = maxf(ohi, v[a][l]);
-            ilo = minf(ilo, v[3 + a][l]), ihi = maxf(ihi, v[3 + a][l]);
-        }
-        /* one sign, finite, no NaN: else the corner products do not bound the lanes */
-        if (!(isfinite(olo) && isfinite(ohi) && isfinite(ilo) && isfinite(ihi) && (ilo > 0.0f || ihi < 0.0f)))
-            q->interval = 0;
-        q->olo[a] = _mm256_set1_ps(olo), q->ohi[a] = _mm256_set1_ps(ohi);
-        q->ilo[a] = _mm256_set1_ps(ilo), q->ihi[a] = _mm256_set1_ps(ihi);
-    }
-    float tlo = v[6][0], thi = v[7][0];
-    for (int l = 1; l < 8; l++) tlo = minf(tlo, v[6][l]), thi = maxf(thi, v[7][l]);
-    if (!(tlo == tlo) || !(thi == thi)) q->interval = 0;
-    q->tmin_lo = _mm256_set1_ps(tlo), q->tmax_hi = _mm256_set1_ps(thi);
 }
 
 /* Whether the leaf in slot i of nd blocks r; the blocker's ref + 1 into *by. */
@@ -363,7 +420,11 @@ static inline int shadow_leaf(trace_ctx *tc, const bvh8_node *nd, int i, const r
     return 0;
 }
 
-unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], unsigned active, uint32_t *blocker)
+/* Shadow packets: an any-hit answer is whether some primitive blocks the
+ * ray, whatever the order the walk tests them in, so each lane's answer is
+ * scene_occluded's. */
+unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned active,
+                               uint32_t *blocker)
 {
     const rtrt_scene *s = tc->scene;
     const bvh8 *t = &s->tree8;
@@ -380,8 +441,8 @@ unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], unsig
             live |= 1u << l;
     }
     if (!live) return blocked;
-    shadow8 q;
-    shadow_setup(&q, r, live);
+    rays_soa q;
+    rays_setup(&q, r, soa, live);
     uint32_t stack[BVH8_STACK];
     uint8_t stack_lanes[BVH8_STACK];
     int sp = 0;
@@ -391,14 +452,17 @@ unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], unsig
         unsigned ln = stack_lanes[sp] & live;
         if (!ln) continue;
         const bvh8_node *nd = &t->nodes[stack[sp]];
-        int cand = shadow_children(nd, &q);
+        int cand = q.interval ? interval_children(nd, q.olo, q.ohi, q.ilo, q.ihi, q.tmin_lo, q.tmax_hi) : nd->valid;
         /* the leaves first, then the inner children (a blocker found sooner ends more walks) */
         int inner = 0;
         unsigned inner_lanes[8];
         while (cand && ln) {
             int i = __builtin_ctz((unsigned)cand);
             cand &= cand - 1;
-            unsigned m = shadow_lanes(nd, i, &q) & ln;
+            __m256 near;
+            unsigned m = (unsigned)_mm256_movemask_ps(
+                             lanes_hit_box(nd, i, q.ox, q.oy, q.oz, q.ix, q.iy, q.iz, q.tmin, q.tmax, &near)) &
+                         ln;
             if (!m) continue;
             if (nd->count[i] == 0) {
                 inner |= 1 << i;
@@ -433,16 +497,20 @@ unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], unsig
 
 #else /* no AVX2 compiler: scene_packet_ok never holds (wide8 is never set) */
 
-unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCENE_PACKET_W], unsigned active)
+unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray8_soa *soa, hit h[SCENE_PACKET_W],
+                                unsigned active)
 {
+    (void)soa;
     unsigned found = 0;
     for (int l = 0; l < SCENE_PACKET_W; l++)
         if ((active & (1u << l)) && scene_intersect(tc, &r[l], &h[l])) found |= 1u << l;
     return found;
 }
 
-unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], unsigned active, uint32_t *blocker)
+unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned active,
+                               uint32_t *blocker)
 {
+    (void)soa;
     unsigned blocked = 0;
     for (int l = 0; l < SCENE_PACKET_W; l++)
         if ((active & (1u << l)) && scene_occluded(tc, &r[l], blocker)) blocked |= 1u << l;
