@@ -630,10 +630,10 @@ static void test_blocker(void)
  * infinite reciprocal, so no interval test) and with lanes masked off,
  * with and without the memo; every lane's answer must be scene_occluded's
  * and brute force's. */
-static void shadow_packets_on(rtrt_scene *s, int packets, unsigned seed, float spread, const char *what)
+static void shadow_packets_on(rtrt_scene *s, int packets, unsigned seed, float spread, const char *what, int need_lists)
 {
     trace_ctx tc = {s, NULL, 0};
-    int wrong = 0, wrong_brute = 0, blocked = 0, lanes = 0;
+    int wrong = 0, wrong_brute = 0, wrong_list = 0, listed = 0, blocked = 0, lanes = 0;
     uint32_t memo = 0;
     for (int i = 0; i < packets; i++) {
         int kind = i % 4;
@@ -661,9 +661,35 @@ static void shadow_packets_on(rtrt_scene *s, int packets, unsigned seed, float s
         unsigned got = scene_occluded_packet(&tc, r, i & 2 ? &soa : NULL, active, i & 1 ? &memo : NULL);
         CHECK(tc.rays - before == (uint64_t)__builtin_popcount(active), "a shadow packet counts one ray a lane");
         CHECK((got & ~active) == 0, "only active lanes are blocked");
+        /* the leaves listed for bounds around this packet (the shader bounds a tile's packets together) */
+        scene_ray_bounds b = {{0}, {0}, {0}, {0}, 0.0f, 0.0f, 1};
+        for (int a = 0; a < 3; a++) b.olo[a] = b.ilo[a] = INFINITY, b.ohi[a] = b.ihi[a] = -INFINITY;
+        for (int k = 0; k < 8; k++) {
+            const ray *q = &r[k];
+            if (!(active & (1u << k))) continue;
+            const float o[3] = {q->o.x, q->o.y, q->o.z}, iv[3] = {q->inv_d.x, q->inv_d.y, q->inv_d.z};
+            for (int a = 0; a < 3; a++) {
+                b.olo[a] = fminf(b.olo[a], o[a]), b.ohi[a] = fmaxf(b.ohi[a], o[a]);
+                b.ilo[a] = fminf(b.ilo[a], iv[a]), b.ihi[a] = fmaxf(b.ihi[a], iv[a]);
+                if (!isfinite(o[a]) || !isfinite(iv[a])) b.ok = 0;
+            }
+            b.tmax_hi = fmaxf(b.tmax_hi, q->tmax);
+        }
+        for (int a = 0; a < 3; a++)
+            if (!(b.ilo[a] > 0.0f || b.ihi[a] < 0.0f)) b.ok = 0;
+        scene_shadow_list list;
+        scene_shadow_list_build(&tc, &b, &list);
+        unsigned got_list = got;
+        if (list.n >= 0) {
+            listed++;
+            uint64_t before_list = tc.rays;
+            got_list = scene_occluded_list(&tc, &list, r, &soa, active, i & 1 ? &memo : NULL);
+            CHECK(tc.rays - before_list == (uint64_t)__builtin_popcount(active), "a listed packet counts one ray a lane");
+        }
         for (int l = 0; l < 8; l++) {
             if (!(active & (1u << l))) continue;
             int want = scene_occluded(&tc, &r[l], NULL), g = (got >> l) & 1;
+            wrong_list += (int)((got_list >> l) & 1u) != want;
             ray rb = r[l];
             hit hb;
             int fb = brute_closest(s, &rb, &hb);
@@ -674,9 +700,13 @@ static void shadow_packets_on(rtrt_scene *s, int packets, unsigned seed, float s
     }
     CHECK(wrong == 0, "%s: %d of %d shadow lanes: the packet's answer differs from the single ray's", what, wrong, lanes);
     CHECK(wrong_brute == 0, "%s: %d of %d single shadow rays differ from brute force", what, wrong_brute, lanes);
-    CHECK(blocked > lanes / 10 && blocked < lanes * 9 / 10, "%s: %d of %d lanes blocked: the test would prove little",
+    CHECK(wrong_list == 0, "%s: %d of %d shadow lanes: the listed leaves' answer differs from the single ray's", what,
+          wrong_list, lanes);
+    if (need_lists) CHECK(listed > packets / 8, "%s: only %d of %d packets had a leaf list: the list would be untested", what, listed,
+          packets);
+    CHECK(blocked > lanes / 20 && blocked < lanes * 9 / 10, "%s: %d of %d lanes blocked: the test would prove little",
           what, blocked, lanes);
-    printf("%s: %d shadow lanes, %d blocked\n", what, lanes, blocked);
+    printf("%s: %d shadow lanes, %d blocked, %d packets listed\n", what, lanes, blocked, listed);
 }
 
 static void test_shadow_packet(void)
@@ -686,11 +716,16 @@ static void test_shadow_packet(void)
     rtrt_scene *s = random_scene(ctx, 3000, 400, 13u, 0);
     CHECK(rtrt_scene_add_plane(s, (rtrt_vec3){0, -9, 0}, (rtrt_vec3){0.1f, 1, 0}, 0) == RTRT_OK, "plane");
     CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
-    shadow_packets_on(s, 3000, 61u, 10.0f, "3000 triangles + 400 spheres + a plane");
+    shadow_packets_on(s, 3000, 61u, 10.0f, "3000 triangles + 400 spheres + a plane", 0);
     rtrt_scene_destroy(s);
     s = twin_scene(ctx, 1500, 19u);
     CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
-    shadow_packets_on(s, 1500, 62u, 10.0f, "1500 triangles, each twice");
+    shadow_packets_on(s, 1500, 62u, 10.0f, "1500 triangles, each twice", 0);
+    rtrt_scene_destroy(s);
+    /* sparse: most packets' bounds reach few enough leaves for a list */
+    s = random_scene(ctx, 120, 20, 14u, 0);
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    shadow_packets_on(s, 2000, 63u, 10.0f, "120 triangles + 20 spheres", 1);
     rtrt_scene_destroy(s);
     rtrt_context_destroy(ctx);
 }

@@ -10,6 +10,7 @@
  * is fused), so every L, cosine and ray is shade_local's bit for bit. */
 #include "shade_packet.h"
 
+#include "../core/avx8.h"
 #include "../scene/scene_packet.h"
 
 #if defined(__AVX2__)
@@ -106,43 +107,88 @@ static unsigned point_rays8(const shade_pre pre[8], unsigned lanes, vec3 lp, flo
     return ok;
 }
 
-unsigned shade_prepare_packet(trace_ctx *tc, const shade_settings *ss, const ray r[8], const hit h[8], unsigned found,
-                              shade_pre pre[8])
+/* The bounds of the shadow rays of lanes go (soa), merged into the running
+ * ones; a lane that is not finite clears *ok. */
+static inline void bounds_add(const ray8_soa *q, unsigned go, __m256 lo[7], __m256 hi[7], int *ok)
+{
+    __m256 m = avx8_lanes(go), pinf = _mm256_set1_ps(INFINITY), ninf = _mm256_set1_ps(-INFINITY);
+    const float *f[7] = {q->ox, q->oy, q->oz, q->ix, q->iy, q->iz, q->tmax};
+    __m256 fin = m;
+    for (int k = 0; k < 7; k++) {
+        __m256 v = _mm256_loadu_ps(f[k]);
+        fin = _mm256_and_ps(fin, avx8_finite(v));
+        lo[k] = _mm256_min_ps(lo[k], _mm256_blendv_ps(pinf, v, m));
+        hi[k] = _mm256_max_ps(hi[k], _mm256_blendv_ps(ninf, v, m));
+    }
+    if (((unsigned)_mm256_movemask_ps(fin) & go) != go) *ok = 0;
+}
+
+void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ray r[][8], const hit h[][8],
+                        const unsigned found[], shade_pre pre[][8])
 {
     const rtrt_scene *s = tc->scene;
-    unsigned shaded = 0; /* the lanes whose lights shade_local reads */
-    for (unsigned todo = found; todo; todo &= todo - 1) {
-        int l = __builtin_ctz(todo);
-        scene_surface(tc, &r[l], &h[l], &pre[l].sf);
-        pre[l].lights = pre[l].lit = 0;
-        if (lights_read(&pre[l].sf)) shaded |= 1u << l;
+    unsigned shaded[SHADE_TILE_PACKETS]; /* per packet, the lanes whose lights shade_local reads */
+    unsigned any = 0;
+    for (int p = 0; p < n; p++) {
+        shaded[p] = 0;
+        for (unsigned todo = found[p]; todo; todo &= todo - 1) {
+            int l = __builtin_ctz(todo);
+            scene_surface(tc, &r[p][l], &h[p][l], &pre[p][l].sf);
+            pre[p][l].lights = pre[p][l].lit = 0;
+            if (lights_read(&pre[p][l].sf)) shaded[p] |= 1u << l;
+        }
+        any |= shaded[p];
     }
     uint32_t nl = s->lights_count < SHADE_PRE_LIGHTS ? s->lights_count : SHADE_PRE_LIGHTS;
-    for (uint32_t i = 0; shaded && i < nl; i++) {
+    for (uint32_t i = 0; any && i < nl; i++) {
         const rtrt_light *lt = &s->lights[i];
         if (lt->kind != RTRT_LIGHT_POINT) continue;
-        ray sr[8];
-        ray8_soa soa;
-        unsigned go = point_rays8(pre, shaded, v3(lt->position.x, lt->position.y, lt->position.z), s->epsilon,
-                                  (int)i, sr, &soa, pre);
-        unsigned lit = go;
-        if (ss->shadows && go) lit &= ~scene_occluded_packet(tc, sr, &soa, go, i < SCENE_BLOCKER_LIGHTS ? &tc->blocker[i] : NULL);
-        for (unsigned todo = shaded; todo; todo &= todo - 1) {
-            int l = __builtin_ctz(todo);
-            pre[l].lights |= 1u << i;
-            pre[l].lit |= ((lit >> l) & 1u) << i;
+        vec3 lp = v3(lt->position.x, lt->position.y, lt->position.z);
+        ray sr[SHADE_TILE_PACKETS][8];
+        ray8_soa soa[SHADE_TILE_PACKETS];
+        unsigned go[SHADE_TILE_PACKETS], all = 0;
+        __m256 lo[7], hi[7];
+        for (int k = 0; k < 7; k++) lo[k] = _mm256_set1_ps(INFINITY), hi[k] = _mm256_set1_ps(-INFINITY);
+        int ok = 1;
+        for (int p = 0; p < n; p++) {
+            go[p] = shaded[p] ? point_rays8(pre[p], shaded[p], lp, s->epsilon, (int)i, sr[p], &soa[p], pre[p]) : 0;
+            if (go[p]) bounds_add(&soa[p], go[p], lo, hi, &ok);
+            all |= go[p];
+        }
+        /* one walk of the tree for the whole tile's shadow rays to this light, when they are bounded */
+        scene_shadow_list list = {-1, {0}, {0}};
+        if (ss->shadows && all) {
+            scene_ray_bounds b;
+            b.ok = ok;
+            for (int a = 0; a < 3; a++) {
+                b.olo[a] = avx8_hmin(lo[a]), b.ohi[a] = avx8_hmax(hi[a]);
+                b.ilo[a] = avx8_hmin(lo[3 + a]), b.ihi[a] = avx8_hmax(hi[3 + a]);
+                if (!(b.ilo[a] > 0.0f || b.ihi[a] < 0.0f)) b.ok = 0; /* one sign an axis */
+            }
+            b.tmin_lo = 0.0f, b.tmax_hi = avx8_hmax(hi[6]);
+            scene_shadow_list_build(tc, &b, &list);
+        }
+        uint32_t *memo = i < SCENE_BLOCKER_LIGHTS ? &tc->blocker[i] : NULL;
+        for (int p = 0; p < n; p++) {
+            unsigned lit = go[p];
+            if (ss->shadows && lit)
+                lit &= ~(list.n >= 0 ? scene_occluded_list(tc, &list, sr[p], &soa[p], lit, memo)
+                                     : scene_occluded_packet(tc, sr[p], &soa[p], lit, memo));
+            for (unsigned todo = shaded[p]; todo; todo &= todo - 1) {
+                int l = __builtin_ctz(todo);
+                pre[p][l].lights |= 1u << i;
+                pre[p][l].lit |= ((lit >> l) & 1u) << i;
+            }
         }
     }
-    return found;
 }
 
 #else /* no AVX2 compiler: scene_packet_ok never holds */
 
-unsigned shade_prepare_packet(trace_ctx *tc, const shade_settings *ss, const ray r[8], const hit h[8], unsigned found,
-                              shade_pre pre[8])
+void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ray r[][8], const hit h[][8],
+                        const unsigned found[], shade_pre pre[][8])
 {
-    (void)tc, (void)ss, (void)r, (void)h, (void)found, (void)pre;
-    return 0;
+    (void)tc, (void)ss, (void)n, (void)r, (void)h, (void)found, (void)pre;
 }
 
 #endif

@@ -12,10 +12,18 @@
 
 #include "shade.h"
 
-/* Fills pre[l] for the lanes in `found` (their hits h[l] of rays r[l], as
- * scene_intersect_packet left them) and returns the lanes filled. Only
- * where scene_packet_ok(tc) (so on CPUs with AVX2). */
-unsigned shade_prepare_packet(trace_ctx *tc, const shade_settings *ss, const ray r[8], const hit h[8], unsigned found,
-                              shade_pre pre[8]);
+/* Packets a tile holds (its 4x2 blocks). */
+#define SHADE_TILE_PACKETS 16
+
+/* Fills pre[p][l] for the lanes in found[p] of the tile's n packets (their
+ * hits h[p][l] of rays r[p][l], as scene_intersect_packet left them). The
+ * shadow rays of the whole tile toward one light are bounded together, and
+ * where the bounds allow, one walk of the tree lists the leaves any of them
+ * may reach (scene_shadow_list_build), which each packet then tests
+ * (scene_occluded_list); else each packet walks the tree
+ * (scene_occluded_packet). Only where scene_packet_ok(tc) (so on CPUs with
+ * AVX2): without it, fills nothing and must not be called. */
+void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ray r[][8], const hit h[][8],
+                        const unsigned found[], shade_pre pre[][8]);
 
 #endif

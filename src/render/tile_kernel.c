@@ -85,64 +85,76 @@ _Static_assert(TILE_W % PACKET_PW == 0 && TILE_H % PACKET_PH == 0, "tiles are wh
 /* Every sample of the tile's pixels into sum (tile order), the primary rays
  * eight at a time through scene_intersect_packet and each pixel shaded from
  * its hit as tile_kernel_pixel shades it: per pixel the same samples in the
- * same order, the same hits, the same random stream, so the same sums. */
+ * same order, the same hits, the same random stream, so the same sums.
+ * With full shading the whole tile's hits are found first, then their
+ * surfaces and point lights together (shade_prepare_tile: the tile's shadow
+ * rays to a light share one walk of the tree), then the pixels shaded in
+ * order; nothing there draws from a pixel's random stream. */
 static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target *t, uint32_t tile, int x0, int y0,
                          vec3 *sum)
 {
     int eyelight = fs->shade_mode == RTRT_SHADE_EYELIGHT;
+    enum { NP = (TILE_W / PACKET_PW) * (TILE_H / PACKET_PH) };
+    _Static_assert(NP == SHADE_TILE_PACKETS, "a tile is SHADE_TILE_PACKETS packets");
+    ray r[NP][SCENE_PACKET_W];
+    hit h[NP][SCENE_PACKET_W];
+    unsigned active[NP], found[NP];
+    shade_pre pre[NP][SCENE_PACKET_W];
     for (int s = 0; s < fs->spp; s++) {
         uint32_t sample = fs->sample_base + (uint32_t)s;
         int want_aov = fs->aovs != 0 && sample == 0;
-        for (int by = 0; by < TILE_H; by += PACKET_PH) {
-            for (int bx = 0; bx < TILE_W; bx += PACKET_PW) {
-                ray r[SCENE_PACKET_W];
-                ray8_soa soa;
-                const ray8_soa *sp = NULL;
-                hit h[SCENE_PACKET_W];
-                unsigned active = 0;
-                float ipx[SCENE_PACKET_W], ipy[SCENE_PACKET_W];
-                for (int l = 0; l < SCENE_PACKET_W; l++) {
-                    int x = x0 + bx + l % PACKET_PW, y = y0 + by + l / PACKET_PW;
-                    float jx = 0.5f, jy = 0.5f;
-                    if (x < t->width && y < t->height) {
-                        active |= 1u << l;
-                        if (sample > 0) { /* primary_ray's jitter */
-                            uint32_t hs = rng_hash3((uint32_t)x, (uint32_t)y, sample);
-                            jx = rng_float(hs);
-                            jy = rng_float(rng_hash(hs));
-                        }
+        unsigned any = 0;
+        for (int p = 0; p < NP; p++) {
+            int bx = (p % (TILE_W / PACKET_PW)) * PACKET_PW, by = (p / (TILE_W / PACKET_PW)) * PACKET_PH;
+            float ipx[SCENE_PACKET_W], ipy[SCENE_PACKET_W];
+            active[p] = found[p] = 0;
+            for (int l = 0; l < SCENE_PACKET_W; l++) {
+                int x = x0 + bx + l % PACKET_PW, y = y0 + by + l / PACKET_PW;
+                float jx = 0.5f, jy = 0.5f;
+                if (x < t->width && y < t->height) {
+                    active[p] |= 1u << l;
+                    if (sample > 0) { /* primary_ray's jitter */
+                        uint32_t hs = rng_hash3((uint32_t)x, (uint32_t)y, sample);
+                        jx = rng_float(hs);
+                        jy = rng_float(rng_hash(hs));
                     }
-                    ipx[l] = (float)x + jx;
-                    ipy[l] = (float)y + jy;
                 }
-                if (!active) continue;
-                if (fs->cam.ortho) {
-                    for (unsigned todo = active; todo; todo &= todo - 1) {
-                        int l = __builtin_ctz(todo);
-                        r[l] = primary_ray(fs, x0 + bx + l % PACKET_PW, y0 + by + l / PACKET_PW, sample);
-                    }
-                } else {
-                    camera_rays8(&fs->cam, ipx, ipy, r, &soa);
-                    sp = &soa;
-                }
-                unsigned found = scene_intersect_packet(tc, r, sp, h, active);
-                /* full shading: the hits' surfaces and point lights ahead, eight at a time */
-                shade_pre pre[SCENE_PACKET_W];
-                unsigned ready = eyelight || !found ? 0 : shade_prepare_packet(tc, &fs->shade, r, h, found, pre);
-                for (unsigned todo = active; todo; todo &= todo - 1) {
+                ipx[l] = (float)x + jx;
+                ipy[l] = (float)y + jy;
+            }
+            if (!active[p]) continue;
+            ray8_soa soa;
+            const ray8_soa *sp = NULL;
+            if (fs->cam.ortho) {
+                for (unsigned todo = active[p]; todo; todo &= todo - 1) {
                     int l = __builtin_ctz(todo);
-                    int px = bx + l % PACKET_PW, py = by + l / PACKET_PW;
-                    uint32_t k = (uint32_t)(py * TILE_W + px);
-                    seed_pixel(tc, x0 + px, y0 + py, sample);
-                    shade_aov aov;
-                    const hit *hp = (found >> l) & 1u ? &h[l] : NULL;
-                    shade_aov *ap = want_aov ? &aov : NULL;
-                    vec3 c = eyelight                ? shade_eyelight_hit(tc, &r[l], hp, ap)
-                             : (ready >> l) & 1u ? shade_trace_pre(tc, &fs->shade, &r[l], hp, &pre[l], ap)
-                                                 : shade_trace_hit(tc, &fs->shade, &r[l], hp, 0, 1.0f, 0, ap);
-                    if (want_aov) store_aov(t, tile * TILE_PIXELS + k, &aov);
-                    sum[k] = v3_add(sum[k], c);
+                    r[p][l] = primary_ray(fs, x0 + bx + l % PACKET_PW, y0 + by + l / PACKET_PW, sample);
                 }
+            } else {
+                camera_rays8(&fs->cam, ipx, ipy, r[p], &soa);
+                sp = &soa;
+            }
+            found[p] = scene_intersect_packet(tc, r[p], sp, h[p], active[p]);
+            any |= found[p];
+        }
+        int prepared = !eyelight && any;
+        if (prepared) shade_prepare_tile(tc, &fs->shade, NP, (const ray(*)[8])r, (const hit(*)[8])h, found, pre);
+        for (int p = 0; p < NP; p++) {
+            int bx = (p % (TILE_W / PACKET_PW)) * PACKET_PW, by = (p / (TILE_W / PACKET_PW)) * PACKET_PH;
+            for (unsigned todo = active[p]; todo; todo &= todo - 1) {
+                int l = __builtin_ctz(todo);
+                int px = bx + l % PACKET_PW, py = by + l / PACKET_PW;
+                uint32_t k = (uint32_t)(py * TILE_W + px);
+                seed_pixel(tc, x0 + px, y0 + py, sample);
+                shade_aov aov;
+                int hl = (found[p] >> l) & 1u;
+                const hit *hp = hl ? &h[p][l] : NULL;
+                shade_aov *ap = want_aov ? &aov : NULL;
+                vec3 c = eyelight          ? shade_eyelight_hit(tc, &r[p][l], hp, ap)
+                         : prepared && hl ? shade_trace_pre(tc, &fs->shade, &r[p][l], hp, &pre[p][l], ap)
+                                          : shade_trace_hit(tc, &fs->shade, &r[p][l], hp, 0, 1.0f, 0, ap);
+                if (want_aov) store_aov(t, tile * TILE_PIXELS + k, &aov);
+                sum[k] = v3_add(sum[k], c);
             }
         }
     }

@@ -45,4 +45,31 @@ unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray8
 unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned active,
                                uint32_t *blocker);
 
+/* Bounds of many rays axis by axis: origins in [olo, ohi], reciprocal
+ * directions in [ilo, ihi] (each finite and of one sign, else ok is 0),
+ * intervals within [tmin_lo, tmax_hi]. */
+typedef struct scene_ray_bounds {
+    float olo[3], ohi[3], ilo[3], ihi[3], tmin_lo, tmax_hi;
+    int ok;
+} scene_ray_bounds;
+
+/* The leaves that some ray within a tile's bounds may reach, found by one
+ * walk of the tree with the interval test: the shadow rays of a whole tile
+ * toward one point light then test only these (scene_occluded_list). */
+#define SCENE_SHADOW_LEAVES 48
+typedef struct scene_shadow_list {
+    int n; /* leaves in the list; -1: more than SCENE_SHADOW_LEAVES, or bounds not ok (walk each packet instead) */
+    uint32_t node[SCENE_SHADOW_LEAVES];
+    uint8_t slot[SCENE_SHADOW_LEAVES];
+} scene_shadow_list;
+
+/* The leaves of tc's tree that a ray within b may reach. Only where scene_packet_ok(tc). */
+void scene_shadow_list_build(const trace_ctx *tc, const scene_ray_bounds *b, scene_shadow_list *out);
+
+/* scene_occluded_packet for rays within the bounds `list` was built for
+ * (list->n >= 0): the same answers, each lane testing the listed leaves
+ * its own slab test passes (any leaf its walk would reach is listed). */
+unsigned scene_occluded_list(trace_ctx *tc, const scene_shadow_list *list, const ray r[SCENE_PACKET_W],
+                             const ray8_soa *soa, unsigned active, uint32_t *blocker);
+
 #endif

@@ -17,6 +17,7 @@
 #include <math.h>
 #include <stddef.h>
 
+#include "../core/avx8.h"
 #include "scene_packet.h"
 #include "scene_trace.h"
 
@@ -182,24 +183,6 @@ static inline __m256 lanes_hit_box(const bvh8_node *nd, int i, __m256 ox, __m256
     return _mm256_cmp_ps(nr, fr, _CMP_LE_OQ);
 }
 
-/* The least of v's eight lanes. */
-static inline float hmin8(__m256 v)
-{
-    __m128 x = _mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
-    x = _mm_min_ps(x, _mm_shuffle_ps(x, x, 0x4e));
-    x = _mm_min_ps(x, _mm_shuffle_ps(x, x, 0xb1));
-    return _mm_cvtss_f32(x);
-}
-
-/* The greatest of v's eight lanes. */
-static inline float hmax8(__m256 v)
-{
-    __m128 x = _mm_max_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
-    x = _mm_max_ps(x, _mm_shuffle_ps(x, x, 0x4e));
-    x = _mm_max_ps(x, _mm_shuffle_ps(x, x, 0xb1));
-    return _mm_cvtss_f32(x);
-}
-
 /* The lower and upper bound of (b - o) * inv over o in [olo, ohi] and inv
  * in [ilo, ihi] (one sign, finite): the least and greatest corner product. */
 static inline void interval_slab(__m256 b, __m256 olo, __m256 ohi, __m256 ilo, __m256 ihi, __m256 *lo, __m256 *hi)
@@ -267,12 +250,12 @@ static void rays_setup(rays_soa *q, const ray r[SCENE_PACKET_W], const ray8_soa 
     }
     q->interval = _mm256_movemask_ps(fin) == 0xff;
     for (int a = 0; a < 3; a++) {
-        float ilo = hmin8(iv[a]), ihi = hmax8(iv[a]);
+        float ilo = avx8_hmin(iv[a]), ihi = avx8_hmax(iv[a]);
         if (!(ilo > 0.0f || ihi < 0.0f)) q->interval = 0;
-        q->olo[a] = _mm256_set1_ps(hmin8(o[a])), q->ohi[a] = _mm256_set1_ps(hmax8(o[a]));
+        q->olo[a] = _mm256_set1_ps(avx8_hmin(o[a])), q->ohi[a] = _mm256_set1_ps(avx8_hmax(o[a]));
         q->ilo[a] = _mm256_set1_ps(ilo), q->ihi[a] = _mm256_set1_ps(ihi);
     }
-    q->tmin_lo = _mm256_set1_ps(hmin8(q->tmin)), q->tmax_hi = _mm256_set1_ps(hmax8(q->tmax));
+    q->tmin_lo = _mm256_set1_ps(avx8_hmin(q->tmin)), q->tmax_hi = _mm256_set1_ps(avx8_hmax(q->tmax));
 }
 
 /* Pushes the children in cmask with their lanes (byte i of lanes8) and
@@ -293,13 +276,6 @@ static inline int push_sorted(const bvh8_node *nd, int cmask, uint64_t lanes8, c
     return sp + k;
 }
 
-/* The lane mask of bits `lanes` as a vector (all ones in lane l where bit l). */
-static inline __m256 lane_vec(unsigned lanes)
-{
-    const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-    return _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32((int)lanes), bit), bit));
-}
-
 static void walk(const rtrt_scene *s, packet *p, unsigned live)
 {
     const bvh8 *t = &s->tree8;
@@ -315,9 +291,9 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
          * those for the lanes at once, each lane with its own ray and tmax: bvh8_hit_children's bits */
         int cand = nd->valid;
         if (p->interval) cand = interval_children(nd, p->olo, p->ohi, p->ilo, p->ihi, p->tmin_lo,
-                                                  _mm256_set1_ps(hmax8(_mm256_blendv_ps(_mm256_set1_ps(-INFINITY), tmax,
-                                                                                        lane_vec(lanes)))));
-        __m256 lv = lane_vec(lanes);
+                                                  _mm256_set1_ps(avx8_hmax(_mm256_blendv_ps(_mm256_set1_ps(-INFINITY), tmax,
+                                                                                        avx8_lanes(lanes)))));
+        __m256 lv = avx8_lanes(lanes);
         uint64_t c8 = 0; /* byte i: the lanes that hit child i */
         int cmask = 0;
         float nmin[8];
@@ -330,7 +306,7 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
             if (!m) continue;
             c8 |= (uint64_t)m << (8 * i);
             cmask |= 1 << i;
-            nmin[i] = hmin8(_mm256_blendv_ps(inf, near, hv));
+            nmin[i] = avx8_hmin(_mm256_blendv_ps(inf, near, hv));
         }
         if (cmask && !(cmask & (cmask - 1))) {
             int i = __builtin_ctz((unsigned)cmask);
@@ -420,26 +396,105 @@ static inline int shadow_leaf(trace_ctx *tc, const bvh8_node *nd, int i, const r
     return 0;
 }
 
+/* The steps of scene_occluded before its walk, lane by lane: the planes,
+ * the memo, the root box. Returns the lanes still to walk; the blocked into *blocked. */
+static inline unsigned shadow_start(trace_ctx *tc, const ray r[SCENE_PACKET_W], unsigned active, uint32_t memo,
+                                    unsigned *blocked)
+{
+    const rtrt_scene *s = tc->scene;
+    const bvh8 *t = &s->tree8;
+    unsigned live = 0;
+    tc->rays += (uint64_t)__builtin_popcount(active);
+    for (unsigned todo = active; todo; todo &= todo - 1) {
+        int l = __builtin_ctz(todo);
+        float t0, t1;
+        if (unbounded_occluded(s, &r[l]) || (memo && prim_occludes(tc, memo - 1, &r[l])))
+            *blocked |= 1u << l;
+        else if (ray_box(&r[l], t->lo, t->hi, &t0, &t1))
+            live |= 1u << l;
+    }
+    return live;
+}
+
+/* The lanes of m (live ones) tested against the leaf in slot i of nd; a
+ * blocked lane leaves *live, its blocker is tried on the other live lanes
+ * (neighbours are likely behind the same one) and becomes *memo. */
+static inline void shadow_leaf_lanes(trace_ctx *tc, const bvh8_node *nd, int i, const ray r[SCENE_PACKET_W], unsigned m,
+                                     unsigned *live, unsigned *blocked, uint32_t *memo)
+{
+    for (; m; m &= m - 1) {
+        int l = __builtin_ctz(m);
+        uint32_t by = 0;
+        if (!((*live >> l) & 1u) || !shadow_leaf(tc, nd, i, &r[l], &by)) continue;
+        *blocked |= 1u << l;
+        *live &= ~(1u << l);
+        *memo = by;
+        for (unsigned o = *live; o; o &= o - 1) {
+            int k = __builtin_ctz(o);
+            if (prim_occludes(tc, by - 1, &r[k])) *blocked |= 1u << k, *live &= ~(1u << k);
+        }
+    }
+}
+
+void scene_shadow_list_build(const trace_ctx *tc, const scene_ray_bounds *b, scene_shadow_list *out)
+{
+    const bvh8 *t = &tc->scene->tree8;
+    out->n = -1;
+    if (!b->ok) return;
+    __m256 olo[3], ohi[3], ilo[3], ihi[3];
+    for (int a = 0; a < 3; a++) {
+        olo[a] = _mm256_set1_ps(b->olo[a]), ohi[a] = _mm256_set1_ps(b->ohi[a]);
+        ilo[a] = _mm256_set1_ps(b->ilo[a]), ihi[a] = _mm256_set1_ps(b->ihi[a]);
+    }
+    __m256 tlo = _mm256_set1_ps(b->tmin_lo), thi = _mm256_set1_ps(b->tmax_hi);
+    uint32_t stack[BVH8_STACK];
+    int sp = 0, n = 0;
+    stack[sp++] = 0;
+    while (sp) {
+        const bvh8_node *nd = &t->nodes[stack[--sp]];
+        for (int cand = interval_children(nd, olo, ohi, ilo, ihi, tlo, thi); cand; cand &= cand - 1) {
+            int i = __builtin_ctz((unsigned)cand);
+            if (nd->count[i] == 0) {
+                stack[sp++] = nd->child[i];
+            } else {
+                if (n == SCENE_SHADOW_LEAVES) return;
+                out->node[n] = (uint32_t)(nd - t->nodes), out->slot[n++] = (uint8_t)i;
+            }
+        }
+    }
+    out->n = n;
+}
+
+unsigned scene_occluded_list(trace_ctx *tc, const scene_shadow_list *list, const ray r[SCENE_PACKET_W],
+                             const ray8_soa *soa, unsigned active, uint32_t *blocker)
+{
+    uint32_t memo = blocker ? *blocker : 0;
+    unsigned blocked = 0, live = shadow_start(tc, r, active, memo, &blocked);
+    if (!live || !list->n) return blocked;
+    const bvh8_node *nodes = tc->scene->tree8.nodes;
+    __m256 ox = _mm256_loadu_ps(soa->ox), oy = _mm256_loadu_ps(soa->oy), oz = _mm256_loadu_ps(soa->oz);
+    __m256 ix = _mm256_loadu_ps(soa->ix), iy = _mm256_loadu_ps(soa->iy), iz = _mm256_loadu_ps(soa->iz);
+    __m256 tmin = _mm256_loadu_ps(soa->tmin), tmax = _mm256_loadu_ps(soa->tmax);
+    for (int k = 0; k < list->n && live; k++) {
+        const bvh8_node *nd = &nodes[list->node[k]];
+        int i = list->slot[k];
+        __m256 near;
+        unsigned m = (unsigned)_mm256_movemask_ps(lanes_hit_box(nd, i, ox, oy, oz, ix, iy, iz, tmin, tmax, &near)) & live;
+        if (m) shadow_leaf_lanes(tc, nd, i, r, m, &live, &blocked, &memo);
+    }
+    if (blocker && memo) *blocker = memo;
+    return blocked;
+}
+
 /* Shadow packets: an any-hit answer is whether some primitive blocks the
  * ray, whatever the order the walk tests them in, so each lane's answer is
  * scene_occluded's. */
 unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned active,
                                uint32_t *blocker)
 {
-    const rtrt_scene *s = tc->scene;
-    const bvh8 *t = &s->tree8;
-    tc->rays += (uint64_t)__builtin_popcount(active);
+    const bvh8 *t = &tc->scene->tree8;
     uint32_t memo = blocker ? *blocker : 0;
-    unsigned blocked = 0, live = 0;
-    /* scene_occluded's steps before the walk, lane by lane: the planes, the memo, the root box */
-    for (unsigned todo = active; todo; todo &= todo - 1) {
-        int l = __builtin_ctz(todo);
-        float t0, t1;
-        if (unbounded_occluded(s, &r[l]) || (memo && prim_occludes(tc, memo - 1, &r[l])))
-            blocked |= 1u << l;
-        else if (ray_box(&r[l], t->lo, t->hi, &t0, &t1))
-            live |= 1u << l;
-    }
+    unsigned blocked = 0, live = shadow_start(tc, r, active, memo, &blocked);
     if (!live) return blocked;
     rays_soa q;
     rays_setup(&q, r, soa, live);
@@ -469,20 +524,7 @@ unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], const
                 inner_lanes[i] = m;
                 continue;
             }
-            for (; m; m &= m - 1) {
-                int l = __builtin_ctz(m);
-                uint32_t by = 0;
-                if (!shadow_leaf(tc, nd, i, &r[l], &by)) continue;
-                blocked |= 1u << l;
-                live &= ~(1u << l);
-                memo = by;
-                /* the neighbours are likely behind the same blocker: one primitive test each */
-                for (unsigned o = live; o; o &= o - 1) {
-                    int k = __builtin_ctz(o);
-                    if (prim_occludes(tc, by - 1, &r[k])) blocked |= 1u << k, live &= ~(1u << k);
-                }
-                m &= live | (1u << l); /* keep the loop's own bit for its clear */
-            }
+            shadow_leaf_lanes(tc, nd, i, r, m, &live, &blocked, &memo);
             ln &= live;
         }
         for (; inner; inner &= inner - 1) {
@@ -515,6 +557,19 @@ unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], const
     for (int l = 0; l < SCENE_PACKET_W; l++)
         if ((active & (1u << l)) && scene_occluded(tc, &r[l], blocker)) blocked |= 1u << l;
     return blocked;
+}
+
+void scene_shadow_list_build(const trace_ctx *tc, const scene_ray_bounds *b, scene_shadow_list *out)
+{
+    (void)tc, (void)b;
+    out->n = -1;
+}
+
+unsigned scene_occluded_list(trace_ctx *tc, const scene_shadow_list *list, const ray r[SCENE_PACKET_W],
+                             const ray8_soa *soa, unsigned active, uint32_t *blocker)
+{
+    (void)list;
+    return scene_occluded_packet(tc, r, soa, active, blocker);
 }
 
 #endif
