@@ -64,6 +64,7 @@ static float light_sample(trace_ctx *tc, const rtrt_light *l, vec3 p, vec3 *L, f
 static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *sf, vec3 view_dir,
                         const shade_pre *pre)
 {
+    if (pre && pre->local_ready) return pre->local;
     /* the polished base is diffuse; its coat is handled by the caller */
     const rtrt_scene *s = tc->scene;
     vec3 kd = from_api(sf->m.color), ks = from_api(sf->m.specular);

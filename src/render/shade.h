@@ -50,6 +50,10 @@ typedef struct shade_pre {
     unsigned lights, lit;
     vec3 L[SHADE_PRE_LIGHTS];
     float ndl[SHADE_PRE_LIGHTS];
+    /* local_ready: every light was answered here and `local` is shade_local's
+     * whole result (the packet's eight computed side by side) */
+    int local_ready;
+    vec3 local;
 } shade_pre;
 
 /* shade_trace_hit of a hit whose surface and light answers are in *pre

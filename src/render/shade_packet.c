@@ -10,6 +10,8 @@
  * is fused), so every L, cosine and ray is shade_local's bit for bit. */
 #include "shade_packet.h"
 
+#include <stddef.h>
+
 #include "../core/avx8.h"
 #include "../scene/scene_packet.h"
 
@@ -23,25 +25,25 @@ static inline int lights_read(const surface *sf)
     return !sf->emissive && sf->m.kind != RTRT_MATERIAL_EMISSIVE && sf->m.kind != RTRT_MATERIAL_DIELECTRIC;
 }
 
+/* A packet's surfaces axis by axis (lane l: pixel l), written as the
+ * surfaces are found and read as vectors well after (no store forwarding
+ * wait, unlike gathering them): position, normal, view direction, the two
+ * material colours, and per light L and n.L as point_rays8 made them. */
+typedef struct pre8 {
+    float px[8], py[8], pz[8], nx[8], ny[8], nz[8], vx[8], vy[8], vz[8];
+    float kdx[8], kdy[8], kdz[8], ksx[8], ksy[8], ksz[8];
+    float Lx[SHADE_PRE_LIGHTS][8], Ly[SHADE_PRE_LIGHTS][8], Lz[SHADE_PRE_LIGHTS][8], ndl[SHADE_PRE_LIGHTS][8];
+} pre8;
+
 /* The shadow rays of the lanes in `lanes` toward the point light at lp:
  * light_sample's d, dist and L, shade_local's n.L and origin, ray_make's
  * derived terms. Fills L and ndl of every lane, sr[l] of the lanes it
  * returns: those with dist > 0 and n.L > 0 (where shade_local goes on). */
-static unsigned point_rays8(const shade_pre pre[8], unsigned lanes, vec3 lp, float eps, int li, ray sr[8],
-                            ray8_soa *soa, shade_pre out[8])
+static unsigned point_rays8(pre8 *q8, unsigned lanes, vec3 lp, float eps, int li, ray sr[8], ray8_soa *soa,
+                            shade_pre out[8])
 {
-    float px[8], py[8], pz[8], nx[8], ny[8], nz[8];
-    for (int l = 0; l < 8; l++) {
-        const surface *sf = &pre[l].sf; /* lanes not in `lanes` hold whatever: their results are dropped */
-        if (!((lanes >> l) & 1u)) {
-            px[l] = py[l] = pz[l] = nx[l] = ny[l] = nz[l] = 0.0f;
-            continue;
-        }
-        px[l] = sf->p.x, py[l] = sf->p.y, pz[l] = sf->p.z;
-        nx[l] = sf->n.x, ny[l] = sf->n.y, nz[l] = sf->n.z;
-    }
-    __m256 Px = _mm256_loadu_ps(px), Py = _mm256_loadu_ps(py), Pz = _mm256_loadu_ps(pz);
-    __m256 Nx = _mm256_loadu_ps(nx), Ny = _mm256_loadu_ps(ny), Nz = _mm256_loadu_ps(nz);
+    __m256 Px = _mm256_loadu_ps(q8->px), Py = _mm256_loadu_ps(q8->py), Pz = _mm256_loadu_ps(q8->pz);
+    __m256 Nx = _mm256_loadu_ps(q8->nx), Ny = _mm256_loadu_ps(q8->ny), Nz = _mm256_loadu_ps(q8->nz);
     /* light_sample: d = target - p, dist = |d| (v3_dot's order), L = d * (1 / dist) */
     __m256 dx = _mm256_sub_ps(_mm256_set1_ps(lp.x), Px), dy = _mm256_sub_ps(_mm256_set1_ps(lp.y), Py),
            dz = _mm256_sub_ps(_mm256_set1_ps(lp.z), Pz);
@@ -76,6 +78,8 @@ static unsigned point_rays8(const shade_pre pre[8], unsigned lanes, vec3 lp, flo
     _mm256_storeu_ps(soa->ox, Ox), _mm256_storeu_ps(soa->oy, Oy), _mm256_storeu_ps(soa->oz, Oz);
     _mm256_storeu_ps(soa->ix, ix), _mm256_storeu_ps(soa->iy, iy), _mm256_storeu_ps(soa->iz, iz);
     _mm256_storeu_ps(soa->tmin, _mm256_setzero_ps()), _mm256_storeu_ps(soa->tmax, tmax);
+    _mm256_storeu_ps(q8->Lx[li], Lx), _mm256_storeu_ps(q8->Ly[li], Ly), _mm256_storeu_ps(q8->Lz[li], Lz);
+    _mm256_storeu_ps(q8->ndl[li], ndl);
     float v[14][8] __attribute__((aligned(32)));
     __m256 all[14] = {Lx, Ly, Lz, ndl, Ox, Oy, Oz, tmax, ix, iy, iz, Sx, Sy, Sz};
     for (int k = 0; k < 14; k++) _mm256_store_ps(v[k], all[k]);
@@ -123,19 +127,106 @@ static inline void bounds_add(const ray8_soa *q, unsigned go, __m256 lo[7], __m2
     if (((unsigned)_mm256_movemask_ps(fin) & go) != go) *ok = 0;
 }
 
+/* shade_local of the lanes in `lanes`, side by side, where every light is a
+ * point light answered in pre (its L, cosine and shadow) and the ambient is
+ * the two hemispheres: its operations, component by component, in its
+ * order (powf lane by lane: the same libm call), so each lane's colour is
+ * shade_local's bit for bit. Into pre[l].local. */
+static void local8(const shade_settings *ss, const rtrt_light *lights, uint32_t nl, const pre8 *q8, unsigned lanes,
+                   shade_pre pre[8])
+{
+    __m256 n[3] = {_mm256_loadu_ps(q8->nx), _mm256_loadu_ps(q8->ny), _mm256_loadu_ps(q8->nz)};
+    __m256 kd[3] = {_mm256_loadu_ps(q8->kdx), _mm256_loadu_ps(q8->kdy), _mm256_loadu_ps(q8->kdz)};
+    __m256 ks[3] = {_mm256_loadu_ps(q8->ksx), _mm256_loadu_ps(q8->ksy), _mm256_loadu_ps(q8->ksz)};
+    __m256 v[3] = {_mm256_loadu_ps(q8->vx), _mm256_loadu_ps(q8->vy), _mm256_loadu_ps(q8->vz)};
+    /* which lanes have the highlight: neither diffuse nor polished */
+    unsigned phong = 0;
+    for (unsigned todo = lanes; todo; todo &= todo - 1) {
+        int l = __builtin_ctz(todo);
+        rtrt_material_kind k = pre[l].sf.m.kind;
+        if (k != RTRT_MATERIAL_DIFFUSE && k != RTRT_MATERIAL_POLISHED) phong |= 1u << l;
+    }
+    /* f = 0.5 (1 + n.up); amb = ground (1 - f) + sky f; col = kd amb */
+    const rtrt_vec3 up = ss->ambient.up, gr = ss->ambient.ground, sk = ss->ambient.sky;
+    const __m256 one = _mm256_set1_ps(1.0f);
+    __m256 dn = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(n[0], _mm256_set1_ps(up.x)), _mm256_mul_ps(n[1], _mm256_set1_ps(up.y))),
+                              _mm256_mul_ps(n[2], _mm256_set1_ps(up.z)));
+    __m256 f = _mm256_mul_ps(_mm256_set1_ps(0.5f), _mm256_add_ps(one, dn)), f1 = _mm256_sub_ps(one, f);
+    const float g3[3] = {gr.x, gr.y, gr.z}, s3[3] = {sk.x, sk.y, sk.z};
+    __m256 col[3];
+    for (int c = 0; c < 3; c++)
+        col[c] = _mm256_mul_ps(kd[c], _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(g3[c]), f1),
+                                                   _mm256_mul_ps(_mm256_set1_ps(s3[c]), f)));
+    for (uint32_t i = 0; i < nl; i++) {
+        unsigned lit = 0;
+        for (unsigned todo = lanes; todo; todo &= todo - 1) {
+            int l = __builtin_ctz(todo);
+            lit |= ((pre[l].lit >> i) & 1u) << l;
+        }
+        if (!lit) continue;
+        __m256 L[3] = {_mm256_loadu_ps(q8->Lx[i]), _mm256_loadu_ps(q8->Ly[i]), _mm256_loadu_ps(q8->Lz[i])};
+        __m256 ndl = _mm256_loadu_ps(q8->ndl[i]);
+        __m256 lm = avx8_lanes(lit);
+        /* lc = colour (w share), w and share 1 for a point light */
+        const float lc3[3] = {lights[i].color.x, lights[i].color.y, lights[i].color.z};
+        const float ws = 1.0f * (1.0f / (float)1);
+        __m256 lc[3];
+        for (int c = 0; c < 3; c++) {
+            lc[c] = _mm256_set1_ps(lc3[c] * ws);
+            col[c] = _mm256_blendv_ps(col[c], _mm256_add_ps(col[c], _mm256_mul_ps(_mm256_mul_ps(kd[c], lc[c]), ndl)), lm);
+        }
+        unsigned spec = lit & phong;
+        if (!spec) continue;
+        /* rv = reflect(L, n) . view, reflect(L, n) = L - n (2 (L . n)) */
+        __m256 ln = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(L[0], n[0]), _mm256_mul_ps(L[1], n[1])), _mm256_mul_ps(L[2], n[2]));
+        __m256 d2 = _mm256_mul_ps(_mm256_set1_ps(2.0f), ln);
+        __m256 R[3];
+        for (int c = 0; c < 3; c++) R[c] = _mm256_sub_ps(L[c], _mm256_mul_ps(n[c], d2));
+        __m256 rv = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(R[0], v[0]), _mm256_mul_ps(R[1], v[1])), _mm256_mul_ps(R[2], v[2]));
+        spec &= (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(rv, _mm256_setzero_ps(), _CMP_GT_OQ));
+        if (!spec) continue;
+        float rvs[8], pw[8];
+        _mm256_storeu_ps(rvs, rv);
+        for (int l = 0; l < 8; l++) pw[l] = (spec >> l) & 1u ? powf(rvs[l], pre[l].sf.m.shininess) : 0.0f;
+        __m256 p = _mm256_loadu_ps(pw), sm = avx8_lanes(spec);
+        for (int c = 0; c < 3; c++)
+            col[c] = _mm256_blendv_ps(col[c], _mm256_add_ps(col[c], _mm256_mul_ps(_mm256_mul_ps(ks[c], lc[c]), p)), sm);
+    }
+    float cx[8], cy[8], cz[8];
+    _mm256_storeu_ps(cx, col[0]), _mm256_storeu_ps(cy, col[1]), _mm256_storeu_ps(cz, col[2]);
+    for (unsigned todo = lanes; todo; todo &= todo - 1) {
+        int l = __builtin_ctz(todo);
+        pre[l].local = v3(cx[l], cy[l], cz[l]);
+        pre[l].local_ready = 1;
+    }
+}
+
 void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ray r[][8], const hit h[][8],
                         const unsigned found[], shade_pre pre[][8])
 {
     const rtrt_scene *s = tc->scene;
     unsigned shaded[SHADE_TILE_PACKETS]; /* per packet, the lanes whose lights shade_local reads */
+    pre8 q8[SHADE_TILE_PACKETS];
     unsigned any = 0;
     for (int p = 0; p < n; p++) {
         shaded[p] = 0;
-        for (unsigned todo = found[p]; todo; todo &= todo - 1) {
-            int l = __builtin_ctz(todo);
+        for (int l = 0; l < 8; l++) {
+            pre8 *q = &q8[p];
+            if (!((found[p] >> l) & 1u)) {
+                q->px[l] = q->py[l] = q->pz[l] = q->nx[l] = q->ny[l] = q->nz[l] = 0.0f;
+                q->vx[l] = q->vy[l] = q->vz[l] = q->kdx[l] = q->kdy[l] = q->kdz[l] = q->ksx[l] = q->ksy[l] = q->ksz[l] = 0.0f;
+                continue;
+            }
+            const surface *sf = &pre[p][l].sf;
             scene_surface(tc, &r[p][l], &h[p][l], &pre[p][l].sf);
             pre[p][l].lights = pre[p][l].lit = 0;
-            if (lights_read(&pre[p][l].sf)) shaded[p] |= 1u << l;
+            pre[p][l].local_ready = 0;
+            if (lights_read(sf)) shaded[p] |= 1u << l;
+            q->px[l] = sf->p.x, q->py[l] = sf->p.y, q->pz[l] = sf->p.z;
+            q->nx[l] = sf->n.x, q->ny[l] = sf->n.y, q->nz[l] = sf->n.z;
+            q->vx[l] = r[p][l].d.x, q->vy[l] = r[p][l].d.y, q->vz[l] = r[p][l].d.z;
+            q->kdx[l] = sf->m.color.x, q->kdy[l] = sf->m.color.y, q->kdz[l] = sf->m.color.z;
+            q->ksx[l] = sf->m.specular.x, q->ksy[l] = sf->m.specular.y, q->ksz[l] = sf->m.specular.z;
         }
         any |= shaded[p];
     }
@@ -151,7 +242,7 @@ void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ra
         for (int k = 0; k < 7; k++) lo[k] = _mm256_set1_ps(INFINITY), hi[k] = _mm256_set1_ps(-INFINITY);
         int ok = 1;
         for (int p = 0; p < n; p++) {
-            go[p] = shaded[p] ? point_rays8(pre[p], shaded[p], lp, s->epsilon, (int)i, sr[p], &soa[p], pre[p]) : 0;
+            go[p] = shaded[p] ? point_rays8(&q8[p], shaded[p], lp, s->epsilon, (int)i, sr[p], &soa[p], pre[p]) : 0;
             if (go[p]) bounds_add(&soa[p], go[p], lo, hi, &ok);
             all |= go[p];
         }
@@ -181,6 +272,12 @@ void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ra
             }
         }
     }
+    /* shade_local itself, side by side, where every light was answered above */
+    int all_point = s->lights_count <= SHADE_PRE_LIGHTS && !s->env_ambient.rgb;
+    for (uint32_t i = 0; all_point && i < s->lights_count; i++) all_point = s->lights[i].kind == RTRT_LIGHT_POINT;
+    if (all_point)
+        for (int p = 0; p < n; p++)
+            if (shaded[p]) local8(ss, s->lights, s->lights_count, &q8[p], shaded[p], pre[p]);
 }
 
 #else /* no AVX2 compiler: scene_packet_ok never holds */
