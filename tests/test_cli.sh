@@ -352,10 +352,47 @@ PY
     grep -qw avx2 /proc/cpuinfo 2>/dev/null && want=8
     [ "$width" = "$want" ] && [ "$width4" = 4 ] ||
         { echo "FAIL: bvh_width $width (want $want), $width4 under RTRT_BVH_WIDTH=4"; fail=$((fail + 1)); }
-    for sc in "$room_json" "$(dirname "$0")/../scenes/still-life.json"; do
-        RTRT_BVH_WIDTH=4 "$RTRT" render "$sc" --size 96x64 --quiet --threads 1 -o "$T/w4.png" &&
-            "$RTRT" render "$sc" --size 96x64 --quiet --threads 2 -o "$T/w8.png" &&
-            "$RTRT" render "$sc" --size 96x64 --quiet --threads 2 --schedule static -o "$T/w8s.png" &&
+    # lights the packets answer ahead (point lights, the first 8) and those
+    # shade_local computes itself (a sphere light drawing random samples, a
+    # directional light, the 9th and 10th point lights), rough metal drawing
+    # from the same stream after them, with 2 samples a pixel; 15 shapes in
+    # the tree, so it has inner nodes and the packets trace it
+    cat >"$T/lights.json" <<'JSON'
+{"camera": {"eye": [0, 2.5, 6], "look": [0, 0.6, 0], "fov": 50},
+ "materials": {"white": {"type": "phong", "color": [0.8, 0.8, 0.8], "specular": [0.3, 0.3, 0.3], "shininess": 40},
+               "gold": {"type": "metal", "specular": [1, 0.8, 0.4], "roughness": 0.2},
+               "jade": {"type": "polished", "color": [0.1, 0.5, 0.3], "ior": 1.5}},
+ "lights": [{"type": "point", "position": [-3, 4, 2], "color": [0.2, 0.2, 0.2]},
+            {"type": "point", "position": [3, 4, 2], "color": [0.2, 0.1, 0.1]},
+            {"type": "sphere", "position": [-2, 4, 2], "radius": 0.5, "samples": 3, "color": [0.3, 0.3, 0.3]},
+            {"type": "point", "position": [0, 5, -2], "color": [0.1, 0.2, 0.1]},
+            {"type": "directional", "direction": [-0.3, -1, -0.2], "color": [0.2, 0.2, 0.25]},
+            {"type": "point", "position": [1, 3, 3], "color": [0.1, 0.1, 0.2]},
+            {"type": "point", "position": [-1, 3, 3], "color": [0.1, 0.1, 0.1]},
+            {"type": "point", "position": [2, 2, -1], "color": [0.1, 0.1, 0.1]},
+            {"type": "point", "position": [-2, 2, -1], "color": [0.1, 0.1, 0.1]},
+            {"type": "point", "position": [0, 1.8, 2.5], "color": [0.1, 0.1, 0.1]}],
+ "objects": [{"type": "plane", "point": [0, 0, 0], "normal": [0, 1, 0], "material": "white"},
+             {"type": "sphere", "center": [0, 0.7, 0], "radius": 0.7, "material": "gold"},
+             {"type": "sphere", "center": [-1.4, 0.4, 0.6], "radius": 0.4, "material": "jade"},
+             {"type": "box", "min": [1, 0, 0.5], "max": [1.6, 0.6, 1.1], "material": "white"},
+             {"type": "sphere", "center": [-2.8, 0.2, 1.8], "radius": 0.18, "material": "white"},
+             {"type": "sphere", "center": [-2.2, 0.2, 1.8], "radius": 0.18, "material": "jade"},
+             {"type": "sphere", "center": [-1.8, 0.2, 1.8], "radius": 0.18, "material": "gold"},
+             {"type": "sphere", "center": [-1.2, 0.2, 1.8], "radius": 0.18, "material": "white"},
+             {"type": "sphere", "center": [-0.8, 0.2, 1.8], "radius": 0.18, "material": "jade"},
+             {"type": "sphere", "center": [-0.2, 0.2, 1.8], "radius": 0.18, "material": "gold"},
+             {"type": "sphere", "center": [0.2, 0.2, 1.8], "radius": 0.18, "material": "white"},
+             {"type": "sphere", "center": [0.8, 0.2, 1.8], "radius": 0.18, "material": "jade"},
+             {"type": "sphere", "center": [1.2, 0.2, 1.8], "radius": 0.18, "material": "gold"},
+             {"type": "sphere", "center": [1.8, 0.2, 1.8], "radius": 0.18, "material": "white"},
+             {"type": "sphere", "center": [2.2, 0.2, 1.8], "radius": 0.18, "material": "jade"},
+             {"type": "sphere", "center": [2.8, 0.2, 1.8], "radius": 0.18, "material": "gold"}]}
+JSON
+    for sc in "$room_json" "$(dirname "$0")/../scenes/still-life.json" "$T/lights.json"; do
+        RTRT_BVH_WIDTH=4 "$RTRT" render "$sc" --size 96x64 --spp 2 --quiet --threads 1 -o "$T/w4.png" &&
+            "$RTRT" render "$sc" --size 96x64 --spp 2 --quiet --threads 2 -o "$T/w8.png" &&
+            "$RTRT" render "$sc" --size 96x64 --spp 2 --quiet --threads 2 --schedule static -o "$T/w8s.png" &&
             cmp -s "$T/w4.png" "$T/w8.png" && cmp -s "$T/w4.png" "$T/w8s.png" ||
             { echo "FAIL: $sc: the $width-wide image is not the 4-wide one"; fail=$((fail + 1)); }
     done
