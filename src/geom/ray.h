@@ -71,6 +71,7 @@ static inline ray ray_make(vec3 o, vec3 d, float tmin, float tmax)
  * stores, they would wait on store forwarding). */
 typedef struct ray8_soa {
     float ox[8], oy[8], oz[8], ix[8], iy[8], iz[8], tmin[8], tmax[8];
+    float dx[8], dy[8], dz[8]; /* the directions (the planes' test) */
 } ray8_soa;
 
 /* The same from eight prepared rays, one by one (tests). */
@@ -80,6 +81,7 @@ static inline void ray8_soa_fill(ray8_soa *q, const ray r[8])
         q->ox[l] = r[l].o.x, q->oy[l] = r[l].o.y, q->oz[l] = r[l].o.z;
         q->ix[l] = r[l].inv_d.x, q->iy[l] = r[l].inv_d.y, q->iz[l] = r[l].inv_d.z;
         q->tmin[l] = r[l].tmin, q->tmax[l] = r[l].tmax;
+        q->dx[l] = r[l].d.x, q->dy[l] = r[l].d.y, q->dz[l] = r[l].d.z;
     }
 }
 

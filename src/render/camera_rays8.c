@@ -56,6 +56,9 @@ void camera_rays8(const camera_basis *cb, const float px[8], const float py[8], 
         _mm256_storeu_ps(soa->iz, inv[2]);
         _mm256_storeu_ps(soa->tmin, zero);
         _mm256_storeu_ps(soa->tmax, _mm256_set1_ps(INFINITY));
+        _mm256_storeu_ps(soa->dx, d[0]);
+        _mm256_storeu_ps(soa->dy, d[1]);
+        _mm256_storeu_ps(soa->dz, d[2]);
     }
     float D[3][8], I[3][8], SX[8], SY[8], SZ[8];
     for (int a = 0; a < 3; a++) {

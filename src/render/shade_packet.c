@@ -78,6 +78,7 @@ static unsigned point_rays8(pre8 *q8, unsigned lanes, vec3 lp, float eps, int li
     _mm256_storeu_ps(soa->ox, Ox), _mm256_storeu_ps(soa->oy, Oy), _mm256_storeu_ps(soa->oz, Oz);
     _mm256_storeu_ps(soa->ix, ix), _mm256_storeu_ps(soa->iy, iy), _mm256_storeu_ps(soa->iz, iz);
     _mm256_storeu_ps(soa->tmin, _mm256_setzero_ps()), _mm256_storeu_ps(soa->tmax, tmax);
+    _mm256_storeu_ps(soa->dx, Lx), _mm256_storeu_ps(soa->dy, Ly), _mm256_storeu_ps(soa->dz, Lz);
     _mm256_storeu_ps(q8->Lx[li], Lx), _mm256_storeu_ps(q8->Ly[li], Ly), _mm256_storeu_ps(q8->Lz[li], Lz);
     _mm256_storeu_ps(q8->ndl[li], ndl);
     float v[14][8] __attribute__((aligned(32)));

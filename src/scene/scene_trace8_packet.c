@@ -258,6 +258,22 @@ static void rays_setup(rays_soa *q, const ray r[SCENE_PACKET_W], const ray8_soa 
     q->tmin_lo = _mm256_set1_ps(avx8_hmin(q->tmin)), q->tmax_hi = _mm256_set1_ps(avx8_hmax(q->tmax));
 }
 
+/* plane_intersect for eight rays at once (lane l: ray l, interval
+ * (tmin, tmax)): its operations lane by lane, so the same hits and t. */
+static inline __m256 planes8_hit(const plane *pl, const ray8_soa *q, __m256 tmin, __m256 tmax, __m256 *t)
+{
+    __m256 nx = _mm256_set1_ps(pl->n.x), ny = _mm256_set1_ps(pl->n.y), nz = _mm256_set1_ps(pl->n.z);
+    __m256 den = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(nx, _mm256_loadu_ps(q->dx)), _mm256_mul_ps(ny, _mm256_loadu_ps(q->dy))),
+                               _mm256_mul_ps(nz, _mm256_loadu_ps(q->dz)));
+    __m256 no = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(nx, _mm256_loadu_ps(q->ox)), _mm256_mul_ps(ny, _mm256_loadu_ps(q->oy))),
+                              _mm256_mul_ps(nz, _mm256_loadu_ps(q->oz)));
+    __m256 tt = _mm256_div_ps(_mm256_sub_ps(_mm256_set1_ps(pl->d), no), den);
+    *t = tt;
+    /* den == 0 misses; then tmin < tt < tmax (a NaN fails both) */
+    return _mm256_and_ps(_mm256_cmp_ps(den, _mm256_setzero_ps(), _CMP_NEQ_UQ),
+                         _mm256_and_ps(_mm256_cmp_ps(tt, tmin, _CMP_GT_OQ), _mm256_cmp_ps(tt, tmax, _CMP_LT_OQ)));
+}
+
 /* Pushes the children in cmask with their lanes (byte i of lanes8) and
  * least entry distances near[i], the nearest last (popped first). */
 static inline int push_sorted(const bvh8_node *nd, int cmask, uint64_t lanes8, const float near[8], packet_entry *stack,
@@ -349,11 +365,29 @@ unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray8
     float tmax0[SCENE_PACKET_W];
     unsigned live = 0;
     tc->rays += (uint64_t)__builtin_popcount(active);
+    for (unsigned todo = active; todo; todo &= todo - 1) tmax0[__builtin_ctz(todo)] = r[__builtin_ctz(todo)].tmax;
+    if (soa && s->planes_count) {
+        /* the planes for the eight at once, in order, each against the interval the ones before left */
+        __m256 tmin = _mm256_loadu_ps(soa->tmin), tmax = _mm256_loadu_ps(soa->tmax), tt;
+        float ts[8];
+        for (uint32_t i = 0; i < s->planes_count; i++) {
+            __m256 hv = planes8_hit(&s->planes[i], soa, tmin, tmax, &tt);
+            unsigned m = (unsigned)_mm256_movemask_ps(hv) & active;
+            if (!m) continue;
+            tmax = _mm256_blendv_ps(tmax, tt, hv);
+            _mm256_storeu_ps(ts, tt);
+            for (; m; m &= m - 1) { /* record_hit of plane_hit's prim_hit: t, and u, v, part 0 */
+                int l = __builtin_ctz(m);
+                h[l].t = ts[l], h[l].u = 0.0f, h[l].v = 0.0f, h[l].prim = PRIM_REF(PRIM_PLANE, i), h[l].sub = 0;
+                r[l].tmax = ts[l];
+                p.found |= 1u << l;
+            }
+        }
+    }
     for (int l = 0; l < SCENE_PACKET_W; l++) {
         p.tmax[l] = -INFINITY;
         if (!(active & (1u << l))) continue;
-        tmax0[l] = r[l].tmax;
-        if (unbounded_closest(s, &r[l], &h[l])) p.found |= 1u << l;
+        if (!soa && unbounded_closest(s, &r[l], &h[l])) p.found |= 1u << l;
         p.tmax[l] = r[l].tmax;
         float t0, t1;
         if (!ray_box(&r[l], t->lo, t->hi, &t0, &t1)) continue;
@@ -398,17 +432,23 @@ static inline int shadow_leaf(trace_ctx *tc, const bvh8_node *nd, int i, const r
 
 /* The steps of scene_occluded before its walk, lane by lane: the planes,
  * the memo, the root box. Returns the lanes still to walk; the blocked into *blocked. */
-static inline unsigned shadow_start(trace_ctx *tc, const ray r[SCENE_PACKET_W], unsigned active, uint32_t memo,
-                                    unsigned *blocked)
+static inline unsigned shadow_start(trace_ctx *tc, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned active,
+                                    uint32_t memo, unsigned *blocked)
 {
     const rtrt_scene *s = tc->scene;
     const bvh8 *t = &s->tree8;
     unsigned live = 0;
     tc->rays += (uint64_t)__builtin_popcount(active);
+    if (soa) { /* the planes for the eight at once */
+        __m256 tmin = _mm256_loadu_ps(soa->tmin), tmax = _mm256_loadu_ps(soa->tmax), tt;
+        for (uint32_t i = 0; i < s->planes_count; i++)
+            *blocked |= (unsigned)_mm256_movemask_ps(planes8_hit(&s->planes[i], soa, tmin, tmax, &tt)) & active;
+        active &= ~*blocked;
+    }
     for (unsigned todo = active; todo; todo &= todo - 1) {
         int l = __builtin_ctz(todo);
         float t0, t1;
-        if (unbounded_occluded(s, &r[l]) || (memo && prim_occludes(tc, memo - 1, &r[l])))
+        if ((!soa && unbounded_occluded(s, &r[l])) || (memo && prim_occludes(tc, memo - 1, &r[l])))
             *blocked |= 1u << l;
         else if (ray_box(&r[l], t->lo, t->hi, &t0, &t1))
             live |= 1u << l;
@@ -469,7 +509,7 @@ unsigned scene_occluded_list(trace_ctx *tc, const scene_shadow_list *list, const
                              const ray8_soa *soa, unsigned active, uint32_t *blocker)
 {
     uint32_t memo = blocker ? *blocker : 0;
-    unsigned blocked = 0, live = shadow_start(tc, r, active, memo, &blocked);
+    unsigned blocked = 0, live = shadow_start(tc, r, soa, active, memo, &blocked);
     if (!live || !list->n) return blocked;
     const bvh8_node *nodes = tc->scene->tree8.nodes;
     __m256 ox = _mm256_loadu_ps(soa->ox), oy = _mm256_loadu_ps(soa->oy), oz = _mm256_loadu_ps(soa->oz);
@@ -494,7 +534,7 @@ unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], const
 {
     const bvh8 *t = &tc->scene->tree8;
     uint32_t memo = blocker ? *blocker : 0;
-    unsigned blocked = 0, live = shadow_start(tc, r, active, memo, &blocked);
+    unsigned blocked = 0, live = shadow_start(tc, r, soa, active, memo, &blocked);
     if (!live) return blocked;
     rays_soa q;
     rays_setup(&q, r, soa, live);
