@@ -68,7 +68,8 @@ void scene_shadow_list_build(const trace_ctx *tc, const scene_ray_bounds *b, sce
 
 /* scene_occluded_packet for rays within the bounds `list` was built for
  * (list->n >= 0): the same answers, each lane testing the listed leaves
- * its own slab test passes (any leaf its walk would reach is listed). */
+ * its own slab test passes (any leaf its walk would reach is listed).
+ * soa (required here) holds the rays axis by axis. */
 unsigned scene_occluded_list(trace_ctx *tc, const scene_shadow_list *list, const ray r[SCENE_PACKET_W],
                              const ray8_soa *soa, unsigned active, uint32_t *blocker);
 

@@ -431,9 +431,10 @@ static inline int shadow_leaf(trace_ctx *tc, const bvh8_node *nd, int i, const r
 }
 
 /* The steps of scene_occluded before its walk, lane by lane: the planes,
- * the memo, the root box. Returns the lanes still to walk; the blocked into *blocked. */
+ * the memo (where memo is not 0), the root box (where root_box). Returns
+ * the lanes still to walk; the blocked into *blocked. */
 static inline unsigned shadow_start(trace_ctx *tc, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned active,
-                                    uint32_t memo, unsigned *blocked)
+                                    uint32_t memo, int root_box, unsigned *blocked)
 {
     const rtrt_scene *s = tc->scene;
     const bvh8 *t = &s->tree8;
@@ -450,7 +451,7 @@ static inline unsigned shadow_start(trace_ctx *tc, const ray r[SCENE_PACKET_W], 
         float t0, t1;
         if ((!soa && unbounded_occluded(s, &r[l])) || (memo && prim_occludes(tc, memo - 1, &r[l])))
             *blocked |= 1u << l;
-        else if (ray_box(&r[l], t->lo, t->hi, &t0, &t1))
+        else if (!root_box || ray_box(&r[l], t->lo, t->hi, &t0, &t1))
             live |= 1u << l;
     }
     return live;
@@ -509,8 +510,20 @@ unsigned scene_occluded_list(trace_ctx *tc, const scene_shadow_list *list, const
                              const ray8_soa *soa, unsigned active, uint32_t *blocker)
 {
     uint32_t memo = blocker ? *blocker : 0;
-    unsigned blocked = 0, live = shadow_start(tc, r, soa, active, memo, &blocked);
-    if (!live || !list->n) return blocked;
+    /* most tiles' lists are empty or short (the room: 61 % empty, 25 % of 1-4
+     * leaves): there the memo's test and the root box cost more than the
+     * leaves' own box tests, which decide alone (any blocking primitive lies
+     * in a listed leaf whose box the lane's test passes) */
+    if (!list->n) {
+        tc->rays += (uint64_t)__builtin_popcount(active);
+        unsigned blocked = 0;
+        __m256 tmin = _mm256_loadu_ps(soa->tmin), tmax = _mm256_loadu_ps(soa->tmax), tt;
+        for (uint32_t i = 0; i < tc->scene->planes_count; i++)
+            blocked |= (unsigned)_mm256_movemask_ps(planes8_hit(&tc->scene->planes[i], soa, tmin, tmax, &tt));
+        return blocked & active;
+    }
+    unsigned blocked = 0, live = shadow_start(tc, r, soa, active, list->n > 4 ? memo : 0, 0, &blocked);
+    if (!live) return blocked;
     const bvh8_node *nodes = tc->scene->tree8.nodes;
     __m256 ox = _mm256_loadu_ps(soa->ox), oy = _mm256_loadu_ps(soa->oy), oz = _mm256_loadu_ps(soa->oz);
     __m256 ix = _mm256_loadu_ps(soa->ix), iy = _mm256_loadu_ps(soa->iy), iz = _mm256_loadu_ps(soa->iz);
@@ -534,7 +547,7 @@ unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], const
 {
     const bvh8 *t = &tc->scene->tree8;
     uint32_t memo = blocker ? *blocker : 0;
-    unsigned blocked = 0, live = shadow_start(tc, r, soa, active, memo, &blocked);
+    unsigned blocked = 0, live = shadow_start(tc, r, soa, active, memo, 1, &blocked);
     if (!live) return blocked;
     rays_soa q;
     rays_setup(&q, r, soa, live);
