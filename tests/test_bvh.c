@@ -407,7 +407,8 @@ static void test_wide(void)
  * lane's found flag, distance, barycentrics, primitive, part and final
  * tmax must be scene_intersect's exactly (ties included: a tied lane is
  * retraced alone), and the distance brute force's. Returns the hits. */
-static int packet_vs_single(trace_ctx *tc, const ray base[8], unsigned active, int *wrong, int *wrong_brute)
+static int packet_vs_single(trace_ctx *tc, const ray base[8], unsigned active, int *wrong, int *wrong_brute,
+                            int *listed)
 {
     ray rp[8], rs[8];
     hit hp[8], hs[8];
@@ -416,9 +417,23 @@ static int packet_vs_single(trace_ctx *tc, const ray base[8], unsigned active, i
     /* the rays axis by axis as well (as the tile kernel passes them) every other packet, else gathered */
     ray8_soa soa;
     ray8_soa_fill(&soa, rp);
-    unsigned found = scene_intersect_packet(tc, rp, (tc->rays & 1) ? &soa : NULL, hp, active);
+    int odd = (int)(tc->rays & 1);
+    unsigned found = scene_intersect_packet(tc, rp, odd ? &soa : NULL, hp, active);
     CHECK(tc->rays - before == (uint64_t)__builtin_popcount(active), "a packet counts one ray a lane");
     CHECK((found & ~active) == 0, "only active lanes hit");
+    /* and through the leaves listed for the packet's bounds (as a tile's primary rays go), where they are usable */
+    ray rl[8];
+    hit hl[8];
+    for (int l = 0; l < 8; l++) rl[l] = base[l];
+    scene_ray_bounds b;
+    scene_bounds_of(&soa, &active, 1, &b);
+    scene_leaf_list list;
+    scene_leaf_list_build(tc, &b, &list);
+    unsigned found_list = found;
+    if (list.n >= 0) {
+        (*listed)++;
+        found_list = scene_intersect_list(tc, &list, rl, &soa, hl, active);
+    }
     int hits = 0;
     for (int l = 0; l < 8; l++) {
         if (!(active & (1u << l))) continue;
@@ -435,6 +450,10 @@ static int packet_vs_single(trace_ctx *tc, const ray base[8], unsigned active, i
         if (fs && (hs[l].t != hp[l].t || hs[l].u != hp[l].u || hs[l].v != hp[l].v || hs[l].prim != hp[l].prim ||
                    hs[l].sub != hp[l].sub))
             (*wrong)++;
+        if (list.n >= 0 && ((int)((found_list >> l) & 1u) != fs || rs[l].tmax != rl[l].tmax ||
+                            (fs && (hs[l].t != hl[l].t || hs[l].u != hl[l].u || hs[l].v != hl[l].v ||
+                                    hs[l].prim != hl[l].prim || hs[l].sub != hl[l].sub))))
+            (*wrong)++;
     }
     return hits;
 }
@@ -447,7 +466,7 @@ static int packet_vs_single(trace_ctx *tc, const ray base[8], unsigned active, i
 static void packets_on(rtrt_scene *s, int packets, unsigned seed, float spread, const char *what)
 {
     trace_ctx tc = {s, NULL, 0};
-    int wrong = 0, wrong_brute = 0, hits = 0, lanes = 0;
+    int wrong = 0, wrong_brute = 0, hits = 0, lanes = 0, listed = 0;
     for (int i = 0; i < packets; i++) {
         ray r[8];
         int kind = i % 4;
@@ -476,12 +495,13 @@ static void packets_on(rtrt_scene *s, int packets, unsigned seed, float spread, 
         /* every eighth packet with lanes masked off */
         unsigned active = i % 8 == 7 ? (unsigned)(test_rand(&seed) * 255.0) + 1u : 0xffu;
         lanes += __builtin_popcount(active);
-        hits += packet_vs_single(&tc, r, active, &wrong, &wrong_brute);
+        hits += packet_vs_single(&tc, r, active, &wrong, &wrong_brute, &listed);
     }
     CHECK(wrong == 0, "%s: %d of %d lanes: the packet's hit differs from the single ray's", what, wrong, lanes);
     CHECK(wrong_brute == 0, "%s: %d of %d single-ray answers differ from brute force", what, wrong_brute, lanes);
     CHECK(hits > lanes / 10 && hits < lanes, "%s: %d of %d lanes hit: the test would prove little", what, hits, lanes);
-    printf("%s: %d packets, %d lanes, %d hits\n", what, packets, lanes, hits);
+    CHECK(listed > 0, "%s: no packet had a leaf list: the list path would be untested", what);
+    printf("%s: %d packets, %d lanes, %d hits, %d packets listed\n", what, packets, lanes, hits, listed);
 }
 
 /* Eight pinhole-camera rays at once are ray_make's bit for bit. */
@@ -677,8 +697,9 @@ static void shadow_packets_on(rtrt_scene *s, int packets, unsigned seed, float s
         }
         for (int a = 0; a < 3; a++)
             if (!(b.ilo[a] > 0.0f || b.ihi[a] < 0.0f)) b.ok = 0;
-        scene_shadow_list list;
-        scene_shadow_list_build(&tc, &b, &list);
+        if (i & 4) scene_bounds_of(&soa, &active, 1, &b); /* the shader's own bounds */
+        scene_leaf_list list;
+        scene_leaf_list_build(&tc, &b, &list);
         unsigned got_list = got;
         if (list.n >= 0) {
             listed++;

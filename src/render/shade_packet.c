@@ -112,22 +112,6 @@ static unsigned point_rays8(pre8 *q8, unsigned lanes, vec3 lp, float eps, int li
     return ok;
 }
 
-/* The bounds of the shadow rays of lanes go (soa), merged into the running
- * ones; a lane that is not finite clears *ok. */
-static inline void bounds_add(const ray8_soa *q, unsigned go, __m256 lo[7], __m256 hi[7], int *ok)
-{
-    __m256 m = avx8_lanes(go), pinf = _mm256_set1_ps(INFINITY), ninf = _mm256_set1_ps(-INFINITY);
-    const float *f[7] = {q->ox, q->oy, q->oz, q->ix, q->iy, q->iz, q->tmax};
-    __m256 fin = m;
-    for (int k = 0; k < 7; k++) {
-        __m256 v = _mm256_loadu_ps(f[k]);
-        fin = _mm256_and_ps(fin, avx8_finite(v));
-        lo[k] = _mm256_min_ps(lo[k], _mm256_blendv_ps(pinf, v, m));
-        hi[k] = _mm256_max_ps(hi[k], _mm256_blendv_ps(ninf, v, m));
-    }
-    if (((unsigned)_mm256_movemask_ps(fin) & go) != go) *ok = 0;
-}
-
 /* shade_local of the lanes in `lanes`, side by side, where every light is a
  * point light answered in pre (its L, cosine and shadow) and the ambient is
  * the two hemispheres: its operations, component by component, in its
@@ -239,26 +223,16 @@ void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ra
         ray sr[SHADE_TILE_PACKETS][8];
         ray8_soa soa[SHADE_TILE_PACKETS];
         unsigned go[SHADE_TILE_PACKETS], all = 0;
-        __m256 lo[7], hi[7];
-        for (int k = 0; k < 7; k++) lo[k] = _mm256_set1_ps(INFINITY), hi[k] = _mm256_set1_ps(-INFINITY);
-        int ok = 1;
         for (int p = 0; p < n; p++) {
             go[p] = shaded[p] ? point_rays8(&q8[p], shaded[p], lp, s->epsilon, (int)i, sr[p], &soa[p], pre[p]) : 0;
-            if (go[p]) bounds_add(&soa[p], go[p], lo, hi, &ok);
             all |= go[p];
         }
         /* one walk of the tree for the whole tile's shadow rays to this light, when they are bounded */
-        scene_shadow_list list = {-1, {0}, {0}};
+        scene_leaf_list list = {-1, {0}, {0}};
         if (ss->shadows && all) {
             scene_ray_bounds b;
-            b.ok = ok;
-            for (int a = 0; a < 3; a++) {
-                b.olo[a] = avx8_hmin(lo[a]), b.ohi[a] = avx8_hmax(hi[a]);
-                b.ilo[a] = avx8_hmin(lo[3 + a]), b.ihi[a] = avx8_hmax(hi[3 + a]);
-                if (!(b.ilo[a] > 0.0f || b.ihi[a] < 0.0f)) b.ok = 0; /* one sign an axis */
-            }
-            b.tmin_lo = 0.0f, b.tmax_hi = avx8_hmax(hi[6]);
-            scene_shadow_list_build(tc, &b, &list);
+            scene_bounds_of(soa, go, n, &b);
+            scene_leaf_list_build(tc, &b, &list);
         }
         uint32_t *memo = i < SCENE_BLOCKER_LIGHTS ? &tc->blocker[i] : NULL;
         for (int p = 0; p < n; p++) {

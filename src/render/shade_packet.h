@@ -19,7 +19,7 @@
  * hits h[p][l] of rays r[p][l], as scene_intersect_packet left them). The
  * shadow rays of the whole tile toward one light are bounded together, and
  * where the bounds allow, one walk of the tree lists the leaves any of them
- * may reach (scene_shadow_list_build), which each packet then tests
+ * may reach (scene_leaf_list_build), which each packet then tests
  * (scene_occluded_list); else each packet walks the tree
  * (scene_occluded_packet). Only where scene_packet_ok(tc) (so on CPUs with
  * AVX2): without it, fills nothing and must not be called. */

@@ -104,6 +104,7 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
         uint32_t sample = fs->sample_base + (uint32_t)s;
         int want_aov = fs->aovs != 0 && sample == 0;
         unsigned any = 0;
+        ray8_soa soa[NP];
         for (int p = 0; p < NP; p++) {
             int bx = (p % (TILE_W / PACKET_PW)) * PACKET_PW, by = (p / (TILE_W / PACKET_PW)) * PACKET_PH;
             float ipx[SCENE_PACKET_W], ipy[SCENE_PACKET_W];
@@ -123,18 +124,27 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
                 ipy[l] = (float)y + jy;
             }
             if (!active[p]) continue;
-            ray8_soa soa;
-            const ray8_soa *sp = NULL;
             if (fs->cam.ortho) {
                 for (unsigned todo = active[p]; todo; todo &= todo - 1) {
                     int l = __builtin_ctz(todo);
                     r[p][l] = primary_ray(fs, x0 + bx + l % PACKET_PW, y0 + by + l / PACKET_PW, sample);
                 }
             } else {
-                camera_rays8(&fs->cam, ipx, ipy, r[p], &soa);
-                sp = &soa;
+                camera_rays8(&fs->cam, ipx, ipy, r[p], &soa[p]);
             }
-            found[p] = scene_intersect_packet(tc, r[p], sp, h[p], active[p]);
+        }
+        /* the pinhole's rays of the tile: one walk of the tree lists the leaves any of them may reach */
+        scene_leaf_list list = {-1, {0}, {0}};
+        if (!fs->cam.ortho) {
+            scene_ray_bounds b;
+            scene_bounds_of(soa, active, NP, &b);
+            scene_leaf_list_build(tc, &b, &list);
+        }
+        for (int p = 0; p < NP; p++) {
+            if (!active[p]) continue;
+            const ray8_soa *sp = fs->cam.ortho ? NULL : &soa[p];
+            found[p] = list.n >= 0 ? scene_intersect_list(tc, &list, r[p], sp, h[p], active[p])
+                                   : scene_intersect_packet(tc, r[p], sp, h[p], active[p]);
             any |= found[p];
         }
         int prepared = !eyelight && any;

@@ -53,24 +53,37 @@ typedef struct scene_ray_bounds {
     int ok;
 } scene_ray_bounds;
 
+/* The bounds of the rays of lanes lanes[p] of soa[p], p < n (tmin_lo 0:
+ * every ray must start at 0; ok 0 where a ray is not finite or starts
+ * elsewhere, or an axis has both signs). */
+void scene_bounds_of(const ray8_soa *soa, const unsigned *lanes, int n, scene_ray_bounds *b);
+
 /* The leaves that some ray within a tile's bounds may reach, found by one
  * walk of the tree with the interval test: the shadow rays of a whole tile
- * toward one point light then test only these (scene_occluded_list). */
-#define SCENE_SHADOW_LEAVES 48
-typedef struct scene_shadow_list {
-    int n; /* leaves in the list; -1: more than SCENE_SHADOW_LEAVES, or bounds not ok (walk each packet instead) */
-    uint32_t node[SCENE_SHADOW_LEAVES];
-    uint8_t slot[SCENE_SHADOW_LEAVES];
-} scene_shadow_list;
+ * toward one point light then test only these (scene_occluded_list), and
+ * so do its primary rays (scene_intersect_list). */
+#define SCENE_LIST_LEAVES 48
+typedef struct scene_leaf_list {
+    int n; /* leaves in the list; -1: more than SCENE_LIST_LEAVES, or bounds not ok (walk each packet instead) */
+    uint32_t node[SCENE_LIST_LEAVES];
+    uint8_t slot[SCENE_LIST_LEAVES];
+} scene_leaf_list;
 
 /* The leaves of tc's tree that a ray within b may reach. Only where scene_packet_ok(tc). */
-void scene_shadow_list_build(const trace_ctx *tc, const scene_ray_bounds *b, scene_shadow_list *out);
+void scene_leaf_list_build(const trace_ctx *tc, const scene_ray_bounds *b, scene_leaf_list *out);
 
 /* scene_occluded_packet for rays within the bounds `list` was built for
  * (list->n >= 0): the same answers, each lane testing the listed leaves
  * its own slab test passes (any leaf its walk would reach is listed).
  * soa (required here) holds the rays axis by axis. */
-unsigned scene_occluded_list(trace_ctx *tc, const scene_shadow_list *list, const ray r[SCENE_PACKET_W],
+unsigned scene_occluded_list(trace_ctx *tc, const scene_leaf_list *list, const ray r[SCENE_PACKET_W],
                              const ray8_soa *soa, unsigned active, uint32_t *blocker);
+
+/* scene_intersect_packet for rays within the bounds `list` was built for
+ * (list->n >= 0, soa required): the same answers, each lane testing the
+ * listed leaves its own slab test passes at its current tmax (the leaf
+ * that holds its nearest hit is listed and passes), ties retraced alone. */
+unsigned scene_intersect_list(trace_ctx *tc, const scene_leaf_list *list, ray r[SCENE_PACKET_W], const ray8_soa *soa,
+                              hit h[SCENE_PACKET_W], unsigned active);
 
 #endif

@@ -353,8 +353,26 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
     }
 }
 
-unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray8_soa *soa, hit h[SCENE_PACKET_W],
-                                unsigned active)
+/* The listed leaves for the packet's live lanes, each lane where its own
+ * slab test of the leaf's box passes at its current tmax. */
+static void list_leaves(const rtrt_scene *s, packet *p, const scene_leaf_list *list, unsigned live)
+{
+    const bvh8_node *nodes = s->tree8.nodes;
+    for (int k = 0; k < list->n; k++) {
+        const bvh8_node *nd = &nodes[list->node[k]];
+        int i = list->slot[k];
+        __m256 near;
+        unsigned m = (unsigned)_mm256_movemask_ps(lanes_hit_box(nd, i, p->ox, p->oy, p->oz, p->ix, p->iy, p->iz, p->tmin,
+                                                               _mm256_load_ps(p->tmax), &near)) &
+                     live;
+        if (!m) continue;
+        packet_entry e = {nd->child[i], nd->count[i], (uint8_t)m, 0.0f};
+        leaf(s, p, &e, m);
+    }
+}
+
+static unsigned intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray8_soa *soa, hit h[SCENE_PACKET_W],
+                                 unsigned active, const scene_leaf_list *list)
 {
     const rtrt_scene *s = tc->scene;
     const bvh8 *t = &s->tree8;
@@ -400,7 +418,10 @@ unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray8
         for (int a = 0; a < 3; a++) p.olo[a] = q.olo[a], p.ohi[a] = q.ohi[a], p.ilo[a] = q.ilo[a], p.ihi[a] = q.ihi[a];
         p.tmin_lo = q.tmin_lo;
         p.interval = q.interval;
-        walk(s, &p, live);
+        if (list)
+            list_leaves(s, &p, list, live);
+        else
+            walk(s, &p, live);
     }
     for (unsigned todo = live; todo; todo &= todo - 1) r[__builtin_ctz(todo)].tmax = p.tmax[__builtin_ctz(todo)];
     /* exact ties: the single ray decides, from the lane's first interval */
@@ -412,6 +433,50 @@ unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray8
         tc->rays--; /* counted once above */
     }
     return p.found;
+}
+
+unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray8_soa *soa, hit h[SCENE_PACKET_W],
+                                unsigned active)
+{
+    return intersect_packet(tc, r, soa, h, active, NULL);
+}
+
+unsigned scene_intersect_list(trace_ctx *tc, const scene_leaf_list *list, ray r[SCENE_PACKET_W], const ray8_soa *soa,
+                              hit h[SCENE_PACKET_W], unsigned active)
+{
+    return intersect_packet(tc, r, soa, h, active, list);
+}
+
+void scene_bounds_of(const ray8_soa *soa, const unsigned *lanes, int n, scene_ray_bounds *b)
+{
+    const __m256 pinf = _mm256_set1_ps(INFINITY), ninf = _mm256_set1_ps(-INFINITY), z = _mm256_setzero_ps();
+    __m256 lo[7], hi[7];
+    for (int k = 0; k < 7; k++) lo[k] = pinf, hi[k] = ninf;
+    int ok = 1, any = 0;
+    for (int p = 0; p < n; p++) {
+        if (!lanes[p]) continue;
+        const ray8_soa *q = &soa[p];
+        __m256 m = avx8_lanes(lanes[p]);
+        const float *f[7] = {q->ox, q->oy, q->oz, q->ix, q->iy, q->iz, q->tmax};
+        __m256 fin = m;
+        for (int k = 0; k < 7; k++) {
+            __m256 v = _mm256_loadu_ps(f[k]);
+            /* tmax may be infinite (primary rays), not NaN */
+            fin = _mm256_and_ps(fin, k < 6 ? avx8_finite(v) : _mm256_cmp_ps(v, v, _CMP_ORD_Q));
+            lo[k] = _mm256_min_ps(lo[k], _mm256_blendv_ps(pinf, v, m));
+            hi[k] = _mm256_max_ps(hi[k], _mm256_blendv_ps(ninf, v, m));
+        }
+        fin = _mm256_and_ps(fin, _mm256_cmp_ps(_mm256_loadu_ps(q->tmin), z, _CMP_EQ_OQ)); /* tmin_lo 0 bounds it */
+        if (((unsigned)_mm256_movemask_ps(fin) & lanes[p]) != lanes[p]) ok = 0;
+        any = 1;
+    }
+    b->ok = ok && any;
+    for (int k = 0; k < 3; k++) {
+        b->olo[k] = avx8_hmin(lo[k]), b->ohi[k] = avx8_hmax(hi[k]);
+        b->ilo[k] = avx8_hmin(lo[3 + k]), b->ihi[k] = avx8_hmax(hi[3 + k]);
+        if (!(b->ilo[k] > 0.0f || b->ihi[k] < 0.0f)) b->ok = 0; /* one sign an axis */
+    }
+    b->tmin_lo = 0.0f, b->tmax_hi = avx8_hmax(hi[6]);
 }
 
 /* Whether the leaf in slot i of nd blocks r; the blocker's ref + 1 into *by. */
@@ -477,7 +542,7 @@ static inline void shadow_leaf_lanes(trace_ctx *tc, const bvh8_node *nd, int i, 
     }
 }
 
-void scene_shadow_list_build(const trace_ctx *tc, const scene_ray_bounds *b, scene_shadow_list *out)
+void scene_leaf_list_build(const trace_ctx *tc, const scene_ray_bounds *b, scene_leaf_list *out)
 {
     const bvh8 *t = &tc->scene->tree8;
     out->n = -1;
@@ -498,7 +563,7 @@ void scene_shadow_list_build(const trace_ctx *tc, const scene_ray_bounds *b, sce
             if (nd->count[i] == 0) {
                 stack[sp++] = nd->child[i];
             } else {
-                if (n == SCENE_SHADOW_LEAVES) return;
+                if (n == SCENE_LIST_LEAVES) return;
                 out->node[n] = (uint32_t)(nd - t->nodes), out->slot[n++] = (uint8_t)i;
             }
         }
@@ -506,7 +571,7 @@ void scene_shadow_list_build(const trace_ctx *tc, const scene_ray_bounds *b, sce
     out->n = n;
 }
 
-unsigned scene_occluded_list(trace_ctx *tc, const scene_shadow_list *list, const ray r[SCENE_PACKET_W],
+unsigned scene_occluded_list(trace_ctx *tc, const scene_leaf_list *list, const ray r[SCENE_PACKET_W],
                              const ray8_soa *soa, unsigned active, uint32_t *blocker)
 {
     uint32_t memo = blocker ? *blocker : 0;
@@ -612,13 +677,26 @@ unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], const
     return blocked;
 }
 
-void scene_shadow_list_build(const trace_ctx *tc, const scene_ray_bounds *b, scene_shadow_list *out)
+void scene_leaf_list_build(const trace_ctx *tc, const scene_ray_bounds *b, scene_leaf_list *out)
 {
     (void)tc, (void)b;
     out->n = -1;
 }
 
-unsigned scene_occluded_list(trace_ctx *tc, const scene_shadow_list *list, const ray r[SCENE_PACKET_W],
+unsigned scene_intersect_list(trace_ctx *tc, const scene_leaf_list *list, ray r[SCENE_PACKET_W], const ray8_soa *soa,
+                              hit h[SCENE_PACKET_W], unsigned active)
+{
+    (void)list;
+    return scene_intersect_packet(tc, r, soa, h, active);
+}
+
+void scene_bounds_of(const ray8_soa *soa, const unsigned *lanes, int n, scene_ray_bounds *b)
+{
+    (void)soa, (void)lanes, (void)n;
+    b->ok = 0;
+}
+
+unsigned scene_occluded_list(trace_ctx *tc, const scene_leaf_list *list, const ray r[SCENE_PACKET_W],
                              const ray8_soa *soa, unsigned active, uint32_t *blocker)
 {
     (void)list;
