@@ -407,15 +407,33 @@ static void test_wide(void)
  * lane's found flag, distance, barycentrics, primitive, part and final
  * tmax must be scene_intersect's exactly (ties included: a tied lane is
  * retraced alone), and the distance brute force's. Returns the hits. */
-static int packet_vs_single(trace_ctx *tc, const ray base[8], unsigned active, int *wrong, int *wrong_brute)
+static int packet_vs_single(trace_ctx *tc, const ray base[8], unsigned active, int *wrong, int *wrong_brute,
+                            int *listed)
 {
     ray rp[8], rs[8];
     hit hp[8], hs[8];
     for (int l = 0; l < 8; l++) rp[l] = rs[l] = base[l];
     uint64_t before = tc->rays;
-    unsigned found = scene_intersect_packet(tc, rp, hp, active);
+    /* the rays axis by axis as well (as the tile kernel passes them) every other packet, else gathered */
+    ray8_soa soa;
+    ray8_soa_fill(&soa, rp);
+    int odd = (int)(tc->rays & 1);
+    unsigned found = scene_intersect_packet(tc, rp, odd ? &soa : NULL, hp, active);
     CHECK(tc->rays - before == (uint64_t)__builtin_popcount(active), "a packet counts one ray a lane");
     CHECK((found & ~active) == 0, "only active lanes hit");
+    /* and through the leaves listed for the packet's bounds (as a tile's primary rays go), where they are usable */
+    ray rl[8];
+    hit hl[8];
+    for (int l = 0; l < 8; l++) rl[l] = base[l];
+    scene_ray_bounds b;
+    scene_bounds_of(&soa, &active, 1, &b);
+    scene_leaf_list list;
+    scene_leaf_list_build(tc, &b, &list);
+    unsigned found_list = found;
+    if (list.n >= 0) {
+        (*listed)++;
+        found_list = scene_intersect_list(tc, &list, rl, &soa, hl, active);
+    }
     int hits = 0;
     for (int l = 0; l < 8; l++) {
         if (!(active & (1u << l))) continue;
@@ -432,6 +450,10 @@ static int packet_vs_single(trace_ctx *tc, const ray base[8], unsigned active, i
         if (fs && (hs[l].t != hp[l].t || hs[l].u != hp[l].u || hs[l].v != hp[l].v || hs[l].prim != hp[l].prim ||
                    hs[l].sub != hp[l].sub))
             (*wrong)++;
+        if (list.n >= 0 && ((int)((found_list >> l) & 1u) != fs || rs[l].tmax != rl[l].tmax ||
+                            (fs && (hs[l].t != hl[l].t || hs[l].u != hl[l].u || hs[l].v != hl[l].v ||
+                                    hs[l].prim != hl[l].prim || hs[l].sub != hl[l].sub))))
+            (*wrong)++;
     }
     return hits;
 }
@@ -444,7 +466,7 @@ static int packet_vs_single(trace_ctx *tc, const ray base[8], unsigned active, i
 static void packets_on(rtrt_scene *s, int packets, unsigned seed, float spread, const char *what)
 {
     trace_ctx tc = {s, NULL, 0};
-    int wrong = 0, wrong_brute = 0, hits = 0, lanes = 0;
+    int wrong = 0, wrong_brute = 0, hits = 0, lanes = 0, listed = 0;
     for (int i = 0; i < packets; i++) {
         ray r[8];
         int kind = i % 4;
@@ -473,12 +495,13 @@ static void packets_on(rtrt_scene *s, int packets, unsigned seed, float spread, 
         /* every eighth packet with lanes masked off */
         unsigned active = i % 8 == 7 ? (unsigned)(test_rand(&seed) * 255.0) + 1u : 0xffu;
         lanes += __builtin_popcount(active);
-        hits += packet_vs_single(&tc, r, active, &wrong, &wrong_brute);
+        hits += packet_vs_single(&tc, r, active, &wrong, &wrong_brute, &listed);
     }
     CHECK(wrong == 0, "%s: %d of %d lanes: the packet's hit differs from the single ray's", what, wrong, lanes);
     CHECK(wrong_brute == 0, "%s: %d of %d single-ray answers differ from brute force", what, wrong_brute, lanes);
     CHECK(hits > lanes / 10 && hits < lanes, "%s: %d of %d lanes hit: the test would prove little", what, hits, lanes);
-    printf("%s: %d packets, %d lanes, %d hits\n", what, packets, lanes, hits);
+    CHECK(listed > 0, "%s: no packet had a leaf list: the list path would be untested", what);
+    printf("%s: %d packets, %d lanes, %d hits, %d packets listed\n", what, packets, lanes, hits, listed);
 }
 
 /* Eight pinhole-camera rays at once are ray_make's bit for bit. */
@@ -496,7 +519,10 @@ static void camera_rays_exact(void)
             py[k] = (float)(i % 127) + (float)test_rand(&seed);
         }
         ray r[8];
-        camera_rays8(&cb, px, py, r);
+        ray8_soa soa, want;
+        camera_rays8(&cb, px, py, r, &soa);
+        ray8_soa_fill(&want, r);
+        wrong += memcmp(&soa, &want, sizeof soa) != 0; /* the vectors the packet walk reads: the rays' own fields */
         for (int k = 0; k < 8; k++) {
             ray q = ray_make(cb.eye, camera_dir(&cb, px[k], py[k]), 0.0f, INFINITY);
             wrong += memcmp(&q.o, &r[k].o, sizeof q.o) || memcmp(&q.d, &r[k].d, sizeof q.d) ||
@@ -617,6 +643,115 @@ static void test_blocker(void)
     rtrt_context_destroy(ctx);
 }
 
+/* Shadow packets (scene_occluded_packet) against the rays one by one: eight
+ * rays from a 4x2 block of nearby points to one light (the shader's case),
+ * from scattered points (the interval test passes nearly everything), with
+ * one lane straight below the light (a zero direction component: an
+ * infinite reciprocal, so no interval test) and with lanes masked off,
+ * with and without the memo; every lane's answer must be scene_occluded's
+ * and brute force's. */
+static void shadow_packets_on(rtrt_scene *s, int packets, unsigned seed, float spread, const char *what, int need_lists)
+{
+    trace_ctx tc = {s, NULL, 0};
+    int wrong = 0, wrong_brute = 0, wrong_list = 0, listed = 0, blocked = 0, lanes = 0;
+    uint32_t memo = 0;
+    for (int i = 0; i < packets; i++) {
+        int kind = i % 4;
+        rtrt_vec3 lp = rv(&seed, -1.2f * spread, 1.2f * spread), c = rv(&seed, -spread, spread);
+        ray r[8];
+        for (int l = 0; l < 8; l++) {
+            vec3 o = v3(c.x + 0.01f * spread * (float)(l % 4), c.y, c.z + 0.01f * spread * (float)(l / 4));
+            if (kind == 1) {
+                rtrt_vec3 b = rv(&seed, -spread, spread);
+                o = v3(b.x, b.y, b.z);
+            } else if (kind == 2 && l == 0) {
+                o.x = lp.x; /* straight below (or above) the light in x */
+            } else if (kind == 3) {
+                o = v3(c.x + 0.2f * spread * (float)(l % 4), c.y - 0.1f * spread * (float)(l / 4), c.z);
+            }
+            vec3 d = v3_sub(v3(lp.x, lp.y, lp.z), o);
+            float dist = v3_len(d);
+            r[l] = ray_make(o, v3_scale(d, 1.0f / dist), 0.0f, dist - 1e-3f * spread);
+        }
+        unsigned active = i % 8 == 7 ? (unsigned)(test_rand(&seed) * 255.0) + 1u : 0xffu;
+        lanes += __builtin_popcount(active);
+        uint64_t before = tc.rays;
+        ray8_soa soa;
+        ray8_soa_fill(&soa, r);
+        unsigned got = scene_occluded_packet(&tc, r, i & 2 ? &soa : NULL, active, i & 1 ? &memo : NULL);
+        CHECK(tc.rays - before == (uint64_t)__builtin_popcount(active), "a shadow packet counts one ray a lane");
+        CHECK((got & ~active) == 0, "only active lanes are blocked");
+        /* the leaves listed for bounds around this packet (the shader bounds a tile's packets together) */
+        scene_ray_bounds b = {{0}, {0}, {0}, {0}, 0.0f, 0.0f, 1};
+        for (int a = 0; a < 3; a++) b.olo[a] = b.ilo[a] = INFINITY, b.ohi[a] = b.ihi[a] = -INFINITY;
+        for (int k = 0; k < 8; k++) {
+            const ray *q = &r[k];
+            if (!(active & (1u << k))) continue;
+            const float o[3] = {q->o.x, q->o.y, q->o.z}, iv[3] = {q->inv_d.x, q->inv_d.y, q->inv_d.z};
+            for (int a = 0; a < 3; a++) {
+                b.olo[a] = fminf(b.olo[a], o[a]), b.ohi[a] = fmaxf(b.ohi[a], o[a]);
+                b.ilo[a] = fminf(b.ilo[a], iv[a]), b.ihi[a] = fmaxf(b.ihi[a], iv[a]);
+                if (!isfinite(o[a]) || !isfinite(iv[a])) b.ok = 0;
+            }
+            b.tmax_hi = fmaxf(b.tmax_hi, q->tmax);
+        }
+        for (int a = 0; a < 3; a++)
+            if (!(b.ilo[a] > 0.0f || b.ihi[a] < 0.0f)) b.ok = 0;
+        if (i & 4) scene_bounds_of(&soa, &active, 1, &b); /* the shader's own bounds */
+        scene_leaf_list list;
+        scene_leaf_list_build(&tc, &b, &list);
+        unsigned got_list = got;
+        if (list.n >= 0) {
+            listed++;
+            uint64_t before_list = tc.rays;
+            got_list = scene_occluded_list(&tc, &list, r, &soa, active, i & 1 ? &memo : NULL);
+            CHECK(tc.rays - before_list == (uint64_t)__builtin_popcount(active), "a listed packet counts one ray a lane");
+        }
+        for (int l = 0; l < 8; l++) {
+            if (!(active & (1u << l))) continue;
+            int want = scene_occluded(&tc, &r[l], NULL), g = (got >> l) & 1;
+            wrong_list += (int)((got_list >> l) & 1u) != want;
+            ray rb = r[l];
+            hit hb;
+            int fb = brute_closest(s, &rb, &hb);
+            blocked += want;
+            wrong += g != want;
+            wrong_brute += want != fb;
+        }
+    }
+    CHECK(wrong == 0, "%s: %d of %d shadow lanes: the packet's answer differs from the single ray's", what, wrong, lanes);
+    CHECK(wrong_brute == 0, "%s: %d of %d single shadow rays differ from brute force", what, wrong_brute, lanes);
+    CHECK(wrong_list == 0, "%s: %d of %d shadow lanes: the listed leaves' answer differs from the single ray's", what,
+          wrong_list, lanes);
+    if (need_lists) CHECK(listed > packets / 8, "%s: only %d of %d packets had a leaf list: the list would be untested", what, listed,
+          packets);
+    CHECK(blocked > lanes / 20 && blocked < lanes * 9 / 10, "%s: %d of %d lanes blocked: the test would prove little",
+          what, blocked, lanes);
+    printf("%s: %d shadow lanes, %d blocked, %d packets listed\n", what, lanes, blocked, listed);
+}
+
+static void test_shadow_packet(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    rtrt_scene *s = random_scene(ctx, 3000, 400, 13u, 0);
+    CHECK(rtrt_scene_add_plane(s, (rtrt_vec3){0, -9, 0}, (rtrt_vec3){0.1f, 1, 0}, 0) == RTRT_OK, "plane");
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    shadow_packets_on(s, 3000, 61u, 10.0f, "3000 triangles + 400 spheres + a plane", 0);
+    rtrt_scene_destroy(s);
+    s = twin_scene(ctx, 1500, 19u);
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    shadow_packets_on(s, 1500, 62u, 10.0f, "1500 triangles, each twice", 0);
+    rtrt_scene_destroy(s);
+    /* sparse: most packets' bounds reach few enough leaves for a list */
+    s = random_scene(ctx, 120, 20, 14u, 0);
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    shadow_packets_on(s, 2000, 63u, 10.0f, "120 triangles + 20 spheres", 1);
+    rtrt_scene_destroy(s);
+    rtrt_context_destroy(ctx);
+}
+
 TEST_MAIN({"random", test_random}, {"degenerate", test_degenerate}, {"parallel_build", test_parallel_build},
           {"build_threads", test_build_threads},
-          {"empty", test_empty}, {"wide", test_wide}, {"packet", test_packet}, {"blocker", test_blocker})
+          {"empty", test_empty}, {"wide", test_wide}, {"packet", test_packet}, {"blocker", test_blocker},
+          {"shadow_packet", test_shadow_packet})

@@ -26,7 +26,7 @@ endfunction()
 
 rtrt_test(test_jobqueue CASES linear fixed static parse claims LABELS threads)
 rtrt_test(test_barrier CASES episodes oversubscribed pool benchmark LABELS threads)
-rtrt_test(test_bvh CASES random degenerate parallel_build build_threads empty wide packet blocker LABELS threads)
+rtrt_test(test_bvh CASES random degenerate parallel_build build_threads empty wide packet blocker shadow_packet LABELS threads)
 # bvh.packet traces on the calling thread only (its scenes build below the
 # parallel build's threshold): ThreadSanitizer would spend 18 s on it and see
 # no thread, so it runs in the release and ASan suites alone.

@@ -59,8 +59,12 @@ static float light_sample(trace_ctx *tc, const rtrt_light *l, vec3 p, vec3 *L, f
     return x * x * (3.0f - 2.0f * x);
 }
 
-static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *sf, vec3 view_dir)
+/* pre, where not NULL, holds the answers for some lights found ahead
+ * (shade_pre): those are read, not recomputed; the rest as without it. */
+static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *sf, vec3 view_dir,
+                        const shade_pre *pre)
 {
+    if (pre && pre->local_ready) return pre->local;
     /* the polished base is diffuse; its coat is handled by the caller */
     const rtrt_scene *s = tc->scene;
     vec3 kd = from_api(sf->m.color), ks = from_api(sf->m.specular);
@@ -81,14 +85,23 @@ static vec3 shade_local(trace_ctx *tc, const shade_settings *ss, const surface *
         float share = 1.0f / (float)n_samples;
         for (int k = 0; k < n_samples; k++) {
             vec3 L;
-            float dist;
-            float w = light_sample(tc, l, sf->p, &L, &dist);
-            if (w <= 0.0f) continue;
-            float ndl = v3_dot(n, L);
-            if (ndl <= 0.0f) continue;
-            if (ss->shadows) {
-                ray sr = ray_make(origin, L, 0.0f, dist - 2.0f * s->epsilon);
-                if (scene_occluded(tc, &sr, i < SCENE_BLOCKER_LIGHTS ? &tc->blocker[i] : NULL)) continue;
+            float w, ndl;
+            if (pre && i < SHADE_PRE_LIGHTS && ((pre->lights >> i) & 1u)) {
+                /* a point light (one sample, w 1): its answer found ahead */
+                if (!((pre->lit >> i) & 1u)) continue;
+                L = pre->L[i];
+                ndl = pre->ndl[i];
+                w = 1.0f;
+            } else {
+                float dist;
+                w = light_sample(tc, l, sf->p, &L, &dist);
+                if (w <= 0.0f) continue;
+                ndl = v3_dot(n, L);
+                if (ndl <= 0.0f) continue;
+                if (ss->shadows) {
+                    ray sr = ray_make(origin, L, 0.0f, dist - 2.0f * s->epsilon);
+                    if (scene_occluded(tc, &sr, i < SCENE_BLOCKER_LIGHTS ? &tc->blocker[i] : NULL)) continue;
+                }
             }
             vec3 lc = v3_scale(from_api(l->color), w * share);
             col = v3_add(col, v3_scale(v3_mul(kd, lc), ndl));
@@ -141,7 +154,7 @@ static vec3 shade_dielectric(trace_ctx *tc, const shade_settings *ss, const ray 
     surface hl = *sf;
     hl.m.color = (rtrt_vec3){0, 0, 0};
     hl.m.kind = RTRT_MATERIAL_PHONG;
-    vec3 col = sf->inside ? v3s(0.0f) : shade_local(tc, ss, &hl, r->d);
+    vec3 col = sf->inside ? v3s(0.0f) : shade_local(tc, ss, &hl, r->d, NULL);
     if (depth < ss->max_depth) {
         if (weight * R > SHADE_MIN_WEIGHT) {
             ray rr = ray_make(v3_madd(sf->p, sf->n, s->epsilon), v3_norm(v3_reflect(r->d, sf->n)), 0.0f, INFINITY);
@@ -195,8 +208,8 @@ vec3 shade_eyelight_hit(trace_ctx *tc, const ray *r, const hit *hp, shade_aov *a
  * of the hit (a 16-byte reload of fields just stored one by one stalled on
  * store forwarding and cost the slice view ~10% of its frame). */
 static inline __attribute__((always_inline)) vec3 trace_from_hit(trace_ctx *tc, const shade_settings *ss, ray *r,
-                                                                 const hit *hp, int depth, float weight, int layers,
-                                                                 shade_aov *aov)
+                                                                 const hit *hp, const shade_pre *pre, int depth,
+                                                                 float weight, int layers, shade_aov *aov)
 {
     const rtrt_scene *s = tc->scene;
     if (!hp) {
@@ -208,43 +221,46 @@ static inline __attribute__((always_inline)) vec3 trace_from_hit(trace_ctx *tc, 
     }
     if (__builtin_expect(hp->sub == VOLUME_HIT_DVR, 0) && PRIM_TYPE(hp->prim) == PRIM_VOLUME)
         return shade_dvr(tc, ss, r, hp, depth, weight, layers, aov);
-    surface sf;
-    scene_surface(tc, r, hp, &sf);
+    /* pre's surface is read where it lies (written a packet ago: a copy
+     * here would be reloaded through store forwarding, field by field) */
+    surface own;
+    const surface *sf = pre ? &pre->sf : &own;
+    if (!pre) scene_surface(tc, r, hp, &own);
     if (aov) {
         aov->depth = hp->t; /* camera rays are unit length: t is the distance */
-        aov->normal = sf.n;
+        aov->normal = sf->n;
     }
-    if (sf.emissive || sf.m.kind == RTRT_MATERIAL_EMISSIVE) return from_api(sf.m.color);
-    if (sf.m.kind == RTRT_MATERIAL_DIELECTRIC) return shade_dielectric(tc, ss, r, hp, &sf, depth, weight, layers);
-    vec3 col = shade_local(tc, ss, &sf, r->d);
-    if (sf.m.kind == RTRT_MATERIAL_POLISHED && depth < ss->max_depth) {
+    if (sf->emissive || sf->m.kind == RTRT_MATERIAL_EMISSIVE) return from_api(sf->m.color);
+    if (sf->m.kind == RTRT_MATERIAL_DIELECTRIC) return shade_dielectric(tc, ss, r, hp, sf, depth, weight, layers);
+    vec3 col = shade_local(tc, ss, sf, r->d, pre);
+    if (sf->m.kind == RTRT_MATERIAL_POLISHED && depth < ss->max_depth) {
         /* the clear coat reflects F, the diffuse base shows through the rest */
-        float r0 = (sf.m.ior - 1.0f) / (sf.m.ior + 1.0f);
-        float F = shade_schlick(v3s(r0 * r0), -v3_dot(r->d, sf.n)).x;
+        float r0 = (sf->m.ior - 1.0f) / (sf->m.ior + 1.0f);
+        float F = shade_schlick(v3s(r0 * r0), -v3_dot(r->d, sf->n)).x;
         col = v3_scale(col, 1.0f - F);
         if (weight * F > SHADE_MIN_WEIGHT) {
-            ray rr = ray_make(v3_madd(sf.p, sf.n, s->epsilon), v3_norm(v3_reflect(r->d, sf.n)), 0.0f, INFINITY);
+            ray rr = ray_make(v3_madd(sf->p, sf->n, s->epsilon), v3_norm(v3_reflect(r->d, sf->n)), 0.0f, INFINITY);
             col = v3_add(col, v3_scale(shade_trace(tc, ss, &rr, depth + 1, weight * F, layers, NULL), F));
         }
     }
-    if (sf.m.kind == RTRT_MATERIAL_METAL && depth < ss->max_depth) {
-        float cos_theta = -v3_dot(r->d, sf.n);
-        vec3 F = shade_schlick(from_api(sf.m.specular), cos_theta);
+    if (sf->m.kind == RTRT_MATERIAL_METAL && depth < ss->max_depth) {
+        float cos_theta = -v3_dot(r->d, sf->n);
+        vec3 F = shade_schlick(from_api(sf->m.specular), cos_theta);
         float w = weight * v3_max_comp(F);
         if (w > SHADE_MIN_WEIGHT) {
-            vec3 dir = v3_norm(v3_reflect(r->d, sf.n));
-            if (sf.m.roughness > 0.0f) {
+            vec3 dir = v3_norm(v3_reflect(r->d, sf->n));
+            if (sf->m.roughness > 0.0f) {
                 /* a jittered lobe around the mirror direction; samples average it out */
-                vec3 j = v3_norm(v3_madd(dir, in_unit_ball(tc), sf.m.roughness));
-                if (v3_dot(j, sf.n) > 0.0f) dir = j;
+                vec3 j = v3_norm(v3_madd(dir, in_unit_ball(tc), sf->m.roughness));
+                if (v3_dot(j, sf->n) > 0.0f) dir = j;
             }
-            ray rr = ray_make(v3_madd(sf.p, sf.n, s->epsilon), dir, 0.0f, INFINITY);
+            ray rr = ray_make(v3_madd(sf->p, sf->n, s->epsilon), dir, 0.0f, INFINITY);
             col = v3_add(col, v3_mul(F, shade_trace(tc, ss, &rr, depth + 1, w, layers, NULL)));
         }
     }
-    if (sf.opacity < 1.0f) {
-        float behind = 1.0f - sf.opacity;
-        col = v3_scale(col, sf.opacity);
+    if (sf->opacity < 1.0f) {
+        float behind = 1.0f - sf->opacity;
+        col = v3_scale(col, sf->opacity);
         if (layers < SHADE_MAX_LAYERS && weight * behind > SHADE_MIN_WEIGHT) {
             /* continue the same ray past this surface: exact for the volume's cubic */
             ray rt = *r;
@@ -260,11 +276,17 @@ vec3 shade_trace(trace_ctx *tc, const shade_settings *ss, ray *r, int depth, flo
                  shade_aov *aov)
 {
     hit h;
-    return trace_from_hit(tc, ss, r, scene_intersect(tc, r, &h) ? &h : NULL, depth, weight, layers, aov);
+    return trace_from_hit(tc, ss, r, scene_intersect(tc, r, &h) ? &h : NULL, NULL, depth, weight, layers, aov);
 }
 
 vec3 shade_trace_hit(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *hp, int depth, float weight,
                      int layers, shade_aov *aov)
 {
-    return trace_from_hit(tc, ss, r, hp, depth, weight, layers, aov);
+    return trace_from_hit(tc, ss, r, hp, NULL, depth, weight, layers, aov);
+}
+
+vec3 shade_trace_pre(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *h, const shade_pre *pre,
+                     shade_aov *aov)
+{
+    return trace_from_hit(tc, ss, r, h, pre, 0, 1.0f, 0, aov);
 }

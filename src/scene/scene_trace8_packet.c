@@ -15,7 +15,9 @@
  * marks the lane tied; tied lanes are traced again alone by
  * scene_intersect, so the tie goes as it goes there. Allocates nothing. */
 #include <math.h>
+#include <stddef.h>
 
+#include "../core/avx8.h"
 #include "scene_packet.h"
 #include "scene_trace.h"
 
@@ -35,7 +37,10 @@ typedef struct packet_entry {
 
 /* The lanes' broadcast terms (set once) and their current tmax. */
 typedef struct packet {
-    __m256 o[SCENE_PACKET_W][3], inv[SCENE_PACKET_W][3], tmin[SCENE_PACKET_W];
+    __m256 ox, oy, oz, ix, iy, iz, tmin; /* lane l: ray l */
+    /* the live rays' bounds for the interval test (as the shadow packets', below) */
+    __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo;
+    int interval;
     float tmax[SCENE_PACKET_W] __attribute__((aligned(32)));
     ray *r;
     hit *h;
@@ -137,12 +142,143 @@ static inline void leaf(const rtrt_scene *s, packet *p, const packet_entry *e, u
     }
 }
 
-/* Pushes the children in cmask with their lanes (byte i of lanes8), the
- * nearest last (popped first). */
-static inline int push_sorted(const bvh8_node *nd, int cmask, uint64_t lanes8, __m256 near8, packet_entry *stack, int sp)
+/* Interval culling. The eight rays of a primary packet leave one eye
+ * through neighbouring pixels, those of a shadow packet go toward one point
+ * light from eight neighbouring hits: close together, so every node
+ * is first tested once for all of them by interval arithmetic: where on
+ * each axis every ray's direction has one sign and a finite reciprocal,
+ * the slab distances of all eight lie between the extreme products of
+ * [lo - o_max, lo - o_min] and [1/d_min, 1/d_max], so a child none of them
+ * can reach is dropped with one test of the node's eight boxes. Each
+ * surviving child is then tested for the lanes in one instruction, each
+ * lane with ray_box's own arithmetic, so a lane walks exactly the boxes
+ * its single ray's slab test passes (the interval test is conservative
+ * operation by operation: float rounding is monotonic, so each rounded
+ * bound is at or beyond the lane's rounded value, and a child it drops no
+ * lane's own test would pass). */
+typedef struct rays_soa {
+    __m256 ox, oy, oz, ix, iy, iz, tmin, tmax;               /* lane l: ray l */
+    __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo, tmax_hi; /* the packet's bounds, broadcast */
+    int interval;                                            /* the bounds may be used (see above) */
+} rays_soa;
+
+/* The lanes whose ray passes ray_box of child i of nd, as a lane mask, and
+ * their entry distances (bvh8_hit_children's operations, a lane a ray
+ * instead of a lane a box, so each lane's bits are that test's). */
+static inline __m256 lanes_hit_box(const bvh8_node *nd, int i, __m256 ox, __m256 oy, __m256 oz, __m256 ix, __m256 iy,
+                                   __m256 iz, __m256 tmin, __m256 tmax, __m256 *near)
 {
-    float near[8];
-    _mm256_storeu_ps(near, near8);
+    __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->lo_x[i]), ox), ix);
+    __m256 tx1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->hi_x[i]), ox), ix);
+    __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->lo_y[i]), oy), iy);
+    __m256 ty1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->hi_y[i]), oy), iy);
+    __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->lo_z[i]), oz), iz);
+    __m256 tz1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->hi_z[i]), oz), iz);
+    __m256 nr = _mm256_max_ps(_mm256_max_ps(_mm256_min_ps(tx0, tx1), _mm256_min_ps(ty0, ty1)),
+                              _mm256_max_ps(_mm256_min_ps(tz0, tz1), tmin));
+    __m256 fr = _mm256_min_ps(_mm256_min_ps(_mm256_max_ps(tx0, tx1), _mm256_max_ps(ty0, ty1)),
+                              _mm256_min_ps(_mm256_max_ps(tz0, tz1), tmax));
+    fr = _mm256_mul_ps(fr, _mm256_set1_ps(1.0000004f));
+    *near = nr;
+    return _mm256_cmp_ps(nr, fr, _CMP_LE_OQ);
+}
+
+/* The lower and upper bound of (b - o) * inv over o in [olo, ohi] and inv
+ * in [ilo, ihi] (one sign, finite): the least and greatest corner product. */
+static inline void interval_slab(__m256 b, __m256 olo, __m256 ohi, __m256 ilo, __m256 ihi, __m256 *lo, __m256 *hi)
+{
+    __m256 xl = _mm256_sub_ps(b, ohi), xh = _mm256_sub_ps(b, olo);
+    __m256 p0 = _mm256_mul_ps(xl, ilo), p1 = _mm256_mul_ps(xl, ihi), p2 = _mm256_mul_ps(xh, ilo),
+           p3 = _mm256_mul_ps(xh, ihi);
+    *lo = _mm256_min_ps(_mm256_min_ps(p0, p1), _mm256_min_ps(p2, p3));
+    *hi = _mm256_max_ps(_mm256_max_ps(p0, p1), _mm256_max_ps(p2, p3));
+}
+
+/* The children of nd that some ray may reach, for rays whose origins and
+ * reciprocal directions lie in [olo, ohi] and [ilo, ihi] axis by axis
+ * (each of one sign, finite) and intervals in [tmin_lo, tmax_hi]. */
+static inline int interval_children(const bvh8_node *nd, const __m256 olo[3], const __m256 ohi[3], const __m256 ilo[3],
+                                    const __m256 ihi[3], __m256 tmin_lo, __m256 tmax_hi)
+{
+    const float *lo[3] = {nd->lo_x, nd->lo_y, nd->lo_z}, *hi[3] = {nd->hi_x, nd->hi_y, nd->hi_z};
+    __m256 nr = tmin_lo, fr = tmax_hi;
+    for (int a = 0; a < 3; a++) {
+        __m256 l0, h0, l1, h1;
+        interval_slab(_mm256_loadu_ps(lo[a]), olo[a], ohi[a], ilo[a], ihi[a], &l0, &h0);
+        interval_slab(_mm256_loadu_ps(hi[a]), olo[a], ohi[a], ilo[a], ihi[a], &l1, &h1);
+        nr = _mm256_max_ps(nr, _mm256_min_ps(l0, l1)); /* a lane's entry on this axis is at least this */
+        fr = _mm256_min_ps(fr, _mm256_max_ps(h0, h1)); /* and its exit at most this */
+    }
+    fr = _mm256_mul_ps(fr, _mm256_set1_ps(1.0000004f));
+    return _mm256_movemask_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ)) & nd->valid;
+}
+
+/* The packet's terms from the rays of lanes `live`; the others copy a live
+ * one (their results are masked off). From soa where the rays' maker
+ * gave it, else gathered from r. */
+static void rays_setup(rays_soa *q, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned live)
+{
+    int first = __builtin_ctz(live), idx[8];
+    if (soa) {
+        for (int l = 0; l < 8; l++) idx[l] = (live >> l) & 1u ? l : first;
+        __m256i vi = _mm256_loadu_si256((const __m256i *)idx);
+#define RAY_FIELD_(f) _mm256_permutevar8x32_ps(_mm256_loadu_ps(soa->f), vi)
+        q->ox = RAY_FIELD_(ox), q->oy = RAY_FIELD_(oy), q->oz = RAY_FIELD_(oz);
+        q->ix = RAY_FIELD_(ix), q->iy = RAY_FIELD_(iy), q->iz = RAY_FIELD_(iz);
+        q->tmin = RAY_FIELD_(tmin), q->tmax = RAY_FIELD_(tmax);
+#undef RAY_FIELD_
+    } else {
+        _Static_assert(sizeof(ray) % sizeof(float) == 0, "rays gather as floats");
+        for (int l = 0; l < 8; l++) idx[l] = ((live >> l) & 1u ? l : first) * (int)(sizeof(ray) / sizeof(float));
+        __m256i vi = _mm256_loadu_si256((const __m256i *)idx);
+        const float *b = (const float *)r;
+#define RAY_FIELD_(f) _mm256_i32gather_ps(b + offsetof(ray, f) / sizeof(float), vi, 4)
+        q->ox = RAY_FIELD_(o.x), q->oy = RAY_FIELD_(o.y), q->oz = RAY_FIELD_(o.z);
+        q->ix = RAY_FIELD_(inv_d.x), q->iy = RAY_FIELD_(inv_d.y), q->iz = RAY_FIELD_(inv_d.z);
+        q->tmin = RAY_FIELD_(tmin), q->tmax = RAY_FIELD_(tmax);
+#undef RAY_FIELD_
+    }
+    /* every lane finite (x - x is 0 exactly for finite x, NaN for an
+     * infinity or a NaN), and per axis one sign of the reciprocals: else the
+     * corner products do not bound the lanes */
+    const __m256 o[3] = {q->ox, q->oy, q->oz}, iv[3] = {q->ix, q->iy, q->iz}, z = _mm256_setzero_ps();
+    __m256 fin = _mm256_cmp_ps(_mm256_sub_ps(q->tmin, q->tmin), z, _CMP_EQ_OQ);
+    fin = _mm256_and_ps(fin, _mm256_cmp_ps(q->tmax, q->tmax, _CMP_ORD_Q)); /* tmax may be infinite */
+    for (int a = 0; a < 3; a++) {
+        fin = _mm256_and_ps(fin, _mm256_cmp_ps(_mm256_sub_ps(o[a], o[a]), z, _CMP_EQ_OQ));
+        fin = _mm256_and_ps(fin, _mm256_cmp_ps(_mm256_sub_ps(iv[a], iv[a]), z, _CMP_EQ_OQ));
+    }
+    q->interval = _mm256_movemask_ps(fin) == 0xff;
+    for (int a = 0; a < 3; a++) {
+        float ilo = avx8_hmin(iv[a]), ihi = avx8_hmax(iv[a]);
+        if (!(ilo > 0.0f || ihi < 0.0f)) q->interval = 0;
+        q->olo[a] = _mm256_set1_ps(avx8_hmin(o[a])), q->ohi[a] = _mm256_set1_ps(avx8_hmax(o[a]));
+        q->ilo[a] = _mm256_set1_ps(ilo), q->ihi[a] = _mm256_set1_ps(ihi);
+    }
+    q->tmin_lo = _mm256_set1_ps(avx8_hmin(q->tmin)), q->tmax_hi = _mm256_set1_ps(avx8_hmax(q->tmax));
+}
+
+/* plane_intersect for eight rays at once (lane l: ray l, interval
+ * (tmin, tmax)): its operations lane by lane, so the same hits and t. */
+static inline __m256 planes8_hit(const plane *pl, const ray8_soa *q, __m256 tmin, __m256 tmax, __m256 *t)
+{
+    __m256 nx = _mm256_set1_ps(pl->n.x), ny = _mm256_set1_ps(pl->n.y), nz = _mm256_set1_ps(pl->n.z);
+    __m256 den = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(nx, _mm256_loadu_ps(q->dx)), _mm256_mul_ps(ny, _mm256_loadu_ps(q->dy))),
+                               _mm256_mul_ps(nz, _mm256_loadu_ps(q->dz)));
+    __m256 no = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(nx, _mm256_loadu_ps(q->ox)), _mm256_mul_ps(ny, _mm256_loadu_ps(q->oy))),
+                              _mm256_mul_ps(nz, _mm256_loadu_ps(q->oz)));
+    __m256 tt = _mm256_div_ps(_mm256_sub_ps(_mm256_set1_ps(pl->d), no), den);
+    *t = tt;
+    /* den == 0 misses; then tmin < tt < tmax (a NaN fails both) */
+    return _mm256_and_ps(_mm256_cmp_ps(den, _mm256_setzero_ps(), _CMP_NEQ_UQ),
+                         _mm256_and_ps(_mm256_cmp_ps(tt, tmin, _CMP_GT_OQ), _mm256_cmp_ps(tt, tmax, _CMP_LT_OQ)));
+}
+
+/* Pushes the children in cmask with their lanes (byte i of lanes8) and
+ * least entry distances near[i], the nearest last (popped first). */
+static inline int push_sorted(const bvh8_node *nd, int cmask, uint64_t lanes8, const float near[8], packet_entry *stack,
+                              int sp)
+{
     packet_entry *e = stack + sp;
     int k = 0;
     while (cmask) {
@@ -166,19 +302,28 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
     unsigned lanes = live;
     for (;;) {
         const bvh8_node *nd = &t->nodes[node];
-        uint64_t m8 = 0;
-        __m256 nmin = inf;
-        for (unsigned todo = lanes; todo; todo &= todo - 1) {
-            int l = __builtin_ctz(todo);
-            __m256 near;
-            __m256 hv = bvh8_hit_children_v(nd, p->o[l][0], p->o[l][1], p->o[l][2], p->inv[l][0], p->inv[l][1],
-                                            p->inv[l][2], p->tmin[l], _mm256_set1_ps(p->tmax[l]), &near);
-            m8 |= (uint64_t)(unsigned)(_mm256_movemask_ps(hv) & nd->valid) << (8 * l);
-            nmin = _mm256_min_ps(nmin, _mm256_blendv_ps(inf, near, hv));
-        }
-        uint64_t c8 = transpose8(m8); /* byte i: the lanes that hit child i */
+        __m256 tmax = _mm256_load_ps(p->tmax);
+        /* the children some lane may reach (interval test with the lanes' greatest tmax), then each of
+         * those for the lanes at once, each lane with its own ray and tmax: bvh8_hit_children's bits */
+        int cand = nd->valid;
+        if (p->interval) cand = interval_children(nd, p->olo, p->ohi, p->ilo, p->ihi, p->tmin_lo,
+                                                  _mm256_set1_ps(avx8_hmax(_mm256_blendv_ps(_mm256_set1_ps(-INFINITY), tmax,
+                                                                                        avx8_lanes(lanes)))));
+        __m256 lv = avx8_lanes(lanes);
+        uint64_t c8 = 0; /* byte i: the lanes that hit child i */
         int cmask = 0;
-        for (uint64_t b = c8; b; b &= b - 1) cmask |= 1 << (__builtin_ctzll(b) >> 3);
+        float nmin[8];
+        while (cand) {
+            int i = __builtin_ctz((unsigned)cand);
+            cand &= cand - 1;
+            __m256 near;
+            __m256 hv = _mm256_and_ps(lanes_hit_box(nd, i, p->ox, p->oy, p->oz, p->ix, p->iy, p->iz, p->tmin, tmax, &near), lv);
+            unsigned m = (unsigned)_mm256_movemask_ps(hv);
+            if (!m) continue;
+            c8 |= (uint64_t)m << (8 * i);
+            cmask |= 1 << i;
+            nmin[i] = avx8_hmin(_mm256_blendv_ps(inf, near, hv));
+        }
         if (cmask && !(cmask & (cmask - 1))) {
             int i = __builtin_ctz((unsigned)cmask);
             unsigned ln = (unsigned)(c8 >> (8 * i)) & 0xffu;
@@ -187,9 +332,7 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
                 lanes = ln;
                 continue;
             }
-            float n8[8];
-            _mm256_storeu_ps(n8, nmin);
-            stack[sp++] = (packet_entry){nd->child[i], nd->count[i], (uint8_t)ln, n8[i]};
+            stack[sp++] = (packet_entry){nd->child[i], nd->count[i], (uint8_t)ln, nmin[i]};
         } else if (cmask) {
             sp = push_sorted(nd, cmask, c8, nmin, stack, sp);
         }
@@ -210,7 +353,26 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
     }
 }
 
-unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCENE_PACKET_W], unsigned active)
+/* The listed leaves for the packet's live lanes, each lane where its own
+ * slab test of the leaf's box passes at its current tmax. */
+static void list_leaves(const rtrt_scene *s, packet *p, const scene_leaf_list *list, unsigned live)
+{
+    const bvh8_node *nodes = s->tree8.nodes;
+    for (int k = 0; k < list->n; k++) {
+        const bvh8_node *nd = &nodes[list->node[k]];
+        int i = list->slot[k];
+        __m256 near;
+        unsigned m = (unsigned)_mm256_movemask_ps(lanes_hit_box(nd, i, p->ox, p->oy, p->oz, p->ix, p->iy, p->iz, p->tmin,
+                                                               _mm256_load_ps(p->tmax), &near)) &
+                     live;
+        if (!m) continue;
+        packet_entry e = {nd->child[i], nd->count[i], (uint8_t)m, 0.0f};
+        leaf(s, p, &e, m);
+    }
+}
+
+static unsigned intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray8_soa *soa, hit h[SCENE_PACKET_W],
+                                 unsigned active, const scene_leaf_list *list)
 {
     const rtrt_scene *s = tc->scene;
     const bvh8 *t = &s->tree8;
@@ -221,21 +383,46 @@ unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCEN
     float tmax0[SCENE_PACKET_W];
     unsigned live = 0;
     tc->rays += (uint64_t)__builtin_popcount(active);
+    for (unsigned todo = active; todo; todo &= todo - 1) tmax0[__builtin_ctz(todo)] = r[__builtin_ctz(todo)].tmax;
+    if (soa && s->planes_count) {
+        /* the planes for the eight at once, in order, each against the interval the ones before left */
+        __m256 tmin = _mm256_loadu_ps(soa->tmin), tmax = _mm256_loadu_ps(soa->tmax), tt;
+        float ts[8];
+        for (uint32_t i = 0; i < s->planes_count; i++) {
+            __m256 hv = planes8_hit(&s->planes[i], soa, tmin, tmax, &tt);
+            unsigned m = (unsigned)_mm256_movemask_ps(hv) & active;
+            if (!m) continue;
+            tmax = _mm256_blendv_ps(tmax, tt, hv);
+            _mm256_storeu_ps(ts, tt);
+            for (; m; m &= m - 1) { /* record_hit of plane_hit's prim_hit: t, and u, v, part 0 */
+                int l = __builtin_ctz(m);
+                h[l].t = ts[l], h[l].u = 0.0f, h[l].v = 0.0f, h[l].prim = PRIM_REF(PRIM_PLANE, i), h[l].sub = 0;
+                r[l].tmax = ts[l];
+                p.found |= 1u << l;
+            }
+        }
+    }
     for (int l = 0; l < SCENE_PACKET_W; l++) {
         p.tmax[l] = -INFINITY;
         if (!(active & (1u << l))) continue;
-        tmax0[l] = r[l].tmax;
-        if (unbounded_closest(s, &r[l], &h[l])) p.found |= 1u << l;
+        if (!soa && unbounded_closest(s, &r[l], &h[l])) p.found |= 1u << l;
         p.tmax[l] = r[l].tmax;
         float t0, t1;
         if (!ray_box(&r[l], t->lo, t->hi, &t0, &t1)) continue;
         live |= 1u << l;
-        p.o[l][0] = _mm256_set1_ps(r[l].o.x), p.o[l][1] = _mm256_set1_ps(r[l].o.y), p.o[l][2] = _mm256_set1_ps(r[l].o.z);
-        p.inv[l][0] = _mm256_set1_ps(r[l].inv_d.x), p.inv[l][1] = _mm256_set1_ps(r[l].inv_d.y);
-        p.inv[l][2] = _mm256_set1_ps(r[l].inv_d.z);
-        p.tmin[l] = _mm256_set1_ps(r[l].tmin);
     }
-    if (live) walk(s, &p, live);
+    if (live) {
+        rays_soa q;
+        rays_setup(&q, r, soa, live);
+        p.ox = q.ox, p.oy = q.oy, p.oz = q.oz, p.ix = q.ix, p.iy = q.iy, p.iz = q.iz, p.tmin = q.tmin;
+        for (int a = 0; a < 3; a++) p.olo[a] = q.olo[a], p.ohi[a] = q.ohi[a], p.ilo[a] = q.ilo[a], p.ihi[a] = q.ihi[a];
+        p.tmin_lo = q.tmin_lo;
+        p.interval = q.interval;
+        if (list)
+            list_leaves(s, &p, list, live);
+        else
+            walk(s, &p, live);
+    }
     for (unsigned todo = live; todo; todo &= todo - 1) r[__builtin_ctz(todo)].tmax = p.tmax[__builtin_ctz(todo)];
     /* exact ties: the single ray decides, from the lane's first interval */
     for (unsigned todo = p.tie; todo; todo &= todo - 1) {
@@ -248,14 +435,272 @@ unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCEN
     return p.found;
 }
 
+unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray8_soa *soa, hit h[SCENE_PACKET_W],
+                                unsigned active)
+{
+    return intersect_packet(tc, r, soa, h, active, NULL);
+}
+
+unsigned scene_intersect_list(trace_ctx *tc, const scene_leaf_list *list, ray r[SCENE_PACKET_W], const ray8_soa *soa,
+                              hit h[SCENE_PACKET_W], unsigned active)
+{
+    return intersect_packet(tc, r, soa, h, active, list);
+}
+
+void scene_bounds_of(const ray8_soa *soa, const unsigned *lanes, int n, scene_ray_bounds *b)
+{
+    const __m256 pinf = _mm256_set1_ps(INFINITY), ninf = _mm256_set1_ps(-INFINITY), z = _mm256_setzero_ps();
+    __m256 lo[7], hi[7];
+    for (int k = 0; k < 7; k++) lo[k] = pinf, hi[k] = ninf;
+    int ok = 1, any = 0;
+    for (int p = 0; p < n; p++) {
+        if (!lanes[p]) continue;
+        const ray8_soa *q = &soa[p];
+        __m256 m = avx8_lanes(lanes[p]);
+        const float *f[7] = {q->ox, q->oy, q->oz, q->ix, q->iy, q->iz, q->tmax};
+        __m256 fin = m;
+        for (int k = 0; k < 7; k++) {
+            __m256 v = _mm256_loadu_ps(f[k]);
+            /* tmax may be infinite (primary rays), not NaN */
+            fin = _mm256_and_ps(fin, k < 6 ? avx8_finite(v) : _mm256_cmp_ps(v, v, _CMP_ORD_Q));
+            lo[k] = _mm256_min_ps(lo[k], _mm256_blendv_ps(pinf, v, m));
+            hi[k] = _mm256_max_ps(hi[k], _mm256_blendv_ps(ninf, v, m));
+        }
+        fin = _mm256_and_ps(fin, _mm256_cmp_ps(_mm256_loadu_ps(q->tmin), z, _CMP_EQ_OQ)); /* tmin_lo 0 bounds it */
+        if (((unsigned)_mm256_movemask_ps(fin) & lanes[p]) != lanes[p]) ok = 0;
+        any = 1;
+    }
+    b->ok = ok && any;
+    for (int k = 0; k < 3; k++) {
+        b->olo[k] = avx8_hmin(lo[k]), b->ohi[k] = avx8_hmax(hi[k]);
+        b->ilo[k] = avx8_hmin(lo[3 + k]), b->ihi[k] = avx8_hmax(hi[3 + k]);
+        if (!(b->ilo[k] > 0.0f || b->ihi[k] < 0.0f)) b->ok = 0; /* one sign an axis */
+    }
+    b->tmin_lo = 0.0f, b->tmax_hi = avx8_hmax(hi[6]);
+}
+
+/* Whether the leaf in slot i of nd blocks r; the blocker's ref + 1 into *by. */
+static inline int shadow_leaf(trace_ctx *tc, const bvh8_node *nd, int i, const ray *r, uint32_t *by)
+{
+    const rtrt_scene *s = tc->scene;
+    uint32_t count = nd->count[i];
+    if (count & BVH8_PACKED) return pack8_occluded(s, nd->child[i], count & ~BVH8_PACKED, r, by);
+    for (uint32_t k = 0; k < count; k++) {
+        uint32_t ref = s->leaf_refs[nd->child[i] + k];
+        if (prim_occludes(tc, ref, r)) {
+            *by = ref + 1; /* no volumes here (scene_packet_ok) */
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* The steps of scene_occluded before its walk, lane by lane: the planes,
+ * the memo (where memo is not 0), the root box (where root_box). Returns
+ * the lanes still to walk; the blocked into *blocked. */
+static inline unsigned shadow_start(trace_ctx *tc, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned active,
+                                    uint32_t memo, int root_box, unsigned *blocked)
+{
+    const rtrt_scene *s = tc->scene;
+    const bvh8 *t = &s->tree8;
+    unsigned live = 0;
+    tc->rays += (uint64_t)__builtin_popcount(active);
+    if (soa) { /* the planes for the eight at once */
+        __m256 tmin = _mm256_loadu_ps(soa->tmin), tmax = _mm256_loadu_ps(soa->tmax), tt;
+        for (uint32_t i = 0; i < s->planes_count; i++)
+            *blocked |= (unsigned)_mm256_movemask_ps(planes8_hit(&s->planes[i], soa, tmin, tmax, &tt)) & active;
+        active &= ~*blocked;
+    }
+    for (unsigned todo = active; todo; todo &= todo - 1) {
+        int l = __builtin_ctz(todo);
+        float t0, t1;
+        if ((!soa && unbounded_occluded(s, &r[l])) || (memo && prim_occludes(tc, memo - 1, &r[l])))
+            *blocked |= 1u << l;
+        else if (!root_box || ray_box(&r[l], t->lo, t->hi, &t0, &t1))
+            live |= 1u << l;
+    }
+    return live;
+}
+
+/* The lanes of m (live ones) tested against the leaf in slot i of nd; a
+ * blocked lane leaves *live, its blocker is tried on the other live lanes
+ * (neighbours are likely behind the same one) and becomes *memo. */
+static inline void shadow_leaf_lanes(trace_ctx *tc, const bvh8_node *nd, int i, const ray r[SCENE_PACKET_W], unsigned m,
+                                     unsigned *live, unsigned *blocked, uint32_t *memo)
+{
+    for (; m; m &= m - 1) {
+        int l = __builtin_ctz(m);
+        uint32_t by = 0;
+        if (!((*live >> l) & 1u) || !shadow_leaf(tc, nd, i, &r[l], &by)) continue;
+        *blocked |= 1u << l;
+        *live &= ~(1u << l);
+        *memo = by;
+        for (unsigned o = *live; o; o &= o - 1) {
+            int k = __builtin_ctz(o);
+            if (prim_occludes(tc, by - 1, &r[k])) *blocked |= 1u << k, *live &= ~(1u << k);
+        }
+    }
+}
+
+void scene_leaf_list_build(const trace_ctx *tc, const scene_ray_bounds *b, scene_leaf_list *out)
+{
+    const bvh8 *t = &tc->scene->tree8;
+    out->n = -1;
+    if (!b->ok) return;
+    __m256 olo[3], ohi[3], ilo[3], ihi[3];
+    for (int a = 0; a < 3; a++) {
+        olo[a] = _mm256_set1_ps(b->olo[a]), ohi[a] = _mm256_set1_ps(b->ohi[a]);
+        ilo[a] = _mm256_set1_ps(b->ilo[a]), ihi[a] = _mm256_set1_ps(b->ihi[a]);
+    }
+    __m256 tlo = _mm256_set1_ps(b->tmin_lo), thi = _mm256_set1_ps(b->tmax_hi);
+    uint32_t stack[BVH8_STACK];
+    int sp = 0, n = 0;
+    stack[sp++] = 0;
+    while (sp) {
+        const bvh8_node *nd = &t->nodes[stack[--sp]];
+        for (int cand = interval_children(nd, olo, ohi, ilo, ihi, tlo, thi); cand; cand &= cand - 1) {
+            int i = __builtin_ctz((unsigned)cand);
+            if (nd->count[i] == 0) {
+                stack[sp++] = nd->child[i];
+            } else {
+                if (n == SCENE_LIST_LEAVES) return;
+                out->node[n] = (uint32_t)(nd - t->nodes), out->slot[n++] = (uint8_t)i;
+            }
+        }
+    }
+    out->n = n;
+}
+
+unsigned scene_occluded_list(trace_ctx *tc, const scene_leaf_list *list, const ray r[SCENE_PACKET_W],
+                             const ray8_soa *soa, unsigned active, uint32_t *blocker)
+{
+    uint32_t memo = blocker ? *blocker : 0;
+    /* most tiles' lists are empty or short (the room: 61 % empty, 25 % of 1-4
+     * leaves): there the memo's test and the root box cost more than the
+     * leaves' own box tests, which decide alone (any blocking primitive lies
+     * in a listed leaf whose box the lane's test passes) */
+    if (!list->n) {
+        tc->rays += (uint64_t)__builtin_popcount(active);
+        unsigned blocked = 0;
+        __m256 tmin = _mm256_loadu_ps(soa->tmin), tmax = _mm256_loadu_ps(soa->tmax), tt;
+        for (uint32_t i = 0; i < tc->scene->planes_count; i++)
+            blocked |= (unsigned)_mm256_movemask_ps(planes8_hit(&tc->scene->planes[i], soa, tmin, tmax, &tt));
+        return blocked & active;
+    }
+    unsigned blocked = 0, live = shadow_start(tc, r, soa, active, list->n > 4 ? memo : 0, 0, &blocked);
+    if (!live) return blocked;
+    const bvh8_node *nodes = tc->scene->tree8.nodes;
+    __m256 ox = _mm256_loadu_ps(soa->ox), oy = _mm256_loadu_ps(soa->oy), oz = _mm256_loadu_ps(soa->oz);
+    __m256 ix = _mm256_loadu_ps(soa->ix), iy = _mm256_loadu_ps(soa->iy), iz = _mm256_loadu_ps(soa->iz);
+    __m256 tmin = _mm256_loadu_ps(soa->tmin), tmax = _mm256_loadu_ps(soa->tmax);
+    for (int k = 0; k < list->n && live; k++) {
+        const bvh8_node *nd = &nodes[list->node[k]];
+        int i = list->slot[k];
+        __m256 near;
+        unsigned m = (unsigned)_mm256_movemask_ps(lanes_hit_box(nd, i, ox, oy, oz, ix, iy, iz, tmin, tmax, &near)) & live;
+        if (m) shadow_leaf_lanes(tc, nd, i, r, m, &live, &blocked, &memo);
+    }
+    if (blocker && memo) *blocker = memo;
+    return blocked;
+}
+
+/* Shadow packets: an any-hit answer is whether some primitive blocks the
+ * ray, whatever the order the walk tests them in, so each lane's answer is
+ * scene_occluded's. */
+unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned active,
+                               uint32_t *blocker)
+{
+    const bvh8 *t = &tc->scene->tree8;
+    uint32_t memo = blocker ? *blocker : 0;
+    unsigned blocked = 0, live = shadow_start(tc, r, soa, active, memo, 1, &blocked);
+    if (!live) return blocked;
+    rays_soa q;
+    rays_setup(&q, r, soa, live);
+    uint32_t stack[BVH8_STACK];
+    uint8_t stack_lanes[BVH8_STACK];
+    int sp = 0;
+    stack[sp] = 0, stack_lanes[sp++] = (uint8_t)live;
+    while (sp && live) {
+        --sp;
+        unsigned ln = stack_lanes[sp] & live;
+        if (!ln) continue;
+        const bvh8_node *nd = &t->nodes[stack[sp]];
+        int cand = q.interval ? interval_children(nd, q.olo, q.ohi, q.ilo, q.ihi, q.tmin_lo, q.tmax_hi) : nd->valid;
+        /* the leaves first, then the inner children (a blocker found sooner ends more walks) */
+        int inner = 0;
+        unsigned inner_lanes[8];
+        while (cand && ln) {
+            int i = __builtin_ctz((unsigned)cand);
+            cand &= cand - 1;
+            __m256 near;
+            unsigned m = (unsigned)_mm256_movemask_ps(
+                             lanes_hit_box(nd, i, q.ox, q.oy, q.oz, q.ix, q.iy, q.iz, q.tmin, q.tmax, &near)) &
+                         ln;
+            if (!m) continue;
+            if (nd->count[i] == 0) {
+                inner |= 1 << i;
+                inner_lanes[i] = m;
+                continue;
+            }
+            shadow_leaf_lanes(tc, nd, i, r, m, &live, &blocked, &memo);
+            ln &= live;
+        }
+        for (; inner; inner &= inner - 1) {
+            int i = __builtin_ctz((unsigned)inner);
+            unsigned m = inner_lanes[i] & live;
+            if (m) stack[sp] = nd->child[i], stack_lanes[sp++] = (uint8_t)m;
+        }
+    }
+    if (blocker && memo) *blocker = memo;
+    return blocked;
+}
+
 #else /* no AVX2 compiler: scene_packet_ok never holds (wide8 is never set) */
 
-unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], hit h[SCENE_PACKET_W], unsigned active)
+unsigned scene_intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray8_soa *soa, hit h[SCENE_PACKET_W],
+                                unsigned active)
 {
+    (void)soa;
     unsigned found = 0;
     for (int l = 0; l < SCENE_PACKET_W; l++)
         if ((active & (1u << l)) && scene_intersect(tc, &r[l], &h[l])) found |= 1u << l;
     return found;
+}
+
+unsigned scene_occluded_packet(trace_ctx *tc, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned active,
+                               uint32_t *blocker)
+{
+    (void)soa;
+    unsigned blocked = 0;
+    for (int l = 0; l < SCENE_PACKET_W; l++)
+        if ((active & (1u << l)) && scene_occluded(tc, &r[l], blocker)) blocked |= 1u << l;
+    return blocked;
+}
+
+void scene_leaf_list_build(const trace_ctx *tc, const scene_ray_bounds *b, scene_leaf_list *out)
+{
+    (void)tc, (void)b;
+    out->n = -1;
+}
+
+unsigned scene_intersect_list(trace_ctx *tc, const scene_leaf_list *list, ray r[SCENE_PACKET_W], const ray8_soa *soa,
+                              hit h[SCENE_PACKET_W], unsigned active)
+{
+    (void)list;
+    return scene_intersect_packet(tc, r, soa, h, active);
+}
+
+void scene_bounds_of(const ray8_soa *soa, const unsigned *lanes, int n, scene_ray_bounds *b)
+{
+    (void)soa, (void)lanes, (void)n;
+    b->ok = 0;
+}
+
+unsigned scene_occluded_list(trace_ctx *tc, const scene_leaf_list *list, const ray r[SCENE_PACKET_W],
+                             const ray8_soa *soa, unsigned active, uint32_t *blocker)
+{
+    (void)list;
+    return scene_occluded_packet(tc, r, soa, active, blocker);
 }
 
 #endif
