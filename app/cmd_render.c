@@ -44,7 +44,10 @@ int render_passes(const cli_options *o, cli_setup *s, rtrt_renderer *r, int pass
             rc = render_failed_in(o, s->ctx, detail);
             break;
         }
-        for (;;) {
+        /* no bar (not a terminal, --quiet, --json): wait in finish. The poll
+         * below sleeps 20 ms a look, which a 15 ms frame would pay in full;
+         * a signal still stops the frame (its handler cancels the context) */
+        for (; bar->on;) {
             float p = rtrt_renderer_progress(r);
             progress_update(bar, base + span * ((double)pass + p) / passes, detail);
             if (p >= 1.0f || interrupt_signal()) break;

@@ -14,9 +14,8 @@ int fb_init(framebuffer *fb, int width, int height)
     fb->tiles_y = (height + TILE_H - 1) / TILE_H;
     fb->tile_count = (uint32_t)fb->tiles_x * (uint32_t)fb->tiles_y;
     size_t px = (size_t)fb->tile_count * TILE_PIXELS;
-    fb->rgba = mem_alloc_aligned(px, 4, 128);
     fb->accum = mem_alloc_aligned(px, 4 * sizeof(float), 128);
-    if (!fb->rgba || !fb->accum) {
+    if (!fb->accum) {
         fb_free(fb);
         return -1;
     }
@@ -34,7 +33,6 @@ int fb_ensure_aovs(framebuffer *fb)
 
 void fb_free(framebuffer *fb)
 {
-    mem_free_aligned(fb->rgba);
     mem_free_aligned(fb->accum);
     mem_free_aligned(fb->depth);
     mem_free_aligned(fb->normal);

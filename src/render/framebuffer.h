@@ -14,7 +14,7 @@ typedef struct framebuffer {
     int width, height;
     int tiles_x, tiles_y;
     uint32_t tile_count;
-    uint8_t *rgba;  /* 4 bytes a pixel */
+    /* no RGBA8 here: each of the renderer's two frame slots has its own */
     float *accum;   /* 4 floats a pixel: running sum of samples (progressive) */
     float *depth;   /* AOVs, allocated on first use */
     float *normal;

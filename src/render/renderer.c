@@ -156,10 +156,10 @@ rtrt_status rtrt_renderer_resize(rtrt_renderer *r, int width, int height)
                         height, RTRT_MAX_IMAGE_SIDE, RTRT_MAX_IMAGE_SIDE);
     if (r->fl) return ctx_fail(r->ctx, RTRT_ERR_INVALID_ARGUMENT, "frameless rendering is running; stop it first");
     rtrt_renderer_finish(r);
-    /* accumulation (16 B), the framebuffer's and the two slots' RGBA8 (12 B)
-     * a pixel: refuse what the machine cannot hold, rather than be killed
-     * for it while the buffers are zeroed */
-    unsigned long long need = 28ull * (unsigned long long)width * (unsigned long long)height;
+    /* accumulation (16 B) and the two slots' RGBA8 (8 B) a pixel: refuse
+     * what the machine cannot hold, rather than be killed for it while the
+     * buffers are zeroed */
+    unsigned long long need = 24ull * (unsigned long long)width * (unsigned long long)height;
     unsigned long long have = cpu_physical_memory();
     if (have && need > have / 4 * 3)
         return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY,
@@ -168,11 +168,11 @@ rtrt_status rtrt_renderer_resize(rtrt_renderer *r, int width, int height)
     framebuffer fb;
     if (fb_init(&fb, width, height))
         return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "cannot allocate a %dx%d framebuffer", width, height);
-    uint8_t *rgba[2];
-    for (int i = 0; i < 2; i++) rgba[i] = mem_alloc_aligned((size_t)fb.tile_count * TILE_PIXELS, 4, 128);
-    if (!rgba[0] || !rgba[1]) {
-        mem_free_aligned(rgba[0]);
-        mem_free_aligned(rgba[1]);
+    /* slot 0's RGBA8 now; slot 1's when a second frame is first submitted
+     * (slot_prepare): a single render (`rtrt render`) never touches it, and
+     * zeroing and mapping a buffer it never writes cost its whole process */
+    uint8_t *rgba0 = mem_alloc_aligned((size_t)fb.tile_count * TILE_PIXELS, 4, 128);
+    if (!rgba0) {
         fb_free(&fb);
         return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "cannot allocate a %dx%d framebuffer", width, height);
     }
@@ -180,8 +180,8 @@ rtrt_status rtrt_renderer_resize(rtrt_renderer *r, int width, int height)
     r->fb = fb;
     for (int i = 0; i < 2; i++) {
         mem_free_aligned(r->slot_rgba[i]);
-        r->slot_rgba[i] = rgba[i];
-        r->slot[i].target = tile_target_of(&r->fb, rgba[i]);
+        r->slot_rgba[i] = i == 0 ? rgba0 : NULL;
+        r->slot[i].target = tile_target_of(&r->fb, r->slot_rgba[i]);
     }
     r->samples = 0;
     r->done = -1;
@@ -230,6 +230,10 @@ static rtrt_status slot_prepare(rtrt_renderer *r, frame_slot *fs, const rtrt_fra
     rtrt_status st = frame_state_build(&fs->state, r->ctx, r->scene, desc, r->fb.width, r->fb.height);
     if (st) return st;
     if (desc->aovs && fb_ensure_aovs(&r->fb)) return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory for AOVs");
+    uint8_t **rgba = &r->slot_rgba[fs - r->slot];
+    if (!*rgba && !(*rgba = mem_alloc_aligned((size_t)r->fb.tile_count * TILE_PIXELS, 4, 128)))
+        return ctx_fail(r->ctx, RTRT_ERR_OUT_OF_MEMORY, "cannot allocate a %dx%d framebuffer", r->fb.width,
+                        r->fb.height);
     fs->target = tile_target_of(&r->fb, r->slot_rgba[fs - r->slot]);
     fs->desc = *desc; /* its aovs and no_job_timing; the rest lives in fs->state */
     fs->threads = p->threads;
