@@ -154,14 +154,18 @@ rtrt_status rtrt_volume_load_raw(rtrt_context *ctx, const char *path, const rtrt
     return vload_mapped(ctx, path, desc, desc->header_bytes, 1, swap, out);
 }
 
-/* Reads and discards up to want bytes of gz; the count it got. */
-static uint64_t gz_skim(gzFile gz, uint64_t want)
+/* Reads and discards up to want bytes of gz into scratch (GZ_SCRATCH
+ * bytes, the caller's: a thread-local array this size was static TLS that
+ * every thread of every process, and the dynamic loader at start, zeroed);
+ * the count it got. */
+#define GZ_SCRATCH ((size_t)1 << 16)
+
+static uint64_t gz_skim(gzFile gz, uint64_t want, uint8_t *scratch)
 {
-    static _Thread_local uint8_t scratch[1u << 16];
     uint64_t got = 0;
     while (got < want) {
         uint64_t left = want - got;
-        int n = gzread(gz, scratch, (unsigned)(left < sizeof scratch ? left : sizeof scratch));
+        int n = gzread(gz, scratch, (unsigned)(left < GZ_SCRATCH ? left : GZ_SCRATCH));
         if (n <= 0) break;
         got += (uint64_t)n;
     }
@@ -179,7 +183,12 @@ rtrt_status vload_gz_stream(rtrt_context *ctx, const char *path, gzFile gz, uint
     uint8_t *buf = NULL;
     rtrt_status st = RTRT_OK;
     uint64_t need = voxel_bytes(desc) * (uint64_t)desc_steps(desc);
-    if (gz_skim(gz, skip) != skip) {
+    uint8_t *scratch = mem_malloc(GZ_SCRATCH);
+    if (!scratch) {
+        st = ctx_fail(ctx, RTRT_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
+        goto done;
+    }
+    if (gz_skim(gz, skip, scratch) != skip) {
         st = ctx_fail(ctx, RTRT_ERR_PARSE, "%s: truncated before the voxel data (offset %llu)", path,
                       (unsigned long long)skip);
         goto done;
@@ -188,7 +197,7 @@ rtrt_status vload_gz_stream(rtrt_context *ctx, const char *path, gzFile gz, uint
     ctx_progress(ctx, path, 0.0);
     uint64_t have = 0, piece = need / 64 + 1;
     while (have < need) {
-        uint64_t want = need - have < piece ? need - have : piece, got = gz_skim(gz, want);
+        uint64_t want = need - have < piece ? need - have : piece, got = gz_skim(gz, want, scratch);
         have += got;
         ctx_progress(ctx, path, 0.5 * (double)have / (double)need);
         if (got < want) break;
@@ -203,7 +212,7 @@ rtrt_status vload_gz_stream(rtrt_context *ctx, const char *path, gzFile gz, uint
                       (unsigned long long)need, (unsigned long long)have, zerr < 0 ? ": " : "", zerr < 0 ? msg : "");
         goto done;
     }
-    if (gzrewind(gz) != 0 || gz_skim(gz, skip) != skip) {
+    if (gzrewind(gz) != 0 || gz_skim(gz, skip, scratch) != skip) {
         st = ctx_fail(ctx, RTRT_ERR_IO, "%s: cannot rewind the gzip data", path);
         goto done;
     }
@@ -242,6 +251,7 @@ rtrt_status vload_gz_stream(rtrt_context *ctx, const char *path, gzFile gz, uint
     }
 done:
     ctx_progress(ctx, path, 1.0);
+    mem_free(scratch);
     mem_free(buf);
     gzclose(gz);
     *out = NULL;

@@ -41,14 +41,19 @@ static const char *stb_why(void)
  * file). Every chunk must fit in the file, and the IDAT stream must inflate
  * without error to no more than the rows the header's size needs. f is at
  * the start; 0 when fine, else *why. */
+#define PNG_CHECK_BUF (1 << 15)
+
 static int png_check(FILE *f, unsigned long long file_size, const char **why)
 {
-    static _Thread_local unsigned char buf[1 << 15], out[1 << 15];
     unsigned char h[8];
     if (fread(h, 1, 8, f) != 8) return 0; /* not ours to judge: stb will refuse it */
+    /* on the heap: as thread-local arrays these 64 KB were static TLS that
+     * every thread of every process (and the loader at start) zeroed */
+    unsigned char *buf = mem_malloc(2 * PNG_CHECK_BUF), *out = buf + PNG_CHECK_BUF;
     z_stream z;
     memset(&z, 0, sizeof z);
-    if (inflateInit(&z) != Z_OK) {
+    if (!buf || inflateInit(&z) != Z_OK) {
+        mem_free(buf);
         *why = "out of memory";
         return -1;
     }
@@ -76,14 +81,14 @@ static int png_check(FILE *f, unsigned long long file_size, const char **why)
             len = 0;
         } else if (memcmp(h + 4, "IDAT", 4) == 0) {
             while (len && !rc && !done) {
-                size_t n = fread(buf, 1, len < sizeof buf ? len : sizeof buf, f);
+                size_t n = fread(buf, 1, len < PNG_CHECK_BUF ? len : PNG_CHECK_BUF, f);
                 if (n == 0) break;
                 len -= (unsigned long)n;
                 z.next_in = buf;
                 z.avail_in = (uInt)n;
                 while (z.avail_in && !rc) {
                     z.next_out = out;
-                    z.avail_out = sizeof out;
+                    z.avail_out = PNG_CHECK_BUF;
                     int zr = inflate(&z, Z_NO_FLUSH);
                     if (zr == Z_STREAM_END) {
                         done = 1;
@@ -101,6 +106,7 @@ static int png_check(FILE *f, unsigned long long file_size, const char **why)
         if (fseek(f, 4, SEEK_CUR) != 0) break; /* CRC */
     }
     inflateEnd(&z);
+    mem_free(buf);
     return rc;
 }
 
