@@ -359,6 +359,19 @@ PY
             cmp -s "$T/w4.png" "$T/w8.png" && cmp -s "$T/w4.png" "$T/w8s.png" ||
             { echo "FAIL: $sc: the $width-wide image is not the 4-wide one"; fail=$((fail + 1)); }
     done
+    # tiles whose rays provably reach no leaf box are filled with the miss
+    # colour unrendered (tile_kernel.c, 8-wide packets only): the same
+    # images as the 4-wide path, which traces every ray, on views where most
+    # tiles are skipped (the mesh small in the frame, the eye among its
+    # boxes), jittered samples and AOVs included
+    knot=$(dirname "$0")/../scenes/meshes/trefoil.obj
+    for view in "--eye 0,0,14 --look 2,1,0 --fov 30" "--eye 0.5,0.3,1.5 --look 0,3,0 --fov 90"; do
+        # shellcheck disable=SC2086 # the view is words
+        RTRT_BVH_WIDTH=4 "$RTRT" render "$knot" $view --size 96x64 --spp 2 --aov depth --quiet --threads 1 -o "$T/c4.png" &&
+            "$RTRT" render "$knot" $view --size 96x64 --spp 2 --aov depth --quiet --threads 2 -o "$T/c8.png" &&
+            cmp -s "$T/c4.png" "$T/c8.png" && cmp -s "$T/c4-depth.pfm" "$T/c8-depth.pfm" ||
+            { echo "FAIL: trefoil $view: the skipped tiles are not the 4-wide image"; fail=$((fail + 1)); }
+    done
     for a in bvh $have_embree; do
         expect_status 0 "" bench --size 64x40 --frames 2 --warmup 0 --threads 2 --shade eyelight --accel $a --json
         bench_json "bench --shade eyelight --accel $a" 64 40 2 2 2560

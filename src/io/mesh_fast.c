@@ -82,12 +82,14 @@ static int parse_u64(const char **pp, uint64_t *out, unsigned *max)
         const char *p = *pp;                                                                \
         int inv = *p == '-';                                                                \
         if (inv || *p == '+') p++;                                                          \
-        if (strncasecmp(p, "nan", 3) == 0) {                                                \
+        /* the names only where a letter starts them: two calls a number were \
+         * a tenth of reading a plain OBJ */                                                \
+        if ((*p | 0x20) == 'n' && strncasecmp(p, "nan", 3) == 0) {                          \
             *out = NAN;                                                                     \
             *pp = p + 3;                                                                    \
             return 0;                                                                       \
         }                                                                                   \
-        if (strncasecmp(p, "inf", 3) == 0) {                                                \
+        if ((*p | 0x20) == 'i' && strncasecmp(p, "inf", 3) == 0) {                          \
             *out = inv ? -INFINITY : INFINITY;                                              \
             p += 3;                                                                         \
             if (strncasecmp(p, "inity", 5) == 0) p += 5;                                    \
