@@ -9,6 +9,8 @@
 #include <unistd.h>
 
 #include "../par/context.h"
+#include "../par/parallel_for.h"
+#include <zlib.h>
 #include "../core/memory.h"
 #include "../core/text.h"
 #include "image_tmp.h"
@@ -91,6 +93,138 @@ static int write_png(FILE *f, const void *rgba, int depth, int w, int h)
     return 1;
 }
 
+/* 8-bit RGBA PNG without libpng, its image data deflated in PNG8_BANDS
+ * bands of rows side by side on the context's workers (pigz's way: each
+ * band a raw deflate stream ended by a sync flush, the last by the final
+ * block, one zlib header before them and the Adler-32s combined after):
+ * deflating 1 MB at zlib's fastest level was a single thread's 2-3 ms at
+ * the end of every render. The band count is fixed, not the thread count,
+ * so the file's bytes are the same on any number of threads. Rows filtered
+ * "up", zlib level 1 (see write_png), the same pixels; sRGB, gAMA and cHRM
+ * as png_set_sRGB_gAMA_and_cHRM writes them. */
+#define PNG8_BANDS 4
+
+typedef struct png8_band {
+    const uint8_t *rgba;
+    int w, y0, y1;
+    uint8_t *out; /* the band's raw deflate stream */
+    size_t size;
+    uLong adler; /* of the band's filtered bytes */
+    size_t raw;  /* their count */
+    int last, failed;
+} png8_band;
+
+static void png8_deflate(void *arg, uint32_t i, int worker)
+{
+    (void)worker;
+    png8_band *b = (png8_band *)arg + i;
+    size_t row = (size_t)b->w * 4, n = (size_t)(b->y1 - b->y0) * (row + 1);
+    uint8_t *filtered = mem_malloc(n + 1);
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    if (!filtered || deflateInit2(&z, 1, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
+        mem_free(filtered);
+        b->failed = 1;
+        return;
+    }
+    for (int y = b->y0; y < b->y1; y++) {
+        uint8_t *o = filtered + (size_t)(y - b->y0) * (row + 1);
+        const uint8_t *cur = b->rgba + row * (size_t)y, *up = y > 0 ? cur - row : NULL;
+        o[0] = up ? 2 : 0; /* "up"; the first row has none above it */
+        if (up)
+            for (size_t k = 0; k < row; k++) o[1 + k] = (uint8_t)(cur[k] - up[k]);
+        else
+            memcpy(o + 1, cur, row);
+    }
+    b->raw = n;
+    b->adler = adler32(adler32(0L, Z_NULL, 0), filtered, (uInt)n);
+    size_t cap = deflateBound(&z, (uLong)n) + 16;
+    b->out = mem_malloc(cap);
+    if (!b->out) {
+        b->failed = 1;
+    } else {
+        z.next_in = filtered;
+        z.avail_in = (uInt)n;
+        z.next_out = b->out;
+        z.avail_out = (uInt)cap;
+        int zr = deflate(&z, b->last ? Z_FINISH : Z_SYNC_FLUSH);
+        if (zr != (b->last ? Z_STREAM_END : Z_OK) || z.avail_in != 0) b->failed = 1;
+        b->size = cap - z.avail_out;
+    }
+    deflateEnd(&z);
+    mem_free(filtered);
+}
+
+static void put32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)(v >> 24), p[1] = (uint8_t)(v >> 16), p[2] = (uint8_t)(v >> 8), p[3] = (uint8_t)v;
+}
+
+/* One chunk: length, type, data (head then rest, either may be empty), CRC. */
+static int png8_chunk(FILE *f, const char *type, const uint8_t *head, size_t nhead, const uint8_t *rest, size_t nrest)
+{
+    uint8_t b[8];
+    put32(b, (uint32_t)(nhead + nrest));
+    memcpy(b + 4, type, 4);
+    uLong crc = crc32(crc32(0L, Z_NULL, 0), b + 4, 4);
+    if (nhead) crc = crc32(crc, head, (uInt)nhead);
+    if (nrest) crc = crc32(crc, rest, (uInt)nrest);
+    uint8_t c[4];
+    put32(c, (uint32_t)crc);
+    return fwrite(b, 1, 8, f) == 8 && (!nhead || fwrite(head, 1, nhead, f) == nhead) &&
+           (!nrest || fwrite(rest, 1, nrest, f) == nrest) && fwrite(c, 1, 4, f) == 4;
+}
+
+static int write_png8(rtrt_context *ctx, FILE *f, const uint8_t *rgba, int w, int h)
+{
+    /* a row of 4-byte pixels and its filter byte must fit zlib's counts */
+    if ((uint64_t)w * 4 + 1 > (uint64_t)UINT32_MAX / 8 || (uint64_t)h * ((uint64_t)w * 4 + 1) > (uint64_t)UINT32_MAX / 2)
+        return write_png(f, rgba, 8, w, h);
+    int bands = h >= 8 * PNG8_BANDS ? PNG8_BANDS : 1;
+    png8_band band[PNG8_BANDS];
+    for (int i = 0; i < bands; i++)
+        band[i] = (png8_band){rgba, w, (int)((int64_t)h * i / bands), (int)((int64_t)h * (i + 1) / bands), NULL, 0, 0, 0,
+                              i == bands - 1, 0};
+    int ok = parallel_for(ctx ? ctx->pool : NULL, (uint32_t)bands, png8_deflate, band) == 0;
+    uLong adler = adler32(0L, Z_NULL, 0);
+    for (int i = 0; i < bands; i++) {
+        ok &= !band[i].failed;
+        if (ok) adler = adler32_combine(adler, band[i].adler, (z_off_t)band[i].raw);
+    }
+    static const uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    uint8_t ihdr[13] = {0}, srgb[1] = {0}, gama[4], chrm[32], zhead[2] = {0x78, 0x01}, ztail[4];
+    put32(ihdr, (uint32_t)w);
+    put32(ihdr + 4, (uint32_t)h);
+    ihdr[8] = 8; /* bits a sample */
+    ihdr[9] = 6; /* RGBA */
+    put32(gama, 45455);
+    static const uint32_t chrm_v[8] = {31270, 32900, 64000, 33000, 30000, 60000, 15000, 6000};
+    for (int i = 0; i < 8; i++) put32(chrm + 4 * i, chrm_v[i]);
+    put32(ztail, (uint32_t)adler);
+    ok = ok && fwrite(sig, 1, 8, f) == 8 && png8_chunk(f, "IHDR", ihdr, 13, NULL, 0) &&
+         png8_chunk(f, "gAMA", gama, 4, NULL, 0) && png8_chunk(f, "sRGB", srgb, 1, NULL, 0) &&
+         png8_chunk(f, "cHRM", chrm, 32, NULL, 0);
+    /* the zlib stream in one IDAT a band: the header before the first, the check value after the last */
+    for (int i = 0; ok && i < bands; i++) {
+        uint8_t *data = band[i].out;
+        size_t n = band[i].size;
+        if (i == bands - 1) {
+            uint8_t *t = mem_realloc(data, n + 4);
+            if (!t) {
+                ok = 0;
+                break;
+            }
+            memcpy(t + n, ztail, 4);
+            band[i].out = data = t;
+            n += 4;
+        }
+        ok = png8_chunk(f, "IDAT", i == 0 ? zhead : NULL, i == 0 ? 2 : 0, data, n);
+    }
+    ok = ok && png8_chunk(f, "IEND", NULL, 0, NULL, 0);
+    for (int i = 0; i < bands; i++) mem_free(band[i].out);
+    return ok;
+}
+
 static int write_ppm(FILE *f, const uint8_t *rgba, int w, int h)
 {
     fprintf(f, "P6\n%d %d\n255\n", w, h);
@@ -122,7 +256,7 @@ rtrt_status rtrt_image_write(rtrt_context *ctx, const char *path, const uint8_t 
     tmpfile_out t;
     rtrt_status st = open_tmp(ctx, path, &t);
     if (st) return st;
-    int ok = png ? write_png(t.f, rgba, 8, w, h) : write_ppm(t.f, rgba, w, h);
+    int ok = png ? write_png8(ctx, t.f, rgba, w, h) : write_ppm(t.f, rgba, w, h);
     return close_tmp(ctx, path, &t, ok);
 }
 
@@ -134,7 +268,7 @@ rtrt_status rtrt_image_write_fd(rtrt_context *ctx, int fd, const char *format, c
     if (w < 1 || h < 1) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "empty image");
     FILE *f = fd_stream(fd);
     if (!f) return ctx_fail(ctx, RTRT_ERR_IO, "cannot write to descriptor %d: %s", fd, strerror(errno));
-    int ok = png ? write_png(f, rgba, 8, w, h) : write_ppm(f, rgba, w, h);
+    int ok = png ? write_png8(ctx, f, rgba, w, h) : write_ppm(f, rgba, w, h);
     ok &= !ferror(f);
     ok &= fclose(f) == 0;
     return ok ? RTRT_OK : ctx_fail(ctx, RTRT_ERR_IO, "cannot write the image to descriptor %d", fd);
