@@ -190,24 +190,39 @@ static int misses_skippable(const frame_state *fs, const rtrt_scene *s)
     return 1;
 }
 
-/* tile_packets for a tile no ray of which can hit: each pixel's samples of
- * the miss colour (shade_trace_hit's and shade_eyelight_hit's for no hit),
- * summed in the same order, the same AOVs, the same count of rays. */
+/* A tile no ray of which can hit, straight into the buffers: each pixel's
+ * samples of the miss colour (shade_trace_hit's and shade_eyelight_hit's
+ * for no hit) summed in the same order, so the same sum for every pixel;
+ * the same AOVs and count of rays; the accumulation and the sRGB bytes as
+ * tile_kernel_render makes them, the bytes converted once for the tile
+ * where a first sample makes them all the same. */
 static void tile_missed(const frame_state *fs, trace_ctx *tc, const tile_target *t, uint32_t tile, int x0, int y0,
-                        vec3 *sum)
+                        __m128 inv_v)
 {
-    vec3 c = fs->shade_mode == RTRT_SHADE_EYELIGHT ? v3s(0.0f) : fs->shade.background;
+    vec3 c = fs->shade_mode == RTRT_SHADE_EYELIGHT ? v3s(0.0f) : fs->shade.background, sum = v3s(0.0f);
+    for (int s = 0; s < fs->spp; s++) sum = v3_add(sum, c);
     int w = t->width - x0 < TILE_W ? t->width - x0 : TILE_W, h = t->height - y0 < TILE_H ? t->height - y0 : TILE_H;
-    for (int s = 0; s < fs->spp; s++) {
-        int want_aov = fs->aovs != 0 && fs->sample_base + (uint32_t)s == 0;
-        for (int py = 0; py < h; py++)
-            for (int px = 0; px < w; px++) {
-                uint32_t k = (uint32_t)(py * TILE_W + px);
-                if (want_aov) store_aov(t, tile * TILE_PIXELS + k, &(shade_aov){INFINITY, v3s(0.0f)});
-                sum[k] = v3_add(sum[k], c);
+    int want_aov = fs->aovs != 0 && fs->sample_base == 0;
+    uint8_t word[4];
+    store_srgb(word, _mm_setr_ps(sum.x, sum.y, sum.z, 0.0f), inv_v);
+    for (int py = 0; py < h; py++)
+        for (int px = 0; px < w; px++) {
+            uint32_t idx = tile * TILE_PIXELS + (uint32_t)(py * TILE_W + px);
+            if (want_aov) store_aov(t, idx, &(shade_aov){INFINITY, v3s(0.0f)});
+            float *acc = t->accum + 4 * (size_t)idx;
+            if (fs->sample_base == 0) {
+                acc[0] = sum.x;
+                acc[1] = sum.y;
+                acc[2] = sum.z;
+                memcpy(t->rgba + 4 * (size_t)idx, word, 4);
+            } else {
+                acc[0] += sum.x;
+                acc[1] += sum.y;
+                acc[2] += sum.z;
+                store_srgb(t->rgba + 4 * (size_t)idx, _mm_setr_ps(acc[0], acc[1], acc[2], 0.0f), inv_v);
             }
-        tc->rays += (uint64_t)(w * h);
-    }
+        }
+    tc->rays += (uint64_t)(w * h) * (uint64_t)fs->spp;
 }
 
 /* Every sample of the tile's pixels into sum (tile order), the primary rays
@@ -218,11 +233,6 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
                          vec3 *sum)
 {
     int eyelight = fs->shade_mode == RTRT_SHADE_EYELIGHT;
-    int x1 = x0 + TILE_W < t->width ? x0 + TILE_W : t->width, y1 = y0 + TILE_H < t->height ? y0 + TILE_H : t->height;
-    if (misses_skippable(fs, tc->scene) && tile_misses_scene(fs, tc->scene, x0, y0, x1, y1)) {
-        tile_missed(fs, tc, t, tile, x0, y0, sum);
-        return;
-    }
     for (int s = 0; s < fs->spp; s++) {
         uint32_t sample = fs->sample_base + (uint32_t)s;
         int want_aov = fs->aovs != 0 && sample == 0;
@@ -348,6 +358,14 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
     __m128 inv_v = _mm_set1_ps(inv_total);
     vec3 sums[TILE_PIXELS];
     int packets = scene_packet_ok(tc) ? 1 : dvr_packets_ok(fs, tc) ? 2 : 0;
+    if (packets == 1 && misses_skippable(fs, tc->scene)) {
+        int x0 = tx * TILE_W, y0 = ty * TILE_H;
+        int x1 = x0 + TILE_W < t->width ? x0 + TILE_W : t->width, y1 = y0 + TILE_H < t->height ? y0 + TILE_H : t->height;
+        if (tile_misses_scene(fs, tc->scene, x0, y0, x1, y1)) {
+            tile_missed(fs, tc, t, tile, x0, y0, inv_v);
+            return;
+        }
+    }
     if (packets) {
         for (int k = 0; k < TILE_PIXELS; k++) sums[k] = v3s(0.0f);
         if (packets == 1)
