@@ -12,7 +12,10 @@
  *   hostile  broken files: the fast reader refuses each with a file:line
  *            message, or declines it (assimp then gives what it gave before)
  *   declined files it must leave to assimp (materials, groups, colours)
- *   knot     the 1M-triangle knot of scenes/large-mesh.json */
+ *   knot     the 1M-triangle knot of scenes/large-mesh.json
+ *   normals  generated smooth normals: grouped by hashing the positions
+ *            against the sort they replaced, bit for bit; a flat grid's
+ *            normals are its plane's, a cube's corners keep their faces' */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -22,6 +25,7 @@
 #include <unistd.h>
 
 #include "../src/io/mesh_fast.h"
+#include "../src/io/mesh_polygon.h"
 #include "../src/par/context.h"
 #include "../src/scene/scene.h"
 #include "check.h"
@@ -461,10 +465,84 @@ static void test_declined(void)
     }
 }
 
+/* Corner positions of triangles (9 floats each) into c; returns the count. */
+static size_t add_tri(float *c, size_t nt, const float a[3], const float b[3], const float d[3])
+{
+    memcpy(c + 9 * nt, a, 12);
+    memcpy(c + 9 * nt + 3, b, 12);
+    memcpy(c + 9 * nt + 6, d, 12);
+    return nt + 1;
+}
+
+static void test_normals(void)
+{
+    enum { G = 24, MAX_T = 2 * G * G + 12 + 80 + 1 };
+    float *pos = calloc(9 * (size_t)MAX_T, sizeof(float)), *h = calloc(9 * (size_t)MAX_T, sizeof(float)),
+          *q = calloc(9 * (size_t)MAX_T, sizeof(float));
+    CHECK(pos && h && q, "out of memory");
+    if (!pos || !h || !q) return;
+    /* a bumpy grid (shared vertices, uneven sums), a cube (80 degrees keeps
+     * its faces), a fan of 80 triangles on one point (over the group cap of
+     * 64: shaded flat) and a degenerate triangle */
+    size_t nt = 0;
+    for (int y = 0; y < G; y++)
+        for (int x = 0; x < G; x++) {
+            float v[4][3];
+            for (int k = 0; k < 4; k++) {
+                int vx = x + (k & 1), vy = y + (k >> 1);
+                v[k][0] = (float)vx * 0.37f;
+                v[k][1] = (float)vy * 0.41f;
+                v[k][2] = 0.3f * sinf(0.7f * (float)vx) * cosf(0.5f * (float)vy);
+            }
+            nt = add_tri(pos, nt, v[0], v[1], v[3]);
+            nt = add_tri(pos, nt, v[0], v[3], v[2]);
+        }
+    size_t cube0 = nt;
+    static const int quads[6][4] = {{0, 1, 3, 2}, {4, 6, 7, 5}, {0, 4, 5, 1}, {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 5, 7, 3}};
+    for (int f = 0; f < 6; f++) {
+        float v[4][3];
+        for (int k = 0; k < 4; k++)
+            for (int a = 0; a < 3; a++) v[k][a] = (float)((quads[f][k] >> a) & 1) + 20.0f;
+        nt = add_tri(pos, nt, v[0], v[1], v[2]);
+        nt = add_tri(pos, nt, v[0], v[2], v[3]);
+    }
+    for (int k = 0; k < 80; k++) {
+        float c[3] = {40, 40, 40}, a[3] = {40 + cosf(0.07f * k), 40 + sinf(0.07f * k), 40.5f},
+              b[3] = {40 + cosf(0.07f * k + 0.05f), 40 + sinf(0.07f * k + 0.05f), 40.25f};
+        nt = add_tri(pos, nt, c, a, b);
+    }
+    float d[3] = {50, 50, 50};
+    nt = add_tri(pos, nt, d, d, d);
+    CHECK(mesh_smooth_normals(pos, nt, h) == 0 && mesh_smooth_normals_sorted(pos, nt, q) == 0, "out of memory");
+    CHECK(memcmp(h, q, 9 * nt * sizeof(float)) == 0, "hashed and sorted smooth normals differ");
+    /* a grid corner's normal is a unit vector facing +z, the cube's the face's own */
+    for (size_t c = 0; c < 3 * cube0; c++) {
+        const float *n = h + 3 * c;
+        float len = sqrtf(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        CHECK(fabsf(len - 1.0f) < 1e-5f && n[2] > 0.5f, "grid corner %zu: normal %g %g %g", c, n[0], n[1], n[2]);
+    }
+    for (size_t c = 3 * cube0; c < 3 * (cube0 + 12); c++) {
+        const float *n = h + 3 * c;
+        int axis = fabsf(n[0]) > 0.5f ? 0 : fabsf(n[1]) > 0.5f ? 1 : 2;
+        CHECK(fabsf(fabsf(n[axis]) - 1.0f) < 1e-6f && n[(axis + 1) % 3] == 0.0f && n[(axis + 2) % 3] == 0.0f,
+              "cube corner %zu: normal %g %g %g is not its face's", c, n[0], n[1], n[2]);
+    }
+    /* -0 among the coordinates: the sort decides, the same as before */
+    for (size_t i = 0; i < 9 * nt; i++) q[i] = pos[i] == 0.0f ? -0.0f : pos[i];
+    CHECK(mesh_smooth_normals(q, nt, h) == 0, "out of memory");
+    float *r = calloc(9 * (size_t)MAX_T, sizeof(float));
+    CHECK(r && mesh_smooth_normals_sorted(q, nt, r) == 0 && memcmp(h, r, 9 * nt * sizeof(float)) == 0,
+          "with -0: not the sort's normals");
+    free(r);
+    free(pos);
+    free(h);
+    free(q);
+}
+
 int main(int argc, char **argv)
 {
     static const test_case cases[] = {{"same", test_same}, {"hostile", test_hostile}, {"declined", test_declined},
-                                      {"large", test_large},
+                                      {"large", test_large}, {"normals", test_normals},
                                       {"knot", test_knot}};
     return test_main(cases, (int)(sizeof cases / sizeof cases[0]), argc, argv);
 }

@@ -116,7 +116,7 @@ set_tests_properties(json.view PROPERTIES TIMEOUT 240 LABELS "view" RUN_SERIAL T
 endif()
 rtrt_test(test_scene_file CASES full_scene errors mesh_formats library_defaults)
 # the OBJ/PLY reader without assimp against assimp, bit for bit (src/io/mesh_fast.c)
-rtrt_test(test_mesh_fast CASES same hostile declined)
+rtrt_test(test_mesh_fast CASES same hostile declined normals)
 # a 10 MB binary PLY read in pieces on two workers, against assimp
 add_test(NAME mesh_fast.large COMMAND test_mesh_fast large)
 set_tests_properties(mesh_fast.large PROPERTIES TIMEOUT 300 LABELS "threads")

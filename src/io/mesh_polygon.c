@@ -209,12 +209,11 @@ static int smooth_hashed(const float *cpos, size_t nc, const float *fn, float *c
     return rc;
 }
 
-/* Within 80 degrees: a cube keeps its faces and a sphere stays round. */
-int mesh_smooth_normals(const float *cpos, size_t nt, float *cnrm)
+/* Each triangle's unit normal (0 for a degenerate one), 3 floats a triangle. */
+static float *face_normals(const float *cpos, size_t nt)
 {
-    size_t nc = 3 * nt;
     float *fn = mem_malloc(nt * 3 * sizeof(float) + 1);
-    if (!fn) return -1;
+    if (!fn) return NULL;
     for (size_t t = 0; t < nt; t++) {
         const float *a = cpos + 9 * t, *b = a + 3, *c = a + 6;
         double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
@@ -222,8 +221,24 @@ int mesh_smooth_normals(const float *cpos, size_t nt, float *cnrm)
         double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
         for (int i = 0; i < 3; i++) fn[3 * t + i] = len > 0 && isfinite(len) ? (float)(n[i] / len) : 0.0f;
     }
-    int rc = smooth_hashed(cpos, nc, fn, cnrm);
-    if (rc > 0) rc = smooth_sorted(cpos, nc, fn, cnrm);
+    return fn;
+}
+
+/* Within 80 degrees: a cube keeps its faces and a sphere stays round. */
+int mesh_smooth_normals(const float *cpos, size_t nt, float *cnrm)
+{
+    float *fn = face_normals(cpos, nt);
+    if (!fn) return -1;
+    int rc = smooth_hashed(cpos, 3 * nt, fn, cnrm);
+    if (rc > 0) rc = smooth_sorted(cpos, 3 * nt, fn, cnrm);
+    mem_free(fn);
+    return rc;
+}
+
+int mesh_smooth_normals_sorted(const float *cpos, size_t nt, float *cnrm)
+{
+    float *fn = face_normals(cpos, nt);
+    int rc = fn ? smooth_sorted(cpos, 3 * nt, fn, cnrm) : -1;
     mem_free(fn);
     return rc;
 }

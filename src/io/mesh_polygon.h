@@ -15,5 +15,9 @@ size_t mesh_triangulate(const float *pos, const unsigned *c, unsigned n, uint32_
  * normals at its position that lie within 80 degrees of its own face's.
  * 0, or -1 when out of memory. */
 int mesh_smooth_normals(const float *cpos, size_t nt, float *cnrm);
+/* The same normals found by sorting the corners alone (the path
+ * mesh_smooth_normals keeps for -0 and NaN coordinates), for the tests that
+ * hold the two to the same bits. */
+int mesh_smooth_normals_sorted(const float *cpos, size_t nt, float *cnrm);
 
 #endif
