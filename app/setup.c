@@ -383,13 +383,14 @@ rtrt_light cli_key_light_for(rtrt_camera cam)
 int cli_setup_create(const cli_options *o, cli_setup *s)
 {
     memset(s, 0, sizeof *s);
-    /* render and info run each parallel step once (the build, a frame, the
-     * PNG's bands), and the main thread works alone in between: workers
-     * that spin 20000 pauses after each step took its cores from it and
-     * were CPU time for nothing, so they go to sleep at once (a wake-up
-     * costs microseconds a step). bench and view keep the automatic spin:
-     * frame after frame, the spin is what keeps their barrier fast. */
-    rtrt_context_desc cd = {o->threads, o->command & (CMD_RENDER | CMD_INFO) ? 1 : 0};
+    /* render runs each parallel step once (the build, a frame, the PNG's
+     * bands), and the main thread works alone in between: workers that
+     * spin 20000 pauses after each step took its cores from it and were
+     * CPU time for nothing, so they go to sleep at once (a wake-up costs
+     * microseconds a step). bench and view keep the automatic spin: frame
+     * after frame, the spin is what keeps their barrier fast (info too, not
+     * measured on the 1M knot's build). */
+    rtrt_context_desc cd = {o->threads, o->command == CMD_RENDER ? 1 : 0};
     progress_for_loads(o, &cd); /* a bar on a terminal for loads over a second */
     rtrt_status st = rtrt_context_create(&cd, &s->ctx);
     if (st) {
