@@ -10,6 +10,7 @@
 
 #include "../par/context.h"
 #include "../par/parallel_for.h"
+#include "../par/pool.h"
 #include <zlib.h>
 #include "../core/memory.h"
 #include "../core/text.h"
@@ -185,7 +186,12 @@ static int write_png8(rtrt_context *ctx, FILE *f, const uint8_t *rgba, int w, in
     for (int i = 0; i < bands; i++)
         band[i] = (png8_band){rgba, w, (int)((int64_t)h * i / bands), (int)((int64_t)h * (i + 1) / bands), NULL, 0, 0, 0,
                               i == bands - 1, 0};
-    int ok = parallel_for(ctx ? ctx->pool : NULL, (uint32_t)bands, png8_deflate, band) == 0;
+    /* the workers only when they are free: a frame in flight (the viewer's
+     * double buffering) would be waited for, and frameless rendering never
+     * ends by itself, so the bands would wait for ever; then they are
+     * deflated here, one after another (the same bytes) */
+    struct pool *p = ctx && ctx->pool && !ctx->pool->busy ? ctx->pool : NULL;
+    int ok = parallel_for(p, (uint32_t)bands, png8_deflate, band) == 0;
     uLong adler = adler32(0L, Z_NULL, 0);
     for (int i = 0; i < bands; i++) {
         ok &= !band[i].failed;
