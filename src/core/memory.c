@@ -132,20 +132,65 @@ static void populate(void *p, size_t size)
 #endif
 }
 
+/* Frame-sized blocks (the accumulation buffer, the RGBA8 targets, the AOVs)
+ * are whole 2 MiB pages of their own: mapped directly, 2 MiB-aligned, advised
+ * huge and populated. On this machine's VM the first touch of each 4 KiB
+ * page by the process cost ~12 us even after MADV_POPULATE_WRITE had mapped
+ * it (4 MiB: 10-15 ms, against 0.03 ms as two huge pages), and a render's
+ * first frame paid it for the 4 MiB accumulation and the 1 MiB target: its
+ * frame 14 ms against 5 ms warm. The rounding up is address space and one
+ * zeroed page at most; refused advice or a failed map falls back to calloc. */
+#define HUGE_BUF_MIN ((size_t)256 << 10)
+
+static void *alloc_huge_block(size_t bytes, size_t align, size_t *mapped)
+{
+#ifdef MADV_HUGEPAGE
+    size_t head = align > 64 ? align : 64; /* the header words sit below p, inside the block */
+    if (bytes > SIZE_MAX - head - 2 * HUGE_PAGE) return NULL;
+    size_t whole = (bytes + head + HUGE_PAGE - 1) & ~(HUGE_PAGE - 1), span = whole + HUGE_PAGE;
+    char *m = mmap(NULL, span, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (m == MAP_FAILED) return NULL;
+    uintptr_t a = ((uintptr_t)m + HUGE_PAGE - 1) & ~(HUGE_PAGE - 1);
+    /* keep exactly [a, a + whole): the parts before and after go back */
+    if (a > (uintptr_t)m) munmap(m, a - (uintptr_t)m);
+    size_t tail = (uintptr_t)m + span - (a + whole);
+    if (tail) munmap((void *)(a + whole), tail);
+    (void)madvise((void *)a, whole, MADV_HUGEPAGE);
+    populate((void *)a, whole);
+    *mapped = whole;
+    return (char *)a + head;
+#else
+    (void)bytes;
+    (void)align;
+    (void)mapped;
+    return NULL;
+#endif
+}
+
+/* Below p: the mapping's length (0: a calloc block) and the pointer to free. */
 void *mem_alloc_aligned(size_t count, size_t size, size_t align)
 {
     size_t bytes = mem_mul(count, size);
     if (bytes == SIZE_MAX) return NULL;
     if (bytes == 0) bytes = align;
     if (align < sizeof(void *)) align = sizeof(void *);
-    size_t total = bytes + align + sizeof(void *);
-    if (total < bytes) return NULL;
     if (injected_failure()) return NULL;
+    size_t mapped = 0;
+    char *p = bytes >= HUGE_BUF_MIN && align <= 4096 ? alloc_huge_block(bytes, align, &mapped) : NULL;
+    if (p) {
+        void *base = p - (align > 64 ? align : 64);
+        memcpy(p - sizeof(void *), &base, sizeof base);
+        memcpy(p - 2 * sizeof(void *), &mapped, sizeof mapped);
+        return p;
+    }
+    size_t total = bytes + align + 2 * sizeof(void *);
+    if (total < bytes) return NULL;
     char *base = calloc(1, total);
     if (!base) return NULL;
-    uintptr_t a = ((uintptr_t)base + sizeof(void *) + align - 1) & ~(uintptr_t)(align - 1);
-    char *p = (char *)a;
+    uintptr_t a = ((uintptr_t)base + 2 * sizeof(void *) + align - 1) & ~(uintptr_t)(align - 1);
+    p = (char *)a;
     memcpy(p - sizeof(void *), &base, sizeof base);
+    memcpy(p - 2 * sizeof(void *), &mapped, sizeof mapped);
     populate(advise_huge(p, bytes), bytes);
     return p;
 }
@@ -154,8 +199,13 @@ void mem_free_aligned(void *p)
 {
     if (!p) return;
     void *base;
+    size_t mapped;
     memcpy(&base, (char *)p - sizeof(void *), sizeof base);
-    free(base);
+    memcpy(&mapped, (char *)p - 2 * sizeof(void *), sizeof mapped);
+    if (mapped)
+        munmap(base, mapped);
+    else
+        free(base);
 }
 
 void *mem_alloc_pages(size_t bytes)
