@@ -108,23 +108,61 @@ static int write_png(FILE *f, const void *rgba, int depth, int w, int h)
 typedef struct png8_band {
     const uint8_t *rgba;
     int w, y0, y1;
-    uint8_t *out; /* the band's raw deflate stream */
+    uint8_t *arena; /* the band's one block: filtered rows, zlib's state, out */
+    size_t arena_size, arena_used;
+    uint8_t *out; /* the band's raw deflate stream (room for 4 more bytes) */
     size_t size;
     uLong adler; /* of the band's filtered bytes */
     size_t raw;  /* their count */
     int last, failed;
 } png8_band;
 
+/* zlib's allocations carved from the band's block, freed with it: one
+ * block of whole huge pages (mem_alloc_aligned) where the filtered rows,
+ * zlib's ~256 KB of state and the stream were fresh 4 KiB pages each,
+ * whose first touches cost this VM ~12 us a page (~1.5 ms a band). */
+static voidpf png8_zalloc(voidpf opaque, uInt items, uInt size)
+{
+    png8_band *b = opaque;
+    size_t n = ((size_t)items * size + 63) & ~(size_t)63;
+    /* a zlib that wants more than its state took here: from the heap */
+    if (n > b->arena_size - b->arena_used) return mem_calloc(items, size);
+    void *p = b->arena + b->arena_used;
+    b->arena_used += n;
+    return p;
+}
+
+static void png8_zfree(voidpf opaque, voidpf p)
+{
+    png8_band *b = opaque;
+    if ((uint8_t *)p < b->arena || (uint8_t *)p >= b->arena + b->arena_size) mem_free(p);
+}
+
+#define PNG8_ZLIB_STATE ((size_t)320 << 10) /* level 1, 15-bit window, memLevel 8: ~268 KB */
+
 static void png8_deflate(void *arg, uint32_t i, int worker)
 {
     (void)worker;
     png8_band *b = (png8_band *)arg + i;
     size_t row = (size_t)b->w * 4, n = (size_t)(b->y1 - b->y0) * (row + 1);
-    uint8_t *filtered = mem_malloc(n + 1);
+    size_t fcap = (n + 63) & ~(size_t)63;
+    /* deflateBound before the stream exists: zlib's own formula for a
+     * stored worst case, plus the sync flush's and the trailer's bytes */
+    size_t cap = n + (n >> 12) + (n >> 14) + (n >> 25) + 64;
+    b->arena_size = fcap + PNG8_ZLIB_STATE + cap;
+    b->arena = mem_alloc_aligned(1, b->arena_size, 64);
+    if (!b->arena) {
+        b->failed = 1;
+        return;
+    }
+    uint8_t *filtered = b->arena;
+    b->arena_used = fcap;
     z_stream z;
     memset(&z, 0, sizeof z);
-    if (!filtered || deflateInit2(&z, 1, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
-        mem_free(filtered);
+    z.zalloc = png8_zalloc;
+    z.zfree = png8_zfree;
+    z.opaque = b;
+    if (deflateInit2(&z, 1, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
         b->failed = 1;
         return;
     }
@@ -139,21 +177,15 @@ static void png8_deflate(void *arg, uint32_t i, int worker)
     }
     b->raw = n;
     b->adler = adler32(adler32(0L, Z_NULL, 0), filtered, (uInt)n);
-    size_t cap = deflateBound(&z, (uLong)n) + 16;
-    b->out = mem_malloc(cap);
-    if (!b->out) {
-        b->failed = 1;
-    } else {
-        z.next_in = filtered;
-        z.avail_in = (uInt)n;
-        z.next_out = b->out;
-        z.avail_out = (uInt)cap;
-        int zr = deflate(&z, b->last ? Z_FINISH : Z_SYNC_FLUSH);
-        if (zr != (b->last ? Z_STREAM_END : Z_OK) || z.avail_in != 0) b->failed = 1;
-        b->size = cap - z.avail_out;
-    }
+    b->out = b->arena + b->arena_size - cap;
+    z.next_in = filtered;
+    z.avail_in = (uInt)n;
+    z.next_out = b->out;
+    z.avail_out = (uInt)(cap - 4); /* 4 bytes kept for the zlib trailer */
+    int zr = deflate(&z, b->last ? Z_FINISH : Z_SYNC_FLUSH);
+    if (zr != (b->last ? Z_STREAM_END : Z_OK) || z.avail_in != 0) b->failed = 1;
+    b->size = cap - 4 - z.avail_out;
     deflateEnd(&z);
-    mem_free(filtered);
 }
 
 static void put32(uint8_t *p, uint32_t v)
@@ -184,8 +216,8 @@ static int write_png8(rtrt_context *ctx, FILE *f, const uint8_t *rgba, int w, in
     int bands = h >= 8 * PNG8_BANDS ? PNG8_BANDS : 1;
     png8_band band[PNG8_BANDS];
     for (int i = 0; i < bands; i++)
-        band[i] = (png8_band){rgba, w, (int)((int64_t)h * i / bands), (int)((int64_t)h * (i + 1) / bands), NULL, 0, 0, 0,
-                              i == bands - 1, 0};
+        band[i] = (png8_band){rgba, w, (int)((int64_t)h * i / bands), (int)((int64_t)h * (i + 1) / bands), NULL, 0, 0,
+                              NULL, 0, 0, 0, i == bands - 1, 0};
     /* the workers only when they are free: a frame in flight (the viewer's
      * double buffering) would be waited for, and frameless rendering never
      * ends by itself, so the bands would wait for ever; then they are
@@ -214,20 +246,14 @@ static int write_png8(rtrt_context *ctx, FILE *f, const uint8_t *rgba, int w, in
     for (int i = 0; ok && i < bands; i++) {
         uint8_t *data = band[i].out;
         size_t n = band[i].size;
-        if (i == bands - 1) {
-            uint8_t *t = mem_realloc(data, n + 4);
-            if (!t) {
-                ok = 0;
-                break;
-            }
-            memcpy(t + n, ztail, 4);
-            band[i].out = data = t;
+        if (i == bands - 1) { /* the room png8_deflate kept */
+            memcpy(data + n, ztail, 4);
             n += 4;
         }
         ok = png8_chunk(f, "IDAT", i == 0 ? zhead : NULL, i == 0 ? 2 : 0, data, n);
     }
     ok = ok && png8_chunk(f, "IEND", NULL, 0, NULL, 0);
-    for (int i = 0; i < bands; i++) mem_free(band[i].out);
+    for (int i = 0; i < bands; i++) mem_free_aligned(band[i].arena);
     return ok;
 }
 
