@@ -1,6 +1,7 @@
 /* cmd_render.c — `rtrt render`: one image, with a progress bar for long
  * renders on a terminal; what is written (formats, AOVs, `-o -`) is
  * app/output.c's; `--camera-path` animations are app/animation.c's. */
+#include <malloc.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -103,6 +104,14 @@ static int print_summary(const cli_options *o, cli_setup *s, int passes, uint64_
 
 int cmd_render(int argc, char **argv)
 {
+    /* one image, then exit: blocks under 4 MB come from the heap and freed
+     * memory stays there for the next (glibc would map and unmap each
+     * block over 128 KB, and give the heap's top back): the loader's
+     * temporary arrays then reuse pages already touched, where every fresh
+     * 4 KiB page cost this machine's VM ~12 us (a 4,096-triangle OBJ's load
+     * touched ~330 of them) */
+    mallopt(M_MMAP_THRESHOLD, 4 << 20);
+    mallopt(M_TRIM_THRESHOLD, 64 << 20);
     cli_options o;
     int rc = cli_parse(argc, argv, 2, CMD_RENDER, "render", &o);
     if (rc) return rc < 0 ? EXIT_OK : rc;
