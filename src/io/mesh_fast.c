@@ -82,12 +82,14 @@ static int parse_u64(const char **pp, uint64_t *out, unsigned *max)
         const char *p = *pp;                                                                \
         int inv = *p == '-';                                                                \
         if (inv || *p == '+') p++;                                                          \
-        if (strncasecmp(p, "nan", 3) == 0) {                                                \
+        /* the names only where a letter starts them: two calls a number were \
+         * a tenth of reading a plain OBJ */                                                \
+        if ((*p | 0x20) == 'n' && strncasecmp(p, "nan", 3) == 0) {                          \
             *out = NAN;                                                                     \
             *pp = p + 3;                                                                    \
             return 0;                                                                       \
         }                                                                                   \
-        if (strncasecmp(p, "inf", 3) == 0) {                                                \
+        if ((*p | 0x20) == 'i' && strncasecmp(p, "inf", 3) == 0) {                          \
             *out = inv ? -INFINITY : INFINITY;                                              \
             p += 3;                                                                         \
             if (strncasecmp(p, "inity", 5) == 0) p += 5;                                    \
@@ -878,10 +880,14 @@ static int read_parallel(const reader *R, FILE *f, char *buf, size_t size)
 #define MAP_POPULATE 0 /* not Linux: the pages fault in as the parsers reach them */
 #endif
 
+/* From a few pages up: a 340 KB OBJ (4,096 triangles) read into a fresh
+ * buffer spent 2-3 ms in the kernel's copy and the buffer's faults. */
+#define MAP_MIN ((size_t)64 << 10)
+
 static int map_whole(reader *R, FILE *f, const struct stat *sb)
 {
     long page = sysconf(_SC_PAGESIZE);
-    if (page <= 0 || (uint64_t)sb->st_size < PARALLEL_READ_MIN || (uint64_t)sb->st_size >= SIZE_MAX / 2 ||
+    if (page <= 0 || (uint64_t)sb->st_size < MAP_MIN || (uint64_t)sb->st_size >= SIZE_MAX / 2 ||
         (uint64_t)sb->st_size % (uint64_t)page == 0)
         return -1;
     size_t len = (size_t)sb->st_size;

@@ -47,20 +47,6 @@ typedef struct packet {
     unsigned found, tie;
 } packet;
 
-/* An 8x8 bit matrix transposed (byte i bit j → byte j bit i): the lanes'
- * child masks turned into each child's lane mask (Hacker's Delight 7-3). */
-static inline uint64_t transpose8(uint64_t x)
-{
-    uint64_t t;
-    t = (x ^ (x >> 7)) & 0x00AA00AA00AA00AAull;
-    x ^= t ^ (t << 7);
-    t = (x ^ (x >> 14)) & 0x0000CCCC0000CCCCull;
-    x ^= t ^ (t << 14);
-    t = (x ^ (x >> 28)) & 0x00000000F0F0F0F0ull;
-    x ^= t ^ (t << 28);
-    return x;
-}
-
 /* A candidate of lane l at distance ph->t: nearer than its tmax is a hit
  * (record_hit's fields), exactly at it a tie. */
 static inline void lane_offer(packet *p, int l, const prim_hit *ph, uint32_t ref)
