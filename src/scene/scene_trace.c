@@ -83,6 +83,20 @@ static inline int bvh4_push(const bvh4_node *nd, const ray *r, bvh4_entry *stack
     return sp;
 }
 
+/* Whether the tree holds nothing but volumes tc hides: then no walk can
+ * find a hit. The DVR shader's two rays past a volume's entry (the probe
+ * for the march's end and the ray behind) in a scene of that volume alone,
+ * two of a DVR pixel's three walks, each down to the volume's leaf before
+ * its hidden bit said no. */
+static inline int only_hidden_volumes(const trace_ctx *tc)
+{
+    const rtrt_scene *s = tc->scene;
+    uint32_t n = s->volumes_count;
+    if (!tc->hidden_volumes || s->tree.prim_count != n || n > 64) return 0;
+    uint64_t all = n == 64 ? ~(uint64_t)0 : ((uint64_t)1 << n) - 1;
+    return (tc->hidden_volumes & all) == all;
+}
+
 int scene_intersect(trace_ctx *tc, ray *r, hit *h)
 {
     const rtrt_scene *s = tc->scene;
@@ -91,7 +105,7 @@ int scene_intersect(trace_ctx *tc, ray *r, hit *h)
 #ifdef RTRT_HAVE_EMBREE
     if (USE_EMBREE(s)) return scene_embree_intersect(tc, r, h) | found;
 #endif
-    if (s->tree.prim_count == 0) return found;
+    if (s->tree.prim_count == 0 || only_hidden_volumes(tc)) return found;
     if (s->wide8) return scene_intersect8(tc, r, h) | found;
     const bvh4 *t = &s->tree4;
     float t0, t1;
