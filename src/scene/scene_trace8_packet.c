@@ -38,6 +38,7 @@ typedef struct packet_entry {
 /* The lanes' broadcast terms (set once) and their current tmax. */
 typedef struct packet {
     __m256 ox, oy, oz, ix, iy, iz, tmin; /* lane l: ray l */
+    __m256 dx, dy, dz;                   /* the directions (quads8) */
     /* the live rays' bounds for the interval test (as the shadow packets', below) */
     __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo;
     int interval;
@@ -114,9 +115,78 @@ static inline void lane_prim(const rtrt_scene *s, packet *p, int l, uint32_t ref
     lane_offer(p, l, &ph, ref);
 }
 
+/* Quad q for the lanes in `lanes` at once: quad_intersect's operations
+ * lane by lane in its order (nothing fused, divisions correctly rounded),
+ * against the interval lane_ray_to gives (t < nextafterf(tmax, inf) is
+ * t <= tmax for a finite tmax, t < tmax for an infinite one), then
+ * lane_offer's choice of hit or tie. A lane sees the leaf's primitives in
+ * the leaf's order either way, so its answer is lane_prim's. */
+static inline void quad8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_t ref)
+{
+    const quad *q = &s->quads[PRIM_INDEX(ref)];
+#define B_(x) _mm256_set1_ps(x)
+    __m256 den = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(B_(q->n.x), p->dx), _mm256_mul_ps(B_(q->n.y), p->dy)),
+                               _mm256_mul_ps(B_(q->n.z), p->dz));
+    __m256 ax = _mm256_sub_ps(B_(q->p.x), p->ox), ay = _mm256_sub_ps(B_(q->p.y), p->oy),
+           az = _mm256_sub_ps(B_(q->p.z), p->oz);
+    __m256 num = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(B_(q->n.x), ax), _mm256_mul_ps(B_(q->n.y), ay)),
+                               _mm256_mul_ps(B_(q->n.z), az));
+    __m256 tt = _mm256_div_ps(num, den);
+    __m256 tmax = _mm256_load_ps(p->tmax), inf = B_(INFINITY);
+    __m256 in = _mm256_and_ps(_mm256_cmp_ps(den, _mm256_setzero_ps(), _CMP_NEQ_UQ), _mm256_cmp_ps(tt, p->tmin, _CMP_GT_OQ));
+    __m256 below = _mm256_or_ps(_mm256_cmp_ps(tt, tmax, _CMP_LT_OQ),
+                                _mm256_and_ps(_mm256_cmp_ps(tt, tmax, _CMP_EQ_OQ), _mm256_cmp_ps(tmax, inf, _CMP_NEQ_OQ)));
+    in = _mm256_and_ps(in, _mm256_and_ps(below, avx8_lanes(lanes)));
+    if (!_mm256_movemask_ps(in)) return;
+    /* h = ray_at(tt) - p: o + d tt, then - p */
+    __m256 hx = _mm256_sub_ps(_mm256_add_ps(p->ox, _mm256_mul_ps(p->dx, tt)), B_(q->p.x));
+    __m256 hy = _mm256_sub_ps(_mm256_add_ps(p->oy, _mm256_mul_ps(p->dy, tt)), B_(q->p.y));
+    __m256 hz = _mm256_sub_ps(_mm256_add_ps(p->oz, _mm256_mul_ps(p->dz, tt)), B_(q->p.z));
+    /* alpha = w . (h x e2), beta = w . (e1 x h) */
+    __m256 c0 = _mm256_sub_ps(_mm256_mul_ps(hy, B_(q->e2.z)), _mm256_mul_ps(hz, B_(q->e2.y)));
+    __m256 c1 = _mm256_sub_ps(_mm256_mul_ps(hz, B_(q->e2.x)), _mm256_mul_ps(hx, B_(q->e2.z)));
+    __m256 c2 = _mm256_sub_ps(_mm256_mul_ps(hx, B_(q->e2.y)), _mm256_mul_ps(hy, B_(q->e2.x)));
+    __m256 al = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(B_(q->w.x), c0), _mm256_mul_ps(B_(q->w.y), c1)),
+                              _mm256_mul_ps(B_(q->w.z), c2));
+    c0 = _mm256_sub_ps(_mm256_mul_ps(B_(q->e1.y), hz), _mm256_mul_ps(B_(q->e1.z), hy));
+    c1 = _mm256_sub_ps(_mm256_mul_ps(B_(q->e1.z), hx), _mm256_mul_ps(B_(q->e1.x), hz));
+    c2 = _mm256_sub_ps(_mm256_mul_ps(B_(q->e1.x), hy), _mm256_mul_ps(B_(q->e1.y), hx));
+    __m256 be = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(B_(q->w.x), c0), _mm256_mul_ps(B_(q->w.y), c1)),
+                              _mm256_mul_ps(B_(q->w.z), c2));
+    /* out where alpha < 0 || alpha > 1 || beta < 0 || beta > 1 (a NaN stays in, as there) */
+    const __m256 z = _mm256_setzero_ps(), one = B_(1.0f);
+    __m256 out = _mm256_or_ps(_mm256_or_ps(_mm256_cmp_ps(al, z, _CMP_LT_OQ), _mm256_cmp_ps(al, one, _CMP_GT_OQ)),
+                              _mm256_or_ps(_mm256_cmp_ps(be, z, _CMP_LT_OQ), _mm256_cmp_ps(be, one, _CMP_GT_OQ)));
+#undef B_
+    in = _mm256_andnot_ps(out, in);
+    unsigned near = (unsigned)_mm256_movemask_ps(_mm256_and_ps(in, _mm256_cmp_ps(tt, tmax, _CMP_LT_OQ)));
+    unsigned tie = (unsigned)_mm256_movemask_ps(_mm256_and_ps(in, _mm256_cmp_ps(tt, tmax, _CMP_EQ_OQ)));
+    p->tie |= tie & ~near;
+    if (!near) return;
+    _mm256_store_ps(p->tmax, _mm256_blendv_ps(tmax, tt, avx8_lanes(near)));
+    float ts[8], us[8], vs[8];
+    _mm256_storeu_ps(ts, tt), _mm256_storeu_ps(us, al), _mm256_storeu_ps(vs, be);
+    p->found |= near;
+    for (; near; near &= near - 1) { /* record_hit's fields, part 0 */
+        int l = __builtin_ctz(near);
+        hit *h = &p->h[l];
+        h->t = ts[l], h->u = us[l], h->v = vs[l], h->prim = ref, h->sub = 0;
+    }
+}
+
 static inline void leaf(const rtrt_scene *s, packet *p, const packet_entry *e, unsigned lanes)
 {
     const uint32_t *refs = s->leaf_refs;
+    if (!(e->count & BVH8_PACKED) && lanes & (lanes - 1)) { /* two lanes or more: the quads side by side */
+        for (uint32_t k = 0; k < e->count; k++) {
+            uint32_t ref = refs[e->child + k];
+            if (PRIM_TYPE(ref) == PRIM_QUAD)
+                quad8(s, p, lanes, ref);
+            else
+                for (unsigned m = lanes; m; m &= m - 1) lane_prim(s, p, __builtin_ctz(m), ref);
+        }
+        return;
+    }
     while (lanes) {
         int l = __builtin_ctz(lanes);
         lanes &= lanes - 1;
@@ -144,6 +214,7 @@ static inline void leaf(const rtrt_scene *s, packet *p, const packet_entry *e, u
  * lane's own test would pass). */
 typedef struct rays_soa {
     __m256 ox, oy, oz, ix, iy, iz, tmin, tmax;               /* lane l: ray l */
+    __m256 dx, dy, dz;
     __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo, tmax_hi; /* the packet's bounds, broadcast */
     int interval;                                            /* the bounds may be used (see above) */
 } rays_soa;
@@ -212,6 +283,7 @@ static void rays_setup(rays_soa *q, const ray r[SCENE_PACKET_W], const ray8_soa 
         q->ox = RAY_FIELD_(ox), q->oy = RAY_FIELD_(oy), q->oz = RAY_FIELD_(oz);
         q->ix = RAY_FIELD_(ix), q->iy = RAY_FIELD_(iy), q->iz = RAY_FIELD_(iz);
         q->tmin = RAY_FIELD_(tmin), q->tmax = RAY_FIELD_(tmax);
+        q->dx = RAY_FIELD_(dx), q->dy = RAY_FIELD_(dy), q->dz = RAY_FIELD_(dz);
 #undef RAY_FIELD_
     } else {
         _Static_assert(sizeof(ray) % sizeof(float) == 0, "rays gather as floats");
@@ -222,6 +294,7 @@ static void rays_setup(rays_soa *q, const ray r[SCENE_PACKET_W], const ray8_soa 
         q->ox = RAY_FIELD_(o.x), q->oy = RAY_FIELD_(o.y), q->oz = RAY_FIELD_(o.z);
         q->ix = RAY_FIELD_(inv_d.x), q->iy = RAY_FIELD_(inv_d.y), q->iz = RAY_FIELD_(inv_d.z);
         q->tmin = RAY_FIELD_(tmin), q->tmax = RAY_FIELD_(tmax);
+        q->dx = RAY_FIELD_(d.x), q->dy = RAY_FIELD_(d.y), q->dz = RAY_FIELD_(d.z);
 #undef RAY_FIELD_
     }
     /* every lane finite (x - x is 0 exactly for finite x, NaN for an
@@ -401,6 +474,7 @@ static unsigned intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray
         rays_soa q;
         rays_setup(&q, r, soa, live);
         p.ox = q.ox, p.oy = q.oy, p.oz = q.oz, p.ix = q.ix, p.iy = q.iy, p.iz = q.iz, p.tmin = q.tmin;
+        p.dx = q.dx, p.dy = q.dy, p.dz = q.dz;
         for (int a = 0; a < 3; a++) p.olo[a] = q.olo[a], p.ohi[a] = q.ohi[a], p.ilo[a] = q.ilo[a], p.ihi[a] = q.ihi[a];
         p.tmin_lo = q.tmin_lo;
         p.interval = q.interval;
