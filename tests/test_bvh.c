@@ -68,6 +68,21 @@ static int brute_closest(const rtrt_scene *s, ray *r, hit *h)
             found = 1;
         }
     }
+    /* the other shapes in the tree (quads, boxes, discs, cylinders: the room's) through their own tests */
+#define BRUTE_OTHER_(KIND, name, plural, shading, params)                                         \
+    for (uint32_t i = 0; PRIM_##KIND != PRIM_TRIANGLE && PRIM_##KIND != PRIM_SPHERE && KIND##_IN_BVH && \
+                         i < s->plural##_count;                                                     \
+         i++) {                                                                                     \
+        prim_hit ph = {0};                                                                          \
+        if (name##_hit(&s->plural[i], r, &ph)) {                                                    \
+            r->tmax = ph.t;                                                                         \
+            h->t = ph.t;                                                                            \
+            h->prim = PRIM_REF(PRIM_##KIND, i);                                                     \
+            found = 1;                                                                              \
+        }                                                                                           \
+    }
+    RTRT_SHAPE_LIST(BRUTE_OTHER_, RTRT_SHAPE_NO_PARAMS_)
+#undef BRUTE_OTHER_
     for (uint32_t i = 0; i < s->planes_count; i++) { /* beside the tree: the test of packets with a plane */
         float t;
         if (plane_intersect(&s->planes[i], r, &t)) {
@@ -562,6 +577,20 @@ static rtrt_scene *twin_scene(rtrt_context *ctx, int tris, unsigned seed)
     return s;
 }
 
+/* Quads (the packet walk tests a leaf's quads for all its lanes at once),
+ * each twice (exact ties, which the single ray decides), some axis-aligned
+ * as a room's walls, among triangles and spheres in the same leaves. */
+static rtrt_scene *quad_scene(rtrt_context *ctx, int quads, unsigned seed)
+{
+    rtrt_scene *s = random_scene(ctx, 200, 60, seed, 0);
+    for (int i = 0; i < quads; i++) {
+        rtrt_vec3 p = rv(&seed, -10, 10), e1 = rv(&seed, -2, 2), e2 = rv(&seed, -2, 2);
+        if (i % 4 == 0) e1 = (rtrt_vec3){e1.x, 0, 0}, e2 = (rtrt_vec3){0, e2.y, 0};
+        for (int k = 0; k < 2; k++) rtrt_scene_add_quad(s, p, e1, e2, 0);
+    }
+    return s;
+}
+
 static void test_packet(void)
 {
     rtrt_context *ctx;
@@ -593,6 +622,15 @@ static void test_packet(void)
     s = twin_scene(ctx, 1500, 17u);
     CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
     packets_on(s, 1500, 55u, 10.0f, "1500 triangles, each twice");
+    rtrt_scene_destroy(s);
+    s = quad_scene(ctx, 600, 19u);
+    CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
+    CHECK(s->quads_count == 1200, "the quads are in the scene");
+    packets_on(s, 1500, 56u, 10.0f, "600 quads, each twice, among triangles and spheres");
+    rtrt_scene_destroy(s);
+    /* the built-in room: its walls, table, spheres, cylinders, disc and knot in mixed leaves */
+    CHECK(rtrt_scene_create_default(ctx, &s) == RTRT_OK && rtrt_scene_commit(s) == RTRT_OK, "the room");
+    packets_on(s, 1500, 57u, 4.0f, "the built-in room");
     rtrt_scene_destroy(s);
     camera_rays_exact();
     rtrt_context_destroy(ctx);
