@@ -35,12 +35,22 @@ typedef struct pre8 {
     float Lx[SHADE_PRE_LIGHTS][8], Ly[SHADE_PRE_LIGHTS][8], Lz[SHADE_PRE_LIGHTS][8], ndl[SHADE_PRE_LIGHTS][8];
 } pre8;
 
+/* A packet's shadow rays lane by lane as point_rays8 left them (the
+ * vectors' lanes and the axis masks), made into rays only where a walk
+ * will read them (shadow_rays): most tiles' leaf lists are empty, and
+ * their answer is the planes' test of the vectors alone. */
+typedef struct shadow8 {
+    float v[14][8] __attribute__((aligned(32)));
+    unsigned m0, m1, mn;
+} shadow8;
+
 /* The shadow rays of the lanes in `lanes` toward the point light at lp:
  * light_sample's d, dist and L, shade_local's n.L and origin, ray_make's
- * derived terms. Fills L and ndl of every lane, sr[l] of the lanes it
- * returns: those with dist > 0 and n.L > 0 (where shade_local goes on). */
-static unsigned point_rays8(pre8 *q8, unsigned lanes, vec3 lp, float eps, int li, ray sr[8], ray8_soa *soa,
-                            shade_pre out[8])
+ * derived terms. Fills q8's L and ndl, soa, *sh, and where keep_L the
+ * shade_pre's L and ndl of every lane; returns the lanes with dist > 0 and
+ * n.L > 0 (where shade_local goes on). */
+static unsigned point_rays8(pre8 *q8, unsigned lanes, vec3 lp, float eps, int li, shadow8 *sh, ray8_soa *soa,
+                            shade_pre out[8], int keep_L)
 {
     __m256 Px = _mm256_loadu_ps(q8->px), Py = _mm256_loadu_ps(q8->py), Pz = _mm256_loadu_ps(q8->pz);
     __m256 Nx = _mm256_loadu_ps(q8->nx), Ny = _mm256_loadu_ps(q8->ny), Nz = _mm256_loadu_ps(q8->nz);
@@ -81,16 +91,25 @@ static unsigned point_rays8(pre8 *q8, unsigned lanes, vec3 lp, float eps, int li
     _mm256_storeu_ps(soa->dx, Lx), _mm256_storeu_ps(soa->dy, Ly), _mm256_storeu_ps(soa->dz, Lz);
     _mm256_storeu_ps(q8->Lx[li], Lx), _mm256_storeu_ps(q8->Ly[li], Ly), _mm256_storeu_ps(q8->Lz[li], Lz);
     _mm256_storeu_ps(q8->ndl[li], ndl);
-    float v[14][8] __attribute__((aligned(32)));
+    float (*v)[8] = sh->v;
     __m256 all[14] = {Lx, Ly, Lz, ndl, Ox, Oy, Oz, tmax, ix, iy, iz, Sx, Sy, Sz};
     for (int k = 0; k < 14; k++) _mm256_store_ps(v[k], all[k]);
-    unsigned m0 = (unsigned)_mm256_movemask_ps(k0), m1 = (unsigned)_mm256_movemask_ps(k1),
-             mn = (unsigned)_mm256_movemask_ps(neg);
-    for (unsigned todo = lanes; todo; todo &= todo - 1) {
+    sh->m0 = (unsigned)_mm256_movemask_ps(k0), sh->m1 = (unsigned)_mm256_movemask_ps(k1);
+    sh->mn = (unsigned)_mm256_movemask_ps(neg);
+    /* shade_local reads L and n.L only where local8 does not answer it (keep_L) */
+    for (unsigned todo = keep_L ? lanes : 0; todo; todo &= todo - 1) {
         int l = __builtin_ctz(todo);
         out[l].L[li] = v3(v[0][l], v[1][l], v[2][l]);
         out[l].ndl[li] = v[3][l];
     }
+    return ok;
+}
+
+/* The rays of lanes ok from point_rays8's lanes: ray_make's fields. */
+static void shadow_rays(const shadow8 *sh, unsigned ok, ray sr[8])
+{
+    const float (*v)[8] = sh->v;
+    unsigned m0 = sh->m0, m1 = sh->m1, mn = sh->mn;
     for (unsigned todo = ok; todo; todo &= todo - 1) {
         int l = __builtin_ctz(todo);
         ray *r = &sr[l];
@@ -109,7 +128,6 @@ static unsigned point_rays8(pre8 *q8, unsigned lanes, vec3 lp, float eps, int li
         r->kx = kx, r->ky = ky, r->kz = kz;
         r->sx = v[11][l], r->sy = v[12][l], r->sz = v[13][l];
     }
-    return ok;
 }
 
 /* shade_local of the lanes in `lanes`, side by side, where every light is a
@@ -215,16 +233,21 @@ void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ra
         }
         any |= shaded[p];
     }
+    /* shade_local itself, side by side below, where every light is answered here */
+    int all_point = s->lights_count <= SHADE_PRE_LIGHTS && !s->env_ambient.rgb;
+    for (uint32_t i = 0; all_point && i < s->lights_count; i++) all_point = s->lights[i].kind == RTRT_LIGHT_POINT;
     uint32_t nl = s->lights_count < SHADE_PRE_LIGHTS ? s->lights_count : SHADE_PRE_LIGHTS;
     for (uint32_t i = 0; any && i < nl; i++) {
         const rtrt_light *lt = &s->lights[i];
         if (lt->kind != RTRT_LIGHT_POINT) continue;
         vec3 lp = v3(lt->position.x, lt->position.y, lt->position.z);
-        ray sr[SHADE_TILE_PACKETS][8];
+        ray sr[8];
+        shadow8 sh[SHADE_TILE_PACKETS];
         ray8_soa soa[SHADE_TILE_PACKETS];
         unsigned go[SHADE_TILE_PACKETS], all = 0;
         for (int p = 0; p < n; p++) {
-            go[p] = shaded[p] ? point_rays8(&q8[p], shaded[p], lp, s->epsilon, (int)i, sr[p], &soa[p], pre[p]) : 0;
+            go[p] = shaded[p] ? point_rays8(&q8[p], shaded[p], lp, s->epsilon, (int)i, &sh[p], &soa[p], pre[p], !all_point)
+                              : 0;
             all |= go[p];
         }
         /* one walk of the tree for the whole tile's shadow rays to this light, when they are bounded */
@@ -237,9 +260,11 @@ void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ra
         uint32_t *memo = i < SCENE_BLOCKER_LIGHTS ? &tc->blocker[i] : NULL;
         for (int p = 0; p < n; p++) {
             unsigned lit = go[p];
-            if (ss->shadows && lit)
-                lit &= ~(list.n >= 0 ? scene_occluded_list(tc, &list, sr[p], &soa[p], lit, memo)
-                                     : scene_occluded_packet(tc, sr[p], &soa[p], lit, memo));
+            if (ss->shadows && lit) {
+                if (list.n) shadow_rays(&sh[p], lit, sr); /* an empty list reads the vectors only */
+                lit &= ~(list.n >= 0 ? scene_occluded_list(tc, &list, sr, &soa[p], lit, memo)
+                                     : scene_occluded_packet(tc, sr, &soa[p], lit, memo));
+            }
             for (unsigned todo = shaded[p]; todo; todo &= todo - 1) {
                 int l = __builtin_ctz(todo);
                 pre[p][l].lights |= 1u << i;
@@ -247,9 +272,6 @@ void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ra
             }
         }
     }
-    /* shade_local itself, side by side, where every light was answered above */
-    int all_point = s->lights_count <= SHADE_PRE_LIGHTS && !s->env_ambient.rgb;
-    for (uint32_t i = 0; all_point && i < s->lights_count; i++) all_point = s->lights[i].kind == RTRT_LIGHT_POINT;
     if (all_point)
         for (int p = 0; p < n; p++)
             if (shaded[p]) local8(ss, s->lights, s->lights_count, &q8[p], shaded[p], pre[p]);
