@@ -136,7 +136,7 @@ static void shadow_rays(const shadow8 *sh, unsigned ok, ray sr[8])
  * order (powf lane by lane: the same libm call), so each lane's colour is
  * shade_local's bit for bit. Into pre[l].local. */
 static void local8(const shade_settings *ss, const rtrt_light *lights, uint32_t nl, const pre8 *q8, unsigned lanes,
-                   shade_pre pre[8])
+                   const unsigned lit_of[SHADE_PRE_LIGHTS], shade_pre pre[8])
 {
     __m256 n[3] = {_mm256_loadu_ps(q8->nx), _mm256_loadu_ps(q8->ny), _mm256_loadu_ps(q8->nz)};
     __m256 kd[3] = {_mm256_loadu_ps(q8->kdx), _mm256_loadu_ps(q8->kdy), _mm256_loadu_ps(q8->kdz)};
@@ -161,11 +161,7 @@ static void local8(const shade_settings *ss, const rtrt_light *lights, uint32_t 
         col[c] = _mm256_mul_ps(kd[c], _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(g3[c]), f1),
                                                    _mm256_mul_ps(_mm256_set1_ps(s3[c]), f)));
     for (uint32_t i = 0; i < nl; i++) {
-        unsigned lit = 0;
-        for (unsigned todo = lanes; todo; todo &= todo - 1) {
-            int l = __builtin_ctz(todo);
-            lit |= ((pre[l].lit >> i) & 1u) << l;
-        }
+        unsigned lit = lit_of[i] & lanes; /* the lanes whose bit i of pre[l].lit is set */
         if (!lit) continue;
         __m256 L[3] = {_mm256_loadu_ps(q8->Lx[i]), _mm256_loadu_ps(q8->Ly[i]), _mm256_loadu_ps(q8->Lz[i])};
         __m256 ndl = _mm256_loadu_ps(q8->ndl[i]);
@@ -210,6 +206,7 @@ void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ra
     const rtrt_scene *s = tc->scene;
     unsigned shaded[SHADE_TILE_PACKETS]; /* per packet, the lanes whose lights shade_local reads */
     pre8 q8[SHADE_TILE_PACKETS];
+    unsigned lit_of[SHADE_TILE_PACKETS][SHADE_PRE_LIGHTS] = {{0}}; /* per packet and light, the lanes it lights */
     unsigned any = 0;
     for (int p = 0; p < n; p++) {
         shaded[p] = 0;
@@ -265,6 +262,7 @@ void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ra
                 lit &= ~(list.n >= 0 ? scene_occluded_list(tc, &list, sr, &soa[p], lit, memo)
                                      : scene_occluded_packet(tc, sr, &soa[p], lit, memo));
             }
+            lit_of[p][i] = lit & shaded[p];
             for (unsigned todo = shaded[p]; todo; todo &= todo - 1) {
                 int l = __builtin_ctz(todo);
                 pre[p][l].lights |= 1u << i;
@@ -274,7 +272,7 @@ void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ra
     }
     if (all_point)
         for (int p = 0; p < n; p++)
-            if (shaded[p]) local8(ss, s->lights, s->lights_count, &q8[p], shaded[p], pre[p]);
+            if (shaded[p]) local8(ss, s->lights, s->lights_count, &q8[p], shaded[p], lit_of[p], pre[p]);
 }
 
 #else /* no AVX2 compiler: scene_packet_ok never holds */
