@@ -577,8 +577,8 @@ static rtrt_scene *twin_scene(rtrt_context *ctx, int tris, unsigned seed)
     return s;
 }
 
-/* Quads (the packet walk tests a leaf's quads for all its lanes at once),
- * each twice (exact ties, which the single ray decides), some axis-aligned
+/* Quads and boxes (the packet walk tests a leaf's quads and boxes for all
+ * its lanes at once), each twice (exact ties, which the single ray decides), some axis-aligned
  * as a room's walls, among triangles and spheres in the same leaves. */
 static rtrt_scene *quad_scene(rtrt_context *ctx, int quads, unsigned seed)
 {
@@ -587,6 +587,10 @@ static rtrt_scene *quad_scene(rtrt_context *ctx, int quads, unsigned seed)
         rtrt_vec3 p = rv(&seed, -10, 10), e1 = rv(&seed, -2, 2), e2 = rv(&seed, -2, 2);
         if (i % 4 == 0) e1 = (rtrt_vec3){e1.x, 0, 0}, e2 = (rtrt_vec3){0, e2.y, 0};
         for (int k = 0; k < 2; k++) rtrt_scene_add_quad(s, p, e1, e2, 0);
+    }
+    for (int i = 0; i < quads / 4; i++) { /* boxes likewise (tested for the lanes together too) */
+        rtrt_vec3 lo = rv(&seed, -10, 10), e = rv(&seed, 0.05f, 1.5f);
+        for (int k = 0; k < 2; k++) rtrt_scene_add_box(s, lo, (rtrt_vec3){lo.x + e.x, lo.y + e.y, lo.z + e.z}, 0);
     }
     return s;
 }
@@ -625,8 +629,8 @@ static void test_packet(void)
     rtrt_scene_destroy(s);
     s = quad_scene(ctx, 600, 19u);
     CHECK(rtrt_scene_commit(s) == RTRT_OK, "commit");
-    CHECK(s->quads_count == 1200, "the quads are in the scene");
-    packets_on(s, 1500, 56u, 10.0f, "600 quads, each twice, among triangles and spheres");
+    CHECK(s->quads_count == 1200 && s->boxes_count == 300, "the quads and boxes are in the scene");
+    packets_on(s, 1500, 56u, 10.0f, "600 quads and 150 boxes, each twice, among triangles and spheres");
     rtrt_scene_destroy(s);
     /* the built-in room: its walls, table, spheres, cylinders, disc and knot in mixed leaves */
     CHECK(rtrt_scene_create_default(ctx, &s) == RTRT_OK && rtrt_scene_commit(s) == RTRT_OK, "the room");

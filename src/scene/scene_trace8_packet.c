@@ -115,6 +115,60 @@ static inline void lane_prim(const rtrt_scene *s, packet *p, int l, uint32_t ref
     lane_offer(p, l, &ph, ref);
 }
 
+/* lane_offer for the lanes of `in` (candidates at t <= tmax): nearer than
+ * the lane's tmax a hit with t, u, v and part 0, exactly at it a tie. */
+static inline void offer8(packet *p, unsigned in, __m256 tt, __m256 u, __m256 v, uint32_t ref)
+{
+    if (!in) return;
+    __m256 tmax = _mm256_load_ps(p->tmax);
+    unsigned near = in & (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(tt, tmax, _CMP_LT_OQ));
+    p->tie |= in & ~near; /* the rest are at exactly tmax */
+    if (!near) return;
+    _mm256_store_ps(p->tmax, _mm256_blendv_ps(tmax, tt, avx8_lanes(near)));
+    float ts[8], us[8], vs[8];
+    _mm256_storeu_ps(ts, tt), _mm256_storeu_ps(us, u), _mm256_storeu_ps(vs, v);
+    p->found |= near;
+    for (; near; near &= near - 1) { /* record_hit's fields */
+        int l = __builtin_ctz(near);
+        hit *h = &p->h[l];
+        h->t = ts[l], h->u = us[l], h->v = vs[l], h->prim = ref, h->sub = 0;
+    }
+}
+
+/* t <= tmax for a finite tmax, t < tmax for an infinite one: t <
+ * nextafterf(tmax, inf), the interval lane_ray_to gives. */
+static inline __m256 below8(__m256 t, __m256 tmax)
+{
+    return _mm256_or_ps(_mm256_cmp_ps(t, tmax, _CMP_LT_OQ), _mm256_and_ps(_mm256_cmp_ps(t, tmax, _CMP_EQ_OQ),
+                                                                          _mm256_cmp_ps(tmax, _mm256_set1_ps(INFINITY), _CMP_NEQ_OQ)));
+}
+
+/* Box `ref` for the lanes in `lanes` at once: box_intersect's operations
+ * lane by lane (ray_box of the unbounded probe, the widening undone, the
+ * entry then the exit against the lane's interval), then lane_offer. */
+static inline void box8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_t ref)
+{
+    const box *b = &s->boxes[PRIM_INDEX(ref)];
+#define B_(x) _mm256_set1_ps(x)
+    __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[0]), p->ox), p->ix), tx1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[0]), p->ox), p->ix);
+    __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[1]), p->oy), p->iy), ty1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[1]), p->oy), p->iy);
+    __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[2]), p->oz), p->iz), tz1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[2]), p->oz), p->iz);
+    __m256 nr = _mm256_max_ps(_mm256_max_ps(_mm256_min_ps(tx0, tx1), _mm256_min_ps(ty0, ty1)),
+                              _mm256_max_ps(_mm256_min_ps(tz0, tz1), B_(-INFINITY)));
+    __m256 fr = _mm256_min_ps(_mm256_min_ps(_mm256_max_ps(tx0, tx1), _mm256_max_ps(ty0, ty1)),
+                              _mm256_min_ps(_mm256_max_ps(tz0, tz1), B_(INFINITY)));
+    fr = _mm256_mul_ps(fr, B_(1.0000004f));
+    __m256 ok = _mm256_and_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ), avx8_lanes(lanes));
+    if (!_mm256_movemask_ps(ok)) return;
+    fr = _mm256_div_ps(fr, B_(1.0000004f));
+    __m256 tmax = _mm256_load_ps(p->tmax);
+    __m256 in0 = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(nr, p->tmin, _CMP_GT_OQ), below8(nr, tmax)));
+    __m256 in1 = _mm256_andnot_ps(in0, _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(fr, p->tmin, _CMP_GT_OQ), below8(fr, tmax))));
+#undef B_
+    const __m256 z = _mm256_setzero_ps();
+    offer8(p, (unsigned)_mm256_movemask_ps(_mm256_or_ps(in0, in1)), _mm256_blendv_ps(fr, nr, in0), z, z, ref);
+}
+
 /* Quad q for the lanes in `lanes` at once: quad_intersect's operations
  * lane by lane in its order (nothing fused, divisions correctly rounded),
  * against the interval lane_ray_to gives (t < nextafterf(tmax, inf) is
@@ -132,11 +186,9 @@ static inline void quad8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_
     __m256 num = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(B_(q->n.x), ax), _mm256_mul_ps(B_(q->n.y), ay)),
                                _mm256_mul_ps(B_(q->n.z), az));
     __m256 tt = _mm256_div_ps(num, den);
-    __m256 tmax = _mm256_load_ps(p->tmax), inf = B_(INFINITY);
+    __m256 tmax = _mm256_load_ps(p->tmax);
     __m256 in = _mm256_and_ps(_mm256_cmp_ps(den, _mm256_setzero_ps(), _CMP_NEQ_UQ), _mm256_cmp_ps(tt, p->tmin, _CMP_GT_OQ));
-    __m256 below = _mm256_or_ps(_mm256_cmp_ps(tt, tmax, _CMP_LT_OQ),
-                                _mm256_and_ps(_mm256_cmp_ps(tt, tmax, _CMP_EQ_OQ), _mm256_cmp_ps(tmax, inf, _CMP_NEQ_OQ)));
-    in = _mm256_and_ps(in, _mm256_and_ps(below, avx8_lanes(lanes)));
+    in = _mm256_and_ps(in, _mm256_and_ps(below8(tt, tmax), avx8_lanes(lanes)));
     if (!_mm256_movemask_ps(in)) return;
     /* h = ray_at(tt) - p: o + d tt, then - p */
     __m256 hx = _mm256_sub_ps(_mm256_add_ps(p->ox, _mm256_mul_ps(p->dx, tt)), B_(q->p.x));
@@ -158,30 +210,19 @@ static inline void quad8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_
     __m256 out = _mm256_or_ps(_mm256_or_ps(_mm256_cmp_ps(al, z, _CMP_LT_OQ), _mm256_cmp_ps(al, one, _CMP_GT_OQ)),
                               _mm256_or_ps(_mm256_cmp_ps(be, z, _CMP_LT_OQ), _mm256_cmp_ps(be, one, _CMP_GT_OQ)));
 #undef B_
-    in = _mm256_andnot_ps(out, in);
-    unsigned near = (unsigned)_mm256_movemask_ps(_mm256_and_ps(in, _mm256_cmp_ps(tt, tmax, _CMP_LT_OQ)));
-    unsigned tie = (unsigned)_mm256_movemask_ps(_mm256_and_ps(in, _mm256_cmp_ps(tt, tmax, _CMP_EQ_OQ)));
-    p->tie |= tie & ~near;
-    if (!near) return;
-    _mm256_store_ps(p->tmax, _mm256_blendv_ps(tmax, tt, avx8_lanes(near)));
-    float ts[8], us[8], vs[8];
-    _mm256_storeu_ps(ts, tt), _mm256_storeu_ps(us, al), _mm256_storeu_ps(vs, be);
-    p->found |= near;
-    for (; near; near &= near - 1) { /* record_hit's fields, part 0 */
-        int l = __builtin_ctz(near);
-        hit *h = &p->h[l];
-        h->t = ts[l], h->u = us[l], h->v = vs[l], h->prim = ref, h->sub = 0;
-    }
+    offer8(p, (unsigned)_mm256_movemask_ps(_mm256_andnot_ps(out, in)), tt, al, be, ref);
 }
 
 static inline void leaf(const rtrt_scene *s, packet *p, const packet_entry *e, unsigned lanes)
 {
     const uint32_t *refs = s->leaf_refs;
-    if (!(e->count & BVH8_PACKED) && lanes & (lanes - 1)) { /* two lanes or more: the quads side by side */
+    if (!(e->count & BVH8_PACKED) && lanes & (lanes - 1)) { /* two lanes or more: quads and boxes side by side */
         for (uint32_t k = 0; k < e->count; k++) {
             uint32_t ref = refs[e->child + k];
             if (PRIM_TYPE(ref) == PRIM_QUAD)
                 quad8(s, p, lanes, ref);
+            else if (PRIM_TYPE(ref) == PRIM_BOX)
+                box8(s, p, lanes, ref);
             else
                 for (unsigned m = lanes; m; m &= m - 1) lane_prim(s, p, __builtin_ctz(m), ref);
         }
