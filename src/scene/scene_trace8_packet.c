@@ -143,6 +143,53 @@ static inline __m256 below8(__m256 t, __m256 tmax)
                                                                           _mm256_cmp_ps(tmax, _mm256_set1_ps(INFINITY), _CMP_NEQ_OQ)));
 }
 
+/* The entry, else the exit, of the lanes of ok against each lane's
+ * interval (tmin < t, t < nextafterf(tmax, inf)): box_intersect's and
+ * sphere_intersect's last steps. The candidates' lanes; their t in *t. */
+static inline unsigned first_in8(const packet *p, __m256 ok, __m256 t0, __m256 t1, __m256 *t)
+{
+    __m256 tmax = _mm256_load_ps(p->tmax);
+    __m256 in0 = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(t0, p->tmin, _CMP_GT_OQ), below8(t0, tmax)));
+    __m256 in1 = _mm256_andnot_ps(in0, _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(t1, p->tmin, _CMP_GT_OQ), below8(t1, tmax))));
+    *t = _mm256_blendv_ps(t1, t0, in0);
+    return (unsigned)_mm256_movemask_ps(_mm256_or_ps(in0, in1));
+}
+
+/* Sphere `ref` for the lanes in `lanes` at once: sphere_intersect's
+ * operations lane by lane in its order (the square root and divisions
+ * correctly rounded, nothing fused), then lane_offer. */
+static inline void sphere8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_t ref)
+{
+    const sphere *sp = &s->spheres[PRIM_INDEX(ref)];
+#define B_(x) _mm256_set1_ps(x)
+#define DOT_(ax, ay, az, bx, by, bz) \
+    _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(ax, bx), _mm256_mul_ps(ay, by)), _mm256_mul_ps(az, bz))
+    const __m256 sign = B_(-0.0f), rr = B_(sp->r * sp->r);
+    __m256 fx = _mm256_sub_ps(p->ox, B_(sp->c.x)), fy = _mm256_sub_ps(p->oy, B_(sp->c.y)),
+           fz = _mm256_sub_ps(p->oz, B_(sp->c.z));
+    __m256 a = DOT_(p->dx, p->dy, p->dz, p->dx, p->dy, p->dz);
+    __m256 b = _mm256_xor_ps(DOT_(fx, fy, fz, p->dx, p->dy, p->dz), sign);
+    __m256 ba = _mm256_div_ps(b, a);
+    __m256 lx = _mm256_add_ps(fx, _mm256_mul_ps(p->dx, ba)), ly = _mm256_add_ps(fy, _mm256_mul_ps(p->dy, ba)),
+           lz = _mm256_add_ps(fz, _mm256_mul_ps(p->dz, ba));
+    __m256 disc = _mm256_sub_ps(rr, DOT_(lx, ly, lz, lx, ly, lz));
+    /* on unless disc < 0 (a NaN goes on, as there) */
+    __m256 ok = _mm256_andnot_ps(_mm256_cmp_ps(disc, _mm256_setzero_ps(), _CMP_LT_OQ), avx8_lanes(lanes));
+    if (!_mm256_movemask_ps(ok)) return;
+    __m256 c = _mm256_sub_ps(DOT_(fx, fy, fz, fx, fy, fz), rr);
+    __m256 sq = _mm256_sqrt_ps(_mm256_mul_ps(a, disc));
+    __m256 q = _mm256_add_ps(b, _mm256_or_ps(_mm256_andnot_ps(sign, sq), _mm256_and_ps(sign, b))); /* copysignf */
+    __m256 t0 = _mm256_div_ps(c, q), t1 = _mm256_div_ps(q, a);
+    __m256 sw = _mm256_cmp_ps(t0, t1, _CMP_GT_OQ);
+    __m256 lo = _mm256_blendv_ps(t0, t1, sw), hi = _mm256_blendv_ps(t1, t0, sw);
+#undef DOT_
+#undef B_
+    __m256 t;
+    unsigned in = first_in8(p, ok, lo, hi, &t);
+    const __m256 z = _mm256_setzero_ps();
+    offer8(p, in, t, z, z, ref);
+}
+
 /* Box `ref` for the lanes in `lanes` at once: box_intersect's operations
  * lane by lane (ray_box of the unbounded probe, the widening undone, the
  * entry then the exit against the lane's interval), then lane_offer. */
@@ -161,12 +208,11 @@ static inline void box8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_t
     __m256 ok = _mm256_and_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ), avx8_lanes(lanes));
     if (!_mm256_movemask_ps(ok)) return;
     fr = _mm256_div_ps(fr, B_(1.0000004f));
-    __m256 tmax = _mm256_load_ps(p->tmax);
-    __m256 in0 = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(nr, p->tmin, _CMP_GT_OQ), below8(nr, tmax)));
-    __m256 in1 = _mm256_andnot_ps(in0, _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(fr, p->tmin, _CMP_GT_OQ), below8(fr, tmax))));
 #undef B_
+    __m256 t;
+    unsigned in = first_in8(p, ok, nr, fr, &t);
     const __m256 z = _mm256_setzero_ps();
-    offer8(p, (unsigned)_mm256_movemask_ps(_mm256_or_ps(in0, in1)), _mm256_blendv_ps(fr, nr, in0), z, z, ref);
+    offer8(p, in, t, z, z, ref);
 }
 
 /* Quad q for the lanes in `lanes` at once: quad_intersect's operations
@@ -216,13 +262,15 @@ static inline void quad8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_
 static inline void leaf(const rtrt_scene *s, packet *p, const packet_entry *e, unsigned lanes)
 {
     const uint32_t *refs = s->leaf_refs;
-    if (!(e->count & BVH8_PACKED) && lanes & (lanes - 1)) { /* two lanes or more: quads and boxes side by side */
+    if (!(e->count & BVH8_PACKED) && lanes & (lanes - 1)) { /* two lanes or more: quads, boxes, spheres side by side */
         for (uint32_t k = 0; k < e->count; k++) {
             uint32_t ref = refs[e->child + k];
             if (PRIM_TYPE(ref) == PRIM_QUAD)
                 quad8(s, p, lanes, ref);
             else if (PRIM_TYPE(ref) == PRIM_BOX)
                 box8(s, p, lanes, ref);
+            else if (PRIM_TYPE(ref) == PRIM_SPHERE)
+                sphere8(s, p, lanes, ref);
             else
                 for (unsigned m = lanes; m; m &= m - 1) lane_prim(s, p, __builtin_ctz(m), ref);
         }
