@@ -550,14 +550,33 @@ static unsigned intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray
             }
         }
     }
-    for (int l = 0; l < SCENE_PACKET_W; l++) {
-        p.tmax[l] = -INFINITY;
-        if (!(active & (1u << l))) continue;
-        if (!soa && unbounded_closest(s, &r[l], &h[l])) p.found |= 1u << l;
-        p.tmax[l] = r[l].tmax;
-        float t0, t1;
-        if (!ray_box(&r[l], t->lo, t->hi, &t0, &t1)) continue;
-        live |= 1u << l;
+    if (soa) { /* ray_box of the root for the eight at once (its operations lane by lane), at the tmax the planes left */
+        __m256 m = avx8_lanes(active);
+        _mm256_store_ps(p.tmax, _mm256_set1_ps(-INFINITY));
+        for (unsigned todo = active; todo; todo &= todo - 1) p.tmax[__builtin_ctz(todo)] = r[__builtin_ctz(todo)].tmax;
+        __m256 tmax = _mm256_load_ps(p.tmax);
+        __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->lo[0]), _mm256_loadu_ps(soa->ox)), _mm256_loadu_ps(soa->ix));
+        __m256 tx1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->hi[0]), _mm256_loadu_ps(soa->ox)), _mm256_loadu_ps(soa->ix));
+        __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->lo[1]), _mm256_loadu_ps(soa->oy)), _mm256_loadu_ps(soa->iy));
+        __m256 ty1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->hi[1]), _mm256_loadu_ps(soa->oy)), _mm256_loadu_ps(soa->iy));
+        __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->lo[2]), _mm256_loadu_ps(soa->oz)), _mm256_loadu_ps(soa->iz));
+        __m256 tz1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->hi[2]), _mm256_loadu_ps(soa->oz)), _mm256_loadu_ps(soa->iz));
+        __m256 nr = _mm256_max_ps(_mm256_max_ps(_mm256_min_ps(tx0, tx1), _mm256_min_ps(ty0, ty1)),
+                                  _mm256_max_ps(_mm256_min_ps(tz0, tz1), _mm256_loadu_ps(soa->tmin)));
+        __m256 fr = _mm256_min_ps(_mm256_min_ps(_mm256_max_ps(tx0, tx1), _mm256_max_ps(ty0, ty1)),
+                                  _mm256_min_ps(_mm256_max_ps(tz0, tz1), tmax));
+        fr = _mm256_mul_ps(fr, _mm256_set1_ps(PACKET_WIDEN));
+        live = (unsigned)_mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ), m));
+    } else {
+        for (int l = 0; l < SCENE_PACKET_W; l++) {
+            p.tmax[l] = -INFINITY;
+            if (!(active & (1u << l))) continue;
+            if (unbounded_closest(s, &r[l], &h[l])) p.found |= 1u << l;
+            p.tmax[l] = r[l].tmax;
+            float t0, t1;
+            if (!ray_box(&r[l], t->lo, t->hi, &t0, &t1)) continue;
+            live |= 1u << l;
+        }
     }
     if (live) {
         rays_soa q;
