@@ -263,7 +263,8 @@ void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ra
                                      : scene_occluded_packet(tc, sr, &soa[p], lit, memo));
             }
             lit_of[p][i] = lit & shaded[p];
-            for (unsigned todo = shaded[p]; todo; todo &= todo - 1) {
+            /* the pixels' own bits, read by shade_local only where local8 does not answer */
+            for (unsigned todo = all_point ? 0 : shaded[p]; todo; todo &= todo - 1) {
                 int l = __builtin_ctz(todo);
                 pre[p][l].lights |= 1u << i;
                 pre[p][l].lit |= ((lit >> l) & 1u) << i;
