@@ -38,6 +38,7 @@ typedef struct packet_entry {
 /* The lanes' broadcast terms (set once) and their current tmax. */
 typedef struct packet {
     __m256 ox, oy, oz, ix, iy, iz, tmin; /* lane l: ray l */
+    __m256 dx, dy, dz;                   /* the directions (quads8) */
     /* the live rays' bounds for the interval test (as the shadow packets', below) */
     __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo;
     int interval;
@@ -114,9 +115,167 @@ static inline void lane_prim(const rtrt_scene *s, packet *p, int l, uint32_t ref
     lane_offer(p, l, &ph, ref);
 }
 
+/* lane_offer for the lanes of `in` (candidates at t <= tmax): nearer than
+ * the lane's tmax a hit with t, u, v and part 0, exactly at it a tie. */
+static inline void offer8(packet *p, unsigned in, __m256 tt, __m256 u, __m256 v, uint32_t ref)
+{
+    if (!in) return;
+    __m256 tmax = _mm256_load_ps(p->tmax);
+    unsigned near = in & (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(tt, tmax, _CMP_LT_OQ));
+    p->tie |= in & ~near; /* the rest are at exactly tmax */
+    if (!near) return;
+    _mm256_store_ps(p->tmax, _mm256_blendv_ps(tmax, tt, avx8_lanes(near)));
+    float ts[8], us[8], vs[8];
+    _mm256_storeu_ps(ts, tt), _mm256_storeu_ps(us, u), _mm256_storeu_ps(vs, v);
+    p->found |= near;
+    for (; near; near &= near - 1) { /* record_hit's fields */
+        int l = __builtin_ctz(near);
+        hit *h = &p->h[l];
+        h->t = ts[l], h->u = us[l], h->v = vs[l], h->prim = ref, h->sub = 0;
+    }
+}
+
+/* t <= tmax for a finite tmax, t < tmax for an infinite one: t <
+ * nextafterf(tmax, inf), the interval lane_ray_to gives. */
+static inline __m256 below8(__m256 t, __m256 tmax)
+{
+    return _mm256_or_ps(_mm256_cmp_ps(t, tmax, _CMP_LT_OQ), _mm256_and_ps(_mm256_cmp_ps(t, tmax, _CMP_EQ_OQ),
+                                                                          _mm256_cmp_ps(tmax, _mm256_set1_ps(INFINITY), _CMP_NEQ_OQ)));
+}
+
+/* The entry, else the exit, of the lanes of ok against each lane's
+ * interval (tmin < t, t < nextafterf(tmax, inf)): box_intersect's and
+ * sphere_intersect's last steps. The candidates' lanes; their t in *t. */
+static inline unsigned first_in8(const packet *p, __m256 ok, __m256 t0, __m256 t1, __m256 *t)
+{
+    __m256 tmax = _mm256_load_ps(p->tmax);
+    __m256 in0 = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(t0, p->tmin, _CMP_GT_OQ), below8(t0, tmax)));
+    __m256 in1 = _mm256_andnot_ps(in0, _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(t1, p->tmin, _CMP_GT_OQ), below8(t1, tmax))));
+    *t = _mm256_blendv_ps(t1, t0, in0);
+    return (unsigned)_mm256_movemask_ps(_mm256_or_ps(in0, in1));
+}
+
+/* Sphere `ref` for the lanes in `lanes` at once: sphere_intersect's
+ * operations lane by lane in its order (the square root and divisions
+ * correctly rounded, nothing fused), then lane_offer. */
+static inline void sphere8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_t ref)
+{
+    const sphere *sp = &s->spheres[PRIM_INDEX(ref)];
+#define B_(x) _mm256_set1_ps(x)
+#define DOT_(ax, ay, az, bx, by, bz) \
+    _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(ax, bx), _mm256_mul_ps(ay, by)), _mm256_mul_ps(az, bz))
+    const __m256 sign = B_(-0.0f), rr = B_(sp->r * sp->r);
+    __m256 fx = _mm256_sub_ps(p->ox, B_(sp->c.x)), fy = _mm256_sub_ps(p->oy, B_(sp->c.y)),
+           fz = _mm256_sub_ps(p->oz, B_(sp->c.z));
+    __m256 a = DOT_(p->dx, p->dy, p->dz, p->dx, p->dy, p->dz);
+    __m256 b = _mm256_xor_ps(DOT_(fx, fy, fz, p->dx, p->dy, p->dz), sign);
+    __m256 ba = _mm256_div_ps(b, a);
+    __m256 lx = _mm256_add_ps(fx, _mm256_mul_ps(p->dx, ba)), ly = _mm256_add_ps(fy, _mm256_mul_ps(p->dy, ba)),
+           lz = _mm256_add_ps(fz, _mm256_mul_ps(p->dz, ba));
+    __m256 disc = _mm256_sub_ps(rr, DOT_(lx, ly, lz, lx, ly, lz));
+    /* on unless disc < 0 (a NaN goes on, as there) */
+    __m256 ok = _mm256_andnot_ps(_mm256_cmp_ps(disc, _mm256_setzero_ps(), _CMP_LT_OQ), avx8_lanes(lanes));
+    if (!_mm256_movemask_ps(ok)) return;
+    __m256 c = _mm256_sub_ps(DOT_(fx, fy, fz, fx, fy, fz), rr);
+    __m256 sq = _mm256_sqrt_ps(_mm256_mul_ps(a, disc));
+    __m256 q = _mm256_add_ps(b, _mm256_or_ps(_mm256_andnot_ps(sign, sq), _mm256_and_ps(sign, b))); /* copysignf */
+    __m256 t0 = _mm256_div_ps(c, q), t1 = _mm256_div_ps(q, a);
+    __m256 sw = _mm256_cmp_ps(t0, t1, _CMP_GT_OQ);
+    __m256 lo = _mm256_blendv_ps(t0, t1, sw), hi = _mm256_blendv_ps(t1, t0, sw);
+#undef DOT_
+#undef B_
+    __m256 t;
+    unsigned in = first_in8(p, ok, lo, hi, &t);
+    const __m256 z = _mm256_setzero_ps();
+    offer8(p, in, t, z, z, ref);
+}
+
+/* Box `ref` for the lanes in `lanes` at once: box_intersect's operations
+ * lane by lane (ray_box of the unbounded probe, the widening undone, the
+ * entry then the exit against the lane's interval), then lane_offer. */
+static inline void box8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_t ref)
+{
+    const box *b = &s->boxes[PRIM_INDEX(ref)];
+#define B_(x) _mm256_set1_ps(x)
+    __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[0]), p->ox), p->ix), tx1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[0]), p->ox), p->ix);
+    __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[1]), p->oy), p->iy), ty1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[1]), p->oy), p->iy);
+    __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[2]), p->oz), p->iz), tz1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[2]), p->oz), p->iz);
+    __m256 nr = _mm256_max_ps(_mm256_max_ps(_mm256_min_ps(tx0, tx1), _mm256_min_ps(ty0, ty1)),
+                              _mm256_max_ps(_mm256_min_ps(tz0, tz1), B_(-INFINITY)));
+    __m256 fr = _mm256_min_ps(_mm256_min_ps(_mm256_max_ps(tx0, tx1), _mm256_max_ps(ty0, ty1)),
+                              _mm256_min_ps(_mm256_max_ps(tz0, tz1), B_(INFINITY)));
+    fr = _mm256_mul_ps(fr, B_(1.0000004f));
+    __m256 ok = _mm256_and_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ), avx8_lanes(lanes));
+    if (!_mm256_movemask_ps(ok)) return;
+    fr = _mm256_div_ps(fr, B_(1.0000004f));
+#undef B_
+    __m256 t;
+    unsigned in = first_in8(p, ok, nr, fr, &t);
+    const __m256 z = _mm256_setzero_ps();
+    offer8(p, in, t, z, z, ref);
+}
+
+/* Quad q for the lanes in `lanes` at once: quad_intersect's operations
+ * lane by lane in its order (nothing fused, divisions correctly rounded),
+ * against the interval lane_ray_to gives (t < nextafterf(tmax, inf) is
+ * t <= tmax for a finite tmax, t < tmax for an infinite one), then
+ * lane_offer's choice of hit or tie. A lane sees the leaf's primitives in
+ * the leaf's order either way, so its answer is lane_prim's. */
+static inline void quad8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_t ref)
+{
+    const quad *q = &s->quads[PRIM_INDEX(ref)];
+#define B_(x) _mm256_set1_ps(x)
+    __m256 den = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(B_(q->n.x), p->dx), _mm256_mul_ps(B_(q->n.y), p->dy)),
+                               _mm256_mul_ps(B_(q->n.z), p->dz));
+    __m256 ax = _mm256_sub_ps(B_(q->p.x), p->ox), ay = _mm256_sub_ps(B_(q->p.y), p->oy),
+           az = _mm256_sub_ps(B_(q->p.z), p->oz);
+    __m256 num = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(B_(q->n.x), ax), _mm256_mul_ps(B_(q->n.y), ay)),
+                               _mm256_mul_ps(B_(q->n.z), az));
+    __m256 tt = _mm256_div_ps(num, den);
+    __m256 tmax = _mm256_load_ps(p->tmax);
+    __m256 in = _mm256_and_ps(_mm256_cmp_ps(den, _mm256_setzero_ps(), _CMP_NEQ_UQ), _mm256_cmp_ps(tt, p->tmin, _CMP_GT_OQ));
+    in = _mm256_and_ps(in, _mm256_and_ps(below8(tt, tmax), avx8_lanes(lanes)));
+    if (!_mm256_movemask_ps(in)) return;
+    /* h = ray_at(tt) - p: o + d tt, then - p */
+    __m256 hx = _mm256_sub_ps(_mm256_add_ps(p->ox, _mm256_mul_ps(p->dx, tt)), B_(q->p.x));
+    __m256 hy = _mm256_sub_ps(_mm256_add_ps(p->oy, _mm256_mul_ps(p->dy, tt)), B_(q->p.y));
+    __m256 hz = _mm256_sub_ps(_mm256_add_ps(p->oz, _mm256_mul_ps(p->dz, tt)), B_(q->p.z));
+    /* alpha = w . (h x e2), beta = w . (e1 x h) */
+    __m256 c0 = _mm256_sub_ps(_mm256_mul_ps(hy, B_(q->e2.z)), _mm256_mul_ps(hz, B_(q->e2.y)));
+    __m256 c1 = _mm256_sub_ps(_mm256_mul_ps(hz, B_(q->e2.x)), _mm256_mul_ps(hx, B_(q->e2.z)));
+    __m256 c2 = _mm256_sub_ps(_mm256_mul_ps(hx, B_(q->e2.y)), _mm256_mul_ps(hy, B_(q->e2.x)));
+    __m256 al = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(B_(q->w.x), c0), _mm256_mul_ps(B_(q->w.y), c1)),
+                              _mm256_mul_ps(B_(q->w.z), c2));
+    c0 = _mm256_sub_ps(_mm256_mul_ps(B_(q->e1.y), hz), _mm256_mul_ps(B_(q->e1.z), hy));
+    c1 = _mm256_sub_ps(_mm256_mul_ps(B_(q->e1.z), hx), _mm256_mul_ps(B_(q->e1.x), hz));
+    c2 = _mm256_sub_ps(_mm256_mul_ps(B_(q->e1.x), hy), _mm256_mul_ps(B_(q->e1.y), hx));
+    __m256 be = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(B_(q->w.x), c0), _mm256_mul_ps(B_(q->w.y), c1)),
+                              _mm256_mul_ps(B_(q->w.z), c2));
+    /* out where alpha < 0 || alpha > 1 || beta < 0 || beta > 1 (a NaN stays in, as there) */
+    const __m256 z = _mm256_setzero_ps(), one = B_(1.0f);
+    __m256 out = _mm256_or_ps(_mm256_or_ps(_mm256_cmp_ps(al, z, _CMP_LT_OQ), _mm256_cmp_ps(al, one, _CMP_GT_OQ)),
+                              _mm256_or_ps(_mm256_cmp_ps(be, z, _CMP_LT_OQ), _mm256_cmp_ps(be, one, _CMP_GT_OQ)));
+#undef B_
+    offer8(p, (unsigned)_mm256_movemask_ps(_mm256_andnot_ps(out, in)), tt, al, be, ref);
+}
+
 static inline void leaf(const rtrt_scene *s, packet *p, const packet_entry *e, unsigned lanes)
 {
     const uint32_t *refs = s->leaf_refs;
+    if (!(e->count & BVH8_PACKED) && lanes & (lanes - 1)) { /* two lanes or more: quads, boxes, spheres side by side */
+        for (uint32_t k = 0; k < e->count; k++) {
+            uint32_t ref = refs[e->child + k];
+            if (PRIM_TYPE(ref) == PRIM_QUAD)
+                quad8(s, p, lanes, ref);
+            else if (PRIM_TYPE(ref) == PRIM_BOX)
+                box8(s, p, lanes, ref);
+            else if (PRIM_TYPE(ref) == PRIM_SPHERE)
+                sphere8(s, p, lanes, ref);
+            else
+                for (unsigned m = lanes; m; m &= m - 1) lane_prim(s, p, __builtin_ctz(m), ref);
+        }
+        return;
+    }
     while (lanes) {
         int l = __builtin_ctz(lanes);
         lanes &= lanes - 1;
@@ -144,6 +303,7 @@ static inline void leaf(const rtrt_scene *s, packet *p, const packet_entry *e, u
  * lane's own test would pass). */
 typedef struct rays_soa {
     __m256 ox, oy, oz, ix, iy, iz, tmin, tmax;               /* lane l: ray l */
+    __m256 dx, dy, dz;
     __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo, tmax_hi; /* the packet's bounds, broadcast */
     int interval;                                            /* the bounds may be used (see above) */
 } rays_soa;
@@ -212,6 +372,7 @@ static void rays_setup(rays_soa *q, const ray r[SCENE_PACKET_W], const ray8_soa 
         q->ox = RAY_FIELD_(ox), q->oy = RAY_FIELD_(oy), q->oz = RAY_FIELD_(oz);
         q->ix = RAY_FIELD_(ix), q->iy = RAY_FIELD_(iy), q->iz = RAY_FIELD_(iz);
         q->tmin = RAY_FIELD_(tmin), q->tmax = RAY_FIELD_(tmax);
+        q->dx = RAY_FIELD_(dx), q->dy = RAY_FIELD_(dy), q->dz = RAY_FIELD_(dz);
 #undef RAY_FIELD_
     } else {
         _Static_assert(sizeof(ray) % sizeof(float) == 0, "rays gather as floats");
@@ -222,6 +383,7 @@ static void rays_setup(rays_soa *q, const ray r[SCENE_PACKET_W], const ray8_soa 
         q->ox = RAY_FIELD_(o.x), q->oy = RAY_FIELD_(o.y), q->oz = RAY_FIELD_(o.z);
         q->ix = RAY_FIELD_(inv_d.x), q->iy = RAY_FIELD_(inv_d.y), q->iz = RAY_FIELD_(inv_d.z);
         q->tmin = RAY_FIELD_(tmin), q->tmax = RAY_FIELD_(tmax);
+        q->dx = RAY_FIELD_(d.x), q->dy = RAY_FIELD_(d.y), q->dz = RAY_FIELD_(d.z);
 #undef RAY_FIELD_
     }
     /* every lane finite (x - x is 0 exactly for finite x, NaN for an
@@ -388,19 +550,39 @@ static unsigned intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray
             }
         }
     }
-    for (int l = 0; l < SCENE_PACKET_W; l++) {
-        p.tmax[l] = -INFINITY;
-        if (!(active & (1u << l))) continue;
-        if (!soa && unbounded_closest(s, &r[l], &h[l])) p.found |= 1u << l;
-        p.tmax[l] = r[l].tmax;
-        float t0, t1;
-        if (!ray_box(&r[l], t->lo, t->hi, &t0, &t1)) continue;
-        live |= 1u << l;
+    if (soa) { /* ray_box of the root for the eight at once (its operations lane by lane), at the tmax the planes left */
+        __m256 m = avx8_lanes(active);
+        _mm256_store_ps(p.tmax, _mm256_set1_ps(-INFINITY));
+        for (unsigned todo = active; todo; todo &= todo - 1) p.tmax[__builtin_ctz(todo)] = r[__builtin_ctz(todo)].tmax;
+        __m256 tmax = _mm256_load_ps(p.tmax);
+        __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->lo[0]), _mm256_loadu_ps(soa->ox)), _mm256_loadu_ps(soa->ix));
+        __m256 tx1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->hi[0]), _mm256_loadu_ps(soa->ox)), _mm256_loadu_ps(soa->ix));
+        __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->lo[1]), _mm256_loadu_ps(soa->oy)), _mm256_loadu_ps(soa->iy));
+        __m256 ty1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->hi[1]), _mm256_loadu_ps(soa->oy)), _mm256_loadu_ps(soa->iy));
+        __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->lo[2]), _mm256_loadu_ps(soa->oz)), _mm256_loadu_ps(soa->iz));
+        __m256 tz1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->hi[2]), _mm256_loadu_ps(soa->oz)), _mm256_loadu_ps(soa->iz));
+        __m256 nr = _mm256_max_ps(_mm256_max_ps(_mm256_min_ps(tx0, tx1), _mm256_min_ps(ty0, ty1)),
+                                  _mm256_max_ps(_mm256_min_ps(tz0, tz1), _mm256_loadu_ps(soa->tmin)));
+        __m256 fr = _mm256_min_ps(_mm256_min_ps(_mm256_max_ps(tx0, tx1), _mm256_max_ps(ty0, ty1)),
+                                  _mm256_min_ps(_mm256_max_ps(tz0, tz1), tmax));
+        fr = _mm256_mul_ps(fr, _mm256_set1_ps(PACKET_WIDEN));
+        live = (unsigned)_mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ), m));
+    } else {
+        for (int l = 0; l < SCENE_PACKET_W; l++) {
+            p.tmax[l] = -INFINITY;
+            if (!(active & (1u << l))) continue;
+            if (unbounded_closest(s, &r[l], &h[l])) p.found |= 1u << l;
+            p.tmax[l] = r[l].tmax;
+            float t0, t1;
+            if (!ray_box(&r[l], t->lo, t->hi, &t0, &t1)) continue;
+            live |= 1u << l;
+        }
     }
     if (live) {
         rays_soa q;
         rays_setup(&q, r, soa, live);
         p.ox = q.ox, p.oy = q.oy, p.oz = q.oz, p.ix = q.ix, p.iy = q.iy, p.iz = q.iz, p.tmin = q.tmin;
+        p.dx = q.dx, p.dy = q.dy, p.dz = q.dz;
         for (int a = 0; a < 3; a++) p.olo[a] = q.olo[a], p.ohi[a] = q.ohi[a], p.ilo[a] = q.ilo[a], p.ihi[a] = q.ihi[a];
         p.tmin_lo = q.tmin_lo;
         p.interval = q.interval;
