@@ -35,7 +35,7 @@ find_library(STB_LIB stb REQUIRED)
 find_path(CJSON_INCLUDE cjson/cJSON.h REQUIRED)
 
 add_library(rtrt_core STATIC
-  src/core/memory.c src/par/context.c
+  src/core/memory.c src/core/lazy_lib.c src/par/context.c
   src/par/barrier.c src/par/barrier_bench.c src/par/jobqueue.c src/par/pool.c src/par/parallel_for.c
   src/accel/bvh_build.c src/accel/bvh4.c src/accel/bvh8.c
   src/scene/scene.c src/scene/scene_query.c src/scene/scene_trace.c src/scene/scene_trace8.c src/scene/scene_trace8_packet.c src/scene/default_scene.c src/scene/texture.c
@@ -73,7 +73,7 @@ if(RTRT_CC_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
 else()
   message(STATUS "no AVX2 compiler flag: only the 4-wide SSE BVH traversal is built")
 endif()
-target_link_libraries(rtrt_core PUBLIC PNG::PNG ZLIB::ZLIB ${YAML_LIB} ${STB_LIB} ${CJSON_LIB}
+target_link_libraries(rtrt_core PUBLIC ZLIB::ZLIB ${YAML_LIB} ${CJSON_LIB}
   Threads::Threads ${MATH_LIB} ${CMAKE_DL_LIBS})
 # teem is not linked either: src/io/volume_nrrd.c opens it by its SONAME
 # (read from the library: Debian's libteem.so.1.12.0 is libteem.so.2) on
@@ -94,6 +94,14 @@ message(STATUS "teem: loaded at run time as ${RTRT_TEEM_SONAME}")
 rtrt_soname(RTRT_NIFTI2_SONAME ${NIFTI2_LIB} libnifti2.so.2)
 target_compile_definitions(rtrt_core PRIVATE RTRT_NIFTI2_SONAME="${RTRT_NIFTI2_SONAME}")
 target_compile_definitions(rtrt_core PRIVATE RTRT_TEEM_SONAME="${RTRT_TEEM_SONAME}")
+# libpng neither: src/io/image_write.c opens it on the first 16-bit PNG
+# (8-bit ones are written with zlib alone), as every process mapped it
+rtrt_soname(RTRT_PNG_SONAME ${PNG_LIBRARY_RELEASE} libpng16.so.16)
+target_compile_definitions(rtrt_core PRIVATE RTRT_PNG_SONAME="${RTRT_PNG_SONAME}")
+target_include_directories(rtrt_core PRIVATE ${PNG_INCLUDE_DIRS})
+# and stb_image: src/scene/texture.c, on the first image texture
+rtrt_soname(RTRT_STB_SONAME ${STB_LIB} libstb.so.0)
+target_compile_definitions(rtrt_core PRIVATE RTRT_STB_SONAME="${RTRT_STB_SONAME}")
 # assimp is not linked: src/io/mesh_load.c opens it by its SONAME on the
 # first file that needs it (plain OBJ and PLY never do), as its start-up
 # costs every process 11 ms of CPU otherwise

@@ -35,11 +35,13 @@ rtrt_test(test_geom CASES sphere triangle triangle4 quad_disc_plane box cylinder
 rtrt_test(test_shapes CASES generic names_errors LABELS threads)
 rtrt_test(test_render CASES determinism tiles_once double_buffer accumulate errors frameless LABELS threads)
 rtrt_test(test_image CASES png stream pfm failures)
+# they read PNGs back through libpng, which librtrt opens only itself (16-bit writes)
+target_link_libraries(test_image PRIVATE PNG::PNG)
 # Outputs read back by other readers than rtrt's: EXR through OpenEXR's own
 # decoder (OpenEXRCore) against the renderer's linear buffer and AOVs, the
 # 16-bit PNG through libpng against the 8-bit one. Skipped (77) without OpenEXR.
 add_executable(test_output tests/test_output.c)
-target_link_libraries(test_output PRIVATE rtrt_core)
+target_link_libraries(test_output PRIVATE rtrt_core PNG::PNG)
 if(RTRT_HAVE_OPENEXR)
   target_include_directories(test_output PRIVATE ${OPENEXR_INCLUDE})
   target_link_libraries(test_output PRIVATE ${OPENEXRCORE_LIB}) # it reads the EXR back; librtrt opens OpenEXRCore itself

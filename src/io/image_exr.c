@@ -20,7 +20,7 @@ int rtrt_exr_available(void) { return 1; }
 
 /* OpenEXRCore is not linked but opened on the first EXR written (its
  * mapping cost every process start ~1 ms of CPU): the functions below,
- * typed from openexr.h, by the SONAME CMake read (io_library_ready). The
+ * typed from openexr.h, by the SONAME CMake read (lazy_lib_ready). The
  * names are then macros for the slots, so the code reads as the C API. */
 #ifndef RTRT_OPENEXR_SONAME
 #define RTRT_OPENEXR_SONAME "libOpenEXRCore-3_1.so.30"
@@ -32,10 +32,10 @@ int rtrt_exr_available(void) { return 1; }
     X(exr_initialize_required_attr_simple) X(exr_start_write) X(exr_write_header) X(exr_write_scanline_chunk_info)
 
 static struct exr_api {
-    EXR_API_LIST(IO_LIB_SLOT)
+    EXR_API_LIST(LAZY_LIB_SLOT)
 } exr_lib_fn;
-static const char *const exr_names[] = {EXR_API_LIST(IO_LIB_NAME)};
-static io_library exr_lib = IO_LIBRARY(RTRT_OPENEXR_SONAME, exr_names, exr_lib_fn);
+static const char *const exr_names[] = {EXR_API_LIST(LAZY_LIB_NAME)};
+static lazy_lib exr_lib = LAZY_LIB(RTRT_OPENEXR_SONAME, exr_names, exr_lib_fn);
 
 #define exr_add_channel (*exr_lib_fn.exr_add_channel)
 #define exr_add_part (*exr_lib_fn.exr_add_part)
@@ -147,7 +147,7 @@ rtrt_status rtrt_image_write_exr(rtrt_context *ctx, const char *path, const rtrt
         d->height > RTRT_MAX_IMAGE_SIDE)
         return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "%s: an EXR needs an RGBA buffer and a size of 1..%d", path,
                         RTRT_MAX_IMAGE_SIDE);
-    if (!io_library_ready(&exr_lib))
+    if (!lazy_lib_ready(&exr_lib))
         return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "%s: OpenEXR (%s, Debian libopenexr-3-1-30) cannot be loaded: %s", path,
                         RTRT_OPENEXR_SONAME, exr_lib.why);
     char tmp[4096];

@@ -15,6 +15,39 @@
 #include "../core/memory.h"
 #include "../core/text.h"
 #include "image_tmp.h"
+#include "module_load.h"
+
+/* libpng is not linked but opened by its SONAME (CMake reads it) on the
+ * first 16-bit PNG (write_png): 8-bit PNGs, every render's, are written
+ * with zlib alone below, and mapping and relocating libpng cost every
+ * process start its pages. The names are then macros for the slots. */
+#ifndef RTRT_PNG_SONAME
+#define RTRT_PNG_SONAME "libpng16.so.16"
+#endif
+#define PNG_API_LIST(X)                                                                                             \
+    X(png_create_write_struct) X(png_create_info_struct) X(png_destroy_write_struct) X(png_set_longjmp_fn)         \
+    X(png_init_io) X(png_set_compression_level) X(png_set_filter) X(png_set_IHDR) X(png_set_sRGB_gAMA_and_cHRM) \
+    X(png_write_info) X(png_set_swap) X(png_write_row) X(png_write_end)
+
+static struct png_api {
+    PNG_API_LIST(LAZY_LIB_SLOT)
+} png_fn;
+static const char *const png_names[] = {PNG_API_LIST(LAZY_LIB_NAME)};
+static lazy_lib png_lib = LAZY_LIB(RTRT_PNG_SONAME, png_names, png_fn);
+
+#define png_create_write_struct (*png_fn.png_create_write_struct)
+#define png_create_info_struct (*png_fn.png_create_info_struct)
+#define png_destroy_write_struct (*png_fn.png_destroy_write_struct)
+#define png_set_longjmp_fn (*png_fn.png_set_longjmp_fn)
+#define png_init_io (*png_fn.png_init_io)
+#define png_set_compression_level (*png_fn.png_set_compression_level)
+#define png_set_filter (*png_fn.png_set_filter)
+#define png_set_IHDR (*png_fn.png_set_IHDR)
+#define png_set_sRGB_gAMA_and_cHRM (*png_fn.png_set_sRGB_gAMA_and_cHRM)
+#define png_write_info (*png_fn.png_write_info)
+#define png_set_swap (*png_fn.png_set_swap)
+#define png_write_row (*png_fn.png_write_row)
+#define png_write_end (*png_fn.png_write_end)
 
 typedef struct tmpfile_out {
     char tmp[4096];
@@ -61,6 +94,7 @@ static rtrt_status close_tmp(rtrt_context *ctx, const char *path, tmpfile_out *t
 /* rgba: 8-bit bytes, or 16-bit samples in host order (depth 16) */
 static int write_png(FILE *f, const void *rgba, int depth, int w, int h)
 {
+    if (!lazy_lib_ready(&png_lib)) return 0;
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL);
     if (!png) return 0;
     png_infop info = png_create_info_struct(png);
@@ -309,6 +343,9 @@ rtrt_status rtrt_image_write_fd(rtrt_context *ctx, int fd, const char *format, c
 rtrt_status rtrt_image_write_png16(rtrt_context *ctx, const char *path, int fd, const uint16_t *rgba, int w, int h)
 {
     if (w < 1 || h < 1) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "%s: empty image", path ? path : "standard output");
+    if (!lazy_lib_ready(&png_lib)) /* before any file is made */
+        return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "%s: 16-bit PNG needs libpng (Debian libpng16-16), which cannot be loaded: %s",
+                        path ? path : "standard output", png_lib.why);
     if (!path) {
         FILE *f = fd_stream(fd);
         if (!f) return ctx_fail(ctx, RTRT_ERR_IO, "cannot write to descriptor %d: %s", fd, strerror(errno));

@@ -2,7 +2,6 @@
  * module_load.h). The directory comes from dladdr on this very function, so
  * an installed tree can move as a whole and a build tree works uninstalled. */
 #include <dlfcn.h>
-#include <pthread.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -34,34 +33,4 @@ void *io_module_open(const char *name, char *why, size_t cap)
             snprintf(why, cap, "%s", e);
     }
     return NULL;
-}
-
-static pthread_mutex_t lib_lock = PTHREAD_MUTEX_INITIALIZER;
-
-static int library_open(io_library *lib)
-{
-    void *h = dlopen(lib->soname, RTLD_NOW | RTLD_LOCAL);
-    if (!h) {
-        const char *e = dlerror();
-        snprintf(lib->why, sizeof lib->why, "%s", e ? e : lib->soname);
-        return -1;
-    }
-    void **slot = lib->slots; /* a struct of object and function pointers, all of void *'s size (POSIX dlsym) */
-    for (size_t i = 0; i < lib->count; i++)
-        if (!(slot[i] = dlsym(h, lib->names[i]))) {
-            snprintf(lib->why, sizeof lib->why, "%s has no %s", lib->soname, lib->names[i]);
-            return -1;
-        }
-    return 1;
-}
-
-int io_library_ready(io_library *lib)
-{
-    int s = __atomic_load_n(&lib->state, __ATOMIC_ACQUIRE);
-    if (!s) {
-        pthread_mutex_lock(&lib_lock);
-        if (!(s = lib->state)) __atomic_store_n(&lib->state, s = library_open(lib), __ATOMIC_RELEASE);
-        pthread_mutex_unlock(&lib_lock);
-    }
-    return s > 0;
 }

@@ -20,7 +20,7 @@
 /* libnifti2 (and its libznz) are not linked but opened on the first NIfTI
  * file (their mapping cost every process start ~1 ms of CPU): the
  * library's functions below, typed from nifti2_io.h, by the SONAME CMake
- * read (io_library_ready); the names are then macros for the slots. */
+ * read (lazy_lib_ready); the names are then macros for the slots. */
 #ifndef RTRT_NIFTI2_SONAME
 #define RTRT_NIFTI2_SONAME "libnifti2.so.2"
 #endif
@@ -28,10 +28,10 @@
     X(nifti_datatype_string) X(nifti_image_free) X(nifti_image_read) X(nifti_set_debug_level) X(nifti_short_order)
 
 static struct nifti_api {
-    NIFTI_API_LIST(IO_LIB_SLOT)
+    NIFTI_API_LIST(LAZY_LIB_SLOT)
 } nifti_fn;
-static const char *const nifti_names[] = {NIFTI_API_LIST(IO_LIB_NAME)};
-static io_library nifti_lib = IO_LIBRARY(RTRT_NIFTI2_SONAME, nifti_names, nifti_fn);
+static const char *const nifti_names[] = {NIFTI_API_LIST(LAZY_LIB_NAME)};
+static lazy_lib nifti_lib = LAZY_LIB(RTRT_NIFTI2_SONAME, nifti_names, nifti_fn);
 
 #define nifti_datatype_string (*nifti_fn.nifti_datatype_string)
 #define nifti_image_free (*nifti_fn.nifti_image_free)
@@ -150,7 +150,7 @@ rtrt_status vload_nifti(rtrt_context *ctx, const char *path, int no_bricking, rt
 {
     rtrt_status pre = nifti_precheck(ctx, path);
     if (pre) return pre;
-    if (!io_library_ready(&nifti_lib))
+    if (!lazy_lib_ready(&nifti_lib))
         return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "%s: libnifti2 (%s, Debian libnifti2-2) cannot be loaded: %s", path,
                         RTRT_NIFTI2_SONAME, nifti_lib.why);
     nifti_set_debug_level(0);

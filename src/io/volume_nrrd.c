@@ -29,7 +29,7 @@
  * No code links libteem: mapping and relocating it (2.8 MB, and the libbz2
  * it brings) cost every process ~3 ms of CPU at start, and most never read
  * a NRRD. What this file uses of it — functions and data alike — is looked
- * up once (io_library_ready) by the SONAME CMake read from the library, each slot typed from
+ * up once (lazy_lib_ready) by the SONAME CMake read from the library, each slot typed from
  * teem's own declaration. The names are then macros for the slots, so the
  * code below reads as teem's API. */
 #ifndef RTRT_TEEM_SONAME
@@ -41,10 +41,10 @@
     X(nrrdEncodingAscii) X(nrrdEncodingHex) X(nrrdEncodingGzip)
 
 static struct teem_api {
-    TEEM_API_LIST(IO_LIB_SLOT)
+    TEEM_API_LIST(LAZY_LIB_SLOT)
 } teem;
-static const char *const teem_names[] = {TEEM_API_LIST(IO_LIB_NAME)};
-static io_library teem_lib = IO_LIBRARY(RTRT_TEEM_SONAME, teem_names, teem);
+static const char *const teem_names[] = {TEEM_API_LIST(LAZY_LIB_NAME)};
+static lazy_lib teem_lib = LAZY_LIB(RTRT_TEEM_SONAME, teem_names, teem);
 
 /* from here on, teem's names are its slots: a function through its pointer,
  * a variable through its address */
@@ -260,7 +260,7 @@ rtrt_status vload_nrrd(rtrt_context *ctx, const char *path, int no_bricking, rtr
 {
     rtrt_status st = nrrd_check_magic(ctx, path);
     if (st) return st;
-    if (!io_library_ready(&teem_lib))
+    if (!lazy_lib_ready(&teem_lib))
         return ctx_fail(ctx, RTRT_ERR_UNSUPPORTED, "%s: teem (%s, Debian libteem2) cannot be loaded: %s", path,
                         RTRT_TEEM_SONAME, teem_lib.why);
     /* the header first, the data file left open at the voxels */

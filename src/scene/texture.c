@@ -14,6 +14,31 @@
 #include "../core/memory.h"
 #include "../core/rng.h"
 #include "../core/open_regular.h"
+#include "../core/lazy_lib.h"
+
+/* libstb is not linked but opened by its SONAME (CMake reads it) on the
+ * first texture file: mapping and relocating its 500 KB cost every process
+ * start its pages, and most scenes have no image textures. The names are
+ * then macros for the slots. */
+#ifndef RTRT_STB_SONAME
+#define RTRT_STB_SONAME "libstb.so.0"
+#endif
+#define STB_API_LIST(X)                                                                                   \
+    X(stbi_failure_reason) X(stbi_image_free) X(stbi_info_from_file) X(stbi_is_hdr_from_file)            \
+    X(stbi_load_from_file) X(stbi_loadf_from_file)
+
+static struct stb_api {
+    STB_API_LIST(LAZY_LIB_SLOT)
+} stb_fn;
+static const char *const stb_names[] = {STB_API_LIST(LAZY_LIB_NAME)};
+static lazy_lib stb_lib = LAZY_LIB(RTRT_STB_SONAME, stb_names, stb_fn);
+
+#define stbi_failure_reason (*stb_fn.stbi_failure_reason)
+#define stbi_image_free (*stb_fn.stbi_image_free)
+#define stbi_info_from_file (*stb_fn.stbi_info_from_file)
+#define stbi_is_hdr_from_file (*stb_fn.stbi_is_hdr_from_file)
+#define stbi_load_from_file (*stb_fn.stbi_load_from_file)
+#define stbi_loadf_from_file (*stb_fn.stbi_loadf_from_file)
 
 static float srgb_to_linear(float c)
 {
@@ -115,6 +140,12 @@ static int png_check(FILE *f, unsigned long long file_size, const char **why)
  * claims (100000 x 100000), and a width of 0 divides by zero in lookups. */
 static FILE *open_image(const char *path, const char **why)
 {
+    if (!lazy_lib_ready(&stb_lib)) {
+        static _Thread_local char msg[384];
+        snprintf(msg, sizeof msg, "image textures need stb_image (Debian libstb0), which cannot be loaded: %s", stb_lib.why);
+        *why = msg;
+        return NULL;
+    }
     unsigned long long file_size = 0;
     int fd = io_open_regular(path, why, &file_size);
     if (fd < 0) return NULL;
