@@ -493,6 +493,20 @@ static rtrt_status index_faces(mesh_loader *L, const struct aiMesh *me, const ch
  * each corner its own vertex. Replaces a's arrays on success. */
 static rtrt_status corner_normals(mesh_loader *L, size_t nt, inst_arrays *a)
 {
+    /* already a vertex a corner, in order (rtrt's own OBJ reader makes one
+     * per face corner, as assimp does): the corner copy would be the same
+     * bytes, in fresh pages (~12 us each here; 48 for 4,096 triangles) */
+    int in_order = a->nv == 3 * nt;
+    for (size_t k = 0; in_order && k < 3 * nt; k++) in_order = a->idx[k] == k;
+    if (in_order) {
+        float *nrm = mem_malloc(nt * 9 * sizeof(float));
+        if (!nrm || mesh_smooth_normals(a->pos, nt, nrm)) {
+            mem_free(nrm);
+            return ctx_fail(L->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+        }
+        a->nrm = nrm; /* NULL before: the instance had none */
+        return RTRT_OK;
+    }
     inst_arrays c = {mem_malloc(nt * 9 * sizeof(float)), mem_malloc(nt * 9 * sizeof(float)),
                      a->uv ? mem_malloc(nt * 6 * sizeof(float)) : NULL, mem_malloc(nt * 3 * sizeof(uint32_t)), 3 * nt};
     rtrt_status st = RTRT_OK;
