@@ -166,6 +166,11 @@ typedef struct mesh_loader {
         uint32_t id; /* 0: unusable */
     } *seen;
     size_t seen_count, seen_cap;
+    /* rtrt's own reader's arrays where its one mesh is the file's one
+     * instance: freed once that is copied (add_instance), so the scene's
+     * copies and the generated normals reuse their pages instead of
+     * touching fresh ones (~12 us each here, 64 for 4,096 triangles) */
+    mesh_fast *fast_mesh;
     uint32_t *slots; /* open addressing: index + 1 into seen, 0 = empty */
     size_t slot_cap; /* a power of two, at least twice seen_count */
 } mesh_loader;
@@ -551,6 +556,10 @@ static rtrt_status add_instance(mesh_loader *L, const struct aiMesh *me, unsigne
         st = ctx_fail(L->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     if (!st) st = transform_vertices(L, me, name, xf, &a);
     if (!st) st = index_faces(L, me, name, &a);
+    if (L->fast_mesh) { /* me is the fast mesh: not read from here on */
+        mesh_fast_free(L->fast_mesh);
+        L->fast_mesh = NULL;
+    }
     if (!st && !with_n) st = corner_normals(L, nt, &a);
     if (!st && nt && (st = rtrt_scene_add_mesh(L->s, a.pos, a.nrm, a.uv, a.nv, a.idx, nt, mat)) != RTRT_OK &&
         st != RTRT_ERR_OUT_OF_MEMORY) {
@@ -725,6 +734,7 @@ rtrt_status rtrt_scene_load_mesh(rtrt_scene *s, const char *path, const rtrt_mes
     st = collect_instances(&L, sc, &top, &inst, &ninst);
     if (!st) st = count_triangles(&L, sc, inst, ninst, &tri_of);
     if (!st) st = add_materials(&L, sc, fast ? &fm.material : NULL, &mats, &fallback);
+    if (fast && ninst == 1) L.fast_mesh = &fm;
     if (!st) st = add_instances(&L, sc, inst, ninst, tri_of, mats, fallback);
     if (!st) flush_warnings(&L, raw, raw_why);
     mem_free(mats);
