@@ -166,6 +166,11 @@ typedef struct mesh_loader {
         uint32_t id; /* 0: unusable */
     } *seen;
     size_t seen_count, seen_cap;
+    /* rtrt's own reader's arrays where its one mesh is the file's one
+     * instance: freed once that is copied (add_instance), so the scene's
+     * copies and the generated normals reuse their pages instead of
+     * touching fresh ones (~12 us each here, 64 for 4,096 triangles) */
+    mesh_fast *fast_mesh;
     uint32_t *slots; /* open addressing: index + 1 into seen, 0 = empty */
     size_t slot_cap; /* a power of two, at least twice seen_count */
 } mesh_loader;
@@ -493,6 +498,20 @@ static rtrt_status index_faces(mesh_loader *L, const struct aiMesh *me, const ch
  * each corner its own vertex. Replaces a's arrays on success. */
 static rtrt_status corner_normals(mesh_loader *L, size_t nt, inst_arrays *a)
 {
+    /* already a vertex a corner, in order (rtrt's own OBJ reader makes one
+     * per face corner, as assimp does): the corner copy would be the same
+     * bytes, in fresh pages (~12 us each here; 48 for 4,096 triangles) */
+    int in_order = a->nv == 3 * nt;
+    for (size_t k = 0; in_order && k < 3 * nt; k++) in_order = a->idx[k] == k;
+    if (in_order) {
+        float *nrm = mem_malloc(nt * 9 * sizeof(float));
+        if (!nrm || mesh_smooth_normals(a->pos, nt, nrm)) {
+            mem_free(nrm);
+            return ctx_fail(L->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
+        }
+        a->nrm = nrm; /* NULL before: the instance had none */
+        return RTRT_OK;
+    }
     inst_arrays c = {mem_malloc(nt * 9 * sizeof(float)), mem_malloc(nt * 9 * sizeof(float)),
                      a->uv ? mem_malloc(nt * 6 * sizeof(float)) : NULL, mem_malloc(nt * 3 * sizeof(uint32_t)), 3 * nt};
     rtrt_status st = RTRT_OK;
@@ -537,6 +556,10 @@ static rtrt_status add_instance(mesh_loader *L, const struct aiMesh *me, unsigne
         st = ctx_fail(L->ctx, RTRT_ERR_OUT_OF_MEMORY, "out of memory");
     if (!st) st = transform_vertices(L, me, name, xf, &a);
     if (!st) st = index_faces(L, me, name, &a);
+    if (L->fast_mesh) { /* me is the fast mesh: not read from here on */
+        mesh_fast_free(L->fast_mesh);
+        L->fast_mesh = NULL;
+    }
     if (!st && !with_n) st = corner_normals(L, nt, &a);
     if (!st && nt && (st = rtrt_scene_add_mesh(L->s, a.pos, a.nrm, a.uv, a.nv, a.idx, nt, mat)) != RTRT_OK &&
         st != RTRT_ERR_OUT_OF_MEMORY) {
@@ -711,6 +734,7 @@ rtrt_status rtrt_scene_load_mesh(rtrt_scene *s, const char *path, const rtrt_mes
     st = collect_instances(&L, sc, &top, &inst, &ninst);
     if (!st) st = count_triangles(&L, sc, inst, ninst, &tri_of);
     if (!st) st = add_materials(&L, sc, fast ? &fm.material : NULL, &mats, &fallback);
+    if (fast && ninst == 1) L.fast_mesh = &fm;
     if (!st) st = add_instances(&L, sc, inst, ninst, tri_of, mats, fallback);
     if (!st) flush_warnings(&L, raw, raw_why);
     mem_free(mats);
