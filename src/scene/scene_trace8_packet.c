@@ -320,13 +320,7 @@ static inline __m256 lanes_hit_box(const bvh8_node *nd, int i, __m256 ox, __m256
     __m256 ty1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->hi_y[i]), oy), iy);
     __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->lo_z[i]), oz), iz);
     __m256 tz1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&nd->hi_z[i]), oz), iz);
-    __m256 nr = _mm256_max_ps(_mm256_max_ps(_mm256_min_ps(tx0, tx1), _mm256_min_ps(ty0, ty1)),
-                              _mm256_max_ps(_mm256_min_ps(tz0, tz1), tmin));
-    __m256 fr = _mm256_min_ps(_mm256_min_ps(_mm256_max_ps(tx0, tx1), _mm256_max_ps(ty0, ty1)),
-                              _mm256_min_ps(_mm256_max_ps(tz0, tz1), tmax));
-    fr = _mm256_mul_ps(fr, _mm256_set1_ps(1.0000004f));
-    *near = nr;
-    return _mm256_cmp_ps(nr, fr, _CMP_LE_OQ);
+    return bvh8_slabs(tx0, tx1, ty0, ty1, tz0, tz1, tmin, tmax, near);
 }
 
 /* The lower and upper bound of (b - o) * inv over o in [olo, ohi] and inv
