@@ -71,13 +71,14 @@ static inline int bvh8_hit_children(const bvh8_node *n, __m256 ox, __m256 oy, __
 }
 
 /* ray_box's end from the six plane distances, lane by lane: the entry
- * (into *near), the exit widened by ray_box's factor, and the lanes where
- * entry <= exit as a mask. Shared by the node test (a lane a child) and the
- * packet walk's (scene_trace8_packet.c, a lane a ray). _mm256_min_ps(a, b)
- * is a < b ? a : b (minf), max likewise: NaNs go as in ray_box. */
-__attribute__((always_inline)) static inline __m256 bvh8_slabs(__m256 tx0, __m256 tx1, __m256 ty0, __m256 ty1,
-                                                               __m256 tz0, __m256 tz1, __m256 tmin, __m256 tmax,
-                                                               __m256 *near)
+ * (into *near), the exit widened by ray_box's factor (into *far), and the
+ * lanes where entry <= exit as a mask. Shared by the node test (a lane a
+ * child), the packet walk's (scene_trace8_packet.c, a lane a ray) and its
+ * boxes (box8). _mm256_min_ps(a, b) is a < b ? a : b (minf), max likewise:
+ * NaNs go as in ray_box. */
+__attribute__((always_inline)) static inline __m256 bvh8_slab_span(__m256 tx0, __m256 tx1, __m256 ty0, __m256 ty1,
+                                                                   __m256 tz0, __m256 tz1, __m256 tmin, __m256 tmax,
+                                                                   __m256 *near, __m256 *far)
 {
     __m256 nr = _mm256_max_ps(_mm256_max_ps(_mm256_min_ps(tx0, tx1), _mm256_min_ps(ty0, ty1)),
                               _mm256_max_ps(_mm256_min_ps(tz0, tz1), tmin));
@@ -85,7 +86,17 @@ __attribute__((always_inline)) static inline __m256 bvh8_slabs(__m256 tx0, __m25
                               _mm256_min_ps(_mm256_max_ps(tz0, tz1), tmax));
     fr = _mm256_mul_ps(fr, _mm256_set1_ps(1.0000004f));
     *near = nr;
+    *far = fr;
     return _mm256_cmp_ps(nr, fr, _CMP_LE_OQ);
+}
+
+/* The same without the exit. */
+__attribute__((always_inline)) static inline __m256 bvh8_slabs(__m256 tx0, __m256 tx1, __m256 ty0, __m256 ty1,
+                                                               __m256 tz0, __m256 tz1, __m256 tmin, __m256 tmax,
+                                                               __m256 *near)
+{
+    __m256 far;
+    return bvh8_slab_span(tx0, tx1, ty0, ty1, tz0, tz1, tmin, tmax, near, &far);
 }
 
 /* The same test with the hits as a lane mask (all ones: hit), valid slots

@@ -200,12 +200,9 @@ static inline void box8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_t
     __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[0]), p->ox), p->ix), tx1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[0]), p->ox), p->ix);
     __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[1]), p->oy), p->iy), ty1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[1]), p->oy), p->iy);
     __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[2]), p->oz), p->iz), tz1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[2]), p->oz), p->iz);
-    __m256 nr = _mm256_max_ps(_mm256_max_ps(_mm256_min_ps(tx0, tx1), _mm256_min_ps(ty0, ty1)),
-                              _mm256_max_ps(_mm256_min_ps(tz0, tz1), B_(-INFINITY)));
-    __m256 fr = _mm256_min_ps(_mm256_min_ps(_mm256_max_ps(tx0, tx1), _mm256_max_ps(ty0, ty1)),
-                              _mm256_min_ps(_mm256_max_ps(tz0, tz1), B_(INFINITY)));
-    fr = _mm256_mul_ps(fr, B_(1.0000004f));
-    __m256 ok = _mm256_and_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ), avx8_lanes(lanes));
+    __m256 nr, fr;
+    __m256 ok = _mm256_and_ps(bvh8_slab_span(tx0, tx1, ty0, ty1, tz0, tz1, B_(-INFINITY), B_(INFINITY), &nr, &fr),
+                              avx8_lanes(lanes));
     if (!_mm256_movemask_ps(ok)) return;
     fr = _mm256_div_ps(fr, B_(1.0000004f));
 #undef B_
