@@ -388,6 +388,84 @@ static void test_simd(void)
     printf("  8-wide march %s: 7 cases identical to the scalar march\n", wide ? "(AVX2)" : "not on this CPU");
 }
 
+/* ---- a packet's march from the entry it was found at ----
+ * volume_dvr_march_packet takes each ray's entry and end from the hit
+ * (volume_dvr_intersect's h.t, and at most its h.u) and so does not test
+ * the volume's box again; volume_dvr_march does. Both must give the same
+ * bits: random rays from all sides, ends at the exit and short of it, for
+ * an axis-aligned volume with a clip box, a non-unit spacing, and an
+ * oblique, anisotropic placement with a clip box. */
+static void test_entry(void)
+{
+    enum { N = 256 * 256 * 109, PLACES = 3, PACKETS = 40 };
+    uint8_t *vox = malloc(N);
+    FILE *fp = fopen(RTRT_MRI_FILE, "rb");
+    CHECK(fp && fread(vox, 1, N, fp) == N, "cannot read %s", RTRT_MRI_FILE);
+    if (fp) fclose(fp);
+    unsigned seed = 5;
+    int rays = 0, marched = 0;
+    for (int p = 0; p < PLACES; p++) {
+        rtrt_volume_desc d = {{256, 256, 109}, RTRT_VOXEL_U8, {1, p == 1 ? 1.3f : 1.0f, p == 1 ? 0.7f : 1.0f}, 0, 0, 0};
+        fixture f = make(1, &d, vox);
+        CHECK(rtrt_transfer_function_preset(f.ctx, "mr-default", 0, 0, &f.tf) == RTRT_OK, "preset");
+        if (p == 2) {
+            const double c = cos(0.5), sn = sin(0.5);
+            const double xf[16] = {c, -sn * 1.5, 0, 0, sn, c * 1.5, 0, 0, 0, 0, 0.8, 0, 0, 0, 0, 1};
+            CHECK(rtrt_volume_set_transform(f.ctx, f.vol, xf, RTRT_WORLD_UNKNOWN) == RTRT_OK, "transform");
+        }
+        rtrt_volume_style st = dvr_style(f.tf);
+        place(&f, &st);
+        CHECK(rtrt_scene_commit(f.scene) == RTRT_OK, "commit: %s", rtrt_context_last_error(f.ctx));
+        rtrt_vec3 lo, hi;
+        rtrt_scene_volume_bounds(f.scene, f.id, &lo, &hi);
+        if (p != 1) { /* a clip box inside the bounds */
+            st.clip_enabled = 1;
+            st.clip_lo = (rtrt_vec3){lo.x + 0.2f * (hi.x - lo.x), lo.y + 0.1f * (hi.y - lo.y), lo.z};
+            st.clip_hi = (rtrt_vec3){hi.x, hi.y - 0.15f * (hi.y - lo.y), lo.z + 0.7f * (hi.z - lo.z)};
+        }
+        const volume_instance *vi = &f.scene->volumes[0];
+        vec3 mid = v3((lo.x + hi.x) / 2, (lo.y + hi.y) / 2, (lo.z + hi.z) / 2);
+        float span = fmaxf(hi.x - lo.x, fmaxf(hi.y - lo.y, hi.z - lo.z));
+        for (int k = 0; k < PACKETS; k++) {
+            /* 16 neighbouring rays from a random eye towards the middle */
+            vec3 dir0 = v3_norm(v3((float)test_rand(&seed) - 0.5f, (float)test_rand(&seed) - 0.5f, (float)test_rand(&seed) - 0.5f));
+            vec3 eye = v3_madd(mid, dir0, 1.5f * span);
+            ray r[DVR_PACKET];
+            float t_in[DVR_PACKET], t_end[DVR_PACKET];
+            unsigned lanes = 0;
+            for (int l = 0; l < DVR_PACKET; l++) {
+                vec3 aim = v3_add(mid, v3(span * 0.4f * ((float)test_rand(&seed) - 0.5f), span * 0.4f * ((float)test_rand(&seed) - 0.5f),
+                                          span * 0.4f * ((float)test_rand(&seed) - 0.5f)));
+                r[l] = ray_make(eye, v3_norm(v3_sub(aim, eye)), 0.0f, INFINITY);
+                hit h;
+                ray q = r[l];
+                rays++;
+                if (!volume_dvr_intersect(vi, &st, &q, &h, 0)) continue;
+                t_in[l] = h.t;
+                t_end[l] = l & 1 ? h.t + 0.4f * (h.u - h.t) : h.u; /* geometry inside the volume stops odd lanes */
+                lanes |= 1u << l;
+            }
+            if (!lanes) continue;
+            dvr_result pk[DVR_PACKET];
+            volume_dvr_march_packet(vi, &st, r, t_in, t_end, lanes, pk);
+            for (unsigned todo = lanes; todo; todo &= todo - 1) {
+                int l = __builtin_ctz(todo);
+                dvr_result one;
+                volume_dvr_march(vi, &st, &r[l], t_in[l], t_end[l], &one);
+                marched += one.a > 0.0f;
+                CHECK(memcmp(&one.c, &pk[l].c, sizeof one.c) == 0 && memcmp(&one.a, &pk[l].a, sizeof one.a) == 0 &&
+                          memcmp(&one.t_half, &pk[l].t_half, sizeof one.t_half) == 0 && one.terminated == pk[l].terminated,
+                      "placement %d, packet %d, lane %d: packet (%.9g %.9g %.9g a %.9g) against one ray (%.9g %.9g %.9g a %.9g)",
+                      p, k, l, pk[l].c.x, pk[l].c.y, pk[l].c.z, pk[l].a, one.c.x, one.c.y, one.c.z, one.a);
+            }
+        }
+        release(&f);
+    }
+    free(vox);
+    CHECK(marched > rays / 8, "the rays reached something (%d of %d)", marched, rays);
+    printf("  %d rays in 3 placements, %d composited something: packets from the entry equal single marches\n", rays, marched);
+}
+
 /* ---- rays side by side, and the distance map ----
  * Tiles with a DVR volume march 4x4 pixel blocks together, a lane a ray
  * (volume_dvr_march_rays16 on AVX-512, else each 4x2 half through
@@ -789,5 +867,5 @@ static void test_tf_files(void)
 }
 
 TEST_MAIN({"beer_lambert", test_beer_lambert}, {"early_termination", test_early_termination},
-          {"skipping", test_skipping}, {"threads", test_threads}, {"gradients", test_gradients}, {"simd", test_simd}, {"packets", test_packets}, {"wide16", test_wide16}, {"slice", test_slice}, {"colormaps", test_colormaps},
+          {"skipping", test_skipping}, {"threads", test_threads}, {"gradients", test_gradients}, {"simd", test_simd}, {"packets", test_packets}, {"entry", test_entry}, {"wide16", test_wide16}, {"slice", test_slice}, {"colormaps", test_colormaps},
           {"ortho", test_ortho}, {"tf_files", test_tf_files})

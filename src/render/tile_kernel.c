@@ -345,11 +345,27 @@ static void tile_dvr_packets(const frame_state *fs, trace_ctx *tc, const tile_ta
                 ray r[DVR_PACKET];
                 hit h[DVR_PACKET];
                 unsigned active = 0, found = 0;
+                float ipx[DVR_PACKET], ipy[DVR_PACKET];
                 for (int l = 0; l < DVR_PACKET; l++) {
                     int x = x0 + bx + l % DVR_PW, y = y0 + by + l / DVR_PW;
-                    if (x >= t->width || y >= t->height) continue;
-                    active |= 1u << l;
-                    r[l] = primary_ray(fs, x, y, sample);
+                    float jx = 0.5f, jy = 0.5f;
+                    if (x < t->width && y < t->height) {
+                        active |= 1u << l;
+                        if (sample > 0) { /* primary_ray's jitter */
+                            uint32_t hs = rng_hash3((uint32_t)x, (uint32_t)y, sample);
+                            jx = rng_float(hs);
+                            jy = rng_float(rng_hash(hs));
+                        }
+                    }
+                    ipx[l] = (float)x + jx;
+                    ipy[l] = (float)y + jy;
+                }
+                /* the pinhole's rays 8 at a time (primary_ray's bits) where the CPU has AVX2 */
+                int rays8 = !fs->cam.ortho && tc->scene->wide8;
+                for (int l = 0; rays8 && l < DVR_PACKET; l += 8) camera_rays8(&fs->cam, ipx + l, ipy + l, r + l, NULL);
+                for (unsigned todo = active; todo; todo &= todo - 1) {
+                    int l = __builtin_ctz(todo);
+                    if (!rays8) r[l] = primary_ray(fs, x0 + bx + l % DVR_PW, y0 + by + l / DVR_PW, sample);
                     if (scene_intersect(tc, &r[l], &h[l])) found |= 1u << l;
                 }
                 dvr_result pre[DVR_PACKET];

@@ -771,51 +771,76 @@ static void march_scalar(const dvr_march *m, dvr_result *out)
     out->a = A;
 }
 
-/* One ray's march parameters (out cleared); 0 where there is nothing to march. */
-static int march_setup(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float t_begin, float t_end,
-                       dvr_march *mp, dvr_result *out)
+/* What the marches of one volume and style share (the ray's fields left
+ * for march_ray); 0 without a transfer function. Computed once a packet:
+ * per ray it was a fifth of a DVR frame's set-up (six divisions). */
+static int march_common(const volume_instance *vi, const rtrt_volume_style *st, dvr_march *mp)
 {
-    out->c = v3s(0.0f);
-    out->a = 0.0f;
-    out->t_half = INFINITY;
-    out->terminated = 0;
     const rtrt_transfer_function *tf = st->tf;
     const rtrt_volume *v = volume_step(vi->vol, st->time); /* a series shows the style's step */
     if (!tf) return 0;
     pthread_once(&done_once, done_init);
-    ray q = *r;
-    q.tmin = t_begin;
-    q.tmax = INFINITY;
     dvr_march m;
-    float t0, t1;
-    if (!volume_ray_voxel_span(vi, st, &q, m.o, m.d, &t0, &t1)) return 0;
-    float t_stop = t1 < t_end ? t1 : t_end;
-    if (!(t_stop > t0)) return 0;
     m.v = v, m.vi = vi, m.tf = tf;
     /* the transfer function speaks true values: true = vs * stored + vo
      * (1, 0 unless the file scales its voxels) */
     m.vs = v->vscale, m.vo = v->voffset, m.shift = st->tf_shift, m.stop_at = st->early_stop;
-    m.t0 = t0, m.t_stop = t_stop;
     float min_sp = minf(v->spacing.x, minf(v->spacing.y, v->spacing.z));
     m.dt = st->step > 0.0f ? st->step : 0.5f * min_sp;
     m.inv_dt = 1.0f / m.dt;
     m.mu_scale = tf->per_voxel ? 1.0f / min_sp : 1.0f; /* the table's mu per unit, as mu per world unit */
-    double nd = ceil(((double)t_stop - t0) / m.dt);
-    m.n = nd < (double)(1 << 24) ? (int)nd : 1 << 24;
     float sp[3] = {v->spacing.x, v->spacing.y, v->spacing.z};
     for (int a = 0; a < 3; a++) {
-        m.inv_d[a] = 1.0f / m.d[a];
         m.inv_sp[a] = 1.0f / sp[a];
         /* the clamps of every sample, out of the loop (the compiler cannot
          * hoist the loads through the stores to the corner arrays) */
         m.x_hi[a] = (float)(v->dims[a] - 1), m.c_hi[a] = v->dims[a] - 2;
     }
-    m.light = v3_neg(r->d); /* headlight; also the half vector */
     m.skip = !st->no_macrocells, m.early = !st->no_early_termination, m.shade = !st->dvr_flat;
     m.vis = NULL;
     m.dist = NULL;
     *mp = m;
-    return m.n > 0;
+    return 1;
+}
+
+/* A march's result before any sample: nothing composited. */
+static void result_clear(dvr_result *out)
+{
+    out->c = v3s(0.0f);
+    out->a = 0.0f;
+    out->t_half = INFINITY;
+    out->terminated = 0;
+}
+
+/* One ray's march parameters in m (march_common's, filled for r; out
+ * cleared); 0 where there is nothing to march. at_entry: t_begin is where
+ * volume_dvr_intersect found r entering (its h.t) and t_end is at most the
+ * exit it found (h.u). Then the span is known: testing the box again would
+ * give t_begin (no entry plane lies past it) and an exit at or past t_end,
+ * so only the ray's voxel-space line is computed (the box test was 6 % of
+ * a DVR frame's instructions, done twice a ray). */
+static int march_ray(const rtrt_volume_style *st, const ray *r, float t_begin, float t_end, int at_entry,
+                     dvr_march *m, dvr_result *out)
+{
+    result_clear(out);
+    float t0 = t_begin, t_stop = t_end;
+    if (at_entry) {
+        volume_ray_voxel_line(m->vi, r, m->o, m->d);
+    } else {
+        ray q = *r;
+        q.tmin = t_begin;
+        q.tmax = INFINITY;
+        float t1;
+        if (!volume_ray_voxel_span(m->vi, st, &q, m->o, m->d, &t0, &t1)) return 0;
+        t_stop = t1 < t_end ? t1 : t_end;
+    }
+    if (!(t_stop > t0)) return 0;
+    m->t0 = t0, m->t_stop = t_stop;
+    double nd = ceil(((double)t_stop - t0) / m->dt);
+    m->n = nd < (double)(1 << 24) ? (int)nd : 1 << 24;
+    for (int a = 0; a < 3; a++) m->inv_d[a] = 1.0f / m->d[a];
+    m->light = v3_neg(r->d); /* headlight; also the half vector */
+    return m->n > 0;
 }
 
 /* The 8-wide form's voxel cache and visibility maps for v, where it may run
@@ -837,7 +862,11 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
                       dvr_result *out)
 {
     dvr_march m;
-    if (!march_setup(vi, st, r, t_begin, t_end, &m, out)) return;
+    if (!march_common(vi, st, &m)) {
+        result_clear(out);
+        return;
+    }
+    if (!march_ray(st, r, t_begin, t_end, 0, &m, out)) return;
     /* 8 samples at a time where the volume keeps its voxel cache (8-bit
      * types) and the CPU has AVX2: the same arithmetic, lane by lane */
     dvr_voxels vx;
@@ -848,11 +877,17 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
 void volume_dvr_march_packet(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, const float *t_begin,
                              const float *t_end, unsigned lanes, dvr_result *out)
 {
-    dvr_march m[DVR_PACKET];
+    dvr_march m[DVR_PACKET], base;
     unsigned live = 0;
+    int ok = march_common(vi, st, &base);
     for (unsigned todo = lanes; todo; todo &= todo - 1) {
         int l = __builtin_ctz(todo);
-        if (march_setup(vi, st, &r[l], t_begin[l], t_end[l], &m[l], &out[l])) live |= 1u << l;
+        if (!ok) {
+            result_clear(&out[l]);
+            continue;
+        }
+        m[l] = base;
+        if (march_ray(st, &r[l], t_begin[l], t_end[l], 1, &m[l], &out[l])) live |= 1u << l;
     }
     if (!live) return;
     dvr_voxels vx;

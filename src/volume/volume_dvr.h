@@ -27,6 +27,9 @@ float volume_value_at(const rtrt_volume *v, const float p[3]);
 int volume_ray_voxel_span(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float o[3], float d[3],
                           float *t0, float *t1);
 
+/* volume_ray_voxel_span's o and d alone (the same bits), for a ray whose span is known. */
+void volume_ray_voxel_line(const volume_instance *vi, const ray *r, float o[3], float d[3]);
+
 /* DVR: a hit at the point where r enters the volume (t), exit in h->u,
  * sub VOLUME_HIT_DVR; the shader composites (render/shade_dvr.c). */
 int volume_dvr_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref);
@@ -47,7 +50,9 @@ void volume_dvr_march(const volume_instance *vi, const rtrt_volume_style *st, co
                       dvr_result *out);
 
 /* The marches of up to DVR_PACKET rays through one volume and style (lane
- * l in `lanes`: r[l] from t_begin[l] to t_end[l], into out[l]), each
+ * l in `lanes`: r[l] from t_begin[l] to t_end[l], into out[l]; t_begin[l]
+ * where volume_dvr_intersect found r[l] entering, h.t, and t_end[l] at
+ * most the exit it found, h.u, as shade_dvr marches), each
  * exactly what volume_dvr_march gives it: 8-bit volumes on AVX2 march the
  * rays side by side, a lane a ray (volume_dvr8.c: lanes 0-7 and 8-15 each
  * a march), on AVX-512 all 16 in one (volume_dvr16.c), which pays where the

@@ -40,6 +40,32 @@ static int iso_run(vtrace *vt, const rtrt_volume_style *st, float t0, float t1)
  * the spacing per axis as rtrt always has; oblique, flipped or permuted
  * ones apply the inverse matrix, and the world clip box is cut in world
  * space. Returns 0 if the ray misses. */
+/* Its first step, the ray itself in voxel coordinates, which a DVR march
+ * from a known entry needs alone (volume_ray_voxel_line). */
+__attribute__((always_inline)) static inline void ray_voxel_line(const volume_instance *vi, const ray *r, float o[3],
+                                                                 float d[3])
+{
+    float org[3] = {vi->origin.x, vi->origin.y, vi->origin.z};
+    float ro[3] = {r->o.x, r->o.y, r->o.z}, rd[3] = {r->d.x, r->d.y, r->d.z};
+    if (vi->oblique) {
+        float rel[3] = {ro[0] - org[0], ro[1] - org[1], ro[2] - org[2]};
+        for (int a = 0; a < 3; a++) {
+            o[a] = vi->inv[a][0] * rel[0] + vi->inv[a][1] * rel[1] + vi->inv[a][2] * rel[2];
+            d[a] = vi->inv[a][0] * rd[0] + vi->inv[a][1] * rd[1] + vi->inv[a][2] * rd[2];
+        }
+    } else {
+        const rtrt_volume *v = vi->vol;
+        float sp[3] = {v->spacing.x, v->spacing.y, v->spacing.z};
+        for (int a = 0; a < 3; a++) {
+            /* x / 1 is x exactly: unit spacing (most raw volumes) takes no
+             * divisions here, two of the nine a ray made */
+            int unit = sp[a] == 1.0f;
+            o[a] = unit ? ro[a] - org[a] : (ro[a] - org[a]) / sp[a];
+            d[a] = unit ? rd[a] : rd[a] / sp[a];
+        }
+    }
+}
+
 /* The body, inline: vtrace_begin takes 1 / d from it (inv_out) rather
  * than dividing again (per-ray divisions were most of the set-up's cost). */
 __attribute__((always_inline)) static inline int ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st,
@@ -52,11 +78,9 @@ __attribute__((always_inline)) static inline int ray_to_voxel(const volume_insta
     float ro[3] = {r->o.x, r->o.y, r->o.z}, rd[3] = {r->d.x, r->d.y, r->d.z};
     float lo_w[3] = {st->clip_lo.x, st->clip_lo.y, st->clip_lo.z}, hi_w[3] = {st->clip_hi.x, st->clip_hi.y, st->clip_hi.z};
     float tn = r->tmin, tf = r->tmax;
+    ray_voxel_line(vi, r, o, d);
     if (vi->oblique) {
-        float rel[3] = {ro[0] - org[0], ro[1] - org[1], ro[2] - org[2]};
         for (int a = 0; a < 3; a++) {
-            o[a] = vi->inv[a][0] * rel[0] + vi->inv[a][1] * rel[1] + vi->inv[a][2] * rel[2];
-            d[a] = vi->inv[a][0] * rd[0] + vi->inv[a][1] * rd[1] + vi->inv[a][2] * rd[2];
             clo[a] = 0.0f;
             chi[a] = (float)(v->dims[a] - 1);
         }
@@ -96,11 +120,6 @@ __attribute__((always_inline)) static inline int ray_to_voxel(const volume_insta
     } else {
         float sp[3] = {v->spacing.x, v->spacing.y, v->spacing.z};
         for (int a = 0; a < 3; a++) {
-            /* x / 1 is x exactly: unit spacing (most raw volumes) takes no
-             * divisions here, two of the nine a ray made */
-            int unit = sp[a] == 1.0f;
-            o[a] = unit ? ro[a] - org[a] : (ro[a] - org[a]) / sp[a];
-            d[a] = unit ? rd[a] : rd[a] / sp[a];
             clo[a] = 0.0f;
             chi[a] = (float)(v->dims[a] - 1);
             if (st->clip_enabled) {
@@ -203,6 +222,11 @@ int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style 
     *t0 = tn;
     *t1 = tf;
     return 1;
+}
+
+void volume_ray_voxel_line(const volume_instance *vi, const ray *r, float o[3], float d[3])
+{
+    ray_voxel_line(vi, r, o, d);
 }
 
 int volume_ray_voxel_span(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float o[3], float d[3],
