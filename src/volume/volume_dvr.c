@@ -153,10 +153,11 @@ static void corner_gradients(const rtrt_volume *v, const int c[3], float g[8][3]
  * as int16 (twice the gradient: an integer, |2g| <= 510, so g = G / 2 is
  * exactly the float corner_gradients computes and the image does not change
  * by one bit), and the voxel's own value as the fourth int16: 8 bytes a
- * voxel, at the voxels' own bricked offsets (times 4), so a cell's 8 corner
- * gradients are 8 reads of 8 bytes where its values are, and the 8-wide
- * march (volume_dvr8.c) gathers value and gradient of a corner in two
- * 32-bit loads. It is built the first time a shaded march meets the volume,
+ * voxel, in bricks of its own (DVR_G_* in volume_dvr_march.h): 4x4x4
+ * voxels, each x-row of 4 followed by a copy of the next brick's first
+ * voxel, so that a cell's two corners along x are always one 16-byte read
+ * (the 16-wide march reads a cell in 4 of them instead of 8 of 8 bytes).
+ * A cell's 8 corners lie in two cache lines when it is inside a brick. It is built the first time a shaded march meets the volume,
  * by every rendering thread that arrives (z-slices claimed from a counter),
  * and kept until the volume is destroyed. Other voxel types (where the
  * differences are not small integers) keep corner_gradients, and so does
@@ -167,9 +168,9 @@ static void corner_gradients(const rtrt_volume *v, const int c[3], float g[8][3]
 static _Atomic size_t grad_bytes_kept; /* over all volumes */
 struct dvr_gradients {
     uint64_t serial; /* unique to this volume step in the process (the visibility maps' key) */
-    int16_t *g;      /* 4 per voxel at 4 * (the voxel's element offset); NULL: not kept */
-    int32_t *off[3]; /* v->offset as int32 (the 8-wide march's gathers); NULL: too large for int32 */
-    int32_t stride[3]; /* the bricks' strides where off follows them exactly, else 0 (dvr_voxels) */
+    int16_t *g;      /* 4 per voxel, voxel (x, y, z) at 4 * (off[0][x] + off[1][y] + off[2][z]); NULL: not kept */
+    int32_t *off[3]; /* the records' offsets along each axis (DVR_G_* bricks) */
+    int32_t stride[3]; /* a brick's step along each axis, in records */
     size_t bytes;
     _Atomic int next; /* the next z-slice to build */
     _Atomic int done; /* z-slices built */
@@ -183,7 +184,8 @@ struct dvr_gradients {
             for (int x = 0; x < v->dims[0]; x++) {                                                   \
                 int xm = x > 0 ? x - 1 : 0, xp = x < v->dims[0] - 1 ? x + 1 : x;                      \
                 size_t ox = v->offset[0][x], oy = v->offset[1][y], oz = v->offset[2][z];             \
-                int16_t *out = G + 4 * (ox + oy + oz);                                               \
+                size_t at = (size_t)gs->off[0][x] + (size_t)gs->off[1][y] + (size_t)gs->off[2][z];     \
+                int16_t *out = gs->g + 4 * at;                                                       \
                 int d0 = (int)dd[v->offset[0][xp] + oy + oz] - (int)dd[v->offset[0][xm] + oy + oz];  \
                 int d1 = (int)dd[ox + v->offset[1][yp] + oz] - (int)dd[ox + v->offset[1][ym] + oz];  \
                 int d2 = (int)dd[ox + oy + v->offset[2][zp]] - (int)dd[ox + oy + v->offset[2][zm]];  \
@@ -191,11 +193,13 @@ struct dvr_gradients {
                 out[1] = (int16_t)(yp - ym == 2 ? d1 : 2 * d1);                                      \
                 out[2] = (int16_t)(zp - zm == 2 ? d2 : 2 * d2);                                      \
                 out[3] = (int16_t)dd[ox + oy + oz];                                                  \
+                /* the copy after the previous brick's row */                                      \
+                if (x % DVR_G_BRICK == 0 && x > 0) memcpy(gs->g + 4 * (at - DVR_G_RECORDS + DVR_G_BRICK), out, 8); \
             }                                                                                        \
         }                                                                                            \
     } while (0)
 
-__attribute__((noinline)) static void grad_slice(const rtrt_volume *v, int16_t *G, int z)
+__attribute__((noinline)) static void grad_slice(const rtrt_volume *v, const struct dvr_gradients *gs, int z)
 {
     int zm = z > 0 ? z - 1 : 0, zp = z < v->dims[2] - 1 ? z + 1 : z;
     if (v->type == RTRT_VOXEL_U8)
@@ -213,27 +217,35 @@ static const struct dvr_gradients *dvr_gradients_of(const rtrt_volume *cv)
     if (!gs) {
         struct dvr_gradients *mine = mem_calloc(1, sizeof *mine);
         if (!mine) return NULL;
-        /* data_bytes = elements for 8-bit types */
-        mine->bytes = mem_mul(v->data_bytes, 4 * sizeof(int16_t));
+        size_t nb[3], records = DVR_G_RECORDS;
+        for (int a = 0; a < 3; a++) {
+            nb[a] = ((size_t)v->dims[a] + DVR_G_BRICK - 1) / DVR_G_BRICK;
+            records = mem_mul(records, nb[a]);
+        }
+        mine->bytes = mem_mul(records, 4 * sizeof(int16_t));
         static _Atomic uint64_t serials;
         mine->serial = atomic_fetch_add(&serials, 1) + 1;
-        if (atomic_fetch_add(&grad_bytes_kept, mine->bytes) + mine->bytes <= DVR_GRADIENT_BUDGET)
+        /* the offsets are int32 (the marches' lanes) */
+        if (records <= (size_t)INT32_MAX &&
+            atomic_fetch_add(&grad_bytes_kept, mine->bytes) + mine->bytes <= DVR_GRADIENT_BUDGET) {
             mine->g = mem_malloc(mine->bytes); /* advised huge pages; untouched, so a loser of the race frees cheaply */
-        if (!mine->g) atomic_fetch_sub(&grad_bytes_kept, mine->bytes); /* none kept: corner_gradients */
-        if (mine->g && v->data_bytes <= (size_t)INT32_MAX)
-            for (int a = 0; a < 3; a++) {
-                mine->off[a] = mem_malloc(sizeof(int32_t) * (size_t)v->dims[a]);
-                if (mine->off[a])
-                    for (int i = 0; i < v->dims[a]; i++) mine->off[a][i] = (int32_t)v->offset[a][i];
+            if (!mine->g) atomic_fetch_sub(&grad_bytes_kept, mine->bytes); /* none kept: corner_gradients */
+        }
+        const int32_t unit[3] = {1, DVR_G_ROW, DVR_G_ROW * DVR_G_BRICK};
+        mine->stride[0] = DVR_G_RECORDS;
+        mine->stride[1] = (int32_t)(DVR_G_RECORDS * nb[0]);
+        mine->stride[2] = (int32_t)(DVR_G_RECORDS * nb[0] * nb[1]);
+        for (int a = 0; a < 3 && mine->g; a++) {
+            mine->off[a] = mem_malloc(sizeof(int32_t) * (size_t)v->dims[a]);
+            if (!mine->off[a]) {
+                for (int b = 0; b < a; b++) mem_free(mine->off[b]), mine->off[b] = NULL;
+                mem_free(mine->g);
+                mine->g = NULL;
+                atomic_fetch_sub(&grad_bytes_kept, mine->bytes);
+                break;
             }
-        if (mine->off[0] && mine->off[1] && mine->off[2] && v->bricked) {
-            /* the brick layout of volume_alloc, verified entry by entry */
-            int32_t bx = (v->dims[0] + BRICK - 1) / BRICK, by = (v->dims[1] + BRICK - 1) / BRICK;
-            int32_t st[3] = {BRICK * BRICK * BRICK, BRICK * BRICK * BRICK * bx, BRICK * BRICK * BRICK * bx * by};
-            int ok = 1;
-            for (int a = 0, unit = 1; a < 3; a++, unit *= BRICK)
-                for (int i = 0; i < v->dims[a]; i++) ok &= mine->off[a][i] == (i / BRICK) * st[a] + (i % BRICK) * unit;
-            for (int a = 0; a < 3 && ok; a++) mine->stride[a] = st[a];
+            for (int i = 0; i < v->dims[a]; i++)
+                mine->off[a][i] = (i / DVR_G_BRICK) * mine->stride[a] + (i % DVR_G_BRICK) * unit[a];
         }
         struct dvr_gradients *none = NULL;
         if (atomic_compare_exchange_strong(&v->dvr_grad, &none, mine)) {
@@ -252,7 +264,7 @@ static const struct dvr_gradients *dvr_gradients_of(const rtrt_volume *cv)
     int nz = v->dims[2];
     if (atomic_load_explicit(&gs->done, memory_order_acquire) < nz) {
         for (int z; (z = atomic_fetch_add(&gs->next, 1)) < nz;) {
-            grad_slice(v, gs->g, z);
+            grad_slice(v, gs, z);
             atomic_fetch_add_explicit(&gs->done, 1, memory_order_release);
         }
         while (atomic_load_explicit(&gs->done, memory_order_acquire) < nz) sched_yield(); /* others finish theirs */
@@ -669,6 +681,7 @@ static void march_scalar(const dvr_march *m, dvr_result *out)
     for (int q = 0; q < 8; q++) grads[q] = _mm_setzero_ps();
     size_t last_block = (size_t)-1;
     const int16_t *kept = NULL;
+    const int32_t *kept_off[3] = {NULL, NULL, NULL};
     int kept_checked = 0;
     vec3 C = v3s(0.0f);
     float A = 0.0f;
@@ -721,11 +734,12 @@ static void march_scalar(const dvr_march *m, dvr_result *out)
                 if (!kept_checked) {
                     const struct dvr_gradients *gs = dvr_gradients_of(v);
                     kept = gs ? gs->g : NULL, kept_checked = 1;
+                    if (gs) kept_off[0] = gs->off[0], kept_off[1] = gs->off[1], kept_off[2] = gs->off[2];
                 }
                 if (kept) {
-                    size_t x0 = v->offset[0][c[0]], x1 = v->offset[0][c[0] + 1];
-                    size_t y0 = v->offset[1][c[1]], y1 = v->offset[1][c[1] + 1];
-                    size_t z0 = v->offset[2][c[2]], z1 = v->offset[2][c[2] + 1];
+                    size_t x0 = (size_t)kept_off[0][c[0]], x1 = (size_t)kept_off[0][c[0] + 1];
+                    size_t y0 = (size_t)kept_off[1][c[1]], y1 = (size_t)kept_off[1][c[1] + 1];
+                    size_t z0 = (size_t)kept_off[2][c[2]], z1 = (size_t)kept_off[2][c[2] + 1];
                     size_t off[8] = {x0 + y0 + z0, x1 + y0 + z0, x0 + y1 + z0, x1 + y1 + z0,
                                      x0 + y0 + z1, x1 + y0 + z1, x0 + y1 + z1, x1 + y1 + z1};
                     corner_gradients_kept(kept, off, grads);
@@ -852,8 +866,8 @@ static int wide_ready(dvr_march *m, dvr_voxels *vx)
           !atomic_load_explicit(&dvr_simd_off, memory_order_relaxed)))
         return 0;
     const struct dvr_gradients *gs = dvr_gradients_of(v);
-    if (!(gs && gs->off[0] && gs->off[1] && gs->off[2])) return 0;
-    *vx = (dvr_voxels){gs->g, {gs->off[0], gs->off[1], gs->off[2]}, {gs->stride[0], gs->stride[1], gs->stride[2]}};
+    if (!gs) return 0;
+    *vx = (dvr_voxels){gs->g, {gs->stride[0], gs->stride[1], gs->stride[2]}};
     if (m->skip) m->vis = vis_map(v, gs->serial, m->tf, m->shift, &m->dist);
     return 1;
 }

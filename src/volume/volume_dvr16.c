@@ -10,9 +10,10 @@
  * the 8-wide marches give it (tests/test_dvr.c wide16 compares them).
  *
  * What differs from the 8-wide form is only how the data reaches the
- * lanes: each corner's 8-byte voxel records are two 8-lane 64-bit gathers,
- * and the transfer function's neighbouring entries are 16 loads of 32
- * bytes put in lane order by a transpose. Built where the compiler takes
+ * lanes: a cell's two corners along x are one 16-byte load a lane (the
+ * cache keeps them neighbours, dvr_voxels), 4 lanes put in a register and
+ * split by permutes, and the transfer function's neighbouring entries are
+ * 16 loads of 32 bytes put in lane order by a transpose. Built where the compiler takes
  * -mavx512f; picked at run time where the CPU reports AVX-512F and DQ
  * (volume_avx512). */
 #include "volume_dvr_march.h"
@@ -180,44 +181,25 @@ static inline void jump16(const dvr_march *m, const __m512 o[3], const __m512 d[
     *kk = _mm512_mask_blend_epi32(empty, *kk, kn);
 }
 
-/* The cells' corner offsets: o3[axis][0 or 1], corner q = x (q & 1), y (q >> 1 & 1), z (q >> 2). */
+/* The cells' corner records: o3[axis][0 or 1], corner q = x (q & 1), y (q >> 1 & 1), z (q >> 2):
+ * (i >> 2) * stride + (i & 3) * unit (dvr_voxels) */
 static inline void corner_offsets16(const dvr_voxels *vx, const __m512i c[3], __m512i o3[3][2])
 {
-    if (vx->stride[0] > 0) { /* bricks: (i >> 2) * stride + (i & 3) * 4^a */
-        const __m512i three = _mm512_set1_epi32(3);
-        for (int a = 0; a < 3; a++)
-            for (int i = 0; i < 2; i++) {
-                __m512i ci = i ? _mm512_add_epi32(c[a], _mm512_set1_epi32(1)) : c[a];
-                __m512i in = _mm512_slli_epi32(_mm512_and_si512(ci, three), 2 * a);
-                o3[a][i] = _mm512_add_epi32(_mm512_mullo_epi32(_mm512_srli_epi32(ci, 2), _mm512_set1_epi32(vx->stride[a])), in);
-            }
-    } else {
-        for (int a = 0; a < 3; a++)
-            for (int i = 0; i < 2; i++) o3[a][i] = gather16(vx->off[a] + i, c[a], 4);
-    }
+    const __m512i three = _mm512_set1_epi32(3);
+    const int unit[3] = {1, DVR_G_ROW, DVR_G_ROW * DVR_G_BRICK};
+    for (int a = 0; a < 3; a++)
+        for (int i = 0; i < 2; i++) {
+            __m512i ci = i ? _mm512_add_epi32(c[a], _mm512_set1_epi32(1)) : c[a];
+            __m512i in = _mm512_mullo_epi32(_mm512_and_si512(ci, three), _mm512_set1_epi32(unit[a]));
+            o3[a][i] = _mm512_add_epi32(_mm512_mullo_epi32(_mm512_srli_epi32(ci, 2), _mm512_set1_epi32(vx->stride[a])), in);
+        }
 }
 
-/* A voxel's 8-byte record (4 int16) as one integer, without type punning. */
-static inline long long ld64(const long long *p)
+/* Voxel records of 16 lanes, lanes 0-7 in a and 8-15 in b (a qword a
+ * lane), as floats: the value and the doubled gradient (corner8 in
+ * volume_dvr8.c). The dwords of the 16 records split by two permutes. */
+static inline void records16(__m512i a, __m512i b, __m512 *val, __m512 *gx, __m512 *gy, __m512 *gz)
 {
-    long long x;
-    memcpy(&x, p, sizeof x);
-    return x;
-}
-
-/* The 16 lanes' 8-byte voxel records at element offsets off: value and the
- * doubled gradient as floats (corner8 in volume_dvr8.c). Two 8-lane 64-bit
- * gathers, then the dwords of the 16 records split by two permutes. */
-static inline void corner16(const long long *G, __m512i off, __m512 *val, __m512 *gx, __m512 *gy, __m512 *gz)
-{
-    int o[16];
-    _mm512_storeu_si512((void *)o, off);
-    __m128i p[8];
-    for (int j = 0; j < 8; j++) p[j] = _mm_set_epi64x(ld64(G + o[2 * j + 1]), ld64(G + o[2 * j]));
-    __m512i a = _mm512_inserti64x4(_mm512_castsi256_si512(_mm256_inserti128_si256(_mm256_castsi128_si256(p[0]), p[1], 1)),
-                                   _mm256_inserti128_si256(_mm256_castsi128_si256(p[2]), p[3], 1), 1);
-    __m512i b = _mm512_inserti64x4(_mm512_castsi256_si512(_mm256_inserti128_si256(_mm256_castsi128_si256(p[4]), p[5], 1)),
-                                   _mm256_inserti128_si256(_mm256_castsi128_si256(p[6]), p[7], 1), 1);
     /* dword 0 of each record = gx | gy << 16, dword 1 = gz | value << 16 */
     const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
     const __m512i odd = _mm512_setr_epi32(1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31);
@@ -226,6 +208,30 @@ static inline void corner16(const long long *G, __m512i off, __m512 *val, __m512
     *gy = _mm512_cvtepi32_ps(_mm512_srai_epi32(xy, 16));
     *gz = _mm512_cvtepi32_ps(_mm512_srai_epi32(_mm512_slli_epi32(zv, 16), 16));
     *val = _mm512_cvtepi32_ps(_mm512_srai_epi32(zv, 16));
+}
+
+/* The two corners along x of the 16 lanes' cells at records rec (x0) and
+ * rec + 1 (x1, the cache's rows keep them neighbours): one 16-byte load a
+ * lane, 4 lanes a register, then the even and odd qwords of each pair of
+ * registers are the x0 and x1 records of 8 lanes. Half the loads and
+ * shuffles of fetching the 16 corners one by one. The offsets go through
+ * memory: extracting them from the vector costs a shuffle each. */
+static inline void corner_pairs16(const long long *G, __m512i rec, __m512i x0[2], __m512i x1[2])
+{
+    struct { int o[16]; } k;
+    _mm512_storeu_si512((void *)k.o, rec);
+    __asm__("" : "+m"(k));
+    __m512i p[4];
+    for (int j = 0; j < 4; j++) {
+        const int *o = k.o + 4 * j;
+        __m512i z = _mm512_castsi128_si512(_mm_loadu_si128((const __m128i *)(const void *)(G + o[0])));
+        z = _mm512_inserti32x4(z, _mm_loadu_si128((const __m128i *)(const void *)(G + o[1])), 1);
+        z = _mm512_inserti32x4(z, _mm_loadu_si128((const __m128i *)(const void *)(G + o[2])), 2);
+        p[j] = _mm512_inserti32x4(z, _mm_loadu_si128((const __m128i *)(const void *)(G + o[3])), 3);
+    }
+    const __m512i even = _mm512_setr_epi64(0, 2, 4, 6, 8, 10, 12, 14), odd = _mm512_setr_epi64(1, 3, 5, 7, 9, 11, 13, 15);
+    x0[0] = _mm512_permutex2var_epi64(p[0], even, p[1]), x0[1] = _mm512_permutex2var_epi64(p[2], even, p[3]);
+    x1[0] = _mm512_permutex2var_epi64(p[0], odd, p[1]), x1[1] = _mm512_permutex2var_epi64(p[2], odd, p[3]);
 }
 
 /* sample8 (volume_dvr8.c) in 16 lanes: trilinear value and gradient, the
@@ -248,16 +254,21 @@ static inline __attribute__((always_inline)) void sample16(const dvr_voxels *vx,
     __m512i o3[3][2];
     corner_offsets16(vx, c, o3);
     __m512 val = zero, gx = zero, gy = zero, gz = zero;
-#pragma GCC unroll 8
-    for (int q = 0; q < 8; q++) {
-        __m512i off = _mm512_add_epi32(_mm512_add_epi32(o3[0][q & 1], o3[1][(q >> 1) & 1]), o3[2][q >> 2]);
-        __m512 cv, cgx, cgy, cgz;
-        corner16(G, off, &cv, &cgx, &cgy, &cgz);
-        val = _mm512_add_ps(val, _mm512_mul_ps(w[q], cv));
-        if (shade) {
-            gx = _mm512_add_ps(gx, _mm512_mul_ps(w[q], cgx));
-            gy = _mm512_add_ps(gy, _mm512_mul_ps(w[q], cgy));
-            gz = _mm512_add_ps(gz, _mm512_mul_ps(w[q], cgz));
+#pragma GCC unroll 4
+    for (int yz = 0; yz < 4; yz++) { /* corners 2 yz (x0) and 2 yz + 1 (x1), in the scalar loop's order */
+        __m512i r0[2], r1[2];
+        corner_pairs16(G, _mm512_add_epi32(_mm512_add_epi32(o3[0][0], o3[1][yz & 1]), o3[2][yz >> 1]), r0, r1);
+        for (int x = 0; x < 2; x++) {
+            const __m512i *r = x ? r1 : r0;
+            __m512 cv, cgx, cgy, cgz;
+            records16(r[0], r[1], &cv, &cgx, &cgy, &cgz);
+            __m512 wq = w[2 * yz + x];
+            val = _mm512_add_ps(val, _mm512_mul_ps(wq, cv));
+            if (shade) {
+                gx = _mm512_add_ps(gx, _mm512_mul_ps(wq, cgx));
+                gy = _mm512_add_ps(gy, _mm512_mul_ps(wq, cgy));
+                gz = _mm512_add_ps(gz, _mm512_mul_ps(wq, cgz));
+            }
         }
     }
     if (shade) {

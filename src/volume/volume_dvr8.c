@@ -181,21 +181,18 @@ static inline unsigned active8(const dvr_march *m, int k, int lanes, int *next)
     return act;
 }
 
-/* The cells' corner offsets: o3[axis][0 or 1], corner q = x (q & 1), y (q >> 1 & 1), z (q >> 2). */
+/* The cells' corner records: o3[axis][0 or 1], corner q = x (q & 1), y (q >> 1 & 1), z (q >> 2):
+ * (i >> 2) * stride + (i & 3) * unit (dvr_voxels) */
 static inline void corner_offsets8(const dvr_voxels *vx, const __m256i c[3], __m256i o3[3][2])
 {
-    if (vx->stride[0] > 0) { /* bricks: (i >> 2) * stride + (i & 3) * 4^a */
-        const __m256i three = _mm256_set1_epi32(3);
-        for (int a = 0; a < 3; a++)
-            for (int i = 0; i < 2; i++) {
-                __m256i ci = i ? _mm256_add_epi32(c[a], _mm256_set1_epi32(1)) : c[a];
-                __m256i in = _mm256_slli_epi32(_mm256_and_si256(ci, three), 2 * a);
-                o3[a][i] = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(ci, 2), _mm256_set1_epi32(vx->stride[a])), in);
-            }
-    } else {
-        for (int a = 0; a < 3; a++)
-            for (int i = 0; i < 2; i++) o3[a][i] = _mm256_i32gather_epi32(vx->off[a] + i, c[a], 4);
-    }
+    const __m256i three = _mm256_set1_epi32(3);
+    const int unit[3] = {1, DVR_G_ROW, DVR_G_ROW * DVR_G_BRICK};
+    for (int a = 0; a < 3; a++)
+        for (int i = 0; i < 2; i++) {
+            __m256i ci = i ? _mm256_add_epi32(c[a], _mm256_set1_epi32(1)) : c[a];
+            __m256i in = _mm256_mullo_epi32(_mm256_and_si256(ci, three), _mm256_set1_epi32(unit[a]));
+            o3[a][i] = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(ci, 2), _mm256_set1_epi32(vx->stride[a])), in);
+        }
 }
 
 /* The value (and, where shade, the gradient) at 8 points: cells c with

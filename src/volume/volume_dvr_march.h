@@ -58,14 +58,18 @@ static inline int dvr_done(const vec3 c, float a)
 }
 
 /* DVR's per-voxel cache of an 8-bit volume (volume_dvr.c): 4 int16 a voxel
- * at 4 * its element offset, twice the central-difference gradient x, y, z
- * and the stored value; the element offsets along each axis as int32. */
+ * (a record), twice the central-difference gradient x, y, z and the stored
+ * value, in bricks of DVR_G_BRICK^3 voxels whose x-rows hold DVR_G_ROW
+ * records: the row's 4 voxels and a copy of the next brick's first one, so
+ * voxels x and x + 1 of a row are always neighbouring records. Voxel i
+ * along axis a is record (i / 4) * stride[a] + (i % 4) * unit_a, unit 1,
+ * DVR_G_ROW, DVR_G_ROW * 4. */
+#define DVR_G_BRICK 4
+#define DVR_G_ROW (DVR_G_BRICK + 1)
+#define DVR_G_RECORDS (DVR_G_ROW * DVR_G_BRICK * DVR_G_BRICK)
 typedef struct dvr_voxels {
     const int16_t *g;
-    const int32_t *off[3];
-    /* > 0: the offsets are the 4x4x4 bricks' (i / 4) * stride[a] + (i % 4) * 4^a
-     * (checked against off when the cache is built): computed, not gathered */
-    int32_t stride[3];
+    int32_t stride[3]; /* a brick's step along each axis, in records */
 } dvr_voxels;
 
 /* The march of m by 8 samples at a time (AVX2; the same arithmetic lane by
