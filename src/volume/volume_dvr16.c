@@ -78,8 +78,10 @@ static inline __m512i block_ids16(const macro_level *L, const __m512i c[3], __m5
  * corners' loads beat two 64-bit gathers: 1.27x the frame). */
 static inline __m512i gather16(const void *base, __m512i idx, int scale)
 {
-    int o[16];
-    _mm512_storeu_si512((void *)o, idx);
+    struct { int o[16]; } k; /* through memory, as corner_pairs16 */
+    _mm512_storeu_si512((void *)k.o, idx);
+    __asm__("" : "+m"(k));
+    const int *o = k.o;
     const char *b = (const char *)base;
     __m128i q[4];
     for (int j = 0; j < 4; j++) {
@@ -293,8 +295,10 @@ static inline void tf_sample16(const dvr_march *m, const rtrt_transfer_function 
     x = _mm512_min_ps(_mm512_max_ps(x, zero), _mm512_set1_ps((float)(TF_BINS - 1)));
     __m512i bin = _mm512_min_epi32(_mm512_cvttps_epi32(x), _mm512_set1_epi32(TF_BINS - 2));
     __m512 fr = _mm512_sub_ps(x, _mm512_cvtepi32_ps(bin));
-    int bins[16];
-    _mm512_storeu_si512((void *)bins, bin);
+    struct { int o[16]; } k; /* through memory, as corner_pairs16 */
+    _mm512_storeu_si512((void *)k.o, bin);
+    __asm__("" : "+m"(k));
+    const int *bins = k.o;
     __m512 z[8];
     for (int j = 0; j < 4; j++) {
         z[j] = _mm512_insertf32x8(_mm512_castps256_ps512(_mm256_loadu_ps(tf->mrgb[bins[j]])), _mm256_loadu_ps(tf->mrgb[bins[j + 4]]), 1);
