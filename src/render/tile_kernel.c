@@ -38,8 +38,9 @@ tile_target tile_target_of(const framebuffer *fb, uint8_t *rgba)
     return (tile_target){fb->width, fb->height, fb->tiles_x, rgba, fb->accum, fb->depth, fb->normal};
 }
 
-/* The primary ray of pixel (x, y) for sample index `sample`. */
-static inline ray primary_ray(const frame_state *fs, int x, int y, uint32_t sample)
+/* The image point pixel (x, y) samples for sample index `sample`: its
+ * middle for sample 0, else a jittered point. */
+static inline void pixel_point(int x, int y, uint32_t sample, float *px, float *py)
 {
     float jx = 0.5f, jy = 0.5f;
     if (sample > 0) {
@@ -47,8 +48,17 @@ static inline ray primary_ray(const frame_state *fs, int x, int y, uint32_t samp
         jx = rng_float(h);
         jy = rng_float(rng_hash(h));
     }
-    vec3 d = camera_dir(&fs->cam, (float)x + jx, (float)y + jy);
-    return ray_make(camera_origin(&fs->cam, (float)x + jx, (float)y + jy), d, 0.0f, INFINITY);
+    *px = (float)x + jx;
+    *py = (float)y + jy;
+}
+
+/* The primary ray of pixel (x, y) for sample index `sample`. */
+static inline ray primary_ray(const frame_state *fs, int x, int y, uint32_t sample)
+{
+    float px, py;
+    pixel_point(x, y, sample, &px, &py);
+    vec3 d = camera_dir(&fs->cam, px, py);
+    return ray_make(camera_origin(&fs->cam, px, py), d, 0.0f, INFINITY);
 }
 
 /* The pixel's and sample's random stream: tc->rng = rng_hash3(seed) on its
@@ -255,17 +265,8 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
             active[p] = found[p] = 0;
             for (int l = 0; l < SCENE_PACKET_W; l++) {
                 int x = x0 + bx + l % PACKET_PW, y = y0 + by + l / PACKET_PW;
-                float jx = 0.5f, jy = 0.5f;
-                if (x < t->width && y < t->height) {
-                    active[p] |= 1u << l;
-                    if (sample > 0) { /* primary_ray's jitter */
-                        uint32_t hs = rng_hash3((uint32_t)x, (uint32_t)y, sample);
-                        jx = rng_float(hs);
-                        jy = rng_float(rng_hash(hs));
-                    }
-                }
-                ipx[l] = (float)x + jx;
-                ipy[l] = (float)y + jy;
+                if (x < t->width && y < t->height) active[p] |= 1u << l;
+                pixel_point(x, y, sample, &ipx[l], &ipy[l]); /* primary_ray's point */
             }
             if (!active[p]) continue;
             if (fs->cam.ortho) {
@@ -348,17 +349,8 @@ static void tile_dvr_packets(const frame_state *fs, trace_ctx *tc, const tile_ta
                 float ipx[DVR_PACKET], ipy[DVR_PACKET];
                 for (int l = 0; l < DVR_PACKET; l++) {
                     int x = x0 + bx + l % DVR_PW, y = y0 + by + l / DVR_PW;
-                    float jx = 0.5f, jy = 0.5f;
-                    if (x < t->width && y < t->height) {
-                        active |= 1u << l;
-                        if (sample > 0) { /* primary_ray's jitter */
-                            uint32_t hs = rng_hash3((uint32_t)x, (uint32_t)y, sample);
-                            jx = rng_float(hs);
-                            jy = rng_float(rng_hash(hs));
-                        }
-                    }
-                    ipx[l] = (float)x + jx;
-                    ipy[l] = (float)y + jy;
+                    if (x < t->width && y < t->height) active |= 1u << l;
+                    pixel_point(x, y, sample, &ipx[l], &ipy[l]); /* primary_ray's point */
                 }
                 /* the pinhole's rays 8 at a time (primary_ray's bits) where the CPU has AVX2 */
                 int rays8 = !fs->cam.ortho && tc->scene->wide8;
