@@ -184,8 +184,8 @@ struct dvr_gradients {
             for (int x = 0; x < v->dims[0]; x++) {                                                   \
                 int xm = x > 0 ? x - 1 : 0, xp = x < v->dims[0] - 1 ? x + 1 : x;                      \
                 size_t ox = v->offset[0][x], oy = v->offset[1][y], oz = v->offset[2][z];             \
-                size_t at = (size_t)gs->off[0][x] + (size_t)gs->off[1][y] + (size_t)gs->off[2][z];     \
-                int16_t *out = gs->g + 4 * at;                                                       \
+                size_t at = (size_t)gox[x] + (size_t)goy[y] + (size_t)goz[z];                        \
+                int16_t *out = g + 4 * at;                                                           \
                 int d0 = (int)dd[v->offset[0][xp] + oy + oz] - (int)dd[v->offset[0][xm] + oy + oz];  \
                 int d1 = (int)dd[ox + v->offset[1][yp] + oz] - (int)dd[ox + v->offset[1][ym] + oz];  \
                 int d2 = (int)dd[ox + oy + v->offset[2][zp]] - (int)dd[ox + oy + v->offset[2][zm]];  \
@@ -194,13 +194,19 @@ struct dvr_gradients {
                 out[2] = (int16_t)(zp - zm == 2 ? d2 : 2 * d2);                                      \
                 out[3] = (int16_t)dd[ox + oy + oz];                                                  \
                 /* the copy after the previous brick's row */                                      \
-                if (x % DVR_G_BRICK == 0 && x > 0) memcpy(gs->g + 4 * (at - DVR_G_RECORDS + DVR_G_BRICK), out, 8); \
+                if (x % DVR_G_BRICK == 0 && x > 0) {                                                 \
+                    int16_t *pad = g + 4 * (at - DVR_G_RECORDS + DVR_G_BRICK);                       \
+                    for (int i = 0; i < 4; i++) pad[i] = out[i];                                     \
+                }                                                                                    \
             }                                                                                        \
         }                                                                                            \
     } while (0)
 
 __attribute__((noinline)) static void grad_slice(const rtrt_volume *v, const struct dvr_gradients *gs, int z)
 {
+    /* locals: the int16 stores could otherwise be the pointers' own bytes to the compiler */
+    int16_t *restrict g = gs->g;
+    const int32_t *gox = gs->off[0], *goy = gs->off[1], *goz = gs->off[2];
     int zm = z > 0 ? z - 1 : 0, zp = z < v->dims[2] - 1 ? z + 1 : z;
     if (v->type == RTRT_VOXEL_U8)
         GRAD_SLICE_(uint8_t);

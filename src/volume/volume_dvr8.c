@@ -14,10 +14,10 @@
  * (tests/test_dvr.c simd compares the two marches).
  *
  * The 8 corners of each lane's cell come from the volume's DVR cache (4
- * int16 a voxel: twice the gradient and the value, volume_dvr.c), 8
- * scalar loads of 8 bytes a corner and two shuffles (corner8: faster on this
- * EPYC than the two 8-lane 32-bit gathers, which were faster than 64-bit
- * ones), so a lane needs no test for "same cell as before". Empty-space skipping keeps the scalar rule: a sample is
+ * int16 a voxel: twice the gradient and the value, volume_dvr.c), a
+ * 16-byte load a lane for each pair along x and a few shuffles
+ * (corner_pairs8: faster on this EPYC than 8-lane gathers), so a lane
+ * needs no test for "same cell as before". Empty-space skipping keeps the scalar rule: a sample is
  * marched iff its level-0 macrocell is visible under the transfer
  * function, and the first sample in an empty one jumps past the largest
  * empty block around it (dvr_skip_to). Consecutive samples are sorted so 8
@@ -47,32 +47,16 @@ static inline __m256 exp_neg8(__m256 x)
     return _mm256_and_ps(_mm256_mul_ps(p, two), ok);
 }
 
-/* A voxel's 8-byte record (4 int16) as one integer, without type punning. */
-static inline long long ld64(const long long *p)
+/* Voxel records of 8 lanes as floats: value and gradient, the gradient as
+ * the cache keeps it: twice the true one. a holds the records of lanes 0,
+ * 1 | 4, 5 (a qword each), b those of 2, 3 | 6, 7. The callers halve the
+ * interpolated sum once instead of each corner: every partial sum is then
+ * exactly twice the scalar loop's (scaling by 2 is exact in binary
+ * floating point, and these sums, multiples of at least 2^-72 below 2^20,
+ * neither overflow nor come near the subnormals), so the halved sum is the
+ * same bits, for 3 multiplies a sample, not 24. */
+static inline void records8(__m256 a, __m256 b, __m256 *val, __m256 *gx, __m256 *gy, __m256 *gz)
 {
-    long long x;
-    memcpy(&x, p, sizeof x);
-    return x;
-}
-
-/* Corner offsets off (8 lanes): value and gradient of each lane's voxel as
- * floats, the gradient as the cache keeps it: twice the true one. The
- * callers halve the interpolated sum once instead of each corner: every
- * partial sum is then exactly twice the scalar loop's (scaling by 2 is exact
- * in binary floating point, and these sums, multiples of at least 2^-72
- * below 2^20, neither overflow nor come near the subnormals), so the
- * halved sum is the same bits, for 3 multiplies a sample, not 24.
- * Each lane's 8-byte record is one scalar load (two lanes to an xmm), the
- * halves put together and the dwords split by two shuffles: on this Zen 5
- * that is faster than two 8-lane 32-bit gathers (8 % of the march). */
-static inline void corner8(const long long *G, __m256i off, __m256 *val, __m256 *gx, __m256 *gy, __m256 *gz)
-{
-    int o[8];
-    _mm256_storeu_si256((__m256i *)o, off);
-    __m128i p01 = _mm_set_epi64x(ld64(G + o[1]), ld64(G + o[0])), p23 = _mm_set_epi64x(ld64(G + o[3]), ld64(G + o[2]));
-    __m128i p45 = _mm_set_epi64x(ld64(G + o[5]), ld64(G + o[4])), p67 = _mm_set_epi64x(ld64(G + o[7]), ld64(G + o[6]));
-    __m256 a = _mm256_castsi256_ps(_mm256_inserti128_si256(_mm256_castsi128_si256(p01), p45, 1));
-    __m256 b = _mm256_castsi256_ps(_mm256_inserti128_si256(_mm256_castsi128_si256(p23), p67, 1));
     /* dword 0 of each voxel = gx | gy << 16, dword 1 = gz | value << 16 */
     __m256i xy = _mm256_castps_si256(_mm256_shuffle_ps(a, b, 0x88));
     __m256i zv = _mm256_castps_si256(_mm256_shuffle_ps(a, b, 0xdd));
@@ -80,6 +64,25 @@ static inline void corner8(const long long *G, __m256i off, __m256 *val, __m256 
     *gy = _mm256_cvtepi32_ps(_mm256_srai_epi32(xy, 16));
     *gz = _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(zv, 16), 16));
     *val = _mm256_cvtepi32_ps(_mm256_srai_epi32(zv, 16));
+}
+
+/* The two corners along x of the 8 lanes' cells at records rec (x0) and
+ * rec + 1 (x1: the cache keeps them neighbours, dvr_voxels): one 16-byte
+ * load a lane, lanes j and j + 4 in a register, and the low and high
+ * qwords of each pair of registers are records8's a and b of x0 and of x1.
+ * Half the loads and shuffles of fetching the 8 corners one by one; the
+ * offsets go through memory (extracting them costs a shuffle each). */
+static inline void corner_pairs8(const long long *G, __m256i rec, __m256 x0[2], __m256 x1[2])
+{
+    struct { int o[8]; } k;
+    _mm256_storeu_si256((__m256i *)(void *)k.o, rec);
+    __asm__("" : "+m"(k));
+    __m256i q[4];
+    for (int j = 0; j < 4; j++)
+        q[j] = _mm256_inserti128_si256(_mm256_castsi128_si256(_mm_loadu_si128((const __m128i *)(const void *)(G + k.o[j]))),
+                                       _mm_loadu_si128((const __m128i *)(const void *)(G + k.o[j + 4])), 1);
+    x0[0] = _mm256_castsi256_ps(_mm256_unpacklo_epi64(q[0], q[1])), x0[1] = _mm256_castsi256_ps(_mm256_unpacklo_epi64(q[2], q[3]));
+    x1[0] = _mm256_castsi256_ps(_mm256_unpackhi_epi64(q[0], q[1])), x1[1] = _mm256_castsi256_ps(_mm256_unpackhi_epi64(q[2], q[3]));
 }
 
 /* The table entries bin and bin + 1 of each lane, channel by channel (mu,
@@ -218,19 +221,22 @@ static inline __attribute__((always_inline)) void sample8(const dvr_voxels *vx, 
     __m256i o3[3][2];
     corner_offsets8(vx, c, o3);
     __m256 val = zero, gx = zero, gy = zero, gz = zero;
-#pragma GCC unroll 8 /* the 8 corners' loads overlap (about 4 % of the march) */
-    for (int q = 0; q < 8; q++) {
-        __m256i off = _mm256_add_epi32(_mm256_add_epi32(o3[0][q & 1], o3[1][(q >> 1) & 1]), o3[2][q >> 2]);
-        __m256 cv, cgx, cgy, cgz;
-        corner8(G, off, &cv, &cgx, &cgy, &cgz);
-        val = _mm256_add_ps(val, _mm256_mul_ps(w[q], cv));
-        if (shade) {
-            gx = _mm256_add_ps(gx, _mm256_mul_ps(w[q], cgx));
-            gy = _mm256_add_ps(gy, _mm256_mul_ps(w[q], cgy));
-            gz = _mm256_add_ps(gz, _mm256_mul_ps(w[q], cgz));
+#pragma GCC unroll 4 /* the corners' loads overlap (about 4 % of the march) */
+    for (int yz = 0; yz < 4; yz++) { /* corners 2 yz (x0) and 2 yz + 1 (x1), in the scalar loop's order */
+        __m256 r[2][2];
+        corner_pairs8(G, _mm256_add_epi32(_mm256_add_epi32(o3[0][0], o3[1][yz & 1]), o3[2][yz >> 1]), r[0], r[1]);
+        for (int x = 0; x < 2; x++) {
+            __m256 cv, cgx, cgy, cgz, wq = w[2 * yz + x];
+            records8(r[x][0], r[x][1], &cv, &cgx, &cgy, &cgz);
+            val = _mm256_add_ps(val, _mm256_mul_ps(wq, cv));
+            if (shade) {
+                gx = _mm256_add_ps(gx, _mm256_mul_ps(wq, cgx));
+                gy = _mm256_add_ps(gy, _mm256_mul_ps(wq, cgy));
+                gz = _mm256_add_ps(gz, _mm256_mul_ps(wq, cgz));
+            }
         }
     }
-    if (shade) { /* the cache's doubled gradients, halved once (corner8) */
+    if (shade) { /* the cache's doubled gradients, halved once (records8) */
         const __m256 half = _mm256_set1_ps(0.5f);
         gx = _mm256_mul_ps(gx, half), gy = _mm256_mul_ps(gy, half), gz = _mm256_mul_ps(gz, half);
     }
