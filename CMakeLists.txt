@@ -238,7 +238,7 @@ endif()
 # where io_module_open looks last: this build tree's modules
 target_compile_definitions(rtrt_core PRIVATE RTRT_BUILD_MODULE_DIR="${CMAKE_BINARY_DIR}")
 
-add_executable(rtrt app/main.c app/options.c app/setup.c app/cmd_render.c app/cmd_bench.c
+add_executable(rtrt app/main.c app/options.c app/setup.c app/cmd_render.c app/oneshot.c app/cmd_bench.c
   app/cmd_bench_barrier.c app/cmd_info.c app/cmd_simulate.c app/cmd_plot.c app/json_file.c app/cmd_view.c app/interrupt.c app/cli_dist.c)
 target_include_directories(rtrt PRIVATE ${CJSON_INCLUDE})
 # the tool links librtrt.so (cmake/library.cmake), as any program would

@@ -1,13 +1,13 @@
 /* cmd_render.c — `rtrt render`: one image, with a progress bar for long
  * renders on a terminal; what is written (formats, AOVs, `-o -`) is
  * app/output.c's; `--camera-path` animations are app/animation.c's. */
-#include <malloc.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
 
 #include "cli.h"
+#include "oneshot.h"
 #include "interrupt.h"
 #include "json_out.h"
 #include "output.h"
@@ -104,14 +104,7 @@ static int print_summary(const cli_options *o, cli_setup *s, int passes, uint64_
 
 int cmd_render(int argc, char **argv)
 {
-    /* one image, then exit: blocks under 4 MB come from the heap and freed
-     * memory stays there for the next (glibc would map and unmap each
-     * block over 128 KB, and give the heap's top back): the loader's
-     * temporary arrays then reuse pages already touched, where every fresh
-     * 4 KiB page cost this machine's VM ~12 us (a 4,096-triangle OBJ's load
-     * touched ~330 of them) */
-    mallopt(M_MMAP_THRESHOLD, 4 << 20);
-    mallopt(M_TRIM_THRESHOLD, 64 << 20);
+    oneshot_begin(); /* its heap on 2 MiB pages (app/oneshot.c) */
     cli_options o;
     int rc = cli_parse(argc, argv, 2, CMD_RENDER, "render", &o);
     if (rc) return rc < 0 ? EXIT_OK : rc;
@@ -168,6 +161,10 @@ int cmd_render(int argc, char **argv)
     /* only rank 0 has the whole image */
     if (rc == 0 && rtrt_dist_rank() == 0) rc = output_write(&o, &s, r, &f, passes_out, o.output);
     if (rc == 0 && rtrt_dist_rank() == 0) rc = print_summary(&o, &s, passes, frame_ns, rays);
+    /* one process, the image in place: the process ends here, its memory
+     * taken back by the kernel whole (under the sanitizers this returns
+     * and everything below is freed) */
+    if (rc == EXIT_OK && cli_dist_ranks() == 1) oneshot_end(rc);
     cli_dist_end();
     rtrt_renderer_destroy(r);
     cli_setup_destroy(&s);
