@@ -86,6 +86,62 @@ static void test_stream(void)
     rtrt_context_destroy(ctx);
 }
 
+/* The 8-bit PNG's bands (4 of them, deflated on the workers, each worker's
+ * deflater reused for its next band): the same bytes from 1, 2, 3 and 5
+ * threads, read back by libpng as the pixels written, on an image that is
+ * half flat (long matches), a quarter smooth and a quarter noise (nearly
+ * stored: the worst-case room of a band), with rows that do not split
+ * evenly into the bands. */
+static void test_bands(void)
+{
+    const int w = 203, h = 141;
+    size_t n = (size_t)4 * w * h;
+    uint8_t *px = malloc(n);
+    CHECK(px != NULL, "out of memory");
+    if (!px) return;
+    uint32_t r = 12345u;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            uint8_t *p = px + 4 * ((size_t)y * w + x);
+            for (int c = 0; c < 3; c++) {
+                r = r * 1664525u + 1013904223u;
+                p[c] = y < h / 2 ? 0 : x < w / 2 ? (uint8_t)(x + y * c) : (uint8_t)(r >> 24);
+            }
+            p[3] = (uint8_t)(y < h / 2 ? 255 : 128 + (x & 127));
+        }
+    const int threads[4] = {1, 2, 3, 5};
+    long size[4] = {0};
+    uint8_t *file[4] = {NULL};
+    for (int t = 0; t < 4; t++) {
+        rtrt_context *ctx = NULL;
+        CHECK(rtrt_context_create(&(rtrt_context_desc){threads[t], 0}, &ctx) == RTRT_OK, "context");
+        char path[64];
+        snprintf(path, sizeof path, "test_bands_%d.png", threads[t]);
+        CHECK(ctx && rtrt_image_write(ctx, path, px, w, h) == RTRT_OK, "write with %d threads: %s", threads[t],
+              ctx ? rtrt_context_last_error(ctx) : "");
+        rtrt_context_destroy(ctx);
+        int rw = 0, rh = 0;
+        uint8_t *back = read_png(path, &rw, &rh);
+        CHECK(back && rw == w && rh == h && memcmp(back, px, n) == 0, "%d threads: the pixels read back differ", threads[t]);
+        free(back);
+        FILE *f = fopen(path, "rb");
+        if (f && fseek(f, 0, SEEK_END) == 0 && (size[t] = ftell(f)) > 0 && fseek(f, 0, SEEK_SET) == 0) {
+            file[t] = malloc((size_t)size[t]);
+            if (file[t] && fread(file[t], 1, (size_t)size[t], f) != (size_t)size[t]) size[t] = -1;
+        }
+        if (f) fclose(f);
+        remove(path);
+        CHECK(file[t] && size[t] > 0, "%d threads: cannot read the file back", threads[t]);
+        /* a quarter of the image is noise: its bytes cannot shrink much */
+        CHECK(size[t] > (long)(n / 8) && size[t] < (long)n, "%d threads: %ld bytes for %zu", threads[t], size[t], n);
+    }
+    for (int t = 1; t < 4; t++)
+        CHECK(file[0] && file[t] && size[t] == size[0] && memcmp(file[t], file[0], (size_t)size[0]) == 0,
+              "%d threads wrote other bytes than 1 (%ld against %ld)", threads[t], size[t], size[0]);
+    for (int t = 0; t < 4; t++) free(file[t]);
+    free(px);
+}
+
 static void test_pfm(void)
 {
     rtrt_context *ctx;
@@ -125,4 +181,4 @@ static void test_failures(void)
     rtrt_context_destroy(ctx);
 }
 
-TEST_MAIN({"png", test_png}, {"stream", test_stream}, {"pfm", test_pfm}, {"failures", test_failures})
+TEST_MAIN({"png", test_png}, {"bands", test_bands}, {"stream", test_stream}, {"pfm", test_pfm}, {"failures", test_failures})

@@ -34,7 +34,7 @@ set_tests_properties(bvh.packet PROPERTIES LABELS "")
 rtrt_test(test_geom CASES sphere triangle triangle4 quad_disc_plane box cylinder)
 rtrt_test(test_shapes CASES generic names_errors LABELS threads)
 rtrt_test(test_render CASES determinism tiles_once double_buffer accumulate errors frameless LABELS threads)
-rtrt_test(test_image CASES png stream pfm failures)
+rtrt_test(test_image CASES png bands stream pfm failures LABELS threads)
 # they read PNGs back through libpng, which librtrt opens only itself (16-bit writes)
 target_link_libraries(test_image PRIVATE PNG::PNG)
 # Outputs read back by other readers than rtrt's: EXR through OpenEXR's own

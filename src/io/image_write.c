@@ -2,6 +2,7 @@
  * to a temporary name beside the target and renamed when complete, so a
  * failed or interrupted write never leaves a partial image. */
 #include <errno.h>
+#include <stdatomic.h>
 #include <png.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -138,88 +139,112 @@ static int write_png(FILE *f, const void *rgba, int depth, int w, int h)
  * "up", zlib level 1 (see write_png), the same pixels; sRGB, gAMA and cHRM
  * as png_set_sRGB_gAMA_and_cHRM writes them. */
 #define PNG8_BANDS 4
+/* zlib's memLevel: 6 (an 8K-entry hash, 4K-symbol blocks) deflated the
+ * tetra render 1.45-1.7x and the room 1.2x as fast as the default 8, into
+ * files 0.3-0.5 % smaller (its head table stays in the L1 cache) */
+#define PNG8_MEM_LEVEL 6
+/* its state at that level, 15-bit window: ~166 KB (window, prev, head, pending) */
+#define PNG8_ZLIB_STATE ((size_t)192 << 10)
+
+/* A worker's deflater, kept for every band it takes (deflateReset between
+ * them: the same bytes as a fresh stream), its zlib state carved from the
+ * slot's part of the one block below. */
+typedef struct png8_slot {
+    z_stream z;
+    uint8_t *arena, *row; /* zlib's state; one filtered row */
+    size_t arena_used;
+    int ready; /* deflateInit2 done */
+} png8_slot;
 
 typedef struct png8_band {
-    const uint8_t *rgba;
-    int w, y0, y1;
-    uint8_t *arena; /* the band's one block: filtered rows, zlib's state, out */
-    size_t arena_size, arena_used;
-    uint8_t *out; /* the band's raw deflate stream (room for 4 more bytes) */
-    size_t size;
+    uint8_t *out; /* the band's raw deflate stream, its place in the block (room for 4 more bytes) */
+    size_t cap, size;
     uLong adler; /* of the band's filtered bytes */
     size_t raw;  /* their count */
-    int last, failed;
+    int y0, y1, failed;
 } png8_band;
 
-/* zlib's allocations carved from the band's block, freed with it: one
- * block of whole huge pages (mem_alloc_aligned) where the filtered rows,
- * zlib's ~256 KB of state and the stream were fresh 4 KiB pages each,
- * whose first touches cost this VM ~12 us a page (~1.5 ms a band). */
+/* The whole write's memory is one block (mem_alloc_aligned: whole huge
+ * pages, where each fresh 4 KiB page cost this VM ~12 us at first touch):
+ * a slot a worker that takes a band (at most PNG8_BANDS), then every
+ * band's worst-case stream. It was a block a band of 2 MiB pages each,
+ * four times the pages to zero. */
+typedef struct png8_job {
+    const uint8_t *rgba;
+    int w, h, bands;
+    png8_band band[PNG8_BANDS];
+    png8_slot slot[PNG8_BANDS];
+    int slot_of[RTRT_MAX_THREADS]; /* a worker's slot + 1; 0: none yet */
+    atomic_int slots_taken;
+} png8_job;
+
 static voidpf png8_zalloc(voidpf opaque, uInt items, uInt size)
 {
-    png8_band *b = opaque;
+    png8_slot *sl = opaque;
     size_t n = ((size_t)items * size + 63) & ~(size_t)63;
     /* a zlib that wants more than its state took here: from the heap */
-    if (n > b->arena_size - b->arena_used) return mem_calloc(items, size);
-    void *p = b->arena + b->arena_used;
-    b->arena_used += n;
+    if (n > PNG8_ZLIB_STATE - sl->arena_used) return mem_calloc(items, size);
+    void *p = sl->arena + sl->arena_used;
+    sl->arena_used += n;
     return p;
 }
 
 static void png8_zfree(voidpf opaque, voidpf p)
 {
-    png8_band *b = opaque;
-    if ((uint8_t *)p < b->arena || (uint8_t *)p >= b->arena + b->arena_size) mem_free(p);
+    png8_slot *sl = opaque;
+    if ((uint8_t *)p < sl->arena || (uint8_t *)p >= sl->arena + PNG8_ZLIB_STATE) mem_free(p);
 }
-
-#define PNG8_ZLIB_STATE ((size_t)320 << 10) /* level 1, 15-bit window, memLevel 8: ~268 KB */
 
 static void png8_deflate(void *arg, uint32_t i, int worker)
 {
-    (void)worker;
-    png8_band *b = (png8_band *)arg + i;
-    size_t row = (size_t)b->w * 4, n = (size_t)(b->y1 - b->y0) * (row + 1);
-    size_t fcap = (n + 63) & ~(size_t)63;
-    /* deflateBound before the stream exists: zlib's own formula for a
-     * stored worst case, plus the sync flush's and the trailer's bytes */
-    size_t cap = n + (n >> 12) + (n >> 14) + (n >> 25) + 64;
-    b->arena_size = fcap + PNG8_ZLIB_STATE + cap;
-    b->arena = mem_alloc_aligned(1, b->arena_size, 64);
-    if (!b->arena) {
+    png8_job *j = arg;
+    png8_band *b = &j->band[i];
+    /* the worker's slot, taken on its first band: no two workers share one
+     * (a worker's bands run one after another on it) */
+    int *mine = &j->slot_of[worker < RTRT_MAX_THREADS ? worker : 0];
+    if (*mine == 0) *mine = 1 + atomic_fetch_add_explicit(&j->slots_taken, 1, memory_order_relaxed);
+    png8_slot *sl = &j->slot[*mine - 1];
+    z_stream *z = &sl->z;
+    int last = (int)i == j->bands - 1;
+    if (!sl->ready) {
+        z->zalloc = png8_zalloc;
+        z->zfree = png8_zfree;
+        z->opaque = sl;
+        if (deflateInit2(z, 1, Z_DEFLATED, -15, PNG8_MEM_LEVEL, Z_DEFAULT_STRATEGY) != Z_OK) {
+            b->failed = 1;
+            return;
+        }
+        sl->ready = 1;
+    } else if (deflateReset(z) != Z_OK) {
         b->failed = 1;
         return;
     }
-    uint8_t *filtered = b->arena;
-    b->arena_used = fcap;
-    z_stream z;
-    memset(&z, 0, sizeof z);
-    z.zalloc = png8_zalloc;
-    z.zfree = png8_zfree;
-    z.opaque = b;
-    if (deflateInit2(&z, 1, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
-        b->failed = 1;
-        return;
-    }
-    for (int y = b->y0; y < b->y1; y++) {
-        uint8_t *o = filtered + (size_t)(y - b->y0) * (row + 1);
-        const uint8_t *cur = b->rgba + row * (size_t)y, *up = y > 0 ? cur - row : NULL;
-        o[0] = up ? 2 : 0; /* "up"; the first row has none above it */
+    size_t row = (size_t)j->w * 4;
+    uLong adler = adler32(0L, Z_NULL, 0);
+    z->next_out = b->out;
+    z->avail_out = (uInt)(b->cap - 4); /* 4 bytes kept for the zlib trailer */
+    int zr = Z_OK;
+    /* a row at a time, filtered "up" into the slot's row (the first row of
+     * the image has none above it) and fed to zlib: the same stream as the
+     * band's rows filtered into one buffer first */
+    for (int y = b->y0; y < b->y1 && zr == Z_OK; y++) {
+        uint8_t *o = sl->row;
+        const uint8_t *cur = j->rgba + row * (size_t)y, *up = y > 0 ? cur - row : NULL;
+        o[0] = up ? 2 : 0;
         if (up)
             for (size_t k = 0; k < row; k++) o[1 + k] = (uint8_t)(cur[k] - up[k]);
         else
             memcpy(o + 1, cur, row);
+        adler = adler32(adler, o, (uInt)(row + 1));
+        z->next_in = o;
+        z->avail_in = (uInt)(row + 1);
+        zr = deflate(z, y + 1 < b->y1 ? Z_NO_FLUSH : last ? Z_FINISH : Z_SYNC_FLUSH);
+        if (z->avail_in != 0) zr = Z_BUF_ERROR; /* no room: cannot happen within the worst-case bound */
     }
-    b->raw = n;
-    b->adler = adler32(adler32(0L, Z_NULL, 0), filtered, (uInt)n);
-    b->out = b->arena + b->arena_size - cap;
-    z.next_in = filtered;
-    z.avail_in = (uInt)n;
-    z.next_out = b->out;
-    z.avail_out = (uInt)(cap - 4); /* 4 bytes kept for the zlib trailer */
-    int zr = deflate(&z, b->last ? Z_FINISH : Z_SYNC_FLUSH);
-    if (zr != (b->last ? Z_STREAM_END : Z_OK) || z.avail_in != 0) b->failed = 1;
-    b->size = cap - 4 - z.avail_out;
-    deflateEnd(&z);
+    if (zr != (last ? Z_STREAM_END : Z_OK)) b->failed = 1;
+    b->raw = (size_t)(b->y1 - b->y0) * (row + 1);
+    b->adler = adler;
+    b->size = b->cap - 4 - z->avail_out;
 }
 
 static void put32(uint8_t *p, uint32_t v)
@@ -247,17 +272,48 @@ static int write_png8(rtrt_context *ctx, FILE *f, const uint8_t *rgba, int w, in
     /* a row of 4-byte pixels and its filter byte must fit zlib's counts */
     if ((uint64_t)w * 4 + 1 > (uint64_t)UINT32_MAX / 8 || (uint64_t)h * ((uint64_t)w * 4 + 1) > (uint64_t)UINT32_MAX / 2)
         return write_png(f, rgba, 8, w, h);
+    png8_job *j = mem_calloc(1, sizeof *j);
+    if (!j) return 0;
     int bands = h >= 8 * PNG8_BANDS ? PNG8_BANDS : 1;
-    png8_band band[PNG8_BANDS];
-    for (int i = 0; i < bands; i++)
-        band[i] = (png8_band){rgba, w, (int)((int64_t)h * i / bands), (int)((int64_t)h * (i + 1) / bands), NULL, 0, 0,
-                              NULL, 0, 0, 0, i == bands - 1, 0};
     /* the workers only when they are free: a frame in flight (the viewer's
      * double buffering) would be waited for, and frameless rendering never
      * ends by itself, so the bands would wait for ever; then they are
      * deflated here, one after another (the same bytes) */
     struct pool *p = ctx && ctx->pool && !ctx->pool->busy ? ctx->pool : NULL;
-    int ok = parallel_for(p, (uint32_t)bands, png8_deflate, band) == 0;
+    int threads = p ? p->threads : 1, slots = threads < bands ? threads : bands;
+    size_t row = (size_t)w * 4, rowcap = (row + 1 + 63) & ~(size_t)63, total = (size_t)slots * (PNG8_ZLIB_STATE + rowcap);
+    j->rgba = rgba;
+    j->w = w;
+    j->h = h;
+    j->bands = bands;
+    for (int i = 0; i < bands; i++) {
+        png8_band *b = &j->band[i];
+        b->y0 = (int)((int64_t)h * i / bands);
+        b->y1 = (int)((int64_t)h * (i + 1) / bands);
+        size_t n = (size_t)(b->y1 - b->y0) * (row + 1);
+        /* deflateBound before the stream exists: zlib's own formula for a
+         * stored worst case, plus the sync flush's and the trailer's bytes */
+        b->cap = (n + (n >> 12) + (n >> 14) + (n >> 25) + 64 + 63) & ~(size_t)63;
+        total += b->cap;
+    }
+    uint8_t *block = mem_alloc_aligned(1, total, 64);
+    int ok = block != NULL;
+    if (ok) {
+        uint8_t *at = block;
+        for (int k = 0; k < slots; k++) {
+            j->slot[k].arena = at;
+            j->slot[k].row = at + PNG8_ZLIB_STATE;
+            at += PNG8_ZLIB_STATE + rowcap;
+        }
+        for (int i = 0; i < bands; i++) {
+            j->band[i].out = at;
+            at += j->band[i].cap;
+        }
+        ok = parallel_for(p, (uint32_t)bands, png8_deflate, j) == 0;
+    }
+    for (int k = 0; k < slots; k++)
+        if (j->slot[k].ready) deflateEnd(&j->slot[k].z);
+    png8_band *band = j->band;
     uLong adler = adler32(0L, Z_NULL, 0);
     for (int i = 0; i < bands; i++) {
         ok &= !band[i].failed;
@@ -287,7 +343,8 @@ static int write_png8(rtrt_context *ctx, FILE *f, const uint8_t *rgba, int w, in
         ok = png8_chunk(f, "IDAT", i == 0 ? zhead : NULL, i == 0 ? 2 : 0, data, n);
     }
     ok = ok && png8_chunk(f, "IEND", NULL, 0, NULL, 0);
-    for (int i = 0; i < bands; i++) mem_free_aligned(band[i].arena);
+    mem_free_aligned(block);
+    mem_free(j);
     return ok;
 }
 
