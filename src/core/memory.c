@@ -142,10 +142,56 @@ static void populate(void *p, size_t size)
  * zeroed page at most; refused advice or a failed map falls back to calloc. */
 #define HUGE_BUF_MIN ((size_t)256 << 10)
 
-static void *alloc_huge_block(size_t bytes, size_t align, size_t *mapped)
+/* The frame-sized blocks carry no header words: a 4 MiB accumulation
+ * buffer with 128 bytes of them in front spilled into a third 2 MiB page,
+ * zeroed whole for those bytes (and a header page of its own below the
+ * block, 4 KiB pages in a region of their own, cost this VM more than the
+ * zeroing). Their mappings are kept here instead, a slot a live block
+ * (the key published last, with release order; 0: free); when every slot
+ * is taken a block has its header words inside as before. */
+#define HUGE_SLOTS 64
+static _Atomic uintptr_t huge_key[HUGE_SLOTS];
+static size_t huge_len[HUGE_SLOTS];
+
+/* A free slot, taken (key 1 until huge_publish), or -1 when all are in use. */
+static int huge_reserve(void)
+{
+    for (int i = 0; i < HUGE_SLOTS; i++) {
+        uintptr_t none = 0;
+        if (atomic_load_explicit(&huge_key[i], memory_order_relaxed) == 0 &&
+            atomic_compare_exchange_strong_explicit(&huge_key[i], &none, (uintptr_t)1, memory_order_acquire,
+                                                    memory_order_relaxed))
+            return i;
+    }
+    return -1;
+}
+
+/* Slot i holds block p of len bytes from now (p NULL: the slot is free again). */
+static void huge_publish(int i, void *p, size_t len)
+{
+    huge_len[i] = len;
+    atomic_store_explicit(&huge_key[i], (uintptr_t)p, memory_order_release);
+}
+
+/* The mapping's length of a registered block p (its slot freed), or 0. */
+static size_t huge_unregister(void *p)
+{
+    if (((uintptr_t)p & (HUGE_PAGE - 1)) != 0) return 0; /* registered blocks start on a 2 MiB boundary */
+    for (int i = 0; i < HUGE_SLOTS; i++)
+        if (atomic_load_explicit(&huge_key[i], memory_order_acquire) == (uintptr_t)p) {
+            size_t len = huge_len[i];
+            atomic_store_explicit(&huge_key[i], 0, memory_order_release);
+            return len;
+        }
+    return 0;
+}
+
+/* A block of whole 2 MiB pages: mapped 2 MiB-aligned, advised huge and
+ * populated. `head` bytes before the returned pointer are the block's
+ * (0 for a registered block). */
+static char *map_huge(size_t bytes, size_t head, size_t *mapped)
 {
 #ifdef MADV_HUGEPAGE
-    size_t head = align > 64 ? align : 64; /* the header words sit below p, inside the block */
     if (bytes > SIZE_MAX - head - 2 * HUGE_PAGE) return NULL;
     size_t whole = (bytes + head + HUGE_PAGE - 1) & ~(HUGE_PAGE - 1), span = whole + HUGE_PAGE;
     char *m = mmap(NULL, span, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
@@ -161,13 +207,14 @@ static void *alloc_huge_block(size_t bytes, size_t align, size_t *mapped)
     return (char *)a + head;
 #else
     (void)bytes;
-    (void)align;
+    (void)head;
     (void)mapped;
     return NULL;
 #endif
 }
 
-/* Below p: the mapping's length (0: a calloc block) and the pointer to free. */
+/* Below p (unregistered blocks): the mapping's length (0: a calloc block)
+ * and the pointer to free. */
 void *mem_alloc_aligned(size_t count, size_t size, size_t align)
 {
     size_t bytes = mem_mul(count, size);
@@ -176,19 +223,28 @@ void *mem_alloc_aligned(size_t count, size_t size, size_t align)
     if (align < sizeof(void *)) align = sizeof(void *);
     if (injected_failure()) return NULL;
     size_t mapped = 0;
-    char *p = bytes >= HUGE_BUF_MIN && align <= 4096 ? alloc_huge_block(bytes, align, &mapped) : NULL;
-    if (p) {
-        void *base = p - (align > 64 ? align : 64);
-        memcpy(p - sizeof(void *), &base, sizeof base);
-        memcpy(p - 2 * sizeof(void *), &mapped, sizeof mapped);
-        return p;
+    if (bytes >= HUGE_BUF_MIN && align <= 4096) {
+        int slot = huge_reserve();
+        size_t head = align > 64 ? align : 64; /* without a slot: the header words inside */
+        char *p;
+        if (slot >= 0) {
+            p = map_huge(bytes, 0, &mapped);
+            huge_publish(slot, p, mapped);
+            if (p) return p;
+        } else if ((p = map_huge(bytes, head, &mapped)) != NULL) {
+            void *base = p - head;
+            memcpy(p - sizeof(void *), &base, sizeof base);
+            memcpy(p - 2 * sizeof(void *), &mapped, sizeof mapped);
+            return p;
+        }
+        mapped = 0;
     }
     size_t total = bytes + align + 2 * sizeof(void *);
     if (total < bytes) return NULL;
     char *base = calloc(1, total);
     if (!base) return NULL;
     uintptr_t a = ((uintptr_t)base + 2 * sizeof(void *) + align - 1) & ~(uintptr_t)(align - 1);
-    p = (char *)a;
+    char *p = (char *)a;
     memcpy(p - sizeof(void *), &base, sizeof base);
     memcpy(p - 2 * sizeof(void *), &mapped, sizeof mapped);
     populate(advise_huge(p, bytes), bytes);
@@ -198,6 +254,11 @@ void *mem_alloc_aligned(size_t count, size_t size, size_t align)
 void mem_free_aligned(void *p)
 {
     if (!p) return;
+    size_t len = huge_unregister(p);
+    if (len) {
+        munmap(p, len);
+        return;
+    }
     void *base;
     size_t mapped;
     memcpy(&base, (char *)p - sizeof(void *), sizeof base);
