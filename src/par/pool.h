@@ -21,6 +21,7 @@ typedef struct pool_slot {
 typedef struct pool {
     int threads;
     pthread_t *tids;
+    void **stacks; /* each worker's own 2 MiB stack (pool.c), or NULL: glibc's */
     barrier bar;
     pool_slot slot[2];
     unsigned submitted; /* tasks submitted so far (master only) */
