@@ -43,11 +43,12 @@
 #define HUGE ((uintptr_t)2 << 20)
 #define HEAD_ROOM ((uintptr_t)64 << 10) /* below the boundary: the spacer's header and the top's */
 
+#ifdef ONESHOT_GLIBC
 static void *spacer;
 
 static void heap_on_huge_pages(size_t bytes)
 {
-#if defined(ONESHOT_GLIBC) && defined(MADV_HUGEPAGE)
+#ifdef MADV_HUGEPAGE
     /* a block bigger than the free top comes from the top: its address
      * says where the top starts */
     void *probe = malloc(HEAD_ROOM);
@@ -67,6 +68,7 @@ static void heap_on_huge_pages(size_t bytes)
     (void)bytes;
 #endif
 }
+#endif
 
 void oneshot_begin(void)
 {
@@ -93,7 +95,9 @@ void oneshot_end(int rc)
      * for the whole address space; ~1-1.5 ms of a 25 ms render. exit()
      * still flushes stdio and runs the atexit handlers; the library's
      * teardown is the same code the other commands and the tests run. */
+#ifdef ONESHOT_GLIBC
     free(spacer);
+#endif
     exit(rc);
 #endif
 }
