@@ -12,6 +12,9 @@
 void cell_cubic(const float c[8], const double a[3], const double b[3], double coef[4])
 {
     double k0 = 0, k1 = 0, k2 = 0, k3 = 0;
+    /* unrolled, the corner's choices are constants: no branches, and the
+     * products shared between terms are formed once (the same operations) */
+#pragma GCC unroll 8
     for (int i = 0; i < 8; i++) {
         /* corner weight along each axis: (1 - x) for bit 0, x for bit 1 */
         int bx = i & 1, by = (i >> 1) & 1, bz = (i >> 2) & 1;

@@ -49,8 +49,14 @@ static void mip_sample(const vtrace *vt, float t, mip_list *ml)
     float l[3];
     for (int a = 0; a < 3; a++) {
         float p = vt->o[a] + vt->d[a] * t;
-        int k = (int)floorf(p);
-        k = k < vt->lo[0][a] ? vt->lo[0][a] : k > vt->hi[0][a] ? vt->hi[0][a] : k;
+        /* (int)floorf(p) clamped to [lo, hi] without floorf (a libm call on
+         * baseline x86-64), as dda_start: lo >= 0, so on [lo, hi + 1) floor
+         * is truncation; below lo (and NaN) it is lo; above, hi (NaN then
+         * fails the test on l below either way) */
+        int lo = vt->lo[0][a], hi = vt->hi[0][a], k;
+        if (!(p >= (float)lo)) k = lo;
+        else if (p < (float)(hi + 1)) k = (int)p;
+        else k = hi;
         c[a] = k;
         l[a] = p - (float)k;
         if (!(l[a] >= -1e-3f && l[a] <= 1.001f)) return;
@@ -157,46 +163,123 @@ static int mip_walk(vtrace *vt, int level, const int lo[3], const int hi[3], flo
     }
 }
 
-/* The cells [lo, hi] between t0 and t1 for MIP: visit_cell's work, with a
- * bound tighter than the corners' max before the cubic (the segment's box
- * in the cell: a multilinear function peaks at a corner of any box; the
- * slack covers float rounding). Returns 1 to stop. */
-static int mip_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
+/* One cell c between t0 and t1 for MIP: visit_cell's work, with a bound
+ * tighter than the corners' max before the cubic (the segment's box in
+ * the cell: a multilinear function peaks at a corner of any box; the
+ * slack covers float rounding). volume_mip_bound8 takes mx and ub with
+ * these operations. Returns 1 to stop. */
+static inline int mip_cell(vtrace *vt, const int c[3], float t0, float t1)
+{
+    float v[8];
+    mip_corners(vt, c, v);
+    float mn = v[0], mx = v[0];
+    for (int k = 1; k < 8; k++) {
+        mn = v[k] < mn ? v[k] : mn;
+        mx = v[k] > mx ? v[k] : mx;
+    }
+    if (mx > vt->best && mx >= vt->prune) {
+        float p0[3], p1[3];
+        for (int k = 0; k < 3; k++) {
+            p0[k] = vt->o[k] + vt->d[k] * t0 - (float)c[k];
+            p1[k] = vt->o[k] + vt->d[k] * t1 - (float)c[k];
+        }
+        float ub = cell_box_max(v, p0, p1) + 1e-4f * ((mx - mn) + fabsf(mx) + 1.0f);
+        if (ub > vt->best && ub >= vt->prune) {
+            /* mip_visit_cell's work on the corners in hand */
+            double at, m = mip_cell_value(vt, c, v, t0, t1, &at);
+            if (m > vt->best) {
+                vt->best = m;
+                vt->best_t = t0 + at;
+            }
+            if (vt->best >= vt->stop) return 1;
+        }
+    }
+    return 0;
+}
+
+/* The cells [lo, hi] between t0 and t1 for MIP, one at a time (mip_cell).
+ * q = NULL; else they are appended to q for the 8-wide bounds (mip_flush).
+ * Returns 1 to stop. */
+static int mip_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1, mip_cellq *q)
 {
     dda g;
     dda_start(vt, 0, lo, hi, t0, t1, &g);
     for (;;) {
         dda_exit(&g, t1);
         if (g.texit >= g.tm) {
-            const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
-            float v[8];
-            mip_corners(vt, c, v);
-            float mn = v[0], mx = v[0];
-            for (int k = 1; k < 8; k++) {
-                mn = v[k] < mn ? v[k] : mn;
-                mx = v[k] > mx ? v[k] : mx;
-            }
-            if (mx > vt->best && mx >= vt->prune) {
-                float p0[3], p1[3];
-                for (int k = 0; k < 3; k++) {
-                    p0[k] = vt->o[k] + vt->d[k] * g.tm - (float)c[k];
-                    p1[k] = vt->o[k] + vt->d[k] * g.texit - (float)c[k];
-                }
-                float ub = cell_box_max(v, p0, p1) + 1e-4f * ((mx - mn) + fabsf(mx) + 1.0f);
-                if (ub > vt->best && ub >= vt->prune) {
-                    /* mip_visit_cell's work on the corners in hand */
-                    double at, m = mip_cell_value(vt, c, v, g.tm, g.texit, &at);
-                    if (m > vt->best) {
-                        vt->best = m;
-                        vt->best_t = g.tm + at;
-                    }
-                    if (vt->best >= vt->stop) return 1;
-                }
+            if (q) {
+                int n = q->n++;
+                q->c[0][n] = g.i[0], q->c[1][n] = g.i[1], q->c[2][n] = g.i[2];
+                q->t0[n] = g.tm, q->t1[n] = g.texit;
+            } else {
+                const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
+                if (mip_cell(vt, c, g.tm, g.texit)) return 1;
             }
         }
         if (!dda_step(vt, &g, lo, hi, t1)) return 0;
     }
 }
+
+/* The largest float at most x: a float compares above (or at least) it
+ * whenever it compares so with x, so the 8-wide mask lets through every
+ * cell the double comparisons would. */
+static float float_at_most(double x)
+{
+    float f = (float)x;
+    return (double)f > x ? nextafterf(f, -INFINITY) : f;
+}
+
+/* The queued cells of q in order, 8 bounds at a time (all = 0: whole
+ * batches only, the rest stays queued). A lane the mask drops fails
+ * mip_cell's tests at the batch's starting max, and so at any later one
+ * (the max only rises); the lanes it keeps take mip_cell's tests again
+ * with the running max, in order, on the same bits. Returns 1 to stop. */
+static int mip_flush(vtrace *vt, mip_cellq *q, int all)
+{
+    int k = 0;
+    for (; k + 8 <= q->n || (all && k < q->n); k += 8) {
+        int n = q->n - k < 8 ? q->n - k : 8;
+        for (int j = n; j < 8; j++) { /* pad with the batch's first cell */
+            q->c[0][k + j] = q->c[0][k], q->c[1][k + j] = q->c[1][k], q->c[2][k + j] = q->c[2][k];
+            q->t0[k + j] = q->t0[k], q->t1[k + j] = q->t1[k];
+        }
+        float mx[8], ub[8];
+        int m = volume_mip_bound8(vt, q, k, float_at_most(vt->best), float_at_most(vt->prune), mx, ub);
+        if (m < 0) {
+            for (int j = 0; j < n; j++) {
+                const int c[3] = {q->c[0][k + j], q->c[1][k + j], q->c[2][k + j]};
+                if (mip_cell(vt, c, q->t0[k + j], q->t1[k + j])) return 1;
+            }
+            continue;
+        }
+        for (unsigned b = (unsigned)m & ((1u << n) - 1); b; b &= b - 1) {
+            int j = __builtin_ctz(b), i = k + j;
+            if (!(mx[j] > vt->best && mx[j] >= vt->prune && ub[j] > vt->best && ub[j] >= vt->prune)) continue;
+            const int c[3] = {q->c[0][i], q->c[1][i], q->c[2][i]};
+            float v[8];
+            mip_corners(vt, c, v);
+            double at, mv = mip_cell_value(vt, c, v, q->t0[i], q->t1[i], &at);
+            if (mv > vt->best) {
+                vt->best = mv;
+                vt->best_t = q->t0[i] + at;
+            }
+            if (vt->best >= vt->stop) return 1;
+        }
+    }
+    int rest = q->n - k;
+    for (int j = 0; j < rest; j++) {
+        q->c[0][j] = q->c[0][k + j], q->c[1][j] = q->c[1][k + j], q->c[2][j] = q->c[2][k + j];
+        q->t0[j] = q->t0[k + j], q->t1[j] = q->t1[k + j];
+    }
+    q->n = rest;
+    return 0;
+}
+
+static _Atomic int mip_simd_off;
+static int mip_layout_init(const rtrt_volume *v, int neg, mip_layout *ly);
+#ifndef MIP_FLUSH_ALL
+#define MIP_FLUSH_ALL 0
+#endif
 
 /* Exact MIP with max-bound culling. Pass 1 (mip_collect) finds the blocks
  * and a value L the ray reaches; pass 2 visits the blocks front to back,
@@ -217,13 +300,19 @@ static void mip_run(vtrace *vt, float t0, float t1)
         mip_walk(vt, top, vt->lo[top], vt->hi[top], t0, t1);
         return;
     }
+    mip_cellq q, *qp = NULL;
+    q.n = 0;
+    if (volume_avx2() && !atomic_load_explicit(&mip_simd_off, memory_order_relaxed) && mip_layout_init(v, vt->neg, &vt->ly))
+        qp = &q;
     for (int k = 0; k < ml.n; k++) {
         const mip_block *b = &ml.b[k];
         if (!(b->mx > vt->best && b->mx >= vt->prune)) continue;
         int clo[3], chi[3];
         child_range(vt, 1, b->i, clo, chi);
-        if (mip_cells(vt, clo, chi, b->t0, b->t1)) return;
+        if (mip_cells(vt, clo, chi, b->t0, b->t1, qp)) return;
+        if (qp && mip_flush(vt, qp, MIP_FLUSH_ALL)) return;
     }
+    if (qp) mip_flush(vt, qp, 1);
 }
 
 /* Sampled MIP (rtrt_scene_set_volume_mip_step > 0): the maximum of the
@@ -241,8 +330,6 @@ static void mip_run(vtrace *vt, float t0, float t1)
 
 /* Off: every sampled MIP takes the scalar march (tests hold the 8-wide
  * one to it). */
-static _Atomic int mip_simd_off;
-
 int volume_mip_set_simd(int on)
 {
     atomic_store(&mip_simd_off, !on);

@@ -144,9 +144,88 @@ int volume_mip_march8(vtrace *vt, long k0, long k1)
     }
     return 0;
 }
+
+/* The exact MIP's cell bounds for 8 cells (volume_mip.c, mip_cells): per
+ * lane the corners' max mx and the segment box's bound ub, with the scalar
+ * code's operations in its order (min/max as its ?: picks, cell_box_max's
+ * edges, the same slack), so mx and ub are the scalar bits. Returns the
+ * lanes where both are above best and at least prune (float thresholds at
+ * or below the caller's doubles: a superset, which the caller narrows in
+ * order), or -1 where the gathers would read past the voxels. */
+int volume_mip_bound8(const vtrace *vt, const mip_cellq *q, int k, float best, float prune, float mx[8], float ub[8])
+{
+    const mip_layout *ly = &vt->ly;
+    __m256i o3[3][2];
+    __m256 p0[3], p1[3];
+    const __m256 t0 = _mm256_loadu_ps(q->t0 + k), t1 = _mm256_loadu_ps(q->t1 + k);
+    for (int a = 0; a < 3; a++) {
+        __m256i c = _mm256_loadu_si256((const __m256i *)(q->c[a] + k));
+        o3[a][0] = axis_offsets(ly, a, c);
+        o3[a][1] = axis_offsets(ly, a, _mm256_add_epi32(c, _mm256_set1_epi32(1)));
+        /* p = o + d * t - c, as (o + d * t) - c */
+        const __m256 o = _mm256_set1_ps(vt->o[a]), d = _mm256_set1_ps(vt->d[a]), cf = _mm256_cvtepi32_ps(c);
+        p0[a] = _mm256_sub_ps(_mm256_add_ps(o, _mm256_mul_ps(d, t0)), cf);
+        p1[a] = _mm256_sub_ps(_mm256_add_ps(o, _mm256_mul_ps(d, t1)), cf);
+    }
+    __m256i far = _mm256_add_epi32(_mm256_add_epi32(o3[0][1], o3[1][1]), o3[2][1]);
+    if (_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(far, _mm256_set1_epi32(ly->safe))))) return -1;
+    __m256 cv[8];
+    for (int j = 0; j < 8; j++) {
+        __m256i off = _mm256_add_epi32(_mm256_add_epi32(o3[0][j & 1], o3[1][(j >> 1) & 1]), o3[2][j >> 2]);
+        cv[j] = corner8(ly, off);
+        if (vt->neg) cv[j] = _mm256_xor_ps(cv[j], _mm256_set1_ps(-0.0f));
+    }
+    /* mn = v < mn ? v : mn, mx = v > mx ? v : mx, corners 1..7 in order */
+    __m256 mn = cv[0], m = cv[0];
+    for (int j = 1; j < 8; j++) {
+        mn = _mm256_min_ps(cv[j], mn);
+        m = _mm256_max_ps(cv[j], m);
+    }
+    /* cell_box_max: lo = p0 < p1 ? p0 : p1, hi = p0 < p1 ? p1 : p0 */
+    __m256 lo[3], hi[3];
+    for (int a = 0; a < 3; a++) {
+        lo[a] = _mm256_min_ps(p0[a], p1[a]);
+        hi[a] = _mm256_max_ps(p1[a], p0[a]);
+    }
+    __m256 x[2][4], y[4][2];
+    for (int j = 0; j < 4; j++) {
+        __m256 d = _mm256_sub_ps(cv[2 * j + 1], cv[2 * j]);
+        x[0][j] = _mm256_add_ps(cv[2 * j], _mm256_mul_ps(d, lo[0]));
+        x[1][j] = _mm256_add_ps(cv[2 * j], _mm256_mul_ps(d, hi[0]));
+    }
+    for (int p = 0; p < 2; p++)
+        for (int z = 0; z < 2; z++) {
+            __m256 d = _mm256_sub_ps(x[p][2 * z + 1], x[p][2 * z]);
+            y[2 * p + 0][z] = _mm256_add_ps(x[p][2 * z], _mm256_mul_ps(d, lo[1]));
+            y[2 * p + 1][z] = _mm256_add_ps(x[p][2 * z], _mm256_mul_ps(d, hi[1]));
+        }
+    __m256 bm = _mm256_set1_ps(-INFINITY);
+    for (int j = 0; j < 4; j++) {
+        __m256 d = _mm256_sub_ps(y[j][1], y[j][0]);
+        __m256 f0 = _mm256_add_ps(y[j][0], _mm256_mul_ps(d, lo[2]));
+        __m256 f1 = _mm256_add_ps(y[j][0], _mm256_mul_ps(d, hi[2]));
+        f0 = _mm256_max_ps(f0, f1);
+        bm = _mm256_max_ps(f0, bm);
+    }
+    /* + 1e-4f * ((mx - mn) + fabsf(mx) + 1.0f) */
+    __m256 am = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), m);
+    __m256 slack = _mm256_add_ps(_mm256_add_ps(_mm256_sub_ps(m, mn), am), _mm256_set1_ps(1.0f));
+    __m256 u = _mm256_add_ps(bm, _mm256_mul_ps(_mm256_set1_ps(1e-4f), slack));
+    _mm256_storeu_ps(mx, m);
+    _mm256_storeu_ps(ub, u);
+    const __m256 b = _mm256_set1_ps(best), pr = _mm256_set1_ps(prune);
+    __m256 ok = _mm256_and_ps(_mm256_cmp_ps(m, b, _CMP_GT_OQ), _mm256_cmp_ps(m, pr, _CMP_GE_OQ));
+    ok = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(u, b, _CMP_GT_OQ), _mm256_cmp_ps(u, pr, _CMP_GE_OQ)));
+    return _mm256_movemask_ps(ok);
+}
 #else
 int volume_mip_march8(vtrace *vt, long k0, long k1)
 {
     return volume_mip_march1(vt, k0, k1); /* no AVX2 in this build */
+}
+int volume_mip_bound8(const vtrace *vt, const mip_cellq *q, int k, float best, float prune, float mx[8], float ub[8])
+{
+    (void)vt, (void)q, (void)k, (void)best, (void)prune, (void)mx, (void)ub;
+    return -1; /* no AVX2 in this build: the scalar cells */
 }
 #endif

@@ -196,6 +196,22 @@ static inline void child_range(const vtrace *vt, int level, const int i[3], int 
 int volume_mip_march1(vtrace *vt, long k0, long k1);
 int volume_mip_march8(vtrace *vt, long k0, long k1);
 
+/* The exact MIP's cells in pass-2 order (volume_mip.c, mip_run), queued so
+ * that their bounds are taken 8 at a time: cell c[0..2][i] between ray
+ * parameters t0[i] and t1[i]. Room past MIP_CELLQ pads a last, partial
+ * batch. */
+enum { MIP_CELLQ = 48 };
+typedef struct mip_cellq {
+    int n;
+    int c[3][MIP_CELLQ + 8];
+    float t0[MIP_CELLQ + 8], t1[MIP_CELLQ + 8];
+} mip_cellq;
+/* Cells k..k+7 of q (volume_mip8.c, with AVX2): their corners' max and
+ * segment bound (mx, ub: mip_cells' bits) and the lanes where both pass
+ * best and prune; -1 to take the scalar cells (past the voxels' end, or
+ * a build without AVX2). */
+int volume_mip_bound8(const vtrace *vt, const mip_cellq *q, int k, float best, float prune, float mx[8], float ub[8]);
+
 /* Sets up the voxel-space ray and clip ranges for mode; returns 0 if the
  * ray misses (volume_trace.c). */
 int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style *st, const ray *r, int mode, float *t0,
