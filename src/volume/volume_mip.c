@@ -21,12 +21,16 @@ typedef struct mip_block {
     int i[3];
     float t0, t1, mx;
 } mip_block;
-enum { MIP_BLOCKS = 1024 };
+enum { MIP_BLOCKS = 1024, MIP_SAMPLES = 256 };
 typedef struct mip_list {
     int n, full;
     int use_lower;  /* the volume has no NaN: lower bounds the ray's max */
     float lower;
     double margin;  /* rounding slack below lower */
+    /* with the 8-wide samples: the ray parameters still to sample (the
+     * middles of blocks met above lower), taken after the walk */
+    int defer, ns;
+    float st[MIP_SAMPLES + 8];
     mip_block b[MIP_BLOCKS];
 } mip_list;
 
@@ -36,6 +40,7 @@ typedef struct mip_list {
 static void mip_list_init(mip_list *ml, const rtrt_volume *v)
 {
     ml->n = ml->full = 0;
+    ml->defer = ml->ns = 0;
     ml->lower = -INFINITY;
     ml->use_lower = !v->has_nan;
     ml->margin = 1e-3 * ((double)v->vmax - v->vmin) + 1e-5 * fmax(fabs(v->vmin), fabs(v->vmax));
@@ -78,7 +83,11 @@ static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3],
             float mm[2];
             mip_block_range(vt, level, c, mm);
             if (g.texit > g.tm && mm[0] > ml->lower) ml->lower = mm[0];
-            if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) mip_sample(vt, 0.5f * (g.tm + g.texit), ml);
+            if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) {
+                float t = 0.5f * (g.tm + g.texit);
+                if (!ml->defer) mip_sample(vt, t, ml);
+                else if (ml->ns < MIP_SAMPLES) ml->st[ml->ns++] = t;
+            }
             /* a block below what the ray already reaches is culled by pass 2
              * (its bound only rises): neither list nor enter it */
             double below = -INFINITY;
@@ -236,15 +245,16 @@ static float float_at_most(double x)
  * with the running max, in order, on the same bits. Returns 1 to stop. */
 static int mip_flush(vtrace *vt, mip_cellq *q, int all)
 {
-    int k = 0;
+    int k = q->k;
     for (; k + 8 <= q->n || (all && k < q->n); k += 8) {
         int n = q->n - k < 8 ? q->n - k : 8;
         for (int j = n; j < 8; j++) { /* pad with the batch's first cell */
             q->c[0][k + j] = q->c[0][k], q->c[1][k + j] = q->c[1][k], q->c[2][k + j] = q->c[2][k];
             q->t0[k + j] = q->t0[k], q->t1[k + j] = q->t1[k];
         }
+        if (q->fbest_of != vt->best) q->fbest = float_at_most(q->fbest_of = vt->best);
         float mx[8], ub[8];
-        int m = volume_mip_bound8(vt, q, k, float_at_most(vt->best), float_at_most(vt->prune), mx, ub);
+        int m = volume_mip_bound8(vt, q, k, q->fbest, q->fprune, mx, ub);
         if (m < 0) {
             for (int j = 0; j < n; j++) {
                 const int c[3] = {q->c[0][k + j], q->c[1][k + j], q->c[2][k + j]};
@@ -266,20 +276,23 @@ static int mip_flush(vtrace *vt, mip_cellq *q, int all)
             if (vt->best >= vt->stop) return 1;
         }
     }
-    int rest = q->n - k;
-    for (int j = 0; j < rest; j++) {
-        q->c[0][j] = q->c[0][k + j], q->c[1][j] = q->c[1][k + j], q->c[2][j] = q->c[2][k + j];
-        q->t0[j] = q->t0[k + j], q->t1[j] = q->t1[k + j];
+    if (k >= q->n) {
+        q->k = q->n = 0;
+    } else if (q->n > MIP_CELLQ - 16) { /* room for the next block's cells */
+        int rest = q->n - k;
+        for (int j = 0; j < rest; j++) {
+            q->c[0][j] = q->c[0][k + j], q->c[1][j] = q->c[1][k + j], q->c[2][j] = q->c[2][k + j];
+            q->t0[j] = q->t0[k + j], q->t1[j] = q->t1[k + j];
+        }
+        q->k = 0, q->n = rest;
+    } else {
+        q->k = k;
     }
-    q->n = rest;
     return 0;
 }
 
 static _Atomic int mip_simd_off;
 static int mip_layout_init(const rtrt_volume *v, int neg, mip_layout *ly);
-#ifndef MIP_FLUSH_ALL
-#define MIP_FLUSH_ALL 0
-#endif
 
 /* Exact MIP with max-bound culling. Pass 1 (mip_collect) finds the blocks
  * and a value L the ray reaches; pass 2 visits the blocks front to back,
@@ -293,24 +306,37 @@ static void mip_run(vtrace *vt, float t0, float t1)
     const rtrt_volume *v = vt->v;
     mip_list ml;
     mip_list_init(&ml, v);
+    int wide = volume_avx2() && !atomic_load_explicit(&mip_simd_off, memory_order_relaxed) &&
+               mip_layout_init(v, vt->neg, &vt->ly);
+    ml.defer = wide;
     int top = LEVELS - 1;
     mip_collect(vt, top, vt->lo[top], vt->hi[top], t0, t1, &ml);
+    for (int k = 0; k < ml.ns; k += 8) {
+        float *t = ml.st + k, m;
+        for (int j = ml.ns - k; j < 8; j++) t[j] = t[0]; /* pad with the batch's first */
+        if (volume_mip_sample8(vt, t, &m) == 0) {
+            if (m > ml.lower) ml.lower = m;
+        } else {
+            for (int j = 0; j < 8 && k + j < ml.ns; j++) mip_sample(vt, t[j], &ml);
+        }
+    }
     if (ml.use_lower && ml.lower > -INFINITY) vt->prune = (ml.lower < vt->stop ? ml.lower : vt->stop) - ml.margin;
     if (ml.full) {
         mip_walk(vt, top, vt->lo[top], vt->hi[top], t0, t1);
         return;
     }
-    mip_cellq q, *qp = NULL;
-    q.n = 0;
-    if (volume_avx2() && !atomic_load_explicit(&mip_simd_off, memory_order_relaxed) && mip_layout_init(v, vt->neg, &vt->ly))
-        qp = &q;
+    mip_cellq q, *qp = wide ? &q : NULL;
+    q.k = q.n = 0;
+    q.fbest_of = vt->best;
+    q.fbest = float_at_most(vt->best);
+    q.fprune = float_at_most(vt->prune);
     for (int k = 0; k < ml.n; k++) {
         const mip_block *b = &ml.b[k];
         if (!(b->mx > vt->best && b->mx >= vt->prune)) continue;
         int clo[3], chi[3];
         child_range(vt, 1, b->i, clo, chi);
         if (mip_cells(vt, clo, chi, b->t0, b->t1, qp)) return;
-        if (qp && mip_flush(vt, qp, MIP_FLUSH_ALL)) return;
+        if (qp && qp->n - qp->k >= 8 && mip_flush(vt, qp, 0)) return;
     }
     if (qp) mip_flush(vt, qp, 1);
 }

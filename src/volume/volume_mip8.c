@@ -218,6 +218,51 @@ int volume_mip_bound8(const vtrace *vt, const mip_cellq *q, int k, float best, f
     ok = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(u, b, _CMP_GT_OQ), _mm256_cmp_ps(u, pr, _CMP_GE_OQ)));
     return _mm256_movemask_ps(ok);
 }
+
+/* The largest trilinear value at the 8 ray parameters t (MIP's first pass:
+ * a value the ray reaches), into *out; lanes off their cell by more than
+ * 1e-3 (rounding at the clip box's faces) count for nothing, as in
+ * mip_sample. Returns -1 where the gathers would read past the voxels. */
+int volume_mip_sample8(const vtrace *vt, const float t[8], float *out)
+{
+    const mip_layout *ly = &vt->ly;
+    const __m256 tt = _mm256_loadu_ps(t);
+    __m256i o3[3][2];
+    __m256 l[3], ok = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
+    for (int a = 0; a < 3; a++) {
+        __m256 p = _mm256_add_ps(_mm256_set1_ps(vt->o[a]), _mm256_mul_ps(_mm256_set1_ps(vt->d[a]), tt));
+        __m256i c = _mm256_cvttps_epi32(_mm256_floor_ps(p));
+        c = _mm256_min_epi32(_mm256_max_epi32(c, _mm256_set1_epi32(vt->lo[0][a])), _mm256_set1_epi32(vt->hi[0][a]));
+        l[a] = _mm256_sub_ps(p, _mm256_cvtepi32_ps(c));
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps(l[a], _mm256_set1_ps(-1e-3f), _CMP_GE_OQ));
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps(l[a], _mm256_set1_ps(1.001f), _CMP_LE_OQ));
+        o3[a][0] = axis_offsets(ly, a, c);
+        o3[a][1] = axis_offsets(ly, a, _mm256_add_epi32(c, _mm256_set1_epi32(1)));
+    }
+    __m256i far = _mm256_add_epi32(_mm256_add_epi32(o3[0][1], o3[1][1]), o3[2][1]);
+    if (_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(far, _mm256_set1_epi32(ly->safe))))) return -1;
+    __m256 cv[8];
+    for (int q = 0; q < 8; q++) {
+        __m256i off = _mm256_add_epi32(_mm256_add_epi32(o3[0][q & 1], o3[1][(q >> 1) & 1]), o3[2][q >> 2]);
+        cv[q] = corner8(ly, off);
+        if (vt->neg) cv[q] = _mm256_xor_ps(cv[q], _mm256_set1_ps(-0.0f));
+    }
+    __m256 u = l[0], v = l[1], w = l[2];
+    __m256 x00 = _mm256_add_ps(cv[0], _mm256_mul_ps(_mm256_sub_ps(cv[1], cv[0]), u));
+    __m256 x10 = _mm256_add_ps(cv[2], _mm256_mul_ps(_mm256_sub_ps(cv[3], cv[2]), u));
+    __m256 x01 = _mm256_add_ps(cv[4], _mm256_mul_ps(_mm256_sub_ps(cv[5], cv[4]), u));
+    __m256 x11 = _mm256_add_ps(cv[6], _mm256_mul_ps(_mm256_sub_ps(cv[7], cv[6]), u));
+    __m256 y0 = _mm256_add_ps(x00, _mm256_mul_ps(_mm256_sub_ps(x10, x00), v));
+    __m256 y1 = _mm256_add_ps(x01, _mm256_mul_ps(_mm256_sub_ps(x11, x01), v));
+    __m256 val = _mm256_add_ps(y0, _mm256_mul_ps(_mm256_sub_ps(y1, y0), w));
+    /* NaN values and dropped lanes: -inf */
+    val = _mm256_blendv_ps(_mm256_set1_ps(-INFINITY), val, _mm256_and_ps(ok, _mm256_cmp_ps(val, val, _CMP_ORD_Q)));
+    __m128 h = _mm_max_ps(_mm256_castps256_ps128(val), _mm256_extractf128_ps(val, 1));
+    h = _mm_max_ps(h, _mm_movehl_ps(h, h));
+    h = _mm_max_ss(h, _mm_shuffle_ps(h, h, 1));
+    *out = _mm_cvtss_f32(h);
+    return 0;
+}
 #else
 int volume_mip_march8(vtrace *vt, long k0, long k1)
 {
@@ -227,5 +272,10 @@ int volume_mip_bound8(const vtrace *vt, const mip_cellq *q, int k, float best, f
 {
     (void)vt, (void)q, (void)k, (void)best, (void)prune, (void)mx, (void)ub;
     return -1; /* no AVX2 in this build: the scalar cells */
+}
+int volume_mip_sample8(const vtrace *vt, const float t[8], float *out)
+{
+    (void)vt, (void)t, (void)out;
+    return -1;
 }
 #endif

@@ -199,18 +199,27 @@ int volume_mip_march8(vtrace *vt, long k0, long k1);
 /* The exact MIP's cells in pass-2 order (volume_mip.c, mip_run), queued so
  * that their bounds are taken 8 at a time: cell c[0..2][i] between ray
  * parameters t0[i] and t1[i]. Room past MIP_CELLQ pads a last, partial
- * batch. */
-enum { MIP_CELLQ = 48 };
+ * batch; a block's cells (at most 10) are appended only with room for
+ * 16. */
+enum { MIP_CELLQ = 128 };
 typedef struct mip_cellq {
-    int n;
+    int k, n; /* the cells k..n-1 wait */
     int c[3][MIP_CELLQ + 8];
     float t0[MIP_CELLQ + 8], t1[MIP_CELLQ + 8];
+    /* the mask's float thresholds (at most the doubles), and the running
+     * max they were taken at */
+    double fbest_of;
+    float fbest, fprune;
 } mip_cellq;
 /* Cells k..k+7 of q (volume_mip8.c, with AVX2): their corners' max and
  * segment bound (mx, ub: mip_cells' bits) and the lanes where both pass
  * best and prune; -1 to take the scalar cells (past the voxels' end, or
  * a build without AVX2). */
 int volume_mip_bound8(const vtrace *vt, const mip_cellq *q, int k, float best, float prune, float mx[8], float ub[8]);
+/* The largest trilinear value at 8 ray parameters t inside the clip range
+ * into *out (MIP's first pass, volume_mip8.c); -1 to take the scalar
+ * samples. */
+int volume_mip_sample8(const vtrace *vt, const float t[8], float *out);
 
 /* Sets up the voxel-space ray and clip ranges for mode; returns 0 if the
  * ray misses (volume_trace.c). */
