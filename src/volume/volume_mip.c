@@ -207,23 +207,16 @@ static inline int mip_cell(vtrace *vt, const int c[3], float t0, float t1)
 }
 
 /* The cells [lo, hi] between t0 and t1 for MIP, one at a time (mip_cell).
- * q = NULL; else they are appended to q for the 8-wide bounds (mip_flush).
  * Returns 1 to stop. */
-static int mip_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1, mip_cellq *q)
+static int mip_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
 {
     dda g;
     dda_start(vt, 0, lo, hi, t0, t1, &g);
     for (;;) {
         dda_exit(&g, t1);
         if (g.texit >= g.tm) {
-            if (q) {
-                int n = q->n++;
-                q->c[0][n] = g.i[0], q->c[1][n] = g.i[1], q->c[2][n] = g.i[2];
-                q->t0[n] = g.tm, q->t1[n] = g.texit;
-            } else {
-                const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
-                if (mip_cell(vt, c, g.tm, g.texit)) return 1;
-            }
+            const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
+            if (mip_cell(vt, c, g.tm, g.texit)) return 1;
         }
         if (!dda_step(vt, &g, lo, hi, t1)) return 0;
     }
@@ -335,8 +328,14 @@ static void mip_run(vtrace *vt, float t0, float t1)
         if (!(b->mx > vt->best && b->mx >= vt->prune)) continue;
         int clo[3], chi[3];
         child_range(vt, 1, b->i, clo, chi);
-        if (mip_cells(vt, clo, chi, b->t0, b->t1, qp)) return;
-        if (qp && qp->n - qp->k >= 8 && mip_flush(vt, qp, 0)) return;
+        if (!qp) {
+            if (mip_cells(vt, clo, chi, b->t0, b->t1)) return;
+        } else {
+            dda g;
+            dda_start(vt, 0, clo, chi, b->t0, b->t1, &g);
+            volume_mip_cells_queue8(vt, &g, clo, chi, b->t1, qp);
+            if (qp->n - qp->k >= 8 && mip_flush(vt, qp, 0)) return;
+        }
     }
     if (qp) mip_flush(vt, qp, 1);
 }

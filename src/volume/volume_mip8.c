@@ -263,6 +263,47 @@ int volume_mip_sample8(const vtrace *vt, const float t[8], float *out)
     *out = _mm_cvtss_f32(h);
     return 0;
 }
+
+/* volume_mip.c's mip_cells walk for the 8-wide bounds, from the started
+ * level-0 3D-DDA g: each cell with its entry and exit appended to q, the
+ * next planes in one vector. dda_exit picks the nearest plane, ties to x,
+ * then y: the lowest lane equal to the lanes' min; dda_step forms the
+ * stepped axis's plane with the same operations (every lane formed, the
+ * stepped one kept). No branch on the axis, which is data and, as dda_step's
+ * 3-way branch, mispredicts often. */
+void volume_mip_cells_queue8(const vtrace *vt, const dda *g, const int lo[3], const int hi[3], float t1, mip_cellq *q)
+{
+    __m128 nx = _mm_setr_ps(g->n0, g->n1, g->n2, INFINITY);
+    __m128i i = _mm_setr_epi32(g->i[0], g->i[1], g->i[2], 0);
+    const __m128i s = _mm_setr_epi32(g->s0, g->s1, g->s2, 0);
+    const __m128i up = _mm_setr_epi32(g->s0 > 0, g->s1 > 0, g->s2 > 0, 0);
+    const __m128i vlo = _mm_setr_epi32(lo[0], lo[1], lo[2], 0), vhi = _mm_setr_epi32(hi[0], hi[1], hi[2], 0);
+    const __m128 o = _mm_setr_ps(vt->o[0], vt->o[1], vt->o[2], 0.0f);
+    const __m128 id = _mm_setr_ps(vt->inv_d[0], vt->inv_d[1], vt->inv_d[2], 0.0f);
+    const __m128 one = _mm_set1_ps(1.0f);
+    float tm = g->tm;
+    int n = q->n;
+    for (;;) {
+        __m128 m = _mm_min_ps(nx, _mm_shuffle_ps(nx, nx, _MM_SHUFFLE(2, 3, 0, 1)));
+        m = _mm_min_ps(m, _mm_shuffle_ps(m, m, _MM_SHUFFLE(1, 0, 3, 2)));
+        float tx = _mm_cvtss_f32(m);
+        float texit = tx < t1 ? tx : t1;
+        q->c[0][n] = _mm_cvtsi128_si32(i), q->c[1][n] = _mm_extract_epi32(i, 1), q->c[2][n] = _mm_extract_epi32(i, 2);
+        q->t0[n] = tm, q->t1[n] = texit;
+        n += texit >= tm;
+        if (tx >= t1) break;
+        tm = tx;
+        int axis = __builtin_ctz((unsigned)_mm_movemask_ps(_mm_cmpeq_ps(nx, m)));
+        __m128i sel = _mm_cmpeq_epi32(_mm_set1_epi32(axis), _mm_setr_epi32(0, 1, 2, 3));
+        i = _mm_add_epi32(i, _mm_and_si128(s, sel));
+        __m128i out = _mm_or_si128(_mm_cmpgt_epi32(vlo, i), _mm_cmpgt_epi32(i, vhi));
+        if (_mm_movemask_ps(_mm_castsi128_ps(out)) & 7) break;
+        /* ((float)(i + (s > 0)) * bs - o) * inv_d, bs = 1 at level 0 */
+        __m128 pl = _mm_mul_ps(_mm_sub_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_add_epi32(i, up)), one), o), id);
+        nx = _mm_blendv_ps(nx, pl, _mm_castsi128_ps(sel));
+    }
+    q->n = n;
+}
 #else
 int volume_mip_march8(vtrace *vt, long k0, long k1)
 {
@@ -277,5 +318,9 @@ int volume_mip_sample8(const vtrace *vt, const float t[8], float *out)
 {
     (void)vt, (void)t, (void)out;
     return -1;
+}
+void volume_mip_cells_queue8(const vtrace *vt, const dda *g, const int lo[3], const int hi[3], float t1, mip_cellq *q)
+{
+    (void)vt, (void)g, (void)lo, (void)hi, (void)t1, (void)q; /* not called: volume_mip_bound8 takes no batch here */
 }
 #endif
