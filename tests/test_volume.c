@@ -1138,7 +1138,143 @@ static void test_mip_simd(void)
            wide ? "(AVX2)" : "not on this CPU, both scalar", cases);
 }
 
+
+/* The exact MIP's 8-wide pass 2 (volume_mip8.c: the cell walk in a vector,
+ * the cell bounds 8 at a time, the first pass's samples) must give the
+ * plain walk's value and place bit for bit, and the scalar passes' too: on
+ * each voxel type the gathers read, bricked and x-fastest, under a negative
+ * value scale and a clip box, with the full window and one that stops
+ * early, on random rays and on rays along cell edges and faces and through
+ * cell corners (the walks' ties), and on a volume whose last voxel is its
+ * storage's last byte. */
+static int mip_exact_rays(const vol_scene *vs, const rtrt_volume_style *st0, int nx, int *lit, int *traced)
+{
+    unsigned seed = 77;
+    int differ = 0;
+    float c = 0.5f * (float)(nx - 1);
+    for (int i = 0; i < 400; i++) {
+        vec3 o, dir;
+        int kind = i % 8;
+        /* grid lines inside the box: on its outer faces the scene's box test
+         * (not MIP) decides, with its own rule */
+        float a = (float)(1 + (int)(test_rand(&seed) * (nx - 3))), b = (float)(1 + (int)(test_rand(&seed) * (nx - 3)));
+        if (kind == 0) { /* along a cell edge: x and y on the grid */
+            o = v3(a, b, -4.0f), dir = v3(0, 0, 1);
+        } else if (kind == 1) { /* in a face: y on the grid */
+            o = v3(a + 0.37f, -4.0f, b), dir = v3(0, 1, 0);
+        } else if (kind == 2) { /* through cell corners */
+            o = v3(a - 20.0f, -20.0f, -20.0f), dir = v3(1, 1, 1);
+        } else if (kind == 3) { /* in a grid plane, slanted */
+            o = v3(a, -5.0f, -5.0f), dir = v3(0, 1, 0.7f);
+        } else { /* anywhere, from anywhere */
+            o = v3_add(v3(c, c, c), v3_scale(rand_dir(&seed), 1.5f * (float)nx));
+            vec3 target = v3((nx - 1) * (float)test_rand(&seed), (nx - 1) * (float)test_rand(&seed),
+                             (nx - 1) * (float)test_rand(&seed));
+            dir = v3_sub(target, o);
+        }
+        rtrt_volume_style st = *st0;
+        if (i % 3 == 2) st.window_hi = st.window_lo + 0.6f * (st.window_hi - st.window_lo); /* stops early */
+        hit h, g;
+        volume_mip_set_simd(1);
+        int bad = mip_compare(vs, &st, o, dir, &h);
+        volume_mip_set_simd(0);
+        int fs = trace(vs, &st, o, dir, &g);
+        volume_mip_set_simd(1);
+        int fa = trace(vs, &st, o, dir, &h);
+        bad |= fa != fs || (fa && (h.u != g.u || h.t != g.t));
+        if (bad && differ < 3)
+            printf("  ray %d (kind %d): 8-wide %d %.9g at %.9g, scalar %d %.9g at %.9g\n", i, kind, fa, h.u, h.t, fs, g.u, g.t);
+        differ += bad;
+        *traced += fa;
+        *lit += fa && h.u > st.window_lo + 0.3f * (st.window_hi - st.window_lo);
+    }
+    return differ;
+}
+
+static void test_mip_exact_simd(void)
+{
+    enum { N = 37, M = 32 };
+    static const rtrt_voxel_type types[5] = {RTRT_VOXEL_U8, RTRT_VOXEL_I8, RTRT_VOXEL_U16, RTRT_VOXEL_I16, RTRT_VOXEL_F32};
+    static const char *names[5] = {"u8", "i8", "u16", "i16", "f32"};
+    static const double scale[5] = {250, 250, 60000, 60000, 1000}, shift[5] = {0, -125, 0, -30000, -300};
+    /* peaks on a ramp in noise: the noise's blocks are culled, the peaks not */
+    float *g = malloc(sizeof(float) * N * N * N);
+    unsigned seed = 6;
+    for (int z = 0; z < N; z++)
+        for (int y = 0; y < N; y++)
+            for (int x = 0; x < N; x++) {
+                double a = (x - 12.3) * (x - 12.3) + (y - 21.6) * (y - 21.6) + (z - 14.2) * (z - 14.2);
+                double b = (x - 26.7) * (x - 26.7) + (y - 13.1) * (y - 13.1) + (z - 25.4) * (z - 25.4);
+                double v = 0.5 * exp(-a / 4.0) + 0.35 * exp(-b / 120.0) + 0.004 * z + 0.15 * test_rand(&seed);
+                g[((size_t)z * N + y) * N + x] = (float)(v > 1.0 ? 1.0 : v);
+            }
+    void *buf = malloc(sizeof(float) * N * N * N);
+    int wide = volume_mip_set_simd(1), cases = 0, rays = 0;
+    for (int t = 0; t < 5; t++)
+        for (int brick = 0; brick < 2; brick++) {
+            for (size_t i = 0; i < (size_t)N * N * N; i++) {
+                double v = scale[t] * g[i] + shift[t];
+                switch (types[t]) {
+                case RTRT_VOXEL_U8: ((uint8_t *)buf)[i] = (uint8_t)lrint(v); break;
+                case RTRT_VOXEL_I8: ((int8_t *)buf)[i] = (int8_t)lrint(v); break;
+                case RTRT_VOXEL_U16: ((uint16_t *)buf)[i] = (uint16_t)lrint(v); break;
+                case RTRT_VOXEL_I16: ((int16_t *)buf)[i] = (int16_t)lrint(v); break;
+                default: ((float *)buf)[i] = (float)v; break;
+                }
+            }
+            rtrt_volume_desc d = {{N, N, N}, types[t], {1, 1, 1}, 0, !brick, 0};
+            rtrt_volume_style st;
+            memset(&st, 0, sizeof st);
+            st.mode = RTRT_VOLUME_MIP;
+            st.window_lo = (float)shift[t];
+            st.window_hi = (float)(shift[t] + scale[t]);
+            if (t == 0 && !brick) { /* and a clip box */
+                st.clip_enabled = 1;
+                st.clip_lo = (rtrt_vec3){2.5f, 3.0f, 4.25f};
+                st.clip_hi = (rtrt_vec3){31.0f, 30.5f, 33.0f};
+            }
+            vol_scene vs = make_scene(&d, buf, &st);
+            int lit = 0, traced = 0, differ = mip_exact_rays(&vs, &st, N, &lit, &traced);
+            CHECK(differ == 0, "%s %s: the 8-wide exact MIP differs from the plain walk or the scalar passes on %d rays",
+                  names[t], brick ? "bricked" : "x-fastest", differ);
+            CHECK(traced > 300 && lit > traced / 5, "%s: %d of %d rays lit: no structure", names[t], lit, traced);
+            rays += traced, cases++;
+            if (t == 3 && brick) {
+                /* true = -1.5 stored + 40: the MIP of the smallest stored values */
+                CHECK(rtrt_volume_set_value_scale(vs.ctx, vs.vol, -1.5f, 40.0f) == RTRT_OK, "value scale");
+                rtrt_scene_commit(vs.scene);
+                st.window_lo = (float)(40.0 - 1.5 * (shift[t] + scale[t]));
+                st.window_hi = (float)(40.0 - 1.5 * shift[t]);
+                lit = traced = 0;
+                differ = mip_exact_rays(&vs, &st, N, &lit, &traced);
+                CHECK(differ == 0, "i16 negative scale: the 8-wide exact MIP differs on %d rays", differ);
+                CHECK(traced > 300 && lit > 0, "i16 negative scale: %d of %d rays lit", lit, traced);
+                rays += traced, cases++;
+            }
+            free_scene(&vs);
+        }
+    /* 32^3 u8 in bricks: the last voxel is the storage's last byte */
+    for (size_t i = 0; i < (size_t)M * M * M; i++) {
+        size_t x = i % M, y = i / M % M, z = i / M / M;
+        ((uint8_t *)buf)[i] = (uint8_t)lrint(250.0 * g[(z * N + y) * N + x]);
+    }
+    rtrt_volume_desc d = {{M, M, M}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
+    rtrt_volume_style st;
+    memset(&st, 0, sizeof st);
+    st.mode = RTRT_VOLUME_MIP;
+    st.window_hi = 250;
+    vol_scene vs = make_scene(&d, buf, &st);
+    int lit = 0, traced = 0, differ = mip_exact_rays(&vs, &st, M, &lit, &traced);
+    CHECK(differ == 0 && traced > 300, "u8 32^3: the 8-wide exact MIP differs on %d of %d rays", differ, traced);
+    rays += traced, cases++;
+    free_scene(&vs);
+    free(buf);
+    free(g);
+    printf("  8-wide exact MIP %s: %d volumes, %d rays compared with the plain walk and the scalar passes\n",
+           wide ? "(AVX2)" : "not on this CPU, both scalar", cases, rays);
+}
+
 TEST_MAIN({"sphere", test_sphere}, {"ramp", test_ramp}, {"macrocells", test_macrocells}, {"mri", test_mri},
           {"mip", test_mip}, {"mip_culling", test_mip_culling}, {"bricking_clip", test_bricking_and_clip}, {"render", test_render_volume},
           {"in_scene", test_in_scene}, {"non_finite", test_non_finite}, {"mip_step", test_mip_step}, {"iso_simd", test_iso_simd},
-          {"mip_simd", test_mip_simd})
+          {"mip_simd", test_mip_simd}, {"mip_exact_simd", test_mip_exact_simd})

@@ -301,6 +301,11 @@ static void mip_run(vtrace *vt, float t0, float t1)
     mip_list_init(&ml, v);
     int wide = volume_avx2() && !atomic_load_explicit(&mip_simd_off, memory_order_relaxed) &&
                mip_layout_init(v, vt->neg, &vt->ly);
+    /* the vector walk's lanes' min is dda_exit's choice where no plane is
+     * NaN: an axis with d != 0 but 1 / d infinite (d subnormal) could make
+     * one (0 * inf), so such rays take the scalar passes */
+    for (int a = 0; a < 3; a++)
+        if (vt->d[a] != 0.0f && !(fabsf(vt->inv_d[a]) < INFINITY)) wide = 0;
     ml.defer = wide;
     int top = LEVELS - 1;
     mip_collect(vt, top, vt->lo[top], vt->hi[top], t0, t1, &ml);
