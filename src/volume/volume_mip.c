@@ -72,39 +72,64 @@ static void mip_sample(const vtrace *vt, float t, mip_list *ml)
     if (f > ml->lower) ml->lower = f;
 }
 
+static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1, mip_list *ml);
+
+/* mip_collect's work in one block c of level, met between tm and texit
+ * (texit >= tm). */
+static inline void mip_collect_block(vtrace *vt, int level, const int c[3], float tm, float texit, mip_list *ml)
+{
+    float mm[2];
+    mip_block_range(vt, level, c, mm);
+    if (texit > tm && mm[0] > ml->lower) ml->lower = mm[0];
+    if (level == 1 && texit > tm && mm[1] > ml->lower) {
+        float t = 0.5f * (tm + texit);
+        if (!ml->defer) mip_sample(vt, t, ml);
+        else if (ml->ns < MIP_SAMPLES) ml->st[ml->ns++] = t;
+    }
+    /* a block below what the ray already reaches is culled by pass 2
+     * (its bound only rises): neither list nor enter it */
+    double below = -INFINITY;
+    if (ml->use_lower) below = (ml->lower < vt->stop ? ml->lower : vt->stop) - ml->margin;
+    if (mm[1] > vt->best && mm[1] >= below) {
+        if (level > 1) {
+            int clo[3], chi[3];
+            child_range(vt, level, c, clo, chi);
+            mip_collect(vt, level - 1, clo, chi, tm, texit, ml);
+        } else if (ml->n < MIP_BLOCKS) {
+            mip_block *b = &ml->b[ml->n++];
+            b->i[0] = c[0], b->i[1] = c[1], b->i[2] = c[2];
+            b->t0 = tm, b->t1 = texit, b->mx = mm[1];
+        } else {
+            ml->full = 1;
+        }
+    }
+}
+
+/* MIP's first pass over the blocks [lo, hi] of level between t0 and t1,
+ * front to back. With the 8-wide passes (ml->defer) the walk's blocks come
+ * from the vector walk first (volume_mip_cells_queue8: the same blocks and
+ * parameters, without the axis branch's mispredictions). */
 static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1, mip_list *ml)
 {
     dda g;
     dda_start(vt, level, lo, hi, t0, t1, &g);
+    /* a walk meets at most 1 + sum(hi - lo) blocks (each step moves one
+     * index one way): the queue holds them all */
+    if (ml->defer && 1 + (hi[0] - lo[0]) + (hi[1] - lo[1]) + (hi[2] - lo[2]) <= MIP_CELLQ) {
+        mip_cellq q;
+        q.n = 0;
+        volume_mip_cells_queue8(vt, &g, lo, hi, t1, &q);
+        for (int k = 0; k < q.n; k++) {
+            const int c[3] = {q.c[0][k], q.c[1][k], q.c[2][k]};
+            mip_collect_block(vt, level, c, q.t0[k], q.t1[k], ml);
+        }
+        return;
+    }
     for (;;) {
         dda_exit(&g, t1);
         if (g.texit >= g.tm) {
             const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
-            float mm[2];
-            mip_block_range(vt, level, c, mm);
-            if (g.texit > g.tm && mm[0] > ml->lower) ml->lower = mm[0];
-            if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) {
-                float t = 0.5f * (g.tm + g.texit);
-                if (!ml->defer) mip_sample(vt, t, ml);
-                else if (ml->ns < MIP_SAMPLES) ml->st[ml->ns++] = t;
-            }
-            /* a block below what the ray already reaches is culled by pass 2
-             * (its bound only rises): neither list nor enter it */
-            double below = -INFINITY;
-            if (ml->use_lower) below = (ml->lower < vt->stop ? ml->lower : vt->stop) - ml->margin;
-            if (mm[1] > vt->best && mm[1] >= below) {
-                if (level > 1) {
-                    int clo[3], chi[3];
-                    child_range(vt, level, c, clo, chi);
-                    mip_collect(vt, level - 1, clo, chi, g.tm, g.texit, ml);
-                } else if (ml->n < MIP_BLOCKS) {
-                    mip_block *b = &ml->b[ml->n++];
-                    b->i[0] = g.i[0], b->i[1] = g.i[1], b->i[2] = g.i[2];
-                    b->t0 = g.tm, b->t1 = g.texit, b->mx = mm[1];
-                } else {
-                    ml->full = 1;
-                }
-            }
+            mip_collect_block(vt, level, c, g.tm, g.texit, ml);
         }
         if (!dda_step(vt, &g, lo, hi, t1)) return;
     }
@@ -116,14 +141,17 @@ static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3],
  * the culled passes and the plain walk agree bit for bit (C11
  * without extensions: no contraction into FMA). */
 __attribute__((always_inline)) static inline double mip_cell_value(const vtrace *vt, const int c[3], const float v[8],
-                                                                   float t0, float t1, double *at)
+                                                                   float t0, float t1, double *at, int wide)
 {
     double a[3], b[3], coef[4];
     for (int k = 0; k < 3; k++) {
         a[k] = (double)vt->o[k] + (double)vt->d[k] * t0 - c[k];
         b[k] = vt->d[k];
     }
-    cell_cubic(v, a, b, coef);
+    if (wide) /* the 8-wide passes: the same coefficients with AVX2 */
+        volume_mip_cubic(v, a, b, coef);
+    else
+        cell_cubic(v, a, b, coef);
     return cell_max(coef, 0.0, (double)t1 - t0, at);
 }
 
@@ -136,7 +164,7 @@ static int mip_visit_cell(vtrace *vt, const int c[3], float t0, float t1)
     float mx = v[0];
     for (int k = 1; k < 8; k++) mx = v[k] > mx ? v[k] : mx;
     if (mx <= vt->best || mx < vt->prune) return 0;
-    double at, m = mip_cell_value(vt, c, v, t0, t1, &at);
+    double at, m = mip_cell_value(vt, c, v, t0, t1, &at, 0);
     if (m > vt->best) {
         vt->best = m;
         vt->best_t = t0 + at;
@@ -195,7 +223,7 @@ static inline int mip_cell(vtrace *vt, const int c[3], float t0, float t1)
         float ub = cell_box_max(v, p0, p1) + 1e-4f * ((mx - mn) + fabsf(mx) + 1.0f);
         if (ub > vt->best && ub >= vt->prune) {
             /* mip_visit_cell's work on the corners in hand */
-            double at, m = mip_cell_value(vt, c, v, t0, t1, &at);
+            double at, m = mip_cell_value(vt, c, v, t0, t1, &at, 0);
             if (m > vt->best) {
                 vt->best = m;
                 vt->best_t = t0 + at;
@@ -261,7 +289,7 @@ static int mip_flush(vtrace *vt, mip_cellq *q, int all)
             const int c[3] = {q->c[0][i], q->c[1][i], q->c[2][i]};
             float v[8];
             mip_corners(vt, c, v);
-            double at, mv = mip_cell_value(vt, c, v, q->t0[i], q->t1[i], &at);
+            double at, mv = mip_cell_value(vt, c, v, q->t0[i], q->t1[i], &at, 1);
             if (mv > vt->best) {
                 vt->best = mv;
                 vt->best_t = q->t0[i] + at;

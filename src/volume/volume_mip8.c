@@ -13,6 +13,7 @@
  * mip_simd compares the two paths). The order-dependent part, the running
  * max and where it is first reached, stays with the caller, which walks
  * the lanes in order. */
+#include "cell.h"
 #include "volume_trace.h"
 
 #ifdef __AVX2__
@@ -264,8 +265,8 @@ int volume_mip_sample8(const vtrace *vt, const float t[8], float *out)
     return 0;
 }
 
-/* volume_mip.c's mip_cells walk for the 8-wide bounds, from the started
- * level-0 3D-DDA g: each cell with its entry and exit appended to q, the
+/* volume_mip.c's walks for the 8-wide passes (the cells of pass 2, the
+ * blocks of pass 1), from the started 3D-DDA g: each cell with its entry and exit appended to q, the
  * next planes in one vector. dda_exit picks the nearest plane, ties to x,
  * then y: the lowest lane equal to the lanes' min; dda_step forms the
  * stepped axis's plane with the same operations (every lane formed, the
@@ -280,7 +281,7 @@ void volume_mip_cells_queue8(const vtrace *vt, const dda *g, const int lo[3], co
     const __m128i vlo = _mm_setr_epi32(lo[0], lo[1], lo[2], 0), vhi = _mm_setr_epi32(hi[0], hi[1], hi[2], 0);
     const __m128 o = _mm_setr_ps(vt->o[0], vt->o[1], vt->o[2], 0.0f);
     const __m128 id = _mm_setr_ps(vt->inv_d[0], vt->inv_d[1], vt->inv_d[2], 0.0f);
-    const __m128 one = _mm_set1_ps(1.0f);
+    const __m128 bs = _mm_set1_ps(g->bs);
     float tm = g->tm;
     int n = q->n;
     for (;;) {
@@ -298,11 +299,50 @@ void volume_mip_cells_queue8(const vtrace *vt, const dda *g, const int lo[3], co
         i = _mm_add_epi32(i, _mm_and_si128(s, sel));
         __m128i out = _mm_or_si128(_mm_cmpgt_epi32(vlo, i), _mm_cmpgt_epi32(i, vhi));
         if (_mm_movemask_ps(_mm_castsi128_ps(out)) & 7) break;
-        /* ((float)(i + (s > 0)) * bs - o) * inv_d, bs = 1 at level 0 */
-        __m128 pl = _mm_mul_ps(_mm_sub_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_add_epi32(i, up)), one), o), id);
+        /* ((float)(i + (s > 0)) * bs - o) * inv_d */
+        __m128 pl = _mm_mul_ps(_mm_sub_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_add_epi32(i, up)), bs), o), id);
         nx = _mm_blendv_ps(nx, pl, _mm_castsi128_ps(sel));
     }
     q->n = n;
+}
+
+/* cell_cubic (cell.c) with AVX2 doubles: the 4 corners of a z layer per
+ * vector, each corner's 4 terms with cell_cubic's operations in its order,
+ * then one corner at a time (a 4x4 transpose) added to the coefficients in
+ * the corners' order 0..7, as its loop adds them: the same bits. */
+void volume_mip_cubic(const float c[8], const double a[3], const double b[3], double coef[4])
+{
+    const __m256d one = _mm256_set1_pd(1.0);
+    const __m256d ia0 = _mm256_set1_pd(1.0 - a[0]), ia1 = _mm256_set1_pd(1.0 - a[1]);
+    const __m256d P = _mm256_blend_pd(ia0, _mm256_set1_pd(a[0]), 0xA);
+    const __m256d Q = _mm256_blend_pd(_mm256_set1_pd(-b[0]), _mm256_set1_pd(b[0]), 0xA);
+    const __m256d R = _mm256_blend_pd(ia1, _mm256_set1_pd(a[1]), 0xC);
+    const __m256d T = _mm256_blend_pd(_mm256_set1_pd(-b[1]), _mm256_set1_pd(b[1]), 0xC);
+    (void)one;
+    const __m256d qr = _mm256_mul_pd(Q, R), pt = _mm256_mul_pd(P, T), pr = _mm256_mul_pd(P, R), qt = _mm256_mul_pd(Q, T);
+    __m256d acc = _mm256_setzero_pd(); /* k0, k1, k2, k3 */
+    for (int h = 0; h < 2; h++) {
+        const __m256d M = _mm256_set1_pd(h ? a[2] : 1.0 - a[2]), N = _mm256_set1_pd(h ? b[2] : -b[2]);
+        const __m256d ci = _mm256_cvtps_pd(_mm_loadu_ps(c + 4 * h));
+        /* k3 += ci * p * r * m */
+        __m256d A = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(ci, P), R), M);
+        /* k2 += ci * (q * r * m + p * t * m + p * r * n) */
+        __m256d B = _mm256_mul_pd(
+            ci, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(qr, M), _mm256_mul_pd(pt, M)), _mm256_mul_pd(pr, N)));
+        /* k1 += ci * (q * t * m + q * r * n + p * t * n) */
+        __m256d C = _mm256_mul_pd(
+            ci, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(qt, M), _mm256_mul_pd(qr, N)), _mm256_mul_pd(pt, N)));
+        /* k0 += ci * q * t * n */
+        __m256d D = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(ci, Q), T), N);
+        /* rows [D, C, B, A] of each corner */
+        __m256d t0 = _mm256_unpacklo_pd(D, C), t1 = _mm256_unpackhi_pd(D, C);
+        __m256d t2 = _mm256_unpacklo_pd(B, A), t3 = _mm256_unpackhi_pd(B, A);
+        acc = _mm256_add_pd(acc, _mm256_permute2f128_pd(t0, t2, 0x20));
+        acc = _mm256_add_pd(acc, _mm256_permute2f128_pd(t1, t3, 0x20));
+        acc = _mm256_add_pd(acc, _mm256_permute2f128_pd(t0, t2, 0x31));
+        acc = _mm256_add_pd(acc, _mm256_permute2f128_pd(t1, t3, 0x31));
+    }
+    _mm256_storeu_pd(coef, acc);
 }
 #else
 int volume_mip_march8(vtrace *vt, long k0, long k1)
@@ -318,6 +358,10 @@ int volume_mip_sample8(const vtrace *vt, const float t[8], float *out)
 {
     (void)vt, (void)t, (void)out;
     return -1;
+}
+void volume_mip_cubic(const float c[8], const double a[3], const double b[3], double coef[4])
+{
+    cell_cubic(c, a, b, coef);
 }
 void volume_mip_cells_queue8(const vtrace *vt, const dda *g, const int lo[3], const int hi[3], float t1, mip_cellq *q)
 {
