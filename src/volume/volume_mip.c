@@ -364,9 +364,7 @@ static void mip_run(vtrace *vt, float t0, float t1)
         if (!qp) {
             if (mip_cells(vt, clo, chi, b->t0, b->t1)) return;
         } else {
-            dda g;
-            dda_start(vt, 0, clo, chi, b->t0, b->t1, &g);
-            volume_mip_cells_queue8(vt, &g, clo, chi, b->t1, qp);
+            volume_mip_block_cells8(vt, clo, chi, b->t0, b->t1, qp);
             if (qp->n - qp->k >= 8 && mip_flush(vt, qp, 0)) return;
         }
     }
