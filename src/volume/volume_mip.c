@@ -72,64 +72,39 @@ static void mip_sample(const vtrace *vt, float t, mip_list *ml)
     if (f > ml->lower) ml->lower = f;
 }
 
-static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1, mip_list *ml);
-
-/* mip_collect's work in one block c of level, met between tm and texit
- * (texit >= tm). */
-static inline void mip_collect_block(vtrace *vt, int level, const int c[3], float tm, float texit, mip_list *ml)
-{
-    float mm[2];
-    mip_block_range(vt, level, c, mm);
-    if (texit > tm && mm[0] > ml->lower) ml->lower = mm[0];
-    if (level == 1 && texit > tm && mm[1] > ml->lower) {
-        float t = 0.5f * (tm + texit);
-        if (!ml->defer) mip_sample(vt, t, ml);
-        else if (ml->ns < MIP_SAMPLES) ml->st[ml->ns++] = t;
-    }
-    /* a block below what the ray already reaches is culled by pass 2
-     * (its bound only rises): neither list nor enter it */
-    double below = -INFINITY;
-    if (ml->use_lower) below = (ml->lower < vt->stop ? ml->lower : vt->stop) - ml->margin;
-    if (mm[1] > vt->best && mm[1] >= below) {
-        if (level > 1) {
-            int clo[3], chi[3];
-            child_range(vt, level, c, clo, chi);
-            mip_collect(vt, level - 1, clo, chi, tm, texit, ml);
-        } else if (ml->n < MIP_BLOCKS) {
-            mip_block *b = &ml->b[ml->n++];
-            b->i[0] = c[0], b->i[1] = c[1], b->i[2] = c[2];
-            b->t0 = tm, b->t1 = texit, b->mx = mm[1];
-        } else {
-            ml->full = 1;
-        }
-    }
-}
-
-/* MIP's first pass over the blocks [lo, hi] of level between t0 and t1,
- * front to back. With the 8-wide passes (ml->defer) the walk's blocks come
- * from the vector walk first (volume_mip_cells_queue8: the same blocks and
- * parameters, without the axis branch's mispredictions). */
 static void mip_collect(vtrace *vt, int level, const int lo[3], const int hi[3], float t0, float t1, mip_list *ml)
 {
     dda g;
     dda_start(vt, level, lo, hi, t0, t1, &g);
-    /* a walk meets at most 1 + sum(hi - lo) blocks (each step moves one
-     * index one way): the queue holds them all */
-    if (ml->defer && 1 + (hi[0] - lo[0]) + (hi[1] - lo[1]) + (hi[2] - lo[2]) <= MIP_CELLQ) {
-        mip_cellq q;
-        q.n = 0;
-        volume_mip_cells_queue8(vt, &g, lo, hi, t1, &q);
-        for (int k = 0; k < q.n; k++) {
-            const int c[3] = {q.c[0][k], q.c[1][k], q.c[2][k]};
-            mip_collect_block(vt, level, c, q.t0[k], q.t1[k], ml);
-        }
-        return;
-    }
     for (;;) {
         dda_exit(&g, t1);
         if (g.texit >= g.tm) {
             const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
-            mip_collect_block(vt, level, c, g.tm, g.texit, ml);
+            float mm[2];
+            mip_block_range(vt, level, c, mm);
+            if (g.texit > g.tm && mm[0] > ml->lower) ml->lower = mm[0];
+            if (level == 1 && g.texit > g.tm && mm[1] > ml->lower) {
+                float t = 0.5f * (g.tm + g.texit);
+                if (!ml->defer) mip_sample(vt, t, ml);
+                else if (ml->ns < MIP_SAMPLES) ml->st[ml->ns++] = t;
+            }
+            /* a block below what the ray already reaches is culled by pass 2
+             * (its bound only rises): neither list nor enter it */
+            double below = -INFINITY;
+            if (ml->use_lower) below = (ml->lower < vt->stop ? ml->lower : vt->stop) - ml->margin;
+            if (mm[1] > vt->best && mm[1] >= below) {
+                if (level > 1) {
+                    int clo[3], chi[3];
+                    child_range(vt, level, c, clo, chi);
+                    mip_collect(vt, level - 1, clo, chi, g.tm, g.texit, ml);
+                } else if (ml->n < MIP_BLOCKS) {
+                    mip_block *b = &ml->b[ml->n++];
+                    b->i[0] = g.i[0], b->i[1] = g.i[1], b->i[2] = g.i[2];
+                    b->t0 = g.tm, b->t1 = g.texit, b->mx = mm[1];
+                } else {
+                    ml->full = 1;
+                }
+            }
         }
         if (!dda_step(vt, &g, lo, hi, t1)) return;
     }
@@ -235,16 +210,23 @@ static inline int mip_cell(vtrace *vt, const int c[3], float t0, float t1)
 }
 
 /* The cells [lo, hi] between t0 and t1 for MIP, one at a time (mip_cell).
+ * q = NULL; else they are appended to q for the 8-wide bounds (mip_flush).
  * Returns 1 to stop. */
-static int mip_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
+static int mip_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1, mip_cellq *q)
 {
     dda g;
     dda_start(vt, 0, lo, hi, t0, t1, &g);
     for (;;) {
         dda_exit(&g, t1);
         if (g.texit >= g.tm) {
-            const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
-            if (mip_cell(vt, c, g.tm, g.texit)) return 1;
+            if (q) {
+                int n = q->n++;
+                q->c[0][n] = g.i[0], q->c[1][n] = g.i[1], q->c[2][n] = g.i[2];
+                q->t0[n] = g.tm, q->t1[n] = g.texit;
+            } else {
+                const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
+                if (mip_cell(vt, c, g.tm, g.texit)) return 1;
+            }
         }
         if (!dda_step(vt, &g, lo, hi, t1)) return 0;
     }
@@ -329,11 +311,6 @@ static void mip_run(vtrace *vt, float t0, float t1)
     mip_list_init(&ml, v);
     int wide = volume_avx2() && !atomic_load_explicit(&mip_simd_off, memory_order_relaxed) &&
                mip_layout_init(v, vt->neg, &vt->ly);
-    /* the vector walk's lanes' min is dda_exit's choice where no plane is
-     * NaN: an axis with d != 0 but 1 / d infinite (d subnormal) could make
-     * one (0 * inf), so such rays take the scalar passes */
-    for (int a = 0; a < 3; a++)
-        if (vt->d[a] != 0.0f && !(fabsf(vt->inv_d[a]) < INFINITY)) wide = 0;
     ml.defer = wide;
     int top = LEVELS - 1;
     mip_collect(vt, top, vt->lo[top], vt->hi[top], t0, t1, &ml);
@@ -361,12 +338,8 @@ static void mip_run(vtrace *vt, float t0, float t1)
         if (!(b->mx > vt->best && b->mx >= vt->prune)) continue;
         int clo[3], chi[3];
         child_range(vt, 1, b->i, clo, chi);
-        if (!qp) {
-            if (mip_cells(vt, clo, chi, b->t0, b->t1)) return;
-        } else {
-            volume_mip_block_cells8(vt, clo, chi, b->t0, b->t1, qp);
-            if (qp->n - qp->k >= 8 && mip_flush(vt, qp, 0)) return;
-        }
+        if (mip_cells(vt, clo, chi, b->t0, b->t1, qp)) return;
+        if (qp && qp->n - qp->k >= 8 && mip_flush(vt, qp, 0)) return;
     }
     if (qp) mip_flush(vt, qp, 1);
 }

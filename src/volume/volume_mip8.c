@@ -265,80 +265,6 @@ int volume_mip_sample8(const vtrace *vt, const float t[8], float *out)
     return 0;
 }
 
-/* volume_mip.c's walks for the 8-wide passes (the cells of pass 2, the
- * blocks of pass 1), from the started 3D-DDA g: each cell with its entry and exit appended to q, the
- * next planes in one vector. dda_exit picks the nearest plane, ties to x,
- * then y: the lowest lane equal to the lanes' min; dda_step forms the
- * stepped axis's plane with the same operations (every lane formed, the
- * stepped one kept). No branch on the axis, which is data and, as dda_step's
- * 3-way branch, mispredicts often. */
-/* The walk from its start: block i (lanes x, y, z), the next planes nx
- * (lane 3 infinite), entered at tm. */
-static inline void walk_queue(const vtrace *vt, __m128i i, __m128 nx, __m128i s, __m128i up, __m128i vlo, __m128i vhi,
-                              float bsf, float tm, float t1, mip_cellq *q)
-{
-    const __m128 o = _mm_setr_ps(vt->o[0], vt->o[1], vt->o[2], 0.0f);
-    const __m128 id = _mm_setr_ps(vt->inv_d[0], vt->inv_d[1], vt->inv_d[2], 0.0f);
-    const __m128 bs = _mm_set1_ps(bsf);
-    int n = q->n;
-    for (;;) {
-        __m128 m = _mm_min_ps(nx, _mm_shuffle_ps(nx, nx, _MM_SHUFFLE(2, 3, 0, 1)));
-        m = _mm_min_ps(m, _mm_shuffle_ps(m, m, _MM_SHUFFLE(1, 0, 3, 2)));
-        float tx = _mm_cvtss_f32(m);
-        float texit = tx < t1 ? tx : t1;
-        q->c[0][n] = _mm_cvtsi128_si32(i), q->c[1][n] = _mm_extract_epi32(i, 1), q->c[2][n] = _mm_extract_epi32(i, 2);
-        q->t0[n] = tm, q->t1[n] = texit;
-        n += texit >= tm;
-        if (tx >= t1) break;
-        tm = tx;
-        int axis = __builtin_ctz((unsigned)_mm_movemask_ps(_mm_cmpeq_ps(nx, m)));
-        __m128i sel = _mm_cmpeq_epi32(_mm_set1_epi32(axis), _mm_setr_epi32(0, 1, 2, 3));
-        i = _mm_add_epi32(i, _mm_and_si128(s, sel));
-        __m128i out = _mm_or_si128(_mm_cmpgt_epi32(vlo, i), _mm_cmpgt_epi32(i, vhi));
-        if (_mm_movemask_ps(_mm_castsi128_ps(out)) & 7) break;
-        /* ((float)(i + (s > 0)) * bs - o) * inv_d */
-        __m128 pl = _mm_mul_ps(_mm_sub_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_add_epi32(i, up)), bs), o), id);
-        nx = _mm_blendv_ps(nx, pl, _mm_castsi128_ps(sel));
-    }
-    q->n = n;
-}
-
-void volume_mip_cells_queue8(const vtrace *vt, const dda *g, const int lo[3], const int hi[3], float t1, mip_cellq *q)
-{
-    walk_queue(vt, _mm_setr_epi32(g->i[0], g->i[1], g->i[2], 0), _mm_setr_ps(g->n0, g->n1, g->n2, INFINITY),
-               _mm_setr_epi32(g->s0, g->s1, g->s2, 0), _mm_setr_epi32(g->s0 > 0, g->s1 > 0, g->s2 > 0, 0),
-               _mm_setr_epi32(lo[0], lo[1], lo[2], 0), _mm_setr_epi32(hi[0], hi[1], hi[2], 0), g->bs, g->tm, t1, q);
-}
-
-/* dda_start at level 0 over [lo, hi] from t0 to t1, lane by lane with its
- * operations (the start located a nudge along the ray, floor as its
- * clamped truncation, the first planes), then the walk into q. */
-void volume_mip_block_cells8(const vtrace *vt, const int lo[3], const int hi[3], float t0, float t1, mip_cellq *q)
-{
-    const float bs = (float)vt->cells_per_block[0];
-    float ts = t0 + minf(vt->nudge[0], 0.5f * (t1 - t0));
-    const __m128 o = _mm_setr_ps(vt->o[0], vt->o[1], vt->o[2], 0.0f);
-    const __m128 d = _mm_setr_ps(vt->d[0], vt->d[1], vt->d[2], 0.0f);
-    const __m128 id = _mm_setr_ps(vt->inv_d[0], vt->inv_d[1], vt->inv_d[2], 0.0f);
-    const __m128i vlo = _mm_setr_epi32(lo[0], lo[1], lo[2], 0), vhi = _mm_setr_epi32(hi[0], hi[1], hi[2], 0);
-    __m128 qv = _mm_mul_ps(_mm_add_ps(o, _mm_mul_ps(d, _mm_set1_ps(ts))), _mm_set1_ps(vt->inv_bs[0]));
-    /* !(q >= lo): lo; q < hi + 1: (int)q; else q < 2^31 ? hi : lo */
-    __m128 ge = _mm_cmp_ps(qv, _mm_cvtepi32_ps(vlo), _CMP_GE_OQ);
-    __m128 lt = _mm_cmp_ps(qv, _mm_cvtepi32_ps(_mm_add_epi32(vhi, _mm_set1_epi32(1))), _CMP_LT_OQ);
-    __m128 big = _mm_cmp_ps(qv, _mm_set1_ps(2147483648.0f), _CMP_LT_OQ);
-    __m128i above = _mm_blendv_epi8(vlo, vhi, _mm_castps_si128(big));
-    __m128i k = _mm_blendv_epi8(above, _mm_cvttps_epi32(qv), _mm_castps_si128(lt));
-    k = _mm_blendv_epi8(vlo, k, _mm_castps_si128(ge));
-    const __m128 zero = _mm_setzero_ps();
-    __m128i pos = _mm_castps_si128(_mm_cmp_ps(d, zero, _CMP_GT_OQ)), neg = _mm_castps_si128(_mm_cmp_ps(d, zero, _CMP_LT_OQ));
-    __m128i up = _mm_and_si128(pos, _mm_set1_epi32(1));
-    __m128i s = _mm_or_si128(up, neg); /* 1, -1 or 0 */
-    /* d > 0: ((float)(k + 1) * bs - o) * inv_d; d < 0: ((float)k * bs - o) * inv_d; else inf */
-    __m128 nx = _mm_mul_ps(_mm_sub_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_add_epi32(k, up)), _mm_set1_ps(bs)), o), id);
-    nx = _mm_blendv_ps(_mm_set1_ps(INFINITY), nx, _mm_castsi128_ps(_mm_or_si128(pos, neg))); /* and lane 3 */
-    walk_queue(vt, k, nx, s, up, vlo, vhi, bs, t0, t1, q);
-}
-
 /* cell_cubic (cell.c) with AVX2 doubles: the 4 corners of a z layer per
  * vector, each corner's 4 terms with cell_cubic's operations in its order,
  * then one corner at a time (a 4x4 transpose) added to the coefficients in
@@ -395,13 +321,5 @@ int volume_mip_sample8(const vtrace *vt, const float t[8], float *out)
 void volume_mip_cubic(const float c[8], const double a[3], const double b[3], double coef[4])
 {
     cell_cubic(c, a, b, coef);
-}
-void volume_mip_cells_queue8(const vtrace *vt, const dda *g, const int lo[3], const int hi[3], float t1, mip_cellq *q)
-{
-    (void)vt, (void)g, (void)lo, (void)hi, (void)t1, (void)q; /* not called: volume_mip_bound8 takes no batch here */
-}
-void volume_mip_block_cells8(const vtrace *vt, const int lo[3], const int hi[3], float t0, float t1, mip_cellq *q)
-{
-    (void)vt, (void)lo, (void)hi, (void)t0, (void)t1, (void)q; /* not called either */
 }
 #endif

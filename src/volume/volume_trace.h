@@ -220,14 +220,6 @@ int volume_mip_bound8(const vtrace *vt, const mip_cellq *q, int k, float best, f
  * into *out (MIP's first pass, volume_mip8.c); -1 to take the scalar
  * samples. */
 int volume_mip_sample8(const vtrace *vt, const float t[8], float *out);
-/* The blocks (cells at level 0) of the walk g, begun by dda_start over
- * [lo, hi] to t1, appended to q: the same blocks and parameters as
- * dda_exit/dda_step give (volume_mip8.c, with AVX2; at most 3 * 8 blocks
- * of a level in its parent, 10 cells in a lowest macrocell). */
-void volume_mip_cells_queue8(const vtrace *vt, const dda *g, const int lo[3], const int hi[3], float t1, mip_cellq *q);
-/* dda_start's level-0 walk over [lo, hi] from t0 to t1 into q: the cells
- * and parameters of dda_start and volume_mip_cells_queue8 (volume_mip8.c). */
-void volume_mip_block_cells8(const vtrace *vt, const int lo[3], const int hi[3], float t0, float t1, mip_cellq *q);
 /* cell_cubic's coefficients, bit for bit, with AVX2 (volume_mip8.c). */
 void volume_mip_cubic(const float c[8], const double a[3], const double b[3], double coef[4]);
 
