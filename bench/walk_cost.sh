@@ -5,7 +5,8 @@
 # thread, the 3-frame run less the 1-frame run (so two frames, without the
 # load and set-up). Prints instructions, L1 and LL misses, mispredicted
 # branches and est. = Ir + 10 L1m + 60 LLm + 15 Bm, for each build given.
-# Usage: sh bench/walk_cost.sh BUILD_DIR_OR_RTRT...   (env: SCENE=mri|engine SIZE=256x256)
+# Usage: sh bench/walk_cost.sh BUILD_DIR_OR_RTRT...   (env: SCENE=mri|engine|mip SIZE=256x256)
+# SCENE=mip: the MRI's exact MIP over the full window (issue 12 round 11).
 # Needs valgrind (Debian: valgrind); about 25 s a run.
 set -eu
 command -v valgrind >/dev/null || { echo "walk_cost.sh: needs valgrind (Debian: valgrind)" >&2; exit 1; }
@@ -13,7 +14,8 @@ D=/usr/share/doc/tachyon/examples/scenes/vol
 case ${SCENE:-mri} in
 mri) A="$D/brain.256x256x109 --dims 256x256x109 --iso 50.5" ;;
 engine) A="$D/engine.256x256x110 --dims 256x256x110 --iso 130" ;;
-*) echo "walk_cost.sh: SCENE is mri or engine" >&2; exit 1 ;;
+mip) A="$D/brain.256x256x109 --dims 256x256x109 --mip --window 0,255" ;;
+*) echo "walk_cost.sh: SCENE is mri, engine or mip" >&2; exit 1 ;;
 esac
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
