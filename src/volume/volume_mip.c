@@ -281,7 +281,9 @@ static int mip_flush(vtrace *vt, mip_cellq *q, int all)
     }
     if (k >= q->n) {
         q->k = q->n = 0;
-    } else if (q->n > MIP_CELLQ - 16) { /* room for the next block's cells */
+    } else if (q->n > MIP_CELLQ - 32) {
+        /* room for what may come before the next flush: under 8 cells
+         * left waiting, then a block's (at most 10 in a 4^3 block), twice */
         int rest = q->n - k;
         for (int j = 0; j < rest; j++) {
             q->c[0][j] = q->c[0][k + j], q->c[1][j] = q->c[1][k + j], q->c[2][j] = q->c[2][k + j];

@@ -199,8 +199,9 @@ int volume_mip_march8(vtrace *vt, long k0, long k1);
 /* The exact MIP's cells in pass-2 order (volume_mip.c, mip_run), queued so
  * that their bounds are taken 8 at a time: cell c[0..2][i] between ray
  * parameters t0[i] and t1[i]. Room past MIP_CELLQ pads a last, partial
- * batch; a block's cells (at most 10) are appended only with room for
- * 16. */
+ * batch; mip_flush compacts the queue while it holds more than
+ * MIP_CELLQ - 32, leaving room for the next blocks' cells (at most 10 a
+ * block). */
 enum { MIP_CELLQ = 128 };
 typedef struct mip_cellq {
     int k, n; /* the cells k..n-1 wait */
