@@ -61,7 +61,7 @@
     X(O_CLIP, "--clip", VOL_CMDS, "X0,Y0,Z0,X1,Y1,Z1", NULL, "keep only this world-space box of the volume")       \
     X(O_MIP_STEP, "--mip-step", VOL_CMDS, "S", "0: the exact maximum",                                              \
       "MIP: the largest trilinear sample every S voxels (0.01..1e6), never above the exact value; on the MRI at S = 1 "  \
-      "6-8x the speed of 72f8d25 (the exact MIP about 2.1x in CPU time), mean error 1.5 grey levels (max 28)")                  \
+      "6-8x the speed of 72f8d25 (the exact MIP about 2.2x in CPU time), mean error 1.5 grey levels (max 28)")                  \
     X(O_NO_MACROCELLS, "--no-macrocells", VOL_CMDS, NULL, NULL, "visit every cell along the ray (for measuring)")  \
     X(O_NO_BRICKING, "--no-bricking", VOL_CMDS, NULL, NULL, "store voxels x-fastest instead of 4x4x4 bricks")       \
     X(O_AOV, "--aov", CMD_RENDER, "depth,normal", NULL,                                                             \
