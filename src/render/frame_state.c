@@ -20,12 +20,17 @@ void frame_state_free(frame_state *fs)
 {
     mem_free(fs->styles);
     fs->styles = NULL;
+    mem_free(fs->cull);
+    fs->cull = NULL;
+    fs->cull_cap = 0;
+    fs->cull_on = 0;
 }
 
 void frame_state_snapshot_scene(frame_state *fs, const rtrt_scene *scene)
 {
     fs->shade.background = scene->background;
     fs->shade.ambient = scene->ambient;
+    fs->cull_on = 0; /* the styles may have changed */
     for (uint32_t v = 0; v < fs->volume_count && v < scene->volumes_count; v++) fs->styles[v] = scene->volumes[v].style;
 }
 
@@ -34,6 +39,7 @@ int frame_state_set_camera(frame_state *fs, const rtrt_camera *camera)
     camera_basis cb;
     if (camera_setup(camera, fs->width, fs->height, &cb)) return -1;
     fs->cam = cb;
+    fs->cull_on = 0; /* built for another camera */
     return 0;
 }
 
@@ -65,9 +71,14 @@ rtrt_status frame_state_build(frame_state *fs, rtrt_context *ctx, const rtrt_sce
 void frame_state_copy(frame_state *dst, const frame_state *src)
 {
     rtrt_volume_style *styles = dst->styles;
+    uint8_t *cull = dst->cull;
+    size_t cull_cap = dst->cull_cap;
     uint32_t n = dst->volume_count < src->volume_count ? dst->volume_count : src->volume_count;
     *dst = *src;
     dst->styles = styles;
+    dst->cull = cull; /* dst's own buffer, not yet filled: no culling until tile_cull_build */
+    dst->cull_cap = cull_cap;
+    dst->cull_on = 0;
     dst->volume_count = n;
     memcpy(styles, src->styles, n * sizeof *styles);
 }

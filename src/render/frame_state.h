@@ -21,6 +21,12 @@ typedef struct frame_state {
     uint32_t sample_base;      /* samples accumulated before this frame (progressive) */
     int aovs;                  /* RTRT_AOV_* bits */
     rtrt_shade_mode shade_mode; /* full shading, or eyelight (primary rays only) */
+    /* tile_cull_build's answer for this camera and these styles (cull_on):
+     * per tile, bit b: a primary ray of cull block b may hit (tile_cull.h);
+     * owned. Anything that changes the camera or the styles clears cull_on. */
+    uint8_t *cull;
+    size_t cull_cap;
+    int cull_on;
 } frame_state;
 
 /* Room for the styles of a scene with volume_count volumes; 0 or -1 (no memory). */

@@ -15,6 +15,7 @@
 #include "../par/pool.h"
 #include "frame_state.h"
 #include "frameless.h"
+#include "tile_cull.h"
 #include "renderer_ext.h"
 #include "framebuffer.h"
 #include "srgb.h"
@@ -248,6 +249,7 @@ static rtrt_status slot_prepare(rtrt_renderer *r, frame_slot *fs, const rtrt_fra
     /* accumulation is sequential across frames (the barrier orders them), so
      * one float buffer serves both slots */
     fs->state.sample_base = desc->accumulate ? r->samples : 0;
+    tile_cull_build(&fs->state, r->scene); /* the pixels no primary ray of which can hit, where it can tell */
     for (int w = 0; w < fs->threads; w++) fs->ws[w].cancelled = 0;
     fs->tainted = 0;
     atomic_store_explicit(&fs->tiles_done, 0, memory_order_relaxed);

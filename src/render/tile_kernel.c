@@ -11,6 +11,7 @@
 #include "camera_rays8.h"
 #include "shade_dvr.h"
 #include "shade_packet.h"
+#include "tile_cull.h"
 #include "srgb.h"
 
 /* One pixel's accumulated linear sum (lanes x, y, z; w ignored) times
@@ -178,10 +179,8 @@ static int tile_misses_scene(const frame_state *fs, const rtrt_scene *s, int x0,
     return 1;
 }
 
-/* Whether a frame may skip the tiles tile_misses_scene finds: a pinhole
- * camera, and a miss that is one colour whatever the ray (no environment
- * map) with nothing outside the tree (no unbounded shapes). */
-static int misses_skippable(const frame_state *fs, const rtrt_scene *s)
+/* Whether a frame may skip the tiles tile_misses_scene finds (tile_kernel.h). */
+int tile_misses_skippable(const frame_state *fs, const rtrt_scene *s)
 {
     if (fs->cam.ortho || (fs->shade_mode != RTRT_SHADE_EYELIGHT && s->env.rgb)) return 0;
 #define TILE_UNBOUNDED_(KIND, name, plural, shading, params) \
@@ -394,7 +393,7 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
     __m128 inv_v = _mm_set1_ps(inv_total);
     vec3 sums[TILE_PIXELS];
     int packets = scene_packet_ok(tc) ? 1 : dvr_packets_ok(fs, tc) ? 2 : 0;
-    if (packets == 1 && misses_skippable(fs, tc->scene)) {
+    if (packets == 1 && tile_misses_skippable(fs, tc->scene)) {
         int x0 = tx * TILE_W, y0 = ty * TILE_H;
         int x1 = x0 + TILE_W < t->width ? x0 + TILE_W : t->width, y1 = y0 + TILE_H < t->height ? y0 + TILE_H : t->height;
         if (tile_misses_scene(fs, tc->scene, x0, y0, x1, y1)) {
@@ -402,6 +401,22 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
             return;
         }
     }
+    /* a scene of isosurface volumes: the tile's blocks whose rays can reach
+     * no live macrocell (tile_cull_build) take the miss colour */
+    unsigned culled = 0;
+    if (packets == 0 && fs->cull_on) {
+        int w = t->width - tx * TILE_W < TILE_W ? t->width - tx * TILE_W : TILE_W;
+        unsigned all = (1u << ((w + TILE_CULL_BW - 1) / TILE_CULL_BW)) - 1u;
+        culled = ~(unsigned)fs->cull[tile] & all;
+        if (culled == all) {
+            tile_missed(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, inv_v);
+            return;
+        }
+    }
+    /* a culled pixel's samples: tile_missed's sum */
+    vec3 miss = fs->shade_mode == RTRT_SHADE_EYELIGHT ? v3s(0.0f) : fs->shade.background, miss_sum = v3s(0.0f);
+    if (culled)
+        for (int s = 0; s < fs->spp; s++) miss_sum = v3_add(miss_sum, miss);
     if (packets) {
         for (int k = 0; k < TILE_PIXELS; k++) sums[k] = v3s(0.0f);
         if (packets == 1)
@@ -416,7 +431,15 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
             int x = tx * TILE_W + px;
             if (x >= t->width) break;
             uint32_t idx = tile * TILE_PIXELS + (uint32_t)(py * TILE_W + px);
-            vec3 sum = packets ? sums[py * TILE_W + px] : pixel_samples(fs, tc, t, x, y, idx);
+            vec3 sum;
+            if (packets)
+                sum = sums[py * TILE_W + px];
+            else if ((culled >> (px / TILE_CULL_BW)) & 1u) {
+                sum = miss_sum;
+                if (fs->aovs != 0 && fs->sample_base == 0) store_aov(t, idx, &(shade_aov){INFINITY, v3s(0.0f)});
+                tc->rays += (uint64_t)fs->spp;
+            } else
+                sum = pixel_samples(fs, tc, t, x, y, idx);
             float *acc = t->accum + 4 * (size_t)idx;
             __m128 a;
             if (fs->sample_base == 0) {

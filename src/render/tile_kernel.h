@@ -32,4 +32,10 @@ vec3 tile_kernel_pixel(const frame_state *fs, trace_ctx *tc, int x, int y, uint3
  * the mean written as sRGB. */
 void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target *t, uint32_t tile);
 
+/* Whether a frame may give pixels no primary ray of which can hit the miss
+ * colour without a ray: a pinhole camera, and a miss that is one colour
+ * whatever the ray (no environment map) with nothing outside the tree (no
+ * unbounded shapes). */
+int tile_misses_skippable(const frame_state *fs, const rtrt_scene *s);
+
 #endif

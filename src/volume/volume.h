@@ -133,6 +133,13 @@ rtrt_status volume_attach_steps(rtrt_context *ctx, rtrt_volume *v, rtrt_volume *
  * one entry every volume mode takes (volume_trace.c). */
 int volume_ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st, const ray *r, float o[3], float d[3],
                         float clo[3], float chi[3], float *tn, float *tf);
+/* The voxel-space boxes [lo, hi] of the level-0 macrocells whose range
+ * holds one of st's isovalues (volume_cull.c): the only places the
+ * isosurface walk can find a first hit. fn returns nonzero to stop.
+ * Returns 0 when every such block was given, -1 when stopped or when st
+ * is no isosurface walked through the macrocells (nothing can be said). */
+typedef int (*volume_block_fn)(void *arg, const int lo[3], const int hi[3]);
+int volume_live_blocks(const volume_instance *vi, const rtrt_volume_style *st, volume_block_fn fn, void *arg);
 /* Scene hooks (volume_trace.c). */
 int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref);
 int volume_occluded(const volume_instance *vi, const rtrt_volume_style *st, const ray *r);

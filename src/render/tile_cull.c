@@ -1,0 +1,132 @@
+/* tile_cull.c — which pixels' primary rays can reach a live macrocell
+ * (issue 12). A scene of isosurface volumes covers many more pixels with
+ * its boxes than with its surfaces; the rays of the pixels beside the
+ * surfaces walked the macrocells for nothing (on the MRI at 256x256 a fifth
+ * of a frame's instructions). Once a frame, before the tiles: every level-0
+ * block that holds an isovalue (volume_live_blocks), grown by a margin,
+ * projected through the pinhole; the pixels its projection covers, grown
+ * by two pixels each way, are marked. An unmarked pixel's rays, with any
+ * jitter inside the pixel, pass no live block, so the walk finds no hit
+ * (volume_cull.c says why) and tile_kernel_render gives it the miss
+ * colour, as tile_missed does for a tile the scene's boxes miss; marked
+ * pixels are traced as before, so every pixel keeps its bits.
+ *
+ * A box wholly in front of the eye projects inside the rectangle that
+ * interval arithmetic on its camera coordinates gives (mark_block); all in
+ * double, on the exact linear maps from voxel to camera coordinates. The two-pixel margin dwarfs the float rays' error
+ * (~1e-7 of a pixel), and the box margin (1e-2 voxel + 1e-5 of the
+ * coordinates' size) the DDA's and the voxel transform's rounding. */
+#include "tile_cull.h"
+
+#include <math.h>
+
+#include "../core/memory.h"
+#include "tile_kernel.h"
+
+typedef struct cull_proj {
+    /* camera coordinates (a along fwd, b along right, c along up) of voxel p:
+     * k0[j] + sum_a k[j][a] p[a] */
+    double k0[3], k[3][3];
+    double grow;                       /* voxels */
+    double sx_scale, sy_scale;         /* pixel x = (b / a + 1) sx_scale, y = (1 - c / a) sy_scale */
+    int width, height, tiles_x;
+    uint8_t *cull;
+} cull_proj;
+
+static int mark_block(void *arg, const int lo_i[3], const int hi_i[3])
+{
+    cull_proj *p = arg;
+    /* interval arithmetic over the grown box: its camera coordinates lie in
+     * [A - ra, A + ra] x [B - rb, B + rb] x [C - rc, C + rc], and b / a and
+     * c / a in the quotient intervals (wider than the box's own image: no
+     * more pixels are culled than the exact projection would allow) */
+    double m[3], h[3], ctr[3], rad[3];
+    for (int a = 0; a < 3; a++) {
+        m[a] = 0.5 * (lo_i[a] + hi_i[a]);
+        h[a] = 0.5 * (hi_i[a] - lo_i[a]) + p->grow;
+    }
+    for (int j = 0; j < 3; j++) {
+        const double *k = p->k[j];
+        ctr[j] = p->k0[j] + k[0] * m[0] + k[1] * m[1] + k[2] * m[2];
+        rad[j] = fabs(k[0]) * h[0] + fabs(k[1]) * h[1] + fabs(k[2]) * h[2];
+    }
+    double alo = ctr[0] - rad[0], ahi = ctr[0] + rad[0];
+    if (ahi < 0.0) return 0;     /* wholly behind the eye: no ray goes there */
+    if (!(alo > 0.0)) return 1;  /* at or across the eye's plane (or NaN): cannot tell */
+    double ilo = 1.0 / alo, ihi = 1.0 / ahi; /* ilo >= ihi > 0 */
+    double blo = ctr[1] - rad[1], bhi = ctr[1] + rad[1], clo = ctr[2] - rad[2], chi = ctr[2] + rad[2];
+    double sxlo = blo * (blo >= 0.0 ? ihi : ilo), sxhi = bhi * (bhi >= 0.0 ? ilo : ihi);
+    double sylo = clo * (clo >= 0.0 ? ihi : ilo), syhi = chi * (chi >= 0.0 ? ilo : ihi);
+    double xmin = (sxlo + 1.0) * p->sx_scale, xmax = (sxhi + 1.0) * p->sx_scale;
+    double ymin = (1.0 - syhi) * p->sy_scale, ymax = (1.0 - sylo) * p->sy_scale;
+    if (!(xmin <= xmax && ymin <= ymax)) return 1; /* NaN */
+    /* pixel px's rays have x in [px, px + 1]: mark px from floor(xmin) - 2 to floor(xmax) + 2 */
+    if (xmax < -3.0 || ymax < -3.0 || xmin > p->width + 2.0 || ymin > p->height + 2.0) return 0;
+    int px0 = xmin < 2.0 ? 0 : (int)xmin - 2, py0 = ymin < 2.0 ? 0 : (int)ymin - 2;
+    int px1 = xmax > p->width - 3.0 ? p->width - 1 : (int)xmax + 2;
+    int py1 = ymax > p->height - 3.0 ? p->height - 1 : (int)ymax + 2;
+    for (int ty = py0 / TILE_H; ty <= py1 / TILE_H; ty++)
+        for (int cx = px0 / TILE_CULL_BW; cx <= px1 / TILE_CULL_BW; cx++)
+            p->cull[ty * p->tiles_x + cx / TILE_CULL_BLOCKS] |= (uint8_t)(1u << (cx % TILE_CULL_BLOCKS));
+    return 0;
+}
+
+void tile_cull_build(frame_state *fs, const rtrt_scene *s)
+{
+    _Static_assert(TILE_CULL_BLOCKS <= 8, "a tile's cull bits are one byte");
+    fs->cull_on = 0;
+    if (!tile_misses_skippable(fs, s) || s->volumes_count == 0 || s->use_embree) return;
+#define TILE_CULL_ONLY_VOLUMES_(KIND, name, plural, shading, params) \
+    if (s->plural##_count) return;
+    RTRT_SHAPE_LIST(TILE_CULL_ONLY_VOLUMES_, RTRT_SHAPE_NO_PARAMS_)
+#undef TILE_CULL_ONLY_VOLUMES_
+    for (uint32_t i = 0; i < s->volumes_count; i++)
+        if (i >= fs->volume_count || fs->styles[i].mode != RTRT_VOLUME_ISOSURFACE || fs->styles[i].no_macrocells)
+            return;
+    int tiles_x = (fs->width + TILE_W - 1) / TILE_W, tiles_y = (fs->height + TILE_H - 1) / TILE_H;
+    size_t n = (size_t)tiles_x * (size_t)tiles_y;
+    if (n > fs->cull_cap) {
+        uint8_t *c = mem_realloc(fs->cull, n);
+        if (!c) return;
+        fs->cull = c;
+        fs->cull_cap = n;
+    }
+    for (size_t i = 0; i < n; i++) fs->cull[i] = 0;
+    const camera_basis *cb = &fs->cam;
+    const double f[3] = {cb->fwd.x, cb->fwd.y, cb->fwd.z}, r[3] = {cb->right.x, cb->right.y, cb->right.z},
+                 u[3] = {cb->up.x, cb->up.y, cb->up.z};
+    /* (a, b, c) of q - eye: (q - eye) . (r x u), . (u x f), . (f x r), over f . (r x u) */
+    const double ru[3] = {r[1] * u[2] - r[2] * u[1], r[2] * u[0] - r[0] * u[2], r[0] * u[1] - r[1] * u[0]};
+    const double uf[3] = {u[1] * f[2] - u[2] * f[1], u[2] * f[0] - u[0] * f[2], u[0] * f[1] - u[1] * f[0]};
+    const double fr[3] = {f[1] * r[2] - f[2] * r[1], f[2] * r[0] - f[0] * r[2], f[0] * r[1] - f[1] * r[0]};
+    double det = f[0] * ru[0] + f[1] * ru[1] + f[2] * ru[2];
+    if (!(fabs(det) > 1e-12) || !isfinite(det)) return;
+    const double *rows[3] = {ru, uf, fr};
+    cull_proj p;
+    p.sx_scale = 0.5 / (double)cb->inv_w;
+    p.sy_scale = 0.5 / (double)cb->inv_h;
+    p.width = fs->width, p.height = fs->height, p.tiles_x = tiles_x;
+    p.cull = fs->cull;
+    const double eye[3] = {cb->eye.x, cb->eye.y, cb->eye.z};
+    for (uint32_t i = 0; i < s->volumes_count; i++) {
+        const volume_instance *vi = &s->volumes[i];
+        /* world = origin + lin voxel */
+        const double org[3] = {vi->origin.x, vi->origin.y, vi->origin.z};
+        double mag = 0.0;
+        for (int j = 0; j < 3; j++) {
+            const double *w = rows[j];
+            p.k0[j] = (w[0] * (org[0] - eye[0]) + w[1] * (org[1] - eye[1]) + w[2] * (org[2] - eye[2])) / det;
+            for (int a = 0; a < 3; a++)
+                p.k[j][a] = (w[0] * vi->lin[0][a] + w[1] * vi->lin[1][a] + w[2] * vi->lin[2][a]) / det;
+        }
+        for (int a = 0; a < 3; a++) {
+            double e = vi->inv[a][0] * (eye[0] - org[0]) + vi->inv[a][1] * (eye[1] - org[1]) +
+                       vi->inv[a][2] * (eye[2] - org[2]);
+            mag = fmax(mag, fmax(fabs(e), (double)vi->vol->dims[a]));
+        }
+        p.grow = 1e-2 + 1e-5 * mag;
+        if (!isfinite(p.grow)) return;
+        if (volume_live_blocks(vi, &fs->styles[i], mark_block, &p)) return;
+    }
+    fs->cull_on = 1;
+}

@@ -1,0 +1,21 @@
+/* tile_cull.h — a frame's pixels that no primary ray of which can hit a
+ * scene of isosurface volumes, found once a frame from the macrocells. */
+#ifndef RTRT_TILE_CULL_H
+#define RTRT_TILE_CULL_H
+
+#include "../scene/scene.h"
+#include "frame_state.h"
+
+/* A tile's pixels in blocks of TILE_CULL_BW x TILE_H: the unit of culling. */
+#define TILE_CULL_BW 8
+#define TILE_CULL_BLOCKS (TILE_W / TILE_CULL_BW)
+
+/* Fills fs->cull for this frame of s (fs built, its camera and styles
+ * final): per tile, bit b set where a primary ray of block b may hit, clear
+ * where none can (the walk would find no hit: volume_live_blocks); sets
+ * fs->cull_on. Leaves cull_on 0 (no culling, every pixel traced) where it
+ * cannot tell: other primitives, another volume mode, an environment map,
+ * an orthographic camera, a surface block at or behind the eye, no memory. */
+void tile_cull_build(frame_state *fs, const rtrt_scene *s);
+
+#endif
