@@ -2,6 +2,9 @@
  * force: a sampled sphere, a linear ramp, macrocells against every cell,
  * bricked against linear storage, clipping, the real MRI. */
 #include "../src/render/camera.h"
+#include "../src/render/framebuffer.h"
+#include "../src/render/frame_state.h"
+#include "../src/render/tile_cull.h"
 #include "../src/volume/cell.h"
 #include "../src/volume/volume.h"
 #include "../src/volume/volume_trace.h"
@@ -953,11 +956,27 @@ static rtrt_volume_style iso_ab_style(int k)
     return st;
 }
 
+/* Case k's frame with set(1) against set(0), byte for byte. */
+static void iso_ab_frame(vol_scene *vs, const rtrt_volume_style *st, int k, void (*set)(int on), const char *what)
+{
+    enum { S = 80 };
+    set(1);
+    uint8_t *a = iso_frame(vs->ctx, vs->vol, st, S);
+    set(0);
+    uint8_t *b = iso_frame(vs->ctx, vs->vol, st, S);
+    set(1);
+    int lit = 0;
+    for (int i = 0; i < S * S; i++) lit += b[4 * i] > 60;
+    CHECK(lit > S * S / 20, "case %d: only %d lit pixels", k, lit);
+    CHECK(memcmp(a, b, (size_t)S * S * 4) == 0, "case %d: the image differs between %s", k, what);
+    free(a);
+    free(b);
+}
+
 /* Every case's rays (from points and parallel) and a frame with set(1)
  * against set(0). */
 static void iso_ab(vol_scene *vs, void (*set)(int on), const char *what)
 {
-    enum { S = 80 };
     for (int k = 0; k < ISO_AB_CASES; k++) {
         rtrt_volume_style st = iso_ab_style(k);
         rtrt_scene_set_volume_style(vs->scene, 0, &st);
@@ -968,17 +987,16 @@ static void iso_ab(vol_scene *vs, void (*set)(int on), const char *what)
                   differ, what);
             CHECK(hits > 300 && occl > 300, "case %d: only %d hits, %d occluded", k, hits, occl);
         }
-        set(1);
-        uint8_t *a = iso_frame(vs->ctx, vs->vol, &st, S);
-        set(0);
-        uint8_t *b = iso_frame(vs->ctx, vs->vol, &st, S);
-        set(1);
-        int lit = 0;
-        for (int i = 0; i < S * S; i++) lit += b[4 * i] > 60;
-        CHECK(lit > S * S / 20, "case %d: only %d lit pixels", k, lit);
-        CHECK(memcmp(a, b, (size_t)S * S * 4) == 0, "case %d: the image differs between %s", k, what);
-        free(a);
-        free(b);
+        iso_ab_frame(vs, &st, k, set, what);
+    }
+}
+
+/* Every case's frame only, with set(1) against set(0). */
+static void iso_ab_frames(vol_scene *vs, void (*set)(int on), const char *what)
+{
+    for (int k = 0; k < ISO_AB_CASES; k++) {
+        rtrt_volume_style st = iso_ab_style(k);
+        iso_ab_frame(vs, &st, k, set, what);
     }
 }
 
@@ -1138,7 +1156,74 @@ static void test_mip_simd(void)
            wide ? "(AVX2)" : "not on this CPU, both scalar", cases);
 }
 
+/* ---- pixels culled from the macrocells (render/tile_cull.c) ----
+ * A frame's pixels that tile_cull_build finds unable to hit take the miss
+ * colour without a ray; that is only right if the single-ray walk finds no
+ * hit for any ray of theirs. On the MRI, for isovalue cases (one, three,
+ * a clip box, two) and views from far off, from near a corner of the box
+ * (grazing rays), from across the faces and from inside the volume:
+ * each culled pixel's rays at its centre and four corners (any jitter lies
+ * between) through scene_intersect find nothing; the culling must cull (a
+ * test that culls nothing could not fail) and leave hits; and a frame with
+ * culling equals one without, byte for byte. */
+static void tile_cull_on(int on) { tile_cull_set(on); }
+
+static void test_tile_cull(void)
+{
+    rtrt_volume_style st = iso_ab_style(0);
+    vol_scene vs = mri_scene(&st);
+    if (!vs.scene) return;
+    enum { W = 83, H = 61 };
+    static const rtrt_vec3 eyes[][2] = {
+        {{300, -120, 330}, {128, 128, 54}}, {{-200, 140, 54}, {128, 128, 54}}, {{128, 100, 400}, {128, 128, 54}},
+        {{128, -300, 30}, {128, 128, 54}},  {{600, 600, -200}, {128, 128, 54}}, {{262, -4, 112}, {250, 10, 100}},
+        {{100, 120, 50}, {128, 128, 60}},   {{255.5f, 128, 54}, {0, 128, 54}}};
+    static const float jit[5][2] = {{0.5f, 0.5f}, {0.0f, 0.0f}, {0.9999f, 0.0f}, {0.0f, 0.9999f}, {0.9999f, 0.9999f}};
+    static const int cases[] = {0, 1, 3, 5};
+    int bad = 0, culled = 0, hits = 0, built = 0, views = 0;
+    for (int ci = 0; ci < 4; ci++) {
+        st = iso_ab_style(cases[ci]);
+        rtrt_scene_set_volume_style(vs.scene, 0, &st);
+        rtrt_scene_commit(vs.scene);
+        for (size_t e = 0; e < sizeof eyes / sizeof eyes[0]; e++) {
+            frame_state fs;
+            CHECK(frame_state_init(&fs, 1) == 0, "frame state");
+            rtrt_frame_desc f = {{eyes[e][0], eyes[e][1], {0, 0, 1}, 40}, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0, 0};
+            CHECK(frame_state_build(&fs, vs.ctx, vs.scene, &f, W, H) == RTRT_OK, "build: %s",
+                  rtrt_context_last_error(vs.ctx));
+            tile_cull_build(&fs, vs.scene);
+            views++;
+            built += fs.cull_on;
+            trace_ctx tc = {vs.scene, fs.styles, 0};
+            int tiles_x = (W + TILE_W - 1) / TILE_W;
+            for (int y = 0; y < H; y++)
+                for (int x = 0; x < W; x++) {
+                    int tile = (y / TILE_H) * tiles_x + x / TILE_W, b = (x % TILE_W) / TILE_CULL_BW;
+                    int cut = fs.cull_on && !((fs.cull[tile] >> b) & 1u);
+                    culled += cut;
+                    for (int j = 0; j < (cut ? 5 : 1); j++) {
+                        float px = (float)x + jit[j][0], py = (float)y + jit[j][1];
+                        ray r = ray_make(camera_origin(&fs.cam, px, py), camera_dir(&fs.cam, px, py), 0.0f, INFINITY);
+                        hit h;
+                        int found = scene_intersect(&tc, &r, &h);
+                        if (cut && found && bad++ < 3)
+                            printf("  case %d view %zu: culled pixel (%d, %d) + (%g, %g) hits at t %g\n", cases[ci], e, x,
+                                   y, px - x, py - y, h.t);
+                        hits += !cut && found;
+                    }
+                }
+            frame_state_free(&fs);
+        }
+    }
+    printf("  %d of %d views culled, %d pixels culled (x5 rays), %d traced pixels hit\n", built, views, culled, hits);
+    CHECK(bad == 0, "%d rays of culled pixels hit", bad);
+    CHECK(built >= views - 4, "culling built in only %d of %d views", built, views);
+    CHECK(culled > 20000 && hits > 20000, "culled %d, hits %d: the views must both cull and hit", culled, hits);
+    iso_ab_frames(&vs, tile_cull_on, "culled and unculled frames");
+    free_scene(&vs);
+}
+
 TEST_MAIN({"sphere", test_sphere}, {"ramp", test_ramp}, {"macrocells", test_macrocells}, {"mri", test_mri},
           {"mip", test_mip}, {"mip_culling", test_mip_culling}, {"bricking_clip", test_bricking_and_clip}, {"render", test_render_volume},
           {"in_scene", test_in_scene}, {"non_finite", test_non_finite}, {"mip_step", test_mip_step}, {"iso_simd", test_iso_simd},
-          {"mip_simd", test_mip_simd})
+          {"mip_simd", test_mip_simd}, {"tile_cull", test_tile_cull})

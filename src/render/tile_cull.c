@@ -19,6 +19,7 @@
 #include "tile_cull.h"
 
 #include <math.h>
+#include <stdatomic.h>
 
 #include "../core/memory.h"
 #include "tile_kernel.h"
@@ -71,10 +72,15 @@ static int mark_block(void *arg, const int lo_i[3], const int hi_i[3])
     return 0;
 }
 
+static _Atomic int cull_off; /* tests: tile_cull_set(0) traces every pixel */
+
+void tile_cull_set(int on) { atomic_store(&cull_off, !on); }
+
 void tile_cull_build(frame_state *fs, const rtrt_scene *s)
 {
     _Static_assert(TILE_CULL_BLOCKS <= 8, "a tile's cull bits are one byte");
     fs->cull_on = 0;
+    if (atomic_load_explicit(&cull_off, memory_order_relaxed)) return;
     if (!tile_misses_skippable(fs, s) || s->volumes_count == 0 || s->use_embree) return;
 #define TILE_CULL_ONLY_VOLUMES_(KIND, name, plural, shading, params) \
     if (s->plural##_count) return;

@@ -17,5 +17,7 @@
  * cannot tell: other primitives, another volume mode, an environment map,
  * an orthographic camera, a surface block at or behind the eye, no memory. */
 void tile_cull_build(frame_state *fs, const rtrt_scene *s);
+/* Tests: off, tile_cull_build culls nothing (every pixel traced). */
+void tile_cull_set(int on);
 
 #endif
