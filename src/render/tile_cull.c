@@ -29,30 +29,37 @@ typedef struct cull_proj {
      * k0[j] + sum_a k[j][a] p[a] */
     double k0[3], k[3][3];
     double grow;                       /* voxels */
+    int bs0;                           /* a level-0 block's edge in cells */
+    double rad0[3];                    /* the camera coordinates' radii over such a block, grown */
     double sx_scale, sy_scale;         /* pixel x = (b / a + 1) sx_scale, y = (1 - c / a) sy_scale */
     int width, height, tiles_x;
     uint8_t *cull;
 } cull_proj;
 
-static int mark_block(void *arg, const int lo_i[3], const int hi_i[3])
+/* The pixel rectangle [px0, px1] x [py0, py1] the rays through the voxel
+ * box [lo, hi] (grown) can come from: 0; 1 where it cannot tell (the box
+ * at or across the eye's plane, NaN); 2 when no pixel (behind the eye, or
+ * outside the image). */
+static int block_rect(const cull_proj *p, const int lo_i[3], const int hi_i[3], int rect[4])
 {
-    cull_proj *p = arg;
     /* interval arithmetic over the grown box: its camera coordinates lie in
      * [A - ra, A + ra] x [B - rb, B + rb] x [C - rc, C + rc], and b / a and
      * c / a in the quotient intervals (wider than the box's own image: no
      * more pixels are culled than the exact projection would allow) */
     double m[3], h[3], ctr[3], rad[3];
+    int full = 1; /* a level-0 block of full size: its radii are p->rad0 */
     for (int a = 0; a < 3; a++) {
         m[a] = 0.5 * (lo_i[a] + hi_i[a]);
         h[a] = 0.5 * (hi_i[a] - lo_i[a]) + p->grow;
+        full &= hi_i[a] - lo_i[a] == p->bs0;
     }
     for (int j = 0; j < 3; j++) {
         const double *k = p->k[j];
         ctr[j] = p->k0[j] + k[0] * m[0] + k[1] * m[1] + k[2] * m[2];
-        rad[j] = fabs(k[0]) * h[0] + fabs(k[1]) * h[1] + fabs(k[2]) * h[2];
+        rad[j] = full ? p->rad0[j] : fabs(k[0]) * h[0] + fabs(k[1]) * h[1] + fabs(k[2]) * h[2];
     }
     double alo = ctr[0] - rad[0], ahi = ctr[0] + rad[0];
-    if (ahi < 0.0) return 0;     /* wholly behind the eye: no ray goes there */
+    if (ahi < 0.0) return 2;     /* wholly behind the eye: no ray goes there */
     if (!(alo > 0.0)) return 1;  /* at or across the eye's plane (or NaN): cannot tell */
     double ilo = 1.0 / alo, ihi = 1.0 / ahi; /* ilo >= ihi > 0 */
     double blo = ctr[1] - rad[1], bhi = ctr[1] + rad[1], clo = ctr[2] - rad[2], chi = ctr[2] + rad[2];
@@ -62,13 +69,41 @@ static int mark_block(void *arg, const int lo_i[3], const int hi_i[3])
     double ymin = (1.0 - syhi) * p->sy_scale, ymax = (1.0 - sylo) * p->sy_scale;
     if (!(xmin <= xmax && ymin <= ymax)) return 1; /* NaN */
     /* pixel px's rays have x in [px, px + 1]: mark px from floor(xmin) - 2 to floor(xmax) + 2 */
-    if (xmax < -3.0 || ymax < -3.0 || xmin > p->width + 2.0 || ymin > p->height + 2.0) return 0;
-    int px0 = xmin < 2.0 ? 0 : (int)xmin - 2, py0 = ymin < 2.0 ? 0 : (int)ymin - 2;
-    int px1 = xmax > p->width - 3.0 ? p->width - 1 : (int)xmax + 2;
-    int py1 = ymax > p->height - 3.0 ? p->height - 1 : (int)ymax + 2;
-    for (int ty = py0 / TILE_H; ty <= py1 / TILE_H; ty++)
-        for (int cx = px0 / TILE_CULL_BW; cx <= px1 / TILE_CULL_BW; cx++)
-            p->cull[ty * p->tiles_x + cx / TILE_CULL_BLOCKS] |= (uint8_t)(1u << (cx % TILE_CULL_BLOCKS));
+    if (xmax < -3.0 || ymax < -3.0 || xmin > p->width + 2.0 || ymin > p->height + 2.0) return 2;
+    rect[0] = xmin < 2.0 ? 0 : (int)xmin - 2, rect[1] = ymin < 2.0 ? 0 : (int)ymin - 2;
+    rect[2] = xmax > p->width - 3.0 ? p->width - 1 : (int)xmax + 2;
+    rect[3] = ymax > p->height - 3.0 ? p->height - 1 : (int)ymax + 2;
+    return 0;
+}
+
+/* volume_live_blocks' visitor: a live level-0 block marks the cull blocks
+ * its rectangle touches; a top block whose rectangle is marked all over
+ * already passes over its children (their boxes lie in its box, so their
+ * rectangles in its rectangle: they could mark nothing new). */
+static int mark_block(void *arg, int level, const int lo[3], const int hi[3])
+{
+    cull_proj *p = arg;
+    int rc[4];
+    int k = block_rect(p, lo, hi, rc);
+    if (k == 2) return level == 2 ? 2 : 0;
+    if (k == 1) return level == 2 ? 0 : 1; /* a top block the eye is near: its children tell */
+    int cx0 = rc[0] / TILE_CULL_BW, cx1 = rc[2] / TILE_CULL_BW, ty0 = rc[1] / TILE_H, ty1 = rc[3] / TILE_H;
+    if (level == 2) {
+        for (int ty = ty0; ty <= ty1; ty++)
+            for (int cx = cx0; cx <= cx1; cx++)
+                if (!((p->cull[ty * p->tiles_x + cx / TILE_CULL_BLOCKS] >> (cx % TILE_CULL_BLOCKS)) & 1u)) return 0;
+        return 2;
+    }
+    /* the bits cx0..cx1 of each row, a tile's byte at a time */
+    for (int ty = ty0; ty <= ty1; ty++) {
+        uint8_t *row = p->cull + (size_t)ty * p->tiles_x;
+        for (int t = cx0 / TILE_CULL_BLOCKS; t <= cx1 / TILE_CULL_BLOCKS; t++) {
+            int b0 = cx0 - t * TILE_CULL_BLOCKS, b1 = cx1 - t * TILE_CULL_BLOCKS;
+            b0 = b0 < 0 ? 0 : b0;
+            b1 = b1 > TILE_CULL_BLOCKS - 1 ? TILE_CULL_BLOCKS - 1 : b1;
+            row[t] |= (uint8_t)(((2u << b1) - 1u) & ~((1u << b0) - 1u));
+        }
+    }
     return 0;
 }
 
@@ -132,6 +167,11 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s)
         }
         p.grow = 1e-2 + 1e-5 * mag;
         if (!isfinite(p.grow)) return;
+        p.bs0 = vi->vol->macro[0].cells_per_block;
+        for (int j = 0; j < 3; j++) {
+            double hh = 0.5 * p.bs0 + p.grow;
+            p.rad0[j] = (fabs(p.k[j][0]) + fabs(p.k[j][1]) + fabs(p.k[j][2])) * hh;
+        }
         if (volume_live_blocks(vi, &fs->styles[i], mark_block, &p)) return;
     }
     fs->cull_on = 1;

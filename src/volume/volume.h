@@ -135,10 +135,13 @@ int volume_ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st, 
                         float clo[3], float chi[3], float *tn, float *tf);
 /* The voxel-space boxes [lo, hi] of the level-0 macrocells whose range
  * holds one of st's isovalues (volume_cull.c): the only places the
- * isosurface walk can find a first hit. fn returns nonzero to stop.
- * Returns 0 when every such block was given, -1 when stopped or when st
- * is no isosurface walked through the macrocells (nothing can be said). */
-typedef int (*volume_block_fn)(void *arg, const int lo[3], const int hi[3]);
+ * isosurface walk can find a first hit. Each top-level block holding an
+ * isovalue comes first as level 2 (its box holds its children's), then
+ * its live level-0 blocks as level 1. fn returns 0 to go on, 1 to stop,
+ * 2 (for a level-2 box) to pass over its children. Returns 0 when every
+ * live block was given or passed over, -1 when stopped or when st is no
+ * isosurface walked through the macrocells (nothing can be said). */
+typedef int (*volume_block_fn)(void *arg, int level, const int lo[3], const int hi[3]);
 int volume_live_blocks(const volume_instance *vi, const rtrt_volume_style *st, volume_block_fn fn, void *arg);
 /* Scene hooks (volume_trace.c). */
 int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref);

@@ -42,6 +42,14 @@ int volume_live_blocks(const volume_instance *vi, const rtrt_volume_style *st, v
             for (int tx = 0; tx < T->dims[0]; tx++) {
                 const float *tm = T->minmax + 2 * ((size_t)tx + (size_t)T->dims[0] * ((size_t)ty + (size_t)T->dims[1] * tz));
                 if (!range_live(iso, iso_n, tm)) continue;
+                /* the top block's own box first: fn may find it adds nothing */
+                int tlo[3] = {tx * T->cells_per_block, ty * T->cells_per_block, tz * T->cells_per_block};
+                int thi[3] = {tlo[0] + T->cells_per_block < v->dims[0] - 1 ? tlo[0] + T->cells_per_block : v->dims[0] - 1,
+                              tlo[1] + T->cells_per_block < v->dims[1] - 1 ? tlo[1] + T->cells_per_block : v->dims[1] - 1,
+                              tlo[2] + T->cells_per_block < v->dims[2] - 1 ? tlo[2] + T->cells_per_block : v->dims[2] - 1};
+                int top = fn(arg, 2, tlo, thi);
+                if (top == 1) return -1;
+                if (top == 2) continue;
                 int z1 = (tz + 1) * ratio < L->dims[2] ? (tz + 1) * ratio : L->dims[2];
                 int y1 = (ty + 1) * ratio < L->dims[1] ? (ty + 1) * ratio : L->dims[1];
                 int x1 = (tx + 1) * ratio < L->dims[0] ? (tx + 1) * ratio : L->dims[0];
@@ -55,7 +63,7 @@ int volume_live_blocks(const volume_instance *vi, const rtrt_volume_style *st, v
                             int hi[3] = {lo[0] + bs < v->dims[0] - 1 ? lo[0] + bs : v->dims[0] - 1,
                                          lo[1] + bs < v->dims[1] - 1 ? lo[1] + bs : v->dims[1] - 1,
                                          lo[2] + bs < v->dims[2] - 1 ? lo[2] + bs : v->dims[2] - 1};
-                            if (fn(arg, lo, hi)) return -1;
+                            if (fn(arg, 1, lo, hi) == 1) return -1;
                         }
             }
     return 0;
