@@ -7,7 +7,7 @@
 #include "frame_state.h"
 
 /* A tile's pixels in blocks of TILE_CULL_BW x TILE_H: the unit of culling. */
-#define TILE_CULL_BW 8
+#define TILE_CULL_BW 4
 #define TILE_CULL_BLOCKS (TILE_W / TILE_CULL_BW)
 
 /* Fills fs->cull for this frame of s (fs built, its camera and styles
