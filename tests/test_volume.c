@@ -1160,7 +1160,8 @@ static void test_mip_simd(void)
  * A frame's pixels that tile_cull_build finds unable to hit take the miss
  * colour without a ray; that is only right if the single-ray walk finds no
  * hit for any ray of theirs. On the MRI, for isovalue cases (one, three,
- * a clip box, two) and views from far off, from near a corner of the box
+ * a clip box, two; and two on the MRI placed obliquely with a negative
+ * value scale: mri_scene_placed) and views from far off, from near a corner of the box
  * (grazing rays), from across the faces and from inside the volume:
  * each culled pixel's rays at its centre and four corners (any jitter lies
  * between) through scene_intersect find nothing; the culling must cull (a
@@ -1168,33 +1169,76 @@ static void test_mip_simd(void)
  * culling equals one without, byte for byte. */
 static void tile_cull_on(int on) { tile_cull_set(on); }
 
+/* The MRI placed obliquely (30 degrees about z and 20 about x round its
+ * centre, voxels 1.1 x 0.9 x 1.3) with true value = -2 stored + 300: the
+ * culling's voxel maps and stored isovalues against the walk's. */
+static vol_scene mri_scene_placed(const rtrt_volume_style *st)
+{
+    vol_scene vs = {0};
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &vs.ctx);
+    rtrt_volume_desc d = {{256, 256, 109}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
+    if (rtrt_volume_load_raw(vs.ctx, RTRT_MRI_FILE, &d, &vs.vol) != RTRT_OK) {
+        CHECK(0, "cannot load the shared MRI: %s", rtrt_context_last_error(vs.ctx));
+        rtrt_context_destroy(vs.ctx);
+        vs.ctx = NULL;
+        return vs;
+    }
+    double cz = cos(30 * M_PI / 180), sz = sin(30 * M_PI / 180), cx = cos(20 * M_PI / 180), sx = sin(20 * M_PI / 180);
+    double R[3][3] = {{cz, -sz * cx, sz * sx}, {sz, cz * cx, -cz * sx}, {0, sx, cx}}, sc[3] = {1.1, 0.9, 1.3};
+    double c[3] = {128, 128, 54}, m[16] = {0};
+    for (int i = 0; i < 3; i++) {
+        m[4 * i + 3] = c[i];
+        for (int j = 0; j < 3; j++) {
+            m[4 * i + j] = R[i][j] * sc[j];
+            m[4 * i + 3] -= R[i][j] * sc[j] * c[j];
+        }
+    }
+    m[15] = 1;
+    CHECK(rtrt_volume_set_transform(vs.ctx, vs.vol, m, RTRT_WORLD_RAS) == RTRT_OK, "%s",
+          rtrt_context_last_error(vs.ctx));
+    CHECK(rtrt_volume_set_value_scale(vs.ctx, vs.vol, -2.0f, 300.0f) == RTRT_OK, "%s",
+          rtrt_context_last_error(vs.ctx));
+    rtrt_scene_create(vs.ctx, &vs.scene);
+    uint32_t id;
+    rtrt_scene_add_volume(vs.scene, vs.vol, (rtrt_vec3){0, 0, 0}, st, &id);
+    rtrt_scene_commit(vs.scene);
+    return vs;
+}
+
 static void test_tile_cull(void)
 {
     rtrt_volume_style st = iso_ab_style(0);
     vol_scene vs = mri_scene(&st);
     if (!vs.scene) return;
+    vol_scene placed = mri_scene_placed(&st);
+    if (!placed.scene) {
+        free_scene(&vs);
+        return;
+    }
     enum { W = 83, H = 61 };
     static const rtrt_vec3 eyes[][2] = {
         {{300, -120, 330}, {128, 128, 54}}, {{-200, 140, 54}, {128, 128, 54}}, {{128, 100, 400}, {128, 128, 54}},
         {{128, -300, 30}, {128, 128, 54}},  {{600, 600, -200}, {128, 128, 54}}, {{262, -4, 112}, {250, 10, 100}},
         {{100, 120, 50}, {128, 128, 60}},   {{255.5f, 128, 54}, {0, 128, 54}}};
     static const float jit[5][2] = {{0.5f, 0.5f}, {0.0f, 0.0f}, {0.9999f, 0.0f}, {0.0f, 0.9999f}, {0.9999f, 0.9999f}};
-    static const int cases[] = {0, 1, 3, 5};
+    static const int cases[] = {0, 1, 3, 5, 6};
     int bad = 0, culled = 0, hits = 0, built = 0, views = 0;
-    for (int ci = 0; ci < 4; ci++) {
-        st = iso_ab_style(cases[ci]);
-        rtrt_scene_set_volume_style(vs.scene, 0, &st);
-        rtrt_scene_commit(vs.scene);
+    for (int ci = 0; ci < 5; ci++) {
+        /* case 6: the placed MRI at true isovalues -2 * (50.5, 90.5) + 300 */
+        vol_scene *sc = cases[ci] == 6 ? &placed : &vs;
+        st = cases[ci] == 6 ? iso_style(2, (const float[]){199.0f, 119.0f}) : iso_ab_style(cases[ci]);
+        rtrt_scene_set_volume_style(sc->scene, 0, &st);
+        rtrt_scene_commit(sc->scene);
         for (size_t e = 0; e < sizeof eyes / sizeof eyes[0]; e++) {
             frame_state fs;
             CHECK(frame_state_init(&fs, 1) == 0, "frame state");
             rtrt_frame_desc f = {{eyes[e][0], eyes[e][1], {0, 0, 1}, 40}, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0, 0};
-            CHECK(frame_state_build(&fs, vs.ctx, vs.scene, &f, W, H) == RTRT_OK, "build: %s",
-                  rtrt_context_last_error(vs.ctx));
-            tile_cull_build(&fs, vs.scene);
+            CHECK(frame_state_build(&fs, sc->ctx, sc->scene, &f, W, H) == RTRT_OK, "build: %s",
+                  rtrt_context_last_error(sc->ctx));
+            tile_cull_build(&fs, sc->scene);
             views++;
             built += fs.cull_on;
-            trace_ctx tc = {vs.scene, fs.styles, 0};
+            trace_ctx tc = {sc->scene, fs.styles, 0};
             int tiles_x = (W + TILE_W - 1) / TILE_W;
             for (int y = 0; y < H; y++)
                 for (int x = 0; x < W; x++) {
@@ -1217,9 +1261,10 @@ static void test_tile_cull(void)
     }
     printf("  %d of %d views culled, %d pixels culled (x5 rays), %d traced pixels hit\n", built, views, culled, hits);
     CHECK(bad == 0, "%d rays of culled pixels hit", bad);
-    CHECK(built >= views - 4, "culling built in only %d of %d views", built, views);
+    CHECK(built >= views - 5, "culling built in only %d of %d views", built, views);
     CHECK(culled > 20000 && hits > 20000, "culled %d, hits %d: the views must both cull and hit", culled, hits);
     iso_ab_frames(&vs, tile_cull_on, "culled and unculled frames");
+    free_scene(&placed);
     free_scene(&vs);
 }
 
