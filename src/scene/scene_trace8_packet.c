@@ -701,6 +701,30 @@ static inline void shadow_leaf_lanes(trace_ctx *tc, const bvh8_node *nd, int i, 
     }
 }
 
+/* Orders the list's leaves by the distance of their boxes from o, the
+ * nearest first. Rays from one point (a pinhole's) then meet the leaf of
+ * their nearest hit early, and the slab test at the tmax it leaves drops
+ * the leaves behind it. Any order gives the same hits (scene_packet.h). */
+static void leaf_list_sort(const bvh8 *t, const float o[3], scene_leaf_list *l)
+{
+    float key[SCENE_LIST_LEAVES];
+    for (int k = 0; k < l->n; k++) {
+        const bvh8_node *nd = &t->nodes[l->node[k]];
+        int i = l->slot[k];
+        const float lo[3] = {nd->lo_x[i], nd->lo_y[i], nd->lo_z[i]}, hi[3] = {nd->hi_x[i], nd->hi_y[i], nd->hi_z[i]};
+        float d2 = 0.0f;
+        for (int a = 0; a < 3; a++) {
+            float d = o[a] < lo[a] ? lo[a] - o[a] : o[a] > hi[a] ? o[a] - hi[a] : 0.0f;
+            d2 += d * d;
+        }
+        uint32_t node = l->node[k];
+        uint8_t slot = l->slot[k];
+        int j = k;
+        for (; j > 0 && key[j - 1] > d2; j--) key[j] = key[j - 1], l->node[j] = l->node[j - 1], l->slot[j] = l->slot[j - 1];
+        key[j] = d2, l->node[j] = node, l->slot[j] = slot;
+    }
+}
+
 void scene_leaf_list_build(const trace_ctx *tc, const scene_ray_bounds *b, scene_leaf_list *out)
 {
     const bvh8 *t = &tc->scene->tree8;
@@ -728,6 +752,7 @@ void scene_leaf_list_build(const trace_ctx *tc, const scene_ray_bounds *b, scene
         }
     }
     out->n = n;
+    if (b->olo[0] == b->ohi[0] && b->olo[1] == b->ohi[1] && b->olo[2] == b->ohi[2]) leaf_list_sort(t, b->olo, out);
 }
 
 unsigned scene_occluded_list(trace_ctx *tc, const scene_leaf_list *list, const ray r[SCENE_PACKET_W],
