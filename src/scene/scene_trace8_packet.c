@@ -656,7 +656,11 @@ static inline int shadow_leaf(trace_ctx *tc, const bvh8_node *nd, int i, const r
 
 /* The steps of scene_occluded before its walk, lane by lane: the planes,
  * the memo (where memo is not 0), the root box (where root_box). Returns
- * the lanes still to walk; the blocked into *blocked. */
+ * the lanes still to walk; the blocked into *blocked. The memo is tried on
+ * the lanes in order until it fails one: where it blocks a packet's rays
+ * it blocks them all (the room's walls), and where it misses the first it
+ * mostly misses the rest (the Tachyon tetrahedron: 4 % of its tests
+ * blocked, each a scalar triangle test), which the walk then decides. */
 static inline unsigned shadow_start(trace_ctx *tc, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned active,
                                     uint32_t memo, int root_box, unsigned *blocked)
 {
@@ -673,9 +677,16 @@ static inline unsigned shadow_start(trace_ctx *tc, const ray r[SCENE_PACKET_W], 
     for (unsigned todo = active; todo; todo &= todo - 1) {
         int l = __builtin_ctz(todo);
         float t0, t1;
-        if ((!soa && unbounded_occluded(s, &r[l])) || (memo && prim_occludes(tc, memo - 1, &r[l])))
+        if (!soa && unbounded_occluded(s, &r[l])) {
             *blocked |= 1u << l;
-        else if (!root_box || ray_box(&r[l], t->lo, t->hi, &t0, &t1))
+            continue;
+        }
+        if (memo && prim_occludes(tc, memo - 1, &r[l])) {
+            *blocked |= 1u << l;
+            continue;
+        }
+        memo = 0;
+        if (!root_box || ray_box(&r[l], t->lo, t->hi, &t0, &t1))
             live |= 1u << l;
     }
     return live;
@@ -683,7 +694,8 @@ static inline unsigned shadow_start(trace_ctx *tc, const ray r[SCENE_PACKET_W], 
 
 /* The lanes of m (live ones) tested against the leaf in slot i of nd; a
  * blocked lane leaves *live, its blocker is tried on the other live lanes
- * (neighbours are likely behind the same one) and becomes *memo. */
+ * in order until it fails one (neighbours are likely behind the same one;
+ * as with the memo, the first miss predicts the rest) and becomes *memo. */
 static inline void shadow_leaf_lanes(trace_ctx *tc, const bvh8_node *nd, int i, const ray r[SCENE_PACKET_W], unsigned m,
                                      unsigned *live, unsigned *blocked, uint32_t *memo)
 {
@@ -696,7 +708,8 @@ static inline void shadow_leaf_lanes(trace_ctx *tc, const bvh8_node *nd, int i, 
         *memo = by;
         for (unsigned o = *live; o; o &= o - 1) {
             int k = __builtin_ctz(o);
-            if (prim_occludes(tc, by - 1, &r[k])) *blocked |= 1u << k, *live &= ~(1u << k);
+            if (!prim_occludes(tc, by - 1, &r[k])) break;
+            *blocked |= 1u << k, *live &= ~(1u << k);
         }
     }
 }
