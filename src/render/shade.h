@@ -56,6 +56,19 @@ typedef struct shade_pre {
     vec3 local;
 } shade_pre;
 
+/* Whether shade_trace_pre's colour for pre is pre->local itself: every
+ * light answered ahead (local_ready) and nothing trace_from_hit adds to
+ * shade_local's result (not emissive or glass, which never get local, not
+ * polished or metal, which reflect, and opaque). The tile kernel then takes
+ * the colour, and the first-hit AOVs (t and the normal), without the call. */
+static inline int shade_pre_final(const shade_pre *pre)
+{
+    const surface *sf = &pre->sf;
+    rtrt_material_kind k = sf->m.kind;
+    return pre->local_ready && !sf->emissive && k != RTRT_MATERIAL_EMISSIVE && k != RTRT_MATERIAL_DIELECTRIC &&
+           k != RTRT_MATERIAL_POLISHED && k != RTRT_MATERIAL_METAL && !(sf->opacity < 1.0f);
+}
+
 /* shade_trace_hit of a hit whose surface and light answers are in *pre
  * (h is not NULL): the same colour bit for bit, without recomputing them. */
 vec3 shade_trace_pre(trace_ctx *tc, const shade_settings *ss, ray *r, const hit *h, const shade_pre *pre,

@@ -293,20 +293,30 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
         }
         int prepared = !eyelight && any;
         if (prepared) shade_prepare_tile(tc, &fs->shade, NP, (const ray(*)[8])r, (const hit(*)[8])h, found, pre);
+        /* a miss without an environment map is the background (trace_from_hit's first branch) */
+        int plain_miss = !eyelight && !tc->scene->env.rgb;
         for (int p = 0; p < NP; p++) {
             int bx = (p % (TILE_W / PACKET_PW)) * PACKET_PW, by = (p / (TILE_W / PACKET_PW)) * PACKET_PH;
             for (unsigned todo = active[p]; todo; todo &= todo - 1) {
                 int l = __builtin_ctz(todo);
                 int px = bx + l % PACKET_PW, py = by + l / PACKET_PW;
                 uint32_t k = (uint32_t)(py * TILE_W + px);
-                seed_pixel(tc, x0 + px, y0 + py, sample);
                 shade_aov aov;
                 int hl = (found[p] >> l) & 1u;
-                const hit *hp = hl ? &h[p][l] : NULL;
-                shade_aov *ap = want_aov ? &aov : NULL;
-                vec3 c = eyelight          ? shade_eyelight_hit(tc, &r[p][l], hp, ap)
-                         : prepared && hl ? shade_trace_pre(tc, &fs->shade, &r[p][l], hp, &pre[p][l], ap)
-                                          : shade_trace_hit(tc, &fs->shade, &r[p][l], hp, 0, 1.0f, 0, ap);
+                vec3 c;
+                /* the pixel's colour where it needs no call: what the calls below return, and no random
+                 * draws (the stream is seeded for the calls only) */
+                if (hl ? prepared && shade_pre_final(&pre[p][l]) : plain_miss) {
+                    c = hl ? pre[p][l].local : fs->shade.background;
+                    aov = hl ? (shade_aov){h[p][l].t, pre[p][l].sf.n} : (shade_aov){INFINITY, v3s(0.0f)};
+                } else {
+                    seed_pixel(tc, x0 + px, y0 + py, sample);
+                    const hit *hp = hl ? &h[p][l] : NULL;
+                    shade_aov *ap = want_aov ? &aov : NULL;
+                    c = eyelight          ? shade_eyelight_hit(tc, &r[p][l], hp, ap)
+                        : prepared && hl ? shade_trace_pre(tc, &fs->shade, &r[p][l], hp, &pre[p][l], ap)
+                                         : shade_trace_hit(tc, &fs->shade, &r[p][l], hp, 0, 1.0f, 0, ap);
+                }
                 if (want_aov) store_aov(t, tile * TILE_PIXELS + k, &aov);
                 sum[k] = v3_add(sum[k], c);
             }
