@@ -206,6 +206,25 @@ static void tile_missed(const frame_state *fs, trace_ctx *tc, const tile_target 
     int want_aov = fs->aovs != 0 && fs->sample_base == 0;
     uint8_t word[4];
     store_srgb(word, _mm_setr_ps(sum.x, sum.y, sum.z, 0.0f), inv_v);
+    if (fs->sample_base == 0 && !want_aov) {
+        /* the common case as two fills: the sums (lane w 0: never read, rtrt_renderer_read_linear sets alpha) and the
+         * bytes; a tile's pixels are consecutive, each row TILE_W of them */
+        const __m128 a = _mm_setr_ps(sum.x, sum.y, sum.z, 0.0f);
+        uint32_t w32;
+        memcpy(&w32, word, 4);
+        const __m128i b = _mm_set1_epi32((int)w32);
+        for (int py = 0; py < h; py++) {
+            uint32_t row = tile * TILE_PIXELS + (uint32_t)(py * TILE_W);
+            float *acc = t->accum + 4 * (size_t)row;
+            uint8_t *out = t->rgba + 4 * (size_t)row;
+            int px = 0;
+            for (; px + 4 <= w; px += 4) _mm_storeu_si128((__m128i *)(out + 4 * px), b);
+            for (; px < w; px++) memcpy(out + 4 * px, word, 4);
+            for (px = 0; px < w; px++) _mm_store_ps(acc + 4 * px, a);
+        }
+        tc->rays += (uint64_t)(w * h) * (uint64_t)fs->spp;
+        return;
+    }
     for (int py = 0; py < h; py++)
         for (int px = 0; px < w; px++) {
             uint32_t idx = tile * TILE_PIXELS + (uint32_t)(py * TILE_W + px);
@@ -430,10 +449,8 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
             float *acc = t->accum + 4 * (size_t)idx;
             __m128 a;
             if (fs->sample_base == 0) {
-                acc[0] = sum.x;
-                acc[1] = sum.y;
-                acc[2] = sum.z;
                 a = _mm_setr_ps(sum.x, sum.y, sum.z, 0.0f); /* from registers: no reload of the stores */
+                _mm_store_ps(acc, a);                       /* lane w 0: never read (alpha is set on reading) */
             } else {
                 acc[0] += sum.x;
                 acc[1] += sum.y;
