@@ -248,7 +248,8 @@ void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ra
             all |= go[p];
         }
         /* one walk of the tree for the whole tile's shadow rays to this light, when they are bounded */
-        scene_leaf_list list = {-1, {0}, {0}};
+        scene_leaf_list list;
+        list.n = -1; /* not built (the rest is written by the build) */
         if (ss->shadows && all) {
             scene_ray_bounds b;
             scene_bounds_of(soa, go, n, &b);

@@ -297,7 +297,8 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
             }
         }
         /* the pinhole's rays of the tile: one walk of the tree lists the leaves any of them may reach */
-        scene_leaf_list list = {-1, {0}, {0}};
+        scene_leaf_list list;
+        list.n = -1; /* not built (the rest is written by the build) */
         if (!fs->cam.ortho) {
             scene_ray_bounds b;
             scene_bounds_of(soa, active, NP, &b);

@@ -62,11 +62,14 @@ void scene_bounds_of(const ray8_soa *soa, const unsigned *lanes, int n, scene_ra
  * walk of the tree with the interval test: the shadow rays of a whole tile
  * toward one point light then test only these (scene_occluded_list), and
  * so do its primary rays (scene_intersect_list). */
-#define SCENE_LIST_LEAVES 48
+#define SCENE_LIST_LEAVES 48 /* a multiple of 8: the boxes are tested eight at a time */
 typedef struct scene_leaf_list {
     int n; /* leaves in the list; -1: more than SCENE_LIST_LEAVES, or bounds not ok (walk each packet instead) */
     uint32_t node[SCENE_LIST_LEAVES];
     uint8_t slot[SCENE_LIST_LEAVES];
+    /* leaf k's box (its node's slot), axis by axis: lo x, y, z, hi x, y, z; a packet's rays
+     * drop the leaves none of them can reach eight at a time before testing the rest lane by lane */
+    float box[6][SCENE_LIST_LEAVES] __attribute__((aligned(32)));
 } scene_leaf_list;
 
 /* The leaves of tc's tree that a ray within b may reach. Only where scene_packet_ok(tc). */

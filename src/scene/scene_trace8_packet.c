@@ -350,6 +350,44 @@ static inline int interval_children(const bvh8_node *nd, const __m256 olo[3], co
     return _mm256_movemask_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ)) & nd->valid;
 }
 
+/* Lists longer than this are culled eight leaves at a time by the packet's
+ * interval test before the lanes' own box tests; for shorter ones (most of
+ * the room's) the lanes' tests alone cost less. */
+#define LIST_INTERVAL_MIN 4
+#define SHADOW_INTERVAL_MIN 4
+
+/* Of the listed leaves g .. g + 7 (g a multiple of 8), those some ray may
+ * reach: interval_children's test of their boxes (list->box), as a mask
+ * (bit j: leaf g + j). */
+static inline unsigned interval_listed(const scene_leaf_list *list, int g, const __m256 olo[3], const __m256 ohi[3],
+                                       const __m256 ilo[3], const __m256 ihi[3], __m256 tmin_lo, __m256 tmax_hi)
+{
+    __m256 nr = tmin_lo, fr = tmax_hi;
+    for (int a = 0; a < 3; a++) {
+        __m256 l0, h0, l1, h1;
+        interval_slab(_mm256_load_ps(&list->box[a][g]), olo[a], ohi[a], ilo[a], ihi[a], &l0, &h0);
+        interval_slab(_mm256_load_ps(&list->box[3 + a][g]), olo[a], ohi[a], ilo[a], ihi[a], &l1, &h1);
+        nr = _mm256_max_ps(nr, _mm256_min_ps(l0, l1));
+        fr = _mm256_min_ps(fr, _mm256_max_ps(h0, h1));
+    }
+    fr = _mm256_mul_ps(fr, _mm256_set1_ps(1.0000004f));
+    int left = list->n - g;
+    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ)) & (left >= 8 ? 0xffu : (1u << left) - 1u);
+}
+
+/* lanes_hit_box of listed leaf k (the same box, so the same bits). */
+static inline __m256 lanes_hit_listed(const scene_leaf_list *list, int k, __m256 ox, __m256 oy, __m256 oz, __m256 ix,
+                                      __m256 iy, __m256 iz, __m256 tmin, __m256 tmax, __m256 *near)
+{
+    __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&list->box[0][k]), ox), ix);
+    __m256 tx1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&list->box[3][k]), ox), ix);
+    __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&list->box[1][k]), oy), iy);
+    __m256 ty1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&list->box[4][k]), oy), iy);
+    __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&list->box[2][k]), oz), iz);
+    __m256 tz1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&list->box[5][k]), oz), iz);
+    return bvh8_slabs(tx0, tx1, ty0, ty1, tz0, tz1, tmin, tmax, near);
+}
+
 /* The packet's terms from the rays of lanes `live`; the others copy a live
  * one (their results are masked off). From soa where the rays' maker
  * gave it, else gathered from r. */
@@ -497,16 +535,25 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
 static void list_leaves(const rtrt_scene *s, packet *p, const scene_leaf_list *list, unsigned live)
 {
     const bvh8_node *nodes = s->tree8.nodes;
-    for (int k = 0; k < list->n; k++) {
-        const bvh8_node *nd = &nodes[list->node[k]];
-        int i = list->slot[k];
-        __m256 near;
-        unsigned m = (unsigned)_mm256_movemask_ps(lanes_hit_box(nd, i, p->ox, p->oy, p->oz, p->ix, p->iy, p->iz, p->tmin,
-                                                               _mm256_load_ps(p->tmax), &near)) &
-                     live;
-        if (!m) continue;
-        packet_entry e = {nd->child[i], nd->count[i], (uint8_t)m, 0.0f};
-        leaf(s, p, &e, m);
+    const __m256 ninf = _mm256_set1_ps(-INFINITY);
+    for (int g = 0; g < list->n; g += 8) {
+        /* the eight leaves' interval test at the lanes' greatest tmax now (tmax only falls) */
+        unsigned cand = p->interval && list->n > LIST_INTERVAL_MIN ? interval_listed(list, g, p->olo, p->ohi, p->ilo, p->ihi, p->tmin_lo,
+                                                      _mm256_set1_ps(avx8_hmax(_mm256_blendv_ps(ninf, _mm256_load_ps(p->tmax),
+                                                                                                avx8_lanes(live)))))
+                                    : (list->n - g >= 8 ? 0xffu : (1u << (list->n - g)) - 1u);
+        for (; cand; cand &= cand - 1) {
+            int k = g + __builtin_ctz(cand);
+            __m256 near;
+            unsigned m = (unsigned)_mm256_movemask_ps(lanes_hit_listed(list, k, p->ox, p->oy, p->oz, p->ix, p->iy, p->iz,
+                                                                       p->tmin, _mm256_load_ps(p->tmax), &near)) &
+                         live;
+            if (!m) continue;
+            const bvh8_node *nd = &nodes[list->node[k]];
+            int i = list->slot[k];
+            packet_entry e = {nd->child[i], nd->count[i], (uint8_t)m, 0.0f};
+            leaf(s, p, &e, m);
+        }
     }
 }
 
@@ -766,6 +813,12 @@ void scene_leaf_list_build(const trace_ctx *tc, const scene_ray_bounds *b, scene
     }
     out->n = n;
     if (b->olo[0] == b->ohi[0] && b->olo[1] == b->ohi[1] && b->olo[2] == b->ohi[2]) leaf_list_sort(t, b->olo, out);
+    for (int k = 0; k < n; k++) {
+        const bvh8_node *nd = &t->nodes[out->node[k]];
+        int i = out->slot[k];
+        out->box[0][k] = nd->lo_x[i], out->box[1][k] = nd->lo_y[i], out->box[2][k] = nd->lo_z[i];
+        out->box[3][k] = nd->hi_x[i], out->box[4][k] = nd->hi_y[i], out->box[5][k] = nd->hi_z[i];
+    }
 }
 
 unsigned scene_occluded_list(trace_ctx *tc, const scene_leaf_list *list, const ray r[SCENE_PACKET_W],
@@ -790,12 +843,31 @@ unsigned scene_occluded_list(trace_ctx *tc, const scene_leaf_list *list, const r
     __m256 ox = _mm256_loadu_ps(soa->ox), oy = _mm256_loadu_ps(soa->oy), oz = _mm256_loadu_ps(soa->oz);
     __m256 ix = _mm256_loadu_ps(soa->ix), iy = _mm256_loadu_ps(soa->iy), iz = _mm256_loadu_ps(soa->iz);
     __m256 tmin = _mm256_loadu_ps(soa->tmin), tmax = _mm256_loadu_ps(soa->tmax);
-    for (int k = 0; k < list->n && live; k++) {
-        const bvh8_node *nd = &nodes[list->node[k]];
-        int i = list->slot[k];
-        __m256 near;
-        unsigned m = (unsigned)_mm256_movemask_ps(lanes_hit_box(nd, i, ox, oy, oz, ix, iy, iz, tmin, tmax, &near)) & live;
-        if (m) shadow_leaf_lanes(tc, nd, i, r, m, &live, &blocked, &memo);
+    /* the live rays' bounds: within the tile's, which the list's build found finite, of one sign an
+     * axis and starting at 0 (scene_bounds_of), so the interval test holds for them */
+    __m256 olo[3], ohi[3], ilo[3], ihi[3];
+    {
+        const __m256 lv = avx8_lanes(live), pinf = _mm256_set1_ps(INFINITY), ninf = _mm256_set1_ps(-INFINITY);
+        const __m256 v[6] = {ox, oy, oz, ix, iy, iz};
+        for (int a = 0; a < 3; a++) {
+            olo[a] = _mm256_set1_ps(avx8_hmin(_mm256_blendv_ps(pinf, v[a], lv)));
+            ohi[a] = _mm256_set1_ps(avx8_hmax(_mm256_blendv_ps(ninf, v[a], lv)));
+            ilo[a] = _mm256_set1_ps(avx8_hmin(_mm256_blendv_ps(pinf, v[3 + a], lv)));
+            ihi[a] = _mm256_set1_ps(avx8_hmax(_mm256_blendv_ps(ninf, v[3 + a], lv)));
+        }
+    }
+    const __m256 tmin_lo = _mm256_setzero_ps(),
+                 tmax_hi = _mm256_set1_ps(avx8_hmax(_mm256_blendv_ps(_mm256_set1_ps(-INFINITY), tmax, avx8_lanes(live))));
+    for (int g = 0; g < list->n && live; g += 8) {
+        unsigned cand = list->n > SHADOW_INTERVAL_MIN ? interval_listed(list, g, olo, ohi, ilo, ihi, tmin_lo, tmax_hi)
+                                                    : (1u << list->n) - 1u;
+        for (; cand && live; cand &= cand - 1) {
+            int k = g + __builtin_ctz(cand);
+            __m256 near;
+            unsigned m = (unsigned)_mm256_movemask_ps(lanes_hit_listed(list, k, ox, oy, oz, ix, iy, iz, tmin, tmax, &near)) &
+                         live;
+            if (m) shadow_leaf_lanes(tc, &nodes[list->node[k]], list->slot[k], r, m, &live, &blocked, &memo);
+        }
     }
     if (blocker && memo) *blocker = memo;
     return blocked;
