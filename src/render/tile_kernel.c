@@ -268,10 +268,23 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
         int want_aov = fs->aovs != 0 && sample == 0;
         unsigned any = 0;
         ray8_soa soa[NP];
+        /* a whole tile's pixel centres (no jitter) without the lane loop: x + 0.5 and y + 0.5 are exact */
+        int centres = sample == 0 && x0 + TILE_W <= t->width && y0 + TILE_H <= t->height;
         for (int p = 0; p < NP; p++) {
             int bx = (p % (TILE_W / PACKET_PW)) * PACKET_PW, by = (p / (TILE_W / PACKET_PW)) * PACKET_PH;
             float ipx[SCENE_PACKET_W], ipy[SCENE_PACKET_W];
-            active[p] = found[p] = 0;
+            found[p] = 0;
+            if (centres && !fs->cam.ortho) {
+                active[p] = (1u << SCENE_PACKET_W) - 1u;
+                __m128 xs = _mm_add_ps(_mm_set1_ps((float)(x0 + bx)), _mm_setr_ps(0.5f, 1.5f, 2.5f, 3.5f));
+                __m128 y = _mm_set1_ps((float)(y0 + by) + 0.5f);
+                _Static_assert(PACKET_PW == 4 && PACKET_PH == 2, "two rows of four lanes");
+                _mm_storeu_ps(ipx, xs), _mm_storeu_ps(ipx + 4, xs);
+                _mm_storeu_ps(ipy, y), _mm_storeu_ps(ipy + 4, _mm_add_ps(y, _mm_set1_ps(1.0f)));
+                camera_rays8(&fs->cam, ipx, ipy, r[p], &soa[p]);
+                continue;
+            }
+            active[p] = 0;
             for (int l = 0; l < SCENE_PACKET_W; l++) {
                 int x = x0 + bx + l % PACKET_PW, y = y0 + by + l / PACKET_PW;
                 float jx = 0.5f, jy = 0.5f;
