@@ -12,6 +12,7 @@
 #include "shade_dvr.h"
 #include "shade_packet.h"
 #include "srgb.h"
+#include "tile_cull.h"
 
 /* One pixel's accumulated linear sum (lanes x, y, z; w ignored) times
  * inv_total, to 8-bit sRGB with alpha 255 in one 32-bit store. The same
@@ -83,102 +84,7 @@ static inline void store_aov(const tile_target *t, uint32_t idx, const shade_aov
 _Static_assert(PACKET_PW * PACKET_PH == SCENE_PACKET_W, "a packet is one 4x2 pixel block");
 _Static_assert(TILE_W % PACKET_PW == 0 && TILE_H % PACKET_PH == 0, "tiles are whole packets");
 
-/* Whether every primary ray of the pixels [x0, x1) x [y0, y1), any jitter,
- * misses every box of tc's tree that scene_intersect_packet could open, so
- * that it would find no hit for any of them: then the tile is its miss
- * colour, with no ray made. A pinhole ray from the eye is t (fwd + sx right
- * + sy up), t >= 0; in the coordinates (a, b, c) of that basis its points
- * have b = sx a and c = sy a, so a box that lies wholly beyond one of the
- * tile's four side planes (b < sx_lo a, ...) or behind the eye (a < 0)
- * holds no point of any of its rays: the largest value of each plane's
- * linear function over the box (at the corner its signs pick) decides. The
- * root box, then the tree's children from the root down: a tile whose rays
- * reach no leaf box reaches no primitive. Conservative on both sides: the
- * tile grown by a pixel each way (the float rays deviate by ~1e-7 of a
- * pixel's 2/width) and every box by 1e-4 of the scene's size, so rounding
- * in the rays or in the slab tests can never turn a skipped ray into a
- * hit; and a tile that needs more than TILE_CULL_NODES nodes opened is
- * traced. On the Tachyon tetrahedron 512x512 a frame of misses alone cost
- * 5.6 ms on one thread (camera rays, the root test, the miss shading). */
-#define TILE_CULL_NODES 24
-
-typedef struct tile_frustum {
-    double n[5][3]; /* the five planes' functions of (p - eye): a box is out where one is < 0 all over it */
-    double eye[3], grow;
-} tile_frustum;
-
-static int frustum_init(tile_frustum *fr, const frame_state *fs, const rtrt_scene *s, int x0, int y0, int x1, int y1)
-{
-    const camera_basis *cb = &fs->cam;
-    const double f[3] = {cb->fwd.x, cb->fwd.y, cb->fwd.z}, r[3] = {cb->right.x, cb->right.y, cb->right.z},
-                 u[3] = {cb->up.x, cb->up.y, cb->up.z};
-    /* (a, b, c) of a point q: q . (r x u), q . (u x f), q . (f x r), over det */
-    const double ru[3] = {r[1] * u[2] - r[2] * u[1], r[2] * u[0] - r[0] * u[2], r[0] * u[1] - r[1] * u[0]};
-    const double uf[3] = {u[1] * f[2] - u[2] * f[1], u[2] * f[0] - u[0] * f[2], u[0] * f[1] - u[1] * f[0]};
-    const double fr_[3] = {f[1] * r[2] - f[2] * r[1], f[2] * r[0] - f[0] * r[2], f[0] * r[1] - f[1] * r[0]};
-    double det = f[0] * ru[0] + f[1] * ru[1] + f[2] * ru[2];
-    if (!(fabs(det) > 1e-12) || !isfinite(det)) return -1;
-    double id = 1.0 / det, iw = cb->inv_w, ih = cb->inv_h;
-    double sx_lo = 2.0 * (x0 - 1) * iw - 1.0, sx_hi = 2.0 * (x1 + 1) * iw - 1.0;
-    double sy_lo = 1.0 - 2.0 * (y1 + 1) * ih, sy_hi = 1.0 - 2.0 * (y0 - 1) * ih;
-    for (int k = 0; k < 3; k++) {
-        fr->n[0][k] = (uf[k] - sx_lo * ru[k]) * id;   /* left of the tile: b - sx_lo a < 0 */
-        fr->n[1][k] = -(uf[k] - sx_hi * ru[k]) * id;  /* right: b - sx_hi a > 0 */
-        fr->n[2][k] = (fr_[k] - sy_lo * ru[k]) * id;  /* below: c - sy_lo a < 0 */
-        fr->n[3][k] = -(fr_[k] - sy_hi * ru[k]) * id; /* above: c - sy_hi a > 0 */
-        fr->n[4][k] = ru[k] * id;                     /* behind the eye: a < 0 */
-    }
-    fr->eye[0] = cb->eye.x, fr->eye[1] = cb->eye.y, fr->eye[2] = cb->eye.z;
-    const float *lo = s->tree8.lo, *hi = s->tree8.hi;
-    double size = 0, mag = 0;
-    for (int k = 0; k < 3; k++) {
-        if (!(lo[k] <= hi[k]) || !isfinite(lo[k]) || !isfinite(hi[k])) return -1;
-        size = fmax(size, (double)hi[k] - lo[k]);
-        mag = fmax(mag, fmax(fabs((double)lo[k]), fabs((double)hi[k])));
-    }
-    fr->grow = 1e-4 * size + 1e-5 * mag + 1e-30;
-    return 0;
-}
-
-static int frustum_misses(const tile_frustum *fr, double lx, double ly, double lz, double hx, double hy, double hz)
-{
-    if (!(lx <= hx && ly <= hy && lz <= hz)) return 0; /* an empty or NaN box: not ours to judge */
-    const double g = fr->grow;
-    const double lo[3] = {lx - g - fr->eye[0], ly - g - fr->eye[1], lz - g - fr->eye[2]};
-    const double hi[3] = {hx + g - fr->eye[0], hy + g - fr->eye[1], hz + g - fr->eye[2]};
-    for (int p = 0; p < 5; p++) {
-        const double *n = fr->n[p];
-        double most = (n[0] > 0 ? n[0] * hi[0] : n[0] * lo[0]) + (n[1] > 0 ? n[1] * hi[1] : n[1] * lo[1]) +
-                      (n[2] > 0 ? n[2] * hi[2] : n[2] * lo[2]);
-        if (most < 0) return 1;
-    }
-    return 0;
-}
-
-static int tile_misses_scene(const frame_state *fs, const rtrt_scene *s, int x0, int y0, int x1, int y1)
-{
-    tile_frustum fr;
-    if (frustum_init(&fr, fs, s, x0, y0, x1, y1)) return 0;
-    const bvh8 *t = &s->tree8;
-    if (frustum_misses(&fr, t->lo[0], t->lo[1], t->lo[2], t->hi[0], t->hi[1], t->hi[2])) return 1;
-    uint32_t stack[TILE_CULL_NODES];
-    int sp = 0, opened = 0;
-    stack[sp++] = 0;
-    while (sp) {
-        if (++opened > TILE_CULL_NODES) return 0;
-        const bvh8_node *nd = &t->nodes[stack[--sp]];
-        for (int i = 0; i < 8; i++) {
-            if (!((nd->valid >> i) & 1)) continue;
-            if (frustum_misses(&fr, nd->lo_x[i], nd->lo_y[i], nd->lo_z[i], nd->hi_x[i], nd->hi_y[i], nd->hi_z[i]))
-                continue;
-            if (nd->count[i] != 0 || sp == TILE_CULL_NODES) return 0; /* a leaf the rays may reach */
-            stack[sp++] = nd->child[i];
-        }
-    }
-    return 1;
-}
-
-/* Whether a frame may skip the tiles tile_misses_scene finds: a pinhole
+/* Whether a frame may skip the tiles tile_cull_misses finds: a pinhole
  * camera, and a miss that is one colour whatever the ray (no environment
  * map) with nothing outside the tree (no unbounded shapes). */
 static int misses_skippable(const frame_state *fs, const rtrt_scene *s)
@@ -440,7 +346,7 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
     if (packets == 1 && misses_skippable(fs, tc->scene)) {
         int x0 = tx * TILE_W, y0 = ty * TILE_H;
         int x1 = x0 + TILE_W < t->width ? x0 + TILE_W : t->width, y1 = y0 + TILE_H < t->height ? y0 + TILE_H : t->height;
-        if (tile_misses_scene(fs, tc->scene, x0, y0, x1, y1)) {
+        if (tile_cull_misses(&fs->cam, &tc->scene->tree8, x0, y0, x1, y1)) {
             tile_missed(fs, tc, t, tile, x0, y0, inv_v);
             return;
         }
