@@ -569,16 +569,22 @@ static unsigned intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray
     float tmax0[SCENE_PACKET_W];
     unsigned live = 0;
     tc->rays += (uint64_t)__builtin_popcount(active);
-    for (unsigned todo = active; todo; todo &= todo - 1) tmax0[__builtin_ctz(todo)] = r[__builtin_ctz(todo)].tmax;
+    /* soa's tmax is the rays' (its maker's vectors), so the lanes' first intervals come as one vector */
+    __m256 tmax_soa = soa ? _mm256_loadu_ps(soa->tmax) : _mm256_setzero_ps();
+    if (soa)
+        _mm256_storeu_ps(tmax0, tmax_soa);
+    else
+        for (unsigned todo = active; todo; todo &= todo - 1) tmax0[__builtin_ctz(todo)] = r[__builtin_ctz(todo)].tmax;
     if (soa && s->planes_count) {
         /* the planes for the eight at once, in order, each against the interval the ones before left */
-        __m256 tmin = _mm256_loadu_ps(soa->tmin), tmax = _mm256_loadu_ps(soa->tmax), tt;
+        __m256 tmin = _mm256_loadu_ps(soa->tmin), tmax = tmax_soa, tt;
         float ts[8];
         for (uint32_t i = 0; i < s->planes_count; i++) {
             __m256 hv = planes8_hit(&s->planes[i], soa, tmin, tmax, &tt);
             unsigned m = (unsigned)_mm256_movemask_ps(hv) & active;
             if (!m) continue;
             tmax = _mm256_blendv_ps(tmax, tt, hv);
+            tmax_soa = _mm256_blendv_ps(tmax_soa, tt, avx8_lanes(m)); /* r[l].tmax below, as a vector */
             _mm256_storeu_ps(ts, tt);
             for (; m; m &= m - 1) { /* record_hit of plane_hit's prim_hit: t, and u, v, part 0 */
                 int l = __builtin_ctz(m);
@@ -590,9 +596,8 @@ static unsigned intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray
     }
     if (soa) { /* ray_box of the root for the eight at once (its operations lane by lane), at the tmax the planes left */
         __m256 m = avx8_lanes(active);
-        _mm256_store_ps(p.tmax, _mm256_set1_ps(-INFINITY));
-        for (unsigned todo = active; todo; todo &= todo - 1) p.tmax[__builtin_ctz(todo)] = r[__builtin_ctz(todo)].tmax;
-        __m256 tmax = _mm256_load_ps(p.tmax);
+        __m256 tmax = _mm256_blendv_ps(_mm256_set1_ps(-INFINITY), tmax_soa, m); /* the active lanes' r[l].tmax */
+        _mm256_store_ps(p.tmax, tmax);
         __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->lo[0]), _mm256_loadu_ps(soa->ox)), _mm256_loadu_ps(soa->ix));
         __m256 tx1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->hi[0]), _mm256_loadu_ps(soa->ox)), _mm256_loadu_ps(soa->ix));
         __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->lo[1]), _mm256_loadu_ps(soa->oy)), _mm256_loadu_ps(soa->iy));
