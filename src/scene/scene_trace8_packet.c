@@ -35,13 +35,17 @@ typedef struct packet_entry {
     float near;
 } packet_entry;
 
-/* The lanes' broadcast terms (set once) and their current tmax. */
+/* Eight rays axis by axis, and their bounds for the interval culling below. */
+typedef struct rays_soa {
+    __m256 ox, oy, oz, ix, iy, iz, tmin, tmax;               /* lane l: ray l */
+    __m256 dx, dy, dz;
+    __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo, tmax_hi; /* the packet's bounds, broadcast */
+    int interval;                                            /* the bounds may be used (see above) */
+} rays_soa;
+
+/* The lanes' broadcast terms (set once: rays_setup, straight into q) and their current tmax. */
 typedef struct packet {
-    __m256 ox, oy, oz, ix, iy, iz, tmin; /* lane l: ray l */
-    __m256 dx, dy, dz;                   /* the directions (quads8) */
-    /* the live rays' bounds for the interval test (as the shadow packets', below) */
-    __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo;
-    int interval;
+    rays_soa q; /* lane l: ray l; the directions (quads8); the live rays' bounds for the interval test */
     float tmax[SCENE_PACKET_W] __attribute__((aligned(32)));
     ray *r;
     hit *h;
@@ -149,8 +153,8 @@ static inline __m256 below8(__m256 t, __m256 tmax)
 static inline unsigned first_in8(const packet *p, __m256 ok, __m256 t0, __m256 t1, __m256 *t)
 {
     __m256 tmax = _mm256_load_ps(p->tmax);
-    __m256 in0 = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(t0, p->tmin, _CMP_GT_OQ), below8(t0, tmax)));
-    __m256 in1 = _mm256_andnot_ps(in0, _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(t1, p->tmin, _CMP_GT_OQ), below8(t1, tmax))));
+    __m256 in0 = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(t0, p->q.tmin, _CMP_GT_OQ), below8(t0, tmax)));
+    __m256 in1 = _mm256_andnot_ps(in0, _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(t1, p->q.tmin, _CMP_GT_OQ), below8(t1, tmax))));
     *t = _mm256_blendv_ps(t1, t0, in0);
     return (unsigned)_mm256_movemask_ps(_mm256_or_ps(in0, in1));
 }
@@ -165,13 +169,13 @@ static inline void sphere8(const rtrt_scene *s, packet *p, unsigned lanes, uint3
 #define DOT_(ax, ay, az, bx, by, bz) \
     _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(ax, bx), _mm256_mul_ps(ay, by)), _mm256_mul_ps(az, bz))
     const __m256 sign = B_(-0.0f), rr = B_(sp->r * sp->r);
-    __m256 fx = _mm256_sub_ps(p->ox, B_(sp->c.x)), fy = _mm256_sub_ps(p->oy, B_(sp->c.y)),
-           fz = _mm256_sub_ps(p->oz, B_(sp->c.z));
-    __m256 a = DOT_(p->dx, p->dy, p->dz, p->dx, p->dy, p->dz);
-    __m256 b = _mm256_xor_ps(DOT_(fx, fy, fz, p->dx, p->dy, p->dz), sign);
+    __m256 fx = _mm256_sub_ps(p->q.ox, B_(sp->c.x)), fy = _mm256_sub_ps(p->q.oy, B_(sp->c.y)),
+           fz = _mm256_sub_ps(p->q.oz, B_(sp->c.z));
+    __m256 a = DOT_(p->q.dx, p->q.dy, p->q.dz, p->q.dx, p->q.dy, p->q.dz);
+    __m256 b = _mm256_xor_ps(DOT_(fx, fy, fz, p->q.dx, p->q.dy, p->q.dz), sign);
     __m256 ba = _mm256_div_ps(b, a);
-    __m256 lx = _mm256_add_ps(fx, _mm256_mul_ps(p->dx, ba)), ly = _mm256_add_ps(fy, _mm256_mul_ps(p->dy, ba)),
-           lz = _mm256_add_ps(fz, _mm256_mul_ps(p->dz, ba));
+    __m256 lx = _mm256_add_ps(fx, _mm256_mul_ps(p->q.dx, ba)), ly = _mm256_add_ps(fy, _mm256_mul_ps(p->q.dy, ba)),
+           lz = _mm256_add_ps(fz, _mm256_mul_ps(p->q.dz, ba));
     __m256 disc = _mm256_sub_ps(rr, DOT_(lx, ly, lz, lx, ly, lz));
     /* on unless disc < 0 (a NaN goes on, as there) */
     __m256 ok = _mm256_andnot_ps(_mm256_cmp_ps(disc, _mm256_setzero_ps(), _CMP_LT_OQ), avx8_lanes(lanes));
@@ -197,9 +201,9 @@ static inline void box8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_t
 {
     const box *b = &s->boxes[PRIM_INDEX(ref)];
 #define B_(x) _mm256_set1_ps(x)
-    __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[0]), p->ox), p->ix), tx1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[0]), p->ox), p->ix);
-    __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[1]), p->oy), p->iy), ty1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[1]), p->oy), p->iy);
-    __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[2]), p->oz), p->iz), tz1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[2]), p->oz), p->iz);
+    __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[0]), p->q.ox), p->q.ix), tx1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[0]), p->q.ox), p->q.ix);
+    __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[1]), p->q.oy), p->q.iy), ty1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[1]), p->q.oy), p->q.iy);
+    __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[2]), p->q.oz), p->q.iz), tz1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[2]), p->q.oz), p->q.iz);
     __m256 nr, fr;
     __m256 ok = _mm256_and_ps(bvh8_slab_span(tx0, tx1, ty0, ty1, tz0, tz1, B_(-INFINITY), B_(INFINITY), &nr, &fr),
                               avx8_lanes(lanes));
@@ -222,21 +226,21 @@ static inline void quad8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_
 {
     const quad *q = &s->quads[PRIM_INDEX(ref)];
 #define B_(x) _mm256_set1_ps(x)
-    __m256 den = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(B_(q->n.x), p->dx), _mm256_mul_ps(B_(q->n.y), p->dy)),
-                               _mm256_mul_ps(B_(q->n.z), p->dz));
-    __m256 ax = _mm256_sub_ps(B_(q->p.x), p->ox), ay = _mm256_sub_ps(B_(q->p.y), p->oy),
-           az = _mm256_sub_ps(B_(q->p.z), p->oz);
+    __m256 den = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(B_(q->n.x), p->q.dx), _mm256_mul_ps(B_(q->n.y), p->q.dy)),
+                               _mm256_mul_ps(B_(q->n.z), p->q.dz));
+    __m256 ax = _mm256_sub_ps(B_(q->p.x), p->q.ox), ay = _mm256_sub_ps(B_(q->p.y), p->q.oy),
+           az = _mm256_sub_ps(B_(q->p.z), p->q.oz);
     __m256 num = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(B_(q->n.x), ax), _mm256_mul_ps(B_(q->n.y), ay)),
                                _mm256_mul_ps(B_(q->n.z), az));
     __m256 tt = _mm256_div_ps(num, den);
     __m256 tmax = _mm256_load_ps(p->tmax);
-    __m256 in = _mm256_and_ps(_mm256_cmp_ps(den, _mm256_setzero_ps(), _CMP_NEQ_UQ), _mm256_cmp_ps(tt, p->tmin, _CMP_GT_OQ));
+    __m256 in = _mm256_and_ps(_mm256_cmp_ps(den, _mm256_setzero_ps(), _CMP_NEQ_UQ), _mm256_cmp_ps(tt, p->q.tmin, _CMP_GT_OQ));
     in = _mm256_and_ps(in, _mm256_and_ps(below8(tt, tmax), avx8_lanes(lanes)));
     if (!_mm256_movemask_ps(in)) return;
     /* h = ray_at(tt) - p: o + d tt, then - p */
-    __m256 hx = _mm256_sub_ps(_mm256_add_ps(p->ox, _mm256_mul_ps(p->dx, tt)), B_(q->p.x));
-    __m256 hy = _mm256_sub_ps(_mm256_add_ps(p->oy, _mm256_mul_ps(p->dy, tt)), B_(q->p.y));
-    __m256 hz = _mm256_sub_ps(_mm256_add_ps(p->oz, _mm256_mul_ps(p->dz, tt)), B_(q->p.z));
+    __m256 hx = _mm256_sub_ps(_mm256_add_ps(p->q.ox, _mm256_mul_ps(p->q.dx, tt)), B_(q->p.x));
+    __m256 hy = _mm256_sub_ps(_mm256_add_ps(p->q.oy, _mm256_mul_ps(p->q.dy, tt)), B_(q->p.y));
+    __m256 hz = _mm256_sub_ps(_mm256_add_ps(p->q.oz, _mm256_mul_ps(p->q.dz, tt)), B_(q->p.z));
     /* alpha = w . (h x e2), beta = w . (e1 x h) */
     __m256 c0 = _mm256_sub_ps(_mm256_mul_ps(hy, B_(q->e2.z)), _mm256_mul_ps(hz, B_(q->e2.y)));
     __m256 c1 = _mm256_sub_ps(_mm256_mul_ps(hz, B_(q->e2.x)), _mm256_mul_ps(hx, B_(q->e2.z)));
@@ -298,12 +302,6 @@ static inline void leaf(const rtrt_scene *s, packet *p, const packet_entry *e, u
  * operation by operation: float rounding is monotonic, so each rounded
  * bound is at or beyond the lane's rounded value, and a child it drops no
  * lane's own test would pass). */
-typedef struct rays_soa {
-    __m256 ox, oy, oz, ix, iy, iz, tmin, tmax;               /* lane l: ray l */
-    __m256 dx, dy, dz;
-    __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo, tmax_hi; /* the packet's bounds, broadcast */
-    int interval;                                            /* the bounds may be used (see above) */
-} rays_soa;
 
 /* The lanes whose ray passes ray_box of child i of nd, as a lane mask, and
  * their entry distances (bvh8_hit_children's operations, a lane a ray
@@ -483,7 +481,7 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
         /* the children some lane may reach (interval test with the lanes' greatest tmax), then each of
          * those for the lanes at once, each lane with its own ray and tmax: bvh8_hit_children's bits */
         int cand = nd->valid;
-        if (p->interval) cand = interval_children(nd, p->olo, p->ohi, p->ilo, p->ihi, p->tmin_lo,
+        if (p->q.interval) cand = interval_children(nd, p->q.olo, p->q.ohi, p->q.ilo, p->q.ihi, p->q.tmin_lo,
                                                   _mm256_set1_ps(avx8_hmax(_mm256_blendv_ps(_mm256_set1_ps(-INFINITY), tmax,
                                                                                         avx8_lanes(lanes)))));
         __m256 lv = avx8_lanes(lanes);
@@ -494,7 +492,7 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
             int i = __builtin_ctz((unsigned)cand);
             cand &= cand - 1;
             __m256 near;
-            __m256 hv = _mm256_and_ps(lanes_hit_box(nd, i, p->ox, p->oy, p->oz, p->ix, p->iy, p->iz, p->tmin, tmax, &near), lv);
+            __m256 hv = _mm256_and_ps(lanes_hit_box(nd, i, p->q.ox, p->q.oy, p->q.oz, p->q.ix, p->q.iy, p->q.iz, p->q.tmin, tmax, &near), lv);
             unsigned m = (unsigned)_mm256_movemask_ps(hv);
             if (!m) continue;
             c8 |= (uint64_t)m << (8 * i);
@@ -538,15 +536,15 @@ static void list_leaves(const rtrt_scene *s, packet *p, const scene_leaf_list *l
     const __m256 ninf = _mm256_set1_ps(-INFINITY);
     for (int g = 0; g < list->n; g += 8) {
         /* the eight leaves' interval test at the lanes' greatest tmax now (tmax only falls) */
-        unsigned cand = p->interval && list->n > LIST_INTERVAL_MIN ? interval_listed(list, g, p->olo, p->ohi, p->ilo, p->ihi, p->tmin_lo,
+        unsigned cand = p->q.interval && list->n > LIST_INTERVAL_MIN ? interval_listed(list, g, p->q.olo, p->q.ohi, p->q.ilo, p->q.ihi, p->q.tmin_lo,
                                                       _mm256_set1_ps(avx8_hmax(_mm256_blendv_ps(ninf, _mm256_load_ps(p->tmax),
                                                                                                 avx8_lanes(live)))))
                                     : (list->n - g >= 8 ? 0xffu : (1u << (list->n - g)) - 1u);
         for (; cand; cand &= cand - 1) {
             int k = g + __builtin_ctz(cand);
             __m256 near;
-            unsigned m = (unsigned)_mm256_movemask_ps(lanes_hit_listed(list, k, p->ox, p->oy, p->oz, p->ix, p->iy, p->iz,
-                                                                       p->tmin, _mm256_load_ps(p->tmax), &near)) &
+            unsigned m = (unsigned)_mm256_movemask_ps(lanes_hit_listed(list, k, p->q.ox, p->q.oy, p->q.oz, p->q.ix, p->q.iy, p->q.iz,
+                                                                       p->q.tmin, _mm256_load_ps(p->tmax), &near)) &
                          live;
             if (!m) continue;
             const bvh8_node *nd = &nodes[list->node[k]];
@@ -622,13 +620,7 @@ static unsigned intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray
         }
     }
     if (live) {
-        rays_soa q;
-        rays_setup(&q, r, soa, live);
-        p.ox = q.ox, p.oy = q.oy, p.oz = q.oz, p.ix = q.ix, p.iy = q.iy, p.iz = q.iz, p.tmin = q.tmin;
-        p.dx = q.dx, p.dy = q.dy, p.dz = q.dz;
-        for (int a = 0; a < 3; a++) p.olo[a] = q.olo[a], p.ohi[a] = q.ohi[a], p.ilo[a] = q.ilo[a], p.ihi[a] = q.ihi[a];
-        p.tmin_lo = q.tmin_lo;
-        p.interval = q.interval;
+        rays_setup(&p.q, r, soa, live);
         if (list)
             list_leaves(s, &p, list, live);
         else
