@@ -160,8 +160,11 @@ static void tile_missed(const frame_state *fs, trace_ctx *tc, const tile_target 
  * rays to a light share one walk of the tree), then the pixels shaded in
  * order; nothing there draws from a pixel's random stream. */
 static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target *t, uint32_t tile, int x0, int y0,
-                         vec3 *sum)
+                         vec3 *sum, __m128 inv_v)
 {
+    /* one sample over a fresh accumulation: each pixel's sum (0 + c, as the loop below adds it) and
+     * its bytes stored here as tile_kernel_render would store them, not kept for its loop */
+    int direct = fs->spp == 1 && fs->sample_base == 0;
     int eyelight = fs->shade_mode == RTRT_SHADE_EYELIGHT;
     enum { NP = (TILE_W / PACKET_PW) * (TILE_H / PACKET_PH) };
     _Static_assert(NP == SHADE_TILE_PACKETS, "a tile is SHADE_TILE_PACKETS packets");
@@ -257,7 +260,15 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
                                          : shade_trace_hit(tc, &fs->shade, &r[p][l], hp, 0, 1.0f, 0, ap);
                 }
                 if (want_aov) store_aov(t, tile * TILE_PIXELS + k, &aov);
-                sum[k] = v3_add(sum[k], c);
+                if (direct) {
+                    vec3 v = v3_add(v3s(0.0f), c); /* the sum's first add: -0 becomes +0 there too */
+                    uint32_t idx = tile * TILE_PIXELS + k;
+                    __m128 a = _mm_setr_ps(v.x, v.y, v.z, 0.0f);
+                    _mm_store_ps(t->accum + 4 * (size_t)idx, a);
+                    store_srgb(t->rgba + 4 * (size_t)idx, a, inv_v);
+                } else {
+                    sum[k] = v3_add(sum[k], c);
+                }
             }
         }
     }
@@ -351,10 +362,14 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
             return;
         }
     }
+    if (packets == 1 && fs->spp == 1 && fs->sample_base == 0) { /* the pixels stored as they are shaded */
+        tile_packets(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, NULL, inv_v);
+        return;
+    }
     if (packets) {
         for (int k = 0; k < TILE_PIXELS; k++) sums[k] = v3s(0.0f);
         if (packets == 1)
-            tile_packets(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, sums);
+            tile_packets(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, sums, inv_v);
         else
             tile_dvr_packets(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, sums);
     }
