@@ -12,6 +12,8 @@
 #if defined(__AVX2__)
 #include <immintrin.h>
 
+#include "ray8_aos.h"
+
 void camera_rays8(const camera_basis *cb, const float px[8], const float py[8], ray r[8], ray8_soa *soa)
 {
     const __m256 one = _mm256_set1_ps(1.0f), two = _mm256_set1_ps(2.0f), zero = _mm256_setzero_ps();
@@ -60,32 +62,10 @@ void camera_rays8(const camera_basis *cb, const float px[8], const float py[8], 
         _mm256_storeu_ps(soa->dy, d[1]);
         _mm256_storeu_ps(soa->dz, d[2]);
     }
-    float D[3][8], I[3][8], SX[8], SY[8], SZ[8];
-    for (int a = 0; a < 3; a++) {
-        _mm256_storeu_ps(D[a], d[a]);
-        _mm256_storeu_ps(I[a], inv[a]);
-    }
-    _mm256_storeu_ps(SX, ssx);
-    _mm256_storeu_ps(SY, ssy);
-    _mm256_storeu_ps(SZ, ssz);
-    int mzx = _mm256_movemask_ps(zx), mzy = _mm256_movemask_ps(zy), mneg = _mm256_movemask_ps(neg);
-    for (int k = 0; k < 8; k++) {
-        ray *q = &r[k];
-        q->o = cb->eye;
-        q->d = v3(D[0][k], D[1][k], D[2][k]);
-        q->tmin = 0.0f;
-        q->tmax = INFINITY;
-        q->inv_d = v3(I[0][k], I[1][k], I[2][k]);
-        int kz = (mzx >> k) & 1 ? 0 : (mzy >> k) & 1 ? 1 : 2;
-        int kx = kz == 2 ? 0 : kz + 1, ky = kx == 2 ? 0 : kx + 1;
-        if ((mneg >> k) & 1) {
-            int t = kx;
-            kx = ky;
-            ky = t;
-        }
-        q->kx = kx, q->ky = ky, q->kz = kz;
-        q->sx = SX[k], q->sy = SY[k], q->sz = SZ[k];
-    }
+    __m256 kx, ky, kz;
+    ray8_axes(zx, zy, neg, &kx, &ky, &kz);
+    ray8_store(r, _mm256_set1_ps(cb->eye.x), _mm256_set1_ps(cb->eye.y), _mm256_set1_ps(cb->eye.z), d[0], d[1], d[2],
+               zero, _mm256_set1_ps(INFINITY), inv[0], inv[1], inv[2], kx, ky, kz, ssx, ssy, ssz);
 }
 
 #else /* no AVX2 compiler: never called (packets need the 8-wide tree) */

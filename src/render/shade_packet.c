@@ -14,6 +14,7 @@
 
 #include "../core/avx8.h"
 #include "../scene/scene_packet.h"
+#include "ray8_aos.h"
 
 #if defined(__AVX2__)
 #include <immintrin.h>
@@ -105,29 +106,17 @@ static unsigned point_rays8(pre8 *q8, unsigned lanes, vec3 lp, float eps, int li
     return ok;
 }
 
-/* The rays of lanes ok from point_rays8's lanes: ray_make's fields. */
-static void shadow_rays(const shadow8 *sh, unsigned ok, ray sr[8])
+/* The rays of point_rays8's lanes: ray_make's fields, all eight (those
+ * of lanes it did not go on with are not read). */
+static void shadow_rays(const shadow8 *sh, ray sr[8])
 {
     const float (*v)[8] = sh->v;
-    unsigned m0 = sh->m0, m1 = sh->m1, mn = sh->mn;
-    for (unsigned todo = ok; todo; todo &= todo - 1) {
-        int l = __builtin_ctz(todo);
-        ray *r = &sr[l];
-        r->o = v3(v[4][l], v[5][l], v[6][l]);
-        r->d = v3(v[0][l], v[1][l], v[2][l]);
-        r->tmin = 0.0f;
-        r->tmax = v[7][l];
-        r->inv_d = v3(v[8][l], v[9][l], v[10][l]);
-        int kz = (m0 >> l) & 1u ? 0 : (m1 >> l) & 1u ? 1 : 2;
-        int kx = kz == 2 ? 0 : kz + 1, ky = kx == 2 ? 0 : kx + 1;
-        if ((mn >> l) & 1u) {
-            int t = kx;
-            kx = ky;
-            ky = t;
-        }
-        r->kx = kx, r->ky = ky, r->kz = kz;
-        r->sx = v[11][l], r->sy = v[12][l], r->sz = v[13][l];
-    }
+    __m256 kx, ky, kz;
+    ray8_axes(avx8_lanes(sh->m0), avx8_lanes(sh->m1), avx8_lanes(sh->mn), &kx, &ky, &kz);
+#define L_(k) _mm256_load_ps(v[k])
+    ray8_store(sr, L_(4), L_(5), L_(6), L_(0), L_(1), L_(2), _mm256_setzero_ps(), L_(7), L_(8), L_(9), L_(10), kx, ky, kz,
+               L_(11), L_(12), L_(13));
+#undef L_
 }
 
 /* shade_local of the lanes in `lanes`, side by side, where every light is a
@@ -259,7 +248,7 @@ void shade_prepare_tile(trace_ctx *tc, const shade_settings *ss, int n, const ra
         for (int p = 0; p < n; p++) {
             unsigned lit = go[p];
             if (ss->shadows && lit) {
-                if (list.n) shadow_rays(&sh[p], lit, sr); /* an empty list reads the vectors only */
+                if (list.n) shadow_rays(&sh[p], sr); /* an empty list reads the vectors only */
                 lit &= ~(list.n >= 0 ? scene_occluded_list(tc, &list, sr, &soa[p], lit, memo)
                                      : scene_occluded_packet(tc, sr, &soa[p], lit, memo));
             }
