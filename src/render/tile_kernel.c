@@ -126,7 +126,12 @@ static void tile_missed(const frame_state *fs, trace_ctx *tc, const tile_target 
             int px = 0;
             for (; px + 4 <= w; px += 4) _mm_storeu_si128((__m128i *)(out + 4 * px), b);
             for (; px < w; px++) memcpy(out + 4 * px, word, 4);
-            for (px = 0; px < w; px++) _mm_store_ps(acc + 4 * px, a);
+            px = 0;
+            for (; px + 4 <= w; px += 4) {
+                _mm_store_ps(acc + 4 * px, a), _mm_store_ps(acc + 4 * px + 4, a);
+                _mm_store_ps(acc + 4 * px + 8, a), _mm_store_ps(acc + 4 * px + 12, a);
+            }
+            for (; px < w; px++) _mm_store_ps(acc + 4 * px, a);
         }
         tc->rays += (uint64_t)(w * h) * (uint64_t)fs->spp;
         return;

@@ -392,7 +392,12 @@ static inline __m256 lanes_hit_listed(const scene_leaf_list *list, int k, __m256
 static void rays_setup(rays_soa *q, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned live)
 {
     int first = __builtin_ctz(live), idx[8];
-    if (soa) {
+    if (soa && live == 0xffu) { /* every lane live (a whole packet): the vectors as they are */
+        q->ox = _mm256_loadu_ps(soa->ox), q->oy = _mm256_loadu_ps(soa->oy), q->oz = _mm256_loadu_ps(soa->oz);
+        q->ix = _mm256_loadu_ps(soa->ix), q->iy = _mm256_loadu_ps(soa->iy), q->iz = _mm256_loadu_ps(soa->iz);
+        q->tmin = _mm256_loadu_ps(soa->tmin), q->tmax = _mm256_loadu_ps(soa->tmax);
+        q->dx = _mm256_loadu_ps(soa->dx), q->dy = _mm256_loadu_ps(soa->dy), q->dz = _mm256_loadu_ps(soa->dz);
+    } else if (soa) {
         for (int l = 0; l < 8; l++) idx[l] = (live >> l) & 1u ? l : first;
         __m256i vi = _mm256_loadu_si256((const __m256i *)idx);
 #define RAY_FIELD_(f) _mm256_permutevar8x32_ps(_mm256_loadu_ps(soa->f), vi)
