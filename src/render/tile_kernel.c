@@ -255,7 +255,7 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
                  * draws (the stream is seeded for the calls only) */
                 if (hl ? prepared && shade_pre_final(&pre[p][l]) : plain_miss) {
                     c = hl ? pre[p][l].local : fs->shade.background;
-                    aov = hl ? (shade_aov){h[p][l].t, pre[p][l].sf.n} : (shade_aov){INFINITY, v3s(0.0f)};
+                    if (want_aov) aov = hl ? (shade_aov){h[p][l].t, pre[p][l].sf.n} : (shade_aov){INFINITY, v3s(0.0f)};
                 } else {
                     seed_pixel(tc, x0 + px, y0 + py, sample);
                     const hit *hp = hl ? &h[p][l] : NULL;
