@@ -40,7 +40,7 @@ add_library(rtrt_core STATIC
   src/accel/bvh_build.c src/accel/bvh4.c src/accel/bvh8.c
   src/scene/scene.c src/scene/scene_query.c src/scene/scene_trace.c src/scene/scene_trace8.c src/scene/scene_trace8_packet.c src/scene/default_scene.c src/scene/texture.c
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/srgb.c src/render/frame_state.c
-  src/render/tile_kernel.c src/render/tile_cull.c src/render/camera_rays8.c src/render/shade_packet.c src/render/renderer.c src/render/frameless.c
+  src/render/tile_kernel.c src/render/tile_frustum.c src/render/camera_rays8.c src/render/shade_packet.c src/render/renderer.c src/render/frameless.c
   src/volume/volume.c src/volume/volume_create.c src/volume/macrocell.c src/volume/cell.c src/volume/volume_trace.c src/volume/volume_iso.c src/volume/volume_iso_avx2.c src/volume/volume_mip.c
   src/volume/transfer_function.c src/volume/colormap.c src/volume/volume_dvr.c src/volume/volume_dvr8.c src/volume/volume_dvr16.c src/volume/volume_mip8.c src/volume/volume_slice.c
   src/scene/scene_dvr.c src/render/shade_dvr.c src/io/tf_load.c
@@ -60,7 +60,7 @@ include(CheckCCompilerFlag)
 check_c_compiler_flag(-mavx2 RTRT_CC_AVX2)
 if(RTRT_CC_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
   # the 8-samples-at-a-time DVR march, the 8-ray packets and the isosurface walk's and the sampled MIP's AVX2 builds likewise (they must round as the scalar code does)
-  set_source_files_properties(src/scene/scene_trace8.c src/scene/scene_trace8_packet.c src/render/camera_rays8.c src/render/shade_packet.c src/render/tile_cull.c src/volume/volume_dvr8.c src/volume/volume_iso_avx2.c src/volume/volume_mip8.c PROPERTIES COMPILE_OPTIONS "-mavx2;-mno-fma;-ffp-contract=off")
+  set_source_files_properties(src/scene/scene_trace8.c src/scene/scene_trace8_packet.c src/render/camera_rays8.c src/render/shade_packet.c src/render/tile_frustum.c src/volume/volume_dvr8.c src/volume/volume_iso_avx2.c src/volume/volume_mip8.c PROPERTIES COMPILE_OPTIONS "-mavx2;-mno-fma;-ffp-contract=off")
   target_compile_definitions(rtrt_core PUBLIC RTRT_HAVE_AVX2) # public: the tests ask which path to expect
   message(STATUS "AVX2: the 8-wide BVH traversal is built (picked at run time on CPUs with AVX2)")
   # the DVR march of 16 rays side by side (AVX-512 F + DQ), picked at run time where the CPU has it

@@ -12,7 +12,7 @@
 #include "shade_dvr.h"
 #include "shade_packet.h"
 #include "srgb.h"
-#include "tile_cull.h"
+#include "tile_frustum.h"
 
 /* One pixel's accumulated linear sum (lanes x, y, z; w ignored) times
  * inv_total, to 8-bit sRGB with alpha 255 in one 32-bit store. The same
@@ -84,7 +84,7 @@ static inline void store_aov(const tile_target *t, uint32_t idx, const shade_aov
 _Static_assert(PACKET_PW * PACKET_PH == SCENE_PACKET_W, "a packet is one 4x2 pixel block");
 _Static_assert(TILE_W % PACKET_PW == 0 && TILE_H % PACKET_PH == 0, "tiles are whole packets");
 
-/* Whether a frame may skip the tiles tile_cull_misses finds: a pinhole
+/* Whether a frame may skip the tiles tile_frustum_misses finds: a pinhole
  * camera, and a miss that is one colour whatever the ray (no environment
  * map) with nothing outside the tree (no unbounded shapes). */
 static int misses_skippable(const frame_state *fs, const rtrt_scene *s)
@@ -362,7 +362,7 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
     if (packets == 1 && misses_skippable(fs, tc->scene)) {
         int x0 = tx * TILE_W, y0 = ty * TILE_H;
         int x1 = x0 + TILE_W < t->width ? x0 + TILE_W : t->width, y1 = y0 + TILE_H < t->height ? y0 + TILE_H : t->height;
-        if (tile_cull_misses(&fs->cam, &tc->scene->tree8, x0, y0, x1, y1)) {
+        if (tile_frustum_misses(&fs->cam, &tc->scene->tree8, x0, y0, x1, y1)) {
             tile_missed(fs, tc, t, tile, x0, y0, inv_v);
             return;
         }

@@ -1,8 +1,8 @@
-/* tile_cull.c — the tile kernel's frustum cull (tile_cull.h). Built with
+/* tile_frustum.c — the tile kernel's frustum cull (tile_frustum.h). Built with
  * scene_trace8.c's flags (-mavx2) and called only where the scene traces
  * packets, so only on CPUs with AVX2; without an AVX2 compiler, the same
  * test box by box. */
-#include "tile_cull.h"
+#include "tile_frustum.h"
 
 #include <math.h>
 
@@ -84,7 +84,7 @@ static int frustum_misses(const tile_frustum *fr, double lx, double ly, double l
 
 #if defined(__AVX2__)
 
-int tile_cull_misses(const camera_basis *cb, const bvh8 *t, int x0, int y0, int x1, int y1)
+int tile_frustum_misses(const camera_basis *cb, const bvh8 *t, int x0, int y0, int x1, int y1)
 {
     tile_frustum fr;
     if (frustum_init(&fr, cb, t, x0, y0, x1, y1)) return 0;
@@ -135,7 +135,7 @@ int tile_cull_misses(const camera_basis *cb, const bvh8 *t, int x0, int y0, int 
 
 #else /* no AVX2 compiler: box by box */
 
-int tile_cull_misses(const camera_basis *cb, const bvh8 *t, int x0, int y0, int x1, int y1)
+int tile_frustum_misses(const camera_basis *cb, const bvh8 *t, int x0, int y0, int x1, int y1)
 {
     tile_frustum fr;
     if (frustum_init(&fr, cb, t, x0, y0, x1, y1)) return 0;
