@@ -13,6 +13,7 @@
 #include "shade_packet.h"
 #include "tile_cull.h"
 #include "srgb.h"
+#include "tile_frustum.h"
 
 /* One pixel's accumulated linear sum (lanes x, y, z; w ignored) times
  * inv_total, to 8-bit sRGB with alpha 255 in one 32-bit store. The same
@@ -94,102 +95,10 @@ static inline void store_aov(const tile_target *t, uint32_t idx, const shade_aov
 _Static_assert(PACKET_PW * PACKET_PH == SCENE_PACKET_W, "a packet is one 4x2 pixel block");
 _Static_assert(TILE_W % PACKET_PW == 0 && TILE_H % PACKET_PH == 0, "tiles are whole packets");
 
-/* Whether every primary ray of the pixels [x0, x1) x [y0, y1), any jitter,
- * misses every box of tc's tree that scene_intersect_packet could open, so
- * that it would find no hit for any of them: then the tile is its miss
- * colour, with no ray made. A pinhole ray from the eye is t (fwd + sx right
- * + sy up), t >= 0; in the coordinates (a, b, c) of that basis its points
- * have b = sx a and c = sy a, so a box that lies wholly beyond one of the
- * tile's four side planes (b < sx_lo a, ...) or behind the eye (a < 0)
- * holds no point of any of its rays: the largest value of each plane's
- * linear function over the box (at the corner its signs pick) decides. The
- * root box, then the tree's children from the root down: a tile whose rays
- * reach no leaf box reaches no primitive. Conservative on both sides: the
- * tile grown by a pixel each way (the float rays deviate by ~1e-7 of a
- * pixel's 2/width) and every box by 1e-4 of the scene's size, so rounding
- * in the rays or in the slab tests can never turn a skipped ray into a
- * hit; and a tile that needs more than TILE_CULL_NODES nodes opened is
- * traced. On the Tachyon tetrahedron 512x512 a frame of misses alone cost
- * 5.6 ms on one thread (camera rays, the root test, the miss shading). */
-#define TILE_CULL_NODES 24
-
-typedef struct tile_frustum {
-    double n[5][3]; /* the five planes' functions of (p - eye): a box is out where one is < 0 all over it */
-    double eye[3], grow;
-} tile_frustum;
-
-static int frustum_init(tile_frustum *fr, const frame_state *fs, const rtrt_scene *s, int x0, int y0, int x1, int y1)
-{
-    const camera_basis *cb = &fs->cam;
-    const double f[3] = {cb->fwd.x, cb->fwd.y, cb->fwd.z}, r[3] = {cb->right.x, cb->right.y, cb->right.z},
-                 u[3] = {cb->up.x, cb->up.y, cb->up.z};
-    /* (a, b, c) of a point q: q . (r x u), q . (u x f), q . (f x r), over det */
-    const double ru[3] = {r[1] * u[2] - r[2] * u[1], r[2] * u[0] - r[0] * u[2], r[0] * u[1] - r[1] * u[0]};
-    const double uf[3] = {u[1] * f[2] - u[2] * f[1], u[2] * f[0] - u[0] * f[2], u[0] * f[1] - u[1] * f[0]};
-    const double fr_[3] = {f[1] * r[2] - f[2] * r[1], f[2] * r[0] - f[0] * r[2], f[0] * r[1] - f[1] * r[0]};
-    double det = f[0] * ru[0] + f[1] * ru[1] + f[2] * ru[2];
-    if (!(fabs(det) > 1e-12) || !isfinite(det)) return -1;
-    double id = 1.0 / det, iw = cb->inv_w, ih = cb->inv_h;
-    double sx_lo = 2.0 * (x0 - 1) * iw - 1.0, sx_hi = 2.0 * (x1 + 1) * iw - 1.0;
-    double sy_lo = 1.0 - 2.0 * (y1 + 1) * ih, sy_hi = 1.0 - 2.0 * (y0 - 1) * ih;
-    for (int k = 0; k < 3; k++) {
-        fr->n[0][k] = (uf[k] - sx_lo * ru[k]) * id;   /* left of the tile: b - sx_lo a < 0 */
-        fr->n[1][k] = -(uf[k] - sx_hi * ru[k]) * id;  /* right: b - sx_hi a > 0 */
-        fr->n[2][k] = (fr_[k] - sy_lo * ru[k]) * id;  /* below: c - sy_lo a < 0 */
-        fr->n[3][k] = -(fr_[k] - sy_hi * ru[k]) * id; /* above: c - sy_hi a > 0 */
-        fr->n[4][k] = ru[k] * id;                     /* behind the eye: a < 0 */
-    }
-    fr->eye[0] = cb->eye.x, fr->eye[1] = cb->eye.y, fr->eye[2] = cb->eye.z;
-    const float *lo = s->tree8.lo, *hi = s->tree8.hi;
-    double size = 0, mag = 0;
-    for (int k = 0; k < 3; k++) {
-        if (!(lo[k] <= hi[k]) || !isfinite(lo[k]) || !isfinite(hi[k])) return -1;
-        size = fmax(size, (double)hi[k] - lo[k]);
-        mag = fmax(mag, fmax(fabs((double)lo[k]), fabs((double)hi[k])));
-    }
-    fr->grow = 1e-4 * size + 1e-5 * mag + 1e-30;
-    return 0;
-}
-
-static int frustum_misses(const tile_frustum *fr, double lx, double ly, double lz, double hx, double hy, double hz)
-{
-    if (!(lx <= hx && ly <= hy && lz <= hz)) return 0; /* an empty or NaN box: not ours to judge */
-    const double g = fr->grow;
-    const double lo[3] = {lx - g - fr->eye[0], ly - g - fr->eye[1], lz - g - fr->eye[2]};
-    const double hi[3] = {hx + g - fr->eye[0], hy + g - fr->eye[1], hz + g - fr->eye[2]};
-    for (int p = 0; p < 5; p++) {
-        const double *n = fr->n[p];
-        double most = (n[0] > 0 ? n[0] * hi[0] : n[0] * lo[0]) + (n[1] > 0 ? n[1] * hi[1] : n[1] * lo[1]) +
-                      (n[2] > 0 ? n[2] * hi[2] : n[2] * lo[2]);
-        if (most < 0) return 1;
-    }
-    return 0;
-}
-
-static int tile_misses_scene(const frame_state *fs, const rtrt_scene *s, int x0, int y0, int x1, int y1)
-{
-    tile_frustum fr;
-    if (frustum_init(&fr, fs, s, x0, y0, x1, y1)) return 0;
-    const bvh8 *t = &s->tree8;
-    if (frustum_misses(&fr, t->lo[0], t->lo[1], t->lo[2], t->hi[0], t->hi[1], t->hi[2])) return 1;
-    uint32_t stack[TILE_CULL_NODES];
-    int sp = 0, opened = 0;
-    stack[sp++] = 0;
-    while (sp) {
-        if (++opened > TILE_CULL_NODES) return 0;
-        const bvh8_node *nd = &t->nodes[stack[--sp]];
-        for (int i = 0; i < 8; i++) {
-            if (!((nd->valid >> i) & 1)) continue;
-            if (frustum_misses(&fr, nd->lo_x[i], nd->lo_y[i], nd->lo_z[i], nd->hi_x[i], nd->hi_y[i], nd->hi_z[i]))
-                continue;
-            if (nd->count[i] != 0 || sp == TILE_CULL_NODES) return 0; /* a leaf the rays may reach */
-            stack[sp++] = nd->child[i];
-        }
-    }
-    return 1;
-}
-
-/* Whether a frame may skip the tiles tile_misses_scene finds (tile_kernel.h). */
+/* Whether a frame may skip the tiles tile_frustum_misses finds (and the
+ * pixels tile_cull finds, tile_kernel.h): a pinhole camera, and a miss that
+ * is one colour whatever the ray (no environment map) with nothing outside
+ * the tree (no unbounded shapes). */
 int tile_misses_skippable(const frame_state *fs, const rtrt_scene *s)
 {
     if (fs->cam.ortho || (fs->shade_mode != RTRT_SHADE_EYELIGHT && s->env.rgb)) return 0;
@@ -215,6 +124,30 @@ static void tile_missed(const frame_state *fs, trace_ctx *tc, const tile_target 
     int want_aov = fs->aovs != 0 && fs->sample_base == 0;
     uint8_t word[4];
     store_srgb(word, _mm_setr_ps(sum.x, sum.y, sum.z, 0.0f), inv_v);
+    if (fs->sample_base == 0 && !want_aov) {
+        /* the common case as two fills: the sums (lane w 0: never read, rtrt_renderer_read_linear sets alpha) and the
+         * bytes; a tile's pixels are consecutive, each row TILE_W of them */
+        const __m128 a = _mm_setr_ps(sum.x, sum.y, sum.z, 0.0f);
+        uint32_t w32;
+        memcpy(&w32, word, 4);
+        const __m128i b = _mm_set1_epi32((int)w32);
+        for (int py = 0; py < h; py++) {
+            uint32_t row = tile * TILE_PIXELS + (uint32_t)(py * TILE_W);
+            float *acc = t->accum + 4 * (size_t)row;
+            uint8_t *out = t->rgba + 4 * (size_t)row;
+            int px = 0;
+            for (; px + 4 <= w; px += 4) _mm_storeu_si128((__m128i *)(out + 4 * px), b);
+            for (; px < w; px++) memcpy(out + 4 * px, word, 4);
+            px = 0;
+            for (; px + 4 <= w; px += 4) {
+                _mm_store_ps(acc + 4 * px, a), _mm_store_ps(acc + 4 * px + 4, a);
+                _mm_store_ps(acc + 4 * px + 8, a), _mm_store_ps(acc + 4 * px + 12, a);
+            }
+            for (; px < w; px++) _mm_store_ps(acc + 4 * px, a);
+        }
+        tc->rays += (uint64_t)(w * h) * (uint64_t)fs->spp;
+        return;
+    }
     for (int py = 0; py < h; py++)
         for (int px = 0; px < w; px++) {
             uint32_t idx = tile * TILE_PIXELS + (uint32_t)(py * TILE_W + px);
@@ -244,8 +177,11 @@ static void tile_missed(const frame_state *fs, trace_ctx *tc, const tile_target 
  * rays to a light share one walk of the tree), then the pixels shaded in
  * order; nothing there draws from a pixel's random stream. */
 static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target *t, uint32_t tile, int x0, int y0,
-                         vec3 *sum)
+                         vec3 *sum, __m128 inv_v)
 {
+    /* one sample over a fresh accumulation: each pixel's sum (0 + c, as the loop below adds it) and
+     * its bytes stored here as tile_kernel_render would store them, not kept for its loop */
+    int direct = fs->spp == 1 && fs->sample_base == 0;
     int eyelight = fs->shade_mode == RTRT_SHADE_EYELIGHT;
     enum { NP = (TILE_W / PACKET_PW) * (TILE_H / PACKET_PH) };
     _Static_assert(NP == SHADE_TILE_PACKETS, "a tile is SHADE_TILE_PACKETS packets");
@@ -258,10 +194,23 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
         int want_aov = fs->aovs != 0 && sample == 0;
         unsigned any = 0;
         ray8_soa soa[NP];
+        /* a whole tile's pixel centres (no jitter) without the lane loop: x + 0.5 and y + 0.5 are exact */
+        int centres = sample == 0 && x0 + TILE_W <= t->width && y0 + TILE_H <= t->height;
         for (int p = 0; p < NP; p++) {
             int bx = (p % (TILE_W / PACKET_PW)) * PACKET_PW, by = (p / (TILE_W / PACKET_PW)) * PACKET_PH;
             float ipx[SCENE_PACKET_W], ipy[SCENE_PACKET_W];
-            active[p] = found[p] = 0;
+            found[p] = 0;
+            if (centres && !fs->cam.ortho) {
+                active[p] = (1u << SCENE_PACKET_W) - 1u;
+                __m128 xs = _mm_add_ps(_mm_set1_ps((float)(x0 + bx)), _mm_setr_ps(0.5f, 1.5f, 2.5f, 3.5f));
+                __m128 y = _mm_set1_ps((float)(y0 + by) + 0.5f);
+                _Static_assert(PACKET_PW == 4 && PACKET_PH == 2, "two rows of four lanes");
+                _mm_storeu_ps(ipx, xs), _mm_storeu_ps(ipx + 4, xs);
+                _mm_storeu_ps(ipy, y), _mm_storeu_ps(ipy + 4, _mm_add_ps(y, _mm_set1_ps(1.0f)));
+                camera_rays8(&fs->cam, ipx, ipy, r[p], &soa[p]);
+                continue;
+            }
+            active[p] = 0;
             for (int l = 0; l < SCENE_PACKET_W; l++) {
                 int x = x0 + bx + l % PACKET_PW, y = y0 + by + l / PACKET_PW;
                 if (x < t->width && y < t->height) active[p] |= 1u << l;
@@ -278,7 +227,8 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
             }
         }
         /* the pinhole's rays of the tile: one walk of the tree lists the leaves any of them may reach */
-        scene_leaf_list list = {-1, {0}, {0}};
+        scene_leaf_list list;
+        list.n = -1; /* not built (the rest is written by the build) */
         if (!fs->cam.ortho) {
             scene_ray_bounds b;
             scene_bounds_of(soa, active, NP, &b);
@@ -293,22 +243,40 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
         }
         int prepared = !eyelight && any;
         if (prepared) shade_prepare_tile(tc, &fs->shade, NP, (const ray(*)[8])r, (const hit(*)[8])h, found, pre);
+        /* a miss without an environment map is the background (trace_from_hit's first branch) */
+        int plain_miss = !eyelight && !tc->scene->env.rgb;
         for (int p = 0; p < NP; p++) {
             int bx = (p % (TILE_W / PACKET_PW)) * PACKET_PW, by = (p / (TILE_W / PACKET_PW)) * PACKET_PH;
             for (unsigned todo = active[p]; todo; todo &= todo - 1) {
                 int l = __builtin_ctz(todo);
                 int px = bx + l % PACKET_PW, py = by + l / PACKET_PW;
                 uint32_t k = (uint32_t)(py * TILE_W + px);
-                seed_pixel(tc, x0 + px, y0 + py, sample);
                 shade_aov aov;
                 int hl = (found[p] >> l) & 1u;
-                const hit *hp = hl ? &h[p][l] : NULL;
-                shade_aov *ap = want_aov ? &aov : NULL;
-                vec3 c = eyelight          ? shade_eyelight_hit(tc, &r[p][l], hp, ap)
-                         : prepared && hl ? shade_trace_pre(tc, &fs->shade, &r[p][l], hp, &pre[p][l], ap)
-                                          : shade_trace_hit(tc, &fs->shade, &r[p][l], hp, 0, 1.0f, 0, ap);
+                vec3 c;
+                /* the pixel's colour where it needs no call: what the calls below return, and no random
+                 * draws (the stream is seeded for the calls only) */
+                if (hl ? prepared && shade_pre_final(&pre[p][l]) : plain_miss) {
+                    c = hl ? pre[p][l].local : fs->shade.background;
+                    if (want_aov) aov = hl ? (shade_aov){h[p][l].t, pre[p][l].sf.n} : (shade_aov){INFINITY, v3s(0.0f)};
+                } else {
+                    seed_pixel(tc, x0 + px, y0 + py, sample);
+                    const hit *hp = hl ? &h[p][l] : NULL;
+                    shade_aov *ap = want_aov ? &aov : NULL;
+                    c = eyelight          ? shade_eyelight_hit(tc, &r[p][l], hp, ap)
+                        : prepared && hl ? shade_trace_pre(tc, &fs->shade, &r[p][l], hp, &pre[p][l], ap)
+                                         : shade_trace_hit(tc, &fs->shade, &r[p][l], hp, 0, 1.0f, 0, ap);
+                }
                 if (want_aov) store_aov(t, tile * TILE_PIXELS + k, &aov);
-                sum[k] = v3_add(sum[k], c);
+                if (direct) {
+                    vec3 v = v3_add(v3s(0.0f), c); /* the sum's first add: -0 becomes +0 there too */
+                    uint32_t idx = tile * TILE_PIXELS + k;
+                    __m128 a = _mm_setr_ps(v.x, v.y, v.z, 0.0f);
+                    _mm_store_ps(t->accum + 4 * (size_t)idx, a);
+                    store_srgb(t->rgba + 4 * (size_t)idx, a, inv_v);
+                } else {
+                    sum[k] = v3_add(sum[k], c);
+                }
             }
         }
     }
@@ -404,10 +372,14 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
     if (packets == 1 && tile_misses_skippable(fs, tc->scene)) {
         int x0 = tx * TILE_W, y0 = ty * TILE_H;
         int x1 = x0 + TILE_W < t->width ? x0 + TILE_W : t->width, y1 = y0 + TILE_H < t->height ? y0 + TILE_H : t->height;
-        if (tile_misses_scene(fs, tc->scene, x0, y0, x1, y1)) {
+        if (tile_frustum_misses(&fs->cam, &tc->scene->tree8, x0, y0, x1, y1)) {
             tile_missed(fs, tc, t, tile, x0, y0, inv_v);
             return;
         }
+    }
+    if (packets == 1 && fs->spp == 1 && fs->sample_base == 0) { /* the pixels stored as they are shaded */
+        tile_packets(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, NULL, inv_v);
+        return;
     }
     /* a scene of isosurface volumes: the tile's blocks whose rays can reach
      * no live macrocell (tile_cull_build) take the miss colour */
@@ -428,7 +400,7 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
     if (packets) {
         for (int k = 0; k < TILE_PIXELS; k++) sums[k] = v3s(0.0f);
         if (packets == 1)
-            tile_packets(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, sums);
+            tile_packets(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, sums, inv_v);
         else
             tile_dvr_packets(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, sums);
     }
@@ -451,10 +423,8 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
             float *acc = t->accum + 4 * (size_t)idx;
             __m128 a;
             if (fs->sample_base == 0) {
-                acc[0] = sum.x;
-                acc[1] = sum.y;
-                acc[2] = sum.z;
                 a = _mm_setr_ps(sum.x, sum.y, sum.z, 0.0f); /* from registers: no reload of the stores */
+                _mm_store_ps(acc, a);                       /* lane w 0: never read (alpha is set on reading) */
             } else {
                 acc[0] += sum.x;
                 acc[1] += sum.y;

@@ -35,13 +35,17 @@ typedef struct packet_entry {
     float near;
 } packet_entry;
 
-/* The lanes' broadcast terms (set once) and their current tmax. */
+/* Eight rays axis by axis, and their bounds for the interval culling below. */
+typedef struct rays_soa {
+    __m256 ox, oy, oz, ix, iy, iz, tmin, tmax;               /* lane l: ray l */
+    __m256 dx, dy, dz;
+    __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo, tmax_hi; /* the packet's bounds, broadcast */
+    int interval;                                            /* the bounds may be used (see above) */
+} rays_soa;
+
+/* The lanes' broadcast terms (set once: rays_setup, straight into q) and their current tmax. */
 typedef struct packet {
-    __m256 ox, oy, oz, ix, iy, iz, tmin; /* lane l: ray l */
-    __m256 dx, dy, dz;                   /* the directions (quads8) */
-    /* the live rays' bounds for the interval test (as the shadow packets', below) */
-    __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo;
-    int interval;
+    rays_soa q; /* lane l: ray l; the directions (quads8); the live rays' bounds for the interval test */
     float tmax[SCENE_PACKET_W] __attribute__((aligned(32)));
     ray *r;
     hit *h;
@@ -149,8 +153,8 @@ static inline __m256 below8(__m256 t, __m256 tmax)
 static inline unsigned first_in8(const packet *p, __m256 ok, __m256 t0, __m256 t1, __m256 *t)
 {
     __m256 tmax = _mm256_load_ps(p->tmax);
-    __m256 in0 = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(t0, p->tmin, _CMP_GT_OQ), below8(t0, tmax)));
-    __m256 in1 = _mm256_andnot_ps(in0, _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(t1, p->tmin, _CMP_GT_OQ), below8(t1, tmax))));
+    __m256 in0 = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(t0, p->q.tmin, _CMP_GT_OQ), below8(t0, tmax)));
+    __m256 in1 = _mm256_andnot_ps(in0, _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(t1, p->q.tmin, _CMP_GT_OQ), below8(t1, tmax))));
     *t = _mm256_blendv_ps(t1, t0, in0);
     return (unsigned)_mm256_movemask_ps(_mm256_or_ps(in0, in1));
 }
@@ -165,13 +169,13 @@ static inline void sphere8(const rtrt_scene *s, packet *p, unsigned lanes, uint3
 #define DOT_(ax, ay, az, bx, by, bz) \
     _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(ax, bx), _mm256_mul_ps(ay, by)), _mm256_mul_ps(az, bz))
     const __m256 sign = B_(-0.0f), rr = B_(sp->r * sp->r);
-    __m256 fx = _mm256_sub_ps(p->ox, B_(sp->c.x)), fy = _mm256_sub_ps(p->oy, B_(sp->c.y)),
-           fz = _mm256_sub_ps(p->oz, B_(sp->c.z));
-    __m256 a = DOT_(p->dx, p->dy, p->dz, p->dx, p->dy, p->dz);
-    __m256 b = _mm256_xor_ps(DOT_(fx, fy, fz, p->dx, p->dy, p->dz), sign);
+    __m256 fx = _mm256_sub_ps(p->q.ox, B_(sp->c.x)), fy = _mm256_sub_ps(p->q.oy, B_(sp->c.y)),
+           fz = _mm256_sub_ps(p->q.oz, B_(sp->c.z));
+    __m256 a = DOT_(p->q.dx, p->q.dy, p->q.dz, p->q.dx, p->q.dy, p->q.dz);
+    __m256 b = _mm256_xor_ps(DOT_(fx, fy, fz, p->q.dx, p->q.dy, p->q.dz), sign);
     __m256 ba = _mm256_div_ps(b, a);
-    __m256 lx = _mm256_add_ps(fx, _mm256_mul_ps(p->dx, ba)), ly = _mm256_add_ps(fy, _mm256_mul_ps(p->dy, ba)),
-           lz = _mm256_add_ps(fz, _mm256_mul_ps(p->dz, ba));
+    __m256 lx = _mm256_add_ps(fx, _mm256_mul_ps(p->q.dx, ba)), ly = _mm256_add_ps(fy, _mm256_mul_ps(p->q.dy, ba)),
+           lz = _mm256_add_ps(fz, _mm256_mul_ps(p->q.dz, ba));
     __m256 disc = _mm256_sub_ps(rr, DOT_(lx, ly, lz, lx, ly, lz));
     /* on unless disc < 0 (a NaN goes on, as there) */
     __m256 ok = _mm256_andnot_ps(_mm256_cmp_ps(disc, _mm256_setzero_ps(), _CMP_LT_OQ), avx8_lanes(lanes));
@@ -197,9 +201,9 @@ static inline void box8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_t
 {
     const box *b = &s->boxes[PRIM_INDEX(ref)];
 #define B_(x) _mm256_set1_ps(x)
-    __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[0]), p->ox), p->ix), tx1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[0]), p->ox), p->ix);
-    __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[1]), p->oy), p->iy), ty1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[1]), p->oy), p->iy);
-    __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[2]), p->oz), p->iz), tz1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[2]), p->oz), p->iz);
+    __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[0]), p->q.ox), p->q.ix), tx1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[0]), p->q.ox), p->q.ix);
+    __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[1]), p->q.oy), p->q.iy), ty1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[1]), p->q.oy), p->q.iy);
+    __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(B_(b->lo[2]), p->q.oz), p->q.iz), tz1 = _mm256_mul_ps(_mm256_sub_ps(B_(b->hi[2]), p->q.oz), p->q.iz);
     __m256 nr, fr;
     __m256 ok = _mm256_and_ps(bvh8_slab_span(tx0, tx1, ty0, ty1, tz0, tz1, B_(-INFINITY), B_(INFINITY), &nr, &fr),
                               avx8_lanes(lanes));
@@ -222,21 +226,21 @@ static inline void quad8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_
 {
     const quad *q = &s->quads[PRIM_INDEX(ref)];
 #define B_(x) _mm256_set1_ps(x)
-    __m256 den = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(B_(q->n.x), p->dx), _mm256_mul_ps(B_(q->n.y), p->dy)),
-                               _mm256_mul_ps(B_(q->n.z), p->dz));
-    __m256 ax = _mm256_sub_ps(B_(q->p.x), p->ox), ay = _mm256_sub_ps(B_(q->p.y), p->oy),
-           az = _mm256_sub_ps(B_(q->p.z), p->oz);
+    __m256 den = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(B_(q->n.x), p->q.dx), _mm256_mul_ps(B_(q->n.y), p->q.dy)),
+                               _mm256_mul_ps(B_(q->n.z), p->q.dz));
+    __m256 ax = _mm256_sub_ps(B_(q->p.x), p->q.ox), ay = _mm256_sub_ps(B_(q->p.y), p->q.oy),
+           az = _mm256_sub_ps(B_(q->p.z), p->q.oz);
     __m256 num = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(B_(q->n.x), ax), _mm256_mul_ps(B_(q->n.y), ay)),
                                _mm256_mul_ps(B_(q->n.z), az));
     __m256 tt = _mm256_div_ps(num, den);
     __m256 tmax = _mm256_load_ps(p->tmax);
-    __m256 in = _mm256_and_ps(_mm256_cmp_ps(den, _mm256_setzero_ps(), _CMP_NEQ_UQ), _mm256_cmp_ps(tt, p->tmin, _CMP_GT_OQ));
+    __m256 in = _mm256_and_ps(_mm256_cmp_ps(den, _mm256_setzero_ps(), _CMP_NEQ_UQ), _mm256_cmp_ps(tt, p->q.tmin, _CMP_GT_OQ));
     in = _mm256_and_ps(in, _mm256_and_ps(below8(tt, tmax), avx8_lanes(lanes)));
     if (!_mm256_movemask_ps(in)) return;
     /* h = ray_at(tt) - p: o + d tt, then - p */
-    __m256 hx = _mm256_sub_ps(_mm256_add_ps(p->ox, _mm256_mul_ps(p->dx, tt)), B_(q->p.x));
-    __m256 hy = _mm256_sub_ps(_mm256_add_ps(p->oy, _mm256_mul_ps(p->dy, tt)), B_(q->p.y));
-    __m256 hz = _mm256_sub_ps(_mm256_add_ps(p->oz, _mm256_mul_ps(p->dz, tt)), B_(q->p.z));
+    __m256 hx = _mm256_sub_ps(_mm256_add_ps(p->q.ox, _mm256_mul_ps(p->q.dx, tt)), B_(q->p.x));
+    __m256 hy = _mm256_sub_ps(_mm256_add_ps(p->q.oy, _mm256_mul_ps(p->q.dy, tt)), B_(q->p.y));
+    __m256 hz = _mm256_sub_ps(_mm256_add_ps(p->q.oz, _mm256_mul_ps(p->q.dz, tt)), B_(q->p.z));
     /* alpha = w . (h x e2), beta = w . (e1 x h) */
     __m256 c0 = _mm256_sub_ps(_mm256_mul_ps(hy, B_(q->e2.z)), _mm256_mul_ps(hz, B_(q->e2.y)));
     __m256 c1 = _mm256_sub_ps(_mm256_mul_ps(hz, B_(q->e2.x)), _mm256_mul_ps(hx, B_(q->e2.z)));
@@ -298,12 +302,6 @@ static inline void leaf(const rtrt_scene *s, packet *p, const packet_entry *e, u
  * operation by operation: float rounding is monotonic, so each rounded
  * bound is at or beyond the lane's rounded value, and a child it drops no
  * lane's own test would pass). */
-typedef struct rays_soa {
-    __m256 ox, oy, oz, ix, iy, iz, tmin, tmax;               /* lane l: ray l */
-    __m256 dx, dy, dz;
-    __m256 olo[3], ohi[3], ilo[3], ihi[3], tmin_lo, tmax_hi; /* the packet's bounds, broadcast */
-    int interval;                                            /* the bounds may be used (see above) */
-} rays_soa;
 
 /* The lanes whose ray passes ray_box of child i of nd, as a lane mask, and
  * their entry distances (bvh8_hit_children's operations, a lane a ray
@@ -350,13 +348,56 @@ static inline int interval_children(const bvh8_node *nd, const __m256 olo[3], co
     return _mm256_movemask_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ)) & nd->valid;
 }
 
+/* Lists longer than this are culled eight leaves at a time by the packet's
+ * interval test before the lanes' own box tests; for shorter ones (most of
+ * the room's) the lanes' tests alone cost less. */
+#define LIST_INTERVAL_MIN 4
+#define SHADOW_INTERVAL_MIN 4
+
+/* Of the listed leaves g .. g + 7 (g a multiple of 8), those some ray may
+ * reach: interval_children's test of their boxes (list->box), as a mask
+ * (bit j: leaf g + j). */
+static inline unsigned interval_listed(const scene_leaf_list *list, int g, const __m256 olo[3], const __m256 ohi[3],
+                                       const __m256 ilo[3], const __m256 ihi[3], __m256 tmin_lo, __m256 tmax_hi)
+{
+    __m256 nr = tmin_lo, fr = tmax_hi;
+    for (int a = 0; a < 3; a++) {
+        __m256 l0, h0, l1, h1;
+        interval_slab(_mm256_load_ps(&list->box[a][g]), olo[a], ohi[a], ilo[a], ihi[a], &l0, &h0);
+        interval_slab(_mm256_load_ps(&list->box[3 + a][g]), olo[a], ohi[a], ilo[a], ihi[a], &l1, &h1);
+        nr = _mm256_max_ps(nr, _mm256_min_ps(l0, l1));
+        fr = _mm256_min_ps(fr, _mm256_max_ps(h0, h1));
+    }
+    fr = _mm256_mul_ps(fr, _mm256_set1_ps(1.0000004f));
+    int left = list->n - g;
+    return (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(nr, fr, _CMP_LE_OQ)) & (left >= 8 ? 0xffu : (1u << left) - 1u);
+}
+
+/* lanes_hit_box of listed leaf k (the same box, so the same bits). */
+static inline __m256 lanes_hit_listed(const scene_leaf_list *list, int k, __m256 ox, __m256 oy, __m256 oz, __m256 ix,
+                                      __m256 iy, __m256 iz, __m256 tmin, __m256 tmax, __m256 *near)
+{
+    __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&list->box[0][k]), ox), ix);
+    __m256 tx1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&list->box[3][k]), ox), ix);
+    __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&list->box[1][k]), oy), iy);
+    __m256 ty1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&list->box[4][k]), oy), iy);
+    __m256 tz0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&list->box[2][k]), oz), iz);
+    __m256 tz1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_broadcast_ss(&list->box[5][k]), oz), iz);
+    return bvh8_slabs(tx0, tx1, ty0, ty1, tz0, tz1, tmin, tmax, near);
+}
+
 /* The packet's terms from the rays of lanes `live`; the others copy a live
  * one (their results are masked off). From soa where the rays' maker
  * gave it, else gathered from r. */
 static void rays_setup(rays_soa *q, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned live)
 {
     int first = __builtin_ctz(live), idx[8];
-    if (soa) {
+    if (soa && live == 0xffu) { /* every lane live (a whole packet): the vectors as they are */
+        q->ox = _mm256_loadu_ps(soa->ox), q->oy = _mm256_loadu_ps(soa->oy), q->oz = _mm256_loadu_ps(soa->oz);
+        q->ix = _mm256_loadu_ps(soa->ix), q->iy = _mm256_loadu_ps(soa->iy), q->iz = _mm256_loadu_ps(soa->iz);
+        q->tmin = _mm256_loadu_ps(soa->tmin), q->tmax = _mm256_loadu_ps(soa->tmax);
+        q->dx = _mm256_loadu_ps(soa->dx), q->dy = _mm256_loadu_ps(soa->dy), q->dz = _mm256_loadu_ps(soa->dz);
+    } else if (soa) {
         for (int l = 0; l < 8; l++) idx[l] = (live >> l) & 1u ? l : first;
         __m256i vi = _mm256_loadu_si256((const __m256i *)idx);
 #define RAY_FIELD_(f) _mm256_permutevar8x32_ps(_mm256_loadu_ps(soa->f), vi)
@@ -445,7 +486,7 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
         /* the children some lane may reach (interval test with the lanes' greatest tmax), then each of
          * those for the lanes at once, each lane with its own ray and tmax: bvh8_hit_children's bits */
         int cand = nd->valid;
-        if (p->interval) cand = interval_children(nd, p->olo, p->ohi, p->ilo, p->ihi, p->tmin_lo,
+        if (p->q.interval) cand = interval_children(nd, p->q.olo, p->q.ohi, p->q.ilo, p->q.ihi, p->q.tmin_lo,
                                                   _mm256_set1_ps(avx8_hmax(_mm256_blendv_ps(_mm256_set1_ps(-INFINITY), tmax,
                                                                                         avx8_lanes(lanes)))));
         __m256 lv = avx8_lanes(lanes);
@@ -456,7 +497,7 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
             int i = __builtin_ctz((unsigned)cand);
             cand &= cand - 1;
             __m256 near;
-            __m256 hv = _mm256_and_ps(lanes_hit_box(nd, i, p->ox, p->oy, p->oz, p->ix, p->iy, p->iz, p->tmin, tmax, &near), lv);
+            __m256 hv = _mm256_and_ps(lanes_hit_box(nd, i, p->q.ox, p->q.oy, p->q.oz, p->q.ix, p->q.iy, p->q.iz, p->q.tmin, tmax, &near), lv);
             unsigned m = (unsigned)_mm256_movemask_ps(hv);
             if (!m) continue;
             c8 |= (uint64_t)m << (8 * i);
@@ -497,16 +538,25 @@ static void walk(const rtrt_scene *s, packet *p, unsigned live)
 static void list_leaves(const rtrt_scene *s, packet *p, const scene_leaf_list *list, unsigned live)
 {
     const bvh8_node *nodes = s->tree8.nodes;
-    for (int k = 0; k < list->n; k++) {
-        const bvh8_node *nd = &nodes[list->node[k]];
-        int i = list->slot[k];
-        __m256 near;
-        unsigned m = (unsigned)_mm256_movemask_ps(lanes_hit_box(nd, i, p->ox, p->oy, p->oz, p->ix, p->iy, p->iz, p->tmin,
-                                                               _mm256_load_ps(p->tmax), &near)) &
-                     live;
-        if (!m) continue;
-        packet_entry e = {nd->child[i], nd->count[i], (uint8_t)m, 0.0f};
-        leaf(s, p, &e, m);
+    const __m256 ninf = _mm256_set1_ps(-INFINITY);
+    for (int g = 0; g < list->n; g += 8) {
+        /* the eight leaves' interval test at the lanes' greatest tmax now (tmax only falls) */
+        unsigned cand = p->q.interval && list->n > LIST_INTERVAL_MIN ? interval_listed(list, g, p->q.olo, p->q.ohi, p->q.ilo, p->q.ihi, p->q.tmin_lo,
+                                                      _mm256_set1_ps(avx8_hmax(_mm256_blendv_ps(ninf, _mm256_load_ps(p->tmax),
+                                                                                                avx8_lanes(live)))))
+                                    : (list->n - g >= 8 ? 0xffu : (1u << (list->n - g)) - 1u);
+        for (; cand; cand &= cand - 1) {
+            int k = g + __builtin_ctz(cand);
+            __m256 near;
+            unsigned m = (unsigned)_mm256_movemask_ps(lanes_hit_listed(list, k, p->q.ox, p->q.oy, p->q.oz, p->q.ix, p->q.iy, p->q.iz,
+                                                                       p->q.tmin, _mm256_load_ps(p->tmax), &near)) &
+                         live;
+            if (!m) continue;
+            const bvh8_node *nd = &nodes[list->node[k]];
+            int i = list->slot[k];
+            packet_entry e = {nd->child[i], nd->count[i], (uint8_t)m, 0.0f};
+            leaf(s, p, &e, m);
+        }
     }
 }
 
@@ -522,16 +572,22 @@ static unsigned intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray
     float tmax0[SCENE_PACKET_W];
     unsigned live = 0;
     tc->rays += (uint64_t)__builtin_popcount(active);
-    for (unsigned todo = active; todo; todo &= todo - 1) tmax0[__builtin_ctz(todo)] = r[__builtin_ctz(todo)].tmax;
+    /* soa's tmax is the rays' (its maker's vectors), so the lanes' first intervals come as one vector */
+    __m256 tmax_soa = soa ? _mm256_loadu_ps(soa->tmax) : _mm256_setzero_ps();
+    if (soa)
+        _mm256_storeu_ps(tmax0, tmax_soa);
+    else
+        for (unsigned todo = active; todo; todo &= todo - 1) tmax0[__builtin_ctz(todo)] = r[__builtin_ctz(todo)].tmax;
     if (soa && s->planes_count) {
         /* the planes for the eight at once, in order, each against the interval the ones before left */
-        __m256 tmin = _mm256_loadu_ps(soa->tmin), tmax = _mm256_loadu_ps(soa->tmax), tt;
+        __m256 tmin = _mm256_loadu_ps(soa->tmin), tmax = tmax_soa, tt;
         float ts[8];
         for (uint32_t i = 0; i < s->planes_count; i++) {
             __m256 hv = planes8_hit(&s->planes[i], soa, tmin, tmax, &tt);
             unsigned m = (unsigned)_mm256_movemask_ps(hv) & active;
             if (!m) continue;
             tmax = _mm256_blendv_ps(tmax, tt, hv);
+            tmax_soa = _mm256_blendv_ps(tmax_soa, tt, avx8_lanes(m)); /* r[l].tmax below, as a vector */
             _mm256_storeu_ps(ts, tt);
             for (; m; m &= m - 1) { /* record_hit of plane_hit's prim_hit: t, and u, v, part 0 */
                 int l = __builtin_ctz(m);
@@ -543,9 +599,8 @@ static unsigned intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray
     }
     if (soa) { /* ray_box of the root for the eight at once (its operations lane by lane), at the tmax the planes left */
         __m256 m = avx8_lanes(active);
-        _mm256_store_ps(p.tmax, _mm256_set1_ps(-INFINITY));
-        for (unsigned todo = active; todo; todo &= todo - 1) p.tmax[__builtin_ctz(todo)] = r[__builtin_ctz(todo)].tmax;
-        __m256 tmax = _mm256_load_ps(p.tmax);
+        __m256 tmax = _mm256_blendv_ps(_mm256_set1_ps(-INFINITY), tmax_soa, m); /* the active lanes' r[l].tmax */
+        _mm256_store_ps(p.tmax, tmax);
         __m256 tx0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->lo[0]), _mm256_loadu_ps(soa->ox)), _mm256_loadu_ps(soa->ix));
         __m256 tx1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->hi[0]), _mm256_loadu_ps(soa->ox)), _mm256_loadu_ps(soa->ix));
         __m256 ty0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(t->lo[1]), _mm256_loadu_ps(soa->oy)), _mm256_loadu_ps(soa->iy));
@@ -570,13 +625,7 @@ static unsigned intersect_packet(trace_ctx *tc, ray r[SCENE_PACKET_W], const ray
         }
     }
     if (live) {
-        rays_soa q;
-        rays_setup(&q, r, soa, live);
-        p.ox = q.ox, p.oy = q.oy, p.oz = q.oz, p.ix = q.ix, p.iy = q.iy, p.iz = q.iz, p.tmin = q.tmin;
-        p.dx = q.dx, p.dy = q.dy, p.dz = q.dz;
-        for (int a = 0; a < 3; a++) p.olo[a] = q.olo[a], p.ohi[a] = q.ohi[a], p.ilo[a] = q.ilo[a], p.ihi[a] = q.ihi[a];
-        p.tmin_lo = q.tmin_lo;
-        p.interval = q.interval;
+        rays_setup(&p.q, r, soa, live);
         if (list)
             list_leaves(s, &p, list, live);
         else
@@ -656,7 +705,11 @@ static inline int shadow_leaf(trace_ctx *tc, const bvh8_node *nd, int i, const r
 
 /* The steps of scene_occluded before its walk, lane by lane: the planes,
  * the memo (where memo is not 0), the root box (where root_box). Returns
- * the lanes still to walk; the blocked into *blocked. */
+ * the lanes still to walk; the blocked into *blocked. The memo is tried on
+ * the lanes in order until it fails one: where it blocks a packet's rays
+ * it blocks them all (the room's walls), and where it misses the first it
+ * mostly misses the rest (the Tachyon tetrahedron: 4 % of its tests
+ * blocked, each a scalar triangle test), which the walk then decides. */
 static inline unsigned shadow_start(trace_ctx *tc, const ray r[SCENE_PACKET_W], const ray8_soa *soa, unsigned active,
                                     uint32_t memo, int root_box, unsigned *blocked)
 {
@@ -673,9 +726,16 @@ static inline unsigned shadow_start(trace_ctx *tc, const ray r[SCENE_PACKET_W], 
     for (unsigned todo = active; todo; todo &= todo - 1) {
         int l = __builtin_ctz(todo);
         float t0, t1;
-        if ((!soa && unbounded_occluded(s, &r[l])) || (memo && prim_occludes(tc, memo - 1, &r[l])))
+        if (!soa && unbounded_occluded(s, &r[l])) {
             *blocked |= 1u << l;
-        else if (!root_box || ray_box(&r[l], t->lo, t->hi, &t0, &t1))
+            continue;
+        }
+        if (memo && prim_occludes(tc, memo - 1, &r[l])) {
+            *blocked |= 1u << l;
+            continue;
+        }
+        memo = 0;
+        if (!root_box || ray_box(&r[l], t->lo, t->hi, &t0, &t1))
             live |= 1u << l;
     }
     return live;
@@ -683,7 +743,8 @@ static inline unsigned shadow_start(trace_ctx *tc, const ray r[SCENE_PACKET_W], 
 
 /* The lanes of m (live ones) tested against the leaf in slot i of nd; a
  * blocked lane leaves *live, its blocker is tried on the other live lanes
- * (neighbours are likely behind the same one) and becomes *memo. */
+ * in order until it fails one (neighbours are likely behind the same one;
+ * as with the memo, the first miss predicts the rest) and becomes *memo. */
 static inline void shadow_leaf_lanes(trace_ctx *tc, const bvh8_node *nd, int i, const ray r[SCENE_PACKET_W], unsigned m,
                                      unsigned *live, unsigned *blocked, uint32_t *memo)
 {
@@ -696,8 +757,33 @@ static inline void shadow_leaf_lanes(trace_ctx *tc, const bvh8_node *nd, int i, 
         *memo = by;
         for (unsigned o = *live; o; o &= o - 1) {
             int k = __builtin_ctz(o);
-            if (prim_occludes(tc, by - 1, &r[k])) *blocked |= 1u << k, *live &= ~(1u << k);
+            if (!prim_occludes(tc, by - 1, &r[k])) break;
+            *blocked |= 1u << k, *live &= ~(1u << k);
         }
+    }
+}
+
+/* Orders the list's leaves by the distance of their boxes from o, the
+ * nearest first. Rays from one point (a pinhole's) then meet the leaf of
+ * their nearest hit early, and the slab test at the tmax it leaves drops
+ * the leaves behind it. Any order gives the same hits (scene_packet.h). */
+static void leaf_list_sort(const bvh8 *t, const float o[3], scene_leaf_list *l)
+{
+    float key[SCENE_LIST_LEAVES];
+    for (int k = 0; k < l->n; k++) {
+        const bvh8_node *nd = &t->nodes[l->node[k]];
+        int i = l->slot[k];
+        const float lo[3] = {nd->lo_x[i], nd->lo_y[i], nd->lo_z[i]}, hi[3] = {nd->hi_x[i], nd->hi_y[i], nd->hi_z[i]};
+        float d2 = 0.0f;
+        for (int a = 0; a < 3; a++) {
+            float d = o[a] < lo[a] ? lo[a] - o[a] : o[a] > hi[a] ? o[a] - hi[a] : 0.0f;
+            d2 += d * d;
+        }
+        uint32_t node = l->node[k];
+        uint8_t slot = l->slot[k];
+        int j = k;
+        for (; j > 0 && key[j - 1] > d2; j--) key[j] = key[j - 1], l->node[j] = l->node[j - 1], l->slot[j] = l->slot[j - 1];
+        key[j] = d2, l->node[j] = node, l->slot[j] = slot;
     }
 }
 
@@ -728,6 +814,13 @@ void scene_leaf_list_build(const trace_ctx *tc, const scene_ray_bounds *b, scene
         }
     }
     out->n = n;
+    if (b->olo[0] == b->ohi[0] && b->olo[1] == b->ohi[1] && b->olo[2] == b->ohi[2]) leaf_list_sort(t, b->olo, out);
+    for (int k = 0; k < n; k++) {
+        const bvh8_node *nd = &t->nodes[out->node[k]];
+        int i = out->slot[k];
+        out->box[0][k] = nd->lo_x[i], out->box[1][k] = nd->lo_y[i], out->box[2][k] = nd->lo_z[i];
+        out->box[3][k] = nd->hi_x[i], out->box[4][k] = nd->hi_y[i], out->box[5][k] = nd->hi_z[i];
+    }
 }
 
 unsigned scene_occluded_list(trace_ctx *tc, const scene_leaf_list *list, const ray r[SCENE_PACKET_W],
@@ -752,12 +845,31 @@ unsigned scene_occluded_list(trace_ctx *tc, const scene_leaf_list *list, const r
     __m256 ox = _mm256_loadu_ps(soa->ox), oy = _mm256_loadu_ps(soa->oy), oz = _mm256_loadu_ps(soa->oz);
     __m256 ix = _mm256_loadu_ps(soa->ix), iy = _mm256_loadu_ps(soa->iy), iz = _mm256_loadu_ps(soa->iz);
     __m256 tmin = _mm256_loadu_ps(soa->tmin), tmax = _mm256_loadu_ps(soa->tmax);
-    for (int k = 0; k < list->n && live; k++) {
-        const bvh8_node *nd = &nodes[list->node[k]];
-        int i = list->slot[k];
-        __m256 near;
-        unsigned m = (unsigned)_mm256_movemask_ps(lanes_hit_box(nd, i, ox, oy, oz, ix, iy, iz, tmin, tmax, &near)) & live;
-        if (m) shadow_leaf_lanes(tc, nd, i, r, m, &live, &blocked, &memo);
+    /* the live rays' bounds: within the tile's, which the list's build found finite, of one sign an
+     * axis and starting at 0 (scene_bounds_of), so the interval test holds for them */
+    __m256 olo[3], ohi[3], ilo[3], ihi[3];
+    {
+        const __m256 lv = avx8_lanes(live), pinf = _mm256_set1_ps(INFINITY), ninf = _mm256_set1_ps(-INFINITY);
+        const __m256 v[6] = {ox, oy, oz, ix, iy, iz};
+        for (int a = 0; a < 3; a++) {
+            olo[a] = _mm256_set1_ps(avx8_hmin(_mm256_blendv_ps(pinf, v[a], lv)));
+            ohi[a] = _mm256_set1_ps(avx8_hmax(_mm256_blendv_ps(ninf, v[a], lv)));
+            ilo[a] = _mm256_set1_ps(avx8_hmin(_mm256_blendv_ps(pinf, v[3 + a], lv)));
+            ihi[a] = _mm256_set1_ps(avx8_hmax(_mm256_blendv_ps(ninf, v[3 + a], lv)));
+        }
+    }
+    const __m256 tmin_lo = _mm256_setzero_ps(),
+                 tmax_hi = _mm256_set1_ps(avx8_hmax(_mm256_blendv_ps(_mm256_set1_ps(-INFINITY), tmax, avx8_lanes(live))));
+    for (int g = 0; g < list->n && live; g += 8) {
+        unsigned cand = list->n > SHADOW_INTERVAL_MIN ? interval_listed(list, g, olo, ohi, ilo, ihi, tmin_lo, tmax_hi)
+                                                    : (1u << list->n) - 1u;
+        for (; cand && live; cand &= cand - 1) {
+            int k = g + __builtin_ctz(cand);
+            __m256 near;
+            unsigned m = (unsigned)_mm256_movemask_ps(lanes_hit_listed(list, k, ox, oy, oz, ix, iy, iz, tmin, tmax, &near)) &
+                         live;
+            if (m) shadow_leaf_lanes(tc, &nodes[list->node[k]], list->slot[k], r, m, &live, &blocked, &memo);
+        }
     }
     if (blocker && memo) *blocker = memo;
     return blocked;
