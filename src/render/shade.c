@@ -221,6 +221,19 @@ static inline __attribute__((always_inline)) vec3 trace_from_hit(trace_ctx *tc, 
     }
     if (__builtin_expect(hp->sub == VOLUME_HIT_DVR, 0) && PRIM_TYPE(hp->prim) == PRIM_VOLUME)
         return shade_dvr(tc, ss, r, hp, depth, weight, layers, aov);
+    if ((hp->sub == VOLUME_HIT_SLICE || hp->sub == VOLUME_HIT_MIP) && PRIM_TYPE(hp->prim) == PRIM_VOLUME) {
+        /* a value hit (slice, MIP) is emissive: its colour and, for the
+         * AOVs, scene_surface's normal (the hit's, turned to face the ray)
+         * without the rest of the surface (a slice view's pixel spent a
+         * sixth of its instructions there) */
+        surface vs;
+        volume_value_surface(&tc->styles[PRIM_INDEX(hp->prim)], hp, &vs);
+        if (aov) {
+            aov->depth = hp->t;
+            aov->normal = v3_dot(hp->n, r->d) > 0.0f ? v3_neg(hp->n) : hp->n;
+        }
+        return from_api(vs.m.color);
+    }
     /* pre's surface is read where it lies (written a packet ago: a copy
      * here would be reloaded through store forwarding, field by field) */
     surface own;
