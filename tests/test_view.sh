@@ -231,7 +231,8 @@ room)
     ;;
 volume)
     start_view "$MRI" --dims 256x256x109 --iso 50.5 --size 256x256
-    iso_keys "volume" "$(repeat_word 20 plus)" "$(repeat_word 10 minus) KP_Subtract KP_Subtract equal"
+    # up by = (the unshifted key: plus is shift + = on this keymap, a tenth of a step each)
+    iso_keys "volume" "$(repeat_word 20 equal)" "$(repeat_word 10 minus) KP_Subtract KP_Subtract plus"
     key m x
     shot e.png
     [ "$(colours "$T/e.png")" -gt 30 ] && ok || bad "blank after toggling shadows"

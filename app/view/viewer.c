@@ -548,7 +548,11 @@ static int handle_key(viewer *vw, SDL_Keycode k, float fine)
 /* Returns 0 to quit. */
 static int handle_event(viewer *vw, const SDL_Event *e)
 {
-    SDL_Keymod mod = SDL_GetModState();
+    /* a key's own modifiers, as they were when it was pressed: the state now
+     * (SDL_GetModState) depends on how soon the loop gets to the event, so
+     * typed keys changed by a tenth or a whole step by the frame rate (the
+     * wheel's events carry none: the state now is the best there is) */
+    SDL_Keymod mod = e->type == SDL_KEYDOWN ? (SDL_Keymod)e->key.keysym.mod : SDL_GetModState();
     float fine = (mod & KMOD_SHIFT) ? 0.1f : 1.0f;
     switch (e->type) {
     case SDL_QUIT: return 0;
