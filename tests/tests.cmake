@@ -75,6 +75,9 @@ rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient box_max 
 rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_clip render in_scene non_finite mip_step iso_simd mip_simd mip_exact_simd tile_cull LABELS data threads)
 # DVR, slices, colour maps, the orthographic camera (issue 14)
 rtrt_test(test_dvr CASES beer_lambert early_termination skipping threads gradients simd packets entry wide16 slice colormaps ortho tf_files LABELS data threads)
+# dvr.entry marches on the calling thread of a 1-thread context: ThreadSanitizer
+# would spend 15 s on it and see no thread (release and ASan run it)
+set_tests_properties(dvr.entry PROPERTIES LABELS data)
 # wide16 exits 77 (skipped, saying why) where the CPU has no AVX-512
 set_tests_properties(dvr.wide16 PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME dvr.cli COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_dvr.sh $<TARGET_FILE:rtrt> $<TARGET_FILE:png_diff>)
