@@ -155,9 +155,9 @@ static void corner_gradients(const rtrt_volume *v, const int c[3], float g[8][3]
  * by one bit), and the voxel's own value as the fourth int16: 8 bytes a
  * voxel, in bricks of its own (DVR_G_* in volume_dvr_march.h): 4x4x4
  * voxels, each x-row of 4 followed by a copy of the next brick's first
- * voxel, so that a cell's two corners along x are always one 16-byte read
- * (the 16-wide march reads a cell in 4 of them instead of 8 of 8 bytes).
- * A cell's 8 corners lie in two cache lines when it is inside a brick. It is built the first time a shaded march meets the volume,
+ * voxel (so 10 bytes a voxel in all), so that a cell's two corners along x
+ * are always one 16-byte read (the marches read a cell in 4 of them
+ * instead of 8 of 8 bytes). It is built the first time a shaded march meets the volume,
  * by every rendering thread that arrives (z-slices claimed from a counter),
  * and kept until the volume is destroyed. Other voxel types (where the
  * differences are not small integers) keep corner_gradients, and so does
@@ -686,8 +686,7 @@ static void march_scalar(const dvr_march *m, dvr_result *out)
     __m128 grads[8]; /* the corners' gradients, lanes x, y, z (and one unused) */
     for (int q = 0; q < 8; q++) grads[q] = _mm_setzero_ps();
     size_t last_block = (size_t)-1;
-    const int16_t *kept = NULL;
-    const int32_t *kept_off[3] = {NULL, NULL, NULL};
+    const struct dvr_gradients *kept = NULL;
     int kept_checked = 0;
     vec3 C = v3s(0.0f);
     float A = 0.0f;
@@ -738,17 +737,16 @@ static void march_scalar(const dvr_march *m, dvr_result *out)
         if (shade) {
             if (c[0] != gc[0] || c[1] != gc[1] || c[2] != gc[2]) {
                 if (!kept_checked) {
-                    const struct dvr_gradients *gs = dvr_gradients_of(v);
-                    kept = gs ? gs->g : NULL, kept_checked = 1;
-                    if (gs) kept_off[0] = gs->off[0], kept_off[1] = gs->off[1], kept_off[2] = gs->off[2];
+                    kept = dvr_gradients_of(v), kept_checked = 1;
                 }
                 if (kept) {
-                    size_t x0 = (size_t)kept_off[0][c[0]], x1 = (size_t)kept_off[0][c[0] + 1];
-                    size_t y0 = (size_t)kept_off[1][c[1]], y1 = (size_t)kept_off[1][c[1] + 1];
-                    size_t z0 = (size_t)kept_off[2][c[2]], z1 = (size_t)kept_off[2][c[2] + 1];
+                    const int32_t *ox = kept->off[0], *oy = kept->off[1], *oz = kept->off[2];
+                    size_t x0 = (size_t)ox[c[0]], x1 = (size_t)ox[c[0] + 1];
+                    size_t y0 = (size_t)oy[c[1]], y1 = (size_t)oy[c[1] + 1];
+                    size_t z0 = (size_t)oz[c[2]], z1 = (size_t)oz[c[2] + 1];
                     size_t off[8] = {x0 + y0 + z0, x1 + y0 + z0, x0 + y1 + z0, x1 + y1 + z0,
                                      x0 + y0 + z1, x1 + y0 + z1, x0 + y1 + z1, x1 + y1 + z1};
-                    corner_gradients_kept(kept, off, grads);
+                    corner_gradients_kept(kept->g, off, grads);
                 } else {
                     float gs[8][3];
                     corner_gradients(v, c, gs);

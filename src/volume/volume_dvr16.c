@@ -184,13 +184,14 @@ static inline void jump16(const dvr_march *m, const __m512 o[3], const __m512 d[
 }
 
 /* The cells' corner records: o3[axis][0 or 1], corner q = x (q & 1), y (q >> 1 & 1), z (q >> 2):
- * (i >> 2) * stride + (i & 3) * unit (dvr_voxels) */
+ * (i >> 2) * stride + (i & 3) * unit (dvr_voxels). Along x only the low
+ * corner (o3[0][1] is not set): the high one is the record after it. */
 static inline void corner_offsets16(const dvr_voxels *vx, const __m512i c[3], __m512i o3[3][2])
 {
     const __m512i three = _mm512_set1_epi32(3);
     const int unit[3] = {1, DVR_G_ROW, DVR_G_ROW * DVR_G_BRICK};
     for (int a = 0; a < 3; a++)
-        for (int i = 0; i < 2; i++) {
+        for (int i = 0; i < (a ? 2 : 1); i++) {
             __m512i ci = i ? _mm512_add_epi32(c[a], _mm512_set1_epi32(1)) : c[a];
             __m512i in = _mm512_mullo_epi32(_mm512_and_si512(ci, three), _mm512_set1_epi32(unit[a]));
             o3[a][i] = _mm512_add_epi32(_mm512_mullo_epi32(_mm512_srli_epi32(ci, 2), _mm512_set1_epi32(vx->stride[a])), in);

@@ -185,13 +185,14 @@ static inline unsigned active8(const dvr_march *m, int k, int lanes, int *next)
 }
 
 /* The cells' corner records: o3[axis][0 or 1], corner q = x (q & 1), y (q >> 1 & 1), z (q >> 2):
- * (i >> 2) * stride + (i & 3) * unit (dvr_voxels) */
+ * (i >> 2) * stride + (i & 3) * unit (dvr_voxels). Along x only the low
+ * corner (o3[0][1] is not set): the high one is the record after it. */
 static inline void corner_offsets8(const dvr_voxels *vx, const __m256i c[3], __m256i o3[3][2])
 {
     const __m256i three = _mm256_set1_epi32(3);
     const int unit[3] = {1, DVR_G_ROW, DVR_G_ROW * DVR_G_BRICK};
     for (int a = 0; a < 3; a++)
-        for (int i = 0; i < 2; i++) {
+        for (int i = 0; i < (a ? 2 : 1); i++) {
             __m256i ci = i ? _mm256_add_epi32(c[a], _mm256_set1_epi32(1)) : c[a];
             __m256i in = _mm256_mullo_epi32(_mm256_and_si256(ci, three), _mm256_set1_epi32(unit[a]));
             o3[a][i] = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(ci, 2), _mm256_set1_epi32(vx->stride[a])), in);
