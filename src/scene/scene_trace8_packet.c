@@ -148,15 +148,15 @@ static inline __m256 below8(__m256 t, __m256 tmax)
 }
 
 /* The entry, else the exit, of the lanes of ok against each lane's
- * interval (tmin < t, t < nextafterf(tmax, inf)): box_intersect's and
- * sphere_intersect's last steps. The candidates' lanes; their t in *t. */
-static inline unsigned first_in8(const packet *p, __m256 ok, __m256 t0, __m256 t1, __m256 *t)
+ * interval (tmin < t, t < nextafterf(tmax, inf)), offered as primitive
+ * ref's hit (u = v = 0): box_intersect's and sphere_intersect's last steps. */
+static inline void offer_first8(packet *p, __m256 ok, __m256 t0, __m256 t1, uint32_t ref)
 {
     __m256 tmax = _mm256_load_ps(p->tmax);
     __m256 in0 = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(t0, p->q.tmin, _CMP_GT_OQ), below8(t0, tmax)));
     __m256 in1 = _mm256_andnot_ps(in0, _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(t1, p->q.tmin, _CMP_GT_OQ), below8(t1, tmax))));
-    *t = _mm256_blendv_ps(t1, t0, in0);
-    return (unsigned)_mm256_movemask_ps(_mm256_or_ps(in0, in1));
+    const __m256 z = _mm256_setzero_ps();
+    offer8(p, (unsigned)_mm256_movemask_ps(_mm256_or_ps(in0, in1)), _mm256_blendv_ps(t1, t0, in0), z, z, ref);
 }
 
 /* Sphere `ref` for the lanes in `lanes` at once: sphere_intersect's
@@ -188,10 +188,7 @@ static inline void sphere8(const rtrt_scene *s, packet *p, unsigned lanes, uint3
     __m256 lo = _mm256_blendv_ps(t0, t1, sw), hi = _mm256_blendv_ps(t1, t0, sw);
 #undef DOT_
 #undef B_
-    __m256 t;
-    unsigned in = first_in8(p, ok, lo, hi, &t);
-    const __m256 z = _mm256_setzero_ps();
-    offer8(p, in, t, z, z, ref);
+    offer_first8(p, ok, lo, hi, ref);
 }
 
 /* Box `ref` for the lanes in `lanes` at once: box_intersect's operations
@@ -210,10 +207,7 @@ static inline void box8(const rtrt_scene *s, packet *p, unsigned lanes, uint32_t
     if (!_mm256_movemask_ps(ok)) return;
     fr = _mm256_div_ps(fr, B_(1.0000004f));
 #undef B_
-    __m256 t;
-    unsigned in = first_in8(p, ok, nr, fr, &t);
-    const __m256 z = _mm256_setzero_ps();
-    offer8(p, in, t, z, z, ref);
+    offer_first8(p, ok, nr, fr, ref);
 }
 
 /* Quad q for the lanes in `lanes` at once: quad_intersect's operations
