@@ -54,13 +54,19 @@ static inline void pixel_point(int x, int y, uint32_t sample, float *px, float *
     *py = (float)y + jy;
 }
 
+/* The camera's ray through image point (px, py). */
+static inline ray point_ray(const frame_state *fs, float px, float py)
+{
+    vec3 d = camera_dir(&fs->cam, px, py);
+    return ray_make(camera_origin(&fs->cam, px, py), d, 0.0f, INFINITY);
+}
+
 /* The primary ray of pixel (x, y) for sample index `sample`. */
 static inline ray primary_ray(const frame_state *fs, int x, int y, uint32_t sample)
 {
     float px, py;
     pixel_point(x, y, sample, &px, &py);
-    vec3 d = camera_dir(&fs->cam, px, py);
-    return ray_make(camera_origin(&fs->cam, px, py), d, 0.0f, INFINITY);
+    return point_ray(fs, px, py);
 }
 
 /* The pixel's and sample's random stream: tc->rng = rng_hash3(seed) on its
@@ -220,7 +226,7 @@ static void tile_packets(const frame_state *fs, trace_ctx *tc, const tile_target
             if (fs->cam.ortho) {
                 for (unsigned todo = active[p]; todo; todo &= todo - 1) {
                     int l = __builtin_ctz(todo);
-                    r[p][l] = primary_ray(fs, x0 + bx + l % PACKET_PW, y0 + by + l / PACKET_PW, sample);
+                    r[p][l] = point_ray(fs, ipx[l], ipy[l]);
                 }
             } else {
                 camera_rays8(&fs->cam, ipx, ipy, r[p], &soa[p]);
@@ -324,7 +330,7 @@ static void tile_dvr_packets(const frame_state *fs, trace_ctx *tc, const tile_ta
                 for (int l = 0; rays8 && l < DVR_PACKET; l += 8) camera_rays8(&fs->cam, ipx + l, ipy + l, r + l, NULL);
                 for (unsigned todo = active; todo; todo &= todo - 1) {
                     int l = __builtin_ctz(todo);
-                    if (!rays8) r[l] = primary_ray(fs, x0 + bx + l % DVR_PW, y0 + by + l / DVR_PW, sample);
+                    if (!rays8) r[l] = point_ray(fs, ipx[l], ipy[l]);
                     if (scene_intersect(tc, &r[l], &h[l])) found |= 1u << l;
                 }
                 dvr_result pre[DVR_PACKET];
