@@ -41,7 +41,7 @@ add_library(rtrt_core STATIC
   src/scene/scene.c src/scene/scene_query.c src/scene/scene_trace.c src/scene/scene_trace8.c src/scene/scene_trace8_packet.c src/scene/default_scene.c src/scene/texture.c
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/srgb.c src/render/frame_state.c
   src/render/tile_kernel.c src/render/tile_cull.c src/render/tile_frustum.c src/render/camera_rays8.c src/render/shade_packet.c src/render/renderer.c src/render/frameless.c
-  src/volume/volume.c src/volume/volume_create.c src/volume/macrocell.c src/volume/volume_cull.c src/volume/cell.c src/volume/volume_trace.c src/volume/volume_iso.c src/volume/volume_iso_avx2.c src/volume/volume_mip.c
+  src/volume/volume.c src/volume/volume_create.c src/volume/macrocell.c src/volume/volume_cull.c src/volume/volume_cellmask.c src/volume/cell.c src/volume/volume_trace.c src/volume/volume_iso.c src/volume/volume_iso_avx2.c src/volume/volume_mip.c
   src/volume/transfer_function.c src/volume/colormap.c src/volume/volume_dvr.c src/volume/volume_dvr8.c src/volume/volume_dvr16.c src/volume/volume_mip8.c src/volume/volume_slice.c
   src/scene/scene_dvr.c src/render/shade_dvr.c src/io/tf_load.c
   src/io/image_write.c src/io/image_exr.c src/io/file_kind.c src/io/volume_load.c src/io/volume_by_kind.c src/io/volume_nifti.c src/io/volume_nrrd.c src/io/volume_dicom.c src/io/mesh_load.c src/io/mesh_precheck.c src/io/mesh_polygon.c src/io/mesh_fast.c src/io/module_load.c

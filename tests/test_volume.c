@@ -7,6 +7,7 @@
 #include "../src/render/tile_cull.h"
 #include "../src/volume/cell.h"
 #include "../src/volume/volume.h"
+#include "../src/volume/volume_cellmask.h"
 #include "../src/volume/volume_trace.h"
 #include "../src/scene/scene.h"
 #include "check.h"
@@ -36,9 +37,15 @@ static void free_scene(vol_scene *vs)
     rtrt_context_destroy(vs->ctx);
 }
 
+/* The cell masks trace() and iso_rays_differ hand the walk while cm_use
+ * (test_cellmask), else none. */
+static volume_cellmask *cm_test;
+static int cm_use;
+
 static int trace(const vol_scene *vs, const rtrt_volume_style *st, vec3 o, vec3 d, hit *h)
 {
     trace_ctx tc = {vs->scene, st, 0};
+    if (cm_use) tc.cellmasks = &cm_test;
     ray r = ray_make(o, v3_norm(d), 0.0f, INFINITY);
     return scene_intersect(&tc, &r, h);
 }
@@ -920,9 +927,12 @@ static int iso_rays_differ(const vol_scene *vs, const rtrt_volume_style *st, uns
         set(1);
         int fa = trace(vs, st, o, dir, &a);
         trace_ctx tc = {vs->scene, st, 0};
+        if (cm_use) tc.cellmasks = &cm_test;
         ray sr = ray_make(o, dir, 0.0f, 300.0f);
         int oa = scene_occluded(&tc, &sr, NULL);
         set(0);
+        tc.cellmasks = NULL;
+        if (cm_use) tc.cellmasks = &cm_test;
         int fb = trace(vs, st, o, dir, &b);
         int ob = scene_occluded(&tc, &sr, NULL);
         set(1);
@@ -1301,8 +1311,10 @@ static void test_mip_exact_simd(void)
  * (grazing rays), from across the faces and from inside the volume:
  * each culled pixel's rays at its centre and four corners (any jitter lies
  * between) through scene_intersect find nothing; the culling must cull (a
- * test that culls nothing could not fail) and leave hits; and a frame with
- * culling equals one without, byte for byte. */
+ * test that culls nothing could not fail) and leave hits; each traced
+ * pixel's five rays started at its block's cull_t (tile_kernel_render's
+ * start) hit as from the eye, bit for bit, and most that hit start past
+ * the eye; and a frame with culling equals one without, byte for byte. */
 static void tile_cull_on(int on) { tile_cull_set(on); }
 
 /* The MRI placed obliquely (30 degrees about z and 20 about x round its
@@ -1358,7 +1370,7 @@ static void test_tile_cull(void)
         {{100, 120, 50}, {128, 128, 60}},   {{255.5f, 128, 54}, {0, 128, 54}}};
     static const float jit[5][2] = {{0.5f, 0.5f}, {0.0f, 0.0f}, {0.9999f, 0.0f}, {0.0f, 0.9999f}, {0.9999f, 0.9999f}};
     static const int cases[] = {0, 1, 3, 5, 6};
-    int bad = 0, culled = 0, hits = 0, built = 0, views = 0;
+    int bad = 0, culled = 0, hits = 0, built = 0, views = 0, late = 0, started = 0;
     for (int ci = 0; ci < 5; ci++) {
         /* case 6: the placed MRI at true isovalues -2 * (50.5, 90.5) + 300 */
         vol_scene *sc = cases[ci] == 6 ? &placed : &vs;
@@ -1391,12 +1403,30 @@ static void test_tile_cull(void)
                                    y, px - x, py - y, h.t);
                         hits += !cut && found;
                     }
+                    /* a traced pixel's rays start at the block's cull_t: the same hits as from the eye */
+                    for (int j = 0; fs.cull_on && !cut && j < 5; j++) {
+                        float px = (float)x + jit[j][0], py = (float)y + jit[j][1], t0 = fs.cull_t[tile * TILE_CULL_BLOCKS + b];
+                        ray r = ray_make(camera_origin(&fs.cam, px, py), camera_dir(&fs.cam, px, py), 0.0f, INFINITY);
+                        ray q = ray_make(camera_origin(&fs.cam, px, py), camera_dir(&fs.cam, px, py), t0, INFINITY);
+                        hit h, g;
+                        memset(&h, 0, sizeof h);
+                        memset(&g, 0, sizeof g);
+                        int fr = scene_intersect(&tc, &r, &h), fq = scene_intersect(&tc, &q, &g);
+                        started += t0 > 0.0f && fr;
+                        if ((fr != fq || (fr && (memcmp(&h.t, &g.t, sizeof h.t) || memcmp(&h.n, &g.n, sizeof h.n)))) &&
+                            late++ < 3)
+                            printf("  case %d view %zu: pixel (%d, %d) + (%g, %g) from t %g: hit %d at %.9g, from 0: %d at %.9g\n",
+                                   cases[ci], e, x, y, px - x, py - y, t0, fq, g.t, fr, h.t);
+                    }
                 }
             frame_state_free(&fs);
         }
     }
-    printf("  %d of %d views culled, %d pixels culled (x5 rays), %d traced pixels hit\n", built, views, culled, hits);
+    printf("  %d of %d views culled, %d pixels culled (x5 rays), %d traced pixels hit, %d rays hit from their start\n",
+           built, views, culled, hits, started);
     CHECK(bad == 0, "%d rays of culled pixels hit", bad);
+    CHECK(late == 0, "%d rays from their cull_t start hit otherwise than from the eye", late);
+    CHECK(started > 50000, "only %d rays that hit started past the eye", started);
     CHECK(built >= views - 5, "culling built in only %d of %d views", built, views);
     CHECK(culled > 20000 && hits > 20000, "culled %d, hits %d: the views must both cull and hit", culled, hits);
     iso_ab_frames(&vs, tile_cull_on, "culled and unculled frames");
@@ -1404,7 +1434,128 @@ static void test_tile_cull(void)
     free_scene(&vs);
 }
 
+/* ---- isosurface cell masks (volume/volume_cellmask.c) ----
+ * With masks the walk tests a cell's bit in its level-0 block's mask for
+ * the frame's isovalues, not its corners' range; the same cells reach the
+ * exact tests, so every ray must hit and be occluded bit for bit as
+ * without: iso_ab's cases on the MRI in turn (one, three, translucent,
+ * clipped, no macrocells, two isovalues: each change of isovalue starts a
+ * new generation of the same masks, so a stale mask would show), rays and
+ * whole frames; then two small volumes whose dims are no multiple of 4
+ * (the blocks at the far faces): f32 with NaN and infinite voxels beside
+ * the surface (the masks' exact corner order) and i16 below zero. The
+ * masks must be used: blocks filled this generation are counted. */
+static const rtrt_scene *cm_scene;
+static void cellmask_on(int on)
+{
+    volume_cellmask_enable(on);
+    if (on) volume_cellmask_prepare(&cm_test, &cm_scene->volumes[0], &cm_scene->volumes[0].style);
+    cm_use = on;
+}
+
+static size_t cellmask_filled(void)
+{
+    size_t n = 0;
+    for (size_t b = 0; cm_test && b < cm_test->blocks; b++) n += cm_test->e[b].gen == cm_test->gen;
+    return n;
+}
+
+/* A ball of radius 6.3 (value 100 - 10 r) in an nx x ny x nz volume of
+ * type t, with NaN and infinite voxels in a shell just outside it when
+ * holes; rays at it with and without masks. */
+static void cellmask_ball(rtrt_voxel_type t, int nx, int ny, int nz, int holes)
+{
+    size_t n = (size_t)nx * ny * nz;
+    float *f = malloc(n * sizeof *f);
+    int16_t *s = malloc(n * sizeof *s);
+    unsigned seed = 17;
+    for (int z = 0; z < nz; z++)
+        for (int y = 0; y < ny; y++)
+            for (int x = 0; x < nx; x++) {
+                size_t i = ((size_t)z * ny + y) * nx + x;
+                float dx = x - 0.5f * nx, dy = y - 0.4f * ny, dz = z - 0.55f * nz, r = sqrtf(dx * dx + dy * dy + dz * dz);
+                f[i] = 100.0f - 10.0f * r;
+                s[i] = (int16_t)lrintf(f[i] * 7.0f);
+                double k = test_rand(&seed);
+                if (holes && r > 7.5f && r < 9.0f && k < 0.3) f[i] = k < 0.1 ? NAN : k < 0.2 ? INFINITY : -INFINITY;
+            }
+    rtrt_volume_desc d = {{nx, ny, nz}, t, {1, 1, 1}, 0, 0, 0};
+    float iso = t == RTRT_VOXEL_I16 ? 190.5f : 37.0f;
+    rtrt_volume_style st = iso_style(1, &iso);
+    vol_scene vs = make_scene(&d, t == RTRT_VOXEL_I16 ? (const void *)s : (const void *)f, &st);
+    cm_scene = vs.scene;
+    cellmask_on(1);
+    CHECK(cm_test != NULL, "no masks for an isosurface style");
+    int hits = 0, occl = 0, differ = 0;
+    vec3 c = v3(0.5f * nx, 0.4f * ny, 0.55f * nz);
+    for (int i = 0; i < 600; i++) {
+        vec3 o = v3_add(c, v3_scale(rand_dir(&seed), i % 3 ? 40.0f : 3.0f));
+        vec3 target = v3_add(c, v3(8 * ((float)test_rand(&seed) - 0.5f), 8 * ((float)test_rand(&seed) - 0.5f), 0));
+        vec3 dir = v3_norm(v3_sub(target, o));
+        hit a, b;
+        memset(&a, 0, sizeof a);
+        memset(&b, 0, sizeof b);
+        trace_ctx tc = {vs.scene, &st, 0};
+        ray sr = ray_make(o, dir, 0.0f, 60.0f);
+        cm_use = 1;
+        tc.cellmasks = &cm_test;
+        int fa = trace(&vs, &st, o, dir, &a), oa = scene_occluded(&tc, &sr, NULL);
+        cm_use = 0;
+        tc.cellmasks = NULL;
+        int fb = trace(&vs, &st, o, dir, &b), ob = scene_occluded(&tc, &sr, NULL);
+        hits += fa;
+        occl += oa;
+        differ += fa != fb || oa != ob || (fa && (memcmp(&a.t, &b.t, sizeof a.t) || memcmp(&a.n, &b.n, sizeof a.n)));
+    }
+    printf("  %s %dx%dx%d%s: %d hits, %d occluded, %zu blocks masked\n", t == RTRT_VOXEL_I16 ? "i16" : "f32", nx, ny, nz,
+           holes ? " with NaN and inf" : "", hits, occl, cellmask_filled());
+    CHECK(differ == 0, "%d of 600 rays differ with cell masks", differ);
+    CHECK(hits > 300 && occl > 300 && cellmask_filled() > 8, "hits %d, occluded %d, %zu blocks masked", hits, occl,
+          cellmask_filled());
+    volume_cellmask_free(cm_test);
+    cm_test = NULL;
+    free_scene(&vs);
+    free(f);
+    free(s);
+}
+
+static void test_cellmask(void)
+{
+    rtrt_volume_style st = iso_ab_style(0);
+    vol_scene vs = mri_scene(&st);
+    if (!vs.scene) return;
+    cm_scene = vs.scene;
+    for (int k = 0; k < ISO_AB_CASES; k++) {
+        st = iso_ab_style(k);
+        rtrt_scene_set_volume_style(vs.scene, 0, &st);
+        rtrt_scene_commit(vs.scene);
+        uint32_t was = cm_test ? cm_test->gen : 0;
+        cellmask_on(1);
+        uint32_t gen = cm_test ? cm_test->gen : 0;
+        /* case 4 walks every cell (no macrocells: no masks); the others each
+         * change the isovalues, so a new generation, none of it filled yet */
+        if (k != 4) CHECK(gen == was + 1 && cellmask_filled() == 0, "case %d: generation %u after %u, %zu blocks already filled",
+                          k, (unsigned)gen, (unsigned)was, cellmask_filled());
+        for (int ortho = 0; ortho < 2; ortho++) {
+            int hits, occl, differ = iso_rays_differ(&vs, &st, 70 + k + 10 * ortho, ortho, cellmask_on, &hits, &occl);
+            CHECK(differ == 0, "case %d%s: %d of 1500 rays differ with cell masks", k, ortho ? " (parallel rays)" : "",
+                  differ);
+            CHECK(hits > 300 && occl > 300, "case %d: only %d hits, %d occluded", k, hits, occl);
+        }
+        printf("  case %d: generation %u, %zu blocks masked\n", k, (unsigned)gen, cellmask_filled());
+        if (k != 4) CHECK(cellmask_filled() > 200, "case %d: the rays filled only %zu masks", k, cellmask_filled());
+        iso_ab_frame(&vs, &st, k, cellmask_on, "frames with and without cell masks");
+    }
+    cm_use = 0;
+    volume_cellmask_enable(1);
+    volume_cellmask_free(cm_test);
+    cm_test = NULL;
+    free_scene(&vs);
+    cellmask_ball(RTRT_VOXEL_F32, 23, 19, 17, 1);
+    cellmask_ball(RTRT_VOXEL_I16, 21, 26, 15, 0);
+}
+
 TEST_MAIN({"sphere", test_sphere}, {"ramp", test_ramp}, {"macrocells", test_macrocells}, {"mri", test_mri},
           {"mip", test_mip}, {"mip_culling", test_mip_culling}, {"bricking_clip", test_bricking_and_clip}, {"render", test_render_volume},
           {"in_scene", test_in_scene}, {"non_finite", test_non_finite}, {"mip_step", test_mip_step}, {"iso_simd", test_iso_simd},
-          {"mip_simd", test_mip_simd}, {"mip_exact_simd", test_mip_exact_simd}, {"tile_cull", test_tile_cull})
+          {"mip_simd", test_mip_simd}, {"mip_exact_simd", test_mip_exact_simd}, {"tile_cull", test_tile_cull}, {"cellmask", test_cellmask})

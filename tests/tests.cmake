@@ -72,7 +72,7 @@ foreach(c frames series scene_path mp4 errors progress interrupt)
 endforeach()
 rtrt_test(test_cell CASES random_roots special_cases cubic_and_gradient box_max box_range)
 # volumes render through the pool: ThreadSanitizer runs them too
-rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_clip render in_scene non_finite mip_step iso_simd mip_simd mip_exact_simd tile_cull LABELS data threads)
+rtrt_test(test_volume CASES sphere ramp macrocells mri mip mip_culling bricking_clip render in_scene non_finite mip_step iso_simd mip_simd mip_exact_simd tile_cull cellmask LABELS data threads)
 # DVR, slices, colour maps, the orthographic camera (issue 14)
 rtrt_test(test_dvr CASES beer_lambert early_termination skipping threads gradients simd packets entry wide16 slice colormaps ortho tf_files LABELS data threads)
 # dvr.entry marches on the calling thread of a 1-thread context: ThreadSanitizer

@@ -468,6 +468,7 @@ static void dist_task(void *arg, int worker)
     dist_worker *w = &d->ws[worker];
     uint64_t start = clock_now_ns(), busy = 0;
     trace_ctx tc = {H.renderer_ext_scene(d->r), d->ext.state->styles, 0};
+    tc.cellmasks = d->ext.state->cellmasks; /* prepared by renderer_ext_begin */
     const jobq *q = d->ext.queue;
     int g = d->offset + worker;
     w->claimed = 0;

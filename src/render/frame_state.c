@@ -6,6 +6,7 @@
 
 #include "../core/memory.h"
 #include "../core/text.h"
+#include "../volume/volume_cellmask.h"
 
 int frame_state_init(frame_state *fs, uint32_t volume_count)
 {
@@ -13,15 +14,29 @@ int frame_state_init(frame_state *fs, uint32_t volume_count)
     /* one spare entry: a scene without volumes still gets a valid pointer */
     fs->styles = mem_calloc(volume_count + 1, sizeof *fs->styles);
     fs->volume_count = volume_count;
-    return fs->styles ? 0 : -1;
+    fs->cellmasks = mem_calloc(volume_count + 1, sizeof *fs->cellmasks);
+    return fs->styles && fs->cellmasks ? 0 : -1;
+}
+
+void frame_state_prepare_cellmasks(frame_state *fs, const rtrt_scene *scene)
+{
+    if (!fs->cellmasks) return;
+    for (uint32_t v = 0; v < fs->volume_count && v < scene->volumes_count; v++)
+        volume_cellmask_prepare(&fs->cellmasks[v], &scene->volumes[v], &fs->styles[v]);
 }
 
 void frame_state_free(frame_state *fs)
 {
     mem_free(fs->styles);
     fs->styles = NULL;
+    if (fs->cellmasks)
+        for (uint32_t v = 0; v < fs->volume_count; v++) volume_cellmask_free(fs->cellmasks[v]);
+    mem_free(fs->cellmasks);
+    fs->cellmasks = NULL;
     mem_free(fs->cull);
     fs->cull = NULL;
+    mem_free(fs->cull_t);
+    fs->cull_t = NULL;
     fs->cull_cap = 0;
     fs->cull_on = 0;
 }
@@ -71,12 +86,16 @@ rtrt_status frame_state_build(frame_state *fs, rtrt_context *ctx, const rtrt_sce
 void frame_state_copy(frame_state *dst, const frame_state *src)
 {
     rtrt_volume_style *styles = dst->styles;
+    volume_cellmask **cellmasks = dst->cellmasks;
     uint8_t *cull = dst->cull;
+    float *cull_t = dst->cull_t;
     size_t cull_cap = dst->cull_cap;
     uint32_t n = dst->volume_count < src->volume_count ? dst->volume_count : src->volume_count;
     *dst = *src;
     dst->styles = styles;
-    dst->cull = cull; /* dst's own buffer, not yet filled: no culling until tile_cull_build */
+    dst->cellmasks = cellmasks; /* dst's own, prepared (if ever) for dst's frames only */
+    dst->cull = cull; /* dst's own buffers, not yet filled: no culling until tile_cull_build */
+    dst->cull_t = cull_t;
     dst->cull_cap = cull_cap;
     dst->cull_on = 0;
     dst->volume_count = n;

@@ -25,10 +25,21 @@ typedef struct frame_state {
      * per tile, bit b: a primary ray of cull block b may hit (tile_cull.h);
      * owned. Anything that changes the camera or the styles clears cull_on. */
     uint8_t *cull;
+    /* and per cull block (tile * TILE_CULL_BLOCKS + block), a ray
+     * parameter below which none of the block's primary rays can be in a
+     * live macrocell: their walks start there (same hits, fewer empty
+     * blocks stepped through) */
+    float *cull_t;
     size_t cull_cap;
     int cull_on;
+    /* per volume, the isosurface cell masks of this state's frames
+     * (volume_cellmask.h; NULL until prepared, and in copies): owned */
+    volume_cellmask **cellmasks;
 } frame_state;
 
+/* Makes fs->cellmasks describe fs's styles of the scene's volumes; only
+ * while no worker renders with fs. */
+void frame_state_prepare_cellmasks(frame_state *fs, const rtrt_scene *scene);
 /* Room for the styles of a scene with volume_count volumes; 0 or -1 (no memory). */
 int frame_state_init(frame_state *fs, uint32_t volume_count);
 void frame_state_free(frame_state *fs);

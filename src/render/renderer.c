@@ -67,6 +67,7 @@ static void render_task(void *arg, int worker)
     frame_slot *fs = arg;
     uint64_t start = clock_now_ns();
     trace_ctx tc = {fs->r->scene, fs->state.styles, 0};
+    tc.cellmasks = fs->state.cellmasks;
     uint64_t busy = 0;
     uint32_t claimed = 0;
     int timed = !fs->desc.no_job_timing;
@@ -250,6 +251,7 @@ static rtrt_status slot_prepare(rtrt_renderer *r, frame_slot *fs, const rtrt_fra
      * one float buffer serves both slots */
     fs->state.sample_base = desc->accumulate ? r->samples : 0;
     tile_cull_build(&fs->state, r->scene); /* the pixels no primary ray of which can hit, where it can tell */
+    frame_state_prepare_cellmasks(&fs->state, r->scene); /* this slot's workers are idle */
     for (int w = 0; w < fs->threads; w++) fs->ws[w].cancelled = 0;
     fs->tainted = 0;
     atomic_store_explicit(&fs->tiles_done, 0, memory_order_relaxed);

@@ -34,13 +34,14 @@ typedef struct cull_proj {
     double sx_scale, sy_scale;         /* pixel x = (b / a + 1) sx_scale, y = (1 - c / a) sy_scale */
     int width, height, tiles_x;
     uint8_t *cull;
+    float *cull_t;                     /* fs->cull_t */
 } cull_proj;
 
 /* The pixel rectangle [px0, px1] x [py0, py1] the rays through the voxel
  * box [lo, hi] (grown) can come from: 0; 1 where it cannot tell (the box
  * at or across the eye's plane, NaN); 2 when no pixel (behind the eye, or
  * outside the image). */
-static int block_rect(const cull_proj *p, const int lo_i[3], const int hi_i[3], int rect[4])
+static int block_rect(const cull_proj *p, const int lo_i[3], const int hi_i[3], int rect[4], double *near)
 {
     /* interval arithmetic over the grown box: its camera coordinates lie in
      * [A - ra, A + ra] x [B - rb, B + rb] x [C - rc, C + rc], and b / a and
@@ -61,6 +62,7 @@ static int block_rect(const cull_proj *p, const int lo_i[3], const int hi_i[3], 
     double alo = ctr[0] - rad[0], ahi = ctr[0] + rad[0];
     if (ahi < 0.0) return 2;     /* wholly behind the eye: no ray goes there */
     if (!(alo > 0.0)) return 1;  /* at or across the eye's plane (or NaN): cannot tell */
+    *near = alo;
     double ilo = 1.0 / alo, ihi = 1.0 / ahi; /* ilo >= ihi > 0 */
     double blo = ctr[1] - rad[1], bhi = ctr[1] + rad[1], clo = ctr[2] - rad[2], chi = ctr[2] + rad[2];
     double sxlo = blo * (blo >= 0.0 ? ihi : ilo), sxhi = bhi * (bhi >= 0.0 ? ilo : ihi);
@@ -77,32 +79,45 @@ static int block_rect(const cull_proj *p, const int lo_i[3], const int hi_i[3], 
 }
 
 /* volume_live_blocks' visitor: a live level-0 block marks the cull blocks
- * its rectangle touches; a top block whose rectangle is marked all over
- * already passes over its children (their boxes lie in its box, so their
- * rectangles in its rectangle: they could mark nothing new). */
+ * its rectangle touches and lowers their start to its nearest depth; a top
+ * block whose rectangle is marked all over already, with starts no later
+ * than its own nearest depth, passes over its children (their boxes lie in
+ * its box, so their rectangles in its rectangle and their depths behind
+ * its: they could change nothing). */
 static int mark_block(void *arg, int level, const int lo[3], const int hi[3])
 {
     cull_proj *p = arg;
     int rc[4];
-    int k = block_rect(p, lo, hi, rc);
+    double near = 0.0;
+    int k = block_rect(p, lo, hi, rc, &near);
     if (k == 2) return level == 2 ? 2 : 0;
     if (k == 1) return level == 2 ? 0 : 1; /* a top block the eye is near: its children tell */
     int cx0 = rc[0] / TILE_CULL_BW, cx1 = rc[2] / TILE_CULL_BW, ty0 = rc[1] / TILE_H, ty1 = rc[3] / TILE_H;
+    /* the start of a ray through the eye along the unit d: a point at depth
+     * a along the unit fwd is reached at t = a / (d . fwd) >= a; shrunk by
+     * far more than the rays' rounding (the box is grown by p->grow too) */
+    float t = (float)(near * (1.0 - 1e-5));
     if (level == 2) {
         for (int ty = ty0; ty <= ty1; ty++)
-            for (int cx = cx0; cx <= cx1; cx++)
-                if (!((p->cull[ty * p->tiles_x + cx / TILE_CULL_BLOCKS] >> (cx % TILE_CULL_BLOCKS)) & 1u)) return 0;
+            for (int cx = cx0; cx <= cx1; cx++) {
+                size_t b = (size_t)ty * p->tiles_x * TILE_CULL_BLOCKS + (size_t)cx;
+                if (!((p->cull[ty * p->tiles_x + cx / TILE_CULL_BLOCKS] >> (cx % TILE_CULL_BLOCKS)) & 1u) ||
+                    p->cull_t[b] > t)
+                    return 0;
+            }
         return 2;
     }
     /* the bits cx0..cx1 of each row, a tile's byte at a time */
     for (int ty = ty0; ty <= ty1; ty++) {
         uint8_t *row = p->cull + (size_t)ty * p->tiles_x;
-        for (int t = cx0 / TILE_CULL_BLOCKS; t <= cx1 / TILE_CULL_BLOCKS; t++) {
-            int b0 = cx0 - t * TILE_CULL_BLOCKS, b1 = cx1 - t * TILE_CULL_BLOCKS;
+        for (int tt = cx0 / TILE_CULL_BLOCKS; tt <= cx1 / TILE_CULL_BLOCKS; tt++) {
+            int b0 = cx0 - tt * TILE_CULL_BLOCKS, b1 = cx1 - tt * TILE_CULL_BLOCKS;
             b0 = b0 < 0 ? 0 : b0;
             b1 = b1 > TILE_CULL_BLOCKS - 1 ? TILE_CULL_BLOCKS - 1 : b1;
-            row[t] |= (uint8_t)(((2u << b1) - 1u) & ~((1u << b0) - 1u));
+            row[tt] |= (uint8_t)(((2u << b1) - 1u) & ~((1u << b0) - 1u));
         }
+        float *ts = p->cull_t + (size_t)ty * p->tiles_x * TILE_CULL_BLOCKS;
+        for (int cx = cx0; cx <= cx1; cx++) ts[cx] = t < ts[cx] ? t : ts[cx];
     }
     return 0;
 }
@@ -130,9 +145,13 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s)
         uint8_t *c = mem_realloc(fs->cull, n);
         if (!c) return;
         fs->cull = c;
+        float *ct = mem_realloc(fs->cull_t, n * TILE_CULL_BLOCKS * sizeof *ct);
+        if (!ct) return;
+        fs->cull_t = ct;
         fs->cull_cap = n;
     }
     for (size_t i = 0; i < n; i++) fs->cull[i] = 0;
+    for (size_t i = 0; i < n * TILE_CULL_BLOCKS; i++) fs->cull_t[i] = INFINITY;
     const camera_basis *cb = &fs->cam;
     const double f[3] = {cb->fwd.x, cb->fwd.y, cb->fwd.z}, r[3] = {cb->right.x, cb->right.y, cb->right.z},
                  u[3] = {cb->up.x, cb->up.y, cb->up.z};
@@ -148,6 +167,7 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s)
     p.sy_scale = 0.5 / (double)cb->inv_h;
     p.width = fs->width, p.height = fs->height, p.tiles_x = tiles_x;
     p.cull = fs->cull;
+    p.cull_t = fs->cull_t;
     const double eye[3] = {cb->eye.x, cb->eye.y, cb->eye.z};
     for (uint32_t i = 0; i < s->volumes_count; i++) {
         const volume_instance *vi = &s->volumes[i];

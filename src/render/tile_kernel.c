@@ -79,6 +79,17 @@ static inline void seed_pixel(trace_ctx *tc, int x, int y, uint32_t sample)
     tc->rng_pending = 1;
 }
 
+/* tile_kernel_pixel with the primary ray starting at tmin (tile_cull's
+ * start for the pixel: nothing it could hit lies nearer). */
+static vec3 pixel_from(const frame_state *fs, trace_ctx *tc, int x, int y, uint32_t sample, shade_aov *aov, float tmin)
+{
+    ray ray = primary_ray(fs, x, y, sample);
+    ray.tmin = tmin;
+    seed_pixel(tc, x, y, sample);
+    if (__builtin_expect(fs->shade_mode == RTRT_SHADE_EYELIGHT, 0)) return shade_eyelight(tc, &ray, aov);
+    return shade_trace(tc, &fs->shade, &ray, 0, 1.0f, 0, aov);
+}
+
 vec3 tile_kernel_pixel(const frame_state *fs, trace_ctx *tc, int x, int y, uint32_t sample, shade_aov *aov)
 {
     ray ray = primary_ray(fs, x, y, sample);
@@ -354,14 +365,15 @@ static void tile_dvr_packets(const frame_state *fs, trace_ctx *tc, const tile_ta
 }
 
 /* The samples of one pixel, summed; the first-hit AOVs where sample 0 is among them. */
-static vec3 pixel_samples(const frame_state *fs, trace_ctx *tc, const tile_target *t, int x, int y, uint32_t idx)
+static vec3 pixel_samples(const frame_state *fs, trace_ctx *tc, const tile_target *t, int x, int y, uint32_t idx,
+                          float tmin)
 {
     vec3 sum = v3s(0.0f);
     for (int s = 0; s < fs->spp; s++) {
         uint32_t sample = fs->sample_base + (uint32_t)s;
         int want_aov = fs->aovs != 0 && sample == 0;
         shade_aov aov;
-        vec3 c = tile_kernel_pixel(fs, tc, x, y, sample, want_aov ? &aov : NULL);
+        vec3 c = pixel_from(fs, tc, x, y, sample, want_aov ? &aov : NULL, tmin);
         if (want_aov) store_aov(t, idx, &aov);
         sum = v3_add(sum, c);
     }
@@ -390,7 +402,8 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
     /* a scene of isosurface volumes: the tile's blocks whose rays can reach
      * no live macrocell (tile_cull_build) take the miss colour */
     unsigned culled = 0;
-    if (packets == 0 && fs->cull_on) {
+    int culled_on = packets == 0 && fs->cull_on;
+    if (culled_on) {
         int w = t->width - tx * TILE_W < TILE_W ? t->width - tx * TILE_W : TILE_W;
         unsigned all = (1u << ((w + TILE_CULL_BW - 1) / TILE_CULL_BW)) - 1u;
         culled = ~(unsigned)fs->cull[tile] & all;
@@ -425,7 +438,8 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
                 if (fs->aovs != 0 && fs->sample_base == 0) store_aov(t, idx, &(shade_aov){INFINITY, v3s(0.0f)});
                 tc->rays += (uint64_t)fs->spp;
             } else
-                sum = pixel_samples(fs, tc, t, x, y, idx);
+                sum = pixel_samples(fs, tc, t, x, y, idx,
+                                    culled_on ? fs->cull_t[tile * TILE_CULL_BLOCKS + (uint32_t)(px / TILE_CULL_BW)] : 0.0f);
             float *acc = t->accum + 4 * (size_t)idx;
             __m128 a;
             if (fs->sample_base == 0) {

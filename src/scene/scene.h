@@ -114,7 +114,16 @@ typedef struct trace_ctx {
     /* the march of the DVR hit the next shade_dvr call shades, done ahead with
      * the pixel's neighbours (render/shade_dvr.c: shade_dvr_prepare); NULL: none */
     const struct dvr_result *dvr_pre;
+    /* the frame's isosurface cell masks, one per volume (entries may be
+     * NULL), or NULL: render/frame_state.h */
+    volume_cellmask *const *cellmasks;
 } trace_ctx;
+
+/* Volume i's cell masks for tc's frame, or NULL. */
+static inline const volume_cellmask *scene_cellmask(const trace_ctx *tc, uint32_t i)
+{
+    return tc->cellmasks ? tc->cellmasks[i] : NULL;
+}
 
 /* Whether volume i is hidden from tc's rays (render/shade_dvr.c). */
 static inline int scene_volume_hidden(const trace_ctx *tc, uint32_t i)

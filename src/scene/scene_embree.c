@@ -55,14 +55,14 @@ static int volume_eb_intersect(void *query, const void *user, uint32_t i, ray *r
     const rtrt_scene *s = user;
     scene_query *q = query;
     if (scene_volume_hidden(q->tc, i)) return 0;
-    return volume_intersect(&s->volumes[i], &q->tc->styles[i], r, q->h, PRIM_REF(PRIM_VOLUME, i));
+    return volume_intersect(&s->volumes[i], &q->tc->styles[i], scene_cellmask(q->tc, i), r, q->h, PRIM_REF(PRIM_VOLUME, i));
 }
 
 static int volume_eb_occluded(void *query, const void *user, uint32_t i, const ray *r)
 {
     const rtrt_scene *s = user;
     const scene_query *q = query;
-    return volume_occluded(&s->volumes[i], &q->tc->styles[i], r);
+    return volume_occluded(&s->volumes[i], &q->tc->styles[i], scene_cellmask(q->tc, i), r);
 }
 
 void scene_embree_free(rtrt_scene *s)

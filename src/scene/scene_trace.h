@@ -64,7 +64,7 @@ static inline int prim_closest(trace_ctx *tc, uint32_t ref, ray *r, hit *h)
 #undef CLOSEST_CASE_
     case PRIM_VOLUME:
         if (scene_volume_hidden(tc, i)) return 0;
-        return volume_intersect(&s->volumes[i], &tc->styles[i], r, h, ref);
+        return volume_intersect(&s->volumes[i], &tc->styles[i], scene_cellmask(tc, i), r, h, ref);
     default:
         return 0;
     }
@@ -83,7 +83,7 @@ static inline int prim_occludes(trace_ctx *tc, uint32_t ref, const ray *r)
     case PRIM_##KIND: return KIND##_IN_BVH && name##_hit(&s->plural[i], r, &ph);
         RTRT_SHAPE_LIST(ANY_CASE_, RTRT_SHAPE_NO_PARAMS_)
 #undef ANY_CASE_
-    case PRIM_VOLUME: return volume_occluded(&s->volumes[i], &tc->styles[i], r);
+    case PRIM_VOLUME: return volume_occluded(&s->volumes[i], &tc->styles[i], scene_cellmask(tc, i), r);
     }
     return 0;
 }

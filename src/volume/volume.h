@@ -143,9 +143,12 @@ int volume_ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st, 
  * isosurface walked through the macrocells (nothing can be said). */
 typedef int (*volume_block_fn)(void *arg, int level, const int lo[3], const int hi[3]);
 int volume_live_blocks(const volume_instance *vi, const rtrt_volume_style *st, volume_block_fn fn, void *arg);
-/* Scene hooks (volume_trace.c). */
-int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref);
-int volume_occluded(const volume_instance *vi, const rtrt_volume_style *st, const ray *r);
+/* Scene hooks (volume_trace.c). cm: the frame's cell masks for this
+ * volume (volume_cellmask.h), or NULL. */
+typedef struct volume_cellmask volume_cellmask;
+int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, const volume_cellmask *cm, ray *r, hit *h,
+                     uint32_t ref);
+int volume_occluded(const volume_instance *vi, const rtrt_volume_style *st, const volume_cellmask *cm, const ray *r);
 /* MIP by the macrocell walk alone, without the first pass's bound (the
  * reference that tests hold volume_intersect's MIP to, bit for bit). */
 int volume_mip_reference(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h);

@@ -32,6 +32,7 @@ static int iso_in_range(const vtrace *vt, float mn, float mx)
  * isosurfaces and MIP; these functions keep its blocks, its order and its
  * float and double operations, so the same hits bit for bit. */
 _Static_assert(MACRO_LEVELS == 2, "iso_walk has one function per level");
+_Static_assert(MACRO_RATIO == 4, "a cell's bit in its level-0 block's mask is its coordinates' low 2 bits");
 
 __attribute__((always_inline)) static inline int iso_hit_range(const vtrace *vt, float mn, float mx)
 {
@@ -96,12 +97,13 @@ __attribute__((always_inline)) static inline int iso_visit_cell(vtrace *vt, cons
     return 1;
 }
 
-static int iso_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1);
+static int iso_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1, uint64_t mask);
 static int iso_blocks1(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1);
 
-/* The walk at a constant level (0: cells). */
+/* The walk at a constant level (0: cells, those of mask only: bit
+ * x + 4 y + 16 z for cell (x, y, z) of the block, volume_cellmask.h). */
 __attribute__((always_inline)) static inline int iso_walk(vtrace *vt, int level, const int lo[3], const int hi[3],
-                                                          float t0, float t1)
+                                                          float t0, float t1, uint64_t mask)
 {
     dda g;
     dda_start(vt, level, lo, hi, t0, t1, &g);
@@ -120,11 +122,15 @@ __attribute__((always_inline)) static inline int iso_walk(vtrace *vt, int level,
         if (g.texit >= g.tm) {
             const int c[3] = {g.i[0], g.i[1], g.i[2]}; /* a copy to point at: g stays in registers */
             if (level == 0) {
-                if (iso_visit_cell(vt, c, g.tm, g.texit)) return 1;
+                unsigned bit = (unsigned)(c[0] & 3) | (unsigned)(c[1] & 3) << 2 | (unsigned)(c[2] & 3) << 4;
+                if ((mask >> bit & 1u) && iso_visit_cell(vt, c, g.tm, g.texit)) return 1;
             } else if (iso_hit_range(vt, mm[0], mm[1])) {
+                /* a level-0 block's cells that hold an isovalue (all of them without masks) */
+                uint64_t cells = level == 1 && vt->cm ? volume_cellmask_bits(vt->cm, (size_t)(mm - L->minmax) / 2) : ~0ull;
                 int clo[3], chi[3];
                 child_range(vt, level, c, clo, chi);
-                if (level == 1 ? iso_cells(vt, clo, chi, g.tm, g.texit) : iso_blocks1(vt, clo, chi, g.tm, g.texit))
+                if (cells && (level == 1 ? iso_cells(vt, clo, chi, g.tm, g.texit, cells)
+                                         : iso_blocks1(vt, clo, chi, g.tm, g.texit)))
                     return 1;
             }
         }
@@ -134,23 +140,23 @@ __attribute__((always_inline)) static inline int iso_walk(vtrace *vt, int level,
     }
 }
 
-static int iso_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
+static int iso_cells(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1, uint64_t mask)
 {
-    return iso_walk(vt, 0, lo, hi, t0, t1);
+    return iso_walk(vt, 0, lo, hi, t0, t1, mask);
 }
 static int iso_blocks1(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
 {
-    return iso_walk(vt, 1, lo, hi, t0, t1);
+    return iso_walk(vt, 1, lo, hi, t0, t1, 0);
 }
 static int iso_blocks2(vtrace *vt, const int lo[3], const int hi[3], float t0, float t1)
 {
-    return iso_walk(vt, 2, lo, hi, t0, t1);
+    return iso_walk(vt, 2, lo, hi, t0, t1, 0);
 }
 
 
 /* The isosurface walk from the top (or over every cell: no_macrocells). */
 int ISO_NAME(run)(vtrace *vt, int no_macrocells, float t0, float t1)
 {
-    if (no_macrocells) return iso_cells(vt, vt->lo[0], vt->hi[0], t0, t1);
+    if (no_macrocells) return iso_cells(vt, vt->lo[0], vt->hi[0], t0, t1, ~0ull);
     return iso_blocks2(vt, vt->lo[LEVELS - 1], vt->hi[LEVELS - 1], t0, t1);
 }

@@ -10,6 +10,8 @@
 #include "volume_dvr.h"
 #include "volume_trace.h"
 
+#include <string.h>
+
 /* The isosurface walk (volume_iso_walk.h), built twice: for any CPU and
  * with AVX2. The AVX2 build rounds every operation as the other does (no
  * FMA, no contraction), so the choice changes speed, not pixels;
@@ -174,6 +176,7 @@ int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style 
     vt->mode = mode;
     vt->iso_n = 0;
     vt->neg = 0;
+    vt->cm = NULL;
     if (mode != TRACE_MIP)
         for (int k = 0; k < st->iso_count; k++) {
             if (mode == TRACE_OCCLUSION && st->iso_opacity[k] < 1.0f) continue;
@@ -238,7 +241,18 @@ int volume_ray_voxel_span(const volume_instance *vi, const rtrt_volume_style *st
     return volume_ray_to_voxel(vi, st, r, o, d, clo, chi, t0, t1);
 }
 
-int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray *r, hit *h, uint32_t ref)
+/* The frame's cell masks, where they were made for vt's very isovalues
+ * (an occlusion walk leaves out the translucent ones). */
+static inline void use_cellmask(vtrace *vt, const volume_cellmask *cm)
+{
+    if (!cm || cm->v != vt->v || cm->iso_n != vt->iso_n) return;
+    for (int k = 0; k < vt->iso_n; k++)
+        if (memcmp(&cm->iso[k], &vt->iso[k], sizeof vt->iso[k]) != 0) return;
+    vt->cm = cm;
+}
+
+int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, const volume_cellmask *cm, ray *r, hit *h,
+                     uint32_t ref)
 {
     if (st->mode == RTRT_VOLUME_MIP) return volume_mip_intersect(vi, st, r, h, ref);
     if (st->mode == RTRT_VOLUME_DVR) return volume_dvr_intersect(vi, st, r, h, ref);
@@ -246,6 +260,7 @@ int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray
     vtrace vt;
     float t0, t1;
     if (!vtrace_begin(&vt, vi, st, r, TRACE_FIRST_HIT, &t0, &t1)) return 0;
+    use_cellmask(&vt, cm);
     const rtrt_volume *v = vt.v;
     if (!iso_run(&vt, st, t0, t1)) return 0;
     if (!(vt.t > r->tmin && vt.t < r->tmax)) return 0;
@@ -276,13 +291,14 @@ int volume_intersect(const volume_instance *vi, const rtrt_volume_style *st, ray
     return 1;
 }
 
-int volume_occluded(const volume_instance *vi, const rtrt_volume_style *st, const ray *r)
+int volume_occluded(const volume_instance *vi, const rtrt_volume_style *st, const volume_cellmask *cm, const ray *r)
 {
     /* a projection casts no shadow; nor, here, do DVR and slices */
     if (st->mode != RTRT_VOLUME_ISOSURFACE) return 0;
     vtrace vt;
     float t0, t1;
     if (!vtrace_begin(&vt, vi, st, r, TRACE_OCCLUSION, &t0, &t1)) return 0;
+    use_cellmask(&vt, cm);
     return iso_run(&vt, st, t0, t1) && vt.t > r->tmin && vt.t < r->tmax;
 }
 

@@ -8,6 +8,7 @@
 #define RTRT_VOLUME_TRACE_H
 
 #include "volume.h"
+#include "volume_cellmask.h"
 
 enum { TRACE_FIRST_HIT, TRACE_OCCLUSION, TRACE_MIP };
 
@@ -44,6 +45,9 @@ typedef struct vtrace {
     int iso_n;
     float iso[RTRT_MAX_ISOVALUES];
     int iso_id[RTRT_MAX_ISOVALUES];
+    /* the frame's cell masks for exactly these isovalues, or NULL: test
+     * each cell's corners (volume_cellmask.h) */
+    const volume_cellmask *cm;
     /* first-hit result */
     float t;
     int which;

@@ -1,0 +1,159 @@
+/* volume_cellmask.c — the per-isovalue cell masks of the level-0
+ * macrocells (volume_cellmask.h). */
+#include "volume_cellmask.h"
+
+#include <string.h>
+
+#include "../core/memory.h"
+
+static _Atomic int cellmask_off;
+
+void volume_cellmask_enable(int on) { atomic_store(&cellmask_off, !on); }
+
+void volume_cellmask_prepare(volume_cellmask **cmp, const volume_instance *vi, const rtrt_volume_style *st)
+{
+    if (atomic_load_explicit(&cellmask_off, memory_order_relaxed)) {
+        volume_cellmask_free(*cmp);
+        *cmp = NULL;
+        return;
+    }
+    if (st->mode != RTRT_VOLUME_ISOSURFACE || st->no_macrocells || st->iso_count <= 0) return;
+    const rtrt_volume *v = volume_step(vi->vol, st->time);
+    const macro_level *L = &v->macro[0];
+    size_t blocks = (size_t)L->dims[0] * L->dims[1] * L->dims[2];
+    volume_cellmask *cm = *cmp;
+    if (cm && cm->blocks != blocks) {
+        volume_cellmask_free(cm);
+        cm = *cmp = NULL;
+    }
+    if (!cm) {
+        cm = mem_calloc(1, sizeof *cm);
+        /* calloc: the pages of blocks no ray reaches are never touched */
+        if (cm) cm->e = mem_calloc(blocks, sizeof *cm->e);
+        if (!cm || !cm->e) {
+            volume_cellmask_free(cm);
+            return;
+        }
+        cm->blocks = blocks;
+        *cmp = cm;
+    }
+    /* the isovalues in stored units, in vtrace_begin's order and rounding */
+    float iso[RTRT_MAX_ISOVALUES];
+    int n = 0;
+    const rtrt_volume *base = vi->vol;
+    for (int k = 0; k < st->iso_count && k < RTRT_MAX_ISOVALUES; k++)
+        iso[n++] = base->vscale == 1.0f && base->voffset == 0.0f ? st->iso[k] : (st->iso[k] - base->voffset) / base->vscale;
+    int same = cm->gen != 0 && cm->v == v && cm->iso_n == n;
+    for (int k = 0; same && k < n; k++) same = memcmp(&cm->iso[k], &iso[k], sizeof iso[k]) == 0;
+    if (same) return;
+    cm->v = v;
+    cm->iso_n = n;
+    memcpy(cm->iso, iso, sizeof iso);
+    if (++cm->gen == 0) { /* 2^32 changes: no entry may look current */
+        for (size_t b = 0; b < blocks; b++) atomic_store_explicit(&cm->e[b].gen, 0, memory_order_relaxed);
+        cm->gen = 1;
+    }
+}
+
+void volume_cellmask_free(volume_cellmask *cm)
+{
+    if (!cm) return;
+    mem_free(cm->e);
+    mem_free(cm);
+}
+
+/* The block's voxels (5 along each axis: its cells' corners) as floats,
+ * indices past the volume's last voxel clamped to it (their cells are
+ * never walked, their bits stay 0). */
+#define CELLMASK_LOAD_(T)                                                                    \
+    do {                                                                                     \
+        const T *d = (const T *)v->data;                                                     \
+        for (int z = 0; z < 5; z++)                                                          \
+            for (int y = 0; y < 5; y++)                                                      \
+                for (int x = 0; x < 5; x++) f[z][y][x] = (float)d[ox[x] + oy[y] + oz[z]];   \
+    } while (0)
+
+/* A cell's bit: iso_visit_cell's first test, on the same floats. */
+static inline int cell_live(const volume_cellmask *cm, float mn, float mx)
+{
+    for (int k = 0; k < cm->iso_n; k++)
+        if (cm->iso[k] >= mn && cm->iso[k] <= mx) return 1;
+    return 0;
+}
+
+uint64_t volume_cellmask_fill(const volume_cellmask *cm, size_t b)
+{
+    const rtrt_volume *v = cm->v;
+    const macro_level *L = &v->macro[0];
+    _Static_assert(MACRO_RATIO == 4, "a level-0 block's 4x4x4 cells are one 64-bit mask");
+    int bx = (int)(b % (size_t)L->dims[0]), by = (int)(b / (size_t)L->dims[0] % (size_t)L->dims[1]),
+        bz = (int)(b / ((size_t)L->dims[0] * L->dims[1]));
+    int x0 = 4 * bx, y0 = 4 * by, z0 = 4 * bz;
+    uint64_t bits = 0;
+    if (v->has_nan) {
+        /* iso_visit_cell's min and max keep a NaN in corner 0 and pass over
+         * the others: only its own order gives its answer */
+        for (int z = 0; z < 4; z++)
+            for (int y = 0; y < 4; y++)
+                for (int x = 0; x < 4; x++) {
+                    int cx = x0 + x, cy = y0 + y, cz = z0 + z;
+                    if (cx > v->dims[0] - 2 || cy > v->dims[1] - 2 || cz > v->dims[2] - 2) continue;
+                    float c[8];
+                    volume_cell_corners(v, cx, cy, cz, c);
+                    float mn = c[0], mx = c[0];
+                    for (int k = 1; k < 8; k++) {
+                        mn = c[k] < mn ? c[k] : mn;
+                        mx = c[k] > mx ? c[k] : mx;
+                    }
+                    if (cell_live(cm, mn, mx)) bits |= 1ull << (x + 4 * y + 16 * z);
+                }
+    } else {
+        /* without NaN, min and max are exact in any order: the 8 corners'
+         * as the min over x pairs, then y pairs, then z pairs (125 loads
+         * and 488 compares for the block, not 512 loads and 896) */
+        size_t ox[5], oy[5], oz[5];
+        for (int k = 0; k < 5; k++) {
+            ox[k] = v->offset[0][x0 + k < v->dims[0] ? x0 + k : v->dims[0] - 1];
+            oy[k] = v->offset[1][y0 + k < v->dims[1] ? y0 + k : v->dims[1] - 1];
+            oz[k] = v->offset[2][z0 + k < v->dims[2] ? z0 + k : v->dims[2] - 1];
+        }
+        float f[5][5][5];
+        switch (v->type) {
+        case RTRT_VOXEL_U8: CELLMASK_LOAD_(uint8_t); break;
+        case RTRT_VOXEL_I8: CELLMASK_LOAD_(int8_t); break;
+        case RTRT_VOXEL_U16: CELLMASK_LOAD_(uint16_t); break;
+        case RTRT_VOXEL_I16: CELLMASK_LOAD_(int16_t); break;
+        case RTRT_VOXEL_F32: CELLMASK_LOAD_(float); break;
+        case RTRT_VOXEL_F64: CELLMASK_LOAD_(double); break;
+        case RTRT_VOXEL_I32: CELLMASK_LOAD_(int32_t); break;
+        case RTRT_VOXEL_U32: CELLMASK_LOAD_(uint32_t); break;
+        default: return 0; /* volume_alloc admits no other type */
+        }
+        float ax[5][5][4], bx_[5][5][4], ay[5][4][4], by_[5][4][4];
+        for (int z = 0; z < 5; z++)
+            for (int y = 0; y < 5; y++)
+                for (int x = 0; x < 4; x++) {
+                    float p = f[z][y][x], q = f[z][y][x + 1];
+                    ax[z][y][x] = p < q ? p : q;
+                    bx_[z][y][x] = p > q ? p : q;
+                }
+        for (int z = 0; z < 5; z++)
+            for (int y = 0; y < 4; y++)
+                for (int x = 0; x < 4; x++) {
+                    float p = ax[z][y][x], q = ax[z][y + 1][x], r = bx_[z][y][x], t = bx_[z][y + 1][x];
+                    ay[z][y][x] = p < q ? p : q;
+                    by_[z][y][x] = r > t ? r : t;
+                }
+        int nx = v->dims[0] - 1 - x0, ny = v->dims[1] - 1 - y0, nz = v->dims[2] - 1 - z0; /* cells in the volume */
+        for (int z = 0; z < 4 && z < nz; z++)
+            for (int y = 0; y < 4 && y < ny; y++)
+                for (int x = 0; x < 4 && x < nx; x++) {
+                    float p = ay[z][y][x], q = ay[z + 1][y][x], r = by_[z][y][x], t = by_[z + 1][y][x];
+                    if (cell_live(cm, p < q ? p : q, r > t ? r : t)) bits |= 1ull << (x + 4 * y + 16 * z);
+                }
+    }
+    cellmask_entry *e = &cm->e[b];
+    atomic_store_explicit(&e->bits, bits, memory_order_relaxed);
+    atomic_store_explicit(&e->gen, cm->gen, memory_order_release);
+    return bits;
+}
