@@ -1314,7 +1314,9 @@ static void test_mip_exact_simd(void)
  * test that culls nothing could not fail) and leave hits; each traced
  * pixel's five rays started at its block's cull_t (tile_kernel_render's
  * start) hit as from the eye, bit for bit, and most that hit start past
- * the eye; and a frame with culling equals one without, byte for byte. */
+ * the eye; a map kept from the frame before (the same camera and styles)
+ * equals a fresh build, and a new isovalue or camera rebuilds it; and a
+ * frame with culling equals one without, byte for byte. */
 static void tile_cull_on(int on) { tile_cull_set(on); }
 
 /* The MRI placed obliquely (30 degrees about z and 20 about x round its
@@ -1429,6 +1431,34 @@ static void test_tile_cull(void)
     CHECK(started > 50000, "only %d rays that hit started past the eye", started);
     CHECK(built >= views - 5, "culling built in only %d of %d views", built, views);
     CHECK(culled > 20000 && hits > 20000, "culled %d, hits %d: the views must both cull and hit", culled, hits);
+    /* a map kept from the frame before must be the one a fresh build makes:
+     * the same view again (kept), then a new isovalue, then a new camera */
+    int kept_bad = 0;
+    st = iso_ab_style(0);
+    rtrt_scene_set_volume_style(vs.scene, 0, &st);
+    rtrt_scene_commit(vs.scene);
+    frame_state kept;
+    CHECK(frame_state_init(&kept, 1) == 0, "frame state");
+    for (int step = 0; step < 4; step++) {
+        rtrt_frame_desc f = {{eyes[step < 3 ? 0 : 2][0], eyes[0][1], {0, 0, 1}, 40}, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0, 0};
+        if (step == 2) {
+            st = iso_ab_style(1);
+            rtrt_scene_set_volume_style(vs.scene, 0, &st);
+            rtrt_scene_commit(vs.scene);
+        }
+        frame_state fresh;
+        CHECK(frame_state_init(&fresh, 1) == 0, "frame state");
+        CHECK(frame_state_build(&kept, vs.ctx, vs.scene, &f, W, H) == RTRT_OK && frame_state_build(&fresh, vs.ctx, vs.scene, &f, W, H) == RTRT_OK,
+              "build");
+        tile_cull_build(&kept, vs.scene);
+        tile_cull_build(&fresh, vs.scene);
+        size_t n = (size_t)((W + TILE_W - 1) / TILE_W) * ((H + TILE_H - 1) / TILE_H);
+        kept_bad += kept.cull_on != fresh.cull_on || !fresh.cull_on || memcmp(kept.cull, fresh.cull, n) ||
+                    memcmp(kept.cull_t, fresh.cull_t, n * TILE_CULL_BLOCKS * sizeof(float));
+        frame_state_free(&fresh);
+    }
+    frame_state_free(&kept);
+    CHECK(kept_bad == 0, "%d of 4 maps kept from the frame before differ from a fresh build", kept_bad);
     iso_ab_frames(&vs, tile_cull_on, "culled and unculled frames");
     free_scene(&placed);
     free_scene(&vs);

@@ -37,6 +37,9 @@ void frame_state_free(frame_state *fs)
     fs->cull = NULL;
     mem_free(fs->cull_t);
     fs->cull_t = NULL;
+    mem_free(fs->cull_key);
+    fs->cull_key = NULL;
+    fs->cull_key_len = fs->cull_key_cap = 0;
     fs->cull_cap = 0;
     fs->cull_on = 0;
 }
@@ -89,6 +92,8 @@ void frame_state_copy(frame_state *dst, const frame_state *src)
     volume_cellmask **cellmasks = dst->cellmasks;
     uint8_t *cull = dst->cull;
     float *cull_t = dst->cull_t;
+    unsigned char *cull_key = dst->cull_key;
+    size_t cull_key_cap = dst->cull_key_cap;
     size_t cull_cap = dst->cull_cap;
     uint32_t n = dst->volume_count < src->volume_count ? dst->volume_count : src->volume_count;
     *dst = *src;
@@ -96,6 +101,9 @@ void frame_state_copy(frame_state *dst, const frame_state *src)
     dst->cellmasks = cellmasks; /* dst's own, prepared (if ever) for dst's frames only */
     dst->cull = cull; /* dst's own buffers, not yet filled: no culling until tile_cull_build */
     dst->cull_t = cull_t;
+    dst->cull_key = cull_key;
+    dst->cull_key_cap = cull_key_cap;
+    dst->cull_key_len = 0;
     dst->cull_cap = cull_cap;
     dst->cull_on = 0;
     dst->volume_count = n;

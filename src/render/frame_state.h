@@ -32,6 +32,11 @@ typedef struct frame_state {
     float *cull_t;
     size_t cull_cap;
     int cull_on;
+    /* what cull and cull_t were last built for (tile_cull.c: camera,
+     * image, volumes' placements and styles), cull_key_len bytes of it;
+     * 0: nothing; twice the room, the second half for the next frame's */
+    unsigned char *cull_key;
+    size_t cull_key_len, cull_key_cap;
     /* per volume, the isosurface cell masks of this state's frames
      * (volume_cellmask.h; NULL until prepared, and in copies): owned */
     volume_cellmask **cellmasks;

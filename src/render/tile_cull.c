@@ -19,6 +19,7 @@
 #include "tile_cull.h"
 
 #include <math.h>
+#include <string.h>
 #include <stdatomic.h>
 
 #include "../core/memory.h"
@@ -124,6 +125,38 @@ static int mark_block(void *arg, int level, const int lo[3], const int hi[3])
 
 static _Atomic int cull_off; /* tests: tile_cull_set(0) traces every pixel */
 
+/* What a frame's map depends on besides the volumes' voxels (which do not
+ * change once made): the camera, the image size, and each volume's data,
+ * placement and style. A frame whose key equals the last one's keeps the
+ * map (a still camera on a still isovalue: a progressive or benchmark
+ * frame, a paused viewer) rather than projecting every live block again
+ * (on the MRI at 512^2 a twentieth of a frame's instructions, all of it
+ * before the workers start). */
+static size_t cull_key_len(const rtrt_scene *s)
+{
+    return sizeof(camera_basis) + 2 * sizeof(int) +
+           s->volumes_count * (sizeof(const rtrt_volume *) + sizeof(vec3) + sizeof(rtrt_volume_style));
+}
+
+static void cull_key_fill(unsigned char *k, const frame_state *fs, const rtrt_scene *s)
+{
+    memcpy(k, &fs->cam, sizeof fs->cam);
+    k += sizeof fs->cam;
+    memcpy(k, &fs->width, sizeof fs->width);
+    k += sizeof fs->width;
+    memcpy(k, &fs->height, sizeof fs->height);
+    k += sizeof fs->height;
+    for (uint32_t i = 0; i < s->volumes_count; i++) {
+        const volume_instance *vi = &s->volumes[i];
+        memcpy(k, &vi->vol, sizeof vi->vol);
+        k += sizeof vi->vol;
+        memcpy(k, &vi->origin, sizeof vi->origin);
+        k += sizeof vi->origin;
+        memcpy(k, &fs->styles[i], sizeof fs->styles[i]);
+        k += sizeof fs->styles[i];
+    }
+}
+
 void tile_cull_set(int on) { atomic_store(&cull_off, !on); }
 
 void tile_cull_build(frame_state *fs, const rtrt_scene *s)
@@ -139,6 +172,22 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s)
     for (uint32_t i = 0; i < s->volumes_count; i++)
         if (i >= fs->volume_count || fs->styles[i].mode != RTRT_VOLUME_ISOSURFACE || fs->styles[i].no_macrocells)
             return;
+    size_t klen = cull_key_len(s);
+    if (2 * klen > fs->cull_key_cap) {
+        unsigned char *k = mem_realloc(fs->cull_key, 2 * klen);
+        if (!k) return;
+        fs->cull_key = k;
+        fs->cull_key_cap = 2 * klen;
+        fs->cull_key_len = 0;
+    }
+    unsigned char *key = fs->cull_key + klen;
+    memset(key, 0, klen);
+    cull_key_fill(key, fs, s);
+    if (fs->cull_key_len == klen && memcmp(fs->cull_key, key, klen) == 0) {
+        fs->cull_on = 1; /* built for this very frame's camera and styles */
+        return;
+    }
+    fs->cull_key_len = 0;
     int tiles_x = (fs->width + TILE_W - 1) / TILE_W, tiles_y = (fs->height + TILE_H - 1) / TILE_H;
     size_t n = (size_t)tiles_x * (size_t)tiles_y;
     if (n > fs->cull_cap) {
@@ -195,4 +244,6 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s)
         if (volume_live_blocks(vi, &fs->styles[i], mark_block, &p)) return;
     }
     fs->cull_on = 1;
+    memmove(fs->cull_key, key, klen);
+    fs->cull_key_len = klen;
 }
