@@ -1393,7 +1393,7 @@ static void test_tile_cull(void)
             for (int y = 0; y < H; y++)
                 for (int x = 0; x < W; x++) {
                     int tile = (y / TILE_H) * tiles_x + x / TILE_W, b = (x % TILE_W) / TILE_CULL_BW;
-                    int cut = fs.cull_on && !((fs.cull[tile] >> b) & 1u);
+                    int cut = fs.cull_on && !tile_cull_live(&fs, (uint32_t)tile, x % TILE_W, y % TILE_H);
                     culled += cut;
                     for (int j = 0; j < (cut ? 5 : 1); j++) {
                         float px = (float)x + jit[j][0], py = (float)y + jit[j][1];
@@ -1453,7 +1453,7 @@ static void test_tile_cull(void)
         tile_cull_build(&kept, vs.scene);
         tile_cull_build(&fresh, vs.scene);
         size_t n = (size_t)((W + TILE_W - 1) / TILE_W) * ((H + TILE_H - 1) / TILE_H);
-        kept_bad += kept.cull_on != fresh.cull_on || !fresh.cull_on || memcmp(kept.cull, fresh.cull, n) ||
+        kept_bad += kept.cull_on != fresh.cull_on || !fresh.cull_on || memcmp(kept.cull, fresh.cull, 2 * n * sizeof *kept.cull) ||
                     memcmp(kept.cull_t, fresh.cull_t, n * TILE_CULL_BLOCKS * sizeof(float));
         frame_state_free(&fresh);
     }

@@ -90,7 +90,7 @@ void frame_state_copy(frame_state *dst, const frame_state *src)
 {
     rtrt_volume_style *styles = dst->styles;
     volume_cellmask **cellmasks = dst->cellmasks;
-    uint8_t *cull = dst->cull;
+    uint64_t *cull = dst->cull;
     float *cull_t = dst->cull_t;
     unsigned char *cull_key = dst->cull_key;
     size_t cull_key_cap = dst->cull_key_cap;

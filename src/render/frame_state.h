@@ -22,9 +22,10 @@ typedef struct frame_state {
     int aovs;                  /* RTRT_AOV_* bits */
     rtrt_shade_mode shade_mode; /* full shading, or eyelight (primary rays only) */
     /* tile_cull_build's answer for this camera and these styles (cull_on):
-     * per tile, bit b: a primary ray of cull block b may hit (tile_cull.h);
-     * owned. Anything that changes the camera or the styles clears cull_on. */
-    uint8_t *cull;
+     * per tile two words, bit 32 (y & 1) + x of word y >> 1: a primary ray
+     * of the tile's pixel (x, y) may hit (tile_cull.h); owned. Anything
+     * that changes the camera or the styles clears cull_on. */
+    uint64_t *cull;
     /* and per cull block (tile * TILE_CULL_BLOCKS + block), a ray
      * parameter below which none of the block's primary rays can be in a
      * live macrocell: their walks start there (same hits, fewer empty

@@ -4,8 +4,11 @@
  * surfaces walked the macrocells for nothing (on the MRI at 256x256 a fifth
  * of a frame's instructions). Once a frame, before the tiles: every level-0
  * block that holds an isovalue (volume_live_blocks), grown by a margin,
- * projected through the pinhole; the pixels its projection covers, grown
- * by two pixels each way, are marked. An unmarked pixel's rays, with any
+ * projected through the pinhole; each pixel whose square meets its
+ * projection, grown by a twentieth of a pixel, is marked (a bit a pixel:
+ * the pixels beside a surface the marks of whole 4x4 blocks grown by two
+ * pixels let through were a fifth of the MRI's primary walks, most of them
+ * misses). An unmarked pixel's rays, with any
  * jitter inside the pixel, pass no live block, so the walk finds no hit
  * (volume_cull.c says why) and tile_kernel_render gives it the miss
  * colour, as tile_missed does for a tile the scene's boxes miss; marked
@@ -13,9 +16,12 @@
  *
  * A box wholly in front of the eye projects inside the rectangle that
  * interval arithmetic on its camera coordinates gives (mark_block); all in
- * double, on the exact linear maps from voxel to camera coordinates. The two-pixel margin dwarfs the float rays' error
- * (~1e-7 of a pixel), and the box margin (1e-2 voxel + 1e-5 of the
- * coordinates' size) the DDA's and the voxel transform's rounding. */
+ * double, on the exact linear maps from voxel to camera coordinates. The
+ * pixel margin (CULL_MARGIN) dwarfs the float rays' error, and the box
+ * margin (1e-2 voxel + 1e-5 of the coordinates' size) the DDA's and the
+ * voxel transform's rounding. Each 4x4 block of pixels also keeps the
+ * nearest depth of the live blocks that mark it: its primary rays start
+ * there (tile_kernel_render). */
 #include "tile_cull.h"
 
 #include <math.h>
@@ -34,9 +40,28 @@ typedef struct cull_proj {
     double rad0[3];                    /* the camera coordinates' radii over such a block, grown */
     double sx_scale, sy_scale;         /* pixel x = (b / a + 1) sx_scale, y = (1 - c / a) sy_scale */
     int width, height, tiles_x;
-    uint8_t *cull;
+    uint64_t *cull;
     float *cull_t;                     /* fs->cull_t */
 } cull_proj;
+
+/* The rays' rounding is ~1e-5 of a pixel (the image point in float, the
+ * direction normalised in float); the margin is thousands of times that. */
+#define CULL_MARGIN 0.05
+
+/* The word of fs->cull that holds pixel row y of tile column tx, and the
+ * bits there of the rectangle rc's pixels on that row. */
+static inline size_t cull_word(int tiles_x, int tx, int y)
+{
+    return 2 * ((size_t)(y / TILE_H) * (size_t)tiles_x + (size_t)tx) + (size_t)((y % TILE_H) >> 1);
+}
+static inline uint64_t cull_row_bits(const int rc[4], int tx, int y)
+{
+    int a = rc[0] - tx * TILE_W, b = rc[2] - tx * TILE_W;
+    a = a < 0 ? 0 : a;
+    b = b > TILE_W - 1 ? TILE_W - 1 : b;
+    uint64_t m = ((2ull << b) - 1ull) & ~((1ull << a) - 1ull);
+    return m << (32 * ((y % TILE_H) & 1));
+}
 
 /* The pixel rectangle [px0, px1] x [py0, py1] the rays through the voxel
  * box [lo, hi] (grown) can come from: 0; 1 where it cannot tell (the box
@@ -71,11 +96,14 @@ static int block_rect(const cull_proj *p, const int lo_i[3], const int hi_i[3], 
     double xmin = (sxlo + 1.0) * p->sx_scale, xmax = (sxhi + 1.0) * p->sx_scale;
     double ymin = (1.0 - syhi) * p->sy_scale, ymax = (1.0 - sylo) * p->sy_scale;
     if (!(xmin <= xmax && ymin <= ymax)) return 1; /* NaN */
-    /* pixel px's rays have x in [px, px + 1]: mark px from floor(xmin) - 2 to floor(xmax) + 2 */
-    if (xmax < -3.0 || ymax < -3.0 || xmin > p->width + 2.0 || ymin > p->height + 2.0) return 2;
-    rect[0] = xmin < 2.0 ? 0 : (int)xmin - 2, rect[1] = ymin < 2.0 ? 0 : (int)ymin - 2;
-    rect[2] = xmax > p->width - 3.0 ? p->width - 1 : (int)xmax + 2;
-    rect[3] = ymax > p->height - 3.0 ? p->height - 1 : (int)ymax + 2;
+    /* pixel px's rays have x in [px, px + 1]: it is marked when that meets
+     * [xmin, xmax] grown by CULL_MARGIN pixels (rows likewise) */
+    double x0 = ceil(xmin - CULL_MARGIN - 1.0), x1 = floor(xmax + CULL_MARGIN);
+    double y0 = ceil(ymin - CULL_MARGIN - 1.0), y1 = floor(ymax + CULL_MARGIN);
+    if (x1 < 0.0 || y1 < 0.0 || x0 > p->width - 1.0 || y0 > p->height - 1.0) return 2;
+    rect[0] = x0 < 0.0 ? 0 : (int)x0, rect[1] = y0 < 0.0 ? 0 : (int)y0;
+    rect[2] = x1 > p->width - 1.0 ? p->width - 1 : (int)x1;
+    rect[3] = y1 > p->height - 1.0 ? p->height - 1 : (int)y1;
     return 0;
 }
 
@@ -98,25 +126,21 @@ static int mark_block(void *arg, int level, const int lo[3], const int hi[3])
      * a along the unit fwd is reached at t = a / (d . fwd) >= a; shrunk by
      * far more than the rays' rounding (the box is grown by p->grow too) */
     float t = (float)(near * (1.0 - 1e-5));
+    int tx0 = rc[0] / TILE_W, tx1 = rc[2] / TILE_W;
     if (level == 2) {
         for (int ty = ty0; ty <= ty1; ty++)
-            for (int cx = cx0; cx <= cx1; cx++) {
-                size_t b = (size_t)ty * p->tiles_x * TILE_CULL_BLOCKS + (size_t)cx;
-                if (!((p->cull[ty * p->tiles_x + cx / TILE_CULL_BLOCKS] >> (cx % TILE_CULL_BLOCKS)) & 1u) ||
-                    p->cull_t[b] > t)
-                    return 0;
+            for (int cx = cx0; cx <= cx1; cx++)
+                if (p->cull_t[(size_t)ty * p->tiles_x * TILE_CULL_BLOCKS + (size_t)cx] > t) return 0;
+        for (int y = rc[1]; y <= rc[3]; y++)
+            for (int tx = tx0; tx <= tx1; tx++) {
+                uint64_t want = cull_row_bits(rc, tx, y);
+                if ((p->cull[cull_word(p->tiles_x, tx, y)] & want) != want) return 0;
             }
         return 2;
     }
-    /* the bits cx0..cx1 of each row, a tile's byte at a time */
+    for (int y = rc[1]; y <= rc[3]; y++)
+        for (int tx = tx0; tx <= tx1; tx++) p->cull[cull_word(p->tiles_x, tx, y)] |= cull_row_bits(rc, tx, y);
     for (int ty = ty0; ty <= ty1; ty++) {
-        uint8_t *row = p->cull + (size_t)ty * p->tiles_x;
-        for (int tt = cx0 / TILE_CULL_BLOCKS; tt <= cx1 / TILE_CULL_BLOCKS; tt++) {
-            int b0 = cx0 - tt * TILE_CULL_BLOCKS, b1 = cx1 - tt * TILE_CULL_BLOCKS;
-            b0 = b0 < 0 ? 0 : b0;
-            b1 = b1 > TILE_CULL_BLOCKS - 1 ? TILE_CULL_BLOCKS - 1 : b1;
-            row[tt] |= (uint8_t)(((2u << b1) - 1u) & ~((1u << b0) - 1u));
-        }
         float *ts = p->cull_t + (size_t)ty * p->tiles_x * TILE_CULL_BLOCKS;
         for (int cx = cx0; cx <= cx1; cx++) ts[cx] = t < ts[cx] ? t : ts[cx];
     }
@@ -161,7 +185,7 @@ void tile_cull_set(int on) { atomic_store(&cull_off, !on); }
 
 void tile_cull_build(frame_state *fs, const rtrt_scene *s)
 {
-    _Static_assert(TILE_CULL_BLOCKS <= 8, "a tile's cull bits are one byte");
+    _Static_assert(TILE_W == 32 && TILE_H == 4, "a tile's cull bits are two 64-bit words, two rows each");
     fs->cull_on = 0;
     if (atomic_load_explicit(&cull_off, memory_order_relaxed)) return;
     if (!tile_misses_skippable(fs, s) || s->volumes_count == 0 || s->use_embree) return;
@@ -191,7 +215,7 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s)
     int tiles_x = (fs->width + TILE_W - 1) / TILE_W, tiles_y = (fs->height + TILE_H - 1) / TILE_H;
     size_t n = (size_t)tiles_x * (size_t)tiles_y;
     if (n > fs->cull_cap) {
-        uint8_t *c = mem_realloc(fs->cull, n);
+        uint64_t *c = mem_realloc(fs->cull, 2 * n * sizeof *c);
         if (!c) return;
         fs->cull = c;
         float *ct = mem_realloc(fs->cull_t, n * TILE_CULL_BLOCKS * sizeof *ct);
@@ -199,7 +223,7 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s)
         fs->cull_t = ct;
         fs->cull_cap = n;
     }
-    for (size_t i = 0; i < n; i++) fs->cull[i] = 0;
+    for (size_t i = 0; i < 2 * n; i++) fs->cull[i] = 0;
     for (size_t i = 0; i < n * TILE_CULL_BLOCKS; i++) fs->cull_t[i] = INFINITY;
     const camera_basis *cb = &fs->cam;
     const double f[3] = {cb->fwd.x, cb->fwd.y, cb->fwd.z}, r[3] = {cb->right.x, cb->right.y, cb->right.z},

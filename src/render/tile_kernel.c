@@ -401,16 +401,19 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
     }
     /* a scene of isosurface volumes: the tile's blocks whose rays can reach
      * no live macrocell (tile_cull_build) take the miss colour */
-    unsigned culled = 0;
-    int culled_on = packets == 0 && fs->cull_on;
+    int culled_on = packets == 0 && fs->cull_on, culled = 0;
     if (culled_on) {
+        /* the tile's pixels inside the image, two rows a word */
         int w = t->width - tx * TILE_W < TILE_W ? t->width - tx * TILE_W : TILE_W;
-        unsigned all = (1u << ((w + TILE_CULL_BW - 1) / TILE_CULL_BW)) - 1u;
-        culled = ~(unsigned)fs->cull[tile] & all;
-        if (culled == all) {
+        int h = t->height - ty * TILE_H < TILE_H ? t->height - ty * TILE_H : TILE_H;
+        uint64_t row = (1ull << w) - 1ull, in[2] = {0, 0}; /* w <= 32 */
+        for (int y = 0; y < h; y++) in[y >> 1] |= row << (32 * (y & 1));
+        uint64_t live0 = fs->cull[2 * (size_t)tile] & in[0], live1 = fs->cull[2 * (size_t)tile + 1] & in[1];
+        if (!live0 && !live1) {
             tile_missed(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, inv_v);
             return;
         }
+        culled = live0 != in[0] || live1 != in[1]; /* some pixel takes the miss colour */
     }
     /* a culled pixel's samples: tile_missed's sum */
     vec3 miss = fs->shade_mode == RTRT_SHADE_EYELIGHT ? v3s(0.0f) : fs->shade.background, miss_sum = v3s(0.0f);
@@ -433,7 +436,7 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
             vec3 sum;
             if (packets)
                 sum = sums[py * TILE_W + px];
-            else if ((culled >> (px / TILE_CULL_BW)) & 1u) {
+            else if (culled && !tile_cull_live(fs, tile, px, py)) {
                 sum = miss_sum;
                 if (fs->aovs != 0 && fs->sample_base == 0) store_aov(t, idx, &(shade_aov){INFINITY, v3s(0.0f)});
                 tc->rays += (uint64_t)fs->spp;
