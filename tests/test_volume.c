@@ -1385,7 +1385,7 @@ static void test_tile_cull(void)
             rtrt_frame_desc f = {{eyes[e][0], eyes[e][1], {0, 0, 1}, 40}, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0, 0};
             CHECK(frame_state_build(&fs, sc->ctx, sc->scene, &f, W, H) == RTRT_OK, "build: %s",
                   rtrt_context_last_error(sc->ctx));
-            tile_cull_build(&fs, sc->scene);
+            tile_cull_build(&fs, sc->scene, NULL);
             views++;
             built += fs.cull_on;
             trace_ctx tc = {sc->scene, fs.styles, 0};
@@ -1450,8 +1450,8 @@ static void test_tile_cull(void)
         CHECK(frame_state_init(&fresh, 1) == 0, "frame state");
         CHECK(frame_state_build(&kept, vs.ctx, vs.scene, &f, W, H) == RTRT_OK && frame_state_build(&fresh, vs.ctx, vs.scene, &f, W, H) == RTRT_OK,
               "build");
-        tile_cull_build(&kept, vs.scene);
-        tile_cull_build(&fresh, vs.scene);
+        tile_cull_build(&kept, vs.scene, NULL);
+        tile_cull_build(&fresh, vs.scene, vs.ctx->pool); /* the workers' map is the one thread's */
         size_t n = (size_t)((W + TILE_W - 1) / TILE_W) * ((H + TILE_H - 1) / TILE_H);
         kept_bad += kept.cull_on != fresh.cull_on || !fresh.cull_on || memcmp(kept.cull, fresh.cull, 2 * n * sizeof *kept.cull) ||
                     memcmp(kept.cull_t, fresh.cull_t, n * TILE_CULL_BLOCKS * sizeof(float));

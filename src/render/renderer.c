@@ -226,7 +226,8 @@ static int frame_completed(rtrt_renderer *r)
 /* Freezes frame `desc` into slot fs (one the workers are not reading):
  * the frame state, the job list for `workers` claimants (this pool's, or an
  * outside driver's), room for the job records. */
-static rtrt_status slot_prepare(rtrt_renderer *r, frame_slot *fs, const rtrt_frame_desc *desc, int workers)
+static rtrt_status slot_prepare(rtrt_renderer *r, frame_slot *fs, const rtrt_frame_desc *desc, int workers,
+                                int pool_free)
 {
     struct pool *p = r->ctx->pool;
     rtrt_status st = frame_state_build(&fs->state, r->ctx, r->scene, desc, r->fb.width, r->fb.height);
@@ -250,7 +251,10 @@ static rtrt_status slot_prepare(rtrt_renderer *r, frame_slot *fs, const rtrt_fra
     /* accumulation is sequential across frames (the barrier orders them), so
      * one float buffer serves both slots */
     fs->state.sample_base = desc->accumulate ? r->samples : 0;
-    tile_cull_build(&fs->state, r->scene); /* the pixels no primary ray of which can hit, where it can tell */
+    /* the pixels no primary ray of which can hit, where it can tell: with
+     * the workers where none renders a frame now (rtrt_renderer_submit
+     * after a finish; not an outside driver, whose pool is its own) */
+    tile_cull_build(&fs->state, r->scene, pool_free ? p : NULL);
     frame_state_prepare_cellmasks(&fs->state, r->scene); /* this slot's workers are idle */
     for (int w = 0; w < fs->threads; w++) fs->ws[w].cancelled = 0;
     fs->tainted = 0;
@@ -269,7 +273,7 @@ rtrt_status rtrt_renderer_submit(rtrt_renderer *r, const rtrt_frame_desc *desc)
     int si = (int)(r->submitted & 1u);
     frame_slot *fs = &r->slot[si];
     rtrt_frame_desc d; /* the fields the caller's header has (rtrt.h: how the API grows) */
-    rtrt_status st = slot_prepare(r, fs, CTX_DESC(r->ctx, CTX_DESC_FRAME, desc, d), r->ctx->pool->threads);
+    rtrt_status st = slot_prepare(r, fs, CTX_DESC(r->ctx, CTX_DESC_FRAME, desc, d), r->ctx->pool->threads, r->in_flight < 0);
     if (st) return st;
     r->samples = fs->state.sample_base + (uint32_t)fs->state.spp;
     r->submitted++;
@@ -451,7 +455,7 @@ rtrt_status renderer_ext_begin(rtrt_renderer *r, const rtrt_frame_desc *desc, in
     if (st) return st;
     frame_slot *fs = &r->slot[r->submitted & 1u];
     /* the driver's workers, not this pool's, claim the jobs */
-    st = slot_prepare(r, fs, desc, workers);
+    st = slot_prepare(r, fs, desc, workers, 0);
     if (st) return st;
     r->samples = fs->state.sample_base + (uint32_t)fs->state.spp;
     r->submitted++;

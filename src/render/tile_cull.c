@@ -29,6 +29,7 @@
 #include <stdatomic.h>
 
 #include "../core/memory.h"
+#include "../par/parallel_for.h"
 #include "tile_kernel.h"
 
 typedef struct cull_proj {
@@ -42,7 +43,41 @@ typedef struct cull_proj {
     int width, height, tiles_x;
     uint64_t *cull;
     float *cull_t;                     /* fs->cull_t */
+    int shared;                        /* marked by several workers at once: atomic updates */
 } cull_proj;
+
+/* The map's two updates: a word's bits set, a start lowered. Both only
+ * grow the map (bits are only set, starts only fall), so the map the
+ * workers leave is the one a single thread makes, whatever the order. */
+static inline void cull_or(const cull_proj *p, size_t w, uint64_t bits)
+{
+    if (p->shared)
+        __atomic_fetch_or(&p->cull[w], bits, __ATOMIC_RELAXED);
+    else
+        p->cull[w] |= bits;
+}
+static inline void cull_lower(const cull_proj *p, size_t b, float t)
+{
+    if (!p->shared) {
+        p->cull_t[b] = t < p->cull_t[b] ? t : p->cull_t[b];
+        return;
+    }
+    float cur;
+    __atomic_load(&p->cull_t[b], &cur, __ATOMIC_RELAXED);
+    while (t < cur && !__atomic_compare_exchange(&p->cull_t[b], &cur, &t, 1, __ATOMIC_RELAXED, __ATOMIC_RELAXED)) {
+    }
+}
+static inline uint64_t cull_bits(const cull_proj *p, size_t w)
+{
+    return p->shared ? __atomic_load_n(&p->cull[w], __ATOMIC_RELAXED) : p->cull[w];
+}
+static inline float cull_start(const cull_proj *p, size_t b)
+{
+    if (!p->shared) return p->cull_t[b];
+    float t;
+    __atomic_load(&p->cull_t[b], &t, __ATOMIC_RELAXED);
+    return t;
+}
 
 /* The rays' rounding is ~1e-5 of a pixel (the image point in float, the
  * direction normalised in float); the margin is thousands of times that. */
@@ -130,20 +165,18 @@ static int mark_block(void *arg, int level, const int lo[3], const int hi[3])
     if (level == 2) {
         for (int ty = ty0; ty <= ty1; ty++)
             for (int cx = cx0; cx <= cx1; cx++)
-                if (p->cull_t[(size_t)ty * p->tiles_x * TILE_CULL_BLOCKS + (size_t)cx] > t) return 0;
+                if (cull_start(p, (size_t)ty * p->tiles_x * TILE_CULL_BLOCKS + (size_t)cx) > t) return 0;
         for (int y = rc[1]; y <= rc[3]; y++)
             for (int tx = tx0; tx <= tx1; tx++) {
                 uint64_t want = cull_row_bits(rc, tx, y);
-                if ((p->cull[cull_word(p->tiles_x, tx, y)] & want) != want) return 0;
+                if ((cull_bits(p, cull_word(p->tiles_x, tx, y)) & want) != want) return 0;
             }
         return 2;
     }
     for (int y = rc[1]; y <= rc[3]; y++)
-        for (int tx = tx0; tx <= tx1; tx++) p->cull[cull_word(p->tiles_x, tx, y)] |= cull_row_bits(rc, tx, y);
-    for (int ty = ty0; ty <= ty1; ty++) {
-        float *ts = p->cull_t + (size_t)ty * p->tiles_x * TILE_CULL_BLOCKS;
-        for (int cx = cx0; cx <= cx1; cx++) ts[cx] = t < ts[cx] ? t : ts[cx];
-    }
+        for (int tx = tx0; tx <= tx1; tx++) cull_or(p, cull_word(p->tiles_x, tx, y), cull_row_bits(rc, tx, y));
+    for (int ty = ty0; ty <= ty1; ty++)
+        for (int cx = cx0; cx <= cx1; cx++) cull_lower(p, (size_t)ty * p->tiles_x * TILE_CULL_BLOCKS + (size_t)cx, t);
     return 0;
 }
 
@@ -183,7 +216,23 @@ static void cull_key_fill(unsigned char *k, const frame_state *fs, const rtrt_sc
 
 void tile_cull_set(int on) { atomic_store(&cull_off, !on); }
 
-void tile_cull_build(frame_state *fs, const rtrt_scene *s)
+/* One volume's top blocks, marked by the pool's workers. */
+typedef struct cull_task {
+    cull_proj *p;
+    const volume_instance *vi;
+    const rtrt_volume_style *st;
+    _Atomic int stopped; /* a block at or across the eye's plane: no map */
+} cull_task;
+
+static void cull_top(void *arg, uint32_t top, int worker)
+{
+    (void)worker;
+    cull_task *t = arg;
+    if (atomic_load_explicit(&t->stopped, memory_order_relaxed)) return;
+    if (volume_live_blocks_top(t->vi, t->st, top, mark_block, t->p)) atomic_store(&t->stopped, 1);
+}
+
+void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
 {
     _Static_assert(TILE_W == 32 && TILE_H == 4, "a tile's cull bits are two 64-bit words, two rows each");
     fs->cull_on = 0;
@@ -236,6 +285,7 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s)
     if (!(fabs(det) > 1e-12) || !isfinite(det)) return;
     const double *rows[3] = {ru, uf, fr};
     cull_proj p;
+    p.shared = 0;
     p.sx_scale = 0.5 / (double)cb->inv_w;
     p.sy_scale = 0.5 / (double)cb->inv_h;
     p.width = fs->width, p.height = fs->height, p.tiles_x = tiles_x;
@@ -265,7 +315,16 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s)
             double hh = 0.5 * p.bs0 + p.grow;
             p.rad0[j] = (fabs(p.k[j][0]) + fabs(p.k[j][1]) + fabs(p.k[j][2])) * hh;
         }
-        if (volume_live_blocks(vi, &fs->styles[i], mark_block, &p)) return;
+        /* the top blocks in parallel where the pool is free and there are
+         * enough of them (the map was all of a frame's serial part) */
+        int tops = volume_live_top_count(vi, &fs->styles[i]);
+        if (tops < 0) return;
+        p.shared = pool && tops >= 16;
+        if (p.shared) {
+            cull_task t = {&p, vi, &fs->styles[i], 0};
+            if (parallel_for(pool, (uint32_t)tops, cull_top, &t) || atomic_load(&t.stopped)) return;
+        } else if (volume_live_blocks(vi, &fs->styles[i], mark_block, &p))
+            return;
     }
     fs->cull_on = 1;
     memmove(fs->cull_key, key, klen);

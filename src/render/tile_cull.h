@@ -18,7 +18,10 @@
  * fs->cull_on. Leaves cull_on 0 (no culling, every pixel traced) where it
  * cannot tell: other primitives, another volume mode, an environment map,
  * an orthographic camera, a surface block at or behind the eye, no memory. */
-void tile_cull_build(frame_state *fs, const rtrt_scene *s);
+struct pool;
+/* pool: the workers to build it with, free for the whole call (the
+ * framed driver's, when no frame is in flight), or NULL (this thread). */
+void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool);
 /* Tests: off, tile_cull_build culls nothing (every pixel traced). */
 void tile_cull_set(int on);
 /* Whether pixel (x, y) of tile `tile` (x < TILE_W, y < TILE_H) may hit. */

@@ -143,6 +143,13 @@ int volume_ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st, 
  * isosurface walked through the macrocells (nothing can be said). */
 typedef int (*volume_block_fn)(void *arg, int level, const int lo[3], const int hi[3]);
 int volume_live_blocks(const volume_instance *vi, const rtrt_volume_style *st, volume_block_fn fn, void *arg);
+/* The same, one top-level block at a time (any order, any thread: each
+ * call reads only the volume): their count (-1 where st is no isosurface
+ * walked through the macrocells), and top block `top`'s boxes, 0 when
+ * given or passed over, -1 when fn stopped. */
+int volume_live_top_count(const volume_instance *vi, const rtrt_volume_style *st);
+int volume_live_blocks_top(const volume_instance *vi, const rtrt_volume_style *st, uint32_t top, volume_block_fn fn,
+                           void *arg);
 /* Scene hooks (volume_trace.c). cm: the frame's cell masks for this
  * volume (volume_cellmask.h), or NULL. */
 typedef struct volume_cellmask volume_cellmask;

@@ -21,50 +21,75 @@ static int range_live(const float *iso, int n, const float *mm)
     return 0;
 }
 
-int volume_live_blocks(const volume_instance *vi, const rtrt_volume_style *st, volume_block_fn fn, void *arg)
+/* The first-hit walk's isovalues in stored units, as vtrace_begin converts
+ * them; their count, or -1 where the walk is not an isosurface through the
+ * macrocells. */
+static int live_isos(const volume_instance *vi, const rtrt_volume_style *st, float iso[RTRT_MAX_ISOVALUES])
 {
     if (st->mode != RTRT_VOLUME_ISOSURFACE || st->no_macrocells) return -1;
-    const rtrt_volume *v = volume_step(vi->vol, st->time);
     const rtrt_volume *base = vi->vol;
-    /* the first-hit walk's isovalues in stored units, as vtrace_begin converts them */
-    float iso[RTRT_MAX_ISOVALUES];
-    int iso_n = 0;
+    int n = 0;
     for (int k = 0; k < st->iso_count && k < RTRT_MAX_ISOVALUES; k++) {
         float val = st->iso[k];
-        iso[iso_n++] = base->vscale == 1.0f && base->voffset == 0.0f ? val : (val - base->voffset) / base->vscale;
+        iso[n++] = base->vscale == 1.0f && base->voffset == 0.0f ? val : (val - base->voffset) / base->vscale;
     }
+    return n;
+}
+
+int volume_live_top_count(const volume_instance *vi, const rtrt_volume_style *st)
+{
+    float iso[RTRT_MAX_ISOVALUES];
+    if (live_isos(vi, st, iso) < 0) return -1;
+    const macro_level *T = &volume_step(vi->vol, st->time)->macro[MACRO_LEVELS - 1];
+    return T->dims[0] * T->dims[1] * T->dims[2];
+}
+
+int volume_live_blocks_top(const volume_instance *vi, const rtrt_volume_style *st, uint32_t top, volume_block_fn fn,
+                           void *arg)
+{
+    float iso[RTRT_MAX_ISOVALUES];
+    int iso_n = live_isos(vi, st, iso);
+    if (iso_n < 0) return -1;
     if (iso_n == 0) return 0; /* vtrace_begin: no isovalue, no hit */
+    const rtrt_volume *v = volume_step(vi->vol, st->time);
     _Static_assert(MACRO_LEVELS == 2, "volume_live_blocks walks two levels");
     const macro_level *T = &v->macro[1], *L = &v->macro[0];
     int ratio = T->cells_per_block / L->cells_per_block, bs = L->cells_per_block;
-    for (int tz = 0; tz < T->dims[2]; tz++)
-        for (int ty = 0; ty < T->dims[1]; ty++)
-            for (int tx = 0; tx < T->dims[0]; tx++) {
-                const float *tm = T->minmax + 2 * ((size_t)tx + (size_t)T->dims[0] * ((size_t)ty + (size_t)T->dims[1] * tz));
-                if (!range_live(iso, iso_n, tm)) continue;
-                /* the top block's own box first: fn may find it adds nothing */
-                int tlo[3] = {tx * T->cells_per_block, ty * T->cells_per_block, tz * T->cells_per_block};
-                int thi[3] = {tlo[0] + T->cells_per_block < v->dims[0] - 1 ? tlo[0] + T->cells_per_block : v->dims[0] - 1,
-                              tlo[1] + T->cells_per_block < v->dims[1] - 1 ? tlo[1] + T->cells_per_block : v->dims[1] - 1,
-                              tlo[2] + T->cells_per_block < v->dims[2] - 1 ? tlo[2] + T->cells_per_block : v->dims[2] - 1};
-                int top = fn(arg, 2, tlo, thi);
-                if (top == 1) return -1;
-                if (top == 2) continue;
-                int z1 = (tz + 1) * ratio < L->dims[2] ? (tz + 1) * ratio : L->dims[2];
-                int y1 = (ty + 1) * ratio < L->dims[1] ? (ty + 1) * ratio : L->dims[1];
-                int x1 = (tx + 1) * ratio < L->dims[0] ? (tx + 1) * ratio : L->dims[0];
-                for (int z = tz * ratio; z < z1; z++)
-                    for (int y = ty * ratio; y < y1; y++)
-                        for (int x = tx * ratio; x < x1; x++) {
-                            const float *mm = L->minmax + 2 * ((size_t)x + (size_t)L->dims[0] * ((size_t)y + (size_t)L->dims[1] * z));
-                            if (!range_live(iso, iso_n, mm)) continue;
-                            /* the block's cells x*bs .. x*bs + bs - 1, the last cell at dims - 2 */
-                            int lo[3] = {x * bs, y * bs, z * bs};
-                            int hi[3] = {lo[0] + bs < v->dims[0] - 1 ? lo[0] + bs : v->dims[0] - 1,
-                                         lo[1] + bs < v->dims[1] - 1 ? lo[1] + bs : v->dims[1] - 1,
-                                         lo[2] + bs < v->dims[2] - 1 ? lo[2] + bs : v->dims[2] - 1};
-                            if (fn(arg, 1, lo, hi) == 1) return -1;
-                        }
+    int tx = (int)(top % (uint32_t)T->dims[0]), ty = (int)(top / (uint32_t)T->dims[0] % (uint32_t)T->dims[1]),
+        tz = (int)(top / ((uint32_t)T->dims[0] * (uint32_t)T->dims[1]));
+    const float *tm = T->minmax + 2 * (size_t)top;
+    if (!range_live(iso, iso_n, tm)) return 0;
+    /* the top block's own box first: fn may find it adds nothing */
+    int tlo[3] = {tx * T->cells_per_block, ty * T->cells_per_block, tz * T->cells_per_block};
+    int thi[3] = {tlo[0] + T->cells_per_block < v->dims[0] - 1 ? tlo[0] + T->cells_per_block : v->dims[0] - 1,
+                  tlo[1] + T->cells_per_block < v->dims[1] - 1 ? tlo[1] + T->cells_per_block : v->dims[1] - 1,
+                  tlo[2] + T->cells_per_block < v->dims[2] - 1 ? tlo[2] + T->cells_per_block : v->dims[2] - 1};
+    int k = fn(arg, 2, tlo, thi);
+    if (k == 1) return -1;
+    if (k == 2) return 0;
+    int z1 = (tz + 1) * ratio < L->dims[2] ? (tz + 1) * ratio : L->dims[2];
+    int y1 = (ty + 1) * ratio < L->dims[1] ? (ty + 1) * ratio : L->dims[1];
+    int x1 = (tx + 1) * ratio < L->dims[0] ? (tx + 1) * ratio : L->dims[0];
+    for (int z = tz * ratio; z < z1; z++)
+        for (int y = ty * ratio; y < y1; y++)
+            for (int x = tx * ratio; x < x1; x++) {
+                const float *mm = L->minmax + 2 * ((size_t)x + (size_t)L->dims[0] * ((size_t)y + (size_t)L->dims[1] * z));
+                if (!range_live(iso, iso_n, mm)) continue;
+                /* the block's cells x*bs .. x*bs + bs - 1, the last cell at dims - 2 */
+                int lo[3] = {x * bs, y * bs, z * bs};
+                int hi[3] = {lo[0] + bs < v->dims[0] - 1 ? lo[0] + bs : v->dims[0] - 1,
+                             lo[1] + bs < v->dims[1] - 1 ? lo[1] + bs : v->dims[1] - 1,
+                             lo[2] + bs < v->dims[2] - 1 ? lo[2] + bs : v->dims[2] - 1};
+                if (fn(arg, 1, lo, hi) == 1) return -1;
             }
+    return 0;
+}
+
+int volume_live_blocks(const volume_instance *vi, const rtrt_volume_style *st, volume_block_fn fn, void *arg)
+{
+    int n = volume_live_top_count(vi, st);
+    if (n < 0) return -1;
+    for (int t = 0; t < n; t++)
+        if (volume_live_blocks_top(vi, st, (uint32_t)t, fn, arg)) return -1;
     return 0;
 }
