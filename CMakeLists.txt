@@ -35,10 +35,10 @@ find_library(STB_LIB stb REQUIRED)
 find_path(CJSON_INCLUDE cjson/cJSON.h REQUIRED)
 
 add_library(rtrt_core STATIC
-  src/core/memory.c src/core/lazy_lib.c src/par/context.c
+  src/core/memory.c src/core/lazy_lib.c src/core/code_pages.c src/par/context.c
   src/par/barrier.c src/par/barrier_bench.c src/par/jobqueue.c src/par/pool.c src/par/parallel_for.c
   src/accel/bvh_build.c src/accel/bvh4.c src/accel/bvh8.c
-  src/scene/scene.c src/scene/scene_query.c src/scene/scene_trace.c src/scene/scene_trace8.c src/scene/scene_trace8_packet.c src/scene/default_scene.c src/scene/texture.c
+  src/scene/scene.c src/scene/scene_query.c src/scene/scene_trace.c src/scene/scene_trace8.c src/scene/scene_trace8_packet.c src/scene/default_scene.c src/scene/texture.c src/scene/scene_warm.c
   src/render/camera.c src/render/framebuffer.c src/render/shade.c src/render/srgb.c src/render/frame_state.c
   src/render/tile_kernel.c src/render/tile_cull.c src/render/tile_frustum.c src/render/camera_rays8.c src/render/shade_packet.c src/render/renderer.c src/render/frameless.c
   src/volume/volume.c src/volume/volume_create.c src/volume/macrocell.c src/volume/volume_cull.c src/volume/cell.c src/volume/volume_trace.c src/volume/volume_iso.c src/volume/volume_iso_avx2.c src/volume/volume_mip.c

@@ -6,11 +6,12 @@
 #include <stdlib.h>
 #include <sys/mman.h>
 
+#include "../core/code_pages.h"
 #include "../core/memory.h"
 
 typedef struct worker_start {
     pool *p;
-    int index;
+    int index, count;
 } worker_start;
 
 static void *worker_main(void *arg)
@@ -18,6 +19,10 @@ static void *worker_main(void *arg)
     worker_start ws = *(worker_start *)arg;
     mem_free(arg);
     pool *p = ws.p;
+    /* idle until its first task (the set-up before a frame runs on the
+     * master): meanwhile the library's code is mapped into the process, a
+     * share a worker, so a first frame does not stall on it (core/code_pages.c) */
+    code_pages_touch(ws.index, ws.count);
     for (unsigned k = 0;; k++) {
         barrier_wait(&p->bar);
         const pool_slot *s = &p->slot[k & 1];
@@ -93,7 +98,7 @@ pool *pool_create(int threads, int barrier_spin)
     pthread_attr_setstacksize(&attr, 1u << 20);
     for (int i = 0; i < threads; i++) {
         worker_start *ws = mem_malloc(sizeof *ws);
-        if (ws) *ws = (worker_start){p, i};
+        if (ws) *ws = (worker_start){p, i, threads};
         const pthread_attr_t *use = &attr;
         if (threads <= STACK_HUGE_THREADS && (p->stacks[i] = stack_map()) != NULL) {
             pthread_attr_init(&own);

@@ -20,6 +20,7 @@
 #include "framebuffer.h"
 #include "srgb.h"
 #include "tile_kernel.h"
+#include "../scene/scene_warm.h"
 
 typedef struct worker_stats {
     _Alignas(64) uint64_t busy_ns;
@@ -62,6 +63,9 @@ struct rtrt_renderer {
     frameless *fl;    /* frameless rendering in progress, or NULL */
 };
 
+static rtrt_status renderer_create(rtrt_context *ctx, const rtrt_scene *scene, int width, int height,
+                                   rtrt_renderer **out);
+
 static void render_task(void *arg, int worker)
 {
     frame_slot *fs = arg;
@@ -103,11 +107,36 @@ static void render_task(void *arg, int worker)
     w->finish_ns = clock_now_ns();
 }
 
+/* Each worker reads the scene's traversal data into its core's caches
+ * (scene/scene_warm.c): a budget of about a core's L2. */
+#define WARM_BYTES ((size_t)1 << 20)
+
+static void warm_task(void *arg, int worker)
+{
+    (void)worker;
+    scene_warm(arg, WARM_BYTES);
+}
+
 rtrt_status rtrt_renderer_create(rtrt_context *ctx, const rtrt_scene *scene, int width, int height,
                                  rtrt_renderer **out)
 {
     *out = NULL;
     if (!scene->committed) return ctx_fail(ctx, RTRT_ERR_INVALID_ARGUMENT, "scene is not committed");
+    /* the workers warm their caches with the scene while this thread maps
+     * and zeroes the frame buffers (a 512x512 render's first frame is
+     * often the only one); only on an idle pool: never queued behind
+     * another renderer's frame or frameless run */
+    struct pool *p = ctx->pool;
+    int warming = !p->busy;
+    if (warming) pool_submit(p, warm_task, (void *)scene);
+    rtrt_status st = renderer_create(ctx, scene, width, height, out);
+    if (warming) pool_sync(p); /* the scene is the caller's again */
+    return st;
+}
+
+static rtrt_status renderer_create(rtrt_context *ctx, const rtrt_scene *scene, int width, int height,
+                                   rtrt_renderer **out)
+{
     srgb_init();
     /* the job queues and progress counters inside sit on their own cache lines */
     rtrt_renderer *r = mem_alloc_aligned(1, sizeof *r, _Alignof(rtrt_renderer));
