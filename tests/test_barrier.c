@@ -4,6 +4,7 @@
 #include <pthread.h>
 #include <stdatomic.h>
 
+#include "../src/core/code_pages.h"
 #include "../src/par/barrier.h"
 #include "../src/par/pool.h"
 #include "check.h"
@@ -119,5 +120,29 @@ static void test_benchmark(void)
     CHECK(rtrt_sim_cost_measure(RTRT_SIM_COST_BARRIER, &ns) == RTRT_OK && ns > 0, "measured barrier cost %g", ns);
 }
 
-TEST_MAIN({"episodes", test_episodes}, {"oversubscribed", test_oversubscribed}, {"pool", test_pool},
+/* The workers' code-page shares (core/code_pages.c): the object holding
+ * the pool is found, its read-only pages are split without gap or overlap
+ * for any number of workers (more workers than pages too), and bad shares
+ * read nothing. */
+static void test_code_pages(void)
+{
+    int whole = code_pages_touch(0, 1);
+    CHECK(whole > 2, "the read-only segments of this object: %d pages", whole);
+    for (int parts = 2; parts <= 9; parts++) {
+        int sum = 0, most = 0;
+        for (int i = 0; i < parts; i++) {
+            int n = code_pages_touch(i, parts);
+            sum += n;
+            most = n > most ? n : most;
+        }
+        CHECK(sum == whole, "%d shares: %d pages, whole %d", parts, sum, whole);
+        CHECK(most <= whole / parts + 2 * 4, "%d shares: the largest %d of %d pages", parts, most, whole);
+    }
+    int sum = 0;
+    for (int i = 0; i < 4 * whole; i++) sum += code_pages_touch(i, 4 * whole);
+    CHECK(sum == whole, "more shares than pages: %d, whole %d", sum, whole);
+    CHECK(code_pages_touch(0, 0) == 0 && code_pages_touch(-1, 2) == 0 && code_pages_touch(2, 2) == 0, "bad shares");
+}
+
+TEST_MAIN({"episodes", test_episodes}, {"oversubscribed", test_oversubscribed}, {"pool", test_pool}, {"code_pages", test_code_pages},
           {"benchmark", test_benchmark})

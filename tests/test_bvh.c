@@ -11,6 +11,7 @@
 #include "../src/scene/scene.h"
 #include "../src/scene/scene_packet.h"
 #include "../src/scene/scene_trace.h"
+#include "../src/scene/scene_warm.h"
 #include "check.h"
 
 static rtrt_vec3 rv(unsigned *s, float lo, float hi)
@@ -793,7 +794,45 @@ static void test_shadow_packet(void)
     rtrt_context_destroy(ctx);
 }
 
+/* scene_warm covers every traversal array whole within a big enough
+ * budget, exactly the budget below it, nothing of an empty scene; under
+ * ASan, each read stays inside its array. Both tree widths. */
+static size_t warm_expected(const rtrt_scene *s)
+{
+    size_t b = s->wide8 ? (size_t)s->tree8.node_count * sizeof(bvh8_node) + (size_t)s->tri8_count * sizeof(triangle8)
+                        : (size_t)s->tree4.node_count * sizeof(bvh4_node) + (size_t)s->tri4_count * sizeof(triangle4);
+    b += (size_t)s->materials_count * sizeof *s->materials + (size_t)s->lights_count * sizeof *s->lights;
+    b += (size_t)s->tri_shading_count * sizeof *s->tri_shading + (size_t)s->normals_count * sizeof *s->normals;
+    b += (size_t)s->uvs_count * sizeof *s->uvs + (size_t)s->tree.prim_count * sizeof *s->leaf_refs;
+#define SHAPE_B_(KIND, name, plural, shading, params) b += (size_t)s->plural##_count * sizeof *s->plural;
+    RTRT_SHAPE_LIST(SHAPE_B_, RTRT_SHAPE_NO_PARAMS_)
+#undef SHAPE_B_
+    return b;
+}
+
+static void test_warm(void)
+{
+    rtrt_context *ctx;
+    rtrt_context_create(&(rtrt_context_desc){2, 0}, &ctx);
+    for (int force4 = 0; force4 < 2; force4++) {
+        rtrt_scene *s = random_scene(ctx, 900, 40, 71u + (unsigned)force4, 0);
+        commit_width(s, force4);
+        size_t want = warm_expected(s), nodes = s->wide8 ? s->tree8.node_count : s->tree4.node_count;
+        CHECK(nodes > 1 && want > 900 * 36, "a tree to warm (%zu nodes, %zu bytes)", (size_t)nodes, want);
+        CHECK(scene_warm(s, SIZE_MAX) == want, "whole: %zu of %zu bytes", scene_warm(s, SIZE_MAX), want);
+        CHECK(scene_warm(s, want) == want && scene_warm(s, want - 1) == want - 1, "a budget of the whole, one less");
+        CHECK(scene_warm(s, 4096) == 4096 && scene_warm(s, 0) == 0, "a small budget, none");
+        rtrt_scene_destroy(s);
+    }
+    rtrt_scene *e;
+    rtrt_scene_create(ctx, &e);
+    CHECK(rtrt_scene_commit(e) == RTRT_OK, "empty scene commits");
+    CHECK(scene_warm(e, SIZE_MAX) == warm_expected(e), "empty scene: %zu bytes", scene_warm(e, SIZE_MAX));
+    rtrt_scene_destroy(e);
+    rtrt_context_destroy(ctx);
+}
+
 TEST_MAIN({"random", test_random}, {"degenerate", test_degenerate}, {"parallel_build", test_parallel_build},
           {"build_threads", test_build_threads},
           {"empty", test_empty}, {"wide", test_wide}, {"packet", test_packet}, {"blocker", test_blocker},
-          {"shadow_packet", test_shadow_packet})
+          {"shadow_packet", test_shadow_packet}, {"warm", test_warm})

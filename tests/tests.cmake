@@ -25,8 +25,8 @@ function(rtrt_test exe)
 endfunction()
 
 rtrt_test(test_jobqueue CASES linear fixed static parse claims LABELS threads)
-rtrt_test(test_barrier CASES episodes oversubscribed pool benchmark LABELS threads)
-rtrt_test(test_bvh CASES random degenerate parallel_build build_threads empty wide packet blocker shadow_packet LABELS threads)
+rtrt_test(test_barrier CASES episodes oversubscribed pool benchmark code_pages LABELS threads)
+rtrt_test(test_bvh CASES random degenerate parallel_build build_threads empty wide packet blocker shadow_packet warm LABELS threads)
 # bvh.packet traces on the calling thread only (its scenes build below the
 # parallel build's threshold): ThreadSanitizer would spend 18 s on it and see
 # no thread, so it runs in the release and ASan suites alone.

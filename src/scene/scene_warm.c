@@ -32,7 +32,7 @@ static void read_lines(budget *b, const void *p, size_t bytes)
 
 #define WARM_ARRAY_(b, s, name) read_lines(b, (s)->name, (size_t)(s)->name##_count * sizeof *(s)->name)
 
-void scene_warm(const rtrt_scene *s, size_t max_bytes)
+size_t scene_warm(const rtrt_scene *s, size_t max_bytes)
 {
     budget b = {max_bytes, 0};
     if (!s->bvh_built || s->use_embree) {
@@ -54,4 +54,5 @@ void scene_warm(const rtrt_scene *s, size_t max_bytes)
     RTRT_SHAPE_LIST(WARM_SHAPE_, RTRT_SHAPE_NO_PARAMS_)
 #undef WARM_SHAPE_
     (void)b.sum;
+    return max_bytes - b.left;
 }

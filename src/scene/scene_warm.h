@@ -8,7 +8,8 @@
 #include "scene.h"
 
 /* Reads one byte a cache line of the arrays a frame's rays traverse, tree
- * first, at most max_bytes in all. Reads only: safe beside other readers. */
-void scene_warm(const rtrt_scene *s, size_t max_bytes);
+ * first, at most max_bytes in all; returns the bytes covered. Reads only:
+ * safe beside other readers. */
+size_t scene_warm(const rtrt_scene *s, size_t max_bytes);
 
 #endif
