@@ -11,17 +11,6 @@ static inline int cpu_online_cores(void)
     return n < 1 ? 1 : (int)n;
 }
 
-/* One spin-wait step: the pause hint (a spinning core yields its pipeline
- * to its hyper-thread sibling and saves power). */
-static inline void cpu_relax(void)
-{
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_ia32_pause();
-#elif defined(__aarch64__)
-    __asm__ __volatile__("yield");
-#endif
-}
-
 /* Bytes of physical memory (0 if unknown). */
 static inline unsigned long long cpu_physical_memory(void)
 {

@@ -10,6 +10,15 @@
 
 #include "../core/cpu.h"
 
+static inline void cpu_relax(void)
+{
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#elif defined(__aarch64__)
+    __asm__ __volatile__("yield");
+#endif
+}
+
 static void futex_wait(atomic_uint *word, unsigned expected)
 {
 #if defined(__SANITIZE_THREAD__)

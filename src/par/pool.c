@@ -1,39 +1,18 @@
 /* pool.c — worker threads looping on the frame barrier. */
 #include "pool.h"
 
-#include <sched.h>
 #include <signal.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <sys/mman.h>
 
-#include "../core/clock.h"
 #include "../core/code_pages.h"
-#include "../core/cpu.h"
 #include "../core/memory.h"
 
 typedef struct worker_start {
     pool *p;
     int index, count;
 } worker_start;
-
-/* After task k: until task k + 1 is posted or `us` have passed, spin,
- * yielding every few pauses (a worker that shares its core with the master
- * hands it over at once). */
-static void linger(pool *p, unsigned k, unsigned us)
-{
-    uint64_t end = clock_now_ns() + (uint64_t)us * 1000u;
-    for (unsigned i = 1;; i++) {
-        /* task k is the (k + 1)-th posted; wraps as the counters do */
-        if ((int)(atomic_load_explicit(&p->posted, memory_order_acquire) - (k + 1u)) > 0) return;
-        if (i % 64 == 0) {
-            if (clock_now_ns() >= end) return;
-            sched_yield();
-        } else {
-            cpu_relax();
-        }
-    }
-}
 
 static void *worker_main(void *arg)
 {
@@ -49,7 +28,6 @@ static void *worker_main(void *arg)
         const pool_slot *s = &p->slot[k & 1];
         if (s->quit) break;
         if (s->fn) s->fn(s->arg, ws.index);
-        if (s->linger_us) linger(p, k, s->linger_us);
     }
     return NULL;
 }
@@ -109,8 +87,6 @@ pool *pool_create(int threads, int barrier_spin)
     /* the workers and the master; only the workers spin (the master passes
      * spin 0: it never holds a core that a worker needs) */
     barrier_init(&p->bar, (unsigned)threads + 1, (unsigned)threads, barrier_spin);
-    p->oversubscribed = threads > cpu_online_cores();
-    atomic_init(&p->posted, 0);
     /* workers take no asynchronous signals: a handler (SIGINT -> cancel)
      * runs on the application's own threads, never on one the pool joins
      * and frees under it */
@@ -151,26 +127,17 @@ pool *pool_create(int threads, int barrier_spin)
     return p;
 }
 
-static void post(pool *p, pool_task_fn fn, void *arg, int quit, unsigned linger_us)
+void pool_submit(pool *p, pool_task_fn fn, void *arg)
 {
     pool_slot *s = &p->slot[p->submitted & 1];
     s->fn = fn;
     s->arg = arg;
-    s->quit = quit;
-    s->linger_us = p->oversubscribed ? 0 : linger_us;
+    s->quit = 0;
     p->submitted++;
-    atomic_store_explicit(&p->posted, p->submitted, memory_order_release);
-}
-
-void pool_submit_linger(pool *p, pool_task_fn fn, void *arg, unsigned linger_us)
-{
-    post(p, fn, arg, 0, linger_us);
     p->busy = fn != NULL;
     /* the workers own the cores; the master sleeps rather than spins */
     barrier_wait_spin(&p->bar, 0);
 }
-
-void pool_submit(pool *p, pool_task_fn fn, void *arg) { pool_submit_linger(p, fn, arg, 0); }
 
 void pool_sync(pool *p)
 {
@@ -187,7 +154,10 @@ void pool_destroy(pool *p)
 {
     if (!p) return;
     if (p->threads > 0) {
-        post(p, NULL, NULL, 1, 0);
+        pool_slot *s = &p->slot[p->submitted & 1];
+        s->fn = NULL;
+        s->quit = 1;
+        p->submitted++;
         barrier_wait(&p->bar);
         for (int i = 0; i < p->threads; i++) pthread_join(p->tids[i], NULL);
     }

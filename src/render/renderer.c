@@ -4,7 +4,6 @@
  * per frame. The master prepares frame k+1 while the workers render frame
  * k, and shows frame k while they render k+1. Frameless rendering is the
  * other driver (frameless.c); the renderer holds one while it runs. */
-#include <sched.h>
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
@@ -109,24 +108,13 @@ static void render_task(void *arg, int worker)
 }
 
 /* Each worker reads the scene's traversal data into its core's caches
- * (scene/scene_warm.c): a budget of about a core's L2. Then it stays
- * awake for the frame that usually follows within ~0.1 ms (the master
- * has the frame's state to build): a worker asleep in the barrier took
- * 30-60 us to wake, the second one up to ~130 us after the first. */
+ * (scene/scene_warm.c): a budget of about a core's L2. */
 #define WARM_BYTES ((size_t)1 << 20)
-#define WARM_LINGER_US 1000u
-
-typedef struct warm_job {
-    const rtrt_scene *scene;
-    atomic_int done; /* workers done reading: the scene is the caller's again at `threads` */
-} warm_job;
 
 static void warm_task(void *arg, int worker)
 {
     (void)worker;
-    warm_job *j = arg;
-    scene_warm(j->scene, WARM_BYTES);
-    atomic_fetch_add_explicit(&j->done, 1, memory_order_release); /* j is the master's stack: last touch */
+    scene_warm(arg, WARM_BYTES);
 }
 
 rtrt_status rtrt_renderer_create(rtrt_context *ctx, const rtrt_scene *scene, int width, int height,
@@ -140,12 +128,9 @@ rtrt_status rtrt_renderer_create(rtrt_context *ctx, const rtrt_scene *scene, int
      * another renderer's frame or frameless run */
     struct pool *p = ctx->pool;
     int warming = !p->busy;
-    warm_job j = {scene, 0};
-    if (warming) pool_submit_linger(p, warm_task, &j, WARM_LINGER_US);
+    if (warming) pool_submit(p, warm_task, (void *)scene);
     rtrt_status st = renderer_create(ctx, scene, width, height, out);
-    /* the scene is the caller's again once every worker has read it (they
-     * may linger on, awake, for the first frame) */
-    while (warming && atomic_load_explicit(&j.done, memory_order_acquire) < p->threads) sched_yield();
+    if (warming) pool_sync(p); /* the scene is the caller's again */
     return st;
 }
 
