@@ -51,13 +51,22 @@ med = statistics.median
 for k in cmds:
     print("%-8s whole process: wall %.3f s, cpu %.3f s (median of %d); its own frame / ray-tracing time %.4f s"
           % (k, med(wall[k]), med(cpu[k]), rounds, med(own[k]) if own[k] else float("nan")))
-print("tachyon / rtrt: whole-process wall %.2fx, cpu %.2fx; ray tracing / frame %.2fx"
+# the least of each: on a shared machine the median mixes in the rounds
+# where another process held a core
+for k in cmds:
+    print("%-8s least: wall %.3f s, cpu %.3f s; its own frame / ray-tracing time %.4f s"
+          % (k, min(wall[k]), min(cpu[k]), min(own[k]) if own[k] else float("nan")))
+print("tachyon / rtrt: whole-process wall %.2fx, cpu %.2fx; ray tracing / frame %.2fx (least / least %.2fx)"
       % (med(wall["tachyon"]) / med(wall["rtrt"]), med(cpu["tachyon"]) / med(cpu["rtrt"]),
-         med(own["tachyon"]) / med(own["rtrt"]) if own["rtrt"] and own["tachyon"] else float("nan")))
+         med(own["tachyon"]) / med(own["rtrt"]) if own["rtrt"] and own["tachyon"] else float("nan"),
+         min(own["tachyon"]) / min(own["rtrt"]) if own["rtrt"] and own["tachyon"] else float("nan")))
 if base:
-    print("tachyon / base: whole-process wall %.2fx, cpu %.2fx; ray tracing / frame %.2fx"
+    print("tachyon / base: whole-process wall %.2fx, cpu %.2fx; ray tracing / frame %.2fx (least / least %.2fx)"
           % (med(wall["tachyon"]) / med(wall["base"]), med(cpu["tachyon"]) / med(cpu["base"]),
-             med(own["tachyon"]) / med(own["base"]) if own["base"] and own["tachyon"] else float("nan")))
-    print("rtrt / base (after / before): whole-process wall %.2fx, cpu %.2fx"
-          % (med(wall["rtrt"]) / med(wall["base"]), med(cpu["rtrt"]) / med(cpu["base"])))
+             med(own["tachyon"]) / med(own["base"]) if own["base"] and own["tachyon"] else float("nan"),
+             min(own["tachyon"]) / min(own["base"]) if own["base"] and own["tachyon"] else float("nan")))
+    print("rtrt / base (after / before): whole-process wall %.2fx, cpu %.2fx; frame %.2fx (least / least %.2fx)"
+          % (med(wall["rtrt"]) / med(wall["base"]), med(cpu["rtrt"]) / med(cpu["base"]),
+             med(own["rtrt"]) / med(own["base"]) if own["rtrt"] and own["base"] else float("nan"),
+             min(own["rtrt"]) / min(own["base"]) if own["rtrt"] and own["base"] else float("nan")))
 PY
