@@ -2,7 +2,7 @@
  *
  * On this project's VMs (a PVM guest: the hypervisor keeps its own page
  * tables for each process and fills them on first touch) the first touch
- * of each 4 KiB page of the library's code by a process costs ~2.5 us, and
+ * of each 4 KiB page of the library's code by a process costs ~2.3 us, and
  * each 16th of them a guest page fault as well (the file's pages come in
  * 16 at a time), even though the file is in the page cache. A one-shot
  * render first runs the tile kernel, the traversal and the shading inside
