@@ -399,8 +399,9 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
         tile_packets(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, NULL, inv_v);
         return;
     }
-    /* a scene of isosurface volumes: the tile's blocks whose rays can reach
-     * no live macrocell (tile_cull_build) take the miss colour */
+    /* a scene of isosurface volumes: the tile's pixels whose rays can reach
+     * no live macrocell (tile_cull_build) take the miss colour, the others'
+     * primary rays start at their 4x4 block's cull_t */
     int culled_on = packets == 0 && fs->cull_on, culled = 0;
     if (culled_on) {
         /* the tile's pixels inside the image, two rows a word */
