@@ -1471,7 +1471,9 @@ static void test_tile_cull(void)
  * without: iso_ab's cases on the MRI in turn (one, three, translucent,
  * clipped, no macrocells, two isovalues: each change of isovalue starts a
  * new generation of the same masks, so a stale mask would show), rays and
- * whole frames; then two small volumes whose dims are no multiple of 4
+ * whole frames; an isovalue moving by half a level (masks widened round
+ * it, kept while it stays inside, exact again once it stops); then two
+ * small volumes whose dims are no multiple of 4
  * (the blocks at the far faces): f32 with NaN and infinite voxels beside
  * the surface (the masks' exact corner order) and i16 below zero. The
  * masks must be used: blocks filled this generation are counted. */
@@ -1482,6 +1484,9 @@ static void cellmask_on(int on)
     if (on) volume_cellmask_prepare(&cm_test, &cm_scene->volumes[0], &cm_scene->volumes[0].style);
     cm_use = on;
 }
+
+/* cm_test as it is (prepared once a step, as a frame prepares it) */
+static void cellmask_use(int on) { cm_use = on; }
 
 static size_t cellmask_filled(void)
 {
@@ -1575,6 +1580,26 @@ static void test_cellmask(void)
         printf("  case %d: generation %u, %zu blocks masked\n", k, (unsigned)gen, cellmask_filled());
         if (k != 4) CHECK(cellmask_filled() > 200, "case %d: the rays filled only %zu masks", k, cellmask_filled());
         iso_ab_frame(&vs, &st, k, cellmask_on, "frames with and without cell masks");
+    }
+    /* a moving isovalue: masks widened round it (a new generation), kept
+     * while it moves inside them (the same generation, rays still exact),
+     * made exact again once it stays (a new one) */
+    uint32_t g0 = 0;
+    static const float moving[4] = {51.0f, 51.5f, 51.5f, 51.5f};
+    for (int k = 0; k < 4; k++) {
+        st = iso_style(1, &moving[k]);
+        rtrt_scene_set_volume_style(vs.scene, 0, &st);
+        rtrt_scene_commit(vs.scene);
+        cellmask_on(1);
+        uint32_t gen = cm_test ? cm_test->gen : 0;
+        int wide = cm_test && cm_test->wide;
+        if (k == 0) g0 = gen;
+        int want_gen = k < 2 ? (int)g0 : (int)g0 + 1, want_wide = k < 2;
+        CHECK((int)gen == want_gen && wide == want_wide, "moving isovalue step %d: generation %u (want %d), wide %d (want %d)",
+              k, (unsigned)gen, want_gen, wide, want_wide);
+        int hits, occl, differ = iso_rays_differ(&vs, &st, 90 + k, 0, cellmask_use, &hits, &occl);
+        CHECK(differ == 0 && hits > 300, "moving isovalue step %d: %d of 1500 rays differ with cell masks (%d hits)", k,
+              differ, hits);
     }
     cm_use = 0;
     volume_cellmask_enable(1);

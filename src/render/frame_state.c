@@ -39,6 +39,9 @@ void frame_state_free(frame_state *fs)
     fs->cull_t = NULL;
     mem_free(fs->cull_key);
     fs->cull_key = NULL;
+    mem_free(fs->cull_scratch);
+    fs->cull_scratch = NULL;
+    fs->cull_scratch_cap = 0;
     fs->cull_key_len = fs->cull_key_cap = 0;
     fs->cull_cap = 0;
     fs->cull_on = 0;
@@ -92,7 +95,8 @@ void frame_state_copy(frame_state *dst, const frame_state *src)
     volume_cellmask **cellmasks = dst->cellmasks;
     uint64_t *cull = dst->cull;
     float *cull_t = dst->cull_t;
-    unsigned char *cull_key = dst->cull_key;
+    unsigned char *cull_key = dst->cull_key, *cull_scratch = dst->cull_scratch;
+    size_t cull_scratch_cap = dst->cull_scratch_cap;
     size_t cull_key_cap = dst->cull_key_cap;
     size_t cull_cap = dst->cull_cap;
     uint32_t n = dst->volume_count < src->volume_count ? dst->volume_count : src->volume_count;
@@ -102,6 +106,8 @@ void frame_state_copy(frame_state *dst, const frame_state *src)
     dst->cull = cull; /* dst's own buffers, not yet filled: no culling until tile_cull_build */
     dst->cull_t = cull_t;
     dst->cull_key = cull_key;
+    dst->cull_scratch = cull_scratch;
+    dst->cull_scratch_cap = cull_scratch_cap;
     dst->cull_key_cap = cull_key_cap;
     dst->cull_key_len = 0;
     dst->cull_cap = cull_cap;

@@ -38,6 +38,10 @@ typedef struct frame_state {
      * 0: nothing; twice the room, the second half for the next frame's */
     unsigned char *cull_key;
     size_t cull_key_len, cull_key_cap;
+    /* the maps of the workers after the first while they build cull
+     * together (tile_cull.c), merged into cull and cull_t */
+    unsigned char *cull_scratch;
+    size_t cull_scratch_cap;
     /* per volume, the isosurface cell masks of this state's frames
      * (volume_cellmask.h; NULL until prepared, and in copies): owned */
     volume_cellmask **cellmasks;

@@ -30,6 +30,7 @@
 
 #include "../core/memory.h"
 #include "../par/parallel_for.h"
+#include "../par/pool.h"
 #include "tile_kernel.h"
 
 typedef struct cull_proj {
@@ -43,41 +44,7 @@ typedef struct cull_proj {
     int width, height, tiles_x;
     uint64_t *cull;
     float *cull_t;                     /* fs->cull_t */
-    int shared;                        /* marked by several workers at once: atomic updates */
 } cull_proj;
-
-/* The map's two updates: a word's bits set, a start lowered. Both only
- * grow the map (bits are only set, starts only fall), so the map the
- * workers leave is the one a single thread makes, whatever the order. */
-static inline void cull_or(const cull_proj *p, size_t w, uint64_t bits)
-{
-    if (p->shared)
-        __atomic_fetch_or(&p->cull[w], bits, __ATOMIC_RELAXED);
-    else
-        p->cull[w] |= bits;
-}
-static inline void cull_lower(const cull_proj *p, size_t b, float t)
-{
-    if (!p->shared) {
-        p->cull_t[b] = t < p->cull_t[b] ? t : p->cull_t[b];
-        return;
-    }
-    float cur;
-    __atomic_load(&p->cull_t[b], &cur, __ATOMIC_RELAXED);
-    while (t < cur && !__atomic_compare_exchange(&p->cull_t[b], &cur, &t, 1, __ATOMIC_RELAXED, __ATOMIC_RELAXED)) {
-    }
-}
-static inline uint64_t cull_bits(const cull_proj *p, size_t w)
-{
-    return p->shared ? __atomic_load_n(&p->cull[w], __ATOMIC_RELAXED) : p->cull[w];
-}
-static inline float cull_start(const cull_proj *p, size_t b)
-{
-    if (!p->shared) return p->cull_t[b];
-    float t;
-    __atomic_load(&p->cull_t[b], &t, __ATOMIC_RELAXED);
-    return t;
-}
 
 /* The rays' rounding is ~1e-5 of a pixel (the image point in float, the
  * direction normalised in float); the margin is thousands of times that. */
@@ -165,18 +132,20 @@ static int mark_block(void *arg, int level, const int lo[3], const int hi[3])
     if (level == 2) {
         for (int ty = ty0; ty <= ty1; ty++)
             for (int cx = cx0; cx <= cx1; cx++)
-                if (cull_start(p, (size_t)ty * p->tiles_x * TILE_CULL_BLOCKS + (size_t)cx) > t) return 0;
+                if (p->cull_t[(size_t)ty * p->tiles_x * TILE_CULL_BLOCKS + (size_t)cx] > t) return 0;
         for (int y = rc[1]; y <= rc[3]; y++)
             for (int tx = tx0; tx <= tx1; tx++) {
                 uint64_t want = cull_row_bits(rc, tx, y);
-                if ((cull_bits(p, cull_word(p->tiles_x, tx, y)) & want) != want) return 0;
+                if ((p->cull[cull_word(p->tiles_x, tx, y)] & want) != want) return 0;
             }
         return 2;
     }
     for (int y = rc[1]; y <= rc[3]; y++)
-        for (int tx = tx0; tx <= tx1; tx++) cull_or(p, cull_word(p->tiles_x, tx, y), cull_row_bits(rc, tx, y));
-    for (int ty = ty0; ty <= ty1; ty++)
-        for (int cx = cx0; cx <= cx1; cx++) cull_lower(p, (size_t)ty * p->tiles_x * TILE_CULL_BLOCKS + (size_t)cx, t);
+        for (int tx = tx0; tx <= tx1; tx++) p->cull[cull_word(p->tiles_x, tx, y)] |= cull_row_bits(rc, tx, y);
+    for (int ty = ty0; ty <= ty1; ty++) {
+        float *ts = p->cull_t + (size_t)ty * p->tiles_x * TILE_CULL_BLOCKS;
+        for (int cx = cx0; cx <= cx1; cx++) ts[cx] = t < ts[cx] ? t : ts[cx];
+    }
     return 0;
 }
 
@@ -216,9 +185,13 @@ static void cull_key_fill(unsigned char *k, const frame_state *fs, const rtrt_sc
 
 void tile_cull_set(int on) { atomic_store(&cull_off, !on); }
 
-/* One volume's top blocks, marked by the pool's workers. */
+/* One volume's top blocks, marked by the pool's workers, each into a map
+ * of its own (worker 0 into the frame's): the maps only grow (bits set,
+ * starts lowered), so their union is the map one thread makes, whatever
+ * the order; a worker's own map only ever tells it to pass over children
+ * that could add nothing to it. */
 typedef struct cull_task {
-    cull_proj *p;
+    cull_proj *proj; /* one per worker */
     const volume_instance *vi;
     const rtrt_volume_style *st;
     _Atomic int stopped; /* a block at or across the eye's plane: no map */
@@ -226,10 +199,28 @@ typedef struct cull_task {
 
 static void cull_top(void *arg, uint32_t top, int worker)
 {
-    (void)worker;
     cull_task *t = arg;
     if (atomic_load_explicit(&t->stopped, memory_order_relaxed)) return;
-    if (volume_live_blocks_top(t->vi, t->st, top, mark_block, t->p)) atomic_store(&t->stopped, 1);
+    if (volume_live_blocks_top(t->vi, t->st, top, mark_block, &t->proj[worker])) atomic_store(&t->stopped, 1);
+}
+
+/* The workers' maps (1..workers-1) of n tiles in fs->cull_scratch, cleared. */
+static int scratch_maps(frame_state *fs, int workers, size_t n)
+{
+    size_t need = (size_t)(workers - 1) * n * (2 * sizeof(uint64_t) + TILE_CULL_BLOCKS * sizeof(float));
+    if (need > fs->cull_scratch_cap) {
+        unsigned char *b = mem_realloc(fs->cull_scratch, need);
+        if (!b) return -1;
+        fs->cull_scratch = b;
+        fs->cull_scratch_cap = need;
+    }
+    for (int w = 1; w < workers; w++) {
+        uint64_t *c = (uint64_t *)(void *)(fs->cull_scratch + (size_t)(w - 1) * n * (2 * sizeof(uint64_t) + TILE_CULL_BLOCKS * sizeof(float)));
+        float *ct = (float *)(void *)(c + 2 * n);
+        for (size_t i = 0; i < 2 * n; i++) c[i] = 0;
+        for (size_t i = 0; i < n * TILE_CULL_BLOCKS; i++) ct[i] = INFINITY;
+    }
+    return 0;
 }
 
 void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
@@ -285,7 +276,6 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
     if (!(fabs(det) > 1e-12) || !isfinite(det)) return;
     const double *rows[3] = {ru, uf, fr};
     cull_proj p;
-    p.shared = 0;
     p.sx_scale = 0.5 / (double)cb->inv_w;
     p.sy_scale = 0.5 / (double)cb->inv_h;
     p.width = fs->width, p.height = fs->height, p.tiles_x = tiles_x;
@@ -319,10 +309,26 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
          * enough of them (the map was all of a frame's serial part) */
         int tops = volume_live_top_count(vi, &fs->styles[i]);
         if (tops < 0) return;
-        p.shared = pool && tops >= 16;
-        if (p.shared) {
-            cull_task t = {&p, vi, &fs->styles[i], 0};
-            if (parallel_for(pool, (uint32_t)tops, cull_top, &t) || atomic_load(&t.stopped)) return;
+        int workers = pool && tops >= 16 ? pool->threads : 1;
+        cull_proj *proj = workers > 1 && scratch_maps(fs, workers, n) == 0 ? mem_malloc((size_t)workers * sizeof *proj) : NULL;
+        if (proj) {
+            size_t stride = n * (2 * sizeof(uint64_t) + TILE_CULL_BLOCKS * sizeof(float));
+            for (int w = 0; w < workers; w++) {
+                proj[w] = p;
+                if (w > 0) {
+                    proj[w].cull = (uint64_t *)(void *)(fs->cull_scratch + (size_t)(w - 1) * stride);
+                    proj[w].cull_t = (float *)(void *)(proj[w].cull + 2 * n);
+                }
+            }
+            cull_task t = {proj, vi, &fs->styles[i], 0};
+            int bad = parallel_for(pool, (uint32_t)tops, cull_top, &t) || atomic_load(&t.stopped);
+            for (int w = 1; w < workers && !bad; w++) {
+                for (size_t k = 0; k < 2 * n; k++) fs->cull[k] |= proj[w].cull[k];
+                for (size_t k = 0; k < n * TILE_CULL_BLOCKS; k++)
+                    fs->cull_t[k] = proj[w].cull_t[k] < fs->cull_t[k] ? proj[w].cull_t[k] : fs->cull_t[k];
+            }
+            mem_free(proj);
+            if (bad) return;
         } else if (volume_live_blocks(vi, &fs->styles[i], mark_block, &p))
             return;
     }

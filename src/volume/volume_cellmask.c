@@ -43,12 +43,22 @@ void volume_cellmask_prepare(volume_cellmask **cmp, const volume_instance *vi, c
     const rtrt_volume *base = vi->vol;
     for (int k = 0; k < st->iso_count && k < RTRT_MAX_ISOVALUES; k++)
         iso[n++] = base->vscale == 1.0f && base->voffset == 0.0f ? st->iso[k] : (st->iso[k] - base->voffset) / base->vscale;
-    int same = cm->gen != 0 && cm->v == v && cm->iso_n == n;
-    for (int k = 0; same && k < n; k++) same = memcmp(&cm->iso[k], &iso[k], sizeof iso[k]) == 0;
-    if (same) return;
+    int still = cm->gen != 0 && cm->v == v && cm->iso_n == n, inside = still;
+    for (int k = 0; still && k < n; k++) still = memcmp(&cm->last[k], &iso[k], sizeof iso[k]) == 0;
+    for (int k = 0; inside && k < n; k++) inside = iso[k] >= cm->lo[k] && iso[k] <= cm->hi[k];
+    memcpy(cm->last, iso, sizeof iso);
+    if (still ? !cm->wide : inside) return; /* the masks hold these isovalues' cells */
+    /* still (the isovalues stayed, the masks are wide): exact masks; else
+     * the isovalues moved out of the masks: wide ones round the new */
+    float delta = still ? 0.0f : (v->vmax - v->vmin) / 64.0f;
+    if (!(delta >= 0.0f && delta < INFINITY)) delta = 0.0f;
     cm->v = v;
     cm->iso_n = n;
-    memcpy(cm->iso, iso, sizeof iso);
+    cm->wide = delta > 0.0f;
+    for (int k = 0; k < n; k++) {
+        cm->lo[k] = iso[k] - delta;
+        cm->hi[k] = iso[k] + delta;
+    }
     if (++cm->gen == 0) { /* 2^32 changes: no entry may look current */
         for (size_t b = 0; b < blocks; b++) atomic_store_explicit(&cm->e[b].gen, 0, memory_order_relaxed);
         cm->gen = 1;
@@ -73,11 +83,12 @@ void volume_cellmask_free(volume_cellmask *cm)
                 for (int x = 0; x < 5; x++) f[z][y][x] = (float)d[ox[x] + oy[y] + oz[z]];   \
     } while (0)
 
-/* A cell's bit: iso_visit_cell's first test, on the same floats. */
+/* A cell's bit: its corners' range meets an isovalue's interval (for an
+ * interval [iso, iso], iso_visit_cell's first test on the same floats). */
 static inline int cell_live(const volume_cellmask *cm, float mn, float mx)
 {
     for (int k = 0; k < cm->iso_n; k++)
-        if (cm->iso[k] >= mn && cm->iso[k] <= mx) return 1;
+        if (cm->hi[k] >= mn && cm->lo[k] <= mx) return 1;
     return 0;
 }
 

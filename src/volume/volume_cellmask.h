@@ -34,15 +34,25 @@ typedef struct cellmask_entry {
 typedef struct volume_cellmask {
     const rtrt_volume *v;                 /* the volume (time step) the entries describe */
     int iso_n;
-    float iso[RTRT_MAX_ISOVALUES];        /* stored units, as vtrace_begin makes them for a first hit */
+    /* isovalue k's interval: a cell's bit is set where its corners' range
+     * meets one (a superset of the cells that hold isovalue k, which
+     * iso_visit_cell tests itself, so any isovalue inside its interval may
+     * use the masks); [iso, iso] while the isovalues stay, widened to
+     * +-1/64 of the value range while they move, so that a sweep refills
+     * them every few frames rather than every frame. Stored units, as
+     * vtrace_begin makes the isovalues for a first hit. */
+    float lo[RTRT_MAX_ISOVALUES], hi[RTRT_MAX_ISOVALUES];
+    float last[RTRT_MAX_ISOVALUES];       /* the isovalues of the last prepare */
+    int wide;                             /* lo < hi somewhere */
     uint32_t gen;                         /* >= 1 once prepared */
     size_t blocks;                        /* entries: the level-0 macrocells of v */
     cellmask_entry *e;
 } volume_cellmask;
 
 /* Makes *cm describe style st of vi for the frames to come: allocates it
- * on first use, and starts a new generation when the volume step or the
- * isovalues changed. Call only while no ray reads *cm. Leaves *cm NULL
+ * on first use, and starts a new generation when the volume step changed,
+ * an isovalue left its interval, or the isovalues stopped moving under
+ * wide masks. Call only while no ray reads *cm. Leaves *cm NULL
  * (the walk then tests every cell's corners) for a style that is not an
  * isosurface, or without memory. */
 void volume_cellmask_prepare(volume_cellmask **cm, const volume_instance *vi, const rtrt_volume_style *st);

@@ -241,13 +241,13 @@ int volume_ray_voxel_span(const volume_instance *vi, const rtrt_volume_style *st
     return volume_ray_to_voxel(vi, st, r, o, d, clo, chi, t0, t1);
 }
 
-/* The frame's cell masks, where they were made for vt's very isovalues
- * (an occlusion walk leaves out the translucent ones). */
+/* The frame's cell masks, where they were made for vt's isovalues, each
+ * inside its interval (an occlusion walk leaves out the translucent ones). */
 static inline void use_cellmask(vtrace *vt, const volume_cellmask *cm)
 {
     if (!cm || cm->v != vt->v || cm->iso_n != vt->iso_n) return;
     for (int k = 0; k < vt->iso_n; k++)
-        if (memcmp(&cm->iso[k], &vt->iso[k], sizeof vt->iso[k]) != 0) return;
+        if (!(vt->iso[k] >= cm->lo[k] && vt->iso[k] <= cm->hi[k])) return;
     vt->cm = cm;
 }
 
