@@ -1491,7 +1491,7 @@ static void cellmask_use(int on) { cm_use = on; }
 static size_t cellmask_filled(void)
 {
     size_t n = 0;
-    for (size_t b = 0; cm_test && b < cm_test->blocks; b++) n += cm_test->e[b].gen == cm_test->gen;
+    for (size_t b = 0; cm_test && cm_test->gen && b < cm_test->blocks; b++) n += cm_test->e[b].gen == cm_test->gen;
     return n;
 }
 
@@ -1519,8 +1519,9 @@ static void cellmask_ball(rtrt_voxel_type t, int nx, int ny, int nz, int holes)
     rtrt_volume_style st = iso_style(1, &iso);
     vol_scene vs = make_scene(&d, t == RTRT_VOXEL_I16 ? (const void *)s : (const void *)f, &st);
     cm_scene = vs.scene;
-    cellmask_on(1);
-    CHECK(cm_test != NULL, "no masks for an isosurface style");
+    cellmask_on(1); /* a first isovalue: a jump, no masks yet */
+    cellmask_on(1); /* the same again: exact masks */
+    CHECK(cm_test != NULL && cm_test->iso_n == 1 && cm_test->gen == 1, "no masks for an isosurface style");
     int hits = 0, occl = 0, differ = 0;
     vec3 c = v3(0.5f * nx, 0.4f * ny, 0.55f * nz);
     for (int i = 0; i < 600; i++) {
@@ -1565,12 +1566,16 @@ static void test_cellmask(void)
         rtrt_scene_set_volume_style(vs.scene, 0, &st);
         rtrt_scene_commit(vs.scene);
         uint32_t was = cm_test ? cm_test->gen : 0;
+        /* case 4 walks every cell (no macrocells: no masks); the others each
+         * jump to other isovalues: no masks for that frame, then, as they
+         * stay, exact ones, a new generation, none of it filled yet */
+        cellmask_on(1);
+        if (k != 4) CHECK(cm_test && cm_test->iso_n == 0, "case %d: masks kept across a jump of the isovalues", k);
         cellmask_on(1);
         uint32_t gen = cm_test ? cm_test->gen : 0;
-        /* case 4 walks every cell (no macrocells: no masks); the others each
-         * change the isovalues, so a new generation, none of it filled yet */
-        if (k != 4) CHECK(gen == was + 1 && cellmask_filled() == 0, "case %d: generation %u after %u, %zu blocks already filled",
-                          k, (unsigned)gen, (unsigned)was, cellmask_filled());
+        if (k != 4) CHECK(gen == was + 1 && cellmask_filled() == 0 && !cm_test->wide,
+                          "case %d: generation %u after %u, %zu blocks already filled", k, (unsigned)gen, (unsigned)was,
+                          cellmask_filled());
         for (int ortho = 0; ortho < 2; ortho++) {
             int hits, occl, differ = iso_rays_differ(&vs, &st, 70 + k + 10 * ortho, ortho, cellmask_on, &hits, &occl);
             CHECK(differ == 0, "case %d%s: %d of 1500 rays differ with cell masks", k, ortho ? " (parallel rays)" : "",
@@ -1585,18 +1590,21 @@ static void test_cellmask(void)
      * while it moves inside them (the same generation, rays still exact),
      * made exact again once it stays (a new one) */
     uint32_t g0 = 0;
-    static const float moving[4] = {51.0f, 51.5f, 51.5f, 51.5f};
+    /* 51: a jump from two isovalues (no masks); 51.5: half a level on
+     * (wide masks); 52: inside them (kept); 52 again: staying (exact) */
+    static const float moving[4] = {51.0f, 51.5f, 52.0f, 52.0f};
     for (int k = 0; k < 4; k++) {
         st = iso_style(1, &moving[k]);
         rtrt_scene_set_volume_style(vs.scene, 0, &st);
         rtrt_scene_commit(vs.scene);
         cellmask_on(1);
         uint32_t gen = cm_test ? cm_test->gen : 0;
-        int wide = cm_test && cm_test->wide;
-        if (k == 0) g0 = gen;
-        int want_gen = k < 2 ? (int)g0 : (int)g0 + 1, want_wide = k < 2;
-        CHECK((int)gen == want_gen && wide == want_wide, "moving isovalue step %d: generation %u (want %d), wide %d (want %d)",
-              k, (unsigned)gen, want_gen, wide, want_wide);
+        int on = cm_test && cm_test->iso_n == 1, wide = on && cm_test->wide;
+        if (k == 1) g0 = gen;
+        int want_on = k > 0, want_gen = k < 3 ? (int)g0 : (int)g0 + 1, want_wide = k == 1 || k == 2;
+        CHECK(on == want_on && (!on || ((int)gen == want_gen && wide == want_wide)),
+              "moving isovalue step %d: masks %d (want %d), generation %u (want %d), wide %d (want %d)", k, on, want_on,
+              (unsigned)gen, want_gen, wide, want_wide);
         int hits, occl, differ = iso_rays_differ(&vs, &st, 90 + k, 0, cellmask_use, &hits, &occl);
         CHECK(differ == 0 && hits > 300, "moving isovalue step %d: %d of 1500 rays differ with cell masks (%d hits)", k,
               differ, hits);

@@ -2,6 +2,7 @@
  * macrocells (volume_cellmask.h). */
 #include "volume_cellmask.h"
 
+#include <math.h>
 #include <string.h>
 
 #include "../core/memory.h"
@@ -43,15 +44,32 @@ void volume_cellmask_prepare(volume_cellmask **cmp, const volume_instance *vi, c
     const rtrt_volume *base = vi->vol;
     for (int k = 0; k < st->iso_count && k < RTRT_MAX_ISOVALUES; k++)
         iso[n++] = base->vscale == 1.0f && base->voffset == 0.0f ? st->iso[k] : (st->iso[k] - base->voffset) / base->vscale;
-    int still = cm->gen != 0 && cm->v == v && cm->iso_n == n, inside = still;
-    for (int k = 0; still && k < n; k++) still = memcmp(&cm->last[k], &iso[k], sizeof iso[k]) == 0;
+    /* moved: the isovalues are not the last prepare's; valid: masks exist
+     * for this volume step and as many isovalues; inside: each within its
+     * interval (so the masks hold its cells) */
+    int moved = cm->last_n != n, valid = cm->gen != 0 && cm->v == v && cm->iso_n == n, inside = valid;
+    for (int k = 0; !moved && k < n; k++) moved = memcmp(&cm->last[k], &iso[k], sizeof iso[k]) != 0;
     for (int k = 0; inside && k < n; k++) inside = iso[k] >= cm->lo[k] && iso[k] <= cm->hi[k];
-    memcpy(cm->last, iso, sizeof iso);
-    if (still ? !cm->wide : inside) return; /* the masks hold these isovalues' cells */
-    /* still (the isovalues stayed, the masks are wide): exact masks; else
-     * the isovalues moved out of the masks: wide ones round the new */
-    float delta = still ? 0.0f : (v->vmax - v->vmin) / 64.0f;
+    float delta = (v->vmax - v->vmin) / 64.0f, step = INFINITY;
     if (!(delta >= 0.0f && delta < INFINITY)) delta = 0.0f;
+    if (cm->last_n == n) {
+        step = 0.0f;
+        for (int k = 0; k < n; k++) step = fmaxf(step, fabsf(iso[k] - cm->last[k]));
+    }
+    memcpy(cm->last, iso, sizeof iso);
+    cm->last_n = n;
+    if (moved ? inside : inside && !cm->wide) return; /* the masks hold these isovalues' cells */
+    if (moved && !(step < delta)) {
+        /* a jump (a sweep's big steps, a new volume): masks made now would
+         * serve this frame only and cost more than they save (on the 1 GiB
+         * phantom 10 ms a frame); none until the isovalues stay or move
+         * slowly */
+        cm->iso_n = 0;
+        return;
+    }
+    /* staying (after wide masks or none): exact masks; moving slowly: wide
+     * ones round the new isovalues */
+    if (!moved) delta = 0.0f;
     cm->v = v;
     cm->iso_n = n;
     cm->wide = delta > 0.0f;

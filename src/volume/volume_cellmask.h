@@ -33,7 +33,7 @@ typedef struct cellmask_entry {
 
 typedef struct volume_cellmask {
     const rtrt_volume *v;                 /* the volume (time step) the entries describe */
-    int iso_n;
+    int iso_n;                            /* 0: no masks for the frames to come */
     /* isovalue k's interval: a cell's bit is set where its corners' range
      * meets one (a superset of the cells that hold isovalue k, which
      * iso_visit_cell tests itself, so any isovalue inside its interval may
@@ -43,6 +43,7 @@ typedef struct volume_cellmask {
      * vtrace_begin makes the isovalues for a first hit. */
     float lo[RTRT_MAX_ISOVALUES], hi[RTRT_MAX_ISOVALUES];
     float last[RTRT_MAX_ISOVALUES];       /* the isovalues of the last prepare */
+    int last_n;                           /* their count (0: none yet) */
     int wide;                             /* lo < hi somewhere */
     uint32_t gen;                         /* >= 1 once prepared */
     size_t blocks;                        /* entries: the level-0 macrocells of v */
