@@ -1457,8 +1457,38 @@ static void test_tile_cull(void)
                     memcmp(kept.cull_t, fresh.cull_t, n * TILE_CULL_BLOCKS * sizeof(float));
         frame_state_free(&fresh);
     }
+    /* a moving isovalue: the map is built wider than the isovalue (a
+     * superset of a fresh build's marks, starts no later), kept while the
+     * isovalue stays inside, and made exact again once it stops */
+    static const float drag[5] = {50.5f, 51.0f, 51.5f, 51.5f, 51.5f};
+    int drag_bad = 0;
+    for (int step = 0; step < 5; step++) {
+        rtrt_frame_desc f = {{eyes[0][0], eyes[0][1], {0, 0, 1}, 40}, {RTRT_SCHEDULE_LINEAR, 0}, 0, 0, 1, 0, 0, 0};
+        st = iso_style(1, &drag[step]);
+        rtrt_scene_set_volume_style(vs.scene, 0, &st);
+        rtrt_scene_commit(vs.scene);
+        frame_state fresh;
+        CHECK(frame_state_init(&fresh, 1) == 0, "frame state");
+        CHECK(frame_state_build(&kept, vs.ctx, vs.scene, &f, W, H) == RTRT_OK && frame_state_build(&fresh, vs.ctx, vs.scene, &f, W, H) == RTRT_OK,
+              "build");
+        tile_cull_build(&kept, vs.scene, step % 2 ? vs.ctx->pool : NULL);
+        tile_cull_build(&fresh, vs.scene, NULL);
+        size_t n = (size_t)((W + TILE_W - 1) / TILE_W) * ((H + TILE_H - 1) / TILE_H);
+        int wide = kept.cull_wide, want_wide = step == 1 || step == 2, sub = kept.cull_on && fresh.cull_on;
+        for (size_t k = 0; sub && k < 2 * n; k++) sub = (fresh.cull[k] & ~kept.cull[k]) == 0;
+        for (size_t k = 0; sub && k < n * TILE_CULL_BLOCKS; k++) sub = kept.cull_t[k] <= fresh.cull_t[k];
+        int equal = memcmp(kept.cull, fresh.cull, 2 * n * sizeof *kept.cull) == 0 &&
+                    memcmp(kept.cull_t, fresh.cull_t, n * TILE_CULL_BLOCKS * sizeof(float)) == 0;
+        if (!sub || wide != want_wide || (!want_wide && !equal)) {
+            drag_bad++;
+            printf("  drag step %d (isovalue %g): superset %d, wide %d (want %d), equal %d\n", step, drag[step], sub, wide,
+                   want_wide, equal);
+        }
+        frame_state_free(&fresh);
+    }
     frame_state_free(&kept);
     CHECK(kept_bad == 0, "%d of 4 maps kept from the frame before differ from a fresh build", kept_bad);
+    CHECK(drag_bad == 0, "%d of 5 maps of a moving isovalue are not a fresh build's superset (exact once it stops)", drag_bad);
     iso_ab_frames(&vs, tile_cull_on, "culled and unculled frames");
     free_scene(&placed);
     free_scene(&vs);

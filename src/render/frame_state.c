@@ -42,6 +42,9 @@ void frame_state_free(frame_state *fs)
     mem_free(fs->cull_scratch);
     fs->cull_scratch = NULL;
     fs->cull_scratch_cap = 0;
+    mem_free(fs->cull_iso);
+    fs->cull_iso = NULL;
+    fs->cull_iso_cap = 0;
     fs->cull_key_len = fs->cull_key_cap = 0;
     fs->cull_cap = 0;
     fs->cull_on = 0;
@@ -96,6 +99,8 @@ void frame_state_copy(frame_state *dst, const frame_state *src)
     uint64_t *cull = dst->cull;
     float *cull_t = dst->cull_t;
     unsigned char *cull_key = dst->cull_key, *cull_scratch = dst->cull_scratch;
+    float *cull_iso = dst->cull_iso;
+    size_t cull_iso_cap = dst->cull_iso_cap;
     size_t cull_scratch_cap = dst->cull_scratch_cap;
     size_t cull_key_cap = dst->cull_key_cap;
     size_t cull_cap = dst->cull_cap;
@@ -107,6 +112,8 @@ void frame_state_copy(frame_state *dst, const frame_state *src)
     dst->cull_t = cull_t;
     dst->cull_key = cull_key;
     dst->cull_scratch = cull_scratch;
+    dst->cull_iso = cull_iso;
+    dst->cull_iso_cap = cull_iso_cap;
     dst->cull_scratch_cap = cull_scratch_cap;
     dst->cull_key_cap = cull_key_cap;
     dst->cull_key_len = 0;

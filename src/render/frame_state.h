@@ -38,6 +38,12 @@ typedef struct frame_state {
      * 0: nothing; twice the room, the second half for the next frame's */
     unsigned char *cull_key;
     size_t cull_key_len, cull_key_cap;
+    /* the isovalues' intervals the map holds (tile_cull.c: per volume and
+     * isovalue lo, hi and the last isovalue, true units), and whether
+     * they are wider than the isovalues */
+    float *cull_iso;
+    size_t cull_iso_cap;
+    int cull_wide;
     /* the maps of the workers after the first while they build cull
      * together (tile_cull.c), merged into cull and cull_t */
     unsigned char *cull_scratch;

@@ -178,8 +178,11 @@ static void cull_key_fill(unsigned char *k, const frame_state *fs, const rtrt_sc
         k += sizeof vi->vol;
         memcpy(k, &vi->origin, sizeof vi->origin);
         k += sizeof vi->origin;
-        memcpy(k, &fs->styles[i], sizeof fs->styles[i]);
-        k += sizeof fs->styles[i];
+        /* the style but its isovalues, which cull_iso keeps as intervals */
+        rtrt_volume_style st = fs->styles[i];
+        memset(st.iso, 0, sizeof st.iso);
+        memcpy(k, &st, sizeof st);
+        k += sizeof st;
     }
 }
 
@@ -194,6 +197,7 @@ typedef struct cull_task {
     cull_proj *proj; /* one per worker */
     const volume_instance *vi;
     const rtrt_volume_style *st;
+    float widen;         /* volume_live_blocks_top's */
     _Atomic int stopped; /* a block at or across the eye's plane: no map */
 } cull_task;
 
@@ -201,7 +205,7 @@ static void cull_top(void *arg, uint32_t top, int worker)
 {
     cull_task *t = arg;
     if (atomic_load_explicit(&t->stopped, memory_order_relaxed)) return;
-    if (volume_live_blocks_top(t->vi, t->st, top, mark_block, &t->proj[worker])) atomic_store(&t->stopped, 1);
+    if (volume_live_blocks_top(t->vi, t->st, t->widen, top, mark_block, &t->proj[worker])) atomic_store(&t->stopped, 1);
 }
 
 /* The workers' maps (1..workers-1) of n tiles in fs->cull_scratch, cleared. */
@@ -247,10 +251,57 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
     unsigned char *key = fs->cull_key + klen;
     memset(key, 0, klen);
     cull_key_fill(key, fs, s);
-    if (fs->cull_key_len == klen && memcmp(fs->cull_key, key, klen) == 0) {
-        fs->cull_on = 1; /* built for this very frame's camera and styles */
+    /* the isovalues against the intervals the map was built for (per
+     * volume and isovalue: lo, hi and the last isovalue, true units) */
+    size_t niso = (size_t)s->volumes_count * RTRT_MAX_ISOVALUES;
+    if (niso > fs->cull_iso_cap) {
+        float *c = mem_realloc(fs->cull_iso, 3 * niso * sizeof *c);
+        if (!c) return;
+        fs->cull_iso = c;
+        fs->cull_iso_cap = niso;
+        fs->cull_key_len = 0;
+    }
+    float *ilo = fs->cull_iso, *ihi = ilo + niso, *ilast = ihi + niso;
+    int same = fs->cull_key_len == klen && memcmp(fs->cull_key, key, klen) == 0, inside = same, moved = !same;
+    for (uint32_t i = 0; i < s->volumes_count; i++)
+        for (int k = 0; k < fs->styles[i].iso_count && k < RTRT_MAX_ISOVALUES; k++) {
+            size_t j = (size_t)i * RTRT_MAX_ISOVALUES + (size_t)k;
+            float iso = fs->styles[i].iso[k];
+            inside &= iso >= ilo[j] && iso <= ihi[j];
+            moved |= memcmp(&iso, &ilast[j], sizeof iso) != 0;
+        }
+    if (inside && (moved || !fs->cull_wide)) {
+        /* built for this camera and styles, with intervals that hold these
+         * isovalues; once they stop, the map is made exact again */
+        for (uint32_t i = 0; i < s->volumes_count; i++)
+            for (int k = 0; k < fs->styles[i].iso_count && k < RTRT_MAX_ISOVALUES; k++)
+                ilast[(size_t)i * RTRT_MAX_ISOVALUES + (size_t)k] = fs->styles[i].iso[k];
+        fs->cull_on = 1;
         return;
     }
+    /* per volume, how far the map reaches round each isovalue: while they
+     * move a little (a sweep, a drag), 1/64 of the value range, so that
+     * the next frames keep the map; else exactly the isovalues */
+    float widen[64];
+    for (uint32_t i = 0; i < s->volumes_count; i++) {
+        float step = same ? 0.0f : INFINITY, vlo, vhi;
+        for (int k = 0; same && k < fs->styles[i].iso_count && k < RTRT_MAX_ISOVALUES; k++)
+            step = fmaxf(step, fabsf(fs->styles[i].iso[k] - ilast[(size_t)i * RTRT_MAX_ISOVALUES + (size_t)k]));
+        volume_true_range(volume_step(s->volumes[i].vol, fs->styles[i].time), &vlo, &vhi);
+        float delta = (vhi - vlo) / 64.0f;
+        if (!(delta > 0.0f && delta < INFINITY)) delta = 0.0f;
+        float w = moved && step > 0.0f && step < delta ? delta : 0.0f;
+        if (i < 64) widen[i] = w;
+        for (int k = 0; k < RTRT_MAX_ISOVALUES; k++) {
+            size_t j = (size_t)i * RTRT_MAX_ISOVALUES + (size_t)k;
+            float iso = k < fs->styles[i].iso_count ? fs->styles[i].iso[k] : 0.0f;
+            ilo[j] = iso - (i < 64 ? w : 0.0f);
+            ihi[j] = iso + (i < 64 ? w : 0.0f);
+            ilast[j] = iso;
+        }
+    }
+    fs->cull_wide = 0;
+    for (uint32_t i = 0; i < s->volumes_count && i < 64; i++) fs->cull_wide |= widen[i] > 0.0f;
     fs->cull_key_len = 0;
     int tiles_x = (fs->width + TILE_W - 1) / TILE_W, tiles_y = (fs->height + TILE_H - 1) / TILE_H;
     size_t n = (size_t)tiles_x * (size_t)tiles_y;
@@ -320,7 +371,7 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
                     proj[w].cull_t = (float *)(void *)(proj[w].cull + 2 * n);
                 }
             }
-            cull_task t = {proj, vi, &fs->styles[i], 0};
+            cull_task t = {proj, vi, &fs->styles[i], i < 64 ? widen[i] : 0.0f, 0};
             int bad = parallel_for(pool, (uint32_t)tops, cull_top, &t) || atomic_load(&t.stopped);
             for (int w = 1; w < workers && !bad; w++) {
                 for (size_t k = 0; k < 2 * n; k++) fs->cull[k] |= proj[w].cull[k];
@@ -329,8 +380,9 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
             }
             mem_free(proj);
             if (bad) return;
-        } else if (volume_live_blocks(vi, &fs->styles[i], mark_block, &p))
-            return;
+        } else
+            for (int top = 0; top < tops; top++)
+                if (volume_live_blocks_top(vi, &fs->styles[i], i < 64 ? widen[i] : 0.0f, (uint32_t)top, mark_block, &p)) return;
     }
     fs->cull_on = 1;
     memmove(fs->cull_key, key, klen);

@@ -146,10 +146,12 @@ int volume_live_blocks(const volume_instance *vi, const rtrt_volume_style *st, v
 /* The same, one top-level block at a time (any order, any thread: each
  * call reads only the volume): their count (-1 where st is no isosurface
  * walked through the macrocells), and top block `top`'s boxes, 0 when
- * given or passed over, -1 when fn stopped. */
+ * given or passed over, -1 when fn stopped. widen > 0 gives the blocks
+ * whose range meets [iso - widen, iso + widen] (true units) for some
+ * isovalue: a superset, which holds every isovalue in those intervals. */
 int volume_live_top_count(const volume_instance *vi, const rtrt_volume_style *st);
-int volume_live_blocks_top(const volume_instance *vi, const rtrt_volume_style *st, uint32_t top, volume_block_fn fn,
-                           void *arg);
+int volume_live_blocks_top(const volume_instance *vi, const rtrt_volume_style *st, float widen, uint32_t top,
+                           volume_block_fn fn, void *arg);
 /* Scene hooks (volume_trace.c). cm: the frame's cell masks for this
  * volume (volume_cellmask.h), or NULL. */
 typedef struct volume_cellmask volume_cellmask;

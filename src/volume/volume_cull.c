@@ -14,41 +14,57 @@
 
 #include <math.h>
 
-static int range_live(const float *iso, int n, const float *mm)
+/* Whether the range mm meets one of the n intervals [lo[k], hi[k]]
+ * (for lo = hi = iso: iso >= mm[0] && iso <= mm[1], the walk's test). */
+static int range_live(const float *lo, const float *hi, int n, const float *mm)
 {
     for (int k = 0; k < n; k++)
-        if (iso[k] >= mm[0] && iso[k] <= mm[1]) return 1;
+        if (hi[k] >= mm[0] && lo[k] <= mm[1]) return 1;
     return 0;
 }
 
 /* The first-hit walk's isovalues in stored units, as vtrace_begin converts
  * them; their count, or -1 where the walk is not an isosurface through the
  * macrocells. */
-static int live_isos(const volume_instance *vi, const rtrt_volume_style *st, float iso[RTRT_MAX_ISOVALUES])
+static inline float stored(const rtrt_volume *base, float val)
+{
+    return base->vscale == 1.0f && base->voffset == 0.0f ? val : (val - base->voffset) / base->vscale;
+}
+
+/* widen > 0: each isovalue's interval [iso - widen, iso + widen] (true
+ * units) in stored units, in order; 0: [iso, iso] as vtrace_begin converts
+ * iso. */
+static int live_isos(const volume_instance *vi, const rtrt_volume_style *st, float widen, float lo[RTRT_MAX_ISOVALUES],
+                     float hi[RTRT_MAX_ISOVALUES])
 {
     if (st->mode != RTRT_VOLUME_ISOSURFACE || st->no_macrocells) return -1;
     const rtrt_volume *base = vi->vol;
     int n = 0;
-    for (int k = 0; k < st->iso_count && k < RTRT_MAX_ISOVALUES; k++) {
-        float val = st->iso[k];
-        iso[n++] = base->vscale == 1.0f && base->voffset == 0.0f ? val : (val - base->voffset) / base->vscale;
+    for (int k = 0; k < st->iso_count && k < RTRT_MAX_ISOVALUES; k++, n++) {
+        if (!(widen > 0.0f)) {
+            lo[n] = hi[n] = stored(base, st->iso[k]);
+            continue;
+        }
+        float a = stored(base, st->iso[k] - widen), b = stored(base, st->iso[k] + widen);
+        lo[n] = a < b ? a : b;
+        hi[n] = a < b ? b : a;
     }
     return n;
 }
 
 int volume_live_top_count(const volume_instance *vi, const rtrt_volume_style *st)
 {
-    float iso[RTRT_MAX_ISOVALUES];
-    if (live_isos(vi, st, iso) < 0) return -1;
+    float lo[RTRT_MAX_ISOVALUES], hi[RTRT_MAX_ISOVALUES];
+    if (live_isos(vi, st, 0.0f, lo, hi) < 0) return -1;
     const macro_level *T = &volume_step(vi->vol, st->time)->macro[MACRO_LEVELS - 1];
     return T->dims[0] * T->dims[1] * T->dims[2];
 }
 
-int volume_live_blocks_top(const volume_instance *vi, const rtrt_volume_style *st, uint32_t top, volume_block_fn fn,
-                           void *arg)
+int volume_live_blocks_top(const volume_instance *vi, const rtrt_volume_style *st, float widen, uint32_t top,
+                           volume_block_fn fn, void *arg)
 {
-    float iso[RTRT_MAX_ISOVALUES];
-    int iso_n = live_isos(vi, st, iso);
+    float lo[RTRT_MAX_ISOVALUES], hi[RTRT_MAX_ISOVALUES];
+    int iso_n = live_isos(vi, st, widen, lo, hi);
     if (iso_n < 0) return -1;
     if (iso_n == 0) return 0; /* vtrace_begin: no isovalue, no hit */
     const rtrt_volume *v = volume_step(vi->vol, st->time);
@@ -58,7 +74,7 @@ int volume_live_blocks_top(const volume_instance *vi, const rtrt_volume_style *s
     int tx = (int)(top % (uint32_t)T->dims[0]), ty = (int)(top / (uint32_t)T->dims[0] % (uint32_t)T->dims[1]),
         tz = (int)(top / ((uint32_t)T->dims[0] * (uint32_t)T->dims[1]));
     const float *tm = T->minmax + 2 * (size_t)top;
-    if (!range_live(iso, iso_n, tm)) return 0;
+    if (!range_live(lo, hi, iso_n, tm)) return 0;
     /* the top block's own box first: fn may find it adds nothing */
     int tlo[3] = {tx * T->cells_per_block, ty * T->cells_per_block, tz * T->cells_per_block};
     int thi[3] = {tlo[0] + T->cells_per_block < v->dims[0] - 1 ? tlo[0] + T->cells_per_block : v->dims[0] - 1,
@@ -74,7 +90,7 @@ int volume_live_blocks_top(const volume_instance *vi, const rtrt_volume_style *s
         for (int y = ty * ratio; y < y1; y++)
             for (int x = tx * ratio; x < x1; x++) {
                 const float *mm = L->minmax + 2 * ((size_t)x + (size_t)L->dims[0] * ((size_t)y + (size_t)L->dims[1] * z));
-                if (!range_live(iso, iso_n, mm)) continue;
+                if (!range_live(lo, hi, iso_n, mm)) continue;
                 /* the block's cells x*bs .. x*bs + bs - 1, the last cell at dims - 2 */
                 int lo[3] = {x * bs, y * bs, z * bs};
                 int hi[3] = {lo[0] + bs < v->dims[0] - 1 ? lo[0] + bs : v->dims[0] - 1,
@@ -90,6 +106,6 @@ int volume_live_blocks(const volume_instance *vi, const rtrt_volume_style *st, v
     int n = volume_live_top_count(vi, st);
     if (n < 0) return -1;
     for (int t = 0; t < n; t++)
-        if (volume_live_blocks_top(vi, st, (uint32_t)t, fn, arg)) return -1;
+        if (volume_live_blocks_top(vi, st, 0.0f, (uint32_t)t, fn, arg)) return -1;
     return 0;
 }
