@@ -1355,6 +1355,20 @@ static vol_scene mri_scene_placed(const rtrt_volume_style *st)
     return vs;
 }
 
+/* Frame f's cull map into kept (built on the map it holds, with pool or
+ * not) and into a fresh frame state (on this thread): fresh is the caller's
+ * to free. */
+static void cull_pair(vol_scene *vs, const rtrt_frame_desc *f, int w, int h, frame_state *kept, struct pool *pool,
+                      frame_state *fresh)
+{
+    CHECK(frame_state_init(fresh, 1) == 0, "frame state");
+    CHECK(frame_state_build(kept, vs->ctx, vs->scene, f, w, h) == RTRT_OK &&
+              frame_state_build(fresh, vs->ctx, vs->scene, f, w, h) == RTRT_OK,
+          "build");
+    tile_cull_build(kept, vs->scene, pool);
+    tile_cull_build(fresh, vs->scene, NULL);
+}
+
 static void test_tile_cull(void)
 {
     rtrt_volume_style st = iso_ab_style(0);
@@ -1447,11 +1461,7 @@ static void test_tile_cull(void)
             rtrt_scene_commit(vs.scene);
         }
         frame_state fresh;
-        CHECK(frame_state_init(&fresh, 1) == 0, "frame state");
-        CHECK(frame_state_build(&kept, vs.ctx, vs.scene, &f, W, H) == RTRT_OK && frame_state_build(&fresh, vs.ctx, vs.scene, &f, W, H) == RTRT_OK,
-              "build");
-        tile_cull_build(&kept, vs.scene, NULL);
-        tile_cull_build(&fresh, vs.scene, vs.ctx->pool); /* the workers' map is the one thread's */
+        cull_pair(&vs, &f, W, H, &kept, step % 2 ? vs.ctx->pool : NULL, &fresh); /* the workers' map is the one thread's */
         size_t n = (size_t)((W + TILE_W - 1) / TILE_W) * ((H + TILE_H - 1) / TILE_H);
         kept_bad += kept.cull_on != fresh.cull_on || !fresh.cull_on || memcmp(kept.cull, fresh.cull, 2 * n * sizeof *kept.cull) ||
                     memcmp(kept.cull_t, fresh.cull_t, n * TILE_CULL_BLOCKS * sizeof(float));
@@ -1468,11 +1478,7 @@ static void test_tile_cull(void)
         rtrt_scene_set_volume_style(vs.scene, 0, &st);
         rtrt_scene_commit(vs.scene);
         frame_state fresh;
-        CHECK(frame_state_init(&fresh, 1) == 0, "frame state");
-        CHECK(frame_state_build(&kept, vs.ctx, vs.scene, &f, W, H) == RTRT_OK && frame_state_build(&fresh, vs.ctx, vs.scene, &f, W, H) == RTRT_OK,
-              "build");
-        tile_cull_build(&kept, vs.scene, step % 2 ? vs.ctx->pool : NULL);
-        tile_cull_build(&fresh, vs.scene, NULL);
+        cull_pair(&vs, &f, W, H, &kept, step % 2 ? vs.ctx->pool : NULL, &fresh);
         size_t n = (size_t)((W + TILE_W - 1) / TILE_W) * ((H + TILE_H - 1) / TILE_H);
         int wide = kept.cull_wide, want_wide = step == 1 || step == 2, sub = kept.cull_on && fresh.cull_on;
         for (size_t k = 0; sub && k < 2 * n; k++) sub = (fresh.cull[k] & ~kept.cull[k]) == 0;
