@@ -1,7 +1,8 @@
 /* volume_cellmask.h — for one set of isovalues, which cells of each
  * level-0 macrocell hold one of them: 64 bits a block (its 4x4x4 cells),
- * found the first time a ray enters the block and kept until the isovalues
- * change (issue 12).
+ * found the first time a ray enters the block and kept while the
+ * isovalues stay (or move a little: then for intervals round them); none
+ * for a frame whose isovalues jumped (issue 12).
  *
  * Why: in a block whose range holds an isovalue, most of the cells a ray
  * crosses do not (on the MRI 7 in 10); each of them cost the walk its 8
@@ -10,7 +11,9 @@
  * reach iso_visit_cell's tests, so every hit keeps its bits.
  *
  * Why lazily, per block: a new isovalue then costs only the blocks rays
- * reach (a sweep changes it every frame), not a pass over the volume.
+ * reach, not a pass over the volume. Why none after a jump: masks made for
+ * one frame cost more to fill than they save (the 1 GiB phantom's sweep:
+ * 10 ms a frame).
  * Why per frame slot (frame_state), not per volume: a slot's masks change
  * only while no worker renders it (the renderer prepares one slot while the
  * workers render the other), so the generation a worker reads is fixed for
@@ -26,7 +29,7 @@
 
 /* One level-0 block's mask: its bits are valid when gen is the mask's. */
 typedef struct cellmask_entry {
-    _Atomic uint64_t bits; /* bit x + 4 y + 16 z: cell (4 bx + x, 4 by + y, 4 bz + z) holds an isovalue */
+    _Atomic uint64_t bits; /* bit x + 4 y + 16 z: cell (4 bx + x, 4 by + y, 4 bz + z) meets an isovalue's interval */
     _Atomic uint32_t gen;
     uint32_t pad_;
 } cellmask_entry;
