@@ -84,47 +84,91 @@ static int frustum_misses(const tile_frustum *fr, double lx, double ly, double l
 
 #if defined(__AVX2__)
 
+/* frustum_misses for four children at once: the same grown corners, and
+ * each plane's largest value as max(n lo, n hi) an axis (the corner the
+ * sign of n picks; both 0 where n is); the frustum's values broadcast once
+ * a tile. */
+typedef struct frustum_lanes {
+    __m256d n[5][3], g, ex, ey, ez;
+} frustum_lanes;
+
+static void lanes_init(frustum_lanes *l, const tile_frustum *fr)
+{
+    for (int p = 0; p < 5; p++)
+        for (int k = 0; k < 3; k++) l->n[p][k] = _mm256_set1_pd(fr->n[p][k]);
+    l->g = _mm256_set1_pd(fr->grow);
+    l->ex = _mm256_set1_pd(fr->eye[0]), l->ey = _mm256_set1_pd(fr->eye[1]), l->ez = _mm256_set1_pd(fr->eye[2]);
+}
+
+/* Bit i: node nd's child i lies wholly outside one plane. */
+static unsigned children_outside(const tile_frustum *fr, const frustum_lanes *l, const bvh8_node *nd)
+{
+    (void)fr;
+    const __m256d zero = _mm256_setzero_pd();
+    unsigned out = 0;
+    for (int h = 0; h < 8; h += 4) {
+        __m256d lx = _mm256_cvtps_pd(_mm_loadu_ps(nd->lo_x + h)), hx = _mm256_cvtps_pd(_mm_loadu_ps(nd->hi_x + h));
+        __m256d ly = _mm256_cvtps_pd(_mm_loadu_ps(nd->lo_y + h)), hy = _mm256_cvtps_pd(_mm_loadu_ps(nd->hi_y + h));
+        __m256d lz = _mm256_cvtps_pd(_mm_loadu_ps(nd->lo_z + h)), hz = _mm256_cvtps_pd(_mm_loadu_ps(nd->hi_z + h));
+        /* an empty or NaN box is not ours to judge */
+        __m256d ok = _mm256_and_pd(_mm256_and_pd(_mm256_cmp_pd(lx, hx, _CMP_LE_OQ), _mm256_cmp_pd(ly, hy, _CMP_LE_OQ)),
+                                   _mm256_cmp_pd(lz, hz, _CMP_LE_OQ));
+        __m256d lo[3] = {_mm256_sub_pd(_mm256_sub_pd(lx, l->g), l->ex), _mm256_sub_pd(_mm256_sub_pd(ly, l->g), l->ey),
+                         _mm256_sub_pd(_mm256_sub_pd(lz, l->g), l->ez)};
+        __m256d hi[3] = {_mm256_sub_pd(_mm256_add_pd(hx, l->g), l->ex), _mm256_sub_pd(_mm256_add_pd(hy, l->g), l->ey),
+                         _mm256_sub_pd(_mm256_add_pd(hz, l->g), l->ez)};
+        __m256d any = _mm256_setzero_pd();
+        for (int p = 0; p < 5; p++) {
+            const __m256d *n = l->n[p];
+            __m256d most = _mm256_add_pd(_mm256_add_pd(_mm256_max_pd(_mm256_mul_pd(n[0], hi[0]), _mm256_mul_pd(n[0], lo[0])),
+                                                       _mm256_max_pd(_mm256_mul_pd(n[1], hi[1]), _mm256_mul_pd(n[1], lo[1]))),
+                                         _mm256_max_pd(_mm256_mul_pd(n[2], hi[2]), _mm256_mul_pd(n[2], lo[2])));
+            any = _mm256_or_pd(any, _mm256_cmp_pd(most, zero, _CMP_LT_OQ));
+        }
+        out |= (unsigned)_mm256_movemask_pd(_mm256_and_pd(ok, any)) << h;
+    }
+    return out;
+}
+
+#else /* no AVX2 compiler: box by box */
+
+typedef struct frustum_lanes {
+    int unused;
+} frustum_lanes;
+
+static void lanes_init(frustum_lanes *l, const tile_frustum *fr)
+{
+    (void)fr;
+    l->unused = 0;
+}
+
+static unsigned children_outside(const tile_frustum *fr, const frustum_lanes *l, const bvh8_node *nd)
+{
+    (void)l;
+    unsigned out = 0;
+    for (int i = 0; i < 8; i++)
+        if (((nd->valid >> i) & 1) &&
+            frustum_misses(fr, nd->lo_x[i], nd->lo_y[i], nd->lo_z[i], nd->hi_x[i], nd->hi_y[i], nd->hi_z[i]))
+            out |= 1u << i;
+    return out;
+}
+
+#endif
+
 int tile_frustum_misses(const camera_basis *cb, const bvh8 *t, int x0, int y0, int x1, int y1)
 {
     tile_frustum fr;
     if (frustum_init(&fr, cb, t, x0, y0, x1, y1)) return 0;
     if (frustum_misses(&fr, t->lo[0], t->lo[1], t->lo[2], t->hi[0], t->hi[1], t->hi[2])) return 1;
-    /* frustum_misses for four children at once: the same grown corners, and each plane's largest
-     * value as max(n lo, n hi) an axis (the corner the sign of n picks; both 0 where n is) */
-    __m256d n[5][3];
-    for (int p = 0; p < 5; p++)
-        for (int k = 0; k < 3; k++) n[p][k] = _mm256_set1_pd(fr.n[p][k]);
-    const __m256d g = _mm256_set1_pd(fr.grow), ex = _mm256_set1_pd(fr.eye[0]), ey = _mm256_set1_pd(fr.eye[1]),
-                  ez = _mm256_set1_pd(fr.eye[2]), zero = _mm256_setzero_pd();
+    frustum_lanes lanes;
+    lanes_init(&lanes, &fr);
     uint32_t stack[TILE_CULL_NODES];
     int sp = 0, opened = 0;
     stack[sp++] = 0;
     while (sp) {
         if (++opened > TILE_CULL_NODES) return 0;
         const bvh8_node *nd = &t->nodes[stack[--sp]];
-        unsigned out = 0; /* bit i: child i lies wholly outside one plane */
-        for (int h = 0; h < 8; h += 4) {
-            __m256d lx = _mm256_cvtps_pd(_mm_loadu_ps(nd->lo_x + h)), hx = _mm256_cvtps_pd(_mm_loadu_ps(nd->hi_x + h));
-            __m256d ly = _mm256_cvtps_pd(_mm_loadu_ps(nd->lo_y + h)), hy = _mm256_cvtps_pd(_mm_loadu_ps(nd->hi_y + h));
-            __m256d lz = _mm256_cvtps_pd(_mm_loadu_ps(nd->lo_z + h)), hz = _mm256_cvtps_pd(_mm_loadu_ps(nd->hi_z + h));
-            /* an empty or NaN box is not ours to judge */
-            __m256d ok = _mm256_and_pd(_mm256_and_pd(_mm256_cmp_pd(lx, hx, _CMP_LE_OQ), _mm256_cmp_pd(ly, hy, _CMP_LE_OQ)),
-                                       _mm256_cmp_pd(lz, hz, _CMP_LE_OQ));
-            __m256d lo[3] = {_mm256_sub_pd(_mm256_sub_pd(lx, g), ex), _mm256_sub_pd(_mm256_sub_pd(ly, g), ey),
-                             _mm256_sub_pd(_mm256_sub_pd(lz, g), ez)};
-            __m256d hi[3] = {_mm256_sub_pd(_mm256_add_pd(hx, g), ex), _mm256_sub_pd(_mm256_add_pd(hy, g), ey),
-                             _mm256_sub_pd(_mm256_add_pd(hz, g), ez)};
-            __m256d any = _mm256_setzero_pd();
-            for (int p = 0; p < 5; p++) {
-                __m256d most = _mm256_add_pd(
-                    _mm256_add_pd(_mm256_max_pd(_mm256_mul_pd(n[p][0], hi[0]), _mm256_mul_pd(n[p][0], lo[0])),
-                                  _mm256_max_pd(_mm256_mul_pd(n[p][1], hi[1]), _mm256_mul_pd(n[p][1], lo[1]))),
-                    _mm256_max_pd(_mm256_mul_pd(n[p][2], hi[2]), _mm256_mul_pd(n[p][2], lo[2])));
-                any = _mm256_or_pd(any, _mm256_cmp_pd(most, zero, _CMP_LT_OQ));
-            }
-            out |= (unsigned)_mm256_movemask_pd(_mm256_and_pd(ok, any)) << h;
-        }
-        for (unsigned in = nd->valid & ~out & 0xffu; in; in &= in - 1) {
+        for (unsigned in = nd->valid & ~children_outside(&fr, &lanes, nd) & 0xffu; in; in &= in - 1) {
             int i = __builtin_ctz(in);
             if (nd->count[i] != 0 || sp == TILE_CULL_NODES) return 0; /* a leaf the rays may reach */
             stack[sp++] = nd->child[i];
@@ -132,29 +176,3 @@ int tile_frustum_misses(const camera_basis *cb, const bvh8 *t, int x0, int y0, i
     }
     return 1;
 }
-
-#else /* no AVX2 compiler: box by box */
-
-int tile_frustum_misses(const camera_basis *cb, const bvh8 *t, int x0, int y0, int x1, int y1)
-{
-    tile_frustum fr;
-    if (frustum_init(&fr, cb, t, x0, y0, x1, y1)) return 0;
-    if (frustum_misses(&fr, t->lo[0], t->lo[1], t->lo[2], t->hi[0], t->hi[1], t->hi[2])) return 1;
-    uint32_t stack[TILE_CULL_NODES];
-    int sp = 0, opened = 0;
-    stack[sp++] = 0;
-    while (sp) {
-        if (++opened > TILE_CULL_NODES) return 0;
-        const bvh8_node *nd = &t->nodes[stack[--sp]];
-        for (int i = 0; i < 8; i++) {
-            if (!((nd->valid >> i) & 1)) continue;
-            if (frustum_misses(&fr, nd->lo_x[i], nd->lo_y[i], nd->lo_z[i], nd->hi_x[i], nd->hi_y[i], nd->hi_z[i]))
-                continue;
-            if (nd->count[i] != 0 || sp == TILE_CULL_NODES) return 0; /* a leaf the rays may reach */
-            stack[sp++] = nd->child[i];
-        }
-    }
-    return 1;
-}
-
-#endif
