@@ -241,9 +241,9 @@ static void test_macrocells(void)
     free(f);
 }
 
-/* The shared MRI in a scene of its own, styled st; vs.scene is NULL (and
- * the failure checked) if it cannot be loaded. */
-static vol_scene mri_scene(const rtrt_volume_style *st)
+/* The shared MRI loaded into a context of its own, no scene yet; vs.ctx
+ * is NULL (and the failure checked) if it cannot be loaded. */
+static vol_scene mri_load(void)
 {
     vol_scene vs = {0};
     rtrt_context_create(&(rtrt_context_desc){2, 0}, &vs.ctx);
@@ -252,8 +252,16 @@ static vol_scene mri_scene(const rtrt_volume_style *st)
         CHECK(0, "cannot load the shared MRI: %s", rtrt_context_last_error(vs.ctx));
         rtrt_context_destroy(vs.ctx);
         vs.ctx = NULL;
-        return vs;
     }
+    return vs;
+}
+
+/* The shared MRI in a scene of its own, styled st; vs.scene is NULL (and
+ * the failure checked) if it cannot be loaded. */
+static vol_scene mri_scene(const rtrt_volume_style *st)
+{
+    vol_scene vs = mri_load();
+    if (!vs.ctx) return vs;
     rtrt_scene_create(vs.ctx, &vs.scene);
     uint32_t id;
     rtrt_scene_add_volume(vs.scene, vs.vol, (rtrt_vec3){0, 0, 0}, st, &id);
@@ -1324,15 +1332,8 @@ static void tile_cull_on(int on) { tile_cull_set(on); }
  * culling's voxel maps and stored isovalues against the walk's. */
 static vol_scene mri_scene_placed(const rtrt_volume_style *st)
 {
-    vol_scene vs = {0};
-    rtrt_context_create(&(rtrt_context_desc){2, 0}, &vs.ctx);
-    rtrt_volume_desc d = {{256, 256, 109}, RTRT_VOXEL_U8, {1, 1, 1}, 0, 0, 0};
-    if (rtrt_volume_load_raw(vs.ctx, RTRT_MRI_FILE, &d, &vs.vol) != RTRT_OK) {
-        CHECK(0, "cannot load the shared MRI: %s", rtrt_context_last_error(vs.ctx));
-        rtrt_context_destroy(vs.ctx);
-        vs.ctx = NULL;
-        return vs;
-    }
+    vol_scene vs = mri_load();
+    if (!vs.ctx) return vs;
     double cz = cos(30 * M_PI / 180), sz = sin(30 * M_PI / 180), cx = cos(20 * M_PI / 180), sx = sin(20 * M_PI / 180);
     double R[3][3] = {{cz, -sz * cx, sz * sx}, {sz, cz * cx, -cz * sx}, {0, sx, cx}}, sc[3] = {1.1, 0.9, 1.3};
     double c[3] = {128, 128, 54}, m[16] = {0};
