@@ -66,6 +66,15 @@ rtrt_status volume_store_all(rtrt_context *ctx, rtrt_volume *v, const void *src,
 /* Value range and macrocells; call once after the voxels are stored. */
 rtrt_status volume_finish(rtrt_context *ctx, rtrt_volume *v);
 
+/* A true value (isovalue, window) in the stored units the voxels and the
+ * macrocells hold (v: the volume whose value scale applies, a series'
+ * first step): one conversion per ray or block, not one per voxel. Every
+ * test against stored values takes it from here, so all round alike. */
+static inline float volume_to_stored(const rtrt_volume *v, float value)
+{
+    return v->vscale == 1.0f && v->voffset == 0.0f ? value : (value - v->voffset) / v->vscale;
+}
+
 /* Value of voxel (x, y, z). */
 float volume_voxel(const rtrt_volume *v, int x, int y, int z);
 #define VOLUME_CORNERS_(T)                                                  \

@@ -43,7 +43,7 @@ void volume_cellmask_prepare(volume_cellmask **cmp, const volume_instance *vi, c
     int n = 0;
     const rtrt_volume *base = vi->vol;
     for (int k = 0; k < st->iso_count && k < RTRT_MAX_ISOVALUES; k++)
-        iso[n++] = base->vscale == 1.0f && base->voffset == 0.0f ? st->iso[k] : (st->iso[k] - base->voffset) / base->vscale;
+        iso[n++] = volume_to_stored(base, st->iso[k]);
     /* moved: the isovalues are not the last prepare's; valid: masks exist
      * for this volume step and as many isovalues; inside: each within its
      * interval (so the masks hold its cells) */

@@ -26,11 +26,6 @@ static int range_live(const float *lo, const float *hi, int n, const float *mm)
 /* The first-hit walk's isovalues in stored units, as vtrace_begin converts
  * them; their count, or -1 where the walk is not an isosurface through the
  * macrocells. */
-static inline float stored(const rtrt_volume *base, float val)
-{
-    return base->vscale == 1.0f && base->voffset == 0.0f ? val : (val - base->voffset) / base->vscale;
-}
-
 /* widen > 0: each isovalue's interval [iso - widen, iso + widen] (true
  * units) in stored units, in order; 0: [iso, iso] as vtrace_begin converts
  * iso. */
@@ -42,10 +37,10 @@ static int live_isos(const volume_instance *vi, const rtrt_volume_style *st, flo
     int n = 0;
     for (int k = 0; k < st->iso_count && k < RTRT_MAX_ISOVALUES; k++, n++) {
         if (!(widen > 0.0f)) {
-            lo[n] = hi[n] = stored(base, st->iso[k]);
+            lo[n] = hi[n] = volume_to_stored(base, st->iso[k]);
             continue;
         }
-        float a = stored(base, st->iso[k] - widen), b = stored(base, st->iso[k] + widen);
+        float a = volume_to_stored(base, st->iso[k] - widen), b = volume_to_stored(base, st->iso[k] + widen);
         lo[n] = a < b ? a : b;
         hi[n] = a < b ? b : a;
     }

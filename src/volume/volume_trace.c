@@ -160,12 +160,6 @@ int volume_ray_to_voxel(const volume_instance *vi, const rtrt_volume_style *st, 
     return ray_to_voxel(vi, st, r, o, d, clo, chi, tn_out, tf_out, NULL);
 }
 
-/* A true value (isovalue, window) in the stored units the voxels and the
- * macrocells hold: one conversion per ray instead of one per voxel. */
-static inline float to_stored(const rtrt_volume *v, float value)
-{
-    return v->vscale == 1.0f && v->voffset == 0.0f ? value : (value - v->voffset) / v->vscale;
-}
 
 /* Sets up the voxel-space ray and clip ranges; returns 0 if the ray misses. */
 int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style *st, const ray *r, int mode,
@@ -180,7 +174,7 @@ int vtrace_begin(vtrace *vt, const volume_instance *vi, const rtrt_volume_style 
     if (mode != TRACE_MIP)
         for (int k = 0; k < st->iso_count; k++) {
             if (mode == TRACE_OCCLUSION && st->iso_opacity[k] < 1.0f) continue;
-            vt->iso[vt->iso_n] = to_stored(vi->vol, st->iso[k]);
+            vt->iso[vt->iso_n] = volume_to_stored(vi->vol, st->iso[k]);
             vt->iso_id[vt->iso_n++] = k;
         }
     if (mode != TRACE_MIP && vt->iso_n == 0) return 0;
