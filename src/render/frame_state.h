@@ -39,8 +39,9 @@ typedef struct frame_state {
     unsigned char *cull_key;
     size_t cull_key_len, cull_key_cap;
     /* the isovalues' intervals the map holds (tile_cull.c: per volume and
-     * isovalue lo, hi and the last isovalue, true units), and whether
-     * they are wider than the isovalues */
+     * isovalue lo, hi and the last isovalue, true units; then per volume
+     * how far they reach round the isovalues), and whether they are wider
+     * than the isovalues; cap in floats */
     float *cull_iso;
     size_t cull_iso_cap;
     int cull_wide;

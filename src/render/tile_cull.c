@@ -208,10 +208,19 @@ static void cull_top(void *arg, uint32_t top, int worker)
     if (volume_live_blocks_top(t->vi, t->st, t->widen, top, mark_block, &t->proj[worker])) atomic_store(&t->stopped, 1);
 }
 
+/* Worker w's map (w >= 1) of n tiles in fs->cull_scratch: its bits, then
+ * its starts. */
+static size_t scratch_stride(size_t n) { return n * (2 * sizeof(uint64_t) + TILE_CULL_BLOCKS * sizeof(float)); }
+static void scratch_map(const frame_state *fs, size_t n, int w, uint64_t **c, float **ct)
+{
+    *c = (uint64_t *)(void *)(fs->cull_scratch + (size_t)(w - 1) * scratch_stride(n));
+    *ct = (float *)(void *)(*c + 2 * n);
+}
+
 /* The workers' maps (1..workers-1) of n tiles in fs->cull_scratch, cleared. */
 static int scratch_maps(frame_state *fs, int workers, size_t n)
 {
-    size_t need = (size_t)(workers - 1) * n * (2 * sizeof(uint64_t) + TILE_CULL_BLOCKS * sizeof(float));
+    size_t need = (size_t)(workers - 1) * scratch_stride(n);
     if (need > fs->cull_scratch_cap) {
         unsigned char *b = mem_realloc(fs->cull_scratch, need);
         if (!b) return -1;
@@ -219,8 +228,9 @@ static int scratch_maps(frame_state *fs, int workers, size_t n)
         fs->cull_scratch_cap = need;
     }
     for (int w = 1; w < workers; w++) {
-        uint64_t *c = (uint64_t *)(void *)(fs->cull_scratch + (size_t)(w - 1) * n * (2 * sizeof(uint64_t) + TILE_CULL_BLOCKS * sizeof(float)));
-        float *ct = (float *)(void *)(c + 2 * n);
+        uint64_t *c;
+        float *ct;
+        scratch_map(fs, n, w, &c, &ct);
         for (size_t i = 0; i < 2 * n; i++) c[i] = 0;
         for (size_t i = 0; i < n * TILE_CULL_BLOCKS; i++) ct[i] = INFINITY;
     }
@@ -253,15 +263,15 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
     cull_key_fill(key, fs, s);
     /* the isovalues against the intervals the map was built for (per
      * volume and isovalue: lo, hi and the last isovalue, true units) */
-    size_t niso = (size_t)s->volumes_count * RTRT_MAX_ISOVALUES;
-    if (niso > fs->cull_iso_cap) {
-        float *c = mem_realloc(fs->cull_iso, 3 * niso * sizeof *c);
+    size_t niso = (size_t)s->volumes_count * RTRT_MAX_ISOVALUES, nf = 3 * niso + s->volumes_count;
+    if (nf > fs->cull_iso_cap) {
+        float *c = mem_realloc(fs->cull_iso, nf * sizeof *c);
         if (!c) return;
         fs->cull_iso = c;
-        fs->cull_iso_cap = niso;
+        fs->cull_iso_cap = nf;
         fs->cull_key_len = 0;
     }
-    float *ilo = fs->cull_iso, *ihi = ilo + niso, *ilast = ihi + niso;
+    float *ilo = fs->cull_iso, *ihi = ilo + niso, *ilast = ihi + niso, *widen = ilast + niso;
     int same = fs->cull_key_len == klen && memcmp(fs->cull_key, key, klen) == 0, inside = same, moved = !same;
     for (uint32_t i = 0; i < s->volumes_count; i++)
         for (int k = 0; k < fs->styles[i].iso_count && k < RTRT_MAX_ISOVALUES; k++) {
@@ -282,26 +292,25 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
     /* per volume, how far the map reaches round each isovalue: while they
      * move a little (a sweep, a drag), 1/64 of the value range, so that
      * the next frames keep the map; else exactly the isovalues */
-    float widen[64];
+    fs->cull_wide = 0;
     for (uint32_t i = 0; i < s->volumes_count; i++) {
         float step = same ? 0.0f : INFINITY, vlo, vhi;
         for (int k = 0; same && k < fs->styles[i].iso_count && k < RTRT_MAX_ISOVALUES; k++)
             step = fmaxf(step, fabsf(fs->styles[i].iso[k] - ilast[(size_t)i * RTRT_MAX_ISOVALUES + (size_t)k]));
         volume_true_range(volume_step(s->volumes[i].vol, fs->styles[i].time), &vlo, &vhi);
-        float delta = (vhi - vlo) / 64.0f;
+        float delta = (vhi - vlo) / VOLUME_ISO_REACH;
         if (!(delta > 0.0f && delta < INFINITY)) delta = 0.0f;
         float w = moved && step > 0.0f && step < delta ? delta : 0.0f;
-        if (i < 64) widen[i] = w;
+        widen[i] = w;
+        fs->cull_wide |= w > 0.0f;
         for (int k = 0; k < RTRT_MAX_ISOVALUES; k++) {
             size_t j = (size_t)i * RTRT_MAX_ISOVALUES + (size_t)k;
             float iso = k < fs->styles[i].iso_count ? fs->styles[i].iso[k] : 0.0f;
-            ilo[j] = iso - (i < 64 ? w : 0.0f);
-            ihi[j] = iso + (i < 64 ? w : 0.0f);
+            ilo[j] = iso - w;
+            ihi[j] = iso + w;
             ilast[j] = iso;
         }
     }
-    fs->cull_wide = 0;
-    for (uint32_t i = 0; i < s->volumes_count && i < 64; i++) fs->cull_wide |= widen[i] > 0.0f;
     fs->cull_key_len = 0;
     int tiles_x = (fs->width + TILE_W - 1) / TILE_W, tiles_y = (fs->height + TILE_H - 1) / TILE_H;
     size_t n = (size_t)tiles_x * (size_t)tiles_y;
@@ -363,15 +372,11 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
         int workers = pool && tops >= 16 ? pool->threads : 1;
         cull_proj *proj = workers > 1 && scratch_maps(fs, workers, n) == 0 ? mem_malloc((size_t)workers * sizeof *proj) : NULL;
         if (proj) {
-            size_t stride = n * (2 * sizeof(uint64_t) + TILE_CULL_BLOCKS * sizeof(float));
             for (int w = 0; w < workers; w++) {
                 proj[w] = p;
-                if (w > 0) {
-                    proj[w].cull = (uint64_t *)(void *)(fs->cull_scratch + (size_t)(w - 1) * stride);
-                    proj[w].cull_t = (float *)(void *)(proj[w].cull + 2 * n);
-                }
+                if (w > 0) scratch_map(fs, n, w, &proj[w].cull, &proj[w].cull_t);
             }
-            cull_task t = {proj, vi, &fs->styles[i], i < 64 ? widen[i] : 0.0f, 0};
+            cull_task t = {proj, vi, &fs->styles[i], widen[i], 0};
             int bad = parallel_for(pool, (uint32_t)tops, cull_top, &t) || atomic_load(&t.stopped);
             for (int w = 1; w < workers && !bad; w++) {
                 for (size_t k = 0; k < 2 * n; k++) fs->cull[k] |= proj[w].cull[k];
@@ -382,7 +387,7 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
             if (bad) return;
         } else
             for (int top = 0; top < tops; top++)
-                if (volume_live_blocks_top(vi, &fs->styles[i], i < 64 ? widen[i] : 0.0f, (uint32_t)top, mark_block, &p)) return;
+                if (volume_live_blocks_top(vi, &fs->styles[i], widen[i], (uint32_t)top, mark_block, &p)) return;
     }
     fs->cull_on = 1;
     memmove(fs->cull_key, key, klen);

@@ -75,6 +75,12 @@ static inline float volume_to_stored(const rtrt_volume *v, float value)
     return v->vscale == 1.0f && v->voffset == 0.0f ? value : (value - v->voffset) / v->vscale;
 }
 
+/* While an isovalue moves a little (a sweep, a drag), the cull map
+ * (render/tile_cull.c) and the cell masks (volume_cellmask.c) are made for
+ * the interval within 1/VOLUME_ISO_REACH of the value range round it, and
+ * kept while it stays inside: a step smaller than that is a small move. */
+#define VOLUME_ISO_REACH 64.0f
+
 /* Value of voxel (x, y, z). */
 float volume_voxel(const rtrt_volume *v, int x, int y, int z);
 #define VOLUME_CORNERS_(T)                                                  \

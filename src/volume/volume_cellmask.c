@@ -50,7 +50,7 @@ void volume_cellmask_prepare(volume_cellmask **cmp, const volume_instance *vi, c
     int moved = cm->last_n != n, valid = cm->gen != 0 && cm->v == v && cm->iso_n == n, inside = valid;
     for (int k = 0; !moved && k < n; k++) moved = memcmp(&cm->last[k], &iso[k], sizeof iso[k]) != 0;
     for (int k = 0; inside && k < n; k++) inside = iso[k] >= cm->lo[k] && iso[k] <= cm->hi[k];
-    float delta = (v->vmax - v->vmin) / 64.0f, step = INFINITY;
+    float delta = (v->vmax - v->vmin) / VOLUME_ISO_REACH, step = INFINITY;
     if (!(delta >= 0.0f && delta < INFINITY)) delta = 0.0f;
     if (cm->last_n == n) {
         step = 0.0f;
