@@ -1,6 +1,7 @@
 /* camera.c — camera basis and the default framing of a bounding box. */
 #include "camera.h"
 
+#include <math.h>
 #include <string.h>
 
 static vec3 from_api(rtrt_vec3 v) { return v3(v.x, v.y, v.z); }
@@ -95,4 +96,18 @@ rtrt_camera rtrt_camera_view(rtrt_vec3 lo, rtrt_vec3 hi, float fov_deg, rtrt_vie
         if (!(c.ortho_height > 0.0f)) c.ortho_height = 0.0f;
     }
     return c;
+}
+
+int camera_basis_rows(const camera_basis *cb, double rows[3][3], double *det)
+{
+    const double f[3] = {cb->fwd.x, cb->fwd.y, cb->fwd.z}, r[3] = {cb->right.x, cb->right.y, cb->right.z},
+                 u[3] = {cb->up.x, cb->up.y, cb->up.z};
+    const double *a[3] = {r, u, f}, *b[3] = {u, f, r}; /* row j: a[j] x b[j] */
+    for (int j = 0; j < 3; j++) {
+        rows[j][0] = a[j][1] * b[j][2] - a[j][2] * b[j][1];
+        rows[j][1] = a[j][2] * b[j][0] - a[j][0] * b[j][2];
+        rows[j][2] = a[j][0] * b[j][1] - a[j][1] * b[j][0];
+    }
+    *det = f[0] * rows[0][0] + f[1] * rows[0][1] + f[2] * rows[0][2];
+    return fabs(*det) > 1e-12 && isfinite(*det) ? 0 : -1;
 }

@@ -16,6 +16,13 @@ typedef struct camera_basis {
 /* Returns 0, or -1 if the camera is degenerate (eye == look, up parallel to view, bad fov). */
 int camera_setup(const rtrt_camera *c, int width, int height, camera_basis *out);
 
+/* The camera coordinates of a point q, in double: q - eye = a fwd +
+ * b right + c up with a, b, c = (q - eye) . rows[0], [1], [2] over *det
+ * (the rows r x u, u x f, f x r; det = f . (r x u)); the cull of tiles and
+ * of isosurface pixels bound boxes through them. -1 where the basis is
+ * degenerate. */
+int camera_basis_rows(const camera_basis *cb, double rows[3][3], double *det);
+
 /* Unit direction through image point (px, py) in pixels. */
 static inline vec3 camera_dir(const camera_basis *cb, float px, float py)
 {

@@ -326,15 +326,9 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
     for (size_t i = 0; i < 2 * n; i++) fs->cull[i] = 0;
     for (size_t i = 0; i < n * TILE_CULL_BLOCKS; i++) fs->cull_t[i] = INFINITY;
     const camera_basis *cb = &fs->cam;
-    const double f[3] = {cb->fwd.x, cb->fwd.y, cb->fwd.z}, r[3] = {cb->right.x, cb->right.y, cb->right.z},
-                 u[3] = {cb->up.x, cb->up.y, cb->up.z};
     /* (a, b, c) of q - eye: (q - eye) . (r x u), . (u x f), . (f x r), over f . (r x u) */
-    const double ru[3] = {r[1] * u[2] - r[2] * u[1], r[2] * u[0] - r[0] * u[2], r[0] * u[1] - r[1] * u[0]};
-    const double uf[3] = {u[1] * f[2] - u[2] * f[1], u[2] * f[0] - u[0] * f[2], u[0] * f[1] - u[1] * f[0]};
-    const double fr[3] = {f[1] * r[2] - f[2] * r[1], f[2] * r[0] - f[0] * r[2], f[0] * r[1] - f[1] * r[0]};
-    double det = f[0] * ru[0] + f[1] * ru[1] + f[2] * ru[2];
-    if (!(fabs(det) > 1e-12) || !isfinite(det)) return;
-    const double *rows[3] = {ru, uf, fr};
+    double rows[3][3], det;
+    if (camera_basis_rows(cb, rows, &det)) return;
     cull_proj p;
     p.sx_scale = 0.5 / (double)cb->inv_w;
     p.sy_scale = 0.5 / (double)cb->inv_h;

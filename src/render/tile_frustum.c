@@ -36,14 +36,10 @@ typedef struct tile_frustum {
 
 static int frustum_init(tile_frustum *fr, const camera_basis *cb, const bvh8 *t, int x0, int y0, int x1, int y1)
 {
-    const double f[3] = {cb->fwd.x, cb->fwd.y, cb->fwd.z}, r[3] = {cb->right.x, cb->right.y, cb->right.z},
-                 u[3] = {cb->up.x, cb->up.y, cb->up.z};
     /* (a, b, c) of a point q: q . (r x u), q . (u x f), q . (f x r), over det */
-    const double ru[3] = {r[1] * u[2] - r[2] * u[1], r[2] * u[0] - r[0] * u[2], r[0] * u[1] - r[1] * u[0]};
-    const double uf[3] = {u[1] * f[2] - u[2] * f[1], u[2] * f[0] - u[0] * f[2], u[0] * f[1] - u[1] * f[0]};
-    const double fr_[3] = {f[1] * r[2] - f[2] * r[1], f[2] * r[0] - f[0] * r[2], f[0] * r[1] - f[1] * r[0]};
-    double det = f[0] * ru[0] + f[1] * ru[1] + f[2] * ru[2];
-    if (!(fabs(det) > 1e-12) || !isfinite(det)) return -1;
+    double rows[3][3], det;
+    if (camera_basis_rows(cb, rows, &det)) return -1;
+    const double *ru = rows[0], *uf = rows[1], *fr_ = rows[2];
     double id = 1.0 / det, iw = cb->inv_w, ih = cb->inv_h;
     double sx_lo = 2.0 * (x0 - 1) * iw - 1.0, sx_hi = 2.0 * (x1 + 1) * iw - 1.0;
     double sy_lo = 1.0 - 2.0 * (y1 + 1) * ih, sy_hi = 1.0 - 2.0 * (y0 - 1) * ih;
