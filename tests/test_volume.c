@@ -1320,7 +1320,7 @@ static void test_mip_exact_simd(void)
  * each culled pixel's rays at its centre and four corners (any jitter lies
  * between) through scene_intersect find nothing; the culling must cull (a
  * test that culls nothing could not fail) and leave hits; each traced
- * pixel's five rays started at its block's cull_t (tile_kernel_render's
+ * pixel's five rays started at its block's cull.start (tile_kernel_render's
  * start) hit as from the eye, bit for bit, and most that hit start past
  * the eye; a map kept from the frame before (the same camera and styles)
  * equals a fresh build, and a new isovalue or camera rebuilds it; and a
@@ -1402,13 +1402,13 @@ static void test_tile_cull(void)
                   rtrt_context_last_error(sc->ctx));
             tile_cull_build(&fs, sc->scene, NULL);
             views++;
-            built += fs.cull_on;
+            built += fs.cull.on;
             trace_ctx tc = {sc->scene, fs.styles, 0};
             int tiles_x = (W + TILE_W - 1) / TILE_W;
             for (int y = 0; y < H; y++)
                 for (int x = 0; x < W; x++) {
                     int tile = (y / TILE_H) * tiles_x + x / TILE_W, b = (x % TILE_W) / TILE_CULL_BW;
-                    int cut = fs.cull_on && !tile_cull_live(&fs, (uint32_t)tile, x % TILE_W, y % TILE_H);
+                    int cut = fs.cull.on && !tile_cull_live(&fs, (uint32_t)tile, x % TILE_W, y % TILE_H);
                     culled += cut;
                     for (int j = 0; j < (cut ? 5 : 1); j++) {
                         float px = (float)x + jit[j][0], py = (float)y + jit[j][1];
@@ -1420,9 +1420,9 @@ static void test_tile_cull(void)
                                    y, px - x, py - y, h.t);
                         hits += !cut && found;
                     }
-                    /* a traced pixel's rays start at the block's cull_t: the same hits as from the eye */
-                    for (int j = 0; fs.cull_on && !cut && j < 5; j++) {
-                        float px = (float)x + jit[j][0], py = (float)y + jit[j][1], t0 = fs.cull_t[tile * TILE_CULL_BLOCKS + b];
+                    /* a traced pixel's rays start at the block's cull.start: the same hits as from the eye */
+                    for (int j = 0; fs.cull.on && !cut && j < 5; j++) {
+                        float px = (float)x + jit[j][0], py = (float)y + jit[j][1], t0 = fs.cull.start[tile * TILE_CULL_BLOCKS + b];
                         ray r = ray_make(camera_origin(&fs.cam, px, py), camera_dir(&fs.cam, px, py), 0.0f, INFINITY);
                         ray q = ray_make(camera_origin(&fs.cam, px, py), camera_dir(&fs.cam, px, py), t0, INFINITY);
                         hit h, g;
@@ -1442,7 +1442,7 @@ static void test_tile_cull(void)
     printf("  %d of %d views culled, %d pixels culled (x5 rays), %d traced pixels hit, %d rays hit from their start\n",
            built, views, culled, hits, started);
     CHECK(bad == 0, "%d rays of culled pixels hit", bad);
-    CHECK(late == 0, "%d rays from their cull_t start hit otherwise than from the eye", late);
+    CHECK(late == 0, "%d rays started at their cull.start hit otherwise than from the eye", late);
     CHECK(started > 50000, "only %d rays that hit started past the eye", started);
     CHECK(built >= views - 5, "culling built in only %d of %d views", built, views);
     CHECK(culled > 20000 && hits > 20000, "culled %d, hits %d: the views must both cull and hit", culled, hits);
@@ -1464,8 +1464,8 @@ static void test_tile_cull(void)
         frame_state fresh;
         cull_pair(&vs, &f, W, H, &kept, step % 2 ? vs.ctx->pool : NULL, &fresh); /* the workers' map is the one thread's */
         size_t n = (size_t)((W + TILE_W - 1) / TILE_W) * ((H + TILE_H - 1) / TILE_H);
-        kept_bad += kept.cull_on != fresh.cull_on || !fresh.cull_on || memcmp(kept.cull, fresh.cull, 2 * n * sizeof *kept.cull) ||
-                    memcmp(kept.cull_t, fresh.cull_t, n * TILE_CULL_BLOCKS * sizeof(float));
+        kept_bad += kept.cull.on != fresh.cull.on || !fresh.cull.on || memcmp(kept.cull.bits, fresh.cull.bits, 2 * n * sizeof *kept.cull.bits) ||
+                    memcmp(kept.cull.start, fresh.cull.start, n * TILE_CULL_BLOCKS * sizeof(float));
         frame_state_free(&fresh);
     }
     /* a moving isovalue: the map is built wider than the isovalue (a
@@ -1481,11 +1481,11 @@ static void test_tile_cull(void)
         frame_state fresh;
         cull_pair(&vs, &f, W, H, &kept, step % 2 ? vs.ctx->pool : NULL, &fresh);
         size_t n = (size_t)((W + TILE_W - 1) / TILE_W) * ((H + TILE_H - 1) / TILE_H);
-        int wide = kept.cull_wide, want_wide = step == 1 || step == 2, sub = kept.cull_on && fresh.cull_on;
-        for (size_t k = 0; sub && k < 2 * n; k++) sub = (fresh.cull[k] & ~kept.cull[k]) == 0;
-        for (size_t k = 0; sub && k < n * TILE_CULL_BLOCKS; k++) sub = kept.cull_t[k] <= fresh.cull_t[k];
-        int equal = memcmp(kept.cull, fresh.cull, 2 * n * sizeof *kept.cull) == 0 &&
-                    memcmp(kept.cull_t, fresh.cull_t, n * TILE_CULL_BLOCKS * sizeof(float)) == 0;
+        int wide = kept.cull.wide, want_wide = step == 1 || step == 2, sub = kept.cull.on && fresh.cull.on;
+        for (size_t k = 0; sub && k < 2 * n; k++) sub = (fresh.cull.bits[k] & ~kept.cull.bits[k]) == 0;
+        for (size_t k = 0; sub && k < n * TILE_CULL_BLOCKS; k++) sub = kept.cull.start[k] <= fresh.cull.start[k];
+        int equal = memcmp(kept.cull.bits, fresh.cull.bits, 2 * n * sizeof *kept.cull.bits) == 0 &&
+                    memcmp(kept.cull.start, fresh.cull.start, n * TILE_CULL_BLOCKS * sizeof(float)) == 0;
         if (!sub || wide != want_wide || (!want_wide && !equal)) {
             drag_bad++;
             printf("  drag step %d (isovalue %g): superset %d, wide %d (want %d), equal %d\n", step, drag[step], sub, wide,

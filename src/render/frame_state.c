@@ -33,28 +33,20 @@ void frame_state_free(frame_state *fs)
         for (uint32_t v = 0; v < fs->volume_count; v++) volume_cellmask_free(fs->cellmasks[v]);
     mem_free(fs->cellmasks);
     fs->cellmasks = NULL;
-    mem_free(fs->cull);
-    fs->cull = NULL;
-    mem_free(fs->cull_t);
-    fs->cull_t = NULL;
-    mem_free(fs->cull_key);
-    fs->cull_key = NULL;
-    mem_free(fs->cull_scratch);
-    fs->cull_scratch = NULL;
-    fs->cull_scratch_cap = 0;
-    mem_free(fs->cull_iso);
-    fs->cull_iso = NULL;
-    fs->cull_iso_cap = 0;
-    fs->cull_key_len = fs->cull_key_cap = 0;
-    fs->cull_cap = 0;
-    fs->cull_on = 0;
+    frame_cull *c = &fs->cull;
+    mem_free(c->bits);
+    mem_free(c->start);
+    mem_free(c->key);
+    mem_free(c->iso);
+    mem_free(c->scratch);
+    memset(c, 0, sizeof *c);
 }
 
 void frame_state_snapshot_scene(frame_state *fs, const rtrt_scene *scene)
 {
     fs->shade.background = scene->background;
     fs->shade.ambient = scene->ambient;
-    fs->cull_on = 0; /* the styles may have changed */
+    fs->cull.on = 0; /* the styles may have changed */
     for (uint32_t v = 0; v < fs->volume_count && v < scene->volumes_count; v++) fs->styles[v] = scene->volumes[v].style;
 }
 
@@ -63,7 +55,7 @@ int frame_state_set_camera(frame_state *fs, const rtrt_camera *camera)
     camera_basis cb;
     if (camera_setup(camera, fs->width, fs->height, &cb)) return -1;
     fs->cam = cb;
-    fs->cull_on = 0; /* built for another camera */
+    fs->cull.on = 0; /* built for another camera */
     return 0;
 }
 
@@ -96,29 +88,14 @@ void frame_state_copy(frame_state *dst, const frame_state *src)
 {
     rtrt_volume_style *styles = dst->styles;
     volume_cellmask **cellmasks = dst->cellmasks;
-    uint64_t *cull = dst->cull;
-    float *cull_t = dst->cull_t;
-    unsigned char *cull_key = dst->cull_key, *cull_scratch = dst->cull_scratch;
-    float *cull_iso = dst->cull_iso;
-    size_t cull_iso_cap = dst->cull_iso_cap;
-    size_t cull_scratch_cap = dst->cull_scratch_cap;
-    size_t cull_key_cap = dst->cull_key_cap;
-    size_t cull_cap = dst->cull_cap;
+    frame_cull cull = dst->cull;
     uint32_t n = dst->volume_count < src->volume_count ? dst->volume_count : src->volume_count;
     *dst = *src;
     dst->styles = styles;
     dst->cellmasks = cellmasks; /* dst's own, prepared (if ever) for dst's frames only */
-    dst->cull = cull; /* dst's own buffers, not yet filled: no culling until tile_cull_build */
-    dst->cull_t = cull_t;
-    dst->cull_key = cull_key;
-    dst->cull_scratch = cull_scratch;
-    dst->cull_iso = cull_iso;
-    dst->cull_iso_cap = cull_iso_cap;
-    dst->cull_scratch_cap = cull_scratch_cap;
-    dst->cull_key_cap = cull_key_cap;
-    dst->cull_key_len = 0;
-    dst->cull_cap = cull_cap;
-    dst->cull_on = 0;
+    dst->cull = cull;           /* dst's own buffers, not yet filled: no culling until tile_cull_build */
+    dst->cull.on = 0;
+    dst->cull.key_len = 0;
     dst->volume_count = n;
     memcpy(styles, src->styles, n * sizeof *styles);
 }

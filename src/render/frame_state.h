@@ -11,6 +11,37 @@
 #include "camera.h"
 #include "shade.h"
 
+/* tile_cull_build's map (tile_cull.h) and what it keeps to build the next. */
+typedef struct frame_cull {
+    /* per tile two words, bit 32 (y & 1) + x of word y >> 1: a primary ray
+     * of the tile's pixel (x, y) may hit; valid while on. Anything that
+     * changes the camera or the styles clears on */
+    uint64_t *bits;
+    /* and per cull block (tile * TILE_CULL_BLOCKS + block), a ray
+     * parameter below which none of the block's primary rays can be in a
+     * live macrocell: their walks start there (same hits, fewer empty
+     * blocks stepped through) */
+    float *start;
+    size_t cap; /* tiles bits and start have room for */
+    int on;
+    /* what the map was last built for (camera, image, volumes' placements
+     * and styles but their isovalues), key_len bytes of it; 0: nothing;
+     * twice the room, the second half for the next frame's */
+    unsigned char *key;
+    size_t key_len, key_cap;
+    /* the isovalues' intervals the map holds (per volume and isovalue lo,
+     * hi and the last isovalue, true units; then per volume how far they
+     * reach round the isovalues), and whether they are wider than the
+     * isovalues; iso_cap in floats */
+    float *iso;
+    size_t iso_cap;
+    int wide;
+    /* the maps of the workers after the first while they build it
+     * together, merged into bits and start */
+    unsigned char *scratch;
+    size_t scratch_cap;
+} frame_cull;
+
 typedef struct frame_state {
     int width, height;
     camera_basis cam;
@@ -21,34 +52,9 @@ typedef struct frame_state {
     uint32_t sample_base;      /* samples accumulated before this frame (progressive) */
     int aovs;                  /* RTRT_AOV_* bits */
     rtrt_shade_mode shade_mode; /* full shading, or eyelight (primary rays only) */
-    /* tile_cull_build's answer for this camera and these styles (cull_on):
-     * per tile two words, bit 32 (y & 1) + x of word y >> 1: a primary ray
-     * of the tile's pixel (x, y) may hit (tile_cull.h); owned. Anything
-     * that changes the camera or the styles clears cull_on. */
-    uint64_t *cull;
-    /* and per cull block (tile * TILE_CULL_BLOCKS + block), a ray
-     * parameter below which none of the block's primary rays can be in a
-     * live macrocell: their walks start there (same hits, fewer empty
-     * blocks stepped through) */
-    float *cull_t;
-    size_t cull_cap;
-    int cull_on;
-    /* what cull and cull_t were last built for (tile_cull.c: camera,
-     * image, volumes' placements and styles), cull_key_len bytes of it;
-     * 0: nothing; twice the room, the second half for the next frame's */
-    unsigned char *cull_key;
-    size_t cull_key_len, cull_key_cap;
-    /* the isovalues' intervals the map holds (tile_cull.c: per volume and
-     * isovalue lo, hi and the last isovalue, true units; then per volume
-     * how far they reach round the isovalues), and whether they are wider
-     * than the isovalues; cap in floats */
-    float *cull_iso;
-    size_t cull_iso_cap;
-    int cull_wide;
-    /* the maps of the workers after the first while they build cull
-     * together (tile_cull.c), merged into cull and cull_t */
-    unsigned char *cull_scratch;
-    size_t cull_scratch_cap;
+    /* tile_cull_build's answer for this camera and these styles (owned;
+     * dst's own in frame_state_copy, not filled there) */
+    frame_cull cull;
     /* per volume, the isosurface cell masks of this state's frames
      * (volume_cellmask.h; NULL until prepared, and in copies): owned */
     volume_cellmask **cellmasks;

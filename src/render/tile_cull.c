@@ -43,14 +43,14 @@ typedef struct cull_proj {
     double sx_scale, sy_scale;         /* pixel x = (b / a + 1) sx_scale, y = (1 - c / a) sy_scale */
     int width, height, tiles_x;
     uint64_t *cull;
-    float *cull_t;                     /* fs->cull_t */
+    float *cull_t;                     /* fs->cull.start */
 } cull_proj;
 
 /* The rays' rounding is ~1e-5 of a pixel (the image point in float, the
  * direction normalised in float); the margin is thousands of times that. */
 #define CULL_MARGIN 0.05
 
-/* The word of fs->cull that holds pixel row y of tile column tx, and the
+/* The word of fs->cull.bits that holds pixel row y of tile column tx, and the
  * bits there of the rectangle rc's pixels on that row. */
 static inline size_t cull_word(int tiles_x, int tx, int y)
 {
@@ -178,7 +178,7 @@ static void cull_key_fill(unsigned char *k, const frame_state *fs, const rtrt_sc
         k += sizeof vi->vol;
         memcpy(k, &vi->origin, sizeof vi->origin);
         k += sizeof vi->origin;
-        /* the style but its isovalues, which cull_iso keeps as intervals */
+        /* the style but its isovalues, which cull.iso keeps as intervals */
         rtrt_volume_style st = fs->styles[i];
         memset(st.iso, 0, sizeof st.iso);
         memcpy(k, &st, sizeof st);
@@ -208,24 +208,24 @@ static void cull_top(void *arg, uint32_t top, int worker)
     if (volume_live_blocks_top(t->vi, t->st, t->widen, top, mark_block, &t->proj[worker])) atomic_store(&t->stopped, 1);
 }
 
-/* Worker w's map (w >= 1) of n tiles in fs->cull_scratch: its bits, then
+/* Worker w's map (w >= 1) of n tiles in fs->cull.scratch: its bits, then
  * its starts. */
 static size_t scratch_stride(size_t n) { return n * (2 * sizeof(uint64_t) + TILE_CULL_BLOCKS * sizeof(float)); }
 static void scratch_map(const frame_state *fs, size_t n, int w, uint64_t **c, float **ct)
 {
-    *c = (uint64_t *)(void *)(fs->cull_scratch + (size_t)(w - 1) * scratch_stride(n));
+    *c = (uint64_t *)(void *)(fs->cull.scratch + (size_t)(w - 1) * scratch_stride(n));
     *ct = (float *)(void *)(*c + 2 * n);
 }
 
-/* The workers' maps (1..workers-1) of n tiles in fs->cull_scratch, cleared. */
+/* The workers' maps (1..workers-1) of n tiles in fs->cull.scratch, cleared. */
 static int scratch_maps(frame_state *fs, int workers, size_t n)
 {
     size_t need = (size_t)(workers - 1) * scratch_stride(n);
-    if (need > fs->cull_scratch_cap) {
-        unsigned char *b = mem_realloc(fs->cull_scratch, need);
+    if (need > fs->cull.scratch_cap) {
+        unsigned char *b = mem_realloc(fs->cull.scratch, need);
         if (!b) return -1;
-        fs->cull_scratch = b;
-        fs->cull_scratch_cap = need;
+        fs->cull.scratch = b;
+        fs->cull.scratch_cap = need;
     }
     for (int w = 1; w < workers; w++) {
         uint64_t *c;
@@ -240,7 +240,7 @@ static int scratch_maps(frame_state *fs, int workers, size_t n)
 void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
 {
     _Static_assert(TILE_W == 32 && TILE_H == 4, "a tile's cull bits are two 64-bit words, two rows each");
-    fs->cull_on = 0;
+    fs->cull.on = 0;
     if (atomic_load_explicit(&cull_off, memory_order_relaxed)) return;
     if (!tile_misses_skippable(fs, s) || s->volumes_count == 0 || s->use_embree) return;
 #define TILE_CULL_ONLY_VOLUMES_(KIND, name, plural, shading, params) \
@@ -251,28 +251,28 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
         if (i >= fs->volume_count || fs->styles[i].mode != RTRT_VOLUME_ISOSURFACE || fs->styles[i].no_macrocells)
             return;
     size_t klen = cull_key_len(s);
-    if (2 * klen > fs->cull_key_cap) {
-        unsigned char *k = mem_realloc(fs->cull_key, 2 * klen);
+    if (2 * klen > fs->cull.key_cap) {
+        unsigned char *k = mem_realloc(fs->cull.key, 2 * klen);
         if (!k) return;
-        fs->cull_key = k;
-        fs->cull_key_cap = 2 * klen;
-        fs->cull_key_len = 0;
+        fs->cull.key = k;
+        fs->cull.key_cap = 2 * klen;
+        fs->cull.key_len = 0;
     }
-    unsigned char *key = fs->cull_key + klen;
+    unsigned char *key = fs->cull.key + klen;
     memset(key, 0, klen);
     cull_key_fill(key, fs, s);
     /* the isovalues against the intervals the map was built for (per
      * volume and isovalue: lo, hi and the last isovalue, true units) */
     size_t niso = (size_t)s->volumes_count * RTRT_MAX_ISOVALUES, nf = 3 * niso + s->volumes_count;
-    if (nf > fs->cull_iso_cap) {
-        float *c = mem_realloc(fs->cull_iso, nf * sizeof *c);
+    if (nf > fs->cull.iso_cap) {
+        float *c = mem_realloc(fs->cull.iso, nf * sizeof *c);
         if (!c) return;
-        fs->cull_iso = c;
-        fs->cull_iso_cap = nf;
-        fs->cull_key_len = 0;
+        fs->cull.iso = c;
+        fs->cull.iso_cap = nf;
+        fs->cull.key_len = 0;
     }
-    float *ilo = fs->cull_iso, *ihi = ilo + niso, *ilast = ihi + niso, *widen = ilast + niso;
-    int same = fs->cull_key_len == klen && memcmp(fs->cull_key, key, klen) == 0, inside = same, moved = !same;
+    float *ilo = fs->cull.iso, *ihi = ilo + niso, *ilast = ihi + niso, *widen = ilast + niso;
+    int same = fs->cull.key_len == klen && memcmp(fs->cull.key, key, klen) == 0, inside = same, moved = !same;
     for (uint32_t i = 0; i < s->volumes_count; i++)
         for (int k = 0; k < fs->styles[i].iso_count && k < RTRT_MAX_ISOVALUES; k++) {
             size_t j = (size_t)i * RTRT_MAX_ISOVALUES + (size_t)k;
@@ -280,19 +280,19 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
             inside &= iso >= ilo[j] && iso <= ihi[j];
             moved |= memcmp(&iso, &ilast[j], sizeof iso) != 0;
         }
-    if (inside && (moved || !fs->cull_wide)) {
+    if (inside && (moved || !fs->cull.wide)) {
         /* built for this camera and styles, with intervals that hold these
          * isovalues; once they stop, the map is made exact again */
         for (uint32_t i = 0; i < s->volumes_count; i++)
             for (int k = 0; k < fs->styles[i].iso_count && k < RTRT_MAX_ISOVALUES; k++)
                 ilast[(size_t)i * RTRT_MAX_ISOVALUES + (size_t)k] = fs->styles[i].iso[k];
-        fs->cull_on = 1;
+        fs->cull.on = 1;
         return;
     }
     /* per volume, how far the map reaches round each isovalue: while they
      * move a little (a sweep, a drag), 1/64 of the value range, so that
      * the next frames keep the map; else exactly the isovalues */
-    fs->cull_wide = 0;
+    fs->cull.wide = 0;
     for (uint32_t i = 0; i < s->volumes_count; i++) {
         float step = same ? 0.0f : INFINITY, vlo, vhi;
         for (int k = 0; same && k < fs->styles[i].iso_count && k < RTRT_MAX_ISOVALUES; k++)
@@ -302,7 +302,7 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
         if (!(delta > 0.0f && delta < INFINITY)) delta = 0.0f;
         float w = moved && step > 0.0f && step < delta ? delta : 0.0f;
         widen[i] = w;
-        fs->cull_wide |= w > 0.0f;
+        fs->cull.wide |= w > 0.0f;
         for (int k = 0; k < RTRT_MAX_ISOVALUES; k++) {
             size_t j = (size_t)i * RTRT_MAX_ISOVALUES + (size_t)k;
             float iso = k < fs->styles[i].iso_count ? fs->styles[i].iso[k] : 0.0f;
@@ -311,20 +311,20 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
             ilast[j] = iso;
         }
     }
-    fs->cull_key_len = 0;
+    fs->cull.key_len = 0;
     int tiles_x = (fs->width + TILE_W - 1) / TILE_W, tiles_y = (fs->height + TILE_H - 1) / TILE_H;
     size_t n = (size_t)tiles_x * (size_t)tiles_y;
-    if (n > fs->cull_cap) {
-        uint64_t *c = mem_realloc(fs->cull, 2 * n * sizeof *c);
+    if (n > fs->cull.cap) {
+        uint64_t *c = mem_realloc(fs->cull.bits, 2 * n * sizeof *c);
         if (!c) return;
-        fs->cull = c;
-        float *ct = mem_realloc(fs->cull_t, n * TILE_CULL_BLOCKS * sizeof *ct);
+        fs->cull.bits = c;
+        float *ct = mem_realloc(fs->cull.start, n * TILE_CULL_BLOCKS * sizeof *ct);
         if (!ct) return;
-        fs->cull_t = ct;
-        fs->cull_cap = n;
+        fs->cull.start = ct;
+        fs->cull.cap = n;
     }
-    for (size_t i = 0; i < 2 * n; i++) fs->cull[i] = 0;
-    for (size_t i = 0; i < n * TILE_CULL_BLOCKS; i++) fs->cull_t[i] = INFINITY;
+    for (size_t i = 0; i < 2 * n; i++) fs->cull.bits[i] = 0;
+    for (size_t i = 0; i < n * TILE_CULL_BLOCKS; i++) fs->cull.start[i] = INFINITY;
     const camera_basis *cb = &fs->cam;
     /* (a, b, c) of q - eye: (q - eye) . (r x u), . (u x f), . (f x r), over f . (r x u) */
     double rows[3][3], det;
@@ -333,8 +333,8 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
     p.sx_scale = 0.5 / (double)cb->inv_w;
     p.sy_scale = 0.5 / (double)cb->inv_h;
     p.width = fs->width, p.height = fs->height, p.tiles_x = tiles_x;
-    p.cull = fs->cull;
-    p.cull_t = fs->cull_t;
+    p.cull = fs->cull.bits;
+    p.cull_t = fs->cull.start;
     const double eye[3] = {cb->eye.x, cb->eye.y, cb->eye.z};
     for (uint32_t i = 0; i < s->volumes_count; i++) {
         const volume_instance *vi = &s->volumes[i];
@@ -373,9 +373,9 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
             cull_task t = {proj, vi, &fs->styles[i], widen[i], 0};
             int bad = parallel_for(pool, (uint32_t)tops, cull_top, &t) || atomic_load(&t.stopped);
             for (int w = 1; w < workers && !bad; w++) {
-                for (size_t k = 0; k < 2 * n; k++) fs->cull[k] |= proj[w].cull[k];
+                for (size_t k = 0; k < 2 * n; k++) fs->cull.bits[k] |= proj[w].cull[k];
                 for (size_t k = 0; k < n * TILE_CULL_BLOCKS; k++)
-                    fs->cull_t[k] = proj[w].cull_t[k] < fs->cull_t[k] ? proj[w].cull_t[k] : fs->cull_t[k];
+                    fs->cull.start[k] = proj[w].cull_t[k] < fs->cull.start[k] ? proj[w].cull_t[k] : fs->cull.start[k];
             }
             mem_free(proj);
             if (bad) return;
@@ -383,7 +383,7 @@ void tile_cull_build(frame_state *fs, const rtrt_scene *s, struct pool *pool)
             for (int top = 0; top < tops; top++)
                 if (volume_live_blocks_top(vi, &fs->styles[i], widen[i], (uint32_t)top, mark_block, &p)) return;
     }
-    fs->cull_on = 1;
-    memmove(fs->cull_key, key, klen);
-    fs->cull_key_len = klen;
+    fs->cull.on = 1;
+    memmove(fs->cull.key, key, klen);
+    fs->cull.key_len = klen;
 }

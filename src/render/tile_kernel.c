@@ -401,15 +401,15 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
     }
     /* a scene of isosurface volumes: the tile's pixels whose rays can reach
      * no live macrocell (tile_cull_build) take the miss colour, the others'
-     * primary rays start at their 4x4 block's cull_t */
-    int culled_on = packets == 0 && fs->cull_on, culled = 0;
+     * primary rays start at their 4x4 block's cull.start */
+    int culled_on = packets == 0 && fs->cull.on, culled = 0;
     if (culled_on) {
         /* the tile's pixels inside the image, two rows a word */
         int w = t->width - tx * TILE_W < TILE_W ? t->width - tx * TILE_W : TILE_W;
         int h = t->height - ty * TILE_H < TILE_H ? t->height - ty * TILE_H : TILE_H;
         uint64_t row = (1ull << w) - 1ull, in[2] = {0, 0}; /* w <= 32 */
         for (int y = 0; y < h; y++) in[y >> 1] |= row << (32 * (y & 1));
-        uint64_t live0 = fs->cull[2 * (size_t)tile] & in[0], live1 = fs->cull[2 * (size_t)tile + 1] & in[1];
+        uint64_t live0 = fs->cull.bits[2 * (size_t)tile] & in[0], live1 = fs->cull.bits[2 * (size_t)tile + 1] & in[1];
         if (!live0 && !live1) {
             tile_missed(fs, tc, t, tile, tx * TILE_W, ty * TILE_H, inv_v);
             return;
@@ -443,7 +443,7 @@ void tile_kernel_render(const frame_state *fs, trace_ctx *tc, const tile_target 
                 tc->rays += (uint64_t)fs->spp;
             } else
                 sum = pixel_samples(fs, tc, t, x, y, idx,
-                                    culled_on ? fs->cull_t[tile * TILE_CULL_BLOCKS + (uint32_t)(px / TILE_CULL_BW)] : 0.0f);
+                                    culled_on ? fs->cull.start[tile * TILE_CULL_BLOCKS + (uint32_t)(px / TILE_CULL_BW)] : 0.0f);
             float *acc = t->accum + 4 * (size_t)idx;
             __m128 a;
             if (fs->sample_base == 0) {
