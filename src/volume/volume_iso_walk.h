@@ -12,6 +12,13 @@
 
 #include <float.h>
 
+/* The cubic's coefficients: cell_cubic, or in the AVX2 build its AVX2
+ * twin (volume_mip8.c), which gives the same bits (4 terms a corner in one
+ * vector, added in cell_cubic's order). */
+#ifndef ISO_CUBIC
+#define ISO_CUBIC cell_cubic
+#endif
+
 #include "cell.h"
 #include "volume_trace.h"
 
@@ -75,7 +82,7 @@ __attribute__((always_inline)) static inline int iso_visit_cell(vtrace *vt, cons
         if (iso >= mn && iso <= mx && !cell_iso_excluded(blo, bhi, mn, mx, iso)) live |= 1u << k;
     }
     if (!live) return 0;
-    cell_cubic(v, a, b, coef);
+    ISO_CUBIC(v, a, b, coef);
     double best_s = DBL_MAX;
     int which = -1;
     for (int k = 0; k < vt->iso_n; k++) {

@@ -225,7 +225,8 @@ int volume_mip_bound8(const vtrace *vt, const mip_cellq *q, int k, float best, f
  * into *out (MIP's first pass, volume_mip8.c); -1 to take the scalar
  * samples. */
 int volume_mip_sample8(const vtrace *vt, const float t[8], float *out);
-/* cell_cubic's coefficients, bit for bit, with AVX2 (volume_mip8.c). */
+/* cell_cubic's coefficients, bit for bit, with AVX2 (volume_mip8.c): the
+ * exact MIP's cells, and the AVX2 isosurface walk's (volume_iso_avx2.c). */
 void volume_mip_cubic(const float c[8], const double a[3], const double b[3], double coef[4]);
 
 /* Sets up the voxel-space ray and clip ranges for mode; returns 0 if the
