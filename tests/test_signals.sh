@@ -18,15 +18,37 @@ now_ms() { date +%s%3N; }
 # how soon a cancelled run must be gone; sanitizer builds run a tile many
 # times slower, so their ctest entries allow more
 LIMIT=${RTRT_STOP_LIMIT_MS:-2000}
+RTRT_EXE=$(readlink -f "$RTRT")
 
-# interrupt SIG WANT_STATUS args... : starts rtrt, waits until it is busy
-# rendering (AFTER seconds, default 1), sends SIG, expects the status within
-# 2 s and no output.
+# catches PID SIG: whether process PID has its own handler for SIG (INT or
+# TERM) yet, from the caught-signals mask in /proc (the low 32 bits: bit
+# n - 1 for signal n). Before that, SIG would end it by the default action,
+# silently, with the same status 128 + n: on a loaded machine the dynamic
+# loader alone can take longer than a short AFTER.
+catches() {
+    case $2 in INT) sn=2 ;; TERM) sn=15 ;; *) return 0 ;; esac
+    # rtrt itself, not the shell's child before its exec (whose mask is the shell's)
+    [ "$(readlink "/proc/$1/exe" 2>/dev/null)" = "$RTRT_EXE" ] || return 1
+    m=$(sed -n 's/^SigCgt:[[:space:]]*//p' "/proc/$1/status" 2>/dev/null)
+    [ -n "$m" ] || return 1
+    low=${m#????????}
+    [ $(((0x$low >> (sn - 1)) & 1)) = 1 ]
+}
+
+# interrupt SIG WANT_STATUS args... : starts rtrt, waits until it handles
+# SIG and is busy rendering (AFTER seconds more, default 1), sends SIG,
+# expects the status within 2 s and no output.
 interrupt() {
     sig=$1; want=$2; shift 2
     rm -f "$T"/out* "$T/err" "$T/window-id"
     RTRT_VIEW_WINDOW_FILE="$T/window-id" "$RTRT" "$@" 2>"$T/err" >/dev/null &
     pid=$!
+    if [ -d /proc/$pid ]; then
+        n=0
+        while [ $n -lt 1000 ] && kill -0 $pid 2>/dev/null && ! catches $pid "$sig"; do
+            sleep 0.01; n=$((n + 1))
+        done
+    fi
     if [ -n "${WAIT_FOR_WINDOW:-}" ]; then
         # a window: signal it once it is up (a loaded machine starts it
         # slowly); the viewer names it in RTRT_VIEW_WINDOW_FILE

@@ -117,12 +117,15 @@ foreach(c room volume dvr frameless scripted scene_iso accel series)
   # SDL, X11 and D-Bus keep allocations until exit (and unload libraries, so
   # LeakSanitizer cannot name them): leak checks are off for the viewer runs
   # only; address and undefined-behaviour checks stay on.
-  set_tests_properties(view.${c} PROPERTIES TIMEOUT 240 LABELS "view;threads" RUN_SERIAL TRUE
+  # not RUN_SERIAL: each test has its own display (xvfb.sh), and the tests
+  # mostly wait on key presses and frames, so two at a time, or beside the
+  # other tests, take a core they would leave idle (3 of the 15 minutes)
+  set_tests_properties(view.${c} PROPERTIES TIMEOUT 240 LABELS "view;threads"
     ENVIRONMENT "${RTRT_TEST_ENV};ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
 endforeach()
 # the viewer's --json line parsed and checked (framed and frameless)
 add_test(NAME json.view COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_json.sh $<TARGET_FILE:rtrt> view)
-set_tests_properties(json.view PROPERTIES TIMEOUT 240 LABELS "view" RUN_SERIAL TRUE
+set_tests_properties(json.view PROPERTIES TIMEOUT 240 LABELS "view"
   ENVIRONMENT "${RTRT_TEST_ENV};ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
 endif()
 rtrt_test(test_scene_file CASES full_scene errors mesh_formats library_defaults)
