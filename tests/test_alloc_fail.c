@@ -7,8 +7,10 @@
  * libpng — are not counted: only the memory.h layer is hooked.) */
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include "../src/core/memory.h"
 #include "check.h"
@@ -50,10 +52,57 @@ static rtrt_status build_volume(rtrt_context *ctx, rtrt_scene **s, rtrt_volume *
     return rtrt_scene_add_light(*s, &(rtrt_light){RTRT_LIGHT_POINT, {3, 4, 5}, {0}, {1, 1, 1}});
 }
 
-/* The NIfTI head from mricron-data, gzip-streamed, as an isosurface. */
+/* The NIfTI head from mricron-data cut to a block round its middle: its
+ * own header (sform and all) with the block's dimensions, its voxels,
+ * gzipped as the package ships it, so the same gzip-streamed NIfTI path at
+ * a hundredth of the voxels (the whole head made the 72 runs 11 s). The
+ * block's edges are not multiples of the 4-voxel bricks, as the head's are
+ * not. Plain malloc here: only rtrt's own allocations are counted. */
+enum { CUT_X = 45, CUT_Y = 51, CUT_Z = 47 };
+static char ch2_cut[] = "/tmp/rtrt-alloc-XXXXXX.nii.gz";
+
+static void make_ch2_cut(void)
+{
+    gzFile in = gzopen(RTRT_CH2_FILE, "rb");
+    CHECK(in != NULL, "cannot open %s (mricron-data)", RTRT_CH2_FILE);
+    unsigned char h[352];
+    CHECK(gzread(in, h, sizeof h) == (int)sizeof h, "%s: short header", RTRT_CH2_FILE);
+    int16_t dim[8], datatype;
+    float vox_offset, srow[3][4];
+    memcpy(dim, h + 40, sizeof dim);
+    memcpy(&datatype, h + 70, sizeof datatype);
+    memcpy(&vox_offset, h + 108, sizeof vox_offset);
+    memcpy(srow, h + 280, sizeof srow);
+    CHECK(dim[0] == 3 && datatype == 2 && vox_offset == 352.0f && dim[1] > CUT_X && dim[2] > CUT_Y && dim[3] > CUT_Z,
+          "%s: not the 3-D u8 head this test expects", RTRT_CH2_FILE);
+    size_t nx = (size_t)dim[1], ny = (size_t)dim[2], nz = (size_t)dim[3];
+    uint8_t *all = malloc(nx * ny * nz), *cut = malloc((size_t)CUT_X * CUT_Y * CUT_Z);
+    CHECK(all && cut, "memory for the head");
+    CHECK(gzread(in, all, (unsigned)(nx * ny * nz)) == (int)(nx * ny * nz), "%s: short data", RTRT_CH2_FILE);
+    gzclose(in);
+    size_t x0 = (nx - CUT_X) / 2, y0 = (ny - CUT_Y) / 2, z0 = (nz - CUT_Z) / 2;
+    for (size_t z = 0; z < CUT_Z; z++)
+        for (size_t y = 0; y < CUT_Y; y++)
+            memcpy(cut + (z * CUT_Y + y) * CUT_X, all + ((z0 + z) * ny + y0 + y) * nx + x0, CUT_X);
+    dim[1] = CUT_X, dim[2] = CUT_Y, dim[3] = CUT_Z;
+    memcpy(h + 40, dim, sizeof dim);
+    /* the block where it was in the head: its first voxel's world position */
+    for (int r = 0; r < 3; r++) srow[r][3] += srow[r][0] * (float)x0 + srow[r][1] * (float)y0 + srow[r][2] * (float)z0;
+    memcpy(h + 280, srow, sizeof srow);
+    int fd = mkstemps(ch2_cut, 7);
+    CHECK(fd >= 0, "temp file for the cut head");
+    gzFile out = gzdopen(fd, "wb");
+    CHECK(out != NULL, "gzdopen");
+    CHECK(gzwrite(out, h, sizeof h) == (int)sizeof h && gzwrite(out, cut, CUT_X * CUT_Y * CUT_Z) == CUT_X * CUT_Y * CUT_Z,
+          "writing %s", ch2_cut);
+    CHECK(gzclose(out) == Z_OK, "closing %s", ch2_cut);
+    free(all);
+    free(cut);
+}
+
 static rtrt_status build_volume_file(rtrt_context *ctx, rtrt_scene **s, rtrt_volume **v)
 {
-    rtrt_status st = rtrt_volume_load(ctx, RTRT_CH2_FILE, 0, v);
+    rtrt_status st = rtrt_volume_load(ctx, ch2_cut, 0, v);
     if (st) return st;
     if ((st = rtrt_scene_create(ctx, s))) return st;
     rtrt_volume_style style = {RTRT_VOLUME_ISOSURFACE, 1, {60.5f}, {{0.9f, 0.8f, 0.7f}}};
@@ -186,6 +235,11 @@ static void aligned(void)
 static void room(void) { inject(build_room, "default room"); }
 static void scene_file(void) { inject(build_file, "still-life scene file"); }
 static void volume(void) { inject(build_volume, "volume"); }
-static void volume_file(void) { inject(build_volume_file, "NIfTI volume file"); }
+static void volume_file(void)
+{
+    make_ch2_cut();
+    inject(build_volume_file, "NIfTI volume file");
+    unlink(ch2_cut);
+}
 
 TEST_MAIN({"aligned", aligned}, {"room", room}, {"scene_file", scene_file}, {"volume", volume}, {"volume_file", volume_file})
