@@ -22,22 +22,37 @@ T=${MODELS_TIMEOUT:-20}
 fail() { printf 'FAIL: %s\n' "$*" >&2; exit 1; }
 
 # One model: prints "STATUS<TAB>FILE<TAB>seconds<TAB>detail". Run by xargs.
+# In shell builtins but for timeout, rtrt and two dates: the suite runs
+# this some 700 times, and each process started costs this VM about a
+# millisecond (the ten a model that cksum, awk, wc, head, cut and grep
+# took were a third of the suite's time).
 if [ "$CASE" = one ]; then
     dir=$3
     f=$4
-    n=$(printf '%s' "$f" | cksum | cut -d' ' -f1)
-    out=$dir/m$n.png
-    err=$dir/m$n.err
-    t0=$(date +%s.%N)
+    out=$dir/m$$.png # this shell's own number: unique among the runs at once
+    err=$dir/m$$.err
+    t0=$(date +%s%N)
     timeout -k 5 "$T" "$RTRT" render "$f" -o "$out" --size 16x12 --threads 1 --quiet 2>"$err" >/dev/null
     rc=$?
-    t1=$(date +%s.%N)
-    secs=$(echo "$t0 $t1" | awk '{printf "%.2f", $2 - $1}')
-    lines=$(wc -l <"$err")
-    first=$(head -n 1 "$err" | cut -c1-300)
-    if grep -q -e 'Sanitizer' -e 'runtime error:' "$err"; then
+    t1=$(date +%s%N)
+    cs=$(((t1 - t0) / 10000000))
+    secs=$((cs / 100)).$((cs / 10 % 10))$((cs % 10))
+    # the stderr lines: their count, the first, the last, the first a
+    # sanitizer wrote, how many are rtrt's own message, all of them joined
+    lines=0 first="" last="" san="" ours=0 joined=""
+    while IFS= read -r l || [ -n "$l" ]; do
+        lines=$((lines + 1))
+        [ $lines -eq 1 ] && first=$l
+        last=$l
+        case $l in *Sanitizer* | *'runtime error:'*) [ -z "$san" ] && san=$l ;; esac
+        case $l in 'rtrt render: '?*) ours=$((ours + 1)) ;; esac
+        joined="$joined$l|"
+    done <"$err"
+    # cut300 TEXT: TEXT's first 300 characters into c (a subshell only for a longer one)
+    cut300() { c=$1; [ ${#c} -le 300 ] || c=$(printf '%.300s' "$c"); }
+    if [ -n "$san" ]; then
         st=SANITIZER
-        first=$(grep -m1 -e 'Sanitizer' -e 'runtime error:' "$err" | cut -c1-300)
+        first=$san
     elif [ $rc -eq 124 ] || [ $rc -eq 137 ]; then
         st=TIMEOUT
     elif [ $rc -ge 128 ]; then
@@ -48,22 +63,25 @@ if [ "$CASE" = one ]; then
         # one line naming the problem, the last; a refusal never leaves an
         # image behind. Lines a library prints itself before it (assimp's
         # OpenDDL parser does) are tolerated and counted as NOISE.
-        ours=$(grep -c '^rtrt render: .' "$err")
-        if [ "$ours" -ne 1 ] || ! tail -n 1 "$err" | grep -q '^rtrt render: .'; then
+        case $last in 'rtrt render: '?*) last_ours=1 ;; *) last_ours=0 ;; esac
+        if [ "$ours" -ne 1 ] || [ $last_ours -ne 1 ]; then
             st=BADMESSAGE
-            first="$lines lines: $(tr '\n' '|' <"$err" | cut -c1-300)"
+            first="$lines lines: $joined"
         elif [ -e "$out" ]; then
             st=LEFTIMAGE
         else
             st=REFUSED
-            first=$(tail -n 1 "$err" | cut -c1-300)
+            cut300 "$last"
+            first=$c
             [ "$lines" -eq 1 ] || first="NOISE $((lines - 1)) lines; $first"
         fi
     else
         st=EXIT$rc
     fi
+    cut300 "$first"
+    # gone before the next run: a later shell may have this one's number
     rm -f "$out" "$err"
-    printf '%s\t%s\t%s\t%s\n' "$st" "$f" "$secs" "$first"
+    printf '%s\t%s\t%s\t%s\n' "$st" "$f" "$secs" "$c"
     exit 0
 fi
 
