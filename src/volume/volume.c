@@ -224,14 +224,10 @@ float volume_voxel(const rtrt_volume *v, int x, int y, int z)
 {
     size_t o = v->offset[0][x] + v->offset[1][y] + v->offset[2][z];
     switch (v->type) {
-    case RTRT_VOXEL_U8: return ((const uint8_t *)v->data)[o];
-    case RTRT_VOXEL_I8: return ((const int8_t *)v->data)[o];
-    case RTRT_VOXEL_U16: return ((const uint16_t *)v->data)[o];
-    case RTRT_VOXEL_I16: return ((const int16_t *)v->data)[o];
-    case RTRT_VOXEL_F32: return ((const float *)v->data)[o];
-    case RTRT_VOXEL_F64: return (float)((const double *)v->data)[o];
-    case RTRT_VOXEL_I32: return (float)((const int32_t *)v->data)[o];
-    case RTRT_VOXEL_U32: return (float)((const uint32_t *)v->data)[o];
+#define VOXEL_CASE_(E, T) \
+    case E: return (float)((const T *)v->data)[o];
+        VOLUME_VOXEL_TYPES(VOXEL_CASE_)
+#undef VOXEL_CASE_
     }
     return 0.0f;
 }

@@ -81,6 +81,24 @@ static inline float volume_to_stored(const rtrt_volume *v, float value)
  * kept while it stays inside: a step smaller than that is a small move. */
 #define VOLUME_ISO_REACH 64.0f
 
+/* Every voxel type volume_alloc admits, with its C type: X(ENUM, T) each,
+ * for the switches that read voxels as floats (volume_voxel,
+ * volume_cell_corners, the cell masks' fill). */
+#define VOLUME_VOXEL_TYPES(X)                                                 \
+    X(RTRT_VOXEL_U8, uint8_t) X(RTRT_VOXEL_I8, int8_t) X(RTRT_VOXEL_U16, uint16_t) \
+    X(RTRT_VOXEL_I16, int16_t) X(RTRT_VOXEL_F32, float) X(RTRT_VOXEL_F64, double) \
+    X(RTRT_VOXEL_I32, int32_t) X(RTRT_VOXEL_U32, uint32_t)
+
+/* Whether the range [mn, mx] meets one of the n intervals [lo[k], hi[k]]
+ * (for lo = hi = iso: iso >= mn && iso <= mx, the walk's test); NaN
+ * bounds meet nothing. The cull's live blocks and the cell masks' bits. */
+static inline int volume_range_meets(const float *lo, const float *hi, int n, float mn, float mx)
+{
+    for (int k = 0; k < n; k++)
+        if (hi[k] >= mn && lo[k] <= mx) return 1;
+    return 0;
+}
+
 /* Value of voxel (x, y, z). */
 float volume_voxel(const rtrt_volume *v, int x, int y, int z);
 #define VOLUME_CORNERS_(T)                                                  \
@@ -100,14 +118,10 @@ __attribute__((always_inline)) static inline void volume_cell_corners(const rtrt
     size_t y0 = v->offset[1][y], y1 = v->offset[1][y + 1];
     size_t z0 = v->offset[2][z], z1 = v->offset[2][z + 1];
     switch (v->type) {
-    case RTRT_VOXEL_U8: VOLUME_CORNERS_(uint8_t); break;
-    case RTRT_VOXEL_I8: VOLUME_CORNERS_(int8_t); break;
-    case RTRT_VOXEL_U16: VOLUME_CORNERS_(uint16_t); break;
-    case RTRT_VOXEL_I16: VOLUME_CORNERS_(int16_t); break;
-    case RTRT_VOXEL_F32: VOLUME_CORNERS_(float); break;
-    case RTRT_VOXEL_F64: VOLUME_CORNERS_(double); break;
-    case RTRT_VOXEL_I32: VOLUME_CORNERS_(int32_t); break;
-    case RTRT_VOXEL_U32: VOLUME_CORNERS_(uint32_t); break;
+#define VOLUME_CORNERS_CASE_(E, T) \
+    case E: VOLUME_CORNERS_(T); break;
+        VOLUME_VOXEL_TYPES(VOLUME_CORNERS_CASE_)
+#undef VOLUME_CORNERS_CASE_
     default: __builtin_unreachable(); /* volume_alloc admits no other type */
     }
 }

@@ -105,9 +105,7 @@ void volume_cellmask_free(volume_cellmask *cm)
  * interval [iso, iso], iso_visit_cell's first test on the same floats). */
 static inline int cell_live(const volume_cellmask *cm, float mn, float mx)
 {
-    for (int k = 0; k < cm->iso_n; k++)
-        if (cm->hi[k] >= mn && cm->lo[k] <= mx) return 1;
-    return 0;
+    return volume_range_meets(cm->lo, cm->hi, cm->iso_n, mn, mx);
 }
 
 uint64_t volume_cellmask_fill(const volume_cellmask *cm, size_t b)
@@ -148,14 +146,10 @@ uint64_t volume_cellmask_fill(const volume_cellmask *cm, size_t b)
         }
         float f[5][5][5];
         switch (v->type) {
-        case RTRT_VOXEL_U8: CELLMASK_LOAD_(uint8_t); break;
-        case RTRT_VOXEL_I8: CELLMASK_LOAD_(int8_t); break;
-        case RTRT_VOXEL_U16: CELLMASK_LOAD_(uint16_t); break;
-        case RTRT_VOXEL_I16: CELLMASK_LOAD_(int16_t); break;
-        case RTRT_VOXEL_F32: CELLMASK_LOAD_(float); break;
-        case RTRT_VOXEL_F64: CELLMASK_LOAD_(double); break;
-        case RTRT_VOXEL_I32: CELLMASK_LOAD_(int32_t); break;
-        case RTRT_VOXEL_U32: CELLMASK_LOAD_(uint32_t); break;
+#define CELLMASK_CASE_(E, T) \
+    case E: CELLMASK_LOAD_(T); break;
+            VOLUME_VOXEL_TYPES(CELLMASK_CASE_)
+#undef CELLMASK_CASE_
         default: return 0; /* volume_alloc admits no other type */
         }
         float ax[5][5][4], bx_[5][5][4], ay[5][4][4], by_[5][4][4];

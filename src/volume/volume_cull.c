@@ -14,21 +14,16 @@
 
 #include <math.h>
 
-/* Whether the range mm meets one of the n intervals [lo[k], hi[k]]
- * (for lo = hi = iso: iso >= mm[0] && iso <= mm[1], the walk's test). */
+/* Whether a block's range mm meets one of the n intervals. */
 static int range_live(const float *lo, const float *hi, int n, const float *mm)
 {
-    for (int k = 0; k < n; k++)
-        if (hi[k] >= mm[0] && lo[k] <= mm[1]) return 1;
-    return 0;
+    return volume_range_meets(lo, hi, n, mm[0], mm[1]);
 }
 
-/* The first-hit walk's isovalues in stored units, as vtrace_begin converts
- * them; their count, or -1 where the walk is not an isosurface through the
- * macrocells. */
-/* widen > 0: each isovalue's interval [iso - widen, iso + widen] (true
- * units) in stored units, in order; 0: [iso, iso] as vtrace_begin converts
- * iso. */
+/* The first-hit walk's isovalues in stored units, as intervals: widen > 0,
+ * each isovalue's [iso - widen, iso + widen] (true units) in stored units,
+ * in order; 0, [iso, iso] as vtrace_begin converts iso. Their count, or -1
+ * where the walk is not an isosurface through the macrocells. */
 static int live_isos(const volume_instance *vi, const rtrt_volume_style *st, float widen, float lo[RTRT_MAX_ISOVALUES],
                      float hi[RTRT_MAX_ISOVALUES])
 {
@@ -87,11 +82,11 @@ int volume_live_blocks_top(const volume_instance *vi, const rtrt_volume_style *s
                 const float *mm = L->minmax + 2 * ((size_t)x + (size_t)L->dims[0] * ((size_t)y + (size_t)L->dims[1] * z));
                 if (!range_live(lo, hi, iso_n, mm)) continue;
                 /* the block's cells x*bs .. x*bs + bs - 1, the last cell at dims - 2 */
-                int lo[3] = {x * bs, y * bs, z * bs};
-                int hi[3] = {lo[0] + bs < v->dims[0] - 1 ? lo[0] + bs : v->dims[0] - 1,
-                             lo[1] + bs < v->dims[1] - 1 ? lo[1] + bs : v->dims[1] - 1,
-                             lo[2] + bs < v->dims[2] - 1 ? lo[2] + bs : v->dims[2] - 1};
-                if (fn(arg, 1, lo, hi) == 1) return -1;
+                int blo[3] = {x * bs, y * bs, z * bs};
+                int bhi[3] = {blo[0] + bs < v->dims[0] - 1 ? blo[0] + bs : v->dims[0] - 1,
+                              blo[1] + bs < v->dims[1] - 1 ? blo[1] + bs : v->dims[1] - 1,
+                              blo[2] + bs < v->dims[2] - 1 ? blo[2] + bs : v->dims[2] - 1};
+                if (fn(arg, 1, blo, bhi) == 1) return -1;
             }
     return 0;
 }
