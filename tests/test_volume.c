@@ -939,8 +939,7 @@ static int iso_rays_differ(const vol_scene *vs, const rtrt_volume_style *st, uns
         ray sr = ray_make(o, dir, 0.0f, 300.0f);
         int oa = scene_occluded(&tc, &sr, NULL);
         set(0);
-        tc.cellmasks = NULL;
-        if (cm_use) tc.cellmasks = &cm_test;
+        tc.cellmasks = cm_use ? &cm_test : NULL; /* set may have turned the masks off */
         int fb = trace(vs, st, o, dir, &b);
         int ob = scene_occluded(&tc, &sr, NULL);
         set(1);

@@ -92,10 +92,7 @@ static vec3 pixel_from(const frame_state *fs, trace_ctx *tc, int x, int y, uint3
 
 vec3 tile_kernel_pixel(const frame_state *fs, trace_ctx *tc, int x, int y, uint32_t sample, shade_aov *aov)
 {
-    ray ray = primary_ray(fs, x, y, sample);
-    seed_pixel(tc, x, y, sample);
-    if (__builtin_expect(fs->shade_mode == RTRT_SHADE_EYELIGHT, 0)) return shade_eyelight(tc, &ray, aov);
-    return shade_trace(tc, &fs->shade, &ray, 0, 1.0f, 0, aov);
+    return pixel_from(fs, tc, x, y, sample, aov, 0.0f); /* point_ray's own tmin */
 }
 
 static inline void store_aov(const tile_target *t, uint32_t idx, const shade_aov *aov)

@@ -10,8 +10,6 @@
 #include "volume_dvr.h"
 #include "volume_trace.h"
 
-#include <string.h>
-
 /* The isosurface walk (volume_iso_walk.h), built twice: for any CPU and
  * with AVX2. The AVX2 build rounds every operation as the other does (no
  * FMA, no contraction), so the choice changes speed, not pixels;
